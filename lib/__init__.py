@@ -1,0 +1,1 @@
+"""Archistat: structural-architectural design methods as a library and a Voila app."""

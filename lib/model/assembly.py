@@ -1,0 +1,131 @@
+"""The ``Assembly`` document: rigid masonry blocks, supports and cables (Whiting et al. 2012).
+
+Each block is a convex polyhedron: ``vertices`` ``[[x, y, z], ...]`` in metres (z up) and
+``faces`` as vertex-index loops, counter-clockwise seen from outside. Blocks marked
+``support`` are ground. A cable is a tension-only element between two attachment points;
+an end with ``block: null`` is anchored to the ground. Geometric soundness (planar,
+convex faces, positive volume) is checked by the Masonry tool, which knows what to say
+about it; this module checks structure and numbers.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+from ._read import (DocumentError, Fields, boolean, dump_json, header, identifier, integer, list_of,
+                    nonnegative, parse_json, point3, positive, string, unique_ids)
+
+Point3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Block:
+    id: str
+    vertices: tuple[Point3, ...]
+    faces: tuple[tuple[int, ...], ...]
+    support: bool = False
+
+    def to_dict(self) -> dict:
+        return {"id": self.id, "vertices": [list(v) for v in self.vertices],
+                "faces": [list(f) for f in self.faces], "support": self.support}
+
+    @classmethod
+    def from_dict(cls, data, path: str) -> "Block":
+        f = Fields(data, path)
+        bid = f.get("id", identifier)
+        vertices = f.get("vertices", list_of(point3, min_len=4))
+        faces = f.get("faces", list_of(list_of(integer, min_len=3), min_len=4))
+        out = cls(bid, vertices, faces, f.get("support", boolean, False))
+        f.done()
+        n = len(vertices)
+        for i, face in enumerate(faces):
+            for j, v in enumerate(face):
+                if not 0 <= v < n:
+                    raise DocumentError(f"{path}.faces[{i}][{j}]", f"vertex index {v} out of range "
+                                        f"(block {bid!r} has {n} vertices)")
+            if len(set(face)) != len(face):
+                raise DocumentError(f"{path}.faces[{i}]", f"face repeats a vertex in block {bid!r}")
+        return out
+
+
+@dataclass(frozen=True)
+class CableEnd:
+    point: Point3
+    block: Optional[str] = None
+
+    def to_dict(self) -> dict:
+        return {"block": self.block, "point": list(self.point)}
+
+    @classmethod
+    def from_dict(cls, data, path: str) -> "CableEnd":
+        f = Fields(data, path)
+        out = cls(f.get("point", point3), f.get("block", identifier, None))
+        f.done()
+        return out
+
+
+@dataclass(frozen=True)
+class Cable:
+    id: str
+    start: CableEnd
+    end: CableEnd
+    weight_kN_m: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {"id": self.id, "start": self.start.to_dict(), "end": self.end.to_dict(),
+                "weight_kN_m": self.weight_kN_m}
+
+    @classmethod
+    def from_dict(cls, data, path: str) -> "Cable":
+        f = Fields(data, path)
+        out = cls(f.get("id", identifier), f.get("start", CableEnd.from_dict), f.get("end", CableEnd.from_dict),
+                  f.get("weight_kN_m", nonnegative, 0.0))
+        f.done()
+        if out.start.point == out.end.point:
+            raise DocumentError(f"{path}.end.point", "a cable needs two different end points")
+        return out
+
+
+@dataclass(frozen=True)
+class Assembly:
+    blocks: tuple[Block, ...]
+    cables: tuple[Cable, ...] = ()
+    unit_weight_kN_m3: float = 20.0
+    friction: float = 0.7
+    name: str = ""
+
+    def block(self, block_id: str) -> Block:
+        for b in self.blocks:
+            if b.id == block_id:
+                return b
+        raise KeyError(block_id)
+
+    def to_dict(self) -> dict:
+        return {"schema": 1, "type": "assembly", "name": self.name, "unit_weight_kN_m3": self.unit_weight_kN_m3,
+                "friction": self.friction, "blocks": [b.to_dict() for b in self.blocks],
+                "cables": [c.to_dict() for c in self.cables]}
+
+    def to_json(self) -> str:
+        return dump_json(self.to_dict())
+
+    @classmethod
+    def from_dict(cls, data) -> "Assembly":
+        f = header(data, "assembly")
+        out = cls(blocks=f.get("blocks", list_of(Block.from_dict, min_len=1)),
+                  cables=f.get("cables", list_of(Cable.from_dict), ()),
+                  unit_weight_kN_m3=f.get("unit_weight_kN_m3", positive, 20.0),
+                  friction=f.get("friction", nonnegative, 0.7),
+                  name=f.get("name", string, ""))
+        f.done()
+        ids = unique_ids((b.id, f"blocks[{i}].id") for i, b in enumerate(out.blocks))
+        unique_ids(((c.id, f"cables[{i}].id") for i, c in enumerate(out.cables)), dict(ids))
+        for i, c in enumerate(out.cables):
+            for end in ("start", "end"):
+                b = getattr(c, end).block
+                if b is not None and b not in ids:
+                    raise DocumentError(f"cables[{i}].{end}.block", f"no block with id {b!r}")
+        return out
+
+    @classmethod
+    def from_json(cls, text) -> "Assembly":
+        return cls.from_dict(parse_json(text))
