@@ -1,0 +1,58 @@
+"""Command line: ``python -m lib.solvers.structural check|optimize building.json``.
+
+``check`` prints the consistency check's violations and every level's grid with loads,
+capacities and feasibility as JSON; ``optimize [--global] [--time-limit S]`` prints the same
+for the stabilized and optimized grids, with the added elements per level. A bad document or
+argument exits with status 2 and one line on stderr.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from lib.model import Building, DocumentError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        print(f"error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _load(path: str) -> Building:
+    try:
+        with open(path, "rb") as f:
+            text = f.read()
+    except OSError as e:
+        raise ValueError(f"cannot read {path}: {e.strerror}") from None
+    return Building.from_json(text)
+
+
+def main(argv=None) -> int:
+    parser = _Parser(prog="python -m lib.solvers.structural", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="verb", required=True, parser_class=_Parser)
+    p_check = sub.add_parser("check", help="rules and structural check")
+    p_check.add_argument("building")
+    p_opt = sub.add_parser("optimize", help="stabilize and optimize the structural grids")
+    p_opt.add_argument("building")
+    p_opt.add_argument("--global", dest="global_mode", action="store_true", help="optimize all floors together")
+    p_opt.add_argument("--time-limit", type=float, default=60.0, help="wall-clock limit in seconds (default 60)")
+    args = parser.parse_args(argv)
+    from . import check_building, optimize_building
+    try:
+        building = _load(args.building)
+        if args.verb == "check":
+            out = check_building(building).to_dict()
+        else:
+            out = optimize_building(building, global_mode=args.global_mode, time_limit_s=args.time_limit).to_dict()
+    except (DocumentError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    json.dump(out, sys.stdout, allow_nan=False)
+    sys.stdout.write("\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

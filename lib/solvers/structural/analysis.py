@@ -1,0 +1,116 @@
+"""Whole-building structural check: rules, then grids, loads and feasibility level by level.
+
+The levels are analysed from the top down (§4.4): each level's grid receives the elements and
+the loads of the (final) grid of the level above. Result objects are frozen and refer to
+elements by id; ``to_dict()`` gives the JSON of the command line's ``check`` verb.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Optional
+
+from lib.model import Building
+
+from .grid import BEAM_WALL, Grid, base_interior_walls, build_grid, grid_spec
+from .loads import LevelAnalysis, analyze_grid, carried_loads
+from .rules import Violation, consistency_check
+
+
+def _num(v: Optional[float]):
+    return None if v is None else round(float(v), 6)
+
+
+@dataclass(frozen=True)
+class LevelResult:
+    """One level's final grid and its analysis; ``stages`` holds the grids of Fig. 2."""
+
+    index: int
+    grid: Grid
+    analysis: LevelAnalysis
+    stages: tuple[tuple[str, Grid], ...] = ()
+    added: Optional[dict] = None
+    status: str = "checked"
+    message: str = ""
+
+    @property
+    def feasible(self) -> bool:
+        return self.analysis.feasible
+
+    def to_dict(self) -> dict:
+        g, a = self.grid, self.analysis
+        out = {"index": self.index, "feasible": self.feasible,
+               "columns": [{"id": c.id, "kind": c.kind, "x": _num(c.x), "y": _num(c.y),
+                            "load_kN": _num(w), "capacity_kN": _num(cap), "feasible": ok}
+                           for c, w, cap, ok in zip(g.columns, a.column_load_kN, a.column_capacity_kN,
+                                                    a.column_feasible)],
+               "beams": [{"id": b.id, "kind": b.kind, "x0": _num(b.x0), "y0": _num(b.y0), "x1": _num(b.x1),
+                          "y1": _num(b.y1), "load_kN": _num(w), "capacity_kN": _num(cap), "feasible": ok}
+                         for b, w, cap, ok in zip(g.beams, a.beam_load_kN, a.beam_capacity_kN, a.beam_feasible)],
+               "slabs": [{"id": s.id, "rect": [_num(v) for v in s.rect], "load_kN": _num(w)}
+                         for s, w in zip(g.slabs, a.slab_load_kN)]}
+        if self.added is not None:
+            out["added"] = dict(self.added)
+            out["status"] = self.status
+            if self.message:
+                out["message"] = self.message
+        return out
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    building: Building                  # the plan after the consistency check's adjustments
+    violations: tuple[Violation, ...]
+    adjusted: tuple[str, ...]
+    levels: tuple[LevelResult, ...]
+    seconds: float
+
+    @property
+    def feasible(self) -> bool:
+        return not self.violations and all(lv.feasible for lv in self.levels)
+
+    def to_dict(self) -> dict:
+        return {"feasible": self.feasible, "violations": [v.to_dict() for v in self.violations],
+                "adjusted": list(self.adjusted), "levels": [lv.to_dict() for lv in self.levels],
+                "seconds": round(self.seconds, 6)}
+
+
+def level_c_col(building: Building, k: int) -> float:
+    lv = building.levels[k]
+    return building.materials.C_col_kN if lv.C_col_kN is None else lv.C_col_kN
+
+
+def analyze_building(building: Building) -> tuple[LevelResult, ...]:
+    """Initial grids and their feasibility for every level, top floor first (§4.3–4.5)."""
+    base = base_interior_walls(building)
+    above = loads = None
+    out = []
+    for k in reversed(range(len(building.levels))):
+        spec = grid_spec(building, k, above, loads, base)
+        grid = build_grid(spec)
+        analysis = analyze_grid(grid, building.materials, level_c_col(building, k))
+        out.append(LevelResult(k, grid, analysis))
+        above, loads = grid, carried_loads(grid, analysis)
+    return tuple(sorted(out, key=lambda r: r.index))
+
+
+def check_building(building: Building, reference_level: int = 0, fix: bool = True) -> CheckResult:
+    """Consistency check (§3.3) and structural check (§4) of a building.
+
+    Parameters
+    ----------
+    building : Building
+    reference_level : int
+        The level whose outline the others copy when outlines differ.
+    fix : bool
+        Apply the consistency check's adjustments (True), or only report.
+
+    Returns
+    -------
+    CheckResult
+        ``building`` is the adjusted plan the structure was computed for.
+    """
+    t0 = time.perf_counter()
+    rules = consistency_check(building, reference_level=reference_level, fix=fix)
+    levels = analyze_building(rules.building)
+    return CheckResult(rules.building, rules.violations, rules.adjusted, levels, time.perf_counter() - t0)

@@ -1,0 +1,528 @@
+"""Column merging and layout optimization (Steiner et al. 2016, §5), per floor or globally.
+
+Column merging minimises obj = Σ_b g(|p(c'_i) − p(c'_j)|), g(x) = x^0.9 (eq. 11), under the
+constraints (12)–(19): fixed columns stay put, a beam's two columns keep their common
+coordinate and their order, real beams are at most 8 m long, and every element stays
+feasible. Because every beam is axis-aligned, constraints (13) and (15) tie all columns of a
+straight chain of beams to one coordinate: the free variables are the positions of the
+*lines* of the grid (a vertical chain's x, a horizontal chain's y), and a line is fixed when
+it holds a wall beam or a fixed column (eq. 12). The order constraints (14), (16) and the
+length limit (17) are linear in those positions, so the feasible set without (18)–(19) is a
+polytope, and a concave objective such as eq. (11) attains its minimum over a polytope at a
+vertex: where lines have moved onto their neighbours and the columns between them merged.
+Instead of a gradient method started from the stabilized grid (the paper's fmincon with
+central differences, 45 s to minutes), the optimizer therefore walks over those vertices
+directly: it moves one free line onto the nearest line it is connected to, in the order of
+the largest decrease of eq. (11), re-nodes the grid (the merged column keeps the most
+restrictive kind, C_VR → C_FR → C_VW → C_FW; coinciding beams keep the wall, B_R → B_W),
+recomputes loads and capacities with the merged element as representative, and keeps the
+move when every element is still feasible (18)–(19), the number of columns went down and no
+real column was added. It stops when no move helps or at the time limit.
+
+Layout optimization (eq. 20) moves the remaining free lines so that the beams on the two
+sides of each variable column have equal lengths. With the topology fixed, eq. (20) is a
+sum of absolute values of linear expressions of the line positions, so it is solved exactly
+as a linear program (scipy's HiGHS) under the linear constraints (13)–(17), with beams kept
+at least min(0.8 m, their length) long so that no new merge or crossing appears. The load
+constraints (18)–(19) are then checked with the load model on the segment from the merged
+layout to the LP optimum; the farthest feasible point found by bisection is kept.
+
+Global mode (beyond the paper). Per-floor optimization fixes each floor's columns before the
+floor below is seen, though a column carried down costs nothing where the floor below needs
+one anyway. The global mode keeps, for every floor, a few alternatives (fully merged, and
+stabilized without merging) and searches the combinations floor by floor (a beam search of
+width ``beam_width``) for the fewest added real columns over all floors, then real beams,
+then wall columns; the per-floor result is one of the combinations, so the global result is
+never worse.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+from typing import Callable, Optional
+
+import numpy as np
+
+from lib.model import Building
+
+from .analysis import LevelResult, level_c_col
+from .grid import (BEAM_REAL, BEAM_WALL, Grid, GridSpec, Pin, Segment, base_interior_walls, build_grid,
+                   grid_from_net, grid_spec, node_segments)
+from .loads import LevelAnalysis, analyze_grid, carried_loads
+from .metrics import added_elements
+from .rules import consistency_check
+from .stabilize import stabilize_grid
+
+_EPS = 1e-6
+EXPONENT = 0.9
+
+
+def g(x: np.ndarray | float):
+    """The concave merge penalty g(x) = x^0.9 of eq. (11) (x in m)."""
+    return np.power(np.abs(x), EXPONENT)
+
+
+def merge_objective(grid: Grid) -> float:
+    """obj(C, B) = Σ_b g(l(b)) of eq. (11), in m^0.9."""
+    return float(sum(g(b.length_m) for b in grid.beams))
+
+
+def merge_objective_gradient(grid: Grid) -> np.ndarray:
+    """∂obj/∂(x_c, y_c) of eq. (11) for every column, shape (n_columns, 2).
+
+    For a beam of length l = |p_j − p_i| along one axis, ∂g/∂p_j = 0.9 l^-0.1 sign(p_j − p_i);
+    zero-length beams (merged columns) contribute nothing.
+    """
+    out = np.zeros((len(grid.columns), 2))
+    for b in grid.beams:
+        l = b.length_m
+        if l <= _EPS:
+            continue
+        d = EXPONENT * l ** (EXPONENT - 1.0)
+        axis = 0 if b.is_horizontal else 1
+        out[b.j, axis] += d
+        out[b.i, axis] -= d
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# lines of a grid
+# ---------------------------------------------------------------------------------------
+@dataclass
+class _Lines:
+    of_node: list          # per axis: line index of every node (axis 0: vertical line -> x)
+    fixed: list
+    coord: list
+    members: list
+
+
+def grid_lines(grid: Grid) -> _Lines:
+    """Vertical (x) and horizontal (y) lines: chains of collinear beams and their freedom."""
+    n = len(grid.columns)
+    of_node, fixed, coord, members = [], [], [], []
+    for axis in (0, 1):             # 0: vertical lines share x (joined by vertical beams)
+        parent = list(range(n))
+
+        def find(a):
+            while parent[a] != a:
+                parent[a] = parent[parent[a]]
+                a = parent[a]
+            return a
+        wall_nodes = set()
+        for b in grid.beams:
+            vertical = not b.is_horizontal
+            if vertical == (axis == 0):
+                ra, rb = find(b.i), find(b.j)
+                if ra != rb:
+                    parent[ra] = rb
+                if b.kind == BEAM_WALL:
+                    wall_nodes.add(b.i)
+        roots = {}
+        node_line = []
+        for v in range(n):
+            r = find(v)
+            if r not in roots:
+                roots[r] = len(roots)
+            node_line.append(roots[r])
+        m = len(roots)
+        fx = [False] * m
+        mem = [[] for _ in range(m)]
+        for v in range(n):
+            mem[node_line[v]].append(v)
+        for v in wall_nodes:
+            fx[node_line[v]] = True
+        for v, c in enumerate(grid.columns):
+            if c.is_fixed:
+                fx[node_line[v]] = True
+        for L in range(m):
+            if len(mem[L]) == 1:
+                fx[L] = True
+        co = [(grid.columns[mem[L][0]].x if axis == 0 else grid.columns[mem[L][0]].y) for L in range(m)]
+        of_node.append(node_line)
+        fixed.append(fx)
+        coord.append(co)
+        members.append(mem)
+    return _Lines(of_node, fixed, coord, members)
+
+
+def _rebuild(grid: Grid, spec: GridSpec, xs, ys) -> Grid:
+    """The grid with columns moved to (xs, ys), re-noded so coinciding elements merge."""
+    segs = [Segment(xs[b.i], ys[b.i], xs[b.j], ys[b.j], b.kind, b.origin) for b in grid.beams
+            if abs(xs[b.i] - xs[b.j]) + abs(ys[b.i] - ys[b.j]) > _EPS]
+    pins = [Pin(xs[k], ys[k], c.origin, c.initial_load_kN) for k, c in enumerate(grid.columns) if c.origin != "grid"]
+    net = node_segments(segs, pins)
+    return grid_from_net(net, spec)
+
+
+def _n_real(grid: Grid) -> int:
+    return sum(not c.is_wall for c in grid.columns)
+
+
+@dataclass(frozen=True)
+class MergeResult:
+    grid: Grid
+    analysis: LevelAnalysis
+    moves: int
+    tried: int
+    objective_before: float
+    objective_after: float
+    stopped: str
+
+
+def merge_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, deadline: float = math.inf,
+                  cancel=None, max_span_m: float = 8.0) -> MergeResult:
+    """Merge columns by moving free lines onto their neighbours (§5, eq. 11–19)."""
+    analysis = analyze_grid(grid, materials, C_col_kN, max_span_m)
+    obj0 = merge_objective(grid)
+    moves = tried = 0
+    failed: set = set()
+    stopped = "converged"
+    while True:
+        lines = grid_lines(grid)
+        xs = [c.x for c in grid.columns]
+        ys = [c.y for c in grid.columns]
+        cand = []
+        for axis in (0, 1):
+            perp_edges: dict = {}
+            for b in grid.beams:
+                if b.is_horizontal == (axis == 0):
+                    perp_edges.setdefault(b.i, []).append((b.j, b.length_m))
+                    perp_edges.setdefault(b.j, []).append((b.i, b.length_m))
+            pos = xs if axis == 0 else ys
+            for L, mem in enumerate(lines.members[axis]):
+                if lines.fixed[axis][L]:
+                    continue
+                here = lines.coord[axis][L]
+                others = [(pos[w], l) for v in mem for w, l in perp_edges.get(v, ())]
+                ups = [p for p, _ in others if p > here + _EPS]
+                downs = [p for p, _ in others if p < here - _EPS]
+                for target in ([min(ups)] if ups else []) + ([max(downs)] if downs else []):
+                    delta = sum(float(g(abs(p - target)) - g(l)) for p, l in others)
+                    key = (axis, round(here, 6), round(target, 6), tuple(sorted((round(xs[v], 6), round(ys[v], 6))
+                                                                               for v in mem)))
+                    if key not in failed:
+                        cand.append((delta, axis, L, target, key))
+        cand.sort(key=lambda c: c[0])
+        accepted = False
+        for delta, axis, L, target, key in cand:
+            if time.perf_counter() > deadline:
+                stopped = "time limit"
+                break
+            if cancel is not None and cancel.is_set():
+                stopped = "cancelled"
+                break
+            tried += 1
+            nx, ny = list(xs), list(ys)
+            for v in lines.members[axis][L]:
+                if axis == 0:
+                    nx[v] = target
+                else:
+                    ny[v] = target
+            new = _rebuild(grid, spec, nx, ny)
+            ok = (not new.diagnostics and len(new.columns) < len(grid.columns)
+                  and _n_real(new) <= _n_real(grid))
+            if ok:
+                new_analysis = analyze_grid(new, materials, C_col_kN, max_span_m)
+                ok = new_analysis.feasible
+            if ok:
+                grid, analysis = new, new_analysis
+                moves += 1
+                accepted = True
+                break
+            failed.add(key)
+        if not accepted or stopped != "converged":
+            break
+    return MergeResult(grid, analysis, moves, tried, obj0, merge_objective(grid), stopped)
+
+
+def layout_objective(grid: Grid) -> float:
+    """Eq. (20): Σ over variable columns of |l − l̄| of the beams at the column, per axis (m)."""
+    total = 0.0
+    east: dict = {}
+    north: dict = {}
+    for b in grid.beams:
+        (east if b.is_horizontal else north)[b.i] = b.length_m
+    west = {b.j: b.length_m for b in grid.beams if b.is_horizontal}
+    south = {b.j: b.length_m for b in grid.beams if not b.is_horizontal}
+    for k, c in enumerate(grid.columns):
+        if c.is_fixed:
+            continue
+        for a, bb in ((east, west), (north, south)):
+            if k in a and k in bb:
+                total += abs(a[k] - bb[k])
+    return total
+
+
+def layout_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, min_gap_m: float = 0.8,
+                   max_span_m: float = 8.0, deadline: float = math.inf) -> tuple[Grid, LevelAnalysis, str]:
+    """Even out the beams around variable columns (eq. 20) under eqs. (12)–(19)."""
+    from scipy.optimize import linprog
+    analysis = analyze_grid(grid, materials, C_col_kN, max_span_m)
+    lines = grid_lines(grid)
+    var = {}
+    for axis in (0, 1):
+        for L, fx in enumerate(lines.fixed[axis]):
+            if not fx:
+                var[(axis, L)] = len(var)
+    if not var:
+        return grid, analysis, "no free columns"
+    nv = len(var)
+    u0 = np.zeros(nv)
+    for (axis, L), k in var.items():
+        u0[k] = lines.coord[axis][L]
+
+    def expr(axis, node):
+        """(coefficient dict, constant) of a node's coordinate along ``axis``."""
+        L = lines.of_node[axis][node]
+        if (axis, L) in var:
+            return {var[(axis, L)]: 1.0}, 0.0
+        return {}, lines.coord[axis][L]
+
+    A_ub, b_ub, terms = [], [], []
+    east, west, north, south = {}, {}, {}, {}
+    for b in grid.beams:
+        axis = 0 if b.is_horizontal else 1
+        (ci, ki), (cj, kj) = expr(axis, b.i), expr(axis, b.j)
+        if not ci and not cj:
+            continue
+        row = {}
+        for k, v in cj.items():
+            row[k] = row.get(k, 0.0) + v
+        for k, v in ci.items():
+            row[k] = row.get(k, 0.0) - v
+        const = kj - ki
+        m = min(min_gap_m, b.length_m)
+        # p_j - p_i >= m  ->  -(row) <= const - m
+        A_ub.append({k: -v for k, v in row.items()})
+        b_ub.append(const - m)
+        if b.kind == BEAM_REAL:
+            A_ub.append(row)
+            b_ub.append(max_span_m - const)
+        if b.is_horizontal:
+            east[b.i], west[b.j] = b.j, b.i
+        else:
+            north[b.i], south[b.j] = b.j, b.i
+    for k, c in enumerate(grid.columns):
+        if c.is_fixed:
+            continue
+        for axis, a, bb in ((0, east, west), (1, north, south)):
+            if k in a and k in bb:
+                # l_+ - l_- = p_next + p_prev - 2 p_k
+                row, const = {}, 0.0
+                for node, w in ((a[k], 1.0), (bb[k], 1.0), (k, -2.0)):
+                    co, cc = expr(axis, node)
+                    for kk, v in co.items():
+                        row[kk] = row.get(kk, 0.0) + w * v
+                    const += w * cc
+                if any(abs(v) > 0 for v in row.values()):
+                    terms.append((row, const))
+    if not terms:
+        return grid, analysis, "nothing to even out"
+    nt = len(terms)
+    n = nv + nt
+    rows, rhs = [], []
+    for r, b in zip(A_ub, b_ub):
+        vec = np.zeros(n)
+        for k, v in r.items():
+            vec[k] += v
+        rows.append(vec)
+        rhs.append(b)
+    for t, (r, const) in enumerate(terms):
+        # |r·u + const| <= s_t
+        for sign in (1.0, -1.0):
+            vec = np.zeros(n)
+            for k, v in r.items():
+                vec[k] += sign * v
+            vec[nv + t] = -1.0
+            rows.append(vec)
+            rhs.append(-sign * const)
+    c = np.concatenate([np.zeros(nv), np.ones(nt)])
+    res = linprog(c, A_ub=np.array(rows), b_ub=np.array(rhs), bounds=[(None, None)] * nv + [(0, None)] * nt,
+                  method="highs")
+    if res.status != 0:
+        return grid, analysis, f"layout LP {res.message.lower()}"
+    u_star = res.x[:nv]
+    xs0 = np.array([cc.x for cc in grid.columns])
+    ys0 = np.array([cc.y for cc in grid.columns])
+
+    def at(t):
+        u = u0 + t * (u_star - u0)
+        xs, ys = xs0.copy(), ys0.copy()
+        for (axis, L), k in var.items():
+            for v in lines.members[axis][L]:
+                (xs if axis == 0 else ys)[v] = round(float(u[k]), 6)
+        new = _rebuild(grid, spec, xs.tolist(), ys.tolist())
+        if new.diagnostics or len(new.columns) != len(grid.columns):
+            return None
+        a = analyze_grid(new, materials, C_col_kN, max_span_m)
+        return (new, a) if a.feasible else None
+
+    best = at(1.0)
+    if best is not None:
+        return best[0], best[1], "optimal"
+    lo, hi, found = 0.0, 1.0, None
+    for _ in range(8):
+        if time.perf_counter() > deadline:
+            break
+        mid = (lo + hi) / 2
+        r = at(mid)
+        if r is None:
+            hi = mid
+        else:
+            lo, found = mid, r
+    if found is None:
+        return grid, analysis, "kept the merged layout (every move made an element infeasible)"
+    return found[0], found[1], f"moved {lo:.0%} of the way to the LP optimum before a load limit"
+
+
+# ---------------------------------------------------------------------------------------
+# one level, one building
+# ---------------------------------------------------------------------------------------
+def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = math.inf, cancel=None,
+                   merge: bool = True, max_span_m: float = 8.0) -> tuple[LevelResult, Grid]:
+    """Initial grid → stabilized → merged → laid out (Fig. 2b–f) for one level."""
+    initial = build_grid(spec)
+    stab = stabilize_grid(spec, initial, materials, C_col_kN, cancel=cancel)
+    stages = [("initial", initial), ("stabilized", stab.grid)]
+    grid, analysis = stab.grid, stab.analysis
+    status, message = ("stable", "") if stab.status == "stable" else ("unstable", stab.message)
+    if stab.status == "stable" and merge:
+        m = merge_columns(stab.grid, spec, materials, C_col_kN, deadline, cancel, max_span_m)
+        grid, analysis = m.grid, m.analysis
+        stages.append(("merged", grid))
+        if m.stopped != "converged":
+            message = f"merging stopped ({m.stopped}) after {m.moves} merges"
+        if time.perf_counter() < deadline and not (cancel is not None and cancel.is_set()):
+            grid, analysis, lay = layout_columns(grid, spec, materials, C_col_kN, max_span_m=max_span_m,
+                                                 deadline=deadline)
+        stages.append(("laid out", grid))
+    added = added_elements(initial, grid)
+    result = LevelResult(spec.level_index, grid, analysis, tuple(stages), added, status, message)
+    return result, initial
+
+
+@dataclass(frozen=True)
+class OptimizeResult:
+    building: Building
+    levels: tuple[LevelResult, ...]
+    mode: str                            # "per-floor" or "global"
+    status: str                          # "stable", "unstable", "cancelled", "time limit"
+    message: str
+    totals: dict
+    per_floor_totals: Optional[dict]
+    violations: tuple
+    adjusted: tuple
+    seconds: float
+
+    @property
+    def feasible(self) -> bool:
+        return not self.violations and all(lv.feasible for lv in self.levels)
+
+    def to_dict(self) -> dict:
+        out = {"feasible": self.feasible, "violations": [v.to_dict() for v in self.violations],
+               "adjusted": list(self.adjusted), "mode": self.mode, "status": self.status,
+               "message": self.message, "totals": dict(self.totals),
+               "levels": [lv.to_dict() for lv in self.levels], "seconds": round(self.seconds, 6)}
+        if self.per_floor_totals is not None:
+            out["per_floor_totals"] = dict(self.per_floor_totals)
+        return out
+
+
+def _totals(levels) -> dict:
+    out = {"real_columns": 0, "wall_columns": 0, "real_beams": 0}
+    for lv in levels:
+        for k in out:
+            out[k] += (lv.added or {}).get(k, 0)
+    return out
+
+
+def _cost(levels):
+    t = _totals(levels)
+    unstable = sum(not lv.feasible for lv in levels)
+    return (unstable, t["real_columns"], t["real_beams"], t["wall_columns"])
+
+
+def _chain(building, base, k, above, variants, deadline, cancel):
+    """Results for level k given the final grid (and loads) of level k+1, one per variant."""
+    spec = grid_spec(building, k, above[0] if above else None, above[1] if above else None, base)
+    c_col = level_c_col(building, k)
+    out = []
+    for merge in variants:
+        res, _ = optimize_level(spec, building.materials, c_col, deadline, cancel, merge=merge)
+        out.append(res)
+    return out
+
+
+def optimize_building(building: Building, global_mode: bool = False, time_limit_s: float = 60.0,
+                      progress: Optional[Callable[[float, str], None]] = None, cancel=None,
+                      beam_width: int = 4, reference_level: int = 0) -> OptimizeResult:
+    """Stabilize and optimize every level, top floor first (§5).
+
+    Parameters
+    ----------
+    building : Building
+    global_mode : bool
+        Search per-floor alternatives jointly for the fewest added elements over all floors.
+    time_limit_s : float
+        Wall-clock limit (s); when reached, the best stable grids found so far are returned.
+    progress : callable, optional
+        ``progress(fraction, message)``.
+    cancel : threading.Event, optional
+    beam_width : int
+        Partial solutions kept per floor in global mode.
+    """
+    t0 = time.perf_counter()
+    if not (isinstance(time_limit_s, (int, float)) and time_limit_s > 0 and math.isfinite(time_limit_s)):
+        raise ValueError(f"expected a positive time limit in seconds, got {time_limit_s!r}")
+    deadline = t0 + time_limit_s
+    rules = consistency_check(building, reference_level=reference_level)
+    b = rules.building
+    base = base_interior_walls(b)
+    n = len(b.levels)
+    report = progress or (lambda f, m: None)
+
+    def carried(res: LevelResult):
+        return res.grid, carried_loads(res.grid, res.analysis)
+
+    # per-floor (the paper's method)
+    chain, above = [], None
+    for step, k in enumerate(reversed(range(n))):
+        report(step / (n * (2 if global_mode else 1)), f"level {k}: stabilize and merge")
+        (res,) = _chain(b, base, k, above, (True,), deadline, cancel)
+        chain.append(res)
+        above = carried(res)
+    per_floor = tuple(sorted(chain, key=lambda r: r.index))
+    best = per_floor
+    mode = "per-floor"
+    per_floor_totals = None
+    if global_mode:
+        mode = "global"
+        per_floor_totals = _totals(per_floor)
+        beams = [((), None)]
+        for step, k in enumerate(reversed(range(n))):
+            report(0.5 + 0.5 * step / n, f"level {k}: global search over {len(beams)} partial layouts")
+            nxt = []
+            for levels, above in beams:
+                if time.perf_counter() > deadline or (cancel is not None and cancel.is_set()):
+                    break
+                for res in _chain(b, base, k, above, (True, False), deadline, cancel):
+                    nxt.append((levels + (res,), carried(res)))
+            if not nxt:
+                break
+            nxt.sort(key=lambda item: _cost(item[0]))
+            beams = nxt[:beam_width]
+        complete = [lv for lv, _ in beams if len(lv) == n]
+        if complete:
+            cand = tuple(sorted(min(complete, key=_cost), key=lambda r: r.index))
+            if _cost(cand) < _cost(per_floor):
+                best = cand
+    status = "stable" if all(lv.feasible for lv in best) else "unstable"
+    msgs = [f"level {lv.index}: {lv.message}" for lv in best if lv.message]
+    if cancel is not None and cancel.is_set():
+        status, msgs = "cancelled", msgs + ["cancelled; the best grids found so far are returned"]
+    elif time.perf_counter() > deadline:
+        status, msgs = "time limit", msgs + [f"time limit of {time_limit_s:g} s reached; best grids so far"]
+    report(1.0, "done")
+    return OptimizeResult(b, best, mode, status, "; ".join(msgs), _totals(best), per_floor_totals,
+                          rules.violations, rules.adjusted, time.perf_counter() - t0)
