@@ -159,7 +159,8 @@ class Grid:
     slabs: tuple[Slab, ...]
     height_m: float
     void_rects: tuple[Rect, ...] = ()
-    inherited_forces: tuple[tuple[float, float, float], ...] = ()   # (x, y, kN) on walls from above
+    # loads of the walls above, (x0, y0, x1, y1, kN): spread over a segment, or a point load
+    inherited_forces: tuple[tuple[float, float, float, float, float], ...] = ()
     diagnostics: tuple[str, ...] = ()
 
     def column_index(self) -> dict[str, int]:
@@ -457,14 +458,17 @@ def _cut_openings(walls: list[Segment], level: Level) -> tuple[list[Segment], li
     return out, pins
 
 
+_BLOCKING = ("void", "lintel")   # a ray stops at walls, at a hole's edge and at an opening's lintel
+
+
 class _Blockers:
-    """Wall beams and void edges a ray stops at, as arrays for fast ray casting."""
+    """Wall beams, lintels and void edges a ray stops at, as arrays for fast ray casting."""
 
     def __init__(self, segments):
         h = [(s.y0, min(s.x0, s.x1), max(s.x0, s.x1)) for s in segments
-             if abs(s.y0 - s.y1) < _EPS and (s.kind == BEAM_WALL or s.origin == "void")]
+             if abs(s.y0 - s.y1) < _EPS and (s.kind == BEAM_WALL or s.origin in _BLOCKING)]
         v = [(s.x0, min(s.y0, s.y1), max(s.y0, s.y1)) for s in segments
-             if abs(s.x0 - s.x1) < _EPS and (s.kind == BEAM_WALL or s.origin == "void")]
+             if abs(s.x0 - s.x1) < _EPS and (s.kind == BEAM_WALL or s.origin in _BLOCKING)]
         self.h = np.array(h, float).reshape(-1, 3)
         self.v = np.array(v, float).reshape(-1, 3)
 
@@ -507,7 +511,7 @@ class GridSpec:
     pins: tuple[Pin, ...]
     void_rects: tuple[Rect, ...]
     envelope_rects: tuple[Rect, ...]
-    inherited_forces: tuple[tuple[float, float, float], ...] = ()
+    inherited_forces: tuple[tuple[float, float, float, float, float], ...] = ()
 
 
 def _inside(envelope_rects, void_rects, x, y) -> bool:
@@ -533,6 +537,11 @@ def _split_reflex(spec: GridSpec, segments: list, max_rounds: int = 50):
         blockers = _Blockers(segments)
         new = []
         covered = set()
+        by_y: dict = {}
+        by_x: dict = {}
+        for w in range(n):
+            by_y.setdefault(net.ys[w], []).append(net.xs[w])
+            by_x.setdefault(net.xs[w], []).append(net.ys[w])
         for v in range(n):
             x, y = net.xs[v], net.ys[v]
             if (x, y) in covered:
@@ -572,11 +581,12 @@ def _split_reflex(spec: GridSpec, segments: list, max_rounds: int = 50):
             for r in rays:
                 new.append(r)
                 # points this ray passes through no longer need their own ray this round
-                for w in range(n):
-                    wx, wy = net.xs[w], net.ys[w]
-                    if (min(r.x0, r.x1) - _EPS <= wx <= max(r.x0, r.x1) + _EPS and
-                            min(r.y0, r.y1) - _EPS <= wy <= max(r.y0, r.y1) + _EPS):
-                        covered.add((wx, wy))
+                if r.y0 == r.y1:
+                    lo, hi = min(r.x0, r.x1), max(r.x0, r.x1)
+                    covered.update((wx, r.y0) for wx in by_y.get(r.y0, ()) if lo - _EPS <= wx <= hi + _EPS)
+                else:
+                    lo, hi = min(r.y0, r.y1), max(r.y0, r.y1)
+                    covered.update((r.x0, wy) for wy in by_x.get(r.x0, ()) if lo - _EPS <= wy <= hi + _EPS)
         if not new:
             return net, segments
         segments = segments + new
@@ -648,14 +658,12 @@ def grid_spec(building: Building, k: int, above: Optional["Grid"] = None,
                     segments.append(Segment(b.x0, b.y0, b.x1, b.y1, BEAM_REAL, "above"))
                     pins += [Pin(b.x0, b.y0, "above"), Pin(b.x1, b.y1, "above")]
             elif w > 0:
-                # a wall's load from above, spread uniformly along it (a wall bears evenly)
-                n_pieces = max(1, int(np.ceil(b.length_m / 0.25)))
-                for t in (np.arange(n_pieces) + 0.5) / n_pieces:
-                    forces.append((b.x0 + (b.x1 - b.x0) * t, b.y0 + (b.y1 - b.y0) * t, w / n_pieces))
+                # a wall's load from above, spread evenly along it (a wall bears evenly)
+                forces.append((b.x0, b.y0, b.x1, b.y1, w))
         for c, w in zip(above.columns, col_loads):
             if c.is_wall:
                 if w > 0:
-                    forces.append((c.x, c.y, w))
+                    forces.append((c.x, c.y, c.x, c.y, w))
             else:
                 pins.append(Pin(c.x, c.y, "above", w, c.id))
     env_rects = (tuple(level.boundary),) + tuple(tuple(p.rect) for p in level.projections)

@@ -13,8 +13,8 @@ two columns as simply supported reactions (eq. 5).
 Initial loads ω_I come from the level above: a real column carries the load of the column
 standing on it; the load of a wall above (its beams and the concentrated loads of its wall
 columns) is applied to this level's beams at the same place, spread evenly along a wall
-beam, as a point force where a wall column stood. Over an opening below it lands on the
-lintel, which carries it to the jambs.
+beam's length, as a point force where a wall column stood. Over an opening below it lands
+on the lintel, which carries it to the jambs.
 
 Capacities (§4.5): wall beams Ω = l·T_wall·C_wall (eq. 6); real columns Ω = C_col; wall
 columns Ω = β·A_b·C_concentrate (eqs. 7–8) with
@@ -238,19 +238,32 @@ def analyze_grid(grid: Grid, materials: Materials, C_col_kN: Optional[float] = N
     col_load = np.array([c.initial_load_kN for c in grid.columns], float)
     total += float(col_load.sum())
     pos = {(c.x, c.y): k for k, c in enumerate(grid.columns)}
-    for x, y, w in grid.inherited_forces:
+    for x0, y0, x1, y1, w in grid.inherited_forces:
         total += w
-        hits = index.covering(("h", y), x) + index.covering(("v", x), y)
-        if not hits:
-            k = pos.get((x, y))
-            if k is not None:
-                col_load[k] += w
+        if x0 == x1 and y0 == y1:
+            hits = index.covering(("h", y0), x0) + index.covering(("v", x0), y0)
+            if not hits:
+                k = pos.get((x0, y0))
+                if k is not None:
+                    col_load[k] += w
+                continue
+            walls = [h for h in hits if grid.beams[h[2]].kind == BEAM_WALL]
+            a, c, idx = (walls or hits)[0]
+            b = grid.beams[idx]
+            beam_w[idx] += w
+            beam_m[idx] += w * (abs(x0 - b.x0) + abs(y0 - b.y0))
             continue
-        walls = [h for h in hits if grid.beams[h[2]].kind == BEAM_WALL]
-        a, c, idx = (walls or hits)[0]
-        b = grid.beams[idx]
-        beam_w[idx] += w
-        beam_m[idx] += w * (abs(x - b.x0) + abs(y - b.y0))
+        key, lo, hi = (("h", y0), min(x0, x1), max(x0, x1)) if y0 == y1 else (("v", x0), min(y0, y1), max(y0, y1))
+        parts = [(max(a, lo), min(c, hi), idx) for a, c, idx in index.between(key, lo, hi)]
+        covered = sum(q - p for p, q, _ in parts)
+        if covered <= _EPS:
+            continue
+        for p, q, idx in parts:
+            # the load over a stretch this level has no beam for (none, normally) is shared out
+            part = w * (q - p) / covered
+            b = grid.beams[idx]
+            beam_w[idx] += part
+            beam_m[idx] += part * ((p + q) / 2.0 - (b.x0 if y0 == y1 else b.y0))
     beam_load = beam_w.copy()
     for k, b in enumerate(grid.beams):
         if b.kind == BEAM_REAL:

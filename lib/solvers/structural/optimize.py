@@ -9,15 +9,19 @@ straight chain of beams to one coordinate: the free variables are the positions 
 it holds a wall beam or a fixed column (eq. 12). The order constraints (14), (16) and the
 length limit (17) are linear in those positions, so the feasible set without (18)–(19) is a
 polytope, and a concave objective such as eq. (11) attains its minimum over a polytope at a
-vertex: where lines have moved onto their neighbours and the columns between them merged.
+vertex: where lines have moved onto their neighbours and the columns between them merged,
+or where a real beam has reached the 8 m limit of eq. (17).
 Instead of a gradient method started from the stabilized grid (the paper's fmincon with
 central differences, 45 s to minutes), the optimizer therefore walks over those vertices
-directly: it moves one free line onto the nearest line it is connected to, in the order of
-the largest decrease of eq. (11), re-nodes the grid (the merged column keeps the most
+directly: it moves one free line onto the nearest line it is connected to (or as far towards
+it as eq. (17) allows), merges into fixed lines (walls) first, as the paper's merge order
+C_VR → C_FR → C_VW → C_FW prefers the most restrictive element, then merges of free lines,
+then slides, each in the order of the largest decrease of eq. (11); it re-nodes the grid (the merged column keeps the most
 restrictive kind, C_VR → C_FR → C_VW → C_FW; coinciding beams keep the wall, B_R → B_W),
 recomputes loads and capacities with the merged element as representative, and keeps the
-move when every element is still feasible (18)–(19), the number of columns went down and no
-real column was added. It stops when no move helps or at the time limit.
+move when every element is still feasible (18)–(19), no real column was added and either the
+number of columns went down or it stayed and eq. (11) decreased: a descent on (columns,
+objective), which ends. It stops when no move helps or at the time limit.
 
 Layout optimization (eq. 20) moves the remaining free lines so that the beams on the two
 sides of each variable column have equal lengths. With the topology fixed, eq. (20) is a
@@ -171,69 +175,154 @@ class MergeResult:
 
 
 def merge_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, deadline: float = math.inf,
-                  cancel=None, max_span_m: float = 8.0) -> MergeResult:
-    """Merge columns by moving free lines onto their neighbours (§5, eq. 11–19)."""
+                  cancel=None, max_span_m: float = 8.0, beam_width: int = 3, branching: int = 2) -> MergeResult:
+    """Merge columns by moving free lines onto their neighbours (§5, eqs. 11–19).
+
+    A greedy descent ends in the first local minimum (a line merged onto a door jamb can
+    block a better merge), so the descent is a beam search: from each of the ``beam_width``
+    best grids so far, the first ``branching`` acceptable moves of each class (merges into
+    fixed lines, merges of free lines, slides to the span limit) are taken, and the best
+    ``beam_width`` of the results, by fewest real columns, then eq. (11), go on. ``beam_width = branching = 1`` is the
+    plain greedy descent.
+
+    Parameters
+    ----------
+    grid : Grid
+        A stable grid (the stabilized one).
+    spec : GridSpec
+    materials : Materials
+    C_col_kN : float, optional
+        Real column capacity (kN).
+    deadline : float
+        ``time.perf_counter()`` value after which no new move is tried.
+    cancel : threading.Event, optional
+    max_span_m : float
+        Longest real beam (m), eq. (17).
+    beam_width, branching : int
+        Width of the beam search and moves taken from each grid.
+    """
     analysis = analyze_grid(grid, materials, C_col_kN, max_span_m)
     obj0 = merge_objective(grid)
+    start = (_rank(grid), grid, analysis)
+    beam = [start]
+    best = start
+    seen = {_signature(grid)}
     moves = tried = 0
-    failed: set = set()
     stopped = "converged"
-    while True:
-        lines = grid_lines(grid)
-        xs = [c.x for c in grid.columns]
-        ys = [c.y for c in grid.columns]
-        cand = []
-        for axis in (0, 1):
-            perp_edges: dict = {}
-            for b in grid.beams:
-                if b.is_horizontal == (axis == 0):
-                    perp_edges.setdefault(b.i, []).append((b.j, b.length_m))
-                    perp_edges.setdefault(b.j, []).append((b.i, b.length_m))
-            pos = xs if axis == 0 else ys
-            for L, mem in enumerate(lines.members[axis]):
-                if lines.fixed[axis][L]:
+    while beam and stopped == "converged":
+        pool = []
+        for _, g0, _ in beam:
+            lines = grid_lines(g0)
+            taken = {0: 0, 1: 0, 2: 0}
+            for rank, delta, axis, L, target in _candidates(g0, lines, max_span_m):
+                if taken[rank] >= branching:
                     continue
-                here = lines.coord[axis][L]
-                others = [(pos[w], l) for v in mem for w, l in perp_edges.get(v, ())]
-                ups = [p for p, _ in others if p > here + _EPS]
-                downs = [p for p, _ in others if p < here - _EPS]
-                for target in ([min(ups)] if ups else []) + ([max(downs)] if downs else []):
-                    delta = sum(float(g(abs(p - target)) - g(l)) for p, l in others)
-                    key = (axis, round(here, 6), round(target, 6), tuple(sorted((round(xs[v], 6), round(ys[v], 6))
-                                                                               for v in mem)))
-                    if key not in failed:
-                        cand.append((delta, axis, L, target, key))
-        cand.sort(key=lambda c: c[0])
-        accepted = False
-        for delta, axis, L, target, key in cand:
-            if time.perf_counter() > deadline:
-                stopped = "time limit"
+                if time.perf_counter() > deadline:
+                    stopped = "time limit"
+                    break
+                if cancel is not None and cancel.is_set():
+                    stopped = "cancelled"
+                    break
+                tried += 1
+                new = _move(g0, spec, lines, axis, L, target)
+                if not _improves(g0, new, slide=rank == 2):
+                    continue
+                sig = _signature(new)
+                if sig in seen:
+                    continue
+                seen.add(sig)
+                a = analyze_grid(new, materials, C_col_kN, max_span_m)
+                if not a.feasible:
+                    continue
+                pool.append((_rank(new), new, a))
+                taken[rank] += 1
+                if min(taken.values()) >= branching:
+                    break
+            if stopped != "converged":
                 break
-            if cancel is not None and cancel.is_set():
-                stopped = "cancelled"
-                break
-            tried += 1
-            nx, ny = list(xs), list(ys)
-            for v in lines.members[axis][L]:
-                if axis == 0:
-                    nx[v] = target
-                else:
-                    ny[v] = target
-            new = _rebuild(grid, spec, nx, ny)
-            ok = (not new.diagnostics and len(new.columns) < len(grid.columns)
-                  and _n_real(new) <= _n_real(grid))
-            if ok:
-                new_analysis = analyze_grid(new, materials, C_col_kN, max_span_m)
-                ok = new_analysis.feasible
-            if ok:
-                grid, analysis = new, new_analysis
-                moves += 1
-                accepted = True
-                break
-            failed.add(key)
-        if not accepted or stopped != "converged":
+        if not pool:
             break
+        moves += 1
+        pool.sort(key=lambda item: item[0])
+        beam = pool[:beam_width]
+        if beam[0][0] < best[0]:
+            best = beam[0]
+    _, grid, analysis = best
     return MergeResult(grid, analysis, moves, tried, obj0, merge_objective(grid), stopped)
+
+
+def _rank(grid: Grid):
+    return (_n_real(grid), round(merge_objective(grid), 9))
+
+
+def _signature(grid: Grid):
+    return tuple(sorted((round(c.x, 5), round(c.y, 5)) for c in grid.columns))
+
+
+def _improves(old: Grid, new: Grid, slide: bool = False) -> bool:
+    """Whether a move may be taken: it never adds a real column (§5) and it removes one, or a
+    column, or (at equal counts) lowers eq. (11); a slide to the span limit may also keep the
+    counts and raise eq. (11), as the step that makes a later merge possible (the beam search
+    never revisits a grid, so this cannot cycle)."""
+    if new.diagnostics:
+        return False
+    nr_old, nr_new = _n_real(old), _n_real(new)
+    if nr_new != nr_old:
+        return nr_new < nr_old
+    if len(new.columns) != len(old.columns):
+        return len(new.columns) < len(old.columns)
+    return slide or merge_objective(new) < merge_objective(old) - 1e-9
+
+
+def _move(grid: Grid, spec: GridSpec, lines: "_Lines", axis: int, L: int, target: float) -> Grid:
+    xs = [c.x for c in grid.columns]
+    ys = [c.y for c in grid.columns]
+    for v in lines.members[axis][L]:
+        if axis == 0:
+            xs[v] = target
+        else:
+            ys[v] = target
+    return _rebuild(grid, spec, xs, ys)
+
+
+def _candidates(grid: Grid, lines: "_Lines", max_span_m: float):
+    """Moves of free lines: (class, Δ eq. 11, axis, line, target), best first."""
+    xs = [c.x for c in grid.columns]
+    ys = [c.y for c in grid.columns]
+    cand = []
+    for axis in (0, 1):
+        perp_edges: dict = {}
+        for b in grid.beams:
+            if b.is_horizontal == (axis == 0):
+                perp_edges.setdefault(b.i, []).append((b.j, b.length_m, b.kind))
+                perp_edges.setdefault(b.j, []).append((b.i, b.length_m, b.kind))
+        pos = xs if axis == 0 else ys
+        for L, mem in enumerate(lines.members[axis]):
+            if lines.fixed[axis][L]:
+                continue
+            here = lines.coord[axis][L]
+            others = [(pos[w], l, kind, lines.fixed[axis][lines.of_node[axis][w]])
+                      for v in mem for w, l, kind in perp_edges.get(v, ())]
+            ups = [p for p, _, _, _ in others if p > here + _EPS]
+            downs = [p for p, _, _, _ in others if p < here - _EPS]
+            for near, sign in ((min(ups) if ups else None, 1.0), (max(downs) if downs else None, -1.0)):
+                if near is None:
+                    continue
+                onto_fixed = any(fx and abs(p - near) < _EPS for p, _, _, fx in others)
+                targets = [(near, 0 if onto_fixed else 1)]
+                # a vertex where a growing real beam reaches the span limit (eq. 17)
+                growing = [p for p, _, kind, _ in others if kind == BEAM_REAL and (p - here) * sign < 0]
+                if growing:
+                    stop = here + sign * max(0.0, max_span_m - max(abs(here - p) for p in growing))
+                    if abs(stop - here) > 1e-3 and (near - stop) * sign > 1e-3:
+                        targets.append((round(stop, 6), 2))
+                for target, rank in targets:
+                    delta = sum(float(g(abs(p - target)) - g(l)) for p, l, _, _ in others)
+                    cand.append((rank, delta, axis, L, target))
+    # merges into fixed lines (walls) first, then merges of free lines, then slides to the
+    # span limit; within each class the largest decrease of eq. (11) first
+    cand.sort(key=lambda c: (c[0], c[1]))
+    return cand
 
 
 def layout_objective(grid: Grid) -> float:
