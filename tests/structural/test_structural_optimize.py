@@ -1,0 +1,177 @@
+"""Stabilization, column merging and layout (Steiner et al. 2016, §5, eqs. 11–20)."""
+import threading
+
+import numpy as np
+import pytest
+
+from lib.model import Building, Level
+from lib.solvers.structural import optimize_building
+from lib.solvers.structural.grid import BEAM_REAL, build_grid, grid_spec
+from lib.solvers.structural.loads import analyze_grid
+from lib.solvers.structural.optimize import (grid_lines, layout_objective, merge_columns, merge_objective,
+                                             merge_objective_gradient)
+from lib.solvers.structural.stabilize import stabilize_grid
+
+from conftest import one_level
+
+ONE_FLOOR = ("11_building_A", "12_building_B", "13_building_C")
+
+
+@pytest.fixture(scope="module")
+def optimized(examples):
+    return {name: optimize_building(b, time_limit_s=60) for name, b in examples.items()}
+
+
+@pytest.mark.parametrize("name", ONE_FLOOR)
+def test_stabilization_ends_stable(examples, name):
+    b = examples[name]
+    spec = grid_spec(b, 0)
+    initial = build_grid(spec)
+    assert not analyze_grid(initial, b.materials).feasible          # the look-alikes start unstable
+    res = stabilize_grid(spec, initial, b.materials)
+    assert res.status == "stable" and res.analysis.feasible and res.rounds >= 1
+    assert len(res.grid.columns) > len(initial.columns)
+
+
+def test_stabilization_reports_what_it_cannot_fix():
+    """A fixed column overloaded from above cannot be helped by more columns on its floor."""
+    from lib.model import Materials
+    b = one_level((0, 0, 12, 12), materials=Materials(C_col_kN=50.0))
+    spec = grid_spec(b, 0)
+    res = stabilize_grid(spec, build_grid(spec), b.materials, C_col_kN=50.0, max_rounds=3)
+    assert res.status == "unstable" and "unstable" in res.message
+
+
+def test_stabilization_of_a_twelve_metre_square_is_one_column():
+    b = one_level((0, 0, 12, 12))
+    res = optimize_building(b)
+    g = res.levels[0].grid
+    assert res.feasible
+    assert [(c.x, c.y) for c in g.columns if not c.is_wall] == [(6.0, 6.0)]
+    assert res.levels[0].added == {"real_columns": 1, "wall_columns": 4, "real_beams": 2}
+
+
+@pytest.mark.parametrize("name", ONE_FLOOR + ("14_building_D",))
+def test_optimization_keeps_every_constraint(optimized, name):
+    """Eqs. (12)–(19) on the final grids; never more columns than the stabilized grid."""
+    res = optimized[name]
+    assert res.feasible and res.status == "stable"
+    for lv in res.levels:
+        stages = dict(lv.stages)
+        stabilized, final = stages["stabilized"], lv.grid
+        assert len(final.columns) <= len(stabilized.columns)
+        assert sum(not c.is_wall for c in final.columns) <= sum(not c.is_wall for c in stabilized.columns)
+        final_pos = {(round(c.x, 6), round(c.y, 6)) for c in final.columns}
+        for c in stabilized.columns:                              # (12): fixed columns stay
+            if c.is_fixed:
+                assert (round(c.x, 6), round(c.y, 6)) in final_pos
+        for bm in final.beams:                                    # (13), (15): axis-aligned beams
+            assert bm.x0 == bm.x1 or bm.y0 == bm.y1
+            if bm.kind == BEAM_REAL:                              # (17)
+                assert bm.length_m <= 8.0 + 1e-9
+        a = lv.analysis                                           # (18), (19)
+        assert all(w <= cap * (1 + 1e-9) + 1e-9 for w, cap in zip(a.column_load_kN, a.column_capacity_kN))
+        assert not final.diagnostics
+        assert a.feasible
+
+
+def test_merging_lowers_the_objective_and_the_columns(examples):
+    b = examples["12_building_B"]
+    spec = grid_spec(b, 0)
+    stab = stabilize_grid(spec, build_grid(spec), b.materials)
+    m = merge_columns(stab.grid, spec, b.materials)
+    assert m.objective_after < m.objective_before
+    assert len(m.grid.columns) < len(stab.grid.columns)
+    assert m.analysis.feasible
+
+
+def test_merge_objective_gradient_matches_central_differences(examples):
+    """∂/∂p of eq. (11), analytic against central differences on a stabilized grid."""
+    b = examples["11_building_A"]
+    spec = grid_spec(b, 0)
+    grid = stabilize_grid(spec, build_grid(spec), b.materials).grid
+    grad = merge_objective_gradient(grid)
+    beams = [(bm.i, bm.j, 0 if bm.is_horizontal else 1) for bm in grid.beams]
+    p = np.array([[c.x, c.y] for c in grid.columns])
+
+    def obj(q):
+        return sum(abs(q[j, ax] - q[i, ax]) ** 0.9 for i, j, ax in beams)
+    h = 1e-6
+    rng = np.random.default_rng(0)
+    for k in rng.choice(len(p), size=12, replace=False):
+        for ax in (0, 1):
+            e = np.zeros_like(p)
+            e[k, ax] = h
+            fd = (obj(p + e) - obj(p - e)) / (2 * h)
+            assert grad[k, ax] == pytest.approx(fd, rel=1e-5, abs=1e-6)
+    assert merge_objective(grid) == pytest.approx(obj(p))
+
+
+def test_merge_objective_has_its_minima_at_the_ends():
+    """Fig. 6: with one free column B between A and C, obj is lowest with B on A or C."""
+    xs = np.linspace(0.01, 3.99, 200)
+    values = xs ** 0.9 + (4 - xs) ** 0.9
+    assert values.argmax() == pytest.approx(100, abs=1)
+    assert values[0] < values[100] and values[-1] < values[100]
+
+
+def test_layout_evens_out_the_beams(examples):
+    """Eq. (20) after merging is no worse than before, and stays feasible."""
+    for name in ONE_FLOOR:
+        lv = optimize_building(examples[name]).levels[0]
+        stages = dict(lv.stages)
+        assert layout_objective(stages["laid out"]) <= layout_objective(stages["merged"]) + 1e-9
+        assert lv.analysis.feasible
+
+
+def test_layout_objective_by_hand():
+    """Eq. (20) on an 8 x 4 floor cut by free lines x = 2 and y = 2.
+
+    The free column (2, 2) has x beams of 2 and 6 m: |2 − 4| + |6 − 4| = 4; so have the wall
+    columns (2, 0) and (2, 4) along their walls; the y beams are 2 and 2 m. Total 12; the LP
+    moves x = 2 to x = 4, where eq. (20) is 0.
+    """
+    from lib.model import Materials
+    from lib.solvers.structural.grid import BEAM_WALL, GridSpec, Segment
+    from lib.solvers.structural.optimize import layout_columns
+    walls = [Segment(0, 0, 8, 0, BEAM_WALL, "exterior"), Segment(8, 0, 8, 4, BEAM_WALL, "exterior"),
+             Segment(0, 4, 8, 4, BEAM_WALL, "exterior"), Segment(0, 0, 0, 4, BEAM_WALL, "exterior")]
+    spec = GridSpec(0, 3.0, tuple(walls + [Segment(2, 0, 2, 4, BEAM_REAL, "stabilize"),
+                                           Segment(0, 2, 8, 2, BEAM_REAL, "stabilize")]), (), (), ((0, 0, 8, 4),))
+    grid = build_grid(spec, split=False)
+    assert layout_objective(grid) == pytest.approx(12.0)
+    laid, analysis, status = layout_columns(grid, spec, Materials())
+    assert status == "optimal" and analysis.feasible
+    assert layout_objective(laid) == pytest.approx(0.0, abs=1e-9)
+    assert sorted({c.x for c in laid.columns if not c.is_wall}) == [4.0]
+
+
+def test_lines_tie_collinear_columns(examples):
+    b = examples["13_building_C"]
+    spec = grid_spec(b, 0)
+    grid = stabilize_grid(spec, build_grid(spec), b.materials).grid
+    lines = grid_lines(grid)
+    for bm in grid.beams:
+        axis = 1 if bm.is_horizontal else 0      # a horizontal beam shares y: one horizontal line
+        assert lines.of_node[axis][bm.i] == lines.of_node[axis][bm.j]
+
+
+def test_global_mode_is_never_worse(optimized, examples):
+    glob = optimize_building(examples["14_building_D"], global_mode=True, time_limit_s=60)
+    per = optimized["14_building_D"]
+    key = lambda t: (t["real_columns"], t["real_beams"], t["wall_columns"])
+    assert key(glob.totals) <= key(per.totals)
+    assert glob.per_floor_totals == per.totals and glob.mode == "global"
+
+
+def test_cancel_returns_a_result_and_says_so(examples):
+    ev = threading.Event()
+    ev.set()
+    res = optimize_building(examples["12_building_B"], cancel=ev)
+    assert res.status == "cancelled"
+    assert len(res.levels) == 1
+
+
+def test_bad_time_limit_is_a_plain_error():
+    with pytest.raises(ValueError, match="positive time limit"):
+        optimize_building(one_level((0, 0, 6, 4)), time_limit_s=0)
