@@ -1,0 +1,77 @@
+"""Speed and quality of the Structure tool beside Steiner et al. 2016 (§6.2, Table 1).
+
+Run from the repository root: ``python benchmarks/structure.py``. Prints
+
+1. ``check`` (consistency check + grids + loads of every level) per example, median of
+   repeated runs, beside the paper's "several milliseconds" (C#), target < 50 ms for D;
+2. per-floor and global optimization per example (target < 5 s for B; the paper: 45 s to
+   minutes with fmincon);
+3. RC / WC / RB per floor beside the "Tool" column of Table 1. The look-alikes are not the
+   paper's plans, so the counts are expected to differ: both are printed.
+"""
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from lib.model import Building  # noqa: E402
+from lib.solvers.structural import check_building, optimize_building  # noqa: E402
+
+EXAMPLES = sorted((ROOT / "examples" / "buildings").glob("1[1-4]_building_*.json"))
+# Table 1, "Tool" columns: (RC, WC, RB) per floor, top floor first for building D
+PAPER = {"A": [(2, 2, 3)], "B": [(18, 14, 29)], "C": [(7, 7, 18)],
+         "D": [(1, 2, 2), (0, 0, 0), (1, 2, 2), (4, 4, 7)]}
+
+
+def median_time(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def main() -> None:
+    buildings = [(p.stem.split("_")[-1], Building.from_json(p.read_text())) for p in EXAMPLES]
+    print("check (rules + grids + loads + feasibility), median of 20 runs")
+    print(f"{'building':<9}{'levels':>7}{'columns':>9}{'beams':>7}{'ms':>9}   paper")
+    for name, b in buildings:
+        r = check_building(b)
+        ms = 1000 * median_time(lambda: check_building(b), 20)
+        cols = sum(len(lv.grid.columns) for lv in r.levels)
+        beams = sum(len(lv.grid.beams) for lv in r.levels)
+        print(f"{name:<9}{len(b.levels):>7}{cols:>9}{beams:>7}{ms:>9.1f}   several ms (C#)")
+    print()
+    print("optimization (stabilize, merge, lay out), one run each")
+    print(f"{'building':<9}{'mode':<10}{'s':>8}{'RC':>5}{'WC':>5}{'RB':>5}   status   paper")
+    results = {}
+    for name, b in buildings:
+        for mode in ("per-floor", "global"):
+            t = time.perf_counter()
+            res = optimize_building(b, global_mode=(mode == "global"), time_limit_s=60)
+            s = time.perf_counter() - t
+            results[(name, mode)] = res
+            tot = res.totals
+            print(f"{name:<9}{mode:<10}{s:>8.2f}{tot['real_columns']:>5}{tot['wall_columns']:>5}"
+                  f"{tot['real_beams']:>5}   {res.status:<8} 45 s to minutes (fmincon)")
+    print()
+    print("added elements per floor beside Table 1 (Tool); floors top first")
+    print(f"{'building':<9}{'floor':>6}   {'ours RC/WC/RB':<15}{'global RC/WC/RB':<17}{'paper RC/WC/RB':<15}")
+    for name, b in buildings:
+        per = sorted(results[(name, "per-floor")].levels, key=lambda lv: -lv.index)
+        glob = sorted(results[(name, "global")].levels, key=lambda lv: -lv.index)
+        for k, (p, g) in enumerate(zip(per, glob)):
+            paper = PAPER[name][k] if k < len(PAPER[name]) else None
+            fmt = lambda a: f"{a['real_columns']}/{a['wall_columns']}/{a['real_beams']}"
+            print(f"{name:<9}{p.index:>6}   {fmt(p.added):<15}{fmt(g.added):<17}"
+                  f"{'/'.join(map(str, paper)) if paper else '-':<15}")
+
+
+if __name__ == "__main__":
+    main()
