@@ -1,0 +1,1 @@
+"""Thin ipywidgets views over lib.model documents and lib.solvers results."""
