@@ -102,6 +102,7 @@ def parse_json(text: str | bytes, max_bytes: int = MAX_DOCUMENT_BYTES) -> Any:
             raise DocumentError("", f"file is not UTF-8 text (byte {exc.start})") from None
     if not isinstance(text, str):
         raise DocumentError("", f"expected JSON text, got {type(text).__name__}")
+    text = text.removeprefix("\ufeff")  # a byte-order mark some editors write
     if len(text.encode("utf-8")) > max_bytes:
         raise DocumentError("", f"document is over the {max_bytes}-byte limit")
     if not text.strip():

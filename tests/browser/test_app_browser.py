@@ -1,0 +1,169 @@
+"""The app as a user meets it: Voila, headless Chromium, real mouse and real downloads."""
+import asyncio
+import json
+import pathlib
+import time
+import urllib.error
+import urllib.request
+
+import pytest
+
+from lib.interaction import ViewTransform
+from lib.model import Building
+from lib.render import scene_bounds
+
+pytestmark = pytest.mark.browser
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+DEFAULT = ROOT / "examples/buildings/02_house_two_storey.json"
+
+
+def world_to_page(app_page, x_m, y_m):
+    """Where a world point of the default example is on the page (the editor fits it on load)."""
+    b = Building.from_json(DEFAULT.read_text())
+    box = app_page.plan_canvas_box()
+    t = ViewTransform.fit(scene_bounds(b), box["width"], box["height"])
+    x, y = t.to_screen(x_m, y_m)
+    return box["x"] + x, box["y"] + y, t
+
+
+def real_drag(page, a, b, steps=12):
+    page.mouse.move(*a)
+    page.mouse.down()
+    for k in range(1, steps + 1):
+        page.mouse.move(a[0] + (b[0] - a[0]) * k / steps, a[1] + (b[1] - a[1]) * k / steps)
+        time.sleep(0.03)
+    page.mouse.up()
+
+
+def test_page_renders_with_no_external_request(app_page):
+    app_page.open()
+    assert app_page.inked_pixels() > 500
+    outside = [u for u in app_page.requests if not u.startswith(app_page.url) and not u.startswith(("data:", "blob:"))
+               and not u.startswith(app_page.url.replace("http", "ws"))]
+    assert outside == []
+    assert app_page.page.locator("text=Traceback").count() == 0
+
+
+def test_real_drag_moves_a_room_and_undo_restores_it(app_page):
+    app_page.open()
+    page = app_page.page
+    x, y, t = world_to_page(app_page, 3.0, 4.0)  # centre of the Living room G1 (0, 0, 6, 8)
+    dx = 1.0 * t.scale_px_per_m
+    real_drag(page, (x, y), (x + dx, y))
+    field = app_page.field("x0 (m)")
+    field.wait_for(timeout=10_000)
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and field.input_value() != "1":
+        time.sleep(0.05)
+    assert field.input_value() == "1"
+    assert app_page.field("x1 (m)").input_value() == "7"
+    app_page.wait_status("Move G1")
+    page.get_by_role("button", name="Undo").click()
+    app_page.wait_status("Undid: Move G1")
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and app_page.field("x0 (m)").input_value() != "0":
+        time.sleep(0.05)
+    assert app_page.field("x0 (m)").input_value() == "0"
+
+
+def test_save_downloads_valid_json_that_loads(app_page):
+    app_page.open()
+    with app_page.page.expect_download() as info:
+        app_page.page.locator("#archistat-save").click()
+    path = info.value.path()
+    b = Building.from_json(pathlib.Path(path).read_bytes())
+    assert b == Building.from_json(DEFAULT.read_text())
+    assert info.value.suggested_filename.endswith(".json")
+
+
+def test_bad_json_gives_a_message_and_keeps_the_plan(app_page):
+    app_page.open()
+    page = app_page.page
+    before = app_page.inked_pixels()
+    with page.expect_file_chooser() as chooser:
+        page.locator(".jupyter-widgets.widget-upload").first.click()
+    chooser.value.set_files(files=[{"name": "broken.json", "mimeType": "application/json",
+                                    "buffer": b'{"schema": 1, "levels": [NaN'}])
+    text = app_page.wait_status("Open failed")
+    assert "broken.json" in text and "Traceback" not in text
+    levels = page.locator(".widget-dropdown:has(label:text-is('Level')) option")
+    assert levels.count() == 2  # still the two-storey house
+    assert app_page.inked_pixels() == pytest.approx(before, rel=0.05)
+
+
+def test_reload_draws_the_canvas_again(app_page):
+    app_page.open()
+    app_page.page.reload()
+    app_page.wait_drawn()
+
+
+def test_closing_the_page_frees_its_kernel(browser, voila):
+    ctx = browser.new_context()
+    page = ctx.new_page()
+    from conftest import AppPage
+    AppPage(page, voila.url).open()
+    kernel_id = page.evaluate("() => JSON.parse(document.getElementById('jupyter-config-data').textContent).kernelId")
+    running = voila.kernel_pids()
+    assert running
+    page.close(run_before_unload=True)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and len(voila.kernel_pids()) >= len(running):
+        time.sleep(0.2)
+    ctx.close()
+    assert len(voila.kernel_pids()) < len(running), f"kernel {kernel_id} still running after the page closed"
+
+
+def test_execute_request_over_the_kernel_websocket_does_not_run(app_page, voila, tmp_path):
+    app_page.open()
+    kernel_id = app_page.page.evaluate(
+        "() => JSON.parse(document.getElementById('jupyter-config-data').textContent).kernelId")
+    marker = tmp_path / "executed"
+    from tornado.websocket import websocket_connect
+
+    def message(msg_id, msg_type, content):
+        return json.dumps({"header": {"msg_id": msg_id, "username": "t", "session": "s1", "msg_type": msg_type,
+                                      "version": "5.3", "date": "2026-01-01T00:00:00Z"},
+                           "parent_header": {}, "metadata": {}, "channel": "shell", "buffers": [], "content": content})
+
+    replies = []
+
+    async def attempt():
+        ws = await websocket_connect(f"ws://127.0.0.1:{voila.port}/api/kernels/{kernel_id}/channels")
+        # control: the channel works, kernel_info_request is answered
+        await ws.write_message(message("info1", "kernel_info_request", {}))
+        await ws.write_message(message("exec1", "execute_request", {
+            "code": f"open({str(marker)!r}, 'w').write('ran')", "silent": False, "store_history": False,
+            "user_expressions": {}, "allow_stdin": False}))
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline:
+            try:
+                raw = await asyncio.wait_for(ws.read_message(), timeout=0.5)
+            except asyncio.TimeoutError:
+                continue
+            if isinstance(raw, str):
+                replies.append(json.loads(raw).get("parent_header", {}).get("msg_id"))
+        ws.close()
+
+    import threading  # Playwright's sync API owns this thread's event loop
+    worker = threading.Thread(target=asyncio.run, args=(attempt(),))
+    worker.start()
+    worker.join(30)
+    assert "info1" in replies, "the websocket control request got no reply"
+    assert "exec1" not in replies
+    assert not marker.exists()
+    # the page still works afterwards
+    app_page.page.get_by_role("button", name="Zoom +").click()
+    app_page.wait_drawn()
+
+
+@pytest.mark.parametrize("path", ["voila/files/app.ipynb", "voila/files/lib/model/building.py",
+                                  "voila/files/examples/buildings/01_house_one_storey.json", "voila/files/voila.json"])
+def test_source_and_data_files_are_refused(voila, path):
+    with pytest.raises(urllib.error.HTTPError) as info:
+        urllib.request.urlopen(voila.url + path, timeout=10)
+    assert info.value.code in (403, 404)
+
+
+def test_images_are_served(voila):
+    with urllib.request.urlopen(voila.url + "voila/files/docs/screenshot.png", timeout=10) as r:
+        assert r.status == 200 and r.read(8) == b"\x89PNG\r\n\x1a\n"

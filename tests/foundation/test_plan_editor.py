@@ -1,0 +1,234 @@
+"""The plan editor and the app shell driven through the canvas's own mouse messages."""
+import datetime
+import pathlib
+import time
+
+import pytest
+
+from lib.model import Building
+from lib.widgets.app import App
+from lib.widgets.plan_editor import PlanEditor
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+NOW = datetime.datetime.now(datetime.timezone.utc)
+
+
+def house() -> Building:
+    return Building.from_json((ROOT / "examples/buildings/01_house_one_storey.json").read_text())
+
+
+@pytest.fixture
+def editor():
+    msgs = []
+    ed = PlanEditor(house(), msgs.append, msgs.append)
+    ed.msgs = msgs
+    return ed
+
+
+def drag(ed, a_m, b_m, steps=4):
+    """Press at a_m, move to b_m in steps (past the throttle interval), release."""
+    t = ed.view.transform
+    (ax, ay), (bx, by) = t.to_screen(*a_m), t.to_screen(*b_m)
+    ed.view.simulate("mouse_down", ax, ay)
+    for k in range(1, steps + 1):
+        time.sleep(0.02)
+        ed.view.simulate("mouse_move", ax + (bx - ax) * k / steps, ay + (by - ay) * k / steps)
+    ed.view.simulate("mouse_up", bx, by)
+
+
+def click(ed, p_m):
+    x, y = ed.view.transform.to_screen(*p_m)
+    ed.view.simulate("mouse_down", x, y)
+    ed.view.simulate("mouse_up", x, y)
+
+
+def test_draw_a_room_drag_it_resize_it_undo_redo(editor):
+    ed = editor
+    n0 = len(ed.building.levels[0].rooms)
+    # delete the bath first to have free space for a new room
+    click(ed, (10, 7))
+    assert ed.selected == "R5"
+    ed.delete_button.click()
+    assert ed.building.find("R5") is None
+    ed.tools.value = "room"
+    drag(ed, (8.5, 5.5), (11.0, 8.5))
+    rooms = ed.building.levels[0].rooms
+    assert len(rooms) == n0  # one deleted, one drawn
+    new = rooms[-1]
+    assert new.rect == pytest.approx((8.5, 5.5, 11.0, 8.5), abs=0.051)
+    assert ed.selected == new.id
+
+    ed.tools.value = "select"
+    drag(ed, (9.5, 7.0), (10.0, 7.0))  # move half a metre east
+    moved = ed.building.find(new.id)[2].rect
+    assert moved[0] - new.rect[0] == pytest.approx(0.5, abs=0.051)
+    assert ed.prop_rect[0].value == pytest.approx(moved[0])  # properties show the new numbers
+
+    x1 = moved[2]
+    drag(ed, (x1, 7.0), (11.8, 7.0))  # grab the east side and stretch it
+    resized = ed.building.find(new.id)[2].rect
+    assert resized[2] == pytest.approx(11.8, abs=0.051) and resized[0] == moved[0]
+
+    ed.undo_button.click()
+    assert ed.building.find(new.id)[2].rect == moved
+    ed.undo_button.click()
+    assert ed.building.find(new.id)[2].rect == new.rect
+    ed.redo_button.click()
+    assert ed.building.find(new.id)[2].rect == moved
+
+
+def test_invalid_drag_is_refused_and_the_plan_kept(editor):
+    ed = editor
+    before = ed.building
+    drag(ed, (2, 7), (2, 30))  # drag a room far outside the boundary
+    assert ed.building == before
+    assert "outside" in ed.msgs[-1]
+    assert not ed.history.can_undo()
+
+
+def test_click_without_travel_only_selects(editor):
+    ed = editor
+    before = ed.building
+    click(ed, (2, 2))
+    assert ed.selected == "R1" and ed.building == before
+
+
+def test_property_edit_is_one_undo_step(editor):
+    ed = editor
+    ed.select("R3")
+    ed.prop_rect[2].value = 3.5
+    assert ed.building.find("R3")[2].rect == (0.0, 5.0, 3.5, 9.0)
+    ed.prop_rect[2].value = 30.0  # outside: refused, fields restored
+    assert ed.building.find("R3")[2].rect == (0.0, 5.0, 3.5, 9.0)
+    assert ed.prop_rect[2].value == 3.5
+    ed.undo()
+    assert ed.building.find("R3")[2].rect == (0.0, 5.0, 4.0, 9.0)
+
+
+def test_add_door_by_clicking_a_wall(editor):
+    ed = editor
+    ed.tools.value = "door"
+    click(ed, (5.0, 9.0))
+    op = ed.building.find(ed.selected)[2]
+    assert op.kind == "door" and op.side == "north" and op.host == "boundary"
+
+
+def test_checks_run_after_every_edit_and_draw(editor):
+    ed = editor
+    seen, drawn = [], []
+    ed.add_check("count", lambda b: len(b.levels[0].rooms), lambda view, r: drawn.append(r))
+    ed.select("R5")
+    ed.delete_selected()
+    assert seen == [] and drawn[-1] == 4
+    ed.undo()
+    assert drawn[-1] == 5
+
+
+def test_drag_check_marks_elements_while_dragging(editor):
+    ed = editor
+    marks = []
+    ed.set_drag_check(lambda b, ident: marks.append(ident) or {ident})
+    t = ed.view.transform
+    (ax, ay) = t.to_screen(2, 7)
+    ed.view.simulate("mouse_down", ax, ay)
+    time.sleep(0.02)
+    ed.view.simulate("mouse_move", ax + 30, ay)
+    assert ed.red_ids == {"R3"} and marks == ["R3"]
+    ed.view.simulate("mouse_up", ax + 30, ay)
+    assert ed.red_ids == set()
+
+
+def test_levels_add_switch_remove(editor):
+    ed = editor
+    ed.add_level_button.click()
+    assert len(ed.building.levels) == 2 and ed.level_index == 1
+    ed.tools.value = "room"
+    drag(ed, (1, 1), (4, 4))
+    assert len(ed.building.levels[1].rooms) == 1
+    ed.level_picker.value = 0
+    assert ed.level_index == 0
+    ed.level_picker.value = 1
+    ed.remove_level_button.click()
+    assert len(ed.building.levels) == 1
+    ed.undo()
+    assert len(ed.building.levels) == 2
+
+
+def test_client_ready_resets_the_canvas_manager_and_redraws(editor):
+    ed = editor
+    top = ed.view.layer("interaction")
+    top._canvas_manager._current_canvas = top
+    n = ed.view.redraw_count
+    ed.view.simulate("client_ready", 0, 0)
+    assert ed.view.redraw_count == n + 1
+    assert top._canvas_manager._current_canvas is not None  # the redraw switched canvas afresh
+
+
+def test_a_redraw_is_one_batch(editor):
+    sent = []
+    mgr = editor.view.layer("plan")._canvas_manager
+    orig = mgr._send_custom
+    mgr._send_custom = lambda cmd, buffers=[]: sent.append(cmd)
+    try:
+        editor.redraw()
+    finally:
+        mgr._send_custom = orig
+    assert len(sent) == 1
+
+
+# ---- the app shell --------------------------------------------------------------------------------
+def test_app_opens_an_example_and_saves_valid_json():
+    app = App()
+    assert app.editor.building.levels and app.save_link.value.startswith('<a class="archistat-link"')
+    import base64, re
+    href = re.search(r'base64,([^"]+)"', app.save_link.value).group(1)
+    saved = Building.from_json(base64.b64decode(href))
+    assert saved == app.editor.building
+
+
+def test_app_bad_json_gives_a_message_and_keeps_the_plan():
+    app = App()
+    before = app.editor.building
+    for content in (b"{not json", b'{"schema": 1, "levels": [{"id": "L0", "height_m": NaN, "boundary": [0,0,1,1]}]}',
+                    b"", b"\x89PNG\r\n\x1a\n"):
+        app.upload.value = ({"name": "bad.json", "type": "application/json", "size": len(content),
+                             "content": memoryview(content), "last_modified": NOW},)
+        assert app.editor.building == before
+        assert "Open failed" in app.status_text and "bad.json" in app.status_text
+    assert app.upload.value == ()
+
+
+def test_app_open_valid_upload_replaces_document():
+    app = App()
+    data = (ROOT / "examples/buildings/03_block_four_storey.json").read_bytes()
+    app.upload.value = ({"name": "block.json", "type": "application/json", "size": len(data),
+                         "content": memoryview(data), "last_modified": NOW},)
+    assert len(app.editor.building.levels) == 4
+    assert "Opened block.json" in app.status_text
+
+
+def test_app_examples_new_and_export():
+    app = App()
+    opts = [v for _, v in app.examples.options]
+    one = next(v for v in opts if "01_house" in v[1])
+    app.examples.value = one
+    assert len(app.editor.building.levels) == 1 and app.examples.value is None
+    app.export_button.click()
+    assert "image/png;base64" in app.export_links.value and "image/svg+xml;base64" in app.export_links.value
+    app.new_button.click()
+    assert app.editor.building.levels[0].rooms == ()
+
+
+def test_page_exports_are_real_images():
+    app = App()
+    page = app.pages[0]
+    png = page.png()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    import cv2, numpy as np
+    img = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR)
+    assert img.shape[:2] == (app.editor.view.height_px, app.editor.view.width_px)
+    assert (img < 128).any()  # walls drawn dark on white
+    svg = page.svg()
+    import xml.dom.minidom
+    assert xml.dom.minidom.parseString(svg).documentElement.tagName == "svg"
+    assert "Living" in svg
