@@ -71,7 +71,8 @@ class VoilaServer:
                                      cwd=ROOT, env=env, stdout=self.log, stderr=subprocess.STDOUT)
         wait_for_port(self.port, self.proc)
 
-    def kernel_pids(self) -> list[int]:
+    def kernel_pids(self, kernel_id: str = "") -> list[int]:
+        """Kernel processes of this server (the one whose connection file names ``kernel_id``)."""
         import psutil
         try:
             children = psutil.Process(self.proc.pid).children(recursive=True)
@@ -80,7 +81,8 @@ class VoilaServer:
         out = []
         for c in children:
             try:
-                if "ipykernel" in " ".join(c.cmdline()):
+                cmd = " ".join(c.cmdline())
+                if "ipykernel" in cmd and kernel_id in cmd:
                     out.append(c.pid)
             except psutil.Error:
                 pass

@@ -103,14 +103,13 @@ def test_closing_the_page_frees_its_kernel(browser, voila):
     from conftest import AppPage
     AppPage(page, voila.url).open()
     kernel_id = page.evaluate("() => JSON.parse(document.getElementById('jupyter-config-data').textContent).kernelId")
-    running = voila.kernel_pids()
-    assert running
+    assert voila.kernel_pids(kernel_id), "the page's kernel is not a process of this server"
     page.close(run_before_unload=True)
     deadline = time.monotonic() + 20
-    while time.monotonic() < deadline and len(voila.kernel_pids()) >= len(running):
+    while time.monotonic() < deadline and voila.kernel_pids(kernel_id):
         time.sleep(0.2)
     ctx.close()
-    assert len(voila.kernel_pids()) < len(running), f"kernel {kernel_id} still running after the page closed"
+    assert not voila.kernel_pids(kernel_id), f"kernel {kernel_id} still running after the page closed"
 
 
 def test_execute_request_over_the_kernel_websocket_does_not_run(app_page, voila, tmp_path):
