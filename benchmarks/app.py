@@ -32,6 +32,22 @@ CLICK_TO_REDRAW_JS = """async ([x, y]) => {
   return null;
 }"""
 
+DRAG_TO_STATUS_JS = """async ([x, y, dx]) => {
+  const c = document.querySelectorAll('canvas')[0];
+  const r = c.getBoundingClientRect();
+  const status = () => (document.querySelector('.archistat-status') || {}).textContent || '';
+  const ev = (type, px) => c.dispatchEvent(new MouseEvent(type, {clientX: r.left + px, clientY: r.top + y, bubbles: true}));
+  ev('mousedown', x);
+  for (let k = 1; k <= 8; k++) { ev('mousemove', x + dx * k / 8); await new Promise(res => setTimeout(res, 30)); }
+  ev('mouseup', x + dx);
+  const t0 = performance.now();
+  while (performance.now() - t0 < 10000) {
+    if (status().includes('Move')) return performance.now() - t0;
+    await new Promise(requestAnimationFrame);
+  }
+  return null;
+}"""
+
 
 def row(name, value, target, paper="—"):
     print(f"| {name:<44} | {value:>22} | {target:>10} | {paper:>18} |")
@@ -95,8 +111,9 @@ def main() -> int:
                             pass
                 time.sleep(0.1)
             answered = []
-            for ap in pages:
-                ms = ap.page.evaluate(CLICK_TO_REDRAW_JS, list(points[0])) if ap.page.locator("canvas").count() else None
+            for ap in pages:  # a drag of the Living room one metre east, timed to the status line's answer
+                ms = (ap.page.evaluate(DRAG_TO_STATUS_JS, [*points[0], t.scale_px_per_m])
+                      if ap.page.locator("canvas").count() else None)
                 answered.append(ms)
             for c in ctxs:
                 c.close()
@@ -126,8 +143,9 @@ def main() -> int:
     ok = [d for d in drawn if d is not None]
     row("ten pages at once: all drawn", f"{len(ok)}/10", "10/10", "")
     row("  time to drawn, each (s)", " ".join(f"{d:.1f}" for d in ok) if ok else "—", "", "≈11 s each")
-    row("  answering a click after load", f"{sum(a is not None for a in answered)}/10", "10/10", "")
-    row("  click → redraw under load (median)", f"{statistics.median([a for a in answered if a]):.0f} ms"
+    row("  answering a drag after load", f"{sum(a is not None for a in answered)}/10", "10/10", "")
+    row("  mouse-up → status line, each (ms)", " ".join(f"{a:.0f}" for a in answered if a) or "—", "", "")
+    row("  mouse-up → status line (median)", f"{statistics.median([a for a in answered if a]):.0f} ms"
         if any(answered) else "—", "", "")
     return 0
 

@@ -69,6 +69,7 @@ class App:
         self.status_line = W.HTML(CSS + '<div class="archistat-status">Ready.</div>')
         self.runner = BackgroundRunner(self.error, self.status)
         self.pages: list[Page] = []
+        self._resetting = False
         editor = PlanEditor(load_building(DEFAULT_EXAMPLE), self.status, self.error,
                             on_change=lambda _e: self.document_changed(self.pages[0] if self.pages else None))
         self.editor = editor
@@ -168,9 +169,7 @@ class App:
         try:
             self.open_bytes(bytes(f["content"]), f.get("name", "file"))
         finally:
-            self.upload.unobserve_all("value")
-            self.upload.value = ()
-            self.upload.observe(guard(self.error, "Open")(self._uploaded), names="value")
+            self.upload.value = ()  # the same file can be opened again; this re-entry sees no files
 
     def new(self) -> None:
         doc = self.active.new_document()
@@ -188,7 +187,7 @@ class App:
         return opts
 
     def _example_chosen(self, change) -> None:
-        if change["new"] is None:
+        if change["new"] is None or self._resetting:
             return
         i, path = change["new"]
         try:
@@ -199,9 +198,11 @@ class App:
             self._refresh_save()
             self.status(f"Opened example {pathlib.Path(path).name}")
         finally:
-            self.examples.unobserve_all("value")
-            self.examples.value = None
-            self.examples.observe(guard(self.error, "Open example")(self._example_chosen), names="value")
+            self._resetting = True
+            try:
+                self.examples.value = None
+            finally:
+                self._resetting = False
 
     def document_changed(self, page: Optional[Page]) -> None:
         if page is None or page is self.active:

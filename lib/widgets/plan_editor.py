@@ -119,7 +119,7 @@ class PlanEditor:
                                      tooltips=["Select, move, resize", "Draw the boundary", "Draw a projection",
                                                "Draw a room", "Draw a stair", "Draw a void", "Click a wall to add a door",
                                                "Click a wall to add a window"])
-        self.tools.observe(self._tool_changed, names="value")
+        self.tools.observe(lambda ch: self._guard("Choose tool", lambda: self._tool_changed(ch)), names="value")
         self.undo_button = W.Button(description="Undo", disabled=True, layout=W.Layout(width="auto"))
         self.redo_button = W.Button(description="Redo", disabled=True, layout=W.Layout(width="auto"))
         self.delete_button = W.Button(description="Delete", disabled=True, layout=W.Layout(width="auto"))
@@ -129,7 +129,8 @@ class PlanEditor:
 
         self.level_picker = W.Dropdown(description="Level", layout=W.Layout(width="210px"),
                                        style={"description_width": "40px"})
-        self.level_picker.observe(self._level_changed, names="value")
+        self.level_picker.observe(lambda ch: self._guard("Switch level", lambda: self._level_changed(ch)),
+                                  names="value")
         self.add_level_button = W.Button(description="Add level", layout=W.Layout(width="auto"),
                                          tooltip="Add a level above this one with the same envelope")
         self.remove_level_button = W.Button(description="Remove level", layout=W.Layout(width="auto"))
