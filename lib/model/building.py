@@ -95,7 +95,9 @@ PRESET_LEVEL_C_COL_KN: dict[str, tuple[float, ...]] = {"D": (5800.0, 4800.0, 480
 
 
 @dataclass(frozen=True)
-class Projection:
+class _RectElement:
+    """An element that is only an id and a rectangle."""
+
     id: str
     rect: Rect
 
@@ -103,11 +105,16 @@ class Projection:
         return {"id": self.id, "rect": list(self.rect)}
 
     @classmethod
-    def from_dict(cls, data, path: str) -> "Projection":
+    def from_dict(cls, data, path: str):
         f = Fields(data, path)
         out = cls(f.get("id", identifier), f.get("rect", rect))
         f.done()
         return out
+
+
+@dataclass(frozen=True)
+class Projection(_RectElement):
+    """A part of the envelope jutting out of the boundary (§3.1)."""
 
 
 @dataclass(frozen=True)
@@ -159,19 +166,8 @@ class Stair:
 
 
 @dataclass(frozen=True)
-class Void:
-    id: str
-    rect: Rect
-
-    def to_dict(self) -> dict:
-        return {"id": self.id, "rect": list(self.rect)}
-
-    @classmethod
-    def from_dict(cls, data, path: str) -> "Void":
-        f = Fields(data, path)
-        out = cls(f.get("id", identifier), f.get("rect", rect))
-        f.done()
-        return out
+class Void(_RectElement):
+    """An opening in the floor of this level (above a stair of the level below)."""
 
 
 @dataclass(frozen=True)
