@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from conftest import EXAMPLES, ROOT
+from structural_helpers import EXAMPLES, ROOT
 
 D = next(p for p in EXAMPLES if p.stem == "14_building_D")
 A = next(p for p in EXAMPLES if p.stem == "11_building_A")

@@ -6,7 +6,7 @@ from lib.solvers.structural import analyze_building
 from lib.solvers.structural.grid import (BEAM_REAL, BEAM_WALL, KIND_FIXED_REAL, KIND_FIXED_WALL, Segment,
                                          base_interior_walls, node_segments)
 
-from conftest import one_level
+from structural_helpers import one_level
 
 
 def kinds_at(grid):

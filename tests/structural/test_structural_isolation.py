@@ -2,7 +2,7 @@
 import subprocess
 import sys
 
-from conftest import ROOT
+from structural_helpers import ROOT
 
 
 def test_solver_imports_no_widgets():

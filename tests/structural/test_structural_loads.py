@@ -10,7 +10,7 @@ from lib.solvers.structural import analyze_building, beta_concentrated, side_loa
 from lib.solvers.structural.grid import BEAM_REAL, BEAM_WALL, GridSpec, Segment, build_grid, grid_spec
 from lib.solvers.structural.loads import analyze_grid, slab_beam_forces
 
-from conftest import one_level
+from structural_helpers import one_level
 
 C_CEIL = 25.0  # kN/m²
 

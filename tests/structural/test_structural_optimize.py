@@ -12,7 +12,7 @@ from lib.solvers.structural.optimize import (grid_lines, layout_objective, merge
                                              merge_objective_gradient)
 from lib.solvers.structural.stabilize import stabilize_grid
 
-from conftest import one_level
+from structural_helpers import one_level
 
 ONE_FLOOR = ("11_building_A", "12_building_B", "13_building_C")
 

@@ -28,7 +28,7 @@ import Pynite  # noqa: F401  (PyPI pynitefea; a missing package must fail, not s
 from lib.solvers.structural import optimize_building  # noqa: E402
 from lib.solvers.structural.grid import BEAM_REAL, BEAM_WALL  # noqa: E402
 
-from conftest import one_level  # noqa: E402
+from structural_helpers import one_level  # noqa: E402
 
 MESH_M = 0.5
 COLUMN_RATIO = (1.0, 1.6)   # FE / ours, interior supports of a continuous slab

@@ -8,7 +8,7 @@ from lib.model import Building, Level, Opening, Projection, Room, Stair, Void
 from lib.solvers.structural import check_building, consistency_check
 from lib.solvers.structural.rules import RuleParams, headroom_rect, required_run_m, stair_profile
 
-from conftest import EXAMPLES, one_level
+from structural_helpers import EXAMPLES, one_level
 
 
 def rules_of(result):
