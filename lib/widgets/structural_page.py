@@ -135,6 +135,8 @@ class StructurePage(Page):
             self._after_change()
         editor.on_change = on_change
         self._sync_materials()
+        # the shell is still being built: list what the rules would adjust, commit nothing yet
+        self._adjusted_from = editor.building
         self._after_change()
         self.widget = editor.widget
 
@@ -153,6 +155,32 @@ class StructurePage(Page):
 
     def examples(self):
         return [(p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES_DIR.glob("*.json"))]
+
+    def _scene(self):
+        """The plan and the shown structural grid as render primitives (for export)."""
+        from lib.render import Circle, plan_scene, rect_poly, segment
+        ed = self.editor
+        prims = list(plan_scene(ed.building, ed.level_index))
+        grid, a = self.shown_grid()
+        if grid is not None and self.show_grid.value:
+            for sl in grid.slabs:
+                if not sl.is_void:
+                    prims.append(rect_poly(sl.rect, fill=SLAB, alpha=0.08))
+            for bm, ok in zip(grid.beams, a.beam_feasible):
+                colour = FAIL if not ok else (WALL if bm.kind == "wall" else REAL_BEAM)
+                prims.append(segment((bm.x0, bm.y0), (bm.x1, bm.y1), colour, 4 if bm.kind == "wall" else 2.5))
+            for col, ok in zip(grid.columns, a.column_feasible):
+                colour = FAIL if not ok else (WALL if col.is_wall else REAL_COL)
+                prims.append(Circle((col.x, col.y), 4.0 if col.is_wall else 6.0, fill=colour))
+        return prims, ed.view.transform, ed.view.width_px, ed.view.height_px
+
+    def svg(self) -> str:
+        from lib.render import to_svg
+        return to_svg(*self._scene())
+
+    def png(self) -> bytes:
+        from lib.render import to_png
+        return to_png(*self._scene())
 
     # ---- the check after every edit --------------------------------------------------------
     def _run_check(self, building: Building) -> CheckResult:
@@ -189,7 +217,7 @@ class StructurePage(Page):
             return
         options = [(f"{v.rule}: {v.message}", v.element) for v in r.violations]
         if pending:
-            options += [(f"not adjusted (undone): {eid}", eid) for eid in r.adjusted]
+            options += [(f"not adjusted yet: {eid} (edit, or Undo to keep it)", eid) for eid in r.adjusted]
         self.rules_list.options = options or [("All rules hold", None)]
         lv = self._level_result()
         if lv is None:

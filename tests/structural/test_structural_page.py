@@ -48,7 +48,7 @@ def test_an_edit_the_rules_adjust_is_one_undo_step_and_flashes():
     assert "R1" in editor.flash_ids
     editor.undo()                                  # Undo takes the adjustment back and it stays back …
     assert editor.building.levels[0].rooms[0].rect == (0, 0, 9.0, 5.0)
-    assert any("not adjusted" in label for label, _ in page.rules_list.options)
+    assert any("not adjusted yet: R1" in label for label, _ in page.rules_list.options)
     editor.undo()                                  # … and a second Undo removes the room
     assert editor.building.levels[0].rooms == ()
 
@@ -128,3 +128,10 @@ def test_optimize_steps_through_the_stages_then_accept_or_discard(page_b):
 def test_utilisation_scale():
     assert utilisation_colour(1.2) == "#e5484d"
     assert utilisation_colour(0.0) != utilisation_colour(1.0)
+
+
+def test_export_shows_the_grid(page_b):
+    app, editor, page = page_b
+    svg = page.svg()
+    assert svg.startswith("<svg") and "#e8821e" in svg and "circle" in svg
+    assert page.png()[:8] == b"\x89PNG\r\n\x1a\n"
