@@ -175,3 +175,9 @@ def test_cancel_returns_a_result_and_says_so(examples):
 def test_bad_time_limit_is_a_plain_error():
     with pytest.raises(ValueError, match="positive time limit"):
         optimize_building(one_level((0, 0, 6, 4)), time_limit_s=0)
+
+
+def test_time_limit_returns_what_it_has_in_plain_words(examples):
+    res = optimize_building(examples["12_building_B"], time_limit_s=0.001)
+    assert res.status == "time limit" and "time limit" in res.message
+    assert len(res.levels) == 1 and res.levels[0].grid.columns

@@ -193,3 +193,13 @@ def test_examples_pass_the_rules(path):
     b = Building.from_json(path.read_text())
     r = check_building(b)
     assert r.violations == () and r.adjusted == ()
+
+
+def test_overlapping_rooms_and_stairs_are_reported():
+    b = one_level((0, 0, 20, 10), rooms=(Room("A", (0, 0, 6, 6)), Room("B", (3, 3, 9, 9))))
+    r = consistency_check(b)
+    assert [(v.rule, v.element) for v in r.violations if v.rule == "room_overlap"] == [("room_overlap", "B")]
+    b = Building(levels=(Level("L0", 3.0, (0, 0, 12, 10), stairs=(Stair("S", (2, 1, 3.2, 7.2), "+y", 0.5),
+                                                                  Stair("T", (2.2, 1.5, 3.4, 7.7), "+y", 0.5))),
+                         Level("L1", 3.0, (0, 0, 12, 10))))
+    assert "stair_overlap" in rules_of(consistency_check(b))

@@ -472,7 +472,7 @@ def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = m
                    merge: bool = True, max_span_m: float = 8.0) -> tuple[LevelResult, Grid]:
     """Initial grid → stabilized → merged → laid out (Fig. 2b–f) for one level."""
     initial = build_grid(spec)
-    stab = stabilize_grid(spec, initial, materials, C_col_kN, cancel=cancel)
+    stab = stabilize_grid(spec, initial, materials, C_col_kN, cancel=cancel, deadline=deadline)
     stages = [("initial", initial), ("stabilized", stab.grid)]
     grid, analysis = stab.grid, stab.analysis
     status, message = ("stable", "") if stab.status == "stable" else ("unstable", stab.message)

@@ -12,7 +12,8 @@ than 0.8 m is widened); stair width at most 1.5 m; stair panel lengths at a cons
 a void above every stair from the head-room a person needs. Structural rules: boundary
 aspect ratio at most 4 and long edge at most 40 m; a room's long side under 8 m; projections
 at least 0.2 m apart on the same wall, the same outline on every level, projection area under
-0.15 of the floor, never across two boundary edges, never overlapping.
+0.15 of the floor, never across two boundary edges, never overlapping. Rooms never overlap
+rooms, stairs never overlap stairs (reported: which one the user meant to move is unknown).
 
 Choices the paper leaves open:
 
@@ -426,6 +427,24 @@ def _rule_distance(movable: tuple[str, ...], rule: str):
     return rule_fn
 
 
+def _rule_overlap(kind: str, rule: str):
+    """Elements of one kind never overlap (two rooms, two stairs): reported, not guessed at."""
+    def rule_fn(b: Building, p: RuleParams, ref: int):
+        violations = []
+        for lv in b.levels:
+            items = getattr(lv, kind)
+            for i, e in enumerate(items):
+                for f in items[i + 1:]:
+                    w = min(e.rect[2], f.rect[2]) - max(e.rect[0], f.rect[0])
+                    h = min(e.rect[3], f.rect[3]) - max(e.rect[1], f.rect[1])
+                    if w > _EPS and h > _EPS:
+                        violations.append(Violation(rule, f.id, f"{kind[:-1]} {f.id} overlaps {e.id} by "
+                                                    f"{w:.2f} m × {h:.2f} m"))
+        return b, set(), violations
+    rule_fn.__name__ = f"rule_{rule}"
+    return rule_fn
+
+
 # --------------------------------------------------------------------------- stairs and voids
 def rule_stair_width(b: Building, p: RuleParams, ref: int):
     adjusted = set()
@@ -621,10 +640,11 @@ def rule_openings(b: Building, p: RuleParams, ref: int):
 GROUPS = (
     ("boundary", (rule_boundary,)),
     ("projections", (rule_projection_shape, rule_projection_spacing, rule_projection_area, rule_same_outline)),
-    ("rooms", (_rule_inside("rooms", "room_inside"), rule_room_size, _rule_distance(("rooms",), "wall_distance"))),
+    ("rooms", (_rule_inside("rooms", "room_inside"), rule_room_size, _rule_distance(("rooms",), "wall_distance"),
+               _rule_overlap("rooms", "room_overlap"))),
     ("stairs and voids", (_rule_inside("stairs", "stair_inside"), rule_stair_width, rule_stair_length,
                           _rule_distance(("stairs", "voids"), "stair_distance"), rule_stair_width,
-                          rule_stair_panel_height, rule_stair_void)),
+                          rule_stair_panel_height, rule_stair_void, _rule_overlap("stairs", "stair_overlap"))),
     ("openings", (rule_openings,)),
 )
 

@@ -15,6 +15,8 @@ Choices the paper leaves open:
 """
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass
 from typing import Optional
 
@@ -67,7 +69,7 @@ def unstable_slabs(grid: Grid, analysis: LevelAnalysis, min_slab_m: float = 0.8)
 
 def stabilize_grid(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN: Optional[float] = None,
                    extra_segments=(), max_rounds: int = 12, min_slab_m: float = 0.8,
-                   cancel=None) -> StabilizeResult:
+                   cancel=None, deadline: float = math.inf) -> StabilizeResult:
     """Add columns and beams until the level is stable (§5, Fig. 2c–d).
 
     Parameters
@@ -83,12 +85,15 @@ def stabilize_grid(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN: O
         At most this many rounds of splitting.
     min_slab_m : float
         Slabs narrower than this (m) are not split.
+    cancel : threading.Event, optional
+    deadline : float
+        ``time.perf_counter()`` value after which no further round starts.
     """
     extra = list(extra_segments)
     analysis = analyze_grid(grid, materials, C_col_kN)
     rounds = 0
     while not analysis.feasible and rounds < max_rounds:
-        if cancel is not None and cancel.is_set():
+        if (cancel is not None and cancel.is_set()) or time.perf_counter() > deadline:
             break
         slabs = unstable_slabs(grid, analysis, min_slab_m)
         if not slabs:
