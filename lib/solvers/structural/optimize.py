@@ -225,7 +225,7 @@ def merge_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, deadline
                     break
                 tried += 1
                 new = _move(g0, spec, lines, axis, L, target)
-                if not _improves(g0, new, slide=rank == 2):
+                if new is None or not _improves(g0, new, slide=rank == 2):
                     continue
                 sig = _signature(new)
                 if sig in seen:
@@ -274,7 +274,8 @@ def _improves(old: Grid, new: Grid, slide: bool = False) -> bool:
     return slide or merge_objective(new) < merge_objective(old) - 1e-9
 
 
-def _move(grid: Grid, spec: GridSpec, lines: "_Lines", axis: int, L: int, target: float) -> Grid:
+def _move(grid: Grid, spec: GridSpec, lines: "_Lines", axis: int, L: int, target: float) -> Optional[Grid]:
+    """The grid with one line moved; None if that would create a new crossing (eqs. 14, 16)."""
     xs = [c.x for c in grid.columns]
     ys = [c.y for c in grid.columns]
     for v in lines.members[axis][L]:
@@ -282,7 +283,11 @@ def _move(grid: Grid, spec: GridSpec, lines: "_Lines", axis: int, L: int, target
             xs[v] = target
         else:
             ys[v] = target
-    return _rebuild(grid, spec, xs, ys)
+    new = _rebuild(grid, spec, xs, ys)
+    moved = {(round(x, 6), round(y, 6)) for x, y in zip(xs, ys)}
+    if any((round(c.x, 6), round(c.y, 6)) not in moved for c in new.columns):
+        return None
+    return new
 
 
 def _candidates(grid: Grid, lines: "_Lines", max_span_m: float):
@@ -469,10 +474,36 @@ def layout_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, min_gap
 # one level, one building
 # ---------------------------------------------------------------------------------------
 def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = math.inf, cancel=None,
-                   merge: bool = True, max_span_m: float = 8.0) -> tuple[LevelResult, Grid]:
-    """Initial grid → stabilized → merged → laid out (Fig. 2b–f) for one level."""
+                   merge: bool = True, max_span_m: float = 8.0,
+                   progress: Optional[Callable[[float, str], None]] = None) -> tuple[LevelResult, Grid]:
+    """Initial grid → stabilized → merged → laid out (Fig. 2b–f) for one level.
+
+    Parameters
+    ----------
+    spec : GridSpec
+    materials : Materials
+    C_col_kN : float, optional
+        Real column capacity of the level (kN).
+    deadline : float
+        ``time.perf_counter()`` value at which work stops and the best grid so far is kept.
+    cancel : threading.Event, optional
+    merge : bool
+        Merge and lay out after stabilizing (False: the stabilized grid is the result).
+    max_span_m : float
+        Longest real beam and slab span (m).
+    progress : callable, optional
+        ``progress(fraction of this level, stage name)``.
+
+    Returns
+    -------
+    (LevelResult, Grid)
+        The result with its stages, and the initial grid.
+    """
+    report = progress or (lambda f, m: None)
     initial = build_grid(spec)
+    report(0.05, "stabilizing")
     stab = stabilize_grid(spec, initial, materials, C_col_kN, cancel=cancel, deadline=deadline)
+    report(0.3, "merging columns")
     stages = [("initial", initial), ("stabilized", stab.grid)]
     grid, analysis = stab.grid, stab.analysis
     status, message = ("stable", "") if stab.status == "stable" else ("unstable", stab.message)
@@ -480,6 +511,7 @@ def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = m
         m = merge_columns(stab.grid, spec, materials, C_col_kN, deadline, cancel, max_span_m)
         grid, analysis = m.grid, m.analysis
         stages.append(("merged", grid))
+        report(0.9, "laying out")
         if m.stopped != "converged":
             message = f"merging stopped ({m.stopped}) after {m.moves} merges"
         if time.perf_counter() < deadline and not (cancel is not None and cancel.is_set()):
@@ -532,13 +564,13 @@ def _cost(levels):
     return (unstable, t["real_columns"], t["real_beams"], t["wall_columns"])
 
 
-def _chain(building, base, k, above, variants, deadline, cancel):
+def _chain(building, base, k, above, variants, deadline, cancel, progress=None):
     """Results for level k given the final grid (and loads) of level k+1, one per variant."""
     spec = grid_spec(building, k, above[0] if above else None, above[1] if above else None, base)
     c_col = level_c_col(building, k)
     out = []
     for merge in variants:
-        res, _ = optimize_level(spec, building.materials, c_col, deadline, cancel, merge=merge)
+        res, _ = optimize_level(spec, building.materials, c_col, deadline, cancel, merge=merge, progress=progress)
         out.append(res)
     return out
 
@@ -576,9 +608,14 @@ def optimize_building(building: Building, global_mode: bool = False, time_limit_
 
     # per-floor (the paper's method)
     chain, above = [], None
+    done: dict = {}                  # (level, grid above) -> merged result, reused by the global search
+    span = 1.0 / (n * (2 if global_mode else 1))
     for step, k in enumerate(reversed(range(n))):
-        report(step / (n * (2 if global_mode else 1)), f"level {k}: stabilize and merge")
-        (res,) = _chain(b, base, k, above, (True,), deadline, cancel)
+        def level_progress(f, msg, step=step, k=k):
+            report(span * (step + f), f"level {k}: {msg}")
+        level_progress(0.0, "initial grid")
+        (res,) = _chain(b, base, k, above, (True,), deadline, cancel, level_progress)
+        done[(k, id(above[0]) if above else None)] = res
         chain.append(res)
         above = carried(res)
     per_floor = tuple(sorted(chain, key=lambda r: r.index))
@@ -595,7 +632,10 @@ def optimize_building(building: Building, global_mode: bool = False, time_limit_
             for levels, above in beams:
                 if time.perf_counter() > deadline or (cancel is not None and cancel.is_set()):
                     break
-                for res in _chain(b, base, k, above, (True, False), deadline, cancel):
+                key = (k, id(above[0]) if above else None)
+                variants = (False,) if key in done else (True, False)
+                results = ([done[key]] if key in done else []) + _chain(b, base, k, above, variants, deadline, cancel)
+                for res in results:
                     nxt.append((levels + (res,), carried(res)))
             if not nxt:
                 break
