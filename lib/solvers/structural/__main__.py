@@ -30,7 +30,9 @@ def _load(path: str) -> Building:
 
 
 def main(argv=None) -> int:
-    parser = _Parser(prog="python -m lib.solvers.structural", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="python -m lib.solvers.structural",
+                     description="Rules, structural grids, loads and stabilization of masonry plans "
+                                 "(Steiner et al. 2016); prints JSON.")
     sub = parser.add_subparsers(dest="verb", required=True, parser_class=_Parser)
     p_check = sub.add_parser("check", help="rules and structural check")
     p_check.add_argument("building")
@@ -49,8 +51,12 @@ def main(argv=None) -> int:
     except (DocumentError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    json.dump(out, sys.stdout, allow_nan=False)
-    sys.stdout.write("\n")
+    try:
+        json.dump(out, sys.stdout, allow_nan=False)
+        sys.stdout.write("\n")
+        sys.stdout.flush()
+    except BrokenPipeError:         # the reader went away (``| head``): not an error of ours
+        sys.stdout = None
     return 0
 
 
