@@ -31,7 +31,10 @@ Choices the paper leaves open (tested in ``tests/structural``):
 - A void on level k is a hole in the floor of level k, i.e. in the ceiling of level k-1, the
   convention of the foundation's examples (a stair on level k, its void on level k+1).
 - A split beam from a reflex corner continues one of the corner's two walls; of the two, the
-  shorter one is used (less new beam, the same rectangles).
+  shorter one is used (less new beam, the same rectangles). A free wall end continues
+  straight on. Either may end on an opening's lintel, which then carries a real column:
+  preferring the other direction was tried and gave worse grids on the look-alikes (31
+  instead of 18 real columns on building B), so the paper's rule is kept as it is.
 - Rays (split beams, stair and void connections, stabilization beams) run through real beams
   to the next *wall* beam, as §4.3 and §5 say, but stop at the edge of a void: a beam cannot
   cross a hole in the slab.
@@ -465,31 +468,43 @@ class _Blockers:
     """Wall beams, lintels and void edges a ray stops at, as arrays for fast ray casting."""
 
     def __init__(self, segments):
-        h = [(s.y0, min(s.x0, s.x1), max(s.x0, s.x1)) for s in segments
+        h = [(s.y0, min(s.x0, s.x1), max(s.x0, s.x1), s.origin == "lintel") for s in segments
              if abs(s.y0 - s.y1) < _EPS and (s.kind == BEAM_WALL or s.origin in _BLOCKING)]
-        v = [(s.x0, min(s.y0, s.y1), max(s.y0, s.y1)) for s in segments
+        v = [(s.x0, min(s.y0, s.y1), max(s.y0, s.y1), s.origin == "lintel") for s in segments
              if abs(s.x0 - s.x1) < _EPS and (s.kind == BEAM_WALL or s.origin in _BLOCKING)]
-        self.h = np.array(h, float).reshape(-1, 3)
-        self.v = np.array(v, float).reshape(-1, 3)
+        self.h = np.array(h, float).reshape(-1, 4)
+        self.v = np.array(v, float).reshape(-1, 4)
 
-    def hit(self, x: float, y: float, d: int) -> Optional[float]:
-        """Distance from (x, y) along direction ``d`` to the first blocker, or None."""
+    def _first(self, x: float, y: float, d: int):
         if d in (_E, _W):
             arr = self.v
             if not len(arr):
-                return None
+                return None, None
             ok = (arr[:, 1] - _EPS <= y) & (y <= arr[:, 2] + _EPS)
             dist = (arr[:, 0] - x) if d == _E else (x - arr[:, 0])
         else:
             arr = self.h
             if not len(arr):
-                return None
+                return None, None
             ok = (arr[:, 1] - _EPS <= x) & (x <= arr[:, 2] + _EPS)
             dist = (arr[:, 0] - y) if d == _N else (y - arr[:, 0])
         ok &= dist > _EPS
         if not ok.any():
+            return None, None
+        t = float(dist[ok].min())
+        at = ok & (np.abs(dist - t) < _EPS)
+        return t, arr[at]
+
+    def hit(self, x: float, y: float, d: int) -> Optional[float]:
+        """Distance from (x, y) along direction ``d`` to the first blocker, or None."""
+        return self._first(x, y, d)[0]
+
+    def lands_on_opening(self, x: float, y: float, d: int) -> Optional[tuple[float, float]]:
+        """The (lo, hi) span of the lintel a ray ends on, when it ends on nothing else."""
+        t, rows = self._first(x, y, d)
+        if t is None or not len(rows) or not rows[:, 3].all():
             return None
-        return float(dist[ok].min())
+        return float(rows[:, 1].min()), float(rows[:, 2].max())
 
 
 def ray(x: float, y: float, d: int, blockers: _Blockers, origin: str) -> Optional[Segment]:
@@ -558,7 +573,7 @@ def _split_reflex(spec: GridSpec, segments: list, max_rounds: int = 50):
                     opposite = (e + 2) % 4
                     sx, sy = _STEP[opposite]
                     if _inside(spec.envelope_rects, spec.void_rects, x + sx * delta, y + sy * delta):
-                        options = [[opposite]]
+                        options = [[opposite]]      # a free wall end: straight on, as the wall runs
                 elif len(d) == 2:
                     e1, e2 = sorted(d)
                     if (e2 - e1) % 2 == 1:      # perpendicular: an L corner
@@ -573,11 +588,13 @@ def _split_reflex(spec: GridSpec, segments: list, max_rounds: int = 50):
             for opt in options:
                 r = ray(x, y, opt[0], blockers, "split")
                 if r is not None:
-                    rays.append(r)
+                    rays.append((abs(r.x1 - r.x0) + abs(r.y1 - r.y0), r))
             if not rays:
                 continue
-            if not shoot_all:
-                rays = [min(rays, key=lambda s: abs(s.x1 - s.x0) + abs(s.y1 - s.y0))]
+            if shoot_all:
+                rays = [r for _, r in rays]
+            else:
+                rays = [min(rays, key=lambda item: item[0])[1]]
             for r in rays:
                 new.append(r)
                 # points this ray passes through no longer need their own ray this round

@@ -7,6 +7,8 @@ the step repeated until nothing is unstable.
 
 Choices the paper leaves open:
 
+- A column whose beams would land on a door or window moves along the slab to the nearer
+  jamb (see :func:`landing_centre`): a column in an opening is no solution.
 - A slab whose shorter side is below ``min_slab_m`` (0.8 m, the architectural distance
   rule of §3.2) is not split again: a column there would stand in a gap no person can use.
 - When no slab can be split (an overloaded fixed column carrying the floors above, a wall
@@ -67,6 +69,33 @@ def unstable_slabs(grid: Grid, analysis: LevelAnalysis, min_slab_m: float = 0.8)
     return out
 
 
+def landing_centre(rect, blockers: _Blockers) -> tuple[float, float]:
+    """The slab's centre, moved off any opening its beams would land on.
+
+    A beam ending on a lintel would make a column stand in the door or window; the column
+    moves instead, parallel to the opening, onto the nearer jamb's line (if that stays inside
+    the slab), so that its beam lands on the wall beside the opening.
+    """
+    x0, y0, x1, y1 = rect
+    x, y = (x0 + x1) / 2.0, (y0 + y1) / 2.0
+    for dirs, axis in (((_N, _S), 0), ((_E, _W), 1)):
+        for d in dirs:
+            span = blockers.lands_on_opening(x, y, d)
+            if span is None:
+                continue
+            lo, hi = (x0, x1) if axis == 0 else (y0, y1)
+            here = x if axis == 0 else y
+            options = [v for v in span if lo + 0.4 < v < hi - 0.4]
+            if options:
+                new = min(options, key=lambda v: abs(v - here))
+                if axis == 0:
+                    x = new
+                else:
+                    y = new
+            break
+    return x, y
+
+
 def stabilize_grid(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN: Optional[float] = None,
                    extra_segments=(), max_rounds: int = 12, min_slab_m: float = 0.8,
                    cancel=None, deadline: float = math.inf) -> StabilizeResult:
@@ -102,7 +131,7 @@ def stabilize_grid(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN: O
         new = []
         for k in slabs:
             x0, y0, x1, y1 = grid.slabs[k].rect
-            x, y = (x0 + x1) / 2.0, (y0 + y1) / 2.0
+            x, y = landing_centre(grid.slabs[k].rect, blockers)
             for d in (_E, _N, _W, _S):
                 r = ray(x, y, d, blockers, "stabilize")
                 if r is not None:
