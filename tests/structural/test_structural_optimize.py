@@ -181,3 +181,14 @@ def test_time_limit_returns_what_it_has_in_plain_words(examples):
     res = optimize_building(examples["12_building_B"], time_limit_s=0.001)
     assert res.status == "time limit" and "time limit" in res.message
     assert len(res.levels) == 1 and res.levels[0].grid.columns
+
+
+def test_a_stabilizing_column_is_not_put_in_a_window():
+    """The centre of a 12 x 12 floor is above a window's span: the column moves to the jamb's line."""
+    from lib.model import Opening
+    b = one_level((0, 0, 12, 12), openings=(Opening("W", "window", "boundary", "south", 5.5, 1.5, 1.2, 0.9),))
+    spec = grid_spec(b, 0)
+    res = stabilize_grid(spec, build_grid(spec), b.materials)
+    real = [(c.x, c.y) for c in res.grid.columns if not c.is_wall]
+    assert real == [(5.5, 6.0)]
+    assert all(not (bm.origin == "lintel" and bm.x0 < 5.5 < bm.x1) for bm in res.grid.beams)
