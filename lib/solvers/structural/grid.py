@@ -225,6 +225,14 @@ def node_segments(segments, pins=()) -> _Net:
     Coinciding pieces keep the most restrictive kind (wall over real). Pieces that meet at a
     point with no other beam and no pin are joined again, so that a node is a real column
     or wall junction and not an artefact of how the input was drawn.
+
+    Examples
+    --------
+    >>> net = node_segments([Segment(0, 0, 4, 0, "wall"), Segment(2, -1, 2, 1, "real")])
+    >>> sorted(zip(net.xs, net.ys))
+    [(0.0, 0.0), (2.0, -1.0), (2.0, 0.0), (2.0, 1.0), (4.0, 0.0)]
+    >>> len(net.edges)
+    4
     """
     hor: dict[float, list] = {}
     ver: dict[float, list] = {}

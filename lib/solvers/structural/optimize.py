@@ -63,7 +63,13 @@ EXPONENT = 0.9
 
 
 def g(x: np.ndarray | float):
-    """The concave merge penalty g(x) = x^0.9 of eq. (11) (x in m)."""
+    """The concave merge penalty g(x) = x^0.9 of eq. (11) (x in m).
+
+    Examples
+    --------
+    >>> float(g(1.0)), round(float(g(2.0)), 6), float(g(0.0))
+    (1.0, 1.866066, 0.0)
+    """
     return np.power(np.abs(x), EXPONENT)
 
 
