@@ -65,6 +65,7 @@ class StructurePage(Page):
         self.info_target: Optional[tuple[str, int]] = None
         self._adjusting = False
         self._adjusted_from: Optional[Building] = None
+        self._optimized_from: Optional[Building] = None
         self.last_check_s = 0.0
 
         self.colour_mode = W.ToggleButtons(options=[("Kinds", "kinds"), ("Utilisation", "utilisation")],
@@ -457,6 +458,7 @@ class StructurePage(Page):
                                      reference_level=min(self.editor.level_index, len(building.levels) - 1))
 
         self.optimize_button.disabled = True
+        self._optimized_from = building
         self.run_in_background(work, self._optimized, "Stabilize and optimize")
 
     def _optimized(self, result) -> None:
@@ -488,6 +490,10 @@ class StructurePage(Page):
 
     def accept(self) -> None:
         if self.optimized is None:
+            return
+        if self.editor.building != self._optimized_from:
+            self.discard()
+            self.error("The plan changed while it was being optimized; run Stabilize and optimize again")
             return
         result, self.optimized = self.optimized, None
         self.accepted = result

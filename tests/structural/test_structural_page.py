@@ -135,3 +135,14 @@ def test_export_shows_the_grid(page_b):
     svg = page.svg()
     assert svg.startswith("<svg") and "#e8821e" in svg and "circle" in svg
     assert page.png()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_accept_refuses_a_result_for_an_older_plan(page_b):
+    app, editor, page = page_b
+    page.optimize_button.click()
+    app.wait(120)
+    b = editor.building
+    editor.apply(b.with_element(0, "rooms", Room("NEW", (12.0, 2.0, 16.0, 6.0))), "Add room NEW")
+    page.accept_button.click()
+    assert page.accepted is None and editor.building.find("NEW") is not None
+    assert "changed while" in app.last
