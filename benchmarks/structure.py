@@ -19,7 +19,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from lib.model import Building  # noqa: E402
+from lib.model import Building, Level, Materials  # noqa: E402
 from lib.solvers.structural import check_building, optimize_building  # noqa: E402
 
 EXAMPLES = sorted((ROOT / "examples" / "buildings").glob("1[1-4]_building_*.json"))
@@ -39,6 +39,10 @@ def median_time(fn, repeats):
 
 def main() -> None:
     buildings = [(p.stem.split("_")[-1], Building.from_json(p.read_text())) for p in EXAMPLES]
+    # E (not in the paper): two open 16 x 16 m floors with C_col = 2000 kN, where lighter
+    # columns upstairs spare the ground floor, the trade-off user 2 found for building D
+    buildings.append(("E", Building(levels=tuple(Level(f"E{i}", 3.0, (0.0, 0.0, 16.0, 16.0)) for i in range(2)),
+                                    materials=Materials(C_col_kN=2000.0), name="two open floors")))
     print("check (rules + grids + loads + feasibility), median of 20 runs")
     print(f"{'building':<9}{'levels':>7}{'columns':>9}{'beams':>7}{'ms':>9}   paper")
     for name, b in buildings:
@@ -67,7 +71,7 @@ def main() -> None:
         per = sorted(results[(name, "per-floor")].levels, key=lambda lv: -lv.index)
         glob = sorted(results[(name, "global")].levels, key=lambda lv: -lv.index)
         for k, (p, g) in enumerate(zip(per, glob)):
-            paper = PAPER[name][k] if k < len(PAPER[name]) else None
+            paper = PAPER.get(name, [])[k] if k < len(PAPER.get(name, [])) else None
             fmt = lambda a: f"{a['real_columns']}/{a['wall_columns']}/{a['real_beams']}"
             print(f"{name:<9}{p.index:>6}   {fmt(p.added):<15}{fmt(g.added):<17}"
                   f"{'/'.join(map(str, paper)) if paper else '-':<15}")

@@ -192,3 +192,27 @@ def test_a_stabilizing_column_is_not_put_in_a_window():
     real = [(c.x, c.y) for c in res.grid.columns if not c.is_wall]
     assert real == [(5.5, 6.0)]
     assert all(not (bm.origin == "lintel" and bm.x0 < 5.5 < bm.x1) for bm in res.grid.beams)
+
+
+def test_global_mode_takes_more_columns_upstairs_for_fewer_below():
+    """§6.3.1's user 2: lighter columns upstairs spare the ground floor.
+
+    Two open 16 x 16 m floors, C_col = 2000 kN. Floor by floor, the top floor's one centre
+    column (64 m² × 25 kN/m² = 1600 kN) stands on the ground floor's column, which then has
+    only 400 kN left for its own slab and needs eight more columns beside it. Globally the
+    top floor takes three lighter columns and the ground floor needs none.
+    """
+    from lib.model import Materials
+    b = Building(levels=tuple(Level(f"L{i}", 3.0, (0, 0, 16, 16)) for i in range(2)),
+                 materials=Materials(C_col_kN=2000.0))
+    per = optimize_building(b)
+    glob = optimize_building(b, global_mode=True)
+    assert per.feasible and glob.feasible
+    top = next(lv for lv in per.levels if lv.index == 1)
+    assert top.added["real_columns"] == 1
+    centre = next(k for k, c in enumerate(top.grid.columns) if (c.x, c.y) == (8, 8))
+    assert top.analysis.column_load_kN[centre] == pytest.approx(1600.0)
+    assert glob.totals["real_columns"] < per.totals["real_columns"]
+    assert glob.per_floor_totals == per.totals
+    ground = next(lv for lv in glob.levels if lv.index == 0)
+    assert ground.added["real_columns"] == 0

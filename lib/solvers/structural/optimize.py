@@ -33,11 +33,14 @@ layout to the LP optimum; the farthest feasible point found by bisection is kept
 
 Global mode (beyond the paper). Per-floor optimization fixes each floor's columns before the
 floor below is seen, though a column carried down costs nothing where the floor below needs
-one anyway. The global mode keeps, for every floor, a few alternatives (fully merged, and
-stabilized without merging) and searches the combinations floor by floor (a beam search of
-width ``beam_width``) for the fewest added real columns over all floors, then real beams,
-then wall columns; the per-floor result is one of the combinations, so the global result is
-never worse.
+one anyway, and a heavy column upstairs can overload the fixed column under it, which no
+column added downstairs relieves. The global mode keeps, for every floor, a few alternatives
+(the merged grid, stable grids met on the way to it down to the stabilized one, and the
+floor optimized as if its columns had half their capacity: more, lighter columns) and
+searches the combinations floor by floor (a beam search of width ``beam_width``) for the
+fewest added real columns over all floors, then real beams, then wall columns; the
+per-floor result is compared at the end and kept when it is as good, so the global result
+is never worse.
 """
 from __future__ import annotations
 
@@ -178,6 +181,7 @@ class MergeResult:
     objective_before: float
     objective_after: float
     stopped: str
+    trail: tuple = ()          # the stable grids from the start to ``grid``, one per move
 
 
 def merge_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, deadline: float = math.inf,
@@ -209,7 +213,7 @@ def merge_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, deadline
     """
     analysis = analyze_grid(grid, materials, C_col_kN, max_span_m)
     obj0 = merge_objective(grid)
-    start = (_rank(grid), grid, analysis)
+    start = (_rank(grid), grid, analysis, (grid,))
     beam = [start]
     best = start
     seen = {_signature(grid)}
@@ -217,7 +221,7 @@ def merge_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, deadline
     stopped = "converged"
     while beam and stopped == "converged":
         pool = []
-        for _, g0, _ in beam:
+        for _, g0, _, trail in beam:
             lines = grid_lines(g0)
             taken = {0: 0, 1: 0, 2: 0}
             for rank, delta, axis, L, target in _candidates(g0, lines, max_span_m):
@@ -240,7 +244,7 @@ def merge_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, deadline
                 a = analyze_grid(new, materials, C_col_kN, max_span_m)
                 if not a.feasible:
                     continue
-                pool.append((_rank(new), new, a))
+                pool.append((_rank(new), new, a, trail + (new,)))
                 taken[rank] += 1
                 if min(taken.values()) >= branching:
                     break
@@ -253,8 +257,8 @@ def merge_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, deadline
         beam = pool[:beam_width]
         if beam[0][0] < best[0]:
             best = beam[0]
-    _, grid, analysis = best
-    return MergeResult(grid, analysis, moves, tried, obj0, merge_objective(grid), stopped)
+    _, grid, analysis, trail = best
+    return MergeResult(grid, analysis, moves, tried, obj0, merge_objective(grid), stopped, trail)
 
 
 def _rank(grid: Grid):
@@ -481,7 +485,8 @@ def layout_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, min_gap
 # ---------------------------------------------------------------------------------------
 def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = math.inf, cancel=None,
                    merge: bool = True, max_span_m: float = 8.0,
-                   progress: Optional[Callable[[float, str], None]] = None) -> tuple[LevelResult, Grid]:
+                   progress: Optional[Callable[[float, str], None]] = None,
+                   want_trail: bool = False) -> tuple[LevelResult, Grid]:
     """Initial grid → stabilized → merged → laid out (Fig. 2b–f) for one level.
 
     Parameters
@@ -499,11 +504,13 @@ def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = m
         Longest real beam and slab span (m).
     progress : callable, optional
         ``progress(fraction of this level, stage name)``.
+    want_trail : bool
+        Also return the merge trail (the stable grids from stabilized to merged).
 
     Returns
     -------
-    (LevelResult, Grid)
-        The result with its stages, and the initial grid.
+    (LevelResult, Grid) or (LevelResult, Grid, tuple of Grid)
+        The result with its stages, the initial grid (and the trail).
     """
     report = progress or (lambda f, m: None)
     initial = build_grid(spec)
@@ -513,9 +520,11 @@ def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = m
     stages = [("initial", initial), ("stabilized", stab.grid)]
     grid, analysis = stab.grid, stab.analysis
     status, message = ("stable", "") if stab.status == "stable" else ("unstable", stab.message)
+    trail = (stab.grid,)
     if stab.status == "stable" and merge:
         m = merge_columns(stab.grid, spec, materials, C_col_kN, deadline, cancel, max_span_m)
         grid, analysis = m.grid, m.analysis
+        trail = m.trail
         stages.append(("merged", grid))
         report(0.9, "laying out")
         if m.stopped != "converged":
@@ -526,6 +535,8 @@ def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = m
         stages.append(("laid out", grid))
     added = added_elements(initial, grid)
     result = LevelResult(spec.level_index, grid, analysis, tuple(stages), added, status, message)
+    if want_trail:
+        return result, initial, trail
     return result, initial
 
 
@@ -581,6 +592,35 @@ def _chain(building, base, k, above, variants, deadline, cancel, progress=None):
     return out
 
 
+def _alternatives(building, base, k, above, deadline, cancel, n_alt: int = 3):
+    """The merged result of level k and a few stable grids met on the way (more columns).
+
+    The merge trail runs from the stabilized grid to the merged one; besides its end, the
+    grids with the most, and evenly spaced intermediate numbers of, real columns are kept as
+    the alternatives the global search weighs against the floors below.
+    """
+    spec = grid_spec(building, k, above[0] if above else None, above[1] if above else None, base)
+    c_col = level_c_col(building, k)
+    res, initial, trail = optimize_level(spec, building.materials, c_col, deadline, cancel, want_trail=True)
+    out = [res]
+    if len(trail) > 1:
+        picks = sorted({round(i * (len(trail) - 2) / max(n_alt - 1, 1)) for i in range(n_alt)})
+        for i in picks:
+            g_ = trail[i]
+            a = analyze_grid(g_, building.materials, c_col)
+            if a.feasible:
+                out.append(LevelResult(k, g_, a, res.stages[:2] + (("merged", g_), ("laid out", g_)),
+                                       added_elements(initial, g_), "stable", "partly merged (global search)"))
+    if k > 0:
+        # lighter columns: the floor optimized as if its columns had half their capacity,
+        # so that the columns carried down leave room for the floors below
+        light, _ = optimize_level(spec, building.materials, 0.5 * c_col, deadline, cancel)
+        a = analyze_grid(light.grid, building.materials, c_col)
+        if light.status == "stable" and a.feasible:
+            out.append(replace(light, analysis=a, message="columns sized for the floors below (global search)"))
+    return out
+
+
 def optimize_building(building: Building, global_mode: bool = False, time_limit_s: float = 60.0,
                       progress: Optional[Callable[[float, str], None]] = None, cancel=None,
                       beam_width: int = 4, reference_level: int = 0) -> OptimizeResult:
@@ -614,14 +654,12 @@ def optimize_building(building: Building, global_mode: bool = False, time_limit_
 
     # per-floor (the paper's method)
     chain, above = [], None
-    done: dict = {}                  # (level, grid above) -> merged result, reused by the global search
     span = 1.0 / (n * (2 if global_mode else 1))
     for step, k in enumerate(reversed(range(n))):
         def level_progress(f, msg, step=step, k=k):
             report(span * (step + f), f"level {k}: {msg}")
         level_progress(0.0, "initial grid")
         (res,) = _chain(b, base, k, above, (True,), deadline, cancel, level_progress)
-        done[(k, id(above[0]) if above else None)] = res
         chain.append(res)
         above = carried(res)
     per_floor = tuple(sorted(chain, key=lambda r: r.index))
@@ -638,10 +676,7 @@ def optimize_building(building: Building, global_mode: bool = False, time_limit_
             for levels, above in beams:
                 if time.perf_counter() > deadline or (cancel is not None and cancel.is_set()):
                     break
-                key = (k, id(above[0]) if above else None)
-                variants = (False,) if key in done else (True, False)
-                results = ([done[key]] if key in done else []) + _chain(b, base, k, above, variants, deadline, cancel)
-                for res in results:
+                for res in _alternatives(b, base, k, above, deadline, cancel):
                     nxt.append((levels + (res,), carried(res)))
             if not nxt:
                 break
