@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import html
 import math
-import pathlib
 import time
 from dataclasses import replace
 from typing import Optional

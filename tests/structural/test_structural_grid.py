@@ -3,7 +3,7 @@ import pytest
 
 from lib.model import Building, Level, Opening, Projection, Room, Stair, Void
 from lib.solvers.structural import analyze_building
-from lib.solvers.structural.grid import (BEAM_REAL, BEAM_WALL, KIND_FIXED_REAL, KIND_FIXED_WALL, Segment,
+from lib.solvers.structural.grid import (BEAM_REAL, KIND_FIXED_REAL, KIND_FIXED_WALL, Segment,
                                          base_interior_walls, node_segments)
 
 from structural_helpers import one_level

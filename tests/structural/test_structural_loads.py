@@ -7,8 +7,8 @@ from hypothesis import strategies as st
 
 from lib.model import Materials
 from lib.solvers.structural import analyze_building, beta_concentrated, side_load_pieces
-from lib.solvers.structural.grid import BEAM_REAL, BEAM_WALL, GridSpec, Segment, build_grid, grid_spec
-from lib.solvers.structural.loads import analyze_grid, slab_beam_forces
+from lib.solvers.structural.grid import BEAM_REAL, BEAM_WALL, GridSpec, Segment, build_grid
+from lib.solvers.structural.loads import analyze_grid
 
 from structural_helpers import one_level
 

@@ -1,6 +1,4 @@
 """RC, WC, RB and M_a–M_d (Steiner et al. 2016, §6.3.1, Table 1) on hand-made grids."""
-import pytest
-
 from lib.solvers.structural import added_elements, split_metrics
 from lib.solvers.structural.grid import BEAM_REAL, BEAM_WALL, GridSpec, Segment, build_grid
 

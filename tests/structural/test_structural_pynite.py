@@ -26,7 +26,7 @@ import pytest
 import Pynite  # noqa: F401  (PyPI pynitefea; a missing package must fail, not skip)
 
 from lib.solvers.structural import optimize_building  # noqa: E402
-from lib.solvers.structural.grid import BEAM_REAL, BEAM_WALL  # noqa: E402
+from lib.solvers.structural.grid import BEAM_WALL  # noqa: E402
 
 from structural_helpers import one_level  # noqa: E402
 

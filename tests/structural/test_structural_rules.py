@@ -6,7 +6,7 @@ import pytest
 
 from lib.model import Building, Level, Opening, Projection, Room, Stair, Void
 from lib.solvers.structural import check_building, consistency_check
-from lib.solvers.structural.rules import RuleParams, headroom_rect, required_run_m, stair_profile
+from lib.solvers.structural.rules import headroom_rect, required_run_m, stair_profile
 
 from structural_helpers import EXAMPLES, one_level
 

@@ -7,12 +7,12 @@ elements by id; ``to_dict()`` gives the JSON of the command line's ``check`` ver
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Optional
 
 from lib.model import Building
 
-from .grid import BEAM_WALL, Grid, base_interior_walls, build_grid, grid_spec
+from .grid import Grid, base_interior_walls, build_grid, grid_spec
 from .loads import LevelAnalysis, analyze_grid, carried_loads
 from .rules import Violation, consistency_check
 

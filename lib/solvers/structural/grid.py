@@ -45,7 +45,7 @@ Choices the paper leaves open (tested in ``tests/structural``):
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
