@@ -696,7 +696,24 @@ def grid_spec(building: Building, k: int, above: Optional["Grid"] = None,
 
 
 def build_grid(spec: GridSpec, extra_segments=(), extra_pins=(), split: bool = True) -> Grid:
-    """Node, split into rectangles and type the grid described by ``spec`` (§4.3)."""
+    """Node, split into rectangles and type the grid described by ``spec`` (§4.3).
+
+    Parameters
+    ----------
+    spec : GridSpec
+        Segments, pins, voids and envelope of one level (see :func:`grid_spec`).
+    extra_segments : sequence of Segment
+        Beams added on top (stabilization).
+    extra_pins : sequence of Pin
+    split : bool
+        Run the reflex-corner splitting (True), or only node the segments.
+
+    Returns
+    -------
+    Grid
+        Columns (ids ``c0…`` by position), beams (``b0…``) and slabs (``s0…``); a face that is
+        not a rectangle is named in ``diagnostics``.
+    """
     segments = list(spec.segments) + list(extra_segments)
     pins = tuple(spec.pins) + tuple(extra_pins)
     spec2 = GridSpec(spec.level_index, spec.height_m, tuple(segments), pins, spec.void_rects,

@@ -360,7 +360,35 @@ def layout_objective(grid: Grid) -> float:
 
 def layout_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, min_gap_m: float = 0.8,
                    max_span_m: float = 8.0, deadline: float = math.inf) -> tuple[Grid, LevelAnalysis, str]:
-    """Even out the beams around variable columns (eq. 20) under eqs. (12)–(19)."""
+    """Even out the beams around variable columns (eq. 20) under eqs. (12)–(19).
+
+    Parameters
+    ----------
+    grid : Grid
+        A stable (merged) grid.
+    spec : GridSpec
+    materials : Materials
+    C_col_kN : float, optional
+        Real column capacity (kN).
+    min_gap_m : float
+        Beams keep at least min(this, their length) (m), so no column merges or crosses.
+    max_span_m : float
+        Longest real beam (m), eq. (17).
+    deadline : float
+        ``time.perf_counter()`` value after which the bisection stops.
+
+    Returns
+    -------
+    (Grid, LevelAnalysis, str)
+        The laid-out grid, its analysis and what happened: ``"optimal"`` (the LP optimum is
+        feasible), a partial move towards it, or why the merged layout was kept.
+
+    Notes
+    -----
+    For a free column with neighbours p₋ and p₊ along an axis, eq. (20)'s two terms are
+    |l₊ − l̄| + |l₋ − l̄| = |p₊ + p₋ − 2p|, linear inside the absolute value; with slack
+    variables s ≥ ±(…) the problem is the LP min Σ s under the linear constraints.
+    """
     from scipy.optimize import linprog
     analysis = analyze_grid(grid, materials, C_col_kN, max_span_m)
     lines = grid_lines(grid)
