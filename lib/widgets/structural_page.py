@@ -65,6 +65,7 @@ class StructurePage(Page):
         self._adjusting = False
         self._adjusted_from: Optional[Building] = None
         self._optimized_from: Optional[Building] = None
+        self._shown_level = editor.level_index
         self.last_check_s = 0.0
 
         self.colour_mode = W.ToggleButtons(options=[("Kinds", "kinds"), ("Utilisation", "utilisation")],
@@ -267,6 +268,10 @@ class StructurePage(Page):
 
     # ---- drawing (batch calls on the overlay layer) -----------------------------------------
     def _draw(self, view, result) -> None:
+        if self._shown_level != self.editor.level_index:      # the level picker moved
+            self._shown_level = self.editor.level_index
+            self.info_target = None
+            self._refresh_panels()
         c = view.layer("overlay")
         t = view.transform
         b = self.editor.building
@@ -440,7 +445,9 @@ class StructurePage(Page):
             new = apply_preset(b, name)
             label = f"Materials of building {name} (Table 2)"
         else:
-            new = replace(b, materials=Materials(**{k: float(w.value) for k, w in self.mat_fields.items()}))
+            # free values hold on every floor: per-floor C_col of a preset is dropped
+            new = replace(b, materials=Materials(**{k: float(w.value) for k, w in self.mat_fields.items()}),
+                          levels=tuple(replace(lv, C_col_kN=None) for lv in b.levels))
             label = "Set materials"
         if self.editor.apply(new, label):
             self.status(f"{label} applied")

@@ -146,3 +146,16 @@ def test_accept_refuses_a_result_for_an_older_plan(page_b):
     page.accept_button.click()
     assert page.accepted is None and editor.building.find("NEW") is not None
     assert "changed while" in app.last
+
+
+def test_switching_level_updates_the_summary(examples):
+    app, editor, page = make(examples["14_building_D"])
+    assert "Level 0" in page.summary.value
+    editor.level_picker.value = 3
+    assert "Level 3" in page.summary.value
+    page.mat_fields["C_col_kN"].value = 1234.0
+    page.apply_materials.click()
+    assert all(lv.C_col_kN is None for lv in editor.building.levels)
+    lv = page.check.levels[0]
+    real = [k for k, c in enumerate(lv.grid.columns) if not c.is_wall]
+    assert real and all(lv.analysis.column_capacity_kN[k] == 1234.0 for k in real)
