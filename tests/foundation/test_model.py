@@ -236,7 +236,8 @@ def test_every_example_loads_and_round_trips():
             data = json.loads(f.read_text())
         except ValueError:
             continue
-        if not isinstance(data, dict) or "schema" not in data:
+        if (not isinstance(data, dict) or "schema" not in data
+                or data.get("type", "building") not in ("building", "program", "assembly")):
             continue  # tool inputs that are not documents (graphs, component sets)
         doc = load_document(f.read_bytes())
         assert type(doc).from_json(doc.to_json()) == doc, f
