@@ -51,6 +51,9 @@ def main(argv=None) -> int:
     except (DocumentError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except Exception as e:           # a bug, not the input: still one line, status 1
+        print(f"internal error ({type(e).__name__}: {e})", file=sys.stderr)
+        return 1
     try:
         json.dump(out, sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
