@@ -203,3 +203,21 @@ def test_overlapping_rooms_and_stairs_are_reported():
                                                                   Stair("T", (2.2, 1.5, 3.4, 7.7), "+y", 0.5))),
                          Level("L1", 3.0, (0, 0, 12, 10))))
     assert "stair_overlap" in rules_of(consistency_check(b))
+
+
+def test_passing_plans_for_stair_and_outline_rules():
+    """A stair 1.2 m wide with a long enough run, its void covering the head-room, equal outlines."""
+    st = Stair("S", (2, 1, 3.2, 8.2), "+y", 0.5)
+    need = headroom_rect(st, 3.0)
+    b = two_storeys(st, up_voids=(Void("V", need),))
+    r = consistency_check(b)
+    assert r.adjusted == () and r.violations == ()
+    assert st.run_m >= required_run_m(st, 3.0)
+    lv0 = Level("L0", 3.0, (0, 0, 10, 8), projections=(Projection("P0", (2, 8, 5, 9)),))
+    lv1 = Level("L1", 3.0, (0, 0, 10, 8), projections=(Projection("P1", (2, 8, 5, 9)),))
+    assert consistency_check(Building(levels=(lv0, lv1))).adjusted == ()
+
+
+def test_rooms_side_by_side_do_not_overlap():
+    b = one_level((0, 0, 20, 10), rooms=(Room("A", (0, 0, 6, 6)), Room("B", (6, 0, 12, 6))))
+    assert "room_overlap" not in rules_of(consistency_check(b))
