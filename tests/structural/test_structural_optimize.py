@@ -17,6 +17,21 @@ from structural_helpers import one_level
 ONE_FLOOR = ("11_building_A", "12_building_B", "13_building_C")
 
 
+def _covered_by(grid, bm):
+    """Whether the beams of ``grid`` on ``bm``'s line cover it (it may be split into pieces)."""
+    if bm.is_horizontal:
+        pieces = sorted((b.x0, b.x1) for b in grid.beams if b.is_horizontal and abs(b.y0 - bm.y0) < 1e-6)
+        lo, hi = bm.x0, bm.x1
+    else:
+        pieces = sorted((b.y0, b.y1) for b in grid.beams if not b.is_horizontal and abs(b.x0 - bm.x0) < 1e-6)
+        lo, hi = bm.y0, bm.y1
+    at = lo
+    for a, b in pieces:
+        if a <= at + 1e-6 and b > at:
+            at = b
+    return at >= hi - 1e-6
+
+
 @pytest.fixture(scope="module")
 def optimized(examples):
     return {name: optimize_building(b, time_limit_s=60) for name, b in examples.items()}
@@ -72,6 +87,14 @@ def test_optimization_keeps_every_constraint(optimized, name):
         a = lv.analysis                                           # (18), (19)
         assert all(w <= cap * (1 + 1e-9) + 1e-9 for w, cap in zip(a.column_load_kN, a.column_capacity_kN))
         assert not final.diagnostics
+        degree = [0] * len(final.columns)                         # no beam left dangling
+        for bm in final.beams:
+            degree[bm.i] += 1
+            degree[bm.j] += 1
+        assert min(degree) >= 2
+        for bm in stabilized.beams:                               # only added beams may go
+            if bm.origin in ("void", "void_link", "stair", "above", "lintel") or bm.kind == "wall":
+                assert _covered_by(final, bm), bm
         assert a.feasible
 
 

@@ -23,6 +23,13 @@ move when every element is still feasible (18)–(19), no real column was added 
 number of columns went down or it stayed and eq. (11) decreased: a descent on (columns,
 objective), which ends. It stops when no move helps or at the time limit.
 
+One move goes beyond the paper's: a line made only of beams that §4.3's splits or the
+stabilization added may be dropped altogether, with the free columns on it, when no beam is
+left dangling and every element stays feasible. Merging cannot do this when a line ends on a
+fixed column it does not need (a door jamb, say), and on the look-alikes it removes a third
+of the real columns (building B: 20 → 13). Beams of voids, stairs and the floor above are
+never dropped.
+
 Layout optimization (eq. 20) moves the remaining free lines so that the beams on the two
 sides of each variable column have equal lengths. With the topology fixed, eq. (20) is a
 sum of absolute values of linear expressions of the line positions, so it is solved exactly
@@ -223,7 +230,7 @@ def merge_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, deadline
         pool = []
         for _, g0, _, trail in beam:
             lines = grid_lines(g0)
-            taken = {0: 0, 1: 0, 2: 0}
+            taken = {0: 0, 1: 0, 2: 0, 3: 0}
             for rank, delta, axis, L, target in _candidates(g0, lines, max_span_m):
                 if taken[rank] >= branching:
                     continue
@@ -284,8 +291,30 @@ def _improves(old: Grid, new: Grid, slide: bool = False) -> bool:
     return slide or merge_objective(new) < merge_objective(old) - 1e-9
 
 
-def _move(grid: Grid, spec: GridSpec, lines: "_Lines", axis: int, L: int, target: float) -> Optional[Grid]:
-    """The grid with one line moved; None if that would create a new crossing (eqs. 14, 16)."""
+DROPPABLE = ("stabilize", "split")     # beams added by §4.3's splits and §5's stabilization
+
+
+def _drop(grid: Grid, spec: GridSpec, lines: "_Lines", axis: int, L: int) -> Optional[Grid]:
+    """The grid without the beams along one line; None if a beam would be left dangling."""
+    gone = {k for k, b in enumerate(grid.beams)
+            if (not b.is_horizontal) == (axis == 0) and lines.of_node[axis][b.i] == L}
+    segs = [Segment(b.x0, b.y0, b.x1, b.y1, b.kind, b.origin) for k, b in enumerate(grid.beams) if k not in gone]
+    pins = [Pin(c.x, c.y, c.origin, c.initial_load_kN) for c in grid.columns if c.origin != "grid"]
+    new = grid_from_net(node_segments(segs, pins), spec)
+    degree = [0] * len(new.columns)
+    for b in new.beams:
+        degree[b.i] += 1
+        degree[b.j] += 1
+    if any(d < 2 for d in degree) or new.diagnostics:
+        return None
+    return new
+
+
+def _move(grid: Grid, spec: GridSpec, lines: "_Lines", axis: int, L: int, target: Optional[float]) -> Optional[Grid]:
+    """The grid with one line moved (or dropped when ``target`` is None); None if that would
+    create a new crossing (eqs. 14, 16) or leave a beam dangling."""
+    if target is None:
+        return _drop(grid, spec, lines, axis, L)
     xs = [c.x for c in grid.columns]
     ys = [c.y for c in grid.columns]
     for v in lines.members[axis][L]:
@@ -334,8 +363,16 @@ def _candidates(grid: Grid, lines: "_Lines", max_span_m: float):
                 for target, rank in targets:
                     delta = sum(float(g(abs(p - target)) - g(l)) for p, l, _, _ in others)
                     cand.append((rank, delta, axis, L, target))
+    # a line of added beams may also go altogether (its free columns with it)
+    along: dict = {}
+    for k, b in enumerate(grid.beams):
+        axis = 1 if b.is_horizontal else 0
+        along.setdefault((axis, lines.of_node[axis][b.i]), []).append(k)
+    for (axis, L), ks in along.items():
+        if all(grid.beams[k].kind == BEAM_REAL and grid.beams[k].origin in DROPPABLE for k in ks):
+            cand.append((3, -sum(float(g(grid.beams[k].length_m)) for k in ks), axis, L, None))
     # merges into fixed lines (walls) first, then merges of free lines, then slides to the
-    # span limit; within each class the largest decrease of eq. (11) first
+    # span limit, then dropped lines; within each class the largest decrease of eq. (11) first
     cand.sort(key=lambda c: (c[0], c[1]))
     return cand
 
