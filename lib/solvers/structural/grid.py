@@ -772,10 +772,15 @@ def _faces(columns, beams, void_rects):
         return [], []
     polys = shapely.get_parts(shapely.polygonize(lines))
     slabs, diag = [], []
-    for k, p in enumerate(sorted(polys, key=lambda p: (p.bounds[1], p.bounds[0]))):
-        x0, y0, x1, y1 = (_r(v) for v in p.bounds)
+    if not len(polys):
+        return slabs, diag
+    bounds = np.round(shapely.bounds(polys), _DIGITS) + 0.0
+    areas = shapely.area(polys)
+    order = np.lexsort((bounds[:, 0], bounds[:, 1]))
+    for k, idx in enumerate(order):
+        x0, y0, x1, y1 = (float(v) for v in bounds[idx])
         rect_area = (x1 - x0) * (y1 - y0)
-        if abs(p.area - rect_area) > 1e-6 * max(1.0, rect_area):
+        if abs(areas[idx] - rect_area) > 1e-6 * max(1.0, rect_area):
             diag.append(f"face at ({x0:g}, {y0:g}) is not a rectangle")
         cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
         is_void = any(r[0] - _EPS <= cx <= r[2] + _EPS and r[1] - _EPS <= cy <= r[3] + _EPS

@@ -24,8 +24,9 @@ number of columns went down or it stayed and eq. (11) decreased: a descent on (c
 objective), which ends. It stops when no move helps or at the time limit.
 
 One move goes beyond the paper's: a line made only of beams that §4.3's splits or the
-stabilization added may be dropped altogether, with the free columns on it, when no beam is
-left dangling and every element stays feasible. Merging cannot do this when a line ends on a
+stabilization added may be dropped altogether, with the free columns on it, or one piece of
+such a beam between two crossings (the two rectangles beside it join into one), when no
+beam is left dangling and every element stays feasible. Merging cannot do this when a line ends on a
 fixed column it does not need (a door jamb, say), and on the look-alikes it removes a third
 of the real columns (building B: 20 → 13). Beams of voids, stairs and the floor above are
 never dropped.
@@ -61,7 +62,8 @@ import numpy as np
 from lib.model import Building
 
 from .analysis import LevelResult, level_c_col
-from .grid import (BEAM_REAL, BEAM_WALL, Grid, GridSpec, Pin, Segment, base_interior_walls, build_grid,
+from .grid import (BEAM_REAL, BEAM_WALL, Grid, GridSpec, Pin, Segment, _join_collinear, _Net, base_interior_walls,
+                   build_grid,
                    grid_from_net, grid_spec, node_segments)
 from .loads import LevelAnalysis, analyze_grid, carried_loads
 from .metrics import added_elements
@@ -230,7 +232,7 @@ def merge_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, deadline
         pool = []
         for _, g0, _, trail in beam:
             lines = grid_lines(g0)
-            taken = {0: 0, 1: 0, 2: 0, 3: 0}
+            taken = {0: 0, 1: 0, 2: 0, 3: 0, 4: 0}
             for rank, delta, axis, L, target in _candidates(g0, lines, max_span_m):
                 if taken[rank] >= branching:
                     continue
@@ -273,7 +275,8 @@ def _rank(grid: Grid):
 
 
 def _signature(grid: Grid):
-    return tuple(sorted((round(c.x, 5), round(c.y, 5)) for c in grid.columns))
+    pts = np.round(np.array([(c.x, c.y) for c in grid.columns]), 5)
+    return pts[np.lexsort((pts[:, 1], pts[:, 0]))].tobytes()
 
 
 def _improves(old: Grid, new: Grid, slide: bool = False) -> bool:
@@ -294,13 +297,32 @@ def _improves(old: Grid, new: Grid, slide: bool = False) -> bool:
 DROPPABLE = ("stabilize", "split")     # beams added by §4.3's splits and §5's stabilization
 
 
+def _without_bare_nodes(net: _Net) -> _Net:
+    """Drop nodes no edge touches any more (unless pinned: those stay, and are rejected later)."""
+    used = {v for a, b, _, _ in net.edges for v in (a, b)} | set(net.pins)
+    keep = [k for k in range(len(net.xs)) if k in used]
+    remap = {old: new for new, old in enumerate(keep)}
+    return _Net([net.xs[k] for k in keep], [net.ys[k] for k in keep],
+                [(remap[a], remap[b], kind, o) for a, b, kind, o in net.edges],
+                {remap[k]: p for k, p in net.pins.items()}, [net.node_origin[k] for k in keep])
+
+
 def _drop(grid: Grid, spec: GridSpec, lines: "_Lines", axis: int, L: int) -> Optional[Grid]:
-    """The grid without the beams along one line; None if a beam would be left dangling."""
-    gone = {k for k, b in enumerate(grid.beams)
-            if (not b.is_horizontal) == (axis == 0) and lines.of_node[axis][b.i] == L}
-    segs = [Segment(b.x0, b.y0, b.x1, b.y1, b.kind, b.origin) for k, b in enumerate(grid.beams) if k not in gone]
-    pins = [Pin(c.x, c.y, c.origin, c.initial_load_kN) for c in grid.columns if c.origin != "grid"]
-    new = grid_from_net(node_segments(segs, pins), spec)
+    """The grid without the beams along one line (``axis`` −1: without beam ``L`` only);
+    None if a beam would be left dangling."""
+    if axis < 0:
+        gone = {L}
+    else:
+        gone = {k for k, b in enumerate(grid.beams)
+                if (not b.is_horizontal) == (axis == 0) and lines.of_node[axis][b.i] == L}
+    # removing beams creates no crossing: the remaining edges are already noded, and only
+    # the bare collinear joints they leave need joining (much cheaper than re-noding)
+    pins = {k: Pin(c.x, c.y, c.origin, c.initial_load_kN) for k, c in enumerate(grid.columns) if c.origin != "grid"}
+    net = _Net([c.x for c in grid.columns], [c.y for c in grid.columns],
+               [(b.i, b.j, b.kind, b.origin) for k, b in enumerate(grid.beams) if k not in gone], pins,
+               [""] * len(grid.columns))
+    net = _join_collinear(_without_bare_nodes(net))
+    new = grid_from_net(net, spec)
     degree = [0] * len(new.columns)
     for b in new.beams:
         degree[b.i] += 1
@@ -371,6 +393,22 @@ def _candidates(grid: Grid, lines: "_Lines", max_span_m: float):
     for (axis, L), ks in along.items():
         if all(grid.beams[k].kind == BEAM_REAL and grid.beams[k].origin in DROPPABLE for k in ks):
             cand.append((3, -sum(float(g(grid.beams[k].length_m)) for k in ks), axis, L, None))
+    # … or one piece of such a beam between two crossings (the two slabs beside it join):
+    # only where each end keeps two collinear beams or three or more, else a slab would
+    # lose its rectangle or a beam would dangle
+    dirs: list = [set() for _ in grid.columns]
+    for b in grid.beams:
+        dirs[b.i].add(0 if b.is_horizontal else 1)
+        dirs[b.j].add(2 if b.is_horizontal else 3)
+    for k, b in enumerate(grid.beams):
+        if b.kind == BEAM_REAL and b.origin in DROPPABLE:
+            ok = True
+            for end, d in ((b.i, 0 if b.is_horizontal else 1), (b.j, 2 if b.is_horizontal else 3)):
+                rest = dirs[end] - {d}
+                if len(rest) < 2 or (len(rest) == 2 and sorted(rest) not in ([0, 2], [1, 3])):
+                    ok = False
+            if ok:
+                cand.append((4, -float(g(b.length_m)), -1, k, None))
     # merges into fixed lines (walls) first, then merges of free lines, then slides to the
     # span limit, then dropped lines; within each class the largest decrease of eq. (11) first
     cand.sort(key=lambda c: (c[0], c[1]))
