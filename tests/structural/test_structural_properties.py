@@ -32,7 +32,7 @@ def plans(draw):
 
 
 @given(plans())
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 def test_random_plans_give_rectangular_slabs_in_equilibrium(b):
     b = consistency_check(b).building
     for lv in analyze_building(b):
@@ -47,7 +47,7 @@ def test_random_plans_give_rectangular_slabs_in_equilibrium(b):
 
 
 @given(plans())
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 def test_consistency_check_is_idempotent(b):
     once = consistency_check(b)
     twice = consistency_check(once.building)

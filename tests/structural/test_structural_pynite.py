@@ -18,7 +18,15 @@ beams carrying a continuous slab compounds that, up to 1.25² ≈ 1.56. So:
   and every wall between 0.6 and 1.0 times (it carries the complement);
 - on a look-alike with projections and openings, short wall pieces at re-entrant corners
   see the plate's corner forces (the FE model even pulls on some), so there the test compares
-  what all real columns and what all walls carry together, with the same brackets.
+  what all real columns and what all walls carry together. After merging, beams run on
+  over a column from one side only (a T) and their flexible arms shed load onto it: the FE
+  model puts 1.4 to 1.95 times our load on those columns, so the bracket for the columns
+  of the optimized look-alike is 1.0 to 2.0.
+
+What this shows: the tributary model of §4.4, like the paper's, is right in total and on
+the walls' side of safe, but it underestimates interior columns of a continuous slab, by up
+to a factor of about 2 once columns are few. Feasibility on the look-alikes does not change
+(their columns use a few per cent of C_col), but a real design needs the margin.
 """
 import numpy as np
 import pytest
@@ -32,6 +40,7 @@ from structural_helpers import one_level  # noqa: E402
 
 MESH_M = 0.5
 COLUMN_RATIO = (1.0, 1.6)   # FE / ours, interior supports of a continuous slab
+MERGED_COLUMN_RATIO = (1.0, 2.0)   # FE / ours, the few columns left after merging
 WALL_RATIO = (0.6, 1.0)     # FE / ours, edge supports
 
 
@@ -149,6 +158,6 @@ def test_fe_reactions_on_a_look_alike(examples):
     cols = [(o, f) for o, f, _, kind in pairs if kind == "column"]
     walls = [(o, f) for o, f, _, kind in pairs if kind == "wall"]
     assert cols and walls
-    assert within(sum(f for _, f in cols) / sum(o for o, _ in cols), COLUMN_RATIO)
+    assert within(sum(f for _, f in cols) / sum(o for o, _ in cols), MERGED_COLUMN_RATIO)
     assert within(sum(f for _, f in walls) / sum(o for o, _ in walls), WALL_RATIO)
     assert all(f > 0 for _, f in cols)                                      # columns are compressed

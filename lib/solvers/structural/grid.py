@@ -198,25 +198,29 @@ def _line_intervals(items):
     if len(cuts) < 2:
         return out
     cuts_arr = np.asarray(cuts)
-    wall = np.zeros(len(cuts) - 1, bool)
-    real = np.zeros(len(cuts) - 1, bool)
-    origin = [None] * (len(cuts) - 1)
+    best = [None] * (len(cuts) - 1)        # (priority, kind, origin) of each elementary piece
     index = {v: k for k, v in enumerate(cuts)}
     for a, b, kind, org in items:
-        ia, ib = index[a], index[b]
-        if kind == BEAM_WALL:
-            wall[ia:ib] = True
-            for k in range(ia, ib):
-                origin[k] = org if origin[k] is None or not wall[k] else origin[k]
-        else:
-            real[ia:ib] = True
-            for k in range(ia, ib):
-                if origin[k] is None:
-                    origin[k] = org
-    for k in range(len(cuts) - 1):
-        if wall[k] or real[k]:
-            out.append((cuts_arr[k], cuts_arr[k + 1], BEAM_WALL if wall[k] else BEAM_REAL, origin[k]))
+        prio = origin_priority(kind, org)
+        for k in range(index[a], index[b]):
+            if best[k] is None or prio > best[k][0]:
+                best[k] = (prio, kind, org)
+    for k, item in enumerate(best):
+        if item is not None:
+            out.append((cuts_arr[k], cuts_arr[k + 1], item[1], item[2]))
     return out
+
+
+# Where beams coincide the most restrictive survives (§4.3 "clean-up", B_R → B_W): a wall,
+# then a beam the plan needs (an opening's lintel, a void's edge or ties, a stair's ties, a
+# beam carried down from above), then the beams the splits and the stabilization added.
+_PROTECTED = ("lintel", "void", "void_link", "stair", "above")
+
+
+def origin_priority(kind: str, origin: str) -> int:
+    if kind == BEAM_WALL:
+        return 2
+    return 1 if origin in _PROTECTED else 0
 
 
 def node_segments(segments, pins=()) -> _Net:
@@ -327,7 +331,7 @@ def _join_collinear(net: _Net) -> _Net:
         key = (lambda k: net.xs[k]) if hor1 else (lambda k: net.ys[k])
         lo, hi = sorted(ends, key=key)
         alive[e1] = alive[e2] = False
-        edges.append((lo, hi, k1, o1 if o1 == o2 else o1))
+        edges.append((lo, hi, k1, o1 if origin_priority(k1, o1) >= origin_priority(k2, o2) else o2))
         alive.append(True)
         new = len(edges) - 1
         for end in (lo, hi):

@@ -371,18 +371,29 @@ def _rule_distance(movable: tuple[str, ...], rule: str):
                     if s[1] not in movable:
                         continue
                     rank, kind, j, eid, axis, c, lo, hi, edge = s
+                    near, aligned = [], False
                     for t in sides:
                         if t[0] >= rank or t[4] != axis or t[3] == eid:
                             continue
-                        dist = abs(t[5] - c)
-                        if dist <= _EPS or dist > d_min - _EPS:
-                            continue
                         if min(hi, t[7]) - max(lo, t[6]) <= _EPS:
                             continue
-                        move = (kind, j, edge, t[5])
-                        break
-                    if move:
-                        break
+                        dist = abs(t[5] - c)
+                        if dist <= _EPS:
+                            aligned = True
+                        elif dist <= d_min - _EPS:
+                            near.append((dist, t[5], t[3]))
+                    if not near:
+                        continue
+                    if aligned:
+                        # on one wall and too close to another: no snap satisfies both
+                        _, _, other = min(near)
+                        v = Violation(rule, eid, f"a side of {kind[:-1]} {eid} is less than {d_min:g} m "
+                                      f"from a wall of {other}, and snapping it would leave the wall it is on")
+                        if v not in violations:
+                            violations.append(v)
+                        continue
+                    move = (kind, j, edge, min(near)[1])
+                    break
                 if move is None:
                     break
                 kind, j, edge, target = move
