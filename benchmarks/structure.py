@@ -6,6 +6,7 @@ Run from the repository root: ``python benchmarks/structure.py``. Prints
    repeated runs, beside the paper's "several milliseconds" (C#), target < 50 ms for D;
 2. per-floor and global optimization per example (target < 5 s for B; the paper: 45 s to
    minutes with fmincon);
+   Wall-clock and CPU seconds are both printed: on a shared machine they differ.
 3. RC / WC / RB per floor beside the "Tool" column of Table 1. The look-alikes are not the
    paper's plans, so the counts are expected to differ: both are printed.
 """
@@ -53,16 +54,16 @@ def main() -> None:
         print(f"{name:<9}{len(b.levels):>7}{cols:>9}{beams:>7}{ms:>9.1f}   several ms (C#)")
     print()
     print("optimization (stabilize, merge, lay out), one run each")
-    print(f"{'building':<9}{'mode':<10}{'s':>8}{'RC':>5}{'WC':>5}{'RB':>5}   status   paper")
+    print(f"{'building':<9}{'mode':<10}{'s':>8}{'cpu s':>8}{'RC':>5}{'WC':>5}{'RB':>5}   status   paper")
     results = {}
     for name, b in buildings:
         for mode in ("per-floor", "global"):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             res = optimize_building(b, global_mode=(mode == "global"), time_limit_s=60)
-            s = time.perf_counter() - t
+            s, cpu = time.perf_counter() - t, time.process_time() - c
             results[(name, mode)] = res
             tot = res.totals
-            print(f"{name:<9}{mode:<10}{s:>8.2f}{tot['real_columns']:>5}{tot['wall_columns']:>5}"
+            print(f"{name:<9}{mode:<10}{s:>8.2f}{cpu:>8.2f}{tot['real_columns']:>5}{tot['wall_columns']:>5}"
                   f"{tot['real_beams']:>5}   {res.status:<8} 45 s to minutes (fmincon)")
     print()
     print("added elements per floor beside Table 1 (Tool); floors top first")

@@ -706,6 +706,8 @@ def _alternatives(building, base, k, above, deadline, cancel, n_alt: int = 3):
     c_col = level_c_col(building, k)
     res, initial, trail = optimize_level(spec, building.materials, c_col, deadline, cancel, want_trail=True)
     out = [res]
+    if k == 0:
+        return out          # the ground floor carries no floor: more columns there never help
     if len(trail) > 1:
         picks = sorted({round(i * (len(trail) - 2) / max(n_alt - 1, 1)) for i in range(n_alt)})
         for i in picks:
@@ -726,7 +728,7 @@ def _alternatives(building, base, k, above, deadline, cancel, n_alt: int = 3):
 
 def optimize_building(building: Building, global_mode: bool = False, time_limit_s: float = 60.0,
                       progress: Optional[Callable[[float, str], None]] = None, cancel=None,
-                      beam_width: int = 4, reference_level: int = 0) -> OptimizeResult:
+                      beam_width: int = 6, reference_level: int = 0) -> OptimizeResult:
     """Stabilize and optimize every level, top floor first (§5).
 
     Parameters
@@ -772,6 +774,7 @@ def optimize_building(building: Building, global_mode: bool = False, time_limit_
     if global_mode:
         mode = "global"
         per_floor_totals = _totals(per_floor)
+    if global_mode and n > 1:
         beams = [((), None)]
         for step, k in enumerate(reversed(range(n))):
             report(0.5 + 0.5 * step / n, f"level {k}: global search over {len(beams)} partial layouts")
