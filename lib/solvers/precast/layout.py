@@ -1,0 +1,404 @@
+"""Rectilinear room layouts on a rectangular outline (Liu et al. 2013, §4–§5).
+
+A :class:`Layout` is the common currency of the Precast tool: every step (initial
+partition, proxy optimization, regeneration, wall moves, swaps, casting) takes one and
+returns a new one. Each room owns a tuple of disjoint axis-aligned rectangles
+(``parts``); a room is usually one rectangle, but regeneration (§5.3) may leave it
+L-shaped, exactly as the paper's gap and overlap merging does.
+
+Choices the paper leaves open:
+
+- **Walls** are the edges of the grid spanned by all room vertices (§5.3's grid) where the
+  room on one side differs from the room on the other, or where the outline is. A *wall
+  segment* runs between two consecutive junctions (vertices where another wall meets it),
+  which is the paper's "connecting neighbouring room corners".
+- **Two rooms connect** when they share a wall of at least ``door width + wall thickness``
+  on the same storey: a door fits between the faces of the walls that end there. A pair of
+  the program on different storeys connects through the stair and is not checked.
+- Coordinates are metres; the casting step (§6) rounds them to whole millimetres.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Iterable, Optional
+
+import numpy as np
+
+from lib.model import Building, Level, Program, Room, Stair
+
+Rect = tuple[float, float, float, float]
+EPS_M = 1e-6
+NO_ROOM = -1
+
+
+def rect_area(r: Rect) -> float:
+    return (r[2] - r[0]) * (r[3] - r[1])
+
+
+def bbox(parts: Iterable[Rect]) -> Rect:
+    parts = list(parts)
+    return (min(p[0] for p in parts), min(p[1] for p in parts),
+            max(p[2] for p in parts), max(p[3] for p in parts))
+
+
+@dataclass(frozen=True)
+class PlacedRoom:
+    """A room of the program placed on its storey.
+
+    Parameters
+    ----------
+    name, kind : str
+        As in the program.
+    storey : int
+        0 is the ground floor.
+    parts : tuple of Rect
+        Disjoint rectangles ``(x0, y0, x1, y1)`` in metres whose union is the room.
+    target_m2 : float
+        The area the optimization aims for (m²): the program's area, changed by wall moves.
+    """
+
+    name: str
+    kind: str
+    storey: int
+    parts: tuple[Rect, ...]
+    target_m2: float
+
+    @property
+    def rect(self) -> Rect:
+        """Bounding rectangle (the room's proxy, §5.2)."""
+        return bbox(self.parts)
+
+    @property
+    def area_m2(self) -> float:
+        return float(sum(rect_area(p) for p in self.parts))
+
+    @property
+    def is_rectangle(self) -> bool:
+        return abs(rect_area(self.rect) - self.area_m2) <= 1e-9 * max(1.0, self.area_m2)
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "kind": self.kind, "storey": self.storey,
+                "rect": [round(v, 6) for v in self.rect],
+                "parts": [[round(v, 6) for v in p] for p in self.parts],
+                "area_m2": round(self.area_m2, 6), "target_m2": round(self.target_m2, 6)}
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Rooms of a program placed on the outline, storey by storey."""
+
+    program: Program
+    outline_m: tuple[float, float]
+    rooms: tuple[PlacedRoom, ...]
+
+    def room(self, name: str) -> PlacedRoom:
+        for r in self.rooms:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+    def index(self, name: str) -> int:
+        for i, r in enumerate(self.rooms):
+            if r.name == name:
+                return i
+        raise KeyError(name)
+
+    def storey_rooms(self, storey: int) -> list[int]:
+        return [i for i, r in enumerate(self.rooms) if r.storey == storey]
+
+    def with_rooms(self, rooms) -> "Layout":
+        return replace(self, rooms=tuple(rooms))
+
+    def to_dict(self) -> dict:
+        return {"type": "precast-layout", "outline_m": list(self.outline_m),
+                "rooms": [r.to_dict() for r in self.rooms], "program": self.program.to_dict()}
+
+    @classmethod
+    def from_dict(cls, data) -> "Layout":
+        """Read a layout written by :meth:`to_dict` (or the CLI's ``layout`` verb)."""
+        from lib.model import DocumentError
+        if not isinstance(data, dict):
+            raise DocumentError("", "expected a layout object")
+        if "program" not in data:
+            raise DocumentError("program", "a layout must carry its program (write it with the layout verb)")
+        program = Program.from_dict(data["program"])
+        outline = data.get("outline_m") or program.outline_m
+        try:
+            outline = (float(outline[0]), float(outline[1]))
+        except (TypeError, ValueError, IndexError, KeyError):
+            raise DocumentError("outline_m", "expected [width, depth] in metres") from None
+        rooms = []
+        raw = data.get("rooms")
+        if not isinstance(raw, list):
+            raise DocumentError("rooms", "expected a list of placed rooms")
+        for i, r in enumerate(raw):
+            where = f"rooms[{i}]"
+            try:
+                spec = program.room(r["name"])
+            except (KeyError, TypeError):
+                raise DocumentError(f"{where}.name", "no such room in the layout's program") from None
+            parts = r.get("parts") or [r.get("rect")]
+            try:
+                parts = tuple(tuple(float(v) for v in p) for p in parts)
+            except (TypeError, ValueError):
+                raise DocumentError(f"{where}.parts", "expected rectangles [x0, y0, x1, y1]") from None
+            for j, p in enumerate(parts):
+                if len(p) != 4 or not (p[2] > p[0] and p[3] > p[1]) or not all(np.isfinite(p)):
+                    raise DocumentError(f"{where}.parts[{j}]", f"expected x0 < x1 and y0 < y1, got {list(p)}")
+            target = r.get("target_m2", spec.area_m2)
+            if not isinstance(target, (int, float)) or not target > 0:
+                raise DocumentError(f"{where}.target_m2", f"expected a positive area, got {target!r}")
+            rooms.append(PlacedRoom(spec.name, spec.kind, spec.storey, parts, float(target)))
+        if sorted(r.name for r in rooms) != sorted(r.name for r in program.rooms):
+            raise DocumentError("rooms", "the layout must place every room of its program exactly once")
+        out = cls(program, outline, tuple(rooms))
+        for s in range(program.storeys):
+            g = Grid.of(out, s)
+            if (g.labels == NO_ROOM).any() or g.overlap:
+                raise DocumentError("rooms", f"storey {s}: rooms must tile the outline with no gap or overlap")
+        return out
+
+
+# ---- the grid of room vertices (§5.3) --------------------------------------------------
+
+@dataclass(frozen=True)
+class Grid:
+    """Cells between all room vertices of one storey, each labelled with its room.
+
+    ``labels[i, j]`` is the layout index of the room covering cell
+    ``[xs[i], xs[i+1]] × [ys[j], ys[j+1]]`` (``NO_ROOM`` for a gap); ``overlap`` says
+    whether some cell centre was covered twice (then the first cover is kept).
+    """
+
+    xs: np.ndarray
+    ys: np.ndarray
+    labels: np.ndarray
+    overlap: bool = False
+
+    @classmethod
+    def of(cls, layout: Layout, storey: int, extra_xs=(), extra_ys=()) -> "Grid":
+        idx = layout.storey_rooms(storey)
+        W, H = layout.outline_m
+        xs = _coords([0.0, W, *extra_xs, *(v for i in idx for p in layout.rooms[i].parts for v in (p[0], p[2]))])
+        ys = _coords([0.0, H, *extra_ys, *(v for i in idx for p in layout.rooms[i].parts for v in (p[1], p[3]))])
+        labels = np.full((len(xs) - 1, len(ys) - 1), NO_ROOM, dtype=int)
+        overlap = False
+        cx = 0.5 * (xs[:-1] + xs[1:])
+        cy = 0.5 * (ys[:-1] + ys[1:])
+        for i in idx:
+            for p in layout.rooms[i].parts:
+                mx = (cx > p[0]) & (cx < p[2])
+                my = (cy > p[1]) & (cy < p[3])
+                block = np.ix_(mx, my)
+                cur = labels[block]
+                if (cur != NO_ROOM).any():
+                    overlap = True
+                labels[block] = np.where(cur == NO_ROOM, i, cur)
+        return cls(xs, ys, labels, overlap)
+
+    def cell_areas(self) -> np.ndarray:
+        return np.outer(np.diff(self.xs), np.diff(self.ys))
+
+    def parts_of(self, label: int) -> tuple[Rect, ...]:
+        return cells_to_rects(self.labels == label, self.xs, self.ys)
+
+
+def _coords(values) -> np.ndarray:
+    v = np.sort(np.asarray(values, dtype=float))
+    keep = np.concatenate([[True], np.diff(v) > 1e-7])
+    return v[keep]
+
+
+def cells_to_rects(mask: np.ndarray, xs, ys) -> tuple[Rect, ...]:
+    """Cover a boolean cell mask with few disjoint rectangles (greedy maximal strips).
+
+    Runs along y in each grid column are merged with identical runs of the next columns,
+    so a rectangle of cells always comes back as a single rectangle.
+    """
+    mask = mask.copy()
+    nx, ny = mask.shape
+    out = []
+    for i in range(nx):
+        j = 0
+        while j < ny:
+            if not mask[i, j]:
+                j += 1
+                continue
+            j1 = j
+            while j1 + 1 < ny and mask[i, j1 + 1]:
+                j1 += 1
+            i1 = i
+            while i1 + 1 < nx and mask[i1 + 1, j:j1 + 1].all():
+                i1 += 1
+            mask[i:i1 + 1, j:j1 + 1] = False
+            out.append((float(xs[i]), float(ys[j]), float(xs[i1 + 1]), float(ys[j1 + 1])))
+            j = j1 + 1
+    return tuple(out)
+
+
+# ---- walls ------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class WallSegment:
+    """A straight wall between two junctions, on its centre line (metres).
+
+    ``left``/``right`` are the layout indices of the rooms on either side (below/above for
+    a horizontal wall, west/east for a vertical one); ``NO_ROOM`` is outside the outline.
+    """
+
+    storey: int
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+    left: int
+    right: int
+
+    @property
+    def is_horizontal(self) -> bool:
+        return abs(self.y1 - self.y0) < EPS_M
+
+    @property
+    def length_m(self) -> float:
+        return abs(self.x1 - self.x0) + abs(self.y1 - self.y0)
+
+    @property
+    def is_exterior(self) -> bool:
+        return self.left == NO_ROOM or self.right == NO_ROOM
+
+    def to_dict(self) -> dict:
+        return {"x0": round(self.x0, 6), "y0": round(self.y0, 6), "x1": round(self.x1, 6),
+                "y1": round(self.y1, 6), "storey": self.storey}
+
+
+def wall_edges(labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Boolean wall flags: ``V[i, j]`` on x=xs[i] over cell row j; ``H[i, j]`` on y=ys[j] over column i."""
+    nx, ny = labels.shape
+    pad = np.full((nx + 2, ny + 2), -2, dtype=int)
+    pad[1:-1, 1:-1] = labels
+    V = pad[:-1, 1:-1] != pad[1:, 1:-1]  # (nx+1, ny)
+    H = pad[1:-1, :-1] != pad[1:-1, 1:]  # (nx, ny+1)
+    return V, H
+
+
+def wall_segments(layout: Layout, storey: int, grid: Optional[Grid] = None) -> list[WallSegment]:
+    """Every wall segment of a storey, split at junctions (see the module notes)."""
+    g = grid or Grid.of(layout, storey)
+    V, H = wall_edges(g.labels)
+    nx, ny = g.labels.shape
+
+    def lab(i, j):
+        return int(g.labels[i, j]) if 0 <= i < nx and 0 <= j < ny else NO_ROOM
+
+    out = []
+    # horizontal walls on y = ys[j]; junction at vertex i if a vertical wall touches it
+    for j in range(ny + 1):
+        i = 0
+        while i < nx:
+            if not H[i, j]:
+                i += 1
+                continue
+            start = i
+            key = (lab(i, j - 1), lab(i, j))
+            while True:
+                i += 1
+                if i >= nx or not H[i, j]:
+                    break
+                touches = (j < ny and V[i, j]) or (j > 0 and V[i, j - 1])
+                if touches or (lab(i, j - 1), lab(i, j)) != key:
+                    break
+            out.append(WallSegment(storey, float(g.xs[start]), float(g.ys[j]), float(g.xs[i]), float(g.ys[j]),
+                                   key[0], key[1]))
+    for i in range(nx + 1):
+        j = 0
+        while j < ny:
+            if not V[i, j]:
+                j += 1
+                continue
+            start = j
+            key = (lab(i - 1, j), lab(i, j))
+            while True:
+                j += 1
+                if j >= ny or not V[i, j]:
+                    break
+                touches = (i < nx and H[i, j]) or (i > 0 and H[i - 1, j])
+                if touches or (lab(i - 1, j), lab(i, j)) != key:
+                    break
+            out.append(WallSegment(storey, float(g.xs[i]), float(g.ys[start]), float(g.xs[i]), float(g.ys[j]),
+                                   key[0], key[1]))
+    return out
+
+
+def connection_length_m(layout: Layout, storey: int) -> dict[frozenset, float]:
+    """Longest shared wall segment (m) of every pair of rooms that touch on a storey."""
+    out: dict[frozenset, float] = {}
+    for w in wall_segments(layout, storey):
+        if w.is_exterior:
+            continue
+        key = frozenset((w.left, w.right))
+        out[key] = max(out.get(key, 0.0), w.length_m)
+    return out
+
+
+def missing_adjacencies(layout: Layout) -> list[tuple[str, str]]:
+    """Pairs of the program that share no wall long enough for a door (module notes)."""
+    prog = layout.program
+    need = prog.door_m[0] + prog.wall_thickness_m - 1e-6
+    shared = {s: connection_length_m(layout, s) for s in range(prog.storeys)}
+    out = []
+    for a, b in prog.adjacency:
+        ra, rb = layout.room(a), layout.room(b)
+        if ra.storey != rb.storey:
+            continue
+        key = frozenset((layout.index(a), layout.index(b)))
+        if shared[ra.storey].get(key, 0.0) < need:
+            out.append((a, b))
+    return out
+
+
+# ---- to the Structure tool -------------------------------------------------------------
+
+def layout_to_building(layout: Layout, storey_height_m: float = 3.0, name: str = "") -> Building:
+    """The layout as a :class:`lib.model.Building`: rooms become rooms, the outline the boundary.
+
+    An L-shaped room becomes one ``Room`` per rectangle (ids ``name``, ``name_2``, …, all
+    with the room's name), because the Building model holds rectangles only. Stair rooms
+    also become a straight stair running along their longer side.
+
+    Examples
+    --------
+    >>> from lib.model import Program, ProgramRoom
+    >>> p = Program(rooms=(ProgramRoom("a", 6.0), ProgramRoom("b", 6.0)), outline_m=(4.0, 3.0))
+    >>> lay = Layout(p, (4.0, 3.0), (PlacedRoom("a", "room", 0, ((0, 0, 2, 3),), 6.0),
+    ...                              PlacedRoom("b", "room", 0, ((2, 0, 4, 3),), 6.0)))
+    >>> [r.rect for r in layout_to_building(lay).levels[0].rooms]
+    [(0.0, 0.0, 2.0, 3.0), (2.0, 0.0, 4.0, 3.0)]
+    """
+    W, H = layout.outline_m
+    levels = []
+    used: set[str] = set()
+
+    def fresh(base: str) -> str:
+        base = base if base != "boundary" else "room_boundary"
+        cand, n = base, 1
+        while cand in used:
+            n += 1
+            cand = f"{base}_{n}"
+        used.add(cand)
+        return cand
+
+    for s in range(layout.program.storeys):
+        lid = fresh(f"L{s}")
+        rooms, stairs = [], []
+        for i in layout.storey_rooms(s):
+            r = layout.rooms[i]
+            for p in r.parts:
+                rooms.append(Room(fresh(f"{r.name}" if s == 0 else f"{r.name}@{s}"),
+                                  tuple(float(v) for v in p), r.name))
+            if r.kind == "stair":
+                x0, y0, x1, y1 = r.rect
+                direction = "+y" if (y1 - y0) >= (x1 - x0) else "+x"
+                stairs.append(Stair(fresh(f"stair_{r.name}@{s}"), (x0, y0, x1, y1), direction))
+        levels.append(Level(lid, storey_height_m, (0.0, 0.0, float(W), float(H)), rooms=tuple(rooms),
+                            stairs=tuple(stairs)))
+    return Building(tuple(levels), name=name or layout.program.name).validated()

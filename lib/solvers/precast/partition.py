@@ -1,0 +1,294 @@
+"""Initial layout by binary partition of the outline (Liu et al. 2013, §4).
+
+Rooms are ranked by valence in the connection graph; the two key rooms of a group seed
+two sub-groups, the region is split in proportion to the sub-groups' areas, and the
+process recurses until every region holds one room. A final pass swaps rooms of
+comparable area when that lowers the number of missing connections. On several storeys
+the stair is placed once (on the lowest storey that has one) and the other storeys are
+partitioned around the same rectangle.
+
+Choices the paper leaves open:
+
+- **Tie order** of equal valence: ``KIND_ORDER`` (living ≻ dining ≻ bedroom ≻ kitchen ≻ …),
+  then the order of the rooms in the program, so the result is deterministic.
+- **Valence** inside a recursion step counts links within the group being split (the key
+  rooms of a sub-region are the hubs of that sub-region).
+- **A room linked to neither key room** joins the sub-group holding more of its
+  neighbours already placed (rooms are visited in rank order); only a room with no link
+  to either sub-group goes to the less important key room, as the paper says. This
+  keeps chains such as bedroom–bath together.
+- **Split direction**: the cut runs across the longer side of the region (a 12 × 8 region is
+  cut by a vertical line), so the halves stay compact; the first sub-group takes the
+  west (or south) part.
+- **Comparable areas** for the swap pass: the smaller area is at least 60 % of the larger.
+- **Outline** missing from the program: a 4:3 rectangle of the largest storey's room total.
+- **Areas that do not fit**: a storey whose rooms total more than 105 % of the outline is
+  refused; smaller totals are scaled up to fill the outline (the optimization then pulls
+  rooms back towards their targets).
+- **Stair on upper storeys**: the outline minus the stair rectangle is cut into up to four
+  rectangles along the stair's edges (the variant whose thinnest piece is widest), the
+  storey's rooms are dealt to those pieces by area, and each piece is partitioned as above.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import sqrt
+from typing import Optional
+
+import numpy as np
+
+from lib.model import DocumentError, Program
+from .layout import Layout, PlacedRoom, Rect, missing_adjacencies, rect_area
+
+KIND_ORDER = ("living", "dining", "bedroom", "kitchen", "study", "office", "meeting", "room", "hall", "entry",
+              "bath", "toilet", "laundry", "storage", "porch", "balcony", "stair")
+FIT_TOLERANCE = 1.05
+COMPARABLE_AREA_RATIO = 0.6
+
+
+def outline_of(program: Program) -> tuple[float, float]:
+    """The program's outline (m), or a 4:3 rectangle of its largest storey's area."""
+    if program.outline_m:
+        return (float(program.outline_m[0]), float(program.outline_m[1]))
+    total = max(sum(r.area_m2 for r in program.rooms if r.storey == s) for s in range(program.storeys))
+    return (round(sqrt(total * 4 / 3), 3), round(sqrt(total * 3 / 4), 3))
+
+
+def check_program(program: Program) -> tuple[float, float]:
+    """Refuse programs the layout cannot honour; returns the outline (m).
+
+    Raises
+    ------
+    DocumentError
+        Areas that do not fit, an empty storey, or a connection graph in pieces.
+    """
+    W, H = outline_of(program)
+    for s in range(program.storeys):
+        rooms = [r for r in program.rooms if r.storey == s]
+        if not rooms:
+            raise DocumentError("rooms", f"storey {s} has no rooms")
+        total = sum(r.area_m2 for r in rooms)
+        if total > FIT_TOLERANCE * W * H:
+            raise DocumentError("rooms", f"the rooms of storey {s} need {total:g} m² but the outline "
+                                f"{W:g} × {H:g} m holds {W * H:g} m²")
+    # connectivity: program links plus the stair joining storeys
+    names = [r.name for r in program.rooms]
+    parent = {n: n for n in names}
+
+    def find(n):
+        while parent[n] != n:
+            parent[n] = parent[parent[n]]
+            n = parent[n]
+        return n
+
+    for a, b in program.adjacency:
+        parent[find(a)] = find(b)
+    stairs = [r.name for r in program.rooms if r.kind == "stair"]
+    for a, b in zip(stairs, stairs[1:]):
+        parent[find(a)] = find(b)
+    groups = {find(n) for n in names}
+    if len(groups) > 1:
+        lonely = sorted((n for n in names if sum(find(m) == find(n) for m in names) < len(names) / 2),
+                        key=names.index)[:3]
+        raise DocumentError("adjacency", "the connection graph is not connected: "
+                            f"{', '.join(lonely)} cannot be reached from the other rooms")
+    return W, H
+
+
+def _rank_key(program: Program, degree: dict[str, int]):
+    order = {r.name: i for i, r in enumerate(program.rooms)}
+    kinds = {r.name: r.kind for r in program.rooms}
+    return lambda n: (-degree[n], KIND_ORDER.index(kinds[n]) if kinds[n] in KIND_ORDER else len(KIND_ORDER),
+                      order[n])
+
+
+def _graph(program: Program, names) -> dict[str, set]:
+    names = set(names)
+    g = {n: set() for n in names}
+    for a, b in program.adjacency:
+        if a in names and b in names:
+            g[a].add(b)
+            g[b].add(a)
+    return g
+
+
+def _split_groups(names: list[str], graph: dict[str, set], global_rank) -> tuple[list[str], list[str]]:
+    """Two sub-groups seeded by the group's two key rooms (§4)."""
+    sub = set(names)
+    local = {n: len(graph[n] & sub) for n in names}
+    ranked = sorted(names, key=lambda n: (-local[n], global_rank(n)))
+    k1, k2 = ranked[0], ranked[1]
+    g1, g2 = [k1], [k2]
+    for r in ranked[2:]:
+        c1, c2 = k1 in graph[r], k2 in graph[r]
+        if c1 and c2:
+            s1, s2 = len(graph[r] & graph[k1]), len(graph[r] & graph[k2])
+            (g1 if s1 >= s2 else g2).append(r)
+        elif c1 or c2:
+            (g1 if c1 else g2).append(r)
+        else:
+            n1, n2 = len(graph[r] & set(g1)), len(graph[r] & set(g2))
+            (g1 if n1 > n2 else g2).append(r)
+    return g1, g2
+
+
+def partition_region(region: Rect, names: list[str], areas: dict[str, float], graph: dict[str, set],
+                     global_rank) -> dict[str, Rect]:
+    """Recursive area-proportional binary partition of ``region`` among ``names`` (§4)."""
+    if len(names) == 1:
+        return {names[0]: region}
+    g1, g2 = _split_groups(names, graph, global_rank)
+    a1, a2 = sum(areas[n] for n in g1), sum(areas[n] for n in g2)
+    frac = a1 / (a1 + a2)
+    x0, y0, x1, y1 = region
+    if (x1 - x0) >= (y1 - y0):
+        xm = x0 + frac * (x1 - x0)
+        r1, r2 = (x0, y0, xm, y1), (xm, y0, x1, y1)
+    else:
+        ym = y0 + frac * (y1 - y0)
+        r1, r2 = (x0, y0, x1, ym), (x0, ym, x1, y1)
+    out = partition_region(r1, g1, areas, graph, global_rank)
+    out.update(partition_region(r2, g2, areas, graph, global_rank))
+    return out
+
+
+def _regions_around(W: float, H: float, s: Rect) -> list[Rect]:
+    """The outline minus the stair, as up to four rectangles (see module notes)."""
+    x0, y0, x1, y1 = s
+    e = 1e-6
+    variants = [
+        [(0, 0, x0, H), (x1, 0, W, H), (x0, 0, x1, y0), (x0, y1, x1, H)],
+        [(0, 0, W, y0), (0, y1, W, H), (0, y0, x0, y1), (x1, y0, W, y1)],
+    ]
+    best, best_thin = None, -1.0
+    for v in variants:
+        v = [r for r in v if r[2] - r[0] > e and r[3] - r[1] > e]
+        thin = min((min(r[2] - r[0], r[3] - r[1]) for r in v), default=0.0)
+        if thin > best_thin:
+            best, best_thin = v, thin
+    return [tuple(float(c) for c in r) for r in best]
+
+
+def _deal(regions: list[Rect], names: list[str], areas: dict[str, float], graph, rank) -> list[list[str]]:
+    """Deal rooms to regions: one each by size, the rest where most room is left."""
+    order_r = sorted(range(len(regions)), key=lambda k: -rect_area(regions[k]))
+    order_n = sorted(names, key=lambda n: -areas[n])
+    groups: list[list[str]] = [[] for _ in regions]
+    free = sum(rect_area(r) for r in regions)
+    total = sum(areas[n] for n in names)
+    cap = [rect_area(r) * total / free for r in regions]
+    for k, n in zip(order_r, order_n):
+        groups[k].append(n)
+        cap[k] -= areas[n]
+    for n in sorted(order_n[len(order_r):], key=rank):
+        links = [len(graph[n] & set(g)) for g in groups]
+        k = max(range(len(regions)), key=lambda k: (cap[k] >= areas[n] * 0.5, links[k], cap[k]))
+        groups[k].append(n)
+        cap[k] -= areas[n]
+    return groups
+
+
+def swap_to_connect(layout: Layout, storey: int, fixed: frozenset = frozenset(), max_passes: int = 10) -> Layout:
+    """Swap rooms of comparable area while that lowers the missing connections (§4)."""
+    best = layout
+    best_missing = len(missing_adjacencies(best))
+    idx = [i for i in best.storey_rooms(storey) if best.rooms[i].name not in fixed]
+    for _ in range(max_passes):
+        improved = False
+        for a in range(len(idx)):
+            for b in range(a + 1, len(idx)):
+                ra, rb = best.rooms[idx[a]], best.rooms[idx[b]]
+                ta, tb = ra.target_m2, rb.target_m2
+                if min(ta, tb) < COMPARABLE_AREA_RATIO * max(ta, tb):
+                    continue
+                rooms = list(best.rooms)
+                rooms[idx[a]] = PlacedRoom(ra.name, ra.kind, ra.storey, rb.parts, ra.target_m2)
+                rooms[idx[b]] = PlacedRoom(rb.name, rb.kind, rb.storey, ra.parts, rb.target_m2)
+                cand = best.with_rooms(rooms)
+                m = len(missing_adjacencies(cand))
+                if m < best_missing:
+                    best, best_missing, improved = cand, m, True
+        if not improved:
+            break
+    return best
+
+
+def initial_layout(program: Program) -> Layout:
+    """The initial layout f₀ of a program (§4).
+
+    Parameters
+    ----------
+    program : Program
+        Rooms with target areas (m²), connections, outline (m) and storeys.
+
+    Returns
+    -------
+    Layout
+        Rectangular rooms tiling the outline on every storey; stairs at one position.
+
+    Raises
+    ------
+    DocumentError
+        See :func:`check_program`.
+
+    Examples
+    --------
+    >>> from lib.model import Program, ProgramRoom
+    >>> p = Program(rooms=(ProgramRoom("living", 24.0, "living"), ProgramRoom("bed", 12.0, "bedroom")),
+    ...             adjacency=(("living", "bed"),), outline_m=(6.0, 6.0))
+    >>> [r.rect for r in initial_layout(p).rooms]
+    [(0.0, 0.0, 4.0, 6.0), (4.0, 0.0, 6.0, 6.0)]
+    """
+    W, H = check_program(program)
+    areas = {r.name: r.area_m2 for r in program.rooms}
+    rects: dict[str, Rect] = {}
+    stair_by_storey = {s: [r.name for r in program.rooms if r.storey == s and r.kind == "stair"]
+                       for s in range(program.storeys)}
+    ref = next((s for s in range(program.storeys) if stair_by_storey[s]), None)
+    order = list(range(program.storeys))
+    if ref is not None:
+        order.remove(ref)
+        order.insert(0, ref)
+    ref_stairs: list[Rect] = []
+    for s in order:
+        names = [r.name for r in program.rooms if r.storey == s]
+        graph = _graph(program, names)
+        rank = _rank_key(program, {n: len(graph[n]) for n in names})
+        stairs = stair_by_storey[s]
+        if s == ref or not stairs or not ref_stairs:
+            rects.update(partition_region((0.0, 0.0, W, H), names, areas, graph, rank))
+            if s == ref:
+                ref_stairs = [rects[n] for n in stairs]
+            continue
+        # stairs of this storey take the reference rectangles; the rest is partitioned around
+        placed = list(zip(stairs, ref_stairs))
+        for n, r in placed:
+            rects[n] = r
+        rest = [n for n in names if n not in {p[0] for p in placed}]
+        regions = [(0.0, 0.0, W, H)]
+        for _, srect in placed:
+            regions = [piece for reg in regions for piece in _cut_out(reg, srect)]
+        if not rest:
+            continue
+        if len(rest) < len(regions):
+            raise DocumentError("rooms", f"storey {s} needs at least {len(regions)} rooms besides the stair "
+                                "to fill the space around it")
+        for region, group in zip(regions, _deal(regions, rest, areas, graph, rank)):
+            rects.update(partition_region(region, group, areas, graph, rank))
+    rooms = tuple(PlacedRoom(r.name, r.kind, r.storey, (tuple(float(v) for v in rects[r.name]),), r.area_m2)
+                  for r in program.rooms)
+    layout = Layout(program, (W, H), rooms)
+    fixed = frozenset(n for s in stair_by_storey.values() for n in s) if program.storeys > 1 else frozenset()
+    for s in range(program.storeys):
+        layout = swap_to_connect(layout, s, fixed)
+    return layout
+
+
+def _cut_out(region: Rect, hole: Rect) -> list[Rect]:
+    """``region`` minus ``hole`` as rectangles (``region`` itself if they do not overlap)."""
+    x0, y0, x1, y1 = region
+    if hole[0] >= x1 - 1e-9 or hole[2] <= x0 + 1e-9 or hole[1] >= y1 - 1e-9 or hole[3] <= y0 + 1e-9:
+        return [region]
+    h = (max(x0, hole[0]), max(y0, hole[1]), min(x1, hole[2]), min(y1, hole[3]))
+    local = _regions_around(x1 - x0, y1 - y0, (h[0] - x0, h[1] - y0, h[2] - x0, h[3] - y0))
+    return [(r[0] + x0, r[1] + y0, r[2] + x0, r[3] + y0) for r in local]

@@ -1,0 +1,304 @@
+"""Proxy optimization of a layout (Liu et al. 2013, §5.2).
+
+Each room is a rectangle proxy ``(x, y, u, v)``: centre (m) and x-, y-extent (m). We
+minimise eq. (1)
+
+    C = λ_a·C_a + λ_r·C_r + λ_b·C_b + λ_c·C_c
+
+with eq. (2) ``C_a = Σ (A_i − u_i v_i)²``, eq. (3) ``C_r = Σ ((u_i − v_i)/max(u_i, v_i))²``
+(not for hall, entry, porch, stair), eq. (4) ``C_b = Σ_k (l_b[k] − Σ_j l_j^k)²`` over the four
+outline sides of every storey, and eq. (5) ``C_c = Σ (l_i − Σ_j w_j n_j^i)²`` over the walls,
+subject to linear constraints: neighbourhood consistency (``x_j − x_i = u_i/2 + u_j/2`` for a
+left neighbour, likewise below), the outline, a least room extent ``max(l_b)/10``, and the
+stairs of every storey equal to the reference storey's. The paper used ALGLIB's active-set
+``minbleic``; we use scipy's SLSQP with analytic gradients, which solves the same
+nonlinearly-least-squares-under-linear-constraints problem.
+
+Choices the paper leaves open:
+
+- **Boundary walls of eq. (4)** are the sides of the rooms that touch an outline side in
+  the layout being optimized (the topology is frozen during one optimization).
+- **Walls of eq. (5)** are the rooms' own extents ``u_i`` and ``v_i`` ("the length or width of a
+  certain room", as the paper says). A room's inner wall faces are ``u − t`` long between the
+  faces of the walls at its ends (t the wall thickness), so the target is
+  ``t + fill(u − t)`` with ``fill`` the nearest length the panels fill exactly (§6), fixed
+  from the starting layout ("approximately estimated", as the paper says).
+- **Least extent**: ``max(l_b)/10`` as in the paper, lowered to a room's current extent if
+  it is already narrower, so the starting layout is always feasible.
+- **Neighbours** are found on the proxies (bounding rectangles): every pair whose proxies
+  share a side over a positive length is kept together. All these equalities hold at the
+  start, so the problem is always feasible.
+- **Several storeys** are optimized together, the stair equalities tying them; the paper's
+  "optimize the active floor, then align the others" is the same optimum reached in one
+  solve, and it needs no choice of active floor.
+- **Units**: each term is used in the paper's units (m⁴ for C_a, none for C_r, m² for C_b
+  and C_c), with the paper's default λ = 1.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+from typing import Callable, Optional
+
+import numpy as np
+from scipy.optimize import minimize
+
+from .fill import Filler, to_mm
+from .layout import Layout, PlacedRoom, EPS_M
+
+NO_ASPECT_KINDS = ("hall", "entry", "porch", "stair")
+_TOUCH = 1e-6
+
+
+@dataclass(frozen=True)
+class ProxyProblem:
+    """The data of eq. (1) for one layout; :meth:`cost` and :meth:`gradient` take z = [x, y, u, v]."""
+
+    z0: np.ndarray
+    A: np.ndarray
+    aspect: np.ndarray
+    boundary_groups: tuple[tuple[float, np.ndarray, np.ndarray], ...]
+    wall_targets: np.ndarray
+    weights: tuple[float, float, float, float]
+    A_eq: np.ndarray
+    A_ub: np.ndarray
+    b_ub: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return len(self.A)
+
+    def terms(self, z: np.ndarray) -> dict[str, float]:
+        n = self.n
+        u, v = z[2 * n:3 * n], z[3 * n:]
+        ca = float(np.sum((self.A - u * v) ** 2))
+        m = np.maximum(u, v)
+        cr = float(np.sum(self.aspect * ((u - v) / m) ** 2))
+        cb = 0.0
+        for lb, iu, iv in self.boundary_groups:
+            cb += (lb - u[iu].sum() - v[iv].sum()) ** 2
+        uv = np.concatenate([u, v])
+        cc = float(np.sum((uv - self.wall_targets) ** 2))
+        return {"area": ca, "aspect": cr, "boundary": float(cb), "precast": cc}
+
+    def cost(self, z: np.ndarray) -> float:
+        t = self.terms(z)
+        la, lr, lb, lc = self.weights
+        return la * t["area"] + lr * t["aspect"] + lb * t["boundary"] + lc * t["precast"]
+
+    def gradient(self, z: np.ndarray) -> np.ndarray:
+        n = self.n
+        la, lr, lb, lc = self.weights
+        u, v = z[2 * n:3 * n], z[3 * n:]
+        g = np.zeros_like(z)
+        ra = self.A - u * v
+        gu = la * (-2 * ra * v)
+        gv = la * (-2 * ra * u)
+        # eq. (3): d/du ((u-v)/max)^2, branch by which side is longer
+        d = u - v
+        ulong = u >= v
+        m = np.where(ulong, u, v)
+        f = 2 * d / m
+        du = np.where(ulong, f * (1 / u - d / u ** 2), f / v)
+        dv = np.where(ulong, -f / u, f * (-1 / v - d / v ** 2))
+        gu += lr * self.aspect * du
+        gv += lr * self.aspect * dv
+        for lbk, iu, iv in self.boundary_groups:
+            r = lbk - u[iu].sum() - v[iv].sum()
+            np.add.at(gu, iu, lb * -2 * r)
+            np.add.at(gv, iv, lb * -2 * r)
+        wt = self.wall_targets
+        gu += lc * 2 * (u - wt[:n])
+        gv += lc * 2 * (v - wt[n:])
+        g[2 * n:3 * n] = gu
+        g[3 * n:] = gv
+        return g
+
+
+def build_problem(layout: Layout) -> ProxyProblem:
+    """Assemble eq. (1) and its constraints for the rooms of ``layout`` (all storeys)."""
+    prog = layout.program
+    rooms = layout.rooms
+    n = len(rooms)
+    W, H = layout.outline_m
+    rects = np.array([r.rect for r in rooms], dtype=float)
+    x = 0.5 * (rects[:, 0] + rects[:, 2])
+    y = 0.5 * (rects[:, 1] + rects[:, 3])
+    u = rects[:, 2] - rects[:, 0]
+    v = rects[:, 3] - rects[:, 1]
+    z0 = np.concatenate([x, y, u, v])
+    A = np.array([r.target_m2 for r in rooms], dtype=float)
+    aspect = np.array([0.0 if r.kind in NO_ASPECT_KINDS else 1.0 for r in rooms])
+    groups = []
+    for s in range(prog.storeys):
+        idx = np.array(layout.storey_rooms(s), dtype=int)
+        rs = rects[idx]
+        empty = np.zeros(0, dtype=int)
+        groups.append((W, idx[np.abs(rs[:, 1]) < _TOUCH], empty))                 # south
+        groups.append((W, idx[np.abs(rs[:, 3] - H) < _TOUCH], empty))             # north
+        groups.append((H, empty, idx[np.abs(rs[:, 0]) < _TOUCH]))                 # west
+        groups.append((H, empty, idx[np.abs(rs[:, 2] - W) < _TOUCH]))             # east
+    t = prog.wall_thickness_m
+    filler = Filler(prog.panels_m)
+    t_mm = to_mm(t)
+
+    def target(length):
+        inner = to_mm(length) - t_mm
+        lo = filler.best_mm(inner)
+        hi = filler.next_fillable_mm(max(inner, 0))
+        best = lo if (inner - lo) <= (hi - inner) and lo > 0 else hi
+        return (best + t_mm) / 1000.0
+
+    wall_targets = np.array([target(L) for L in np.concatenate([u, v])])
+    # neighbourhood consistency (equalities on proxies that share a side)
+    rows = []
+    for s in range(prog.storeys):
+        idx = layout.storey_rooms(s)
+        for a in idx:
+            for b in idx:
+                if a == b:
+                    continue
+                ra, rb = rects[a], rects[b]
+                yov = min(ra[3], rb[3]) - max(ra[1], rb[1])
+                xov = min(ra[2], rb[2]) - max(ra[0], rb[0])
+                if abs(ra[2] - rb[0]) < _TOUCH and yov > _TOUCH:        # a left of b
+                    row = np.zeros(4 * n)
+                    row[b], row[a], row[2 * n + a], row[2 * n + b] = 1, -1, -0.5, -0.5
+                    rows.append(row)
+                if abs(ra[3] - rb[1]) < _TOUCH and xov > _TOUCH:        # a below b
+                    row = np.zeros(4 * n)
+                    row[n + b], row[n + a], row[3 * n + a], row[3 * n + b] = 1, -1, -0.5, -0.5
+                    rows.append(row)
+    # stairs: the k-th stair of every storey equals the k-th stair of the lowest storey having one
+    stairs = [[i for i in layout.storey_rooms(s) if rooms[i].kind == "stair"] for s in range(prog.storeys)]
+    ref = next((st for st in stairs if st), [])
+    for st in stairs:
+        for a, b in zip(ref, st):
+            if a == b:
+                continue
+            for k in range(4):
+                row = np.zeros(4 * n)
+                row[k * n + a], row[k * n + b] = 1, -1
+                rows.append(row)
+    A_eq = np.array(rows) if rows else np.zeros((0, 4 * n))
+    # inside the outline: x - u/2 >= 0, x + u/2 <= W (as A_ub z <= b_ub)
+    ub_rows, ub_b = [], []
+    for i in range(n):
+        for c, s_, L in ((i, 2 * n + i, W), (n + i, 3 * n + i, H)):
+            r1 = np.zeros(4 * n)
+            r1[c], r1[s_] = -1, 0.5
+            ub_rows.append(r1)
+            ub_b.append(0.0)
+            r2 = np.zeros(4 * n)
+            r2[c], r2[s_] = 1, 0.5
+            ub_rows.append(r2)
+            ub_b.append(L)
+    least = max(W, H) / 10.0
+    lower = np.concatenate([np.zeros(2 * n), np.minimum(least, u), np.minimum(least, v)])
+    upper = np.concatenate([np.full(n, W), np.full(n, H), np.full(n, W), np.full(n, H)])
+    w = prog.weights
+    return ProxyProblem(z0, A, aspect, tuple(groups), wall_targets, (w.area, w.aspect, w.boundary, w.precast),
+                        A_eq, np.array(ub_rows), np.array(ub_b), lower, upper)
+
+
+@dataclass(frozen=True)
+class ProxyResult:
+    """Optimized proxies: ``layout`` holds one rectangle per room (they may overlap or leave gaps)."""
+
+    layout: Layout
+    cost_before: float
+    cost_after: float
+    terms_before: dict
+    terms_after: dict
+    status: str
+    iterations: int
+    seconds: float
+
+
+def is_feasible(problem: ProxyProblem, z: np.ndarray, tol: float = 1e-6) -> bool:
+    if not np.all(np.isfinite(z)):
+        return False
+    if problem.A_eq.size and np.max(np.abs(problem.A_eq @ z)) > tol:
+        return False
+    if np.any(problem.A_ub @ z - problem.b_ub > tol):
+        return False
+    return bool(np.all(z >= problem.lower - tol) and np.all(z <= problem.upper + tol))
+
+
+def optimize_proxies(layout: Layout, time_limit_s: float = 5.0, max_iterations: int = 300,
+                     cancel: Optional[threading.Event] = None,
+                     progress: Optional[Callable[[float, str], None]] = None) -> ProxyResult:
+    """Minimise eq. (1) over the room proxies of ``layout`` (§5.2).
+
+    Parameters
+    ----------
+    layout : Layout
+        The layout to improve; its rooms' bounding rectangles are the starting proxies.
+    time_limit_s : float
+        Wall-clock budget (s); the best feasible iterate so far is returned when it runs out.
+    max_iterations : int
+        SLSQP iteration limit.
+    cancel : threading.Event, optional
+        Set it to stop early (the best feasible iterate is returned).
+    progress : callable, optional
+        ``progress(fraction, message)``.
+
+    Returns
+    -------
+    ProxyResult
+        ``status`` is ``"optimal"``, ``"time_limit"``, ``"cancelled"`` or ``"not_improved"``
+        (the solver failed to leave the start; the start is returned).
+    """
+    t0 = time.perf_counter()
+    prob = build_problem(layout)
+    z0 = prob.z0
+    c0 = prob.cost(z0)
+    best = {"z": z0.copy(), "c": c0, "it": 0}
+    reason = {"why": None}
+
+    def callback(zk, *args):
+        best["it"] += 1
+        ck = prob.cost(zk)
+        if ck < best["c"] and is_feasible(prob, zk, 1e-6):
+            best["z"], best["c"] = zk.copy(), ck
+        if progress:
+            progress(min(0.99, best["it"] / max_iterations), f"optimizing proxies, C = {best['c']:.4g}")
+        if cancel is not None and cancel.is_set():
+            reason["why"] = "cancelled"
+            raise StopIteration
+        if time.perf_counter() - t0 > time_limit_s:
+            reason["why"] = "time_limit"
+            raise StopIteration
+
+    cons = [{"type": "ineq", "fun": lambda z: prob.b_ub - prob.A_ub @ z, "jac": lambda z: -prob.A_ub}]
+    if prob.A_eq.size:
+        cons.append({"type": "eq", "fun": lambda z: prob.A_eq @ z, "jac": lambda z: prob.A_eq})
+    bounds = list(zip(prob.lower, prob.upper))
+    status = "optimal"
+    try:
+        res = minimize(prob.cost, z0, jac=prob.gradient, method="SLSQP", bounds=bounds, constraints=cons,
+                       callback=callback, options={"maxiter": max_iterations, "ftol": 1e-10})
+        z = res.x
+        if is_feasible(prob, z, 1e-6) and prob.cost(z) <= best["c"]:
+            best["z"], best["c"] = z.copy(), prob.cost(z)
+        if reason["why"]:
+            status = reason["why"]
+        elif not res.success and best["c"] >= c0:
+            status = "not_improved"
+    except StopIteration:
+        status = reason["why"] or "time_limit"
+    z = best["z"]
+    n = prob.n
+    rooms = []
+    W, H = layout.outline_m
+    for i, r in enumerate(layout.rooms):
+        x, y, u, v = z[i], z[n + i], z[2 * n + i], z[3 * n + i]
+        rect = (max(0.0, x - u / 2), max(0.0, y - v / 2), min(W, x + u / 2), min(H, y + v / 2))
+        rooms.append(PlacedRoom(r.name, r.kind, r.storey, (rect,), r.target_m2))
+    if progress:
+        progress(1.0, "proxies optimized")
+    return ProxyResult(layout.with_rooms(rooms), c0, float(best["c"]), prob.terms(z0), prob.terms(z), status,
+                       best["it"], time.perf_counter() - t0)
