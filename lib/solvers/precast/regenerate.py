@@ -16,11 +16,15 @@ Every cell ends with exactly one room, so the result tiles the outline exactly.
 
 Choices the paper leaves open:
 
-- **Snapping**: coordinates closer than ``snap_m`` (5 cm) are merged before the grid is
-  built; a wall jog of a few millimetres is an optimizer artefact, not a design.
+- **Snapping**: coordinates closer than ``snap_m`` (0.3 m, half a small panel) are merged
+  before the grid is built; a wall jog shorter than that is an optimizer artefact that no
+  panel could build, not a design.
 - **Gap order**: gap cells are filled in rounds, each round filling the gap cells that
   touch a room; in a tie the room whose corner count does not grow wins.
 - **Overlap order**: cells are visited largest first (they matter most to the areas).
+- **Stairs** keep their optimized rectangle exactly (they win every overlap and never grow
+  into gaps, and their coordinates are not snapped), so the stairs stay aligned on every
+  storey.
 - **Pieces**: if a room ends in two disconnected pieces, its smaller pieces become gaps
   and are filled again; if a room loses every cell, regeneration returns the layout it
   started from with status ``"fallback"`` (the action is refused rather than a room lost).
@@ -34,7 +38,7 @@ from scipy.ndimage import label as connected_components
 
 from .layout import Layout, PlacedRoom, cells_to_rects, NO_ROOM, _coords
 
-SNAP_M = 0.05
+SNAP_M = 0.3
 _TOUCH = 1e-6
 
 
@@ -56,11 +60,12 @@ class RegenerationResult:
 
 
 def _snap(values: np.ndarray, fixed: tuple[float, float], snap_m: float) -> dict[float, float]:
-    """Map each coordinate to a representative; values within ``snap_m`` chain together."""
+    """Map each coordinate to a representative: a cluster holds the values within ``snap_m``
+    of its smallest one; a fixed value (outline, stair) represents its cluster."""
     vals = sorted(set(float(v) for v in values) | set(fixed))
     clusters: list[list[float]] = []
     for v in vals:
-        if clusters and v - clusters[-1][-1] < snap_m:
+        if clusters and v - clusters[-1][0] < snap_m:
             clusters[-1].append(v)
         else:
             clusters.append([v])
@@ -163,8 +168,11 @@ def regenerate(before: Layout, proxies: Layout, snap_m: float = SNAP_M) -> Regen
     for s in range(before.program.storeys):
         idx = aligned.storey_rooms(s)
         rects = np.array([aligned.rooms[i].rect for i in idx], dtype=float)
-        xmap = _snap(np.concatenate([rects[:, 0], rects[:, 2]]), (0.0, W), snap_m)
-        ymap = _snap(np.concatenate([rects[:, 1], rects[:, 3]]), (0.0, H), snap_m)
+        fixed = np.array([aligned.rooms[i].kind == "stair" for i in idx])
+        xmap = _snap(np.concatenate([rects[:, 0], rects[:, 2]]),
+                     (0.0, W, *rects[fixed][:, 0], *rects[fixed][:, 2]), snap_m)
+        ymap = _snap(np.concatenate([rects[:, 1], rects[:, 3]]),
+                     (0.0, H, *rects[fixed][:, 1], *rects[fixed][:, 3]), snap_m)
         rects = np.array([[xmap[r[0]], ymap[r[1]], xmap[r[2]], ymap[r[3]]] for r in rects])
         xs = _coords([0.0, W, *rects[:, 0], *rects[:, 2]])
         ys = _coords([0.0, H, *rects[:, 1], *rects[:, 3]])
@@ -179,15 +187,15 @@ def regenerate(before: Layout, proxies: Layout, snap_m: float = SNAP_M) -> Regen
         gaps_total += int(np.sum(cover.sum(0) == 0))
         overlaps_total += int(np.sum(cover.sum(0) > 1))
         for _ in range(4):
-            _fill_gaps(cover, cx, cy, centres)
+            _fill_gaps(cover, cx, cy, centres, fixed)
             after_gaps = cover.copy()
-            _resolve_overlaps(cover, area, targets)
+            _resolve_overlaps(cover, area, targets, fixed)
             if not _drop_stray_pieces(cover):
                 break
         else:
-            _fill_gaps(cover, cx, cy, centres)
+            _fill_gaps(cover, cx, cy, centres, fixed)
             after_gaps = cover.copy()
-            _resolve_overlaps(cover, area, targets)
+            _resolve_overlaps(cover, area, targets, fixed)
         for a, i in enumerate(idx):
             after_gaps_parts[i] = cells_to_rects(after_gaps[a], xs, ys)
             new_parts[i] = cells_to_rects(cover[a], xs, ys)
@@ -204,7 +212,7 @@ def regenerate(before: Layout, proxies: Layout, snap_m: float = SNAP_M) -> Regen
     return RegenerationResult(final, tuple(steps), gaps_total, overlaps_total, "ok")
 
 
-def _fill_gaps(cover: np.ndarray, cx, cy, centres) -> None:
+def _fill_gaps(cover: np.ndarray, cx, cy, centres, fixed) -> None:
     k, nx, ny = cover.shape
     while True:
         owned = cover.any(0)
@@ -218,6 +226,8 @@ def _fill_gaps(cover: np.ndarray, cx, cy, centres) -> None:
                 if not (0 <= ni < nx and 0 <= nj < ny) or not owned[ni, nj]:
                     continue
                 for a in np.nonzero(cover[:, ni, nj])[0]:
+                    if fixed[a]:
+                        continue
                     close = abs(centres[a, 0] - cx[i]) if di else abs(centres[a, 1] - cy[j])
                     grows = corner_delta(cover[a], i, j, True) > 0
                     key = (grows, close, a)
@@ -232,7 +242,7 @@ def _fill_gaps(cover: np.ndarray, cx, cy, centres) -> None:
             cover[a, i, j] = True
 
 
-def _resolve_overlaps(cover: np.ndarray, area: np.ndarray, targets: np.ndarray) -> None:
+def _resolve_overlaps(cover: np.ndarray, area: np.ndarray, targets: np.ndarray, fixed) -> None:
     count = cover.sum(0)
     cells = list(zip(*np.nonzero(count > 1)))
     cells.sort(key=lambda c: -area[c])
@@ -247,7 +257,7 @@ def _resolve_overlaps(cover: np.ndarray, area: np.ndarray, targets: np.ndarray) 
             grows = sum(corner_delta(cover[b], i, j, False) > 0 for b in cands if b != a)
             gain = abs(room_area[a] - targets[a]) - abs(room_area[a] - area[i, j] - targets[a])
             only = all(cover[b].sum() > 1 for b in cands if b != a)
-            key = (not only, grows, -gain, a)
+            key = (not fixed[a], not only, grows, -gain, a)
             if best is None or key < best[0]:
                 best = (key, a)
         keep = best[1]

@@ -1,0 +1,27 @@
+"""Precast: interior layouts for precast concrete buildings (Liu, Yang, AlHalawani, Mitra 2013).
+
+A room program (areas, connections, outline, storeys, panel library) becomes a layout of
+rectangular rooms (§4), which the designer edits by dragging walls and swapping rooms;
+each edit is followed by proxy optimization (§5.2) and regeneration (§5.3), and the walls
+are cast with precast panels with as few cut panels as possible (§6).
+
+References
+----------
+H. Liu, Y.-L. Yang, S. AlHalawani, N. J. Mitra. Constraint-aware interior layout
+exploration for precast concrete-based buildings. The Visual Computer 29 (2013) 663–673.
+doi:10.1007/s00371-013-0825-2
+"""
+from .casting import CastingResult, cast_layout
+from .explore import (LayoutResult, apply_swap, apply_wall_move, find_segment, generate_layout, layout_variations,
+                      move_wall, run_pipeline, swap_rooms)
+from .fill import Fill, Filler, fill_layer, fill_layer_milp, fill_layers_shared_milp
+from .layout import Layout, PlacedRoom, WallSegment, layout_to_building, missing_adjacencies, wall_segments
+from .partition import initial_layout
+from .proxy import ProxyResult, optimize_proxies
+from .regenerate import RegenerationResult, regenerate
+
+__all__ = ["CastingResult", "Fill", "Filler", "Layout", "LayoutResult", "PlacedRoom", "ProxyResult",
+           "RegenerationResult", "WallSegment", "apply_swap", "apply_wall_move", "cast_layout", "fill_layer",
+           "fill_layer_milp", "fill_layers_shared_milp", "find_segment", "generate_layout", "initial_layout",
+           "layout_to_building", "layout_variations", "missing_adjacencies", "move_wall", "optimize_proxies",
+           "regenerate", "run_pipeline", "swap_rooms", "wall_segments"]

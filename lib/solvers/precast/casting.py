@@ -1,0 +1,500 @@
+"""Fabrication-aware reshaping: casting every wall with precast panels (Liu et al. 2013, §6).
+
+Walls get a thickness ``t`` and are built as two layers of panels, one on each face
+(Fig. 7). A face layer runs along a wall line between the walls that meet it on that
+side; at an outer corner it runs on to the outer face of the crossing wall. This gives
+the paper's four wall-segment types at once: a layer is ``t`` shorter than the centre
+line at each end where a wall meets its face and ``t/2`` longer at each outer corner,
+so the two layers of one segment differ when its ends meet one, two or three walls.
+Collinear layers with nothing meeting them in between are one layer (the paper joins
+them "since it helps to save unnecessary cuts").
+
+Doors and windows are holes through both layers: the panels above (and below) an
+opening are special panels, and the pieces on either side are filled separately (§6 (ii)).
+A door is placed on the longest wall of every connected pair of rooms, an entrance door
+on an outer wall of the entry, and a window on the longest outer wall of every habitable
+room.
+
+**Direct casting** fills the layers of the layout as it is (openings centred on their
+walls); every piece whose length the panels cannot fill exactly costs one cut panel.
+**Optimized casting** is the wall traverse of §6 (iii): on each storey, the wall lines of
+each axis are visited in order, and each is moved (by at most ``max_shift_m``) to the
+position that makes the most layers ending on it exactly fillable, the layers starting on
+lines already placed; every layer is changed once, and orthogonality and collinearity
+are kept because whole grid lines move. Openings then slide along their walls so that
+the pieces beside them are fillable.
+
+Choices the paper leaves open:
+
+- **Layers are lines** on the wall faces; panel thickness is ignored (the paper's 1D
+  formulation). Lengths are whole millimetres.
+- **Outline**: the outer walls may move like the others (keep_outline=False) unless asked
+  to stay; the storeys of a building share the moved outline and stair.
+- **Several storeys** are cast floor by floor; the storey holding the first stair goes
+  first and fixes the outline and stair lines for the others (§6, last paragraph).
+- **Never worse**: if the traverse would need more cuts than direct casting on a storey,
+  that storey keeps its direct casting.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, replace
+from typing import Callable, Optional
+
+import numpy as np
+
+from lib.model import DocumentError
+from .fill import Fill, Filler, to_mm
+from .layout import Grid, Layout, PlacedRoom, NO_ROOM, wall_edges, wall_segments
+
+WINDOW_KINDS = ("living", "dining", "bedroom", "kitchen", "study", "office", "meeting", "room")
+ENTRANCE_KINDS = ("entry", "porch", "hall", "living")
+
+
+@dataclass(frozen=True)
+class Layer:
+    """One face layer of a wall line, in mm.
+
+    ``axis`` is ``"x"`` for a layer along a horizontal wall (it runs in x) and ``"y"`` for a
+    vertical one; ``line_mm`` is the wall's centre-line coordinate and ``face`` −1/+1 the
+    side (south/west or north/east). ``p``, ``q`` index the grid lines where the layer
+    starts and ends along its axis, ``start_off``, ``end_off`` (mm) take the face ends
+    from those lines.
+    """
+
+    storey: int
+    axis: str
+    line: int
+    face: int
+    p: int
+    q: int
+    start_off: int
+    end_off: int
+
+
+@dataclass(frozen=True)
+class Opening:
+    """A door or window through a wall, along ``axis`` on grid line ``line`` (mm)."""
+
+    storey: int
+    kind: str
+    axis: str
+    line: int
+    lo_mm: int
+    hi_mm: int
+    offset_mm: int
+    width_mm: int
+    rooms: tuple[str, ...]
+    a: int = 0
+    b: int = 0
+
+    def to_dict(self) -> dict:
+        return {"storey": self.storey, "kind": self.kind, "axis": self.axis, "offset_m": self.offset_mm / 1000,
+                "width_m": self.width_mm / 1000, "rooms": list(self.rooms)}
+
+
+@dataclass(frozen=True)
+class Piece:
+    """A stretch of a layer between its ends and openings, with its panels."""
+
+    storey: int
+    axis: str
+    line_mm: int
+    face: int
+    start_mm: int
+    end_mm: int
+    fill: Fill
+
+    @property
+    def is_cut(self) -> bool:
+        return self.fill.is_cut
+
+    def to_dict(self) -> dict:
+        return {"storey": self.storey, "axis": self.axis, "line_m": self.line_mm / 1000, "face": self.face,
+                "start_m": self.start_mm / 1000, "end_m": self.end_mm / 1000, "counts": list(self.fill.counts),
+                "cut": self.is_cut}
+
+
+@dataclass(frozen=True)
+class CastingResult:
+    """Direct and optimized casting of a layout.
+
+    ``layout`` is the adjusted layout (coordinates moved by the wall traverse, in whole
+    mm); ``pieces_direct`` / ``pieces_optimized`` every filled stretch; ``cuts_*`` the
+    numbers of cut panels; ``panels`` the panels of each width used by the optimized
+    casting (order of ``panels_m``); ``special_panels`` those above and below openings.
+    """
+
+    layout: Layout
+    pieces_direct: tuple[Piece, ...]
+    pieces_optimized: tuple[Piece, ...]
+    openings_direct: tuple[Opening, ...]
+    openings_optimized: tuple[Opening, ...]
+    cuts_direct: int
+    cuts_optimized: int
+    panels: tuple[int, ...]
+    special_panels: int
+    max_shift_m: float
+    seconds: float
+    status: str
+
+
+# ---- geometry of layers ------------------------------------------------------------------
+
+@dataclass
+class _Storey:
+    storey: int
+    xs: np.ndarray      # mm
+    ys: np.ndarray
+    labels: np.ndarray
+    layers: list
+    openings: list
+    t_half: int = 0
+
+
+def _layers(labels: np.ndarray, storey: int, t_half: int) -> list[Layer]:
+    V, H = wall_edges(labels)
+    nx, ny = labels.shape
+    out = []
+    for axis, E, P, n_along, n_lines in (("x", H, V, nx, ny), ("y", V, H, ny, nx)):
+        # E[k, line]: wall edge k along the axis on grid line `line`;
+        # P[vertex, line-1 | line]: perpendicular walls below / above the line at a vertex
+        for line in range(n_lines + 1):
+            edges = E[:, line] if axis == "x" else E[line, :]
+            k = 0
+            while k < n_along:
+                if not edges[k]:
+                    k += 1
+                    continue
+                a = k
+                while k < n_along and edges[k]:
+                    k += 1
+                b = k
+                for face in (-1, 1):
+                    def perp(vtx):
+                        side = line if face > 0 else line - 1
+                        if side < 0 or side >= n_lines:
+                            return False
+                        return bool(P[vtx, side] if axis == "x" else P[side, vtx])
+                    cuts = [v for v in range(a + 1, b) if perp(v)]
+                    stops = [a, *cuts, b]
+                    for p, q in zip(stops, stops[1:]):
+                        so = t_half if (p != a or perp(a)) else -t_half
+                        eo = -t_half if (q != b or perp(b)) else t_half
+                        out.append(Layer(storey, axis, line, face, p, q, so, eo))
+    return out
+
+
+def _layer_span(layer: Layer, xs, ys) -> tuple[int, int, int]:
+    along, across = (xs, ys) if layer.axis == "x" else (ys, xs)
+    return int(along[layer.p] + layer.start_off), int(along[layer.q] + layer.end_off), int(across[layer.line])
+
+
+def _place_openings(layout: Layout, storey: int, g: Grid, xs, ys, t_half: int) -> list[Opening]:
+    """Doors for connected pairs, one entrance, windows for habitable rooms (centred)."""
+    prog = layout.program
+    door, window = to_mm(prog.door_m[0]), to_mm(prog.window_m[0])
+    xi = {float(v): i for i, v in enumerate(g.xs)}
+    yi = {float(v): i for i, v in enumerate(g.ys)}
+    segs = wall_segments(layout, storey, g)
+    names = [r.name for r in layout.rooms]
+    out = []
+
+    def opening(seg, kind, width, rooms):
+        if seg.is_horizontal:
+            axis, line, a, b = "x", yi[seg.y0], xi[seg.x0], xi[seg.x1]
+            lo, hi = xs[a], xs[b]
+        else:
+            axis, line, a, b = "y", xi[seg.x0], yi[seg.y0], yi[seg.y1]
+            lo, hi = ys[a], ys[b]
+        lo, hi = int(lo) + t_half, int(hi) - t_half
+        if hi - lo < width:
+            return None
+        return Opening(storey, kind, axis, line, lo, hi, lo + (hi - lo - width) // 2, width, rooms, a, b)
+
+    used = set()
+    for a, b in prog.adjacency:
+        ia, ib = layout.index(a), layout.index(b)
+        if layout.rooms[ia].storey != storey or layout.rooms[ib].storey != storey:
+            continue
+        shared = [s for s in segs if {s.left, s.right} == {ia, ib}]
+        if shared:
+            seg = max(shared, key=lambda s: s.length_m)
+            op = opening(seg, "door", door, (a, b))
+            if op:
+                out.append(op)
+                used.add(id(seg))
+    exterior = [s for s in segs if s.is_exterior]
+    if storey == 0:
+        for kind in ENTRANCE_KINDS:
+            rooms = [i for i in layout.storey_rooms(0) if layout.rooms[i].kind == kind]
+            cands = [s for s in exterior if s.left in rooms or s.right in rooms]
+            if cands:
+                seg = max(cands, key=lambda s: s.length_m)
+                op = opening(seg, "door", door, (names[seg.left if seg.left != NO_ROOM else seg.right],))
+                if op:
+                    out.append(op)
+                    used.add(id(seg))
+                    break
+    for i in layout.storey_rooms(storey):
+        if layout.rooms[i].kind not in WINDOW_KINDS:
+            continue
+        cands = [s for s in exterior if (s.left == i or s.right == i) and id(s) not in used]
+        if cands:
+            seg = max(cands, key=lambda s: s.length_m)
+            op = opening(seg, "window", window, (names[i],))
+            if op:
+                out.append(op)
+                used.add(id(seg))
+    return out
+
+
+def _pieces(st: _Storey, filler: Filler, openings=None) -> list[Piece]:
+    openings = st.openings if openings is None else openings
+    by_line: dict = {}
+    for op in openings:
+        by_line.setdefault((op.axis, op.line), []).append(op)
+    out = []
+    for layer in st.layers:
+        s, e, c = _layer_span(layer, st.xs, st.ys)
+        line_mm = c + layer.face * st.t_half
+        holes = sorted((op.offset_mm, op.offset_mm + op.width_mm) for op in by_line.get((layer.axis, layer.line), ())
+                       if op.offset_mm < e and op.offset_mm + op.width_mm > s)
+        cur = s
+        for h0, h1 in holes:
+            if h0 > cur:
+                out.append(Piece(st.storey, layer.axis, line_mm, layer.face, cur, h0, filler.fill_mm(h0 - cur)))
+            cur = max(cur, h1)
+        if e > cur:
+            out.append(Piece(st.storey, layer.axis, line_mm, layer.face, cur, e, filler.fill_mm(e - cur)))
+    return out
+
+
+def _build_storey(layout: Layout, storey: int, t_half: int) -> _Storey:
+    g = Grid.of(layout, storey)
+    if (g.labels == NO_ROOM).any() or g.overlap:
+        raise ValueError(f"storey {storey} does not tile the outline; regenerate the layout before casting")
+    xs = np.array([to_mm(v) for v in g.xs], dtype=np.int64)
+    ys = np.array([to_mm(v) for v in g.ys], dtype=np.int64)
+    layers = _layers(g.labels, storey, t_half)
+    return _Storey(storey, xs, ys, g.labels, layers, _place_openings(layout, storey, g, xs, ys, t_half), t_half)
+
+
+def _traverse(coords: np.ndarray, layers: list[Layer], axis: str, holes: dict, filler: Filler,
+              max_shift: int, pinned: dict[int, int], min_cell: int) -> np.ndarray:
+    """Move the grid lines of one axis in order so that most layers become fillable (§6 (iii))."""
+    new = coords.copy()
+    ending: dict[int, list] = {}
+    for L in layers:
+        if L.axis == axis:
+            ending.setdefault(L.q, []).append(L)
+    for j in range(1, len(coords)):
+        if j in pinned:
+            new[j] = pinned[j]
+            continue
+        lo = max(coords[j] - max_shift, new[j - 1] + max(min_cell, (coords[j] - coords[j - 1]) // 2))
+        hi = coords[j] + max_shift
+        if lo > hi:
+            new[j] = max(coords[j], new[j - 1] + 1)
+            continue
+        mine = ending.get(j, [])
+        cands = {int(np.clip(coords[j], lo, hi))}
+        for L in mine:
+            base = new[L.p] + L.start_off - L.end_off + holes.get((L.axis, L.line, L.face, L.p), 0)
+            want = coords[j] - base
+            for f in (filler.best_mm(want), filler.next_fillable_mm(max(0, want))):
+                cand = base + f
+                if lo <= cand <= hi:
+                    cands.add(int(cand))
+
+        def score(x):
+            good = 0
+            for L in mine:
+                length = x + L.end_off - (new[L.p] + L.start_off) - holes.get((L.axis, L.line, L.face, L.p), 0)
+                good += filler.is_fillable_mm(int(length))
+            return (-good, abs(x - coords[j]))
+
+        new[j] = min(cands, key=score)
+    return new
+
+
+def _slide_openings(st: _Storey, filler: Filler) -> list[Opening]:
+    """Slide each opening along its wall so the pieces beside it fill exactly (§6 (ii))."""
+    ops = list(st.openings)
+    layers_by_line: dict = {}
+    for L in st.layers:
+        layers_by_line.setdefault((L.axis, L.line), []).append(L)
+    for k, op in enumerate(ops):
+        layers = layers_by_line.get((op.axis, op.line), [])
+        spans = [_layer_span(L, st.xs, st.ys) for L in layers]
+        cands = {op.offset_mm}
+        ends = {v for s, e, _ in spans for v in (s, e)} | {x.offset_mm + x.width_mm for x in ops if x is not op}
+        starts = {v for s, e, _ in spans for v in (s, e)} | {x.offset_mm for x in ops if x is not op}
+        reach = op.hi_mm - op.lo_mm + filler.g
+        for f in range(0, reach, filler.g):
+            for o in [e + f for e in ends] + [b - f - op.width_mm for b in starts]:
+                if op.lo_mm <= o <= op.hi_mm - op.width_mm:
+                    cands.add(int(o))
+        centre = op.lo_mm + (op.hi_mm - op.lo_mm - op.width_mm) // 2
+
+        def cost(o):
+            trial = ops[:k] + [replace(op, offset_mm=o)] + ops[k + 1:]
+            line_ops = [x for x in trial if (x.axis, x.line) == (op.axis, op.line)]
+            sub = _Storey(st.storey, st.xs, st.ys, st.labels, layers, line_ops, st.t_half)
+            return (sum(p.is_cut for p in _pieces(sub, filler)), abs(o - centre))
+
+        ops[k] = replace(op, offset_mm=min(sorted(cands), key=cost))
+    return ops
+
+
+def _holes_before(st: _Storey) -> dict:
+    """Total opening width on each layer (keyed by its start line), for the traverse's score."""
+    out: dict = {}
+    for L in st.layers:
+        s, e, _ = _layer_span(L, st.xs, st.ys)
+        w = sum(op.width_mm for op in st.openings if (op.axis, op.line) == (L.axis, L.line)
+                and op.offset_mm >= s and op.offset_mm + op.width_mm <= e)
+        if w:
+            out[(L.axis, L.line, L.face, L.p)] = w
+    return out
+
+
+def cast_layout(layout: Layout, max_shift_m: float = 0.3, keep_outline: bool = False, optimize: bool = True,
+                time_limit_s: float = 5.0, cancel: Optional[threading.Event] = None,
+                progress: Optional[Callable[[float, str], None]] = None) -> CastingResult:
+    """Cast a tiled layout with the program's panels, directly and after the wall traverse (§6).
+
+    Parameters
+    ----------
+    layout : Layout
+        A layout that tiles its outline on every storey.
+    max_shift_m : float
+        Largest move of a wall line (m) the traverse may make.
+    keep_outline : bool
+        Keep the outer walls where they are.
+    optimize : bool
+        Run the traverse (False: direct casting only, the optimized fields repeat it).
+    time_limit_s : float
+        Wall-clock budget (s); storeys not reached keep their direct casting.
+    cancel : threading.Event, optional
+        Stops after the current storey.
+    progress : callable, optional
+        ``progress(fraction, message)``.
+
+    Returns
+    -------
+    CastingResult
+
+    Raises
+    ------
+    ValueError
+        The layout does not tile its outline, or the narrowest panel is wider than every layer.
+    """
+    t0 = time.perf_counter()
+    prog = layout.program
+    filler = Filler(prog.panels_m)
+    t_mm = to_mm(prog.wall_thickness_m)
+    t_half = t_mm // 2
+    storeys = [_build_storey(layout, s, t_half) for s in range(prog.storeys)]
+    longest = max((e - s for st in storeys for L in st.layers for s, e, _ in [_layer_span(L, st.xs, st.ys)]),
+                  default=0)
+    if min(filler.widths_mm) > longest:
+        raise ValueError(f"the narrowest panel ({min(filler.widths_mm) / 1000:g} m) is wider than every wall "
+                         f"layer (the longest is {longest / 1000:g} m)")
+    direct = [_pieces(st, filler) for st in storeys]
+    cuts_direct = sum(p.is_cut for ps in direct for p in ps)
+    order = list(range(prog.storeys))
+    stair_storey = next((s for s in order if any(r.kind == "stair" for r in layout.rooms if r.storey == s)), 0)
+    order.remove(stair_storey)
+    order.insert(0, stair_storey)
+    xmap: dict[int, int] = {}
+    ymap: dict[int, int] = {}
+    results: dict[int, tuple] = {}
+    status = "ok"
+    max_shift = to_mm(max_shift_m)
+    for n_done, s in enumerate(order):
+        st = storeys[s]
+        if not optimize or (cancel is not None and cancel.is_set()) or time.perf_counter() - t0 > time_limit_s:
+            if optimize:
+                status = "cancelled" if cancel is not None and cancel.is_set() else "time_limit"
+            results[s] = (st.xs, st.ys, st.openings, direct[s])
+            continue
+        W, H = int(st.xs[-1]), int(st.ys[-1])
+        pin_x = {j: xmap[int(v)] for j, v in enumerate(st.xs) if int(v) in xmap and (j == len(st.xs) - 1 or
+                                                                                  _is_stair_line(layout, s, v, "x"))}
+        pin_y = {j: ymap[int(v)] for j, v in enumerate(st.ys) if int(v) in ymap and (j == len(st.ys) - 1 or
+                                                                                  _is_stair_line(layout, s, v, "y"))}
+        if keep_outline:
+            pin_x[len(st.xs) - 1], pin_y[len(st.ys) - 1] = W, H
+        holes = _holes_before(st)
+        nxs = _traverse(st.xs, st.layers, "x", holes, filler, max_shift, pin_x, t_mm + 1)
+        nys = _traverse(st.ys, st.layers, "y", holes, filler, max_shift, pin_y, t_mm + 1)
+        moved = _Storey(s, nxs, nys, st.labels, st.layers,
+                        [_move_opening(op, st, nxs, nys) for op in st.openings], st.t_half)
+        moved.openings = _slide_openings(moved, filler)
+        pieces = _pieces(moved, filler)
+        if sum(p.is_cut for p in pieces) > sum(p.is_cut for p in direct[s]) and not pin_x and not pin_y:
+            results[s] = (st.xs, st.ys, st.openings, direct[s])
+        else:
+            results[s] = (nxs, nys, moved.openings, pieces)
+        if s == stair_storey:
+            for old, new in zip(st.xs, results[s][0]):
+                xmap[int(old)] = int(new)
+            for old, new in zip(st.ys, results[s][1]):
+                ymap[int(old)] = int(new)
+            xmap[W] = int(results[s][0][-1])
+            ymap[H] = int(results[s][1][-1])
+        if progress:
+            progress((n_done + 1) / len(order), f"cast storey {s}")
+    if sum(p.is_cut for s in range(prog.storeys) for p in results[s][3]) > cuts_direct:
+        results = {s: (st.xs, st.ys, st.openings, direct[s]) for s, st in enumerate(storeys)}
+        status = "direct_kept"
+    # adjusted layout: every room rebuilt from its cells on the moved grid
+    rooms = list(layout.rooms)
+    outline = layout.outline_m
+    shift = 0
+    for s in range(prog.storeys):
+        nxs, nys, _, _ = results[s]
+        st = storeys[s]
+        shift = max(shift, int(np.max(np.abs(nxs - st.xs))), int(np.max(np.abs(nys - st.ys))))
+        if s == stair_storey:
+            outline = (nxs[-1] / 1000.0, nys[-1] / 1000.0)
+        from .layout import cells_to_rects
+        for i in layout.storey_rooms(s):
+            parts = cells_to_rects(st.labels == i, nxs / 1000.0, nys / 1000.0)
+            r = rooms[i]
+            rooms[i] = PlacedRoom(r.name, r.kind, r.storey, parts, r.target_m2)
+    adjusted = replace(layout, outline_m=(float(outline[0]), float(outline[1])), rooms=tuple(rooms))
+    pieces_opt = tuple(p for s in range(prog.storeys) for p in results[s][3])
+    ops_opt = tuple(op for s in range(prog.storeys) for op in results[s][2])
+    counts = np.zeros(len(filler.widths_mm), dtype=int)
+    for p in pieces_opt:
+        counts += np.array(p.fill.counts)
+    counts = tuple(int(c) for c in counts)
+    special = sum(2 * (1 if op.kind == "door" else 2) for op in ops_opt)
+    return CastingResult(adjusted, tuple(p for ps in direct for p in ps), pieces_opt,
+                         tuple(op for st in storeys for op in st.openings), ops_opt, int(cuts_direct),
+                         int(sum(p.is_cut for p in pieces_opt)), counts, special, shift / 1000.0,
+                         time.perf_counter() - t0, status)
+
+
+def _is_stair_line(layout: Layout, storey: int, v_mm, axis: str) -> bool:
+    for r in layout.rooms:
+        if r.storey == storey and r.kind == "stair":
+            x0, y0, x1, y1 = r.rect
+            vals = (x0, x1) if axis == "x" else (y0, y1)
+            if any(to_mm(c) == int(v_mm) for c in vals):
+                return True
+    return False
+
+
+def _move_opening(op: Opening, st: _Storey, nxs, nys) -> Opening:
+    """Carry an opening to the moved grid, keeping its relative position on its wall."""
+    along = nxs if op.axis == "x" else nys
+    lo, hi = int(along[op.a]) + st.t_half, int(along[op.b]) - st.t_half
+    room = max(1, op.hi_mm - op.lo_mm - op.width_mm)
+    offset = lo + int(round((op.offset_mm - op.lo_mm) / room * max(0, hi - lo - op.width_mm)))
+    if hi - lo < op.width_mm:
+        return replace(op, lo_mm=lo, hi_mm=lo + op.width_mm, offset_mm=lo)
+    return replace(op, lo_mm=lo, hi_mm=hi, offset_mm=offset)

@@ -1,0 +1,338 @@
+"""The Precast pipeline and its interactions (Liu et al. 2013, §3, §5.1).
+
+``generate_layout`` runs partition (§4) → proxy optimization (§5.2) → regeneration (§5.3)
+→ casting (§6). ``move_wall`` and ``swap_rooms`` apply one user interaction (§5.1) and run
+the same optimization, regeneration and casting after it.
+
+Choices the paper leaves open:
+
+- **Wall move**: the swept rectangle ``α`` (segment length × offset) passes from one room to
+  the other, and the two rooms' target areas follow it (``a'₁ = a₁ + α``, ``a'₂ = a₂ − α``),
+  so the optimization keeps the user's intent instead of undoing it. Only interior
+  segments move (the outer walls are the outline), and the swept strip must lie inside
+  the room that shrinks.
+- **Minimum room**: a move is refused when the shrinking room would keep less than
+  ``max(l_b)/10`` (the optimization's least extent) behind the moved wall, or an area
+  below the square of that.
+- **Swap**: the two rooms exchange their places; their target areas stay with them. A
+  program connection the new layout misses is restored through a neighbouring room: the
+  result lists, for every missing pair, the rooms whose doors or open walls join them.
+- **Refusals** raise ``ValueError`` with a plain sentence; the caller keeps its layout.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, replace
+from typing import Callable, Optional
+
+import numpy as np
+
+from lib.model import Program
+from .casting import CastingResult, cast_layout
+from .layout import (Grid, Layout, PlacedRoom, WallSegment, cells_to_rects, connection_length_m,
+                     missing_adjacencies, wall_segments)
+from .partition import initial_layout
+from .proxy import ProxyResult, optimize_proxies
+from .regenerate import RegenerationResult, regenerate
+
+
+@dataclass(frozen=True)
+class LayoutResult:
+    """A layout after one pipeline run.
+
+    ``layout`` is the final, cast layout; ``start`` the layout the optimization started from
+    (the partition, or the layout right after the interaction); ``regeneration.steps`` are
+    the stages of Fig. 4; ``routes`` maps each missing connection to the rooms joining it.
+    """
+
+    layout: Layout
+    start: Layout
+    proxy: Optional[ProxyResult]
+    regeneration: Optional[RegenerationResult]
+    casting: Optional[CastingResult]
+    missing_adjacencies: tuple[tuple[str, str], ...]
+    routes: tuple[tuple[str, ...], ...]
+    seconds: float
+    status: str
+
+    def walls(self) -> list[WallSegment]:
+        return [w for s in range(self.layout.program.storeys) for w in wall_segments(self.layout, s)]
+
+    def to_dict(self) -> dict:
+        """The ``layout`` verb's JSON (see the issue's contract), plus the program for re-use."""
+        c = self.casting
+        prog = self.layout.program
+        return {
+            "rooms": [r.to_dict() for r in self.layout.rooms],
+            "walls": [w.to_dict() for w in self.walls()],
+            "missing_adjacencies": [list(p) for p in self.missing_adjacencies],
+            "routes": [list(r) for r in self.routes],
+            "cuts_direct": c.cuts_direct if c else None,
+            "cuts_optimized": c.cuts_optimized if c else None,
+            "panels": {"widths_m": list(prog.panels_m), "counts": list(c.panels) if c else None,
+                       "cut_panels": c.cuts_optimized if c else None,
+                       "opening_panels": c.special_panels if c else None},
+            "cost": {"before": self.proxy.cost_before, "after": self.proxy.cost_after} if self.proxy else None,
+            "status": self.status,
+            "seconds": round(self.seconds, 4),
+            "outline_m": list(self.layout.outline_m),
+            "program": prog.to_dict(),
+            "type": "precast-layout",
+        }
+
+
+def _routes(layout: Layout, missing) -> tuple[tuple[str, ...], ...]:
+    """Shortest chains of touching rooms that restore each missing connection."""
+    prog = layout.program
+    need = prog.door_m[0] + prog.wall_thickness_m - 1e-6
+    out = []
+    for a, b in missing:
+        s = layout.room(a).storey
+        graph: dict[int, set] = {}
+        for key, L in connection_length_m(layout, s).items():
+            if L >= need:
+                i, j = tuple(key)
+                graph.setdefault(i, set()).add(j)
+                graph.setdefault(j, set()).add(i)
+        ia, ib = layout.index(a), layout.index(b)
+        prev = {ia: None}
+        q = deque([ia])
+        while q:
+            u = q.popleft()
+            if u == ib:
+                break
+            for v in sorted(graph.get(u, ())):
+                if v not in prev:
+                    prev[v] = u
+                    q.append(v)
+        if ib in prev:
+            path, u = [], ib
+            while u is not None:
+                path.append(layout.rooms[u].name)
+                u = prev[u]
+            out.append(tuple(reversed(path)))
+        else:
+            out.append((a, b))
+    return tuple(out)
+
+
+def run_pipeline(start: Layout, optimize: bool = True, cast: bool = True, time_limit_s: float = 10.0,
+                 cancel: Optional[threading.Event] = None,
+                 progress: Optional[Callable[[float, str], None]] = None, t0: Optional[float] = None) -> LayoutResult:
+    """Optimize, regenerate and cast ``start`` (§5.2, §5.3, §6)."""
+    t0 = time.perf_counter() if t0 is None else t0
+
+    def sub(lo, hi):
+        return (lambda f, m: progress(lo + (hi - lo) * f, m)) if progress else None
+
+    proxy = regen = casting = None
+    layout = start
+    status = "ok"
+    if optimize:
+        proxy = optimize_proxies(start, time_limit_s=max(0.1, 0.7 * time_limit_s), cancel=cancel,
+                                 progress=sub(0.0, 0.7))
+        regen = regenerate(start, proxy.layout)
+        layout = regen.layout
+        if proxy.status in ("time_limit", "cancelled"):
+            status = proxy.status
+        if regen.status != "ok":
+            status = regen.status
+    if cast:
+        remaining = max(0.1, time_limit_s - (time.perf_counter() - t0))
+        casting = cast_layout(layout, time_limit_s=remaining, cancel=cancel, progress=sub(0.7, 1.0))
+        layout = casting.layout
+    missing = tuple(missing_adjacencies(layout))
+    return LayoutResult(layout, start, proxy, regen, casting, missing, _routes(layout, missing),
+                        time.perf_counter() - t0, status)
+
+
+def generate_layout(program: Program, optimize: bool = True, cast: bool = True, time_limit_s: float = 10.0,
+                    cancel: Optional[threading.Event] = None,
+                    progress: Optional[Callable[[float, str], None]] = None) -> LayoutResult:
+    """A layout for a program: partition, optimization, regeneration, casting.
+
+    Parameters
+    ----------
+    program : Program
+        Rooms (areas in m²), connections, outline (m), storeys, panel widths (m), weights λ.
+    optimize, cast : bool
+        Run the proxy optimization and regeneration / the casting.
+    time_limit_s : float
+        Wall-clock budget (s) for the whole run.
+    cancel : threading.Event, optional
+    progress : callable, optional
+        ``progress(fraction, message)``.
+
+    Returns
+    -------
+    LayoutResult
+
+    Raises
+    ------
+    DocumentError
+        The program cannot be laid out (areas that do not fit, a graph in pieces).
+    """
+    t0 = time.perf_counter()
+    start = initial_layout(program)
+    return run_pipeline(start, optimize, cast, time_limit_s, cancel, progress, t0)
+
+
+def find_segment(layout: Layout, storey: int, x_m: float, y_m: float, tolerance_m: float = 0.3) -> WallSegment:
+    """The interior wall segment nearest a point (within ``tolerance_m``)."""
+    if not 0 <= storey < layout.program.storeys:
+        raise ValueError(f"storey {storey} does not exist (the layout has {layout.program.storeys})")
+    best, dist = None, tolerance_m
+    for w in wall_segments(layout, storey):
+        if w.is_exterior:
+            continue
+        px = min(max(x_m, min(w.x0, w.x1)), max(w.x0, w.x1))
+        py = min(max(y_m, min(w.y0, w.y1)), max(w.y0, w.y1))
+        d = float(np.hypot(px - x_m, py - y_m))
+        if d <= dist:
+            best, dist = w, d
+    if best is None:
+        raise ValueError(f"no inner wall within {tolerance_m:g} m of ({x_m:g}, {y_m:g}) on storey {storey}")
+    return best
+
+
+def apply_wall_move(layout: Layout, segment: WallSegment, offset_m: float) -> Layout:
+    """Move one interior wall segment along its normal by ``offset_m`` (m, + is north/east).
+
+    The swept strip changes hands between the two rooms and their targets follow it, so
+    ``area(left) + area(right)`` is unchanged and each changes by exactly the swept area.
+
+    Raises
+    ------
+    ValueError
+        An outer wall, a strip that leaves the shrinking room, or a room shrunk below the
+        minimum (module notes).
+    """
+    if not np.isfinite(offset_m) or offset_m == 0:
+        raise ValueError(f"expected a non-zero wall offset in metres, got {offset_m!r}")
+    if segment.is_exterior:
+        raise ValueError("outer walls follow the outline; change the outline instead")
+    s = segment.storey
+    horiz = segment.is_horizontal
+    c = segment.y0 if horiz else segment.x0
+    a0, a1 = (min(segment.x0, segment.x1), max(segment.x0, segment.x1)) if horiz else \
+        (min(segment.y0, segment.y1), max(segment.y0, segment.y1))
+    gain, lose = (segment.left, segment.right) if offset_m > 0 else (segment.right, segment.left)
+    lo, hi = sorted((c, c + offset_m))
+    if horiz:
+        g = Grid.of(layout, s, extra_xs=(a0, a1), extra_ys=(lo, hi))
+    else:
+        g = Grid.of(layout, s, extra_xs=(lo, hi), extra_ys=(a0, a1))
+    cx = 0.5 * (g.xs[:-1] + g.xs[1:])
+    cy = 0.5 * (g.ys[:-1] + g.ys[1:])
+    if horiz:
+        strip = np.outer((cx > a0) & (cx < a1), (cy > lo) & (cy < hi))
+    else:
+        strip = np.outer((cx > lo) & (cx < hi), (cy > a0) & (cy < a1))
+    names = [r.name for r in layout.rooms]
+    if not strip.any() or not (g.labels[strip] == lose).all():
+        raise ValueError(f"moving the wall by {offset_m:g} m would cross into other rooms than "
+                         f"{names[lose]!r}; move it by less")
+    labels = g.labels.copy()
+    labels[strip] = gain
+    W, H = layout.outline_m
+    least = max(W, H) / 10.0
+    swept = abs(offset_m) * (a1 - a0)
+    lose_room = layout.rooms[lose]
+    remaining = lose_room.area_m2 - swept
+    # depth the shrinking room keeps behind the new wall, along the normal, over the span
+    depth = _depth_behind(labels, g, lose, horiz, c + offset_m, a0, a1, offset_m > 0)
+    if remaining < least ** 2 - 1e-9 or depth < least - 1e-9:
+        raise ValueError(f"the move would shrink {names[lose]!r} below the minimum "
+                         f"({least:g} m deep, {least ** 2:g} m²)")
+    rooms = list(layout.rooms)
+    for idx, delta in ((gain, swept), (lose, -swept)):
+        r = rooms[idx]
+        rooms[idx] = PlacedRoom(r.name, r.kind, r.storey, cells_to_rects(labels == idx, g.xs, g.ys),
+                                r.target_m2 + delta)
+    return layout.with_rooms(rooms)
+
+
+def _depth_behind(labels, g: Grid, room: int, horiz: bool, wall: float, a0: float, a1: float, forward: bool) -> float:
+    cx = 0.5 * (g.xs[:-1] + g.xs[1:])
+    cy = 0.5 * (g.ys[:-1] + g.ys[1:])
+    along, across = (cx, cy) if horiz else (cy, cx)
+    edges = g.ys if horiz else g.xs
+    depth = np.inf
+    for k in np.nonzero((along > a0) & (along < a1))[0]:
+        col = labels[k, :] if horiz else labels[:, k]
+        order = np.nonzero(across > wall)[0] if forward else np.nonzero(across < wall)[0][::-1]
+        d = 0.0
+        for m in order:
+            if col[m] != room:
+                break
+            d += edges[m + 1] - edges[m]
+        depth = min(depth, d)
+    return float(depth)
+
+
+def move_wall(layout: Layout, storey: int, x_m: float, y_m: float, offset_m: float, optimize: bool = True,
+              cast: bool = True, time_limit_s: float = 10.0, cancel=None, progress=None) -> LayoutResult:
+    """Drag the inner wall nearest ``(x_m, y_m)`` by ``offset_m`` (m) and re-run the pipeline (§5.1 (i))."""
+    t0 = time.perf_counter()
+    seg = find_segment(layout, storey, x_m, y_m)
+    moved = apply_wall_move(layout, seg, offset_m)
+    return run_pipeline(moved, optimize, cast, time_limit_s, cancel, progress, t0)
+
+
+def apply_swap(layout: Layout, a: str, b: str) -> Layout:
+    """Exchange the places of rooms ``a`` and ``b`` (their target areas stay with them)."""
+    try:
+        ia, ib = layout.index(a), layout.index(b)
+    except KeyError as e:
+        raise ValueError(f"no room named {e.args[0]!r} in the layout") from None
+    ra, rb = layout.rooms[ia], layout.rooms[ib]
+    if ia == ib:
+        raise ValueError("pick two different rooms to swap")
+    if ra.storey != rb.storey:
+        raise ValueError(f"{a!r} and {b!r} are on different storeys; only rooms of one storey can swap")
+    if layout.program.storeys > 1 and "stair" in (ra.kind, rb.kind):
+        raise ValueError("the stair sits at one place on every storey and cannot be swapped")
+    rooms = list(layout.rooms)
+    rooms[ia] = replace(ra, parts=rb.parts)
+    rooms[ib] = replace(rb, parts=ra.parts)
+    return layout.with_rooms(rooms)
+
+
+def swap_rooms(layout: Layout, a: str, b: str, optimize: bool = True, cast: bool = True,
+               time_limit_s: float = 10.0, cancel=None, progress=None) -> LayoutResult:
+    """Swap two rooms and re-run the pipeline (§5.1 (ii))."""
+    t0 = time.perf_counter()
+    return run_pipeline(apply_swap(layout, a, b), optimize, cast, time_limit_s, cancel, progress, t0)
+
+
+def layout_variations(program: Program, count: int = 3, seed: int = 0, time_limit_s: float = 10.0,
+                      cancel=None, progress=None) -> list[LayoutResult]:
+    """Several design variations of one program (Fig. 6): random swaps of comparable rooms.
+
+    The first variation is the generated layout; each further one swaps a random pair of
+    rooms of one storey whose areas are within a factor 1.6 and re-runs the pipeline.
+    """
+    rng = np.random.default_rng(seed)
+    base = generate_layout(program, time_limit_s=time_limit_s / max(1, count), cancel=cancel)
+    out = [base]
+    tries = 0
+    while len(out) < count and tries < 20 * count:
+        tries += 1
+        if cancel is not None and cancel.is_set():
+            break
+        s = int(rng.integers(program.storeys))
+        idx = [i for i in base.start.storey_rooms(s) if not (program.storeys > 1 and base.start.rooms[i].kind == "stair")]
+        if len(idx) < 2:
+            continue
+        i, j = rng.choice(idx, 2, replace=False)
+        ri, rj = base.start.rooms[i], base.start.rooms[j]
+        if min(ri.target_m2, rj.target_m2) * 1.6 < max(ri.target_m2, rj.target_m2):
+            continue
+        res = run_pipeline(apply_swap(base.start, ri.name, rj.name), time_limit_s=time_limit_s / max(1, count),
+                           cancel=cancel)
+        out.append(res)
+        if progress:
+            progress(len(out) / count, f"variation {len(out)} of {count}")
+    return out
