@@ -133,11 +133,17 @@ def _split_groups(names: list[str], graph: dict[str, set], global_rank) -> tuple
 
 
 def partition_region(region: Rect, names: list[str], areas: dict[str, float], graph: dict[str, set],
-                     global_rank) -> dict[str, Rect]:
-    """Recursive area-proportional binary partition of ``region`` among ``names`` (§4)."""
+                     global_rank, flip=None) -> dict[str, Rect]:
+    """Recursive area-proportional binary partition of ``region`` among ``names`` (§4).
+
+    ``flip()`` (optional) says at each split whether the second sub-group takes the west
+    or south part instead of the first.
+    """
     if len(names) == 1:
         return {names[0]: region}
     g1, g2 = _split_groups(names, graph, global_rank)
+    if flip is not None and flip():
+        g1, g2 = g2, g1
     a1, a2 = sum(areas[n] for n in g1), sum(areas[n] for n in g2)
     frac = a1 / (a1 + a2)
     x0, y0, x1, y1 = region
@@ -147,8 +153,8 @@ def partition_region(region: Rect, names: list[str], areas: dict[str, float], gr
     else:
         ym = y0 + frac * (y1 - y0)
         r1, r2 = (x0, y0, x1, ym), (x0, ym, x1, y1)
-    out = partition_region(r1, g1, areas, graph, global_rank)
-    out.update(partition_region(r2, g2, areas, graph, global_rank))
+    out = partition_region(r1, g1, areas, graph, global_rank, flip)
+    out.update(partition_region(r2, g2, areas, graph, global_rank, flip))
     return out
 
 
@@ -213,13 +219,23 @@ def swap_to_connect(layout: Layout, storey: int, fixed: frozenset = frozenset(),
     return best
 
 
-def initial_layout(program: Program) -> Layout:
+def initial_layout(program: Program, trials: int = 32, seed: int = 0) -> Layout:
     """The initial layout f₀ of a program (§4).
+
+    The paper's partition fixes which rooms go together but not which side of a cut each
+    sub-group takes; that choice decides which connections survive. We partition
+    ``trials`` times — first with every first sub-group to the west/south, then with the
+    sides drawn at random from ``seed`` — and keep the layout with the fewest missing
+    connections (then the smallest sum of squared area errors), before the swap pass.
 
     Parameters
     ----------
     program : Program
         Rooms with target areas (m²), connections, outline (m) and storeys.
+    trials : int
+        Partitions tried (≥ 1).
+    seed : int
+        Seed of the side choices.
 
     Returns
     -------
@@ -240,6 +256,21 @@ def initial_layout(program: Program) -> Layout:
     [(0.0, 0.0, 4.0, 6.0), (4.0, 0.0, 6.0, 6.0)]
     """
     W, H = check_program(program)
+    rng = np.random.default_rng(seed)
+    best, best_key = None, None
+    for t in range(max(1, trials)):
+        flip = None if t == 0 else (lambda: bool(rng.integers(2)))
+        cand = _partition_once(program, W, H, flip)
+        key = (len(missing_adjacencies(cand)), sum((r.area_m2 - r.target_m2) ** 2 for r in cand.rooms))
+        if best_key is None or key < best_key:
+            best, best_key = cand, key
+    fixed = frozenset(r.name for r in program.rooms if r.kind == "stair") if program.storeys > 1 else frozenset()
+    for s in range(program.storeys):
+        best = swap_to_connect(best, s, fixed)
+    return best
+
+
+def _partition_once(program: Program, W: float, H: float, flip) -> Layout:
     areas = {r.name: r.area_m2 for r in program.rooms}
     rects: dict[str, Rect] = {}
     stair_by_storey = {s: [r.name for r in program.rooms if r.storey == s and r.kind == "stair"]
@@ -256,7 +287,7 @@ def initial_layout(program: Program) -> Layout:
         rank = _rank_key(program, {n: len(graph[n]) for n in names})
         stairs = stair_by_storey[s]
         if s == ref or not stairs or not ref_stairs:
-            rects.update(partition_region((0.0, 0.0, W, H), names, areas, graph, rank))
+            rects.update(partition_region((0.0, 0.0, W, H), names, areas, graph, rank, flip))
             if s == ref:
                 ref_stairs = [rects[n] for n in stairs]
             continue
@@ -274,14 +305,10 @@ def initial_layout(program: Program) -> Layout:
             raise DocumentError("rooms", f"storey {s} needs at least {len(regions)} rooms besides the stair "
                                 "to fill the space around it")
         for region, group in zip(regions, _deal(regions, rest, areas, graph, rank)):
-            rects.update(partition_region(region, group, areas, graph, rank))
+            rects.update(partition_region(region, group, areas, graph, rank, flip))
     rooms = tuple(PlacedRoom(r.name, r.kind, r.storey, (tuple(float(v) for v in rects[r.name]),), r.area_m2)
                   for r in program.rooms)
-    layout = Layout(program, (W, H), rooms)
-    fixed = frozenset(n for s in stair_by_storey.values() for n in s) if program.storeys > 1 else frozenset()
-    for s in range(program.storeys):
-        layout = swap_to_connect(layout, s, fixed)
-    return layout
+    return Layout(program, (W, H), rooms)
 
 
 def _cut_out(region: Rect, hole: Rect) -> list[Rect]:

@@ -11,8 +11,8 @@ outline sides of every storey, and eq. (5) ``C_c = Σ (l_i − Σ_j w_j n_j^i)²
 subject to linear constraints: neighbourhood consistency (``x_j − x_i = u_i/2 + u_j/2`` for a
 left neighbour, likewise below), the outline, a least room extent ``max(l_b)/10``, and the
 stairs of every storey equal to the reference storey's. The paper used ALGLIB's active-set
-``minbleic``; we use scipy's SLSQP with analytic gradients, which solves the same
-nonlinearly-least-squares-under-linear-constraints problem.
+``minbleic``; we use scipy's SLSQP with analytic gradients on the null space of the
+equalities, which solves the same nonlinear-least-squares-under-linear-constraints problem.
 
 Choices the paper leaves open:
 
@@ -42,6 +42,7 @@ from dataclasses import dataclass
 from typing import Callable, Optional
 
 import numpy as np
+from scipy.linalg import null_space
 from scipy.optimize import minimize
 
 from .fill import Filler, to_mm
@@ -273,25 +274,43 @@ def optimize_proxies(layout: Layout, time_limit_s: float = 5.0, max_iterations: 
             reason["why"] = "time_limit"
             raise StopIteration
 
-    cons = [{"type": "ineq", "fun": lambda z: prob.b_ub - prob.A_ub @ z, "jac": lambda z: -prob.A_ub}]
-    if prob.A_eq.size:
-        cons.append({"type": "eq", "fun": lambda z: prob.A_eq @ z, "jac": lambda z: prob.A_eq})
-    bounds = list(zip(prob.lower, prob.upper))
-    status = "optimal"
-    try:
-        res = minimize(prob.cost, z0, jac=prob.gradient, method="SLSQP", bounds=bounds, constraints=cons,
-                       callback=callback, options={"maxiter": max_iterations, "ftol": 1e-10})
-        z = res.x
-        if is_feasible(prob, z, 1e-6) and prob.cost(z) <= best["c"]:
-            best["z"], best["c"] = z.copy(), prob.cost(z)
-        if reason["why"]:
-            status = reason["why"]
-        elif not res.success and best["c"] >= c0:
-            status = "not_improved"
-    except StopIteration:
-        status = reason["why"] or "time_limit"
-    z = best["z"]
+    # Equalities (neighbours, stairs) are eliminated: z = z0 + N·w with N a basis of the
+    # null space of A_eq, so every iterate keeps the topology exactly and SLSQP works on
+    # about half the variables with only the inequalities left.
+    N = null_space(prob.A_eq) if prob.A_eq.size else np.eye(len(z0))
     n = prob.n
+    G = np.vstack([prob.A_ub, -np.eye(4 * n)[2 * n:], np.eye(4 * n)[2 * n:]])
+    h = np.concatenate([prob.b_ub, -prob.lower[2 * n:], prob.upper[2 * n:]])
+    Gw, hw = G @ N, h - G @ z0
+    keep = np.linalg.norm(Gw, axis=1) > 1e-12
+    Gw, hw = Gw[keep], hw[keep]
+    status = "optimal"
+    if N.shape[1] == 0:
+        status = "fixed"
+    else:
+        def fw(w):
+            return prob.cost(z0 + N @ w)
+
+        def gw(w):
+            return N.T @ prob.gradient(z0 + N @ w)
+
+        def cb(wk, *args):
+            callback(z0 + N @ wk)
+
+        try:
+            res = minimize(fw, np.zeros(N.shape[1]), jac=gw, method="SLSQP", callback=cb,
+                           constraints=[{"type": "ineq", "fun": lambda w: hw - Gw @ w, "jac": lambda w: -Gw}],
+                           options={"maxiter": max_iterations, "ftol": 1e-10})
+            z = z0 + N @ res.x
+            if is_feasible(prob, z, 1e-6) and prob.cost(z) <= best["c"]:
+                best["z"], best["c"] = z.copy(), prob.cost(z)
+            if reason["why"]:
+                status = reason["why"]
+            elif not res.success and best["c"] >= c0:
+                status = "not_improved"
+        except StopIteration:
+            status = reason["why"] or "time_limit"
+    z = best["z"]
     rooms = []
     W, H = layout.outline_m
     for i, r in enumerate(layout.rooms):
