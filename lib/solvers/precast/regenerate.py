@@ -73,7 +73,7 @@ def _snap(values: np.ndarray, fixed: tuple[float, float], snap_m: float) -> dict
     for c in clusters:
         rep = next((f for f in fixed if any(abs(f - v) < 1e-12 for v in c)), None)
         if rep is None:
-            rep = round(float(np.mean(c)), 4)
+            rep = c[0] if len(c) == 1 else round(float(np.mean(c)), 4)
         for v in c:
             out[v] = rep
     return out
@@ -255,9 +255,10 @@ def _resolve_overlaps(cover: np.ndarray, area: np.ndarray, targets: np.ndarray, 
         for a in cands:
             # a keeps the cell: a's shape is as it is; every other candidate loses the cell
             grows = sum(corner_delta(cover[b], i, j, False) > 0 for b in cands if b != a)
-            gain = abs(room_area[a] - targets[a]) - abs(room_area[a] - area[i, j] - targets[a])
+            # how much further from its target a ends by keeping the cell (negative: nearer)
+            worse = abs(room_area[a] - targets[a]) - abs(room_area[a] - area[i, j] - targets[a])
             only = all(cover[b].sum() > 1 for b in cands if b != a)
-            key = (not fixed[a], not only, grows, -gain, a)
+            key = (not fixed[a], not only, grows, worse, a)
             if best is None or key < best[0]:
                 best = (key, a)
         keep = best[1]
