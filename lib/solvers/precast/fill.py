@@ -205,7 +205,7 @@ def fill_layer_milp(length_m: float, panels_m: Sequence[float], time_limit_s: fl
     N = L // int(widths.min()) + 1
     c = -(widths * (N + 1) - 1.0)
     res = milp(c, constraints=[LinearConstraint(widths[None, :], -np.inf, L)], integrality=np.ones(len(widths)),
-               bounds=Bounds(0, N), options={"time_limit": time_limit_s})
+               bounds=Bounds(0, N), options={"time_limit": time_limit_s, "mip_rel_gap": 0.0})
     if res.status != 0 or res.x is None:
         raise RuntimeError(f"the integer program did not finish: {res.message}")
     counts = tuple(int(round(v)) for v in res.x)
@@ -274,7 +274,7 @@ def fill_layers_shared_milp(lengths_m: Sequence[float], panels_m: Sequence[float
             hi.append(float(inventory[j]))
     ub = np.concatenate([np.repeat(np.floor(L / widths.min()), m), np.ones(P)])
     res = milp(c, constraints=[LinearConstraint(A.tocsr(), lo, hi)], integrality=np.ones(nvar),
-               bounds=Bounds(0, ub), options={"time_limit": time_limit_s})
+               bounds=Bounds(0, ub), options={"time_limit": time_limit_s, "mip_rel_gap": 0.0})
     if res.x is None:
         raise RuntimeError(f"the integer program found no fill: {res.message}")
     status = "optimal" if res.status == 0 else "time_limit"

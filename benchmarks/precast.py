@@ -1,0 +1,92 @@
+"""Precast benchmark: optimization time, cut counts, DP against the integer program.
+
+    python benchmarks/precast.py
+
+Figures from Liu et al. 2013 (§7, Figs. 5 and 8): proxy optimization of a 14-room layout
+about 2 s and of the two-storey house 3.5 s (C# on a 2.66 GHz Xeon X5550); cuts direct →
+optimized 49 → 9, 56 → 20 and 72 → 26.
+"""
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from lib.model import Program  # noqa: E402
+from lib.solvers.precast import (cast_layout, fill_layer, fill_layer_milp, fill_layers_shared_milp,  # noqa: E402
+                                 generate_layout, initial_layout, optimize_proxies, regenerate)
+from lib.solvers.precast.fill import Filler  # noqa: E402
+
+PROGRAMS = sorted((ROOT / "examples" / "programs").glob("*.json"))
+
+
+def median_time(fn, repeat=5):
+    times = []
+    out = None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times), out
+
+
+def main():
+    progs = {p.stem: Program.from_json(p.read_text()) for p in PROGRAMS}
+    print("Proxy optimization time (median of 5; SLSQP on the null space of the equalities)")
+    print(f"{'example':34s} {'rooms':>5s} {'vars':>5s} {'ours s':>8s} {'paper s':>8s} {'target s':>8s} "
+          f"{'C before':>9s} {'C after':>9s}")
+    paper = {"01_apartment_14_rooms": (2.0, 0.3), "03_two_storey_house": (3.5, 0.6)}
+    for name, p in progs.items():
+        lay = initial_layout(p)
+        t, res = median_time(lambda: optimize_proxies(lay))
+        ref, target = paper.get(name, (None, None))
+        print(f"{name:34s} {len(p.rooms):5d} {4 * len(p.rooms):5d} {t:8.3f} {ref or '-':>8} {target or '-':>8} "
+              f"{res.cost_before:9.2f} {res.cost_after:9.2f}")
+    print()
+    print("Whole pipeline and casting (partition → optimization → regeneration → casting)")
+    print(f"{'example':34s} {'pipeline s':>10s} {'cast s':>7s} {'cuts direct':>11s} {'cuts opt':>8s} "
+          f"{'saved':>6s} {'max shift m':>11s} {'missing':>7s}")
+    results = {}
+    for name, p in progs.items():
+        t, res = median_time(lambda: generate_layout(p), repeat=3)
+        results[name] = res
+        c = res.casting
+        saved = 1 - c.cuts_optimized / max(1, c.cuts_direct)
+        print(f"{name:34s} {t:10.3f} {c.seconds:7.3f} {c.cuts_direct:11d} {c.cuts_optimized:8d} {saved:6.0%} "
+              f"{c.max_shift_m:11.3f} {len(res.missing_adjacencies):7d}")
+    print(f"{'paper, Fig. 5 (single storey)':34s} {'':10s} {'':7s} {49:11d} {9:8d} {1 - 9 / 49:6.0%}")
+    print(f"{'paper, Fig. 8 plan 1':34s} {'':10s} {'':7s} {56:11d} {20:8d} {1 - 20 / 56:6.0%}")
+    print(f"{'paper, Fig. 8 plan 2':34s} {'':10s} {'':7s} {72:11d} {26:8d} {1 - 26 / 72:6.0%}   (target ≥ 65 %)")
+    print()
+    print("DP against the integer program (HiGHS) on every piece of the optimized casting")
+    print(f"{'example':34s} {'pieces':>6s} {'DP cuts':>7s} {'MILP cuts':>9s} {'DP ms':>7s} {'MILP ms':>8s} "
+          f"{'shared stock -10%: cuts':>24s} {'ms':>7s}")
+    for name, res in results.items():
+        p = progs[name]
+        lengths = [pc.end_mm - pc.start_mm for pc in res.casting.pieces_optimized]
+        t0 = time.perf_counter()
+        filler = Filler(p.panels_m)
+        dp = [filler.fill_mm(L) for L in lengths]
+        t_dp = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        mi = [fill_layer_milp(L / 1000, p.panels_m) for L in lengths]
+        t_mi = time.perf_counter() - t0
+        assert [(a.filled_mm, sum(a.counts)) for a in dp] == [(b.filled_mm, sum(b.counts)) for b in mi]
+        used = [sum(f.counts[j] for f in dp) for j in range(len(p.panels_m))]
+        stock = [int(0.9 * u) for u in used]
+        t0 = time.perf_counter()
+        shared = fill_layers_shared_milp([L / 1000 for L in lengths], p.panels_m, inventory=stock, time_limit_s=20)
+        t_sh = time.perf_counter() - t0
+        print(f"{name:34s} {len(lengths):6d} {sum(f.is_cut for f in dp):7d} {sum(f.is_cut for f in mi):9d} "
+              f"{1000 * t_dp:7.2f} {1000 * t_mi:8.1f} {str(shared.cuts) + ' (' + shared.status + ')':>24s} "
+              f"{1000 * t_sh:7.0f}")
+    print("\nShared stock: the panels of each width cut to 90 % of what the per-piece DP uses; only the")
+    print("integer program can share a limited stock across walls (the DP fills each piece alone).")
+
+
+if __name__ == "__main__":
+    main()
