@@ -1,0 +1,124 @@
+"""The Precast tab driven by simulated mouse messages and button clicks (no browser)."""
+import pytest
+
+from lib.model import Building, Program
+from lib.solvers.precast import wall_segments
+from lib.widgets.page import FakeApp
+from lib.widgets.precast_page import EXAMPLES_DIR, PrecastPage
+
+
+@pytest.fixture
+def page():
+    app = FakeApp()
+    p = PrecastPage(app)
+    p.generate()
+    app.wait()
+    assert p.result is not None, app.messages
+    return p
+
+
+def _px(page, x, y):
+    return page.view.transform.to_screen(x, y)
+
+
+def test_generate_shows_a_layout_and_cut_counts(page):
+    assert not [m for m in page.app.messages if m[0] == "error"], page.app.messages
+    assert "Cuts" in page.info.value and "direct" in page.info.value
+    assert page.result.casting.cuts_optimized <= page.result.casting.cuts_direct
+    assert page.view.redraw_count > 0
+
+
+def test_drag_a_wall_moves_it(page):
+    lay = page.result.layout
+    w = max((w for w in wall_segments(lay, 0) if not w.is_exterior), key=lambda w: w.length_m)
+    mx, my = (w.x0 + w.x1) / 2, (w.y0 + w.y1) / 2
+    dx, dy = (0, 0.5) if w.is_horizontal else (0.5, 0)
+    gain = lay.rooms[w.left]
+    page.view.simulate("mouse_down", *_px(page, mx, my))
+    page.view.simulate("mouse_move", *_px(page, mx + dx / 2, my + dy / 2))
+    import time
+    time.sleep(0.05)
+    page.view.simulate("mouse_move", *_px(page, mx + dx, my + dy))
+    page.view.simulate("mouse_up", *_px(page, mx + dx, my + dy))
+    page.app.wait()
+    assert page.result.layout is not lay, page.app.messages
+    new_target = page.result.layout.room(gain.name).target_m2
+    assert new_target == pytest.approx(gain.target_m2 + 0.5 * w.length_m, abs=1e-6)
+    assert page.history
+
+
+def test_click_two_rooms_swaps_them(page):
+    lay = page.result.layout
+    a, b = lay.room("bedroom1"), lay.room("bedroom2")
+    for r in (a, b):
+        x0, y0, x1, y1 = r.rect
+        page.view.simulate("mouse_down", *_px(page, (x0 + x1) / 2, (y0 + y1) / 2))
+        page.view.simulate("mouse_up", *_px(page, (x0 + x1) / 2, (y0 + y1) / 2))
+    page.app.wait()
+    assert page.result.start.room("bedroom1").parts == b.parts
+    assert page.result.layout.room("bedroom1").target_m2 == a.target_m2
+    page.undo_button.click()
+    assert page.result.layout is lay
+
+
+def test_graph_click_toggles_a_connection(page):
+    pos = page.graph_positions()
+    before = set(map(frozenset, page.program.adjacency))
+    for name in ("bath", "kitchen"):
+        px, py = page.graph.transform.to_screen(*pos[name])
+        page.graph.simulate("mouse_down", px, py)
+        page.graph.simulate("mouse_up", px, py)
+    after = set(map(frozenset, page.program.adjacency))
+    assert after ^ before == {frozenset(("bath", "kitchen"))}
+
+
+def test_room_table_edits_the_program(page):
+    row = page.rooms_box.children[0]
+    row.children[2].value = 30.0
+    assert page.program.rooms[0].area_m2 == 30.0
+    page.add_room_button.click()
+    assert len(page.program.rooms) == len(page.rooms_box.children)
+    row = page.rooms_box.children[0]
+    old = page.program.rooms[0].name
+    row.children[0].value = "lounge"
+    assert page.program.rooms[0].name == "lounge"
+    assert all(old not in pair for pair in page.program.adjacency)
+
+
+def test_bad_panel_text_is_refused_in_plain_words(page):
+    page.panels.value = "0.6, wide"
+    assert page.app.messages[-1][0] == "error" and "panel widths" in page.app.messages[-1][1]
+    assert page.program.panels_m == (0.6, 0.9, 1.2)
+
+
+def test_set_document_refuses_a_program_that_does_not_fit(page):
+    bad = Program.from_json('{"schema": 1, "type": "program", "outline_m": [4, 4], "rooms": '
+                            '[{"name": "a", "area_m2": 40}]}')
+    from lib.model import DocumentError
+    with pytest.raises(DocumentError):
+        page.set_document(bad)
+    assert page.program.rooms[0].name == "living"
+
+
+def test_examples_open_and_send_to_structure(page):
+    names = [n for n, _ in page.examples()]
+    assert len(names) == 5
+    path = EXAMPLES_DIR / "03_two_storey_house.json"
+    page.set_document(Program.from_json(path.read_text()))
+    page.app.wait()
+    assert page.storey_buttons.options[-1][1] == 1
+    page.storey_buttons.value = 1
+    for mode in ("Casting", "3D", "Steps", "Layout"):
+        page.mode.value = mode
+    assert not [m for m in page.app.messages if m[0] == "error"], page.app.messages
+    page.send_button.click()
+    assert isinstance(page.app.sent[-1], Building) and len(page.app.sent[-1].levels) == 2
+    assert page.svg().startswith("<svg")
+
+
+def test_variations_side_by_side(page):
+    page.variations_button.click()
+    page.app.wait(120)
+    assert len(page.variations_box.children) >= 2, page.app.messages
+    page.variations_box.children[1].children[-1].click()
+    assert page.result is page.variations[1]
