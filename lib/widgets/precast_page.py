@@ -106,7 +106,7 @@ class PrecastPage(Page):
         self.step = W.IntSlider(value=0, min=0, max=0, description="Step", continuous_update=True,
                                 layout=W.Layout(width="360px", display="none"))
         self.step.observe(self.guarded("Show step")(lambda _c: self.view.redraw()), names="value")
-        self.info = W.HTML("")
+        self.info = W.HTML("Press <b>Generate</b> to lay out the program.")
         self.variations_box = W.HBox(layout=W.Layout(flex_flow="row wrap"))
 
         settings = W.VBox([W.HBox([self.outline_w, self.outline_h, self.storeys]),
