@@ -31,20 +31,22 @@ def median_time(fn, repeat=5):
         t = time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - t)
-    return statistics.median(times), out
+    return statistics.median(times), min(times), out
 
 
 def main():
     progs = {p.stem: Program.from_json(p.read_text()) for p in PROGRAMS}
-    print("Proxy optimization time (median of 5; SLSQP on the null space of the equalities)")
-    print(f"{'example':34s} {'rooms':>5s} {'vars':>5s} {'ours s':>8s} {'paper s':>8s} {'target s':>8s} "
-          f"{'C before':>9s} {'C after':>9s}")
+    print("Proxy optimization time (median and best of 5; SLSQP on the null space of the equalities;")
+    print("the machine is shared, so the best run is the cleaner figure)")
+    print(f"{'example':34s} {'rooms':>5s} {'vars':>5s} {'median s':>8s} {'best s':>7s} {'paper s':>8s} "
+          f"{'target s':>8s} {'C before':>9s} {'C after':>9s}")
     paper = {"01_apartment_14_rooms": (2.0, 0.3), "03_two_storey_house": (3.5, 0.6)}
     for name, p in progs.items():
         lay = initial_layout(p)
-        t, res = median_time(lambda: optimize_proxies(lay))
+        t, tmin, res = median_time(lambda: optimize_proxies(lay))
         ref, target = paper.get(name, (None, None))
-        print(f"{name:34s} {len(p.rooms):5d} {4 * len(p.rooms):5d} {t:8.3f} {ref or '-':>8} {target or '-':>8} "
+        print(f"{name:34s} {len(p.rooms):5d} {4 * len(p.rooms):5d} {t:8.3f} {tmin:7.3f} {ref or '-':>8} "
+              f"{target or '-':>8} "
               f"{res.cost_before:9.2f} {res.cost_after:9.2f}")
     print()
     print("Whole pipeline and casting (partition → optimization → regeneration → casting)")
@@ -52,7 +54,7 @@ def main():
           f"{'saved':>6s} {'max shift m':>11s} {'missing':>7s}")
     results = {}
     for name, p in progs.items():
-        t, res = median_time(lambda: generate_layout(p), repeat=3)
+        t, _, res = median_time(lambda: generate_layout(p), repeat=3)
         results[name] = res
         c = res.casting
         saved = 1 - c.cuts_optimized / max(1, c.cuts_direct)

@@ -368,7 +368,9 @@ class PrecastPage(Page):
 
     def move_wall_at(self, storey: int, x_m: float, y_m: float, offset_m: float) -> None:
         layout = self._current_layout()
-        find_segment(layout, storey, x_m, y_m, tolerance_m=max(0.3, self.view.tolerance_m(8)))  # refuse early
+        from lib.solvers.precast import apply_wall_move
+        seg = find_segment(layout, storey, x_m, y_m, tolerance_m=max(0.3, self.view.tolerance_m(8)))
+        apply_wall_move(layout, seg, offset_m)  # refuse at once, in plain words, before any work
         self.run_in_background(lambda progress, cancel: move_wall(layout, storey, x_m, y_m, offset_m,
                                                                   time_limit_s=TIME_LIMIT_S, cancel=cancel,
                                                                   progress=progress),

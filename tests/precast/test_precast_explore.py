@@ -55,7 +55,15 @@ def test_outer_wall_cannot_move(generated):
 
 def test_move_wall_pipeline_keeps_the_move(generated):
     lay = generated["02_two_bedroom_flat"].layout
-    w = max(_inner(lay), key=lambda w: w.length_m)
+
+    def admissible(w):
+        try:
+            apply_wall_move(lay, w, 0.6)
+            return True
+        except ValueError:
+            return False
+
+    w = max((w for w in _inner(lay) if admissible(w)), key=lambda w: w.length_m)
     x, y = (w.x0 + w.x1) / 2, (w.y0 + w.y1) / 2
     res = move_wall(lay, 0, x, y, 0.6)
     assert res.status == "ok"

@@ -29,8 +29,17 @@ def test_generate_shows_a_layout_and_cut_counts(page):
 
 
 def test_drag_a_wall_moves_it(page):
+    from lib.solvers.precast import apply_wall_move
     lay = page.result.layout
-    w = max((w for w in wall_segments(lay, 0) if not w.is_exterior), key=lambda w: w.length_m)
+
+    def admissible(w):
+        try:
+            apply_wall_move(lay, w, 0.5)
+            return True
+        except ValueError:
+            return False
+
+    w = max((w for w in wall_segments(lay, 0) if not w.is_exterior and admissible(w)), key=lambda w: w.length_m)
     mx, my = (w.x0 + w.x1) / 2, (w.y0 + w.y1) / 2
     dx, dy = (0, 0.5) if w.is_horizontal else (0.5, 0)
     gain = lay.rooms[w.left]
@@ -45,6 +54,15 @@ def test_drag_a_wall_moves_it(page):
     new_target = page.result.layout.room(gain.name).target_m2
     assert new_target == pytest.approx(gain.target_m2 + 0.5 * w.length_m, abs=1e-6)
     assert page.history
+
+
+def test_a_drag_too_far_is_refused_and_changes_nothing(page):
+    lay = page.result.layout
+    w = max((w for w in wall_segments(lay, 0) if not w.is_exterior), key=lambda w: w.length_m)
+    mx, my = (w.x0 + w.x1) / 2, (w.y0 + w.y1) / 2
+    with pytest.raises(ValueError):
+        page.move_wall_at(0, mx, my, 40.0)
+    assert page.result.layout is lay
 
 
 def test_click_two_rooms_swaps_them(page):

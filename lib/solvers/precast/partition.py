@@ -175,10 +175,17 @@ def _regions_around(W: float, H: float, s: Rect) -> list[Rect]:
     return [tuple(float(c) for c in r) for r in best]
 
 
-def _deal(regions: list[Rect], names: list[str], areas: dict[str, float], graph, rank) -> list[list[str]]:
-    """Deal rooms to regions: one each by size, the rest where most room is left."""
+def _deal(regions: list[Rect], names: list[str], areas: dict[str, float], graph, rank,
+          rng=None) -> list[list[str]]:
+    """Deal rooms to regions: one each by size, the rest where most room is left.
+
+    With ``rng`` the rooms are dealt in a random order instead (the trials of
+    :func:`initial_layout` then pick the best deal).
+    """
     order_r = sorted(range(len(regions)), key=lambda k: -rect_area(regions[k]))
     order_n = sorted(names, key=lambda n: -areas[n])
+    if rng is not None:
+        order_n = [order_n[k] for k in rng.permutation(len(order_n))]
     groups: list[list[str]] = [[] for _ in regions]
     free = sum(rect_area(r) for r in regions)
     total = sum(areas[n] for n in names)
@@ -219,14 +226,16 @@ def swap_to_connect(layout: Layout, storey: int, fixed: frozenset = frozenset(),
     return best
 
 
-def initial_layout(program: Program, trials: int = 32, seed: int = 0) -> Layout:
+def initial_layout(program: Program, trials: int = 48, seed: int = 0) -> Layout:
     """The initial layout f₀ of a program (§4).
 
     The paper's partition fixes which rooms go together but not which side of a cut each
     sub-group takes; that choice decides which connections survive. We partition
     ``trials`` times — first with every first sub-group to the west/south, then with the
-    sides drawn at random from ``seed`` — and keep the layout with the fewest missing
-    connections (then the smallest sum of squared area errors), before the swap pass.
+    sides (and, around a stair, the deal of rooms to the pieces) drawn at random from
+    ``seed`` — and keep the layout with the fewest missing
+    connections (then the least skewed rooms, eq. (3) summed over the rooms), before the
+    swap pass.
 
     Parameters
     ----------
@@ -260,8 +269,8 @@ def initial_layout(program: Program, trials: int = 32, seed: int = 0) -> Layout:
     best, best_key = None, None
     for t in range(max(1, trials)):
         flip = None if t == 0 else (lambda: bool(rng.integers(2)))
-        cand = _partition_once(program, W, H, flip)
-        key = (len(missing_adjacencies(cand)), sum((r.area_m2 - r.target_m2) ** 2 for r in cand.rooms))
+        cand = _partition_once(program, W, H, flip, None if t == 0 else rng)
+        key = (len(missing_adjacencies(cand)), _skew(cand))
         if best_key is None or key < best_key:
             best, best_key = cand, key
     fixed = frozenset(r.name for r in program.rooms if r.kind == "stair") if program.storeys > 1 else frozenset()
@@ -270,7 +279,20 @@ def initial_layout(program: Program, trials: int = 32, seed: int = 0) -> Layout:
     return best
 
 
-def _partition_once(program: Program, W: float, H: float, flip) -> Layout:
+def _skew(layout: Layout) -> float:
+    """Σ ((u − v) / max(u, v))² over the rooms that have an aspect term (eq. 3)."""
+    from .proxy import NO_ASPECT_KINDS
+    total = 0.0
+    for r in layout.rooms:
+        if r.kind in NO_ASPECT_KINDS:
+            continue
+        x0, y0, x1, y1 = r.rect
+        u, v = x1 - x0, y1 - y0
+        total += ((u - v) / max(u, v)) ** 2
+    return total
+
+
+def _partition_once(program: Program, W: float, H: float, flip, rng=None) -> Layout:
     areas = {r.name: r.area_m2 for r in program.rooms}
     rects: dict[str, Rect] = {}
     stair_by_storey = {s: [r.name for r in program.rooms if r.storey == s and r.kind == "stair"]
@@ -304,7 +326,7 @@ def _partition_once(program: Program, W: float, H: float, flip) -> Layout:
         if len(rest) < len(regions):
             raise DocumentError("rooms", f"storey {s} needs at least {len(regions)} rooms besides the stair "
                                 "to fill the space around it")
-        for region, group in zip(regions, _deal(regions, rest, areas, graph, rank)):
+        for region, group in zip(regions, _deal(regions, rest, areas, graph, rank, rng)):
             rects.update(partition_region(region, group, areas, graph, rank, flip))
     rooms = tuple(PlacedRoom(r.name, r.kind, r.storey, (tuple(float(v) for v in rects[r.name]),), r.area_m2)
                   for r in program.rooms)

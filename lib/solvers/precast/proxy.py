@@ -9,7 +9,7 @@ with eq. (2) ``C_a = Σ (A_i − u_i v_i)²``, eq. (3) ``C_r = Σ ((u_i − v_i)
 (not for hall, entry, porch, stair), eq. (4) ``C_b = Σ_k (l_b[k] − Σ_j l_j^k)²`` over the four
 outline sides of every storey, and eq. (5) ``C_c = Σ (l_i − Σ_j w_j n_j^i)²`` over the walls,
 subject to linear constraints: neighbourhood consistency (``x_j − x_i = u_i/2 + u_j/2`` for a
-left neighbour, likewise below), the outline, a least room extent ``max(l_b)/10``, and the
+left neighbour, likewise below), boundary rooms kept on their outline side, the outline, a least room extent ``max(l_b)/10``, and the
 stairs of every storey equal to the reference storey's. The paper used ALGLIB's active-set
 ``minbleic``; we use scipy's SLSQP with analytic gradients on the null space of the
 equalities, which solves the same nonlinear-least-squares-under-linear-constraints problem.
@@ -25,6 +25,13 @@ Choices the paper leaves open:
   from the starting layout ("approximately estimated", as the paper says).
 - **Least extent**: ``max(l_b)/10`` as in the paper, lowered to a room's current extent if
   it is already narrower, so the starting layout is always feasible.
+- **Boundary rooms stay on the outline** (``x − u/2 = 0`` for a room on the west side, …): the
+  paper lets them drift and translates them back in regeneration (§5.3), which breaks the
+  walls they share with inner neighbours; holding them there keeps those walls glued, and
+  the translation of §5.3 remains as the safety net.
+- **Connections kept**: two rooms the program connects and the layout already joins keep a
+  shared wall of at least ``door width + t`` (four linear inequalities per pair), so the
+  optimization cannot squeeze out a door the partition found.
 - **Neighbours** are found on the proxies (bounding rectangles): every pair whose proxies
   share a side over a positive length is kept together. All these equalities hold at the
   start, so the problem is always feasible.
@@ -63,6 +70,7 @@ class ProxyProblem:
     wall_targets: np.ndarray
     weights: tuple[float, float, float, float]
     A_eq: np.ndarray
+    b_eq: np.ndarray
     A_ub: np.ndarray
     b_ub: np.ndarray
     lower: np.ndarray
@@ -119,7 +127,7 @@ class ProxyProblem:
         return g
 
 
-def build_problem(layout: Layout) -> ProxyProblem:
+def build_problem(layout: Layout, keep_boundary: bool = True) -> ProxyProblem:
     """Assemble eq. (1) and its constraints for the rooms of ``layout`` (all storeys)."""
     prog = layout.program
     rooms = layout.rooms
@@ -156,6 +164,10 @@ def build_problem(layout: Layout) -> ProxyProblem:
     wall_targets = np.array([target(L) for L in np.concatenate([u, v])])
     # neighbourhood consistency (equalities on proxies that share a side)
     rows = []
+    need = prog.door_m[0] + prog.wall_thickness_m
+    linked = {frozenset((layout.index(a), layout.index(b))) for a, b in prog.adjacency}
+    keep_rows, keep_b = [], []
+    rhs_eq: dict[int, float] = {}
     for s in range(prog.storeys):
         idx = layout.storey_rooms(s)
         for a in idx:
@@ -169,10 +181,27 @@ def build_problem(layout: Layout) -> ProxyProblem:
                     row = np.zeros(4 * n)
                     row[b], row[a], row[2 * n + a], row[2 * n + b] = 1, -1, -0.5, -0.5
                     rows.append(row)
+                    if frozenset((a, b)) in linked and yov >= need - 1e-9:
+                        _keep_overlap(keep_rows, keep_b, n, a, b, n, 3 * n, need)
                 if abs(ra[3] - rb[1]) < _TOUCH and xov > _TOUCH:        # a below b
                     row = np.zeros(4 * n)
                     row[n + b], row[n + a], row[3 * n + a], row[3 * n + b] = 1, -1, -0.5, -0.5
                     rows.append(row)
+                    if frozenset((a, b)) in linked and xov >= need - 1e-9:
+                        _keep_overlap(keep_rows, keep_b, n, a, b, 0, 2 * n, need)
+    # boundary rooms keep their side on the outline
+    for i in range(n):
+        for c, e, lo_touch, hi_touch, L in ((i, 2 * n + i, rects[i, 0], rects[i, 2], W),
+                                             (n + i, 3 * n + i, rects[i, 1], rects[i, 3], H)):
+            if keep_boundary and abs(lo_touch) < _TOUCH:
+                row = np.zeros(4 * n)
+                row[c], row[e] = 1, -0.5          # x - u/2 = 0
+                rows.append(row)
+            if keep_boundary and abs(hi_touch - L) < _TOUCH:
+                row = np.zeros(4 * n)
+                row[c], row[e] = 1, 0.5           # x + u/2 = W
+                rows.append(row)
+                rhs_eq[len(rows) - 1] = L
     # stairs: the k-th stair of every storey equals the k-th stair of the lowest storey having one
     stairs = [[i for i in layout.storey_rooms(s) if rooms[i].kind == "stair"] for s in range(prog.storeys)]
     ref = next((st for st in stairs if st), [])
@@ -185,6 +214,9 @@ def build_problem(layout: Layout) -> ProxyProblem:
                 row[k * n + a], row[k * n + b] = 1, -1
                 rows.append(row)
     A_eq = np.array(rows) if rows else np.zeros((0, 4 * n))
+    b_eq = np.zeros(len(rows))
+    for k, value in rhs_eq.items():
+        b_eq[k] = value
     # inside the outline: x - u/2 >= 0, x + u/2 <= W (as A_ub z <= b_ub)
     ub_rows, ub_b = [], []
     for i in range(n):
@@ -197,12 +229,32 @@ def build_problem(layout: Layout) -> ProxyProblem:
             r2[c], r2[s_] = 1, 0.5
             ub_rows.append(r2)
             ub_b.append(L)
+    ub_rows += keep_rows
+    ub_b += keep_b
     least = max(W, H) / 10.0
     lower = np.concatenate([np.zeros(2 * n), np.minimum(least, u), np.minimum(least, v)])
     upper = np.concatenate([np.full(n, W), np.full(n, H), np.full(n, W), np.full(n, H)])
     w = prog.weights
     return ProxyProblem(z0, A, aspect, tuple(groups), wall_targets, (w.area, w.aspect, w.boundary, w.precast),
-                        A_eq, np.array(ub_rows), np.array(ub_b), lower, upper)
+                        A_eq, b_eq, np.array(ub_rows), np.array(ub_b), lower, upper)
+
+
+def _keep_overlap(rows, rhs, n, a, b, centre, extent, need) -> None:
+    """Rows keeping the shared side of a and b at least ``need`` long (as ``A z ≤ b``).
+
+    The overlap ``min(e_a, e_b) − max(s_a, s_b)`` of the intervals ``[c − w/2, c + w/2]`` is
+    at least ``need`` exactly when each end is ``need`` past each start: four linear rows.
+    """
+    for hi in (a, b):
+        for lo in (a, b):
+            row = np.zeros(4 * n)
+            # -(c_hi + w_hi/2 - c_lo + w_lo/2) <= -need
+            row[centre + hi] -= 1
+            row[extent + hi] -= 0.5
+            row[centre + lo] += 1
+            row[extent + lo] -= 0.5
+            rows.append(row)
+            rhs.append(-need)
 
 
 @dataclass(frozen=True)
@@ -222,14 +274,14 @@ class ProxyResult:
 def is_feasible(problem: ProxyProblem, z: np.ndarray, tol: float = 1e-6) -> bool:
     if not np.all(np.isfinite(z)):
         return False
-    if problem.A_eq.size and np.max(np.abs(problem.A_eq @ z)) > tol:
+    if problem.A_eq.size and np.max(np.abs(problem.A_eq @ z - problem.b_eq)) > tol:
         return False
     if np.any(problem.A_ub @ z - problem.b_ub > tol):
         return False
     return bool(np.all(z >= problem.lower - tol) and np.all(z <= problem.upper + tol))
 
 
-def optimize_proxies(layout: Layout, time_limit_s: float = 5.0, max_iterations: int = 300,
+def optimize_proxies(layout: Layout, time_limit_s: float = 5.0, max_iterations: int = 300, keep_boundary: bool = True,
                      cancel: Optional[threading.Event] = None,
                      progress: Optional[Callable[[float, str], None]] = None) -> ProxyResult:
     """Minimise eq. (1) over the room proxies of ``layout`` (§5.2).
@@ -242,6 +294,9 @@ def optimize_proxies(layout: Layout, time_limit_s: float = 5.0, max_iterations: 
         Wall-clock budget (s); the best feasible iterate so far is returned when it runs out.
     max_iterations : int
         SLSQP iteration limit.
+    keep_boundary : bool
+        Hold boundary rooms on their outline side (module notes); False is the paper's
+        free proxies, put back by regeneration.
     cancel : threading.Event, optional
         Set it to stop early (the best feasible iterate is returned).
     progress : callable, optional
@@ -254,7 +309,7 @@ def optimize_proxies(layout: Layout, time_limit_s: float = 5.0, max_iterations: 
         (the solver failed to leave the start; the start is returned).
     """
     t0 = time.perf_counter()
-    prob = build_problem(layout)
+    prob = build_problem(layout, keep_boundary)
     z0 = prob.z0
     c0 = prob.cost(z0)
     best = {"z": z0.copy(), "c": c0, "it": 0}
