@@ -8,6 +8,14 @@ from lib.solvers.precast import (apply_swap, apply_wall_move, find_segment, gene
 from lib.solvers.precast.layout import Grid, NO_ROOM
 
 
+def _admissible(layout, w, d):
+    try:
+        apply_wall_move(layout, w, d)
+        return True
+    except ValueError:
+        return False
+
+
 def _inner(layout, storey=0):
     return [w for w in wall_segments(layout, storey) if not w.is_exterior]
 
@@ -112,7 +120,14 @@ def test_cli_layout_contract(run_cli, tmp_path):
     path.write_text(json.dumps(out))
     swapped = run_cli("swap", path, "bedroom1", "bedroom2")
     assert {r["name"] for r in swapped["rooms"]} == {r["name"] for r in out["rooms"]}
-    w = [w for w in out["walls"] if (w["x0"], w["y0"]) != (w["x1"], w["y1"])]
+    from lib.solvers.precast.layout import Layout
+    lay = Layout.from_dict(out)
+    w = next(w for w in _inner(lay) if _admissible(lay, w, 0.3))
+    moved = run_cli("move-wall", path, "--storey", "0", "--at", f"{(w.x0 + w.x1) / 2},{(w.y0 + w.y1) / 2}",
+                    "--offset", "0.3")
+    gain = lay.rooms[w.left].name
+    target = next(r["target_m2"] for r in moved["rooms"] if r["name"] == gain)
+    assert target == pytest.approx(lay.rooms[w.left].target_m2 + 0.3 * w.length_m, abs=1e-5)
     building = run_cli("building", path)
     assert building["type"] == "building"
 

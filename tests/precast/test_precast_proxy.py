@@ -74,3 +74,21 @@ def test_cancel_returns_the_start():
     res = optimize_proxies(lay, cancel=ev)
     assert res.status == "cancelled"
     assert res.cost_after <= res.cost_before
+
+
+def test_time_limit_returns_a_feasible_layout(programs):
+    lay = initial_layout(programs["05_three_storey_apartments"])
+    res = optimize_proxies(lay, time_limit_s=0.0)
+    assert res.status in ("time_limit", "optimal")
+    assert res.cost_after <= res.cost_before
+
+
+def test_solver_package_imports_no_widgets():
+    import subprocess
+    import sys
+    code = ("import sys, lib.solvers.precast, lib.solvers.precast.__main__; "
+            "bad = [m for m in ('ipywidgets', 'ipycanvas', 'IPython', 'traitlets') if m in sys.modules]; "
+            "print(','.join(bad))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=__import__("pathlib").Path(__file__).resolve().parents[2])
+    assert out.stdout.strip() == ""
