@@ -110,7 +110,7 @@ def iso_walls(layout: Layout, storey: int, height_m: float = 2.8, casting: Optio
 
 
 def layout_svg(layout: Layout, storey: int, casting: Optional[CastingResult] = None, scale_px_per_m: float = 40.0,
-               margin_px: float = 20.0) -> str:
+               margin_px: float = 20.0, optimized: bool = True) -> str:
     """SVG of one storey: rooms with names and areas, walls, and (optionally) the panels."""
     W, H = layout.outline_m
     s = scale_px_per_m
@@ -134,7 +134,7 @@ def layout_svg(layout: Layout, storey: int, casting: Optional[CastingResult] = N
         out.append(f'<line x1="{X(w.x0):.1f}" y1="{Y(w.y0):.1f}" x2="{X(w.x1):.1f}" y2="{Y(w.y1):.1f}" '
                    f'stroke="#333" stroke-width="{max(1.0, t * s):.1f}" stroke-linecap="square"/>')
     if casting is not None:
-        for x0, y0, x1, y1, cut in panel_strips(casting, storey):
+        for x0, y0, x1, y1, cut in panel_strips(casting, storey, optimized):
             out.append(f'<rect x="{X(x0):.1f}" y="{Y(y1):.1f}" width="{max(0.5, (x1 - x0) * s):.1f}" '
                        f'height="{max(0.5, (y1 - y0) * s):.1f}" fill="{"#d62828" if cut else "#5b6b7f"}" '
                        f'stroke="#fff" stroke-width="0.5"/>')

@@ -106,6 +106,12 @@ class PrecastPage(Page):
         self.step = W.IntSlider(value=0, min=0, max=0, description="Step", continuous_update=True,
                                 layout=W.Layout(width="360px", display="none"))
         self.step.observe(self.guarded("Show step")(lambda _c: self.view.redraw()), names="value")
+        self.play = W.Play(value=0, min=0, max=0, interval=800, layout=W.Layout(display="none"),
+                           description="Watch the steps of Fig. 4")
+        W.jslink((self.play, "value"), (self.step, "value"))
+        self.which = W.ToggleButtons(options=["Optimized", "Direct"], value="Optimized",
+                                     style={"button_width": "80px"}, layout=W.Layout(display="none"))
+        self.which.observe(self.guarded("Show casting")(lambda _c: self.view.redraw()), names="value")
         self.info = W.HTML("Press <b>Generate</b> to lay out the program.")
         self.variations_box = W.HBox(layout=W.Layout(flex_flow="row wrap"))
 
@@ -116,7 +122,8 @@ class PrecastPage(Page):
                          W.HTML("<b>Connections</b>: click two rooms to link or unlink them, drag to arrange"),
                          self.graph.widget, settings], layout=W.Layout(width="420px"))
         main = W.VBox([W.HBox([self.generate_button, self.variations_button, self.undo_button, self.send_button]),
-                       W.HBox([self.storey_buttons, self.mode]), self.step, self.view.widget, self.info,
+                       W.HBox([self.storey_buttons, self.mode]), W.HBox([self.play, self.step, self.which]),
+                       self.view.widget, self.info,
                        W.HTML("<small>Drag an inner wall to move it; click two rooms to swap them.</small>"),
                        self.variations_box])
         self.widget = W.HBox([editor, main])
@@ -149,7 +156,8 @@ class PrecastPage(Page):
         if self.result is None:
             return None
         casting = self.result.casting if self.mode.value == "Casting" else None
-        return layout_svg(self.result.layout, self.storey, casting)
+        return layout_svg(self._shown_layout(), self.storey, casting,
+                          optimized=not (casting and self.which.value == "Direct"))
 
     # ---- program editing ---------------------------------------------------------------------------
     def _load_program_into_widgets(self) -> None:
@@ -404,6 +412,7 @@ class PrecastPage(Page):
         self.undo_button.disabled = not self.history
         self.send_button.disabled = False
         self.step.max = max(0, len(result.regeneration.steps) if result.regeneration else 0)
+        self.play.max = self.step.max
         self.step.value = self.step.max
         self._mode_changed()
         self._update_info()
@@ -466,6 +475,8 @@ class PrecastPage(Page):
 
     def _mode_changed(self) -> None:
         self.step.layout.display = "flex" if self.mode.value == "Steps" else "none"
+        self.play.layout.display = self.step.layout.display
+        self.which.layout.display = "flex" if self.mode.value == "Casting" else "none"
         if self.mode.value == "3D":
             self._fit_3d()
         elif self.result is not None:
@@ -573,7 +584,7 @@ class PrecastPage(Page):
     def _draw_panels(self, view) -> None:
         c = view.layer("plan")
         tr = view.transform
-        strips = panel_strips(self.result.casting, self.storey)
+        strips = panel_strips(self.result.casting, self.storey, optimized=self.which.value != "Direct")
         for cut, colour in ((False, (91, 107, 127)), (True, (214, 40, 40))):
             sel = [s for s in strips if s[4] == cut]
             if not sel:

@@ -253,12 +253,15 @@ def _resolve_overlaps(cover: np.ndarray, area: np.ndarray, targets: np.ndarray, 
             continue
         best = None
         for a in cands:
-            # a keeps the cell: a's shape is as it is; every other candidate loses the cell
-            grows = sum(corner_delta(cover[b], i, j, False) > 0 for b in cands if b != a)
+            # the overlap is cut out of every covering room and merged into one (§5.3): a is
+            # chosen if the merge adds no wall segments (corners) to a and brings a nearest
+            # its target; the walls the other rooms gain by losing the cell break ties
+            grows = -corner_delta(cover[a], i, j, False) > 0
+            others = sum(corner_delta(cover[b], i, j, False) > 0 for b in cands if b != a)
             # how much further from its target a ends by keeping the cell (negative: nearer)
             worse = abs(room_area[a] - targets[a]) - abs(room_area[a] - area[i, j] - targets[a])
             only = all(cover[b].sum() > 1 for b in cands if b != a)
-            key = (not fixed[a], not only, grows, worse, a)
+            key = (not fixed[a], not only, grows, worse, others, a)
             if best is None or key < best[0]:
                 best = (key, a)
         keep = best[1]
