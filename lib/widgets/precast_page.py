@@ -430,8 +430,8 @@ class PrecastPage(Page):
         self.status("Undone")
 
     def send_to_structure(self) -> None:
-        building = layout_to_building(self._current_layout())
-        self.app.send(building)
+        self._current_layout()
+        self.app.send(self.result.building())
         self.status("Layout sent to the Structure tab as a building")
 
     def _show_variations(self, results) -> None:

@@ -145,6 +145,10 @@ def test_layout_to_building(generated):
     assert {r.name for r in b.levels[0].rooms} == {r.name for r in res.layout.rooms if r.storey == 0}
     assert len(b.levels[0].stairs) == 1 and b.levels[0].stairs[0].rect == b.levels[1].stairs[0].rect
     assert Building.from_json(b.to_json()) == b
+    with_openings = res.building()
+    ops = with_openings.levels[0].openings
+    assert any(o.kind == "window" for o in ops) and any(o.kind == "door" for o in ops)
+    assert all(o.host == "boundary" for o in ops)
 
 
 def test_layout_json_round_trip(generated):

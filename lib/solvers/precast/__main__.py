@@ -98,7 +98,10 @@ def _run(args):
     if args.verb == "swap":
         return explore.swap_rooms(_layout(args.layout), args.room_a, args.room_b).to_dict()
     if args.verb == "building":
-        return layout_to_building(_layout(args.layout)).to_dict()
+        from .casting import cast_layout
+        layout = _layout(args.layout)
+        ops = cast_layout(layout, optimize=False).openings_direct
+        return layout_to_building(layout, openings=ops).to_dict()
     raise ValueError(f"unknown verb {args.verb!r}")
 
 

@@ -57,6 +57,12 @@ class LayoutResult:
     seconds: float
     status: str
 
+    def building(self, storey_height_m: float = 3.0):
+        """The layout as a Building, with the casting's windows and entrance on the outline."""
+        from .layout import layout_to_building
+        ops = self.casting.openings_optimized if self.casting else ()
+        return layout_to_building(self.layout, storey_height_m, openings=ops)
+
     def walls(self) -> list[WallSegment]:
         return [w for s in range(self.layout.program.storeys) for w in wall_segments(self.layout, s)]
 

@@ -24,7 +24,7 @@ from typing import Iterable, Optional
 
 import numpy as np
 
-from lib.model import Building, Level, Program, Room, Stair
+from lib.model import Building, Level, Opening, Program, Room, Stair
 
 Rect = tuple[float, float, float, float]
 EPS_M = 1e-6
@@ -358,12 +358,14 @@ def missing_adjacencies(layout: Layout) -> list[tuple[str, str]]:
 
 # ---- to the Structure tool -------------------------------------------------------------
 
-def layout_to_building(layout: Layout, storey_height_m: float = 3.0, name: str = "") -> Building:
+def layout_to_building(layout: Layout, storey_height_m: float = 3.0, name: str = "", openings=()) -> Building:
     """The layout as a :class:`lib.model.Building`: rooms become rooms, the outline the boundary.
 
     An L-shaped room becomes one ``Room`` per rectangle (ids ``name``, ``name_2``, …, all
     with the room's name), because the Building model holds rectangles only. Stair rooms
-    also become a straight stair running along their longer side.
+    also become a straight stair running along their longer side. ``openings`` (from a
+    :class:`~lib.solvers.precast.casting.CastingResult`) on the outline become windows and
+    the entrance door of the boundary; inner doors have no place in the Building model.
 
     Examples
     --------
@@ -399,6 +401,18 @@ def layout_to_building(layout: Layout, storey_height_m: float = 3.0, name: str =
                 x0, y0, x1, y1 = r.rect
                 direction = "+y" if (y1 - y0) >= (x1 - x0) else "+x"
                 stairs.append(Stair(fresh(f"stair_{r.name}@{s}"), (x0, y0, x1, y1), direction))
+        ops = []
+        for op in openings:
+            if op.storey != s or len(op.rooms) != 1:
+                continue
+            side = ("south" if op.line == 0 else "north") if op.axis == "x" else ("west" if op.line == 0 else "east")
+            is_door = op.kind == "door"
+            height = layout.program.door_m[1] if is_door else layout.program.window_m[1]
+            sill = 0.0 if is_door else min(0.9, max(0.0, storey_height_m - height - 0.3))
+            if sill + height > storey_height_m:
+                continue
+            ops.append(Opening(fresh(f"{op.kind}_{op.rooms[0]}@{s}"), op.kind, "boundary", side,
+                               max(0.0, op.offset_mm / 1000.0), op.width_mm / 1000.0, height, sill))
         levels.append(Level(lid, storey_height_m, (0.0, 0.0, float(W), float(H)), rooms=tuple(rooms),
-                            stairs=tuple(stairs)))
+                            stairs=tuple(stairs), openings=tuple(ops)))
     return Building(tuple(levels), name=name or layout.program.name).validated()
