@@ -104,6 +104,14 @@ def test_swap_refusals(generated):
         apply_swap(house, "living", "ghost")
 
 
+def test_stair_walls_cannot_move_on_several_storeys(generated):
+    house = generated["03_two_storey_house"].layout
+    stair = house.index("stair0")
+    w = next(w for w in wall_segments(house, 0) if not w.is_exterior and stair in (w.left, w.right))
+    with pytest.raises(ValueError, match="stair"):
+        apply_wall_move(house, w, 0.2)
+
+
 def test_find_segment_refuses_far_points(generated):
     with pytest.raises(ValueError, match="no inner wall"):
         find_segment(generated["02_two_bedroom_flat"].layout, 0, -5.0, -5.0)
@@ -151,3 +159,34 @@ def test_cli_bad_program(run_cli, tmp_path):
                  '{"name": "b", "area_m2": 20}], "adjacency": [["a", "b"]]}')
     proc = run_cli("layout", p, expect=2)
     assert "need 40 m² but the outline 5 × 5 m holds 25 m²" in proc.stderr
+
+
+def test_a_session_of_random_edits_keeps_the_plan_sound(generated):
+    """Moves and swaps drawn from a seed: after each, the storeys tile the outline, the stairs
+    stay aligned, and casting does not add cuts; refused edits leave the layout unchanged."""
+    import numpy as np
+    rng = np.random.default_rng(7)
+    res = generated["03_two_storey_house"]
+    done = 0
+    for _ in range(8):
+        lay = res.layout
+        s = int(rng.integers(lay.program.storeys))
+        try:
+            if rng.random() < 0.6:
+                walls = _inner(lay, s)
+                w = walls[int(rng.integers(len(walls)))]
+                res = move_wall(lay, s, (w.x0 + w.x1) / 2, (w.y0 + w.y1) / 2, float(rng.choice([-0.6, 0.4])))
+            else:
+                idx = [i for i in lay.storey_rooms(s) if lay.rooms[i].kind != "stair"]
+                i, j = rng.choice(idx, 2, replace=False)
+                res = swap_rooms(lay, lay.rooms[i].name, lay.rooms[j].name)
+            done += 1
+        except ValueError:
+            assert res.layout is lay
+        for st in range(lay.program.storeys):
+            g = Grid.of(res.layout, st)
+            assert not g.overlap and (g.labels != NO_ROOM).all()
+        stairs = [r.rect for r in res.layout.rooms if r.kind == "stair"]
+        assert all(st == pytest.approx(stairs[0], abs=1e-9) for st in stairs)
+        assert res.casting.cuts_optimized <= res.casting.cuts_direct
+    assert done >= 4

@@ -11,6 +11,8 @@ Choices the paper leaves open:
   so the optimization keeps the user's intent instead of undoing it. Only interior
   segments move (the outer walls are the outline), and the swept strip must lie inside
   the room that shrinks.
+- **Stairs** of a building with several storeys keep their walls (a move would misalign
+  them with the other storeys) and cannot be swapped.
 - **Minimum room**: a move is refused when the shrinking room would keep less than
   ``max(l_b)/10`` (the optimization's least extent) behind the moved wall, or an area
   below the square of that.
@@ -225,6 +227,8 @@ def apply_wall_move(layout: Layout, segment: WallSegment, offset_m: float) -> La
     a0, a1 = (min(segment.x0, segment.x1), max(segment.x0, segment.x1)) if horiz else \
         (min(segment.y0, segment.y1), max(segment.y0, segment.y1))
     gain, lose = (segment.left, segment.right) if offset_m > 0 else (segment.right, segment.left)
+    if layout.program.storeys > 1 and "stair" in (layout.rooms[gain].kind, layout.rooms[lose].kind):
+        raise ValueError("the stair sits at one place on every storey; its walls cannot move")
     lo, hi = sorted((c, c + offset_m))
     if horiz:
         g = Grid.of(layout, s, extra_xs=(a0, a1), extra_ys=(lo, hi))
