@@ -28,7 +28,9 @@ Choices the paper leaves open:
 - **Boundary rooms stay on the outline** (``x − u/2 = 0`` for a room on the west side, …): the
   paper lets them drift and translates them back in regeneration (§5.3), which breaks the
   walls they share with inner neighbours; holding them there keeps those walls glued, and
-  the translation of §5.3 remains as the safety net.
+  the translation of §5.3 remains as the safety net. On the five example programs the
+  regenerated layouts cost C = 16.8, 1.3, 6.9, 33, 14 this way against 62, 1.8, 11, 333, 16
+  with free proxies (``keep_boundary=False``), with fewer L-shaped rooms and fewer lost connections.
 - **Connections kept**: two rooms the program connects and the layout already joins keep a
   shared wall of at least ``door width + t`` (four linear inequalities per pair), so the
   optimization cannot squeeze out a door the partition found.
