@@ -71,42 +71,60 @@ def isometric(x: float, y: float, z: float, angle_deg: float = 30.0) -> tuple[fl
 
 
 def iso_walls(layout: Layout, storey: int, height_m: float = 2.8, casting: Optional[CastingResult] = None):
-    """Faces of the storey's walls (and panel joints) as projected polygons, back to front.
+    """The storey's walls as boxes in painter's order, with the panels on their visible faces.
 
-    Returns a list of (polygon (4, 2) array, colour) in painter's order: each wall is a box
-    of the wall thickness; its top and its two long faces are drawn.
+    Returns ``(floor, boxes)``: ``floor`` is the projected outline polygon; each box is a
+    dict with ``faces`` (three projected polygons: south face, west face, top — the faces
+    a viewer from the south-west sees), ``colours``, and ``panels``: projected quads of
+    the panels on its visible faces with ``cut`` flags. Boxes are sorted far to near.
     """
     t = layout.program.wall_thickness_m
+    W, H = layout.outline_m
     boxes = []
     for w in wall_segments(layout, storey):
         if w.is_horizontal:
-            x0, x1 = min(w.x0, w.x1) - t / 2, max(w.x0, w.x1) + t / 2
-            y0, y1 = w.y0 - t / 2, w.y0 + t / 2
+            a0, a1, c = min(w.x0, w.x1), max(w.x0, w.x1), w.y0
+            box = (a0 - t / 2, c - t / 2, a1 + t / 2, c + t / 2)
         else:
-            y0, y1 = min(w.y0, w.y1) - t / 2, max(w.y0, w.y1) + t / 2
-            x0, x1 = w.x0 - t / 2, w.x0 + t / 2
-        boxes.append((x0, y0, x1, y1))
-    # far boxes first: larger x + y is nearer the viewer? with (x - y, x + y) up, the viewer
-    # looks from low x+y; draw high (x + y) first
-    boxes.sort(key=lambda b: -(b[0] + b[1] + b[2] + b[3]))
-    polys = []
-    for x0, y0, x1, y1 in boxes:
-        h = height_m
-        front_y = [(x0, y0, 0), (x1, y0, 0), (x1, y0, h), (x0, y0, h)]
-        front_x = [(x0, y0, 0), (x0, y1, 0), (x0, y1, h), (x0, y0, h)]
-        top = [(x0, y0, h), (x1, y0, h), (x1, y1, h), (x0, y1, h)]
-        for face, colour in ((front_y, "#c9c4bb"), (front_x, "#b3ada3"), (top, "#ece8e0")):
-            polys.append((np.array([isometric(*p) for p in face]), colour))
-    floor = [(0, 0, 0), (layout.outline_m[0], 0, 0), (layout.outline_m[0], layout.outline_m[1], 0),
-             (0, layout.outline_m[1], 0)]
-    polys.insert(0, (np.array([isometric(*p) for p in floor]), "#f4f1ea"))
-    joints = []
+            a0, a1, c = min(w.y0, w.y1), max(w.y0, w.y1), w.x0
+            box = (c - t / 2, a0 - t / 2, c + t / 2, a1 + t / 2)
+        boxes.append({"axis": "x" if w.is_horizontal else "y", "c": c, "a0": a0, "a1": a1, "box": box,
+                      "panels": []})
     if casting is not None:
-        for x0, y0, x1, y1, cut in panel_strips(casting, storey, depth_m=0.0):
-            for x, y in ((x0, y0),):
-                a, b = isometric(x, y, 0), isometric(x, y, height_m)
-                joints.append((a, b, cut))
-    return polys, joints
+        widths = [w * 1000 for w in casting.layout.program.panels_m]
+        for p in casting.pieces_optimized:
+            if p.storey != storey or p.face != -1:
+                continue   # only south and west faces face the viewer
+            centre = (p.line_mm / 1000) + t / 2
+            seq = sorted((widths[j] for j, n in enumerate(p.fill.counts) for _ in range(n)), reverse=True)
+            spans, cur = [], p.start_mm
+            for wd in seq:
+                spans.append((cur, cur + wd, False))
+                cur += wd
+            if p.end_mm > cur:
+                spans.append((cur, p.end_mm, True))
+            for b in boxes:
+                if b["axis"] == p.axis and abs(b["c"] - centre) < 1e-6 and \
+                        b["a0"] - t <= p.start_mm / 1000 <= b["a1"] + t:
+                    for s0, s1, cut in spans:
+                        s0, s1 = s0 / 1000, s1 / 1000
+                        f = p.line_mm / 1000
+                        pts = ([(s0, f, 0), (s1, f, 0), (s1, f, height_m), (s0, f, height_m)] if p.axis == "x"
+                               else [(f, s0, 0), (f, s1, 0), (f, s1, height_m), (f, s0, height_m)])
+                        b["panels"].append((np.array([isometric(*q) for q in pts]), cut))
+                    break
+    boxes.sort(key=lambda b: -(b["box"][0] + b["box"][1] + b["box"][2] + b["box"][3]))
+    out = []
+    for b in boxes:
+        x0, y0, x1, y1 = b["box"]
+        h = height_m
+        south = [(x0, y0, 0), (x1, y0, 0), (x1, y0, h), (x0, y0, h)]
+        west = [(x0, y0, 0), (x0, y1, 0), (x0, y1, h), (x0, y0, h)]
+        top = [(x0, y0, h), (x1, y0, h), (x1, y1, h), (x0, y1, h)]
+        out.append({"faces": [np.array([isometric(*q) for q in f]) for f in (south, west, top)],
+                    "colours": ["#c9c4bb", "#b3ada3", "#ece8e0"], "panels": b["panels"]})
+    floor = np.array([isometric(*q) for q in [(0, 0, 0), (W, 0, 0), (W, H, 0), (0, H, 0)]])
+    return floor, out
 
 
 def layout_svg(layout: Layout, storey: int, casting: Optional[CastingResult] = None, scale_px_per_m: float = 40.0,

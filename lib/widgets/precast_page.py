@@ -488,8 +488,8 @@ class PrecastPage(Page):
     def _fit_3d(self) -> None:
         if self.result is None:
             return
-        polys, _ = iso_walls(self.result.layout, self.storey)
-        pts = np.vstack([p for p, _ in polys])
+        floor, boxes = iso_walls(self.result.layout, self.storey)
+        pts = np.vstack([floor] + [f for b in boxes for f in b["faces"]])
         self.view.fit((pts[:, 0].min() - 0.5, pts[:, 1].min() - 0.5, pts[:, 0].max() + 0.5, pts[:, 1].max() + 0.5))
 
     def _shown_layout(self):
@@ -601,19 +601,26 @@ class PrecastPage(Page):
     def _draw_3d(self, view) -> None:
         c = view.layer("plan")
         tr = view.transform
-        polys, joints = iso_walls(self.result.layout, self.storey, casting=self.result.casting)
-        pts = [np.array([tr.to_screen(x, y) for x, y in p]) for p, _ in polys]
-        cols = np.array([hex_rgb(col) for _, col in polys])
-        c.fill_styled_polygons(pts, cols)
-        c.stroke_style = "#6b665e"
-        c.line_width = 0.5
-        c.stroke_polygons(pts)
-        for cut, colour in ((False, "#8d877c"), (True, "#d62828")):
-            segs = [[tr.to_screen(*a), tr.to_screen(*b)] for a, b, ct in joints if ct == cut]
-            if segs:
-                c.stroke_style = colour
-                c.line_width = 1 if not cut else 2
-                c.stroke_line_segments(np.array(segs, dtype=float))
+        floor, boxes = iso_walls(self.result.layout, self.storey, casting=self.result.casting)
+
+        def screen(poly):
+            return np.array([tr.to_screen(x, y) for x, y in poly])
+
+        c.fill_style = "#f4f1ea"
+        c.fill_polygon(screen(floor))
+        for b in boxes:   # painter's order: far to near, each wall with its panels
+            faces = [screen(f) for f in b["faces"]]
+            c.fill_styled_polygons(faces, np.array([hex_rgb(col) for col in b["colours"]]))
+            if b["panels"]:
+                quads = [screen(q) for q, _ in b["panels"]]
+                cols = np.array([(214, 40, 40) if cut else (201, 196, 187) for _, cut in b["panels"]])
+                c.fill_styled_polygons(quads, cols)
+                c.stroke_style = "#7d776d"
+                c.line_width = 0.6
+                c.stroke_polygons(quads)
+            c.stroke_style = "#6b665e"
+            c.line_width = 0.6
+            c.stroke_polygons(faces)
 
     def room_at(self, x_m: float, y_m: float) -> Optional[str]:
         if self.result is None:
