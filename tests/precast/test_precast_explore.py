@@ -190,3 +190,13 @@ def test_a_session_of_random_edits_keeps_the_plan_sound(generated):
         assert all(st == pytest.approx(stairs[0], abs=1e-9) for st in stairs)
         assert res.casting.cuts_optimized <= res.casting.cuts_direct
     assert done >= 4
+
+
+def test_lost_connections_get_doors_along_their_route(generated):
+    res = swap_rooms(generated["01_apartment_14_rooms"].layout, "master", "living")
+    doors = {frozenset(op.rooms) for op in res.casting.openings_optimized if op.kind == "door"}
+    routed = [r for r in res.routes if len(r) > 2]
+    assert routed, "the swap should lose a connection that a neighbouring room restores"
+    for route in routed:
+        for a, b in zip(route, route[1:]):
+            assert frozenset((a, b)) in doors

@@ -191,7 +191,7 @@ def _layer_span(layer: Layer, xs, ys) -> tuple[int, int, int]:
     return int(along[layer.p] + layer.start_off), int(along[layer.q] + layer.end_off), int(across[layer.line])
 
 
-def _place_openings(layout: Layout, storey: int, g: Grid, xs, ys, t_half: int) -> list[Opening]:
+def _place_openings(layout: Layout, storey: int, g: Grid, xs, ys, t_half: int, extra_doors=()) -> list[Opening]:
     """Doors for connected pairs, one entrance, windows for habitable rooms (centred)."""
     prog = layout.program
     door, window = to_mm(prog.door_m[0]), to_mm(prog.window_m[0])
@@ -214,7 +214,12 @@ def _place_openings(layout: Layout, storey: int, g: Grid, xs, ys, t_half: int) -
         return Opening(storey, kind, axis, line, lo, hi, lo + (hi - lo - width) // 2, width, rooms, a, b)
 
     used = set()
-    for a, b in prog.adjacency:
+    seen, pairs = set(), []
+    for a, b in (*prog.adjacency, *extra_doors):
+        if frozenset((a, b)) not in seen:
+            seen.add(frozenset((a, b)))
+            pairs.append((a, b))
+    for a, b in pairs:
         ia, ib = layout.index(a), layout.index(b)
         if layout.rooms[ia].storey != storey or layout.rooms[ib].storey != storey:
             continue
@@ -271,14 +276,15 @@ def _pieces(st: _Storey, filler: Filler, openings=None) -> list[Piece]:
     return out
 
 
-def _build_storey(layout: Layout, storey: int, t_half: int) -> _Storey:
+def _build_storey(layout: Layout, storey: int, t_half: int, extra_doors=()) -> _Storey:
     g = Grid.of(layout, storey)
     if (g.labels == NO_ROOM).any() or g.overlap:
         raise ValueError(f"storey {storey} does not tile the outline; regenerate the layout before casting")
     xs = np.array([to_mm(v) for v in g.xs], dtype=np.int64)
     ys = np.array([to_mm(v) for v in g.ys], dtype=np.int64)
     layers = _layers(g.labels, storey, t_half)
-    return _Storey(storey, xs, ys, g.labels, layers, _place_openings(layout, storey, g, xs, ys, t_half), t_half)
+    return _Storey(storey, xs, ys, g.labels, layers,
+                   _place_openings(layout, storey, g, xs, ys, t_half, extra_doors), t_half)
 
 
 def _traverse(coords: np.ndarray, layers: list[Layer], axis: str, holes: dict, filler: Filler,
@@ -361,7 +367,7 @@ def _holes_before(st: _Storey) -> dict:
 
 
 def cast_layout(layout: Layout, max_shift_m: float = 0.3, keep_outline: bool = False, optimize: bool = True,
-                time_limit_s: float = 5.0, cancel: Optional[threading.Event] = None,
+                time_limit_s: float = 5.0, extra_doors=(), cancel: Optional[threading.Event] = None,
                 progress: Optional[Callable[[float, str], None]] = None) -> CastingResult:
     """Cast a tiled layout with the program's panels, directly and after the wall traverse (§6).
 
@@ -377,6 +383,9 @@ def cast_layout(layout: Layout, max_shift_m: float = 0.3, keep_outline: bool = F
         Run the traverse (False: direct casting only, the optimized fields repeat it).
     time_limit_s : float
         Wall-clock budget (s); storeys not reached keep their direct casting.
+    extra_doors : iterable of (str, str)
+        Further pairs of touching rooms that get a door (the routes restoring connections
+        a swap lost, §5.1 (ii)).
     cancel : threading.Event, optional
         Stops after the current storey.
     progress : callable, optional
@@ -396,7 +405,7 @@ def cast_layout(layout: Layout, max_shift_m: float = 0.3, keep_outline: bool = F
     filler = Filler(prog.panels_m)
     t_mm = to_mm(prog.wall_thickness_m)
     t_half = t_mm // 2
-    storeys = [_build_storey(layout, s, t_half) for s in range(prog.storeys)]
+    storeys = [_build_storey(layout, s, t_half, tuple(extra_doors)) for s in range(prog.storeys)]
     longest = max((e - s for st in storeys for L in st.layers for s, e, _ in [_layer_span(L, st.xs, st.ys)]),
                   default=0)
     if min(filler.widths_mm) > longest:

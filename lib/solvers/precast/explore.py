@@ -149,7 +149,11 @@ def run_pipeline(start: Layout, optimize: bool = True, cast: bool = True, time_l
             status = regen.status
     if cast:
         remaining = max(0.1, time_limit_s - (time.perf_counter() - t0))
-        casting = cast_layout(layout, time_limit_s=remaining, cancel=cancel, progress=sub(0.7, 1.0))
+        # doors along the routes that restore lost connections (§5.1 (ii))
+        routes = _routes(layout, missing_adjacencies(layout))
+        extra = tuple((r[k], r[k + 1]) for r in routes if len(r) > 2 for k in range(len(r) - 1))
+        casting = cast_layout(layout, time_limit_s=remaining, extra_doors=extra, cancel=cancel,
+                              progress=sub(0.7, 1.0))
         layout = casting.layout
     missing = tuple(missing_adjacencies(layout))
     return LayoutResult(layout, start, proxy, regen, casting, missing, _routes(layout, missing),
