@@ -165,3 +165,12 @@ def test_layout_json_with_overlap_is_refused(generated):
     d["rooms"][1]["parts"] = [[1, 1, 4, 4]]
     with pytest.raises(DocumentError, match="tile the outline"):
         Layout.from_dict(d)
+
+
+def test_rooms_around_the_stair_fill_small_pieces_first():
+    from lib.solvers.precast.partition import _deal
+    regions = [(0, 0, 8, 9), (8, 0, 11, 2), (8, 6, 11, 9)]     # 72, 6, 9 m²
+    areas = {"living": 30.0, "bed": 14.0, "bath": 6.0, "study": 9.0, "hall": 10.0, "kitchen": 10.0}
+    groups = _deal(regions, list(areas), areas, {n: set() for n in areas}, sorted(areas).index)
+    assert groups[1] == ["bath"] and groups[2] == ["study"]
+    assert sorted(groups[0]) == ["bed", "hall", "kitchen", "living"]

@@ -27,7 +27,8 @@ Choices the paper leaves open:
   rooms back towards their targets).
 - **Stair on upper storeys**: the outline minus the stair rectangle is cut into up to four
   rectangles along the stair's edges (the variant whose thinnest piece is widest), the
-  storey's rooms are dealt to those pieces by area, and each piece is partitioned as above.
+  storey's rooms are dealt to those pieces by area (small pieces first, each taking the
+  rooms that best fill it), and each piece is partitioned as above.
 """
 from __future__ import annotations
 
@@ -44,6 +45,7 @@ KIND_ORDER = ("living", "dining", "bedroom", "kitchen", "study", "office", "meet
               "bath", "toilet", "laundry", "storage", "porch", "balcony", "stair")
 FIT_TOLERANCE = 1.05
 COMPARABLE_AREA_RATIO = 0.6
+ALTERNATE_CUT_RATIO = 1.6
 
 
 def outline_of(program: Program) -> tuple[float, float]:
@@ -137,7 +139,8 @@ def partition_region(region: Rect, names: list[str], areas: dict[str, float], gr
     """Recursive area-proportional binary partition of ``region`` among ``names`` (§4).
 
     ``flip()`` (optional) says at each split whether the second sub-group takes the west
-    or south part instead of the first.
+    or south part instead of the first, and (one time in four) whether a nearly square
+    region (sides within ``ALTERNATE_CUT_RATIO``) is cut the other way.
     """
     if len(names) == 1:
         return {names[0]: region}
@@ -147,7 +150,11 @@ def partition_region(region: Rect, names: list[str], areas: dict[str, float], gr
     a1, a2 = sum(areas[n] for n in g1), sum(areas[n] for n in g2)
     frac = a1 / (a1 + a2)
     x0, y0, x1, y1 = region
-    if (x1 - x0) >= (y1 - y0):
+    across_x = (x1 - x0) >= (y1 - y0)
+    ratio = max(x1 - x0, y1 - y0) / max(1e-9, min(x1 - x0, y1 - y0))
+    if flip is not None and ratio < ALTERNATE_CUT_RATIO and flip() and flip():
+        across_x = not across_x
+    if across_x:
         xm = x0 + frac * (x1 - x0)
         r1, r2 = (x0, y0, xm, y1), (xm, y0, x1, y1)
     else:
@@ -177,27 +184,29 @@ def _regions_around(W: float, H: float, s: Rect) -> list[Rect]:
 
 def _deal(regions: list[Rect], names: list[str], areas: dict[str, float], graph, rank,
           rng=None) -> list[list[str]]:
-    """Deal rooms to regions: one each by size, the rest where most room is left.
+    """Deal rooms to the regions around a stair, filling the small regions first.
 
-    With ``rng`` the rooms are dealt in a random order instead (the trials of
-    :func:`initial_layout` then pick the best deal).
+    Each region's capacity is its share of the rooms' total area. From the smallest region
+    up, a region takes the free room whose area is closest to its remaining capacity (with
+    ``rng``: one of the two closest, at random) while that brings it nearer its capacity;
+    the largest region takes the rest. Every region gets at least one room.
     """
-    order_r = sorted(range(len(regions)), key=lambda k: -rect_area(regions[k]))
-    order_n = sorted(names, key=lambda n: -areas[n])
-    if rng is not None:
-        order_n = [order_n[k] for k in rng.permutation(len(order_n))]
-    groups: list[list[str]] = [[] for _ in regions]
+    order = sorted(range(len(regions)), key=lambda k: rect_area(regions[k]))
     free = sum(rect_area(r) for r in regions)
     total = sum(areas[n] for n in names)
     cap = [rect_area(r) * total / free for r in regions]
-    for k, n in zip(order_r, order_n):
-        groups[k].append(n)
-        cap[k] -= areas[n]
-    for n in sorted(order_n[len(order_r):], key=rank):
-        links = [len(graph[n] & set(g)) for g in groups]
-        k = max(range(len(regions)), key=lambda k: (cap[k] >= areas[n] * 0.5, links[k], cap[k]))
-        groups[k].append(n)
-        cap[k] -= areas[n]
+    groups: list[list[str]] = [[] for _ in regions]
+    left = sorted(names, key=rank)
+    for k in order[:-1]:
+        while left and len(left) > len(order) - 1 - order.index(k):
+            room_left = cap[k] - sum(areas[n] for n in groups[k])
+            cands = sorted(left, key=lambda n: abs(room_left - areas[n]))
+            pick = cands[0] if rng is None or len(cands) < 2 else cands[int(rng.integers(2))]
+            if groups[k] and abs(room_left - areas[pick]) >= room_left:
+                break
+            groups[k].append(pick)
+            left.remove(pick)
+    groups[order[-1]].extend(left)
     return groups
 
 
@@ -232,10 +241,11 @@ def initial_layout(program: Program, trials: int = 48, seed: int = 0) -> Layout:
     The paper's partition fixes which rooms go together but not which side of a cut each
     sub-group takes; that choice decides which connections survive. We partition
     ``trials`` times — first with every first sub-group to the west/south, then with the
-    sides (and, around a stair, the deal of rooms to the pieces) drawn at random from
-    ``seed`` — and keep the layout with the fewest missing
-    connections (then the least skewed rooms, eq. (3) summed over the rooms), before the
-    swap pass.
+    sides, the cut direction of nearly square regions and, around a stair, the deal of
+    rooms to the pieces drawn at random from ``seed`` — and keep the layout with the fewest
+    missing connections plus relative area errors ``Σ ((a − A)/A)²`` (a room at twice its
+    target weighs as much as a missing door), then the least skewed rooms (eq. (3) summed),
+    before the swap pass.
 
     Parameters
     ----------
@@ -270,7 +280,8 @@ def initial_layout(program: Program, trials: int = 48, seed: int = 0) -> Layout:
     for t in range(max(1, trials)):
         flip = None if t == 0 else (lambda: bool(rng.integers(2)))
         cand = _partition_once(program, W, H, flip, None if t == 0 else rng)
-        key = (len(missing_adjacencies(cand)), _skew(cand))
+        area_error = sum(((r.area_m2 - r.target_m2) / r.target_m2) ** 2 for r in cand.rooms)
+        key = (len(missing_adjacencies(cand)) + area_error, _skew(cand))
         if best_key is None or key < best_key:
             best, best_key = cand, key
     fixed = frozenset(r.name for r in program.rooms if r.kind == "stair") if program.storeys > 1 else frozenset()
