@@ -66,7 +66,7 @@ def main():
     print()
     print("DP against the integer program (HiGHS) on every piece of the optimized casting")
     print(f"{'example':34s} {'pieces':>6s} {'DP cuts':>7s} {'MILP cuts':>9s} {'DP ms':>7s} {'MILP ms':>8s} "
-          f"{'shared stock -10%: cuts':>24s} {'ms':>7s}")
+          f"{'half the widest: cuts':>22s} {'panels':>13s} {'ms':>6s}")
     for name, res in results.items():
         p = progs[name]
         lengths = [pc.end_mm - pc.start_mm for pc in res.casting.pieces_optimized]
@@ -79,15 +79,19 @@ def main():
         t_mi = time.perf_counter() - t0
         assert [(a.filled_mm, sum(a.counts)) for a in dp] == [(b.filled_mm, sum(b.counts)) for b in mi]
         used = [sum(f.counts[j] for f in dp) for j in range(len(p.panels_m))]
-        stock = [int(0.9 * u) for u in used]
+        widest = max(range(len(p.panels_m)), key=lambda j: p.panels_m[j])
+        stock = [10 ** 6] * len(used)
+        stock[widest] = used[widest] // 2
         t0 = time.perf_counter()
         shared = fill_layers_shared_milp([L / 1000 for L in lengths], p.panels_m, inventory=stock, time_limit_s=20)
         t_sh = time.perf_counter() - t0
         print(f"{name:34s} {len(lengths):6d} {sum(f.is_cut for f in dp):7d} {sum(f.is_cut for f in mi):9d} "
-              f"{1000 * t_dp:7.2f} {1000 * t_mi:8.1f} {str(shared.cuts) + ' (' + shared.status + ')':>24s} "
-              f"{1000 * t_sh:7.0f}")
-    print("\nShared stock: the panels of each width cut to 90 % of what the per-piece DP uses; only the")
-    print("integer program can share a limited stock across walls (the DP fills each piece alone).")
+              f"{1000 * t_dp:7.2f} {1000 * t_mi:8.1f} {str(shared.cuts) + ' (' + shared.status + ')':>22s} "
+              f"{sum(map(sum, shared.counts)):6d} vs {sum(used):4d} {1000 * t_sh:6.0f}")
+    print("\nShared stock: only half as many of the widest panels as the per-piece DP uses; the integer")
+    print("program shares that stock across all walls (the DP fills each piece alone) and reports the")
+    print("cuts and the whole panels it then needs (against the DP's). A cut layer there may leave up to")
+    print("one widest panel to cut, where the DP fills the most length first, so it can need fewer.")
 
 
 if __name__ == "__main__":

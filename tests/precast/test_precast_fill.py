@@ -83,14 +83,29 @@ def test_shared_inventory_without_limit_matches_dp():
 
 
 def test_shared_inventory_limit_against_brute_force():
-    """Two layers of 1.8 m and 1.2 m, panels 0.6 and 1.2 m, only one 1.2 m panel and one 0.6 m:
-    1.2 m can be filled exactly (by the 1.2 panel, or the 0.6 panel cannot), 1.8 m needs both → one
-    layer must be cut."""
-    shared = fill_layers_shared_milp([1.8, 1.2], [0.6, 1.2], inventory=[1, 1])
-    assert shared.cuts == 1
-    used = np.sum(shared.counts, axis=0)
-    assert used[0] <= 1 and used[1] <= 1
-    assert fill_layers_shared_milp([1.8, 1.2], [0.6, 1.2], inventory=[1, 2]).cuts == 0
+    """Layers of 1.8 m and 1.2 m, panels 0.6 and 1.2 m; a cut layer may leave less than one
+    widest panel. Stock (0.6, 1.2) = (1, 2): 0.6+1.2 | 1.2, no cut. (2, 1): 0.6+0.6 (cut) | 1.2,
+    or 1.2+0.6 | 0.6 (cut): one cut. (1, 1): 1.2 (cut) | 0.6 (cut), since 0.6+1.2 | nothing
+    leaves a 1.2 m gap: two cuts. Checked against every split of the stock."""
+    import itertools
+    for stock in ([1, 2], [2, 1], [1, 1]):
+        best = None
+        for a in itertools.product(range(stock[0] + 1), range(stock[1] + 1)):
+            for b in itertools.product(range(stock[0] - a[0] + 1), range(stock[1] - a[1] + 1)):
+                cuts = 0
+                for L, (n6, n12) in ((1800, a), (1200, b)):
+                    filled = 600 * n6 + 1200 * n12
+                    if not (L - 1200 < filled <= L):
+                        break
+                    cuts += filled < L
+                else:
+                    best = cuts if best is None else min(best, cuts)
+        shared = fill_layers_shared_milp([1.8, 1.2], [0.6, 1.2], inventory=stock)
+        assert shared.cuts == best, stock
+        used = np.sum(shared.counts, axis=0)
+        assert used[0] <= stock[0] and used[1] <= stock[1]
+    assert [fill_layers_shared_milp([1.8, 1.2], [0.6, 1.2], inventory=s).cuts for s in ([1, 2], [2, 1], [1, 1])] == \
+        [0, 1, 2]
 
 
 def test_cli_fill_contract(run_cli):

@@ -240,10 +240,12 @@ def fill_layers_shared_milp(lengths_m: Sequence[float], panels_m: Sequence[float
 
     Notes
     -----
-    Binary ``y_p`` marks layer p as exactly filled: ``Σ_j w_j n_pj ≤ L_p`` and
-    ``Σ_j w_j n_pj ≥ L_p·y_p``; ``Σ_p n_pj ≤ inventory_j``. Maximise ``Σ y_p`` then (with a
-    small weight) the filled length. Leftovers of cut layers are cast from cut panels
-    that are not drawn from the inventory.
+    Binary ``y_p`` marks layer p as exactly filled: ``L_p − w_max < Σ_j w_j n_pj ≤ L_p`` (a
+    cut layer needs one cut panel, no more) and ``Σ_j w_j n_pj ≥ L_p·y_p``;
+    ``Σ_p n_pj ≤ inventory_j``. Maximise ``Σ y_p``, then (with a weight below one over all
+    panels) use the fewest panels. Leftovers of cut layers are cast from cut panels that
+    are not drawn from the inventory. A stock too small to leave every leftover under one
+    panel makes the problem infeasible (``RuntimeError``).
     """
     from scipy.optimize import Bounds, LinearConstraint, milp
     from scipy.sparse import lil_matrix
@@ -253,13 +255,14 @@ def fill_layers_shared_milp(lengths_m: Sequence[float], panels_m: Sequence[float
     if P == 0:
         return SharedFill((), (), 0, "optimal")
     nvar = P * m + P
+    ub_counts = np.repeat(np.floor(L / widths.min()), m)
     c = np.zeros(nvar)
     c[P * m:] = -1.0
-    total = max(1.0, float(L.sum()))
-    for p in range(P):
-        c[p * m:(p + 1) * m] = -widths / (total * 2.0)
+    c[:P * m] = 1.0 / (ub_counts.sum() + 1.0)   # fewer panels, never at the price of a cut
+    wmax = float(widths.max())
     A = lil_matrix((2 * P + (m if inventory is not None else 0), nvar))
-    lo = [-np.inf] * P + [0.0] * P
+    # row p: the panels fit and leave less than one (widest) cut panel: L − wmax < Σ w n ≤ L
+    lo = list(np.maximum(L - wmax + 1.0, 0.0)) + [0.0] * P
     hi = list(L) + [np.inf] * P
     for p in range(P):
         A[p, p * m:(p + 1) * m] = widths
@@ -272,7 +275,7 @@ def fill_layers_shared_milp(lengths_m: Sequence[float], panels_m: Sequence[float
             A[2 * P + j, [p * m + j for p in range(P)]] = 1.0
             lo.append(-np.inf)
             hi.append(float(inventory[j]))
-    ub = np.concatenate([np.repeat(np.floor(L / widths.min()), m), np.ones(P)])
+    ub = np.concatenate([ub_counts, np.ones(P)])
     res = milp(c, constraints=[LinearConstraint(A.tocsr(), lo, hi)], integrality=np.ones(nvar),
                bounds=Bounds(0, ub), options={"time_limit": time_limit_s, "mip_rel_gap": 0.0})
     if res.x is None:
