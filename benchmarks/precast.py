@@ -17,8 +17,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from lib.model import Program  # noqa: E402
-from lib.solvers.precast import (cast_layout, fill_layer, fill_layer_milp, fill_layers_shared_milp,  # noqa: E402
-                                 generate_layout, initial_layout, optimize_proxies, regenerate)
+from lib.solvers.precast import (fill_layer_milp, fill_layers_shared_milp, generate_layout,  # noqa: E402
+                                 initial_layout, optimize_proxies)
 from lib.solvers.precast.fill import Filler  # noqa: E402
 
 PROGRAMS = sorted((ROOT / "examples" / "programs").glob("*.json"))

@@ -16,8 +16,8 @@ import numpy as np
 
 from lib.model import DocumentError, Program, ProgramRoom, Weights
 from lib.model.program import ROOM_KINDS
-from lib.solvers.precast import (LayoutResult, find_segment, generate_layout, layout_to_building,
-                                 layout_variations, move_wall, swap_rooms)
+from lib.solvers.precast import (LayoutResult, find_segment, generate_layout, layout_variations, move_wall,
+                                 swap_rooms)
 from lib.solvers.precast.partition import check_program
 from lib.widgets.canvas import CanvasView
 from lib.widgets.page import Page
@@ -109,6 +109,7 @@ class PrecastPage(Page):
         self.play = W.Play(value=0, min=0, max=0, interval=800, layout=W.Layout(display="none"),
                            description="Watch the steps of Fig. 4")
         W.jslink((self.play, "value"), (self.step, "value"))
+        self.step_label = W.HTML("")
         self.which = W.ToggleButtons(options=["Optimized", "Direct"], value="Optimized",
                                      style={"button_width": "80px"}, layout=W.Layout(display="none"))
         self.which.observe(self.guarded("Show casting")(lambda _c: self.view.redraw()), names="value")
@@ -122,7 +123,8 @@ class PrecastPage(Page):
                          W.HTML("<b>Connections</b>: click two rooms to link or unlink them, drag to arrange"),
                          self.graph.widget, settings], layout=W.Layout(width="420px"))
         main = W.VBox([W.HBox([self.generate_button, self.variations_button, self.undo_button, self.send_button]),
-                       W.HBox([self.storey_buttons, self.mode]), W.HBox([self.play, self.step, self.which]),
+                       W.HBox([self.storey_buttons, self.mode]),
+                       W.HBox([self.play, self.step, self.step_label, self.which]),
                        self.view.widget, self.info,
                        W.HTML("<small>Drag an inner wall to move it; click two rooms to swap them.</small>"),
                        self.variations_box])
@@ -188,8 +190,9 @@ class PrecastPage(Page):
             storey = W.BoundedIntText(value=r.storey, min=0, max=9, layout=W.Layout(width="50px"))
             delete = W.Button(description="✕", tooltip=f"Remove {r.name}", layout=W.Layout(width="32px"))
             for field, wdg in (("name", name), ("kind", kind), ("area_m2", area), ("storey", storey)):
-                wdg.observe(self.guarded("Edit room")(lambda ch, i=i, field=field: self._edit_room(i, field, ch["new"])),
-                            names="value")
+                handler = self.guarded("Edit room")(
+                    lambda ch, i=i, field=field: self._edit_room(i, field, ch["new"]))
+                wdg.observe(handler, names="value")
             delete.on_click(self.guarded("Remove room")(lambda _b, i=i: self._remove_room(i)))
             rows.append(W.HBox([name, kind, area, storey, delete]))
         self.rooms_box.children = rows
@@ -258,9 +261,9 @@ class PrecastPage(Page):
             rooms = tuple(replace(r, storey=min(r.storey, storeys - 1)) for r in rooms)
         weights = Weights(**{k: float(s.value) for k, s in self.lambdas.items()})
         try:
-            self._set_program(replace(self.program, outline_m=(float(self.outline_w.value), float(self.outline_h.value)),
-                                      storeys=storeys, panels_m=panels, wall_thickness_m=float(self.thickness.value),
-                                      weights=weights, rooms=rooms))
+            outline = (float(self.outline_w.value), float(self.outline_h.value))
+            self._set_program(replace(self.program, outline_m=outline, storeys=storeys, panels_m=panels,
+                                      wall_thickness_m=float(self.thickness.value), weights=weights, rooms=rooms))
         except DocumentError:
             self._load_program_into_widgets()
             raise
@@ -476,6 +479,7 @@ class PrecastPage(Page):
     def _mode_changed(self) -> None:
         self.step.layout.display = "flex" if self.mode.value == "Steps" else "none"
         self.play.layout.display = self.step.layout.display
+        self.step_label.layout.display = self.step.layout.display
         self.which.layout.display = "flex" if self.mode.value == "Casting" else "none"
         if self.mode.value == "3D":
             self._fit_3d()
@@ -496,11 +500,17 @@ class PrecastPage(Page):
         r = self.result
         if r is None:
             return None
-        if self.mode.value == "Steps" and r.regeneration is not None:
+        mode = self.mode.value
+        if mode == "Casting" and self.which.value == "Direct":
+            return r.regeneration.layout if r.regeneration is not None else r.start
+        if mode == "Steps" and r.regeneration is not None:
             k = self.step.value
             if k == 0:
+                self.step_label.value = "before the optimization"
                 return r.start
-            return r.regeneration.steps[min(k, len(r.regeneration.steps)) - 1].layout
+            step = r.regeneration.steps[min(k, len(r.regeneration.steps)) - 1]
+            self.step_label.value = step.label
+            return step.layout
         return r.layout
 
     def _draw_rooms(self, view, layout, storey, labels=True, alpha=1.0) -> None:

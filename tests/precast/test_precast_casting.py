@@ -3,7 +3,6 @@ import pytest
 
 from lib.model import Program, ProgramRoom
 from lib.solvers.precast import cast_layout
-from lib.solvers.precast.casting import _layers
 from lib.solvers.precast.layout import Grid, Layout, NO_ROOM, PlacedRoom
 
 

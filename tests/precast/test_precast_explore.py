@@ -3,8 +3,7 @@ import json
 
 import pytest
 
-from lib.solvers.precast import (apply_swap, apply_wall_move, find_segment, generate_layout, move_wall,
-                                 swap_rooms, wall_segments)
+from lib.solvers.precast import apply_swap, apply_wall_move, find_segment, move_wall, swap_rooms, wall_segments
 from lib.solvers.precast.layout import Grid, NO_ROOM
 
 

@@ -4,7 +4,7 @@ import pytest
 from lib.model import Building, DocumentError, Program, ProgramRoom
 from lib.solvers.precast import initial_layout, layout_to_building, missing_adjacencies, wall_segments
 from lib.solvers.precast.layout import Grid, Layout, NO_ROOM, PlacedRoom, cells_to_rects
-from lib.solvers.precast.partition import _split_groups, check_program, partition_region
+from lib.solvers.precast.partition import _split_groups
 
 
 def _prog(rooms, adj=(), outline=(10.0, 8.0), storeys=1, **kw):
@@ -117,8 +117,8 @@ def test_walls_of_two_rooms():
 
 def test_connection_needs_room_for_a_door():
     """Rooms touching over 1.0 m cannot take a 0.9 m door between 0.2 m walls (needs 1.1 m)."""
-    p = _prog([("a", "room", 9.0, 0), ("b", "room", 9.0, 0), ("c", "room", 9.0, 0)], [("a", "c"), ("a", "b"), ("b", "c")],
-              (6.0, 3.0))
+    p = _prog([("a", "room", 9.0, 0), ("b", "room", 9.0, 0), ("c", "room", 9.0, 0)],
+              [("a", "c"), ("a", "b"), ("b", "c")], (6.0, 3.0))
     lay = Layout(p, (6.0, 3.0), (PlacedRoom("a", "room", 0, ((0, 0, 3, 2),), 6.0),
                                  PlacedRoom("b", "room", 0, ((0, 2, 3, 3),), 3.0),
                                  PlacedRoom("c", "room", 0, ((3, 0, 6, 3),), 9.0)))

@@ -130,12 +130,16 @@ def test_examples_open_and_send_to_structure(page):
         page.mode.value = mode
         if mode == "Casting":
             page.which.value = "Direct"
+            assert page._shown_layout() is page.result.regeneration.layout
             assert page.svg().count("#d62828") == sum(p.is_cut for p in page.result.casting.pieces_direct
                                                       if p.storey == 1)
             page.which.value = "Optimized"
         if mode == "Steps":
+            labels = []
             for k in range(page.step.max + 1):
                 page.step.value = k
+                labels.append(page.step_label.value)
+            assert labels[0] == "before the optimization" and labels[-1] == "overlaps merged"
     assert not [m for m in page.app.messages if m[0] == "error"], page.app.messages
     page.send_button.click()
     assert isinstance(page.app.sent[-1], Building) and len(page.app.sent[-1].levels) == 2

@@ -44,7 +44,6 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from lib.model import DocumentError
 from .fill import Fill, Filler, to_mm
 from .layout import Grid, Layout, PlacedRoom, NO_ROOM, wall_edges, wall_segments
 

@@ -337,7 +337,8 @@ def layout_variations(program: Program, count: int = 3, seed: int = 0, time_limi
         if cancel is not None and cancel.is_set():
             break
         s = int(rng.integers(program.storeys))
-        idx = [i for i in base.start.storey_rooms(s) if not (program.storeys > 1 and base.start.rooms[i].kind == "stair")]
+        idx = [i for i in base.start.storey_rooms(s)
+               if not (program.storeys > 1 and base.start.rooms[i].kind == "stair")]
         if len(idx) < 2:
             continue
         i, j = rng.choice(idx, 2, replace=False)

@@ -19,7 +19,7 @@ Choices the paper leaves open:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Iterable, Optional
 
 import numpy as np

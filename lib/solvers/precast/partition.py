@@ -32,9 +32,7 @@ Choices the paper leaves open:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from math import sqrt
-from typing import Optional
 
 import numpy as np
 

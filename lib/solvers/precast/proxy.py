@@ -9,8 +9,9 @@ with eq. (2) ``C_a = Σ (A_i − u_i v_i)²``, eq. (3) ``C_r = Σ ((u_i − v_i)
 (not for hall, entry, porch, stair), eq. (4) ``C_b = Σ_k (l_b[k] − Σ_j l_j^k)²`` over the four
 outline sides of every storey, and eq. (5) ``C_c = Σ (l_i − Σ_j w_j n_j^i)²`` over the walls,
 subject to linear constraints: neighbourhood consistency (``x_j − x_i = u_i/2 + u_j/2`` for a
-left neighbour, likewise below), boundary rooms kept on their outline side, the outline, a least room extent ``max(l_b)/10``, and the
-stairs of every storey equal to the reference storey's. The paper used ALGLIB's active-set
+left neighbour, likewise below), boundary rooms kept on their outline side, the outline, a
+least room extent ``max(l_b)/10``, and the stairs of every storey equal to the reference
+storey's. The paper used ALGLIB's active-set
 ``minbleic``; we use scipy's SLSQP with analytic gradients on the null space of the
 equalities, which solves the same nonlinear-least-squares-under-linear-constraints problem.
 
@@ -55,7 +56,7 @@ from scipy.linalg import null_space
 from scipy.optimize import minimize
 
 from .fill import Filler, to_mm
-from .layout import Layout, PlacedRoom, EPS_M
+from .layout import Layout, PlacedRoom
 
 NO_ASPECT_KINDS = ("hall", "entry", "porch", "stair")
 _TOUCH = 1e-6

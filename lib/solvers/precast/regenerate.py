@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import label as connected_components
 
-from .layout import Layout, PlacedRoom, cells_to_rects, NO_ROOM, _coords
+from .layout import Layout, PlacedRoom, _coords, cells_to_rects
 
 SNAP_M = 0.3
 _TOUCH = 1e-6
