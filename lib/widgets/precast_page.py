@@ -549,7 +549,7 @@ class PrecastPage(Page):
         tr = view.transform
         segs = [[tr.to_screen(w.x0, w.y0), tr.to_screen(w.x1, w.y1)] for w in wall_segments(layout, storey)]
         if segs:
-            c.stroke_style = "#2b2f36"
+            c.stroke_style = "#9aa3ad" if self.mode.value == "Casting" else "#2b2f36"
             c.line_width = max(2.0, layout.program.wall_thickness_m * tr.scale_px_per_m)
             c.line_cap = "square"
             c.stroke_line_segments(np.array(segs, dtype=float))

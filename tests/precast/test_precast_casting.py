@@ -103,3 +103,26 @@ def test_floor_by_floor_shares_outline(generated):
     for s in range(3):
         g = Grid.of(res.layout, s)
         assert g.xs[-1] == pytest.approx(W) and g.ys[-1] == pytest.approx(H)
+
+
+def test_wall_segment_types_of_fig_7():
+    """6 × 3 m split at x = 3 (t = 0.2 m). The partition ends on the south and north walls,
+    which run on both ways: two neighbours at each end, both faces 0.2 m shorter. The south-west
+    half has the west wall at an outer corner (one neighbour; its south face runs 0.1 m past the
+    centre line, its north face stops 0.1 m short) and at its east end the partition and the
+    south-east half (two neighbours; the south face runs on, the north face stops)."""
+    from lib.solvers.precast.casting import segment_types
+    prog = Program(rooms=(ProgramRoom("a", 9.0, "storage"), ProgramRoom("b", 9.0, "storage")),
+                   outline_m=(6.0, 3.0), panels_m=(0.6,))
+    lay = Layout(prog, (6.0, 3.0), (PlacedRoom("a", "storage", 0, ((0, 0, 3, 3),), 9.0),
+                                    PlacedRoom("b", "storage", 0, ((3, 0, 6, 3),), 9.0)))
+    types = {(w.x0, w.y0, w.x1, w.y1): (n, d) for w, n, d in segment_types(lay, 0)}
+    assert types[(3.0, 0.0, 3.0, 3.0)] == ((2, 2), (-200, -200))
+    assert types[(0.0, 0.0, 3.0, 0.0)] == ((1, 2), (100, -200))
+    assert types[(0.0, 0.0, 0.0, 3.0)] == ((1, 1), (200, -200))
+    # a cross: four rooms around (3, 3) in a 6 × 6 outline: every inner half meets three walls there
+    prog4 = Program(rooms=tuple(ProgramRoom(n, 9.0, "storage") for n in "abcd"), outline_m=(6.0, 6.0))
+    quads = ((0, 0, 3, 3), (3, 0, 6, 3), (0, 3, 3, 6), (3, 3, 6, 6))
+    lay4 = Layout(prog4, (6.0, 6.0), tuple(PlacedRoom(n, "storage", 0, (q,), 9.0) for n, q in zip("abcd", quads)))
+    t4 = {(w.x0, w.y0, w.x1, w.y1): (n, d) for w, n, d in segment_types(lay4, 0)}
+    assert t4[(3.0, 0.0, 3.0, 3.0)][0] == (2, 3)

@@ -11,7 +11,7 @@ H. Liu, Y.-L. Yang, S. AlHalawani, N. J. Mitra. Constraint-aware interior layout
 exploration for precast concrete-based buildings. The Visual Computer 29 (2013) 663–673.
 doi:10.1007/s00371-013-0825-2
 """
-from .casting import CastingResult, cast_layout
+from .casting import CastingResult, cast_layout, segment_types
 from .explore import (LayoutResult, apply_swap, apply_wall_move, find_segment, generate_layout, layout_variations,
                       move_wall, run_pipeline, swap_rooms)
 from .fill import Fill, Filler, fill_layer, fill_layer_milp, fill_layers_shared_milp
@@ -24,4 +24,4 @@ __all__ = ["CastingResult", "Fill", "Filler", "Layout", "LayoutResult", "PlacedR
            "RegenerationResult", "WallSegment", "apply_swap", "apply_wall_move", "cast_layout", "fill_layer",
            "fill_layer_milp", "fill_layers_shared_milp", "find_segment", "generate_layout", "initial_layout",
            "layout_to_building", "layout_variations", "missing_adjacencies", "move_wall", "optimize_proxies",
-           "regenerate", "run_pipeline", "swap_rooms", "wall_segments"]
+           "regenerate", "run_pipeline", "segment_types", "swap_rooms", "wall_segments"]

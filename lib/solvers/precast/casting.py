@@ -5,7 +5,8 @@ Walls get a thickness ``t`` and are built as two layers of panels, one on each f
 side; at an outer corner it runs on to the outer face of the crossing wall. This gives
 the paper's four wall-segment types at once: a layer is ``t`` shorter than the centre
 line at each end where a wall meets its face and ``t/2`` longer at each outer corner,
-so the two layers of one segment differ when its ends meet one, two or three walls.
+so the two layers of one segment differ when its ends meet one, two or three walls
+(:func:`segment_types` lists each segment's neighbours and layer offsets).
 Collinear layers with nothing meeting them in between are one layer (the paper joins
 them "since it helps to save unnecessary cuts").
 
@@ -45,7 +46,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from .fill import Fill, Filler, to_mm
-from .layout import Grid, Layout, PlacedRoom, NO_ROOM, wall_edges, wall_segments
+from .layout import Grid, Layout, PlacedRoom, NO_ROOM, WallSegment, wall_edges, wall_segments
 
 WINDOW_KINDS = ("living", "dining", "bedroom", "kitchen", "study", "office", "meeting", "room")
 ENTRANCE_KINDS = ("entry", "porch", "hall", "living")
@@ -137,6 +138,51 @@ class CastingResult:
     max_shift_m: float
     seconds: float
     status: str
+
+
+# ---- the wall-segment types of Fig. 7 ------------------------------------------------------
+
+def segment_types(layout: Layout, storey: int) -> list[tuple[WallSegment, tuple[int, int], tuple[int, int]]]:
+    """Each wall segment with its neighbouring walls at both ends and its two layer offsets.
+
+    Returns ``(segment, (n_start, n_end), (δ_south_or_west, δ_north_or_east))``. ``n`` (1–3)
+    counts the wall segments meeting an end: 1 at a corner, 2 at a T, 3 at a crossing —
+    the "one, two, or three neighbouring walls" of §6. ``δ`` (mm) is how much longer than
+    the centre line each face's stretch is: −t/2 at an end where a wall meets that face,
+    +t/2 at an outer corner, 0 where the face runs on into the next segment. These are the
+    layer configurations of Fig. 7.
+    """
+    g = Grid.of(layout, storey)
+    V, H = wall_edges(g.labels)
+    nx, ny = g.labels.shape
+    half = to_mm(layout.program.wall_thickness_m) // 2
+    xi = {float(v): i for i, v in enumerate(g.xs)}
+    yi = {float(v): i for i, v in enumerate(g.ys)}
+    out = []
+    for w in wall_segments(layout, storey, g):
+        counts, deltas = [], [0, 0]
+        if w.is_horizontal:
+            j = yi[w.y0]
+            ends = ((xi[min(w.x0, w.x1)], -1), (xi[max(w.x0, w.x1)], 0))
+            for i, ahead in ends:
+                side = (j > 0 and bool(V[i, j - 1]), j < ny and bool(V[i, j]))       # south, north
+                k = i + ahead
+                goes_on = 0 <= k < nx and bool(H[k, j])
+                counts.append(sum(side) + goes_on)
+                for f in (0, 1):
+                    deltas[f] += -half if side[f] else (0 if goes_on else half)
+        else:
+            i = xi[w.x0]
+            ends = ((yi[min(w.y0, w.y1)], -1), (yi[max(w.y0, w.y1)], 0))
+            for j, ahead in ends:
+                side = (i > 0 and bool(H[i - 1, j]), i < nx and bool(H[i, j]))       # west, east
+                k = j + ahead
+                goes_on = 0 <= k < ny and bool(V[i, k])
+                counts.append(sum(side) + goes_on)
+                for f in (0, 1):
+                    deltas[f] += -half if side[f] else (0 if goes_on else half)
+        out.append((w, tuple(counts), tuple(deltas)))
+    return out
 
 
 # ---- geometry of layers ------------------------------------------------------------------
