@@ -174,3 +174,11 @@ def test_rooms_around_the_stair_fill_small_pieces_first():
     groups = _deal(regions, list(areas), areas, {n: set() for n in areas}, sorted(areas).index)
     assert groups[1] == ["bath"] and groups[2] == ["study"]
     assert sorted(groups[0]) == ["bed", "hall", "kitchen", "living"]
+
+
+def test_layout_json_outside_the_outline_is_refused(generated):
+    d = generated["02_two_bedroom_flat"].layout.to_dict()
+    W = d["outline_m"][0]
+    d["rooms"][0]["parts"] = [[0, 0, W + 1, 1]]
+    with pytest.raises(DocumentError, match="leaves the"):
+        Layout.from_dict(d)

@@ -5,6 +5,10 @@ rectangular rooms (§4), which the designer edits by dragging walls and swapping
 each edit is followed by proxy optimization (§5.2) and regeneration (§5.3), and the walls
 are cast with precast panels with as few cut panels as possible (§6).
 
+Modules, by the paper's sections: ``partition`` (§4), ``proxy`` (§5.2), ``regenerate``
+(§5.3), ``explore`` (§5.1 and the whole pipeline), ``fill`` and ``casting`` (§6), ``layout``
+(the layout, its walls and connections, and the export to a ``Building``).
+
 References
 ----------
 H. Liu, Y.-L. Yang, S. AlHalawani, N. J. Mitra. Constraint-aware interior layout

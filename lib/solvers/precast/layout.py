@@ -143,8 +143,11 @@ class Layout:
             except (TypeError, ValueError):
                 raise DocumentError(f"{where}.parts", "expected rectangles [x0, y0, x1, y1]") from None
             for j, p in enumerate(parts):
-                if len(p) != 4 or not (p[2] > p[0] and p[3] > p[1]) or not all(np.isfinite(p)):
+                if len(p) != 4 or not all(np.isfinite(p)) or not (p[2] > p[0] and p[3] > p[1]):
                     raise DocumentError(f"{where}.parts[{j}]", f"expected x0 < x1 and y0 < y1, got {list(p)}")
+                if p[0] < -EPS_M or p[1] < -EPS_M or p[2] > outline[0] + EPS_M or p[3] > outline[1] + EPS_M:
+                    raise DocumentError(f"{where}.parts[{j}]", f"{list(p)} leaves the {outline[0]:g} × "
+                                        f"{outline[1]:g} m outline")
             target = r.get("target_m2", spec.area_m2)
             if not isinstance(target, (int, float)) or not target > 0:
                 raise DocumentError(f"{where}.target_m2", f"expected a positive area, got {target!r}")
