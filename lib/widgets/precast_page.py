@@ -27,6 +27,7 @@ EXAMPLES_DIR = pathlib.Path(__file__).resolve().parents[2] / "examples" / "progr
 DEFAULT_EXAMPLE = EXAMPLES_DIR / "02_two_bedroom_flat.json"
 MODES = ("Layout", "Casting", "3D", "Steps")
 TIME_LIMIT_S = 8.0
+HISTORY_LENGTH = 50   # undo steps kept (each holds a layout and its casting)
 
 
 def blank_program() -> Program:
@@ -410,7 +411,7 @@ class PrecastPage(Page):
 
     def _accept(self, result: LayoutResult) -> None:
         if self.result is not None:
-            self.history.append(self.result)
+            self.history = (self.history + [self.result])[-HISTORY_LENGTH:]
         self.result = result
         self.undo_button.disabled = not self.history
         self.send_button.disabled = False
