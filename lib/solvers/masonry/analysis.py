@@ -1,0 +1,187 @@
+"""``analyze(assembly)``: interfaces, penalty forces, torque metric and the feasibility verdict."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from lib.model import Assembly
+
+from .equilibrium import FEASIBLE_TENSION, FN_MINUS, FN_PLUS, FU, FV, OsqpSolver, assemble, least_tension
+from .geometry import GeometryError, block_shapes
+from .infeasibility import tension_energy, torque_metric
+from .interfaces import detect_interfaces
+
+
+class AssemblyError(ValueError):
+    """An assembly that cannot be analysed (the message is one plain sentence naming the block)."""
+
+
+@dataclass(frozen=True)
+class InterfaceResult:
+    blocks: tuple[str, str]
+    points: tuple            # force points, m
+    normal: tuple            # from blocks[0] into blocks[1]
+    normal_kN: tuple         # net normal force per point, compression positive
+    tension_kN: tuple        # f_n- per point
+    friction_kN: tuple       # (f_u, f_v) per point
+    resultant_kN: tuple      # total force on blocks[1]
+    resultant_point: tuple | None  # centre of the normal forces, m (None if they cancel)
+
+    def to_dict(self):
+        return {"blocks": list(self.blocks), "points": [list(p) for p in self.points], "normal": list(self.normal),
+                "normal_kN": list(self.normal_kN), "tension_kN": list(self.tension_kN),
+                "friction_kN": [list(f) for f in self.friction_kN], "resultant_kN": list(self.resultant_kN),
+                "resultant_point": None if self.resultant_point is None else list(self.resultant_point)}
+
+
+@dataclass(frozen=True)
+class BlockResult:
+    id: str
+    support: bool
+    volume_m3: float
+    weight_kN: float
+    centroid: tuple
+
+    def to_dict(self):
+        return {"id": self.id, "support": self.support, "volume_m3": self.volume_m3, "weight_kN": self.weight_kN,
+                "centroid": list(self.centroid)}
+
+
+@dataclass(frozen=True)
+class AnalysisResult:
+    """What ``python -m lib.solvers.masonry analyze`` prints, as fields of the same names.
+
+    ``feasible``: an equilibrium without tension or sliding exists (least total tension below
+    1e-6 of the total weight, by LP). ``infeasibility``: y of Eq. (6). ``tension_energy``: the
+    Whiting (2009) metric. ``status``: "optimal" or the solver's failure.
+    """
+
+    feasible: bool
+    infeasibility: float
+    max_tension_kN: float
+    interfaces: tuple
+    blocks: tuple
+    status: str
+    seconds: float
+    least_tension_kN: float | None
+    tension_energy: float
+    total_weight_kN: float
+
+    def to_dict(self):
+        return {"feasible": self.feasible, "infeasibility": self.infeasibility, "max_tension_kN": self.max_tension_kN,
+                "interfaces": [i.to_dict() for i in self.interfaces], "blocks": [b.to_dict() for b in self.blocks],
+                "status": self.status, "seconds": self.seconds, "least_tension_kN": self.least_tension_kN,
+                "tension_energy": self.tension_energy, "total_weight_kN": self.total_weight_kN}
+
+
+def prepare(assembly: Assembly):
+    """Validated shapes and interfaces of an assembly; raises :class:`AssemblyError`."""
+    if not isinstance(assembly, Assembly):
+        raise AssemblyError(f"expected a lib.model.Assembly, got {type(assembly).__name__}")
+    try:
+        shapes = block_shapes(assembly)
+        if not any(s.support for s in shapes):
+            raise AssemblyError("the assembly has no support block (mark at least one block \"support\": true)")
+        if all(s.support for s in shapes):
+            raise AssemblyError("every block is a support: there is nothing to analyse")
+        interfaces = detect_interfaces(shapes)
+    except GeometryError as exc:
+        raise AssemblyError(str(exc)) from None
+    _check_connected(assembly, shapes, interfaces)
+    return shapes, interfaces
+
+
+def _check_connected(assembly, shapes, interfaces):
+    nb = len(shapes)
+    parent = list(range(nb))
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    touched = np.zeros(nb, bool)
+    for f in interfaces:
+        touched[f.a] = touched[f.b] = True
+        parent[find(f.a)] = find(f.b)
+    index = {s.id: i for i, s in enumerate(shapes)}
+    for c in assembly.cables:
+        ends = [index[e.block] if e.block is not None else None for e in (c.start, c.end)]
+        ids = [e for e in ends if e is not None]
+        for i in ids:
+            touched[i] = True
+        if len(ids) == 2:
+            parent[find(ids[0])] = find(ids[1])
+        if None in ends and ids:
+            shapes_support = [j for j, s in enumerate(shapes) if s.support]
+            parent[find(ids[0])] = find(shapes_support[0])
+    for i, s in enumerate(shapes):
+        if not s.support and not touched[i]:
+            raise AssemblyError(f"block {s.id!r} touches no other block (no contact face found)")
+    grounded = {find(i) for i, s in enumerate(shapes) if s.support}
+    loose = [s.id for i, s in enumerate(shapes) if not s.support and find(i) not in grounded]
+    if loose:
+        raise AssemblyError(f"block {loose[0]!r} is not connected to any support through contacts")
+
+
+def build(assembly: Assembly, shapes=None, interfaces=None):
+    if shapes is None:
+        shapes, interfaces = prepare(assembly)
+    return assemble(shapes, interfaces, assembly.cables, assembly.unit_weight_kN_m3, assembly.friction)
+
+
+def analyze(assembly: Assembly, *, time_limit_s: float = 60.0, solver=None) -> AnalysisResult:
+    """Analyse an assembly: penalty forces (Eq. 5), torque metric (Eq. 6), feasibility by LP.
+
+    Parameters
+    ----------
+    assembly : lib.model.Assembly
+    time_limit_s : float
+        Wall-clock budget of the QP solve, s.
+
+    Returns
+    -------
+    AnalysisResult
+
+    Examples
+    --------
+    >>> from lib.solvers.masonry.generators import t_shape
+    >>> r = analyze(t_shape())
+    >>> r.feasible, round(sum(b.weight_kN for b in r.blocks if not b.support), 6)
+    (True, 13.2)
+    """
+    t0 = time.perf_counter()
+    sys_ = build(assembly)
+    solver = solver or OsqpSolver(sys_, time_limit_s=time_limit_s)
+    sol = solver.solve()
+    return summarize(assembly, sys_, sol.x, sol.status, t0)
+
+
+def summarize(assembly, sys_, x, status, t0, least=None):
+    blocks = tuple(BlockResult(s.id, s.support, float(v), float(v * sys_.unit_weight), tuple(map(float, c)))
+                   for s, v, c in zip(sys_.shapes, sys_.volumes, sys_.centroids))
+    if x is None:
+        return AnalysisResult(False, float("nan"), float("nan"), (), blocks, status, time.perf_counter() - t0,
+                              None, float("nan"), sys_.total_weight)
+    y, _, _, _ = torque_metric(sys_, x)
+    if least is None:
+        least, lstat = least_tension(sys_)
+    feasible = least is not None and least <= FEASIBLE_TENSION * sys_.total_weight
+    ifs = []
+    for k, f in enumerate(sys_.interfaces):
+        s, e = sys_.iface_start[k], sys_.iface_start[k + 1]
+        xs = x[4 * s:4 * e].reshape(-1, 4)
+        fn = xs[:, FN_PLUS] - xs[:, FN_MINUS]
+        P = sys_.points[s:e]
+        n, u, v = sys_.normals[s], sys_.us[s], sys_.vs[s]
+        R = fn.sum() * n + xs[:, FU].sum() * u + xs[:, FV].sum() * v
+        rp = tuple(map(float, (fn[:, None] * P).sum(0) / fn.sum())) if abs(fn.sum()) > 1e-12 * sys_.total_weight else None
+        ifs.append(InterfaceResult((sys_.shapes[f.a].id, sys_.shapes[f.b].id), tuple(tuple(map(float, p)) for p in P),
+                                   tuple(map(float, n)), tuple(map(float, fn)), tuple(map(float, xs[:, FN_MINUS])),
+                                   tuple((float(a), float(b)) for a, b in xs[:, FU:FV + 1]), tuple(map(float, R)), rp))
+    tmax = float(x[FN_MINUS:sys_.n_point_vars:4].max()) if sys_.n_point_vars else 0.0
+    return AnalysisResult(bool(feasible), float(y), tmax, tuple(ifs), blocks, status, time.perf_counter() - t0,
+                          least, tension_energy(sys_, x), sys_.total_weight)

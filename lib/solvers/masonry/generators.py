@@ -1,0 +1,263 @@
+"""Parameterized block models: the paper's figures and a few classical test cases.
+
+Every generator returns a :class:`lib.model.Assembly` (metres, kN/m³). The paper gives the
+models only as pictures; the dimensions here are choices that reproduce what each figure
+shows (infeasible where the figure's input is infeasible) and are parameters.
+
+Blocks are convex hexahedra built by :func:`hexahedron` from eight corners: a bottom quad
+and the top quad above it, both listed counter-clockwise seen from above (from the "top"
+side); the orientation is checked and flipped if needed.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from lib.model import Assembly, Block, Cable, CableEnd
+
+HEX_FACES = ((0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7))
+
+
+def _r(x, nd=9):
+    v = round(float(x), nd)
+    return 0.0 if v == 0 else v
+
+
+def hexahedron(block_id, corners, support=False):
+    """A six-faced block from 8 corners (bottom quad, then top quad; see module docstring)."""
+    from .geometry import volume_centroid
+    V = np.array(corners, float)
+    vol, _ = volume_centroid(V, [np.array(f) for f in HEX_FACES])
+    faces = HEX_FACES if vol > 0 else tuple(tuple(reversed(f)) for f in HEX_FACES)
+    return Block(block_id, tuple(tuple(_r(x) for x in p) for p in V), faces, support)
+
+
+def box_block(block_id, lo, size, support=False):
+    """Axis-aligned box with corner ``lo`` and edge lengths ``size`` (m)."""
+    x0, y0, z0 = lo
+    dx, dy, dz = size
+    b = [(x0, y0, z0), (x0 + dx, y0, z0), (x0 + dx, y0 + dy, z0), (x0, y0 + dy, z0)]
+    return hexahedron(block_id, b + [(x, y, z0 + dz) for x, y, _ in b], support)
+
+
+def _assembly(blocks, name, cables=(), unit_weight=20.0, friction=0.7):
+    return Assembly(tuple(blocks), tuple(cables), unit_weight, friction, name)
+
+
+def t_shape(bar_left_m=-1.0, bar_right_m=1.2, stem_width_m=0.6, depth_m=0.5, unit_weight=20.0):
+    """Two-block T of Figs. 3 and 7: a bar on a stem (the stem is the support).
+
+    The stem spans x in [0, stem_width_m]; the bar spans [bar_left_m, bar_right_m]. With the
+    defaults the bar's centroid (x = 0.1) lies inside the stem, a feasible T; move
+    ``bar_left_m`` left of ``-bar_right_m`` to put it outside and open the joint.
+    """
+    stem = box_block("stem", (0, 0, 0), (stem_width_m, depth_m, 1.0), support=True)
+    bar = box_block("bar", (bar_left_m, 0, 1.0), (bar_right_m - bar_left_m, depth_m, 0.3))
+    return _assembly([stem, bar], "T (Fig. 3)", unit_weight=unit_weight)
+
+
+def arch_voussoirs(n, radius_m, thickness_m, depth_m=0.5, prefix="v", z0_m=0.0, x0_m=0.0):
+    """Blocks of a semicircular arch of ``n`` voussoirs (centre-line radius, springing at z0)."""
+    ri, ro = radius_m - thickness_m / 2, radius_m + thickness_m / 2
+    out = []
+    for i in range(n):
+        a0, a1 = math.pi * (1 - i / n), math.pi * (1 - (i + 1) / n)
+        q = [(x0_m + r * math.cos(a), z0_m + r * math.sin(a)) for r, a in ((ri, a0), (ro, a0), (ro, a1), (ri, a1))]
+        bottom = [(x, 0.0, z) for x, z in q]
+        top = [(x, depth_m, z) for x, z in q]
+        out.append(hexahedron(f"{prefix}{i}", bottom + top))
+    return out
+
+
+def semicircular_arch(n=12, radius_m=5.0, thickness_m=1.0, depth_m=0.5, friction=0.7):
+    """Semicircular arch of ``n`` voussoirs standing on a ground slab (the support)."""
+    span = radius_m + thickness_m
+    ground = box_block("ground", (-span - 0.5, -0.1, -0.5), (2 * span + 1.0, depth_m + 0.2, 0.5), support=True)
+    return _assembly([ground] + arch_voussoirs(n, radius_m, thickness_m, depth_m), f"arch of {n} voussoirs",
+                     friction=friction)
+
+
+def arch_on_columns(voussoirs=6, radius_m=2.0, thickness_m=0.4, column_blocks=3, column_height_m=3.0,
+                    column_width_m=0.4, depth_m=0.4):
+    """Arch balanced on two columns (Fig. 9): infeasible with the default slender columns."""
+    blocks = [box_block("ground", (-radius_m - 3, -0.5, -0.5), (2 * radius_m + 6, depth_m + 1.0, 0.5), support=True)]
+    h = column_height_m / column_blocks
+    for side, xc in (("L", -radius_m), ("R", radius_m)):
+        for k in range(column_blocks):
+            blocks.append(box_block(f"col{side}{k}", (xc - column_width_m / 2, 0, k * h),
+                                    (column_width_m, depth_m, h)))
+    blocks += arch_voussoirs(voussoirs, radius_m, thickness_m, depth_m, z0_m=column_height_m)
+    return _assembly(blocks, "arch on two columns (Fig. 9)")
+
+
+def harmonic_stack(n=4, length_m=1.0, factor=1.0, height_m=0.2, depth_m=0.5):
+    """n identical blocks overhanging a table edge (x = 0) by ``factor`` × the harmonic offsets.
+
+    Block k from the top sticks out ``length/(2k)`` beyond the block below (the bottom one
+    beyond the table), so the top block overhangs the edge by ``factor · L/2 · H_n``. With
+    ``factor = 1`` every joint's resultant is exactly on its edge.
+    """
+    table = box_block("table", (-2 * length_m, -0.1, -0.5), (2 * length_m, depth_m + 0.2, 0.5), support=True)
+    blocks = [table]
+    right = 0.0
+    rights = []
+    for k in range(n, 0, -1):           # bottom block is k = n
+        right += factor * length_m / (2 * k)
+        rights.append(right)
+    for i, r in enumerate(rights):       # i = 0 is the bottom block
+        blocks.append(box_block(f"b{i}", (r - length_m, 0, i * height_m), (length_m, depth_m, height_m)))
+    return _assembly(blocks, f"harmonic stack of {n} (x{factor:g})", friction=0.7)
+
+
+def stack(n=8, length_m=1.0, offset_m=0.22, height_m=0.25, depth_m=0.5):
+    """Stack of ``n`` identical blocks each shifted ``offset_m`` right (Fig. 10): infeasible."""
+    blocks = [box_block("ground", (-1.0, -0.2, -0.3), (length_m + n * offset_m + 2.0, depth_m + 0.4, 0.3), support=True)]
+    for i in range(n):
+        blocks.append(box_block(f"s{i}", (i * offset_m, 0, i * height_m), (length_m, depth_m, height_m)))
+    return _assembly(blocks, f"stack of {n} (Fig. 10)")
+
+
+def shell(rows=8, columns=3, radius_m=3.0, thickness_m=0.25, bulge=0.25, depth_m=0.6):
+    """Shell of ``rows`` × ``columns`` blocks (Fig. 12): an arch profile bulging over its left support."""
+    blocks = [box_block("ground", (-radius_m - 2, -0.3, -0.4), (2 * radius_m + 4, columns * depth_m + 0.6, 0.4),
+                        support=True)]
+
+    def rad(a):  # a from pi (left springing) to 0; bulge outwards near the left support
+        return radius_m * (1.0 + bulge * math.sin(2 * a - math.pi)) if a > math.pi / 2 else radius_m
+
+    for c in range(columns):
+        y0, y1 = c * depth_m, (c + 1) * depth_m
+        for i in range(rows):
+            a0, a1 = math.pi * (1 - i / rows), math.pi * (1 - (i + 1) / rows)
+            q = []
+            for r_off, a in ((-0.5, a0), (0.5, a0), (0.5, a1), (-0.5, a1)):
+                R = rad(a) + r_off * thickness_m
+                q.append((R * math.cos(a), R * math.sin(a)))
+            blocks.append(hexahedron(f"r{i}c{c}", [(x, y0, z) for x, z in q] + [(x, y1, z) for x, z in q]))
+    return _assembly(blocks, "shell (Fig. 12)")
+
+
+def slabs_on_columns(levels=3, column_m=0.3, slab_m=0.2, storey_m=1.5, span_m=4.0, overhang_m=2.5, depth_m=2.0):
+    """Slabs on columns (Fig. 13): three base columns and slabs overhanging to the right."""
+    blocks = [box_block("ground", (-2, -1, -0.4), (span_m + overhang_m + 4, depth_m + 2, 0.4), support=True)]
+    z = 0.0
+    xs = [0.0, span_m / 2 - column_m / 2, span_m - column_m]
+    for lev in range(levels):
+        for k, x in enumerate(xs):
+            blocks.append(box_block(f"c{lev}_{k}", (x, depth_m / 2 - column_m / 2, z), (column_m, column_m, storey_m)))
+        z += storey_m
+        blocks.append(box_block(f"slab{lev}", (0.0, 0.0, z), (span_m + overhang_m * (lev + 1) / levels, depth_m, slab_m)))
+        z += slab_m
+    return _assembly(blocks, "slabs on columns (Fig. 13)")
+
+
+TORUS_PRESETS = {232: (16, 16, 3), 400: (24, 18, 4), 576: (28, 22, 5)}
+
+
+def half_torus(blocks=232, major_m=6.0, minor_m=2.5, thickness_m=0.35, doors=4, door_width=2, door_rows=None):
+    """Half torus (a ring vault) with doors (Fig. 14): ``blocks`` of 232, 400 or 576.
+
+    ``major × minor`` segments around the ring and over the tube; each of ``doors`` doors
+    removes ``door_width × door_rows`` blocks on the outer side, from the ground up.
+    """
+    if blocks in TORUS_PRESETS:
+        n_major, n_minor, rows = TORUS_PRESETS[blocks]
+    else:
+        raise ValueError(f"expected blocks in {sorted(TORUS_PRESETS)}, got {blocks}")
+    if door_rows is not None:
+        rows = door_rows
+    removed = set()
+    for d in range(doors):
+        start = d * n_major // doors
+        for w in range(door_width):
+            for j in range(rows):
+                removed.add(((start + w) % n_major, j))
+    out = [box_block("ground", (-major_m - minor_m - 1, -major_m - minor_m - 1, -0.5),
+                     (2 * (major_m + minor_m + 1),) * 2 + (0.5,), support=True)]
+    ri, ro = minor_m - thickness_m / 2, minor_m + thickness_m / 2
+    for i in range(n_major):
+        p0, p1 = 2 * math.pi * i / n_major, 2 * math.pi * (i + 1) / n_major
+        for j in range(n_minor):
+            if (i, j) in removed:
+                continue
+            t0, t1 = math.pi * j / n_minor, math.pi * (j + 1) / n_minor  # 0 = outer springing
+
+            def pt(rho, th, ph):
+                r = major_m + rho * math.cos(th)
+                return (r * math.cos(ph), r * math.sin(ph), rho * math.sin(th))
+
+            bottom = [pt(ri, t0, p0), pt(ro, t0, p0), pt(ro, t0, p1), pt(ri, t0, p1)]
+            top = [pt(ri, t1, p0), pt(ro, t1, p0), pt(ro, t1, p1), pt(ri, t1, p1)]
+            out.append(hexahedron(f"t{i}_{j}", bottom + top))
+    return _assembly(out, f"half torus, {len(out) - 1} blocks (Fig. 14)")
+
+
+def barrel_vault(voussoirs=8, segments=3, radius_m=3.0, thickness_m=0.3, wall_height_m=3.0, wall_m=0.4,
+                 buttress_m=0.6, segment_m=1.0):
+    """Barrel vault on walls with buttresses (Fig. 15).
+
+    The figure's flying struts are modelled as buttress piers standing against the walls'
+    outer faces (0.7 of the wall height, every segment): the same load path, with planar
+    contacts only.
+    """
+    blocks = [box_block("ground", (-radius_m - 4, -1, -0.4), (2 * radius_m + 8, segments * segment_m + 2, 0.4),
+                        support=True)]
+    h = wall_height_m
+    for s in range(segments):
+        y0 = s * segment_m
+        for side, sgn in (("L", -1), ("R", 1)):
+            xc = sgn * radius_m
+            blocks.append(box_block(f"wall{side}{s}", (xc - wall_m / 2, y0, 0), (wall_m, segment_m, h)))
+            xb = xc + sgn * wall_m / 2 if sgn > 0 else xc - wall_m / 2 - buttress_m
+            blocks.append(box_block(f"buttress{side}{s}", (xb, y0, 0), (buttress_m, segment_m, 0.7 * h)))
+        for b in arch_voussoirs(voussoirs, radius_m, thickness_m, segment_m, prefix=f"a{s}_", z0_m=h):
+            V = tuple((x, y + y0, z) for x, y, z in b.vertices)
+            blocks.append(Block(b.id, V, b.faces, False))
+    return _assembly(blocks, "barrel vault with buttresses (Fig. 15)")
+
+
+def brick_wall(rows=6, bricks=8, brick_m=(0.4, 0.2, 0.15)):
+    """Running-bond wall of bricks on a ground slab."""
+    L, D, Hh = brick_m
+    blocks = [box_block("ground", (-1, -0.5, -0.3), (bricks * L + 2, D + 1, 0.3), support=True)]
+    for r in range(rows):
+        x = 0.0 if r % 2 == 0 else -L / 2
+        pieces = []
+        if r % 2:
+            pieces.append((0.0, L / 2))
+            x = L / 2
+        while x + L <= bricks * L + 1e-9:
+            pieces.append((x, L))
+            x += L
+        if r % 2:
+            pieces.append((x, bricks * L - x))
+        for k, (x0, w) in enumerate(pieces):
+            if w > 1e-9:
+                blocks.append(box_block(f"k{r}_{k}", (x0, 0, r * Hh), (w, D, Hh)))
+    return _assembly(blocks, f"brick wall {rows} x {bricks}")
+
+
+def cable_bridge(span_m=6.0, deck_blocks=6, tower_m=4.0, deck_m=0.3, width_m=1.5):
+    """Cable bridge (Fig. 1): a deck of blocks between two abutments held up by cables to a tower."""
+    blocks = [box_block("ground", (-3, -2, -0.5), (span_m + 6, width_m + 4, 0.5), support=True),
+              box_block("abutL", (-1, 0, 0), (1, width_m, 1.0), support=True),
+              box_block("abutR", (span_m, 0, 0), (1, width_m, 1.0), support=True)]
+    L = span_m / deck_blocks
+    for i in range(deck_blocks):
+        blocks.append(box_block(f"deck{i}", (i * L, 0, 1.0 - deck_m), (L, width_m, deck_m)))
+    blocks.append(box_block("tower", (-1, 0, 1.0), (1, width_m, tower_m), support=True))
+    cables = []
+    for i in range(deck_blocks):
+        for y in (0.0, width_m):
+            cables.append(Cable(f"c{i}_{'s' if y == 0 else 'n'}",
+                                CableEnd((-0.5, y + (0.1 if y == 0 else -0.1), 1.0 + tower_m - 0.2), "tower"),
+                                CableEnd(((i + 0.5) * L, y, 1.0), f"deck{i}"), 0.05))
+    return _assembly(blocks, "cable bridge (Fig. 1)", cables=cables)
+
+
+MODELS = {
+    "t": t_shape, "arch": semicircular_arch, "arch_on_columns": arch_on_columns, "stack": stack,
+    "harmonic_stack": harmonic_stack, "shell": shell, "slabs": slabs_on_columns, "torus": half_torus,
+    "barrel_vault": barrel_vault, "wall": brick_wall, "cable_bridge": cable_bridge,
+}
