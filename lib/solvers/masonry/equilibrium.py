@@ -246,9 +246,14 @@ def _scale(sys_):
 
 
 class OsqpSolver:
-    """The penalty QP (5) in OSQP, set up once and re-solved warm when only values change."""
+    """The penalty QP (5) in OSQP, set up once and re-solved warm when only values change.
 
-    def __init__(self, sys_, eps=1e-9, max_iter=200000, time_limit_s=30.0):
+    Ruiz scaling is off (``scaling=0``): with the 1e6 tension weight it slows OSQP down by
+    two orders of magnitude on infeasible models (shell of Fig. 12: 65,000 iterations
+    against 200), measured with OSQP 1.1.3.
+    """
+
+    def __init__(self, sys_, eps=1e-7, max_iter=100000, time_limit_s=30.0):
         import osqp
         self._pattern = None
         self.sys = sys_
@@ -257,7 +262,7 @@ class OsqpSolver:
         self.solver = osqp.OSQP()
         self.solver.setup(P, np.zeros(sys_.n_vars), A, l, u, verbose=False, eps_abs=eps, eps_rel=eps,
                           polishing=True, max_iter=max_iter, time_limit=time_limit_s, warm_starting=True,
-                          eps_prim_inf=1e-9, eps_dual_inf=1e-9, scaling=10, adaptive_rho=True)
+                          eps_prim_inf=1e-9, eps_dual_inf=1e-9, scaling=0, rho=0.1, adaptive_rho=True)
         self._A = A
 
     def update(self, sys_):
@@ -312,10 +317,11 @@ def solve_cvxpy(sys_, solver="CLARABEL"):
     return ForceSolution(x, status, prob.status)
 
 
-def least_tension(sys_):
+def least_tension(sys_, time_limit_s=60.0):
     """Least total tension (kN) over all equilibria: LP min Σ f_n- (+ cable compression, virtual torque).
 
     Returns (value_kN or None, status). Virtual torques enter as ``|tau|`` split in two.
+    HiGHS's interior-point method: its dual simplex takes 16× longer on the 232-block torus.
     """
     from scipy.optimize import linprog
     scale = _scale(sys_)
@@ -323,9 +329,8 @@ def least_tension(sys_):
     c = np.zeros(nvar)
     c[FN_MINUS:sys_.n_point_vars:4] = 1.0
     c[sys_.cable_cols] = 1.0
-    bounds = [(None, None)] * nvar
-    for j in sys_.lb_cols:
-        bounds[j] = (0, None)
+    lo = np.full(nvar, -np.inf)
+    lo[sys_.lb_cols] = 0.0
     A_eq = sys_.A_eq
     nt = 3 * len(sys_.torque_blocks)
     if nt:
@@ -336,13 +341,13 @@ def least_tension(sys_):
         A_fr = sp.hstack([sys_.A_fr, sp.csr_matrix((sys_.A_fr.shape[0], nt))], format="csr")
         c = np.concatenate([c, np.ones(nt)])
         c[tcols] = 1.0
-        for j in tcols:
-            bounds[j] = (0, None)
-        bounds += [(0, None)] * nt
+        lo[tcols] = 0.0
+        lo = np.concatenate([lo, np.zeros(nt)])
     else:
         A_fr = sys_.A_fr
     res = linprog(c, A_ub=A_fr if A_fr.shape[0] else None, b_ub=np.zeros(A_fr.shape[0]) if A_fr.shape[0] else None,
-                  A_eq=A_eq, b_eq=-sys_.w / scale, bounds=bounds, method="highs")
+                  A_eq=A_eq, b_eq=-sys_.w / scale, bounds=np.column_stack([lo, np.full(len(lo), np.inf)]),
+                  method="highs-ipm", options={"time_limit": time_limit_s})
     if res.status == 0:
         return float(res.fun) * scale, "optimal"
     if res.status == 2:
