@@ -261,3 +261,43 @@ MODELS = {
     "harmonic_stack": harmonic_stack, "shell": shell, "slabs": slabs_on_columns, "torus": half_torus,
     "barrel_vault": barrel_vault, "wall": brick_wall, "cable_bridge": cable_bridge,
 }
+
+
+EXAMPLES = (
+    ("01_t_shape", "t", {"bar_left_m": -2.0}),
+    ("02_arch_12_voussoirs", "arch", {}),
+    ("03_arch_on_columns", "arch_on_columns", {}),
+    ("04_stack_of_eight", "stack", {}),
+    ("05_harmonic_stack", "harmonic_stack", {"n": 4, "factor": 0.99}),
+    ("06_shell", "shell", {}),
+    ("07_slabs_on_columns", "slabs", {"overhang_m": 6.0}),
+    ("08_half_torus_232", "torus", {"blocks": 232}),
+    ("09_half_torus_400", "torus", {"blocks": 400}),
+    ("10_half_torus_576", "torus", {"blocks": 576}),
+    ("11_barrel_vault", "barrel_vault", {}),
+    ("12_cable_bridge", "cable_bridge", {}),
+    ("13_brick_wall", "wall", {}),
+)
+
+
+def compact_json(assembly):
+    """The assembly's JSON with one block per line (valid for ``Assembly.from_json``)."""
+    import json
+    d = assembly.to_dict()
+    head = {k: v for k, v in d.items() if k not in ("blocks", "cables")}
+    lines = ["{" + json.dumps(head, allow_nan=False)[1:-1] + ","]
+    lines.append(' "blocks": [')
+    lines.append(",\n".join("  " + json.dumps(b, allow_nan=False, separators=(",", ":")) for b in d["blocks"]))
+    lines.append(' ],')
+    lines.append(' "cables": [' + ",\n".join(json.dumps(c, allow_nan=False, separators=(",", ":")) for c in d["cables"]) + ']')
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def write_examples(folder="examples/assemblies"):
+    """Write every model of :data:`EXAMPLES` to ``folder`` as ``NN_name.json``."""
+    import os
+    os.makedirs(folder, exist_ok=True)
+    for name, model, kw in EXAMPLES:
+        with open(os.path.join(folder, name + ".json"), "w", encoding="utf-8") as fh:
+            fh.write(compact_json(MODELS[model](**kw)))

@@ -1,0 +1,124 @@
+"""Command line: ``python -m lib.solvers.masonry VERB ...`` (prints JSON on stdout).
+
+    analyze a.json
+    gradient a.json [--metric torque|tension]
+    optimize a.json [--fix ID ...] [--thickness ID ...] [--orientation ID ...] [--volume ID ...]
+                    [--rigid ID ...] [--gamma G] [--max-iter N] [--time-limit S]
+    make NAME [--option value ...]      (NAME: t, arch, arch_on_columns, stack, harmonic_stack,
+                                         shell, slabs, torus, barrel_vault, wall, cable_bridge)
+
+A bad document or input exits with status 2 and one line on stderr.
+"""
+from __future__ import annotations
+
+import argparse
+import inspect
+import json
+import sys
+
+from lib.model import Assembly, DocumentError
+
+
+def _fail(msg):
+    print(f"error: {msg}", file=sys.stderr)
+    sys.exit(2)
+
+
+def _load(path):
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except OSError as exc:
+        _fail(f"cannot read {path}: {exc.strerror}")
+    try:
+        return Assembly.from_json(text)
+    except DocumentError as exc:
+        _fail(f"{path}: {exc}")
+
+
+def _make(name, options):
+    from .generators import MODELS
+    if name not in MODELS:
+        _fail(f"unknown model {name!r}; expected one of {', '.join(sorted(MODELS))}")
+    fn = MODELS[name]
+    params = inspect.signature(fn).parameters
+    kw = {}
+    it = iter(options)
+    for opt in it:
+        if not opt.startswith("--"):
+            _fail(f"expected --option value, got {opt!r}")
+        key = opt[2:].replace("-", "_")
+        if key not in params:
+            _fail(f"model {name!r} has no option --{opt[2:]} (options: "
+                  f"{', '.join('--' + p.replace('_', '-') for p in params)})")
+        try:
+            raw = next(it)
+        except StopIteration:
+            _fail(f"--{opt[2:]} needs a value")
+        default = params[key].default
+        try:
+            kw[key] = type(default)(raw) if isinstance(default, (int, float)) and not isinstance(default, bool) else float(raw)
+        except ValueError:
+            _fail(f"--{opt[2:]}: expected a number, got {raw!r}")
+    try:
+        return fn(**kw)
+    except (ValueError, DocumentError) as exc:
+        _fail(str(exc))
+
+
+def main(argv=None):
+    from .analysis import AssemblyError, analyze
+    from .gradient import gradient
+    from .reshape import optimize
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(__doc__)
+        return 0 if argv else 2
+    verb, rest = argv[0], argv[1:]
+    try:
+        if verb == "make":
+            if not rest:
+                _fail("make needs a model name")
+            print(_make(rest[0], rest[1:]).to_json())
+            return 0
+        p = argparse.ArgumentParser(prog=f"python -m lib.solvers.masonry {verb}")
+        p.error = _fail  # one plain line, status 2
+        p.add_argument("path")
+        if verb == "gradient":
+            p.add_argument("--metric", choices=["torque", "tension"], default="torque")
+        if verb == "optimize":
+            for opt in ("fix", "thickness", "orientation", "volume", "rigid"):
+                p.add_argument(f"--{opt}", nargs="+", default=[])
+            p.add_argument("--gamma", type=float, default=0.0)
+            p.add_argument("--max-iter", type=int, default=20)
+            p.add_argument("--time-limit", type=float, default=60.0)
+        if verb not in ("analyze", "gradient", "optimize"):
+            _fail(f"unknown verb {verb!r}; expected analyze, gradient, optimize or make")
+        args = p.parse_args(rest)
+        a = _load(args.path)
+        if verb == "analyze":
+            out = analyze(a).to_dict()
+        elif verb == "gradient":
+            r = gradient(a, metric=args.metric)
+            out = {"gradient": r.to_dict()["gradient"], "infeasibility": r.infeasibility, "seconds": r.seconds,
+                   "cables": r.to_dict()["cables"]}
+        else:
+            r = optimize(a, fix=args.fix, thickness=args.thickness, orientation=args.orientation, volume=args.volume,
+                         rigid=args.rigid, gamma=args.gamma, max_iter=args.max_iter, time_limit_s=args.time_limit)
+            out = r.to_dict()
+        print(json.dumps(out, allow_nan=False, default=float) if _finite(out) else json.dumps(out, default=float))
+        return 0
+    except AssemblyError as exc:
+        _fail(str(exc))
+
+
+def _finite(obj):
+    try:
+        json.dumps(obj, allow_nan=False, default=float)
+        return True
+    except ValueError:
+        return False
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,424 @@
+"""Constrained reshaping along the structural gradient (§8, Eqs. of §8.1–8.3).
+
+One step moves every free vertex towards ``p0 − s ∇y`` and snaps the result back to valid
+masonry by Gauss–Newton on
+
+    ‖p − p0 + Δp‖² + λ1 f_planar + λ2 f_coin + λc Σ (user penalties)
+
+with λ1 = λ2 = λc = 1e4 (residuals are scaled by the model length, so this is unitless).
+Choices where the paper is open or specific to quads:
+
+- ``f_planar``: for every face of k ≥ 4 vertices, the k − 3 tetrahedron volumes
+  ``det(p1 − p0, p2 − p0, pj − p0)`` (zero exactly when the face is planar) instead of the
+  quad angle sum of Liu et al. (2006), which is only necessary, and only for quads.
+- ``f_coin``: vertex copies that coincide in the input stay coincident (so shared joints
+  stay whole), and every other vertex of a contact polygon stays on the other face's plane
+  (the paper's ``ê_nF · (p_G − p_F)``).
+- Distances to a plane (coincidence, thickness) are ``det(g1 − g0, g2 − g0, q − g0)``
+  divided by the lagged ``|(g1 − g0) × (g2 − g0)|``, so the Jacobian sees the plane tilt;
+  thickness is measured from each vertex of face F to the plane of the opposite face G.
+- Normals inside the penalties are lagged (taken at the current Gauss–Newton iterate), so
+  each residual is linear in p within one iteration.
+- User penalties: fixed blocks are removed from the variables; thickness, face orientation
+  and volume as in §8.2; rigid = thickness + orientation on every pair of opposite faces.
+- Driver: the step's largest vertex move starts at 5 % of the mean block size, grows ×1.5
+  after a step that lowers y and halves (up to 6 times) after one that does not. It stops
+  at 1 % of the initial infeasibility or when the tension LP says feasible, at
+  ``max_iter`` or at ``time_limit_s``, returning the best model so far.
+- The interfaces (which faces touch, and how each force point is built) are kept from the
+  input (the paper's fixed-topology assumption, §6).
+"""
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from lib.model import Assembly
+
+from .equilibrium import FEASIBLE_TENSION, OsqpSolver, assemble, least_tension
+from .geometry import BlockShape, volume_centroid, volume_centroid_jacobian
+from .gradient import closed_form, structural_gradient
+from .infeasibility import tension_energy, torque_metric
+from .interfaces import VERTEX_A, VERTEX_AB, VERTEX_B, face_frame
+
+PENALTY = 1e4
+
+
+@dataclass(frozen=True)
+class OptimizeResult:
+    """``assembly``: the reshaped model; ``history``: infeasibility before each iteration and at the end."""
+
+    assembly: Assembly
+    history: tuple
+    feasible: bool
+    iterations: int
+    status: str            # "feasible", "converged", "stalled", "max_iter", "time_limit", "cancelled"
+    seconds: float
+    weight_before_kN: float
+    weight_after_kN: float
+    planarity_error: float
+    coincidence_error: float
+
+    def to_dict(self):
+        return {"assembly": self.assembly.to_dict(), "history": list(self.history), "feasible": self.feasible,
+                "iterations": self.iterations, "status": self.status, "seconds": self.seconds,
+                "weight_before_kN": self.weight_before_kN, "weight_after_kN": self.weight_after_kN,
+                "planarity_error": self.planarity_error, "coincidence_error": self.coincidence_error}
+
+
+class Layout:
+    """Flat vertex vector of all blocks and the penalty structure of one reshaping problem."""
+
+    def __init__(self, shapes, interfaces, fixed=(), thickness=(), orientation=(), volume=(), rigid=()):
+        self.shapes = shapes
+        self.interfaces = interfaces
+        self.offset = np.cumsum([0] + [len(s.vertices) for s in shapes])
+        self.p0 = np.concatenate([s.vertices for s in shapes]).ravel()
+        self.scale = float(np.mean([np.cbrt(volume_centroid(s.vertices, s.faces)[0]) for s in shapes if not s.support]
+                                   or [1.0]))
+        ids = {s.id: i for i, s in enumerate(shapes)}
+        self.fixed_blocks = {ids[b] for b in fixed} | {i for i, s in enumerate(shapes) if s.support}
+        self.thickness = {ids[b] for b in thickness} | {ids[b] for b in rigid}
+        self.orientation = {ids[b] for b in orientation} | {ids[b] for b in rigid}
+        self.volume = {ids[b] for b in volume}
+        nv = len(self.p0)
+        free = np.ones(nv, bool)
+        for b in self.fixed_blocks:
+            free[3 * self.offset[b]:3 * self.offset[b + 1]] = False
+        self.free = np.nonzero(free)[0]
+        self._coincident_pairs()
+        self._opposite = {b: _opposite_faces(shapes[b]) for b in self.thickness}
+        self.th0 = {b: [self._thick(self.p0, b, F, G, pairs) for F, G, pairs in self._opposite[b]] for b in self.thickness}
+        self.n0 = {b: [face_frame(shapes[b].vertices, f)[0] for f in shapes[b].faces] for b in self.orientation}
+        self.v0 = {b: volume_centroid(shapes[b].vertices, shapes[b].faces)[0] for b in self.volume}
+
+    def gid(self, b, v):
+        return self.offset[b] + v
+
+    def _coincident_pairs(self):
+        pairs, plane = [], []
+        for f in self.interfaces:
+            A, B = self.shapes[f.a], self.shapes[f.b]
+            fa, fb = A.faces[f.face_a], B.faces[f.face_b]
+            tol = 1e-6 * self.scale
+            used_a, used_b = set(), set()
+            for i in fa:
+                d = np.linalg.norm(B.vertices[fb] - A.vertices[i], axis=1)
+                j = int(np.argmin(d))
+                if d[j] <= tol:
+                    pairs.append((self.gid(f.a, i), self.gid(f.b, fb[j])))
+                    used_a.add(int(i))
+                    used_b.add(int(fb[j]))
+            srcs = {s[1] for s in f.sources if s[0] in (VERTEX_A, VERTEX_AB)}
+            srcb = {s[1] for s in f.sources if s[0] == VERTEX_B} | {s[2] for s in f.sources if s[0] == VERTEX_AB}
+            for i in srcs - used_a:
+                plane.append((self.gid(f.a, i), f.b, tuple(fb)))
+            for j in srcb - used_b:
+                plane.append((self.gid(f.b, j), f.a, tuple(fa)))
+        self.pairs = pairs
+        self.plane = plane
+
+    def vertices(self, p, b):
+        return p.reshape(-1, 3)[self.offset[b]:self.offset[b + 1]]
+
+    def _thick(self, p, b, F, G, pairs):
+        P = p.reshape(-1, 3)
+        g = [self.gid(b, j) for j in G]
+        return [float(_plane_distance(P, g, self.gid(b, i), 1.0)[1]) for i, j in pairs]
+
+    # residuals --------------------------------------------------------------
+    def residuals(self, p, target):
+        rows, cols, vals, res = [], [], [], []
+
+        def add(entries, r, w):
+            k = len(res)
+            res.append(w * r)
+            for c, v in entries:
+                rows.extend([k] * 3)
+                cols.extend(range(3 * c, 3 * c + 3))
+                vals.extend(w * np.asarray(v, float))
+
+        P = p.reshape(-1, 3)
+        s = self.scale
+        wpen = np.sqrt(PENALTY)
+        # planarity
+        for b, sh in enumerate(self.shapes):
+            if b in self.fixed_blocks:
+                continue
+            for f in sh.faces:
+                if len(f) < 4:
+                    continue
+                g = [self.gid(b, i) for i in f]
+                a0 = P[g[0]]
+                A1, A2 = P[g[1]] - a0, P[g[2]] - a0
+                for j in range(3, len(f)):
+                    A3 = P[g[j]] - a0
+                    r = np.dot(A1, np.cross(A2, A3)) / s ** 3
+                    d1, d2, d3 = np.cross(A2, A3) / s ** 3, np.cross(A3, A1) / s ** 3, np.cross(A1, A2) / s ** 3
+                    add([(g[0], -(d1 + d2 + d3)), (g[1], d1), (g[2], d2), (g[j], d3)], r, wpen)
+        # coincidence
+        for i, j in self.pairs:
+            for c in range(3):
+                k = len(res)
+                res.append(wpen * (P[i, c] - P[j, c]) / s)
+                rows.extend([k, k])
+                cols.extend([3 * i + c, 3 * j + c])
+                vals.extend([wpen / s, -wpen / s])
+        for q, b, face in self.plane:
+            g = [self.gid(b, i) for i in face]
+            add(*_plane_distance(P, g, q, s), wpen)
+        # thickness
+        for b in self.thickness:
+            V = self.vertices(p, b)
+            for (F, G, pairs), th0 in zip(self._opposite[b], self.th0[b]):
+                g = [self.gid(b, j) for j in G]
+                for (i, j), t0 in zip(pairs, th0):
+                    ent, r = _plane_distance(P, g, self.gid(b, i), s)
+                    add(ent, r - t0 / s, wpen)
+        # orientation
+        for b in self.orientation:
+            for f, n0 in zip(self.shapes[b].faces, self.n0[b]):
+                g = [self.gid(b, i) for i in f]
+                for j in g[1:]:
+                    add([(j, n0 / s), (g[0], -n0 / s)], n0 @ (P[j] - P[g[0]]) / s, wpen)
+        # volume
+        for b in self.volume:
+            V = self.vertices(p, b)
+            vol, _, dvol, _ = volume_centroid_jacobian(V, self.shapes[b].faces)
+            add([(self.gid(b, i), dvol[i] / s ** 3) for i in range(len(V))], (vol - self.v0[b]) / s ** 3, wpen)
+        nres = len(res)
+        J = sp.csr_matrix((vals, (rows, cols)), shape=(nres, len(p)))
+        return np.array(res), J
+
+    def snap(self, p_start, target, iters=12):
+        """Gauss–Newton on ‖p − target‖² + penalties over the free coordinates."""
+        p = p_start.copy()
+        p[self.free] = target[self.free]
+        fr = self.free
+        s = self.scale
+        for _ in range(iters):
+            r, J = self.residuals(p, target)
+            Jf = J[:, fr]
+            rt = (p[fr] - target[fr]) / s
+            A = (Jf.T @ Jf + sp.eye(len(fr)) / s ** 2).tocsc()
+            g = Jf.T @ r + rt / s
+            step = spla.spsolve(A, -g)
+            p[fr] += step
+            if np.abs(step).max() < 1e-9 * s:
+                break
+        return p
+
+    def valid(self, p, tol=5e-3):
+        """Planar, coincident within ``tol`` of the block size, and every block keeps a positive volume."""
+        plan, coin = self.errors(p)
+        if plan > tol or coin > tol:
+            return False
+        for b, sh in enumerate(self.shapes):
+            V = self.vertices(p, b)
+            if volume_centroid(V, sh.faces)[0] <= 1e-3 * volume_centroid(sh.vertices, sh.faces)[0]:
+                return False
+        return True
+
+    def errors(self, p):
+        P = p.reshape(-1, 3)
+        plan = 0.0
+        for b, sh in enumerate(self.shapes):
+            V = self.vertices(p, b)
+            for f in sh.faces:
+                n, _, _ = face_frame(V, f)
+                plan = max(plan, float(np.abs((V[f] - V[f].mean(0)) @ n).max()))
+        coin = max([float(np.linalg.norm(P[i] - P[j])) for i, j in self.pairs] + [0.0])
+        for q, b, face in self.plane:
+            g = [self.gid(b, i) for i in face]
+            n, _, _ = face_frame(P, g)
+            coin = max(coin, abs(float(n @ (P[q] - P[g[0]]))))
+        return plan / self.scale, coin / self.scale
+
+    def shapes_at(self, p):
+        return [BlockShape(s.id, self.vertices(p, b).copy(), s.faces, s.support) for b, s in enumerate(self.shapes)]
+
+
+def _plane_distance(P, g, q, s):
+    """Signed distance / s of point q from the plane of vertices g[0..2], with its Jacobian entries."""
+    a0 = P[g[0]]
+    A1, A2, A3 = P[g[1]] - a0, P[g[2]] - a0, P[q] - a0
+    c = np.cross(A1, A2)
+    k = 1.0 / (np.linalg.norm(c) * s)
+    d1, d2, d3 = np.cross(A2, A3) * k, np.cross(A3, A1) * k, c * k
+    return [(g[0], -(d1 + d2 + d3)), (g[1], d1), (g[2], d2), (q, d3)], float(A3 @ c) * k
+
+
+def _opposite_faces(shape):
+    faces = shape.faces
+    V = shape.vertices
+    edges = set()
+    for f in faces:
+        for a, b in zip(f, np.roll(f, -1)):
+            edges.add((int(a), int(b)))
+            edges.add((int(b), int(a)))
+    normals = [face_frame(V, f)[0] for f in faces]
+    out, seen = [], set()
+    for i, F in enumerate(faces):
+        best, bj = -0.5, None
+        for j, G in enumerate(faces):
+            if j == i or set(F) & set(G):
+                continue
+            d = normals[i] @ normals[j]
+            if d < best:
+                best, bj = d, j
+        if bj is None or (min(i, bj), max(i, bj)) in seen:
+            continue
+        seen.add((min(i, bj), max(i, bj)))
+        G = faces[bj]
+        pairs = []
+        for v in F:
+            w = [int(g) for g in G if (int(v), int(g)) in edges]
+            if w:
+                pairs.append((int(v), w[0]))
+        if len(pairs) == len(F):
+            out.append((F, G, pairs))
+    return out
+
+
+def _evaluate(layout, p, assembly, solver, metric):
+    shapes = layout.shapes_at(p)
+    sys_ = assemble(shapes, layout.interfaces, assembly.cables, assembly.unit_weight_kN_m3, assembly.friction)
+    if solver is None or not solver.update(sys_):
+        solver = OsqpSolver(sys_)
+    sol = solver.solve()
+    if sol.x is None:
+        return None, sys_, None, solver
+    f, _, _ = closed_form(sys_, sol.x)
+    y = torque_metric(sys_, f)[0] if metric == "torque" else tension_energy(sys_, f)
+    return y, sys_, sol.x, solver
+
+
+def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume=(), rigid=(), gamma=0.0,
+             max_iter=20, time_limit_s=60.0, metric="torque", progress=None, cancel: threading.Event | None = None,
+             step_fraction=0.05):
+    """Reshape an assembly along its structural gradient until it stands (§8).
+
+    Parameters
+    ----------
+    assembly : lib.model.Assembly
+    fix, thickness, orientation, volume, rigid : iterable of block ids
+        Blocks whose vertices are fixed, whose thickness, face orientations or volume are
+        kept, or which may only translate (§8.2).
+    gamma : float
+        Weight of the volume objective, (kN·m)² per m³ (§8.3: ∇y + γ∇v).
+    max_iter : int
+    time_limit_s : float
+        Wall-clock budget, s; the best model so far is returned.
+    metric : {"torque", "tension"}
+    progress : callable(fraction, message), optional
+    cancel : threading.Event, optional
+
+    Returns
+    -------
+    OptimizeResult
+    """
+    from .analysis import AssemblyError, prepare
+    t0 = time.perf_counter()
+    if max_iter < 0 or not np.isfinite(time_limit_s) or time_limit_s <= 0:
+        raise AssemblyError("expected max_iter >= 0 and a positive time limit")
+    shapes, interfaces = prepare(assembly)
+    ids = {s.id for s in shapes}
+    for name, group in (("fix", fix), ("thickness", thickness), ("orientation", orientation), ("volume", volume),
+                        ("rigid", rigid)):
+        for b in group:
+            if b not in ids:
+                raise AssemblyError(f"--{name}: no block with id {b!r}")
+    layout = Layout(shapes, interfaces, fix, thickness, orientation, volume, rigid)
+    p = layout.p0.copy()
+    y, sys_, x, solver = _evaluate(layout, p, assembly, None, metric)
+    if y is None:
+        raise AssemblyError("the equilibrium QP of the input did not solve")
+    weight0 = _weight(sys_)
+    y0 = y
+    history = [float(y)]
+    step = step_fraction * layout.scale
+    status = "max_iter"
+    feasible = _feasible(sys_)
+    it = 0
+    while not feasible:
+        if y <= 0.01 * y0 and it > 0:
+            status = "converged"
+            break
+        if it >= max_iter:
+            status = "max_iter"
+            break
+        if cancel is not None and cancel.is_set():
+            status = "cancelled"
+            break
+        if time.perf_counter() - t0 > time_limit_s:
+            status = "time_limit"
+            break
+        _, grads, _, _ = structural_gradient(sys_, x, metric)
+        G = np.concatenate(grads).ravel()
+        if gamma:
+            for b, s in enumerate(layout.shapes_at(p)):
+                if not s.support:
+                    _, _, dvol, _ = volume_centroid_jacobian(s.vertices, s.faces)
+                    G[3 * layout.offset[b]:3 * layout.offset[b + 1]] += gamma * dvol.ravel()
+        mask = np.zeros_like(G)
+        mask[layout.free] = 1.0
+        G *= mask
+        gmax = np.abs(G.reshape(-1, 3)).max() if G.size else 0.0
+        if gmax == 0:
+            status = "stalled"
+            break
+        accepted = False
+        for _ in range(7):
+            target = p - step * G / gmax
+            pn = layout.snap(p, target)
+            if not layout.valid(pn):
+                step *= 0.5
+                continue
+            yn, sn, xn, solver = _evaluate(layout, pn, assembly, solver, metric)
+            obj_new = yn + gamma * _volume(sn) if yn is not None else np.inf
+            if yn is not None and obj_new < y + gamma * _volume(sys_):
+                accepted = True
+                break
+            step *= 0.5
+        if not accepted:
+            status = "stalled"
+            break
+        p, y, sys_, x = pn, yn, sn, xn
+        step *= 1.5
+        it += 1
+        history.append(float(y))
+        feasible = _feasible(sys_)
+        if progress is not None:
+            progress(min(1.0, it / max(max_iter, 1)), f"iteration {it}: infeasibility {y:.3g}")
+    if feasible:
+        status = "feasible"
+    plan, coin = layout.errors(p)
+    out = _to_assembly(assembly, layout, p)
+    return OptimizeResult(out, tuple(history), bool(feasible), it, status, time.perf_counter() - t0, weight0,
+                          _weight(sys_), plan, coin)
+
+
+def _weight(sys_):
+    return float(sys_.unit_weight * sys_.volumes[sys_.free >= 0].sum())
+
+
+def _volume(sys_):
+    return float(sys_.volumes[sys_.free >= 0].sum())
+
+
+def _feasible(sys_):
+    least, _ = least_tension(sys_)
+    return least is not None and least <= FEASIBLE_TENSION * sys_.total_weight
+
+
+def _to_assembly(assembly, layout, p):
+    blocks = []
+    for b, blk in enumerate(assembly.blocks):
+        V = layout.vertices(p, b)
+        blocks.append(replace(blk, vertices=tuple(tuple(round(float(c), 9) + 0.0 for c in v) for v in V)))
+    return replace(assembly, blocks=tuple(blocks))
