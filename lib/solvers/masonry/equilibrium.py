@@ -279,7 +279,7 @@ class OsqpSolver:
         return True
 
     def solve(self):
-        r = self.solver.solve()
+        r = self.solver.solve(raise_error=False)
         st = r.info.status
         scale = _scale(self.sys)
         mapped = {"solved": "optimal", "primal infeasible": "no_equilibrium",
