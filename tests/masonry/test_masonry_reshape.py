@@ -1,0 +1,82 @@
+"""Reshaping along the gradient (§8): convergence, planarity, coincidence and user constraints."""
+import numpy as np
+import pytest
+
+from lib.solvers.masonry import analyze, optimize
+from lib.solvers.masonry.generators import arch_on_columns, stack
+from lib.solvers.masonry.geometry import volume_centroid
+from lib.solvers.masonry.interfaces import face_frame
+
+MID = [f"s{i}" for i in range(1, 7)]
+
+
+def _planarity(a):
+    worst = 0.0
+    for b in a.blocks:
+        V = np.array(b.vertices)
+        size = np.ptp(V, axis=0).max()
+        for f in b.faces:
+            n, _, _ = face_frame(V, list(f))
+            worst = max(worst, np.abs((V[list(f)] - V[list(f)].mean(0)) @ n).max() / size)
+    return worst
+
+
+def test_arch_on_columns_becomes_feasible_in_at_most_four_iterations():
+    """§9 Convergence: the arch of Fig. 9 takes <= 4 iterations; history falls monotonically."""
+    a = arch_on_columns()
+    assert not analyze(a).feasible
+    r = optimize(a, max_iter=10)
+    assert r.feasible and r.iterations <= 4
+    assert all(x > y for x, y in zip(r.history, r.history[1:]))
+    out = analyze(r.assembly)
+    assert out.feasible
+    assert r.planarity_error < 5e-3 and r.coincidence_error < 5e-3
+    assert _planarity(r.assembly) < 5e-3
+
+
+def test_fixed_blocks_do_not_move():
+    a = arch_on_columns()
+    arch = [f"v{i}" for i in range(6)]
+    r = optimize(a, fix=arch, max_iter=10)
+    assert r.feasible
+    for b0, b1 in zip(a.blocks, r.assembly.blocks):
+        if b0.id in arch:
+            assert b1.vertices == b0.vertices
+
+
+def test_fixed_orientation_keeps_face_normals():
+    a = stack()
+    r = optimize(a, orientation=MID + ["s0", "s7"], max_iter=10)
+    assert r.feasible and r.history[-1] < r.history[0]
+    for b0, b1 in zip(a.blocks, r.assembly.blocks):
+        if b0.id.startswith("s"):
+            for f in b0.faces:
+                n0, _, _ = face_frame(np.array(b0.vertices), list(f))
+                n1, _, _ = face_frame(np.array(b1.vertices), list(f))
+                assert n1 @ n0 > 1 - 1e-4
+
+
+def test_fixed_volume_keeps_block_volumes():
+    a = stack()
+    r = optimize(a, volume=MID + ["s0", "s7"], max_iter=10)
+    assert r.feasible
+    for b0, b1 in zip(a.blocks[1:], r.assembly.blocks[1:]):
+        v0 = volume_centroid(np.array(b0.vertices), [list(f) for f in b0.faces])[0]
+        v1 = volume_centroid(np.array(b1.vertices), [list(f) for f in b1.faces])[0]
+        assert v1 == pytest.approx(v0, rel=5e-3)
+    assert r.weight_after_kN == pytest.approx(r.weight_before_kN, rel=5e-3)
+
+
+def test_volume_objective_lowers_weight():
+    """§8.3: with gamma > 0 the result weighs less than without."""
+    a = arch_on_columns()
+    plain = optimize(a, max_iter=10)
+    lean = optimize(a, gamma=1.0, max_iter=10)
+    assert lean.weight_after_kN < plain.weight_after_kN
+
+
+def test_budgets_are_respected():
+    a = stack()
+    r = optimize(a, max_iter=1)
+    assert r.iterations <= 1 and r.status in ("max_iter", "feasible", "converged", "stalled")
+    assert len(r.history) == r.iterations + 1
