@@ -1,0 +1,84 @@
+"""Masonry benchmark: analytic gradient against finite differences (Table 1), and the weight
+increase to feasibility of the torque metric against the tension metric (Table 3).
+
+Run from the repository root: ``python benchmarks/masonry.py``. One run; finite-difference
+time is the paper's definition (one QP solve per gradient component, §9 Performance):
+one measured QP solve at the model's geometry times the number of components.
+"""
+from __future__ import annotations
+
+import os
+import resource
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from lib.solvers.masonry import gradient, optimize  # noqa: E402
+from lib.solvers.masonry.analysis import build  # noqa: E402
+from lib.solvers.masonry.equilibrium import OsqpSolver  # noqa: E402
+from lib.solvers.masonry.generators import arch_on_columns, half_torus, shell, stack, t_shape  # noqa: E402
+
+PAPER_T1 = {"arch (Fig. 9)": (12, 792, "0.41 s", "127 s"), "stack (Fig. 10)": (8, 528, "0.36 s", "84.5 s"),
+            "shell (Fig. 12)": (24, 1584, "1.19 s", "269 s"), "torus 232 (Fig. 14)": (232, 15312, "80.6 s", "8.37e3 s"),
+            "torus 400 (Fig. 14)": (400, 26400, "138.6 s", "2.28e4 s"),
+            "torus 576 (Fig. 14)": (576, 38016, "720.6 s", "4.95e4 s")}
+
+
+def table1():
+    models = [("arch (Fig. 9)", arch_on_columns()), ("stack (Fig. 10)", stack()), ("shell (Fig. 12)", shell()),
+              ("torus 232 (Fig. 14)", half_torus(232)), ("torus 400 (Fig. 14)", half_torus(400)),
+              ("torus 576 (Fig. 14)", half_torus(576))]
+    print("Table 1: analytic gradient vs finite differences (one run)")
+    print(f"{'model':22s} {'blocks':>6s} {'len(∇y)':>8s} {'gradient':>10s} {'QP solve':>9s} {'finite diff':>12s} "
+          f"{'speed-up':>9s} {'RSS':>8s} | paper: blocks len(∇y) gradient finite diff")
+    for name, a in models:
+        free = [b for b in a.blocks if not b.support]
+        comps = 3 * sum(len(b.vertices) for b in a.blocks)
+        t0 = time.perf_counter()
+        g = gradient(a)
+        tg = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        sys_ = build(a)
+        OsqpSolver(sys_).solve()
+        tqp = time.perf_counter() - t0
+        fd = tqp * comps
+        rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        pb, pl, pg, pf = PAPER_T1[name]
+        print(f"{name:22s} {len(free):6d} {comps:8d} {tg:9.3f}s {tqp:8.3f}s {fd:11.1f}s {fd / tg:8.0f}x "
+              f"{rss:6.0f}MB | {pb:6d} {pl:6d} {pg:>9s} {pf:>9s}")
+        del g
+
+
+PAPER_T3 = {"T (Fig. 7)": ("105 %", "129 %"), "arch (Fig. 9)": ("9.9 %", "31.1 %"), "stack (Fig. 10)": ("148 %", "189 %")}
+
+
+def table3():
+    print()
+    print("Table 3: weight increase of the modified part at feasibility, torque metric vs tension metric")
+    print(f"{'model':16s} {'metric':8s} {'iters':>5s} {'status':>10s} {'weight +':>9s} | paper: new energy  [Whiting'09]")
+    st_mid = [f"s{i}" for i in range(1, 7)]
+    cases = [("T (Fig. 7)", t_shape(bar_left_m=-2.0), {}, ["bar"]),
+             ("arch (Fig. 9)", arch_on_columns(), {}, [f"col{s}{k}" for s in "LR" for k in range(3)]),
+             ("stack (Fig. 10)", stack(), {"fix": ["s1", "s2", "s3", "s4", "s5", "s6", "s7"]}, ["s0"])]
+    for name, a, kw, part in cases:
+        for metric in ("torque", "tension"):
+            t0 = time.perf_counter()
+            r = optimize(a, metric=metric, max_iter=40, time_limit_s=30, **kw)
+            w0 = _part_weight(a, part)
+            w1 = _part_weight(r.assembly, part)
+            pn, po = PAPER_T3[name]
+            print(f"{name:16s} {metric:8s} {r.iterations:5d} {r.status:>10s} {100 * (w1 / w0 - 1):8.1f}% | "
+                  f"{pn if metric == 'torque' else po:>10s}  ({time.perf_counter() - t0:.1f} s)")
+    del st_mid
+
+
+def _part_weight(a, ids):
+    import numpy as np
+    from lib.solvers.masonry.geometry import volume_centroid
+    return sum(volume_centroid(np.array(b.vertices), [list(f) for f in b.faces])[0] for b in a.blocks if b.id in ids)
+
+
+if __name__ == "__main__":
+    table1()
+    table3()
