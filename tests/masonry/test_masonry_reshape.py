@@ -80,3 +80,32 @@ def test_budgets_are_respected():
     r = optimize(a, max_iter=1)
     assert r.iterations <= 1 and r.status in ("max_iter", "feasible", "converged", "stalled")
     assert len(r.history) == r.iterations + 1
+
+
+def test_rigid_blocks_only_translate():
+    """Fig. 10: top and bottom fixed, the rest restricted to rigid translation."""
+    a = stack()
+    r = optimize(a, fix=["s0", "s7"], rigid=MID, max_iter=4)
+    assert r.history[-1] < r.history[0]
+    moved = 0.0
+    for b0, b1 in zip(a.blocks, r.assembly.blocks):
+        if b0.id in MID:
+            V0, V1 = np.array(b0.vertices), np.array(b1.vertices)
+            assert np.abs((V1 - V1.mean(0)) - (V0 - V0.mean(0))).max() < 5e-3
+            moved = max(moved, np.abs(V1.mean(0) - V0.mean(0)).max())
+    assert moved > 1e-3
+
+
+def test_fixed_thickness_keeps_column_thickness():
+    a = arch_on_columns()
+    cols = [f"col{s}{k}" for s in "LR" for k in range(3)]
+    r = optimize(a, thickness=cols, max_iter=6)
+    assert r.history[-1] < 0.1 * r.history[0]
+    for b0, b1 in zip(a.blocks, r.assembly.blocks):
+        if b0.id in cols:
+            w0 = np.ptp(np.array(b0.vertices)[:, 0])
+            V1 = np.array(b1.vertices)
+            # x-thickness between the two side faces (faces 3 and 5 of the box), measured at each corner
+            n, _, _ = face_frame(V1, [1, 2, 6, 5])
+            d = [(V1[i] - V1[j]) @ n for i, j in ((1, 0), (2, 3), (6, 7), (5, 4))]
+            assert d == pytest.approx([w0] * 4, rel=5e-3)

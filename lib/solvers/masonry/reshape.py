@@ -14,11 +14,10 @@ Choices where the paper is open or specific to quads:
 - ``f_coin``: vertex copies that coincide in the input stay coincident (so shared joints
   stay whole), and every other vertex of a contact polygon stays on the other face's plane
   (the paper's ``ê_nF · (p_G − p_F)``).
-- Distances to a plane (coincidence, thickness) are ``det(g1 − g0, g2 − g0, q − g0)``
-  divided by the lagged ``|(g1 − g0) × (g2 − g0)|``, so the Jacobian sees the plane tilt;
-  thickness is measured from each vertex of face F to the plane of the opposite face G.
-- Normals inside the penalties are lagged (taken at the current Gauss–Newton iterate), so
-  each residual is linear in p within one iteration.
+- Distances to a plane (coincidence, thickness) are ``(q − g0) · n̂`` with n̂ the unit normal
+  of ``(g1 − g0) × (g2 − g0)``, differentiated exactly (the plane may tilt); thickness is
+  measured from each vertex of face F to the plane of the opposite face G.
+- Orientation penalties use the input normal (a constant), so they are linear in p.
 - User penalties: fixed blocks are removed from the variables; thickness, face orientation
   and volume as in §8.2; rigid = thickness + orientation on every pair of opposite faces.
 - Driver: the step's largest vertex move starts at 5 % of the mean block size, grows ×1.5
@@ -244,13 +243,16 @@ class Layout:
 
 
 def _plane_distance(P, g, q, s):
-    """Signed distance / s of point q from the plane of vertices g[0..2], with its Jacobian entries."""
+    """Signed distance / s of point q from the plane through vertices g[0..2], with its gradient entries."""
     a0 = P[g[0]]
     A1, A2, A3 = P[g[1]] - a0, P[g[2]] - a0, P[q] - a0
     c = np.cross(A1, A2)
-    k = 1.0 / (np.linalg.norm(c) * s)
-    d1, d2, d3 = np.cross(A2, A3) * k, np.cross(A3, A1) * k, c * k
-    return [(g[0], -(d1 + d2 + d3)), (g[1], d1), (g[2], d2), (q, d3)], float(A3 @ c) * k
+    cn = np.linalg.norm(c)
+    ch = c / cn
+    r = float(A3 @ ch) / s
+    w = (A3 - (A3 @ ch) * ch) / (cn * s)          # ∂r/∂c
+    d1, d2, d3 = np.cross(A2, w), np.cross(w, A1), ch / s
+    return [(g[0], -(d1 + d2 + d3)), (g[1], d1), (g[2], d2), (q, d3)], r
 
 
 def _opposite_faces(shape):
