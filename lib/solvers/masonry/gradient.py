@@ -386,3 +386,21 @@ def face_parameter_derivatives(assembly, grad):
                           "phi": float(sum(G[i] @ np.cross(u, V[i] - c) for i in fc))})
         out.append(faces)
     return out
+
+
+def analyze_and_gradient(assembly, *, metric="torque", time_limit_s=60.0):
+    """``(analyze(a), gradient(a))`` from one QP solve (what an interactive view needs).
+
+    The gradient is ``None`` when the QP has no solution.
+    """
+    from .analysis import build, summarize
+    t0 = time.perf_counter()
+    sys_ = build(assembly)
+    sol = OsqpSolver(sys_, time_limit_s=time_limit_s).solve()
+    result = summarize(assembly, sys_, sol.x, sol.status, t0)
+    if sol.x is None:
+        return result, None
+    t1 = time.perf_counter()
+    y, grads, cab, f = structural_gradient(sys_, sol.x, metric)
+    out = tuple(tuple(tuple(map(float, p)) for p in gk) for gk in grads)
+    return result, GradientResult(out, float(y), time.perf_counter() - t1, sol.status, metric, cab, f)
