@@ -109,3 +109,11 @@ def test_fixed_thickness_keeps_column_thickness():
             n, _, _ = face_frame(V1, [1, 2, 6, 5])
             d = [(V1[i] - V1[j]) @ n for i, j in ((1, 0), (2, 3), (6, 7), (5, 4))]
             assert d == pytest.approx([w0] * 4, rel=5e-3)
+
+
+def test_lbfgs_lowers_the_metric_and_keeps_blocks_valid():
+    """§5.3: L-BFGS (scipy) on y with the planarity and coincidence penalties."""
+    a = stack()
+    r = optimize(a, method="lbfgs", max_iter=20)
+    assert r.history[-1] < 0.2 * r.history[0]
+    assert r.planarity_error < 5e-3 and r.coincidence_error < 5e-3

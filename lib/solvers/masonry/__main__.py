@@ -4,6 +4,7 @@
     gradient a.json [--metric torque|tension]
     optimize a.json [--fix ID ...] [--thickness ID ...] [--orientation ID ...] [--volume ID ...]
                     [--rigid ID ...] [--gamma G] [--max-iter N] [--time-limit S]
+                    [--method gradient|lbfgs] [--metric torque|tension]
     make NAME [--option value ...]      (NAME: t, arch, arch_on_columns, stack, harmonic_stack,
                                          shell, slabs, torus, barrel_vault, wall, cable_bridge)
 
@@ -92,6 +93,8 @@ def main(argv=None):
             p.add_argument("--gamma", type=float, default=0.0)
             p.add_argument("--max-iter", type=int, default=20)
             p.add_argument("--time-limit", type=float, default=60.0)
+            p.add_argument("--method", choices=["gradient", "lbfgs"], default="gradient")
+            p.add_argument("--metric", choices=["torque", "tension"], default="torque")
         if verb not in ("analyze", "gradient", "optimize"):
             _fail(f"unknown verb {verb!r}; expected analyze, gradient, optimize or make")
         args = p.parse_args(rest)
@@ -104,20 +107,24 @@ def main(argv=None):
                    "cables": r.to_dict()["cables"]}
         else:
             r = optimize(a, fix=args.fix, thickness=args.thickness, orientation=args.orientation, volume=args.volume,
-                         rigid=args.rigid, gamma=args.gamma, max_iter=args.max_iter, time_limit_s=args.time_limit)
+                         rigid=args.rigid, gamma=args.gamma, max_iter=args.max_iter, time_limit_s=args.time_limit,
+                         method=args.method, metric=args.metric)
             out = r.to_dict()
-        print(json.dumps(out, allow_nan=False, default=float) if _finite(out) else json.dumps(out, default=float))
+        print(json.dumps(_nulls(out), allow_nan=False, default=float))
         return 0
     except AssemblyError as exc:
         _fail(str(exc))
 
 
-def _finite(obj):
-    try:
-        json.dumps(obj, allow_nan=False, default=float)
-        return True
-    except ValueError:
-        return False
+def _nulls(obj):
+    """NaN (no QP solution) becomes null: JSON has no NaN."""
+    if isinstance(obj, float) and obj != obj:
+        return None
+    if isinstance(obj, dict):
+        return {k: _nulls(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_nulls(v) for v in obj]
+    return obj
 
 
 if __name__ == "__main__":

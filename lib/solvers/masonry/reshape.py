@@ -302,7 +302,7 @@ def _evaluate(layout, p, assembly, solver, metric):
 
 def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume=(), rigid=(), gamma=0.0,
              max_iter=20, time_limit_s=60.0, metric="torque", progress=None, cancel: threading.Event | None = None,
-             step_fraction=0.05):
+             step_fraction=0.05, method="gradient"):
     """Reshape an assembly along its structural gradient until it stands (§8).
 
     Parameters
@@ -319,6 +319,9 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     metric : {"torque", "tension"}
     progress : callable(fraction, message), optional
     cancel : threading.Event, optional
+    method : {"gradient", "lbfgs"}
+        Snapped gradient steps with step-size control, or L-BFGS (scipy) on
+        ``y/y0 + γ v/v0 + penalties`` followed by one Gauss–Newton snap (§5.3).
 
     Returns
     -------
@@ -347,7 +350,13 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     status = "max_iter"
     feasible = _feasible(sys_)
     it = 0
-    while not feasible:
+    if method == "lbfgs" and not feasible:
+        p, y, sys_, x, it, status = _lbfgs(layout, p, assembly, metric, gamma, max_iter, t0, time_limit_s, cancel,
+                                           progress, history, y0, sys_)
+        feasible = _feasible(sys_)
+    elif method != "gradient":
+        raise AssemblyError(f"expected method 'gradient' or 'lbfgs', got {method!r}")
+    while not feasible and method == "gradient":
         if y <= 0.01 * y0 and it > 0:
             status = "converged"
             break
@@ -403,6 +412,64 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     out = _to_assembly(assembly, layout, p)
     return OptimizeResult(out, tuple(history), bool(feasible), it, status, time.perf_counter() - t0, weight0,
                           _weight(sys_), plan, coin)
+
+
+def _lbfgs(layout, p0, assembly, metric, gamma, max_iter, t0, time_limit_s, cancel, progress, history, y0, sys0):
+    from scipy.optimize import minimize
+    fr = layout.free
+    v0 = _volume(sys0)
+    state = {"best": (y0, p0.copy(), sys0, None), "it": 0, "status": "max_iter"}
+
+    def full(z):
+        p = p0.copy()
+        p[fr] = z
+        return p
+
+    def fun(z):
+        p = full(z)
+        shapes = layout.shapes_at(p)
+        sys_ = assemble(shapes, layout.interfaces, assembly.cables, assembly.unit_weight_kN_m3, assembly.friction)
+        sol = OsqpSolver(sys_).solve()
+        if sol.x is None:
+            return np.inf, np.zeros_like(z)
+        y, grads, _, _ = structural_gradient(sys_, sol.x, metric)
+        grad = np.concatenate(grads).ravel() / y0
+        if gamma:
+            for b, sh in enumerate(shapes):
+                if not sh.support:
+                    _, _, dvol, _ = volume_centroid_jacobian(sh.vertices, sh.faces)
+                    grad[3 * layout.offset[b]:3 * layout.offset[b + 1]] += gamma * dvol.ravel() / v0
+        r, J = layout.residuals(p, p)
+        val = y / y0 + gamma * _volume(sys_) / v0 + float(r @ r)
+        grad += 2 * (J.T @ r)
+        if y < state["best"][0] and layout.valid(p):
+            state["best"] = (y, p.copy(), sys_, sol.x)
+        return val, grad[fr]
+
+    def callback(intermediate_result):
+        state["it"] += 1
+        history.append(float(state["best"][0]))
+        if progress is not None:
+            progress(min(1.0, state["it"] / max(max_iter, 1)), f"L-BFGS iteration {state['it']}")
+        if state["best"][0] <= 0.01 * y0 or _feasible(state["best"][2]):
+            state["status"] = "converged"
+            raise StopIteration
+        if cancel is not None and cancel.is_set():
+            state["status"] = "cancelled"
+            raise StopIteration
+        if time.perf_counter() - t0 > time_limit_s:
+            state["status"] = "time_limit"
+            raise StopIteration
+
+    minimize(fun, p0[fr], jac=True, method="L-BFGS-B", callback=callback,
+             options={"maxiter": max(max_iter, 1), "maxfun": 4 * max(max_iter, 1)})
+    y, p, sys_, x = state["best"]
+    pn = layout.snap(p, p)
+    yn, sn, xn, _ = _evaluate(layout, pn, assembly, None, metric)
+    if yn is not None and layout.valid(pn):
+        p, y, sys_, x = pn, yn, sn, xn
+        history[-1:] = [float(y)] if len(history) > 1 else history[-1:]
+    return p, y, sys_, x, state["it"], state["status"]
 
 
 def _weight(sys_):
