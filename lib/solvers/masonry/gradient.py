@@ -156,16 +156,64 @@ class EqualityQP:
         return sol[:len(self.D)], sol[len(self.D):]
 
 
-def closed_form(sys_, x):
-    """Equality-QP solution (Eq. 10) for the active set of ``x``; returns (f, ν, ctx)."""
+def closed_form(sys_, x, refine=20):
+    """Equality-QP solution (Eq. 10) for the active set of ``x``; returns (f, ν, ctx).
+
+    The active set read from a first-order solver's answer can be off by a few nearly
+    active constraints. Up to ``refine`` primal-dual active-set passes (Hintermüller, Ito
+    & Kunisch 2002) then check the KKT conditions of (5) at the closed-form point — bounds
+    and friction rows satisfied, multipliers of the active ones non-negative — adding
+    violated constraints and releasing those with negative multipliers, so the result is
+    the exact optimum of (5) and the gradient belongs to its true active set.
+    """
     lb, fr = active_set(sys_, x)
-    T, D = reduction(sys_, lb, fr)
-    At = (sys_.A_eq @ T).tocsr()
-    qp = EqualityQP(At, D)
-    b = -sys_.w
-    z, lam = qp.solve(np.zeros(len(D)), b)
-    f = T @ z
+    eps = ACTIVE_TOL * sys_.total_weight
+    for _ in range(max(refine, 0) + 1):
+        T, D = reduction(sys_, lb, fr)
+        At = (sys_.A_eq @ T).tocsr()
+        qp = EqualityQP(At, D)
+        z, lam = qp.solve(np.zeros(len(D)), -sys_.w)
+        f = T @ z
+        if not refine:
+            break
+        new_lb, new_fr = _kkt_update(sys_, f, -lam, lb, fr, eps)
+        if np.array_equal(new_lb, lb) and np.array_equal(new_fr, fr):
+            break
+        lb, fr = new_lb, new_fr
     return f, -lam, (T, D, At, qp)
+
+
+def _kkt_update(sys_, f, nu, lb, fr, eps):
+    """One primal-dual active-set pass for (5); returns the new (bounds, friction rows)."""
+    r = sys_.H * f - sys_.A_eq.T @ nu           # = E_lbᵀ μ_lb − A_frᵀ μ_fr at a KKT point
+    act_lb = np.zeros(sys_.n_vars, bool)
+    act_lb[lb] = True
+    act_fr = np.zeros(sys_.A_fr.shape[0], bool)
+    act_fr[fr] = True
+    # friction multipliers from the friction variables: row 4i+0/2 has +1, row 4i+1/3 has −1
+    m = sys_.n_point_vars // 4
+    mu_fr = np.zeros(4 * m)
+    ru, rv = r[FU:sys_.n_point_vars:4], r[FV:sys_.n_point_vars:4]
+    mu_fr[0::4], mu_fr[1::4], mu_fr[2::4], mu_fr[3::4] = -ru, ru, -rv, rv
+    # bound multipliers: the residual of f_n+ less the friction rows' share, of f_n- as is
+    mu_lb = r.copy()
+    share = sys_.friction * (mu_fr[0::4] * act_fr[0::4] + mu_fr[1::4] * act_fr[1::4]
+                             + mu_fr[2::4] * act_fr[2::4] + mu_fr[3::4] * act_fr[3::4])
+    mu_lb[FN_PLUS:sys_.n_point_vars:4] += share
+    degenerate = np.zeros(sys_.n_vars, bool)
+    degenerate[FN_PLUS:sys_.n_point_vars:4] = act_lb[FN_PLUS:sys_.n_point_vars:4] & (
+        act_fr.reshape(-1, 4).any(axis=1) if m else np.zeros(0, bool))
+    primal_fr = sys_.A_fr @ f
+    act_fr_new = act_fr.copy()
+    act_fr_new[primal_fr > eps] = True
+    release_fr = act_fr & (mu_fr < -eps) & ~np.repeat(degenerate[FN_PLUS:sys_.n_point_vars:4], 4)
+    act_fr_new[release_fr] = False
+    act_lb_new = act_lb.copy()
+    cols = sys_.lb_cols
+    act_lb_new[cols[f[cols] < -eps]] = True
+    release = act_lb & (mu_lb < -eps) & ~degenerate
+    act_lb_new[release] = False
+    return np.nonzero(act_lb_new)[0], np.nonzero(act_fr_new)[0]
 
 
 def structural_gradient(sys_, x, metric="torque", time_limit_s=None):
