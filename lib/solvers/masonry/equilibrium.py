@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from .geometry import GeometryError, volume_centroid
+from .geometry import GeometryError, cross, volume_centroid
 from .interfaces import contact_points, face_frame
 
 W_COMPRESSION = 1.0
@@ -162,7 +162,7 @@ def assemble(shapes, interfaces, cables=(), unit_weight=20.0, friction=0.7):
                 half = 0.5 * c.weight_kN_m * L
                 fz = np.array([0.0, 0.0, -half])
                 extra_w[free[bidx], :3] += fz
-                extra_w[free[bidx], 3:] += np.cross(p - cents[bidx], fz)
+                extra_w[free[bidx], 3:] += cross(p - cents[bidx], fz)
     col_dir = np.vstack([col_dir] + [d[None] for d in dirs]) if dirs else col_dir
     torque_blocks = np.array(sorted(hung), dtype=int)
     torque_cols = ncol + 3 * np.arange(len(torque_blocks))
@@ -196,7 +196,7 @@ def assemble(shapes, interfaces, cables=(), unit_weight=20.0, friction=0.7):
 def _a_eq(free, cents, col_dir, ent_col, ent_block, ent_sign, ent_point, torque_blocks, torque_cols, k, nvar):
     d = col_dir[ent_col] * ent_sign[:, None]
     r = ent_point - cents[ent_block]
-    t = np.cross(r, d)
+    t = cross(r, d)
     row0 = 6 * free[ent_block]
     rows = np.concatenate([row0 + i for i in range(6)])
     colz = np.tile(ent_col, 6)

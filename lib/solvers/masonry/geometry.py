@@ -36,6 +36,19 @@ class BlockShape:
     support: bool
 
 
+def cross(a, b):
+    """Cross product of 3-vectors (broadcasting over leading axes), without ``np.cross``'s
+    axis handling, which costs ~40 µs per call on small arrays (measured, numpy 2)."""
+    a = np.asarray(a, float)
+    b = np.asarray(b, float)
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1], a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
+def _next(k):
+    return np.r_[1:k, 0]
+
+
 def newell_normal(points):
     """Area vector of a polygon (Newell's method): its length is the area in m².
 
@@ -45,14 +58,14 @@ def newell_normal(points):
     [0.0, 0.0, 4.0]
     """
     p = np.asarray(points, float)
-    q = np.roll(p, -1, axis=0)
-    return 0.5 * np.cross(p, q).sum(axis=0)
+    return 0.5 * cross(p, p[_next(len(p))]).sum(axis=0)
 
 
 def newell_normal_jacobian(points):
     """d(area vector)/d(points): array (k, 3, 3), ``J[i] @ dp_i`` is the change from vertex i."""
     p = np.asarray(points, float)
-    diff = 0.5 * (np.roll(p, 1, axis=0) - np.roll(p, -1, axis=0))  # p_{i-1} - p_{i+1}
+    k = len(p)
+    diff = 0.5 * (p[np.r_[k - 1, 0:k - 1]] - p[_next(k)])  # p_{i-1} - p_{i+1}
     return skew(diff)
 
 
@@ -82,14 +95,14 @@ def tangent_frame(n):
     near any given normal. The friction pyramid (Eq. 3) is aligned with u and v.
     """
     a = np.eye(3)[int(np.argmin(np.abs(n)))]
-    c = np.cross(n, a)
+    c = cross(n, a)
     u = c / np.linalg.norm(c)
-    return u, np.cross(n, u), a
+    return u, cross(n, u), a
 
 
 def tangent_frame_jacobian(n, a):
     """du/dn and dv/dn (3 × 3 each) for the frame of :func:`tangent_frame`."""
-    c = np.cross(n, a)
+    c = cross(n, a)
     cn = np.linalg.norm(c)
     u = c / cn
     du = (np.eye(3) - np.outer(u, u)) @ (-skew(a)) / cn
@@ -121,7 +134,7 @@ def _tets(V, faces, grad):
     r = V.mean(axis=0)
     tri = _fan(faces)
     a, b, c = V[tri[:, 0]] - r, V[tri[:, 1]] - r, V[tri[:, 2]] - r
-    bc = np.cross(b, c)
+    bc = cross(b, c)
     vt = np.einsum("ij,ij->i", a, bc) / 6.0
     cent = (a + b + c) / 4.0 + r
     vol = vt.sum()
@@ -130,7 +143,7 @@ def _tets(V, faces, grad):
         return vol, mom, None, None
     # d vt / d a = (b x c)/6, d vt / d b = (c x a)/6, d vt / d c = (a x b)/6 (r held fixed:
     # the closed-surface sums do not depend on it).
-    dva, dvb, dvc = bc / 6.0, np.cross(c, a) / 6.0, np.cross(a, b) / 6.0
+    dva, dvb, dvc = bc / 6.0, cross(c, a) / 6.0, cross(a, b) / 6.0
     n = len(V)
     dvol = np.zeros((n, 3))
     for k, d in enumerate((dva, dvb, dvc)):
@@ -205,7 +218,7 @@ def _check_face(bid, i, P):
     dist = np.abs((P - P.mean(axis=0)) @ n)
     if dist.max() > PLANAR_TOL * size:
         raise GeometryError(f"block {bid!r}: face {i} is not planar (a vertex is {dist.max():.3g} m off its plane)")
-    e = np.roll(P, -1, axis=0) - P
-    turn = np.cross(e, np.roll(e, -1, axis=0)) @ n
+    e = P[_next(len(P))] - P
+    turn = cross(e, e[_next(len(e))]) @ n
     if np.any(turn < -1e-9 * size ** 2):
         raise GeometryError(f"block {bid!r}: face {i} is not convex")

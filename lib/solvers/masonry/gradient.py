@@ -41,7 +41,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .equilibrium import FN_MINUS, FN_PLUS, FU, FV, OsqpSolver
-from .geometry import tangent_frame_jacobian, unit_normal_jacobian, volume_centroid_jacobian
+from .geometry import cross, tangent_frame_jacobian, unit_normal_jacobian, volume_centroid_jacobian
 from .infeasibility import metric_force_gradient, tension_energy, torque_metric
 from .interfaces import CROSSING, VERTEX_A, VERTEX_AB, VERTEX_B, crossing, face_frame
 
@@ -248,8 +248,8 @@ def _chain(sys_, f, g, nu, mu_, hg):
     aM = e_sgn[:, None] * (NU[fb, 3:] * g[e_col, None] - MU[fb, 3:] * f[e_col, None])
     d = sys_.col_dir[e_col]
     r = e_pt - sys_.centroids[e_blk]
-    g_d = aF + np.cross(aM, r)
-    g_p = np.cross(d, aM)
+    g_d = aF + cross(aM, r)
+    g_p = cross(d, aM)
     del rb
     g_c = np.zeros((nb, 3))
     np.add.at(g_c, e_blk, -g_p)
@@ -337,13 +337,13 @@ def _hinge_terms(sys_, hg, G_point):
                 if w[i] == 0:
                     continue
                 rr = P[i] - P[a]
-                c = np.cross(rr, ed)
+                c = cross(rr, ed)
                 cn = np.linalg.norm(c)
                 if cn == 0:
                     continue
                 ch = c / cn
-                dr = np.cross(ed, ch) / le
-                de = np.cross(ch, rr) / le - hg.arms[i] * ed / le ** 2
+                dr = cross(ed, ch) / le
+                de = cross(ch, rr) / le - hg.arms[i] * ed / le ** 2
                 G_point[i] += w[i] * dr
                 G_point[a] += w[i] * (-dr - de)
                 G_point[b] += w[i] * de
@@ -430,8 +430,8 @@ def face_parameter_derivatives(assembly, grad):
             c = V[fc].mean(0)
             faces.append({"u": [float(G[i] @ u) for i in fc], "v": [float(G[i] @ v) for i in fc],
                           "n": float(sum(G[i] @ n for i in fc)),
-                          "theta": float(sum(G[i] @ np.cross(v, V[i] - c) for i in fc)),
-                          "phi": float(sum(G[i] @ np.cross(u, V[i] - c) for i in fc))})
+                          "theta": float(sum(G[i] @ cross(v, V[i] - c) for i in fc)),
+                          "phi": float(sum(G[i] @ cross(u, V[i] - c) for i in fc))})
         out.append(faces)
     return out
 

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .equilibrium import FN_MINUS
+from .geometry import cross
 
 
 @dataclass
@@ -92,7 +93,7 @@ def hinges(sys_, x, alpha=None):
             a, b = S[a], S[b]
             kind[k], q0[k], q1[k] = 2, s + a, s + b
             ed = pk[b] - pk[a]
-            arms[s:e] = np.linalg.norm(np.cross(pk - pk[a], ed), axis=1) / np.linalg.norm(ed)
+            arms[s:e] = np.linalg.norm(cross(pk - pk[a], ed), axis=1) / np.linalg.norm(ed)
         else:
             n = sys_.normals[s]
             wts = tau[s:e]

@@ -40,7 +40,7 @@ import scipy.sparse.linalg as spla
 from lib.model import Assembly
 
 from .equilibrium import FEASIBLE_TENSION, OsqpSolver, assemble, least_tension
-from .geometry import BlockShape, volume_centroid, volume_centroid_jacobian
+from .geometry import BlockShape, cross, volume_centroid, volume_centroid_jacobian
 from .gradient import closed_form, structural_gradient
 from .infeasibility import tension_energy, torque_metric
 from .interfaces import VERTEX_A, VERTEX_AB, VERTEX_B, face_frame
@@ -157,8 +157,8 @@ class Layout:
                 A1, A2 = P[g[1]] - a0, P[g[2]] - a0
                 for j in range(3, len(f)):
                     A3 = P[g[j]] - a0
-                    r = np.dot(A1, np.cross(A2, A3)) / s ** 3
-                    d1, d2, d3 = np.cross(A2, A3) / s ** 3, np.cross(A3, A1) / s ** 3, np.cross(A1, A2) / s ** 3
+                    r = np.dot(A1, cross(A2, A3)) / s ** 3
+                    d1, d2, d3 = cross(A2, A3) / s ** 3, cross(A3, A1) / s ** 3, cross(A1, A2) / s ** 3
                     add([(g[0], -(d1 + d2 + d3)), (g[1], d1), (g[2], d2), (g[j], d3)], r, wpen)
         # coincidence
         for i, j in self.pairs:
@@ -246,12 +246,12 @@ def _plane_distance(P, g, q, s):
     """Signed distance / s of point q from the plane through vertices g[0..2], with its gradient entries."""
     a0 = P[g[0]]
     A1, A2, A3 = P[g[1]] - a0, P[g[2]] - a0, P[q] - a0
-    c = np.cross(A1, A2)
+    c = cross(A1, A2)
     cn = np.linalg.norm(c)
     ch = c / cn
     r = float(A3 @ ch) / s
     w = (A3 - (A3 @ ch) * ch) / (cn * s)          # ∂r/∂c
-    d1, d2, d3 = np.cross(A2, w), np.cross(w, A1), ch / s
+    d1, d2, d3 = cross(A2, w), cross(w, A1), ch / s
     return [(g[0], -(d1 + d2 + d3)), (g[1], d1), (g[2], d2), (q, d3)], r
 
 
