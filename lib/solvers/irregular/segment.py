@@ -1,0 +1,472 @@
+"""Region detection in a raster image (Hua 2016, §2.2.2 and §3.1.3; Figs. 4 and 9).
+
+The image is smoothed (Gaussian filter, the paper's pre-processing), segmented by statistical
+region merging (SRM, Nock & Nielsen 2004, doi:10.1109/TPAMI.2004.110) or, as a second method,
+by OpenCV's graph segmentation (Felzenszwalb–Huttenlocher, ``cv2.ximgproc``); the region
+count is then steered to the requested number, the regions touching the image border are
+removed (Fig. 4, top right), and each region's outline is smoothed by Gaussian blur and blob
+detection (Fig. 9) into a shapely polygon in metres.
+
+Choices where the paper leaves details open
+-------------------------------------------
+* SRM merge predicate (Nock & Nielsen, eq. 2 with their bound b): regions R, R' merge when for
+  every colour channel ``(mean_R - mean_R')² <= b²(R) + b²(R')`` with
+  ``b²(R) = g² / (2Q|R|) · (min(g, |R|) ln(1 + |R|) + ln(6 n²))``, g = 256 levels, n pixels.
+  Pixel pairs (4-connectivity) are processed by increasing max-channel difference, as in the
+  paper. Pairs with difference 0 join exactly as the sequential rule would (two regions of one
+  flat colour always pass the predicate), so they are joined up front with a sparse
+  connected-components pass; only the rest runs through the union-find loop.
+* Steering the count: the paper tunes SRM's Q and crops the image. Re-running SRM per trial Q
+  costs a full pass each, so SRM runs once with a generous Q (many regions), and the region
+  adjacency graph is then merged greedily, most similar mean colours first, until at most
+  ``regions`` interior regions remain. Regions smaller than ``min_region_px`` are merged first
+  whatever their colour: they are noise, not rooms.
+* Size: images above ``max_pixels`` (default 600 x 400, the paper's typical input) are
+  downscaled with area averaging before segmentation; the metres per working pixel grow by
+  the same factor, so areas in m² are unchanged.
+* Image axes: pixel (column c, row r) covers x in [c, c+1]·s, y in [H-r-1, H-r]·s metres, so
+  y points north (up in the picture), as in the document model.
+* Smoothing (Fig. 9): the region's mask is blurred with a Gaussian of ``smooth_px`` (σ, pixels),
+  thresholded at 1/2 and the largest blob kept; its contour becomes the polygon.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from .images import ImageError
+
+DEFAULT_SRM_Q = 64.0
+DEFAULT_MAX_PIXELS = 600 * 400
+
+
+@dataclass(frozen=True)
+class Region:
+    """One detected region.
+
+    ``index`` is the value of the region in :attr:`SegmentResult.labels`; ``polygon`` is the
+    smoothed outline in metres; ``area_m2`` counts the region's pixels (not the smoothed outline).
+    """
+
+    index: int
+    polygon: Polygon
+    area_m2: float
+    pixels: int
+    mean_rgb: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class SegmentResult:
+    """Regions of an image.
+
+    ``labels`` (H x W int32) holds the region index of each working pixel, -1 where a region
+    touching the border was removed. ``scale_m_per_px`` is the size of one working pixel.
+    """
+
+    labels: np.ndarray
+    regions: tuple[Region, ...]
+    scale_m_per_px: float
+    method: str
+    seconds: float
+    image: np.ndarray  # the working RGB image (after downscaling), for display
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.labels.shape  # type: ignore[return-value]
+
+
+# ---------------------------------------------------------------------------------------------
+# statistical region merging
+
+def _grid_edges(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
+    idx = np.arange(h * w, dtype=np.int64).reshape(h, w)
+    a = np.concatenate([idx[:, :-1].ravel(), idx[:-1, :].ravel()])
+    b = np.concatenate([idx[:, 1:].ravel(), idx[1:, :].ravel()])
+    return a, b
+
+
+def statistical_region_merging(rgb: np.ndarray, q: float = DEFAULT_SRM_Q) -> np.ndarray:
+    """Statistical region merging of an image (Nock & Nielsen 2004).
+
+    Parameters
+    ----------
+    rgb : numpy.ndarray
+        H x W x C uint8 image (C = 1 or 3).
+    q : float
+        Nock & Nielsen's Q: larger values give more, smaller regions.
+
+    Returns
+    -------
+    numpy.ndarray
+        H x W int32 labels 0..K-1, in raster order of each region's first pixel.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> img = np.zeros((4, 6, 3), np.uint8); img[:, 3:] = 200
+    >>> statistical_region_merging(img).tolist()[0]
+    [0, 0, 0, 1, 1, 1]
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    if rgb.ndim == 2:
+        rgb = rgb[:, :, None]
+    h, w, c = rgb.shape
+    n = h * w
+    pix = rgb.reshape(n, c).astype(np.int32)
+    a, b = _grid_edges(h, w)
+    diff = np.abs(pix[a] - pix[b]).max(axis=1)
+
+    # Zero-difference pairs first, in one vectorised pass (exactly the sequential outcome).
+    zero = diff == 0
+    graph = coo_matrix((np.ones(int(zero.sum()), np.int8), (a[zero], b[zero])), shape=(n, n))
+    ncomp, comp = connected_components(graph, directed=False)
+    sizes = np.bincount(comp, minlength=ncomp).astype(np.float64)
+    sums = np.stack([np.bincount(comp, weights=pix[:, k].astype(np.float64), minlength=ncomp)
+                     for k in range(c)], axis=1)
+
+    keep = ~zero & (comp[a] != comp[b])
+    order = np.argsort(diff[keep], kind="stable")
+    ea = comp[a[keep]][order].tolist()
+    eb = comp[b[keep]][order].tolist()
+
+    g = 256.0
+    log_delta = math.log(6.0 * n * n)
+    coef = g * g / (2.0 * q)
+
+    def b2(s: float) -> float:
+        return coef / s * (min(g, s) * math.log1p(s) + log_delta)
+
+    parent = list(range(ncomp))
+    size = sizes.tolist()
+    bsq = [b2(s) for s in size]
+    if c == 3:
+        r_sum, g_sum, b_sum = (sums[:, k].tolist() for k in range(3))
+    else:
+        chans = [sums[:, k].tolist() for k in range(c)]
+
+    for x, y in zip(ea, eb):
+        # find with path halving
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        while parent[y] != y:
+            parent[y] = parent[parent[y]]
+            y = parent[y]
+        if x == y:
+            continue
+        sx, sy = size[x], size[y]
+        bound = bsq[x] + bsq[y]
+        if c == 3:
+            d = r_sum[x] / sx - r_sum[y] / sy
+            if d * d > bound:
+                continue
+            d = g_sum[x] / sx - g_sum[y] / sy
+            if d * d > bound:
+                continue
+            d = b_sum[x] / sx - b_sum[y] / sy
+            if d * d > bound:
+                continue
+        else:
+            if any((ch[x] / sx - ch[y] / sy) ** 2 > bound for ch in chans):
+                continue
+        if sx < sy:
+            x, y = y, x
+        parent[y] = x
+        s = sx + sy
+        size[x] = s
+        bsq[x] = b2(s)
+        if c == 3:
+            r_sum[x] += r_sum[y]
+            g_sum[x] += g_sum[y]
+            b_sum[x] += b_sum[y]
+        else:
+            for ch in chans:
+                ch[x] += ch[y]
+
+    root = np.array(parent, dtype=np.int64)
+    for _ in range(64):  # full compression, vectorised
+        nxt = root[root]
+        if np.array_equal(nxt, root):
+            break
+        root = nxt
+    pixel_root = root[comp]
+    _, labels = np.unique(pixel_root, return_inverse=True)
+    return _relabel_raster_order(labels.reshape(h, w).astype(np.int32))
+
+
+def _relabel_raster_order(labels: np.ndarray) -> np.ndarray:
+    flat = labels.ravel()
+    _, first = np.unique(flat, return_index=True)
+    order = np.argsort(first)
+    remap = np.empty(flat.max() + 1, np.int32)
+    remap[np.unique(flat)[order]] = np.arange(len(order), dtype=np.int32)
+    return remap[labels]
+
+
+def graph_segmentation(rgb: np.ndarray, k: float = 300.0, sigma: float = 0.5, min_size_px: int = 20) -> np.ndarray:
+    """OpenCV ximgproc graph segmentation (Felzenszwalb–Huttenlocher); H x W int32 labels."""
+    import cv2
+    seg = cv2.ximgproc.segmentation.createGraphSegmentation(sigma=float(sigma), k=float(k), min_size=int(min_size_px))
+    labels = seg.processImage(np.ascontiguousarray(rgb[:, :, ::-1]))
+    return _relabel_raster_order(labels.astype(np.int32))
+
+
+# ---------------------------------------------------------------------------------------------
+# steering the region count on the region adjacency graph
+
+def region_thickness_px(labels: np.ndarray) -> np.ndarray:
+    """Twice the largest distance from a region's pixel to another region, per label (px)."""
+    import cv2
+    from scipy import ndimage
+    inner = np.ones(labels.shape, np.uint8)
+    inner[:, :-1][labels[:, :-1] != labels[:, 1:]] = 0
+    inner[:, 1:][labels[:, :-1] != labels[:, 1:]] = 0
+    inner[:-1, :][labels[:-1, :] != labels[1:, :]] = 0
+    inner[1:, :][labels[:-1, :] != labels[1:, :]] = 0
+    dist = cv2.distanceTransform(inner, cv2.DIST_L2, 3)
+    k = int(labels.max()) + 1
+    return 2.0 * (np.asarray(ndimage.maximum(dist, labels, index=np.arange(k)), np.float64) + 0.5)
+
+
+def merge_regions(labels: np.ndarray, rgb: np.ndarray, max_interior: int, min_region_px: int,
+                  min_thickness_px: float = 4.0) -> np.ndarray:
+    """Greedy merge of adjacent regions until at most ``max_interior`` regions avoid the border.
+
+    Regions below ``min_region_px`` pixels or thinner than ``min_thickness_px`` (the slivers a
+    blurred edge leaves between two colours) are merged first into their most similar
+    neighbour; then the pair with the closest mean colours (Euclidean, RGB) merges, one pair
+    at a time. Returns labels 0..K-1 in raster order.
+    """
+    import heapq
+
+    h, w = labels.shape
+    k = int(labels.max()) + 1
+    flat = labels.ravel()
+    pix = rgb.reshape(h * w, -1).astype(np.float64)
+    size = np.bincount(flat, minlength=k).astype(np.float64)
+    sums = np.stack([np.bincount(flat, weights=pix[:, ch], minlength=k) for ch in range(pix.shape[1])], axis=1)
+    border = np.zeros(k, bool)
+    border[np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))] = True
+
+    a, b = _grid_edges(h, w)
+    la, lb = flat[a], flat[b]
+    m = la != lb
+    pairs = np.unique(np.sort(np.stack([la[m], lb[m]], axis=1), axis=1), axis=0)
+    nbrs: list[set] = [set() for _ in range(k)]
+    for x, y in pairs.tolist():
+        nbrs[x].add(y)
+        nbrs[y].add(x)
+
+    parent = list(range(k))
+    alive = [True] * k
+    version = [0] * k
+    size_l = size.tolist()
+    sums_l = [list(row) for row in sums.tolist()]
+    border_l = border.tolist()
+    interior = sum(1 for i in range(k) if not border_l[i])
+    thin = (region_thickness_px(labels) < min_thickness_px).tolist()
+
+    def key(x: int, y: int) -> tuple[int, float]:
+        small = 0 if (min(size_l[x], size_l[y]) < min_region_px or thin[x] or thin[y]) else 1
+        sx, sy = size_l[x], size_l[y]
+        d = sum((p / sx - q / sy) ** 2 for p, q in zip(sums_l[x], sums_l[y]))
+        return small, d
+
+    heap = []
+    for x, y in pairs.tolist():
+        s, d = key(x, y)
+        heap.append((s, d, x, y, 0, 0))
+    heapq.heapify(heap)
+    while heap:
+        s, d, x, y, vx, vy = heapq.heappop(heap)
+        if not (alive[x] and alive[y]) or version[x] != vx or version[y] != vy:
+            continue
+        if s == 1 and interior <= max_interior:
+            break
+        if size_l[x] < size_l[y]:
+            x, y = y, x
+        # merge y into x
+        interior -= (not border_l[x]) + (not border_l[y])
+        border_l[x] = border_l[x] or border_l[y]
+        interior += not border_l[x]
+        thin[x] = thin[x] and thin[y]
+        size_l[x] += size_l[y]
+        sums_l[x] = [p + q for p, q in zip(sums_l[x], sums_l[y])]
+        alive[y] = False
+        parent[y] = x
+        nbrs[x] |= nbrs[y]
+        nbrs[x].discard(x)
+        nbrs[x].discard(y)
+        for z in nbrs[y]:
+            if z != x:
+                nbrs[z].discard(y)
+                nbrs[z].add(x)
+        nbrs[y] = set()
+        version[x] += 1
+        for z in nbrs[x]:
+            s2, d2 = key(x, z)
+            heapq.heappush(heap, (s2, d2, x, z, version[x], version[z]))
+
+    root = np.array(parent, dtype=np.int64)
+    while True:
+        nxt = root[root]
+        if np.array_equal(nxt, root):
+            break
+        root = nxt
+    return _relabel_raster_order(root[labels].astype(np.int32))
+
+
+# ---------------------------------------------------------------------------------------------
+# outlines
+
+def pixel_to_metres(cols: np.ndarray, rows: np.ndarray, height_px: int, scale_m_per_px: float):
+    """Pixel-corner coordinates (column, row from the top) to metres, y up."""
+    return cols * scale_m_per_px, (height_px - rows) * scale_m_per_px
+
+
+def mask_polygon(mask: np.ndarray, scale_m_per_px: float, smooth_px: float = 1.5) -> Optional[Polygon]:
+    """Smoothed outline of a boolean mask as a shapely polygon in metres (Fig. 9).
+
+    Gaussian blur of σ = ``smooth_px`` pixels, threshold 1/2, the largest blob kept (holes
+    dropped: a room is one outline). ``smooth_px = 0`` traces the raw pixel boundary. Returns
+    None for an empty mask.
+    """
+    import cv2
+    if not mask.any():
+        return None
+    h, w = mask.shape
+    pad = int(math.ceil(3 * smooth_px)) + 2
+    m = np.zeros((h + 2 * pad, w + 2 * pad), np.uint8)
+    m[pad:pad + h, pad:pad + w] = mask
+    if smooth_px > 0:
+        # supersample 2x so the smoothed contour is not locked onto the pixel lattice
+        big = cv2.resize(m * 255, None, fx=2, fy=2, interpolation=cv2.INTER_NEAREST).astype(np.float32)
+        blurred = cv2.GaussianBlur(big, (0, 0), sigmaX=2 * smooth_px)
+        bw = (blurred >= 127.5).astype(np.uint8)
+        factor = 2.0
+    else:
+        bw = cv2.resize(m, None, fx=2, fy=2, interpolation=cv2.INTER_NEAREST)
+        factor = 2.0
+    contours, _ = cv2.findContours(bw, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    best = None
+    for cnt in contours:
+        if len(cnt) < 3:
+            continue
+        pts = cnt[:, 0, :].astype(np.float64)
+        cols = (pts[:, 0] + 0.5) / factor - pad
+        rows = (pts[:, 1] + 0.5) / factor - pad
+        x, y = pixel_to_metres(cols, rows, h, scale_m_per_px)
+        poly = shapely.make_valid(Polygon(np.column_stack([x, y])))
+        if poly.is_empty:
+            continue
+        if poly.geom_type != "Polygon":
+            parts = [g for g in getattr(poly, "geoms", []) if g.geom_type == "Polygon"]
+            if not parts:
+                continue
+            poly = max(parts, key=lambda g: g.area)
+        if best is None or poly.area > best.area:
+            best = poly
+    if best is None:
+        return None
+    best = Polygon(best.exterior).simplify(0.25 * scale_m_per_px, preserve_topology=True)
+    return shapely.set_precision(best, 1e-4) if best.is_valid else best
+
+
+# ---------------------------------------------------------------------------------------------
+# the public entry
+
+def working_image(rgb: np.ndarray, scale_m_per_px: float, max_pixels: int = DEFAULT_MAX_PIXELS):
+    """Downscale ``rgb`` to at most ``max_pixels`` (area averaging); returns (image, m per px)."""
+    import cv2
+    h, w = rgb.shape[:2]
+    if h * w <= max_pixels:
+        return rgb, scale_m_per_px
+    f = math.sqrt(max_pixels / (h * w))
+    nw, nh = max(1, int(w * f)), max(1, int(h * f))
+    small = cv2.resize(rgb, (nw, nh), interpolation=cv2.INTER_AREA)
+    return small, scale_m_per_px * w / nw
+
+
+def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: float = 0.05, method: str = "srm",
+                  q: float = DEFAULT_SRM_Q, blur_px: float = 1.0, min_region_px: Optional[int] = None,
+                  smooth_px: float = 1.5, max_pixels: int = DEFAULT_MAX_PIXELS,
+                  remove_border: bool = True) -> SegmentResult:
+    """Detect up to ``regions`` interior regions of an image (§2.2.2, Fig. 4).
+
+    Parameters
+    ----------
+    rgb : numpy.ndarray
+        H x W x 3 uint8 RGB image (see :func:`.images.decode_image`).
+    regions : int
+        Largest number of regions kept; the paper sets it to 2–3 times the number of rooms.
+    scale_m_per_px : float
+        Size of one input pixel, m.
+    method : {"srm", "graph"}
+        Statistical region merging or OpenCV's graph segmentation.
+    q : float
+        SRM's Q (before the count is steered by merging).
+    blur_px : float
+        σ of the Gaussian pre-filter, pixels; 0 for none.
+    min_region_px : int, optional
+        Smaller regions are merged into a neighbour; default 0.2 % of the working image.
+    smooth_px : float
+        σ of the outline smoothing (Fig. 9), pixels.
+    max_pixels : int
+        Larger images are downscaled to this many pixels first.
+    remove_border : bool
+        Drop the regions touching the image border (Fig. 4, top right).
+
+    Returns
+    -------
+    SegmentResult
+    """
+    import cv2
+    t0 = time.perf_counter()
+    if not isinstance(rgb, np.ndarray) or rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
+        raise ImageError("expected an RGB image (height x width x 3, 8 bits a channel)")
+    if rgb.shape[0] < 8 or rgb.shape[1] < 8:
+        raise ImageError(f"the image is too small to segment ({rgb.shape[1]} x {rgb.shape[0]} px; at least 8 x 8)")
+    if not (isinstance(regions, (int, np.integer)) and 1 <= regions <= 500):
+        raise ValueError(f"expected a region count from 1 to 500, got {regions!r}")
+    if not (scale_m_per_px > 0 and math.isfinite(scale_m_per_px)):
+        raise ValueError(f"expected a positive scale in m per pixel, got {scale_m_per_px!r}")
+    if method not in ("srm", "graph"):
+        raise ValueError(f"expected method 'srm' or 'graph', got {method!r}")
+    img, scale = working_image(rgb, scale_m_per_px, max_pixels)
+    h, w = img.shape[:2]
+    pre = cv2.GaussianBlur(img, (0, 0), sigmaX=blur_px) if blur_px > 0 else img
+    if min_region_px is None:
+        min_region_px = max(4, int(0.002 * h * w))
+    raw = statistical_region_merging(pre, q=q) if method == "srm" else graph_segmentation(pre, min_size_px=min_region_px)
+    labels = merge_regions(raw, pre, max_interior=int(regions), min_region_px=int(min_region_px))
+    if remove_border:
+        border = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+    else:
+        border = np.zeros(0, np.int32)
+    k = int(labels.max()) + 1
+    keep = np.ones(k, bool)
+    keep[border] = False
+    remap = np.full(k, -1, np.int32)
+    remap[keep] = np.arange(int(keep.sum()), dtype=np.int32)
+    out = remap[labels]
+    counts = np.bincount(out[out >= 0].ravel(), minlength=int(keep.sum()))
+    flat = out.ravel()
+    pix = img.reshape(-1, 3).astype(np.float64)
+    inside = flat >= 0
+    sums = np.stack([np.bincount(flat[inside], weights=pix[inside, ch], minlength=len(counts)) for ch in range(3)], 1)
+    regs = []
+    for i in range(len(counts)):
+        poly = mask_polygon(out == i, scale, smooth_px)
+        if poly is None or poly.is_empty:
+            poly = Polygon()
+        mean = tuple(float(v) for v in sums[i] / max(counts[i], 1))
+        regs.append(Region(i, poly, float(counts[i]) * scale * scale, int(counts[i]), mean))  # type: ignore[arg-type]
+    return SegmentResult(out, tuple(regs), float(scale), method, time.perf_counter() - t0, img)
