@@ -1,0 +1,652 @@
+"""Layout synthesis on raster regions (Hua 2016, §2.2): splits, costs and annealed assignment.
+
+Pipeline: regions of :func:`.segment.segment_image` → :func:`build_units` (each region whole,
+plus the two parts of its six best straight splits, eq. 2; the depth-weighted centre of every
+unit, eq. 3; contact lengths between units) → :func:`synthesize_raster` (simulated annealing
+of the map A → R minimising F = W_t·T + W_g·G, eqs. 1, 4–8).
+
+Choices where the paper leaves details open
+-------------------------------------------
+* Eq. 4 writes the cost with the "alternative denial" (NAND) of region and circle; taken
+  literally NAND is everything outside their intersection, an unbounded set. The normalisation
+  by |R| + |Φ| and "the difference between the desired template and the actual room" say the
+  symmetric difference is meant: ``g = |R Δ Φ| / (|R| + A) = 1 - 2|R ∩ Φ| / (|R| + A)``, which
+  is 0 exactly when the region is the circle and 1 when they are disjoint.
+* Eq. 6 fixes only the product k·2πσ² = A. We take k = 1 (the kernel's peak equals the circle's
+  indicator), so σ² = A / (2π). A disc-shaped region of area A then costs exactly
+  ``2 e^{-1/1}·A / 2A = e^{-1} ≈ 0.368`` (its kernel mass outside the disc is A·e^{-1}),
+  which is why the paper's Table 3 costs sit near 0.3–1. The Gaussian cost is the default so
+  that error sums compare with Table 3; ``cost="circle"`` selects eq. 4.
+* Eq. 8 prints ``exp(e - e') / (a b^t)``; dividing *outside* the exponential would make uphill
+  moves more likely as the temperature falls. The standard Metropolis rule
+  ``exp((e - e') / (a b^t))`` is used, with a = ``t_start`` and b chosen so that the temperature
+  reaches ``t_end`` at the last iteration.
+* T (eq. 1) counts each required connection once (the sum over ordered pairs would count it
+  twice and only rescale W_t).
+* Adjacency: two units are adjacent when their contact is at least a door wide
+  (``Program.door_m[0]``). Contact is measured on the pixel grid as the mean of the crack
+  count (4-neighbour pixel pairs across the boundary) and the boundary pixels per side: exact
+  for axis-parallel boundaries, +6 % at 45° (crack count alone is +41 %), after the pixels of removed regions narrower than ``wall_gap_m`` are
+  given to the nearest unit: a dark line in the picture is a wall, and rooms on its two sides
+  touch through it.
+* A unit is a whole region or one part of a split. Two rooms may take the two parts of the
+  same split; parts of different splits of one region overlap and never go to two rooms.
+* Splits: 8 directions x 7 offsets (quantiles 0.2–0.8 of the region along the normal); parts
+  must be 4-connected; perimeters are crack lengths (the ratio in eq. 2 is scale-free).
+* Only layouts with topology error 0 are returned as results; when none is found, the best
+  attempt comes back with ``status = "topology_unsatisfied"`` so the caller can show it as such.
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass
+from typing import Callable, Optional
+
+import numpy as np
+from shapely.geometry import Polygon
+
+from lib.model import Program
+
+from .segment import SegmentResult, mask_polygon
+
+SPLIT_DIRECTIONS = 8
+SPLIT_OFFSETS = 7
+SPLITS_KEPT = 6
+
+
+@dataclass(frozen=True)
+class Units:
+    """Candidate units of a segmented image: regions and split parts.
+
+    Arrays are indexed by unit. ``split[u]`` is -1 for a whole region, else the index of the
+    split (global) whose ``side[u]`` (0 or 1) the unit is. ``contact_m[u, v]`` is the shared
+    boundary length in metres. ``pixels[u]`` are flat indices into the labels raster.
+    """
+
+    region: np.ndarray
+    split: np.ndarray
+    side: np.ndarray
+    pixels: tuple[np.ndarray, ...]
+    area_px: np.ndarray
+    center_px: np.ndarray  # (U, 2) column, row of eq. 3's depth-weighted centre
+    split_cost: np.ndarray  # eq. 2 of the unit's split (0 for whole regions)
+    contact_m: np.ndarray
+    conflict: np.ndarray  # (U, U) bool: the two units overlap
+    shape: tuple[int, int]
+    scale_m_per_px: float
+
+    @property
+    def count(self) -> int:
+        return len(self.region)
+
+    def mask(self, u: int) -> np.ndarray:
+        m = np.zeros(self.shape[0] * self.shape[1], bool)
+        m[self.pixels[u]] = True
+        return m.reshape(self.shape)
+
+
+@dataclass(frozen=True)
+class RasterRoom:
+    name: str
+    unit: int
+    region: int
+    part: Optional[tuple[int, int]]  # (split, side) or None for the whole region
+    area_m2: float
+    desired_area_m2: float
+    cost: float
+    polygon: Polygon
+
+
+@dataclass(frozen=True)
+class RasterLayout:
+    rooms: tuple[RasterRoom, ...]
+    topology_error: int
+    geometric_cost: float
+    iterations: int
+    seed: int
+
+    @property
+    def assignment(self) -> tuple[int, ...]:
+        return tuple(r.unit for r in self.rooms)
+
+
+@dataclass(frozen=True)
+class RasterResult:
+    """Layouts found, best (lowest geometric cost) first.
+
+    ``status`` is "ok" (at least one layout with topology error 0), "topology_unsatisfied"
+    (none: ``layouts`` holds the best attempt only) or "cancelled" / "time_limit" when stopped
+    before any valid layout.
+    """
+
+    layouts: tuple[RasterLayout, ...]
+    status: str
+    iterations: int
+    seconds: float
+    iterations_per_s: float
+
+    @property
+    def best(self) -> Optional[RasterLayout]:
+        return self.layouts[0] if self.layouts else None
+
+
+# ---------------------------------------------------------------------------------------------
+# units
+
+def _crack_perimeter(m: np.ndarray) -> int:
+    p = np.pad(m, 1)
+    return int(np.count_nonzero(p[:, 1:] != p[:, :-1]) + np.count_nonzero(p[1:, :] != p[:-1, :]))
+
+
+def _is_connected(m: np.ndarray) -> bool:
+    import cv2
+    n, _ = cv2.connectedComponents(m.astype(np.uint8), connectivity=4)
+    return n == 2
+
+
+def split_candidates(mask: np.ndarray, keep: int = SPLITS_KEPT, directions: int = SPLIT_DIRECTIONS,
+                     offsets: int = SPLIT_OFFSETS) -> list[tuple[float, np.ndarray]]:
+    """The ``keep`` best straight splits of a region by eq. 2, c1²/a1 + c2²/a2.
+
+    Parameters
+    ----------
+    mask : numpy.ndarray
+        Boolean mask of the region (any 2-D shape).
+
+    Returns
+    -------
+    list of (cost, side)
+        ``side`` is a boolean mask of part 1 (part 0 is ``mask & ~side``), sorted by cost.
+
+    Examples
+    --------
+    A 10 x 20 rectangle is best cut across its long side into two 10 x 10 squares:
+    eq. 2 gives 40²/100 + 40²/100 = 32.
+
+    >>> import numpy as np
+    >>> cost, side = split_candidates(np.ones((10, 20), bool))[0]
+    >>> cost, int(side.sum())
+    (32.0, 100)
+    """
+    rows, cols = np.nonzero(mask)
+    if len(rows) < 8:
+        return []
+    r0, c0 = rows.min(), cols.min()
+    box = mask[r0:rows.max() + 1, c0:cols.max() + 1]
+    rr, cc = rows - r0, cols - c0
+    # pixel centres, y up so the angles read like the plan's
+    x, y = cc + 0.5, -(rr + 0.5)
+    found: dict[bytes, tuple[float, np.ndarray]] = {}
+    for k in range(directions):
+        th = math.pi * k / directions
+        p = x * math.cos(th) + y * math.sin(th)
+        for t in np.quantile(p, np.linspace(0.2, 0.8, offsets)):
+            s = p > t + 1e-9
+            n1 = int(s.sum())
+            if n1 == 0 or n1 == len(p):
+                continue
+            part1 = np.zeros_like(box)
+            part1[rr[s], cc[s]] = True
+            part0 = box & ~part1
+            if not (_is_connected(part1) and _is_connected(part0)):
+                continue
+            a1, a0 = float(n1), float(len(p) - n1)
+            cost = _crack_perimeter(part1) ** 2 / a1 + _crack_perimeter(part0) ** 2 / a0
+            key = np.packbits(part1).tobytes()
+            if key in found:
+                continue
+            full = np.zeros(mask.shape, bool)
+            full[r0:r0 + box.shape[0], c0:c0 + box.shape[1]] = part1
+            found[key] = (cost, full)
+    return sorted(found.values(), key=lambda t: t[0])[:keep]
+
+
+def depth_center(mask: np.ndarray) -> tuple[float, float]:
+    """Depth-weighted centre of a region, eq. 3: (Σ d_i x_i / Σ d_i, Σ d_i y_i / Σ d_i).
+
+    d_i is the Euclidean distance of pixel i to the region's boundary (distance transform);
+    returns (column, row) in pixel-centre coordinates.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> m = np.zeros((9, 13), bool); m[2:7, 3:10] = True
+    >>> depth_center(m)
+    (6.0, 4.0)
+    """
+    import cv2
+    rows, cols = np.nonzero(mask)
+    r0, c0 = rows.min(), cols.min()
+    box = np.pad(mask[r0:rows.max() + 1, c0:cols.max() + 1].astype(np.uint8), 1)
+    d = cv2.distanceTransform(box, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    w = d[rows - r0, cols - c0].astype(np.float64)
+    return float((w * cols).sum() / w.sum()), float((w * rows).sum() / w.sum())
+
+
+def _grown_labels(labels: np.ndarray, gap_px: float) -> np.ndarray:
+    """Flat index of the labelled pixel standing for each pixel (itself, or the nearest one
+    within ``gap_px / 2 + 1`` px across a removed region), -1 where none."""
+    from scipy import ndimage
+    h, w = labels.shape
+    flat_index = np.arange(h * w).reshape(h, w)
+    empty = labels < 0
+    if not empty.any():
+        return flat_index.ravel()
+    dist, (ir, ic) = ndimage.distance_transform_edt(empty, return_indices=True)
+    src = (ir * w + ic).astype(np.int64)
+    out = np.where(empty & (dist <= gap_px / 2.0 + 1.0), src, -1)
+    out = np.where(empty, out, flat_index)
+    return out.ravel()
+
+
+def build_units(seg: SegmentResult, splits_kept: int = SPLITS_KEPT, wall_gap_m: float = 0.5) -> Units:
+    """Units (regions and their best split parts) with centres and contact lengths.
+
+    Parameters
+    ----------
+    seg : SegmentResult
+        The image's regions.
+    splits_kept : int
+        Splits kept per region (the paper keeps six).
+    wall_gap_m : float
+        Removed strips at most this wide (m) between two regions count as a shared wall.
+
+    Returns
+    -------
+    Units
+    """
+    labels = seg.labels
+    h, w = labels.shape
+    flat = labels.ravel()
+    m = len(seg.regions)
+    order = np.argsort(flat, kind="stable")
+    starts = np.searchsorted(flat[order], np.arange(m + 1))
+    region_pixels = [order[starts[i]:starts[i + 1]] for i in range(m)]
+
+    region_l, split_l, side_l, pix_l, cost_l = [], [], [], [], []
+    # per-pixel unit membership: column 0 the whole region, column 1+k split k's part
+    uid = np.full((h * w, 1 + splits_kept), -1, np.int64)
+    n_split = 0
+    for r in range(m):
+        pix = region_pixels[r]
+        if len(pix) == 0:
+            continue
+        u = len(region_l)
+        region_l.append(r), split_l.append(-1), side_l.append(0), pix_l.append(pix), cost_l.append(0.0)
+        uid[pix, 0] = u
+        mask = np.zeros(h * w, bool)
+        mask[pix] = True
+        mask = mask.reshape(h, w)
+        rows, cols = np.divmod(pix, w)
+        r0, c0 = rows.min(), cols.min()
+        sub = mask[r0:rows.max() + 1, c0:cols.max() + 1]
+        for k, (cost, side) in enumerate(split_candidates(sub, keep=splits_kept)):
+            s1 = side[rows - r0, cols - c0]
+            for sd, sel in ((0, ~s1), (1, s1)):
+                u = len(region_l)
+                region_l.append(r), split_l.append(n_split), side_l.append(sd)
+                pix_l.append(pix[sel]), cost_l.append(cost)
+                uid[pix[sel], 1 + k] = u
+            n_split += 1
+    n_units = len(region_l)
+    region = np.array(region_l, np.int64)
+    split = np.array(split_l, np.int64)
+    side = np.array(side_l, np.int64)
+    centers = np.zeros((n_units, 2))
+    for u in range(n_units):
+        mk = np.zeros(h * w, bool)
+        mk[pix_l[u]] = True
+        centers[u] = depth_center(mk.reshape(h, w))
+
+    # contact lengths on the grown raster
+    scale = seg.scale_m_per_px
+    stand = _grown_labels(labels, wall_gap_m / scale)
+    member = np.where(stand[:, None] >= 0, uid[np.maximum(stand, 0)], -1)
+    idx = np.arange(h * w).reshape(h, w)
+    a = np.concatenate([idx[:, :-1].ravel(), idx[:-1, :].ravel()])
+    b = np.concatenate([idx[:, 1:].ravel(), idx[1:, :].ravel()])
+    ma, mb = member[a], member[b]
+    differ = (ma != mb).any(axis=1) & (ma[:, 0] >= 0) & (mb[:, 0] >= 0)
+    ma, mb = ma[differ], mb[differ]
+    ua = np.repeat(ma, ma.shape[1], axis=1).ravel()
+    ub = np.tile(mb, (1, mb.shape[1])).ravel()
+    ea = np.repeat(a[differ], ma.shape[1] * ma.shape[1])
+    eb = np.repeat(b[differ], ma.shape[1] * ma.shape[1])
+    ok = (ua >= 0) & (ub >= 0) & (ua != ub)
+    lo, hi = np.minimum(ua[ok], ub[ok]), np.maximum(ua[ok], ub[ok])
+    code = lo * n_units + hi
+    nn = n_units * n_units
+    cracks = np.bincount(code, minlength=nn).astype(np.float64)
+    # boundary pixels on each side, each counted once per unit pair
+    side_pixels = np.zeros(nn)
+    for pix in (ea[ok], eb[ok]):
+        uniq = np.unique(pix.astype(np.int64) * nn + code)
+        side_pixels += np.bincount(uniq % nn, minlength=nn)
+    contact = 0.5 * (cracks + 0.5 * side_pixels).reshape(n_units, n_units)
+    contact = (contact + contact.T) * scale
+
+    same_region = region[:, None] == region[None, :]
+    complementary = (split[:, None] == split[None, :]) & (split[:, None] >= 0) & (side[:, None] != side[None, :])
+    conflict = same_region & ~complementary
+    contact[conflict] = 0.0  # overlapping units never hold two rooms; their "contact" is meaningless
+    return Units(region, split, side, tuple(pix_l), np.array([len(p) for p in pix_l], np.float64), centers,
+                 np.array(cost_l), contact, conflict, (h, w), float(scale))
+
+
+# ---------------------------------------------------------------------------------------------
+# geometric cost, eqs. 4-6
+
+def cost_matrix(units: Units, areas_m2: np.ndarray, cost: str = "gaussian") -> np.ndarray:
+    """g(R_u, A_i) for every unit u and room i: (U, N) array.
+
+    ``cost="circle"``: eq. 4 with the symmetric difference, ``1 - 2|R ∩ Φ| / (|R| + A)``, Φ the
+    disc of area A at the unit's depth-weighted centre (eq. 3). ``cost="gaussian"``: eq. 5,
+    ``(A + Σ_j h_j k exp(-|v_j - c|² / 2σ²)) / (|R| + A) = 2(A - m_in) / (|R| + A)`` with k = 1 and
+    σ² = A / 2π (eq. 6), m_in the kernel's mass on the region's pixels. Areas in pixels.
+    """
+    if cost not in ("gaussian", "circle"):
+        raise ValueError(f"expected cost 'gaussian' or 'circle', got {cost!r}")
+    h, w = units.shape
+    a_px = np.asarray(areas_m2, np.float64) / units.scale_m_per_px ** 2
+    out = np.empty((units.count, len(a_px)))
+    for u in range(units.count):
+        rows, cols = np.divmod(units.pixels[u], w)
+        d2 = (cols - units.center_px[u, 0]) ** 2 + (rows - units.center_px[u, 1]) ** 2
+        r_px = units.area_px[u]
+        if cost == "circle":
+            srt = np.sort(d2)
+            inter = np.searchsorted(srt, a_px / math.pi, side="right")
+            out[u] = 1.0 - 2.0 * inter / (r_px + a_px)
+        else:
+            sig2 = a_px / (2.0 * math.pi)
+            m_in = np.exp(-d2[:, None] / (2.0 * sig2[None, :])).sum(axis=0)
+            out[u] = 2.0 * (a_px - m_in) / (r_px + a_px)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# program checks
+
+def program_graph(program: Program) -> tuple[list[str], list[tuple[int, int]]]:
+    names = [r.name for r in program.rooms]
+    pos = {n: i for i, n in enumerate(names)}
+    return names, [(pos[a], pos[b]) for a, b in program.adjacency]
+
+
+def check_program_graph(program: Program) -> None:
+    """Refuse connection graphs no plan can meet: disconnected or not planar."""
+    import networkx as nx
+    names, edges = program_graph(program)
+    g = nx.Graph()
+    g.add_nodes_from(range(len(names)))
+    g.add_edges_from(edges)
+    if len(names) > 1 and not nx.is_connected(g):
+        parts = sorted(nx.connected_components(g), key=len, reverse=True)
+        lone = sorted(names[i] for part in parts[1:] for i in part)
+        raise ValueError(f"the connection graph is not connected: {', '.join(lone)} cannot be reached "
+                         f"from {names[min(parts[0])]}; add a connection")
+    if not nx.check_planarity(g)[0]:
+        raise ValueError("the required connections cannot all be met in one floor (the connection graph is "
+                         "not planar); remove a connection")
+
+
+# ---------------------------------------------------------------------------------------------
+# annealing, eqs. 7-8
+
+def _initial_assignment(rng: np.random.Generator, n: int, units: Units) -> Optional[list[int]]:
+    """A random assignment without overlaps: whole regions, plus both parts of a split of
+    randomly chosen regions when there are more rooms than regions."""
+    whole = np.nonzero(units.split < 0)[0]
+    splittable = sorted(set(units.region[units.split >= 0].tolist()))
+    m = len(whole)
+    k = max(0, n - m)
+    if k > len(splittable):
+        return None
+    cut = set(rng.choice(splittable, size=k, replace=False).tolist()) if k else set()
+    pool: list[int] = []
+    for u in whole.tolist():
+        r = int(units.region[u])
+        if r in cut:
+            splits = sorted(set(units.split[(units.region == r) & (units.split >= 0)].tolist()))
+            s = int(rng.choice(splits))
+            pool += np.nonzero(units.split == s)[0].tolist()
+        else:
+            pool.append(u)
+    # with k splits there are m + k >= n units; when n <= m pick n whole regions at random
+    if k == 0:
+        pool = rng.permutation(pool)[:n].tolist()
+    else:
+        parts = [u for u in pool if units.split[u] >= 0]
+        rest = rng.permutation([u for u in pool if units.split[u] < 0]).tolist()
+        pool = parts + rest[:n - len(parts)]
+    return rng.permutation(pool).tolist()
+
+
+def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, iterations: int = 1000,
+                      results: int = 4, restarts: Optional[int] = None, w_topology: float = 2.0,
+                      w_geometry: float = 1.0, cost: str = "gaussian", t_start: float = 0.5,
+                      t_end: float = 0.005, units: Optional[Units] = None, smooth_px: float = 1.5,
+                      time_limit_s: float = 20.0, progress: Optional[Callable[[float, str], None]] = None,
+                      cancel: Optional[threading.Event] = None) -> RasterResult:
+    """Assign the program's rooms to regions or split parts by simulated annealing (§2.2.2).
+
+    Parameters
+    ----------
+    seg : SegmentResult
+        The regions of the image.
+    program : Program
+        Rooms (``area_m2``) and required connections.
+    seed : int
+        Seed of the random moves; run k uses ``seed + k``.
+    iterations : int
+        Annealing iterations per run (the paper: about 1000).
+    results : int
+        Distinct valid layouts wanted.
+    restarts : int, optional
+        Runs; default ``3 * results``. Stops early once ``results`` layouts are found.
+    w_topology, w_geometry : float
+        W_t and W_g of eq. 7.
+    cost : {"gaussian", "circle"}
+        Eq. 5 or eq. 4.
+    t_start, t_end : float
+        Temperature a·b^t of eq. 8 at the first and last iteration.
+    units : Units, optional
+        Reuse precomputed units of ``seg``.
+    smooth_px : float
+        Outline smoothing of the rooms (Fig. 9), pixels.
+    time_limit_s : float
+        Wall-clock budget, s; the best layouts so far are returned.
+    progress, cancel
+        ``progress(fraction, message)`` callback and a ``threading.Event``.
+
+    Returns
+    -------
+    RasterResult
+
+    Notes
+    -----
+    F(A → R) = W_t Σ P_ij (1 - Q_ij) + W_g Σ g(R_i, A_i) (eq. 7); a move re-assigns one room to a
+    free unit or swaps two rooms; it is taken with probability 1 if F falls, else
+    exp((F - F') / (a b^t)) (eq. 8).
+    """
+    t0 = time.perf_counter()
+    if not isinstance(program, Program):
+        raise ValueError(f"expected a Program document, got {type(program).__name__}")
+    for name, v, lo in (("iterations", iterations, 1), ("results", results, 1)):
+        if not isinstance(v, (int, np.integer)) or v < lo:
+            raise ValueError(f"expected {name} to be a whole number of at least {lo}, got {v!r}")
+    if not time_limit_s > 0:
+        raise ValueError(f"expected a positive time limit in s, got {time_limit_s!r}")
+    check_program_graph(program)
+    names, edges = program_graph(program)
+    n = len(names)
+    m = len(seg.regions)
+    if m == 0:
+        raise ValueError("the image gives no regions inside its border; try another image or more regions")
+    if n > 2 * m:
+        raise ValueError(f"the image gives {m} regions, too few for {n} rooms (each region holds at most two); "
+                         f"raise the region count or use another image")
+    if units is None:
+        units = build_units(seg)
+    door = program.door_m[0]
+    adj = units.contact_m >= door
+    deg_p = np.bincount(np.array(edges, np.int64).ravel(), minlength=n) if edges else np.zeros(n, int)
+    max_q = int(adj.sum(axis=1).max()) if units.count else 0
+    if deg_p.max(initial=0) > max_q:
+        i = int(deg_p.argmax())
+        raise ValueError(f"{names[i]} needs {int(deg_p[i])} connections but no region touches more than {max_q} "
+                         f"others a door wide; use another image or more regions")
+    areas = np.array([r.area_m2 for r in program.rooms])
+    gmat = cost_matrix(units, areas, cost)
+
+    U = units.count
+    adj_l = adj.tolist()
+    g_l = gmat.tolist()
+    region_l = units.region.tolist()
+    split_l = units.split.tolist()
+    side_l = units.side.tolist()
+    adj_nbrs = [np.nonzero(row)[0].tolist() for row in adj]
+    nbrs = [[] for _ in range(n)]
+    for i, j in edges:
+        nbrs[i].append(j)
+        nbrs[j].append(i)
+    restarts = 3 * results if restarts is None else int(restarts)
+
+    def compatible(v: int, users: dict, assign: list, skip: int) -> bool:
+        for j in users.get(region_l[v], ()):
+            if j == skip:
+                continue
+            u = assign[j]
+            if u == v or split_l[u] < 0 or split_l[v] < 0 or split_l[u] != split_l[v] or side_l[u] == side_l[v]:
+                return False
+        return True
+
+    def topo(assign: list) -> int:
+        return sum(1 for i, j in edges if not adj_l[assign[i]][assign[j]])
+
+    found: dict[tuple, tuple[float, int, int]] = {}
+    best_any: Optional[tuple[float, int, tuple, int]] = None
+    total_iter = 0
+    status = "ok"
+    stop = None
+    check_every = 64
+    for run in range(restarts):
+        rng = np.random.default_rng(seed + run)
+        assign = _initial_assignment(rng, n, units)
+        if assign is None:
+            continue
+        users: dict[int, list[int]] = {}
+        for i, u in enumerate(assign):
+            users.setdefault(region_l[u], []).append(i)
+        t_err = topo(assign)
+        g_sum = sum(g_l[assign[i]][i] for i in range(n))
+        energy = w_topology * t_err + w_geometry * g_sum
+        b = (t_end / t_start) ** (1.0 / max(iterations - 1, 1))
+        temp = t_start
+        rand = rng.random(size=(iterations, 3)).tolist()
+        picks = rng.integers(0, 1 << 30, size=(iterations, 2)).tolist()
+        best_run = (energy, t_err, tuple(assign), g_sum) if t_err == 0 else None
+        for it in range(iterations):
+            if it % check_every == 0:
+                if cancel is not None and cancel.is_set():
+                    stop = "cancelled"
+                    break
+                if time.perf_counter() - t0 > time_limit_s:
+                    stop = "time_limit"
+                    break
+                if progress is not None:
+                    progress((run + it / iterations) / restarts, f"annealing run {run + 1} of {restarts}")
+            r_move, r_acc, _ = rand[it]
+            p0, p1 = picks[it]
+            if r_move < 0.5 or n == 1:
+                i = p0 % n
+                if r_move < 0.25 and nbrs[i]:
+                    # a unit touching the unit of one of i's required neighbours
+                    near = adj_nbrs[assign[nbrs[i][p1 % len(nbrs[i])]]]
+                    if not near:
+                        temp *= b
+                        continue
+                    v = near[(p1 >> 8) % len(near)]
+                else:
+                    v = p1 % U
+                old = assign[i]
+                if v == old or not compatible(v, users, assign, i):
+                    temp *= b
+                    continue
+                d_t = 0
+                for j in nbrs[i]:
+                    d_t += (not adj_l[v][assign[j]]) - (not adj_l[old][assign[j]])
+                d_g = g_l[v][i] - g_l[old][i]
+                d_e = w_topology * d_t + w_geometry * d_g
+                if d_e < 0 or r_acc < math.exp(-d_e / temp):
+                    assign[i] = v
+                    lst = users[region_l[old]]
+                    lst.remove(i)
+                    users.setdefault(region_l[v], []).append(i)
+                    t_err += d_t
+                    g_sum += d_g
+                    energy += d_e
+            else:
+                i = p0 % n
+                j = p1 % (n - 1)
+                j = j + 1 if j >= i else j
+                ui, uj = assign[i], assign[j]
+                d_t = 0
+                for k in nbrs[i]:
+                    if k != j:
+                        d_t += (not adj_l[uj][assign[k]]) - (not adj_l[ui][assign[k]])
+                for k in nbrs[j]:
+                    if k != i:
+                        d_t += (not adj_l[ui][assign[k]]) - (not adj_l[uj][assign[k]])
+                d_g = g_l[uj][i] + g_l[ui][j] - g_l[ui][i] - g_l[uj][j]
+                d_e = w_topology * d_t + w_geometry * d_g
+                if d_e < 0 or r_acc < math.exp(-d_e / temp):
+                    assign[i], assign[j] = uj, ui
+                    ri, rj = region_l[ui], region_l[uj]
+                    if ri != rj:
+                        users[ri].remove(i)
+                        users[ri].append(j)
+                        users[rj].remove(j)
+                        users[rj].append(i)
+                    t_err += d_t
+                    g_sum += d_g
+                    energy += d_e
+            if t_err == 0 and (best_run is None or g_sum < best_run[3] - 1e-12):
+                best_run = (energy, 0, tuple(assign), g_sum)
+            if best_any is None or energy < best_any[0] - 1e-12:
+                best_any = (energy, t_err, tuple(assign), run)
+            temp *= b
+        total_iter += it + 1 if iterations else 0
+        if best_run is not None:
+            key = best_run[2]
+            g_exact = sum(g_l[key[i]][i] for i in range(n))
+            if key not in found:
+                found[key] = (g_exact, run, it + 1)
+        if stop is not None or len(found) >= results:
+            break
+
+    seconds = time.perf_counter() - t0
+
+    def layout(assign: tuple, run: int, iters: int) -> RasterLayout:
+        rooms = []
+        for i, u in enumerate(assign):
+            mask = units.mask(u)
+            poly = mask_polygon(mask, units.scale_m_per_px, smooth_px) or Polygon()
+            part = None if split_l[u] < 0 else (int(split_l[u]), int(side_l[u]))
+            rooms.append(RasterRoom(names[i], int(u), int(region_l[u]), part,
+                                    float(units.area_px[u] * units.scale_m_per_px ** 2), float(areas[i]),
+                                    float(g_l[u][i]), poly))
+        return RasterLayout(tuple(rooms), topo(list(assign)), float(sum(g_l[u][i] for i, u in enumerate(assign))),
+                            iters, seed + run)
+
+    ranked = sorted(found.items(), key=lambda kv: kv[1][0])[:results]
+    layouts = tuple(layout(k, run, iters) for k, (_, run, iters) in ranked)
+    if not layouts:
+        status = stop or "topology_unsatisfied"
+        if best_any is not None:
+            layouts = (layout(best_any[2], best_any[3], iterations),)
+    if progress is not None:
+        progress(1.0, "done")
+    return RasterResult(layouts, status, total_iter, seconds, total_iter / seconds if seconds > 0 else 0.0)
