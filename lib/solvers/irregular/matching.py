@@ -147,12 +147,15 @@ def _discretise(X: np.ndarray, n: int, m: int) -> tuple[int, ...]:
 
 
 def exact_monomorphism(P: np.ndarray, Q: np.ndarray, deadline: float,
-                       order_key: Optional[np.ndarray] = None) -> tuple[Optional[tuple[int, ...]], bool]:
+                       order_key: Optional[np.ndarray] = None,
+                       conflict: Optional[np.ndarray] = None) -> tuple[Optional[tuple[int, ...]], bool]:
     """Backtracking search for a monomorphism P → Q.
 
     Returns (mapping or None, finished). ``finished`` False means the deadline
     (``time.perf_counter()`` value) stopped the search undecided. ``order_key`` (N x M, larger is
-    tried first) orders each node's candidates, e.g. by area compatibility.
+    tried first) orders each node's candidates, e.g. by area compatibility. ``conflict`` (M x M
+    bool, optional) marks nodes of Q that exclude each other (overlapping raster units); by
+    default a node excludes only itself.
     """
     n, m = len(P), len(Q)
     if n == 0:
@@ -162,6 +165,10 @@ def exact_monomorphism(P: np.ndarray, Q: np.ndarray, deadline: float,
     deg_p = P.sum(axis=1).astype(int)
     deg_q = Q.sum(axis=1).astype(int)
     q_bits = [sum(1 << j for j in np.nonzero(Q[i])[0].tolist()) for i in range(m)]
+    if conflict is None:
+        block = [1 << j for j in range(m)]
+    else:
+        block = [sum(1 << k for k in np.nonzero(conflict[j])[0].tolist()) | (1 << j) for j in range(m)]
     deg_ok = [sum(1 << j for j in range(m) if deg_q[j] >= deg_p[a]) for a in range(n)]
     # connected order: highest degree first, then most already-placed neighbours
     order: list[int] = []
@@ -200,7 +207,7 @@ def exact_monomorphism(P: np.ndarray, Q: np.ndarray, deadline: float,
             return False
         for j in candidates(k, used):
             image[k] = j
-            if search(k + 1, used | (1 << j)):
+            if search(k + 1, used | block[j]):
                 return True
             if timed_out[0]:
                 return False

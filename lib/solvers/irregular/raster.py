@@ -33,6 +33,11 @@ Choices where the paper leaves details open
   same split; parts of different splits of one region overlap and never go to two rooms.
 * Splits: 8 directions x 7 offsets (quantiles 0.2–0.8 of the region along the normal); parts
   must be 4-connected; perimeters are crack lengths (the ratio in eq. 2 is scale-free).
+* Starts: the paper anneals from an arbitrary map. When the first half of the runs finds no
+  layout with topology error 0 (a well-connected room such as a corridor with five neighbours
+  is rare among random maps), the remaining runs start from an exact subgraph match of the
+  connections into the units' adjacency (overlapping units excluded), the annealing then only
+  improving the geometry: the matching idea of §2.3 applied to the raster units.
 * Only layouts with topology error 0 are returned as results; when none is found, the best
   attempt comes back with ``status = "topology_unsatisfied"`` so the caller can show it as such.
 """
@@ -216,12 +221,17 @@ def depth_center(mask: np.ndarray) -> tuple[float, float]:
     >>> depth_center(m)
     (6.0, 4.0)
     """
-    import cv2
     rows, cols = np.nonzero(mask)
+    return _depth_center_pixels(rows, cols)
+
+
+def _depth_center_pixels(rows: np.ndarray, cols: np.ndarray) -> tuple[float, float]:
+    import cv2
     r0, c0 = rows.min(), cols.min()
-    box = np.pad(mask[r0:rows.max() + 1, c0:cols.max() + 1].astype(np.uint8), 1)
-    d = cv2.distanceTransform(box, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
-    w = d[rows - r0, cols - c0].astype(np.float64)
+    box = np.zeros((rows.max() - r0 + 3, cols.max() - c0 + 3), np.uint8)
+    box[rows - r0 + 1, cols - c0 + 1] = 1
+    d = cv2.distanceTransform(box, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    w = d[rows - r0 + 1, cols - c0 + 1].astype(np.float64)
     return float((w * cols).sum() / w.sum()), float((w * rows).sum() / w.sum())
 
 
@@ -276,12 +286,10 @@ def build_units(seg: SegmentResult, splits_kept: int = SPLITS_KEPT, wall_gap_m: 
         u = len(region_l)
         region_l.append(r), split_l.append(-1), side_l.append(0), pix_l.append(pix), cost_l.append(0.0)
         uid[pix, 0] = u
-        mask = np.zeros(h * w, bool)
-        mask[pix] = True
-        mask = mask.reshape(h, w)
         rows, cols = np.divmod(pix, w)
         r0, c0 = rows.min(), cols.min()
-        sub = mask[r0:rows.max() + 1, c0:cols.max() + 1]
+        sub = np.zeros((rows.max() - r0 + 1, cols.max() - c0 + 1), bool)
+        sub[rows - r0, cols - c0] = True
         for k, (cost, side) in enumerate(split_candidates(sub, keep=splits_kept)):
             s1 = side[rows - r0, cols - c0]
             for sd, sel in ((0, ~s1), (1, s1)):
@@ -296,9 +304,8 @@ def build_units(seg: SegmentResult, splits_kept: int = SPLITS_KEPT, wall_gap_m: 
     side = np.array(side_l, np.int64)
     centers = np.zeros((n_units, 2))
     for u in range(n_units):
-        mk = np.zeros(h * w, bool)
-        mk[pix_l[u]] = True
-        centers[u] = depth_center(mk.reshape(h, w))
+        rows_u, cols_u = np.divmod(pix_l[u], w)
+        centers[u] = _depth_center_pixels(rows_u, cols_u)
 
     # contact lengths on the grown raster
     scale = seg.scale_m_per_px
@@ -428,6 +435,7 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
                       results: int = 4, restarts: Optional[int] = None, w_topology: float = 2.0,
                       w_geometry: float = 1.0, cost: str = "gaussian", t_start: float = 0.5,
                       t_end: float = 0.005, units: Optional[Units] = None, smooth_px: float = 1.5,
+                      init: str = "auto",
                       time_limit_s: float = 20.0, progress: Optional[Callable[[float, str], None]] = None,
                       cancel: Optional[threading.Event] = None) -> RasterResult:
     """Assign the program's rooms to regions or split parts by simulated annealing (§2.2.2).
@@ -446,6 +454,11 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         Distinct valid layouts wanted.
     restarts : int, optional
         Runs; default ``3 * results``. Stops early once ``results`` layouts are found.
+    init : {"auto", "random", "match"}
+        Start of each run: a random assignment (the paper), an exact subgraph match of the
+        connections into the units' adjacency (topology error 0 from the start, candidates
+        tried in order of geometric cost), or "auto": random for the first half of the runs,
+        then matched starts if no valid layout has been found.
     w_topology, w_geometry : float
         W_t and W_g of eq. 7.
     cost : {"gaussian", "circle"}
@@ -513,6 +526,11 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         nbrs[i].append(j)
         nbrs[j].append(i)
     restarts = 3 * results if restarts is None else int(restarts)
+    if init not in ("auto", "random", "match"):
+        raise ValueError(f"expected init 'auto', 'random' or 'match', got {init!r}")
+    P = np.zeros((n, n))
+    for i, j in edges:
+        P[i, j] = P[j, i] = 1
 
     def compatible(v: int, users: dict, assign: list, skip: int) -> bool:
         for j in users.get(region_l[v], ()):
@@ -534,7 +552,17 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     check_every = 64
     for run in range(restarts):
         rng = np.random.default_rng(seed + run)
-        assign = _initial_assignment(rng, n, units)
+        use_match = init == "match" or (init == "auto" and run >= restarts // 2 and not found)
+        assign = None
+        if use_match:
+            from .matching import exact_monomorphism
+            # vary the candidate order between runs so matched starts differ
+            key = -gmat.T - rng.uniform(0.0, 0.3, size=(n, U))
+            deadline = min(t0 + time_limit_s, time.perf_counter() + max(0.2, time_limit_s / (2 * restarts)))
+            mapping, _ = exact_monomorphism(P, adj.astype(float), deadline, order_key=key, conflict=units.conflict)
+            assign = list(mapping) if mapping is not None else None
+        if assign is None:
+            assign = _initial_assignment(rng, n, units)
         if assign is None:
             continue
         users: dict[int, list[int]] = {}

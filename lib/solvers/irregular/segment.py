@@ -26,6 +26,8 @@ Choices where the paper leaves details open
   the same factor, so areas in m² are unchanged.
 * Image axes: pixel (column c, row r) covers x in [c, c+1]·s, y in [H-r-1, H-r]·s metres, so
   y points north (up in the picture), as in the document model.
+* Lines: a region nowhere thicker than ``wall_max_m`` (0.5 m) is a drawn wall or line, not a
+  room, and is dropped like the border regions; the raster step lets rooms touch across it.
 * Smoothing (Fig. 9): the region's mask is blurred with a Gaussian of ``smooth_px`` (σ, pixels),
   thresholded at 1/2 and the largest blob kept; its contour becomes the polygon.
 """
@@ -398,7 +400,7 @@ def working_image(rgb: np.ndarray, scale_m_per_px: float, max_pixels: int = DEFA
 def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: float = 0.05, method: str = "srm",
                   q: float = DEFAULT_SRM_Q, blur_px: float = 1.0, min_region_px: Optional[int] = None,
                   smooth_px: float = 1.5, max_pixels: int = DEFAULT_MAX_PIXELS,
-                  remove_border: bool = True) -> SegmentResult:
+                  remove_border: bool = True, wall_max_m: float = 0.5) -> SegmentResult:
     """Detect up to ``regions`` interior regions of an image (§2.2.2, Fig. 4).
 
     Parameters
@@ -423,6 +425,8 @@ def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: float = 0.
         Larger images are downscaled to this many pixels first.
     remove_border : bool
         Drop the regions touching the image border (Fig. 4, top right).
+    wall_max_m : float
+        Regions nowhere thicker than this (m) are drawn walls or lines, not rooms: dropped.
 
     Returns
     -------
@@ -454,6 +458,7 @@ def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: float = 0.
     k = int(labels.max()) + 1
     keep = np.ones(k, bool)
     keep[border] = False
+    keep[region_thickness_px(labels) * scale < wall_max_m] = False
     remap = np.full(k, -1, np.int32)
     remap[keep] = np.arange(int(keep.sum()), dtype=np.int32)
     out = remap[labels]

@@ -41,7 +41,7 @@ def blobs_image(width_px: int = 300, height_px: int = 200, count: int = 14, seed
     import cv2
     rng = np.random.default_rng(seed)
     yy, xx = np.mgrid[0:height_px, 0:width_px].astype(np.float64)
-    noise = rng.normal(size=(2, height_px // 8 + 2, width_px // 8 + 2))
+    noise = rng.normal(size=(2, height_px // 40 + 3, width_px // 40 + 3))
     wx = cv2.resize(noise[0], (width_px, height_px), interpolation=cv2.INTER_CUBIC) * warp_px
     wy = cv2.resize(noise[1], (width_px, height_px), interpolation=cv2.INTER_CUBIC) * warp_px
     px, py = xx + wx, yy + wy
@@ -111,3 +111,24 @@ def png_bytes(rgb: np.ndarray) -> bytes:
     if not ok:
         raise ValueError("PNG encoding failed")
     return buf.tobytes()
+
+
+def framed(rgb: np.ndarray, truth: np.ndarray, margin_px: int = 12,
+           colour: tuple[int, int, int] = (250, 250, 250)) -> tuple[np.ndarray, np.ndarray]:
+    """Pad an image with a plain margin (the site around the plan): every painted region then
+    lies inside the picture and survives the removal of border regions (Fig. 4)."""
+    h, w = truth.shape
+    img = np.empty((h + 2 * margin_px, w + 2 * margin_px, 3), np.uint8)
+    img[:] = colour
+    img[margin_px:margin_px + h, margin_px:margin_px + w] = rgb
+    lab = np.full((h + 2 * margin_px, w + 2 * margin_px), -1, np.int32)
+    lab[margin_px:margin_px + h, margin_px:margin_px + w] = truth
+    return img, lab
+
+
+EXAMPLE_IMAGES = {
+    "01_grid.png": lambda: framed(*grid_image(276, 176, cols=5, rows=3, line_px=2, seed=3)),
+    "02_blobs.png": lambda: framed(*blobs_image(276, 176, count=18, seed=5)),
+    "03_mondrian.png": lambda: framed(*mondrian_image(276, 176, splits=13, line_px=4, seed=2), colour=(15, 15, 15)),
+    "04_noise.png": lambda: framed(*noise_image(276, 176, levels=4, cell_px=45, seed=1)),
+}
