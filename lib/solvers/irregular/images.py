@@ -42,7 +42,14 @@ def image_kind(data: bytes) -> str:
 
 
 def image_size(data: bytes) -> tuple[int, int]:
-    """(width_px, height_px) read from the header with Pillow, without decoding the pixels."""
+    """(width_px, height_px) read from the header, without decoding the pixels.
+
+    PNG: the IHDR chunk, which the format requires first; JPEG: Pillow's header parser.
+    """
+    if data.startswith(PNG_MAGIC):
+        if len(data) < 24 or data[12:16] != b"IHDR":
+            raise ImageError("the PNG file is truncated or corrupt (no image header)")
+        return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
     from PIL import Image, UnidentifiedImageError
     try:
         with Image.open(io.BytesIO(data)) as im:

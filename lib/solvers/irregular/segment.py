@@ -357,6 +357,8 @@ def mask_polygon(mask: np.ndarray, scale_m_per_px: float, smooth_px: float = 1.5
     else:
         bw = cv2.resize(m, None, fx=2, fy=2, interpolation=cv2.INTER_NEAREST)
         factor = 2.0
+    # contours run through the centres of the outermost (super)pixels: grow by half a pixel
+    half = 0.5 / factor * scale_m_per_px
     contours, _ = cv2.findContours(bw, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     best = None
     for cnt in contours:
@@ -378,6 +380,9 @@ def mask_polygon(mask: np.ndarray, scale_m_per_px: float, smooth_px: float = 1.5
             best = poly
     if best is None:
         return None
+    best = Polygon(best.exterior).buffer(half, join_style="mitre", mitre_limit=2.0)
+    if best.geom_type != "Polygon":
+        best = max(getattr(best, "geoms", [best]), key=lambda g: g.area)
     best = Polygon(best.exterior).simplify(0.25 * scale_m_per_px, preserve_topology=True)
     return shapely.set_precision(best, 1e-4) if best.is_valid else best
 
