@@ -20,9 +20,10 @@ Choices where the paper leaves details open
 * Reading off: the argmax of each column (Algorithm 2) can give two rooms the same region, so
   the discrete match is the linear assignment (Hungarian, scipy) maximising Σ X_ai; then
   verified.
-* Constants: β0 = 0.5, η = 1.075, β_f = 10, 4 Δ-updates per β and 30 Sinkhorn sweeps
-  (Gold & Rangarajan's values), λ uniform in [0, 1e-3) drawn per restart, exp(β(Δ - max Δ))
-  for overflow safety (a common factor, removed by the normalisation). Slack entries carry
+* Constants: β0 = 0.5, η = 1.075, β_f = 10, 4 Δ-updates per β (Gold & Rangarajan's values);
+  Sinkhorn sweeps until the column sums are within 1e-4 of 1 (at most 200: the slack entries
+  start tiny, and 30 sweeps leave rows 14 % off on small cases), λ uniform in [0, 1e-3)
+  drawn per restart, exp(β(Δ - max Δ)) for overflow safety (a common factor, removed by the normalisation). Slack entries carry
   Δ = 0 (matching to slack earns nothing).
 * Restarts (default 8) redraw λ; ``affinity`` (e.g. area compatibility of rooms and regions)
   is added to Δ and raises the success rate when nodes differ by attributes.
@@ -97,7 +98,7 @@ def is_valid_mapping(P, Q, mapping: Optional[Sequence[int]]) -> bool:
 
 def graduated_assignment(P: np.ndarray, Q: np.ndarray, affinity: Optional[np.ndarray] = None,
                          rng: Optional[np.random.Generator] = None, beta0: float = 0.5, beta_f: float = 10.0,
-                         eta: float = 1.075, inner: int = 4, sinkhorn: int = 30,
+                         eta: float = 1.075, inner: int = 4, sinkhorn: int = 200,
                          lam: float = 1e-3) -> np.ndarray:
     """Graduated assignment (Algorithm 2): the final (N+1) x (M+1) soft match, slack last.
 
@@ -132,7 +133,10 @@ def graduated_assignment(P: np.ndarray, Q: np.ndarray, affinity: Optional[np.nda
             X[:, m] = np.exp(-beta * top)
             for _ in range(sinkhorn):
                 X[:n, :] /= X[:n, :].sum(axis=1, keepdims=True)
-                X[:, :m] /= X[:, :m].sum(axis=0, keepdims=True)
+                col = X[:, :m].sum(axis=0, keepdims=True)
+                X[:, :m] /= col
+                if np.abs(col - 1.0).max() < 1e-4:
+                    break
         beta *= eta
     return X
 
