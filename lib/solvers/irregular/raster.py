@@ -27,7 +27,8 @@ Choices where the paper leaves details open
   (``Program.door_m[0]``). Contact is measured on the pixel grid as the mean of the crack
   count (4-neighbour pixel pairs across the boundary) and the boundary pixels per side: exact
   for axis-parallel boundaries, +6 % at 45° (crack count alone is +41 %), after the pixels of removed regions narrower than ``wall_gap_m`` are
-  given to the nearest unit: a dark line in the picture is a wall, and rooms on its two sides
+  given to the nearest unit (drawn lines, ``WALL`` in the labels; not the removed border
+  regions, across which rooms do not touch): a dark line in the picture is a wall, and rooms on its two sides
   touch through it.
 * A unit is a whole region or one part of a split. Two rooms may take the two parts of the
   same split; parts of different splits of one region overlap and never go to two rooms.
@@ -54,7 +55,7 @@ from shapely.geometry import Polygon
 
 from lib.model import Program
 
-from .segment import SegmentResult, mask_polygon
+from .segment import WALL, SegmentResult, mask_polygon
 
 SPLIT_DIRECTIONS = 8
 SPLIT_OFFSETS = 7
@@ -236,17 +237,18 @@ def _depth_center_pixels(rows: np.ndarray, cols: np.ndarray) -> tuple[float, flo
 
 
 def _grown_labels(labels: np.ndarray, gap_px: float) -> np.ndarray:
-    """Flat index of the labelled pixel standing for each pixel (itself, or the nearest one
-    within ``gap_px / 2 + 1`` px across a removed region), -1 where none."""
+    """Flat index of the labelled pixel standing for each pixel: itself, or on a wall pixel
+    (``WALL``) the nearest labelled pixel within ``gap_px / 2 + 1`` px; -1 where none."""
     from scipy import ndimage
     h, w = labels.shape
     flat_index = np.arange(h * w).reshape(h, w)
     empty = labels < 0
-    if not empty.any():
-        return flat_index.ravel()
+    wall = labels == WALL
+    if not wall.any():
+        return np.where(empty, -1, flat_index).ravel()
     dist, (ir, ic) = ndimage.distance_transform_edt(empty, return_indices=True)
     src = (ir * w + ic).astype(np.int64)
-    out = np.where(empty & (dist <= gap_px / 2.0 + 1.0), src, -1)
+    out = np.where(wall & (dist <= gap_px / 2.0 + 1.0), src, -1)
     out = np.where(empty, out, flat_index)
     return out.ravel()
 
@@ -402,6 +404,23 @@ def check_program_graph(program: Program) -> None:
 # ---------------------------------------------------------------------------------------------
 # annealing, eqs. 7-8
 
+def _room_capacity(units: Units, adj: np.ndarray, u: int) -> int:
+    """Most rooms that can touch unit u at once: one per neighbouring region, two where both
+    parts of one of its splits touch u."""
+    per_region: dict[int, int] = {}
+    nb = np.nonzero(adj[u])[0]
+    by_split: dict[int, set] = {}
+    for v in nb.tolist():
+        r = int(units.region[v])
+        per_region.setdefault(r, 1)
+        if units.split[v] >= 0:
+            by_split.setdefault(int(units.split[v]), set()).add(int(units.side[v]))
+    for s_, sides in by_split.items():
+        if len(sides) == 2:
+            per_region[int(units.region[np.nonzero(units.split == s_)[0][0]])] = 2
+    return sum(per_region.values())
+
+
 def _initial_assignment(rng: np.random.Generator, n: int, units: Units) -> Optional[list[int]]:
     """A random assignment without overlaps: whole regions, plus both parts of a split of
     randomly chosen regions when there are more rooms than regions."""
@@ -506,7 +525,7 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     door = program.door_m[0]
     adj = units.contact_m >= door
     deg_p = np.bincount(np.array(edges, np.int64).ravel(), minlength=n) if edges else np.zeros(n, int)
-    max_q = int(adj.sum(axis=1).max()) if units.count else 0
+    max_q = max((_room_capacity(units, adj, u) for u in range(units.count)), default=0)
     if deg_p.max(initial=0) > max_q:
         i = int(deg_p.argmax())
         raise ValueError(f"{names[i]} needs {int(deg_p[i])} connections but no region touches more than {max_q} "
@@ -576,6 +595,7 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         rand = rng.random(size=(iterations, 3)).tolist()
         picks = rng.integers(0, 1 << 30, size=(iterations, 2)).tolist()
         best_run = (energy, t_err, tuple(assign), g_sum) if t_err == 0 else None
+        done = 0
         for it in range(iterations):
             if it % check_every == 0:
                 if cancel is not None and cancel.is_set():
@@ -586,6 +606,7 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
                     break
                 if progress is not None:
                     progress((run + it / iterations) / restarts, f"annealing run {run + 1} of {restarts}")
+            done = it + 1
             r_move, r_acc, _ = rand[it]
             p0, p1 = picks[it]
             if r_move < 0.5 or n == 1:
@@ -646,12 +667,12 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
             if best_any is None or energy < best_any[0] - 1e-12:
                 best_any = (energy, t_err, tuple(assign), run)
             temp *= b
-        total_iter += it + 1 if iterations else 0
+        total_iter += done
         if best_run is not None:
             key = best_run[2]
             g_exact = sum(g_l[key[i]][i] for i in range(n))
             if key not in found:
-                found[key] = (g_exact, run, it + 1)
+                found[key] = (g_exact, run, done)
         if stop is not None or len(found) >= results:
             break
 

@@ -26,8 +26,9 @@ Choices where the paper leaves details open
   the same factor, so areas in m² are unchanged.
 * Image axes: pixel (column c, row r) covers x in [c, c+1]·s, y in [H-r-1, H-r]·s metres, so
   y points north (up in the picture), as in the document model.
-* Lines: a region nowhere thicker than ``wall_max_m`` (0.5 m) is a drawn wall or line, not a
-  room, and is dropped like the border regions; the raster step lets rooms touch across it.
+* Lines: a region nowhere thicker than ``wall_max_m`` (0.5 m) and not touching the border is a
+  drawn wall or line, not a room: labelled ``WALL`` (-2); the raster step lets rooms touch
+  across it (but not across the removed border regions, -1).
 * Smoothing (Fig. 9): the region's mask is blurred with a Gaussian of ``smooth_px`` (σ, pixels),
   thresholded at 1/2 and the largest blob kept; its contour becomes the polygon.
 """
@@ -45,6 +46,7 @@ from shapely.geometry import Polygon
 from .images import ImageError
 
 DEFAULT_SRM_Q = 64.0
+WALL = -2  # label of drawn lines and walls; -1 marks the removed border regions
 DEFAULT_MAX_PIXELS = 600 * 400
 
 
@@ -68,7 +70,7 @@ class SegmentResult:
     """Regions of an image.
 
     ``labels`` (H x W int32) holds the region index of each working pixel, -1 where a region
-    touching the border was removed. ``scale_m_per_px`` is the size of one working pixel.
+    touching the border was removed, -2 (``WALL``) on drawn lines too thin to be rooms. ``scale_m_per_px`` is the size of one working pixel.
     """
 
     labels: np.ndarray
@@ -463,8 +465,11 @@ def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: float = 0.
     k = int(labels.max()) + 1
     keep = np.ones(k, bool)
     keep[border] = False
-    keep[region_thickness_px(labels) * scale < wall_max_m] = False
+    is_wall = region_thickness_px(labels) * scale < wall_max_m
+    is_wall[border] = False
+    keep[is_wall] = False
     remap = np.full(k, -1, np.int32)
+    remap[is_wall] = WALL
     remap[keep] = np.arange(int(keep.sum()), dtype=np.int32)
     out = remap[labels]
     counts = np.bincount(out[out >= 0].ravel(), minlength=int(keep.sum()))
