@@ -1,0 +1,140 @@
+"""Vector synthesis (Hua 2016 §2.3): components, polygonize, template fit (eq. 9), Algorithm 1."""
+import json
+import math
+import pathlib
+import threading
+
+import numpy as np
+import pytest
+from shapely.geometry import Polygon, box
+
+from lib.model import DocumentError, Program
+from lib.solvers.irregular import Component, ComponentSet, detect_regions, fit_template, synthesize_vector
+from lib.solvers.irregular.vector import contact_matrix
+
+EXAMPLES = pathlib.Path(__file__).resolve().parents[2] / "examples" / "irregular"
+
+
+def areas(polys):
+    return sorted(round(p.area, 6) for p in polys)
+
+
+def test_cross_in_a_square_gives_four_quadrants():
+    cs = ComponentSet((0, 0, 8, 8), (Component("x", "cross", 3, 5, 0, (5, 3, 3, 5)),))
+    polys = detect_regions(cs)
+    assert areas(polys) == [9.0, 15.0, 15.0, 25.0]
+
+
+def test_quad_inside_an_outline_gives_a_ring_and_a_room():
+    cs = ComponentSet((0, 0, 10, 10), (Component("q", "quad", 5, 5, 0, (4, 2)),))
+    polys = detect_regions(cs)
+    assert areas(polys) == [8.0, 92.0]
+    ring = max(polys, key=lambda p: p.area)
+    assert len(ring.interiors) == 1
+
+
+def test_rotated_t_and_l_give_the_expected_rooms():
+    """T at (4, 3) turned 270° (bar vertical x = 4, stem towards -x), L at (4, 3) with arms +x and +y."""
+    cs = ComponentSet((0, 0, 10, 6), (Component("t", "T", 4, 3, 270, (3, 3, 4)),
+                                      Component("l", "L", 4, 3, 0, (6, 3))))
+    polys = detect_regions(cs)
+    # left of x = 4 is cut at y = 3 by the stem; right of x = 4 is cut at y = 3 by the L's arm
+    assert areas(polys) == [12.0, 12.0, 18.0, 18.0]
+
+
+def test_walls_sticking_out_of_the_outline_are_clipped_and_slivers_dropped():
+    cs = ComponentSet((0, 0, 10, 6), (Component("a", "bar", 4, 3, 90, (20,)), Component("b", "bar", 9.7, 3, 90, (6,))))
+    assert areas(detect_regions(cs, min_region_m2=2.0)) == [24.0, 34.2]  # the 0.3 x 6 m strip is a sliver
+
+
+def test_contact_matrix_measures_shared_walls():
+    polys = (box(0, 0, 4, 3), box(4, 0, 6, 3), box(0, 3, 6, 5))
+    c = contact_matrix(polys)
+    assert c[0, 1] == pytest.approx(3.0)
+    assert c[0, 2] == pytest.approx(4.0)
+    assert c[1, 2] == pytest.approx(2.0)
+    assert c[1, 0] == c[0, 1]
+
+
+@pytest.mark.parametrize("angle", [0.0, 17.0, 90.0, 133.0])
+def test_rectangle_fits_its_own_template_exactly(angle):
+    from shapely import affinity
+    room = affinity.rotate(box(2, 1, 6, 4), angle, origin=(4, 2.5))
+    rect, m, _ = fit_template(room, 4.0, 3.0)
+    assert m / 12.0 == pytest.approx(1.0, abs=1e-3)  # m/A = 1 (Table 4's measure)
+    assert rect.symmetric_difference(room).area < 0.02
+
+
+def test_template_in_an_l_room_finds_the_larger_arm():
+    """L of a 6 x 2 arm and a 2 x 4 arm: a 5 x 2 template fits the long arm entirely."""
+    room = Polygon([(0, 0), (6, 0), (6, 2), (2, 2), (2, 6), (0, 6)])
+    rect, m, _ = fit_template(room, 5.0, 2.0)
+    assert m == pytest.approx(10.0, abs=0.02)
+
+
+def test_template_bigger_than_the_room_overlaps_the_whole_room():
+    room = box(0, 0, 2, 2)
+    _, m, _ = fit_template(room, 3.0, 3.0)
+    assert m == pytest.approx(4.0, abs=1e-3)
+
+
+def test_component_set_round_trip_and_bad_documents():
+    text = (EXAMPLES / "03_components_bars_T_L.json").read_text()
+    cs = ComponentSet.from_json(text)
+    assert ComponentSet.from_json(cs.to_json()) == cs
+    data = json.loads(text)
+    data["components"][0]["kind"] = "Z"
+    with pytest.raises(DocumentError, match=r"components\[0\]\.kind"):
+        ComponentSet.from_dict(data)
+    data = json.loads(text)
+    data["components"][1]["lengths_m"] = [1.0]
+    with pytest.raises(DocumentError, match="a T component has 3 lengths"):
+        ComponentSet.from_dict(data)
+
+
+@pytest.fixture(scope="module")
+def example_result():
+    prog = Program.from_json((EXAMPLES / "02_program_II.json").read_text())
+    cs = ComponentSet.from_json((EXAMPLES / "03_components_bars_T_L.json").read_text())
+    return prog, cs, synthesize_vector(prog, cs, seed=1, iterations=60, time_limit_s=20)
+
+
+def test_vector_layout_meets_every_required_connection(example_result):
+    prog, cs, res = example_result
+    assert res.status in ("ok", "low_quality")
+    by = {r.name: r for r in res.rooms}
+    assert len({r.region for r in res.rooms}) == len(prog.rooms)  # one region per room
+    for a, b in prog.adjacency:
+        shared = by[a].polygon.boundary.intersection(by[b].polygon.boundary).length
+        assert shared >= prog.door_m[0] - 1e-9, (a, b, shared)
+    for r in res.rooms:
+        assert r.quality == pytest.approx(r.overlap_m2 / (r.template.area), rel=1e-6)
+        assert 0.0 < r.quality <= 1.0 + 1e-9
+        assert r.template.area == pytest.approx(by[r.name].template.area)
+
+
+def test_vector_result_regions_come_from_its_components(example_result):
+    _, _, res = example_result
+    assert areas(res.regions) == areas(detect_regions(res.components))
+
+
+def test_annealing_does_not_worsen_the_matched_start(example_result):
+    prog, cs, res = example_result
+    start = synthesize_vector(prog, cs, seed=1, iterations=1, time_limit_s=20)
+    assert res.geometric_cost <= start.geometric_cost + 1e-9
+
+
+def test_no_match_when_the_walls_make_too_few_rooms():
+    prog = Program.from_json((EXAMPLES / "02_program_II.json").read_text())
+    cs = ComponentSet((0, 0, 10, 8), ())
+    res = synthesize_vector(prog, cs, time_limit_s=0.5, max_rounds=3)
+    assert res.status == "no_match" and res.rooms == ()
+
+
+def test_cancel_stops_before_any_round():
+    prog = Program.from_json((EXAMPLES / "02_program_II.json").read_text())
+    cs = ComponentSet.from_json((EXAMPLES / "03_components_bars_T_L.json").read_text())
+    ev = threading.Event()
+    ev.set()
+    res = synthesize_vector(prog, cs, cancel=ev)
+    assert res.status == "cancelled" and res.rounds == 0
