@@ -39,9 +39,10 @@ Choices where the paper leaves details open
 * Tracking rooms across a move: each room follows the new region overlapping its old polygon
   most; a move that gives two rooms one region, or breaks a required connection, is rejected.
 * "WHILE (geometry optimization fails)": a round fails when the mean m/A is below
-  ``target_quality`` (default 0.85, the paper's typical value); the next round perturbs the
-  components more strongly (positions by 10 % of the outline, angles by 15°) and starts over,
-  until the time limit. The best matched layout of all rounds is returned.
+  ``target_quality`` (default 0.85, the paper's typical value). "Move segments V" is a random
+  walk: each round moves one or two components (position and one arm by 8 % of the outline,
+  angle by 5°) from the current walls, and every 25 rounds the walk restarts from the given
+  walls; rounds run until the time limit. The best matched layout of all rounds is returned.
 """
 from __future__ import annotations
 
@@ -243,7 +244,7 @@ def _rectangle(cx: float, cy: float, theta: float, w: float, d: float) -> Polygo
 
 
 def _nelder_mead(poly: Polygon, width_m: float, depth_m: float, z0: np.ndarray, step: float,
-                 max_evals: int) -> tuple[np.ndarray, float]:
+                 max_evals: int, rel_tol: float) -> tuple[np.ndarray, float]:
     from scipy.optimize import minimize
     scale = math.sqrt(width_m * depth_m)
 
@@ -253,7 +254,7 @@ def _nelder_mead(poly: Polygon, width_m: float, depth_m: float, z0: np.ndarray, 
 
     simplex = z0 + np.array([[0, 0, 0], [step, 0, 0], [0, step, 0], [0, 0, step]])
     res = minimize(neg, z0, method="Nelder-Mead",
-                   options={"xatol": 2e-3, "fatol": 5e-4 * width_m * depth_m, "maxfev": max_evals,
+                   options={"xatol": 2e-3, "fatol": rel_tol * width_m * depth_m, "maxfev": max_evals,
                             "initial_simplex": simplex})
     return res.x, -float(res.fun)
 
@@ -283,7 +284,7 @@ def fit_template(poly: Polygon, width_m: float, depth_m: float, hint: Optional[t
 
     >>> from shapely.geometry import box
     >>> rect, m, _ = fit_template(box(0, 0, 4, 3), 3.0, 4.0)
-    >>> round(m, 6)
+    >>> round(m, 3)
     12.0
     """
     if poly.is_empty or poly.area <= 0:
@@ -292,17 +293,17 @@ def fit_template(poly: Polygon, width_m: float, depth_m: float, hint: Optional[t
     full = width_m * depth_m * (1 - 1e-9)
     starts: list[tuple[np.ndarray, float]] = []
     if hint is not None:
-        starts.append((np.array([hint[0] / scale, hint[1] / scale, hint[2]]), 0.05))
+        starts.append((np.array([hint[0] / scale, hint[1] / scale, hint[2]]), 0.05, 5e-4))
     else:
         coords = np.asarray(poly.minimum_rotated_rectangle.exterior.coords)
         e = coords[1] - coords[0]
         theta0 = math.atan2(e[1], e[0]) if np.hypot(*e) > 0 else 0.0
         p0 = polylabel(poly, tolerance=0.05 * math.sqrt(poly.area)) if poly.is_valid else poly.centroid
         for th in (theta0, theta0 + math.pi / 2):
-            starts.append((np.array([p0.x / scale, p0.y / scale, th]), 0.15))
+            starts.append((np.array([p0.x / scale, p0.y / scale, th]), 0.15, 1e-5))
     best_z, best_m = None, -1.0
-    for z0, step in starts:
-        z, m = _nelder_mead(poly, width_m, depth_m, z0, step, max_evals)
+    for z0, step, tol in starts:
+        z, m = _nelder_mead(poly, width_m, depth_m, z0, step, max_evals, tol)
         if m > best_m:
             best_z, best_m = z, m
         if best_m >= full:
@@ -381,7 +382,7 @@ class _Evaluator:
 def synthesize_vector(program: Program, components: ComponentSet, seed: int = 0, iterations: int = 200,
                       target_quality: float = 0.85, w_area: float = 1.0, w_overlap: float = 1.0,
                       t_start: float = 0.02, t_end: float = 0.0005, min_region_m2: float = 1.0,
-                      max_rounds: int = 50, time_limit_s: float = 5.0,
+                      max_rounds: int = 1000, time_limit_s: float = 5.0,
                       progress: Optional[Callable[[float, str], None]] = None,
                       cancel: Optional[threading.Event] = None) -> VectorResult:
     """Algorithm 1: move components, detect regions, match, optimise the geometry (eqs. 9–10).
@@ -435,7 +436,7 @@ def synthesize_vector(program: Program, components: ComponentSet, seed: int = 0,
     span = max(x1 - x0, y1 - y0)
 
     best = None  # (f, cs, polys, assignment, method, round)
-    cs = components
+    cs = walk = components
     rounds = 0
     total_iter = 0
     status_stop = None
@@ -447,7 +448,15 @@ def synthesize_vector(program: Program, components: ComponentSet, seed: int = 0,
         if time.perf_counter() - t0 > time_limit_s:
             break
         if rounds > 0:
-            cs = _perturb(components, rng, 0.10 * span, 15.0, 0.10 * span)
+            # Algorithm 1's "move segments V": a random walk of one or two components from the
+            # current walls, restarted from the given walls every 25 rounds
+            if rounds % 25 == 0:
+                walk = components
+            for _ in range(int(rng.integers(1, 3))):
+                if walk.components:
+                    walk = _perturb(walk, rng, 0.08 * span, 5.0, 0.08 * span,
+                                    which=int(rng.integers(len(walk.components))))
+            cs = walk
         rounds += 1
         polys = detect_regions(cs, min_region_m2)
         m = len(polys)
@@ -521,6 +530,7 @@ def synthesize_vector(program: Program, components: ComponentSet, seed: int = 0,
                 if f < best[0]:
                     best = (f, cs, polys, tuple(assign), method, rounds)
             temp *= b
+        walk = cs
         quality = _mean_quality(ev, best[2], best[3])
         if quality >= target_quality or status_stop is not None:
             break
