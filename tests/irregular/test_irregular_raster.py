@@ -122,7 +122,7 @@ def test_rooms_touch_across_a_drawn_line_but_not_across_a_wide_band_or_the_backg
 def test_no_contact_across_removed_background():
     lab = np.full((40, 60), -1)
     lab[5:35, 5:29] = 0
-    lab[5:35, 31:55] = 1  # 2 px of background (-1) between: not a wall, no contact
+    lab[5:35, 31:55] = 1  # 2 px of removed background (-1), not a wall: no contact
     units = build_units(seg_from_labels(lab, 0.1), splits_kept=0)
     assert units.contact_m[0, 1] == 0.0
 

@@ -146,7 +146,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("program")
     r.add_argument("image")
     r.add_argument("--seed", type=int, default=0)
-    r.add_argument("--iterations", type=_positive_int, default=1000)
+    r.add_argument("--iterations", type=_positive_int, default=4000)
     r.add_argument("--time-limit", type=_positive_float, default=20.0)
     r.add_argument("--regions", type=_positive_int, default=None)
     r.add_argument("--results", type=_positive_int, default=4)

@@ -450,10 +450,10 @@ def _initial_assignment(rng: np.random.Generator, n: int, units: Units) -> Optio
     return rng.permutation(pool).tolist()
 
 
-def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, iterations: int = 1000,
+def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, iterations: int = 4000,
                       results: int = 4, restarts: Optional[int] = None, w_topology: float = 2.0,
-                      w_geometry: float = 1.0, cost: str = "gaussian", t_start: float = 0.5,
-                      t_end: float = 0.005, units: Optional[Units] = None, smooth_px: float = 1.5,
+                      w_geometry: float = 1.0, cost: str = "gaussian", t_start: float = 1.0,
+                      t_end: float = 0.01, units: Optional[Units] = None, smooth_px: float = 1.5,
                       init: str = "auto",
                       time_limit_s: float = 20.0, progress: Optional[Callable[[float, str], None]] = None,
                       cancel: Optional[threading.Event] = None) -> RasterResult:
@@ -468,7 +468,9 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     seed : int
         Seed of the random moves; run k uses ``seed + k``.
     iterations : int
-        Annealing iterations per run (the paper: about 1000).
+        Annealing iterations per run. The paper runs about 1000 at about 1 ms each; here one
+        costs about 20 µs, and 4000 per run double the share of random starts that reach
+        topology error 0 on the example images (``benchmarks/irregular.py``).
     results : int
         Distinct valid layouts wanted.
     restarts : int, optional

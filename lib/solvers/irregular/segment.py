@@ -27,8 +27,10 @@ Choices where the paper leaves details open
 * Image axes: pixel (column c, row r) covers x in [c, c+1]·s, y in [H-r-1, H-r]·s metres, so
   y points north (up in the picture), as in the document model.
 * Lines: a region nowhere thicker than ``wall_max_m`` (0.5 m) and not touching the border is a
-  drawn wall or line, not a room: labelled ``WALL`` (-2); the raster step lets rooms touch
-  across it (but not across the removed border regions, -1).
+  drawn wall or line, not a room: labelled ``WALL`` (-2), as are the parts of the removed
+  border regions that a disc ``wall_max_m`` across cannot sweep (morphological opening): lines
+  joined to a frame. The raster step lets rooms touch across walls (but not across the wide
+  removed border regions, -1).
 * Smoothing (Fig. 9): the region's mask is blurred with a Gaussian of ``smooth_px`` (σ, pixels),
   thresholded at 1/2 and the largest blob kept; its contour becomes the polygon.
 """
@@ -472,6 +474,14 @@ def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: float = 0.
     remap[is_wall] = WALL
     remap[keep] = np.arange(int(keep.sum()), dtype=np.int32)
     out = remap[labels]
+    # thin parts of the removed border regions are drawn lines too (a line network joined to a
+    # frame touches the border): what a disc of the wall thickness cannot sweep is a wall
+    removed = (out == -1).astype(np.uint8)
+    d_px = max(1, int(round(wall_max_m / scale)))
+    if removed.any() and d_px >= 2:
+        disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d_px, d_px))
+        opened = cv2.morphologyEx(removed, cv2.MORPH_OPEN, disc, borderType=cv2.BORDER_REPLICATE)
+        out[(removed > 0) & (opened == 0)] = WALL
     counts = np.bincount(out[out >= 0].ravel(), minlength=int(keep.sum()))
     flat = out.ravel()
     pix = img.reshape(-1, 3).astype(np.float64)

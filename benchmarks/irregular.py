@@ -1,0 +1,147 @@
+"""Speed and quality of the Irregular tool beside Hua 2016's figures (§3.1.3, §3.2.3, Tables 3-4).
+
+Run from the repository root: ``python benchmarks/irregular.py`` (about a minute and a half).
+The paper's machine: Java on a 2.4 GHz Intel Core i5; ours: Python on a shared 2-core box.
+"""
+from __future__ import annotations
+
+import pathlib
+import statistics
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
+
+from lib.model import Program  # noqa: E402
+from lib.solvers.irregular import (ComponentSet, build_units, load_image, match_graphs, segment_image,  # noqa: E402
+                                   synthesize_raster, synthesize_vector)
+from lib.solvers.irregular.synthetic import (blobs_image, framed, grid_image, mondrian_image,  # noqa: E402
+                                             noise_image)
+
+EX = ROOT / "examples"
+
+
+def table(title, header, rows):
+    print(f"\n{title}")
+    widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) for i, h in enumerate(header)]
+    print("  ".join(str(h).ljust(w) for h, w in zip(header, widths)))
+    print("  ".join("-" * w for w in widths))
+    for r in rows:
+        print("  ".join(str(c).ljust(w) for c, w in zip(r, widths)))
+
+
+def bench_segmentation():
+    gens = {"grid": lambda: framed(*grid_image(576, 376, cols=6, rows=4, line_px=3, seed=3)),
+            "blobs": lambda: framed(*blobs_image(576, 376, count=24, seed=5)),
+            "mondrian": lambda: framed(*mondrian_image(576, 376, splits=14, seed=2), colour=(15, 15, 15)),
+            "noise": lambda: framed(*noise_image(576, 376, levels=4, cell_px=80, seed=1))}
+    rows = []
+    for name, make in gens.items():
+        img, _ = make()
+        for method in ("srm", "graph"):
+            times, count = [], 0
+            for _ in range(3):
+                t = time.perf_counter()
+                seg = segment_image(img, regions=25, scale_m_per_px=0.03, method=method)
+                times.append(time.perf_counter() - t)
+                count = len(seg.regions)
+            rows.append((name, f"{img.shape[1]}x{img.shape[0]}", method, count, f"{statistics.median(times):.3f}"))
+    table("Segmentation, 600 x 400 px (paper: typical input 600 x 400; no time given)",
+          ["image", "size", "method", "regions", "median s"], rows)
+
+
+def bench_annealing():
+    progs = {"I (10 rooms)": Program.from_json((EX / "irregular" / "01_program_I.json").read_text()),
+             "II (7 rooms)": Program.from_json((EX / "irregular" / "02_program_II.json").read_text())}
+    rows = []
+    for img_name in ("01_grid", "02_blobs", "03_mondrian", "04_noise"):
+        img = load_image(EX / "images" / f"{img_name}.png")
+        for pname, prog in progs.items():
+            seg = segment_image(img, regions=int(round(2.5 * len(prog.rooms))), scale_m_per_px=prog.scale_m_per_px)
+            t = time.perf_counter()
+            units = build_units(seg)
+            t_units = time.perf_counter() - t
+            one = synthesize_raster(seg, prog, units=units, seed=0, iterations=1000, results=1, restarts=1,
+                                    init="random")
+            full = synthesize_raster(seg, prog, units=units, seed=0, results=4)
+            err = f"{full.best.geometric_cost:.2f}" if full.status == "ok" else "-"
+            rows.append((img_name, pname, len(seg.regions), units.count, f"{t_units:.2f}",
+                         f"{one.seconds * 1000 / max(one.iterations, 1):.3f}", f"{one.iterations_per_s:,.0f}",
+                         full.status, len(full.layouts), full.iterations, f"{full.seconds:.2f}", err))
+    table("Annealing (eqs. 7-8). Paper, Table 3: 840-1740 iterations in 0.87-1.70 s (~1 ms each), "
+          "error sums 5.1-7.3 for program I (Gaussian cost). Target: 1000 iterations under 0.25 s.\n"
+          "One run: 1000 iterations from a random start; total: up to 12 runs of 4000 (default), stopping at 4 "
+          "layouts, matched starts after 6 failed runs",
+          ["image", "program", "regions", "units", "units s", "s / 1000 it", "it / s", "status", "layouts",
+           "iterations", "total s", "best err sum"], rows)
+
+
+def planted(n, m, seed):
+    rng = np.random.default_rng(seed)
+    edges = {(i, int(rng.integers(i))) for i in range(1, n)}
+    for i in range(n):
+        for j in range(i + 1, n):
+            if rng.random() < 0.15:
+                edges.add((j, i))
+    P = np.zeros((n, n), int)
+    for i, j in edges:
+        P[i, j] = P[j, i] = 1
+    perm = rng.permutation(m)
+    Q = np.zeros((m, m), int)
+    a, b = np.nonzero(P)
+    Q[perm[a], perm[b]] = 1
+    noise = np.triu(rng.random((m, m)) < 0.08, 1)
+    return P, np.maximum(Q, noise | noise.T).astype(int)
+
+
+def bench_matching():
+    rows = []
+    for n, m in ((8, 20), (10, 25), (12, 30)):
+        one, eight, final, times = 0, 0, 0, []
+        k = 20
+        for s in range(k):
+            P, Q = planted(n, m, 1000 * n + s)
+            one += match_graphs(P, Q, seed=s, restarts=1, exact="never").valid
+            eight += match_graphs(P, Q, seed=s, restarts=8, exact="never").valid
+            t = time.perf_counter()
+            res = match_graphs(P, Q, seed=s)
+            times.append(time.perf_counter() - t)
+            final += res.valid
+        rows.append((n, m, k, f"{one / k:.0%}", f"{eight / k:.0%}", f"{final / k:.0%}",
+                     f"{statistics.mean(times) * 1000:.1f}", f"{max(times) * 1000:.1f}"))
+    table("Graduated assignment on planted subgraphs (Algorithm 2; paper: 'guaranteed to yield a valid "
+          "subgraph if one exists')", ["N", "M", "instances", "GA 1 start", "GA 8 starts", "with exact",
+                                       "mean ms", "max ms"], rows)
+
+
+def bench_vector():
+    cases = [("II (7)", "02_program_II", "03_components_bars_T_L"),
+             ("II + study (8)", "05_program_8_rooms", "03_components_bars_T_L"),
+             ("I (10)", "01_program_I", "04_components_program_I"),
+             ("II (7), crosses", "02_program_II", "06_components_crosses")]
+    rows = []
+    for label, pf, cf in cases:
+        prog = Program.from_json((EX / "irregular" / f"{pf}.json").read_text())
+        cs = ComponentSet.from_json((EX / "irregular" / f"{cf}.json").read_text())
+        for seed in (0, 1):
+            res = synthesize_vector(prog, cs, seed=seed, time_limit_s=5.0)
+            q = [f"{r.quality:.2f}" for r in res.rooms]
+            rows.append((label, cf[:2], seed, res.status, res.rounds, res.iterations, f"{res.seconds:.2f}",
+                         f"{res.mean_quality:.3f}" if res.rooms else "-", f"{min(r.quality for r in res.rooms):.2f}"
+                         if res.rooms else "-", " ".join(q)))
+    table("Vector mode (Algorithm 1, eqs. 9-10). Paper, Table 4: 8-11 rooms, 2317-14897 iterations, "
+          "1.3-45.6 s, m/A about 0.85. Target: under 5 s for 8 rooms, m/A >= 0.85",
+          ["program", "set", "seed", "status", "rounds", "iterations", "s", "mean m/A", "min m/A", "m/A per room"],
+          rows)
+
+
+if __name__ == "__main__":
+    t0 = time.perf_counter()
+    bench_segmentation()
+    bench_annealing()
+    bench_matching()
+    bench_vector()
+    print(f"\ntotal {time.perf_counter() - t0:.0f} s")
