@@ -319,6 +319,8 @@ class IrregularPage(Page):
         if self.mode != "vector":
             return
         if kind in ("click", "drag_start"):
+            if kind == "drag_start" and event.get("start_px"):
+                x, y = self.view.transform.to_world(*event["start_px"])  # where the press was
             self.selected = nearest_component(self.components, x, y, self.view.tolerance_m(8))
             self._show_selected()
             self._drag_from = (x, y) if (kind == "drag_start" and self.selected) else None
