@@ -190,7 +190,7 @@ class IrregularPage(Page):
                               W.HBox([self.synthesize_button, self.result_buttons]), self.thumbs, self.table,
                               self.image_widget])
         self._refresh_editor()
-        self.load_image_file(IMAGES / "03_mondrian.png")
+        self.load_image_file(IMAGES / "03_mondrian.png", quiet=True)
 
     # ---- document contract ---------------------------------------------------------------------
     def set_document(self, doc) -> None:
@@ -211,22 +211,24 @@ class IrregularPage(Page):
         return blank_program()
 
     def examples(self):
-        return [(p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES.glob("*program*.json"))]
+        return [(p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES.glob("*_program_*.json"))
+                if "components" not in p.stem]
 
     def svg(self) -> Optional[str]:
         return to_svg(self.scene(), self.view.transform, self.view.width_px, self.view.height_px)
 
     # ---- raster input ----------------------------------------------------------------------------
-    def load_image_bytes(self, data: bytes, name: str = "image") -> None:
+    def load_image_bytes(self, data: bytes, name: str = "image", quiet: bool = False) -> None:
         rgb = decode_image(data)  # refuses bombs, truncation and non-images before decoding
         self.image_rgb = rgb
         self.image_name = name
         self.raster_result = None
         self._segment()
-        self.status(f"Opened {name}: {rgb.shape[1]} x {rgb.shape[0]} px, {len(self.seg.regions)} regions")
+        if not quiet:
+            self.status(f"Opened {name}: {rgb.shape[1]} x {rgb.shape[0]} px, {len(self.seg.regions)} regions")
 
-    def load_image_file(self, path) -> None:
-        self.load_image_bytes(pathlib.Path(path).read_bytes(), pathlib.Path(path).name)
+    def load_image_file(self, path, quiet: bool = False) -> None:
+        self.load_image_bytes(pathlib.Path(path).read_bytes(), pathlib.Path(path).name, quiet)
 
     def _uploaded(self, change) -> None:
         files = change["new"]
