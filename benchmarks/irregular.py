@@ -33,6 +33,34 @@ def table(title, header, rows):
         print("  ".join(str(c).ljust(w) for c, w in zip(r, widths)))
 
 
+def bench_upload_safety():
+    import struct
+    import tracemalloc
+    import zlib
+    from lib.solvers.irregular import ImageError, decode_image
+    from lib.solvers.irregular.synthetic import png_bytes
+    data = bytearray(png_bytes(np.zeros((4, 4, 3), np.uint8)))
+    data[16:24] = struct.pack(">II", 20000, 20000)
+    data[29:33] = struct.pack(">I", zlib.crc32(bytes(data[12:29])) & 0xFFFFFFFF)
+    ok, jpg = __import__("cv2").imencode(".jpg", np.zeros((8, 8, 3), np.uint8))
+    jpeg = bytearray(jpg.tobytes())
+    rows = []
+    for name, blob in (("PNG claiming 20000 x 20000", bytes(data)), ("truncated JPEG", bytes(jpeg[:40])),
+                       ("empty", b""), ("text", b"hello world")):
+        tracemalloc.start()
+        t = time.perf_counter()
+        try:
+            decode_image(blob)
+            verdict = "accepted"
+        except ImageError as exc:
+            verdict = str(exc)[:48]
+        dt = time.perf_counter() - t
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        rows.append((name, f"{dt * 1000:.2f}", f"{peak / 2**20:.2f}", verdict))
+    table("Upload safety (issue: reject in under 50 ms with under 50 MB)", ["input", "ms", "peak MB", "result"], rows)
+
+
 def bench_segmentation():
     gens = {"grid": lambda: framed(*grid_image(576, 376, cols=6, rows=4, line_px=3, seed=3)),
             "blobs": lambda: framed(*blobs_image(576, 376, count=24, seed=5)),
@@ -140,6 +168,7 @@ def bench_vector():
 
 if __name__ == "__main__":
     t0 = time.perf_counter()
+    bench_upload_safety()
     bench_segmentation()
     bench_annealing()
     bench_matching()

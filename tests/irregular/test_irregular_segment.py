@@ -146,3 +146,11 @@ def test_bad_images_are_refused(bad, words):
 def test_bad_region_count_is_refused():
     with pytest.raises(ValueError, match="region count"):
         segment_image(np.zeros((20, 20, 3), np.uint8), regions=0)
+
+
+def test_sort_based_set_operations_agree_with_numpy():
+    from lib.solvers.irregular.segment import dense_labels, unique_values
+    x = np.random.default_rng(3).integers(-5, 40, 500)
+    assert np.array_equal(unique_values(x), np.unique(x))
+    assert np.array_equal(dense_labels(x), np.unique(x, return_inverse=True)[1])
+    assert len(unique_values(np.zeros(0, int))) == 0

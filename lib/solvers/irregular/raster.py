@@ -55,7 +55,7 @@ from shapely.geometry import Polygon
 
 from lib.model import Program
 
-from .segment import WALL, SegmentResult, mask_polygon
+from .segment import WALL, SegmentResult, mask_polygon, unique_values
 
 SPLIT_DIRECTIONS = 8
 SPLIT_OFFSETS = 7
@@ -331,7 +331,7 @@ def build_units(seg: SegmentResult, splits_kept: int = SPLITS_KEPT, wall_gap_m: 
     # boundary pixels on each side, each counted once per unit pair
     side_pixels = np.zeros(nn)
     for pix in (ea[ok], eb[ok]):
-        uniq = np.unique(pix.astype(np.int64) * nn + code)
+        uniq = unique_values(pix.astype(np.int64) * nn + code)
         side_pixels += np.bincount(uniq % nn, minlength=nn)
     contact = 0.5 * (cracks + 0.5 * side_pixels).reshape(n_units, n_units)
     contact = (contact + contact.T) * scale

@@ -88,6 +88,28 @@ class SegmentResult:
 
 
 # ---------------------------------------------------------------------------------------------
+# sort-based set operations: numpy 2.4's hash-based ``np.unique`` measured 2.7 s on 1.5 M
+# int64 values on this machine, a sort and a comparison 0.02 s
+
+def unique_values(x: np.ndarray) -> np.ndarray:
+    """Sorted distinct values of a 1-D array."""
+    s = np.sort(x, kind="stable")
+    if len(s) == 0:
+        return s
+    return s[np.concatenate(([True], s[1:] != s[:-1]))]
+
+
+def dense_labels(x: np.ndarray) -> np.ndarray:
+    """Each value's rank among the distinct values (``np.unique(x, return_inverse=True)[1]``)."""
+    order = np.argsort(x, kind="stable")
+    s = x[order]
+    step = np.concatenate(([0], (s[1:] != s[:-1]).astype(np.int64)))
+    out = np.empty(len(x), np.int64)
+    out[order] = np.cumsum(step)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
 # statistical region merging
 
 def _grid_edges(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
@@ -204,16 +226,19 @@ def statistical_region_merging(rgb: np.ndarray, q: float = DEFAULT_SRM_Q) -> np.
             break
         root = nxt
     pixel_root = root[comp]
-    _, labels = np.unique(pixel_root, return_inverse=True)
+    labels = dense_labels(pixel_root)
     return _relabel_raster_order(labels.reshape(h, w).astype(np.int32))
 
 
 def _relabel_raster_order(labels: np.ndarray) -> np.ndarray:
     flat = labels.ravel()
-    _, first = np.unique(flat, return_index=True)
-    order = np.argsort(first)
-    remap = np.empty(flat.max() + 1, np.int32)
-    remap[np.unique(flat)[order]] = np.arange(len(order), dtype=np.int32)
+    k = int(flat.max()) + 1
+    first = np.full(k, len(flat), np.int64)
+    np.minimum.at(first, flat, np.arange(len(flat)))
+    present = np.nonzero(first < len(flat))[0]
+    order = present[np.argsort(first[present], kind="stable")]
+    remap = np.empty(k, np.int32)
+    remap[order] = np.arange(len(order), dtype=np.int32)
     return remap[labels]
 
 
@@ -260,12 +285,14 @@ def merge_regions(labels: np.ndarray, rgb: np.ndarray, max_interior: int, min_re
     size = np.bincount(flat, minlength=k).astype(np.float64)
     sums = np.stack([np.bincount(flat, weights=pix[:, ch], minlength=k) for ch in range(pix.shape[1])], axis=1)
     border = np.zeros(k, bool)
-    border[np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))] = True
+    border[unique_values(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))] = True
 
     a, b = _grid_edges(h, w)
     la, lb = flat[a], flat[b]
     m = la != lb
-    pairs = np.unique(np.sort(np.stack([la[m], lb[m]], axis=1), axis=1), axis=0)
+    lo, hi = np.minimum(la[m], lb[m]).astype(np.int64), np.maximum(la[m], lb[m]).astype(np.int64)
+    codes = unique_values(lo * k + hi)
+    pairs = np.stack([codes // k, codes % k], axis=1)
     nbrs: list[set] = [set() for _ in range(k)]
     for x, y in pairs.tolist():
         nbrs[x].add(y)
@@ -461,7 +488,7 @@ def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: float = 0.
     raw = statistical_region_merging(pre, q=q) if method == "srm" else graph_segmentation(pre, min_size_px=min_region_px)
     labels = merge_regions(raw, pre, max_interior=int(regions), min_region_px=int(min_region_px))
     if remove_border:
-        border = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+        border = unique_values(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
     else:
         border = np.zeros(0, np.int32)
     k = int(labels.max()) + 1
