@@ -44,8 +44,16 @@ def bench_upload_safety():
     data[29:33] = struct.pack(">I", zlib.crc32(bytes(data[12:29])) & 0xFFFFFFFF)
     ok, jpg = __import__("cv2").imencode(".jpg", np.zeros((8, 8, 3), np.uint8))
     jpeg = bytearray(jpg.tobytes())
+    bomb = bytearray(jpeg)
+    sof = bomb.find(b"\xff\xc0")
+    bomb[sof + 5:sof + 9] = struct.pack(">HH", 30000, 30000)
+    try:
+        decode_image(bytes(jpeg[:40]))  # warm up: Pillow's first import is not the check's cost
+    except ImageError:
+        pass
     rows = []
-    for name, blob in (("PNG claiming 20000 x 20000", bytes(data)), ("truncated JPEG", bytes(jpeg[:40])),
+    for name, blob in (("PNG claiming 20000 x 20000", bytes(data)), ("JPEG claiming 30000 x 30000", bytes(bomb)),
+                       ("truncated JPEG", bytes(jpeg[:40])),
                        ("empty", b""), ("text", b"hello world")):
         tracemalloc.start()
         t = time.perf_counter()

@@ -74,3 +74,13 @@ def test_cv2_pixel_limit_is_set_before_cv2_loads():
     limit, loaded = out.stdout.split()
     assert int(limit) == 4096 * 4096
     assert loaded == "False"  # importing the package does not load cv2 before the limit is set
+
+
+def test_jpeg_bomb_is_refused_from_the_header():
+    import cv2
+    ok, buf = cv2.imencode(".jpg", np.zeros((8, 8, 3), np.uint8))
+    data = bytearray(buf.tobytes())
+    sof = data.find(b"\xff\xc0")
+    data[sof + 5:sof + 9] = struct.pack(">HH", 30000, 30000)  # height, width in the SOF0 segment
+    with pytest.raises(ImageError, match="claims"):
+        decode_image(bytes(data))

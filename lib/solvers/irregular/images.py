@@ -56,8 +56,11 @@ def image_size(data: bytes) -> tuple[int, int]:
             return int(im.size[0]), int(im.size[1])
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as exc:
         raise ImageError(f"the image header cannot be read ({exc.__class__.__name__})") from None
-    except Image.DecompressionBombError:
-        raise ImageError("the image claims more pixels than allowed") from None
+    except Image.DecompressionBombError as exc:
+        import re
+        found = re.search(r"\((\d+) pixels\)", str(exc))
+        claimed = f" ({int(found.group(1)):,} pixels)" if found else ""
+        raise ImageError(f"the image claims more pixels than allowed{claimed}") from None
 
 
 def decode_image(data: bytes, max_bytes: int = MAX_IMAGE_BYTES, max_pixels: int = MAX_IMAGE_PIXELS) -> np.ndarray:
