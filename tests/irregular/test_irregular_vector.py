@@ -138,3 +138,20 @@ def test_cancel_stops_before_any_round():
     ev.set()
     res = synthesize_vector(prog, cs, cancel=ev)
     assert res.status == "cancelled" and res.rounds == 0
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(["bar", "L", "T", "cross", "quad"]), st.floats(0.5, 9.5),
+                          st.floats(0.5, 5.5), st.floats(0, 360), st.floats(0.5, 6)), min_size=0, max_size=6))
+def test_regions_tile_the_outline(specs):
+    """Without the sliver filter the regions partition the outline: areas add up, no overlaps."""
+    from lib.solvers.irregular.vector import KINDS
+    comps = tuple(Component(f"c{i}", k, x, y, a, (L,) * KINDS[k]) for i, (k, x, y, a, L) in enumerate(specs))
+    cs = ComponentSet((0, 0, 10, 6), comps)
+    polys = detect_regions(cs, min_region_m2=0.0)
+    assert sum(p.area for p in polys) == pytest.approx(60.0, abs=1e-3)
+    import shapely
+    assert shapely.union_all(polys).area == pytest.approx(60.0, abs=1e-3)

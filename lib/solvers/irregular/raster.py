@@ -340,8 +340,12 @@ def build_units(seg: SegmentResult, splits_kept: int = SPLITS_KEPT, wall_gap_m: 
     complementary = (split[:, None] == split[None, :]) & (split[:, None] >= 0) & (side[:, None] != side[None, :])
     conflict = same_region & ~complementary
     contact[conflict] = 0.0  # overlapping units never hold two rooms; their "contact" is meaningless
-    return Units(region, split, side, tuple(pix_l), np.array([len(p) for p in pix_l], np.float64), centers,
-                 np.array(cost_l), contact, conflict, (h, w), float(scale))
+    arrays = (region, split, side, np.array([len(p) for p in pix_l], np.float64), centers, np.array(cost_l),
+              contact, conflict, *pix_l)
+    for arr in arrays:
+        arr.setflags(write=False)
+    return Units(region, split, side, tuple(pix_l), arrays[3], centers, arrays[5], contact, conflict, (h, w),
+                 float(scale))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -524,6 +528,10 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
                          f"raise the region count or use another image")
     if units is None:
         units = build_units(seg)
+    splittable = len(set(units.region[units.split >= 0].tolist()))
+    if n > m + splittable:
+        raise ValueError(f"the image gives {m} regions, of which {splittable} can be split: too few for {n} rooms; "
+                         f"raise the region count or use another image")
     door = program.door_m[0]
     adj = units.contact_m >= door
     deg_p = np.bincount(np.array(edges, np.int64).ravel(), minlength=n) if edges else np.zeros(n, int)

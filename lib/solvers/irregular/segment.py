@@ -521,4 +521,7 @@ def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: float = 0.
             poly = Polygon()
         mean = tuple(float(v) for v in sums[i] / max(counts[i], 1))
         regs.append(Region(i, poly, float(counts[i]) * scale * scale, int(counts[i]), mean))  # type: ignore[arg-type]
+    out.setflags(write=False)  # results are values: a view must not edit them in place
+    img = img.copy() if img is rgb else img
+    img.setflags(write=False)
     return SegmentResult(out, tuple(regs), float(scale), method, time.perf_counter() - t0, img)
