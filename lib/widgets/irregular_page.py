@@ -81,6 +81,14 @@ def nearest_component(cs: ComponentSet, x: float, y: float, tol_m: float) -> Opt
     return best
 
 
+def _paint_thumbnail(c: Canvas, t: ViewTransform, prims, reconnected: bool = False) -> None:
+    if reconnected:
+        c._canvas_manager._current_canvas = None  # see lib.widgets.canvas (Voila reconnects)
+    with hold_canvas():
+        c.clear()
+        draw_on_canvas(c, t, prims)
+
+
 class IrregularPage(Page):
     title = "Irregular"
     document_types = ("program",)
@@ -172,10 +180,13 @@ class IrregularPage(Page):
         self.connect.on_click(self.guarded("Connecting")(lambda _b: self._edit_link(True)))
         self.disconnect.on_click(self.guarded("Disconnecting")(lambda _b: self._edit_link(False)))
         self.links_html = W.HTML()
+        self.graph_canvas = Canvas(width=360, height=200, layout=W.Layout(width="360px", height="200px",
+                                                                           border="1px solid #ccd"))
+        self.graph_canvas.on_client_ready(lambda: self._draw_graph(reconnected=True))
         editor = W.VBox([W.HTML("<b>Program</b>"), W.HBox([self.room_select, W.VBox(
             [self.room_name, self.room_area, self.room_width, self.room_depth,
              W.HBox([self.add_room, self.update_room, self.remove_room])])]),
-            W.HBox([self.link_a, self.link_b, self.connect, self.disconnect]), self.links_html],
+            W.HBox([self.link_a, self.link_b, self.connect, self.disconnect]), self.links_html, self.graph_canvas],
             layout=W.Layout(width="380px"))
 
         # synthesis and results
@@ -347,6 +358,41 @@ class IrregularPage(Page):
             self.link_b.value = names[1]
         self.links_html.value = "<div style='font:12px sans-serif'>Connections: " + (", ".join(
             f"{html.escape(a)}–{html.escape(b)}" for a, b in self.program.adjacency) or "none") + "</div>"
+        self._draw_graph()
+
+    def graph_layout(self) -> dict[str, tuple[float, float]]:
+        """Node positions (px) of the connection graph: rooms on a circle, in program order."""
+        names = [r.name for r in self.program.rooms]
+        n = len(names)
+        cx, cy, rad = 180.0, 100.0, 75.0
+        return {nm: (cx + rad * math.cos(2 * math.pi * k / max(n, 1) - math.pi / 2),
+                     cy + rad * math.sin(2 * math.pi * k / max(n, 1) - math.pi / 2)) for k, nm in enumerate(names)}
+
+    def _draw_graph(self, reconnected: bool = False) -> None:
+        pos = self.graph_layout()
+        c = self.graph_canvas
+        if reconnected:
+            c._canvas_manager._current_canvas = None  # see lib.widgets.canvas (Voila reconnects)
+        with hold_canvas():
+            c.clear()
+            c.stroke_style = "#7a8499"
+            c.line_width = 1.5
+            if self.program.adjacency:
+                c.begin_path()
+                for a, b in self.program.adjacency:
+                    c.move_to(*pos[a])
+                    c.line_to(*pos[b])
+                c.stroke()
+            c.font = "11px sans-serif"
+            c.text_align = "center"
+            c.text_baseline = "middle"
+            for k, (nm, (x, y)) in enumerate(pos.items()):
+                c.fill_style = FILLS[k % len(FILLS)]
+                c.fill_circle(x, y, 13)
+                c.stroke_style = "#2b2f3a"
+                c.stroke_circle(x, y, 13)
+                c.fill_style = "#1b1f24"
+                c.fill_text(nm[:4], x, y)
 
     def _room_selected(self, change) -> None:
         if change["new"] is None:
@@ -545,8 +591,8 @@ class IrregularPage(Page):
                      for k, r in enumerate(lay.rooms) if not r.polygon.is_empty]
             prims += [Text((r.polygon.representative_point().x, r.polygon.representative_point().y), r.name[:3],
                            size_px=9) for r in lay.rooms if not r.polygon.is_empty]
-            with hold_canvas():
-                draw_on_canvas(c, t, prims)
+            _paint_thumbnail(c, t, prims)
+            c.on_client_ready(lambda c=c, t=t, prims=prims: _paint_thumbnail(c, t, prims, reconnected=True))
             canvases.append(W.VBox([c, W.HTML(f"<small>Result {i + 1}: error sum {lay.geometric_cost:.2f}</small>")]))
         self.thumbs.children = canvases
 

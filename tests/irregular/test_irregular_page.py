@@ -144,3 +144,19 @@ def test_nearest_component_hit_test():
     assert nearest_component(cs, 6.0, 5.1, 0.3) == "a"
     assert nearest_component(cs, 6.0, 7.8, 0.3) == "b"
     assert nearest_component(cs, 9.5, 5.0, 0.3) is None
+
+
+def test_connection_graph_is_drawn_with_one_node_per_room(page):
+    page.set_document(Program.from_json((EXAMPLES / "01_program_I.json").read_text()))
+    pos = page.graph_layout()
+    assert list(pos) == [r.name for r in page.program.rooms]
+    pts = np.array(list(pos.values()))
+    assert np.allclose(np.hypot(pts[:, 0] - 180, pts[:, 1] - 100), 75)
+    sent = []
+    orig = page.graph_canvas._canvas_manager._send_custom
+    page.graph_canvas._canvas_manager._send_custom = lambda *a, **k: sent.append(a)
+    try:
+        page._draw_graph()
+    finally:
+        page.graph_canvas._canvas_manager._send_custom = orig
+    assert sent  # one batch of draw commands went out
