@@ -17,6 +17,7 @@ from typing import Optional
 
 import ipywidgets as W
 import numpy as np
+import shapely
 from ipycanvas import Canvas, hold_canvas
 
 from lib.interaction import ViewTransform
@@ -543,9 +544,16 @@ class IrregularPage(Page):
                 walls = self.components
             x0, y0, x1, y1 = walls.boundary_m
             prims.append(Poly(((x0, y0), (x1, y0), (x1, y1), (x0, y1)), stroke="#2b2f3a", width_px=3))
+            outline = shapely.box(x0, y0, x1, y1)
             for c in walls.components:
                 for a, b in c.segments():
-                    prims.append(Poly((a, b), stroke="#2b2f3a", width_px=3, closed=False))
+                    # walls end at the outline, as in detect_regions; the part outside is faint
+                    seg = shapely.LineString([a, b])
+                    inside = seg.intersection(outline)
+                    prims.append(Poly((a, b), stroke="#c0c6d2", width_px=1.5, closed=False))
+                    for part in shapely.get_parts(inside):
+                        if part.geom_type == "LineString" and part.length > 0:
+                            prims.append(Poly(tuple(part.coords), stroke="#2b2f3a", width_px=3, closed=False))
         for name, poly, label in self._layout_rooms():
             if poly is not None and not poly.is_empty:
                 p = poly.representative_point()
