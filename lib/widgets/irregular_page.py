@@ -154,7 +154,8 @@ class IrregularPage(Page):
             (p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES.glob("*components*.json"))],
             value=None, layout=W.Layout(width="220px"))
         self.component_sets.observe(self.guarded("Opening the component set")(self._component_set), names="value")
-        self.vector_box = W.VBox([W.HBox(self.palette + [self.component_sets]),
+        self.save_components = W.HTML("")
+        self.vector_box = W.VBox([W.HBox(self.palette + [self.component_sets, self.save_components]),
                                   W.HBox([self.rotate_left, self.rotate_right, self.delete_button, self.lengths])],
                                  layout=W.Layout(display="none"))
 
@@ -202,6 +203,7 @@ class IrregularPage(Page):
                               W.HBox([self.synthesize_button, self.result_buttons]), self.thumbs, self.table,
                               self.image_widget])
         self._refresh_editor()
+        self._refresh_save_link()
         self.load_image_file(IMAGES / "03_mondrian.png", quiet=True)
 
     # ---- document contract ---------------------------------------------------------------------
@@ -271,9 +273,15 @@ class IrregularPage(Page):
     def _set_components(self, cs: ComponentSet) -> None:
         self.components = cs
         self.regions = detect_regions(cs)
+        self._refresh_save_link()
         self.vector_result = None
         self._refresh_results()
         self.view.redraw()
+
+    def _refresh_save_link(self) -> None:
+        from lib.widgets.app import download_link  # the shell's data-URL anchor; no file is written
+        self.save_components.value = download_link("Save walls", "components.json", "application/json",
+                                                   self.components.to_json().encode("utf-8"))
 
     def _component_set(self, change) -> None:
         if change["new"]:

@@ -160,3 +160,15 @@ def test_connection_graph_is_drawn_with_one_node_per_room(page):
     finally:
         page.graph_canvas._canvas_manager._send_custom = orig
     assert sent  # one batch of draw commands went out
+
+
+def test_edited_walls_can_be_saved_and_reopened(page):
+    import base64
+    import re
+    from lib.solvers.irregular import ComponentSet
+    page.mode_buttons.value = "vector"
+    page.palette[3].click()  # + cross
+    m = re.search(r'href="data:application/json;base64,([^"]+)"', page.save_components.value)
+    assert m
+    saved = ComponentSet.from_json(base64.b64decode(m.group(1)))
+    assert saved == page.components
