@@ -148,7 +148,15 @@ def test_layout_to_building(generated):
     with_openings = res.building()
     ops = with_openings.levels[0].openings
     assert any(o.kind == "window" for o in ops) and any(o.kind == "door" for o in ops)
-    assert all(o.host == "boundary" for o in ops)
+    outer = [o for o in ops if o.host == "boundary"]
+    inner = [o for o in ops if o.host != "boundary"]
+    assert outer and inner
+    doors = [op for op in res.casting.openings_optimized
+             if op.storey == 0 and op.kind == "door" and len(op.rooms) == 2]
+    assert len(inner) == len(doors)   # every inner door found a rectangle of one of its rooms
+    # each inner door lies on the wall its two rooms share: its host is one of them
+    names = {r.id: r.name for r in with_openings.levels[0].rooms}
+    assert all(names[o.host] in {n for op in doors for n in op.rooms} for o in inner)
 
 
 def test_layout_json_round_trip(generated):

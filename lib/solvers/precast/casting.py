@@ -88,6 +88,7 @@ class Opening:
     rooms: tuple[str, ...]
     a: int = 0
     b: int = 0
+    line_mm: int = 0
 
     def to_dict(self) -> dict:
         return {"storey": self.storey, "kind": self.kind, "axis": self.axis, "offset_m": self.offset_mm / 1000,
@@ -256,7 +257,8 @@ def _place_openings(layout: Layout, storey: int, g: Grid, xs, ys, t_half: int, e
         lo, hi = int(lo) + t_half, int(hi) - t_half
         if hi - lo < width:
             return None
-        return Opening(storey, kind, axis, line, lo, hi, lo + (hi - lo - width) // 2, width, rooms, a, b)
+        across = int(ys[line]) if axis == "x" else int(xs[line])
+        return Opening(storey, kind, axis, line, lo, hi, lo + (hi - lo - width) // 2, width, rooms, a, b, across)
 
     used = set()
     seen, pairs = set(), []
@@ -546,6 +548,8 @@ def _is_stair_line(layout: Layout, storey: int, v_mm, axis: str) -> bool:
 def _move_opening(op: Opening, st: _Storey, nxs, nys) -> Opening:
     """Carry an opening to the moved grid, keeping its relative position on its wall."""
     along = nxs if op.axis == "x" else nys
+    across = int((nys if op.axis == "x" else nxs)[op.line])
+    op = replace(op, line_mm=across)
     lo, hi = int(along[op.a]) + st.t_half, int(along[op.b]) - st.t_half
     room = max(1, op.hi_mm - op.lo_mm - op.width_mm)
     offset = lo + int(round((op.offset_mm - op.lo_mm) / room * max(0, hi - lo - op.width_mm)))

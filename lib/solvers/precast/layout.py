@@ -367,8 +367,9 @@ def layout_to_building(layout: Layout, storey_height_m: float = 3.0, name: str =
     An L-shaped room becomes one ``Room`` per rectangle (ids ``name``, ``name_2``, …, all
     with the room's name), because the Building model holds rectangles only. Stair rooms
     also become a straight stair running along their longer side. ``openings`` (from a
-    :class:`~lib.solvers.precast.casting.CastingResult`) on the outline become windows and
-    the entrance door of the boundary; inner doors have no place in the Building model.
+    :class:`~lib.solvers.precast.casting.CastingResult`) become openings of the level: those
+    on the outline are hosted by the boundary, an inner door by the side of a rectangle of
+    one of its two rooms that holds the whole door.
 
     Examples
     --------
@@ -395,27 +396,53 @@ def layout_to_building(layout: Layout, storey_height_m: float = 3.0, name: str =
     for s in range(layout.program.storeys):
         lid = fresh(f"L{s}")
         rooms, stairs = [], []
+        part_ids: dict[str, list] = {}
         for i in layout.storey_rooms(s):
             r = layout.rooms[i]
             for p in r.parts:
                 rooms.append(Room(fresh(f"{r.name}" if s == 0 else f"{r.name}@{s}"),
                                   tuple(float(v) for v in p), r.name))
+                part_ids.setdefault(r.name, []).append(rooms[-1])
             if r.kind == "stair":
                 x0, y0, x1, y1 = r.rect
                 direction = "+y" if (y1 - y0) >= (x1 - x0) else "+x"
                 stairs.append(Stair(fresh(f"stair_{r.name}@{s}"), (x0, y0, x1, y1), direction))
         ops = []
         for op in openings:
-            if op.storey != s or len(op.rooms) != 1:
+            if op.storey != s:
                 continue
-            side = ("south" if op.line == 0 else "north") if op.axis == "x" else ("west" if op.line == 0 else "east")
             is_door = op.kind == "door"
             height = layout.program.door_m[1] if is_door else layout.program.window_m[1]
             sill = 0.0 if is_door else min(0.9, max(0.0, storey_height_m - height - 0.3))
             if sill + height > storey_height_m:
                 continue
-            ops.append(Opening(fresh(f"{op.kind}_{op.rooms[0]}@{s}"), op.kind, "boundary", side,
-                               max(0.0, op.offset_mm / 1000.0), op.width_mm / 1000.0, height, sill))
+            found = _opening_host(op, part_ids)
+            if found is None:
+                continue   # an inner door straddling two rectangles of an L-shaped room
+            host, side, offset = found
+            ops.append(Opening(fresh(f"{op.kind}_{'_'.join(op.rooms)}@{s}"), op.kind, host, side,
+                               max(0.0, offset), op.width_mm / 1000.0, height, sill))
         levels.append(Level(lid, storey_height_m, (0.0, 0.0, float(W), float(H)), rooms=tuple(rooms),
                             stairs=tuple(stairs), openings=tuple(ops)))
     return Building(tuple(levels), name=name or layout.program.name).validated()
+
+
+def _opening_host(op, part_ids: dict) -> Optional[tuple[str, str, float]]:
+    """(host id, side, offset m) of a casting opening in the Building model."""
+    lo, hi, c = op.offset_mm / 1000.0, (op.offset_mm + op.width_mm) / 1000.0, op.line_mm / 1000.0
+    if len(op.rooms) == 1:       # on the outline
+        if op.axis == "x":
+            return "boundary", ("south" if op.line == 0 else "north"), lo
+        return "boundary", ("west" if op.line == 0 else "east"), lo
+    for name in op.rooms:
+        for room in part_ids.get(name, ()):
+            x0, y0, x1, y1 = room.rect
+            a0, a1, near, far = (x0, x1, y0, y1) if op.axis == "x" else (y0, y1, x0, x1)
+            if not (a0 - 1e-9 <= lo and hi <= a1 + 1e-9):
+                continue
+            names = ("south", "north") if op.axis == "x" else ("west", "east")
+            if abs(near - c) < 1e-6:
+                return room.id, names[0], lo - a0
+            if abs(far - c) < 1e-6:
+                return room.id, names[1], lo - a0
+    return None
