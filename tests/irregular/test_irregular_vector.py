@@ -155,3 +155,25 @@ def test_regions_tile_the_outline(specs):
     assert sum(p.area for p in polys) == pytest.approx(60.0, abs=1e-3)
     import shapely
     assert shapely.union_all(polys).area == pytest.approx(60.0, abs=1e-3)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(0, 10), st.floats(0, 10)), min_size=3, max_size=12),
+       st.floats(0, 10), st.floats(0, 10), st.floats(-4, 4), st.floats(0.5, 6), st.floats(0.5, 6))
+def test_overlap_area_agrees_with_shapely(pts, cx, cy, theta, w, d):
+    """The hand-written clip (Sutherland–Hodgman) against shapely's intersection, any valid polygon."""
+    import shapely
+    from shapely import affinity
+    from lib.solvers.irregular.vector import _rings, overlap_area
+    poly = shapely.make_valid(Polygon(pts))
+    polys = [g for g in shapely.get_parts(poly) if g.geom_type == "Polygon" and g.area > 1e-6]
+    rect = affinity.rotate(box(cx - w / 2, cy - d / 2, cx + w / 2, cy + d / 2), theta, origin=(cx, cy),
+                           use_radians=True)
+    for p in polys:
+        assert overlap_area(_rings(p), cx, cy, theta, w, d) == pytest.approx(p.intersection(rect).area, abs=1e-7)
+
+
+def test_overlap_area_subtracts_holes():
+    from lib.solvers.irregular.vector import _rings, overlap_area
+    ring = Polygon([(0, 0), (10, 0), (10, 10), (0, 10)], [[(4, 4), (6, 4), (6, 6), (4, 6)]])
+    assert overlap_area(_rings(ring), 5, 5, 0.3, 4, 4) == pytest.approx(16 - 4)

@@ -243,14 +243,71 @@ def _rectangle(cx: float, cy: float, theta: float, w: float, d: float) -> Polygo
     return shapely.polygons(pts)
 
 
+def _clip_area(ring: list[tuple[float, float]], hw: float, hd: float) -> float:
+    """Area of a ring (any simple polygon, already in the rectangle's frame) inside the box
+    [-hw, hw] x [-hd, hd]: Sutherland–Hodgman against the four sides, then the shoelace.
+
+    Clipping a non-convex polygon by a convex window can leave zero-width bridges along the
+    window's edges; they add no area, so the area is exact.
+    """
+    pts = ring
+    for axis, sign, lim in ((0, 1.0, hw), (0, -1.0, hw), (1, 1.0, hd), (1, -1.0, hd)):
+        if not pts:
+            return 0.0
+        out = []
+        prev = pts[-1]
+        pv = sign * prev[axis] <= lim
+        for cur in pts:
+            cv = sign * cur[axis] <= lim
+            if cv != pv:
+                # crossing point on the line sign * coord = lim
+                a0, a1 = sign * prev[axis], sign * cur[axis]
+                t = (lim - a0) / (a1 - a0)
+                out.append((prev[0] + t * (cur[0] - prev[0]), prev[1] + t * (cur[1] - prev[1])))
+            if cv:
+                out.append(cur)
+            prev, pv = cur, cv
+        pts = out
+    if len(pts) < 3:
+        return 0.0
+    acc = 0.0
+    x0, y0 = pts[-1]
+    for x1, y1 in pts:
+        acc += x0 * y1 - x1 * y0
+        x0, y0 = x1, y1
+    return abs(acc) / 2.0
+
+
+def overlap_area(rings: tuple[list, list], cx: float, cy: float, theta: float, w: float, d: float) -> float:
+    """Area of (exterior minus holes) inside the w x d rectangle centred at (cx, cy), turned θ.
+
+    ``rings`` = (exterior coordinates, [hole coordinates, ...]) as lists of (x, y), m.
+    About 20 µs for a room of a dozen vertices, against about 90 µs for building the rectangle
+    and calling ``shapely.intersection``; the template fit evaluates it some hundred times.
+    """
+    c, s = math.cos(theta), math.sin(theta)
+
+    def local(ring):
+        return [((x - cx) * c + (y - cy) * s, -(x - cx) * s + (y - cy) * c) for x, y in ring]
+    hw, hd = w / 2.0, d / 2.0
+    area = _clip_area(local(rings[0]), hw, hd)
+    for hole in rings[1]:
+        area -= _clip_area(local(hole), hw, hd)
+    return area
+
+
+def _rings(poly: Polygon) -> tuple[list, list]:
+    return (list(poly.exterior.coords)[:-1], [list(r.coords)[:-1] for r in poly.interiors])
+
+
 def _nelder_mead(poly: Polygon, width_m: float, depth_m: float, z0: np.ndarray, step: float,
                  max_evals: int, rel_tol: float) -> tuple[np.ndarray, float]:
     from scipy.optimize import minimize
     scale = math.sqrt(width_m * depth_m)
+    rings = _rings(poly)
 
     def neg(z):
-        r = _rectangle(z[0] * scale, z[1] * scale, z[2], width_m, depth_m)
-        return -shapely.area(shapely.intersection(r, poly))
+        return -overlap_area(rings, z[0] * scale, z[1] * scale, z[2], width_m, depth_m)
 
     simplex = z0 + np.array([[0, 0, 0], [step, 0, 0], [0, step, 0], [0, 0, step]])
     res = minimize(neg, z0, method="Nelder-Mead",
