@@ -30,7 +30,10 @@ Choices where the paper leaves details open
   they are not given) placed to overlap the polygon most. The paper uses "a gradient-based
   algorithm"; the overlap area is only piecewise smooth (kinks where a corner crosses an
   edge), so Nelder–Mead on (x, y, θ) is used, started from the polygon's pole of
-  inaccessibility with the orientations of its minimum rotated rectangle, 0° and 90° apart.
+  inaccessibility with the orientations of its minimum rotated rectangle, 0° and 90° apart,
+  and warm-started from the room's last placement during the annealing. The overlap is a
+  hand-written Sutherland–Hodgman clip in the rectangle's frame (about 4x cheaper than
+  building a shapely rectangle and intersecting; checked against shapely in the tests).
 * g = W1·|a(R) - a(A)| - W2·m(R, A) with a(A) = ``area_m2`` and W1 = W2 = 1 (m²); the quality
   reported is m(R, A)/a(template) (Table 4).
 * Eq. 10 prints ``exp(f(V) - f(V')) / (a - b^t)``; as for eq. 8 the Metropolis form
