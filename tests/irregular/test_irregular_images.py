@@ -84,3 +84,12 @@ def test_jpeg_bomb_is_refused_from_the_header():
     data[sof + 5:sof + 9] = struct.pack(">HH", 30000, 30000)  # height, width in the SOF0 segment
     with pytest.raises(ImageError, match="claims"):
         decode_image(bytes(data))
+
+
+@pytest.mark.parametrize("shape", [(10, 12), (10, 12, 4)])
+def test_grey_and_rgba_pngs_become_rgb(shape):
+    import cv2
+    arr = np.full(shape, 200, np.uint8)
+    ok, buf = cv2.imencode(".png", arr)
+    out = decode_image(buf.tobytes())
+    assert out.shape == (10, 12, 3) and out.dtype == np.uint8
