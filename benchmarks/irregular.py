@@ -106,12 +106,13 @@ def bench_annealing():
             err = f"{full.best.geometric_cost:.2f}" if full.status == "ok" else "-"
             rows.append((img_name, pname, len(seg.regions), units.count, f"{t_units:.2f}",
                          f"{one.seconds * 1000 / max(one.iterations, 1):.3f}", f"{one.iterations_per_s:,.0f}",
+                         "T=0" if one.status == "ok" else f"T={one.layouts[0].topology_error}",
                          full.status, len(full.layouts), full.iterations, f"{full.seconds:.2f}", err))
     table("Annealing (eqs. 7-8). Paper, Table 3: 840-1740 iterations in 0.87-1.70 s (~1 ms each), "
           "error sums 5.1-7.3 for program I (Gaussian cost). Target: 1000 iterations under 0.25 s.\n"
           "One run: 1000 iterations from a random start; total: up to 12 runs of 4000 (default), stopping at 4 "
           "layouts, matched starts after 6 failed runs",
-          ["image", "program", "regions", "units", "units s", "s / 1000 it", "it / s", "status", "layouts",
+          ["image", "program", "regions", "units", "units s", "s / 1000 it", "it / s", "one run", "status", "layouts",
            "iterations", "total s", "best err sum"], rows)
 
 
