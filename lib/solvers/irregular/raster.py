@@ -39,6 +39,9 @@ Choices where the paper leaves details open
   is rare among random maps), the remaining runs start from an exact subgraph match of the
   connections into the units' adjacency (overlapping units excluded), the annealing then only
   improving the geometry: the matching idea of §2.3 applied to the raster units.
+* Quench: a run that ends with topology error > 0 is finished by steepest descent over all
+  single re-assignments and swaps (zero temperature), which often closes the last missing
+  connection.
 * Only layouts with topology error 0 are returned as results; when none is found, the best
   attempt comes back with ``status = "topology_unsatisfied"`` so the caller can show it as such.
 """
@@ -408,6 +411,39 @@ def check_program_graph(program: Program) -> None:
 # ---------------------------------------------------------------------------------------------
 # annealing, eqs. 7-8
 
+def _quench(assign, t_err, g_sum, n, U, nbrs, adj_l, g_l, w_t, w_g, compatible):
+    """Steepest descent on F over single re-assignments and swaps, from the run's last state."""
+    assign = list(assign)
+    while True:
+        best = (0.0, None)
+        for i in range(n):
+            old = assign[i]
+            for v in range(U):
+                if v == old or not compatible(v, i, assign):
+                    continue
+                d_t = sum((not adj_l[v][assign[j]]) - (not adj_l[old][assign[j]]) for j in nbrs[i])
+                d_e = w_t * d_t + w_g * (g_l[v][i] - g_l[old][i])
+                if d_e < best[0] - 1e-12:
+                    best = (d_e, ("move", i, v, d_t, g_l[v][i] - g_l[old][i]))
+            for j in range(i + 1, n):
+                ui, uj = assign[i], assign[j]
+                d_t = sum((not adj_l[uj][assign[k]]) - (not adj_l[ui][assign[k]]) for k in nbrs[i] if k != j)
+                d_t += sum((not adj_l[ui][assign[k]]) - (not adj_l[uj][assign[k]]) for k in nbrs[j] if k != i)
+                d_g = g_l[uj][i] + g_l[ui][j] - g_l[ui][i] - g_l[uj][j]
+                d_e = w_t * d_t + w_g * d_g
+                if d_e < best[0] - 1e-12:
+                    best = (d_e, ("swap", i, j, d_t, d_g))
+        if best[1] is None:
+            return assign, t_err, g_sum
+        kind, a, b, d_t, d_g = best[1]
+        if kind == "move":
+            assign[a] = b
+        else:
+            assign[a], assign[b] = assign[b], assign[a]
+        t_err += d_t
+        g_sum += d_g
+
+
 def _room_capacity(units: Units, adj: np.ndarray, u: int) -> int:
     """Most rooms that can touch unit u at once: one per neighbouring region, two where both
     parts of one of its splits touch u."""
@@ -458,7 +494,7 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
                       results: int = 4, restarts: Optional[int] = None, w_topology: float = 2.0,
                       w_geometry: float = 1.0, cost: str = "gaussian", t_start: float = 1.0,
                       t_end: float = 0.01, units: Optional[Units] = None, smooth_px: float = 1.5,
-                      init: str = "auto",
+                      init: str = "auto", quench: bool = True,
                       time_limit_s: float = 20.0, progress: Optional[Callable[[float, str], None]] = None,
                       cancel: Optional[threading.Event] = None) -> RasterResult:
     """Assign the program's rooms to regions or split parts by simulated annealing (§2.2.2).
@@ -479,6 +515,9 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         Distinct valid layouts wanted.
     restarts : int, optional
         Runs; default ``3 * results``. Stops early once ``results`` layouts are found.
+    quench : bool
+        After each run that ends with topology error > 0, take the best single re-assignment or
+        swap while F falls (annealing at zero temperature).
     init : {"auto", "random", "match"}
         Start of each run: a random assignment (the paper), an exact subgraph match of the
         connections into the units' adjacency (topology error 0 from the start, candidates
@@ -569,6 +608,12 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
             if u == v or split_l[u] < 0 or split_l[v] < 0 or split_l[u] != split_l[v] or side_l[u] == side_l[v]:
                 return False
         return True
+
+    def _users(assign: list) -> dict:
+        out: dict[int, list[int]] = {}
+        for i, u in enumerate(assign):
+            out.setdefault(region_l[u], []).append(i)
+        return out
 
     def topo(assign: list) -> int:
         return sum(1 for i, j in edges if not adj_l[assign[i]][assign[j]])
@@ -678,6 +723,15 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
                 best_any = (energy, t_err, tuple(assign), run)
             temp *= b
         total_iter += done
+        if stop is None and quench and t_err > 0:
+            # zero-temperature finish: best single re-assignment or swap while F falls
+            assign, t_err, g_sum = _quench(assign, t_err, g_sum, n, U, nbrs, adj_l, g_l, w_topology, w_geometry,
+                                           lambda v, i, a_: compatible(v, _users(a_), a_, i))
+            energy = w_topology * t_err + w_geometry * g_sum
+            if t_err == 0 and (best_run is None or g_sum < best_run[3] - 1e-12):
+                best_run = (energy, 0, tuple(assign), g_sum)
+            if best_any is None or energy < best_any[0] - 1e-12:
+                best_any = (energy, t_err, tuple(assign), run)
         if best_run is not None:
             key = best_run[2]
             g_exact = sum(g_l[key[i]][i] for i in range(n))
