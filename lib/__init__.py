@@ -1,1 +1,7 @@
 """Archistat: structural-architectural design methods as a library and a Voila app."""
+import os
+
+# OpenCV reads this cap once, when cv2 is first imported (FACTS.md): set it before any module
+# can import cv2, so a decompression bomb cannot decode to gigabytes. 4096² covers every image
+# the Irregular tool accepts; uploads are also checked from their headers before decoding.
+os.environ.setdefault("OPENCV_IO_MAX_IMAGE_PIXELS", str(4096 * 4096))
