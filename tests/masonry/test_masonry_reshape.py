@@ -1,0 +1,119 @@
+"""Reshaping along the gradient (§8): convergence, planarity, coincidence and user constraints."""
+import numpy as np
+import pytest
+
+from lib.solvers.masonry import analyze, optimize
+from lib.solvers.masonry.generators import arch_on_columns, stack
+from lib.solvers.masonry.geometry import volume_centroid
+from lib.solvers.masonry.interfaces import face_frame
+
+MID = [f"s{i}" for i in range(1, 7)]
+
+
+def _planarity(a):
+    worst = 0.0
+    for b in a.blocks:
+        V = np.array(b.vertices)
+        size = np.ptp(V, axis=0).max()
+        for f in b.faces:
+            n, _, _ = face_frame(V, list(f))
+            worst = max(worst, np.abs((V[list(f)] - V[list(f)].mean(0)) @ n).max() / size)
+    return worst
+
+
+def test_arch_on_columns_becomes_feasible_in_at_most_four_iterations():
+    """§9 Convergence: the arch of Fig. 9 takes <= 4 iterations; history falls monotonically."""
+    a = arch_on_columns()
+    assert not analyze(a).feasible
+    r = optimize(a, max_iter=10)
+    assert r.feasible and r.iterations <= 4
+    assert all(x > y for x, y in zip(r.history, r.history[1:]))
+    out = analyze(r.assembly)
+    assert out.feasible
+    assert r.planarity_error < 5e-3 and r.coincidence_error < 5e-3
+    assert _planarity(r.assembly) < 5e-3
+
+
+def test_fixed_blocks_do_not_move():
+    a = arch_on_columns()
+    arch = [f"v{i}" for i in range(6)]
+    r = optimize(a, fix=arch, max_iter=10)
+    assert r.feasible
+    for b0, b1 in zip(a.blocks, r.assembly.blocks):
+        if b0.id in arch:
+            assert b1.vertices == b0.vertices
+
+
+def test_fixed_orientation_keeps_face_normals():
+    a = stack()
+    r = optimize(a, orientation=MID + ["s0", "s7"], max_iter=10)
+    assert r.feasible and r.history[-1] < r.history[0]
+    for b0, b1 in zip(a.blocks, r.assembly.blocks):
+        if b0.id.startswith("s"):
+            for f in b0.faces:
+                n0, _, _ = face_frame(np.array(b0.vertices), list(f))
+                n1, _, _ = face_frame(np.array(b1.vertices), list(f))
+                assert n1 @ n0 > 1 - 1e-4
+
+
+def test_fixed_volume_keeps_block_volumes():
+    a = stack()
+    r = optimize(a, volume=MID + ["s0", "s7"], max_iter=10)
+    assert r.feasible
+    for b0, b1 in zip(a.blocks[1:], r.assembly.blocks[1:]):
+        v0 = volume_centroid(np.array(b0.vertices), [list(f) for f in b0.faces])[0]
+        v1 = volume_centroid(np.array(b1.vertices), [list(f) for f in b1.faces])[0]
+        assert v1 == pytest.approx(v0, rel=5e-3)
+    assert r.weight_after_kN == pytest.approx(r.weight_before_kN, rel=5e-3)
+
+
+def test_volume_objective_lowers_weight():
+    """§8.3: with gamma > 0 the result weighs less than without."""
+    a = arch_on_columns()
+    plain = optimize(a, max_iter=10)
+    lean = optimize(a, gamma=1.0, max_iter=10)
+    assert lean.weight_after_kN < plain.weight_after_kN
+
+
+def test_budgets_are_respected():
+    a = stack()
+    r = optimize(a, max_iter=1)
+    assert r.iterations <= 1 and r.status in ("max_iter", "feasible", "converged", "stalled")
+    assert len(r.history) == r.iterations + 1
+
+
+def test_rigid_blocks_only_translate():
+    """Fig. 10: top and bottom fixed, the rest restricted to rigid translation."""
+    a = stack()
+    r = optimize(a, fix=["s0", "s7"], rigid=MID, max_iter=4)
+    assert r.history[-1] < r.history[0]
+    moved = 0.0
+    for b0, b1 in zip(a.blocks, r.assembly.blocks):
+        if b0.id in MID:
+            V0, V1 = np.array(b0.vertices), np.array(b1.vertices)
+            assert np.abs((V1 - V1.mean(0)) - (V0 - V0.mean(0))).max() < 5e-3
+            moved = max(moved, np.abs(V1.mean(0) - V0.mean(0)).max())
+    assert moved > 1e-3
+
+
+def test_fixed_thickness_keeps_column_thickness():
+    a = arch_on_columns()
+    cols = [f"col{s}{k}" for s in "LR" for k in range(3)]
+    r = optimize(a, thickness=cols, max_iter=6)
+    assert r.history[-1] < 0.1 * r.history[0]
+    for b0, b1 in zip(a.blocks, r.assembly.blocks):
+        if b0.id in cols:
+            w0 = np.ptp(np.array(b0.vertices)[:, 0])
+            V1 = np.array(b1.vertices)
+            # x-thickness between the two side faces (faces 3 and 5 of the box), measured at each corner
+            n, _, _ = face_frame(V1, [1, 2, 6, 5])
+            d = [(V1[i] - V1[j]) @ n for i, j in ((1, 0), (2, 3), (6, 7), (5, 4))]
+            assert d == pytest.approx([w0] * 4, rel=5e-3)
+
+
+def test_lbfgs_lowers_the_metric_and_keeps_blocks_valid():
+    """§5.3: L-BFGS (scipy) on y with the planarity and coincidence penalties."""
+    a = stack()
+    r = optimize(a, method="lbfgs", max_iter=20)
+    assert r.history[-1] < 0.2 * r.history[0]
+    assert r.planarity_error < 5e-3 and r.coincidence_error < 5e-3
