@@ -3,7 +3,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from lib.model import Building, Level, Projection, Room
+from lib.model import Building, Level, Opening, Projection, Room
 from lib.solvers.structural import analyze_building, consistency_check
 
 SNAP = 0.5
@@ -24,7 +24,15 @@ def plans(draw):
     if draw(st.booleans()):
         a = draw(st.integers(0, int(w / SNAP) - 6)) * SNAP
         projections.append(Projection("P1", (a, d, a + 3.0, d + 1.5)))
-    levels = tuple(Level(f"L{i}", 3.0, (0.0, 0.0, w, d), projections=tuple(
+    windows = []
+    for k in range(draw(st.integers(0, 3))):
+        side = draw(st.sampled_from(["south", "north", "east", "west"]))
+        length = w if side in ("south", "north") else d
+        off = draw(st.integers(0, int(length / SNAP) - 4)) * SNAP
+        windows.append((f"W{k}", side, off))
+    levels = tuple(Level(f"L{i}", 3.0, (0.0, 0.0, w, d), openings=tuple(
+        Opening(f"{n}_{i}", "window", "boundary", side, off, 1.5, 1.2, 0.9) for n, side, off in windows),
+        projections=tuple(
         Projection(f"{p.id}_{i}", p.rect) for p in projections), rooms=tuple(
         Room(f"{r.id}_{i}", r.rect) for r in rooms if i == 0 or draw(st.booleans())))
         for i in range(draw(st.integers(1, 3))))
@@ -52,3 +60,18 @@ def test_consistency_check_is_idempotent(b):
     once = consistency_check(b)
     twice = consistency_check(once.building)
     assert twice.building == once.building and twice.adjusted == ()
+
+
+@given(plans())
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_optimization_of_random_plans_is_stable_or_says_why(b):
+    from lib.solvers.structural import optimize_building
+    res = optimize_building(b, time_limit_s=20)
+    assert res.status in ("stable", "unstable", "time limit")
+    if res.status == "unstable":
+        assert res.message
+    for lv in res.levels:
+        stabilized = dict(lv.stages)["stabilized"]
+        assert len(lv.grid.columns) <= len(stabilized.columns)
+        if lv.status == "stable":
+            assert lv.analysis.feasible and not lv.grid.diagnostics
