@@ -200,9 +200,9 @@ def merge_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, deadline
     A greedy descent ends in the first local minimum (a line merged onto a door jamb can
     block a better merge), so the descent is a beam search: from each of the ``beam_width``
     best grids so far, the first ``branching`` acceptable moves of each class (merges into
-    fixed lines, merges of free lines, slides to the span limit) are taken, and the best
-    ``beam_width`` of the results, by fewest real columns, then eq. (11), go on. ``beam_width = branching = 1`` is the
-    plain greedy descent.
+    fixed lines, merges of free lines, slides to the span limit, dropped lines, dropped beam
+    pieces) are taken, and the best ``beam_width`` of the results, by fewest real columns,
+    then eq. (11), go on. ``beam_width = branching = 1`` is a plain greedy descent.
 
     Parameters
     ----------
@@ -274,9 +274,10 @@ def _rank(grid: Grid):
     return (_n_real(grid), round(merge_objective(grid), 9))
 
 
-def _signature(grid: Grid):
-    pts = np.round(np.array([(c.x, c.y) for c in grid.columns]), 5)
-    return pts[np.lexsort((pts[:, 1], pts[:, 0]))].tobytes()
+def _signature(grid: Grid) -> bytes:
+    """Identity of a grid's geometry: its beams (hence its columns), in a fixed order."""
+    seg = np.round(np.array([(b.x0, b.y0, b.x1, b.y1) for b in grid.beams]), 5).reshape(-1, 4)
+    return seg[np.lexsort(seg.T[::-1])].tobytes()
 
 
 def _improves(old: Grid, new: Grid, slide: bool = False) -> bool:
