@@ -27,9 +27,9 @@ One move goes beyond the paper's: a line made only of beams that §4.3's splits 
 stabilization added may be dropped altogether, with the free columns on it, or one piece of
 such a beam between two crossings (the two rectangles beside it join into one), when no
 beam is left dangling and every element stays feasible. Merging cannot do this when a line ends on a
-fixed column it does not need (a door jamb, say), and on the look-alikes it removes a third
-of the real columns (building B: 20 → 13). Beams of voids, stairs and the floor above are
-never dropped.
+fixed column it does not need (a door jamb, say); on the look-alikes it takes the added real
+columns from 5 to 2 on building A (Table 1's count) and from 18 to 6 on building B. Walls,
+lintels and the beams of voids, stairs and the floor above are never dropped.
 
 Layout optimization (eq. 20) moves the remaining free lines so that the beams on the two
 sides of each variable column have equal lengths. With the topology fixed, eq. (20) is a
