@@ -84,7 +84,7 @@ def main() -> int:
             from lib.render import scene_bounds
             b = Building.from_json((ROOT / "examples/buildings/02_house_two_storey.json").read_text())
             t = ViewTransform.fit(scene_bounds(b), 760, 520)
-            points = [t.to_screen(3.0, 4.0), t.to_screen(8.0, 5.5)]
+            points = [t.to_screen(3.0, 2.25), t.to_screen(8.6, 4.0)]  # rooms G1 and G3
             lat = []
             for k in range(12):
                 ms = page.page.evaluate(CLICK_TO_REDRAW_JS, list(points[k % 2]))

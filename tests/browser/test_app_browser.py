@@ -47,7 +47,7 @@ def test_page_renders_with_no_external_request(app_page):
 def test_real_drag_moves_a_room_and_undo_restores_it(app_page):
     app_page.open()
     page = app_page.page
-    x, y, t = world_to_page(app_page, 3.0, 4.0)  # centre of the Living room G1 (0, 0, 6, 8)
+    x, y, t = world_to_page(app_page, 3.0, 2.25)  # centre of the Living room G1 (0, 0, 6, 4.5)
     dx = 1.0 * t.scale_px_per_m
     real_drag(page, (x, y), (x + dx, y))
     field = app_page.field("x0 (m)")
@@ -57,9 +57,16 @@ def test_real_drag_moves_a_room_and_undo_restores_it(app_page):
         time.sleep(0.05)
     assert field.input_value() == "1"
     assert app_page.field("x1 (m)").input_value() == "7"
-    app_page.wait_status("Move G1")
-    page.get_by_role("button", name="Undo").click()
-    app_page.wait_status("Undid: Move G1")
+    # the Structure tab's consistency check may adjust other elements as its own undo step
+    # right after the move; undo goes back through it to the move itself
+    for _ in range(3):
+        page.get_by_role("button", name="Undo").click()
+        try:
+            app_page.wait_status("Undid: Move G1", timeout_s=5)
+            break
+        except AssertionError:
+            continue
+    app_page.wait_status("Undid: Move G1", timeout_s=1)
     deadline = time.monotonic() + 10
     while time.monotonic() < deadline and app_page.field("x0 (m)").input_value() != "0":
         time.sleep(0.05)

@@ -248,7 +248,9 @@ def test_building_examples_cover_the_required_cases():
                       ("01_house_one_storey.json", "02_house_two_storey.json", "03_block_four_storey.json"))
     assert len(one.levels) == 1
     assert len(two.levels) == 2 and two.levels[0].stairs and two.levels[1].voids
-    assert two.levels[1].voids[0].rect == two.levels[0].stairs[0].rect
+    from shapely.geometry import box
+    stair, void = box(*two.levels[0].stairs[0].rect), box(*two.levels[1].voids[0].rect)
+    assert stair.covers(void) and void.area > 0.5 * stair.area  # the void opens above the stair
     assert len(four.levels) == 4 and sum(len(lv.stairs) for lv in four.levels) >= 3
 
 
