@@ -7,7 +7,7 @@
 """
 from ._read import MAX_DOCUMENT_BYTES, SCHEMA_VERSION, DocumentError, dump_json, parse_json
 from .assembly import Assembly, Block, Cable, CableEnd
-from .building import (MATERIAL_PRESETS, Building, Level, Materials, Opening, Projection, Room, Stair, Void,
+from .building import (MATERIAL_PRESETS, Beam, Building, Column, Level, Materials, Opening, Projection, Room, Stair, Void,
                        apply_preset, materials_preset)
 from .program import Program, ProgramRoom, Weights
 
@@ -24,7 +24,7 @@ def load_document(text):
     return cls.from_dict(data)
 
 
-__all__ = ["Assembly", "Block", "Building", "Cable", "CableEnd", "DocumentError", "Level", "MATERIAL_PRESETS",
+__all__ = ["Assembly", "Beam", "Block", "Building", "Column", "Cable", "CableEnd", "DocumentError", "Level", "MATERIAL_PRESETS",
            "MAX_DOCUMENT_BYTES", "Materials", "Opening", "Program", "ProgramRoom", "Projection", "Room",
            "SCHEMA_VERSION", "Stair", "Void", "Weights", "apply_preset", "dump_json", "load_document",
            "materials_preset", "parse_json"]

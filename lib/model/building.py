@@ -18,6 +18,10 @@ Choices the paper leaves open:
   opening's near edge.
 - Table 2 varies only ``C_col`` between the floors of building D, so a level may carry its
   own ``C_col_kN``; every other constant is the building's.
+- ``columns`` and ``beams`` are structural members the designer (or an accepted
+  stabilization, Steiner §5) added to a level: real columns at points and real beams
+  between two points, in metres. The derived grid (walls, wall columns, slabs) is not
+  stored; it follows from the plan and these members.
 """
 from __future__ import annotations
 
@@ -25,13 +29,13 @@ from dataclasses import dataclass, field, replace
 from typing import Iterator, Optional
 
 from ._read import (DocumentError, Fields, dump_json, fraction_open, header, identifier,
-                    list_of, nonnegative, one_of, parse_json, positive, rect, string, unique_ids)
+                    list_of, nonnegative, number, one_of, parse_json, positive, rect, string, unique_ids)
 
 Rect = tuple[float, float, float, float]
 SIDES = ("south", "east", "north", "west")
 DIRECTIONS = ("+x", "-x", "+y", "-y")
 OPENING_KINDS = ("door", "window")
-ELEMENT_KINDS = ("projections", "rooms", "stairs", "voids", "openings")
+ELEMENT_KINDS = ("projections", "rooms", "stairs", "voids", "openings", "columns", "beams")
 _EPS = 1e-6
 
 
@@ -171,6 +175,52 @@ class Void(_RectElement):
 
 
 @dataclass(frozen=True)
+class Column:
+    """A real column added to a level, at (x, y) in metres."""
+
+    id: str
+    x: float
+    y: float
+
+    def to_dict(self) -> dict:
+        return {"id": self.id, "x": self.x, "y": self.y}
+
+    @classmethod
+    def from_dict(cls, data, path: str) -> "Column":
+        f = Fields(data, path)
+        out = cls(f.get("id", identifier), f.get("x", number), f.get("y", number))
+        f.done()
+        return out
+
+
+@dataclass(frozen=True)
+class Beam:
+    """A real beam added to a level, from (x0, y0) to (x1, y1) in metres."""
+
+    id: str
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+
+    @property
+    def length_m(self) -> float:
+        return ((self.x1 - self.x0) ** 2 + (self.y1 - self.y0) ** 2) ** 0.5
+
+    def to_dict(self) -> dict:
+        return {"id": self.id, "x0": self.x0, "y0": self.y0, "x1": self.x1, "y1": self.y1}
+
+    @classmethod
+    def from_dict(cls, data, path: str) -> "Beam":
+        f = Fields(data, path)
+        out = cls(f.get("id", identifier), *(f.get(k, number) for k in ("x0", "y0", "x1", "y1")))
+        f.done()
+        if out.length_m <= _EPS:
+            raise DocumentError(f"{path}.x1", f"beam {out.id!r} has zero length")
+        return out
+
+
+@dataclass(frozen=True)
 class Opening:
     """A door or window on one side of the boundary, a projection or a room."""
 
@@ -216,6 +266,8 @@ class Level:
     stairs: tuple[Stair, ...] = ()
     voids: tuple[Void, ...] = ()
     openings: tuple[Opening, ...] = ()
+    columns: tuple[Column, ...] = ()
+    beams: tuple[Beam, ...] = ()
     C_col_kN: Optional[float] = None
 
     def elements(self) -> Iterator[tuple[str, object]]:
@@ -250,7 +302,8 @@ class Level:
                   boundary=f.get("boundary", rect),
                   projections=_items(f, "projections", Projection), rooms=_items(f, "rooms", Room),
                   stairs=_items(f, "stairs", Stair), voids=_items(f, "voids", Void),
-                  openings=_items(f, "openings", Opening), C_col_kN=f.get("C_col_kN", positive, None))
+                  openings=_items(f, "openings", Opening), columns=_items(f, "columns", Column),
+                  beams=_items(f, "beams", Beam), C_col_kN=f.get("C_col_kN", positive, None))
         f.done()
         out._check(path)
         return out
@@ -263,6 +316,13 @@ class Level:
                 if not envelope.covers(box(*el.rect)):
                     raise DocumentError(f"{path}.{kind}[{i}].rect",
                                         f"{kind[:-1]} {el.id!r} lies outside the boundary and projections")
+        from shapely.geometry import LineString, Point
+        for i, c in enumerate(self.columns):
+            if not envelope.covers(Point(c.x, c.y)):
+                raise DocumentError(f"{path}.columns[{i}]", f"column {c.id!r} lies outside the boundary and projections")
+        for i, bm in enumerate(self.beams):
+            if not envelope.covers(LineString([(bm.x0, bm.y0), (bm.x1, bm.y1)])):
+                raise DocumentError(f"{path}.beams[{i}]", f"beam {bm.id!r} runs outside the boundary and projections")
         for i, op in enumerate(self.openings):
             host = self.host_rect(op.host)
             where = f"{path}.openings[{i}]"

@@ -5,7 +5,7 @@ import pathlib
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from lib.model import (Assembly, Block, Building, DocumentError, Level, Materials, Opening, Program,
+from lib.model import (Assembly, Beam, Block, Building, Column, DocumentError, Level, Materials, Opening, Program,
                        ProgramRoom, Projection, Room, Stair, Void, apply_preset, load_document)
 from lib.model._read import MAX_DOCUMENT_BYTES
 
@@ -77,7 +77,11 @@ def buildings(draw):
         openings = ()
         if draw(st.booleans()):
             openings = (Opening(f"O{next(counter)}", "window", "boundary", "south", 0.0, w / 2, 1.0, 0.5),)
+        columns = tuple(Column(f"C{next(counter)}", x0 + draw(st.floats(0, 1)) * w, y0 + draw(st.floats(0, 1)) * h)
+                        for _ in range(draw(st.integers(0, 2))))
+        beams = (Beam(f"B{next(counter)}", x0, y0 + h / 2, x0 + w, y0 + h / 2),) if draw(st.booleans()) else ()
         levels.append(Level(f"L{next(counter)}", draw(st.floats(2.2, 5)), boundary, rooms=tuple(rooms),
+                            columns=columns, beams=beams,
                             stairs=stairs, voids=(Void(f"V{next(counter)}", boundary),) if draw(st.booleans()) else (),
                             openings=openings, C_col_kN=draw(st.one_of(st.none(), st.floats(100, 1e5)))))
     mats = Materials(draw(st.floats(1, 1e5)), draw(st.floats(1, 1e5)), draw(st.floats(1, 1e5)), draw(st.floats(1, 100)),
@@ -146,6 +150,11 @@ BAD_BUILDINGS = [
     ("opening host missing", building(level(openings=[{"id": "d", "kind": "door", "host": "nope", "side": "south", "offset_m": 1, "width_m": 1, "height_m": 2}])), "levels[0].openings[0].host"),
     ("opening past wall end", building(level(openings=[{"id": "d", "kind": "door", "host": "boundary", "side": "south", "offset_m": 9.5, "width_m": 1, "height_m": 2}])), "levels[0].openings[0].width_m"),
     ("opening taller than storey", building(level(openings=[{"id": "w", "kind": "window", "host": "boundary", "side": "east", "offset_m": 1, "width_m": 1, "height_m": 2.5, "sill_m": 1}])), "levels[0].openings[0].height_m"),
+    ("column outside", building(level(columns=[{"id": "c", "x": 11, "y": 2}])), "levels[0].columns[0]"),
+    ("beam outside", building(level(beams=[{"id": "b", "x0": 1, "y0": 1, "x1": 1, "y1": 9}])), "levels[0].beams[0]"),
+    ("zero-length beam", building(level(beams=[{"id": "b", "x0": 1, "y0": 1, "x1": 1, "y1": 1}])), "levels[0].beams[0].x1"),
+    ("column id clash", building(level(rooms=[{"id": "c", "rect": [0, 0, 2, 2]}], columns=[{"id": "c", "x": 1, "y": 1}])),
+     "levels[0].columns[0].id"),
     ("wrong document type", {"schema": 1, "type": "program", "levels": [level()]}, "type"),
     ("bad material", building(materials={"C_col_kN": -5}), "materials.C_col_kN"),
     ("unknown preset", building(materials={"preset": "Z"}), "materials.preset"),
