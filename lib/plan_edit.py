@@ -10,7 +10,7 @@ from dataclasses import replace
 from typing import Optional
 
 from lib.interaction import Hit, distance_to_segment, hit_test, move_rect, resize_rect, snap
-from lib.model import Building, Opening, Projection, Room, Stair, Void
+from lib.model import Beam, Building, Column, Opening, Projection, Room, Stair, Void
 from lib.model.building import side_segment
 
 RECT_KINDS = {"projection": ("projections", Projection, "P"), "room": ("rooms", Room, "R"),
@@ -31,9 +31,20 @@ def plan_items(building: Building, level_index: int) -> list[tuple[str, tuple]]:
 
 
 def hit_element(building: Building, level_index: int, x_m: float, y_m: float, tol_m: float) -> Optional[Hit]:
-    """Openings first (they sit on walls), then rectangles and their sides."""
+    """Columns, beams and openings first (they are small and sit on other elements), then
+    rectangles and their sides."""
     lv = building.levels[level_index]
     best = None
+    for c in lv.columns:
+        d = ((c.x - x_m) ** 2 + (c.y - y_m) ** 2) ** 0.5
+        if d <= 1.5 * tol_m and (best is None or d < best[0]):
+            best = (d, Hit(c.id))
+    if best:
+        return best[1]
+    for bm in lv.beams:
+        d = distance_to_segment(x_m, y_m, (bm.x0, bm.y0), (bm.x1, bm.y1))
+        if d <= tol_m and (best is None or d < best[0]):
+            best = (d, Hit(bm.id))
     for op in lv.openings:
         host = lv.host_rect(op.host)
         if host is None:
@@ -75,6 +86,13 @@ def move_element(building: Building, level_index: int, element_id: str, dx_m: fl
     found = building.find(element_id)
     if found is not None and found[1] == "openings":
         return slide_opening(building, level_index, element_id, dx_m, dy_m, grid_m)
+    if found is not None and found[1] in ("columns", "beams"):
+        _, kind, el = found
+        dx, dy = snap(dx_m, grid_m), snap(dy_m, grid_m)
+        if kind == "columns":
+            return building.with_element(level_index, kind, replace(el, x=el.x + dx, y=el.y + dy))
+        return building.with_element(level_index, kind, replace(el, x0=el.x0 + dx, y0=el.y0 + dy,
+                                                                x1=el.x1 + dx, y1=el.y1 + dy))
     r = element_rect(building, level_index, element_id)
     if r is None:
         raise KeyError(f"no element {element_id!r} on this level")
@@ -119,6 +137,27 @@ def add_rect_element(building: Building, level_index: int, tool: str, rect) -> t
         extra["name"] = f"Room {new_id[1:]}"
     el = cls(id=new_id, rect=tuple(float(v) for v in rect), **extra)
     return building.with_element(level_index, kind, el), new_id
+
+
+def add_column_at(building: Building, level_index: int, x_m: float, y_m: float, grid_m: float) -> tuple[Building, str]:
+    """A real column at the snapped point."""
+    new_id = building.new_id("C")
+    col = Column(new_id, snap(x_m, grid_m), snap(y_m, grid_m))
+    return building.with_element(level_index, "columns", col), new_id
+
+
+def add_beam(building: Building, level_index: int, a_m, b_m, grid_m: float) -> tuple[Building, str]:
+    """A real beam between two snapped points, horizontal or vertical when nearly so."""
+    x0, y0 = snap(a_m[0], grid_m), snap(a_m[1], grid_m)
+    x1, y1 = snap(b_m[0], grid_m), snap(b_m[1], grid_m)
+    if abs(x1 - x0) < abs(y1 - y0) * 0.1:
+        x1 = x0  # a beam drawn nearly north-south is meant to be one
+    elif abs(y1 - y0) < abs(x1 - x0) * 0.1:
+        y1 = y0
+    if ((x1 - x0) ** 2 + (y1 - y0) ** 2) ** 0.5 < MIN_SIZE_M:
+        raise ValueError(f"draw a beam at least {MIN_SIZE_M:g} m long")
+    new_id = building.new_id("B")
+    return building.with_element(level_index, "beams", Beam(new_id, x0, y0, x1, y1)), new_id
 
 
 def envelope_sides(building: Building, level_index: int):

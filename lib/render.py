@@ -61,6 +61,8 @@ ROOM_FILLS = ("#f6efe0", "#e6f0e6", "#e4ecf6", "#f3e6ee", "#eef0dc", "#e6eef0", 
 WALL = "#2b2f3a"
 DOOR = "#b5651d"
 WINDOW = "#2f7fd0"
+COLUMN = "#7b3fb5"  # real columns purple and real beams grey, as in Steiner et al. Fig. 3
+BEAM = "#8a8f99"
 
 
 def plan_scene(building: Building, level_index: int, wall_px: float = 3.0) -> list[Prim]:
@@ -88,6 +90,10 @@ def plan_scene(building: Building, level_index: int, wall_px: float = 3.0) -> li
         a, b = op.segment(host)
         out.append(segment(a, b, "#ffffff", wall_px + 2))
         out.append(segment(a, b, DOOR if op.kind == "door" else WINDOW, wall_px + 1))
+    for bm in lv.beams:
+        out.append(segment((bm.x0, bm.y0), (bm.x1, bm.y1), BEAM, 3.0))
+    for c in lv.columns:
+        out.append(Circle((c.x, c.y), 5.0, COLUMN, "#ffffff", 1.0))
     for room in lv.rooms:
         x0, y0, x1, y1 = room.rect
         label = room.name or room.id

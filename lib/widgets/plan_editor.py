@@ -19,14 +19,15 @@ import ipywidgets as W
 
 from lib import plan_edit as E
 from lib.model import Building, DocumentError
-from lib.render import Poly, draw_on_canvas, plan_scene, rect_poly, scene_bounds
+from lib.render import Circle, Poly, draw_on_canvas, plan_scene, rect_poly, scene_bounds
 from lib.widgets.canvas import CanvasView
 from lib.widgets.page import plain_message
 
 log = logging.getLogger(__name__)
 
 TOOLS = (("Select", "select"), ("Boundary", "boundary"), ("Projection", "projection"), ("Room", "room"),
-         ("Stair", "stair"), ("Void", "void"), ("Door", "door"), ("Window", "window"))
+         ("Stair", "stair"), ("Void", "void"), ("Door", "door"), ("Window", "window"), ("Column", "column"),
+         ("Beam", "beam"))
 SELECT = "#1f6feb"
 MAX_HISTORY = 200
 
@@ -118,7 +119,8 @@ class PlanEditor:
         self.tools = W.ToggleButtons(options=TOOLS, value="select", style={"button_width": "84px"},
                                      tooltips=["Select, move, resize", "Draw the boundary", "Draw a projection",
                                                "Draw a room", "Draw a stair", "Draw a void", "Click a wall to add a door",
-                                               "Click a wall to add a window"])
+                                               "Click a wall to add a window", "Click to add a real column",
+                                               "Drag to add a real beam"])
         self.tools.observe(lambda ch: self._guard("Choose tool", lambda: self._tool_changed(ch)), names="value")
         self.undo_button = W.Button(description="Undo", disabled=True, layout=W.Layout(width="auto"))
         self.redo_button = W.Button(description="Redo", disabled=True, layout=W.Layout(width="auto"))
@@ -278,6 +280,8 @@ class PlanEditor:
             prims.extend(self._outline(b, self._hover, "#8fb6f0", 2))
         if self.selected:
             prims.extend(self._outline(b, self.selected, SELECT, 3))
+        if self._drag and self._drag.get("line"):
+            prims.append(Poly(self._drag["line"], stroke=SELECT, width_px=3, closed=False, dash=True))
         if self._drag and self._drag.get("rubber"):
             prims.append(rect_poly(self._drag["rubber"], fill="#1f6feb", stroke=SELECT, width_px=2, alpha=0.25))
             prims.append(rect_poly(self._drag["rubber"], stroke=SELECT, width_px=2, dash=True))
@@ -286,6 +290,11 @@ class PlanEditor:
     def _outline(self, b: Building, ident: str, color: str, width: float):
         lv = b.levels[self.level_index]
         found = b.find(ident)
+        if found is not None and found[1] == "columns":
+            return [Circle((found[2].x, found[2].y), 9, stroke=color, width_px=width)]
+        if found is not None and found[1] == "beams":
+            bm = found[2]
+            return [Poly(((bm.x0, bm.y0), (bm.x1, bm.y1)), stroke=color, width_px=width + 4, closed=False)]
         if found is not None and found[1] == "openings":
             host = lv.host_rect(found[2].host)
             if host is None:
@@ -347,6 +356,9 @@ class PlanEditor:
                 self.red_ids = set(self.drag_check(self._preview, hit.element_id) or ())
             self.redraw()
             self._sync_properties(self._preview)
+        elif self.tool == "beam":
+            d["line"] = ((self.view.snap(d["x"]), self.view.snap(d["y"])), (self.view.snap(x), self.view.snap(y)))
+            self.view.redraw("interaction")
         elif self.tool in ("boundary", *E.RECT_KINDS):
             d["rubber"] = (min(self.view.snap(d["x"]), self.view.snap(x)), min(self.view.snap(d["y"]), self.view.snap(y)),
                            max(self.view.snap(d["x"]), self.view.snap(x)), max(self.view.snap(d["y"]), self.view.snap(y)))
@@ -357,6 +369,11 @@ class PlanEditor:
         self.red_ids = set()
         if self.tool == "select":
             self._drag_to_final(d, x, y, g)
+            return
+        if self.tool == "beam":
+            new, ident = E.add_beam(self.building, self.level_index, (d["x"], d["y"]), (x, y), g)
+            if self.apply(new, f"Add beam {ident}"):
+                self._select(ident)
             return
         if self.tool in ("boundary", *E.RECT_KINDS):
             rubber = d.get("rubber")
@@ -380,6 +397,10 @@ class PlanEditor:
         if self.tool == "select":
             hit = E.hit_element(self.building, self.level_index, x, y, tol)
             self._select(hit.element_id if hit else None)
+        elif self.tool == "column":
+            new, ident = E.add_column_at(self.building, self.level_index, x, y, g)
+            if self.apply(new, f"Add column {ident}"):
+                self._select(ident)
         elif self.tool in ("door", "window"):
             new, ident = E.add_opening_at(self.building, self.level_index, self.tool, x, y, self.view.tolerance_m(10), g)
             if self.apply(new, f"Add {self.tool} {ident}"):
@@ -437,7 +458,8 @@ class PlanEditor:
         self.tool = change["new"]
         hints = {"select": "Click to select; drag an element to move it, drag a side to resize it",
                  "door": "Click a wall of the boundary or a projection to add a door",
-                 "window": "Click a wall of the boundary or a projection to add a window"}
+                 "window": "Click a wall of the boundary or a projection to add a window",
+                 "column": "Click to place a real column", "beam": "Drag from one point to another to add a real beam"}
         self.report(hints.get(self.tool, f"Drag on the canvas to draw a {self.tool}"))
 
     def _level_changed(self, change) -> None:
@@ -502,7 +524,15 @@ class PlanEditor:
                 else:
                     _, kind, el = found
                     self.prop_title.value = f"<b>{kind[:-1].capitalize()} {el.id}</b>"
-                    if kind == "openings":
+                    if kind == "columns":
+                        self.prop_rect[0].value, self.prop_rect[1].value = el.x, el.y
+                        rows += [W.HBox(self.prop_rect[:2])]
+                        self.prop_rect[0].description, self.prop_rect[1].description = "x (m)", "y (m)"
+                    elif kind == "beams":
+                        self._set_rect_fields((el.x0, el.y0, el.x1, el.y1))
+                        self.prop_info.value = f"<small>{el.length_m:.2f} m long</small>"
+                        rows += [W.HBox(self.prop_rect[:2]), W.HBox(self.prop_rect[2:]), self.prop_info]
+                    elif kind == "openings":
                         self.prop_title.value = f"<b>{el.kind.capitalize()} {el.id}</b> on {el.host}, {el.side} side"
                         self.prop_offset.value, self.prop_width.value = el.offset_m, el.width_m
                         self.prop_oheight.value, self.prop_sill.value = el.height_m, el.sill_m
@@ -524,6 +554,8 @@ class PlanEditor:
             self._syncing = False
 
     def _set_rect_fields(self, r) -> None:
+        for wdg, name in zip(self.prop_rect, ("x0 (m)", "y0 (m)", "x1 (m)", "y1 (m)")):
+            wdg.description = name
         for wdg, v in zip(self.prop_rect, r):
             wdg.value = round(v, 4)
 
@@ -544,7 +576,11 @@ class PlanEditor:
             if found is None:
                 return
             i, kind, el = found
-            if kind == "openings":
+            if kind == "columns":
+                el2 = replace(el, x=self.prop_rect[0].value, y=self.prop_rect[1].value)
+            elif kind == "beams":
+                el2 = replace(el, x0=rect[0], y0=rect[1], x1=rect[2], y1=rect[3])
+            elif kind == "openings":
                 el2 = replace(el, offset_m=self.prop_offset.value, width_m=self.prop_width.value,
                               height_m=self.prop_oheight.value, sill_m=self.prop_sill.value)
             else:

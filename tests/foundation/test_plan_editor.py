@@ -232,3 +232,28 @@ def test_page_exports_are_real_images():
     import xml.dom.minidom
     assert xml.dom.minidom.parseString(svg).documentElement.tagName == "svg"
     assert "Living" in svg
+
+
+def test_columns_and_beams_are_placed_moved_edited_and_deleted(editor):
+    ed = editor
+    ed.tools.value = "column"
+    click(ed, (3.02, 2.51))
+    col = ed.building.find(ed.selected)[2]
+    assert (col.x, col.y) == (3.0, 2.5)
+    ed.tools.value = "beam"
+    drag(ed, (0.0, 2.5), (7.0, 2.55))  # nearly east-west: straightened
+    beam = ed.building.find(ed.selected)[2]
+    assert (beam.x0, beam.y0, beam.x1, beam.y1) == (0.0, 2.5, 7.0, 2.5)
+    ed.tools.value = "select"
+    drag(ed, (3.0, 2.5), (3.0, 3.5))  # the column is on the beam: the column is grabbed first
+    assert ed.building.find(col.id)[2].y == pytest.approx(3.5)
+    assert ed.building.find(beam.id)[2].y0 == 2.5
+    ed.prop_rect[0].value = 4.0
+    assert ed.building.find(col.id)[2].x == 4.0
+    ed.delete_selected()
+    assert ed.building.find(col.id) is None
+    ed.select(beam.id)
+    ed.prop_rect[2].value = 6.0
+    assert ed.building.find(beam.id)[2].x1 == 6.0
+    saved = Building.from_json(ed.building.to_json())
+    assert saved.levels[0].beams == ed.building.levels[0].beams
