@@ -5,7 +5,7 @@
    Active bounds remove their variable; an active friction row replaces ``f_u`` by
    ``± mu f_n+``. What is left is ``min ½ zᵀ D z  s.t.  Ã z = b`` with D diagonal and
    ``Ã = A_eq T`` — the equality QP (9) with ``C = [A_eq; Ã_fr; Ĩ_lb]`` eliminated.
-2. Closed form (Eq. 10): ``z* = D⁻¹Ãᵀ(ÃD⁻¹Ãᵀ)⁻¹b``. Up to 1,500 rows by a pivoted QR of
+2. Closed form (Eq. 10): ``z* = D⁻¹Ãᵀ(ÃD⁻¹Ãᵀ)⁻¹b``. Up to 600 rows by a pivoted QR of
    ``D^-½ Ãᵀ`` (Trefethen & Bau ch. 19; the paper's choice), whose pivots also find and drop
    linearly dependent rows; beyond, by a sparse LU of the quasi-definite augmented system
    ``[D Ãᵀ; Ã -εI]`` (ε = 1e-12 of the largest entry), which handles dependent rows the
@@ -46,7 +46,7 @@ from .infeasibility import metric_force_gradient, tension_energy, torque_metric
 from .interfaces import CROSSING, VERTEX_A, VERTEX_AB, VERTEX_B, crossing, face_frame
 
 ACTIVE_TOL = 1e-7
-DENSE_ROWS = 1500
+DENSE_ROWS = 600
 
 
 @dataclass(frozen=True)
@@ -120,7 +120,7 @@ class EqualityQP:
         self.At, self.D = At.tocsc(), D
         m, nz = At.shape
         self.m = m
-        self.dense = m <= DENSE_ROWS and nz * m <= 4e7
+        self.dense = m <= DENSE_ROWS and nz * m <= 1e7
         if self.dense:
             B = (At.T.toarray() / np.sqrt(D)[:, None])          # nz × m
             Q, R, piv = la.qr(B, mode="economic", pivoting=True)
