@@ -79,6 +79,16 @@ def _part_weight(a, ids):
     return sum(volume_centroid(np.array(b.vertices), [list(f) for f in b.faces])[0] for b in a.blocks if b.id in ids)
 
 
+def figure16():
+    print()
+    print("Fig. 16: infeasibility per iteration, unconstrained arch on columns (paper: feasible in <= 4)")
+    for method in ("gradient", "lbfgs"):
+        r = optimize(arch_on_columns(), max_iter=20, method=method)
+        print(f"{method:8s} {r.status:9s} " + " ".join(f"{h:.3g}" for h in r.history) + f"  ({r.seconds:.2f} s)")
+
+
 if __name__ == "__main__":
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (BLAS threads slow down under load)")
     table1()
     table3()
+    figure16()

@@ -46,6 +46,7 @@ from .infeasibility import tension_energy, torque_metric
 from .interfaces import VERTEX_A, VERTEX_AB, VERTEX_B, face_frame
 
 PENALTY = 1e4
+LBFGS_PENALTY = 1.0  # 1e-2 lets the iterates leave valid masonry and stalls (arch of Fig. 9, measured)
 
 
 @dataclass(frozen=True)
@@ -427,21 +428,27 @@ def _lbfgs(layout, p0, assembly, metric, gamma, max_iter, t0, time_limit_s, canc
 
     def fun(z):
         p = full(z)
+        r, J = layout.residuals(p, p)
+        if not layout.valid(p, tol=5e-2):
+            # far outside valid masonry: a steep wall that sends the line search back
+            return 1e3 * (1.0 + float(r @ r)), (2e3 * (J.T @ r))[fr]
         shapes = layout.shapes_at(p)
-        sys_ = assemble(shapes, layout.interfaces, assembly.cables, assembly.unit_weight_kN_m3, assembly.friction)
-        sol = OsqpSolver(sys_).solve()
-        if sol.x is None:
-            return np.inf, np.zeros_like(z)
-        y, grads, _, _ = structural_gradient(sys_, sol.x, metric)
+        try:
+            sys_ = assemble(shapes, layout.interfaces, assembly.cables, assembly.unit_weight_kN_m3, assembly.friction)
+            sol = OsqpSolver(sys_).solve()
+            if sol.x is None:
+                raise ValueError(sol.status)
+            y, grads, _, _ = structural_gradient(sys_, sol.x, metric)
+        except (ValueError, np.linalg.LinAlgError):
+            return 1e3 * (1.0 + float(r @ r)), (2e3 * (J.T @ r))[fr]
         grad = np.concatenate(grads).ravel() / y0
         if gamma:
             for b, sh in enumerate(shapes):
                 if not sh.support:
                     _, _, dvol, _ = volume_centroid_jacobian(sh.vertices, sh.faces)
                     grad[3 * layout.offset[b]:3 * layout.offset[b + 1]] += gamma * dvol.ravel() / v0
-        r, J = layout.residuals(p, p)
-        val = y / y0 + gamma * _volume(sys_) / v0 + float(r @ r)
-        grad += 2 * (J.T @ r)
+        val = y / y0 + gamma * _volume(sys_) / v0 + LBFGS_PENALTY * float(r @ r)
+        grad += 2 * LBFGS_PENALTY * (J.T @ r)
         if y < state["best"][0] and layout.valid(p):
             state["best"] = (y, p.copy(), sys_, sol.x)
         return val, grad[fr]
