@@ -21,8 +21,8 @@ from lib.solvers.masonry.analysis import prepare
 from lib.solvers.masonry.generators import t_shape
 from lib.solvers.masonry.gradient import analyze_and_gradient
 from lib.widgets.canvas import CanvasView
-from lib.widgets.masonry_view import (CONSTRAINT_COLOURS, GRADIENT_COLOUR, Camera, build_scene, model_radius, pick,
-                                      scene_svg)
+from lib.widgets.masonry_view import (CONSTRAINT_COLOURS, GRADIENT_COLOUR, Camera, FaceTable, build_scene, model_radius,
+                                      pick, scene_svg)
 from lib.widgets.page import Page
 
 EXAMPLES_DIR = pathlib.Path(__file__).resolve().parents[2] / "examples" / "assemblies"
@@ -45,6 +45,7 @@ class MasonryPage(Page):
         self.camera = Camera()
         self.scene = None
         self._drag_camera = None
+        self._faces = None
 
         self.view = CanvasView(width_px=720, height_px=480, on_error=lambda what, exc: self.error(f"{what} failed: {exc}"))
         self.view.draw_grid = False
@@ -184,9 +185,11 @@ class MasonryPage(Page):
         self.view.fit((-r, -r, r, r))
 
     def _scene(self):
-        return build_scene(self.assembly, self.camera, self.view.transform.to_screen,
+        if self._faces is None or self._faces[0] is not self.assembly:
+            self._faces = (self.assembly, FaceTable(self.assembly))
+        return build_scene(self.assembly, self.camera, self.view.transform,
                            {k: v for k, v in self.constraints.items()}, self.analysis, self.grad,
-                           self.show_forces.value, self.show_gradient.value)
+                           self.show_forces.value, self.show_gradient.value, faces=self._faces[1])
 
     def _draw(self, view):
         self.scene = scene = self._scene()

@@ -60,50 +60,75 @@ def model_radius(assembly, free_only=True):
     return c, float(np.linalg.norm(pts.max(0) - pts.min(0)) / 2) or 1.0
 
 
-def _shade(hex_colour, light):
-    r, g, b = (int(hex_colour[i:i + 2], 16) for i in (1, 3, 5))
-    k = 0.55 + 0.45 * light
-    return f"#{int(r * k):02x}{int(g * k):02x}{int(b * k):02x}"
+class FaceTable:
+    """All faces of an assembly as arrays, grouped by vertex count (built once per document)."""
+
+    def __init__(self, assembly):
+        self.points = np.concatenate([np.array(b.vertices, float) for b in assembly.blocks])
+        offsets = np.cumsum([0] + [len(b.vertices) for b in assembly.blocks])
+        groups = {}
+        for k, b in enumerate(assembly.blocks):
+            for f in b.faces:
+                groups.setdefault(len(f), ([], []))
+                groups[len(f)][0].append([offsets[k] + i for i in f])
+                groups[len(f)][1].append(k)
+        self.groups = [(np.array(ix, dtype=int), np.array(bk, dtype=int)) for ix, bk in groups.values()]
+        self.support = np.array([b.support for b in assembly.blocks])
+        self.ids = [b.id for b in assembly.blocks]
+
+
+def _hex_rgb(h):
+    return np.array([int(h[i:i + 2], 16) for i in (1, 3, 5)], float)
 
 
 def build_scene(assembly, camera, to_screen, constraints=None, analysis=None, gradient=None, show_forces=True,
-                show_gradient=True, hide_supports_larger_than=None):
-    """Everything the canvas draws, in screen pixels (``to_screen(x', z')`` → px)."""
+                show_gradient=True, faces=None):
+    """Everything the canvas draws, in screen pixels.
+
+    ``to_screen`` is the canvas base's ``ViewTransform`` (vectorised here) or any callable
+    ``(x', z') -> (x_px, y_px)``. ``faces`` is a cached :class:`FaceTable`.
+    """
     constraints = constraints or {}
-    role = {}
+    faces = faces or FaceTable(assembly)
+    screen = _screen_fn(to_screen)
+    base = np.tile(_hex_rgb(BLOCK_COLOUR), (len(assembly.blocks), 1))
+    base[faces.support] = _hex_rgb(SUPPORT_COLOUR)
+    index = {bid: k for k, bid in enumerate(faces.ids)}
     for kind in ("fix", "thickness", "orientation", "volume", "rigid"):
         for bid in constraints.get(kind, ()):
-            role[bid] = kind
+            if bid in index:
+                base[index[bid]] = _hex_rgb(CONSTRAINT_COLOURS[kind])
     R = camera.rotation()
+    P = camera.project(faces.points)
+    S = screen(P[:, 0], P[:, 2])
+    depth, polys, cols, blocks = [], [], [], []
+    for ix, bk in faces.groups:
+        q = faces.points[ix]                                   # (F, k, 3)
+        n = 0.5 * np.cross(q, np.roll(q, -1, axis=1)).sum(axis=1)
+        nn = np.linalg.norm(n, axis=1)
+        ok = nn > 0
+        nc = (n[ok] / nn[ok, None]) @ R.T
+        vis = nc[:, 1] < 0
+        sel = np.nonzero(ok)[0][vis]
+        light = np.abs(nc[vis, 1]) * 0.7 + np.maximum(nc[vis, 2], 0) * 0.3
+        depth.append(P[ix[sel], 1].mean(axis=1))
+        polys.extend(S[ix[sel]])
+        cols.append(base[bk[sel]] * (0.55 + 0.45 * light)[:, None])
+        blocks.append(bk[sel])
     scene = Scene()
-    polys = []
-    for k, blk in enumerate(assembly.blocks):
-        V = np.array(blk.vertices, float)
-        P = camera.project(V)
-        base = SUPPORT_COLOUR if blk.support else CONSTRAINT_COLOURS.get(role.get(blk.id), BLOCK_COLOUR)
-        for f in blk.faces:
-            f = list(f)
-            q = V[f]
-            n = 0.5 * np.cross(q, np.roll(q, -1, axis=0)).sum(0)
-            nn = np.linalg.norm(n)
-            if nn == 0:
-                continue
-            nc = R @ (n / nn)
-            if nc[1] >= 0:      # facing away from the viewer
-                continue
-            light = abs(nc[1]) * 0.7 + max(nc[2], 0) * 0.3
-            depth = P[f, 1].mean()
-            scr = np.array([to_screen(x, z) for x, _, z in P[f]])
-            polys.append((depth, scr, _shade(base, light), k))
-    polys.sort(key=lambda t: -t[0])
-    scene.polygons = [(scr, col, k) for _, scr, col, k in polys]
+    if polys:
+        depth = np.concatenate(depth)
+        cols = np.concatenate(cols)
+        blocks = np.concatenate(blocks)
+        order = np.argsort(-depth, kind="stable")
+        scene.polygons = [(polys[i], "#%02x%02x%02x" % tuple(int(c) for c in cols[i]), int(blocks[i])) for i in order]
     if analysis is not None and show_forces and analysis.interfaces:
         W = max(analysis.total_weight_kN, 1e-12)
         rmax = max(np.linalg.norm(i.resultant_kN) for i in analysis.interfaces) or 1.0
         _, radius = model_radius(assembly)
         for i in analysis.interfaces:
-            P = camera.project(np.array(i.points))
-            scr = np.array([to_screen(x, z) for x, _, z in P])
+            Pi = camera.project(np.array(i.points))
+            scr = screen(Pi[:, 0], Pi[:, 2])
             t = max(i.tension_kN)
             if t > 1e-6 * W:
                 alpha = 0.35 + 0.6 * min(1.0, t / max(analysis.max_tension_kN, 1e-12))
@@ -113,7 +138,7 @@ def build_scene(assembly, camera, to_screen, constraints=None, analysis=None, gr
             if i.resultant_point is not None:
                 p0 = np.array(i.resultant_point)
                 p1 = p0 + np.array(i.resultant_kN) / rmax * 0.25 * radius
-                scene.arrows.append(_arrow(camera, to_screen, p0, p1, FORCE_COLOUR))
+                scene.arrows.append(_arrow(camera, screen, p0, p1, FORCE_COLOUR))
     if gradient is not None and show_gradient:
         G = [np.array(g) for g in gradient.by_block]
         gmax = max((np.abs(g).max() for g in G if g.size), default=0.0)
@@ -126,15 +151,22 @@ def build_scene(assembly, camera, to_screen, constraints=None, analysis=None, gr
                     if np.linalg.norm(d) < 0.05 * gmax:
                         continue
                     p0 = np.array(v)
-                    scene.arrows.append(_arrow(camera, to_screen, p0, p0 - d / gmax * 0.15 * radius, GRADIENT_COLOUR))
+                    scene.arrows.append(_arrow(camera, screen, p0, p0 - d / gmax * 0.15 * radius, GRADIENT_COLOUR))
     return scene
 
 
-def _arrow(camera, to_screen, p0, p1, colour):
+def _screen_fn(to_screen):
+    if hasattr(to_screen, "scale_px_per_m"):
+        t = to_screen
+        return lambda x, z: np.column_stack([t.tx_px + t.scale_px_per_m * np.asarray(x),
+                                             t.ty_px - t.scale_px_per_m * np.asarray(z)])
+    return lambda x, z: np.array([to_screen(a, b) for a, b in zip(np.atleast_1d(x), np.atleast_1d(z))], float)
+
+
+def _arrow(camera, screen, p0, p1, colour):
     a, b = camera.project(np.array([p0, p1]))
-    x0, y0 = to_screen(a[0], a[2])
-    x1, y1 = to_screen(b[0], b[2])
-    return (x0, y0, x1, y1, colour)
+    (x0, y0), (x1, y1) = screen(np.array([a[0], b[0]]), np.array([a[2], b[2]]))
+    return (float(x0), float(y0), float(x1), float(y1), colour)
 
 
 def pick(scene, x_px, y_px):
