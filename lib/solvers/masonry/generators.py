@@ -138,7 +138,7 @@ def shell(rows=8, columns=3, radius_m=3.0, thickness_m=0.25, bulge=0.25, depth_m
     return _assembly(blocks, "shell (Fig. 12)")
 
 
-def slabs_on_columns(levels=3, column_m=0.3, slab_m=0.2, storey_m=1.5, span_m=4.0, overhang_m=2.5, depth_m=2.0):
+def slabs_on_columns(levels=3, column_m=0.3, slab_m=0.2, storey_m=1.5, span_m=4.0, overhang_m=6.0, depth_m=2.0):
     """Slabs on columns (Fig. 13): three base columns and slabs overhanging to the right."""
     blocks = [box_block("ground", (-2, -1, -0.4), (span_m + overhang_m + 4, depth_m + 2, 0.4), support=True)]
     z = 0.0
@@ -238,18 +238,22 @@ def brick_wall(rows=6, bricks=8, brick_m=(0.4, 0.2, 0.15)):
     return _assembly(blocks, f"brick wall {rows} x {bricks}")
 
 
-def cable_bridge(span_m=6.0, deck_blocks=6, tower_m=4.0, deck_m=0.3, width_m=1.5):
-    """Cable bridge (Fig. 1): a deck of blocks between two abutments held up by cables to a tower."""
+def cable_bridge(span_m=6.0, deck_blocks=6, tower_m=4.0, deck_m=0.3, width_m=1.5, both_edges=0):
+    """Cable-stayed deck (Fig. 1): deck blocks cantilevered from a tower, hung by cables.
+
+    With the default ``both_edges=0`` the stays hold only the deck's south edge, so every
+    block would twist about the deck axis: infeasible, as the figure's input. ``both_edges=1``
+    stays both edges and stands.
+    """
     blocks = [box_block("ground", (-3, -2, -0.5), (span_m + 6, width_m + 4, 0.5), support=True),
-              box_block("abutL", (-1, 0, 0), (1, width_m, 1.0), support=True),
-              box_block("abutR", (span_m, 0, 0), (1, width_m, 1.0), support=True)]
+              box_block("abutL", (-1, 0, 0), (1, width_m, 1.0), support=True)]
     L = span_m / deck_blocks
     for i in range(deck_blocks):
         blocks.append(box_block(f"deck{i}", (i * L, 0, 1.0 - deck_m), (L, width_m, deck_m)))
     blocks.append(box_block("tower", (-1, 0, 1.0), (1, width_m, tower_m), support=True))
     cables = []
     for i in range(deck_blocks):
-        for y in (0.0, width_m):
+        for y in ((0.0, width_m) if both_edges else (0.0,)):
             cables.append(Cable(f"c{i}_{'s' if y == 0 else 'n'}",
                                 CableEnd((-0.5, y + (0.1 if y == 0 else -0.1), 1.0 + tower_m - 0.2), "tower"),
                                 CableEnd(((i + 0.5) * L, y, 1.0), f"deck{i}"), 0.05))
