@@ -56,15 +56,16 @@ PAPER_T3 = {"T (Fig. 7)": ("105 %", "129 %"), "arch (Fig. 9)": ("9.9 %", "31.1 %
 def table3():
     print()
     print("Table 3: weight increase of the modified part at feasibility, torque metric vs tension metric")
+    print("(other blocks fixed as in the paper, except the arch: unconstrained)")
     print(f"{'model':16s} {'metric':8s} {'iters':>5s} {'status':>10s} {'weight +':>9s} | paper: new energy  [Whiting'09]")
     st_mid = [f"s{i}" for i in range(1, 7)]
-    cases = [("T (Fig. 7)", t_shape(bar_left_m=-2.0), {}, ["bar"]),
+    cases = [("T (Fig. 7)", t_shape(bar_left_m=-2.0, stem_height_m=3.0, stem_support=0), {"fix": ["bar"]}, ["stem"]),
              ("arch (Fig. 9)", arch_on_columns(), {}, [f"col{s}{k}" for s in "LR" for k in range(3)]),
              ("stack (Fig. 10)", stack(), {"fix": ["s1", "s2", "s3", "s4", "s5", "s6", "s7"]}, ["s0"])]
     for name, a, kw, part in cases:
         for metric in ("torque", "tension"):
             t0 = time.perf_counter()
-            r = optimize(a, metric=metric, max_iter=40, time_limit_s=30, **kw)
+            r = optimize(a, metric=metric, max_iter=40, time_limit_s=30, stop_fraction=0.0, **kw)
             w0 = _part_weight(a, part)
             w1 = _part_weight(r.assembly, part)
             pn, po = PAPER_T3[name]

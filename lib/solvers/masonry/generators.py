@@ -45,16 +45,23 @@ def _assembly(blocks, name, cables=(), unit_weight=20.0, friction=0.7):
     return Assembly(tuple(blocks), tuple(cables), unit_weight, friction, name)
 
 
-def t_shape(bar_left_m=-1.0, bar_right_m=1.2, stem_width_m=0.6, depth_m=0.5, unit_weight=20.0):
-    """Two-block T of Figs. 3 and 7: a bar on a stem (the stem is the support).
+def t_shape(bar_left_m=-1.0, bar_right_m=1.2, stem_width_m=0.6, depth_m=0.5, unit_weight=20.0, stem_height_m=1.0,
+            stem_support=1):
+    """Two-block T of Figs. 3 and 7: a bar on a stem.
 
     The stem spans x in [0, stem_width_m]; the bar spans [bar_left_m, bar_right_m]. With the
     defaults the bar's centroid (x = 0.1) lies inside the stem, a feasible T; move
-    ``bar_left_m`` left of ``-bar_right_m`` to put it outside and open the joint.
+    ``bar_left_m`` left of ``-bar_right_m`` to put it outside and open the joint. With
+    ``stem_support=0`` the stem is a free block on a ground slab (a tall stem keeps the
+    pair's centroid over its base, so only the upper joint opens).
     """
-    stem = box_block("stem", (0, 0, 0), (stem_width_m, depth_m, 1.0), support=True)
-    bar = box_block("bar", (bar_left_m, 0, 1.0), (bar_right_m - bar_left_m, depth_m, 0.3))
-    return _assembly([stem, bar], "T (Fig. 3)", unit_weight=unit_weight)
+    stem = box_block("stem", (0, 0, 0), (stem_width_m, depth_m, stem_height_m), support=bool(stem_support))
+    bar = box_block("bar", (bar_left_m, 0, stem_height_m), (bar_right_m - bar_left_m, depth_m, 0.3))
+    blocks = [stem, bar]
+    if not stem_support:
+        blocks.insert(0, box_block("ground", (bar_left_m - 1, -0.5, -0.3), (bar_right_m - bar_left_m + 2,
+                                                                            depth_m + 1, 0.3), support=True))
+    return _assembly(blocks, "T (Fig. 3)", unit_weight=unit_weight)
 
 
 def arch_voussoirs(n, radius_m, thickness_m, depth_m=0.5, prefix="v", z0_m=0.0, x0_m=0.0):

@@ -303,7 +303,7 @@ def _evaluate(layout, p, assembly, solver, metric):
 
 def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume=(), rigid=(), gamma=0.0,
              max_iter=20, time_limit_s=60.0, metric="torque", progress=None, cancel: threading.Event | None = None,
-             step_fraction=0.05, method="gradient"):
+             step_fraction=0.05, method="gradient", stop_fraction=0.01):
     """Reshape an assembly along its structural gradient until it stands (§8).
 
     Parameters
@@ -320,6 +320,8 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     metric : {"torque", "tension"}
     progress : callable(fraction, message), optional
     cancel : threading.Event, optional
+    stop_fraction : float
+        Stop when y falls to this fraction of the input's (§9: 1 %); 0 runs on to feasibility.
     method : {"gradient", "lbfgs"}
         Snapped gradient steps with step-size control, or L-BFGS (scipy) on
         ``y/y0 + γ v/v0 + penalties`` followed by one Gauss–Newton snap (§5.3).
@@ -358,7 +360,7 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     elif method != "gradient":
         raise AssemblyError(f"expected method 'gradient' or 'lbfgs', got {method!r}")
     while not feasible and method == "gradient":
-        if y <= 0.01 * y0 and it > 0:
+        if y <= stop_fraction * y0 and it > 0:
             status = "converged"
             break
         if it >= max_iter:
