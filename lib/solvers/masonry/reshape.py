@@ -288,11 +288,11 @@ def _opposite_faces(shape):
     return out
 
 
-def _evaluate(layout, p, assembly, solver, metric):
+def _evaluate(layout, p, assembly, solver, metric, time_limit_s=30.0):
     shapes = layout.shapes_at(p)
     sys_ = assemble(shapes, layout.interfaces, assembly.cables, assembly.unit_weight_kN_m3, assembly.friction)
     if solver is None or not solver.update(sys_):
-        solver = OsqpSolver(sys_)
+        solver = OsqpSolver(sys_, time_limit_s=max(min(time_limit_s, 30.0), 0.5))
     sol = solver.solve()
     if sol.x is None:
         return None, sys_, None, solver
@@ -343,7 +343,7 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
                 raise AssemblyError(f"--{name}: no block with id {b!r}")
     layout = Layout(shapes, interfaces, fix, thickness, orientation, volume, rigid)
     p = layout.p0.copy()
-    y, sys_, x, solver = _evaluate(layout, p, assembly, None, metric)
+    y, sys_, x, solver = _evaluate(layout, p, assembly, None, metric, time_limit_s)
     if y is None:
         raise AssemblyError("the equilibrium QP of the input did not solve")
     weight0 = _weight(sys_)
