@@ -46,6 +46,7 @@ class MasonryPage(Page):
         self.scene = None
         self._drag_camera = None
         self._faces = None
+        self.live: list[float] = []
 
         self.view = CanvasView(width_px=720, height_px=480, on_error=lambda what, exc: self.error(f"{what} failed: {exc}"))
         self.view.draw_grid = False
@@ -137,10 +138,17 @@ class MasonryPage(Page):
         cons = {k: sorted(v) for k, v in self.constraints.items()}
         gamma, metric = self.gamma.value, self.metric.value
 
+        self.live = list(self.iterations) or (
+            [self.analysis.infeasibility] if self.analysis is not None and metric == "torque" else [])
+
+        def live(_it, y):           # worker thread: extend the plot as each step is accepted
+            self.live.append(y)
+            self._draw_plot(self.live)
+
         def work(progress, cancel):
             r = optimize(a, fix=cons["fix"], thickness=cons["thickness"], orientation=cons["orientation"],
                          volume=cons["volume"], rigid=cons["rigid"], gamma=gamma, max_iter=iterations,
-                         time_limit_s=60.0, metric=metric, progress=progress, cancel=cancel)
+                         time_limit_s=60.0, metric=metric, progress=progress, cancel=cancel, on_iteration=live)
             return r, analyze_and_gradient(r.assembly, metric=metric)
 
         def done(out):
@@ -273,9 +281,10 @@ class MasonryPage(Page):
                            f"<br>weight now: {weight:.4g} kN{before}<br>{len(r.interfaces)} interfaces, "
                            f"solved in {r.seconds:.2f} s")
 
-    def _draw_plot(self):
+    def _draw_plot(self, values=None):
         c = self.plot
-        ys = [y for y in self.iterations if y > 0]
+        values = self.iterations if values is None else values
+        ys = [y for y in values if y > 0]
         with hold_canvas():
             c.clear()
             c.fill_style = "#ffffff"
@@ -284,9 +293,9 @@ class MasonryPage(Page):
                 return
             lo, hi = math.log10(min(ys)), math.log10(max(ys))
             hi = hi if hi > lo else lo + 1
-            n = max(len(self.iterations) - 1, 1)
+            n = max(len(values) - 1, 1)
             pts = []
-            for i, y in enumerate(self.iterations):
+            for i, y in enumerate(values):
                 ly = math.log10(y) if y > 0 else lo
                 pts.append((20 + 270 * i / n, 150 - 130 * (ly - lo) / (hi - lo)))
             c.stroke_style = "#2c3e50"

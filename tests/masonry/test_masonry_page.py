@@ -104,3 +104,13 @@ def test_scene_painter_order_and_pick():
 def test_svg_export(page):
     svg = page.svg()
     assert svg.startswith("<svg") and svg.count("<polygon") >= 3
+
+
+def test_plot_follows_the_iterations_live(page):
+    page.set_document(arch_on_columns())
+    page.app.wait()
+    page.optimize_button.click()
+    page.app.wait(120)
+    page.app.wait(120)
+    assert len(page.live) >= 3 and page.live[0] == pytest.approx(page.iterations[0])
+    assert page.live == pytest.approx(page.iterations)

@@ -303,7 +303,7 @@ def _evaluate(layout, p, assembly, solver, metric, time_limit_s=30.0):
 
 def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume=(), rigid=(), gamma=0.0,
              max_iter=20, time_limit_s=60.0, metric="torque", progress=None, cancel: threading.Event | None = None,
-             step_fraction=0.05, method="gradient", stop_fraction=0.01):
+             step_fraction=0.05, method="gradient", stop_fraction=0.01, on_iteration=None):
     """Reshape an assembly along its structural gradient until it stands (§8).
 
     Parameters
@@ -320,6 +320,8 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     metric : {"torque", "tension"}
     progress : callable(fraction, message), optional
     cancel : threading.Event, optional
+    on_iteration : callable(iteration, infeasibility), optional
+        Called after every accepted step (a live plot, Fig. 16).
     stop_fraction : float
         Stop when y falls to this fraction of the input's (§9: 1 %); 0 runs on to feasibility.
     method : {"gradient", "lbfgs"}
@@ -406,6 +408,8 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
         step *= 1.5
         it += 1
         history.append(float(y))
+        if on_iteration is not None:
+            on_iteration(it, float(y))
         feasible = _feasible(sys_)
         if progress is not None:
             progress(min(1.0, it / max(max_iter, 1)), f"iteration {it}: infeasibility {y:.3g}")
