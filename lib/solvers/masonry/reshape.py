@@ -325,8 +325,9 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     stop_fraction : float
         Stop when y falls to this fraction of the input's (§9: 1 %); 0 runs on to feasibility.
     method : {"gradient", "lbfgs"}
-        Snapped gradient steps with step-size control, or L-BFGS (scipy) on
-        ``y/y0 + γ v/v0 + penalties`` followed by one Gauss–Newton snap (§5.3).
+        Snapped gradient steps with step-size control; "lbfgs" continues where they stop
+        with L-BFGS (scipy) on ``y/y_start + γ v/v0 + penalties`` and one final
+        Gauss–Newton snap (§5.3, Fig. 16).
 
     Returns
     -------
@@ -355,13 +356,9 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     status = "max_iter"
     feasible = _feasible(sys_)
     it = 0
-    if method == "lbfgs" and not feasible:
-        p, y, sys_, x, it, status = _lbfgs(layout, p, assembly, metric, gamma, max_iter, t0, time_limit_s, cancel,
-                                           progress, history, y0, sys_)
-        feasible = _feasible(sys_)
-    elif method != "gradient":
+    if method not in ("gradient", "lbfgs"):
         raise AssemblyError(f"expected method 'gradient' or 'lbfgs', got {method!r}")
-    while not feasible and method == "gradient":
+    while not feasible:
         if y <= stop_fraction * y0 and it > 0:
             status = "converged"
             break
@@ -413,6 +410,13 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
         feasible = _feasible(sys_)
         if progress is not None:
             progress(min(1.0, it / max(max_iter, 1)), f"iteration {it}: infeasibility {y:.3g}")
+    if method == "lbfgs" and not feasible and status in ("stalled", "max_iter", "converged") \
+            and time.perf_counter() - t0 < time_limit_s:
+        # Fig. 16: the gradient steps get close, L-BFGS improves further
+        p, y, sys_, x, extra, status = _lbfgs(layout, p, assembly, metric, gamma, max(max_iter, 10), t0,
+                                              time_limit_s, cancel, progress, history, history[-1], sys_)
+        it += extra
+        feasible = _feasible(sys_)
     if feasible:
         status = "feasible"
     plan, coin = layout.errors(p)
