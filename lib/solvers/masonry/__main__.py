@@ -57,14 +57,27 @@ def _make(name, options):
         except StopIteration:
             _fail(f"--{opt[2:]} needs a value")
         default = params[key].default
+        if isinstance(default, (tuple, list)):
+            _fail(f"--{opt[2:]} is a list of numbers and cannot be set from the command line")
         try:
-            kw[key] = type(default)(raw) if isinstance(default, (int, float)) and not isinstance(default, bool) else float(raw)
+            if isinstance(default, float):
+                kw[key] = float(raw)
+            elif isinstance(default, int) or default is None:
+                kw[key] = int(raw)
+            else:
+                kw[key] = float(raw)
         except ValueError:
+            _fail(f"--{opt[2:]}: expected {'a whole number' if not isinstance(default, float) else 'a number'}, "
+                  f"got {raw!r}")
+        if isinstance(kw[key], float) and kw[key] != kw[key]:
             _fail(f"--{opt[2:]}: expected a number, got {raw!r}")
+    from .analysis import AssemblyError, prepare
     try:
-        return fn(**kw)
-    except (ValueError, DocumentError) as exc:
-        _fail(str(exc))
+        a = fn(**kw)
+        prepare(a)    # a generated model must be one the tool can analyse
+        return a
+    except (ValueError, DocumentError, ZeroDivisionError, AssemblyError) as exc:
+        _fail(f"make {name}: {exc or type(exc).__name__}")
 
 
 def main(argv=None):
