@@ -108,6 +108,9 @@ def test_cli_make_and_optimize(tmp_path):
     (("make", "pyramid"), "unknown model"),
     (("make", "torus", "--blocks", "7"), "expected blocks in"),
     (("frobnicate", "x"), "unknown verb"),
+    (("make", "arch", "--n", "1.5"), "expected a whole number"),
+    (("make", "arch", "--thickness-m", "-1"), "make arch: block"),
+    (("make", "wall", "--brick-m", "3"), "cannot be set"),
 ])
 def test_cli_bad_input_exits_2_with_one_line(args, needle):
     r = _cli(*args)
