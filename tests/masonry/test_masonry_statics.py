@@ -129,3 +129,12 @@ def test_semicircular_arch_minimum_thickness(n):
     ref = _threshold(lambda k: _independent_arch_lp(n, k))
     assert ours == pytest.approx(ref, abs=5e-4)
     assert 0.095 < ours < 0.1075
+
+
+def test_solver_limits_are_not_solutions():
+    """An iteration cap gives ``user_limit`` and no forces, never an inaccurate answer."""
+    sys_ = build(semicircular_arch())
+    sol = OsqpSolver(sys_, max_iter=3).solve()
+    assert sol.status == "user_limit" and sol.x is None
+    r = analyze(semicircular_arch(), solver=OsqpSolver(sys_, max_iter=3))
+    assert r.status == "user_limit" and not r.feasible and r.interfaces == ()
