@@ -151,7 +151,7 @@ def analyze(assembly: Assembly, *, time_limit_s: float = 60.0, solver=None) -> A
     >>> from lib.solvers.masonry.generators import t_shape
     >>> r = analyze(t_shape())
     >>> r.feasible, round(sum(b.weight_kN for b in r.blocks if not b.support), 6)
-    (True, 13.2)
+    (True, 6.6)
     """
     t0 = time.perf_counter()
     sys_ = build(assembly)

@@ -118,7 +118,7 @@ def volume_centroid(vertices, faces):
     >>> from lib.solvers.masonry.generators import box_block
     >>> b = box_block("b", (0, 0, 0), (2, 3, 4))
     >>> v, c = volume_centroid(np.array(b.vertices), b.faces)
-    >>> round(v, 12), [round(x, 12) for x in c]
+    >>> round(float(v), 12), [round(float(x), 12) for x in c]
     (24.0, [1.0, 1.5, 2.0])
     """
     vol, mom, _, _ = _tets(np.asarray(vertices, float), faces, False)
