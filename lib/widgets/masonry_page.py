@@ -76,6 +76,7 @@ class MasonryPage(Page):
         self.info = W.HTML()
         self.legend = W.HTML(_legend())
         self.plot = Canvas(width=300, height=170, layout=W.Layout(width="300px", height="170px"))
+        self.plot.on_client_ready(self.guarded("Plot")(self._plot_ready))
         side = W.VBox([self.info, W.HTML("<b>Infeasibility per iteration</b>"), self.plot, self.legend],
                       layout=W.Layout(width="320px"))
         controls = W.VBox([self.mode, W.HBox([self.step_button, self.optimize_button, self.undo_button,
@@ -280,6 +281,11 @@ class MasonryPage(Page):
                            f"least tension (LP): {r.least_tension_kN if r.least_tension_kN is None else round(r.least_tension_kN, 6)} kN"
                            f"<br>weight now: {weight:.4g} kN{before}<br>{len(r.interfaces)} interfaces, "
                            f"solved in {r.seconds:.2f} s")
+
+    def _plot_ready(self):
+        # a browser (re)connected: the canvas is blank and the shared manager must re-send it
+        self.plot._canvas_manager._current_canvas = None
+        self._draw_plot(self.live if self.live else None)
 
     def _draw_plot(self, values=None):
         c = self.plot

@@ -114,3 +114,16 @@ def test_plot_follows_the_iterations_live(page):
     page.app.wait(120)
     assert len(page.live) >= 3 and page.live[0] == pytest.approx(page.iterations[0])
     assert page.live == pytest.approx(page.iterations)
+
+
+def test_plot_redraws_when_a_browser_connects(page):
+    page.iterations = [1.0, 0.1, 0.01]
+    sent = []
+    mgr = page.plot._canvas_manager
+    orig = mgr._send_custom
+    mgr._send_custom = lambda *a, **k: (sent.append(a), orig(*a, **k))
+    try:
+        page.plot._handle_custom_msg({"event": "client_ready"}, [])
+    finally:
+        mgr._send_custom = orig
+    assert sent
