@@ -64,6 +64,7 @@ class MasonryPage(Page):
         self.max_iter = W.IntSlider(value=10, min=1, max=60, description="iterations", continuous_update=False)
         self.metric = W.Dropdown(options=[("torque (2012)", "torque"), ("tension (2009)", "tension")],
                                  value="torque", description="metric", layout=W.Layout(width="230px"))
+        self.metric.observe(self.guarded("Change metric")(lambda _ch: self._analyse()), names="value")
         self.step_button = W.Button(description="Step", tooltip="One reshaping step along the gradient")
         self.optimize_button = W.Button(description="Optimize", button_style="primary",
                                         tooltip="Reshape until it stands (or the budget ends)")

@@ -31,3 +31,18 @@ def test_off_centre_cable_needs_a_virtual_torque():
     g = gradient(a)
     # moving the block-end attachment towards the centroid lowers y
     assert g.cables[0][1][0] > 0
+
+
+def test_cable_ends_follow_their_blocks_through_optimize():
+    from lib.solvers.masonry import optimize
+    from lib.solvers.masonry.generators import cable_bridge
+    a = cable_bridge()
+    r = optimize(a, max_iter=3)
+    assert r.history[-1] < r.history[0]
+    out = r.assembly
+    for c0, c1 in zip(a.cables, out.cables):
+        b0 = next(b for b in a.blocks if b.id == c0.end.block)
+        b1 = next(b for b in out.blocks if b.id == c1.end.block)
+        shift = np.mean(b1.vertices, axis=0) - np.mean(b0.vertices, axis=0)
+        assert np.array(c1.end.point) == pytest.approx(np.array(c0.end.point) + shift, abs=1e-8)
+        assert c1.start.point == pytest.approx(c0.start.point)   # the tower is a support

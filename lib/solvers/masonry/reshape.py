@@ -25,7 +25,8 @@ Choices where the paper is open or specific to quads:
   at 1 % of the initial infeasibility or when the tension LP says feasible, at
   ``max_iter`` or at ``time_limit_s``, returning the best model so far.
 - The interfaces (which faces touch, and how each force point is built) are kept from the
-  input (the paper's fixed-topology assumption, §6).
+  input (the paper's fixed-topology assumption, §6). A cable end on a block moves with the
+  block (by the mean displacement of its vertices); cable ends are not optimised.
 """
 from __future__ import annotations
 
@@ -290,7 +291,8 @@ def _opposite_faces(shape):
 
 def _evaluate(layout, p, assembly, solver, metric, time_limit_s=30.0):
     shapes = layout.shapes_at(p)
-    sys_ = assemble(shapes, layout.interfaces, assembly.cables, assembly.unit_weight_kN_m3, assembly.friction)
+    sys_ = assemble(shapes, layout.interfaces, moved_cables(assembly, layout, p), assembly.unit_weight_kN_m3,
+                    assembly.friction)
     if solver is None or not solver.update(sys_):
         solver = OsqpSolver(sys_, time_limit_s=max(min(time_limit_s, 30.0), 0.5))
     sol = solver.solve()
@@ -444,7 +446,8 @@ def _lbfgs(layout, p0, assembly, metric, gamma, max_iter, t0, time_limit_s, canc
             return 1e3 * (1.0 + float(r @ r)), (2e3 * (J.T @ r))[fr]
         shapes = layout.shapes_at(p)
         try:
-            sys_ = assemble(shapes, layout.interfaces, assembly.cables, assembly.unit_weight_kN_m3, assembly.friction)
+            sys_ = assemble(shapes, layout.interfaces, moved_cables(assembly, layout, p), assembly.unit_weight_kN_m3,
+                            assembly.friction)
             sol = OsqpSolver(sys_).solve()
             if sol.x is None:
                 raise ValueError(sol.status)
@@ -502,9 +505,30 @@ def _feasible(sys_):
     return least is not None and least <= FEASIBLE_TENSION * sys_.total_weight
 
 
+def moved_cables(assembly, layout, p):
+    """Cables whose block ends follow their block (by the mean displacement of its vertices)."""
+    if not assembly.cables:
+        return assembly.cables
+    index = {blk.id: b for b, blk in enumerate(assembly.blocks)}
+    shift = {}
+
+    def end(e):
+        if e.block is None:
+            return e
+        b = index[e.block]
+        if b not in shift:
+            shift[b] = layout.vertices(p, b).mean(0) - layout.vertices(layout.p0, b).mean(0)
+        return replace(e, point=tuple(float(x) for x in np.array(e.point) + shift[b]))
+
+    return tuple(replace(c, start=end(c.start), end=end(c.end)) for c in assembly.cables)
+
+
 def _to_assembly(assembly, layout, p):
     blocks = []
     for b, blk in enumerate(assembly.blocks):
         V = layout.vertices(p, b)
         blocks.append(replace(blk, vertices=tuple(tuple(round(float(c), 9) + 0.0 for c in v) for v in V)))
-    return replace(assembly, blocks=tuple(blocks))
+    cables = tuple(replace(c, start=replace(c.start, point=tuple(round(x, 9) for x in c.start.point)),
+                           end=replace(c.end, point=tuple(round(x, 9) for x in c.end.point)))
+                   for c in moved_cables(assembly, layout, p))
+    return replace(assembly, blocks=tuple(blocks), cables=cables)
