@@ -138,3 +138,26 @@ def test_solver_limits_are_not_solutions():
     assert sol.status == "user_limit" and sol.x is None
     r = analyze(semicircular_arch(), solver=OsqpSolver(sys_, max_iter=3))
     assert r.status == "user_limit" and not r.feasible and r.interfaces == ()
+
+
+def test_warm_update_gives_the_same_forces_as_a_fresh_setup():
+    """OsqpSolver.update on a moved geometry equals solving that geometry from scratch."""
+    import dataclasses
+    a = arch_on_columns()
+    b = dataclasses.replace(a, blocks=tuple(
+        dataclasses.replace(k, vertices=tuple((x * 1.1 if k.id.startswith("col") else x, y, z) for x, y, z in k.vertices))
+        if k.id.startswith("colL") else k for k in a.blocks))
+    sa, sb = build(a), build(b)
+    s = OsqpSolver(sa)
+    s.solve()
+    assert s.update(sb)
+    warm = s.solve()
+    fresh = OsqpSolver(sb).solve()
+    # OSQP's first-order answers agree to its tolerance in the objective; along the nearly
+    # flat compression directions they may differ, so compare the exact active-set optima
+    from lib.solvers.masonry.gradient import closed_form
+    fw, _, _ = closed_form(sb, warm.x)
+    ff, _, _ = closed_form(sb, fresh.x)
+    assert np.abs(fw - ff).max() < 1e-6 * sb.total_weight
+    obj = lambda x: 0.5 * float(np.sum(sb.H * x * x))
+    assert obj(warm.x) == pytest.approx(obj(fresh.x), rel=1e-5)

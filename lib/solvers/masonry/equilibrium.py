@@ -258,6 +258,7 @@ class OsqpSolver:
         self._pattern = None
         self.sys = sys_
         A, l, u = _constraint_matrix(sys_)
+        A.sort_indices()   # update(Ax=...) later must list values in this same order
         P = sp.diags(sys_.H, format="csc")
         self.solver = osqp.OSQP()
         self.solver.setup(P, np.zeros(sys_.n_vars), A, l, u, verbose=False, eps_abs=eps, eps_rel=eps,
@@ -269,7 +270,6 @@ class OsqpSolver:
         """Swap in the matrices of a new geometry with the same interfaces (same sparsity)."""
         A, l, u = _constraint_matrix(sys_)
         A.sort_indices()
-        self._A.sort_indices()
         if A.nnz != self._A.nnz or not (np.array_equal(A.indices, self._A.indices)
                                         and np.array_equal(A.indptr, self._A.indptr)):
             return False

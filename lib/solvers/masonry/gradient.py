@@ -445,10 +445,10 @@ def analyze_and_gradient(assembly, *, metric="torque", time_limit_s=60.0):
     t0 = time.perf_counter()
     sys_ = build(assembly)
     sol = OsqpSolver(sys_, time_limit_s=time_limit_s).solve()
-    result = summarize(assembly, sys_, sol.x, sol.status, t0)
     if sol.x is None:
-        return result, None
+        return summarize(assembly, sys_, None, sol.status, t0), None
     t1 = time.perf_counter()
     y, grads, cab, f = structural_gradient(sys_, sol.x, metric)
+    result = summarize(assembly, sys_, f, sol.status, t0)
     out = tuple(tuple(tuple(map(float, p)) for p in gk) for gk in grads)
     return result, GradientResult(out, float(y), time.perf_counter() - t1, sol.status, metric, cab, f)
