@@ -56,12 +56,12 @@ PAPER_T3 = {"T (Fig. 7)": ("105 %", "129 %"), "arch (Fig. 9)": ("9.9 %", "31.1 %
 def table3():
     print()
     print("Table 3: weight increase of the modified part at feasibility, torque metric vs tension metric")
-    print("(other blocks fixed as in the paper, except the arch: unconstrained)")
+    print("(T: bar fixed, stem modified; arch: unconstrained, 6 column blocks measured; stack: all blocks,")
+    print(" face orientations kept, so blocks shift and stretch as in Fig. 11(b))")
     print(f"{'model':16s} {'metric':8s} {'iters':>5s} {'status':>10s} {'weight +':>9s} | paper: new energy  [Whiting'09]")
-    st_mid = [f"s{i}" for i in range(1, 7)]
     cases = [("T (Fig. 7)", t_shape(bar_left_m=-2.0, stem_height_m=3.0, stem_support=0), {"fix": ["bar"]}, ["stem"]),
              ("arch (Fig. 9)", arch_on_columns(), {}, [f"col{s}{k}" for s in "LR" for k in range(3)]),
-             ("stack (Fig. 10)", stack(), {"fix": ["s1", "s2", "s3", "s4", "s5", "s6", "s7"]}, ["s0"])]
+             ("stack (Fig. 10)", stack(), {"orientation": [f"s{i}" for i in range(8)]}, [f"s{i}" for i in range(8)])]
     for name, a, kw, part in cases:
         for metric in ("torque", "tension"):
             t0 = time.perf_counter()
@@ -71,13 +71,20 @@ def table3():
             pn, po = PAPER_T3[name]
             print(f"{name:16s} {metric:8s} {r.iterations:5d} {r.status:>10s} {100 * (w1 / w0 - 1):8.1f}% | "
                   f"{pn if metric == 'torque' else po:>10s}  ({time.perf_counter() - t0:.1f} s)")
-    del st_mid
 
 
 def _part_weight(a, ids):
     import numpy as np
     from lib.solvers.masonry.geometry import volume_centroid
     return sum(volume_centroid(np.array(b.vertices), [list(f) for f in b.faces])[0] for b in a.blocks if b.id in ids)
+
+
+def stack_rigid():
+    print()
+    print("Fig. 10: stack, top and bottom fixed, the rest rigid (paper: 40 iterations to feasibility)")
+    r = optimize(stack(), fix=["s0", "s7"], rigid=[f"s{i}" for i in range(1, 7)], max_iter=60, stop_fraction=0.0,
+                 time_limit_s=60)
+    print(f"{r.status:9s} after {r.iterations} iterations, y {r.history[0]:.3g} -> {r.history[-1]:.3g} ({r.seconds:.1f} s)")
 
 
 def figure16():
@@ -92,4 +99,5 @@ if __name__ == "__main__":
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (BLAS threads slow down under load)")
     table1()
     table3()
+    stack_rigid()
     figure16()

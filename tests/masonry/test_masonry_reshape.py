@@ -117,3 +117,11 @@ def test_lbfgs_lowers_the_metric_and_keeps_blocks_valid():
     r = optimize(a, method="lbfgs", max_iter=1)
     assert len(r.history) > 3 and r.history[-1] < 0.95 * r.history[1]
     assert r.planarity_error < 5e-3 and r.coincidence_error < 5e-3
+
+
+def test_stack_of_fig10_stands_by_rigid_moves():
+    """Fig. 10: top and bottom fixed, the six middle blocks translated, until it stands."""
+    a = stack()
+    r = optimize(a, fix=["s0", "s7"], rigid=MID, max_iter=60, stop_fraction=0.0)
+    assert r.feasible and analyze(r.assembly).feasible
+    assert r.weight_after_kN == pytest.approx(r.weight_before_kN, rel=1e-3)

@@ -117,8 +117,14 @@ def harmonic_stack(n=4, length_m=1.0, factor=1.0, height_m=0.2, depth_m=0.5):
     return _assembly(blocks, f"harmonic stack of {n} (x{factor:g})", friction=0.7)
 
 
-def stack(n=8, length_m=1.0, offset_m=0.22, height_m=0.25, depth_m=0.5):
-    """Stack of ``n`` identical blocks each shifted ``offset_m`` right (Fig. 10): infeasible."""
+def stack(n=8, length_m=1.0, offset_m=0.17, height_m=0.25, depth_m=0.5):
+    """Stack of ``n`` identical blocks each shifted ``offset_m`` right (Fig. 10).
+
+    Infeasible: the centroid of the seven upper blocks lies 4 × 0.17 = 0.68 m right of the
+    bottom block's centre, past its edge (0.5 m). Yet with top and bottom fixed a feasible
+    rigid rearrangement exists (the top may overhang the bottom by L/2 · H_7 = 1.30 m, more
+    than 7 × 0.17 m), as in Fig. 10.
+    """
     blocks = [box_block("ground", (-1.0, -0.2, -0.3), (length_m + n * offset_m + 2.0, depth_m + 0.4, 0.3), support=True)]
     for i in range(n):
         blocks.append(box_block(f"s{i}", (i * offset_m, 0, i * height_m), (length_m, depth_m, height_m)))
