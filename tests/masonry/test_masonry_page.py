@@ -1,5 +1,4 @@
 """The Masonry tab driven headless: documents, clicks on blocks, orbit, Step/Optimize/Undo."""
-import numpy as np
 import pytest
 
 from lib.model import Assembly

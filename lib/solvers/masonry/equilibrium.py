@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from .geometry import GeometryError, cross, volume_centroid
+from .geometry import cross, volume_centroid
 from .interfaces import contact_points, face_frame
 
 W_COMPRESSION = 1.0

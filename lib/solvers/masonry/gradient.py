@@ -41,9 +41,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .equilibrium import FN_MINUS, FN_PLUS, FU, FV, OsqpSolver
-from .geometry import cross, tangent_frame_jacobian, unit_normal_jacobian, volume_centroid_jacobian
+from .geometry import cross, tangent_frame, tangent_frame_jacobian, unit_normal_jacobian, volume_centroid_jacobian
 from .infeasibility import metric_force_gradient, tension_energy, torque_metric
-from .interfaces import CROSSING, VERTEX_A, VERTEX_AB, VERTEX_B, crossing, face_frame
+from .interfaces import VERTEX_A, VERTEX_AB, VERTEX_B, crossing, face_frame
 
 ACTIVE_TOL = 1e-7
 DENSE_ROWS = 600
@@ -123,12 +123,12 @@ class EqualityQP:
         self.dense = m <= DENSE_ROWS and nz * m <= 1e7
         if self.dense:
             B = (At.T.toarray() / np.sqrt(D)[:, None])          # nz × m
-            Q, R, piv = la.qr(B, mode="economic", pivoting=True)
+            Q, R, piv = la.qr(B, mode="economic", pivoting=True, overwrite_a=True, check_finite=False)
             d = np.abs(np.diag(R))
             r = int((d > 1e-10 * d.max()).sum()) if len(d) else 0
-            self.rank, self.keep = r, np.sort(piv[:r])
-            Q, R = la.qr(B[:, self.keep], mode="economic")
-            self.Q, self.R = Q, R
+            # B[:, piv[:r]] = Q[:, :r] R[:r, :r]: the independent rows and their factor at once
+            self.rank, self.keep = r, piv[:r]
+            self.Q, self.R = Q[:, :r], R[:r, :r]
         else:
             eps = 1e-12 * max(abs(At).max(), 1.0)
             K = sp.bmat([[sp.diags(D), At.T], [At, -eps * sp.eye(m)]], format="csc")
@@ -240,7 +240,6 @@ def _chain(sys_, f, g, nu, mu_, hg):
     grads = [np.zeros_like(s.vertices) for s in shapes]
     # entries: a_F, a_M per (column, block)
     e_col, e_blk, e_sgn, e_pt = sys_.ent_col, sys_.ent_block, sys_.ent_sign, sys_.ent_point
-    rb = 6 * sys_.free[e_blk]
     NU = nu.reshape(-1, 6) if len(nu) else np.zeros((0, 6))
     MU = mu_.reshape(-1, 6) if len(mu_) else np.zeros((0, 6))
     fb = sys_.free[e_blk]
@@ -250,7 +249,6 @@ def _chain(sys_, f, g, nu, mu_, hg):
     r = e_pt - sys_.centroids[e_blk]
     g_d = aF + cross(aM, r)
     g_p = cross(d, aM)
-    del rb
     g_c = np.zeros((nb, 3))
     np.add.at(g_c, e_blk, -g_p)
 
@@ -280,7 +278,7 @@ def _chain(sys_, f, g, nu, mu_, hg):
         Va, Vb = shapes[iface.a].vertices, shapes[iface.b].vertices
         fa = shapes[iface.a].faces[iface.face_a]
         n, Jn = unit_normal_jacobian(Va[fa])
-        _, _, axis = _frame_axis(n)
+        _, _, axis = tangent_frame(n)
         du, dv = tangent_frame_jacobian(n, axis)
         gn = G_n[s:e].sum(0) + du.T @ G_u[s:e].sum(0) + dv.T @ G_v[s:e].sum(0)
         grads[iface.a][fa] += np.einsum("kij,i->kj", Jn, gn)
@@ -319,11 +317,6 @@ def _chain(sys_, f, g, nu, mu_, hg):
     return grads, tuple(cab)
 
 
-def _frame_axis(n):
-    from .geometry import tangent_frame
-    return tangent_frame(n)
-
-
 def _hinge_terms(sys_, hg, G_point):
     w = hg.arms * hg.tau ** 2         # ∂y/∂d_i
     P = sys_.points
@@ -359,7 +352,6 @@ def _hinge_terms(sys_, hg, G_point):
 
 
 def _point_sources(iface, Va, Vb, n, G, ga, gb):
-    from .geometry import tangent_frame
     u, v, _ = tangent_frame(n)
     E = np.array([u, v])
     for i, src in enumerate(iface.sources):
