@@ -206,28 +206,50 @@ def half_torus(blocks=232, major_m=6.0, minor_m=2.5, thickness_m=0.35, doors=4, 
     return _assembly(out, f"half torus, {len(out) - 1} blocks (Fig. 14)")
 
 
-def barrel_vault(voussoirs=8, segments=3, radius_m=3.0, thickness_m=0.3, wall_height_m=3.0, wall_m=0.4,
-                 buttress_m=0.6, segment_m=1.0):
-    """Barrel vault on walls with buttresses (Fig. 15).
+def prism(block_id, polygon_xz, y0, y1, support=False):
+    """A block extruded along y from a convex polygon in the xz plane (listed either way round)."""
+    from .geometry import volume_centroid
+    k = len(polygon_xz)
+    V = [(x, y0, z) for x, z in polygon_xz] + [(x, y1, z) for x, z in polygon_xz]
+    faces = [tuple(range(k - 1, -1, -1)), tuple(range(k, 2 * k))]
+    faces += [(i, (i + 1) % k, k + (i + 1) % k, k + i) for i in range(k)]
+    vol, _ = volume_centroid(np.array(V, float), [np.array(f) for f in faces])
+    if vol < 0:
+        faces = [tuple(reversed(f)) for f in faces]
+    return Block(block_id, tuple(tuple(_r(c) for c in p) for p in V), tuple(faces), support)
 
-    The figure's flying struts are modelled as buttress piers standing against the walls'
-    outer faces (0.7 of the wall height, every segment): the same load path, with planar
-    contacts only.
+
+def barrel_vault(voussoirs=8, segments=3, radius_m=3.0, thickness_m=0.3, wall_height_m=3.0, wall_m=0.4,
+                 pier_m=0.6, gap_m=1.2, pier_height_m=2.0, flyer_m=0.35, segment_m=1.0):
+    """Barrel vault on walls with flying buttresses (Fig. 15).
+
+    Each wall segment is propped by a flying buttress: a sloping five-sided strut whose
+    vertical end bears on the wall's outer face (from 0.5 m above the pier top, over
+    ``2 · flyer_m``) and whose horizontal foot rests on a free-standing pier ``gap_m``
+    outside the wall.
     """
-    blocks = [box_block("ground", (-radius_m - 4, -1, -0.4), (2 * radius_m + 8, segments * segment_m + 2, 0.4),
-                        support=True)]
+    seg = segment_m
+    blocks = [box_block("ground", (-radius_m - gap_m - pier_m - 2, -1, -0.4),
+                        (2 * (radius_m + gap_m + pier_m + 2), segments * seg + 2, 0.4), support=True)]
     h = wall_height_m
     for s in range(segments):
-        y0 = s * segment_m
+        y0, y1 = s * seg, (s + 1) * seg
         for side, sgn in (("L", -1), ("R", 1)):
             xc = sgn * radius_m
-            blocks.append(box_block(f"wall{side}{s}", (xc - wall_m / 2, y0, 0), (wall_m, segment_m, h)))
-            xb = xc + sgn * wall_m / 2 if sgn > 0 else xc - wall_m / 2 - buttress_m
-            blocks.append(box_block(f"buttress{side}{s}", (xb, y0, 0), (buttress_m, segment_m, 0.7 * h)))
-        for b in arch_voussoirs(voussoirs, radius_m, thickness_m, segment_m, prefix=f"a{s}_", z0_m=h):
+            blocks.append(box_block(f"wall{side}{s}", (xc - wall_m / 2, y0, 0), (wall_m, seg, h)))
+            xw = xc + sgn * wall_m / 2                       # the wall's outer face
+            x_in = xw + sgn * gap_m                          # pier's face towards the wall
+            x_out = x_in + sgn * pier_m
+            blocks.append(box_block(f"pier{side}{s}", (min(x_in, x_out), y0 + 0.2, 0),
+                                    (pier_m, seg - 0.4, pier_height_m)))
+            zp = pier_height_m
+            zw0, zw1 = zp + 0.5, min(zp + 0.5 + 2 * flyer_m, 0.95 * h)
+            poly = [(x_out, zp), (x_in, zp), (xw, zw0), (xw, zw1), (x_out, zp + flyer_m)]
+            blocks.append(prism(f"flyer{side}{s}", poly, y0 + 0.2, y1 - 0.2))
+        for b in arch_voussoirs(voussoirs, radius_m, thickness_m, seg, prefix=f"a{s}_", z0_m=h):
             V = tuple((x, y + y0, z) for x, y, z in b.vertices)
             blocks.append(Block(b.id, V, b.faces, False))
-    return _assembly(blocks, "barrel vault with buttresses (Fig. 15)")
+    return _assembly(blocks, "barrel vault with flying buttresses (Fig. 15)")
 
 
 def brick_wall(rows=6, bricks=8, brick_m=(0.4, 0.2, 0.15)):
