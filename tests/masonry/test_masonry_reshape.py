@@ -125,3 +125,17 @@ def test_stack_of_fig10_stands_by_rigid_moves():
     r = optimize(a, fix=["s0", "s7"], rigid=MID, max_iter=60, stop_fraction=0.0)
     assert r.feasible and analyze(r.assembly).feasible
     assert r.weight_after_kN == pytest.approx(r.weight_before_kN, rel=1e-3)
+
+
+def test_barrel_vault_of_fig15_stands_with_volumes_kept():
+    """Fig. 15(b): walls, piers and flying buttresses volume-constrained, arch vertices fixed."""
+    from lib.solvers.masonry.generators import barrel_vault
+    a = barrel_vault()
+    keep = [b.id for b in a.blocks if b.id.startswith(("wall", "pier", "flyer"))]
+    arch = [b.id for b in a.blocks if b.id.startswith("a")]
+    r = optimize(a, volume=keep, fix=arch, max_iter=8)
+    assert r.feasible
+    assert r.weight_after_kN == pytest.approx(r.weight_before_kN, rel=5e-3)
+    for b0, b1 in zip(a.blocks, r.assembly.blocks):
+        if b0.id in arch:
+            assert b1.vertices == b0.vertices
