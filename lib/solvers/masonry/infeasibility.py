@@ -15,8 +15,10 @@ Choices where the paper is open:
   1/arm, Fig. 3(b)); with ``d_i`` it would still fall.
 - α = ℓ², with ℓ the mean cube root of the free blocks' volumes, "set for the scale of the
   model": a uniform pull f over a joint weighs like a torque f·ℓ.
-- Vertices within 1e-6 of the joint's largest tension (plus 1e-12 of the total weight) of
-  ``f_min`` count as minimal. Two or more minimal vertices: the hinge is the line through the
+- Vertices within 1 % of the joint's largest tension (plus 1e-12 of the total weight) of
+  ``f_min`` count as minimal. The hinge is a discrete choice, so y jumps where it changes;
+  a 1 % band keeps it from flipping between an edge and a single vertex under the small
+  moves of reshaping (with 1e-6 the shell of Fig. 12 stalls after one step; measured). Two or more minimal vertices: the hinge is the line through the
   two farthest apart. One: the line through it, in the joint's plane, perpendicular to the
   direction from it to the centre of the torque tensions (the "resultant tension").
 - Cable compression (α-weighted, kN²) and virtual torques ((kN·m)²) add ``½ x²`` terms, so
@@ -32,6 +34,8 @@ import numpy as np
 
 from .equilibrium import FN_MINUS
 from .geometry import cross
+
+HINGE_TOL = 1e-2
 
 
 @dataclass
@@ -82,7 +86,7 @@ def hinges(sys_, x, alpha=None):
         j = int(np.argmin(tk))
         mv[k], fmin[k] = s + j, tk[j]
         tau[s:e] = tk - tk[j]
-        tol = 1e-6 * tk.max() + floor
+        tol = HINGE_TOL * tk.max() + floor
         if tau[s:e].max() <= tol:
             continue
         S = np.nonzero(tau[s:e] <= tol)[0]
