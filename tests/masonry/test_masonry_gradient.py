@@ -69,3 +69,19 @@ def test_t_gradient_points_to_moving_the_stems_left_side():
     assert np.all(G[left, 0] > 0)          # moving left (−x) lowers y
     assert np.allclose(G[right, 0], 0, atol=1e-9 * np.abs(G).max())
     assert np.allclose(G[~top], 0)
+
+
+def test_dense_qr_and_sparse_lu_paths_agree(monkeypatch):
+    """The pivoted QR (small systems) and the sparse augmented LU give the same ∇y."""
+    import importlib
+    G = importlib.import_module("lib.solvers.masonry.gradient")
+    from lib.solvers.masonry.generators import shell
+    a = shell()
+    monkeypatch.setattr(G, "DENSE_ROWS", 10_000)
+    dense = G.gradient(a)
+    monkeypatch.setattr(G, "DENSE_ROWS", 0)
+    sparse = G.gradient(a)
+    assert sparse.infeasibility == pytest.approx(dense.infeasibility, rel=1e-8)
+    gd = np.concatenate([np.array(b) for b in dense.by_block])
+    gs = np.concatenate([np.array(b) for b in sparse.by_block])
+    assert np.abs(gd - gs).max() <= 1e-6 * np.abs(gd).max()

@@ -5,11 +5,13 @@
    Active bounds remove their variable; an active friction row replaces ``f_u`` by
    ``± mu f_n+``. What is left is ``min ½ zᵀ D z  s.t.  Ã z = b`` with D diagonal and
    ``Ã = A_eq T`` — the equality QP (9) with ``C = [A_eq; Ã_fr; Ĩ_lb]`` eliminated.
-2. Closed form (Eq. 10): ``z* = D⁻¹Ãᵀ(ÃD⁻¹Ãᵀ)⁻¹b``. Up to 600 rows by a pivoted QR of
+2. Closed form (Eq. 10): ``z* = D⁻¹Ãᵀ(ÃD⁻¹Ãᵀ)⁻¹b``. Up to 100 rows by a pivoted QR of
    ``D^-½ Ãᵀ`` (Trefethen & Bau ch. 19; the paper's choice), whose pivots also find and drop
    linearly dependent rows; beyond, by a sparse LU of the quasi-definite augmented system
    ``[D Ãᵀ; Ã -εI]`` (ε = 1e-12 of the largest entry), which handles dependent rows the
-   same way and is the stable sparse alternative to the normal equations.
+   same way and is the stable sparse alternative to the normal equations. (Dense QR is
+   threaded BLAS: on a loaded 2-core machine the 144-row shell took 0.25–2.3 s by QR against
+   0.1 s by the sparse LU, measured; both paths give the same gradient, see the tests.)
 3. Derivative (Eq. 12) by one adjoint solve instead of one solve per parameter: with
    ``ν = E⁻¹b``, ``h = ∂y/∂f`` and ``[H Cᵀ; C 0][g; μ] = [h; 0]``,
 
@@ -46,7 +48,7 @@ from .infeasibility import metric_force_gradient, tension_energy, torque_metric
 from .interfaces import VERTEX_A, VERTEX_AB, VERTEX_B, crossing, face_frame
 
 ACTIVE_TOL = 1e-7
-DENSE_ROWS = 600
+DENSE_ROWS = 100
 
 
 @dataclass(frozen=True)
