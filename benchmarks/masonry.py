@@ -29,6 +29,7 @@ def table1():
     models = [("arch (Fig. 9)", arch_on_columns()), ("stack (Fig. 10)", stack()), ("shell (Fig. 12)", shell()),
               ("torus 232 (Fig. 14)", half_torus(232)), ("torus 400 (Fig. 14)", half_torus(400)),
               ("torus 576 (Fig. 14)", half_torus(576))]
+    gradient(t_shape(bar_left_m=-2.0))   # first-call imports and allocations are not the arch's
     print("Table 1: analytic gradient vs finite differences (one run)")
     print(f"{'model':22s} {'blocks':>6s} {'len(∇y)':>8s} {'gradient':>10s} {'QP solve':>9s} {'finite diff':>12s} "
           f"{'speed-up':>9s} {'RSS':>8s} | paper: blocks len(∇y) gradient finite diff")
