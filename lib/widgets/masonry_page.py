@@ -21,8 +21,8 @@ from lib.solvers.masonry.analysis import prepare
 from lib.solvers.masonry.generators import t_shape
 from lib.solvers.masonry.gradient import analyze_and_gradient
 from lib.widgets.canvas import CanvasView
-from lib.widgets.masonry_view import (CONSTRAINT_COLOURS, GRADIENT_COLOUR, Camera, build_scene, model_radius, pick,
-                                      scene_svg)
+from lib.widgets.masonry_view import (CONSTRAINT_COLOURS, GRADIENT_COLOUR, Camera, FaceTable, build_scene, model_radius,
+                                      pick, scene_svg)
 from lib.widgets.page import Page
 
 EXAMPLES_DIR = pathlib.Path(__file__).resolve().parents[2] / "examples" / "assemblies"
@@ -45,6 +45,8 @@ class MasonryPage(Page):
         self.camera = Camera()
         self.scene = None
         self._drag_camera = None
+        self._faces = None
+        self.live: list[float] = []
 
         self.view = CanvasView(width_px=720, height_px=480, on_error=lambda what, exc: self.error(f"{what} failed: {exc}"))
         self.view.draw_grid = False
@@ -62,6 +64,7 @@ class MasonryPage(Page):
         self.max_iter = W.IntSlider(value=10, min=1, max=60, description="iterations", continuous_update=False)
         self.metric = W.Dropdown(options=[("torque (2012)", "torque"), ("tension (2009)", "tension")],
                                  value="torque", description="metric", layout=W.Layout(width="230px"))
+        self.metric.observe(self.guarded("Change metric")(lambda _ch: self._analyse()), names="value")
         self.step_button = W.Button(description="Step", tooltip="One reshaping step along the gradient")
         self.optimize_button = W.Button(description="Optimize", button_style="primary",
                                         tooltip="Reshape until it stands (or the budget ends)")
@@ -74,6 +77,7 @@ class MasonryPage(Page):
         self.info = W.HTML()
         self.legend = W.HTML(_legend())
         self.plot = Canvas(width=300, height=170, layout=W.Layout(width="300px", height="170px"))
+        self.plot.on_client_ready(self.guarded("Plot")(self._plot_ready))
         side = W.VBox([self.info, W.HTML("<b>Infeasibility per iteration</b>"), self.plot, self.legend],
                       layout=W.Layout(width="320px"))
         controls = W.VBox([self.mode, W.HBox([self.step_button, self.optimize_button, self.undo_button,
@@ -136,10 +140,17 @@ class MasonryPage(Page):
         cons = {k: sorted(v) for k, v in self.constraints.items()}
         gamma, metric = self.gamma.value, self.metric.value
 
+        self.live = list(self.iterations) or (
+            [self.analysis.infeasibility] if self.analysis is not None and metric == "torque" else [])
+
+        def live(_it, y):           # worker thread: extend the plot as each step is accepted
+            self.live.append(y)
+            self._draw_plot(self.live)
+
         def work(progress, cancel):
             r = optimize(a, fix=cons["fix"], thickness=cons["thickness"], orientation=cons["orientation"],
                          volume=cons["volume"], rigid=cons["rigid"], gamma=gamma, max_iter=iterations,
-                         time_limit_s=60.0, metric=metric, progress=progress, cancel=cancel)
+                         time_limit_s=60.0, metric=metric, progress=progress, cancel=cancel, on_iteration=live)
             return r, analyze_and_gradient(r.assembly, metric=metric)
 
         def done(out):
@@ -184,9 +195,11 @@ class MasonryPage(Page):
         self.view.fit((-r, -r, r, r))
 
     def _scene(self):
-        return build_scene(self.assembly, self.camera, self.view.transform.to_screen,
+        if self._faces is None or self._faces[0] is not self.assembly:
+            self._faces = (self.assembly, FaceTable(self.assembly))
+        return build_scene(self.assembly, self.camera, self.view.transform,
                            {k: v for k, v in self.constraints.items()}, self.analysis, self.grad,
-                           self.show_forces.value, self.show_gradient.value)
+                           self.show_forces.value, self.show_gradient.value, faces=self._faces[1])
 
     def _draw(self, view):
         self.scene = scene = self._scene()
@@ -270,9 +283,15 @@ class MasonryPage(Page):
                            f"<br>weight now: {weight:.4g} kN{before}<br>{len(r.interfaces)} interfaces, "
                            f"solved in {r.seconds:.2f} s")
 
-    def _draw_plot(self):
+    def _plot_ready(self):
+        # a browser (re)connected: the canvas is blank and the shared manager must re-send it
+        self.plot._canvas_manager._current_canvas = None
+        self._draw_plot(self.live if self.live else None)
+
+    def _draw_plot(self, values=None):
         c = self.plot
-        ys = [y for y in self.iterations if y > 0]
+        values = self.iterations if values is None else values
+        ys = [y for y in values if y > 0]
         with hold_canvas():
             c.clear()
             c.fill_style = "#ffffff"
@@ -281,9 +300,9 @@ class MasonryPage(Page):
                 return
             lo, hi = math.log10(min(ys)), math.log10(max(ys))
             hi = hi if hi > lo else lo + 1
-            n = max(len(self.iterations) - 1, 1)
+            n = max(len(values) - 1, 1)
             pts = []
-            for i, y in enumerate(self.iterations):
+            for i, y in enumerate(values):
                 ly = math.log10(y) if y > 0 else lo
                 pts.append((20 + 270 * i / n, 150 - 130 * (ly - lo) / (hi - lo)))
             c.stroke_style = "#2c3e50"

@@ -1,5 +1,4 @@
 """The Masonry tab driven headless: documents, clicks on blocks, orbit, Step/Optimize/Undo."""
-import numpy as np
 import pytest
 
 from lib.model import Assembly
@@ -104,3 +103,26 @@ def test_scene_painter_order_and_pick():
 def test_svg_export(page):
     svg = page.svg()
     assert svg.startswith("<svg") and svg.count("<polygon") >= 3
+
+
+def test_plot_follows_the_iterations_live(page):
+    page.set_document(arch_on_columns())
+    page.app.wait()
+    page.optimize_button.click()
+    page.app.wait(120)
+    page.app.wait(120)
+    assert len(page.live) >= 3 and page.live[0] == pytest.approx(page.iterations[0])
+    assert page.live == pytest.approx(page.iterations)
+
+
+def test_plot_redraws_when_a_browser_connects(page):
+    page.iterations = [1.0, 0.1, 0.01]
+    sent = []
+    mgr = page.plot._canvas_manager
+    orig = mgr._send_custom
+    mgr._send_custom = lambda *a, **k: (sent.append(a), orig(*a, **k))
+    try:
+        page.plot._handle_custom_msg({"event": "client_ready"}, [])
+    finally:
+        mgr._send_custom = orig
+    assert sent

@@ -45,16 +45,23 @@ def _assembly(blocks, name, cables=(), unit_weight=20.0, friction=0.7):
     return Assembly(tuple(blocks), tuple(cables), unit_weight, friction, name)
 
 
-def t_shape(bar_left_m=-1.0, bar_right_m=1.2, stem_width_m=0.6, depth_m=0.5, unit_weight=20.0):
-    """Two-block T of Figs. 3 and 7: a bar on a stem (the stem is the support).
+def t_shape(bar_left_m=-1.0, bar_right_m=1.2, stem_width_m=0.6, depth_m=0.5, unit_weight=20.0, stem_height_m=1.0,
+            stem_support=1):
+    """Two-block T of Figs. 3 and 7: a bar on a stem.
 
     The stem spans x in [0, stem_width_m]; the bar spans [bar_left_m, bar_right_m]. With the
     defaults the bar's centroid (x = 0.1) lies inside the stem, a feasible T; move
-    ``bar_left_m`` left of ``-bar_right_m`` to put it outside and open the joint.
+    ``bar_left_m`` left of ``-bar_right_m`` to put it outside and open the joint. With
+    ``stem_support=0`` the stem is a free block on a ground slab (a tall stem keeps the
+    pair's centroid over its base, so only the upper joint opens).
     """
-    stem = box_block("stem", (0, 0, 0), (stem_width_m, depth_m, 1.0), support=True)
-    bar = box_block("bar", (bar_left_m, 0, 1.0), (bar_right_m - bar_left_m, depth_m, 0.3))
-    return _assembly([stem, bar], "T (Fig. 3)", unit_weight=unit_weight)
+    stem = box_block("stem", (0, 0, 0), (stem_width_m, depth_m, stem_height_m), support=bool(stem_support))
+    bar = box_block("bar", (bar_left_m, 0, stem_height_m), (bar_right_m - bar_left_m, depth_m, 0.3))
+    blocks = [stem, bar]
+    if not stem_support:
+        blocks.insert(0, box_block("ground", (bar_left_m - 1, -0.5, -0.3), (bar_right_m - bar_left_m + 2,
+                                                                            depth_m + 1, 0.3), support=True))
+    return _assembly(blocks, "T (Fig. 3)", unit_weight=unit_weight)
 
 
 def arch_voussoirs(n, radius_m, thickness_m, depth_m=0.5, prefix="v", z0_m=0.0, x0_m=0.0):
@@ -110,8 +117,14 @@ def harmonic_stack(n=4, length_m=1.0, factor=1.0, height_m=0.2, depth_m=0.5):
     return _assembly(blocks, f"harmonic stack of {n} (x{factor:g})", friction=0.7)
 
 
-def stack(n=8, length_m=1.0, offset_m=0.22, height_m=0.25, depth_m=0.5):
-    """Stack of ``n`` identical blocks each shifted ``offset_m`` right (Fig. 10): infeasible."""
+def stack(n=8, length_m=1.0, offset_m=0.17, height_m=0.25, depth_m=0.5):
+    """Stack of ``n`` identical blocks each shifted ``offset_m`` right (Fig. 10).
+
+    Infeasible: the centroid of the seven upper blocks lies 4 × 0.17 = 0.68 m right of the
+    bottom block's centre, past its edge (0.5 m). Yet with top and bottom fixed a feasible
+    rigid rearrangement exists (the top may overhang the bottom by L/2 · H_7 = 1.30 m, more
+    than 7 × 0.17 m), as in Fig. 10.
+    """
     blocks = [box_block("ground", (-1.0, -0.2, -0.3), (length_m + n * offset_m + 2.0, depth_m + 0.4, 0.3), support=True)]
     for i in range(n):
         blocks.append(box_block(f"s{i}", (i * offset_m, 0, i * height_m), (length_m, depth_m, height_m)))
@@ -138,7 +151,7 @@ def shell(rows=8, columns=3, radius_m=3.0, thickness_m=0.25, bulge=0.25, depth_m
     return _assembly(blocks, "shell (Fig. 12)")
 
 
-def slabs_on_columns(levels=3, column_m=0.3, slab_m=0.2, storey_m=1.5, span_m=4.0, overhang_m=2.5, depth_m=2.0):
+def slabs_on_columns(levels=3, column_m=0.3, slab_m=0.2, storey_m=1.5, span_m=4.0, overhang_m=6.0, depth_m=2.0):
     """Slabs on columns (Fig. 13): three base columns and slabs overhanging to the right."""
     blocks = [box_block("ground", (-2, -1, -0.4), (span_m + overhang_m + 4, depth_m + 2, 0.4), support=True)]
     z = 0.0
@@ -193,28 +206,50 @@ def half_torus(blocks=232, major_m=6.0, minor_m=2.5, thickness_m=0.35, doors=4, 
     return _assembly(out, f"half torus, {len(out) - 1} blocks (Fig. 14)")
 
 
-def barrel_vault(voussoirs=8, segments=3, radius_m=3.0, thickness_m=0.3, wall_height_m=3.0, wall_m=0.4,
-                 buttress_m=0.6, segment_m=1.0):
-    """Barrel vault on walls with buttresses (Fig. 15).
+def prism(block_id, polygon_xz, y0, y1, support=False):
+    """A block extruded along y from a convex polygon in the xz plane (listed either way round)."""
+    from .geometry import volume_centroid
+    k = len(polygon_xz)
+    V = [(x, y0, z) for x, z in polygon_xz] + [(x, y1, z) for x, z in polygon_xz]
+    faces = [tuple(range(k - 1, -1, -1)), tuple(range(k, 2 * k))]
+    faces += [(i, (i + 1) % k, k + (i + 1) % k, k + i) for i in range(k)]
+    vol, _ = volume_centroid(np.array(V, float), [np.array(f) for f in faces])
+    if vol < 0:
+        faces = [tuple(reversed(f)) for f in faces]
+    return Block(block_id, tuple(tuple(_r(c) for c in p) for p in V), tuple(faces), support)
 
-    The figure's flying struts are modelled as buttress piers standing against the walls'
-    outer faces (0.7 of the wall height, every segment): the same load path, with planar
-    contacts only.
+
+def barrel_vault(voussoirs=8, segments=3, radius_m=3.0, thickness_m=0.3, wall_height_m=3.0, wall_m=0.4,
+                 pier_m=0.6, gap_m=1.2, pier_height_m=2.0, flyer_m=0.35, segment_m=1.0):
+    """Barrel vault on walls with flying buttresses (Fig. 15).
+
+    Each wall segment is propped by a flying buttress: a sloping five-sided strut whose
+    vertical end bears on the wall's outer face (from 0.5 m above the pier top, over
+    ``2 · flyer_m``) and whose horizontal foot rests on a free-standing pier ``gap_m``
+    outside the wall.
     """
-    blocks = [box_block("ground", (-radius_m - 4, -1, -0.4), (2 * radius_m + 8, segments * segment_m + 2, 0.4),
-                        support=True)]
+    seg = segment_m
+    blocks = [box_block("ground", (-radius_m - gap_m - pier_m - 2, -1, -0.4),
+                        (2 * (radius_m + gap_m + pier_m + 2), segments * seg + 2, 0.4), support=True)]
     h = wall_height_m
     for s in range(segments):
-        y0 = s * segment_m
+        y0, y1 = s * seg, (s + 1) * seg
         for side, sgn in (("L", -1), ("R", 1)):
             xc = sgn * radius_m
-            blocks.append(box_block(f"wall{side}{s}", (xc - wall_m / 2, y0, 0), (wall_m, segment_m, h)))
-            xb = xc + sgn * wall_m / 2 if sgn > 0 else xc - wall_m / 2 - buttress_m
-            blocks.append(box_block(f"buttress{side}{s}", (xb, y0, 0), (buttress_m, segment_m, 0.7 * h)))
-        for b in arch_voussoirs(voussoirs, radius_m, thickness_m, segment_m, prefix=f"a{s}_", z0_m=h):
+            blocks.append(box_block(f"wall{side}{s}", (xc - wall_m / 2, y0, 0), (wall_m, seg, h)))
+            xw = xc + sgn * wall_m / 2                       # the wall's outer face
+            x_in = xw + sgn * gap_m                          # pier's face towards the wall
+            x_out = x_in + sgn * pier_m
+            blocks.append(box_block(f"pier{side}{s}", (min(x_in, x_out), y0 + 0.2, 0),
+                                    (pier_m, seg - 0.4, pier_height_m)))
+            zp = pier_height_m
+            zw0, zw1 = zp + 0.5, min(zp + 0.5 + 2 * flyer_m, 0.95 * h)
+            poly = [(x_out, zp), (x_in, zp), (xw, zw0), (xw, zw1), (x_out, zp + flyer_m)]
+            blocks.append(prism(f"flyer{side}{s}", poly, y0 + 0.2, y1 - 0.2))
+        for b in arch_voussoirs(voussoirs, radius_m, thickness_m, seg, prefix=f"a{s}_", z0_m=h):
             V = tuple((x, y + y0, z) for x, y, z in b.vertices)
             blocks.append(Block(b.id, V, b.faces, False))
-    return _assembly(blocks, "barrel vault with buttresses (Fig. 15)")
+    return _assembly(blocks, "barrel vault with flying buttresses (Fig. 15)")
 
 
 def brick_wall(rows=6, bricks=8, brick_m=(0.4, 0.2, 0.15)):
@@ -238,18 +273,22 @@ def brick_wall(rows=6, bricks=8, brick_m=(0.4, 0.2, 0.15)):
     return _assembly(blocks, f"brick wall {rows} x {bricks}")
 
 
-def cable_bridge(span_m=6.0, deck_blocks=6, tower_m=4.0, deck_m=0.3, width_m=1.5):
-    """Cable bridge (Fig. 1): a deck of blocks between two abutments held up by cables to a tower."""
+def cable_bridge(span_m=6.0, deck_blocks=6, tower_m=4.0, deck_m=0.3, width_m=1.5, both_edges=0):
+    """Cable-stayed deck (Fig. 1): deck blocks cantilevered from a tower, hung by cables.
+
+    With the default ``both_edges=0`` the stays hold only the deck's south edge, so every
+    block would twist about the deck axis: infeasible, as the figure's input. ``both_edges=1``
+    stays both edges and stands.
+    """
     blocks = [box_block("ground", (-3, -2, -0.5), (span_m + 6, width_m + 4, 0.5), support=True),
-              box_block("abutL", (-1, 0, 0), (1, width_m, 1.0), support=True),
-              box_block("abutR", (span_m, 0, 0), (1, width_m, 1.0), support=True)]
+              box_block("abutL", (-1, 0, 0), (1, width_m, 1.0), support=True)]
     L = span_m / deck_blocks
     for i in range(deck_blocks):
         blocks.append(box_block(f"deck{i}", (i * L, 0, 1.0 - deck_m), (L, width_m, deck_m)))
     blocks.append(box_block("tower", (-1, 0, 1.0), (1, width_m, tower_m), support=True))
     cables = []
     for i in range(deck_blocks):
-        for y in (0.0, width_m):
+        for y in ((0.0, width_m) if both_edges else (0.0,)):
             cables.append(Cable(f"c{i}_{'s' if y == 0 else 'n'}",
                                 CableEnd((-0.5, y + (0.1 if y == 0 else -0.1), 1.0 + tower_m - 0.2), "tower"),
                                 CableEnd(((i + 0.5) * L, y, 1.0), f"deck{i}"), 0.05))

@@ -25,7 +25,8 @@ Choices where the paper is open or specific to quads:
   at 1 % of the initial infeasibility or when the tension LP says feasible, at
   ``max_iter`` or at ``time_limit_s``, returning the best model so far.
 - The interfaces (which faces touch, and how each force point is built) are kept from the
-  input (the paper's fixed-topology assumption, §6).
+  input (the paper's fixed-topology assumption, §6). A cable end on a block moves with the
+  block (by the mean displacement of its vertices); cable ends are not optimised.
 """
 from __future__ import annotations
 
@@ -46,6 +47,7 @@ from .infeasibility import tension_energy, torque_metric
 from .interfaces import VERTEX_A, VERTEX_AB, VERTEX_B, face_frame
 
 PENALTY = 1e4
+LBFGS_PENALTY = 1.0  # 1e-2 lets the iterates leave valid masonry and stalls (arch of Fig. 9, measured)
 
 
 @dataclass(frozen=True)
@@ -287,11 +289,12 @@ def _opposite_faces(shape):
     return out
 
 
-def _evaluate(layout, p, assembly, solver, metric):
+def _evaluate(layout, p, assembly, solver, metric, time_limit_s=30.0):
     shapes = layout.shapes_at(p)
-    sys_ = assemble(shapes, layout.interfaces, assembly.cables, assembly.unit_weight_kN_m3, assembly.friction)
+    sys_ = assemble(shapes, layout.interfaces, moved_cables(assembly, layout, p), assembly.unit_weight_kN_m3,
+                    assembly.friction)
     if solver is None or not solver.update(sys_):
-        solver = OsqpSolver(sys_)
+        solver = OsqpSolver(sys_, time_limit_s=max(min(time_limit_s, 30.0), 0.5))
     sol = solver.solve()
     if sol.x is None:
         return None, sys_, None, solver
@@ -302,7 +305,7 @@ def _evaluate(layout, p, assembly, solver, metric):
 
 def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume=(), rigid=(), gamma=0.0,
              max_iter=20, time_limit_s=60.0, metric="torque", progress=None, cancel: threading.Event | None = None,
-             step_fraction=0.05, method="gradient"):
+             step_fraction=0.05, method="gradient", stop_fraction=0.01, on_iteration=None):
     """Reshape an assembly along its structural gradient until it stands (§8).
 
     Parameters
@@ -319,9 +322,14 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     metric : {"torque", "tension"}
     progress : callable(fraction, message), optional
     cancel : threading.Event, optional
+    on_iteration : callable(iteration, infeasibility), optional
+        Called after every accepted step (a live plot, Fig. 16).
+    stop_fraction : float
+        Stop when y falls to this fraction of the input's (§9: 1 %); 0 runs on to feasibility.
     method : {"gradient", "lbfgs"}
-        Snapped gradient steps with step-size control, or L-BFGS (scipy) on
-        ``y/y0 + γ v/v0 + penalties`` followed by one Gauss–Newton snap (§5.3).
+        Snapped gradient steps with step-size control; "lbfgs" continues where they stop
+        with L-BFGS (scipy) on ``y/y_start + γ v/v0 + penalties`` and one final
+        Gauss–Newton snap (§5.3, Fig. 16).
 
     Returns
     -------
@@ -340,7 +348,7 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
                 raise AssemblyError(f"--{name}: no block with id {b!r}")
     layout = Layout(shapes, interfaces, fix, thickness, orientation, volume, rigid)
     p = layout.p0.copy()
-    y, sys_, x, solver = _evaluate(layout, p, assembly, None, metric)
+    y, sys_, x, solver = _evaluate(layout, p, assembly, None, metric, time_limit_s)
     if y is None:
         raise AssemblyError("the equilibrium QP of the input did not solve")
     weight0 = _weight(sys_)
@@ -350,14 +358,10 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     status = "max_iter"
     feasible = _feasible(sys_)
     it = 0
-    if method == "lbfgs" and not feasible:
-        p, y, sys_, x, it, status = _lbfgs(layout, p, assembly, metric, gamma, max_iter, t0, time_limit_s, cancel,
-                                           progress, history, y0, sys_)
-        feasible = _feasible(sys_)
-    elif method != "gradient":
+    if method not in ("gradient", "lbfgs"):
         raise AssemblyError(f"expected method 'gradient' or 'lbfgs', got {method!r}")
-    while not feasible and method == "gradient":
-        if y <= 0.01 * y0 and it > 0:
+    while not feasible:
+        if y <= stop_fraction * y0 and it > 0:
             status = "converged"
             break
         if it >= max_iter:
@@ -403,9 +407,18 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
         step *= 1.5
         it += 1
         history.append(float(y))
+        if on_iteration is not None:
+            on_iteration(it, float(y))
         feasible = _feasible(sys_)
         if progress is not None:
             progress(min(1.0, it / max(max_iter, 1)), f"iteration {it}: infeasibility {y:.3g}")
+    if method == "lbfgs" and not feasible and status in ("stalled", "max_iter", "converged") \
+            and time.perf_counter() - t0 < time_limit_s:
+        # Fig. 16: the gradient steps get close, L-BFGS improves further
+        p, y, sys_, x, extra, status = _lbfgs(layout, p, assembly, metric, gamma, max(max_iter, 10), t0,
+                                              time_limit_s, cancel, progress, history, history[-1], sys_)
+        it += extra
+        feasible = _feasible(sys_)
     if feasible:
         status = "feasible"
     plan, coin = layout.errors(p)
@@ -427,21 +440,28 @@ def _lbfgs(layout, p0, assembly, metric, gamma, max_iter, t0, time_limit_s, canc
 
     def fun(z):
         p = full(z)
+        r, J = layout.residuals(p, p)
+        if not layout.valid(p, tol=5e-2):
+            # far outside valid masonry: a steep wall that sends the line search back
+            return 1e3 * (1.0 + float(r @ r)), (2e3 * (J.T @ r))[fr]
         shapes = layout.shapes_at(p)
-        sys_ = assemble(shapes, layout.interfaces, assembly.cables, assembly.unit_weight_kN_m3, assembly.friction)
-        sol = OsqpSolver(sys_).solve()
-        if sol.x is None:
-            return np.inf, np.zeros_like(z)
-        y, grads, _, _ = structural_gradient(sys_, sol.x, metric)
+        try:
+            sys_ = assemble(shapes, layout.interfaces, moved_cables(assembly, layout, p), assembly.unit_weight_kN_m3,
+                            assembly.friction)
+            sol = OsqpSolver(sys_).solve()
+            if sol.x is None:
+                raise ValueError(sol.status)
+            y, grads, _, _ = structural_gradient(sys_, sol.x, metric)
+        except (ValueError, np.linalg.LinAlgError):
+            return 1e3 * (1.0 + float(r @ r)), (2e3 * (J.T @ r))[fr]
         grad = np.concatenate(grads).ravel() / y0
         if gamma:
             for b, sh in enumerate(shapes):
                 if not sh.support:
                     _, _, dvol, _ = volume_centroid_jacobian(sh.vertices, sh.faces)
                     grad[3 * layout.offset[b]:3 * layout.offset[b + 1]] += gamma * dvol.ravel() / v0
-        r, J = layout.residuals(p, p)
-        val = y / y0 + gamma * _volume(sys_) / v0 + float(r @ r)
-        grad += 2 * (J.T @ r)
+        val = y / y0 + gamma * _volume(sys_) / v0 + LBFGS_PENALTY * float(r @ r)
+        grad += 2 * LBFGS_PENALTY * (J.T @ r)
         if y < state["best"][0] and layout.valid(p):
             state["best"] = (y, p.copy(), sys_, sol.x)
         return val, grad[fr]
@@ -485,9 +505,30 @@ def _feasible(sys_):
     return least is not None and least <= FEASIBLE_TENSION * sys_.total_weight
 
 
+def moved_cables(assembly, layout, p):
+    """Cables whose block ends follow their block (by the mean displacement of its vertices)."""
+    if not assembly.cables:
+        return assembly.cables
+    index = {blk.id: b for b, blk in enumerate(assembly.blocks)}
+    shift = {}
+
+    def end(e):
+        if e.block is None:
+            return e
+        b = index[e.block]
+        if b not in shift:
+            shift[b] = layout.vertices(p, b).mean(0) - layout.vertices(layout.p0, b).mean(0)
+        return replace(e, point=tuple(float(x) for x in np.array(e.point) + shift[b]))
+
+    return tuple(replace(c, start=end(c.start), end=end(c.end)) for c in assembly.cables)
+
+
 def _to_assembly(assembly, layout, p):
     blocks = []
     for b, blk in enumerate(assembly.blocks):
         V = layout.vertices(p, b)
         blocks.append(replace(blk, vertices=tuple(tuple(round(float(c), 9) + 0.0 for c in v) for v in V)))
-    return replace(assembly, blocks=tuple(blocks))
+    cables = tuple(replace(c, start=replace(c.start, point=tuple(round(x, 9) for x in c.start.point)),
+                           end=replace(c.end, point=tuple(round(x, 9) for x in c.end.point)))
+                   for c in moved_cables(assembly, layout, p))
+    return replace(assembly, blocks=tuple(blocks), cables=cables)
