@@ -173,3 +173,34 @@ def test_source_and_data_files_are_refused(voila, path):
 def test_images_are_served(voila):
     with urllib.request.urlopen(voila.url + "voila/files/docs/screenshot.png", timeout=10) as r:
         assert r.status == 200 and r.read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def test_every_tab_draws_its_canvas(app_page):
+    """Each tool's tab shows a drawn canvas when opened (its canvas was drawn after the browser connected)."""
+    app_page.open()
+    page = app_page.page
+    tabs = page.locator(".lm-TabBar-tab")
+    titles = tabs.all_inner_texts()
+    assert titles[0] == "Structure" and {"Precast", "Masonry", "Irregular"} <= set(titles)
+    for i, title in enumerate(titles):
+        tabs.nth(i).click()
+        deadline = time.monotonic() + 20
+        inked = 0
+        while time.monotonic() < deadline:
+            inked = page.evaluate("""() => {
+                let best = 0;
+                for (const c of document.querySelectorAll('canvas')) {
+                    const r = c.getBoundingClientRect();
+                    if (!r.width || !r.height || !c.width) continue;   // canvases of hidden tabs
+                    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+                    let n = 0;
+                    for (let k = 0; k < d.length; k += 16) if (d[k+3] > 0 && (d[k] < 200 || d[k+1] < 200 || d[k+2] < 200)) n++;
+                    best = Math.max(best, n);
+                }
+                return best;
+            }""")
+            if inked > 300:
+                break
+            time.sleep(0.2)
+        assert inked > 300, f"the {title} tab's canvas is blank"
+    assert "failed" not in app_page.status()
