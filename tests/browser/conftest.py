@@ -177,6 +177,12 @@ class AppPage:
 
 
 @pytest.fixture
+def app_page_class():
+    """The AppPage helper, for tests that manage their own browser context."""
+    return AppPage
+
+
+@pytest.fixture
 def app_page(browser, voila):
     ctx = browser.new_context(viewport={"width": 1300, "height": 950}, accept_downloads=True)
     page = ctx.new_page()

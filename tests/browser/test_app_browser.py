@@ -104,11 +104,10 @@ def test_reload_draws_the_canvas_again(app_page):
     app_page.wait_drawn()
 
 
-def test_closing_the_page_frees_its_kernel(browser, voila):
+def test_closing_the_page_frees_its_kernel(browser, voila, app_page_class):
     ctx = browser.new_context()
     page = ctx.new_page()
-    from conftest import AppPage
-    AppPage(page, voila.url).open()
+    app_page_class(page, voila.url).open()
     kernel_id = page.evaluate("() => JSON.parse(document.getElementById('jupyter-config-data').textContent).kernelId")
     assert voila.kernel_pids(kernel_id), "the page's kernel is not a process of this server"
     page.close(run_before_unload=True)
