@@ -38,6 +38,8 @@ def real_drag(page, a, b, steps=12):
 def test_page_renders_with_no_external_request(app_page):
     app_page.open()
     assert app_page.inked_pixels() > 500
+    box = app_page.plan_canvas_box()
+    assert (round(box["width"]), round(box["height"])) == (760, 520)  # a px size: the canvas does not stretch
     outside = [u for u in app_page.requests if not u.startswith(app_page.url) and not u.startswith(("data:", "blob:"))
                and not u.startswith(app_page.url.replace("http", "ws"))]
     assert outside == []
@@ -203,3 +205,22 @@ def test_every_tab_draws_its_canvas(app_page):
             time.sleep(0.2)
         assert inked > 300, f"the {title} tab's canvas is blank"
     assert "failed" not in app_page.status()
+
+
+def test_a_page_that_never_connects_has_its_kernel_culled(chromium):
+    """Any GET starts a kernel; one whose page never connects is culled once idle (voila.json turns
+    culling on; here with short timeouts so the test does not wait 15 minutes)."""
+    import re
+    from conftest import VoilaServer  # noqa: the browser folder's own conftest, first on sys.path here
+    server = VoilaServer(["--MappingKernelManager.cull_idle_timeout=3", "--MappingKernelManager.cull_interval=1"])
+    try:
+        with urllib.request.urlopen(server.url, timeout=60) as r:
+            html = r.read().decode()
+        kernel_id = re.search(r'"kernelId":\s*"([0-9a-f-]+)"', html).group(1)
+        assert server.kernel_pids(kernel_id)
+        deadline = time.monotonic() + 40
+        while time.monotonic() < deadline and server.kernel_pids(kernel_id):
+            time.sleep(0.5)
+        assert not server.kernel_pids(kernel_id), "an idle kernel without a page was not culled"
+    finally:
+        server.stop()
