@@ -18,7 +18,7 @@ sys.path.insert(0, str(ROOT))
 
 from lib.model import Program  # noqa: E402
 from lib.solvers.precast import (fill_layer_milp, fill_layers_shared_milp, generate_layout,  # noqa: E402
-                                 initial_layout, optimize_proxies)
+                                 initial_layout, optimize_proxies, run_pipeline)
 from lib.solvers.precast.fill import Filler  # noqa: E402
 
 PROGRAMS = sorted((ROOT / "examples" / "programs").glob("*.json"))
@@ -49,17 +49,22 @@ def main():
               f"{target or '-':>8} "
               f"{res.cost_before:9.2f} {res.cost_after:9.2f}")
     print()
-    print("Whole pipeline and casting (partition → optimization → regeneration → casting)")
-    print(f"{'example':34s} {'pipeline s':>10s} {'cast s':>7s} {'cuts direct':>11s} {'cuts opt':>8s} "
-          f"{'saved':>6s} {'max shift m':>11s} {'missing':>7s}")
+    print("Whole pipeline and casting (partition and search → optimization → regeneration → casting);")
+    print("missing: connections of the program the final layout misses, with §4's partition and swap pass")
+    print("alone → with the slicing-tree search")
+    print(f"{'example':34s} {'pipeline s':>10s} {'search s':>8s} {'cast s':>7s} {'cuts direct':>11s} "
+          f"{'cuts opt':>8s} {'saved':>6s} {'max shift m':>11s} {'missing':>9s}")
     results = {}
     for name, p in progs.items():
         t, _, res = median_time(lambda: generate_layout(p), repeat=3)
+        ts, _, _ = median_time(lambda: initial_layout(p), repeat=3)
+        before = run_pipeline(initial_layout(p, trials=48, search=False))   # the tool before the search
         results[name] = res
         c = res.casting
         saved = 1 - c.cuts_optimized / max(1, c.cuts_direct)
-        print(f"{name:34s} {t:10.3f} {c.seconds:7.3f} {c.cuts_direct:11d} {c.cuts_optimized:8d} {saved:6.0%} "
-              f"{c.max_shift_m:11.3f} {len(res.missing_adjacencies):7d}")
+        miss = f"{len(before.missing_adjacencies)} → {len(res.missing_adjacencies)}"
+        print(f"{name:34s} {t:10.3f} {ts:8.3f} {c.seconds:7.3f} {c.cuts_direct:11d} {c.cuts_optimized:8d} "
+              f"{saved:6.0%} {c.max_shift_m:11.3f} {miss:>9s}")
     print(f"{'paper, Fig. 5 (single storey)':34s} {'':10s} {'':7s} {49:11d} {9:8d} {1 - 9 / 49:6.0%}")
     print(f"{'paper, Fig. 8 plan 1':34s} {'':10s} {'':7s} {56:11d} {20:8d} {1 - 20 / 56:6.0%}")
     print(f"{'paper, Fig. 8 plan 2':34s} {'':10s} {'':7s} {72:11d} {26:8d} {1 - 26 / 72:6.0%}   (target ≥ 65 %)")

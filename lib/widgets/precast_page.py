@@ -6,6 +6,8 @@ background after every Generate, wall drag or swap.
 """
 from __future__ import annotations
 
+import html
+
 import math
 import pathlib
 from dataclasses import replace
@@ -467,7 +469,8 @@ class PrecastPage(Page):
         self.info.value = (f"<b>Cuts</b> direct {c.cuts_direct} → optimized {c.cuts_optimized} "
                            f"({c.panels and sum(c.panels)} panels, {c.special_panels} above/below openings, "
                            f"walls moved ≤ {c.max_shift_m:.2f} m) · {cost} · <b>missing connections</b>: {miss}"
-                           + (f" · restored through {routes}" if routes else ""))
+                           + (f" · restored through {routes}" if routes else "")
+                           + "".join(f"<br>{html.escape(s)}" for s in r.impossible))
 
     # ---- layout canvas --------------------------------------------------------------------------------------
     def _storey_changed(self, change) -> None:

@@ -32,4 +32,5 @@ def programs():
 @pytest.fixture(scope="session")
 def generated(programs):
     from lib.solvers.precast import generate_layout
-    return {k: generate_layout(p) for k, p in programs.items()}
+    # a generous budget: the search then runs its counted steps on a loaded machine too
+    return {k: generate_layout(p, time_limit_s=60.0) for k, p in programs.items()}

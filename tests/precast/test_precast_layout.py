@@ -71,7 +71,7 @@ def test_stairs_share_one_rectangle_on_every_storey(programs, generated):
 def test_swap_pass_never_adds_missing_connections(programs):
     from lib.solvers.precast.partition import _partition_once, swap_to_connect
     p = programs["01_apartment_14_rooms"]
-    raw = _partition_once(p, *p.outline_m, None)
+    raw = _partition_once(p, *p.outline_m, None)[0]
     assert len(missing_adjacencies(swap_to_connect(raw, 0))) <= len(missing_adjacencies(raw))
 
 

@@ -35,7 +35,7 @@ from lib.model import Program
 from .casting import CastingResult, cast_layout
 from .layout import (Grid, Layout, PlacedRoom, WallSegment, cells_to_rects, connection_length_m,
                      missing_adjacencies, wall_segments)
-from .partition import initial_layout
+from .partition import impossible_connections, initial_layout
 from .proxy import ProxyResult, optimize_proxies
 from .regenerate import RegenerationResult, regenerate
 
@@ -46,7 +46,9 @@ class LayoutResult:
 
     ``layout`` is the final, cast layout; ``start`` the layout the optimization started from
     (the partition, or the layout right after the interaction); ``regeneration.steps`` are
-    the stages of Fig. 4; ``routes`` maps each missing connection to the rooms joining it.
+    the stages of Fig. 4; ``routes`` maps each missing connection to the rooms joining it;
+    ``impossible`` says, in plain sentences, which storeys' connections no layout can all
+    meet (:func:`~lib.solvers.precast.partition.impossible_connections`).
     """
 
     layout: Layout
@@ -58,6 +60,7 @@ class LayoutResult:
     routes: tuple[tuple[str, ...], ...]
     seconds: float
     status: str
+    impossible: tuple[str, ...] = ()
 
     def building(self, storey_height_m: float = 3.0):
         """The layout as a Building, with the casting's windows and entrance on the outline."""
@@ -76,6 +79,7 @@ class LayoutResult:
             "rooms": [r.to_dict() for r in self.layout.rooms],
             "walls": [w.to_dict() for w in self.walls()],
             "missing_adjacencies": [list(p) for p in self.missing_adjacencies],
+            "impossible": list(self.impossible),
             "routes": [list(r) for r in self.routes],
             "cuts_direct": c.cuts_direct if c else None,
             "cuts_optimized": c.cuts_optimized if c else None,
@@ -156,8 +160,9 @@ def run_pipeline(start: Layout, optimize: bool = True, cast: bool = True, time_l
                               progress=sub(0.7, 1.0))
         layout = casting.layout
     missing = tuple(missing_adjacencies(layout))
+    impossible = impossible_connections(layout.program) if missing else ()
     return LayoutResult(layout, start, proxy, regen, casting, missing, _routes(layout, missing),
-                        time.perf_counter() - t0, status)
+                        time.perf_counter() - t0, status, impossible)
 
 
 def generate_layout(program: Program, optimize: bool = True, cast: bool = True, time_limit_s: float = 10.0,
@@ -187,7 +192,9 @@ def generate_layout(program: Program, optimize: bool = True, cast: bool = True, 
         The program cannot be laid out (areas that do not fit, a graph in pieces).
     """
     t0 = time.perf_counter()
-    start = initial_layout(program)
+    if progress:
+        progress(0.0, "partitioning the outline")
+    start = initial_layout(program, time_limit_s=0.3 * time_limit_s)
     return run_pipeline(start, optimize, cast, time_limit_s, cancel, progress, t0)
 
 

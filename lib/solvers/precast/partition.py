@@ -2,8 +2,13 @@
 
 Rooms are ranked by valence in the connection graph; the two key rooms of a group seed
 two sub-groups, the region is split in proportion to the sub-groups' areas, and the
-process recurses until every region holds one room. A final pass swaps rooms of
-comparable area when that lowers the number of missing connections. On several storeys
+process recurses until every region holds one room. Beyond the paper, when that partition
+misses connections its slicing tree is improved by the seeded local search of
+:mod:`~lib.solvers.precast.search` (missing connections first, then areas and shapes);
+without it the five example programs missed 1, 0, 3, 5 and 5 connections, with it none.
+A final pass swaps rooms of comparable area when that lowers the number of missing
+connections. A storey whose connections form a non-planar graph can never meet them all
+(:func:`impossible_connections` says so in the result). On several storeys
 the stair is placed once (on the lowest storey that has one) and the other storeys are
 partitioned around the same rectangle.
 
@@ -32,12 +37,15 @@ Choices the paper leaves open:
 """
 from __future__ import annotations
 
+import time
 from math import sqrt
+from typing import Optional
 
 import numpy as np
 
 from lib.model import DocumentError, Program
 from .layout import Layout, PlacedRoom, Rect, missing_adjacencies, rect_area
+from .search import MAX_RATIO, MAX_RATIO_PASSAGE, Scorer, StoreyState, anneal, tree_rects
 
 KIND_ORDER = ("living", "dining", "bedroom", "kitchen", "study", "office", "meeting", "room", "hall", "entry",
               "bath", "toilet", "laundry", "storage", "porch", "balcony", "stair")
@@ -95,6 +103,43 @@ def check_program(program: Program) -> tuple[float, float]:
     return W, H
 
 
+def impossible_connections(program: Program) -> tuple[str, ...]:
+    """Plain sentences for the storeys whose connections no plan of rectangles can all meet.
+
+    Rooms that tile a storey (rectangles or not) touch along walls like countries on a map,
+    so the pairs that share a wall form a planar graph. A storey whose program connections
+    form a non-planar graph therefore misses at least one of them in every layout; the
+    sentence names the rooms of a Kuratowski subgraph (a K5 or K3,3 in disguise), among
+    whose connections one at least must be dropped. Pairs on different storeys join
+    through the stair and are not checked.
+
+    Examples
+    --------
+    >>> from lib.model import Program, ProgramRoom
+    >>> names = "abcde"
+    >>> p = Program(rooms=tuple(ProgramRoom(n, 10.0) for n in names),
+    ...             adjacency=tuple((a, b) for i, a in enumerate(names) for b in names[i + 1:]),
+    ...             outline_m=(10.0, 5.0))
+    >>> impossible_connections(p)[0][:60]
+    'storey 0: the connections among a, b, c, d, e cannot all be '
+    """
+    import networkx as nx
+    out = []
+    order = {r.name: i for i, r in enumerate(program.rooms)}
+    for s in range(program.storeys):
+        names = {r.name for r in program.rooms if r.storey == s}
+        g = nx.Graph()
+        g.add_edges_from((a, b) for a, b in program.adjacency if a in names and b in names)
+        planar, witness = nx.check_planarity(g, counterexample=True)
+        if planar:
+            continue
+        rooms = sorted(witness.nodes, key=order.get)
+        out.append(f"storey {s}: the connections among {', '.join(rooms)} cannot all be met: "
+                   f"rooms on one floor touch like regions of a map, and these {witness.number_of_edges()} "
+                   "connections cannot be drawn on a map without crossing, so at least one is always missing")
+    return tuple(out)
+
+
 def _rank_key(program: Program, degree: dict[str, int]):
     order = {r.name: i for i, r in enumerate(program.rooms)}
     kinds = {r.name: r.kind for r in program.rooms}
@@ -132,16 +177,19 @@ def _split_groups(names: list[str], graph: dict[str, set], global_rank) -> tuple
     return g1, g2
 
 
-def partition_region(region: Rect, names: list[str], areas: dict[str, float], graph: dict[str, set],
-                     global_rank, flip=None) -> dict[str, Rect]:
-    """Recursive area-proportional binary partition of ``region`` among ``names`` (§4).
+def partition_tree(region: Rect, names: list[str], areas: dict[str, float], graph: dict[str, set],
+                   global_rank, flip=None):
+    """The slicing tree of the recursive area-proportional partition of §4.
 
-    ``flip()`` (optional) says at each split whether the second sub-group takes the west
-    or south part instead of the first, and (one time in four) whether a nearly square
-    region (sides within ``ALTERNATE_CUT_RATIO``) is cut the other way.
+    Leaves are room names, inner nodes ``(axis, first, second)``: ``"x"`` a vertical cut
+    with the first sub-group to the west, ``"y"`` a horizontal cut with it to the south
+    (see :func:`~lib.solvers.precast.search.tree_rects`). ``flip()`` (optional) says at
+    each split whether the second sub-group takes the west or south part instead of the
+    first, and (one time in four) whether a nearly square region (sides within
+    ``ALTERNATE_CUT_RATIO``) is cut the other way.
     """
     if len(names) == 1:
-        return {names[0]: region}
+        return names[0]
     g1, g2 = _split_groups(names, graph, global_rank)
     if flip is not None and flip():
         g1, g2 = g2, g1
@@ -158,19 +206,33 @@ def partition_region(region: Rect, names: list[str], areas: dict[str, float], gr
     else:
         ym = y0 + frac * (y1 - y0)
         r1, r2 = (x0, y0, x1, ym), (x0, ym, x1, y1)
-    out = partition_region(r1, g1, areas, graph, global_rank, flip)
-    out.update(partition_region(r2, g2, areas, graph, global_rank, flip))
-    return out
+    return ("x" if across_x else "y", partition_tree(r1, g1, areas, graph, global_rank, flip),
+            partition_tree(r2, g2, areas, graph, global_rank, flip))
 
 
-def _regions_around(W: float, H: float, s: Rect) -> list[Rect]:
-    """The outline minus the stair, as up to four rectangles (see module notes)."""
+def partition_region(region: Rect, names: list[str], areas: dict[str, float], graph: dict[str, set],
+                     global_rank, flip=None) -> dict[str, Rect]:
+    """Recursive area-proportional binary partition of ``region`` among ``names`` (§4).
+
+    The rectangles of :func:`partition_tree`'s leaves.
+    """
+    return tree_rects(partition_tree(region, names, areas, graph, global_rank, flip), region, areas)
+
+
+def _regions_around(W: float, H: float, s: Rect, variant: Optional[int] = None) -> list[Rect]:
+    """The outline minus the stair, as up to four rectangles (see module notes).
+
+    ``variant`` 0 keeps full-height strips west and east of the stair, 1 full-width
+    strips south and north; None picks the one whose thinnest piece is widest.
+    """
     x0, y0, x1, y1 = s
     e = 1e-6
     variants = [
         [(0, 0, x0, H), (x1, 0, W, H), (x0, 0, x1, y0), (x0, y1, x1, H)],
         [(0, 0, W, y0), (0, y1, W, H), (0, y0, x0, y1), (x1, y0, W, y1)],
     ]
+    if variant is not None:
+        variants = [variants[variant]]
     best, best_thin = None, -1.0
     for v in variants:
         v = [r for r in v if r[2] - r[0] > e and r[3] - r[1] > e]
@@ -233,17 +295,19 @@ def swap_to_connect(layout: Layout, storey: int, fixed: frozenset = frozenset(),
     return best
 
 
-def initial_layout(program: Program, trials: int = 48, seed: int = 0) -> Layout:
-    """The initial layout f₀ of a program (§4).
+def initial_layout(program: Program, trials: int = 24, seed: int = 0, search: bool = True,
+                   time_limit_s: float = 3.0) -> Layout:
+    """The initial layout f₀ of a program (§4), searched for the program's connections.
 
     The paper's partition fixes which rooms go together but not which side of a cut each
     sub-group takes; that choice decides which connections survive. We partition
     ``trials`` times — first with every first sub-group to the west/south, then with the
     sides, the cut direction of nearly square regions and, around a stair, the deal of
     rooms to the pieces drawn at random from ``seed`` — and keep the layout with the fewest
-    missing connections plus relative area errors ``Σ ((a − A)/A)²`` (a room at twice its
-    target weighs as much as a missing door), then the least skewed rooms (eq. (3) summed),
-    before the swap pass.
+    missing connections plus relative area errors ``Σ ((a − A)/A)²``, then the least skewed
+    rooms (eq. (3) summed). With ``search`` its slicing trees are then improved by the
+    local search of :mod:`~lib.solvers.precast.search` (missing connections first), and
+    the paper's swap pass runs last.
 
     Parameters
     ----------
@@ -252,7 +316,12 @@ def initial_layout(program: Program, trials: int = 48, seed: int = 0) -> Layout:
     trials : int
         Partitions tried (≥ 1).
     seed : int
-        Seed of the side choices.
+        Seed of the side choices and of the search.
+    search : bool
+        Run the slicing-tree search after the partitions.
+    time_limit_s : float
+        Wall-clock budget (s) of the search; the runs are counted (``SEARCH_RESTARTS`` of
+        ``SEARCH_ITERATIONS`` steps), so the budget only cuts a slow machine short.
 
     Returns
     -------
@@ -273,19 +342,114 @@ def initial_layout(program: Program, trials: int = 48, seed: int = 0) -> Layout:
     [(0.0, 0.0, 4.0, 6.0), (4.0, 0.0, 6.0, 6.0)]
     """
     W, H = check_program(program)
+    t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
-    best, best_key = None, None
+    best, best_key, best_states = None, None, None
     for t in range(max(1, trials)):
         flip = None if t == 0 else (lambda: bool(rng.integers(2)))
-        cand = _partition_once(program, W, H, flip, None if t == 0 else rng)
+        cand, states = _partition_once(program, W, H, flip, None if t == 0 else rng)
         area_error = sum(((r.area_m2 - r.target_m2) / r.target_m2) ** 2 for r in cand.rooms)
         key = (len(missing_adjacencies(cand)) + area_error, _skew(cand))
         if best_key is None or key < best_key:
-            best, best_key = cand, key
+            best, best_key, best_states = cand, key, states
+    if search and len(missing_adjacencies(best)) > 0:
+        found = _search(program, W, H, best_states, seed, t0 + time_limit_s)
+        if len(missing_adjacencies(found)) < len(missing_adjacencies(best)):
+            best = found
     fixed = frozenset(r.name for r in program.rooms if r.kind == "stair") if program.storeys > 1 else frozenset()
     for s in range(program.storeys):
         best = swap_to_connect(best, s, fixed)
     return best
+
+
+SEARCH_ITERATIONS = 2000     # annealing steps of one run on one storey
+SEARCH_RESTARTS = 16         # runs at most (each from the partition, then from the best so far, in turn)
+SEARCH_POLISH = 400          # steps a run goes on once it meets every connection
+
+
+def _scorer(program: Program, names, W: float, H: float) -> Scorer:
+    """The search's scorer of one storey: a connection counts when its rooms share a door and a
+    wall; one with less than the proxy optimization's slack (``DOOR_SLACK_M``) to spare costs
+    energy, since the casting's wall moves may take it."""
+    from .proxy import DOOR_SLACK_M, NO_ASPECT_KINDS
+    names = set(names)
+    kinds = {r.name: r.kind for r in program.rooms}
+    ratio = {n: MAX_RATIO if kinds[n] not in NO_ASPECT_KINDS or kinds[n] == "stair" else MAX_RATIO_PASSAGE
+             for n in names}
+    return Scorer(tuple((a, b) for a, b in program.adjacency if a in names and b in names),
+                  {r.name: r.area_m2 for r in program.rooms if r.name in names},
+                  frozenset(n for n in names if kinds[n] not in NO_ASPECT_KINDS),
+                  program.door_m[0] + program.wall_thickness_m - 1e-6, max(W, H) / 10.0, ratio, DOOR_SLACK_M)
+
+
+def _search(program: Program, W: float, H: float, states: dict, seed: int, deadline: float) -> Layout:
+    """Anneal the slicing trees of every storey (reference storey first), see :mod:`.search`.
+
+    Runs restart until every storey meets its connections or the runs or the time are
+    used up; the best layout by (rooms past the hard limits, missing connections, energy)
+    summed over the storeys is kept. A storey around a stair is searched for both ways of
+    cutting the space around the stair.
+    """
+    areas = {r.name: r.area_m2 for r in program.rooms}
+    order = list(states)                      # reference storey first (as partitioned)
+    ref = order[0]
+    names_of = {s: [r.name for r in program.rooms if r.storey == s] for s in range(program.storeys)}
+    stairs_of = {s: [r.name for r in program.rooms if r.storey == s and r.kind == "stair"]
+                 for s in range(program.storeys)}
+    scorers = {s: _scorer(program, names_of[s], W, H) for s in order}
+    floor = len(impossible_connections(program))        # a non-planar storey misses one at least
+    best_total, best_rects = None, None
+    ref_best = states[ref]
+    for restart in range(SEARCH_RESTARTS):
+        if restart and time.perf_counter() > deadline:
+            break
+        start_state = states[ref] if restart % 2 == 0 else ref_best
+        st, key = anneal(start_state, areas, scorers[ref], SEARCH_ITERATIONS, seed + 7919 * restart, deadline,
+                         polish=SEARCH_POLISH)
+        rects = st.rects(areas)
+        total = list(key)
+        ref_stairs = [rects[n] for n in stairs_of[ref]]
+        for k, s in enumerate(order[1:], start=1):
+            rest_names = [n for n in names_of[s] if n not in stairs_of[s]]
+            placed = list(zip(stairs_of[s], ref_stairs))
+            best_s = None
+            for variant in (0, 1):
+                start = _around_state(program, W, H, s, rest_names, placed, areas, variant)
+                if start is None:
+                    continue
+                got, ks = start, scorers[s].key(start.rects(areas))
+                if ks[:2] != (0, 0):
+                    got, ks = anneal(start, areas, scorers[s], SEARCH_ITERATIONS, seed + 104729 * restart + 31 * k
+                                     + variant, deadline, polish=SEARCH_POLISH)
+                if best_s is None or ks < best_s[0]:
+                    best_s = (ks, got)
+            if best_s is None:           # pieces the storey's rooms cannot fill: the partition's own
+                best_s = (scorers[s].key(states[s].rects(areas)), states[s])
+            ks, st_s = best_s
+            total = [a + b for a, b in zip(total, ks)]
+            rects.update(st_s.rects(areas))
+        if best_total is None or tuple(total) < best_total:
+            best_total, best_rects, ref_best = tuple(total), rects, st
+        if best_total[0] == 0 and best_total[1] <= floor:
+            break
+    rooms = tuple(PlacedRoom(r.name, r.kind, r.storey, (tuple(float(v) for v in best_rects[r.name]),), r.area_m2)
+                  for r in program.rooms)
+    return Layout(program, (W, H), rooms)
+
+
+def _around_state(program, W, H, s, rest, placed, areas, variant) -> Optional[StoreyState]:
+    """A starting state of a storey around fixed stairs: pieces cut one way, rooms dealt (§4)."""
+    regions = [(0.0, 0.0, W, H)]
+    for _, srect in placed:
+        regions = [piece for reg in regions for piece in _cut_out(reg, srect, variant)]
+    if len(rest) < len(regions):
+        return None
+    names = [r.name for r in program.rooms if r.storey == s]
+    graph = _graph(program, names)
+    rank = _rank_key(program, {n: len(graph[n]) for n in names})
+    groups = _deal(regions, rest, areas, graph, rank)
+    trees = tuple(partition_tree(reg, g, areas, graph, rank) for reg, g in zip(regions, groups))
+    return StoreyState(tuple(regions), trees, tuple(placed))
 
 
 def _skew(layout: Layout) -> float:
@@ -301,9 +465,11 @@ def _skew(layout: Layout) -> float:
     return total
 
 
-def _partition_once(program: Program, W: float, H: float, flip, rng=None) -> Layout:
+def _partition_once(program: Program, W: float, H: float, flip, rng=None) -> tuple[Layout, dict]:
+    """One partition of every storey; also the slicing trees, by storey, reference storey first."""
     areas = {r.name: r.area_m2 for r in program.rooms}
     rects: dict[str, Rect] = {}
+    states: dict[int, StoreyState] = {}
     stair_by_storey = {s: [r.name for r in program.rooms if r.storey == s and r.kind == "stair"]
                        for s in range(program.storeys)}
     ref = next((s for s in range(program.storeys) if stair_by_storey[s]), None)
@@ -318,7 +484,10 @@ def _partition_once(program: Program, W: float, H: float, flip, rng=None) -> Lay
         rank = _rank_key(program, {n: len(graph[n]) for n in names})
         stairs = stair_by_storey[s]
         if s == ref or not stairs or not ref_stairs:
-            rects.update(partition_region((0.0, 0.0, W, H), names, areas, graph, rank, flip))
+            outline = (0.0, 0.0, W, H)
+            tree = partition_tree(outline, names, areas, graph, rank, flip)
+            states[s] = StoreyState((outline,), (tree,))
+            rects.update(tree_rects(tree, outline, areas))
             if s == ref:
                 ref_stairs = [rects[n] for n in stairs]
             continue
@@ -331,22 +500,26 @@ def _partition_once(program: Program, W: float, H: float, flip, rng=None) -> Lay
         for _, srect in placed:
             regions = [piece for reg in regions for piece in _cut_out(reg, srect)]
         if not rest:
+            states[s] = StoreyState((), (), tuple(placed))
             continue
         if len(rest) < len(regions):
             raise DocumentError("rooms", f"storey {s} needs at least {len(regions)} rooms besides the stair "
                                 "to fill the space around it")
+        trees = []
         for region, group in zip(regions, _deal(regions, rest, areas, graph, rank, rng)):
-            rects.update(partition_region(region, group, areas, graph, rank, flip))
+            trees.append(partition_tree(region, group, areas, graph, rank, flip))
+            rects.update(tree_rects(trees[-1], region, areas))
+        states[s] = StoreyState(tuple(regions), tuple(trees), tuple(placed))
     rooms = tuple(PlacedRoom(r.name, r.kind, r.storey, (tuple(float(v) for v in rects[r.name]),), r.area_m2)
                   for r in program.rooms)
-    return Layout(program, (W, H), rooms)
+    return Layout(program, (W, H), rooms), states
 
 
-def _cut_out(region: Rect, hole: Rect) -> list[Rect]:
+def _cut_out(region: Rect, hole: Rect, variant: Optional[int] = None) -> list[Rect]:
     """``region`` minus ``hole`` as rectangles (``region`` itself if they do not overlap)."""
     x0, y0, x1, y1 = region
     if hole[0] >= x1 - 1e-9 or hole[2] <= x0 + 1e-9 or hole[1] >= y1 - 1e-9 or hole[3] <= y0 + 1e-9:
         return [region]
     h = (max(x0, hole[0]), max(y0, hole[1]), min(x1, hole[2]), min(y1, hole[3]))
-    local = _regions_around(x1 - x0, y1 - y0, (h[0] - x0, h[1] - y0, h[2] - x0, h[3] - y0))
+    local = _regions_around(x1 - x0, y1 - y0, (h[0] - x0, h[1] - y0, h[2] - x0, h[3] - y0), variant)
     return [(r[0] + x0, r[1] + y0, r[2] + x0, r[3] + y0) for r in local]

@@ -34,7 +34,9 @@ Choices the paper leaves open:
   with free proxies (``keep_boundary=False``), with fewer L-shaped rooms and fewer lost connections.
 - **Connections kept**: two rooms the program connects and the layout already joins keep a
   shared wall of at least ``door width + t`` (four linear inequalities per pair), so the
-  optimization cannot squeeze out a door the partition found.
+  optimization cannot squeeze out a door the partition found; where the start has more,
+  up to ``DOOR_SLACK_M`` = 0.6 m more is kept, because the casting's wall traverse (§6)
+  may then move each of the two end lines by 0.3 m.
 - **Neighbours** are found on the proxies (bounding rectangles): every pair whose proxies
   share a side over a positive length is kept together. All these equalities hold at the
   start, so the problem is always feasible.
@@ -59,6 +61,7 @@ from .fill import Filler, to_mm
 from .layout import Layout, PlacedRoom
 
 NO_ASPECT_KINDS = ("hall", "entry", "porch", "stair")
+DOOR_SLACK_M = 0.6   # kept beyond door + wall where the start has it: the casting moves each wall line ≤ 0.3 m
 _TOUCH = 1e-6
 
 
@@ -185,13 +188,13 @@ def build_problem(layout: Layout, keep_boundary: bool = True) -> ProxyProblem:
                     row[b], row[a], row[2 * n + a], row[2 * n + b] = 1, -1, -0.5, -0.5
                     rows.append(row)
                     if frozenset((a, b)) in linked and yov >= need - 1e-9:
-                        _keep_overlap(keep_rows, keep_b, n, a, b, n, 3 * n, need)
+                        _keep_overlap(keep_rows, keep_b, n, a, b, n, 3 * n, min(yov, need + DOOR_SLACK_M))
                 if abs(ra[3] - rb[1]) < _TOUCH and xov > _TOUCH:        # a below b
                     row = np.zeros(4 * n)
                     row[n + b], row[n + a], row[3 * n + a], row[3 * n + b] = 1, -1, -0.5, -0.5
                     rows.append(row)
                     if frozenset((a, b)) in linked and xov >= need - 1e-9:
-                        _keep_overlap(keep_rows, keep_b, n, a, b, 0, 2 * n, need)
+                        _keep_overlap(keep_rows, keep_b, n, a, b, 0, 2 * n, min(xov, need + DOOR_SLACK_M))
     # boundary rooms keep their side on the outline
     for i in range(n):
         for c, e, lo_touch, hi_touch, L in ((i, 2 * n + i, rects[i, 0], rects[i, 2], W),
