@@ -6,9 +6,12 @@ background after every Generate, wall drag or swap.
 """
 from __future__ import annotations
 
+import base64
 import html
+import json
 
 import math
+import re
 import pathlib
 from dataclasses import replace
 from typing import Optional
@@ -29,6 +32,7 @@ EXAMPLES_DIR = pathlib.Path(__file__).resolve().parents[2] / "examples" / "progr
 DEFAULT_EXAMPLE = EXAMPLES_DIR / "02_two_bedroom_flat.json"
 MODES = ("Layout", "Casting", "3D", "Steps")
 TIME_LIMIT_S = 8.0
+FIRST_VIEW_TIME_LIMIT_S = 2.0
 HISTORY_LENGTH = 50   # undo steps kept (each holds a layout and its casting)
 
 
@@ -101,6 +105,12 @@ class PrecastPage(Page):
         self.send_button = W.Button(description="Send to Structure", disabled=True,
                                     tooltip="Open this layout as a building in the Structure tab")
         self.send_button.on_click(self.guarded("Send to Structure")(lambda _b: self.send_to_structure()))
+        # the header's Save keeps the program; the layout itself is kept and reopened here
+        self.layout_link = W.HTML("")
+        self.layout_upload = W.FileUpload(accept=".json,application/json", multiple=False, description="Open layout",
+                                          tooltip="Reopen a layout saved with Download layout JSON",
+                                          layout=W.Layout(width="auto"))
+        self.layout_upload.observe(self.guarded("Open layout")(self._layout_uploaded), names="value")
         self.storey_buttons = W.ToggleButtons(options=[("Storey 0", 0)], value=0,
                                               style={"button_width": "80px"})
         self.storey_buttons.observe(self.guarded("Show storey")(self._storey_changed), names="value")
@@ -125,7 +135,8 @@ class PrecastPage(Page):
         editor = W.VBox([W.HTML("<b>Rooms</b> (name, kind, area m², storey)"), self.rooms_box, self.add_room_button,
                          W.HTML("<b>Connections</b>: click two rooms to link or unlink them, drag to arrange"),
                          self.graph.widget, settings], layout=W.Layout(width="420px"))
-        main = W.VBox([W.HBox([self.generate_button, self.variations_button, self.undo_button, self.send_button]),
+        main = W.VBox([W.HBox([self.generate_button, self.variations_button, self.undo_button, self.send_button,
+                               self.layout_upload, self.layout_link], layout=W.Layout(align_items="center")),
                        W.HBox([self.storey_buttons, self.mode]),
                        W.HBox([self.play, self.step, self.step_label, self.which]),
                        self.view.widget, self.info,
@@ -133,6 +144,8 @@ class PrecastPage(Page):
                        self.variations_box])
         self.widget = W.HBox([editor, main])
         self._load_program_into_widgets()
+        # the default example's layout, casting and 3D are there on first view (a few tens of ms)
+        self.guarded("Generate layout")(self._generate_now)(FIRST_VIEW_TIME_LIMIT_S)
 
     # ---- Page contract ------------------------------------------------------------------------
     def set_document(self, doc) -> None:
@@ -380,6 +393,10 @@ class PrecastPage(Page):
                                                                           cancel=cancel, progress=progress),
                                self._accept, "Generate layout")
 
+    def _generate_now(self, time_limit_s: float) -> None:
+        """Lay out the program in this thread (for the page's first view, before the shell exists)."""
+        self._accept(generate_layout(self.program, time_limit_s=time_limit_s), notify=False)
+
     def move_wall_at(self, storey: int, x_m: float, y_m: float, offset_m: float) -> None:
         layout = self._current_layout()
         from lib.solvers.precast import apply_wall_move
@@ -411,7 +428,7 @@ class PrecastPage(Page):
             raise ValueError("generate a layout first")
         return self.result.layout
 
-    def _accept(self, result: LayoutResult) -> None:
+    def _accept(self, result: LayoutResult, notify: bool = True) -> None:
         if self.result is not None:
             self.history = (self.history + [self.result])[-HISTORY_LENGTH:]
         self.result = result
@@ -423,7 +440,8 @@ class PrecastPage(Page):
         self._mode_changed()
         self._update_info()
         self.graph.redraw()
-        self.changed()
+        if notify:
+            self.changed()
 
     def undo(self) -> None:
         if not self.history:
@@ -457,7 +475,51 @@ class PrecastPage(Page):
                                                      f"{len(res.missing_adjacencies)} missing</small>"), use]))
         self.variations_box.children = boxes
 
+    def layout_json(self) -> Optional[str]:
+        """The current layout as the CLI's ``layout`` JSON (with its program): what Open layout reads."""
+        return json.dumps(self.result.to_dict(), indent=1) if self.result is not None else None
+
+    def open_layout(self, text: str) -> None:
+        """Show a saved layout again: its program goes to the editor, the layout is cast as it is."""
+        from lib.model import parse_json
+        from lib.solvers.precast import Layout, run_pipeline
+        layout = Layout.from_dict(parse_json(text))
+        check_program(layout.program)
+        self.program = layout.program
+        self._graph_pos = {}
+        self.variations = []
+        self.variations_box.children = ()
+        self._load_program_into_widgets()
+        self.run_in_background(lambda progress, cancel: run_pipeline(layout, optimize=False, time_limit_s=TIME_LIMIT_S,
+                                                                     cancel=cancel, progress=progress),
+                               self._accept, "Open layout")
+
+    def _layout_uploaded(self, change) -> None:
+        files = change["new"]
+        if not files:
+            return
+        f = files[0]
+        try:
+            text = bytes(f["content"]).decode("utf-8")
+        except UnicodeDecodeError:
+            raise ValueError(f"{f.get('name', 'the file')} is not a text file") from None
+        try:
+            self.open_layout(text)
+        finally:
+            self.layout_upload.value = ()
+
+    def _update_layout_link(self) -> None:
+        text = self.layout_json()
+        if text is None:
+            self.layout_link.value = ""
+            return
+        name = re.sub(r"[^A-Za-z0-9]+", "_", self.program.name or "").strip("_").lower()
+        b64 = base64.b64encode(text.encode("utf-8")).decode("ascii")
+        self.layout_link.value = (f'<a class="archistat-link" download="{html.escape(name or "layout")}_layout.json" '
+                                  f'href="data:application/json;base64,{b64}">Download layout JSON</a>')
+
     def _update_info(self) -> None:
+        self._update_layout_link()
         r = self.result
         if r is None:
             self.info.value = ""

@@ -152,3 +152,50 @@ def test_variations_side_by_side(page):
     assert len(page.variations_box.children) >= 2, page.app.messages
     page.variations_box.children[1].children[-1].click()
     assert page.result is page.variations[1]
+
+
+def _link_json(page):
+    import base64
+    import json
+    import re
+    m = re.search(r'href="data:application/json;base64,([^"]+)"', page.layout_link.value)
+    assert m, page.layout_link.value
+    return json.loads(base64.b64decode(m.group(1)))
+
+
+def test_first_view_shows_the_default_layout_without_generate():
+    app = FakeApp()
+    p = PrecastPage(app)
+    assert p.result is not None and not [m for m in app.messages if m[0] == "error"], app.messages
+    assert p.result.layout.program == p.program
+    assert "Cuts" in p.info.value and p.view.redraw_count > 0
+    assert p.result.casting.panels and sum(p.result.casting.panels) > 0
+    for mode in ("Casting", "3D"):
+        p.mode.value = mode
+        assert not [m for m in app.messages if m[0] == "error"], app.messages
+    assert p.send_button.disabled is False
+
+
+def test_downloaded_layout_json_reopens_the_same_layout(page, programs):
+    page.set_document(programs["04_office_floor"])
+    page.app.wait()
+    saved = _link_json(page)
+    assert saved["type"] == "precast-layout" and saved["program"]["name"] == page.program.name
+    before = page.result.layout
+    other = PrecastPage(FakeApp())
+    assert other.program != page.program
+    other.open_layout(page.layout_json())
+    other.app.wait()
+    assert other.program == page.program
+    assert [r.parts for r in other.result.layout.rooms] == [r.parts for r in before.rooms]
+    assert other.result.casting.cuts_optimized == page.result.casting.cuts_optimized
+    assert _link_json(other)["rooms"] == saved["rooms"]
+
+
+def test_a_bad_layout_file_is_refused_and_the_layout_stays(page):
+    before = page.result
+    page.guarded("Open layout")(page._layout_uploaded)({"new": ({"name": "x.json", "content": b'{"rooms": []}'},)})
+    page.app.wait()
+    assert page.result is before
+    assert page.app.messages[-1][0] == "error" and "Open layout failed" in page.app.last
+    assert "program" in page.app.last
