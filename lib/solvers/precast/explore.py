@@ -194,7 +194,7 @@ def generate_layout(program: Program, optimize: bool = True, cast: bool = True, 
     t0 = time.perf_counter()
     if progress:
         progress(0.0, "partitioning the outline")
-    start = initial_layout(program, time_limit_s=0.3 * time_limit_s)
+    start = initial_layout(program, time_limit_s=0.4 * time_limit_s)
     return run_pipeline(start, optimize, cast, time_limit_s, cancel, progress, t0)
 
 

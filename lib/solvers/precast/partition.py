@@ -344,16 +344,20 @@ def initial_layout(program: Program, trials: int = 24, seed: int = 0, search: bo
     W, H = check_program(program)
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
-    best, best_key, best_states = None, None, None
+    ranked = []
     for t in range(max(1, trials)):
         flip = None if t == 0 else (lambda: bool(rng.integers(2)))
         cand, states = _partition_once(program, W, H, flip, None if t == 0 else rng)
         area_error = sum(((r.area_m2 - r.target_m2) / r.target_m2) ** 2 for r in cand.rooms)
-        key = (len(missing_adjacencies(cand)) + area_error, _skew(cand))
-        if best_key is None or key < best_key:
-            best, best_key, best_states = cand, key, states
+        ranked.append(((len(missing_adjacencies(cand)) + area_error, _skew(cand)), t, cand, states))
+    ranked.sort(key=lambda item: item[:2])
+    best = ranked[0][2]
     if search and len(missing_adjacencies(best)) > 0:
-        found = _search(program, W, H, best_states, seed, t0 + time_limit_s)
+        # the runs start from the paper's own partition (every first sub-group west/south):
+        # on the examples it anneals to full connection more often than the best-scored trial
+        first = next(item for item in ranked if item[1] == 0)
+        starts = [first[3]] + [item[3] for item in ranked if item[1] != 0][:SEARCH_STARTS - 1]
+        found = _search(program, W, H, starts, seed, t0 + time_limit_s)
         if len(missing_adjacencies(found)) < len(missing_adjacencies(best)):
             best = found
     fixed = frozenset(r.name for r in program.rooms if r.kind == "stair") if program.storeys > 1 else frozenset()
@@ -363,7 +367,8 @@ def initial_layout(program: Program, trials: int = 24, seed: int = 0, search: bo
 
 
 SEARCH_ITERATIONS = 2000     # annealing steps of one run on one storey
-SEARCH_RESTARTS = 16         # runs at most (each from the partition, then from the best so far, in turn)
+SEARCH_RESTARTS = 24         # runs at most (each from the partition, then from the best so far, in turn)
+SEARCH_STARTS = 1            # best partitions the runs start from (more gave no gain on the examples)
 SEARCH_POLISH = 400          # steps a run goes on once it meets every connection
 
 
@@ -382,15 +387,17 @@ def _scorer(program: Program, names, W: float, H: float) -> Scorer:
                   program.door_m[0] + program.wall_thickness_m - 1e-6, max(W, H) / 10.0, ratio, DOOR_SLACK_M)
 
 
-def _search(program: Program, W: float, H: float, states: dict, seed: int, deadline: float) -> Layout:
+def _search(program: Program, W: float, H: float, starts: list[dict], seed: int, deadline: float) -> Layout:
     """Anneal the slicing trees of every storey (reference storey first), see :mod:`.search`.
 
-    Runs restart until every storey meets its connections or the runs or the time are
-    used up; the best layout by (rooms past the hard limits, missing connections, energy)
+    ``starts`` are the slicing trees of the best partitions, by storey. Runs restart (from
+    those partitions in turn, every other run from the best found so far) until every
+    storey meets its connections or the runs or the time are used up; the best layout by (rooms past the hard limits, missing connections, energy)
     summed over the storeys is kept. A storey around a stair is searched for both ways of
     cutting the space around the stair.
     """
     areas = {r.name: r.area_m2 for r in program.rooms}
+    states = starts[0]
     order = list(states)                      # reference storey first (as partitioned)
     ref = order[0]
     names_of = {s: [r.name for r in program.rooms if r.storey == s] for s in range(program.storeys)}
@@ -403,7 +410,7 @@ def _search(program: Program, W: float, H: float, states: dict, seed: int, deadl
     for restart in range(SEARCH_RESTARTS):
         if restart and time.perf_counter() > deadline:
             break
-        start_state = states[ref] if restart % 2 == 0 else ref_best
+        start_state = starts[(restart // 2) % len(starts)][ref] if restart % 2 == 0 else ref_best
         st, key = anneal(start_state, areas, scorers[ref], SEARCH_ITERATIONS, seed + 7919 * restart, deadline,
                          polish=SEARCH_POLISH)
         rects = st.rects(areas)

@@ -35,11 +35,10 @@ reference storey is searched again from another seed, within the budget.
 from __future__ import annotations
 
 import math
+import random
 import time
 from dataclasses import dataclass
 from typing import Optional, Union
-
-import numpy as np
 
 from .layout import Rect, rect_area
 
@@ -259,47 +258,48 @@ def _node_paths(tree: Tree, cache: dict) -> tuple[list, list]:
     return got[1], got[2]
 
 
-def _propose(state: StoreyState, rng: np.random.Generator, cache: Optional[dict] = None) -> Optional[StoreyState]:
+def _propose(state: StoreyState, rng: random.Random, cache: Optional[dict] = None) -> Optional[StoreyState]:
     cache = {} if cache is None else cache
     trees = list(state.trees)
-    k = int(rng.integers(len(trees)))
+    k = rng.randrange(len(trees))
     t = trees[k]
-    move = int(rng.integers(5 if len(trees) > 1 else 4))
+    move = rng.randrange(5 if len(trees) > 1 else 4)
     inner = _node_paths(t, cache)[0]
     if move == 0 and inner:                                  # flip a cut
-        p = inner[int(rng.integers(len(inner)))]
+        p = inner[rng.randrange(len(inner))]
         axis, a, b = _get(t, p)
         trees[k] = _set(t, p, ("y" if axis == "x" else "x", a, b))
     elif move == 1 and inner:                                # exchange sides
-        p = inner[int(rng.integers(len(inner)))]
+        p = inner[rng.randrange(len(inner))]
         axis, a, b = _get(t, p)
         trees[k] = _set(t, p, (axis, b, a))
     elif move == 2:                                          # exchange two rooms
         spots = [(i, p) for i, tr in enumerate(trees) for p in _node_paths(tr, cache)[1]]
         if len(spots) < 2:
             return None
-        i, j = rng.choice(len(spots), 2, replace=False)
+        i, j = rng.randrange(len(spots)), rng.randrange(len(spots) - 1)
+        j += j >= i
         (ti, pi), (tj, pj) = spots[i], spots[j]
         ni, nj = _get(trees[ti], pi), _get(trees[tj], pj)
         trees[ti] = _set(trees[ti], pi, nj)
         trees[tj] = _set(trees[tj], pj, ni)
     else:                                                    # prune and graft (maybe to another piece)
-        dest = k if move == 3 else int(rng.integers(len(trees)))
+        dest = k if move == 3 else rng.randrange(len(trees))
         inner_t, leaf_t = _node_paths(t, cache)
         sub_paths = [p for p in inner_t if p] + leaf_t
         if len(sub_paths) < 2:
             return None
-        p = sub_paths[int(rng.integers(len(sub_paths)))]
+        p = sub_paths[rng.randrange(len(sub_paths))]
         sub = _get(t, p)
         rest = _remove(t, p)
         trees[k] = rest
         host = trees[dest]
         targets = _node_paths(host, cache)
         targets = targets[0] + targets[1]
-        q = targets[int(rng.integers(len(targets)))]
+        q = targets[rng.randrange(len(targets))]
         node = _get(host, q)
-        axis = "x" if rng.integers(2) else "y"
-        pair = (axis, sub, node) if rng.integers(2) else (axis, node, sub)
+        axis = "x" if rng.getrandbits(1) else "y"
+        pair = (axis, sub, node) if rng.getrandbits(1) else (axis, node, sub)
         trees[dest] = _set(host, q, pair)
     return StoreyState(state.regions, tuple(trees), state.fixed)
 
@@ -310,10 +310,10 @@ def _find(tree: Tree, name: str, prefix=()) -> Optional[tuple]:
     return _find(tree[1], name, prefix + (1,)) or _find(tree[2], name, prefix + (2,))
 
 
-def _propose_join(state: StoreyState, pair: tuple[str, str], rng: np.random.Generator) -> Optional[StoreyState]:
+def _propose_join(state: StoreyState, pair: tuple[str, str], rng: random.Random) -> Optional[StoreyState]:
     """A move aimed at one missing pair: either prune one of its rooms and graft it beside the
     other (or one of its near ancestors), or flip or exchange a cut on the path between them."""
-    mover, stay = pair if rng.integers(2) else pair[::-1]
+    mover, stay = pair if rng.getrandbits(1) else pair[::-1]
     trees = list(state.trees)
     where = {}
     for i, t in enumerate(trees):
@@ -329,12 +329,12 @@ def _propose_join(state: StoreyState, pair: tuple[str, str], rng: np.random.Gene
         common = 0
         while common < min(len(p), len(q)) and p[common] == q[common]:
             common += 1
-        path = p if rng.integers(2) else q
+        path = p if rng.getrandbits(1) else q
         spots = [path[:d] for d in range(common, len(path))]
         if spots:
-            at = spots[int(rng.integers(len(spots)))]
+            at = spots[rng.randrange(len(spots))]
             axis, a, b = _get(trees[i], at)
-            new = ("y" if axis == "x" else "x", a, b) if rng.integers(2) else (axis, b, a)
+            new = ("y" if axis == "x" else "x", a, b) if rng.getrandbits(1) else (axis, b, a)
             trees[i] = _set(trees[i], at, new)
             return StoreyState(state.regions, tuple(trees), state.fixed)
     if not p:
@@ -342,11 +342,13 @@ def _propose_join(state: StoreyState, pair: tuple[str, str], rng: np.random.Gene
     trees[i] = _remove(trees[i], p)
     j = where[stay][0]
     q = _find(trees[j], stay)
-    up = min(len(q), int(rng.geometric(0.6)) - 1)     # mostly beside the room itself
+    up = 0                                            # mostly beside the room itself
+    while up < len(q) and rng.random() >= 0.6:
+        up += 1
     q = q[:len(q) - up]
     node = _get(trees[j], q)
-    axis = "x" if rng.integers(2) else "y"
-    trees[j] = _set(trees[j], q, (axis, mover, node) if rng.integers(2) else (axis, node, mover))
+    axis = "x" if rng.getrandbits(1) else "y"
+    trees[j] = _set(trees[j], q, (axis, mover, node) if rng.getrandbits(1) else (axis, node, mover))
     return StoreyState(state.regions, tuple(trees), state.fixed)
 
 
@@ -359,7 +361,7 @@ def anneal(state: StoreyState, areas: dict[str, float], scorer: Scorer, iteratio
     missing connections, energy), best in that order. With ``polish``, the walk stops that
     many iterations after it first meets a state with no flaw and no missing connection.
     """
-    rng = np.random.default_rng(seed)
+    rng = random.Random(seed)
     cache: dict = {}
     paths: dict = {}
 
@@ -367,8 +369,9 @@ def anneal(state: StoreyState, areas: dict[str, float], scorer: Scorer, iteratio
         flaws, m, e = scorer.key(st.rects(areas, cache))
         return MISSING_WEIGHT * m + lam * (e - MISSING_WEIGHT * m), m, (flaws, m, e)
 
+    lam0 = SHAPE_START
     ramp = max(1, int(SHAPE_RAMP * iterations))
-    lam = SHAPE_START
+    lam = lam0
     e_cur, m_cur, k_cur = energy(state, lam)
     cur, best, k_best = state, state, k_cur
     cur_missing = None
@@ -378,7 +381,7 @@ def anneal(state: StoreyState, areas: dict[str, float], scorer: Scorer, iteratio
             break
         temp = t_start * (t_end / t_start) ** (it / max(1, iterations - 1))
         if it <= ramp:     # shape terms weighed in gradually (a continuation): rooms first meet, then take shape
-            lam = SHAPE_START ** (1.0 - it / ramp)
+            lam = lam0 ** (1.0 - it / ramp)
             if (it & 15) == 0:
                 e_cur = energy(cur, lam)[0]
         if len(cache) > 50000:
@@ -388,7 +391,7 @@ def anneal(state: StoreyState, areas: dict[str, float], scorer: Scorer, iteratio
         if m_cur and rng.random() < JOIN_PROBABILITY:
             if cur_missing is None:
                 cur_missing = scorer.missing_pairs(cur.rects(areas, cache))
-            cand = _propose_join(cur, cur_missing[int(rng.integers(len(cur_missing)))], rng)
+            cand = _propose_join(cur, cur_missing[rng.randrange(len(cur_missing))], rng)
         else:
             cand = _propose(cur, rng, paths)
         if cand is None:
