@@ -8,10 +8,15 @@ optimized 49 → 9, 56 → 20 and 72 → 26.
 """
 from __future__ import annotations
 
+import os
 import statistics
 import sys
 import time
 from pathlib import Path
+
+# The problems here are small and dense; on a shared two-core machine OpenBLAS's worker threads
+# then spin against other processes and one 43 × 56 SVD can take 50 ms instead of 0.3 ms.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
