@@ -91,26 +91,36 @@ def tree_rects(tree: Tree, region: Rect, areas: dict[str, float], out: Optional[
     {'a': (0, 0, 2.0, 2), 'b': (2.0, 0, 4, 1.0), 'c': (2.0, 1.0, 4, 2)}
     """
     out = {} if out is None else out
-    _rects(tree, region, areas, out, {} if cache is None else cache)
+    _rects(tree, *region, areas, out, {} if cache is None else cache)
     return out
 
 
-def _rects(tree, region, areas, out, cache) -> None:
-    if isinstance(tree, str):
-        out[tree] = region
+def _area(tree, areas, cache) -> float:
+    if type(tree) is str:
+        return areas[tree]
+    got = cache.get(id(tree))
+    if got is not None and got[0] is tree:
+        return got[1]
+    value = _area(tree[1], areas, cache) + _area(tree[2], areas, cache)
+    cache[id(tree)] = (tree, value)
+    return value
+
+
+def _rects(tree, x0, y0, x1, y1, areas, out, cache) -> None:
+    if type(tree) is str:
+        out[tree] = (x0, y0, x1, y1)
         return
     axis, a, b = tree
-    aa, ab = tree_area(a, areas, cache), tree_area(b, areas, cache)
+    aa, ab = _area(a, areas, cache), _area(b, areas, cache)
     frac = aa / (aa + ab)
-    x0, y0, x1, y1 = region
     if axis == "x":
         xm = x0 + frac * (x1 - x0)
-        _rects(a, (x0, y0, xm, y1), areas, out, cache)
-        _rects(b, (xm, y0, x1, y1), areas, out, cache)
+        _rects(a, x0, y0, xm, y1, areas, out, cache)
+        _rects(b, xm, y0, x1, y1, areas, out, cache)
     else:
         ym = y0 + frac * (y1 - y0)
-        _rects(a, (x0, y0, x1, ym), areas, out, cache)
-        _rects(b, (x0, ym, x1, y1), areas, out, cache)
+        _rects(a, x0, y0, x1, ym, areas, out, cache)
+        _rects(b, x0, ym, x1, y1, areas, out, cache)
 
 
 def leaves(tree: Tree) -> list[str]:
