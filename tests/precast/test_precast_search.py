@@ -128,3 +128,18 @@ def test_planar_programs_are_not_called_impossible(programs):
     assert impossible_connections(p) == ()
     p = Program(rooms=p.rooms, adjacency=adj + (("a", "b"),), outline_m=(10.0, 5.0))
     assert len(impossible_connections(p)) == 1
+
+
+def test_swap_pass_after_regeneration_restores_connections_a_swap_lost(generated):
+    """Swap two comparable rooms of a connected layout so connections are lost; the swap pass
+    after regeneration (§4's swaps, applied to the regenerated layout) finds the way back."""
+    from lib.solvers.precast import apply_swap, reconnect, run_pipeline
+    res = generated["02_two_bedroom_flat"]
+    lay = res.layout
+    broken = run_pipeline(apply_swap(lay, "bedroom1", "living"), time_limit_s=60.0)
+    assert broken.missing_adjacencies
+    fixed = reconnect(broken, time_limit_s=60.0)
+    assert len(fixed.missing_adjacencies) < len(broken.missing_adjacencies)
+    assert fixed.start is broken.start
+    for r in fixed.layout.rooms:       # targets went with the rooms
+        assert r.target_m2 == pytest.approx(broken.layout.room(r.name).target_m2)

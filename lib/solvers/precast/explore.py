@@ -1,7 +1,9 @@
 """The Precast pipeline and its interactions (Liu et al. 2013, §3, §5.1).
 
 ``generate_layout`` runs partition (§4) → proxy optimization (§5.2) → regeneration (§5.3)
-→ casting (§6). ``move_wall`` and ``swap_rooms`` apply one user interaction (§5.1) and run
+→ casting (§6), and when the result still misses connections, §4's swap pass on the
+regenerated layout followed by another optimization, regeneration and casting
+(:func:`reconnect`). ``move_wall`` and ``swap_rooms`` apply one user interaction (§5.1) and run
 the same optimization, regeneration and casting after it.
 
 Choices the paper leaves open:
@@ -195,7 +197,31 @@ def generate_layout(program: Program, optimize: bool = True, cast: bool = True, 
     if progress:
         progress(0.0, "partitioning the outline")
     start = initial_layout(program, time_limit_s=0.4 * time_limit_s)
-    return run_pipeline(start, optimize, cast, time_limit_s, cancel, progress, t0)
+    result = run_pipeline(start, optimize, cast, time_limit_s, cancel, progress, t0)
+    if optimize and result.missing_adjacencies and not (cancel is not None and cancel.is_set()):
+        result = reconnect(result, max(0.1, time_limit_s - (time.perf_counter() - t0)), cancel)
+    return replace(result, seconds=time.perf_counter() - t0)
+
+
+def reconnect(result: LayoutResult, time_limit_s: float = 10.0, cancel=None) -> LayoutResult:
+    """The paper's swap pass (§4) after regeneration: when the regenerated layout misses
+    connections, swap rooms of comparable area (their targets go with them) while that
+    meets more of them, then optimize, regenerate and cast again; the result with fewer
+    missing connections is kept.
+    """
+    from .partition import swap_to_connect
+    layout = result.regeneration.layout if result.regeneration is not None else result.layout
+    program = layout.program
+    fixed = frozenset(r.name for r in program.rooms if r.kind == "stair") if program.storeys > 1 else frozenset()
+    cand = layout
+    for s in range(program.storeys):
+        cand = swap_to_connect(cand, s, fixed)
+    if len(missing_adjacencies(cand)) >= len(missing_adjacencies(layout)):
+        return result
+    again = run_pipeline(cand, True, result.casting is not None, time_limit_s, cancel)
+    if len(again.missing_adjacencies) < len(result.missing_adjacencies):
+        return replace(again, start=result.start)
+    return result
 
 
 def find_segment(layout: Layout, storey: int, x_m: float, y_m: float, tolerance_m: float = 0.3) -> WallSegment:
