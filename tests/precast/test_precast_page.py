@@ -199,3 +199,13 @@ def test_a_bad_layout_file_is_refused_and_the_layout_stays(page):
     assert page.result is before
     assert page.app.messages[-1][0] == "error" and "Open layout failed" in page.app.last
     assert "program" in page.app.last
+
+
+def test_impossible_connections_are_explained_on_the_page(page):
+    from lib.model import ProgramRoom
+    k33 = Program(rooms=tuple(ProgramRoom(n, 10.0) for n in "abcdef"),
+                  adjacency=tuple((a, b) for a in "abc" for b in "def"), outline_m=(10.0, 6.0))
+    page.set_document(k33)
+    page.app.wait()
+    assert len(page.result.missing_adjacencies) == 1
+    assert "cannot all be met" in page.info.value
