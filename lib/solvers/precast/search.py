@@ -12,20 +12,33 @@ the moves
 - exchange the two sides of an inner node,
 - exchange two rooms (the paper's swap, for any two rooms: the areas are re-split),
 - prune a subtree and graft it next to another node, on either side, cut either way,
-- (around a stair) move a subtree to another piece of the storey.
+- (around a stair) move a subtree to another piece of the storey,
+- (aimed, ``JOIN_PROBABILITY`` of the moves while connections are missing) graft a room
+  of a missing pair beside the other room or a near ancestor of it, or re-cut a node on
+  the path between them,
+
+followed, when a run ends with connections missing, by :func:`descend`, a best-improvement
+descent over all flips, side and room exchanges and grafts of the rooms of missing pairs.
 
 Every tree gives exact areas (the cuts follow the areas), so the energy is
 
-    E = 10·missing + Σ((a − A)/A)² + Σ eq.(3) + 20·Σ thin²
+    E = 10·missing + 2·Σ tight + λ·(3·Σ((a − A)/A)² + Σ eq.(3) + 15·Σ thin² + 2·Σ over²)
 
-with ``missing`` the program pairs whose rectangles share less than ``door + wall``,
-``a`` and ``A`` the room's area and target (they differ only in the pieces around a stair,
-whose areas are fixed), eq. (3) the aspect term of the proxy cost for the rooms that have
-one, and ``thin`` = ``max(0, m − min(u, v)) / m`` with ``m = max(W, H)/10`` the
-optimization's least extent (§5.2), so no connection is bought with a sliver of a room.
-The weight 10 puts the missing connections first: one connection outweighs any area or
-aspect term a usable room can have. Two rectangles share exactly the overlap of their
-touching sides, so a tree is scored without building the wall grid.
+with ``missing`` the program pairs whose rectangles share less than ``door + wall``;
+``tight`` = shortfall / slack for a pair sharing less than that plus ``slack`` (0.6 m,
+the proxy optimization's ``DOOR_SLACK_M``: the casting moves wall lines by up to 0.3 m);
+``a`` and ``A`` a room's area and target (they differ in the pieces around a stair, whose
+areas are fixed, and when the program does not fill the outline); eq. (3) the aspect term
+of the proxy cost for the rooms that have one; ``thin`` = ``max(0, m − min(u, v)) / m``
+with ``m = max(W, H)/10`` the optimization's least extent (§5.2); ``over`` the side ratio
+beyond 3 (10 for hall, entry, porch). ``λ`` grows from 0.02 to 1 over the first 60 % of a
+run (a continuation: rooms first meet, then take shape; with full weights from the start
+the walk rarely reached a fully connected 14-room plan). Layouts are ranked by
+(rooms past the hard limits, missing connections, E): a room more than 35 % off its
+area, thinner than 0.8·m or 1.5 past its side ratio is not the room asked for, so no
+connection is bought with such a room; then missing connections come first. Two
+rectangles share exactly the overlap of their touching sides, so a tree is scored without
+building the wall grid (a test checks this against the grid).
 
 On several storeys the reference storey (the one the stair is placed on) is searched
 first; the other storeys are searched around its stair, for both ways of cutting the
