@@ -1,7 +1,9 @@
 """The Precast pipeline and its interactions (Liu et al. 2013, §3, §5.1).
 
 ``generate_layout`` runs partition (§4) → proxy optimization (§5.2) → regeneration (§5.3)
-→ casting (§6). ``move_wall`` and ``swap_rooms`` apply one user interaction (§5.1) and run
+→ casting (§6), and when the result still misses connections, §4's swap pass on the
+regenerated layout followed by another optimization, regeneration and casting
+(:func:`reconnect`). ``move_wall`` and ``swap_rooms`` apply one user interaction (§5.1) and run
 the same optimization, regeneration and casting after it.
 
 Choices the paper leaves open:
@@ -35,7 +37,7 @@ from lib.model import Program
 from .casting import CastingResult, cast_layout
 from .layout import (Grid, Layout, PlacedRoom, WallSegment, cells_to_rects, connection_length_m,
                      missing_adjacencies, wall_segments)
-from .partition import initial_layout
+from .partition import impossible_connections, initial_layout
 from .proxy import ProxyResult, optimize_proxies
 from .regenerate import RegenerationResult, regenerate
 
@@ -46,7 +48,9 @@ class LayoutResult:
 
     ``layout`` is the final, cast layout; ``start`` the layout the optimization started from
     (the partition, or the layout right after the interaction); ``regeneration.steps`` are
-    the stages of Fig. 4; ``routes`` maps each missing connection to the rooms joining it.
+    the stages of Fig. 4; ``routes`` maps each missing connection to the rooms joining it;
+    ``impossible`` says, in plain sentences, which storeys' connections no layout can all
+    meet (:func:`~lib.solvers.precast.partition.impossible_connections`).
     """
 
     layout: Layout
@@ -58,6 +62,7 @@ class LayoutResult:
     routes: tuple[tuple[str, ...], ...]
     seconds: float
     status: str
+    impossible: tuple[str, ...] = ()
 
     def building(self, storey_height_m: float = 3.0):
         """The layout as a Building, with the casting's windows and entrance on the outline."""
@@ -76,6 +81,7 @@ class LayoutResult:
             "rooms": [r.to_dict() for r in self.layout.rooms],
             "walls": [w.to_dict() for w in self.walls()],
             "missing_adjacencies": [list(p) for p in self.missing_adjacencies],
+            "impossible": list(self.impossible),
             "routes": [list(r) for r in self.routes],
             "cuts_direct": c.cuts_direct if c else None,
             "cuts_optimized": c.cuts_optimized if c else None,
@@ -156,8 +162,9 @@ def run_pipeline(start: Layout, optimize: bool = True, cast: bool = True, time_l
                               progress=sub(0.7, 1.0))
         layout = casting.layout
     missing = tuple(missing_adjacencies(layout))
+    impossible = impossible_connections(layout.program) if missing else ()
     return LayoutResult(layout, start, proxy, regen, casting, missing, _routes(layout, missing),
-                        time.perf_counter() - t0, status)
+                        time.perf_counter() - t0, status, impossible)
 
 
 def generate_layout(program: Program, optimize: bool = True, cast: bool = True, time_limit_s: float = 10.0,
@@ -187,8 +194,34 @@ def generate_layout(program: Program, optimize: bool = True, cast: bool = True, 
         The program cannot be laid out (areas that do not fit, a graph in pieces).
     """
     t0 = time.perf_counter()
-    start = initial_layout(program)
-    return run_pipeline(start, optimize, cast, time_limit_s, cancel, progress, t0)
+    if progress:
+        progress(0.0, "partitioning the outline")
+    start = initial_layout(program, time_limit_s=0.4 * time_limit_s)
+    result = run_pipeline(start, optimize, cast, time_limit_s, cancel, progress, t0)
+    if optimize and result.missing_adjacencies and not (cancel is not None and cancel.is_set()):
+        result = reconnect(result, max(0.1, time_limit_s - (time.perf_counter() - t0)), cancel)
+    return replace(result, seconds=time.perf_counter() - t0)
+
+
+def reconnect(result: LayoutResult, time_limit_s: float = 10.0, cancel=None) -> LayoutResult:
+    """The paper's swap pass (§4) after regeneration: when the regenerated layout misses
+    connections, swap rooms of comparable area (their targets go with them) while that
+    meets more of them, then optimize, regenerate and cast again; the result with fewer
+    missing connections is kept.
+    """
+    from .partition import swap_to_connect
+    layout = result.regeneration.layout if result.regeneration is not None else result.layout
+    program = layout.program
+    fixed = frozenset(r.name for r in program.rooms if r.kind == "stair") if program.storeys > 1 else frozenset()
+    cand = layout
+    for s in range(program.storeys):
+        cand = swap_to_connect(cand, s, fixed)
+    if len(missing_adjacencies(cand)) >= len(missing_adjacencies(layout)):
+        return result
+    again = run_pipeline(cand, True, result.casting is not None, time_limit_s, cancel)
+    if len(again.missing_adjacencies) < len(result.missing_adjacencies):
+        return replace(again, start=result.start)
+    return result
 
 
 def find_segment(layout: Layout, storey: int, x_m: float, y_m: float, tolerance_m: float = 0.3) -> WallSegment:
