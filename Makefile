@@ -4,6 +4,8 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 PORT   ?= 8866
 export JUPYTER_PATH := $(CURDIR)/share/jupyter
+# Small solver matrices: OpenBLAS threads only contend with other kernels (see lib/__init__.py).
+export OPENBLAS_NUM_THREADS ?= 1
 
 .PHONY: run test install install-dev browser bench clean
 
