@@ -22,6 +22,7 @@ from lib.solvers.irregular.synthetic import (blobs_image, framed, grid_image, mo
                                              noise_image)
 
 EX = ROOT / "examples"
+SINGLE_RUNS = 5
 
 
 def table(title, header, rows):
@@ -92,7 +93,7 @@ def bench_segmentation():
 def bench_annealing():
     progs = {"I (10 rooms)": Program.from_json((EX / "irregular" / "01_program_I.json").read_text()),
              "II (7 rooms)": Program.from_json((EX / "irregular" / "02_program_II.json").read_text())}
-    rows = []
+    rows, successes = [], []
     for img_name in ("01_grid", "02_blobs", "03_mondrian", "04_noise"):
         img = load_image(EX / "images" / f"{img_name}.png")
         for pname, prog in progs.items():
@@ -100,20 +101,26 @@ def bench_annealing():
             t = time.perf_counter()
             units = build_units(seg)
             t_units = time.perf_counter() - t
-            one = synthesize_raster(seg, prog, units=units, seed=0, iterations=1000, results=1, restarts=1,
-                                    init="random")
+            singles = [synthesize_raster(seg, prog, units=units, seed=s, iterations=1000, results=1, restarts=1,
+                                         init="random") for s in range(SINGLE_RUNS)]
+            one = singles[0]
+            wins = sum(r.status == "ok" for r in singles)
+            successes.append(wins)
+            single_s = statistics.median(r.seconds for r in singles)
             full = synthesize_raster(seg, prog, units=units, seed=0, results=4)
             err = f"{full.best.geometric_cost:.2f}" if full.status == "ok" else "-"
             rows.append((img_name, pname, len(seg.regions), units.count, f"{t_units:.2f}",
-                         f"{one.seconds * 1000 / max(one.iterations, 1):.3f}", f"{one.iterations_per_s:,.0f}",
-                         "T=0" if one.status == "ok" else f"T={one.layouts[0].topology_error}",
+                         f"{single_s:.3f}", f"{one.iterations_per_s:,.0f}", f"{wins}/{SINGLE_RUNS}",
                          full.status, len(full.layouts), full.iterations, f"{full.seconds:.2f}", err))
     table("Annealing (eqs. 7-8). Paper, Table 3: 840-1740 iterations in 0.87-1.70 s (~1 ms each), "
           "error sums 5.1-7.3 for program I (Gaussian cost). Target: 1000 iterations under 0.25 s.\n"
-          "One run: 1000 iterations from a random start; total: up to 12 runs of 4000 (default), stopping at 4 "
-          "layouts, matched starts after 6 failed runs",
-          ["image", "program", "regions", "units", "units s", "s / 1000 it", "it / s", "one run", "status", "layouts",
+          f"Single runs: {SINGLE_RUNS} seeds x 1000 iterations from a random start (median s with the quench, "
+          "share reaching T = 0); total: up to 12 runs of 4000 (default), stopping at 4 layouts, matched starts "
+          "after 6 failed runs",
+          ["image", "program", "regions", "units", "units s", "s / 1000 it", "it / s", "T=0 runs", "status", "layouts",
            "iterations", "total s", "best err sum"], rows)
+    print(f"single 1000-iteration runs reaching topology error 0: {sum(successes)} of {SINGLE_RUNS * len(rows)} "
+          f"(before the heat-bath moves and W_t = 10: 11 of 40)")
 
 
 def planted(n, m, seed):

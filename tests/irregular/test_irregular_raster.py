@@ -231,3 +231,39 @@ def test_progress_is_reported_up_to_one(grid_seg):
 def test_impossible_programs_get_a_plain_message(grid_seg, rooms, adjacency, words):
     with pytest.raises(ValueError, match=words):
         synthesize_raster(grid_seg, program(rooms, adjacency, scale=0.06))
+
+
+def test_single_random_start_runs_mostly_reach_topology_zero(grid_seg):
+    """The heat-bath moves and W_t = 10: one run of 1000 iterations from a random start meets
+    a corridor-like hub with four required neighbours in most seeds (all 6 here)."""
+    prog = program([("C", 9), ("A", 6), ("B", 6), ("D", 6), ("E", 8), ("F", 5)],
+                   [["C", "A"], ["C", "B"], ["C", "D"], ["C", "E"], ["E", "F"], ["A", "B"]], scale=0.06)
+    units = build_units(grid_seg)
+    ok = 0
+    for s in range(6):
+        res = synthesize_raster(grid_seg, prog, units=units, seed=s, iterations=1000, results=1, restarts=1,
+                                init="random")
+        lay = res.layouts[0]
+        adj = units.contact_m >= prog.door_m[0]
+        names = [r.name for r in lay.rooms]
+        recount = sum(1 for a, b in prog.adjacency if not adj[lay.rooms[names.index(a)].unit,
+                                                              lay.rooms[names.index(b)].unit])
+        assert recount == lay.topology_error
+        assert not any(units.conflict[r.unit, q.unit] for r, q in itertools.combinations(lay.rooms, 2))
+        ok += res.status == "ok"
+    assert ok >= 5
+
+
+def test_complements_pair_the_two_parts_of_each_split():
+    from lib.solvers.irregular.raster import _complements
+    lab = np.zeros((30, 40), int)
+    lab[:, 20:] = 1
+    units = build_units(seg_from_labels(lab, 0.1))
+    comp = _complements(units)
+    for u in range(units.count):
+        if units.split[u] < 0:
+            assert comp[u] == -1
+        else:
+            v = comp[u]
+            assert comp[v] == u and units.split[v] == units.split[u] and units.side[v] != units.side[u]
+            assert units.area_px[u] + units.area_px[v] == (lab == units.region[u]).sum()

@@ -21,6 +21,23 @@ Choices where the paper leaves details open
   moves more likely as the temperature falls. The standard Metropolis rule
   ``exp((e - e') / (a b^t))`` is used, with a = ``t_start`` and b chosen so that the temperature
   reaches ``t_end`` at the last iteration.
+* Weights and schedule: W_t = 10, W_g = 1, temperature from a = 10 down to 0.3. With W_t = 2
+  one missing connection was cheaper than the G a valid layout costs more (G differs by 2-3
+  between layouts of program I), so the annealing settled on T = 1 by design; W_t = 10 makes
+  every layout with T = 0 beat every layout without. The final temperature 0.3 keeps the
+  geometry moving to the end (a valid layout is often reached through a worse G), while a
+  missing connection is then never taken (e^-33).
+* Moves (the paper names the two kinds, not how they are drawn): a re-assignment (60 %) takes
+  one room and draws its new unit among *all* units it may take (free regions, the other part
+  of a split whose first part holds a room, its own region's whole and parts) with the
+  Boltzmann weights exp(-ΔF / T) at the current temperature (a heat-bath step: eq. 8 applied
+  to every candidate at once); a swap (40 %) draws the partner among all other rooms the
+  same way. Each region is offered with the same prior weight, its whole and its split parts
+  sharing it half and half (12 parts would otherwise outweigh the whole region 12 to 1). While
+  connections are missing, half the moves take a room at one end of a missing connection.
+  Drawing one random unit and accepting by Metropolis (the earlier rule) wasted most
+  iterations on occupied or far units: from random starts, 1000 iterations reached T = 0 in
+  11 of 40 seeded runs on the example images against 34 of 40 now (``benchmarks/irregular.py``).
 * T (eq. 1) counts each required connection once (the sum over ordered pairs would count it
   twice and only rescale W_t).
 * Adjacency: two units are adjacent when their contact is at least a door wide
@@ -41,7 +58,7 @@ Choices where the paper leaves details open
   improving the geometry: the matching idea of §2.3 applied to the raster units.
 * Quench: a run that ends with topology error > 0 is finished by steepest descent over all
   single re-assignments and swaps (zero temperature), which often closes the last missing
-  connection.
+  connection; the run's best valid layout is polished the same way.
 * Only layouts with topology error 0 are returned as results; when none is found, the best
   attempt comes back with ``status = "topology_unsatisfied"`` so the caller can show it as such.
 """
@@ -444,6 +461,139 @@ def _quench(assign, t_err, g_sum, n, U, nbrs, adj_l, g_l, w_t, w_g, compatible):
         g_sum += d_g
 
 
+def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int, units: Units, adj: np.ndarray,
+                gmat: np.ndarray, edges: list, nbrs: list, w_t: float, w_g: float, t_start: float, t_end: float,
+                offer: np.ndarray, check: Callable[[int], bool]):
+    """One annealing run from ``assign`` (eqs. 7-8); see :func:`synthesize_raster` for the moves.
+
+    Returns (last assignment, its topology error, its G, best valid (G, assignment) or None,
+    best any (F, T, assignment), iterations done, stopped).
+    """
+    U = units.count
+    region_u = units.region
+    region_l = region_u.tolist()
+    comp_l = _complements(units).tolist()
+    adj_l = adj.tolist()
+    g_l = gmat.tolist()
+    gcol = [np.ascontiguousarray(gmat[:, i]) for i in range(n)]
+    n_reg = int(region_u.max()) + 1 if U else 0
+    count = np.zeros(n_reg, np.int64)
+    for u in assign:
+        count[region_l[u]] += 1
+    deg = [len(nb) for nb in nbrs]
+    t_err = sum(1 for i, j in edges if not adj_l[assign[i]][assign[j]])
+    g_sum = sum(g_l[assign[i]][i] for i in range(n))
+    b = (t_end / t_start) ** (1.0 / max(iterations - 1, 1))
+    temp = t_start
+    rand = rng.random(size=(iterations, 4)).tolist()
+    picks = rng.integers(0, 1 << 30, size=(iterations, 2)).tolist()
+    best_valid = (g_sum, tuple(assign)) if t_err == 0 else None
+    best_any = (w_t * t_err + w_g * g_sum, t_err, tuple(assign))
+    done = 0
+    stopped = False
+    for it in range(iterations):
+        if it % 64 == 0 and check(it):
+            stopped = True
+            break
+        done = it + 1
+        r_move, r_focus, r_acc, r_side = rand[it]
+        p0, p1 = picks[it]
+        if r_move < 0.6 or n == 1:
+            # heat-bath re-assignment of one room over every unit it may take
+            if t_err > 0 and r_focus < 0.5:
+                bad = [e for e in edges if not adj_l[assign[e[0]]][assign[e[1]]]]
+                i = bad[p0 % len(bad)][0 if r_side < 0.5 else 1]
+            else:
+                i = p0 % n
+            old = assign[i]
+            busy = count.copy()
+            busy[region_l[old]] -= 1
+            ok = busy[region_u] == 0
+            for j in range(n):
+                if j != i:
+                    c = comp_l[assign[j]]
+                    if c >= 0 and busy[region_l[c]] == 1:
+                        ok[c] = True
+            if nbrs[i]:
+                viol = deg[i] - adj[:, [assign[j] for j in nbrs[i]]].sum(axis=1)
+                e = w_t * viol + w_g * gcol[i]
+            else:
+                viol = None
+                e = w_g * gcol[i]
+            e_ok = e[ok]
+            wts = np.exp(-(e_ok - e_ok.min()) / temp) * offer[ok]
+            cum = np.cumsum(wts)
+            k = int(np.searchsorted(cum, r_acc * cum[-1], side="right"))
+            v = int(np.nonzero(ok)[0][min(k, len(cum) - 1)])
+            if v != old:
+                if viol is not None:
+                    t_err += int(viol[v] - viol[old])
+                g_sum += g_l[v][i] - g_l[old][i]
+                count[region_l[old]] -= 1
+                count[region_l[v]] += 1
+                assign[i] = v
+        else:
+            # heat-bath swap of one room with any other
+            if t_err > 0 and r_focus < 0.5:
+                bad = [e for e in edges if not adj_l[assign[e[0]]][assign[e[1]]]]
+                i = bad[p0 % len(bad)][0 if r_side < 0.5 else 1]
+            else:
+                i = p0 % n
+            ui = assign[i]
+            row_i = adj_l[ui]
+            d_ts, d_es = [], []
+            for j in range(n):
+                if j == i:
+                    d_ts.append(0)
+                    d_es.append(0.0)
+                    continue
+                uj = assign[j]
+                row_j = adj_l[uj]
+                d_t = 0
+                for k in nbrs[i]:
+                    if k != j:
+                        uk = assign[k]
+                        d_t += row_i[uk] - row_j[uk]
+                for k in nbrs[j]:
+                    if k != i:
+                        uk = assign[k]
+                        d_t += row_j[uk] - row_i[uk]
+                d_ts.append(d_t)
+                d_es.append(w_t * d_t + w_g * (g_l[uj][i] + g_l[ui][j] - g_l[ui][i] - g_l[uj][j]))
+            lo = min(d_es)
+            wts = [math.exp(-(d - lo) / temp) for d in d_es]
+            x = r_acc * sum(wts)
+            j = 0
+            while j < n - 1 and x > wts[j]:
+                x -= wts[j]
+                j += 1
+            if j != i:
+                uj = assign[j]
+                assign[i], assign[j] = uj, ui
+                t_err += d_ts[j]
+                g_sum += g_l[uj][i] + g_l[ui][j] - g_l[ui][i] - g_l[uj][j]
+        if t_err == 0 and (best_valid is None or g_sum < best_valid[0] - 1e-12):
+            best_valid = (g_sum, tuple(assign))
+        f = w_t * t_err + w_g * g_sum
+        if f < best_any[0] - 1e-12:
+            best_any = (f, t_err, tuple(assign))
+        temp *= b
+    return assign, t_err, g_sum, best_valid, best_any, done, stopped
+
+
+def _complements(units: Units) -> np.ndarray:
+    """The other part of each split part's split (-1 for whole regions)."""
+    out = np.full(units.count, -1, np.int64)
+    parts = np.nonzero(units.split >= 0)[0]
+    by = {}
+    for u in parts.tolist():
+        by.setdefault(int(units.split[u]), []).append(u)
+    for pair in by.values():
+        if len(pair) == 2:
+            out[pair[0]], out[pair[1]] = pair[1], pair[0]
+    return out
+
+
 def _room_capacity(units: Units, adj: np.ndarray, u: int) -> int:
     """Most rooms that can touch unit u at once: one per neighbouring region, two where both
     parts of one of its splits touch u."""
@@ -491,9 +641,9 @@ def _initial_assignment(rng: np.random.Generator, n: int, units: Units) -> Optio
 
 
 def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, iterations: int = 4000,
-                      results: int = 4, restarts: Optional[int] = None, w_topology: float = 2.0,
-                      w_geometry: float = 1.0, cost: str = "gaussian", t_start: float = 1.0,
-                      t_end: float = 0.01, units: Optional[Units] = None, smooth_px: float = 1.5,
+                      results: int = 4, restarts: Optional[int] = None, w_topology: float = 10.0,
+                      w_geometry: float = 1.0, cost: str = "gaussian", t_start: float = 10.0,
+                      t_end: float = 0.3, units: Optional[Units] = None, smooth_px: float = 1.5,
                       init: str = "auto", quench: bool = True,
                       time_limit_s: float = 20.0, progress: Optional[Callable[[float, str], None]] = None,
                       cancel: Optional[threading.Event] = None) -> RasterResult:
@@ -509,8 +659,9 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         Seed of the random moves; run k uses ``seed + k``.
     iterations : int
         Annealing iterations per run. The paper runs about 1000 at about 1 ms each; here one
-        costs about 20 µs, and 4000 per run double the share of random starts that reach
-        topology error 0 on the example images (``benchmarks/irregular.py``).
+        costs about 60-100 µs (a heat-bath move weighs every unit), and 1000 from a random
+        start reach topology error 0 in most runs on the example images; the default 4000 make
+        it nearly certain (``benchmarks/irregular.py``).
     results : int
         Distinct valid layouts wanted.
     restarts : int, optional
@@ -544,9 +695,9 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
 
     Notes
     -----
-    F(A → R) = W_t Σ P_ij (1 - Q_ij) + W_g Σ g(R_i, A_i) (eq. 7); a move re-assigns one room to a
-    free unit or swaps two rooms; it is taken with probability 1 if F falls, else
-    exp((F - F') / (a b^t)) (eq. 8).
+    F(A → R) = W_t Σ P_ij (1 - Q_ij) + W_g Σ g(R_i, A_i) (eq. 7); a move re-assigns one room or
+    swaps two, the new unit (or partner) drawn among all allowed ones with weights
+    exp((F - F') / (a b^t)) (eq. 8 as a heat-bath step).
     """
     t0 = time.perf_counter()
     if not isinstance(program, Program):
@@ -588,7 +739,6 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     region_l = units.region.tolist()
     split_l = units.split.tolist()
     side_l = units.side.tolist()
-    adj_nbrs = [np.nonzero(row)[0].tolist() for row in adj]
     nbrs = [[] for _ in range(n)]
     for i, j in edges:
         nbrs[i].append(j)
@@ -623,7 +773,28 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     total_iter = 0
     status = "ok"
     stop = None
-    check_every = 64
+    # how often each unit is offered: every region equally, its whole and its split parts
+    # sharing the region's weight half and half
+    offer = np.ones(U)
+    for r in set(region_l):
+        sel = units.region == r
+        parts = sel & (units.split >= 0)
+        if parts.any():
+            offer[sel & (units.split < 0)] = 0.5
+            offer[parts] = 0.5 / parts.sum()
+
+    def check(run: int, it: int) -> bool:
+        nonlocal stop
+        if cancel is not None and cancel.is_set():
+            stop = "cancelled"
+            return True
+        if time.perf_counter() - t0 > time_limit_s:
+            stop = "time_limit"
+            return True
+        if progress is not None:
+            progress((run + it / iterations) / restarts, f"annealing run {run + 1} of {restarts}")
+        return False
+
     for run in range(restarts):
         rng = np.random.default_rng(seed + run)
         use_match = init == "match" or (init == "auto" and run >= restarts // 2 and not found)
@@ -639,99 +810,29 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
             assign = _initial_assignment(rng, n, units)
         if assign is None:
             continue
-        users: dict[int, list[int]] = {}
-        for i, u in enumerate(assign):
-            users.setdefault(region_l[u], []).append(i)
-        t_err = topo(assign)
-        g_sum = sum(g_l[assign[i]][i] for i in range(n))
-        energy = w_topology * t_err + w_geometry * g_sum
-        b = (t_end / t_start) ** (1.0 / max(iterations - 1, 1))
-        temp = t_start
-        rand = rng.random(size=(iterations, 3)).tolist()
-        picks = rng.integers(0, 1 << 30, size=(iterations, 2)).tolist()
-        best_run = (energy, t_err, tuple(assign), g_sum) if t_err == 0 else None
-        done = 0
-        for it in range(iterations):
-            if it % check_every == 0:
-                if cancel is not None and cancel.is_set():
-                    stop = "cancelled"
-                    break
-                if time.perf_counter() - t0 > time_limit_s:
-                    stop = "time_limit"
-                    break
-                if progress is not None:
-                    progress((run + it / iterations) / restarts, f"annealing run {run + 1} of {restarts}")
-            done = it + 1
-            r_move, r_acc, _ = rand[it]
-            p0, p1 = picks[it]
-            if r_move < 0.5 or n == 1:
-                i = p0 % n
-                if r_move < 0.25 and nbrs[i]:
-                    # a unit touching the unit of one of i's required neighbours
-                    near = adj_nbrs[assign[nbrs[i][p1 % len(nbrs[i])]]]
-                    if not near:
-                        temp *= b
-                        continue
-                    v = near[(p1 >> 8) % len(near)]
-                else:
-                    v = p1 % U
-                old = assign[i]
-                if v == old or not compatible(v, users, assign, i):
-                    temp *= b
-                    continue
-                d_t = 0
-                for j in nbrs[i]:
-                    d_t += (not adj_l[v][assign[j]]) - (not adj_l[old][assign[j]])
-                d_g = g_l[v][i] - g_l[old][i]
-                d_e = w_topology * d_t + w_geometry * d_g
-                if d_e < 0 or r_acc < math.exp(-d_e / temp):
-                    assign[i] = v
-                    lst = users[region_l[old]]
-                    lst.remove(i)
-                    users.setdefault(region_l[v], []).append(i)
-                    t_err += d_t
-                    g_sum += d_g
-                    energy += d_e
-            else:
-                i = p0 % n
-                j = p1 % (n - 1)
-                j = j + 1 if j >= i else j
-                ui, uj = assign[i], assign[j]
-                d_t = 0
-                for k in nbrs[i]:
-                    if k != j:
-                        d_t += (not adj_l[uj][assign[k]]) - (not adj_l[ui][assign[k]])
-                for k in nbrs[j]:
-                    if k != i:
-                        d_t += (not adj_l[ui][assign[k]]) - (not adj_l[uj][assign[k]])
-                d_g = g_l[uj][i] + g_l[ui][j] - g_l[ui][i] - g_l[uj][j]
-                d_e = w_topology * d_t + w_geometry * d_g
-                if d_e < 0 or r_acc < math.exp(-d_e / temp):
-                    assign[i], assign[j] = uj, ui
-                    ri, rj = region_l[ui], region_l[uj]
-                    if ri != rj:
-                        users[ri].remove(i)
-                        users[ri].append(j)
-                        users[rj].remove(j)
-                        users[rj].append(i)
-                    t_err += d_t
-                    g_sum += d_g
-                    energy += d_e
-            if t_err == 0 and (best_run is None or g_sum < best_run[3] - 1e-12):
-                best_run = (energy, 0, tuple(assign), g_sum)
-            if best_any is None or energy < best_any[0] - 1e-12:
-                best_any = (energy, t_err, tuple(assign), run)
-            temp *= b
+        assign, t_err, g_sum, best_valid, best_r, done, stopped = _anneal_run(
+            assign, rng, iterations, n, units, adj, gmat, edges, nbrs, w_topology, w_geometry, t_start, t_end,
+            offer, lambda it: check(run, it))
+        best_run = None if best_valid is None else (None, 0, best_valid[1], best_valid[0])
+        if best_any is None or best_r[0] < best_any[0] - 1e-12:
+            best_any = (best_r[0], best_r[1], best_r[2], run)
         total_iter += done
-        if stop is None and quench and t_err > 0:
-            # zero-temperature finish: best single re-assignment or swap while F falls
-            assign, t_err, g_sum = _quench(assign, t_err, g_sum, n, U, nbrs, adj_l, g_l, w_topology, w_geometry,
-                                           lambda v, i, a_: compatible(v, _users(a_), a_, i))
-            energy = w_topology * t_err + w_geometry * g_sum
-            if t_err == 0 and (best_run is None or g_sum < best_run[3] - 1e-12):
-                best_run = (energy, 0, tuple(assign), g_sum)
-            if best_any is None or energy < best_any[0] - 1e-12:
-                best_any = (energy, t_err, tuple(assign), run)
+        if stop is None and quench:
+            # zero-temperature finish (best single re-assignment or swap while F falls) from the
+            # last state when it misses a connection, and from the run's best valid layout
+            starts = [list(best_run[2])] if best_run is not None else []
+            if t_err > 0:
+                starts.append(assign)
+            for start in starts:
+                t_s = topo(start)
+                g_s = sum(g_l[start[i]][i] for i in range(n))
+                a_q, t_q, g_q = _quench(start, t_s, g_s, n, U, nbrs, adj_l, g_l, w_topology, w_geometry,
+                                        lambda v, i, a_: compatible(v, _users(a_), a_, i))
+                energy = w_topology * t_q + w_geometry * g_q
+                if t_q == 0 and (best_run is None or g_q < best_run[3] - 1e-12):
+                    best_run = (energy, 0, tuple(a_q), g_q)
+                if best_any is None or energy < best_any[0] - 1e-12:
+                    best_any = (energy, t_q, tuple(a_q), run)
         if best_run is not None:
             key = best_run[2]
             g_exact = sum(g_l[key[i]][i] for i in range(n))
