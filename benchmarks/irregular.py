@@ -108,12 +108,14 @@ def bench_annealing():
             successes.append(wins)
             single_s = statistics.median(r.seconds for r in singles)
             full = synthesize_raster(seg, prog, units=units, seed=0, results=4)
-            err = f"{full.best.geometric_cost:.2f}" if full.status == "ok" else "-"
+            err = (f"{full.best.shape_cost:.2f} ({100 * full.best.mean_area_error:.0f}% area)"
+                   if full.status == "ok" else "-")
             rows.append((img_name, pname, len(seg.regions), units.count, f"{t_units:.2f}",
                          f"{single_s:.3f}", f"{one.iterations_per_s:,.0f}", f"{wins}/{SINGLE_RUNS}",
                          full.status, len(full.layouts), full.iterations, f"{full.seconds:.2f}", err))
     table("Annealing (eqs. 7-8). Paper, Table 3: 840-1740 iterations in 0.87-1.70 s (~1 ms each), "
           "error sums 5.1-7.3 for program I (Gaussian cost). Target: 1000 iterations under 0.25 s.\n"
+          "best err sum: Σ eq. 5 shape costs of the best layout (symmetric reading); mean area error beside it.\n"
           f"Single runs: {SINGLE_RUNS} seeds x 1000 iterations from a random start (median s with the quench, "
           "share reaching T = 0); total: up to 12 runs of 4000 (default), stopping at 4 layouts, matched starts "
           "after 6 failed runs",
@@ -121,6 +123,45 @@ def bench_annealing():
            "iterations", "total s", "best err sum"], rows)
     print(f"single 1000-iteration runs reaching topology error 0: {sum(successes)} of {SINGLE_RUNS * len(rows)} "
           f"(before the heat-bath moves and W_t = 10: 11 of 40)")
+
+
+# Hua 2016, Table 1 (program I: desired and actual m²) and Table 3 (per-room g, mean of its 10 rows)
+TABLE1_ACTUAL = {"Foyer": 5.5, "Bath": 2.5, "Bedroom": 8.0, "Corridor": 13.7, "Kitchen": 11.0, "Living": 25.0,
+                 "Dining": 12.4, "MBedroom": 6.7, "Storage": 1.5, "Porch": 3.5}
+TABLE3_MEAN_G = {"Foyer": 0.703, "Bath": 0.650, "Bedroom": 0.573, "Corridor": 0.579, "Kitchen": 0.654,
+                 "Living": 0.513, "Dining": 0.553, "MBedroom": 0.575, "Storage": 0.764, "Porch": 0.714}
+
+
+def bench_room_sizes():
+    prog = Program.from_json((EX / "irregular" / "01_program_I.json").read_text())
+    images = ("01_grid", "02_blobs", "03_mondrian", "04_noise")
+    best, printed = {}, {}
+    for img_name in images:
+        img = load_image(EX / "images" / f"{img_name}.png")
+        seg = segment_image(img, regions=int(round(2.5 * len(prog.rooms))), scale_m_per_px=prog.scale_m_per_px)
+        units = build_units(seg)
+        best[img_name] = synthesize_raster(seg, prog, units=units, seed=0, results=4).best
+        printed[img_name] = synthesize_raster(seg, prog, units=units, seed=0, results=4, cost="gaussian_printed",
+                                              w_area=0.0).best
+    rows = []
+    for k, room in enumerate(prog.rooms):
+        paper = TABLE1_ACTUAL[room.name]
+        row = [room.name, f"{room.area_m2:g}", f"{paper:g} ({100 * (paper - room.area_m2) / room.area_m2:+.0f}%)",
+               f"{TABLE3_MEAN_G[room.name]:.2f}"]
+        for img_name in images:
+            r = best[img_name].rooms[k]
+            row.append(f"{r.area_m2:.1f} ({100 * r.area_error:+.0f}%) g={r.shape_cost:.2f}")
+        rows.append(row)
+    paper_err = statistics.mean(abs(TABLE1_ACTUAL[r.name] - r.area_m2) / r.area_m2 for r in prog.rooms)
+    rows.append(["mean |area error|", "", f"{100 * paper_err:.0f}%", f"{sum(TABLE3_MEAN_G.values()):.2f} (sum)"]
+                + [f"{100 * best[i].mean_area_error:.0f}%, G_shape={best[i].shape_cost:.2f}" for i in images])
+    rows.append(["as printed eq. 5, no area term", "", "", ""]
+                + [f"{100 * printed[i].mean_area_error:.0f}% (worst {max(abs(r.area_error) for r in printed[i].rooms):.0%})"
+                   for i in images])
+    table("Room sizes, program I, best of 4 layouts (seed 0) beside Hua 2016 Table 1 (desired / actual m²) and "
+          "Table 3 (per-room g, mean of its 10 tests).\nOurs: actual m² (area error) and the eq. 5 shape cost g "
+          "(symmetric reading; G adds |a - A| / (a + A) per room)",
+          ["room", "desired m2", "paper m2 (Table 1)", "paper g"] + list(images), rows)
 
 
 def planted(n, m, seed):
@@ -187,6 +228,7 @@ if __name__ == "__main__":
     bench_upload_safety()
     bench_segmentation()
     bench_annealing()
+    bench_room_sizes()
     bench_matching()
     bench_vector()
     print(f"\ntotal {time.perf_counter() - t0:.0f} s")

@@ -609,17 +609,18 @@ class IrregularPage(Page):
                            size_px=9) for r in lay.rooms if not r.polygon.is_empty]
             _paint_thumbnail(c, t, prims)
             c.on_client_ready(lambda c=c, t=t, prims=prims: _paint_thumbnail(c, t, prims, reconnected=True))
-            canvases.append(W.VBox([c, W.HTML(f"<small>Result {i + 1}: error sum {lay.geometric_cost:.2f}</small>")]))
+            canvases.append(W.VBox([c, W.HTML(f"<small>Result {i + 1}: G {lay.geometric_cost:.2f}, areas off by {100 * lay.mean_area_error:.0f} % on average</small>")]))
         self.thumbs.children = canvases
 
     def _refresh_table(self) -> None:
         if self.mode == "raster" and self.raster_result and self.raster_result.layouts:
             lay = self.raster_result.layouts[min(self.result_index, len(self.raster_result.layouts) - 1)]
-            rows = [(r.name, f"{r.desired_area_m2:g}", f"{r.area_m2:.1f}", f"{r.cost:.2f}",
-                     "whole region" if r.part is None else "split part") for r in lay.rooms]
-            rows.append(("Sum", "", "", f"{lay.geometric_cost:.2f}", f"topology error {lay.topology_error}"))
-            self.table.value = room_table(rows, ["Room", "Desired m² (Table 1)", "Actual m²", "Error g (Table 3)",
-                                                 "Region"])
+            rows = [(r.name, f"{r.desired_area_m2:g}", f"{r.area_m2:.1f}", f"{100 * r.area_error:+.0f} %",
+                     f"{r.shape_cost:.2f}", "whole region" if r.part is None else "split part") for r in lay.rooms]
+            rows.append(("Sum", "", "", f"mean |{100 * lay.mean_area_error:.0f} %|", f"{lay.shape_cost:.2f}",
+                         f"topology error {lay.topology_error}"))
+            self.table.value = room_table(rows, ["Room", "Desired m² (Table 1)", "Actual m²", "Area error",
+                                                 "Shape error g (Table 3)", "Region"])
         elif self.mode == "vector" and self.vector_result and self.vector_result.rooms:
             res = self.vector_result
             rows = [(r.name, f"{r.desired_area_m2:g}", f"{r.area_m2:.1f}", f"{r.quality:.2f}", f"{r.cost:.1f}")

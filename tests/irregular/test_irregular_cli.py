@@ -59,6 +59,10 @@ def test_raster_prints_the_contract(capsys, grid_png, small_program):
     for r in data["rooms"]:
         assert {"name", "region", "area_m2", "cost", "polygon"} <= set(r)
     assert data["geometric_cost"] == pytest.approx(sum(r["cost"] for r in data["rooms"]), abs=1e-3)
+    for r in data["rooms"]:
+        assert r["area_error"] == pytest.approx((r["area_m2"] - r["desired_area_m2"]) / r["desired_area_m2"], abs=1e-3)
+        assert 0 <= r["shape_cost"] <= r["cost"] + 1e-6
+    assert data["mean_area_error"] == pytest.approx(sum(abs(r["area_error"]) for r in data["rooms"]) / 3, abs=1e-3)
 
 
 def test_match_prints_a_verified_mapping(capsys, tmp_path):

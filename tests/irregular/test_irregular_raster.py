@@ -9,7 +9,7 @@ import shapely
 
 from lib.model import Program
 from lib.solvers.irregular import build_units, segment_image, synthesize_raster
-from lib.solvers.irregular.raster import cost_matrix, depth_center, split_candidates
+from lib.solvers.irregular.raster import area_error_matrix, cost_matrix, depth_center, split_candidates
 from lib.solvers.irregular.segment import WALL, Region, SegmentResult
 from lib.solvers.irregular.synthetic import framed, grid_image
 
@@ -178,7 +178,8 @@ def test_annealed_layouts_meet_the_topology(grid_seg):
             assert p.intersection(q).area < 0.05 * min(p.area, q.area)
 
 
-def test_annealing_finds_the_brute_force_optimum_on_a_tiny_case():
+@pytest.mark.parametrize("w_area", [0.0, 1.0])
+def test_annealing_finds_the_brute_force_optimum_on_a_tiny_case(w_area):
     lab = np.full((40, 90), -1)
     lab[5:35, 5:30] = 0
     lab[5:20, 30:60] = 1
@@ -187,8 +188,8 @@ def test_annealing_finds_the_brute_force_optimum_on_a_tiny_case():
     seg = seg_from_labels(lab, 0.1)
     prog = program([("X", 7.5), ("Y", 4.0), ("Z", 4.0)], [["X", "Y"], ["Y", "Z"]])
     units = build_units(seg, splits_kept=0)
-    res = synthesize_raster(seg, prog, units=units, seed=0, results=1, iterations=600)
-    g = cost_matrix(units, np.array([7.5, 4.0, 4.0]))
+    res = synthesize_raster(seg, prog, units=units, seed=0, results=1, iterations=600, w_area=w_area)
+    g = cost_matrix(units, np.array([7.5, 4.0, 4.0])) + w_area * area_error_matrix(units, np.array([7.5, 4.0, 4.0]))
     adj = units.contact_m >= 0.9
     feasible = {t: sum(g[u, i] for i, u in enumerate(t)) for t in itertools.permutations(range(units.count), 3)
                 if adj[t[0], t[1]] and adj[t[1], t[2]]}
@@ -267,3 +268,69 @@ def test_complements_pair_the_two_parts_of_each_split():
             v = comp[u]
             assert comp[v] == u and units.split[v] == units.split[u] and units.side[v] != units.side[u]
             assert units.area_px[u] + units.area_px[v] == (lab == units.region[u]).sum()
+
+
+# --- room sizes -----------------------------------------------------------------------------
+
+def test_symmetric_gaussian_cost_of_a_disc_four_times_too_big():
+    """Region a disc of area 4A: r²/2σ² = (4A/π)/(A/π) = 4, so the kernel's mass on it is
+    A(1 - e^{-4}); symmetric reading 1 - 2(1 - e^{-4})A / 5A = 0.607, printed 2 e^{-4} / 5 = 0.007
+    (a region far too big is nearly free as printed)."""
+    lab = disc_labels(40.0, size=121)
+    units = build_units(seg_from_labels(lab, 0.1), splits_kept=0)
+    a = units.area_px[0] * 0.01 / 4
+    sym = cost_matrix(units, np.array([a]), cost="gaussian")[0, 0]
+    printed = cost_matrix(units, np.array([a]), cost="gaussian_printed")[0, 0]
+    assert sym == pytest.approx(1 - 2 * (1 - math.exp(-4)) / 5, abs=0.01)
+    assert printed == pytest.approx(2 * math.exp(-4) / 5, abs=0.005)
+
+
+def test_area_error_term_is_zero_at_the_target_and_a_third_at_half_or_double():
+    lab = np.full((30, 60), -1)
+    lab[5:25, 5:25] = 0   # 4 m²
+    lab[5:25, 30:50] = 1
+    units = build_units(seg_from_labels(lab, 0.1), splits_kept=0)
+    e = area_error_matrix(units, np.array([4.0, 8.0, 2.0]))
+    assert e[0].tolist() == pytest.approx([0.0, 1 / 3, 1 / 3])
+
+
+def squares_row(sides_px, scale=0.1):
+    """Squares side by side along a row, vertically centred, touching."""
+    h = max(sides_px) + 10
+    lab = np.full((h, sum(sides_px) + 10), -1)
+    x = 5
+    for k, s in enumerate(sides_px):
+        y = (h - s) // 2
+        lab[y:y + s, x:x + s] = k
+        x += s
+    return seg_from_labels(lab, scale)
+
+
+def test_rooms_take_regions_near_their_areas():
+    """Squares of 16, 7.8, 4 and 2 m² in a row; rooms of 8 and 4 m² that must touch take the
+    7.8 and 4 m² squares. As printed, eq. 5 gives the 8 m² room the 16 m² square (g ≈ 0.04
+    there against e^-1 on its own size)."""
+    seg = squares_row([40, 28, 20, 14])
+    prog = program([("X", 8.0), ("Y", 4.0)], [["X", "Y"]])
+    units = build_units(seg)
+    res = synthesize_raster(seg, prog, units=units, seed=0, results=1)
+    by = {r.name: r for r in res.best.rooms}
+    assert res.status == "ok"
+    assert (by["X"].region, by["X"].part) == (1, None) and (by["Y"].region, by["Y"].part) == (2, None)
+    assert by["X"].area_error == pytest.approx((7.84 - 8.0) / 8.0)
+    assert by["Y"].area_error == pytest.approx(0.0)
+    assert res.best.mean_area_error == pytest.approx(0.01)
+    old = synthesize_raster(seg, prog, units=units, seed=0, results=1, cost="gaussian_printed", w_area=0.0)
+    assert {r.name: r.region for r in old.best.rooms}["X"] == 0
+
+
+def test_split_parts_give_a_small_room_its_size():
+    """Rooms of 5 and 3 m² that must touch, squares of 16 and 7.84 m²: whole squares would
+    miss both areas by 57 % or more; the 7.84 m² square split in two gives each near its size."""
+    seg = squares_row([40, 28])
+    prog = program([("A", 5.0), ("B", 3.0)], [["A", "B"]])
+    res = synthesize_raster(seg, prog, seed=0, results=1)
+    by = {r.name: r for r in res.best.rooms}
+    assert res.status == "ok"
+    assert by["A"].region == by["B"].region == 1 and by["A"].part is not None
+    assert abs(by["A"].area_error) < 0.1 and abs(by["B"].area_error) < 0.1

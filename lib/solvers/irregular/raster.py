@@ -7,6 +7,23 @@ of the map A → R minimising F = W_t·T + W_g·G, eqs. 1, 4–8).
 
 Choices where the paper leaves details open
 -------------------------------------------
+* Eq. 5 prints the numerator ``A_i + Σ_j h_j k exp(...)``; with h = -1 on the region and +1
+  elsewhere and eq. 6, that is ``2(A - m_in)``, m_in the kernel's mass on the region: only the
+  kernel's mass *outside* the region counts, so a region of any size that contains the kernel
+  costs nearly 0 and the denominator |R| + A even rewards size (on the example images the
+  corridor of program II took a 41.6 m² region for its 9 m²). Read with |R_i| in place of
+  A_i, the numerator is ``|R| + A - 2 m_in``, the kernel-weighted symmetric difference, the
+  same reading as eq. 4's below: ``g = 1 - 2 m_in / (|R| + A)``, in [0, 1], e^{-1} for a disc
+  of area A either way. This is the default ``cost="gaussian"``; the printed form is
+  ``cost="gaussian_printed"`` (it gives Table 3's values above 1, which the default cannot).
+* Area: G adds ``w_area · |a(R) - A| / (a(R) + A)`` per room (default w_area = 1), the area
+  term of the paper's own vector-mode cost (eq. 9, W1·|a(R) - a(A)|) normalised like eqs. 4-5.
+  The shape costs alone change by only ~0.1 between a room of the desired size and one of
+  twice it; with the term, half or twice the area costs 1/3 more. Mean |a(R) - A| / A of the
+  best layouts on the example images: 0.62 with the printed eq. 5, 0.27 with the symmetric
+  reading, 0.23 with the area term (``benchmarks/irregular.py``); what remains comes from the
+  images (every cell of the grid image is 10 m², so Living's 19 m² cannot be met) and from
+  hub rooms whose many connections only a large region offers.
 * Eq. 4 writes the cost with the "alternative denial" (NAND) of region and circle; taken
   literally NAND is everything outside their intersection, an unbounded set. The normalisation
   by |R| + |Φ| and "the difference between the desired template and the actual room" say the
@@ -14,7 +31,7 @@ Choices where the paper leaves details open
   is 0 exactly when the region is the circle and 1 when they are disjoint.
 * Eq. 6 fixes only the product k·2πσ² = A. We take k = 1 (the kernel's peak equals the circle's
   indicator), so σ² = A / (2π). A disc-shaped region of area A then costs exactly
-  ``2 e^{-1/1}·A / 2A = e^{-1} ≈ 0.368`` (its kernel mass outside the disc is A·e^{-1}),
+  ``1 - 2(1 - e^{-1})A / 2A = e^{-1} ≈ 0.368`` (its kernel mass outside the disc is A·e^{-1}),
   which is why the paper's Table 3 costs sit near 0.3–1. The Gaussian cost is the default so
   that error sums compare with Table 3; ``cost="circle"`` selects eq. 4.
 * Eq. 8 prints ``exp(e - e') / (a b^t)``; dividing *outside* the exponential would make uphill
@@ -115,6 +132,13 @@ class Units:
 
 @dataclass(frozen=True)
 class RasterRoom:
+    """One room of a layout.
+
+    ``cost`` is the room's term of G as optimised: ``shape_cost`` (eq. 5 or eq. 4) plus
+    ``w_area`` times the area term; ``area_error`` is (a(R) - A) / A, signed (Table 1's
+    desired against actual size).
+    """
+
     name: str
     unit: int
     region: int
@@ -123,6 +147,8 @@ class RasterRoom:
     desired_area_m2: float
     cost: float
     polygon: Polygon
+    shape_cost: float = 0.0
+    area_error: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -136,6 +162,16 @@ class RasterLayout:
     @property
     def assignment(self) -> tuple[int, ...]:
         return tuple(r.unit for r in self.rooms)
+
+    @property
+    def shape_cost(self) -> float:
+        """Σ of the rooms' eq. 5 (or eq. 4) costs: the error sum of Table 3."""
+        return float(sum(r.shape_cost for r in self.rooms))
+
+    @property
+    def mean_area_error(self) -> float:
+        """Mean of |a(R) - A| / A over the rooms."""
+        return float(np.mean([abs(r.area_error) for r in self.rooms])) if self.rooms else 0.0
 
 
 @dataclass(frozen=True)
@@ -375,12 +411,14 @@ def cost_matrix(units: Units, areas_m2: np.ndarray, cost: str = "gaussian") -> n
     """g(R_u, A_i) for every unit u and room i: (U, N) array.
 
     ``cost="circle"``: eq. 4 with the symmetric difference, ``1 - 2|R ∩ Φ| / (|R| + A)``, Φ the
-    disc of area A at the unit's depth-weighted centre (eq. 3). ``cost="gaussian"``: eq. 5,
-    ``(A + Σ_j h_j k exp(-|v_j - c|² / 2σ²)) / (|R| + A) = 2(A - m_in) / (|R| + A)`` with k = 1 and
-    σ² = A / 2π (eq. 6), m_in the kernel's mass on the region's pixels. Areas in pixels.
+    disc of area A at the unit's depth-weighted centre (eq. 3). ``cost="gaussian"``: eq. 5 read
+    as the kernel-weighted symmetric difference, ``(|R| + Σ_j h_j k exp(-|v_j - c|² / 2σ²)) / (|R| + A)
+    = 1 - 2 m_in / (|R| + A)`` with k = 1 and σ² = A / 2π (eq. 6), m_in the kernel's mass on the
+    region's pixels; ``cost="gaussian_printed"``: eq. 5 as printed, A_i in the numerator,
+    ``2(A - m_in) / (|R| + A)`` (see the module notes). Areas in pixels.
     """
-    if cost not in ("gaussian", "circle"):
-        raise ValueError(f"expected cost 'gaussian' or 'circle', got {cost!r}")
+    if cost not in ("gaussian", "gaussian_printed", "circle"):
+        raise ValueError(f"expected cost 'gaussian', 'gaussian_printed' or 'circle', got {cost!r}")
     h, w = units.shape
     a_px = np.asarray(areas_m2, np.float64) / units.scale_m_per_px ** 2
     out = np.empty((units.count, len(a_px)))
@@ -395,8 +433,22 @@ def cost_matrix(units: Units, areas_m2: np.ndarray, cost: str = "gaussian") -> n
         else:
             sig2 = a_px / (2.0 * math.pi)
             m_in = np.exp(-d2[:, None] / (2.0 * sig2[None, :])).sum(axis=0)
-            out[u] = 2.0 * (a_px - m_in) / (r_px + a_px)
+            if cost == "gaussian":
+                out[u] = 1.0 - 2.0 * m_in / (r_px + a_px)
+            else:
+                out[u] = 2.0 * (a_px - m_in) / (r_px + a_px)
     return out
+
+
+def area_error_matrix(units: Units, areas_m2: np.ndarray) -> np.ndarray:
+    """|a(R_u) - A_i| / (a(R_u) + A_i) for every unit u and room i: (U, N) array in [0, 1).
+
+    The area term of eq. 9 (W1·|a(R) - a(A)|), normalised like eqs. 4-5 so that it adds to g
+    on the same scale: 0 at the desired area, 1/3 at half or twice of it.
+    """
+    a = units.area_px[:, None] * units.scale_m_per_px ** 2
+    areas = np.asarray(areas_m2, np.float64)[None, :]
+    return np.abs(a - areas) / (a + areas)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -642,7 +694,7 @@ def _initial_assignment(rng: np.random.Generator, n: int, units: Units) -> Optio
 
 def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, iterations: int = 4000,
                       results: int = 4, restarts: Optional[int] = None, w_topology: float = 10.0,
-                      w_geometry: float = 1.0, cost: str = "gaussian", t_start: float = 10.0,
+                      w_geometry: float = 1.0, w_area: float = 1.0, cost: str = "gaussian", t_start: float = 10.0,
                       t_end: float = 0.3, units: Optional[Units] = None, smooth_px: float = 1.5,
                       init: str = "auto", quench: bool = True,
                       time_limit_s: float = 20.0, progress: Optional[Callable[[float, str], None]] = None,
@@ -676,8 +728,11 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         then matched starts if no valid layout has been found.
     w_topology, w_geometry : float
         W_t and W_g of eq. 7.
-    cost : {"gaussian", "circle"}
-        Eq. 5 or eq. 4.
+    w_area : float
+        Weight of the area term ``|a(R) - A| / (a(R) + A)`` added to each room's g (0 for the
+        paper's shape costs alone).
+    cost : {"gaussian", "gaussian_printed", "circle"}
+        Eq. 5 read as a symmetric difference (default), eq. 5 as printed, or eq. 4.
     t_start, t_end : float
         Temperature a·b^t of eq. 8 at the first and last iteration.
     units : Units, optional
@@ -731,7 +786,8 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         raise ValueError(f"{names[i]} needs {int(deg_p[i])} connections but no region touches more than {max_q} "
                          f"others a door wide; use another image or more regions")
     areas = np.array([r.area_m2 for r in program.rooms])
-    gmat = cost_matrix(units, areas, cost)
+    shape_cost = cost_matrix(units, areas, cost)
+    gmat = shape_cost + w_area * area_error_matrix(units, areas) if w_area else shape_cost
 
     U = units.count
     adj_l = adj.tolist()
@@ -849,9 +905,10 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
             mask = units.mask(u)
             poly = mask_polygon(mask, units.scale_m_per_px, smooth_px) or Polygon()
             part = None if split_l[u] < 0 else (int(split_l[u]), int(side_l[u]))
-            rooms.append(RasterRoom(names[i], int(u), int(region_l[u]), part,
-                                    float(units.area_px[u] * units.scale_m_per_px ** 2), float(areas[i]),
-                                    float(g_l[u][i]), poly))
+            a_m2 = float(units.area_px[u] * units.scale_m_per_px ** 2)
+            rooms.append(RasterRoom(names[i], int(u), int(region_l[u]), part, a_m2, float(areas[i]),
+                                    float(g_l[u][i]), poly, float(shape_cost[u, i]),
+                                    (a_m2 - float(areas[i])) / float(areas[i])))
         return RasterLayout(tuple(rooms), topo(list(assign)), float(sum(g_l[u][i] for i, u in enumerate(assign))),
                             iters, seed + run)
 
