@@ -71,6 +71,8 @@ def bench_upload_safety():
 
 
 def bench_segmentation():
+    import cv2
+    from lib.solvers.irregular import statistical_region_merging
     gens = {"grid": lambda: framed(*grid_image(576, 376, cols=6, rows=4, line_px=3, seed=3)),
             "blobs": lambda: framed(*blobs_image(576, 376, count=24, seed=5)),
             "mondrian": lambda: framed(*mondrian_image(576, 376, splits=14, seed=2), colour=(15, 15, 15)),
@@ -78,6 +80,12 @@ def bench_segmentation():
     rows = []
     for name, make in gens.items():
         img, _ = make()
+        pre = cv2.GaussianBlur(img, (0, 0), sigmaX=1.0)
+        srm_times = []
+        for _ in range(3):
+            t = time.perf_counter()
+            statistical_region_merging(pre)
+            srm_times.append(time.perf_counter() - t)
         for method in ("srm", "graph"):
             times, count = [], 0
             for _ in range(3):
@@ -85,9 +93,11 @@ def bench_segmentation():
                 seg = segment_image(img, regions=25, scale_m_per_px=0.03, method=method)
                 times.append(time.perf_counter() - t)
                 count = len(seg.regions)
-            rows.append((name, f"{img.shape[1]}x{img.shape[0]}", method, count, f"{statistics.median(times):.3f}"))
-    table("Segmentation, 600 x 400 px (paper: typical input 600 x 400; no time given)",
-          ["image", "size", "method", "regions", "median s"], rows)
+            rows.append((name, f"{img.shape[1]}x{img.shape[0]}", method, count, f"{statistics.median(times):.3f}",
+                         f"{statistics.median(srm_times):.3f}" if method == "srm" else ""))
+    table("Segmentation, 600 x 400 px (paper: typical input 600 x 400; no time given). SRM alone: the "
+          "batched union-find (the one-pair-at-a-time loop took 1.1-1.4 s on noise); target under 0.5 s",
+          ["image", "size", "method", "regions", "median s (all)", "SRM s"], rows)
 
 
 def bench_annealing():

@@ -154,3 +154,71 @@ def test_sort_based_set_operations_agree_with_numpy():
     assert np.array_equal(unique_values(x), np.unique(x))
     assert np.array_equal(dense_labels(x), np.unique(x, return_inverse=True)[1])
     assert len(unique_values(np.zeros(0, int))) == 0
+
+
+def srm_sequential(rgb: np.ndarray, q: float = 64.0) -> np.ndarray:
+    """Nock & Nielsen's loop, one pixel pair at a time in order of difference (the reference)."""
+    import math
+    from lib.solvers.irregular.segment import _relabel_raster_order, dense_labels
+    h, w, c = rgb.shape
+    n = h * w
+    pix = rgb.reshape(n, c).astype(np.float64)
+    idx = np.arange(n).reshape(h, w)
+    a = np.concatenate([idx[:, :-1].ravel(), idx[:-1, :].ravel()])
+    b = np.concatenate([idx[:, 1:].ravel(), idx[1:, :].ravel()])
+    diff = np.abs(pix[a] - pix[b]).max(axis=1)
+    order = np.argsort(diff, kind="stable")
+    parent = list(range(n))
+    size = [1.0] * n
+    sums = [list(p) for p in pix.tolist()]
+    log_delta = math.log(6.0 * n * n)
+
+    def b2(s):
+        return 256.0 ** 2 / (2 * q * s) * (min(256.0, s) * math.log1p(s) + log_delta)
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for e in order.tolist():
+        x, y = find(int(a[e])), find(int(b[e]))
+        if x == y:
+            continue
+        bound = b2(size[x]) + b2(size[y])
+        if any((sums[x][k] / size[x] - sums[y][k] / size[y]) ** 2 > bound for k in range(c)):
+            continue
+        if size[x] < size[y]:
+            x, y = y, x
+        parent[y] = x
+        size[x] += size[y]
+        sums[x] = [p + q_ for p, q_ in zip(sums[x], sums[y])]
+    root = np.array([find(i) for i in range(n)])
+    return _relabel_raster_order(dense_labels(root).reshape(h, w).astype(np.int32))
+
+
+def pixel_agreement(a: np.ndarray, b: np.ndarray) -> float:
+    """Share of pixels lying in the region of b that overlaps their region of a most."""
+    k = int(b.max()) + 1
+    counts = np.bincount((a.astype(np.int64) * k + b).ravel())
+    best = np.zeros(int(a.max()) + 1)
+    np.maximum.at(best, np.arange(len(counts)) // k, counts)
+    return float(best.sum() / a.size)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_batched_srm_agrees_with_the_sequential_loop_on_a_noisy_image(seed):
+    from lib.solvers.irregular.synthetic import noise_image
+    import cv2
+    img, _ = noise_image(120, 80, levels=4, cell_px=20, seed=seed)
+    pre = cv2.GaussianBlur(img, (0, 0), sigmaX=1.0)
+    ref = srm_sequential(pre)
+    got = statistical_region_merging(pre)
+    assert abs(int(got.max()) - int(ref.max())) <= 0.05 * (ref.max() + 1) + 1
+    assert pixel_agreement(ref, got) > 0.99 and pixel_agreement(got, ref) > 0.99
+
+
+def test_batched_srm_equals_the_sequential_loop_on_flat_colours():
+    img, _ = mondrian_image(90, 60, splits=5, line_px=3, seed=1)
+    assert (statistical_region_merging(img) == srm_sequential(img)).all()

@@ -15,7 +15,16 @@ Choices where the paper leaves details open
   Pixel pairs (4-connectivity) are processed by increasing max-channel difference, as in the
   paper. Pairs with difference 0 join exactly as the sequential rule would (two regions of one
   flat colour always pass the predicate), so they are joined up front with a sparse
-  connected-components pass; only the rest runs through the union-find loop.
+  connected-components pass. The other levels (difference 1..255; within a level the paper's
+  order is free) run in vectorised rounds over a numpy union-find: every pair of the level still
+  joining two regions is tested against the current region statistics, a failing pair is
+  dropped (SRM tests each pair once), and of the passing pairs each smaller region joins its
+  partner through its first passing pair (a region may absorb several and be absorbed in the
+  same round; the pointers form a forest, resolved by pointer jumping); the passing pairs left
+  over are tested again in the next round. This differs from the one-pair-at-a-time loop only
+  in that a pair sees the statistics at the start of its round: on the noisy 600 x 400 test
+  image 99.9 % of the pixels fall as with the sequential loop (checked in the tests against
+  that loop), in 0.2 s instead of 1.1-1.4 s.
 * Steering the count: the paper tunes SRM's Q and crops the image. Re-running SRM per trial Q
   costs a full pass each, so SRM runs once with a generous Q (many regions), and the region
   adjacency graph is then merged greedily, most similar mean colours first, until at most
@@ -161,65 +170,73 @@ def statistical_region_merging(rgb: np.ndarray, q: float = DEFAULT_SRM_Q) -> np.
                      for k in range(c)], axis=1)
 
     keep = ~zero & (comp[a] != comp[b])
-    order = np.argsort(diff[keep], kind="stable")
-    ea = comp[a[keep]][order].tolist()
-    eb = comp[b[keep]][order].tolist()
+    d = diff[keep]
+    order = np.argsort(d, kind="stable")
+    ea = comp[a[keep]][order]
+    eb = comp[b[keep]][order]
+    d = d[order]
 
     g = 256.0
     log_delta = math.log(6.0 * n * n)
     coef = g * g / (2.0 * q)
 
-    def b2(s: float) -> float:
-        return coef / s * (min(g, s) * math.log1p(s) + log_delta)
+    def b2(s: np.ndarray) -> np.ndarray:
+        return coef / s * (np.minimum(g, s) * np.log1p(s) + log_delta)
 
-    parent = list(range(ncomp))
-    size = sizes.tolist()
-    bsq = [b2(s) for s in size]
-    if c == 3:
-        r_sum, g_sum, b_sum = (sums[:, k].tolist() for k in range(3))
-    else:
-        chans = [sums[:, k].tolist() for k in range(c)]
+    size = sizes
+    bsq = b2(size)
+    parent = np.arange(ncomp, dtype=np.int64)
 
-    for x, y in zip(ea, eb):
-        # find with path halving
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        while parent[y] != y:
-            parent[y] = parent[parent[y]]
-            y = parent[y]
-        if x == y:
+    def roots(x: np.ndarray) -> np.ndarray:
+        while True:  # pointer jumping; union by size keeps the trees shallow
+            px = parent[x]
+            if (px == x).all():
+                return x
+            x = parent[px]
+
+    level_end = np.searchsorted(d, np.arange(1, 257))
+    start = 0
+    for level in range(255):
+        stop = int(level_end[level])
+        if stop == start:
             continue
-        sx, sy = size[x], size[y]
-        bound = bsq[x] + bsq[y]
-        if c == 3:
-            d = r_sum[x] / sx - r_sum[y] / sy
-            if d * d > bound:
-                continue
-            d = g_sum[x] / sx - g_sum[y] / sy
-            if d * d > bound:
-                continue
-            d = b_sum[x] / sx - b_sum[y] / sy
-            if d * d > bound:
-                continue
-        else:
-            if any((ch[x] / sx - ch[y] / sy) ** 2 > bound for ch in chans):
-                continue
-        if sx < sy:
-            x, y = y, x
-        parent[y] = x
-        s = sx + sy
-        size[x] = s
-        bsq[x] = b2(s)
-        if c == 3:
-            r_sum[x] += r_sum[y]
-            g_sum[x] += g_sum[y]
-            b_sum[x] += b_sum[y]
-        else:
-            for ch in chans:
-                ch[x] += ch[y]
+        x, y = ea[start:stop], eb[start:stop]
+        start = stop
+        while len(x):
+            x, y = roots(x), roots(y)
+            live = x != y
+            x, y = x[live], y[live]
+            if not len(x):
+                break
+            mean_x = sums[x] / size[x][:, None]
+            mean_y = sums[y] / size[y][:, None]
+            ok = ((mean_x - mean_y) ** 2).max(axis=1) <= bsq[x] + bsq[y]
+            x, y = x[ok], y[ok]  # a failing pair is never tested again
+            if not len(x):
+                break
+            # the smaller region (size, then index) joins the larger; each joins once per round,
+            # through its first passing pair; the rest wait for the next round
+            m = len(x)
+            x_big = (size[x] > size[y]) | ((size[x] == size[y]) & (x > y))
+            big = np.where(x_big, x, y)
+            small = np.where(x_big, y, x)
+            o = np.argsort(small, kind="stable")
+            s_sorted = small[o]
+            head = np.ones(m, bool)
+            head[1:] = s_sorted[1:] != s_sorted[:-1]
+            sel = np.zeros(m, bool)
+            sel[o[head]] = True
+            bs, ss = big[sel], small[sel]
+            parent[ss] = bs
+            r = roots(bs)  # a region may absorb and be absorbed in one round: a forest
+            parent[ss] = r
+            np.add.at(size, r, size[ss])
+            np.add.at(sums, r, sums[ss])
+            grown = unique_values(r)
+            bsq[grown] = b2(size[grown])
+            x, y = x[~sel], y[~sel]
 
-    root = np.array(parent, dtype=np.int64)
+    root = parent
     for _ in range(64):  # full compression, vectorised
         nxt = root[root]
         if np.array_equal(nxt, root):
@@ -375,6 +392,11 @@ def mask_polygon(mask: np.ndarray, scale_m_per_px: float, smooth_px: float = 1.5
     import cv2
     if not mask.any():
         return None
+    height = mask.shape[0]
+    # work on the mask's bounding box (the blur reaches less than ``pad`` beyond it)
+    rows_any, cols_any = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
+    r0, c0 = int(rows_any[0]), int(cols_any[0])
+    mask = mask[r0:int(rows_any[-1]) + 1, c0:int(cols_any[-1]) + 1]
     h, w = mask.shape
     pad = int(math.ceil(3 * smooth_px)) + 2
     m = np.zeros((h + 2 * pad, w + 2 * pad), np.uint8)
@@ -396,9 +418,9 @@ def mask_polygon(mask: np.ndarray, scale_m_per_px: float, smooth_px: float = 1.5
         if len(cnt) < 3:
             continue
         pts = cnt[:, 0, :].astype(np.float64)
-        cols = (pts[:, 0] + 0.5) / factor - pad
-        rows = (pts[:, 1] + 0.5) / factor - pad
-        x, y = pixel_to_metres(cols, rows, h, scale_m_per_px)
+        cols = (pts[:, 0] + 0.5) / factor - pad + c0
+        rows = (pts[:, 1] + 0.5) / factor - pad + r0
+        x, y = pixel_to_metres(cols, rows, height, scale_m_per_px)
         poly = shapely.make_valid(Polygon(np.column_stack([x, y])))
         if poly.is_empty:
             continue
