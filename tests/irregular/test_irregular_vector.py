@@ -3,6 +3,7 @@ import json
 import math
 import pathlib
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -177,3 +178,46 @@ def test_overlap_area_subtracts_holes():
     from lib.solvers.irregular.vector import _rings, overlap_area
     ring = Polygon([(0, 0), (10, 0), (10, 10), (0, 10)], [[(4, 4), (6, 4), (6, 6), (4, 6)]])
     assert overlap_area(_rings(ring), 5, 5, 0.3, 4, 4) == pytest.approx(16 - 4)
+
+
+def test_match_deficit_is_zero_whenever_a_match_exists():
+    """Necessary conditions never rule out a planted subgraph; brute force on small graphs."""
+    from lib.solvers.irregular.matching import exact_monomorphism
+    from lib.solvers.irregular.vector import match_deficit
+    rng = np.random.default_rng(5)
+    ruled_out = 0
+    for _ in range(60):
+        n, m = int(rng.integers(3, 6)), int(rng.integers(4, 8))
+        P = np.triu(rng.random((n, n)) < 0.5, 1).astype(float)
+        P = P + P.T
+        Q = np.triu(rng.random((m, m)) < 0.45, 1).astype(float)
+        Q = Q + Q.T
+        mapping, finished = exact_monomorphism(P, Q, time.perf_counter() + 10)
+        assert finished
+        d = match_deficit(P, Q)
+        if mapping is not None:
+            assert d == 0
+        ruled_out += d > 0
+        assert (d > 0) <= (mapping is None)
+    assert ruled_out > 5  # the check does rule some out
+
+
+def test_crosses_walls_cannot_take_program_ii_until_moved():
+    """The crosses set has no region with five neighbours, the corridor of program II needs
+    five: the deficit says so, and the steered walk still reaches a valid layout."""
+    from lib.solvers.irregular.vector import contact_matrix, match_deficit
+    prog = Program.from_json((EXAMPLES / "02_program_II.json").read_text())
+    cs = ComponentSet.from_json((EXAMPLES / "06_components_crosses.json").read_text())
+    polys = detect_regions(cs)
+    Q = (contact_matrix(polys) >= prog.door_m[0]).astype(float)
+    names = [r.name for r in prog.rooms]
+    P = np.zeros((len(names), len(names)))
+    for a, b in prog.adjacency:
+        P[names.index(a), names.index(b)] = P[names.index(b), names.index(a)] = 1
+    assert Q.sum(axis=1).max() == 4 and P.sum(axis=1).max() == 5
+    assert match_deficit(P, Q) > 0
+    res = synthesize_vector(prog, cs, seed=2, iterations=15, max_rounds=120, target_quality=0.0, time_limit_s=120)
+    assert res.status == "ok" and len(res.rooms) == len(names)
+    by = {r.name: r.polygon for r in res.rooms}
+    for a, b in prog.adjacency:
+        assert by[a].boundary.intersection(by[b].boundary).length >= prog.door_m[0] - 1e-6, (a, b)

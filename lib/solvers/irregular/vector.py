@@ -46,6 +46,15 @@ Choices where the paper leaves details open
   walk: each round moves one or two components (position and one arm by 8 % of the outline,
   angle by 5°) from the current walls, and every 25 rounds the walk restarts from the given
   walls; rounds run until the time limit. The best matched layout of all rounds is returned.
+* The walk is steered by :func:`match_deficit` (necessary conditions for a match: region
+  count, edge count, degree sequence): while the regions cannot take the program, a step that
+  raises the deficit is undone, and walls with deficit > 0 are not matched at all. The
+  crosses set of the examples starts with no region of five neighbours for program II's
+  corridor; undirected, the walk spent most of its 5 s matching walls that could not match
+  (up to 0.8 s a failed match), and 4 of 10 seeds ended below m/A 0.85.
+* Start of the geometry: besides graduated assignment's map, the exact search is asked for a
+  map trying the regions of the closest area first (M <= 40); the one with the lower eq. 9
+  cost is annealed.
 """
 from __future__ import annotations
 
@@ -403,6 +412,32 @@ def _perturb(cs: ComponentSet, rng: np.random.Generator, pos_m: float, angle_deg
     return replace(cs, components=tuple(comps))
 
 
+def match_deficit(P: np.ndarray, Q: np.ndarray) -> float:
+    """How far a region graph Q is from admitting the program's graph P, by necessary conditions.
+
+    A monomorphism P → Q needs N <= M, |E(P)| <= |E(Q)| and, for every k, the k-th largest
+    degree of P at most the k-th largest of Q. The deficit is 100 per missing region (plus 50),
+    else the edges missing plus the degree shortfalls summed over k. 0 does not promise a
+    match; > 0 rules one out, which spares the matching of walls that cannot take the program.
+
+    Examples
+    --------
+    A star with four leaves cannot go into a path of six nodes (degree 4 against 2):
+
+    >>> import numpy as np
+    >>> star = np.zeros((5, 5)); star[0, 1:] = star[1:, 0] = 1
+    >>> path = np.diag(np.ones(5), 1); path = path + path.T
+    >>> match_deficit(star, path)
+    2.0
+    """
+    n, m = len(P), len(Q)
+    if m < n:
+        return 100.0 * (n - m) + 50.0
+    deg_p = np.sort(np.asarray(P).sum(axis=1))[::-1]
+    deg_q = np.sort(np.asarray(Q).sum(axis=1))[::-1][:n]
+    return float(np.maximum(deg_p - deg_q, 0).sum() + max(0.0, np.sum(P) / 2 - np.sum(Q) / 2))
+
+
 class _Evaluator:
     """Template fits cached by polygon, warm-started from the room's last placement, so a move
     refits only the rooms it changed, and quickly."""
@@ -497,6 +532,7 @@ def synthesize_vector(program: Program, components: ComponentSet, seed: int = 0,
 
     best = None  # (f, cs, polys, assignment, method, round)
     cs = walk = components
+    walk_deficit = None
     rounds = 0
     total_iter = 0
     status_stop = None
@@ -509,21 +545,27 @@ def synthesize_vector(program: Program, components: ComponentSet, seed: int = 0,
             break
         if rounds > 0:
             # Algorithm 1's "move segments V": a random walk of one or two components from the
-            # current walls, restarted from the given walls every 25 rounds
+            # current walls, restarted from the given walls every 25 rounds; while the regions
+            # cannot take the program (deficit > 0) a step that raises the deficit is undone
             if rounds % 25 == 0:
-                walk = components
+                walk, walk_deficit = components, None
+            step_cs = walk
             for _ in range(int(rng.integers(1, 3))):
-                if walk.components:
-                    walk = _perturb(walk, rng, 0.08 * span, 5.0, 0.08 * span,
-                                    which=int(rng.integers(len(walk.components))))
-            cs = walk
+                if step_cs.components:
+                    step_cs = _perturb(step_cs, rng, 0.08 * span, 5.0, 0.08 * span,
+                                       which=int(rng.integers(len(step_cs.components))))
+            cs = step_cs
         rounds += 1
         polys = detect_regions(cs, min_region_m2)
         m = len(polys)
-        if m < n:
-            continue
-        C = contact_matrix(polys)
+        C = contact_matrix(polys) if m >= 2 else np.zeros((m, m))
         Q = (C >= door).astype(float)
+        dfc = match_deficit(P, Q)
+        if rounds > 1 and walk_deficit is not None and dfc > walk_deficit:
+            continue  # the walk stays where it was
+        walk, walk_deficit = cs, dfc
+        if dfc > 0:
+            continue
         areas_r = np.array([p.area for p in polys])
         aff = 0.5 * np.exp(-np.abs(np.log(areas_r[None, :] / np.array(ev.areas)[:, None])))
         budget = max(0.05, min(2.0, time_limit_s - (time.perf_counter() - t0)))
@@ -533,6 +575,15 @@ def synthesize_vector(program: Program, components: ComponentSet, seed: int = 0,
         method = mres.method
         assign = list(mres.mapping)
         cost = [ev.cost(i, polys[assign[i]], w_area, w_overlap) for i in range(n)]
+        if m <= 40:
+            # a second valid map: the exact search trying regions of the closest area first;
+            # the geometry starts from whichever costs less by eq. 9
+            from .matching import exact_monomorphism
+            alt, _ = exact_monomorphism(P, Q, min(t0 + time_limit_s, time.perf_counter() + 0.2), order_key=aff)
+            if alt is not None and list(alt) != assign:
+                alt_cost = [ev.cost(i, polys[alt[i]], w_area, w_overlap) for i in range(n)]
+                if sum(alt_cost) < sum(cost):
+                    assign, cost, method = list(alt), alt_cost, "exact"
         for i in range(n):
             ev.remember(i, polys[assign[i]])
         f = sum(cost)
@@ -562,12 +613,20 @@ def synthesize_vector(program: Program, components: ComponentSet, seed: int = 0,
             if len(new_polys) < n:
                 temp *= b
                 continue
-            # follow each room to the new region overlapping its old polygon most
+            # follow each room to the new region overlapping its old polygon most (a region the
+            # move left unchanged is found by its exact coordinates, without an intersection)
             arr = np.array(new_polys, dtype=object)
-            tree = shapely.STRtree(arr)
+            same = {shapely.to_wkb(p_): k for k, p_ in enumerate(new_polys)}
+            tree = None
             new_assign = []
             for i in range(n):
                 old = polys[assign[i]]
+                k_same = same.get(shapely.to_wkb(old))
+                if k_same is not None:
+                    new_assign.append(k_same)
+                    continue
+                if tree is None:
+                    tree = shapely.STRtree(arr)
                 cand = tree.query(old, predicate="intersects")
                 if len(cand) == 0:
                     break
@@ -590,7 +649,7 @@ def synthesize_vector(program: Program, components: ComponentSet, seed: int = 0,
                 if f < best[0]:
                     best = (f, cs, polys, tuple(assign), method, rounds)
             temp *= b
-        walk = cs
+        walk, walk_deficit = cs, 0.0
         quality = _mean_quality(ev, best[2], best[3])
         if quality >= target_quality or status_stop is not None:
             break
