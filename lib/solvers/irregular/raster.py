@@ -432,7 +432,8 @@ def cost_matrix(units: Units, areas_m2: np.ndarray, cost: str = "gaussian") -> n
             out[u] = 1.0 - 2.0 * inter / (r_px + a_px)
         else:
             sig2 = a_px / (2.0 * math.pi)
-            m_in = np.exp(-d2[:, None] / (2.0 * sig2[None, :])).sum(axis=0)
+            # float32 exponentials (2x faster), summed in float64
+            m_in = np.exp((d2[:, None] * (-0.5 / sig2[None, :])).astype(np.float32)).sum(axis=0, dtype=np.float64)
             if cost == "gaussian":
                 out[u] = 1.0 - 2.0 * m_in / (r_px + a_px)
             else:
@@ -480,37 +481,73 @@ def check_program_graph(program: Program) -> None:
 # ---------------------------------------------------------------------------------------------
 # annealing, eqs. 7-8
 
-def _quench(assign, t_err, g_sum, n, U, nbrs, adj_l, g_l, w_t, w_g, compatible):
-    """Steepest descent on F over single re-assignments and swaps, from the run's last state."""
+def _allowed_units(i: int, assign: list, count: np.ndarray, region_u: np.ndarray, region_l: list,
+                   comp_l: list) -> np.ndarray:
+    """Bool mask of the units room i may take with the other rooms kept: units of regions no
+    other room uses, and the other part of a split whose first part holds the region's only
+    other room."""
+    busy = count.copy()
+    busy[region_l[assign[i]]] -= 1
+    ok = busy[region_u] == 0
+    for j, u in enumerate(assign):
+        if j != i:
+            c = comp_l[u]
+            if c >= 0 and busy[region_l[c]] == 1:
+                ok[c] = True
+    return ok
+
+
+def _quench(assign, n, units: Units, adj: np.ndarray, gmat: np.ndarray, edges: list, nbrs: list, w_t: float,
+            w_g: float):
+    """Steepest descent on F (zero temperature) over every single re-assignment and swap.
+
+    Returns (assignment, topology error, G).
+    """
     assign = list(assign)
+    region_u = units.region
+    region_l = region_u.tolist()
+    comp_l = _complements(units).tolist()
+    adj_l = adj.tolist()
+    g_l = gmat.tolist()
+    count = np.bincount(region_u[assign], minlength=int(region_u.max()) + 1)
     while True:
-        best = (0.0, None)
+        best = (-1e-12, None)
         for i in range(n):
             old = assign[i]
-            for v in range(U):
-                if v == old or not compatible(v, i, assign):
-                    continue
-                d_t = sum((not adj_l[v][assign[j]]) - (not adj_l[old][assign[j]]) for j in nbrs[i])
-                d_e = w_t * d_t + w_g * (g_l[v][i] - g_l[old][i])
-                if d_e < best[0] - 1e-12:
-                    best = (d_e, ("move", i, v, d_t, g_l[v][i] - g_l[old][i]))
+            ok = _allowed_units(i, assign, count, region_u, region_l, comp_l)
+            if nbrs[i]:
+                e = w_t * (len(nbrs[i]) - adj[:, [assign[j] for j in nbrs[i]]].sum(axis=1)) + w_g * gmat[:, i]
+            else:
+                e = w_g * gmat[:, i]
+            e = np.where(ok, e, np.inf)
+            v = int(np.argmin(e))
+            if e[v] - e[old] < best[0]:
+                best = (float(e[v] - e[old]), ("move", i, v))
+            row_i = adj_l[old]
             for j in range(i + 1, n):
-                ui, uj = assign[i], assign[j]
-                d_t = sum((not adj_l[uj][assign[k]]) - (not adj_l[ui][assign[k]]) for k in nbrs[i] if k != j)
-                d_t += sum((not adj_l[ui][assign[k]]) - (not adj_l[uj][assign[k]]) for k in nbrs[j] if k != i)
-                d_g = g_l[uj][i] + g_l[ui][j] - g_l[ui][i] - g_l[uj][j]
-                d_e = w_t * d_t + w_g * d_g
-                if d_e < best[0] - 1e-12:
-                    best = (d_e, ("swap", i, j, d_t, d_g))
+                uj = assign[j]
+                row_j = adj_l[uj]
+                d_t = 0
+                for k in nbrs[i]:
+                    if k != j:
+                        d_t += row_i[assign[k]] - row_j[assign[k]]
+                for k in nbrs[j]:
+                    if k != i:
+                        d_t += row_j[assign[k]] - row_i[assign[k]]
+                d_e = w_t * d_t + w_g * (g_l[uj][i] + g_l[old][j] - g_l[old][i] - g_l[uj][j])
+                if d_e < best[0]:
+                    best = (d_e, ("swap", i, j))
         if best[1] is None:
-            return assign, t_err, g_sum
-        kind, a, b, d_t, d_g = best[1]
+            break
+        kind, a, b = best[1]
         if kind == "move":
+            count[region_l[assign[a]]] -= 1
+            count[region_l[b]] += 1
             assign[a] = b
         else:
             assign[a], assign[b] = assign[b], assign[a]
-        t_err += d_t
-        g_sum += d_g
+    t_err = sum(1 for i, j in edges if not adj_l[assign[i]][assign[j]])
+    return assign, t_err, float(sum(g_l[assign[i]][i] for i in range(n)))
 
 
 def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int, units: Units, adj: np.ndarray,
@@ -558,14 +595,7 @@ def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int,
             else:
                 i = p0 % n
             old = assign[i]
-            busy = count.copy()
-            busy[region_l[old]] -= 1
-            ok = busy[region_u] == 0
-            for j in range(n):
-                if j != i:
-                    c = comp_l[assign[j]]
-                    if c >= 0 and busy[region_l[c]] == 1:
-                        ok[c] = True
+            ok = _allowed_units(i, assign, count, region_u, region_l, comp_l)
             if nbrs[i]:
                 viol = deg[i] - adj[:, [assign[j] for j in nbrs[i]]].sum(axis=1)
                 e = w_t * viol + w_g * gcol[i]
@@ -780,8 +810,15 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     door = program.door_m[0]
     adj = units.contact_m >= door
     deg_p = np.bincount(np.array(edges, np.int64).ravel(), minlength=n) if edges else np.zeros(n, int)
-    max_q = max((_room_capacity(units, adj, u) for u in range(units.count)), default=0)
-    if deg_p.max(initial=0) > max_q:
+    need = int(deg_p.max(initial=0))
+    # a unit's capacity is at most its number of neighbours: look at the best-connected first
+    by_degree = np.argsort(-adj.sum(axis=1), kind="stable").tolist()
+    max_q = 0
+    for u in by_degree:
+        if adj[u].sum() <= max_q or max_q >= need:
+            break
+        max_q = max(max_q, _room_capacity(units, adj, u))
+    if need > max_q:
         i = int(deg_p.argmax())
         raise ValueError(f"{names[i]} needs {int(deg_p[i])} connections but no region touches more than {max_q} "
                          f"others a door wide; use another image or more regions")
@@ -805,21 +842,6 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     P = np.zeros((n, n))
     for i, j in edges:
         P[i, j] = P[j, i] = 1
-
-    def compatible(v: int, users: dict, assign: list, skip: int) -> bool:
-        for j in users.get(region_l[v], ()):
-            if j == skip:
-                continue
-            u = assign[j]
-            if u == v or split_l[u] < 0 or split_l[v] < 0 or split_l[u] != split_l[v] or side_l[u] == side_l[v]:
-                return False
-        return True
-
-    def _users(assign: list) -> dict:
-        out: dict[int, list[int]] = {}
-        for i, u in enumerate(assign):
-            out.setdefault(region_l[u], []).append(i)
-        return out
 
     def topo(assign: list) -> int:
         return sum(1 for i, j in edges if not adj_l[assign[i]][assign[j]])
@@ -880,10 +902,7 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
             if t_err > 0:
                 starts.append(assign)
             for start in starts:
-                t_s = topo(start)
-                g_s = sum(g_l[start[i]][i] for i in range(n))
-                a_q, t_q, g_q = _quench(start, t_s, g_s, n, U, nbrs, adj_l, g_l, w_topology, w_geometry,
-                                        lambda v, i, a_: compatible(v, _users(a_), a_, i))
+                a_q, t_q, g_q = _quench(start, n, units, adj, gmat, edges, nbrs, w_topology, w_geometry)
                 energy = w_topology * t_q + w_geometry * g_q
                 if t_q == 0 and (best_run is None or g_q < best_run[3] - 1e-12):
                     best_run = (energy, 0, tuple(a_q), g_q)
