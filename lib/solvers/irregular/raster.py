@@ -49,12 +49,15 @@ Choices where the paper leaves details open
   of a split whose first part holds a room, its own region's whole and parts) with the
   Boltzmann weights exp(-ΔF / T) at the current temperature (a heat-bath step: eq. 8 applied
   to every candidate at once); a swap (40 %) draws the partner among all other rooms the
-  same way. Each region is offered with the same prior weight, its whole and its split parts
-  sharing it half and half (12 parts would otherwise outweigh the whole region 12 to 1). While
-  connections are missing, half the moves take a room at one end of a missing connection.
-  Drawing one random unit and accepting by Metropolis (the earlier rule) wasted most
-  iterations on occupied or far units: from random starts, 1000 iterations reached T = 0 in
-  11 of 40 seeded runs on the example images against 34 of 40 now (``benchmarks/irregular.py``).
+  same way. Every unit has the same prior weight, so a region with six splits is offered
+  mostly as parts (12 to 1): weighting each region's whole and parts half and half was tried
+  and met the topology less often (64 against 71 of 80 seeded runs), parts being what lets two
+  rooms share a region and a hub room find its neighbours. While connections are missing,
+  half the moves take a room at one end of a missing connection. Drawing one random unit and
+  accepting by Metropolis (the earlier rule) wasted most iterations on occupied or far units.
+  From random starts, 1000 iterations reached T = 0 in 11 of 40 seeded runs on the example
+  images with the earlier rule and W_t = 2, 13 of 40 with W_t = 10 alone, 28 with the heat-bath
+  moves alone, 36 with both (``benchmarks/irregular.py``).
 * T (eq. 1) counts each required connection once (the sum over ordered pairs would count it
   twice and only rescale W_t).
 * Adjacency: two units are adjacent when their contact is at least a door wide
@@ -552,7 +555,7 @@ def _quench(assign, n, units: Units, adj: np.ndarray, gmat: np.ndarray, edges: l
 
 def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int, units: Units, adj: np.ndarray,
                 gmat: np.ndarray, edges: list, nbrs: list, w_t: float, w_g: float, t_start: float, t_end: float,
-                offer: np.ndarray, check: Callable[[int], bool]):
+                check: Callable[[int], bool]):
     """One annealing run from ``assign`` (eqs. 7-8); see :func:`synthesize_raster` for the moves.
 
     Returns (last assignment, its topology error, its G, best valid (G, assignment) or None,
@@ -603,7 +606,7 @@ def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int,
                 viol = None
                 e = w_g * gcol[i]
             e_ok = e[ok]
-            wts = np.exp(-(e_ok - e_ok.min()) / temp) * offer[ok]
+            wts = np.exp(-(e_ok - e_ok.min()) / temp)
             cum = np.cumsum(wts)
             k = int(np.searchsorted(cum, r_acc * cum[-1], side="right"))
             v = int(np.nonzero(ok)[0][min(k, len(cum) - 1)])
@@ -851,16 +854,6 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     total_iter = 0
     status = "ok"
     stop = None
-    # how often each unit is offered: every region equally, its whole and its split parts
-    # sharing the region's weight half and half
-    offer = np.ones(U)
-    for r in set(region_l):
-        sel = units.region == r
-        parts = sel & (units.split >= 0)
-        if parts.any():
-            offer[sel & (units.split < 0)] = 0.5
-            offer[parts] = 0.5 / parts.sum()
-
     def check(run: int, it: int) -> bool:
         nonlocal stop
         if cancel is not None and cancel.is_set():
@@ -890,7 +883,7 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
             continue
         assign, t_err, g_sum, best_valid, best_r, done, stopped = _anneal_run(
             assign, rng, iterations, n, units, adj, gmat, edges, nbrs, w_topology, w_geometry, t_start, t_end,
-            offer, lambda it: check(run, it))
+            lambda it: check(run, it))
         best_run = None if best_valid is None else (None, 0, best_valid[1], best_valid[0])
         if best_any is None or best_r[0] < best_any[0] - 1e-12:
             best_any = (best_r[0], best_r[1], best_r[2], run)
