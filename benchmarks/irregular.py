@@ -132,7 +132,7 @@ def bench_annealing():
           ["image", "program", "regions", "units", "units s", "s / 1000 it", "it / s", "T=0 runs", "status", "layouts",
            "iterations", "total s", "best err sum"], rows)
     print(f"single 1000-iteration runs reaching topology error 0: {sum(successes)} of {SINGLE_RUNS * len(rows)} "
-          f"(before the heat-bath moves and W_t = 10: 11 of 40)")
+          f"(before the heat-bath and ejection moves and W_t = 10: 11 of 40)")
 
 
 # Hua 2016, Table 1 (program I: desired and actual m²) and Table 3 (per-room g, mean of its 10 rows)

@@ -334,3 +334,25 @@ def test_split_parts_give_a_small_room_its_size():
     assert res.status == "ok"
     assert by["A"].region == by["B"].region == 1 and by["A"].part is not None
     assert abs(by["A"].area_error) < 0.1 and abs(by["B"].area_error) < 0.1
+
+
+def test_ejection_moves_keep_layouts_consistent(grid_seg):
+    """With many ejections (one room displacing another), every returned layout still holds
+    distinct, non-overlapping units, and its topology error and G recount from scratch."""
+    prog = program([("C", 9), ("A", 6), ("B", 6), ("D", 6), ("E", 8), ("F", 5), ("G", 4)],
+                   [["C", "A"], ["C", "B"], ["C", "D"], ["C", "E"], ["E", "F"], ["A", "B"], ["F", "G"]],
+                   scale=0.06)
+    units = build_units(grid_seg)
+    areas = np.array([r.area_m2 for r in prog.rooms])
+    g = cost_matrix(units, areas) + area_error_matrix(units, areas)
+    adj = units.contact_m >= prog.door_m[0]
+    for s in range(3):
+        res = synthesize_raster(grid_seg, prog, units=units, seed=s, iterations=800, results=3, restarts=3,
+                                init="random", p_eject=0.6, quench=False)
+        for lay in res.layouts:
+            us = [r.unit for r in lay.rooms]
+            assert not any(units.conflict[a, b] for a, b in itertools.combinations(us, 2))
+            pos = {r.name: r.unit for r in lay.rooms}
+            assert lay.topology_error == sum(1 for a, b in prog.adjacency if not adj[pos[a], pos[b]]) == 0
+            assert lay.geometric_cost == pytest.approx(sum(g[u, i] for i, u in enumerate(us)))
+        assert res.status == "ok"

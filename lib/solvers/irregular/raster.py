@@ -53,11 +53,16 @@ Choices where the paper leaves details open
   mostly as parts (12 to 1): weighting each region's whole and parts half and half was tried
   and met the topology less often (64 against 71 of 80 seeded runs), parts being what lets two
   rooms share a region and a hub room find its neighbours. While connections are missing,
-  half the moves take a room at one end of a missing connection. Drawing one random unit and
+  half the moves take a room at one end of a missing connection. A third kind of move, the
+  ejection (15 %, taken from the swaps' share), lets a room take a unit of a region another
+  room holds, the displaced room drawn by the heat bath among the units then free, the pair
+  accepted by eq. 8 on its total ΔF: it frees a place beside a hub room that a room not
+  needing the hub was holding, which single moves and swaps reach only uphill. Drawing one random unit and
   accepting by Metropolis (the earlier rule) wasted most iterations on occupied or far units.
   From random starts, 1000 iterations reached T = 0 in 11 of 40 seeded runs on the example
   images with the earlier rule and W_t = 2, 13 of 40 with W_t = 10 alone, 28 with the heat-bath
-  moves alone, 36 with both (``benchmarks/irregular.py``).
+  moves alone, 36 with both, 39 with the ejections too (76 of 80 over seeds 0-9;
+  ``benchmarks/irregular.py``).
 * T (eq. 1) counts each required connection once (the sum over ordered pairs would count it
   twice and only rescale W_t).
 * Adjacency: two units are adjacent when their contact is at least a door wide
@@ -555,7 +560,7 @@ def _quench(assign, n, units: Units, adj: np.ndarray, gmat: np.ndarray, edges: l
 
 def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int, units: Units, adj: np.ndarray,
                 gmat: np.ndarray, edges: list, nbrs: list, w_t: float, w_g: float, t_start: float, t_end: float,
-                check: Callable[[int], bool]):
+                check: Callable[[int], bool], p_eject: float = 0.0):
     """One annealing run from ``assign`` (eqs. 7-8); see :func:`synthesize_raster` for the moves.
 
     Returns (last assignment, its topology error, its G, best valid (G, assignment) or None,
@@ -577,7 +582,7 @@ def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int,
     g_sum = sum(g_l[assign[i]][i] for i in range(n))
     b = (t_end / t_start) ** (1.0 / max(iterations - 1, 1))
     temp = t_start
-    rand = rng.random(size=(iterations, 4)).tolist()
+    rand = rng.random(size=(iterations, 6)).tolist()
     picks = rng.integers(0, 1 << 30, size=(iterations, 2)).tolist()
     best_valid = (g_sum, tuple(assign)) if t_err == 0 else None
     best_any = (w_t * t_err + w_g * g_sum, t_err, tuple(assign))
@@ -588,9 +593,70 @@ def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int,
             stopped = True
             break
         done = it + 1
-        r_move, r_focus, r_acc, r_side = rand[it]
+        r_move, r_focus, r_acc, r_side, r_acc2, r_acc3 = rand[it]
         p0, p1 = picks[it]
-        if r_move < 0.6 or n == 1:
+        if n > 1 and p_eject > 0 and r_move >= 1.0 - p_eject:
+            # ejection: room i takes a unit of a region another room j holds, j is re-placed by
+            # the heat bath among the units then free, and the pair of moves passes eq. 8
+            if t_err > 0 and r_focus < 0.5:
+                bad = [e for e in edges if not adj_l[assign[e[0]]][assign[e[1]]]]
+                i = bad[p0 % len(bad)][0 if r_side < 0.5 else 1]
+            else:
+                i = p0 % n
+            old = assign[i]
+            r_old = region_l[old]
+            holder = {}
+            for j, u in enumerate(assign):
+                if j != i:
+                    holder[region_l[u]] = -1 if region_l[u] in holder else j
+            ok = _allowed_units(i, assign, count, region_u, region_l, comp_l)
+            single = np.array([holder.get(r, -1) >= 0 and r != r_old for r in range(n_reg)])
+            cand = single[region_u] & ~ok
+            if cand.any():
+                if nbrs[i]:
+                    e = w_t * (deg[i] - adj[:, [assign[j] for j in nbrs[i]]].sum(axis=1)) + w_g * gcol[i]
+                else:
+                    e = w_g * gcol[i]
+                e_c = e[cand]
+                wts = np.exp(-(e_c - e_c.min()) / temp)
+                cum = np.cumsum(wts)
+                k = int(np.searchsorted(cum, r_acc * cum[-1], side="right"))
+                v = int(np.nonzero(cand)[0][min(k, len(cum) - 1)])
+                j = holder[region_l[v]]
+                trial = list(assign)
+                trial[i] = v
+                count[r_old] -= 1
+                count[region_l[v]] += 1
+                ok_j = _allowed_units(j, trial, count, region_u, region_l, comp_l)
+                ok_j[v] = False
+                if ok_j.any():
+                    if nbrs[j]:
+                        e = w_t * (deg[j] - adj[:, [trial[k_] for k_ in nbrs[j]]].sum(axis=1)) + w_g * gcol[j]
+                    else:
+                        e = w_g * gcol[j]
+                    e_c = e[ok_j]
+                    wts = np.exp(-(e_c - e_c.min()) / temp)
+                    cum = np.cumsum(wts)
+                    k = int(np.searchsorted(cum, r_acc2 * cum[-1], side="right"))
+                    w_ = int(np.nonzero(ok_j)[0][min(k, len(cum) - 1)])
+                    trial[j] = w_
+                    t_new = sum(1 for a_, b_ in edges if not adj_l[trial[a_]][trial[b_]])
+                    g_new = g_sum + g_l[v][i] - g_l[old][i] + g_l[w_][j] - g_l[assign[j]][j]
+                    d_e = w_t * (t_new - t_err) + w_g * (g_new - g_sum)
+                    if d_e < 0 or r_acc3 < math.exp(-d_e / temp):
+                        count[region_l[assign[j]]] -= 1
+                        count[region_l[w_]] += 1
+                        assign[:] = trial
+                        t_err, g_sum = t_new, g_new
+                        count_ok = True
+                    else:
+                        count_ok = False
+                else:
+                    count_ok = False
+                if not count_ok:
+                    count[r_old] += 1
+                    count[region_l[v]] -= 1
+        elif r_move < 0.6 or n == 1:
             # heat-bath re-assignment of one room over every unit it may take
             if t_err > 0 and r_focus < 0.5:
                 bad = [e for e in edges if not adj_l[assign[e[0]]][assign[e[1]]]]
@@ -729,7 +795,7 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
                       results: int = 4, restarts: Optional[int] = None, w_topology: float = 10.0,
                       w_geometry: float = 1.0, w_area: float = 1.0, cost: str = "gaussian", t_start: float = 10.0,
                       t_end: float = 0.3, units: Optional[Units] = None, smooth_px: float = 1.5,
-                      init: str = "auto", quench: bool = True,
+                      init: str = "auto", quench: bool = True, p_eject: float = 0.15,
                       time_limit_s: float = 20.0, progress: Optional[Callable[[float, str], None]] = None,
                       cancel: Optional[threading.Event] = None) -> RasterResult:
     """Assign the program's rooms to regions or split parts by simulated annealing (§2.2.2).
@@ -751,6 +817,9 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         Distinct valid layouts wanted.
     restarts : int, optional
         Runs; default ``3 * results``. Stops early once ``results`` layouts are found.
+    p_eject : float
+        Share of ejection moves (a room takes a unit of a region another room holds, which is
+        re-placed); the rest are re-assignments (60 %) and swaps.
     quench : bool
         After each run that ends with topology error > 0, take the best single re-assignment or
         swap while F falls (annealing at zero temperature).
@@ -883,7 +952,7 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
             continue
         assign, t_err, g_sum, best_valid, best_r, done, stopped = _anneal_run(
             assign, rng, iterations, n, units, adj, gmat, edges, nbrs, w_topology, w_geometry, t_start, t_end,
-            lambda it: check(run, it))
+            lambda it: check(run, it), p_eject)
         best_run = None if best_valid is None else (None, 0, best_valid[1], best_valid[0])
         if best_any is None or best_r[0] < best_any[0] - 1e-12:
             best_any = (best_r[0], best_r[1], best_r[2], run)
