@@ -595,12 +595,13 @@ def synthesize_vector(program: Program, components: ComponentSet, seed: int = 0,
         temp = temp0
         step = 0.02 * span
         for it in range(iterations):
+            # a move costs milliseconds: the clock and the cancel flag are read before each
+            if cancel is not None and cancel.is_set():
+                status_stop = "cancelled"
+                break
+            if time.perf_counter() - t0 > time_limit_s:
+                break
             if it % 16 == 0:
-                if cancel is not None and cancel.is_set():
-                    status_stop = "cancelled"
-                    break
-                if time.perf_counter() - t0 > time_limit_s:
-                    break
                 if progress is not None:
                     progress(min(0.99, (time.perf_counter() - t0) / time_limit_s),
                              f"round {rounds}: optimising the walls")
