@@ -19,7 +19,7 @@ Choices where the paper leaves details open
   order is free) run in vectorised rounds over a numpy union-find: every pair of the level still
   joining two regions is tested against the current region statistics, a failing pair is
   dropped (SRM tests each pair once), and of the passing pairs each smaller region joins its
-  partner through its first passing pair (a region may absorb several and be absorbed in the
+  partner through one of its passing pairs (a region may absorb several and be absorbed in the
   same round; the pointers form a forest, resolved by pointer jumping); the passing pairs left
   over are tested again in the next round. This differs from the one-pair-at-a-time loop only
   in that a pair sees the statistics at the start of its round: on the noisy 600 x 400 test
@@ -185,6 +185,7 @@ def statistical_region_merging(rgb: np.ndarray, q: float = DEFAULT_SRM_Q) -> np.
 
     size = sizes
     bsq = b2(size)
+    means = [sums[:, k] / size for k in range(c)]
     parent = np.arange(ncomp, dtype=np.int64)
 
     def roots(x: np.ndarray) -> np.ndarray:
@@ -194,6 +195,7 @@ def statistical_region_merging(rgb: np.ndarray, q: float = DEFAULT_SRM_Q) -> np.
                 return x
             x = parent[px]
 
+    winner = np.empty(ncomp, np.int64)
     level_end = np.searchsorted(d, np.arange(1, 257))
     start = 0
     for level in range(255):
@@ -208,32 +210,31 @@ def statistical_region_merging(rgb: np.ndarray, q: float = DEFAULT_SRM_Q) -> np.
             x, y = x[live], y[live]
             if not len(x):
                 break
-            mean_x = sums[x] / size[x][:, None]
-            mean_y = sums[y] / size[y][:, None]
-            ok = ((mean_x - mean_y) ** 2).max(axis=1) <= bsq[x] + bsq[y]
+            bound = bsq[x] + bsq[y]
+            ok = np.ones(len(x), bool)
+            for ch in means:  # channel by channel, on 1-D arrays
+                dm = ch[x] - ch[y]
+                ok &= dm * dm <= bound
             x, y = x[ok], y[ok]  # a failing pair is never tested again
             if not len(x):
                 break
             # the smaller region (size, then index) joins the larger; each joins once per round,
-            # through its first passing pair; the rest wait for the next round
+            # through one of its passing pairs; the rest wait for the next round
             m = len(x)
             x_big = (size[x] > size[y]) | ((size[x] == size[y]) & (x > y))
             big = np.where(x_big, x, y)
             small = np.where(x_big, y, x)
-            o = np.argsort(small, kind="stable")
-            s_sorted = small[o]
-            head = np.ones(m, bool)
-            head[1:] = s_sorted[1:] != s_sorted[:-1]
-            sel = np.zeros(m, bool)
-            sel[o[head]] = True
+            winner[small] = np.arange(m)  # one passing pair per smaller region wins the write
+            sel = winner[small] == np.arange(m)
             bs, ss = big[sel], small[sel]
             parent[ss] = bs
             r = roots(bs)  # a region may absorb and be absorbed in one round: a forest
             parent[ss] = r
             np.add.at(size, r, size[ss])
             np.add.at(sums, r, sums[ss])
-            grown = unique_values(r)
-            bsq[grown] = b2(size[grown])
+            bsq[r] = b2(size[r])
+            for k, ch in enumerate(means):
+                ch[r] = sums[r, k] / size[r]
             x, y = x[~sel], y[~sel]
 
     root = parent
