@@ -222,3 +222,14 @@ def test_batched_srm_agrees_with_the_sequential_loop_on_a_noisy_image(seed):
 def test_batched_srm_equals_the_sequential_loop_on_flat_colours():
     img, _ = mondrian_image(90, 60, splits=5, line_px=3, seed=1)
     assert (statistical_region_merging(img) == srm_sequential(img)).all()
+
+
+def test_pairs_of_the_largest_difference_are_tested_too():
+    """Black and white stripes differ by 255: with a tiny Q (huge bounds) SRM merges them all,
+    as the sequential loop does; with the default Q they stay apart."""
+    img = np.zeros((3, 6, 3), np.uint8)
+    img[:, 1::2] = 255
+    for q in (1e-3, 64.0):
+        assert (statistical_region_merging(img, q=q) == srm_sequential(img, q=q)).all()
+    assert statistical_region_merging(img, q=1e-3).max() == 0
+    assert statistical_region_merging(img).max() == 5

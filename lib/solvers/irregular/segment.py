@@ -157,9 +157,13 @@ def statistical_region_merging(rgb: np.ndarray, q: float = DEFAULT_SRM_Q) -> np.
         rgb = rgb[:, :, None]
     h, w, c = rgb.shape
     n = h * w
-    pix = rgb.reshape(n, c).astype(np.int32)
+    pix = rgb.reshape(n, c)
     a, b = _grid_edges(h, w)
-    diff = np.abs(pix[a] - pix[b]).max(axis=1)
+    img16 = rgb.astype(np.int16)
+    # max-channel difference of each 4-neighbour pair, in _grid_edges' order; uint8 so that
+    # the stable argsort below is numpy's radix sort
+    diff = np.concatenate([np.abs(img16[:, 1:] - img16[:, :-1]).max(axis=2).ravel(),
+                           np.abs(img16[1:, :] - img16[:-1, :]).max(axis=2).ravel()]).astype(np.uint8)
 
     # Zero-difference pairs first, in one vectorised pass (exactly the sequential outcome).
     zero = diff == 0
@@ -196,9 +200,9 @@ def statistical_region_merging(rgb: np.ndarray, q: float = DEFAULT_SRM_Q) -> np.
             x = parent[px]
 
     winner = np.empty(ncomp, np.int64)
-    level_end = np.searchsorted(d, np.arange(1, 257))
+    level_end = np.append(np.searchsorted(d, np.arange(1, 256, dtype=np.uint8)), len(d))  # ends of d = 0..255
     start = 0
-    for level in range(255):
+    for level in range(256):
         stop = int(level_end[level])
         if stop == start:
             continue
