@@ -113,7 +113,6 @@ def bench_annealing():
             t_units = time.perf_counter() - t
             singles = [synthesize_raster(seg, prog, units=units, seed=s, iterations=1000, results=1, restarts=1,
                                          init="random") for s in range(SINGLE_RUNS)]
-            one = singles[0]
             wins = sum(r.status == "ok" for r in singles)
             successes.append(wins)
             single_s = statistics.median(r.seconds for r in singles)
@@ -121,7 +120,7 @@ def bench_annealing():
             err = (f"{full.best.shape_cost:.2f} ({100 * full.best.mean_area_error:.0f}% area)"
                    if full.status == "ok" else "-")
             rows.append((img_name, pname, len(seg.regions), units.count, f"{t_units:.2f}",
-                         f"{single_s:.3f}", f"{one.iterations_per_s:,.0f}", f"{wins}/{SINGLE_RUNS}",
+                         f"{single_s:.3f}", f"{statistics.median(r.iterations_per_s for r in singles):,.0f}", f"{wins}/{SINGLE_RUNS}",
                          full.status, len(full.layouts), full.iterations, f"{full.seconds:.2f}", err))
     table("Annealing (eqs. 7-8). Paper, Table 3: 840-1740 iterations in 0.87-1.70 s (~1 ms each), "
           "error sums 5.1-7.3 for program I (Gaussian cost). Target: 1000 iterations under 0.25 s.\n"
