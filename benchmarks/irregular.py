@@ -116,11 +116,12 @@ def bench_annealing():
             wins = sum(r.status == "ok" for r in singles)
             successes.append(wins)
             single_s = statistics.median(r.seconds for r in singles)
+            single_rate = statistics.median(r.iterations_per_s for r in singles)
             full = synthesize_raster(seg, prog, units=units, seed=0, results=4)
             err = (f"{full.best.shape_cost:.2f} ({100 * full.best.mean_area_error:.0f}% area)"
                    if full.status == "ok" else "-")
             rows.append((img_name, pname, len(seg.regions), units.count, f"{t_units:.2f}",
-                         f"{single_s:.3f}", f"{statistics.median(r.iterations_per_s for r in singles):,.0f}", f"{wins}/{SINGLE_RUNS}",
+                         f"{single_s:.3f}", f"{single_rate:,.0f}", f"{wins}/{SINGLE_RUNS}",
                          full.status, len(full.layouts), full.iterations, f"{full.seconds:.2f}", err))
     table("Annealing (eqs. 7-8). Paper, Table 3: 840-1740 iterations in 0.87-1.70 s (~1 ms each), "
           "error sums 5.1-7.3 for program I (Gaussian cost). Target: 1000 iterations under 0.25 s.\n"
@@ -165,8 +166,8 @@ def bench_room_sizes():
     rows.append(["mean |area error|", "", f"{100 * paper_err:.0f}%", f"{sum(TABLE3_MEAN_G.values()):.2f} (sum)"]
                 + [f"{100 * best[i].mean_area_error:.0f}%, G_shape={best[i].shape_cost:.2f}" for i in images])
     rows.append(["as printed eq. 5, no area term", "", "", ""]
-                + [f"{100 * printed[i].mean_area_error:.0f}% (worst {max(abs(r.area_error) for r in printed[i].rooms):.0%})"
-                   for i in images])
+                + [f"{100 * printed[i].mean_area_error:.0f}% "
+                   f"(worst {max(abs(r.area_error) for r in printed[i].rooms):.0%})" for i in images])
     table("Room sizes, program I, best of 4 layouts (seed 0) beside Hua 2016 Table 1 (desired / actual m²) and "
           "Table 3 (per-room g, mean of its 10 tests).\nOurs: actual m² (area error) and the eq. 5 shape cost g "
           "(symmetric reading; G adds |a - A| / (a + A) per room)",
@@ -235,7 +236,8 @@ def bench_vector():
     runs = [synthesize_vector(prog, cs, seed=s, time_limit_s=5.0) for s in range(2, 6)]
     print(f"crosses set, program II, seeds 2-5: status ok in {sum(r.status == 'ok' for r in runs)} of {len(runs)}, "
           f"matched in {sum(bool(r.rooms) for r in runs)}, mean m/A "
-          f"{statistics.mean(r.mean_quality for r in runs):.3f}, median {statistics.median(r.seconds for r in runs):.2f} s "
+          f"{statistics.mean(r.mean_quality for r in runs):.3f}, "
+          f"median {statistics.median(r.seconds for r in runs):.2f} s "
           f"(before the steered walk, seeds 0-9: ok in 6 of 10, mean m/A 0.83)")
 
 

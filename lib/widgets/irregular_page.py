@@ -609,7 +609,9 @@ class IrregularPage(Page):
                            size_px=9) for r in lay.rooms if not r.polygon.is_empty]
             _paint_thumbnail(c, t, prims)
             c.on_client_ready(lambda c=c, t=t, prims=prims: _paint_thumbnail(c, t, prims, reconnected=True))
-            canvases.append(W.VBox([c, W.HTML(f"<small>Result {i + 1}: G {lay.geometric_cost:.2f}, areas off by {100 * lay.mean_area_error:.0f} % on average</small>")]))
+            caption = (f"<small>Result {i + 1}: G {lay.geometric_cost:.2f}, areas off by "
+                       f"{100 * lay.mean_area_error:.0f} % on average</small>")
+            canvases.append(W.VBox([c, W.HTML(caption)]))
         self.thumbs.children = canvases
 
     def _refresh_table(self) -> None:
