@@ -61,8 +61,9 @@ Choices where the paper leaves details open
   accepting by Metropolis (the earlier rule) wasted most iterations on occupied or far units.
   From random starts, 1000 iterations reached T = 0 in 11 of 40 seeded runs on the example
   images with the earlier rule and W_t = 2, 13 of 40 with W_t = 10 alone, 28 with the heat-bath
-  moves alone, 36 with both, 39 with the ejections too (76 of 80 over seeds 0-9;
-  ``benchmarks/irregular.py``).
+  moves alone, 36 with both, 39 with the ejections too (76 of 80 over seeds 0-9). The batched
+  SRM then changed the example regions slightly (its order within a difference level); on
+  those, 37 of 40 and 75 of 80 (``benchmarks/irregular.py``).
 * T (eq. 1) counts each required connection once (the sum over ordered pairs would count it
   twice and only rescale W_t).
 * Adjacency: two units are adjacent when their contact is at least a door wide
