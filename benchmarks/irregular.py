@@ -22,6 +22,7 @@ from lib.solvers.irregular.synthetic import (blobs_image, framed, grid_image, mo
                                              noise_image)
 
 EX = ROOT / "examples"
+SINGLE_RUNS = 5
 
 
 def table(title, header, rows):
@@ -70,6 +71,8 @@ def bench_upload_safety():
 
 
 def bench_segmentation():
+    import cv2
+    from lib.solvers.irregular import statistical_region_merging
     gens = {"grid": lambda: framed(*grid_image(576, 376, cols=6, rows=4, line_px=3, seed=3)),
             "blobs": lambda: framed(*blobs_image(576, 376, count=24, seed=5)),
             "mondrian": lambda: framed(*mondrian_image(576, 376, splits=14, seed=2), colour=(15, 15, 15)),
@@ -77,6 +80,12 @@ def bench_segmentation():
     rows = []
     for name, make in gens.items():
         img, _ = make()
+        pre = cv2.GaussianBlur(img, (0, 0), sigmaX=1.0)
+        srm_times = []
+        for _ in range(3):
+            t = time.perf_counter()
+            statistical_region_merging(pre)
+            srm_times.append(time.perf_counter() - t)
         for method in ("srm", "graph"):
             times, count = [], 0
             for _ in range(3):
@@ -84,15 +93,17 @@ def bench_segmentation():
                 seg = segment_image(img, regions=25, scale_m_per_px=0.03, method=method)
                 times.append(time.perf_counter() - t)
                 count = len(seg.regions)
-            rows.append((name, f"{img.shape[1]}x{img.shape[0]}", method, count, f"{statistics.median(times):.3f}"))
-    table("Segmentation, 600 x 400 px (paper: typical input 600 x 400; no time given)",
-          ["image", "size", "method", "regions", "median s"], rows)
+            rows.append((name, f"{img.shape[1]}x{img.shape[0]}", method, count, f"{statistics.median(times):.3f}",
+                         f"{statistics.median(srm_times):.3f}" if method == "srm" else ""))
+    table("Segmentation, 600 x 400 px (paper: typical input 600 x 400; no time given). SRM alone: the "
+          "batched union-find (the one-pair-at-a-time loop took 1.1-1.4 s on noise); target under 0.5 s",
+          ["image", "size", "method", "regions", "median s (all)", "SRM s"], rows)
 
 
 def bench_annealing():
     progs = {"I (10 rooms)": Program.from_json((EX / "irregular" / "01_program_I.json").read_text()),
              "II (7 rooms)": Program.from_json((EX / "irregular" / "02_program_II.json").read_text())}
-    rows = []
+    rows, successes = [], []
     for img_name in ("01_grid", "02_blobs", "03_mondrian", "04_noise"):
         img = load_image(EX / "images" / f"{img_name}.png")
         for pname, prog in progs.items():
@@ -100,20 +111,67 @@ def bench_annealing():
             t = time.perf_counter()
             units = build_units(seg)
             t_units = time.perf_counter() - t
-            one = synthesize_raster(seg, prog, units=units, seed=0, iterations=1000, results=1, restarts=1,
-                                    init="random")
+            singles = [synthesize_raster(seg, prog, units=units, seed=s, iterations=1000, results=1, restarts=1,
+                                         init="random") for s in range(SINGLE_RUNS)]
+            wins = sum(r.status == "ok" for r in singles)
+            successes.append(wins)
+            single_s = statistics.median(r.seconds for r in singles)
+            single_rate = statistics.median(r.iterations_per_s for r in singles)
             full = synthesize_raster(seg, prog, units=units, seed=0, results=4)
-            err = f"{full.best.geometric_cost:.2f}" if full.status == "ok" else "-"
+            err = (f"{full.best.shape_cost:.2f} ({100 * full.best.mean_area_error:.0f}% area)"
+                   if full.status == "ok" else "-")
             rows.append((img_name, pname, len(seg.regions), units.count, f"{t_units:.2f}",
-                         f"{one.seconds * 1000 / max(one.iterations, 1):.3f}", f"{one.iterations_per_s:,.0f}",
-                         "T=0" if one.status == "ok" else f"T={one.layouts[0].topology_error}",
+                         f"{single_s:.3f}", f"{single_rate:,.0f}", f"{wins}/{SINGLE_RUNS}",
                          full.status, len(full.layouts), full.iterations, f"{full.seconds:.2f}", err))
     table("Annealing (eqs. 7-8). Paper, Table 3: 840-1740 iterations in 0.87-1.70 s (~1 ms each), "
           "error sums 5.1-7.3 for program I (Gaussian cost). Target: 1000 iterations under 0.25 s.\n"
-          "One run: 1000 iterations from a random start; total: up to 12 runs of 4000 (default), stopping at 4 "
-          "layouts, matched starts after 6 failed runs",
-          ["image", "program", "regions", "units", "units s", "s / 1000 it", "it / s", "one run", "status", "layouts",
+          "best err sum: Σ eq. 5 shape costs of the best layout (symmetric reading); mean area error beside it.\n"
+          f"Single runs: {SINGLE_RUNS} seeds x 1000 iterations from a random start (median s with the quench, "
+          "share reaching T = 0); total: up to 12 runs of 4000 (default), stopping at 4 layouts, matched starts "
+          "after 6 failed runs",
+          ["image", "program", "regions", "units", "units s", "s / 1000 it", "it / s", "T=0 runs", "status", "layouts",
            "iterations", "total s", "best err sum"], rows)
+    print(f"single 1000-iteration runs reaching topology error 0: {sum(successes)} of {SINGLE_RUNS * len(rows)} "
+          f"(before the heat-bath and ejection moves and W_t = 10: 11 of 40)")
+
+
+# Hua 2016, Table 1 (program I: desired and actual m²) and Table 3 (per-room g, mean of its 10 rows)
+TABLE1_ACTUAL = {"Foyer": 5.5, "Bath": 2.5, "Bedroom": 8.0, "Corridor": 13.7, "Kitchen": 11.0, "Living": 25.0,
+                 "Dining": 12.4, "MBedroom": 6.7, "Storage": 1.5, "Porch": 3.5}
+TABLE3_MEAN_G = {"Foyer": 0.703, "Bath": 0.650, "Bedroom": 0.573, "Corridor": 0.579, "Kitchen": 0.654,
+                 "Living": 0.513, "Dining": 0.553, "MBedroom": 0.575, "Storage": 0.764, "Porch": 0.714}
+
+
+def bench_room_sizes():
+    prog = Program.from_json((EX / "irregular" / "01_program_I.json").read_text())
+    images = ("01_grid", "02_blobs", "03_mondrian", "04_noise")
+    best, printed = {}, {}
+    for img_name in images:
+        img = load_image(EX / "images" / f"{img_name}.png")
+        seg = segment_image(img, regions=int(round(2.5 * len(prog.rooms))), scale_m_per_px=prog.scale_m_per_px)
+        units = build_units(seg)
+        best[img_name] = synthesize_raster(seg, prog, units=units, seed=0, results=4).best
+        printed[img_name] = synthesize_raster(seg, prog, units=units, seed=0, results=4, cost="gaussian_printed",
+                                              w_area=0.0).best
+    rows = []
+    for k, room in enumerate(prog.rooms):
+        paper = TABLE1_ACTUAL[room.name]
+        row = [room.name, f"{room.area_m2:g}", f"{paper:g} ({100 * (paper - room.area_m2) / room.area_m2:+.0f}%)",
+               f"{TABLE3_MEAN_G[room.name]:.2f}"]
+        for img_name in images:
+            r = best[img_name].rooms[k]
+            row.append(f"{r.area_m2:.1f} ({100 * r.area_error:+.0f}%) g={r.shape_cost:.2f}")
+        rows.append(row)
+    paper_err = statistics.mean(abs(TABLE1_ACTUAL[r.name] - r.area_m2) / r.area_m2 for r in prog.rooms)
+    rows.append(["mean |area error|", "", f"{100 * paper_err:.0f}%", f"{sum(TABLE3_MEAN_G.values()):.2f} (sum)"]
+                + [f"{100 * best[i].mean_area_error:.0f}%, G_shape={best[i].shape_cost:.2f}" for i in images])
+    rows.append(["as printed eq. 5, no area term", "", "", ""]
+                + [f"{100 * printed[i].mean_area_error:.0f}% "
+                   f"(worst {max(abs(r.area_error) for r in printed[i].rooms):.0%})" for i in images])
+    table("Room sizes, program I, best of 4 layouts (seed 0) beside Hua 2016 Table 1 (desired / actual m²) and "
+          "Table 3 (per-room g, mean of its 10 tests).\nOurs: actual m² (area error) and the eq. 5 shape cost g "
+          "(symmetric reading; G adds |a - A| / (a + A) per room)",
+          ["room", "desired m2", "paper m2 (Table 1)", "paper g"] + list(images), rows)
 
 
 def planted(n, m, seed):
@@ -173,6 +231,14 @@ def bench_vector():
           "1.3-45.6 s, m/A about 0.85. Target: under 5 s for 8 rooms, m/A >= 0.85",
           ["program", "set", "seed", "status", "rounds", "iterations", "s", "mean m/A", "min m/A", "m/A per room"],
           rows)
+    prog = Program.from_json((EX / "irregular" / "02_program_II.json").read_text())
+    cs = ComponentSet.from_json((EX / "irregular" / "06_components_crosses.json").read_text())
+    runs = [synthesize_vector(prog, cs, seed=s, time_limit_s=5.0) for s in range(2, 6)]
+    print(f"crosses set, program II, seeds 2-5: status ok in {sum(r.status == 'ok' for r in runs)} of {len(runs)}, "
+          f"matched in {sum(bool(r.rooms) for r in runs)}, mean m/A "
+          f"{statistics.mean(r.mean_quality for r in runs):.3f}, "
+          f"median {statistics.median(r.seconds for r in runs):.2f} s "
+          f"(before the steered walk, seeds 0-9: ok in 6 of 10, mean m/A 0.83)")
 
 
 if __name__ == "__main__":
@@ -180,6 +246,7 @@ if __name__ == "__main__":
     bench_upload_safety()
     bench_segmentation()
     bench_annealing()
+    bench_room_sizes()
     bench_matching()
     bench_vector()
     print(f"\ntotal {time.perf_counter() - t0:.0f} s")

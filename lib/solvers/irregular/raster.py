@@ -7,6 +7,23 @@ of the map A → R minimising F = W_t·T + W_g·G, eqs. 1, 4–8).
 
 Choices where the paper leaves details open
 -------------------------------------------
+* Eq. 5 prints the numerator ``A_i + Σ_j h_j k exp(...)``; with h = -1 on the region and +1
+  elsewhere and eq. 6, that is ``2(A - m_in)``, m_in the kernel's mass on the region: only the
+  kernel's mass *outside* the region counts, so a region of any size that contains the kernel
+  costs nearly 0 and the denominator |R| + A even rewards size (on the example images the
+  corridor of program II took a 41.6 m² region for its 9 m²). Read with |R_i| in place of
+  A_i, the numerator is ``|R| + A - 2 m_in``, the kernel-weighted symmetric difference, the
+  same reading as eq. 4's below: ``g = 1 - 2 m_in / (|R| + A)``, in [0, 1], e^{-1} for a disc
+  of area A either way. This is the default ``cost="gaussian"``; the printed form is
+  ``cost="gaussian_printed"`` (it gives Table 3's values above 1, which the default cannot).
+* Area: G adds ``w_area · |a(R) - A| / (a(R) + A)`` per room (default w_area = 1), the area
+  term of the paper's own vector-mode cost (eq. 9, W1·|a(R) - a(A)|) normalised like eqs. 4-5.
+  The shape costs alone change by only ~0.1 between a room of the desired size and one of
+  twice it; with the term, half or twice the area costs 1/3 more. Mean |a(R) - A| / A of the
+  best layouts on the example images: 0.62 with the printed eq. 5, 0.27 with the symmetric
+  reading, 0.23 with the area term (``benchmarks/irregular.py``); what remains comes from the
+  images (every cell of the grid image is 10 m², so Living's 19 m² cannot be met) and from
+  hub rooms whose many connections only a large region offers.
 * Eq. 4 writes the cost with the "alternative denial" (NAND) of region and circle; taken
   literally NAND is everything outside their intersection, an unbounded set. The normalisation
   by |R| + |Φ| and "the difference between the desired template and the actual room" say the
@@ -14,13 +31,39 @@ Choices where the paper leaves details open
   is 0 exactly when the region is the circle and 1 when they are disjoint.
 * Eq. 6 fixes only the product k·2πσ² = A. We take k = 1 (the kernel's peak equals the circle's
   indicator), so σ² = A / (2π). A disc-shaped region of area A then costs exactly
-  ``2 e^{-1/1}·A / 2A = e^{-1} ≈ 0.368`` (its kernel mass outside the disc is A·e^{-1}),
+  ``1 - 2(1 - e^{-1})A / 2A = e^{-1} ≈ 0.368`` (its kernel mass outside the disc is A·e^{-1}),
   which is why the paper's Table 3 costs sit near 0.3–1. The Gaussian cost is the default so
   that error sums compare with Table 3; ``cost="circle"`` selects eq. 4.
 * Eq. 8 prints ``exp(e - e') / (a b^t)``; dividing *outside* the exponential would make uphill
   moves more likely as the temperature falls. The standard Metropolis rule
   ``exp((e - e') / (a b^t))`` is used, with a = ``t_start`` and b chosen so that the temperature
   reaches ``t_end`` at the last iteration.
+* Weights and schedule: W_t = 10, W_g = 1, temperature from a = 10 down to 0.3. With W_t = 2
+  one missing connection was cheaper than the G a valid layout costs more (G differs by 2-3
+  between layouts of program I), so the annealing settled on T = 1 by design; W_t = 10 makes
+  every layout with T = 0 beat every layout without. The final temperature 0.3 keeps the
+  geometry moving to the end (a valid layout is often reached through a worse G), while a
+  missing connection is then never taken (e^-33).
+* Moves (the paper names the two kinds, not how they are drawn): a re-assignment (60 %) takes
+  one room and draws its new unit among *all* units it may take (free regions, the other part
+  of a split whose first part holds a room, its own region's whole and parts) with the
+  Boltzmann weights exp(-ΔF / T) at the current temperature (a heat-bath step: eq. 8 applied
+  to every candidate at once); a swap (40 %) draws the partner among all other rooms the
+  same way. Every unit has the same prior weight, so a region with six splits is offered
+  mostly as parts (12 to 1): weighting each region's whole and parts half and half was tried
+  and met the topology less often (64 against 71 of 80 seeded runs), parts being what lets two
+  rooms share a region and a hub room find its neighbours. While connections are missing,
+  half the moves take a room at one end of a missing connection. A third kind of move, the
+  ejection (15 %, taken from the swaps' share), lets a room take a unit of a region another
+  room holds, the displaced room drawn by the heat bath among the units then free, the pair
+  accepted by eq. 8 on its total ΔF: it frees a place beside a hub room that a room not
+  needing the hub was holding, which single moves and swaps reach only uphill. Drawing one random unit and
+  accepting by Metropolis (the earlier rule) wasted most iterations on occupied or far units.
+  From random starts, 1000 iterations reached T = 0 in 11 of 40 seeded runs on the example
+  images with the earlier rule and W_t = 2, 13 of 40 with W_t = 10 alone, 28 with the heat-bath
+  moves alone, 36 with both, 39 with the ejections too (76 of 80 over seeds 0-9). The batched
+  SRM then changed the example regions slightly (its order within a difference level); on
+  those, 37 of 40 and 75 of 80 (``benchmarks/irregular.py``).
 * T (eq. 1) counts each required connection once (the sum over ordered pairs would count it
   twice and only rescale W_t).
 * Adjacency: two units are adjacent when their contact is at least a door wide
@@ -41,7 +84,7 @@ Choices where the paper leaves details open
   improving the geometry: the matching idea of §2.3 applied to the raster units.
 * Quench: a run that ends with topology error > 0 is finished by steepest descent over all
   single re-assignments and swaps (zero temperature), which often closes the last missing
-  connection.
+  connection; the run's best valid layout is polished the same way.
 * Only layouts with topology error 0 are returned as results; when none is found, the best
   attempt comes back with ``status = "topology_unsatisfied"`` so the caller can show it as such.
 """
@@ -98,6 +141,13 @@ class Units:
 
 @dataclass(frozen=True)
 class RasterRoom:
+    """One room of a layout.
+
+    ``cost`` is the room's term of G as optimised: ``shape_cost`` (eq. 5 or eq. 4) plus
+    ``w_area`` times the area term; ``area_error`` is (a(R) - A) / A, signed (Table 1's
+    desired against actual size).
+    """
+
     name: str
     unit: int
     region: int
@@ -106,6 +156,8 @@ class RasterRoom:
     desired_area_m2: float
     cost: float
     polygon: Polygon
+    shape_cost: float = 0.0
+    area_error: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -119,6 +171,16 @@ class RasterLayout:
     @property
     def assignment(self) -> tuple[int, ...]:
         return tuple(r.unit for r in self.rooms)
+
+    @property
+    def shape_cost(self) -> float:
+        """Σ of the rooms' eq. 5 (or eq. 4) costs: the error sum of Table 3."""
+        return float(sum(r.shape_cost for r in self.rooms))
+
+    @property
+    def mean_area_error(self) -> float:
+        """Mean of |a(R) - A| / A over the rooms."""
+        return float(np.mean([abs(r.area_error) for r in self.rooms])) if self.rooms else 0.0
 
 
 @dataclass(frozen=True)
@@ -358,12 +420,14 @@ def cost_matrix(units: Units, areas_m2: np.ndarray, cost: str = "gaussian") -> n
     """g(R_u, A_i) for every unit u and room i: (U, N) array.
 
     ``cost="circle"``: eq. 4 with the symmetric difference, ``1 - 2|R ∩ Φ| / (|R| + A)``, Φ the
-    disc of area A at the unit's depth-weighted centre (eq. 3). ``cost="gaussian"``: eq. 5,
-    ``(A + Σ_j h_j k exp(-|v_j - c|² / 2σ²)) / (|R| + A) = 2(A - m_in) / (|R| + A)`` with k = 1 and
-    σ² = A / 2π (eq. 6), m_in the kernel's mass on the region's pixels. Areas in pixels.
+    disc of area A at the unit's depth-weighted centre (eq. 3). ``cost="gaussian"``: eq. 5 read
+    as the kernel-weighted symmetric difference, ``(|R| + Σ_j h_j k exp(-|v_j - c|² / 2σ²)) / (|R| + A)
+    = 1 - 2 m_in / (|R| + A)`` with k = 1 and σ² = A / 2π (eq. 6), m_in the kernel's mass on the
+    region's pixels; ``cost="gaussian_printed"``: eq. 5 as printed, A_i in the numerator,
+    ``2(A - m_in) / (|R| + A)`` (see the module notes). Areas in pixels.
     """
-    if cost not in ("gaussian", "circle"):
-        raise ValueError(f"expected cost 'gaussian' or 'circle', got {cost!r}")
+    if cost not in ("gaussian", "gaussian_printed", "circle"):
+        raise ValueError(f"expected cost 'gaussian', 'gaussian_printed' or 'circle', got {cost!r}")
     h, w = units.shape
     a_px = np.asarray(areas_m2, np.float64) / units.scale_m_per_px ** 2
     out = np.empty((units.count, len(a_px)))
@@ -377,9 +441,24 @@ def cost_matrix(units: Units, areas_m2: np.ndarray, cost: str = "gaussian") -> n
             out[u] = 1.0 - 2.0 * inter / (r_px + a_px)
         else:
             sig2 = a_px / (2.0 * math.pi)
-            m_in = np.exp(-d2[:, None] / (2.0 * sig2[None, :])).sum(axis=0)
-            out[u] = 2.0 * (a_px - m_in) / (r_px + a_px)
+            # float32 exponentials (2x faster), summed in float64
+            m_in = np.exp((d2[:, None] * (-0.5 / sig2[None, :])).astype(np.float32)).sum(axis=0, dtype=np.float64)
+            if cost == "gaussian":
+                out[u] = 1.0 - 2.0 * m_in / (r_px + a_px)
+            else:
+                out[u] = 2.0 * (a_px - m_in) / (r_px + a_px)
     return out
+
+
+def area_error_matrix(units: Units, areas_m2: np.ndarray) -> np.ndarray:
+    """|a(R_u) - A_i| / (a(R_u) + A_i) for every unit u and room i: (U, N) array in [0, 1).
+
+    The area term of eq. 9 (W1·|a(R) - a(A)|), normalised like eqs. 4-5 so that it adds to g
+    on the same scale: 0 at the desired area, 1/3 at half or twice of it.
+    """
+    a = units.area_px[:, None] * units.scale_m_per_px ** 2
+    areas = np.asarray(areas_m2, np.float64)[None, :]
+    return np.abs(a - areas) / (a + areas)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -411,37 +490,260 @@ def check_program_graph(program: Program) -> None:
 # ---------------------------------------------------------------------------------------------
 # annealing, eqs. 7-8
 
-def _quench(assign, t_err, g_sum, n, U, nbrs, adj_l, g_l, w_t, w_g, compatible):
-    """Steepest descent on F over single re-assignments and swaps, from the run's last state."""
+def _allowed_units(i: int, assign: list, count: np.ndarray, region_u: np.ndarray, region_l: list,
+                   comp_l: list) -> np.ndarray:
+    """Bool mask of the units room i may take with the other rooms kept: units of regions no
+    other room uses, and the other part of a split whose first part holds the region's only
+    other room."""
+    busy = count.copy()
+    busy[region_l[assign[i]]] -= 1
+    ok = busy[region_u] == 0
+    for j, u in enumerate(assign):
+        if j != i:
+            c = comp_l[u]
+            if c >= 0 and busy[region_l[c]] == 1:
+                ok[c] = True
+    return ok
+
+
+def _quench(assign, n, units: Units, adj: np.ndarray, gmat: np.ndarray, edges: list, nbrs: list, w_t: float,
+            w_g: float):
+    """Steepest descent on F (zero temperature) over every single re-assignment and swap.
+
+    Returns (assignment, topology error, G).
+    """
     assign = list(assign)
+    region_u = units.region
+    region_l = region_u.tolist()
+    comp_l = _complements(units).tolist()
+    adj_l = adj.tolist()
+    g_l = gmat.tolist()
+    count = np.bincount(region_u[assign], minlength=int(region_u.max()) + 1)
     while True:
-        best = (0.0, None)
+        best = (-1e-12, None)
         for i in range(n):
             old = assign[i]
-            for v in range(U):
-                if v == old or not compatible(v, i, assign):
-                    continue
-                d_t = sum((not adj_l[v][assign[j]]) - (not adj_l[old][assign[j]]) for j in nbrs[i])
-                d_e = w_t * d_t + w_g * (g_l[v][i] - g_l[old][i])
-                if d_e < best[0] - 1e-12:
-                    best = (d_e, ("move", i, v, d_t, g_l[v][i] - g_l[old][i]))
+            ok = _allowed_units(i, assign, count, region_u, region_l, comp_l)
+            if nbrs[i]:
+                e = w_t * (len(nbrs[i]) - adj[:, [assign[j] for j in nbrs[i]]].sum(axis=1)) + w_g * gmat[:, i]
+            else:
+                e = w_g * gmat[:, i]
+            e = np.where(ok, e, np.inf)
+            v = int(np.argmin(e))
+            if e[v] - e[old] < best[0]:
+                best = (float(e[v] - e[old]), ("move", i, v))
+            row_i = adj_l[old]
             for j in range(i + 1, n):
-                ui, uj = assign[i], assign[j]
-                d_t = sum((not adj_l[uj][assign[k]]) - (not adj_l[ui][assign[k]]) for k in nbrs[i] if k != j)
-                d_t += sum((not adj_l[ui][assign[k]]) - (not adj_l[uj][assign[k]]) for k in nbrs[j] if k != i)
-                d_g = g_l[uj][i] + g_l[ui][j] - g_l[ui][i] - g_l[uj][j]
-                d_e = w_t * d_t + w_g * d_g
-                if d_e < best[0] - 1e-12:
-                    best = (d_e, ("swap", i, j, d_t, d_g))
+                uj = assign[j]
+                row_j = adj_l[uj]
+                d_t = 0
+                for k in nbrs[i]:
+                    if k != j:
+                        d_t += row_i[assign[k]] - row_j[assign[k]]
+                for k in nbrs[j]:
+                    if k != i:
+                        d_t += row_j[assign[k]] - row_i[assign[k]]
+                d_e = w_t * d_t + w_g * (g_l[uj][i] + g_l[old][j] - g_l[old][i] - g_l[uj][j])
+                if d_e < best[0]:
+                    best = (d_e, ("swap", i, j))
         if best[1] is None:
-            return assign, t_err, g_sum
-        kind, a, b, d_t, d_g = best[1]
+            break
+        kind, a, b = best[1]
         if kind == "move":
+            count[region_l[assign[a]]] -= 1
+            count[region_l[b]] += 1
             assign[a] = b
         else:
             assign[a], assign[b] = assign[b], assign[a]
-        t_err += d_t
-        g_sum += d_g
+    t_err = sum(1 for i, j in edges if not adj_l[assign[i]][assign[j]])
+    return assign, t_err, float(sum(g_l[assign[i]][i] for i in range(n)))
+
+
+def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int, units: Units, adj: np.ndarray,
+                gmat: np.ndarray, edges: list, nbrs: list, w_t: float, w_g: float, t_start: float, t_end: float,
+                check: Callable[[int], bool], p_eject: float = 0.0):
+    """One annealing run from ``assign`` (eqs. 7-8); see :func:`synthesize_raster` for the moves.
+
+    Returns (last assignment, its topology error, its G, best valid (G, assignment) or None,
+    best any (F, T, assignment), iterations done, stopped).
+    """
+    U = units.count
+    region_u = units.region
+    region_l = region_u.tolist()
+    comp_l = _complements(units).tolist()
+    adj_l = adj.tolist()
+    g_l = gmat.tolist()
+    gcol = [np.ascontiguousarray(gmat[:, i]) for i in range(n)]
+    n_reg = int(region_u.max()) + 1 if U else 0
+    count = np.zeros(n_reg, np.int64)
+    for u in assign:
+        count[region_l[u]] += 1
+    deg = [len(nb) for nb in nbrs]
+    t_err = sum(1 for i, j in edges if not adj_l[assign[i]][assign[j]])
+    g_sum = sum(g_l[assign[i]][i] for i in range(n))
+    b = (t_end / t_start) ** (1.0 / max(iterations - 1, 1))
+    temp = t_start
+    rand = rng.random(size=(iterations, 6)).tolist()
+    picks = rng.integers(0, 1 << 30, size=(iterations, 2)).tolist()
+    best_valid = (g_sum, tuple(assign)) if t_err == 0 else None
+    best_any = (w_t * t_err + w_g * g_sum, t_err, tuple(assign))
+    done = 0
+    stopped = False
+    for it in range(iterations):
+        if it % 64 == 0 and check(it):
+            stopped = True
+            break
+        done = it + 1
+        r_move, r_focus, r_acc, r_side, r_acc2, r_acc3 = rand[it]
+        p0, p1 = picks[it]
+        if n > 1 and p_eject > 0 and r_move >= 1.0 - p_eject:
+            # ejection: room i takes a unit of a region another room j holds, j is re-placed by
+            # the heat bath among the units then free, and the pair of moves passes eq. 8
+            if t_err > 0 and r_focus < 0.5:
+                bad = [e for e in edges if not adj_l[assign[e[0]]][assign[e[1]]]]
+                i = bad[p0 % len(bad)][0 if r_side < 0.5 else 1]
+            else:
+                i = p0 % n
+            old = assign[i]
+            r_old = region_l[old]
+            holder = {}
+            for j, u in enumerate(assign):
+                if j != i:
+                    holder[region_l[u]] = -1 if region_l[u] in holder else j
+            ok = _allowed_units(i, assign, count, region_u, region_l, comp_l)
+            single = np.array([holder.get(r, -1) >= 0 and r != r_old for r in range(n_reg)])
+            cand = single[region_u] & ~ok
+            if cand.any():
+                if nbrs[i]:
+                    e = w_t * (deg[i] - adj[:, [assign[j] for j in nbrs[i]]].sum(axis=1)) + w_g * gcol[i]
+                else:
+                    e = w_g * gcol[i]
+                e_c = e[cand]
+                wts = np.exp(-(e_c - e_c.min()) / temp)
+                cum = np.cumsum(wts)
+                k = int(np.searchsorted(cum, r_acc * cum[-1], side="right"))
+                v = int(np.nonzero(cand)[0][min(k, len(cum) - 1)])
+                j = holder[region_l[v]]
+                trial = list(assign)
+                trial[i] = v
+                count[r_old] -= 1
+                count[region_l[v]] += 1
+                ok_j = _allowed_units(j, trial, count, region_u, region_l, comp_l)
+                ok_j[v] = False
+                if ok_j.any():
+                    if nbrs[j]:
+                        e = w_t * (deg[j] - adj[:, [trial[k_] for k_ in nbrs[j]]].sum(axis=1)) + w_g * gcol[j]
+                    else:
+                        e = w_g * gcol[j]
+                    e_c = e[ok_j]
+                    wts = np.exp(-(e_c - e_c.min()) / temp)
+                    cum = np.cumsum(wts)
+                    k = int(np.searchsorted(cum, r_acc2 * cum[-1], side="right"))
+                    w_ = int(np.nonzero(ok_j)[0][min(k, len(cum) - 1)])
+                    trial[j] = w_
+                    t_new = sum(1 for a_, b_ in edges if not adj_l[trial[a_]][trial[b_]])
+                    g_new = g_sum + g_l[v][i] - g_l[old][i] + g_l[w_][j] - g_l[assign[j]][j]
+                    d_e = w_t * (t_new - t_err) + w_g * (g_new - g_sum)
+                    if d_e < 0 or r_acc3 < math.exp(-d_e / temp):
+                        count[region_l[assign[j]]] -= 1
+                        count[region_l[w_]] += 1
+                        assign[:] = trial
+                        t_err, g_sum = t_new, g_new
+                        count_ok = True
+                    else:
+                        count_ok = False
+                else:
+                    count_ok = False
+                if not count_ok:
+                    count[r_old] += 1
+                    count[region_l[v]] -= 1
+        elif r_move < 0.6 or n == 1:
+            # heat-bath re-assignment of one room over every unit it may take
+            if t_err > 0 and r_focus < 0.5:
+                bad = [e for e in edges if not adj_l[assign[e[0]]][assign[e[1]]]]
+                i = bad[p0 % len(bad)][0 if r_side < 0.5 else 1]
+            else:
+                i = p0 % n
+            old = assign[i]
+            ok = _allowed_units(i, assign, count, region_u, region_l, comp_l)
+            if nbrs[i]:
+                viol = deg[i] - adj[:, [assign[j] for j in nbrs[i]]].sum(axis=1)
+                e = w_t * viol + w_g * gcol[i]
+            else:
+                viol = None
+                e = w_g * gcol[i]
+            e_ok = e[ok]
+            wts = np.exp(-(e_ok - e_ok.min()) / temp)
+            cum = np.cumsum(wts)
+            k = int(np.searchsorted(cum, r_acc * cum[-1], side="right"))
+            v = int(np.nonzero(ok)[0][min(k, len(cum) - 1)])
+            if v != old:
+                if viol is not None:
+                    t_err += int(viol[v] - viol[old])
+                g_sum += g_l[v][i] - g_l[old][i]
+                count[region_l[old]] -= 1
+                count[region_l[v]] += 1
+                assign[i] = v
+        else:
+            # heat-bath swap of one room with any other
+            if t_err > 0 and r_focus < 0.5:
+                bad = [e for e in edges if not adj_l[assign[e[0]]][assign[e[1]]]]
+                i = bad[p0 % len(bad)][0 if r_side < 0.5 else 1]
+            else:
+                i = p0 % n
+            ui = assign[i]
+            row_i = adj_l[ui]
+            d_ts, d_es = [], []
+            for j in range(n):
+                if j == i:
+                    d_ts.append(0)
+                    d_es.append(0.0)
+                    continue
+                uj = assign[j]
+                row_j = adj_l[uj]
+                d_t = 0
+                for k in nbrs[i]:
+                    if k != j:
+                        uk = assign[k]
+                        d_t += row_i[uk] - row_j[uk]
+                for k in nbrs[j]:
+                    if k != i:
+                        uk = assign[k]
+                        d_t += row_j[uk] - row_i[uk]
+                d_ts.append(d_t)
+                d_es.append(w_t * d_t + w_g * (g_l[uj][i] + g_l[ui][j] - g_l[ui][i] - g_l[uj][j]))
+            lo = min(d_es)
+            wts = [math.exp(-(d - lo) / temp) for d in d_es]
+            x = r_acc * sum(wts)
+            j = 0
+            while j < n - 1 and x > wts[j]:
+                x -= wts[j]
+                j += 1
+            if j != i:
+                uj = assign[j]
+                assign[i], assign[j] = uj, ui
+                t_err += d_ts[j]
+                g_sum += g_l[uj][i] + g_l[ui][j] - g_l[ui][i] - g_l[uj][j]
+        if t_err == 0 and (best_valid is None or g_sum < best_valid[0] - 1e-12):
+            best_valid = (g_sum, tuple(assign))
+        f = w_t * t_err + w_g * g_sum
+        if f < best_any[0] - 1e-12:
+            best_any = (f, t_err, tuple(assign))
+        temp *= b
+    return assign, t_err, g_sum, best_valid, best_any, done, stopped
+
+
+def _complements(units: Units) -> np.ndarray:
+    """The other part of each split part's split (-1 for whole regions)."""
+    out = np.full(units.count, -1, np.int64)
+    parts = np.nonzero(units.split >= 0)[0]
+    by = {}
+    for u in parts.tolist():
+        by.setdefault(int(units.split[u]), []).append(u)
+    for pair in by.values():
+        if len(pair) == 2:
+            out[pair[0]], out[pair[1]] = pair[1], pair[0]
+    return out
 
 
 def _room_capacity(units: Units, adj: np.ndarray, u: int) -> int:
@@ -491,10 +793,10 @@ def _initial_assignment(rng: np.random.Generator, n: int, units: Units) -> Optio
 
 
 def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, iterations: int = 4000,
-                      results: int = 4, restarts: Optional[int] = None, w_topology: float = 2.0,
-                      w_geometry: float = 1.0, cost: str = "gaussian", t_start: float = 1.0,
-                      t_end: float = 0.01, units: Optional[Units] = None, smooth_px: float = 1.5,
-                      init: str = "auto", quench: bool = True,
+                      results: int = 4, restarts: Optional[int] = None, w_topology: float = 10.0,
+                      w_geometry: float = 1.0, w_area: float = 1.0, cost: str = "gaussian", t_start: float = 10.0,
+                      t_end: float = 0.3, units: Optional[Units] = None, smooth_px: float = 1.5,
+                      init: str = "auto", quench: bool = True, p_eject: float = 0.15,
                       time_limit_s: float = 20.0, progress: Optional[Callable[[float, str], None]] = None,
                       cancel: Optional[threading.Event] = None) -> RasterResult:
     """Assign the program's rooms to regions or split parts by simulated annealing (§2.2.2).
@@ -509,12 +811,16 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         Seed of the random moves; run k uses ``seed + k``.
     iterations : int
         Annealing iterations per run. The paper runs about 1000 at about 1 ms each; here one
-        costs about 20 µs, and 4000 per run double the share of random starts that reach
-        topology error 0 on the example images (``benchmarks/irregular.py``).
+        costs about 60-100 µs (a heat-bath move weighs every unit), and 1000 from a random
+        start reach topology error 0 in most runs on the example images; the default 4000 make
+        it nearly certain (``benchmarks/irregular.py``).
     results : int
         Distinct valid layouts wanted.
     restarts : int, optional
         Runs; default ``3 * results``. Stops early once ``results`` layouts are found.
+    p_eject : float
+        Share of ejection moves (a room takes a unit of a region another room holds, which is
+        re-placed); the rest are re-assignments (60 %) and swaps.
     quench : bool
         After each run that ends with topology error > 0, take the best single re-assignment or
         swap while F falls (annealing at zero temperature).
@@ -525,8 +831,11 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         then matched starts if no valid layout has been found.
     w_topology, w_geometry : float
         W_t and W_g of eq. 7.
-    cost : {"gaussian", "circle"}
-        Eq. 5 or eq. 4.
+    w_area : float
+        Weight of the area term ``|a(R) - A| / (a(R) + A)`` added to each room's g (0 for the
+        paper's shape costs alone).
+    cost : {"gaussian", "gaussian_printed", "circle"}
+        Eq. 5 read as a symmetric difference (default), eq. 5 as printed, or eq. 4.
     t_start, t_end : float
         Temperature a·b^t of eq. 8 at the first and last iteration.
     units : Units, optional
@@ -544,9 +853,9 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
 
     Notes
     -----
-    F(A → R) = W_t Σ P_ij (1 - Q_ij) + W_g Σ g(R_i, A_i) (eq. 7); a move re-assigns one room to a
-    free unit or swaps two rooms; it is taken with probability 1 if F falls, else
-    exp((F - F') / (a b^t)) (eq. 8).
+    F(A → R) = W_t Σ P_ij (1 - Q_ij) + W_g Σ g(R_i, A_i) (eq. 7); a move re-assigns one room or
+    swaps two, the new unit (or partner) drawn among all allowed ones with weights
+    exp((F - F') / (a b^t)) (eq. 8 as a heat-bath step).
     """
     t0 = time.perf_counter()
     if not isinstance(program, Program):
@@ -574,13 +883,21 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     door = program.door_m[0]
     adj = units.contact_m >= door
     deg_p = np.bincount(np.array(edges, np.int64).ravel(), minlength=n) if edges else np.zeros(n, int)
-    max_q = max((_room_capacity(units, adj, u) for u in range(units.count)), default=0)
-    if deg_p.max(initial=0) > max_q:
+    need = int(deg_p.max(initial=0))
+    # a unit's capacity is at most its number of neighbours: look at the best-connected first
+    by_degree = np.argsort(-adj.sum(axis=1), kind="stable").tolist()
+    max_q = 0
+    for u in by_degree:
+        if adj[u].sum() <= max_q or max_q >= need:
+            break
+        max_q = max(max_q, _room_capacity(units, adj, u))
+    if need > max_q:
         i = int(deg_p.argmax())
         raise ValueError(f"{names[i]} needs {int(deg_p[i])} connections but no region touches more than {max_q} "
                          f"others a door wide; use another image or more regions")
     areas = np.array([r.area_m2 for r in program.rooms])
-    gmat = cost_matrix(units, areas, cost)
+    shape_cost = cost_matrix(units, areas, cost)
+    gmat = shape_cost + w_area * area_error_matrix(units, areas) if w_area else shape_cost
 
     U = units.count
     adj_l = adj.tolist()
@@ -588,7 +905,6 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     region_l = units.region.tolist()
     split_l = units.split.tolist()
     side_l = units.side.tolist()
-    adj_nbrs = [np.nonzero(row)[0].tolist() for row in adj]
     nbrs = [[] for _ in range(n)]
     for i, j in edges:
         nbrs[i].append(j)
@@ -600,21 +916,6 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     for i, j in edges:
         P[i, j] = P[j, i] = 1
 
-    def compatible(v: int, users: dict, assign: list, skip: int) -> bool:
-        for j in users.get(region_l[v], ()):
-            if j == skip:
-                continue
-            u = assign[j]
-            if u == v or split_l[u] < 0 or split_l[v] < 0 or split_l[u] != split_l[v] or side_l[u] == side_l[v]:
-                return False
-        return True
-
-    def _users(assign: list) -> dict:
-        out: dict[int, list[int]] = {}
-        for i, u in enumerate(assign):
-            out.setdefault(region_l[u], []).append(i)
-        return out
-
     def topo(assign: list) -> int:
         return sum(1 for i, j in edges if not adj_l[assign[i]][assign[j]])
 
@@ -623,7 +924,18 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     total_iter = 0
     status = "ok"
     stop = None
-    check_every = 64
+    def check(run: int, it: int) -> bool:
+        nonlocal stop
+        if cancel is not None and cancel.is_set():
+            stop = "cancelled"
+            return True
+        if time.perf_counter() - t0 > time_limit_s:
+            stop = "time_limit"
+            return True
+        if progress is not None:
+            progress((run + it / iterations) / restarts, f"annealing run {run + 1} of {restarts}")
+        return False
+
     for run in range(restarts):
         rng = np.random.default_rng(seed + run)
         use_match = init == "match" or (init == "auto" and run >= restarts // 2 and not found)
@@ -639,99 +951,26 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
             assign = _initial_assignment(rng, n, units)
         if assign is None:
             continue
-        users: dict[int, list[int]] = {}
-        for i, u in enumerate(assign):
-            users.setdefault(region_l[u], []).append(i)
-        t_err = topo(assign)
-        g_sum = sum(g_l[assign[i]][i] for i in range(n))
-        energy = w_topology * t_err + w_geometry * g_sum
-        b = (t_end / t_start) ** (1.0 / max(iterations - 1, 1))
-        temp = t_start
-        rand = rng.random(size=(iterations, 3)).tolist()
-        picks = rng.integers(0, 1 << 30, size=(iterations, 2)).tolist()
-        best_run = (energy, t_err, tuple(assign), g_sum) if t_err == 0 else None
-        done = 0
-        for it in range(iterations):
-            if it % check_every == 0:
-                if cancel is not None and cancel.is_set():
-                    stop = "cancelled"
-                    break
-                if time.perf_counter() - t0 > time_limit_s:
-                    stop = "time_limit"
-                    break
-                if progress is not None:
-                    progress((run + it / iterations) / restarts, f"annealing run {run + 1} of {restarts}")
-            done = it + 1
-            r_move, r_acc, _ = rand[it]
-            p0, p1 = picks[it]
-            if r_move < 0.5 or n == 1:
-                i = p0 % n
-                if r_move < 0.25 and nbrs[i]:
-                    # a unit touching the unit of one of i's required neighbours
-                    near = adj_nbrs[assign[nbrs[i][p1 % len(nbrs[i])]]]
-                    if not near:
-                        temp *= b
-                        continue
-                    v = near[(p1 >> 8) % len(near)]
-                else:
-                    v = p1 % U
-                old = assign[i]
-                if v == old or not compatible(v, users, assign, i):
-                    temp *= b
-                    continue
-                d_t = 0
-                for j in nbrs[i]:
-                    d_t += (not adj_l[v][assign[j]]) - (not adj_l[old][assign[j]])
-                d_g = g_l[v][i] - g_l[old][i]
-                d_e = w_topology * d_t + w_geometry * d_g
-                if d_e < 0 or r_acc < math.exp(-d_e / temp):
-                    assign[i] = v
-                    lst = users[region_l[old]]
-                    lst.remove(i)
-                    users.setdefault(region_l[v], []).append(i)
-                    t_err += d_t
-                    g_sum += d_g
-                    energy += d_e
-            else:
-                i = p0 % n
-                j = p1 % (n - 1)
-                j = j + 1 if j >= i else j
-                ui, uj = assign[i], assign[j]
-                d_t = 0
-                for k in nbrs[i]:
-                    if k != j:
-                        d_t += (not adj_l[uj][assign[k]]) - (not adj_l[ui][assign[k]])
-                for k in nbrs[j]:
-                    if k != i:
-                        d_t += (not adj_l[ui][assign[k]]) - (not adj_l[uj][assign[k]])
-                d_g = g_l[uj][i] + g_l[ui][j] - g_l[ui][i] - g_l[uj][j]
-                d_e = w_topology * d_t + w_geometry * d_g
-                if d_e < 0 or r_acc < math.exp(-d_e / temp):
-                    assign[i], assign[j] = uj, ui
-                    ri, rj = region_l[ui], region_l[uj]
-                    if ri != rj:
-                        users[ri].remove(i)
-                        users[ri].append(j)
-                        users[rj].remove(j)
-                        users[rj].append(i)
-                    t_err += d_t
-                    g_sum += d_g
-                    energy += d_e
-            if t_err == 0 and (best_run is None or g_sum < best_run[3] - 1e-12):
-                best_run = (energy, 0, tuple(assign), g_sum)
-            if best_any is None or energy < best_any[0] - 1e-12:
-                best_any = (energy, t_err, tuple(assign), run)
-            temp *= b
+        assign, t_err, g_sum, best_valid, best_r, done, stopped = _anneal_run(
+            assign, rng, iterations, n, units, adj, gmat, edges, nbrs, w_topology, w_geometry, t_start, t_end,
+            lambda it: check(run, it), p_eject)
+        best_run = None if best_valid is None else (None, 0, best_valid[1], best_valid[0])
+        if best_any is None or best_r[0] < best_any[0] - 1e-12:
+            best_any = (best_r[0], best_r[1], best_r[2], run)
         total_iter += done
-        if stop is None and quench and t_err > 0:
-            # zero-temperature finish: best single re-assignment or swap while F falls
-            assign, t_err, g_sum = _quench(assign, t_err, g_sum, n, U, nbrs, adj_l, g_l, w_topology, w_geometry,
-                                           lambda v, i, a_: compatible(v, _users(a_), a_, i))
-            energy = w_topology * t_err + w_geometry * g_sum
-            if t_err == 0 and (best_run is None or g_sum < best_run[3] - 1e-12):
-                best_run = (energy, 0, tuple(assign), g_sum)
-            if best_any is None or energy < best_any[0] - 1e-12:
-                best_any = (energy, t_err, tuple(assign), run)
+        if stop is None and quench:
+            # zero-temperature finish (best single re-assignment or swap while F falls) from the
+            # last state when it misses a connection, and from the run's best valid layout
+            starts = [list(best_run[2])] if best_run is not None else []
+            if t_err > 0:
+                starts.append(assign)
+            for start in starts:
+                a_q, t_q, g_q = _quench(start, n, units, adj, gmat, edges, nbrs, w_topology, w_geometry)
+                energy = w_topology * t_q + w_geometry * g_q
+                if t_q == 0 and (best_run is None or g_q < best_run[3] - 1e-12):
+                    best_run = (energy, 0, tuple(a_q), g_q)
+                if best_any is None or energy < best_any[0] - 1e-12:
+                    best_any = (energy, t_q, tuple(a_q), run)
         if best_run is not None:
             key = best_run[2]
             g_exact = sum(g_l[key[i]][i] for i in range(n))
@@ -748,9 +987,10 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
             mask = units.mask(u)
             poly = mask_polygon(mask, units.scale_m_per_px, smooth_px) or Polygon()
             part = None if split_l[u] < 0 else (int(split_l[u]), int(side_l[u]))
-            rooms.append(RasterRoom(names[i], int(u), int(region_l[u]), part,
-                                    float(units.area_px[u] * units.scale_m_per_px ** 2), float(areas[i]),
-                                    float(g_l[u][i]), poly))
+            a_m2 = float(units.area_px[u] * units.scale_m_per_px ** 2)
+            rooms.append(RasterRoom(names[i], int(u), int(region_l[u]), part, a_m2, float(areas[i]),
+                                    float(g_l[u][i]), poly, float(shape_cost[u, i]),
+                                    (a_m2 - float(areas[i])) / float(areas[i])))
         return RasterLayout(tuple(rooms), topo(list(assign)), float(sum(g_l[u][i] for i, u in enumerate(assign))),
                             iters, seed + run)
 
