@@ -121,14 +121,19 @@ def main() -> int:
     finally:
         server.stop()
 
-    # in-kernel cost of an edit: checks + redraw commands, no browser
-    from lib.widgets.plan_editor import PlanEditor
-    ed = PlanEditor(Building.from_json((ROOT / "examples/buildings/03_block_four_storey.json").read_text()))
+    # in-kernel cost of an edit in the Structure tab (rules, grid, loads, overlays, redraw), no browser
+    import dataclasses
+    from lib.widgets.app import App
+    app = App()
+    ed = app.editor
+    app.examples.value = next(v for _, v in app.examples.options if "03_block" in v[1])
     t_edit = []
-    for k in range(20):
+    for k in range(10):
+        b = ed.building
+        win = b.find("W00")[2]
+        moved = b.with_element(0, "openings", dataclasses.replace(win, offset_m=2.0 if k % 2 else 2.5))
         t1 = time.perf_counter()
-        ed.select("A0" if k % 2 else "B0")
-        ed.redraw()
+        ed.apply(moved, "Move W00")
         t_edit.append((time.perf_counter() - t1) * 1000)
 
     print("\n## Archistat app in headless Chromium (Voila, 2 cores)\n")
@@ -138,7 +143,7 @@ def main() -> int:
     row("mouse-up → redrawn overlay (median of 12)", f"{statistics.median(lat):.0f} ms" if lat else "no redraw", "< 100 ms",
         "45–60 ms (label)")
     row("  worst of 12", f"{max(lat):.0f} ms" if lat else "—", "", "")
-    row("in-kernel select + redraw, 4-storey (median)", f"{statistics.median(t_edit):.1f} ms", "", "")
+    row("in-kernel edit → checked and redrawn, 4-storey", f"{statistics.median(t_edit):.0f} ms", "", "")
     row("kernel RSS after load", f"{max(rss) / 2**20:.0f} MB" if rss else "—", "< 250 MB", "165 MB")
     ok = [d for d in drawn if d is not None]
     row("ten pages at once: all drawn", f"{len(ok)}/10", "10/10", "")
