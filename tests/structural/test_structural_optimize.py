@@ -247,3 +247,19 @@ def test_global_mode_takes_more_columns_upstairs_for_fewer_below():
     assert glob.per_floor_totals == per.totals
     ground = next(lv for lv in glob.levels if lv.index == 0)
     assert ground.added["real_columns"] == 0
+
+
+@pytest.mark.parametrize("name", ONE_FLOOR + ("14_building_D",))
+def test_the_optimized_building_checks_stable_with_the_same_counts(optimized, name):
+    """The added members, stored on the levels and saved as JSON, give the optimized grids back."""
+    from lib.solvers.structural import added_elements, check_building
+    res = optimized[name]
+    saved = Building.from_json(res.optimized.to_json())
+    check = check_building(saved)
+    assert check.feasible and not check.adjusted
+    assert sum(len(lv.columns) for lv in saved.levels) >= res.totals["real_columns"] > 0
+    for lv, cl in zip(res.levels, check.levels):
+        assert added_elements(lv.stages[0][1], cl.grid) == lv.added
+        assert sorted((round(c.x, 6), round(c.y, 6), c.is_wall) for c in cl.grid.columns) == \
+            sorted((round(c.x, 6), round(c.y, 6), c.is_wall) for c in lv.grid.columns)
+        assert sorted(s.rect for s in cl.grid.slabs) == sorted(s.rect for s in lv.grid.slabs)

@@ -15,12 +15,12 @@ P. Musialski, doi:10.1111/cgf.12842. Modules follow the paper's sections: ``rule
 from .analysis import CheckResult, LevelResult, analyze_building, check_building
 from .grid import Beam, Column, Grid, Slab, build_grid, grid_spec
 from .loads import LevelAnalysis, analyze_grid, beta_concentrated, side_load_pieces
-from .metrics import SplitMetrics, added_elements, split_metrics
-from .optimize import OptimizeResult, merge_columns, optimize_building
+from .metrics import SplitMetrics, added_elements, added_members, split_metrics
+from .optimize import OptimizeResult, merge_columns, optimize_building, with_added_members
 from .rules import RuleParams, RulesResult, Violation, consistency_check
 from .stabilize import stabilize_grid
 
 __all__ = ["Beam", "CheckResult", "Column", "Grid", "LevelAnalysis", "LevelResult", "OptimizeResult", "RuleParams",
-           "RulesResult", "Slab", "SplitMetrics", "Violation", "added_elements", "analyze_building", "analyze_grid",
+           "RulesResult", "Slab", "SplitMetrics", "Violation", "added_elements", "added_members", "analyze_building", "analyze_grid",
            "beta_concentrated", "build_grid", "check_building", "consistency_check", "grid_spec", "merge_columns",
-           "optimize_building", "side_load_pieces", "split_metrics", "stabilize_grid"]
+           "optimize_building", "side_load_pieces", "split_metrics", "stabilize_grid", "with_added_members"]

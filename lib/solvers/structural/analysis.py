@@ -49,6 +49,8 @@ class LevelResult:
                          for b, w, cap, ok in zip(g.beams, a.beam_load_kN, a.beam_capacity_kN, a.beam_feasible)],
                "slabs": [{"id": s.id, "rect": [_num(v) for v in s.rect], "load_kN": _num(w)}
                          for s, w in zip(g.slabs, a.slab_load_kN)]}
+        if g.notes:
+            out["notes"] = list(g.notes)
         if self.added is not None:
             out["added"] = dict(self.added)
             out["status"] = self.status

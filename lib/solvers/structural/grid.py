@@ -22,7 +22,11 @@ Construction of level k (§4.3):
    parallel to the void's shorter sides.
 6. A stair of level k+1 starts on the ceiling of level k: two fixed real columns under its
    lower end, each with real beams to the next wall in all four directions.
-7. Slabs must be rectangles: from every column whose free angle exceeds 180° (a reflex
+7. Members stored on level k (``Level.columns``, ``Level.beams``: placed by the designer or
+   written by an accepted stabilization): a stored column is a fixed real column, a stored
+   beam a real beam with fixed columns at its ends (wall columns where an end is on a wall),
+   split where other beams cross it like every other element.
+8. Slabs must be rectangles: from every column whose free angle exceeds 180° (a reflex
    corner, or the free end of a wall) a real beam is run to the next load-bearing wall,
    until every face is a rectangle.
 
@@ -38,6 +42,11 @@ Choices the paper leaves open (tested in ``tests/structural``):
 - Rays (split beams, stair and void connections, stabilization beams) run through real beams
   to the next *wall* beam, as §4.3 and §5 say, but stop at the edge of a void: a beam cannot
   cross a hole in the slab.
+- A stored column that stands on no beam gets real beams to the next wall in all four
+  directions (as a stair's foot does): a column carries the slab only through beams. Stored
+  beams are protected like a lintel (never dropped by the optimizer, kept where beams
+  coincide); a beam that is not axis-aligned cannot be part of the grid and is named in
+  ``Grid.notes`` instead.
 - Column kinds follow from the topology plus "pins": a node on a wall is a wall column,
   fixed where walls end or meet (or where it is pinned: opening jambs, the feet of elements
   from the floor above); a node off the walls is a real column, fixed when pinned (void and
@@ -164,7 +173,8 @@ class Grid:
     void_rects: tuple[Rect, ...] = ()
     # loads of the walls above, (x0, y0, x1, y1, kN): spread over a segment, or a point load
     inherited_forces: tuple[tuple[float, float, float, float, float], ...] = ()
-    diagnostics: tuple[str, ...] = ()
+    diagnostics: tuple[str, ...] = ()      # faces that are not rectangles
+    notes: tuple[str, ...] = ()            # stored members the grid could not use
 
     def column_index(self) -> dict[str, int]:
         return {c.id: k for k, c in enumerate(self.columns)}
@@ -214,7 +224,7 @@ def _line_intervals(items):
 # Where beams coincide the most restrictive survives (§4.3 "clean-up", B_R → B_W): a wall,
 # then a beam the plan needs (an opening's lintel, a void's edge or ties, a stair's ties, a
 # beam carried down from above), then the beams the splits and the stabilization added.
-_PROTECTED = ("lintel", "void", "void_link", "stair", "above")
+_PROTECTED = ("lintel", "void", "void_link", "stair", "above", "designer")
 
 
 def origin_priority(kind: str, origin: str) -> int:
@@ -539,6 +549,7 @@ class GridSpec:
     void_rects: tuple[Rect, ...]
     envelope_rects: tuple[Rect, ...]
     inherited_forces: tuple[tuple[float, float, float, float, float], ...] = ()
+    diagnostics: tuple[str, ...] = ()
 
 
 def _inside(envelope_rects, void_rects, x, y) -> bool:
@@ -676,6 +687,21 @@ def grid_spec(building: Building, k: int, above: Optional["Grid"] = None,
                     r = ray(x, y, d, blockers, "stair")
                     if r is not None:
                         segments.append(r)
+    designer_pins = []
+    designer_diag = []
+    for bm in level.beams:
+        x0, y0, x1, y1 = _r(bm.x0), _r(bm.y0), _r(bm.x1), _r(bm.y1)
+        if x0 != x1 and y0 != y1:
+            designer_diag.append(f"beam {bm.id} is not axis-aligned; the grid leaves it out")
+            continue
+        segments.append(Segment(x0, y0, x1, y1, BEAM_REAL, "designer"))
+        designer_pins += [Pin(x0, y0, "designer", source=bm.id), Pin(x1, y1, "designer", source=bm.id)]
+    lone = []
+    for col in level.columns:
+        x, y = _r(col.x), _r(col.y)
+        designer_pins.append(Pin(x, y, "designer", source=col.id))
+        if not any(_on_segment(s, x, y) for s in segments):
+            lone.append((x, y))
     forces = []
     if above is not None:
         loads = above_loads or {}
@@ -695,8 +721,25 @@ def grid_spec(building: Building, k: int, above: Optional["Grid"] = None,
                     forces.append((c.x, c.y, c.x, c.y, w))
             else:
                 pins.append(Pin(c.x, c.y, "above", w, c.id))
+    for x, y in lone:
+        # a column standing free in a slab gets beams to the walls in all four directions
+        # (as a stair's foot does), unless a beam from the floor above already reaches it
+        if any(_on_segment(s, x, y) for s in segments):
+            continue
+        for d in (_E, _N, _W, _S):
+            r = ray(x, y, d, blockers, "designer")
+            if r is not None:
+                segments.append(r)
+    # the other pins win where they coincide: a load carried down or a jamb is kept
+    pins = designer_pins + pins
     env_rects = (tuple(level.boundary),) + tuple(tuple(p.rect) for p in level.projections)
-    return GridSpec(k, level.height_m, tuple(segments), tuple(pins), tuple(void_rects), env_rects, tuple(forces))
+    return GridSpec(k, level.height_m, tuple(segments), tuple(pins), tuple(void_rects), env_rects, tuple(forces),
+                    tuple(designer_diag))
+
+
+def _on_segment(s: Segment, x: float, y: float) -> bool:
+    return (min(s.x0, s.x1) - _EPS <= x <= max(s.x0, s.x1) + _EPS
+            and min(s.y0, s.y1) - _EPS <= y <= max(s.y0, s.y1) + _EPS)
 
 
 def build_grid(spec: GridSpec, extra_segments=(), extra_pins=(), split: bool = True) -> Grid:
@@ -721,7 +764,7 @@ def build_grid(spec: GridSpec, extra_segments=(), extra_pins=(), split: bool = T
     segments = list(spec.segments) + list(extra_segments)
     pins = tuple(spec.pins) + tuple(extra_pins)
     spec2 = GridSpec(spec.level_index, spec.height_m, tuple(segments), pins, spec.void_rects,
-                     spec.envelope_rects, spec.inherited_forces)
+                     spec.envelope_rects, spec.inherited_forces, spec.diagnostics)
     if split:
         net, _ = _split_reflex(spec2, segments)
     else:
@@ -765,7 +808,7 @@ def grid_from_net(net: _Net, spec: GridSpec) -> Grid:
         beams.append(Beam(f"b{k}", kind, a, b, ca.x, ca.y, cb.x, cb.y, org or "wall"))
     slabs, diag = _faces(columns, beams, spec.void_rects)
     return Grid(spec.level_index, tuple(columns), tuple(beams), tuple(slabs), spec.height_m,
-                tuple(spec.void_rects), tuple(spec.inherited_forces), tuple(diag))
+                tuple(spec.void_rects), tuple(spec.inherited_forces), tuple(diag), tuple(spec.diagnostics))
 
 
 def _faces(columns, beams, void_rects):

@@ -54,6 +54,42 @@ def _covered(lines, key, a, b) -> bool:
     return at >= b - _EPS
 
 
+def added_members(initial: Grid, final: Grid) -> tuple[list, list]:
+    """The real columns and the straight runs of real beam ``final`` adds to ``initial``.
+
+    Returns
+    -------
+    (list of (x, y), list of (x0, y0, x1, y1))
+        Added real columns, and added real beams joined into maximal straight runs (m),
+        west to east or south to north; a run goes on through crossings of other beams.
+    """
+    have = {_key(c.x, c.y) for c in initial.columns}
+    cols = [(c.x, c.y) for c in final.columns if not c.is_wall and _key(c.x, c.y) not in have]
+    lines = _beam_intervals(initial)
+    by_line: dict = {}
+    for b in final.beams:
+        if b.kind != BEAM_REAL:
+            continue
+        key, a, c = (("h", round(b.y0, 4)), b.x0, b.x1) if b.is_horizontal else (("v", round(b.x0, 4)), b.y0, b.y1)
+        if not _covered(lines, key, a, c):
+            by_line.setdefault(key, []).append((a, c, b.y0 if b.is_horizontal else b.x0))
+    runs = []
+    for key, iv in sorted(by_line.items()):
+        iv.sort()
+        cur = None
+        for a, c, at in iv:
+            if cur is None or a > cur[1] + _EPS:
+                if cur is not None:
+                    runs.append((key[0], cur))
+                cur = [a, c, at]
+            else:
+                cur[1] = max(cur[1], c)
+        if cur is not None:
+            runs.append((key[0], cur))
+    beams = [(a, at, c, at) if axis == "h" else (at, a, at, c) for axis, (a, c, at) in runs]
+    return cols, beams
+
+
 def added_elements(initial: Grid, final: Grid) -> dict:
     """RC, WC, RB of Table 1: what ``final`` adds to ``initial``.
 
@@ -63,29 +99,9 @@ def added_elements(initial: Grid, final: Grid) -> dict:
         ``{"real_columns": RC, "wall_columns": WC, "real_beams": RB}``.
     """
     have = {_key(c.x, c.y) for c in initial.columns}
-    rc = sum(1 for c in final.columns if not c.is_wall and _key(c.x, c.y) not in have)
     wc = sum(1 for c in final.columns if c.is_wall and _key(c.x, c.y) not in have)
-    lines = _beam_intervals(initial)
-    new = []
-    for b in final.beams:
-        if b.kind != BEAM_REAL:
-            continue
-        key, a, c = (("h", round(b.y0, 4)), b.x0, b.x1) if b.is_horizontal else (("v", round(b.x0, 4)), b.y0, b.y1)
-        if not _covered(lines, key, a, c):
-            new.append((key, a, c))
-    # straight runs of new beam count once
-    runs = 0
-    by_line: dict = {}
-    for key, a, c in new:
-        by_line.setdefault(key, []).append((a, c))
-    for key, iv in by_line.items():
-        iv.sort()
-        end = None
-        for a, c in iv:
-            if end is None or a > end + _EPS:
-                runs += 1
-            end = c if end is None else max(end, c)
-    return {"real_columns": rc, "wall_columns": wc, "real_beams": runs}
+    cols, runs = added_members(initial, final)
+    return {"real_columns": len(cols), "wall_columns": wc, "real_beams": len(runs)}
 
 
 def slab_splits(initial: Grid, model: Grid) -> dict:

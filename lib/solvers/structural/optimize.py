@@ -66,7 +66,7 @@ from .grid import (BEAM_REAL, BEAM_WALL, Grid, GridSpec, Pin, Segment, _join_col
                    build_grid,
                    grid_from_net, grid_spec, node_segments)
 from .loads import LevelAnalysis, analyze_grid, carried_loads
-from .metrics import added_elements
+from .metrics import added_elements, added_members
 from .rules import consistency_check
 from .stabilize import stabilize_grid
 
@@ -656,6 +656,7 @@ class OptimizeResult:
     violations: tuple
     adjusted: tuple
     seconds: float
+    optimized: Optional[Building] = None   # ``building`` with the added columns and beams stored
 
     @property
     def feasible(self) -> bool:
@@ -666,6 +667,8 @@ class OptimizeResult:
                "adjusted": list(self.adjusted), "mode": self.mode, "status": self.status,
                "message": self.message, "totals": dict(self.totals),
                "levels": [lv.to_dict() for lv in self.levels], "seconds": round(self.seconds, 6)}
+        if self.optimized is not None:
+            out["building"] = self.optimized.to_dict()
         if self.per_floor_totals is not None:
             out["per_floor_totals"] = dict(self.per_floor_totals)
         return out
@@ -801,5 +804,72 @@ def optimize_building(building: Building, global_mode: bool = False, time_limit_
     elif time.perf_counter() > deadline:
         status, msgs = "time limit", msgs + [f"time limit of {time_limit_s:g} s reached; best grids so far"]
     report(1.0, "done")
+    optimized = with_added_members(b, best)
     return OptimizeResult(b, best, mode, status, "; ".join(msgs), _totals(best), per_floor_totals,
-                          rules.violations, rules.adjusted, time.perf_counter() - t0)
+                          rules.violations, rules.adjusted, time.perf_counter() - t0, optimized)
+
+
+def _shape(grid: Grid):
+    return (sorted((round(c.x, 4), round(c.y, 4), c.is_wall) for c in grid.columns),
+            sorted((round(b.x0, 4), round(b.y0, 4), round(b.x1, 4), round(b.y1, 4), b.kind) for b in grid.beams))
+
+
+def _derived_runs(grid: Grid):
+    """Straight runs of the real beams the splits and the stabilization put in ``grid``."""
+    empty = Grid(grid.level_index, (), (), (), grid.height_m)
+    only = replace(grid, beams=tuple(b for b in grid.beams if b.kind == BEAM_REAL and b.origin in DROPPABLE))
+    return added_members(empty, only)[1]
+
+
+def with_added_members(building: Building, levels) -> Building:
+    """``building`` with the real columns and beams the levels' grids add stored on the levels.
+
+    What is stored is what Table 1 counts: every added real column as a ``Column`` and every
+    added straight run of real beam as one ``Beam`` (ids ``C1…``, ``B1…``, new in the
+    building). A stored column is a fixed real column, a stored beam a real beam split where
+    other beams cross it, so checking the stored building gives the optimized grid again.
+    Where it would not (the optimizer dropped a beam of §4.3's splits that the check would
+    put back, or a stored beam ends on a split beam that is not built yet), the level stores
+    every split and stabilization beam of its grid instead: then every slab is a rectangle
+    already and the check adds nothing.
+
+    Parameters
+    ----------
+    building : Building
+        The plan the levels were computed for (after the consistency check).
+    levels : sequence of LevelResult
+        Results with their ``stages``; the first stage is the level's initial grid.
+    """
+    from lib.model import Beam as BeamElement
+    from lib.model import Column as ColumnElement
+
+    def store(b, k, cols, runs):
+        for x, y in cols:
+            b = b.with_element(k, "columns", ColumnElement(b.new_id("C"), float(x), float(y)))
+        for x0, y0, x1, y1 in runs:
+            b = b.with_element(k, "beams", BeamElement(b.new_id("B"), float(x0), float(y0), float(x1), float(y1)))
+        return b
+
+    by_index = {lv.index: lv for lv in levels if lv.stages}
+    out = building
+    added = {}
+    for k, lv in by_index.items():
+        added[k] = added_members(lv.stages[0][1], lv.grid)
+        out = store(out, k, *added[k])
+    if not by_index:
+        return out
+    base = base_interior_walls(out)
+    above = None
+    for k in reversed(range(len(out.levels))):
+        spec = grid_spec(out, k, above[0] if above else None, above[1] if above else None, base)
+        grid = build_grid(spec)
+        lv = by_index.get(k)
+        if lv is not None and _shape(grid) != _shape(lv.grid):
+            level = building.levels[k]
+            out = out.with_level(k, replace(out.levels[k], columns=level.columns, beams=level.beams))
+            out = store(out, k, added[k][0], _derived_runs(lv.grid))
+            spec = grid_spec(out, k, above[0] if above else None, above[1] if above else None, base)
+            grid = build_grid(spec)
+        analysis = analyze_grid(grid, out.materials, level_c_col(out, k))
+        above = grid, carried_loads(grid, analysis)
+    return out
