@@ -60,7 +60,6 @@ class StructurePage(Page):
         self.editor = editor
         self.check: Optional[CheckResult] = None
         self.optimized = None            # OptimizeResult waiting for Accept / Discard
-        self.accepted = None             # OptimizeResult kept as the shown structure
         self.info_target: Optional[tuple[str, int]] = None
         self._adjusting = False
         self._adjusted_from: Optional[Building] = None
@@ -145,7 +144,7 @@ class StructurePage(Page):
     def set_document(self, doc) -> None:
         if not isinstance(doc, Building):
             raise ValueError("the Structure tab opens building documents")
-        self.optimized = self.accepted = None
+        self.optimized = None
         self.editor.set_building(doc)
 
     def document(self):
@@ -196,8 +195,6 @@ class StructurePage(Page):
         result = self.check
         if result is None:
             return
-        if self.accepted is not None and self.accepted.building != self.editor.building:
-            self.accepted = None           # the plan changed: the accepted structure is stale
         pending = bool(result.adjusted) and result.building != self.editor.building
         # after Undo of an adjustment the user wants the plan as it was: do not adjust it again
         if pending and not self._adjusting and self.editor.building != self._adjusted_from:
@@ -247,7 +244,7 @@ class StructurePage(Page):
     # ---- which grid is shown -----------------------------------------------------------------
     def _level_result(self) -> Optional[LevelResult]:
         k = self.editor.level_index
-        source = self.optimized or self.accepted
+        source = self.optimized
         levels = source.levels if source is not None else (self.check.levels if self.check else ())
         return next((lv for lv in levels if lv.index == k), None)
 
@@ -502,11 +499,15 @@ class StructurePage(Page):
             self.error("The plan changed while it was being optimized; run Stabilize and optimize again")
             return
         result, self.optimized = self.optimized, None
-        self.accepted = result
-        if result.building != self.editor.building:
-            self.editor.apply(result.building, "Accept the optimized structure")
+        # the added columns and beams (and the rules' fixes) go into the plan as one undo step;
+        # the check after the edit then builds the same grid from them
+        new = result.optimized if result.optimized is not None else result.building
+        if new != self.editor.building:
+            self.editor.apply(new, "Accept stabilization")
         self._close_result()
-        self.status("Optimized structure accepted")
+        t = result.totals
+        self.status(f"Optimized structure accepted: {t['real_columns']} real columns and "
+                    f"{t['real_beams']} real beams added to the plan (Undo takes them out)")
 
     def discard(self) -> None:
         self.optimized = None

@@ -117,12 +117,25 @@ def test_optimize_steps_through_the_stages_then_accept_or_discard(page_b):
     assert "<td>18</td>" in page.metrics_table.value or "RC" in page.metrics_table.value
     page.discard_button.click()
     assert page.optimized is None and page.shown_grid()[0] is page.check.levels[0].grid
+    assert editor.building is before                     # Discard changes nothing
     page.optimize_button.click()
     app.wait(120)
+    result = page.optimized
     page.accept_button.click()
-    assert page.accepted is not None and page.shown_grid()[1].feasible
-    assert editor.building == before                     # the plan needed no adjustment
-    assert "accepted" in app.last
+    assert "accepted" in app.last and page.optimized is None
+    # the added members are in the plan, the rest of it as it was (it needed no adjustment)
+    lv = editor.building.levels[0]
+    assert len(lv.columns) == result.totals["real_columns"] > 0 and len(lv.beams) >= result.totals["real_beams"]
+    assert editor.building == result.optimized
+    assert lv.rooms == before.levels[0].rooms and lv.openings == before.levels[0].openings
+    # the check after the edit builds the accepted grid from them: stable, same columns
+    grid, analysis = page.shown_grid()
+    assert analysis.feasible and page.check.feasible
+    assert sorted((c.x, c.y) for c in grid.columns) == sorted((c.x, c.y) for c in result.levels[0].grid.columns)
+    saved = Building.from_json(page.document().to_json())          # what Save writes keeps them
+    assert saved.levels[0].columns == lv.columns and saved.levels[0].beams == lv.beams
+    editor.undo()                                                  # one undo step takes them out
+    assert editor.building == before and not page.check.levels[0].feasible
 
 
 def test_utilisation_scale():
@@ -144,7 +157,7 @@ def test_accept_refuses_a_result_for_an_older_plan(page_b):
     b = editor.building
     editor.apply(b.with_element(0, "rooms", Room("NEW", (12.0, 2.0, 16.0, 6.0))), "Add room NEW")
     page.accept_button.click()
-    assert page.accepted is None and editor.building.find("NEW") is not None
+    assert editor.building.find("NEW") is not None and editor.building.levels[0].columns == ()
     assert "changed while" in app.last
 
 
