@@ -39,6 +39,10 @@ def test_optimize_prints_added_elements():
     out = json.loads(p.stdout)
     assert out["feasible"] is True
     assert set(out["levels"][0]["added"]) == {"real_columns", "wall_columns", "real_beams"}
+    from lib.model import Building
+    stored = Building.from_dict(out["building"])             # the input with the added members
+    assert len(stored.levels[0].columns) == out["levels"][0]["added"]["real_columns"] > 0
+    assert len(stored.levels[0].beams) >= out["levels"][0]["added"]["real_beams"]
     g = run("optimize", A, "--global", "--time-limit", "30")
     assert json.loads(g.stdout)["mode"] == "global"
 

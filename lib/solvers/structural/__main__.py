@@ -2,7 +2,10 @@
 
 ``check`` prints the consistency check's violations and every level's grid with loads,
 capacities and feasibility as JSON; ``optimize [--global] [--time-limit S]`` prints the same
-for the stabilized and optimized grids, with the added elements per level. A bad document or
+for the stabilized and optimized grids, with the added elements per level, and under the key
+``"building"`` the input building with the added real columns and beams stored on its levels
+(``Level.columns``, ``Level.beams``), ready to save: ``check`` of that document gives the
+optimized grids again. A bad document or
 argument exits with status 2 and one line on stderr.
 """
 from __future__ import annotations
