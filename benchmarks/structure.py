@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from lib.model import Building, Level, Materials  # noqa: E402
-from lib.solvers.structural import check_building, optimize_building  # noqa: E402
+from lib.solvers.structural import added_elements, check_building, optimize_building  # noqa: E402
 
 EXAMPLES = sorted((ROOT / "examples" / "buildings").glob("1[1-4]_building_*.json"))
 # Table 1, "Tool" columns: (RC, WC, RB) per floor, top floor first for building D
@@ -76,6 +76,20 @@ def main() -> None:
             fmt = lambda a: f"{a['real_columns']}/{a['wall_columns']}/{a['real_beams']}"
             print(f"{name:<9}{p.index:>6}   {fmt(p.added):<15}{fmt(g.added):<17}"
                   f"{'/'.join(map(str, paper)) if paper else '-':<15}")
+    print()
+    print("accepted layout stored in the plan (per-floor result), saved as JSON and checked again")
+    print(f"{'building':<9}{'stored columns':>15}{'stored beams':>13}{'check':>9}   {'RC/WC/RB again':<15}")
+    for name, b in buildings:
+        res = results[(name, "per-floor")]
+        saved = Building.from_json(res.optimized.to_json())
+        again = check_building(saved)
+        tot = {"real_columns": 0, "wall_columns": 0, "real_beams": 0}
+        for lv, cl in zip(res.levels, again.levels):
+            for key, v in added_elements(lv.stages[0][1], cl.grid).items():
+                tot[key] += v
+        print(f"{name:<9}{sum(len(lv.columns) for lv in saved.levels):>15}{sum(len(lv.beams) for lv in saved.levels):>13}"
+              f"{'stable' if again.feasible else 'UNSTABLE':>9}   "
+              f"{tot['real_columns']}/{tot['wall_columns']}/{tot['real_beams']}")
 
 
 if __name__ == "__main__":
