@@ -106,3 +106,22 @@ def test_columns_carried_down_keep_their_load():
         if not c.is_wall:
             below = [d for d in ground.grid.columns if (d.x, d.y) == (c.x, c.y)]
             assert below and below[0].kind == KIND_FIXED_REAL and below[0].initial_load_kN == pytest.approx(w)
+
+
+def _real_beams(g):
+    return sorted((b.x0, b.y0, b.x1, b.y1) for b in g.beams if b.kind == "real" and b.origin != "lintel")
+
+
+def test_a_split_that_would_end_in_a_window_takes_the_other_wall():
+    """Room (0, 6)–(5, 10) in a 10 x 10 m plan: its corner (5, 6) is split by the shorter ray,
+    east (5 m); with a window at (10, 5)–(10, 7) that ray would put a column in the window,
+    so the split runs south (6 m) to the plain wall instead."""
+    from lib.solvers.structural.grid import build_grid, columns_in_openings, grid_spec
+    room = (Room("R", (0.0, 6.0, 5.0, 10.0)),)
+    plain = build_grid(grid_spec(one_level((0, 0, 10, 10), rooms=room), 0))
+    assert _real_beams(plain) == [(5.0, 6.0, 10.0, 6.0)]
+    window = (Opening("W", "window", "boundary", "east", 5.0, 2.0, 1.2, 0.9),)
+    g = build_grid(grid_spec(one_level((0, 0, 10, 10), rooms=room, openings=window), 0))
+    assert _real_beams(g) == [(5.0, 0.0, 5.0, 6.0)]
+    assert columns_in_openings(g) == 0 and not g.diagnostics
+

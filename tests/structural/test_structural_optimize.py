@@ -263,3 +263,11 @@ def test_the_optimized_building_checks_stable_with_the_same_counts(optimized, na
         assert sorted((round(c.x, 6), round(c.y, 6), c.is_wall) for c in cl.grid.columns) == \
             sorted((round(c.x, 6), round(c.y, 6), c.is_wall) for c in lv.grid.columns)
         assert sorted(s.rect for s in cl.grid.slabs) == sorted(s.rect for s in lv.grid.slabs)
+
+
+def test_no_look_alike_has_a_column_in_an_opening(optimized):
+    """No split, stabilization or merge stands a column inside a door or window."""
+    from lib.solvers.structural.grid import columns_in_openings
+    for name, res in optimized.items():
+        for lv in res.levels:
+            assert [columns_in_openings(g) for _, g in lv.stages] == [0] * len(lv.stages), (name, lv.index)

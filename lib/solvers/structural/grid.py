@@ -35,10 +35,13 @@ Choices the paper leaves open (tested in ``tests/structural``):
 - A void on level k is a hole in the floor of level k, i.e. in the ceiling of level k-1, the
   convention of the foundation's examples (a stair on level k, its void on level k+1).
 - A split beam from a reflex corner continues one of the corner's two walls; of the two, the
-  shorter one is used (less new beam, the same rectangles). A free wall end continues
-  straight on. Either may end on an opening's lintel, which then carries a real column:
-  preferring the other direction was tried and gave worse grids on the look-alikes (31
-  instead of 18 real columns on building B), so the paper's rule is kept as it is.
+  shorter one is used (less new beam, the same rectangles), unless it would end inside a
+  door or window (on its lintel, where it would need a column in the opening) and the other
+  would not. A free wall end continues straight on, wherever it lands. On building B this
+  takes the two columns out of its windows and the added elements from 6/1/6 to 4/2/4
+  (RC/WC/RB); the other look-alikes do not change. (Before beams and lines could be dropped
+  the same preference gave more columns on B, 31 instead of 18 real columns.) The
+  optimizer, likewise, takes no move that puts a column into an opening.
 - Rays (split beams, stair and void connections, stabilization beams) run through real beams
   to the next *wall* beam, as §4.3 and §5 say, but stop at the edge of a void: a beam cannot
   cross a hole in the slab.
@@ -611,13 +614,15 @@ def _split_reflex(spec: GridSpec, segments: list, max_rounds: int = 50):
             for opt in options:
                 r = ray(x, y, opt[0], blockers, "split")
                 if r is not None:
-                    rays.append((abs(r.x1 - r.x0) + abs(r.y1 - r.y0), r))
+                    # a ray that would end inside a door or window ranks after one that does not
+                    in_opening = blockers.lands_on_opening(x, y, opt[0]) is not None
+                    rays.append((in_opening, abs(r.x1 - r.x0) + abs(r.y1 - r.y0), r))
             if not rays:
                 continue
             if shoot_all:
-                rays = [r for _, r in rays]
+                rays = [r for _, _, r in rays]
             else:
-                rays = [min(rays, key=lambda item: item[0])[1]]
+                rays = [min(rays, key=lambda item: item[:2])[2]]
             for r in rays:
                 new.append(r)
                 # points this ray passes through no longer need their own ray this round
@@ -809,6 +814,16 @@ def grid_from_net(net: _Net, spec: GridSpec) -> Grid:
     slabs, diag = _faces(columns, beams, spec.void_rects)
     return Grid(spec.level_index, tuple(columns), tuple(beams), tuple(slabs), spec.height_m,
                 tuple(spec.void_rects), tuple(spec.inherited_forces), tuple(diag), tuple(spec.diagnostics))
+
+
+def columns_in_openings(grid: Grid) -> int:
+    """How many columns stand inside a door or window: between two pieces of its lintel."""
+    lintel = [0] * len(grid.columns)
+    for b in grid.beams:
+        if b.origin == "lintel":
+            lintel[b.i] += 1
+            lintel[b.j] += 1
+    return sum(n >= 2 for n in lintel)
 
 
 def _faces(columns, beams, void_rects):

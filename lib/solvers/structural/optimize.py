@@ -28,7 +28,7 @@ stabilization added may be dropped altogether, with the free columns on it, or o
 such a beam between two crossings (the two rectangles beside it join into one), when no
 beam is left dangling and every element stays feasible. Merging cannot do this when a line ends on a
 fixed column it does not need (a door jamb, say); on the look-alikes it takes the added real
-columns from 5 to 2 on building A (Table 1's count) and from 18 to 6 on building B. Walls,
+columns from 5 to 2 on building A (Table 1's count) and from 18 to 6 on building B (measured before splits avoided openings). Walls,
 lintels and the beams of voids, stairs and the floor above are never dropped.
 
 Layout optimization (eq. 20) moves the remaining free lines so that the beams on the two
@@ -63,7 +63,7 @@ from lib.model import Building
 
 from .analysis import LevelResult, level_c_col
 from .grid import (BEAM_REAL, BEAM_WALL, Grid, GridSpec, Pin, Segment, _join_collinear, _Net, base_interior_walls,
-                   build_grid,
+                   build_grid, columns_in_openings,
                    grid_from_net, grid_spec, node_segments)
 from .loads import LevelAnalysis, analyze_grid, carried_loads
 from .metrics import added_elements, added_members
@@ -281,11 +281,12 @@ def _signature(grid: Grid) -> bytes:
 
 
 def _improves(old: Grid, new: Grid, slide: bool = False) -> bool:
-    """Whether a move may be taken: it never adds a real column (§5) and it removes one, or a
+    """Whether a move may be taken: it never adds a real column (§5) nor puts one into a door or
+    window, and it removes one, or a
     column, or (at equal counts) lowers eq. (11); a slide to the span limit may also keep the
     counts and raise eq. (11), as the step that makes a later merge possible (the beam search
     never revisits a grid, so this cannot cycle)."""
-    if new.diagnostics:
+    if new.diagnostics or columns_in_openings(new) > columns_in_openings(old):
         return False
     nr_old, nr_new = _n_real(old), _n_real(new)
     if nr_new != nr_old:
