@@ -109,3 +109,14 @@ def test_a_stored_column_stays_where_it_is_when_optimizing():
     assert res.feasible
     k = _at(res.levels[0].grid, 4, 5)
     assert res.levels[0].grid.columns[k].kind == KIND_FIXED_REAL
+
+
+def test_a_beam_ending_in_the_slab_is_continued_to_the_walls_and_a_column_on_a_wall_is_a_wall_column():
+    """§4.3: a column whose free angle exceeds 180° (a beam's free end) gets a beam to the next
+    wall, so the stored beam's ends stay fixed real columns and the slabs stay rectangles."""
+    b = one_level((0, 0, 8, 6), beams=(Beam("B1", 2.0, 3.0, 5.0, 3.0),), columns=(Column("C1", 3.0, 0.0),))
+    g = _grid(b)
+    assert not g.diagnostics
+    assert g.columns[_at(g, 2, 3)].kind == g.columns[_at(g, 5, 3)].kind == KIND_FIXED_REAL
+    assert g.columns[_at(g, 3, 0)].kind == KIND_FIXED_WALL
+    assert sorted(s.rect for s in g.slabs) == [(0, 0, 8, 3), (0, 3, 8, 6)]
