@@ -831,8 +831,8 @@ def with_added_members(building: Building, levels) -> Building:
     other beams cross it, so checking the stored building gives the optimized grid again.
     Where it would not (the optimizer dropped a beam of §4.3's splits that the check would
     put back, or a stored beam ends on a split beam that is not built yet), the level stores
-    every split and stabilization beam of its grid instead: then every slab is a rectangle
-    already and the check adds nothing.
+    the split and stabilization beams of its grid instead, which give the grid back since no
+    slab is left to split, less each one the check builds again without it.
 
     Parameters
     ----------
@@ -867,10 +867,20 @@ def with_added_members(building: Building, levels) -> Building:
         lv = by_index.get(k)
         if lv is not None and _shape(grid) != _shape(lv.grid):
             level = building.levels[k]
-            out = out.with_level(k, replace(out.levels[k], columns=level.columns, beams=level.beams))
-            out = store(out, k, added[k][0], _derived_runs(lv.grid))
-            spec = grid_spec(out, k, above[0] if above else None, above[1] if above else None, base)
-            grid = build_grid(spec)
+            bare = out.with_level(k, replace(out.levels[k], columns=level.columns, beams=level.beams))
+
+            def rebuilt(runs):
+                b = store(bare, k, added[k][0], runs)
+                return b, build_grid(grid_spec(b, k, above[0] if above else None, above[1] if above else None, base))
+            keep = list(_derived_runs(lv.grid))
+            target = _shape(lv.grid)
+            # every run of the splits and the stabilization gives the grid back (no slab is left
+            # to split); of those, leave out each one the grid is rebuilt without anyway
+            for run in list(keep):
+                trial = [r for r in keep if r != run]
+                if _shape(rebuilt(trial)[1]) == target:
+                    keep = trial
+            out, grid = rebuilt(keep)
         analysis = analyze_grid(grid, out.materials, level_c_col(out, k))
         above = grid, carried_loads(grid, analysis)
     return out
