@@ -3,7 +3,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from lib.model import Building, Level, Opening, Projection, Room
+from lib.model import Beam, Building, Column, Level, Opening, Projection, Room
 from lib.solvers.structural import analyze_building, consistency_check
 
 SNAP = 0.5
@@ -30,12 +30,27 @@ def plans(draw):
         length = w if side in ("south", "north") else d
         off = draw(st.integers(0, int(length / SNAP) - 4)) * SNAP
         windows.append((f"W{k}", side, off))
+    # columns and beams stored on the levels, as a designer or an accepted layout puts them
+    n_levels = draw(st.integers(1, 3))
+    members = []
+    for k in range(draw(st.integers(0, 2))):
+        on = draw(st.integers(0, n_levels - 1))
+        x = draw(st.integers(1, int(w / SNAP) - 1)) * SNAP
+        y = draw(st.integers(1, int(d / SNAP) - 1)) * SNAP
+        if draw(st.booleans()):
+            members.append((on, "columns", Column(f"C{k}", x, y)))
+        elif draw(st.booleans()):
+            members.append((on, "beams", Beam(f"B{k}", x, y, min(w, x + draw(st.integers(1, 16)) * SNAP), y)))
+        else:
+            members.append((on, "beams", Beam(f"B{k}", x, y, x, min(d, y + draw(st.integers(1, 16)) * SNAP))))
     levels = tuple(Level(f"L{i}", 3.0, (0.0, 0.0, w, d), openings=tuple(
         Opening(f"{n}_{i}", "window", "boundary", side, off, 1.5, 1.2, 0.9) for n, side, off in windows),
         projections=tuple(
         Projection(f"{p.id}_{i}", p.rect) for p in projections), rooms=tuple(
-        Room(f"{r.id}_{i}", r.rect) for r in rooms if i == 0 or draw(st.booleans())))
-        for i in range(draw(st.integers(1, 3))))
+        Room(f"{r.id}_{i}", r.rect) for r in rooms if i == 0 or draw(st.booleans())),
+        columns=tuple(m for on, kind, m in members if on == i and kind == "columns"),
+        beams=tuple(m for on, kind, m in members if on == i and kind == "beams"))
+        for i in range(n_levels))
     return Building(levels=levels)
 
 
@@ -75,3 +90,11 @@ def test_optimization_of_random_plans_is_stable_or_says_why(b):
         assert len(lv.grid.columns) <= len(stabilized.columns)
         if lv.status == "stable":
             assert lv.analysis.feasible and not lv.grid.diagnostics
+    # the layout stored in the plan and saved gives the same grids back
+    from lib.solvers.structural import check_building
+    again = check_building(Building.from_json(res.optimized.to_json()))
+    assert not again.adjusted
+    for lv, cl in zip(res.levels, again.levels):
+        shape = lambda g: sorted((round(c.x, 6), round(c.y, 6), c.is_wall) for c in g.columns)
+        assert shape(cl.grid) == shape(lv.grid)
+        assert sorted(s.rect for s in cl.grid.slabs) == sorted(s.rect for s in lv.grid.slabs)
