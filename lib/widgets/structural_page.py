@@ -6,9 +6,10 @@ its element). The structural grid of the level shown is drawn over the plan (wal
 orange, real beams grey, columns as circles, purple real and orange wall, slabs faintly
 tinted), or coloured by utilisation ω/Ω with failing elements red. Hovering or clicking a
 column or beam shows its load and capacity. "Stabilize and optimize" runs §5 in the
-background and steps through the stages of Fig. 2; Accept keeps the result as the shown
-structure (the plan itself gets the consistency check's adjustments as one undo step),
-Discard drops it.
+background and steps through the stages of Fig. 2; Accept writes the added real columns
+and beams into the plan (``Level.columns``, ``Level.beams``), together with the consistency
+check's adjustments, as one undo step, so that Save keeps them and the check after the edit
+builds the accepted grid from them; Discard drops the result and leaves the plan as it was.
 """
 from __future__ import annotations
 
