@@ -41,7 +41,8 @@ Choices the paper leaves open (tested in ``tests/structural``):
   takes the two columns out of its windows and the added elements from 6/1/6 to 4/2/4
   (RC/WC/RB); the other look-alikes do not change. (Before beams and lines could be dropped
   the same preference gave more columns on B, 31 instead of 18 real columns.) The
-  optimizer, likewise, takes no move that puts a column into an opening.
+  optimizer cannot move a column into an opening: a jamb is a fixed column on the wall, and
+  the order constraints (14), (16) keep a beam's end from passing it.
 - Rays (split beams, stair and void connections, stabilization beams) run through real beams
   to the next *wall* beam, as §4.3 and §5 say, but stop at the edge of a void: a beam cannot
   cross a hole in the slab.

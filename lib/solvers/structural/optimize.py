@@ -63,7 +63,7 @@ from lib.model import Building
 
 from .analysis import LevelResult, level_c_col
 from .grid import (BEAM_REAL, BEAM_WALL, Grid, GridSpec, Pin, Segment, _join_collinear, _Net, base_interior_walls,
-                   build_grid, columns_in_openings,
+                   build_grid,
                    grid_from_net, grid_spec, node_segments)
 from .loads import LevelAnalysis, analyze_grid, carried_loads
 from .metrics import added_elements, added_members
@@ -281,12 +281,11 @@ def _signature(grid: Grid) -> bytes:
 
 
 def _improves(old: Grid, new: Grid, slide: bool = False) -> bool:
-    """Whether a move may be taken: it never adds a real column (§5) nor puts one into a door or
-    window, and it removes one, or a
+    """Whether a move may be taken: it never adds a real column (§5) and it removes one, or a
     column, or (at equal counts) lowers eq. (11); a slide to the span limit may also keep the
     counts and raise eq. (11), as the step that makes a later merge possible (the beam search
     never revisits a grid, so this cannot cycle)."""
-    if new.diagnostics or columns_in_openings(new) > columns_in_openings(old):
+    if new.diagnostics:
         return False
     nr_old, nr_new = _n_real(old), _n_real(new)
     if nr_new != nr_old:
