@@ -39,7 +39,8 @@ def main(argv=None) -> int:
     sub = parser.add_subparsers(dest="verb", required=True, parser_class=_Parser)
     p_check = sub.add_parser("check", help="rules and structural check")
     p_check.add_argument("building")
-    p_opt = sub.add_parser("optimize", help="stabilize and optimize the structural grids")
+    p_opt = sub.add_parser("optimize", help="stabilize and optimize the structural grids; the building with the "
+                                            "added columns and beams is under \"building\"")
     p_opt.add_argument("building")
     p_opt.add_argument("--global", dest="global_mode", action="store_true", help="optimize all floors together")
     p_opt.add_argument("--time-limit", type=float, default=60.0, help="wall-clock limit in seconds (default 60)")
