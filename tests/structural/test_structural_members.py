@@ -120,3 +120,15 @@ def test_a_beam_ending_in_the_slab_is_continued_to_the_walls_and_a_column_on_a_w
     assert g.columns[_at(g, 2, 3)].kind == g.columns[_at(g, 5, 3)].kind == KIND_FIXED_REAL
     assert g.columns[_at(g, 3, 0)].kind == KIND_FIXED_WALL
     assert sorted(s.rect for s in g.slabs) == [(0, 0, 8, 3), (0, 3, 8, 6)]
+
+
+def test_the_global_layout_of_two_floors_is_stored_on_both_and_checks_back():
+    """Two open 16 x 16 m floors (C_col 2000 kN): the global search puts columns on both floors;
+    the upper floor's stored columns are carried down to the ground floor by the check."""
+    b = Building(levels=tuple(Level(f"E{i}", 3.0, (0.0, 0.0, 16.0, 16.0)) for i in range(2)),
+                 materials=Materials(C_col_kN=2000.0))
+    res = optimize_building(b, global_mode=True)
+    saved, check, pairs = _roundtrip(res)
+    assert res.feasible and check.feasible
+    assert all(a == b for a, b in pairs)
+    assert len(saved.levels[1].columns) == res.levels[1].added["real_columns"] > 0
