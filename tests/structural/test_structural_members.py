@@ -132,3 +132,14 @@ def test_the_global_layout_of_two_floors_is_stored_on_both_and_checks_back():
     assert res.feasible and check.feasible
     assert all(a == b for a, b in pairs)
     assert len(saved.levels[1].columns) == res.levels[1].added["real_columns"] > 0
+
+
+def test_members_outside_the_plan_are_named_and_left_out():
+    """The model refuses them in a document; an edit of the outline can still leave them out."""
+    from dataclasses import replace
+    b = one_level((0, 0, 8, 6), columns=(Column("C1", 4.0, 3.0),), beams=(Beam("B1", 2.0, 0.0, 2.0, 6.0),))
+    smaller = b.with_level(0, replace(b.levels[0], boundary=(0.0, 0.0, 3.0, 1.0)))
+    g = check_building(smaller, fix=False).levels[0].grid
+    assert {"C1", "B1"} <= {n.split()[1] for n in g.notes}
+    assert len(g.columns) == 4 and len(g.slabs) == 1
+    assert not _grid(b).notes

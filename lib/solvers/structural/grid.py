@@ -62,6 +62,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
+import shapely.geometry as _shp
 
 from lib.model import Building, Level
 
@@ -695,16 +696,23 @@ def grid_spec(building: Building, k: int, above: Optional["Grid"] = None,
                         segments.append(r)
     designer_pins = []
     designer_diag = []
+    envelope = level.envelope() if (level.columns or level.beams) else None
     for bm in level.beams:
         x0, y0, x1, y1 = _r(bm.x0), _r(bm.y0), _r(bm.x1), _r(bm.y1)
         if x0 != x1 and y0 != y1:
             designer_diag.append(f"beam {bm.id} is not axis-aligned; the grid leaves it out")
+            continue
+        if not envelope.buffer(_EPS).covers(_shp.LineString([(x0, y0), (x1, y1)])):
+            designer_diag.append(f"beam {bm.id} runs outside the plan; the grid leaves it out")
             continue
         segments.append(Segment(x0, y0, x1, y1, BEAM_REAL, "designer"))
         designer_pins += [Pin(x0, y0, "designer", source=bm.id), Pin(x1, y1, "designer", source=bm.id)]
     lone = []
     for col in level.columns:
         x, y = _r(col.x), _r(col.y)
+        if not envelope.buffer(_EPS).covers(_shp.Point(x, y)):
+            designer_diag.append(f"column {col.id} stands outside the plan; the grid leaves it out")
+            continue
         designer_pins.append(Pin(x, y, "designer", source=col.id))
         if not any(_on_segment(s, x, y) for s in segments):
             lone.append((x, y))
