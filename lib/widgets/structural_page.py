@@ -6,9 +6,10 @@ its element). The structural grid of the level shown is drawn over the plan (wal
 orange, real beams grey, columns as circles, purple real and orange wall, slabs faintly
 tinted), or coloured by utilisation ω/Ω with failing elements red. Hovering or clicking a
 column or beam shows its load and capacity. "Stabilize and optimize" runs §5 in the
-background and steps through the stages of Fig. 2; Accept keeps the result as the shown
-structure (the plan itself gets the consistency check's adjustments as one undo step),
-Discard drops it.
+background and steps through the stages of Fig. 2; Accept writes the added real columns
+and beams into the plan (``Level.columns``, ``Level.beams``), together with the consistency
+check's adjustments, as one undo step, so that Save keeps them and the check after the edit
+builds the accepted grid from them; Discard drops the result and leaves the plan as it was.
 """
 from __future__ import annotations
 
@@ -60,7 +61,6 @@ class StructurePage(Page):
         self.editor = editor
         self.check: Optional[CheckResult] = None
         self.optimized = None            # OptimizeResult waiting for Accept / Discard
-        self.accepted = None             # OptimizeResult kept as the shown structure
         self.info_target: Optional[tuple[str, int]] = None
         self._adjusting = False
         self._adjusted_from: Optional[Building] = None
@@ -145,7 +145,7 @@ class StructurePage(Page):
     def set_document(self, doc) -> None:
         if not isinstance(doc, Building):
             raise ValueError("the Structure tab opens building documents")
-        self.optimized = self.accepted = None
+        self.optimized = None
         self.editor.set_building(doc)
 
     def document(self):
@@ -196,8 +196,6 @@ class StructurePage(Page):
         result = self.check
         if result is None:
             return
-        if self.accepted is not None and self.accepted.building != self.editor.building:
-            self.accepted = None           # the plan changed: the accepted structure is stale
         pending = bool(result.adjusted) and result.building != self.editor.building
         # after Undo of an adjustment the user wants the plan as it was: do not adjust it again
         if pending and not self._adjusting and self.editor.building != self._adjusted_from:
@@ -247,7 +245,7 @@ class StructurePage(Page):
     # ---- which grid is shown -----------------------------------------------------------------
     def _level_result(self) -> Optional[LevelResult]:
         k = self.editor.level_index
-        source = self.optimized or self.accepted
+        source = self.optimized
         levels = source.levels if source is not None else (self.check.levels if self.check else ())
         return next((lv for lv in levels if lv.index == k), None)
 
@@ -502,11 +500,15 @@ class StructurePage(Page):
             self.error("The plan changed while it was being optimized; run Stabilize and optimize again")
             return
         result, self.optimized = self.optimized, None
-        self.accepted = result
-        if result.building != self.editor.building:
-            self.editor.apply(result.building, "Accept the optimized structure")
+        # the added columns and beams (and the rules' fixes) go into the plan as one undo step;
+        # the check after the edit then builds the same grid from them
+        new = result.optimized if result.optimized is not None else result.building
+        if new != self.editor.building:
+            self.editor.apply(new, "Accept stabilization")
         self._close_result()
-        self.status("Optimized structure accepted")
+        t = result.totals
+        self.status(f"Optimized structure accepted: {t['real_columns']} real columns and "
+                    f"{t['real_beams']} real beams added to the plan (Undo takes them out)")
 
     def discard(self) -> None:
         self.optimized = None

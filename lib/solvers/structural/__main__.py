@@ -2,7 +2,10 @@
 
 ``check`` prints the consistency check's violations and every level's grid with loads,
 capacities and feasibility as JSON; ``optimize [--global] [--time-limit S]`` prints the same
-for the stabilized and optimized grids, with the added elements per level. A bad document or
+for the stabilized and optimized grids, with the added elements per level, and under the key
+``"building"`` the input building with the added real columns and beams stored on its levels
+(``Level.columns``, ``Level.beams``), ready to save: ``check`` of that document gives the
+optimized grids again. A bad document or
 argument exits with status 2 and one line on stderr.
 """
 from __future__ import annotations
@@ -36,7 +39,8 @@ def main(argv=None) -> int:
     sub = parser.add_subparsers(dest="verb", required=True, parser_class=_Parser)
     p_check = sub.add_parser("check", help="rules and structural check")
     p_check.add_argument("building")
-    p_opt = sub.add_parser("optimize", help="stabilize and optimize the structural grids")
+    p_opt = sub.add_parser("optimize", help="stabilize and optimize the structural grids; the building with the "
+                                            "added columns and beams is under \"building\"")
     p_opt.add_argument("building")
     p_opt.add_argument("--global", dest="global_mode", action="store_true", help="optimize all floors together")
     p_opt.add_argument("--time-limit", type=float, default=60.0, help="wall-clock limit in seconds (default 60)")
