@@ -147,12 +147,13 @@ def add_column_at(building: Building, level_index: int, x_m: float, y_m: float, 
 
 
 def add_beam(building: Building, level_index: int, a_m, b_m, grid_m: float) -> tuple[Building, str]:
-    """A real beam between two snapped points, horizontal or vertical when nearly so."""
+    """A real beam between two snapped points, along the dominant axis of the drag (the
+    structural grid is orthogonal, so a beam runs east-west or north-south)."""
     x0, y0 = snap(a_m[0], grid_m), snap(a_m[1], grid_m)
     x1, y1 = snap(b_m[0], grid_m), snap(b_m[1], grid_m)
-    if abs(x1 - x0) < abs(y1 - y0) * 0.1:
-        x1 = x0  # a beam drawn nearly north-south is meant to be one
-    elif abs(y1 - y0) < abs(x1 - x0) * 0.1:
+    if abs(x1 - x0) < abs(y1 - y0):
+        x1 = x0
+    else:
         y1 = y0
     if ((x1 - x0) ** 2 + (y1 - y0) ** 2) ** 0.5 < MIN_SIZE_M:
         raise ValueError(f"draw a beam at least {MIN_SIZE_M:g} m long")

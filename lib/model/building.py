@@ -217,6 +217,9 @@ class Beam:
         f.done()
         if out.length_m <= _EPS:
             raise DocumentError(f"{path}.x1", f"beam {out.id!r} has zero length")
+        if abs(out.x1 - out.x0) > _EPS and abs(out.y1 - out.y0) > _EPS:
+            # the structural grid of Steiner §4 is orthogonal, like the rectangular plan it follows
+            raise DocumentError(f"{path}.x1", f"beam {out.id!r} is diagonal; beams run east-west or north-south")
         return out
 
 

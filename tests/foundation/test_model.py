@@ -153,6 +153,7 @@ BAD_BUILDINGS = [
     ("column outside", building(level(columns=[{"id": "c", "x": 11, "y": 2}])), "levels[0].columns[0]"),
     ("beam outside", building(level(beams=[{"id": "b", "x0": 1, "y0": 1, "x1": 1, "y1": 9}])), "levels[0].beams[0]"),
     ("zero-length beam", building(level(beams=[{"id": "b", "x0": 1, "y0": 1, "x1": 1, "y1": 1}])), "levels[0].beams[0].x1"),
+    ("diagonal beam", building(level(beams=[{"id": "b", "x0": 1, "y0": 1, "x1": 3, "y1": 2}])), "levels[0].beams[0].x1"),
     ("column id clash", building(level(rooms=[{"id": "c", "rect": [0, 0, 2, 2]}], columns=[{"id": "c", "x": 1, "y": 1}])),
      "levels[0].columns[0].id"),
     ("wrong document type", {"schema": 1, "type": "program", "levels": [level()]}, "type"),

@@ -241,7 +241,7 @@ def test_columns_and_beams_are_placed_moved_edited_and_deleted(editor):
     col = ed.building.find(ed.selected)[2]
     assert (col.x, col.y) == (3.0, 2.5)
     ed.tools.value = "beam"
-    drag(ed, (0.0, 2.5), (7.0, 2.55))  # nearly east-west: straightened
+    drag(ed, (0.0, 2.5), (7.0, 3.5))  # mostly east-west: the beam runs east-west
     beam = ed.building.find(ed.selected)[2]
     assert (beam.x0, beam.y0, beam.x1, beam.y1) == (0.0, 2.5, 7.0, 2.5)
     ed.tools.value = "select"
