@@ -48,9 +48,14 @@ class PlanPage(Page):
     def examples(self):
         return [(p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES_DIR.glob("*.json"))]
 
+    def overlay_prims(self) -> list:
+        """Primitives drawn over the plan in exports (a subclass adds its analysis)."""
+        return []
+
     def _scene(self):
         ed = self.editor
-        return plan_scene(ed.building, ed.level_index), ed.view.transform, ed.view.width_px, ed.view.height_px
+        prims = list(plan_scene(ed.building, ed.level_index)) + list(self.overlay_prims())
+        return prims, ed.view.transform, ed.view.width_px, ed.view.height_px
 
     def svg(self) -> str:
         return to_svg(*self._scene())

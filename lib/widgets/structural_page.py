@@ -27,8 +27,7 @@ from lib.solvers.structural import check_building, optimize_building
 from lib.solvers.structural.analysis import CheckResult, LevelResult
 from lib.solvers.structural.loads import analyze_grid
 from lib.solvers.structural.rules import RuleParams
-from lib.widgets.page import Page
-from lib.widgets.plan_page import EXAMPLES_DIR, blank_building
+from lib.widgets.plan_page import PlanPage
 
 WALL = "#e8821e"
 REAL_BEAM = "#8a8f98"
@@ -50,15 +49,13 @@ def utilisation_colour(u: float) -> str:
     return f"#{min(r, 255):02x}{max(g, 0):02x}3c"
 
 
-class StructurePage(Page):
-    """Structure tab for ``Building`` documents, built on the plan editor."""
+class StructurePage(PlanPage):
+    """Structure tab for ``Building`` documents: the plan page with the Structure checks."""
 
     title = "Structure"
-    document_types = ("building",)
 
     def __init__(self, app, editor):
-        super().__init__(app)
-        self.editor = editor
+        super().__init__(app, editor)
         self.check: Optional[CheckResult] = None
         self.optimized = None            # OptimizeResult waiting for Accept / Discard
         self.info_target: Optional[tuple[str, int]] = None
@@ -143,25 +140,13 @@ class StructurePage(Page):
 
     # ---- Page contract ---------------------------------------------------------------------
     def set_document(self, doc) -> None:
-        if not isinstance(doc, Building):
-            raise ValueError("the Structure tab opens building documents")
         self.optimized = None
-        self.editor.set_building(doc)
+        super().set_document(doc)
 
-    def document(self):
-        return self.editor.building
-
-    def new_document(self):
-        return blank_building()
-
-    def examples(self):
-        return [(p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES_DIR.glob("*.json"))]
-
-    def _scene(self):
-        """The plan and the shown structural grid as render primitives (for export)."""
-        from lib.render import Circle, plan_scene, rect_poly, segment
-        ed = self.editor
-        prims = list(plan_scene(ed.building, ed.level_index))
+    def overlay_prims(self) -> list:
+        """The shown structural grid as render primitives (for export)."""
+        from lib.render import Circle, rect_poly, segment
+        prims = []
         grid, a = self.shown_grid()
         if grid is not None and self.show_grid.value:
             for sl in grid.slabs:
@@ -173,15 +158,7 @@ class StructurePage(Page):
             for col, ok in zip(grid.columns, a.column_feasible):
                 colour = FAIL if not ok else (WALL if col.is_wall else REAL_COL)
                 prims.append(Circle((col.x, col.y), 4.0 if col.is_wall else 6.0, fill=colour))
-        return prims, ed.view.transform, ed.view.width_px, ed.view.height_px
-
-    def svg(self) -> str:
-        from lib.render import to_svg
-        return to_svg(*self._scene())
-
-    def png(self) -> bytes:
-        from lib.render import to_png
-        return to_png(*self._scene())
+        return prims
 
     # ---- the check after every edit --------------------------------------------------------
     def _run_check(self, building: Building) -> CheckResult:
