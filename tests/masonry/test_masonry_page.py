@@ -2,7 +2,7 @@
 import pytest
 
 from lib.model import Assembly
-from lib.solvers.masonry.generators import arch_on_columns, t_shape
+from lib.solvers.masonry.generators import arch_on_columns, shell, t_shape
 from lib.widgets.masonry_page import MasonryPage
 from lib.widgets.masonry_view import Camera, build_scene, pick
 from lib.widgets.page import FakeApp
@@ -106,7 +106,8 @@ def test_svg_export(page):
 
 
 def test_plot_follows_the_iterations_live(page):
-    page.set_document(arch_on_columns())
+    # the shell of Fig. 12 takes three steps (the arch now stands after one)
+    page.set_document(shell())
     page.app.wait()
     page.optimize_button.click()
     page.app.wait(120)

@@ -111,8 +111,10 @@ def test_fixed_thickness_keeps_column_thickness():
             assert d == pytest.approx([w0] * 4, rel=5e-3)
 
 
-def test_lbfgs_lowers_the_metric_and_keeps_blocks_valid():
+def test_lbfgs_lowers_the_metric_and_keeps_blocks_valid(monkeypatch):
     """§5.3: after one gradient step, L-BFGS (scipy) on y with the planarity and coincidence penalties."""
+    import lib.solvers.masonry.reshape as reshape
+    monkeypatch.setattr(reshape, "EXPANSIONS", 0)   # one short step (with expansion the stack stands after it)
     a = stack()
     r = optimize(a, method="lbfgs", max_iter=1)
     assert len(r.history) > 3 and r.history[-1] < 0.95 * r.history[1]

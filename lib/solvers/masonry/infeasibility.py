@@ -19,8 +19,12 @@ Choices where the paper is open:
   ``f_min`` count as minimal. The hinge is a discrete choice, so y jumps where it changes;
   a 1 % band keeps it from flipping between an edge and a single vertex under the small
   moves of reshaping (with 1e-6 the shell of Fig. 12 stalls after one step; measured). Two or more minimal vertices: the hinge is the line through the
-  two farthest apart. One: the line through it, in the joint's plane, perpendicular to the
-  direction from it to the centre of the torque tensions (the "resultant tension").
+  two farthest apart. One: the line through it, in the joint's plane, about which a rigid
+  rotation best explains the torque tensions (least squares ``τ_i ≈ r_i · w``, hinge
+  perpendicular to w). It turns into the edge hinge continuously as a second vertex's
+  tension falls to the minimum (the direction towards the tension centre did not: on the
+  shell of Fig. 12 a joint with tensions (0.70, 0.009, 0, 0.71) kN got arms 0.6 m instead of
+  0.1 m, and y jumped by 30× when the 1 % band was crossed).
 - Cable compression (α-weighted, kN²) and virtual torques ((kN·m)²) add ``½ x²`` terms, so
   cable structures that cannot balance count as infeasible too (§7).
 
@@ -91,19 +95,16 @@ def hinges(sys_, x, alpha=None):
             continue
         S = np.nonzero(tau[s:e] <= tol)[0]
         pk = P[s:e]
-        if len(S) >= 2:
-            dmat = np.linalg.norm(pk[S][:, None] - pk[S][None], axis=2)
+        dmat = np.linalg.norm(pk[S][:, None] - pk[S][None], axis=2) if len(S) >= 2 else np.zeros((1, 1))
+        # minimal vertices that coincide (a force point on a vertex of both faces) make no line
+        if dmat.max() > 1e-9 * np.ptp(pk, axis=0).max():
             a, b = np.unravel_index(np.argmax(dmat), dmat.shape)
             a, b = S[a], S[b]
             kind[k], q0[k], q1[k] = 2, s + a, s + b
             ed = pk[b] - pk[a]
             arms[s:e] = np.linalg.norm(cross(pk - pk[a], ed), axis=1) / np.linalg.norm(ed)
         else:
-            n = sys_.normals[s]
-            wts = tau[s:e]
-            ct = (wts[:, None] * pk).sum(axis=0) / wts.sum()
-            dvec = ct - pk[j]
-            dvec -= (dvec @ n) * n
+            dvec = _rotation_direction(pk - pk[j], tau[s:e], sys_.normals[s])
             nrm = np.linalg.norm(dvec)
             if nrm <= 0:
                 continue
@@ -111,6 +112,18 @@ def hinges(sys_, x, alpha=None):
             kind[k], q0[k], direction[k] = 1, s + j, dvec
             arms[s:e] = np.abs((pk - pk[j]) @ dvec)
     return Hinges(alpha, arms, tau, mv, fmin, kind, q0, q1, direction)
+
+
+def _rotation_direction(r, tau, n):
+    """In-plane w minimising Σ (τ_i − r_i·w)²: the tension of a rigid rotation about a line
+    through the minimal vertex, τ_i = |w| · arm_i, fitted to the torque tensions."""
+    u = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u -= (u @ n) * n
+    u /= np.linalg.norm(u)
+    v = cross(n, u)
+    R = np.stack([r @ u, r @ v], axis=1)
+    w, *_ = np.linalg.lstsq(R, tau, rcond=None)
+    return w[0] * u + w[1] * v
 
 
 def interface_counts(sys_):

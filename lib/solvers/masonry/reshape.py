@@ -47,6 +47,7 @@ from .infeasibility import tension_energy, torque_metric
 from .interfaces import VERTEX_A, VERTEX_AB, VERTEX_B, face_frame
 
 PENALTY = 1e4
+EXPANSIONS = 4    # doublings of an accepted step tried along the same direction
 LBFGS_PENALTY = 1.0  # 1e-2 lets the iterates leave valid masonry and stalls (arch of Fig. 9, measured)
 
 
@@ -403,6 +404,26 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
         if not accepted:
             status = "stalled"
             break
+        # forward expansion along the same direction: the gradient is taken once per
+        # iteration, and y usually keeps falling well beyond the first acceptable step
+        # (shell of Fig. 12: y falls monotonically from 27 to 0.5 over a 0.2 m move along
+        # the first direction, while re-linearising after every 0.03 m move stalls near 19)
+        best_obj = obj_new
+        for _ in range(EXPANSIONS):
+            if time.perf_counter() - t0 > time_limit_s:
+                break
+            trial = step * 2.0
+            pt = layout.snap(p, p - trial * G / gmax)
+            if not layout.valid(pt):
+                break
+            yt, st, xt, solver = _evaluate(layout, pt, assembly, solver, metric)
+            if yt is None:
+                break
+            obj_t = yt + gamma * _volume(st)
+            if obj_t >= best_obj:
+                break
+            best_obj, step = obj_t, trial
+            pn, yn, sn, xn = pt, yt, st, xt
         p, y, sys_, x = pn, yn, sn, xn
         step *= 1.5
         it += 1
