@@ -41,12 +41,28 @@ def cross(a, b):
     axis handling, which costs ~40 µs per call on small arrays (measured, numpy 2)."""
     a = np.asarray(a, float)
     b = np.asarray(b, float)
-    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1], a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+    if a.ndim == 1 and b.ndim == 1:       # the common case: plain floats beat array ops
+        a0, a1, a2 = a.tolist()
+        b0, b1, b2 = b.tolist()
+        return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
+_NEXT = {}
 
 
 def _next(k):
-    return np.r_[1:k, 0]
+    """Index of the next vertex around a k-gon (cached, read-only)."""
+    r = _NEXT.get(k)
+    if r is None:
+        r = np.r_[1:k, 0]
+        r.flags.writeable = False
+        _NEXT[k] = r
+    return r
 
 
 def newell_normal(points):
@@ -88,13 +104,17 @@ def unit_normal_jacobian(points):
     return n, P @ newell_normal_jacobian(points)
 
 
+_AXES = np.eye(3)
+_AXES.flags.writeable = False
+
+
 def tangent_frame(n):
     """In-plane unit vectors (u, v) for a unit normal n: u = n × a / |n × a|, v = n × u.
 
     ``a`` is the world axis least aligned with n, so the frame is a smooth function of n
     near any given normal. The friction pyramid (Eq. 3) is aligned with u and v.
     """
-    a = np.eye(3)[int(np.argmin(np.abs(n)))]
+    a = _AXES[int(np.argmin(np.abs(n)))]
     c = cross(n, a)
     u = c / np.linalg.norm(c)
     return u, cross(n, u), a
@@ -200,8 +220,9 @@ def block_shapes(assembly):
 def _check_closed(bid, faces):
     edges = {}
     for f in faces:
-        for a, b in zip(f, np.roll(f, -1)):
-            edges[(int(a), int(b))] = edges.get((int(a), int(b)), 0) + 1
+        fl = [int(a) for a in f]
+        for a, b in zip(fl, fl[1:] + fl[:1]):
+            edges[(a, b)] = edges.get((a, b), 0) + 1
     for (a, b), k in edges.items():
         if k != 1 or edges.get((b, a), 0) != 1:
             raise GeometryError(f"block {bid!r}: its faces do not close (edge {a}-{b} is not shared by exactly "
