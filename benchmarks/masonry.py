@@ -52,26 +52,38 @@ def table1():
 
 
 PAPER_T3 = {"T (Fig. 7)": ("105 %", "129 %"), "arch (Fig. 9)": ("9.9 %", "31.1 %"), "stack (Fig. 10)": ("148 %", "189 %")}
+STACK_UPPER = [f"s{i}" for i in range(1, 8)]
 
 
 def table3():
+    """Table 3 under the paper's settings (its text: "Vertices other than the part modified were
+    fixed", part = bottom block for T and stack, 6 column blocks for the arch, which was
+    unconstrained) and, for the stack, the setting that can reach feasibility with our model."""
     print()
-    print("Table 3: weight increase of the modified part at feasibility, torque metric vs tension metric")
-    print("(T: bar fixed, stem modified; arch: unconstrained, 6 column blocks measured; stack: all blocks,")
-    print(" face orientations kept, so blocks shift and stretch as in Fig. 11(b))")
-    print(f"{'model':16s} {'metric':8s} {'iters':>5s} {'status':>10s} {'weight +':>9s} | paper: new energy  [Whiting'09]")
-    cases = [("T (Fig. 7)", t_shape(bar_left_m=-2.0, stem_height_m=3.0, stem_support=0), {"fix": ["bar"]}, ["stem"]),
-             ("arch (Fig. 9)", arch_on_columns(), {}, [f"col{s}{k}" for s in "LR" for k in range(3)]),
-             ("stack (Fig. 10)", stack(), {"orientation": [f"s{i}" for i in range(8)]}, [f"s{i}" for i in range(8)])]
-    for name, a, kw, part in cases:
+    print("Table 3: weight increase of the modified part at the first feasible model, torque metric vs tension")
+    print("metric (Whiting'09); gradient descent stops when the tension LP says feasible (shortest feasible step)")
+    print(f"{'model':16s} {'settings (ours)':48s} {'metric':8s} {'iters':>5s} {'status':>9s} {'weight +':>9s} | "
+          f"paper: {'new':>6s} {'[W09]':>6s}  part modified (paper)")
+    T = t_shape(bar_left_m=-2.0, stem_height_m=3.0, stem_support=0)
+    cases = [("T (Fig. 7)", "bar fixed, stem modified", T, {"fix": ["bar"]}, ["stem"], "bottom block"),
+             ("arch (Fig. 9)", "unconstrained, 6 column blocks measured", arch_on_columns(), {},
+              [f"col{s}{k}" for s in "LR" for k in range(3)], "6 column blocks, unconstrained"),
+             ("stack (Fig. 10)", "s1-s7 fixed, bottom block s0 modified", stack(), {"fix": STACK_UPPER}, ["s0"],
+              "bottom block"),
+             ("stack (Fig. 10)", "all free, face orientations kept, all measured", stack(),
+              {"orientation": [f"s{i}" for i in range(8)]}, [f"s{i}" for i in range(8)], "(not in the paper)")]
+    for name, setting, a, kw, part, paper_part in cases:
         for metric in ("torque", "tension"):
             t0 = time.perf_counter()
             r = optimize(a, metric=metric, max_iter=40, time_limit_s=30, stop_fraction=0.0, **kw)
             w0 = _part_weight(a, part)
             w1 = _part_weight(r.assembly, part)
             pn, po = PAPER_T3[name]
-            print(f"{name:16s} {metric:8s} {r.iterations:5d} {r.status:>10s} {100 * (w1 / w0 - 1):8.1f}% | "
-                  f"{pn if metric == 'torque' else po:>10s}  ({time.perf_counter() - t0:.1f} s)")
+            print(f"{name:16s} {setting:48s} {metric:8s} {r.iterations:5d} {r.status:>9s} {100 * (w1 / w0 - 1):8.1f}% | "
+                  f"{pn:>13s} {po:>6s}  {paper_part} ({time.perf_counter() - t0:.1f} s)")
+    print("stack with s1-s7 fixed cannot stand: the centroid of s2..s7 lies 3.5 x 0.17 = 0.60 m right of s1's")
+    print("centre, past its edge (0.5 m), and those joints are fixed; the paper's stack geometry is not given.")
+    print("T of Fig. 7 is given without dimensions: ours is a 0.6 x 3 m stem under a bar from -2.0 to 1.2 m.")
 
 
 def _part_weight(a, ids):

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from lib.solvers.masonry import analyze, optimize
-from lib.solvers.masonry.generators import arch_on_columns, stack
+from lib.solvers.masonry.generators import arch_on_columns, stack, t_shape
 from lib.solvers.masonry.geometry import volume_centroid
 from lib.solvers.masonry.interfaces import face_frame
 
@@ -141,3 +141,26 @@ def test_barrel_vault_of_fig15_stands_with_volumes_kept():
     for b0, b1 in zip(a.blocks, r.assembly.blocks):
         if b0.id in arch:
             assert b1.vertices == b0.vertices
+
+
+def test_reshaping_stops_at_the_first_feasible_model():
+    """Table 3 measures the first feasible model: 90 % of the final move does not stand yet
+    (without the bisection of the last step 70 % already stands).
+
+    T of Fig. 7 under the old tension metric only widens the stem's top, so the vertex-wise
+    interpolated model is a valid (planar) block too."""
+    import dataclasses
+
+    from lib.solvers.masonry.analysis import build
+    from lib.solvers.masonry.equilibrium import FEASIBLE_TENSION, least_tension
+    a = t_shape(bar_left_m=-2.0, stem_height_m=3.0, stem_support=0)
+    r = optimize(a, metric="tension", fix=["bar"], max_iter=40, stop_fraction=0.0)
+    assert r.feasible
+    V0 = np.array(a.blocks[1].vertices)
+    V1 = np.array(r.assembly.blocks[1].vertices)
+    assert np.abs(V1 - V0).max() > 0.1
+    blocks = list(r.assembly.blocks)
+    blocks[1] = dataclasses.replace(blocks[1], vertices=tuple(map(tuple, V0 + 0.9 * (V1 - V0))))
+    half = build(dataclasses.replace(r.assembly, blocks=tuple(blocks)))
+    least, _ = least_tension(half)
+    assert least > FEASIBLE_TENSION * half.total_weight

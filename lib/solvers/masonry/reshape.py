@@ -21,7 +21,12 @@ Choices where the paper is open or specific to quads:
 - User penalties: fixed blocks are removed from the variables; thickness, face orientation
   and volume as in §8.2; rigid = thickness + orientation on every pair of opposite faces.
 - Driver: the step's largest vertex move starts at 5 % of the mean block size, grows ×1.5
-  after a step that lowers y and halves (up to 6 times) after one that does not. It stops
+  after a step that lowers y and halves (up to 6 times) after one that does not. An
+  accepted step is then doubled along the same direction (up to 4 times) while y keeps
+  falling: one gradient per iteration, as y is far from linear over a step (shell of
+  Fig. 12: 27 → 0.86 in one step instead of a stall near 19). A step that turns the model
+  feasible is bisected 4 times back towards the last infeasible one, so the result is the
+  first feasible model along the ray, not an overshoot (Table 3 compares material). It stops
   at 1 % of the initial infeasibility or when the tension LP says feasible, at
   ``max_iter`` or at ``time_limit_s``, returning the best model so far.
 - The interfaces (which faces touch, and how each force point is built) are kept from the
@@ -48,6 +53,7 @@ from .interfaces import VERTEX_A, VERTEX_AB, VERTEX_B, face_frame
 
 PENALTY = 1e4
 EXPANSIONS = 4    # doublings of an accepted step tried along the same direction
+BISECTIONS = 4    # halvings of the bracket when a doubling becomes feasible
 LBFGS_PENALTY = 1.0  # 1e-2 lets the iterates leave valid masonry and stalls (arch of Fig. 9, measured)
 
 
@@ -408,8 +414,10 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
         # iteration, and y usually keeps falling well beyond the first acceptable step
         # (shell of Fig. 12: y falls monotonically from 27 to 0.5 over a 0.2 m move along
         # the first direction, while re-linearising after every 0.03 m move stalls near 19)
-        best_obj = obj_new
-        for _ in range(EXPANSIONS):
+        # A doubling that turns the model feasible is bisected back to the shortest feasible
+        # step (Table 3 measures the material of the first feasible model, not of an overshoot).
+        best_obj, lo = obj_new, 0.0
+        for _ in range(0 if _feasible(sn) else EXPANSIONS):
             if time.perf_counter() - t0 > time_limit_s:
                 break
             trial = step * 2.0
@@ -422,8 +430,23 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
             obj_t = yt + gamma * _volume(st)
             if obj_t >= best_obj:
                 break
+            lo = step
             best_obj, step = obj_t, trial
             pn, yn, sn, xn = pt, yt, st, xt
+            if _feasible(st):
+                break
+        if _feasible(sn):
+            hi = step
+            for _ in range(BISECTIONS):
+                mid = 0.5 * (lo + hi)
+                pm = layout.snap(p, p - mid * G / gmax)
+                ym, sm, xm, solver = _evaluate(layout, pm, assembly, solver, metric) if layout.valid(pm) \
+                    else (None, None, None, solver)
+                if ym is not None and _feasible(sm):
+                    hi, pn, yn, sn, xn = mid, pm, ym, sm, xm
+                else:
+                    lo = mid
+            step = hi
         p, y, sys_, x = pn, yn, sn, xn
         step *= 1.5
         it += 1
