@@ -10,6 +10,7 @@ from lib.solvers.masonry.generators import shell
 def test_shell_reaches_one_percent_within_six_iterations():
     a = shell()
     r = optimize(a, max_iter=6, time_limit_s=120)
+    build(r.assembly)                                      # convex planar faces: the result loads again
     assert r.status in ("converged", "feasible")
     assert r.iterations <= 6
     assert r.history[-1] <= 0.01 * r.history[0]
@@ -19,3 +20,11 @@ def test_shell_reaches_one_percent_within_six_iterations():
     before, _ = least_tension(build(a))
     after, _ = least_tension(build(r.assembly))
     assert after < 0.5 * before
+
+
+def test_every_reshaped_model_loads_again():
+    """A long first step on the shell once folded the crown joints' side faces (planar, positive
+    volume, not convex): each accepted model must pass the model's own validation."""
+    a = shell()
+    for n in (1, 2):
+        build(optimize(a, max_iter=n, stop_fraction=0.0).assembly)

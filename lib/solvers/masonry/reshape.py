@@ -46,7 +46,7 @@ import scipy.sparse.linalg as spla
 from lib.model import Assembly
 
 from .equilibrium import FEASIBLE_TENSION, OsqpSolver, assemble, least_tension
-from .geometry import BlockShape, cross, volume_centroid, volume_centroid_jacobian
+from .geometry import BlockShape, _next, cross, volume_centroid, volume_centroid_jacobian
 from .gradient import closed_form, structural_gradient
 from .infeasibility import tension_energy, torque_metric
 from .interfaces import VERTEX_A, VERTEX_AB, VERTEX_B, face_frame
@@ -222,7 +222,9 @@ class Layout:
         return p
 
     def valid(self, p, tol=5e-3):
-        """Planar, coincident within ``tol`` of the block size, and every block keeps a positive volume."""
+        """Planar, coincident within ``tol`` of the block size, strictly convex faces
+        (every corner turns the same way, with a margin of 1e-3 of the block size), and every
+        block keeps a positive volume."""
         plan, coin = self.errors(p)
         if plan > tol or coin > tol:
             return False
@@ -230,6 +232,17 @@ class Layout:
             V = self.vertices(p, b)
             if volume_centroid(V, sh.faces)[0] <= 1e-3 * volume_centroid(sh.vertices, sh.faces)[0]:
                 return False
+            if b in self.fixed_blocks:
+                continue
+            # faces stay convex polygons (a folded quad passes the planarity test and the
+            # volume test, but the result would not load as an Assembly)
+            size = np.ptp(V, axis=0).max()
+            for f in sh.faces:
+                P = V[f]
+                n, _, _ = face_frame(V, f)
+                e = P[_next(len(P))] - P
+                if np.any(cross(e, e[_next(len(e))]) @ n < 1e-3 * size * np.linalg.norm(e, axis=1).min()):
+                    return False
         return True
 
     def errors(self, p):
