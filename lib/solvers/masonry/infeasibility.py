@@ -86,6 +86,9 @@ def hinges(sys_, x, alpha=None):
     floor = 1e-12 * sys_.total_weight
     for k in range(ni):
         s, e = sys_.iface_start[k], sys_.iface_start[k + 1]
+        if e == s:             # a contact that shrank to nothing carries no force point
+            mv[k] = -1
+            continue
         tk = t[s:e]
         j = int(np.argmin(tk))
         mv[k], fmin[k] = s + j, tk[j]
@@ -158,9 +161,10 @@ def metric_force_gradient(sys_, x, h):
     wt = h.arms ** 2 * h.tau
     gt = wt.copy()
     # tau_i = t_i - t_min: the minimal vertex collects minus the others' pull
-    sums = np.add.reduceat(wt, sys_.iface_start[:-1]) if len(wt) else np.zeros(0)
-    gt[h.min_vertex] -= sums
-    gt[h.min_vertex] += h.alpha * counts * h.fmin
+    has = counts > 0           # reduceat gives the next segment's first element for an empty one
+    sums = np.add.reduceat(wt, sys_.iface_start[:-1][has]) if len(wt) else np.zeros(0)
+    gt[h.min_vertex[has]] -= sums
+    gt[h.min_vertex[has]] += h.alpha * counts[has] * h.fmin[has]
     g[FN_MINUS:sys_.n_point_vars:4] = gt
     if len(sys_.cable_cols):
         g[sys_.cable_cols] = h.alpha * x[sys_.cable_cols]
