@@ -100,6 +100,14 @@ def stack_rigid():
     print(f"{r.status:9s} after {r.iterations} iterations, y {r.history[0]:.3g} -> {r.history[-1]:.3g} ({r.seconds:.1f} s)")
 
 
+def shell_reshape():
+    print()
+    print("Fig. 12: shell, unconstrained, to 1 % of the initial infeasibility (paper: <= 4 iterations)")
+    r = optimize(shell(), max_iter=10, time_limit_s=60)
+    print(f"{r.status:9s} after {r.iterations} iterations: " + " ".join(f"{h:.3g}" for h in r.history)
+          + f"  ({r.seconds:.1f} s)")
+
+
 def figure16():
     print()
     print("Fig. 16: infeasibility per iteration, unconstrained arch on columns (paper: feasible in <= 4)")
@@ -113,4 +121,5 @@ if __name__ == "__main__":
     table1()
     table3()
     stack_rigid()
+    shell_reshape()
     figure16()
