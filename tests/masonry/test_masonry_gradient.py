@@ -85,3 +85,31 @@ def test_dense_qr_and_sparse_lu_paths_agree(monkeypatch):
     gd = np.concatenate([np.array(b) for b in dense.by_block])
     gs = np.concatenate([np.array(b) for b in sparse.by_block])
     assert np.abs(gd - gs).max() <= 1e-6 * np.abs(gd).max()
+
+
+def test_shell_gradient_matches_central_differences_where_the_metric_is_smooth():
+    """Shell of Fig. 12 (24 blocks): within 1 % wherever the forward and backward differences
+    agree within 1 %. Its three identical columns make the QP optimum degenerate, so a few
+    coordinates sit on a kink of y (one-sided slopes differing several-fold, the optimum's
+    forces jumping by ~1 kN for a 1e-6 m move); no single number matches a central
+    difference there. Most of the sampled coordinates must be smooth for the test to count."""
+    from lib.solvers.masonry.generators import shell
+    a = shell()
+    g = gradient(a)
+    G = [np.array(b) for b in g.by_block]
+    scale = max(np.abs(x).max() for x in G)
+    rng = np.random.default_rng(1)
+    cands = [(k, v, d) for k, x in enumerate(G) for v in range(len(x)) for d in range(3) if abs(x[v, d]) > 0.05 * scale]
+    h = 1e-6
+    smooth = 0
+    for i in rng.choice(len(cands), size=12, replace=False):
+        k, v, d = cands[i]
+        e = np.zeros((len(G[k]), 3))
+        e[v, d] = h
+        yp, ym = _y(_moved(a, k, e), "torque"), _y(_moved(a, k, -e), "torque")
+        fwd, bwd = (yp - g.infeasibility) / h, (g.infeasibility - ym) / h
+        if abs(fwd - bwd) > 1e-2 * max(abs(fwd), abs(bwd)):
+            continue
+        smooth += 1
+        assert G[k][v, d] == pytest.approx((yp - ym) / (2 * h), rel=1e-2)
+    assert smooth >= 9
