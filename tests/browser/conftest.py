@@ -177,6 +177,12 @@ class AppPage:
 
 
 @pytest.fixture
+def voila_server_class():
+    """The VoilaServer helper, for tests that need a server with other settings."""
+    return VoilaServer
+
+
+@pytest.fixture
 def app_page_class():
     """The AppPage helper, for tests that manage their own browser context."""
     return AppPage

@@ -207,12 +207,11 @@ def test_every_tab_draws_its_canvas(app_page):
     assert "failed" not in app_page.status()
 
 
-def test_a_page_that_never_connects_has_its_kernel_culled(chromium):
+def test_a_page_that_never_connects_has_its_kernel_culled(chromium, voila_server_class):
     """Any GET starts a kernel; one whose page never connects is culled once idle (voila.json turns
     culling on; here with short timeouts so the test does not wait 15 minutes)."""
     import re
-    from conftest import VoilaServer  # noqa: the browser folder's own conftest, first on sys.path here
-    server = VoilaServer(["--MappingKernelManager.cull_idle_timeout=3", "--MappingKernelManager.cull_interval=1"])
+    server = voila_server_class(["--MappingKernelManager.cull_idle_timeout=3", "--MappingKernelManager.cull_interval=1"])
     try:
         with urllib.request.urlopen(server.url, timeout=60) as r:
             html = r.read().decode()
