@@ -115,11 +115,12 @@ def test_add_door_by_clicking_a_wall(editor):
 
 def test_checks_run_after_every_edit_and_draw(editor):
     ed = editor
-    seen, drawn = [], []
+    drawn = []
     ed.add_check("count", lambda b: len(b.levels[0].rooms), lambda view, r: drawn.append(r))
+    assert drawn[-1] == 5
     ed.select("R5")
     ed.delete_selected()
-    assert seen == [] and drawn[-1] == 4
+    assert drawn[-1] == 4 and ed.results["count"] == 4
     ed.undo()
     assert drawn[-1] == 5
 
