@@ -589,6 +589,32 @@ def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int,
     best_any = (w_t * t_err + w_g * g_sum, t_err, tuple(assign))
     done = 0
     stopped = False
+
+    def pick_room(r_focus: float, r_side: float, p0: int) -> int:
+        """Half the time (while connections are missing) a room at one end of a missing one."""
+        if t_err > 0 and r_focus < 0.5:
+            bad = [e for e in edges if not adj_l[assign[e[0]]][assign[e[1]]]]
+            return bad[p0 % len(bad)][0 if r_side < 0.5 else 1]
+        return p0 % n
+
+    def violations(room: int, assignment) -> Optional[np.ndarray]:
+        """Per unit, the room's connections that would be missing if it took that unit."""
+        if not nbrs[room]:
+            return None
+        return deg[room] - adj[:, [assignment[j] for j in nbrs[room]]].sum(axis=1)
+
+    def energy(room: int, assignment) -> np.ndarray:
+        """Per unit, the room's share of F = W_t·T + W_g·G if it took that unit (eq. 7)."""
+        viol = violations(room, assignment)
+        return w_g * gcol[room] if viol is None else w_t * viol + w_g * gcol[room]
+
+    def heat_bath(e: np.ndarray, mask: np.ndarray, r: float) -> int:
+        """A unit among ``mask`` drawn with weights exp(−e/T)."""
+        e_m = e[mask]
+        cum = np.cumsum(np.exp(-(e_m - e_m.min()) / temp))
+        k = int(np.searchsorted(cum, r * cum[-1], side="right"))
+        return int(np.nonzero(mask)[0][min(k, len(cum) - 1)])
+
     for it in range(iterations):
         if it % 64 == 0 and check(it):
             stopped = True
@@ -599,11 +625,7 @@ def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int,
         if n > 1 and p_eject > 0 and r_move >= 1.0 - p_eject:
             # ejection: room i takes a unit of a region another room j holds, j is re-placed by
             # the heat bath among the units then free, and the pair of moves passes eq. 8
-            if t_err > 0 and r_focus < 0.5:
-                bad = [e for e in edges if not adj_l[assign[e[0]]][assign[e[1]]]]
-                i = bad[p0 % len(bad)][0 if r_side < 0.5 else 1]
-            else:
-                i = p0 % n
+            i = pick_room(r_focus, r_side, p0)
             old = assign[i]
             r_old = region_l[old]
             holder = {}
@@ -614,15 +636,7 @@ def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int,
             single = np.array([holder.get(r, -1) >= 0 and r != r_old for r in range(n_reg)])
             cand = single[region_u] & ~ok
             if cand.any():
-                if nbrs[i]:
-                    e = w_t * (deg[i] - adj[:, [assign[j] for j in nbrs[i]]].sum(axis=1)) + w_g * gcol[i]
-                else:
-                    e = w_g * gcol[i]
-                e_c = e[cand]
-                wts = np.exp(-(e_c - e_c.min()) / temp)
-                cum = np.cumsum(wts)
-                k = int(np.searchsorted(cum, r_acc * cum[-1], side="right"))
-                v = int(np.nonzero(cand)[0][min(k, len(cum) - 1)])
+                v = heat_bath(energy(i, assign), cand, r_acc)
                 j = holder[region_l[v]]
                 trial = list(assign)
                 trial[i] = v
@@ -631,15 +645,7 @@ def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int,
                 ok_j = _allowed_units(j, trial, count, region_u, region_l, comp_l)
                 ok_j[v] = False
                 if ok_j.any():
-                    if nbrs[j]:
-                        e = w_t * (deg[j] - adj[:, [trial[k_] for k_ in nbrs[j]]].sum(axis=1)) + w_g * gcol[j]
-                    else:
-                        e = w_g * gcol[j]
-                    e_c = e[ok_j]
-                    wts = np.exp(-(e_c - e_c.min()) / temp)
-                    cum = np.cumsum(wts)
-                    k = int(np.searchsorted(cum, r_acc2 * cum[-1], side="right"))
-                    w_ = int(np.nonzero(ok_j)[0][min(k, len(cum) - 1)])
+                    w_ = heat_bath(energy(j, trial), ok_j, r_acc2)
                     trial[j] = w_
                     t_new = sum(1 for a_, b_ in edges if not adj_l[trial[a_]][trial[b_]])
                     g_new = g_sum + g_l[v][i] - g_l[old][i] + g_l[w_][j] - g_l[assign[j]][j]
@@ -659,24 +665,11 @@ def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int,
                     count[region_l[v]] -= 1
         elif r_move < 0.6 or n == 1:
             # heat-bath re-assignment of one room over every unit it may take
-            if t_err > 0 and r_focus < 0.5:
-                bad = [e for e in edges if not adj_l[assign[e[0]]][assign[e[1]]]]
-                i = bad[p0 % len(bad)][0 if r_side < 0.5 else 1]
-            else:
-                i = p0 % n
+            i = pick_room(r_focus, r_side, p0)
             old = assign[i]
             ok = _allowed_units(i, assign, count, region_u, region_l, comp_l)
-            if nbrs[i]:
-                viol = deg[i] - adj[:, [assign[j] for j in nbrs[i]]].sum(axis=1)
-                e = w_t * viol + w_g * gcol[i]
-            else:
-                viol = None
-                e = w_g * gcol[i]
-            e_ok = e[ok]
-            wts = np.exp(-(e_ok - e_ok.min()) / temp)
-            cum = np.cumsum(wts)
-            k = int(np.searchsorted(cum, r_acc * cum[-1], side="right"))
-            v = int(np.nonzero(ok)[0][min(k, len(cum) - 1)])
+            viol = violations(i, assign)
+            v = heat_bath(w_g * gcol[i] if viol is None else w_t * viol + w_g * gcol[i], ok, r_acc)
             if v != old:
                 if viol is not None:
                     t_err += int(viol[v] - viol[old])
@@ -686,11 +679,7 @@ def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int,
                 assign[i] = v
         else:
             # heat-bath swap of one room with any other
-            if t_err > 0 and r_focus < 0.5:
-                bad = [e for e in edges if not adj_l[assign[e[0]]][assign[e[1]]]]
-                i = bad[p0 % len(bad)][0 if r_side < 0.5 else 1]
-            else:
-                i = p0 % n
+            i = pick_room(r_focus, r_side, p0)
             ui = assign[i]
             row_i = adj_l[ui]
             d_ts, d_es = [], []
