@@ -152,6 +152,17 @@ def scene_bounds(building: Building, level_index: Optional[int] = None, margin_m
 
 
 # ---- backends ---------------------------------------------------------------------------------
+def _fill_and_stroke(canvas, fill: Optional[str], stroke: Optional[str], width_px: float) -> None:
+    """Fill, then stroke, the canvas's current path."""
+    if fill:
+        canvas.fill_style = fill
+        canvas.fill()
+    if stroke:
+        canvas.stroke_style = stroke
+        canvas.line_width = width_px
+        canvas.stroke()
+
+
 def draw_on_canvas(canvas, t: ViewTransform, prims: Iterable[Prim]) -> None:
     """Draw primitives on an ipycanvas Canvas (call inside ``hold_canvas``)."""
     for p in prims:
@@ -165,26 +176,14 @@ def draw_on_canvas(canvas, t: ViewTransform, prims: Iterable[Prim]) -> None:
                 canvas.line_to(*q)
             if p.closed:
                 canvas.close_path()
-            if p.fill and p.closed:
-                canvas.fill_style = p.fill
-                canvas.fill()
-            if p.stroke:
-                canvas.stroke_style = p.stroke
-                canvas.line_width = p.width_px
-                canvas.stroke()
+            _fill_and_stroke(canvas, p.fill if p.closed else None, p.stroke, p.width_px)
             canvas.global_alpha = 1.0
         elif isinstance(p, Circle):
             x, y = t.to_screen(*p.center)
             canvas.set_line_dash([])
             canvas.begin_path()
             canvas.arc(x, y, p.radius_px, 0, 2 * math.pi)
-            if p.fill:
-                canvas.fill_style = p.fill
-                canvas.fill()
-            if p.stroke:
-                canvas.stroke_style = p.stroke
-                canvas.line_width = p.width_px
-                canvas.stroke()
+            _fill_and_stroke(canvas, p.fill, p.stroke, p.width_px)
         elif isinstance(p, Text):
             x, y = t.to_screen(*p.at)
             canvas.font = f"{p.size_px:.0f}px sans-serif"

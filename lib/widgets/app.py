@@ -20,7 +20,7 @@ from typing import Optional
 import ipywidgets as W
 
 from lib.model import load_document
-from lib.widgets.page import BackgroundRunner, Page, guard, plain_message
+from lib.widgets.page import BackgroundRunner, Page, guard, plain_message, take_upload
 from lib.widgets.plan_editor import PlanEditor
 from lib.widgets.plan_page import PlanPage, load_building, DEFAULT_EXAMPLE
 
@@ -162,14 +162,7 @@ class App:
         self.open_document(doc, name)
 
     def _uploaded(self, change) -> None:
-        files = change["new"]
-        if not files:
-            return
-        f = files[0]
-        try:
-            self.open_bytes(bytes(f["content"]), f.get("name", "file"))
-        finally:
-            self.upload.value = ()  # the same file can be opened again; this re-entry sees no files
+        take_upload(self.upload, change, self.open_bytes)
 
     def new(self) -> None:
         doc = self.active.new_document()

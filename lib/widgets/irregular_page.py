@@ -29,7 +29,7 @@ from lib.solvers.irregular.raster import check_program_graph
 from lib.solvers.irregular.synthetic import png_bytes
 from lib.solvers.irregular.vector import KINDS
 from lib.widgets.canvas import CanvasView
-from lib.widgets.page import Page
+from lib.widgets.page import Page, take_upload
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples" / "irregular"
@@ -245,14 +245,7 @@ class IrregularPage(Page):
         self.load_image_bytes(pathlib.Path(path).read_bytes(), pathlib.Path(path).name, quiet)
 
     def _uploaded(self, change) -> None:
-        files = change["new"]
-        if not files:
-            return
-        f = files[0]
-        try:
-            self.load_image_bytes(bytes(f["content"]), f.get("name", "upload"))
-        finally:
-            self.upload.value = ()
+        take_upload(self.upload, change, self.load_image_bytes, "upload")
 
     def _example_image(self, change) -> None:
         if change["new"]:

@@ -43,6 +43,19 @@ def guard(report: Callable[[str], None], action: str):
     return wrap
 
 
+def take_upload(upload, change, use: Callable[[bytes, str], None], default_name: str = "file") -> None:
+    """Pass a FileUpload's new file to ``use(data, name)``, then clear the widget so the same
+    file can be chosen again (clearing fires the observer once more, with no files)."""
+    files = change["new"]
+    if not files:
+        return
+    f = files[0]
+    try:
+        use(bytes(f["content"]), f.get("name", default_name))
+    finally:
+        upload.value = ()
+
+
 class Page:
     """A tab of the app. Subclasses set ``title``, ``document_types`` and ``widget``."""
 
