@@ -154,19 +154,40 @@ def test_void_too_small_is_reported():
     assert "void_size" in rules_of(r)
 
 
-def test_openings_only_on_the_envelope():
+def test_openings_lie_on_a_wall():
+    """An opening on a room side inside the envelope lies on a wall; one on the seam between
+    the boundary and a projection (no wall there) does not."""
     inner = one_level((0, 0, 10, 8), rooms=(Room("R", (0, 0, 5, 4)),),
                       openings=(Opening("D", "door", "R", "east", 1.0, 0.9, 2.1),))
-    assert "opening_envelope" in rules_of(consistency_check(inner))
-    outer = one_level((0, 0, 10, 8), rooms=(Room("R", (0, 0, 5, 4)),),
-                      openings=(Opening("D", "door", "R", "south", 1.0, 0.9, 2.1),))
-    assert "opening_envelope" not in rules_of(consistency_check(outer))
+    assert rules_of(consistency_check(inner)) == set()
+    seam = one_level((0, 0, 10, 8), projections=(Projection("P", (3, 8, 7, 10)),),
+                     openings=(Opening("D", "door", "P", "south", 1.0, 0.9, 2.1),))
+    assert "opening_on_wall" in rules_of(consistency_check(seam))
+    walled = one_level((0, 0, 10, 8), projections=(Projection("P", (3, 8, 7, 10)),),
+                       rooms=(Room("R", (3, 5, 7, 8)),),
+                       openings=(Opening("D", "door", "P", "south", 1.0, 0.9, 2.1),))
+    assert "opening_on_wall" not in rules_of(consistency_check(walled))
+
+
+def test_opening_slides_back_when_its_wall_shrinks():
+    """A room shortened to 7.95 m keeps its door: the door slides back along the wall."""
+    b = one_level((0, 0, 12, 9), rooms=(Room("R", (0, 0, 8.2, 4)),),
+                  openings=(Opening("D", "door", "R", "north", 7.2, 0.9, 2.1),))
+    r = consistency_check(b)
+    op = r.building.levels[0].openings[0]
+    assert (op.offset_m, op.width_m) == (pytest.approx(7.05), 0.9)
+    assert r.violations == ()
 
 
 def test_opening_trimmed_when_its_wall_shrinks():
     b = one_level((0, 0, 50, 10), openings=(Opening("W", "window", "boundary", "south", 39.0, 1.5, 1.2, 0.9),))
     r = consistency_check(b)                                 # 50 m boundary is cut to 40 m
-    assert r.building.levels[0].openings[0].width_m == pytest.approx(1.0)
+    op = r.building.levels[0].openings[0]                    # the window slides back, whole
+    assert (op.offset_m, op.width_m) == (pytest.approx(38.5), 1.5)
+    wide = one_level((0, 0, 12, 9), rooms=(Room("R", (0, 0, 8.2, 4)),),
+                     openings=(Opening("W", "window", "R", "north", 0.0, 8.1, 1.2, 0.9),))
+    r = consistency_check(wide)                              # the room becomes 7.95 m long
+    assert r.building.levels[0].openings[0].width_m == pytest.approx(7.95)
     assert r.building.validated() == r.building
 
 

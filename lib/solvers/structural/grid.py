@@ -12,8 +12,10 @@ Construction of level k (§4.3):
 1. Exterior walls: the outline of boundary ∪ projections.
 2. Interior walls: room sides, kept only where the same wall exists on *every* level (the
    base grid; a wall that stops on some floor is a partition).
-3. Openings of level k cut their wall beam: a real beam (lintel) spans the opening and the
-   jambs become fixed wall columns.
+3. Openings of level k cut their wall beam, on the envelope or inside it (beyond the paper,
+   which has envelope openings only): a real beam (lintel) spans the opening and the jambs
+   become fixed wall columns. An opening in a partition (a room side that is not a wall on
+   every level) cuts nothing: there is no wall beam there.
 4. Elements of the floor above: its real beams and columns (real columns stay fixed, with
    the load they carry as initial load ω_I), and its voids and stairs, which rest on the
    ceiling of level k.
@@ -477,14 +479,18 @@ def _cut_openings(walls: list[Segment], level: Level) -> tuple[list[Segment], li
         c = key[1]
         for pa, pb in pieces:
             out.append(Segment(pa, c, pb, c, s.kind, s.origin) if hor else Segment(c, pa, c, pb, s.kind, s.origin))
+    walls_on = _interval_sets(walls)
     for (axis, c), items in spans.items():
         for oa, ob, oid in items:
-            if axis == "h":
-                out.append(Segment(oa, c, ob, c, BEAM_REAL, "lintel"))
-                pins += [Pin(oa, c, "jamb", source=oid), Pin(ob, c, "jamb", source=oid)]
-            else:
-                out.append(Segment(c, oa, c, ob, BEAM_REAL, "lintel"))
-                pins += [Pin(c, oa, "jamb", source=oid), Pin(c, ob, "jamb", source=oid)]
+            # the lintel spans the part of the opening that interrupts a load-bearing wall; an
+            # opening in a partition (a wall that stops on some level) leaves the grid as it is
+            for la, lb in _intersect_intervals(walls_on.get((axis, c), []), [(oa, ob)]):
+                if axis == "h":
+                    out.append(Segment(la, c, lb, c, BEAM_REAL, "lintel"))
+                    pins += [Pin(la, c, "jamb", source=oid), Pin(lb, c, "jamb", source=oid)]
+                else:
+                    out.append(Segment(c, la, c, lb, BEAM_REAL, "lintel"))
+                    pins += [Pin(c, la, "jamb", source=oid), Pin(c, lb, "jamb", source=oid)]
     return out, pins
 
 

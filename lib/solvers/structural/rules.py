@@ -34,8 +34,10 @@ Choices the paper leaves open:
   above, a hole in its floor) must cover the stair's plan from where the stair rises above
   h − 0.25 − 2.0. Missing, it is generated; present but too small, it is reported (void
   size), since enlarging it could cut into the plan above.
-- An opening must sit on the envelope's outline; one on an interior wall is reported, not
-  deleted. An opening that runs past its wall after a change is shortened.
+- An opening lies on a wall of its level: the envelope's outline or a room's side (the paper
+  allows only the envelope; inner doors are what a plan from the Precast tool has). One
+  that lies on no wall is reported, not deleted. An opening that runs past its wall after a
+  change slides back along it, or is shortened when it is longer than the wall.
 """
 from __future__ import annotations
 
@@ -614,15 +616,38 @@ def rule_stair_void(b: Building, p: RuleParams, ref: int):
 
 
 # --------------------------------------------------------------------------- openings
+def level_walls(level: Level):
+    """Every wall of a level as one shapely geometry: the envelope's outline and every room side.
+
+    Room sides inside the envelope are walls of their level whether or not they bear load
+    (a wall present on every level is load-bearing, §4.3; one that stops is a partition).
+    """
+    from shapely.geometry import LineString
+    from shapely.ops import unary_union
+    lines = [level.envelope().boundary]
+    for r in level.rooms:
+        x0, y0, x1, y1 = r.rect
+        lines.append(LineString([(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]))
+    return unary_union(lines)
+
+
 def rule_openings(b: Building, p: RuleParams, ref: int):
-    """Openings sit on the envelope's walls and end within their wall."""
+    """Openings lie on a wall of their level and end within their wall.
+
+    The paper (§3.1) puts openings only in the envelope; a door between two rooms is as
+    common, so any wall that exists on the level may take one (the grid cuts a load-bearing
+    wall there like an envelope wall, with a lintel and jambs). An opening that runs past
+    its wall after a change slides back along the wall when it still fits, else is
+    shortened; one whose host side is no wall (a projection's side inside the envelope with
+    no room wall on it) is reported.
+    """
     from shapely.geometry import LineString
     from lib.model.building import side_segment
     adjusted, violations = set(), []
     for k, lv in enumerate(b.levels):
         ops = list(lv.openings)
         changed = False
-        outline = lv.envelope().boundary.buffer(1e-4)
+        walls = level_walls(lv).buffer(1e-4) if ops else None
         for j, op in enumerate(ops):
             host = lv.host_rect(op.host)
             if host is None:
@@ -630,19 +655,22 @@ def rule_openings(b: Building, p: RuleParams, ref: int):
             (ax, ay), (bx, by) = side_segment(host, op.side)
             length = abs(bx - ax) + abs(by - ay)
             if op.offset_m + op.width_m > length + _EPS:
-                width = length - op.offset_m
-                if width < 0.3:
-                    violations.append(Violation("opening_wall", op.id, f"opening {op.id} no longer fits on its "
-                                                f"{length:g} m wall"))
-                    continue
-                op = replace(op, width_m=_rnd(width))
+                if op.width_m <= length + _EPS:
+                    op = replace(op, offset_m=_rnd(max(0.0, length - op.width_m)))
+                else:
+                    width = length - op.offset_m
+                    if width < 0.3:
+                        violations.append(Violation("opening_wall", op.id, f"opening {op.id} no longer fits on its "
+                                                    f"{length:g} m wall"))
+                        continue
+                    op = replace(op, width_m=_rnd(width))
                 ops[j] = op
                 adjusted.add(op.id)
                 changed = True
             seg = LineString(op.segment(host))
-            if not outline.covers(seg):
-                violations.append(Violation("opening_envelope", op.id, f"opening {op.id} is not on an outer wall: "
-                                            "openings go only in the envelope"))
+            if not walls.covers(seg):
+                violations.append(Violation("opening_on_wall", op.id, f"opening {op.id} does not lie on a wall: "
+                                            f"the {op.side} side of {op.host} is open floor there"))
         if changed:
             b = _set_level(b, k, replace(lv, openings=tuple(ops)))
     return b, adjusted, violations
