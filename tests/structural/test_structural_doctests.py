@@ -5,7 +5,7 @@ import importlib
 import pytest
 
 MODULES = ["lib.solvers.structural", "lib.solvers.structural.loads", "lib.solvers.structural.rules",
-           "lib.solvers.structural.grid", "lib.solvers.structural.optimize"]
+           "lib.solvers.structural.grid", "lib.solvers.structural.optimize", "lib.solvers.structural.fe"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -1,4 +1,7 @@
-"""Command line: ``python -m lib.solvers.structural check|optimize building.json``.
+"""Command line: ``python -m lib.solvers.structural check|optimize|fe-check building.json``.
+
+``fe-check [--mesh M]`` prints the FE model's load of every real column and wall beam beside
+the tributary one, level by level (:func:`lib.solvers.structural.fe.fe_check`).
 
 ``check`` prints the consistency check's violations and every level's grid with loads,
 capacities and feasibility as JSON; ``optimize [--global] [--time-limit S]`` prints the same
@@ -44,12 +47,18 @@ def main(argv=None) -> int:
     p_opt.add_argument("building")
     p_opt.add_argument("--global", dest="global_mode", action="store_true", help="optimize all floors together")
     p_opt.add_argument("--time-limit", type=float, default=60.0, help="wall-clock limit in seconds (default 60)")
+    p_fe = sub.add_parser("fe-check", help="plate-and-member FE loads beside the tributary loads, per level")
+    p_fe.add_argument("building")
+    p_fe.add_argument("--mesh", type=float, default=1.0, help="longest quad side in metres (default 1.0)")
     args = parser.parse_args(argv)
     from . import check_building, optimize_building
     try:
         building = _load(args.building)
         if args.verb == "check":
             out = check_building(building).to_dict()
+        elif args.verb == "fe-check":
+            from .fe import fe_check
+            out = fe_check(building, mesh_m=args.mesh).to_dict()
         else:
             out = optimize_building(building, global_mode=args.global_mode, time_limit_s=args.time_limit).to_dict()
     except (DocumentError, ValueError) as e:

@@ -1,0 +1,411 @@
+"""A continuity-aware check beside the tributary loads: a plate-and-member FE model per level.
+
+The tributary split of Steiner et al. 2016, §4.4 treats every slab as simply supported on its
+own four sides (45° lines, eq. 4) and every real beam as simply supported (eq. 5). A real
+slab is continuous over its interior supports, which therefore carry more: two equal
+continuous spans put 1.25 × the tributary load on the middle support, a flat plate on 2 × 2
+bays about 1.55 × on the middle column. The paper checked its grids with SAP2000 (§6.3.2; 30 s
+for building B, 5 minutes for D); :func:`fe_check` does the same with PyNite (PyPI
+``pynitefea``), level by level, on the grids of :func:`~lib.solvers.structural.check_building`:
+
+- slabs: MITC4 quads, 0.25 m concrete (E = 30 GPa, ν = 0.2), on a mesh that conforms to every
+  grid line (a tensor mesh over the level, cells of at most ``mesh_m``), loaded by C_ceil;
+- wall beams: vertical line supports (every mesh node on them); real columns: vertical point
+  supports; real beams (lintels included): frame members 0.3 × 0.6 m on the mesh nodes;
+- loads from the level above (the ω_I of §4.4): a column's load at its column, a wall's load
+  spread over the nodes of the wall below, a wall column's load at its point, as nodal loads;
+- every node is held in its plane (DX, DY, RZ): the check is about vertical load only.
+
+Element loads compared (``tributary_kN`` beside ``fe_kN``): every real column (its FE
+reaction), and every wall beam: the FE reactions of the nodes along it, a node where wall
+beams meet shared equally among them, beside its tributary load plus the same equal share of
+the concentrated loads of the wall columns at its ends (eq. 7's loads reach the wall there).
+Wall columns themselves are points of a wall, not supports of their own, so they are not
+listed. Totals: ``load_kN`` is what the level carries in the tributary model (its ceiling
+and the loads from above), ``fe_reaction_kN`` the FE model's total vertical reaction; they
+agree to the solver's precision (equilibrium).
+
+Mesh size, chosen for speed: ``mesh_m`` = 1.0 m by default (each interval between grid lines
+gets at least one cell). Building B takes about 1.5 s, the four levels of D about 5 s (see
+``benchmarks/structure.py``; the paper's SAP2000 runs took 30 s and 5 minutes). The 1 m mesh
+reproduces the continuity figures to about 1 %: two equal spans 1.245 × on the middle support
+(1.25 exact), a flat plate on 2 × 2 bays 1.53 × on the middle column (1.55 at 0.5 m, which
+costs three times as long).
+
+Warnings
+--------
+Linear elastic, uncracked, rigid supports: ratios far beyond the continuity figures above
+point at a modelling difference (a beam end cantilevering past its last column, an opening,
+support stiffness), not at continuity.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Callable, Optional
+
+import numpy as np
+
+from lib.model import Building
+
+from .grid import BEAM_WALL, Grid
+from .loads import LevelAnalysis
+
+E_CONCRETE_KN_M2 = 30e6
+NU_CONCRETE = 0.2
+SLAB_T_M = 0.25
+BEAM_B_M, BEAM_H_M = 0.3, 0.6
+MESH_M = 1.0
+_TOL = 1e-6
+
+
+def _num(v: Optional[float]):
+    return None if v is None else round(float(v), 6)
+
+
+@dataclass(frozen=True)
+class FEElement:
+    """One element's load in the tributary model and in the FE model (kN)."""
+
+    id: str
+    tributary_kN: float
+    fe_kN: float
+
+    @property
+    def ratio(self) -> Optional[float]:
+        """fe / tributary, None where the tributary load is zero."""
+        return self.fe_kN / self.tributary_kN if abs(self.tributary_kN) > 1e-9 else None
+
+    def to_dict(self) -> dict:
+        return {"id": self.id, "tributary_kN": _num(self.tributary_kN), "fe_kN": _num(self.fe_kN),
+                "ratio": _num(self.ratio)}
+
+
+@dataclass(frozen=True)
+class FELevel:
+    index: int
+    load_kN: float
+    fe_reaction_kN: float
+    columns: tuple[FEElement, ...]
+    beams: tuple[FEElement, ...]
+
+    @property
+    def ratio_by_id(self) -> dict[str, float]:
+        """{element id of this level's grid: fe / tributary}."""
+        return {e.id: e.ratio for e in (*self.columns, *self.beams) if e.ratio is not None}
+
+    def to_dict(self) -> dict:
+        return {"index": self.index, "load_kN": _num(self.load_kN), "fe_reaction_kN": _num(self.fe_reaction_kN),
+                "columns": [e.to_dict() for e in self.columns], "beams": [e.to_dict() for e in self.beams]}
+
+
+@dataclass(frozen=True)
+class FECheckResult:
+    """FE loads beside tributary loads, level by level (``levels[i].index`` is the level).
+
+    ``status`` is ``"done"``, ``"cancelled"`` or ``"time limit"`` (the levels analysed so far
+    are kept), or ``"failed"`` (``message`` says which level and why).
+    """
+
+    levels: tuple[FELevel, ...]
+    seconds: float
+    mesh_m: float = MESH_M
+    status: str = "done"
+    message: str = ""
+
+    @property
+    def ratio_by_id(self) -> dict[tuple[int, str], float]:
+        """{(level index, element id): fe / tributary} over all levels.
+
+        Grid ids (``c3``, ``b7``) repeat from level to level, so the key carries the level;
+        ``level(k).ratio_by_id`` gives one level's ratios keyed by the plain id.
+        """
+        return {(lv.index, eid): r for lv in self.levels for eid, r in lv.ratio_by_id.items()}
+
+    def level(self, index: int) -> Optional[FELevel]:
+        return next((lv for lv in self.levels if lv.index == index), None)
+
+    def to_dict(self) -> dict:
+        return {"levels": [lv.to_dict() for lv in self.levels], "seconds": round(self.seconds, 6)}
+
+
+# ---------------------------------------------------------------------------------------
+# the FE model of one floor
+# ---------------------------------------------------------------------------------------
+def _key(x: float, y: float):
+    return (round(float(x), 6) + 0.0, round(float(y), 6) + 0.0)
+
+
+def mesh_coordinates(values, step_m: float) -> list[float]:
+    """Sorted coordinates through every value in ``values``, no interval longer than ``step_m``.
+
+    Examples
+    --------
+    >>> mesh_coordinates([0, 3, 4], 1.0)
+    [0.0, 1.0, 2.0, 3.0, 4.0]
+    >>> mesh_coordinates([0, 2.5], 1.0)
+    [0.0, 0.833333, 1.666667, 2.5]
+    """
+    vs = sorted({round(float(v), 6) for v in values})
+    out: list[float] = []
+    for a, b in zip(vs, vs[1:]):
+        n = max(1, int(math.ceil((b - a) / step_m - 1e-9)))
+        out.extend(round(a + (b - a) * k / n, 6) for k in range(n))
+    if vs:
+        out.append(vs[-1])
+    return out
+
+
+def plate_reactions(slabs, walls=(), columns=(), beams=(), pressure_kN_m2: float = 25.0, point_loads=(),
+                    line_loads=(), mesh_m: float = MESH_M) -> dict:
+    """Vertical reactions (kN, upward positive) of a floor plate on walls and columns.
+
+    Parameters
+    ----------
+    slabs : sequence of (x0, y0, x1, y1)
+        Loaded plate rectangles (m); they must meet edge to edge.
+    walls : sequence of (x0, y0, x1, y1)
+        Axis-aligned line supports (m).
+    columns : sequence of (x, y)
+        Point supports (m).
+    beams : sequence of (x0, y0, x1, y1)
+        Axis-aligned frame members (m), 0.3 × 0.6 m concrete.
+    pressure_kN_m2 : float
+        Uniform load on the slabs (kN/m²).
+    point_loads : sequence of (x, y, kN)
+        Downward nodal loads.
+    line_loads : sequence of (x0, y0, x1, y1, kN)
+        Downward loads spread evenly along an axis-aligned segment (lumped on its nodes).
+    mesh_m : float
+        Longest quad side (m).
+
+    Returns
+    -------
+    dict
+        ``{(x, y): kN}`` for every supported node (rounded to 1 µm).
+
+    Examples
+    --------
+    A 4 × 4 m plate on four walls carries 25 kN/m² × 16 m² = 400 kN:
+
+    >>> walls = [(0, 0, 4, 0), (4, 0, 4, 4), (0, 4, 4, 4), (0, 0, 0, 4)]
+    >>> round(sum(plate_reactions([(0, 0, 4, 4)], walls, mesh_m=1.0).values()), 6)
+    400.0
+    """
+    from Pynite import FEModel3D
+    xs_in = [v for r in slabs for v in (r[0], r[2])] + [c[0] for c in columns] + [p[0] for p in point_loads]
+    ys_in = [v for r in slabs for v in (r[1], r[3])] + [c[1] for c in columns] + [p[1] for p in point_loads]
+    for seg in (*walls, *beams, *[ll[:4] for ll in line_loads]):
+        xs_in += [seg[0], seg[2]]
+        ys_in += [seg[1], seg[3]]
+    xs = mesh_coordinates(xs_in, mesh_m)
+    ys = mesh_coordinates(ys_in, mesh_m)
+    m = FEModel3D()
+    m.add_material("concrete", E_CONCRETE_KN_M2, E_CONCRETE_KN_M2 / (2 * (1 + NU_CONCRETE)), NU_CONCRETE, 25.0)
+    inertia = BEAM_B_M * BEAM_H_M ** 3 / 12.0
+    m.add_section("beam", BEAM_B_M * BEAM_H_M, inertia, inertia, 0.003)
+    names: dict = {}
+
+    def node(key):
+        name = names.get(key)
+        if name is None:
+            name = names[key] = m.add_node(f"N{len(names)}", key[0], key[1], 0.0)
+        return name
+    q = 0
+    for x0, y0, x1, y1 in slabs:
+        cx = [x for x in xs if x0 - _TOL <= x <= x1 + _TOL]
+        cy = [y for y in ys if y0 - _TOL <= y <= y1 + _TOL]
+        for xa, xb in zip(cx, cx[1:]):
+            for ya, yb in zip(cy, cy[1:]):
+                quad = m.add_quad(f"Q{q}", node(_key(xa, ya)), node(_key(xb, ya)), node(_key(xb, yb)),
+                                  node(_key(xa, yb)), SLAB_T_M, "concrete")
+                m.add_quad_surface_pressure(quad, pressure_kN_m2)   # +Z in PyNite: the load's sense
+                q += 1
+
+    def on_segment(x0, y0, x1, y1):
+        """Mesh nodes on an axis-aligned segment, in order along it (created where missing)."""
+        if abs(y0 - y1) < _TOL:
+            lo, hi = sorted((x0, x1))
+            return [_key(x, y0) for x in xs if lo - _TOL <= x <= hi + _TOL]
+        lo, hi = sorted((y0, y1))
+        return [_key(x0, y) for y in ys if lo - _TOL <= y <= hi + _TOL]
+
+    supported = set()
+    for seg in walls:
+        supported.update(on_segment(*seg))
+    supported.update(_key(x, y) for x, y in columns)
+    k = 0
+    for seg in beams:
+        pts = on_segment(*seg)
+        for a, b in zip(pts, pts[1:]):
+            m.add_member(f"M{k}", node(a), node(b), "concrete", "beam")
+            k += 1
+    for x, y, w in point_loads:
+        m.add_node_load(node(_key(x, y)), "FZ", float(w))
+    for x0, y0, x1, y1, w in line_loads:
+        pts = on_segment(x0, y0, x1, y1)
+        if len(pts) == 1:
+            m.add_node_load(node(pts[0]), "FZ", float(w))
+            continue
+        length = abs(x1 - x0) + abs(y1 - y0)
+        s = [abs(p[0] - pts[0][0]) + abs(p[1] - pts[0][1]) for p in pts]
+        for i, p in enumerate(pts):
+            share = ((s[i + 1] - s[i]) if i + 1 < len(pts) else 0.0) + ((s[i] - s[i - 1]) if i > 0 else 0.0)
+            m.add_node_load(node(p), "FZ", float(w) * share / (2.0 * length))
+    used = set()
+    for quad in m.quads.values():
+        used.update((quad.i_node.name, quad.j_node.name, quad.m_node.name, quad.n_node.name))
+    for mem in m.members.values():
+        used.update((mem.i_node.name, mem.j_node.name))
+    for key in supported:
+        node(key)
+    for key, name in names.items():
+        if name not in used:
+            # a support or a load with no element: it passes its load straight into its reaction
+            m.def_support(name, True, True, True, True, True, True)
+        else:
+            m.def_support(name, True, True, key in supported, False, False, True)
+    reactions = _solve_vertical_reactions(m)
+    return {key: -float(reactions[m.nodes[names[key]].ID]) for key in supported}
+
+
+def _solve_vertical_reactions(m) -> np.ndarray:
+    """Solve the linear model and return every node's vertical reaction (kN), by node ID.
+
+    PyNite's ``analyze_linear`` does the same but afterwards recomputes every element's
+    stiffness and forces to sum the reactions, three quarters of its time here. The steps
+    below are its own (``Pynite.Analysis`` of pynitefea 3.2.0), with the reactions taken as
+    R = K₂₁·D₁ + K₂₂·D₂ + FER₂ − P₂ on the restrained degrees of freedom, and with one
+    stiffness matrix per quad size: every quad lies in the XY plane with its nodes
+    counter-clockwise from the south-west corner, so equal sizes have equal global matrices.
+    """
+    from Pynite import Analysis
+    from scipy.sparse.linalg import spsolve
+    cache: dict = {}
+    for quad in m.quads.values():
+        size = (round(quad.m_node.X - quad.i_node.X, 9), round(quad.m_node.Y - quad.i_node.Y, 9))
+        if size not in cache:
+            cache[size] = quad.Ke()
+        quad.Ke = (lambda K=cache[size]: K)           # this instance only
+    Analysis._prepare_model(m)
+    d1, d2, D2 = Analysis._partition_D(m)
+    combo = next(iter(m.load_combos))
+    K = m.Ke(combo, False, False, True).tocsr()
+    K11, K12, K21, K22 = Analysis._partition(m, K, d1, d2)
+    FER1, FER2 = Analysis._partition(m, m.FER(combo), d1, d2)
+    P1, P2 = Analysis._partition(m, m.P(combo), d1, d2)
+    D2 = np.asarray(D2, float).reshape(-1, 1)
+    if len(d1):
+        rhs = (P1 - FER1 - K12.tocsr() @ D2).reshape(-1)
+        D1 = np.asarray(spsolve(K11.tocsc(), rhs), float).reshape(-1, 1)
+        if not np.all(np.isfinite(D1)):
+            raise np.linalg.LinAlgError("the plate is not supported (singular stiffness matrix)")
+        R2 = K21.tocsr() @ D1 + K22.tocsr() @ D2 + FER2 - P2
+    else:
+        R2 = K22.tocsr() @ D2 + FER2 - P2
+    full = np.zeros(len(m.nodes) * 6)
+    full[np.asarray(d2, int)] = np.asarray(R2, float).reshape(-1)
+    return full[2::6]
+
+
+def _level_fe(grid: Grid, analysis: LevelAnalysis, C_ceil_kN_m2: float, mesh_m: float) -> FELevel:
+    slabs = [s.rect for s in grid.slabs if not s.is_void]
+    walls = [(b.x0, b.y0, b.x1, b.y1) for b in grid.beams if b.kind == BEAM_WALL]
+    reals = [(c.x, c.y) for c in grid.columns if not c.is_wall]
+    members = [(b.x0, b.y0, b.x1, b.y1) for b in grid.beams if b.kind != BEAM_WALL]
+    points = [(c.x, c.y, c.initial_load_kN) for c in grid.columns if c.initial_load_kN > 0]
+    lines = []
+    for x0, y0, x1, y1, w in grid.inherited_forces:
+        if x0 == x1 and y0 == y1:
+            points.append((x0, y0, w))
+        else:
+            lines.append((x0, y0, x1, y1, w))
+    if slabs or points or lines:
+        rx = plate_reactions(slabs, walls, reals, members, C_ceil_kN_m2, points, lines, mesh_m)
+    else:
+        rx = {}
+    # wall beams through every support node, for sharing the nodes where walls meet
+    walls_at: dict = {}
+    for k, b in enumerate(grid.beams):
+        if b.kind != BEAM_WALL:
+            continue
+        lo, hi = (min(b.x0, b.x1), max(b.x0, b.x1)) if b.is_horizontal else (min(b.y0, b.y1), max(b.y0, b.y1))
+        for p in rx:
+            along, across, at = (p[0], p[1], b.y0) if b.is_horizontal else (p[1], p[0], b.x0)
+            if abs(across - at) < _TOL and lo - _TOL <= along <= hi + _TOL:
+                walls_at.setdefault(p, []).append(k)
+    fe_wall: dict = {}
+    for p, ks in walls_at.items():
+        for k in ks:
+            fe_wall[k] = fe_wall.get(k, 0.0) + rx[p] / len(ks)
+    trib_wall = {k: analysis.beam_load_kN[k] for k, b in enumerate(grid.beams) if b.kind == BEAM_WALL}
+    for i, c in enumerate(grid.columns):
+        if c.is_wall and analysis.column_load_kN[i]:
+            ks = walls_at.get(_key(c.x, c.y), [])
+            for k in ks:
+                trib_wall[k] += analysis.column_load_kN[i] / len(ks)
+    columns = tuple(FEElement(c.id, analysis.column_load_kN[i], rx.get(_key(c.x, c.y), 0.0))
+                    for i, c in enumerate(grid.columns) if not c.is_wall)
+    beams = tuple(FEElement(grid.beams[k].id, trib_wall[k], fe_wall.get(k, 0.0)) for k in sorted(trib_wall))
+    return FELevel(grid.level_index, analysis.total_applied_kN, float(sum(rx.values())), columns, beams)
+
+
+def fe_check(building: Building, progress: Optional[Callable[[float, str], None]] = None, cancel=None,
+             mesh_m: float = MESH_M, time_limit_s: float = 300.0) -> FECheckResult:
+    """FE loads of every column and wall beam beside the tributary ones, level by level.
+
+    Parameters
+    ----------
+    building : Building
+        The plan; its grids are those of :func:`~lib.solvers.structural.check_building`
+        (stored columns and beams included).
+    progress : callable, optional
+        ``progress(fraction, message)``, called before each level.
+    cancel : threading.Event, optional
+        Checked between levels.
+    mesh_m : float
+        Longest quad side (m); 1.0 m by default, chosen for speed (module docstring).
+    time_limit_s : float
+        No new level starts after this many seconds.
+
+    Returns
+    -------
+    FECheckResult
+        ``levels`` top floor last (by index), ``seconds``, ``status``.
+
+    Examples
+    --------
+    >>> from lib.model import Building, Level
+    >>> b = Building(levels=(Level("L0", 3.0, (0.0, 0.0, 6.0, 4.0)),))
+    >>> lv = fe_check(b).levels[0]
+    >>> round(lv.load_kN, 6), round(lv.fe_reaction_kN, 6)
+    (600.0, 600.0)
+    """
+    from .analysis import check_building
+    if not (isinstance(mesh_m, (int, float)) and math.isfinite(mesh_m) and mesh_m > 0):
+        raise ValueError(f"expected a positive mesh size in metres, got {mesh_m!r}")
+    t0 = time.perf_counter()
+    report = progress or (lambda f, m: None)
+    check = check_building(building)
+    C_ceil = check.building.materials.C_ceil_kN_m2
+    out: list[FELevel] = []
+    status, message = "done", ""
+    n = len(check.levels)
+    for step, lv in enumerate(sorted(check.levels, key=lambda r: -r.index)):
+        if cancel is not None and cancel.is_set():
+            status, message = "cancelled", f"cancelled after {step} of {n} levels"
+            break
+        if time.perf_counter() - t0 > time_limit_s:
+            status, message = "time limit", f"time limit of {time_limit_s:g} s reached after {step} of {n} levels"
+            break
+        report(step / n, f"FE model of level {lv.index}")
+        try:
+            out.append(_level_fe(lv.grid, lv.analysis, C_ceil, float(mesh_m)))
+        except (np.linalg.LinAlgError, ZeroDivisionError, ValueError, RuntimeError) as e:
+            status = "failed"
+            message = f"the FE model of level {lv.index} could not be solved ({e}); levels above it are kept"
+            break
+    report(1.0, "FE check done")
+    return FECheckResult(tuple(sorted(out, key=lambda r: r.index)), time.perf_counter() - t0, float(mesh_m),
+                         status, message)
