@@ -15,6 +15,7 @@ from lib.model import Building
 from .grid import Grid, base_interior_walls, build_grid, grid_spec
 from .loads import LevelAnalysis, analyze_grid, carried_loads
 from .rules import Violation, consistency_check
+from .stabilize import describe_limits, limits
 
 
 def _num(v: Optional[float]):
@@ -32,10 +33,27 @@ class LevelResult:
     added: Optional[dict] = None
     status: str = "checked"
     message: str = ""
+    reasons: tuple[str, ...] = ()      # plain sentences, one per kind of infeasible element
+    stopped: str = ""                  # why the stabilization of an unstable level stopped
 
     @property
     def feasible(self) -> bool:
         return self.analysis.feasible
+
+    @property
+    def members(self) -> dict:
+        """What this level's grid holds, counted from its members (what a drawing shows).
+
+        ``real_columns`` every real column (``carried_columns`` of them stand under a column
+        of the floor above), ``wall_columns``, ``real_beams`` and ``wall_beams`` every beam
+        piece between two columns.
+        """
+        g = self.grid
+        return {"real_columns": sum(not c.is_wall for c in g.columns),
+                "carried_columns": sum(not c.is_wall and c.origin == "above" for c in g.columns),
+                "wall_columns": sum(c.is_wall for c in g.columns),
+                "real_beams": sum(b.kind == "real" for b in g.beams),
+                "wall_beams": sum(b.kind == "wall" for b in g.beams)}
 
     def to_dict(self) -> dict:
         g, a = self.grid, self.analysis
@@ -49,6 +67,9 @@ class LevelResult:
                          for b, w, cap, ok in zip(g.beams, a.beam_load_kN, a.beam_capacity_kN, a.beam_feasible)],
                "slabs": [{"id": s.id, "rect": [_num(v) for v in s.rect], "load_kN": _num(w)}
                          for s, w in zip(g.slabs, a.slab_load_kN)]}
+        out["members"] = self.members
+        if self.reasons:
+            out["reasons"] = list(self.reasons)
         if g.notes:
             out["notes"] = list(g.notes)
         if self.added is not None:
@@ -90,8 +111,11 @@ def analyze_building(building: Building) -> tuple[LevelResult, ...]:
     for k in reversed(range(len(building.levels))):
         spec = grid_spec(building, k, above, loads, base)
         grid = build_grid(spec)
-        analysis = analyze_grid(grid, building.materials, level_c_col(building, k))
-        out.append(LevelResult(k, grid, analysis))
+        c_col = level_c_col(building, k)
+        analysis = analyze_grid(grid, building.materials, c_col)
+        reasons = () if analysis.feasible else tuple(
+            describe_limits(limits(grid, analysis, building.materials), building.materials, c_col))
+        out.append(LevelResult(k, grid, analysis, reasons=reasons))
         above, loads = grid, carried_loads(grid, analysis)
     return tuple(sorted(out, key=lambda r: r.index))
 

@@ -61,14 +61,14 @@ import numpy as np
 
 from lib.model import Building
 
-from .analysis import LevelResult, level_c_col
+from .analysis import LevelResult, analyze_building, level_c_col
 from .grid import (BEAM_REAL, BEAM_WALL, Grid, GridSpec, Pin, Segment, _join_collinear, _Net, base_interior_walls,
                    build_grid,
                    grid_from_net, grid_spec, node_segments)
 from .loads import LevelAnalysis, analyze_grid, carried_loads
 from .metrics import added_elements, added_members
 from .rules import consistency_check
-from .stabilize import stabilize_grid
+from .stabilize import describe_limits, limits, stabilize_grid
 
 _EPS = 1e-6
 EXPONENT = 0.9
@@ -638,7 +638,10 @@ def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = m
                                                  deadline=deadline)
         stages.append(("laid out", grid))
     added = added_elements(initial, grid)
-    result = LevelResult(spec.level_index, grid, analysis, tuple(stages), added, status, message)
+    reasons = () if analysis.feasible else tuple(describe_limits(limits(grid, analysis, materials), materials,
+                                                                 C_col_kN))
+    result = LevelResult(spec.level_index, grid, analysis, tuple(stages), added, status, message, reasons,
+                         stab.stopped if stab.status != "stable" else "")
     if want_trail:
         return result, initial, trail
     return result, initial
@@ -646,6 +649,18 @@ def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = m
 
 @dataclass(frozen=True)
 class OptimizeResult:
+    """Stabilized and optimized grids, or the plan as it was and why it cannot be stabilized.
+
+    Either ``status == "stable"`` and every element of every level is within its capacity, or
+    nothing is added (``levels`` are the initial grids, ``totals`` zero, ``optimized`` the plan
+    itself) and ``reason`` says in a plain sentence which elements the paper's moves cannot
+    make carry their load and what would: ``needed`` maps ``C_wall_kN_m2``,
+    ``C_concentrate_kN_m2`` and ``C_col_kN`` (``{level index: kN}``) to the values that
+    would do it, ``needed_checked`` tells whether an optimization with those values was run
+    and found a stable layout, and ``limits`` lists the elements (see
+    :func:`~lib.solvers.structural.stabilize.limits`).
+    """
+
     building: Building
     levels: tuple[LevelResult, ...]
     mode: str                            # "per-floor" or "global"
@@ -657,6 +672,10 @@ class OptimizeResult:
     adjusted: tuple
     seconds: float
     optimized: Optional[Building] = None   # ``building`` with the added columns and beams stored
+    reason: str = ""
+    limits: tuple = ()
+    needed: Optional[dict] = None
+    needed_checked: bool = False
 
     @property
     def feasible(self) -> bool:
@@ -665,12 +684,18 @@ class OptimizeResult:
     def to_dict(self) -> dict:
         out = {"feasible": self.feasible, "violations": [v.to_dict() for v in self.violations],
                "adjusted": list(self.adjusted), "mode": self.mode, "status": self.status,
-               "message": self.message, "totals": dict(self.totals),
+               "message": self.message, "reason": self.reason, "totals": dict(self.totals),
                "levels": [lv.to_dict() for lv in self.levels], "seconds": round(self.seconds, 6)}
         if self.optimized is not None:
             out["building"] = self.optimized.to_dict()
         if self.per_floor_totals is not None:
             out["per_floor_totals"] = dict(self.per_floor_totals)
+        if self.needed is not None:
+            out["needed"] = {k: ({str(lv): round(x, 6) for lv, x in v.items()} if isinstance(v, dict)
+                                 else round(v, 6)) for k, v in self.needed.items()}
+            out["needed_checked"] = self.needed_checked
+            out["limits"] = [{k: (round(v, 6) if isinstance(v, float) else v) for k, v in it.items()
+                              if k != "size_m"} for it in self.limits]
         return out
 
 
@@ -758,19 +783,8 @@ def optimize_building(building: Building, global_mode: bool = False, time_limit_
     n = len(b.levels)
     report = progress or (lambda f, m: None)
 
-    def carried(res: LevelResult):
-        return res.grid, carried_loads(res.grid, res.analysis)
-
-    # per-floor (the paper's method)
-    chain, above = [], None
-    span = 1.0 / (n * (2 if global_mode else 1))
-    for step, k in enumerate(reversed(range(n))):
-        def level_progress(f, msg, step=step, k=k):
-            report(span * (step + f), f"level {k}: {msg}")
-        level_progress(0.0, "initial grid")
-        (res,) = _chain(b, base, k, above, (True,), deadline, cancel, level_progress)
-        chain.append(res)
-        above = carried(res)
+    # per-floor (the paper's method), top down; a level that cannot be stabilized ends it
+    chain = _per_floor(b, base, deadline, cancel, report, 1.0 / (n * (2 if global_mode else 1)))
     per_floor = tuple(sorted(chain, key=lambda r: r.index))
     best = per_floor
     mode = "per-floor"
@@ -787,7 +801,7 @@ def optimize_building(building: Building, global_mode: bool = False, time_limit_
                 if time.perf_counter() > deadline or (cancel is not None and cancel.is_set()):
                     break
                 for res in _alternatives(b, base, k, above, deadline, cancel):
-                    nxt.append((levels + (res,), carried(res)))
+                    nxt.append((levels + (res,), _carried(res)))
             if not nxt:
                 break
             nxt.sort(key=lambda item: _cost(item[0]))
@@ -795,18 +809,191 @@ def optimize_building(building: Building, global_mode: bool = False, time_limit_
         complete = [lv for lv, _ in beams if len(lv) == n]
         if complete:
             cand = tuple(sorted(min(complete, key=_cost), key=lambda r: r.index))
-            if _cost(cand) < _cost(per_floor):
+            if len(per_floor) < n or _cost(cand) < _cost(per_floor):
                 best = cand
-    status = "stable" if all(lv.feasible for lv in best) else "unstable"
+    stable = len(best) == n and all(lv.feasible for lv in best)
+    status = "stable" if stable else "unstable"
     msgs = [f"level {lv.index}: {lv.message}" for lv in best if lv.message]
     if cancel is not None and cancel.is_set():
-        status, msgs = "cancelled", msgs + ["cancelled; the best grids found so far are returned"]
+        status, msgs = "cancelled", msgs + ["cancelled"]
     elif time.perf_counter() > deadline:
-        status, msgs = "time limit", msgs + [f"time limit of {time_limit_s:g} s reached; best grids so far"]
+        status, msgs = "time limit", msgs + [f"time limit of {time_limit_s:g} s reached"]
+    if not stable:
+        out = _unchanged(b, rules, best, mode, status, "; ".join(msgs), per_floor_totals, t0, deadline, cancel,
+                         report, time_limit_s)
+        report(1.0, "done")
+        return out
     report(1.0, "done")
     optimized = with_added_members(b, best)
-    return OptimizeResult(b, best, mode, status, "; ".join(msgs), _totals(best), per_floor_totals,
-                          rules.violations, rules.adjusted, time.perf_counter() - t0, optimized)
+    totals = _totals(best)
+    return OptimizeResult(b, best, mode, status, "; ".join(msgs), totals, per_floor_totals,
+                          rules.violations, rules.adjusted, time.perf_counter() - t0, optimized,
+                          reason=_stable_reason(best, totals, status, time_limit_s))
+
+
+def _carried(res: LevelResult):
+    return res.grid, carried_loads(res.grid, res.analysis)
+
+
+def _per_floor(b: Building, base, deadline, cancel, report, span: float) -> list:
+    """The paper's per-floor chain, top floor first; stops after the first unstable level."""
+    chain, above = [], None
+    n = len(b.levels)
+    for step, k in enumerate(reversed(range(n))):
+        def level_progress(f, msg, step=step, k=k):
+            report(span * (step + f), f"level {k}: {msg}")
+        level_progress(0.0, "initial grid")
+        (res,) = _chain(b, base, k, above, (True,), deadline, cancel, level_progress)
+        chain.append(res)
+        if not res.feasible:
+            break
+        above = _carried(res)
+    return chain
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}{'' if n == 1 else 's'}"
+
+
+def _stable_reason(levels, totals, status, time_limit_s) -> str:
+    if not any(totals.values()):
+        text = "Stable as planned: every element is within its capacity and nothing was added."
+    else:
+        per = "; ".join(f"level {lv.index}: {lv.added['real_columns']}/{lv.added['wall_columns']}/"
+                        f"{lv.added['real_beams']}" for lv in sorted(levels, key=lambda r: -r.index)
+                        if any((lv.added or {}).values()))
+        text = (f"Stable with every element within its capacity after adding "
+                f"{_plural(totals['real_columns'], 'real column')}, {_plural(totals['wall_columns'], 'wall column')} "
+                f"and {_plural(totals['real_beams'], 'real beam')} (RC/WC/RB {per}).")
+    if status == "time limit":
+        text += f" Merging stopped at the {time_limit_s:g} s time limit, so fewer columns may do."
+    elif status == "cancelled":
+        text += " Merging was cancelled, so fewer columns may do."
+    return text
+
+
+_WHY = {"no progress": "more columns in the slabs around them do not take the load off them",
+        "budget": "stabilizing them would take more than one added column per 6 m² of floor",
+        "no slab": "no slab around them can be split again (slabs under 2 m are not)",
+        "rounds": "the rounds of added columns ran out before they were stable",
+        "time limit": "the time limit was reached first", "cancelled": "the run was cancelled"}
+_QUANTITY = {"C_wall_kN_m2": ("C_wall", "kN/m²"), "C_concentrate_kN_m2": ("C_concentrate", "kN/m²"),
+             "C_col_kN": ("C_col", "kN")}
+
+
+def _round_up(v: float) -> float:
+    """Up to two significant figures (375 -> 380, 3125 -> 3200 kN), never below ``v``."""
+    if v <= 0:
+        return v
+    step = 10.0 ** (math.floor(math.log10(v)) - 1)
+    return math.ceil(v / step - 1e-9) * step
+
+
+def _needs(b: Building, items, needed: Optional[dict] = None) -> dict:
+    """Material values that would let ``items`` carry their loads, merged into ``needed``."""
+    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in (needed or {}).items()}
+    for it in items:
+        q = it["quantity"]
+        if q not in _QUANTITY:
+            continue
+        v = _round_up(it["needed"])
+        if q == "C_col_kN":
+            per = out.setdefault(q, {})
+            per[it["level"]] = max(per.get(it["level"], 0.0), v)
+        else:
+            out[q] = max(out.get(q, 0.0), v)
+    return out
+
+
+def with_needed_materials(b: Building, needed: dict) -> Building:
+    """``b`` with its material constants raised to ``OptimizeResult.needed`` (never lowered).
+
+    ``C_col_kN`` is per level (``{level index: kN}``) and is stored on those levels.
+    """
+    m = b.materials
+    mats = replace(m, preset=None,
+                   C_wall_kN_m2=max(m.C_wall_kN_m2, needed.get("C_wall_kN_m2", 0.0)),
+                   C_concentrate_kN_m2=max(m.C_concentrate_kN_m2, needed.get("C_concentrate_kN_m2", 0.0)))
+    levels = list(b.levels)
+    for k, v in needed.get("C_col_kN", {}).items():
+        levels[k] = replace(levels[k], C_col_kN=max(level_c_col(b, k), v))
+    return replace(b, materials=mats, levels=tuple(levels))
+
+
+def _needs_text(b: Building, needed: dict) -> str:
+    parts = []
+    for q, (name, unit) in _QUANTITY.items():
+        if q not in needed:
+            continue
+        if q == "C_col_kN":
+            for k, v in sorted(needed[q].items(), reverse=True):
+                parts.append(f"C_col ≥ {v:g} {unit} on level {k} (now {level_c_col(b, k):g})")
+        else:
+            now = getattr(b.materials, q)
+            parts.append(f"{name} ≥ {needed[q]:g} {unit} (now {now:g})")
+    return " and ".join(parts)
+
+
+def _unchanged(b, rules, tried, mode, status, message, per_floor_totals, t0, deadline, cancel, report,
+               time_limit_s) -> OptimizeResult:
+    """The result when some level cannot be stabilized: the plan as it was, and why.
+
+    ``tried`` holds the levels as far as the search got; the unstable ones are the grids of
+    least overload their stabilization found. What would make them stable is estimated from
+    their loads (eqs. 6, 7 and §4.5 solved for the material constant), then checked: the
+    per-floor optimization is run again with those values, and while it still fails (a floor
+    below now carries more), the values are raised by what that run needs, a few times, within
+    the time limit.
+    """
+    failing = sorted((lv for lv in tried if not lv.feasible), key=lambda r: -r.index)
+    items = [it for lv in failing for it in limits(lv.grid, lv.analysis, b.materials)]
+    needed = _needs(b, items)
+    spans = [it for it in items if it["quantity"] == "span_m"]
+    checked = False
+    if status == "unstable" and needed and not spans:
+        base_trial = None
+        for attempt in range(4):
+            if time.perf_counter() > deadline or (cancel is not None and cancel.is_set()):
+                break
+            report(0.95, f"checking what would make it stable ({attempt + 1})")
+            trial = with_needed_materials(b, needed)
+            base_trial = base_trial or base_interior_walls(trial)
+            chain = _per_floor(trial, base_trial, deadline, cancel, lambda f, m: None, 0.0)
+            if len(chain) == len(b.levels) and all(lv.feasible for lv in chain):
+                checked = True
+                break
+            more = [it for lv in chain if not lv.feasible for it in limits(lv.grid, lv.analysis, trial.materials)]
+            if any(it["quantity"] == "span_m" for it in more) or time.perf_counter() > deadline:
+                break
+            needed = _needs(trial, more, needed)
+    initial = analyze_building(b)
+    levels = tuple(replace(lv, stages=(("initial", lv.grid),), added={"real_columns": 0, "wall_columns": 0,
+                                                                      "real_beams": 0},
+                           status="unchanged") for lv in initial)
+    sentences = []
+    for lv in failing:
+        why = _WHY.get(lv.stopped, "")
+        sentences.append(f"On level {lv.index}, {'; '.join(lv.reasons)}" + (f", and {why}" if why else "") + ".")
+    if not failing:
+        sentences.append("The search ended before every level was stable.")
+    text = "Not stable, so nothing was added. " + " ".join(sentences)
+    if spans:
+        text += (" A span over 8 m needs a support (a wall, or a column where the stabilization cannot put "
+                 "one): add it in the plan.")
+    if needed:
+        need = _needs_text(b, needed)
+        if checked:
+            text += f" With {need}, the stabilization succeeds (checked)."
+        else:
+            text += f" It would take at least {need}" + (
+                "; the time limit did not leave time to check it." if time.perf_counter() > deadline
+                else "; even that was not checked to suffice." if status == "unstable" else ".")
+    if status in ("time limit", "cancelled"):
+        text += (f" The {time_limit_s:g} s time limit was reached" if status == "time limit"
+                 else " The run was cancelled") + " before a stable layout was found."
+    return OptimizeResult(b, levels, mode, status, message, {"real_columns": 0, "wall_columns": 0, "real_beams": 0},
+                          per_floor_totals, rules.violations, rules.adjusted, time.perf_counter() - t0, b,
+                          reason=text, limits=tuple(items), needed=needed, needed_checked=checked)
 
 
 def _shape(grid: Grid):

@@ -9,11 +9,19 @@ Choices the paper leaves open:
 
 - A column whose beams would land on a door or window moves along the slab to the nearer
   jamb (see :func:`landing_centre`): a column in an opening is no solution.
-- A slab whose shorter side is below ``min_slab_m`` (0.8 m, the architectural distance
-  rule of §3.2) is not split again: a column there would stand in a gap no person can use.
-- When no slab can be split (an overloaded fixed column carrying the floors above, a wall
-  column on a stub of wall) or ``max_rounds`` is reached, the step stops and the result
-  names the elements that stay unstable, instead of adding columns for ever.
+- A slab whose shorter side is below ``min_slab_m`` (2 m) is not split again: its halves would
+  be under a metre, a forest of columns no one would build (the architectural distance rule
+  of §3.2 is 0.8 m; the look-alikes A–D never split a slab under 2 m).
+- Rounds go on while they lower the level's *overload* (:func:`overload`, the sum of every
+  infeasible element's load over its capacity, less one) at least every second round, and
+  only while the level has at most ``max_added_columns`` real columns more than its initial
+  grid (one per 6 m² of floor by default); an unstable result is the grid of least overload
+  met, the initial one when no round lowered it. Columns that do not take load off the unstable elements (a wall that
+  already carries more from the floor above than it can bear, a column too weak for any
+  share) are not progress, and are not added.
+- When no round helps, no slab can be split, or the budget is reached, the step stops and
+  the result names the elements that stay unstable (:func:`limits` says what capacity they
+  would need), instead of adding columns for ever.
 """
 from __future__ import annotations
 
@@ -40,6 +48,79 @@ class StabilizeResult:
     rounds: int
     status: str            # "stable", "unstable"
     message: str
+    stopped: str = ""      # why an unstable result stopped: "no progress", "budget", "no slab", …
+    # (rounds counts the rounds of the grid returned)
+
+
+def overload(grid: Grid, analysis: LevelAnalysis, max_span_m: float = 8.0) -> float:
+    """Σ (ω/Ω − 1) over the infeasible elements of a grid (dimensionless).
+
+    Columns and wall beams count their load over capacity (a wall beam marked infeasible only
+    because a wall column on it is, counts through that column); a real beam or a slab over
+    the span limit counts its span over the limit.
+    """
+    total = 0.0
+    for w, cap, ok in zip(analysis.column_load_kN, analysis.column_capacity_kN, analysis.column_feasible):
+        if not ok:
+            total += w / cap - 1.0 if cap > 0 else 1.0
+    for b, w, cap, ok in zip(grid.beams, analysis.beam_load_kN, analysis.beam_capacity_kN, analysis.beam_feasible):
+        if ok:
+            continue
+        if cap is None:
+            total += max(b.length_m / max_span_m - 1.0, 1e-3)
+        elif w > cap * (1 + 1e-9) + 1e-9:
+            total += w / cap - 1.0 if cap > 0 else 1.0
+    for sl, ok in zip(grid.slabs, analysis.slab_feasible):
+        if not ok:
+            x0, y0, x1, y1 = sl.rect
+            total += max(min(x1 - x0, y1 - y0) / max_span_m - 1.0, 1e-3)
+    return total
+
+
+def limits(grid: Grid, analysis: LevelAnalysis, materials: Materials, max_span_m: float = 8.0) -> list[dict]:
+    """The infeasible elements of a grid and the capacity each would need.
+
+    Returns
+    -------
+    list of dict
+        ``{"level", "id", "element", "load_kN", "capacity_kN", "quantity", "needed", "unit"}``:
+        ``element`` is ``"wall"``, ``"column"``, ``"wall column"``, ``"beam"`` or ``"slab"``;
+        ``quantity`` the material constant that would make it carry its load —
+        ``C_wall_kN_m2`` (ω/(l·T_wall), eq. 6), ``C_col_kN`` (ω, §4.5), ``C_concentrate_kN_m2``
+        (ω/(β·A_b), eq. 7) — with ``needed`` in ``unit``; for a span over 8 m (no material
+        helps, only a support) ``quantity`` is ``"span_m"`` and ``needed`` the limit.
+    """
+    T = materials.wall_thickness_m
+    out = []
+    for c, w, cap, ok, beta in zip(grid.columns, analysis.column_load_kN, analysis.column_capacity_kN,
+                                   analysis.column_feasible, analysis.column_beta):
+        if ok:
+            continue
+        if c.is_wall:
+            need = w / ((beta or 1.0) * T * T)
+            out.append(dict(id=c.id, element="wall column", load_kN=w, capacity_kN=cap,
+                            quantity="C_concentrate_kN_m2", needed=need, unit="kN/m²"))
+        else:
+            out.append(dict(id=c.id, element="column", load_kN=w, capacity_kN=cap, quantity="C_col_kN",
+                            needed=w, unit="kN"))
+    for b, w, cap, ok in zip(grid.beams, analysis.beam_load_kN, analysis.beam_capacity_kN, analysis.beam_feasible):
+        if ok:
+            continue
+        if cap is None:
+            out.append(dict(id=b.id, element="beam", load_kN=w, capacity_kN=None, quantity="span_m",
+                            needed=max_span_m, unit="m", span_m=b.length_m))
+        elif w > cap * (1 + 1e-9) + 1e-9:
+            out.append(dict(id=b.id, element="wall", load_kN=w, capacity_kN=cap, quantity="C_wall_kN_m2",
+                            needed=w / (b.length_m * T), unit="kN/m²"))
+    for sl, ok in zip(grid.slabs, analysis.slab_feasible):
+        if not ok:
+            x0, y0, x1, y1 = sl.rect
+            out.append(dict(id=sl.id, element="slab", load_kN=None, capacity_kN=None, quantity="span_m",
+                            needed=max_span_m, unit="m", span_m=min(x1 - x0, y1 - y0),
+                            size_m=(x1 - x0, y1 - y0)))
+    for item in out:
+        item["level"] = grid.level_index
+    return out
 
 
 def unstable_slabs(grid: Grid, analysis: LevelAnalysis, min_slab_m: float = 0.8) -> list[int]:
@@ -96,9 +177,67 @@ def landing_centre(rect, blockers: _Blockers) -> tuple[float, float]:
     return x, y
 
 
+def _ids(items) -> str:
+    ids = [it["id"] for it in items]
+    if len(ids) <= 4:
+        return ", ".join(ids[:-1]) + (" and " if len(ids) > 1 else "") + ids[-1]
+    return f"{', '.join(ids[:3])} and {len(ids) - 3} more"
+
+
+def _g(v: float) -> str:
+    return f"{v:.3g}" if abs(v) < 1000 else f"{v:.0f}"
+
+
+def describe_limits(items, materials: Materials, C_col_kN: Optional[float] = None) -> list[str]:
+    """Plain sentences for the infeasible elements of :func:`limits`, one per kind.
+
+    Examples
+    --------
+    >>> describe_limits([dict(id="s0", element="slab", span_m=9.0, size_m=(12.0, 9.0))], Materials())
+    ['slab s0 (12 × 9 m) spans 9 m between its supports, more than the 8 m a 25 cm slab carries (§4.2)']
+    """
+    T = materials.wall_thickness_m
+    C_col = materials.C_col_kN if C_col_kN is None else C_col_kN
+    by: dict = {}
+    for it in items:
+        by.setdefault(it["element"], []).append(it)
+    out = []
+    if "wall" in by:
+        its = by["wall"]
+        q = max(it["needed"] for it in its) * T
+        out.append(f"{'wall' if len(its) == 1 else 'walls'} {_ids(its)} carry up to {_g(q)} kN/m, more than the "
+                   f"{_g(T * materials.C_wall_kN_m2)} kN/m a wall bears (C_wall {_g(materials.C_wall_kN_m2)} kN/m² × "
+                   f"{_g(T)} m, eq. 6)")
+    if "column" in by:
+        its = by["column"]
+        out.append(f"{'column' if len(its) == 1 else 'columns'} {_ids(its)} carry up to "
+                   f"{_g(max(it['load_kN'] for it in its))} kN, more than C_col {_g(C_col)} kN")
+    if "wall column" in by:
+        its = by["wall column"]
+        worst = max(its, key=lambda it: it["load_kN"] / it["capacity_kN"])
+        out.append(f"{'wall column' if len(its) == 1 else 'wall columns'} {_ids(its)} take up to "
+                   f"{_g(worst['load_kN'])} kN from beams where the wall bears {_g(worst['capacity_kN'])} kN "
+                   f"(C_concentrate {_g(materials.C_concentrate_kN_m2)} kN/m², eq. 7)")
+    if "beam" in by:
+        its = by["beam"]
+        out.append(f"{'beam' if len(its) == 1 else 'beams'} {_ids(its)} span up to "
+                   f"{_g(max(it['span_m'] for it in its))} m, more than the 8 m a real beam may span (§4.2)")
+    if "slab" in by:
+        its = by["slab"]
+        if len(its) == 1:
+            w, h = its[0]["size_m"]
+            out.append(f"slab {its[0]['id']} ({_g(w)} × {_g(h)} m) spans {_g(its[0]['span_m'])} m between its "
+                       "supports, more than the 8 m a 25 cm slab carries (§4.2)")
+        else:
+            out.append(f"slabs {_ids(its)} span up to {_g(max(it['span_m'] for it in its))} m between their "
+                       "supports, more than the 8 m a 25 cm slab carries (§4.2)")
+    return out
+
+
 def stabilize_grid(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN: Optional[float] = None,
-                   extra_segments=(), max_rounds: int = 12, min_slab_m: float = 0.8,
-                   cancel=None, deadline: float = math.inf) -> StabilizeResult:
+                   extra_segments=(), max_rounds: int = 12, min_slab_m: float = 2.0,
+                   cancel=None, deadline: float = math.inf,
+                   max_added_columns: Optional[int] = None) -> StabilizeResult:
     """Add columns and beams until the level is stable (§5, Fig. 2c–d).
 
     Parameters
@@ -117,36 +256,80 @@ def stabilize_grid(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN: O
     cancel : threading.Event, optional
     deadline : float
         ``time.perf_counter()`` value after which no further round starts.
+    max_added_columns : int, optional
+        Most real columns the rounds may add (default: one per 6 m² of slab).
+
+    Returns
+    -------
+    StabilizeResult
+        ``status`` "stable", or "unstable" with the grid of least overload found (the initial
+        grid when no round lowered it) and ``stopped`` saying why.
     """
     extra = list(extra_segments)
     analysis = analyze_grid(grid, materials, C_col_kN)
-    rounds = 0
+    if max_added_columns is None:
+        area = sum(s.area_m2 for s in grid.slabs if not s.is_void)
+        max_added_columns = max(4, int(area / 6.0))
+    n_real0 = sum(not c.is_wall for c in grid.columns)
+    best_over = overload(grid, analysis)
+    rounds = idle = 0
+    patience = 2
+    best = (grid, analysis, tuple(extra), 0)
+    stopped = "rounds"
     while not analysis.feasible and rounds < max_rounds:
-        if (cancel is not None and cancel.is_set()) or time.perf_counter() > deadline:
+        if cancel is not None and cancel.is_set():
+            stopped = "cancelled"
+            break
+        if time.perf_counter() > deadline:
+            stopped = "time limit"
             break
         slabs = unstable_slabs(grid, analysis, min_slab_m)
         if not slabs:
+            stopped = "no slab"
             break
         blockers = _Blockers(list(spec.segments) + extra)
         new = []
         for k in slabs:
-            x0, y0, x1, y1 = grid.slabs[k].rect
             x, y = landing_centre(grid.slabs[k].rect, blockers)
             for d in (_E, _N, _W, _S):
                 r = ray(x, y, d, blockers, "stabilize")
                 if r is not None:
                     new.append(r)
         if not new:
+            stopped = "no slab"
             break
+        trial = build_grid(spec, extra + new)
+        if sum(not c.is_wall for c in trial.columns) - n_real0 > max_added_columns:
+            stopped = "budget"
+            break
+        trial_analysis = analyze_grid(trial, materials, C_col_kN)
+        over = overload(trial, trial_analysis)
         extra += new
-        grid = build_grid(spec, extra)
-        analysis = analyze_grid(grid, materials, C_col_kN)
+        grid, analysis = trial, trial_analysis
         rounds += 1
+        if over < best_over - 1e-9 or analysis.feasible:
+            best_over, best, idle = over, (grid, analysis, tuple(extra), rounds), 0
+        else:
+            # a round may trade one excess for another (a split slab leaves a long beam that
+            # the next round splits): give it one more round before calling it no progress
+            idle += 1
+            if idle >= patience:
+                stopped = "no progress"
+                break
     if analysis.feasible:
         return StabilizeResult(grid, analysis, tuple(extra), rounds, "stable", "stable")
+    grid, analysis, extra, rounds = best
+    extra = list(extra)
+    if rounds == 0 and stopped == "budget":
+        stopped = "no progress"      # no round lowered the overload before the budget ran out
     bad = [c.id for c, ok in zip(grid.columns, analysis.column_feasible) if not ok]
     bad += [b.id for b, ok in zip(grid.beams, analysis.beam_feasible) if not ok]
     bad += [s.id for s, ok in zip(grid.slabs, analysis.slab_feasible) if not ok]
-    msg = (f"no stable grid after {rounds} rounds of added columns; still unstable: "
+    why = {"no progress": "more columns would not take load off them",
+           "budget": f"it would take more than {max_added_columns} added columns",
+           "no slab": "no slab next to them can be split again",
+           "rounds": f"{rounds} rounds of added columns did not reach it",
+           "time limit": "the time limit was reached", "cancelled": "cancelled"}[stopped]
+    msg = (f"no stable grid ({why}); still unstable: "
            f"{', '.join(bad[:8])}{' …' if len(bad) > 8 else ''}")
-    return StabilizeResult(grid, analysis, tuple(extra), rounds, "unstable", msg)
+    return StabilizeResult(grid, analysis, tuple(extra), rounds, "unstable", msg, stopped)
