@@ -200,7 +200,7 @@ BAD_PROGRAMS = [
     ("zero area", {"schema": 1, "rooms": [{"name": "a", "area_m2": 0}]}, "rooms[0].area_m2"),
     ("duplicate name", {"schema": 1, "rooms": [{"name": "a", "area_m2": 1}, {"name": "a", "area_m2": 2}]}, "rooms[1].name"),
     ("storey out of range", {"schema": 1, "storeys": 2, "rooms": [{"name": "a", "area_m2": 1, "storey": 2}]}, "rooms[0].storey"),
-    ("bad kind", {"schema": 1, "rooms": [{"name": "a", "area_m2": 1, "kind": "dungeon"}]}, "rooms[0].kind"),
+    ("kind not a word", {"schema": 1, "rooms": [{"name": "a", "area_m2": 1, "kind": 3}]}, "rooms[0].kind"),
     ("negative panel", {"schema": 1, "rooms": [{"name": "a", "area_m2": 1}], "panels_m": [0.6, -1]}, "panels_m[1]"),
     ("bad outline", {"schema": 1, "rooms": [{"name": "a", "area_m2": 1}], "outline_m": [10]}, "outline_m"),
     ("NaN weight", '{"schema": 1, "rooms": [{"name": "a", "area_m2": 1}], "weights": {"area": NaN}}', "weights.area"),

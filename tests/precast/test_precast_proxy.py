@@ -16,10 +16,15 @@ def _two_rooms(areas=(12.0, 12.0), weights=Weights(), split=3.0):
 
 
 def test_cost_terms_by_hand():
-    """a: 3 × 4 (target 12), b: 5 × 4 hall (target 12, no aspect term)."""
+    """a: 3 × 4 (target 12), b: 5 × 4 hall (target 12, no aspect term).
+
+    The targets are proportions of the 8 × 4 outline: scaled to 16 m² each, with mean 16, so
+    the relative eq. (2) is 16² · ((1 − 12/16)² + (1 − 20/16)²) = 256 · 2/16 = 32 m⁴.
+    """
     prob = build_problem(_two_rooms())
+    assert prob.A.tolist() == [16.0, 16.0]
     t = prob.terms(prob.z0)
-    assert t["area"] == pytest.approx((12 - 12) ** 2 + (12 - 20) ** 2)           # eq. (2)
+    assert t["area"] == pytest.approx(16 ** 2 * ((1 - 12 / 16) ** 2 + (1 - 20 / 16) ** 2))  # eq. (2), relative
     assert t["aspect"] == pytest.approx(((3 - 4) / 4) ** 2)                        # eq. (3), hall exempt
     assert t["boundary"] == pytest.approx(0.0)                                     # eq. (4): sides fully used
     # eq. (5): inner faces (extent − 0.2 m) 2.8, 3.8, 4.8, 3.8 against the nearest lengths the

@@ -1,9 +1,12 @@
 """Command line of the Precast tool.
 
-    python -m lib.solvers.precast layout program.json [--no-optimize] [--time-limit S]
+    python -m lib.solvers.precast layout program.json [--no-optimize] [--time-limit S] [--keep-outline]
     python -m lib.solvers.precast fill --length L --panels w1,w2,...
-    python -m lib.solvers.precast move-wall layout.json --storey S --at X,Y --offset D
-    python -m lib.solvers.precast swap layout.json ROOM_A ROOM_B
+    python -m lib.solvers.precast move-wall layout.json --storey S --at X,Y --offset D [--keep-outline]
+    python -m lib.solvers.precast swap layout.json ROOM_A ROOM_B [--keep-outline]
+
+``--keep-outline`` keeps the outer walls where the program puts them during the casting;
+the output's ``outline_cuts`` says how many cut panels that costs.
     python -m lib.solvers.precast building layout.json     (the layout as a Building document)
 
 Each verb prints one JSON object on stdout. A bad document or input exits with status 2
@@ -52,6 +55,7 @@ def main(argv=None) -> int:
     a.add_argument("program")
     a.add_argument("--no-optimize", action="store_true")
     a.add_argument("--time-limit", type=float, default=10.0)
+    a.add_argument("--keep-outline", action="store_true")
     f = sub.add_parser("fill")
     f.add_argument("--length", required=True)
     f.add_argument("--panels", required=True)
@@ -60,10 +64,12 @@ def main(argv=None) -> int:
     m.add_argument("--storey", type=int, default=0)
     m.add_argument("--at", required=True)
     m.add_argument("--offset", type=float, required=True)
+    m.add_argument("--keep-outline", action="store_true")
     s = sub.add_parser("swap")
     s.add_argument("layout")
     s.add_argument("room_a")
     s.add_argument("room_b")
+    s.add_argument("--keep-outline", action="store_true")
     b = sub.add_parser("building")
     b.add_argument("layout")
     try:
@@ -91,12 +97,15 @@ def _run(args):
         return fill.to_dict()
     if args.verb == "layout":
         program = Program.from_json(_read(args.program))
-        return explore.generate_layout(program, optimize=not args.no_optimize, time_limit_s=args.time_limit).to_dict()
+        return explore.generate_layout(program, optimize=not args.no_optimize, time_limit_s=args.time_limit,
+                                       keep_outline=args.keep_outline).to_dict()
     if args.verb == "move-wall":
         x, y = _numbers(args.at, "--at", 2)
-        return explore.move_wall(_layout(args.layout), args.storey, x, y, args.offset).to_dict()
+        return explore.move_wall(_layout(args.layout), args.storey, x, y, args.offset,
+                                 keep_outline=args.keep_outline).to_dict()
     if args.verb == "swap":
-        return explore.swap_rooms(_layout(args.layout), args.room_a, args.room_b).to_dict()
+        return explore.swap_rooms(_layout(args.layout), args.room_a, args.room_b,
+                                  keep_outline=args.keep_outline).to_dict()
     if args.verb == "building":
         from .casting import cast_layout
         layout = _layout(args.layout)

@@ -33,6 +33,17 @@ Choices the paper leaves open:
   to stay; the storeys of a building share the moved outline and stair.
 - **Several storeys** are cast floor by floor; the storey holding the first stair goes
   first and fixes the outline and stair lines for the others (§6, last paragraph).
+- **Areas**: the traverse alone would move every line by up to ``max_shift_m`` for a
+  fillable layer, which takes a 1.5 m wide toilet 20 % or more off its area (the proxy
+  optimization had brought it within 1 %). Each line is placed, first, so that the rooms on
+  either side of it stay within ``AREA_TOLERANCE`` of their target scaled to the outline
+  (:func:`~lib.solvers.precast.layout.scaled_targets_m2`) — the candidates include the
+  positions that restore a room's area exactly, and the y pass, which runs on the moved x
+  lines, can make up what the x pass took — then for the most fillable layers, then for the
+  least move; when no position within the move limit keeps a room inside, the least excess
+  wins. 16 % keeps the cut counts of the five example programs within a third of the
+  cuts-only traverse (24 → 32 on the 14-room apartment, the others equal or within 10 %)
+  while no room ends more than 19 % from its scaled target (``benchmarks/precast.py``).
 - **Never worse**: if the traverse would need more cuts than direct casting on a storey,
   that storey keeps its direct casting.
 """
@@ -46,7 +57,10 @@ from typing import Callable, Optional
 import numpy as np
 
 from .fill import Fill, Filler, to_mm
-from .layout import Grid, Layout, PlacedRoom, NO_ROOM, WallSegment, wall_edges, wall_segments
+from .layout import Grid, Layout, PlacedRoom, NO_ROOM, WallSegment, scaled_targets_m2, wall_edges, wall_segments
+
+AREA_TOLERANCE = 0.16  # the traverse keeps each room within 16 % of its scaled target where it can  # the traverse keeps each room within 8 % of its area before casting
+
 
 WINDOW_KINDS = ("living", "dining", "bedroom", "kitchen", "study", "office", "meeting", "room")
 ENTRANCE_KINDS = ("entry", "porch", "hall", "living")
@@ -139,6 +153,16 @@ class CastingResult:
     max_shift_m: float
     seconds: float
     status: str
+    keep_outline: bool = False
+    cuts_outline_free: Optional[int] = None
+
+    @property
+    def outline_cuts(self) -> Optional[int]:
+        """With ``keep_outline``: the cut panels that keeping the outline costs (the optimized
+        cuts minus those of the same traverse free to move the outer walls); else None."""
+        if self.cuts_outline_free is None:
+            return None
+        return self.cuts_optimized - self.cuts_outline_free
 
 
 # ---- the wall-segment types of Fig. 7 ------------------------------------------------------
@@ -334,9 +358,67 @@ def _build_storey(layout: Layout, storey: int, t_half: int, extra_doors=()) -> _
                    _place_openings(layout, storey, g, xs, ys, t_half, extra_doors), t_half)
 
 
+class _RoomAreas:
+    """Room areas along one axis of the traverse, to keep each room near its reference area.
+
+    ``strip[i, a]`` is room ``i``'s extent (mm) across cell column ``a`` of the axis, so its
+    area on grid lines ``c`` is ``Σ_a (c[a+1] − c[a]) · strip[i, a]``; ``reference[i]`` is the
+    area (mm²) the casting should stay near. While line ``j`` is placed, the lines before it
+    are at their new positions and the lines after it still at their old ones: that predicts
+    the area of every room on either side of ``j``.
+    """
+
+    def __init__(self, labels: np.ndarray, axis: str, across: np.ndarray, reference: np.ndarray, tolerance: float,
+                 coords: np.ndarray):
+        lab = labels if axis == "x" else labels.T
+        widths = np.diff(across).astype(float)
+        n = len(reference)
+        self.strip = np.zeros((n, lab.shape[0]))
+        for i in range(n):
+            self.strip[i] = ((lab == i) * widths[None, :]).sum(axis=1)
+        self.reference = reference.astype(float)
+        self.tolerance = tolerance
+        self.coords = coords.astype(float)
+
+    def touching(self, j: int) -> np.ndarray:
+        """Rooms with a cell on either side of line ``j``."""
+        left = self.strip[:, j - 1] if j >= 1 else 0
+        right = self.strip[:, j] if j < self.strip.shape[1] else 0
+        return np.nonzero((left + right) > 0)[0]
+
+    def _lines(self, j: int, x: float, new: np.ndarray) -> np.ndarray:
+        lines = self.coords.copy()
+        lines[:j] = new[:j]
+        lines[j] = x
+        return lines
+
+    def excess(self, rooms: np.ndarray, j: int, x: int, new: np.ndarray) -> float:
+        area = self.strip[rooms] @ np.diff(self._lines(j, x, new))
+        ref = self.reference[rooms]
+        dev = np.abs(area / np.where(ref > 0, ref, 1.0) - 1.0)
+        return float(np.sum(np.maximum(0.0, dev - self.tolerance)))
+
+    def keeping_positions(self, rooms: np.ndarray, j: int, new: np.ndarray) -> list[int]:
+        """For each room, the position of line ``j`` that gives it exactly its reference area."""
+        out = []
+        for i in rooms:
+            slope = (self.strip[i, j - 1] if j >= 1 else 0.0) - (self.strip[i, j] if j < self.strip.shape[1] else 0.0)
+            if abs(slope) < 1e-9:
+                continue
+            area = float(self.strip[i] @ np.diff(self._lines(j, self.coords[j], new)))
+            out.append(int(round(self.coords[j] + (self.reference[i] - area) / slope)))
+        return out
+
+
 def _traverse(coords: np.ndarray, layers: list[Layer], axis: str, holes: dict, filler: Filler,
-              max_shift: int, pinned: dict[int, int], min_cell: int) -> np.ndarray:
-    """Move the grid lines of one axis in order so that most layers become fillable (§6 (iii))."""
+              max_shift: int, pinned: dict[int, int], min_cell: int,
+              areas: Optional["_RoomAreas"] = None) -> np.ndarray:
+    """Move the grid lines of one axis in order so that most layers become fillable (§6 (iii)).
+
+    With ``areas``, a line position that would take a room on either side of it further
+    than ``areas.tolerance`` from its reference area is only chosen when no position keeps
+    them within (module notes, "Areas").
+    """
     new = coords.copy()
     ending: dict[int, list] = {}
     for L in layers:
@@ -353,6 +435,11 @@ def _traverse(coords: np.ndarray, layers: list[Layer], axis: str, holes: dict, f
             continue
         mine = ending.get(j, [])
         cands = {int(np.clip(coords[j], lo, hi))}
+        near = areas.touching(j) if areas is not None else ()
+        if len(near):
+            for keep in areas.keeping_positions(near, j, new):
+                if lo <= keep <= hi:
+                    cands.add(int(keep))
         for L in mine:
             base = new[L.p] + L.start_off - L.end_off + holes.get((L.axis, L.line, L.face, L.p), 0)
             want = coords[j] - base
@@ -366,7 +453,8 @@ def _traverse(coords: np.ndarray, layers: list[Layer], axis: str, holes: dict, f
             for L in mine:
                 length = x + L.end_off - (new[L.p] + L.start_off) - holes.get((L.axis, L.line, L.face, L.p), 0)
                 good += filler.is_fillable_mm(int(length))
-            return (-good, abs(x - coords[j]))
+            excess = areas.excess(near, j, x, new) if len(near) else 0.0
+            return (round(excess, 6), -good, abs(x - coords[j]))
 
         new[j] = min(cands, key=score)
     return new
@@ -415,7 +503,8 @@ def _holes_before(st: _Storey) -> dict:
 
 def cast_layout(layout: Layout, max_shift_m: float = 0.3, keep_outline: bool = False, optimize: bool = True,
                 time_limit_s: float = 5.0, extra_doors=(), cancel: Optional[threading.Event] = None,
-                progress: Optional[Callable[[float, str], None]] = None) -> CastingResult:
+                progress: Optional[Callable[[float, str], None]] = None,
+                area_tolerance: Optional[float] = AREA_TOLERANCE) -> CastingResult:
     """Cast a tiled layout with the program's panels, directly and after the wall traverse (§6).
 
     Parameters
@@ -425,7 +514,8 @@ def cast_layout(layout: Layout, max_shift_m: float = 0.3, keep_outline: bool = F
     max_shift_m : float
         Largest move of a wall line (m) the traverse may make.
     keep_outline : bool
-        Keep the outer walls where they are.
+        Keep the outer walls where the user put them; the layers along them then take cut
+        panels where the traverse would have moved the outline.
     optimize : bool
         Run the traverse (False: direct casting only, the optimized fields repeat it).
     time_limit_s : float
@@ -437,6 +527,9 @@ def cast_layout(layout: Layout, max_shift_m: float = 0.3, keep_outline: bool = F
         Stops after the current storey.
     progress : callable, optional
         ``progress(fraction, message)``.
+    area_tolerance : float or None
+        Largest relative change of a room's area the traverse makes for the sake of fewer
+        cuts (module notes, "Areas"); None lets it move lines for cuts alone, as the paper does.
 
     Returns
     -------
@@ -469,6 +562,7 @@ def cast_layout(layout: Layout, max_shift_m: float = 0.3, keep_outline: bool = F
     results: dict[int, tuple] = {}
     status = "ok"
     max_shift = to_mm(max_shift_m)
+    scaled = scaled_targets_m2(layout)
     for n_done, s in enumerate(order):
         st = storeys[s]
         if not optimize or (cancel is not None and cancel.is_set()) or time.perf_counter() - t0 > time_limit_s:
@@ -484,8 +578,14 @@ def cast_layout(layout: Layout, max_shift_m: float = 0.3, keep_outline: bool = F
         if keep_outline:
             pin_x[len(st.xs) - 1], pin_y[len(st.ys) - 1] = W, H
         holes = _holes_before(st)
-        nxs = _traverse(st.xs, st.layers, "x", holes, filler, max_shift, pin_x, t_mm + 1)
-        nys = _traverse(st.ys, st.layers, "y", holes, filler, max_shift, pin_y, t_mm + 1)
+        ax = ay = None
+        if area_tolerance is not None:
+            before = scaled * 1e6
+            ax = _RoomAreas(st.labels, "x", st.ys, before, area_tolerance, st.xs)
+        nxs = _traverse(st.xs, st.layers, "x", holes, filler, max_shift, pin_x, t_mm + 1, ax)
+        if area_tolerance is not None:
+            ay = _RoomAreas(st.labels, "y", nxs, before, area_tolerance, st.ys)
+        nys = _traverse(st.ys, st.layers, "y", holes, filler, max_shift, pin_y, t_mm + 1, ay)
         moved = _Storey(s, nxs, nys, st.labels, st.layers,
                         [_move_opening(op, st, nxs, nys) for op in st.openings], st.t_half)
         moved.openings = _slide_openings(moved, filler)
@@ -529,10 +629,14 @@ def cast_layout(layout: Layout, max_shift_m: float = 0.3, keep_outline: bool = F
         counts += np.array(p.fill.counts)
     counts = tuple(int(c) for c in counts)
     special = sum(2 * (1 if op.kind == "door" else 2) for op in ops_opt)
+    free = None
+    if keep_outline and optimize:
+        free = cast_layout(layout, max_shift_m, False, True, time_limit_s, extra_doors, cancel, None,
+                           area_tolerance).cuts_optimized
     return CastingResult(adjusted, tuple(p for ps in direct for p in ps), pieces_opt,
                          tuple(op for st in storeys for op in st.openings), ops_opt, int(cuts_direct),
                          int(sum(p.is_cut for p in pieces_opt)), counts, special, shift / 1000.0,
-                         time.perf_counter() - t0, status)
+                         time.perf_counter() - t0, status, keep_outline, free)
 
 
 def _is_stair_line(layout: Layout, storey: int, v_mm, axis: str) -> bool:

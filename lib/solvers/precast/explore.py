@@ -35,8 +35,8 @@ import numpy as np
 
 from lib.model import Program
 from .casting import CastingResult, cast_layout
-from .layout import (Grid, Layout, PlacedRoom, WallSegment, cells_to_rects, connection_length_m,
-                     missing_adjacencies, wall_segments)
+from .layout import (AreaError, Grid, Layout, PlacedRoom, WallSegment, area_errors, cells_to_rects,
+                     connection_length_m, missing_adjacencies, wall_segments)
 from .partition import impossible_connections, initial_layout
 from .proxy import ProxyResult, optimize_proxies
 from .regenerate import RegenerationResult, regenerate
@@ -63,6 +63,12 @@ class LayoutResult:
     seconds: float
     status: str
     impossible: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
+
+    @property
+    def area_errors(self) -> tuple[AreaError, ...]:
+        """Each room's area against its target scaled to the outline."""
+        return area_errors(self.layout)
 
     def building(self, storey_height_m: float = 3.0):
         """The layout as a Building, with the casting's windows and entrance on the outline."""
@@ -88,6 +94,12 @@ class LayoutResult:
             "panels": {"widths_m": list(prog.panels_m), "counts": list(c.panels) if c else None,
                        "cut_panels": c.cuts_optimized if c else None,
                        "opening_panels": c.special_panels if c else None},
+            "keep_outline": bool(c.keep_outline) if c else False,
+            "outline_cuts": c.outline_cuts if c else None,
+            "areas": [e.to_dict() for e in self.area_errors],
+            "area_error_mean": round(float(np.mean([abs(e.error) for e in self.area_errors])), 4),
+            "area_error_max": round(float(np.max([abs(e.error) for e in self.area_errors])), 4),
+            "notes": list(self.notes),
             "cost": {"before": self.proxy.cost_before, "after": self.proxy.cost_after} if self.proxy else None,
             "status": self.status,
             "seconds": round(self.seconds, 4),
@@ -134,8 +146,13 @@ def _routes(layout: Layout, missing) -> tuple[tuple[str, ...], ...]:
 
 def run_pipeline(start: Layout, optimize: bool = True, cast: bool = True, time_limit_s: float = 10.0,
                  cancel: Optional[threading.Event] = None,
-                 progress: Optional[Callable[[float, str], None]] = None, t0: Optional[float] = None) -> LayoutResult:
-    """Optimize, regenerate and cast ``start`` (§5.2, §5.3, §6)."""
+                 progress: Optional[Callable[[float, str], None]] = None, t0: Optional[float] = None,
+                 keep_outline: bool = False) -> LayoutResult:
+    """Optimize, regenerate and cast ``start`` (§5.2, §5.3, §6).
+
+    ``keep_outline`` keeps the outer walls where they are during the casting (the paper lets
+    the traverse move them); the casting then says how many cuts that costs.
+    """
     t0 = time.perf_counter() if t0 is None else t0
 
     def sub(lo, hi):
@@ -158,18 +175,18 @@ def run_pipeline(start: Layout, optimize: bool = True, cast: bool = True, time_l
         # doors along the routes that restore lost connections (§5.1 (ii))
         routes = _routes(layout, missing_adjacencies(layout))
         extra = tuple((r[k], r[k + 1]) for r in routes if len(r) > 2 for k in range(len(r) - 1))
-        casting = cast_layout(layout, time_limit_s=remaining, extra_doors=extra, cancel=cancel,
-                              progress=sub(0.7, 1.0))
+        casting = cast_layout(layout, keep_outline=keep_outline, time_limit_s=remaining, extra_doors=extra,
+                              cancel=cancel, progress=sub(0.7, 1.0))
         layout = casting.layout
     missing = tuple(missing_adjacencies(layout))
     impossible = impossible_connections(layout.program) if missing else ()
     return LayoutResult(layout, start, proxy, regen, casting, missing, _routes(layout, missing),
-                        time.perf_counter() - t0, status, impossible)
+                        time.perf_counter() - t0, status, impossible, layout.program.kind_notes())
 
 
 def generate_layout(program: Program, optimize: bool = True, cast: bool = True, time_limit_s: float = 10.0,
                     cancel: Optional[threading.Event] = None,
-                    progress: Optional[Callable[[float, str], None]] = None) -> LayoutResult:
+                    progress: Optional[Callable[[float, str], None]] = None, keep_outline: bool = False) -> LayoutResult:
     """A layout for a program: partition, optimization, regeneration, casting.
 
     Parameters
@@ -183,10 +200,15 @@ def generate_layout(program: Program, optimize: bool = True, cast: bool = True, 
     cancel : threading.Event, optional
     progress : callable, optional
         ``progress(fraction, message)``.
+    keep_outline : bool
+        Keep the outer walls on the program's outline during the casting (cut panels along
+        them instead); ``result.casting.outline_cuts`` says what that costs.
 
     Returns
     -------
     LayoutResult
+        ``area_errors`` give each room's area against its target scaled to the outline;
+        ``notes`` say how room kinds outside ``ROOM_KINDS`` were read.
 
     Raises
     ------
@@ -197,7 +219,7 @@ def generate_layout(program: Program, optimize: bool = True, cast: bool = True, 
     if progress:
         progress(0.0, "partitioning the outline")
     start = initial_layout(program, time_limit_s=0.4 * time_limit_s)
-    result = run_pipeline(start, optimize, cast, time_limit_s, cancel, progress, t0)
+    result = run_pipeline(start, optimize, cast, time_limit_s, cancel, progress, t0, keep_outline)
     if optimize and result.missing_adjacencies and not (cancel is not None and cancel.is_set()):
         result = reconnect(result, max(0.1, time_limit_s - (time.perf_counter() - t0)), cancel)
     return replace(result, seconds=time.perf_counter() - t0)
@@ -218,7 +240,8 @@ def reconnect(result: LayoutResult, time_limit_s: float = 10.0, cancel=None) -> 
         cand = swap_to_connect(cand, s, fixed)
     if len(missing_adjacencies(cand)) >= len(missing_adjacencies(layout)):
         return result
-    again = run_pipeline(cand, True, result.casting is not None, time_limit_s, cancel)
+    keep = bool(result.casting is not None and result.casting.keep_outline)
+    again = run_pipeline(cand, True, result.casting is not None, time_limit_s, cancel, keep_outline=keep)
     if len(again.missing_adjacencies) < len(result.missing_adjacencies):
         return replace(again, start=result.start)
     return result
@@ -320,12 +343,13 @@ def _depth_behind(labels, g: Grid, room: int, horiz: bool, wall: float, a0: floa
 
 
 def move_wall(layout: Layout, storey: int, x_m: float, y_m: float, offset_m: float, optimize: bool = True,
-              cast: bool = True, time_limit_s: float = 10.0, cancel=None, progress=None) -> LayoutResult:
+              cast: bool = True, time_limit_s: float = 10.0, cancel=None, progress=None,
+              keep_outline: bool = False) -> LayoutResult:
     """Drag the inner wall nearest ``(x_m, y_m)`` by ``offset_m`` (m) and re-run the pipeline (§5.1 (i))."""
     t0 = time.perf_counter()
     seg = find_segment(layout, storey, x_m, y_m)
     moved = apply_wall_move(layout, seg, offset_m)
-    return run_pipeline(moved, optimize, cast, time_limit_s, cancel, progress, t0)
+    return run_pipeline(moved, optimize, cast, time_limit_s, cancel, progress, t0, keep_outline)
 
 
 def apply_swap(layout: Layout, a: str, b: str) -> Layout:
@@ -348,21 +372,21 @@ def apply_swap(layout: Layout, a: str, b: str) -> Layout:
 
 
 def swap_rooms(layout: Layout, a: str, b: str, optimize: bool = True, cast: bool = True,
-               time_limit_s: float = 10.0, cancel=None, progress=None) -> LayoutResult:
+               time_limit_s: float = 10.0, cancel=None, progress=None, keep_outline: bool = False) -> LayoutResult:
     """Swap two rooms and re-run the pipeline (§5.1 (ii))."""
     t0 = time.perf_counter()
-    return run_pipeline(apply_swap(layout, a, b), optimize, cast, time_limit_s, cancel, progress, t0)
+    return run_pipeline(apply_swap(layout, a, b), optimize, cast, time_limit_s, cancel, progress, t0, keep_outline)
 
 
 def layout_variations(program: Program, count: int = 3, seed: int = 0, time_limit_s: float = 10.0,
-                      cancel=None, progress=None) -> list[LayoutResult]:
+                      cancel=None, progress=None, keep_outline: bool = False) -> list[LayoutResult]:
     """Several design variations of one program (Fig. 6): random swaps of comparable rooms.
 
     The first variation is the generated layout; each further one swaps a random pair of
     rooms of one storey whose areas are within a factor 1.6 and re-runs the pipeline.
     """
     rng = np.random.default_rng(seed)
-    base = generate_layout(program, time_limit_s=time_limit_s / max(1, count), cancel=cancel)
+    base = generate_layout(program, time_limit_s=time_limit_s / max(1, count), cancel=cancel, keep_outline=keep_outline)
     out = [base]
     tries = 0
     while len(out) < count and tries < 20 * count:
@@ -379,7 +403,7 @@ def layout_variations(program: Program, count: int = 3, seed: int = 0, time_limi
         if min(ri.target_m2, rj.target_m2) * 1.6 < max(ri.target_m2, rj.target_m2):
             continue
         res = run_pipeline(apply_swap(base.start, ri.name, rj.name), time_limit_s=time_limit_s / max(1, count),
-                           cancel=cancel)
+                           cancel=cancel, keep_outline=keep_outline)
         out.append(res)
         if progress:
             progress(len(out) / count, f"variation {len(out)} of {count}")

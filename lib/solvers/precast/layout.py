@@ -359,6 +359,61 @@ def missing_adjacencies(layout: Layout) -> list[tuple[str, str]]:
     return out
 
 
+@dataclass(frozen=True)
+class AreaError:
+    """One room's area against its target scaled to the outline (m², and the relative error)."""
+
+    name: str
+    storey: int
+    area_m2: float
+    target_m2: float
+    scaled_target_m2: float
+
+    @property
+    def error(self) -> float:
+        """Signed relative error ``(area − scaled target) / scaled target``."""
+        return (self.area_m2 - self.scaled_target_m2) / self.scaled_target_m2
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "storey": self.storey, "area_m2": round(self.area_m2, 4),
+                "target_m2": round(self.target_m2, 4), "scaled_target_m2": round(self.scaled_target_m2, 4),
+                "error": round(self.error, 4)}
+
+
+def scaled_targets_m2(layout: Layout, outline_m: Optional[tuple[float, float]] = None) -> np.ndarray:
+    """Every room's target area scaled so that each storey's targets fill its outline (m²).
+
+    A program's areas are proportions of the outline: rooms fill the whole rectangle, so
+    when the targets sum to less (or more) than the outline the surplus is shared in
+    proportion to the targets, never left to whichever room absorbs it most cheaply.
+
+    Examples
+    --------
+    >>> from lib.model import Program, ProgramRoom
+    >>> p = Program(rooms=(ProgramRoom("a", 30.0), ProgramRoom("b", 10.0)), outline_m=(10.0, 5.0))
+    >>> lay = Layout(p, (10.0, 5.0), (PlacedRoom("a", "room", 0, ((0, 0, 7, 5),), 30.0),
+    ...                                PlacedRoom("b", "room", 0, ((7, 0, 10, 5),), 10.0)))
+    >>> scaled_targets_m2(lay).tolist()
+    [37.5, 12.5]
+    """
+    W, H = outline_m or layout.outline_m
+    targets = np.array([r.target_m2 for r in layout.rooms], dtype=float)
+    out = targets.copy()
+    for s in range(layout.program.storeys):
+        idx = layout.storey_rooms(s)
+        total = targets[idx].sum()
+        if idx and total > 0:
+            out[idx] = targets[idx] * (W * H / total)
+    return out
+
+
+def area_errors(layout: Layout) -> tuple[AreaError, ...]:
+    """Each room's area against its scaled target (:func:`scaled_targets_m2`), in room order."""
+    scaled = scaled_targets_m2(layout)
+    return tuple(AreaError(r.name, r.storey, r.area_m2, r.target_m2, float(scaled[i]))
+                 for i, r in enumerate(layout.rooms))
+
+
 # ---- to the Structure tool -------------------------------------------------------------
 
 def layout_to_building(layout: Layout, storey_height_m: float = 3.0, name: str = "", openings=()) -> Building:

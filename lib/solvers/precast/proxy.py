@@ -5,7 +5,7 @@ minimise eq. (1)
 
     C = λ_a·C_a + λ_r·C_r + λ_b·C_b + λ_c·C_c
 
-with eq. (2) ``C_a = Σ (A_i − u_i v_i)²``, eq. (3) ``C_r = Σ ((u_i − v_i)/max(u_i, v_i))²``
+with eq. (2) ``C_a`` (relative, see below), eq. (3) ``C_r = Σ ((u_i − v_i)/max(u_i, v_i))²``
 (not for hall, entry, porch, stair), eq. (4) ``C_b = Σ_k (l_b[k] − Σ_j l_j^k)²`` over the four
 outline sides of every storey, and eq. (5) ``C_c = Σ (l_i − Σ_j w_j n_j^i)²`` over the walls,
 subject to linear constraints: neighbourhood consistency (``x_j − x_i = u_i/2 + u_j/2`` for a
@@ -16,6 +16,15 @@ storey's. The paper used ALGLIB's active-set
 equalities, which solves the same nonlinear-least-squares-under-linear-constraints problem.
 
 Choices the paper leaves open:
+
+- **Areas are proportions.** Eq. (2) reads ``C_a = Σ (A_i − u_i v_i)²`` with the program's
+  areas. When the targets sum to less than the outline, that absolute form hands the surplus
+  to whichever room absorbs it most cheaply (a 4 m² store grew to 6.84 m², +47 % over its
+  share, while an 8 m² hall kept exactly 8). We scale each storey's targets to the outline's
+  area first (:func:`~lib.solvers.precast.layout.scaled_targets_m2`) and weigh each room's
+  *relative* error: ``C_a = Ā² Σ (1 − u_i v_i / A'_i)²``, ``A'`` the scaled targets and
+  ``Ā`` their mean, so the term keeps the paper's m⁴ magnitude (and its λ = 1 balance
+  against eqs. 3–5) while a small room's error counts as much as a large one's.
 
 - **Boundary walls of eq. (4)** are the sides of the rooms that touch an outline side in
   the layout being optimized (the topology is frozen during one optimization).
@@ -58,7 +67,7 @@ from scipy.linalg import null_space
 from scipy.optimize import minimize
 
 from .fill import Filler, to_mm
-from .layout import Layout, PlacedRoom
+from .layout import Layout, PlacedRoom, scaled_targets_m2
 
 NO_ASPECT_KINDS = ("hall", "entry", "porch", "stair")
 DOOR_SLACK_M = 0.6   # kept beyond door + wall where the start has it: the casting moves each wall line ≤ 0.3 m
@@ -71,6 +80,7 @@ class ProxyProblem:
 
     z0: np.ndarray
     A: np.ndarray
+    area_scale_m4: float
     aspect: np.ndarray
     boundary_groups: tuple[tuple[float, np.ndarray, np.ndarray], ...]
     wall_targets: np.ndarray
@@ -89,7 +99,7 @@ class ProxyProblem:
     def terms(self, z: np.ndarray) -> dict[str, float]:
         n = self.n
         u, v = z[2 * n:3 * n], z[3 * n:]
-        ca = float(np.sum((self.A - u * v) ** 2))
+        ca = float(self.area_scale_m4 * np.sum((1.0 - u * v / self.A) ** 2))
         m = np.maximum(u, v)
         cr = float(np.sum(self.aspect * ((u - v) / m) ** 2))
         cb = 0.0
@@ -109,9 +119,9 @@ class ProxyProblem:
         la, lr, lb, lc = self.weights
         u, v = z[2 * n:3 * n], z[3 * n:]
         g = np.zeros_like(z)
-        ra = self.A - u * v
-        gu = la * (-2 * ra * v)
-        gv = la * (-2 * ra * u)
+        ra = 1.0 - u * v / self.A
+        gu = la * self.area_scale_m4 * (-2 * ra * v / self.A)
+        gv = la * self.area_scale_m4 * (-2 * ra * u / self.A)
         # eq. (3): d/du ((u-v)/max)^2, branch by which side is longer
         d = u - v
         ulong = u >= v
@@ -145,7 +155,8 @@ def build_problem(layout: Layout, keep_boundary: bool = True) -> ProxyProblem:
     u = rects[:, 2] - rects[:, 0]
     v = rects[:, 3] - rects[:, 1]
     z0 = np.concatenate([x, y, u, v])
-    A = np.array([r.target_m2 for r in rooms], dtype=float)
+    A = scaled_targets_m2(layout)
+    area_scale = float(np.mean(A) ** 2)
     aspect = np.array([0.0 if r.kind in NO_ASPECT_KINDS else 1.0 for r in rooms])
     groups = []
     for s in range(prog.storeys):
@@ -241,7 +252,7 @@ def build_problem(layout: Layout, keep_boundary: bool = True) -> ProxyProblem:
     lower = np.concatenate([np.zeros(2 * n), np.minimum(least, u), np.minimum(least, v)])
     upper = np.concatenate([np.full(n, W), np.full(n, H), np.full(n, W), np.full(n, H)])
     w = prog.weights
-    return ProxyProblem(z0, A, aspect, tuple(groups), wall_targets, (w.area, w.aspect, w.boundary, w.precast),
+    return ProxyProblem(z0, A, area_scale, aspect, tuple(groups), wall_targets, (w.area, w.aspect, w.boundary, w.precast),
                         A_eq, b_eq, np.array(ub_rows), np.array(ub_b), lower, upper)
 
 
