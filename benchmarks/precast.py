@@ -74,6 +74,23 @@ def main():
     print(f"{'paper, Fig. 8 plan 1':34s} {'':10s} {'':7s} {56:11d} {20:8d} {1 - 20 / 56:6.0%}")
     print(f"{'paper, Fig. 8 plan 2':34s} {'':10s} {'':7s} {72:11d} {26:8d} {1 - 26 / 72:6.0%}   (target ≥ 65 %)")
     print()
+    print("Areas against the targets scaled to the outline (a program's areas are proportions of it),")
+    print("and keeping the outline: the cut panels it costs (the traverse otherwise moves outer walls ≤ 0.3 m)")
+    print(f"{'example':34s} {'Σtarget/outline':>15s} {'mean err':>8s} {'max err':>7s} {'worst room':>16s} "
+          f"{'cuts':>5s} {'kept: cuts':>10s} {'+cuts':>5s} {'outline moved → kept':>24s}")
+    for name, p in progs.items():
+        free = generate_layout(p, time_limit_s=20.0)
+        kept = generate_layout(p, time_limit_s=20.0, keep_outline=True)
+        errs = free.area_errors
+        worst = max(errs, key=lambda e: abs(e.error))
+        W, H = p.outline_m
+        ratio = sum(r.area_m2 for r in p.rooms) / (p.storeys * W * H)
+        mean = statistics.fmean(abs(e.error) for e in errs)
+        moved = f"{free.layout.outline_m[0]:g}×{free.layout.outline_m[1]:g} → {kept.layout.outline_m[0]:g}×{kept.layout.outline_m[1]:g}"
+        print(f"{name:34s} {ratio:15.3f} {mean:8.1%} {abs(worst.error):7.1%} {worst.name:>16s} "
+              f"{free.casting.cuts_optimized:5d} {kept.casting.cuts_optimized:10d} {kept.casting.outline_cuts:5d} {moved:>24s}")
+    print(f"{'goal (mean ≤ 10 %, no room over 25 %)':34s} {'':15s} {0.10:8.0%} {0.25:7.0%}")
+    print()
     print("DP against the integer program (HiGHS) on every piece of the optimized casting")
     print(f"{'example':34s} {'pieces':>6s} {'DP cuts':>7s} {'MILP cuts':>9s} {'DP ms':>7s} {'MILP ms':>8s} "
           f"{'half the widest: cuts':>22s} {'panels':>13s} {'ms':>6s}")
