@@ -9,22 +9,69 @@ from ._read import MAX_DOCUMENT_BYTES, SCHEMA_VERSION, DocumentError, dump_json,
 from .assembly import Assembly, Block, Cable, CableEnd
 from .building import (MATERIAL_PRESETS, Beam, Building, Column, Level, Materials, Opening, Projection, Room, Stair, Void,
                        apply_preset, materials_preset)
+from .components import Component, ComponentSet
+from .irregular import IrregularDocument
+from .layout import Layout, PlacedRoom
 from .program import Program, ProgramRoom, Weights
+from .project import PART_TYPES, Project
+
+#: ``"type"`` of each document → its class; ``"precast-layout"`` is the Precast result JSON.
+DOCUMENT_TYPES = {"building": Building, "program": Program, "assembly": Assembly, "layout": Layout,
+                  "precast-layout": Layout, "components": ComponentSet, "irregular": IrregularDocument,
+                  "project": Project}
+#: The type name of each document class (as pages list them in ``document_types``).
+TYPE_NAMES = {Building: "building", Program: "program", Assembly: "assembly", Layout: "layout",
+              ComponentSet: "components", IrregularDocument: "irregular", Project: "project"}
+
+
+def document_type(doc) -> str:
+    """The ``"type"`` name of a document object (``"building"``, ``"layout"``, …)."""
+    for cls, name in TYPE_NAMES.items():
+        if isinstance(doc, cls):
+            return name
+    raise ValueError(f"{type(doc).__name__} is not an Archistat document")
+
+
+def _infer_type(data: dict) -> str:
+    """The type of a document written before documents carried one (by its keys)."""
+    if "levels" in data:
+        return "building"
+    if "blocks" in data:
+        return "assembly"
+    if "components" in data and "boundary_m" in data:
+        return "components"
+    if "program" in data and "rooms" in data:
+        return "layout"
+    return "program"
 
 
 def load_document(text):
-    """Parse any Archistat document, dispatching on its ``type`` (or its keys)."""
+    """Parse any Archistat document, dispatching on its ``type`` (or, without one, its keys).
+
+    Raises
+    ------
+    DocumentError
+        For every bad input, with the field path and a plain sentence; nothing else.
+    """
     data = parse_json(text)
-    kind = data.get("type") if isinstance(data, dict) else None
-    if kind is None and isinstance(data, dict):
-        kind = "building" if "levels" in data else "assembly" if "blocks" in data else "program"
-    cls = {"building": Building, "program": Program, "assembly": Assembly}.get(kind)
+    if not isinstance(data, dict):
+        raise DocumentError("", "expected an Archistat document (a JSON object), got "
+                            f"{'a list' if isinstance(data, list) else 'a single value'}")
+    kind = data.get("type")
+    if kind is None:
+        kind = _infer_type(data)
+    if not isinstance(kind, str):
+        raise DocumentError("type", f"expected the document type as a string, got "
+                            f"{'a list' if isinstance(kind, list) else 'an object' if isinstance(kind, dict) else repr(kind)}")
+    cls = DOCUMENT_TYPES.get(kind)
     if cls is None:
-        raise DocumentError("type", f"expected building, program or assembly, got {kind!r}")
+        names = ", ".join(k for k in DOCUMENT_TYPES if k != "precast-layout")
+        raise DocumentError("type", f"expected one of {names}, got {kind[:40]!r}")
     return cls.from_dict(data)
 
 
-__all__ = ["Assembly", "Beam", "Block", "Building", "Column", "Cable", "CableEnd", "DocumentError", "Level", "MATERIAL_PRESETS",
-           "MAX_DOCUMENT_BYTES", "Materials", "Opening", "Program", "ProgramRoom", "Projection", "Room",
-           "SCHEMA_VERSION", "Stair", "Void", "Weights", "apply_preset", "dump_json", "load_document",
-           "materials_preset", "parse_json"]
+__all__ = ["Assembly", "Beam", "Block", "Building", "Column", "Cable", "CableEnd", "Component", "ComponentSet",
+           "DOCUMENT_TYPES", "DocumentError", "IrregularDocument", "Layout", "Level", "MATERIAL_PRESETS",
+           "MAX_DOCUMENT_BYTES", "Materials", "Opening", "PART_TYPES", "PlacedRoom", "Program", "ProgramRoom",
+           "Project", "Projection", "Room", "SCHEMA_VERSION", "Stair", "Void", "Weights", "apply_preset",
+           "document_type", "dump_json", "load_document", "materials_preset", "parse_json"]

@@ -70,95 +70,9 @@ from shapely.geometry import LineString, MultiLineString, Polygon, box
 from shapely.ops import polylabel
 
 from lib.model import DocumentError, Program
-from lib.model._read import Fields, dump_json, header, identifier, list_of, number, one_of, parse_json, positive, \
-    rect, string, unique_ids
+from lib.model.components import KINDS, Component, ComponentSet  # noqa: F401  (re-exported: the document moved)
 
 from .matching import match_graphs
-
-KINDS = {"bar": 1, "L": 2, "T": 3, "cross": 4, "quad": 2}
-
-
-@dataclass(frozen=True)
-class Component:
-    """One parametric wall component: position (m), orientation (degrees CCW) and arm lengths (m)."""
-
-    id: str
-    kind: str
-    x_m: float
-    y_m: float
-    angle_deg: float
-    lengths_m: tuple[float, ...]
-
-    def segments(self) -> list[tuple[tuple[float, float], tuple[float, float]]]:
-        """Wall centre lines in metres, world frame."""
-        L = self.lengths_m
-        if self.kind == "bar":
-            local = [((-L[0] / 2, 0.0), (L[0] / 2, 0.0))]
-        elif self.kind == "L":
-            local = [((0.0, 0.0), (L[0], 0.0)), ((0.0, 0.0), (0.0, L[1]))]
-        elif self.kind == "T":
-            local = [((-L[0], 0.0), (L[1], 0.0)), ((0.0, 0.0), (0.0, -L[2]))]
-        elif self.kind == "cross":
-            local = [((0.0, 0.0), (L[0], 0.0)), ((0.0, 0.0), (0.0, L[1])), ((0.0, 0.0), (-L[2], 0.0)),
-                     ((0.0, 0.0), (0.0, -L[3]))]
-        else:  # quad
-            w, h = L[0] / 2, L[1] / 2
-            c = [(-w, -h), (w, -h), (w, h), (-w, h)]
-            local = [(c[k], c[(k + 1) % 4]) for k in range(4)]
-        a = math.radians(self.angle_deg)
-        ca, sa = math.cos(a), math.sin(a)
-
-        def tf(p):
-            return (self.x_m + ca * p[0] - sa * p[1], self.y_m + sa * p[0] + ca * p[1])
-        return [(tf(p), tf(q)) for p, q in local]
-
-    def to_dict(self) -> dict:
-        return {"id": self.id, "kind": self.kind, "x_m": self.x_m, "y_m": self.y_m, "angle_deg": self.angle_deg,
-                "lengths_m": list(self.lengths_m)}
-
-    @classmethod
-    def from_dict(cls, data, path: str) -> "Component":
-        f = Fields(data, path)
-        kind = f.get("kind", one_of(*KINDS))
-        lengths = f.get("lengths_m", list_of(positive, min_len=1, max_len=4))
-        if len(lengths) != KINDS[kind]:
-            raise DocumentError(f.sub("lengths_m"), f"a {kind} component has {KINDS[kind]} lengths, got {len(lengths)}")
-        out = cls(f.get("id", identifier), kind, f.get("x_m", number), f.get("y_m", number),
-                  f.get("angle_deg", number, 0.0), tuple(lengths))
-        f.done()
-        return out
-
-
-@dataclass(frozen=True)
-class ComponentSet:
-    """Wall components inside a rectangular outline ``boundary_m`` = (x0, y0, x1, y1), metres."""
-
-    boundary_m: tuple[float, float, float, float]
-    components: tuple[Component, ...]
-    name: str = ""
-
-    def to_dict(self) -> dict:
-        return {"schema": 1, "type": "components", "name": self.name, "boundary_m": list(self.boundary_m),
-                "components": [c.to_dict() for c in self.components]}
-
-    def to_json(self) -> str:
-        return dump_json(self.to_dict())
-
-    @classmethod
-    def from_dict(cls, data) -> "ComponentSet":
-        f = header(data, "components")
-        out = cls(f.get("boundary_m", rect), f.get("components", list_of(Component.from_dict, max_len=200)),
-                  f.get("name", string, ""))
-        f.done()
-        unique_ids((c.id, f"components[{i}].id") for i, c in enumerate(out.components))
-        return out
-
-    @classmethod
-    def from_json(cls, text) -> "ComponentSet":
-        return cls.from_dict(parse_json(text))
-
-    def with_component(self, comp: Component) -> "ComponentSet":
-        return replace(self, components=tuple(comp if c.id == comp.id else c for c in self.components))
 
 
 @dataclass(frozen=True)
