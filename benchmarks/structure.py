@@ -9,6 +9,12 @@ Run from the repository root: ``python benchmarks/structure.py``. Prints
    Wall-clock and CPU seconds are both printed: on a shared machine they differ.
 3. RC / WC / RB per floor beside the "Tool" column of Table 1. The look-alikes are not the
    paper's plans, so the counts are expected to differ: both are printed.
+4. Stabilization outcomes on weak materials (3 × 3 and 4 × 4 rooms of 5 m, three storeys,
+   C_wall 300 kN/m², C_col 3000 kN; and 1 kN/m² / 1 kN "impossible" materials): time, status,
+   real columns added, the C_wall that would do and whether it was checked. Before, these ran
+   into the 60 s limit with 182 (3 × 3) and 336–364 (4 × 4) real columns and stayed unstable.
+5. The FE check (``fe_check``, PyNite plates, 1 m mesh) on A–D beside the paper's SAP2000 runs
+   (30 s for B, 5 minutes for D, §6.2), with the largest FE / tributary ratios.
 """
 from __future__ import annotations
 
@@ -20,7 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from lib.model import Building, Level, Materials  # noqa: E402
+from lib.model import Building, Level, Materials, Room  # noqa: E402
 from lib.solvers.structural import added_elements, check_building, optimize_building  # noqa: E402
 
 EXAMPLES = sorted((ROOT / "examples" / "buildings").glob("1[1-4]_building_*.json"))
@@ -45,7 +51,7 @@ def main() -> None:
     buildings.append(("E", Building(levels=tuple(Level(f"E{i}", 3.0, (0.0, 0.0, 16.0, 16.0)) for i in range(2)),
                                     materials=Materials(C_col_kN=2000.0), name="two open floors")))
     print("check (rules + grids + loads + feasibility), median of 20 runs")
-    print(f"{'building':<9}{'levels':>7}{'columns':>9}{'beams':>7}{'ms':>9}   paper")
+    print(f"{'building':<11}{'levels':>5}{'columns':>9}{'beams':>7}{'ms':>9}   paper")
     for name, b in buildings:
         r = check_building(b)
         ms = 1000 * median_time(lambda: check_building(b), 20)
@@ -90,6 +96,58 @@ def main() -> None:
         print(f"{name:<9}{sum(len(lv.columns) for lv in saved.levels):>15}{sum(len(lv.beams) for lv in saved.levels):>13}"
               f"{'stable' if again.feasible else 'UNSTABLE':>9}   "
               f"{tot['real_columns']}/{tot['wall_columns']}/{tot['real_beams']}")
+    print()
+    weak_walls()
+    print()
+    fe_times(buildings, results)
+
+
+def rooms_building(n, storeys=3, size_m=5.0, **materials) -> Building:
+    levels = []
+    for s in range(storeys):
+        rooms = tuple(Room(f"R{s}_{i}{j}", (i * size_m, j * size_m, (i + 1) * size_m, (j + 1) * size_m))
+                      for i in range(n) for j in range(n))
+        levels.append(Level(f"L{s}", 3.0, (0.0, 0.0, n * size_m, n * size_m), rooms=rooms))
+    return Building(tuple(levels), Materials(**materials))
+
+
+def weak_walls() -> None:
+    cases = [("3x3 weak", rooms_building(3, C_wall_kN_m2=300.0, C_col_kN=3000.0), "182 RC, 60 s, unstable"),
+             ("4x4 weak", rooms_building(4, C_wall_kN_m2=300.0, C_col_kN=3000.0), "336-364 RC, 60 s, unstable"),
+             ("3x3 1/1/1", rooms_building(3, C_wall_kN_m2=1.0, C_col_kN=1.0, C_concentrate_kN_m2=1.0),
+              "317 RC added (app)")]
+    print("stabilization on weak materials (3 storeys of n x n rooms of 5 m), one run each, 60 s limit")
+    print(f"{'case':<11}{'mode':<10}{'s':>7}{'status':>10}{'RC':>5}{'RC drawn':>9}   {'needed':<22}{'checked':<8}  before")
+    for name, b, before in cases:
+        for mode in ("per-floor", "global"):
+            t = time.perf_counter()
+            res = optimize_building(b, global_mode=(mode == "global"), time_limit_s=60)
+            sec = time.perf_counter() - t
+            drawn = sum(lv.members["real_columns"] for lv in res.levels)
+            need = ", ".join(f"{k} {v:g}" for k, v in (res.needed or {}).items() if not isinstance(v, dict))
+            print(f"{name:<11}{mode:<10}{sec:>7.2f}{res.status:>10}{res.totals['real_columns']:>5}{drawn:>9}   "
+                  f"{need or '-':<22}{str(res.needed_checked):<8}  {before}")
+
+
+def fe_times(buildings, results) -> None:
+    from lib.solvers.structural.fe import fe_check
+    paper = {"B": "30 s (SAP2000)", "D": "5 min (SAP2000)"}
+    print("FE check (PyNite MITC4 plates + members, 1 m mesh), one run each after a warm-up")
+    print(f"{'building':<11}{'levels':>5}{'s':>8}{'max |reaction - load| kN':>26}{'col ratio':>16}"
+          f"{'wall ratio':>16}   paper")
+    fe_check(buildings[0][1])                                  # imports PyNite (about 3 s once)
+    rows = [(name, b) for name, b in buildings if name in "ABCD"]
+    rows += [(f"{name} opt.", results[(name, "per-floor")].optimized) for name, _ in rows]
+    for name, b in rows:
+        r = fe_check(b)
+        err = max(abs(lv.fe_reaction_kN - lv.load_kN) for lv in r.levels)
+        cols = [e.ratio for lv in r.levels for e in lv.columns if e.ratio is not None]
+        walls = [e.ratio for lv in r.levels for e in lv.beams if e.ratio is not None]
+        rng = (lambda v: f"{min(v):.2f}..{max(v):.2f}" if v else "-")
+        print(f"{name:<11}{len(r.levels):>5}{r.seconds:>8.2f}{err:>26.2e}{rng(cols):>16}{rng(walls):>16}   "
+              f"{paper.get(name, '-')}")
+    print("(opt.: the accepted per-floor layout, with its added columns; a negative ratio is a support the")
+    print(" continuous plate pulls on: a short span beside a long one, a wall stub at a re-entrant corner)")
 
 
 if __name__ == "__main__":
