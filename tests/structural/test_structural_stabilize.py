@@ -49,8 +49,12 @@ def test_weak_walls_on_three_storeys_add_nothing_and_say_what_would():
     assert_nothing_added(res, b)
     walls = [it for it in res.limits if it["element"] == "wall"]
     assert walls and {it["level"] for it in walls} == {1}
-    # the walls of level 1 carry the 62.5 kN/m of the floor above whatever is added below it
+    # the walls of level 1 carry the 62.5 kN/m (inner) or 31.25 kN/m (outer) of the floor above
+    # whatever is added below it
+    assert {round(it["from_above_kN"] / it["length_m"], 6) for it in walls} <= {62.5, 31.25}
+    assert any(round(it["from_above_kN"] / it["length_m"], 6) == 62.5 for it in walls)
     assert min(it["needed"] for it in walls) * 0.25 > 62.5
+    assert "62.5 kN/m of it from the walls above" in res.reason
     assert "C_wall" in res.reason and "nothing was added" in res.reason and "level 1" in res.reason
     assert res.needed_checked and res.needed["C_wall_kN_m2"] > 300.0
     from lib.solvers.structural.optimize import with_needed_materials

@@ -319,6 +319,30 @@ def analyze_grid(grid: Grid, materials: Materials, C_col_kN: Optional[float] = N
                          tuple(bool(v) for v in beam_ok), tuple(slab_load), slab_ok, tuple(col_beta), total)
 
 
+def inherited_beam_loads(grid: Grid) -> np.ndarray:
+    """The part of every beam's load (kN) that comes down from the walls above (§4.4's ω_I).
+
+    The same distribution as :func:`analyze_grid`: a wall's load spread along the beams under
+    it, a wall column's point load on the (wall) beam through its point.
+    """
+    index = _LineIndex(grid)
+    out = np.zeros(len(grid.beams))
+    for x0, y0, x1, y1, w in grid.inherited_forces:
+        if x0 == x1 and y0 == y1:
+            hits = index.covering(("h", y0), x0) + index.covering(("v", x0), y0)
+            if not hits:
+                continue
+            walls = [h for h in hits if grid.beams[h[2]].kind == BEAM_WALL]
+            out[(walls or hits)[0][2]] += w
+            continue
+        key, lo, hi = (("h", y0), min(x0, x1), max(x0, x1)) if y0 == y1 else (("v", x0), min(y0, y1), max(y0, y1))
+        parts = [(max(a, lo), min(c, hi), idx) for a, c, idx in index.between(key, lo, hi)]
+        covered = sum(q - p for p, q, _ in parts)
+        for p, q, idx in parts if covered > _EPS else ():
+            out[idx] += w * (q - p) / covered
+    return out
+
+
 def carried_loads(grid: Grid, analysis: LevelAnalysis) -> dict:
     """The loads this level passes down as ω_I of the level below."""
     return {"columns": list(analysis.column_load_kN),

@@ -35,7 +35,7 @@ import numpy as np
 from lib.model import Materials
 
 from .grid import _E, _N, _S, _W, Grid, GridSpec, _Blockers, build_grid, ray
-from .loads import LevelAnalysis, _LineIndex, analyze_grid
+from .loads import LevelAnalysis, _LineIndex, analyze_grid, inherited_beam_loads
 
 _EPS = 1e-6
 
@@ -88,10 +88,13 @@ def limits(grid: Grid, analysis: LevelAnalysis, materials: Materials, max_span_m
         ``quantity`` the material constant that would make it carry its load —
         ``C_wall_kN_m2`` (ω/(l·T_wall), eq. 6), ``C_col_kN`` (ω, §4.5), ``C_concentrate_kN_m2``
         (ω/(β·A_b), eq. 7) — with ``needed`` in ``unit``; for a span over 8 m (no material
-        helps, only a support) ``quantity`` is ``"span_m"`` and ``needed`` the limit.
+        helps, only a support) ``quantity`` is ``"span_m"`` and ``needed`` the limit. A wall
+        also gives ``length_m`` and ``from_above_kN``, the part of its load the walls of the
+        floor above bring (which no column on this floor can take off).
     """
     T = materials.wall_thickness_m
     out = []
+    above = inherited_beam_loads(grid) if grid.inherited_forces else np.zeros(len(grid.beams))
     for c, w, cap, ok, beta in zip(grid.columns, analysis.column_load_kN, analysis.column_capacity_kN,
                                    analysis.column_feasible, analysis.column_beta):
         if ok:
@@ -103,7 +106,8 @@ def limits(grid: Grid, analysis: LevelAnalysis, materials: Materials, max_span_m
         else:
             out.append(dict(id=c.id, element="column", load_kN=w, capacity_kN=cap, quantity="C_col_kN",
                             needed=w, unit="kN"))
-    for b, w, cap, ok in zip(grid.beams, analysis.beam_load_kN, analysis.beam_capacity_kN, analysis.beam_feasible):
+    for k, (b, w, cap, ok) in enumerate(zip(grid.beams, analysis.beam_load_kN, analysis.beam_capacity_kN,
+                                            analysis.beam_feasible)):
         if ok:
             continue
         if cap is None:
@@ -111,7 +115,8 @@ def limits(grid: Grid, analysis: LevelAnalysis, materials: Materials, max_span_m
                             needed=max_span_m, unit="m", span_m=b.length_m))
         elif w > cap * (1 + 1e-9) + 1e-9:
             out.append(dict(id=b.id, element="wall", load_kN=w, capacity_kN=cap, quantity="C_wall_kN_m2",
-                            needed=w / (b.length_m * T), unit="kN/m²"))
+                            needed=w / (b.length_m * T), unit="kN/m²", from_above_kN=float(above[k]),
+                            length_m=b.length_m))
     for sl, ok in zip(grid.slabs, analysis.slab_feasible):
         if not ok:
             x0, y0, x1, y1 = sl.rect
@@ -204,10 +209,15 @@ def describe_limits(items, materials: Materials, C_col_kN: Optional[float] = Non
     out = []
     if "wall" in by:
         its = by["wall"]
-        q = max(it["needed"] for it in its) * T
-        out.append(f"{'wall' if len(its) == 1 else 'walls'} {_ids(its)} carry up to {_g(q)} kN/m, more than the "
-                   f"{_g(T * materials.C_wall_kN_m2)} kN/m a wall bears (C_wall {_g(materials.C_wall_kN_m2)} kN/m² × "
-                   f"{_g(T)} m, eq. 6)")
+        worst = max(its, key=lambda it: it["needed"])
+        q = worst["needed"] * T
+        text = (f"{'wall' if len(its) == 1 else 'walls'} {_ids(its)} carry up to {_g(q)} kN/m, more than the "
+                f"{_g(T * materials.C_wall_kN_m2)} kN/m a wall bears (C_wall {_g(materials.C_wall_kN_m2)} kN/m² × "
+                f"{_g(T)} m, eq. 6)")
+        up = worst.get("from_above_kN", 0.0) * q / worst["load_kN"] if worst["load_kN"] else 0.0
+        if up > 1e-6:
+            text += f", {_g(up)} kN/m of it from the walls above, which no column on this floor takes off"
+        out.append(text)
     if "column" in by:
         its = by["column"]
         out.append(f"{'column' if len(its) == 1 else 'columns'} {_ids(its)} carry up to "
