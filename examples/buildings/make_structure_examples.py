@@ -1,4 +1,4 @@
-"""Writes look-alikes of Steiner et al. 2016's buildings A-D (Fig. 7, Table 2) as examples 11-14.
+"""Writes look-alikes of Steiner et al. 2016's buildings A-D (Fig. 7, Table 2) as examples 11-14, and 15.
 
 Run from the repository root: ``python examples/buildings/make_structure_examples.py``. The
 paper shows the buildings only as figures; these plans follow their descriptions (A: one
@@ -11,7 +11,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from lib.model import Building, Level, Opening, Projection, Room, Stair, apply_preset  # noqa: E402
+from lib.model import Building, Level, Materials, Opening, Projection, Room, Stair, apply_preset  # noqa: E402
 from lib.solvers.structural import consistency_check  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -94,3 +94,18 @@ for i in range(4):
                   win(f"D{i}W3", f"D{i}P1", "south", 1.0, 2.0), win(f"D{i}W4", f"D{i}P2", "south", 1.0, 2.0)) +
                  ((door(f"D{i}D", "boundary", "south", 10.6, 1.2),) if i == 0 else ())))
 save(apply_preset(Building(name="Building D (look-alike)", levels=tuple(levels)), "D"), "14_building_D.json")
+
+# Weak walls (not in the paper): three storeys of 3 x 3 rooms of 5 m with doors between them and
+# C_wall 300 kN/m². A wall bears 75 kN/m and each ceiling puts 62.5 kN/m on an inner wall, so the
+# floors below the top carry more than their walls bear, and columns in their slabs cannot take
+# the walls above off them: the optimizer adds nothing and says which C_wall would do.
+weak_levels = []
+for s in range(3):
+    rooms = tuple(Room(f"W{s}R{i}{j}", (5.0 * i, 5.0 * j, 5.0 * i + 5.0, 5.0 * j + 5.0), "Room")
+                  for i in range(3) for j in range(3))
+    doors = tuple(door(f"W{s}D{i}{j}", f"W{s}R{i}{j}", "east", 2.0, 0.9) for i in range(2) for j in range(3))
+    windows = tuple(win(f"W{s}W{i}", "boundary", "south", 1.75 + 5.0 * i) for i in range(3))
+    weak_levels.append(Level(id=f"W{s}", height_m=3.0, boundary=(0.0, 0.0, 15.0, 15.0), rooms=rooms,
+                             openings=doors + windows))
+save(Building(name="Weak walls (C_wall 300 kN/m²)", levels=tuple(weak_levels),
+              materials=Materials(C_col_kN=3000.0, C_wall_kN_m2=300.0)), "15_weak_walls.json")

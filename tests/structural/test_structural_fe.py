@@ -86,6 +86,8 @@ def test_result_shape_and_ratio_by_id():
     col = r.levels[0].columns[0]
     assert r.ratio_by_id[(0, col.id)] == pytest.approx(col.fe_kN / col.tributary_kN)
     assert r.level(0).ratio_by_id[col.id] == r.ratio_by_id[(0, col.id)]
+    with pytest.raises(KeyError, match="level index"):
+        r.ratio_by_id.get(col.id)                                        # ids repeat per level
     with pytest.raises(AttributeError):
         r.seconds = 0.0                                                  # frozen
 

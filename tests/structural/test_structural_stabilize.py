@@ -114,3 +114,20 @@ def test_a_new_plan_names_its_unstable_slab():
                                    "slab carries (§4.2)",)
     res = optimize_building(b)
     assert res.status == "stable" and res.totals["real_columns"] == 1
+
+
+def test_weak_walls_example_says_what_would_work():
+    """examples/buildings/15_weak_walls.json (with doors between the rooms) keeps its plan and
+    names a C_wall that was checked to work."""
+    from structural_helpers import ROOT
+    b = Building.from_json((ROOT / "examples" / "buildings" / "15_weak_walls.json").read_text())
+    assert consistency_check_passes(b)
+    res = optimize_building(b, time_limit_s=60)
+    assert_nothing_added(res, b)
+    assert res.needed_checked and res.needed["C_wall_kN_m2"] > b.materials.C_wall_kN_m2
+
+
+def consistency_check_passes(b) -> bool:
+    from lib.solvers.structural import consistency_check
+    r = consistency_check(b)
+    return r.violations == () and r.adjusted == ()

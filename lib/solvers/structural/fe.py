@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Callable, Optional
 
@@ -100,6 +101,32 @@ class FELevel:
                 "columns": [e.to_dict() for e in self.columns], "beams": [e.to_dict() for e in self.beams]}
 
 
+class RatioMap(dict):
+    """``{(level index, element id): fe / tributary}``; a bare id is refused, not missed.
+
+    Grid ids (``c3``, ``b7``) repeat on every level, so a plain id cannot name one element:
+    looking one up raises a ``KeyError`` that says so, rather than finding nothing or the
+    wrong level's element.
+    """
+
+    def _check(self, key):
+        if not isinstance(key, tuple):
+            raise KeyError(f"ratio_by_id is keyed by (level index, element id), got {key!r}: grid ids repeat "
+                           "on every level; use level(k).ratio_by_id for one level's ids")
+
+    def __getitem__(self, key):
+        self._check(key)
+        return super().__getitem__(key)
+
+    def get(self, key, default=None):
+        self._check(key)
+        return super().get(key, default)
+
+    def __contains__(self, key):
+        self._check(key)
+        return super().__contains__(key)
+
+
 @dataclass(frozen=True)
 class FECheckResult:
     """FE loads beside tributary loads, level by level (``levels[i].index`` is the level).
@@ -115,13 +142,13 @@ class FECheckResult:
     message: str = ""
 
     @property
-    def ratio_by_id(self) -> dict[tuple[int, str], float]:
-        """{(level index, element id): fe / tributary} over all levels.
+    def ratio_by_id(self) -> RatioMap:
+        """{(level index, element id): fe / tributary} over all levels (see :class:`RatioMap`).
 
         Grid ids (``c3``, ``b7``) repeat from level to level, so the key carries the level;
         ``level(k).ratio_by_id`` gives one level's ratios keyed by the plain id.
         """
-        return {(lv.index, eid): r for lv in self.levels for eid, r in lv.ratio_by_id.items()}
+        return RatioMap({(lv.index, eid): r for lv in self.levels for eid, r in lv.ratio_by_id.items()})
 
     def level(self, index: int) -> Optional[FELevel]:
         return next((lv for lv in self.levels if lv.index == index), None)
@@ -298,7 +325,10 @@ def _solve_vertical_reactions(m) -> np.ndarray:
     D2 = np.asarray(D2, float).reshape(-1, 1)
     if len(d1):
         rhs = (P1 - FER1 - K12.tocsr() @ D2).reshape(-1)
-        D1 = np.asarray(spsolve(K11.tocsc(), rhs), float).reshape(-1, 1)
+        with warnings.catch_warnings():
+            # a singular matrix (an unsupported part of the plate) is reported below, not printed
+            warnings.simplefilter("ignore")
+            D1 = np.asarray(spsolve(K11.tocsc(), rhs), float).reshape(-1, 1)
         if not np.all(np.isfinite(D1)):
             raise np.linalg.LinAlgError("the plate is not supported (singular stiffness matrix)")
         R2 = K21.tocsr() @ D1 + K22.tocsr() @ D2 + FER2 - P2
