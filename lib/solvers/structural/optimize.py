@@ -872,10 +872,10 @@ def _stable_reason(levels, totals, status, time_limit_s) -> str:
     return text
 
 
-_WHY = {"no progress": "more columns in the slabs around them do not take the load off them",
-        "budget": "stabilizing them would take more than one added column per 6 m² of floor",
-        "no slab": "no slab around them can be split again (slabs under 2 m are not)",
-        "rounds": "the rounds of added columns ran out before they were stable",
+_WHY = {"no progress": "more columns in the slabs around do not take that load off",
+        "budget": "stabilizing would take more than one added column per 6 m² of floor",
+        "no slab": "no slab around can be split again (slabs under 2 m are not)",
+        "rounds": "the rounds of added columns ran out first",
         "time limit": "the time limit was reached first", "cancelled": "the run was cancelled"}
 _QUANTITY = {"C_wall_kN_m2": ("C_wall", "kN/m²"), "C_concentrate_kN_m2": ("C_concentrate", "kN/m²"),
              "C_col_kN": ("C_col", "kN")}

@@ -12,8 +12,9 @@ Choices the paper leaves open:
 - A slab whose shorter side is below ``min_slab_m`` (2 m) is not split again: its halves would
   be under a metre, a forest of columns no one would build (the architectural distance rule
   of §3.2 is 0.8 m; the look-alikes A–D never split a slab under 2 m).
-- Rounds go on while they lower the level's *overload* (:func:`overload`, the sum of every
-  infeasible element's load over its capacity, less one) at least every second round, and
+- Rounds go on while they lower the level's *overload* (:func:`overload`: first the spans
+  over 8 m, then the sum of every overloaded element's load over its capacity, less one) at
+  least every second round, and
   only while the level has at most ``max_added_columns`` real columns more than its initial
   grid (one per 6 m² of floor by default); an unstable result is the grid of least overload
   met, the initial one when no round lowered it. Columns that do not take load off the unstable elements (a wall that
@@ -52,29 +53,38 @@ class StabilizeResult:
     # (rounds counts the rounds of the grid returned)
 
 
-def overload(grid: Grid, analysis: LevelAnalysis, max_span_m: float = 8.0) -> float:
-    """Σ (ω/Ω − 1) over the infeasible elements of a grid (dimensionless).
+def overload(grid: Grid, analysis: LevelAnalysis, max_span_m: float = 8.0) -> tuple[float, float]:
+    """How far a grid is from stable: (span excess, load excess), compared in that order.
 
-    Columns and wall beams count their load over capacity (a wall beam marked infeasible only
-    because a wall column on it is, counts through that column); a real beam or a slab over
-    the span limit counts its span over the limit.
+    The span excess sums, over real beams and slabs longer than ``max_span_m``, their span over
+    the limit less one: only a support fixes those, and a split is progress whatever it does to
+    the loads. The load excess sums ω/Ω − 1 over the overloaded columns and wall beams (a wall
+    beam marked infeasible only because a wall column on it is counts through that column):
+    those a stronger material could also fix.
     """
-    total = 0.0
+    span = load = 0.0
     for w, cap, ok in zip(analysis.column_load_kN, analysis.column_capacity_kN, analysis.column_feasible):
         if not ok:
-            total += w / cap - 1.0 if cap > 0 else 1.0
+            load += w / cap - 1.0 if cap > 0 else 1.0
     for b, w, cap, ok in zip(grid.beams, analysis.beam_load_kN, analysis.beam_capacity_kN, analysis.beam_feasible):
         if ok:
             continue
         if cap is None:
-            total += max(b.length_m / max_span_m - 1.0, 1e-3)
+            span += max(b.length_m / max_span_m - 1.0, 1e-3)
         elif w > cap * (1 + 1e-9) + 1e-9:
-            total += w / cap - 1.0 if cap > 0 else 1.0
+            load += w / cap - 1.0 if cap > 0 else 1.0
     for sl, ok in zip(grid.slabs, analysis.slab_feasible):
         if not ok:
             x0, y0, x1, y1 = sl.rect
-            total += max(min(x1 - x0, y1 - y0) / max_span_m - 1.0, 1e-3)
-    return total
+            span += max(min(x1 - x0, y1 - y0) / max_span_m - 1.0, 1e-3)
+    return span, load
+
+
+def _lower(a: tuple, b: tuple) -> bool:
+    """Whether overload ``a`` is below ``b`` (by more than rounding)."""
+    if a[0] < b[0] - 1e-9:
+        return True
+    return abs(a[0] - b[0]) <= 1e-9 and a[1] < b[1] - 1e-9
 
 
 def limits(grid: Grid, analysis: LevelAnalysis, materials: Materials, max_span_m: float = 8.0) -> list[dict]:
@@ -211,7 +221,7 @@ def describe_limits(items, materials: Materials, C_col_kN: Optional[float] = Non
         its = by["wall"]
         worst = max(its, key=lambda it: it["needed"])
         q = worst["needed"] * T
-        text = (f"{'wall' if len(its) == 1 else 'walls'} {_ids(its)} carry up to {_g(q)} kN/m, more than the "
+        text = (f"{'wall' if len(its) == 1 else 'walls'} {_ids(its)} {'carries' if len(its) == 1 else 'carry'} up to {_g(q)} kN/m, more than the "
                 f"{_g(T * materials.C_wall_kN_m2)} kN/m a wall bears (C_wall {_g(materials.C_wall_kN_m2)} kN/m² × "
                 f"{_g(T)} m, eq. 6)")
         up = worst.get("from_above_kN", 0.0) * q / worst["load_kN"] if worst["load_kN"] else 0.0
@@ -220,17 +230,17 @@ def describe_limits(items, materials: Materials, C_col_kN: Optional[float] = Non
         out.append(text)
     if "column" in by:
         its = by["column"]
-        out.append(f"{'column' if len(its) == 1 else 'columns'} {_ids(its)} carry up to "
+        out.append(f"{'column' if len(its) == 1 else 'columns'} {_ids(its)} {'carries' if len(its) == 1 else 'carry'} up to "
                    f"{_g(max(it['load_kN'] for it in its))} kN, more than C_col {_g(C_col)} kN")
     if "wall column" in by:
         its = by["wall column"]
         worst = max(its, key=lambda it: it["load_kN"] / it["capacity_kN"])
-        out.append(f"{'wall column' if len(its) == 1 else 'wall columns'} {_ids(its)} take up to "
+        out.append(f"{'wall column' if len(its) == 1 else 'wall columns'} {_ids(its)} {'takes' if len(its) == 1 else 'take'} up to "
                    f"{_g(worst['load_kN'])} kN from beams where the wall bears {_g(worst['capacity_kN'])} kN "
                    f"(C_concentrate {_g(materials.C_concentrate_kN_m2)} kN/m², eq. 7)")
     if "beam" in by:
         its = by["beam"]
-        out.append(f"{'beam' if len(its) == 1 else 'beams'} {_ids(its)} span up to "
+        out.append(f"{'beam' if len(its) == 1 else 'beams'} {_ids(its)} {'spans' if len(its) == 1 else 'span'} up to "
                    f"{_g(max(it['span_m'] for it in its))} m, more than the 8 m a real beam may span (§4.2)")
     if "slab" in by:
         its = by["slab"]
@@ -317,7 +327,7 @@ def stabilize_grid(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN: O
         extra += new
         grid, analysis = trial, trial_analysis
         rounds += 1
-        if over < best_over - 1e-9 or analysis.feasible:
+        if _lower(over, best_over) or analysis.feasible:
             best_over, best, idle = over, (grid, analysis, tuple(extra), rounds), 0
         else:
             # a round may trade one excess for another (a split slab leaves a long beam that
