@@ -115,18 +115,22 @@ def weak_walls() -> None:
     cases = [("3x3 weak", rooms_building(3, C_wall_kN_m2=300.0, C_col_kN=3000.0), "182 RC, 60 s, unstable"),
              ("4x4 weak", rooms_building(4, C_wall_kN_m2=300.0, C_col_kN=3000.0), "336-364 RC, 60 s, unstable"),
              ("3x3 1/1/1", rooms_building(3, C_wall_kN_m2=1.0, C_col_kN=1.0, C_concentrate_kN_m2=1.0),
-              "317 RC added (app)")]
+              "317 RC added (app)"),
+             ("E 100 kN", Building(levels=tuple(Level(f"E{i}", 3.0, (0.0, 0.0, 16.0, 16.0)) for i in range(2)),
+                                   materials=Materials(C_col_kN=100.0)), "-")]
     print("stabilization on weak materials (3 storeys of n x n rooms of 5 m), one run each, 60 s limit")
-    print(f"{'case':<11}{'mode':<10}{'s':>7}{'status':>10}{'RC':>5}{'RC drawn':>9}   {'needed':<22}{'checked':<8}  before")
+    print(f"{'case':<11}{'mode':<10}{'s':>7}{'status':>10}{'RC':>5}{'RC drawn':>9}   {'needed':<28}{'checked':<8}  before")
     for name, b, before in cases:
         for mode in ("per-floor", "global"):
             t = time.perf_counter()
             res = optimize_building(b, global_mode=(mode == "global"), time_limit_s=60)
             sec = time.perf_counter() - t
             drawn = sum(lv.members["real_columns"] for lv in res.levels)
-            need = ", ".join(f"{k} {v:g}" for k, v in (res.needed or {}).items() if not isinstance(v, dict))
+            need = ", ".join(f"{k} {v:g}" if not isinstance(v, dict) else
+                             f"{k} " + "/".join(f"L{lv}:{x:g}" for lv, x in sorted(v.items()))
+                             for k, v in (res.needed or {}).items())
             print(f"{name:<11}{mode:<10}{sec:>7.2f}{res.status:>10}{res.totals['real_columns']:>5}{drawn:>9}   "
-                  f"{need or '-':<22}{str(res.needed_checked):<8}  {before}")
+                  f"{need or '-':<28}{str(res.needed_checked):<8}  {before}")
 
 
 def fe_times(buildings, results) -> None:

@@ -39,6 +39,15 @@ at least min(0.8 m, their length) long so that no new merge or crossing appears.
 constraints (18)–(19) are then checked with the load model on the segment from the merged
 layout to the LP optimum; the farthest feasible point found by bisection is kept.
 
+Stable, or the plan as it was and why (beyond the paper). The per-floor chain stops at the
+first level its stabilization cannot make stable (see ``stabilize``: rounds must lower the
+overload, at most one added column per 6 m² of floor). Then nothing is added: the result
+holds the initial grids, names the elements that stay overloaded (``limits``, ``reason``) and
+what would carry them (``needed``: C_wall, C_concentrate, or C_col per level, eqs. 6–7 and
+§4.5 solved for the constant, rounded up to two figures). Those values are checked by
+optimizing again with them, raised by what a floor below then needs, a few times within the
+time limit (``needed_checked``). Hundreds of columns are never a result.
+
 Global mode (beyond the paper). Per-floor optimization fixes each floor's columns before the
 floor below is seen, though a column carried down costs nothing where the floor below needs
 one anyway, and a heavy column upstairs can overload the fixed column under it, which no
