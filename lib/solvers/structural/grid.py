@@ -362,6 +362,10 @@ def _join_collinear(net: _Net) -> _Net:
                 {remap[k]: p for k, p in net.pins.items()}, [net.node_origin[k] for k in keep])
 
 
+Net = _Net
+join_collinear = _join_collinear
+
+
 # ---------------------------------------------------------------------------------------
 # Geometry of the plan
 # ---------------------------------------------------------------------------------------
@@ -538,6 +542,11 @@ class _Blockers:
         if t is None or not len(rows) or not rows[:, 3].all():
             return None
         return float(rows[:, 1].min()), float(rows[:, 2].max())
+
+
+# public names for the other modules of the package (directions of a ray, ray casting, noding)
+EAST, NORTH, WEST, SOUTH = _E, _N, _W, _S
+Blockers = _Blockers
 
 
 def ray(x: float, y: float, d: int, blockers: _Blockers, origin: str) -> Optional[Segment]:

@@ -148,6 +148,9 @@ class _LineIndex:
         return [it for it in self.between(key, p - 2 * _EPS, p + 2 * _EPS) if it[0] - _EPS <= p <= it[1] + _EPS]
 
 
+LineIndex = _LineIndex        # public name for the other modules of the package
+
+
 def slab_beam_forces(grid: Grid, C_ceil_kN_m2: float, index: Optional[_LineIndex] = None):
     """Forces of every slab on its beams: list of (beam index, position from beam start m, kN)."""
     index = index or _LineIndex(grid)

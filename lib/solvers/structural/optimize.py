@@ -71,9 +71,8 @@ import numpy as np
 from lib.model import Building
 
 from .analysis import LevelResult, analyze_building, level_c_col
-from .grid import (BEAM_REAL, BEAM_WALL, Grid, GridSpec, Pin, Segment, _join_collinear, _Net, base_interior_walls,
-                   build_grid,
-                   grid_from_net, grid_spec, node_segments)
+from .grid import (BEAM_REAL, BEAM_WALL, Grid, GridSpec, Net, Pin, Segment, base_interior_walls, build_grid,
+                   grid_from_net, grid_spec, join_collinear, node_segments)
 from .loads import LevelAnalysis, analyze_grid, carried_loads
 from .metrics import added_elements, added_members
 from .rules import consistency_check
@@ -307,12 +306,12 @@ def _improves(old: Grid, new: Grid, slide: bool = False) -> bool:
 DROPPABLE = ("stabilize", "split")     # beams added by §4.3's splits and §5's stabilization
 
 
-def _without_bare_nodes(net: _Net) -> _Net:
+def _without_bare_nodes(net: Net) -> Net:
     """Drop nodes no edge touches any more (unless pinned: those stay, and are rejected later)."""
     used = {v for a, b, _, _ in net.edges for v in (a, b)} | set(net.pins)
     keep = [k for k in range(len(net.xs)) if k in used]
     remap = {old: new for new, old in enumerate(keep)}
-    return _Net([net.xs[k] for k in keep], [net.ys[k] for k in keep],
+    return Net([net.xs[k] for k in keep], [net.ys[k] for k in keep],
                 [(remap[a], remap[b], kind, o) for a, b, kind, o in net.edges],
                 {remap[k]: p for k, p in net.pins.items()}, [net.node_origin[k] for k in keep])
 
@@ -328,10 +327,10 @@ def _drop(grid: Grid, spec: GridSpec, lines: "_Lines", axis: int, L: int) -> Opt
     # removing beams creates no crossing: the remaining edges are already noded, and only
     # the bare collinear joints they leave need joining (much cheaper than re-noding)
     pins = {k: Pin(c.x, c.y, c.origin, c.initial_load_kN) for k, c in enumerate(grid.columns) if c.origin != "grid"}
-    net = _Net([c.x for c in grid.columns], [c.y for c in grid.columns],
+    net = Net([c.x for c in grid.columns], [c.y for c in grid.columns],
                [(b.i, b.j, b.kind, b.origin) for k, b in enumerate(grid.beams) if k not in gone], pins,
                [""] * len(grid.columns))
-    net = _join_collinear(_without_bare_nodes(net))
+    net = join_collinear(_without_bare_nodes(net))
     new = grid_from_net(net, spec)
     degree = [0] * len(new.columns)
     for b in new.beams:

@@ -35,8 +35,8 @@ import numpy as np
 
 from lib.model import Materials
 
-from .grid import _E, _N, _S, _W, Grid, GridSpec, _Blockers, build_grid, ray
-from .loads import LevelAnalysis, _LineIndex, analyze_grid, inherited_beam_loads
+from .grid import EAST, NORTH, SOUTH, WEST, Blockers, Grid, GridSpec, build_grid, ray
+from .loads import LevelAnalysis, LineIndex, analyze_grid, inherited_beam_loads
 
 _EPS = 1e-6
 
@@ -140,7 +140,7 @@ def limits(grid: Grid, analysis: LevelAnalysis, materials: Materials, max_span_m
 
 def unstable_slabs(grid: Grid, analysis: LevelAnalysis, min_slab_m: float = 0.8) -> list[int]:
     """Indices of the (splittable) slabs that contain an unstable element."""
-    index = _LineIndex(grid)
+    index = LineIndex(grid)
     cx = np.array([c.x for c in grid.columns])
     cy = np.array([c.y for c in grid.columns])
     bad_cols = ~np.array(analysis.column_feasible, bool)
@@ -165,7 +165,7 @@ def unstable_slabs(grid: Grid, analysis: LevelAnalysis, min_slab_m: float = 0.8)
     return out
 
 
-def landing_centre(rect, blockers: _Blockers) -> tuple[float, float]:
+def landing_centre(rect, blockers: Blockers) -> tuple[float, float]:
     """The slab's centre, moved off any opening its beams would land on.
 
     A beam ending on a lintel would make a column stand in the door or window; the column
@@ -174,7 +174,7 @@ def landing_centre(rect, blockers: _Blockers) -> tuple[float, float]:
     """
     x0, y0, x1, y1 = rect
     x, y = (x0 + x1) / 2.0, (y0 + y1) / 2.0
-    for dirs, axis in (((_N, _S), 0), ((_E, _W), 1)):
+    for dirs, axis in (((NORTH, SOUTH), 0), ((EAST, WEST), 1)):
         for d in dirs:
             span = blockers.lands_on_opening(x, y, d)
             if span is None:
@@ -307,11 +307,11 @@ def stabilize_grid(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN: O
         if not slabs:
             stopped = "no slab"
             break
-        blockers = _Blockers(list(spec.segments) + extra)
+        blockers = Blockers(list(spec.segments) + extra)
         new = []
         for k in slabs:
             x, y = landing_centre(grid.slabs[k].rect, blockers)
-            for d in (_E, _N, _W, _S):
+            for d in (EAST, NORTH, WEST, SOUTH):
                 r = ray(x, y, d, blockers, "stabilize")
                 if r is not None:
                     new.append(r)
