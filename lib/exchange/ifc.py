@@ -1,0 +1,270 @@
+"""IFC4 models of Buildings, written with IfcOpenShell.
+
+Spatial structure: ``IfcProject`` → ``IfcSite`` → ``IfcBuilding`` → one
+``IfcBuildingStorey`` per level, at its elevation (the sum of the storey heights below).
+Every element has a swept-solid body (``IfcExtrudedAreaSolid``) that BIM programs show:
+
+- ``IfcWall`` per wall piece (:func:`lib.exchange.geometry.wall_pieces`), the piece's plan
+  outline extruded over the storey height, with ``Qto_WallBaseQuantities`` (Length, Width =
+  the wall thickness, Height), ``Pset_WallCommon`` (IsExternal, LoadBearing) and a material
+  layer of the wall thickness;
+- ``IfcOpeningElement`` voiding its wall (``IfcRelVoidsElement``) over the opening's width,
+  sill and height, filled (``IfcRelFillsElement``) by an ``IfcDoor`` or ``IfcWindow`` with
+  its overall width and height and a 50 mm panel in the middle of the wall;
+- ``IfcSlab`` per level: the floor, the envelope less the level's voids, 0.2 m thick below
+  the level's elevation (``BASESLAB`` on the ground, ``FLOOR`` above);
+- ``IfcSpace`` per room (Name = the room's id, LongName = its name), its floor inside the
+  walls extruded over the storey height, with ``Qto_SpaceBaseQuantities`` GrossFloorArea
+  (the room's rectangle, as the plan states it) and NetFloorArea (inside the walls);
+- ``IfcColumn`` and ``IfcBeam`` for the real members stored on a level (placed by the
+  designer or an accepted stabilization/optimization, Steiner et al. 2016 §5): a 0.3 m
+  square column over the storey height, a beam of the wall thickness and 0.4 m deep under
+  the ceiling;
+- ``IfcStair`` per stair: its flights and landing as one stepped profile extruded across
+  the stair's width (:func:`lib.exchange.geometry.stair_flights`).
+
+Units: metre, square metre, cubic metre.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+
+import ifcopenshell
+import ifcopenshell.api
+import ifcopenshell.guid
+
+from lib.model import Building
+
+from .geometry import level_elevations_m, net_room_polygon, opening_boxes, stair_flights, wall_pieces
+
+SLAB_THICKNESS_M = 0.2
+COLUMN_SIZE_M = 0.3
+BEAM_DEPTH_M = 0.4
+LEAF_THICKNESS_M = 0.05
+
+
+def _run(usecase, f, **kw):
+    return ifcopenshell.api.run(usecase, f, **kw)
+
+
+class _Writer:
+    def __init__(self, name: str):
+        f = ifcopenshell.file(schema="IFC4")
+        self.f = f
+        self.project = _run("root.create_entity", f, ifc_class="IfcProject", name=name or "Archistat project")
+        units = [_run("unit.add_si_unit", f, unit_type=u) for u in ("LENGTHUNIT", "AREAUNIT", "VOLUMEUNIT")]
+        units.append(_run("unit.add_si_unit", f, unit_type="PLANEANGLEUNIT"))
+        _run("unit.assign_unit", f, units=units)
+        model = _run("context.add_context", f, context_type="Model")
+        self.body = _run("context.add_context", f, context_type="Model", context_identifier="Body",
+                         target_view="MODEL_VIEW", parent=model)
+
+    # ---- geometry helpers --------------------------------------------------------------
+    def placement(self, relative_to=None, xyz=(0.0, 0.0, 0.0), x_dir=None):
+        f = self.f
+        axis = f.createIfcAxis2Placement3D(f.createIfcCartesianPoint(tuple(float(v) for v in xyz)),
+                                           f.createIfcDirection((0.0, 0.0, 1.0)) if x_dir is not None else None,
+                                           f.createIfcDirection(tuple(float(v) for v in x_dir)) if x_dir else None)
+        return f.createIfcLocalPlacement(relative_to, axis)
+
+    def _curve(self, pts):
+        f = self.f
+        pts = [(float(x), float(y)) for x, y in pts]
+        if pts[0] != pts[-1]:
+            pts.append(pts[0])
+        return f.createIfcPolyline([f.createIfcCartesianPoint(p) for p in pts])
+
+    def profile(self, poly):
+        """A shapely polygon (with holes) as an IFC profile, in its placement's xy."""
+        f = self.f
+        outer = self._curve(list(poly.exterior.coords))
+        if poly.interiors:
+            return f.createIfcArbitraryProfileDefWithVoids("AREA", None, outer,
+                                                           [self._curve(list(r.coords)) for r in poly.interiors])
+        return f.createIfcArbitraryClosedProfileDef("AREA", None, outer)
+
+    def extrusion(self, profile, depth_m, z0_m=0.0, position=None, direction=(0.0, 0.0, 1.0)):
+        f = self.f
+        pos = position or f.createIfcAxis2Placement3D(f.createIfcCartesianPoint((0.0, 0.0, float(z0_m))), None, None)
+        return f.createIfcExtrudedAreaSolid(profile, pos, f.createIfcDirection(direction), float(depth_m))
+
+    def body_of(self, product, *solids):
+        f = self.f
+        rep = f.createIfcShapeRepresentation(self.body, "Body", "SweptSolid", list(solids))
+        product.Representation = f.createIfcProductDefinitionShape(None, None, [rep])
+
+    def element(self, ifc_class, name, storey, placement, **attrs):
+        el = _run("root.create_entity", self.f, ifc_class=ifc_class, name=name, **attrs)
+        el.ObjectPlacement = placement
+        return el
+
+    def qto(self, product, name, props):
+        q = _run("pset.add_qto", self.f, product=product, name=name)
+        _run("pset.edit_qto", self.f, qto=q, properties={k: float(v) for k, v in props.items()})
+
+    def pset(self, product, name, props):
+        p = _run("pset.add_pset", self.f, product=product, name=name)
+        _run("pset.edit_pset", self.f, pset=p, properties=props)
+
+
+def building_ifc(building: Building) -> bytes:
+    """An IFC4 model of a Building (see the module notes); the file as bytes."""
+    from shapely.geometry import box
+    from shapely.ops import unary_union
+    w = _Writer(building.name)
+    f = w.f
+    site = _run("root.create_entity", f, ifc_class="IfcSite", name="Site")
+    bldg = _run("root.create_entity", f, ifc_class="IfcBuilding", name=building.name or "Building")
+    _run("aggregate.assign_object", f, products=[site], relating_object=w.project)
+    _run("aggregate.assign_object", f, products=[bldg], relating_object=site)
+    site.ObjectPlacement = w.placement()
+    bldg.ObjectPlacement = w.placement(site.ObjectPlacement)
+    t = building.materials.wall_thickness_m
+    layer_set = _run("material.add_material_set", f, name=f"Masonry {t * 1000:.0f} mm", set_type="IfcMaterialLayerSet")
+    masonry = _run("material.add_material", f, name="Masonry", category="brick")
+    layer = _run("material.add_layer", f, layer_set=layer_set, material=masonry)
+    _run("material.edit_layer", f, layer=layer, attributes={"LayerThickness": float(t)})
+    elevations = level_elevations_m(building)
+    for k, lv in enumerate(building.levels):
+        z = elevations[k]
+        storey = _run("root.create_entity", f, ifc_class="IfcBuildingStorey", name=lv.id)
+        storey.Elevation = float(z)
+        storey.ObjectPlacement = w.placement(bldg.ObjectPlacement, (0.0, 0.0, z))
+        _run("aggregate.assign_object", f, products=[storey], relating_object=bldg)
+        sp = storey.ObjectPlacement
+        contained = []
+        h = lv.height_m
+        pieces = wall_pieces(lv, t)
+        walls = {}
+        for p in pieces:
+            wall = w.element("IfcWall", p.id, storey, w.placement(sp), predefined_type="SOLIDWALL")
+            w.body_of(wall, w.extrusion(w.profile(p.polygon), h))
+            w.qto(wall, "Qto_WallBaseQuantities", {"Length": p.length_m, "Width": p.thickness_m, "Height": h,
+                                                   "GrossFootprintArea": p.polygon.area})
+            w.pset(wall, "Pset_WallCommon", {"IsExternal": bool(p.is_exterior), "LoadBearing": True})
+            walls[p.id] = wall
+            contained.append(wall)
+        if walls:
+            _run("material.assign_material", f, products=list(walls.values()), type="IfcMaterialLayerSet",
+                 material=layer_set)
+        for b in opening_boxes(lv, pieces):
+            op = b.opening
+            x0, y0, x1, y1 = b.rect
+            opening = w.element("IfcOpeningElement", f"{op.id} opening", storey, w.placement(sp),
+                                predefined_type="OPENING")
+            w.body_of(opening, w.extrusion(w.profile(box(x0, y0, x1, y1)), op.height_m, op.sill_m))
+            if b.wall is not None:
+                _run("feature.add_feature", f, feature=opening, element=walls[b.wall])
+            ifc_class = "IfcDoor" if op.kind == "door" else "IfcWindow"
+            filler = w.element(ifc_class, op.id, storey, w.placement(sp), predefined_type=op.kind.upper())
+            filler.OverallWidth = float(op.width_m)
+            filler.OverallHeight = float(op.height_m)
+            if b.axis == "x":
+                ym = (y0 + y1) / 2
+                leaf = box(x0, ym - LEAF_THICKNESS_M / 2, x1, ym + LEAF_THICKNESS_M / 2)
+            else:
+                xm = (x0 + x1) / 2
+                leaf = box(xm - LEAF_THICKNESS_M / 2, y0, xm + LEAF_THICKNESS_M / 2, y1)
+            w.body_of(filler, w.extrusion(w.profile(leaf), op.height_m, op.sill_m))
+            _run("feature.add_filling", f, opening=opening, element=filler)
+            contained.append(filler)
+        # the floor slab: envelope less this level's voids
+        floor = lv.envelope()
+        if lv.voids:
+            floor = floor.difference(unary_union([box(*v.rect) for v in lv.voids]))
+        for n, part in enumerate(getattr(floor, "geoms", [floor])):
+            slab = w.element("IfcSlab", f"{lv.id} floor" + (f" {n + 1}" if n else ""), storey, w.placement(sp),
+                             predefined_type="BASESLAB" if k == 0 else "FLOOR")
+            w.body_of(slab, w.extrusion(w.profile(part.simplify(1e-9)), SLAB_THICKNESS_M, -SLAB_THICKNESS_M))
+            w.qto(slab, "Qto_SlabBaseQuantities", {"Width": SLAB_THICKNESS_M, "GrossArea": part.area})
+            contained.append(slab)
+        spaces = []
+        for room in lv.rooms:
+            net = net_room_polygon(room.rect, pieces)
+            space = w.element("IfcSpace", room.id, storey, w.placement(sp), predefined_type="INTERNAL")
+            space.LongName = room.name or room.id
+            w.body_of(space, w.extrusion(w.profile(net), h))
+            x0, y0, x1, y1 = room.rect
+            w.qto(space, "Qto_SpaceBaseQuantities", {"GrossFloorArea": (x1 - x0) * (y1 - y0),
+                                                     "NetFloorArea": net.area, "Height": h})
+            spaces.append(space)
+        if spaces:
+            _run("aggregate.assign_object", f, products=spaces, relating_object=storey)
+        for c in lv.columns:
+            col = w.element("IfcColumn", c.id, storey, w.placement(sp), predefined_type="COLUMN")
+            s = COLUMN_SIZE_M / 2
+            w.body_of(col, w.extrusion(w.profile(box(c.x - s, c.y - s, c.x + s, c.y + s)), h))
+            w.qto(col, "Qto_ColumnBaseQuantities", {"Length": h})
+            w.pset(col, "Pset_ColumnCommon", {"LoadBearing": True, "IsExternal": False})
+            contained.append(col)
+        for bm in lv.beams:
+            beam = w.element("IfcBeam", bm.id, storey, w.placement(sp), predefined_type="BEAM")
+            half = t / 2
+            if abs(bm.y1 - bm.y0) < 1e-9:
+                plan = box(min(bm.x0, bm.x1), bm.y0 - half, max(bm.x0, bm.x1), bm.y0 + half)
+            else:
+                plan = box(bm.x0 - half, min(bm.y0, bm.y1), bm.x0 + half, max(bm.y0, bm.y1))
+            w.body_of(beam, w.extrusion(w.profile(plan), BEAM_DEPTH_M, h - BEAM_DEPTH_M))
+            w.qto(beam, "Qto_BeamBaseQuantities", {"Length": bm.length_m})
+            w.pset(beam, "Pset_BeamCommon", {"LoadBearing": True})
+            contained.append(beam)
+        for st in lv.stairs:
+            stair = _stair(w, st, h, sp)
+            contained.append(stair)
+        if contained:
+            # one relationship per storey, written directly: the API's assign_container
+            # also rewrites every placement, which the placements here already are
+            f.createIfcRelContainedInSpatialStructure(ifcopenshell.guid.new(), None, f"{lv.id} elements", None,
+                                                      contained, storey)
+    return _to_bytes(f)
+
+
+def _stair(w: _Writer, st, height_m, storey_placement):
+    """An IfcStair: the stepped side profile extruded across the stair's width."""
+    f = w.f
+    risers, pts = stair_flights(st, height_m)
+    x0, y0, x1, y1 = st.rect
+    # local frame: x along the run (up the stair), y across it, z up; the profile is drawn in
+    # the x-z plane, so the extrusion's own placement turns the profile plane upright
+    d = st.direction
+    # the foot of the stair on its left edge: the width is extruded to the right of the run
+    if d == "+x":
+        origin, run_dir = (x0, y1), (1.0, 0.0, 0.0)
+    elif d == "-x":
+        origin, run_dir = (x1, y0), (-1.0, 0.0, 0.0)
+    elif d == "+y":
+        origin, run_dir = (x0, y0), (0.0, 1.0, 0.0)
+    else:
+        origin, run_dir = (x1, y1), (0.0, -1.0, 0.0)
+    stair = w.element("IfcStair", st.id, None, w.placement(storey_placement, (origin[0], origin[1], 0.0), run_dir),
+                      predefined_type="TWO_STRAIGHT_RUN_STAIR")
+    from shapely.geometry import Polygon
+    profile = w.profile(Polygon(pts))
+    # profile x = along the run, profile y = up; extrude along local +y (across the width)
+    pos = f.createIfcAxis2Placement3D(f.createIfcCartesianPoint((0.0, 0.0, 0.0)),
+                                      f.createIfcDirection((0.0, -1.0, 0.0)), f.createIfcDirection((1.0, 0.0, 0.0)))
+    w.body_of(stair, w.extrusion(profile, st.width_m, position=pos, direction=(0.0, 0.0, 1.0)))
+    w.pset(stair, "Pset_StairCommon", {"NumberOfRiser": int(risers), "NumberOfTreads": int(risers - 2),
+                                       "RiserHeight": float(height_m / risers)})
+    return stair
+
+
+def _to_bytes(f) -> bytes:
+    fd, path = tempfile.mkstemp(suffix=".ifc")
+    os.close(fd)
+    try:
+        f.write(path)
+        with open(path, "rb") as fh:
+            return fh.read()
+    finally:
+        os.unlink(path)
+
+
+def validation_errors(data: bytes, express_rules: bool = False) -> list:
+    """``ifcopenshell.validate``'s statements for an IFC file given as bytes (empty: valid)."""
+    import ifcopenshell.validate
+    f = ifcopenshell.file.from_string(data.decode("utf-8"))
+    logger = ifcopenshell.validate.json_logger()
+    ifcopenshell.validate.validate(f, logger, express_rules=express_rules)
+    return list(logger.statements)
