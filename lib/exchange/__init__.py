@@ -190,11 +190,9 @@ def _layout_and_casting(document, casting):
 
 
 def _irregular_parts(document, result):
-    """(rooms, components, boundary) of an irregular result or document, y to the north.
-
-    Raster results come from image pixels, whose rows run down: their y is negated, so the
-    drawing is not mirrored (the plan's origin is the image's top-left corner).
-    """
+    """(rooms, components, boundary) of an irregular result or document, in metres, y to
+    the north (raster polygons are already: ``segment.pixel_to_metres`` turns image rows
+    upward from the image's bottom edge)."""
     kind = _kind(document)
     components = boundary = None
     if kind == "irregular":
@@ -206,8 +204,7 @@ def _irregular_parts(document, result):
     if kind == "raster":
         document, kind = document.best, "raster-layout"
     if kind == "raster-layout" and document is not None:
-        from shapely.affinity import scale
-        rooms = [(r.name, scale(r.polygon, 1.0, -1.0, origin=(0, 0)), r.area_m2) for r in document.rooms]
+        rooms = [(r.name, r.polygon, r.area_m2) for r in document.rooms]
     elif kind == "vector":
         rooms = [(r.name, r.polygon, r.area_m2) for r in document.rooms]
         components = document.components

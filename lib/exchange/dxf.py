@@ -106,7 +106,7 @@ def _polygon_rings(target, poly, layer):
 def _sheets(doc, placed: list[tuple[str, tuple[float, float, float, float]]]) -> None:
     """A paper-space layout per level, an A3 sheet whose viewport frames the level."""
     for name, (x0, y0, x1, y1) in placed:
-        sheet = doc.layouts.new(block_name_for_sheet(doc, name))
+        sheet = doc.layouts.new(sheet_name(doc, name))
         sheet.page_setup(size=(420, 297), margins=(10, 10, 10, 10), units="mm")
         w, h = max(x1 - x0, 1.0), max(y1 - y0, 1.0)
         # the viewport keeps the sheet's proportions; the level fills it with a margin
@@ -117,7 +117,8 @@ def _sheets(doc, placed: list[tuple[str, tuple[float, float, float, float]]]) ->
         doc.layouts.delete("Layout1")
 
 
-def block_name_for_sheet(doc, label: str) -> str:
+def sheet_name(doc, label: str) -> str:
+    """A valid, unused paper-space layout name."""
     base = re.sub(r'[<>/\\":;?*|=`]+', "_", label)[:200] or "Level"
     name, n = base, 1
     while name in doc.layouts:
@@ -161,10 +162,14 @@ def building_dxf(building: Building, structure: bool = True) -> bytes:
 
 
 def _grids(building: Building) -> Optional[list]:
-    """The checked grid of every level, or None when the plan cannot be checked."""
+    """The structural grid of every level, or None when the plan cannot be checked.
+
+    The check runs without the consistency check's adjustments (``fix=False``): the grid
+    must belong to the plan the drawing shows, not to an adjusted copy of it.
+    """
     from lib.solvers.structural.analysis import check_building
     try:
-        result = check_building(building)
+        result = check_building(building, fix=False)
     except (ValueError, KeyError, IndexError, ArithmeticError):
         return None
     return [lr.grid for lr in result.levels]

@@ -152,16 +152,16 @@ def test_precast_panels_are_rectangles_on_panels_and_panels_cut(cast_flat):
     assert len(layers) == sum(1 for p in casting.pieces_optimized if p.storey == 0)
 
 
-def test_raster_rooms_keep_their_names_and_areas_with_y_to_the_north():
+def test_raster_rooms_keep_their_polygons_names_and_areas():
     from lib.solvers.irregular.raster import RasterLayout, RasterRoom
-    a = box(0, 0, 4, 3)          # image coordinates: y (rows) runs down
-    b = Polygon([(4, 0), (9, 0), (9, 3), (6, 3), (6, 5), (4, 5)])
+    a = box(0, 0, 4, 3)
+    b = Polygon([(4, 0), (9, 0), (9, 3), (6, 3), (6, 5), (4, 5)])     # an L: 15 + 4 m²
     lay = RasterLayout((RasterRoom("living", 0, 0, None, a.area, 12.0, 0.0, a),
                         RasterRoom("kitchen", 1, 1, None, b.area, 19.0, 0.0, b)), 0, 0.0, 10, 0)
     doc = read_dxf(export(lay, "dxf"))
     rooms = polylines(doc.modelspace(), "ROOMS")
     assert sorted(round(polygon(p).area, 9) for p in rooms) == [12.0, 19.0]
-    assert all(polygon(p).bounds[3] <= 1e-9 for p in rooms)      # mirrored to y ≤ 0, north up
+    assert any(polygon(p).equals(b) for p in rooms) and any(polygon(p).equals(a) for p in rooms)
     names = {t.dxf.text for t in doc.modelspace() if t.dxftype() == "TEXT"}
     assert {"living", "kitchen", "12.00 m²", "19.00 m²"} <= names
 
