@@ -185,3 +185,37 @@ def test_masonry_blocks_are_meshes_with_their_vertices_and_faces():
         assert m.dxf.layer == ("BLOCKS_SUPPORT" if blk.support else "BLOCKS")
         assert [c for v in m.vertices for c in v] == pytest.approx([c for v in blk.vertices for c in v], abs=1e-12)
         assert [tuple(f) for f in m.faces] == [tuple(f) for f in blk.faces]
+
+
+def test_vector_result_and_irregular_document():
+    """A vector result draws its rooms and its wall components; an irregular document
+    (program + components) draws its components and outline, or the rooms of ``result``."""
+    from dataclasses import dataclass
+    from typing import Optional
+
+    from lib.exchange import formats_for
+    from lib.solvers.irregular.vector import ComponentSet, VectorResult, VectorRoom
+    cs = ComponentSet.from_json((ROOT / "examples" / "irregular" / "03_components_bars_T_L.json").read_text())
+    x0, y0, x1, y1 = cs.boundary_m
+    left, right = box(x0, y0, (x0 + x1) / 2, y1), box((x0 + x1) / 2, y0, x1, y1)
+    res = VectorResult((VectorRoom("Hall", 0, left, left.area, left.area, left, left.area, 1.0, 0.0),
+                        VectorRoom("Living", 1, right, right.area, right.area, right, right.area, 1.0, 0.0)),
+                       "ok", cs, (left, right), 0.0, 1.0, "exact", 1, 1, 0.0)
+    doc = read_dxf(export(res, "dxf"))
+    rooms = polylines(doc.modelspace(), "ROOMS")
+    assert sorted(round(polygon(p).area, 9) for p in rooms) == sorted(round(p.area, 9) for p in (left, right))
+    assert {"Hall", "Living"} <= {t.dxf.text for t in doc.modelspace() if t.dxftype() == "TEXT"}
+    assert len([e for e in doc.modelspace() if e.dxftype() == "LINE"]) == sum(len(c.segments()) for c in cs.components)
+
+    @dataclass(frozen=True)
+    class IrregularDocument:      # the shape of lib.model.irregular's document
+        program: object
+        components: Optional[ComponentSet] = None
+
+    assert formats_for(IrregularDocument(None, None)) == ()
+    with pytest.raises(ValueError, match="no wall components"):
+        export(IrregularDocument(None, None), "dxf")
+    plain = read_dxf(export(IrregularDocument(None, cs), "dxf"))
+    assert not polylines(plain.modelspace(), "ROOMS") and polylines(plain.modelspace(), "BOUNDARY")
+    with_rooms = read_dxf(export(IrregularDocument(None, cs), "dxf", result=res))
+    assert len(polylines(with_rooms.modelspace(), "ROOMS")) == 2
