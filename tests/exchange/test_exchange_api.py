@@ -54,8 +54,8 @@ def project_dict(cast_flat):
 
 
 def test_project_exports_its_parts(cast_flat, tmp_path):
-    from lib.exchange.__main__ import document_from_dict
-    project = document_from_dict(project_dict(cast_flat))
+    from lib.model import Project
+    project = Project.from_dict(project_dict(cast_flat))
     assert formats_for(project) == ("dxf", "ifc", "csv")
     doc = read_dxf(export(project, "dxf"))                       # the building's plan
     assert [i.dxf.name for i in doc.modelspace() if i.dxftype() == "INSERT"] == ["L0", "L1"]
@@ -111,7 +111,7 @@ def test_cli_bad_input_is_a_plain_sentence(tmp_path, capsys):
     typed = tmp_path / "typed.json"
     typed.write_text('{"type": ["building"]}')
     assert main(["dxf", str(typed)]) == 2
-    assert "expected a document type name" in capsys.readouterr().err
+    assert "expected the document type as a string" in capsys.readouterr().err
 
 
 def test_doctests():

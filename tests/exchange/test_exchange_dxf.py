@@ -190,9 +190,6 @@ def test_masonry_blocks_are_meshes_with_their_vertices_and_faces():
 def test_vector_result_and_irregular_document():
     """A vector result draws its rooms and its wall components; an irregular document
     (program + components) draws its components and outline, or the rooms of ``result``."""
-    from dataclasses import dataclass
-    from typing import Optional
-
     from lib.exchange import formats_for
     from lib.solvers.irregular.vector import ComponentSet, VectorResult, VectorRoom
     cs = ComponentSet.from_json((ROOT / "examples" / "irregular" / "03_components_bars_T_L.json").read_text())
@@ -207,15 +204,12 @@ def test_vector_result_and_irregular_document():
     assert {"Hall", "Living"} <= {t.dxf.text for t in doc.modelspace() if t.dxftype() == "TEXT"}
     assert len([e for e in doc.modelspace() if e.dxftype() == "LINE"]) == sum(len(c.segments()) for c in cs.components)
 
-    @dataclass(frozen=True)
-    class IrregularDocument:      # the shape of lib.model.irregular's document
-        program: object
-        components: Optional[ComponentSet] = None
-
-    assert formats_for(IrregularDocument(None, None)) == ()
+    from lib.model import IrregularDocument, Program
+    program = Program.from_json((ROOT / "examples" / "irregular" / "01_program_I.json").read_text())
+    assert formats_for(IrregularDocument(program)) == ()
     with pytest.raises(ValueError, match="no wall components"):
-        export(IrregularDocument(None, None), "dxf")
-    plain = read_dxf(export(IrregularDocument(None, cs), "dxf"))
+        export(IrregularDocument(program), "dxf")
+    plain = read_dxf(export(IrregularDocument(program, cs), "dxf"))
     assert not polylines(plain.modelspace(), "ROOMS") and polylines(plain.modelspace(), "BOUNDARY")
-    with_rooms = read_dxf(export(IrregularDocument(None, cs), "dxf", result=res))
+    with_rooms = read_dxf(export(IrregularDocument(program, cs), "dxf", result=res))
     assert len(polylines(with_rooms.modelspace(), "ROOMS")) == 2
