@@ -59,6 +59,8 @@ class _Writer:
         model = _run("context.add_context", f, context_type="Model")
         self.body = _run("context.add_context", f, context_type="Model", context_identifier="Body",
                          target_view="MODEL_VIEW", parent=model)
+        self.axis = _run("context.add_context", f, context_type="Model", context_identifier="Axis",
+                         target_view="GRAPH_VIEW", parent=model)
 
     # ---- geometry helpers --------------------------------------------------------------
     def placement(self, relative_to=None, xyz=(0.0, 0.0, 0.0), x_dir=None):
@@ -89,10 +91,15 @@ class _Writer:
         pos = position or f.createIfcAxis2Placement3D(f.createIfcCartesianPoint((0.0, 0.0, float(z0_m))), None, None)
         return f.createIfcExtrudedAreaSolid(profile, pos, f.createIfcDirection(direction), float(depth_m))
 
-    def body_of(self, product, *solids):
+    def body_of(self, product, *solids, axis_length_m=None):
+        """The product's body; with ``axis_length_m`` also its axis, from its origin along local x."""
         f = self.f
-        rep = f.createIfcShapeRepresentation(self.body, "Body", "SweptSolid", list(solids))
-        product.Representation = f.createIfcProductDefinitionShape(None, None, [rep])
+        reps = [f.createIfcShapeRepresentation(self.body, "Body", "SweptSolid", list(solids))]
+        if axis_length_m is not None:
+            line = f.createIfcPolyline([f.createIfcCartesianPoint((0.0, 0.0)),
+                                        f.createIfcCartesianPoint((float(axis_length_m), 0.0))])
+            reps.insert(0, f.createIfcShapeRepresentation(self.axis, "Axis", "Curve2D", [line]))
+        product.Representation = f.createIfcProductDefinitionShape(None, None, reps)
 
     def element(self, ifc_class, name, storey, placement, **attrs):
         el = _run("root.create_entity", self.f, ifc_class=ifc_class, name=name, **attrs)
@@ -138,16 +145,12 @@ def building_ifc(building: Building) -> bytes:
         pieces = wall_pieces(lv, t)
         walls = {}
         for p in pieces:
-            wall = w.element("IfcWall", p.id, storey, w.placement(sp), predefined_type="SOLIDWALL")
-            w.body_of(wall, w.extrusion(w.profile(p.polygon), h))
+            wall = _wall(w, p, h, sp, layer_set)
             w.qto(wall, "Qto_WallBaseQuantities", {"Length": p.length_m, "Width": p.thickness_m, "Height": h,
                                                    "GrossFootprintArea": p.polygon.area})
             w.pset(wall, "Pset_WallCommon", {"IsExternal": bool(p.is_exterior), "LoadBearing": True})
             walls[p.id] = wall
             contained.append(wall)
-        if walls:
-            _run("material.assign_material", f, products=list(walls.values()), type="IfcMaterialLayerSet",
-                 material=layer_set)
         for b in opening_boxes(lv, pieces):
             op = b.opening
             x0, y0, x1, y1 = b.rect
@@ -218,6 +221,45 @@ def building_ifc(building: Building) -> bytes:
             f.createIfcRelContainedInSpatialStructure(ifcopenshell.guid.new(), None, f"{lv.id} elements", None,
                                                       contained, storey)
     return _to_bytes(f)
+
+
+def _wall(w: _Writer, piece, height_m, storey_placement, layer_set):
+    """An IfcWall for a wall piece.
+
+    A rectangular piece (every piece but those at odd junctions) is written the way BIM
+    programs build walls themselves: placed at the start of its centre line with local x
+    along it, an ``Axis`` curve, a rectangle profile and an ``IfcMaterialLayerSetUsage``
+    whose layer straddles the axis (offset −t/2), so the program reads it as a wall of that
+    thickness it can edit. Any other piece keeps its outline as the profile and the layer
+    set without usage.
+    """
+    from shapely.geometry import box
+    x0, y0, x1, y1 = piece.polygon.bounds
+    is_rect = abs((x1 - x0) * (y1 - y0) - piece.polygon.area) <= 1e-9
+    f = w.f
+    if not is_rect:
+        wall = w.element("IfcWall", piece.id, None, w.placement(storey_placement), predefined_type="SOLIDWALL")
+        w.body_of(wall, w.extrusion(w.profile(piece.polygon), height_m))
+        _run("material.assign_material", f, products=[wall], type="IfcMaterialLayerSet", material=layer_set)
+        return wall
+    if piece.axis == "x":
+        t, length = y1 - y0, x1 - x0
+        origin, x_dir = (x0, (y0 + y1) / 2), (1.0, 0.0, 0.0)
+    else:
+        t, length = x1 - x0, y1 - y0
+        # local y = z × x points west: the layer runs from +t/2 (east) to −t/2 (west) either way
+        origin, x_dir = ((x0 + x1) / 2, y0), (0.0, 1.0, 0.0)
+    wall = w.element("IfcWall", piece.id, None, w.placement(storey_placement, (origin[0], origin[1], 0.0), x_dir),
+                     predefined_type="SOLIDWALL")
+    w.body_of(wall, w.extrusion(w.profile(box(0.0, -t / 2, length, t / 2)), height_m), axis_length_m=length)
+    usage = _run("material.assign_material", f, products=[wall], type="IfcMaterialLayerSetUsage", material=layer_set)
+    usage = usage[0] if isinstance(usage, list) else usage
+    if usage is not None and usage.is_a("IfcRelAssociatesMaterial"):
+        usage = usage.RelatingMaterial
+    usage.LayerSetDirection = "AXIS2"
+    usage.DirectionSense = "POSITIVE"
+    usage.OffsetFromReferenceLine = -t / 2
+    return wall
 
 
 def _stair(w: _Writer, st, height_m, storey_placement):

@@ -57,8 +57,16 @@ def test_box_has_four_walls_of_its_thickness_and_height():
         assert min(x1 - x0, y1 - y0) == pytest.approx(0.25, abs=1e-6)
         assert max(x1 - x0, y1 - y0) == pytest.approx(q["Length"], abs=1e-6)
     assert sorted(round(qto(w, "Qto_WallBaseQuantities")["Length"], 6) for w in walls) == [4.5, 4.5, 8.0, 8.0]
-    layers = [a.RelatingMaterial for w in walls for a in w.HasAssociations if a.is_a("IfcRelAssociatesMaterial")]
-    assert len(layers) == 4 and all(m.MaterialLayers[0].LayerThickness == pytest.approx(0.25) for m in layers)
+    usages = [a.RelatingMaterial for w in walls for a in w.HasAssociations if a.is_a("IfcRelAssociatesMaterial")]
+    assert len(usages) == 4
+    for u in usages:   # a layer of the wall thickness straddling each wall's axis
+        assert u.is_a("IfcMaterialLayerSetUsage") and u.LayerSetDirection == "AXIS2"
+        assert u.ForLayerSet.MaterialLayers[0].LayerThickness == pytest.approx(0.25)
+        assert u.OffsetFromReferenceLine == pytest.approx(-0.125)
+    for w in walls:
+        axis = next(r for r in w.Representation.Representations if r.RepresentationIdentifier == "Axis")
+        (a,), (b,) = [p.Coordinates[:1] for p in axis.Items[0].Points]
+        assert b - a == pytest.approx(qto(w, "Qto_WallBaseQuantities")["Length"])
     assert validation_errors(export(box_building(), "ifc")) == []
 
 
