@@ -119,7 +119,8 @@ def export(document: Any, fmt: str, **options) -> bytes:
         ``casting`` (a ``CastingResult`` for a ``Layout``: the casting to draw and schedule;
         default: the layout cast with its walls kept in place), ``storey_height_m`` (IFC of a
         layout; default 3.0), ``structure`` (bool, DXF of
-        a Building: draw the structural grid; default True), ``result`` (an irregular result
+        a Building: draw the structural grid; default True), ``level`` (DXF of a Building: the
+        id of the one level to write), ``result`` (an irregular result
         for an ``IrregularDocument``), ``part`` (a Project's part to export).
 
     Raises
@@ -147,7 +148,7 @@ def export(document: Any, fmt: str, **options) -> bytes:
     if kind == "building":
         if fmt == "dxf":
             from .dxf import building_dxf
-            return building_dxf(document, structure=options.get("structure", True))
+            return building_dxf(document, structure=options.get("structure", True), level=options.get("level"))
         from .ifc import building_ifc
         return building_ifc(document)
     if kind in ("layout", "casting", "layout-result"):

@@ -34,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("input", help="a building, precast layout, assembly, components or project JSON file")
     p.add_argument("-o", "--output", help="file to write (default: INPUT with the format's extension)")
     p.add_argument("--no-structure", action="store_true", help="DXF of a building: leave out the structural grid")
+    p.add_argument("--level", help="DXF of a building: write only the level with this id")
     return p
 
 
@@ -56,6 +57,8 @@ def main(argv=None) -> int:
         if args.format not in formats_for(doc):
             raise InputError(f"{args.input}: {refusal(doc, args.format)}")
         options = {"structure": False} if args.no_structure else {}
+        if args.level is not None:
+            options["level"] = args.level
         try:
             data = export(doc, args.format, **options)
         except ValueError as exc:   # a layout that cannot be cast, for instance

@@ -129,7 +129,7 @@ def sheet_name(doc, label: str) -> str:
 
 # ---- Building ------------------------------------------------------------------------------
 
-def building_dxf(building: Building, structure: bool = True) -> bytes:
+def building_dxf(building: Building, structure: bool = True, level: Optional[str] = None) -> bytes:
     """A Building as a DXF: a block and a sheet per level (see the module notes).
 
     Parameters
@@ -139,21 +139,35 @@ def building_dxf(building: Building, structure: bool = True) -> bytes:
         Draw the structural grid of the check (columns, beams, slabs; Steiner §4.3), which
         includes the members stored on each level (an accepted stabilization or
         optimization). It is computed here; it takes milliseconds.
+    level : str, optional
+        The id of the one level to write (a file per level, for offices that keep one
+        drawing per floor); every level when None.
+
+    Notes
+    -----
+    The first level drawn is inserted at the origin, so its model-space coordinates are
+    the plan's; the next ones follow to the east.
     """
+    indices = list(range(len(building.levels)))
+    if level is not None:
+        ids = [lv.id for lv in building.levels]
+        if level not in ids:
+            raise ValueError(f"the building has no level {level!r}; its levels are {', '.join(ids)}")
+        indices = [ids.index(level)]
     doc = new_document(PLAN_LAYERS)
     msp = doc.modelspace()
     grids = _grids(building) if structure else None
     t = building.materials.wall_thickness_m
     elevations = level_elevations_m(building)
     placed = []
-    x_at = 0.0
-    for k, lv in enumerate(building.levels):
+    x_at = building.levels[indices[0]].envelope().bounds[0]
+    for k in indices:
+        lv = building.levels[k]
         name = block_name(doc, lv.id)
         blk = doc.blocks.new(name)
         _draw_level(blk, lv, t, grids[k] if grids else None)
         bx0, by0, bx1, by1 = lv.envelope().bounds
-        dx = x_at - bx0
-        msp.add_blockref(name, (dx, 0.0), dxfattribs={"layer": "0"})
+        msp.add_blockref(name, (x_at - bx0, 0.0), dxfattribs={"layer": "0"})
         _text(msp, f"{lv.id}  +{elevations[k]:.2f} m", (x_at + (bx1 - bx0) / 2, by0 - 1.0), "LABELS", 0.5)
         placed.append((f"{lv.id} +{elevations[k]:.2f}", (x_at, by0 - 1.5, x_at + bx1 - bx0, by1)))
         x_at += (bx1 - bx0) + LEVEL_GAP_M

@@ -213,3 +213,13 @@ def test_vector_result_and_irregular_document():
     assert not polylines(plain.modelspace(), "ROOMS") and polylines(plain.modelspace(), "BOUNDARY")
     with_rooms = read_dxf(export(IrregularDocument(program, cs), "dxf", result=res))
     assert len(polylines(with_rooms.modelspace(), "ROOMS")) == 2
+
+
+def test_one_level_per_file_at_true_coordinates():
+    b = load_building(ROOT / "examples" / "buildings" / "02_house_two_storey.json")
+    doc = read_dxf(export(b, "dxf", level="L1"))
+    inserts = [e for e in doc.modelspace() if e.dxftype() == "INSERT"]
+    assert [i.dxf.name for i in inserts] == ["L1"] and tuple(inserts[0].dxf.insert) == (0.0, 0.0, 0.0)
+    assert [n for n in doc.layouts.names() if n != "Model"] == ["L1 +2.90"]
+    with pytest.raises(ValueError, match="no level 'L7'; its levels are L0, L1"):
+        export(b, "dxf", level="L7")
