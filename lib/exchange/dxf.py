@@ -26,10 +26,12 @@ from typing import Optional
 
 import ezdxf
 from ezdxf.enums import TextEntityAlignment
+from shapely.geometry import box
+from shapely.ops import unary_union
 
 from lib.model import Building
 
-from .geometry import level_elevations_m, opening_boxes, wall_pieces
+from .geometry import level_elevations_m, opening_boxes, stair_flights, wall_pieces
 
 LEVEL_GAP_M = 5.0
 TEXT_HEIGHT_M = 0.25
@@ -190,8 +192,6 @@ def _grids(building: Building) -> Optional[list]:
 
 
 def _draw_level(blk, lv, t, grid) -> None:
-    from shapely.geometry import box
-    from shapely.ops import unary_union
     envelope = lv.envelope()
     for poly in getattr(envelope, "geoms", [envelope]):
         _polygon_rings(blk, poly.simplify(1e-9), "BOUNDARY")
@@ -231,7 +231,6 @@ def _draw_level(blk, lv, t, grid) -> None:
 
 
 def _draw_stair(blk, st, height_m) -> None:
-    from .geometry import stair_flights
     x0, y0, x1, y1 = st.rect
     _rect(blk, st.rect, "STAIRS")
     risers, profile = stair_flights(st, height_m)
@@ -304,8 +303,6 @@ def layout_dxf(layout, casting=None) -> bytes:
     casting : CastingResult, optional
         The casting to draw; without one the layout is cast as it stands (direct casting).
     """
-    from shapely.geometry import box
-    from shapely.ops import unary_union
     from .panels import casting_of, casting_panels, half_thickness_mm
     casting = casting_of(layout, casting)
     lay = casting.layout

@@ -33,6 +33,8 @@ import tempfile
 import ifcopenshell
 import ifcopenshell.api
 import ifcopenshell.guid
+from shapely.geometry import Polygon, box
+from shapely.ops import unary_union
 
 from lib.model import Building
 
@@ -101,7 +103,7 @@ class _Writer:
             reps.insert(0, f.createIfcShapeRepresentation(self.axis, "Axis", "Curve2D", [line]))
         product.Representation = f.createIfcProductDefinitionShape(None, None, reps)
 
-    def element(self, ifc_class, name, storey, placement, **attrs):
+    def element(self, ifc_class, name, placement, **attrs):
         el = _run("root.create_entity", self.f, ifc_class=ifc_class, name=name, **attrs)
         el.ObjectPlacement = placement
         return el
@@ -117,8 +119,6 @@ class _Writer:
 
 def building_ifc(building: Building) -> bytes:
     """An IFC4 model of a Building (see the module notes); the file as bytes."""
-    from shapely.geometry import box
-    from shapely.ops import unary_union
     w = _Writer(building.name)
     f = w.f
     site = _run("root.create_entity", f, ifc_class="IfcSite", name="Site")
@@ -154,13 +154,13 @@ def building_ifc(building: Building) -> bytes:
         for b in opening_boxes(lv, pieces):
             op = b.opening
             x0, y0, x1, y1 = b.rect
-            opening = w.element("IfcOpeningElement", f"{op.id} opening", storey, w.placement(sp),
+            opening = w.element("IfcOpeningElement", f"{op.id} opening", w.placement(sp),
                                 predefined_type="OPENING")
             w.body_of(opening, w.extrusion(w.profile(box(x0, y0, x1, y1)), op.height_m, op.sill_m))
             if b.wall is not None:
                 _run("feature.add_feature", f, feature=opening, element=walls[b.wall])
             ifc_class = "IfcDoor" if op.kind == "door" else "IfcWindow"
-            filler = w.element(ifc_class, op.id, storey, w.placement(sp), predefined_type=op.kind.upper())
+            filler = w.element(ifc_class, op.id, w.placement(sp), predefined_type=op.kind.upper())
             filler.OverallWidth = float(op.width_m)
             filler.OverallHeight = float(op.height_m)
             if b.axis == "x":
@@ -177,7 +177,7 @@ def building_ifc(building: Building) -> bytes:
         if lv.voids:
             floor = floor.difference(unary_union([box(*v.rect) for v in lv.voids]))
         for n, part in enumerate(getattr(floor, "geoms", [floor])):
-            slab = w.element("IfcSlab", f"{lv.id} floor" + (f" {n + 1}" if n else ""), storey, w.placement(sp),
+            slab = w.element("IfcSlab", f"{lv.id} floor" + (f" {n + 1}" if n else ""), w.placement(sp),
                              predefined_type="BASESLAB" if k == 0 else "FLOOR")
             w.body_of(slab, w.extrusion(w.profile(part.simplify(1e-9)), SLAB_THICKNESS_M, -SLAB_THICKNESS_M))
             w.qto(slab, "Qto_SlabBaseQuantities", {"Width": SLAB_THICKNESS_M, "GrossArea": part.area})
@@ -185,7 +185,7 @@ def building_ifc(building: Building) -> bytes:
         spaces = []
         for room in lv.rooms:
             net = net_room_polygon(room.rect, pieces)
-            space = w.element("IfcSpace", room.id, storey, w.placement(sp), predefined_type="INTERNAL")
+            space = w.element("IfcSpace", room.id, w.placement(sp), predefined_type="INTERNAL")
             space.LongName = room.name or room.id
             w.body_of(space, w.extrusion(w.profile(net), h))
             x0, y0, x1, y1 = room.rect
@@ -195,14 +195,14 @@ def building_ifc(building: Building) -> bytes:
         if spaces:
             _run("aggregate.assign_object", f, products=spaces, relating_object=storey)
         for c in lv.columns:
-            col = w.element("IfcColumn", c.id, storey, w.placement(sp), predefined_type="COLUMN")
+            col = w.element("IfcColumn", c.id, w.placement(sp), predefined_type="COLUMN")
             s = COLUMN_SIZE_M / 2
             w.body_of(col, w.extrusion(w.profile(box(c.x - s, c.y - s, c.x + s, c.y + s)), h))
             w.qto(col, "Qto_ColumnBaseQuantities", {"Length": h})
             w.pset(col, "Pset_ColumnCommon", {"LoadBearing": True, "IsExternal": False})
             contained.append(col)
         for bm in lv.beams:
-            beam = w.element("IfcBeam", bm.id, storey, w.placement(sp), predefined_type="BEAM")
+            beam = w.element("IfcBeam", bm.id, w.placement(sp), predefined_type="BEAM")
             half = t / 2
             if abs(bm.y1 - bm.y0) < 1e-9:
                 plan = box(min(bm.x0, bm.x1), bm.y0 - half, max(bm.x0, bm.x1), bm.y0 + half)
@@ -233,12 +233,11 @@ def _wall(w: _Writer, piece, height_m, storey_placement, layer_set):
     thickness it can edit. Any other piece keeps its outline as the profile and the layer
     set without usage.
     """
-    from shapely.geometry import box
     x0, y0, x1, y1 = piece.polygon.bounds
     is_rect = abs((x1 - x0) * (y1 - y0) - piece.polygon.area) <= 1e-9
     f = w.f
     if not is_rect:
-        wall = w.element("IfcWall", piece.id, None, w.placement(storey_placement), predefined_type="SOLIDWALL")
+        wall = w.element("IfcWall", piece.id, w.placement(storey_placement), predefined_type="SOLIDWALL")
         w.body_of(wall, w.extrusion(w.profile(piece.polygon), height_m))
         _run("material.assign_material", f, products=[wall], type="IfcMaterialLayerSet", material=layer_set)
         return wall
@@ -249,7 +248,7 @@ def _wall(w: _Writer, piece, height_m, storey_placement, layer_set):
         t, length = x1 - x0, y1 - y0
         # local y = z × x points west: the layer runs from +t/2 (east) to −t/2 (west) either way
         origin, x_dir = ((x0 + x1) / 2, y0), (0.0, 1.0, 0.0)
-    wall = w.element("IfcWall", piece.id, None, w.placement(storey_placement, (origin[0], origin[1], 0.0), x_dir),
+    wall = w.element("IfcWall", piece.id, w.placement(storey_placement, (origin[0], origin[1], 0.0), x_dir),
                      predefined_type="SOLIDWALL")
     w.body_of(wall, w.extrusion(w.profile(box(0.0, -t / 2, length, t / 2)), height_m), axis_length_m=length)
     usage = _run("material.assign_material", f, products=[wall], type="IfcMaterialLayerSetUsage", material=layer_set)
@@ -279,9 +278,8 @@ def _stair(w: _Writer, st, height_m, storey_placement):
         origin, run_dir = (x0, y0), (0.0, 1.0, 0.0)
     else:
         origin, run_dir = (x1, y1), (0.0, -1.0, 0.0)
-    stair = w.element("IfcStair", st.id, None, w.placement(storey_placement, (origin[0], origin[1], 0.0), run_dir),
+    stair = w.element("IfcStair", st.id, w.placement(storey_placement, (origin[0], origin[1], 0.0), run_dir),
                       predefined_type="TWO_STRAIGHT_RUN_STAIR")
-    from shapely.geometry import Polygon
     profile = w.profile(Polygon(pts))
     # profile x = along the run, profile y = up; extrude along local +y (across the width)
     pos = f.createIfcAxis2Placement3D(f.createIfcCartesianPoint((0.0, 0.0, 0.0)),
