@@ -192,8 +192,8 @@ def building_ifc(building: Building) -> bytes:
             w.qto(space, "Qto_SpaceBaseQuantities", {"GrossFloorArea": (x1 - x0) * (y1 - y0),
                                                      "NetFloorArea": net.area, "Height": h})
             spaces.append(space)
-        if spaces:
-            _run("aggregate.assign_object", f, products=spaces, relating_object=storey)
+        if spaces:   # written directly, as the containment below: the placements are final
+            f.createIfcRelAggregates(ifcopenshell.guid.new(), None, f"{lv.id} spaces", None, storey, spaces)
         for c in lv.columns:
             col = w.element("IfcColumn", c.id, w.placement(sp), predefined_type="COLUMN")
             s = COLUMN_SIZE_M / 2
@@ -251,13 +251,8 @@ def _wall(w: _Writer, piece, height_m, storey_placement, layer_set):
     wall = w.element("IfcWall", piece.id, w.placement(storey_placement, (origin[0], origin[1], 0.0), x_dir),
                      predefined_type="SOLIDWALL")
     w.body_of(wall, w.extrusion(w.profile(box(0.0, -t / 2, length, t / 2)), height_m), axis_length_m=length)
-    usage = _run("material.assign_material", f, products=[wall], type="IfcMaterialLayerSetUsage", material=layer_set)
-    usage = usage[0] if isinstance(usage, list) else usage
-    if usage is not None and usage.is_a("IfcRelAssociatesMaterial"):
-        usage = usage.RelatingMaterial
-    usage.LayerSetDirection = "AXIS2"
-    usage.DirectionSense = "POSITIVE"
-    usage.OffsetFromReferenceLine = -t / 2
+    usage = f.createIfcMaterialLayerSetUsage(layer_set, "AXIS2", "POSITIVE", -t / 2)
+    f.createIfcRelAssociatesMaterial(ifcopenshell.guid.new(), None, None, None, [wall], usage)
     return wall
 
 
