@@ -11,9 +11,9 @@ own; coordinates inside a block are those of the app (edit the block to measure 
 One file per level would scatter one building over several downloads.
 
 Layers of a plan: ``BOUNDARY`` (the envelope), ``WALLS`` (one closed polyline per wall
-piece, broken at openings as a plan cut shows them), ``ROOMS`` (one closed polyline per
-room with its name and area as text at its centre), ``STAIRS`` (outline, treads, landing,
-run arrow), ``VOIDS`` (outline and cross), ``OPENINGS`` (the opening through the wall; a
+piece, broken at openings as a plan cut shows them), ``WALLS_HATCH`` (their solid fill,
+the poché of cut walls), ``ROOMS`` (one closed polyline per room with its name and area as
+text at its centre), ``STAIRS`` (outline, treads, landing, run arrow), ``VOIDS`` (outline and cross), ``OPENINGS`` (the opening through the wall; a
 door's leaf and swing, a window's glazing line), and from the structural grid
 (Steiner et al. 2016, §4.3) ``COLUMNS`` (real columns), ``COLUMNS_WALL`` (wall columns),
 ``BEAMS`` (real beams) and ``SLABS`` (slab panels).
@@ -39,7 +39,7 @@ REAL_COLUMN_RADIUS_M = 0.15
 
 # layer: (ACI colour, line weight in 1/100 mm)
 PLAN_LAYERS = {
-    "BOUNDARY": (8, 25), "WALLS": (7, 50), "ROOMS": (3, 18), "STAIRS": (6, 18), "VOIDS": (1, 18),
+    "BOUNDARY": (8, 25), "WALLS": (7, 50), "WALLS_HATCH": (8, 0), "ROOMS": (3, 18), "STAIRS": (6, 18), "VOIDS": (1, 18),
     "OPENINGS": (4, 18), "COLUMNS": (1, 35), "COLUMNS_WALL": (5, 25), "BEAMS": (2, 35), "SLABS": (9, 13),
     "LABELS": (7, 18),
 }
@@ -103,6 +103,15 @@ def _polygon_rings(target, poly, layer):
     _poly(target, list(poly.exterior.coords)[:-1], layer)
     for ring in poly.interiors:
         _poly(target, list(ring.coords)[:-1], layer)
+
+
+def _solid_hatch(target, poly, layer) -> None:
+    """A solid fill of a polygon in its layer's colour (the poché of cut walls)."""
+    hatch = target.add_hatch(dxfattribs={"layer": layer, "color": 256})
+    hatch.paths.add_polyline_path([(float(x), float(y)) for x, y in list(poly.exterior.coords)[:-1]],
+                                  is_closed=True, flags=1)     # the external boundary
+    for ring in poly.interiors:                               # holes, filled by odd parity
+        hatch.paths.add_polyline_path([(float(x), float(y)) for x, y in list(ring.coords)[:-1]], is_closed=True)
 
 
 def _sheets(doc, placed: list[tuple[str, tuple[float, float, float, float]]]) -> None:
@@ -202,7 +211,9 @@ def _draw_level(blk, lv, t, grid) -> None:
         geom = p.polygon.difference(cut) if cut is not None else p.polygon
         for poly in getattr(geom, "geoms", [geom]):
             if poly.area > 1e-9:
-                _polygon_rings(blk, poly.simplify(1e-9), "WALLS")
+                poly = poly.simplify(1e-9)
+                _polygon_rings(blk, poly, "WALLS")
+                _solid_hatch(blk, poly, "WALLS_HATCH")
     for room in lv.rooms:
         x0, y0, x1, y1 = room.rect
         _rect(blk, room.rect, "ROOMS")

@@ -12,7 +12,8 @@ Every element has a swept-solid body (``IfcExtrudedAreaSolid``) that BIM program
   sill and height, filled (``IfcRelFillsElement``) by an ``IfcDoor`` or ``IfcWindow`` with
   its overall width and height and a 50 mm panel in the middle of the wall;
 - ``IfcSlab`` per level: the floor, the envelope less the level's voids, 0.2 m thick below
-  the level's elevation (``BASESLAB`` on the ground, ``FLOOR`` above);
+  the level's elevation (``BASESLAB`` on the ground, ``FLOOR`` above); and a flat ``ROOF``
+  slab on the top level's walls, so that the model is closed;
 - ``IfcSpace`` per room (Name = the room's id, LongName = its name), its floor inside the
   walls extruded over the storey height, with ``Qto_SpaceBaseQuantities`` GrossFloorArea
   (the room's rectangle, as the plan states it) and NetFloorArea (inside the walls);
@@ -182,6 +183,12 @@ def building_ifc(building: Building) -> bytes:
             w.body_of(slab, w.extrusion(w.profile(part.simplify(1e-9)), SLAB_THICKNESS_M, -SLAB_THICKNESS_M))
             w.qto(slab, "Qto_SlabBaseQuantities", {"Width": SLAB_THICKNESS_M, "GrossArea": part.area})
             contained.append(slab)
+        if k == len(building.levels) - 1:
+            # the top floor's ceiling is the roof: a flat slab on its walls, over the envelope
+            roof = w.element("IfcSlab", f"{lv.id} roof", w.placement(sp), predefined_type="ROOF")
+            w.body_of(roof, w.extrusion(w.profile(lv.envelope().simplify(1e-9)), SLAB_THICKNESS_M, h))
+            w.qto(roof, "Qto_SlabBaseQuantities", {"Width": SLAB_THICKNESS_M, "GrossArea": lv.envelope().area})
+            contained.append(roof)
         spaces = []
         for room in lv.rooms:
             net = net_room_polygon(room.rect, pieces)

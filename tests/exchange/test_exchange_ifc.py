@@ -122,7 +122,9 @@ def test_counts_names_and_elevations_read_back(models, path):
             assert q["Width"] == pytest.approx(b.materials.wall_thickness_m)
             assert q["Height"] == pytest.approx(lv.height_m)
         slabs = [s for s in f.by_type("IfcSlab") if storey_of(s) == by_storey[lv.id]]
-        assert len(slabs) == 1
+        roof = ["ROOF"] if lv is b.levels[-1] else []
+        assert sorted(s.PredefinedType for s in slabs) == sorted(
+            ["BASESLAB" if lv is b.levels[0] else "FLOOR"] + roof)
         assert len([s for s in f.by_type("IfcStair") if storey_of(s) == by_storey[lv.id]]) == len(lv.stairs)
 
 
@@ -153,6 +155,10 @@ def test_geometry_of_doors_stairs_and_storeys(models):
     upper = next(s for s in f.by_type("IfcSlab") if s.Name == "L1 floor")
     lo, hi = bounds(upper)
     assert (lo[2], hi[2]) == pytest.approx((2.7, 2.9), abs=1e-6)
+    roof = next(s for s in f.by_type("IfcSlab") if s.PredefinedType == "ROOF")
+    lo, hi = bounds(roof)       # on the upper walls: 2.9 + 2.8 m, 0.2 m thick
+    top = sum(lv.height_m for lv in b.levels)
+    assert (lo[2], hi[2]) == pytest.approx((top, top + 0.2), abs=1e-6)
 
 
 def test_accepted_optimization_columns_and_beams_are_ifc_members(optimized_house):
