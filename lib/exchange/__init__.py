@@ -181,6 +181,25 @@ def layout_building(layout, casting=None, storey_height_m: float = 3.0):
     return replace(b, materials=replace(b.materials, wall_thickness_m=casting.layout.program.wall_thickness_m))
 
 
+def filename_for(document: Any, fmt: str) -> str:
+    """A download name for ``document`` in ``fmt``: its name in lower case with dashes.
+
+    >>> from lib.model import Building
+    >>> filename_for(Building.from_json('{"schema": 1, "name": "Two-storey house", "levels": '
+    ...              '[{"id": "L0", "height_m": 3, "boundary": [0, 0, 8, 5]}]}'), "csv")
+    'two-storey-house.csv'
+    """
+    import re
+    name = getattr(document, "name", "") or ""
+    if not name and _kind(document) in ("layout", "casting", "layout-result"):
+        layout = document if _kind(document) == "layout" else document.layout
+        name = layout.program.name
+    if not isinstance(name, str):
+        name = ""
+    slug = re.sub(r"[^a-z0-9]+", "-", name.lower()).strip("-")[:60] or _kind(document).replace("unknown", "document")
+    return slug + EXTENSIONS.get(str(fmt).lower(), "." + str(fmt).lower())
+
+
 def _layout_and_casting(document, casting):
     kind = _kind(document)
     if kind == "casting":
@@ -214,4 +233,4 @@ def _irregular_parts(document, result):
     return rooms, components, boundary
 
 
-__all__ = ["EXTENSIONS", "FORMATS", "MIME", "export", "formats_for", "refusal"]
+__all__ = ["EXTENSIONS", "FORMATS", "MIME", "export", "filename_for", "formats_for", "refusal"]

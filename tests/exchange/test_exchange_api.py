@@ -19,6 +19,13 @@ def test_mime_types():
     assert MIME == {"dxf": "image/vnd.dxf", "ifc": "application/x-step", "csv": "text/csv"}
 
 
+def test_filename_for(cast_flat):
+    from lib.exchange import filename_for
+    assert filename_for(load_building(HOUSE), "ifc") == "two-storey-house.ifc"
+    assert filename_for(box_building(), "dxf") == "box.dxf"
+    assert filename_for(cast_flat.layout, "csv").endswith(".csv") and filename_for(cast_flat.layout, "csv") != ".csv"
+
+
 def test_formats_for_each_document(cast_flat):
     assert formats_for(box_building()) == ("dxf", "ifc")
     assert formats_for(cast_flat.layout) == ("dxf", "ifc", "csv")
