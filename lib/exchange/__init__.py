@@ -172,7 +172,12 @@ def export(document: Any, fmt: str, **options) -> bytes:
 
 def layout_building(layout, casting=None, storey_height_m: float = 3.0):
     """A precast layout as a Building for the BIM model: its rooms, stairs, and the casting's
-    doors on the outline and windows, with the program's wall thickness (m)."""
+    doors and windows, with the program's wall thickness (m).
+
+    The conversion is the Precast tool's own (``layout_to_building``): the outline becomes
+    the boundary, so the model's outer wall faces lie on the outline, where the precast
+    drawing centres its outer walls; inner walls are centred on the room sides in both.
+    """
     from dataclasses import replace
     from lib.solvers.precast.layout import layout_to_building
     from .panels import casting_of
