@@ -61,10 +61,31 @@ def new_document(layers: dict):
     return doc
 
 
-def to_bytes(doc) -> bytes:
+def to_bytes(doc, extents=None) -> bytes:
+    """The document as DXF bytes; with ``extents`` ``(x0, y0, z0, x1, y1, z1)`` (m) it opens
+    zoomed to them.
+
+    ezdxf keeps no model-space extents of its own (computing them over every entity costs
+    seconds); the writers know them. Without ``$EXTMIN``/``$EXTMAX`` and the active
+    viewport, a CAD program may open the file looking at an empty spot.
+    """
+    if extents is not None:
+        x0, y0, z0, x1, y1, z1 = (float(v) for v in extents)
+        msp = doc.modelspace()
+        msp.dxf.extmin = (x0, y0, z0)
+        msp.dxf.extmax = (x1, y1, z1)
+        w, h = x1 - x0, y1 - y0
+        doc.set_modelspace_vport(height=max(h, w * 9 / 16, 1.0) * 1.1, center=((x0 + x1) / 2, (y0 + y1) / 2))
     stream = io.StringIO()
     doc.write(stream)
     return stream.getvalue().encode("utf-8")
+
+
+def _extents_of(rects, z=(0.0, 0.0)):
+    """(x0, y0, z0, x1, y1, z1) around plan rectangles (x0, y0, x1, y1)."""
+    rects = list(rects)
+    return (min(r[0] for r in rects), min(r[1] for r in rects), z[0],
+            max(r[2] for r in rects), max(r[3] for r in rects), z[1])
 
 
 def block_name(doc, label: str) -> str:
@@ -183,7 +204,7 @@ def building_dxf(building: Building, structure: bool = True, level: Optional[str
         placed.append((f"{lv.id} +{elevations[k]:.2f}", (x_at, by0 - 1.5, x_at + bx1 - bx0, by1)))
         x_at += (bx1 - bx0) + LEVEL_GAP_M
     _sheets(doc, placed)
-    return to_bytes(doc)
+    return to_bytes(doc, _extents_of(r for _, r in placed))
 
 
 def _grids(building: Building) -> Optional[list]:
@@ -362,7 +383,7 @@ def layout_dxf(layout, casting=None) -> bytes:
         placed.append((f"Storey {s}", (x_at, -1.5, x_at + W + 2 * half, H + half)))
         x_at += W + 2 * half + LEVEL_GAP_M
     _sheets(doc, placed)
-    return to_bytes(doc)
+    return to_bytes(doc, _extents_of(r for _, r in placed))
 
 
 # ---- Irregular -------------------------------------------------------------------------------
@@ -387,6 +408,7 @@ def irregular_dxf(rooms, components=None, boundary=None) -> bytes:
         for c in components.components:
             for p, q in c.segments():
                 msp.add_line(p, q, dxfattribs={"layer": "WALLS"})
+    seen = [boundary] if boundary is not None else []
     for name, poly, area in rooms:
         if poly is None or poly.is_empty:
             continue
@@ -394,7 +416,8 @@ def irregular_dxf(rooms, components=None, boundary=None) -> bytes:
             _polygon_rings(msp, part, "ROOMS")
         pt = poly.representative_point()
         _label_room(msp, name, area, (pt.x, pt.y))
-    return to_bytes(doc)
+        seen.append(poly.bounds)
+    return to_bytes(doc, _extents_of(seen) if seen else None)
 
 
 # ---- Masonry ---------------------------------------------------------------------------------
@@ -415,4 +438,8 @@ def assembly_dxf(assembly) -> bytes:
             data.faces = [tuple(f) for f in b.faces]
     for c in assembly.cables:
         msp.add_line(tuple(c.start.point), tuple(c.end.point), dxfattribs={"layer": "CABLES"})
-    return to_bytes(doc)
+    pts = [v for b in assembly.blocks for v in b.vertices]
+    extents = None
+    if pts:
+        extents = tuple(min(p[k] for p in pts) for k in range(3)) + tuple(max(p[k] for p in pts) for k in range(3))
+    return to_bytes(doc, extents)

@@ -28,6 +28,9 @@ def test_box_walls_are_four_polylines_with_outer_8x5_and_inner_7_5x4_5():
     assert doc.dxfversion == "AC1024"                       # R2010
     assert doc.header["$INSUNITS"] == 6                     # metres
     assert PLAN_LAYERS <= {layer.dxf.name for layer in doc.layers}
+    # it opens on the drawing: the extents hold the plan (and its label below)
+    (x0, y0, _), (x1, y1, _) = doc.header["$EXTMIN"], doc.header["$EXTMAX"]
+    assert x0 <= 0 and y0 < 0 and x1 >= 8 and y1 >= 5 and x1 - x0 < 10 and y1 - y0 < 8
     walls = polylines(doc.blocks["L0"], "WALLS")
     assert len(walls) == 4 and all(w.closed for w in walls)
     union = unary_union([polygon(w) for w in walls])
