@@ -140,6 +140,8 @@ def building_ifc(building: Building) -> bytes:
         storey.Elevation = float(z)
         storey.ObjectPlacement = w.placement(bldg.ObjectPlacement, (0.0, 0.0, z))
         _run("aggregate.assign_object", f, products=[storey], relating_object=bldg)
+        w.qto(storey, "Qto_BuildingStoreyBaseQuantities", {"GrossHeight": lv.height_m,
+                                                            "GrossFloorArea": lv.envelope().area})
         sp = storey.ObjectPlacement
         contained = []
         h = lv.height_m

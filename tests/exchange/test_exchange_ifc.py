@@ -92,8 +92,9 @@ def test_counts_names_and_elevations_read_back(models, path):
     assert [s.Name for s in storeys] == [lv.id for lv in b.levels]
     assert [s.Elevation for s in storeys] == pytest.approx(level_elevations_m(b), abs=1e-9)
     by_storey = {s.Name: s for s in storeys}
-    for s in storeys:  # the storey's placement is at its elevation too
+    for s, lv in zip(storeys, b.levels):  # the storey's placement is at its elevation too
         assert s.ObjectPlacement.RelativePlacement.Location.Coordinates[2] == pytest.approx(s.Elevation)
+        assert qto(s, "Qto_BuildingStoreyBaseQuantities")["GrossHeight"] == pytest.approx(lv.height_m)
         assert s.Decomposes[0].RelatingObject.is_a("IfcBuilding")
     spaces = f.by_type("IfcSpace")
     assert len(spaces) == sum(len(lv.rooms) for lv in b.levels)
