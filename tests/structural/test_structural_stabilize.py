@@ -67,6 +67,7 @@ def test_impossible_materials_add_nothing():
     b = rooms_building(n=2, storeys=2, C_wall_kN_m2=1.0, C_col_kN=1.0, C_concentrate_kN_m2=1.0)
     res = optimize_building(b, global_mode=True, time_limit_s=30)
     assert_nothing_added(res, b)
+    assert res.per_floor_totals == {"real_columns": 0, "wall_columns": 0, "real_beams": 0}
     assert "walls" in res.reason and "C_wall ≥" in res.reason
     assert res.needed["C_wall_kN_m2"] >= 2 * 31.25 / 0.25          # the top floor's walls alone
 

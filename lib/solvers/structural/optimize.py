@@ -799,7 +799,10 @@ def optimize_building(building: Building, global_mode: bool = False, time_limit_
     per_floor_totals = None
     if global_mode:
         mode = "global"
-        per_floor_totals = _totals(per_floor)
+        # floor by floor adds nothing when it cannot stabilize every level (as its own result would)
+        per_floor_ok = len(per_floor) == n and all(lv.feasible for lv in per_floor)
+        per_floor_totals = _totals(per_floor) if per_floor_ok else {"real_columns": 0, "wall_columns": 0,
+                                                                    "real_beams": 0}
     if global_mode and n > 1:
         beams = [((), None)]
         for step, k in enumerate(reversed(range(n))):
