@@ -287,7 +287,8 @@ def layout_to_building(layout: Layout, storey_height_m: float = 3.0, name: str =
 
     An L-shaped room becomes one ``Room`` per rectangle (ids ``name``, ``name_2``, …, all
     with the room's name), because the Building model holds rectangles only. Stair rooms
-    also become a straight stair running along their longer side. ``openings`` (from a
+    also become a straight stair running along their longer side, on every storey but the top
+    one, where the flight from below arrives (the Structure rules put a void over it). ``openings`` (from a
     :class:`~lib.solvers.precast.casting.CastingResult`) become openings of the level: those
     on the outline are hosted by the boundary, an inner door by the side of a rectangle of
     one of its two rooms that holds the whole door.
@@ -324,7 +325,9 @@ def layout_to_building(layout: Layout, storey_height_m: float = 3.0, name: str =
                 rooms.append(Room(fresh(f"{r.name}" if s == 0 else f"{r.name}@{s}"),
                                   tuple(float(v) for v in p), r.name))
                 part_ids.setdefault(r.name, []).append(rooms[-1])
-            if r.kind == "stair":
+            if r.kind == "stair" and s + 1 < layout.program.storeys:
+                # the stair room of the top storey is where the flight below arrives: it is a
+                # void over that stair (the Structure rules add it), not a stair of its own
                 x0, y0, x1, y1 = r.rect
                 direction = "+y" if (y1 - y0) >= (x1 - x0) else "+x"
                 stairs.append(Stair(fresh(f"stair_{r.name}@{s}"), (x0, y0, x1, y1), direction))

@@ -365,8 +365,19 @@ def _rule_distance(movable: tuple[str, ...], rule: str):
         adjusted, violations = set(), []
         d_min = p.min_distance_m
         for k in range(len(b.levels)):
+            start, seen, snapped = b, set(), set()
             for _ in range(200):
                 lv = b.levels[k]
+                state = tuple(el.rect for kind in movable for el in getattr(lv, kind))
+                if state in seen:
+                    # the snaps go round in a cycle (a side within reach of two walls that pull it
+                    # apart): keep the level as it came and say which element cannot settle
+                    b = _set_level(b, k, start.levels[k])
+                    for eid in sorted(snapped):
+                        violations.append(Violation(rule, eid, f"a side of {eid} is less than {d_min:g} m from two "
+                                                    "walls at once, and snapping it to one moves it near the other"))
+                    break
+                seen.add(state)
                 sides = _sides(lv, ("boundary", "rooms", "stairs", "voids"))
                 move = None
                 for s in sides:
@@ -415,7 +426,7 @@ def _rule_distance(movable: tuple[str, ...], rule: str):
                 items = list(getattr(lv, kind))
                 items[j] = replace(el, rect=tuple(_rnd(v) for v in r))
                 b = _set_level(b, k, replace(lv, **{kind: tuple(items)}))
-                adjusted.add(el.id)
+                snapped.add(el.id)
             # elements narrower than the minimum distance are widened
             lv = b.levels[k]
             for kind in movable:
@@ -430,11 +441,22 @@ def _rule_distance(movable: tuple[str, ...], rule: str):
                     new = tuple(_rnd(v) for v in (x0, y0, x1, y1))
                     if new != tuple(el.rect):
                         items[j] = replace(el, rect=new)
-                        adjusted.add(el.id)
+                        snapped.add(el.id)
                         changed = True
                 if changed:
                     lv = replace(lv, **{kind: tuple(items)})
                     b = _set_level(b, k, lv)
+            # adjusted are the elements that end elsewhere; one that was snapped and then widened
+            # back where it was cannot settle: report it rather than adjust it forever
+            before = {el.id: el.rect for kind in movable for el in getattr(start.levels[k], kind)}
+            after = {el.id: el.rect for kind in movable for el in getattr(b.levels[k], kind)}
+            moved = {eid for eid, r in after.items() if before.get(eid) != r}
+            adjusted |= moved
+            for eid in sorted(snapped - moved):
+                v = Violation(rule, eid, f"a side of {eid} is less than {d_min:g} m from a wall, and neither "
+                              "snapping it nor widening it settles")
+                if v not in violations:
+                    violations.append(v)
         return b, adjusted, violations
     rule_fn.__name__ = f"rule_{rule}"
     return rule_fn
