@@ -9,7 +9,7 @@ import json
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from lib.model import DocumentError, Program, ProgramRoom
 from lib.solvers.precast import generate_layout
@@ -80,10 +80,12 @@ KINDS = ("living", "bedroom", "kitchen", "bath", "storage", "hall", "study", "to
 
 @st.composite
 def programs(draw):
-    """One-storey programs of 3–9 rooms, 3–25 m² each, a spanning tree of connections,
-    and an outline 0–15 % larger than the targets' sum with an aspect ratio up to 1.8."""
+    """One-storey programs of 3–9 rooms, 3–25 m² each and 20 m² or more in all (below that one
+    0.3 m casting move is a sixth of a room), a spanning tree of connections, and an outline
+    0–15 % larger than the targets' sum with an aspect ratio up to 1.8."""
     n = draw(st.integers(3, 9))
     areas = [draw(st.integers(30, 250)) / 10 for _ in range(n)]
+    assume(sum(areas) >= 20.0)
     kinds = [draw(st.sampled_from(KINDS)) for _ in range(n)]
     parents = [draw(st.integers(0, i - 1)) for i in range(1, n)]
     surplus = draw(st.integers(0, 15)) / 100

@@ -143,7 +143,15 @@ def test_layout_to_building(generated):
     area = sum((r.rect[2] - r.rect[0]) * (r.rect[3] - r.rect[1]) for r in b.levels[1].rooms)
     assert area == pytest.approx(W * H, rel=1e-9)
     assert {r.name for r in b.levels[0].rooms} == {r.name for r in res.layout.rooms if r.storey == 0}
-    assert len(b.levels[0].stairs) == 1 and b.levels[0].stairs[0].rect == b.levels[1].stairs[0].rect
+    # the stair rises from the ground floor; the top storey's stair room is where it arrives,
+    # and the Structure rules put a void over the flight there
+    stair_room = next(r.rect for r in res.layout.rooms if r.kind == "stair" and r.storey == 0)
+    assert [s.rect for s in b.levels[0].stairs] == [pytest.approx(stair_room)] and b.levels[1].stairs == ()
+    from lib.solvers.structural import consistency_check
+    checked = consistency_check(b).building
+    sx0, sy0, sx1, sy1 = checked.levels[0].stairs[0].rect   # the rules may lengthen a straight flight
+    assert any(v.rect[0] >= sx0 - 1e-9 and v.rect[2] <= sx1 + 1e-9 and v.rect[1] >= sy0 - 1e-9
+               and v.rect[3] <= sy1 + 1e-9 for v in checked.levels[1].voids)
     assert Building.from_json(b.to_json()) == b
     with_openings = res.building()
     ops = with_openings.levels[0].openings

@@ -53,12 +53,15 @@ def test_door_in_a_partition_changes_no_beam():
     assert [(c.x, c.y, c.kind) for c in g1.columns] == [(c.x, c.y, c.kind) for c in g0.columns]
 
 
-@pytest.mark.parametrize("program", ["02_two_bedroom_flat", "04_office_floor"])
+@pytest.mark.parametrize("program", ["01_apartment_14_rooms", "02_two_bedroom_flat", "03_two_storey_house",
+                                     "04_office_floor"])
 def test_precast_layout_sent_to_structure_passes_every_rule(program):
     """Precast → Structure (the tab's Send): the layout with its inner doors passes every rule.
 
-    (Program 01's layout has a hall exactly 8 m long from wall to wall, which the paper's
-    "shorter than 8 m" rule of §3.2 refuses whatever its openings.)"""
+    The precast optimization keeps rooms under 8 m and walls 0.8 m apart where it can (the
+    rules of §3.2), and the top storey's stair room is the arrival of the flight below, not a
+    stair of its own. (Program 05's 8.7 m living room comes from its partition's topology,
+    which the optimization does not change.)"""
     from lib.solvers.precast.explore import generate_layout
     prog = load_document((ROOT / "examples" / "programs" / f"{program}.json").read_text())
     building = generate_layout(prog).building()
@@ -68,4 +71,8 @@ def test_precast_layout_sent_to_structure_passes_every_rule(program):
     assert r.violations == ()
     check = check_building(building)
     lintels = sum(bm.origin == "lintel" for lv in check.levels for bm in lv.grid.beams)
-    assert lintels >= len(inner)
+    if len(building.levels) == 1:      # every wall carries the roof: every inner door has its lintel
+        assert lintels >= len(inner)
+    else:                              # a door in a partition (a wall not on the level above) needs none
+        assert lintels >= 1
+

@@ -59,6 +59,7 @@ import numpy as np
 from .fill import Fill, Filler, to_mm
 from .layout import Grid, Layout, PlacedRoom, NO_ROOM, WallSegment, scaled_targets_m2, wall_edges, wall_segments
 
+SPAN_LIMITS_MM = (850, 7950)  # room extents the traverse avoids (Structure: under 8 m, walls 0.8 m apart)
 AREA_TOLERANCE = 0.16  # the traverse keeps each room within 16 % of its scaled target where it can  # the traverse keeps each room within 8 % of its area before casting
 
 
@@ -379,6 +380,9 @@ class _RoomAreas:
         self.reference = reference.astype(float)
         self.tolerance = tolerance
         self.coords = coords.astype(float)
+        cols = [np.nonzero(s)[0] for s in self.strip]
+        self.first = np.array([c[0] if len(c) else 0 for c in cols])
+        self.last = np.array([c[-1] if len(c) else 0 for c in cols])
 
     def touching(self, j: int) -> np.ndarray:
         """Rooms with a cell on either side of line ``j``."""
@@ -393,10 +397,16 @@ class _RoomAreas:
         return lines
 
     def excess(self, rooms: np.ndarray, j: int, x: int, new: np.ndarray) -> float:
-        area = self.strip[rooms] @ np.diff(self._lines(j, x, new))
+        lines = self._lines(j, x, new)
+        area = self.strip[rooms] @ np.diff(lines)
         ref = self.reference[rooms]
         dev = np.abs(area / np.where(ref > 0, ref, 1.0) - 1.0)
-        return float(np.sum(np.maximum(0.0, dev - self.tolerance)))
+        out = float(np.sum(np.maximum(0.0, dev - self.tolerance)))
+        # a room the move would take to 8 m or more, or narrower than 0.85 m, is worse than any
+        # area error: the Structure rules (rooms under 8 m, walls 0.8 m apart) would refuse it
+        extent = lines[self.last[rooms] + 1] - lines[self.first[rooms]]
+        out += 10.0 * float(np.sum((extent >= SPAN_LIMITS_MM[1]) | (extent <= SPAN_LIMITS_MM[0])))
+        return out
 
     def keeping_positions(self, rooms: np.ndarray, j: int, new: np.ndarray) -> list[int]:
         """For each room, the position of line ``j`` that gives it exactly its reference area."""

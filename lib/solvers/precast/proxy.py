@@ -52,6 +52,12 @@ Choices the paper leaves open:
 - **Several storeys** are optimized together, the stair equalities tying them; the paper's
   "optimize the active floor, then align the others" is the same optimum reached in one
   solve, and it needs no choice of active floor.
+- **Spans a masonry plan can take**: a layout goes on to the Structure tool, whose rules want
+  every room shorter than 8 m and parallel walls at least 0.8 m apart (Steiner et al. 2016,
+  §3.2). A soft term ``C_s = Σ max(0, e − 7.6)² + max(0, e_min − e)²`` over every room extent
+  ``e`` (``e_min`` the larger of 0.9 m and the least extent) keeps rooms inside with room for
+  the casting's 0.3 m moves; weighted 10 (0.3 m past a limit costs what a 10 % area error of a 10 m² room does), so it wins
+  over small area and aspect errors. It is not one of the paper's λ terms and is reported as ``"span"``.
 - **Units**: each term is used in the paper's units (m⁴ for C_a, none for C_r, m² for C_b
   and C_c), with the paper's default λ = 1.
 """
@@ -70,6 +76,11 @@ from .fill import Filler, to_mm
 from .layout import Layout, PlacedRoom, scaled_targets_m2
 
 NO_ASPECT_KINDS = ("hall", "entry", "porch", "stair")
+# Room extents a masonry plan can take (Steiner et al. 2016, §3.2: rooms shorter than 8 m, parallel
+# walls at least 0.8 m apart), with room for the casting's 0.3 m wall moves on either side.
+SPAN_MAX_M = 7.6
+SPAN_MIN_M = 0.9
+SPAN_WEIGHT = 10.0   # m⁴ per m² past a limit: 0.3 m past it costs as much as a 10 % area error of a 10 m² room
 DOOR_SLACK_M = 0.6   # kept beyond door + wall where the start has it: the casting moves each wall line ≤ 0.3 m
 _TOUCH = 1e-6
 
@@ -91,6 +102,7 @@ class ProxyProblem:
     b_ub: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
+    span_m: tuple[float, float] = (SPAN_MIN_M, SPAN_MAX_M)
 
     @property
     def n(self) -> int:
@@ -107,12 +119,14 @@ class ProxyProblem:
             cb += (lb - u[iu].sum() - v[iv].sum()) ** 2
         uv = np.concatenate([u, v])
         cc = float(np.sum((uv - self.wall_targets) ** 2))
-        return {"area": ca, "aspect": cr, "boundary": float(cb), "precast": cc}
+        lo, hi = self.span_m
+        cs = float(np.sum(np.maximum(0.0, uv - hi) ** 2 + np.maximum(0.0, lo - uv) ** 2))
+        return {"area": ca, "aspect": cr, "boundary": float(cb), "precast": cc, "span": cs}
 
     def cost(self, z: np.ndarray) -> float:
         t = self.terms(z)
         la, lr, lb, lc = self.weights
-        return la * t["area"] + lr * t["aspect"] + lb * t["boundary"] + lc * t["precast"]
+        return la * t["area"] + lr * t["aspect"] + lb * t["boundary"] + lc * t["precast"] + SPAN_WEIGHT * t["span"]
 
     def gradient(self, z: np.ndarray) -> np.ndarray:
         n = self.n
@@ -138,6 +152,9 @@ class ProxyProblem:
         wt = self.wall_targets
         gu += lc * 2 * (u - wt[:n])
         gv += lc * 2 * (v - wt[n:])
+        lo, hi = self.span_m
+        gu += SPAN_WEIGHT * (2 * np.maximum(0.0, u - hi) - 2 * np.maximum(0.0, lo - u))
+        gv += SPAN_WEIGHT * (2 * np.maximum(0.0, v - hi) - 2 * np.maximum(0.0, lo - v))
         g[2 * n:3 * n] = gu
         g[3 * n:] = gv
         return g
@@ -249,11 +266,12 @@ def build_problem(layout: Layout, keep_boundary: bool = True) -> ProxyProblem:
     ub_rows += keep_rows
     ub_b += keep_b
     least = max(W, H) / 10.0
+    span = (min(max(least, SPAN_MIN_M), SPAN_MAX_M), SPAN_MAX_M)
     lower = np.concatenate([np.zeros(2 * n), np.minimum(least, u), np.minimum(least, v)])
     upper = np.concatenate([np.full(n, W), np.full(n, H), np.full(n, W), np.full(n, H)])
     w = prog.weights
     return ProxyProblem(z0, A, area_scale, aspect, tuple(groups), wall_targets, (w.area, w.aspect, w.boundary, w.precast),
-                        A_eq, b_eq, np.array(ub_rows), np.array(ub_b), lower, upper)
+                        A_eq, b_eq, np.array(ub_rows), np.array(ub_b), lower, upper, span)
 
 
 def _keep_overlap(rows, rhs, n, a, b, centre, extent, need) -> None:

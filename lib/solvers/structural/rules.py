@@ -740,6 +740,7 @@ def consistency_check(building: Building, params: RuleParams = RuleParams(), ref
     violations: list = []
     passes = 0
     for group, rules in GROUPS:
+        recent: list = []
         for _ in range(max_passes):
             passes += 1
             changed = False
@@ -756,13 +757,17 @@ def consistency_check(building: Building, params: RuleParams = RuleParams(), ref
                     b = nb
                     adjusted |= adj
                     changed = True
+                    recent.append((rule.__name__.removeprefix("rule_"), tuple(sorted(adj))))
                     break           # repeat the group from its first rule
             if not changed:
                 violations += group_violations
                 break
         else:
+            names = sorted({r for r, _ in recent[-6:]})
+            ids = sorted({i for _, adj in recent[-6:] for i in adj})
             violations.append(Violation("consistency", group, f"the {group} rules did not settle after "
-                                        f"{max_passes} passes"))
+                                        f"{max_passes} passes: {' and '.join(names)} keep moving "
+                                        f"{', '.join(ids)} back and forth; move it by hand"))
     seen = set()
     unique = []
     for v in violations:
