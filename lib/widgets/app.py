@@ -1,10 +1,20 @@
-"""The Archistat app shell: header (New, Open, Save, Examples, Export), tool tabs, status line.
+"""The Archistat app shell: header (New, Open, Save, Examples, Export), the tab's message, tool tabs.
 
-Each tool contributes a ``Page`` (``lib.widgets.page``); a tool's page appears once its
-module exists. The first tab is the plan editor, which becomes the Structure page when
-``lib.widgets.structural_page`` is present. The header routes documents by type: Open and
-Examples go to the active tab if it handles the document's type, else to the first tab
-that does. A failing action leaves every document as it was and says why in the status line.
+Each tool contributes a ``Page`` (``lib.widgets.page``); a tool's tab appears once its module
+exists, and is built when it is first shown, so a visitor who only looks at Structure never
+imports OpenCV, CVXPY or the other solvers (a class of twenty shares two cores; issue 11).
+
+Documents: Save downloads the project (every built tab's ``project_parts()`` in one file);
+Open and Examples read a project or any single document and route it: a project's parts go
+to the tabs that own their keys, a single document to the active tab if it takes that type,
+else to the first tab that does. A refused file leaves every tab as it was and says why, in
+plain words, in the message line under the header. Every change is also kept in the
+browser's local storage (``lib.widgets.storage``) and offered back after a reload or a lost
+kernel.
+
+Messages belong to the tab they came from and are shown only while it is active; a tab's
+next message replaces its last one. The line sits right under the header, in view at
+1280 × 800 without scrolling.
 """
 from __future__ import annotations
 
@@ -15,31 +25,68 @@ import importlib.util
 import logging
 import pathlib
 import re
-from typing import Optional
+import time
+from dataclasses import dataclass
+from typing import Callable, Optional
 
 import ipywidgets as W
 
-from lib.model import load_document
+from lib.model import DocumentError, Project, document_type, load_document, parse_json
 from lib.widgets.page import BackgroundRunner, Page, guard, plain_message, take_upload
-from lib.widgets.plan_editor import PlanEditor
-from lib.widgets.plan_page import PlanPage, load_building, DEFAULT_EXAMPLE
+from lib.widgets.storage import ProjectStorage
 
 log = logging.getLogger("archistat")
 
-TOOL_PAGES = (("lib.widgets.precast_page", "PrecastPage"), ("lib.widgets.masonry_page", "MasonryPage"),
-              ("lib.widgets.irregular_page", "IrregularPage"))
-STRUCTURE_PAGE = ("lib.widgets.structural_page", "StructurePage")
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 MAX_UPLOAD_BYTES = 8 * 1024 * 1024
 
+
+@dataclass(frozen=True)
+class Tool:
+    """A tab of the shell, described without importing its module (tabs are built on first show).
+
+    ``types`` are the document types the tab opens and ``keys`` its project keys, used until
+    the page exists (then its own ``document_types`` and ``project_keys`` decide); ``examples``
+    is a glob under ``examples/`` listed in the Examples menu before the tab is built.
+    """
+
+    title: str
+    module: str
+    cls: str
+    types: tuple[str, ...]
+    keys: tuple[str, ...]
+    examples: str
+
+
+TOOLS = (Tool("Structure", "lib.widgets.structural_page", "StructurePage", ("building",), ("building",),
+              "buildings/*.json"),
+         Tool("Precast", "lib.widgets.precast_page", "PrecastPage", ("program", "layout"), ("program", "layout"),
+              "programs/*.json"),
+         Tool("Masonry", "lib.widgets.masonry_page", "MasonryPage", ("assembly",), ("assembly",), "assemblies/*.json"),
+         Tool("Irregular", "lib.widgets.irregular_page", "IrregularPage", ("irregular", "components", "program"),
+              ("irregular",), "irregular/*_program_*.json"))
+PLAN_ONLY = Tool("Plan", "lib.widgets.plan_page", "PlanPage", ("building",), ("building",), "buildings/*.json")
+
 CSS = """<style>
-.archistat-status {font: 13px sans-serif; padding: 4px 8px; border-radius: 3px; background: #f2f5fa; min-height: 18px}
-.archistat-status.error {background: #fdecec; color: #a4161a}
+.archistat-status {font: 14px sans-serif; padding: 5px 10px; border-radius: 3px; background: #eef3fa;
+  min-height: 20px; line-height: 20px; color: #1b1f24; white-space: normal; overflow-wrap: anywhere}
+.archistat-status.error {background: #fdecec; color: #a4161a; border-left: 4px solid #a4161a}
+.archistat-status.empty {background: transparent}
 .archistat-link {display: inline-block; padding: 4px 12px; margin: 0 2px; border: 1px solid #c5cbd6;
   background: #f5f7fa; color: #1b1f24 !important; text-decoration: none; font: 13px sans-serif; border-radius: 2px;
-  line-height: 20px}
+  line-height: 20px; cursor: pointer}
 .archistat-link:hover {background: #e9edf3}
 .archistat-title {font: 600 17px sans-serif; padding: 4px 12px 0 0}
+.archistat-open {font-size: 0 !important}
+.archistat-open i, .archistat-open .fa {display: none !important}
+.archistat-open::after {content: "Open"; font-size: var(--jp-widgets-font-size, 13px)}
+.archistat-message-row {position: sticky; top: 0; z-index: 20; background: var(--jp-layout-color0, white)}
 </style>"""
+
+#: Singular nouns for the lists of a document, to say where a problem is without a field path.
+NOUNS = {"levels": "level", "rooms": "room", "stairs": "stair", "voids": "void", "openings": "opening",
+         "projections": "projection", "columns": "column", "beams": "beam", "blocks": "block", "cables": "cable",
+         "components": "wall component", "adjacency": "connection", "parts": "part", "panels_m": "panel width"}
 
 
 def _module_exists(name: str) -> bool:
@@ -62,134 +109,398 @@ def _slug(text: str, default: str) -> str:
     return s or default
 
 
-class App:
-    """Build the app; ``App().widget`` is what ``app.ipynb`` displays."""
+def describe_place(path: str, data) -> str:
+    """Where a field path points, in words: ``levels[0].rooms[3].rect`` → ``level L0, room R4, rect``.
 
-    def __init__(self):
-        self.status_line = W.HTML(CSS + '<div class="archistat-status">Ready.</div>')
-        self.runner = BackgroundRunner(self.error, self.status)
-        self.pages: list[Page] = []
+    Items of a list are named by their ``id`` or ``name`` when the file gives one, else counted
+    from 1, so a person can find the place in the plan rather than in the JSON.
+    """
+    words: list[str] = []
+    node = data
+    list_key = ""
+    for token in re.findall(r"[^.\[\]]+|\[\d+\]", path or ""):
+        if token.startswith("["):
+            i = int(token[1:-1])
+            item = node[i] if isinstance(node, list) and 0 <= i < len(node) else None
+            label = ""
+            if isinstance(item, dict):
+                label = next((str(item[k]) for k in ("id", "name") if isinstance(item.get(k), str) and item[k]), "")
+            noun = NOUNS.get(list_key, "item")
+            if words and words[-1] == list_key:
+                words.pop()
+            words.append(f"{noun} {label}" if label else f"{noun} {i + 1}")
+            node = item
+        else:
+            node = node.get(token) if isinstance(node, dict) else None
+            list_key = token
+            words.append(token.replace("_", " "))
+    return ", ".join(words)
+
+
+def plain_document_error(exc: DocumentError, raw: bytes | str | None) -> str:
+    """A DocumentError in words, its place named by ids rather than by a path."""
+    if not exc.path:
+        return exc.message
+    try:
+        data = parse_json(raw) if raw is not None else None
+    except DocumentError:
+        data = None
+    return f"{describe_place(exc.path, data)}: {exc.message}"
+
+
+class App:
+    """Build the app; ``App().widget`` is what ``app.ipynb`` displays.
+
+    Parameters
+    ----------
+    build_all : bool
+        Build every tab at once (scripts and tests); by default a tab is built when first shown.
+    """
+
+    def __init__(self, build_all: bool = False):
+        t0 = time.perf_counter()
+        self.tools = [t for t in TOOLS if _module_exists(t.module)]
+        if not self.tools or self.tools[0].title != "Structure":
+            self.tools.insert(0, PLAN_ONLY)
+        n = len(self.tools)
+        self._pages: list[Optional[Page]] = [None] * n
+        self.slots = [W.VBox() for _ in range(n)]
+        self.runners: list[BackgroundRunner] = [self._make_runner(i) for i in range(n)]
+        self.messages: list[tuple[str, str]] = [("info", "")] * n
         self._resetting = False
-        editor = PlanEditor(load_building(DEFAULT_EXAMPLE), self.status, self.error,
-                            on_change=lambda _e: self.document_changed(self.pages[0] if self.pages else None))
-        self.editor = editor
-        first = self._make_page(STRUCTURE_PAGE, editor) if _module_exists(STRUCTURE_PAGE[0]) else None
-        self.pages.append(first or PlanPage(self, editor))
-        for spec in TOOL_PAGES:
-            if _module_exists(spec[0]):
-                page = self._make_page(spec)
-                if page is not None:
-                    self.pages.append(page)
-        self.tabs = W.Tab(children=[p.widget for p in self.pages])
-        for i, p in enumerate(self.pages):
-            self.tabs.set_title(i, p.title)
-        self.tabs.observe(lambda _c: self._refresh_save(), names="selected_index")
+        self._edited = False
+        self.build_seconds: dict[str, float] = {}
+
+        self.message_line = W.HTML("")
+        self.progress_slot = W.Box(layout=W.Layout(align_items="center"))
+        self.storage = ProjectStorage(on_restore=self.restore_text)
+        self.storage.on_msg(self._storage_message)
 
         self.new_button = W.Button(description="New", tooltip="Start a new document in this tab",
                                    layout=W.Layout(width="auto"))
         self.new_button.on_click(guard(self.error, "New")(lambda _b: self.new()))
         self.upload = W.FileUpload(accept=".json,application/json", multiple=False, description="Open",
+                                   tooltip="Open a project or a document of any tab (JSON)",
                                    layout=W.Layout(width="auto"))
+        self.upload.add_class("archistat-open")
         self.upload.observe(guard(self.error, "Open")(self._uploaded), names="value")
-        self.save_link = W.HTML("")
-        self.examples = W.Dropdown(options=self._example_options(), value=None, description="Examples",
+        self.examples = W.Dropdown(options=[], value=None, description="Examples",
                                    layout=W.Layout(width="300px"), style={"description_width": "64px"})
         self.examples.observe(guard(self.error, "Open example")(self._example_chosen), names="value")
-        self.export_button = W.Button(description="Export", tooltip="PNG and SVG of the current view",
+        self.export_button = W.Button(description="Export", tooltip="Pictures and files of this tab for other programs",
                                       layout=W.Layout(width="auto"))
         self.export_button.on_click(guard(self.error, "Export")(lambda _b: self.export()))
         self.export_links = W.HTML("")
-        header = W.HBox([W.HTML('<span class="archistat-title">Archistat</span>'), self.new_button, self.upload,
-                         self.save_link, self.examples, self.export_button, self.export_links],
+        header = W.HBox([W.HTML(CSS + '<span class="archistat-title">Archistat</span>'), self.new_button, self.upload,
+                         self.storage, self.examples, self.export_button, self.export_links],
                         layout=W.Layout(align_items="center", flex_flow="row wrap"))
-        self.widget = W.VBox([header, self.tabs, self.runner.widget, self.status_line])
-        self._refresh_save()
+        message_row = W.HBox([W.Box([self.message_line], layout=W.Layout(flex="1 1 auto")), self.progress_slot],
+                             layout=W.Layout(align_items="center", margin="2px 0 4px 0"))
+        message_row.add_class("archistat-message-row")
 
-    def _make_page(self, spec, *args) -> Optional[Page]:
-        module, cls = spec
+        self.tabs = W.Tab(children=self.slots)
+        for i, tool in enumerate(self.tools):
+            self.tabs.set_title(i, tool.title)
+        self.widget = W.VBox([header, message_row, self.tabs])
+
+        self.editor = None
+        self._build(0)
+        if build_all:
+            for i in range(1, n):
+                self._build(i)
+        self.tabs.observe(guard(self.error, "Showing the tab")(self._tab_changed), names="selected_index")
+        self._refresh_examples()
+        self._show_message()
+        self._autosave(self.page(0), edited=False)
+        self.build_seconds["app"] = time.perf_counter() - t0
+
+    # ---- tabs ------------------------------------------------------------------------------------
+    @property
+    def pages(self) -> list[Page]:
+        """The tabs built so far, in tab order."""
+        return [p for p in self._pages if p is not None]
+
+    def page(self, i: int) -> Page:
+        """Tab ``i``'s page, built now if it was not yet shown."""
+        return self._build(i)
+
+    def is_built(self, i: int) -> bool:
+        return self._pages[i] is not None
+
+    def _build(self, i: int) -> Page:
+        if self._pages[i] is not None:
+            return self._pages[i]
+        tool = self.tools[i]
+        t0 = time.perf_counter()
+        self.slots[i].children = (W.HTML(f'<div style="padding: 24px; font: 15px sans-serif">Opening the '
+                                         f'{html.escape(tool.title)} tab…</div>'),)
+        module = importlib.import_module(tool.module)
+        cls = getattr(module, tool.cls)
+        if tool.title in ("Structure", "Plan"):
+            from lib.widgets.plan_editor import PlanEditor
+            from lib.widgets.plan_page import DEFAULT_EXAMPLE, load_building
+            index = i
+            self.editor = PlanEditor(load_building(DEFAULT_EXAMPLE), lambda m: self.status(m, index=index),
+                                     lambda m: self.error(m, index=index),
+                                     on_change=lambda _e: self._page_changed(index))
+            page = cls(self, self.editor)
+        else:
+            page = cls(self)
+        if not page.project_keys:
+            page._shell_keys = tool.keys
+        self._pages[i] = page
+        self.slots[i].children = (page.widget,)
+        self.build_seconds[tool.title] = time.perf_counter() - t0
+        return page
+
+    def _tab_changed(self, change) -> None:
+        i = change["new"] or 0
+        if self._pages[i] is None:
+            try:
+                self._build(i)
+            except Exception as exc:
+                log.exception("tab %s failed to start", self.tools[i].title)
+                self.slots[i].children = (W.HTML(f'<div class="archistat-status error">The {self.tools[i].title} '
+                                                 f'tab could not start: {html.escape(plain_message(exc))}</div>'),)
+                return
+            self._refresh_examples()
+        self._show_message()
         try:
-            return getattr(importlib.import_module(module), cls)(self, *args)
+            self._pages[i].on_show()
         except Exception as exc:
-            log.exception("page %s failed to start", cls)
-            self.error(f"The {cls.replace('Page', '')} tab could not start: {plain_message(exc)}")
-            return None
+            log.exception("on_show failed")
+            self.error(f"Showing the tab failed: {plain_message(exc)}", index=i)
 
-    # ---- status -------------------------------------------------------------------------------
-    def status(self, message: str) -> None:
-        self.status_line.value = CSS + f'<div class="archistat-status">{html.escape(message)}</div>'
+    @property
+    def active_index(self) -> int:
+        return self.tabs.selected_index or 0
 
-    def error(self, message: str) -> None:
+    @property
+    def active(self) -> Page:
+        return self.page(self.active_index)
+
+    def index_of(self, page) -> int:
+        for i, p in enumerate(self._pages):
+            if p is page:
+                return i
+        raise ValueError("not a tab of this app")
+
+    def _select(self, i: int) -> None:
+        if self.tabs.selected_index != i:
+            self.tabs.selected_index = i
+
+    # ---- messages: one per tab, shown while the tab is active ---------------------------------------
+    def _index(self, page=None, index: Optional[int] = None) -> int:
+        if index is not None:
+            return index
+        if page is not None:
+            try:
+                return self.index_of(page)
+            except ValueError:
+                pass
+        return self.active_index
+
+    def _say(self, level: str, message: str, page=None, index: Optional[int] = None) -> None:
+        i = self._index(page, index)
+        self.messages[i] = (level, str(message))
+        self.runners[i].messages_during_done += 1
+        if i == self.active_index:
+            self._show_message()
+
+    def status(self, message: str, page=None, index: Optional[int] = None) -> None:
+        """A success or info message for a tab (the active one by default); it replaces the tab's last."""
+        self._say("info", message, page, index)
+
+    def error(self, message: str, page=None, index: Optional[int] = None) -> None:
+        """An error for a tab (the active one by default), shown in red until the tab's next message."""
         log.warning("%s", message)
-        self.status_line.value = CSS + f'<div class="archistat-status error">⚠ {html.escape(message)}</div>'
+        self._say("error", message, page, index)
+
+    def message_of(self, i: int) -> tuple[str, str]:
+        return self.messages[i]
+
+    def _show_message(self) -> None:
+        i = self.active_index
+        level, text = self.messages[i]
+        cls = "archistat-status" + (" error" if level == "error" else "") + ("" if text else " empty")
+        mark = "⚠ " if level == "error" else ""
+        self.message_line.value = (f'<div class="{cls}" role="status" aria-live="polite">{mark}'
+                                   f'{html.escape(text)}</div>')
+        self.progress_slot.children = (self.runners[i].widget,)
 
     @property
     def status_text(self) -> str:
-        return html.unescape(re.sub(r"<[^>]+>", "", self.status_line.value.split("</style>")[-1])).strip()
+        """The message in view (the active tab's), as text."""
+        return html.unescape(re.sub(r"<[^>]+>", "", self.message_line.value)).strip()
 
-    # ---- documents ------------------------------------------------------------------------------
-    @property
-    def active(self) -> Page:
-        return self.pages[self.tabs.selected_index or 0]
+    # ---- background work: one runner per tab ---------------------------------------------------------
+    def _make_runner(self, i: int) -> BackgroundRunner:
+        return BackgroundRunner(lambda m: self.error(m, index=i), lambda m: self.status(m, index=i),
+                                on_finished=lambda: self._page_changed(i))
 
-    def page_for(self, doc_type: str) -> Page:
-        if doc_type in self.active.document_types:
-            return self.active
-        for p in self.pages:
-            if doc_type in p.document_types:
-                return p
+    def runner_for(self, page) -> BackgroundRunner:
+        return self.runners[self._index(page)]
+
+    def run_in_background(self, fn, on_done, label, page=None) -> None:
+        """Run ``fn(progress, cancel)`` on the page's runner; a newer request cancels a running one."""
+        self.runner_for(page).start(fn, on_done, label)
+
+    def wait(self, timeout_s: float = 60.0) -> None:
+        for r in self.runners:
+            r.wait(timeout_s)
+
+    # ---- documents ---------------------------------------------------------------------------------
+    def _types_of(self, i: int) -> tuple[str, ...]:
+        p = self._pages[i]
+        return tuple(p.document_types) if p is not None else self.tools[i].types
+
+    def _keys_of(self, i: int) -> tuple[str, ...]:
+        p = self._pages[i]
+        return p.keys() if p is not None else self.tools[i].keys
+
+    def index_for(self, doc_type: str) -> int:
+        """The tab that opens ``doc_type``: the active one if it can, else the first that can."""
+        if doc_type in self._types_of(self.active_index):
+            return self.active_index
+        for i in range(len(self.tools)):
+            if doc_type in self._types_of(i):
+                return i
         raise ValueError(f"no tab of this app opens {doc_type} documents")
 
+    def page_for(self, doc_type: str) -> Page:
+        return self.page(self.index_for(doc_type))
+
     def open_document(self, doc, source: str = "") -> Page:
-        kind = type(doc).__name__.lower()
-        page = self.page_for(kind)
+        """Open a document object: a project's parts in their tabs, any other in the tab for its type."""
+        if isinstance(doc, Project):
+            return self.open_project(doc, source)
+        kind = document_type(doc)
+        i = self.index_for(kind)
+        page = self.page(i)
         page.set_document(doc)  # raises with a message and changes nothing if refused
-        self.tabs.selected_index = self.pages.index(page)
-        self._refresh_save()
-        self.status(f"Opened {source or kind}" + (f" in the {page.title} tab" if len(self.pages) > 1 else ""))
+        self._select(i)
+        self.status(f"Opened {source or kind}" + (f" in the {page.title} tab" if len(self.tools) > 1 else ""), index=i)
+        self._page_changed(i)
         return page
+
+    def open_project(self, project: Project, source: str = "the project") -> Page:
+        """Give each tab its parts of the project; if one tab refuses, every tab is put back."""
+        parts = project.parts()
+        if not parts:
+            raise ValueError(f"{source} holds no document")
+        targets = [(i, {k: v for k, v in parts.items() if k in self._keys_of(i)}) for i in range(len(self.tools))]
+        targets = [(i, sub) for i, sub in targets if sub]
+        unused = set(parts) - {k for _, sub in targets for k in sub}
+        if not targets:
+            raise ValueError(f"no tab of this app opens the parts of {source} ({', '.join(sorted(parts))})")
+        done: list[tuple[int, dict]] = []
+        for i, sub in targets:
+            page = self.page(i)
+            before = page.project_parts()
+            try:
+                page.set_project_parts(sub)
+            except Exception as exc:
+                for j, old in reversed(done):
+                    try:
+                        self.page(j).set_project_parts(old)
+                    except Exception:
+                        log.exception("putting back the %s tab failed", self.tools[j].title)
+                why = (plain_document_error(exc, None) if isinstance(exc, DocumentError) else plain_message(exc))
+                raise ValueError(f"the {self.tools[i].title} tab refused its part ({why}); "
+                                 "every tab keeps what it had") from None
+            done.append((i, before))
+        titles = [self.tools[i].title for i, _ in targets]
+        for i, sub in targets:
+            self.status(f"Opened {', '.join(sorted(sub))} from {source}", index=i)
+            self._page_changed(i)
+        active = self.active_index
+        if active not in [i for i, _ in targets]:
+            self._select(targets[0][0])
+        note = f"; {', '.join(sorted(unused))} could not be shown here" if unused else ""
+        self.status(f"Opened {source}: {', '.join(titles)}{note}", index=self.active_index)
+        return self.page(self.active_index)
 
     def send(self, doc) -> None:
         """Open a document produced by one tool in the tab that edits its type."""
-        self.open_document(doc, f"the {type(doc).__name__.lower()} from {self.active.title}")
+        self.open_document(doc, f"the {document_type(doc)} from {self.active.title}")
 
     def open_bytes(self, data: bytes, name: str = "file") -> None:
+        """Open a file's bytes: a project or any document; a refusal changes nothing and says why."""
         if len(data) > MAX_UPLOAD_BYTES:
-            raise ValueError(f"{name} is {len(data) / 1e6:.1f} MB, over the {MAX_UPLOAD_BYTES // 2**20} MB limit")
+            raise ValueError(f"{name} is {len(data) / 1e6:.1f} MB, over the {MAX_UPLOAD_BYTES // 2**20} MB limit; "
+                             "nothing was changed")
         try:
             doc = load_document(data)
-        except ValueError as exc:
-            raise ValueError(f"{name} is not a valid Archistat document: {exc}") from None
-        self.open_document(doc, name)
+        except DocumentError as exc:
+            raise ValueError(f"{name} is not a document Archistat can open: {plain_document_error(exc, data)}; "
+                             "nothing was changed") from None
+        try:
+            self.open_document(doc, name)
+        except DocumentError as exc:
+            raise ValueError(f"{name} was not opened: {plain_document_error(exc, data)}") from None
 
     def _uploaded(self, change) -> None:
         take_upload(self.upload, change, self.open_bytes)
 
-    def new(self) -> None:
-        doc = self.active.new_document()
-        if doc is None:
-            raise ValueError(f"the {self.active.title} tab has no new document")
-        self.active.set_document(doc)
-        self._refresh_save()
-        self.status(f"New {type(doc).__name__.lower()}")
+    def restore_text(self, text: str) -> None:
+        """The browser's copy of an earlier visit, accepted by the user: open it like a file."""
+        try:
+            project = load_document(text)
+            if not isinstance(project, Project):
+                raise ValueError("the browser's copy is not a project")
+            self.open_project(project, "the work kept in this browser")
+        except Exception as exc:
+            log.exception("restore failed")
+            why = plain_document_error(exc, text) if isinstance(exc, DocumentError) else plain_message(exc)
+            self.error(f"Restore failed: {why}; every tab keeps what it had")
 
-    def _example_options(self):
-        opts = []
-        for i, p in enumerate(self.pages):
-            for label, path in p.examples():
-                opts.append((f"{p.title}: {label}", (i, path)))
-        return opts
+    def new(self) -> None:
+        i = self.active_index
+        page = self.page(i)
+        doc = page.new_document()
+        if doc is None:
+            raise ValueError(f"the {page.title} tab has no new document")
+        page.set_document(doc)
+        self.status(f"New {document_type(doc)}", index=i)
+        self._page_changed(i)
+
+    # ---- examples --------------------------------------------------------------------------------
+    def _tab_examples(self, i: int) -> list[tuple[str, str]]:
+        p = self._pages[i]
+        if p is not None:
+            return list(p.examples())
+        return [(f.stem.split("_", 1)[-1].replace("_", " "), str(f))
+                for f in sorted((ROOT / "examples").glob(self.tools[i].examples)) if "components" not in f.stem]
+
+    def _refresh_examples(self) -> None:
+        opts = [(f"{self.tools[i].title}: {label}", (i, path)) for i in range(len(self.tools))
+                for label, path in self._tab_examples(i)]
+        self._resetting = True
+        try:
+            self.examples.options = opts
+            self.examples.value = None
+        finally:
+            self._resetting = False
 
     def _example_chosen(self, change) -> None:
         if change["new"] is None or self._resetting:
             return
         i, path = change["new"]
+        name = pathlib.Path(path).name
         try:
-            doc = load_document(pathlib.Path(path).read_bytes())
-            page = self.pages[i]
-            page.set_document(doc)
-            self.tabs.selected_index = i
-            self._refresh_save()
-            self.status(f"Opened example {pathlib.Path(path).name}")
+            data = pathlib.Path(path).read_bytes()
+            doc = load_document(data)
+            if isinstance(doc, Project):
+                self.open_project(doc, f"example {name}")
+            else:
+                page = self.page(i)
+                try:
+                    page.set_document(doc)
+                except DocumentError as exc:
+                    raise ValueError(plain_document_error(exc, data)) from None
+                self._select(i)
+                self.status(f"Opened example {name}", index=i)
+                self._page_changed(i)
         finally:
             self._resetting = True
             try:
@@ -197,37 +508,91 @@ class App:
             finally:
                 self._resetting = False
 
+    # ---- autosave --------------------------------------------------------------------------------
     def document_changed(self, page: Optional[Page]) -> None:
-        if page is None or page is self.active:
-            self._refresh_save()
+        """A page's document or result changed: keep the project in the browser."""
+        self._page_changed(self._index(page))
 
-    def _refresh_save(self) -> None:
+    def _page_changed(self, i: int) -> None:
+        if self._pages[i] is None:
+            return
+        self._autosave(self._pages[i], edited=True)
+
+    def _autosave(self, page: Page, edited: bool = True) -> None:
         try:
-            doc = self.active.document()
-            if doc is None:
-                self.save_link.value = ""
-                return
-            name = _slug(getattr(doc, "name", ""), type(doc).__name__.lower()) + ".json"
-            self.save_link.value = download_link("Save", name, "application/json", doc.to_json().encode(), "archistat-save")
-            self.export_links.value = ""
+            parts = {k: None for k in page.keys()}
+            parts.update({k: v for k, v in page.project_parts().items() if k in parts})
+            self.storage.store(parts, edited=edited)
         except Exception as exc:
-            log.exception("save link failed")
-            self.error(f"Save is unavailable: {plain_message(exc)}")
+            log.exception("autosave failed")
+            self.error(f"Keeping the work in this browser failed: {plain_message(exc)}; use Save", page=page)
+
+    def project(self) -> Project:
+        """Every built tab's parts as one project (what Save downloads)."""
+        parts: dict = {}
+        for p in self.pages:
+            parts.update({k: v for k, v in p.project_parts().items() if k in p.keys()})
+        return Project.of(parts)
+
+    def _storage_message(self, _widget, content, _buffers) -> None:
+        if isinstance(content, dict) and content.get("type") == "storage_error":
+            self.error("This browser would not keep a copy of the work (its storage is full or off); "
+                       "use Save to keep it", index=self.active_index)
+
+    # ---- export ----------------------------------------------------------------------------------
+    def export_entries(self, page: Page) -> list[tuple[str, str, str, Callable[[], bytes]]]:
+        """What Export offers for a tab: PNG, SVG, its document, DXF/IFC, and the page's own."""
+        base = _slug(page.title, "view")
+        doc = page.document()
+        entries: list = []
+        entries.append(("PNG", f"{base}.png", "image/png", page.png))
+        entries.append(("SVG", f"{base}.svg", "image/svg+xml", lambda: (page.svg() or "").encode() or None))
+        if doc is not None:
+            name = _slug(getattr(doc, "name", ""), document_type(doc))
+            entries.append(("Document (JSON)", f"{name}.json", "application/json", lambda: doc.to_json().encode()))
+        extra = list(page.exports())
+        taken = {fn.rsplit(".", 1)[-1].lower() for _, fn, _, _ in extra}
+        exchange = _exchange()
+        if exchange is not None and doc is not None:
+            try:
+                formats = [f for f in exchange.formats_for(doc) if f in ("dxf", "ifc") and f not in taken]
+            except Exception:
+                log.exception("formats_for failed")
+                formats = []
+            for fmt in formats:
+                entries.append((fmt.upper(), f"{base}.{fmt}", exchange.MIME.get(fmt, "application/octet-stream"),
+                                lambda fmt=fmt: exchange.export(doc, fmt)))
+        entries.extend(extra)
+        return entries
 
     def export(self) -> None:
-        page = self.active
-        links = []
-        png = page.png()
-        if png:
-            links.append(download_link("PNG", f"{_slug(page.title, 'view')}.png", "image/png", png, "archistat-png"))
-        svg = page.svg()
-        if svg:
-            links.append(download_link("SVG", f"{_slug(page.title, 'view')}.svg", "image/svg+xml", svg.encode(),
-                                       "archistat-svg"))
+        i = self.active_index
+        page = self.page(i)
+        links, failed = [], []
+        for label, filename, mime, make in self.export_entries(page):
+            try:
+                data = make()
+            except Exception as exc:
+                log.exception("export %s failed", label)
+                failed.append(f"{label} ({plain_message(exc)})")
+                continue
+            if data:
+                ident = f"archistat-{_slug(label, 'file').split('_')[0]}"
+                links.append(download_link(label, filename, mime, bytes(data), ident))
         if not links:
-            raise ValueError(f"the {page.title} tab has nothing to export")
+            raise ValueError(f"the {page.title} tab has nothing to export" + (f": {'; '.join(failed)}" if failed else ""))
         self.export_links.value = "Download: " + " ".join(links)
-        self.status("Export ready: click PNG or SVG to download")
+        names = ", ".join(re.findall(r">([^<]+)</a>", " ".join(links)))
+        note = f"; not available: {'; '.join(failed)}" if failed else ""
+        self.status(f"Export ready: click {names} to download{note}", index=i)
 
-    def run_in_background(self, fn, on_done, label) -> None:
-        self.runner.start(fn, on_done, label)
+
+def _exchange():
+    """``lib.exchange`` if it is installed here (imported on first Export, not at start)."""
+    try:
+        module = importlib.import_module("lib.exchange")
+    except ImportError:
+        return None
+    if not all(hasattr(module, n) for n in ("formats_for", "export", "MIME")):
+        return None
+    return module

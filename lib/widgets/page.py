@@ -1,22 +1,33 @@
-"""The contract between the app shell and each tool's tab, and the callback guard.
+"""The contract between the app shell and each tool's tab, the callback guard and the background runner.
+
+A tab is a ``Page``. The shell calls ``set_document``, ``document``, ``new_document``,
+``examples``, ``svg``, ``png``, ``project_parts``, ``set_project_parts`` and ``exports`` on it;
+the page calls ``status``, ``error``, ``changed``, ``guarded`` and ``run_in_background`` on
+itself. Messages belong to the page that sent them: the shell shows a page's message only while
+its tab is active, and a page's next message replaces its last one (so a success clears an old
+error).
 
 Exceptions raised in widget callbacks are invisible in Voila (no page, console or server
 log shows them), so every callback goes through ``guarded``: it logs the traceback, shows
-what failed in the status line in plain words, and lets the document stay as it was.
+what failed in the tab's message in plain words, and lets the document stay as it was.
 """
 from __future__ import annotations
 
 import functools
 import logging
+import re
 import threading
 import time
-from typing import Callable, Optional
+from typing import Any, Callable, Optional
 
 import ipywidgets as W
 
 from lib.model import DocumentError
 
 log = logging.getLogger("archistat")
+
+#: Words a solver's ``status`` uses for a run that ended normally.
+FINISHED_STATUSES = {"ok", "optimal", "converged", "finished", "feasible", "done", "success", "stable", "matched"}
 
 
 def plain_message(exc: BaseException) -> str:
@@ -56,11 +67,174 @@ def take_upload(upload, change, use: Callable[[bytes, str], None], default_name:
         upload.value = ()
 
 
+def stop_reason(result: Any) -> str:
+    """Why a solver run ended, in words, from its ``status`` (and ``reason``/``message``), or ""."""
+    for attr in ("stop_reason", "reason", "message"):
+        text = getattr(result, attr, None)
+        if isinstance(text, str) and text.strip():
+            return text.strip()
+    status = getattr(result, "status", None)
+    if isinstance(status, str) and status.strip() and status.lower() not in FINISHED_STATUSES:
+        words = re.sub(r"[_-]+", " ", status.strip())
+        return {"time limit": "it reached its time limit", "user limit": "it reached its iteration limit",
+                "max iter": "it reached its iteration limit", "cancelled": "it was cancelled",
+                "stalled": "the step no longer lowered the objective"}.get(words.lower(), words)
+    return ""
+
+
+class BackgroundRunner:
+    """One page's worker thread, with an IntProgress, a Cancel button and a label.
+
+    ``fn(progress, cancel)`` runs in a thread; ``progress(fraction, message)`` updates the bar;
+    ``cancel`` is a ``threading.Event`` the solver polls. ``on_done(result)`` runs after it
+    returns (its exceptions are reported like any callback's).
+
+    A newer ``start`` cancels the running job: its cancel event is set, whatever it still
+    returns is discarded (``on_done`` is never called for it, its progress is no longer shown)
+    and the new job starts at once. A job that ends early says why: Cancel pressed, or the
+    reason its result gives (``status``, ``reason``), unless ``on_done`` said it already.
+
+    Parameters
+    ----------
+    report_error, report : callable
+        ``report(text)`` for the page's messages.
+    on_finished : callable, optional
+        ``on_finished()`` after a job's result was taken (the shell autosaves then).
+    """
+
+    def __init__(self, report_error: Callable[[str], None], report: Callable[[str], None],
+                 on_finished: Optional[Callable[[], None]] = None):
+        self.report_error = report_error
+        self.report = report
+        self.on_finished = on_finished
+        self.bar = W.IntProgress(value=0, min=0, max=1000, layout=W.Layout(width="200px"))
+        self.label = W.Label("")
+        self.cancel_button = W.Button(description="Cancel", disabled=True, layout=W.Layout(width="auto"))
+        self.cancel_button.on_click(lambda _b: self.cancel())
+        self.widget = W.HBox([self.bar, self.cancel_button, self.label],
+                             layout=W.Layout(display="none", align_items="center"))
+        self.widget.add_class("archistat-progress")
+        self._lock = threading.RLock()
+        self._thread: Optional[threading.Thread] = None
+        self._cancel = threading.Event()
+        self._generation = 0
+        self._user_cancelled = False
+        self.superseded = 0   # jobs cancelled by a newer request (tests, benchmarks)
+        self.messages_during_done = 0
+
+    @property
+    def busy(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def cancel(self) -> None:
+        """Cancel pressed: the job stops at its next check and its best result so far is shown."""
+        with self._lock:
+            if not self.busy:
+                return
+            self._user_cancelled = True
+            self._cancel.set()
+        self.label.value = "Cancelling…"
+
+    def start(self, fn: Callable, on_done: Callable, label: str) -> threading.Thread:
+        with self._lock:
+            replaced = self.busy
+            if replaced:
+                self._cancel.set()   # the old job stops at its next check; its result is dropped
+                self.superseded += 1
+            self._generation += 1
+            generation = self._generation
+            self._cancel = cancel = threading.Event()
+            self._user_cancelled = False
+        self.bar.value = 0
+        self.widget.layout.display = "flex"
+        self.cancel_button.disabled = False
+        self.label.value = f"{label}…" + (" (the previous run was cancelled)" if replaced else "")
+        t0 = time.perf_counter()
+
+        def current() -> bool:
+            return generation == self._generation
+
+        def progress(fraction: float, message: str = "") -> None:
+            if not current():
+                return
+            self.bar.value = int(1000 * min(max(float(fraction), 0.0), 1.0))
+            if message:
+                self.label.value = str(message)
+
+        def work():
+            try:
+                result = fn(progress, cancel)
+            except Exception as exc:
+                with self._lock:
+                    if not current():
+                        return
+                    log.exception("%s failed", label)
+                    self.report_error(f"{label} failed: {plain_message(exc)}")
+                    self._idle()
+                return
+            with self._lock:  # a newer start waits until this result is in (or dropped)
+                if not current():
+                    log.info("%s: result of a replaced run discarded", label)
+                    return
+                user_cancelled = self._user_cancelled
+                before = self.messages_during_done
+                try:
+                    on_done(result)
+                except Exception as exc:
+                    log.exception("%s result failed", label)
+                    self.report_error(f"{label} failed: {plain_message(exc)}")
+                    if current():
+                        self._idle()
+                    return
+                if not current():  # on_done started a follow-up job: it reports for itself
+                    return
+                said = self.messages_during_done != before
+                seconds = time.perf_counter() - t0
+                why = stop_reason(result)
+                if user_cancelled:
+                    self.report(f"{label} stopped after {seconds:.1f} s because Cancel was pressed; "
+                                "the best result so far is shown" + (f" ({why})" if why else ""))
+                elif not said:
+                    self.report(f"{label} finished in {seconds:.2f} s" + (f"; it stopped early: {why}" if why else ""))
+                self._idle()
+            if self.on_finished is not None:
+                try:
+                    self.on_finished()
+                except Exception:
+                    log.exception("after %s", label)
+
+        thread = threading.Thread(target=work, name=f"archistat-{label}", daemon=True)
+        self._thread = thread
+        thread.start()
+        return thread
+
+    def _idle(self) -> None:
+        self.widget.layout.display = "none"
+        self.cancel_button.disabled = True
+        self.label.value = ""
+
+    def wait(self, timeout_s: float = 60.0) -> None:
+        """Block until the current job ends (tests and scripts); a replacing job is waited for too."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            thread = self._thread
+            if thread is None:
+                return
+            thread.join(max(0.0, deadline - time.monotonic()))
+            if thread is self._thread or time.monotonic() >= deadline:
+                return
+
+
 class Page:
-    """A tab of the app. Subclasses set ``title``, ``document_types`` and ``widget``."""
+    """A tab of the app. Subclasses set ``title``, ``document_types``, ``project_keys`` and ``widget``.
+
+    The defaults below let a page that implements only ``set_document``/``document`` take part
+    in the project file: its part is its document under the key of its type.
+    """
 
     title = "Page"
     document_types: tuple[str, ...] = ()
+    project_keys: tuple[str, ...] = ()
 
     def __init__(self, app):
         self.app = app
@@ -85,124 +259,122 @@ class Page:
     def png(self) -> Optional[bytes]:
         return None
 
+    def exports(self) -> list[tuple[str, str, str, Callable[[], bytes]]]:
+        """Extra Export entries: ``(label, filename, mime, make_bytes)``."""
+        return []
+
+    def keys(self) -> tuple[str, ...]:
+        """The project keys this page owns (``project_keys``, else the shell's table)."""
+        return tuple(self.project_keys) or tuple(getattr(self, "_shell_keys", ()))
+
+    def project_parts(self) -> dict:
+        """This page's part of the project: its document under its project key."""
+        from lib.model import IrregularDocument, Program, document_type
+        doc = self.document()
+        if doc is None:
+            return {}
+        keys = self.keys()
+        kind = document_type(doc)
+        if kind in keys:
+            return {kind: doc}
+        if "irregular" in keys and isinstance(doc, Program):
+            return {"irregular": IrregularDocument(doc)}
+        return {}
+
+    def set_project_parts(self, parts: dict) -> None:
+        """Restore from project parts (keys this page does not own, or missing, change nothing)."""
+        from lib.model import IrregularDocument, document_type
+        for key in self.keys():
+            doc = parts.get(key)
+            if doc is None:
+                continue
+            if document_type(doc) in self.document_types:
+                self.set_document(doc)
+            elif isinstance(doc, IrregularDocument) and "program" in self.document_types:
+                self.set_document(doc.program)
+
+    def on_show(self) -> None:
+        """The tab became the active one (a page may refresh what it shows)."""
+
     # -- helpers ------------------------------------------------------------------------------
     def status(self, message: str) -> None:
-        self.app.status(message)
+        """A success or info message for this tab; it replaces the tab's previous message."""
+        _tell(self.app, "status", message, self)
 
     def error(self, message: str) -> None:
-        self.app.error(message)
+        """An error for this tab, in plain words: what happened and what was kept."""
+        _tell(self.app, "error", message, self)
 
     def changed(self) -> None:
-        """Tell the shell the document changed (it refreshes Save)."""
+        """The page's document or result changed: the shell refreshes Save and autosaves."""
         self.app.document_changed(self)
 
     def guarded(self, action: str):
         return guard(self.error, action)
 
     def run_in_background(self, fn: Callable, on_done: Callable, label: str) -> None:
-        self.app.run_in_background(fn, on_done, label)
+        """``fn(progress, cancel)`` in this page's worker; a newer request cancels a running one."""
+        try:
+            self.app.run_in_background(fn, on_done, label, page=self)
+        except TypeError:  # a shell stand-in without per-page runners
+            self.app.run_in_background(fn, on_done, label)
 
 
-class BackgroundRunner:
-    """One worker thread at a time, with an IntProgress, a Cancel button and a label.
-
-    ``fn(progress, cancel)`` runs in the thread; ``progress(fraction, message)`` updates
-    the bar; ``cancel`` is a ``threading.Event`` the solver polls. ``on_done(result)``
-    runs after it returns (its exceptions are reported like any callback's).
-    """
-
-    def __init__(self, report_error: Callable[[str], None], report: Callable[[str], None]):
-        self.report_error = report_error
-        self.report = report
-        self.bar = W.IntProgress(value=0, min=0, max=1000, layout=W.Layout(width="260px", visibility="hidden"))
-        self.label = W.Label("")
-        self.cancel_button = W.Button(description="Cancel", disabled=True, layout=W.Layout(width="auto"))
-        self.cancel_button.on_click(lambda _b: self.cancel())
-        self.widget = W.HBox([self.bar, self.cancel_button, self.label], layout=W.Layout(display="none"))
-        self._thread: Optional[threading.Thread] = None
-        self._cancel = threading.Event()
-
-    @property
-    def busy(self) -> bool:
-        return self._thread is not None and self._thread.is_alive()
-
-    def cancel(self) -> None:
-        self._cancel.set()
-        self.label.value = "Cancelling…"
-
-    def start(self, fn: Callable, on_done: Callable, label: str) -> Optional[threading.Thread]:
-        if self.busy:
-            self.report_error(f"{label}: another computation is still running; cancel it or wait")
-            return None
-        self._cancel = threading.Event()
-        cancel = self._cancel
-        self.bar.value = 0
-        self.widget.layout.display = "flex"
-        self.bar.layout.visibility = "visible"
-        self.cancel_button.disabled = False
-        self.label.value = f"{label}…"
-        t0 = time.perf_counter()
-
-        def progress(fraction: float, message: str = "") -> None:
-            self.bar.value = int(1000 * min(max(fraction, 0.0), 1.0))
-            if message:
-                self.label.value = message
-
-        def work():
-            try:
-                result = fn(progress, cancel)
-            except Exception as exc:
-                log.exception("%s failed", label)
-                self.report_error(f"{label} failed: {plain_message(exc)}")
-            else:
-                try:
-                    on_done(result)
-                    extra = " (cancelled, best result so far)" if cancel.is_set() else ""
-                    self.report(f"{label} finished in {time.perf_counter() - t0:.2f} s{extra}")
-                except Exception as exc:
-                    log.exception("%s result failed", label)
-                    self.report_error(f"{label} failed: {plain_message(exc)}")
-            finally:
-                self.widget.layout.display = "none"
-                self.bar.layout.visibility = "hidden"
-                self.cancel_button.disabled = True
-                self.label.value = ""
-
-        self._thread = threading.Thread(target=work, name=f"archistat-{label}", daemon=True)
-        self._thread.start()
-        return self._thread
-
-    def wait(self, timeout_s: float = 60.0) -> None:
-        """Block until the current job ends (tests and scripts)."""
-        if self._thread is not None:
-            self._thread.join(timeout_s)
+def _tell(app, level: str, message: str, page: Page) -> None:
+    try:
+        getattr(app, level)(message, page=page)
+    except TypeError:  # a shell stand-in that takes the message only
+        getattr(app, level)(message)
 
 
 class FakeApp:
-    """Stands in for the shell in page tests: records status lines and sent documents."""
+    """Stands in for the shell in page tests: records messages per page and sent documents.
+
+    ``messages`` is every ``(level, message)`` in order (``"info"``, ``"error"``, ``"changed"``);
+    ``by_page[title]`` the same for one page; each page gets its own ``BackgroundRunner``.
+    """
 
     def __init__(self):
         self.messages: list[tuple[str, str]] = []
+        self.by_page: dict[str, list[tuple[str, str]]] = {}
         self.sent: list = []
-        self.runner = BackgroundRunner(self.error, self.status)
+        self.runners: dict[int, BackgroundRunner] = {}
+        self.runner = self._runner(None)
 
-    def status(self, message: str) -> None:
-        self.messages.append(("info", message))
+    def _record(self, level: str, message: str, page) -> None:
+        self.messages.append((level, message))
+        self.by_page.setdefault(getattr(page, "title", ""), []).append((level, message))
+        runner = self.runners.get(id(page))
+        if runner is not None:
+            runner.messages_during_done += 1
 
-    def error(self, message: str) -> None:
-        self.messages.append(("error", message))
+    def _runner(self, page) -> BackgroundRunner:
+        key = id(page)
+        if key not in self.runners:
+            self.runners[key] = BackgroundRunner(lambda m: self.error(m, page=page), lambda m: self.status(m, page=page))
+        return self.runners[key]
+
+    def status(self, message: str, page=None) -> None:
+        self._record("info", message, page)
+
+    def error(self, message: str, page=None) -> None:
+        self._record("error", message, page)
 
     def document_changed(self, page) -> None:
-        self.messages.append(("changed", page.title))
+        self._record("changed", page.title, page)
 
     def send(self, doc) -> None:
         self.sent.append(doc)
 
-    def run_in_background(self, fn, on_done, label) -> None:
-        self.runner.start(fn, on_done, label)
+    def run_in_background(self, fn, on_done, label, page=None) -> None:
+        self._runner(page).start(fn, on_done, label)
 
     def wait(self, timeout_s: float = 60.0) -> None:
-        self.runner.wait(timeout_s)
+        for runner in list(self.runners.values()):
+            runner.wait(timeout_s)
+
+    def page_messages(self, page) -> list[tuple[str, str]]:
+        return self.by_page.get(getattr(page, "title", ""), [])
 
     @property
     def last(self) -> str:
