@@ -168,7 +168,7 @@ class App:
         self.runners: list[BackgroundRunner] = [self._make_runner(i) for i in range(n)]
         self.messages: list[tuple[str, str]] = [("info", "")] * n
         self._resetting = False
-        self._edited = False
+        self._building: Optional[int] = None
         self.build_seconds: dict[str, float] = {}
 
         self.message_line = W.HTML("")
@@ -210,6 +210,10 @@ class App:
                 self._build(i)
         self.tabs.observe(guard(self.error, "Showing the tab")(self._tab_changed), names="selected_index")
         self._refresh_examples()
+        first = self.page(0).document()
+        if not self.messages[0][1] and first is not None:
+            self.status(f"Showing the example {getattr(first, 'name', '') or 'plan'}: edit it, open a file "
+                        "or choose an example", index=0)
         self._show_message()
         self._autosave(self.page(0), edited=False)
         self.build_seconds["app"] = time.perf_counter() - t0
@@ -234,6 +238,19 @@ class App:
         t0 = time.perf_counter()
         self.slots[i].children = (W.HTML(f'<div style="padding: 24px; font: 15px sans-serif">Opening the '
                                          f'{html.escape(tool.title)} tab…</div>'),)
+        self._building = i   # a page that reports or starts work from its constructor is this tab
+        try:
+            page = self._construct(i, tool)
+        finally:
+            self._building = None
+        if not page.project_keys:
+            page._shell_keys = tool.keys
+        self._pages[i] = page
+        self.slots[i].children = (page.widget,)
+        self.build_seconds[tool.title] = time.perf_counter() - t0
+        return page
+
+    def _construct(self, i: int, tool: Tool) -> Page:
         module = importlib.import_module(tool.module)
         cls = getattr(module, tool.cls)
         if tool.title in ("Structure", "Plan"):
@@ -243,15 +260,8 @@ class App:
             self.editor = PlanEditor(load_building(DEFAULT_EXAMPLE), lambda m: self.status(m, index=index),
                                      lambda m: self.error(m, index=index),
                                      on_change=lambda _e: self._page_changed(index))
-            page = cls(self, self.editor)
-        else:
-            page = cls(self)
-        if not page.project_keys:
-            page._shell_keys = tool.keys
-        self._pages[i] = page
-        self.slots[i].children = (page.widget,)
-        self.build_seconds[tool.title] = time.perf_counter() - t0
-        return page
+            return cls(self, self.editor)
+        return cls(self)
 
     def _tab_changed(self, change) -> None:
         i = change["new"] or 0
@@ -297,7 +307,8 @@ class App:
             try:
                 return self.index_of(page)
             except ValueError:
-                pass
+                if self._building is not None:
+                    return self._building
         return self.active_index
 
     def _say(self, level: str, message: str, page=None, index: Optional[int] = None) -> None:
@@ -438,6 +449,8 @@ class App:
             self.open_document(doc, name)
         except DocumentError as exc:
             raise ValueError(f"{name} was not opened: {plain_document_error(exc, data)}") from None
+        except ValueError as exc:
+            raise ValueError(f"{name} was not opened: {plain_message(exc)}") from None
 
     def _uploaded(self, change) -> None:
         take_upload(self.upload, change, self.open_bytes)

@@ -5,6 +5,15 @@ the mouse. All drawing goes through ``redraw()``, which clears the layers and re
 registered draw functions inside one ``hold_canvas()`` batch, so a view is fully described
 by ``redraw()`` — which is what a browser that connects late (Voila) needs.
 
+Input a desktop drawing program has: the wheel zooms about the last pointer position (ipycanvas
+sends only the wheel's deltas, so the position is kept from ``mouse_move``), and on a focused
+canvas (it takes focus on mouse-down) Delete/Backspace, Ctrl+Z, Ctrl+Shift+Z / Ctrl+Y, Escape and
+the arrows are turned into actions (``key_action``). Pages register ``on_key(fn)`` and
+``on_wheel(fn)``; a handler that returns True has handled the event, otherwise the default
+applies: named actions registered with ``on_action`` (``"delete"``, ``"undo"``, ``"redo"``,
+``"cancel"``, ``"nudge"``), then the view's own (Escape drops the active drag, arrows pan, ``+``/``-``
+zoom, ``0`` fits).
+
 Voila pitfall (measured, see FACTS.md): commands sent before the page connects are lost,
 and ipycanvas's shared canvas manager keeps ``_current_canvas`` so it never re-sends the
 canvas switch; later draws fail in the browser and the canvas stays blank. On every
@@ -25,6 +34,35 @@ from lib.interaction import DEFAULT_GRID_M, DragMachine, ViewTransform, snap
 log = logging.getLogger(__name__)
 
 LAYERS = ("grid", "plan", "overlay", "interaction")
+WHEEL_STEP = 1.0015          # zoom factor per pixel of wheel delta (a notch of 100 px ≈ 1.16×)
+WHEEL_MAX_FACTOR = 2.0       # one event never zooms more than this (trackpads send large deltas)
+ARROWS = {"ArrowLeft": (-1, 0), "ArrowRight": (1, 0), "ArrowUp": (0, 1), "ArrowDown": (0, -1)}
+PAN_STEP_PX = 40
+
+
+def key_action(key: str, shift: bool = False, ctrl: bool = False, meta: bool = False) -> Optional[str]:
+    """The action a key press on the canvas asks for, or None.
+
+    >>> key_action("z", ctrl=True), key_action("Z", shift=True, ctrl=True), key_action("y", meta=True)
+    ('undo', 'redo', 'redo')
+    >>> key_action("Backspace"), key_action("Escape"), key_action("ArrowUp")
+    ('delete', 'cancel', 'nudge')
+    """
+    command = ctrl or meta   # Ctrl on Linux and Windows, Cmd on a Mac
+    k = key.lower() if len(key) == 1 else key
+    if command and k == "z":
+        return "redo" if shift else "undo"
+    if command and k == "y":
+        return "redo"
+    if command:
+        return None
+    if key in ("Delete", "Backspace"):
+        return "delete"
+    if key == "Escape":
+        return "cancel"
+    if key in ARROWS:
+        return "nudge"
+    return None
 MOVE_INTERVAL_S = 1 / 60   # drags: at most one handled move per frame
 HOVER_INTERVAL_S = 1 / 15  # hover (no button): the browser sends every mousemove
 
@@ -64,12 +102,18 @@ class CanvasView:
         self._pending_move: Optional[tuple[float, float]] = None
         self.redraw_count = 0
         self.connected = False
+        self.pointer_px: tuple[float, float] = (self.width_px / 2, self.height_px / 2)
+        self._key_hooks: list[Callable[[str, bool, bool, bool], bool]] = []
+        self._wheel_hooks: list[Callable[[float, float], bool]] = []
+        self._actions: dict[str, Callable] = {}
 
         top = self._layers["interaction"]
         top.on_mouse_down(lambda x, y: self._feed("down", x, y))
         top.on_mouse_move(lambda x, y: self._feed("move", x, y))
         top.on_mouse_up(lambda x, y: self._feed("up", x, y))
         top.on_mouse_out(lambda x, y: self._feed("out", x, y))
+        top.on_mouse_wheel(lambda dx, dy: self._safe("Zoom", lambda: self._wheel(dx, dy)))
+        top.on_key_down(lambda key, shift, ctrl, meta: self._safe("That key", lambda: self._key(key, shift, ctrl, meta)))
         top.on_client_ready(self._client_ready)
 
         def button(label, tip, fn):
@@ -177,7 +221,74 @@ class CanvasView:
         """Send a browser-shaped message to the top layer (tests, scripted demos)."""
         self._layers["interaction"]._handle_custom_msg({"event": event, "x": x_px, "y": y_px, **extra}, [])
 
+    # ---- wheel and keys -----------------------------------------------------------------------
+    def on_wheel(self, fn: Callable[[float, float], bool]) -> None:
+        """Register ``fn(dx, dy) -> bool`` (wheel deltas in pixels); False lets the view zoom."""
+        self._wheel_hooks.append(fn)
+
+    def on_key(self, fn: Callable[[str, bool, bool, bool], bool]) -> None:
+        """Register ``fn(key, shift, ctrl, meta) -> bool``; False lets the default action apply."""
+        self._key_hooks.append(fn)
+
+    def on_action(self, name: str, fn: Callable) -> None:
+        """The default for a key action: ``"delete"``, ``"undo"``, ``"redo"``, ``"cancel"`` take no
+        argument; ``"nudge"`` takes ``(dx_m, dy_m)``, one snap step (ten with Shift)."""
+        self._actions[name] = fn
+
+    def _wheel(self, dx: float, dy: float) -> None:
+        for fn in self._wheel_hooks:
+            if fn(dx, dy):
+                return
+        self.wheel_zoom(dy)
+
+    def wheel_zoom(self, dy: float) -> None:
+        """Zoom about the last pointer position: wheel down (dy > 0) zooms out."""
+        factor = WHEEL_STEP ** (-float(dy))
+        factor = min(max(factor, 1 / WHEEL_MAX_FACTOR), WHEEL_MAX_FACTOR)
+        if factor != 1.0:
+            self.zoom(factor, self.pointer_px)
+
+    def _key(self, key: str, shift: bool, ctrl: bool, meta: bool) -> None:
+        for fn in self._key_hooks:
+            if fn(key, shift, ctrl, meta):
+                return
+        action = key_action(key, shift, ctrl, meta)
+        if action == "nudge":
+            sx, sy = ARROWS[key]
+            step = self.grid_m * (10 if shift else 1)
+            if "nudge" in self._actions:
+                self._actions["nudge"](sx * step, sy * step)
+            else:
+                self.transform = self.transform.panned(-sx * PAN_STEP_PX, sy * PAN_STEP_PX)
+                self.redraw()
+            return
+        if action is not None and action in self._actions:
+            self._actions[action]()
+            return
+        if action == "cancel":
+            self.cancel_gesture()
+        elif key in ("+", "="):
+            self.zoom(1.25, self.pointer_px)
+        elif key in ("-", "_"):
+            self.zoom(0.8, self.pointer_px)
+        elif key == "0":
+            self.fit(self.home_box)
+
+    def cancel_gesture(self) -> None:
+        """Escape: drop the press or drag in progress; handlers get a ``"cancel"`` gesture."""
+        if self.machine.state == "idle":
+            return
+        self.machine.state = "idle"
+        self._pending_move = None
+        self._pan_origin = None
+        x_px, y_px = self.pointer_px
+        x_m, y_m = self.transform.to_world(x_px, y_px)
+        for fn in self._mouse:
+            fn("cancel", x_m, y_m, {"x_px": x_px, "y_px": y_px, "start_px": self.machine.start_px})
+        self.redraw("overlay", "interaction")
+
     def _feed(self, kind: str, x_px: float, y_px: float) -> None:
+        self.pointer_px = (x_px, y_px)
         if kind == "move":
             now = time.monotonic()
             interval = HOVER_INTERVAL_S if self.machine.state == "idle" else MOVE_INTERVAL_S

@@ -1,0 +1,286 @@
+"""The app shell without a browser: project routing, per-tab messages, runner cancellation,
+the storage widget's messages, lazy tabs and refusals in plain words."""
+import json
+import pathlib
+import sys
+import threading
+import time
+
+import pytest
+
+from lib.model import Assembly, Building, Program, Project, load_document
+from lib.widgets.app import App, describe_place
+from lib.widgets.page import BackgroundRunner, FakeApp, Page, stop_reason
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+EX = ROOT / "examples"
+import datetime
+NOW = datetime.datetime(2026, 12, 15, tzinfo=datetime.timezone.utc)
+
+
+def upload(app, name, data):
+    app.upload.value = ({"name": name, "type": "application/json", "size": len(data), "content": memoryview(data),
+                         "last_modified": NOW},)
+
+
+def full_project_text() -> str:
+    return Project(building=Building.from_json((EX / "buildings/03_block_four_storey.json").read_text()),
+                   program=Program.from_json((EX / "programs/02_two_bedroom_flat.json").read_text()),
+                   assembly=Assembly.from_json((EX / "assemblies/02_arch_12_voussoirs.json").read_text())).to_json()
+
+
+@pytest.fixture(scope="module")
+def app():
+    a = App()
+    yield a
+    a.wait(120)
+
+
+# ---- lazy tabs ---------------------------------------------------------------------------------
+def test_only_the_first_tab_is_built_at_start():
+    code = ("import sys; from lib.widgets.app import App; a = App(); "
+            "print(sum(p is not None for p in a._pages), "
+            "[m for m in ('cv2', 'cvxpy', 'osqp', 'scipy.optimize', 'lib.solvers.masonry', 'lib.solvers.precast', "
+            "'lib.solvers.irregular') if m in sys.modules])")
+    import subprocess
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split("\n")[0] == "1 []"
+
+
+def test_a_tab_is_built_when_first_shown(app):
+    assert [t.title for t in app.tools] == ["Structure", "Precast", "Masonry", "Irregular"]
+    app.tabs.selected_index = 1
+    assert app.is_built(1) and app.slots[1].children == (app.page(1).widget,)
+    app.tabs.selected_index = 0
+
+
+# ---- Open and Save: the project ------------------------------------------------------------------
+def test_a_project_opens_every_part_in_its_tab(app):
+    upload(app, "class.json", full_project_text().encode())
+    app.wait(120)
+    assert len(app.editor.building.levels) == 4
+    assert app.page(1).document().name == Program.from_json((EX / "programs/02_two_bedroom_flat.json").read_text()).name
+    assert len(app.page(2).document().blocks) == 13  # 12 voussoirs on the ground block
+    assert "Opened class.json" in app.status_text
+    saved = load_document(app.storage.project_json())
+    assert saved.building == app.editor.building and saved.assembly == app.page(2).document()
+    assert saved.program == app.page(1).document()
+
+
+def test_save_writes_every_built_tab(app):
+    p = app.project()
+    assert p.building == app.editor.building
+    assert p.program is not None and p.assembly is not None
+
+
+def test_a_refused_project_puts_every_tab_back(app):
+    """The model reads the project, but the Masonry tab refuses an assembly with no support:
+    the building and program already given to their tabs are put back."""
+    app.wait(60)
+    before = (app.editor.building, app.page(1).document(), app.page(2).document())
+    d = json.loads(full_project_text())
+    d["building"] = json.loads((EX / "buildings/01_house_one_storey.json").read_text())
+    d["program"] = json.loads((EX / "programs/01_apartment_14_rooms.json").read_text())
+    for blk in d["assembly"]["blocks"]:
+        blk["support"] = False
+    upload(app, "broken.json", json.dumps(d).encode())
+    app.wait(60)
+    after = (app.editor.building, app.page(1).document(), app.page(2).document())
+    assert after == before, "a refused project changed a tab"
+    text = app.status_text
+    assert text.startswith("⚠") and "broken.json" in text and "Masonry tab refused" in text and "no support" in text
+    assert "every tab keeps what it had" in text
+
+
+def test_a_refused_file_says_why_without_a_field_path(app):
+    before = app.editor.building
+    d = json.loads((EX / "buildings/02_house_two_storey.json").read_text())
+    d["levels"][0]["rooms"][1]["rect"] = [5, 0, 1, 4]
+    upload(app, "student.json", json.dumps(d).encode())
+    text = app.status_text
+    assert app.editor.building == before
+    room = d["levels"][0]["rooms"][1]
+    assert f"level {d['levels'][0]['id']}, room {room['id']}, rect" in text
+    assert "levels[0]" not in text and "nothing was changed" in text
+
+
+def test_describe_place_names_items_by_id():
+    data = {"levels": [{"id": "L0", "rooms": [{"id": "G1"}, {"name": "Hall"}, {}]}]}
+    assert describe_place("levels[0].rooms[0].rect", data) == "level L0, room G1, rect"
+    assert describe_place("levels[0].rooms[1].area_m2", data) == "level L0, room Hall, area m2"
+    assert describe_place("levels[0].rooms[2]", data) == "level L0, room 3"
+    assert describe_place("building.levels[0].height_m", {"building": data}) == "building, level L0, height m"
+
+
+def test_a_single_document_goes_to_the_tab_of_its_type(app):
+    app.tabs.selected_index = 0
+    upload(app, "arch.json", (EX / "assemblies/02_arch_12_voussoirs.json").read_bytes())
+    assert app.active_index == 2 and "Opened arch.json" in app.status_text
+    app.wait(60)
+    app.tabs.selected_index = 0
+
+
+def test_restore_text_opens_the_browsers_copy(app):
+    text = Project(building=Building.from_json((EX / "buildings/01_house_one_storey.json").read_text())).to_json()
+    app.storage._message(app.storage, {"type": "restore", "project": text}, [])
+    assert len(app.editor.building.levels) == 1
+    assert "Opened the work kept in this browser" in app.status_text
+    app.storage._message(app.storage, {"type": "restore", "project": "[1, 2"}, [])
+    assert app.status_text.startswith("⚠ Restore failed") and len(app.editor.building.levels) == 1
+
+
+# ---- messages belong to their tab -----------------------------------------------------------------
+def test_messages_belong_to_their_tab_and_a_success_clears_an_error(app):
+    app.tabs.selected_index = 0
+    masonry = app.page(2)
+    masonry.error("Masonry went wrong")
+    assert "Masonry went wrong" not in app.status_text
+    app.tabs.selected_index = 2
+    assert "Masonry went wrong" in app.status_text and app.status_text.startswith("⚠")
+    masonry.status("Block 3 selected")
+    assert app.status_text == "Block 3 selected"
+    app.tabs.selected_index = 0
+    assert "Block 3" not in app.status_text
+    app.wait(60)
+
+
+def test_the_storage_widget_gets_each_change(app):
+    rev = app.storage.revision
+    b = app.editor.building
+    app.editor.apply(b.without_element(b.levels[0].rooms[0].id), "Delete room")
+    assert app.storage.revision > rev and app.storage.edited
+    assert Building.from_json(app.storage.building) == app.editor.building
+
+
+def test_export_offers_pictures_and_the_document(app):
+    app.tabs.selected_index = 0
+    app.export_button.click()
+    links = app.export_links.value
+    assert "image/png;base64" in links and "image/svg+xml;base64" in links and "application/json;base64" in links
+
+
+# ---- the storage widget ---------------------------------------------------------------------------
+def test_storage_answers_pings_and_sends_downloads():
+    from lib.widgets.storage import ProjectStorage
+    sent = []
+    s = ProjectStorage()
+    s.send = lambda content, buffers=None: sent.append((content, buffers))
+    s._message(s, {"type": "ping"}, [])
+    assert sent[-1][0] == {"type": "pong"}
+    s.download("a.dxf", "image/vnd.dxf", b"0\nSECTION")
+    assert sent[-1] == ({"type": "download", "filename": "a.dxf", "mime": "image/vnd.dxf"}, [b"0\nSECTION"])
+    s._message(s, {"type": "offered", "saved_at": "2026-12-15T14:02:00Z"}, [])
+    assert s.events[-1]["type"] == "offered"
+    with pytest.raises(ValueError):
+        s.store({"plan": None})
+
+
+def test_storage_joins_parts_into_a_project():
+    from lib.widgets.storage import ProjectStorage
+    s = ProjectStorage()
+    b = Building.from_json((EX / "buildings/01_house_one_storey.json").read_text())
+    s.store({"building": b}, edited=False)
+    assert s.revision == 1 and not s.edited
+    p = load_document(s.project_json())
+    assert p == Project(building=b)
+    s.store({"building": None})
+    assert load_document(s.project_json()) == Project() and s.edited
+
+
+def test_a_restore_that_raises_never_reaches_the_comm():
+    from lib.widgets.storage import ProjectStorage
+
+    def boom(_text):
+        raise RuntimeError("bug")
+    s = ProjectStorage(on_restore=boom)
+    s._message(s, {"type": "restore", "project": "{}"}, [])  # logged, not raised
+
+
+# ---- the runner -------------------------------------------------------------------------------
+def slow_job(started, results):
+    def fn(progress, cancel):
+        started.set()
+        for k in range(200):
+            if cancel.is_set():
+                return "stopped"
+            progress(k / 200, f"step {k}")
+            time.sleep(0.01)
+        return "first"
+    return fn
+
+
+def test_a_newer_request_cancels_the_running_one_and_its_result_is_dropped():
+    msgs, done = [], []
+    r = BackgroundRunner(lambda m: msgs.append(("error", m)), lambda m: msgs.append(("info", m)))
+    started = threading.Event()
+    first_cancel = []
+
+    def first(progress, cancel):
+        first_cancel.append(cancel)
+        started.set()
+        while not cancel.is_set():
+            time.sleep(0.005)
+        time.sleep(0.05)   # still returns something after being cancelled
+        return "old"
+    r.start(first, done.append, "Analysis")
+    assert started.wait(5)
+    r.start(lambda progress, cancel: "new", done.append, "Analysis")
+    r.wait(10)
+    time.sleep(0.2)
+    assert first_cancel[0].is_set()
+    assert done == ["new"], "the replaced run's result was shown"
+    assert r.superseded == 1
+    assert not [m for m in msgs if m[0] == "error"]
+    assert not [m for m in msgs if "another computation" in m[1]]
+
+
+def test_cancel_says_why_the_job_stopped():
+    msgs = []
+    r = BackgroundRunner(lambda m: msgs.append(m), lambda m: msgs.append(m))
+    started = threading.Event()
+    r.start(slow_job(started, []), lambda res: None, "Optimize")
+    assert started.wait(5)
+    r.cancel()
+    r.wait(10)
+    assert "Optimize stopped" in msgs[-1] and "Cancel was pressed" in msgs[-1]
+
+
+class _Result:
+    status = "time_limit"
+
+
+def test_a_result_that_stopped_early_says_so():
+    msgs = []
+    r = BackgroundRunner(msgs.append, msgs.append)
+    r.start(lambda progress, cancel: _Result(), lambda res: None, "Stabilize")
+    r.wait(10)
+    assert "it stopped early: it reached its time limit" in msgs[-1]
+    assert stop_reason(type("R", (), {"status": "optimal"})()) == ""
+
+
+def test_a_page_message_in_on_done_is_kept():
+    fake = FakeApp()
+
+    class P(Page):
+        title = "T"
+    page = P(fake)
+    page.run_in_background(lambda progress, cancel: 3, lambda res: page.status(f"got {res}: 2 of 10 iterations, "
+                                                                              "the step no longer lowers it"), "Optimize")
+    fake.wait()
+    assert fake.page_messages(page)[-1] == ("info", "got 3: 2 of 10 iterations, the step no longer lowers it")
+
+
+def test_fake_app_records_per_page():
+    fake = FakeApp()
+
+    class A(Page):
+        title = "A"
+
+    class B(Page):
+        title = "B"
+    a, b = A(fake), B(fake)
+    a.error("bad")
+    b.status("fine")
+    assert fake.page_messages(a) == [("error", "bad")] and fake.page_messages(b) == [("info", "fine")]
+    assert fake.messages == [("error", "bad"), ("info", "fine")] and fake.last == "fine"
