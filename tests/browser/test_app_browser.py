@@ -9,7 +9,7 @@ import urllib.request
 import pytest
 
 from lib.interaction import ViewTransform
-from lib.model import Building
+from lib.model import Building, Project
 from lib.render import scene_bounds
 
 pytestmark = pytest.mark.browser
@@ -80,8 +80,8 @@ def test_save_downloads_valid_json_that_loads(app_page):
     with app_page.page.expect_download() as info:
         app_page.page.locator("#archistat-save").click()
     path = info.value.path()
-    b = Building.from_json(pathlib.Path(path).read_bytes())
-    assert b == Building.from_json(DEFAULT.read_text())
+    project = Project.from_json(pathlib.Path(path).read_bytes())   # Save keeps every tab's work
+    assert project.building == Building.from_json(DEFAULT.read_text())
     assert info.value.suggested_filename.endswith(".json")
 
 

@@ -1,0 +1,190 @@
+"""The shell in Chromium at 1280 × 800 (a projector, a laptop): messages in view and per tab,
+the project file through Save and Open, restore after a reload or a lost kernel, and a newer
+background job that cancels the older one."""
+import base64
+import json
+import pathlib
+import time
+
+import pytest
+
+from lib.model import (Assembly, Building, ComponentSet, IrregularDocument, Program, Project, load_document)
+
+pytestmark = pytest.mark.browser
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+EX = ROOT / "examples"
+VIEWPORT = {"width": 1280, "height": 800}
+
+VISIBLE_TAB_TEXT = """() => {
+  const panels = [...document.querySelectorAll('.widget-tab-contents > *, .lm-TabPanel-stackedPanel > *')]
+    .filter(el => el.getBoundingClientRect().height > 0);
+  const out = [];
+  for (const p of panels) {
+    out.push(p.innerText);
+    for (const i of p.querySelectorAll('input')) out.push(i.value);
+    for (const o of p.querySelectorAll('option')) out.push(o.textContent);
+  }
+  return out.join('\\n');
+}"""
+
+
+@pytest.fixture
+def shell(browser, voila, app_page_class):
+    ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
+    page = ctx.new_page()
+    yield app_page_class(page, voila.url)
+    ctx.close()
+
+
+def choose_file(app_page, name: str, data: bytes) -> None:
+    page = app_page.page
+    with page.expect_file_chooser() as chooser:
+        page.locator(".jupyter-widgets.widget-upload").first.click()
+    chooser.value.set_files(files=[{"name": name, "mimeType": "application/json", "buffer": data}])
+
+
+def click_tab(app_page, title: str) -> None:
+    app_page.page.locator(".lm-TabBar-tab", has_text=title).first.click()
+
+
+def wait_for(fn, timeout_s=30.0, what="condition"):
+    deadline = time.monotonic() + timeout_s
+    value = None
+    while time.monotonic() < deadline:
+        value = fn()
+        if value:
+            return value
+        time.sleep(0.1)
+    raise AssertionError(f"{what} did not happen within {timeout_s:.0f} s (last: {value!r})")
+
+
+def in_viewport(box) -> bool:
+    return box is not None and box["y"] >= 0 and box["y"] + box["height"] <= VIEWPORT["height"] \
+        and box["x"] >= 0 and box["x"] + min(box["width"], 200) <= VIEWPORT["width"]
+
+
+def test_a_refused_open_is_said_in_view_in_plain_words(shell):
+    shell.open()
+    d = json.loads((EX / "buildings/02_house_two_storey.json").read_text())
+    d["levels"][0]["rooms"][1]["rect"] = [5, 0, 1, 4]
+    choose_file(shell, "student.json", json.dumps(d).encode())
+    text = shell.wait_status("student.json")
+    status = shell.page.locator(".archistat-status.error")
+    assert status.count() == 1 and in_viewport(status.bounding_box()), status.bounding_box()
+    assert shell.page.evaluate("() => window.scrollY") == 0
+    assert "nothing was changed" in text and "levels[" not in text and "rooms[" not in text
+    assert f"room {d['levels'][0]['rooms'][1]['id']}" in text
+    levels = shell.page.locator(".widget-dropdown:has(label:text-is('Level')) option")
+    assert levels.count() == 2  # still the two-storey house
+    # the button reads "Open": the upload counter ("Open (0)") is drawn at size 0 and the label by CSS
+    shown = shell.page.locator(".jupyter-widgets.widget-upload").first.evaluate(
+        "el => [getComputedStyle(el).fontSize, getComputedStyle(el, '::after').content]")
+    assert shown == ["0px", '"Open"']
+
+
+def test_messages_belong_to_their_tab(shell):
+    shell.open()
+    choose_file(shell, "broken.json", b'{"schema": 1, "levels": [NaN')
+    shell.wait_status("broken.json")
+    click_tab(shell, "Precast")
+    wait_for(lambda: "broken.json" not in shell.status(), 20, "the Structure error leaving the Precast tab")
+    click_tab(shell, "Structure")
+    assert "broken.json" in shell.wait_status("broken.json", 10)
+    choose_file(shell, "house.json", (EX / "buildings/01_house_one_storey.json").read_bytes())
+    shell.wait_status("Opened house.json")
+    assert shell.page.locator(".archistat-status.error").count() == 0   # the success cleared the error
+
+
+def full_project() -> Project:
+    program_i = Program.from_json((EX / "irregular/01_program_I.json").read_text())
+    return Project(building=Building.from_json((EX / "buildings/03_block_four_storey.json").read_text()),
+                   program=Program.from_json((EX / "programs/04_office_floor.json").read_text()),
+                   assembly=Assembly.from_json((EX / "assemblies/02_arch_12_voussoirs.json").read_text()),
+                   irregular=IrregularDocument(program_i))
+
+
+def test_project_open_fills_every_tab_and_save_writes_them_back(shell):
+    shell.open()
+    project = full_project()
+    choose_file(shell, "class.archistat.json", project.to_json().encode())
+    shell.wait_status("Opened class.archistat.json", 60)
+    page = shell.page
+    levels = page.locator(".widget-dropdown:has(label:text-is('Level')) option")
+    wait_for(lambda: levels.count() == 4, 20, "four levels in the Structure tab")
+    for title, needle in (("Precast", "open_office"), ("Masonry", "arch of 12 voussoirs"), ("Irregular", "MBedroom")):
+        click_tab(shell, title)
+        wait_for(lambda: needle in page.evaluate(VISIBLE_TAB_TEXT), 60, f"{needle!r} in the {title} tab")
+    with page.expect_download() as info:
+        page.locator("#archistat-save").click()
+    saved = load_document(pathlib.Path(info.value.path()).read_bytes())
+    assert isinstance(saved, Project)
+    assert saved.building == project.building and saved.assembly == project.assembly
+    assert saved.program == project.program and saved.irregular.program == project.irregular.program
+    assert info.value.suggested_filename.endswith(".json")
+
+
+def test_the_work_is_offered_back_after_a_reload(shell):
+    shell.open()
+    page = shell.page
+    page.locator(".widget-dropdown:has(label:text-is('Examples')) select").select_option(label="Structure: house one storey")
+    shell.wait_status("Opened example")
+    levels = page.locator(".widget-dropdown:has(label:text-is('Level')) option")
+    wait_for(lambda: levels.count() == 1, 20, "the one-storey house")
+    wait_for(lambda: page.evaluate("""() => Object.entries(localStorage).some(([k, v]) =>
+        k.endsWith(':project') && JSON.parse(v).edited)"""), 20, "the edited project in localStorage")
+    page.reload()
+    shell.wait_drawn()
+    banner = page.locator(".archistat-banner")
+    wait_for(lambda: "Restore the work of" in (banner.inner_text() if banner.count() else ""), 20, "the offer")
+    assert in_viewport(banner.bounding_box())
+    assert levels.count() == 2   # a fresh page shows the default two-storey house until Restore
+    page.locator(".archistat-restore").click()
+    wait_for(lambda: levels.count() == 1, 20, "the restored one-storey house")
+    shell.wait_status("Opened the work kept in this browser")
+    assert banner.is_hidden()
+
+
+def test_a_lost_kernel_is_said_and_the_last_copy_stays_downloadable(shell, voila):
+    import os
+    import signal
+    shell.open()
+    page = shell.page
+    kernel_id = page.evaluate("() => JSON.parse(document.getElementById('jupyter-config-data').textContent).kernelId")
+    pids = voila.kernel_pids(kernel_id)
+    assert pids
+    os.kill(pids[0], signal.SIGKILL)
+    banner = page.locator(".archistat-banner")
+    wait_for(lambda: "connection to the server was lost" in (banner.inner_text() if banner.count() else ""), 40,
+             "the lost-kernel banner")
+    assert in_viewport(banner.bounding_box())
+    with page.expect_download() as info:
+        page.locator(".archistat-lost-download").click()
+    saved = load_document(pathlib.Path(info.value.path()).read_bytes())
+    assert saved.building == Building.from_json((EX / "buildings/02_house_two_storey.json").read_text())
+
+
+def test_a_newer_example_cancels_a_running_analysis(shell):
+    """The 576-block torus takes seconds to analyse; choosing the arch meanwhile replaces it at once."""
+    shell.open()
+    page = shell.page
+    click_tab(shell, "Masonry")
+    wait_for(lambda: "Masonry: half torus 576" in page.evaluate(
+        "() => [...document.querySelectorAll('option')].map(o => o.textContent.replace(/\u00a0/g, ' ')).join('|')"), 30, "Masonry examples")
+    select = page.locator(".widget-dropdown:has(label:text-is('Examples')) select")
+    select.select_option(label="Masonry: half torus 576")
+    cancel = page.get_by_role("button", name="Cancel")
+    wait_for(lambda: any(cancel.nth(k).is_visible() for k in range(cancel.count())), 30, "the torus analysis running")
+    select.select_option(label="Masonry: arch 12 voussoirs")
+    seen = []
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        seen.append(shell.status())
+        text = page.evaluate(VISIBLE_TAB_TEXT)
+        if "arch of 12 voussoirs" in text and "stands" in text:
+            break
+        time.sleep(0.1)
+    else:
+        raise AssertionError(f"the arch's analysis was never shown; messages: {seen[-3:]}")
+    assert not [s for s in seen if "another computation" in s or "failed" in s], seen
+    time.sleep(1.0)   # the torus run, cancelled, must not overwrite the arch afterwards
+    assert "half torus" not in page.evaluate(VISIBLE_TAB_TEXT).split("infeasibility")[0]
