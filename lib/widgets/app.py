@@ -248,6 +248,11 @@ class App:
         self._pages[i] = page
         self.slots[i].children = (page.widget,)
         self.build_seconds[tool.title] = time.perf_counter() - t0
+        if i > 0 and not self.messages[i][1]:
+            doc = page.document()
+            name = getattr(doc, "name", "") if doc is not None else ""
+            if name:
+                self.status(f"Showing the example {name}: edit it, open a file or choose an example", index=i)
         return page
 
     def _construct(self, i: int, tool: Tool) -> Page:

@@ -284,3 +284,31 @@ def test_fake_app_records_per_page():
     b.status("fine")
     assert fake.page_messages(a) == [("error", "bad")] and fake.page_messages(b) == [("info", "fine")]
     assert fake.messages == [("error", "bad"), ("info", "fine")] and fake.last == "fine"
+
+
+def test_export_adds_dxf_and_ifc_through_lib_exchange_when_it_is_there(app, monkeypatch):
+    import types
+    fake = types.ModuleType("lib.exchange")
+    calls = []
+    fake.MIME = {"dxf": "image/vnd.dxf", "ifc": "application/x-step", "csv": "text/csv"}
+    fake.formats_for = lambda doc: ("dxf", "ifc") if isinstance(doc, Building) else ()
+    fake.export = lambda doc, fmt, **kw: calls.append(fmt) or f"{fmt} of {len(doc.levels)} levels".encode()
+    monkeypatch.setitem(sys.modules, "lib.exchange", fake)
+    app.tabs.selected_index = 0
+    labels = [e[0] for e in app.export_entries(app.page(0))]
+    assert labels[:3] == ["PNG", "SVG", "Document (JSON)"] and "DXF" in labels and "IFC" in labels
+    app.export_button.click()
+    assert "image/vnd.dxf;base64" in app.export_links.value and "application/x-step;base64" in app.export_links.value
+    assert calls == ["dxf", "ifc"]
+    monkeypatch.setitem(sys.modules, "lib.exchange", None)   # not installed: no such entries
+    assert "DXF" not in [e[0] for e in app.export_entries(app.page(0))]
+
+
+def test_a_page_s_own_exports_are_offered(app, monkeypatch):
+    page = app.page(1)
+    monkeypatch.setattr(page, "exports", lambda: [("Panel schedule (CSV)", "panels.csv", "text/csv", lambda: b"w,n\n")],
+                        raising=False)
+    app.tabs.selected_index = 1
+    app.export_button.click()
+    assert "text/csv;base64" in app.export_links.value and "Panel schedule (CSV)" in app.status_text
+    app.tabs.selected_index = 0
