@@ -460,13 +460,14 @@ class App:
     def _uploaded(self, change) -> None:
         take_upload(self.upload, change, self.open_bytes)
 
-    def restore_text(self, text: str) -> None:
+    def restore_text(self, text: str, label: str = "") -> None:
         """The browser's copy of an earlier visit, accepted by the user: open it like a file."""
         try:
             project = load_document(text)
             if not isinstance(project, Project):
                 raise ValueError("the browser's copy is not a project")
-            self.open_project(project, "the work kept in this browser")
+            when = f" of {label[:40]}" if label else ""
+            self.open_project(project, f"the work{when} kept in this browser")
         except Exception as exc:
             log.exception("restore failed")
             why = plain_document_error(exc, text) if isinstance(exc, DocumentError) else plain_message(exc)

@@ -112,7 +112,8 @@ export default {
       show('<span class="archistat-banner-text">Restore the work of ' + hhmm(offer.saved_at) + '?</span> ' +
            '<button class="archistat-restore">Restore</button> <button class="archistat-discard">Discard</button>');
       banner.querySelector(".archistat-restore").onclick = () => {
-        model.send({type: "restore", project: projectText(offer.parts, offer.name), saved_at: offer.saved_at});
+        model.send({type: "restore", project: projectText(offer.parts, offer.name), saved_at: offer.saved_at,
+                    label: hhmm(offer.saved_at)});
         localStorage.removeItem(PREVIOUS); hide();
       };
       banner.querySelector(".archistat-discard").onclick = () => {
@@ -200,7 +201,8 @@ class ProjectStorage(anywidget.AnyWidget):
     Parameters
     ----------
     on_restore : callable, optional
-        ``on_restore(project_json_text)`` when the user accepts the offered copy.
+        ``on_restore(project_json_text, label)`` when the user accepts the offered copy; ``label``
+        is its time as the browser shows it ("14:02").
     """
 
     _esm = T.Unicode(ESM).tag(sync=True)
@@ -259,10 +261,10 @@ class ProjectStorage(anywidget.AnyWidget):
         self.events.append({k: v for k, v in content.items() if k != "project"})
         del self.events[:-50]
         if kind == "restore" and self.on_restore is not None:
-            text = content.get("project")
+            text, label = content.get("project"), content.get("label")
             if isinstance(text, str):
                 try:
-                    self.on_restore(text)
+                    self.on_restore(text, label if isinstance(label, str) else "")
                 except Exception:  # the restore handler reports in the page; never into the comm
                     log.exception("restore failed")
         elif kind == "storage_error":

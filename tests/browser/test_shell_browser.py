@@ -140,7 +140,7 @@ def test_the_work_is_offered_back_after_a_reload(shell):
     assert levels.count() == 2   # a fresh page shows the default two-storey house until Restore
     page.locator(".archistat-restore").click()
     wait_for(lambda: levels.count() == 1, 20, "the restored one-storey house")
-    shell.wait_status("Opened the work kept in this browser")
+    shell.wait_status("kept in this browser")
     assert banner.is_hidden()
 
 

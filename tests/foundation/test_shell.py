@@ -123,9 +123,9 @@ def test_a_single_document_goes_to_the_tab_of_its_type(app):
 
 def test_restore_text_opens_the_browsers_copy(app):
     text = Project(building=Building.from_json((EX / "buildings/01_house_one_storey.json").read_text())).to_json()
-    app.storage._message(app.storage, {"type": "restore", "project": text}, [])
+    app.storage._message(app.storage, {"type": "restore", "project": text, "label": "14:02"}, [])
     assert len(app.editor.building.levels) == 1
-    assert "Opened the work kept in this browser" in app.status_text
+    assert "Opened the work of 14:02 kept in this browser" in app.status_text
     app.storage._message(app.storage, {"type": "restore", "project": "[1, 2"}, [])
     assert app.status_text.startswith("⚠ Restore failed") and len(app.editor.building.levels) == 1
 
@@ -191,7 +191,7 @@ def test_storage_joins_parts_into_a_project():
 def test_a_restore_that_raises_never_reaches_the_comm():
     from lib.widgets.storage import ProjectStorage
 
-    def boom(_text):
+    def boom(_text, _label):
         raise RuntimeError("bug")
     s = ProjectStorage(on_restore=boom)
     s._message(s, {"type": "restore", "project": "{}"}, [])  # logged, not raised
