@@ -39,6 +39,8 @@ log = logging.getLogger("archistat")
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 MAX_UPLOAD_BYTES = 8 * 1024 * 1024
+#: Export entries made at once as links; any other is made when its button is clicked.
+CHEAP_EXPORTS = ("PNG", "SVG", "Document (JSON)")
 
 
 @dataclass(frozen=True)
@@ -191,8 +193,10 @@ class App:
                                       layout=W.Layout(width="auto"))
         self.export_button.on_click(guard(self.error, "Export")(lambda _b: self.export()))
         self.export_links = W.HTML("")
+        self.export_buttons = W.HBox()
         header = W.HBox([W.HTML(CSS + '<span class="archistat-title">Archistat</span>'), self.new_button, self.upload,
-                         self.storage, self.examples, self.export_button, self.export_links],
+                         self.storage, self.examples, self.export_button, self.export_links,
+                         self.export_buttons],
                         layout=W.Layout(align_items="center", flex_flow="row wrap"))
         message_row = W.HBox([W.Box([self.message_line], layout=W.Layout(flex="1 1 auto")), self.progress_slot],
                              layout=W.Layout(align_items="center", margin="2px 0 4px 0"))
@@ -279,6 +283,7 @@ class App:
                                                  f'tab could not start: {html.escape(plain_message(exc))}</div>'),)
                 return
             self._refresh_examples()
+        self._clear_export()
         self._show_message()
         try:
             self._pages[i].on_show()
@@ -579,16 +584,27 @@ class App:
                 log.exception("formats_for failed")
                 formats = []
             for fmt in formats:
-                entries.append((fmt.upper(), f"{base}.{fmt}", exchange.MIME.get(fmt, "application/octet-stream"),
+                try:
+                    filename = exchange.filename_for(doc, fmt) if hasattr(exchange, "filename_for") else ""
+                except Exception:
+                    filename = ""
+                entries.append((fmt.upper(), filename or f"{base}.{fmt}",
+                                exchange.MIME.get(fmt, "application/octet-stream"),
                                 lambda fmt=fmt: exchange.export(doc, fmt)))
         entries.extend(extra)
         return entries
 
     def export(self) -> None:
+        """Show this tab's exports: pictures and its document as links at once; the files for other
+        programs (DXF, IFC, a page's own) as buttons that are made when clicked (ifcopenshell and
+        ezdxf load then, and a file nobody asked for is never computed)."""
         i = self.active_index
         page = self.page(i)
-        links, failed = [], []
+        links, buttons, failed = [], [], []
         for label, filename, mime, make in self.export_entries(page):
+            if label not in CHEAP_EXPORTS:
+                buttons.append(self._export_button(i, label, filename, mime, make))
+                continue
             try:
                 data = make()
             except Exception as exc:
@@ -598,12 +614,32 @@ class App:
             if data:
                 ident = f"archistat-{_slug(label, 'file').split('_')[0]}"
                 links.append(download_link(label, filename, mime, bytes(data), ident))
-        if not links:
+        if not links and not buttons:
             raise ValueError(f"the {page.title} tab has nothing to export" + (f": {'; '.join(failed)}" if failed else ""))
         self.export_links.value = "Download: " + " ".join(links)
-        names = ", ".join(re.findall(r">([^<]+)</a>", " ".join(links)))
+        self.export_buttons.children = tuple(buttons)
+        names = ", ".join(re.findall(r">([^<]+)</a>", " ".join(links)) + [b.description for b in buttons])
         note = f"; not available: {'; '.join(failed)}" if failed else ""
         self.status(f"Export ready: click {names} to download{note}", index=i)
+
+    def _export_button(self, i: int, label: str, filename: str, mime: str, make) -> W.Button:
+        button = W.Button(description=label, tooltip=f"Download {filename}", layout=W.Layout(width="auto"))
+        button.add_class(f"archistat-export-{_slug(label, 'file').split('_')[0]}")
+
+        def click(_b):
+            t0 = time.perf_counter()
+            data = make()
+            if not data:
+                raise ValueError(f"the {self.tools[i].title} tab has no {label} to give")
+            self.storage.download(filename, mime, bytes(data))
+            self.status(f"{label} made in {time.perf_counter() - t0:.1f} s: {filename} ({len(data) / 1e3:.0f} kB) "
+                        "is downloading", index=i)
+        button.on_click(guard(lambda m: self.error(m, index=i), f"Export {label}")(click))
+        return button
+
+    def _clear_export(self) -> None:
+        self.export_links.value = ""
+        self.export_buttons.children = ()
 
 
 def _exchange():

@@ -188,3 +188,25 @@ def test_a_newer_example_cancels_a_running_analysis(shell):
     assert not [s for s in seen if "another computation" in s or "failed" in s], seen
     time.sleep(1.0)   # the torus run, cancelled, must not overwrite the arch afterwards
     assert "half torus" not in page.evaluate(VISIBLE_TAB_TEXT).split("infeasibility")[0]
+
+
+def test_export_gives_dxf_and_ifc_of_the_plan(shell):
+    """Export's files for CAD and BIM are made on click and arrive as downloads (a Blob made by the
+    page from the kernel's bytes)."""
+    shell.open()
+    page = shell.page
+    page.get_by_role("button", name="Export").click()
+    shell.wait_status("Export ready", 30)
+    files = {}
+    for label in ("DXF", "IFC"):
+        with page.expect_download(timeout=60_000) as info:
+            page.locator(f".archistat-export-{label.lower()}").click()
+        files[label] = pathlib.Path(info.value.path()).read_bytes()
+        assert info.value.suggested_filename.endswith("." + label.lower())
+    import io
+    import ezdxf
+    doc = ezdxf.read(io.StringIO(files["DXF"].decode("utf-8")))
+    rooms = [e for e in doc.entitydb.values() if e.dxftype() == "LWPOLYLINE" and e.dxf.layer == "ROOMS"]
+    house = Building.from_json((EX / "buildings/02_house_two_storey.json").read_text())
+    assert len(rooms) == sum(len(lv.rooms) for lv in house.levels)   # one closed polyline per room
+    assert files["IFC"].startswith(b"ISO-10303-21;")

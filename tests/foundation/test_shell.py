@@ -298,8 +298,13 @@ def test_export_adds_dxf_and_ifc_through_lib_exchange_when_it_is_there(app, monk
     labels = [e[0] for e in app.export_entries(app.page(0))]
     assert labels[:3] == ["PNG", "SVG", "Document (JSON)"] and "DXF" in labels and "IFC" in labels
     app.export_button.click()
-    assert "image/vnd.dxf;base64" in app.export_links.value and "application/x-step;base64" in app.export_links.value
-    assert calls == ["dxf", "ifc"]
+    assert calls == []   # files for other programs are made when asked for
+    sent = []
+    monkeypatch.setattr(app.storage, "download", lambda *a: sent.append(a))
+    dxf = next(b for b in app.export_buttons.children if b.description == "DXF")
+    dxf.click()
+    assert calls == ["dxf"] and sent[0][1:] == ("image/vnd.dxf", f"dxf of {len(app.editor.building.levels)} levels".encode())
+    assert "DXF made in" in app.status_text
     monkeypatch.setitem(sys.modules, "lib.exchange", None)   # not installed: no such entries
     assert "DXF" not in [e[0] for e in app.export_entries(app.page(0))]
 
@@ -310,5 +315,6 @@ def test_a_page_s_own_exports_are_offered(app, monkeypatch):
                         raising=False)
     app.tabs.selected_index = 1
     app.export_button.click()
-    assert "text/csv;base64" in app.export_links.value and "Panel schedule (CSV)" in app.status_text
+    assert [b.description for b in app.export_buttons.children] == ["Panel schedule (CSV)"]
+    assert "Panel schedule (CSV)" in app.status_text
     app.tabs.selected_index = 0
