@@ -146,14 +146,19 @@ export default {
         download(msg.filename, msg.mime, b.buffer ? new Uint8Array(b.buffer, b.byteOffset, b.byteLength) : b);
       } else if (msg.type === "pong") {
         lastPong = Date.now();
+        if (lost && lostBySilence) {   // it was only busy: the kernel answers again
+          lost = false; lostBySilence = false; hide(); el.dataset.kernel = "ok";
+        }
       }
     });
 
     // -- a lost kernel: say so, and keep the last copy downloadable
     let lastPong = Date.now();
-    const lostKernel = (why) => {
+    let lostBySilence = false;
+    const lostKernel = (why, silence) => {
       if (lost) return;
       lost = true;
+      lostBySilence = !!silence;
       const rec = last || readRecord(KEY);
       show('<span class="archistat-banner-text">The connection to the server was lost (' + why + '). ' +
            (rec ? 'Your work of ' + hhmm(rec.saved_at) + ' is kept in this browser: ' : '') + '</span>' +
@@ -171,12 +176,12 @@ export default {
     const timer = setInterval(() => {
       const k = model.widget_manager && model.widget_manager.kernel;
       if (k) {
-        if (["dead", "restarting", "autorestarting"].includes(k.status)) lostKernel("the kernel stopped");
-        else if (k.connectionStatus === "disconnected") lostKernel("the server does not answer");
+        if (["dead", "restarting", "autorestarting"].includes(k.status)) { lostBySilence = false; lostKernel("the kernel stopped"); }
+        else if (k.connectionStatus === "disconnected") { lostBySilence = false; lostKernel("the server does not answer"); }
       }
       if (!document.hidden) {
         try { model.send({type: "ping"}); } catch (e) {}
-        if (Date.now() - lastPong > model.get("ping_timeout_s") * 1000) lostKernel("the kernel does not answer");
+        if (Date.now() - lastPong > model.get("ping_timeout_s") * 1000) lostKernel("the kernel does not answer", true);
       } else {
         lastPong = Date.now();   // background tabs throttle timers: do not count their silence
       }
