@@ -218,6 +218,9 @@ def drag_rows() -> list:
 
 
 def kernel_tables() -> None:
+    import os
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores at start "
+          "(every time here grows with the load of other work on the machine)")
     runs = fresh_kernel()
     header("A fresh kernel (2 cores; median of 3 subprocesses)", "issue 11")
     row("import ipykernel (every kernel)", f"{_median([r['ipykernel_s'] for r in runs]):.2f} s", "", "")
