@@ -83,6 +83,9 @@ CSS = """<style>
 .archistat-open i, .archistat-open .fa {display: none !important}
 .archistat-open::after {content: "Open"; font-size: var(--jp-widgets-font-size, 13px)}
 .archistat-message-row {position: sticky; top: 0; z-index: 20; background: var(--jp-layout-color0, white)}
+/* sticky needs every box between the message row and the page's scroller to let it overflow */
+.archistat-app, .jp-OutputArea:has(.archistat-app), .jp-OutputArea-child:has(.archistat-app),
+.jp-OutputArea-output:has(.archistat-app) {overflow: visible !important}
 </style>"""
 
 #: Singular nouns for the lists of a document, to say where a problem is without a field path.
@@ -206,6 +209,7 @@ class App:
         for i, tool in enumerate(self.tools):
             self.tabs.set_title(i, tool.title)
         self.widget = W.VBox([header, message_row, self.tabs])
+        self.widget.add_class("archistat-app")
 
         self.editor = None
         self._build(0)

@@ -36,11 +36,18 @@ def shell(browser, voila, app_page_class):
     ctx.close()
 
 
-def choose_file(app_page, name: str, data: bytes) -> None:
+def choose_file(app_page, name: str, data: bytes, scroll: bool = True) -> None:
+    """Open a file with the header's Open; ``scroll=False`` clicks it without scrolling the page."""
     page = app_page.page
     with page.expect_file_chooser() as chooser:
-        page.locator(".jupyter-widgets.widget-upload").first.click()
+        if scroll:
+            page.locator(".jupyter-widgets.widget-upload").first.click()
+        else:
+            page.evaluate("() => document.querySelector('.jupyter-widgets.widget-upload').click()")
     chooser.value.set_files(files=[{"name": name, "mimeType": "application/json", "buffer": data}])
+
+
+SCROLLED = """() => Math.max(...[...document.querySelectorAll('*')].map(e => e.scrollTop))"""
 
 
 def click_tab(app_page, title: str) -> None:
@@ -76,6 +83,14 @@ def test_a_refused_open_is_said_in_view_in_plain_words(shell):
     assert f"room {d['levels'][0]['rooms'][1]['id']}" in text
     levels = shell.page.locator(".widget-dropdown:has(label:text-is('Level')) option")
     assert levels.count() == 2  # still the two-storey house
+    # scrolled down to the Materials panel, the next message is still in view
+    shell.page.mouse.move(1000, 650)
+    shell.page.mouse.wheel(0, 600)
+    wait_for(lambda: shell.page.evaluate(SCROLLED) > 100, 10, "the page scrolling")
+    choose_file(shell, "again.json", b"{oops", scroll=False)
+    shell.wait_status("again.json")
+    assert shell.page.evaluate(SCROLLED) > 100
+    assert in_viewport(shell.page.locator(".archistat-status.error").bounding_box())
     # the button reads "Open": the upload counter ("Open (0)") is drawn at size 0 and the label by CSS
     shown = shell.page.locator(".jupyter-widgets.widget-upload").first.evaluate(
         "el => [getComputedStyle(el).fontSize, getComputedStyle(el, '::after').content]")
