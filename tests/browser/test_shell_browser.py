@@ -1,14 +1,13 @@
 """The shell in Chromium at 1280 × 800 (a projector, a laptop): messages in view and per tab,
 the project file through Save and Open, restore after a reload or a lost kernel, and a newer
 background job that cancels the older one."""
-import base64
 import json
 import pathlib
 import time
 
 import pytest
 
-from lib.model import (Assembly, Building, ComponentSet, IrregularDocument, Program, Project, load_document)
+from lib.model import Assembly, Building, IrregularDocument, Program, Project, load_document
 
 pytestmark = pytest.mark.browser
 ROOT = pathlib.Path(__file__).resolve().parents[2]
