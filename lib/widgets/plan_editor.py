@@ -1,25 +1,37 @@
-"""The plan editor for ``Building`` documents, on the canvas base.
+"""The plan editor for ``Building`` documents: one immutable state, one render.
 
-Every edit is one command on one undo/redo stack: the stack holds (label, before, after)
-documents, which the frozen model makes cheap. A drag shows a preview document while the
-button is held; on release the preview is validated and either committed as one command or
-dropped with a message, so an invalid drag never reaches the document.
+The editor holds one :class:`lib.views.plan.PlanState` — the document, its analyses, the view
+(level, selection, tool, colouring, stage), the document shown while a drag is held and the
+latest message — and :meth:`PlanEditor.render` sets every widget from it: the canvas layers, the
+tool buttons, the level picker, Undo/Redo/Delete and the properties panel, then the panels a
+page adds with :meth:`add_renderer`. Every change builds a new state and renders: an edit from
+the canvas, the keyboard or a field, an undo, an Open, a solver result. Fields never keep a
+value of their own: a refused edit renders the state again, which puts the document's values
+back (after a refused drag the panel shows where the element really is).
 
-After every edit the editor runs the checks registered with ``add_check`` and draws their
-overlays; with none registered it draws the plan alone.
+Edits are pure functions of :mod:`lib.views.plan`; the undo/redo stack holds whole documents,
+which the frozen model makes cheap. A drag shows a preview document while the button is held;
+on release the preview is validated and either committed as one command or dropped with a
+message in plain words, so an invalid drag never reaches the document.
+
+Keys on the focused canvas: Delete/Backspace delete the selection, Ctrl+Z undo, Ctrl+Shift+Z
+and Ctrl+Y redo, Escape cancels the drag (a half-drawn room is dropped) or the tool, arrows
+nudge the selection by the snap step (Shift: ten steps). The wheel zooms about the pointer.
 """
 from __future__ import annotations
 
 import logging
+import math
 import time
 from dataclasses import replace
 from typing import Callable, Optional
 
 import ipywidgets as W
 
-from lib import plan_edit as E
 from lib.model import Building, DocumentError
-from lib.render import Circle, Poly, draw_on_canvas, plan_scene, rect_poly, scene_bounds
+from lib.views import plan as V
+from lib.views.draw import draw_on_canvas
+from lib.views.plan import PlanResult, PlanState, PlanView
 from lib.widgets.canvas import CanvasView
 from lib.widgets.page import plain_message
 
@@ -28,8 +40,24 @@ log = logging.getLogger(__name__)
 TOOLS = (("Select", "select"), ("Boundary", "boundary"), ("Projection", "projection"), ("Room", "room"),
          ("Stair", "stair"), ("Void", "void"), ("Door", "door"), ("Window", "window"), ("Column", "column"),
          ("Beam", "beam"))
-SELECT = "#1f6feb"
+TOOL_TIPS = ["Select, move, resize (Esc)", "Draw the boundary", "Draw a projection", "Draw a room", "Draw a stair",
+             "Draw a void", "Click a wall to add a door", "Click a wall to add a window",
+             "Click to add a real column", "Drag to add a real beam"]
+HINTS = {"select": "Click to select; drag an element to move it, drag a side to resize it",
+         "door": "Click a wall to add a door", "window": "Click a wall to add a window",
+         "column": "Click to place a real column", "beam": "Drag from one point to another to add a real beam"}
 MAX_HISTORY = 200
+WHEEL_ZOOM_PER_PX = 0.0015       # a 100 px wheel notch zooms by e^0.15 ≈ 1.16
+
+
+def _same(a, b) -> bool:
+    """Identity for documents and results (a deep comparison would cost more than a redraw),
+    equality for the small values of the view."""
+    if a is b:
+        return True
+    if isinstance(a, (Building, PlanResult)) or isinstance(b, (Building, PlanResult)):
+        return False
+    return a == b
 
 
 class History:
@@ -67,22 +95,24 @@ class History:
         self.index = 0
 
 
-def _fnum(description: str, width: str = "150px") -> W.FloatText:
+def _fnum(description: str, width: str = "160px") -> W.FloatText:
     return W.FloatText(description=description, step=0.05, continuous_update=False,
-                       layout=W.Layout(width=width), style={"description_width": "62px"})
+                       layout=W.Layout(width=width), style={"description_width": "72px"})
 
 
 class PlanEditor:
-    """Edit a multi-storey plan: tools, selection, drags, properties, levels, undo/redo.
+    """Edit a multi-storey plan: tools, selection, drags, keys, properties, levels, undo/redo.
 
     Parameters
     ----------
     building : Building
         The document to start with.
     report, report_error : callable
-        Status-line callbacks (plain sentences).
+        Where the tab's messages go (plain sentences).
     on_change : callable, optional
         Called with the editor after the document changed (the shell refreshes Save).
+    width_px, height_px : int
+        Canvas size (px).
     """
 
     def __init__(self, building: Building, report: Callable[[str], None] = lambda m: None,
@@ -92,50 +122,56 @@ class PlanEditor:
         self.report = report
         self.report_error = report_error
         self.on_change = on_change
-        self.building = building.validated()
-        self.level_index = 0
-        self.tool = "select"
-        self.selected: Optional[str] = None
         self.history = History()
         self.checks: list[tuple[str, Callable, Callable]] = []
-        self.results: dict[str, object] = {}
+        self.analyzer: Optional[Callable[[Building], PlanResult]] = None
+        self.adjuster: Optional[Callable[[Building, PlanResult], Optional[tuple]]] = None
         self.drag_check: Optional[Callable] = None
-        self.red_ids: set[str] = set()
-        self.flash_ids: set[str] = set()
-        self._select_listeners: list[Callable] = []
-        self._preview: Optional[Building] = None
-        self._drag: Optional[dict] = None
-        self._hover: Optional[str] = None
-        self._syncing = False
+        self._renderers: list[Callable[[PlanState], None]] = []
+        self._gesture: Optional[dict] = None
+        self._pointer_px: Optional[tuple[float, float]] = None
+        self._rendering = False
+        self._drawn: dict = {}
+        self._said = 0
         self.last_redraw_s = 0.0
+        self.state = PlanState(building.validated())
 
         self.view = CanvasView(width_px, height_px, on_error=lambda what, exc: self.report_error(
             f"{what} failed: {plain_message(exc)}"))
         self.view.on_draw(self._draw_plan, "plan")
         self.view.on_draw(self._draw_overlay, "overlay")
         self.view.on_draw(self._draw_interaction, "interaction")
-        self.view.on_mouse(self._on_mouse)
+        self.view.on_mouse(self._guarded_mouse)
+        if hasattr(self.view, "on_key") and hasattr(self.view, "on_wheel"):
+            self.view.on_key(self._on_key)
+            self.view.on_wheel(lambda dx, dy: False)        # the canvas zooms about the pointer
+        else:  # ipycanvas 0.14.3's own events on the top layer, same meanings
+            top = self.view.layer("interaction")
+            top.on_key_down(lambda *a: self._guard("Key", lambda: self._on_key(*a)))
+            top.on_mouse_wheel(lambda dx, dy: self._guard("Zoom", lambda: self._on_wheel(dx, dy)))
 
         self.tools = W.ToggleButtons(options=TOOLS, value="select", style={"button_width": "84px"},
-                                     tooltips=["Select, move, resize", "Draw the boundary", "Draw a projection",
-                                               "Draw a room", "Draw a stair", "Draw a void", "Click a wall to add a door",
-                                               "Click a wall to add a window", "Click to add a real column",
-                                               "Drag to add a real beam"])
-        self.tools.observe(lambda ch: self._guard("Choose tool", lambda: self._tool_changed(ch)), names="value")
-        self.undo_button = W.Button(description="Undo", disabled=True, layout=W.Layout(width="auto"))
-        self.redo_button = W.Button(description="Redo", disabled=True, layout=W.Layout(width="auto"))
-        self.delete_button = W.Button(description="Delete", disabled=True, layout=W.Layout(width="auto"))
+                                     tooltips=TOOL_TIPS)
+        self.tools.observe(lambda ch: self._from_widget("Choose tool", lambda: self.set_tool(ch["new"])),
+                           names="value")
+        self.undo_button = W.Button(description="Undo", disabled=True, tooltip="Undo (Ctrl+Z)",
+                                    layout=W.Layout(width="auto"))
+        self.redo_button = W.Button(description="Redo", disabled=True, tooltip="Redo (Ctrl+Shift+Z or Ctrl+Y)",
+                                    layout=W.Layout(width="auto"))
+        self.delete_button = W.Button(description="Delete", disabled=True, tooltip="Delete the selection (Delete)",
+                                      layout=W.Layout(width="auto"))
         self.undo_button.on_click(lambda _b: self._guard("Undo", self.undo))
         self.redo_button.on_click(lambda _b: self._guard("Redo", self.redo))
         self.delete_button.on_click(lambda _b: self._guard("Delete", self.delete_selected))
 
-        self.level_picker = W.Dropdown(description="Level", layout=W.Layout(width="210px"),
-                                       style={"description_width": "40px"})
-        self.level_picker.observe(lambda ch: self._guard("Switch level", lambda: self._level_changed(ch)),
+        self.level_picker = W.Dropdown(description="Level", layout=W.Layout(width="230px"),
+                                       style={"description_width": "44px"})
+        self.level_picker.observe(lambda ch: self._from_widget("Switch level", lambda: self.set_level(ch["new"])),
                                   names="value")
         self.add_level_button = W.Button(description="Add level", layout=W.Layout(width="auto"),
                                          tooltip="Add a level above this one with the same envelope")
-        self.remove_level_button = W.Button(description="Remove level", layout=W.Layout(width="auto"))
+        self.remove_level_button = W.Button(description="Remove level", layout=W.Layout(width="auto"),
+                                            tooltip="Remove the level shown")
         self.add_level_button.on_click(lambda _b: self._guard("Add level", self.add_level))
         self.remove_level_button.on_click(lambda _b: self._guard("Remove level", self.remove_level))
 
@@ -145,354 +181,493 @@ class PlanEditor:
         self.bar2 = W.HBox([self.level_picker, self.add_level_button, self.remove_level_button,
                             self.undo_button, self.redo_button, self.delete_button])
         self.widget = W.VBox([self.toolbar, self.bar2, W.HBox([self.view.widget, self.side_panel])])
-        self._sync_levels()
-        self.view.fit(scene_bounds(self.building))
-        self.run_checks()
-        self.redraw()
+        self.state = replace(self.state, result=self._analyze(self.state.building))
+        self.view.fit(V.scene_bounds(self.state.building))
+        self.render()
 
-    # ---- extension points ---------------------------------------------------------------
+    # ---- read-only views of the state (for pages and tests) -------------------------------
+    @property
+    def building(self) -> Building:
+        return self.state.building
+
+    @property
+    def level_index(self) -> int:
+        return self.state.view.level
+
+    @property
+    def tool(self) -> str:
+        return self.state.view.tool
+
+    @property
+    def selected(self) -> Optional[str]:
+        return self.state.view.selected
+
+    @property
+    def red_ids(self) -> set:
+        return set(self.state.view.red)
+
+    @property
+    def flash_ids(self) -> set:
+        return set(self.state.view.flash)
+
+    @property
+    def shown(self) -> Building:
+        return self.state.shown
+
+    @property
+    def results(self) -> dict:
+        return dict(self.state.result.checks)
+
+    # ---- extension points -----------------------------------------------------------------
     def add_check(self, name: str, run: Callable[[Building], object], draw: Callable) -> None:
         """Register a check: ``run(building)`` after every edit, ``draw(view, result)`` on the overlay."""
         self.checks.append((name, run, draw))
-        self.run_checks()
-        self.redraw()
+        self.set_state(replace(self.state, result=self._analyze(self.state.building)))
 
     def set_drag_check(self, fn: Optional[Callable[[Building, str], set]]) -> None:
         self.drag_check = fn
 
-    def on_select(self, fn: Callable[[Optional[str]], None]) -> None:
-        self._select_listeners.append(fn)
+    def add_renderer(self, fn: Callable[[PlanState], None]) -> None:
+        """``fn(state)`` runs at the end of every render (a page's panels)."""
+        self._renderers.append(fn)
 
-    def flash(self, ids) -> None:
-        self.flash_ids = set(ids)
-        self.view.redraw("interaction")
+    # ---- state changes --------------------------------------------------------------------
+    def message(self, level: str, text: str) -> tuple[int, str, str]:
+        """A new message value for the state (shown once by the next render)."""
+        return (self.state.message[0] + 1, level, text)
 
-    # ---- document ------------------------------------------------------------------------------
+    def set_state(self, state: PlanState) -> None:
+        self.state = state
+        self.render()
+
+    def update_view(self, **changes) -> None:
+        self.set_state(replace(self.state, view=replace(self.state.view, **changes)))
+
+    def say(self, text: str, level: str = "info") -> None:
+        self.set_state(replace(self.state, message=self.message(level, text)))
+
+    def _analyze(self, building: Building) -> PlanResult:
+        result = self.analyzer(building) if self.analyzer is not None else PlanResult()
+        checks = []
+        for name, run, _ in self.checks:
+            try:
+                checks.append((name, run(building)))
+            except Exception as exc:
+                log.exception("check %s failed", name)
+                checks.append((name, None))
+                self.report_error(f"Check '{name}' failed: {plain_message(exc)}")
+        return replace(result, checks=tuple(checks))
+
+    def _view_for(self, building: Building, view: PlanView, **changes) -> PlanView:
+        view = replace(view, **changes)
+        level = min(max(view.level, 0), len(building.levels) - 1)
+        sel = view.selected
+        if sel is not None and sel != "boundary":
+            found = building.find(sel)
+            if found is None or found[0] != level:
+                sel = None
+        return replace(view, level=level, selected=sel, hover=None, target=None, red=frozenset())
+
     def set_building(self, building: Building, label: str = "Open") -> None:
-        """Replace the document (Open, New, Examples): clears undo, fits the view."""
+        """Replace the document (Open, New, Examples): clears undo, fits the view; what the
+        consistency check adjusts is then one undo step that says what changed."""
         building = building.validated()
-        self.building = building
         self.history.clear()
-        self.level_index = 0
-        self.selected = None
-        self._sync_levels()
-        self.run_checks()
-        self.view.fit(scene_bounds(building))
-        self._changed()
+        self._gesture = None
+        view = PlanView(tool=self.state.view.tool, colour=self.state.view.colour,
+                        show_grid=self.state.view.show_grid)
+        result = self._analyze(building)
+        text, flash, note = f"{label}", frozenset(), ""
+        fix = self.adjuster(building, result) if self.adjuster is not None else None
+        if fix is not None:
+            fixed, fix_label, fix_text, ids = fix
+            self.history.push(fix_label, building, fixed)
+            building, result = fixed, self._analyze(fixed)
+            text, flash, note = f"{label}; {fix_text}", frozenset(ids), fix_text
+        self.state = PlanState(building, result, replace(view, flash=flash, note=note), None,
+                               self.message("info", text))
+        self.view.fit(V.scene_bounds(building))        # redraws every layer from the new state
+        self._notify()
+        self.render()
 
-    def apply(self, new: Building, label: str) -> bool:
-        """Validate and commit ``new`` as one undoable command; False (and a message) if refused."""
+    def _dropped(self) -> str:
+        """Words for the results of the previous plan that an edit drops (never shown for the new one)."""
+        r = self.state.result
+        gone = [what for what, value in (("the stabilization waiting for Accept", r.optimized),
+                                         ("the FE check", r.fe)) if value is not None]
+        return f"; {' and '.join(gone)} of the plan before this change {'were' if len(gone) > 1 else 'was'} " \
+               "discarded" if gone else ""
+
+    def apply(self, new: Building, label: str, element_id: Optional[str] = None, **view_changes) -> bool:
+        """Validate and commit ``new`` as one undoable command; False (and a message) if refused.
+
+        ``view_changes`` (``selected=…``, ``level=…``) apply with the edit; what the consistency
+        check then adjusts is its own undo step, and the message says what it changed.
+        """
+        old = self.state.building
         try:
             new = new.validated()
-        except DocumentError as exc:
-            self.report_error(f"{label} was not applied: {exc}")
-            self.redraw()
+        except (DocumentError, ValueError) as exc:
+            self.set_state(replace(self.state, preview=None, view=replace(self.state.view, red=frozenset()),
+                                   message=self.message("error", V.refusal_message(label, element_id, exc, old))))
             return False
-        if new == self.building:
-            self.redraw()
+        if new == old:
+            self.set_state(replace(self.state, preview=None, view=replace(self.state.view, red=frozenset())))
             return False
-        self.history.push(label, self.building, new)
-        self.building = new
-        self._after_edit(label)
+        self.history.push(label, old, new)
+        result = self._analyze(new)
+        text, flash, note = label + self._dropped(), frozenset(), ""
+        fix = self.adjuster(new, result) if self.adjuster is not None else None
+        if fix is not None:
+            fixed, fix_label, fix_text, ids = fix
+            self.history.push(fix_label, new, fixed)
+            new, result = fixed, self._analyze(fixed)
+            text, flash, note = f"{text}; {fix_text}", frozenset(ids), fix_text
+        view = self._view_for(new, self.state.view, flash=flash, note=note, **view_changes)
+        self.state = PlanState(new, result, view, None, self.message("info", text))
+        self._notify()
+        self.render()
         return True
 
     def undo(self) -> None:
         if not self.history.can_undo():
             return
         label, doc = self.history.undo()
-        self.building = doc
-        self._after_edit(f"Undid: {label}")
+        self._restore(doc, f"Undid: {label}")
 
     def redo(self) -> None:
         if not self.history.can_redo():
             return
         label, doc = self.history.redo()
-        self.building = doc
-        self._after_edit(f"Redid: {label}")
+        self._restore(doc, f"Redid: {label}")
 
-    def _after_edit(self, message: str) -> None:
-        self.level_index = min(self.level_index, len(self.building.levels) - 1)
-        if self.selected and self.selected != "boundary" and self.building.find(self.selected) is None:
-            self.selected = None
-        self._sync_levels()
-        self.run_checks()
-        self._changed()
-        self.report(message)
+    def _restore(self, doc: Building, text: str) -> None:
+        # undo and redo never adjust: after Undo of an adjustment the plan stays as it was
+        self._gesture = None
+        text += self._dropped()
+        self.state = PlanState(doc, self._analyze(doc),
+                               self._view_for(doc, self.state.view, flash=frozenset(), note=""),
+                               None, self.message("info", text))
+        self._notify()
+        self.render()
 
-    def _changed(self) -> None:
-        self.redraw()
-        self._sync_properties()
-        self.undo_button.disabled = not self.history.can_undo()
-        self.redo_button.disabled = not self.history.can_redo()
-        self.delete_button.disabled = self.selected in (None, "boundary")
+    def _notify(self) -> None:
         if self.on_change:
             self.on_change(self)
 
-    def run_checks(self) -> None:
-        doc = self.building
-        for name, run, _ in self.checks:
-            try:
-                self.results[name] = run(doc)
-            except Exception as exc:
-                log.exception("check %s failed", name)
-                self.results[name] = None
-                self.report_error(f"Check '{name}' failed: {plain_message(exc)}")
+    def flash(self, ids) -> None:
+        self.update_view(flash=frozenset(ids))
 
-    # ---- drawing ---------------------------------------------------------------------------------
-    def redraw(self) -> None:
+    # ---- render: every widget from the state ----------------------------------------------
+    def render(self) -> None:
         t0 = time.perf_counter()
-        self.view.redraw()
+        s = self.state
+        self._rendering = True
+        try:
+            self._render_canvas(s)
+            self.tools.value = s.view.tool
+            opts = tuple((f"{i}: {lv.id} ({'ground floor' if i == 0 else f'floor {i}'})", i)
+                         for i, lv in enumerate(s.building.levels))
+            if tuple(self.level_picker.options) != opts:
+                self.level_picker.options = opts
+            self.level_picker.value = s.view.level
+            self.remove_level_button.disabled = len(s.building.levels) <= 1
+            self.undo_button.disabled = not self.history.can_undo()
+            self.redo_button.disabled = not self.history.can_redo()
+            self.delete_button.disabled = s.view.selected in (None, "boundary")
+            self._render_properties(s)
+            for fn in self._renderers:
+                fn(s)
+        finally:
+            self._rendering = False
+        seq, level, text = s.message
+        if seq != self._said and text:
+            self._said = seq
+            (self.report_error if level == "error" else self.report)(text)
         self.last_redraw_s = time.perf_counter() - t0
 
-    @property
-    def shown(self) -> Building:
-        return self._preview if self._preview is not None else self.building
+    def _render_canvas(self, s: PlanState) -> None:
+        v = s.view
+        g = self._gesture or {}
+        keys = {"plan": (s.shown, v.level),
+                "overlay": (s.building, s.result, v.level, v.colour, v.show_grid, v.stage, v.target),
+                "interaction": (s.shown, v.level, v.selected, v.hover, v.red, v.flash, g.get("line"), g.get("rubber"))}
+        stale = [name for name, key in keys.items()
+                 if name not in self._drawn or not all(_same(a, b) for a, b in zip(key, self._drawn[name]))]
+        if stale:
+            self.view.redraw(*stale)
+        self._drawn = keys
+
+    def redraw(self) -> None:
+        """Draw every layer again from the state."""
+        self.view.redraw()
 
     def _draw_plan(self, view: CanvasView) -> None:
-        b = self.shown
-        c = view.layer("plan")
+        b = self.state.shown
         wall_px = max(2.0, b.materials.wall_thickness_m * view.transform.scale_px_per_m * 0.5)
-        if self.level_index > 0:  # the level below, as a ghost, to align walls
-            below = b.levels[self.level_index - 1]
-            draw_on_canvas(c, view.transform, [rect_poly(r, stroke="#b8c0d0", width_px=1, dash=True)
-                                               for r in [below.boundary, *[x.rect for x in below.rooms]]])
-        draw_on_canvas(c, view.transform, plan_scene(b, self.level_index, wall_px))
+        draw_on_canvas(view.layer("plan"), view.transform, V.plan_prims(b, self.state.view, wall_px))
 
     def _draw_overlay(self, view: CanvasView) -> None:
-        for name, _, draw in self.checks:
-            result = self.results.get(name)
-            if result is not None:
+        s = self.state
+        draw_on_canvas(view.layer("overlay"), view.transform, V.overlay_prims(s.building, s.result, s.view))
+        for name, result in s.result.checks:
+            draw = next((d for n, _, d in self.checks if n == name), None)
+            if draw is not None and result is not None:
                 draw(view, result)
 
     def _draw_interaction(self, view: CanvasView) -> None:
-        c = view.layer("interaction")
-        prims = []
-        b = self.shown
-        for ident in self.red_ids:
-            r = E.element_rect(b, self.level_index, ident)
-            if r:
-                prims.append(rect_poly(r, fill="#e5484d", stroke="#c0262d", width_px=3, alpha=0.35))
-        for ident in self.flash_ids:
-            r = E.element_rect(b, self.level_index, ident)
-            if r:
-                prims.append(rect_poly(r, stroke="#f5a524", width_px=4))
-        if self._hover and self._hover != self.selected:
-            prims.extend(self._outline(b, self._hover, "#8fb6f0", 2))
-        if self.selected:
-            prims.extend(self._outline(b, self.selected, SELECT, 3))
-        if self._drag and self._drag.get("line"):
-            prims.append(Poly(self._drag["line"], stroke=SELECT, width_px=3, closed=False, dash=True))
-        if self._drag and self._drag.get("rubber"):
-            prims.append(rect_poly(self._drag["rubber"], fill="#1f6feb", stroke=SELECT, width_px=2, alpha=0.25))
-            prims.append(rect_poly(self._drag["rubber"], stroke=SELECT, width_px=2, dash=True))
-        draw_on_canvas(c, view.transform, prims)
+        g = self._gesture or {}
+        draw_on_canvas(view.layer("interaction"), view.transform,
+                       V.interaction_prims(self.state.shown, self.state.view, g.get("line"), g.get("rubber")))
 
-    def _outline(self, b: Building, ident: str, color: str, width: float):
-        lv = b.levels[self.level_index]
-        found = b.find(ident)
-        if found is not None and found[1] == "columns":
-            return [Circle((found[2].x, found[2].y), 9, stroke=color, width_px=width)]
-        if found is not None and found[1] == "beams":
-            bm = found[2]
-            return [Poly(((bm.x0, bm.y0), (bm.x1, bm.y1)), stroke=color, width_px=width + 4, closed=False)]
-        if found is not None and found[1] == "openings":
-            host = lv.host_rect(found[2].host)
-            if host is None:
-                return []
-            a, bb = found[2].segment(host)
-            return [Poly((a, bb), stroke=color, width_px=width + 5, closed=False)]
-        r = E.element_rect(b, self.level_index, ident)
-        return [rect_poly(r, stroke=color, width_px=width, dash=ident == "boundary")] if r else []
+    # ---- mouse ----------------------------------------------------------------------------
+    def _guarded_mouse(self, kind: str, x: float, y: float, event: dict) -> None:
+        self._pointer_px = (event.get("x_px", 0.0), event.get("y_px", 0.0))
+        try:
+            self._on_mouse(kind, x, y, event)
+        except Exception as exc:
+            log.exception("mouse %s failed", kind)
+            self._gesture = None
+            self.view.machine.state = "idle"
+            self.set_state(replace(self.state, preview=None, view=replace(self.state.view, red=frozenset()),
+                                   message=self.message("error", f"That action failed: {plain_message(exc)}; "
+                                                                 "the plan is as it was")))
 
-    # ---- mouse ----------------------------------------------------------------------------------
+    def _tol(self, px: float = 7.0) -> float:
+        return self.view.tolerance_m(px)
+
     def _on_mouse(self, kind: str, x: float, y: float, event: dict) -> None:
-        tol = self.view.tolerance_m(7)
-        g = self.view.grid_m
+        s = self.state
+        v = s.view
         if kind == "hover":
-            hit = E.hit_element(self.building, self.level_index, x, y, tol)
+            hit = V.hit_element(s.building, v.level, x, y, self._tol(), v.tool, v.selected, "pick")
+            target = V.grid_target(s.result, v, x, y, self._tol())
             ident = hit.element_id if hit else None
-            if ident != self._hover:
-                self._hover = ident
-                self.view.redraw("interaction")
+            if ident != v.hover or target != v.target:
+                self.update_view(hover=ident, target=target)
             return
         if kind == "down":
-            self._drag = {"x": x, "y": y}
-            if self.tool == "select":
-                hit = E.hit_element(self.building, self.level_index, x, y, tol)
-                self._drag["hit"] = hit
+            self._gesture = {"x": x, "y": y}
+            if v.tool == "select":
+                self._gesture["hit"] = V.hit_element(s.building, v.level, x, y, self._tol(), v.tool, v.selected,
+                                                     "grab")
             return
-        if self._drag is None:
-            return
-        if kind == "drag_start":
+        if self._gesture is None:
             return
         if kind == "drag":
-            self._drag_to(x, y, g)
-            return
-        if kind == "drag_end":
-            self._finish_drag(x, y, g)
-            return
-        if kind == "click":
-            self._click(x, y, tol, g)
-            self._drag = None
-            return
-        if kind == "up":
-            self._drag = None
+            self._drag_to(x, y)
+        elif kind == "drag_end":
+            self._finish_drag(x, y)
+        elif kind == "click":
+            self._gesture = None
+            self._click(x, y)
+        elif kind == "up":
+            self._gesture = None
 
-    def _drag_to(self, x: float, y: float, g: float) -> None:
-        d = self._drag
-        if self.tool == "select":
+    def _drag_to(self, x: float, y: float) -> None:
+        d = self._gesture
+        s = self.state
+        v = s.view
+        g = self.view.grid_m
+        if v.tool == "select":
             hit = d.get("hit")
             if hit is None or (hit.element_id == "boundary" and hit.side is None):
                 return
-            if hit.side is not None:
-                value = x if hit.side in ("east", "west") else y
-                self._preview = E.resize_element(self.building, self.level_index, hit.element_id, hit.side, value, g)
-            else:
-                self._preview = E.move_element(self.building, self.level_index, hit.element_id,
-                                               x - d["x"], y - d["y"], g)
-            if self.selected != hit.element_id:
-                self._select(hit.element_id)
-            if self.drag_check is not None:
-                self.red_ids = set(self.drag_check(self._preview, hit.element_id) or ())
-            self.redraw()
-            self._sync_properties(self._preview)
-        elif self.tool == "beam":
-            d["line"] = ((self.view.snap(d["x"]), self.view.snap(d["y"])), (self.view.snap(x), self.view.snap(y)))
-            self.view.redraw("interaction")
-        elif self.tool in ("boundary", *E.RECT_KINDS):
-            d["rubber"] = (min(self.view.snap(d["x"]), self.view.snap(x)), min(self.view.snap(d["y"]), self.view.snap(y)),
-                           max(self.view.snap(d["x"]), self.view.snap(x)), max(self.view.snap(d["y"]), self.view.snap(y)))
-            self.view.redraw("interaction")
+            try:
+                if hit.side is not None:
+                    value = x if hit.side in ("east", "west") else y
+                    preview = V.resize_element(s.building, v.level, hit.element_id, hit.side, value, g)
+                else:
+                    preview = V.move_element(s.building, v.level, hit.element_id, x - d["x"], y - d["y"], g)
+            except (KeyError, ValueError):
+                return
+            red = frozenset(self.drag_check(preview, hit.element_id) or ()) if self.drag_check else frozenset()
+            self.set_state(replace(s, preview=preview, view=replace(v, selected=hit.element_id, red=red)))
+        elif v.tool == "beam":
+            snap = self.view.snap
+            d["line"] = ((snap(d["x"]), snap(d["y"])), (snap(x), snap(y)))
+            self.render()
+        elif v.tool in ("boundary", *V.RECT_KINDS):
+            snap = self.view.snap
+            d["rubber"] = (min(snap(d["x"]), snap(x)), min(snap(d["y"]), snap(y)),
+                           max(snap(d["x"]), snap(x)), max(snap(d["y"]), snap(y)))
+            self.render()
 
-    def _finish_drag(self, x: float, y: float, g: float) -> None:
-        d, self._drag = self._drag, None
-        self.red_ids = set()
-        if self.tool == "select":
-            self._drag_to_final(d, x, y, g)
+    def _finish_drag(self, x: float, y: float) -> None:
+        d, self._gesture = self._gesture, None
+        s = self.state
+        v = s.view
+        g = self.view.grid_m
+        if v.tool == "select":
+            hit = d.get("hit")
+            if s.preview is None or hit is None:
+                self.set_state(replace(s, preview=None, view=replace(v, red=frozenset())))
+                return
+            what = "Resize" if hit.side else "Move"
+            self.apply(s.preview, f"{what} {hit.element_id}", hit.element_id, selected=hit.element_id)
             return
-        if self.tool == "beam":
-            new, ident = E.add_beam(self.building, self.level_index, (d["x"], d["y"]), (x, y), g)
-            if self.apply(new, f"Add beam {ident}"):
-                self._select(ident)
+        if v.tool == "beam":
+            try:
+                new, ident = V.add_beam(s.building, v.level, (d["x"], d["y"]), (x, y), g)
+            except ValueError as exc:
+                self.say(f"Add beam: {exc}", "error")
+                return
+            self.apply(new, f"Add beam {ident}", selected=ident)
             return
-        if self.tool in ("boundary", *E.RECT_KINDS):
+        if v.tool in ("boundary", *V.RECT_KINDS):
             rubber = d.get("rubber")
             if rubber is None:
                 return
-            new, ident = E.add_rect_element(self.building, self.level_index, self.tool, rubber)
-            label = "Set the boundary" if self.tool == "boundary" else f"Add {self.tool} {ident}"
-            if self.apply(new, label):
-                self._select(ident)
+            try:
+                new, ident = V.add_rect_element(s.building, v.level, v.tool, rubber)
+            except ValueError as exc:
+                self.say(f"Add {v.tool}: {exc}", "error")
+                return
+            label = "Set the boundary" if v.tool == "boundary" else f"Add {v.tool} {ident}"
+            self.apply(new, label, selected=ident)
 
-    def _drag_to_final(self, d: dict, x: float, y: float, g: float) -> None:
-        preview, self._preview = self._preview, None
-        hit = d.get("hit")
-        if preview is None or hit is None:
-            self.redraw()
-            return
-        what = "Resize" if hit.side else "Move"
-        self.apply(preview, f"{what} {hit.element_id}")
-
-    def _click(self, x: float, y: float, tol: float, g: float) -> None:
-        if self.tool == "select":
-            hit = E.hit_element(self.building, self.level_index, x, y, tol)
-            self._select(hit.element_id if hit else None)
-        elif self.tool == "column":
-            new, ident = E.add_column_at(self.building, self.level_index, x, y, g)
-            if self.apply(new, f"Add column {ident}"):
-                self._select(ident)
-        elif self.tool in ("door", "window"):
-            new, ident = E.add_opening_at(self.building, self.level_index, self.tool, x, y, self.view.tolerance_m(10), g)
-            if self.apply(new, f"Add {self.tool} {ident}"):
-                self._select(ident)
+    def _click(self, x: float, y: float) -> None:
+        s = self.state
+        v = s.view
+        g = self.view.grid_m
+        if v.tool == "select":
+            hit = V.hit_element(s.building, v.level, x, y, self._tol(), v.tool, v.selected, "pick")
+            self.update_view(selected=hit.element_id if hit else None)
+        elif v.tool == "column":
+            new, ident = V.add_column_at(s.building, v.level, x, y, g)
+            self.apply(new, f"Add column {ident}", selected=ident)
+        elif v.tool in ("door", "window"):
+            try:
+                new, ident = V.add_opening_at(s.building, v.level, v.tool, x, y, self._tol(10), g)
+            except ValueError as exc:
+                self.say(f"Add {v.tool}: {exc}", "error")
+                return
+            self.apply(new, f"Add {v.tool} {ident}", selected=ident)
         else:
-            self.report(f"Drag on the canvas to draw a {self.tool}")
+            self.say(f"Drag on the canvas to draw a {v.tool}")
 
-    def _select(self, ident: Optional[str]) -> None:
-        self.selected = ident
-        self.delete_button.disabled = ident in (None, "boundary")
-        self._sync_properties()
-        self.view.redraw("interaction")
-        for fn in self._select_listeners:
-            fn(ident)
+    # ---- keys and wheel -------------------------------------------------------------------
+    def cancel_gesture(self) -> bool:
+        """Escape: drop the drag in progress (a half-drawn room, a move); True if there was one."""
+        if self._gesture is None and self.state.preview is None:
+            return False
+        d, self._gesture = self._gesture or {}, None
+        self.view.machine.state = "idle"          # the coming mouse-up is then no gesture at all
+        what = "the move" if self.state.preview is not None else (
+            f"the {self.state.view.tool} being drawn" if d.get("rubber") or d.get("line") else "the press")
+        self.set_state(replace(self.state, preview=None, view=replace(self.state.view, red=frozenset()),
+                               message=self.message("info", f"Cancelled {what}; the plan is as it was")))
+        return True
 
+    def _on_key(self, key: str, shift: bool = False, ctrl: bool = False, meta: bool = False) -> bool:
+        command = ctrl or meta
+        k = key.lower() if len(key) == 1 else key
+        if key in ("Delete", "Backspace"):
+            self.delete_selected()
+        elif command and k == "z":
+            self.redo() if shift else self.undo()
+        elif command and k == "y":
+            self.redo()
+        elif key == "Escape":
+            if not self.cancel_gesture():
+                if self.tool != "select":
+                    self.set_tool("select")
+                elif self.selected is not None:
+                    self.update_view(selected=None)
+        elif key in ("ArrowLeft", "ArrowRight", "ArrowUp", "ArrowDown"):
+            step = self.view.grid_m * (10 if shift else 1)
+            dx = {"ArrowLeft": -step, "ArrowRight": step}.get(key, 0.0)
+            dy = {"ArrowDown": -step, "ArrowUp": step}.get(key, 0.0)
+            self.nudge(dx, dy)
+        else:
+            return False
+        return True
+
+    def _on_wheel(self, dx: float, dy: float) -> bool:
+        factor = math.exp(-WHEEL_ZOOM_PER_PX * max(-400.0, min(400.0, float(dy))))
+        self.view.zoom(factor, self._pointer_px)
+        return True
+
+    def nudge(self, dx_m: float, dy_m: float) -> None:
+        ident = self.selected
+        if ident is None:
+            return
+        if ident == "boundary":
+            self.say("The boundary moves side by side: drag one of its sides", "error")
+            return
+        new = V.nudge_element(self.building, self.level_index, ident, dx_m, dy_m, self.view.grid_m)
+        self.apply(new, f"Nudge {ident}", ident)
+
+    # ---- commands -------------------------------------------------------------------------
     def select(self, ident: Optional[str]) -> None:
         """Select an element by id (switching to its level)."""
+        level = self.level_index
         if ident and ident != "boundary":
             found = self.building.find(ident)
-            if found and found[0] != self.level_index:
-                self.level_index = found[0]
-                self._sync_levels()
-                self.redraw()
-        self._select(ident)
+            if found is not None:
+                level = found[0]
+        self.update_view(selected=ident, level=level, target=None)
 
-    # ---- commands from buttons ----------------------------------------------------------------
-    def delete_selected(self) -> None:
-        if self.selected in (None, "boundary"):
+    def set_tool(self, tool: str) -> None:
+        if tool not in V.TOOLS:
+            raise ValueError(f"no tool {tool!r}")
+        self._gesture = None
+        self.set_state(replace(self.state, preview=None, view=replace(self.state.view, tool=tool),
+                               message=self.message("info", HINTS.get(tool, f"Drag on the canvas to draw a {tool}"))))
+
+    def set_level(self, level) -> None:
+        if level is None or level == self.level_index:
             return
+        self.update_view(level=int(level), selected=None, hover=None, target=None)
+
+    def delete_selected(self) -> None:
         ident = self.selected
-        if self.apply(self.building.without_element(ident), f"Delete {ident}"):
-            self._select(None)
+        if ident is None:
+            return
+        if ident == "boundary":
+            self.say("The boundary cannot be deleted; draw a new one with the Boundary tool", "error")
+            return
+        self.apply(V.delete_element(self.building, ident), f"Delete {ident}", ident, selected=None)
 
     def add_level(self) -> None:
-        new, index = E.add_level(self.building, self.level_index)
-        if self.apply(new, f"Add level {new.levels[index].id}"):
-            self.level_index = index
-            self._sync_levels()
-            self.redraw()
+        new, index = V.add_level(self.building, self.level_index)
+        self.apply(new, f"Add level {new.levels[index].id}", level=index, selected=None)
 
     def remove_level(self) -> None:
         lv = self.building.levels[self.level_index]
-        self.apply(E.remove_level(self.building, self.level_index), f"Remove level {lv.id}")
+        self.apply(V.remove_level(self.building, self.level_index), f"Remove level {lv.id}",
+                   level=max(self.level_index - 1, 0), selected=None)
 
     def _guard(self, action: str, fn) -> None:
         try:
             fn()
         except Exception as exc:
             log.exception("%s failed", action)
-            self._preview = None
-            self.report_error(f"{action} failed: {plain_message(exc)}")
-            self.redraw()
+            self._gesture = None
+            self.set_state(replace(self.state, preview=None,
+                                   message=self.message("error", f"{action}: {plain_message(exc)}; "
+                                                                 "the plan is as it was")))
 
-    def _tool_changed(self, change) -> None:
-        self.tool = change["new"]
-        hints = {"select": "Click to select; drag an element to move it, drag a side to resize it",
-                 "door": "Click a wall of the boundary or a projection to add a door",
-                 "window": "Click a wall of the boundary or a projection to add a window",
-                 "column": "Click to place a real column", "beam": "Drag from one point to another to add a real beam"}
-        self.report(hints.get(self.tool, f"Drag on the canvas to draw a {self.tool}"))
+    def _from_widget(self, action: str, fn) -> None:
+        """A widget's callback: ignored while render sets the widget, guarded otherwise."""
+        if not self._rendering:
+            self._guard(action, fn)
 
-    def _level_changed(self, change) -> None:
-        if self._syncing or change["new"] is None:
-            return
-        self.level_index = change["new"]
-        self._select(None)
-        self.redraw()
-
-    def _sync_levels(self) -> None:
-        self._syncing = True
-        try:
-            opts = [(f"{i}: {lv.id} ({'ground' if i == 0 else f'floor {i}'})", i)
-                    for i, lv in enumerate(self.building.levels)]
-            self.level_picker.options = opts
-            self.level_picker.value = self.level_index
-            self.remove_level_button.disabled = len(self.building.levels) <= 1
-        finally:
-            self._syncing = False
-
-    # ---- properties panel --------------------------------------------------------------------------
+    # ---- properties panel -----------------------------------------------------------------
     def _build_properties(self) -> None:
         self.prop_title = W.HTML("<b>Nothing selected</b>")
         self.prop_rect = [_fnum(n) for n in ("x0 (m)", "y0 (m)", "x1 (m)", "y1 (m)")]
-        self.prop_name = W.Text(description="Name", continuous_update=False, layout=W.Layout(width="300px"),
-                                style={"description_width": "62px"})
+        self.prop_name = W.Text(description="Name", continuous_update=False, layout=W.Layout(width="310px"),
+                                style={"description_width": "72px"})
         self.prop_direction = W.Dropdown(description="Run", options=[("north (+y)", "+y"), ("south (−y)", "-y"),
                                                                      ("east (+x)", "+x"), ("west (−x)", "-x")],
-                                         layout=W.Layout(width="220px"), style={"description_width": "62px"})
+                                         layout=W.Layout(width="230px"), style={"description_width": "72px"})
         self.prop_landing = W.BoundedFloatText(description="Landing", min=0.05, max=0.95, step=0.05,
-                                               continuous_update=False, layout=W.Layout(width="150px"),
-                                               style={"description_width": "62px"})
-        self.prop_height = _fnum("Height (m)")
+                                               continuous_update=False, layout=W.Layout(width="160px"),
+                                               style={"description_width": "72px"},
+                                               tooltip="Landing height as a fraction of the storey height")
+        self.prop_height = _fnum("Storey (m)")
+        self.prop_height.tooltip = "Storey height (m)"
         self.prop_offset = _fnum("Offset (m)")
         self.prop_width = _fnum("Width (m)")
         self.prop_oheight = _fnum("Height (m)")
@@ -500,58 +675,57 @@ class PlanEditor:
         self.prop_info = W.HTML("")
         for wdg in (*self.prop_rect, self.prop_name, self.prop_direction, self.prop_landing, self.prop_height,
                     self.prop_offset, self.prop_width, self.prop_oheight, self.prop_sill):
-            wdg.observe(self._prop_edited, names="value")
+            wdg.observe(lambda _ch: self._from_widget("Edit property", self._apply_properties), names="value")
         self.props_box = W.VBox([self.prop_title])
 
-    def _sync_properties(self, doc: Optional[Building] = None) -> None:
-        doc = doc or self.building
-        self._syncing = True
-        try:
-            rows: list = [self.prop_title]
-            ident = self.selected
-            lv = doc.levels[self.level_index]
-            if ident is None:
-                self.prop_title.value = "<b>Nothing selected</b><br><small>Click an element; drag to move, drag a side to resize.</small>"
-            elif ident == "boundary":
-                self.prop_title.value = f"<b>Boundary</b> of level {lv.id}"
-                self._set_rect_fields(lv.boundary)
-                self.prop_height.value = lv.height_m
-                rows += [W.HBox(self.prop_rect[:2]), W.HBox(self.prop_rect[2:]), self.prop_height]
+    def _render_properties(self, s: PlanState) -> None:
+        doc = s.shown
+        ident = s.view.selected
+        lv = doc.levels[s.view.level]
+        rows: list = [self.prop_title]
+        if ident is None:
+            self.prop_title.value = ("<b>Nothing selected</b><br><small>Click an element; drag to move, drag a side "
+                                     "to resize; Delete removes it, arrows nudge it.</small>")
+        elif ident == "boundary":
+            self.prop_title.value = f"<b>Boundary</b> of level {lv.id}"
+            self._set_rect_fields(lv.boundary)
+            self.prop_height.value = lv.height_m
+            rows += [W.HBox(self.prop_rect[:2]), W.HBox(self.prop_rect[2:]), self.prop_height]
+        else:
+            found = doc.find(ident)
+            if found is None:
+                self.prop_title.value = "<b>Nothing selected</b>"
             else:
-                found = doc.find(ident)
-                if found is None:
-                    self.prop_title.value = "<b>Nothing selected</b>"
+                _, kind, el = found
+                self.prop_title.value = f"<b>{V.KIND_WORDS.get(kind, kind).capitalize()} {el.id}</b>"
+                if kind == "columns":
+                    self.prop_rect[0].description, self.prop_rect[1].description = "x (m)", "y (m)"
+                    self.prop_rect[0].value, self.prop_rect[1].value = el.x, el.y
+                    rows += [W.HBox(self.prop_rect[:2])]
+                elif kind == "beams":
+                    self._set_rect_fields((el.x0, el.y0, el.x1, el.y1))
+                    self.prop_info.value = f"<small>{el.length_m:.2f} m long</small>"
+                    rows += [W.HBox(self.prop_rect[:2]), W.HBox(self.prop_rect[2:]), self.prop_info]
+                elif kind == "openings":
+                    self.prop_title.value = f"<b>{el.kind.capitalize()} {el.id}</b> on {el.host}, {el.side} side"
+                    self.prop_offset.value, self.prop_width.value = el.offset_m, el.width_m
+                    self.prop_oheight.value, self.prop_sill.value = el.height_m, el.sill_m
+                    rows += [self.prop_offset, self.prop_width, self.prop_oheight, self.prop_sill]
                 else:
-                    _, kind, el = found
-                    self.prop_title.value = f"<b>{kind[:-1].capitalize()} {el.id}</b>"
-                    if kind == "columns":
-                        self.prop_rect[0].value, self.prop_rect[1].value = el.x, el.y
-                        rows += [W.HBox(self.prop_rect[:2])]
-                        self.prop_rect[0].description, self.prop_rect[1].description = "x (m)", "y (m)"
-                    elif kind == "beams":
-                        self._set_rect_fields((el.x0, el.y0, el.x1, el.y1))
-                        self.prop_info.value = f"<small>{el.length_m:.2f} m long</small>"
-                        rows += [W.HBox(self.prop_rect[:2]), W.HBox(self.prop_rect[2:]), self.prop_info]
-                    elif kind == "openings":
-                        self.prop_title.value = f"<b>{el.kind.capitalize()} {el.id}</b> on {el.host}, {el.side} side"
-                        self.prop_offset.value, self.prop_width.value = el.offset_m, el.width_m
-                        self.prop_oheight.value, self.prop_sill.value = el.height_m, el.sill_m
-                        rows += [self.prop_offset, self.prop_width, self.prop_oheight, self.prop_sill]
-                    else:
-                        self._set_rect_fields(el.rect)
-                        x0, y0, x1, y1 = el.rect
-                        self.prop_info.value = f"<small>{x1 - x0:.2f} m × {y1 - y0:.2f} m = {(x1 - x0) * (y1 - y0):.2f} m²</small>"
-                        rows += [W.HBox(self.prop_rect[:2]), W.HBox(self.prop_rect[2:]), self.prop_info]
-                        if kind == "rooms":
-                            self.prop_name.value = el.name
-                            rows.insert(1, self.prop_name)
-                        if kind == "stairs":
-                            self.prop_direction.value = el.direction
-                            self.prop_landing.value = el.landing_ratio
-                            rows += [self.prop_direction, self.prop_landing]
+                    self._set_rect_fields(el.rect)
+                    x0, y0, x1, y1 = el.rect
+                    self.prop_info.value = (f"<small>{x1 - x0:.2f} m × {y1 - y0:.2f} m = "
+                                            f"{(x1 - x0) * (y1 - y0):.2f} m²</small>")
+                    rows += [W.HBox(self.prop_rect[:2]), W.HBox(self.prop_rect[2:]), self.prop_info]
+                    if kind == "rooms":
+                        self.prop_name.value = el.name
+                        rows.insert(1, self.prop_name)
+                    if kind == "stairs":
+                        self.prop_direction.value = el.direction
+                        self.prop_landing.value = el.landing_ratio
+                        rows += [self.prop_direction, self.prop_landing]
+        if tuple(self.props_box.children) != tuple(rows):
             self.props_box.children = rows
-        finally:
-            self._syncing = False
 
     def _set_rect_fields(self, r) -> None:
         for wdg, name in zip(self.prop_rect, ("x0 (m)", "y0 (m)", "x1 (m)", "y1 (m)")):
@@ -559,36 +733,30 @@ class PlanEditor:
         for wdg, v in zip(self.prop_rect, r):
             wdg.value = round(v, 4)
 
-    def _prop_edited(self, change) -> None:
-        if self._syncing:
-            return
-        self._guard("Edit property", self._apply_properties)
-
     def _apply_properties(self) -> None:
         ident = self.selected
         b = self.building
-        lv = b.levels[self.level_index]
+        if ident is None:
+            return
         rect = tuple(w.value for w in self.prop_rect)
         if ident == "boundary":
-            new = b.with_level(self.level_index, replace(lv, boundary=rect, height_m=self.prop_height.value))
+            values = {"rect": rect, "height_m": self.prop_height.value}
         else:
             found = b.find(ident)
             if found is None:
                 return
-            i, kind, el = found
+            kind = found[1]
             if kind == "columns":
-                el2 = replace(el, x=self.prop_rect[0].value, y=self.prop_rect[1].value)
-            elif kind == "beams":
-                el2 = replace(el, x0=rect[0], y0=rect[1], x1=rect[2], y1=rect[3])
+                values = {"x": self.prop_rect[0].value, "y": self.prop_rect[1].value}
             elif kind == "openings":
-                el2 = replace(el, offset_m=self.prop_offset.value, width_m=self.prop_width.value,
-                              height_m=self.prop_oheight.value, sill_m=self.prop_sill.value)
+                values = {"offset_m": self.prop_offset.value, "width_m": self.prop_width.value,
+                          "height_m": self.prop_oheight.value, "sill_m": self.prop_sill.value}
             else:
-                el2 = replace(el, rect=rect)
+                values = {"rect": rect}
                 if kind == "rooms":
-                    el2 = replace(el2, name=self.prop_name.value)
+                    values["name"] = self.prop_name.value
                 if kind == "stairs":
-                    el2 = replace(el2, direction=self.prop_direction.value, landing_ratio=self.prop_landing.value)
-            new = b.with_element(i, kind, el2)
-        if not self.apply(new, f"Edit {ident}"):
-            self._sync_properties()
+                    values.update(direction=self.prop_direction.value, landing_ratio=self.prop_landing.value)
+        new = V.edit_properties(b, self.level_index, ident, values)
+        if new != b:
+            self.apply(new, f"Edit {ident}", ident)

@@ -1,25 +1,45 @@
-"""The first tab: the plan editor as a page of the app."""
+"""The plan editor as a page of the app (the Structure page builds on it).
+
+The page's one state is its editor's :class:`lib.views.plan.PlanState` (``page.state``); the
+editor's render sets every widget from it, and the page's messages go to this tab through
+``Page.status`` / ``Page.error``. Exports draw :func:`lib.views.plan.scene` of that state, so the
+PNG and SVG show what the canvas shows, in the colouring shown.
+"""
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import pathlib
+import re
 from typing import Optional
 
 from lib.model import Building, Level, Materials
-from lib.render import plan_scene, to_png, to_svg
+from lib.views import plan as V
+from lib.views.draw import to_png, to_svg
 from lib.widgets.page import Page
 from lib.widgets.plan_editor import PlanEditor
 
 EXAMPLES_DIR = pathlib.Path(__file__).resolve().parents[2] / "examples" / "buildings"
 DEFAULT_EXAMPLE = EXAMPLES_DIR / "02_house_two_storey.json"
+# what lib.exchange.MIME says, for when it cannot be imported to ask
+EXPORT_MIME = {"dxf": "image/vnd.dxf", "ifc": "application/x-step"}
 
 
 def blank_building() -> Building:
+    """A new plan: one 10 m × 8 m storey of 3 m. Its one slab spans 8 m, the most a slab spans
+    (§4.2), so a new plan is stable until the user makes it otherwise; the 12 m × 9 m plan New
+    used to give had a 9 m slab and opened as "1 element unstable"."""
     return Building(name="New building", materials=Materials(),
-                    levels=(Level(id="L0", height_m=3.0, boundary=(0.0, 0.0, 12.0, 9.0)),))
+                    levels=(Level(id="L0", height_m=3.0, boundary=(0.0, 0.0, 10.0, 8.0)),))
 
 
 def load_building(path) -> Building:
     return Building.from_json(pathlib.Path(path).read_bytes())
+
+
+def _slug(text: str, default: str) -> str:
+    s = re.sub(r"[^A-Za-z0-9]+", "_", text or "").strip("_").lower()
+    return s or default
 
 
 class PlanPage(Page):
@@ -27,17 +47,30 @@ class PlanPage(Page):
 
     title = "Plan"
     document_types = ("building",)
+    project_keys = ("building",)
 
     def __init__(self, app, editor: Optional[PlanEditor] = None):
         super().__init__(app)
-        self.editor = editor or PlanEditor(load_building(DEFAULT_EXAMPLE), app.status, app.error,
-                                           on_change=lambda _e: self.changed())
+        self.editor = editor or PlanEditor(load_building(DEFAULT_EXAMPLE))
+        # the tab's messages are this page's, whoever built the editor
+        self.editor.report = self.status
+        self.editor.report_error = self.error
+        self.editor.on_change = lambda _e: self.changed()
         self.widget = self.editor.widget
 
-    def set_document(self, doc) -> None:
+    # ---- the one state and its render -------------------------------------------------------
+    @property
+    def state(self) -> V.PlanState:
+        return self.editor.state
+
+    def render(self) -> None:
+        self.editor.render()
+
+    # ---- Page contract ----------------------------------------------------------------------
+    def set_document(self, doc, label: str = "") -> None:
         if not isinstance(doc, Building):
-            raise ValueError("the plan editor opens building documents")
-        self.editor.set_building(doc)
+            raise ValueError(f"the {self.title} tab opens building documents, not {type(doc).__name__} documents")
+        self.editor.set_building(doc, label or f"Opened {doc.name or 'the building'}")
 
     def document(self):
         return self.editor.building
@@ -48,14 +81,38 @@ class PlanPage(Page):
     def examples(self):
         return [(p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES_DIR.glob("*.json"))]
 
-    def overlay_prims(self) -> list:
-        """Primitives drawn over the plan in exports (a subclass adds its analysis)."""
-        return []
+    def project_parts(self) -> dict:
+        return {"building": self.editor.building}
+
+    def set_project_parts(self, parts: dict) -> None:
+        if parts.get("building") is not None:
+            self.set_document(parts["building"], "Restored the building")
+
+    def exports(self) -> list:
+        """DXF (CAD) and IFC (BIM) of the plan, through ``lib.exchange`` when it is installed."""
+        if importlib.util.find_spec("lib.exchange") is None:
+            return []
+        building = self.editor.building
+        name = _slug(building.name, "building")
+
+        def make(fmt):
+            def produce() -> bytes:
+                exchange = importlib.import_module("lib.exchange")
+                return exchange.export(self.editor.building, fmt)
+            return produce
+
+        try:
+            mime = dict(EXPORT_MIME, **getattr(importlib.import_module("lib.exchange"), "MIME", {}))
+        except Exception:
+            mime = EXPORT_MIME
+        return [("DXF (CAD)", f"{name}.dxf", mime["dxf"], make("dxf")),
+                ("IFC (BIM)", f"{name}.ifc", mime["ifc"], make("ifc"))]
 
     def _scene(self):
-        ed = self.editor
-        prims = list(plan_scene(ed.building, ed.level_index)) + list(self.overlay_prims())
-        return prims, ed.view.transform, ed.view.width_px, ed.view.height_px
+        s = self.editor.state
+        v = self.editor.view
+        wall_px = max(2.0, s.building.materials.wall_thickness_m * v.transform.scale_px_per_m * 0.5)
+        return V.scene(s.building, s.result, s.view, wall_px), v.transform, v.width_px, v.height_px
 
     def svg(self) -> str:
         return to_svg(*self._scene())

@@ -1,52 +1,63 @@
 """The Structure tab: the plan editor with the rules, the structural grid and its optimization.
 
+One state (the editor's :class:`lib.views.plan.PlanState`: the plan, its check, a stabilization
+waiting for Accept, an FE check, the view) and one render: after every change the editor's
+render sets the canvas and the properties, then :meth:`StructurePage._render` sets every panel of
+this page from the same state — summary, colouring and legend, hover info, rule list,
+materials (always the document's values; the preset shows the matching Table 2 building or
+"Custom"), the stabilization stages and their table, the FE check. Widget callbacks only turn
+their value into an edit (``lib.views.plan``) or a view change.
+
 After every edit the consistency check (§3.3) runs: what it adjusts is committed as its own
-undo step and flashes; what it cannot fix is drawn red and listed (click a rule to select
-its element). The structural grid of the level shown is drawn over the plan (wall beams
-orange, real beams grey, columns as circles, purple real and orange wall, slabs faintly
-tinted), or coloured by utilisation ω/Ω with failing elements red. Hovering or clicking a
-column or beam shows its load and capacity. "Stabilize and optimize" runs §5 in the
-background and steps through the stages of Fig. 2; Accept writes the added real columns
-and beams into the plan (``Level.columns``, ``Level.beams``), together with the consistency
-check's adjustments, as one undo step, so that Save keeps them and the check after the edit
-builds the accepted grid from them; Discard drops the result and leaves the plan as it was.
+undo step, flashes, and the message says what changed and by which rule; what it cannot fix is
+drawn red and listed (click a rule to select its element). The structural grid of the level
+shown (§4.1) is drawn over the plan by kind, by utilisation ω/Ω (§4.5), or by the FE check's
+load over the tributary load. "Stabilize and optimize" runs §5 in the background and steps
+through the stages of Fig. 2; Accept writes the added columns and beams into the plan as one
+undo step; Discard drops them. An edit drops a result computed for the plan before it, and says
+so: a result is never shown for a plan it was not computed for.
 """
 from __future__ import annotations
 
 import html
-import math
+import importlib
 import time
 from dataclasses import replace
 from typing import Optional
 
 import ipywidgets as W
 
-from lib.model import Building, Materials, apply_preset
-from lib.model.building import MATERIAL_PRESETS
+from lib.model import Building
+from lib.model.building import MATERIAL_PRESETS, PRESET_LEVEL_C_COL_KN
 from lib.solvers.structural import check_building, optimize_building
-from lib.solvers.structural.analysis import CheckResult, LevelResult
-from lib.solvers.structural.loads import analyze_grid
 from lib.solvers.structural.rules import RuleParams
+from lib.views import plan as V
+from lib.views.plan import FAIL, PlanResult, PlanState, utilisation_colour  # noqa: F401  (kept for importers)
 from lib.widgets.plan_page import PlanPage
 
-WALL = "#e8821e"
-REAL_BEAM = "#8a8f98"
-REAL_COL = "#8e44ad"
-FAIL = "#e5484d"
-SLAB = "#5b8def"
-STAGES = ("initial", "stabilized", "merged", "laid out")
+STAGES = V.STAGES
+COLOURINGS = (("Kinds", "kinds"), ("Utilisation ω/Ω", "utilisation"), ("FE / tributary", "fe"))
+COLOUR_TIPS = ["Wall beams and columns orange, real beams grey, real columns purple, unstable red",
+               "Load ω over capacity Ω of each column and beam (§4.5)",
+               "Load of a finite-element model of each level over the tributary load of §4.4 (run the FE check)"]
+MATERIAL_FIELDS = (("C_col_kN", "C_col kN", "Capacity of a real column (kN), Table 2", 1.0, 1e6),
+                   ("C_wall_kN_m2", "C_wall kN/m²", "Compressive strength of the walls (kN/m²), Table 2", 1.0, 1e6),
+                   ("C_concentrate_kN_m2", "C_conc kN/m²",
+                    "Strength under a concentrated load on a wall (kN/m²), Table 2", 1.0, 1e6),
+                   ("C_ceil_kN_m2", "C_ceil kN/m²", "Load of a ceiling slab (kN/m²), Table 2", 0.1, 1000.0),
+                   ("wall_thickness_m", "T_wall m", "Wall thickness (m)", 0.05, 2.0))
+ABBREVIATIONS = ("RC real columns, WC wall columns, RB real beams (Table 1); ω load, Ω capacity (kN); "
+                 "β share of a wall column's load taken by the wall (§4.5)")
 
 
-def utilisation_colour(u: float) -> str:
-    """Green (0) → yellow (0.5) → orange (1); over 1 is red."""
-    if u > 1.0 + 1e-9:
-        return FAIL
-    u = max(0.0, min(1.0, u))
-    if u < 0.5:
-        r, g = int(60 + 390 * u), 170
-    else:
-        r, g = 255, int(200 - 140 * (u - 0.5) * 2)
-    return f"#{min(r, 255):02x}{max(g, 0):02x}3c"
+def _swatches(items) -> str:
+    out = []
+    for colour, shape, words in items:
+        radius = "6px" if shape == "dot" else "0"
+        height = "4px" if shape == "line" else "12px"
+        out.append(f"<span style='display:inline-block;width:14px;height:{height};margin:0 3px 1px 8px;"
+                   f"border-radius:{radius};background:{colour};vertical-align:middle'></span>{html.escape(words)}")
+    return "<small>" + "".join(out) + "</small>"
 
 
 class StructurePage(PlanPage):
@@ -54,158 +65,117 @@ class StructurePage(PlanPage):
 
     title = "Structure"
 
-    def __init__(self, app, editor):
+    def __init__(self, app, editor=None):
         super().__init__(app, editor)
-        self.check: Optional[CheckResult] = None
-        self.optimized = None            # OptimizeResult waiting for Accept / Discard
-        self.info_target: Optional[tuple[str, int]] = None
-        self._adjusting = False
-        self._adjusted_from: Optional[Building] = None
-        self._optimized_from: Optional[Building] = None
-        self._shown_level = editor.level_index
+        ed = self.editor
         self.last_check_s = 0.0
+        self._cancels: list = []
 
-        self.colour_mode = W.ToggleButtons(options=[("Kinds", "kinds"), ("Utilisation", "utilisation")],
-                                           value="kinds", style={"button_width": "90px"})
-        self.colour_mode.observe(self.guarded("Colour mode")(lambda _c: self.editor.redraw()), names="value")
-        self.show_grid = W.Checkbox(value=True, description="Structural grid", indent=False)
-        self.show_grid.observe(self.guarded("Show grid")(lambda _c: self.editor.redraw()), names="value")
-        self.legend = W.HTML(self._legend_html())
+        self.colour_mode = W.ToggleButtons(options=COLOURINGS, value="kinds", tooltips=COLOUR_TIPS,
+                                           style={"button_width": "118px"})
+        self.colour_mode.observe(lambda ch: self._widget("Colouring", lambda: ed.update_view(colour=ch["new"])),
+                                 names="value")
+        self.show_grid = W.Checkbox(value=True, description="Show the structural grid", indent=False,
+                                    layout=W.Layout(width="auto"))
+        self.show_grid.observe(lambda ch: self._widget("Show grid", lambda: ed.update_view(show_grid=ch["new"])),
+                               names="value")
+        self.legend = W.HTML("")
         self.summary = W.HTML("")
-        self.info = W.HTML("<small>Hover a column or beam for its load and capacity.</small>")
-        self.rules_list = W.Select(options=[], rows=5, layout=W.Layout(width="310px"))
-        self.rules_list.observe(self.guarded("Select rule")(self._rule_chosen), names="value")
+        self.info = W.HTML("")
+        self.rules_list = W.Select(options=[], rows=7, layout=W.Layout(width="400px"))
+        self.rules_list.observe(lambda ch: self._widget("Select rule", lambda: self._rule_chosen(ch["new"])),
+                                names="value")
 
-        # materials (Table 2)
-        self.preset = W.Dropdown(options=[("custom", None)] + [(f"Building {k}", k) for k in MATERIAL_PRESETS],
-                                 value=None, description="Preset", layout=W.Layout(width="220px"),
-                                 style={"description_width": "60px"})
-        self.mat_fields = {
-            "C_col_kN": W.BoundedFloatText(description="C_col kN", min=1, max=1e6, layout=W.Layout(width="200px")),
-            "C_wall_kN_m2": W.BoundedFloatText(description="C_wall kN/m²", min=1, max=1e6, layout=W.Layout(width="200px")),
-            "C_concentrate_kN_m2": W.BoundedFloatText(description="C_conc kN/m²", min=1, max=1e6,
-                                                      layout=W.Layout(width="200px")),
-            "C_ceil_kN_m2": W.BoundedFloatText(description="C_ceil kN/m²", min=0.1, max=1000,
-                                               layout=W.Layout(width="200px")),
-            "wall_thickness_m": W.BoundedFloatText(description="T_wall m", min=0.05, max=2.0, step=0.05,
-                                                   layout=W.Layout(width="200px")),
-        }
-        for w in self.mat_fields.values():
-            w.style = {"description_width": "100px"}
-        self.apply_materials = W.Button(description="Apply materials", layout=W.Layout(width="auto"))
-        self.apply_materials.on_click(self.guarded("Apply materials")(lambda _b: self._apply_materials()))
-        self.preset.observe(self.guarded("Choose preset")(self._preset_chosen), names="value")
+        # materials (Table 2): every field is an edit of the document, shown from it
+        self.preset = W.Dropdown(options=[("Custom", "custom")] + [(f"Building {k} (Table 2)", k)
+                                                                   for k in MATERIAL_PRESETS],
+                                 value="custom", description="Preset", layout=W.Layout(width="280px"),
+                                 style={"description_width": "110px"})
+        self.preset.observe(lambda ch: self._widget("Choose preset", lambda: self._preset_chosen(ch["new"])),
+                            names="value")
+        self.mat_fields = {}
+        for key, label, tip, lo, hi in MATERIAL_FIELDS:
+            w = W.BoundedFloatText(description=label, min=lo, max=hi, tooltip=tip, continuous_update=False,
+                                   layout=W.Layout(width="260px"), style={"description_width": "110px"})
+            w.observe(lambda ch, key=key: self._widget("Set materials", lambda: self._material_set(key, ch["new"])),
+                      names="value")
+            self.mat_fields[key] = w
+        self.per_floor = W.HTML("")
 
-        # optimization
-        self.global_mode = W.Checkbox(value=False, description="All floors together", indent=False)
-        self.time_limit = W.BoundedFloatText(value=60.0, min=1.0, max=600.0, description="Limit s",
-                                             layout=W.Layout(width="150px"), style={"description_width": "50px"})
+        # optimization (§5)
+        self.global_mode = W.Checkbox(value=False, description="All floors together", indent=False,
+                                      layout=W.Layout(width="auto"),
+                                      tooltip="Search the floors jointly for the fewest added elements")
+        self.time_limit = W.BoundedFloatText(value=60.0, min=1.0, max=600.0, description="Time limit (s)",
+                                             layout=W.Layout(width="190px"), style={"description_width": "90px"})
         self.optimize_button = W.Button(description="Stabilize and optimize", button_style="primary",
-                                        layout=W.Layout(width="auto"))
-        self.optimize_button.on_click(self.guarded("Stabilize and optimize")(lambda _b: self.start_optimize()))
-        self.stage = W.ToggleButtons(options=STAGES, value="laid out", style={"button_width": "72px"},
+                                        layout=W.Layout(width="auto"),
+                                        tooltip="Add and move columns and beams until every element carries its load")
+        self.optimize_button.on_click(lambda _b: self._guard("Stabilize and optimize", self.start_optimize))
+        self.stage = W.ToggleButtons(options=STAGES, value="laid out", style={"button_width": "88px"},
+                                     tooltips=["The grid of the plan as drawn", "After stabilization (§5)",
+                                               "After merging columns", "After the layout optimization"],
                                      layout=W.Layout(display="none"))
-        self.stage.observe(self.guarded("Show stage")(lambda _c: self.editor.redraw()), names="value")
+        self.stage.observe(lambda ch: self._widget("Show stage", lambda: ed.update_view(stage=ch["new"])),
+                           names="value")
         self.accept_button = W.Button(description="Accept", button_style="success", disabled=True,
-                                      layout=W.Layout(width="auto"))
-        self.discard_button = W.Button(description="Discard", disabled=True, layout=W.Layout(width="auto"))
-        self.accept_button.on_click(self.guarded("Accept")(lambda _b: self.accept()))
-        self.discard_button.on_click(self.guarded("Discard")(lambda _b: self.discard()))
+                                      layout=W.Layout(width="auto"), tooltip="Write the added columns and beams into the plan")
+        self.discard_button = W.Button(description="Discard", disabled=True, layout=W.Layout(width="auto"),
+                                       tooltip="Drop the result; the plan stays as it is")
+        self.accept_button.on_click(lambda _b: self._guard("Accept", self.accept))
+        self.discard_button.on_click(lambda _b: self._guard("Discard", self.discard))
         self.metrics_table = W.HTML("")
 
-        panel = W.VBox([
-            W.HTML("<b>Structure</b>"), self.show_grid, self.colour_mode, self.legend, self.summary, self.info,
-            W.HTML("<b>Rules</b> <small>(click one to select its element)</small>"), self.rules_list,
-            W.HTML("<b>Materials</b> <small>(Table 2)</small>"), self.preset, *self.mat_fields.values(),
-            self.apply_materials,
-            W.HTML("<b>Stabilize and optimize</b>"), W.HBox([self.global_mode, self.time_limit]),
-            self.optimize_button, self.stage, W.HBox([self.accept_button, self.discard_button]), self.metrics_table,
-        ])
-        editor.side_panel.children = tuple(editor.side_panel.children) + (panel,)
-        editor.add_check("structure", self._run_check, self._draw)
-        editor.set_drag_check(self._drag_check)
-        editor.view.on_mouse(self._on_mouse)
-        previous = editor.on_change
+        # FE check (lib.solvers.structural.fe, PyNite)
+        self.fe_button = W.Button(description="Run the FE check", layout=W.Layout(width="auto"),
+                                  tooltip="A plate-and-member model of each level (PyNite): its load on each column "
+                                          "and wall beam over the tributary load")
+        self.fe_button.on_click(lambda _b: self._guard("FE check", self.start_fe_check))
+        self.fe_summary = W.HTML("")
 
-        def on_change(ed):
-            if previous:
-                previous(ed)
-            self._after_change()
-        editor.on_change = on_change
-        self._sync_materials()
-        # the shell is still being built: list what the rules would adjust, commit nothing yet
-        self._adjusted_from = editor.building
-        self._after_change()
-        self.widget = editor.widget
+        element_box = W.VBox([ed.props_box])
+        rules_box = W.VBox([W.HTML("<small>Click a rule to select its element.</small>"), self.rules_list])
+        materials_box = W.VBox([self.preset, *self.mat_fields.values(), self.per_floor])
+        optimize_box = W.VBox([W.HBox([self.global_mode, self.time_limit]), self.optimize_button, self.stage,
+                               W.HBox([self.accept_button, self.discard_button]), self.metrics_table])
+        fe_box = W.VBox([W.HTML("<small>The tributary split of §4.4 treats each slab as simply supported; a "
+                                "finite-element model of each level shows where continuity loads a column or "
+                                "wall beam more.</small>"), self.fe_button, self.fe_summary])
+        self.panel_tabs = W.Tab(children=[element_box, rules_box, materials_box, optimize_box, fe_box],
+                                layout=W.Layout(width="420px"))
+        for i, name in enumerate(("Element", "Rules", "Materials", "Stabilize", "FE check")):
+            self.panel_tabs.set_title(i, name)
+        head = W.VBox([self.summary, W.HBox([self.colour_mode]), self.show_grid, self.legend, self.info])
+        ed.side_panel.children = (head, self.panel_tabs)
+        ed.side_panel.layout.width = "430px"
 
-    # ---- Page contract ---------------------------------------------------------------------
-    def set_document(self, doc) -> None:
-        self.optimized = None
-        super().set_document(doc)
+        ed.analyzer = self._analyze
+        ed.adjuster = self._adjust
+        ed.set_drag_check(self._drag_check)
+        ed.add_renderer(self._render)
+        ed.set_state(replace(ed.state, result=ed._analyze(ed.building)))
 
-    def overlay_prims(self) -> list:
-        """The shown structural grid as render primitives (for export)."""
-        from lib.render import Circle, rect_poly, segment
-        prims = []
-        grid, a = self.shown_grid()
-        if grid is not None and self.show_grid.value:
-            for sl in grid.slabs:
-                if not sl.is_void:
-                    prims.append(rect_poly(sl.rect, fill=SLAB, alpha=0.08))
-            for bm, ok in zip(grid.beams, a.beam_feasible):
-                colour = FAIL if not ok else (WALL if bm.kind == "wall" else REAL_BEAM)
-                prims.append(segment((bm.x0, bm.y0), (bm.x1, bm.y1), colour, 4 if bm.kind == "wall" else 2.5))
-            for col, ok in zip(grid.columns, a.column_feasible):
-                colour = FAIL if not ok else (WALL if col.is_wall else REAL_COL)
-                prims.append(Circle((col.x, col.y), 4.0 if col.is_wall else 6.0, fill=colour))
-        return prims
+    # ---- analysis after every change ------------------------------------------------------
+    def _reference_level(self, building: Building) -> int:
+        return min(self.editor.state.view.level, len(building.levels) - 1)
 
-    # ---- the check after every edit --------------------------------------------------------
-    def _run_check(self, building: Building) -> CheckResult:
+    def _analyze(self, building: Building) -> PlanResult:
         t0 = time.perf_counter()
-        result = check_building(building, reference_level=min(self.editor.level_index, len(building.levels) - 1))
+        result = check_building(building, reference_level=self._reference_level(building))
         self.last_check_s = time.perf_counter() - t0
-        self.check = result
-        return result
+        pending = tuple(result.adjusted) if result.building != building else ()
+        return PlanResult(check=result, pending=pending)
 
-    def _after_change(self) -> None:
-        """Commit the consistency check's adjustments (one undo step) and refresh the panels."""
-        result = self.check
-        if result is None:
-            return
-        pending = bool(result.adjusted) and result.building != self.editor.building
-        # after Undo of an adjustment the user wants the plan as it was: do not adjust it again
-        if pending and not self._adjusting and self.editor.building != self._adjusted_from:
-            self._adjusting = True
-            try:
-                ids = list(result.adjusted)
-                self._adjusted_from = self.editor.building
-                if self.editor.apply(result.building, "Consistency check: adjusted " + ", ".join(ids[:6])):
-                    self.editor.flash(ids)
-            finally:
-                self._adjusting = False
-            return
-        self._refresh_panels(pending)
-
-    def _refresh_panels(self, pending: bool = False) -> None:
-        r = self.check
-        if r is None:
-            return
-        options = [(f"{v.rule}: {v.message}", v.element) for v in r.violations]
-        if pending:
-            options += [(f"not adjusted yet: {eid} (edit, or Undo to keep it)", eid) for eid in r.adjusted]
-        self.rules_list.options = options or [("All rules hold", None)]
-        lv = self._level_result()
-        if lv is None:
-            self.summary.value = ""
-            return
-        a = lv.analysis
-        bad = a.n_infeasible()
-        state = "<span style='color:#1a7f37'>stable</span>" if a.feasible else \
-            f"<span style='color:{FAIL}'>{bad} element{'s' if bad != 1 else ''} unstable</span>"
-        self.summary.value = (f"<small>Level {lv.index}: {len(lv.grid.columns)} columns, {len(lv.grid.beams)} beams, "
-                              f"{sum(not s.is_void for s in lv.grid.slabs)} slabs; {state}; "
-                              f"check {1000 * self.last_check_s:.0f} ms</small>")
+    def _adjust(self, building: Building, result: PlanResult):
+        """What the consistency check changes, as (new plan, undo label, words, ids) or None."""
+        r = result.check
+        if r is None or not r.adjusted or r.building == building:
+            return None
+        ids = list(r.adjusted)
+        reasons = V.adjustment_reasons(building, self._reference_level(building))
+        words = V.describe_adjustments(building, r.building, ids, reasons)
+        return (r.building, "Consistency check: adjusted " + ", ".join(ids[:6]),
+                f"the rules then changed {words}" if words else "the rules then adjusted " + ", ".join(ids), set(ids))
 
     def _drag_check(self, building: Building, element_id: str) -> set:
         """During a drag, a stair wider than 1.5 m turns red at once (§3.3)."""
@@ -214,286 +184,248 @@ class StructurePage(PlanPage):
             return {element_id}
         return set()
 
-    def _rule_chosen(self, change) -> None:
-        ident = change["new"]
-        if ident and (ident == "boundary" or self.editor.building.find(ident) is not None):
-            self.editor.select(ident)
+    # ---- Page contract --------------------------------------------------------------------
+    @property
+    def check(self):
+        return self.editor.state.result.check
 
-    # ---- which grid is shown -----------------------------------------------------------------
-    def _level_result(self) -> Optional[LevelResult]:
-        k = self.editor.level_index
-        source = self.optimized
-        levels = source.levels if source is not None else (self.check.levels if self.check else ())
-        return next((lv for lv in levels if lv.index == k), None)
+    @property
+    def optimized(self):
+        return self.editor.state.result.optimized
+
+    @property
+    def info_target(self):
+        return self.editor.state.view.target
 
     def shown_grid(self):
         """(grid, analysis) drawn for the current level and stage."""
-        lv = self._level_result()
+        return V.shown_grid(self.editor.state.result, self.editor.state.view)
+
+    def set_document(self, doc, label: str = "") -> None:
+        if isinstance(doc, Building):
+            self._cancel_jobs()         # a running optimization or FE check is for the old plan
+        super().set_document(doc, label)
+
+    def _cancel_jobs(self) -> None:
+        for cancel in self._cancels:
+            cancel.set()
+        self._cancels = []
+
+    # ---- render: every panel from the state -----------------------------------------------
+    def _render(self, s: PlanState) -> None:
+        r, v, b = s.result, s.view, s.building
+        self.colour_mode.value = v.colour
+        self.show_grid.value = v.show_grid
+        self.legend.value = _swatches(V.legend(v, r))
+        self.summary.value = self._summary_html(s)
+        text = V.describe_target(r, v) if v.target is not None else ""
+        self.info.value = (f"<small>{html.escape(text)}</small>" if text else
+                           "<small style='color:#666'>Hover a column or beam for its load ω and capacity Ω.</small>")
+        # rules
+        options = []
+        if r.check is not None:
+            options = [(f"{vi.rule.replace('_', ' ')}: {vi.message}", vi.element) for vi in r.check.violations]
+        options += [(f"not adjusted yet: {eid} (edit it, or Undo to keep it)", eid) for eid in r.pending]
+        options = tuple(options) or (("All rules hold", None),)
+        if tuple(self.rules_list.options) != options:
+            self.rules_list.options = options
+        self.rules_list.value = None
+        self.panel_tabs.set_title(1, f"Rules ({len(options)})" if options[0][1] is not None else "Rules")
+        # materials: the document's values, the preset that matches them or "Custom"
+        m = b.materials
+        self.preset.value = V.shown_preset(m) or "custom"
+        for key, w in self.mat_fields.items():
+            w.value = getattr(m, key)
+        per = [lv.C_col_kN for lv in b.levels]
+        self.per_floor.value = ("" if all(c is None for c in per) else
+                                "<small>C_col per floor (ground first): " +
+                                ", ".join(f"{c if c is not None else m.C_col_kN:g}" for c in per) + " kN</small>")
+        # stabilization
+        has = r.optimized is not None
+        self.stage.layout.display = "flex" if has else "none"
+        self.stage.value = v.stage
+        self.accept_button.disabled = self.discard_button.disabled = not has
+        self.metrics_table.value = self._metrics_html(r, v.stage) if has else ""
+        self.fe_summary.value = self._fe_html(r, v)
+
+    def _summary_html(self, s: PlanState) -> str:
+        r, v = s.result, s.view
+        lv = V.level_result(r, v.level)
         if lv is None:
-            return None, None
-        if self.optimized is not None and self.stage.value != "laid out":
-            stages = dict(lv.stages)
-            grid = stages.get(self.stage.value)
-            if grid is None:
-                return lv.grid, lv.analysis
-            b = self.optimized.building
-            lvl = b.levels[lv.index]
-            return grid, analyze_grid(grid, b.materials, lvl.C_col_kN)
-        return lv.grid, lv.analysis
-
-    # ---- drawing (batch calls on the overlay layer) -----------------------------------------
-    def _draw(self, view, result) -> None:
-        if self._shown_level != self.editor.level_index:      # the level picker moved
-            self._shown_level = self.editor.level_index
-            self.info_target = None
-            self._refresh_panels()
-        c = view.layer("overlay")
-        t = view.transform
-        b = self.editor.building
-        k = self.editor.level_index
-        # unfixable violations in red
-        red = []
-        if self.check is not None:
-            from lib.plan_edit import element_rect
-            for v in self.check.violations:
-                r = element_rect(b, k, v.element) if b.find(v.element) or v.element == "boundary" else None
-                if r:
-                    red.append(r)
-        if red:
-            c.global_alpha = 0.3
-            c.fill_style = FAIL
-            xs, ys, ws, hs = [], [], [], []
-            for x0, y0, x1, y1 in red:
-                (ax, ay), (bx, by) = t.to_screen(x0, y1), t.to_screen(x1, y0)
-                xs.append(ax), ys.append(ay), ws.append(bx - ax), hs.append(by - ay)
-            c.fill_rects(xs, ys, ws, hs)
-            c.global_alpha = 1.0
-        if not self.show_grid.value:
-            return
-        grid, a = self.shown_grid()
-        if grid is None:
-            return
-        util = self.colour_mode.value == "utilisation"
-        # slabs, faintly
-        xs, ys, ws, hs = [], [], [], []
-        for s in grid.slabs:
-            if s.is_void:
-                continue
-            (ax, ay), (bx, by) = t.to_screen(s.rect[0], s.rect[3]), t.to_screen(s.rect[2], s.rect[1])
-            xs.append(ax + 2), ys.append(ay + 2), ws.append(max(bx - ax - 4, 0)), hs.append(max(by - ay - 4, 0))
-        if xs:
-            c.global_alpha = 0.08
-            c.fill_style = SLAB
-            c.fill_rects(xs, ys, ws, hs)
-            c.global_alpha = 1.0
-        bad_slabs = [s for s, ok in zip(grid.slabs, a.slab_feasible) if not ok]
-        if bad_slabs:
-            c.global_alpha = 0.15
-            c.fill_style = FAIL
-            for s in bad_slabs:
-                (ax, ay), (bx, by) = t.to_screen(s.rect[0], s.rect[3]), t.to_screen(s.rect[2], s.rect[1])
-                c.fill_rect(ax, ay, bx - ax, by - ay)
-            c.global_alpha = 1.0
-        # beams grouped by colour, one stroke_lines call per group
-        groups: dict = {}
-        for bm, w, cap, ok in zip(grid.beams, a.beam_load_kN, a.beam_capacity_kN, a.beam_feasible):
-            if not ok:
-                colour = FAIL
-            elif util and cap:
-                colour = utilisation_colour(w / cap)
-            else:
-                colour = WALL if bm.kind == "wall" else REAL_BEAM
-            width = 4 if bm.kind == "wall" else 2.5
-            groups.setdefault((colour, width), []).append(bm)
-        for (colour, width), beams in groups.items():
-            c.stroke_style = colour
-            c.line_width = width
-            for bm in beams:
-                c.stroke_line(*t.to_screen(bm.x0, bm.y0), *t.to_screen(bm.x1, bm.y1))
-        # columns grouped by colour, one fill_circles call per group
-        cols: dict = {}
-        for col, w, cap, ok in zip(grid.columns, a.column_load_kN, a.column_capacity_kN, a.column_feasible):
-            if not ok:
-                colour = FAIL
-            elif util:
-                colour = utilisation_colour(w / cap if cap else 0.0)
-            else:
-                colour = WALL if col.is_wall else REAL_COL
-            r = 4.0 if col.is_wall else 6.0
-            cols.setdefault((colour, r), []).append(t.to_screen(col.x, col.y))
-        for (colour, r), pts in cols.items():
-            c.fill_style = colour
-            c.fill_circles([p[0] for p in pts], [p[1] for p in pts], r)
-        if self.info_target is not None:
-            kind, i = self.info_target
-            c.stroke_style = "#1f6feb"
-            c.line_width = 2
-            if kind == "column" and i < len(grid.columns):
-                x, y = t.to_screen(grid.columns[i].x, grid.columns[i].y)
-                c.stroke_circle(x, y, 9)
-            elif kind == "beam" and i < len(grid.beams):
-                bm = grid.beams[i]
-                c.line_width = 6
-                c.global_alpha = 0.4
-                c.stroke_line(*t.to_screen(bm.x0, bm.y0), *t.to_screen(bm.x1, bm.y1))
-                c.global_alpha = 1.0
-
-    def _legend_html(self) -> str:
-        sw = "display:inline-block;width:12px;height:12px;margin:0 3px -2px 8px;border-radius:{r}"
-        kinds = "".join(f"<span style='{sw.format(r=r)};background:{col}'></span>{name}"
-                        for col, name, r in ((WALL, "wall", "0"), (REAL_BEAM, "real beam", "0"),
-                                             (REAL_COL, "real column", "6px"), (FAIL, "unstable", "6px")))
-        scale = "".join(f"<span style='display:inline-block;width:18px;height:10px;background:"
-                        f"{utilisation_colour(u / 10)}'></span>" for u in range(11))
-        return (f"<small>{kinds}<br>ω/Ω: 0 {scale} 1, "
-                f"<span style='color:{FAIL}'>&gt; 1 red</span></small>")
-
-    # ---- hover / click on grid elements ---------------------------------------------------
-    def _on_mouse(self, kind: str, x: float, y: float, event: dict) -> None:
-        if kind not in ("hover", "click") or not self.show_grid.value:
-            return
-        grid, a = self.shown_grid()
-        if grid is None:
-            return
-        tol = self.editor.view.tolerance_m(7)
-        best = None
-        for i, col in enumerate(grid.columns):
-            d = math.hypot(col.x - x, col.y - y)
-            if d <= tol and (best is None or d < best[0]):
-                best = (d, "column", i)
-        if best is None:
-            for i, bm in enumerate(grid.beams):
-                if bm.is_horizontal:
-                    d = abs(y - bm.y0) if bm.x0 - tol <= x <= bm.x1 + tol else math.inf
-                else:
-                    d = abs(x - bm.x0) if bm.y0 - tol <= y <= bm.y1 + tol else math.inf
-                if d <= tol * 0.7 and (best is None or d < best[0]):
-                    best = (d, "beam", i)
-        target = None if best is None else (best[1], best[2])
-        if target == self.info_target:
-            return
-        self.info_target = target
-        self.info.value = self._describe(grid, a, target)
-        self.editor.view.redraw("overlay")
+            return ""
+        grid, a = V.shown_grid(r, v)
+        bad = a.n_infeasible()
+        head = "stabilization result (Accept or Discard)" if r.optimized is not None else "the plan"
+        state = ("<span style='color:#1a7f37'>stable</span>" if a.feasible else
+                 f"<span style='color:{FAIL}'>{bad} element{'s' if bad != 1 else ''} unstable</span>")
+        out = (f"<b>Level {lv.index}</b> ({head}): {len(grid.columns)} columns, {len(grid.beams)} beams, "
+               f"{sum(not sl.is_void for sl in grid.slabs)} slabs; {state}")
+        if r.optimized is None:
+            out += f"; checked in {1000 * self.last_check_s:.0f} ms"
+        reasons = V.unstable_reasons(grid, a)
+        if reasons:
+            more = f" (and {bad - len(reasons)} more)" if bad > len(reasons) else ""
+            out += "<br>" + html.escape("; ".join(reasons)) + more
+        n = len(r.check.violations) if r.check is not None else 0
+        if n:
+            out += f"<br><span style='color:{FAIL}'>{n} rule{'s' if n != 1 else ''} broken</span> (see Rules)"
+        if v.note:
+            out += f"<br><span style='color:#8a5a00'>Adjusted: {html.escape(v.note)}</span>"
+        return f"<div style='font-size:12px;line-height:1.35'>{out}</div>"
 
     @staticmethod
-    def _describe(grid, a, target) -> str:
-        if target is None:
-            return "<small>Hover a column or beam for its load and capacity.</small>"
-        kind, i = target
-        if kind == "column":
-            col = grid.columns[i]
-            w, cap = a.column_load_kN[i], a.column_capacity_kN[i]
-            beta = a.column_beta[i]
-            extra = f", β = {beta:.2f}" if beta is not None else ""
-            return (f"<small><b>Column {col.id}</b> ({col.kind.replace('_', ' ')}) at ({col.x:g}, {col.y:g}) m: "
-                    f"ω = {w:.0f} kN, Ω = {cap:.0f} kN ({100 * w / cap:.0f} %){extra}"
-                    f"{'' if a.column_feasible[i] else ' — <b>unstable</b>'}</small>")
-        bm = grid.beams[i]
-        w, cap = a.beam_load_kN[i], a.beam_capacity_kN[i]
-        if cap is None:
-            body = f"carries {w:.0f} kN of slab to its columns; span {bm.length_m:.2f} m of 8 m"
-        else:
-            body = f"ω = {w:.0f} kN, Ω = {cap:.0f} kN ({100 * w / cap:.0f} %)"
-        return (f"<small><b>{'Wall' if bm.kind == 'wall' else 'Real'} beam {bm.id}</b>, {bm.length_m:.2f} m: {body}"
-                f"{'' if a.beam_feasible[i] else ' — <b>unstable</b>'}</small>")
+    def _metrics_html(r: PlanResult, stage: str) -> str:
+        rows = V.stage_rows(r, stage)
+        tip = {"RC": "real columns", "WC": "wall columns", "RB": "real beams"}
+        head = "".join(f"<th title='{tip[k]} drawn at this stage'>{k}</th>" for k in ("RC", "WC", "RB"))
+        head += "".join(f"<th title='{tip[k]} added to the initial grid'>+{k}</th>" for k in ("RC", "WC", "RB"))
+        body = ""
+        for row in rows:
+            d, a = row["drawn"], row["added"]
+            body += (f"<tr><td>{row['level']}</td>"
+                     + "".join(f"<td>{d[k]}</td>" for k in ("real_columns", "wall_columns", "real_beams"))
+                     + "".join(f"<td>{a[k]:+d}</td>" for k in ("real_columns", "wall_columns", "real_beams"))
+                     + f"<td>{'stable' if row['feasible'] else 'unstable'}</td></tr>")
+        opt = r.optimized
+        msg = f"<br><small>{html.escape(opt.message)}</small>" if opt.message else ""
+        return (f"<small>Stage “{html.escape(stage)}”, counted on the grids drawn:</small>"
+                f"<table style='font-size:12px'><tr><th>level</th>{head}<th></th></tr>{body}</table>"
+                f"<small>{html.escape(ABBREVIATIONS)}</small>{msg}")
 
-    # ---- materials ----------------------------------------------------------------------------
-    def _sync_materials(self) -> None:
-        m = self.editor.building.materials
-        for key, w in self.mat_fields.items():
-            w.value = getattr(m, key)
+    @staticmethod
+    def _fe_html(r: PlanResult, v) -> str:
+        if r.fe is None:
+            return ""
+        ratios = V.fe_ratios(r.fe, v.level)
+        if not ratios:
+            return "<small>The FE check gave no ratios for this level.</small>"
+        worst = max(ratios, key=ratios.get)
+        return (f"<small>Level {v.level}: FE load / tributary load from {min(ratios.values()):.2f} to "
+                f"{ratios[worst]:.2f} ({html.escape(worst)}); shown with “FE / tributary”.</small>")
 
-    def _preset_chosen(self, change) -> None:
-        name = change["new"]
-        if name is None:
-            return
-        m = MATERIAL_PRESETS[name]
-        for key, w in self.mat_fields.items():
-            w.value = getattr(m, key)
+    # ---- widget callbacks: edits and view changes -------------------------------------------
+    def _widget(self, action: str, fn) -> None:
+        if not self.editor._rendering:
+            self._guard(action, fn)
 
-    def _apply_materials(self) -> None:
+    def _guard(self, action: str, fn) -> None:
+        self.editor._guard(action, fn)
+
+    def _rule_chosen(self, ident) -> None:
+        if ident and (ident == "boundary" or self.editor.building.find(ident) is not None):
+            self.editor.select(ident)
+            self.panel_tabs.selected_index = 0
+
+    def _material_set(self, key: str, value) -> None:
         b = self.editor.building
-        name = self.preset.value
-        if name is not None and all(abs(getattr(MATERIAL_PRESETS[name], k) - w.value) < 1e-9
-                                    for k, w in self.mat_fields.items()):
-            new = apply_preset(b, name)
-            label = f"Materials of building {name} (Table 2)"
-        else:
-            # free values hold on every floor: per-floor C_col of a preset is dropped
-            new = replace(b, materials=Materials(**{k: float(w.value) for k, w in self.mat_fields.items()}),
-                          levels=tuple(replace(lv, C_col_kN=None) for lv in b.levels))
-            label = "Set materials"
-        if self.editor.apply(new, label):
-            self.status(f"{label} applied")
+        new = V.set_material(b, key, value)
+        if new is b:
+            return
+        label = next(lab for k, lab, *_ in MATERIAL_FIELDS if k == key)
+        self.editor.apply(new, f"Set {label.split()[0]} to {float(value):g} {' '.join(label.split()[1:])}".strip())
 
-    # ---- stabilize and optimize --------------------------------------------------------------
-    def start_optimize(self) -> None:
+    def _preset_chosen(self, name) -> None:
+        b = self.editor.building
+        if name == "custom":
+            if b.materials.preset is not None:
+                self.editor.apply(V.set_preset(b, None), "Materials marked custom")
+            return
+        floors = PRESET_LEVEL_C_COL_KN.get(name, ())
+        extra = f", C_col per floor {'/'.join(f'{c:g}' for c in floors)} kN" if floors else ""
+        self.editor.apply(V.set_preset(b, name), f"Materials of building {name} (Table 2){extra}")
+
+    # ---- stabilize and optimize (§5) --------------------------------------------------------
+    def _background(self, label: str, work, done) -> None:
         building = self.editor.building
-        global_mode = self.global_mode.value
+
+        def fn(progress, cancel):
+            self._cancels.append(cancel)
+            return work(building, progress, cancel)
+
+        def on_done(result):
+            if self.editor.building is not building:
+                self.editor.say(f"{label}: the plan changed while it ran; its result was for the plan before and "
+                                "was discarded — run it again", "error")
+                return
+            done(result)
+
+        self.run_in_background(fn, on_done, label)
+
+    def start_optimize(self) -> None:
+        global_mode = bool(self.global_mode.value)
         limit = float(self.time_limit.value)
+        ref = self._reference_level(self.editor.building)
 
-        def work(progress, cancel):
+        def work(building, progress, cancel):
             return optimize_building(building, global_mode=global_mode, time_limit_s=limit,
-                                     progress=progress, cancel=cancel,
-                                     reference_level=min(self.editor.level_index, len(building.levels) - 1))
+                                     progress=progress, cancel=cancel, reference_level=ref)
 
-        self.optimize_button.disabled = True
-        self._optimized_from = building
-        self.run_in_background(work, self._optimized, "Stabilize and optimize")
+        self._background("Stabilize and optimize", work, self._optimized)
 
     def _optimized(self, result) -> None:
-        self.optimize_button.disabled = False
-        self.optimized = result
-        self.stage.layout.display = "flex"
-        self.stage.value = "laid out"
-        self.accept_button.disabled = self.discard_button.disabled = False
-        self.metrics_table.value = self._metrics_html(result)
-        self.editor.redraw()
-        self._refresh_panels()
-        t = result.totals
-        self.status(f"Optimized ({result.mode}, {result.status}): {t['real_columns']} real columns, "
-                    f"{t['wall_columns']} wall columns, {t['real_beams']} real beams added; Accept or Discard")
-
-    @staticmethod
-    def _metrics_html(result) -> str:
-        rows = "".join(f"<tr><td>{lv.index}</td><td>{lv.added['real_columns']}</td><td>{lv.added['wall_columns']}"
-                       f"</td><td>{lv.added['real_beams']}</td><td>{'stable' if lv.feasible else 'unstable'}</td></tr>"
-                       for lv in sorted(result.levels, key=lambda lv: -lv.index))
-        extra = ""
-        if result.per_floor_totals is not None:
-            p = result.per_floor_totals
-            extra = (f"<br><small>floor by floor: {p['real_columns']} RC, {p['wall_columns']} WC, "
-                     f"{p['real_beams']} RB</small>")
-        msg = f"<br><small>{html.escape(result.message)}</small>" if result.message else ""
-        return ("<table style='font-size:12px'><tr><th>level</th><th>RC</th><th>WC</th><th>RB</th><th></th></tr>"
-                f"{rows}</table>{extra}{msg}")
+        ed = self.editor
+        s = ed.state
+        r = replace(s.result, optimized=result)
+        added = {k: sum(row["added"][k] for row in V.stage_rows(r, "laid out"))
+                 for k in ("real_columns", "wall_columns", "real_beams")}
+        state = "stable" if result.feasible else "still unstable"
+        why = f" {result.message}" if result.message else ""
+        text = (f"Stabilize and optimize ({result.mode}, stopped: {result.status}) — {state}: "
+                f"{added['real_columns']} real columns, {added['wall_columns']} wall columns and "
+                f"{added['real_beams']} real beams added, as drawn.{why} Accept writes them into the plan; "
+                "Discard drops them.")
+        ed.set_state(replace(s, result=r, view=replace(s.view, stage="laid out", target=None),
+                             message=ed.message("info" if result.feasible else "error", text)))
+        self.panel_tabs.selected_index = 3
 
     def accept(self) -> None:
-        if self.optimized is None:
+        ed = self.editor
+        result = ed.state.result.optimized
+        if result is None:
+            ed.say("There is no stabilization to accept: run Stabilize and optimize first", "error")
             return
-        if self.editor.building != self._optimized_from:
-            self.discard()
-            self.error("The plan changed while it was being optimized; run Stabilize and optimize again")
-            return
-        result, self.optimized = self.optimized, None
-        # the added columns and beams (and the rules' fixes) go into the plan as one undo step;
-        # the check after the edit then builds the same grid from them
+        r = ed.state.result
+        added = {k: sum(row["added"][k] for row in V.stage_rows(r, "laid out"))
+                 for k in ("real_columns", "real_beams")}
         new = result.optimized if result.optimized is not None else result.building
-        if new != self.editor.building:
-            self.editor.apply(new, "Accept stabilization")
-        self._close_result()
-        t = result.totals
-        self.status(f"Optimized structure accepted: {t['real_columns']} real columns and "
-                    f"{t['real_beams']} real beams added to the plan (Undo takes them out)")
+        # the result leaves the state with the edit it becomes (so the edit does not call it dropped)
+        ed.state = replace(ed.state, result=replace(r, optimized=None))
+        label = (f"Optimized structure accepted: {added['real_columns']} real columns and {added['real_beams']} "
+                 "real beams added to the plan (Undo takes them out)")
+        if not ed.apply(new, label):
+            ed.say("Optimized structure accepted: the plan already held these columns and beams")
 
     def discard(self) -> None:
-        self.optimized = None
-        self._close_result()
-        self.status("Optimized structure discarded")
+        ed = self.editor
+        ed.set_state(replace(ed.state, result=replace(ed.state.result, optimized=None),
+                             message=ed.message("info", "Optimized structure discarded; the plan is as it was")))
 
-    def _close_result(self) -> None:
-        self.stage.layout.display = "none"
-        self.accept_button.disabled = self.discard_button.disabled = True
-        self.editor.redraw()
-        self._refresh_panels()
+    # ---- FE check ---------------------------------------------------------------------------
+    def start_fe_check(self) -> None:
+        try:
+            fe = importlib.import_module("lib.solvers.structural.fe")
+            fe_check = fe.fe_check
+        except (ImportError, AttributeError):
+            self.editor.say("The FE check is not part of this installation (lib.solvers.structural.fe is missing); "
+                            "the plan and its check are unchanged", "error")
+            return
+
+        def work(building, progress, cancel):
+            return fe_check(building, progress, cancel)
+
+        self._background("FE check", work, self._fe_done)
+
+    def _fe_done(self, result) -> None:
+        ed = self.editor
+        s = ed.state
+        r = replace(s.result, fe=result)
+        ratios = V.fe_ratios(result, s.view.level)
+        status = getattr(result, "status", "")
+        if ratios:
+            worst = max(ratios, key=ratios.get)
+            text = (f"FE check{f' ({status})' if status else ''}: on level {s.view.level} the FE load is "
+                    f"{min(ratios.values()):.2f}–{ratios[worst]:.2f} × the tributary load (most on {worst}); "
+                    "columns and wall beams are coloured by that ratio")
+        else:
+            text = f"FE check{f' ({status})' if status else ''}: no ratios for level {s.view.level}"
+        ed.set_state(replace(s, result=r, view=replace(s.view, colour="fe"), message=ed.message("info", text)))

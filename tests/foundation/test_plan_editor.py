@@ -82,8 +82,12 @@ def test_invalid_drag_is_refused_and_the_plan_kept(editor):
     before = ed.building
     drag(ed, (2, 7), (2, 30))  # drag a room far outside the boundary
     assert ed.building == before
-    assert "outside" in ed.msgs[-1]
+    # plain words and where the room stays, never an internal path like levels[0].rooms[2].rect
+    assert ed.msgs[-1] == "Move R3: R3 would leave the boundary; it stays at x 0–4 m, y 5–9 m"
     assert not ed.history.can_undo()
+    # the properties panel shows the room where it is, not where the refused drag left it
+    assert ed.selected == "R3" and ed.state.preview is None
+    assert [w.value for w in ed.prop_rect] == [0.0, 5.0, 4.0, 9.0]
 
 
 def test_click_without_travel_only_selects(editor):

@@ -57,7 +57,7 @@ def test_unfixable_violation_is_listed_and_selects_its_element():
     b = Building(levels=(Level("L0", 3.0, (0, 0, 8, 10), rooms=(Room("R", (0, 0, 8, 5)),)),))
     app, editor, page = make(b)
     options = dict((v, k) for k, v in page.rules_list.options)
-    assert "R" in options and "room_size" in options["R"]
+    assert "R" in options and options["R"].startswith("room size: room R is 8 m long")
     page.rules_list.value = "R"
     assert editor.selected == "R"
 
@@ -90,13 +90,15 @@ def test_hover_shows_load_and_capacity(page_b):
 
 
 def test_materials_preset_and_free_values(page_b):
+    """Each materials field is an edit of the document (there is no separate Apply any more, so
+    the fields can never hold values the document does not)."""
     app, editor, page = page_b
     page.preset.value = "A"
-    page.apply_materials.click()
     assert editor.building.materials.preset == "A" and editor.building.materials.C_col_kN == 20000.0
+    assert page.mat_fields["C_col_kN"].value == 20000.0
     page.mat_fields["C_ceil_kN_m2"].value = 12.5
-    page.apply_materials.click()
     assert editor.building.materials.C_ceil_kN_m2 == 12.5 and editor.building.materials.preset is None
+    assert page.preset.value == "custom" and page.preset.label == "Custom"
     total = sum(page.check.levels[0].analysis.slab_load_kN)
     area = sum(s.area_m2 for s in page.check.levels[0].grid.slabs if not s.is_void)
     assert total == pytest.approx(12.5 * area)
@@ -155,10 +157,13 @@ def test_accept_refuses_a_result_for_an_older_plan(page_b):
     page.optimize_button.click()
     app.wait(120)
     b = editor.building
+    assert page.optimized is not None
+    # an edit drops the result computed for the plan before it, and says so
     editor.apply(b.with_element(0, "rooms", Room("NEW", (12.0, 2.0, 16.0, 6.0))), "Add room NEW")
-    page.accept_button.click()
+    assert page.optimized is None and page.accept_button.disabled
+    assert "stabilization waiting for Accept of the plan before this change was discarded" in app.last
+    page.accept()
     assert editor.building.find("NEW") is not None and editor.building.levels[0].columns == ()
-    assert "changed while" in app.last
 
 
 def test_switching_level_updates_the_summary(examples):
@@ -167,7 +172,6 @@ def test_switching_level_updates_the_summary(examples):
     editor.level_picker.value = 3
     assert "Level 3" in page.summary.value
     page.mat_fields["C_col_kN"].value = 1234.0
-    page.apply_materials.click()
     assert all(lv.C_col_kN is None for lv in editor.building.levels)
     lv = page.check.levels[0]
     real = [k for k, c in enumerate(lv.grid.columns) if not c.is_wall]

@@ -1,0 +1,1019 @@
+"""The Structure tab as pure functions: edits, the scene it draws, what lies under the pointer.
+
+Three parts, none of which touches a widget (the plan editor and the Structure page only wire
+them to the canvas and the panels, so every rule here is tested as plain data):
+
+- **Edits** — a click, a drag or a field of the properties panel becomes a new ``Building``
+  (the input is never changed); validation of the result is ``Building.validated()``, and a
+  refusal is put in plain words by :func:`refusal_message`.
+- **Scene** — :func:`scene` ``(building, result, view)`` lists the drawing primitives of the
+  level shown: the plan (Steiner et al. 2016, §3.1 templates), the rules it breaks in red
+  (§3.3), and the structural grid of §4.1 coloured by kind, by utilisation ω/Ω (§4.5) or by
+  the ratio of a finite-element check's load to the tributary load. The canvas, the SVG and the
+  PNG export all draw this one list, so what is exported is what is seen.
+- **Hit tests** — :func:`hit_element` with the priority stated in its docstring.
+
+Coordinates are metres with y up (north); line widths and text sizes are pixels.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Optional
+
+from lib.interaction import (Hit, distance_to_segment, hit_test, move_rect, point_in_rect, rect_sides,  # noqa: F401
+                             resize_rect, snap)
+from lib.model import Beam, Building, Column, DocumentError, Materials, Opening, Projection, Room, Stair, Void
+from lib.model.building import MATERIAL_PRESETS, apply_preset, side_segment
+from lib.views.draw import Circle, Point, Poly, Prim, Text, rect_poly, segment  # noqa: F401
+
+# ---- edits: document in, new document out ------------------------------------------------------
+RECT_KINDS = {"projection": ("projections", Projection, "P"), "room": ("rooms", Room, "R"),
+              "stair": ("stairs", Stair, "S"), "void": ("voids", Void, "V")}
+OPENING_DEFAULTS = {"door": (0.9, 2.1, 0.0), "window": (1.2, 1.2, 0.9)}  # width, height, sill (m)
+MIN_SIZE_M = 0.2
+
+
+def plan_items(building: Building, level_index: int) -> list[tuple[str, tuple]]:
+    """(id, rect) of the level's rectangles in drawing order; the boundary is ``"boundary"``."""
+    lv = building.levels[level_index]
+    items = [("boundary", lv.boundary)]
+    items += [(p.id, p.rect) for p in lv.projections]
+    items += [(r.id, r.rect) for r in lv.rooms]
+    items += [(v.id, v.rect) for v in lv.voids]
+    items += [(s.id, s.rect) for s in lv.stairs]
+    return items
+
+
+def element_rect(building: Building, level_index: int, element_id: str):
+    lv = building.levels[level_index]
+    if element_id == "boundary":
+        return lv.boundary
+    for _, el in lv.elements():
+        if el.id == element_id and hasattr(el, "rect"):
+            return el.rect
+    return None
+
+
+def set_rect(building: Building, level_index: int, element_id: str, rect) -> Building:
+    """The building with one rectangle replaced (the boundary included)."""
+    lv = building.levels[level_index]
+    rect = tuple(float(v) for v in rect)
+    if element_id == "boundary":
+        return building.with_level(level_index, replace(lv, boundary=rect))
+    found = building.find(element_id)
+    if found is None or found[0] != level_index:
+        raise KeyError(f"no element {element_id!r} on this level")
+    _, kind, el = found
+    return building.with_element(level_index, kind, replace(el, rect=rect))
+
+
+def move_element(building: Building, level_index: int, element_id: str, dx_m: float, dy_m: float,
+                 grid_m: float) -> Building:
+    """Translate an element by a snapped offset; an opening slides along its wall."""
+    found = building.find(element_id)
+    if found is not None and found[1] == "openings":
+        return slide_opening(building, level_index, element_id, dx_m, dy_m, grid_m)
+    if found is not None and found[1] in ("columns", "beams"):
+        _, kind, el = found
+        dx, dy = snap(dx_m, grid_m), snap(dy_m, grid_m)
+        if kind == "columns":
+            return building.with_element(level_index, kind, replace(el, x=el.x + dx, y=el.y + dy))
+        return building.with_element(level_index, kind, replace(el, x0=el.x0 + dx, y0=el.y0 + dy,
+                                                                x1=el.x1 + dx, y1=el.y1 + dy))
+    r = element_rect(building, level_index, element_id)
+    if r is None:
+        raise KeyError(f"no element {element_id!r} on this level")
+    dx, dy = snap(dx_m, grid_m), snap(dy_m, grid_m)
+    return set_rect(building, level_index, element_id, move_rect(r, dx, dy))
+
+
+def slide_opening(building: Building, level_index: int, opening_id: str, dx_m: float, dy_m: float,
+                  grid_m: float) -> Building:
+    lv = building.levels[level_index]
+    _, _, op = building.find(opening_id)
+    host = lv.host_rect(op.host)
+    (ax, ay), (bx, by) = side_segment(host, op.side)
+    length = abs(bx - ax) + abs(by - ay)
+    delta = dx_m if ay == by else dy_m
+    offset = min(max(snap(op.offset_m + delta, grid_m), 0.0), max(length - op.width_m, 0.0))
+    return building.with_element(level_index, "openings", replace(op, offset_m=offset))
+
+
+def resize_element(building: Building, level_index: int, element_id: str, side: str, value_m: float,
+                   grid_m: float) -> Building:
+    """Move one side of a rectangle to a snapped coordinate (the segment drag of §3.1)."""
+    r = element_rect(building, level_index, element_id)
+    if r is None:
+        raise KeyError(f"no rectangle {element_id!r} on this level")
+    return set_rect(building, level_index, element_id, resize_rect(r, side, snap(value_m, grid_m), MIN_SIZE_M))
+
+
+def add_rect_element(building: Building, level_index: int, tool: str, rect) -> tuple[Building, str]:
+    """Add a projection, room, stair or void (or set the boundary); returns (building, id)."""
+    x0, y0, x1, y1 = rect
+    if x1 - x0 < MIN_SIZE_M or y1 - y0 < MIN_SIZE_M:
+        raise ValueError(f"draw a rectangle at least {MIN_SIZE_M:g} m on each side")
+    if tool == "boundary":
+        return set_rect(building, level_index, "boundary", rect), "boundary"
+    kind, cls, prefix = RECT_KINDS[tool]
+    new_id = building.new_id(prefix)
+    extra = {}
+    if tool == "stair":
+        extra["direction"] = "+y" if (y1 - y0) >= (x1 - x0) else "+x"
+    if tool == "room":
+        extra["name"] = f"Room {new_id[1:]}"
+    el = cls(id=new_id, rect=tuple(float(v) for v in rect), **extra)
+    return building.with_element(level_index, kind, el), new_id
+
+
+def add_column_at(building: Building, level_index: int, x_m: float, y_m: float, grid_m: float) -> tuple[Building, str]:
+    """A real column at the snapped point."""
+    new_id = building.new_id("C")
+    col = Column(new_id, snap(x_m, grid_m), snap(y_m, grid_m))
+    return building.with_element(level_index, "columns", col), new_id
+
+
+def add_beam(building: Building, level_index: int, a_m, b_m, grid_m: float) -> tuple[Building, str]:
+    """A real beam between two snapped points, along the dominant axis of the drag (the
+    structural grid is orthogonal, so a beam runs east-west or north-south)."""
+    x0, y0 = snap(a_m[0], grid_m), snap(a_m[1], grid_m)
+    x1, y1 = snap(b_m[0], grid_m), snap(b_m[1], grid_m)
+    if abs(x1 - x0) < abs(y1 - y0):
+        x1 = x0
+    else:
+        y1 = y0
+    if ((x1 - x0) ** 2 + (y1 - y0) ** 2) ** 0.5 < MIN_SIZE_M:
+        raise ValueError(f"draw a beam at least {MIN_SIZE_M:g} m long")
+    new_id = building.new_id("B")
+    return building.with_element(level_index, "beams", Beam(new_id, x0, y0, x1, y1)), new_id
+
+
+def envelope_sides(building: Building, level_index: int):
+    """(host id, side, segment) of every side of the boundary and the projections."""
+    lv = building.levels[level_index]
+    out = []
+    for host, r in [("boundary", lv.boundary), *[(p.id, p.rect) for p in lv.projections]]:
+        for side in ("south", "east", "north", "west"):
+            out.append((host, side, side_segment(r, side)))
+    return out
+
+
+def add_opening_at(building: Building, level_index: int, kind: str, x_m: float, y_m: float, tol_m: float,
+                   grid_m: float) -> tuple[Building, str]:
+    """A door or window centred at the click on the nearest envelope wall within ``tol_m``."""
+    best = None
+    for host, side, (a, b) in envelope_sides(building, level_index):
+        d = distance_to_segment(x_m, y_m, a, b)
+        if d <= tol_m and (best is None or d < best[0]):
+            best = (d, host, side, a, b)
+    if best is None:
+        raise ValueError(f"place a {kind} on a wall of the boundary or of a projection")
+    _, host, side, (ax, ay), (bx, by) = best
+    length = abs(bx - ax) + abs(by - ay)
+    width, height, sill = OPENING_DEFAULTS[kind]
+    lv = building.levels[level_index]
+    height = min(height, lv.height_m - sill)
+    if width > length:
+        raise ValueError(f"this wall is {length:.2f} m long, too short for a {width:g} m {kind}")
+    along = (x_m - ax) if ay == by else (y_m - ay)
+    offset = min(max(snap(along - width / 2, grid_m), 0.0), length - width)
+    new_id = building.new_id("D" if kind == "door" else "W")
+    op = Opening(new_id, kind, host, side, offset, width, height, sill)
+    return building.with_element(level_index, "openings", op), new_id
+
+
+def add_level(building: Building, above_index: int) -> tuple[Building, int]:
+    """A new level above ``above_index`` with the same envelope (boundary and projections)."""
+    src = building.levels[above_index]
+    taken = building.ids()
+
+    def fresh(prefix: str) -> str:
+        n = 1
+        while f"{prefix}{n}" in taken:
+            n += 1
+        taken.add(f"{prefix}{n}")
+        return f"{prefix}{n}"
+
+    new = replace(src, id=fresh("L"), projections=tuple(Projection(fresh("P"), p.rect) for p in src.projections),
+                  rooms=(), stairs=(), voids=(), openings=())
+    levels = list(building.levels)
+    levels.insert(above_index + 1, new)
+    return replace(building, levels=tuple(levels)), above_index + 1
+
+
+def remove_level(building: Building, index: int) -> Building:
+    if len(building.levels) <= 1:
+        raise ValueError("a building needs at least one level")
+    levels = list(building.levels)
+    del levels[index]
+    return replace(building, levels=tuple(levels))
+
+
+def delete_element(building: Building, element_id: str) -> Building:
+    """The building without ``element_id`` (openings on a deleted room go with it)."""
+    if element_id == "boundary":
+        raise ValueError("the boundary cannot be deleted; draw a new one with the Boundary tool")
+    if building.find(element_id) is None:
+        raise KeyError(f"there is no element {element_id} to delete")
+    return building.without_element(element_id)
+
+
+def nudge_element(building: Building, level_index: int, element_id: str, dx_m: float, dy_m: float,
+                  grid_m: float) -> Building:
+    """Move an element by whole snap steps (the arrow keys); the boundary stays where it is."""
+    if element_id == "boundary":
+        raise ValueError("the boundary is moved side by side: drag one of its sides")
+    return move_element(building, level_index, element_id, dx_m, dy_m, grid_m)
+
+
+MATERIAL_KEYS = ("C_col_kN", "C_wall_kN_m2", "C_concentrate_kN_m2", "C_ceil_kN_m2", "wall_thickness_m")
+
+
+def shown_preset(materials: Materials) -> Optional[str]:
+    """The Table 2 preset the materials are (its letter), or None for custom values."""
+    name = materials.preset
+    if name in MATERIAL_PRESETS and all(abs(getattr(MATERIAL_PRESETS[name], k) - getattr(materials, k)) < 1e-9
+                                        for k in MATERIAL_KEYS):
+        return name
+    return None
+
+
+def set_material(building: Building, key: str, value: float) -> Building:
+    """One material constant changed; the values become custom, the same on every floor
+    (a preset's per-floor C_col is dropped, since the field shows one value for all)."""
+    if key not in MATERIAL_KEYS:
+        raise KeyError(f"no material constant {key}")
+    value = float(value)
+    if not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{key} must be a positive number, got {value:g}")
+    m = building.materials
+    if abs(getattr(m, key) - value) < 1e-12:
+        return building
+    new = replace(m, **{key: value}, preset=None)
+    return replace(building, materials=new, levels=tuple(replace(lv, C_col_kN=None) for lv in building.levels))
+
+
+def set_preset(building: Building, name: Optional[str]) -> Building:
+    """Table 2's constants of building ``name`` (per-floor C_col included); None keeps the
+    values and marks them custom."""
+    if name is None:
+        return replace(building, materials=replace(building.materials, preset=None))
+    return apply_preset(building, name)
+
+
+def edit_properties(building: Building, level_index: int, element_id: str, values: dict) -> Building:
+    """The properties panel's fields applied to one element (only the keys given change).
+
+    Keys: ``rect`` (x0, y0, x1, y1) for rectangles, beams and the boundary; ``x``, ``y`` for a
+    column; ``height_m`` for the boundary (the storey height); ``name`` for a room;
+    ``direction``, ``landing_ratio`` for a stair; ``offset_m``, ``width_m``, ``height_m``,
+    ``sill_m`` for an opening.
+    """
+    lv = building.levels[level_index]
+    if element_id == "boundary":
+        return building.with_level(level_index, replace(
+            lv, boundary=tuple(float(v) for v in values.get("rect", lv.boundary)),
+            height_m=float(values.get("height_m", lv.height_m))))
+    found = building.find(element_id)
+    if found is None:
+        raise KeyError(f"there is no element {element_id}")
+    i, kind, el = found
+    if kind == "columns":
+        el2 = replace(el, x=float(values.get("x", el.x)), y=float(values.get("y", el.y)))
+    elif kind == "beams":
+        r = values.get("rect", (el.x0, el.y0, el.x1, el.y1))
+        el2 = replace(el, x0=float(r[0]), y0=float(r[1]), x1=float(r[2]), y1=float(r[3]))
+    elif kind == "openings":
+        el2 = replace(el, **{k: float(values[k]) for k in ("offset_m", "width_m", "height_m", "sill_m") if k in values})
+    else:
+        el2 = replace(el, rect=tuple(float(v) for v in values.get("rect", el.rect)))
+        if kind == "rooms" and "name" in values:
+            el2 = replace(el2, name=str(values["name"]))
+        if kind == "stairs":
+            el2 = replace(el2, **{k: values[k] for k in ("direction", "landing_ratio") if k in values})
+    return building.with_element(i, kind, el2)
+
+
+# ---- hit tests ---------------------------------------------------------------------------------
+# Among sides within the tolerance, sides this close to each other (in units of the tolerance)
+# count as one, and the kind order below decides: a room's wall is what a person aims at when
+# a stair or void sits against it.
+SIDE_TIE = 0.35
+SIDE_RANK = {"rooms": 0, "boundary": 1, "projections": 2, "stairs": 3, "voids": 4}
+
+
+def _kind_of(building: Building, element_id: str) -> str:
+    if element_id == "boundary":
+        return "boundary"
+    found = building.find(element_id)
+    return found[1] if found else ""
+
+
+def hit_element(building: Building, level_index: int, x_m: float, y_m: float, tol_m: float,
+                tool: str = "select", selected: Optional[str] = None, purpose: str = "pick") -> Optional[Hit]:
+    """What a press at (x_m, y_m) acts on, in this order of priority.
+
+    1. A column under the pointer (1.5 × ``tol_m``): the smallest thing drawn, on top of walls
+       and beams.
+    2. A side (handle) of the selected element under the pointer: the selection is what the
+       user targets, so its side wins even where a stair's side lies on a room's wall; the
+       selected beam or opening itself when the pointer is on it.
+    3. An opening on its wall.
+    4. A real beam — only for ``purpose="pick"`` (a click selects it) or with the beam tool:
+       a drag never grabs a beam that is not selected, so rooms stay draggable once beams exist.
+    5. A side of a rectangle within ``tol_m``: the nearest; sides within ``SIDE_TIE × tol_m`` of
+       each other count as one and then rooms win over the boundary, projections, stairs and
+       voids (``SIDE_RANK``).
+    6. The smallest rectangle containing the point (a stair inside a room is reachable).
+
+    Parameters
+    ----------
+    building : Building
+    level_index : int
+    x_m, y_m : float
+        The pointer (m).
+    tol_m : float
+        Pick tolerance (m), a few pixels at the current zoom.
+    tool : str
+        The active tool (``"select"``, ``"beam"``, …).
+    selected : str, optional
+        Id of the selected element.
+    purpose : {"pick", "grab"}
+        A click that selects, or a press that starts a drag.
+
+    Returns
+    -------
+    Hit or None
+    """
+    lv = building.levels[level_index]
+    rects = plan_items(building, level_index)
+    # 1. columns
+    best = None
+    for c in lv.columns:
+        d = math.hypot(c.x - x_m, c.y - y_m)
+        if d <= 1.5 * tol_m and (best is None or d < best[0]):
+            best = (d, Hit(c.id))
+    if best:
+        return best[1]
+    # 2. the selection's own handles
+    if selected is not None:
+        found = building.find(selected) if selected != "boundary" else (level_index, "boundary", None)
+        if found is not None and found[0] == level_index:
+            kind, el = found[1], found[2]
+            if kind == "beams" and distance_to_segment(x_m, y_m, (el.x0, el.y0), (el.x1, el.y1)) <= tol_m:
+                return Hit(selected)
+            if kind == "openings":
+                host = lv.host_rect(el.host)
+                if host is not None and distance_to_segment(x_m, y_m, *el.segment(host)) <= tol_m:
+                    return Hit(selected)
+            r = element_rect(building, level_index, selected)
+            if r is not None:
+                near = [(distance_to_segment(x_m, y_m, a, b), side) for side, (a, b) in rect_sides(r).items()]
+                d, side = min(near)
+                if d <= tol_m:
+                    return Hit(selected, side)
+    # 3. openings
+    for op in lv.openings:
+        host = lv.host_rect(op.host)
+        if host is None:
+            continue
+        d = distance_to_segment(x_m, y_m, *op.segment(host))
+        if d <= tol_m and (best is None or d < best[0]):
+            best = (d, Hit(op.id))
+    if best:
+        return best[1]
+    # 4. beams, for a click or with the beam tool
+    if purpose == "pick" or tool == "beam":
+        for bm in lv.beams:
+            d = distance_to_segment(x_m, y_m, (bm.x0, bm.y0), (bm.x1, bm.y1))
+            if d <= tol_m and (best is None or d < best[0]):
+                best = (d, Hit(bm.id))
+        if best:
+            return best[1]
+    # 5. sides
+    sides = []
+    for ident, r in rects:
+        for side, (a, b) in rect_sides(r).items():
+            d = distance_to_segment(x_m, y_m, a, b)
+            if d <= tol_m:
+                sides.append((d, SIDE_RANK.get(_kind_of(building, ident), 9), ident, side))
+    if sides:
+        d_min = min(s[0] for s in sides)
+        close = [s for s in sides if s[0] <= d_min + SIDE_TIE * tol_m]
+        _, _, ident, side = min(close, key=lambda s: (s[1], s[0]))
+        return Hit(ident, side)
+    # 6. the smallest rectangle containing the point
+    inside = [((r[2] - r[0]) * (r[3] - r[1]), -k, ident) for k, (ident, r) in enumerate(rects)
+              if point_in_rect(x_m, y_m, r)]
+    return Hit(min(inside)[2]) if inside else None
+
+
+# ---- messages in plain words ------------------------------------------------------------------
+KIND_WORDS = {"rooms": "room", "stairs": "stair", "voids": "void", "projections": "projection",
+              "openings": "opening", "columns": "column", "beams": "beam"}
+
+
+def _m(v: float) -> str:
+    return f"{v:.2f}".rstrip("0").rstrip(".") if abs(v - round(v, 2)) < 1e-9 else f"{v:.3f}"
+
+
+def extent_text(building: Building, element_id: str) -> str:
+    """Where an element is, for a message: ``"x 4.55–9.65 m, y 0–5 m"``, ``"(3, 2.5) m"``."""
+    if element_id == "boundary":
+        r = building.levels[0].boundary
+        return f"x {_m(r[0])}–{_m(r[2])} m, y {_m(r[1])}–{_m(r[3])} m"
+    found = building.find(element_id)
+    if found is None:
+        return "where it was"
+    _, kind, el = found
+    if kind == "columns":
+        return f"({_m(el.x)}, {_m(el.y)}) m"
+    if kind == "beams":
+        return f"({_m(el.x0)}, {_m(el.y0)})–({_m(el.x1)}, {_m(el.y1)}) m"
+    if kind == "openings":
+        return f"{_m(el.offset_m)} m along its wall, {_m(el.width_m)} m wide"
+    x0, y0, x1, y1 = el.rect
+    return f"x {_m(x0)}–{_m(x1)} m, y {_m(y0)}–{_m(y1)} m"
+
+
+def _why(exc: BaseException) -> str:
+    text = exc.message if isinstance(exc, DocumentError) else str(exc).strip("'\"")
+    for word, plain in (("lies outside the boundary and projections", "would leave the boundary"),
+                        ("runs outside the boundary and projections", "would run outside the boundary")):
+        if word in text:
+            return plain
+    return text
+
+
+def refusal_message(action: str, element_id: Optional[str], exc: BaseException, building: Building) -> str:
+    """A refused edit in plain words, with where the element stays.
+
+    ``building`` is the document as it stays. Example: ``"Move R4: R4 would leave the boundary;
+    it stays at x 4.55–9.65 m, y 0–5 m"`` — never an internal path such as
+    ``levels[0].rooms[3].rect``.
+    """
+    why = _why(exc)
+    if element_id and (element_id == "boundary" or building.find(element_id) is not None):
+        if why.startswith(("would", "is ", "has ")):
+            why = f"{element_id} {why}"
+        return f"{action}: {why}; it stays at {extent_text(building, element_id)}"
+    return f"{action} was not applied: {why}; the plan is as it was"
+
+
+RULE_REASONS = {
+    "boundary": "the boundary's long side is at most 40 m and at most 4 × its short side (§3.2)",
+    "projection_shape": "a projection juts out from one edge of the boundary only (§3.2)",
+    "projection_spacing": "projections on one wall are at least 0.2 m apart (§3.2)",
+    "projection_area": "projections are less than 15 % of the floor area (§3.2)",
+    "same_outline": "every level has the same outline (§3.2)",
+    "room_inside": "a room lies inside the boundary",
+    "room_size": "a room's longer side is under 8 m (§3.2)",
+    "wall_distance": "parallel walls closer than 0.8 m are snapped together (§3.2)",
+    "stair_inside": "a stair lies inside the boundary",
+    "stair_width": "a stair is at most 1.5 m wide (§3.2)",
+    "stair_length": "a stair's run holds two flights at 17.5/28 cm for the storey height plus a landing (§3.2)",
+    "stair_distance": "stair and void sides closer than 0.8 m to a wall are snapped to it (§3.2)",
+    "stair_void": "a stair needs a void above it for head-room (§3.2)",
+    "openings": "an opening ends within its wall",
+}
+
+
+def adjustment_reasons(building: Building, reference_level: int = 0) -> dict[str, list[str]]:
+    """{element id: [rule names]} of the rules the consistency check would fix on ``building``."""
+    from lib.solvers.structural.rules import consistency_check
+    out: dict[str, list[str]] = {}
+    for v in consistency_check(building, reference_level=reference_level, fix=False).violations:
+        if v.message.endswith(f"breaks the {v.rule} rule"):
+            out.setdefault(v.element, [])
+            if v.rule not in out[v.element]:
+                out[v.element].append(v.rule)
+    return out
+
+
+def _size(r) -> str:
+    return f"{r[2] - r[0]:.2f} × {r[3] - r[1]:.2f} m"
+
+
+def describe_adjustments(before: Building, after: Building, ids, reasons: Optional[dict] = None) -> str:
+    """What the consistency check changed, element by element, and why.
+
+    Example: ``"S1 resized from 1.90 × 4.40 m to 1.15 × 6.30 m (a stair is at most 1.5 m wide
+    (§3.2); …)"``; an element the check created is ``"added void S1_void …"``.
+    """
+    reasons = reasons or {}
+    parts = []
+    for eid in ids:
+        why = "; ".join(RULE_REASONS.get(r, r.replace("_", " ")) for r in reasons.get(eid, ()))
+        why = f" ({why})" if why else ""
+        old = before.find(eid)
+        new = after.find(eid)
+        if new is None and old is None:
+            lv_old = next((lv for lv in before.levels if lv.id == eid), None)
+            lv_new = next((lv for lv in after.levels if lv.id == eid), None)
+            if lv_old is not None and lv_new is not None and lv_old.boundary != lv_new.boundary:
+                parts.append(f"the boundary of {eid} resized from {_size(lv_old.boundary)} to "
+                             f"{_size(lv_new.boundary)}{why}")
+            continue
+        if old is None and new is not None:
+            el = new[2]
+            where = f" at {extent_text(after, eid)}" if hasattr(el, "rect") else ""
+            parts.append(f"added {KIND_WORDS.get(new[1], new[1])} {eid}{where}{why}")
+            continue
+        if new is None:
+            parts.append(f"removed {eid}{why}")
+            continue
+        a, b = old[2], new[2]
+        if hasattr(a, "rect") and a.rect != b.rect:
+            if _size(a.rect) != _size(b.rect):
+                parts.append(f"{eid} resized from {_size(a.rect)} to {_size(b.rect)}{why}")
+            else:
+                parts.append(f"{eid} moved to {extent_text(after, eid)}{why}")
+        elif old[1] == "openings" and a != b:
+            parts.append(f"{eid} narrowed from {a.width_m:.2f} m to {b.width_m:.2f} m{why}")
+        elif a != b:
+            parts.append(f"{eid} changed{why}")
+    return "; ".join(parts)
+
+
+# ---- the plan's primitives -------------------------------------------------------------------
+ROOM_FILLS = ("#f6efe0", "#e6f0e6", "#e4ecf6", "#f3e6ee", "#eef0dc", "#e6eef0", "#f0e8dc", "#ece6f4")
+WALL = "#2b2f3a"
+DOOR = "#b5651d"
+WINDOW = "#2f7fd0"
+COLUMN = "#7b3fb5"  # real columns purple and real beams grey, as in Steiner et al. Fig. 3
+BEAM = "#8a8f99"
+
+
+def plan_scene(building: Building, level_index: int, wall_px: float = 3.0) -> list[Prim]:
+    """The primitives of one level: envelope, rooms, stairs, voids, openings, labels."""
+    lv = building.levels[level_index]
+    out: list[Prim] = []
+    for p in lv.projections:
+        out.append(rect_poly(p.rect, fill="#ffffff", stroke=WALL, width_px=wall_px))
+    out.append(rect_poly(lv.boundary, fill="#ffffff", stroke=WALL, width_px=wall_px))
+    for p in lv.projections:  # hide the boundary line where a projection opens onto it
+        out.append(rect_poly(p.rect, fill="#ffffff"))
+    for i, room in enumerate(lv.rooms):
+        out.append(rect_poly(room.rect, fill=ROOM_FILLS[i % len(ROOM_FILLS)], stroke=WALL, width_px=max(1.5, wall_px * 0.6)))
+    for v in lv.voids:
+        x0, y0, x1, y1 = v.rect
+        out.append(rect_poly(v.rect, fill="#dfe3ee", stroke="#67708a", width_px=1.5, dash=True))
+        out.append(segment((x0, y0), (x1, y1), "#8a93ab"))
+        out.append(segment((x0, y1), (x1, y0), "#8a93ab"))
+    for s in lv.stairs:
+        out.extend(stair_prims(s))
+    for op in lv.openings:
+        host = lv.host_rect(op.host)
+        if host is None:
+            continue
+        a, b = op.segment(host)
+        out.append(segment(a, b, "#ffffff", wall_px + 2))
+        out.append(segment(a, b, DOOR if op.kind == "door" else WINDOW, wall_px + 1))
+    for bm in lv.beams:
+        out.append(segment((bm.x0, bm.y0), (bm.x1, bm.y1), BEAM, 3.0))
+    for c in lv.columns:
+        out.append(Circle((c.x, c.y), 5.0, COLUMN, "#ffffff", 1.0))
+    for room in lv.rooms:
+        x0, y0, x1, y1 = room.rect
+        label = room.name or room.id
+        out.append(Text(((x0 + x1) / 2, (y0 + y1) / 2), label))
+        out.append(Text(((x0 + x1) / 2, (y0 + y1) / 2 - 0.45), f"{(x1 - x0) * (y1 - y0):.1f} m²", "#667", 10))
+    return out
+
+
+def stair_prims(s) -> list[Prim]:
+    """A stair: outline, tread lines of its two panels, the landing, an arrow up the run."""
+    x0, y0, x1, y1 = s.rect
+    out: list[Prim] = [rect_poly(s.rect, fill="#efe7d6", stroke="#7a6a4a", width_px=1.5)]
+    along_x = s.direction in ("+x", "-x")
+    run = (x1 - x0) if along_x else (y1 - y0)
+    width = (y1 - y0) if along_x else (x1 - x0)
+    landing = min(width, run * 0.3)
+    flights = max(run - landing, 1e-6)
+    first = flights * s.landing_ratio
+    sign = 1 if s.direction in ("+x", "+y") else -1
+    start = (x0 if sign > 0 else x1) if along_x else (y0 if sign > 0 else y1)
+
+    def at(t):  # a position t metres up the run
+        return start + sign * t
+
+    treads = []
+    n1 = max(2, int(round(first / 0.28)))
+    n2 = max(2, int(round((flights - first) / 0.28)))
+    for k in range(1, n1):
+        treads.append(at(first * k / n1))
+    for k in range(1, n2):
+        treads.append(at(first + landing + (flights - first) * k / n2))
+    for t in treads:
+        out.append(segment((t, y0), (t, y1), "#9c8c6c") if along_x else segment((x0, t), (x1, t), "#9c8c6c"))
+    l0, l1 = sorted((at(first), at(first + landing)))
+    out.append(rect_poly((l0, y0, l1, y1) if along_x else (x0, l0, x1, l1), fill="#e2d6bc", stroke="#9c8c6c"))
+    mid = (y0 + y1) / 2 if along_x else (x0 + x1) / 2
+    a, b = at(run * 0.08), at(run * 0.92)
+    tail, head = ((a, mid), (b, mid)) if along_x else ((mid, a), (mid, b))
+    out.append(segment(tail, head, "#5a4a2a", 1.5))
+    ang = math.atan2(head[1] - tail[1], head[0] - tail[0])
+    h = min(width, run) * 0.18
+    for da in (2.6, -2.6):
+        out.append(segment(head, (head[0] + h * math.cos(ang + da), head[1] + h * math.sin(ang + da)), "#5a4a2a", 1.5))
+    return out
+
+
+def scene_bounds(building: Building, level_index: Optional[int] = None, margin_m: float = 1.0):
+    """A box around every level's envelope (or one level's), with a margin."""
+    levels = building.levels if level_index is None else [building.levels[level_index]]
+    xs, ys = [], []
+    for lv in levels:
+        for r in (lv.boundary, *[p.rect for p in lv.projections]):
+            xs += [r[0], r[2]]
+            ys += [r[1], r[3]]
+    return (min(xs) - margin_m, min(ys) - margin_m, max(xs) + margin_m, max(ys) + margin_m)
+
+
+
+
+# ---- state: one immutable value per page -------------------------------------------------------
+TOOLS = ("select", "boundary", "projection", "room", "stair", "void", "door", "window", "column", "beam")
+COLOURINGS = ("kinds", "utilisation", "fe")
+STAGES = ("initial", "stabilized", "merged", "laid out")
+
+
+@dataclass(frozen=True)
+class PlanView:
+    """What is shown and how: the level, the selection, the tool, the colouring, the stage."""
+
+    level: int = 0
+    tool: str = "select"
+    selected: Optional[str] = None
+    hover: Optional[str] = None
+    colour: str = "kinds"               # one of COLOURINGS
+    show_grid: bool = True
+    stage: str = "laid out"             # the optimization stage shown (Fig. 2)
+    target: Optional[tuple[str, int]] = None   # grid ("column" | "beam", index) under the pointer
+    red: frozenset = frozenset()        # marked during a drag (a stair turning too wide)
+    flash: frozenset = frozenset()      # just adjusted by the consistency check
+    note: str = ""                      # what the consistency check changed last, in words
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """The analyses of one document: the check after every edit (§3.3, §4), a stabilization
+    waiting for Accept (§5), a finite-element check, and the results of other registered checks."""
+
+    check: Any = None                   # CheckResult of lib.solvers.structural
+    optimized: Any = None               # OptimizeResult, shown until Accept or Discard
+    fe: Any = None                      # FECheckResult of lib.solvers.structural.fe
+    pending: tuple[str, ...] = ()       # ids the check would adjust but that were not adjusted (after Undo)
+    checks: tuple[tuple[str, Any], ...] = ()
+
+
+@dataclass(frozen=True)
+class PlanState:
+    """Everything a Structure (or plan) tab shows: the document, its results, the view, the
+    document shown while a drag is held, and the tab's latest message ``(seq, level, text)``."""
+
+    building: Building
+    result: PlanResult = field(default_factory=PlanResult)
+    view: PlanView = field(default_factory=PlanView)
+    preview: Optional[Building] = None
+    message: tuple[int, str, str] = (0, "info", "")
+
+    @property
+    def shown(self) -> Building:
+        return self.preview if self.preview is not None else self.building
+
+
+# ---- the structural grid shown --------------------------------------------------------------
+GRID_WALL = "#e8821e"
+REAL_BEAM = "#8a8f98"
+REAL_COL = "#8e44ad"
+FAIL = "#e5484d"
+SLAB = "#5b8def"
+SELECT = "#1f6feb"
+
+
+def level_result(result: Optional[PlanResult], level: int):
+    """The LevelResult of ``level``: of the stabilization waiting for Accept, else of the check."""
+    if result is None:
+        return None
+    source = result.optimized if result.optimized is not None else result.check
+    if source is None:
+        return None
+    return next((lv for lv in source.levels if lv.index == level), None)
+
+
+def shown_grid(result: Optional[PlanResult], view: PlanView):
+    """(grid, analysis) drawn for the level and the stage shown, or (None, None)."""
+    lv = level_result(result, view.level)
+    if lv is None:
+        return None, None
+    if result.optimized is not None and view.stage != "laid out":
+        grid = dict(lv.stages).get(view.stage)
+        if grid is not None:
+            from lib.solvers.structural.analysis import level_c_col
+            from lib.solvers.structural.loads import analyze_grid
+            b = result.optimized.building
+            return grid, analyze_grid(grid, b.materials, level_c_col(b, lv.index))
+    return lv.grid, lv.analysis
+
+
+def member_counts(grid) -> dict:
+    """Real columns, wall columns and real beams of a grid (the counts of Table 1)."""
+    return {"real_columns": sum(not c.is_wall for c in grid.columns),
+            "wall_columns": sum(c.is_wall for c in grid.columns),
+            "real_beams": sum(b.kind != "wall" for b in grid.beams)}
+
+
+def stage_rows(result: PlanResult, stage: str) -> list[dict]:
+    """Per level (top first): the members drawn at ``stage`` and what it adds to the initial grid,
+    both counted on the grids that are drawn, so the table and the canvas cannot disagree."""
+    rows = []
+    opt = result.optimized
+    if opt is None:
+        return rows
+    for lv in sorted(opt.levels, key=lambda lv: -lv.index):
+        stages = dict(lv.stages)
+        grid = lv.grid if stage == "laid out" else stages.get(stage, lv.grid)
+        drawn = member_counts(grid)
+        first = member_counts(stages.get("initial", lv.grid))
+        rows.append({"level": lv.index, "drawn": drawn,
+                     "added": {k: drawn[k] - first[k] for k in drawn}, "feasible": lv.feasible})
+    return rows
+
+
+def utilisation_colour(u: float) -> str:
+    """Green (0) → yellow (0.5) → orange (1) for ω/Ω; over 1 is red (§4.5, eq. 10–17)."""
+    if u > 1.0 + 1e-9:
+        return FAIL
+    u = max(0.0, min(1.0, u))
+    if u < 0.5:
+        r, g = int(60 + 390 * u), 170
+    else:
+        r, g = 255, int(200 - 140 * (u - 0.5) * 2)
+    return f"#{min(r, 255):02x}{max(g, 0):02x}3c"
+
+
+FE_STOPS = ((0.5, (49, 110, 200)), (1.0, (120, 180, 90)), (1.25, (240, 170, 40)), (1.6, (215, 50, 50)))
+
+
+def fe_colour(ratio: float) -> str:
+    """Blue (FE load half the tributary one) → green (equal) → orange (1.25) → red (1.6 and more).
+
+    The tributary split of §4.4 treats slabs as simply supported; continuity puts about 1.25 ×
+    on the middle support of two spans, so orange already says "carries more than §4.4 says".
+    """
+    r = max(FE_STOPS[0][0], min(FE_STOPS[-1][0], float(ratio)))
+    for (a, ca), (b, cb) in zip(FE_STOPS, FE_STOPS[1:]):
+        if r <= b:
+            t = (r - a) / (b - a)
+            return "#" + "".join(f"{int(round(x + (y - x) * t)):02x}" for x, y in zip(ca, cb))
+    return "#%02x%02x%02x" % FE_STOPS[-1][1]
+
+
+def fe_ratios(fe, level: int) -> dict[str, float]:
+    """{grid element id: FE load / tributary load} of one level of an FE check result.
+
+    The per-level JSON (``to_dict()["levels"][k]["columns"|"beams"]``) is read first, since grid
+    ids repeat from level to level; ``ratio_by_id`` keyed by ``(level, id)`` or ``id`` otherwise.
+    """
+    if fe is None:
+        return {}
+    out: dict[str, float] = {}
+    try:
+        data = fe.to_dict() if hasattr(fe, "to_dict") else None
+    except Exception:
+        data = None
+    if isinstance(data, dict):
+        for lv in data.get("levels", ()):
+            if lv.get("index") == level:
+                for item in (*lv.get("columns", ()), *lv.get("beams", ())):
+                    if item.get("ratio") is not None:
+                        out[str(item["id"])] = float(item["ratio"])
+    if not out:
+        for key, ratio in (getattr(fe, "ratio_by_id", None) or {}).items():
+            if ratio is None:
+                continue
+            if isinstance(key, tuple) and len(key) == 2:
+                if key[0] == level:
+                    out[str(key[1])] = float(ratio)
+            else:
+                out.setdefault(str(key), float(ratio))
+    return out
+
+
+def legend(view: PlanView, result: Optional[PlanResult] = None) -> list[tuple[str, str, str]]:
+    """(colour, shape "line" | "dot" | "box", words) of what the colouring shown means."""
+    if view.colour == "utilisation":
+        return [(utilisation_colour(0.0), "box", "ω/Ω = 0 (load ω over capacity Ω)"),
+                (utilisation_colour(0.5), "box", "0.5"), (utilisation_colour(1.0), "box", "1"),
+                (FAIL, "box", "over 1: unstable")]
+    if view.colour == "fe":
+        if result is None or result.fe is None:
+            return [("#9aa3b2", "box", "run the FE check to colour by FE load / tributary load")]
+        return [(fe_colour(0.5), "box", "FE/tributary ≤ 0.5"), (fe_colour(1.0), "box", "1"),
+                (fe_colour(1.25), "box", "1.25"), (fe_colour(1.6), "box", "≥ 1.6 (FE load over §4.4's)")]
+    return [(GRID_WALL, "line", "wall beam / wall column"), (REAL_BEAM, "line", "real beam"),
+            (REAL_COL, "dot", "real column"), (FAIL, "dot", "unstable")]
+
+
+def _member_colour(view: PlanView, kind: str, ok: bool, load, cap, ratio, is_wall: bool) -> str:
+    if view.colour == "fe":
+        if ratio is not None:
+            return fe_colour(ratio)
+        return "#9aa3b2"
+    if not ok:
+        return FAIL
+    if view.colour == "utilisation":
+        return utilisation_colour(load / cap if cap else 0.0)
+    if kind == "column":
+        return GRID_WALL if is_wall else REAL_COL
+    return GRID_WALL if is_wall else REAL_BEAM
+
+
+def plan_prims(building: Building, view: PlanView, wall_px: float = 3.0) -> list[Prim]:
+    """The plan of the level shown, with the level below as a dashed ghost to align walls."""
+    out: list[Prim] = []
+    k = min(view.level, len(building.levels) - 1)
+    if k > 0:
+        below = building.levels[k - 1]
+        out += [rect_poly(r, stroke="#b8c0d0", width_px=1, dash=True)
+                for r in [below.boundary, *[x.rect for x in below.rooms]]]
+    return out + plan_scene(building, k, wall_px)
+
+
+def overlay_prims(building: Building, result: Optional[PlanResult], view: PlanView) -> list[Prim]:
+    """Broken rules in red, then the structural grid in the colouring shown."""
+    out: list[Prim] = []
+    if result is None:
+        return out
+    k = min(view.level, len(building.levels) - 1)
+    if result.check is not None:
+        for v in result.check.violations:
+            if v.element == "boundary" or building.find(v.element) is not None:
+                r = element_rect(building, k, v.element)
+                if r is not None:
+                    out.append(rect_poly(r, fill=FAIL, alpha=0.3))
+    if not view.show_grid:
+        return out
+    grid, a = shown_grid(result, view)
+    if grid is None:
+        return out
+    for s, ok in zip(grid.slabs, a.slab_feasible):
+        if s.is_void:
+            continue
+        x0, y0, x1, y1 = s.rect
+        out.append(rect_poly(s.rect, fill=SLAB if ok else FAIL, alpha=0.08 if ok else 0.18))
+    ratios = fe_ratios(result.fe, k) if view.colour == "fe" else {}
+    for bm, w, cap, ok in zip(grid.beams, a.beam_load_kN, a.beam_capacity_kN, a.beam_feasible):
+        colour = _member_colour(view, "beam", ok, w, cap, ratios.get(bm.id), bm.kind == "wall")
+        out.append(segment((bm.x0, bm.y0), (bm.x1, bm.y1), colour, 4.0 if bm.kind == "wall" else 2.5))
+    for col, w, cap, ok in zip(grid.columns, a.column_load_kN, a.column_capacity_kN, a.column_feasible):
+        colour = _member_colour(view, "column", ok, w, cap, ratios.get(col.id), col.is_wall)
+        out.append(Circle((col.x, col.y), 4.0 if col.is_wall else 6.0, fill=colour))
+    if view.target is not None:
+        kind, i = view.target
+        if kind == "column" and i < len(grid.columns):
+            out.append(Circle((grid.columns[i].x, grid.columns[i].y), 9.0, stroke=SELECT, width_px=2.0))
+        elif kind == "beam" and i < len(grid.beams):
+            bm = grid.beams[i]
+            out.append(Poly(((bm.x0, bm.y0), (bm.x1, bm.y1)), stroke=SELECT, width_px=6.0, closed=False, alpha=0.4))
+    return out
+
+
+def scene(building: Building, result: Optional[PlanResult] = None, view: PlanView = PlanView(),
+          wall_px: float = 3.0) -> list[Prim]:
+    """Everything the canvas shows of the document and its analysis, as primitives.
+
+    Parameters
+    ----------
+    building : Building
+    result : PlanResult, optional
+        The analyses; None draws the plan alone.
+    view : PlanView
+        Level, colouring (``"kinds"``, ``"utilisation"`` ω/Ω, ``"fe"`` FE/tributary) and stage.
+    wall_px : float
+        Wall line width (px).
+
+    Returns
+    -------
+    list of Prim
+        The plan (§3.1 templates), the broken rules in red, the structural grid of the stage
+        shown. The selection and the pointer's marks are not part of it (:func:`interaction_prims`).
+    """
+    return plan_prims(building, view, wall_px) + overlay_prims(building, result, view)
+
+
+def outline_prims(building: Building, level: int, element_id: str, colour: str, width_px: float) -> list[Prim]:
+    lv = building.levels[level]
+    found = building.find(element_id) if element_id != "boundary" else None
+    if found is not None and found[1] == "columns":
+        return [Circle((found[2].x, found[2].y), 9, stroke=colour, width_px=width_px)]
+    if found is not None and found[1] == "beams":
+        bm = found[2]
+        return [Poly(((bm.x0, bm.y0), (bm.x1, bm.y1)), stroke=colour, width_px=width_px + 4, closed=False)]
+    if found is not None and found[1] == "openings":
+        host = lv.host_rect(found[2].host)
+        if host is None:
+            return []
+        a, b = found[2].segment(host)
+        return [Poly((a, b), stroke=colour, width_px=width_px + 5, closed=False)]
+    r = element_rect(building, level, element_id)
+    return [rect_poly(r, stroke=colour, width_px=width_px, dash=element_id == "boundary")] if r else []
+
+
+def interaction_prims(building: Building, view: PlanView, line=None, rubber=None) -> list[Prim]:
+    """Selection, hover, drag marks, and the beam or rectangle being drawn."""
+    out: list[Prim] = []
+    k = view.level
+    for ident in view.red:
+        r = element_rect(building, k, ident)
+        if r:
+            out.append(rect_poly(r, fill=FAIL, stroke="#c0262d", width_px=3, alpha=0.35))
+    for ident in view.flash:
+        r = element_rect(building, k, ident)
+        if r:
+            out.append(rect_poly(r, stroke="#f5a524", width_px=4))
+    if view.hover and view.hover != view.selected:
+        out += outline_prims(building, k, view.hover, "#8fb6f0", 2)
+    if view.selected:
+        out += outline_prims(building, k, view.selected, SELECT, 3)
+    if line:
+        out.append(Poly(tuple(line), stroke=SELECT, width_px=3, closed=False, dash=True))
+    if rubber:
+        out.append(rect_poly(rubber, fill=SELECT, stroke=SELECT, width_px=2, alpha=0.25))
+        out.append(rect_poly(rubber, stroke=SELECT, width_px=2, dash=True))
+    return out
+
+
+def grid_target(result: Optional[PlanResult], view: PlanView, x_m: float, y_m: float,
+                tol_m: float) -> Optional[tuple[str, int]]:
+    """The grid column (nearest within ``tol_m``), else beam (within 0.7 ``tol_m``) under the pointer."""
+    if not view.show_grid:
+        return None
+    grid, _ = shown_grid(result, view)
+    if grid is None:
+        return None
+    best = None
+    for i, col in enumerate(grid.columns):
+        d = math.hypot(col.x - x_m, col.y - y_m)
+        if d <= tol_m and (best is None or d < best[0]):
+            best = (d, "column", i)
+    if best is None:
+        for i, bm in enumerate(grid.beams):
+            d = distance_to_segment(x_m, y_m, (bm.x0, bm.y0), (bm.x1, bm.y1))
+            if d <= 0.7 * tol_m and (best is None or d < best[0]):
+                best = (d, "beam", i)
+    return None if best is None else (best[1], best[2])
+
+
+def describe_target(result: PlanResult, view: PlanView) -> str:
+    """Load, capacity (and FE ratio) of the grid element under the pointer, in words."""
+    grid, a = shown_grid(result, view)
+    if grid is None or view.target is None:
+        return ""
+    kind, i = view.target
+    ratios = fe_ratios(result.fe, view.level)
+    if kind == "column" and i < len(grid.columns):
+        col = grid.columns[i]
+        w, cap = a.column_load_kN[i], a.column_capacity_kN[i]
+        beta = a.column_beta[i]
+        text = (f"Column {col.id} ({col.kind.replace('_', ' ')}) at ({col.x:g}, {col.y:g}) m: load ω = {w:.0f} kN, "
+                f"capacity Ω = {cap:.0f} kN ({100 * w / cap if cap else 0:.0f} %)")
+        if beta is not None:
+            text += f", β = {beta:.2f}"
+        if col.id in ratios:
+            text += f"; FE load {ratios[col.id]:.2f} × tributary"
+        return text + ("" if a.column_feasible[i] else " — unstable")
+    if kind == "beam" and i < len(grid.beams):
+        bm = grid.beams[i]
+        w, cap = a.beam_load_kN[i], a.beam_capacity_kN[i]
+        if cap is None:
+            body = f"carries {w:.0f} kN of slab to its columns; span {bm.length_m:.2f} m of at most 8 m"
+        else:
+            body = f"load ω = {w:.0f} kN, capacity Ω = {cap:.0f} kN ({100 * w / cap if cap else 0:.0f} %)"
+        if bm.id in ratios:
+            body += f"; FE load {ratios[bm.id]:.2f} × tributary"
+        return (f"{'Wall' if bm.kind == 'wall' else 'Real'} beam {bm.id}, {bm.length_m:.2f} m: {body}"
+                + ("" if a.beam_feasible[i] else " — unstable"))
+    return ""
+
+
+def unstable_reasons(grid, a, limit: int = 3) -> list[str]:
+    """Why elements are unstable, in words (the first ``limit``): a slab's span, a column's or
+    beam's load over its capacity."""
+    out = []
+    from lib.solvers.structural.loads import MAX_SPAN_M
+    for s, ok in zip(grid.slabs, a.slab_feasible):
+        if not ok:
+            x0, y0, x1, y1 = s.rect
+            out.append(f"slab {s.id} ({x1 - x0:.2f} × {y1 - y0:.2f} m) spans {min(x1 - x0, y1 - y0):.2f} m, "
+                       f"over the {MAX_SPAN_M:g} m a slab spans (§4.2): add a wall, a room or a beam")
+    for c, w, cap, ok in zip(grid.columns, a.column_load_kN, a.column_capacity_kN, a.column_feasible):
+        if not ok:
+            out.append(f"column {c.id} carries {w:.0f} kN of its {cap:.0f} kN")
+    for b, w, cap, ok in zip(grid.beams, a.beam_load_kN, a.beam_capacity_kN, a.beam_feasible):
+        if not ok:
+            out.append(f"beam {b.id} carries {w:.0f} kN of its {cap:.0f} kN" if cap is not None
+                       else f"beam {b.id} spans {b.length_m:.2f} m, over 8 m")
+    return out[:limit]
