@@ -784,21 +784,21 @@ def fe_ratios(fe, level: int) -> dict[str, float]:
         data = fe.to_dict() if hasattr(fe, "to_dict") else None
     except Exception:
         data = None
-    if isinstance(data, dict):
-        for lv in data.get("levels", ()):
+    if isinstance(data, dict) and data.get("levels"):
+        for lv in data["levels"]:
             if lv.get("index") == level:
                 for item in (*lv.get("columns", ()), *lv.get("beams", ())):
                     if item.get("ratio") is not None:
                         out[str(item["id"])] = float(item["ratio"])
-    if not out:
-        for key, ratio in (getattr(fe, "ratio_by_id", None) or {}).items():
-            if ratio is None:
-                continue
-            if isinstance(key, tuple) and len(key) == 2:
-                if key[0] == level:
-                    out[str(key[1])] = float(ratio)
-            else:
-                out.setdefault(str(key), float(ratio))
+        return out
+    for key, ratio in (getattr(fe, "ratio_by_id", None) or {}).items():
+        if ratio is None:
+            continue
+        if isinstance(key, tuple) and len(key) == 2:
+            if key[0] == level:
+                out[str(key[1])] = float(ratio)
+        else:
+            out.setdefault(str(key), float(ratio))
     return out
 
 

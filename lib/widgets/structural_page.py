@@ -175,7 +175,7 @@ class StructurePage(PlanPage):
         reasons = V.adjustment_reasons(building, self._reference_level(building))
         words = V.describe_adjustments(building, r.building, ids, reasons)
         return (r.building, "Consistency check: adjusted " + ", ".join(ids[:6]),
-                f"the rules then changed {words}" if words else "the rules then adjusted " + ", ".join(ids), set(ids))
+                f"consistency check (§3.3): {words or 'adjusted ' + ', '.join(ids)}", set(ids))
 
     def _drag_check(self, building: Building, element_id: str) -> set:
         """During a drag, a stair wider than 1.5 m turns red at once (§3.3)."""
@@ -255,11 +255,12 @@ class StructurePage(PlanPage):
             return ""
         grid, a = V.shown_grid(r, v)
         bad = a.n_infeasible()
+        n_slabs = sum(not sl.is_void for sl in grid.slabs)
         head = "stabilization result (Accept or Discard)" if r.optimized is not None else "the plan"
         state = ("<span style='color:#1a7f37'>stable</span>" if a.feasible else
                  f"<span style='color:{FAIL}'>{bad} element{'s' if bad != 1 else ''} unstable</span>")
         out = (f"<b>Level {lv.index}</b> ({head}): {len(grid.columns)} columns, {len(grid.beams)} beams, "
-               f"{sum(not sl.is_void for sl in grid.slabs)} slabs; {state}")
+               f"{n_slabs} slab{'s' if n_slabs != 1 else ''}; {state}")
         if r.optimized is None:
             out += f"; checked in {1000 * self.last_check_s:.0f} ms"
         reasons = V.unstable_reasons(grid, a)
@@ -270,7 +271,7 @@ class StructurePage(PlanPage):
         if n:
             out += f"<br><span style='color:{FAIL}'>{n} rule{'s' if n != 1 else ''} broken</span> (see Rules)"
         if v.note:
-            out += f"<br><span style='color:#8a5a00'>Adjusted: {html.escape(v.note)}</span>"
+            out += f"<br><span style='color:#8a5a00'>{html.escape(v.note[:1].upper() + v.note[1:])}</span>"
         return f"<div style='font-size:12px;line-height:1.35'>{out}</div>"
 
     @staticmethod

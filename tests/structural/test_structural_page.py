@@ -176,3 +176,235 @@ def test_switching_level_updates_the_summary(examples):
     lv = page.check.levels[0]
     real = [k for k, c in enumerate(lv.grid.columns) if not c.is_wall]
     assert real and all(lv.analysis.column_capacity_kN[k] == 1234.0 for k in real)
+
+
+# ---- the state is what every panel shows (issue 9) ----------------------------------------------
+import sys
+import types
+import importlib.machinery
+
+from lib.model import Beam, Materials
+from lib.model.building import MATERIAL_PRESETS
+from lib.views import plan as V
+
+
+def drag(view, a_m, b_m, steps=4):
+    """Press at a_m, move to b_m in steps (past the throttle interval), release: canvas messages."""
+    t = view.transform
+    (ax, ay), (bx, by) = t.to_screen(*a_m), t.to_screen(*b_m)
+    view.simulate("mouse_down", ax, ay)
+    for k in range(1, steps + 1):
+        time.sleep(0.02)
+        view.simulate("mouse_move", ax + (bx - ax) * k / steps, ay + (by - ay) * k / steps)
+    view.simulate("mouse_up", bx, by)
+
+
+def press(view, key, shift=False, ctrl=False, meta=False):
+    view.layer("interaction")._handle_custom_msg({"event": "key_down", "key": key, "shift_key": shift,
+                                                  "ctrl_key": ctrl, "meta_key": meta}, [])
+
+
+def field_values(page):
+    return {k: w.value for k, w in page.mat_fields.items()}
+
+
+def test_materials_show_every_new_document_s_values(examples):
+    """Open, Examples and Send to Structure all call set_document: the fields follow each time,
+    and a field edited afterwards writes its own value with the new document's others."""
+    app, editor, page = make(examples["14_building_D"])
+    assert page.preset.value == "D" and page.mat_fields["C_col_kN"].value == MATERIAL_PRESETS["D"].C_col_kN
+    page.set_document(examples["11_building_A"])
+    a = examples["11_building_A"].materials
+    assert field_values(page) == {k: getattr(a, k) for k in page.mat_fields}
+    assert page.preset.label == ("Building A (Table 2)" if V.shown_preset(a) == "A" else "Custom")
+    page.set_document(page.new_document())
+    assert field_values(page) == {k: getattr(Materials(), k) for k in page.mat_fields}
+    assert page.preset.label == "Custom"                                  # never blank
+    page.mat_fields["C_wall_kN_m2"].value = 300.0
+    m = editor.building.materials
+    assert m.C_wall_kN_m2 == 300.0 and m.C_col_kN == Materials().C_col_kN   # nothing stale from D
+    editor.undo()
+    assert page.mat_fields["C_wall_kN_m2"].value == Materials().C_wall_kN_m2
+
+
+def room_with_stair() -> Building:
+    """A stair flush against the east wall of room R (both east sides at x = 6), as the rules leave it."""
+    b = Building(levels=(Level("L0", 3.0, (0, 0, 12, 9), rooms=(Room("R", (0, 0, 6, 7)),),
+                               stairs=(Stair("S", (4.8, 0.0, 6.0, 7.0), "+y"),)),
+                         Level("L1", 3.0, (0, 0, 12, 9))))
+    fixed = check_building(b).building
+    assert check_building(fixed).adjusted == () and fixed.find("S")[2].rect == (4.8, 0.0, 6.0, 7.0)
+    return fixed
+
+
+def test_a_room_side_next_to_a_stair_resizes_the_room():
+    app, editor, page = make(room_with_stair())
+    drag(editor.view, (6.0, 3.0), (6.5, 3.0))
+    assert editor.history.items[0][0] == "Resize R" and app.last.startswith("Resize R")
+    assert editor.history.items[0][2].find("R")[2].rect == (0, 0, 6.5, 7)
+    assert editor.history.items[0][2].find("S")[2].rect == (4.8, 0.0, 6.0, 7.0)
+
+
+def test_rooms_stay_draggable_once_beams_exist():
+    b = Building(levels=(Level("L0", 3.0, (0, 0, 12, 9), rooms=(Room("R", (1, 1, 5, 6)),),
+                               beams=(Beam("B1", 1.0, 3.0, 5.0, 3.0),)),))
+    app, editor, page = make(b)
+    drag(editor.view, (3.0, 3.0), (4.0, 3.0))                 # pressed on the beam, inside the room
+    assert editor.building.find("R")[2].rect == (2, 1, 6, 6)
+    assert editor.building.find("B1")[2] == Beam("B1", 1.0, 3.0, 5.0, 3.0)
+
+
+def test_keys_on_the_canvas_delete_undo_redo_escape_nudge():
+    app, editor, page = make(room_with_stair())
+    view = editor.view
+    editor.select("R")
+    press(view, "Delete")
+    assert editor.building.find("R") is None
+    press(view, "z", ctrl=True)
+    assert editor.building.find("R") is not None
+    press(view, "Z", shift=True, ctrl=True)
+    assert editor.building.find("R") is None
+    press(view, "z", meta=True)
+    press(view, "y", ctrl=True)
+    assert editor.building.find("R") is None
+    press(view, "z", ctrl=True)
+    editor.select("S")
+    press(view, "ArrowLeft")
+    nudged = next(after for label, _, after in editor.history.items if label == "Nudge S")
+    assert nudged.find("S")[2].rect == pytest.approx((4.75, 0.0, 5.95, 7.0))   # one snap step (the rules may follow)
+    press(view, "Backspace")
+    assert editor.building.find("S") is None
+    # Escape drops a half-drawn room: the mouse-up after it adds nothing
+    editor.tools.value = "room"
+    n = len(editor.building.levels[0].rooms)
+    t = view.transform
+    (ax, ay), (bx, by) = t.to_screen(7, 1), t.to_screen(10, 4)
+    view.simulate("mouse_down", ax, ay)
+    for k in (1, 2, 3):
+        time.sleep(0.02)
+        view.simulate("mouse_move", ax + (bx - ax) * k / 3, ay + (by - ay) * k / 3)
+    press(view, "Escape")
+    view.simulate("mouse_up", bx, by)
+    assert len(editor.building.levels[0].rooms) == n and "Cancelled the room being drawn" in app.last
+    press(view, "Escape")                                     # a second Escape leaves the tool
+    assert editor.tool == "select" and editor.tools.value == "select"
+
+
+def test_the_wheel_zooms_about_the_pointer():
+    app, editor, page = make(room_with_stair())
+    view = editor.view
+    px = view.transform.to_screen(6.0, 7.0)
+    view.simulate("mouse_move", *px)
+    s0 = view.transform.scale_px_per_m
+    view.layer("interaction")._handle_custom_msg({"event": "mouse_wheel", "x": 0, "y": -100}, [])
+    assert view.transform.scale_px_per_m > s0 * 1.1
+    assert view.transform.to_world(*px) == pytest.approx((6.0, 7.0))          # the corner stays put
+
+
+def test_a_drawn_stair_that_the_rules_resize_says_so_and_why():
+    b = Building(levels=(Level("L0", 3.0, (0, 0, 12, 9)), Level("L1", 3.0, (0, 0, 12, 9))))
+    app, editor, page = make(b)
+    editor.tools.value = "stair"
+    drag(editor.view, (2.0, 1.0), (3.9, 5.4))
+    msg = app.last
+    assert msg.startswith("Add stair S1; consistency check (§3.3): S1 resized from 1.90 × 4.40 m to 1.50 × 6.30 m")
+    assert "at most 1.5 m wide" in msg and "added void S1_void" in msg
+    assert "S1 resized" in page.summary.value                 # and it stays in view after the message
+
+
+def test_a_new_plan_is_stable():
+    app, editor, page = make(room_with_stair())
+    page.set_document(page.new_document())
+    assert "stable" in page.summary.value and "unstable" not in page.summary.value
+
+
+def test_export_draws_the_colouring_shown(page_b):
+    app, editor, page = page_b
+    kinds = page.svg()
+    page.colour_mode.value = "utilisation"
+    util = page.svg()
+    grid, a = page.shown_grid()
+    ok = next(i for i, f in enumerate(a.column_feasible) if f)
+    colour = V.utilisation_colour(a.column_load_kN[ok] / a.column_capacity_kN[ok])
+    assert f'fill="{colour}"' in util and f'r="4" fill="{V.GRID_WALL}"' not in util
+    assert f'r="4" fill="{V.GRID_WALL}"' in kinds
+    assert page.png() != (page.colour_mode.__setattr__("value", "kinds") or page.png())
+
+
+def test_optimize_table_counts_what_is_drawn_and_explains_abbreviations(page_b):
+    app, editor, page = page_b
+    page.optimize_button.click()
+    app.wait(120)
+    for stage in ("initial", "laid out"):
+        page.stage.value = stage
+        grid, _ = page.shown_grid()
+        real = sum(not c.is_wall for c in grid.columns)
+        assert f"<tr><td>0</td><td>{real}</td>" in page.metrics_table.value
+    assert "RC real columns" in page.metrics_table.value and "WC wall columns" in page.metrics_table.value
+    assert "real columns" in app.messages[-2][1] or "real columns" in app.last
+
+
+class FakeFE:
+    def __init__(self, building):
+        self.ratios = {c.id: 1.3 for c in check_building(building).levels[0].grid.columns}
+        self.ratio_by_id = dict(self.ratios)
+
+    def to_dict(self):
+        return {"levels": [{"index": 0, "columns": [{"id": k, "ratio": r} for k, r in self.ratios.items()],
+                            "beams": []}]}
+
+
+from lib.solvers.structural import check_building  # noqa: E402
+
+
+def test_fe_check_runs_in_the_background_and_colours_by_its_ratio(page_b, monkeypatch):
+    app, editor, page = page_b
+    calls = []
+
+    def fe_check(building, progress=None, cancel=None):
+        calls.append(building)
+        progress(0.5, "level 0")
+        return FakeFE(building)
+
+    module = types.ModuleType("lib.solvers.structural.fe")
+    module.fe_check = fe_check
+    monkeypatch.setitem(sys.modules, "lib.solvers.structural.fe", module)
+    page.fe_button.click()
+    app.wait(30)
+    assert calls == [editor.building]
+    assert page.colour_mode.value == "fe" and "FE/tributary" in page.legend.value
+    assert "1.30" in app.messages[-2][1] + app.last
+    circles = [p for p in V.overlay_prims(editor.building, editor.state.result, editor.state.view)
+               if isinstance(p, V.Circle)]
+    assert circles and {p.fill for p in circles} == {V.fe_colour(1.3)}
+    page.editor.select("boundary")                 # a view change keeps it …
+    assert editor.state.result.fe is not None
+    editor.apply(editor.building.with_element(0, "rooms", Room("NEW", (12.0, 2.0, 16.0, 6.0))), "Add room NEW")
+    assert editor.state.result.fe is None and "FE check of the plan before this change was discarded" in app.last
+
+
+def test_fe_check_missing_says_so_plainly(page_b, monkeypatch):
+    app, editor, page = page_b
+    monkeypatch.setitem(sys.modules, "lib.solvers.structural.fe", None)
+    before = editor.building
+    page.fe_button.click()
+    assert app.messages[-1][0] == "error" and "FE check is not part of this installation" in app.last
+    assert editor.building is before
+
+
+def test_project_parts_and_exports(page_b, monkeypatch, examples):
+    app, editor, page = page_b
+    assert page.project_keys == ("building",) and page.project_parts() == {"building": editor.building}
+    page.set_project_parts({})
+    assert page.project_parts()["building"] is editor.building
+    page.set_project_parts({"building": examples["11_building_A"]})
+    assert editor.building.name == examples["11_building_A"].name
+    exchange = types.ModuleType("lib.exchange")
+    exchange.__spec__ = importlib.machinery.ModuleSpec("lib.exchange", None)
+    exchange.MIME = {"dxf": "image/vnd.dxf", "ifc": "application/x-step"}
+    exchange.export = lambda doc, fmt: f"{fmt}:{doc.name}".encode()
+    monkeypatch.setitem(sys.modules, "lib.exchange", exchange)
+    rows = page.exports()
+    assert [(label, name.rsplit(".", 1)[1], mime) for label, name, mime, _ in rows] == [
+        ("DXF (CAD)", "dxf", "image/vnd.dxf"), ("IFC (BIM)", "ifc", "application/x-step")]
+    assert rows[0][3]() == f"dxf:{editor.building.name}".encode()

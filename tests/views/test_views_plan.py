@@ -1,0 +1,200 @@
+"""lib.views.plan as plain data: the scene, the hit-test priority, the edits and their words."""
+import pathlib
+from dataclasses import replace
+
+import pytest
+
+from lib.model import Beam, Building, Column, Level, Materials, Room, Stair
+from lib.model.building import MATERIAL_PRESETS
+from lib.solvers.structural import check_building
+from lib.views import plan as V
+from lib.views.draw import Circle, Poly
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def example(stem: str) -> Building:
+    return Building.from_json((ROOT / "examples/buildings" / f"{stem}.json").read_text())
+
+
+def one_room() -> Building:
+    return Building(levels=(Level("L0", 3.0, (0, 0, 10, 8), rooms=(Room("R1", (0, 0, 4, 5), "Kitchen"),)),))
+
+
+# ---- scene --------------------------------------------------------------------------------------
+def test_a_room_is_one_closed_poly_with_its_rect():
+    prims = V.scene(one_room(), None, V.PlanView())
+    corners = ((0, 0), (4, 0), (4, 5), (0, 5))
+    rooms = [p for p in prims if isinstance(p, Poly) and p.closed and p.fill in V.ROOM_FILLS]
+    assert [p.points for p in rooms] == [corners]
+    assert any(getattr(p, "text", None) == "20.0 m²" for p in prims)        # 4 m × 5 m
+
+
+def test_without_a_result_the_scene_is_the_plan_alone():
+    b = one_room()
+    assert V.scene(b, None, V.PlanView()) == V.plan_scene(b, 0)
+
+
+def _grid_colours(prims):
+    return [p.fill for p in prims if isinstance(p, Circle)]
+
+
+def test_utilisation_colours_each_column_by_its_load_over_capacity():
+    b = example("12_building_B")
+    result = V.PlanResult(check=check_building(b))
+    view = V.PlanView(colour="utilisation")
+    grid, a = V.shown_grid(result, view)
+    expected = [V.FAIL if not ok else V.utilisation_colour(w / cap)
+                for w, cap, ok in zip(a.column_load_kN, a.column_capacity_kN, a.column_feasible)]
+    assert _grid_colours(V.overlay_prims(b, result, view)) == expected
+    assert V.FAIL in expected and len(set(expected)) > 2                      # red and a range of ratios
+    kinds = _grid_colours(V.overlay_prims(b, result, V.PlanView()))
+    assert kinds != expected and set(kinds) <= {V.GRID_WALL, V.REAL_COL, V.FAIL}
+
+
+def test_utilisation_scale_end_points():
+    assert V.utilisation_colour(0.0) == "#3caa3c"       # r 60, g 170
+    assert V.utilisation_colour(1.0) == "#ff3c3c"       # r 255, g 200 - 140
+    assert V.utilisation_colour(1.01) == V.FAIL
+
+
+class FakeFE:
+    """The shape of lib.solvers.structural.fe's result that the view reads (CONTRACT.md)."""
+
+    def __init__(self, level_ratios):
+        self.level_ratios = level_ratios
+        self.ratio_by_id = {cid: r for lv in level_ratios.values() for cid, r in lv.items()}
+
+    def to_dict(self):
+        return {"levels": [{"index": k, "columns": [{"id": i, "ratio": r} for i, r in lv.items()], "beams": []}
+                           for k, lv in self.level_ratios.items()]}
+
+
+def test_fe_colouring_follows_the_ratio_of_each_level():
+    b = example("12_building_B")
+    check = check_building(b)
+    grid = check.levels[0].grid
+    ratios = {c.id: 0.5 + 0.1 * k for k, c in enumerate(grid.columns)}
+    result = V.PlanResult(check=check, fe=FakeFE({0: ratios}))
+    colours = _grid_colours(V.overlay_prims(b, result, V.PlanView(colour="fe")))
+    assert colours == [V.fe_colour(ratios[c.id]) for c in grid.columns]
+    assert V.fe_colour(1.0) == "#78b45a" and V.fe_colour(0.1) == V.fe_colour(0.5) and V.fe_colour(3) == "#d73232"
+    assert V.fe_ratios(result.fe, 1) == {}                 # ids repeat per level: never borrowed from level 0
+    assert "FE/tributary" in V.legend(V.PlanView(colour="fe"), result)[0][2]
+
+
+def test_violations_are_drawn_red_over_their_element():
+    b = Building(levels=(Level("L0", 3.0, (0, 0, 8, 10), rooms=(Room("R", (0, 0, 8, 5)),)),))
+    result = V.PlanResult(check=check_building(b))
+    red = [p for p in V.overlay_prims(b, result, V.PlanView(show_grid=False))]
+    assert red == [V.rect_poly((0, 0, 8, 5), fill=V.FAIL, alpha=0.3)]
+
+
+# ---- hit tests ----------------------------------------------------------------------------------
+def room_with_stair() -> Building:
+    """A stair flush against the east wall of room R (their east sides coincide at x = 6)."""
+    return Building(levels=(Level("L0", 3.0, (0, 0, 12, 9), rooms=(Room("R", (0, 0, 6, 7)),),
+                                  stairs=(Stair("S", (4.8, 0.5, 6.0, 6.5), "+y"),)),))
+
+
+def test_a_room_side_next_to_a_stair_is_the_room_s():
+    b = room_with_stair()
+    assert V.hit_element(b, 0, 6.0, 3.0, 0.15, purpose="grab") == V.Hit("R", "east")
+    assert V.hit_element(b, 0, 5.97, 3.0, 0.15, purpose="grab") == V.Hit("R", "east")   # nearer the stair's? one side
+    # the selection is what the user targets: a selected stair's side wins
+    assert V.hit_element(b, 0, 6.0, 3.0, 0.15, selected="S", purpose="grab") == V.Hit("S", "east")
+    assert V.hit_element(b, 0, 5.4, 3.0, 0.15) == V.Hit("S")              # inside: the smallest element
+
+
+def test_a_beam_never_steals_a_grab_meant_for_the_room():
+    b = one_room()
+    b = b.with_element(0, "beams", Beam("B1", 0.0, 2.5, 4.0, 2.5))
+    assert V.hit_element(b, 0, 2.0, 2.5, 0.15, purpose="grab") == V.Hit("R1")
+    assert V.hit_element(b, 0, 2.0, 2.5, 0.15, purpose="pick") == V.Hit("B1")
+    assert V.hit_element(b, 0, 2.0, 2.5, 0.15, selected="B1", purpose="grab") == V.Hit("B1")
+    assert V.hit_element(b, 0, 2.0, 2.5, 0.15, tool="beam", purpose="grab") == V.Hit("B1")
+
+
+def test_a_column_wins_over_the_selected_beam_it_stands_on():
+    b = one_room().with_element(0, "beams", Beam("B1", 0.0, 2.5, 4.0, 2.5))
+    b = b.with_element(0, "columns", Column("C1", 2.0, 2.5))
+    assert V.hit_element(b, 0, 2.02, 2.5, 0.15, selected="B1", purpose="grab") == V.Hit("C1")
+
+
+# ---- edits --------------------------------------------------------------------------------------
+def test_edits_return_new_documents():
+    b = one_room()
+    moved = V.nudge_element(b, 0, "R1", 0.05, 0.0, 0.05)
+    assert moved.find("R1")[2].rect == (0.05, 0, 4.05, 5) and b.find("R1")[2].rect == (0, 0, 4, 5)
+    assert V.delete_element(b, "R1").levels[0].rooms == () and b.levels[0].rooms
+    with pytest.raises(ValueError):
+        V.delete_element(b, "boundary")
+    named = V.edit_properties(b, 0, "R1", {"rect": (0, 0, 3, 5), "name": "Bath"})
+    assert named.find("R1")[2] == Room("R1", (0, 0, 3, 5), "Bath")
+
+
+def test_materials_edits_and_the_preset_shown():
+    d = example("14_building_D")
+    assert V.shown_preset(d.materials) == "D" and d.levels[0].C_col_kN == 5800.0
+    one = V.set_material(d, "C_wall_kN_m2", 300.0)
+    assert one.materials.C_wall_kN_m2 == 300.0 and one.materials.preset is None
+    assert one.materials.C_col_kN == d.materials.C_col_kN            # the other values are the document's
+    assert all(lv.C_col_kN is None for lv in one.levels)             # one value for every floor, as shown
+    assert V.shown_preset(one.materials) is None
+    assert V.set_material(one, "C_wall_kN_m2", 300.0) is one          # no change, no new document
+    with pytest.raises(ValueError):
+        V.set_material(d, "C_col_kN", -1.0)
+    back = V.set_preset(one, "D")
+    assert back.materials == MATERIAL_PRESETS["D"] and back.levels[0].C_col_kN == 5800.0
+    edited = replace(MATERIAL_PRESETS["A"], C_ceil_kN_m2=1.0)         # says A, but is not A any more
+    assert V.shown_preset(edited) is None and V.shown_preset(Materials()) is None
+
+
+# ---- words ----------------------------------------------------------------------------------------
+def test_a_refused_move_is_said_in_plain_words():
+    b = Building(levels=(Level("L0", 3.0, (0, 0, 12, 9),
+                               rooms=(Room("R1", (0, 0, 2, 2)), Room("R2", (2, 0, 4, 2)), Room("R3", (4, 0, 4.5, 2)),
+                                      Room("R4", (4.55, 0, 9.65, 5)))),))
+    moved = V.move_element(b, 0, "R4", 5.0, 0.0, 0.05)
+    with pytest.raises(Exception) as err:
+        moved.validated()
+    assert "levels[0].rooms[3].rect" in str(err.value)             # the document's path …
+    text = V.refusal_message("Move R4", "R4", err.value, b)
+    assert text == "Move R4: R4 would leave the boundary; it stays at x 4.55–9.65 m, y 0–5 m"   # … never shown
+
+
+def test_every_automatic_change_says_what_and_why():
+    b = Building(levels=(Level("L0", 3.0, (0, 0, 12, 9), stairs=(Stair("S1", (2.0, 1.0, 3.9, 5.4), "+y"),)),
+                         Level("L1", 3.0, (0, 0, 12, 9))))
+    r = check_building(b)
+    words = V.describe_adjustments(b, r.building, r.adjusted, V.adjustment_reasons(b))
+    assert "S1 resized from 1.90 × 4.40 m to 1.50 × 6.30 m" in words
+    assert "a stair is at most 1.5 m wide" in words and "landing" in words
+    assert "added void S1_void" in words and "head-room" in words
+
+
+def test_a_new_plan_is_stable_and_an_unstable_slab_is_named_with_its_span():
+    from lib.widgets.plan_page import blank_building
+    new = check_building(blank_building())
+    assert new.feasible
+    old_new = Building(levels=(Level("L0", 3.0, (0.0, 0.0, 12.0, 9.0)),))        # what New used to give
+    lv = check_building(old_new).levels[0]
+    assert lv.analysis.n_infeasible() == 1
+    assert V.unstable_reasons(lv.grid, lv.analysis) == [
+        "slab s0 (12.00 × 9.00 m) spans 9.00 m, over the 8 m a slab spans (§4.2): add a wall, a room or a beam"]
+
+
+def test_stage_counts_are_the_counts_of_the_grids_drawn():
+    from lib.solvers.structural import optimize_building
+    b = example("12_building_B")
+    opt = optimize_building(b, time_limit_s=60)
+    result = V.PlanResult(check=check_building(b), optimized=opt)
+    for stage in V.STAGES:
+        view = V.PlanView(stage=stage)
+        grid, _ = V.shown_grid(result, view)
+        (row,) = V.stage_rows(result, stage)
+        drawn = [p for p in V.overlay_prims(b, result, view) if isinstance(p, Circle)]
+        assert row["drawn"]["real_columns"] + row["drawn"]["wall_columns"] == len(drawn) == len(grid.columns)
+        assert row["drawn"]["real_columns"] == sum(p.radius_px == 6.0 for p in drawn)
+    (initial,) = V.stage_rows(result, "initial")
+    assert initial["added"] == {"real_columns": 0, "wall_columns": 0, "real_beams": 0}
