@@ -743,14 +743,20 @@ def stage_rows(result: PlanResult, stage: str) -> list[dict]:
 
 
 def utilisation_colour(u: float) -> str:
-    """Green (0) → yellow (0.5) → orange (1) for ω/Ω; over 1 is red (§4.5, eq. 10–17)."""
+    """Green (0) → yellow (0.5) → orange (1) for ω/Ω; over 1 is red (§4.5, eq. 10–17).
+
+    Examples
+    --------
+    >>> utilisation_colour(0.0), utilisation_colour(1.0), utilisation_colour(1.2)
+    ('#3caa3c', '#ff783c', '#e5484d')
+    """
     if u > 1.0 + 1e-9:
         return FAIL
     u = max(0.0, min(1.0, u))
     if u < 0.5:
         r, g = int(60 + 390 * u), 170
-    else:
-        r, g = 255, int(200 - 140 * (u - 0.5) * 2)
+    else:   # orange at 1, so that red means "over capacity" only
+        r, g = 255, int(200 - 80 * (u - 0.5) * 2)
     return f"#{min(r, 255):02x}{max(g, 0):02x}3c"
 
 
@@ -833,13 +839,13 @@ def _member_colour(view: PlanView, kind: str, ok: bool, load, cap, ratio, is_wal
 
 def plan_prims(building: Building, view: PlanView, wall_px: float = 3.0) -> list[Prim]:
     """The plan of the level shown, with the level below as a dashed ghost to align walls."""
-    out: list[Prim] = []
     k = min(view.level, len(building.levels) - 1)
-    if k > 0:
+    out = plan_scene(building, k, wall_px)
+    if k > 0:   # over the plan's fills, or the rooms would hide it
         below = building.levels[k - 1]
-        out += [rect_poly(r, stroke="#b8c0d0", width_px=1, dash=True)
+        out += [rect_poly(r, stroke="#9aa6bd", width_px=1, dash=True)
                 for r in [below.boundary, *[x.rect for x in below.rooms]]]
-    return out + plan_scene(building, k, wall_px)
+    return out
 
 
 def overlay_prims(building: Building, result: Optional[PlanResult], view: PlanView) -> list[Prim]:

@@ -147,8 +147,8 @@ class PlanEditor:
             self.view.on_wheel(lambda dx, dy: False)        # the canvas zooms about the pointer
         else:  # ipycanvas 0.14.3's own events on the top layer, same meanings
             top = self.view.layer("interaction")
-            top.on_key_down(lambda *a: self._guard("Key", lambda: self._on_key(*a)))
-            top.on_mouse_wheel(lambda dx, dy: self._guard("Zoom", lambda: self._on_wheel(dx, dy)))
+            top.on_key_down(lambda *a: self.guard("Key", lambda: self._on_key(*a)))
+            top.on_mouse_wheel(lambda dx, dy: self.guard("Zoom", lambda: self._on_wheel(dx, dy)))
 
         self.tools = W.ToggleButtons(options=TOOLS, value="select", style={"button_width": "84px"},
                                      tooltips=TOOL_TIPS)
@@ -160,9 +160,9 @@ class PlanEditor:
                                     layout=W.Layout(width="auto"))
         self.delete_button = W.Button(description="Delete", disabled=True, tooltip="Delete the selection (Delete)",
                                       layout=W.Layout(width="auto"))
-        self.undo_button.on_click(lambda _b: self._guard("Undo", self.undo))
-        self.redo_button.on_click(lambda _b: self._guard("Redo", self.redo))
-        self.delete_button.on_click(lambda _b: self._guard("Delete", self.delete_selected))
+        self.undo_button.on_click(lambda _b: self.guard("Undo", self.undo))
+        self.redo_button.on_click(lambda _b: self.guard("Redo", self.redo))
+        self.delete_button.on_click(lambda _b: self.guard("Delete", self.delete_selected))
 
         self.level_picker = W.Dropdown(description="Level", layout=W.Layout(width="230px"),
                                        style={"description_width": "44px"})
@@ -172,8 +172,8 @@ class PlanEditor:
                                          tooltip="Add a level above this one with the same envelope")
         self.remove_level_button = W.Button(description="Remove level", layout=W.Layout(width="auto"),
                                             tooltip="Remove the level shown")
-        self.add_level_button.on_click(lambda _b: self._guard("Add level", self.add_level))
-        self.remove_level_button.on_click(lambda _b: self._guard("Remove level", self.remove_level))
+        self.add_level_button.on_click(lambda _b: self.guard("Add level", self.add_level))
+        self.remove_level_button.on_click(lambda _b: self.guard("Remove level", self.remove_level))
 
         self._build_properties()
         self.side_panel = W.VBox([self.props_box], layout=W.Layout(width="330px", padding="0 0 0 10px"))
@@ -217,6 +217,15 @@ class PlanEditor:
     @property
     def results(self) -> dict:
         return dict(self.state.result.checks)
+
+    @property
+    def rendering(self) -> bool:
+        """True while render sets the widgets (their callbacks must not edit then)."""
+        return self._rendering
+
+    def reanalyze(self) -> None:
+        """Run the analyses of the document again (after a page registers its analyzer)."""
+        self.set_state(replace(self.state, result=self._analyze(self.state.building)))
 
     # ---- extension points -----------------------------------------------------------------
     def add_check(self, name: str, run: Callable[[Building], object], draw: Callable) -> None:
@@ -638,7 +647,8 @@ class PlanEditor:
         self.apply(V.remove_level(self.building, self.level_index), f"Remove level {lv.id}",
                    level=max(self.level_index - 1, 0), selected=None)
 
-    def _guard(self, action: str, fn) -> None:
+    def guard(self, action: str, fn) -> None:
+        """Run ``fn``; on an exception say what failed and keep the plan as it was."""
         try:
             fn()
         except Exception as exc:
@@ -651,7 +661,7 @@ class PlanEditor:
     def _from_widget(self, action: str, fn) -> None:
         """A widget's callback: ignored while render sets the widget, guarded otherwise."""
         if not self._rendering:
-            self._guard(action, fn)
+            self.guard(action, fn)
 
     # ---- properties panel -----------------------------------------------------------------
     def _build_properties(self) -> None:

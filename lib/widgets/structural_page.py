@@ -112,7 +112,7 @@ class StructurePage(PlanPage):
                                         layout=W.Layout(width="auto"),
                                         tooltip="Add and move columns and beams until every element carries its load")
         self.optimize_button.on_click(lambda _b: self._guard("Stabilize and optimize", self.start_optimize))
-        self.stage = W.ToggleButtons(options=STAGES, value="laid out", style={"button_width": "88px"},
+        self.stage = W.ToggleButtons(options=STAGES, value="laid out", style={"button_width": "84px"},
                                      tooltips=["The grid of the plan as drawn", "After stabilization (§5)",
                                                "After merging columns", "After the layout optimization"],
                                      layout=W.Layout(display="none"))
@@ -153,7 +153,7 @@ class StructurePage(PlanPage):
         ed.adjuster = self._adjust
         ed.set_drag_check(self._drag_check)
         ed.add_renderer(self._render)
-        ed.set_state(replace(ed.state, result=ed._analyze(ed.building)))
+        ed.reanalyze()
 
     # ---- analysis after every change ------------------------------------------------------
     def _reference_level(self, building: Building) -> int:
@@ -256,10 +256,10 @@ class StructurePage(PlanPage):
         grid, a = V.shown_grid(r, v)
         bad = a.n_infeasible()
         n_slabs = sum(not sl.is_void for sl in grid.slabs)
-        head = "stabilization result (Accept or Discard)" if r.optimized is not None else "the plan"
+        head = "stabilization to Accept or Discard" if r.optimized is not None else "the plan"
         state = ("<span style='color:#1a7f37'>stable</span>" if a.feasible else
                  f"<span style='color:{FAIL}'>{bad} element{'s' if bad != 1 else ''} unstable</span>")
-        out = (f"<b>Level {lv.index}</b> ({head}): {len(grid.columns)} columns, {len(grid.beams)} beams, "
+        out = (f"<b>Level {lv.index}</b>, {head}: {len(grid.columns)} columns, {len(grid.beams)} beams, "
                f"{n_slabs} slab{'s' if n_slabs != 1 else ''}; {state}")
         if r.optimized is None:
             out += f"; checked in {1000 * self.last_check_s:.0f} ms"
@@ -288,7 +288,9 @@ class StructurePage(PlanPage):
                      + "".join(f"<td>{a[k]:+d}</td>" for k in ("real_columns", "wall_columns", "real_beams"))
                      + f"<td>{'stable' if row['feasible'] else 'unstable'}</td></tr>")
         opt = r.optimized
-        msg = f"<br><small>{html.escape(opt.message)}</small>" if opt.message else ""
+        state = "stable: every element carries its load" if opt.feasible else "still unstable"
+        msg = (f"<br><small><b>{html.escape(opt.mode)}, stopped: {html.escape(opt.status)}</b> — {state}"
+               f"{'. ' + html.escape(opt.message) if opt.message else ''}</small>")
         return (f"<small>Stage “{html.escape(stage)}”, counted on the grids drawn:</small>"
                 f"<table style='font-size:12px'><tr><th>level</th>{head}<th></th></tr>{body}</table>"
                 f"<small>{html.escape(ABBREVIATIONS)}</small>{msg}")
@@ -306,11 +308,11 @@ class StructurePage(PlanPage):
 
     # ---- widget callbacks: edits and view changes -------------------------------------------
     def _widget(self, action: str, fn) -> None:
-        if not self.editor._rendering:
+        if not self.editor.rendering:
             self._guard(action, fn)
 
     def _guard(self, action: str, fn) -> None:
-        self.editor._guard(action, fn)
+        self.editor.guard(action, fn)
 
     def _rule_chosen(self, ident) -> None:
         if ident and (ident == "boundary" or self.editor.building.find(ident) is not None):

@@ -54,7 +54,7 @@ def test_utilisation_colours_each_column_by_its_load_over_capacity():
 
 def test_utilisation_scale_end_points():
     assert V.utilisation_colour(0.0) == "#3caa3c"       # r 60, g 170
-    assert V.utilisation_colour(1.0) == "#ff3c3c"       # r 255, g 200 - 140
+    assert V.utilisation_colour(1.0) == "#ff783c"       # orange: r 255, g 200 - 80
     assert V.utilisation_colour(1.01) == V.FAIL
 
 
