@@ -694,8 +694,9 @@ class PlanEditor:
         lv = doc.levels[s.view.level]
         rows: list = [self.prop_title]
         if ident is None:
-            self.prop_title.value = ("<b>Nothing selected</b><br><small>Click an element; drag to move, drag a side "
-                                     "to resize; Delete removes it, arrows nudge it.</small>")
+            self.prop_title.value = ("<b>Nothing selected</b><div style='font-size:12px;line-height:1.35'>Click an "
+                                     "element; drag to move it, drag a side to resize it; Delete removes it, the "
+                                     "arrow keys nudge it, Esc cancels a drag.</div>")
         elif ident == "boundary":
             self.prop_title.value = f"<b>Boundary</b> of level {lv.id}"
             self._set_rect_fields(lv.boundary)

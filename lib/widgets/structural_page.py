@@ -50,6 +50,12 @@ ABBREVIATIONS = ("RC real columns, WC wall columns, RB real beams (Table 1); ω 
                  "β share of a wall column's load taken by the wall (§4.5)")
 
 
+def _small(text: str, colour: str = "") -> str:
+    """HTML for a panel's small text (ipywidgets' HTML has a 28 px line height of its own)."""
+    c = f";color:{colour}" if colour else ""
+    return f"<div style='font-size:12px;line-height:1.35{c}'>{text}</div>"
+
+
 def _swatches(items) -> str:
     out = []
     for colour, shape, words in items:
@@ -134,13 +140,13 @@ class StructurePage(PlanPage):
         self.fe_summary = W.HTML("")
 
         element_box = W.VBox([ed.props_box])
-        rules_box = W.VBox([W.HTML("<small>Click a rule to select its element.</small>"), self.rules_list])
+        rules_box = W.VBox([W.HTML(_small("Click a rule to select its element.")), self.rules_list])
         materials_box = W.VBox([self.preset, *self.mat_fields.values(), self.per_floor])
         optimize_box = W.VBox([W.HBox([self.global_mode, self.time_limit]), self.optimize_button, self.stage,
                                W.HBox([self.accept_button, self.discard_button]), self.metrics_table])
-        fe_box = W.VBox([W.HTML("<small>The tributary split of §4.4 treats each slab as simply supported; a "
-                                "finite-element model of each level shows where continuity loads a column or "
-                                "wall beam more.</small>"), self.fe_button, self.fe_summary])
+        fe_box = W.VBox([W.HTML(_small("The tributary split of §4.4 treats each slab as simply supported; a "
+                                       "finite-element model of each level shows where continuity loads a column "
+                                       "or wall beam more.")), self.fe_button, self.fe_summary])
         self.panel_tabs = W.Tab(children=[element_box, rules_box, materials_box, optimize_box, fe_box],
                                 layout=W.Layout(width="420px"))
         for i, name in enumerate(("Element", "Rules", "Materials", "Stabilize", "FE check")):
@@ -219,8 +225,8 @@ class StructurePage(PlanPage):
         self.legend.value = _swatches(V.legend(v, r))
         self.summary.value = self._summary_html(s)
         text = V.describe_target(r, v) if v.target is not None else ""
-        self.info.value = (f"<small>{html.escape(text)}</small>" if text else
-                           "<small style='color:#666'>Hover a column or beam for its load ω and capacity Ω.</small>")
+        self.info.value = (_small(html.escape(text)) if text else
+                           _small("Hover a column or beam for its load ω and capacity Ω.", "#666"))
         # rules
         options = []
         if r.check is not None:
@@ -238,8 +244,8 @@ class StructurePage(PlanPage):
             w.value = getattr(m, key)
         per = [lv.C_col_kN for lv in b.levels]
         self.per_floor.value = ("" if all(c is None for c in per) else
-                                "<small>C_col per floor (ground first): " +
-                                ", ".join(f"{c if c is not None else m.C_col_kN:g}" for c in per) + " kN</small>")
+                                _small("C_col per floor (ground first): " +
+                                       ", ".join(f"{c if c is not None else m.C_col_kN:g}" for c in per) + " kN"))
         # stabilization
         has = r.optimized is not None
         self.stage.layout.display = "flex" if has else "none"
@@ -289,11 +295,11 @@ class StructurePage(PlanPage):
                      + f"<td>{'stable' if row['feasible'] else 'unstable'}</td></tr>")
         opt = r.optimized
         state = "stable: every element carries its load" if opt.feasible else "still unstable"
-        msg = (f"<br><small><b>{html.escape(opt.mode)}, stopped: {html.escape(opt.status)}</b> — {state}"
-               f"{'. ' + html.escape(opt.message) if opt.message else ''}</small>")
-        return (f"<small>Stage “{html.escape(stage)}”, counted on the grids drawn:</small>"
-                f"<table style='font-size:12px'><tr><th>level</th>{head}<th></th></tr>{body}</table>"
-                f"<small>{html.escape(ABBREVIATIONS)}</small>{msg}")
+        msg = (f"<br><b>{html.escape(opt.mode)}, stopped: {html.escape(opt.status)}</b> — {state}"
+               f"{'. ' + html.escape(opt.message) if opt.message else ''}")
+        return _small(f"Stage “{html.escape(stage)}”, counted on the grids drawn:"
+                      f"<table style='font-size:12px;line-height:1.3'><tr><th>level</th>{head}<th></th></tr>{body}"
+                      f"</table>{html.escape(ABBREVIATIONS)}{msg}")
 
     @staticmethod
     def _fe_html(r: PlanResult, v) -> str:
@@ -301,10 +307,10 @@ class StructurePage(PlanPage):
             return ""
         ratios = V.fe_ratios(r.fe, v.level)
         if not ratios:
-            return "<small>The FE check gave no ratios for this level.</small>"
+            return _small("The FE check gave no ratios for this level.")
         worst = max(ratios, key=ratios.get)
-        return (f"<small>Level {v.level}: FE load / tributary load from {min(ratios.values()):.2f} to "
-                f"{ratios[worst]:.2f} ({html.escape(worst)}); shown with “FE / tributary”.</small>")
+        return _small(f"Level {v.level}: FE load / tributary load from {min(ratios.values()):.2f} to "
+                      f"{ratios[worst]:.2f} ({html.escape(worst)}); shown with “FE / tributary”.")
 
     # ---- widget callbacks: edits and view changes -------------------------------------------
     def _widget(self, action: str, fn) -> None:

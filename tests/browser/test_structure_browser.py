@@ -1,0 +1,155 @@
+"""The Structure tab in Chromium at 1280×800 through Voila: what a teacher sees and does."""
+import pathlib
+import time
+
+import pytest
+
+from lib.interaction import ViewTransform
+from lib.model import Building
+from lib.views.plan import scene_bounds
+
+pytestmark = pytest.mark.browser
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+DEFAULT = ROOT / "examples/buildings/02_house_two_storey.json"
+
+
+@pytest.fixture
+def structure(browser, voila, app_page_class):
+    ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+    page = ctx.new_page()
+    app = app_page_class(page, voila.url).open()
+    yield app
+    ctx.close()
+
+
+def to_page(app, x_m, y_m, building=None):
+    b = building or Building.from_json(DEFAULT.read_text())
+    box = app.plan_canvas_box()
+    t = ViewTransform.fit(scene_bounds(b), box["width"], box["height"])
+    x, y = t.to_screen(x_m, y_m)
+    return box["x"] + x, box["y"] + y
+
+
+def real_drag(page, a, b, steps=12):
+    page.mouse.move(*a)
+    page.mouse.down()
+    for k in range(1, steps + 1):
+        page.mouse.move(a[0] + (b[0] - a[0]) * k / steps, a[1] + (b[1] - a[1]) * k / steps)
+        time.sleep(0.03)
+    page.mouse.up()
+
+
+def wait_value(locator, value, timeout_s=10.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and locator.input_value() != value:
+        time.sleep(0.05)
+    return locator.input_value()
+
+
+def show_panel(page, name: str) -> None:
+    """Bring a panel of the side bar into view (one of its tabs)."""
+    tab = page.get_by_role("tab", name=name)
+    if tab.count():
+        tab.first.click()
+        time.sleep(0.3)
+
+
+def chosen(select) -> str:
+    return select.evaluate("s => s.options[s.selectedIndex].text").replace("\xa0", " ")
+
+
+def upload(app, path):
+    with app.page.expect_file_chooser() as chooser:
+        app.page.locator(".jupyter-widgets.widget-upload").first.click()
+    chooser.value.set_files(str(path))
+
+
+def test_materials_follow_open_and_examples(structure):
+    app = structure
+    page = app.page
+    show_panel(page, "Materials")
+    c_col = app.field("C_col kN")
+    preset = page.locator(".widget-dropdown:has(label:text-is('Preset')) select")
+    upload(app, ROOT / "examples/buildings/11_building_A.json")
+    app.wait_status("Opened 11_building_A.json")
+    assert wait_value(c_col, "20000") == "20000"
+    assert chosen(preset) == "Building A (Table 2)"
+    examples = page.locator(".widget-dropdown:has(label:text-is('Examples')) select")
+    labels = [t.replace("\xa0", " ") for t in examples.evaluate("s => [...s.options].map(o => o.text)")]
+    examples.select_option(index=next(i for i, t in enumerate(labels) if "building D" in t))
+    app.wait_status("14_building_D")
+    d = Building.from_json((ROOT / "examples/buildings/14_building_D.json").read_text())
+    expected = f"{d.materials.C_col_kN:g}"
+    assert wait_value(c_col, expected) == expected
+    assert wait_value(app.field("C_wall kN/m²"), f"{d.materials.C_wall_kN_m2:g}") == f"{d.materials.C_wall_kN_m2:g}"
+    assert chosen(preset) == "Building D (Table 2)"
+    page.get_by_role("button", name="New", exact=True).click()
+    app.wait_status("New")
+    assert wait_value(c_col, "10000") == "10000"
+    assert chosen(preset) == "Custom"
+
+
+def test_a_refused_drag_shows_the_real_place_in_plain_words(structure):
+    app = structure
+    page = app.page
+    x, y = to_page(app, 3.0, 2.25)                 # the Living room G1 (0, 0, 6, 4.5)
+    real_drag(page, (x, y), (x, y - 400))          # far out of the boundary
+    text = app.wait_status("would leave the boundary")
+    assert "levels[" not in text and "it stays at x 0–6 m, y 0–4.5 m" in text
+    top = page.locator(".archistat-status").bounding_box()
+    assert top["y"] + top["height"] <= 800                              # in view at 1280×800
+    assert wait_value(app.field("y0 (m)"), "0") == "0" and app.field("y1 (m)").input_value() == "4.5"
+
+
+def test_keys_and_wheel_on_the_canvas(structure):
+    app = structure
+    page = app.page
+    x, y = to_page(app, 3.0, 2.25)
+    page.mouse.click(x, y)                         # selects G1 and gives the canvas the focus
+    time.sleep(0.8)
+    page.keyboard.press("Delete")
+    app.wait_status("Delete G1")
+    for key, said in (("Control+z", "Undid"), ("Control+Shift+Z", "Redid"), ("Control+z", "Undid"),
+                      ("Control+y", "Redid"), ("Control+z", "Undid")):
+        page.keyboard.press(key)
+        app.wait_status(said)
+    before = app.inked_pixels()
+    page.mouse.move(*to_page(app, 0.0, 0.0))
+    for _ in range(3):
+        page.mouse.wheel(0, -120)
+        time.sleep(0.3)
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and app.inked_pixels() == before:
+        time.sleep(0.1)
+    assert app.inked_pixels() != before            # the view zoomed (about the corner under the pointer)
+
+
+CUT_LABELS = """() => {
+    const out = [];
+    const sel = '.widget-label, .widget-toggle-button, button, .widget-checkbox label, .lm-TabBar-tabLabel';
+    for (const el of document.querySelectorAll(sel)) {
+        if (!el.offsetParent || !el.textContent.trim()) continue;
+        if (el.scrollWidth > el.clientWidth + 1) out.push(el.textContent.trim());
+    }
+    return out;
+}"""
+
+
+def test_no_label_of_the_structure_tab_is_cut(structure):
+    """Every panel, with a window selected (its Height field) and the stages of a stabilization shown."""
+    app = structure
+    page = app.page
+    cut = []
+    page.mouse.click(*to_page(app, 3.0, 0.0))          # the window GW1 on the south wall
+    time.sleep(1.0)
+    cut += page.evaluate(CUT_LABELS)
+    show_panel(page, "Stabilize")
+    page.get_by_role("button", name="Stabilize and optimize").click()
+    page.get_by_role("button", name="Accept", exact=True).wait_for(timeout=5000)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and page.get_by_role("button", name="Accept", exact=True).is_disabled():
+        time.sleep(0.2)
+    for tab in ("Element", "Rules", "Materials", "Stabilize", "FE check"):
+        show_panel(page, tab)
+        cut += page.evaluate(CUT_LABELS)
+    assert sorted(set(cut)) == []
