@@ -255,8 +255,13 @@ class PlanEditor:
     def say(self, text: str, level: str = "info") -> None:
         self.set_state(replace(self.state, message=self.message(level, text)))
 
-    def _analyze(self, building: Building) -> PlanResult:
-        result = self.analyzer(building) if self.analyzer is not None else PlanResult()
+    def _analyze(self, building: Building, known: Optional[PlanResult] = None) -> PlanResult:
+        """The analyses of ``building``: the page's analyzer (or ``known``, already computed for
+        it), then the registered checks."""
+        if known is not None:
+            result = known
+        else:
+            result = self.analyzer(building) if self.analyzer is not None else PlanResult()
         checks = []
         for name, run, _ in self.checks:
             try:
@@ -289,9 +294,10 @@ class PlanEditor:
         text, flash, note = f"{label}", frozenset(), ""
         fix = self.adjuster(building, result) if self.adjuster is not None else None
         if fix is not None:
-            fixed, fix_label, fix_text, ids = fix
+            fixed, fix_label, fix_text, ids = fix[:4]
+            known = fix[4] if len(fix) > 4 else None
             self.history.push(fix_label, building, fixed)
-            building, result = fixed, self._analyze(fixed)
+            building, result = fixed, self._analyze(fixed, known)
             text, flash, note = f"{label}; {fix_text}", frozenset(ids), fix_text
         self.state = PlanState(building, result, replace(view, flash=flash, note=note), None,
                                self.message("info", text))
@@ -328,9 +334,10 @@ class PlanEditor:
         text, flash, note = label + self._dropped(), frozenset(), ""
         fix = self.adjuster(new, result) if self.adjuster is not None else None
         if fix is not None:
-            fixed, fix_label, fix_text, ids = fix
+            fixed, fix_label, fix_text, ids = fix[:4]
+            known = fix[4] if len(fix) > 4 else None
             self.history.push(fix_label, new, fixed)
-            new, result = fixed, self._analyze(fixed)
+            new, result = fixed, self._analyze(fixed, known)
             text, flash, note = f"{text}; {fix_text}", frozenset(ids), fix_text
         view = self._view_for(new, self.state.view, flash=flash, note=note, **view_changes)
         self.state = PlanState(new, result, view, None, self.message("info", text))

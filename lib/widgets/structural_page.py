@@ -173,15 +173,17 @@ class StructurePage(PlanPage):
         return PlanResult(check=result, pending=pending)
 
     def _adjust(self, building: Building, result: PlanResult):
-        """What the consistency check changes, as (new plan, undo label, words, ids) or None."""
+        """What the consistency check changes, as (new plan, undo label, words, ids, its analysis) or None."""
         r = result.check
         if r is None or not r.adjusted or r.building == building:
             return None
         ids = list(r.adjusted)
         reasons = V.adjustment_reasons(building, self._reference_level(building))
         words = V.describe_adjustments(building, r.building, ids, reasons)
+        # the check already built the grids of the adjusted plan: that is its analysis
+        known = PlanResult(check=replace(r, adjusted=()))
         return (r.building, "Consistency check: adjusted " + ", ".join(ids[:6]),
-                f"consistency check (§3.3): {words or 'adjusted ' + ', '.join(ids)}", set(ids))
+                f"consistency check (§3.3): {words or 'adjusted ' + ', '.join(ids)}", set(ids), known)
 
     def _drag_check(self, building: Building, element_id: str) -> set:
         """During a drag, a stair wider than 1.5 m turns red at once (§3.3)."""
