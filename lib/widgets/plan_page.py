@@ -8,7 +8,6 @@ PNG and SVG show what the canvas shows, in the colouring shown.
 from __future__ import annotations
 
 import importlib
-import importlib.util
 import pathlib
 import re
 from typing import Optional
@@ -89,24 +88,28 @@ class PlanPage(Page):
             self.set_document(parts["building"], "Restored the building")
 
     def exports(self) -> list:
-        """DXF (CAD) and IFC (BIM) of the plan, through ``lib.exchange`` when it is installed."""
-        if importlib.util.find_spec("lib.exchange") is None:
+        """DXF (CAD) and IFC (BIM) of the plan through ``lib.exchange`` (imported lazily; none when
+        it is not installed). The file is made when asked for, from the document shown then; the
+        DXF draws the structural grid when the tab shows it."""
+        try:
+            exchange = importlib.import_module("lib.exchange")
+        except ImportError:
             return []
         building = self.editor.building
-        name = _slug(building.name, "building")
+        mime = dict(EXPORT_MIME, **getattr(exchange, "MIME", {}))
 
-        def make(fmt):
-            def produce() -> bytes:
-                exchange = importlib.import_module("lib.exchange")
-                return exchange.export(self.editor.building, fmt)
-            return produce
+        def name(fmt: str) -> str:
+            if hasattr(exchange, "filename_for"):
+                return exchange.filename_for(building, fmt)
+            return f"{_slug(building.name, 'building')}.{fmt}"
 
-        try:
-            mime = dict(EXPORT_MIME, **getattr(importlib.import_module("lib.exchange"), "MIME", {}))
-        except Exception:
-            mime = EXPORT_MIME
-        return [("DXF (CAD)", f"{name}.dxf", mime["dxf"], make("dxf")),
-                ("IFC (BIM)", f"{name}.ifc", mime["ifc"], make("ifc"))]
+        def dxf() -> bytes:
+            return exchange.export(self.editor.building, "dxf", structure=self.editor.state.view.show_grid)
+
+        def ifc() -> bytes:
+            return exchange.export(self.editor.building, "ifc")
+
+        return [("DXF (CAD)", name("dxf"), mime["dxf"], dxf), ("IFC (BIM)", name("ifc"), mime["ifc"], ifc)]
 
     def _scene(self):
         s = self.editor.state

@@ -399,12 +399,11 @@ def test_project_parts_and_exports(page_b, monkeypatch, examples):
     assert page.project_parts()["building"] is editor.building
     page.set_project_parts({"building": examples["11_building_A"]})
     assert editor.building.name == examples["11_building_A"].name
-    exchange = types.ModuleType("lib.exchange")
-    exchange.__spec__ = importlib.machinery.ModuleSpec("lib.exchange", None)
-    exchange.MIME = {"dxf": "image/vnd.dxf", "ifc": "application/x-step"}
-    exchange.export = lambda doc, fmt: f"{fmt}:{doc.name}".encode()
-    monkeypatch.setitem(sys.modules, "lib.exchange", exchange)
-    rows = page.exports()
+    rows = page.exports()                          # lib.exchange itself
     assert [(label, name.rsplit(".", 1)[1], mime) for label, name, mime, _ in rows] == [
         ("DXF (CAD)", "dxf", "image/vnd.dxf"), ("IFC (BIM)", "ifc", "application/x-step")]
-    assert rows[0][3]() == f"dxf:{editor.building.name}".encode()
+    dxf, ifc = rows[0][3](), rows[1][3]()
+    assert b"SECTION" in dxf[:200] and b"ENTITIES" in dxf
+    assert ifc.startswith(b"ISO-10303-21") and b"IFCWALL" in ifc.upper()
+    monkeypatch.setitem(sys.modules, "lib.exchange", None)     # not installed: no entries, no error
+    assert page.exports() == []
