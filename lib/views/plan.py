@@ -718,11 +718,42 @@ def shown_grid(result: Optional[PlanResult], view: PlanView):
     return lv.grid, lv.analysis
 
 
+def beam_runs(beams) -> int:
+    """Straight runs among axis-aligned beam segments: collinear segments that touch are one
+    run, as a person counts the lines drawn (and as Table 1 counts real beams)."""
+    lines: dict = {}
+    for b in beams:
+        if abs(b.y1 - b.y0) < 1e-9:
+            key, lo, hi = ("h", round(b.y0, 6)), min(b.x0, b.x1), max(b.x0, b.x1)
+        else:
+            key, lo, hi = ("v", round(b.x0, 6)), min(b.y0, b.y1), max(b.y0, b.y1)
+        lines.setdefault(key, []).append((lo, hi))
+    n = 0
+    for spans in lines.values():
+        end = None
+        for lo, hi in sorted(spans):
+            if end is None or lo > end + 1e-6:
+                n += 1
+                end = hi
+            else:
+                end = max(end, hi)
+    return n
+
+
 def member_counts(grid) -> dict:
-    """Real columns, wall columns and real beams of a grid (the counts of Table 1)."""
+    """Real columns, wall columns and real beams (straight runs) of a grid: Table 1's counts.
+
+    Examples
+    --------
+    >>> from lib.solvers.structural.grid import Beam as GridBeam, Grid
+    >>> segs = (GridBeam("b0", "real", 0, 1, 0, 0, 2, 0), GridBeam("b1", "real", 1, 2, 2, 0, 5, 0),
+    ...         GridBeam("b2", "real", 3, 4, 0, 3, 5, 3), GridBeam("b3", "wall", 0, 3, 0, 0, 0, 3))
+    >>> member_counts(Grid(0, (), segs, (), 3.0))["real_beams"]
+    2
+    """
     return {"real_columns": sum(not c.is_wall for c in grid.columns),
             "wall_columns": sum(c.is_wall for c in grid.columns),
-            "real_beams": sum(b.kind != "wall" for b in grid.beams)}
+            "real_beams": beam_runs([b for b in grid.beams if b.kind != "wall"])}
 
 
 def stage_rows(result: PlanResult, stage: str) -> list[dict]:

@@ -401,8 +401,9 @@ class StructurePage(PlanPage):
         new = result.optimized if result.optimized is not None else result.building
         # the result leaves the state with the edit it becomes (so the edit does not call it dropped)
         ed.state = replace(ed.state, result=replace(r, optimized=None))
+        still = "" if result.feasible else "; the plan is still unstable with them"
         label = (f"Optimized structure accepted: {added['real_columns']} real columns and {added['real_beams']} "
-                 "real beams added to the plan (Undo takes them out)")
+                 f"real beams added to the plan{still} (Undo takes them out)")
         if not ed.apply(new, label):
             ed.say("Optimized structure accepted: the plan already held these columns and beams")
 
