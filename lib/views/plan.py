@@ -654,6 +654,7 @@ class PlanView:
     red: frozenset = frozenset()        # marked during a drag (a stair turning too wide)
     flash: frozenset = frozenset()      # just adjusted by the consistency check
     note: str = ""                      # what the consistency check changed last, in words
+    panel: str = "element"              # the side panel shown: element, rules, materials, stabilize, fe
 
 
 @dataclass(frozen=True)

@@ -288,8 +288,8 @@ class PlanEditor:
         building = building.validated()
         self.history.clear()
         self._gesture = None
-        view = PlanView(tool=self.state.view.tool, colour=self.state.view.colour,
-                        show_grid=self.state.view.show_grid)
+        old = self.state.view      # how the user looks at plans stays; what is selected goes
+        view = PlanView(tool=old.tool, colour=old.colour, show_grid=old.show_grid, panel=old.panel)
         result = self._analyze(building)
         text, flash, note = f"{label}", frozenset(), ""
         fix = self.adjuster(building, result) if self.adjuster is not None else None

@@ -46,6 +46,8 @@ MATERIAL_FIELDS = (("C_col_kN", "C_col kN", "Capacity of a real column (kN), Tab
                     "Strength under a concentrated load on a wall (kN/m²), Table 2", 1.0, 1e6),
                    ("C_ceil_kN_m2", "C_ceil kN/m²", "Load of a ceiling slab (kN/m²), Table 2", 0.1, 1000.0),
                    ("wall_thickness_m", "T_wall m", "Wall thickness (m)", 0.05, 2.0))
+PANELS = (("Element", "element"), ("Rules", "rules"), ("Materials", "materials"), ("Stabilize", "stabilize"),
+          ("FE check", "fe"))
 ABBREVIATIONS = ("RC real columns, WC wall columns, RB real beams (Table 1); ω load, Ω capacity (kN); "
                  "β share of a wall column's load taken by the wall (§4.5)")
 
@@ -147,10 +149,18 @@ class StructurePage(PlanPage):
         fe_box = W.VBox([W.HTML(_small("The tributary split of §4.4 treats each slab as simply supported; a "
                                        "finite-element model of each level shows where continuity loads a column "
                                        "or wall beam more.")), self.fe_button, self.fe_summary])
-        self.panel_tabs = W.Tab(children=[element_box, rules_box, materials_box, optimize_box, fe_box],
-                                layout=W.Layout(width="420px"))
-        for i, name in enumerate(("Element", "Rules", "Materials", "Stabilize", "FE check")):
-            self.panel_tabs.set_title(i, name)
+        # the side panels: one shown at a time, chosen by buttons (the view's ``panel``)
+        self.panels = {"element": element_box, "rules": rules_box, "materials": materials_box,
+                       "stabilize": optimize_box, "fe": fe_box}
+        self.panel_picker = W.ToggleButtons(options=PANELS, value="element", style={"button_width": "76px"},
+                                            tooltips=["The selected element's properties", "The rules the plan breaks",
+                                                      "Material constants (Table 2)", "Stabilize and optimize (§5)",
+                                                      "Finite-element check of the loads"])
+        self.panel_picker.observe(lambda ch: self._widget("Show panel", lambda: ed.update_view(panel=ch["new"])),
+                                  names="value")
+        self.panel_box = W.VBox([element_box], layout=W.Layout(width="420px", border="1px solid #dde2ea",
+                                                               padding="6px"))
+        self.panel_tabs = W.VBox([self.panel_picker, self.panel_box])
         head = W.VBox([self.summary, W.HBox([self.colour_mode]), self.show_grid, self.legend, self.info])
         ed.side_panel.children = (head, self.panel_tabs)
         ed.side_panel.layout.width = "430px"
@@ -238,7 +248,13 @@ class StructurePage(PlanPage):
         if tuple(self.rules_list.options) != options:
             self.rules_list.options = options
         self.rules_list.value = None
-        self.panel_tabs.set_title(1, f"Rules ({len(options)})" if options[0][1] is not None else "Rules")
+        picker = tuple((f"Rules ({len(options)})" if k == "rules" and options[0][1] is not None else label, k)
+                       for label, k in PANELS)
+        if tuple(self.panel_picker.options) != picker:
+            self.panel_picker.options = picker
+        self.panel_picker.value = v.panel
+        if tuple(self.panel_box.children) != (self.panels[v.panel],):
+            self.panel_box.children = (self.panels[v.panel],)
         # materials: the document's values, the preset that matches them or "Custom"
         m = b.materials
         self.preset.value = V.shown_preset(m) or "custom"
@@ -325,7 +341,7 @@ class StructurePage(PlanPage):
     def _rule_chosen(self, ident) -> None:
         if ident and (ident == "boundary" or self.editor.building.find(ident) is not None):
             self.editor.select(ident)
-            self.panel_tabs.selected_index = 0
+            self.editor.update_view(panel="element")
 
     def _material_set(self, key: str, value) -> None:
         b = self.editor.building
@@ -385,9 +401,8 @@ class StructurePage(PlanPage):
                 f"{added['real_columns']} real columns, {added['wall_columns']} wall columns and "
                 f"{added['real_beams']} real beams added, as drawn.{why} Accept writes them into the plan; "
                 "Discard drops them.")
-        ed.set_state(replace(s, result=r, view=replace(s.view, stage="laid out", target=None),
+        ed.set_state(replace(s, result=r, view=replace(s.view, stage="laid out", target=None, panel="stabilize"),
                              message=ed.message("info" if result.feasible else "error", text)))
-        self.panel_tabs.selected_index = 3
 
     def accept(self) -> None:
         ed = self.editor

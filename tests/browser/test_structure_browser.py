@@ -1,5 +1,6 @@
 """The Structure tab in Chromium at 1280×800 through Voila: what a teacher sees and does."""
 import pathlib
+import re
 import time
 
 import pytest
@@ -47,10 +48,10 @@ def wait_value(locator, value, timeout_s=10.0):
 
 
 def show_panel(page, name: str) -> None:
-    """Bring a panel of the side bar into view (one of its tabs)."""
-    tab = page.get_by_role("tab", name=name)
-    if tab.count():
-        tab.first.click()
+    """Bring a panel of the side bar into view (its button; "Rules" may read "Rules (2)")."""
+    button = page.get_by_role("button", name=re.compile(rf"^{re.escape(name)}( \(\d+\))?$"))
+    if button.count():
+        button.first.click()
         time.sleep(0.3)
 
 
