@@ -23,7 +23,6 @@ import html
 import importlib
 import time
 from dataclasses import replace
-from typing import Optional
 
 import ipywidgets as W
 
@@ -283,7 +282,9 @@ class StructurePage(PlanPage):
         head = "stabilization to Accept or Discard" if r.optimized is not None else "the plan"
         state = ("<span style='color:#1a7f37'>stable</span>" if a.feasible else
                  f"<span style='color:{FAIL}'>{bad} element{'s' if bad != 1 else ''} unstable</span>")
-        out = (f"<b>Level {lv.index}</b>, {head}: {len(grid.columns)} columns, {len(grid.beams)} beams, "
+        c = V.member_counts(grid)     # the counts of the stage table (Table 1), of the grid drawn
+        out = (f"<b>Level {lv.index}</b>, {head}: {c['real_columns']} real and {c['wall_columns']} wall columns, "
+               f"{c['real_beams']} real beam{'s' if c['real_beams'] != 1 else ''}, "
                f"{n_slabs} slab{'s' if n_slabs != 1 else ''}; {state}")
         if r.optimized is None:
             out += f"; checked in {1000 * self.last_check_s:.0f} ms"
