@@ -365,12 +365,17 @@ class StructurePage(PlanPage):
     # ---- stabilize and optimize (§5) --------------------------------------------------------
     def _background(self, label: str, work, done) -> None:
         building = self.editor.building
+        mine = []
 
         def fn(progress, cancel):
+            mine.append(cancel)
             self._cancels.append(cancel)
             return work(building, progress, cancel)
 
         def on_done(result):
+            for cancel in mine:
+                if cancel in self._cancels:
+                    self._cancels.remove(cancel)
             if self.editor.building is not building:
                 self.editor.say(f"{label}: the plan changed while it ran; its result was for the plan before and "
                                 "was discarded — run it again", "error")

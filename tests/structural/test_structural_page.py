@@ -407,3 +407,14 @@ def test_project_parts_and_exports(page_b, monkeypatch, examples):
     assert ifc.startswith(b"ISO-10303-21") and b"IFCWALL" in ifc.upper()
     monkeypatch.setitem(sys.modules, "lib.exchange", None)     # not installed: no entries, no error
     assert page.exports() == []
+
+
+def test_a_new_document_cancels_a_running_optimization_and_never_shows_its_result(page_b, examples):
+    app, editor, page = page_b
+    page.optimize_button.click()
+    running = list(page._cancels) or (time.sleep(0.2) or list(page._cancels))
+    page.set_document(examples["11_building_A"])
+    app.wait(120)
+    assert running and all(c.is_set() for c in running)          # the old plan's run was told to stop
+    assert page.optimized is None and editor.building.name == examples["11_building_A"].name
+    assert any("was discarded" in m for _, m in app.messages[-3:])
