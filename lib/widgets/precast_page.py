@@ -1,39 +1,47 @@
-"""The Precast tab: program editor, layout canvas (drag walls, swap rooms), casting and 3D views.
+"""The Precast tab (Liu et al. 2013): room program, connection graph, layout canvas, casting, 3D, steps.
 
-A thin view over ``lib.solvers.precast``: the page holds a ``Program`` and the latest
-``LayoutResult`` (with an undo history), draws them, and runs the solver in the
-background after every Generate, wall drag or swap.
+Wiring only. The page holds one immutable :class:`PrecastState` — the documents (the
+``Program`` and, through the latest result, its ``Layout``), the latest ``LayoutResult``, the
+layout moved by a drag while it is being optimized, and the view state (storey, selection,
+Layout / Casting / 3D / Steps, the wall being dragged, the graph's node positions) — and one
+:meth:`PrecastPage.render` that sets every widget from it after every change. Edits go through
+the pure functions of :mod:`lib.views.precast`; the canvas, SVG and PNG draw its ``scene`` with
+the one backend :mod:`lib.views.draw`; the solver runs in the background through
+``lib.solvers.precast``'s public functions.
 """
 from __future__ import annotations
 
-import base64
 import html
-import json
-
-import math
-import re
+import inspect
+import logging
 import pathlib
-from dataclasses import replace
-from typing import Optional
+import re
+from dataclasses import dataclass, field, replace
+from typing import Callable, Optional
 
 import ipywidgets as W
-import numpy as np
 
-from lib.model import DocumentError, Program, ProgramRoom, Weights
+from lib.interaction import ViewTransform
+from lib.model import Program, ProgramRoom
 from lib.model.program import ROOM_KINDS
-from lib.solvers.precast import (LayoutResult, find_segment, generate_layout, layout_variations, move_wall,
-                                 swap_rooms)
+from lib.solvers.precast import (Layout, LayoutResult, apply_swap, apply_wall_move, cast_layout, find_segment,
+                                 generate_layout, layout_variations, run_pipeline)
 from lib.solvers.precast.partition import check_program
+from lib.views import precast as V
+from lib.views.draw import draw_on_canvas, to_png, to_svg
 from lib.widgets.canvas import CanvasView
 from lib.widgets.page import Page
-from lib.widgets.precast_draw import hex_rgb, iso_walls, layout_svg, panel_strips, room_colour
+
+log = logging.getLogger("archistat")
 
 EXAMPLES_DIR = pathlib.Path(__file__).resolve().parents[2] / "examples" / "programs"
 DEFAULT_EXAMPLE = EXAMPLES_DIR / "02_two_bedroom_flat.json"
-MODES = ("Layout", "Casting", "3D", "Steps")
+MODES = V.MODES
 TIME_LIMIT_S = 8.0
 FIRST_VIEW_TIME_LIMIT_S = 2.0
-HISTORY_LENGTH = 50   # undo steps kept (each holds a layout and its casting)
+HISTORY_LENGTH = 50   # undo steps kept (each holds a program, a layout and its casting)
+STATUS_WORDS = {"time_limit": "it stopped at its time limit", "cancelled": "it was cancelled",
+                "direct_kept": "the optimized casting needed more cuts, so the direct one is kept"}
 
 
 def blank_program() -> Program:
@@ -43,126 +51,216 @@ def blank_program() -> Program:
                    outline_m=(9.0, 6.0), name="New program")
 
 
+def _slug(text: str, default: str) -> str:
+    return re.sub(r"[^A-Za-z0-9]+", "_", text or "").strip("_").lower() or default
+
+
+def canvas_input(view: CanvasView, on_key: Callable[[str, bool, bool, bool], bool],
+                 report: Callable[[str], None]) -> None:
+    """Wheel zoom about the pointer and keys on a focused canvas, per the shell's contract.
+
+    Uses ``CanvasView.on_key`` / ``on_wheel`` where the canvas base has them; otherwise the
+    top layer's ipycanvas ``on_key_down`` and ``on_mouse_wheel`` (ipycanvas 0.14.3), keeping
+    the last pointer position because the wheel event carries none.
+    """
+    def safe_key(key, shift=False, ctrl=False, meta=False):
+        try:
+            return bool(on_key(key, bool(shift), bool(ctrl), bool(meta)))
+        except Exception as exc:   # a key must never raise into the comm
+            log.exception("key %s failed", key)
+            report(f"{key} failed: {exc}")
+            return True
+
+    if hasattr(view, "on_key"):
+        view.on_key(safe_key)
+    else:
+        view.layer("interaction").on_key_down(safe_key)
+    if not hasattr(view, "on_wheel"):
+        top = view.layer("interaction")
+        last = [view.width_px / 2, view.height_px / 2]
+
+        def moved(x, y):
+            last[0], last[1] = x, y
+
+        def wheel(_dx, dy):
+            if dy:
+                view.zoom(0.85 if dy > 0 else 1 / 0.85, (last[0], last[1]))
+        top.on_mouse_move(moved)
+        top.on_mouse_wheel(wheel)
+
+
+def _accepts(fn, name: str) -> bool:
+    try:
+        return name in inspect.signature(fn).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+@dataclass(frozen=True)
+class PrecastState:
+    """Everything the Precast tab shows.
+
+    ``program`` is the document; ``result`` the latest solver result (its ``layout`` is the
+    layout document); ``pending`` the layout a drag or swap produced, shown while it is being
+    optimized; ``view`` the view state; ``keep_outline`` whether casting may move the outer walls;
+    ``variations`` the results of Variations; ``busy`` what is running; ``message`` the tab's
+    last message as ``(level, text)``.
+    """
+
+    program: Program
+    result: Optional[LayoutResult] = None
+    pending: Optional[Layout] = None
+    view: V.PrecastView = field(default_factory=V.PrecastView)
+    keep_outline: bool = False
+    variations: tuple = ()
+    busy: str = ""
+    message: tuple = ("info", "")
+
+    @property
+    def layout(self) -> Optional[Layout]:
+        """The layout on the canvas right now (the moved one while it is optimized)."""
+        return V.shown_layout(self.result, self.view, self.pending)[0]
+
+
 class PrecastPage(Page):
-    """Precast tab for ``Program`` documents (Liu et al. 2013)."""
+    """Precast tab for ``Program`` and ``Layout`` documents (Liu et al. 2013)."""
 
     title = "Precast"
-    document_types = ("program",)
+    document_types = ("program", "layout")
+    project_keys = ("program", "layout")
 
     def __init__(self, app):
         super().__init__(app)
-        self.program: Program = Program.from_json(DEFAULT_EXAMPLE.read_text())
-        self.result: Optional[LayoutResult] = None
-        self.history: list[LayoutResult] = []
-        self.variations: list[LayoutResult] = []
-        self.storey = 0
-        self.selected: Optional[str] = None
-        self._drag = None
-        self._graph_pos: dict[str, tuple[float, float]] = {}
-        self._graph_pick: Optional[str] = None
-        self._graph_drag: Optional[str] = None
-        self._syncing = False
+        self.state = PrecastState(Program.from_json(DEFAULT_EXAMPLE.read_text()))
+        self.history: list[PrecastState] = []
+        self.future: list[PrecastState] = []
+        self._job = 0
+        self._rendering = False
+        self._rows_key: tuple = ()
+        self._fit_key = None
+        self._variations_shown: tuple = ()
 
         # ---- program editor -------------------------------------------------------------
-        self.rooms_box = W.VBox(layout=W.Layout(max_height="300px", overflow="auto"))
+        self.rooms_box = W.VBox(layout=W.Layout(max_height="260px", overflow="auto"))
         self.add_room_button = W.Button(description="Add room", layout=W.Layout(width="auto"))
-        self.add_room_button.on_click(self.guarded("Add room")(lambda _b: self._add_room()))
+        self.add_room_button.on_click(self.guarded("Add room")(lambda _b: self._edit(V.add_room, self.state.view.storey)))
+        small = {"description_width": "62px"}
         self.outline_w = W.BoundedFloatText(description="Width m", min=1, max=200, step=0.1,
-                                            layout=W.Layout(width="150px"), style={"description_width": "60px"})
+                                            layout=W.Layout(width="150px"), style=small)
         self.outline_h = W.BoundedFloatText(description="Depth m", min=1, max=200, step=0.1,
-                                            layout=W.Layout(width="150px"), style={"description_width": "60px"})
-        self.storeys = W.BoundedIntText(description="Storeys", min=1, max=10, layout=W.Layout(width="130px"),
-                                        style={"description_width": "60px"})
+                                            layout=W.Layout(width="150px"), style=small)
+        self.storeys = W.BoundedIntText(description="Storeys", min=1, max=10, layout=W.Layout(width="120px"),
+                                        style=small)
         self.panels = W.Text(description="Panels m", continuous_update=False, layout=W.Layout(width="230px"),
-                             style={"description_width": "60px"})
+                             style=small, tooltip="Widths of the precast panels in the library, m")
         self.thickness = W.BoundedFloatText(description="Wall m", min=0.05, max=1.0, step=0.01,
-                                            layout=W.Layout(width="140px"), style={"description_width": "60px"})
+                                            layout=W.Layout(width="150px"), style=small)
         self.lambdas = {k: W.FloatSlider(value=1.0, min=0.0, max=5.0, step=0.1, description=f"λ {k}",
-                                         continuous_update=False, layout=W.Layout(width="260px"))
+                                         continuous_update=False, layout=W.Layout(width="300px"),
+                                         style={"description_width": "80px"})
                         for k in ("area", "aspect", "boundary", "precast")}
-        for wdg in (self.outline_w, self.outline_h, self.storeys, self.panels, self.thickness,
-                    *self.lambdas.values()):
-            wdg.observe(self.guarded("Edit program")(self._settings_changed), names="value")
-        self.graph = CanvasView(width_px=360, height_px=280, on_error=lambda a, e: self.error(f"{a} failed: {e}"))
+        self.keep_outline = W.Checkbox(value=False, description="Keep the outline (outer walls stay; cut panels instead)",
+                                       indent=False, layout=W.Layout(width="auto"))
+        self.outline_w.observe(self._on_widget(lambda v: self._edit(
+            V.edit_settings, outline_m=(v, self.state.program.outline_m[1]))), names="value")
+        self.outline_h.observe(self._on_widget(lambda v: self._edit(
+            V.edit_settings, outline_m=(self.state.program.outline_m[0], v))), names="value")
+        self.storeys.observe(self._on_widget(lambda v: self._edit(V.edit_settings, storeys=v)), names="value")
+        self.panels.observe(self._on_widget(lambda v: self._edit(V.edit_settings, panels_m=V.parse_panels(v))),
+                            names="value")
+        self.thickness.observe(self._on_widget(lambda v: self._edit(V.edit_settings, wall_thickness_m=v)),
+                               names="value")
+        for k, s in self.lambdas.items():
+            s.observe(self._on_widget(lambda v, k=k: self._edit(V.edit_settings, weights={k: v})), names="value")
+        self.keep_outline.observe(self._on_widget(self._keep_outline_changed, "Keep the outline"), names="value")
+
+        self.graph = CanvasView(width_px=400, height_px=290, on_error=lambda a, e: self.error(f"{a} failed: {e}"))
         self.graph.draw_grid = False
-        self.graph.fit((0, 0, 10, 8))
-        self.graph.on_draw(self._draw_graph)
-        self.graph.on_mouse(self._graph_mouse)
+        self.graph.fit(V.GRAPH_BOX)
+        self.graph.on_draw(self._draw_graph, layer="plan")
+        self.graph.on_mouse(self.guarded("Editing the connections")(self._graph_mouse))
+        canvas_input(self.graph, self._graph_key, self.error)
 
         # ---- layout view ------------------------------------------------------------------
-        self.view = CanvasView(width_px=760, height_px=520, on_error=lambda a, e: self.error(f"{a} failed: {e}"))
+        self.view = CanvasView(width_px=760, height_px=480, on_error=lambda a, e: self.error(f"{a} failed: {e}"))
         self.view.draw_grid = False
         self.view.on_draw(self._draw_view, layer="plan")
         self.view.on_draw(self._draw_overlay, layer="overlay")
-        self.view.on_mouse(self._view_mouse)
+        self.view.on_mouse(self.guarded("Editing the layout")(self._view_mouse))
+        canvas_input(self.view, self._view_key, self.error)
         self.generate_button = W.Button(description="Generate", button_style="primary",
                                         tooltip="Partition, optimize, regenerate and cast the program")
         self.generate_button.on_click(self.guarded("Generate layout")(lambda _b: self.generate()))
         self.variations_button = W.Button(description="Variations", tooltip="Three variations side by side (Fig. 6)")
         self.variations_button.on_click(self.guarded("Variations")(lambda _b: self.make_variations()))
-        self.undo_button = W.Button(description="Undo", disabled=True)
+        self.undo_button = W.Button(description="Undo", disabled=True, tooltip="Undo the last change (Ctrl+Z)")
         self.undo_button.on_click(self.guarded("Undo")(lambda _b: self.undo()))
         self.send_button = W.Button(description="Send to Structure", disabled=True,
                                     tooltip="Open this layout as a building in the Structure tab")
         self.send_button.on_click(self.guarded("Send to Structure")(lambda _b: self.send_to_structure()))
-        # the header's Save keeps the program; the layout itself is kept and reopened here
-        self.layout_link = W.HTML("")
-        self.layout_upload = W.FileUpload(accept=".json,application/json", multiple=False, description="Open layout",
-                                          tooltip="Reopen a layout saved with Download layout JSON",
-                                          layout=W.Layout(width="auto"))
-        self.layout_upload.observe(self.guarded("Open layout")(self._layout_uploaded), names="value")
-        self.storey_buttons = W.ToggleButtons(options=[("Storey 0", 0)], value=0,
-                                              style={"button_width": "80px"})
-        self.storey_buttons.observe(self.guarded("Show storey")(self._storey_changed), names="value")
-        self.mode = W.ToggleButtons(options=MODES, value="Layout", style={"button_width": "80px"})
-        self.mode.observe(self.guarded("Change view")(lambda _c: self._mode_changed()), names="value")
+        self.storey_buttons = W.ToggleButtons(options=[("Storey 0", 0)], value=0, style={"button_width": "76px"})
+        self.storey_buttons.observe(self._on_widget(lambda v: self._set_view(storey=int(v), selected=None),
+                                                    "Show storey"), names="value")
+        self.mode = W.ToggleButtons(options=MODES, value="Layout", style={"button_width": "76px"},
+                                    tooltips=["Rooms and walls; drag walls, swap rooms",
+                                              "Precast panels on every wall face; cut panels red (§6)",
+                                              "The storey's walls and panels in an isometric view",
+                                              "The stages of the regeneration (Fig. 4)"])
+        self.mode.observe(self._on_widget(lambda v: self._set_view(mode=v), "Change view"), names="value")
         self.step = W.IntSlider(value=0, min=0, max=0, description="Step", continuous_update=True,
-                                layout=W.Layout(width="360px", display="none"))
-        self.step.observe(self.guarded("Show step")(lambda _c: self.view.redraw()), names="value")
-        self.play = W.Play(value=0, min=0, max=0, interval=800, layout=W.Layout(display="none"),
-                           description="Watch the steps of Fig. 4")
-        W.jslink((self.play, "value"), (self.step, "value"))
+                                layout=W.Layout(width="300px"))
+        self.step.observe(self._on_widget(lambda v: self._set_view(step=int(v)), "Show step"), names="value")
         self.step_label = W.HTML("")
         self.which = W.ToggleButtons(options=["Optimized", "Direct"], value="Optimized",
-                                     style={"button_width": "80px"}, layout=W.Layout(display="none"))
-        self.which.observe(self.guarded("Show casting")(lambda _c: self.view.redraw()), names="value")
-        self.info = W.HTML("Press <b>Generate</b> to lay out the program.")
+                                     style={"button_width": "80px"},
+                                     tooltips=["After the wall traverse (§6 (iii))", "The walls as drawn"])
+        self.which.observe(self._on_widget(lambda v: self._set_view(casting=v), "Show casting"), names="value")
+        self.steps_box = W.HBox([self.step, self.step_label], layout=W.Layout(display="none"))
+        self.which_box = W.HBox([self.which], layout=W.Layout(display="none"))
+        self.info = W.HTML("")
+        self.legend = W.HTML("")
         self.variations_box = W.HBox(layout=W.Layout(flex_flow="row wrap"))
 
         settings = W.VBox([W.HBox([self.outline_w, self.outline_h, self.storeys]),
-                           W.HBox([self.panels, self.thickness]),
+                           W.HBox([self.panels, self.thickness]), self.keep_outline,
+                           W.HTML("<small>Weights λ of the layout cost (§5.2): area, aspect ratio, "
+                                  "boundary, precast fit</small>"),
                            *self.lambdas.values()])
-        editor = W.VBox([W.HTML("<b>Rooms</b> (name, kind, area m², storey)"), self.rooms_box, self.add_room_button,
-                         W.HTML("<b>Connections</b>: click two rooms to link or unlink them, drag to arrange"),
-                         self.graph.widget, settings], layout=W.Layout(width="420px"))
-        main = W.VBox([W.HBox([self.generate_button, self.variations_button, self.undo_button, self.send_button,
-                               self.layout_upload, self.layout_link], layout=W.Layout(align_items="center")),
-                       W.HBox([self.storey_buttons, self.mode]),
-                       W.HBox([self.play, self.step, self.step_label, self.which]),
-                       self.view.widget, self.info,
-                       W.HTML("<small>Drag an inner wall to move it; click two rooms to swap them.</small>"),
-                       self.variations_box])
+        head = W.HTML("<div style='font:12px sans-serif;display:flex;gap:0'>"
+                      "<span style='width:114px'><b>Room</b></span><span style='width:99px'><b>Kind</b></span>"
+                      "<span style='width:74px'><b>Target m²</b></span><span style='width:52px'><b>Storey</b></span>"
+                      "<span><b>In plan</b></span></div>")
+        editor = W.VBox([head, self.rooms_box, self.add_room_button,
+                         W.HTML("<b>Connections</b>: click two rooms to link or unlink them; drag to arrange"),
+                         self.graph.widget, settings], layout=W.Layout(width="440px", min_width="440px"))
+        main = W.VBox([W.HBox([self.generate_button, self.variations_button, self.undo_button, self.send_button],
+                              layout=W.Layout(align_items="center")),
+                       W.HBox([self.storey_buttons, self.mode], layout=W.Layout(flex_flow="row wrap")),
+                       self.steps_box, self.which_box,
+                       self.view.widget, self.legend, self.info, self.variations_box])
         self.widget = W.HBox([editor, main])
-        self._load_program_into_widgets()
         # the default example's layout, casting and 3D are there on first view (a few tens of ms)
-        self.guarded("Generate layout")(self._generate_now)(FIRST_VIEW_TIME_LIMIT_S)
+        try:
+            self.state = replace(self.state, result=self._solve(
+                lambda **kw: generate_layout(self.state.program, time_limit_s=FIRST_VIEW_TIME_LIMIT_S, **kw)))
+        except Exception as exc:
+            log.exception("first layout failed")
+            self.state = replace(self.state, message=("error", f"The first layout failed: {exc}"))
+        self.render()
 
     # ---- Page contract ------------------------------------------------------------------------
     def set_document(self, doc) -> None:
+        if isinstance(doc, Layout):
+            self.open_layout(doc)
+            return
         if not isinstance(doc, Program):
-            raise ValueError("the Precast tab opens program documents")
-        check_program(doc)
-        self.program = doc
-        self.result = None
-        self.history = []
-        self.variations = []
-        self.variations_box.children = ()
-        self._graph_pos = {}
-        self._load_program_into_widgets()
+            raise ValueError(f"the Precast tab opens room programs and layouts, not {type(doc).__name__} documents")
+        check_program(doc)   # refuses, in plain words, before anything changes
+        self._replace_document(doc, None, f"Opened {doc.name or 'the program'}; generating its layout…")
         self.generate()
 
     def document(self):
-        return self.program
+        return self.state.program
 
     def new_document(self):
         return blank_program()
@@ -170,578 +268,554 @@ class PrecastPage(Page):
     def examples(self):
         return [(p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES_DIR.glob("*.json"))]
 
+    def project_parts(self) -> dict:
+        r = self.state.result
+        return {"program": self.state.program, "layout": r.layout if r is not None else None}
+
+    def set_project_parts(self, parts: dict) -> None:
+        program, layout = parts.get("program"), parts.get("layout")
+        if layout is not None:
+            self.open_layout(layout)
+            if program is not None and program != layout.program:
+                check_program(program)
+                self._commit(replace(self.state, program=program), undoable=False)
+        elif program is not None:
+            self.set_document(program)
+
+    def exports(self) -> list:
+        r = self.state.result
+        if r is None:
+            return []
+        layout = r.layout
+        name = _slug(self.state.program.name, "layout")
+
+        def csv() -> bytes:
+            from lib.exchange import export   # lazy: the exchange writers load only on request
+            return export(layout, "csv")
+        return [("Panel schedule (CSV)", f"{name}_panels.csv", "text/csv", csv)]
+
+    def scene(self) -> list:
+        s = self.state
+        return V.scene(s.layout, s.result, s.view, self.view.transform.scale_px_per_m)
+
     def svg(self) -> Optional[str]:
-        if self.result is None:
+        if self.state.layout is None:
             return None
-        casting = self.result.casting if self.mode.value == "Casting" else None
-        return layout_svg(self._shown_layout(), self.storey, casting,
-                          optimized=not (casting and self.which.value == "Direct"))
+        return to_svg(self.scene(), self.view.transform, self.view.width_px, self.view.height_px)
 
-    # ---- program editing ---------------------------------------------------------------------------
-    def _load_program_into_widgets(self) -> None:
-        self._syncing = True
-        try:
-            p = self.program
-            W_, H_ = p.outline_m or (10.0, 8.0)
-            self.outline_w.value, self.outline_h.value = float(W_), float(H_)
-            self.storeys.value = p.storeys
-            self.panels.value = ", ".join(f"{w:g}" for w in p.panels_m)
-            self.thickness.value = p.wall_thickness_m
-            for k, s in self.lambdas.items():
-                s.value = getattr(p.weights, k)
-            self._rebuild_room_rows()
-            self.storey_buttons.options = [(f"Storey {s}", s) for s in range(p.storeys)]
-            self.storey = min(self.storey, p.storeys - 1)
-            self.storey_buttons.value = self.storey
-        finally:
-            self._syncing = False
-        self.graph.redraw()
+    def png(self) -> Optional[bytes]:
+        if self.state.layout is None:
+            return None
+        return to_png(self.scene(), self.view.transform, self.view.width_px, self.view.height_px)
 
-    def _rebuild_room_rows(self) -> None:
-        rows = []
-        for i, r in enumerate(self.program.rooms):
-            name = W.Text(value=r.name, continuous_update=False, layout=W.Layout(width="110px"))
-            kind = W.Dropdown(options=ROOM_KINDS, value=r.kind, layout=W.Layout(width="95px"))
-            area = W.BoundedFloatText(value=r.area_m2, min=0.5, max=10000, step=0.5, layout=W.Layout(width="75px"))
-            storey = W.BoundedIntText(value=r.storey, min=0, max=9, layout=W.Layout(width="50px"))
-            delete = W.Button(description="✕", tooltip=f"Remove {r.name}", layout=W.Layout(width="32px"))
-            for field, wdg in (("name", name), ("kind", kind), ("area_m2", area), ("storey", storey)):
-                handler = self.guarded("Edit room")(
-                    lambda ch, i=i, field=field: self._edit_room(i, field, ch["new"]))
-                wdg.observe(handler, names="value")
-            delete.on_click(self.guarded("Remove room")(lambda _b, i=i: self._remove_room(i)))
-            rows.append(W.HBox([name, kind, area, storey, delete]))
-        self.rooms_box.children = rows
+    # ---- compatibility views of the state (tests, notebooks, benchmarks) -----------------------
+    @property
+    def program(self) -> Program:
+        return self.state.program
 
-    def _set_program(self, program: Program) -> None:
-        """Validate an edited program through its JSON reader (every document check runs)."""
-        self.program = Program.from_dict(program.to_dict())
-        self.changed()
-        self.graph.redraw()
+    @property
+    def result(self) -> Optional[LayoutResult]:
+        return self.state.result
 
-    def _edit_room(self, i: int, field: str, value) -> None:
-        if self._syncing:
-            return
-        rooms = list(self.program.rooms)
-        old = rooms[i]
-        adjacency = self.program.adjacency
-        if field == "name":
-            value = str(value).strip()
-            if not value:
-                raise ValueError("a room needs a name")
-            if value in {r.name for r in rooms if r is not old}:
-                raise ValueError(f"there is already a room named {value!r}")
-            adjacency = tuple(tuple(value if n == old.name else n for n in pair) for pair in adjacency)
-            rooms[i] = replace(old, name=value, id=value)
-            if old.name in self._graph_pos:
-                self._graph_pos[value] = self._graph_pos.pop(old.name)
-        else:
-            rooms[i] = replace(old, **{field: value})
-        try:
-            self._set_program(replace(self.program, rooms=tuple(rooms), adjacency=adjacency))
-        except DocumentError:
-            self._load_program_into_widgets()
-            raise
-        self.status(f"Room {rooms[i].name} changed; press Generate for a new layout")
+    @property
+    def variations(self) -> list:
+        return list(self.state.variations)
 
-    def _add_room(self) -> None:
-        names = {r.name for r in self.program.rooms}
-        n = 1
-        while f"room{n}" in names:
-            n += 1
-        room = ProgramRoom(f"room{n}", 9.0, "room", min(self.storey, self.program.storeys - 1))
-        self._set_program(replace(self.program, rooms=self.program.rooms + (room,)))
-        self._rebuild_room_rows()
-        self.status(f"Added {room.name}; connect it in the graph")
+    @property
+    def storey(self) -> int:
+        return self.state.view.storey
 
-    def _remove_room(self, i: int) -> None:
-        if len(self.program.rooms) <= 1:
-            raise ValueError("a program needs at least one room")
-        gone = self.program.rooms[i].name
-        rooms = self.program.rooms[:i] + self.program.rooms[i + 1:]
-        adjacency = tuple(p for p in self.program.adjacency if gone not in p)
-        self._set_program(replace(self.program, rooms=rooms, adjacency=adjacency))
-        self._rebuild_room_rows()
-        self.status(f"Removed {gone}")
+    @property
+    def selected(self) -> Optional[str]:
+        return self.state.view.selected
 
-    def _settings_changed(self, _change) -> None:
-        if self._syncing:
-            return
-        try:
-            panels = tuple(float(v) for v in self.panels.value.replace(";", ",").split(",") if v.strip())
-        except ValueError:
-            raise ValueError(f"expected panel widths in metres separated by commas, got {self.panels.value!r}")
-        storeys = int(self.storeys.value)
-        rooms = self.program.rooms
-        if any(r.storey >= storeys for r in rooms):
-            rooms = tuple(replace(r, storey=min(r.storey, storeys - 1)) for r in rooms)
-        weights = Weights(**{k: float(s.value) for k, s in self.lambdas.items()})
-        try:
-            outline = (float(self.outline_w.value), float(self.outline_h.value))
-            self._set_program(replace(self.program, outline_m=outline, storeys=storeys, panels_m=panels,
-                                      wall_thickness_m=float(self.thickness.value), weights=weights, rooms=rooms))
-        except DocumentError:
-            self._load_program_into_widgets()
-            raise
-        self._syncing = True
-        try:
-            self.storey_buttons.options = [(f"Storey {s}", s) for s in range(storeys)]
-        finally:
-            self._syncing = False
-        self.status("Program changed; press Generate for a new layout")
+    def _shown_layout(self):
+        return self.state.layout
 
-    def toggle_connection(self, a: str, b: str) -> None:
-        """Add the connection a–b, or remove it if present."""
-        if a == b:
-            raise ValueError("a room cannot connect to itself")
-        pairs = list(self.program.adjacency)
-        key = {a, b}
-        kept = [p for p in pairs if set(p) != key]
-        if len(kept) == len(pairs):
-            kept.append((a, b))
-            msg = f"Connected {a} and {b}"
-        else:
-            msg = f"Disconnected {a} and {b}"
-        self._set_program(replace(self.program, adjacency=tuple(kept)))
-        self.status(msg)
-
-    # ---- connection graph canvas ------------------------------------------------------------------------
     def graph_positions(self) -> dict[str, tuple[float, float]]:
-        names = [r.name for r in self.program.rooms]
-        missing = [n for n in names if n not in self._graph_pos]
-        for k, n in enumerate(missing):
-            a = 2 * math.pi * (names.index(n)) / max(1, len(names))
-            self._graph_pos[n] = (5.0 + 3.8 * math.cos(a), 4.0 + 3.2 * math.sin(a))
-        return {n: self._graph_pos[n] for n in names}
+        return V.graph_positions(self.state.program, self.state.view.graph_pos)
 
-    def _graph_hit(self, x, y) -> Optional[str]:
-        best, dist = None, 0.6
-        for n, (px, py) in self.graph_positions().items():
-            d = math.hypot(px - x, py - y)
-            if d < dist:
-                best, dist = n, d
-        return best
-
-    def _graph_mouse(self, kind, x, y, event) -> None:
-        if kind == "click":
-            hit = self._graph_hit(x, y)
-            if hit is None:
-                self._graph_pick = None
-            elif self._graph_pick is None:
-                self._graph_pick = hit
-                self.status(f"{hit} picked; click another room to link or unlink it")
-            elif hit == self._graph_pick:
-                self._graph_pick = None
-            else:
-                a, self._graph_pick = self._graph_pick, None
-                self.toggle_connection(a, hit)
-            self.graph.redraw()
-        elif kind == "drag_start":
-            sx, sy = self.graph.transform.to_world(*event["start_px"])
-            self._graph_drag = self._graph_hit(sx, sy)
-        elif kind == "drag" and self._graph_drag:
-            self._graph_pos[self._graph_drag] = (x, y)
-            self.graph.redraw("plan")
-        elif kind == "drag_end":
-            self._graph_drag = None
-
-    def _draw_graph(self, view) -> None:
-        c = view.layer("plan")
-        pos = self.graph_positions()
-        tr = view.transform
-        segs = []
-        missing = set(map(frozenset, self.result.missing_adjacencies)) if self.result else set()
-        ok, bad = [], []
-        for a, b in self.program.adjacency:
-            (ax, ay), (bx, by) = tr.to_screen(*pos[a]), tr.to_screen(*pos[b])
-            (bad if frozenset((a, b)) in missing else ok).append([[ax, ay], [bx, by]])
-        c.line_width = 2
-        if ok:
-            c.stroke_style = "#6b7a90"
-            c.stroke_line_segments(np.array(ok, dtype=float))
-        if bad:
-            c.stroke_style = "#d62828"
-            c.stroke_line_segments(np.array(bad, dtype=float))
-        total = max(sum(r.area_m2 for r in self.program.rooms), 1.0)
-        xs, ys, rs, cols = [], [], [], []
-        for r in self.program.rooms:
-            px, py = tr.to_screen(*pos[r.name])
-            xs.append(px)
-            ys.append(py)
-            rs.append(8 + 40 * math.sqrt(r.area_m2 / total))
-            cols.append(hex_rgb(room_colour(r.kind)))
-        c.fill_styled_circles(np.array(xs), np.array(ys), np.array(rs), np.array(cols))
-        c.stroke_style = "#333"
-        c.line_width = 1
-        c.stroke_circles(np.array(xs), np.array(ys), np.array(rs))
-        if self._graph_pick:
-            px, py = tr.to_screen(*pos[self._graph_pick])
-            c.stroke_style = "#1d4ed8"
-            c.line_width = 3
-            c.stroke_circle(px, py, 12 + 40 * math.sqrt(self.program.room(self._graph_pick).area_m2 / total))
-        c.fill_style = "#111"
-        c.font = "11px sans-serif"
-        c.text_align = "center"
-        for r, px, py in zip(self.program.rooms, xs, ys):
-            c.fill_text(r.name, px, py + 4)
-
-    # ---- solver runs ------------------------------------------------------------------------------------
-    def generate(self) -> None:
-        program = self.program
-        check_program(program)
-        self.run_in_background(lambda progress, cancel: generate_layout(program, time_limit_s=TIME_LIMIT_S,
-                                                                          cancel=cancel, progress=progress),
-                               self._accept, "Generate layout")
-
-    def _generate_now(self, time_limit_s: float) -> None:
-        """Lay out the program in this thread (for the page's first view, before the shell exists)."""
-        self._accept(generate_layout(self.program, time_limit_s=time_limit_s), notify=False)
-
-    def move_wall_at(self, storey: int, x_m: float, y_m: float, offset_m: float) -> None:
-        layout = self._current_layout()
-        from lib.solvers.precast import apply_wall_move
-        seg = find_segment(layout, storey, x_m, y_m, tolerance_m=max(0.3, self.view.tolerance_m(8)))
-        apply_wall_move(layout, seg, offset_m)  # refuse at once, in plain words, before any work
-        self.run_in_background(lambda progress, cancel: move_wall(layout, storey, x_m, y_m, offset_m,
-                                                                  time_limit_s=TIME_LIMIT_S, cancel=cancel,
-                                                                  progress=progress),
-                               self._accept, "Move wall")
-
-    def swap(self, a: str, b: str) -> None:
-        layout = self._current_layout()
-        from lib.solvers.precast import apply_swap
-        apply_swap(layout, a, b)  # refuse early with a plain message
-        self.run_in_background(lambda progress, cancel: swap_rooms(layout, a, b, time_limit_s=TIME_LIMIT_S,
-                                                                   cancel=cancel, progress=progress),
-                               self._accept, f"Swap {a} and {b}")
-
-    def make_variations(self) -> None:
-        program = self.program
-        check_program(program)
-        self.run_in_background(lambda progress, cancel: layout_variations(program, 3, seed=len(self.variations),
-                                                                          time_limit_s=3 * TIME_LIMIT_S,
-                                                                          cancel=cancel, progress=progress),
-                               self._show_variations, "Variations")
-
-    def _current_layout(self):
-        if self.result is None:
-            raise ValueError("generate a layout first")
-        return self.result.layout
-
-    def _accept(self, result: LayoutResult, notify: bool = True) -> None:
-        if self.result is not None:
-            self.history = (self.history + [self.result])[-HISTORY_LENGTH:]
-        self.result = result
-        self.undo_button.disabled = not self.history
-        self.send_button.disabled = False
-        self.step.max = max(0, len(result.regeneration.steps) if result.regeneration else 0)
-        self.play.max = self.step.max
-        self.step.value = self.step.max
-        self._mode_changed()
-        self._update_info()
-        self.graph.redraw()
-        if notify:
+    # ---- state changes --------------------------------------------------------------------------
+    def _commit(self, state: PrecastState, message: Optional[str] = None, level: str = "info",
+                undoable: bool = True, changed: bool = True) -> None:
+        """Make ``state`` current (remembering the old one for Undo), render, report."""
+        old = self.state
+        if undoable and (state.program is not old.program or state.result is not old.result
+                         or state.pending is not old.pending):
+            self.history = (self.history + [old])[-HISTORY_LENGTH:]
+            self.future = []
+        if message is not None:
+            state = replace(state, message=(level, message))
+        self.state = state
+        self.render()
+        if message:
+            (self.error if level == "error" else self.status)(message)
+        if changed and (state.program is not old.program or state.result is not old.result):
             self.changed()
+
+    def _replace_document(self, program: Program, result: Optional[LayoutResult], message: str) -> None:
+        self._job += 1   # whatever still runs belongs to the old document: its result is dropped
+        v = self.state.view
+        self._commit(PrecastState(program, result, None, V.PrecastView(mode=v.mode, casting=v.casting),
+                                  self.state.keep_outline), message)
+
+    def _edit(self, fn, *args, **kwargs) -> None:
+        """Apply a pure program edit; a refusal leaves everything as it was and says why."""
+        try:
+            program, what = fn(self.state.program, *args, **kwargs)
+        except Exception:
+            self.render()   # the widgets show the document's values again
+            raise
+        view = self.state.view
+        if view.storey >= program.storeys:
+            view = replace(view, storey=program.storeys - 1, selected=None)
+        self._commit(replace(self.state, program=program, view=view),
+                     f"{what}. Press Generate for a new layout." if self.state.result is not None else what)
+
+    def _set_view(self, **changes) -> None:
+        view = replace(self.state.view, **changes)
+        if "mode" in changes and changes["mode"] != "Layout":
+            view = replace(view, selected=None, drag=None)
+        self._commit(replace(self.state, view=view), undoable=False, changed=False)
+
+    def _on_widget(self, fn, action: str = "Edit program"):
+        """An observer that turns a widget's new value into an edit (never while rendering)."""
+        guarded = self.guarded(action)(fn)
+
+        def handler(change):
+            if not self._rendering:
+                guarded(change["new"])
+        return handler
+
+    def _keep_outline_changed(self, value) -> None:
+        self._commit(replace(self.state, keep_outline=bool(value)), undoable=False, changed=False)
+        if self.state.result is not None:
+            layout = self.state.result.start
+            self._run(lambda **kw: run_pipeline(layout, **kw), "Cast again " + (
+                "keeping the outline" if value else "letting the outer walls move"))
 
     def undo(self) -> None:
         if not self.history:
             raise ValueError("nothing to undo")
-        self.result = self.history.pop()
-        self.undo_button.disabled = not self.history
-        self._update_info()
-        self.view.redraw()
+        self._job += 1
+        prev = self.history.pop()
+        self.future.append(self.state)
+        self._restore(prev, "Undone")
+
+    def redo(self) -> None:
+        if not self.future:
+            raise ValueError("nothing to redo")
+        self._job += 1
+        nxt = self.future.pop()
+        self.history.append(self.state)
+        self._restore(nxt, "Redone")
+
+    def _restore(self, s: PrecastState, what: str) -> None:
+        view = replace(self.state.view, drag=None, selected=None, storey=min(self.state.view.storey,
+                                                                               s.program.storeys - 1))
+        self._commit(replace(s, view=view, busy="", pending=None if s.result is not None else s.pending,
+                             keep_outline=self.state.keep_outline), what, undoable=False)
+
+    # ---- render: every widget from the state -------------------------------------------------------
+    def render(self, state: Optional[PrecastState] = None) -> None:
+        s = state or self.state
+        self._rendering = True
+        try:
+            self._render_program(s)
+            self._render_controls(s)
+            self._render_info(s)
+            self._render_variations(s)
+        finally:
+            self._rendering = False
+        self._render_canvas(s)
         self.graph.redraw()
-        self.status("Undone")
 
-    def send_to_structure(self) -> None:
-        self._current_layout()
-        self.app.send(self.result.building())
-        self.status("Layout sent to the Structure tab as a building")
+    def _render_program(self, s: PrecastState) -> None:
+        p = s.program
+        W_, H_ = p.outline_m or (10.0, 8.0)
+        self.outline_w.value, self.outline_h.value = float(W_), float(H_)
+        self.storeys.value = p.storeys
+        self.panels.value = ", ".join(f"{w:g}" for w in p.panels_m)
+        self.thickness.value = p.wall_thickness_m
+        for k, sl in self.lambdas.items():
+            sl.value = getattr(p.weights, k)
+        self.keep_outline.value = s.keep_outline
+        key = tuple((r.name, r.kind) for r in p.rooms)
+        if key != self._rows_key:
+            self.rooms_box.children = [self._room_row(i, r) for i, r in enumerate(p.rooms)]
+            self._rows_key = key
+        shown = s.layout
+        for row, r in zip(self.rooms_box.children, p.rooms):
+            name, kind, area, storey, plan, _delete = row.children
+            name.value, area.value = r.name, float(r.area_m2)
+            storey.max = max(p.storeys - 1, 0)
+            storey.value = r.storey
+            placed = None
+            if shown is not None:
+                try:
+                    placed = shown.room(r.name)
+                except KeyError:
+                    placed = None
+            plan.value = (f"<span style='font:12px sans-serif'>{placed.area_m2:.1f} m²</span>" if placed else
+                          "<span style='font:12px sans-serif;color:#889'>—</span>")
 
-    def _show_variations(self, results) -> None:
-        self.variations = list(results)
+    def _room_row(self, i: int, r) -> W.HBox:
+        name = W.Text(value=r.name, continuous_update=False, layout=W.Layout(width="110px"))
+        kinds = ROOM_KINDS if r.kind in ROOM_KINDS else (*ROOM_KINDS, r.kind)
+        kind = W.Dropdown(options=kinds, value=r.kind, layout=W.Layout(width="95px"))
+        area = W.BoundedFloatText(value=r.area_m2, min=0.5, max=10000, step=0.5, layout=W.Layout(width="70px"))
+        storey = W.BoundedIntText(value=r.storey, min=0, max=9, layout=W.Layout(width="48px"))
+        plan = W.HTML("", layout=W.Layout(width="62px"))
+        delete = W.Button(description="✕", tooltip=f"Remove {r.name}", layout=W.Layout(width="30px"))
+        for fld, wdg in (("name", name), ("kind", kind), ("area_m2", area), ("storey", storey)):
+            wdg.observe(self._on_widget(lambda v, i=i, fld=fld: self._edit(V.edit_room, i, fld, v), "Edit room"),
+                        names="value")
+        delete.on_click(self.guarded("Remove room")(
+            lambda _b, i=i: self._edit(V.remove_room, self.state.program.rooms[i].name)))
+        return W.HBox([name, kind, area, storey, plan, delete], layout=W.Layout(align_items="center"))
+
+    def _render_controls(self, s: PrecastState) -> None:
+        opts = [(f"Storey {k}", k) for k in range(s.program.storeys)]
+        if list(self.storey_buttons.options) != opts:
+            self.storey_buttons.options = opts
+        self.storey_buttons.value = min(s.view.storey, s.program.storeys - 1)
+        self.mode.value = s.view.mode
+        n = V.step_count(s.result)
+        self.step.max = n
+        self.step.value = n if s.view.step is None else min(s.view.step, n)
+        self.steps_box.layout.display = "flex" if s.view.mode == "Steps" else "none"
+        self.step_label.value = html.escape(V.shown_layout(s.result, s.view)[1]) if s.view.mode == "Steps" else ""
+        self.which.value = s.view.casting
+        self.which_box.layout.display = "flex" if s.view.mode == "Casting" else "none"
+        self.undo_button.disabled = not self.history
+        self.send_button.disabled = s.result is None or s.pending is not None
+
+    def _render_info(self, s: PrecastState) -> None:
+        mode = s.view.mode
+        if mode == "Layout":
+            self.legend.value = ("<small>Drag an inner wall to move it; click two rooms to swap them. "
+                                 "Wheel: zoom · Esc: cancel · Ctrl+Z: undo.</small>")
+        elif mode == "Casting":
+            self.legend.value = (f"<small><span style='color:{V.PANEL}'>■</span> precast panel · "
+                                 f"<span style='color:{V.PANEL_CUT}'>■</span> cut panel (cut to length on site) · "
+                                 "drawn on each wall face</small>")
+        elif mode == "3D":
+            self.legend.value = (f"<small>Seen from the south-west; <span style='color:{V.PANEL_CUT}'>■</span> "
+                                 "cut panels on the faces in view</small>")
+        else:
+            self.legend.value = "<small>The stages of the regeneration after the optimization (Fig. 4)</small>"
+        r = s.result
+        if s.pending is not None:
+            self.info.value = "<i>Optimizing the moved layout…</i>"
+            return
+        if r is None:
+            self.info.value = ("<i>Laying out the program…</i>" if s.busy else
+                               "Press <b>Generate</b> to lay out the program.")
+            return
+        c = r.casting
+        parts = []
+        if c is not None:
+            W0, H0 = r.start.outline_m
+            W1, H1 = r.layout.outline_m
+            if s.keep_outline or (abs(W1 - W0) < 1e-6 and abs(H1 - H0) < 1e-6):
+                outline = f"outline kept at {W0:g} × {H0:g} m"
+            else:
+                outline = f"outer walls moved to fit the panels: outline {W1:.2f} × {H1:.2f} m (drawn {W0:g} × {H0:g} m)"
+            parts.append(f"<b>Cut panels</b>: {c.cuts_direct} with the walls as drawn → <b>{c.cuts_optimized}</b> "
+                         f"after moving walls by up to {c.max_shift_m:.2f} m; {sum(c.panels)} panels, "
+                         f"{c.special_panels} above or below openings; {outline}")
+        miss = ", ".join(f"{a}–{b}" for a, b in r.missing_adjacencies)
+        parts.append(f"<b>Missing connections</b>: {html.escape(miss) if miss else 'none'}")
+        routes = "; ".join(" → ".join(route) for route in r.routes if len(route) > 2)
+        if routes:
+            parts.append(f"restored through {html.escape(routes)}")
+        if r.proxy:
+            parts.append(f"layout cost (§5.2) {r.proxy.cost_before:.2f} → {r.proxy.cost_after:.2f}")
+        if r.status != "ok":
+            parts.append(f"<b>stopped early</b>: {STATUS_WORDS.get(r.status, r.status.replace('_', ' '))}")
+        self.info.value = ("<div style='font:12px sans-serif'>" + " · ".join(parts)
+                           + "".join(f"<br>{html.escape(t)}" for t in r.impossible) + "</div>")
+
+    def _render_variations(self, s: PrecastState) -> None:
+        if s.variations == self._variations_shown:
+            return
+        self._variations_shown = s.variations
         boxes = []
-        for k, res in enumerate(self.variations):
+        for k, res in enumerate(s.variations):
             view = CanvasView(width_px=230, height_px=170)
             view.draw_grid = False
             W_, H_ = res.layout.outline_m
-            view.fit((-0.3, -0.3, W_ + 0.3, H_ + 0.3))
-            view.on_draw(lambda v, res=res: self._draw_rooms(v, res.layout, self.storey, labels=False))
+            view.transform = ViewTransform.fit((-0.3, -0.3, W_ + 0.3, H_ + 0.3), 230, 170)
+            view.on_draw(lambda v, res=res: draw_on_canvas(v.layer("plan"), v.transform,
+                                                           V.room_prims(res.layout, 0, labels=False)), layer="plan")
             view.redraw()
             use = W.Button(description=f"Use variation {k + 1}", layout=W.Layout(width="auto"))
-            use.on_click(self.guarded("Use variation")(lambda _b, res=res: self._accept(res)))
+            use.on_click(self.guarded("Use variation")(lambda _b, res=res, k=k: self._use_variation(res, k)))
             c = res.casting
-            boxes.append(W.VBox([view.canvas, W.HTML(f"<small>{c.cuts_optimized} cuts, "
-                                                     f"{len(res.missing_adjacencies)} missing</small>"), use]))
+            boxes.append(W.VBox([view.canvas, W.HTML(f"<small>{c.cuts_optimized if c else '?'} cut panels, "
+                                                     f"{len(res.missing_adjacencies)} missing connections</small>"),
+                                 use]))
         self.variations_box.children = boxes
 
-    def layout_json(self) -> Optional[str]:
-        """The current layout as the CLI's ``layout`` JSON (with its program): what Open layout reads."""
-        return json.dumps(self.result.to_dict(), indent=1) if self.result is not None else None
-
-    def open_layout(self, text: str) -> None:
-        """Show a saved layout again: its program goes to the editor, the layout is cast as it is."""
-        from lib.model import parse_json
-        from lib.solvers.precast import Layout, run_pipeline
-        layout = Layout.from_dict(parse_json(text))
-        check_program(layout.program)
-        self.program = layout.program
-        self._graph_pos = {}
-        self.variations = []
-        self.variations_box.children = ()
-        self._load_program_into_widgets()
-        self.run_in_background(lambda progress, cancel: run_pipeline(layout, optimize=False, time_limit_s=TIME_LIMIT_S,
-                                                                     cancel=cancel, progress=progress),
-                               self._accept, "Open layout")
-
-    def _layout_uploaded(self, change) -> None:
-        files = change["new"]
-        if not files:
-            return
-        f = files[0]
-        try:
-            text = bytes(f["content"]).decode("utf-8")
-        except UnicodeDecodeError:
-            raise ValueError(f"{f.get('name', 'the file')} is not a text file") from None
-        try:
-            self.open_layout(text)
-        finally:
-            self.layout_upload.value = ()
-
-    def _update_layout_link(self) -> None:
-        text = self.layout_json()
-        if text is None:
-            self.layout_link.value = ""
-            return
-        name = re.sub(r"[^A-Za-z0-9]+", "_", self.program.name or "").strip("_").lower()
-        b64 = base64.b64encode(text.encode("utf-8")).decode("ascii")
-        self.layout_link.value = (f'<a class="archistat-link" download="{html.escape(name or "layout")}_layout.json" '
-                                  f'href="data:application/json;base64,{b64}">Download layout JSON</a>')
-
-    def _update_info(self) -> None:
-        self._update_layout_link()
-        r = self.result
-        if r is None:
-            self.info.value = ""
-            return
-        c = r.casting
-        miss = ", ".join(f"{a}–{b}" for a, b in r.missing_adjacencies) or "none"
-        routes = "; ".join(" → ".join(route) for route in r.routes if len(route) > 2)
-        cost = f"C {r.proxy.cost_before:.2f} → {r.proxy.cost_after:.2f}" if r.proxy else ""
-        self.info.value = (f"<b>Cuts</b> direct {c.cuts_direct} → optimized {c.cuts_optimized} "
-                           f"({c.panels and sum(c.panels)} panels, {c.special_panels} above/below openings, "
-                           f"walls moved ≤ {c.max_shift_m:.2f} m) · {cost} · <b>missing connections</b>: {miss}"
-                           + (f" · restored through {routes}" if routes else "")
-                           + "".join(f"<br>{html.escape(s)}" for s in r.impossible))
-
-    # ---- layout canvas --------------------------------------------------------------------------------------
-    def _storey_changed(self, change) -> None:
-        if self._syncing:
-            return
-        self.storey = int(change["new"])
-        self.selected = None
+    def _render_canvas(self, s: PrecastState) -> None:
+        layout = s.layout
+        box = V.view_box(layout, s.view)
+        key = (box, s.view.mode)
+        if key != self._fit_key:
+            self._fit_key = key
+            self.view.home_box = box
+            self.view.transform = ViewTransform.fit(box, self.view.width_px, self.view.height_px)
         self.view.redraw()
 
-    def _mode_changed(self) -> None:
-        self.step.layout.display = "flex" if self.mode.value == "Steps" else "none"
-        self.play.layout.display = self.step.layout.display
-        self.step_label.layout.display = self.step.layout.display
-        self.which.layout.display = "flex" if self.mode.value == "Casting" else "none"
-        if self.mode.value == "3D":
-            self._fit_3d()
-        elif self.result is not None:
-            W_, H_ = self.result.layout.outline_m
-            self.view.fit((-0.5, -0.5, W_ + 0.5, H_ + 0.5))
-        else:
-            self.view.redraw()
+    def _draw_view(self, view: CanvasView) -> None:
+        draw_on_canvas(view.layer("plan"), view.transform, self.scene())
 
-    def _fit_3d(self) -> None:
-        if self.result is None:
-            return
-        floor, boxes = iso_walls(self.result.layout, self.storey)
-        pts = np.vstack([floor] + [f for b in boxes for f in b["faces"]])
-        self.view.fit((pts[:, 0].min() - 0.5, pts[:, 1].min() - 0.5, pts[:, 0].max() + 0.5, pts[:, 1].max() + 0.5))
+    def _draw_overlay(self, view: CanvasView) -> None:
+        draw_on_canvas(view.layer("overlay"), view.transform, V.overlay(self.state.layout, self.state.view))
 
-    def _shown_layout(self):
-        r = self.result
-        if r is None:
-            return None
-        mode = self.mode.value
-        if mode == "Casting" and self.which.value == "Direct":
-            return r.regeneration.layout if r.regeneration is not None else r.start
-        if mode == "Steps" and r.regeneration is not None:
-            k = self.step.value
-            if k == 0:
-                self.step_label.value = "before the optimization"
-                return r.start
-            step = r.regeneration.steps[min(k, len(r.regeneration.steps)) - 1]
-            self.step_label.value = step.label
-            return step.layout
-        return r.layout
+    def _draw_graph(self, view: CanvasView) -> None:
+        s = self.state
+        missing = s.result.missing_adjacencies if s.result is not None and s.pending is None else ()
+        draw_on_canvas(view.layer("plan"), view.transform,
+                       V.graph_scene(s.program, self.graph_positions(), missing, s.view.graph_pick))
 
-    def _draw_rooms(self, view, layout, storey, labels=True, alpha=1.0) -> None:
-        c = view.layer("plan")
-        tr = view.transform
-        xs, ys, ws, hs, cols = [], [], [], [], []
-        for i in layout.storey_rooms(storey):
-            r = layout.rooms[i]
-            for p in r.parts:
-                x0, y0 = tr.to_screen(p[0], p[3])
-                x1, y1 = tr.to_screen(p[2], p[1])
-                xs.append(x0)
-                ys.append(y0)
-                ws.append(x1 - x0)
-                hs.append(y1 - y0)
-                cols.append(hex_rgb(room_colour(r.kind)))
-        if xs:
-            c.fill_styled_rects(np.array(xs), np.array(ys), np.array(ws), np.array(hs), np.array(cols), alpha)
-            c.stroke_style = "#8a8f98"
-            c.line_width = 1
-            c.stroke_rects(np.array(xs), np.array(ys), np.array(ws), np.array(hs))
-        if labels:
-            c.fill_style = "#111"
-            c.font = "12px sans-serif"
-            c.text_align = "center"
-            for i in layout.storey_rooms(storey):
-                r = layout.rooms[i]
-                big = max(r.parts, key=lambda p: (p[2] - p[0]) * (p[3] - p[1]))
-                px, py = tr.to_screen((big[0] + big[2]) / 2, (big[1] + big[3]) / 2)
-                c.fill_text(r.name, px, py)
-                c.fill_text(f"{r.area_m2:.1f}/{r.target_m2:.0f} m²", px, py + 14)
+    # ---- the connection graph ----------------------------------------------------------------------
+    def toggle_connection(self, a: str, b: str) -> None:
+        self._edit(V.toggle_connection, a, b)
 
-    def _draw_walls(self, view, layout, storey) -> None:
-        from lib.solvers.precast import wall_segments
-        c = view.layer("plan")
-        tr = view.transform
-        segs = [[tr.to_screen(w.x0, w.y0), tr.to_screen(w.x1, w.y1)] for w in wall_segments(layout, storey)]
-        if segs:
-            c.stroke_style = "#9aa3ad" if self.mode.value == "Casting" else "#2b2f36"
-            c.line_width = max(2.0, layout.program.wall_thickness_m * tr.scale_px_per_m)
-            c.line_cap = "square"
-            c.stroke_line_segments(np.array(segs, dtype=float))
+    def _graph_mouse(self, kind, x, y, event) -> None:
+        s = self.state
+        pos = self.graph_positions()
+        tol = self.graph.tolerance_m(16)
+        if kind == "click":
+            hit = V.graph_hit(s.program, pos, x, y, tol)
+            pick = s.view.graph_pick
+            if hit is None or hit == pick:
+                self._set_view(graph_pick=None)
+            elif pick is None:
+                self._set_view(graph_pick=hit)
+                self.status(f"{hit} picked; click another room to link or unlink it (Delete removes it)")
+            else:
+                self._commit(replace(self.state, view=replace(self.state.view, graph_pick=None)),
+                             undoable=False, changed=False)
+                self.toggle_connection(pick, hit)
+        elif kind == "drag_start":
+            sx, sy = self.graph.transform.to_world(*event["start_px"])
+            self._graph_drag = V.graph_hit(s.program, pos, sx, sy, tol)
+        elif kind == "drag" and getattr(self, "_graph_drag", None):
+            x = min(max(x, 0.3), 9.7)
+            y = min(max(y, 0.3), 7.7)
+            moved = dict(pos)
+            moved[self._graph_drag] = (x, y)
+            self.state = replace(s, view=replace(s.view, graph_pos=tuple(moved.items())))
+            self.graph.redraw("plan")
+        elif kind == "drag_end":
+            self._graph_drag = None
 
-    def _draw_view(self, view) -> None:
-        if self.result is None:
-            return
-        mode = self.mode.value
-        if mode == "3D":
-            self._draw_3d(view)
-            return
-        layout = self._shown_layout()
-        if mode == "Steps" and self.step.value in (1, 2):   # proxies may overlap: see-through
-            self._draw_rooms(view, layout, self.storey, alpha=0.55)
-        else:
-            self._draw_rooms(view, layout, self.storey)
-            self._draw_walls(view, layout, self.storey)
-        if mode == "Casting":
-            self._draw_panels(view)
+    def _graph_key(self, key, shift, ctrl, meta) -> bool:
+        pick = self.state.view.graph_pick
+        if key in ("Delete", "Backspace") and pick:
+            self._set_view(graph_pick=None)
+            self._edit(V.remove_room, pick)
+            return True
+        if key == "Escape":
+            self._graph_drag = None
+            self.graph.machine.state = "idle"
+            self._set_view(graph_pick=None)
+            return True
+        return self._undo_keys(key, shift, ctrl, meta)
 
-    def _draw_overlay(self, view) -> None:
-        if self.result is None:
-            return
-        o = view.layer("overlay")
-        tr = view.transform
-        if self.selected and self.mode.value == "Layout":
-            r = self.result.layout.room(self.selected)
-            o.stroke_style = "#1d4ed8"
-            o.line_width = 3
-            for p in r.parts:
-                x0, y0 = tr.to_screen(p[0], p[3])
-                x1, y1 = tr.to_screen(p[2], p[1])
-                o.stroke_rect(x0, y0, x1 - x0, y1 - y0)
-        if self._drag is not None:
-            seg, offset = self._drag
-            dx, dy = (0, offset) if seg.is_horizontal else (offset, 0)
-            a, b = tr.to_screen(seg.x0 + dx, seg.y0 + dy), tr.to_screen(seg.x1 + dx, seg.y1 + dy)
-            o.stroke_style = "#e76f51"
-            o.line_width = 4
-            o.stroke_line(a[0], a[1], b[0], b[1])
+    def _undo_keys(self, key, shift, ctrl, meta) -> bool:
+        k = key.lower()
+        if (ctrl or meta) and k == "z":
+            self.redo() if shift else self.undo()
+            return True
+        if (ctrl or meta) and k == "y":
+            self.redo()
+            return True
+        return False
 
-    def _draw_panels(self, view) -> None:
-        c = view.layer("plan")
-        tr = view.transform
-        strips = panel_strips(self.result.casting, self.storey, optimized=self.which.value != "Direct")
-        for cut, colour in ((False, (91, 107, 127)), (True, (214, 40, 40))):
-            sel = [s for s in strips if s[4] == cut]
-            if not sel:
-                continue
-            a = np.array([tr.to_screen(s[0], s[3]) for s in sel])
-            b = np.array([tr.to_screen(s[2], s[1]) for s in sel])
-            w, h = np.maximum(b[:, 0] - a[:, 0], 1.0), np.maximum(b[:, 1] - a[:, 1], 1.0)
-            c.fill_style = "#%02x%02x%02x" % colour
-            c.fill_rects(a[:, 0], a[:, 1], w, h)
-            c.stroke_style = "#ffffff"
-            c.line_width = 1
-            c.stroke_rects(a[:, 0], a[:, 1], w, h)
-
-    def _draw_3d(self, view) -> None:
-        c = view.layer("plan")
-        tr = view.transform
-        floor, boxes = iso_walls(self.result.layout, self.storey, casting=self.result.casting)
-
-        def screen(poly):
-            return np.array([tr.to_screen(x, y) for x, y in poly])
-
-        c.fill_style = "#f4f1ea"
-        c.fill_polygon(screen(floor))
-        for b in boxes:   # painter's order: far to near, each wall with its panels
-            faces = [screen(f) for f in b["faces"]]
-            c.fill_styled_polygons(faces, np.array([hex_rgb(col) for col in b["colours"]]))
-            if b["panels"]:
-                quads = [screen(q) for q, _ in b["panels"]]
-                cols = np.array([(214, 40, 40) if cut else (201, 196, 187) for _, cut in b["panels"]])
-                c.fill_styled_polygons(quads, cols)
-                c.stroke_style = "#7d776d"
-                c.line_width = 0.6
-                c.stroke_polygons(quads)
-            c.stroke_style = "#6b665e"
-            c.line_width = 0.6
-            c.stroke_polygons(faces)
+    # ---- the layout canvas ---------------------------------------------------------------------------
+    def _view_key(self, key, shift, ctrl, meta) -> bool:
+        if key == "Escape":
+            self.view.machine.state = "idle"   # the drag in progress ends here, the release does nothing
+            had = self.state.view.drag is not None
+            self._set_view(drag=None, selected=None)
+            self.status("Drag cancelled; the wall stays where it was" if had else "Selection cleared")
+            return True
+        return self._undo_keys(key, shift, ctrl, meta)
 
     def room_at(self, x_m: float, y_m: float) -> Optional[str]:
-        if self.result is None:
-            return None
-        lay = self.result.layout
-        for i in lay.storey_rooms(self.storey):
-            r = lay.rooms[i]
-            if any(p[0] <= x_m <= p[2] and p[1] <= y_m <= p[3] for p in r.parts):
-                return r.name
-        return None
+        lay = self.state.layout
+        return V.hit_room(lay, self.state.view.storey, x_m, y_m) if lay is not None else None
 
     def _view_mouse(self, kind, x, y, event) -> None:
-        if self.result is None or self.mode.value != "Layout":
+        s = self.state
+        layout = s.layout
+        if layout is None or s.view.mode != "Layout":
             return
+        tol = max(0.15, self.view.tolerance_m(8))
         if kind == "drag_start":
             sx, sy = self.view.transform.to_world(*event["start_px"])
-            try:
-                seg = find_segment(self.result.layout, self.storey, sx, sy,
-                                   tolerance_m=max(0.15, self.view.tolerance_m(8)))
-            except ValueError:
-                self._drag = None
-                return
-            self._drag = (seg, 0.0)
-        elif kind == "drag" and self._drag is not None:
-            seg, _ = self._drag
+            h = V.hit(layout, s.view.storey, sx, sy, tol, "drag")
+            if h is not None and h[0] == "wall":
+                self.state = replace(s, view=replace(s.view, drag=(h[1], 0.0), selected=None))
+                self.view.redraw("overlay")
+        elif kind == "drag" and s.view.drag is not None:
+            seg, _ = s.view.drag
             sx, sy = self.view.transform.to_world(*event["start_px"])
             offset = (y - sy) if seg.is_horizontal else (x - sx)
-            self._drag = (seg, round(offset / 0.05) * 0.05)
+            self.state = replace(s, view=replace(s.view, drag=(seg, round(offset / 0.05) * 0.05)))
             self.view.redraw("overlay")
-        elif kind == "drag_end" and self._drag is not None:
-            seg, offset = self._drag
-            self._drag = None
-            self.view.redraw("overlay")
+        elif kind == "drag_end" and s.view.drag is not None:
+            seg, offset = s.view.drag
+            self.state = replace(s, view=replace(s.view, drag=None))
             if abs(offset) < 0.05 - 1e-9:
-                return
-            self.move_wall_at(self.storey, (seg.x0 + seg.x1) / 2, (seg.y0 + seg.y1) / 2, offset)
-        elif kind == "click":
-            hit = self.room_at(x, y)
-            if hit is None or hit == self.selected:
-                self.selected = None
-            elif self.selected is None:
-                self.selected = hit
-                self.status(f"{hit} selected; click another room to swap them")
-            else:
-                a, self.selected = self.selected, None
                 self.view.redraw("overlay")
-                self.swap(a, hit)
-            self.view.redraw("overlay")
+                return
+            self._move_segment(layout, seg, offset)
+        elif kind == "click":
+            h = V.hit(layout, s.view.storey, x, y, tol, "pick")
+            name = h[1] if h else None
+            if name is None or name == s.view.selected:
+                self._set_view(selected=None)
+            elif s.view.selected is None:
+                self._set_view(selected=name)
+                self.status(f"{name} selected; click another room to swap them")
+            else:
+                a = s.view.selected
+                self.state = replace(s, view=replace(s.view, selected=None))
+                self.swap(a, name)
+
+    def _move_segment(self, layout: Layout, seg, offset_m: float) -> None:
+        """Move a wall at once (the canvas shows it on mouse-up), then optimize in the background."""
+        try:
+            moved = apply_wall_move(layout, seg, offset_m)
+        except ValueError as exc:
+            self.render()
+            raise ValueError(f"{exc}; the wall stays at {V.wall_position_text(seg)}") from None
+        program, notes = V.program_following_layout(self.state.program, moved)
+        what = (f"Moved the wall at {V.wall_position_text(seg)} by {offset_m:+.2f} m"
+                + (f": {', '.join(notes)}" if notes else "") + "; optimizing…")
+        self._commit(replace(self.state, program=program, pending=moved,
+                             view=replace(self.state.view, drag=None, selected=None)), what)
+        self._run(lambda **kw: run_pipeline(moved, **kw), "Move wall")
+
+    def move_wall_at(self, storey: int, x_m: float, y_m: float, offset_m: float) -> None:
+        """Move the inner wall nearest (x, y) on ``storey`` by ``offset_m`` (m; + is north/east)."""
+        layout = self._current_layout()
+        seg = find_segment(layout, storey, x_m, y_m, tolerance_m=max(0.3, self.view.tolerance_m(8)))
+        self._move_segment(layout, seg, offset_m)
+
+    def swap(self, a: str, b: str) -> None:
+        layout = self._current_layout()
+        moved = apply_swap(layout, a, b)   # refuses at once, in plain words
+        self._commit(replace(self.state, pending=moved, view=replace(self.state.view, selected=None)),
+                     f"Swapped {a} and {b}; optimizing…")
+        self._run(lambda **kw: run_pipeline(moved, **kw), f"Swap {a} and {b}")
+
+    def _current_layout(self) -> Layout:
+        if self.state.layout is None:
+            raise ValueError("generate a layout first")
+        return self.state.pending or self.state.result.layout
+
+    # ---- solver runs ------------------------------------------------------------------------------------
+    def _solve(self, call, **kw):
+        """Run a pipeline call with ``keep_outline`` where the solver takes it; else cast again."""
+        keep = self.state.keep_outline
+        if not keep:
+            return call(**kw)
+        if _accepts(generate_layout, "keep_outline") and _accepts(run_pipeline, "keep_outline"):
+            return call(keep_outline=True, **kw)
+        # older solver: cast the optimized layout again with the outer walls pinned
+        res = call(**kw)
+        if res.casting is None:
+            return res
+        base = res.regeneration.layout if res.regeneration is not None else res.start
+        casting = cast_layout(base, keep_outline=True, cancel=kw.get("cancel"))
+        return replace(res, casting=casting, layout=casting.layout)
+
+    def _run(self, call, label: str, on_done: Optional[Callable] = None) -> None:
+        """Run ``call(time_limit_s, cancel, progress)`` in the background; a newer run replaces it."""
+        self._job += 1
+        job = self._job
+        runner = getattr(self.app, "runner", None)
+        if runner is not None and getattr(runner, "busy", False) and not getattr(runner, "cancels_older", False):
+            runner.cancel()
+            runner.wait(10)
+        self._commit(replace(self.state, busy=label), undoable=False, changed=False)
+
+        def work(progress, cancel):
+            return self._solve(call, time_limit_s=TIME_LIMIT_S, cancel=cancel, progress=progress)
+
+        def done(result):
+            if job != self._job:   # a newer request, an undo or another document replaced this one
+                return
+            (on_done or self._accept)(result, label)
+
+        self.run_in_background(work, done, label)
+
+    def generate(self) -> None:
+        program = self.state.program
+        check_program(program)
+        self._run(lambda **kw: generate_layout(program, **kw), "Generate layout")
+
+    def _accept(self, result: LayoutResult, label: str = "Layout") -> None:
+        s = self.state
+        n = V.step_count(result)
+        view = replace(s.view, step=None if s.view.step is None else min(s.view.step, n))
+        words = [f"{label}: done in {result.seconds:.1f} s"]
+        if result.casting is not None:
+            words.append(f"{result.casting.cuts_optimized} cut panels")
+        if result.missing_adjacencies:
+            words.append(f"{len(result.missing_adjacencies)} connection(s) missing")
+        if result.status != "ok":
+            words.append(f"{STATUS_WORDS.get(result.status, result.status)}; the best layout so far is shown")
+        W0, H0 = result.start.outline_m
+        W1, H1 = result.layout.outline_m
+        if abs(W1 - W0) > 1e-6 or abs(H1 - H0) > 1e-6:
+            words.append(f"outer walls moved to fit the panels ({W0:g} × {H0:g} → {W1:.2f} × {H1:.2f} m)")
+        self._commit(replace(s, result=result, pending=None, busy="", view=view), ", ".join(words))
+
+    def make_variations(self) -> None:
+        program = self.state.program
+        check_program(program)
+        seed = len(self.state.variations)
+
+        def call(time_limit_s, cancel, progress, **kw):
+            return layout_variations(program, 3, seed=seed, time_limit_s=3 * time_limit_s, cancel=cancel,
+                                     progress=progress)
+
+        def done(results, label):
+            self._commit(replace(self.state, variations=tuple(results), busy=""),
+                         f"{len(results)} variations; pick one with its Use button", undoable=False, changed=False)
+        self._run(call, "Variations", on_done=done)
+
+    def _use_variation(self, res: LayoutResult, k: int) -> None:
+        self._job += 1
+        self._commit(replace(self.state, result=res, pending=None, program=self.state.program),
+                     f"Using variation {k + 1}")
+
+    def send_to_structure(self) -> None:
+        if self.state.result is None or self.state.pending is not None:
+            raise ValueError("generate a layout first (and wait for the optimization)")
+        self.app.send(self.state.result.building())
+        self.status("Layout sent to the Structure tab as a building")
+
+    # ---- layouts as documents ---------------------------------------------------------------------------
+    def layout_json(self) -> Optional[str]:
+        """The current layout as JSON with its program (what Open reads back)."""
+        import json
+        r = self.state.result
+        return None if r is None else json.dumps(r.layout.to_dict(), indent=1)
+
+    def open_layout(self, layout) -> None:
+        """Show a saved layout again: its program goes to the editor, the layout is cast as it is."""
+        if isinstance(layout, (str, bytes)):
+            from lib.model import parse_json
+            layout = Layout.from_dict(parse_json(layout))
+        check_program(layout.program)
+        self._replace_document(layout.program, None, f"Opened the layout of {layout.program.name or 'a program'}; "
+                                                     "casting it…")
+        self._commit(replace(self.state, pending=layout), undoable=False, changed=False)
+        self._run(lambda **kw: run_pipeline(layout, optimize=False, **kw), "Open layout")

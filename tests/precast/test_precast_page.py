@@ -23,7 +23,7 @@ def _px(page, x, y):
 
 def test_generate_shows_a_layout_and_cut_counts(page):
     assert not [m for m in page.app.messages if m[0] == "error"], page.app.messages
-    assert "Cuts" in page.info.value and "direct" in page.info.value
+    assert "Cut panels" in page.info.value and "with the walls as drawn" in page.info.value
     assert page.result.casting.cuts_optimized <= page.result.casting.cuts_direct
     assert page.view.redraw_count > 0
 
@@ -131,8 +131,8 @@ def test_examples_open_and_send_to_structure(page):
         if mode == "Casting":
             page.which.value = "Direct"
             assert page._shown_layout() is page.result.regeneration.layout
-            assert page.svg().count("#d62828") == sum(p.is_cut for p in page.result.casting.pieces_direct
-                                                      if p.storey == 1)
+            assert page.svg().count('fill="#d62828"') == sum(p.is_cut for p in page.result.casting.pieces_direct
+                                                             if p.storey == 1)
             page.which.value = "Optimized"
         if mode == "Steps":
             labels = []
@@ -154,21 +154,12 @@ def test_variations_side_by_side(page):
     assert page.result is page.variations[1]
 
 
-def _link_json(page):
-    import base64
-    import json
-    import re
-    m = re.search(r'href="data:application/json;base64,([^"]+)"', page.layout_link.value)
-    assert m, page.layout_link.value
-    return json.loads(base64.b64decode(m.group(1)))
-
-
 def test_first_view_shows_the_default_layout_without_generate():
     app = FakeApp()
     p = PrecastPage(app)
     assert p.result is not None and not [m for m in app.messages if m[0] == "error"], app.messages
     assert p.result.layout.program == p.program
-    assert "Cuts" in p.info.value and p.view.redraw_count > 0
+    assert "Cut panels" in p.info.value and p.view.redraw_count > 0
     assert p.result.casting.panels and sum(p.result.casting.panels) > 0
     for mode in ("Casting", "3D"):
         p.mode.value = mode
@@ -176,38 +167,38 @@ def test_first_view_shows_the_default_layout_without_generate():
     assert p.send_button.disabled is False
 
 
-def test_downloaded_layout_json_reopens_the_same_layout(page, programs):
+def test_saved_layout_reopens_the_same_layout(page, programs):
+    """The project's "layout" part (what the header's Save writes) shows the same rooms again."""
     page.set_document(programs["04_office_floor"])
     page.app.wait()
-    saved = _link_json(page)
-    assert saved["type"] == "precast-layout" and saved["program"]["name"] == page.program.name
+    parts = page.project_parts()
+    assert set(parts) == {"program", "layout"}
+    assert parts["program"] == page.program and parts["layout"] is page.result.layout
     before = page.result.layout
     other = PrecastPage(FakeApp())
     assert other.program != page.program
-    other.open_layout(page.layout_json())
+    other.set_project_parts(parts)
     other.app.wait()
     assert other.program == page.program
     assert [r.parts for r in other.result.layout.rooms] == [r.parts for r in before.rooms]
     # The saved walls are already the optimized ones; casting them again runs the traverse from
-    # there, which need not land on the same count (it did or missed by one, with the BLAS thread
-    # count as the only difference). What holds: it never does worse than casting them directly,
-    # and reopening is deterministic.
+    # there, which need not land on the same count. What holds: it never does worse than casting
+    # them directly, and reopening is deterministic.
     again = other.result.casting
     assert again.cuts_optimized <= again.cuts_direct
     third = PrecastPage(FakeApp())
     third.open_layout(page.layout_json())
     third.app.wait()
     assert third.result.casting.cuts_optimized == again.cuts_optimized
-    assert _link_json(other)["rooms"] == saved["rooms"]
 
 
-def test_a_bad_layout_file_is_refused_and_the_layout_stays(page):
+def test_a_bad_layout_is_refused_and_the_layout_stays(page):
     before = page.result
-    page.guarded("Open layout")(page._layout_uploaded)({"new": ({"name": "x.json", "content": b'{"rooms": []}'},)})
+    with pytest.raises(Exception) as err:
+        page.open_layout('{"rooms": []}')
     page.app.wait()
     assert page.result is before
-    assert page.app.messages[-1][0] == "error" and "Open layout failed" in page.app.last
-    assert "program" in page.app.last
+    assert "program" in str(err.value)
 
 
 def test_impossible_connections_are_explained_on_the_page(page):
@@ -218,3 +209,195 @@ def test_impossible_connections_are_explained_on_the_page(page):
     page.app.wait()
     assert len(page.result.missing_adjacencies) == 1
     assert "cannot all be met" in page.info.value
+
+
+# ---- one state, one render: the findings of the app review --------------------------------------
+
+def _admissible_inner_wall(lay, offset=0.5):
+    from lib.solvers.precast import apply_wall_move
+
+    def ok(w):
+        try:
+            apply_wall_move(lay, w, offset)
+            return True
+        except ValueError:
+            return False
+    return max((w for w in wall_segments(lay, 0) if not w.is_exterior and ok(w)), key=lambda w: w.length_m)
+
+
+def _drag_wall(page, w, offset):
+    import time
+    mx, my = (w.x0 + w.x1) / 2, (w.y0 + w.y1) / 2
+    dx, dy = (0, offset) if w.is_horizontal else (offset, 0)
+    page.view.simulate("mouse_down", *_px(page, mx, my))
+    page.view.simulate("mouse_move", *_px(page, mx + dx / 2, my + dy / 2))
+    time.sleep(0.05)
+    page.view.simulate("mouse_move", *_px(page, mx + dx, my + dy))
+    page.view.simulate("mouse_up", *_px(page, mx + dx, my + dy))
+
+
+def _row(page, name):
+    i = [r.name for r in page.program.rooms].index(name)
+    return page.rooms_box.children[i].children
+
+
+def _plan_label(page, name):
+    """The area label the plan draws under a room's name (the Text right after it)."""
+    from lib.views.draw import Text
+    texts = [p for p in page.scene() if isinstance(p, Text)]
+    k = next(k for k, t in enumerate(texts) if t.text == name)
+    return texts[k + 1].text
+
+
+def test_room_list_area_equals_the_plan_after_a_drag(page):
+    """Finding 8: the room list said 20 m² where the plan's target said 22 after a drag."""
+    lay = page.result.layout
+    w = _admissible_inner_wall(lay)
+    gain = lay.rooms[w.left]
+    before = page.view.redraw_count
+    _drag_wall(page, w, 0.5)
+    # mouse-up alone redraws the moved walls (the optimization follows in the background)
+    assert page.view.redraw_count > before
+    assert page.state.pending is not None or page.state.result.layout is not lay
+    page.app.wait()
+    placed = page.result.layout.room(gain.name)
+    name, kind, area, storey, in_plan, _ = _row(page, gain.name)
+    assert area.value == pytest.approx(gain.target_m2 + 0.5 * w.length_m, abs=0.01)  # the target followed
+    assert page.program.room(gain.name).area_m2 == pytest.approx(placed.target_m2, abs=0.01)
+    assert f"{placed.area_m2:.1f} m²" in in_plan.value
+    assert _plan_label(page, gain.name) == f"{placed.area_m2:.1f} m²"
+    assert any("Moved the wall" in m and gain.name in m for _, m in page.app.messages)
+
+
+def test_a_refused_drag_says_where_the_wall_stays(page):
+    lay = page.result.layout
+    w = max((w for w in wall_segments(lay, 0) if not w.is_exterior), key=lambda w: w.length_m)
+    _drag_wall(page, w, 30.0)
+    page.app.wait()
+    assert page.result.layout is lay and page.state.pending is None
+    level, text = [m for m in page.app.messages if m[0] != "changed"][-1]
+    assert level == "error" and "the wall stays at" in text and " m" in text
+
+
+def test_the_header_save_holds_the_layout_and_the_tab_has_no_link_of_its_own(page):
+    """Finding 10: Save kept the Program but not the layout, which had its own download link."""
+    import ipywidgets as W
+    parts = page.project_parts()
+    assert set(parts) == {"program", "layout"} and parts["layout"] is page.result.layout
+    assert page.project_keys == ("program", "layout")
+    assert "layout" in page.document_types
+
+    def walk(w):
+        yield w
+        for c in getattr(w, "children", ()):
+            yield from walk(c)
+    htmls = [w.value for w in walk(page.widget) if isinstance(w, W.HTML)]
+    assert not any("download=" in h for h in htmls)
+    assert not any(isinstance(w, W.FileUpload) for w in walk(page.widget))
+
+
+def test_exports_offer_the_panel_schedule_through_lib_exchange(page, monkeypatch):
+    import sys
+    import types
+    calls = []
+    fake = types.ModuleType("lib.exchange")
+    fake.export = lambda doc, fmt, **kw: calls.append((doc, fmt)) or b"panel,width_m\n"
+    monkeypatch.setitem(sys.modules, "lib.exchange", fake)
+    (label, filename, mime, make), = page.exports()
+    assert mime == "text/csv" and filename.endswith(".csv") and "panel" in label.lower()
+    assert make() == b"panel,width_m\n"
+    assert calls == [(page.result.layout, "csv")]
+
+
+def test_keep_outline_keeps_the_outer_walls_and_shows_the_cuts(page):
+    W0, H0 = page.program.outline_m
+    page.keep_outline.value = True
+    page.app.wait()
+    assert page.state.keep_outline
+    assert page.result.layout.outline_m == pytest.approx((W0, H0), abs=1e-9)
+    assert f"outline kept at {W0:g} × {H0:g} m" in page.info.value
+    assert f"<b>{page.result.casting.cuts_optimized}</b>" in page.info.value
+    page.generate()
+    page.app.wait()
+    assert page.result.layout.outline_m == pytest.approx((W0, H0), abs=1e-9)   # every later run too
+
+
+def test_graph_labels_are_whole_names(page):
+    from lib.views.draw import Text
+    names = {t.text for t in __import__("lib.views.precast", fromlist=["graph_scene"]).graph_scene(
+        page.program, page.graph_positions()) if isinstance(t, Text)}
+    assert names == {r.name for r in page.program.rooms}
+
+
+def _key(view, key, ctrl=False, shift=False):
+    view.layer("interaction")._handle_custom_msg(
+        {"event": "key_down", "key": key, "shift_key": shift, "ctrl_key": ctrl, "meta_key": False}, [])
+
+
+def test_ctrl_z_undoes_and_ctrl_y_redoes_a_swap(page):
+    lay = page.result.layout
+    page.swap("bedroom1", "bedroom2")
+    page.app.wait()
+    swapped = page.result
+    assert swapped.layout is not lay
+    _key(page.view, "z", ctrl=True)
+    assert page.result.layout is lay
+    _key(page.view, "y", ctrl=True)
+    assert page.result is swapped
+
+
+def test_escape_cancels_a_drag_and_nothing_moves(page):
+    import time
+    lay = page.result.layout
+    w = _admissible_inner_wall(lay)
+    mx, my = (w.x0 + w.x1) / 2, (w.y0 + w.y1) / 2
+    dx, dy = (0, 0.5) if w.is_horizontal else (0.5, 0)
+    page.view.simulate("mouse_down", *_px(page, mx, my))
+    time.sleep(0.05)
+    page.view.simulate("mouse_move", *_px(page, mx + dx, my + dy))
+    assert page.state.view.drag is not None
+    _key(page.view, "Escape")
+    page.view.simulate("mouse_up", *_px(page, mx + dx, my + dy))
+    page.app.wait()
+    assert page.result.layout is lay and page.state.pending is None and page.state.view.drag is None
+
+
+def test_wheel_zooms_about_the_pointer(page):
+    top = page.view.layer("interaction")
+    x, y = 300.0, 200.0
+    top._handle_custom_msg({"event": "mouse_move", "x": x, "y": y}, [])
+    world = page.view.transform.to_world(x, y)
+    s0 = page.view.transform.scale_px_per_m
+    top._handle_custom_msg({"event": "mouse_wheel", "x": 0, "y": -100}, [])
+    assert page.view.transform.scale_px_per_m > s0
+    assert page.view.transform.to_world(x, y) == pytest.approx(world, abs=1e-9)
+
+
+def test_a_newer_document_drops_the_older_run(page, programs):
+    """Finding 5 for Precast: a result is never shown for a document it was not computed for."""
+    page.set_document(programs["01_apartment_14_rooms"])
+    page.set_document(programs["04_office_floor"])
+    page.app.wait(60)
+    assert page.result.layout.program == programs["04_office_floor"]
+    assert page.program == programs["04_office_floor"]
+
+
+def test_a_run_that_stopped_early_says_why(page):
+    from dataclasses import replace
+    page._accept(replace(page.result, status="time_limit"), "Generate layout")
+    said = [m for level, m in page.app.messages if level in ("info", "error")][-1]
+    assert "stopped at its time limit" in said and "best layout so far" in said
+    assert "stopped early" in page.info.value
+
+
+def test_every_widget_follows_an_open(page, programs):
+    """After Open every field shows the new document, none keeps the old one's value."""
+    prog = programs["03_two_storey_house"]
+    page.set_document(prog)
+    page.app.wait()
+    assert (page.outline_w.value, page.outline_h.value) == tuple(prog.outline_m)
+    assert page.storeys.value == prog.storeys
+    assert page.panels.value == ", ".join(f"{w:g}" for w in prog.panels_m)
+    assert [row.children[0].value for row in page.rooms_box.children] == [r.name for r in prog.rooms]
+    assert [row.children[2].value for row in page.rooms_box.children] == [r.area_m2 for r in prog.rooms]
+    assert [v for _, v in page.storey_buttons.options] == list(range(prog.storeys))
