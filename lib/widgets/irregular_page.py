@@ -1,43 +1,63 @@
 """The Irregular tab (Hua 2016): an image or wall components plus a room program → irregular plans.
 
-Raster mode: upload a PNG/JPEG or pick an example, steer the region count, see the regions over
-the image, Synthesize (annealing in a worker thread, with progress and Cancel), browse several
-results side by side, read desired against actual areas (Table 1) and per-room costs (Table 3).
-Vector mode: place, drag and rotate wall components from a palette; the enclosed regions update
-on every edit; Synthesize shows rooms with their template rectangles (Fig. 7f) and m/A (Table 4).
-The page only draws and edits; all computing is in ``lib.solvers.irregular``.
+Wiring only. The page holds one immutable :class:`IrregularState` — the document
+(:class:`~lib.views.irregular.IrregularDocument`: program with its scale, wall components,
+image), what is derived from it (the image's regions, the regions the walls enclose), the
+latest results, and the view state (mode, region count, method, the result shown, the selected
+component, the length being measured) — and one :meth:`IrregularPage.render` that sets every
+widget from it after every change. Edits go through :mod:`lib.views.irregular`; the canvas,
+SVG and PNG draw its ``scene`` with :mod:`lib.views.draw`; all computing is in
+``lib.solvers.irregular``.
+
+Raster mode (§2.2): upload a PNG/JPEG or pick an example, set the scale (the image's width in
+metres, or two clicks on a known length), steer the region count, Synthesize, browse several
+results, read desired against actual areas (Table 1) and each room's shape error g (Table 3).
+Vector mode (§2.3): place, drag and rotate wall components; Synthesize shows rooms with their
+template rectangles (Fig. 7f) and the template overlap m/A (Table 4).
 """
 from __future__ import annotations
 
 import dataclasses
 import html
-import math
+import logging
 import pathlib
+from dataclasses import dataclass, field, replace
 from typing import Optional
 
 import ipywidgets as W
 import numpy as np
-import shapely
 from ipycanvas import Canvas, hold_canvas
 
 from lib.interaction import ViewTransform
-from lib.model import DocumentError, Program
-from lib.render import Poly, Text, draw_on_canvas, to_svg
-from lib.solvers.irregular import (Component, ComponentSet, ImageError, build_units, decode_image, detect_regions,
-                                   segment_image, synthesize_raster, synthesize_vector)
+from lib.model import Program
+from lib.solvers.irregular import (ComponentSet, ImageError, build_units, decode_image, detect_regions, segment_image,
+                                   synthesize_raster, synthesize_vector)
 from lib.solvers.irregular.raster import check_program_graph
 from lib.solvers.irregular.synthetic import png_bytes
 from lib.solvers.irregular.vector import KINDS
+from lib.views import irregular as V
+from lib.views.draw import Poly, Text, draw_on_canvas, to_png, to_svg
+from lib.views.irregular import IrregularDocument
 from lib.widgets.canvas import CanvasView
 from lib.widgets.page import Page, take_upload
+from lib.widgets.precast_page import canvas_input
+
+log = logging.getLogger("archistat")
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples" / "irregular"
 IMAGES = ROOT / "examples" / "images"
-FILLS = ("#f4d9a6", "#b9dcb4", "#a9c8ec", "#efb9cf", "#d9d79a", "#a8dcd6", "#e5c0a0", "#c9b8ea", "#f0a8a0",
-         "#b0d0a0", "#d0b0d8", "#a0c0c0")
-DEFAULT_LENGTHS = {"bar": (4.0,), "L": (3.0, 3.0), "T": (2.0, 2.0, 3.0), "cross": (2.0, 2.0, 2.0, 2.0),
-                   "quad": (3.0, 2.5)}
+FILLS = V.FILLS
+HISTORY_LENGTH = 50
+UPLOAD_KEY = "upload:"
+RESULT_WORDS = {"topology_unsatisfied": "no layout met every required connection; the best attempt is shown",
+                "time_limit": "it stopped at its time limit before any layout met every connection",
+                "cancelled": "it was cancelled", "low_quality": "the rooms fit their templates less well than "
+                "the target (mean m/A below 0.85)", "no_match": "the walls enclose no arrangement with every "
+                "required connection; move or add components and try again"}
+M_OVER_A = ("m/A: the share of a room's template rectangle (its wished width × depth, Fig. 7f) that the room "
+            "covers; 1 is a perfect fit (Table 4)")
+SHAPE_G = "g: how far a room's shape is from its template (eq. 4/5, Table 3); 0 is a perfect fit"
 
 
 def blank_program() -> Program:
@@ -48,17 +68,7 @@ def blank_program() -> Program:
         "adjacency": [["Hall", "Living"], ["Hall", "Bedroom"]], "scale_m_per_px": 0.06})
 
 
-def _program_with(program: Program, rooms: list[dict], adjacency: list[list[str]]) -> Program:
-    d = program.to_dict()
-    d["rooms"] = rooms
-    d["adjacency"] = adjacency
-    return Program.from_dict(d)
-
-
-def _poly_points(poly):
-    if poly is None or poly.is_empty:
-        return ()
-    return tuple((float(x), float(y)) for x, y in poly.exterior.coords[:-1])
+nearest_component = V.hit_component   # kept for notebooks written against the older page
 
 
 def room_table(rows, columns) -> str:
@@ -68,21 +78,7 @@ def room_table(rows, columns) -> str:
     return f"<table style='font:12px sans-serif;border-collapse:collapse'><tr>{head}</tr>{body}</table>"
 
 
-def nearest_component(cs: ComponentSet, x: float, y: float, tol_m: float) -> Optional[str]:
-    """Id of the component whose walls pass within ``tol_m`` of (x, y), the nearest one."""
-    best, best_d = None, tol_m
-    for c in cs.components:
-        for (ax, ay), (bx, by) in c.segments():
-            dx, dy = bx - ax, by - ay
-            L2 = dx * dx + dy * dy
-            t = 0.0 if L2 == 0 else max(0.0, min(1.0, ((x - ax) * dx + (y - ay) * dy) / L2))
-            d = math.hypot(ax + t * dx - x, ay + t * dy - y)
-            if d <= best_d:
-                best, best_d = c.id, d
-    return best
-
-
-def _paint_thumbnail(c: Canvas, t: ViewTransform, prims, reconnected: bool = False) -> None:
+def _paint(c: Canvas, t, prims, reconnected: bool = False) -> None:
     if reconnected:
         c._canvas_manager._current_canvas = None  # see lib.widgets.canvas (Voila reconnects)
     with hold_canvas():
@@ -90,50 +86,93 @@ def _paint_thumbnail(c: Canvas, t: ViewTransform, prims, reconnected: bool = Fal
         draw_on_canvas(c, t, prims)
 
 
+@dataclass(frozen=True)
+class IrregularState:
+    """Everything the Irregular tab shows.
+
+    ``doc`` is the document; ``image`` the decoded RGB of ``doc``'s image; ``seg`` its regions
+    at the program's scale; ``regions`` what the components enclose; ``raster`` / ``vector`` the
+    latest results (for this document only: any edit clears them); ``view`` the view state.
+    """
+
+    doc: IrregularDocument
+    view: V.IrregularView = field(default_factory=V.IrregularView)
+    image: Optional[np.ndarray] = field(default=None, compare=False, repr=False)
+    seg: object = field(default=None, compare=False, repr=False)
+    units: object = field(default=None, compare=False, repr=False)
+    regions: tuple = field(default=(), compare=False, repr=False)
+    raster: object = None
+    vector: object = None
+    busy: str = ""
+    message: tuple = ("info", "")
+
+    @property
+    def result(self):
+        return self.raster if self.view.mode == "raster" else self.vector
+
+
 class IrregularPage(Page):
     title = "Irregular"
-    document_types = ("program",)
+    document_types = ("program", "components", "irregular")
+    project_keys = ("irregular",)
 
     def __init__(self, app):
         super().__init__(app)
-        self.program = Program.from_json((EXAMPLES / "02_program_II.json").read_text())
-        self.mode = "raster"
-        # raster state
-        self.image_rgb: Optional[np.ndarray] = None
-        self.image_name = ""
-        self.seg = None
-        self.units = None
-        self.raster_result = None
-        self.result_index = 0
-        # vector state
-        self.components = ComponentSet.from_json((EXAMPLES / "03_components_bars_T_L.json").read_text())
-        self.regions = detect_regions(self.components)
-        self.selected: Optional[str] = None
-        self.vector_result = None
-        self._drag_from = None
+        program = Program.from_json((EXAMPLES / "02_program_II.json").read_text())
+        components = ComponentSet.from_json((EXAMPLES / "03_components_bars_T_L.json").read_text())
+        self.state = IrregularState(IrregularDocument(program, components), regions=detect_regions(components))
+        self.history: list[IrregularState] = []
+        self.future: list[IrregularState] = []
+        self._job = 0
+        self._rendering = False
+        self._rows_key: tuple = ()
+        self._fit_key = None
+        self._thumbs_of = None
+        self._image_of = None
 
         self.view = CanvasView(width_px=640, height_px=440, on_error=lambda what, exc: self.error(f"{what} failed: {exc}"))
         self.view.draw_grid = False
         self.view.on_draw(self._draw)
-        self.view.on_mouse(self.guarded("Editing the walls")(self._mouse))
+        self.view.on_mouse(self.guarded("Editing")(self._mouse))
+        canvas_input(self.view, self._key, self.error)
         self.image_widget = W.Image(format="png", layout=W.Layout(display="none"))
 
         self.mode_buttons = W.ToggleButtons(options=[("Raster (image)", "raster"), ("Vector (walls)", "vector")],
-                                            value="raster")
-        self.mode_buttons.observe(self.guarded("Switching mode")(self._mode_changed), names="value")
+                                            value="raster", style={"button_width": "120px"})
+        self.mode_buttons.observe(self._on_widget(self._mode_changed, "Switching mode"), names="value")
 
         # raster controls
-        self.upload = W.FileUpload(accept=".png,.jpg,.jpeg", multiple=False, description="Image…")
+        self.upload = W.FileUpload(accept=".png,.jpg,.jpeg", multiple=False, description="Upload image",
+                                   layout=W.Layout(width="auto"))
         self.upload.observe(self.guarded("Opening the image")(self._uploaded), names="value")
-        self.image_examples = W.Dropdown(options=[("Example image…", None)] + [
-            (p.stem.split("_", 1)[-1], str(p)) for p in sorted(IMAGES.glob("*.png"))], value=None,
-            layout=W.Layout(width="180px"))
-        self.image_examples.observe(self.guarded("Opening the example image")(self._example_image), names="value")
+        self._example_images = [(p.stem.split("_", 1)[-1], str(p)) for p in sorted(IMAGES.glob("*.png"))]
+        self.image_examples = W.Dropdown(options=[("Example image…", None)] + self._example_images, value=None,
+                                         layout=W.Layout(width="200px"))
+        self.image_examples.observe(self._on_widget(self._example_image, "Opening the example image"), names="value")
         self.regions_slider = W.IntSlider(value=18, min=3, max=60, description="Regions", continuous_update=False)
-        self.regions_slider.observe(self.guarded("Segmenting")(lambda _c: self._segment()), names="value")
-        self.method = W.ToggleButtons(options=[("SRM", "srm"), ("Graph", "graph")], value="srm")
-        self.method.observe(self.guarded("Segmenting")(lambda _c: self._segment()), names="value")
-        self.raster_box = W.VBox([W.HBox([self.upload, self.image_examples, self.method]), self.regions_slider])
+        self.regions_slider.observe(self._on_widget(lambda v: self._resegment(regions=int(v)), "Segmenting"),
+                                    names="value")
+        self.method = W.ToggleButtons(options=[("SRM", "srm"), ("Graph", "graph")], value="srm",
+                                      tooltips=["Statistical region merging (§2.2.1)", "OpenCV graph segmentation"],
+                                      style={"button_width": "64px"})
+        self.method.observe(self._on_widget(lambda v: self._resegment(method=v), "Segmenting"), names="value")
+        self.scale_width = W.BoundedFloatText(description="Image width m", min=0.0, max=100000.0, step=0.5,
+                                              layout=W.Layout(width="190px"), style={"description_width": "95px"})
+        self.scale_width.observe(self._on_widget(self._width_typed, "Setting the scale"), names="value")
+        self.measure_button = W.ToggleButton(value=False, description="Measure a length",
+                                             tooltip="Click the two ends of a length you know, then type it",
+                                             layout=W.Layout(width="auto"))
+        self.measure_button.observe(self._on_widget(self._measure_toggled, "Measuring"), names="value")
+        self.known_length = W.BoundedFloatText(description="its length m", min=0.0, max=100000.0, step=0.1,
+                                               disabled=True, layout=W.Layout(width="170px"),
+                                               style={"description_width": "80px"})
+        self.known_length.observe(self._on_widget(self._length_typed, "Setting the scale"), names="value")
+        self.scale_label = W.HTML("")
+        self.raster_box = W.VBox([W.HBox([self.upload, self.image_examples, self.method],
+                                         layout=W.Layout(align_items="center")),
+                                  W.HBox([self.scale_width, self.measure_button, self.known_length],
+                                         layout=W.Layout(align_items="center")),
+                                  self.scale_label, self.regions_slider])
 
         # vector controls
         self.palette = []
@@ -141,105 +180,230 @@ class IrregularPage(Page):
             b = W.Button(description=f"+ {kind}", layout=W.Layout(width="auto"), tooltip=f"Add a {kind} wall component")
             b.on_click(self.guarded("Adding a component")(lambda _b, k=kind: self.add_component(k)))
             self.palette.append(b)
-        self.rotate_left = W.Button(description="⟲ 15°", layout=W.Layout(width="auto"))
-        self.rotate_right = W.Button(description="⟳ 15°", layout=W.Layout(width="auto"))
-        self.delete_button = W.Button(description="Delete", layout=W.Layout(width="auto"))
+        self.rotate_left = W.Button(description="⟲ 15°", layout=W.Layout(width="auto"), tooltip="Rotate left")
+        self.rotate_right = W.Button(description="⟳ 15°", layout=W.Layout(width="auto"), tooltip="Rotate right")
+        self.delete_button = W.Button(description="Delete", layout=W.Layout(width="auto"),
+                                      tooltip="Delete the selected component (Delete key)")
         self.rotate_left.on_click(self.guarded("Rotating")(lambda _b: self.rotate_selected(15.0)))
         self.rotate_right.on_click(self.guarded("Rotating")(lambda _b: self.rotate_selected(-15.0)))
         self.delete_button.on_click(self.guarded("Deleting")(lambda _b: self.delete_selected()))
-        self.lengths = W.Text(description="Arms (m)", placeholder="e.g. 3, 2", continuous_update=False,
-                              layout=W.Layout(width="220px"))
-        self.lengths.observe(self.guarded("Setting the arm lengths")(self._lengths_changed), names="value")
-        self.component_sets = W.Dropdown(options=[("Component set…", None)] + [
-            (p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES.glob("*components*.json"))],
-            value=None, layout=W.Layout(width="220px"))
-        self.component_sets.observe(self.guarded("Opening the component set")(self._component_set), names="value")
-        self.save_components = W.HTML("")
-        self.vector_box = W.VBox([W.HBox(self.palette + [self.component_sets, self.save_components]),
+        self.lengths = W.Text(description="Arms m", placeholder="e.g. 3, 2", continuous_update=False,
+                              layout=W.Layout(width="200px"), style={"description_width": "55px"})
+        self.lengths.observe(self._on_widget(self._lengths_typed, "Setting the arm lengths"), names="value")
+        self._component_examples = [(p.stem.split("_", 1)[-1].replace("_", " "), str(p))
+                                    for p in sorted(EXAMPLES.glob("*components*.json"))]
+        self.component_sets = W.Dropdown(options=[("Component set…", None)] + self._component_examples,
+                                         value=None, layout=W.Layout(width="220px"))
+        self.component_sets.observe(self._on_widget(self._component_set, "Opening the component set"), names="value")
+        self.vector_box = W.VBox([W.HBox(self.palette + [self.component_sets]),
                                   W.HBox([self.rotate_left, self.rotate_right, self.delete_button, self.lengths])],
                                  layout=W.Layout(display="none"))
 
-        # program editor
-        self.room_select = W.Select(options=[], rows=8, layout=W.Layout(width="150px"))
-        self.room_select.observe(self.guarded("Selecting a room")(self._room_selected), names="value")
-        self.room_name = W.Text(description="Name", layout=W.Layout(width="200px"))
-        self.room_area = W.BoundedFloatText(description="Area m²", min=0.5, max=1000, value=10,
-                                            layout=W.Layout(width="200px"))
-        self.room_width = W.BoundedFloatText(description="Width m", min=0.0, max=100, value=0,
-                                             layout=W.Layout(width="200px"))
-        self.room_depth = W.BoundedFloatText(description="Depth m", min=0.0, max=100, value=0,
-                                             layout=W.Layout(width="200px"))
-        self.add_room = W.Button(description="Add", layout=W.Layout(width="auto"))
-        self.update_room = W.Button(description="Update", layout=W.Layout(width="auto"))
-        self.remove_room = W.Button(description="Remove", layout=W.Layout(width="auto"))
-        self.add_room.on_click(self.guarded("Adding a room")(lambda _b: self._edit_room("add")))
-        self.update_room.on_click(self.guarded("Updating the room")(lambda _b: self._edit_room("update")))
-        self.remove_room.on_click(self.guarded("Removing the room")(lambda _b: self._edit_room("remove")))
-        self.link_a = W.Dropdown(options=[], layout=W.Layout(width="120px"))
-        self.link_b = W.Dropdown(options=[], layout=W.Layout(width="120px"))
-        self.connect = W.Button(description="Connect", layout=W.Layout(width="auto"))
-        self.disconnect = W.Button(description="Disconnect", layout=W.Layout(width="auto"))
-        self.connect.on_click(self.guarded("Connecting")(lambda _b: self._edit_link(True)))
-        self.disconnect.on_click(self.guarded("Disconnecting")(lambda _b: self._edit_link(False)))
+        # program editor: one row per room, edited in place
+        self.rooms_box = W.VBox(layout=W.Layout(max_height="220px", overflow="auto"))
+        self.add_room = W.Button(description="Add room", layout=W.Layout(width="auto"))
+        self.add_room.on_click(self.guarded("Adding a room")(lambda _b: self._edit_program(V.add_room)))
         self.links_html = W.HTML()
-        self.graph_canvas = Canvas(width=360, height=200, layout=W.Layout(width="360px", height="200px",
-                                                                           border="1px solid #ccd"))
+        self.graph_canvas = Canvas(width=V.GRAPH_W, height=V.GRAPH_H,
+                                   layout=W.Layout(width=f"{V.GRAPH_W}px", height=f"{V.GRAPH_H}px",
+                                                   border="1px solid #ccd"))
         self.graph_canvas.on_client_ready(lambda: self._draw_graph(reconnected=True))
-        editor = W.VBox([W.HTML("<b>Program</b>"), W.HBox([self.room_select, W.VBox(
-            [self.room_name, self.room_area, self.room_width, self.room_depth,
-             W.HBox([self.add_room, self.update_room, self.remove_room])])]),
-            W.HBox([self.link_a, self.link_b, self.connect, self.disconnect]), self.links_html, self.graph_canvas],
-            layout=W.Layout(width="380px"))
+        self.graph_canvas.on_mouse_down(self.guarded("Connecting")(self._graph_click))
+        head = W.HTML("<div style='font:12px sans-serif;display:flex'><span style='width:124px'><b>Room</b></span>"
+                      "<span style='width:70px'><b>Area m²</b></span><span style='width:64px'><b>Width m</b></span>"
+                      "<span><b>Depth m</b></span></div>"
+                      "<div style='font:11px sans-serif;color:#556'>Width × depth: the room's template rectangle "
+                      "(optional)</div>")
+        editor = W.VBox([W.HTML("<b>Program</b>"), head, self.rooms_box, self.add_room,
+                         W.HTML("<b>Connections</b>: click two rooms to link or unlink them"),
+                         self.graph_canvas, self.links_html],
+                        layout=W.Layout(width="400px", min_width="400px"))
 
         # synthesis and results
         self.synthesize_button = W.Button(description="Synthesize", button_style="primary")
         self.synthesize_button.on_click(self.guarded("Synthesize")(lambda _b: self.synthesize()))
         self.result_buttons = W.ToggleButtons(options=[], layout=W.Layout(display="none"))
-        self.result_buttons.observe(self.guarded("Showing a result")(self._result_chosen), names="value")
+        self.result_buttons.observe(self._on_widget(lambda v: self._set_view(result=int(v)), "Showing a result"),
+                                    names="value")
         self.thumbs = W.HBox([])
         self.table = W.HTML()
+        self.legend = W.HTML("")
         self.widget = W.VBox([self.mode_buttons, self.raster_box, self.vector_box,
-                              W.HBox([self.view.widget, editor]),
-                              W.HBox([self.synthesize_button, self.result_buttons]), self.thumbs, self.table,
+                              W.HBox([W.VBox([self.view.widget, self.legend]), editor]),
+                              W.HBox([self.synthesize_button, self.result_buttons]), self.table, self.thumbs,
                               self.image_widget])
-        self._refresh_editor()
-        self._refresh_save_link()
-        self.load_image_file(IMAGES / "03_mondrian.png", quiet=True)
+        try:
+            self.state = self._with_image(self.state, (IMAGES / "03_mondrian.png").read_bytes(), "03_mondrian.png")
+        except Exception as exc:
+            log.exception("example image failed")
+            self.state = replace(self.state, message=("error", f"The example image could not be opened: {exc}"))
+        self.render()
 
-    # ---- document contract ---------------------------------------------------------------------
+    # ---- Page contract -------------------------------------------------------------------------
     def set_document(self, doc) -> None:
-        if not isinstance(doc, Program):
-            raise ValueError(f"the Irregular tab opens room programs, not {type(doc).__name__} documents")
-        self.program = doc
-        self.raster_result = None
-        self.vector_result = None
-        self.regions_slider.value = max(3, min(60, int(round(2.5 * len(doc.rooms)))))
-        self._refresh_editor()
-        self._refresh_results()
-        self.view.redraw()
+        s = self.state
+        if isinstance(doc, Program):
+            self._commit(self._resegmented(replace(s, doc=replace(s.doc, program=doc),
+                                                   view=replace(s.view, regions=max(3, min(60, round(2.5 * len(doc.rooms))))))),
+                         f"Opened the program {doc.name or ''}: {len(doc.rooms)} rooms, "
+                         f"{len(doc.adjacency)} connections; the image and walls stay".replace("  ", " "), new_doc=True)
+        elif isinstance(doc, ComponentSet):
+            self._commit(self._with_components(replace(s, view=replace(s.view, mode="vector", selected=None)),
+                                               doc), f"Opened {len(doc.components)} wall components", new_doc=True)
+        elif isinstance(doc, IrregularDocument):
+            new = replace(s, doc=replace(doc, image_name="", image_png_base64=""), image=None, seg=None)
+            data = V.image_bytes(doc)
+            if data:
+                new = self._with_image(new, data, doc.image_name or "image")
+            if doc.components is not None:
+                new = self._with_components(new, doc.components)
+            new = replace(new, doc=replace(new.doc, program=doc.program))
+            self._commit(self._resegmented(new) if new.image is not None else new,
+                         f"Opened {doc.image_name or 'the document'}: {len(doc.program.rooms)} rooms"
+                         + (f", {len(doc.components.components)} wall components" if doc.components else ""),
+                         new_doc=True)
+        else:
+            raise ValueError(f"the Irregular tab opens room programs, wall components and irregular documents, "
+                             f"not {type(doc).__name__} documents")
 
     def document(self):
-        return self.program
+        return self.state.doc
 
     def new_document(self):
-        return blank_program()
+        cs = self.state.doc.components
+        return IrregularDocument(blank_program(), ComponentSet(cs.boundary_m if cs else (0.0, 0.0, 12.0, 9.0), ()))
 
     def examples(self):
         return [(p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES.glob("*_program_*.json"))
                 if "components" not in p.stem]
 
+    def project_parts(self) -> dict:
+        return {"irregular": self.state.doc}
+
+    def set_project_parts(self, parts: dict) -> None:
+        if parts.get("irregular") is not None:
+            self.set_document(parts["irregular"])
+
+    def scene(self) -> list:
+        s = self.state
+        return V.scene(s.doc, s.result, s.view, s.seg, s.regions)
+
     def svg(self) -> Optional[str]:
         return to_svg(self.scene(), self.view.transform, self.view.width_px, self.view.height_px)
 
-    # ---- raster input ----------------------------------------------------------------------------
+    def png(self) -> Optional[bytes]:
+        return to_png(self.scene(), self.view.transform, self.view.width_px, self.view.height_px)
+
+    # ---- compatibility views of the state --------------------------------------------------------
+    program = property(lambda self: self.state.doc.program)
+    components = property(lambda self: self.state.doc.components)
+    seg = property(lambda self: self.state.seg)
+    units = property(lambda self: self.state.units)
+    raster_result = property(lambda self: self.state.raster)
+    vector_result = property(lambda self: self.state.vector)
+    result_index = property(lambda self: self.state.view.result)
+    regions = property(lambda self: self.state.regions)
+    mode = property(lambda self: self.state.view.mode)
+    selected = property(lambda self: self.state.view.selected)
+    image_name = property(lambda self: self.state.doc.image_name)
+    image_rgb = property(lambda self: self.state.image)
+
+    def _selected_component(self):
+        return V.component(self.state.doc.components, self.state.view.selected) if self.state.doc.components else None
+
+    def graph_layout(self) -> dict:
+        return V.graph_positions(self.state.doc.program)
+
+    # ---- state changes -----------------------------------------------------------------------------
+    def _commit(self, state: IrregularState, message: Optional[str] = None, level: str = "info",
+                new_doc: bool = False) -> None:
+        old = self.state
+        doc_changed = state.doc is not old.doc
+        if doc_changed:
+            self.history = (self.history + [old])[-HISTORY_LENGTH:]
+            self.future = []
+            self._job += 1   # a result still running belongs to the old document: it is dropped
+            if state.raster is old.raster and state.vector is old.vector:
+                state = replace(state, raster=None, vector=None, units=None if state.seg is not old.seg
+                                else state.units, view=replace(state.view, result=0), busy="")
+        if message is not None:
+            state = replace(state, message=(level, message))
+        self.state = state
+        self.render()
+        if message:
+            (self.error if level == "error" else self.status)(message)
+        if doc_changed or state.raster is not old.raster or state.vector is not old.vector:
+            self.changed()
+
+    def _on_widget(self, fn, action: str):
+        guarded = self.guarded(action)(fn)
+
+        def handler(change):
+            if not self._rendering:
+                guarded(change["new"])
+        return handler
+
+    def _set_view(self, **changes) -> None:
+        self._commit(replace(self.state, view=replace(self.state.view, **changes)))
+
+    def _refuse(self, exc_text: str):
+        self.render()   # every widget shows the document again
+        raise ValueError(exc_text)
+
+    def undo(self) -> None:
+        if not self.history:
+            raise ValueError("nothing to undo")
+        prev = self.history.pop()
+        self.future.append(self.state)
+        self._job += 1
+        self.state = replace(prev, busy="")
+        self.render()
+        self.changed()
+        self.status("Undone")
+
+    def redo(self) -> None:
+        if not self.future:
+            raise ValueError("nothing to redo")
+        nxt = self.future.pop()
+        self.history.append(self.state)
+        self._job += 1
+        self.state = replace(nxt, busy="")
+        self.render()
+        self.changed()
+        self.status("Redone")
+
+    # ---- derived data ---------------------------------------------------------------------------------
+    def _with_image(self, s: IrregularState, data: bytes, name: str) -> IrregularState:
+        """The state with a new image, segmented; raises with a plain sentence and changes nothing."""
+        try:
+            rgb = decode_image(data)   # refuses bombs, truncation and non-images before decoding
+        except ImageError as exc:
+            raise ValueError(f"{name}: {exc}; the previous image stays") from None
+        png = data if data[:8] == b"\x89PNG\r\n\x1a\n" else png_bytes(rgb)
+        new = replace(s, doc=V.with_image(s.doc, name, png), image=rgb)
+        return self._resegmented(new)
+
+    def _resegmented(self, s: IrregularState) -> IrregularState:
+        if s.image is None:
+            return replace(s, seg=None, units=None, raster=None)
+        seg = segment_image(s.image, regions=int(s.view.regions), scale_m_per_px=s.doc.program.scale_m_per_px,
+                            method=s.view.method)
+        return replace(s, seg=seg, units=None, raster=None, view=replace(s.view, result=0, measure=()))
+
+    def _with_components(self, s: IrregularState, cs: ComponentSet) -> IrregularState:
+        return replace(s, doc=replace(s.doc, components=cs), regions=detect_regions(cs), vector=None)
+
+    def _image_px(self, s: Optional[IrregularState] = None) -> tuple[int, int]:
+        s = s or self.state
+        return (int(s.image.shape[1]), int(s.image.shape[0])) if s.image is not None else (0, 0)
+
+    # ---- raster input ----------------------------------------------------------------------------------
     def load_image_bytes(self, data: bytes, name: str = "image", quiet: bool = False) -> None:
-        rgb = decode_image(data)  # refuses bombs, truncation and non-images before decoding
-        self.image_rgb = rgb
-        self.image_name = name
-        self.raster_result = None
-        self._segment()
-        if not quiet:
-            self.status(f"Opened {name}: {rgb.shape[1]} x {rgb.shape[0]} px, {len(self.seg.regions)} regions")
+        new = self._with_image(self.state, data, name)
+        w, h = self._image_px(new)
+        self._commit(new, None if quiet else (
+            f"Opened {name}: {w} × {h} px, {len(new.seg.regions)} regions at "
+            f"{V.scale_text(new.doc.program.scale_m_per_px, w, h)}. Set the image's width if that is not right."))
 
     def load_image_file(self, path, quiet: bool = False) -> None:
         self.load_image_bytes(pathlib.Path(path).read_bytes(), pathlib.Path(path).name, quiet)
@@ -247,380 +411,386 @@ class IrregularPage(Page):
     def _uploaded(self, change) -> None:
         take_upload(self.upload, change, self.load_image_bytes, "upload")
 
-    def _example_image(self, change) -> None:
-        if change["new"]:
-            self.load_image_file(change["new"])
+    def _example_image(self, value) -> None:
+        if value and not str(value).startswith(UPLOAD_KEY):
+            self.load_image_file(value)
 
-    def _segment(self) -> None:
-        if self.image_rgb is None:
+    def _resegment(self, **view_changes) -> None:
+        s = replace(self.state, view=replace(self.state.view, **view_changes))
+        if s.image is None:
+            self._commit(s)
             return
-        seg = segment_image(self.image_rgb, regions=int(self.regions_slider.value),
-                            scale_m_per_px=self.program.scale_m_per_px, method=self.method.value)
-        self.seg, self.units, self.raster_result = seg, None, None
-        self.image_widget.value = png_bytes(seg.image)
-        h, w = seg.labels.shape
-        self.view.fit((0, 0, w * seg.scale_m_per_px, h * seg.scale_m_per_px))
-        self._refresh_results()
+        new = self._resegmented(s)
+        self._commit(replace(new, raster=None), f"{len(new.seg.regions)} regions found "
+                     f"({'statistical region merging' if new.view.method == 'srm' else 'graph segmentation'})")
 
-    # ---- vector input ------------------------------------------------------------------------------
-    def _set_components(self, cs: ComponentSet) -> None:
-        self.components = cs
-        self.regions = detect_regions(cs)
-        self._refresh_save_link()
-        self.vector_result = None
-        self._refresh_results()
-        self.view.redraw()
+    def _set_scale(self, m_per_px: float, how: str) -> None:
+        program, _ = V.set_scale(self.state.doc.program, m_per_px)
+        new = self._resegmented(replace(self.state, doc=replace(self.state.doc, program=program),
+                                        view=replace(self.state.view, measuring=False, measure=())))
+        w, h = self._image_px(new)
+        self._commit(new, f"Scale set {how}: {V.scale_text(m_per_px, w, h)}; {len(new.seg.regions)} regions")
 
-    def _refresh_save_link(self) -> None:
-        from lib.widgets.app import download_link  # the shell's data-URL anchor; no file is written
-        self.save_components.value = download_link("Save walls", "components.json", "application/json",
-                                                   self.components.to_json().encode("utf-8"))
+    def _width_typed(self, width_m) -> None:
+        w, _ = self._image_px()
+        if not width_m:
+            self._refuse("expected the image's width in metres, above 0")
+        try:
+            scale = V.scale_from_width(w, float(width_m))
+        except ValueError as exc:
+            self._refuse(str(exc))
+        self._set_scale(scale, f"from the image width {float(width_m):g} m")
 
-    def _component_set(self, change) -> None:
-        if change["new"]:
-            cs = ComponentSet.from_json(pathlib.Path(change["new"]).read_text())
-            self.selected = None
-            self._set_components(cs)
-            self.view.fit(cs.boundary_m)
+    def _measure_toggled(self, on) -> None:
+        if on and self.state.view.mode != "raster":
+            self._refuse("measure on the image, in raster mode")
+        self._commit(replace(self.state, view=replace(self.state.view, measuring=bool(on), measure=())),
+                     "Click the two ends of a length you know on the image" if on else "Measuring stopped")
+
+    def _length_typed(self, length_m) -> None:
+        pts = self.state.view.measure
+        if not length_m:
+            return
+        if len(pts) != 2:
+            self._refuse("click the two ends of the known length on the image first")
+        try:
+            scale = V.scale_from_length(pts[0], pts[1], self.state.doc.program.scale_m_per_px, float(length_m))
+        except ValueError as exc:
+            self._refuse(str(exc))
+        self._set_scale(scale, f"from a known length of {float(length_m):g} m")
+
+    # ---- vector input ------------------------------------------------------------------------------------
+    def _set_components(self, cs: ComponentSet, message: Optional[str] = None, **view) -> None:
+        s = self.state
+        self._commit(self._with_components(replace(s, view=replace(s.view, **view)), cs), message)
+
+    def _component_set(self, value) -> None:
+        if value:
+            cs = ComponentSet.from_json(pathlib.Path(value).read_text())
+            self._set_components(cs, f"Opened {len(cs.components)} wall components", selected=None)
 
     def add_component(self, kind: str) -> None:
-        x0, y0, x1, y1 = self.components.boundary_m
-        ids = {c.id for c in self.components.components}
-        k = 1
-        while f"{kind}{k}" in ids:
-            k += 1
-        comp = Component(f"{kind}{k}", kind, round((x0 + x1) / 2, 2), round((y0 + y1) / 2, 2), 0.0,
-                         DEFAULT_LENGTHS[kind])
-        self.selected = comp.id
-        self._set_components(dataclasses.replace(self.components, components=self.components.components + (comp,)))
-        self._show_selected()
-
-    def _selected_component(self) -> Optional[Component]:
-        return next((c for c in self.components.components if c.id == self.selected), None)
+        cs, cid = V.add_component(self.state.doc.components, kind)
+        self._set_components(cs, f"Added {cid}; drag it into place", selected=cid, mode="vector")
 
     def rotate_selected(self, degrees: float) -> None:
-        c = self._selected_component()
-        if c is None:
-            raise ValueError("select a component first (click one of its walls)")
-        self._set_components(self.components.with_component(
-            dataclasses.replace(c, angle_deg=(c.angle_deg + degrees) % 360.0)))
+        self._set_components(V.rotate_component(self.state.doc.components, self.state.view.selected, degrees))
 
     def delete_selected(self) -> None:
-        c = self._selected_component()
-        if c is None:
-            raise ValueError("select a component first (click one of its walls)")
-        self.selected = None
-        self._set_components(dataclasses.replace(
-            self.components, components=tuple(x for x in self.components.components if x.id != c.id)))
-        self._show_selected()
+        cid = self.state.view.selected
+        cs = V.delete_component(self.state.doc.components, cid)
+        self._set_components(cs, f"Deleted {cid}", selected=None)
 
-    def _lengths_changed(self, change) -> None:
-        c = self._selected_component()
-        if c is None or not change["new"].strip():
+    def _lengths_typed(self, text) -> None:
+        if self._selected_component() is None or not str(text).strip():
             return
         try:
-            values = tuple(float(v) for v in change["new"].replace(";", ",").split(","))
-        except ValueError:
-            raise ValueError(f"expected arm lengths in metres separated by commas, got {change['new']!r}") from None
-        if len(values) != KINDS[c.kind] or not all(0 < v < 100 and math.isfinite(v) for v in values):
-            raise ValueError(f"a {c.kind} needs {KINDS[c.kind]} positive lengths under 100 m")
-        self._set_components(self.components.with_component(dataclasses.replace(c, lengths_m=values)))
+            cs = V.set_lengths(self.state.doc.components, self.state.view.selected, text)
+        except ValueError as exc:
+            self._refuse(str(exc))
+        self._set_components(cs)
 
-    def _show_selected(self) -> None:
-        c = self._selected_component()
-        self.lengths.value = ", ".join(f"{v:g}" for v in c.lengths_m) if c else ""
-
+    # ---- canvas input ---------------------------------------------------------------------------------
     def _mouse(self, kind: str, x: float, y: float, event: dict) -> None:
-        if self.mode != "vector":
+        s = self.state
+        v = s.view
+        if v.mode == "raster":
+            if v.measuring and kind == "click":
+                pts = (v.measure + ((x, y),)) if len(v.measure) < 2 else ((x, y),)
+                self._commit(replace(s, view=replace(v, measure=pts)),
+                             "Now type the length between the two points" if len(pts) == 2
+                             else "Click the other end of the known length")
+            return
+        cs = s.doc.components
+        if cs is None:
             return
         if kind in ("click", "drag_start"):
             if kind == "drag_start" and event.get("start_px"):
                 x, y = self.view.transform.to_world(*event["start_px"])  # where the press was
-            self.selected = nearest_component(self.components, x, y, self.view.tolerance_m(8))
-            self._show_selected()
-            self._drag_from = (x, y) if (kind == "drag_start" and self.selected) else None
-            self.view.redraw("overlay")
-        elif kind == "drag" and self._drag_from is not None:
+            cid = V.hit_component(cs, x, y, self.view.tolerance_m(8))
+            dragging = kind == "drag_start" and cid is not None
+            if dragging:   # the whole drag is one undo step
+                self.history = (self.history + [s])[-HISTORY_LENGTH:]
+                self.future = []
+            self.state = replace(s, view=replace(v, selected=cid, drag_from=(x, y) if dragging else None))
+            self.render()
+        elif kind == "drag" and v.drag_from is not None:
             c = self._selected_component()
-            dx, dy = x - self._drag_from[0], y - self._drag_from[1]
-            moved = dataclasses.replace(c, x_m=self.view.snap(c.x_m + dx), y_m=self.view.snap(c.y_m + dy))
-            if (moved.x_m, moved.y_m) != (c.x_m, c.y_m):
-                self._drag_from = (self._drag_from[0] + moved.x_m - c.x_m, self._drag_from[1] + moved.y_m - c.y_m)
-                self._set_components(self.components.with_component(moved))
-        elif kind == "drag_end":
-            self._drag_from = None
+            dx, dy = x - v.drag_from[0], y - v.drag_from[1]
+            nx, ny = self.view.snap(c.x_m + dx), self.view.snap(c.y_m + dy)
+            if (nx, ny) != (c.x_m, c.y_m):
+                self._job += 1
+                moved = self._with_components(s, V.move_component(cs, c.id, nx, ny))
+                self.state = replace(moved, view=replace(v, drag_from=(v.drag_from[0] + nx - c.x_m,
+                                                                       v.drag_from[1] + ny - c.y_m)))
+                self.render()
+        elif kind == "drag_end" and v.drag_from is not None:
+            self.state = replace(s, view=replace(v, drag_from=None))
+            c = self._selected_component()
+            self.changed()
+            if c is not None:
+                self.status(f"Moved {c.id} to ({c.x_m:g}, {c.y_m:g}) m; {len(self.state.regions)} regions")
 
-    # ---- program editor --------------------------------------------------------------------------
-    def _refresh_editor(self) -> None:
-        names = [r.name for r in self.program.rooms]
-        self.room_select.options = names
-        self.link_a.options = names
-        self.link_b.options = names
-        if len(names) > 1:
-            self.link_b.value = names[1]
-        self.links_html.value = "<div style='font:12px sans-serif'>Connections: " + (", ".join(
-            f"{html.escape(a)}–{html.escape(b)}" for a, b in self.program.adjacency) or "none") + "</div>"
-        self._draw_graph()
+    def _key(self, key, shift, ctrl, meta) -> bool:
+        v = self.state.view
+        k = key.lower()
+        if key in ("Delete", "Backspace") and v.mode == "vector" and self._selected_component() is not None:
+            self.delete_selected()
+            return True
+        if key == "Escape":
+            self.view.machine.state = "idle"
+            self._commit(replace(self.state, view=replace(v, selected=None, measuring=False, measure=(),
+                                                          drag_from=None)), "Cancelled")
+            return True
+        if (ctrl or meta) and k == "z":
+            self.redo() if shift else self.undo()
+            return True
+        if (ctrl or meta) and k == "y":
+            self.redo()
+            return True
+        return False
 
-    def graph_layout(self) -> dict[str, tuple[float, float]]:
-        """Node positions (px) of the connection graph: rooms on a circle, in program order."""
-        names = [r.name for r in self.program.rooms]
-        n = len(names)
-        cx, cy, rad = 180.0, 100.0, 75.0
-        return {nm: (cx + rad * math.cos(2 * math.pi * k / max(n, 1) - math.pi / 2),
-                     cy + rad * math.sin(2 * math.pi * k / max(n, 1) - math.pi / 2)) for k, nm in enumerate(names)}
-
-    def _draw_graph(self, reconnected: bool = False) -> None:
-        pos = self.graph_layout()
-        c = self.graph_canvas
-        if reconnected:
-            c._canvas_manager._current_canvas = None  # see lib.widgets.canvas (Voila reconnects)
-        with hold_canvas():
-            c.clear()
-            c.stroke_style = "#7a8499"
-            c.line_width = 1.5
-            if self.program.adjacency:
-                c.begin_path()
-                for a, b in self.program.adjacency:
-                    c.move_to(*pos[a])
-                    c.line_to(*pos[b])
-                c.stroke()
-            c.font = "11px sans-serif"
-            c.text_align = "center"
-            c.text_baseline = "middle"
-            for k, (nm, (x, y)) in enumerate(pos.items()):
-                c.fill_style = FILLS[k % len(FILLS)]
-                c.fill_circle(x, y, 13)
-                c.stroke_style = "#2b2f3a"
-                c.stroke_circle(x, y, 13)
-                c.fill_style = "#1b1f24"
-                c.fill_text(nm[:4], x, y)
-
-    def _room_selected(self, change) -> None:
-        if change["new"] is None:
-            return
-        r = self.program.room(change["new"])
-        self.room_name.value = r.name
-        self.room_area.value = r.area_m2
-        self.room_width.value = r.width_m or 0.0
-        self.room_depth.value = r.depth_m or 0.0
-
-    def _edit_room(self, action: str) -> None:
-        rooms = [r.to_dict() for r in self.program.rooms]
-        adjacency = [list(p) for p in self.program.adjacency]
-        entry = {"name": self.room_name.value.strip(), "area_m2": float(self.room_area.value),
-                 "width_m": float(self.room_width.value) or None, "depth_m": float(self.room_depth.value) or None}
-        current = self.room_select.value
-        if action == "add":
-            entry["kind"] = "room"
-            rooms.append(entry)
-        elif current is None:
-            raise ValueError("select a room in the list first")
-        elif action == "update":
-            for r in rooms:
-                if r["name"] == current:
-                    r.update(entry)
-                    r["id"] = entry["name"]
-            adjacency = [[entry["name"] if n == current else n for n in p] for p in adjacency]
-        else:
-            if len(rooms) == 1:
-                raise ValueError("a program needs at least one room")
-            rooms = [r for r in rooms if r["name"] != current]
-            adjacency = [p for p in adjacency if current not in p]
+    # ---- program editor ----------------------------------------------------------------------------
+    def _edit_program(self, fn, *args) -> None:
         try:
-            self.program = _program_with(self.program, rooms, adjacency)
-        except DocumentError as exc:
-            raise ValueError(str(exc)) from None
-        self._refresh_editor()
-        self.changed()
-        self.status(f"Program: {len(self.program.rooms)} rooms, {len(self.program.adjacency)} connections")
+            program, what = fn(self.state.doc.program, *args)
+        except ValueError as exc:
+            self._refuse(str(exc))
+        self._commit(replace(self.state, doc=replace(self.state.doc, program=program),
+                             view=replace(self.state.view, graph_pick=None)),
+                     what + ("; Synthesize again" if self.state.result is not None else ""))
 
-    def _edit_link(self, connect: bool) -> None:
-        a, b = self.link_a.value, self.link_b.value
-        if a is None or b is None or a == b:
-            raise ValueError("choose two different rooms")
-        pairs = [list(p) for p in self.program.adjacency if {a, b} != set(p)]
-        if connect:
-            pairs.append([a, b])
-        self.program = _program_with(self.program, [r.to_dict() for r in self.program.rooms], pairs)
-        self._refresh_editor()
-        self.changed()
+    def _graph_click(self, x, y) -> None:
+        pos = self.graph_layout()
+        hit = V.graph_hit(pos, x, y)
+        pick = self.state.view.graph_pick
+        if hit is None or hit == pick:
+            self._set_view(graph_pick=None)
+        elif pick is None:
+            self._set_view(graph_pick=hit)
+            self.status(f"{hit} picked; click another room to link or unlink it")
+        else:
+            self._edit_program(V.toggle_connection, pick, hit)
+
+    def toggle_connection(self, a: str, b: str) -> None:
+        self._edit_program(V.toggle_connection, a, b)
 
     # ---- synthesis ---------------------------------------------------------------------------------
     def synthesize(self) -> None:
-        check_program_graph(self.program)  # a plain message before any work
-        program = self.program
-        if self.mode == "raster":
-            if self.seg is None:
+        s = self.state
+        check_program_graph(s.doc.program)  # a plain message before any work
+        program = s.doc.program
+        self._job += 1
+        job = self._job
+        runner = getattr(self.app, "runner", None)
+        if runner is not None and getattr(runner, "busy", False) and not getattr(runner, "cancels_older", False):
+            runner.cancel()
+            runner.wait(10)
+        if s.view.mode == "raster":
+            if s.seg is None:
                 raise ValueError("open an image first")
-            seg = self.seg
-            units = self.units
+            seg, units = s.seg, s.units
 
             def work(progress, cancel):
                 u = units if units is not None else build_units(seg)
-                return u, synthesize_raster(seg, program, units=u, progress=progress, cancel=cancel,
-                                            time_limit_s=20.0)
+                return u, synthesize_raster(seg, program, units=u, progress=progress, cancel=cancel, time_limit_s=20.0)
 
             def done(out):
-                self.units, res = out
-                self.raster_result = res
-                self.result_index = 0
-                self._refresh_results()
-                self.view.redraw()
-                if res.status != "ok":
-                    self.error(f"No layout met every connection ({res.status.replace('_', ' ')}); "
-                               f"the best attempt is shown. Try more regions or another image.")
-            self.run_in_background(work, done, "Synthesize layouts")
+                if job != self._job:
+                    return
+                u, res = out
+                self._accept(replace(self.state, units=u, raster=res, busy="", view=replace(self.state.view, result=0)),
+                             res.status, f"{len(res.layouts)} layout(s) in {res.seconds:.1f} s")
+            label = "Synthesize layouts"
         else:
-            cs = self.components
+            cs = s.doc.components
 
             def work(progress, cancel):
                 return synthesize_vector(program, cs, progress=progress, cancel=cancel, time_limit_s=10.0)
 
             def done(res):
-                self.vector_result = res
-                self._refresh_results()
-                self.view.redraw()
-                if res.status == "no_match":
-                    self.error("The walls enclose no arrangement with every required connection; "
-                               "move or add components and try again.")
-            self.run_in_background(work, done, "Synthesize from walls")
+                if job != self._job:
+                    return
+                self._accept(replace(self.state, vector=res, busy=""), res.status,
+                             f"{len(res.rooms)} rooms, mean m/A {res.mean_quality:.2f}, in {res.seconds:.1f} s")
+            label = "Synthesize from walls"
+        self._commit(replace(s, busy=label))
+        self.run_in_background(work, done, label)
 
-    def _result_chosen(self, change) -> None:
-        if change["new"] is not None:
-            self.result_index = int(change["new"])
-            self._refresh_table()
-            self.view.redraw()
+    def _accept(self, state: IrregularState, status: str, what: str) -> None:
+        if status == "ok":
+            self._commit(state, what)
+        else:
+            self._commit(state, f"{what}: {RESULT_WORDS.get(status, status.replace('_', ' '))}", level="error")
 
-    def _mode_changed(self, change) -> None:
-        self.mode = change["new"]
-        self.raster_box.layout.display = "flex" if self.mode == "raster" else "none"
-        self.vector_box.layout.display = "flex" if self.mode == "vector" else "none"
-        if self.mode == "vector":
-            self.view.fit(self.components.boundary_m)
-        elif self.seg is not None:
-            h, w = self.seg.labels.shape
-            self.view.fit((0, 0, w * self.seg.scale_m_per_px, h * self.seg.scale_m_per_px))
-        self._refresh_results()
+    def _mode_changed(self, mode) -> None:
+        self._commit(replace(self.state, view=replace(self.state.view, mode=mode, measuring=False, measure=(),
+                                                      selected=None)))
 
-    # ---- drawing -------------------------------------------------------------------------------------
-    def _layout_rooms(self):
-        """(name, polygon, label) of the shown result."""
-        if self.mode == "raster" and self.raster_result and self.raster_result.layouts:
-            lay = self.raster_result.layouts[min(self.result_index, len(self.raster_result.layouts) - 1)]
-            return [(r.name, r.polygon, f"{r.name} {r.area_m2:.1f}") for r in lay.rooms]
-        if self.mode == "vector" and self.vector_result and self.vector_result.rooms:
-            return [(r.name, r.polygon, f"{r.name} {r.quality:.2f}") for r in self.vector_result.rooms]
-        return []
+    # ---- render: every widget from the state ---------------------------------------------------------
+    def render(self, state: Optional[IrregularState] = None) -> None:
+        s = state or self.state
+        self._rendering = True
+        try:
+            self._render_inputs(s)
+            self._render_program(s)
+            self._render_results(s)
+        finally:
+            self._rendering = False
+        self._render_canvas(s)
+        self._draw_graph()
 
-    def scene(self) -> list:
-        prims = []
-        if self.mode == "raster" and self.seg is not None:
-            for reg in self.seg.regions:
-                pts = _poly_points(reg.polygon)
-                if pts:
-                    prims.append(Poly(pts, stroke="#ffffff", width_px=1.5))
-                    prims.append(Poly(pts, stroke="#303040", width_px=0.8, dash=True))
-        if self.mode == "vector":
-            prims.append(Poly(tuple((x, y) for x, y in (
-                (self.components.boundary_m[0], self.components.boundary_m[1]),
-                (self.components.boundary_m[2], self.components.boundary_m[1]),
-                (self.components.boundary_m[2], self.components.boundary_m[3]),
-                (self.components.boundary_m[0], self.components.boundary_m[3]))), fill="#ffffff"))
-            if not (self.vector_result and self.vector_result.rooms):
-                for k, reg in enumerate(self.regions):
-                    pts = _poly_points(reg)
-                    if pts:
-                        prims.append(Poly(pts, fill="#eef2f8", stroke="#c8d0e0", width_px=1))
-        for k, (name, poly, label) in enumerate(self._layout_rooms()):
-            pts = _poly_points(poly)
-            if pts:
-                prims.append(Poly(pts, fill=FILLS[k % len(FILLS)], stroke="#2b2f3a", width_px=1.5, alpha=0.85))
-        if self.mode == "vector":
-            if self.vector_result and self.vector_result.rooms:
-                for r in self.vector_result.rooms:
-                    prims.append(Poly(_poly_points(r.template), stroke="#b03030", width_px=1.2, dash=True))
-                walls = self.vector_result.components
-            else:
-                walls = self.components
-            x0, y0, x1, y1 = walls.boundary_m
-            prims.append(Poly(((x0, y0), (x1, y0), (x1, y1), (x0, y1)), stroke="#2b2f3a", width_px=3))
-            outline = shapely.box(x0, y0, x1, y1)
-            for c in walls.components:
-                for a, b in c.segments():
-                    # walls end at the outline, as in detect_regions; the part outside is faint
-                    seg = shapely.LineString([a, b])
-                    inside = seg.intersection(outline)
-                    prims.append(Poly((a, b), stroke="#c0c6d2", width_px=1.5, closed=False))
-                    for part in shapely.get_parts(inside):
-                        if part.geom_type == "LineString" and part.length > 0:
-                            prims.append(Poly(tuple(part.coords), stroke="#2b2f3a", width_px=3, closed=False))
-        for name, poly, label in self._layout_rooms():
-            if poly is not None and not poly.is_empty:
-                p = poly.representative_point()
-                prims.append(Text((p.x, p.y), label, size_px=11))
-        return prims
+    def _render_inputs(self, s: IrregularState) -> None:
+        v = s.view
+        self.mode_buttons.value = v.mode
+        self.raster_box.layout.display = "flex" if v.mode == "raster" else "none"
+        self.vector_box.layout.display = "flex" if v.mode == "vector" else "none"
+        name = s.doc.image_name
+        example = next((p for label, p in self._example_images if pathlib.Path(p).name == name), None)
+        opts = [("Example image…", None)] + self._example_images
+        if name and example is None:
+            opts.append((name, UPLOAD_KEY + name))   # the uploaded image, by its own name
+        if self.image_examples.options != tuple(opts):
+            self.image_examples.options = opts
+        self.image_examples.value = example if example is not None else (UPLOAD_KEY + name if name else None)
+        self.regions_slider.value = v.regions
+        self.method.value = v.method
+        w, h = self._image_px(s)
+        scale = s.doc.program.scale_m_per_px
+        self.scale_width.value = round(w * scale, 3) if w else 0.0
+        self.scale_width.disabled = not w
+        self.measure_button.value = v.measuring
+        self.known_length.disabled = len(v.measure) != 2
+        self.known_length.value = round(__import__("math").dist(*v.measure), 3) if len(v.measure) == 2 else 0.0
+        self.scale_label.value = (f"<span style='font:12px sans-serif'>Scale: {V.scale_text(scale, w, h)} "
+                                  f"(saved in the program)</span>")
+        c = V.component(s.doc.components, v.selected) if s.doc.components else None
+        self.lengths.value = ", ".join(f"{x:g}" for x in c.lengths_m) if c else ""
+        for b in (self.rotate_left, self.rotate_right, self.delete_button):
+            b.disabled = c is None
+        self.lengths.disabled = c is None
+        if v.mode == "raster":
+            self.legend.value = ("<small>Dashed: the regions found in the image. "
+                                 + ("Click the two ends of a known length. " if v.measuring else "")
+                                 + "Wheel: zoom · Esc: cancel · Ctrl+Z: undo</small>")
+        else:
+            self.legend.value = ("<small>Drag a wall component to move it; click to select. Red dashes: the "
+                                 "rooms' template rectangles (Fig. 7f). Wheel: zoom · Delete · Esc · Ctrl+Z</small>")
 
-    def _draw(self, view: CanvasView) -> None:
-        if self.mode == "raster" and self.seg is not None and self.image_widget.value:
-            h, w = self.seg.labels.shape
-            s = self.seg.scale_m_per_px
-            ax, ay = view.transform.to_screen(0, h * s)
-            bx, by = view.transform.to_screen(w * s, 0)
-            view.layer("grid").draw_image(self.image_widget, ax, ay, bx - ax, by - ay)
-        draw_on_canvas(view.layer("plan"), view.transform, self.scene())
-        c = self._selected_component() if self.mode == "vector" else None
-        if c is not None:
-            ov = view.layer("overlay")
-            draw_on_canvas(ov, view.transform, [Poly((a, b), stroke="#e07020", width_px=5, closed=False)
-                                                for a, b in c.segments()])
+    def _render_program(self, s: IrregularState) -> None:
+        p = s.doc.program
+        key = tuple(r.name for r in p.rooms)
+        if key != self._rows_key:
+            self.rooms_box.children = [self._room_row(r.name) for r in p.rooms]
+            self._rows_key = key
+        for row, r in zip(self.rooms_box.children, p.rooms):
+            name, area, width, depth, _ = row.children
+            name.value, area.value = r.name, float(r.area_m2)
+            width.value, depth.value = float(r.width_m or 0.0), float(r.depth_m or 0.0)
+        self.links_html.value = "<div style='font:12px sans-serif'>Connections: " + (", ".join(
+            f"{html.escape(a)}–{html.escape(b)}" for a, b in p.adjacency) or "none") + "</div>"
 
-    def _refresh_results(self) -> None:
-        n = 0
-        if self.mode == "raster" and self.raster_result:
-            n = len(self.raster_result.layouts)
-        self.result_buttons.options = [(f"Result {i + 1}", i) for i in range(n)]
+    def _room_row(self, name: str) -> W.HBox:
+        fields = (W.Text(continuous_update=False, layout=W.Layout(width="120px")),
+                  W.BoundedFloatText(min=0.5, max=1000, step=0.5, layout=W.Layout(width="66px")),
+                  W.BoundedFloatText(min=0.0, max=100, step=0.1, layout=W.Layout(width="60px")),
+                  W.BoundedFloatText(min=0.0, max=100, step=0.1, layout=W.Layout(width="60px")))
+        for fld, wdg in zip(("name", "area_m2", "width_m", "depth_m"), fields):
+            wdg.observe(self._on_widget(lambda v, fld=fld, name=name: self._edit_program(V.edit_room, name, fld, v),
+                                        "Editing the room"), names="value")
+        delete = W.Button(description="✕", tooltip=f"Remove {name}", layout=W.Layout(width="30px"))
+        delete.on_click(self.guarded("Removing the room")(lambda _b, name=name: self._edit_program(V.remove_room, name)))
+        return W.HBox([*fields, delete])
+
+    def _render_results(self, s: IrregularState) -> None:
+        v = s.view
+        n = len(s.raster.layouts) if v.mode == "raster" and s.raster else 0
+        opts = [(f"Result {i + 1}", i) for i in range(n)]
+        if list(self.result_buttons.options) != opts:
+            self.result_buttons.options = opts
         self.result_buttons.layout.display = "flex" if n > 1 else "none"
         if n:
-            self.result_buttons.value = min(self.result_index, n - 1)
-        self._draw_thumbnails()
-        self._refresh_table()
+            self.result_buttons.value = min(v.result, n - 1)
+        self.synthesize_button.disabled = bool(s.busy)
+        self._render_thumbnails(s)
+        self._render_table(s)
 
-    def _draw_thumbnails(self) -> None:
-        if not (self.mode == "raster" and self.raster_result and len(self.raster_result.layouts) > 1):
+    def _render_thumbnails(self, s: IrregularState) -> None:
+        key = (id(s.raster), s.view.mode)
+        if key == self._thumbs_of:
+            return
+        self._thumbs_of = key
+        if not (s.view.mode == "raster" and s.raster and len(s.raster.layouts) > 1 and s.seg is not None):
             self.thumbs.children = []
             return
-        h, w = self.seg.labels.shape
-        box = (0, 0, w * self.seg.scale_m_per_px, h * self.seg.scale_m_per_px)
-        canvases = []
-        for i, lay in enumerate(self.raster_result.layouts):
+        h, w = s.seg.labels.shape
+        box = (0, 0, w * s.seg.scale_m_per_px, h * s.seg.scale_m_per_px)
+        items = []
+        for i, lay in enumerate(s.raster.layouts):
             c = Canvas(width=210, height=140, layout=W.Layout(width="210px", height="140px", border="1px solid #ccd"))
             t = ViewTransform.fit(box, 210, 140)
-            prims = [Poly(_poly_points(r.polygon), fill=FILLS[k % len(FILLS)], stroke="#2b2f3a")
+            prims = [Poly(V.poly_points(r.polygon), fill=FILLS[k % len(FILLS)], stroke="#2b2f3a")
                      for k, r in enumerate(lay.rooms) if not r.polygon.is_empty]
-            prims += [Text((r.polygon.representative_point().x, r.polygon.representative_point().y), r.name[:3],
+            prims += [Text((r.polygon.representative_point().x, r.polygon.representative_point().y), r.name,
                            size_px=9) for r in lay.rooms if not r.polygon.is_empty]
-            _paint_thumbnail(c, t, prims)
-            c.on_client_ready(lambda c=c, t=t, prims=prims: _paint_thumbnail(c, t, prims, reconnected=True))
-            caption = (f"<small>Result {i + 1}: G {lay.geometric_cost:.2f}, areas off by "
-                       f"{100 * lay.mean_area_error:.0f} % on average</small>")
-            canvases.append(W.VBox([c, W.HTML(caption)]))
-        self.thumbs.children = canvases
+            _paint(c, t, prims)
+            c.on_client_ready(lambda c=c, t=t, prims=prims: _paint(c, t, prims, reconnected=True))
+            caption = (f"<small>Result {i + 1}: shape error G = {lay.geometric_cost:.2f} (sum of g over the rooms), "
+                       f"areas off by {100 * lay.mean_area_error:.0f} % on average</small>")
+            items.append(W.VBox([c, W.HTML(caption)], layout=W.Layout(width="220px")))
+        self.thumbs.children = items
 
-    def _refresh_table(self) -> None:
-        if self.mode == "raster" and self.raster_result and self.raster_result.layouts:
-            lay = self.raster_result.layouts[min(self.result_index, len(self.raster_result.layouts) - 1)]
+    def _render_table(self, s: IrregularState) -> None:
+        v = s.view
+        if v.mode == "raster" and s.raster and s.raster.layouts:
+            lay = s.raster.layouts[min(v.result, len(s.raster.layouts) - 1)]
             rows = [(r.name, f"{r.desired_area_m2:g}", f"{r.area_m2:.1f}", f"{100 * r.area_error:+.0f} %",
                      f"{r.shape_cost:.2f}", "whole region" if r.part is None else "split part") for r in lay.rooms]
             rows.append(("Sum", "", "", f"mean |{100 * lay.mean_area_error:.0f} %|", f"{lay.shape_cost:.2f}",
-                         f"topology error {lay.topology_error}"))
+                         f"missing connections: {lay.topology_error}"))
             self.table.value = room_table(rows, ["Room", "Desired m² (Table 1)", "Actual m²", "Area error",
-                                                 "Shape error g (Table 3)", "Region"])
-        elif self.mode == "vector" and self.vector_result and self.vector_result.rooms:
-            res = self.vector_result
+                                                 "Shape error g (Table 3)", "Region"]) + \
+                f"<div style='font:11px sans-serif;color:#556'>{html.escape(SHAPE_G)}</div>"
+        elif v.mode == "vector" and s.vector and s.vector.rooms:
+            res = s.vector
             rows = [(r.name, f"{r.desired_area_m2:g}", f"{r.area_m2:.1f}", f"{r.quality:.2f}", f"{r.cost:.1f}")
                     for r in res.rooms]
             rows.append(("Mean", "", "", f"{res.mean_quality:.2f}", f"{res.iterations} moves, {res.seconds:.1f} s"))
-            self.table.value = room_table(rows, ["Room", "Desired m²", "Actual m²", "m/A (Table 4)", "Cost eq. 9"])
+            self.table.value = room_table(rows, ["Room", "Desired m²", "Actual m²", "Template overlap m/A (Table 4)",
+                                                 "Cost (eq. 9) m²"]) + \
+                f"<div style='font:11px sans-serif;color:#556'>{html.escape(M_OVER_A)}</div>"
         else:
-            self.table.value = ""
+            self.table.value = ("<i style='font:12px sans-serif'>Synthesizing…</i>" if s.busy else "")
+
+    def _render_canvas(self, s: IrregularState) -> None:
+        if s.view.mode == "vector" and s.doc.components is not None:
+            box = tuple(s.doc.components.boundary_m)
+        elif s.seg is not None:
+            h, w = s.seg.labels.shape
+            box = (0.0, 0.0, w * s.seg.scale_m_per_px, h * s.seg.scale_m_per_px)
+        else:
+            box = (0.0, 0.0, 12.0, 9.0)
+        key = (s.view.mode, box)
+        if key != self._fit_key:
+            self._fit_key = key
+            self.view.home_box = box
+            self.view.transform = ViewTransform.fit(box, self.view.width_px, self.view.height_px)
+        if s.seg is not None and self._image_of is not s.seg:
+            self._image_of = s.seg
+            self.image_widget.value = png_bytes(s.seg.image)
+        self.view.redraw()
+
+    def _draw(self, view: CanvasView) -> None:
+        s = self.state
+        if s.view.mode == "raster" and s.seg is not None and self.image_widget.value:
+            h, w = s.seg.labels.shape
+            sc = s.seg.scale_m_per_px
+            ax, ay = view.transform.to_screen(0, h * sc)
+            bx, by = view.transform.to_screen(w * sc, 0)
+            view.layer("grid").draw_image(self.image_widget, ax, ay, bx - ax, by - ay)
+        draw_on_canvas(view.layer("plan"), view.transform, self.scene())
+
+    def _draw_graph(self, reconnected: bool = False) -> None:
+        s = self.state
+        _paint(self.graph_canvas, V.PixelTransform(),
+               V.graph_scene(s.doc.program, self.graph_layout(), s.view.graph_pick), reconnected)

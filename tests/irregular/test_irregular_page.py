@@ -78,22 +78,32 @@ def test_region_slider_resegments(page):
     assert len(page.seg.regions) == 15
 
 
+def _rows(page):
+    return {row.children[0].value: row.children for row in page.rooms_box.children}
+
+
+def _graph_click(page, name):
+    x, y = page.graph_layout()[name]
+    page.graph_canvas._handle_custom_msg({"event": "mouse_down", "x": x, "y": y}, [])
+
+
 def test_program_editor_adds_connects_and_refuses_duplicates(page):
+    """The room rows edit the program in place; two clicks in the graph link two rooms."""
     page.set_document(Program.from_json((EXAMPLES / "02_program_II.json").read_text()))
-    page.room_name.value = "Study"
-    page.room_area.value = 8.0
     page.add_room.click()
+    new = page.program.rooms[-1].name
+    _rows(page)[new][0].value = "Study"
+    _rows(page)["Study"][1].value = 8.0
     assert page.program.room("Study").area_m2 == 8.0
-    page.link_a.value, page.link_b.value = "Study", "Living"
-    page.connect.click()
+    _graph_click(page, "Study")
+    _graph_click(page, "Living")
     assert ("Study", "Living") in page.program.adjacency
     n = len(page.program.rooms)
-    page.room_name.value = "Living"  # already taken
-    page.add_room.click()
-    assert len(page.program.rooms) == n
-    assert page.app_.messages[-1][0] == "error" and "duplicate" in page.app_.messages[-1][1]
-    page.room_select.value = "Study"
-    page.remove_room.click()
+    _rows(page)["Study"][0].value = "Living"  # already taken
+    assert len(page.program.rooms) == n and "Study" in [r.name for r in page.program.rooms]
+    assert page.app_.messages[-1][0] == "error" and "already a room named" in page.app_.messages[-1][1]
+    assert "Study" in _rows(page)  # the row shows the document's name again
+    _rows(page)["Study"][4].click()
     assert "Study" not in [r.name for r in page.program.rooms]
     assert all("Study" not in p for p in page.program.adjacency)
 
@@ -152,8 +162,6 @@ def test_connection_graph_is_drawn_with_one_node_per_room(page):
     page.set_document(Program.from_json((EXAMPLES / "01_program_I.json").read_text()))
     pos = page.graph_layout()
     assert list(pos) == [r.name for r in page.program.rooms]
-    pts = np.array(list(pos.values()))
-    assert np.allclose(np.hypot(pts[:, 0] - 180, pts[:, 1] - 100), 75)
     sent = []
     orig = page.graph_canvas._canvas_manager._send_custom
     page.graph_canvas._canvas_manager._send_custom = lambda *a, **k: sent.append(a)
@@ -164,13 +172,163 @@ def test_connection_graph_is_drawn_with_one_node_per_room(page):
     assert sent  # one batch of draw commands went out
 
 
-def test_edited_walls_can_be_saved_and_reopened(page):
-    import base64
-    import re
-    from lib.solvers.irregular import ComponentSet
+def test_edited_walls_are_part_of_the_saved_document(page):
+    """The wall components are a document the header saves (no separate link on the tab)."""
     page.mode_buttons.value = "vector"
     page.palette[3].click()  # + cross
-    m = re.search(r'href="data:application/json;base64,([^"]+)"', page.save_components.value)
-    assert m
-    saved = ComponentSet.from_json(base64.b64decode(m.group(1)))
-    assert saved == page.components
+    parts = page.project_parts()
+    assert set(parts) == {"irregular"}
+    doc = parts["irregular"]
+    assert doc.components == page.components and doc.program == page.program
+    assert not hasattr(page, "save_components")
+
+
+# ---- one state, one render: the findings of the app review --------------------------------------
+
+def _upload(page, name, data):
+    page.upload.value = ({"name": name, "type": "image/png", "size": len(data), "content": memoryview(data),
+                          "last_modified": NOW},)
+
+
+def _two_rooms_png():
+    img = np.full((60, 90, 3), 250, np.uint8)
+    img[10:50, 10:44] = (200, 40, 40)
+    img[10:50, 46:80] = (40, 40, 200)
+    return png_bytes(img)
+
+
+def _shown_label(dropdown):
+    return next(label for label, value in dropdown.options if value == dropdown.value)
+
+
+@pytest.fixture
+def fresh():
+    app = FakeApp()
+    p = IrregularPage(app)
+    p.app_ = app
+    return p
+
+
+def test_image_dropdown_names_the_uploaded_image(fresh):
+    """Finding 9: the image dropdown still said "blobs" after an upload."""
+    blobs = next(v for label, v in fresh.image_examples.options if label == "blobs")
+    fresh.image_examples.value = blobs
+    assert _shown_label(fresh.image_examples) == "blobs"
+    _upload(fresh, "my_sketch.png", _two_rooms_png())
+    assert fresh.image_name == "my_sketch.png"
+    assert _shown_label(fresh.image_examples) == "my_sketch.png"
+
+
+def test_a_broken_image_says_so_plainly_and_keeps_the_page(fresh):
+    before = (fresh.seg, fresh.image_name, fresh.image_examples.value, fresh.state.doc)
+    _upload(fresh, "broken.png", b"\x89PNG\r\n\x1a\n" + b"\0" * 40)
+    level, text = fresh.app_.messages[-1]
+    assert level == "error" and "broken.png" in text and "previous image stays" in text
+    assert "Traceback" not in text and "cv2" not in text
+    assert (fresh.seg, fresh.image_name, fresh.image_examples.value, fresh.state.doc) == before
+
+
+def test_scale_from_the_image_width_is_shown_and_saved_in_the_program(fresh):
+    w_px = fresh.image_rgb.shape[1]
+    fresh.scale_width.value = 30.0
+    assert fresh.program.scale_m_per_px == pytest.approx(30.0 / w_px, rel=1e-12)
+    assert fresh.scale_width.value == pytest.approx(30.0, abs=1e-3)
+    assert f"{30.0 / w_px:.4g} m per pixel" in fresh.scale_label.value
+    assert fresh.project_parts()["irregular"].program.scale_m_per_px == fresh.program.scale_m_per_px
+    h, w = fresh.seg.labels.shape   # the regions are in metres at the new scale
+    assert w * fresh.seg.scale_m_per_px == pytest.approx(30.0, rel=1e-9)
+
+
+def test_scale_from_two_clicks_on_a_known_length(fresh):
+    s0 = fresh.program.scale_m_per_px
+    fresh.measure_button.value = True
+    t = fresh.view.transform
+    for x_m, y_m in ((1.0, 1.0), (4.0, 5.0)):   # 5 m apart at the current scale
+        px, py = t.to_screen(x_m, y_m)
+        fresh.view.simulate("mouse_down", px, py)
+        fresh.view.simulate("mouse_up", px, py)
+    assert len(fresh.state.view.measure) == 2 and not fresh.known_length.disabled
+    fresh.known_length.value = 10.0
+    assert fresh.program.scale_m_per_px == pytest.approx(2 * s0, rel=1e-3)
+    assert fresh.state.view.measure == () and fresh.measure_button.value is False
+
+
+def test_the_document_holds_program_walls_and_image_and_reopens(fresh):
+    """Finding 10: wall component sets were not a document the header knew."""
+    _upload(fresh, "two.png", _two_rooms_png())
+    fresh.mode_buttons.value = "vector"
+    fresh.palette[0].click()
+    doc = fresh.project_parts()["irregular"]
+    assert doc.image_name == "two.png" and doc.image_png_base64
+    assert fresh.document_types == ("program", "components", "irregular")
+    other = IrregularPage(FakeApp())
+    other.set_project_parts({"irregular": doc})
+    assert other.state.doc.components == doc.components and other.program == doc.program
+    assert other.image_name == "two.png" and len(other.seg.regions) == 2
+    assert _shown_label(other.image_examples) == "two.png"
+    other.set_document(fresh.components)   # a component set alone replaces only the walls
+    assert other.components == fresh.components and other.image_name == "two.png"
+
+
+def _key(view, key, ctrl=False, shift=False):
+    view.layer("interaction")._handle_custom_msg(
+        {"event": "key_down", "key": key, "shift_key": shift, "ctrl_key": ctrl, "meta_key": False}, [])
+
+
+def test_delete_ctrl_z_and_escape_on_the_wall_editor(fresh):
+    fresh.mode_buttons.value = "vector"
+    n = len(fresh.components.components)
+    c = fresh.components.components[0]
+    (a, b), = c.segments()[:1]
+    px, py = fresh.view.transform.to_screen((a[0] + b[0]) / 2, (a[1] + b[1]) / 2)
+    fresh.view.simulate("mouse_down", px, py)
+    fresh.view.simulate("mouse_up", px, py)
+    assert fresh.selected == c.id
+    _key(fresh.view, "Delete")
+    assert len(fresh.components.components) == n - 1
+    _key(fresh.view, "z", ctrl=True)
+    assert len(fresh.components.components) == n
+    fresh.view.simulate("mouse_down", px, py)
+    fresh.view.simulate("mouse_up", px, py)
+    _key(fresh.view, "Escape")
+    assert fresh.selected is None and fresh.lengths.value == ""
+
+
+def test_wheel_zooms_about_the_pointer(fresh):
+    top = fresh.view.layer("interaction")
+    top._handle_custom_msg({"event": "mouse_move", "x": 200.0, "y": 150.0}, [])
+    world = fresh.view.transform.to_world(200.0, 150.0)
+    s0 = fresh.view.transform.scale_px_per_m
+    top._handle_custom_msg({"event": "mouse_wheel", "x": 0, "y": -120}, [])
+    assert fresh.view.transform.scale_px_per_m > s0
+    assert fresh.view.transform.to_world(200.0, 150.0) == pytest.approx(world, abs=1e-9)
+
+
+def test_a_new_document_drops_the_running_synthesis(fresh):
+    fresh.synthesize_button.click()
+    fresh.set_document(Program.from_json((EXAMPLES / "01_program_I.json").read_text()))
+    fresh.app_.wait()
+    assert fresh.raster_result is None and fresh.table.value == ""
+
+
+def test_a_stopped_synthesis_says_why(fresh):
+    from dataclasses import replace
+    from lib.solvers.irregular import RasterResult
+    fresh._accept(replace(fresh.state, raster=RasterResult((), "time_limit", 10, 20.0, 0.5)), "time_limit",
+                  "0 layout(s) in 20.0 s")
+    assert "time limit" in fresh.app_.messages[-2][1] or "time limit" in fresh.app_.messages[-1][1]
+
+
+def test_table_explains_its_abbreviations(page):
+    """Finding 9: "m/A" and "G" were unexplained."""
+    page.mode_buttons.value = "vector"
+    page.synthesize_button.click()
+    page.app_.wait()
+    import html
+    assert "m/A: the share of a room's template rectangle" in html.unescape(page.table.value)
+    page.mode_buttons.value = "raster"
+    page.synthesize_button.click()
+    page.app_.wait()
+    assert "g: how far a room" in html.unescape(page.table.value)
+    assert all("shape error G =" in box.children[1].value and "sum of g" in box.children[1].value
+               for box in page.thumbs.children)
