@@ -1,0 +1,142 @@
+"""lib.views.irregular: scene contents with known geometry, hit-test priority, edits, scale."""
+import math
+
+import pytest
+import shapely
+
+from lib.model import Program
+from lib.solvers.irregular import Component, ComponentSet
+from lib.views import irregular as V
+from lib.views.draw import Circle, Poly, Text
+
+
+@pytest.fixture
+def program():
+    return Program.from_dict({"schema": 1, "rooms": [{"name": "Foyer", "area_m2": 8}, {"name": "Dining", "area_m2": 12},
+                                                     {"name": "Connecting hall", "area_m2": 6}],
+                              "adjacency": [["Foyer", "Dining"], ["Dining", "Connecting hall"]],
+                              "scale_m_per_px": 0.05})
+
+
+@pytest.fixture
+def walls():
+    return ComponentSet((0.0, 0.0, 10.0, 8.0), (Component("long", "bar", 5.0, 4.0, 0.0, (8.0,)),
+                                                 Component("short", "bar", 5.0, 4.0, 90.0, (2.0,))))
+
+
+def test_scale_from_the_image_width_and_from_a_known_length():
+    assert V.scale_from_width(400, 20.0) == pytest.approx(0.05)
+    # the points are 5 m apart at 0.05 m/px (100 px); they are really 10 m apart
+    assert V.scale_from_length((0.0, 0.0), (3.0, 4.0), 0.05, 10.0) == pytest.approx(0.1)
+    with pytest.raises(ValueError, match="same"):
+        V.scale_from_length((1.0, 1.0), (1.0, 1.0), 0.05, 3.0)
+    with pytest.raises(ValueError, match="open an image"):
+        V.scale_from_width(0, 10.0)
+    with pytest.raises(ValueError, match="above 0"):
+        V.scale_from_width(100, -2.0)
+    assert V.scale_text(0.05, 400, 300) == "0.05 m per pixel; the image is 20.0 × 15.0 m"
+
+
+def test_set_scale_is_saved_in_the_program(program):
+    p, what = V.set_scale(program, 0.025)
+    assert p.scale_m_per_px == 0.025 and Program.from_dict(p.to_dict()).scale_m_per_px == 0.025
+    assert "0.025 m per pixel" in what
+    with pytest.raises(ValueError):
+        V.set_scale(program, float("nan"))
+
+
+def test_hit_prefers_the_nearest_wall_then_the_smallest_component(walls):
+    # on both walls at their crossing (5, 4): equally near, the shorter component wins
+    assert V.hit_component(walls, 5.0, 4.0, 0.2) == "short"
+    # on the long bar away from the crossing
+    assert V.hit_component(walls, 8.0, 4.1, 0.2) == "long"
+    # near the short bar's arm, nearer to it than to the long one
+    assert V.hit_component(walls, 5.05, 4.8, 0.2) == "short"
+    assert V.hit_component(walls, 1.0, 7.0, 0.2) is None
+
+
+def test_room_at_picks_the_smallest_polygon():
+    big, small = shapely.box(0, 0, 10, 10), shapely.box(2, 2, 4, 4)
+    assert V.room_at([big, small], 3.0, 3.0) == 1
+    assert V.room_at([big, small], 8.0, 8.0) == 0
+    assert V.room_at([big, small], 20.0, 8.0) is None
+
+
+def test_vector_scene_draws_the_outline_regions_walls_and_selection(program, walls):
+    from lib.solvers.irregular import detect_regions
+    regions = detect_regions(walls)
+    doc = V.IrregularDocument(program, walls)
+    prims = V.scene(doc, None, V.IrregularView(mode="vector", selected="short"), regions=regions)
+    outline = [p for p in prims if isinstance(p, Poly) and p.width_px == 3 and p.closed]
+    assert outline[0].points == ((0.0, 0.0), (10.0, 0.0), (10.0, 8.0), (0.0, 8.0))
+    region_polys = [p for p in prims if isinstance(p, Poly) and p.fill == "#eef2f8"]
+    assert len(region_polys) == len(regions)
+    assert sum(shapely.Polygon(p.points).area for p in region_polys) == pytest.approx(
+        sum(r.area for r in regions), rel=1e-9)
+    sel = [p for p in prims if isinstance(p, Poly) and p.stroke == V.SELECTED]
+    assert len(sel) == 1 and sel[0].points[0] == pytest.approx((5.0, 3.0)) and sel[0].points[1] == pytest.approx((5.0, 5.0))
+
+
+def test_raster_scene_shows_the_measured_length(program):
+    doc = V.IrregularDocument(program)
+    prims = V.scene(doc, None, V.IrregularView(mode="raster", measure=((0.0, 0.0), (3.0, 4.0))))
+    assert sum(isinstance(p, Circle) for p in prims) == 2
+    assert [t.text for t in prims if isinstance(t, Text)] == ["5.00 m at this scale"]
+
+
+def test_graph_scene_writes_whole_names(program):
+    """Finding 9: graph nodes read "Foye", "Dini"."""
+    pos = V.graph_positions(program)
+    names = [t.text for t in V.graph_scene(program, pos) if isinstance(t, Text)]
+    assert names == ["Foyer", "Dining", "Connecting hall"]
+    # every label fits the canvas at 11 px sans-serif (about 0.6 em a character)
+    for t in (t for t in V.graph_scene(program, pos) if isinstance(t, Text)):
+        half = 0.6 * 11 * len(t.text) / 2
+        assert half <= t.at[0] <= V.GRAPH_W - half and 0 < t.at[1] < V.GRAPH_H
+    assert V.graph_hit(pos, *pos["Dining"]) == "Dining"
+
+
+def test_program_edits_carry_names_into_connections_and_refuse_in_plain_words(program):
+    p, what = V.edit_room(program, "Foyer", "name", "Entry")
+    assert ("Entry", "Dining") in p.adjacency and what == "Renamed Foyer to Entry"
+    with pytest.raises(ValueError, match="already a room named 'Dining'"):
+        V.edit_room(program, "Foyer", "name", "Dining")
+    p, _ = V.edit_room(program, "Dining", "width_m", 3.0)
+    assert p.room("Dining").width_m == 3.0
+    p, _ = V.edit_room(p, "Dining", "width_m", 0)
+    assert p.room("Dining").width_m is None
+    p, what = V.toggle_connection(program, "Foyer", "Connecting hall")
+    assert len(p.adjacency) == 3 and what.startswith("Connected")
+    p, _ = V.remove_room(program, "Dining")
+    assert p.adjacency == ()
+    p, what = V.add_room(program)
+    assert p.rooms[-1].name == "Room 4" and p.rooms[-1].area_m2 == 10.0
+
+
+def test_component_edits(walls):
+    cs, cid = V.add_component(walls, "L")
+    assert cid == "L1" and V.component(cs, cid).lengths_m == (3.0, 3.0) and V.component(cs, cid).x_m == 5.0
+    cs = V.rotate_component(cs, cid, 90.0)
+    (a, b), _ = V.component(cs, cid).segments()
+    assert b == pytest.approx((5.0, 7.0))   # the first arm now points north
+    cs = V.set_lengths(cs, cid, "2, 1")
+    assert V.component(cs, cid).lengths_m == (2.0, 1.0)
+    with pytest.raises(ValueError, match="2 positive lengths"):
+        V.set_lengths(cs, cid, "2")
+    cs = V.move_component(cs, cid, 1.0, 1.0)
+    assert (V.component(cs, cid).x_m, V.component(cs, cid).y_m) == (1.0, 1.0)
+    cs = V.delete_component(cs, cid)
+    assert cs == walls
+    with pytest.raises(ValueError, match="select a component"):
+        V.delete_component(cs, None)
+
+
+def test_document_json_round_trip_with_an_image(program, walls):
+    from lib.solvers.irregular.synthetic import png_bytes
+    import numpy as np
+    png = png_bytes(np.full((10, 12, 3), 200, np.uint8))
+    doc = V.with_image(V.IrregularDocument(program, walls), "sketch.png", png)
+    back = V.IrregularDocument.from_dict(doc.to_dict())
+    assert back == doc and V.image_bytes(back) == png
+    assert doc.to_dict()["type"] == "irregular"
+    assert math.isclose(back.program.scale_m_per_px, 0.05)
