@@ -40,7 +40,7 @@ from lib.views.draw import Poly, Text, draw_on_canvas, to_png, to_svg
 from lib.views.irregular import IrregularDocument
 from lib.widgets.canvas import CanvasView
 from lib.widgets.page import Page, take_upload
-from lib.widgets.precast_page import canvas_input
+from lib.widgets.precast_page import canvas_input, run_job
 
 log = logging.getLogger("archistat")
 
@@ -69,6 +69,11 @@ def blank_program() -> Program:
 
 
 nearest_component = V.hit_component   # kept for notebooks written against the older page
+
+
+def _regions(seg) -> str:
+    n = len(seg.regions)
+    return f"{n} region{'s' * (n != 1)}"
 
 
 def room_table(rows, columns) -> str:
@@ -146,7 +151,7 @@ class IrregularPage(Page):
                                    layout=W.Layout(width="auto"))
         self.upload.observe(self.guarded("Opening the image")(self._uploaded), names="value")
         self._example_images = [(p.stem.split("_", 1)[-1], str(p)) for p in sorted(IMAGES.glob("*.png"))]
-        self.image_examples = W.Dropdown(options=[("Example image…", None)] + self._example_images, value=None,
+        self.image_examples = W.Dropdown(options=[("Example image…", "")] + self._example_images, value="",
                                          layout=W.Layout(width="200px"))
         self.image_examples.observe(self._on_widget(self._example_image, "Opening the example image"), names="value")
         self.regions_slider = W.IntSlider(value=18, min=3, max=60, description="Regions", continuous_update=False)
@@ -157,7 +162,8 @@ class IrregularPage(Page):
                                       style={"button_width": "64px"})
         self.method.observe(self._on_widget(lambda v: self._resegment(method=v), "Segmenting"), names="value")
         self.scale_width = W.BoundedFloatText(description="Image width m", min=0.0, max=100000.0, step=0.5,
-                                              layout=W.Layout(width="190px"), style={"description_width": "95px"})
+                                              layout=W.Layout(width="190px"), style={"description_width": "initial"},
+                                              tooltip="How wide the whole image is in reality, m")
         self.scale_width.observe(self._on_widget(self._width_typed, "Setting the scale"), names="value")
         self.measure_button = W.ToggleButton(value=False, description="Measure a length",
                                              tooltip="Click the two ends of a length you know, then type it",
@@ -165,14 +171,13 @@ class IrregularPage(Page):
         self.measure_button.observe(self._on_widget(self._measure_toggled, "Measuring"), names="value")
         self.known_length = W.BoundedFloatText(description="its length m", min=0.0, max=100000.0, step=0.1,
                                                disabled=True, layout=W.Layout(width="170px"),
-                                               style={"description_width": "80px"})
+                                               style={"description_width": "initial"})
         self.known_length.observe(self._on_widget(self._length_typed, "Setting the scale"), names="value")
         self.scale_label = W.HTML("")
-        self.raster_box = W.VBox([W.HBox([self.upload, self.image_examples, self.method],
-                                         layout=W.Layout(align_items="center")),
-                                  W.HBox([self.scale_width, self.measure_button, self.known_length],
-                                         layout=W.Layout(align_items="center")),
-                                  self.scale_label, self.regions_slider])
+        self.raster_box = W.VBox([W.HBox([self.upload, self.image_examples, self.method, self.regions_slider],
+                                         layout=W.Layout(align_items="center", flex_flow="row wrap")),
+                                  W.HBox([self.scale_width, self.measure_button, self.known_length, self.scale_label],
+                                         layout=W.Layout(align_items="center", flex_flow="row wrap"))])
 
         # vector controls
         self.palette = []
@@ -225,12 +230,13 @@ class IrregularPage(Page):
         self.result_buttons = W.ToggleButtons(options=[], layout=W.Layout(display="none"))
         self.result_buttons.observe(self._on_widget(lambda v: self._set_view(result=int(v)), "Showing a result"),
                                     names="value")
-        self.thumbs = W.HBox([])
+        self.thumbs = W.HBox([], layout=W.Layout(flex_flow="row wrap", width="640px"))
         self.table = W.HTML()
         self.legend = W.HTML("")
-        self.widget = W.VBox([self.mode_buttons, self.raster_box, self.vector_box,
-                              W.HBox([W.VBox([self.view.widget, self.legend]), editor]),
-                              W.HBox([self.synthesize_button, self.result_buttons]), self.table, self.thumbs,
+        self.widget = W.VBox([W.HBox([self.mode_buttons, self.synthesize_button, self.result_buttons],
+                                     layout=W.Layout(align_items="center", flex_flow="row wrap")),
+                              self.raster_box, self.vector_box,
+                              W.HBox([W.VBox([self.view.widget, self.legend, self.table, self.thumbs]), editor]),
                               self.image_widget])
         try:
             self.state = self._with_image(self.state, (IMAGES / "03_mondrian.png").read_bytes(), "03_mondrian.png")
@@ -402,7 +408,7 @@ class IrregularPage(Page):
         new = self._with_image(self.state, data, name)
         w, h = self._image_px(new)
         self._commit(new, None if quiet else (
-            f"Opened {name}: {w} × {h} px, {len(new.seg.regions)} regions at "
+            f"Opened {name}: {w} × {h} px, {_regions(new.seg)} at "
             f"{V.scale_text(new.doc.program.scale_m_per_px, w, h)}. Set the image's width if that is not right."))
 
     def load_image_file(self, path, quiet: bool = False) -> None:
@@ -421,7 +427,7 @@ class IrregularPage(Page):
             self._commit(s)
             return
         new = self._resegmented(s)
-        self._commit(replace(new, raster=None), f"{len(new.seg.regions)} regions found "
+        self._commit(replace(new, raster=None), f"{_regions(new.seg)} found "
                      f"({'statistical region merging' if new.view.method == 'srm' else 'graph segmentation'})")
 
     def _set_scale(self, m_per_px: float, how: str) -> None:
@@ -429,7 +435,7 @@ class IrregularPage(Page):
         new = self._resegmented(replace(self.state, doc=replace(self.state.doc, program=program),
                                         view=replace(self.state.view, measuring=False, measure=())))
         w, h = self._image_px(new)
-        self._commit(new, f"Scale set {how}: {V.scale_text(m_per_px, w, h)}; {len(new.seg.regions)} regions")
+        self._commit(new, f"Scale set {how}: {V.scale_text(m_per_px, w, h)}; {_regions(new.seg)}")
 
     def _width_typed(self, width_m) -> None:
         w, _ = self._image_px()
@@ -529,7 +535,7 @@ class IrregularPage(Page):
             c = self._selected_component()
             self.changed()
             if c is not None:
-                self.status(f"Moved {c.id} to ({c.x_m:g}, {c.y_m:g}) m; {len(self.state.regions)} regions")
+                self.status(f"Moved {c.id} to ({c.x_m:g}, {c.y_m:g}) m; {len(self.state.regions)} enclosed regions")
 
     def _key(self, key, shift, ctrl, meta) -> bool:
         v = self.state.view
@@ -596,8 +602,6 @@ class IrregularPage(Page):
                 return u, synthesize_raster(seg, program, units=u, progress=progress, cancel=cancel, time_limit_s=20.0)
 
             def done(out):
-                if job != self._job:
-                    return
                 u, res = out
                 self._accept(replace(self.state, units=u, raster=res, busy="", view=replace(self.state.view, result=0)),
                              res.status, f"{len(res.layouts)} layout(s) in {res.seconds:.1f} s")
@@ -609,13 +613,12 @@ class IrregularPage(Page):
                 return synthesize_vector(program, cs, progress=progress, cancel=cancel, time_limit_s=10.0)
 
             def done(res):
-                if job != self._job:
-                    return
                 self._accept(replace(self.state, vector=res, busy=""), res.status,
                              f"{len(res.rooms)} rooms, mean m/A {res.mean_quality:.2f}, in {res.seconds:.1f} s")
             label = "Synthesize from walls"
         self._commit(replace(s, busy=label))
-        self.run_in_background(work, done, label)
+        run_job(self, work, done, label, lambda: job == self._job,
+                lambda: self._commit(replace(self.state, busy="")))
 
     def _accept(self, state: IrregularState, status: str, what: str) -> None:
         if status == "ok":
@@ -647,12 +650,12 @@ class IrregularPage(Page):
         self.vector_box.layout.display = "flex" if v.mode == "vector" else "none"
         name = s.doc.image_name
         example = next((p for label, p in self._example_images if pathlib.Path(p).name == name), None)
-        opts = [("Example image…", None)] + self._example_images
+        opts = [("Example image…", "")] + self._example_images
         if name and example is None:
             opts.append((name, UPLOAD_KEY + name))   # the uploaded image, by its own name
         if self.image_examples.options != tuple(opts):
             self.image_examples.options = opts
-        self.image_examples.value = example if example is not None else (UPLOAD_KEY + name if name else None)
+        self.image_examples.value = example if example is not None else (UPLOAD_KEY + name if name else "")
         self.regions_slider.value = v.regions
         self.method.value = v.method
         w, h = self._image_px(s)
@@ -662,8 +665,8 @@ class IrregularPage(Page):
         self.measure_button.value = v.measuring
         self.known_length.disabled = len(v.measure) != 2
         self.known_length.value = round(__import__("math").dist(*v.measure), 3) if len(v.measure) == 2 else 0.0
-        self.scale_label.value = (f"<span style='font:12px sans-serif'>Scale: {V.scale_text(scale, w, h)} "
-                                  f"(saved in the program)</span>")
+        self.scale_label.value = (f"<span style='font:12px sans-serif;padding-left:6px'>Scale: "
+                                  f"{V.scale_text(scale, w, h)}</span>")
         c = V.component(s.doc.components, v.selected) if s.doc.components else None
         self.lengths.value = ", ".join(f"{x:g}" for x in c.lengths_m) if c else ""
         for b in (self.rotate_left, self.rotate_right, self.delete_button):
@@ -698,7 +701,7 @@ class IrregularPage(Page):
         for fld, wdg in zip(("name", "area_m2", "width_m", "depth_m"), fields):
             wdg.observe(self._on_widget(lambda v, fld=fld, name=name: self._edit_program(V.edit_room, name, fld, v),
                                         "Editing the room"), names="value")
-        delete = W.Button(description="✕", tooltip=f"Remove {name}", layout=W.Layout(width="30px"))
+        delete = W.Button(description="✕", tooltip=f"Remove {name}", layout=W.Layout(width="34px", padding="0"))
         delete.on_click(self.guarded("Removing the room")(lambda _b, name=name: self._edit_program(V.remove_room, name)))
         return W.HBox([*fields, delete])
 

@@ -25,7 +25,7 @@ from lib.interaction import ViewTransform
 from lib.model import Program, ProgramRoom
 from lib.model.program import ROOM_KINDS
 from lib.solvers.precast import (Layout, LayoutResult, apply_swap, apply_wall_move, cast_layout, find_segment,
-                                 generate_layout, layout_variations, run_pipeline)
+                                 generate_layout, layout_variations, missing_adjacencies, run_pipeline)
 from lib.solvers.precast.partition import check_program
 from lib.views import precast as V
 from lib.views.draw import draw_on_canvas, to_png, to_svg
@@ -87,6 +87,37 @@ def canvas_input(view: CanvasView, on_key: Callable[[str, bool, bool, bool], boo
                 view.zoom(0.85 if dy > 0 else 1 / 0.85, (last[0], last[1]))
         top.on_mouse_move(moved)
         top.on_mouse_wheel(wheel)
+
+
+class _Failed:
+    """What a background job returns instead of raising, so the page can clear its busy state first."""
+
+    def __init__(self, exc: BaseException):
+        self.exc = exc
+
+
+def run_job(page: Page, work, done, label: str, is_current: Callable[[], bool], clear_busy: Callable[[], None]):
+    """``page.run_in_background`` with the page's own bookkeeping: a result for a superseded request
+    is dropped; a failure clears the page's busy state, then reaches the shell's error message."""
+    def safe(progress, cancel):
+        try:
+            return work(progress, cancel)
+        except Exception as exc:   # re-raised in finish, after the page is consistent again
+            log.exception("%s failed", label)
+            return _Failed(exc)
+
+    def finish(out):
+        if not is_current():
+            return
+        if isinstance(out, _Failed):
+            clear_busy()
+            raise out.exc
+        done(out)
+    page.run_in_background(safe, finish, label)
+
+
+def _same_outline(a, b, tol_m: float = 1e-6) -> bool:
+    return abs(a[0] - b[0]) <= tol_m and abs(a[1] - b[1]) <= tol_m
 
 
 def _accepts(fn, name: str) -> bool:
@@ -159,8 +190,9 @@ class PrecastPage(Page):
                                          continuous_update=False, layout=W.Layout(width="300px"),
                                          style={"description_width": "80px"})
                         for k in ("area", "aspect", "boundary", "precast")}
-        self.keep_outline = W.Checkbox(value=False, description="Keep the outline (outer walls stay; cut panels instead)",
-                                       indent=False, layout=W.Layout(width="auto"))
+        self.keep_outline = W.Checkbox(value=False, description="Keep the outline",
+                                       tooltip="Outer walls stay where they are drawn; their panels are cut instead",
+                                       indent=False, layout=W.Layout(width="auto", margin="0 0 0 8px"))
         self.outline_w.observe(self._on_widget(lambda v: self._edit(
             V.edit_settings, outline_m=(v, self.state.program.outline_m[1]))), names="value")
         self.outline_h.observe(self._on_widget(lambda v: self._edit(
@@ -188,14 +220,16 @@ class PrecastPage(Page):
         self.view.on_draw(self._draw_overlay, layer="overlay")
         self.view.on_mouse(self.guarded("Editing the layout")(self._view_mouse))
         canvas_input(self.view, self._view_key, self.error)
-        self.generate_button = W.Button(description="Generate", button_style="primary",
+        self.generate_button = W.Button(description="Generate", button_style="primary", layout=W.Layout(width="auto"),
                                         tooltip="Partition, optimize, regenerate and cast the program")
         self.generate_button.on_click(self.guarded("Generate layout")(lambda _b: self.generate()))
-        self.variations_button = W.Button(description="Variations", tooltip="Three variations side by side (Fig. 6)")
+        self.variations_button = W.Button(description="Variations", tooltip="Three variations side by side (Fig. 6)",
+                                          layout=W.Layout(width="auto"))
         self.variations_button.on_click(self.guarded("Variations")(lambda _b: self.make_variations()))
-        self.undo_button = W.Button(description="Undo", disabled=True, tooltip="Undo the last change (Ctrl+Z)")
+        self.undo_button = W.Button(description="Undo", disabled=True, tooltip="Undo the last change (Ctrl+Z)",
+                                    layout=W.Layout(width="auto"))
         self.undo_button.on_click(self.guarded("Undo")(lambda _b: self.undo()))
-        self.send_button = W.Button(description="Send to Structure", disabled=True,
+        self.send_button = W.Button(description="Send to Structure", disabled=True, layout=W.Layout(width="auto"),
                                     tooltip="Open this layout as a building in the Structure tab")
         self.send_button.on_click(self.guarded("Send to Structure")(lambda _b: self.send_to_structure()))
         self.storey_buttons = W.ToggleButtons(options=[("Storey 0", 0)], value=0, style={"button_width": "76px"})
@@ -222,21 +256,21 @@ class PrecastPage(Page):
         self.variations_box = W.HBox(layout=W.Layout(flex_flow="row wrap"))
 
         settings = W.VBox([W.HBox([self.outline_w, self.outline_h, self.storeys]),
-                           W.HBox([self.panels, self.thickness]), self.keep_outline,
+                           W.HBox([self.panels, self.thickness]),
                            W.HTML("<small>Weights λ of the layout cost (§5.2): area, aspect ratio, "
                                   "boundary, precast fit</small>"),
                            *self.lambdas.values()])
         head = W.HTML("<div style='font:12px sans-serif;display:flex;gap:0'>"
-                      "<span style='width:114px'><b>Room</b></span><span style='width:99px'><b>Kind</b></span>"
-                      "<span style='width:74px'><b>Target m²</b></span><span style='width:52px'><b>Storey</b></span>"
+                      "<span style='width:110px'><b>Room</b></span><span style='width:98px'><b>Kind</b></span>"
+                      "<span style='width:68px'><b>Target m²</b></span><span style='width:50px'><b>Storey</b></span>"
                       "<span><b>In plan</b></span></div>")
         editor = W.VBox([head, self.rooms_box, self.add_room_button,
                          W.HTML("<b>Connections</b>: click two rooms to link or unlink them; drag to arrange"),
                          self.graph.widget, settings], layout=W.Layout(width="440px", min_width="440px"))
-        main = W.VBox([W.HBox([self.generate_button, self.variations_button, self.undo_button, self.send_button],
-                              layout=W.Layout(align_items="center")),
-                       W.HBox([self.storey_buttons, self.mode], layout=W.Layout(flex_flow="row wrap")),
-                       self.steps_box, self.which_box,
+        main = W.VBox([W.HBox([self.generate_button, self.variations_button, self.undo_button, self.send_button,
+                               self.keep_outline], layout=W.Layout(align_items="center", flex_flow="row wrap")),
+                       W.HBox([self.storey_buttons, self.mode, self.which_box, self.steps_box],
+                              layout=W.Layout(flex_flow="row wrap", align_items="center")),
                        self.view.widget, self.legend, self.info, self.variations_box])
         self.widget = W.HBox([editor, main])
         # the default example's layout, casting and 3D are there on first view (a few tens of ms)
@@ -389,10 +423,20 @@ class PrecastPage(Page):
 
     def _keep_outline_changed(self, value) -> None:
         self._commit(replace(self.state, keep_outline=bool(value)), undoable=False, changed=False)
-        if self.state.result is not None:
-            layout = self.state.result.start
-            self._run(lambda **kw: run_pipeline(layout, **kw), "Cast again " + (
-                "keeping the outline" if value else "letting the outer walls move"))
+        r = self.state.result
+        if r is None:
+            return
+        drawn = tuple(self.state.program.outline_m)
+        if value and _same_outline(r.start.outline_m, drawn):
+            # the walls already moved off the drawn outline in an earlier casting: lay out again
+            self.status(f"Keep the outline: the layout had moved its outer walls to {r.start.outline_m[0]:.2f} × "
+                        f"{r.start.outline_m[1]:.2f} m, so it is laid out again in the drawn "
+                        f"{drawn[0]:g} × {drawn[1]:g} m")
+            self.generate()
+            return
+        layout = r.start
+        self._run(lambda **kw: run_pipeline(layout, **kw), "Cast again " + (
+            "keeping the outline" if value else "letting the outer walls move"))
 
     def undo(self) -> None:
         if not self.history:
@@ -460,13 +504,13 @@ class PrecastPage(Page):
                           "<span style='font:12px sans-serif;color:#889'>—</span>")
 
     def _room_row(self, i: int, r) -> W.HBox:
-        name = W.Text(value=r.name, continuous_update=False, layout=W.Layout(width="110px"))
+        name = W.Text(value=r.name, continuous_update=False, layout=W.Layout(width="106px"))
         kinds = ROOM_KINDS if r.kind in ROOM_KINDS else (*ROOM_KINDS, r.kind)
-        kind = W.Dropdown(options=kinds, value=r.kind, layout=W.Layout(width="95px"))
-        area = W.BoundedFloatText(value=r.area_m2, min=0.5, max=10000, step=0.5, layout=W.Layout(width="70px"))
-        storey = W.BoundedIntText(value=r.storey, min=0, max=9, layout=W.Layout(width="48px"))
-        plan = W.HTML("", layout=W.Layout(width="62px"))
-        delete = W.Button(description="✕", tooltip=f"Remove {r.name}", layout=W.Layout(width="30px"))
+        kind = W.Dropdown(options=kinds, value=r.kind, layout=W.Layout(width="94px"))
+        area = W.BoundedFloatText(value=r.area_m2, min=0.5, max=10000, step=0.5, layout=W.Layout(width="64px"))
+        storey = W.BoundedIntText(value=r.storey, min=0, max=9, layout=W.Layout(width="46px"))
+        plan = W.HTML("", layout=W.Layout(width="60px"))
+        delete = W.Button(description="✕", tooltip=f"Remove {r.name}", layout=W.Layout(width="34px", padding="0"))
         for fld, wdg in (("name", name), ("kind", kind), ("area_m2", area), ("storey", storey)):
             wdg.observe(self._on_widget(lambda v, i=i, fld=fld: self._edit(V.edit_room, i, fld, v), "Edit room"),
                         names="value")
@@ -515,9 +559,9 @@ class PrecastPage(Page):
         c = r.casting
         parts = []
         if c is not None:
-            W0, H0 = r.start.outline_m
+            W0, H0 = s.program.outline_m   # the outline as drawn
             W1, H1 = r.layout.outline_m
-            if s.keep_outline or (abs(W1 - W0) < 1e-6 and abs(H1 - H0) < 1e-6):
+            if _same_outline((W0, H0), (W1, H1)):
                 outline = f"outline kept at {W0:g} × {H0:g} m"
             else:
                 outline = f"outer walls moved to fit the panels: outline {W1:.2f} × {H1:.2f} m (drawn {W0:g} × {H0:g} m)"
@@ -727,13 +771,14 @@ class PrecastPage(Page):
             return call(**kw)
         if _accepts(generate_layout, "keep_outline") and _accepts(run_pipeline, "keep_outline"):
             return call(keep_outline=True, **kw)
-        # older solver: cast the optimized layout again with the outer walls pinned
-        res = call(**kw)
-        if res.casting is None:
-            return res
-        base = res.regeneration.layout if res.regeneration is not None else res.start
-        casting = cast_layout(base, keep_outline=True, cancel=kw.get("cancel"))
-        return replace(res, casting=casting, layout=casting.layout)
+        # a solver whose pipeline does not take keep_outline yet: optimize without casting, then
+        # cast with the outer walls pinned, with the doors along the restoring routes as it would
+        res = call(cast=False, **kw)
+        extra = tuple((r[k], r[k + 1]) for r in res.routes if len(r) > 2 for k in range(len(r) - 1))
+        casting = cast_layout(res.layout, keep_outline=True, extra_doors=extra, cancel=kw.get("cancel"),
+                              time_limit_s=max(0.5, 0.3 * kw.get("time_limit_s", TIME_LIMIT_S)))
+        return replace(res, casting=casting, layout=casting.layout,
+                       missing_adjacencies=tuple(missing_adjacencies(casting.layout)))
 
     def _run(self, call, label: str, on_done: Optional[Callable] = None) -> None:
         """Run ``call(time_limit_s, cancel, progress)`` in the background; a newer run replaces it."""
@@ -749,11 +794,11 @@ class PrecastPage(Page):
             return self._solve(call, time_limit_s=TIME_LIMIT_S, cancel=cancel, progress=progress)
 
         def done(result):
-            if job != self._job:   # a newer request, an undo or another document replaced this one
-                return
             (on_done or self._accept)(result, label)
 
-        self.run_in_background(work, done, label)
+        # a newer request, an undo or another document makes this job's result stale: dropped
+        run_job(self, work, done, label, lambda: job == self._job,
+                lambda: self._commit(replace(self.state, busy="", pending=None), undoable=False, changed=False))
 
     def generate(self) -> None:
         program = self.state.program
@@ -771,9 +816,9 @@ class PrecastPage(Page):
             words.append(f"{len(result.missing_adjacencies)} connection(s) missing")
         if result.status != "ok":
             words.append(f"{STATUS_WORDS.get(result.status, result.status)}; the best layout so far is shown")
-        W0, H0 = result.start.outline_m
+        W0, H0 = s.program.outline_m
         W1, H1 = result.layout.outline_m
-        if abs(W1 - W0) > 1e-6 or abs(H1 - H0) > 1e-6:
+        if not _same_outline((W0, H0), (W1, H1)):
             words.append(f"outer walls moved to fit the panels ({W0:g} × {H0:g} → {W1:.2f} × {H1:.2f} m)")
         self._commit(replace(s, result=result, pending=None, busy="", view=view), ", ".join(words))
 

@@ -332,3 +332,14 @@ def test_table_explains_its_abbreviations(page):
     assert "g: how far a room" in html.unescape(page.table.value)
     assert all("shape error G =" in box.children[1].value and "sum of g" in box.children[1].value
                for box in page.thumbs.children)
+
+
+def test_a_failed_synthesis_leaves_the_page_ready_again(fresh):
+    fresh.set_document(Program.from_dict({"schema": 1, "rooms": [{"name": n, "area_m2": 5} for n in "ABCDEFGHIJ"],
+                                          "adjacency": [[a, b] for a, b in zip("ABCDEFGHI", "BCDEFGHIJ")]}))
+    fresh.regions_slider.value = 3
+    fresh.synthesize_button.click()
+    fresh.app_.wait()
+    assert [m for m in fresh.app_.messages if m[0] == "error"], fresh.app_.messages
+    assert fresh.state.busy == "" and not fresh.synthesize_button.disabled
+    assert "Synthesizing" not in fresh.table.value
