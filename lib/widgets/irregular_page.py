@@ -197,8 +197,8 @@ class IrregularPage(Page):
         self.lengths.observe(self._on_widget(self._lengths_typed, "Setting the arm lengths"), names="value")
         self._component_examples = [(p.stem.split("_", 1)[-1].replace("_", " "), str(p))
                                     for p in sorted(EXAMPLES.glob("*components*.json"))]
-        self.component_sets = W.Dropdown(options=[("Component set…", None)] + self._component_examples,
-                                         value=None, layout=W.Layout(width="220px"))
+        self.component_sets = W.Dropdown(options=[("Example walls…", "")] + self._component_examples,
+                                         value="", layout=W.Layout(width="220px"))
         self.component_sets.observe(self._on_widget(self._component_set, "Opening the component set"), names="value")
         self.vector_box = W.VBox([W.HBox(self.palette + [self.component_sets]),
                                   W.HBox([self.rotate_left, self.rotate_right, self.delete_button, self.lengths])],
@@ -236,7 +236,8 @@ class IrregularPage(Page):
         self.widget = W.VBox([W.HBox([self.mode_buttons, self.synthesize_button, self.result_buttons],
                                      layout=W.Layout(align_items="center", flex_flow="row wrap")),
                               self.raster_box, self.vector_box,
-                              W.HBox([W.VBox([self.view.widget, self.legend, self.table, self.thumbs]), editor]),
+                              W.HBox([W.VBox([self.view.widget, self.legend, self.table, self.thumbs],
+                                             layout=W.Layout(width="650px", min_width="650px")), editor]),
                               self.image_widget])
         try:
             self.state = self._with_image(self.state, (IMAGES / "03_mondrian.png").read_bytes(), "03_mondrian.png")
@@ -667,6 +668,7 @@ class IrregularPage(Page):
         self.known_length.value = round(__import__("math").dist(*v.measure), 3) if len(v.measure) == 2 else 0.0
         self.scale_label.value = (f"<span style='font:12px sans-serif;padding-left:6px'>Scale: "
                                   f"{V.scale_text(scale, w, h)}</span>")
+        self.component_sets.value = ""   # a menu: what it opened is in the document now
         c = V.component(s.doc.components, v.selected) if s.doc.components else None
         self.lengths.value = ", ".join(f"{x:g}" for x in c.lengths_m) if c else ""
         for b in (self.rotate_left, self.rotate_right, self.delete_button):
