@@ -31,6 +31,7 @@ from typing import Optional
 import shapely
 
 from lib.model import DocumentError, Program
+from lib.model.irregular import IrregularDocument  # noqa: F401  (the page imports it from here)
 from lib.solvers.irregular import Component, ComponentSet
 from lib.solvers.irregular.vector import KINDS
 from lib.views.draw import Circle, Poly, Prim, Text, segment
@@ -42,41 +43,6 @@ SELECTED = "#e07020"
 MEASURE = "#d62828"
 DEFAULT_LENGTHS = {"bar": (4.0,), "L": (3.0, 3.0), "T": (2.0, 2.0, 3.0), "cross": (2.0, 2.0, 2.0, 2.0),
                    "quad": (3.0, 2.5)}
-
-try:   # the document lives in lib.model once the model package has it
-    from lib.model.irregular import IrregularDocument  # type: ignore
-except ImportError:   # the same fields and JSON, until then
-    @dataclass(frozen=True)
-    class IrregularDocument:  # type: ignore[no-redef]
-        """The Irregular tab's work: a program, wall components and an image (PNG, base64)."""
-
-        program: Program
-        components: Optional[ComponentSet] = None
-        image_name: str = ""
-        image_png_base64: str = ""
-
-        def to_dict(self) -> dict:
-            return {"schema": 1, "type": "irregular", "program": self.program.to_dict(),
-                    "components": self.components.to_dict() if self.components is not None else None,
-                    "image_name": self.image_name, "image_png_base64": self.image_png_base64}
-
-        def to_json(self) -> str:
-            import json
-            return json.dumps(self.to_dict(), allow_nan=False)
-
-        @classmethod
-        def from_dict(cls, data) -> "IrregularDocument":
-            if not isinstance(data, dict) or data.get("type") != "irregular":
-                raise DocumentError("type", "expected an irregular document")
-            comps = data.get("components")
-            name, b64 = data.get("image_name", ""), data.get("image_png_base64", "")
-            if not isinstance(name, str):
-                raise DocumentError("image_name", f"expected text, got {name!r}")
-            if not isinstance(b64, str):
-                raise DocumentError("image_png_base64", "expected base64 text")
-            return cls(Program.from_dict(data.get("program")),
-                       ComponentSet.from_dict(comps) if comps is not None else None, name, b64)
-
 
 def image_bytes(doc: IrregularDocument) -> bytes:
     """The document's image as PNG bytes (``b""`` when it has none)."""

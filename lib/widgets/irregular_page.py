@@ -291,6 +291,25 @@ class IrregularPage(Page):
         if parts.get("irregular") is not None:
             self.set_document(parts["irregular"])
 
+    def exports(self) -> list:
+        """The shown result's rooms (or the walls) as DXF, through ``lib.exchange``."""
+        s = self.state
+        if s.view.mode == "raster" and s.raster is not None and s.raster.layouts:
+            shown = s.raster.layouts[min(s.view.result, len(s.raster.layouts) - 1)]   # the result on screen
+        elif s.view.mode == "vector" and s.vector is not None and s.vector.rooms:
+            shown = s.vector
+        elif s.view.mode == "vector" and s.doc.components is not None:
+            shown = s.doc.components
+        else:
+            return []
+
+        def run() -> bytes:
+            from lib.exchange import export   # lazy: the exchange writers load only on request
+            return export(shown, "dxf")
+        name = pathlib.Path(s.doc.image_name or s.doc.program.name or "irregular").stem or "irregular"
+        return [("Rooms (DXF)" if shown is not s.doc.components else "Walls (DXF)", f"{name}.dxf", "image/vnd.dxf",
+                 run)]
+
     def scene(self) -> list:
         s = self.state
         return V.scene(s.doc, s.result, s.view, s.seg, s.regions)

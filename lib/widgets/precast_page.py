@@ -12,7 +12,6 @@ the one backend :mod:`lib.views.draw`; the solver runs in the background through
 from __future__ import annotations
 
 import html
-import inspect
 import logging
 import pathlib
 import re
@@ -24,8 +23,8 @@ import ipywidgets as W
 from lib.interaction import ViewTransform
 from lib.model import Program, ProgramRoom
 from lib.model.program import ROOM_KINDS
-from lib.solvers.precast import (Layout, LayoutResult, apply_swap, apply_wall_move, cast_layout, find_segment,
-                                 generate_layout, layout_variations, missing_adjacencies, run_pipeline)
+from lib.solvers.precast import (Layout, LayoutResult, apply_swap, apply_wall_move, find_segment, generate_layout,
+                                 layout_variations, run_pipeline)
 from lib.solvers.precast.partition import check_program
 from lib.views import precast as V
 from lib.views.draw import draw_on_canvas, to_png, to_svg
@@ -118,13 +117,6 @@ def run_job(page: Page, work, done, label: str, is_current: Callable[[], bool], 
 
 def _same_outline(a, b, tol_m: float = 1e-6) -> bool:
     return abs(a[0] - b[0]) <= tol_m and abs(a[1] - b[1]) <= tol_m
-
-
-def _accepts(fn, name: str) -> bool:
-    try:
-        return name in inspect.signature(fn).parameters
-    except (TypeError, ValueError):
-        return False
 
 
 @dataclass(frozen=True)
@@ -261,7 +253,7 @@ class PrecastPage(Page):
                                   "boundary, precast fit</small>"),
                            *self.lambdas.values()])
         head = W.HTML("<div style='font:12px sans-serif;display:flex;gap:0'>"
-                      "<span style='width:110px'><b>Room</b></span><span style='width:98px'><b>Kind</b></span>"
+                      "<span style='width:102px'><b>Room</b></span><span style='width:92px'><b>Kind</b></span>"
                       "<span style='width:68px'><b>Target m²</b></span><span style='width:50px'><b>Storey</b></span>"
                       "<span><b>In plan</b></span></div>")
         editor = W.VBox([head, self.rooms_box, self.add_room_button,
@@ -290,7 +282,9 @@ class PrecastPage(Page):
         if not isinstance(doc, Program):
             raise ValueError(f"the Precast tab opens room programs and layouts, not {type(doc).__name__} documents")
         check_program(doc)   # refuses, in plain words, before anything changes
-        self._replace_document(doc, None, f"Opened {doc.name or 'the program'}; generating its layout…")
+        notes = " ".join(doc.kind_notes()) if hasattr(doc, "kind_notes") else ""
+        self._replace_document(doc, None, f"Opened {doc.name or 'the program'}; generating its layout…"
+                               + (f" {notes}" if notes else ""))
         self.generate()
 
     def document(self):
@@ -317,16 +311,26 @@ class PrecastPage(Page):
             self.set_document(program)
 
     def exports(self) -> list:
+        """The panel schedule (CSV) and the plan with its panels (DXF) of the layout shown."""
         r = self.state.result
-        if r is None:
+        if r is None or self.state.pending is not None:
             return []
-        layout = r.layout
-        name = _slug(self.state.program.name, "layout")
+        layout, casting = r.layout, r.casting
 
-        def csv() -> bytes:
-            from lib.exchange import export   # lazy: the exchange writers load only on request
-            return export(layout, "csv")
-        return [("Panel schedule (CSV)", f"{name}_panels.csv", "text/csv", csv)]
+        def make(fmt):
+            def run() -> bytes:
+                from lib.exchange import export   # lazy: the exchange writers load only on request
+                return export(layout, fmt, casting=casting)
+            return run
+
+        def name(fmt):
+            try:
+                from lib.exchange import filename_for
+                return filename_for(layout, fmt)
+            except ImportError:
+                return f"{_slug(self.state.program.name, 'layout')}.{fmt}"
+        return [("Panel schedule (CSV)", name("csv"), "text/csv", make("csv")),
+                ("Plan with panels (DXF)", name("dxf"), "image/vnd.dxf", make("dxf"))]
 
     def scene(self) -> list:
         s = self.state
@@ -489,6 +493,9 @@ class PrecastPage(Page):
             self.rooms_box.children = [self._room_row(i, r) for i, r in enumerate(p.rooms)]
             self._rows_key = key
         shown = s.layout
+        errors = {}
+        if s.result is not None and s.pending is None and shown is s.result.layout:
+            errors = {e.name: e for e in getattr(s.result, "area_errors", ())}
         for row, r in zip(self.rooms_box.children, p.rooms):
             name, kind, area, storey, plan, _delete = row.children
             name.value, area.value = r.name, float(r.area_m2)
@@ -500,16 +507,20 @@ class PrecastPage(Page):
                     placed = shown.room(r.name)
                 except KeyError:
                     placed = None
-            plan.value = (f"<span style='font:12px sans-serif'>{placed.area_m2:.1f} m²</span>" if placed else
+            err = errors.get(r.name)
+            off = (f" <span style='color:{'#a4161a' if abs(err.error) > 0.25 else '#667'}' title='against "
+                   f"{err.scaled_target_m2:.1f} m², the target scaled to the outline'>{100 * err.error:+.0f}%</span>"
+                   if err is not None and placed is not None and abs(placed.area_m2 - err.area_m2) < 1e-6 else "")
+            plan.value = (f"<span style='font:12px sans-serif'>{placed.area_m2:.1f} m²{off}</span>" if placed else
                           "<span style='font:12px sans-serif;color:#889'>—</span>")
 
     def _room_row(self, i: int, r) -> W.HBox:
-        name = W.Text(value=r.name, continuous_update=False, layout=W.Layout(width="106px"))
+        name = W.Text(value=r.name, continuous_update=False, layout=W.Layout(width="98px"))
         kinds = ROOM_KINDS if r.kind in ROOM_KINDS else (*ROOM_KINDS, r.kind)
-        kind = W.Dropdown(options=kinds, value=r.kind, layout=W.Layout(width="94px"))
+        kind = W.Dropdown(options=kinds, value=r.kind, layout=W.Layout(width="88px"))
         area = W.BoundedFloatText(value=r.area_m2, min=0.5, max=10000, step=0.5, layout=W.Layout(width="64px"))
         storey = W.BoundedIntText(value=r.storey, min=0, max=9, layout=W.Layout(width="46px"))
-        plan = W.HTML("", layout=W.Layout(width="60px"))
+        plan = W.HTML("", layout=W.Layout(width="84px"))
         delete = W.Button(description="✕", tooltip=f"Remove {r.name}", layout=W.Layout(width="34px", padding="0"))
         for fld, wdg in (("name", name), ("kind", kind), ("area_m2", area), ("storey", storey)):
             wdg.observe(self._on_widget(lambda v, i=i, fld=fld: self._edit(V.edit_room, i, fld, v), "Edit room"),
@@ -563,6 +574,10 @@ class PrecastPage(Page):
             W1, H1 = r.layout.outline_m
             if _same_outline((W0, H0), (W1, H1)):
                 outline = f"outline kept at {W0:g} × {H0:g} m"
+                cost = getattr(c, "outline_cuts", None)
+                if cost is not None:
+                    outline += (f", which costs {cost} more cut panel{'s' * (cost != 1)} than letting the outer "
+                                "walls move" if cost > 0 else ", at no extra cut panel")
             else:
                 outline = f"outer walls moved to fit the panels: outline {W1:.2f} × {H1:.2f} m (drawn {W0:g} × {H0:g} m)"
             parts.append(f"<b>Cut panels</b>: {c.cuts_direct} with the walls as drawn → <b>{c.cuts_optimized}</b> "
@@ -577,8 +592,15 @@ class PrecastPage(Page):
             parts.append(f"layout cost (§5.2) {r.proxy.cost_before:.2f} → {r.proxy.cost_after:.2f}")
         if r.status != "ok":
             parts.append(f"<b>stopped early</b>: {STATUS_WORDS.get(r.status, r.status.replace('_', ' '))}")
+        errs = getattr(r, "area_errors", ())
+        if errs:
+            worst = max(errs, key=lambda e: abs(e.error))
+            parts.append(f"areas off their targets (scaled to the outline) by "
+                         f"{100 * sum(abs(e.error) for e in errs) / len(errs):.0f} % on average, "
+                         f"at most {100 * abs(worst.error):.0f} % ({html.escape(worst.name)})")
+        notes = tuple(r.impossible) + tuple(getattr(r, "notes", ()))
         self.info.value = ("<div style='font:12px sans-serif'>" + " · ".join(parts)
-                           + "".join(f"<br>{html.escape(t)}" for t in r.impossible) + "</div>")
+                           + "".join(f"<br>{html.escape(t)}" for t in notes) + "</div>")
 
     def _render_variations(self, s: PrecastState) -> None:
         if s.variations == self._variations_shown:
@@ -765,20 +787,8 @@ class PrecastPage(Page):
 
     # ---- solver runs ------------------------------------------------------------------------------------
     def _solve(self, call, **kw):
-        """Run a pipeline call with ``keep_outline`` where the solver takes it; else cast again."""
-        keep = self.state.keep_outline
-        if not keep:
-            return call(**kw)
-        if _accepts(generate_layout, "keep_outline") and _accepts(run_pipeline, "keep_outline"):
-            return call(keep_outline=True, **kw)
-        # a solver whose pipeline does not take keep_outline yet: optimize without casting, then
-        # cast with the outer walls pinned, with the doors along the restoring routes as it would
-        res = call(cast=False, **kw)
-        extra = tuple((r[k], r[k + 1]) for r in res.routes if len(r) > 2 for k in range(len(r) - 1))
-        casting = cast_layout(res.layout, keep_outline=True, extra_doors=extra, cancel=kw.get("cancel"),
-                              time_limit_s=max(0.5, 0.3 * kw.get("time_limit_s", TIME_LIMIT_S)))
-        return replace(res, casting=casting, layout=casting.layout,
-                       missing_adjacencies=tuple(missing_adjacencies(casting.layout)))
+        """Run a pipeline call with the tab's ``keep_outline``."""
+        return call(keep_outline=self.state.keep_outline, **kw)
 
     def _run(self, call, label: str, on_done: Optional[Callable] = None) -> None:
         """Run ``call(time_limit_s, cancel, progress)`` in the background; a newer run replaces it."""
@@ -829,7 +839,7 @@ class PrecastPage(Page):
 
         def call(time_limit_s, cancel, progress, **kw):
             return layout_variations(program, 3, seed=seed, time_limit_s=3 * time_limit_s, cancel=cancel,
-                                     progress=progress)
+                                     progress=progress, **kw)
 
         def done(results, label):
             self._commit(replace(self.state, variations=tuple(results), busy=""),

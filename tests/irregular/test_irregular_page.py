@@ -343,3 +343,16 @@ def test_a_failed_synthesis_leaves_the_page_ready_again(fresh):
     assert [m for m in fresh.app_.messages if m[0] == "error"], fresh.app_.messages
     assert fresh.state.busy == "" and not fresh.synthesize_button.disabled
     assert "Synthesizing" not in fresh.table.value
+
+
+def test_exports_offer_the_shown_result_as_dxf(page):
+    page.mode_buttons.value = "raster"
+    if page.raster_result is None:
+        page.synthesize_button.click()
+        page.app_.wait()
+    page.result_buttons.value = 1
+    (label, filename, mime, make), = page.exports()
+    assert filename.endswith(".dxf") and mime == "image/vnd.dxf"
+    data = make().decode("utf-8", "replace")
+    shown = page.raster_result.layouts[1]
+    assert all(r.name in data for r in shown.rooms)

@@ -297,16 +297,17 @@ def test_the_header_save_holds_the_layout_and_the_tab_has_no_link_of_its_own(pag
 
 
 def test_exports_offer_the_panel_schedule_through_lib_exchange(page, monkeypatch):
-    import sys
-    import types
+    import lib.exchange
     calls = []
-    fake = types.ModuleType("lib.exchange")
-    fake.export = lambda doc, fmt, **kw: calls.append((doc, fmt)) or b"panel,width_m\n"
-    monkeypatch.setitem(sys.modules, "lib.exchange", fake)
-    (label, filename, mime, make), = page.exports()
-    assert mime == "text/csv" and filename.endswith(".csv") and "panel" in label.lower()
-    assert make() == b"panel,width_m\n"
-    assert calls == [(page.result.layout, "csv")]
+    monkeypatch.setattr(lib.exchange, "export", lambda doc, fmt, **kw: calls.append((doc, fmt, kw)) or b"x")
+    entries = page.exports()
+    (label, filename, mime, make), = [e for e in entries if e[2] == "text/csv"]
+    assert filename.endswith(".csv") and "panel" in label.lower()
+    assert make() == b"x"
+    assert calls == [(page.result.layout, "csv", {"casting": page.result.casting})]   # the casting shown
+    monkeypatch.undo()   # and the real writer gives a schedule of the panels shown
+    csv = [e for e in page.exports() if e[2] == "text/csv"][0][3]().decode()
+    assert csv.count("\n") > len(page.result.layout.rooms)
 
 
 def test_keep_outline_keeps_the_outer_walls_and_shows_the_cuts(page):
@@ -316,6 +317,7 @@ def test_keep_outline_keeps_the_outer_walls_and_shows_the_cuts(page):
     assert page.state.keep_outline
     assert page.result.layout.outline_m == pytest.approx((W0, H0), abs=1e-9)
     assert f"outline kept at {W0:g} × {H0:g} m" in page.info.value
+    assert page.result.casting.outline_cuts is not None and "cut panel" in page.info.value
     assert f"<b>{page.result.casting.cuts_optimized}</b>" in page.info.value
     page.generate()
     page.app.wait()
