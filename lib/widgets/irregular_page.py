@@ -40,7 +40,7 @@ from lib.views.draw import Poly, Text, draw_on_canvas, to_png, to_svg
 from lib.views.irregular import IrregularDocument
 from lib.widgets.canvas import CanvasView
 from lib.widgets.page import Page, take_upload
-from lib.widgets.precast_page import canvas_input, run_job
+from lib.widgets.precast_page import canvas_input, make_room_for_a_newer_run, run_job
 
 log = logging.getLogger("archistat")
 
@@ -608,10 +608,7 @@ class IrregularPage(Page):
         program = s.doc.program
         self._job += 1
         job = self._job
-        runner = getattr(self.app, "runner", None)
-        if runner is not None and getattr(runner, "busy", False) and not getattr(runner, "cancels_older", False):
-            runner.cancel()
-            runner.wait(10)
+        make_room_for_a_newer_run(self.app)
         if s.view.mode == "raster":
             if s.seg is None:
                 raise ValueError("open an image first")

@@ -115,6 +115,16 @@ def run_job(page: Page, work, done, label: str, is_current: Callable[[], bool], 
     page.run_in_background(safe, finish, label)
 
 
+def make_room_for_a_newer_run(app) -> None:
+    """A newer request replaces the running one. The shell's per-page runner does that itself
+    (it counts ``superseded`` jobs); an older single runner would refuse the new job, so its
+    running job is cancelled and waited for (its result is dropped by the page's job number)."""
+    runner = getattr(app, "runner", None)
+    if runner is not None and getattr(runner, "busy", False) and not hasattr(runner, "superseded"):
+        runner.cancel()
+        runner.wait(10)
+
+
 def _same_outline(a, b, tol_m: float = 1e-6) -> bool:
     return abs(a[0] - b[0]) <= tol_m and abs(a[1] - b[1]) <= tol_m
 
@@ -794,10 +804,7 @@ class PrecastPage(Page):
         """Run ``call(time_limit_s, cancel, progress)`` in the background; a newer run replaces it."""
         self._job += 1
         job = self._job
-        runner = getattr(self.app, "runner", None)
-        if runner is not None and getattr(runner, "busy", False) and not getattr(runner, "cancels_older", False):
-            runner.cancel()
-            runner.wait(10)
+        make_room_for_a_newer_run(self.app)
         self._commit(replace(self.state, busy=label), undoable=False, changed=False)
 
         def work(progress, cancel):
