@@ -441,7 +441,7 @@ class PrecastPage(Page):
         if r is None:
             return
         drawn = tuple(self.state.program.outline_m)
-        if value and _same_outline(r.start.outline_m, drawn):
+        if value and not _same_outline(r.start.outline_m, drawn):
             # the walls already moved off the drawn outline in an earlier casting: lay out again
             self.status(f"Keep the outline: the layout had moved its outer walls to {r.start.outline_m[0]:.2f} × "
                         f"{r.start.outline_m[1]:.2f} m, so it is laid out again in the drawn "

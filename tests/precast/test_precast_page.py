@@ -324,6 +324,20 @@ def test_keep_outline_keeps_the_outer_walls_and_shows_the_cuts(page):
     assert page.result.layout.outline_m == pytest.approx((W0, H0), abs=1e-9)   # every later run too
 
 
+def test_keep_outline_after_a_drag_lays_out_again_in_the_drawn_outline(page):
+    """A drag starts from the cast layout, whose outer walls already moved; keeping the outline
+    then means the drawn one, so the program is laid out again, and the tab says so."""
+    W0, H0 = page.program.outline_m
+    lay = page.result.layout
+    w = _admissible_inner_wall(lay, 0.1)
+    page._move_segment(lay, w, 0.1)
+    page.app.wait()
+    page.keep_outline.value = True
+    page.app.wait()
+    assert page.result.layout.outline_m == pytest.approx((W0, H0), abs=1e-9)
+    assert any("laid out again" in m for _, m in page.app.messages)
+
+
 def test_graph_labels_are_whole_names(page):
     from lib.views.draw import Text
     names = {t.text for t in __import__("lib.views.precast", fromlist=["graph_scene"]).graph_scene(
