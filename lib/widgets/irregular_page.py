@@ -250,10 +250,13 @@ class IrregularPage(Page):
     def set_document(self, doc) -> None:
         s = self.state
         if isinstance(doc, Program):
+            regions = max(3, min(60, round(2.5 * len(doc.rooms))))   # the paper: 2–3 regions a room
+            auto = f"; the region count is now {regions} (2.5 a room)" if regions != s.view.regions else ""
             self._commit(self._resegmented(replace(s, doc=replace(s.doc, program=doc),
-                                                   view=replace(s.view, regions=max(3, min(60, round(2.5 * len(doc.rooms))))))),
+                                                   view=replace(s.view, regions=regions))),
                          f"Opened the program {doc.name or ''}: {len(doc.rooms)} rooms, "
-                         f"{len(doc.adjacency)} connections; the image and walls stay".replace("  ", " "), new_doc=True)
+                         f"{len(doc.adjacency)} connections; the image and walls stay{auto}".replace("  ", " "),
+                         new_doc=True)
         elif isinstance(doc, ComponentSet):
             self._commit(self._with_components(replace(s, view=replace(s.view, mode="vector", selected=None)),
                                                doc), f"Opened {len(doc.components)} wall components", new_doc=True)

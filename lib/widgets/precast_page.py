@@ -247,11 +247,14 @@ class PrecastPage(Page):
                                 layout=W.Layout(width="300px"))
         self.step.observe(self._on_widget(lambda v: self._set_view(step=int(v)), "Show step"), names="value")
         self.step_label = W.HTML("")
+        self.play = W.Play(value=0, min=0, max=0, interval=800, description="Watch the steps of Fig. 4",
+                           layout=W.Layout(width="auto"))
+        W.jslink((self.play, "value"), (self.step, "value"))   # the slider's observer makes it an edit
         self.which = W.ToggleButtons(options=["Optimized", "Direct"], value="Optimized",
                                      style={"button_width": "80px"},
                                      tooltips=["After the wall traverse (§6 (iii))", "The walls as drawn"])
         self.which.observe(self._on_widget(lambda v: self._set_view(casting=v), "Show casting"), names="value")
-        self.steps_box = W.HBox([self.step, self.step_label], layout=W.Layout(display="none"))
+        self.steps_box = W.HBox([self.play, self.step, self.step_label], layout=W.Layout(display="none"))
         self.which_box = W.HBox([self.which], layout=W.Layout(display="none"))
         self.info = W.HTML("")
         self.legend = W.HTML("")
@@ -546,8 +549,8 @@ class PrecastPage(Page):
         self.storey_buttons.value = min(s.view.storey, s.program.storeys - 1)
         self.mode.value = s.view.mode
         n = V.step_count(s.result)
-        self.step.max = n
-        self.step.value = n if s.view.step is None else min(s.view.step, n)
+        self.step.max = self.play.max = n
+        self.step.value = self.play.value = n if s.view.step is None else min(s.view.step, n)
         self.steps_box.layout.display = "flex" if s.view.mode == "Steps" else "none"
         self.step_label.value = html.escape(V.shown_layout(s.result, s.view)[1]) if s.view.mode == "Steps" else ""
         self.which.value = s.view.casting
