@@ -515,7 +515,7 @@ def graph_positions(program: Program, pos: tuple = ()) -> dict[str, tuple[float,
 
 def node_radius_px(program: Program, name: str) -> float:
     total = max(sum(r.area_m2 for r in program.rooms), 1.0)
-    return 8 + 30 * math.sqrt(program.room(name).area_m2 / total)
+    return 6 + 22 * math.sqrt(program.room(name).area_m2 / total)
 
 
 def graph_hit(program: Program, pos: dict, x: float, y: float, tolerance: float) -> Optional[str]:
@@ -543,7 +543,8 @@ def graph_scene(program: Program, pos: dict, missing=(), pick: Optional[str] = N
         out.append(Circle(pos[r.name], rad, fill=room_colour(r.kind), stroke="#333", width_px=1))
         if r.name == pick:
             out.append(Circle(pos[r.name], rad + 4, stroke=SELECTED, width_px=3))
-    for r in program.rooms:
+    for r in program.rooms:   # the whole name under its disc (never cut, never over the edge)
         x, y = pos[r.name]
-        out.append(Text((x, y), r.name, color="#111", size_px=11))
+        out.append(Text((x, y - (node_radius_px(program, r.name) + 8) / scale_px_per_unit), r.name, color="#111",
+                        size_px=11))
     return out

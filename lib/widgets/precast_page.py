@@ -125,6 +125,12 @@ def make_room_for_a_newer_run(app) -> None:
         runner.wait(10)
 
 
+def _percent(fraction: float) -> str:
+    """``+7%``, ``-13%``, and ``0%`` (not ``-0%``) for what rounds to nothing."""
+    p = round(100 * fraction)
+    return f"{p:+d}%" if p else "0%"
+
+
 def _same_outline(a, b, tol_m: float = 1e-6) -> bool:
     return abs(a[0] - b[0]) <= tol_m and abs(a[1] - b[1]) <= tol_m
 
@@ -522,7 +528,7 @@ class PrecastPage(Page):
                     placed = None
             err = errors.get(r.name)
             off = (f" <span style='color:{'#a4161a' if abs(err.error) > 0.25 else '#667'}' title='against "
-                   f"{err.scaled_target_m2:.1f} m², the target scaled to the outline'>{100 * err.error:+.0f}%</span>"
+                   f"{err.scaled_target_m2:.1f} m², the target scaled to the outline'>{_percent(err.error)}</span>"
                    if err is not None and placed is not None and abs(placed.area_m2 - err.area_m2) < 1e-6 else "")
             plan.value = (f"<span style='font:12px sans-serif'>{placed.area_m2:.1f} m²{off}</span>" if placed else
                           "<span style='font:12px sans-serif;color:#889'>—</span>")
@@ -656,7 +662,8 @@ class PrecastPage(Page):
         s = self.state
         missing = s.result.missing_adjacencies if s.result is not None and s.pending is None else ()
         draw_on_canvas(view.layer("plan"), view.transform,
-                       V.graph_scene(s.program, self.graph_positions(), missing, s.view.graph_pick))
+                       V.graph_scene(s.program, self.graph_positions(), missing, s.view.graph_pick,
+                                     view.transform.scale_px_per_m))
 
     # ---- the connection graph ----------------------------------------------------------------------
     def toggle_connection(self, a: str, b: str) -> None:
