@@ -8,7 +8,7 @@ import numpy as np
 
 from lib.model import Assembly
 
-from .equilibrium import FEASIBLE_TENSION, FN_MINUS, FN_PLUS, FU, FV, OsqpSolver, assemble, least_tension
+from .equilibrium import FEASIBLE_TENSION, FN_MINUS, FN_PLUS, FU, FV, assemble, least_tension, solve_analysis_qp
 from .geometry import GeometryError, block_shapes
 from .infeasibility import tension_energy, torque_metric
 from .interfaces import detect_interfaces
@@ -55,7 +55,10 @@ class AnalysisResult:
 
     ``feasible``: an equilibrium without tension or sliding exists (least total tension below
     1e-6 of the total weight, by LP). ``infeasibility``: y of Eq. (6). ``tension_energy``: the
-    Whiting (2009) metric. ``status``: "optimal" or the solver's failure.
+    Whiting (2009) metric. ``status``: "optimal" or the QP solver's failure, "cancelled" when
+    the analysis was stopped. ``feasibility_status``: the least-tension LP's verdict
+    ("optimal" when it decided ``feasible``; "user_limit", "error", "no_equilibrium" when
+    it could not, and then ``feasible`` is False and ``least_tension_kN`` None).
     """
 
     feasible: bool
@@ -68,12 +71,18 @@ class AnalysisResult:
     least_tension_kN: float | None
     tension_energy: float
     total_weight_kN: float
+    feasibility_status: str = "optimal"
+
+    def value(self, metric="torque"):
+        """The infeasibility in the given metric: y of Eq. (6), or the tension energy (2009)."""
+        return self.infeasibility if metric == "torque" else self.tension_energy
 
     def to_dict(self):
         return {"feasible": self.feasible, "infeasibility": self.infeasibility, "max_tension_kN": self.max_tension_kN,
                 "interfaces": [i.to_dict() for i in self.interfaces], "blocks": [b.to_dict() for b in self.blocks],
                 "status": self.status, "seconds": self.seconds, "least_tension_kN": self.least_tension_kN,
-                "tension_energy": self.tension_energy, "total_weight_kN": self.total_weight_kN}
+                "tension_energy": self.tension_energy, "total_weight_kN": self.total_weight_kN,
+                "feasibility_status": self.feasibility_status}
 
 
 def prepare(assembly: Assembly):
@@ -128,12 +137,36 @@ def _check_connected(assembly, shapes, interfaces):
 
 
 def build(assembly: Assembly, shapes=None, interfaces=None):
+    """The QP system of an assembly (from :func:`prepare`'s output when given)."""
     if shapes is None:
         shapes, interfaces = prepare(assembly)
     return assemble(shapes, interfaces, assembly.cables, assembly.unit_weight_kN_m3, assembly.friction)
 
 
-def analyze(assembly: Assembly, *, time_limit_s: float = 60.0, solver=None) -> AnalysisResult:
+class Cancelled(Exception):
+    """Raised between the stages of an analysis when its ``cancel`` event is set."""
+
+
+def checkpoint(cancel, progress=None, fraction=None, message=""):
+    """Report progress and stop (raise :class:`Cancelled`) if ``cancel`` is set."""
+    if cancel is not None and cancel.is_set():
+        raise Cancelled
+    if progress is not None and fraction is not None:
+        progress(fraction, message)
+
+
+def cancelled_result(t0, sys_=None):
+    """The result of an analysis stopped by its ``cancel`` event: status "cancelled", no forces."""
+    blocks = () if sys_ is None else tuple(
+        BlockResult(s.id, s.support, float(v), float(v * sys_.unit_weight), tuple(map(float, c)))
+        for s, v, c in zip(sys_.shapes, sys_.volumes, sys_.centroids))
+    nan = float("nan")
+    return AnalysisResult(False, nan, nan, (), blocks, "cancelled", time.perf_counter() - t0, None, nan,
+                          nan if sys_ is None else sys_.total_weight)
+
+
+def analyze(assembly: Assembly, *, time_limit_s: float = 60.0, solver=None, prepared=None, progress=None,
+            cancel=None) -> AnalysisResult:
     """Analyse an assembly: penalty forces (Eq. 5), torque metric (Eq. 6), feasibility by LP.
 
     Parameters
@@ -141,6 +174,12 @@ def analyze(assembly: Assembly, *, time_limit_s: float = 60.0, solver=None) -> A
     assembly : lib.model.Assembly
     time_limit_s : float
         Wall-clock budget of the QP solve, s.
+    prepared : (shapes, interfaces), optional
+        The output of :func:`prepare` for this assembly, when the caller already has it.
+    progress : callable(fraction, message), optional
+    cancel : threading.Event, optional
+        Polled between the stages and inside the LP; a set event returns a result with
+        status "cancelled" at once.
 
     Returns
     -------
@@ -148,8 +187,8 @@ def analyze(assembly: Assembly, *, time_limit_s: float = 60.0, solver=None) -> A
 
     Notes
     -----
-    Forces are the exact optimum of Eq. (5): OSQP's answer refined by the active-set
-    closed form of Eq. (10) (see :func:`exact_forces`).
+    Forces are the exact optimum of Eq. (5): the interior-point answer (Clarabel; OSQP if
+    it fails) refined by the active-set closed form of Eq. (10) (see :func:`exact_forces`).
 
     Examples
     --------
@@ -159,10 +198,19 @@ def analyze(assembly: Assembly, *, time_limit_s: float = 60.0, solver=None) -> A
     (True, 6.6)
     """
     t0 = time.perf_counter()
-    sys_ = build(assembly)
-    solver = solver or OsqpSolver(sys_, time_limit_s=time_limit_s)
-    sol = solver.solve()
-    return summarize(assembly, sys_, exact_forces(sys_, sol.x), sol.status, t0)
+    sys_ = None
+    try:
+        checkpoint(cancel, progress, 0.0, "finding the contact faces")
+        sys_ = build(assembly, *(prepared or (None, None)))
+        checkpoint(cancel, progress, 0.2, "solving the equilibrium QP")
+        sol = solver.solve() if solver is not None else solve_analysis_qp(sys_, time_limit_s, cancel)
+        if sol.status == "cancelled":
+            raise Cancelled
+        checkpoint(cancel, progress, 0.6, "least-tension LP (feasibility)")
+        return summarize(assembly, sys_, exact_forces(sys_, sol.x), sol.status, t0, cancel=cancel,
+                         time_limit_s=max(time_limit_s - (time.perf_counter() - t0), 1.0))
+    except Cancelled:
+        return cancelled_result(t0, sys_)
 
 
 def exact_forces(sys_, x):
@@ -182,15 +230,22 @@ def exact_forces(sys_, x):
     return f if np.all(np.isfinite(f)) else x
 
 
-def summarize(assembly, sys_, x, status, t0, least=None):
+def summarize(assembly, sys_, x, status, t0, least=None, cancel=None, time_limit_s=60.0):
+    """The :class:`AnalysisResult` of forces ``x`` (None: the QP failed with ``status``).
+
+    Raises :class:`Cancelled` when ``cancel`` stops the least-tension LP.
+    """
     blocks = tuple(BlockResult(s.id, s.support, float(v), float(v * sys_.unit_weight), tuple(map(float, c)))
                    for s, v, c in zip(sys_.shapes, sys_.volumes, sys_.centroids))
     if x is None:
         return AnalysisResult(False, float("nan"), float("nan"), (), blocks, status, time.perf_counter() - t0,
-                              None, float("nan"), sys_.total_weight)
+                              None, float("nan"), sys_.total_weight, "not_run")
     y, _, _, _ = torque_metric(sys_, x)
+    lstat = "optimal"
     if least is None:
-        least, lstat = least_tension(sys_)
+        least, lstat = least_tension(sys_, time_limit_s=time_limit_s, cancel=cancel)
+        if lstat == "cancelled":
+            raise Cancelled
     feasible = least is not None and least <= FEASIBLE_TENSION * sys_.total_weight
     ifs = []
     for k, f in enumerate(sys_.interfaces):
@@ -206,4 +261,4 @@ def summarize(assembly, sys_, x, status, t0, least=None):
                                    tuple((float(a), float(b)) for a, b in xs[:, FU:FV + 1]), tuple(map(float, R)), rp))
     tmax = float(x[FN_MINUS:sys_.n_point_vars:4].max()) if sys_.n_point_vars else 0.0
     return AnalysisResult(bool(feasible), float(y), tmax, tuple(ifs), blocks, status, time.perf_counter() - t0,
-                          least, tension_energy(sys_, x), sys_.total_weight)
+                          least, tension_energy(sys_, x), sys_.total_weight, lstat)

@@ -21,8 +21,9 @@ weighted 1e6, so that an equilibrium always exists (Fig. 8).
 
 The QP is solved by OSQP directly on the sparse matrices (warm-startable) and, as the
 readable reference, by CVXPY. ``feasible`` is decided separately by a linear program that
-minimises total tension alone (HiGHS): with a 1e6 tension weight the penalty solution keeps
-a tension floor near 1e-6 of the weight even when a tension-free equilibrium exists.
+minimises total tension alone (Clarabel; HiGHS as the fallback): with a 1e6 tension weight
+the penalty solution keeps a tension floor near 1e-6 of the weight even when a tension-free
+equilibrium exists.
 
 References
 ----------
@@ -46,6 +47,7 @@ W_VIRTUAL_TORQUE = 1e6
 FEASIBLE_TENSION = 1e-6  # least total tension / total weight below which "feasible"
 
 FN_PLUS, FN_MINUS, FU, FV = 0, 1, 2, 3
+QP_TOL = 1e-10       # Clarabel's gap and feasibility tolerances for the analysis QP
 
 
 @dataclass
@@ -290,6 +292,62 @@ class OsqpSolver:
         return ForceSolution(x, mapped, st, y)
 
 
+class ClarabelSolver:
+    """The penalty QP (5) by Clarabel's interior point, called directly (one solve, no warm start).
+
+    What an analysis uses: on the half tori of Fig. 14 it is 2–10× faster than OSQP
+    (576 blocks: 0.5 s against 0.95 s; 232 blocks: 0.4 s against 3.8 s), and its answer
+    gives the same exact optimum after the closed-form refinement of ``gradient.closed_form``
+    (measured on every example in ``examples/assemblies``). OSQP stays in the reshaping
+    loop, where the same sparsity is re-solved warm. ``cancel`` is polled at every
+    iteration; an interrupted or time-limited solve returns no forces.
+    """
+
+    def __init__(self, sys_, time_limit_s=30.0, cancel=None):
+        self.sys = sys_
+        self.time_limit_s = time_limit_s
+        self.cancel = cancel
+
+    def solve(self):
+        import clarabel
+        sys_ = self.sys
+        scale = _scale(sys_)
+        n, lb = sys_.n_vars, sys_.lb_cols
+        I_lb = sp.csr_matrix((-np.ones(len(lb)), (np.arange(len(lb)), lb)), shape=(len(lb), n))
+        A = sp.vstack([sys_.A_eq, sys_.A_fr, I_lb], format="csc")
+        b = np.concatenate([-sys_.w / scale, np.zeros(sys_.A_fr.shape[0] + len(lb))])
+        cones = [clarabel.ZeroConeT(sys_.A_eq.shape[0]), clarabel.NonnegativeConeT(sys_.A_fr.shape[0] + len(lb))]
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.time_limit = float(max(self.time_limit_s, 1e-3))
+        # tolerances 1e-10 (default 1e-8): the active set read from the answer (§5.1) must
+        # be the one of the exact optimum, or the gradient is that of a neighbouring active
+        # set (3 % off the central differences on the arch of Fig. 9 at 1e-8, exact at 1e-10;
+        # the torus of 576 blocks takes a few more iterations)
+        settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = QP_TOL
+        solver = clarabel.DefaultSolver(sp.diags(sys_.H, format="csc"), np.zeros(n), A, b, cones, settings)
+        if self.cancel is not None:
+            cancel = self.cancel
+            solver.set_termination_callback(lambda _info: cancel.is_set())
+        sol = solver.solve()
+        raw = str(sol.status)
+        status = _CLARABEL_STATUS.get(raw, "error")
+        x = np.asarray(sol.x) * scale if status == "optimal" else None
+        return ForceSolution(x, status, raw)
+
+
+def solve_analysis_qp(sys_, time_limit_s=30.0, cancel=None):
+    """Penalty QP (5) for one analysis: Clarabel, then OSQP if Clarabel fails numerically.
+
+    A time limit, a cancel or a proven infeasibility are final; any other failure
+    ("inaccurate", "error") is retried by :class:`OsqpSolver` with the same budget.
+    """
+    sol = ClarabelSolver(sys_, time_limit_s, cancel).solve()
+    if sol.status in ("optimal", "user_limit", "cancelled", "no_equilibrium"):
+        return sol
+    return OsqpSolver(sys_, time_limit_s=time_limit_s).solve()
+
+
 def solve_osqp(sys_, **kw):
     """Penalty QP (5) by OSQP; see :class:`OsqpSolver`."""
     return OsqpSolver(sys_, **kw).solve()
@@ -317,36 +375,94 @@ def solve_cvxpy(sys_, solver="CLARABEL"):
     return ForceSolution(x, status, prob.status)
 
 
-def least_tension(sys_, time_limit_s=60.0):
-    """Least total tension (kN) over all equilibria: LP min Σ f_n- (+ cable compression, virtual torque).
+def _tension_lp(sys_):
+    """The least-tension LP as data: ``min cᵀx  s.t.  A_eq x = b_eq,  A_fr x <= 0,  x[lb] >= 0``.
 
-    Returns (value_kN or None, status). Virtual torques enter as ``|tau|`` split in two.
-    HiGHS's interior-point method: its dual simplex takes 16× longer on the 232-block torus.
+    Costs 1 on every f_n- and cable compression f_t+; virtual torques enter as ``|tau|``,
+    split into ``tau+ - tau-`` (the extra columns follow the system's). Right-hand sides are
+    in units of the total weight (``_scale``), as in the QP.
     """
-    from scipy.optimize import linprog
     scale = _scale(sys_)
     nvar = sys_.n_vars
     c = np.zeros(nvar)
     c[FN_MINUS:sys_.n_point_vars:4] = 1.0
     c[sys_.cable_cols] = 1.0
-    lo = np.full(nvar, -np.inf)
-    lo[sys_.lb_cols] = 0.0
-    A_eq = sys_.A_eq
+    lb = sys_.lb_cols
+    A_eq, A_fr = sys_.A_eq, sys_.A_fr
     nt = 3 * len(sys_.torque_blocks)
     if nt:
-        # tau = tau+ - tau-, both >= 0, cost |tau|
         tcols = np.concatenate([sys_.torque_cols + i for i in range(3)])
-        extra = A_eq[:, tcols]
-        A_eq = sp.hstack([A_eq, -extra], format="csc")
-        A_fr = sp.hstack([sys_.A_fr, sp.csr_matrix((sys_.A_fr.shape[0], nt))], format="csr")
+        A_eq = sp.hstack([A_eq, -A_eq[:, tcols]], format="csc")
+        A_fr = sp.hstack([A_fr, sp.csr_matrix((A_fr.shape[0], nt))], format="csr")
         c = np.concatenate([c, np.ones(nt)])
         c[tcols] = 1.0
-        lo[tcols] = 0.0
-        lo = np.concatenate([lo, np.zeros(nt)])
-    else:
-        A_fr = sys_.A_fr
+        lb = np.concatenate([lb, tcols, nvar + np.arange(nt)])
+    return c, A_eq, -sys_.w / scale, A_fr, lb, scale
+
+
+# Clarabel's verdicts (clarabel.SolverStatus names) mapped to ours. Only "Solved" is a
+# solution; "AlmostSolved" and the limits return an iterate that is not one (as cvxpy's
+# user_limit, FACTS.md), so they fall back to HiGHS or report their status.
+_CLARABEL_STATUS = {"Solved": "optimal", "AlmostSolved": "inaccurate", "PrimalInfeasible": "no_equilibrium",
+                    "AlmostPrimalInfeasible": "no_equilibrium", "DualInfeasible": "error",
+                    "AlmostDualInfeasible": "error", "MaxIterations": "user_limit", "MaxTime": "user_limit",
+                    "CallbackTerminated": "cancelled", "NumericalError": "error",
+                    "InsufficientProgress": "error", "Unsolved": "error"}
+
+
+def least_tension(sys_, time_limit_s=60.0, cancel=None):
+    """Least total tension (kN) over all equilibria: LP min Σ f_n- (+ cable compression, |virtual torque|).
+
+    Returns ``(value_kN or None, status)`` with status "optimal", "no_equilibrium",
+    "user_limit" (time limit), "cancelled" (``cancel`` was set) or "error".
+
+    Notes
+    -----
+    Solved by Clarabel's interior-point method called directly on the sparse matrices
+    (0.8 s on the 576-block half torus, 18 432 variables, against 17.7 s by HiGHS's
+    interior point through ``scipy.optimize.linprog`` and over 120 s by its dual simplex;
+    measured on this stack, FACTS.md). Clarabel polls ``cancel`` at every iteration through
+    its termination callback. An interior point stops within its tolerance of the bounds,
+    so an optimum of 0 comes back as about -1e-7 of the total weight: the value is clipped
+    at 0 (it is a sum of non-negative forces). When Clarabel does not return a solution
+    for another reason than the time limit or ``cancel``, HiGHS (:func:`least_tension_highs`)
+    is asked instead, so a numerical failure never reads as "infeasible".
+    """
+    import time
+    import clarabel
+    t0 = time.perf_counter()
+    c, A_eq, b_eq, A_fr, lb, scale = _tension_lp(sys_)
+    n = len(c)
+    I_lb = sp.csr_matrix((-np.ones(len(lb)), (np.arange(len(lb)), lb)), shape=(len(lb), n))
+    A = sp.vstack([A_eq, A_fr, I_lb], format="csc")
+    b = np.concatenate([b_eq, np.zeros(A_fr.shape[0] + len(lb))])
+    cones = [clarabel.ZeroConeT(A_eq.shape[0]), clarabel.NonnegativeConeT(A_fr.shape[0] + len(lb))]
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.time_limit = float(max(time_limit_s, 1e-3))
+    solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), c, A, b, cones, settings)
+    if cancel is not None:
+        solver.set_termination_callback(lambda _info: cancel.is_set())
+    sol = solver.solve()
+    status = _CLARABEL_STATUS.get(str(sol.status), "error")
+    if status == "optimal":
+        return max(float(sol.obj_val), 0.0) * scale, "optimal"
+    if status in ("user_limit", "cancelled", "no_equilibrium"):
+        return None, status
+    return least_tension_highs(sys_, time_limit_s=max(time_limit_s - (time.perf_counter() - t0), 1.0))
+
+
+def least_tension_highs(sys_, time_limit_s=60.0):
+    """:func:`least_tension` by HiGHS's interior-point method (``scipy.optimize.linprog``).
+
+    The reference and the fallback: 20× slower than Clarabel on the half torus of Fig. 14.
+    """
+    from scipy.optimize import linprog
+    c, A_eq, b_eq, A_fr, lb, scale = _tension_lp(sys_)
+    lo = np.full(len(c), -np.inf)
+    lo[lb] = 0.0
     res = linprog(c, A_ub=A_fr if A_fr.shape[0] else None, b_ub=np.zeros(A_fr.shape[0]) if A_fr.shape[0] else None,
-                  A_eq=A_eq, b_eq=-sys_.w / scale, bounds=np.column_stack([lo, np.full(len(lo), np.inf)]),
+                  A_eq=A_eq, b_eq=b_eq, bounds=np.column_stack([lo, np.full(len(lo), np.inf)]),
                   method="highs-ipm", options={"time_limit": time_limit_s})
     if res.status == 0:
         return float(res.fun) * scale, "optimal"

@@ -42,7 +42,7 @@ import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .equilibrium import FN_MINUS, FN_PLUS, FU, FV, OsqpSolver
+from .equilibrium import FN_MINUS, FN_PLUS, FU, FV, OsqpSolver, solve_analysis_qp
 from .geometry import cross, tangent_frame, tangent_frame_jacobian, unit_normal_jacobian, volume_centroid_jacobian
 from .infeasibility import metric_force_gradient, tension_energy, torque_metric
 from .interfaces import VERTEX_A, VERTEX_AB, VERTEX_B, crossing, face_frame
@@ -398,7 +398,7 @@ def gradient(assembly, *, metric="torque", time_limit_s=60.0):
     from .analysis import AssemblyError, build
     t0 = time.perf_counter()
     sys_ = build(assembly)
-    sol = OsqpSolver(sys_, time_limit_s=time_limit_s).solve()
+    sol = solve_analysis_qp(sys_, time_limit_s=time_limit_s)
     if sol.x is None:
         raise AssemblyError(f"the equilibrium QP did not solve ({sol.status})")
     y, grads, cab, f = structural_gradient(sys_, sol.x, metric)
@@ -430,19 +430,49 @@ def face_parameter_derivatives(assembly, grad):
     return out
 
 
-def analyze_and_gradient(assembly, *, metric="torque", time_limit_s=60.0):
-    """``(analyze(a), gradient(a))`` from one QP solve (what an interactive view needs).
+def analyze_and_gradient(assembly, *, metric="torque", time_limit_s=60.0, prepared=None, progress=None,
+                         cancel=None):
+    """``(analyze(a), gradient(a))`` from one QP solve: what the Masonry tab shows.
 
-    The gradient is ``None`` when the QP has no solution.
+    Parameters
+    ----------
+    assembly : lib.model.Assembly
+    metric : {"torque", "tension"}
+    time_limit_s : float
+        Budget of the QP and of the LP, s (each gets what the earlier stages left).
+    prepared : (shapes, interfaces), optional
+        :func:`analysis.prepare`'s output for this assembly (the tab has it from validating
+        the document; detecting the interfaces again would cost 0.7 s on the 576-block torus).
+    progress : callable(fraction, message), optional
+    cancel : threading.Event, optional
+        Polled between the stages (contacts, QP, gradient, LP) and at every LP iteration.
+
+    Returns
+    -------
+    (AnalysisResult, GradientResult or None)
+        The gradient is None when the QP has no solution or the analysis was cancelled
+        (then the result's status is "cancelled").
     """
-    from .analysis import build, summarize
+    from .analysis import Cancelled, build, cancelled_result, checkpoint, summarize
     t0 = time.perf_counter()
-    sys_ = build(assembly)
-    sol = OsqpSolver(sys_, time_limit_s=time_limit_s).solve()
-    if sol.x is None:
-        return summarize(assembly, sys_, None, sol.status, t0), None
-    t1 = time.perf_counter()
-    y, grads, cab, f = structural_gradient(sys_, sol.x, metric)
-    result = summarize(assembly, sys_, f, sol.status, t0)
+    sys_ = None
+    try:
+        checkpoint(cancel, progress, 0.0, "finding the contact faces")
+        sys_ = build(assembly, *(prepared or (None, None)))
+        checkpoint(cancel, progress, 0.15, "solving the equilibrium QP")
+        sol = solve_analysis_qp(sys_, time_limit_s=time_limit_s, cancel=cancel)
+        if sol.status == "cancelled":
+            raise Cancelled
+        if sol.x is None:
+            return summarize(assembly, sys_, None, sol.status, t0), None
+        checkpoint(cancel, progress, 0.45, "structural gradient")
+        t1 = time.perf_counter()
+        y, grads, cab, f = structural_gradient(sys_, sol.x, metric)
+        tg = time.perf_counter() - t1
+        checkpoint(cancel, progress, 0.7, "least-tension LP (feasibility)")
+        result = summarize(assembly, sys_, f, sol.status, t0, cancel=cancel,
+                           time_limit_s=max(time_limit_s - (time.perf_counter() - t0), 1.0))
+    except Cancelled:
+        return cancelled_result(t0, sys_), None
     out = tuple(tuple(tuple(map(float, p)) for p in gk) for gk in grads)
-    return result, GradientResult(out, float(y), time.perf_counter() - t1, sol.status, metric, cab, f)
+    return result, GradientResult(out, float(y), tg, sol.status, metric, cab, f)

@@ -45,7 +45,7 @@ import scipy.sparse.linalg as spla
 
 from lib.model import Assembly
 
-from .equilibrium import FEASIBLE_TENSION, OsqpSolver, assemble, least_tension
+from .equilibrium import FEASIBLE_TENSION, assemble, least_tension, solve_analysis_qp
 from .geometry import BlockShape, _next, cross, volume_centroid, volume_centroid_jacobian
 from .gradient import closed_form, structural_gradient
 from .infeasibility import tension_energy, torque_metric
@@ -59,24 +59,30 @@ LBFGS_PENALTY = 1.0  # 1e-2 lets the iterates leave valid masonry and stalls (ar
 
 @dataclass(frozen=True)
 class OptimizeResult:
-    """``assembly``: the reshaped model; ``history``: infeasibility before each iteration and at the end."""
+    """``assembly``: the reshaped model; ``history``: infeasibility before each iteration and at the end
+    (the last value is ``analysis``'s, see :func:`optimize`)."""
 
     assembly: Assembly
     history: tuple
     feasible: bool
     iterations: int
-    status: str            # "feasible", "converged", "stalled", "max_iter", "time_limit", "cancelled"
+    status: str            # a key of STOP_REASONS: why it stopped
     seconds: float
     weight_before_kN: float
     weight_after_kN: float
     planarity_error: float
     coincidence_error: float
+    reason: str = ""       # ``status`` in plain words (:func:`stop_reason`)
+    max_iter: int = 0
+    analysis: object = None   # AnalysisResult of ``assembly`` (None when cancelled)
+    gradient: object = None   # GradientResult of ``assembly`` (None when cancelled or no QP solution)
 
     def to_dict(self):
         return {"assembly": self.assembly.to_dict(), "history": list(self.history), "feasible": self.feasible,
                 "iterations": self.iterations, "status": self.status, "seconds": self.seconds,
                 "weight_before_kN": self.weight_before_kN, "weight_after_kN": self.weight_after_kN,
-                "planarity_error": self.planarity_error, "coincidence_error": self.coincidence_error}
+                "planarity_error": self.planarity_error, "coincidence_error": self.coincidence_error,
+                "reason": self.reason, "max_iter": self.max_iter}
 
 
 class Layout:
@@ -309,18 +315,51 @@ def _opposite_faces(shape):
     return out
 
 
-def _evaluate(layout, p, assembly, solver, metric, time_limit_s=30.0):
+def _evaluate(layout, p, assembly, solver, metric, time_limit_s=30.0, cancel=None):
+    """y at vertex vector ``p`` with the input's contacts; returns (y or None, system, forces, solver).
+
+    The QP is the analysis's (Clarabel, :func:`equilibrium.solve_analysis_qp`): OSQP warm
+    starts gained little against its 13 s on the 232-block torus (Clarabel: 0.4 s), and
+    Clarabel polls ``cancel``. ``solver`` is passed through for callers that keep one.
+    """
     shapes = layout.shapes_at(p)
     sys_ = assemble(shapes, layout.interfaces, moved_cables(assembly, layout, p), assembly.unit_weight_kN_m3,
                     assembly.friction)
-    if solver is None or not solver.update(sys_):
-        solver = OsqpSolver(sys_, time_limit_s=max(min(time_limit_s, 30.0), 0.5))
-    sol = solver.solve()
+    sol = solve_analysis_qp(sys_, time_limit_s=max(min(time_limit_s, 30.0), 0.5), cancel=cancel)
     if sol.x is None:
         return None, sys_, None, solver
     f, _, _ = closed_form(sys_, sol.x)
     y = torque_metric(sys_, f)[0] if metric == "torque" else tension_energy(sys_, f)
     return y, sys_, sol.x, solver
+
+
+STOP_REASONS = {
+    "feasible": "the model stands: an equilibrium without tension or sliding exists",
+    "converged": "the infeasibility fell below {stop:.0%} of the start ({y0:.3g} to {y:.3g}), the paper's "
+                 "stopping rule (§9); the model still needs a little tension to stand",
+    "line_search": "no step along the gradient lowers the infeasibility any more (7 step lengths tried, "
+                   "each half the last)",
+    "constraint_active": "every trial step broke a constraint (a fixed block, planar faces or touching "
+                         "contacts), so the constraints hold the shape where it is",
+    "no_direction": "the gradient is zero on every vertex that may move: the fixed blocks and constraints "
+                    "hold everything that matters",
+    "contacts_changed": "the last step stood with the input's contacts, but the result's own contacts "
+                        "(detected anew) still need a little tension (y = {y:.3g})",
+    "stationary": "L-BFGS reached a local minimum of the infeasibility: no nearby shape is better",
+    "max_iter": "the budget of {max_iter} iteration(s) was used up",
+    "time_limit": "the time limit of {time_limit_s:.0f} s was reached",
+    "cancelled": "it was cancelled",
+}
+
+
+def stop_reason(status, *, y0=float("nan"), y=float("nan"), stop_fraction=0.01, max_iter=0, time_limit_s=0.0):
+    """The plain sentence for an :class:`OptimizeResult` status (what the Masonry tab says).
+
+    >>> stop_reason("max_iter", max_iter=10)
+    'the budget of 10 iteration(s) was used up'
+    """
+    return STOP_REASONS.get(status, status).format(stop=stop_fraction, y0=y0, y=y, max_iter=max_iter,
+                                                   time_limit_s=time_limit_s)
 
 
 def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume=(), rigid=(), gamma=0.0,
@@ -342,6 +381,8 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     metric : {"torque", "tension"}
     progress : callable(fraction, message), optional
     cancel : threading.Event, optional
+        Polled before every QP and LP of the line search (and inside the LP): a set event
+        returns the best model so far, status "cancelled", without the final analysis.
     on_iteration : callable(iteration, infeasibility), optional
         Called after every accepted step (a live plot, Fig. 16).
     stop_fraction : float
@@ -354,11 +395,22 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     Returns
     -------
     OptimizeResult
+        ``status`` says why it stopped (``reason`` in words, see :data:`STOP_REASONS`).
+        ``analysis`` and ``gradient`` are those of the returned model analysed as a
+        document (contacts detected anew, as the Masonry tab analyses it), and
+        ``history[-1]`` is that analysis's infeasibility, so the last point of a plot of
+        ``history`` is the y reported for the result. The steps themselves keep the
+        input's contacts (§6's fixed topology), so a contact that opens or closes during a
+        step changes y between the last step and the final analysis (shell of Fig. 12:
+        0.175 with the input's 43 contacts, 0.151 with the result's 48).
     """
     from .analysis import AssemblyError, prepare
+    from .gradient import analyze_and_gradient
     t0 = time.perf_counter()
     if max_iter < 0 or not np.isfinite(time_limit_s) or time_limit_s <= 0:
         raise AssemblyError("expected max_iter >= 0 and a positive time limit")
+    if method not in ("gradient", "lbfgs"):
+        raise AssemblyError(f"expected method 'gradient' or 'lbfgs', got {method!r}")
     shapes, interfaces = prepare(assembly)
     ids = {s.id for s in shapes}
     for name, group in (("fix", fix), ("thickness", thickness), ("orientation", orientation), ("volume", volume),
@@ -368,7 +420,21 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
                 raise AssemblyError(f"--{name}: no block with id {b!r}")
     layout = Layout(shapes, interfaces, fix, thickness, orientation, volume, rigid)
     p = layout.p0.copy()
-    y, sys_, x, solver = _evaluate(layout, p, assembly, None, metric, time_limit_s)
+
+    def stopped():
+        if cancel is not None and cancel.is_set():
+            return "cancelled"
+        if time.perf_counter() - t0 > time_limit_s:
+            return "time_limit"
+        return None
+
+    def feasible_at(sys_):
+        return _feasible(sys_, cancel)
+
+    y, sys_, x, solver = _evaluate(layout, p, assembly, None, metric, time_limit_s, cancel)
+    if y is None and cancel is not None and cancel.is_set():
+        return OptimizeResult(assembly, (), False, 0, "cancelled", time.perf_counter() - t0, float("nan"),
+                              float("nan"), 0.0, 0.0, stop_reason("cancelled"), max_iter)
     if y is None:
         raise AssemblyError("the equilibrium QP of the input did not solve")
     weight0 = _weight(sys_)
@@ -376,10 +442,9 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     history = [float(y)]
     step = step_fraction * layout.scale
     status = "max_iter"
-    feasible = _feasible(sys_)
+    feasible = feasible_at(sys_)
     it = 0
-    if method not in ("gradient", "lbfgs"):
-        raise AssemblyError(f"expected method 'gradient' or 'lbfgs', got {method!r}")
+    bracket = []
     while not feasible:
         if y <= stop_fraction * y0 and it > 0:
             status = "converged"
@@ -387,11 +452,9 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
         if it >= max_iter:
             status = "max_iter"
             break
-        if cancel is not None and cancel.is_set():
-            status = "cancelled"
-            break
-        if time.perf_counter() - t0 > time_limit_s:
-            status = "time_limit"
+        halt = stopped()
+        if halt:
+            status = halt
             break
         _, grads, _, _ = structural_gradient(sys_, x, metric)
         G = np.concatenate(grads).ravel()
@@ -405,23 +468,30 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
         G *= mask
         gmax = np.abs(G.reshape(-1, 3)).max() if G.size else 0.0
         if gmax == 0:
-            status = "stalled"
+            status = "no_direction"
             break
-        accepted = False
+        accepted, valid_trials, halt = False, 0, None
         for _ in range(7):
+            halt = stopped()
+            if halt:
+                break
             target = p - step * G / gmax
             pn = layout.snap(p, target)
             if not layout.valid(pn):
                 step *= 0.5
                 continue
-            yn, sn, xn, solver = _evaluate(layout, pn, assembly, solver, metric)
+            valid_trials += 1
+            yn, sn, xn, solver = _evaluate(layout, pn, assembly, solver, metric, cancel=cancel)
             obj_new = yn + gamma * _volume(sn) if yn is not None else np.inf
             if yn is not None and obj_new < y + gamma * _volume(sys_):
                 accepted = True
                 break
             step *= 0.5
+        if halt:
+            status = halt
+            break
         if not accepted:
-            status = "stalled"
+            status = "line_search" if valid_trials else "constraint_active"
             break
         # forward expansion along the same direction: the gradient is taken once per
         # iteration, and y usually keeps falling well beyond the first acceptable step
@@ -430,14 +500,14 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
         # A doubling that turns the model feasible is bisected back to the shortest feasible
         # step (Table 3 measures the material of the first feasible model, not of an overshoot).
         best_obj, lo = obj_new, 0.0
-        for _ in range(0 if _feasible(sn) else EXPANSIONS):
-            if time.perf_counter() - t0 > time_limit_s:
+        for _ in range(0 if feasible_at(sn) else EXPANSIONS):
+            if stopped():
                 break
             trial = step * 2.0
             pt = layout.snap(p, p - trial * G / gmax)
             if not layout.valid(pt):
                 break
-            yt, st, xt, solver = _evaluate(layout, pt, assembly, solver, metric)
+            yt, st, xt, solver = _evaluate(layout, pt, assembly, solver, metric, cancel=cancel)
             if yt is None:
                 break
             obj_t = yt + gamma * _volume(st)
@@ -446,17 +516,22 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
             lo = step
             best_obj, step = obj_t, trial
             pn, yn, sn, xn = pt, yt, st, xt
-            if _feasible(st):
+            if feasible_at(st):
                 break
-        if _feasible(sn):
+        bracket = []          # feasible points of this step, longest first
+        if feasible_at(sn):
             hi = step
+            bracket.append((pn, yn, sn, xn))
             for _ in range(BISECTIONS):
+                if stopped():
+                    break
                 mid = 0.5 * (lo + hi)
                 pm = layout.snap(p, p - mid * G / gmax)
-                ym, sm, xm, solver = _evaluate(layout, pm, assembly, solver, metric) if layout.valid(pm) \
+                ym, sm, xm, solver = _evaluate(layout, pm, assembly, solver, metric, cancel=cancel) if layout.valid(pm) \
                     else (None, None, None, solver)
-                if ym is not None and _feasible(sm):
+                if ym is not None and feasible_at(sm):
                     hi, pn, yn, sn, xn = mid, pm, ym, sm, xm
+                    bracket.append((pn, yn, sn, xn))
                 else:
                     lo = mid
             step = hi
@@ -466,22 +541,52 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
         history.append(float(y))
         if on_iteration is not None:
             on_iteration(it, float(y))
-        feasible = _feasible(sys_)
+        feasible = feasible_at(sys_)
         if progress is not None:
             progress(min(1.0, it / max(max_iter, 1)), f"iteration {it}: infeasibility {y:.3g}")
-    if method == "lbfgs" and not feasible and status in ("stalled", "max_iter", "converged") \
+    if method == "lbfgs" and not feasible and status in ("line_search", "constraint_active", "max_iter", "converged") \
             and time.perf_counter() - t0 < time_limit_s:
         # Fig. 16: the gradient steps get close, L-BFGS improves further
         p, y, sys_, x, extra, status = _lbfgs(layout, p, assembly, metric, gamma, max(max_iter, 10), t0,
                                               time_limit_s, cancel, progress, history, history[-1], sys_)
         it += extra
-        feasible = _feasible(sys_)
+        feasible = feasible_at(sys_)
+        bracket = []
     if feasible:
         status = "feasible"
+    analysis = grad = None
+    # the returned model as the tab will analyse it: its own contacts, its own y. The first
+    # feasible point along the last step sits on the edge of feasibility, where contacts
+    # detected anew (within the 5e-3 coincidence tolerance) can tip it back; then the longer
+    # feasible steps of the same bracket are tried, shortest first.
+    candidates = [b[0] for b in reversed(bracket)] if feasible and bracket else [p]
+    for k, pc in enumerate(candidates):
+        out = _to_assembly(assembly, layout, pc)
+        if status == "cancelled":
+            break
+        if progress is not None:
+            progress(1.0, "analysing the result")
+        analysis, grad = analyze_and_gradient(out, metric=metric, cancel=cancel,
+                                              time_limit_s=max(time_limit_s - (time.perf_counter() - t0), 10.0))
+        if analysis.status == "cancelled":
+            analysis = grad = None
+            status = "cancelled"
+            break
+        if analysis.feasible or k == len(candidates) - 1:
+            break
+    p = pc
+    if pc is not candidates[0] and bracket:
+        sys_ = next(b[2] for b in bracket if b[0] is pc)
+    if analysis is not None and analysis.status == "optimal":
+        history[-1] = float(analysis.value(metric))
+        if analysis.feasibility_status == "optimal":
+            feasible_before, feasible = feasible, analysis.feasible
+            status = "feasible" if feasible else ("contacts_changed" if feasible_before else status)
     plan, coin = layout.errors(p)
-    out = _to_assembly(assembly, layout, p)
+    reason = stop_reason(status, y0=history[0], y=history[-1], stop_fraction=stop_fraction, max_iter=max_iter,
+                         time_limit_s=time_limit_s)
     return OptimizeResult(out, tuple(history), bool(feasible), it, status, time.perf_counter() - t0, weight0,
-                          _weight(sys_), plan, coin)
+                          _weight(sys_), plan, coin, reason, max_iter, analysis, grad)
 
 
 def _lbfgs(layout, p0, assembly, metric, gamma, max_iter, t0, time_limit_s, cancel, progress, history, y0, sys0):
@@ -505,7 +610,7 @@ def _lbfgs(layout, p0, assembly, metric, gamma, max_iter, t0, time_limit_s, canc
         try:
             sys_ = assemble(shapes, layout.interfaces, moved_cables(assembly, layout, p), assembly.unit_weight_kN_m3,
                             assembly.friction)
-            sol = OsqpSolver(sys_).solve()
+            sol = solve_analysis_qp(sys_, cancel=cancel)
             if sol.x is None:
                 raise ValueError(sol.status)
             y, grads, _, _ = structural_gradient(sys_, sol.x, metric)
@@ -538,11 +643,17 @@ def _lbfgs(layout, p0, assembly, metric, gamma, max_iter, t0, time_limit_s, canc
             state["status"] = "time_limit"
             raise StopIteration
 
-    minimize(fun, p0[fr], jac=True, method="L-BFGS-B", callback=callback,
+    res = minimize(fun, p0[fr], jac=True, method="L-BFGS-B", callback=callback,
              options={"maxiter": max(max_iter, 1), "maxfun": 4 * max(max_iter, 1)})
+    if state["status"] == "max_iter":
+        # scipy's own stops: a failed line search, or a point where the gradient vanishes
+        if "ABNORMAL" in str(res.message).upper():
+            state["status"] = "line_search"
+        elif res.success:
+            state["status"] = "stationary"
     y, p, sys_, x = state["best"]
     pn = layout.snap(p, p)
-    yn, sn, xn, _ = _evaluate(layout, pn, assembly, None, metric)
+    yn, sn, xn, _ = _evaluate(layout, pn, assembly, None, metric, cancel=cancel)
     if yn is not None and layout.valid(pn):
         p, y, sys_, x = pn, yn, sn, xn
         history[-1:] = [float(y)] if len(history) > 1 else history[-1:]
@@ -557,8 +668,8 @@ def _volume(sys_):
     return float(sys_.volumes[sys_.free >= 0].sum())
 
 
-def _feasible(sys_):
-    least, _ = least_tension(sys_)
+def _feasible(sys_, cancel=None):
+    least, _ = least_tension(sys_, cancel=cancel)
     return least is not None and least <= FEASIBLE_TENSION * sys_.total_weight
 
 
