@@ -1,18 +1,35 @@
 """Masonry tab: a 3D block viewer with forces, gradients, constraints and reshaping.
 
-Drag to orbit (the Pan toggle pans), Zoom ± and Fit from the canvas toolbar. A click on a
-block toggles it in the constraint chosen above the canvas (fix, thickness, orientation,
-volume, rigid; "inspect" only reports it). Step runs one reshaping iteration, Optimize runs
-up to the iteration budget with a progress bar and Cancel; each result is a new document
-version that Undo takes back. The solver does all structural work (``lib.solvers.masonry``).
+One immutable :class:`MasonryState` (the assembly, its analysis and gradient, the plotted
+iterations, the undo versions, the view state and the tab's message) and one
+:meth:`MasonryPage.render` that sets every widget from it after every change. Drawing is
+``lib.views.masonry.scene`` through the one backend ``lib.views.draw``.
+
+Mouse, wheel and keys on the canvas (click it first so it has the keyboard):
+
+- drag: orbit; wheel: zoom about the pointer; Zoom +/−/Fit buttons likewise;
+- click a block: select it and, unless "Click sets" is "inspect", toggle the chosen
+  constraint on it (supports are ground and take none); a click on empty space clears the
+  selection;
+- Escape: clear the selection (and drop an orbit in progress);
+- Delete or Backspace: remove the selected block's constraint (the block stays: blocks are
+  not edited here, only constrained);
+- Ctrl+Z: undo the last Step/Optimize.
+
+A new document (Open, Examples, New) shows at once with no result ("analysing…") and starts
+its analysis; a running analysis or optimization of the previous model is cancelled and its
+result is never shown. Step and Optimize say why they stopped.
 """
 from __future__ import annotations
 
-import math
+import html
 import pathlib
+import threading
+import time
+from dataclasses import dataclass, field, replace
+from typing import Optional
 
 import ipywidgets as W
-import numpy as np
 from ipycanvas import Canvas, hold_canvas
 
 from lib.model import Assembly
@@ -20,91 +37,160 @@ from lib.solvers.masonry import AssemblyError, optimize
 from lib.solvers.masonry.analysis import prepare
 from lib.solvers.masonry.generators import t_shape
 from lib.solvers.masonry.gradient import analyze_and_gradient
-from lib.widgets.canvas import CanvasView
-from lib.widgets.masonry_view import (CONSTRAINT_COLOURS, GRADIENT_COLOUR, Camera, FaceTable, build_scene, model_radius,
-                                      pick, scene_svg)
+from lib.views.draw import draw_on_canvas, to_png, to_svg
+from lib.views.masonry import (CONSTRAINT_COLOURS, CONSTRAINTS, GRADIENT_COLOUR, PIXELS, Analysed, MasonryView,
+                               pick, plot_scene, plot_values, scene)
 from lib.widgets.page import Page
 
 EXAMPLES_DIR = pathlib.Path(__file__).resolve().parents[2] / "examples" / "assemblies"
-MODES = ("inspect", "fix", "thickness", "orientation", "volume", "rigid")
+MODES = ("inspect",) + CONSTRAINTS
+CANVAS_W, CANVAS_H = 720, 480
+PLOT_W, PLOT_H = 300, 170
+DRAG_PX = 4              # a press that moves less than this is a click
+ORBIT_INTERVAL_S = 1 / 20  # orbit redraws at most this often (the 576-block torus takes ~0.2 s)
+
+
+@dataclass(frozen=True)
+class Version:
+    """What Undo restores: a model with the result and plot it had."""
+
+    assembly: Assembly
+    analysis: object
+    gradient: object
+    iterations: tuple
+
+
+@dataclass(frozen=True)
+class MasonryState:
+    """The whole truth of the tab (see module docstring)."""
+
+    assembly: Assembly
+    prepared: tuple = field(default=None, compare=False, repr=False)   # prepare(assembly), reused by the analysis
+    analysis: object = None          # AnalysisResult of ``assembly`` or None (running, cancelled, failed)
+    gradient: object = None          # GradientResult of ``assembly`` or None
+    running: str = ""                # "", "Analysis", "Step", "Optimize": a job for ``assembly`` runs
+    live: tuple = ()                 # infeasibility of the steps accepted so far in a running Step/Optimize
+    iterations: tuple = ()           # infeasibility per iteration of the reshaping so far (metric below)
+    weight_before_kN: Optional[float] = None
+    undo: tuple = ()                 # Versions, oldest first
+    view: MasonryView = MasonryView()
+    mode: str = "inspect"
+    metric: str = "torque"
+    gamma: float = 0.0
+    max_iter: int = 10
+    message: str = ""
+    message_is_error: bool = False
 
 
 class MasonryPage(Page):
     title = "Masonry"
     document_types = ("assembly",)
+    project_keys = ("assembly",)
 
     def __init__(self, app):
         super().__init__(app)
-        self.assembly: Assembly = t_shape(bar_left_m=-2.0)
-        self.history: list[Assembly] = []
-        self.constraints = {m: set() for m in MODES[1:]}
-        self.analysis = None
-        self.grad = None
-        self.iterations: list[float] = []
-        self.weight_before = None
-        self.camera = Camera()
-        self.scene = None
-        self._drag_camera = None
-        self._faces = None
-        self.live: list[float] = []
+        self._lock = threading.RLock()
+        self._rendering = False
+        self._drawn = {}                 # part -> key of what it shows (render skips unchanged parts)
+        self._token = 0                  # the current job; older jobs' results are discarded
+        self._cancels: dict[int, threading.Event] = {}
+        self._deferred: Optional[threading.Thread] = None
+        self._press = None               # (x, y, camera) of a mouse press on the canvas
+        self._dragging = False
+        self._last_orbit_t = 0.0
+        self._pointer = (CANVAS_W / 2, CANVAS_H / 2)
 
-        self.view = CanvasView(width_px=720, height_px=480, on_error=lambda what, exc: self.error(f"{what} failed: {exc}"))
-        self.view.draw_grid = False
-        self.view.on_draw(self._draw)
-        self.view.on_mouse(self._on_mouse)
+        self.canvas = Canvas(width=CANVAS_W, height=CANVAS_H,
+                             layout=W.Layout(width=f"{CANVAS_W}px", height=f"{CANVAS_H}px",
+                                             min_width=f"{CANVAS_W}px", border="1px solid #ccd"))
+        self.canvas.on_mouse_down(self.guarded("Click")(self._on_down))
+        self.canvas.on_mouse_move(self.guarded("Orbit")(self._on_move))
+        self.canvas.on_mouse_up(self.guarded("Click")(self._on_up))
+        self.canvas.on_mouse_out(self.guarded("Orbit")(self._on_out))
+        self.canvas.on_mouse_wheel(self.guarded("Zoom")(self._on_wheel))
+        self.canvas.on_key_down(self.guarded("Key")(self._on_key))
+        self.canvas.on_client_ready(self.guarded("Drawing")(lambda: self._client_ready(self.canvas, "canvas")))
 
+        def button(label, tip, fn, style=""):
+            b = W.Button(description=label, tooltip=tip, button_style=style, layout=W.Layout(width="auto"))
+            b.on_click(self.guarded(label)(lambda _b: fn()))
+            return b
+
+        self.zoom_in = button("Zoom +", "Zoom in (or use the wheel over the model)", lambda: self._zoom(1.25))
+        self.zoom_out = button("Zoom −", "Zoom out", lambda: self._zoom(0.8))
+        self.fit_button = button("Fit", "Show the whole model", self._fit)
         self.mode = W.ToggleButtons(options=MODES, value="inspect", description="Click sets",
+                                    tooltips=["select a block and read its weight", "fix the block's vertices",
+                                              "keep the block's thickness", "keep its face orientations",
+                                              "keep its volume", "translate only"],
                                     style={"button_width": "86px"})
         self.show_forces = W.Checkbox(value=True, description="forces", indent=False, layout=W.Layout(width="90px"))
-        self.show_gradient = W.Checkbox(value=True, description="gradient", indent=False, layout=W.Layout(width="90px"))
-        for c in (self.show_forces, self.show_gradient):
-            c.observe(self.guarded("Redraw")(lambda _ch: self.view.redraw()), names="value")
+        self.show_gradient = W.Checkbox(value=True, description="gradient", indent=False,
+                                        layout=W.Layout(width="90px"))
         self.gamma = W.FloatSlider(value=0.0, min=0.0, max=5.0, step=0.1, description="γ volume",
                                    continuous_update=False)
         self.max_iter = W.IntSlider(value=10, min=1, max=60, description="iterations", continuous_update=False)
         self.metric = W.Dropdown(options=[("torque (2012)", "torque"), ("tension (2009)", "tension")],
                                  value="torque", description="metric", layout=W.Layout(width="230px"))
-        self.metric.observe(self.guarded("Change metric")(lambda _ch: self._analyse()), names="value")
-        self.step_button = W.Button(description="Step", tooltip="One reshaping step along the gradient")
-        self.optimize_button = W.Button(description="Optimize", button_style="primary",
-                                        tooltip="Reshape until it stands (or the budget ends)")
-        self.undo_button = W.Button(description="Undo", tooltip="Back to the previous version")
-        self.clear_button = W.Button(description="Clear constraints")
-        self.step_button.on_click(self.guarded("Step")(lambda _b: self._run(1, "Step")))
-        self.optimize_button.on_click(self.guarded("Optimize")(lambda _b: self._run(self.max_iter.value, "Optimize")))
-        self.undo_button.on_click(self.guarded("Undo")(lambda _b: self.undo()))
-        self.clear_button.on_click(self.guarded("Clear constraints")(lambda _b: self._clear()))
-        self.info = W.HTML()
-        self.legend = W.HTML(_legend())
-        self.plot = Canvas(width=300, height=170, layout=W.Layout(width="300px", height="170px"))
-        self.plot.on_client_ready(self.guarded("Plot")(self._plot_ready))
-        side = W.VBox([self.info, W.HTML("<b>Infeasibility per iteration</b>"), self.plot, self.legend],
-                      layout=W.Layout(width="320px"))
-        controls = W.VBox([self.mode, W.HBox([self.step_button, self.optimize_button, self.undo_button,
-                                              self.clear_button, self.show_forces, self.show_gradient]),
+        for w, name in ((self.mode, "mode"), (self.show_forces, "show_forces"), (self.show_gradient, "show_gradient"),
+                        (self.gamma, "gamma"), (self.max_iter, "max_iter"), (self.metric, "metric")):
+            w.observe(self.guarded("Setting")(lambda ch, name=name: self._on_widget(name, ch["new"])), names="value")
+        self.analyse_button = button("Analyse", "Analyse the model again", self.analyse)
+        self.step_button = button("Step", "One reshaping step along the gradient", lambda: self._reshape(1, "Step"))
+        self.optimize_button = button("Optimize", "Reshape until it stands (or the iteration budget ends)",
+                                      lambda: self._reshape(self.state.max_iter, "Optimize"), "primary")
+        self.undo_button = button("Undo", "Back to the previous version (Ctrl+Z on the canvas)", self.undo)
+        self.clear_button = button("Clear constraints", "Remove every constraint", self._clear)
+        self.message = W.HTML(layout=W.Layout(width="320px"))
+        self.info = W.HTML(layout=W.Layout(width="320px"))
+        self.legend = W.HTML(layout=W.Layout(width="320px"))
+        self.plot = Canvas(width=PLOT_W, height=PLOT_H, layout=W.Layout(width=f"{PLOT_W}px", height=f"{PLOT_H}px"))
+        self.plot.on_client_ready(self.guarded("Plot")(lambda: self._client_ready(self.plot, "plot")))
+        side = W.VBox([self.message, self.info, W.HTML("<b>Infeasibility per iteration</b>"), self.plot, self.legend],
+                      layout=W.Layout(width="330px"))
+        controls = W.VBox([self.mode,
+                           W.HBox([self.analyse_button, self.step_button, self.optimize_button, self.undo_button,
+                                   self.clear_button, self.show_forces, self.show_gradient]),
                            W.HBox([self.gamma, self.max_iter, self.metric])])
-        self.widget = W.VBox([controls, W.HBox([self.view.widget, side])])
-        self.set_document(self.assembly)
+        toolbar = W.HBox([self.zoom_in, self.zoom_out, self.fit_button,
+                          W.HTML("<small style='color:#667085'>drag: orbit · wheel: zoom · Esc: deselect · "
+                                 "Delete: remove the block's constraint · Ctrl+Z: undo</small>")])
+        self.widget = W.VBox([controls, W.HBox([W.VBox([self.canvas, toolbar]), side])])
+        self.state = MasonryState(t_shape(bar_left_m=-2.0))
+        self.set_document(self.state.assembly)
 
-    # -- document contract ----------------------------------------------------------------
+    # -- state ----------------------------------------------------------------------------------
+    def _set(self, state: MasonryState) -> None:
+        """Every change ends here: the new state, then the one render."""
+        with self._lock:
+            self.state = state
+            self.render()
+
+    def _say(self, state: MasonryState, text: str, error: bool = False) -> MasonryState:
+        """``state`` with the tab's message, also sent to the shell's status line."""
+        (self.error if error else self.status)(text)
+        return replace(state, message=text, message_is_error=error)
+
+    # -- document contract ------------------------------------------------------------------------
     def set_document(self, doc) -> None:
         if not isinstance(doc, Assembly):
             raise ValueError("the Masonry tab opens assembly documents")
         try:
-            prepare(doc)
+            prepared = prepare(doc)
         except AssemblyError as exc:
             raise ValueError(str(exc)) from None
-        self.assembly = doc
-        self.history = []
-        self.iterations = []
-        self.weight_before = None
-        ids = {b.id for b in doc.blocks}
-        self.constraints = {m: {b for b in s if b in ids} for m, s in self.constraints.items()}
-        self._fit()
+        s = self.state
+        ids = {b.id for b in doc.blocks if not b.support}
+        view = replace(s.view, constraints=frozenset(c for c in s.view.constraints if c[0] in ids),
+                       selection=None).fitted(doc)
+        name = doc.name or "the assembly"
+        state = MasonryState(doc, prepared, view=view, mode=s.mode, metric=s.metric, gamma=s.gamma,
+                             max_iter=s.max_iter, message=f"Analysing {name} ({len(doc.blocks)} blocks)…")
+        self._set(state)
         self._analyse()
 
     def document(self):
-        return self.assembly
+        return self.state.assembly
 
     def new_document(self):
         return t_shape()
@@ -112,212 +198,401 @@ class MasonryPage(Page):
     def examples(self):
         return [(p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES_DIR.glob("*.json"))]
 
+    def project_parts(self) -> dict:
+        return {"assembly": self.state.assembly}
+
+    def set_project_parts(self, parts: dict) -> None:
+        if parts.get("assembly") is not None:
+            self.set_document(parts["assembly"])
+
     def svg(self):
-        return scene_svg(self._scene(), self.view.width_px, self.view.height_px)
+        return to_svg(self._scene(), PIXELS, CANVAS_W, CANVAS_H)
 
-    # -- analysis and reshaping ---------------------------------------------------------------
-    def _analyse(self):
-        a = self.assembly
-        metric = self.metric.value
+    def png(self):
+        return to_png(self._scene(), PIXELS, CANVAS_W, CANVAS_H)
 
-        def work(progress, cancel):
-            progress(0.1, "solving the equilibrium QP")
-            return a, analyze_and_gradient(a, metric=metric)
+    # -- jobs ---------------------------------------------------------------------------------------
+    def _start(self, label, fn, on_done) -> None:
+        """Run ``fn(progress, cancel)`` in the background; a newer job cancels this page's older ones.
 
-        def done(out):
-            a_done, (res, grad) = out
-            if a_done is self.assembly:
-                self.analysis, self.grad = res, grad
-                self._update_info()
-                self.view.redraw()
-
-        self.analysis, self.grad = None, None
-        self.view.redraw()
-        self.run_in_background(work, done, "Analysis")
-
-    def _run(self, iterations, label):
-        a = self.assembly
-        cons = {k: sorted(v) for k, v in self.constraints.items()}
-        gamma, metric = self.gamma.value, self.metric.value
-
-        self.live = list(self.iterations) or (
-            [self.analysis.infeasibility] if self.analysis is not None and metric == "torque" else [])
-
-        def live(_it, y):           # worker thread: extend the plot as each step is accepted
-            self.live.append(y)
-            self._draw_plot(self.live)
+        Our own older jobs get their cancel event set here (the solvers poll it, so they stop
+        within a solve), and their results are dropped by token. A runner that still holds
+        one of them is waited for in a helper thread (it ends promptly), so a new request is
+        never refused.
+        """
+        with self._lock:
+            self._token += 1
+            token = self._token
+            for t, ev in list(self._cancels.items()):
+                if t < token:
+                    ev.set()
 
         def work(progress, cancel):
-            r = optimize(a, fix=cons["fix"], thickness=cons["thickness"], orientation=cons["orientation"],
-                         volume=cons["volume"], rigid=cons["rigid"], gamma=gamma, max_iter=iterations,
-                         time_limit_s=60.0, metric=metric, progress=progress, cancel=cancel, on_iteration=live)
-            return r, analyze_and_gradient(r.assembly, metric=metric)
+            with self._lock:
+                if token != self._token:
+                    return None
+                self._cancels[token] = cancel
+            try:
+                return fn(progress, cancel)
+            finally:
+                self._cancels.pop(token, None)
 
         def done(out):
-            r, (res, grad) = out
-            if self.weight_before is None:
-                self.weight_before = r.weight_before_kN
-            if not self.iterations:
-                self.iterations = [r.history[0]]
-            self.iterations += list(r.history[1:])
-            self.history.append(self.assembly)
-            self.assembly = r.assembly
-            self.analysis, self.grad = res, grad
-            self.changed()
-            self._draw_plot()
-            self._update_info()
-            self.view.redraw()
-            self.status(f"{label}: {r.iterations} iteration(s), {r.status}, infeasibility {r.history[-1]:.3g}")
+            with self._lock:
+                if out is None or token != self._token:
+                    return
+                on_done(out)
 
-        self.run_in_background(work, done, label)
+        runner = getattr(self.app, "runner", None)
+        if runner is not None and getattr(runner, "busy", False):
+            def later():
+                deadline = time.monotonic() + 30.0
+                while getattr(runner, "busy", False) and time.monotonic() < deadline and token == self._token:
+                    time.sleep(0.02)
+                if token == self._token:
+                    self.run_in_background(work, done, label)
+            self._deferred = threading.Thread(target=later, name="archistat-masonry-queue", daemon=True)
+            self._deferred.start()
+        else:
+            self.run_in_background(work, done, label)
 
-    def undo(self):
-        if not self.history:
-            self.status("Nothing to undo")
-            return
-        self.assembly = self.history.pop()
-        if len(self.iterations) > 1:
-            self.iterations.pop()
-        self.changed()
-        self._draw_plot()
+    def wait_idle(self, timeout_s: float = 120.0) -> None:
+        """Block until no job of this page is queued or running (tests and scripts)."""
+        deadline = time.monotonic() + timeout_s
+        runner = getattr(self.app, "runner", None)
+        while time.monotonic() < deadline:
+            if self._deferred is not None and self._deferred.is_alive():
+                self._deferred.join(max(deadline - time.monotonic(), 0))
+            elif runner is not None and getattr(runner, "busy", False):
+                runner.wait(max(deadline - time.monotonic(), 0))
+            else:
+                return
+
+    def analyse(self) -> None:
+        """(Re)analyse the current model: forces, infeasibility, gradient, feasibility."""
+        self._set(replace(self.state, analysis=None, gradient=None, running="Analysis",
+                          message=f"Analysing {self.state.assembly.name or 'the assembly'}…", message_is_error=False))
         self._analyse()
 
-    def _clear(self):
-        for s in self.constraints.values():
-            s.clear()
-        self.view.redraw()
-        self.status("Constraints cleared")
+    def _analyse(self) -> None:
+        s = self.state
+        a, metric, prepared = s.assembly, s.metric, s.prepared
+        self._set(replace(s, running="Analysis"))
 
-    # -- view -----------------------------------------------------------------------------------
-    def _fit(self):
-        c, r = model_radius(self.assembly)
-        self.camera = Camera(self.camera.yaw, self.camera.pitch, tuple(c))
-        self.view.fit((-r, -r, r, r))
+        def work(progress, cancel):
+            return analyze_and_gradient(a, metric=metric, prepared=prepared, progress=progress, cancel=cancel)
 
-    def _scene(self):
-        if self._faces is None or self._faces[0] is not self.assembly:
-            self._faces = (self.assembly, FaceTable(self.assembly))
-        return build_scene(self.assembly, self.camera, self.view.transform,
-                           {k: v for k, v in self.constraints.items()}, self.analysis, self.grad,
-                           self.show_forces.value, self.show_gradient.value, faces=self._faces[1])
-
-    def _draw(self, view):
-        self.scene = scene = self._scene()
-        plan, over = view.layer("plan"), view.layer("overlay")
-        plan.fill_style = "#fbfcfe"
-        plan.fill_rect(0, 0, view.width_px, view.height_px)
-        if scene.polygons:
-            pts = np.concatenate([s for s, _, _ in scene.polygons])
-            counts = [len(s) for s, _, _ in scene.polygons]
-            cols = np.array([[int(c[i:i + 2], 16) for i in (1, 3, 5)] for _, c, _ in scene.polygons])
-            plan.fill_styled_polygons(pts, cols, 1.0, counts)
-            plan.stroke_styled_polygons(pts, np.tile([[60, 60, 60]], (len(counts), 1)), 0.8, counts)
-        if scene.interfaces:
-            pts = np.concatenate([s for s, _, _ in scene.interfaces])
-            counts = [len(s) for s, _, _ in scene.interfaces]
-            cols = np.array([rgb for _, rgb, _ in scene.interfaces])
-            alpha = np.array([a for _, _, a in scene.interfaces])
-            over.fill_styled_polygons(pts, cols, alpha, counts)
-        for colour in {a[4] for a in scene.arrows}:
-            segs = [a for a in scene.arrows if a[4] == colour]
-            over.stroke_style = colour
-            over.line_width = 2 if colour == GRADIENT_COLOUR else 1.5
-            over.begin_path()
-            for x0, y0, x1, y1, _ in segs:
-                over.move_to(x0, y0)
-                over.line_to(x1, y1)
-                ang = math.atan2(y1 - y0, x1 - x0)
-                for da in (2.6, -2.6):
-                    over.move_to(x1, y1)
-                    over.line_to(x1 + 7 * math.cos(ang + da), y1 + 7 * math.sin(ang + da))
-            over.stroke()
-
-    def _on_mouse(self, kind, x_m, y_m, event):
-        if kind == "drag_start":
-            self._drag_camera = self.camera
-        elif kind == "drag" and self._drag_camera is not None:
-            sx, sy = event["start_px"]
-            self.camera = self._drag_camera.orbit(event["x_px"] - sx, event["y_px"] - sy)
-            self.view.redraw("plan", "overlay")
-        elif kind == "drag_end":
-            self._drag_camera = None
-        elif kind == "click":
-            self._click(event["x_px"], event["y_px"])
-
-    def _click(self, x_px, y_px):
-        scene = self.scene or self._scene()
-        k = pick(scene, x_px, y_px)
-        if k is None:
-            return
-        blk = self.assembly.blocks[k]
-        mode = self.mode.value
-        if mode == "inspect" or blk.support:
-            info = ""
-            if self.analysis is not None:
-                b = self.analysis.blocks[k]
-                info = f", {b.weight_kN:.3g} kN"
-            self.status(f"Block {blk.id}{' (support)' if blk.support else ''}{info}")
-            return
-        group = self.constraints[mode]
-        if blk.id in group:
-            group.discard(blk.id)
-            self.status(f"Block {blk.id}: {mode} constraint removed")
-        else:
-            for other in self.constraints.values():
-                other.discard(blk.id)
-            group.add(blk.id)
-            self.status(f"Block {blk.id}: {mode} constraint set")
-        self.view.redraw("plan")
-
-    def _update_info(self):
-        r = self.analysis
-        if r is None:
-            return
-        verdict = "<span style='color:#1e8449'>stands</span>" if r.feasible else \
-            "<span style='color:#c0392b'>infeasible</span>"
-        weight = sum(b.weight_kN for b in r.blocks if not b.support)
-        before = f"<br>weight before: {self.weight_before:.4g} kN" if self.weight_before is not None else ""
-        self.info.value = (f"<b>{self.assembly.name or 'assembly'}</b>: {verdict}<br>"
-                           f"infeasibility y = {r.infeasibility:.4g}<br>max tension: {r.max_tension_kN:.3g} kN<br>"
-                           f"least tension (LP): {r.least_tension_kN if r.least_tension_kN is None else round(r.least_tension_kN, 6)} kN"
-                           f"<br>weight now: {weight:.4g} kN{before}<br>{len(r.interfaces)} interfaces, "
-                           f"solved in {r.seconds:.2f} s")
-
-    def _plot_ready(self):
-        # a browser (re)connected: the canvas is blank and the shared manager must re-send it
-        self.plot._canvas_manager._current_canvas = None
-        self._draw_plot(self.live if self.live else None)
-
-    def _draw_plot(self, values=None):
-        c = self.plot
-        values = self.iterations if values is None else values
-        ys = [y for y in values if y > 0]
-        with hold_canvas():
-            c.clear()
-            c.fill_style = "#ffffff"
-            c.fill_rect(0, 0, c.width, c.height)
-            if len(ys) < 1:
+        def done(out):
+            res, grad = out
+            st = self.state
+            if st.assembly is not a:
                 return
-            lo, hi = math.log10(min(ys)), math.log10(max(ys))
-            hi = hi if hi > lo else lo + 1
-            n = max(len(values) - 1, 1)
-            pts = []
-            for i, y in enumerate(values):
-                ly = math.log10(y) if y > 0 else lo
-                pts.append((20 + 270 * i / n, 150 - 130 * (ly - lo) / (hi - lo)))
-            c.stroke_style = "#2c3e50"
-            c.line_width = 2
-            c.stroke_lines(pts)
-            c.fill_style = "#2c3e50"
-            c.font = "11px sans-serif"
-            c.fill_text(f"{max(ys):.3g}", 2, 14)
-            c.fill_text(f"{min(ys):.3g}", 2, 166)
+            if res.status == "cancelled":
+                self._set(self._say(replace(st, running=""), "Analysis cancelled: the model has no result "
+                                    "(press Analyse to run it again)"))
+                return
+            st = replace(st, analysis=res, gradient=grad, running="")
+            self._set(self._say(st, _analysis_sentence(a, res, metric), error=res.status != "optimal"))
+
+        self._start("Analysis", work, done)
+
+    def _reshape(self, iterations: int, label: str) -> None:
+        s = self.state
+        a, cons, gamma, metric = s.assembly, s.view.groups(), s.gamma, s.metric
+        token_holder = {}
+
+        def live(_it, y):            # worker thread: the plot follows every accepted step
+            with self._lock:
+                if token_holder.get("token") == self._token and self.state.assembly is a:
+                    self._set(replace(self.state, live=self.state.live + (float(y),)))
+
+        def work(progress, cancel):
+            token_holder["token"] = self._token
+            return optimize(a, fix=cons["fix"], thickness=cons["thickness"], orientation=cons["orientation"],
+                            volume=cons["volume"], rigid=cons["rigid"], gamma=gamma, max_iter=iterations,
+                            time_limit_s=60.0, metric=metric, progress=progress, cancel=cancel, on_iteration=live)
+
+        def done(r):
+            st = self.state
+            if st.assembly is not a:
+                return
+            st = replace(st, running="", live=())
+            if r.iterations == 0:
+                text = (f"{label}: the model already stands; nothing to reshape" if r.status == "feasible"
+                        else f"{label} stopped before the first step: {r.reason}")
+                self._set(self._say(st, text, error=r.status not in ("feasible", "cancelled")))
+                return
+            before = st.analysis.value(metric) if st.analysis is not None else r.history[0]
+            base = st.iterations or (before,)
+            version = Version(st.assembly, st.analysis, st.gradient, st.iterations)
+            st = replace(st, assembly=r.assembly, prepared=None, analysis=r.analysis, gradient=r.gradient,
+                         iterations=base + tuple(r.history[1:]), undo=st.undo + (version,),
+                         weight_before_kN=st.weight_before_kN if st.weight_before_kN is not None
+                         else r.weight_before_kN)
+            st = self._say(st, _reshape_sentence(label, r, iterations))
+            self.changed()
+            self._set(st)
+            if r.analysis is None:       # cancelled: the best model so far still needs its analysis
+                self._set(replace(self.state, prepared=prepare(r.assembly)))
+                self._analyse()
+
+        self._set(replace(s, running=label, live=(), message=f"{label}: reshaping along the gradient…",
+                          message_is_error=False))
+        self._start(label, work, done)
+
+    def undo(self) -> None:
+        s = self.state
+        if not s.undo:
+            self._set(self._say(s, "Nothing to undo"))
+            return
+        v = s.undo[-1]
+        self._cancel_jobs()
+        st = replace(s, assembly=v.assembly, prepared=None, analysis=v.analysis, gradient=v.gradient,
+                     iterations=v.iterations, undo=s.undo[:-1], running="", live=(),
+                     weight_before_kN=s.weight_before_kN if s.undo[:-1] else None)
+        self.changed()
+        self._set(self._say(st, "Undo: back to the previous version"))
+        if v.analysis is None:
+            self._set(replace(self.state, prepared=prepare(v.assembly)))
+            self._analyse()
+
+    def _cancel_jobs(self) -> None:
+        with self._lock:
+            self._token += 1
+            for ev in self._cancels.values():
+                ev.set()
+
+    def _clear(self) -> None:
+        self._set(self._say(replace(self.state, view=replace(self.state.view, constraints=frozenset())),
+                            "Constraints cleared"))
+
+    # -- widget edits -------------------------------------------------------------------------------
+    def _on_widget(self, name, value) -> None:
+        if self._rendering:
+            return
+        s = self.state
+        if name in ("show_forces", "show_gradient"):
+            self._set(replace(s, view=replace(s.view, **{name: bool(value)})))
+        elif name == "metric":
+            if value == s.metric:
+                return
+            self._set(self._say(replace(s, metric=value, iterations=(), live=(), analysis=None, gradient=None),
+                                f"Metric: {value}; the plot starts again, analysing…"))
+            self._analyse()
+        else:
+            self._set(replace(s, **{name: value}))
+
+    def _zoom(self, factor, about_px=None) -> None:
+        self._set(replace(self.state, view=self.state.view.zoomed(factor, about_px)))
+
+    def _fit(self) -> None:
+        self._set(replace(self.state, view=self.state.view.fitted(self.state.assembly)))
+
+    # -- canvas input ---------------------------------------------------------------------------------
+    def _on_down(self, x, y) -> None:
+        self._press = (x, y, self.state.view.camera)
+        self._dragging = False
+        self._pointer = (x, y)
+
+    def _on_move(self, x, y) -> None:
+        self._pointer = (x, y)
+        if self._press is None:
+            return
+        x0, y0, cam = self._press
+        if not self._dragging and abs(x - x0) + abs(y - y0) < DRAG_PX:
+            return
+        self._dragging = True
+        now = time.monotonic()
+        if now - self._last_orbit_t < ORBIT_INTERVAL_S:
+            return
+        self._last_orbit_t = now
+        self._set(replace(self.state, view=replace(self.state.view, camera=cam.orbit(x - x0, y - y0))))
+
+    def _on_up(self, x, y) -> None:
+        if self._press is None:
+            return
+        x0, y0, cam = self._press
+        was_drag = self._dragging or abs(x - x0) + abs(y - y0) >= DRAG_PX
+        self._press, self._dragging = None, False
+        if was_drag:
+            self._set(replace(self.state, view=replace(self.state.view, camera=cam.orbit(x - x0, y - y0))))
+        else:
+            self.click(x, y)
+
+    def _on_out(self, x, y) -> None:
+        if self._press is not None:
+            self._on_up(x, y)
+
+    def _on_wheel(self, dx, dy) -> None:
+        factor = min(max(0.9 ** (float(dy) / 100.0), 0.5), 2.0)
+        self._zoom(factor, self._pointer)
+
+    def _on_key(self, key, shift=False, ctrl=False, meta=False) -> bool:
+        s = self.state
+        if key == "Escape":
+            self._press, self._dragging = None, False
+            self._set(replace(s, view=replace(s.view, selection=None)))
+            return True
+        if key in ("Delete", "Backspace"):
+            bid = s.view.selection
+            if bid is None:
+                self._set(self._say(s, "Select a block first (click it), then Delete removes its constraint"))
+            elif s.view.constraint_of(bid) is None:
+                self._set(self._say(s, f"Block {bid} has no constraint to remove"))
+            else:
+                kind = s.view.constraint_of(bid)
+                self._set(self._say(replace(s, view=s.view.with_constraint(bid, None)),
+                                    f"Block {bid}: {kind} constraint removed"))
+            return True
+        if (ctrl or meta) and key.lower() == "z" and not shift:
+            self.undo()
+            return True
+        return False
+
+    def click(self, x_px, y_px) -> None:
+        """A click on the canvas at a pixel: select the block there and apply the mode to it."""
+        s = self.state
+        k = pick(s.assembly, s.view, x_px, y_px)
+        if k is None:
+            self._set(replace(s, view=replace(s.view, selection=None)))
+            return
+        blk = s.assembly.blocks[k]
+        view = replace(s.view, selection=blk.id)
+        if s.mode == "inspect" or blk.support:
+            extra = " (support: ground, takes no constraint)" if blk.support and s.mode != "inspect" else ""
+            self._set(self._say(replace(s, view=view), _block_sentence(s, k) + extra))
+            return
+        if view.constraint_of(blk.id) == s.mode:
+            view, text = view.with_constraint(blk.id, None), f"Block {blk.id}: {s.mode} constraint removed"
+        else:
+            view, text = view.with_constraint(blk.id, s.mode), f"Block {blk.id}: {s.mode} constraint set"
+        self._set(self._say(replace(s, view=view), text))
+
+    # -- render -------------------------------------------------------------------------------------
+    def _scene(self, state=None):
+        s = state or self.state
+        return scene(s.assembly, Analysed(s.analysis, s.gradient), s.view)
+
+    def render(self) -> None:
+        """Set every widget from ``self.state`` (parts whose inputs did not change are skipped)."""
+        s = self.state
+        self._rendering = True
+        try:
+            self.mode.value = s.mode
+            self.show_forces.value = s.view.show_forces
+            self.show_gradient.value = s.view.show_gradient
+            self.gamma.value = s.gamma
+            self.max_iter.value = s.max_iter
+            self.metric.value = s.metric
+        finally:
+            self._rendering = False
+        self.undo_button.disabled = not s.undo
+        colour = "#b42318" if s.message_is_error else "#1d2939"
+        self.message.value = (f"<div class='archistat-masonry-message' style='color:{colour};font-size:13px'>"
+                              f"{html.escape(s.message)}</div>" if s.message else "")
+        self.info.value = _info_html(s)
+        self.legend.value = _legend(s.view)
+        if s.live:      # a Step/Optimize is running: its accepted steps so far, after the start
+            ok = s.analysis is not None and s.analysis.status == "optimal"
+            values = (s.iterations or ((s.analysis.value(s.metric),) if ok else ())) + s.live
+        else:
+            values = plot_values(s.iterations, s.analysis, s.metric)
+        self._draw("plot", self.plot, values, lambda: plot_scene(values, PLOT_W, PLOT_H))
+        fast = self._dragging
+        key = (id(s.assembly), id(s.analysis), id(s.gradient), s.view, fast)
+        self._draw("canvas", self.canvas, key,
+                   lambda: scene(s.assembly, None if fast else Analysed(s.analysis, s.gradient), s.view))
+
+    def _draw(self, part, canvas, key, prims_fn, force=False) -> None:
+        if not force and self._drawn.get(part) == key:
+            return
+        prims = prims_fn()
+        with hold_canvas():
+            canvas.clear()
+            draw_on_canvas(canvas, PIXELS, prims)
+        self._drawn[part] = key
+
+    def _client_ready(self, canvas, part) -> None:
+        # a browser (re)connected: the canvas is blank and ipycanvas's shared manager must
+        # re-send the canvas switch (FACTS.md, Voila)
+        canvas._canvas_manager._current_canvas = None
+        with self._lock:
+            self._drawn.pop(part, None)
+            self.render()
 
 
-def _legend():
+# -- text of the side panel -------------------------------------------------------------------------
+def _analysis_sentence(a, r, metric):
+    name = a.name or "the assembly"
+    if r.status != "optimal":
+        return f"{name}: the equilibrium QP did not solve ({r.status}); no forces to show"
+    y = r.value(metric)
+    if r.feasibility_status != "optimal":
+        verdict = f"feasibility undecided (the tension LP ended with {r.feasibility_status})"
+    else:
+        verdict = "stands" if r.feasible else "does not stand"
+    return f"{name}: {verdict}, infeasibility y = {y:.4g} (analysed in {r.seconds:.2f} s)"
+
+
+def _reshape_sentence(label, r, budget):
+    if r.status == "feasible":
+        return (f"{label}: the model stands after {r.iterations} iteration(s) "
+                f"(weight {r.weight_before_kN:.4g} → {r.weight_after_kN:.4g} kN)")
+    y = f"; infeasibility {r.history[0]:.3g} → {r.history[-1]:.3g}" if len(r.history) > 1 else ""
+    if r.status == "max_iter":
+        return f"{label}: {r.iterations} of {budget} iteration(s) done, the model does not stand yet{y}"
+    return f"{label} stopped after {r.iterations} of {budget} iteration(s): {r.reason}{y}"
+
+
+def _block_sentence(s, k):
+    blk = s.assembly.blocks[k]
+    text = f"Block {blk.id}{' (support)' if blk.support else ''}"
+    if s.analysis is not None and s.analysis.blocks:
+        b = s.analysis.blocks[k]
+        text += f": {b.volume_m3:.3g} m³, {b.weight_kN:.3g} kN"
+    kind = s.view.constraint_of(blk.id)
+    return text + (f", {kind} constraint" if kind else "")
+
+
+def _info_html(s: MasonryState) -> str:
+    a, r = s.assembly, s.analysis
+    name = html.escape(a.name or "assembly")
+    head = f"<b>{name}</b>: {sum(not b.support for b in a.blocks)} blocks on {sum(b.support for b in a.blocks)} support(s)"
+    if r is None:
+        state = {"Analysis": "analysing…", "Step": "reshaping…", "Optimize": "reshaping…"}.get(s.running, "no result")
+        if s.live:
+            state += f" iteration {len(s.live)}: y = {s.live[-1]:.4g}"
+        return f"<div class='archistat-masonry-info'>{head}<br><i>{state}</i></div>"
+    if r.status != "optimal":
+        return f"<div class='archistat-masonry-info'>{head}<br>the equilibrium QP did not solve ({r.status})</div>"
+    if r.feasibility_status != "optimal":
+        verdict = f"<span style='color:#b54708'>undecided ({html.escape(r.feasibility_status)})</span>"
+    elif r.feasible:
+        verdict = "<span style='color:#1e8449'>stands</span>"
+    else:
+        verdict = "<span style='color:#c0392b'>does not stand</span>"
+    weight = sum(b.weight_kN for b in r.blocks if not b.support)
+    before = f"<br>weight before reshaping: {s.weight_before_kN:.4g} kN" if s.weight_before_kN is not None else ""
+    least = "—" if r.least_tension_kN is None else f"{r.least_tension_kN:.3g}"
+    metric = "y (torque, Eq. 6)" if s.metric == "torque" else "tension energy (2009)"
+    running = ""
+    if s.running and s.live:
+        running = f"<br><i>{s.running.lower()} running… iteration {len(s.live)}: y = {s.live[-1]:.4g}</i>"
+    elif s.running:
+        running = f"<br><i>{s.running.lower()} running…</i>"
+    return (f"<div class='archistat-masonry-info'>{head}: {verdict}<br>"
+            f"infeasibility {metric} = <b class='archistat-masonry-y'>{r.value(s.metric):.4g}</b><br>"
+            f"max tension: {r.max_tension_kN:.3g} kN · least tension (LP): {least} kN<br>"
+            f"weight now: {weight:.4g} kN{before}<br>{len(r.interfaces)} contact faces, analysed in "
+            f"{r.seconds:.2f} s{running}</div>")
+
+
+def _legend(view: MasonryView) -> str:
     items = "".join(f"<span style='background:{c};display:inline-block;width:10px;height:10px'></span> {k} "
                     for k, c in CONSTRAINT_COLOURS.items())
-    return (f"<div style='font-size:12px'>{items}<br>"
-            "<span style='color:rgb(40,90,230)'>■</span> tension &nbsp;"
-            "<span style='color:rgb(40,170,70)'>■</span> compression &nbsp;"
-            f"<span style='color:{GRADIENT_COLOUR}'>➜</span> gradient (descent) &nbsp;➜ interface resultant</div>")
+    forces = ("<span style='color:#285ae6'>■</span> joint in tension &nbsp;"
+              "<span style='color:#28aa46'>■</span> in compression &nbsp;➜ joint resultant<br>"
+              if view.show_forces else "")
+    grad = (f"<span style='color:{GRADIENT_COLOUR}'>➜</span> how to move vertices to stand better (−∇y)"
+            if view.show_gradient else "")
+    return f"<div style='font-size:12px'>{items}<br>{forces}{grad}</div>"

@@ -1,10 +1,13 @@
-"""The Masonry tab driven headless: documents, clicks on blocks, orbit, Step/Optimize/Undo."""
+"""The Masonry tab driven headless: one state, one render, jobs that cancel, clicks, keys, wheel."""
+import re
+import threading
+
 import pytest
 
 from lib.model import Assembly
-from lib.solvers.masonry.generators import arch_on_columns, shell, t_shape
+from lib.solvers.masonry.generators import arch_on_columns, half_torus, shell, t_shape
+from lib.views.masonry import pick
 from lib.widgets.masonry_page import MasonryPage
-from lib.widgets.masonry_view import Camera, build_scene, pick
 from lib.widgets.page import FakeApp
 
 
@@ -12,13 +15,39 @@ from lib.widgets.page import FakeApp
 def page():
     app = FakeApp()
     p = MasonryPage(app)
-    app.wait()
+    p.wait_idle()
     return p
 
 
+class HeldApp(FakeApp):
+    """A shell whose background jobs wait until the test releases them (to look in between)."""
+
+    def __init__(self):
+        super().__init__()
+        self.jobs = []
+
+    def run_in_background(self, fn, on_done, label):
+        self.jobs.append((fn, on_done, label))
+
+    def run(self, k):
+        fn, on_done, _ = self.jobs[k]
+        on_done(fn(lambda *_a: None, threading.Event()))
+
+
+def _shown_y(page):
+    m = re.search(r"archistat-masonry-y'>([^<]+)<", page.info.value)
+    return float(m.group(1)) if m else None
+
+
+def _plot_values(page):
+    from lib.views.masonry import plot_values
+    s = page.state
+    return plot_values(s.iterations, s.analysis, s.metric)
+
+
 def test_opens_shows_analysis_and_refuses_other_documents(page):
-    assert page.analysis is not None and not page.analysis.feasible
-    assert "infeasible" in page.info.value
+    assert page.state.analysis is not None and not page.state.analysis.feasible
+    assert "does not stand" in page.info.value
     with pytest.raises(ValueError, match="assembly"):
         page.set_document("not an assembly")
     broken = Assembly(tuple(b.__class__(b.id, b.vertices, b.faces, False) for b in t_shape().blocks))
@@ -27,97 +56,188 @@ def test_opens_shows_analysis_and_refuses_other_documents(page):
     assert page.document().name.startswith("T")
 
 
+def test_new_example_clears_plot_and_info_at_once():
+    """Finding 5: the previous model's plot and info never stand for the new one."""
+    app = HeldApp()
+    p = MasonryPage(app)
+    app.run(0)
+    p.optimize_button.click()
+    app.run(1)
+    assert len(p.state.iterations) >= 2 and "T (Fig. 3)" in p.info.value
+    p.set_document(shell())                   # its analysis is held: look before it ends
+    assert p.state.analysis is None and p.state.iterations == () and _plot_values(p) == ()
+    assert "shell" in p.info.value and "analysing" in p.info.value and "T (Fig. 3)" not in p.info.value
+    assert _shown_y(p) is None
+    app.run(2)
+    assert "shell" in p.info.value and _plot_values(p) == (pytest.approx(_shown_y(p), rel=1e-3),)
+
+
+def test_a_stale_result_is_never_shown():
+    app = HeldApp()
+    p = MasonryPage(app)
+    p.set_document(shell())                    # job 1: the shell
+    p.set_document(arch_on_columns())          # job 2: the arch
+    app.run(1)                                 # the shell's analysis ends late
+    assert p.state.analysis is None and "arch" in p.info.value.lower() and "analysing" in p.info.value
+    app.run(2)
+    assert p.state.analysis is not None and len(p.state.analysis.blocks) == len(arch_on_columns().blocks)
+
+
+def test_plot_last_value_is_the_reported_y(page):
+    """Finding 5: after Optimize on the shell the plot ended at 0.175 while the info said 0.151."""
+    page.set_document(shell())
+    page.wait_idle()
+    page.optimize_button.click()
+    page.wait_idle()
+    values = _plot_values(page)
+    assert len(values) >= 3
+    assert values[-1] == page.state.analysis.infeasibility
+    assert values[-1] == pytest.approx(_shown_y(page), rel=1e-3)
+
+
+def test_optimize_that_stops_early_says_why(page):
+    page.set_document(shell())
+    page.wait_idle()
+    page.optimize_button.click()
+    page.wait_idle()
+    text = page.message.value
+    assert "stopped after 2 of 10 iteration(s)" in text and "1%" in text
+    assert any("stopped after 2 of 10" in m for _, m in page.app.messages)
+
+
+def test_switching_example_during_an_analysis_cancels_it_and_starts_the_new_one(page):
+    """Finding 5: was refused with "another computation is still running"."""
+    page.set_document(half_torus(232))
+    page.set_document(shell())
+    page.wait_idle(60)
+    assert not any("still running" in m for _, m in page.app.messages)
+    assert page.state.analysis is not None and "shell" in page.info.value
+    assert len(page.state.analysis.blocks) == len(shell().blocks)
+
+
 def _block_pixel(page, block_id):
-    scene = page._scene()
-    k = [b.id for b in page.assembly.blocks].index(block_id)
-    for scr, _, kk in reversed(scene.polygons):
-        if kk == k:
-            c = scr.mean(0)
-            if pick(scene, *c) == k:
+    from lib.views.masonry import visible_faces
+    s = page.state
+    k = [b.id for b in s.assembly.blocks].index(block_id)
+    faces, _ = visible_faces(s.assembly, s.view)
+    for f in reversed(faces):
+        if f.block == k:
+            c = f.points.mean(0)
+            if pick(s.assembly, s.view, *c) == k:
                 return c
     raise AssertionError("block not visible")
 
 
+def _click(page, x, y):
+    page.canvas._handle_custom_msg({"event": "mouse_down", "x": x, "y": y}, [])
+    page.canvas._handle_custom_msg({"event": "mouse_up", "x": x, "y": y}, [])
+
+
+def _key(page, key, ctrl=False):
+    page.canvas._handle_custom_msg({"event": "key_down", "key": key, "shift_key": False, "ctrl_key": ctrl,
+                                    "meta_key": False}, [])
+
+
 def test_click_on_block_sets_and_clears_a_constraint(page):
     page.set_document(arch_on_columns())
-    page.app.wait()
+    page.wait_idle()
     page.mode.value = "fix"
     x, y = _block_pixel(page, "v2")
-    page.view.simulate("mouse_down", x, y)
-    page.view.simulate("mouse_up", x, y)
-    assert page.constraints["fix"] == {"v2"}
-    page.view.simulate("mouse_down", x, y)
-    page.view.simulate("mouse_up", x, y)
-    assert page.constraints["fix"] == set()
+    _click(page, x, y)
+    assert page.state.view.groups()["fix"] == ["v2"] and page.state.view.selection == "v2"
+    _click(page, x, y)
+    assert page.state.view.groups()["fix"] == []
+
+
+def test_escape_clears_the_selection_and_delete_removes_the_constraint(page):
+    page.set_document(arch_on_columns())
+    page.wait_idle()
+    page.mode.value = "thickness"
+    x, y = _block_pixel(page, "v3")
+    _click(page, x, y)
+    assert page.state.view.constraint_of("v3") == "thickness"
+    _key(page, "Delete")
+    assert page.state.view.constraint_of("v3") is None and "removed" in page.message.value
+    assert page.state.view.selection == "v3"
+    _key(page, "Escape")
+    assert page.state.view.selection is None
+
+
+def test_ctrl_z_undoes_a_step(page):
+    page.set_document(arch_on_columns())
+    page.wait_idle()
+    before = page.state.assembly
+    page.step_button.click()
+    page.wait_idle()
+    assert page.state.assembly is not before
+    _key(page, "z", ctrl=True)
+    assert page.state.assembly is before and page.state.analysis is not None
+
+
+def test_wheel_zooms_about_the_pointer(page):
+    # ipycanvas 0.14.3 sends the wheel's deltas as "x" and "y"; the pointer is the last move
+    t0 = page.state.view.transform
+    page.canvas._handle_custom_msg({"event": "mouse_move", "x": 100, "y": 120}, [])
+    page.canvas._handle_custom_msg({"event": "mouse_wheel", "x": 0, "y": -100}, [])
+    t1 = page.state.view.transform
+    assert t1.scale_px_per_m > t0.scale_px_per_m
+    assert t1.to_world(100, 120) == pytest.approx(t0.to_world(100, 120))
 
 
 def test_drag_orbits_the_camera(page):
-    yaw = page.camera.yaw
-    page.view.simulate("mouse_down", 300, 200)
+    yaw = page.state.view.camera.yaw
+    page.canvas._handle_custom_msg({"event": "mouse_down", "x": 300, "y": 200}, [])
     for dx in (10, 40, 80):
-        page.view.simulate("mouse_move", 300 + dx, 200)
-    page.view.simulate("mouse_up", 380, 200)
-    assert page.camera.yaw != yaw
+        page.canvas._handle_custom_msg({"event": "mouse_move", "x": 300 + dx, "y": 200}, [])
+    page.canvas._handle_custom_msg({"event": "mouse_up", "x": 380, "y": 200}, [])
+    assert page.state.view.camera.yaw == pytest.approx(yaw + 0.8)
 
 
 def test_optimize_makes_the_arch_stand_and_undo_goes_back(page):
     page.set_document(arch_on_columns())
-    page.app.wait()
-    before = page.assembly
+    page.wait_idle()
+    before = page.state.assembly
     page.optimize_button.click()
-    page.app.wait(120)
-    page.app.wait(120)
-    assert page.assembly is not before
-    assert page.analysis is not None and page.analysis.feasible
-    assert len(page.iterations) >= 2 and page.iterations[-1] < page.iterations[0]
+    page.wait_idle()
+    assert page.state.assembly is not before
+    assert page.state.analysis is not None and page.state.analysis.feasible
+    assert "stands after" in page.message.value
     page.undo_button.click()
-    page.app.wait()
-    assert page.assembly is before
+    assert page.state.assembly is before
 
 
 def test_fixed_block_stays_put_through_step(page):
     page.set_document(arch_on_columns())
-    page.app.wait()
-    page.constraints["fix"] = {"colL0", "colR0"}
+    page.wait_idle()
+    page.mode.value = "fix"
+    for bid in ("colL0", "colR0"):
+        page.click(*_block_pixel(page, bid))
     page.step_button.click()
-    page.app.wait(120)
-    page.app.wait(120)
+    page.wait_idle()
     a0 = arch_on_columns()
-    for b0, b1 in zip(a0.blocks, page.assembly.blocks):
+    for b0, b1 in zip(a0.blocks, page.state.assembly.blocks):
         if b0.id in ("colL0", "colR0"):
             assert b1.vertices == b0.vertices
 
 
-def test_scene_painter_order_and_pick():
-    """Two stacked boxes seen from the side: the near face is picked, far faces come first."""
-    a = t_shape()
-    cam = Camera(yaw=0.0, pitch=0.0, center=(0, 0, 1))
-    sc = build_scene(a, cam, lambda x, z: (400 + 100 * x, 300 - 100 * z))
-    assert len(sc.polygons) >= 2
-    # the bar (block 1, x in [-1, 1.2] m, z in [1, 1.3] m) sits on the stem (x in [0, 0.6] m)
-    assert pick(sc, 400 - 50, 300 - 15) == 1
-    assert pick(sc, 400 + 30, 300 + 50) == 0
-    assert pick(sc, 10, 10) is None
+def test_project_parts_round_trip(page):
+    assert MasonryPage.project_keys == ("assembly",)
+    parts = page.project_parts()
+    assert set(parts) == {"assembly"} and parts["assembly"] is page.state.assembly
+    page.set_project_parts({"assembly": shell()})
+    page.wait_idle()
+    assert page.document().name == shell().name
+    page.set_project_parts({})
+    assert page.document().name == shell().name
 
 
-def test_svg_export(page):
+def test_svg_and_png_export_the_scene(page):
     svg = page.svg()
     assert svg.startswith("<svg") and svg.count("<polygon") >= 3
+    assert page.png()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_plot_follows_the_iterations_live(page):
-    # the shell of Fig. 12 takes three steps (the arch now stands after one)
-    page.set_document(shell())
-    page.app.wait()
-    page.optimize_button.click()
-    page.app.wait(120)
-    page.app.wait(120)
-    assert len(page.live) >= 3 and page.live[0] == pytest.approx(page.iterations[0])
-    assert page.live == pytest.approx(page.iterations)
-
-
-def test_plot_redraws_when_a_browser_connects(page):
-    page.iterations = [1.0, 0.1, 0.01]
+def test_canvas_redraws_when_a_browser_connects(page):
     sent = []
     mgr = page.plot._canvas_manager
     orig = mgr._send_custom

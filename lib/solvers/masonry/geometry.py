@@ -189,6 +189,43 @@ def volume_centroid_jacobian(vertices, faces):
     return vol, c, dvol, dc
 
 
+def face_groups(faces):
+    """Faces grouped by vertex count: list of (face indices, (F, k) vertex index array)."""
+    groups = {}
+    for i, f in enumerate(faces):
+        groups.setdefault(len(f), []).append(i)
+    return [(np.array(ix), np.array([faces[i] for i in ix], dtype=int)) for ix in groups.values()]
+
+
+def face_area_vectors(V, faces):
+    """Newell area vectors (F, 3) of all faces of one block, vectorised per face size (m²)."""
+    out = np.empty((len(faces), 3))
+    for ix, F in face_groups(faces):
+        P = V[F]                                              # (n, k, 3)
+        out[ix] = 0.5 * cross(P, np.roll(P, -1, axis=1)).sum(axis=1)
+    return out
+
+
+def _faces_ok(V, faces):
+    """True when every face passes :func:`_check_face` (vectorised; the loop names a failure)."""
+    for _, F in face_groups(faces):
+        P = V[F]
+        N = 0.5 * cross(P, np.roll(P, -1, axis=1)).sum(axis=1)
+        area = np.linalg.norm(N, axis=1)
+        size = np.ptp(P, axis=1).max(axis=1)
+        if np.any(area <= 1e-12 * np.maximum(size, 1e-12) ** 2):
+            return False
+        n = N / area[:, None]
+        dist = np.abs(np.einsum("fkj,fj->fk", P - P.mean(axis=1, keepdims=True), n))
+        if np.any(dist.max(axis=1) > PLANAR_TOL * size):
+            return False
+        e = np.roll(P, -1, axis=1) - P
+        turn = np.einsum("fkj,fj->fk", cross(e, np.roll(e, -1, axis=1)), n)
+        if np.any(turn < -1e-9 * size[:, None] ** 2):
+            return False
+    return True
+
+
 def block_shapes(assembly):
     """Validate every block of an Assembly and return :class:`BlockShape` objects.
 
@@ -205,8 +242,9 @@ def block_shapes(assembly):
         size = np.ptp(V, axis=0).max()
         if size <= 0:
             raise GeometryError(f"block {blk.id!r} has zero volume (all vertices coincide)")
-        for i, f in enumerate(faces):
-            _check_face(blk.id, i, V[f])
+        if not _faces_ok(V, faces):          # the per-face loop finds and names the face
+            for i, f in enumerate(faces):
+                _check_face(blk.id, i, V[f])
         vol, _ = volume_centroid(V, faces)
         if abs(vol) <= ZERO_VOLUME_TOL * size ** 3:
             raise GeometryError(f"block {blk.id!r} has zero volume")

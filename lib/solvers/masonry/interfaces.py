@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from .geometry import GeometryError, newell_normal, tangent_frame
+from .geometry import GeometryError, face_area_vectors, newell_normal, tangent_frame
 
 ANGLE_TOL_COS = np.cos(np.radians(1.0))
 PLANE_TOL = 5e-3
@@ -97,13 +97,11 @@ def detect_interfaces(shapes):
     pad = PLANE_TOL * size
     normals, offsets = [], []
     for s in shapes:
-        ns, ds = [], []
-        for f in s.faces:
-            n, _, _ = face_frame(s.vertices, f)
-            ns.append(n)
-            ds.append(n @ s.vertices[f].mean(axis=0))
-        normals.append(np.array(ns))
-        offsets.append(np.array(ds))
+        N = face_area_vectors(s.vertices, s.faces)
+        ns = N / np.linalg.norm(N, axis=1)[:, None]
+        centres = np.array([s.vertices[f].mean(axis=0) for f in s.faces])
+        normals.append(ns)
+        offsets.append(np.einsum("ij,ij->i", ns, centres))
     out = []
     order = np.argsort(lo[:, 0])
     for ii in range(nb):

@@ -1,0 +1,142 @@
+"""lib/views/masonry.py: projection, culling, painter's order, picking priority, overlays, plot."""
+import math
+
+import numpy as np
+import pytest
+
+from lib.interaction import ViewTransform
+from lib.solvers.masonry.gradient import analyze_and_gradient
+from lib.solvers.masonry.generators import box_block, semicircular_arch, t_shape
+from lib.model import Assembly
+from lib.views.draw import Poly, to_svg
+from lib.views.masonry import (BLOCK_COLOUR, COMPRESSION_COLOUR, CONSTRAINT_COLOURS, GRADIENT_COLOUR, PIXELS,
+                               SELECTION_COLOUR, TENSION_COLOUR, Analysed, Camera, MasonryView, pick, plot_scene,
+                               plot_values, scene, visible_faces)
+
+SIDE = MasonryView(camera=Camera(yaw=0.0, pitch=0.0, center=(0, 0, 1)),
+                   transform=ViewTransform(100.0, 400.0, 300.0), width_px=800, height_px=600)
+
+
+def _cube():
+    return Assembly((box_block("ground", (-2, -2, -1), (4, 4, 1), support=True),
+                     box_block("c", (0, 0, 0), (1, 1, 1))), name="cube")
+
+
+def test_camera_projects_and_orbits():
+    cam = Camera(yaw=0.0, pitch=0.0)
+    # looking along +y: x stays right, z stays up, y is depth
+    assert cam.project([[1.0, 2.0, 3.0]]).tolist() == [[1.0, 2.0, 3.0]]
+    turned = Camera(yaw=math.pi / 2, pitch=0.0)
+    assert turned.project([[1.0, 0.0, 0.0]])[0] == pytest.approx([0.0, 1.0, 0.0])
+    assert cam.orbit(100, 0).yaw == pytest.approx(1.0) and cam.orbit(0, 1000).pitch == 1.5
+
+
+def test_a_cube_in_a_general_view_shows_three_faces():
+    v = MasonryView(camera=Camera(yaw=0.4, pitch=0.3, center=(0.5, 0.5, 0.5)),
+                    transform=ViewTransform(100.0, 400.0, 300.0))
+    faces, cols = visible_faces(_cube(), v)
+    assert sum(f.block == 1 for f in faces) == 3
+    assert all(c.startswith("#") and len(c) == 7 for c in cols)
+
+
+def test_painter_order_and_pick_priority_nearest_face_first():
+    """Seen from the side, the T's bar (x −1…1.2 m, z 1…1.3 m) sits on the stem (x 0…0.6 m):
+    the front faces are drawn last, and a pixel over the bar picks the bar."""
+    a = t_shape()
+    faces, _ = visible_faces(a, SIDE)
+    depths = [f.depth for f in faces]
+    assert depths == sorted(depths, reverse=True)
+    assert pick(a, SIDE, 400 - 50, 300 - 15) == 1
+    assert pick(a, SIDE, 400 + 30, 300 + 50) == 0
+    assert pick(a, SIDE, 10, 10) is None
+
+
+def test_pick_prefers_the_nearer_of_two_overlapping_blocks():
+    near = box_block("near", (0, 0, 0), (1, 1, 1))
+    far = box_block("far", (0, 3, 0), (1, 1, 1))       # straight behind along +y
+    a = Assembly((box_block("g", (-1, -1, -1), (3, 6, 1), support=True), near, far))
+    v = MasonryView(camera=Camera(0.0, 0.0, (0.5, 2.0, 0.5)), transform=ViewTransform(100.0, 400.0, 300.0))
+    x, y = v.transform.to_screen(0.0, 0.0)              # projected (x', z') of the blocks' middle
+    assert pick(a, v, x, y) == 1
+
+
+def test_scene_colours_constraints_selection_and_background():
+    a = t_shape()
+    v = SIDE.with_constraint("bar", "fix")
+    v = v.__class__(**{**v.__dict__, "selection": "bar"})
+    prims = scene(a, None, v)
+    assert isinstance(prims[0], Poly) and prims[0].fill == "#fbfcfe"
+    fills = {p.fill for p in prims if isinstance(p, Poly) and p.fill}
+    r, g, b = (int(CONSTRAINT_COLOURS["fix"][i:i + 2], 16) for i in (1, 3, 5))
+    assert any(abs(int(f[1:3], 16) - r * 0.55) < r * 0.46 and int(f[1:3], 16) > int(f[3:5], 16) for f in fills)
+    assert any(p.stroke == SELECTION_COLOUR for p in prims if isinstance(p, Poly))
+    assert not any(p.fill in (TENSION_COLOUR, COMPRESSION_COLOUR) for p in prims if isinstance(p, Poly))
+
+
+def test_with_constraint_keeps_one_constraint_per_block():
+    v = MasonryView().with_constraint("b", "fix").with_constraint("b", "volume").with_constraint("c", "fix")
+    assert v.constraint_of("b") == "volume" and v.groups()["fix"] == ["c"]
+    assert v.with_constraint("b", None).constraint_of("b") is None
+    with pytest.raises(ValueError, match="constraint"):
+        v.with_constraint("b", "glue")
+
+
+def test_overlays_of_an_infeasible_model():
+    """The leaning T: the joint pulls (blue) and the gradient arrows show (yellow)."""
+    a = t_shape(bar_left_m=-2.0)
+    r, g = analyze_and_gradient(a)
+    prims = scene(a, Analysed(r, g), SIDE)
+    polys = [p for p in prims if isinstance(p, Poly)]
+    assert any(p.fill == TENSION_COLOUR and p.alpha < 1 for p in polys)
+    assert any(p.stroke == GRADIENT_COLOUR for p in polys)
+    assert not any(p.fill == COMPRESSION_COLOUR for p in polys)
+
+
+def test_a_standing_model_shows_compression_and_no_gradient():
+    a = semicircular_arch()
+    r, g = analyze_and_gradient(a)
+    assert r.feasible
+    v = MasonryView().fitted(a)
+    polys = [p for p in scene(a, Analysed(r, g), v) if isinstance(p, Poly)]
+    assert sum(p.fill == COMPRESSION_COLOUR for p in polys) == len(r.interfaces)
+    assert not any(p.stroke == GRADIENT_COLOUR for p in polys)
+    hidden = MasonryView(show_forces=False).fitted(a)
+    assert not any(p.fill == COMPRESSION_COLOUR for p in scene(a, Analysed(r, g), hidden) if isinstance(p, Poly))
+
+
+def test_fitted_view_shows_the_whole_model_inside_the_canvas():
+    a = semicircular_arch()
+    v = MasonryView().fitted(a)
+    pts = np.concatenate([f.points for f in visible_faces(a, v)[0]])
+    assert pts[:, 0].min() >= 0 and pts[:, 0].max() <= v.width_px
+    assert pts[:, 1].min() >= 0 and pts[:, 1].max() <= v.height_px
+
+
+def test_the_scene_exports_through_the_one_backend():
+    a = t_shape()
+    svg = to_svg(scene(a, None, SIDE), PIXELS, 800, 600)
+    assert svg.startswith("<svg") and svg.count("<polygon") == 3   # background and the two front faces
+    assert BLOCK_COLOUR not in svg        # faces are shaded, never the flat base colour
+
+
+class _R:
+    status = "optimal"
+
+    def __init__(self, y, e):
+        self.y, self.e = y, e
+
+    def value(self, metric):
+        return self.y if metric == "torque" else self.e
+
+
+def test_plot_values_end_with_the_reported_y():
+    assert plot_values((), None) == ()
+    assert plot_values((), _R(2.0, 5.0)) == (2.0,)
+    assert plot_values((27.0, 7.1, 0.175), _R(0.151, 1.0)) == (27.0, 7.1, 0.151)
+    assert plot_values((27.0, 0.5), _R(0.151, 1.0), "tension") == (27.0, 1.0)
+
+
+def test_plot_scene_labels_the_last_value():
+    texts = [p.text for p in plot_scene((27.0, 7.09, 0.151)) if hasattr(p, "text")]
+    assert "0.151" in texts and "27" in texts
+    assert [p.text for p in plot_scene(()) if hasattr(p, "text")] == ["no result yet"]
