@@ -1,5 +1,6 @@
-"""Masonry benchmark: analytic gradient against finite differences (Table 1), and the weight
-increase to feasibility of the torque metric against the tension metric (Table 3).
+"""Masonry benchmark: each example analysed as the Masonry tab runs it (before/after the Clarabel
+solvers), analytic gradient against finite differences (Table 1), and the weight increase to
+feasibility of the torque metric against the tension metric (Table 3).
 
 Run from the repository root: ``python benchmarks/masonry.py``. One run; finite-difference
 time is the paper's definition (one QP solve per gradient component, §9 Performance):
@@ -23,6 +24,79 @@ PAPER_T1 = {"arch (Fig. 9)": (12, 792, "0.41 s", "127 s"), "stack (Fig. 10)": (8
             "shell (Fig. 12)": (24, 1584, "1.19 s", "269 s"), "torus 232 (Fig. 14)": (232, 15312, "80.6 s", "8.37e3 s"),
             "torus 400 (Fig. 14)": (400, 26400, "138.6 s", "2.28e4 s"),
             "torus 576 (Fig. 14)": (576, 38016, "720.6 s", "4.95e4 s")}
+
+
+PAPER_GRADIENT = {"03_arch_on_columns": "0.41 s", "04_stack_of_eight": "0.36 s", "06_shell": "1.19 s",
+                  "08_half_torus_232": "80.6 s", "09_half_torus_400": "138.6 s", "10_half_torus_576": "720.6 s"}
+
+
+def app_analysis_before(a):
+    """The tab's analysis before: validate (prepare), then analyze_and_gradient detected the
+    contacts again, solved the QP by OSQP and the least-tension LP by HiGHS's interior point."""
+    from lib.solvers.masonry.analysis import prepare, summarize
+    from lib.solvers.masonry.equilibrium import least_tension_highs
+    from lib.solvers.masonry.gradient import structural_gradient
+    t0 = time.perf_counter()
+    prepare(a)                                   # set_document's validation
+    sys_ = build(a)                              # the analysis prepared again
+    sol = OsqpSolver(sys_).solve()
+    y, grads, cab, f = structural_gradient(sys_, sol.x)
+    least, _ = least_tension_highs(sys_)
+    r = summarize(a, sys_, f, sol.status, t0, least=least)
+    return r, {}
+
+
+def app_analysis_after(a):
+    """The tab's analysis now: prepare once (set_document), then analyze_and_gradient(prepared=...)."""
+    from lib.solvers.masonry.analysis import prepare
+    from lib.solvers.masonry.gradient import analyze_and_gradient
+    stages, last = {}, [time.perf_counter(), None]
+
+    def progress(_fraction, message):
+        now = time.perf_counter()
+        if last[1] is not None:
+            stages[last[1]] = now - last[0]
+        last[0], last[1] = now, message
+
+    t0 = time.perf_counter()
+    prepared = prepare(a)
+    stages["contacts"] = time.perf_counter() - t0
+    r, g = analyze_and_gradient(a, prepared=prepared, progress=progress)
+    stages[last[1]] = time.perf_counter() - last[0]
+    return r, stages
+
+
+def app_table(before=True):
+    """Every example of examples/assemblies analysed as the tab does it, wall and CPU seconds."""
+    import glob
+    from lib.model import Assembly
+    from lib.solvers.masonry.gradient import gradient as grad_only
+    print("Masonry tab: analysis of each example as the app runs it (validate + contacts + QP + gradient + LP);")
+    print("wall s (CPU s of this process). 'before' = OSQP QP + HiGHS IPM LP + contacts detected twice;")
+    print("paper: Table 1's gradient time for the same model (CPLEX, 2012); no analysis time is given there.")
+    print(f"{'example':22s} {'blocks':>6s} {'before':>15s} {'after':>13s} {'speed-up':>8s} {'contacts':>8s} "
+          f"{'QP':>6s} {'grad':>6s} {'LP':>6s} {'gradient':>9s} {'stands':>6s} | paper gradient")
+    for path in sorted(glob.glob(os.path.join(os.path.dirname(__file__), "..", "examples", "assemblies", "*.json"))):
+        name = os.path.basename(path)[:-5]
+        a = Assembly.from_json(open(path, encoding="utf-8").read())
+        if before:
+            w0, c0 = time.perf_counter(), time.process_time()
+            rb, _ = app_analysis_before(a)
+            wb, cb = time.perf_counter() - w0, time.process_time() - c0
+        w0, c0 = time.perf_counter(), time.process_time()
+        ra, st = app_analysis_after(a)
+        wa, ca = time.perf_counter() - w0, time.process_time() - c0
+        w0 = time.perf_counter()
+        grad_only(a)
+        wg = time.perf_counter() - w0
+        if before:
+            assert rb.feasible == ra.feasible, name
+        get = lambda key: next((v for k, v in st.items() if key in k), float("nan"))
+        b = f"{wb:6.2f} ({cb:5.2f})" if before else "-"
+        sp = f"{wb / wa:7.1f}x" if before else "-"
+        print(f"{name:22s} {sum(not x.support for x in a.blocks):6d} {b:>15s} {wa:5.2f} ({ca:5.2f}) {sp:>8s} "
+              f"{get('contacts'):8.2f} {get('QP'):6.2f} {get('gradient'):6.2f} {get('LP'):6.2f} {wg:8.2f}s "
+              f"{'yes' if ra.feasible else 'no':>6s} | {PAPER_GRADIENT.get(name, '')}")
 
 
 def table1():
@@ -118,6 +192,10 @@ def figure16():
 
 if __name__ == "__main__":
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (BLAS threads slow down under load)")
+    app_table(before="--no-before" not in sys.argv)
+    if "--app-only" in sys.argv:
+        sys.exit(0)
+    print()
     table1()
     table3()
     stack_rigid()

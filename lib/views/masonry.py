@@ -230,7 +230,7 @@ def scene(assembly, result, view):
     list of lib.views.draw primitives
         Background, faces far to near (constraint colours, shaded by their normal), the
         selected block's outline, then the overlays: interfaces in tension (blue, opacity by
-        the tension) or compression (green), interface resultants (black arrows, up to
+        the tension; none when the model stands) or compression (green), interface resultants (black arrows, up to
         :data:`MAX_RESULTANTS` interfaces: beyond, they hide the model) and, for a model that
         does not stand, the descent direction −∇y at the vertices (yellow arrows, scaled to the
         largest; a standing model's gradient is numerical noise around y ≈ 0).
@@ -260,7 +260,9 @@ def scene(assembly, result, view):
         for i in analysis.interfaces:
             pts = tuple(map(tuple, to_px(np.array(i.points)).tolist()))
             t = max(i.tension_kN)
-            if t > 1e-6 * wt:
+            # a standing model has an equilibrium without tension (the LP's verdict): the
+            # penalty QP's residual pull, about 1e-6 of the weight (FACTS.md), is not shown
+            if t > 1e-6 * wt and not analysis.feasible:
                 prims.append(Poly(pts, fill=TENSION_COLOUR, alpha=0.35 + 0.6 * min(1.0, t / tmax)))
             else:
                 prims.append(Poly(pts, fill=COMPRESSION_COLOUR, alpha=0.45))
@@ -342,7 +344,7 @@ def plot_scene(values, width_px=300, height_px=170):
     lo, hi = (math.log10(min(ys)), math.log10(max(ys))) if ys else (0.0, 1.0)
     hi = hi if hi > lo else lo + 1
     n = max(len(values) - 1, 1)
-    x0, x1, top, bottom = 40.0, width_px - 50.0, 16.0, height_px - 22.0
+    x0, x1, top, bottom = 56.0, width_px - 50.0, 16.0, height_px - 22.0
     pts = []
     for i, y in enumerate(values):
         ly = math.log10(y) if y > 0 else lo
@@ -352,9 +354,10 @@ def plot_scene(values, width_px=300, height_px=170):
         prims.append(Poly(tuple(pts), stroke="#2c3e50", width_px=2, closed=False))
     for p in pts:
         prims.append(Circle(p, 2.5, fill="#2c3e50"))
-    if ys:
-        prims.append(Text((20, top), f"{max(ys):.3g}", "#2c3e50", 11))
-        prims.append(Text((20, bottom), f"{min(ys):.3g}", "#2c3e50", 11))
+    if ys and len(values) > 1 and max(ys) > min(ys):   # one value: its own label says it
+        prims.append(Text((28, top), f"{max(ys):.3g}", "#2c3e50", 11))
+        if values[-1] != min(ys):
+            prims.append(Text((28, bottom), f"{min(ys):.3g}", "#2c3e50", 11))
     prims.append(Text((min(pts[-1][0] + 24, width_px - 22), pts[-1][1]), f"{values[-1]:.3g}", "#c0392b", 11))
     prims.append(Text((width_px / 2, height_px - 8), f"iteration (0 to {len(values) - 1})", "#667085", 10))
     return prims

@@ -185,7 +185,8 @@ class MasonryPage(Page):
                        selection=None).fitted(doc)
         name = doc.name or "the assembly"
         state = MasonryState(doc, prepared, view=view, mode=s.mode, metric=s.metric, gamma=s.gamma,
-                             max_iter=s.max_iter, message=f"Analysing {name} ({len(doc.blocks)} blocks)…")
+                             max_iter=s.max_iter, running="Analysis",
+                             message=f"Analysing {name} ({sum(not b.support for b in doc.blocks)} blocks)…")
         self._set(state)
         self._analyse()
 
@@ -539,6 +540,8 @@ def _reshape_sentence(label, r, budget):
         return (f"{label}: the model stands after {r.iterations} iteration(s) "
                 f"(weight {r.weight_before_kN:.4g} → {r.weight_after_kN:.4g} kN)")
     y = f"; infeasibility {r.history[0]:.3g} → {r.history[-1]:.3g}" if len(r.history) > 1 else ""
+    if r.status in ("converged", "contacts_changed"):   # the reason gives the numbers already
+        y = ""
     if r.status == "max_iter":
         return f"{label}: {r.iterations} of {budget} iteration(s) done, the model does not stand yet{y}"
     return f"{label} stopped after {r.iterations} of {budget} iteration(s): {r.reason}{y}"
