@@ -55,7 +55,7 @@ def cross(a, b):
 _NEXT = {}
 
 
-def _next(k):
+def next_index(k):
     """Index of the next vertex around a k-gon (cached, read-only)."""
     r = _NEXT.get(k)
     if r is None:
@@ -74,14 +74,14 @@ def newell_normal(points):
     [0.0, 0.0, 4.0]
     """
     p = np.asarray(points, float)
-    return 0.5 * cross(p, p[_next(len(p))]).sum(axis=0)
+    return 0.5 * cross(p, p[next_index(len(p))]).sum(axis=0)
 
 
 def newell_normal_jacobian(points):
     """d(area vector)/d(points): array (k, 3, 3), ``J[i] @ dp_i`` is the change from vertex i."""
     p = np.asarray(points, float)
     k = len(p)
-    diff = 0.5 * (p[np.r_[k - 1, 0:k - 1]] - p[_next(k)])  # p_{i-1} - p_{i+1}
+    diff = 0.5 * (p[np.r_[k - 1, 0:k - 1]] - p[next_index(k)])  # p_{i-1} - p_{i+1}
     return skew(diff)
 
 
@@ -277,7 +277,7 @@ def _check_face(bid, i, P):
     dist = np.abs((P - P.mean(axis=0)) @ n)
     if dist.max() > PLANAR_TOL * size:
         raise GeometryError(f"block {bid!r}: face {i} is not planar (a vertex is {dist.max():.3g} m off its plane)")
-    e = P[_next(len(P))] - P
-    turn = cross(e, e[_next(len(e))]) @ n
+    e = P[next_index(len(P))] - P
+    turn = cross(e, e[next_index(len(e))]) @ n
     if np.any(turn < -1e-9 * size ** 2):
         raise GeometryError(f"block {bid!r}: face {i} is not convex")

@@ -46,7 +46,7 @@ import scipy.sparse.linalg as spla
 from lib.model import Assembly
 
 from .equilibrium import FEASIBLE_TENSION, assemble, least_tension, solve_analysis_qp
-from .geometry import BlockShape, _next, cross, volume_centroid, volume_centroid_jacobian
+from .geometry import BlockShape, cross, next_index, volume_centroid, volume_centroid_jacobian
 from .gradient import closed_form, structural_gradient
 from .infeasibility import tension_energy, torque_metric
 from .interfaces import VERTEX_A, VERTEX_AB, VERTEX_B, face_frame
@@ -246,8 +246,8 @@ class Layout:
             for f in sh.faces:
                 P = V[f]
                 n, _, _ = face_frame(V, f)
-                e = P[_next(len(P))] - P
-                if np.any(cross(e, e[_next(len(e))]) @ n < 1e-3 * size * np.linalg.norm(e, axis=1).min()):
+                e = P[next_index(len(P))] - P
+                if np.any(cross(e, e[next_index(len(e))]) @ n < 1e-3 * size * np.linalg.norm(e, axis=1).min()):
                     return False
         return True
 
