@@ -321,7 +321,11 @@ class MasonryPage(Page):
             if r.iterations == 0:
                 text = (f"{label}: the model already stands; nothing to reshape" if r.status == "feasible"
                         else f"{label} stopped before the first step: {r.reason}")
+                if st.analysis is None and r.analysis is not None:   # its analysis was cancelled for this run
+                    st = replace(st, analysis=r.analysis, gradient=r.gradient)
                 self._set(self._say(st, text, error=r.status not in ("feasible", "cancelled")))
+                if self.state.analysis is None:
+                    self._analyse()
                 return
             before = st.analysis.value(metric) if st.analysis is not None else r.history[0]
             base = st.iterations or (before,)
@@ -330,9 +334,8 @@ class MasonryPage(Page):
                          iterations=base + tuple(r.history[1:]), undo=st.undo + (version,),
                          weight_before_kN=st.weight_before_kN if st.weight_before_kN is not None
                          else r.weight_before_kN)
-            st = self._say(st, _reshape_sentence(label, r, iterations))
+            self._set(self._say(st, _reshape_sentence(label, r, iterations)))
             self.changed()
-            self._set(st)
             if r.analysis is None:       # cancelled: the best model so far still needs its analysis
                 self._set(replace(self.state, prepared=prepare(r.assembly)))
                 self._analyse()
@@ -351,8 +354,8 @@ class MasonryPage(Page):
         st = replace(s, assembly=v.assembly, prepared=None, analysis=v.analysis, gradient=v.gradient,
                      iterations=v.iterations, undo=s.undo[:-1], running="", live=(),
                      weight_before_kN=s.weight_before_kN if s.undo[:-1] else None)
-        self.changed()
         self._set(self._say(st, "Undo: back to the previous version"))
+        self.changed()
         if v.analysis is None:
             self._set(replace(self.state, prepared=prepare(v.assembly)))
             self._analyse()

@@ -5,7 +5,7 @@ import threading
 import pytest
 
 from lib.model import Assembly
-from lib.solvers.masonry.generators import arch_on_columns, half_torus, shell, t_shape
+from lib.solvers.masonry.generators import arch_on_columns, half_torus, semicircular_arch, shell, t_shape
 from lib.views.masonry import pick
 from lib.widgets.masonry_page import MasonryPage
 from lib.widgets.page import FakeApp
@@ -247,3 +247,12 @@ def test_canvas_redraws_when_a_browser_connects(page):
     finally:
         mgr._send_custom = orig
     assert sent
+
+
+def test_step_during_the_analysis_still_leaves_a_result(page):
+    """Step cancels the running analysis of the same model; the model still ends with one."""
+    page.set_document(semicircular_arch())       # stands: the step does nothing
+    page.step_button.click()
+    page.wait_idle()
+    assert page.state.analysis is not None and page.state.analysis.feasible
+    assert "already stands" in page.message.value
