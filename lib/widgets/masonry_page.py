@@ -206,6 +206,13 @@ class MasonryPage(Page):
         if parts.get("assembly") is not None:
             self.set_document(parts["assembly"])
 
+    def exports(self) -> list:
+        """Extra Export entries: the assembly in every format ``lib.exchange`` takes for it (DXF)."""
+        from lib.exchange import MIME, export, filename_for, formats_for
+        a = self.state.assembly
+        return [(fmt.upper(), filename_for(a, fmt), MIME[fmt], lambda fmt=fmt: export(a, fmt))
+                for fmt in formats_for(a)]
+
     def svg(self):
         return to_svg(self._scene(), PIXELS, CANVAS_W, CANVAS_H)
 

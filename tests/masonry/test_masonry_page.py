@@ -256,3 +256,9 @@ def test_step_during_the_analysis_still_leaves_a_result(page):
     page.wait_idle()
     assert page.state.analysis is not None and page.state.analysis.feasible
     assert "already stands" in page.message.value
+
+
+def test_exports_offer_the_assembly_as_dxf(page):
+    (label, name, mime, make), = page.exports()
+    assert label == "DXF" and name.endswith(".dxf") and mime == "image/vnd.dxf"
+    assert b"SECTION" in make()
