@@ -173,21 +173,34 @@ class MasonryPage(Page):
 
     # -- document contract ------------------------------------------------------------------------
     def set_document(self, doc) -> None:
+        """Show ``doc`` at once with no result, validate it, then analyse it in the background.
+
+        The new model replaces the old one on screen before its contacts are detected (0.5 s
+        for the 576-block torus), so no panel shows the previous model meanwhile; a document
+        that cannot be analysed puts the previous state back and raises ``ValueError``.
+        """
         if not isinstance(doc, Assembly):
             raise ValueError("the Masonry tab opens assembly documents")
+        before = self.state
+        ids = {b.id for b in doc.blocks if not b.support}
+        try:
+            view = replace(before.view, constraints=frozenset(c for c in before.view.constraints if c[0] in ids),
+                           selection=None).fitted(doc)
+        except (ValueError, TypeError):
+            view = before.view
+        name = doc.name or "the assembly"
+        state = MasonryState(doc, None, view=view, mode=before.mode, metric=before.metric, gamma=before.gamma,
+                             max_iter=before.max_iter, running="Analysis",
+                             message=f"Analysing {name} ({len(ids)} blocks)…")
+        self._set(replace(state, message=f"Checking {name} ({len(ids)} blocks)…"))
         try:
             prepared = prepare(doc)
         except AssemblyError as exc:
+            self._set(before)
+            if before.running == "Analysis" and before.analysis is None:
+                self._analyse()          # its own analysis may have been dropped meanwhile
             raise ValueError(str(exc)) from None
-        s = self.state
-        ids = {b.id for b in doc.blocks if not b.support}
-        view = replace(s.view, constraints=frozenset(c for c in s.view.constraints if c[0] in ids),
-                       selection=None).fitted(doc)
-        name = doc.name or "the assembly"
-        state = MasonryState(doc, prepared, view=view, mode=s.mode, metric=s.metric, gamma=s.gamma,
-                             max_iter=s.max_iter, running="Analysis",
-                             message=f"Analysing {name} ({sum(not b.support for b in doc.blocks)} blocks)…")
-        self._set(state)
+        self._set(replace(state, prepared=prepared))
         self._analyse()
 
     def document(self):

@@ -54,6 +54,7 @@ def test_opens_shows_analysis_and_refuses_other_documents(page):
     with pytest.raises(ValueError, match="no support"):
         page.set_document(broken)
     assert page.document().name.startswith("T")
+    assert page.state.analysis is not None and "does not stand" in page.info.value   # as it was
 
 
 def test_new_example_clears_plot_and_info_at_once():
