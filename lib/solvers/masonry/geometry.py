@@ -55,7 +55,7 @@ def cross(a, b):
 _NEXT = {}
 
 
-def _next(k):
+def next_index(k):
     """Index of the next vertex around a k-gon (cached, read-only)."""
     r = _NEXT.get(k)
     if r is None:
@@ -74,14 +74,14 @@ def newell_normal(points):
     [0.0, 0.0, 4.0]
     """
     p = np.asarray(points, float)
-    return 0.5 * cross(p, p[_next(len(p))]).sum(axis=0)
+    return 0.5 * cross(p, p[next_index(len(p))]).sum(axis=0)
 
 
 def newell_normal_jacobian(points):
     """d(area vector)/d(points): array (k, 3, 3), ``J[i] @ dp_i`` is the change from vertex i."""
     p = np.asarray(points, float)
     k = len(p)
-    diff = 0.5 * (p[np.r_[k - 1, 0:k - 1]] - p[_next(k)])  # p_{i-1} - p_{i+1}
+    diff = 0.5 * (p[np.r_[k - 1, 0:k - 1]] - p[next_index(k)])  # p_{i-1} - p_{i+1}
     return skew(diff)
 
 
@@ -189,6 +189,43 @@ def volume_centroid_jacobian(vertices, faces):
     return vol, c, dvol, dc
 
 
+def face_groups(faces):
+    """Faces grouped by vertex count: list of (face indices, (F, k) vertex index array)."""
+    groups = {}
+    for i, f in enumerate(faces):
+        groups.setdefault(len(f), []).append(i)
+    return [(np.array(ix), np.array([faces[i] for i in ix], dtype=int)) for ix in groups.values()]
+
+
+def face_area_vectors(V, faces):
+    """Newell area vectors (F, 3) of all faces of one block, vectorised per face size (m²)."""
+    out = np.empty((len(faces), 3))
+    for ix, F in face_groups(faces):
+        P = V[F]                                              # (n, k, 3)
+        out[ix] = 0.5 * cross(P, np.roll(P, -1, axis=1)).sum(axis=1)
+    return out
+
+
+def _faces_ok(V, faces):
+    """True when every face passes :func:`_check_face` (vectorised; the loop names a failure)."""
+    for _, F in face_groups(faces):
+        P = V[F]
+        N = 0.5 * cross(P, np.roll(P, -1, axis=1)).sum(axis=1)
+        area = np.linalg.norm(N, axis=1)
+        size = np.ptp(P, axis=1).max(axis=1)
+        if np.any(area <= 1e-12 * np.maximum(size, 1e-12) ** 2):
+            return False
+        n = N / area[:, None]
+        dist = np.abs(np.einsum("fkj,fj->fk", P - P.mean(axis=1, keepdims=True), n))
+        if np.any(dist.max(axis=1) > PLANAR_TOL * size):
+            return False
+        e = np.roll(P, -1, axis=1) - P
+        turn = np.einsum("fkj,fj->fk", cross(e, np.roll(e, -1, axis=1)), n)
+        if np.any(turn < -1e-9 * size[:, None] ** 2):
+            return False
+    return True
+
+
 def block_shapes(assembly):
     """Validate every block of an Assembly and return :class:`BlockShape` objects.
 
@@ -205,8 +242,9 @@ def block_shapes(assembly):
         size = np.ptp(V, axis=0).max()
         if size <= 0:
             raise GeometryError(f"block {blk.id!r} has zero volume (all vertices coincide)")
-        for i, f in enumerate(faces):
-            _check_face(blk.id, i, V[f])
+        if not _faces_ok(V, faces):          # the per-face loop finds and names the face
+            for i, f in enumerate(faces):
+                _check_face(blk.id, i, V[f])
         vol, _ = volume_centroid(V, faces)
         if abs(vol) <= ZERO_VOLUME_TOL * size ** 3:
             raise GeometryError(f"block {blk.id!r} has zero volume")
@@ -239,7 +277,7 @@ def _check_face(bid, i, P):
     dist = np.abs((P - P.mean(axis=0)) @ n)
     if dist.max() > PLANAR_TOL * size:
         raise GeometryError(f"block {bid!r}: face {i} is not planar (a vertex is {dist.max():.3g} m off its plane)")
-    e = P[_next(len(P))] - P
-    turn = cross(e, e[_next(len(e))]) @ n
+    e = P[next_index(len(P))] - P
+    turn = cross(e, e[next_index(len(e))]) @ n
     if np.any(turn < -1e-9 * size ** 2):
         raise GeometryError(f"block {bid!r}: face {i} is not convex")
