@@ -93,7 +93,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Optional
 
 import numpy as np
@@ -102,6 +102,7 @@ from shapely.geometry import Polygon
 from lib.model import Program
 
 from .segment import WALL, SegmentResult, mask_polygon, unique_values
+from .topology import connection_contacts, shared_edge_m
 
 SPLIT_DIRECTIONS = 8
 SPLIT_OFFSETS = 7
@@ -128,6 +129,38 @@ class Units:
     conflict: np.ndarray  # (U, U) bool: the two units overlap
     shape: tuple[int, int]
     scale_m_per_px: float
+    wall_gap_m: float = 0.5
+    polygons: dict = field(default_factory=dict, compare=False)  # outlines made so far, by unit
+    smooth_px: float = 1.5
+
+    def polygon(self, u: int) -> Polygon:
+        """The unit's outline as returned to the user (Fig. 9, ``smooth_px``), m; made once."""
+        poly = self.polygons.get(u)
+        if poly is None:
+            poly = mask_polygon(self.mask(u), self.scale_m_per_px, self.smooth_px) or Polygon()
+            self.polygons[u] = poly
+        return poly
+
+    def adjacency(self, door_m: float) -> np.ndarray:
+        """(U, U) bool: the two units share an edge of at least ``door_m`` on their outlines.
+
+        The pixel contacts say which pairs can touch; pairs whose pixel contact lies between 0.6 and
+        1.8 doors are measured on the outlines (:func:`.topology.shared_edge_m`),
+        the measure the returned layout is checked with.
+        """
+        c = self.contact_m
+        adj = c >= 1.8 * door_m
+        lo_u, hi_u = np.nonzero(np.triu((c >= 0.6 * door_m) & (c < 1.8 * door_m), 1))
+        tol = 2.0 * self.scale_m_per_px
+        simple: dict[int, Polygon] = {}  # half a pixel off the outline changes a contact by less
+
+        def outline(u: int) -> Polygon:
+            if u not in simple:
+                simple[u] = self.polygon(u).simplify(0.5 * self.scale_m_per_px)
+            return simple[u]
+        for a, b in zip(lo_u.tolist(), hi_u.tolist()):
+            adj[a, b] = adj[b, a] = shared_edge_m(outline(a), outline(b), self.wall_gap_m, tol) >= door_m
+        return adj
 
     @property
     def count(self) -> int:
@@ -162,11 +195,22 @@ class RasterRoom:
 
 @dataclass(frozen=True)
 class RasterLayout:
+    """One layout. ``topology_error`` (eq. 1) and ``contacts`` are measured on the rooms'
+    polygons as returned (:mod:`.topology`): ``contacts`` holds (room, room, shared edge in m)
+    for each required connection, ``missing`` the ones shorter than a door."""
+
     rooms: tuple[RasterRoom, ...]
     topology_error: int
     geometric_cost: float
     iterations: int
     seed: int
+    contacts: tuple[tuple[str, str, float], ...] = ()
+    door_m: float = 0.9
+    doors: tuple[tuple[str, str, float], ...] = ()  # sketches: (room, room, drawn door's width m, 0 if none)
+
+    @property
+    def missing(self) -> tuple[tuple[str, str, float], ...]:
+        return tuple(c for c in self.contacts if c[2] < self.door_m)
 
     @property
     def assignment(self) -> tuple[int, ...]:
@@ -318,8 +362,13 @@ def _grown_labels(labels: np.ndarray, gap_px: float) -> np.ndarray:
     return out.ravel()
 
 
-def build_units(seg: SegmentResult, splits_kept: int = SPLITS_KEPT, wall_gap_m: float = 0.5) -> Units:
+def build_units(seg: SegmentResult, splits_kept: int = SPLITS_KEPT, wall_gap_m: float = 0.5,
+                smooth_px: float = 1.5) -> Units:
     """Units (regions and their best split parts) with centres and contact lengths.
+
+    ``contact_m`` is measured on the pixel grid; :meth:`Units.adjacency` decides the doubtful
+    pairs on the outlines as they will be returned (smoothed by ``smooth_px``, Fig. 9), so
+    that the adjacency the annealing optimises is the one a person sees in the result.
 
     Parameters
     ----------
@@ -329,6 +378,8 @@ def build_units(seg: SegmentResult, splits_kept: int = SPLITS_KEPT, wall_gap_m: 
         Splits kept per region (the paper keeps six).
     wall_gap_m : float
         Removed strips at most this wide (m) between two regions count as a shared wall.
+    smooth_px : float
+        Outline smoothing of the units, pixels.
 
     Returns
     -------
@@ -410,7 +461,7 @@ def build_units(seg: SegmentResult, splits_kept: int = SPLITS_KEPT, wall_gap_m: 
     for arr in arrays:
         arr.setflags(write=False)
     return Units(region, split, side, tuple(pix_l), arrays[3], centers, arrays[5], contact, conflict, (h, w),
-                 float(scale))
+                 float(scale), float(wall_gap_m), {}, float(smooth_px))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -864,13 +915,13 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         raise ValueError(f"the image gives {m} regions, too few for {n} rooms (each region holds at most two); "
                          f"raise the region count or use another image")
     if units is None:
-        units = build_units(seg)
+        units = build_units(seg, smooth_px=smooth_px)
     splittable = len(set(units.region[units.split >= 0].tolist()))
     if n > m + splittable:
         raise ValueError(f"the image gives {m} regions, of which {splittable} can be split: too few for {n} rooms; "
                          f"raise the region count or use another image")
     door = program.door_m[0]
-    adj = units.contact_m >= door
+    adj = units.adjacency(door)
     deg_p = np.bincount(np.array(edges, np.int64).ravel(), minlength=n) if edges else np.zeros(n, int)
     need = int(deg_p.max(initial=0))
     # a unit's capacity is at most its number of neighbours: look at the best-connected first
@@ -973,18 +1024,39 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     def layout(assign: tuple, run: int, iters: int) -> RasterLayout:
         rooms = []
         for i, u in enumerate(assign):
-            mask = units.mask(u)
-            poly = mask_polygon(mask, units.scale_m_per_px, smooth_px) or Polygon()
+            if smooth_px == units.smooth_px:
+                poly = units.polygon(u)
+            else:
+                poly = mask_polygon(units.mask(u), units.scale_m_per_px, smooth_px) or Polygon()
             part = None if split_l[u] < 0 else (int(split_l[u]), int(side_l[u]))
-            a_m2 = float(units.area_px[u] * units.scale_m_per_px ** 2)
+            # the area the user sees is the outline's (the pixel count differs by the smoothing)
+            a_m2 = float(poly.area) if not poly.is_empty else float(units.area_px[u] * units.scale_m_per_px ** 2)
             rooms.append(RasterRoom(names[i], int(u), int(region_l[u]), part, a_m2, float(areas[i]),
                                     float(g_l[u][i]), poly, float(shape_cost[u, i]),
                                     (a_m2 - float(areas[i])) / float(areas[i])))
-        return RasterLayout(tuple(rooms), topo(list(assign)), float(sum(g_l[u][i] for i, u in enumerate(assign))),
-                            iters, seed + run)
+        contacts = connection_contacts({r.name: r.polygon for r in rooms}, program, max_gap_m=units.wall_gap_m,
+                                       tol_m=2.0 * units.scale_m_per_px)
+        t_poly = sum(1 for c in contacts if c[2] < door)
+        through = ()
+        if seg.doors:
+            region_of = {r.name: r.region for r in rooms}
+            widths = {}
+            for d in seg.doors:
+                key2 = frozenset(d.regions)
+                widths[key2] = max(widths.get(key2, 0.0), d.width_m)
+            through = tuple((a, b, float(widths.get(frozenset((region_of[a], region_of[b])), 0.0)))
+                            for a, b in program.adjacency)
+        return RasterLayout(tuple(rooms), t_poly, float(sum(g_l[u][i] for i, u in enumerate(assign))),
+                            iters, seed + run, contacts, float(door), through)
 
-    ranked = sorted(found.items(), key=lambda kv: kv[1][0])[:results]
-    layouts = tuple(layout(k, run, iters) for k, (_, run, iters) in ranked)
+    ranked = sorted(found.items(), key=lambda kv: kv[1][0])
+    # valid means valid on the returned polygons, whatever the raster contacts said
+    layouts = tuple(lay for lay in (layout(k, run, iters) for k, (_, run, iters) in ranked)
+                    if lay.topology_error == 0)[:results]
+    if not layouts and found:
+        k, (_, run, iters) = ranked[0]
+        layouts = (layout(k, run, iters),)
+        status = "topology_unsatisfied"
     if not layouts:
         status = stop or "topology_unsatisfied"
         if best_any is not None:

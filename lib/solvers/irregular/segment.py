@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional
 
 import numpy as np
@@ -81,7 +81,9 @@ class SegmentResult:
     """Regions of an image.
 
     ``labels`` (H x W int32) holds the region index of each working pixel, -1 where a region
-    touching the border was removed, -2 (``WALL``) on drawn lines too thin to be rooms. ``scale_m_per_px`` is the size of one working pixel.
+    touching the border was removed, -2 (``WALL``) on drawn lines too thin to be rooms.
+    ``scale_m_per_px`` is the size of one working pixel. Coordinates are metres with the
+    origin at the bottom-left corner of the image, y up.
     """
 
     labels: np.ndarray
@@ -90,6 +92,8 @@ class SegmentResult:
     method: str
     seconds: float
     image: np.ndarray  # the working RGB image (after downscaling), for display
+    doors: tuple = ()  # closed stroke gaps of a sketch (:class:`.linework.Door`)
+    notes: tuple[str, ...] = ()  # plain sentences about choices made (e.g. read as a sketch)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -379,6 +383,132 @@ def merge_regions(labels: np.ndarray, rgb: np.ndarray, max_interior: int, min_re
     return _relabel_raster_order(root[labels].astype(np.int32))
 
 
+def refine_edges(labels: np.ndarray, rgb: np.ndarray, radius_px: int = 2) -> np.ndarray:
+    """Move each pixel within ``radius_px`` of a region edge to the nearby region whose mean
+    colour (on the unblurred image) is closest to its own.
+
+    The pre-filter (a Gaussian, §3.1.3) smears a colour edge over a few pixels, and the
+    segmentation of the smoothed image then puts the edge anywhere in that band; the unblurred
+    colours put it back where it was drawn, so six abutting tiles give six exact rectangles.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> img = np.zeros((8, 12, 3), np.uint8); img[:, 6:] = 200
+    >>> lab = np.zeros((8, 12), np.int32); lab[:, 8:] = 1   # edge found 2 px too far right
+    >>> refine_edges(lab, img)[0].tolist()
+    [0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1]
+    """
+    import cv2
+    k = int(labels.max()) + 1
+    h, w = labels.shape
+    d = 2 * int(radius_px) + 1
+    box = np.ones((d, d), np.uint8)
+    lab16 = labels.astype(np.float32)
+    band = cv2.dilate(lab16, box) != cv2.erode(lab16, box)
+    if not band.any():
+        return labels.astype(np.int32)
+    img = rgb.astype(np.float32)
+    flat = labels.ravel()
+    inner = ~band.ravel()
+    pix = img.reshape(-1, 3)
+
+    def mean_colours(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n = np.bincount(flat[sel], minlength=k).astype(np.float64)
+        sums = np.stack([np.bincount(flat[sel], weights=pix[sel, ch], minlength=k) for ch in range(3)], axis=1)
+        return sums / np.maximum(n, 1.0)[:, None], n
+
+    means, cnt = mean_colours(inner)
+    # a drawn line narrower than the band has no inner pixels: its mean is over all of them
+    all_means, _ = mean_colours(np.ones(len(flat), bool))
+    means[cnt == 0] = all_means[cnt == 0]
+    has_core = np.ones(k, bool)
+    rows, cols = np.nonzero(band)
+    colour = img[rows, cols]
+    best = labels[rows, cols].copy()
+    best_d = np.where(has_core[best], ((colour - means[best]) ** 2).sum(axis=1), np.inf)
+    for dr in range(-radius_px, radius_px + 1):
+        for dc in range(-radius_px, radius_px + 1):
+            rr, cc = np.clip(rows + dr, 0, h - 1), np.clip(cols + dc, 0, w - 1)
+            cand = labels[rr, cc]
+            dist = np.where(has_core[cand], ((colour - means[cand]) ** 2).sum(axis=1), np.inf)
+            better = dist < best_d - 1e-6
+            best[better], best_d[better] = cand[better], dist[better]
+    out = labels.astype(np.int32).copy()
+    out[rows, cols] = best
+    return out
+
+
+def compact_labels(labels: np.ndarray, radius_px: int = 2, keep: Optional[np.ndarray] = None) -> np.ndarray:
+    """Cut the tendrils off regions: what a disc of ``2 radius_px + 1`` px cannot sweep inside a
+    region, and every blob of it but the largest, goes to the nearest pixel that stays.
+
+    A blurred colour edge leaves a strip of intermediate colours one or two pixels wide; SRM
+    joins such strips to whichever neighbour passes its predicate first, so one region can run
+    along the edges of several others (one tile's region spanning four tiles). Those strips are
+    what a person does not see as part of the region, and the smoothed outline (Fig. 9) drops
+    them too, so rooms must not touch through them.
+
+    Parameters
+    ----------
+    labels : numpy.ndarray
+        H x W int labels 0..K-1.
+    radius_px : int
+        Radius of the opening disc, pixels.
+    keep : numpy.ndarray, optional
+        Bool per label: regions to leave as they are (drawn lines, thinner than the disc).
+
+    Returns
+    -------
+    numpy.ndarray
+        H x W int32 labels 0..K'-1 in raster order; each region is one 4-connected blob.
+
+    Examples
+    --------
+    A 1-pixel tendril of region 0 into region 1 goes to region 1 (the notch it leaves at its
+    root, 1 px deep, to region 0):
+
+    >>> import numpy as np
+    >>> lab = np.zeros((12, 20), np.int32); lab[:, 10:] = 1; lab[6, 10:17] = 0
+    >>> out = compact_labels(lab)
+    >>> bool((out[:, 11:] == 1).all()), bool((out[:, :10] == 0).all())
+    (True, True)
+    """
+    import cv2
+    from scipy import ndimage
+    k = int(labels.max()) + 1
+    h, w = labels.shape
+    d = 2 * int(radius_px) + 1
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d, d))
+    stays = np.zeros((h, w), bool)
+    objects = ndimage.find_objects(labels + 1)
+    pad = d + 1
+    for lab in range(k):
+        sl = objects[lab] if lab < len(objects) else None
+        if sl is None:
+            continue
+        r0, r1 = max(0, sl[0].start - pad), min(h, sl[0].stop + pad)
+        c0, c1 = max(0, sl[1].start - pad), min(w, sl[1].stop + pad)
+        m = (labels[r0:r1, c0:c1] == lab)
+        if keep is not None and keep[lab]:
+            stays[r0:r1, c0:c1] |= m
+            continue
+        # the image edge is not a boundary: replicate it so regions keep their rim there
+        core = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, disc, borderType=cv2.BORDER_REPLICATE) > 0
+        core &= m
+        if not core.any():
+            continue
+        n, cc, stats, _ = cv2.connectedComponentsWithStats(core.astype(np.uint8), connectivity=4)
+        if n > 2:
+            core = cc == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        stays[r0:r1, c0:c1] |= core
+    if stays.all() or not stays.any():
+        return _relabel_raster_order(labels.astype(np.int32))
+    _, (ir, ic) = ndimage.distance_transform_edt(~stays, return_indices=True)
+    out = np.where(stays, labels, labels[ir, ic]).astype(np.int32)
+    return _relabel_raster_order(out)
+
+
 # ---------------------------------------------------------------------------------------------
 # outlines
 
@@ -460,11 +590,16 @@ def working_image(rgb: np.ndarray, scale_m_per_px: float, max_pixels: int = DEFA
     return small, scale_m_per_px * w / nw
 
 
-def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: float = 0.05, method: str = "srm",
+def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: Optional[float] = None, method: str = "srm",
                   q: float = DEFAULT_SRM_Q, blur_px: float = 1.0, min_region_px: Optional[int] = None,
                   smooth_px: float = 1.5, max_pixels: int = DEFAULT_MAX_PIXELS,
-                  remove_border: bool = True, wall_max_m: float = 0.5) -> SegmentResult:
+                  remove_border: bool = True, wall_max_m: float = 0.5, program=None,
+                  sketch: Optional[bool] = None) -> SegmentResult:
     """Detect up to ``regions`` interior regions of an image (§2.2.2, Fig. 4).
+
+    A hand-drawn plan (dark strokes on light paper, :func:`.linework.is_line_drawing`) is read
+    by :func:`.linework.segment_sketch` whatever ``method`` says: its strokes are walls, its
+    door gaps are closed, its text and specks ignored; ``notes`` of the result say so.
 
     Parameters
     ----------
@@ -472,10 +607,10 @@ def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: float = 0.
         H x W x 3 uint8 RGB image (see :func:`.images.decode_image`).
     regions : int
         Largest number of regions kept; the paper sets it to 2–3 times the number of rooms.
-    scale_m_per_px : float
-        Size of one input pixel, m.
-    method : {"srm", "graph"}
-        Statistical region merging or OpenCV's graph segmentation.
+    scale_m_per_px : float, optional
+        Size of one input pixel, m; default ``program.scale_m_per_px`` (0.05 without a program).
+    method : {"srm", "graph", "sketch"}
+        Statistical region merging, OpenCV's graph segmentation, or a hand-drawn plan.
     q : float
         SRM's Q (before the count is steered by merging).
     blur_px : float
@@ -490,6 +625,11 @@ def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: float = 0.
         Drop the regions touching the image border (Fig. 4, top right).
     wall_max_m : float
         Regions nowhere thicker than this (m) are drawn walls or lines, not rooms: dropped.
+    program : Program, optional
+        The scale (``scale_m_per_px``) and, for sketches, the door width (``door_m[0]``).
+    sketch : bool, optional
+        Read the image as a hand-drawn plan (True), as colour regions (False), or decide from
+        the image (None).
 
     Returns
     -------
@@ -497,6 +637,8 @@ def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: float = 0.
     """
     import cv2
     t0 = time.perf_counter()
+    if scale_m_per_px is None:
+        scale_m_per_px = program.scale_m_per_px if program is not None else 0.05
     if not isinstance(rgb, np.ndarray) or rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
         raise ImageError("expected an RGB image (height x width x 3, 8 bits a channel)")
     if rgb.shape[0] < 8 or rgb.shape[1] < 8:
@@ -505,8 +647,17 @@ def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: float = 0.
         raise ValueError(f"expected a region count from 1 to 500, got {regions!r}")
     if not (scale_m_per_px > 0 and math.isfinite(scale_m_per_px)):
         raise ValueError(f"expected a positive scale in m per pixel, got {scale_m_per_px!r}")
-    if method not in ("srm", "graph"):
-        raise ValueError(f"expected method 'srm' or 'graph', got {method!r}")
+    if method not in ("srm", "graph", "sketch"):
+        raise ValueError(f"expected method 'srm', 'graph' or 'sketch', got {method!r}")
+    from . import linework
+    if method == "sketch" or (sketch is None and linework.is_line_drawing(rgb)) or sketch:
+        res = linework.segment_sketch(rgb, program, scale_m_per_px=scale_m_per_px, regions=int(regions),
+                                      smooth_px=smooth_px)
+        if method != "sketch":
+            note = (f"the image looks like a hand-drawn plan, so its strokes were read as walls and "
+                    f"{len(res.doors)} gaps as doors")
+            res = replace(res, notes=res.notes + (note,))
+        return res
     img, scale = working_image(rgb, scale_m_per_px, max_pixels)
     h, w = img.shape[:2]
     pre = cv2.GaussianBlur(img, (0, 0), sigmaX=blur_px) if blur_px > 0 else img
@@ -514,6 +665,9 @@ def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: float = 0.
         min_region_px = max(4, int(0.002 * h * w))
     raw = statistical_region_merging(pre, q=q) if method == "srm" else graph_segmentation(pre, min_size_px=min_region_px)
     labels = merge_regions(raw, pre, max_interior=int(regions), min_region_px=int(min_region_px))
+    # regions a person sees: no tendrils along the edges of others (drawn lines left as they are)
+    labels = refine_edges(labels, cv2.medianBlur(img, 3), radius_px=max(2, int(math.ceil(2 * blur_px))))
+    labels = compact_labels(labels, radius_px=2, keep=region_thickness_px(labels) * scale < wall_max_m)
     if remove_border:
         border = unique_values(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
     else:

@@ -104,6 +104,24 @@ def noise_image(width_px: int = 300, height_px: int = 200, levels: int = 5, cell
     return np.clip(img, 0, 255).astype(np.uint8), truth
 
 
+def tiles_image(cols: int = 3, rows: int = 2, tile_px: int = 60, margin_px: int = 20, seed: int = 0,
+                margin_colour: tuple[int, int, int] = (255, 255, 255)) -> tuple[np.ndarray, np.ndarray]:
+    """Abutting flat colour tiles on a plain margin, no lines between them (labels 0..rows·cols-1
+    row by row from the top, -1 on the margin)."""
+    rng = np.random.default_rng(seed)
+    pal = _palette(rng, rows * cols)
+    h, w = rows * tile_px + 2 * margin_px, cols * tile_px + 2 * margin_px
+    img = np.empty((h, w, 3), np.uint8)
+    img[:] = margin_colour
+    truth = np.full((h, w), -1, np.int32)
+    for r in range(rows):
+        for c in range(cols):
+            y0, x0 = margin_px + r * tile_px, margin_px + c * tile_px
+            img[y0:y0 + tile_px, x0:x0 + tile_px] = pal[r * cols + c]
+            truth[y0:y0 + tile_px, x0:x0 + tile_px] = r * cols + c
+    return img, truth
+
+
 def png_bytes(rgb: np.ndarray) -> bytes:
     """PNG encoding of an RGB image."""
     import cv2

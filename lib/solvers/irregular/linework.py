@@ -1,0 +1,327 @@
+"""Rooms of a hand-drawn floor plan: strokes are walls, the paper between them is rooms.
+
+A photographed or scanned sketch has no colour regions for statistical region merging: dark
+wobbly strokes on off-white paper, door gaps that join every room to the next, a text label,
+paper grain. :func:`segment_sketch` reads it as a plan:
+
+1. ink: the paper's own brightness is estimated by a grey closing wider than any stroke (it
+   follows uneven light), and a pixel is ink when it is darker than its paper by more than
+   Otsu's threshold on that difference (at least 30 levels, above the grain);
+2. text and specks: ink blobs whose bounding box is under ``text_max_m`` (0.8 m) on its long
+   side are dropped (letters, dots, the bits of a label); wall strokes are longer;
+3. door gaps (Hua 2016 needs closed regions, §2.2.2): the strokes are thinned to centre lines
+   (``cv2.ximgproc.thinning``); at each stroke end the direction of its last ``0.4 m`` is
+   taken (ends within ``0.75`` stroke widths of a junction are the spurs of a crossing and are
+   left alone). Two ends facing each other (each within 40° of the other's direction) whose
+   clear gap is at most ``Program.door_m[0] + 0.3 m`` are bridged, nearest pairs first; an end
+   left over is extended along its direction until it meets ink within that gap (a door
+   beside a wall it abuts). The bridges are drawn as thick as the strokes; each one is a
+   :class:`Door` of the result, joining the regions on its two sides;
+4. rooms: the 4-connected paper between the closed strokes; the paper touching the image's
+   edge is the outside and is removed as border (-1), pockets under ``min_room_m2`` and the
+   ink are walls (``WALL``). Rooms touch across strokes and bridges (``raster.build_units``).
+
+Areas are net: the paper inside a room's strokes, counted in pixels at
+``Program.scale_m_per_px``.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from .images import ImageError
+
+TEXT_MAX_M = 0.8
+MIN_ROOM_M2 = 1.0
+FACING_DEG = 40.0
+DOOR_SLACK_M = 0.3
+
+
+@dataclass(frozen=True)
+class Door:
+    """A stroke gap closed for segmentation: ends in metres (y up), clear width (m), and the
+    regions on its two sides (-1 for the outside, the removed border)."""
+
+    start_m: tuple[float, float]
+    end_m: tuple[float, float]
+    width_m: float
+    regions: tuple[int, int]
+
+    @property
+    def centre_m(self) -> tuple[float, float]:
+        return (0.5 * (self.start_m[0] + self.end_m[0]), 0.5 * (self.start_m[1] + self.end_m[1]))
+
+
+def grey(rgb: np.ndarray) -> np.ndarray:
+    import cv2
+    return cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2GRAY)
+
+
+def ink_mask(rgb: np.ndarray, stroke_max_px: int = 25) -> np.ndarray:
+    """Bool mask of the pixels darker than their paper (step 1 of the module notes)."""
+    import cv2
+    g = cv2.medianBlur(grey(rgb), 3)
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * stroke_max_px + 1, 2 * stroke_max_px + 1))
+    paper = cv2.morphologyEx(g, cv2.MORPH_CLOSE, k, borderType=cv2.BORDER_REPLICATE)
+    diff = cv2.subtract(paper, g)
+    thr, _ = cv2.threshold(diff, 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+    return diff > max(30.0, float(thr))
+
+
+def is_line_drawing(rgb: np.ndarray) -> bool:
+    """Whether an image is dark line work on plain paper rather than colour regions.
+
+    True when ink covers 0.2–30 % of it and the rest is light (median grey above 150) and
+    unsaturated (under 5 % of it with a chroma above 40 levels).
+    """
+    small = rgb
+    h, w = rgb.shape[:2]
+    if h * w > 400_000:
+        step = int(math.ceil(math.sqrt(h * w / 400_000)))
+        small = rgb[::step, ::step]
+    ink = ink_mask(small, stroke_max_px=max(8, min(25, min(small.shape[:2]) // 20)))
+    frac = float(ink.mean())
+    if not 0.002 <= frac <= 0.30:
+        return False
+    rest = small[~ink].astype(np.int16)
+    chroma = rest.max(axis=1) - rest.min(axis=1)
+    # paper is one light, unsaturated tone: colour fills (a Mondrian's red, blue, yellow) are not
+    return bool((chroma > 40).mean() < 0.05 and np.median(rest.mean(axis=1)) > 150)
+
+
+def _skeleton(ink: np.ndarray) -> np.ndarray:
+    import cv2
+    return cv2.ximgproc.thinning(ink.astype(np.uint8) * 255, thinningType=cv2.ximgproc.THINNING_GUOHALL) > 0
+
+
+_NB = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
+
+
+def stroke_ends(skel: np.ndarray, walk_px: int, spur_px: int) -> list[tuple[int, int, float, float]]:
+    """Ends of the centre lines: (row, col, d_row, d_col), the unit direction pointing out of
+    the stroke, estimated over its last ``walk_px`` pixels; spurs shorter than ``spur_px``
+    before a junction are skipped."""
+    import cv2
+    sk = skel.astype(np.uint8)
+    deg = cv2.filter2D(sk, -1, np.ones((3, 3), np.float32), borderType=cv2.BORDER_CONSTANT) - sk
+    deg = np.where(sk > 0, deg, 0)
+    h, w = sk.shape
+    out = []
+    for r, c in zip(*np.nonzero((deg == 1) & (sk > 0))):
+        path = [(int(r), int(c))]
+        seen = {path[0]}
+        cur = path[0]
+        junction = False
+        while len(path) <= walk_px:
+            nxt = None
+            for dr, dc in _NB:
+                rr, cc = cur[0] + dr, cur[1] + dc
+                if 0 <= rr < h and 0 <= cc < w and sk[rr, cc] and (rr, cc) not in seen:
+                    nxt = (rr, cc)
+                    break
+            if nxt is None:
+                break
+            if deg[nxt] >= 3:
+                junction = True
+                break
+            seen.add(nxt)
+            path.append(nxt)
+            cur = nxt
+        if junction and len(path) < spur_px:
+            continue  # the spur a thinned crossing or overshoot leaves
+        if len(path) < 3:
+            continue
+        dr, dc = path[0][0] - path[-1][0], path[0][1] - path[-1][1]
+        n = math.hypot(dr, dc)
+        if n == 0:
+            continue
+        out.append((int(r), int(c), dr / n, dc / n))
+    return out
+
+
+def close_gaps(ink: np.ndarray, max_gap_px: float, stroke_px: float, walk_px: int,
+               facing_deg: float = FACING_DEG) -> tuple[np.ndarray, list[tuple[tuple[float, float], tuple[float, float], float]]]:
+    """Bridge the door gaps of the strokes (step 3 of the module notes).
+
+    Returns
+    -------
+    (closed, bridges)
+        The ink with the bridges drawn in, and each bridge as ((row, col), (row, col), clear
+        gap in px).
+    """
+    import cv2
+    skel = _skeleton(ink)
+    ends = stroke_ends(skel, walk_px=walk_px, spur_px=int(math.ceil(0.75 * stroke_px)) + 2)
+    cos_f = math.cos(math.radians(facing_deg))
+    reach = max_gap_px + stroke_px  # centre-line ends sit about half a stroke inside the ink
+    cands = []
+    for i in range(len(ends)):
+        ri, ci, di_r, di_c = ends[i]
+        for j in range(i + 1, len(ends)):
+            rj, cj, dj_r, dj_c = ends[j]
+            vr, vc = rj - ri, cj - ci
+            d = math.hypot(vr, vc)
+            if d < 1 or d > reach:
+                continue
+            if (di_r * vr + di_c * vc) / d >= cos_f and -(dj_r * vr + dj_c * vc) / d >= cos_f:
+                cands.append((d, i, j))
+    cands.sort()
+    used = set()
+    bridges = []
+    for d, i, j in cands:
+        if i in used or j in used:
+            continue
+        used.update((i, j))
+        bridges.append(((float(ends[i][0]), float(ends[i][1])), (float(ends[j][0]), float(ends[j][1])),
+                        max(0.0, d - stroke_px)))
+    h, w = ink.shape
+    for k, (r, c, dr, dc) in enumerate(ends):
+        if k in used:
+            continue
+        # leave the own stroke, then look for ink ahead within the gap
+        t, inside = 1.0, True
+        hit = None
+        while t <= reach:
+            rr, cc = int(round(r + dr * t)), int(round(c + dc * t))
+            if not (0 <= rr < h and 0 <= cc < w):
+                break
+            if inside:
+                inside = bool(ink[rr, cc])
+                start_t = t
+            elif ink[rr, cc]:
+                hit = (float(rr), float(cc))
+                break
+            t += 0.5
+        if hit is not None and not inside:
+            clear = t - start_t
+            if clear <= max_gap_px:
+                bridges.append(((float(r), float(c)), hit, clear))
+    closed = ink.astype(np.uint8).copy()
+    thick = max(1, int(round(stroke_px)))
+    for (r0, c0), (r1, c1), _ in bridges:
+        cv2.line(closed, (int(round(c0)), int(round(r0))), (int(round(c1)), int(round(r1))), 1, thickness=thick)
+    return closed > 0, bridges
+
+
+def stroke_width_px(ink: np.ndarray, skel: Optional[np.ndarray] = None) -> float:
+    """Median stroke width: twice the distance from the centre line to the paper, px."""
+    import cv2
+    if skel is None:
+        skel = _skeleton(ink)
+    if not skel.any():
+        return 1.0
+    d = cv2.distanceTransform(ink.astype(np.uint8), cv2.DIST_L2, 3)
+    return float(max(1.0, 2.0 * np.median(d[skel]) - 1.0))
+
+
+def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float] = None,
+                   door_m: Optional[float] = None, regions: int = 500, smooth_px: float = 1.5,
+                   max_pixels: Optional[int] = None, text_max_m: float = TEXT_MAX_M,
+                   min_room_m2: float = MIN_ROOM_M2):
+    """Rooms of a hand-drawn plan (see the module notes).
+
+    Parameters
+    ----------
+    rgb : numpy.ndarray
+        H x W x 3 uint8 RGB image.
+    program : Program, optional
+        Gives the scale (``scale_m_per_px``) and the door width (``door_m[0]``); the explicit
+        arguments below win when given.
+    scale_m_per_px : float, optional
+        Size of one input pixel, m (default 0.05 without a program).
+    door_m : float, optional
+        Door width, m; gaps up to ``door_m + 0.3`` m are closed (default 0.9).
+    regions : int
+        Largest number of rooms kept (the largest first).
+    smooth_px : float
+        Outline smoothing (Fig. 9), pixels.
+    max_pixels : int, optional
+        Larger images are downscaled to this many pixels first (default 600 x 400 x 4: strokes
+        must stay a few pixels wide).
+    text_max_m : float
+        Ink blobs smaller than this on their long side are text or specks, m.
+    min_room_m2 : float
+        Smaller enclosed paper is a pocket between strokes, not a room, m².
+
+    Returns
+    -------
+    SegmentResult
+        ``method = "sketch"``; ``doors`` lists the closed gaps.
+    """
+    import cv2
+    from .segment import DEFAULT_MAX_PIXELS, WALL, Region, SegmentResult, mask_polygon, working_image
+
+    t0 = time.perf_counter()
+    if not isinstance(rgb, np.ndarray) or rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
+        raise ImageError("expected an RGB image (height x width x 3, 8 bits a channel)")
+    if rgb.shape[0] < 8 or rgb.shape[1] < 8:
+        raise ImageError(f"the image is too small to segment ({rgb.shape[1]} x {rgb.shape[0]} px; at least 8 x 8)")
+    scale_in = scale_m_per_px if scale_m_per_px is not None else (program.scale_m_per_px if program else 0.05)
+    door = door_m if door_m is not None else (program.door_m[0] if program else 0.9)
+    if not (scale_in > 0 and math.isfinite(scale_in)):
+        raise ValueError(f"expected a positive scale in m per pixel, got {scale_in!r}")
+    if not (door > 0 and math.isfinite(door)):
+        raise ValueError(f"expected a positive door width in m, got {door!r}")
+    img, scale = working_image(rgb, scale_in, max_pixels or 4 * DEFAULT_MAX_PIXELS)
+    h, w = img.shape[:2]
+    ink = ink_mask(img, stroke_max_px=int(max(8, min(40, round(0.6 / scale)))))
+    ink = cv2.morphologyEx(ink.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)) > 0
+    # text and specks: blobs short on their long side
+    n, cc, stats, _ = cv2.connectedComponentsWithStats(ink.astype(np.uint8), connectivity=8)
+    long_side = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]) * scale
+    keep = long_side >= text_max_m
+    keep[0] = False
+    ink = keep[cc]
+    skel = _skeleton(ink)
+    stroke = stroke_width_px(ink, skel)
+    closed, bridges = close_gaps(ink, max_gap_px=(door + DOOR_SLACK_M) / scale, stroke_px=stroke,
+                                 walk_px=int(max(6, round(0.4 / scale))))
+    free = (~closed).astype(np.uint8)
+    n, lab = cv2.connectedComponents(free, connectivity=4)
+    lab = lab.astype(np.int32) - 1  # -1 on ink
+    border = np.unique(np.concatenate([lab[0], lab[-1], lab[:, 0], lab[:, -1]]))
+    sizes = np.bincount(lab[lab >= 0].ravel(), minlength=n - 1)
+    room = sizes * scale * scale >= min_room_m2
+    room[border[border >= 0]] = False
+    order = [int(i) for i in np.argsort(-sizes, kind="stable") if room[i]][:int(regions)]
+    # rooms in raster order of their first pixel, like the colour segmentations
+    first = {i: int(np.argmax((lab == i).ravel())) for i in order}
+    order.sort(key=lambda i: first[i])
+    remap = np.full(n, WALL, np.int32)  # index n-1 + 1: the ink's -1 maps to the last entry
+    remap[border[border >= 0]] = -1
+    for new, old in enumerate(order):
+        remap[old] = new
+    out = np.where(lab >= 0, remap[np.maximum(lab, 0)], WALL).astype(np.int32)
+    regs = []
+    pix = img.reshape(-1, 3).astype(np.float64)
+    for i in range(len(order)):
+        mask = out == i
+        poly = mask_polygon(mask, scale, smooth_px)
+        from shapely.geometry import Polygon
+        poly = poly if poly is not None else Polygon()
+        cnt = int(mask.sum())
+        mean = tuple(float(v) for v in pix[mask.ravel()].mean(axis=0))
+        regs.append(Region(i, poly, cnt * scale * scale, cnt, mean))  # type: ignore[arg-type]
+    doors = []
+    for (r0, c0), (r1, c1), clear in bridges:
+        seg = np.zeros((h, w), np.uint8)
+        cv2.line(seg, (int(round(c0)), int(round(r0))), (int(round(c1)), int(round(r1))), 1,
+                 thickness=max(1, int(round(stroke))) + 4)
+        near = out[(seg > 0)]
+        near = near[near != WALL]
+        vals, counts = np.unique(near, return_counts=True)
+        sides = [int(v) for v in vals[np.argsort(-counts)][:2]]
+        while len(sides) < 2:
+            sides.append(-1)
+        a, b = sorted(sides, key=lambda v: (v < 0, v))
+        doors.append(Door(((c0 + 0.5) * scale, (h - r0 - 0.5) * scale), ((c1 + 0.5) * scale, (h - r1 - 0.5) * scale),
+                          float(clear * scale), (a, b)))
+    out.setflags(write=False)
+    img = img.copy() if img is rgb else img
+    img.setflags(write=False)
+    return SegmentResult(out, tuple(regs), float(scale), "sketch", time.perf_counter() - t0, img,
+                         doors=tuple(doors))
