@@ -324,4 +324,4 @@ def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float
     img = img.copy() if img is rgb else img
     img.setflags(write=False)
     return SegmentResult(out, tuple(regs), float(scale), "sketch", time.perf_counter() - t0, img,
-                         doors=tuple(doors))
+                         doors=tuple(doors), input_scale_m_per_px=float(scale_in))

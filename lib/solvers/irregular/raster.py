@@ -773,6 +773,32 @@ def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int,
     return assign, t_err, g_sum, best_valid, best_any, done, stopped
 
 
+def door_contacts(units: Units, doors: tuple) -> dict[tuple[int, int], float]:
+    """{(u, v): width_m} for units on the two sides of a drawn door of a sketch.
+
+    A unit is on a door's side when it belongs to one of the door's regions and its outline
+    comes within half the widest wall (``wall_gap_m``) plus two pixels of the door's line: a
+    split part away from the door does not get it.
+    """
+    from shapely.geometry import LineString
+    out: dict[tuple[int, int], float] = {}
+    reach = 0.5 * units.wall_gap_m + 2.0 * units.scale_m_per_px
+    for d in doors:
+        a, b = d.regions
+        if a < 0 or b < 0:
+            continue
+        line = LineString([d.start_m, d.end_m])
+        sides = []
+        for r in (a, b):
+            sides.append([u for u in np.nonzero(units.region == r)[0].tolist()
+                          if units.polygon(u).distance(line) <= reach])
+        for u in sides[0]:
+            for v in sides[1]:
+                w = max(out.get((u, v), 0.0), float(d.width_m))
+                out[(u, v)] = out[(v, u)] = w
+    return out
+
+
 def _complements(units: Units) -> np.ndarray:
     """The other part of each split part's split (-1 for whole regions)."""
     out = np.full(units.count, -1, np.int64)
@@ -908,6 +934,11 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     check_program_graph(program)
     names, edges = program_graph(program)
     n = len(names)
+    # the program's scale is the scale: regions found at another one are rescaled
+    if seg.input_scale_m_per_px and not math.isclose(seg.input_scale_m_per_px, program.scale_m_per_px, rel_tol=1e-9):
+        seg = seg.at_scale(program.scale_m_per_px)
+        if units is not None and not math.isclose(units.scale_m_per_px, seg.scale_m_per_px, rel_tol=1e-9):
+            units = None
     m = len(seg.regions)
     if m == 0:
         raise ValueError("the image gives no regions inside its border; try another image or more regions")
@@ -922,6 +953,9 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
                          f"raise the region count or use another image")
     door = program.door_m[0]
     adj = units.adjacency(door)
+    door_uv = door_contacts(units, seg.doors)
+    for (u, v) in door_uv:
+        adj[u, v] = True
     deg_p = np.bincount(np.array(edges, np.int64).ravel(), minlength=n) if edges else np.zeros(n, int)
     need = int(deg_p.max(initial=0))
     # a unit's capacity is at most its number of neighbours: look at the best-connected first
@@ -1036,16 +1070,13 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
                                     (a_m2 - float(areas[i])) / float(areas[i])))
         contacts = connection_contacts({r.name: r.polygon for r in rooms}, program, max_gap_m=units.wall_gap_m,
                                        tol_m=2.0 * units.scale_m_per_px)
-        t_poly = sum(1 for c in contacts if c[2] < door)
         through = ()
         if seg.doors:
-            region_of = {r.name: r.region for r in rooms}
-            widths = {}
-            for d in seg.doors:
-                key2 = frozenset(d.regions)
-                widths[key2] = max(widths.get(key2, 0.0), d.width_m)
-            through = tuple((a, b, float(widths.get(frozenset((region_of[a], region_of[b])), 0.0)))
-                            for a, b in program.adjacency)
+            unit_of = {r.name: r.unit for r in rooms}
+            through = tuple((a, b, float(door_uv.get((unit_of[a], unit_of[b]), 0.0))) for a, b in program.adjacency)
+            # a drawn door between two rooms is a connection a person sees, whatever the wall beside it
+            contacts = tuple((a, b, max(c, door) if w > 0 else c) for (a, b, c), (_, _, w) in zip(contacts, through))
+        t_poly = sum(1 for c in contacts if c[2] < door)
         return RasterLayout(tuple(rooms), t_poly, float(sum(g_l[u][i] for i, u in enumerate(assign))),
                             iters, seed + run, contacts, float(door), through)
 

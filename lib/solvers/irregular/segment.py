@@ -94,6 +94,32 @@ class SegmentResult:
     image: np.ndarray  # the working RGB image (after downscaling), for display
     doors: tuple = ()  # closed stroke gaps of a sketch (:class:`.linework.Door`)
     notes: tuple[str, ...] = ()  # plain sentences about choices made (e.g. read as a sketch)
+    input_scale_m_per_px: float = 0.0  # the scale of the input image's pixels (0: not recorded)
+
+    def at_scale(self, input_scale_m_per_px: float) -> "SegmentResult":
+        """The same regions at another input scale: outlines, areas and doors rescaled (m).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> img = np.full((40, 60, 3), 250, np.uint8); img[10:30, 10:50] = (200, 40, 40)
+        >>> seg = segment_image(img, regions=3, scale_m_per_px=0.05)
+        >>> round(seg.regions[0].area_m2, 2), round(seg.at_scale(0.1).regions[0].area_m2, 2)
+        (2.0, 8.0)
+        """
+        from shapely import affinity
+        if not (input_scale_m_per_px > 0 and math.isfinite(input_scale_m_per_px)):
+            raise ValueError(f"expected a positive scale in m per pixel, got {input_scale_m_per_px!r}")
+        base = self.input_scale_m_per_px or self.scale_m_per_px
+        f = input_scale_m_per_px / base
+        if f == 1.0:
+            return self
+        regs = tuple(replace(r, polygon=affinity.scale(r.polygon, f, f, origin=(0, 0)), area_m2=r.area_m2 * f * f)
+                     for r in self.regions)
+        doors = tuple(replace(d, start_m=(d.start_m[0] * f, d.start_m[1] * f), end_m=(d.end_m[0] * f, d.end_m[1] * f),
+                              width_m=d.width_m * f) for d in self.doors)
+        return replace(self, regions=regs, doors=doors, scale_m_per_px=self.scale_m_per_px * f,
+                       input_scale_m_per_px=input_scale_m_per_px)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -441,7 +467,8 @@ def refine_edges(labels: np.ndarray, rgb: np.ndarray, radius_px: int = 2) -> np.
 
 def compact_labels(labels: np.ndarray, radius_px: int = 2, keep: Optional[np.ndarray] = None) -> np.ndarray:
     """Cut the tendrils off regions: what a disc of ``2 radius_px + 1`` px cannot sweep inside a
-    region, and every blob of it but the largest, goes to the nearest pixel that stays.
+    region, and every blob of it but the largest, goes to the nearest pixel that stays (pixels
+    within ``radius_px`` of the swept core stay: the corners the opening rounds off).
 
     A blurred colour edge leaves a strip of intermediate colours one or two pixels wide; SRM
     joins such strips to whichever neighbour passes its predicate first, so one region can run
@@ -465,14 +492,14 @@ def compact_labels(labels: np.ndarray, radius_px: int = 2, keep: Optional[np.nda
 
     Examples
     --------
-    A 1-pixel tendril of region 0 into region 1 goes to region 1 (the notch it leaves at its
-    root, 1 px deep, to region 0):
+    A 1-pixel tendril of region 0 running 7 px into region 1 goes to region 1 but for its root
+    (within ``radius_px`` + 1/2 of region 0's core):
 
     >>> import numpy as np
     >>> lab = np.zeros((12, 20), np.int32); lab[:, 10:] = 1; lab[6, 10:17] = 0
     >>> out = compact_labels(lab)
-    >>> bool((out[:, 11:] == 1).all()), bool((out[:, :10] == 0).all())
-    (True, True)
+    >>> out[6, 8:18].tolist(), bool((out[:, :10] == 0).all())
+    ([0, 0, 0, 0, 0, 1, 1, 1, 1, 1], True)
     """
     import cv2
     from scipy import ndimage
@@ -501,7 +528,9 @@ def compact_labels(labels: np.ndarray, radius_px: int = 2, keep: Optional[np.nda
         n, cc, stats, _ = cv2.connectedComponentsWithStats(core.astype(np.uint8), connectivity=4)
         if n > 2:
             core = cc == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-        stays[r0:r1, c0:c1] |= core
+        # the opening also rounds the region's corners: pixels that close to the core stay
+        near = cv2.distanceTransform((~core).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE) <= radius_px + 0.5
+        stays[r0:r1, c0:c1] |= m & near
     if stays.all() or not stays.any():
         return _relabel_raster_order(labels.astype(np.int32))
     _, (ir, ic) = ndimage.distance_transform_edt(~stays, return_indices=True)
@@ -666,7 +695,7 @@ def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: Optional[f
     raw = statistical_region_merging(pre, q=q) if method == "srm" else graph_segmentation(pre, min_size_px=min_region_px)
     labels = merge_regions(raw, pre, max_interior=int(regions), min_region_px=int(min_region_px))
     # regions a person sees: no tendrils along the edges of others (drawn lines left as they are)
-    labels = refine_edges(labels, cv2.medianBlur(img, 3), radius_px=max(2, int(math.ceil(2 * blur_px))))
+    labels = refine_edges(labels, img, radius_px=max(2, int(math.ceil(2 * blur_px))))
     labels = compact_labels(labels, radius_px=2, keep=region_thickness_px(labels) * scale < wall_max_m)
     if remove_border:
         border = unique_values(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
@@ -705,4 +734,5 @@ def segment_image(rgb: np.ndarray, regions: int = 20, scale_m_per_px: Optional[f
     out.setflags(write=False)  # results are values: a view must not edit them in place
     img = img.copy() if img is rgb else img
     img.setflags(write=False)
-    return SegmentResult(out, tuple(regs), float(scale), method, time.perf_counter() - t0, img)
+    return SegmentResult(out, tuple(regs), float(scale), method, time.perf_counter() - t0, img,
+                         input_scale_m_per_px=float(scale_m_per_px))

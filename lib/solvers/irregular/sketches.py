@@ -39,6 +39,7 @@ class Sketch:
     rooms: tuple[SketchRoom, ...]
     doors: tuple[SketchDoor, ...]
     stroke_m: float
+    walls: np.ndarray  # H x W bool: the wall strokes as drawn (not the label or the specks)
 
     def program_dict(self, name: str = "Sketched plan") -> dict:
         """A program whose rooms are the sketch's (its net areas) and whose connections are its doors."""
@@ -167,4 +168,5 @@ def sketch_image(seed: int = 0, scale_m_per_px: float = 0.025, door_m: float = 1
     rooms = tuple(SketchRoom(r.name, shift(r.cell_m), r.area_m2) for r in rooms)
     doors = tuple(SketchDoor(d.rooms, (d.centre_m[0] + margin_m, d.centre_m[1] + margin_m), d.width_m) for d in doors)
     rgb.setflags(write=False)
-    return Sketch(rgb, s, rooms, doors, stroke_px * s)
+    walls.setflags(write=False)
+    return Sketch(rgb, s, rooms, doors, stroke_px * s, walls)

@@ -9,15 +9,16 @@ Choices
 -------
 * Rooms drawn on either side of a wall line or a closed door gap do not touch: a strip as wide
   as the wall lies between them. Two polygons are taken to share the part of the boundary of
-  each that lies within ``g + 2 tol`` of the other, g their smallest distance (the wall's
-  thickness, 0 for abutting regions) and tol two working pixels (a wobbly stroke is a pixel or
-  two thicker in places). The contact is the shorter of the two parts less 4 tol, the stretch of
-  the edges running away from the shared edge that its two ends bring in (exact for abutting
-  rectangles). Polygons further apart
+  each that lies within ``g + tol`` of the other, g their smallest distance (the wall's
+  thickness, 0 for abutting regions) and tol the larger of two working pixels and g (a
+  hand-drawn stroke is a pixel or two thicker in places than where it is thinnest). The edges running away from each end of the shared edge add a stretch
+  proportional to the slack, so the length within ``g + 2 tol`` is measured too and the end
+  effect extrapolated away: ``2 L(g + tol) - L(g + 2 tol)`` (exact for rectangles, abutting or
+  a wall apart). The contact is the shorter of the two sides' values. Polygons further apart
   than ``max_gap_m`` (wider than any drawn wall, e.g. across the removed background) never
   touch.
-* A corner touch then counts 0 for abutting regions and under 0.1 m across a cross of
-  0.2–0.3 m walls at 0.05 m a pixel, far below any door.
+* A corner touch then counts 0 for abutting regions and about 0.2 times the wall thickness
+  across a cross of walls, far below any door.
 """
 from __future__ import annotations
 
@@ -62,13 +63,23 @@ def shared_edge_m(p: Polygon, q: Polygon, max_gap_m: float = DEFAULT_MAX_GAP_M, 
     g = float(p.distance(q))
     if g > max_gap_m:
         return 0.0
-    reach = g + 2.0 * tol_m
-    a = p.exterior.intersection(q.buffer(reach, quad_segs=2)).length
-    if a == 0.0:
+    # a drawn wall is thicker in places than where it is thinnest: the slack grows with it
+    tol_m = max(tol_m, g)
+
+    def along(x: Polygon, y: Polygon) -> float:
+        # the boundary of x within g + 2 tol and within g + tol of y; the edges running away
+        # from each end of the shared edge add in proportion to the slack, so 2 L(tol) - L(2 tol)
+        # is the shared edge with that end effect extrapolated away
+        far = x.exterior.intersection(y.buffer(g + 2.0 * tol_m, quad_segs=2)).length
+        if far == 0.0:
+            return 0.0
+        near = x.exterior.intersection(y.buffer(g + tol_m, quad_segs=2)).length
+        return 2.0 * near - far
+
+    a = along(p, q)
+    if a <= 0.0:
         return 0.0
-    b = q.exterior.intersection(p.buffer(reach, quad_segs=2)).length
-    # each end of a shared edge adds about 2 tol of the edges running away from it
-    return float(max(0.0, min(a, b) - 4.0 * tol_m))
+    return float(max(0.0, min(a, along(q, p))))
 
 
 def connection_contacts(polygons: Mapping[str, Polygon], program: Program, max_gap_m: float = DEFAULT_MAX_GAP_M,
