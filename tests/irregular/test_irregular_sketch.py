@@ -128,3 +128,21 @@ def test_a_blank_page_gives_no_rooms_and_a_plain_message():
     prog = Program.from_dict({"schema": 1, "type": "program", "rooms": [{"name": "A", "area_m2": 9}]})
     with pytest.raises(ValueError, match="no regions"):
         synthesize_raster(seg, prog)
+
+
+def test_the_example_sketch_is_the_generated_one_and_its_program_fits():
+    """examples/images/05_sketch.png is sketch_image(0); with examples/irregular/07_program_sketch.json
+    every room lands on its sketched room and every connection goes through a drawn door."""
+    import pathlib
+
+    from lib.solvers.irregular import load_image
+    root = pathlib.Path(__file__).resolve().parents[2]
+    rgb = load_image(root / "examples" / "images" / "05_sketch.png")
+    sk = sketch_image(0)
+    assert np.array_equal(rgb, sk.rgb)
+    prog = Program.from_json((root / "examples" / "irregular" / "07_program_sketch.json").read_text())
+    assert prog.scale_m_per_px == sk.scale_m_per_px
+    res = synthesize_raster(segment_image(rgb, regions=12, program=prog), prog, seed=0)
+    assert res.status == "ok"
+    assert {r.name: room_at(sk, r.polygon).name for r in res.best.rooms} == {r.name: r.name for r in res.best.rooms}
+    assert all(w > 0.8 for _, _, w in res.best.doors)

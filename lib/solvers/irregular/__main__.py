@@ -19,7 +19,6 @@ from lib.model import DocumentError, Program
 from lib.model._read import parse_json
 
 from . import ImageError, load_image, match_graphs, segment_image, synthesize_raster, synthesize_vector
-from .raster import build_units
 from .vector import ComponentSet
 
 
@@ -63,7 +62,13 @@ def cmd_segment(args) -> dict:
     return {"regions": [{"index": r.index, "area_m2": _num(r.area_m2, 3), "pixels": r.pixels,
                          "polygon": _coords(r.polygon)} for r in seg.regions],
             "scale_m_per_px": seg.scale_m_per_px, "width_px": int(seg.labels.shape[1]),
-            "height_px": int(seg.labels.shape[0]), "method": seg.method, "seconds": _num(seg.seconds)}
+            "height_px": int(seg.labels.shape[0]), "method": seg.method, "seconds": _num(seg.seconds),
+            "doors": [_door_json(d) for d in seg.doors], "notes": list(seg.notes)}
+
+
+def _door_json(d) -> dict:
+    return {"start_m": [_num(v, 3) for v in d.start_m], "end_m": [_num(v, 3) for v in d.end_m],
+            "width_m": _num(d.width_m, 3), "regions": list(d.regions)}
 
 
 def _layout_json(lay) -> dict:
@@ -72,23 +77,26 @@ def _layout_json(lay) -> dict:
                        "area_error": _num(r.area_error), "cost": _num(r.cost), "shape_cost": _num(r.shape_cost),
                        "polygon": _coords(r.polygon)} for r in lay.rooms],
             "topology_error": lay.topology_error, "geometric_cost": _num(lay.geometric_cost),
-            "shape_cost": _num(lay.shape_cost), "mean_area_error": _num(lay.mean_area_error), "seed": lay.seed}
+            "shape_cost": _num(lay.shape_cost), "mean_area_error": _num(lay.mean_area_error), "seed": lay.seed,
+            "contacts": [{"rooms": [a, b], "shared_m": _num(c, 3)} for a, b, c in lay.contacts],
+            "doors": [{"rooms": [a, b], "width_m": _num(w, 3)} for a, b, w in lay.doors]}
 
 
 def cmd_raster(args) -> dict:
     program = _program(args.program)
     img = load_image(args.image)
     regions = args.regions or max(3, int(round(2.5 * len(program.rooms))))
-    seg = segment_image(img, regions=regions, scale_m_per_px=program.scale_m_per_px, method=args.method)
+    seg = segment_image(img, regions=regions, program=program, method=args.method)
     res = synthesize_raster(seg, program, seed=args.seed, iterations=args.iterations, results=args.results,
-                            units=build_units(seg), time_limit_s=args.time_limit)
+                            time_limit_s=args.time_limit)
     out = {"status": res.status}
     if res.best is not None:
         out.update(_layout_json(res.best))
     else:
         out.update({"rooms": [], "topology_error": None, "geometric_cost": None})
     out.update({"iterations": res.iterations, "seconds": _num(res.seconds + seg.seconds),
-                "regions": len(seg.regions), "results": [_layout_json(lay) for lay in res.layouts[1:]]})
+                "regions": len(seg.regions), "method": seg.method, "notes": list(seg.notes),
+                "results": [_layout_json(lay) for lay in res.layouts[1:]]})
     return out
 
 
@@ -152,12 +160,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--time-limit", type=_positive_float, default=20.0)
     r.add_argument("--regions", type=_positive_int, default=None)
     r.add_argument("--results", type=_positive_int, default=4)
-    r.add_argument("--method", choices=("srm", "graph"), default="srm")
+    r.add_argument("--method", choices=("srm", "graph", "sketch"), default="srm",
+                   help="a hand-drawn plan is read as one whatever the method")
     s = sub.add_parser("segment", help="image -> regions")
     s.add_argument("image")
     s.add_argument("--regions", type=_positive_int, default=20)
     s.add_argument("--scale", type=_positive_float, default=0.05, help="metres per pixel")
-    s.add_argument("--method", choices=("srm", "graph"), default="srm")
+    s.add_argument("--method", choices=("srm", "graph", "sketch"), default="srm",
+                   help="a hand-drawn plan is read as one whatever the method")
     m = sub.add_parser("match", help="graduated-assignment subgraph matching")
     m.add_argument("graphs")
     m.add_argument("--seed", type=int, default=0)
