@@ -241,9 +241,96 @@ def bench_vector():
           f"(before the steered walk, seeds 0-9: ok in 6 of 10, mean m/A 0.83)")
 
 
+def _tiles_program(scale):
+    return Program.from_dict({"schema": 1, "type": "program", "scale_m_per_px": scale,
+                              "rooms": [{"name": n, "area_m2": 9.0} for n in "ABCD"],
+                              "adjacency": [["A", "B"], ["B", "C"], ["C", "D"], ["D", "A"]]})
+
+
+def bench_tiles():
+    """Six abutting tiles (3 x 2, no lines, white margin): regions against the true rectangles and
+    the 4-cycle's topology recounted from the returned outlines."""
+    from shapely.geometry import box
+    from lib.solvers.irregular.synthetic import tiles_image
+    from lib.solvers.irregular.topology import shared_edge_m
+    s = 0.05
+    img, truth = tiles_image()
+    H = truth.shape[0]
+    rects = []
+    for k in range(6):
+        rows, cols = np.nonzero(truth == k)
+        rects.append(box(cols.min() * s, (H - rows.max() - 1) * s, (cols.max() + 1) * s, (H - rows.min()) * s))
+    prog = _tiles_program(s)
+    rows = []
+    for method in ("srm", "graph"):
+        t = time.perf_counter()
+        seg = segment_image(img, regions=12, program=prog, method=method)
+        t_seg = time.perf_counter() - t
+        worst = max(min(r.polygon.hausdorff_distance(rc) for r in seg.regions) for rc in rects) / s
+        area_err = max(abs(max(r.polygon.intersection(rc).area for r in seg.regions) - rc.area) / rc.area
+                       for rc in rects)
+        t = time.perf_counter()
+        res = synthesize_raster(seg, prog, seed=0)
+        t_syn = time.perf_counter() - t
+        # topology recounted independently on the returned outlines (corner touches count 0)
+        recount = [sum(1 for a, b in prog.adjacency
+                       if shared_edge_m(*(next(r.polygon for r in lay.rooms if r.name == n) for n in (a, b)),
+                                        tol_m=2 * s) < prog.door_m[0]) for lay in res.layouts]
+        rows.append((method, len(seg.regions), f"{worst:.1f}", f"{100 * area_err:.1f}%", res.status,
+                     ",".join(str(lay.topology_error) for lay in res.layouts), ",".join(map(str, recount)),
+                     f"{t_seg:.2f}", f"{t_syn:.2f}"))
+    table("Six abutting tiles, 220 x 160 px (before: tendrils, one region spanning four tiles, a 4-cycle "
+          "reported T = 0 with two corner-only contacts)",
+          ["method", "regions", "worst Hausdorff px", "worst area err", "status", "T reported", "T recounted",
+           "segment s", "synthesis s"], rows)
+
+
+def bench_sketches():
+    """Generated hand-drawn plans (wobbly strokes, 1 m door gaps, a label, specks): rooms found,
+    area errors per room against the drawn net areas, doors, topology from the returned outlines."""
+    from lib.solvers.irregular.sketches import sketch_image
+    rows, per_room = [], {}
+    for seed in range(5):
+        sk = sketch_image(seed)
+        prog = Program.from_dict(sk.program_dict())
+        for method in ("srm", "graph"):
+            t = time.perf_counter()
+            seg = segment_image(np.array(sk.rgb), regions=12, program=prog, method=method)
+            t_seg = time.perf_counter() - t
+            t = time.perf_counter()
+            res = synthesize_raster(seg, prog, seed=0)
+            t_syn = time.perf_counter() - t
+            lay = res.best
+            on_room, errs = 0, []
+            for r in lay.rooms:
+                p = r.polygon.representative_point()
+                room = next((x for x in sk.rooms if x.cell_m[0] < p.x < x.cell_m[2] and x.cell_m[1] < p.y < x.cell_m[3]),
+                            None)
+                if room is not None and room.name == r.name:
+                    on_room += 1
+                    e = (r.area_m2 - room.area_m2) / room.area_m2
+                    errs.append(e)
+                    if method == "srm":
+                        per_room.setdefault(r.name, []).append(e)
+            via = sum(1 for _, _, w in lay.doors if w > 0)
+            rows.append((seed, method, seg.method, f"{len(seg.regions)}/{len(sk.rooms)}", f"{len(seg.doors)}/{len(sk.doors)}",
+                         res.status, lay.topology_error, f"{via}/{len(prog.adjacency)}", f"{on_room}/{len(sk.rooms)}",
+                         f"{100 * max(abs(e) for e in errs):.1f}%" if errs else "-", f"{t_seg:.2f}", f"{t_syn:.2f}"))
+    table("Hand-drawn plans, about 530 x 400 px at 0.025 m a pixel (before: 0 regions with SRM and Graph, the "
+          "entrance gap joined every room to the outside paper; the issue's sketch: SRM 1 region, Graph a 71 m² "
+          "'Corridor' of strokes)",
+          ["seed", "asked", "read as", "rooms", "doors", "status", "T (outlines)", "via doors", "on its room",
+           "worst area err", "segment s", "synthesis s"], rows)
+    table("Sketch area error per room, SRM asked, seeds 0-4 (actual against the drawn net area)",
+          ["room", "mean", "worst"],
+          [(n, f"{100 * statistics.mean(v):+.1f}%", f"{100 * max(v, key=abs):+.1f}%") for n, v in per_room.items()])
+
+
 if __name__ == "__main__":
     t0 = time.perf_counter()
     bench_upload_safety()
+    bench_tiles()
+    bench_sketches()
     bench_segmentation()
     bench_annealing()
     bench_room_sizes()

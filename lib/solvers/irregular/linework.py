@@ -159,16 +159,19 @@ def close_gaps(ink: np.ndarray, max_gap_px: float, stroke_px: float, walk_px: in
     cos_f = math.cos(math.radians(facing_deg))
     reach = max_gap_px + stroke_px  # centre-line ends sit about half a stroke inside the ink
     cands = []
-    for i in range(len(ends)):
-        ri, ci, di_r, di_c = ends[i]
-        for j in range(i + 1, len(ends)):
+    if ends:
+        from scipy.spatial import cKDTree
+        # only pairs within reach (a noisy photograph has thousands of ends: no all-pairs loop)
+        pairs = cKDTree(np.array([(e[0], e[1]) for e in ends], float)).query_pairs(reach, output_type="ndarray")
+        for i, j in pairs.tolist():
+            ri, ci, di_r, di_c = ends[i]
             rj, cj, dj_r, dj_c = ends[j]
             vr, vc = rj - ri, cj - ci
             d = math.hypot(vr, vc)
-            if d < 1 or d > reach:
+            if d < 1:
                 continue
             if (di_r * vr + di_c * vc) / d >= cos_f and -(dj_r * vr + dj_c * vc) / d >= cos_f:
-                cands.append((d, i, j))
+                cands.append((d, min(i, j), max(i, j)))
     cands.sort()
     used = set()
     bridges = []

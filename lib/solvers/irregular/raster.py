@@ -66,8 +66,15 @@ Choices where the paper leaves details open
   those, 37 of 40 and 75 of 80 (``benchmarks/irregular.py``).
 * T (eq. 1) counts each required connection once (the sum over ordered pairs would count it
   twice and only rescale W_t).
-* Adjacency: two units are adjacent when their contact is at least a door wide
-  (``Program.door_m[0]``). Contact is measured on the pixel grid as the mean of the crack
+* Adjacency is what the returned outlines show: two units are adjacent when their smoothed
+  outlines (Fig. 9) share an edge at least a door wide (``Program.door_m[0]``), measured by
+  :func:`.topology.shared_edge_m` (a corner touch counts 0), or when a sketch's drawn door
+  joins them (:func:`door_contacts`). Every returned layout's topology error, contacts and
+  areas are recounted on its outlines; a layout that the raster said was valid and its
+  outlines do not confirm is not returned as valid. The pixel contact below only says which
+  pairs can touch: pairs at 1.8 doors or more are taken as adjacent, pairs under 0.6 doors as
+  not, the rest are measured on the outlines.
+* Pixel contact is measured on the pixel grid as the mean of the crack
   count (4-neighbour pixel pairs across the boundary) and the boundary pixels per side: exact
   for axis-parallel boundaries, +6 % at 45° (crack count alone is +41 %), after the pixels of removed regions narrower than ``wall_gap_m`` are
   given to the nearest unit (drawn lines, ``WALL`` in the labels; not the removed border

@@ -83,7 +83,7 @@ def sketch_image(seed: int = 0, scale_m_per_px: float = 0.025, door_m: float = 1
     y_mid = 3.0 + rng.uniform(-0.3, 0.3)          # wall between the bottom row and the top row
     xa = 4.2 + rng.uniform(-0.3, 0.3)              # Living | Kitchen
     xb = 6.9 + rng.uniform(-0.2, 0.3)              # Kitchen | Bedroom
-    xc = 6.2 + rng.uniform(-0.3, 0.3)              # Hall | Bath (bottom row)
+    xc = w_m - 3.2 + rng.uniform(-0.3, 0.3)        # Hall | Bath: the Bath stays smaller than the Living
     W = int(round((w_m + 2 * margin_m) / s))
     H = int(round((h_m + 2 * margin_m) / s))
 
