@@ -18,7 +18,10 @@ from lib.solvers.irregular.topology import missing_connections, shared_edge_m
     (box(3.6, 0, 6, 3), 0.0),          # further apart than the widest wall (0.5 m)
 ])
 def test_shared_edge_of_rectangles(q, want):
-    assert shared_edge_m(box(0, 0, 3, 3), q, max_gap_m=0.5, tol_m=0.1) == pytest.approx(want, abs=0.15)
+    p = box(0, 0, 3, 3)
+    # exact where the ends line up; an end in mid-edge across a wall g counts up to 0.6 g more
+    slack = 0.01 if q.bounds[1] == 0 else 0.6 * p.distance(q) + 0.01
+    assert shared_edge_m(p, q, max_gap_m=0.5, tol_m=0.1) == pytest.approx(want, abs=slack)
 
 
 @pytest.mark.parametrize("wall_m", [0.1, 0.2, 0.3])
