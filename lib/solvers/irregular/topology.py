@@ -11,9 +11,10 @@ Choices
   as the wall lies between them. Two polygons are taken to share the part of the boundary of
   each that lies within ``g + tol`` of the other, g their smallest distance (the wall's
   thickness, 0 for abutting regions) and tol the larger of two working pixels and g (a
-  hand-drawn stroke is a pixel or two thicker in places than where it is thinnest). The edges running away from each end of the shared edge add a stretch
-  proportional to the slack, so the length within ``g + 2 tol`` is measured too and the end
-  effect extrapolated away: ``2 L(g + tol) - L(g + 2 tol)`` (exact for rectangles whose ends
+  hand-drawn stroke is thicker in places than where it is thinnest, by up to its own width).
+  The edges running away from each end of the shared edge add a stretch proportional to the
+  slack, so the length within ``g + 2 tol`` is measured too and the end effect extrapolated
+  away: ``2 L(g + tol) - L(g + 2 tol)`` (exact for rectangles whose ends
   line up, abutting or a wall apart; where one room's edge ends in the middle of the other's,
   the end is overcounted by up to about 0.6 g: 0.18 m across a 0.3 m wall). The contact is
   the shorter of the two sides' values. Polygons further apart than ``max_gap_m`` (wider than
