@@ -146,3 +146,36 @@ def test_the_example_sketch_is_the_generated_one_and_its_program_fits():
     assert res.status == "ok"
     assert {r.name: room_at(sk, r.polygon).name for r in res.best.rooms} == {r.name: r.name for r in res.best.rooms}
     assert all(w > 0.8 for _, _, w in res.best.doors)
+
+
+def _shadowed(rgb):
+    h, w = rgb.shape[:2]
+    shade = 0.55 + 0.45 * (np.arange(w) / w)  # light falling off to the left, as on a photographed page
+    return np.clip(rgb.astype(np.float64) * shade[None, :, None], 0, 255).astype(np.uint8)
+
+
+def _jpeg(rgb, quality=50):
+    import cv2
+
+    from lib.solvers.irregular import decode_image
+    ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(rgb[:, :, ::-1]), [cv2.IMWRITE_JPEG_QUALITY, quality])
+    return decode_image(buf.tobytes())
+
+
+@pytest.mark.parametrize("case", ["shadow", "jpeg 50", "wobbly and grainy", "coarse scan", "thick pen", "thin pen"])
+def test_sketches_as_users_bring_them(case):
+    """Photographed or scanned sketches: uneven light, JPEG artefacts, shakier strokes and more
+    grain, a coarser scan (0.04 m a pixel, 3 px strokes), a thick or a thin pen."""
+    make = {"shadow": lambda: sketch_image(3), "jpeg 50": lambda: sketch_image(4),
+            "wobbly and grainy": lambda: sketch_image(5, wobble_px=4.0, noise=14.0),
+            "coarse scan": lambda: sketch_image(6, scale_m_per_px=0.04, stroke_px=3),
+            "thick pen": lambda: sketch_image(7, stroke_px=8), "thin pen": lambda: sketch_image(8, stroke_px=3)}
+    sk = make[case]()
+    rgb = np.array(sk.rgb)
+    rgb = _shadowed(rgb) if case == "shadow" else _jpeg(rgb) if case == "jpeg 50" else rgb
+    seg = segment_image(rgb, regions=12, program=Program.from_dict(sk.program_dict()))
+    assert seg.method == "sketch" and len(seg.regions) == 5 and len(seg.doors) == 5
+    for reg in seg.regions:
+        room = room_at(sk, reg.polygon)
+        assert room is not None
+        assert reg.area_m2 == pytest.approx(room.area_m2, rel=0.05)

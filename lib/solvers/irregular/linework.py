@@ -11,11 +11,11 @@ paper grain. :func:`segment_sketch` reads it as a plan:
    side are dropped (letters, dots, the bits of a label); wall strokes are longer;
 3. door gaps (Hua 2016 needs closed regions, §2.2.2): the strokes are thinned to centre lines
    (``cv2.ximgproc.thinning``); at each stroke end the direction of its last ``0.4 m`` is
-   taken (ends within ``0.75`` stroke widths of a junction are the spurs of a crossing and are
-   left alone). Two ends facing each other (each within 40° of the other's direction) whose
-   clear gap is at most ``Program.door_m[0] + 0.3 m`` are bridged, nearest pairs first; an end
-   left over is extended along its direction until it meets ink within that gap (a door
-   beside a wall it abuts). The bridges are drawn as thick as the strokes; each one is a
+   taken. Two ends facing each other (each within 40° of the other's direction) whose clear
+   gap is at most ``Program.door_m[0] + 0.3 m`` are bridged, nearest pairs first; an end left
+   over is extended along its direction until it meets ink within that gap (a door beside a
+   wall it abuts), unless it lies within ``0.75`` stroke widths of a junction: the spurs a
+   thinned crossing leaves point anywhere (a true end with a speck beside it still pairs). The bridges are drawn as thick as the strokes; each one is a
    :class:`Door` of the result, joining the regions on its two sides;
 4. rooms: the 4-connected paper between the closed strokes; the paper touching the image's
    edge is the outside and is removed as border (-1), pockets under ``min_room_m2`` and the
@@ -87,7 +87,9 @@ def is_line_drawing(rgb: np.ndarray) -> bool:
     frac = float(ink.mean())
     if not 0.002 <= frac <= 0.30:
         return False
-    rest = small[~ink].astype(np.int16)
+    import cv2
+    # chroma of the paper after a light blur: grain is not colour
+    rest = cv2.GaussianBlur(small, (0, 0), 1.5)[~ink].astype(np.int16)
     chroma = rest.max(axis=1) - rest.min(axis=1)
     # paper is one light, unsaturated tone: colour fills (a Mondrian's red, blue, yellow) are not
     return bool((chroma > 40).mean() < 0.05 and np.median(rest.mean(axis=1)) > 150)
@@ -101,10 +103,10 @@ def _skeleton(ink: np.ndarray) -> np.ndarray:
 _NB = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
 
 
-def stroke_ends(skel: np.ndarray, walk_px: int, spur_px: int) -> list[tuple[int, int, float, float]]:
-    """Ends of the centre lines: (row, col, d_row, d_col), the unit direction pointing out of
-    the stroke, estimated over its last ``walk_px`` pixels; spurs shorter than ``spur_px``
-    before a junction are skipped."""
+def stroke_ends(skel: np.ndarray, walk_px: int, spur_px: int) -> list[tuple[int, int, float, float, bool]]:
+    """Ends of the centre lines: (row, col, d_row, d_col, spur), the unit direction pointing
+    out of the stroke, estimated over its last ``walk_px`` pixels; ``spur`` when a junction
+    comes within ``spur_px`` (the spur of a crossing, or a true end with a speck beside it)."""
     import cv2
     sk = skel.astype(np.uint8)
     deg = cv2.filter2D(sk, -1, np.ones((3, 3), np.float32), borderType=cv2.BORDER_CONSTANT) - sk
@@ -131,15 +133,14 @@ def stroke_ends(skel: np.ndarray, walk_px: int, spur_px: int) -> list[tuple[int,
             seen.add(nxt)
             path.append(nxt)
             cur = nxt
-        if junction and len(path) < spur_px:
-            continue  # the spur a thinned crossing or overshoot leaves
-        if len(path) < 3:
+        spur = junction and len(path) < spur_px
+        if len(path) < 2:
             continue
         dr, dc = path[0][0] - path[-1][0], path[0][1] - path[-1][1]
         n = math.hypot(dr, dc)
         if n == 0:
             continue
-        out.append((int(r), int(c), dr / n, dc / n))
+        out.append((int(r), int(c), dr / n, dc / n, bool(spur)))
     return out
 
 
@@ -164,8 +165,8 @@ def close_gaps(ink: np.ndarray, max_gap_px: float, stroke_px: float, walk_px: in
         # only pairs within reach (a noisy photograph has thousands of ends: no all-pairs loop)
         pairs = cKDTree(np.array([(e[0], e[1]) for e in ends], float)).query_pairs(reach, output_type="ndarray")
         for i, j in pairs.tolist():
-            ri, ci, di_r, di_c = ends[i]
-            rj, cj, dj_r, dj_c = ends[j]
+            ri, ci, di_r, di_c, _ = ends[i]
+            rj, cj, dj_r, dj_c, _ = ends[j]
             vr, vc = rj - ri, cj - ci
             d = math.hypot(vr, vc)
             if d < 1:
@@ -182,9 +183,9 @@ def close_gaps(ink: np.ndarray, max_gap_px: float, stroke_px: float, walk_px: in
         bridges.append(((float(ends[i][0]), float(ends[i][1])), (float(ends[j][0]), float(ends[j][1])),
                         max(0.0, d - stroke_px)))
     h, w = ink.shape
-    for k, (r, c, dr, dc) in enumerate(ends):
-        if k in used:
-            continue
+    for k, (r, c, dr, dc, spur) in enumerate(ends):
+        if k in used or spur:
+            continue  # a spur is extended only to a facing end (a crossing's spurs point anywhere)
         # leave the own stroke, then look for ink ahead within the gap
         t, inside = 1.0, True
         hit = None
