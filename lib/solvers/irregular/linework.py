@@ -6,7 +6,8 @@ paper grain. :func:`segment_sketch` reads it as a plan:
 
 1. ink: the paper's own brightness is estimated by a grey closing wider than any stroke (it
    follows uneven light), and a pixel is ink when it is darker than its paper by more than
-   Otsu's threshold on that difference (at least 30 levels, above the grain);
+   Otsu's threshold on that difference (at least 30 levels, above the grain); the mask's
+   edges are smoothed (a Gaussian of 1.2 px cut at 1/2) so outlines do not follow the grain;
 2. text and specks: ink blobs whose bounding box is under ``text_max_m`` (0.8 m) on its long
    side are dropped (letters, dots, the bits of a label); wall strokes are longer;
 3. door gaps (Hua 2016 needs closed regions, §2.2.2): the strokes are thinned to centre lines
@@ -273,7 +274,10 @@ def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float
     img, scale = working_image(rgb, scale_in, max_pixels or 4 * DEFAULT_MAX_PIXELS)
     h, w = img.shape[:2]
     ink = ink_mask(img, stroke_max_px=int(max(8, min(40, round(0.6 / scale)))))
-    ink = cv2.morphologyEx(ink.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)) > 0
+    ink = cv2.morphologyEx(ink.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+    # the paper's grain makes the strokes' edges ragged by a pixel: smooth them (σ 1.2 px, cut
+    # at one half), so that the rooms' outlines follow the stroke, not the grain
+    ink = cv2.GaussianBlur(ink.astype(np.float32), (0, 0), 1.2) >= 0.5
     # text and specks: blobs short on their long side
     n, cc, stats, _ = cv2.connectedComponentsWithStats(ink.astype(np.uint8), connectivity=8)
     long_side = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]) * scale
