@@ -258,6 +258,8 @@ def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float
         ``method = "sketch"``; ``doors`` lists the closed gaps.
     """
     import cv2
+    from shapely.geometry import Polygon
+
     from .segment import DEFAULT_MAX_PIXELS, WALL, Region, SegmentResult, mask_polygon, working_image
 
     t0 = time.perf_counter()
@@ -297,9 +299,12 @@ def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float
     room[border[border >= 0]] = False
     order = [int(i) for i in np.argsort(-sizes, kind="stable") if room[i]][:int(regions)]
     # rooms in raster order of their first pixel, like the colour segmentations
-    first = {i: int(np.argmax((lab == i).ravel())) for i in order}
-    order.sort(key=lambda i: first[i])
-    remap = np.full(n, WALL, np.int32)  # index n-1 + 1: the ink's -1 maps to the last entry
+    flat = lab.ravel()
+    paper = np.nonzero(flat >= 0)[0]
+    first = np.full(max(n - 1, 1), flat.size, np.int64)
+    np.minimum.at(first, flat[paper], paper)
+    order.sort(key=lambda i: int(first[i]))
+    remap = np.full(max(n - 1, 1), WALL, np.int32)  # paper pockets too small for a room are walls
     remap[border[border >= 0]] = -1
     for new, old in enumerate(order):
         remap[old] = new
@@ -309,7 +314,6 @@ def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float
     for i in range(len(order)):
         mask = out == i
         poly = mask_polygon(mask, scale, smooth_px)
-        from shapely.geometry import Polygon
         poly = poly if poly is not None else Polygon()
         cnt = int(mask.sum())
         mean = tuple(float(v) for v in pix[mask.ravel()].mean(axis=0))
