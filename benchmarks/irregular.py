@@ -1,6 +1,6 @@
 """Speed and quality of the Irregular tool beside Hua 2016's figures (§3.1.3, §3.2.3, Tables 3-4).
 
-Run from the repository root: ``python benchmarks/irregular.py`` (about a minute and a half).
+Run from the repository root: ``python benchmarks/irregular.py`` (about three minutes).
 The paper's machine: Java on a 2.4 GHz Intel Core i5; ours: Python on a shared 2-core box.
 """
 from __future__ import annotations
