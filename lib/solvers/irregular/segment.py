@@ -30,6 +30,16 @@ Choices where the paper leaves details open
   adjacency graph is then merged greedily, most similar mean colours first, until at most
   ``regions`` interior regions remain. Regions smaller than ``min_region_px`` are merged first
   whatever their colour: they are noise, not rooms.
+* Regions a person sees (after the count is steered): the Gaussian pre-filter smears each
+  colour edge over a few pixels and SRM joins those strips to whichever neighbour passes its
+  predicate first, so one tile's region ran along the edges of four tiles. Each pixel within
+  ``2 blur_px`` of an edge goes back to the nearby region whose mean colour on the unblurred
+  image is closest (:func:`refine_edges`), then what a 5 px disc cannot sweep inside a region,
+  and every blob of it but the largest, goes to the nearest region that keeps it
+  (:func:`compact_labels`; drawn lines thinner than ``wall_max_m`` are left as they are). Six
+  abutting tiles then give six exact rectangles (``tests/irregular/test_irregular_tiles.py``).
+* Hand-drawn plans (dark strokes on plain paper, :func:`.linework.is_line_drawing`) are read
+  by :func:`.linework.segment_sketch` instead, whatever the method.
 * Size: images above ``max_pixels`` (default 600 x 400, the paper's typical input) are
   downscaled with area averaging before segmentation; the metres per working pixel grow by
   the same factor, so areas in m² are unchanged.
