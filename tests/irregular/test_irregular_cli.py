@@ -138,3 +138,25 @@ def test_module_runs_as_a_program():
                          cwd=ROOT, capture_output=True, text=True)
     assert out.returncode == 2
     assert out.stderr.startswith("error: cannot read") and "Traceback" not in out.stderr
+
+
+def test_raster_reads_the_example_sketch_as_a_plan(capsys):
+    """The hand-drawn example: strokes read as walls, every connection through a drawn door,
+    contacts and doors in the JSON."""
+    code, out, _ = run(capsys, "raster", EX / "07_program_sketch.json", ROOT / "examples" / "images" / "05_sketch.png")
+    assert code == 0
+    data = json.loads(out)
+    assert data["status"] == "ok" and data["method"] == "sketch" and data["topology_error"] == 0
+    assert any("hand-drawn" in n for n in data["notes"])
+    assert len(data["doors"]) == len(data["contacts"]) == 4
+    assert all(0.85 <= d["width_m"] <= 1.15 for d in data["doors"])
+    assert all(c["shared_m"] >= 0.9 for c in data["contacts"])
+
+
+def test_segment_lists_the_doors_of_a_sketch(capsys):
+    code, out, _ = run(capsys, "segment", ROOT / "examples" / "images" / "05_sketch.png", "--scale", "0.025",
+                       "--regions", "12")
+    assert code == 0
+    data = json.loads(out)
+    assert data["method"] == "sketch" and len(data["regions"]) == 5 and len(data["doors"]) == 5
+    assert sum(-1 in d["regions"] for d in data["doors"]) == 1  # the entrance, from the outside
