@@ -87,7 +87,9 @@ def test_gaps_wider_than_a_door_and_slack_stay_open():
     open_ = segment_image(np.array(sk.rgb), regions=12, program=narrow)
     closed = segment_image(np.array(sk.rgb), regions=12, program=wide)
     assert len(open_.regions) < 5
+    assert any("left open" in n and "1.6 m" in n for n in open_.notes)
     assert len(closed.regions) == 5 and len(closed.doors) == 5
+    assert not any("left open" in n for n in closed.notes)
 
 
 def test_the_scale_comes_from_the_program():

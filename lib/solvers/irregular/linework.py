@@ -16,7 +16,9 @@ paper grain. :func:`segment_sketch` reads it as a plan:
    gap is at most ``Program.door_m[0] + 0.3 m`` are bridged, nearest pairs first; an end left
    over is extended along its direction until it meets ink within that gap (a door beside a
    wall it abuts), unless it lies within ``0.75`` stroke widths of a junction: the spurs a
-   thinned crossing leaves point anywhere (a true end with a speck beside it still pairs). The bridges are drawn as thick as the strokes; each one is a
+   thinned crossing leaves point anywhere (a true end with a speck beside it still pairs).
+   Facing ends further apart (up to 2.5 times the gap) are left open and named in the
+   result's notes: the user learns why two rooms came out as one; The bridges are drawn as thick as the strokes; each one is a
    :class:`Door` of the result, joining the regions on its two sides;
 4. rooms: the 4-connected paper between the closed strokes; the paper touching the image's
    edge is the outside and is removed as border (-1), pockets under ``min_room_m2`` and the
@@ -151,20 +153,21 @@ def close_gaps(ink: np.ndarray, max_gap_px: float, stroke_px: float, walk_px: in
 
     Returns
     -------
-    (closed, bridges)
-        The ink with the bridges drawn in, and each bridge as ((row, col), (row, col), clear
-        gap in px).
+    (closed, bridges, wide)
+        The ink with the bridges drawn in, each bridge as ((row, col), (row, col), clear gap in
+        px), and the clear gaps (px) of stroke ends facing each other across more than
+        ``max_gap_px`` (up to 2.5 times it), left open.
     """
     import cv2
     skel = _skeleton(ink)
     ends = stroke_ends(skel, walk_px=walk_px, spur_px=int(math.ceil(0.75 * stroke_px)) + 2)
     cos_f = math.cos(math.radians(facing_deg))
     reach = max_gap_px + stroke_px  # centre-line ends sit about half a stroke inside the ink
-    cands = []
+    cands, far = [], []
     if ends:
         from scipy.spatial import cKDTree
         # only pairs within reach (a noisy photograph has thousands of ends: no all-pairs loop)
-        pairs = cKDTree(np.array([(e[0], e[1]) for e in ends], float)).query_pairs(reach, output_type="ndarray")
+        pairs = cKDTree(np.array([(e[0], e[1]) for e in ends], float)).query_pairs(2.5 * reach, output_type="ndarray")
         for i, j in pairs.tolist():
             ri, ci, di_r, di_c, _ = ends[i]
             rj, cj, dj_r, dj_c, _ = ends[j]
@@ -173,7 +176,7 @@ def close_gaps(ink: np.ndarray, max_gap_px: float, stroke_px: float, walk_px: in
             if d < 1:
                 continue
             if (di_r * vr + di_c * vc) / d >= cos_f and -(dj_r * vr + dj_c * vc) / d >= cos_f:
-                cands.append((d, min(i, j), max(i, j)))
+                (cands if d <= reach else far).append((d, min(i, j), max(i, j)))
     cands.sort()
     used = set()
     bridges = []
@@ -209,7 +212,12 @@ def close_gaps(ink: np.ndarray, max_gap_px: float, stroke_px: float, walk_px: in
     thick = max(1, int(round(stroke_px)))
     for (r0, c0), (r1, c1), _ in bridges:
         cv2.line(closed, (int(round(c0)), int(round(r0))), (int(round(c1)), int(round(r1))), 1, thickness=thick)
-    return closed > 0, bridges
+    wide = []
+    for d, i, j in sorted(far):
+        if i not in used and j not in used:
+            used.update((i, j))
+            wide.append(d - stroke_px)
+    return closed > 0, bridges, wide
 
 
 def stroke_width_px(ink: np.ndarray, skel: Optional[np.ndarray] = None) -> float:
@@ -288,7 +296,7 @@ def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float
     ink = keep[cc]
     skel = _skeleton(ink)
     stroke = stroke_width_px(ink, skel)
-    closed, bridges = close_gaps(ink, max_gap_px=(door + DOOR_SLACK_M) / scale, stroke_px=stroke,
+    closed, bridges, wide = close_gaps(ink, max_gap_px=(door + DOOR_SLACK_M) / scale, stroke_px=stroke,
                                  walk_px=int(max(6, round(0.4 / scale))))
     free = (~closed).astype(np.uint8)
     n, lab = cv2.connectedComponents(free, connectivity=4)
@@ -335,5 +343,13 @@ def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float
     out.setflags(write=False)
     img = img.copy() if img is rgb else img
     img.setflags(write=False)
+    notes = ()
+    if wide:
+        lo, hi = min(wide) * scale, max(wide) * scale
+        size = f"{lo:.1f} m" if hi - lo < 0.05 else f"{lo:.1f}–{hi:.1f} m"
+        notes = (f"{len(wide)} gap{'s' if len(wide) > 1 else ''} in the walls ({size} wide) "
+                 f"{'are' if len(wide) > 1 else 'is'} wider than a door of {door:.2f} m plus "
+                 f"{DOOR_SLACK_M:.1f} m and {'were' if len(wide) > 1 else 'was'} left open, so the rooms on "
+                 f"both sides are one region; draw the wall or widen the program's door",)
     return SegmentResult(out, tuple(regs), float(scale), "sketch", time.perf_counter() - t0, img,
-                         doors=tuple(doors), input_scale_m_per_px=float(scale_in))
+                         doors=tuple(doors), notes=notes, input_scale_m_per_px=float(scale_in))
