@@ -17,9 +17,10 @@ paper grain. :func:`segment_sketch` reads it as a plan:
    over is extended along its direction until it meets ink within that gap (a door beside a
    wall it abuts), unless it lies within ``0.75`` stroke widths of a junction: the spurs a
    thinned crossing leaves point anywhere (a true end with a speck beside it still pairs).
-   Facing ends further apart (up to 2.5 times the gap) are left open and named in the
-   result's notes: the user learns why two rooms came out as one; The bridges are drawn as thick as the strokes; each one is a
-   :class:`Door` of the result, joining the regions on its two sides;
+   The bridges are drawn as thick as the strokes; each one is a :class:`Door` of the result,
+   joining the regions on its two sides. Facing ends further apart (up to 2.5 times the gap)
+   are left open and named in the result's notes, so the user learns why two rooms came out
+   as one;
 4. rooms: the 4-connected paper between the closed strokes; the paper touching the image's
    edge is the outside and is removed as border (-1), pockets under ``min_room_m2`` and the
    ink are walls (``WALL``). Rooms touch across strokes and bridges (``raster.build_units``).
