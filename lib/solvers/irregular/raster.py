@@ -66,8 +66,15 @@ Choices where the paper leaves details open
   those, 37 of 40 and 75 of 80 (``benchmarks/irregular.py``).
 * T (eq. 1) counts each required connection once (the sum over ordered pairs would count it
   twice and only rescale W_t).
-* Adjacency: two units are adjacent when their contact is at least a door wide
-  (``Program.door_m[0]``). Contact is measured on the pixel grid as the mean of the crack
+* Adjacency is what the returned outlines show: two units are adjacent when their smoothed
+  outlines (Fig. 9) share an edge at least a door wide (``Program.door_m[0]``), measured by
+  :func:`.topology.shared_edge_m` (a corner touch counts 0), or when a sketch's drawn door
+  joins them (:func:`door_contacts`). Every returned layout's topology error, contacts and
+  areas are recounted on its outlines; a layout that the raster said was valid and its
+  outlines do not confirm is not returned as valid. The pixel contact below only says which
+  pairs can touch: pairs at 1.8 doors or more are taken as adjacent, pairs under 0.6 doors as
+  not, the rest are measured on the outlines.
+* Pixel contact is measured on the pixel grid as the mean of the crack
   count (4-neighbour pixel pairs across the boundary) and the boundary pixels per side: exact
   for axis-parallel boundaries, +6 % at 45° (crack count alone is +41 %), after the pixels of removed regions narrower than ``wall_gap_m`` are
   given to the nearest unit (drawn lines, ``WALL`` in the labels; not the removed border
@@ -93,7 +100,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Optional
 
 import numpy as np
@@ -102,6 +109,7 @@ from shapely.geometry import Polygon
 from lib.model import Program
 
 from .segment import WALL, SegmentResult, mask_polygon, unique_values
+from .topology import connection_contacts, shared_edge_m
 
 SPLIT_DIRECTIONS = 8
 SPLIT_OFFSETS = 7
@@ -128,6 +136,38 @@ class Units:
     conflict: np.ndarray  # (U, U) bool: the two units overlap
     shape: tuple[int, int]
     scale_m_per_px: float
+    wall_gap_m: float = 0.5
+    polygons: dict = field(default_factory=dict, compare=False)  # outlines made so far, by unit
+    smooth_px: float = 1.5
+
+    def polygon(self, u: int) -> Polygon:
+        """The unit's outline as returned to the user (Fig. 9, ``smooth_px``), m; made once."""
+        poly = self.polygons.get(u)
+        if poly is None:
+            poly = mask_polygon(self.mask(u), self.scale_m_per_px, self.smooth_px) or Polygon()
+            self.polygons[u] = poly
+        return poly
+
+    def adjacency(self, door_m: float) -> np.ndarray:
+        """(U, U) bool: the two units share an edge of at least ``door_m`` on their outlines.
+
+        The pixel contacts say which pairs can touch; pairs whose pixel contact lies between 0.6 and
+        1.8 doors are measured on the outlines (:func:`.topology.shared_edge_m`),
+        the measure the returned layout is checked with.
+        """
+        c = self.contact_m
+        adj = c >= 1.8 * door_m
+        lo_u, hi_u = np.nonzero(np.triu((c >= 0.6 * door_m) & (c < 1.8 * door_m), 1))
+        tol = 2.0 * self.scale_m_per_px
+        simple: dict[int, Polygon] = {}  # half a pixel off the outline changes a contact by less
+
+        def outline(u: int) -> Polygon:
+            if u not in simple:
+                simple[u] = self.polygon(u).simplify(0.5 * self.scale_m_per_px)
+            return simple[u]
+        for a, b in zip(lo_u.tolist(), hi_u.tolist()):
+            adj[a, b] = adj[b, a] = shared_edge_m(outline(a), outline(b), self.wall_gap_m, tol) >= door_m
+        return adj
 
     @property
     def count(self) -> int:
@@ -162,11 +202,22 @@ class RasterRoom:
 
 @dataclass(frozen=True)
 class RasterLayout:
+    """One layout. ``topology_error`` (eq. 1) and ``contacts`` are measured on the rooms'
+    polygons as returned (:mod:`.topology`): ``contacts`` holds (room, room, shared edge in m)
+    for each required connection, ``missing`` the ones shorter than a door."""
+
     rooms: tuple[RasterRoom, ...]
     topology_error: int
     geometric_cost: float
     iterations: int
     seed: int
+    contacts: tuple[tuple[str, str, float], ...] = ()
+    door_m: float = 0.9
+    doors: tuple[tuple[str, str, float], ...] = ()  # sketches: (room, room, drawn door's width m, 0 if none)
+
+    @property
+    def missing(self) -> tuple[tuple[str, str, float], ...]:
+        return tuple(c for c in self.contacts if c[2] < self.door_m)
 
     @property
     def assignment(self) -> tuple[int, ...]:
@@ -318,8 +369,13 @@ def _grown_labels(labels: np.ndarray, gap_px: float) -> np.ndarray:
     return out.ravel()
 
 
-def build_units(seg: SegmentResult, splits_kept: int = SPLITS_KEPT, wall_gap_m: float = 0.5) -> Units:
+def build_units(seg: SegmentResult, splits_kept: int = SPLITS_KEPT, wall_gap_m: float = 0.5,
+                smooth_px: float = 1.5) -> Units:
     """Units (regions and their best split parts) with centres and contact lengths.
+
+    ``contact_m`` is measured on the pixel grid; :meth:`Units.adjacency` decides the doubtful
+    pairs on the outlines as they will be returned (smoothed by ``smooth_px``, Fig. 9), so
+    that the adjacency the annealing optimises is the one a person sees in the result.
 
     Parameters
     ----------
@@ -329,6 +385,8 @@ def build_units(seg: SegmentResult, splits_kept: int = SPLITS_KEPT, wall_gap_m: 
         Splits kept per region (the paper keeps six).
     wall_gap_m : float
         Removed strips at most this wide (m) between two regions count as a shared wall.
+    smooth_px : float
+        Outline smoothing of the units, pixels.
 
     Returns
     -------
@@ -410,7 +468,7 @@ def build_units(seg: SegmentResult, splits_kept: int = SPLITS_KEPT, wall_gap_m: 
     for arr in arrays:
         arr.setflags(write=False)
     return Units(region, split, side, tuple(pix_l), arrays[3], centers, arrays[5], contact, conflict, (h, w),
-                 float(scale))
+                 float(scale), float(wall_gap_m), {}, float(smooth_px))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -722,6 +780,32 @@ def _anneal_run(assign: list, rng: np.random.Generator, iterations: int, n: int,
     return assign, t_err, g_sum, best_valid, best_any, done, stopped
 
 
+def door_contacts(units: Units, doors: tuple) -> dict[tuple[int, int], float]:
+    """{(u, v): width_m} for units on the two sides of a drawn door of a sketch.
+
+    A unit is on a door's side when it belongs to one of the door's regions and its outline
+    comes within half the widest wall (``wall_gap_m``) plus two pixels of the door's line: a
+    split part away from the door does not get it.
+    """
+    from shapely.geometry import LineString
+    out: dict[tuple[int, int], float] = {}
+    reach = 0.5 * units.wall_gap_m + 2.0 * units.scale_m_per_px
+    for d in doors:
+        a, b = d.regions
+        if a < 0 or b < 0:
+            continue
+        line = LineString([d.start_m, d.end_m])
+        sides = []
+        for r in (a, b):
+            sides.append([u for u in np.nonzero(units.region == r)[0].tolist()
+                          if units.polygon(u).distance(line) <= reach])
+        for u in sides[0]:
+            for v in sides[1]:
+                w = max(out.get((u, v), 0.0), float(d.width_m))
+                out[(u, v)] = out[(v, u)] = w
+    return out
+
+
 def _complements(units: Units) -> np.ndarray:
     """The other part of each split part's split (-1 for whole regions)."""
     out = np.full(units.count, -1, np.int64)
@@ -857,6 +941,11 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     check_program_graph(program)
     names, edges = program_graph(program)
     n = len(names)
+    # the program's scale is the scale: regions found at another one are rescaled
+    if seg.input_scale_m_per_px and not math.isclose(seg.input_scale_m_per_px, program.scale_m_per_px, rel_tol=1e-9):
+        seg = seg.at_scale(program.scale_m_per_px)
+        if units is not None and not math.isclose(units.scale_m_per_px, seg.scale_m_per_px, rel_tol=1e-9):
+            units = None
     m = len(seg.regions)
     if m == 0:
         raise ValueError("the image gives no regions inside its border; try another image or more regions")
@@ -864,13 +953,16 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         raise ValueError(f"the image gives {m} regions, too few for {n} rooms (each region holds at most two); "
                          f"raise the region count or use another image")
     if units is None:
-        units = build_units(seg)
+        units = build_units(seg, smooth_px=smooth_px)
     splittable = len(set(units.region[units.split >= 0].tolist()))
     if n > m + splittable:
         raise ValueError(f"the image gives {m} regions, of which {splittable} can be split: too few for {n} rooms; "
                          f"raise the region count or use another image")
     door = program.door_m[0]
-    adj = units.contact_m >= door
+    adj = units.adjacency(door)
+    door_uv = door_contacts(units, seg.doors)
+    for (u, v) in door_uv:
+        adj[u, v] = True
     deg_p = np.bincount(np.array(edges, np.int64).ravel(), minlength=n) if edges else np.zeros(n, int)
     need = int(deg_p.max(initial=0))
     # a unit's capacity is at most its number of neighbours: look at the best-connected first
@@ -973,18 +1065,36 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     def layout(assign: tuple, run: int, iters: int) -> RasterLayout:
         rooms = []
         for i, u in enumerate(assign):
-            mask = units.mask(u)
-            poly = mask_polygon(mask, units.scale_m_per_px, smooth_px) or Polygon()
+            if smooth_px == units.smooth_px:
+                poly = units.polygon(u)
+            else:
+                poly = mask_polygon(units.mask(u), units.scale_m_per_px, smooth_px) or Polygon()
             part = None if split_l[u] < 0 else (int(split_l[u]), int(side_l[u]))
-            a_m2 = float(units.area_px[u] * units.scale_m_per_px ** 2)
+            # the area the user sees is the outline's (the pixel count differs by the smoothing)
+            a_m2 = float(poly.area) if not poly.is_empty else float(units.area_px[u] * units.scale_m_per_px ** 2)
             rooms.append(RasterRoom(names[i], int(u), int(region_l[u]), part, a_m2, float(areas[i]),
                                     float(g_l[u][i]), poly, float(shape_cost[u, i]),
                                     (a_m2 - float(areas[i])) / float(areas[i])))
-        return RasterLayout(tuple(rooms), topo(list(assign)), float(sum(g_l[u][i] for i, u in enumerate(assign))),
-                            iters, seed + run)
+        contacts = connection_contacts({r.name: r.polygon for r in rooms}, program, max_gap_m=units.wall_gap_m,
+                                       tol_m=2.0 * units.scale_m_per_px)
+        through = ()
+        if seg.doors:
+            unit_of = {r.name: r.unit for r in rooms}
+            through = tuple((a, b, float(door_uv.get((unit_of[a], unit_of[b]), 0.0))) for a, b in program.adjacency)
+            # a drawn door between two rooms is a connection a person sees, whatever the wall beside it
+            contacts = tuple((a, b, max(c, door) if w > 0 else c) for (a, b, c), (_, _, w) in zip(contacts, through))
+        t_poly = sum(1 for c in contacts if c[2] < door)
+        return RasterLayout(tuple(rooms), t_poly, float(sum(g_l[u][i] for i, u in enumerate(assign))),
+                            iters, seed + run, contacts, float(door), through)
 
-    ranked = sorted(found.items(), key=lambda kv: kv[1][0])[:results]
-    layouts = tuple(layout(k, run, iters) for k, (_, run, iters) in ranked)
+    ranked = sorted(found.items(), key=lambda kv: kv[1][0])
+    # valid means valid on the returned polygons, whatever the raster contacts said
+    layouts = tuple(lay for lay in (layout(k, run, iters) for k, (_, run, iters) in ranked)
+                    if lay.topology_error == 0)[:results]
+    if not layouts and found:
+        k, (_, run, iters) = ranked[0]
+        layouts = (layout(k, run, iters),)
+        status = "topology_unsatisfied"
     if not layouts:
         status = stop or "topology_unsatisfied"
         if best_any is not None:
