@@ -1,13 +1,20 @@
-# Archistat: `make run` serves the app, `make test` runs every test (browser tests included).
+# Archistat: `make run` serves the app, `make test` runs every test (browser tests included),
+# `make hub` starts JupyterHub on this machine (deploy/jupyterhub).
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
 PY     := $(VENV)/bin/python
 PORT   ?= 8866
+# Preheated kernels Voila keeps ready (each has already run app.ipynb). On 2 cores, 4 serve the
+# first visitors of a class at once without cold starts and cost about 0.5 GB (benchmarks/serving.py);
+# a burst larger than the pool starts the rest cold. POOL=0 turns preheating off.
+POOL   ?= 4
+HUB_AUTH ?= tmp
+PROXY  := deploy/jupyterhub/node_modules/.bin/configurable-http-proxy
 export JUPYTER_PATH := $(CURDIR)/share/jupyter
 # Small solver matrices: OpenBLAS threads only contend with other kernels (see lib/__init__.py).
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: run test install install-dev browser bench clean
+.PHONY: run test install install-dev install-hub hub browser bench clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -17,12 +24,23 @@ $(VENV)/.installed: requirements.txt | $(PY)
 	$(PY) -m pip install --quiet -r requirements.txt
 	touch $@
 
-$(VENV)/.installed-dev: requirements-dev.txt $(VENV)/.installed
+# requirements-dev.txt includes deploy/requirements-hub.txt: the hub's test needs JupyterHub.
+$(VENV)/.installed-dev: requirements-dev.txt deploy/requirements-hub.txt $(VENV)/.installed
 	$(PY) -m pip install --quiet -r requirements-dev.txt
+	touch $@
+
+$(VENV)/.installed-hub: deploy/requirements-hub.txt $(VENV)/.installed
+	$(PY) -m pip install --quiet -r deploy/requirements-hub.txt
+	touch $@
+
+# configurable-http-proxy from npm, exactly as pinned in deploy/jupyterhub/package-lock.json.
+$(PROXY): deploy/jupyterhub/package.json deploy/jupyterhub/package-lock.json
+	npm ci --prefix deploy/jupyterhub --no-audit --no-fund --loglevel=error
 	touch $@
 
 install: $(VENV)/.installed
 install-dev: $(VENV)/.installed-dev
+install-hub: $(VENV)/.installed-hub $(PROXY)
 
 # Debian's chromium for the browser tests, when missing and we are root (never `playwright install`).
 browser:
@@ -33,10 +51,17 @@ browser:
 	else echo "No chromium and not root: browser tests will skip (install Debian's chromium to run them)"; fi
 
 run: $(VENV)/.installed
-	@echo "Archistat: http://127.0.0.1:$(PORT)/"
-	$(VENV)/bin/voila app.ipynb --port=$(PORT) --no-browser
+	@echo "Archistat: http://127.0.0.1:$(PORT)/ (pool of $(POOL) preheated kernels)"
+	$(VENV)/bin/voila app.ipynb --port=$(PORT) --no-browser \
+	  $(if $(filter 0,$(POOL)),--VoilaConfiguration.preheat_kernel=False,--VoilaConfiguration.default_pool_size=$(POOL))
 
-test: $(VENV)/.installed-dev browser
+# JupyterHub on 127.0.0.1:PORT with a local spawner (HUB_AUTH=tmp, lti or dummy; see
+# deploy/jupyterhub/jupyterhub_config.py). Every user's server opens the app through Voila.
+hub: install-hub
+	@echo "JupyterHub: http://127.0.0.1:$(PORT)/ (authentication: $(HUB_AUTH))"
+	ARCHISTAT_HUB_PORT=$(PORT) ARCHISTAT_HUB_AUTH=$(HUB_AUTH) $(VENV)/bin/jupyterhub -f deploy/jupyterhub/jupyterhub_config.py
+
+test: $(VENV)/.installed-dev $(PROXY) browser
 	$(PY) -m pytest
 
 bench: $(VENV)/.installed-dev browser

@@ -1,0 +1,20 @@
+"""The single-user server of every hub user: Jupyter Server with Voila, opening the app.
+
+One file for both places it runs: ``make hub`` passes it with ``--config`` (local spawner), and
+the Dockerfile copies it to ``/etc/jupyter/jupyter_server_config.py`` (Kubernetes). The hub's
+login stays in front of Voila: Voila is an extension of the hub's single-user server, not the
+spawner's command.
+"""
+c = get_config()  # noqa: F821 (provided by Jupyter's config loader)
+
+c.ServerApp.jpserver_extensions = {"voila": True}
+c.ServerApp.terminals_enabled = False        # the app needs no shell; a student gets none
+c.VoilaConfiguration.template = "archistat"  # found on JUPYTER_PATH (share/jupyter of the project)
+c.VoilaConfiguration.strip_sources = True
+c.VoilaConfiguration.show_tracebacks = False
+# A closed page's kernel is left behind (its shutdown request lacks the _xsrf argument,
+# voila#1458; under the hub's cookie login the XSRF check stays on): cull kernels that are
+# idle and have no page connected. An open idle page keeps its kernel (cull_connected False);
+# the hub's idle culler stops the whole server later.
+c.MappingKernelManager.cull_idle_timeout = 300
+c.MappingKernelManager.cull_interval = 60

@@ -1,0 +1,118 @@
+"""JupyterHub started as `make hub` does, on free 127.0.0.1 ports, with the test authenticator.
+
+Without Chromium the browser test skips and says how to get it, except under ``CI=true``, where
+a missing browser is a failure: CI must never pass by skipping.
+"""
+from __future__ import annotations
+
+import os
+import pathlib
+import shutil
+import signal
+import socket
+import subprocess
+import time
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+PASSWORD = "class-test-password"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def chromium_path():
+    for candidate in (os.environ.get("CHROMIUM"), "/usr/bin/chromium", shutil.which("chromium")):
+        if candidate and os.access(candidate, os.X_OK):
+            return candidate
+    return None
+
+
+@pytest.fixture(scope="session")
+def hub_chromium():
+    path = chromium_path()
+    if path is None:
+        reason = ("Chromium not found: install Debian's chromium (`sudo apt-get install chromium`, or run "
+                  "`make test` as root, which installs it) to run the hub's browser test")
+        if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+            pytest.fail(f"CI=true and {reason}")
+        pytest.skip(reason)
+    return path, CHROMIUM_ARGS
+
+
+class Hub:
+    """`make hub PORT=… HUB_AUTH=dummy` in its own process group, state in a temporary folder."""
+
+    def __init__(self, state: pathlib.Path):
+        import psutil
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}/"
+        self.state = state
+        self.password = PASSWORD
+        env = dict(os.environ, ARCHISTAT_HUB_STATE=str(state), ARCHISTAT_HUB_DUMMY_PASSWORD=PASSWORD,
+                   ARCHISTAT_HUB_API_PORT=str(free_port()), ARCHISTAT_PROXY_API_PORT=str(free_port()),
+                   PYTHONUNBUFFERED="1")
+        self.log_path = state / "hub.log"
+        self.log = open(self.log_path, "w")
+        self.proc = subprocess.Popen(["make", "--no-print-directory", "hub", f"PORT={self.port}", "HUB_AUTH=dummy"],
+                                     cwd=ROOT, env=env, stdout=self.log, stderr=subprocess.STDOUT,
+                                     start_new_session=True)
+        self._psutil = psutil
+        deadline = time.monotonic() + 240     # `make hub` may first install the hub's requirements
+        while time.monotonic() < deadline:
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"make hub exited with status {self.proc.returncode}: {self.log_tail()}")
+            if "JupyterHub is now running" in self.log_path.read_text(errors="replace"):
+                return
+            time.sleep(0.3)
+        raise TimeoutError(f"the hub did not start in 240 s: {self.log_tail()}")
+
+    def log_tail(self, n: int = 3000) -> str:
+        return self.log_path.read_text(errors="replace")[-n:]
+
+    def processes(self):
+        try:
+            return self._psutil.Process(self.proc.pid).children(recursive=True)
+        except self._psutil.NoSuchProcess:
+            return []
+
+    def user_servers(self) -> dict:
+        """{user name: single-user server process} of this hub."""
+        out = {}
+        for p in self.processes():
+            try:
+                if "jupyterhub-singleuser" in " ".join(p.cmdline()):
+                    out[p.environ().get("JUPYTERHUB_USER")] = p
+            except self._psutil.Error:
+                pass
+        return out
+
+    def stop(self) -> None:
+        procs = self.processes()
+        try:
+            os.killpg(self.proc.pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+        try:
+            self.proc.wait(90)         # the hub stops its proxy, services and users' servers
+        except subprocess.TimeoutExpired:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        for p in procs:                # whatever the hub left behind, by PID
+            try:
+                p.kill()
+            except self._psutil.Error:
+                pass
+        self.log.close()
+
+
+@pytest.fixture(scope="module")
+def hub(tmp_path_factory):
+    h = Hub(tmp_path_factory.mktemp("hub"))
+    yield h
+    h.stop()

@@ -1,0 +1,122 @@
+"""JupyterHub as a class meets it: two students log in, each gets their own server and kernel and
+a drawn plan in Chromium, and one student's edit never shows in the other's page."""
+import pathlib
+import time
+
+import pytest
+
+pytestmark = pytest.mark.browser
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+DEFAULT = ROOT / "examples/buildings/02_house_two_storey.json"
+INKED_JS = """() => {
+    let n = 0;
+    for (const c of document.querySelectorAll('canvas')) {
+        if (!c.width || !c.height) continue;
+        const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+        for (let i = 0; i < d.length; i += 16) if (d[i+3] > 0 && (d[i] < 200 || d[i+1] < 200 || d[i+2] < 200)) n++;
+    }
+    return n;
+}"""
+
+
+def log_in(browser, hub, name):
+    ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+    page = ctx.new_page()
+    page.goto(hub.url + "hub/login")
+    page.fill("input[name=username]", name)
+    page.fill("input[name=password]", hub.password)
+    page.click("[type=submit]")
+    return ctx, page
+
+
+def wait_drawn(page, hub, name, timeout_s=180):
+    """Wait until the user's server is up and their app has drawn its canvas.
+
+    The hub's spawn page moves on by itself once the server is ready; Playwright does not always
+    report that navigation of a page it did not start, so once the hub says the server is ready
+    the test opens the app's URL (the address the spawn page goes to) itself.
+    """
+    app = f"{hub.url}user/{name}/voila/render/app.ipynb"
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and f"Server {name} is ready" not in hub.log_tail(10**7):
+        time.sleep(0.3)
+    if "/voila/render/app.ipynb" not in page.url:
+        page.goto(app, timeout=timeout_s * 1000)
+    while time.monotonic() < deadline:
+        try:
+            if page.locator("canvas").count() and page.evaluate(INKED_JS) > 500:
+                assert page.url.startswith(app)
+                return
+        except AssertionError:
+            raise
+        except Exception:          # still loading: try again
+            pass
+        time.sleep(0.2)
+    raise AssertionError(f"{name}'s app never drew its canvas (at {page.url}); hub log: {hub.log_tail()}")
+
+
+def room_centre(page, x_m, y_m):
+    from lib.interaction import ViewTransform
+    from lib.model import Building
+    from lib.render import scene_bounds
+    b = Building.from_json(DEFAULT.read_text())
+    box = page.locator("canvas").first.bounding_box()
+    t = ViewTransform.fit(scene_bounds(b), box["width"], box["height"])
+    x, y = t.to_screen(x_m, y_m)
+    return box["x"] + x, box["y"] + y, t.scale_px_per_m
+
+
+def field(page, label):
+    return page.locator(f".widget-inline-hbox:has(label:text-is('{label}')) input").first
+
+
+def wait_value(locator, value, timeout_s=15):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            if locator.input_value() == value:
+                return True
+        except Exception:
+            pass
+        time.sleep(0.05)
+    return False
+
+
+def test_two_students_get_their_own_kernels_and_edits_stay_apart(hub_chromium, hub, tmp_path):
+    from playwright.sync_api import sync_playwright
+    with sync_playwright() as p:
+        exe, args = hub_chromium
+        browser = p.chromium.launch(executable_path=exe, args=args)
+        try:
+            (ctx_a, a), (ctx_b, b) = log_in(browser, hub, "ada"), log_in(browser, hub, "ben")
+            wait_drawn(a, hub, "ada")
+            wait_drawn(b, hub, "ben")
+            a.screenshot(path=str(tmp_path / "ada.png"))
+
+            servers = hub.user_servers()
+            assert set(servers) == {"ada", "ben"}, servers
+            kernels = {u: {c.pid for c in s.children(recursive=True) if "ipykernel" in " ".join(c.cmdline())}
+                       for u, s in servers.items()}
+            assert kernels["ada"] and kernels["ben"] and not kernels["ada"] & kernels["ben"], kernels
+
+            # Ada drags the Living room (G1, 0..6 m) one metre east
+            x, y, px_per_m = room_centre(a, 3.0, 2.25)
+            a.mouse.move(x, y)
+            a.mouse.down()
+            for k in range(1, 13):
+                a.mouse.move(x + px_per_m * k / 12, y)
+                time.sleep(0.03)
+            a.mouse.up()
+            assert wait_value(field(a, "x0 (m)"), "1"), "Ada's drag did not move the room"
+            a.screenshot(path=str(tmp_path / "ada-moved.png"))
+
+            # Ben selects the same room: it is where it was
+            x, y, _ = room_centre(b, 3.0, 2.25)
+            b.mouse.click(x, y)
+            assert wait_value(field(b, "x0 (m)"), "0"), f"Ben sees x0 = {field(b, 'x0 (m)').input_value()!r}"
+            assert field(b, "x1 (m)").input_value() == "6"
+            assert a.locator("text=Traceback").count() == 0 and b.locator("text=Traceback").count() == 0
+            ctx_a.close()
+            ctx_b.close()
+        finally:
+            browser.close()
