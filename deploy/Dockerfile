@@ -1,0 +1,36 @@
+# The single-user image for Zero to JupyterHub: the project, its pinned requirements, and Jupyter
+# Server with Voila as its extension opening the app (deploy/README.md, step 2).
+#   docker build -f deploy/Dockerfile -t registry.example.org/archistat/singleuser:0.1.0 .
+FROM python:3.11-slim
+
+ENV PIP_NO_CACHE_DIR=1 \
+    PYTHONUNBUFFERED=1 \
+    OPENBLAS_NUM_THREADS=1 \
+    PYTHONPATH=/srv/archistat \
+    JUPYTER_PATH=/srv/archistat/share/jupyter
+
+# OpenCV's headless wheel needs libGL-free system libraries only; libgomp for the solvers.
+RUN apt-get update \
+ && apt-get install -y --no-install-recommends libgomp1 libglib2.0-0 \
+ && rm -rf /var/lib/apt/lists/*
+
+COPY requirements.txt /tmp/requirements.txt
+COPY deploy/requirements-hub.txt /tmp/deploy/requirements-hub.txt
+RUN pip install -r /tmp/requirements.txt -r /tmp/deploy/requirements-hub.txt
+
+# The app, read-only for the user: documents are saved to the browser, not to the server.
+COPY app.ipynb /srv/archistat/app.ipynb
+COPY lib /srv/archistat/lib
+COPY examples /srv/archistat/examples
+COPY share /srv/archistat/share
+# Voila as the server's extension, the archistat template, kernel culling.
+COPY deploy/jupyterhub/jupyter_server_config.py /etc/jupyter/jupyter_server_config.py
+
+# KubeSpawner starts the container as uid 1000 (singleuser.uid) with HOME /home/jovyan.
+RUN useradd --create-home --uid 1000 --shell /bin/bash jovyan \
+ && python -c "import lib.widgets.app, voila, jupyterhub"
+USER 1000
+WORKDIR /srv/archistat
+ENV HOME=/home/jovyan
+EXPOSE 8888
+CMD ["jupyterhub-singleuser"]
