@@ -19,147 +19,13 @@ Choices the paper leaves open:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Iterable, Optional
 
 import numpy as np
 
-from lib.model import Building, Level, Opening, Program, Room, Stair
-
-Rect = tuple[float, float, float, float]
-EPS_M = 1e-6
-NO_ROOM = -1
-
-
-def rect_area(r: Rect) -> float:
-    return (r[2] - r[0]) * (r[3] - r[1])
-
-
-def bbox(parts: Iterable[Rect]) -> Rect:
-    parts = list(parts)
-    return (min(p[0] for p in parts), min(p[1] for p in parts),
-            max(p[2] for p in parts), max(p[3] for p in parts))
-
-
-@dataclass(frozen=True)
-class PlacedRoom:
-    """A room of the program placed on its storey.
-
-    Parameters
-    ----------
-    name, kind : str
-        As in the program.
-    storey : int
-        0 is the ground floor.
-    parts : tuple of Rect
-        Disjoint rectangles ``(x0, y0, x1, y1)`` in metres whose union is the room.
-    target_m2 : float
-        The area the optimization aims for (m²): the program's area, changed by wall moves.
-    """
-
-    name: str
-    kind: str
-    storey: int
-    parts: tuple[Rect, ...]
-    target_m2: float
-
-    @property
-    def rect(self) -> Rect:
-        """Bounding rectangle (the room's proxy, §5.2)."""
-        return bbox(self.parts)
-
-    @property
-    def area_m2(self) -> float:
-        return float(sum(rect_area(p) for p in self.parts))
-
-    @property
-    def is_rectangle(self) -> bool:
-        return abs(rect_area(self.rect) - self.area_m2) <= 1e-9 * max(1.0, self.area_m2)
-
-    def to_dict(self) -> dict:
-        return {"name": self.name, "kind": self.kind, "storey": self.storey,
-                "rect": [round(v, 6) for v in self.rect],
-                "parts": [[round(v, 6) for v in p] for p in self.parts],
-                "area_m2": round(self.area_m2, 6), "target_m2": round(self.target_m2, 6)}
-
-
-@dataclass(frozen=True)
-class Layout:
-    """Rooms of a program placed on the outline, storey by storey."""
-
-    program: Program
-    outline_m: tuple[float, float]
-    rooms: tuple[PlacedRoom, ...]
-
-    def room(self, name: str) -> PlacedRoom:
-        for r in self.rooms:
-            if r.name == name:
-                return r
-        raise KeyError(name)
-
-    def index(self, name: str) -> int:
-        for i, r in enumerate(self.rooms):
-            if r.name == name:
-                return i
-        raise KeyError(name)
-
-    def storey_rooms(self, storey: int) -> list[int]:
-        return [i for i, r in enumerate(self.rooms) if r.storey == storey]
-
-    def with_rooms(self, rooms) -> "Layout":
-        return replace(self, rooms=tuple(rooms))
-
-    def to_dict(self) -> dict:
-        return {"type": "precast-layout", "outline_m": list(self.outline_m),
-                "rooms": [r.to_dict() for r in self.rooms], "program": self.program.to_dict()}
-
-    @classmethod
-    def from_dict(cls, data) -> "Layout":
-        """Read a layout written by :meth:`to_dict` (or the CLI's ``layout`` verb)."""
-        from lib.model import DocumentError
-        if not isinstance(data, dict):
-            raise DocumentError("", "expected a layout object")
-        if "program" not in data:
-            raise DocumentError("program", "a layout must carry its program (write it with the layout verb)")
-        program = Program.from_dict(data["program"])
-        outline = data.get("outline_m") or program.outline_m
-        try:
-            outline = (float(outline[0]), float(outline[1]))
-        except (TypeError, ValueError, IndexError, KeyError):
-            raise DocumentError("outline_m", "expected [width, depth] in metres") from None
-        rooms = []
-        raw = data.get("rooms")
-        if not isinstance(raw, list):
-            raise DocumentError("rooms", "expected a list of placed rooms")
-        for i, r in enumerate(raw):
-            where = f"rooms[{i}]"
-            try:
-                spec = program.room(r["name"])
-            except (KeyError, TypeError):
-                raise DocumentError(f"{where}.name", "no such room in the layout's program") from None
-            parts = r.get("parts") or [r.get("rect")]
-            try:
-                parts = tuple(tuple(float(v) for v in p) for p in parts)
-            except (TypeError, ValueError):
-                raise DocumentError(f"{where}.parts", "expected rectangles [x0, y0, x1, y1]") from None
-            for j, p in enumerate(parts):
-                if len(p) != 4 or not all(np.isfinite(p)) or not (p[2] > p[0] and p[3] > p[1]):
-                    raise DocumentError(f"{where}.parts[{j}]", f"expected x0 < x1 and y0 < y1, got {list(p)}")
-                if p[0] < -EPS_M or p[1] < -EPS_M or p[2] > outline[0] + EPS_M or p[3] > outline[1] + EPS_M:
-                    raise DocumentError(f"{where}.parts[{j}]", f"{list(p)} leaves the {outline[0]:g} × "
-                                        f"{outline[1]:g} m outline")
-            target = r.get("target_m2", spec.area_m2)
-            if not isinstance(target, (int, float)) or not target > 0:
-                raise DocumentError(f"{where}.target_m2", f"expected a positive area, got {target!r}")
-            rooms.append(PlacedRoom(spec.name, spec.kind, spec.storey, parts, float(target)))
-        if sorted(r.name for r in rooms) != sorted(r.name for r in program.rooms):
-            raise DocumentError("rooms", "the layout must place every room of its program exactly once")
-        out = cls(program, outline, tuple(rooms))
-        for s in range(program.storeys):
-            g = Grid.of(out, s)
-            if (g.labels == NO_ROOM).any() or g.overlap:
-                raise DocumentError("rooms", f"storey {s}: rooms must tile the outline with no gap or overlap")
-        return out
+from lib.model import Building, Level, Opening, Program, Room, Stair  # noqa: F401
+from lib.model.layout import EPS_M, NO_ROOM, Layout, PlacedRoom, Rect, bbox, rect_area  # noqa: F401  (re-exported)
 
 
 # ---- the grid of room vertices (§5.3) --------------------------------------------------
@@ -357,6 +223,61 @@ def missing_adjacencies(layout: Layout) -> list[tuple[str, str]]:
         if shared[ra.storey].get(key, 0.0) < need:
             out.append((a, b))
     return out
+
+
+@dataclass(frozen=True)
+class AreaError:
+    """One room's area against its target scaled to the outline (m², and the relative error)."""
+
+    name: str
+    storey: int
+    area_m2: float
+    target_m2: float
+    scaled_target_m2: float
+
+    @property
+    def error(self) -> float:
+        """Signed relative error ``(area − scaled target) / scaled target``."""
+        return (self.area_m2 - self.scaled_target_m2) / self.scaled_target_m2
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "storey": self.storey, "area_m2": round(self.area_m2, 4),
+                "target_m2": round(self.target_m2, 4), "scaled_target_m2": round(self.scaled_target_m2, 4),
+                "error": round(self.error, 4)}
+
+
+def scaled_targets_m2(layout: Layout, outline_m: Optional[tuple[float, float]] = None) -> np.ndarray:
+    """Every room's target area scaled so that each storey's targets fill its outline (m²).
+
+    A program's areas are proportions of the outline: rooms fill the whole rectangle, so
+    when the targets sum to less (or more) than the outline the surplus is shared in
+    proportion to the targets, never left to whichever room absorbs it most cheaply.
+
+    Examples
+    --------
+    >>> from lib.model import Program, ProgramRoom
+    >>> p = Program(rooms=(ProgramRoom("a", 30.0), ProgramRoom("b", 10.0)), outline_m=(10.0, 5.0))
+    >>> lay = Layout(p, (10.0, 5.0), (PlacedRoom("a", "room", 0, ((0, 0, 7, 5),), 30.0),
+    ...                                PlacedRoom("b", "room", 0, ((7, 0, 10, 5),), 10.0)))
+    >>> scaled_targets_m2(lay).tolist()
+    [37.5, 12.5]
+    """
+    W, H = outline_m or layout.outline_m
+    targets = np.array([r.target_m2 for r in layout.rooms], dtype=float)
+    out = targets.copy()
+    for s in range(layout.program.storeys):
+        idx = layout.storey_rooms(s)
+        total = targets[idx].sum()
+        if idx and total > 0:
+            out[idx] = targets[idx] * (W * H / total)
+    return out
+
+
+def area_errors(layout: Layout) -> tuple[AreaError, ...]:
+    """Each room's area against its scaled target (:func:`scaled_targets_m2`), in room order."""
+    scaled = scaled_targets_m2(layout)
+    return tuple(AreaError(r.name, r.storey, r.area_m2, r.target_m2, float(scaled[i]))
+                 for i, r in enumerate(layout.rooms))
 
 
 # ---- to the Structure tool -------------------------------------------------------------
