@@ -114,6 +114,9 @@ def main(argv=None) -> int:
     except (ValueError, OSError) as e:    # DocumentError is a ValueError; OSError: no scheduler there
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except Exception as e:                # a bug or a cluster that would not start: still one line
+        print(f"internal error ({type(e).__name__}: {e})", file=sys.stderr)
+        return 1
     out = {"results": [_row(r, keys) for r in res.rows], "workers": res.workers, "seconds": round(res.seconds, 3),
            "status": res.status, "failed": len(res.failures)}
     try:

@@ -111,7 +111,10 @@ def connect(scheduler: Optional[str] = None, workers: Optional[int] = None, clie
     if scheduler:
         if workers is not None:
             raise ValueError("--workers sizes a local cluster; a cluster given by --scheduler keeps its own workers")
-        c = Client(scheduler, timeout="10s")
+        try:
+            c = Client(scheduler, timeout="10s")
+        except OSError as e:   # includes TimeoutError: nothing answers at that address
+            raise OSError(f"cannot reach a Dask scheduler at {scheduler} ({type(e).__name__})") from None
         try:
             yield c
         finally:
@@ -195,7 +198,10 @@ def _run(client, fn, params, common, progress, cancel, time_limit_s, poll_s):
             if f.status == "finished":
                 rows[i] = f.result()
             else:   # the worker died or the task could not run: keep the design and say why
-                exc = f.exception()
+                try:
+                    exc = f.exception()
+                except Exception as e:   # a future cancelled on the cluster has no exception to give
+                    exc = e
                 rows[i] = {**params[i], "status": "failed", "error": f"{type(exc).__name__}: {exc}"}
         if progress and done:
             progress(len(rows) / n, f"{len(rows)} of {n} designs")

@@ -93,12 +93,6 @@ def arch_threshold(voussoirs: int, tolerance: float = 1e-5) -> dict:
     return {"t_over_R": hi, "bisections": k}
 
 
-def _mean_area_error(layout) -> float:
-    """Mean relative area error |a − A| / A over the rooms of a layout."""
-    errs = [abs(r.area_m2 - r.target_m2) / r.target_m2 for r in layout.rooms if r.target_m2 > 0]
-    return float(sum(errs) / len(errs)) if errs else 0.0
-
-
 def precast_weight(program_json: str, lam: float, weight: str = "precast", time_limit_s: float = 5.0) -> dict:
     """Cut panels and mean area error of the precast layout of ``program`` at one weight λ.
 
@@ -116,8 +110,9 @@ def precast_weight(program_json: str, lam: float, weight: str = "precast", time_
     Returns
     -------
     dict
-        ``cuts`` (cut panels of the optimized casting), ``cuts_direct``, ``area_error``
-        (mean |a − A|/A), ``missing_adjacencies``, ``layout_status``.
+        ``cuts`` (cut panels of the optimized casting), ``cuts_direct``, ``area_error`` (mean
+        |a − A|/A over the rooms, A the target scaled to the outline, as the Precast tool reports
+        it: ``LayoutResult.area_errors``), ``missing_adjacencies``, ``layout_status``.
     """
     from lib.model import Program
     from lib.solvers.precast.explore import generate_layout
@@ -130,7 +125,7 @@ def precast_weight(program_json: str, lam: float, weight: str = "precast", time_
     res = generate_layout(prog, time_limit_s=time_limit_s)
     c = res.casting
     return {"cuts": c.cuts_optimized if c else None, "cuts_direct": c.cuts_direct if c else None,
-            "area_error": round(_mean_area_error(res.layout), 6),
+            "area_error": round(sum(abs(e.error) for e in res.area_errors) / max(1, len(res.area_errors)), 6),
             "missing_adjacencies": len(res.missing_adjacencies), "layout_status": res.status}
 
 

@@ -183,6 +183,7 @@ def _cli(*args):
     (("precast-weights", "examples/programs/02_two_bedroom_flat.json", "--lambdas", "-1"), "λ values ≥ 0"),
     (("structure-materials", "examples/programs/02_two_bedroom_flat.json", "--c-wall", "100"), "expected"),
     ((), "expected a verb"),
+    (("arch-threshold", "--voussoirs", "12", "--scheduler", "tcp://127.0.0.1:9"), "cannot reach a Dask scheduler"),
 ])
 def test_cli_refuses_bad_input_in_one_plain_line(args, words):
     out = _cli(*args)
