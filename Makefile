@@ -68,4 +68,4 @@ bench: $(VENV)/.installed-dev browser
 	for b in benchmarks/*.py; do $(PY) $$b || exit 1; done
 
 clean:
-	rm -rf $(VENV) .pytest_cache
+	rm -rf $(VENV) .pytest_cache deploy/jupyterhub/node_modules deploy/jupyterhub/run
