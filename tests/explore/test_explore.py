@@ -105,7 +105,10 @@ def test_arch_threshold_equals_an_independent_thrust_line_lp(cli_arch):
 
 
 def test_arch_thresholds_lie_below_the_continuous_arch_and_approach_it(cli_arch):
-    """Heyman: finitely many voussoirs need slightly less than t/R = 0.1075, odd counts less still."""
+    """Heyman: finitely many voussoirs need slightly less than t/R = 0.1075 (hinges only at joints);
+    13 voussoirs (no crown joint) less than 12. Not monotone for few voussoirs (N = 6 needs more than
+    N = 8: its joint at 60° is far from the continuous arch's hinge near 54°), so the trend is checked
+    from 12 up."""
     t = {r["voussoirs"]: r["t_over_R"] for r in cli_arch["results"]}
     for n, v in t.items():
         assert 0.100 < v < CONTINUOUS_T_OVER_R, (n, v)
