@@ -67,10 +67,12 @@ def arch_threshold(voussoirs: int, tolerance: float = 1e-5) -> dict:
     -----
     Bisection on :func:`arch_stands` over :data:`ARCH_BRACKET`: the arch stands above one
     threshold thickness and falls below it (the hinge mechanism of Heyman's analysis; the
-    tests check both sides of the answer). Heyman (1969), *The
-    safety of masonry arches*: the continuous semicircular arch needs t/R ≈ 0.1075; N finite
-    voussoirs need slightly less (hinges can only form at joints), odd N less still (no joint
-    at the crown).
+    tests check both sides of the answer). Heyman (1969), *The safety of masonry arches*: the
+    continuous semicircular arch needs t/R ≈ 0.1075; N finite voussoirs need slightly less
+    (hinges can only form at joints). How much less depends on how far the joints fall from the
+    continuous arch's hinges (the crown, and about 54° from it): odd N (no crown joint) usually
+    need less than their even neighbours, and few voussoirs give a non-monotone curve
+    (N = 6: 0.1041, N = 8: 0.0999).
     """
     n = int(voussoirs)
     if n != voussoirs or n < 2:
