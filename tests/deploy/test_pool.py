@@ -77,3 +77,14 @@ def test_pool_is_preheated_taken_and_refilled(tmp_path):
             except psutil.Error:
                 pass
         log.close()
+
+
+def test_voila_json_keeps_the_pool_culling_and_tab_close_settings():
+    """Closed pages free their kernels (xsrf off, voila#1458) and idle ones are culled; the pool is on."""
+    import json
+    cfg = json.loads((ROOT / "voila.json").read_text())
+    assert cfg["Voila"]["tornado_settings"]["disable_check_xsrf"] is True
+    assert cfg["Voila"]["ip"] == "127.0.0.1"
+    assert cfg["VoilaConfiguration"]["preheat_kernel"] is True
+    assert 0 < cfg["MappingKernelManager"]["cull_idle_timeout"] <= 3600
+    assert 0 < cfg["MappingKernelManager"]["cull_interval"] <= cfg["MappingKernelManager"]["cull_idle_timeout"]
