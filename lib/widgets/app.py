@@ -82,6 +82,10 @@ CSS = """<style>
 .archistat-open {font-size: 0 !important}
 .archistat-open i, .archistat-open .fa {display: none !important}
 .archistat-open::after {content: "Open"; font-size: var(--jp-widgets-font-size, 13px)}
+/* the same for the Irregular tab's image upload: its label without the upload counter "(0)" */
+.archistat-upload-image {font-size: 0 !important}
+.archistat-upload-image i, .archistat-upload-image .fa {display: none !important}
+.archistat-upload-image::after {content: "Upload image"; font-size: var(--jp-widgets-font-size, 13px)}
 .archistat-message-row {position: sticky; top: 0; z-index: 20; background: var(--jp-layout-color0, white)}
 /* sticky needs every box between the message row and the page's scroller to let it overflow */
 .archistat-app, .jp-OutputArea:has(.archistat-app), .jp-OutputArea-child:has(.archistat-app),

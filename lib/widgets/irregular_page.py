@@ -71,9 +71,17 @@ def blank_program() -> Program:
 nearest_component = V.hit_component   # kept for notebooks written against the older page
 
 
+METHOD_NAMES = {"srm": "statistical region merging", "graph": "graph segmentation",
+                "sketch": "reading the strokes of a hand-drawn plan as walls"}
+
+
 def _regions(seg) -> str:
+    """"5 regions", and what segmentation chose on the way (a sketch read as walls, doors closed)."""
     n = len(seg.regions)
-    return f"{n} region{'s' * (n != 1)}"
+    doors = len(getattr(seg, "doors", ()))
+    text = f"{n} region{'s' * (n != 1)}" + (f" and {doors} door{'s' * (doors != 1)}" if doors else "")
+    notes = " ".join(getattr(seg, "notes", ()))
+    return f"{text} ({notes.rstrip('.')})" if notes else text
 
 
 def room_table(rows, columns) -> str:
@@ -149,6 +157,7 @@ class IrregularPage(Page):
         # raster controls
         self.upload = W.FileUpload(accept=".png,.jpg,.jpeg", multiple=False, description="Upload image",
                                    layout=W.Layout(width="auto"))
+        self.upload.add_class("archistat-upload-image")   # the shell's CSS drops the "(0)" counter
         self.upload.observe(self.guarded("Opening the image")(self._uploaded), names="value")
         self._example_images = [(p.stem.split("_", 1)[-1], str(p)) for p in sorted(IMAGES.glob("*.png"))]
         self.image_examples = W.Dropdown(options=[("Example image…", "")] + self._example_images, value="",
@@ -157,7 +166,7 @@ class IrregularPage(Page):
         self.regions_slider = W.IntSlider(value=18, min=3, max=60, description="Regions", continuous_update=False)
         self.regions_slider.observe(self._on_widget(lambda v: self._resegment(regions=int(v)), "Segmenting"),
                                     names="value")
-        self.method = W.ToggleButtons(options=[("SRM", "srm"), ("Graph", "graph")], value="srm",
+        self.method = W.ToggleButtons(options=[("SRM", "srm"), ("Graph", "graph"), ("Sketch", "sketch")], value="srm",
                                       tooltips=["Statistical region merging (§2.2.1)", "OpenCV graph segmentation"],
                                       style={"button_width": "64px"})
         self.method.observe(self._on_widget(lambda v: self._resegment(method=v), "Segmenting"), names="value")
@@ -415,8 +424,8 @@ class IrregularPage(Page):
     def _resegmented(self, s: IrregularState) -> IrregularState:
         if s.image is None:
             return replace(s, seg=None, units=None, raster=None)
-        seg = segment_image(s.image, regions=int(s.view.regions), scale_m_per_px=s.doc.program.scale_m_per_px,
-                            method=s.view.method)
+        # the program gives the scale and the door width that closes a sketch's door gaps
+        seg = segment_image(s.image, regions=int(s.view.regions), program=s.doc.program, method=s.view.method)
         return replace(s, seg=seg, units=None, raster=None, view=replace(s.view, result=0, measure=()))
 
     def _with_components(self, s: IrregularState, cs: ComponentSet) -> IrregularState:
@@ -451,7 +460,7 @@ class IrregularPage(Page):
             return
         new = self._resegmented(s)
         self._commit(replace(new, raster=None), f"{_regions(new.seg)} found "
-                     f"({'statistical region merging' if new.view.method == 'srm' else 'graph segmentation'})")
+                     f"by {METHOD_NAMES.get(new.view.method, new.view.method)}")
 
     def _set_scale(self, m_per_px: float, how: str) -> None:
         program, _ = V.set_scale(self.state.doc.program, m_per_px)

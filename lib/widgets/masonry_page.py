@@ -264,8 +264,10 @@ class MasonryPage(Page):
                     return
                 on_done(out)
 
-        runner = getattr(self.app, "runner", None)
-        if runner is not None and getattr(runner, "busy", False):
+        runner = self._runner()
+        # the shell's per-page runner cancels a running job for a newer one by itself (it counts
+        # them in ``superseded``); a single runner that refuses while busy is waited for instead
+        if runner is not None and getattr(runner, "busy", False) and not hasattr(runner, "superseded"):
             def later():
                 deadline = time.monotonic() + 30.0
                 while getattr(runner, "busy", False) and time.monotonic() < deadline and token == self._token:
@@ -277,10 +279,15 @@ class MasonryPage(Page):
         else:
             self.run_in_background(work, done, label)
 
+    def _runner(self):
+        """This page's background runner in the shell (or the one runner of a simpler stand-in)."""
+        runner_for = getattr(self.app, "runner_for", None)
+        return runner_for(self) if runner_for is not None else getattr(self.app, "runner", None)
+
     def wait_idle(self, timeout_s: float = 120.0) -> None:
         """Block until no job of this page is queued or running (tests and scripts)."""
         deadline = time.monotonic() + timeout_s
-        runner = getattr(self.app, "runner", None)
+        runner = self._runner()
         while time.monotonic() < deadline:
             if self._deferred is not None and self._deferred.is_alive():
                 self._deferred.join(max(deadline - time.monotonic(), 0))

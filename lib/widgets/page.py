@@ -366,6 +366,10 @@ class FakeApp:
     def send(self, doc) -> None:
         self.sent.append(doc)
 
+    def runner_for(self, page) -> BackgroundRunner:
+        """The page's own runner, as ``App.runner_for`` gives it."""
+        return self._runner(page)
+
     def run_in_background(self, fn, on_done, label, page=None) -> None:
         self._runner(page).start(fn, on_done, label)
 

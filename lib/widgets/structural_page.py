@@ -314,8 +314,10 @@ class StructurePage(PlanPage):
                      + f"<td>{'stable' if row['feasible'] else 'unstable'}</td></tr>")
         opt = r.optimized
         state = "stable: every element carries its load" if opt.feasible else "still unstable"
+        reason = getattr(opt, "reason", "")
         msg = (f"<br><b>{html.escape(opt.mode)}, stopped: {html.escape(opt.status)}</b> — {state}"
-               f"{'. ' + html.escape(opt.message) if opt.message else ''}")
+               f"{'. ' + html.escape(opt.message) if opt.message else ''}"
+               f"{'<br>' + html.escape(reason) if reason else ''}")
         return _small(f"Stage “{html.escape(stage)}”, counted on the grids drawn:"
                       f"<table style='font-size:12px;line-height:1.3'><tr><th>level</th>{head}<th></th></tr>{body}"
                       f"</table>{html.escape(ABBREVIATIONS)}{msg}")
@@ -402,7 +404,9 @@ class StructurePage(PlanPage):
         added = {k: sum(row["added"][k] for row in V.stage_rows(r, "laid out"))
                  for k in ("real_columns", "wall_columns", "real_beams")}
         state = "stable" if result.feasible else "still unstable"
-        why = f" {result.message}" if result.message else ""
+        # the solver's verdict: what stopped it and, when nothing could be added, which elements
+        # cannot carry their load and what material would (lib.solvers.structural.optimize)
+        why = "".join(f" {m}" for m in (result.message, getattr(result, "reason", "")) if m)
         text = (f"Stabilize and optimize ({result.mode}, stopped: {result.status}) — {state}: "
                 f"{added['real_columns']} real columns, {added['wall_columns']} wall columns and "
                 f"{added['real_beams']} real beams added, as drawn.{why} Accept writes them into the plan; "

@@ -128,6 +128,10 @@ def test_irregular_upload_names_the_image_and_a_broken_one_changes_nothing(app_p
     text = app_page.wait_status("previous image stays")
     assert "broken.png" in text and "Traceback" not in text
     assert shown_image() == "my_sketch.png"
+    # the upload button reads "Upload image", without the upload counter "(0)" (or "(1)")
+    shown = page.locator(".archistat-upload-image").first.evaluate(
+        "el => [getComputedStyle(el).fontSize, getComputedStyle(el, '::after').content]")
+    assert shown == ["0px", '"Upload image"']
 
 
 def test_irregular_scale_by_image_width_is_shown(app_page):

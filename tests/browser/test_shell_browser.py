@@ -82,8 +82,11 @@ def test_a_refused_open_is_said_in_view_in_plain_words(shell):
     assert f"room {d['levels'][0]['rooms'][1]['id']}" in text
     levels = shell.page.locator(".widget-dropdown:has(label:text-is('Level')) option")
     assert levels.count() == 2  # still the two-storey house
-    # scrolled down to the Materials panel, the next message is still in view
-    shell.page.mouse.move(1000, 650)
+    # scrolled down a tab taller than the window (Precast: the room list, the graph, the info
+    # under the plan), a refused Open there is still said in view
+    click_tab(shell, "Precast")
+    shell.page.get_by_text("Keep the outline").first.wait_for(timeout=60000)
+    shell.page.mouse.move(1255, 700)          # the margin beside the plan: the wheel scrolls the page
     shell.page.mouse.wheel(0, 600)
     wait_for(lambda: shell.page.evaluate(SCROLLED) > 100, 10, "the page scrolling")
     choose_file(shell, "again.json", b"{oops", scroll=False)

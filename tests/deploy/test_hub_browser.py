@@ -82,41 +82,41 @@ def wait_value(locator, value, timeout_s=15):
     return False
 
 
-def test_two_students_get_their_own_kernels_and_edits_stay_apart(hub_chromium, hub, tmp_path):
-    from playwright.sync_api import sync_playwright
-    with sync_playwright() as p:
-        exe, args = hub_chromium
-        browser = p.chromium.launch(executable_path=exe, args=args)
-        try:
-            (ctx_a, a), (ctx_b, b) = log_in(browser, hub, "ada"), log_in(browser, hub, "ben")
-            wait_drawn(a, hub, "ada")
-            wait_drawn(b, hub, "ben")
-            a.screenshot(path=str(tmp_path / "ada.png"))
+def test_two_students_get_their_own_kernels_and_edits_stay_apart(hub_chromium, hub, tmp_path, playwright_session):
+    # one Playwright for the whole session (tests/conftest.py)
+    p = playwright_session
+    exe, args = hub_chromium
+    browser = p.chromium.launch(executable_path=exe, args=args)
+    try:
+        (ctx_a, a), (ctx_b, b) = log_in(browser, hub, "ada"), log_in(browser, hub, "ben")
+        wait_drawn(a, hub, "ada")
+        wait_drawn(b, hub, "ben")
+        a.screenshot(path=str(tmp_path / "ada.png"))
 
-            servers = hub.user_servers()
-            assert set(servers) == {"ada", "ben"}, servers
-            kernels = {u: {c.pid for c in s.children(recursive=True) if "ipykernel" in " ".join(c.cmdline())}
-                       for u, s in servers.items()}
-            assert kernels["ada"] and kernels["ben"] and not kernels["ada"] & kernels["ben"], kernels
+        servers = hub.user_servers()
+        assert set(servers) == {"ada", "ben"}, servers
+        kernels = {u: {c.pid for c in s.children(recursive=True) if "ipykernel" in " ".join(c.cmdline())}
+                   for u, s in servers.items()}
+        assert kernels["ada"] and kernels["ben"] and not kernels["ada"] & kernels["ben"], kernels
 
-            # Ada drags the Living room (G1, 0..6 m) one metre east
-            x, y, px_per_m = room_centre(a, 3.0, 2.25)
-            a.mouse.move(x, y)
-            a.mouse.down()
-            for k in range(1, 13):
-                a.mouse.move(x + px_per_m * k / 12, y)
-                time.sleep(0.03)
-            a.mouse.up()
-            assert wait_value(field(a, "x0 (m)"), "1"), "Ada's drag did not move the room"
-            a.screenshot(path=str(tmp_path / "ada-moved.png"))
+        # Ada drags the Living room (G1, 0..6 m) one metre east
+        x, y, px_per_m = room_centre(a, 3.0, 2.25)
+        a.mouse.move(x, y)
+        a.mouse.down()
+        for k in range(1, 13):
+            a.mouse.move(x + px_per_m * k / 12, y)
+            time.sleep(0.03)
+        a.mouse.up()
+        assert wait_value(field(a, "x0 (m)"), "1"), "Ada's drag did not move the room"
+        a.screenshot(path=str(tmp_path / "ada-moved.png"))
 
-            # Ben selects the same room: it is where it was
-            x, y, _ = room_centre(b, 3.0, 2.25)
-            b.mouse.click(x, y)
-            assert wait_value(field(b, "x0 (m)"), "0"), f"Ben sees x0 = {field(b, 'x0 (m)').input_value()!r}"
-            assert field(b, "x1 (m)").input_value() == "6"
-            assert a.locator("text=Traceback").count() == 0 and b.locator("text=Traceback").count() == 0
-            ctx_a.close()
-            ctx_b.close()
-        finally:
-            browser.close()
+        # Ben selects the same room: it is where it was
+        x, y, _ = room_centre(b, 3.0, 2.25)
+        b.mouse.click(x, y)
+        assert wait_value(field(b, "x0 (m)"), "0"), f"Ben sees x0 = {field(b, 'x0 (m)').input_value()!r}"
+        assert field(b, "x1 (m)").input_value() == "6"
+        assert a.locator("text=Traceback").count() == 0 and b.locator("text=Traceback").count() == 0
+        ctx_a.close()
+        ctx_b.close()
+    finally:
+        browser.close()

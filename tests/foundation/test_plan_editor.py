@@ -183,12 +183,12 @@ def test_a_redraw_is_one_batch(editor):
 
 # ---- the app shell --------------------------------------------------------------------------------
 def test_app_opens_an_example_and_saves_valid_json():
+    """Save writes the project: its building part reads back as the plan on screen."""
+    from lib.model import Project, load_document
     app = App()
-    assert app.editor.building.levels and app.save_link.value.startswith('<a class="archistat-link"')
-    import base64, re
-    href = re.search(r'base64,([^"]+)"', app.save_link.value).group(1)
-    saved = Building.from_json(base64.b64decode(href))
-    assert saved == app.editor.building
+    assert app.editor.building.levels
+    saved = load_document(app.project().to_json())
+    assert isinstance(saved, Project) and saved.building == app.editor.building
 
 
 def test_app_bad_json_gives_a_message_and_keeps_the_plan():

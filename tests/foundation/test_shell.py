@@ -296,17 +296,19 @@ def test_export_adds_dxf_and_ifc_through_lib_exchange_when_it_is_there(app, monk
     monkeypatch.setitem(sys.modules, "lib.exchange", fake)
     app.tabs.selected_index = 0
     labels = [e[0] for e in app.export_entries(app.page(0))]
-    assert labels[:3] == ["PNG", "SVG", "Document (JSON)"] and "DXF" in labels and "IFC" in labels
+    # the Structure tab names its own (the DXF draws the grid it shows); either way once each
+    assert labels[:3] == ["PNG", "SVG", "Document (JSON)"]
+    assert sum(lb.startswith("DXF") for lb in labels) == 1 and sum(lb.startswith("IFC") for lb in labels) == 1
     app.export_button.click()
     assert calls == []   # files for other programs are made when asked for
     sent = []
     monkeypatch.setattr(app.storage, "download", lambda *a: sent.append(a))
-    dxf = next(b for b in app.export_buttons.children if b.description == "DXF")
+    dxf = next(b for b in app.export_buttons.children if b.description.startswith("DXF"))
     dxf.click()
     assert calls == ["dxf"] and sent[0][1:] == ("image/vnd.dxf", f"dxf of {len(app.editor.building.levels)} levels".encode())
-    assert "DXF made in" in app.status_text
+    assert "made in" in app.status_text and "DXF" in app.status_text
     monkeypatch.setitem(sys.modules, "lib.exchange", None)   # not installed: no such entries
-    assert "DXF" not in [e[0] for e in app.export_entries(app.page(0))]
+    assert not any(e[0].startswith("DXF") for e in app.export_entries(app.page(0)))
 
 
 def test_a_page_s_own_exports_are_offered(app, monkeypatch):

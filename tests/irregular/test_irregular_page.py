@@ -356,3 +356,20 @@ def test_exports_offer_the_shown_result_as_dxf(page):
     data = make().decode("utf-8", "replace")
     shown = page.raster_result.layouts[1]
     assert all(r.name in data for r in shown.rooms)
+
+
+def test_a_hand_drawn_sketch_in_the_tab_gives_its_rooms_and_doors():
+    """The sketch journey in the tab: the sketch program (its scale and door width), then the
+    sketch image. The tab passes the program to segmentation, so door gaps close and each of
+    the five drawn rooms is one region; the message says how many doors were read."""
+    app = FakeApp()
+    p = IrregularPage(app)
+    p.set_document(Program.from_json((EXAMPLES.parent / "irregular" / "07_program_sketch.json").read_text()))
+    p.load_image_file(EXAMPLES.parent / "images" / "05_sketch.png")
+    assert len(p.seg.regions) == 5
+    assert len(p.seg.doors) >= 4
+    said = [m for level, m in app.messages if level == "info"]
+    assert "5 regions and" in said[-1] and "door" in said[-1]
+    p.method.value = "sketch"
+    said = [m for level, m in app.messages if level == "info"]
+    assert len(p.seg.regions) == 5 and "hand-drawn plan" in said[-1]

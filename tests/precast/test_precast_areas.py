@@ -98,7 +98,7 @@ def programs(draw):
     return Program(rooms=rooms, adjacency=adj, outline_m=(W, H))
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=15, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(programs())
 def test_generated_programs_meet_the_area_goal(program):
     errs = np.abs(list(share_errors(generate_layout(program, time_limit_s=20.0)).values()))

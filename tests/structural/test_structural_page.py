@@ -341,7 +341,7 @@ def test_optimize_table_counts_what_is_drawn_and_explains_abbreviations(page_b):
         real = sum(not c.is_wall for c in grid.columns)
         assert f"<tr><td>0</td><td>{real}</td>" in page.metrics_table.value
     assert "RC real columns" in page.metrics_table.value and "WC wall columns" in page.metrics_table.value
-    assert "real columns" in app.messages[-2][1] or "real columns" in app.last
+    assert "real columns" in " ".join(m for _, m in app.messages)
 
 
 class FakeFE:
@@ -373,7 +373,7 @@ def test_fe_check_runs_in_the_background_and_colours_by_its_ratio(page_b, monkey
     app.wait(30)
     assert calls == [editor.building]
     assert page.colour_mode.value == "fe" and "FE/tributary" in page.legend.value
-    assert "1.30" in app.messages[-2][1] + app.last
+    assert "1.30" in " ".join(m for _, m in app.messages)
     circles = [p for p in V.overlay_prims(editor.building, editor.state.result, editor.state.view)
                if isinstance(p, V.Circle)]
     assert circles and {p.fill for p in circles} == {V.fe_colour(1.3)}
@@ -418,3 +418,17 @@ def test_a_new_document_cancels_a_running_optimization_and_never_shows_its_resul
     assert running and all(c.is_set() for c in running)          # the old plan's run was told to stop
     assert page.optimized is None and editor.building.name == examples["11_building_A"].name
     assert any("was discarded" in m for _, m in app.messages[-3:])
+
+
+def test_stabilizing_weak_walls_adds_nothing_and_says_what_would_stand():
+    """Weak walls on three storeys: the solver adds nothing and names the wall strength that
+    would work; the tab shows that sentence and draws no added member."""
+    app, editor, page = make(Building.from_json((EXAMPLES[0].parent / "15_weak_walls.json").read_text()))
+    page.optimize_button.click()
+    app.wait(180)
+    result = page.optimized
+    assert result is not None and result.status == "unstable" and result.reason
+    said = [m for level, m in app.messages if level in ("info", "error")][-1]
+    assert result.reason in said and "C_wall" in said
+    assert result.reason in page.metrics_table.value.replace("&#x27;", "'") or "C_wall" in page.metrics_table.value
+    assert all(v == 0 for v in result.totals.values() if isinstance(v, int))

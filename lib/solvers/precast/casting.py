@@ -402,10 +402,13 @@ class _RoomAreas:
         ref = self.reference[rooms]
         dev = np.abs(area / np.where(ref > 0, ref, 1.0) - 1.0)
         out = float(np.sum(np.maximum(0.0, dev - self.tolerance)))
-        # a room the move would take to 8 m or more, or narrower than 0.85 m, is worse than any
-        # area error: the Structure rules (rooms under 8 m, walls 0.8 m apart) would refuse it
+        # a room the move would take to 8 m or more, or make narrower than 0.85 m, is worse than
+        # any area error: the Structure rules want rooms under 8 m and walls 0.8 m apart. A room
+        # that was narrower already (its area and length make it so) is not widened for it.
         extent = lines[self.last[rooms] + 1] - lines[self.first[rooms]]
-        out += 10.0 * float(np.sum((extent >= SPAN_LIMITS_MM[1]) | (extent <= SPAN_LIMITS_MM[0])))
+        before = self.coords[self.last[rooms] + 1] - self.coords[self.first[rooms]]
+        narrower = (extent < SPAN_LIMITS_MM[0]) & (extent < before - 0.5)
+        out += 10.0 * float(np.sum((extent >= SPAN_LIMITS_MM[1]) | narrower))
         return out
 
     def keeping_positions(self, rooms: np.ndarray, j: int, new: np.ndarray) -> list[int]:
