@@ -41,9 +41,11 @@ Choices the paper leaves open:
   positions that restore a room's area exactly, and the y pass, which runs on the moved x
   lines, can make up what the x pass took — then for the most fillable layers, then for the
   least move; when no position within the move limit keeps a room inside, the least excess
-  wins. 16 % keeps the cut counts of the five example programs within a third of the
-  cuts-only traverse (24 → 32 on the 14-room apartment, the others equal or within 10 %)
-  while no room ends more than 19 % from its scaled target (``benchmarks/precast.py``).
+  wins. 14 % is the loosest tolerance that keeps the mean error under 10 % on programs of
+  mostly small rooms (three rooms of 3–4 m² beside a 21 m² one: 16 % gave 10.3 %); on the
+  five example programs it costs 35/12/37/25/67 cuts against 24/12/33/25/58 for the
+  cuts-only traverse, and no room ends more than 22 % from its scaled target
+  (``benchmarks/precast.py``).
 - **Never worse**: if the traverse would need more cuts than direct casting on a storey,
   that storey keeps its direct casting.
 """
@@ -60,7 +62,7 @@ from .fill import Fill, Filler, to_mm
 from .layout import Grid, Layout, PlacedRoom, NO_ROOM, WallSegment, scaled_targets_m2, wall_edges, wall_segments
 
 SPAN_LIMITS_MM = (850, 7950)  # room extents the traverse avoids (Structure: under 8 m, walls 0.8 m apart)
-AREA_TOLERANCE = 0.16  # the traverse keeps each room within 16 % of its scaled target where it can  # the traverse keeps each room within 8 % of its area before casting
+AREA_TOLERANCE = 0.14  # the traverse keeps each room within 14 % of its scaled target where it can
 
 
 WINDOW_KINDS = ("living", "dining", "bedroom", "kitchen", "study", "office", "meeting", "room")
