@@ -777,7 +777,7 @@ class IrregularPage(Page):
         v = s.view
         if v.mode == "raster" and s.raster and s.raster.layouts:
             lay = s.raster.layouts[min(v.result, len(s.raster.layouts) - 1)]
-            rows = [(r.name, f"{r.desired_area_m2:g}", f"{r.area_m2:.1f}", f"{100 * r.area_error:+.0f} %",
+            rows = [(r.name, f"{r.desired_area_m2:g}", f"{r.area_m2:.1f}", f"{round(100 * r.area_error):+d} %",
                      f"{r.shape_cost:.2f}", "whole region" if r.part is None else "split part") for r in lay.rooms]
             rows.append(("Sum", "", "", f"mean |{100 * lay.mean_area_error:.0f} %|", f"{lay.shape_cost:.2f}",
                          f"missing connections: {lay.topology_error}"))

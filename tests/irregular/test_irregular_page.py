@@ -45,7 +45,8 @@ def test_raster_synthesis_runs_in_the_background_and_fills_the_tables(page):
     assert len(page.thumbs.children) == len(res.layouts) > 1  # several results side by side
     for r in res.best.rooms:
         assert r.name in page.table.value
-        assert f"{100 * r.area_error:+.0f} %" in page.table.value  # desired against actual (Table 1)
+        assert f"{round(100 * r.area_error):+d} %" in page.table.value  # desired against actual (Table 1)
+        assert "-0 %" not in page.table.value                            # a rounded zero has no sign
     assert "Area error" in page.table.value
     page.result_buttons.value = 1
     assert page.result_index == 1
