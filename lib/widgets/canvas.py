@@ -63,6 +63,16 @@ def key_action(key: str, shift: bool = False, ctrl: bool = False, meta: bool = F
     if key in ARROWS:
         return "nudge"
     return None
+def undo_or_redo(page, key: str, shift: bool = False, ctrl: bool = False, meta: bool = False) -> bool:
+    """Call ``page.undo()`` or ``page.redo()`` for Ctrl+Z, Ctrl+Shift+Z or Ctrl+Y; True if it was one."""
+    action = key_action(key, shift, ctrl, meta)
+    if action == "undo":
+        page.undo()
+    elif action == "redo":
+        page.redo()
+    return action in ("undo", "redo")
+
+
 MOVE_INTERVAL_S = 1 / 60   # drags: at most one handled move per frame
 HOVER_INTERVAL_S = 1 / 15  # hover (no button): the browser sends every mousemove
 

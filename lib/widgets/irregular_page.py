@@ -38,7 +38,7 @@ from lib.solvers.irregular.vector import KINDS
 from lib.views import irregular as V
 from lib.views.draw import Poly, Text, draw_on_canvas, to_png, to_svg
 from lib.views.irregular import IrregularDocument
-from lib.widgets.canvas import CanvasView
+from lib.widgets.canvas import CanvasView, undo_or_redo
 from lib.widgets.page import Page, take_upload
 from lib.widgets.precast_page import canvas_input, make_room_for_a_newer_run, run_job
 
@@ -571,7 +571,6 @@ class IrregularPage(Page):
 
     def _key(self, key, shift, ctrl, meta) -> bool:
         v = self.state.view
-        k = key.lower()
         if key in ("Delete", "Backspace") and v.mode == "vector" and self._selected_component() is not None:
             self.delete_selected()
             return True
@@ -580,13 +579,7 @@ class IrregularPage(Page):
             self._commit(replace(self.state, view=replace(v, selected=None, measuring=False, measure=(),
                                                           drag_from=None)), "Cancelled")
             return True
-        if (ctrl or meta) and k == "z":
-            self.redo() if shift else self.undo()
-            return True
-        if (ctrl or meta) and k == "y":
-            self.redo()
-            return True
-        return False
+        return undo_or_redo(self, key, shift, ctrl, meta)
 
     # ---- program editor ----------------------------------------------------------------------------
     def _edit_program(self, fn, *args) -> None:

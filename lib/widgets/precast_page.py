@@ -28,7 +28,7 @@ from lib.solvers.precast import (Layout, LayoutResult, apply_swap, apply_wall_mo
 from lib.solvers.precast.partition import check_program
 from lib.views import precast as V
 from lib.views.draw import draw_on_canvas, to_png, to_svg
-from lib.widgets.canvas import CanvasView
+from lib.widgets.canvas import CanvasView, undo_or_redo
 from lib.widgets.page import Page
 
 log = logging.getLogger("archistat")
@@ -712,14 +712,7 @@ class PrecastPage(Page):
         return self._undo_keys(key, shift, ctrl, meta)
 
     def _undo_keys(self, key, shift, ctrl, meta) -> bool:
-        k = key.lower()
-        if (ctrl or meta) and k == "z":
-            self.redo() if shift else self.undo()
-            return True
-        if (ctrl or meta) and k == "y":
-            self.redo()
-            return True
-        return False
+        return undo_or_redo(self, key, shift, ctrl, meta)
 
     # ---- the layout canvas ---------------------------------------------------------------------------
     def _view_key(self, key, shift, ctrl, meta) -> bool:

@@ -48,8 +48,8 @@ class Grid:
     def of(cls, layout: Layout, storey: int, extra_xs=(), extra_ys=()) -> "Grid":
         idx = layout.storey_rooms(storey)
         W, H = layout.outline_m
-        xs = _coords([0.0, W, *extra_xs, *(v for i in idx for p in layout.rooms[i].parts for v in (p[0], p[2]))])
-        ys = _coords([0.0, H, *extra_ys, *(v for i in idx for p in layout.rooms[i].parts for v in (p[1], p[3]))])
+        xs = grid_lines([0.0, W, *extra_xs, *(v for i in idx for p in layout.rooms[i].parts for v in (p[0], p[2]))])
+        ys = grid_lines([0.0, H, *extra_ys, *(v for i in idx for p in layout.rooms[i].parts for v in (p[1], p[3]))])
         labels = np.full((len(xs) - 1, len(ys) - 1), NO_ROOM, dtype=int)
         overlap = False
         cx = 0.5 * (xs[:-1] + xs[1:])
@@ -72,7 +72,8 @@ class Grid:
         return cells_to_rects(self.labels == label, self.xs, self.ys)
 
 
-def _coords(values) -> np.ndarray:
+def grid_lines(values) -> np.ndarray:
+    """Sorted distinct coordinates (m), closer than 1e-7 m counted once: the lines of a grid."""
     v = np.sort(np.asarray(values, dtype=float))
     keep = np.concatenate([[True], np.diff(v) > 1e-7])
     return v[keep]

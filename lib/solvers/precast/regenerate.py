@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import label as connected_components
 
-from .layout import Layout, PlacedRoom, _coords, cells_to_rects
+from .layout import Layout, PlacedRoom, cells_to_rects, grid_lines
 
 SNAP_M = 0.3
 _TOUCH = 1e-6
@@ -174,8 +174,8 @@ def regenerate(before: Layout, proxies: Layout, snap_m: float = SNAP_M) -> Regen
         ymap = _snap(np.concatenate([rects[:, 1], rects[:, 3]]),
                      (0.0, H, *rects[fixed][:, 1], *rects[fixed][:, 3]), snap_m)
         rects = np.array([[xmap[r[0]], ymap[r[1]], xmap[r[2]], ymap[r[3]]] for r in rects])
-        xs = _coords([0.0, W, *rects[:, 0], *rects[:, 2]])
-        ys = _coords([0.0, H, *rects[:, 1], *rects[:, 3]])
+        xs = grid_lines([0.0, W, *rects[:, 0], *rects[:, 2]])
+        ys = grid_lines([0.0, H, *rects[:, 1], *rects[:, 3]])
         cx, cy = 0.5 * (xs[:-1] + xs[1:]), 0.5 * (ys[:-1] + ys[1:])
         area = np.outer(np.diff(xs), np.diff(ys))
         k = len(idx)

@@ -18,8 +18,10 @@ from .rules import Violation, consistency_check
 from .stabilize import describe_limits, limits
 
 
-def _num(v: Optional[float]):
+def rounded(v: Optional[float]):
+    """A number for the JSON output: rounded to 1e-6, None kept."""
     return None if v is None else round(float(v), 6)
+
 
 
 @dataclass(frozen=True)
@@ -58,14 +60,14 @@ class LevelResult:
     def to_dict(self) -> dict:
         g, a = self.grid, self.analysis
         out = {"index": self.index, "feasible": self.feasible,
-               "columns": [{"id": c.id, "kind": c.kind, "x": _num(c.x), "y": _num(c.y),
-                            "load_kN": _num(w), "capacity_kN": _num(cap), "feasible": ok}
+               "columns": [{"id": c.id, "kind": c.kind, "x": rounded(c.x), "y": rounded(c.y),
+                            "load_kN": rounded(w), "capacity_kN": rounded(cap), "feasible": ok}
                            for c, w, cap, ok in zip(g.columns, a.column_load_kN, a.column_capacity_kN,
                                                     a.column_feasible)],
-               "beams": [{"id": b.id, "kind": b.kind, "x0": _num(b.x0), "y0": _num(b.y0), "x1": _num(b.x1),
-                          "y1": _num(b.y1), "load_kN": _num(w), "capacity_kN": _num(cap), "feasible": ok}
+               "beams": [{"id": b.id, "kind": b.kind, "x0": rounded(b.x0), "y0": rounded(b.y0), "x1": rounded(b.x1),
+                          "y1": rounded(b.y1), "load_kN": rounded(w), "capacity_kN": rounded(cap), "feasible": ok}
                          for b, w, cap, ok in zip(g.beams, a.beam_load_kN, a.beam_capacity_kN, a.beam_feasible)],
-               "slabs": [{"id": s.id, "rect": [_num(v) for v in s.rect], "load_kN": _num(w)}
+               "slabs": [{"id": s.id, "rect": [rounded(v) for v in s.rect], "load_kN": rounded(w)}
                          for s, w in zip(g.slabs, a.slab_load_kN)]}
         out["members"] = self.members
         if self.reasons:

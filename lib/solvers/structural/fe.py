@@ -50,6 +50,7 @@ import numpy as np
 
 from lib.model import Building
 
+from .analysis import rounded
 from .grid import BEAM_WALL, Grid
 from .loads import LevelAnalysis
 
@@ -59,10 +60,6 @@ SLAB_T_M = 0.25
 BEAM_B_M, BEAM_H_M = 0.3, 0.6
 MESH_M = 1.0
 _TOL = 1e-6
-
-
-def _num(v: Optional[float]):
-    return None if v is None else round(float(v), 6)
 
 
 @dataclass(frozen=True)
@@ -79,8 +76,8 @@ class FEElement:
         return self.fe_kN / self.tributary_kN if abs(self.tributary_kN) > 1e-9 else None
 
     def to_dict(self) -> dict:
-        return {"id": self.id, "tributary_kN": _num(self.tributary_kN), "fe_kN": _num(self.fe_kN),
-                "ratio": _num(self.ratio)}
+        return {"id": self.id, "tributary_kN": rounded(self.tributary_kN), "fe_kN": rounded(self.fe_kN),
+                "ratio": rounded(self.ratio)}
 
 
 @dataclass(frozen=True)
@@ -97,7 +94,7 @@ class FELevel:
         return {e.id: e.ratio for e in (*self.columns, *self.beams) if e.ratio is not None}
 
     def to_dict(self) -> dict:
-        return {"index": self.index, "load_kN": _num(self.load_kN), "fe_reaction_kN": _num(self.fe_reaction_kN),
+        return {"index": self.index, "load_kN": rounded(self.load_kN), "fe_reaction_kN": rounded(self.fe_reaction_kN),
                 "columns": [e.to_dict() for e in self.columns], "beams": [e.to_dict() for e in self.beams]}
 
 
