@@ -26,6 +26,7 @@ import numpy as np
 
 from lib.model import Program, ProgramRoom, Weights
 from lib.solvers.precast import CastingResult, Layout, LayoutResult, WallSegment, wall_segments
+from lib.solvers.precast.explore import nearest_inner_wall
 from lib.views.draw import Poly, Prim, Text, rect_poly, segment
 
 MODES = ("Layout", "Casting", "3D", "Steps")
@@ -447,16 +448,7 @@ def overlay(layout: Optional[Layout], view: PrecastView) -> list[Prim]:
 
 def hit_wall(layout: Layout, storey: int, x_m: float, y_m: float, tolerance_m: float) -> Optional[WallSegment]:
     """The inner wall segment nearest (x, y) within ``tolerance_m`` (outer walls follow the outline)."""
-    best, dist = None, tolerance_m
-    for w in wall_segments(layout, storey):
-        if w.is_exterior:
-            continue
-        px = min(max(x_m, min(w.x0, w.x1)), max(w.x0, w.x1))
-        py = min(max(y_m, min(w.y0, w.y1)), max(w.y0, w.y1))
-        d = math.hypot(px - x_m, py - y_m)
-        if d <= dist:
-            best, dist = w, d
-    return best
+    return nearest_inner_wall(layout, storey, x_m, y_m, tolerance_m)
 
 
 def hit_room(layout: Layout, storey: int, x_m: float, y_m: float) -> Optional[str]:

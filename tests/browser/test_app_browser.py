@@ -11,6 +11,7 @@ import pytest
 from lib.interaction import ViewTransform
 from lib.model import Building, Project
 from lib.render import scene_bounds
+from browser_helpers import real_drag
 
 pytestmark = pytest.mark.browser
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -26,13 +27,6 @@ def world_to_page(app_page, x_m, y_m):
     return box["x"] + x, box["y"] + y, t
 
 
-def real_drag(page, a, b, steps=12):
-    page.mouse.move(*a)
-    page.mouse.down()
-    for k in range(1, steps + 1):
-        page.mouse.move(a[0] + (b[0] - a[0]) * k / steps, a[1] + (b[1] - a[1]) * k / steps)
-        time.sleep(0.03)
-    page.mouse.up()
 
 
 def test_page_renders_with_no_external_request(app_page):

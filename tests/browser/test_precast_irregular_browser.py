@@ -4,6 +4,7 @@ import time
 
 import numpy as np
 import pytest
+from browser_helpers import wait_until
 
 pytestmark = pytest.mark.browser
 
@@ -15,15 +16,6 @@ def _tab(app_page, name):
     time.sleep(1.0)
 
 
-def _until(fn, timeout_s=20.0, what="the condition"):
-    deadline = time.monotonic() + timeout_s
-    value = None
-    while time.monotonic() < deadline:
-        value = fn()
-        if value:
-            return value
-        time.sleep(0.1)
-    raise AssertionError(f"{what} never held (last: {value!r})")
 
 
 def _targets(page):
@@ -56,7 +48,7 @@ def test_precast_drag_moves_the_targets_with_the_wall(app_page):
     app_page.open()
     page = app_page.page
     _tab(app_page, "Precast")
-    before = dict(_until(lambda: _targets(page), what="the room rows"))
+    before = dict(wait_until(lambda: _targets(page), what="the room rows"))
     box, px = _plan_layer(page)
     row = int(box["h"] * 0.35)
     dark = np.all(np.abs(px[row, :, :3].astype(int) - WALL_RGB) < 12, axis=1) & (px[row, :, 3] > 200)
@@ -76,9 +68,9 @@ def test_precast_drag_moves_the_targets_with_the_wall(app_page):
         page.mouse.move(a[0] + 2.5 * k, a[1])   # east: the room west of the wall grows
         time.sleep(0.03)
     page.mouse.up()
-    _until(lambda: "Move" in app_page.status() or "wall stays" in app_page.status(), what="a message")
+    wait_until(lambda: "Move" in app_page.status() or "wall stays" in app_page.status(), what="a message")
     assert "wall stays" not in app_page.status(), app_page.status()
-    after = dict(_until(lambda: (t := _targets(page)) and dict(t) != before and t, what="targets to change"))
+    after = dict(wait_until(lambda: (t := _targets(page)) and dict(t) != before and t, what="targets to change"))
     changed = {n for n in before if abs(before[n] - after[n]) > 1e-6}
     assert len(changed) >= 2, (before, after)
     assert sum(after.values()) == pytest.approx(sum(before.values()), abs=0.05)   # area moves, none is lost
@@ -92,7 +84,7 @@ def test_precast_keep_outline_is_in_view_and_says_what_it_kept(app_page):
     assert box and box["y"] + box["height"] <= 800   # in view at 1280×800 without scrolling
     assert page.locator("a[download$='_layout.json']").count() == 0   # the header saves the layout now
     page.get_by_text("Keep the outline").click()
-    info = _until(lambda: re.search(r"outline kept at 10 × 7\.5 m", page.inner_text("body")), 60,
+    info = wait_until(lambda: re.search(r"outline kept at 10 × 7\.5 m", page.inner_text("body")), 60,
                   "the info line naming the kept outline")
     assert info
 
@@ -122,7 +114,7 @@ def test_irregular_upload_names_the_image_and_a_broken_one_changes_nothing(app_p
             return s ? s.options[s.selectedIndex].text.replace(/\u00a0/g, ' ') : null; }""")
 
     upload(good)
-    _until(lambda: shown_image() == "my_sketch.png", what="the dropdown naming the upload")
+    wait_until(lambda: shown_image() == "my_sketch.png", what="the dropdown naming the upload")
     app_page.wait_status("my_sketch.png")
     upload(bad)
     text = app_page.wait_status("previous image stays")
@@ -141,5 +133,5 @@ def test_irregular_scale_by_image_width_is_shown(app_page):
     field = app_page.field("Image width m")
     field.fill("30")
     field.press("Enter")
-    _until(lambda: "the image is 30.0 ×" in page.inner_text("body"), what="the scale line")
+    wait_until(lambda: "the image is 30.0 ×" in page.inner_text("body"), what="the scale line")
     app_page.wait_status("Scale set from the image width 30 m")

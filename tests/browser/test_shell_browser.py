@@ -8,6 +8,7 @@ import time
 import pytest
 
 from lib.model import Assembly, Building, IrregularDocument, Program, Project, load_document
+from browser_helpers import wait_until
 
 pytestmark = pytest.mark.browser
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -53,15 +54,6 @@ def click_tab(app_page, title: str) -> None:
     app_page.page.locator(".lm-TabBar-tab", has_text=title).first.click()
 
 
-def wait_for(fn, timeout_s=30.0, what="condition"):
-    deadline = time.monotonic() + timeout_s
-    value = None
-    while time.monotonic() < deadline:
-        value = fn()
-        if value:
-            return value
-        time.sleep(0.1)
-    raise AssertionError(f"{what} did not happen within {timeout_s:.0f} s (last: {value!r})")
 
 
 def in_viewport(box) -> bool:
@@ -88,7 +80,7 @@ def test_a_refused_open_is_said_in_view_in_plain_words(shell):
     shell.page.get_by_text("Keep the outline").first.wait_for(timeout=60000)
     shell.page.mouse.move(1255, 700)          # the margin beside the plan: the wheel scrolls the page
     shell.page.mouse.wheel(0, 600)
-    wait_for(lambda: shell.page.evaluate(SCROLLED) > 100, 10, "the page scrolling")
+    wait_until(lambda: shell.page.evaluate(SCROLLED) > 100, 10, "the page scrolling")
     choose_file(shell, "again.json", b"{oops", scroll=False)
     shell.wait_status("again.json")
     assert shell.page.evaluate(SCROLLED) > 100
@@ -104,7 +96,7 @@ def test_messages_belong_to_their_tab(shell):
     choose_file(shell, "broken.json", b'{"schema": 1, "levels": [NaN')
     shell.wait_status("broken.json")
     click_tab(shell, "Precast")
-    wait_for(lambda: "broken.json" not in shell.status(), 20, "the Structure error leaving the Precast tab")
+    wait_until(lambda: "broken.json" not in shell.status(), 20, "the Structure error leaving the Precast tab")
     click_tab(shell, "Structure")
     assert "broken.json" in shell.wait_status("broken.json", 10)
     choose_file(shell, "house.json", (EX / "buildings/01_house_one_storey.json").read_bytes())
@@ -127,10 +119,10 @@ def test_project_open_fills_every_tab_and_save_writes_them_back(shell):
     shell.wait_status("Opened class.archistat.json", 60)
     page = shell.page
     levels = page.locator(".widget-dropdown:has(label:text-is('Level')) option")
-    wait_for(lambda: levels.count() == 4, 20, "four levels in the Structure tab")
+    wait_until(lambda: levels.count() == 4, 20, "four levels in the Structure tab")
     for title, needle in (("Precast", "open_office"), ("Masonry", "arch of 12 voussoirs"), ("Irregular", "MBedroom")):
         click_tab(shell, title)
-        wait_for(lambda: needle in page.evaluate(VISIBLE_TAB_TEXT), 60, f"{needle!r} in the {title} tab")
+        wait_until(lambda: needle in page.evaluate(VISIBLE_TAB_TEXT), 60, f"{needle!r} in the {title} tab")
     with page.expect_download() as info:
         page.locator("#archistat-save").click()
     saved = load_document(pathlib.Path(info.value.path()).read_bytes())
@@ -146,17 +138,17 @@ def test_the_work_is_offered_back_after_a_reload(shell):
     page.locator(".widget-dropdown:has(label:text-is('Examples')) select").select_option(label="Structure: house one storey")
     shell.wait_status("Opened example")
     levels = page.locator(".widget-dropdown:has(label:text-is('Level')) option")
-    wait_for(lambda: levels.count() == 1, 20, "the one-storey house")
-    wait_for(lambda: page.evaluate("""() => Object.entries(localStorage).some(([k, v]) =>
+    wait_until(lambda: levels.count() == 1, 20, "the one-storey house")
+    wait_until(lambda: page.evaluate("""() => Object.entries(localStorage).some(([k, v]) =>
         k.endsWith(':project') && JSON.parse(v).edited)"""), 20, "the edited project in localStorage")
     page.reload()
     shell.wait_drawn()
     banner = page.locator(".archistat-banner")
-    wait_for(lambda: "Restore the work of" in (banner.inner_text() if banner.count() else ""), 20, "the offer")
+    wait_until(lambda: "Restore the work of" in (banner.inner_text() if banner.count() else ""), 20, "the offer")
     assert in_viewport(banner.bounding_box())
     assert levels.count() == 2   # a fresh page shows the default two-storey house until Restore
     page.locator(".archistat-restore").click()
-    wait_for(lambda: levels.count() == 1, 20, "the restored one-storey house")
+    wait_until(lambda: levels.count() == 1, 20, "the restored one-storey house")
     shell.wait_status("kept in this browser")
     assert banner.is_hidden()
 
@@ -171,7 +163,7 @@ def test_a_lost_kernel_is_said_and_the_last_copy_stays_downloadable(shell, voila
     assert pids
     os.kill(pids[0], signal.SIGKILL)
     banner = page.locator(".archistat-banner")
-    wait_for(lambda: "connection to the server was lost" in (banner.inner_text() if banner.count() else ""), 40,
+    wait_until(lambda: "connection to the server was lost" in (banner.inner_text() if banner.count() else ""), 40,
              "the lost-kernel banner")
     assert in_viewport(banner.bounding_box())
     with page.expect_download() as info:
@@ -185,12 +177,12 @@ def test_a_newer_example_cancels_a_running_analysis(shell):
     shell.open()
     page = shell.page
     click_tab(shell, "Masonry")
-    wait_for(lambda: "Masonry: half torus 576" in page.evaluate(
+    wait_until(lambda: "Masonry: half torus 576" in page.evaluate(
         "() => [...document.querySelectorAll('option')].map(o => o.textContent.replace(/\u00a0/g, ' ')).join('|')"), 30, "Masonry examples")
     select = page.locator(".widget-dropdown:has(label:text-is('Examples')) select")
     select.select_option(label="Masonry: half torus 576")
     cancel = page.get_by_role("button", name="Cancel")
-    wait_for(lambda: any(cancel.nth(k).is_visible() for k in range(cancel.count())), 30, "the torus analysis running")
+    wait_until(lambda: any(cancel.nth(k).is_visible() for k in range(cancel.count())), 30, "the torus analysis running")
     select.select_option(label="Masonry: arch 12 voussoirs")
     seen = []
     deadline = time.monotonic() + 60

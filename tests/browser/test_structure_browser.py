@@ -8,6 +8,7 @@ import pytest
 from lib.interaction import ViewTransform
 from lib.model import Building
 from lib.views.plan import scene_bounds
+from browser_helpers import real_drag
 
 pytestmark = pytest.mark.browser
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -31,13 +32,6 @@ def to_page(app, x_m, y_m, building=None):
     return box["x"] + x, box["y"] + y
 
 
-def real_drag(page, a, b, steps=12):
-    page.mouse.move(*a)
-    page.mouse.down()
-    for k in range(1, steps + 1):
-        page.mouse.move(a[0] + (b[0] - a[0]) * k / steps, a[1] + (b[1] - a[1]) * k / steps)
-        time.sleep(0.03)
-    page.mouse.up()
 
 
 def wait_value(locator, value, timeout_s=10.0):

@@ -7,16 +7,8 @@ connection graph is matched into the regions' adjacency (:func:`.matching.match_
 simulated annealing nudges the components to reduce f(V) = Σ_i g(R_i, A_i) (eq. 9), rejecting
 moves that break an established connection (eq. 10).
 
-The component set document (JSON)::
-
-    {"schema": 1, "type": "components", "name": "...", "boundary_m": [x0, y0, x1, y1],
-     "components": [{"id": "c1", "kind": "L", "x_m": 3, "y_m": 4, "angle_deg": 0,
-                     "lengths_m": [3, 2]}, ...]}
-
-Arms in the component's own frame, rotated by ``angle_deg`` about (x_m, y_m): ``bar`` [a] from
-(-a/2, 0) to (a/2, 0); ``L`` [a, b] along +x and +y from the corner; ``T`` [a, b, c] a bar from
-(-a, 0) to (b, 0) with a stem of c along -y; ``cross`` [a, b, c, d] along +x, +y, -x, -y;
-``quad`` [w, h] the closed outline of a w x h rectangle centred on the point.
+The component set is the document ``lib.model.components.ComponentSet`` (its docstring gives
+the JSON and each kind's arms).
 
 Choices where the paper leaves details open
 -------------------------------------------

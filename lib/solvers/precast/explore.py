@@ -247,10 +247,9 @@ def reconnect(result: LayoutResult, time_limit_s: float = 10.0, cancel=None) -> 
     return result
 
 
-def find_segment(layout: Layout, storey: int, x_m: float, y_m: float, tolerance_m: float = 0.3) -> WallSegment:
-    """The interior wall segment nearest a point (within ``tolerance_m``)."""
-    if not 0 <= storey < layout.program.storeys:
-        raise ValueError(f"storey {storey} does not exist (the layout has {layout.program.storeys})")
+def nearest_inner_wall(layout: Layout, storey: int, x_m: float, y_m: float,
+                       tolerance_m: float = 0.3) -> Optional[WallSegment]:
+    """The interior wall segment nearest a point within ``tolerance_m`` (m), or None."""
     best, dist = None, tolerance_m
     for w in wall_segments(layout, storey):
         if w.is_exterior:
@@ -260,6 +259,14 @@ def find_segment(layout: Layout, storey: int, x_m: float, y_m: float, tolerance_
         d = float(np.hypot(px - x_m, py - y_m))
         if d <= dist:
             best, dist = w, d
+    return best
+
+
+def find_segment(layout: Layout, storey: int, x_m: float, y_m: float, tolerance_m: float = 0.3) -> WallSegment:
+    """The interior wall segment nearest a point (within ``tolerance_m``)."""
+    if not 0 <= storey < layout.program.storeys:
+        raise ValueError(f"storey {storey} does not exist (the layout has {layout.program.storeys})")
+    best = nearest_inner_wall(layout, storey, x_m, y_m, tolerance_m)
     if best is None:
         raise ValueError(f"no inner wall within {tolerance_m:g} m of ({x_m:g}, {y_m:g}) on storey {storey}")
     return best
