@@ -7,6 +7,14 @@ spawner's command.
 """
 c = get_config()  # noqa: F821 (provided by Jupyter's config loader)
 
+# Less CPU per page when a class arrives at once (lib/serving.py): served kernels start without
+# the debugger, and every page's templates come from one compiled copy. `lib` is on PYTHONPATH
+# (the hub's Spawner.environment; the Dockerfile's ENV).
+from lib.serving import share_compiled_templates  # noqa: E402
+
+c.ServerApp.kernel_spec_manager_class = "lib.serving.ServedKernelSpecManager"
+share_compiled_templates()
+
 c.ServerApp.jpserver_extensions = {"voila": True}
 c.ServerApp.terminals_enabled = False        # the app needs no shell; a student gets none
 c.VoilaConfiguration.template = "archistat"  # found on JUPYTER_PATH (share/jupyter of the project)

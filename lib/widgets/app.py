@@ -178,6 +178,7 @@ class App:
         self.messages: list[tuple[str, str]] = [("info", "")] * n
         self._resetting = False
         self._building: Optional[int] = None
+        self._started = False
         self.build_seconds: dict[str, float] = {}
 
         self.message_line = W.HTML("")
@@ -228,6 +229,7 @@ class App:
                         "or choose an example", index=0)
         self._show_message()
         self._autosave(self.page(0), edited=False)
+        self._started = True
         self.build_seconds["app"] = time.perf_counter() - t0
 
     # ---- tabs ------------------------------------------------------------------------------------
@@ -248,8 +250,9 @@ class App:
             return self._pages[i]
         tool = self.tools[i]
         t0 = time.perf_counter()
-        self.slots[i].children = (W.HTML(f'<div style="padding: 24px; font: 15px sans-serif">Opening the '
-                                         f'{html.escape(tool.title)} tab…</div>'),)
+        if self._started:    # a tab opened later says so while it builds; the first is built before display
+            self.slots[i].children = (W.HTML(f'<div style="padding: 24px; font: 15px sans-serif">Opening the '
+                                             f'{html.escape(tool.title)} tab…</div>'),)
         self._building = i   # a page that reports or starts work from its constructor is this tab
         try:
             page = self._construct(i, tool)

@@ -97,9 +97,9 @@ class CanvasView:
         self.grid_m = grid_m
         self.draw_grid = True
         self.on_error = on_error
-        self.canvas = MultiCanvas(len(LAYERS), width=self.width_px, height=self.height_px)
-        self.canvas.layout = W.Layout(width=f"{self.width_px}px", height=f"{self.height_px}px",
-                                      min_width=f"{self.width_px}px", border="1px solid #ccd")
+        self.canvas = MultiCanvas(len(LAYERS), width=self.width_px, height=self.height_px,
+                                  layout=W.Layout(width=f"{self.width_px}px", height=f"{self.height_px}px",
+                                                  min_width=f"{self.width_px}px", border="1px solid #ccd"))
         self._layers = {name: self.canvas[i] for i, name in enumerate(LAYERS)}
         self.transform = ViewTransform.fit((0, 0, 10, 8), self.width_px, self.height_px)
         self.home_box = (0.0, 0.0, 10.0, 8.0)

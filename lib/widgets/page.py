@@ -82,7 +82,31 @@ def stop_reason(result: Any) -> str:
     return ""
 
 
-class BackgroundRunner:
+class BuiltOnUse:
+    """Widgets built the first time they are used, not with their owner.
+
+    Every widget is a model the kernel opens on the page's connection at start; a page that opens
+    with its side panels and progress rows folded away need not pay for them. A subclass names
+    its deferred attributes in ``_BUILT_ON_USE`` (attribute → name of the method that builds
+    them; a subclass's names add to its bases'); reading one builds its group, and
+    ``built(attribute)`` says whether that happened.
+    """
+
+    _BUILT_ON_USE: dict[str, str] = {}
+
+    def __getattr__(self, name: str):
+        builder = next((c.__dict__["_BUILT_ON_USE"][name] for c in type(self).__mro__
+                        if name in c.__dict__.get("_BUILT_ON_USE", {})), None)
+        if builder is None:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        getattr(self, builder)()
+        return self.__dict__[name]
+
+    def built(self, name: str) -> bool:
+        return name in self.__dict__
+
+
+class BackgroundRunner(BuiltOnUse):
     """One page's worker thread, with an IntProgress, a Cancel button and a label.
 
     ``fn(progress, cancel)`` runs in a thread; ``progress(fraction, message)`` updates the bar;
@@ -107,13 +131,6 @@ class BackgroundRunner:
         self.report_error = report_error
         self.report = report
         self.on_finished = on_finished
-        self.bar = W.IntProgress(value=0, min=0, max=1000, layout=W.Layout(width="200px"))
-        self.label = W.Label("")
-        self.cancel_button = W.Button(description="Cancel", disabled=True, layout=W.Layout(width="auto"))
-        self.cancel_button.on_click(lambda _b: self.cancel())
-        self.widget = W.HBox([self.bar, self.cancel_button, self.label],
-                             layout=W.Layout(display="none", align_items="center"))
-        self.widget.add_class("archistat-progress")
         self._lock = threading.RLock()
         self._thread: Optional[threading.Thread] = None
         self._cancel = threading.Event()
@@ -121,6 +138,18 @@ class BackgroundRunner:
         self._user_cancelled = False
         self.superseded = 0   # jobs cancelled by a newer request (tests, benchmarks)
         self.messages_during_done = 0
+
+    _BUILT_ON_USE = dict.fromkeys(("bar", "label", "cancel_button", "widget"), "_build_widgets")
+
+    def _build_widgets(self) -> None:
+        """The progress row, when its tab is first shown or its first job starts."""
+        self.bar = W.IntProgress(value=0, min=0, max=1000, layout=W.Layout(width="200px"))
+        self.label = W.Label("")
+        self.cancel_button = W.Button(description="Cancel", disabled=True, layout=W.Layout(width="auto"))
+        self.cancel_button.on_click(lambda _b: self.cancel())
+        self.widget = W.HBox([self.bar, self.cancel_button, self.label],
+                             layout=W.Layout(display="none", align_items="center"))
+        self.widget.add_class("archistat-progress")
 
     @property
     def busy(self) -> bool:
@@ -225,7 +254,7 @@ class BackgroundRunner:
                 return
 
 
-class Page:
+class Page(BuiltOnUse):
     """A tab of the app. Subclasses set ``title``, ``document_types``, ``project_keys`` and ``widget``.
 
     The defaults below let a page that implements only ``set_document``/``document`` take part
@@ -238,6 +267,11 @@ class Page:
 
     def __init__(self, app):
         self.app = app
+
+    _BUILT_ON_USE = {"widget": "_build_widget"}
+
+    def _build_widget(self) -> None:
+        """An empty box, for a page that sets no widget of its own (every tab sets one)."""
         self.widget = W.VBox()
 
     # -- to override ------------------------------------------------------------------------

@@ -33,7 +33,7 @@ from lib.views import plan as V
 from lib.views.draw import draw_on_canvas
 from lib.views.plan import PlanResult, PlanState, PlanView
 from lib.widgets.canvas import CanvasView
-from lib.widgets.page import plain_message
+from lib.widgets.page import BuiltOnUse, plain_message
 
 log = logging.getLogger(__name__)
 
@@ -100,7 +100,7 @@ def _fnum(description: str, width: str = "160px") -> W.FloatText:
                        layout=W.Layout(width=width), style={"description_width": "72px"})
 
 
-class PlanEditor:
+class PlanEditor(BuiltOnUse):
     """Edit a multi-storey plan: tools, selection, drags, keys, properties, levels, undo/redo.
 
     Parameters
@@ -673,7 +673,16 @@ class PlanEditor:
     # ---- properties panel -----------------------------------------------------------------
     def _build_properties(self) -> None:
         self.prop_title = W.HTML("<b>Nothing selected</b>")
+        self.props_box = W.VBox([self.prop_title])
+
+    _BUILT_ON_USE = dict.fromkeys(("prop_rect", "prop_rows", "prop_name", "prop_direction", "prop_landing",
+                                   "prop_height", "prop_offset", "prop_width", "prop_oheight", "prop_sill",
+                                   "prop_info"), "_build_property_fields")
+
+    def _build_property_fields(self) -> None:
+        """The fields of the properties panel, when an element is first selected."""
         self.prop_rect = [_fnum(n) for n in ("x0 (m)", "y0 (m)", "x1 (m)", "y1 (m)")]
+        self.prop_rows = (W.HBox(self.prop_rect[:2]), W.HBox(self.prop_rect[2:]))
         self.prop_name = W.Text(description="Name", continuous_update=False, layout=W.Layout(width="310px"),
                                 style={"description_width": "72px"})
         self.prop_direction = W.Dropdown(description="Run", options=[("north (+y)", "+y"), ("south (−y)", "-y"),
@@ -693,7 +702,6 @@ class PlanEditor:
         for wdg in (*self.prop_rect, self.prop_name, self.prop_direction, self.prop_landing, self.prop_height,
                     self.prop_offset, self.prop_width, self.prop_oheight, self.prop_sill):
             wdg.observe(lambda _ch: self._from_widget("Edit property", self._apply_properties), names="value")
-        self.props_box = W.VBox([self.prop_title])
 
     def _render_properties(self, s: PlanState) -> None:
         doc = s.shown
@@ -708,7 +716,7 @@ class PlanEditor:
             self.prop_title.value = f"<b>Boundary</b> of level {lv.id}"
             self._set_rect_fields(lv.boundary)
             self.prop_height.value = lv.height_m
-            rows += [W.HBox(self.prop_rect[:2]), W.HBox(self.prop_rect[2:]), self.prop_height]
+            rows += [*self.prop_rows, self.prop_height]
         else:
             found = doc.find(ident)
             if found is None:
@@ -719,11 +727,11 @@ class PlanEditor:
                 if kind == "columns":
                     self.prop_rect[0].description, self.prop_rect[1].description = "x (m)", "y (m)"
                     self.prop_rect[0].value, self.prop_rect[1].value = el.x, el.y
-                    rows += [W.HBox(self.prop_rect[:2])]
+                    rows += [self.prop_rows[0]]
                 elif kind == "beams":
                     self._set_rect_fields((el.x0, el.y0, el.x1, el.y1))
                     self.prop_info.value = f"<small>{el.length_m:.2f} m long</small>"
-                    rows += [W.HBox(self.prop_rect[:2]), W.HBox(self.prop_rect[2:]), self.prop_info]
+                    rows += [*self.prop_rows, self.prop_info]
                 elif kind == "openings":
                     self.prop_title.value = f"<b>{el.kind.capitalize()} {el.id}</b> on {el.host}, {el.side} side"
                     self.prop_offset.value, self.prop_width.value = el.offset_m, el.width_m
@@ -734,7 +742,7 @@ class PlanEditor:
                     x0, y0, x1, y1 = el.rect
                     self.prop_info.value = (f"<small>{x1 - x0:.2f} m × {y1 - y0:.2f} m = "
                                             f"{(x1 - x0) * (y1 - y0):.2f} m²</small>")
-                    rows += [W.HBox(self.prop_rect[:2]), W.HBox(self.prop_rect[2:]), self.prop_info]
+                    rows += [*self.prop_rows, self.prop_info]
                     if kind == "rooms":
                         self.prop_name.value = el.name
                         rows.insert(1, self.prop_name)

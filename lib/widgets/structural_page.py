@@ -89,27 +89,74 @@ class StructurePage(PlanPage):
         self.legend = W.HTML("")
         self.summary = W.HTML("")
         self.info = W.HTML("")
+
+        # the side panels: one shown at a time, chosen by buttons (the view's ``panel``); all but the
+        # element's are built when first shown (or read), each drawn from the state at once
+        self.panels = {"element": W.VBox([ed.props_box])}
+        self.panel_picker = W.ToggleButtons(options=PANELS, value="element", style={"button_width": "76px"},
+                                            tooltips=["The selected element's properties", "The rules the plan breaks",
+                                                      "Material constants (Table 2)", "Stabilize and optimize (§5)",
+                                                      "Finite-element check of the loads"])
+        self.panel_picker.observe(lambda ch: self._widget("Show panel", lambda: ed.update_view(panel=ch["new"])),
+                                  names="value")
+        self.panel_box = W.VBox([self.panels["element"]], layout=W.Layout(width="420px", border="1px solid #dde2ea",
+                                                                          padding="6px"))
+        self.panel_tabs = W.VBox([self.panel_picker, self.panel_box])
+        head = W.VBox([self.summary, W.HBox([self.colour_mode]), self.show_grid, self.legend, self.info])
+        ed.side_panel.children = (head, self.panel_tabs)
+        ed.side_panel.layout.width = "430px"
+
+        ed.analyzer = self._analyze
+        ed.adjuster = self._adjust
+        ed.set_drag_check(self._drag_check)
+        ed.add_renderer(self._render)
+        ed.reanalyze()
+
+    # ---- the side panels, built when first shown -------------------------------------------
+    _BUILT_ON_USE = {
+        **dict.fromkeys(("rules_list",), "_build_rules"),
+        **dict.fromkeys(("preset", "mat_fields", "per_floor"), "_build_materials"),
+        **dict.fromkeys(("global_mode", "time_limit", "optimize_button", "stage", "accept_button",
+                         "discard_button", "metrics_table"), "_build_stabilize"),
+        **dict.fromkeys(("fe_button", "fe_summary"), "_build_fe"),
+    }
+
+    def _panel(self, name: str):
+        if name not in self.panels:
+            getattr(self, {"rules": "_build_rules", "materials": "_build_materials",
+                           "stabilize": "_build_stabilize", "fe": "_build_fe"}[name])()
+        return self.panels[name]
+
+    def _build_rules(self) -> None:
         self.rules_list = W.Select(options=[], rows=7, layout=W.Layout(width="400px"))
+        self.panels["rules"] = W.VBox([W.HTML(_small("Click a rule to select its element.")), self.rules_list])
+        self._render_rules(self.editor.state)
         self.rules_list.observe(lambda ch: self._widget("Select rule", lambda: self._rule_chosen(ch["new"])),
                                 names="value")
 
-        # materials (Table 2): every field is an edit of the document, shown from it
+    def _build_materials(self) -> None:
+        """Materials (Table 2): every field is an edit of the document, shown from it."""
         self.preset = W.Dropdown(options=[("Custom", "custom")] + [(f"Building {k} (Table 2)", k)
                                                                    for k in MATERIAL_PRESETS],
                                  value="custom", description="Preset", layout=W.Layout(width="280px"),
                                  style={"description_width": "110px"})
-        self.preset.observe(lambda ch: self._widget("Choose preset", lambda: self._preset_chosen(ch["new"])),
-                            names="value")
         self.mat_fields = {}
         for key, label, tip, lo, hi in MATERIAL_FIELDS:
-            w = W.BoundedFloatText(description=label, min=lo, max=hi, tooltip=tip, continuous_update=False,
-                                   layout=W.Layout(width="260px"), style={"description_width": "110px"})
+            self.mat_fields[key] = W.BoundedFloatText(description=label, min=lo, max=hi, tooltip=tip,
+                                                      continuous_update=False, layout=W.Layout(width="260px"),
+                                                      style={"description_width": "110px"})
+        self.per_floor = W.HTML("")
+        self.panels["materials"] = W.VBox([self.preset, *self.mat_fields.values(), self.per_floor])
+        self._render_materials(self.editor.state)
+        self.preset.observe(lambda ch: self._widget("Choose preset", lambda: self._preset_chosen(ch["new"])),
+                            names="value")
+        for key, w in self.mat_fields.items():
             w.observe(lambda ch, key=key: self._widget("Set materials", lambda: self._material_set(key, ch["new"])),
                       names="value")
-            self.mat_fields[key] = w
-        self.per_floor = W.HTML("")
 
-        # optimization (§5)
+    def _build_stabilize(self) -> None:
+        """Optimization (§5): stabilize, the stages of its result, Accept or Discard."""
+        ed = self.editor
         self.global_mode = W.Checkbox(value=False, description="All floors together", indent=False,
                                       layout=W.Layout(width="auto"),
                                       tooltip="Search the floors jointly for the fewest added elements")
@@ -123,8 +170,6 @@ class StructurePage(PlanPage):
                                      tooltips=["The grid of the plan as drawn", "After stabilization (§5)",
                                                "After merging columns", "After the layout optimization"],
                                      layout=W.Layout(display="none"))
-        self.stage.observe(lambda ch: self._widget("Show stage", lambda: ed.update_view(stage=ch["new"])),
-                           names="value")
         self.accept_button = W.Button(description="Accept", button_style="success", disabled=True,
                                       layout=W.Layout(width="auto"), tooltip="Write the added columns and beams into the plan")
         self.discard_button = W.Button(description="Discard", disabled=True, layout=W.Layout(width="auto"),
@@ -132,43 +177,25 @@ class StructurePage(PlanPage):
         self.accept_button.on_click(lambda _b: self._guard("Accept", self.accept))
         self.discard_button.on_click(lambda _b: self._guard("Discard", self.discard))
         self.metrics_table = W.HTML("")
+        self.panels["stabilize"] = W.VBox([W.HBox([self.global_mode, self.time_limit]), self.optimize_button,
+                                           self.stage, W.HBox([self.accept_button, self.discard_button]),
+                                           self.metrics_table])
+        self._render_stabilize(ed.state)
+        self.stage.observe(lambda ch: self._widget("Show stage", lambda: ed.update_view(stage=ch["new"])),
+                           names="value")
 
-        # FE check (lib.solvers.structural.fe, PyNite)
+    def _build_fe(self) -> None:
+        """The FE check (lib.solvers.structural.fe, PyNite)."""
         self.fe_button = W.Button(description="Run the FE check", layout=W.Layout(width="auto"),
                                   tooltip="A plate-and-member model of each level (PyNite): its load on each column "
                                           "and wall beam over the tributary load")
         self.fe_button.on_click(lambda _b: self._guard("FE check", self.start_fe_check))
         self.fe_summary = W.HTML("")
-
-        element_box = W.VBox([ed.props_box])
-        rules_box = W.VBox([W.HTML(_small("Click a rule to select its element.")), self.rules_list])
-        materials_box = W.VBox([self.preset, *self.mat_fields.values(), self.per_floor])
-        optimize_box = W.VBox([W.HBox([self.global_mode, self.time_limit]), self.optimize_button, self.stage,
-                               W.HBox([self.accept_button, self.discard_button]), self.metrics_table])
-        fe_box = W.VBox([W.HTML(_small("The tributary split of §4.4 treats each slab as simply supported; a "
-                                       "finite-element model of each level shows where continuity loads a column "
-                                       "or wall beam more.")), self.fe_button, self.fe_summary])
-        # the side panels: one shown at a time, chosen by buttons (the view's ``panel``)
-        self.panels = {"element": element_box, "rules": rules_box, "materials": materials_box,
-                       "stabilize": optimize_box, "fe": fe_box}
-        self.panel_picker = W.ToggleButtons(options=PANELS, value="element", style={"button_width": "76px"},
-                                            tooltips=["The selected element's properties", "The rules the plan breaks",
-                                                      "Material constants (Table 2)", "Stabilize and optimize (§5)",
-                                                      "Finite-element check of the loads"])
-        self.panel_picker.observe(lambda ch: self._widget("Show panel", lambda: ed.update_view(panel=ch["new"])),
-                                  names="value")
-        self.panel_box = W.VBox([element_box], layout=W.Layout(width="420px", border="1px solid #dde2ea",
-                                                               padding="6px"))
-        self.panel_tabs = W.VBox([self.panel_picker, self.panel_box])
-        head = W.VBox([self.summary, W.HBox([self.colour_mode]), self.show_grid, self.legend, self.info])
-        ed.side_panel.children = (head, self.panel_tabs)
-        ed.side_panel.layout.width = "430px"
-
-        ed.analyzer = self._analyze
-        ed.adjuster = self._adjust
-        ed.set_drag_check(self._drag_check)
-        ed.add_renderer(self._render)
-        ed.reanalyze()
+        self.panels["fe"] = W.VBox([W.HTML(_small("The tributary split of §4.4 treats each slab as simply "
+                                                  "supported; a finite-element model of each level shows where "
+                                                  "continuity loads a column or wall beam more.")),
+                                    self.fe_button, self.fe_summary])
+        self._render_fe(self.editor.state)
 
     # ---- analysis after every change ------------------------------------------------------
     def _reference_level(self, building: Building) -> int:
@@ -238,38 +265,56 @@ class StructurePage(PlanPage):
         text = V.describe_target(r, v) if v.target is not None else ""
         self.info.value = (_small(html.escape(text)) if text else
                            _small("Hover a column or beam for its load ω and capacity Ω.", "#666"))
-        # rules
-        options = []
-        if r.check is not None:
-            options = [(f"{vi.rule.replace('_', ' ')}: {vi.message}", vi.element) for vi in r.check.violations]
-        options += [(f"not adjusted yet: {eid} (edit it, or Undo to keep it)", eid) for eid in r.pending]
-        options = tuple(options) or (("All rules hold", None),)
-        if tuple(self.rules_list.options) != options:
-            self.rules_list.options = options
-        self.rules_list.value = None
+        # the panel picker counts the rules broken; the panel shown is built if it was not
+        options = self._rule_options(r)
         picker = tuple((f"Rules ({len(options)})" if k == "rules" and options[0][1] is not None else label, k)
                        for label, k in PANELS)
         if tuple(self.panel_picker.options) != picker:
             self.panel_picker.options = picker
         self.panel_picker.value = v.panel
-        if tuple(self.panel_box.children) != (self.panels[v.panel],):
-            self.panel_box.children = (self.panels[v.panel],)
-        # materials: the document's values, the preset that matches them or "Custom"
-        m = b.materials
+        shown = self._panel(v.panel)
+        if tuple(self.panel_box.children) != (shown,):
+            self.panel_box.children = (shown,)
+        for name, fn in (("rules", self._render_rules), ("materials", self._render_materials),
+                         ("stabilize", self._render_stabilize), ("fe", self._render_fe)):
+            if name in self.panels:
+                fn(s)
+
+    @staticmethod
+    def _rule_options(r: PlanResult) -> tuple:
+        options = []
+        if r.check is not None:
+            options = [(f"{vi.rule.replace('_', ' ')}: {vi.message}", vi.element) for vi in r.check.violations]
+        options += [(f"not adjusted yet: {eid} (edit it, or Undo to keep it)", eid) for eid in r.pending]
+        return tuple(options) or (("All rules hold", None),)
+
+    def _render_rules(self, s: PlanState) -> None:
+        options = self._rule_options(s.result)
+        if tuple(self.rules_list.options) != options:
+            self.rules_list.options = options
+        self.rules_list.value = None
+
+    def _render_materials(self, s: PlanState) -> None:
+        """The document's values, the preset that matches them or "Custom"."""
+        m = s.building.materials
         self.preset.value = V.shown_preset(m) or "custom"
         for key, w in self.mat_fields.items():
             w.value = getattr(m, key)
-        per = [lv.C_col_kN for lv in b.levels]
+        per = [lv.C_col_kN for lv in s.building.levels]
         self.per_floor.value = ("" if all(c is None for c in per) else
                                 _small("C_col per floor (ground first): " +
                                        ", ".join(f"{c if c is not None else m.C_col_kN:g}" for c in per) + " kN"))
-        # stabilization
+
+    def _render_stabilize(self, s: PlanState) -> None:
+        r, v = s.result, s.view
         has = r.optimized is not None
         self.stage.layout.display = "flex" if has else "none"
         self.stage.value = v.stage
         self.accept_button.disabled = self.discard_button.disabled = not has
         self.metrics_table.value = self._metrics_html(r, v.stage) if has else ""
-        self.fe_summary.value = self._fe_html(r, v)
+
+    def _render_fe(self, s: PlanState) -> None:
+        self.fe_summary.value = self._fe_html(s.result, s.view)
 
     def _summary_html(self, s: PlanState) -> str:
         r, v = s.result, s.view

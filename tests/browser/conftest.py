@@ -62,7 +62,8 @@ class VoilaServer:
     def __init__(self, extra_args=()):
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}/"
-        env = dict(os.environ, JUPYTER_PATH=str(ROOT / "share" / "jupyter"), PYTHONUNBUFFERED="1")
+        env = dict(os.environ, JUPYTER_PATH=str(ROOT / "share" / "jupyter"), PYTHONUNBUFFERED="1",
+                   JUPYTER_CONFIG_PATH=str(ROOT / "deploy" / "voila"))   # as `make run` sets it
         voila = pathlib.Path(sys.executable).with_name("voila")
         self.log_path = ROOT / ".pytest_cache" / f"voila-{self.port}.log"
         self.log_path.parent.mkdir(exist_ok=True)

@@ -64,6 +64,8 @@ def test_pool_is_preheated_taken_and_refilled(tmp_path):
         assert r.status == 200 and b"application/vnd.jupyter.widget-view+json" in body   # the app, rendered
         refilled = set(wait_kernels(proc, 3))    # the visitor's kernel plus a full pool again
         assert first <= refilled and len(refilled) == 3
+        # voila.py: every served kernel starts without the debugger (lib/serving.py)
+        assert all("sys.modules['debugpy'] = None" in " ".join(psutil.Process(k).cmdline()) for k in refilled)
     finally:
         procs = psutil.Process(proc.pid).children(recursive=True)
         os.killpg(proc.pid, signal.SIGTERM)

@@ -262,3 +262,24 @@ def test_columns_and_beams_are_placed_moved_edited_and_deleted(editor):
     assert ed.building.find(beam.id)[2].x1 == 6.0
     saved = Building.from_json(ed.building.to_json())
     assert saved.levels[0].beams == ed.building.levels[0].beams
+
+
+def test_the_properties_fields_are_built_once_on_the_first_selection(editor):
+    """Nothing selected: no field exists yet (the page opens with fewer widget models). Selecting
+    builds them once; selecting again and redrawing reuses them (each redraw used to open two new
+    rows of fields)."""
+    from ipywidgets.widgets.widget import _instances as models
+    assert not editor.built("prop_rect") and editor.props_box.children == (editor.prop_title,)
+    editor.select("R1")
+    assert editor.built("prop_rect")
+    r1 = editor.building.find("R1")[2]
+    assert [w.value for w in editor.prop_rect] == [round(v, 4) for v in r1.rect]
+    assert editor.props_box.children[1] is editor.prop_name and editor.prop_name.value == r1.name
+    opened = len(models)
+    rows = editor.props_box.children
+    for ident in ("R2", "R1", "R2", "R1"):
+        editor.select(ident)
+        editor.render()
+    assert len(models) == opened and editor.props_box.children == rows
+    editor.prop_rect[2].value = r1.rect[2] - 0.5          # a lazily built field still edits the plan
+    assert editor.building.find("R1")[2].rect[2] == pytest.approx(r1.rect[2] - 0.5)

@@ -48,6 +48,26 @@ def test_only_the_first_tab_is_built_at_start():
     assert out.stdout.split("\n")[0] == "1 []"
 
 
+def test_the_first_page_opens_only_the_widget_models_it_shows():
+    """Every widget model is a message through the server at page load: the Structure tab opens
+    with its side panels, property fields and the other tabs' progress rows not yet built (293
+    models before, 149 now), and every model it opens is on screen."""
+    code = ("import ipywidgets as W; from ipywidgets.widgets.widget import _instances as models; "
+            "from lib.widgets.app import App; a = App(); seen = set()\n"
+            "def walk(w):\n"
+            "    if isinstance(w, W.Widget) and w.model_id not in seen:\n"
+            "        seen.add(w.model_id)\n"
+            "        for k in w.keys:\n"
+            "            v = getattr(w, k, None)\n"
+            "            for u in (v if isinstance(v, (list, tuple)) else [v]): walk(u)\n"
+            "walk(a.widget); walk(a.storage); print(len(models), len(seen))")
+    import subprocess
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    opened, shown = map(int, out.stdout.split())
+    assert opened <= 160 and opened == shown
+
+
 def test_a_tab_is_built_when_first_shown(app):
     assert [t.title for t in app.tools] == ["Structure", "Precast", "Masonry", "Irregular"]
     app.tabs.selected_index = 1

@@ -432,3 +432,25 @@ def test_stabilizing_weak_walls_adds_nothing_and_says_what_would_stand():
     assert result.reason in said and "C_wall" in said
     assert result.reason in page.metrics_table.value.replace("&#x27;", "'") or "C_wall" in page.metrics_table.value
     assert all(v == 0 for v in result.totals.values() if isinstance(v, int))
+
+
+def test_side_panels_are_built_when_first_shown_and_show_the_document(examples):
+    """Only the Element panel exists at start; a panel shown later is built then, from the state:
+    materials of a document opened before it was ever shown, the rules broken, no undo step."""
+    app, editor, page = make(examples["14_building_D"])
+    assert set(page.panels) == {"element"}
+    assert not any(page.built(a) for a in ("preset", "rules_list", "optimize_button", "fe_button"))
+    page.set_document(examples["11_building_A"])
+    a = examples["11_building_A"].materials
+    editor.update_view(panel="materials")
+    assert page.built("preset") and page.panel_box.children == (page.panels["materials"],)
+    assert field_values(page) == {k: getattr(a, k) for k in page.mat_fields}
+    assert page.preset.value == (V.shown_preset(a) or "custom")
+    assert not editor.history.can_undo()                  # building the panel edited nothing
+    page.mat_fields["C_wall_kN_m2"].value = 333.0         # its fields edit the document
+    assert editor.building.materials.C_wall_kN_m2 == 333.0
+    editor.update_view(panel="rules")
+    broken = check_building(editor.building).violations
+    assert len(page.rules_list.options) == max(1, len(broken))
+    editor.update_view(panel="stabilize")
+    assert page.accept_button.disabled and page.stage.layout.display == "none"
