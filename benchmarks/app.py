@@ -3,8 +3,12 @@ largest examples, mouse-up → redrawn canvas in the kernel, and in a real brows
 canvas drawn, mouse-up → redrawn overlay, kernel memory, ten pages at once. Prints tables
 beside the targets (issues 9 and 11).
 
-    .venv/bin/python benchmarks/app.py              # everything
+    .venv/bin/python benchmarks/app.py              # everything, ending with the class table
     .venv/bin/python benchmarks/app.py --kernel     # only the rows without a browser
+    .venv/bin/python benchmarks/app.py --no-class   # everything but the class table
+
+The class table (N = 1, 5, 10, 20, 30 simultaneous pages: served, drawn after, RSS) is
+benchmarks/serving.py's, run last because it starts a fresh server for every N.
 
 Other parts of the app add rows with ``@kernel_row("name", "target")``: a function that returns
 the measured value as text (see ``KERNEL_ROWS``).
@@ -343,6 +347,9 @@ def main() -> int:
     row("  mouse-up → status line, each (ms)", " ".join(f"{a:.0f}" for a in answered if a) or "—", "", "")
     row("  mouse-up → status line (median)", f"{statistics.median([a for a in answered if a]):.0f} ms"
         if any(answered) else "—", "", "")
+    if "--no-class" not in sys.argv:
+        import serving
+        serving.main([])
     return 0
 
 
