@@ -1032,8 +1032,16 @@ def describe_target(result: PlanResult, view: PlanView) -> str:
             body = f"load ω = {w:.0f} kN, capacity Ω = {cap:.0f} kN ({100 * w / cap if cap else 0:.0f} %)"
         if bm.id in ratios:
             body += f"; FE load {ratios[bm.id]:.2f} × tributary"
+        why = ""
+        if not a.beam_feasible[i] and (cap is None or w <= cap):
+            # within its own capacity: unstable because a wall column at its end fails (§4.5)
+            failing = [grid.columns[k].id for k in (bm.i, bm.j)
+                       if k < len(grid.columns) and not a.column_feasible[k]]
+            if failing:
+                why = f": its wall column{'s' if len(failing) > 1 else ''} {' and '.join(failing)} carr" \
+                      f"{'y' if len(failing) > 1 else 'ies'} more than its capacity"
         return (f"{'Wall' if bm.kind == 'wall' else 'Real'} beam {bm.id}, {bm.length_m:.2f} m: {body}"
-                + ("" if a.beam_feasible[i] else " — unstable"))
+                + ("" if a.beam_feasible[i] else " — unstable" + why))
     return ""
 
 

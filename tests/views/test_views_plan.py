@@ -83,6 +83,23 @@ def test_fe_colouring_follows_the_ratio_of_each_level():
     assert "FE/tributary" in V.legend(V.PlanView(colour="fe"), result)[0][2]
 
 
+def test_a_wall_beam_within_its_capacity_says_why_it_is_unstable():
+    """§4.5: the wall beams at a failing wall column fail with it; the hover text names that column
+    instead of reading "4 % ... — unstable" alone."""
+    b = example("12_building_B")
+    result = V.PlanResult(check=check_building(b))
+    grid, a = V.shown_grid(result, V.PlanView())
+    k = next(k for k, bm in enumerate(grid.beams)
+             if not a.beam_feasible[k] and a.beam_capacity_kN[k] and a.beam_load_kN[k] <= a.beam_capacity_kN[k])
+    bm = grid.beams[k]
+    failing = [grid.columns[c].id for c in (bm.i, bm.j) if not a.column_feasible[c]]
+    assert failing
+    text = V.describe_target(result, V.PlanView(target=("beam", k)))
+    assert text.endswith("more than its capacity") and all(f in text for f in failing) and "— unstable: " in text
+    ok = next(k for k, f in enumerate(a.beam_feasible) if f)
+    assert "unstable" not in V.describe_target(result, V.PlanView(target=("beam", ok)))
+
+
 def test_violations_are_drawn_red_over_their_element():
     b = Building(levels=(Level("L0", 3.0, (0, 0, 8, 10), rooms=(Room("R", (0, 0, 8, 5)),)),))
     result = V.PlanResult(check=check_building(b))
