@@ -28,7 +28,7 @@ COPY deploy/jupyterhub/jupyter_server_config.py /etc/jupyter/jupyter_server_conf
 
 # KubeSpawner starts the container as uid 1000 (singleuser.uid) with HOME /home/jovyan.
 RUN useradd --create-home --uid 1000 --shell /bin/bash jovyan \
- && python -c "import lib.widgets.app, voila, jupyterhub"
+ && python -c "import lib.widgets.app, lib.serving, voila, jupyterhub"
 USER 1000
 WORKDIR /srv/archistat
 ENV HOME=/home/jovyan
