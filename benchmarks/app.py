@@ -221,6 +221,41 @@ def drag_rows() -> list:
     return out
 
 
+def kernel_start_cpu(spec_manager, repeats: int = 5) -> tuple[float, float]:
+    """(median CPU-s, median RSS MB) of a python3 kernel from start to running the app's cell."""
+    import os
+    import subprocess
+    import psutil
+    from jupyter_client.manager import KernelManager
+    cpu, rss = [], []
+    for _ in range(repeats):
+        km = KernelManager(kernel_name="python3", kernel_spec_manager=spec_manager)
+        km.start_kernel(cwd=str(ROOT), env=dict(os.environ, PYTHONPATH=str(ROOT), OPENBLAS_NUM_THREADS="1"),
+                        stderr=subprocess.DEVNULL)
+        kc = km.client()
+        try:
+            kc.start_channels()
+            kc.wait_for_ready(timeout=60)
+            kc.execute_interactive("from lib.widgets.app import App\napp = App()", timeout=60)
+            p = psutil.Process(km.provisioner.process.pid)
+            t = p.cpu_times()
+            cpu.append(t.user + t.system)
+            rss.append(p.memory_info().rss / 2 ** 20)
+        finally:
+            kc.stop_channels()
+            km.shutdown_kernel(now=True)
+    return _median(cpu), _median(rss)
+
+
+def opened_models() -> int:
+    """Widget models the app opens at start (each one a comm message through the server)."""
+    import subprocess
+    code = ("from ipywidgets.widgets.widget import _instances as m; from lib.widgets.app import App; "
+            "App(); print(len(m))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    return int(out.stdout.split()[-1])
+
+
 def kernel_tables() -> None:
     import os
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores at start "
@@ -235,6 +270,13 @@ def kernel_tables() -> None:
     for title in runs[0]["tabs"]:
         row(f"  first show of the {title} tab", f"{_median([r['tabs'][title] for r in runs]):.2f} s", "", "")
     row("RSS with every tab built", f"{_median([r['rss_all'] for r in runs]) / 2**20:.0f} MB", "", "")
+    row("widget models opened at start", f"{opened_models()}", "", "293 before lazy panels")
+    from jupyter_client.kernelspec import KernelSpecManager
+    from lib.serving import ServedKernelSpecManager
+    for name, ksm in (("kernel start + App(), CPU: as installed", KernelSpecManager()),
+                      ("  served (no debugger, lib/serving.py)", ServedKernelSpecManager())):
+        cpu, mb = kernel_start_cpu(ksm)
+        row(name, f"{cpu:.2f} CPU-s, {mb:.0f} MB", "", "")
     header("Project file and canvas in the kernel", "note")
     for r in save_and_restore_rows() + drag_rows():
         row(*r)

@@ -10,8 +10,9 @@ two costs there are paid again for every page and buy nothing for the app:
   the server's 0.23 s per page). :func:`share_compiled_templates` gives every environment one
   bytecode cache, keyed by template name and source checksum, so a changed template is compiled
   again and an unchanged one never.
-* **Served kernels start without the debugger.** ipykernel imports debugpy in every kernel (about
-  60 ms of a 280 ms start); a Voila page has no debugger to attach. :class:`ServedKernelSpecManager`
+* **Served kernels start without the debugger.** ipykernel imports debugpy in every kernel: 60 ms
+  of a bare kernel's 280 ms start, 20–30 ms and 8 MB RSS of a kernel that runs the app (which
+  loads much of the same standard library anyway); a Voila page has no debugger to attach. :class:`ServedKernelSpecManager`
   launches the ``python3`` kernel with debugpy marked missing, which ipykernel reads as "no
   debugger" (``ipykernel.debugger._is_debugpy_available``). A notebook opened in JupyterLab
   keeps the normal kernel and its debugger.

@@ -51,7 +51,7 @@ def test_only_the_first_tab_is_built_at_start():
 def test_the_first_page_opens_only_the_widget_models_it_shows():
     """Every widget model is a message through the server at page load: the Structure tab opens
     with its side panels, property fields and the other tabs' progress rows not yet built (293
-    models before, 149 now), and every model it opens is on screen."""
+    models before, 146 now), and every model it opens is on screen."""
     code = ("import ipywidgets as W; from ipywidgets.widgets.widget import _instances as models; "
             "from lib.widgets.app import App; a = App(); seen = set()\n"
             "def walk(w):\n"
