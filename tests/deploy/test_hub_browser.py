@@ -3,6 +3,8 @@ a drawn plan in Chromium, and one student's edit never shows in the other's page
 import pathlib
 import time
 
+import psutil
+
 import pytest
 
 pytestmark = pytest.mark.browser
@@ -98,6 +100,9 @@ def test_two_students_get_their_own_kernels_and_edits_stay_apart(hub_chromium, h
         kernels = {u: {c.pid for c in s.children(recursive=True) if "ipykernel" in " ".join(c.cmdline())}
                    for u, s in servers.items()}
         assert kernels["ada"] and kernels["ben"] and not kernels["ada"] & kernels["ben"], kernels
+        # jupyter_server_config.py: the users' kernels start without the debugger (lib/serving.py)
+        assert all("sys.modules['debugpy'] = None" in " ".join(psutil.Process(k).cmdline())
+                   for ks in kernels.values() for k in ks)
 
         # Ada drags the Living room (G1, 0..6 m) one metre east
         x, y, px_per_m = room_centre(a, 3.0, 2.25)
