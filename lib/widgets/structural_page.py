@@ -123,8 +123,7 @@ class StructurePage(PlanPage):
 
     def _panel(self, name: str):
         if name not in self.panels:
-            getattr(self, {"rules": "_build_rules", "materials": "_build_materials",
-                           "stabilize": "_build_stabilize", "fe": "_build_fe"}[name])()
+            getattr(self, f"_build_{name}")()      # each builder adds its panel to self.panels
         return self.panels[name]
 
     def _build_rules(self) -> None:
