@@ -11,7 +11,6 @@ written file (schema and attribute checks; ``express_rules`` adds the where-rule
 from __future__ import annotations
 
 import os
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -25,15 +24,7 @@ from lib.exchange import export  # noqa: E402
 from lib.exchange.ifc import validation_errors  # noqa: E402
 from lib.model import Building, Program  # noqa: E402
 from lib.solvers.precast.explore import generate_layout  # noqa: E402
-
-
-def median_time(fn, repeat=5):
-    times, out = [], None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times), min(times), out
+from timing import median_time  # noqa: E402
 
 
 def main():

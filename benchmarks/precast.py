@@ -25,18 +25,9 @@ from lib.model import Program  # noqa: E402
 from lib.solvers.precast import (fill_layer_milp, fill_layers_shared_milp, generate_layout,  # noqa: E402
                                  initial_layout, optimize_proxies, run_pipeline)
 from lib.solvers.precast.fill import Filler  # noqa: E402
+from timing import median_time  # noqa: E402
 
 PROGRAMS = sorted((ROOT / "examples" / "programs").glob("*.json"))
-
-
-def median_time(fn, repeat=5):
-    times = []
-    out = None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times), min(times), out
 
 
 def main():

@@ -18,30 +18,23 @@ Run from the repository root: ``python benchmarks/structure.py``. Prints
 """
 from __future__ import annotations
 
-import statistics
 import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests" / "structural"))   # the test plans (structural_helpers)
 
-from lib.model import Building, Level, Materials, Room  # noqa: E402
+from lib.model import Building, Level, Materials  # noqa: E402
 from lib.solvers.structural import added_elements, check_building, optimize_building  # noqa: E402
+from timing import median_time  # noqa: E402
+from structural_helpers import rooms_building  # noqa: E402
 
 EXAMPLES = sorted((ROOT / "examples" / "buildings").glob("1[1-4]_building_*.json"))
 # Table 1, "Tool" columns: (RC, WC, RB) per floor, top floor first for building D
 PAPER = {"A": [(2, 2, 3)], "B": [(18, 14, 29)], "C": [(7, 7, 18)],
          "D": [(1, 2, 2), (0, 0, 0), (1, 2, 2), (4, 4, 7)]}
-
-
-def median_time(fn, repeats):
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
 
 
 def main() -> None:
@@ -54,7 +47,7 @@ def main() -> None:
     print(f"{'building':<11}{'levels':>5}{'columns':>9}{'beams':>7}{'ms':>9}   paper")
     for name, b in buildings:
         r = check_building(b)
-        ms = 1000 * median_time(lambda: check_building(b), 20)
+        ms = 1000 * median_time(lambda: check_building(b), 20)[0]
         cols = sum(len(lv.grid.columns) for lv in r.levels)
         beams = sum(len(lv.grid.beams) for lv in r.levels)
         print(f"{name:<9}{len(b.levels):>7}{cols:>9}{beams:>7}{ms:>9.1f}   several ms (C#)")
@@ -100,15 +93,6 @@ def main() -> None:
     weak_walls()
     print()
     fe_times(buildings, results)
-
-
-def rooms_building(n, storeys=3, size_m=5.0, **materials) -> Building:
-    levels = []
-    for s in range(storeys):
-        rooms = tuple(Room(f"R{s}_{i}{j}", (i * size_m, j * size_m, (i + 1) * size_m, (j + 1) * size_m))
-                      for i in range(n) for j in range(n))
-        levels.append(Level(f"L{s}", 3.0, (0.0, 0.0, n * size_m, n * size_m), rooms=rooms))
-    return Building(tuple(levels), Materials(**materials))
 
 
 def weak_walls() -> None:

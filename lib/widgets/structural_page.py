@@ -256,7 +256,7 @@ class StructurePage(PlanPage):
 
     # ---- render: every panel from the state -----------------------------------------------
     def _render(self, s: PlanState) -> None:
-        r, v, b = s.result, s.view, s.building
+        r, v = s.result, s.view
         self.colour_mode.value = v.colour
         self.show_grid.value = v.show_grid
         self.legend.value = _swatches(V.legend(v, r))

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import os
 import pathlib
-import shutil
 import socket
 import subprocess
 import sys
@@ -16,26 +15,13 @@ import time
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
-
-
-def chromium_path() -> str | None:
-    for candidate in (os.environ.get("CHROMIUM"), "/usr/bin/chromium", shutil.which("chromium")):
-        if candidate and os.access(candidate, os.X_OK):
-            return candidate
-    return None
+if str(ROOT) not in sys.path:      # the benchmarks import this file directly
+    sys.path.insert(0, str(ROOT))
+from tests.chromium import CHROMIUM_ARGS, chromium_path, require_chromium  # noqa: E402,F401 (benchmarks use them)
 
 
 def require_browser() -> str:
-    path = chromium_path()
-    if path is None:
-        reason = ("Chromium not found: install Debian's chromium (`sudo apt-get install chromium`, or run "
-                  "`make test` as root, which installs it) to run the browser tests")
-        if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
-            pytest.fail(f"CI=true and {reason}")
-        pytest.skip(reason)
-    return path
+    return require_chromium("the browser tests")
 
 
 def free_port() -> int:

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import os
 import pathlib
-import shutil
 import signal
 import socket
 import subprocess
@@ -15,9 +14,9 @@ import time
 
 import pytest
 
+from tests.chromium import CHROMIUM_ARGS, require_chromium
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 PASSWORD = "class-test-password"
 
 
@@ -27,23 +26,9 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def chromium_path():
-    for candidate in (os.environ.get("CHROMIUM"), "/usr/bin/chromium", shutil.which("chromium")):
-        if candidate and os.access(candidate, os.X_OK):
-            return candidate
-    return None
-
-
 @pytest.fixture(scope="session")
 def hub_chromium():
-    path = chromium_path()
-    if path is None:
-        reason = ("Chromium not found: install Debian's chromium (`sudo apt-get install chromium`, or run "
-                  "`make test` as root, which installs it) to run the hub's browser test")
-        if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
-            pytest.fail(f"CI=true and {reason}")
-        pytest.skip(reason)
-    return path, CHROMIUM_ARGS
+    return require_chromium("the hub's browser test"), CHROMIUM_ARGS
 
 
 class Hub:

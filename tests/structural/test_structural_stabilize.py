@@ -13,20 +13,11 @@ above off it.
 """
 import pytest
 
-from lib.model import Building, Level, Materials, Room
+from lib.model import Building, Level, Materials
 from lib.solvers.structural import check_building, optimize_building
 from lib.solvers.structural.analysis import analyze_building
 
-from structural_helpers import one_level
-
-
-def rooms_building(n=3, size_m=5.0, storeys=3, **materials) -> Building:
-    levels = []
-    for s in range(storeys):
-        rooms = tuple(Room(f"R{s}_{i}{j}", (i * size_m, j * size_m, (i + 1) * size_m, (j + 1) * size_m))
-                      for i in range(n) for j in range(n))
-        levels.append(Level(f"L{s}", 3.0, (0.0, 0.0, n * size_m, n * size_m), rooms=rooms))
-    return Building(tuple(levels), Materials(**materials))
+from structural_helpers import one_level, rooms_building
 
 
 def assert_nothing_added(res, building):
