@@ -309,7 +309,8 @@ class StructurePage(PlanPage):
         has = r.optimized is not None
         self.stage.layout.display = "flex" if has else "none"
         self.stage.value = v.stage
-        self.accept_button.disabled = self.discard_button.disabled = not has
+        self.accept_button.disabled = not has or not self._changes_plan(r.optimized, s.building)
+        self.discard_button.disabled = not has
         self.metrics_table.value = self._metrics_html(r, v.stage) if has else ""
 
     def _render_fe(self, s: PlanState) -> None:
@@ -451,12 +452,18 @@ class StructurePage(PlanPage):
         # the solver's verdict: what stopped it and, when nothing could be added, which elements
         # cannot carry their load and what material would (lib.solvers.structural.optimize)
         why = "".join(f" {m}" for m in (result.message, getattr(result, "reason", "")) if m)
+        offer = (" Accept writes them into the plan; Discard drops them." if self._changes_plan(result, s.building)
+                 else " It leaves the plan as it is: Discard goes back to it.")
         text = (f"Stabilize and optimize ({result.mode}, stopped: {result.status}) — {state}: "
                 f"{added['real_columns']} real columns, {added['wall_columns']} wall columns and "
-                f"{added['real_beams']} real beams added, as drawn.{why} Accept writes them into the plan; "
-                "Discard drops them.")
+                f"{added['real_beams']} real beams added, as drawn.{why}{offer}")
         ed.set_state(replace(s, result=r, view=replace(s.view, stage="laid out", target=None, panel="stabilize"),
                              message=ed.message("info" if result.feasible else "error", text)))
+
+    @staticmethod
+    def _changes_plan(result, building: Building) -> bool:
+        """Whether accepting the stabilization would change the plan (it may add or move nothing)."""
+        return (result.optimized if result.optimized is not None else result.building) != building
 
     def accept(self) -> None:
         ed = self.editor

@@ -432,6 +432,9 @@ def test_stabilizing_weak_walls_adds_nothing_and_says_what_would_stand():
     assert result.reason in said and "C_wall" in said
     assert result.reason in page.metrics_table.value.replace("&#x27;", "'") or "C_wall" in page.metrics_table.value
     assert all(v == 0 for v in result.totals.values() if isinstance(v, int))
+    # nothing to write into the plan: Accept is not offered, Discard goes back
+    assert page.accept_button.disabled and not page.discard_button.disabled
+    assert "Accept writes them" not in said and "leaves the plan as it is" in said
 
 
 def test_side_panels_are_built_when_first_shown_and_show_the_document(examples):
