@@ -454,9 +454,11 @@ class StructurePage(PlanPage):
         why = "".join(f" {m}" for m in (result.message, getattr(result, "reason", "")) if m)
         offer = (" Accept writes them into the plan; Discard drops them." if self._changes_plan(result, s.building)
                  else " It leaves the plan as it is: Discard goes back to it.")
+        def n(k, words):
+            return f"{added[k]} {words}{'' if added[k] == 1 else 's'}"
         text = (f"Stabilize and optimize ({result.mode}, stopped: {result.status}) — {state}: "
-                f"{added['real_columns']} real columns, {added['wall_columns']} wall columns and "
-                f"{added['real_beams']} real beams added, as drawn.{why}{offer}")
+                f"{n('real_columns', 'real column')}, {n('wall_columns', 'wall column')} and "
+                f"{n('real_beams', 'real beam')} added, as drawn.{why}{offer}")
         ed.set_state(replace(s, result=r, view=replace(s.view, stage="laid out", target=None, panel="stabilize"),
                              message=ed.message("info" if result.feasible else "error", text)))
 
