@@ -107,8 +107,34 @@ def add_room(program: Program) -> tuple[Program, str]:
     return _program_with(program, rooms, program.adjacency), f"Added Room {n} (10 m²); connect it in the graph"
 
 
+def optional_length_text(value_m: Optional[float]) -> str:
+    """A template width or depth as its field shows it: ``""`` when not set.
+
+    >>> optional_length_text(None), optional_length_text(3.0), optional_length_text(2.75)
+    ('', '3', '2.75')
+    """
+    return "" if value_m is None else f"{float(value_m):g}"
+
+
+def _optional_length(name: str, label: str, value) -> Optional[float]:
+    """A typed template size: blank (or 0) is "not set"; text that is no number is refused."""
+    if value is None or (isinstance(value, str) and not value.strip()):
+        return None
+    try:
+        v = float(str(value).strip().replace(",", ".")) if isinstance(value, str) else float(value)
+    except ValueError:
+        raise ValueError(f"{name}: expected the {label} in metres (or nothing, for none), got {value!r}") from None
+    if not math.isfinite(v) or v < 0 or v > 100:
+        raise ValueError(f"{name}: expected the {label} in metres from 0 to 100 (or nothing, for none), "
+                         f"got {value!r}")
+    return v if v > 0 else None
+
+
 def edit_room(program: Program, name: str, field_name: str, value) -> tuple[Program, str]:
-    """Set ``name``, ``area_m2``, ``width_m`` or ``depth_m`` (0 clears a template size) of a room."""
+    """Set ``name``, ``area_m2``, ``width_m`` or ``depth_m`` of a room.
+
+    A template width or depth is optional: ``None``, a blank text or 0 clears it ("not set").
+    """
     rooms = [r.to_dict() for r in program.rooms]
     try:
         row = next(r for r in rooms if r["name"] == name)
@@ -125,14 +151,20 @@ def edit_room(program: Program, name: str, field_name: str, value) -> tuple[Prog
         row["id"] = value
         adjacency = [[value if n == name else n for n in p] for p in adjacency]
         what = f"Renamed {name} to {value}"
-    elif field_name in ("area_m2", "width_m", "depth_m"):
-        v = float(value)
-        if not math.isfinite(v) or v < 0 or (field_name == "area_m2" and v <= 0):
+    elif field_name == "area_m2":
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name}: expected the area in m², got {value!r}") from None
+        if not math.isfinite(v) or v <= 0:
             raise ValueError(f"{name}: expected a positive number, got {value!r}")
-        row[field_name] = v if (v > 0 or field_name == "area_m2") else None
-        label = {"area_m2": "area", "width_m": "template width", "depth_m": "template depth"}[field_name]
-        unit = "m²" if field_name == "area_m2" else "m"
-        what = f"{name}: {label} {v:g} {unit}" if v > 0 else f"{name}: no {label}"
+        row[field_name] = v
+        what = f"{name}: area {v:g} m²"
+    elif field_name in ("width_m", "depth_m"):
+        label = {"width_m": "template width", "depth_m": "template depth"}[field_name]
+        v = _optional_length(name, label, value)
+        row[field_name] = v
+        what = f"{name}: {label} {v:g} m" if v is not None else f"{name}: no {label} (not set)"
     else:
         raise ValueError(f"a room has no field {field_name!r}")
     return _program_with(program, rooms, adjacency), what
@@ -291,6 +323,40 @@ def room_at(polygons, x: float, y: float) -> Optional[int]:
         if poly is not None and not poly.is_empty and poly.covers(p) and poly.area < area:
             best, area = i, poly.area
     return best
+
+
+# ---- numbers shown ----------------------------------------------------------------------------------
+
+def shape_errors(layout) -> tuple[tuple[str, ...], str]:
+    """Each room's shape error g as shown (two decimals) and their sum G, as shown.
+
+    The table's column and the result's caption both print these strings, so the numbers on
+    screen add up: each g is rounded to hundredths once, and G is the sum of those rounded
+    hundredths (exact integer arithmetic), not the rounded sum of the unrounded values (which
+    differs from what the column adds up to by up to 0.005 per room). G is the sum of the
+    rooms' shape costs (eq. 5 or eq. 4, Table 3's "Err sum"); the area term the annealing adds
+    is left out, as the column leaves it out.
+
+    Parameters
+    ----------
+    layout : RasterLayout
+        Its rooms' ``shape_cost``.
+
+    Returns
+    -------
+    (per_room, total)
+        ``per_room[k]`` for ``layout.rooms[k]``, and ``total``.
+
+    Examples
+    --------
+    Three rooms of g = 0.334 each show 0.33 three times, and G = 0.99 (not 1.00):
+
+    >>> from types import SimpleNamespace as R
+    >>> shape_errors(R(rooms=[R(shape_cost=0.334)] * 3))
+    (('0.33', '0.33', '0.33'), '0.99')
+    """
+    hundredths = [int(round(100 * float(r.shape_cost))) for r in layout.rooms]
+    return tuple(f"{h / 100:.2f}" for h in hundredths), f"{sum(hundredths) / 100:.2f}"
 
 
 # ---- scenes ------------------------------------------------------------------------------------------

@@ -712,15 +712,17 @@ class IrregularPage(Page):
         for row, r in zip(self.rooms_box.children, p.rooms):
             name, area, width, depth, _ = row.children
             name.value, area.value = r.name, float(r.area_m2)
-            width.value, depth.value = float(r.width_m or 0.0), float(r.depth_m or 0.0)
+            width.value, depth.value = V.optional_length_text(r.width_m), V.optional_length_text(r.depth_m)
         self.links_html.value = "<div style='font:12px sans-serif'>Connections: " + (", ".join(
             f"{html.escape(a)}–{html.escape(b)}" for a, b in p.adjacency) or "none") + "</div>"
 
     def _room_row(self, name: str) -> W.HBox:
         fields = (W.Text(continuous_update=False, layout=W.Layout(width="120px")),
                   W.BoundedFloatText(min=0.5, max=1000, step=0.5, layout=W.Layout(width="66px")),
-                  W.BoundedFloatText(min=0.0, max=100, step=0.1, layout=W.Layout(width="60px")),
-                  W.BoundedFloatText(min=0.0, max=100, step=0.1, layout=W.Layout(width="60px")))
+                  # the template size is optional: a text field, because a cleared number field snaps
+                  # back to its last number in the browser, and clearing must mean "not set"
+                  W.Text(continuous_update=False, placeholder="none", layout=W.Layout(width="60px")),
+                  W.Text(continuous_update=False, placeholder="none", layout=W.Layout(width="60px")))
         for fld, wdg in zip(("name", "area_m2", "width_m", "depth_m"), fields):
             wdg.observe(self._on_widget(lambda v, fld=fld, name=name: self._edit_program(V.edit_room, name, fld, v),
                                         "Editing the room"), names="value")
@@ -761,7 +763,7 @@ class IrregularPage(Page):
                            size_px=9) for r in lay.rooms if not r.polygon.is_empty]
             _paint(c, t, prims)
             c.on_client_ready(lambda c=c, t=t, prims=prims: _paint(c, t, prims, reconnected=True))
-            caption = (f"<small>Result {i + 1}: shape error G = {lay.geometric_cost:.2f} (sum of g over the rooms), "
+            caption = (f"<small>Result {i + 1}: shape error G = {V.shape_errors(lay)[1]} (sum of g over the rooms), "
                        f"areas off by {100 * lay.mean_area_error:.0f} % on average</small>")
             items.append(W.VBox([c, W.HTML(caption)], layout=W.Layout(width="220px")))
         self.thumbs.children = items
@@ -770,9 +772,10 @@ class IrregularPage(Page):
         v = s.view
         if v.mode == "raster" and s.raster and s.raster.layouts:
             lay = s.raster.layouts[min(v.result, len(s.raster.layouts) - 1)]
+            g_rooms, g_sum = V.shape_errors(lay)   # the caption under the result prints the same G
             rows = [(r.name, f"{r.desired_area_m2:g}", f"{r.area_m2:.1f}", f"{round(100 * r.area_error):+d} %",
-                     f"{r.shape_cost:.2f}", "whole region" if r.part is None else "split part") for r in lay.rooms]
-            rows.append(("Sum", "", "", f"mean |{100 * lay.mean_area_error:.0f} %|", f"{lay.shape_cost:.2f}",
+                     g, "whole region" if r.part is None else "split part") for r, g in zip(lay.rooms, g_rooms)]
+            rows.append(("Sum", "", "", f"mean |{100 * lay.mean_area_error:.0f} %|", g_sum,
                          f"missing connections: {lay.topology_error}"))
             self.table.value = room_table(rows, ["Room", "Desired m² (Table 1)", "Actual m²", "Area error",
                                                  "Shape error g (Table 3)", "Region"]) + \
