@@ -566,6 +566,12 @@ def _analysis_sentence(a, r, metric):
 
 
 def _reshape_sentence(label, r, budget):
+    text = _reshape_stop_sentence(label, r, budget)
+    # the steps' y counts the input's contacts; the model kept is judged on its own (issue 20 #9)
+    return f"{text}. Note: {r.note}" if getattr(r, "note", "") else text
+
+
+def _reshape_stop_sentence(label, r, budget):
     if r.status == "feasible":
         return (f"{label}: the model stands after {r.iterations} iteration(s) "
                 f"(weight {r.weight_before_kN:.4g} → {r.weight_after_kN:.4g} kN)")

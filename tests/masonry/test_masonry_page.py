@@ -263,3 +263,23 @@ def test_exports_offer_the_assembly_as_dxf(page):
     (label, name, mime, make), = page.exports()
     assert label == "DXF" and name.endswith(".dxf") and mime == "image/vnd.dxf"
     assert b"SECTION" in make()
+
+
+def test_optimize_on_the_cable_bridge_keeps_the_best_iterate_and_says_so(page):
+    """Issue 20 #9: the steps fell to 2.72 with the input's contacts, the last one measured 4.57 as
+    a document and was kept without a word. With 5 iterations the 4th is better on its own
+    contacts; the tab keeps it, shows its y, and says why the last point is above the steps'."""
+    import pathlib
+    from lib.solvers.masonry import analyze
+    path = pathlib.Path(__file__).resolve().parents[2] / "examples" / "assemblies" / "12_cable_bridge.json"
+    page.set_document(Assembly.from_json(path.read_text()))
+    page.wait_idle()
+    page.max_iter.value = 5
+    page.optimize_button.click()
+    page.wait_idle()
+    import html
+    text = html.unescape(page.message.value)
+    assert "iteration 4 is kept" in text and "input's contacts" in text
+    y = analyze(page.state.assembly).infeasibility
+    assert _shown_y(page) == pytest.approx(y, rel=1e-3)
+    assert y < 4.6

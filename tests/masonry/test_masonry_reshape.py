@@ -7,6 +7,9 @@ from lib.solvers.masonry.generators import arch_on_columns, stack, t_shape
 from lib.solvers.masonry.geometry import volume_centroid
 from lib.solvers.masonry.interfaces import face_frame
 
+import pathlib
+
+EXAMPLES = pathlib.Path(__file__).resolve().parents[2] / "examples" / "assemblies"
 MID = [f"s{i}" for i in range(1, 7)]
 
 
@@ -164,3 +167,25 @@ def test_reshaping_stops_at_the_first_feasible_model():
     half = build(dataclasses.replace(r.assembly, blocks=tuple(blocks)))
     least, _ = least_tension(half)
     assert least > FEASIBLE_TENSION * half.total_weight
+
+
+def test_optimize_keeps_the_best_iterate_on_its_own_contacts():
+    """Issue 20 #9: the cable bridge's steps fall to y = 2.72 with the input's contacts, but the
+    reshaped models' own contacts (detected anew, as the tab analyses a document) carry less.
+    With a budget of 5 the fifth iterate measures 4.76 on its own contacts and the fourth 4.57:
+    the fourth is kept, and every shorter run's result (an independent measure of the earlier
+    iterates) is no better than what is returned."""
+    from lib.model import Assembly
+    from lib.solvers.masonry import analyze
+    a = Assembly.from_json((EXAMPLES / "12_cable_bridge.json").read_text())
+    r = optimize(a, max_iter=5)
+    y_kept = analyze(r.assembly).infeasibility
+    assert abs(y_kept - r.history[-1]) < 1e-6 * max(1.0, y_kept)
+    assert r.iterations == 5 and r.kept_iteration == 4
+    assert "iteration 4 is kept" in r.note and "input's contacts" in r.note
+    for k in range(1, 5):
+        other = analyze(optimize(a, max_iter=k).assembly).infeasibility
+        assert y_kept <= other + 1e-6, (k, other, y_kept)
+    # the last iterate itself, measured as a document, is worse than the one kept
+    last_own = dict(r.own_contacts)[5]
+    assert last_own > y_kept + 0.1

@@ -54,6 +54,7 @@ from .interfaces import VERTEX_A, VERTEX_AB, VERTEX_B, face_frame
 PENALTY = 1e4
 EXPANSIONS = 4    # doublings of an accepted step tried along the same direction
 BISECTIONS = 4    # halvings of the bracket when a doubling becomes feasible
+OWN_CONTACTS_SLACK = 0.01  # a final y this much above the last step's means the contacts changed
 LBFGS_PENALTY = 1.0  # 1e-2 lets the iterates leave valid masonry and stalls (arch of Fig. 9, measured)
 
 
@@ -76,13 +77,17 @@ class OptimizeResult:
     max_iter: int = 0
     analysis: object = None   # AnalysisResult of ``assembly`` (None when cancelled)
     gradient: object = None   # GradientResult of ``assembly`` (None when cancelled or no QP solution)
+    kept_iteration: int = -1  # the iterate returned (0 = the input), -1 when not checked on own contacts
+    own_contacts: tuple = ()  # (iteration, y with that iterate's own contacts) for the iterates checked
+    note: str = ""            # why the kept iterate is not the last one, or why the last point rose
 
     def to_dict(self):
         return {"assembly": self.assembly.to_dict(), "history": list(self.history), "feasible": self.feasible,
                 "iterations": self.iterations, "status": self.status, "seconds": self.seconds,
                 "weight_before_kN": self.weight_before_kN, "weight_after_kN": self.weight_after_kN,
                 "planarity_error": self.planarity_error, "coincidence_error": self.coincidence_error,
-                "reason": self.reason, "max_iter": self.max_iter}
+                "reason": self.reason, "max_iter": self.max_iter, "kept_iteration": self.kept_iteration,
+                "own_contacts": [list(c) for c in self.own_contacts], "note": self.note}
 
 
 class Layout:
@@ -445,6 +450,7 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     feasible = feasible_at(sys_)
     it = 0
     bracket = []
+    iterates = [(0, p.copy())]     # every accepted vertex vector, for the own-contacts check below
     while not feasible:
         if y <= stop_fraction * y0 and it > 0:
             status = "converged"
@@ -539,6 +545,7 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
         step *= 1.5
         it += 1
         history.append(float(y))
+        iterates.append((it, p.copy()))
         if on_iteration is not None:
             on_iteration(it, float(y))
         feasible = feasible_at(sys_)
@@ -552,6 +559,7 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
         it += extra
         feasible = feasible_at(sys_)
         bracket = []
+        iterates.append((it, p.copy()))
     if feasible:
         status = "feasible"
     analysis = grad = None
@@ -577,6 +585,43 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     p = pc
     if pc is not candidates[0] and bracket:
         sys_ = next(b[2] for b in bracket if b[0] is pc)
+    kept, own, note = -1, (), ""
+    if (analysis is not None and analysis.status == "optimal" and not analysis.feasible and not bracket
+            and len(iterates) > 1):
+        # The steps measure y with the input's contacts (§6's fixed topology); the model returned
+        # is judged with its own. When its own contacts carry less (a joint that slid off, a
+        # face that tilted), y jumps up at the end (cable bridge: 2.72 → 4.57), and an earlier
+        # iterate can be the better model. So every iterate, last first, is measured the same
+        # way the tab measures a document, within the time left, and the lowest is kept.
+        step_y = history[-1]
+        last_own = float(analysis.value(metric))
+        own = [(iterates[-1][0], last_own)]
+        if last_own > step_y * (1 + OWN_CONTACTS_SLACK) + 1e-12:
+            budget = t0 + time_limit_s
+            for k, pk in reversed(iterates[:-1]):
+                if stopped() or time.perf_counter() > budget:
+                    break
+                yk = _own_contacts_y(assembly, layout, pk, metric, cancel)
+                if yk is not None:
+                    own.append((k, yk))
+        best_k, best_y = min(own, key=lambda t: (t[1], -t[0]))
+        kept = best_k
+        if best_k != iterates[-1][0]:
+            pk = dict(iterates)[best_k]
+            cand = _to_assembly(assembly, layout, pk) if best_k else assembly
+            a2, g2 = analyze_and_gradient(cand, metric=metric, cancel=cancel,
+                                          time_limit_s=max(time_limit_s - (time.perf_counter() - t0), 10.0))
+            if a2.status == "optimal":
+                out, analysis, grad, p = cand, a2, g2, pk
+                sys_ = _evaluate(layout, pk, assembly, None, metric, cancel=cancel)[1]
+                feasible = bool(a2.feasible) if a2.feasibility_status == "optimal" else feasible
+        if last_own > step_y * (1 + OWN_CONTACTS_SLACK) + 1e-12:
+            which = ("the input" if kept == 0 else f"iteration {kept}")
+            best_note = (f"{which} is kept: the lowest of the {len(own)} iterate(s) measured on their own contacts "
+                         f"(y = {float(analysis.value(metric)):.3g})")
+            note = (f"the steps measured y = {step_y:.3g} with the input's contacts; detected anew, the last "
+                    f"model's own contacts give y = {last_own:.3g}; " + best_note)
+        own = tuple(sorted(own))
     if analysis is not None and analysis.status == "optimal":
         history[-1] = float(analysis.value(metric))
         if analysis.feasibility_status == "optimal":
@@ -586,7 +631,23 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
     reason = stop_reason(status, y0=history[0], y=history[-1], stop_fraction=stop_fraction, max_iter=max_iter,
                          time_limit_s=time_limit_s)
     return OptimizeResult(out, tuple(history), bool(feasible), it, status, time.perf_counter() - t0, weight0,
-                          _weight(sys_), plan, coin, reason, max_iter, analysis, grad)
+                          _weight(sys_), plan, coin, reason, max_iter, analysis, grad, kept, own, note)
+
+
+def _own_contacts_y(assembly, layout, p, metric, cancel=None):
+    """y of the model at ``p`` with its contacts detected anew (as the tab analyses a document), or None."""
+    from .analysis import AssemblyError, prepare
+    model = _to_assembly(assembly, layout, p)
+    try:
+        shapes, interfaces = prepare(model)
+    except AssemblyError:
+        return None
+    sys_ = assemble(shapes, interfaces, model.cables, model.unit_weight_kN_m3, model.friction)
+    sol = solve_analysis_qp(sys_, cancel=cancel)
+    if sol.x is None:
+        return None
+    f, _, _ = closed_form(sys_, sol.x)
+    return float(torque_metric(sys_, f)[0] if metric == "torque" else tension_energy(sys_, f))
 
 
 def _lbfgs(layout, p0, assembly, metric, gamma, max_iter, t0, time_limit_s, cancel, progress, history, y0, sys0):
