@@ -3,6 +3,10 @@
 ``fe-check [--mesh M]`` prints the FE model's load of every real column and wall beam beside
 the tributary one, level by level (:func:`lib.solvers.structural.fe.fe_check`).
 
+``explain --level L0 --element ID`` prints one grid element's load split into its parts (slab
+areas, loads from above, beam reactions: they add up to its load), its capacity with the
+equation it comes from, and its path to the ground (:mod:`lib.solvers.structural.explain`).
+
 ``check`` prints the consistency check's violations and every level's grid with loads,
 capacities and feasibility as JSON; ``optimize [--global] [--time-limit S]`` prints the same
 for the stabilized and optimized grids, with the added elements per level, and under the key
@@ -50,12 +54,20 @@ def main(argv=None) -> int:
     p_fe = sub.add_parser("fe-check", help="plate-and-member FE loads beside the tributary loads, per level")
     p_fe.add_argument("building")
     p_fe.add_argument("--mesh", type=float, default=1.0, help="longest quad side in metres (default 1.0)")
+    p_ex = sub.add_parser("explain", help="one element's load split into its parts, its capacity and its path "
+                                          "to the ground")
+    p_ex.add_argument("building")
+    p_ex.add_argument("--level", required=True, help="level id (L0) or index")
+    p_ex.add_argument("--element", required=True, help="grid id as check prints it (c3, b12, s0)")
     args = parser.parse_args(argv)
     from . import check_building, optimize_building
     try:
         building = _load(args.building)
         if args.verb == "check":
             out = check_building(building).to_dict()
+        elif args.verb == "explain":
+            from .explain import explain, to_json
+            out = to_json(explain(building, args.level, args.element))
         elif args.verb == "fe-check":
             from .fe import fe_check
             out = fe_check(building, mesh_m=args.mesh).to_dict()
