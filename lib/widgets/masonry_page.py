@@ -14,7 +14,8 @@ Mouse, wheel and keys on the canvas (click it first so it has the keyboard):
 - Escape: clear the selection (and drop an orbit in progress);
 - Delete or Backspace: remove the selected block's constraint (the block stays: blocks are
   not edited here, only constrained);
-- Ctrl+Z: undo the last Step/Optimize.
+- Ctrl+Z: undo the last Step/Optimize, or the last replacement of the document (Open, Examples,
+  Send, New): the previous model comes back with the result it had.
 
 A new document (Open, Examples, New) shows at once with no result ("analysing…") and starts
 its analysis; a running analysis or optimization of the previous model is cancelled and its
@@ -46,6 +47,7 @@ EXAMPLES_DIR = pathlib.Path(__file__).resolve().parents[2] / "examples" / "assem
 MODES = ("inspect",) + CONSTRAINTS
 CANVAS_W, CANVAS_H = 720, 480
 PLOT_W, PLOT_H = 300, 170
+NEW_MODEL_NAME = "new model"
 DRAG_PX = 4              # a press that moves less than this is a click
 ORBIT_INTERVAL_S = 1 / 20  # orbit redraws at most this often (the 576-block torus takes ~0.2 s)
 
@@ -58,6 +60,8 @@ class Version:
     analysis: object
     gradient: object
     iterations: tuple
+    weight_before_kN: Optional[float] = None
+    replaced: bool = False           # True: the document was replaced (Open, Examples, Send, New)
 
 
 @dataclass(frozen=True)
@@ -189,10 +193,16 @@ class MasonryPage(Page):
         except (ValueError, TypeError):
             view = before.view
         name = doc.name or "the assembly"
+        # replacing the document is one undoable step (issue 20 #5): the previous model, with
+        # the result and plot it had, goes on the undo list; the page's own first model does not
+        undo = before.undo
+        if doc is not before.assembly:
+            undo = undo + (Version(before.assembly, before.analysis, before.gradient, before.iterations,
+                                   before.weight_before_kN, replaced=True),)
         state = MasonryState(doc, None, view=view, mode=before.mode, metric=before.metric, gamma=before.gamma,
-                             max_iter=before.max_iter, running="Analysis",
-                             message=f"Analysing {name} ({len(ids)} blocks)…")
-        self._set(replace(state, message=f"Checking {name} ({len(ids)} blocks)…"))
+                             max_iter=before.max_iter, running="Analysis", undo=undo,
+                             message=f"Analysing {name} ({counted(len(ids), 'block')})…")
+        self._set(replace(state, message=f"Checking {name} ({counted(len(ids), 'block')})…"))
         try:
             prepared = prepare(doc)
         except AssemblyError as exc:
@@ -207,7 +217,8 @@ class MasonryPage(Page):
         return self.state.assembly
 
     def new_document(self):
-        return t_shape()
+        """A plain new model: the T of two blocks that stands, named as new (not as Fig. 3's example)."""
+        return replace(t_shape(), name=NEW_MODEL_NAME)
 
     def examples(self):
         return [(p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES_DIR.glob("*.json"))]
@@ -356,7 +367,7 @@ class MasonryPage(Page):
                 return
             before = st.analysis.value(metric) if st.analysis is not None else r.history[0]
             base = st.iterations or (before,)
-            version = Version(st.assembly, st.analysis, st.gradient, st.iterations)
+            version = Version(st.assembly, st.analysis, st.gradient, st.iterations, st.weight_before_kN)
             st = replace(st, assembly=r.assembly, prepared=None, analysis=r.analysis, gradient=r.gradient,
                          iterations=base + tuple(r.history[1:]), undo=st.undo + (version,),
                          weight_before_kN=st.weight_before_kN if st.weight_before_kN is not None
@@ -380,8 +391,10 @@ class MasonryPage(Page):
         self._cancel_jobs()
         st = replace(s, assembly=v.assembly, prepared=None, analysis=v.analysis, gradient=v.gradient,
                      iterations=v.iterations, undo=s.undo[:-1], running="", live=(),
-                     weight_before_kN=s.weight_before_kN if s.undo[:-1] else None)
-        self._set(self._say(st, "Undo: back to the previous version"))
+                     weight_before_kN=v.weight_before_kN, view=replace(s.view, selection=None))
+        text = (f"Undo: back to {v.assembly.name or 'the previous assembly'}" if v.replaced
+                else "Undo: back to the previous version")
+        self._set(self._say(st, text))
         self.changed()
         if v.analysis is None:
             self._set(replace(self.state, prepared=prepare(v.assembly)))
@@ -553,6 +566,11 @@ class MasonryPage(Page):
 
 
 # -- text of the side panel -------------------------------------------------------------------------
+def counted(n: int, word: str) -> str:
+    """``n`` and the noun in the number it takes: "1 block", "2 blocks", "0 supports"."""
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
 def _analysis_sentence(a, r, metric):
     name = a.name or "the assembly"
     if r.status != "optimal":
@@ -573,14 +591,14 @@ def _reshape_sentence(label, r, budget):
 
 def _reshape_stop_sentence(label, r, budget):
     if r.status == "feasible":
-        return (f"{label}: the model stands after {r.iterations} iteration(s) "
+        return (f"{label}: the model stands after {counted(r.iterations, 'iteration')} "
                 f"(weight {r.weight_before_kN:.4g} → {r.weight_after_kN:.4g} kN)")
     y = f"; infeasibility {r.history[0]:.3g} → {r.history[-1]:.3g}" if len(r.history) > 1 else ""
     if r.status in ("converged", "contacts_changed"):   # the reason gives the numbers already
         y = ""
     if r.status == "max_iter":
-        return f"{label}: {r.iterations} of {budget} iteration(s) done, the model does not stand yet{y}"
-    return f"{label} stopped after {r.iterations} of {budget} iteration(s): {r.reason}{y}"
+        return f"{label}: {r.iterations} of {counted(budget, 'iteration')} done, the model does not stand yet{y}"
+    return f"{label} stopped after {r.iterations} of {counted(budget, 'iteration')}: {r.reason}{y}"
 
 
 def _block_sentence(s, k):
@@ -596,7 +614,8 @@ def _block_sentence(s, k):
 def _info_html(s: MasonryState) -> str:
     a, r = s.assembly, s.analysis
     name = html.escape(a.name or "assembly")
-    head = f"<b>{name}</b>: {sum(not b.support for b in a.blocks)} blocks on {sum(b.support for b in a.blocks)} support(s)"
+    head = (f"<b>{name}</b>: {counted(sum(not b.support for b in a.blocks), 'block')} on "
+            f"{counted(sum(b.support for b in a.blocks), 'support')}")
     if r is None:
         state = {"Analysis": "analysing…", "Step": "reshaping…", "Optimize": "reshaping…"}.get(s.running, "no result")
         if s.live:

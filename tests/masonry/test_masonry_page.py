@@ -102,7 +102,7 @@ def test_optimize_that_stops_early_says_why(page):
     page.optimize_button.click()
     page.wait_idle()
     text = page.message.value
-    assert "stopped after 2 of 10 iteration(s)" in text and "1%" in text
+    assert "stopped after 2 of 10 iterations" in text and "1%" in text
     assert any("stopped after 2 of 10" in m for _, m in page.app.messages)
 
 
@@ -283,3 +283,42 @@ def test_optimize_on_the_cable_bridge_keeps_the_best_iterate_and_says_so(page):
     y = analyze(page.state.assembly).infeasibility
     assert _shown_y(page) == pytest.approx(y, rel=1e-3)
     assert y < 4.6
+
+
+def test_info_counts_in_words_and_new_is_plainly_named(page):
+    """Issue 20 #13: "1 blocks on 1 support(s)"; New made a model named like Fig. 3's example."""
+    page.set_document(Assembly(tuple(t_shape().blocks), name="single"))
+    page.wait_idle()
+    page.set_document(Assembly((t_shape().blocks[1], t_shape().blocks[0]), name="one bar"))
+    page.wait_idle()
+    assert "1 block on 1 support" in page.info.value
+    assert "blocks on" not in page.info.value and "(s)" not in page.info.value
+    page.set_document(semicircular_arch())
+    page.wait_idle()
+    assert "12 blocks on 1 support" in page.info.value
+    new = page.new_document()
+    assert "Fig" not in new.name and new.name == "new model"
+    page.set_document(new)
+    page.wait_idle()
+    assert page.state.analysis.feasible and "new model" in page.info.value
+
+
+def test_replacing_the_document_is_one_undoable_step(page):
+    """Issue 20 #5: after set_document (Open, Examples, Send) Undo or Ctrl+Z brings back the model
+    that was shown, with its result; a second Undo the one before that."""
+    first = page.document()
+    y_first = page.state.analysis.infeasibility
+    arch = semicircular_arch()
+    page.set_document(arch)
+    page.wait_idle()
+    assert not page.undo_button.disabled
+    page.set_document(shell())
+    page.wait_idle()
+    assert page._on_key("z", False, True, False) is True      # Ctrl+Z on the canvas
+    page.wait_idle()
+    assert page.document() is arch and page.state.analysis.feasible
+    assert "back to arch of 12 voussoirs" in page.message.value
+    page.undo_button.click()
+    page.wait_idle()
+    assert page.document() is first and page.state.analysis.infeasibility == y_first
+    assert page.undo_button.disabled

@@ -617,7 +617,7 @@ def optimize(assembly: Assembly, *, fix=(), thickness=(), orientation=(), volume
                 feasible = bool(a2.feasible) if a2.feasibility_status == "optimal" else feasible
         if last_own > step_y * (1 + OWN_CONTACTS_SLACK) + 1e-12:
             which = ("the input" if kept == 0 else f"iteration {kept}")
-            best_note = (f"{which} is kept: the lowest of the {len(own)} iterate(s) measured on their own contacts "
+            best_note = (f"{which} is kept: the lowest of the {len(own)} iterate{'s' if len(own) != 1 else ''} measured on their own contacts "
                          f"(y = {float(analysis.value(metric)):.3g})")
             note = (f"the steps measured y = {step_y:.3g} with the input's contacts; detected anew, the last "
                     f"model's own contacts give y = {last_own:.3g}; " + best_note)
