@@ -321,8 +321,11 @@ def apply_wall_move(layout: Layout, segment: WallSegment, offset_m: float) -> La
     # depth the shrinking room keeps behind the new wall, along the normal, over the span
     depth = _depth_behind(labels, g, lose, horiz, c + offset_m, a0, a1, offset_m > 0)
     if remaining < least ** 2 - 1e-9 or depth < least - 1e-9:
-        raise ValueError(f"the move would shrink {names[lose]!r} below the minimum "
-                         f"({least:g} m deep, {least ** 2:g} m²)")
+        kept = (f"{max(depth, 0.0):.2f} m deep behind the wall" if depth < least - 1e-9
+                else f"{max(remaining, 0.0):.2f} m²")
+        raise ValueError(f"the move would shrink {names[lose]!r} below the minimum: it would keep {kept}, and a "
+                         f"room keeps at least {least:.2f} m (a tenth of the outline's longer side) and "
+                         f"{least ** 2:.2f} m²; move the wall the other way or by less")
     rooms = list(layout.rooms)
     for idx, delta in ((gain, swept), (lose, -swept)):
         r = rooms[idx]
