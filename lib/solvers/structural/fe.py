@@ -14,7 +14,18 @@ for building B, 5 minutes for D); :func:`fe_check` does the same with PyNite (Py
   supports; real beams (lintels included): frame members 0.3 × 0.6 m on the mesh nodes;
 - loads from the level above (the ω_I of §4.4): a column's load at its column, a wall's load
   spread over the nodes of the wall below, a wall column's load at its point, as nodal loads;
-- every node is held in its plane (DX, DY, RZ): the check is about vertical load only.
+- every node is held in its plane (DX, DY, RZ): the check is about vertical load only;
+- supports push but cannot pull: a masonry wall or column carries compression only, and a
+  slab resting on it rises off it rather than pulling it up. Elastically, with supports that
+  hold both ways, building D's level 2 pulled −573 kN on column c20 (tributary +129 kN) and
+  slab corners pulled on short wall pieces. So the model is a contact problem: every support
+  node that would pull is released and the plate re-solved until none pulls and no released
+  node sinks into its support (an active set on the one stiffness matrix; PyNite's own
+  compression-only springs, ``def_support_spring(..., direction='+')``, give the same answer
+  and are the reference of the tests, at about ten times the time). The elements released
+  whole are listed as ``lifted_off`` (their FE load is 0), those released over part of their
+  length as ``partly_lifted`` (``lifted_fraction`` says how much; slab corners rising off
+  walls, as the corners of any plate on line supports do).
 
 Element loads compared (``tributary_kN`` beside ``fe_kN``): every real column (its FE
 reaction), and every wall beam: the FE reactions of the nodes along it, a node where wall
@@ -34,7 +45,7 @@ costs three times as long).
 
 Warnings
 --------
-Linear elastic, uncracked, rigid supports: ratios far beyond the continuity figures above
+Linear elastic between contacts, uncracked, rigid supports: ratios far beyond the continuity figures above
 point at a modelling difference (a beam end cantilevering past its last column, an opening,
 support stiffness), not at continuity.
 """
@@ -64,11 +75,28 @@ _TOL = 1e-6
 
 @dataclass(frozen=True)
 class FEElement:
-    """One element's load in the tributary model and in the FE model (kN)."""
+    """One element's load in the tributary model and in the FE model (kN).
+
+    ``lifted_fraction`` is the share of the support that lifted off in the FE model (it would
+    have pulled, and walls and columns carry compression only): 1 for a column released, for a
+    wall beam the share of its length whose nodes were released (each node counts for half the
+    mesh intervals on either side of it along the wall).
+    """
 
     id: str
     tributary_kN: float
     fe_kN: float
+    lifted_fraction: float = 0.0
+
+    @property
+    def lifted_off(self) -> bool:
+        """True where the whole support lifted off: the FE model puts nothing on it."""
+        return self.lifted_fraction >= 1.0 - 1e-9
+
+    @property
+    def partly_lifted(self) -> bool:
+        """True where part of a wall lifted off (typically the corner of a slab rising)."""
+        return 0.0 < self.lifted_fraction < 1.0 - 1e-9
 
     @property
     def ratio(self) -> Optional[float]:
@@ -77,7 +105,7 @@ class FEElement:
 
     def to_dict(self) -> dict:
         return {"id": self.id, "tributary_kN": rounded(self.tributary_kN), "fe_kN": rounded(self.fe_kN),
-                "ratio": rounded(self.ratio)}
+                "ratio": rounded(self.ratio), "lifted_fraction": rounded(self.lifted_fraction)}
 
 
 @dataclass(frozen=True)
@@ -93,9 +121,20 @@ class FELevel:
         """{element id of this level's grid: fe / tributary}."""
         return {e.id: e.ratio for e in (*self.columns, *self.beams) if e.ratio is not None}
 
+    @property
+    def lifted_off(self) -> tuple[str, ...]:
+        """Ids of the columns and wall beams that lifted off whole (they would only have pulled)."""
+        return tuple(e.id for e in (*self.columns, *self.beams) if e.lifted_off)
+
+    @property
+    def partly_lifted(self) -> tuple[str, ...]:
+        """Ids of the wall beams of which a part lifted off."""
+        return tuple(e.id for e in (*self.columns, *self.beams) if e.partly_lifted)
+
     def to_dict(self) -> dict:
         return {"index": self.index, "load_kN": rounded(self.load_kN), "fe_reaction_kN": rounded(self.fe_reaction_kN),
-                "columns": [e.to_dict() for e in self.columns], "beams": [e.to_dict() for e in self.beams]}
+                "columns": [e.to_dict() for e in self.columns], "beams": [e.to_dict() for e in self.beams],
+                "lifted_off": list(self.lifted_off), "partly_lifted": list(self.partly_lifted)}
 
 
 class RatioMap(dict):
@@ -150,8 +189,14 @@ class FECheckResult:
     def level(self, index: int) -> Optional[FELevel]:
         return next((lv for lv in self.levels if lv.index == index), None)
 
+    @property
+    def lifted_off(self) -> tuple[tuple[int, str], ...]:
+        """(level index, element id) of every support that lifted off whole, top level last."""
+        return tuple((lv.index, eid) for lv in self.levels for eid in lv.lifted_off)
+
     def to_dict(self) -> dict:
-        return {"levels": [lv.to_dict() for lv in self.levels], "seconds": round(self.seconds, 6)}
+        return {"levels": [lv.to_dict() for lv in self.levels], "seconds": round(self.seconds, 6),
+                "lifted_off": [{"level": k, "id": eid} for k, eid in self.lifted_off]}
 
 
 # ---------------------------------------------------------------------------------------
@@ -181,8 +226,15 @@ def mesh_coordinates(values, step_m: float) -> list[float]:
     return out
 
 
+class PlateReactions(dict):
+    """``{(x, y): kN}`` of every supported node, upward positive; ``lifted`` holds the nodes
+    whose support was released because it would have pulled (compression-only supports)."""
+
+    lifted: frozenset = frozenset()
+
+
 def plate_reactions(slabs, walls=(), columns=(), beams=(), pressure_kN_m2: float = 25.0, point_loads=(),
-                    line_loads=(), mesh_m: float = MESH_M) -> dict:
+                    line_loads=(), mesh_m: float = MESH_M, compression_only: bool = True) -> PlateReactions:
     """Vertical reactions (kN, upward positive) of a floor plate on walls and columns.
 
     Parameters
@@ -203,11 +255,17 @@ def plate_reactions(slabs, walls=(), columns=(), beams=(), pressure_kN_m2: float
         Downward loads spread evenly along an axis-aligned segment (lumped on its nodes).
     mesh_m : float
         Longest quad side (m).
+    compression_only : bool
+        Walls and columns push but cannot pull (masonry, and a slab only resting on its
+        supports): a support node that would pull is released and the plate re-solved until
+        none pulls (:func:`_solve_vertical_reactions`). False gives the linear elastic answer
+        with supports that hold both ways.
 
     Returns
     -------
-    dict
-        ``{(x, y): kN}`` for every supported node (rounded to 1 µm).
+    PlateReactions
+        ``{(x, y): kN}`` for every supported node (rounded to 1 µm), never below zero when
+        ``compression_only``; ``.lifted`` the nodes released.
 
     Examples
     --------
@@ -216,6 +274,16 @@ def plate_reactions(slabs, walls=(), columns=(), beams=(), pressure_kN_m2: float
     >>> walls = [(0, 0, 4, 0), (4, 0, 4, 4), (0, 4, 4, 4), (0, 0, 0, 4)]
     >>> round(sum(plate_reactions([(0, 0, 4, 4)], walls, mesh_m=1.0).values()), 6)
     400.0
+
+    A 1 m strip over spans of 8 m and 2 m on three walls, 1 kN/m²: elastically the end wall of
+    the short span pulls (−2.25 kN, three-moment equation); it lifts off and the short span
+    cantilevers:
+
+    >>> strip = [(0, 0, 8, 1), (8, 0, 10, 1)]
+    >>> ends = [(0, 0, 0, 1), (8, 0, 8, 1), (10, 0, 10, 1)]
+    >>> rx = plate_reactions(strip, ends, pressure_kN_m2=1.0, mesh_m=0.5)
+    >>> sorted({x for x, _ in rx.lifted}), round(sum(v for (x, _), v in rx.items() if x == 10), 6)
+    ([10.0], 0.0)
     """
     from Pynite import FEModel3D
     xs_in = [v for r in slabs for v in (r[0], r[2])] + [c[0] for c in columns] + [p[0] for p in point_loads]
@@ -284,28 +352,41 @@ def plate_reactions(slabs, walls=(), columns=(), beams=(), pressure_kN_m2: float
         used.update((mem.i_node.name, mem.j_node.name))
     for key in supported:
         node(key)
+    one_way = []
     for key, name in names.items():
         if name not in used:
             # a support or a load with no element: it passes its load straight into its reaction
             m.def_support(name, True, True, True, True, True, True)
         else:
             m.def_support(name, True, True, key in supported, False, False, True)
-    reactions = _solve_vertical_reactions(m)
-    return {key: -float(reactions[m.nodes[names[key]].ID]) for key in supported}
+            if key in supported and compression_only:
+                one_way.append(name)
+    reactions, released = _solve_vertical_reactions(m, one_way)
+    out = PlateReactions({key: -float(reactions[m.nodes[names[key]].ID]) for key in supported})
+    out.lifted = frozenset(key for key in supported if m.nodes[names[key]].ID in released)
+    return out
 
 
-def _solve_vertical_reactions(m) -> np.ndarray:
+def _solve_vertical_reactions(m, one_way=()) -> tuple[np.ndarray, frozenset]:
     """Solve the linear model and return every node's vertical reaction (kN), by node ID.
 
     PyNite's ``analyze_linear`` does the same but afterwards recomputes every element's
     stiffness and forces to sum the reactions, three quarters of its time here. The steps
     below are its own (``Pynite.Analysis`` of pynitefea 3.2.0), with the reactions taken as
-    R = K₂₁·D₁ + K₂₂·D₂ + FER₂ − P₂ on the restrained degrees of freedom, and with one
-    stiffness matrix per quad size: every quad lies in the XY plane with its nodes
-    counter-clockwise from the south-west corner, so equal sizes have equal global matrices.
+    R = K·D − (P − FER) on the restrained degrees of freedom, and with one stiffness matrix
+    per quad size: every quad lies in the XY plane with its nodes counter-clockwise from the
+    south-west corner, so equal sizes have equal global matrices.
+
+    ``one_way`` names nodes whose vertical support can only push (walls and columns carry
+    compression only). They are solved as a contact problem by an active set: a support that
+    pulls is released (its DZ becomes free), a released node that would sink into its support
+    is held again, and the model is re-solved until neither happens. The stiffness matrix is
+    assembled once; each round is one sparse solve. Returns the reactions (PyNite's sign:
+    loads act in +Z, so a support that pushes has a negative reaction) and the IDs of the
+    nodes released.
     """
     from Pynite import Analysis
-    from scipy.sparse.linalg import spsolve
+    from scipy.sparse.linalg import splu
     cache: dict = {}
     for quad in m.quads.values():
         size = (round(quad.m_node.X - quad.i_node.X, 9), round(quad.m_node.Y - quad.i_node.Y, 9))
@@ -315,25 +396,89 @@ def _solve_vertical_reactions(m) -> np.ndarray:
     Analysis._prepare_model(m)
     d1, d2, D2 = Analysis._partition_D(m)
     combo = next(iter(m.load_combos))
-    K = m.Ke(combo, False, False, True).tocsr()
-    K11, K12, K21, K22 = Analysis._partition(m, K, d1, d2)
-    FER1, FER2 = Analysis._partition(m, m.FER(combo), d1, d2)
-    P1, P2 = Analysis._partition(m, m.P(combo), d1, d2)
-    D2 = np.asarray(D2, float).reshape(-1, 1)
-    if len(d1):
-        rhs = (P1 - FER1 - K12.tocsr() @ D2).reshape(-1)
-        with warnings.catch_warnings():
-            # a singular matrix (an unsupported part of the plate) is reported below, not printed
-            warnings.simplefilter("ignore")
-            D1 = np.asarray(spsolve(K11.tocsc(), rhs), float).reshape(-1, 1)
-        if not np.all(np.isfinite(D1)):
-            raise np.linalg.LinAlgError("the plate is not supported (singular stiffness matrix)")
-        R2 = K21.tocsr() @ D1 + K22.tocsr() @ D2 + FER2 - P2
-    else:
-        R2 = K22.tocsr() @ D2 + FER2 - P2
-    full = np.zeros(len(m.nodes) * 6)
-    full[np.asarray(d2, int)] = np.asarray(R2, float).reshape(-1)
-    return full[2::6]
+    K = m.Ke(combo, False, False, True).tocsc()
+    f = (np.asarray(m.P(combo), float) - np.asarray(m.FER(combo), float)).reshape(-1)
+    n = K.shape[0]
+    known = np.zeros(n)
+    known[np.asarray(d2, int)] = np.asarray(D2, float).reshape(-1)
+    held = np.zeros(n, bool)
+    held[np.asarray(d2, int)] = True
+    dz = {m.nodes[name].ID * 6 + 2 for name in one_way}
+    dz = np.array(sorted(k for k in dz if held[k] and known[k] == 0.0), int)
+    load_scale = max(1.0, float(np.abs(f).sum()))
+    tol_r = 1e-9 * load_scale                      # kN: a reaction this small is zero, not a pull
+
+    def solve(released: np.ndarray):
+        h = held.copy()
+        h[released] = False
+        free, fixed = np.flatnonzero(~h), np.flatnonzero(h)
+        D = known.copy()
+        D[released] = 0.0
+        if len(free):
+            rhs = f[free] - K[free][:, fixed] @ D[fixed]
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    D[free] = splu(K[free][:, free].tocsc()).solve(rhs)
+            except RuntimeError:                    # "Factor is exactly singular"
+                return None
+        R = K @ D - f
+        R[free] = 0.0
+        # an unsupported part of the plate shows as non-finite numbers or as lost equilibrium
+        if not np.all(np.isfinite(D)) or abs(R[2::6].sum() + f[2::6].sum()) > 1e-6 * load_scale:
+            return None
+        return D, R
+
+    released = np.zeros(0, int)
+    out = solve(released)
+    if out is None:
+        raise np.linalg.LinAlgError("the plate is not supported (singular stiffness matrix)")
+    seen = set()
+    for _round in range(200):
+        D, R = out
+        active = np.setdiff1d(dz, released)
+        pulls = active[R[active] > tol_r]                 # +Z reaction: the support pulls the plate down
+        tol_d = 1e-9 * max(1e-12, float(np.abs(D[2::6]).max()))
+        sinks = released[D[released] > tol_d]             # +Z: the node moved into its support
+        if not len(pulls) and not len(sinks):
+            R[active] = np.minimum(R[active], 0.0)        # within tol_r of zero: zero
+            return R[2::6], frozenset(int(k) // 6 for k in released)
+        state = (tuple(released), tuple(pulls), tuple(sinks))
+        if state in seen or len(seen) > 40:
+            # the all-at-once update cycles: move one support at a time, the worst first
+            if len(pulls):
+                pulls = pulls[[int(np.argmax(R[pulls]))]]
+                sinks = sinks[:0]
+            else:
+                sinks = sinks[[int(np.argmax(D[sinks]))]]
+        seen.add(state)
+        trial = np.union1d(np.setdiff1d(released, sinks), pulls)
+        out = solve(trial)
+        if out is None and len(pulls) > 1:
+            # releasing all pulling supports at once left part of the plate free: the worst alone
+            trial = np.union1d(np.setdiff1d(released, sinks), pulls[[int(np.argmax(R[pulls]))]])
+            out = solve(trial)
+        if out is None:
+            raise np.linalg.LinAlgError("the plate would tip off its supports once those that pull are released")
+        released = trial
+    raise np.linalg.LinAlgError("the supports that lift off could not be settled in 200 rounds")
+
+
+def _lifted_share(beam, nodes, lifted) -> float:
+    """Share of a wall beam's length whose support nodes lifted off (each node stands for half
+    the intervals on either side of it along the beam)."""
+    if not lifted or not nodes:
+        return 0.0
+    along = sorted(((p[0] if beam.is_horizontal else p[1]), p) for p in nodes)
+    s = [a for a, _ in along]
+    total = s[-1] - s[0]
+    if total <= _TOL:
+        return 1.0 if any(p in lifted for _, p in along) else 0.0
+    off = 0.0
+    for i, (_, p) in enumerate(along):
+        if p in lifted:
+            off += ((s[i + 1] - s[i]) if i + 1 < len(s) else 0.0) / 2 + ((s[i] - s[i - 1]) if i else 0.0) / 2
+    return min(1.0, off / total)
 
 
 def _level_fe(grid: Grid, analysis: LevelAnalysis, C_ceil_kN_m2: float, mesh_m: float) -> FELevel:
@@ -372,9 +517,13 @@ def _level_fe(grid: Grid, analysis: LevelAnalysis, C_ceil_kN_m2: float, mesh_m: 
             ks = walls_at.get(_key(c.x, c.y), [])
             for k in ks:
                 trib_wall[k] += analysis.column_load_kN[i] / len(ks)
-    columns = tuple(FEElement(c.id, analysis.column_load_kN[i], rx.get(_key(c.x, c.y), 0.0))
+    lifted = getattr(rx, "lifted", frozenset())
+    columns = tuple(FEElement(c.id, analysis.column_load_kN[i], rx.get(_key(c.x, c.y), 0.0),
+                              1.0 if _key(c.x, c.y) in lifted else 0.0)
                     for i, c in enumerate(grid.columns) if not c.is_wall)
-    beams = tuple(FEElement(grid.beams[k].id, trib_wall[k], fe_wall.get(k, 0.0)) for k in sorted(trib_wall))
+    beams = tuple(FEElement(grid.beams[k].id, trib_wall[k], fe_wall.get(k, 0.0),
+                            _lifted_share(grid.beams[k], [p for p, ks in walls_at.items() if k in ks], lifted))
+                  for k in sorted(trib_wall))
     return FELevel(grid.level_index, analysis.total_applied_kN, float(sum(rx.values())), columns, beams)
 
 
