@@ -159,16 +159,29 @@ def envelope_sides(building: Building, level_index: int):
     return out
 
 
+def wall_sides(building: Building, level_index: int):
+    """(host id, side, segment) of every wall of a level: the envelope's sides, then every room's."""
+    lv = building.levels[level_index]
+    return envelope_sides(building, level_index) + [(room.id, side, side_segment(room.rect, side))
+                                                    for room in lv.rooms
+                                                    for side in ("south", "east", "north", "west")]
+
+
 def add_opening_at(building: Building, level_index: int, kind: str, x_m: float, y_m: float, tol_m: float,
                    grid_m: float) -> tuple[Building, str]:
-    """A door or window centred at the click on the nearest envelope wall within ``tol_m``."""
+    """A door or window centred at the click on the nearest wall within ``tol_m``.
+
+    Any wall of the level hosts it: a side of the boundary or of a projection, or a side of a
+    room (an inner wall; the structural grid cuts a load-bearing one with a lintel, §4.3). Where
+    a room's side lies on the envelope, the envelope hosts it (it is the same wall, and the
+    envelope's side is the longer one)."""
     best = None
-    for host, side, (a, b) in envelope_sides(building, level_index):
+    for host, side, (a, b) in wall_sides(building, level_index):
         d = distance_to_segment(x_m, y_m, a, b)
-        if d <= tol_m and (best is None or d < best[0]):
+        if d <= tol_m and (best is None or d < best[0] - 1e-9):
             best = (d, host, side, a, b)
     if best is None:
-        raise ValueError(f"place a {kind} on a wall of the boundary or of a projection")
+        raise ValueError(f"place a {kind} on a wall: a side of the boundary, of a projection or of a room")
     _, host, side, (ax, ay), (bx, by) = best
     length = abs(bx - ax) + abs(by - ay)
     width, height, sill = OPENING_DEFAULTS[kind]

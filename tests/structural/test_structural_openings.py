@@ -76,3 +76,15 @@ def test_precast_layout_sent_to_structure_passes_every_rule(program):
     else:                              # a door in a partition (a wall not on the level above) needs none
         assert lintels >= 1
 
+
+
+def test_a_door_placed_on_an_inner_wall_in_the_editor_cuts_its_wall_beam():
+    """The editor's Door tool on the wall x = 5 (a room side, not the envelope) puts the door
+    on the room and the grid gets its lintel: what was refused before."""
+    from lib.views.plan import add_opening_at
+    b = one_level((0, 0, 10, 8), rooms=(Room("R", (0, 0, 5, 8)),))
+    new, ident = add_opening_at(b, 0, "door", 5.0, 4.0, 0.2, 0.05)
+    assert new.find(ident)[2].host == "R"
+    g = analyze_building(new)[0].grid
+    lintels = [(bm.x0, bm.y0, bm.x1, bm.y1) for bm in g.beams if bm.origin == "lintel"]
+    assert lintels == [(5.0, 3.55, 5.0, 4.45)]

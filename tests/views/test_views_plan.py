@@ -215,3 +215,25 @@ def test_stage_counts_are_the_counts_of_the_grids_drawn():
         assert row["drawn"]["real_columns"] == sum(p.radius_px == 6.0 for p in drawn)
     (initial,) = V.stage_rows(result, "initial")
     assert initial["added"] == {"real_columns": 0, "wall_columns": 0, "real_beams": 0}
+
+
+# ---- openings on any wall (issue: doors on inner walls were refused) ------------------------------
+def test_a_door_on_an_inner_wall_is_hosted_by_the_room():
+    """A click on the east side of R1 (x = 4, inside the boundary) puts a 0.9 m door there,
+    centred at the click and snapped; the structural grid then cuts that wall if it bears."""
+    b = one_room()
+    new, ident = V.add_opening_at(b, 0, "door", 4.02, 2.5, 0.2, 0.05)
+    op = new.find(ident)[2]
+    assert (op.host, op.side, op.kind) == ("R1", "east", "door")
+    assert op.offset_m == pytest.approx(2.05) and op.width_m == pytest.approx(0.9)
+    assert new.validated() == new
+    window, wid = V.add_opening_at(b, 0, "window", 2.0, 5.0, 0.2, 0.05)       # R1's north side
+    assert window.find(wid)[2].host == "R1" and window.find(wid)[2].side == "north"
+
+
+def test_an_opening_on_the_envelope_stays_the_envelope_s_and_off_any_wall_is_refused():
+    b = one_room()
+    new, ident = V.add_opening_at(b, 0, "door", 2.0, 0.0, 0.2, 0.05)     # R1's south side is the boundary's
+    assert new.find(ident)[2].host == "boundary"
+    with pytest.raises(ValueError, match="place a door on a wall"):
+        V.add_opening_at(b, 0, "door", 7.0, 4.0, 0.2, 0.05)              # the middle of nowhere
