@@ -10,6 +10,7 @@ from .assembly import Assembly, Block, Cable, CableEnd
 from .building import (MATERIAL_PRESETS, Beam, Building, Column, Level, Materials, Opening, Projection, Room, Stair, Void,
                        apply_preset, materials_preset)
 from .components import Component, ComponentSet
+from .exercise import Exercise, Submission
 from .irregular import IrregularDocument
 from .layout import Layout, PlacedRoom
 from .program import Program, ProgramRoom, Weights
@@ -18,10 +19,11 @@ from .project import PART_TYPES, Project
 #: ``"type"`` of each document → its class; ``"precast-layout"`` is the Precast result JSON.
 DOCUMENT_TYPES = {"building": Building, "program": Program, "assembly": Assembly, "layout": Layout,
                   "precast-layout": Layout, "components": ComponentSet, "irregular": IrregularDocument,
-                  "project": Project}
+                  "project": Project, "exercise": Exercise, "submission": Submission}
 #: The type name of each document class (as pages list them in ``document_types``).
 TYPE_NAMES = {Building: "building", Program: "program", Assembly: "assembly", Layout: "layout",
-              ComponentSet: "components", IrregularDocument: "irregular", Project: "project"}
+              ComponentSet: "components", IrregularDocument: "irregular", Project: "project",
+              Exercise: "exercise", Submission: "submission"}
 
 
 def document_type(doc) -> str:
@@ -71,7 +73,7 @@ def load_document(text):
 
 
 __all__ = ["Assembly", "Beam", "Block", "Building", "Column", "Cable", "CableEnd", "Component", "ComponentSet",
-           "DOCUMENT_TYPES", "DocumentError", "IrregularDocument", "Layout", "Level", "MATERIAL_PRESETS",
+           "DOCUMENT_TYPES", "DocumentError", "Exercise", "IrregularDocument", "Layout", "Level", "MATERIAL_PRESETS",
            "MAX_DOCUMENT_BYTES", "Materials", "Opening", "PART_TYPES", "PlacedRoom", "Program", "ProgramRoom",
-           "Project", "Projection", "Room", "SCHEMA_VERSION", "Stair", "Void", "Weights", "apply_preset",
+           "Project", "Projection", "Room", "SCHEMA_VERSION", "Stair", "Submission", "Void", "Weights", "apply_preset",
            "document_type", "dump_json", "load_document", "materials_preset", "parse_json"]
