@@ -771,20 +771,36 @@ def member_counts(grid) -> dict:
 
 
 def stage_rows(result: PlanResult, stage: str) -> list[dict]:
-    """Per level (top first): the members drawn at ``stage`` and what it adds to the initial grid,
-    both counted on the grids that are drawn, so the table and the canvas cannot disagree."""
+    """Per level (top first): the members drawn at ``stage``, what it adds to the initial grid, and
+    whether that grid is stable (``unstable``: how many of its elements are not), all of the grids
+    that are drawn, so the table, the header and the canvas cannot disagree."""
     rows = []
     opt = result.optimized
     if opt is None:
         return rows
     for lv in sorted(opt.levels, key=lambda lv: -lv.index):
         stages = dict(lv.stages)
-        grid = lv.grid if stage == "laid out" else stages.get(stage, lv.grid)
+        grid, a = shown_grid(result, PlanView(level=lv.index, stage=stage))
         drawn = member_counts(grid)
         first = member_counts(stages.get("initial", lv.grid))
-        rows.append({"level": lv.index, "drawn": drawn,
-                     "added": {k: drawn[k] - first[k] for k in drawn}, "feasible": lv.feasible})
+        # stable or not as the grid of this stage is, the one drawn and counted in the header
+        # (the final grid's verdict at every stage said "stable" beside red walls)
+        rows.append({"level": lv.index, "drawn": drawn, "added": {k: drawn[k] - first[k] for k in drawn},
+                     "feasible": a.feasible, "unstable": a.n_infeasible()})
     return rows
+
+
+def count_words(added: dict) -> str:
+    """Every kind of added element in words, as the stage table counts them.
+
+    Examples
+    --------
+    >>> count_words({"real_columns": 0, "wall_columns": 6, "real_beams": 1})
+    '0 real columns, 6 wall columns and 1 real beam'
+    """
+    words = (("real_columns", "real column"), ("wall_columns", "wall column"), ("real_beams", "real beam"))
+    parts = [f"{added.get(k, 0)} {w}{'' if added.get(k, 0) == 1 else 's'}" for k, w in words]
+    return f"{', '.join(parts[:-1])} and {parts[-1]}"
 
 
 def utilisation_colour(u: float) -> str:

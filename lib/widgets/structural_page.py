@@ -356,7 +356,7 @@ class StructurePage(PlanPage):
             body += (f"<tr><td>{row['level']}</td>"
                      + "".join(f"<td>{d[k]}</td>" for k in ("real_columns", "wall_columns", "real_beams"))
                      + "".join(f"<td>{a[k]:+d}</td>" for k in ("real_columns", "wall_columns", "real_beams"))
-                     + f"<td>{'stable' if row['feasible'] else 'unstable'}</td></tr>")
+                     + f"<td>{'stable' if row['feasible'] else str(row['unstable']) + ' unstable'}</td></tr>")
         opt = r.optimized
         state = "stable: every element carries its load" if opt.feasible else "still unstable"
         reason = getattr(opt, "reason", "")
@@ -454,11 +454,8 @@ class StructurePage(PlanPage):
         why = "".join(f" {m}" for m in (result.message, getattr(result, "reason", "")) if m)
         offer = (" Accept writes them into the plan; Discard drops them." if self._changes_plan(result, s.building)
                  else " It leaves the plan as it is: Discard goes back to it.")
-        def n(k, words):
-            return f"{added[k]} {words}{'' if added[k] == 1 else 's'}"
         text = (f"Stabilize and optimize ({result.mode}, stopped: {result.status}) — {state}: "
-                f"{n('real_columns', 'real column')}, {n('wall_columns', 'wall column')} and "
-                f"{n('real_beams', 'real beam')} added, as drawn.{why}{offer}")
+                f"{V.count_words(added)} added, as drawn.{why}{offer}")
         ed.set_state(replace(s, result=r, view=replace(s.view, stage="laid out", target=None, panel="stabilize"),
                              message=ed.message("info" if result.feasible else "error", text)))
 
@@ -475,13 +472,13 @@ class StructurePage(PlanPage):
             return
         r = ed.state.result
         added = {k: sum(row["added"][k] for row in V.stage_rows(r, "laid out"))
-                 for k in ("real_columns", "real_beams")}
+                 for k in ("real_columns", "wall_columns", "real_beams")}
         new = result.optimized if result.optimized is not None else result.building
         # the result leaves the state with the edit it becomes (so the edit does not call it dropped)
         ed.state = replace(ed.state, result=replace(r, optimized=None))
         still = "" if result.feasible else "; the plan is still unstable with them"
-        label = (f"Optimized structure accepted: {added['real_columns']} real columns and {added['real_beams']} "
-                 f"real beams added to the plan{still} (Undo takes them out)")
+        label = (f"Optimized structure accepted: {V.count_words(added)} added to the plan{still} "
+                 "(Undo takes them out)")
         if not ed.apply(new, label):
             ed.say("Optimized structure accepted: the plan already held these columns and beams")
 

@@ -123,8 +123,14 @@ def test_optimize_steps_through_the_stages_then_accept_or_discard(page_b):
     page.optimize_button.click()
     app.wait(120)
     result = page.optimized
+    added = {k: sum(row["added"][k] for row in V.stage_rows(editor.state.result, "laid out"))
+             for k in ("real_columns", "wall_columns", "real_beams")}
     page.accept_button.click()
     assert "accepted" in app.last and page.optimized is None
+    # every added element is counted, the wall columns too (it said "0 real columns and 2 real beams")
+    assert added["wall_columns"] > 0
+    assert f"{V.count_words(added)} added to the plan" in app.last
+    assert f"{added['wall_columns']} wall column" in app.last
     # the added members are in the plan, the rest of it as it was (it needed no adjustment)
     lv = editor.building.levels[0]
     assert len(lv.columns) == result.totals["real_columns"] > 0 and len(lv.beams) >= result.totals["real_beams"]
@@ -341,6 +347,11 @@ def test_optimize_table_counts_what_is_drawn_and_explains_abbreviations(page_b):
         real = sum(not c.is_wall for c in grid.columns)
         assert f"<tr><td>0</td><td>{real}</td>" in page.metrics_table.value
     assert "RC real columns" in page.metrics_table.value and "WC wall columns" in page.metrics_table.value
+    # at stage "initial" the table says what the header says of the same grid (it said "stable")
+    page.stage.value = "initial"
+    _, a = page.shown_grid()
+    assert not a.feasible and f"{a.n_infeasible()} elements unstable" in page.summary.value
+    assert f"<td>{a.n_infeasible()} unstable</td>" in page.metrics_table.value
     assert "real columns" in " ".join(m for _, m in app.messages)
 
 

@@ -213,8 +213,14 @@ def test_stage_counts_are_the_counts_of_the_grids_drawn():
         drawn = [p for p in V.overlay_prims(b, result, view) if isinstance(p, Circle)]
         assert row["drawn"]["real_columns"] + row["drawn"]["wall_columns"] == len(drawn) == len(grid.columns)
         assert row["drawn"]["real_columns"] == sum(p.radius_px == 6.0 for p in drawn)
+        # stable or not as the grid drawn is (the header counts the same analysis)
+        _, a = V.shown_grid(result, view)
+        assert (row["feasible"], row["unstable"]) == (a.feasible, a.n_infeasible())
     (initial,) = V.stage_rows(result, "initial")
     assert initial["added"] == {"real_columns": 0, "wall_columns": 0, "real_beams": 0}
+    # building B's initial grid is unstable (Fig. 7 col. 2), its laid-out one stable
+    assert not initial["feasible"] and initial["unstable"] == result.check.levels[0].analysis.n_infeasible() > 0
+    assert V.stage_rows(result, "laid out")[0]["feasible"] == opt.feasible
 
 
 # ---- openings on any wall (issue: doors on inner walls were refused) ------------------------------
