@@ -21,6 +21,7 @@ from __future__ import annotations
 import base64
 import html
 import importlib
+import json
 import importlib.util
 import logging
 import pathlib
@@ -41,6 +42,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 MAX_UPLOAD_BYTES = 8 * 1024 * 1024
 #: Export entries made at once as links; any other is made when its button is clicked.
 CHEAP_EXPORTS = ("PNG", "SVG", "Document (JSON)")
+#: The Examples menu's entry for "the example shown, since edited" (choosing it changes nothing).
+EDITED = ("edited", "")
 
 
 @dataclass(frozen=True)
@@ -58,22 +61,36 @@ class Tool:
     types: tuple[str, ...]
     keys: tuple[str, ...]
     examples: str
+    noun: str = "work"       # what a message calls the tab's document ("Ctrl+Z brings back your plan")
+    teach: str = ""          # the exercises' name of the tool (lib.teach: structure, precast, …)
 
 
 TOOLS = (Tool("Structure", "lib.widgets.structural_page", "StructurePage", ("building",), ("building",),
-              "buildings/*.json"),
+              "buildings/*.json", "plan", "structure"),
          Tool("Precast", "lib.widgets.precast_page", "PrecastPage", ("program", "layout"), ("program", "layout"),
-              "programs/*.json"),
-         Tool("Masonry", "lib.widgets.masonry_page", "MasonryPage", ("assembly",), ("assembly",), "assemblies/*.json"),
+              "programs/*.json", "program", "precast"),
+         Tool("Masonry", "lib.widgets.masonry_page", "MasonryPage", ("assembly",), ("assembly",), "assemblies/*.json",
+              "assembly", "masonry"),
          Tool("Irregular", "lib.widgets.irregular_page", "IrregularPage", ("irregular", "components", "program"),
-              ("irregular",), "irregular/*_program_*.json"))
-PLAN_ONLY = Tool("Plan", "lib.widgets.plan_page", "PlanPage", ("building",), ("building",), "buildings/*.json")
+              ("irregular",), "irregular/*_program_*.json", "work", "irregular"))
+PLAN_ONLY = Tool("Plan", "lib.widgets.plan_page", "PlanPage", ("building",), ("building",), "buildings/*.json",
+                 "plan", "structure")
 
 CSS = """<style>
-.archistat-status {font: 14px sans-serif; padding: 5px 10px; border-radius: 3px; background: #eef3fa;
-  min-height: 20px; line-height: 20px; color: #1b1f24; white-space: normal; overflow-wrap: anywhere}
+/* The message line has one fixed height, so no message moves what is under it (the canvas
+   stayed put at y = 196 px only under one-line messages). A longer message shows its first line
+   with an ellipsis and opens over the page, not into it, while pointed at or focused. */
+.archistat-message-box {position: relative; height: 30px; min-width: 0; overflow: visible}
+.archistat-message-box > .widget-html, .archistat-message-box .widget-html-content {position: static;
+  width: 100%; height: 30px; margin: 0; overflow: visible}
+.archistat-status {position: absolute; left: 0; top: 0; max-width: 100%; box-sizing: border-box; height: 30px;
+  font: 14px sans-serif; padding: 5px 10px; border-radius: 3px; background: #eef3fa; line-height: 20px;
+  color: #1b1f24; white-space: nowrap; overflow: hidden; text-overflow: ellipsis; outline: none}
+.archistat-status:hover, .archistat-status:focus {height: auto; white-space: normal; overflow-wrap: anywhere;
+  z-index: 60; box-shadow: 0 3px 10px rgba(0,0,0,.18)}
 .archistat-status.error {background: #fdecec; color: #a4161a; border-left: 4px solid #a4161a}
-.archistat-status.empty {background: transparent}
+.archistat-status.empty {background: transparent; box-shadow: none}
+.archistat-banner-slot {flex: 0 0 auto; display: flex; align-items: center; overflow: visible}
 .archistat-link {display: inline-block; padding: 4px 12px; margin: 0 2px; border: 1px solid #c5cbd6;
   background: #f5f7fa; color: #1b1f24 !important; text-decoration: none; font: 13px sans-serif; border-radius: 2px;
   line-height: 20px; cursor: pointer}
@@ -86,7 +103,8 @@ CSS = """<style>
 .archistat-upload-image {font-size: 0 !important}
 .archistat-upload-image i, .archistat-upload-image .fa {display: none !important}
 .archistat-upload-image::after {content: "Upload image"; font-size: var(--jp-widgets-font-size, 13px)}
-.archistat-message-row {position: sticky; top: 0; z-index: 20; background: var(--jp-layout-color0, white)}
+.archistat-message-row {position: sticky; top: 0; z-index: 20; background: var(--jp-layout-color0, white);
+  height: 32px; overflow: visible}
 /* sticky needs every box between the message row and the page's scroller to let it overflow */
 .archistat-app, .jp-OutputArea:has(.archistat-app), .jp-OutputArea-child:has(.archistat-app),
 .jp-OutputArea-output:has(.archistat-app) {overflow: visible !important}
@@ -146,6 +164,24 @@ def describe_place(path: str, data) -> str:
     return ", ".join(words)
 
 
+#: What each project part is called in a message.
+PART_NOUNS = {"building": "plan", "program": "program", "layout": "layout", "assembly": "assembly",
+              "irregular": "irregular plan"}
+
+
+def saved_message(content: dict) -> str:
+    """What Save wrote, from the browser's ``saved`` message (untrusted: names are checked).
+
+    >>> saved_message({"filename": "archistat_project.archistat.json", "parts": ["building", "assembly"]})
+    'Saved archistat_project.archistat.json (plan, assembly): Open reads it back'
+    """
+    name = content.get("filename")
+    name = name[:80] if isinstance(name, str) and name else "the project"
+    parts = content.get("parts")
+    nouns = [PART_NOUNS[p] for p in PART_NOUNS if isinstance(parts, list) and p in parts]
+    return f"Saved {name}" + (f" ({', '.join(nouns)})" if nouns else " (empty)") + ": Open reads it back"
+
+
 def plain_document_error(exc: DocumentError, raw: bytes | str | None) -> str:
     """A DocumentError in words, its place named by ids rather than by a path."""
     if not exc.path:
@@ -177,6 +213,11 @@ class App:
         self.runners: list[BackgroundRunner] = [self._make_runner(i) for i in range(n)]
         self.messages: list[tuple[str, str]] = [("info", "")] * n
         self._resetting = False
+        self._menu: list = []                            # the Examples menu's entries, without "(edited)"
+        self._shown: list = [None] * n                   # the menu entry each tab shows, if any
+        self._shown_doc: list = [None] * n               # that entry's document as opened
+        self._edited: list[bool] = [False] * n           # an edit made the tab differ from it
+        self.teach = None                                # the exercise panel, built on first use
         self._building: Optional[int] = None
         self._started = False
         self.build_seconds: dict[str, float] = {}
@@ -206,7 +247,13 @@ class App:
                          self.storage, self.examples, self.export_button, self.export_links,
                          self.export_buttons],
                         layout=W.Layout(align_items="center", flex_flow="row wrap"))
-        message_row = W.HBox([W.Box([self.message_line], layout=W.Layout(flex="1 1 auto")), self.progress_slot],
+        message_box = W.Box([self.message_line], layout=W.Layout(flex="1 1 auto"))
+        message_box.add_class("archistat-message-box")
+        # where the storage widget puts its Restore offer: in the message row, beside the message,
+        # so it covers no control (it used to float over Examples and Export)
+        self.banner_slot = W.Box()
+        self.banner_slot.add_class("archistat-banner-slot")
+        message_row = W.HBox([message_box, self.banner_slot, self.progress_slot],
                              layout=W.Layout(align_items="center", margin="2px 0 4px 0"))
         message_row.add_class("archistat-message-row")
 
@@ -262,6 +309,7 @@ class App:
             page._shell_keys = tool.keys
         self._pages[i] = page
         self.slots[i].children = (page.widget,)
+        self._initial_example(i)
         self.build_seconds[tool.title] = time.perf_counter() - t0
         if i > 0 and not self.messages[i][1]:
             doc = page.document()
@@ -296,6 +344,7 @@ class App:
             self._refresh_examples()
         self._clear_export()
         self._show_message()
+        self._sync_examples()
         try:
             self._pages[i].on_show()
         except Exception as exc:
@@ -356,8 +405,9 @@ class App:
         level, text = self.messages[i]
         cls = "archistat-status" + (" error" if level == "error" else "") + ("" if text else " empty")
         mark = "⚠ " if level == "error" else ""
-        self.message_line.value = (f'<div class="{cls}" role="status" aria-live="polite">{mark}'
-                                   f'{html.escape(text)}</div>')
+        # tabindex: the keyboard opens a long message as the pointer does (focus shows it whole)
+        self.message_line.value = (f'<div class="{cls}" role="status" aria-live="polite" tabindex="0">'
+                                   f'{mark}{html.escape(text)}</div>')
         self.progress_slot.children = (self.runners[i].widget,)
 
     @property
@@ -409,11 +459,30 @@ class App:
         kind = document_type(doc)
         i = self.index_for(kind)
         page = self.page(i)
+        before = page.document()
         page.set_document(doc)  # raises with a message and changes nothing if refused
         self._select(i)
-        self.status(f"Opened {source or kind}" + (f" in the {page.title} tab" if len(self.tools) > 1 else ""), index=i)
+        self._opened(i, None)
+        self.status(f"Opened {source or kind}" + (f" in the {page.title} tab" if len(self.tools) > 1 else "")
+                    + self.way_back(i, before), index=i)
         self._page_changed(i)
         return page
+
+    def way_back(self, i: int, before) -> str:
+        """``"; Ctrl+Z brings back your plan"`` after a document replaced tab ``i``'s ``before``, when
+        there is one worth bringing back (not none, not the same, not a blank new one) and the
+        tab's Undo holds it; else ""."""
+        page = self._pages[i]
+        if page is None or before is None:
+            return ""
+        try:
+            if before == page.document() or before == page.new_document() or not page.can_undo():
+                return ""
+        except Exception:
+            log.exception("way_back")
+            return ""
+        noun = getattr(page, "document_noun", None) or self.tools[i].noun
+        return f"; Ctrl+Z brings back your {noun}"
 
     def open_project(self, project: Project, source: str = "the project") -> Page:
         """Give each tab its parts of the project; if one tab refuses, every tab is put back."""
@@ -426,9 +495,11 @@ class App:
         if not targets:
             raise ValueError(f"no tab of this app opens the parts of {source} ({', '.join(sorted(parts))})")
         done: list[tuple[int, dict]] = []
+        documents_before = {}
         for i, sub in targets:
             page = self.page(i)
             before = page.project_parts()
+            documents_before[i] = page.document()
             try:
                 page.set_project_parts(sub)
             except Exception as exc:
@@ -442,14 +513,18 @@ class App:
                                  "every tab keeps what it had") from None
             done.append((i, before))
         titles = [self.tools[i].title for i, _ in targets]
+        backs = {}
         for i, sub in targets:
-            self.status(f"Opened {', '.join(sorted(sub))} from {source}", index=i)
+            self._opened(i, None)
+            backs[i] = self.way_back(i, documents_before[i])
+            self.status(f"Opened {', '.join(sorted(sub))} from {source}{backs[i]}", index=i)
             self._page_changed(i)
         active = self.active_index
         if active not in [i for i, _ in targets]:
             self._select(targets[0][0])
         note = f"; {', '.join(sorted(unused))} could not be shown here" if unused else ""
-        self.status(f"Opened {source}: {', '.join(titles)}{note}", index=self.active_index)
+        self.status(f"Opened {source}: {', '.join(titles)}{note}{backs.get(self.active_index, '')}",
+                    index=self.active_index)
         return self.page(self.active_index)
 
     def send(self, doc) -> None:
@@ -495,8 +570,10 @@ class App:
         doc = page.new_document()
         if doc is None:
             raise ValueError(f"the {page.title} tab has no new document")
+        before = page.document()
         page.set_document(doc)
-        self.status(f"New {document_type(doc)}", index=i)
+        self._opened(i, None)
+        self.status(f"New {document_type(doc)}{self.way_back(i, before)}", index=i)
         self._page_changed(i)
 
     # ---- examples --------------------------------------------------------------------------------
@@ -508,40 +585,111 @@ class App:
                 for f in sorted((ROOT / "examples").glob(self.tools[i].examples)) if "components" not in f.stem]
 
     def _refresh_examples(self) -> None:
+        """The Examples menu: every tab's examples (then the exercises, once listed), showing the
+        active tab's example while it is unchanged and "… (edited)" once an edit makes it differ."""
         opts = [(f"{self.tools[i].title}: {label}", (i, path)) for i in range(len(self.tools))
                 for label, path in self._tab_examples(i)]
+        opts += self._exercise_options()
+        self._menu = opts
+        self._sync_examples(force=True)
+
+    def _exercise_options(self) -> list:
+        """The menu's "Exercises" group (``lib.teach``'s shipped exercises), and its teacher's entries."""
+        teach = getattr(self, "teach", None)
+        return teach.menu_options() if teach is not None else []
+
+    def _sync_examples(self, force: bool = False) -> None:
+        """Show in the menu what the active tab shows (an example, an exercise, or nothing)."""
+        i = self.active_index
+        shown = self._shown[i]
+        label = next((lab for lab, v in self._menu if v == shown), None) if shown is not None else None
+        if label is None:
+            shown = None
+        edited = shown is not None and self._edited[i]
+        extra = [(f"{label} (edited)", EDITED)] if edited else []
+        options = extra + self._menu
+        value = EDITED if edited else shown
+        if not force and tuple(options) == tuple(self.examples.options) and self.examples.value == value:
+            return
         self._resetting = True
         try:
-            self.examples.options = opts
-            self.examples.value = None
+            if force or tuple(options) != tuple(self.examples.options):
+                self.examples.options = options
+            self.examples.value = value
         finally:
             self._resetting = False
 
-    def _example_chosen(self, change) -> None:
-        if change["new"] is None or self._resetting:
+    def _opened(self, i: int, value) -> None:
+        """Tab ``i`` now shows menu entry ``value`` (an example or exercise), or a file (None)."""
+        self._shown[i] = value
+        self._edited[i] = False
+        page = self._pages[i]
+        self._shown_doc[i] = page.document() if (value is not None and page is not None) else None
+        if i == self.active_index:
+            self._sync_examples()
+
+    def _track_edit(self, i: int) -> None:
+        """After a change in tab ``i``: is its example still as opened (undo may bring it back)?"""
+        if self._shown[i] is None or self._pages[i] is None:
             return
-        i, path = change["new"]
-        name = pathlib.Path(path).name
         try:
-            data = pathlib.Path(path).read_bytes()
-            doc = load_document(data)
-            if isinstance(doc, Project):
-                self.open_project(doc, f"example {name}")
-            else:
-                page = self.page(i)
-                try:
-                    page.set_document(doc)
-                except DocumentError as exc:
-                    raise ValueError(plain_document_error(exc, data)) from None
-                self._select(i)
-                self.status(f"Opened example {name}", index=i)
-                self._page_changed(i)
-        finally:
-            self._resetting = True
+            edited = self._pages[i].document() != self._shown_doc[i]
+        except Exception:
+            edited = True
+        if edited != self._edited[i]:
+            self._edited[i] = edited
+            if i == self.active_index:
+                self._sync_examples()
+
+    def _initial_example(self, i: int) -> None:
+        """The example a tab opens with, found by its document's name in the example files."""
+        page = self._pages[i]
+        doc = page.document() if page is not None else None
+        name = getattr(doc, "name", "") or getattr(getattr(doc, "program", None), "name", "")
+        if not name:
+            return
+        for label, path in self._tab_examples(i):
             try:
-                self.examples.value = None
-            finally:
-                self._resetting = False
+                head = pathlib.Path(path).read_text(errors="replace")[:4000]
+            except OSError:
+                continue
+            m = re.search(r'"name"\s*:\s*("(?:[^"\\]|\\.)*")', head)
+            try:
+                if m and json.loads(m.group(1)) == name:
+                    self._opened(i, (i, path))
+                    return
+            except ValueError:
+                continue
+
+    def _example_chosen(self, change) -> None:
+        value = change["new"]
+        if value is None or self._resetting or value == EDITED:
+            return
+        try:
+            if isinstance(value[0], str):       # an exercise, or a teacher's entry
+                self.teach_panel().choose(value)
+                return
+            self._open_example(*value)
+        finally:
+            self._sync_examples(force=True)
+
+    def _open_example(self, i: int, path: str) -> None:
+        name = pathlib.Path(path).name
+        data = pathlib.Path(path).read_bytes()
+        doc = load_document(data)
+        if isinstance(doc, Project):
+            self.open_project(doc, f"example {name}")
+            return
+        page = self.page(i)
+        before = page.document()
+        try:
+            page.set_document(doc)
+        except DocumentError as exc:
+            raise ValueError(plain_document_error(exc, data)) from None
+        self._select(i)
+        self._opened(i, (i, path))
+        self.status(f"Opened example {name}{self.way_back(i, before)}", index=i)
+        self._page_changed(i)
 
     # ---- autosave --------------------------------------------------------------------------------
     def document_changed(self, page: Optional[Page]) -> None:
@@ -551,6 +699,7 @@ class App:
     def _page_changed(self, i: int) -> None:
         if self._pages[i] is None:
             return
+        self._track_edit(i)
         self._autosave(self._pages[i], edited=True)
 
     def _autosave(self, page: Page, edited: bool = True) -> None:
@@ -570,6 +719,8 @@ class App:
         return Project.of(parts)
 
     def _storage_message(self, _widget, content, _buffers) -> None:
+        if isinstance(content, dict) and content.get("type") == "saved":
+            self.status(saved_message(content), index=self.active_index)
         if isinstance(content, dict) and content.get("type") == "storage_error":
             self.error("This browser would not keep a copy of the work (its storage is full or off); "
                        "use Save to keep it", index=self.active_index)

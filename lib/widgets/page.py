@@ -330,6 +330,72 @@ class Page(BuiltOnUse):
     def on_show(self) -> None:
         """The tab became the active one (a page may refresh what it shows)."""
 
+    #: What the user calls this tab's document in a message ("Ctrl+Z brings back your plan");
+    #: None: the shell's table (plan, program, assembly, work).
+    document_noun: Optional[str] = None
+
+    def can_undo(self) -> bool:
+        """Whether Undo has a step to go back to.
+
+        The shell says "Ctrl+Z brings back your plan" after Open, Examples, New or Send only when
+        this is true, so the message never promises what Undo cannot do. The default reads the
+        undo lists the tabs keep (``history`` as a list or an object with ``can_undo()``, on the
+        page or its ``editor``; ``state.undo``); a page with another kind overrides it.
+        """
+        owners = [self, getattr(self, "editor", None), getattr(self, "state", None)]
+        for owner in owners:
+            if owner is None:
+                continue
+            for name in ("history", "undo"):
+                h = getattr(owner, name, None)
+                if h is None or (owner is self and name == "undo"):   # the page's undo() method
+                    continue
+                if hasattr(h, "can_undo"):
+                    return bool(h.can_undo())
+                if isinstance(h, (list, tuple)):
+                    return len(h) > 0
+        return False
+
+    def teach_document(self, kind: str):
+        """The document of type ``kind`` (``building``, ``layout``, ``assembly``, ``irregular``) this
+        tab holds, for an exercise's check; None if it holds none.
+
+        The default takes it from ``project_parts()`` (Precast's layout, Irregular's whole
+        document), else ``document()`` when that is of the type.
+        """
+        from lib.model import document_type
+        doc = self.project_parts().get(kind)
+        if doc is None:
+            d = self.document()
+            if d is not None and document_type(d) == kind:
+                doc = d
+        return doc
+
+    def refuse_edit(self, previous) -> None:
+        """Put back ``previous``, the document before an edit that must not stand (an exercise's
+        locked part changed).
+
+        The default undoes the edit (the consistency check may have added a second step, so up
+        to three steps, while the document differs from ``previous``), and opens ``previous`` if
+        undoing does not get there. A page whose edits are not undo steps overrides it.
+        """
+        for _ in range(3):
+            if self._same(previous) or not self.can_undo():
+                break
+            self.undo()
+        if not self._same(previous):
+            self.set_document(previous)
+
+    def _same(self, doc) -> bool:
+        from lib.model import document_type
+        try:
+            return self.teach_document(document_type(doc)) == doc
+        except Exception:
+            return False
+
+    def undo(self) -> None:
+        """Go back one step (every tab overrides this; the base has nothing to undo)."""
+
     # -- helpers ------------------------------------------------------------------------------
     def status(self, message: str) -> None:
         """A success or info message for this tab; it replaces the tab's previous message."""

@@ -8,15 +8,20 @@ even when the kernel is gone.
 
 On the next visit (a reload, a new tab, a lost kernel) the browser finds the copy of an
 earlier page that had edits, keeps it aside, and offers it back: "Restore the work of 14:02?"
-with Restore and Discard. Restore sends the project to the kernel (``on_restore(text)``), which
+with Restore and Discard, in the shell's slot beside the message (``.archistat-banner-slot``), so
+it covers no control. Restore sends the project to the kernel (``on_restore(text)``), which
 opens it like a file. The widget also draws the header's Save link (a Blob of the current
 project made in the browser, so it works without a round trip) and performs downloads the
 kernel asks for (``download(filename, mime, data)``: Export's files).
 
-A kernel that dies or a connection that drops is seen in the browser: the widget manager's
-kernel status (``dead``, ``restarting``, ``autorestarting``) or connection status
-(``disconnected``), or no answer to a ping for 20 s. The page then says so in a banner that
-stays in view and still offers the last copy for download.
+A kernel that dies or a connection that drops is seen in the browser, where it must be (the
+kernel is gone): the signals of the widget manager's kernel connection (status ``dead``,
+``restarting``, ``autorestarting``; connection ``disconnected``), the widget manager marking the
+models disconnected, or no answer to a ping for 20 s. The page then lays a notice over every
+widget (they no longer work): "The app's server process stopped. Your work is kept in this
+browser: Reload to go on, or Download it", with Reload and Download (the last copy autosaved in
+localStorage). A reload offers that copy back through Restore. The kernel tells the page of
+Save (``saved``: the file name and the parts in it), so the shell can say what was saved.
 
 Everything from the browser is untrusted: ``on_restore`` parses the text strictly like any
 opened file.
@@ -87,16 +92,26 @@ export default {
     save.href = "#"; save.title = "Download the project: every tab's document in one file";
     save.addEventListener("click", (ev) => {
       ev.preventDefault();
-      download(fileName(model), "application/json", projectText(currentParts(model), model.get("project_name")));
-      model.send({type: "saved"});
+      const parts = currentParts(model);
+      download(fileName(model), "application/json", projectText(parts, model.get("project_name")));
+      model.send({type: "saved", filename: fileName(model), parts: PARTS.filter(k => parts[k])});
     });
     el.appendChild(save);
 
+    // The Restore offer sits in the shell's slot beside the message (it covers no control); a
+    // page without the shell (a notebook showing the widget alone) gets it fixed at the bottom.
     const banner = document.createElement("div");
-    banner.className = "archistat-banner"; banner.style.display = "none";
+    banner.className = "archistat-banner archistat-banner-floating"; banner.style.display = "none";
     banner.setAttribute("role", "alert");
-    document.body.appendChild(banner);   // fixed in view, above everything
-    const show = (html) => { banner.innerHTML = html; banner.style.display = "block"; };
+    document.body.appendChild(banner);
+    let placeTries = 0;
+    const place = () => {
+      const slot = document.querySelector(".archistat-banner-slot");
+      if (slot) { banner.classList.remove("archistat-banner-floating"); slot.appendChild(banner); return; }
+      if (placeTries++ < 100) setTimeout(place, 100);
+    };
+    place();
+    const show = (html) => { banner.innerHTML = html; banner.style.display = "flex"; };
     const hide = () => { banner.style.display = "none"; banner.innerHTML = ""; };
 
     // -- the copy of an earlier visit: keep it aside before this page writes its own
@@ -146,57 +161,118 @@ export default {
         download(msg.filename, msg.mime, b.buffer ? new Uint8Array(b.buffer, b.byteOffset, b.byteLength) : b);
       } else if (msg.type === "pong") {
         lastPong = Date.now();
-        if (lost && lostBySilence) {   // it was only busy: the kernel answers again
-          lost = false; lostBySilence = false; hide(); el.dataset.kernel = "ok";
-        }
+        found();
       }
     });
 
-    // -- a lost kernel: say so, and keep the last copy downloadable
+    // -- a lost kernel: say so over the whole page (its widgets no longer work), keep the last copy
+    // downloadable and offer a reload, which brings the copy back through the Restore offer
     let lastPong = Date.now();
     let lostBySilence = false;
+    const overlay = document.createElement("div");
+    overlay.className = "archistat-lost"; overlay.style.display = "none";
+    overlay.setAttribute("role", "alertdialog"); overlay.setAttribute("aria-modal", "true");
+    document.body.appendChild(overlay);
     const lostKernel = (why, silence) => {
       if (lost) return;
       lost = true;
       lostBySilence = !!silence;
-      const rec = last || readRecord(KEY);
-      show('<span class="archistat-banner-text">The connection to the server was lost (' + why + '). ' +
-           (rec ? 'Your work of ' + hhmm(rec.saved_at) + ' is kept in this browser: ' : '') + '</span>' +
-           (rec ? '<a class="archistat-link archistat-lost-download" href="#">Download it</a> ' : '') +
-           '<span class="archistat-banner-text">Reload the page to continue' + (rec ? ' and restore it' : '') + '.</span>');
-      const a = banner.querySelector(".archistat-lost-download");
-      if (a) a.onclick = (ev) => { ev.preventDefault(); download(fileName(model), "application/json",
-                                                                  projectText(rec.parts, rec.name)); };
+      hide();                                    // a Restore offer cannot be taken by a dead kernel
+      const rec = readRecord(KEY) || last;
+      const what = silence ? "The app's server process does not answer" : "The app's server process stopped";
+      overlay.innerHTML = '<div class="archistat-lost-card">' +
+        '<p class="archistat-lost-text">' + what + '. ' + (rec ?
+          'Your work is kept in this browser: Reload to go on, or Download it.' :
+          'Reload to go on.') + '</p>' +
+        '<p class="archistat-lost-why">' + why + (rec ? '; the copy kept is of ' + hhmm(rec.saved_at) : '') +
+        '.</p><div class="archistat-lost-buttons">' +
+        '<button class="archistat-lost-reload">Reload</button>' +
+        (rec ? '<button class="archistat-lost-download">Download</button>' : '') + '</div></div>';
+      overlay.style.display = "flex";
+      overlay.querySelector(".archistat-lost-reload").onclick = () => location.reload();
+      const a = overlay.querySelector(".archistat-lost-download");
+      if (a) a.onclick = (ev) => {
+        ev.preventDefault();
+        const now = readRecord(KEY) || rec;      // the last copy autosaved, as kept in localStorage
+        download(fileName(model), "application/json", projectText(now.parts, now.name));
+      };
       if (rec) {   // the next visit offers it even if this page had no edit
         rec.edited = true;
         try { localStorage.setItem(KEY, JSON.stringify(rec)); } catch (e) {}
       }
       el.dataset.kernel = "lost";
+      try { overlay.querySelector(".archistat-lost-reload").focus(); } catch (e) {}
     };
+    const found = () => {
+      if (lost && lostBySilence) {   // it was only busy: the kernel answers again
+        lost = false; lostBySilence = false; overlay.style.display = "none"; el.dataset.kernel = "ok";
+      }
+    };
+    // The kernel's own signals say it at once: a SIGKILLed kernel is seen by the server's restarter
+    // within about 3 s and reported as "restarting" (a restarted kernel holds none of this page's
+    // widgets) or "dead"; a dropped websocket as "disconnected". Polling the status missed the
+    // short "restarting", and the 20 s ping silence was then the only sign.
+    const kernel = model.widget_manager && model.widget_manager.kernel;
+    const onStatus = (_k, status) => {
+      if (["dead", "restarting", "autorestarting"].includes(status)) {
+        if (lost && lostBySilence) lost = false;   // silence first, then the real cause: say the cause
+        lostKernel("its kernel " + (status === "dead" ? "died" : "was restarted"));
+      }
+    };
+    const onConnection = (_k, status) => {
+      if (status === "disconnected") {
+        if (lost && lostBySilence) lost = false;
+        lostKernel("the connection to the server was lost");
+      }
+    };
+    if (kernel && kernel.statusChanged && kernel.connectionStatusChanged) {
+      kernel.statusChanged.connect(onStatus);
+      kernel.connectionStatusChanged.connect(onConnection);
+    }
+    // and the widget manager marks every model disconnected (the broken-link icon) when it drops them
+    model.on("comm_live_update", () => setTimeout(() => {
+      if (el.classList.contains("jupyter-widgets-disconnected")) lostKernel("the page lost its link to the kernel");
+    }, 0));
     const timer = setInterval(() => {
       const k = model.widget_manager && model.widget_manager.kernel;
       if (k) {
-        if (["dead", "restarting", "autorestarting"].includes(k.status)) { lostBySilence = false; lostKernel("the kernel stopped"); }
-        else if (k.connectionStatus === "disconnected") { lostBySilence = false; lostKernel("the server does not answer"); }
+        if (["dead", "restarting", "autorestarting"].includes(k.status)) lostKernel("its kernel stopped");
+        else if (k.connectionStatus === "disconnected") lostKernel("the connection to the server was lost");
       }
       if (!document.hidden) {
         try { model.send({type: "ping"}); } catch (e) {}
-        if (Date.now() - lastPong > model.get("ping_timeout_s") * 1000) lostKernel("the kernel does not answer", true);
+        if (Date.now() - lastPong > model.get("ping_timeout_s") * 1000) lostKernel("no answer for " + model.get("ping_timeout_s") + " s", true);
       } else {
         lastPong = Date.now();   // background tabs throttle timers: do not count their silence
       }
     }, 2000);
-    return () => { clearInterval(timer); banner.remove(); };
+    return () => {
+      clearInterval(timer); banner.remove(); overlay.remove();
+      if (kernel && kernel.statusChanged) {
+        try { kernel.statusChanged.disconnect(onStatus); kernel.connectionStatusChanged.disconnect(onConnection); } catch (e) {}
+      }
+    };
   }
 };
 """
 
 CSS = """
-.archistat-banner {position: fixed; top: 8px; left: 50%; transform: translateX(-50%); z-index: 10000;
-  max-width: 900px; background: #fff8e1; border: 1px solid #e0b400; border-radius: 4px; padding: 8px 12px;
-  font: 14px sans-serif; color: #1b1f24; box-shadow: 0 2px 8px rgba(0,0,0,.15)}
-.archistat-banner button {font: 13px sans-serif; padding: 3px 12px; margin-left: 6px; cursor: pointer}
+.archistat-banner {align-items: center; gap: 6px; height: 28px; box-sizing: border-box; margin-left: 8px;
+  background: #fff8e1; border: 1px solid #e0b400; border-radius: 4px; padding: 0 4px 0 10px;
+  font: 14px sans-serif; color: #1b1f24; white-space: nowrap}
+.archistat-banner-floating {position: fixed; bottom: 8px; right: 8px; z-index: 10000;
+  box-shadow: 0 2px 8px rgba(0,0,0,.15)}
+.archistat-banner button {font: 13px sans-serif; padding: 2px 12px; cursor: pointer}
 .archistat-storage {display: inline-block}
+/* a lost kernel: the page's widgets no longer answer, so they go behind this */
+.archistat-lost {position: fixed; inset: 0; z-index: 10001; background: rgba(245, 247, 250, 0.97);
+  display: flex; align-items: center; justify-content: center}
+.archistat-lost-card {max-width: 560px; background: white; border: 1px solid #c5cbd6; border-left: 5px solid #a4161a;
+  border-radius: 4px; padding: 20px 24px; font: 15px sans-serif; color: #1b1f24;
+  box-shadow: 0 4px 18px rgba(0,0,0,.18)}
+.archistat-lost-text {font-weight: 600; margin: 0 0 6px 0; line-height: 22px}
+.archistat-lost-why {color: #4a5260; font-size: 13px; margin: 0 0 14px 0}
+.archistat-lost-buttons button {font: 14px sans-serif; padding: 5px 18px; margin-right: 8px; cursor: pointer}
 """
 
 

@@ -153,23 +153,127 @@ def test_the_work_is_offered_back_after_a_reload(shell):
     assert banner.is_hidden()
 
 
-def test_a_lost_kernel_is_said_and_the_last_copy_stays_downloadable(shell, voila):
+def canvas_top(app_page) -> float:
+    return app_page.plan_canvas_box()["y"]
+
+
+def test_a_long_message_does_not_move_the_canvas(shell):
+    """Issue 20 #2: the canvas stood at y = 196 px under a one-line message and 216-256 px under
+    longer ones, so the next click landed off. The message line has one height; a long message
+    shows its first line and opens over the page while pointed at."""
+    shell.open()
+    page = shell.page
+    top = canvas_top(shell)
+    d = json.loads((EX / "buildings/02_house_two_storey.json").read_text())
+    d["levels"][0]["rooms"][1]["rect"] = [5, 0, 1, 4]
+    long_name = "a_student_plan_with_a_name_long_enough_to_need_more_than_one_line_" * 3 + ".json"
+    choose_file(shell, long_name, json.dumps(d).encode())
+    text = shell.wait_status("nothing was changed")
+    assert long_name in text
+    status = page.locator(".archistat-status")
+    assert status.evaluate("el => el.scrollWidth > el.clientWidth + 100"), "the message fits one line: not a test"
+    assert canvas_top(shell) == top
+    status.hover()
+    wait_until(lambda: status.bounding_box()["height"] > 50, 5, "the long message opening while pointed at")
+    assert canvas_top(shell) == top               # it opens over the page, not into it
+    page.mouse.move(640, 780)
+    choose_file(shell, "house.json", (EX / "buildings/01_house_one_storey.json").read_bytes())
+    shell.wait_status("Opened house.json")
+    assert canvas_top(shell) == top
+
+
+def boxes_overlap(a, b) -> bool:
+    return not (a["x"] + a["width"] <= b["x"] or b["x"] + b["width"] <= a["x"]
+                or a["y"] + a["height"] <= b["y"] or b["y"] + b["height"] <= a["y"])
+
+
+def test_the_restore_offer_covers_no_control(shell):
+    """Issue 20 #13: the Restore banner lay over Examples and Export."""
+    shell.open()
+    page = shell.page
+    page.locator(".widget-dropdown:has(label:text-is('Examples')) select").select_option(
+        label="Structure: house one storey")
+    shell.wait_status("Opened example")
+    wait_until(lambda: page.evaluate("""() => Object.entries(localStorage).some(([k, v]) =>
+        k.endsWith(':project') && JSON.parse(v).edited)"""), 20, "the edited project in localStorage")
+    page.reload()
+    shell.wait_drawn()
+    top = canvas_top(shell)
+    banner = page.locator(".archistat-banner")
+    wait_until(lambda: "Restore the work of" in (banner.inner_text() if banner.count() else ""), 20, "the offer")
+    box = banner.bounding_box()
+    assert in_viewport(box)
+    controls = [page.get_by_role("button", name="New"), page.locator(".jupyter-widgets.widget-upload").first,
+                page.locator("#archistat-save"), page.locator(".widget-dropdown:has(label:text-is('Examples'))"),
+                page.get_by_role("button", name="Export"), page.locator(".lm-TabBar-tab").first,
+                page.locator("canvas").first]
+    for control in controls:
+        assert not boxes_overlap(box, control.bounding_box()), control
+    assert canvas_top(shell) == top               # and it moved nothing
+    page.locator(".archistat-discard").click()
+    assert banner.is_hidden()
+
+
+def test_the_examples_menu_shows_the_example_in_view_and_save_says_what_it_wrote(shell):
+    """Issue 20 #13: the Examples menu was blank while the page said "Showing the example
+    Two-storey house", and Save gave no message."""
+    shell.open()
+    page = shell.page
+    select = page.locator(".widget-dropdown:has(label:text-is('Examples')) select")
+    shown = lambda: select.evaluate("el => el.selectedIndex >= 0 ? el.options[el.selectedIndex].textContent : ''")
+    assert "Showing the example Two-storey house" in shell.status()
+    assert shown().replace("\u00a0", " ") == "Structure: house two storey"
+    with page.expect_download() as info:
+        page.locator("#archistat-save").click()
+    text = shell.wait_status("Saved ")
+    assert f"Saved {info.value.suggested_filename} (plan)" in text
+    # an edit that makes the plan differ from the example: the menu says so
+    page.get_by_role("button", name="Add level").click()
+    wait_until(lambda: shown().replace("\u00a0", " ") == "Structure: house two storey (edited)", 15,
+               "the menu saying the example was edited")
+
+
+def test_a_lost_kernel_is_said_over_the_page_with_reload_and_download(shell, voila):
+    """Issue 20 #12: after the kernel was killed (SIGKILL, as the out-of-memory killer does) the
+    page showed broken widgets and the last message for 15 s and more. Now within seconds a
+    notice lies over the page, Download gives the last copy kept and Reload offers it back."""
     import os
     import signal
     shell.open()
     page = shell.page
+    page.locator(".widget-dropdown:has(label:text-is('Examples')) select").select_option(
+        label="Structure: house one storey")              # an edit, kept in the browser
+    shell.wait_status("Opened example")
+    wait_until(lambda: page.evaluate("""() => Object.entries(localStorage).some(([k, v]) =>
+        k.endsWith(':project') && JSON.parse(v).edited && JSON.parse(v).parts.building.includes('One-storey'))"""),
+        20, "the edited project in localStorage")
     kernel_id = page.evaluate("() => JSON.parse(document.getElementById('jupyter-config-data').textContent).kernelId")
     pids = voila.kernel_pids(kernel_id)
     assert pids
     os.kill(pids[0], signal.SIGKILL)
-    banner = page.locator(".archistat-banner")
-    wait_until(lambda: "connection to the server was lost" in (banner.inner_text() if banner.count() else ""), 40,
-             "the lost-kernel banner")
-    assert in_viewport(banner.bounding_box())
+    t0 = time.monotonic()
+    notice = page.locator(".archistat-lost")
+    wait_until(lambda: notice.count() and notice.is_visible(), 10, "the lost-kernel notice")
+    seconds = time.monotonic() - t0
+    text = notice.inner_text()
+    assert ("The app's server process stopped. Your work is kept in this browser: Reload to go on, "
+            "or Download it") in text, text
+    print(f"notice shown {seconds:.1f} s after SIGKILL")
+    box = shell.plan_canvas_box()
+    centre = page.evaluate(f"""() => !!document.elementFromPoint({box['x'] + box['width'] / 2},
+        {box['y'] + box['height'] / 2}).closest('.archistat-lost')""")
+    assert centre, "the broken widgets are not behind the notice"
     with page.expect_download() as info:
-        page.locator(".archistat-lost-download").click()
+        page.get_by_role("button", name="Download").click()
     saved = load_document(pathlib.Path(info.value.path()).read_bytes())
-    assert saved.building == Building.from_json((EX / "buildings/02_house_two_storey.json").read_text())
+    assert isinstance(saved, Project)
+    assert saved.building == Building.from_json((EX / "buildings/01_house_one_storey.json").read_text())
+    page.get_by_role("button", name="Reload").click()
+    shell.wait_drawn()
+    banner = page.locator(".archistat-banner")
+    wait_until(lambda: "Restore the work of" in (banner.inner_text() if banner.count() else ""), 20,
+               "the offer after the reload")
+    assert page.locator(".archistat-lost").count() == 0 or page.locator(".archistat-lost").is_hidden()
 
 
 def test_a_newer_example_cancels_a_running_analysis(shell):

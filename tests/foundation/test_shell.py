@@ -340,3 +340,93 @@ def test_a_page_s_own_exports_are_offered(app, monkeypatch):
     assert [b.description for b in app.export_buttons.children] == ["Panel schedule (CSV)"]
     assert "Panel schedule (CSV)" in app.status_text
     app.tabs.selected_index = 0
+
+
+# ---- issue 20: what replaced a document says, the Examples menu, Save's message -----------------------
+def test_the_examples_menu_shows_the_example_in_view_and_says_when_it_was_edited():
+    """The menu was always blank, even while the page said "Showing the example Two-storey house"."""
+    from lib.widgets.app import EDITED
+    app = App()
+    house2 = str(EX / "buildings/02_house_two_storey.json")
+    assert "Showing the example Two-storey house" in app.status_text
+    assert app.examples.value == (0, house2) and app.examples.label == "Structure: house two storey"
+    one = next(v for _, v in app.examples.options if "01_house" in v[1])
+    app.examples.value = one
+    assert len(app.editor.building.levels) == 1 and app.examples.value == one
+    b = app.editor.building
+    app.editor.apply(b.without_element(b.levels[0].rooms[0].id), "Delete room")
+    assert app.examples.value == EDITED and app.examples.label == "Structure: house one storey (edited)"
+    app.examples.value = one      # the example itself can be chosen again, and opens again
+    assert app.editor.building.levels[0].rooms == b.levels[0].rooms and app.examples.value == one
+    upload(app, "block.json", (EX / "buildings/03_block_four_storey.json").read_bytes())
+    assert app.examples.value is None            # a file, not an example
+    app.tabs.selected_index = 2                  # each tab shows its own
+    assert app.examples.label.startswith("Masonry: ")
+    app.tabs.selected_index = 0
+    assert app.examples.value is None
+    app.wait(60)
+
+
+def test_save_says_what_it_wrote(app):
+    """Save gave no message; the browser tells the kernel the file name and the parts it held."""
+    app.tabs.selected_index = 0
+    app.storage._handle_custom_msg({"type": "saved", "filename": "archistat_project.archistat.json",
+                                    "parts": ["building", "program", "assembly"]}, [])
+    assert app.status_text == "Saved archistat_project.archistat.json (plan, program, assembly): Open reads it back"
+    app.storage._handle_custom_msg({"type": "saved", "filename": ["not", "a", "name"], "parts": "x"}, [])
+    assert app.status_text == "Saved the project (empty): Open reads it back"   # untrusted input, plain words
+
+
+def test_replacing_a_document_says_how_to_bring_it_back_when_undo_can(app, monkeypatch):
+    """Open, Examples, New and Send replaced the plan with no way back; where the tab keeps the
+    replaced document as an undo step, the message says so, and only then."""
+    app.tabs.selected_index = 0
+    page = app.page(0)
+    data = (EX / "buildings/01_house_one_storey.json").read_bytes()
+    upload(app, "house.json", data)
+    assert ("Ctrl+Z brings back your plan" in app.status_text) == page.can_undo()
+    monkeypatch.setattr(type(page), "can_undo", lambda self: True)
+    upload(app, "block.json", (EX / "buildings/03_block_four_storey.json").read_bytes())
+    assert app.status_text == "Opened block.json in the Structure tab; Ctrl+Z brings back your plan"
+    upload(app, "block.json", (EX / "buildings/03_block_four_storey.json").read_bytes())
+    assert "Ctrl+Z" not in app.status_text       # the same plan again: nothing to bring back
+    app.new()
+    assert app.status_text == "New building; Ctrl+Z brings back your plan"
+    upload(app, "house.json", data)
+    assert "Ctrl+Z" not in app.status_text       # a blank new plan is not worth bringing back
+    app.tabs.selected_index = 2
+    monkeypatch.setattr(type(app.page(2)), "can_undo", lambda self: True)
+    arch = next(v for lab, v in app.examples.options if lab == "Masonry: stack of eight")
+    app.examples.value = arch
+    assert app.status_text.endswith("; Ctrl+Z brings back your assembly")
+    app.wait(60)
+    app.tabs.selected_index = 0
+
+
+def test_can_undo_reads_the_tabs_undo_lists():
+    from lib.widgets.plan_editor import History
+
+    class Listed(Page):
+        def __init__(self):
+            super().__init__(FakeApp())
+            self.history = []
+
+    class Stated(Page):
+        class state:
+            undo = ()
+
+    class Edited(Page):
+        class editor:
+            history = History()
+
+    p = Listed()
+    assert not p.can_undo()
+    p.history.append("before")
+    assert p.can_undo()
+    assert not Stated(FakeApp()).can_undo()
+    Stated.state.undo = ("v",)
+    assert Stated(FakeApp()).can_undo()
+    e = Edited(FakeApp())
+    assert not e.can_undo()
+    e.editor.history.push("Move", 1, 2)
+    assert e.can_undo()
