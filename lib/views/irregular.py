@@ -359,6 +359,92 @@ def shape_errors(layout) -> tuple[tuple[str, ...], str]:
     return tuple(f"{h / 100:.2f}" for h in hundredths), f"{sum(hundredths) / 100:.2f}"
 
 
+# ---- doors ----------------------------------------------------------------------------------------
+
+DOOR = "#1d7a3a"
+
+
+@dataclass(frozen=True)
+class DoorMark:
+    """A door drawn on the result: between rooms ``a`` and ``b``, its two ends (m), and whether
+    it is a door drawn in the sketch (True) or one placed in the middle of the shared wall."""
+
+    a: str
+    b: str
+    ends_m: tuple
+    drawn: bool = False
+
+
+def door_marks(document: IrregularDocument, view: IrregularView, result, seg=None) -> list[DoorMark]:
+    """The doors of the required connections of the shown result.
+
+    A connection that a sketch's drawn door joins gets that door where it is drawn (its gap,
+    closed for segmentation, :class:`.linework.Door`); any other connection whose rooms share an
+    edge gets a door ``Program.door_m[0]`` wide in the middle of the longest stretch of that
+    edge (:func:`lib.solvers.irregular.topology.door_segment`). A missing connection gets none:
+    the table names it.
+    """
+    from lib.solvers.irregular.topology import DEFAULT_MAX_GAP_M, door_segment
+    rooms = shown_rooms(view, result if view.mode == "raster" else None, result if view.mode == "vector" else None)
+    if not rooms:
+        return []
+    program = document.program
+    door_m = program.door_m[0]
+    poly = {name: p for name, p, _ in rooms}
+    region = {}
+    scale = program.scale_m_per_px
+    if view.mode == "raster":
+        lay = result.layouts[min(view.result, len(result.layouts) - 1)]
+        region = {r.name: r.region for r in lay.rooms}
+        scale = seg.scale_m_per_px if seg is not None else scale
+    drawn = tuple(getattr(seg, "doors", ())) if view.mode == "raster" else ()
+    out = []
+    for a, b in program.adjacency:
+        pa, pb = poly.get(a), poly.get(b)
+        if pa is None or pb is None or pa.is_empty or pb.is_empty:
+            continue
+        mark = None
+        for d in drawn:
+            if {region.get(a), region.get(b)} == set(d.regions) and \
+                    all(shapely.Point(d.centre_m).distance(p) <= DEFAULT_MAX_GAP_M for p in (pa, pb)):
+                mark = DoorMark(a, b, (tuple(d.start_m), tuple(d.end_m)), True)
+                break
+        if mark is None:
+            ends = door_segment(pa, pb, door_m, DEFAULT_MAX_GAP_M, 2.0 * scale)
+            if ends is not None:
+                mark = DoorMark(a, b, ends)
+        if mark is not None:
+            out.append(mark)
+    return out
+
+
+def door_prims(marks, rooms: dict) -> list[Prim]:
+    """A door as a plan shows one: the wall opened (paper-white), a jamb at each end, and the
+    leaf swung a quarter turn into the first room with its arc."""
+    prims: list[Prim] = []
+    for m in marks:
+        (ax, ay), (bx, by) = m.ends_m
+        L = math.hypot(bx - ax, by - ay)
+        if L <= 1e-9:
+            continue
+        ux, uy = (bx - ax) / L, (by - ay) / L
+        nx, ny = -uy, ux
+        mid = shapely.Point(0.5 * (ax + bx) + 0.05 * nx, 0.5 * (ay + by) + 0.05 * ny)
+        room = rooms.get(m.a)
+        if room is not None and not room.is_empty and room.distance(mid) > room.distance(
+                shapely.Point(0.5 * (ax + bx) - 0.05 * nx, 0.5 * (ay + by) - 0.05 * ny)):
+            nx, ny = -nx, -ny                       # swing into the first room
+        prims.append(segment((ax, ay), (bx, by), "#ffffff", 7))
+        j = 0.18                                    # jambs: 0.18 m to each side of the wall's centre
+        prims.append(segment((ax - j * nx, ay - j * ny), (ax + j * nx, ay + j * ny), WALL, 2.5))
+        prims.append(segment((bx - j * nx, by - j * ny), (bx + j * nx, by + j * ny), WALL, 2.5))
+        prims.append(segment((ax, ay), (ax + L * nx, ay + L * ny), DOOR, 2))
+        arc = tuple((ax + L * (math.cos(t) * nx + math.sin(t) * ux), ay + L * (math.cos(t) * ny + math.sin(t) * uy))
+                    for t in [k * math.pi / 24 for k in range(13)])
+        prims.append(Poly(arc, stroke=DOOR, width_px=1.2, closed=False, dash=True))
+    return prims
+
+
 # ---- scenes ------------------------------------------------------------------------------------------
 
 def poly_points(poly) -> tuple:
@@ -412,10 +498,13 @@ def scene(document: IrregularDocument, result, view: IrregularView, seg=None, re
                 if pts:
                     prims.append(Poly(pts, fill="#eef2f8", stroke="#c8d0e0", width_px=1))
     rooms = shown_rooms(view, raster, vector)
+    # over a sketch the rooms are opaque: the drawing's own labels and strokes inside a room would
+    # show through under the room's label (its walls stay in view between the rooms)
+    alpha = 1.0 if getattr(seg, "method", "") == "sketch" else 0.85
     for k, (name, poly, label) in enumerate(rooms):
         pts = poly_points(poly)
         if pts:
-            prims.append(Poly(pts, fill=FILLS[k % len(FILLS)], stroke=WALL, width_px=1.5, alpha=0.85))
+            prims.append(Poly(pts, fill=FILLS[k % len(FILLS)], stroke=WALL, width_px=1.5, alpha=alpha))
     if view.mode == "vector" and cs is not None:
         if vector and vector.rooms:
             for r in vector.rooms:
@@ -436,6 +525,8 @@ def scene(document: IrregularDocument, result, view: IrregularView, seg=None, re
         c = component(cs, view.selected)
         if c is not None and not (vector and vector.rooms):
             prims += [segment(a, b, SELECTED, 5) for a, b in c.segments()]
+    if rooms:
+        prims += door_prims(door_marks(document, view, result, seg), {name: poly for name, poly, _ in rooms})
     for name, poly, label in rooms:
         if poly is not None and not poly.is_empty:
             p = poly.representative_point()

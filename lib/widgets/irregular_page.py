@@ -697,11 +697,15 @@ class IrregularPage(Page):
         self.lengths.disabled = c is None
         if v.mode == "raster":
             self.legend.value = ("<small>Dashed: the regions found in the image. "
+                                 + ("Doors (green leaf and arc): one for each required connection. "
+                                    if s.raster and s.raster.layouts else "")
                                  + ("Click the two ends of a known length. " if v.measuring else "")
                                  + "Wheel: zoom · Esc: cancel · Ctrl+Z: undo</small>")
         else:
             self.legend.value = ("<small>Drag a wall component to move it; click to select. Red dashes: the "
-                                 "rooms' template rectangles (Fig. 7f). Wheel: zoom · Delete · Esc · Ctrl+Z</small>")
+                                 "rooms' template rectangles (Fig. 7f). "
+                                 + ("Doors (green): the required connections. " if s.vector and s.vector.rooms else "")
+                                 + "Wheel: zoom · Delete · Esc · Ctrl+Z</small>")
 
     def _render_program(self, s: IrregularState) -> None:
         p = s.doc.program

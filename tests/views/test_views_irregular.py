@@ -140,3 +140,38 @@ def test_document_json_round_trip_with_an_image(program, walls):
     assert back == doc and V.image_bytes(back) == png
     assert doc.to_dict()["type"] == "irregular"
     assert math.isclose(back.program.scale_m_per_px, 0.05)
+
+
+def _layout_of(rooms, door_m=0.9):
+    """A raster result holding rooms given as {name: polygon} (whole regions 0, 1, …)."""
+    from lib.solvers.irregular.raster import RasterLayout, RasterResult, RasterRoom
+    rs = tuple(RasterRoom(n, k, k, None, p.area, p.area, 0.0, p) for k, (n, p) in enumerate(rooms.items()))
+    return RasterResult((RasterLayout(rs, 0, 0.0, 1, 0, door_m=door_m),), "ok", 1, 0.1, 10.0)
+
+
+def test_every_required_connection_gets_a_door_in_the_wall_its_rooms_share():
+    """Issue 20 #8: the result showed no door; a door goes in the middle of the shared wall
+    (two 4 x 3 m rooms side by side: the wall x = 4, y from 0 to 3, the door 0.9 m centred at 1.5)."""
+    prog = Program.from_dict({"schema": 1, "scale_m_per_px": 0.05, "door_m": [0.9, 2.1],
+                              "rooms": [{"name": "A", "area_m2": 12}, {"name": "B", "area_m2": 12},
+                                        {"name": "C", "area_m2": 12}],
+                              "adjacency": [["A", "B"], ["B", "C"]]})
+    rooms = {"A": shapely.box(0, 0, 4, 3), "B": shapely.box(4.2, 0, 8, 3),   # a 0.2 m wall between A and B
+             "C": shapely.box(8, 0, 12, 3)}
+    doc = V.IrregularDocument(prog, None)
+    view = V.IrregularView(mode="raster")
+    marks = V.door_marks(doc, view, _layout_of(rooms))
+    assert [(m.a, m.b) for m in marks] == [("A", "B"), ("B", "C")]
+    (a0, a1), (b0, b1) = marks[0].ends_m, marks[1].ends_m
+    assert sorted([a0, a1]) == [pytest.approx((4.1, 1.05)), pytest.approx((4.1, 1.95))]   # in the wall's middle
+    assert sorted([b0, b1]) == [pytest.approx((8.0, 1.05)), pytest.approx((8.0, 1.95))]
+    prims = V.scene(doc, _layout_of(rooms), view)
+    leaves = [p for p in prims if isinstance(p, Poly) and p.stroke == V.DOOR and not p.dash]
+    assert len(leaves) == 2
+    # a leaf swings into the first room of its connection, a door's width long
+    (x0, y0), (x1, y1) = leaves[0].points
+    assert math.dist((x0, y0), (x1, y1)) == pytest.approx(0.9, abs=1e-6)
+    assert rooms["A"].contains(shapely.Point(x1, y1)) or rooms["A"].distance(shapely.Point(x1, y1)) < 1e-6
+    # a connection whose rooms do not touch gets no door (the table says it is missing)
+    far = dict(rooms, C=shapely.box(9, 0, 12, 3))
+    assert [(m.a, m.b) for m in V.door_marks(doc, view, _layout_of(far))] == [("A", "B")]

@@ -107,3 +107,71 @@ def missing_connections(polygons: Mapping[str, Polygon], program: Program, max_g
     """
     door = program.door_m[0]
     return tuple(c for c in connection_contacts(polygons, program, max_gap_m, tol_m) if c[2] < door)
+
+
+def door_segment(p: Polygon, q: Polygon, door_m: float, max_gap_m: float = DEFAULT_MAX_GAP_M,
+                 tol_m: float = 0.1, near_m: Optional[tuple[float, float]] = None
+                 ) -> Optional[tuple[tuple[float, float], tuple[float, float]]]:
+    """Where a door between two rooms goes: a segment ``door_m`` long in the wall they share.
+
+    The paper's plans "do not specify doorways" (Fig. 3); a plan that a person reads needs to show
+    which rooms connect, so a door is put in the middle of the longest stretch of the shared edge
+    (or, with ``near_m``, centred at the point of that edge nearest to it: a drawn door), halfway
+    across the wall strip between the two outlines.
+
+    Parameters
+    ----------
+    p, q : shapely.geometry.Polygon
+        The two rooms' outlines, m.
+    door_m : float
+        The door's clear width, m; a shared edge shorter than this gets a door as long as it.
+    max_gap_m, tol_m : float
+        As for :func:`shared_edge_m`.
+    near_m : (float, float), optional
+        Centre the door as close to this point as the shared edge allows (m).
+
+    Returns
+    -------
+    ((x, y), (x, y)) or None
+        The door's two ends in metres; None when the rooms share no edge.
+
+    Examples
+    --------
+    Two 3 m squares side by side: a 0.9 m door in the middle of the wall x = 3.
+
+    >>> from shapely.geometry import box
+    >>> (a, b) = door_segment(box(0, 0, 3, 3), box(3, 0, 6, 3), 0.9)
+    >>> sorted([tuple(round(v, 6) for v in a), tuple(round(v, 6) for v in b)])
+    [(3.0, 1.05), (3.0, 1.95)]
+    """
+    import shapely
+    from shapely.geometry import Point
+    from shapely.ops import linemerge, nearest_points
+
+    if p.is_empty or q.is_empty:
+        return None
+    g = float(p.distance(q))
+    if g > max_gap_m:
+        return None
+    tol = max(tol_m, g)
+    edge = p.exterior.intersection(q.buffer(g + tol, quad_segs=2))
+    parts = [e for e in shapely.get_parts(edge) if e.geom_type == "LineString" and e.length > 0]
+    if not parts:
+        return None
+    merged = linemerge(parts) if len(parts) > 1 else parts[0]
+    lines = list(shapely.get_parts(merged))
+    if near_m is not None:
+        at = Point(near_m)
+        line = min(lines, key=lambda ln: ln.distance(at))
+        mid = line.project(at)
+    else:
+        line = max(lines, key=lambda ln: ln.length)
+        mid = 0.5 * line.length
+    half = 0.5 * min(float(door_m), line.length)
+    mid = min(max(mid, half), line.length - half)
+    ends = []
+    for s in (mid - half, mid + half):
+        a = line.interpolate(s)
+        b = nearest_points(a, q.exterior)[1]
+        ends.append((0.5 * (a.x + b.x), 0.5 * (a.y + b.y)))   # halfway across the wall strip
+    return ends[0], ends[1]
