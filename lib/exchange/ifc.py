@@ -17,10 +17,19 @@ Every element has a swept-solid body (``IfcExtrudedAreaSolid``) that BIM program
 - ``IfcSpace`` per room (Name = the room's id, LongName = its name), its floor inside the
   walls extruded over the storey height, with ``Qto_SpaceBaseQuantities`` GrossFloorArea
   (the room's rectangle, as the plan states it) and NetFloorArea (inside the walls);
-- ``IfcColumn`` and ``IfcBeam`` for the real members stored on a level (placed by the
-  designer or an accepted stabilization/optimization, Steiner et al. 2016 §5): a 0.3 m
-  square column over the storey height, a beam of the wall thickness and 0.4 m deep under
-  the ceiling;
+- ``IfcColumn`` and ``IfcBeam`` for every real member of the level's structural grid
+  (Steiner et al. 2016, §4.3), the members the plan and the DXF show: the columns under a
+  void or a stair's foot and those carried down from the floor above, the beams around
+  voids, from reflex corners and over openings, and the members stored on the level
+  (placed by the designer or an accepted stabilization/optimization, §5). The grid is
+  computed as the DXF computes it (the check without the consistency check's adjustments,
+  so it belongs to the plan as it is); a plan the check cannot take gets its stored
+  members only, and a stored member the grid could not use (a beam off the axes) is
+  written as stored. A column is 0.3 m square over the storey height; a beam is of the
+  wall thickness and 0.4 m deep, under the ceiling, or above the opening it spans for a
+  lintel (``LINTEL``). A grid member keeps the id of the stored member it is (the pieces
+  of a stored beam that other beams cross all carry its id), else its grid id; its
+  Description says where it comes from (``void``, ``stair``, ``above``, ``lintel``, …);
 - ``IfcStair`` per stair: its flights and landing as one stepped profile extruded across
   the stair's width (:func:`lib.exchange.geometry.stair_flights`).
 
@@ -30,6 +39,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from typing import Optional
 
 import ifcopenshell
 import ifcopenshell.api
@@ -45,6 +55,7 @@ SLAB_THICKNESS_M = 0.2
 COLUMN_SIZE_M = 0.3
 BEAM_DEPTH_M = 0.4
 LEAF_THICKNESS_M = 0.05
+_MATCH_M = 1e-4    # a grid member within 0.1 mm of a stored one is that member
 
 
 def _run(usecase, f, **kw):
@@ -134,6 +145,7 @@ def building_ifc(building: Building) -> bytes:
     layer = _run("material.add_layer", f, layer_set=layer_set, material=masonry)
     _run("material.edit_layer", f, layer=layer, attributes={"LayerThickness": float(t)})
     elevations = level_elevations_m(building)
+    members = structural_members(building)
     for k, lv in enumerate(building.levels):
         z = elevations[k]
         storey = _run("root.create_entity", f, ifc_class="IfcBuildingStorey", name=lv.id)
@@ -203,22 +215,29 @@ def building_ifc(building: Building) -> bytes:
             spaces.append(space)
         if spaces:   # written directly, as the containment below: the placements are final
             f.createIfcRelAggregates(ifcopenshell.guid.new(), None, f"{lv.id} spaces", None, storey, spaces)
-        for c in lv.columns:
-            col = w.element("IfcColumn", c.id, w.placement(sp), predefined_type="COLUMN")
+        columns, beams = members[k]
+        for name, origin, (x, y) in columns:
+            col = w.element("IfcColumn", name, w.placement(sp), predefined_type="COLUMN")
+            col.Description = origin
             s = COLUMN_SIZE_M / 2
-            w.body_of(col, w.extrusion(w.profile(box(c.x - s, c.y - s, c.x + s, c.y + s)), h))
+            w.body_of(col, w.extrusion(w.profile(box(x - s, y - s, x + s, y + s)), h))
             w.qto(col, "Qto_ColumnBaseQuantities", {"Length": h})
             w.pset(col, "Pset_ColumnCommon", {"LoadBearing": True, "IsExternal": False})
             contained.append(col)
-        for bm in lv.beams:
-            beam = w.element("IfcBeam", bm.id, w.placement(sp), predefined_type="BEAM")
+        for name, origin, (x0, y0, x1, y1) in beams:
+            z0, depth = h - BEAM_DEPTH_M, BEAM_DEPTH_M
+            if origin == "lintel":
+                z0, depth = _lintel_height(lv, (x0, y0, x1, y1), h)
+            beam = w.element("IfcBeam", name, w.placement(sp), predefined_type="LINTEL" if origin == "lintel"
+                             else "BEAM")
+            beam.Description = origin
             half = t / 2
-            if abs(bm.y1 - bm.y0) < 1e-9:
-                plan = box(min(bm.x0, bm.x1), bm.y0 - half, max(bm.x0, bm.x1), bm.y0 + half)
+            if abs(y1 - y0) < 1e-9:
+                plan = box(min(x0, x1), y0 - half, max(x0, x1), y0 + half)
             else:
-                plan = box(bm.x0 - half, min(bm.y0, bm.y1), bm.x0 + half, max(bm.y0, bm.y1))
-            w.body_of(beam, w.extrusion(w.profile(plan), BEAM_DEPTH_M, h - BEAM_DEPTH_M))
-            w.qto(beam, "Qto_BeamBaseQuantities", {"Length": bm.length_m})
+                plan = box(x0 - half, min(y0, y1), x0 + half, max(y0, y1))
+            w.body_of(beam, w.extrusion(w.profile(plan), depth, z0))
+            w.qto(beam, "Qto_BeamBaseQuantities", {"Length": abs(x1 - x0) + abs(y1 - y0)})
             w.pset(beam, "Pset_BeamCommon", {"LoadBearing": True})
             contained.append(beam)
         for st in lv.stairs:
@@ -230,6 +249,83 @@ def building_ifc(building: Building) -> bytes:
             f.createIfcRelContainedInSpatialStructure(ifcopenshell.guid.new(), None, f"{lv.id} elements", None,
                                                       contained, storey)
     return _to_bytes(f)
+
+
+def structural_grids(building: Building) -> Optional[list]:
+    """The structural grid of every level, as the DXF draws it, or None when the plan cannot be
+    checked (the check without adjustments: the grid of the plan as it is)."""
+    from lib.solvers.structural.analysis import check_building
+    try:
+        result = check_building(building, fix=False)
+    except (ValueError, KeyError, IndexError, ArithmeticError):
+        return None
+    return [lr.grid for lr in result.levels]
+
+
+def _on(a: float, lo: float, hi: float) -> bool:
+    return min(lo, hi) - _MATCH_M <= a <= max(lo, hi) + _MATCH_M
+
+
+def structural_members(building: Building) -> list[tuple[list, list]]:
+    """Per level, the columns ``(name, origin, (x, y))`` and beams ``(name, origin, (x0, y0, x1, y1))``
+    the model holds: every real member of the level's grid, and the stored members the grid
+    did not place (module notes). Coordinates in m, in the level's plan."""
+    grids = structural_grids(building)
+    out = []
+    for k, lv in enumerate(building.levels):
+        grid = grids[k] if grids is not None else None
+        columns, beams = [], []
+        used_cols, used_beams = set(), set()
+        if grid is not None:
+            for c in grid.columns:
+                if c.is_wall:
+                    continue
+                stored = next((s for s in lv.columns if abs(s.x - c.x) <= _MATCH_M and abs(s.y - c.y) <= _MATCH_M), None)
+                if stored is not None:
+                    used_cols.add(stored.id)
+                columns.append((stored.id if stored else c.id, "stored" if stored else c.origin, (c.x, c.y)))
+            for b in grid.beams:
+                if b.kind != "real":
+                    continue
+                stored = next((s for s in lv.beams if _covers_piece(s, b)), None)
+                if stored is not None:
+                    used_beams.add(stored.id)
+                beams.append((stored.id if stored else b.id, "stored" if stored else b.origin,
+                              (b.x0, b.y0, b.x1, b.y1)))
+        columns += [(c.id, "stored", (c.x, c.y)) for c in lv.columns if c.id not in used_cols]
+        beams += [(b.id, "stored", (b.x0, b.y0, b.x1, b.y1)) for b in lv.beams if b.id not in used_beams
+                  and (abs(b.x0 - b.x1) < 1e-9 or abs(b.y0 - b.y1) < 1e-9)]
+        out.append((columns, beams))
+    return out
+
+
+def _covers_piece(stored, piece) -> bool:
+    """Whether a grid beam piece lies on a stored beam (the grid splits stored beams at crossings)."""
+    if abs(stored.y0 - stored.y1) < 1e-9 and abs(piece.y0 - piece.y1) < 1e-9:
+        return (abs(stored.y0 - piece.y0) <= _MATCH_M and _on(piece.x0, stored.x0, stored.x1)
+                and _on(piece.x1, stored.x0, stored.x1))
+    if abs(stored.x0 - stored.x1) < 1e-9 and abs(piece.x0 - piece.x1) < 1e-9:
+        return (abs(stored.x0 - piece.x0) <= _MATCH_M and _on(piece.y0, stored.y0, stored.y1)
+                and _on(piece.y1, stored.y0, stored.y1))
+    return False
+
+
+def _lintel_height(level, plan, height_m: float) -> tuple[float, float]:
+    """(bottom z, depth) of a lintel: on top of the tallest opening under it, at most 0.4 m deep."""
+    x0, y0, x1, y1 = plan
+    line = box(min(x0, x1) - _MATCH_M, min(y0, y1) - _MATCH_M, max(x0, x1) + _MATCH_M, max(y0, y1) + _MATCH_M)
+    tops = []
+    for op in level.openings:
+        try:
+            (ax, ay), (bx, by) = op.segment(level.host_rect(op.host))
+        except (KeyError, ValueError):
+            continue
+        if line.intersects(box(min(ax, bx), min(ay, by), max(ax, bx), max(ay, by)).buffer(1e-9)):
+            tops.append(op.sill_m + op.height_m)
+    if not tops or max(tops) >= height_m - 1e-6:
+        return height_m - BEAM_DEPTH_M, BEAM_DEPTH_M
+    top = max(tops)
+    return top, min(BEAM_DEPTH_M, height_m - top)
 
 
 def _wall(w: _Writer, piece, height_m, storey_placement, layer_set):

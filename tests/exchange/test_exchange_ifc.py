@@ -162,27 +162,122 @@ def test_geometry_of_doors_stairs_and_storeys(models):
     assert (lo[2], hi[2]) == pytest.approx((top, top + 0.2), abs=1e-6)
 
 
+def _grid_members(building):
+    """Real columns and beams of every level's grid, by the structural check itself (the members the
+    plan and the DXF show): {level id: ([(x, y)], [(x0, y0, x1, y1, origin)])}."""
+    from lib.solvers.structural.analysis import check_building
+    out = {}
+    for lv, lr in zip(building.levels, check_building(building, fix=False).levels):
+        out[lv.id] = ([(c.x, c.y) for c in lr.grid.columns if not c.is_wall],
+                      [(b.x0, b.y0, b.x1, b.y1, b.origin) for b in lr.grid.beams if b.kind == "real"])
+    return out
+
+
+def _members_read_back(f):
+    """{storey name: ([column centre], [beam plan extent (x0, y0, x1, y1), z range])} from the IFC's geometry."""
+    out = {}
+    for e in f.by_type("IfcColumn") + f.by_type("IfcBeam"):
+        lo, hi = bounds(e)
+        cols, beams = out.setdefault(storey_of(e).Name, ([], []))
+        if e.is_a("IfcColumn"):
+            cols.append((e, (lo + hi)[:2] / 2, (lo[2], hi[2])))
+        else:
+            beams.append((e, (lo, hi)))
+    return out
+
+
+def _beam_axis(lo, hi, t):
+    """The centre line (x0, y0, x1, y1) of a beam box of width t."""
+    if hi[0] - lo[0] >= hi[1] - lo[1]:
+        y = (lo[1] + hi[1]) / 2
+        assert hi[1] - lo[1] == pytest.approx(t, abs=1e-6)
+        return (lo[0], y, hi[0], y)
+    x = (lo[0] + hi[0]) / 2
+    assert hi[0] - lo[0] == pytest.approx(t, abs=1e-6)
+    return (x, lo[1], x, hi[1])
+
+
+@pytest.mark.parametrize("stem", ["02_house_two_storey", "03_block_four_storey", "14_building_D"])
+def test_every_real_member_of_the_grid_is_an_ifc_member(models, stem):
+    """The two-storey house's ground floor holds 2 real columns (under its stair's void) and real
+    beams around the void and over its openings: the IFC had 0 IfcColumn and 0 IfcBeam. Every real
+    column and beam of every level's grid is now an IFC member at its place, on its storey."""
+    b, data = models[stem]
+    f = read_ifc(data)
+    assert validation_errors(data) == []
+    grid = _grid_members(b)
+    back = _members_read_back(f)
+    z = level_elevations_m(b)
+    t = b.materials.wall_thickness_m
+    assert len(f.by_type("IfcColumn")) == sum(len(c) for c, _ in grid.values()) >= 2
+    assert len(f.by_type("IfcBeam")) == sum(len(bm) for _, bm in grid.values()) >= 10
+    for k, lv in enumerate(b.levels):
+        cols, beams = grid[lv.id]
+        got_cols, got_beams = back.get(lv.id, ([], []))
+        assert sorted((round(x, 6), round(y, 6)) for _, (x, y), _ in got_cols) == \
+            sorted((round(x, 6), round(y, 6)) for x, y in cols)
+        for _, _, (z0, z1) in got_cols:
+            assert (z0, z1) == pytest.approx((z[k], z[k] + lv.height_m), abs=1e-6)
+        axes = sorted(tuple(round(v, 6) for v in _beam_axis(lo, hi, t)) for _, (lo, hi) in got_beams)
+        assert axes == sorted(tuple(round(v, 6) for v in (min(x0, x1), min(y0, y1), max(x0, x1), max(y0, y1)))
+                              for x0, y0, x1, y1, _ in beams)
+        for e, (lo, hi) in got_beams:
+            assert hi[2] <= z[k] + lv.height_m + 1e-6 and hi[2] - lo[2] == pytest.approx(0.4, abs=1e-6) \
+                or e.PredefinedType == "LINTEL"
+            if e.PredefinedType != "LINTEL":
+                assert hi[2] == pytest.approx(z[k] + lv.height_m, abs=1e-6)   # under the ceiling
+
+
+def test_a_lintel_sits_on_the_opening_it_spans(models):
+    """A lintel beam of the grid rests on top of its door or window (sill + height), not under the ceiling."""
+    b, data = models["02_house_two_storey"]
+    f = read_ifc(data)
+    z = level_elevations_m(b)
+    lintels = [e for e in f.by_type("IfcBeam") if e.PredefinedType == "LINTEL"]
+    assert lintels
+    levels = {lv.id: k for k, lv in enumerate(b.levels)}
+    for e in lintels:
+        k = levels[storey_of(e).Name]
+        lv = b.levels[k]
+        lo, hi = bounds(e)
+        tops = []
+        for op in lv.openings:
+            (ax, ay), (bx, by) = op.segment(lv.host_rect(op.host))
+            if (min(ax, bx) >= lo[0] - 1e-4 and max(ax, bx) <= hi[0] + 1e-4 and min(ay, by) >= lo[1] - 0.3
+                    and max(ay, by) <= hi[1] + 0.3):
+                tops.append(op.sill_m + op.height_m)
+        assert tops, e.Name
+        assert lo[2] == pytest.approx(z[k] + max(tops), abs=1e-6)
+        assert hi[2] <= z[k] + lv.height_m + 1e-6
+
+
 def test_accepted_optimization_columns_and_beams_are_ifc_members(optimized_house):
-    f = read_ifc(export(optimized_house, "ifc"))
-    assert validation_errors(export(optimized_house, "ifc")) == []
+    """The members the optimization stored keep their ids (a stored beam that other beams cross is
+    written in pieces that all carry its id and together span it), with the grid's other real
+    members beside them: the counts are the grid's."""
+    data = export(optimized_house, "ifc")
+    f = read_ifc(data)
+    assert validation_errors(data) == []
     storeys = {s.Name: s for s in f.by_type("IfcBuildingStorey")}
     columns = f.by_type("IfcColumn")
     beams = f.by_type("IfcBeam")
-    assert len(columns) == sum(len(lv.columns) for lv in optimized_house.levels) >= 1
-    assert len(beams) == sum(len(lv.beams) for lv in optimized_house.levels)
+    grid = _grid_members(optimized_house)
+    assert len(columns) == sum(len(c) for c, _ in grid.values()) >= sum(len(lv.columns) for lv in optimized_house.levels) >= 1
+    assert len(beams) == sum(len(bm) for _, bm in grid.values())
     z = level_elevations_m(optimized_house)
     for k, lv in enumerate(optimized_house.levels):
         for c in lv.columns:
-            e = next(e for e in columns if e.Name == c.id)
+            e, = [e for e in columns if e.Name == c.id]
             assert storey_of(e) == storeys[lv.id]
             lo, hi = bounds(e)
             assert (lo + hi)[:2] / 2 == pytest.approx((c.x, c.y), abs=1e-6)
             assert (lo[2], hi[2]) == pytest.approx((z[k], z[k] + lv.height_m), abs=1e-6)
         for bm in lv.beams:
-            e = next(e for e in beams if e.Name == bm.id)
-            lo, hi = bounds(e)
-            assert max(hi[0] - lo[0], hi[1] - lo[1]) == pytest.approx(bm.length_m, abs=1e-6)
-            assert hi[2] == pytest.approx(z[k] + lv.height_m, abs=1e-6)
+            pieces = [e for e in beams if e.Name == bm.id]
+            assert pieces and all(storey_of(e) == storeys[lv.id] for e in pieces)
+            spans = [bounds(e) for e in pieces]
+            assert sum(max(hi[0] - lo[0], hi[1] - lo[1]) for lo, hi in spans) == pytest.approx(bm.length_m, abs=1e-6)
+            assert all(hi[2] == pytest.approx(z[k] + lv.height_m, abs=1e-6) for lo, hi in spans)
 
 
 def test_precast_layout_as_a_bim_model(cast_flat):
