@@ -60,7 +60,8 @@ Command line
 True
 """
 from .authoring import make_exercise, suggested_goals
-from .catalog import EXERCISES_DIR, SOLUTIONS_DIR, read_exercise, reference_solution, shipped, shipped_exercises
+from .catalog import (EXERCISES_DIR, SOLUTIONS_DIR, read_exercise, reference_solution, shipped, shipped_exercises,
+                      solution_path)
 from .checks import (CheckResult, Criterion, MismatchError, changed_parts, check, clear_caches, locked_violation,
                      submitted_document)
 from .gallery import gallery_html, grades_csv, load_class
@@ -68,5 +69,5 @@ from .submissions import class_dir, current_user, make_submission, submission_fi
 
 __all__ = ["CheckResult", "Criterion", "EXERCISES_DIR", "MismatchError", "SOLUTIONS_DIR", "changed_parts", "check",
            "class_dir", "clear_caches", "current_user", "gallery_html", "grades_csv", "load_class", "locked_violation",
-           "make_exercise", "make_submission", "read_exercise", "reference_solution", "shipped", "shipped_exercises",
+           "make_exercise", "make_submission", "read_exercise", "reference_solution", "shipped", "shipped_exercises", "solution_path",
            "submission_filename", "submitted_document", "suggested_goals", "write_submission"]

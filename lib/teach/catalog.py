@@ -10,17 +10,14 @@ EXERCISES_DIR = Path(__file__).resolve().parents[2] / "examples" / "exercises"
 SOLUTIONS_DIR = EXERCISES_DIR / "solutions"
 TOOL_ORDER = ("structure", "masonry", "precast", "irregular")
 
-
 @lru_cache(maxsize=64)
 def _read(path: str, mtime_ns: int) -> Exercise:
     return Exercise.from_json(Path(path).read_bytes())
-
 
 def read_exercise(path) -> Exercise:
     """The exercise in a file (cached while the file is unchanged); raises DocumentError or OSError."""
     p = Path(path)
     return _read(str(p), p.stat().st_mtime_ns)
-
 
 def shipped_exercises(directory=None) -> list[tuple[str, str, str, Path]]:
     """``(id, title, tool, path)`` of every exercise in ``examples/exercises/`` (or ``directory``).
@@ -44,7 +41,6 @@ def shipped_exercises(directory=None) -> list[tuple[str, str, str, Path]]:
     rows.sort(key=lambda r: (TOOL_ORDER.index(r[2]), r[3].name))
     return rows
 
-
 def shipped(exercise_id: str) -> Exercise:
     """The shipped exercise with this id; ``KeyError`` names the ids there are."""
     for ident, _title, _tool, path in shipped_exercises():
@@ -53,11 +49,9 @@ def shipped(exercise_id: str) -> Exercise:
     raise KeyError(f"no shipped exercise {exercise_id!r} (there are "
                    f"{', '.join(r[0] for r in shipped_exercises())})")
 
-
 def solution_path(exercise_id: str) -> Path:
     """Where the reference solution of a shipped exercise is: ``solutions/<id>.json``."""
     return SOLUTIONS_DIR / f"{exercise_id}.json"
-
 
 def reference_solution(exercise_id: str):
     """The reference solution (the tool's document) of a shipped exercise."""
