@@ -6,6 +6,13 @@ Each block is a convex polyhedron: ``vertices`` ``[[x, y, z], ...]`` in metres (
 an end with ``block: null`` is anchored to the ground. Geometric soundness (planar,
 convex faces, positive volume) is checked by the Masonry tool, which knows what to say
 about it; this module checks structure and numbers.
+
+An assembly made by one of the Masonry tool's generators (its Make panel) keeps how it was
+made: ``"generator": {"name": "arch", "params": {"voussoirs": 12, ...}}``, so a saved model
+reopens as its parameters. The parameters are finite numbers, booleans or short strings;
+which names and values a generator takes is the Masonry tool's to check
+(``lib.solvers.masonry.make``). A document whose blocks were edited by hand carries no
+generator (the tool drops it, saying so).
 """
 from __future__ import annotations
 
@@ -13,7 +20,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 from ._read import (DocumentError, Fields, boolean, dump_json, header, identifier, integer, list_of,
-                    nonnegative, parse_json, point3, positive, string, unique_ids)
+                    nonnegative, number, parse_json, point3, positive, string, unique_ids)
 
 Point3 = tuple[float, float, float]
 
@@ -86,6 +93,49 @@ class Cable:
         return out
 
 
+def _param_value(value, path: str):
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float):
+        return number(value, path)
+    if isinstance(value, str):
+        if len(value) > 80:
+            raise DocumentError(path, "expected a short string (at most 80 characters)")
+        return value
+    raise DocumentError(path, "expected a number, true/false or a string")
+
+
+@dataclass(frozen=True)
+class Generator:
+    """How a generated assembly was made: the generator's ``name`` and its ``params``
+    (``(key, value)`` pairs in a fixed order, so the document round-trips exactly)."""
+
+    name: str
+    params: tuple[tuple[str, object], ...] = ()
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "params": {k: v for k, v in self.params}}
+
+    def as_dict(self) -> dict:
+        return dict(self.params)
+
+    @classmethod
+    def from_dict(cls, data, path: str) -> "Generator":
+        f = Fields(data, path)
+        name = f.get("name", identifier)
+        raw = f.get("params", lambda v, p: v, {})
+        if not isinstance(raw, dict):
+            raise DocumentError(f"{path}.params", "expected an object of parameter names and values")
+        params = []
+        for k, v in raw.items():
+            identifier(k, f"{path}.params")
+            params.append((k, _param_value(v, f"{path}.params.{k}")))
+        f.done()
+        return cls(name, tuple(params))
+
+
 @dataclass(frozen=True)
 class Assembly:
     blocks: tuple[Block, ...]
@@ -93,6 +143,7 @@ class Assembly:
     unit_weight_kN_m3: float = 20.0
     friction: float = 0.7
     name: str = ""
+    generator: Optional[Generator] = None
 
     def block(self, block_id: str) -> Block:
         for b in self.blocks:
@@ -101,9 +152,12 @@ class Assembly:
         raise KeyError(block_id)
 
     def to_dict(self) -> dict:
-        return {"schema": 1, "type": "assembly", "name": self.name, "unit_weight_kN_m3": self.unit_weight_kN_m3,
-                "friction": self.friction, "blocks": [b.to_dict() for b in self.blocks],
-                "cables": [c.to_dict() for c in self.cables]}
+        out = {"schema": 1, "type": "assembly", "name": self.name, "unit_weight_kN_m3": self.unit_weight_kN_m3,
+               "friction": self.friction}
+        if self.generator is not None:
+            out["generator"] = self.generator.to_dict()
+        out.update({"blocks": [b.to_dict() for b in self.blocks], "cables": [c.to_dict() for c in self.cables]})
+        return out
 
     def to_json(self) -> str:
         return dump_json(self.to_dict())
@@ -115,7 +169,8 @@ class Assembly:
                   cables=f.get("cables", list_of(Cable.from_dict), ()),
                   unit_weight_kN_m3=f.get("unit_weight_kN_m3", positive, 20.0),
                   friction=f.get("friction", nonnegative, 0.7),
-                  name=f.get("name", string, ""))
+                  name=f.get("name", string, ""),
+                  generator=f.get("generator", Generator.from_dict, None))
         f.done()
         ids = unique_ids((b.id, f"blocks[{i}].id") for i, b in enumerate(out.blocks))
         unique_ids(((c.id, f"cables[{i}].id") for i, c in enumerate(out.cables)), dict(ids))

@@ -31,12 +31,14 @@ from dataclasses import dataclass, field, replace
 from typing import Optional
 
 import ipywidgets as W
+import numpy as np
 from ipycanvas import Canvas, hold_canvas
 
 from lib.model import Assembly
 from lib.solvers.masonry import AssemblyError, optimize
 from lib.solvers.masonry.analysis import prepare
 from lib.solvers.masonry.generators import t_shape
+from lib.solvers.masonry.make import MAKERS, make, still_generated
 from lib.solvers.masonry.gradient import analyze_and_gradient
 from lib.views.draw import draw_on_canvas, to_png, to_svg
 from lib.views.masonry import (CONSTRAINT_COLOURS, CONSTRAINTS, GRADIENT_COLOUR, PIXELS, Analysed, MasonryView,
@@ -84,6 +86,7 @@ class MasonryState:
     max_iter: int = 10
     message: str = ""
     message_is_error: bool = False
+    notice: str = ""                 # said with the analysis's verdict when it arrives (a dropped generator)
 
 
 class MasonryPage(Page):
@@ -150,8 +153,20 @@ class MasonryPage(Page):
         self.legend = W.HTML(layout=W.Layout(width="320px"))
         self.plot = Canvas(width=PLOT_W, height=PLOT_H, layout=W.Layout(width=f"{PLOT_W}px", height=f"{PLOT_H}px"))
         self.plot.on_client_ready(self.guarded("Plot")(lambda: self._client_ready(self.plot, "plot")))
-        side = W.VBox([self.message, self.info, W.HTML("<b>Infeasibility per iteration</b>"), self.plot, self.legend],
-                      layout=W.Layout(width="330px"))
+        # the Make panel: a generator and its parameters; sliders act on release (continuous_update
+        # False) and every change starts an analysis that cancels the one before (see _start)
+        self.make_choice = W.Dropdown(options=[("— choose a model to make —", "")] +
+                                      [(m.label, m.name) for m in MAKERS.values()], value="",
+                                      description="Make", layout=W.Layout(width="320px"))
+        self.make_choice.observe(self.guarded("Make")(lambda ch: self._on_make_choice(ch["new"])), names="value")
+        self.make_params = W.VBox([], layout=W.Layout(width="325px"))
+        self.make_note = W.HTML(layout=W.Layout(width="320px"))
+        self._param_widgets: dict = {}
+        self._panel_for = None           # the Generator the parameter widgets show
+        self.make_panel = W.VBox([self.make_choice, self.make_params, self.make_note],
+                                 layout=W.Layout(width="330px", border="1px solid #e4e7ec", padding="2px"))
+        side = W.VBox([self.make_panel, self.message, self.info, W.HTML("<b>Infeasibility per iteration</b>"),
+                       self.plot, self.legend], layout=W.Layout(width="340px"))
         controls = W.VBox([self.mode,
                            W.HBox([self.analyse_button, self.step_button, self.optimize_button, self.undo_button,
                                    self.clear_button, self.show_forces, self.show_gradient]),
@@ -183,8 +198,19 @@ class MasonryPage(Page):
         for the 576-block torus), so no panel shows the previous model meanwhile; a document
         that cannot be analysed puts the previous state back and raises ``ValueError``.
         """
+        self._set_document(doc)
+
+    def _set_document(self, doc, made: bool = False, note: str = "") -> None:
+        """:meth:`set_document`; ``made``: ``doc`` comes from the Make panel's generator, whose
+        models are sound by construction, so its contacts are found in the background with the
+        analysis (the dome's take 1.2 s) instead of before the model is shown."""
         if not isinstance(doc, Assembly):
             raise ValueError("the Masonry tab opens assembly documents")
+        if doc.generator is not None and not made and not still_generated(doc):
+            # a saved model whose blocks were edited by hand: its parameters no longer make it
+            note = (f"its blocks are not those of its {doc.generator.name} parameters (edited by hand?), "
+                    "so the parameters were dropped")
+            doc = replace(doc, generator=None)
         before = self.state
         ids = {b.id for b in doc.blocks if not b.support}
         try:
@@ -202,6 +228,13 @@ class MasonryPage(Page):
         state = MasonryState(doc, None, view=view, mode=before.mode, metric=before.metric, gamma=before.gamma,
                              max_iter=before.max_iter, running="Analysis", undo=undo,
                              message=f"Analysing {name} ({counted(len(ids), 'block')})…")
+        if note:
+            state = replace(state, message=f"{state.message[:-1]}; {note}", notice=note)
+            self.status(f"{name}: {note}")
+        if made:
+            self._set(state)
+            self._analyse()
+            return
         self._set(replace(state, message=f"Checking {name} ({counted(len(ids), 'block')})…"))
         try:
             prepared = prepare(doc)
@@ -210,7 +243,7 @@ class MasonryPage(Page):
             if before.running == "Analysis" and before.analysis is None:
                 self._analyse()          # its own analysis may have been dropped meanwhile
             raise ValueError(str(exc)) from None
-        self._set(replace(state, prepared=prepared))
+        self._set(replace(state, prepared=prepared, message=state.message))
         self._analyse()
 
     def document(self):
@@ -319,19 +352,27 @@ class MasonryPage(Page):
         self._set(replace(s, running="Analysis"))
 
         def work(progress, cancel):
-            return analyze_and_gradient(a, metric=metric, prepared=prepared, progress=progress, cancel=cancel)
+            try:
+                return analyze_and_gradient(a, metric=metric, prepared=prepared, progress=progress, cancel=cancel)
+            except AssemblyError as exc:    # only a made model reaches here unchecked
+                return exc
 
         def done(out):
-            res, grad = out
             st = self.state
             if st.assembly is not a:
                 return
+            if isinstance(out, AssemblyError):
+                self._set(self._say(replace(st, running=""), f"{a.name or 'The model'} cannot be analysed: {out} "
+                                    "(Ctrl+Z brings back the model before)", error=True))
+                return
+            res, grad = out
             if res.status == "cancelled":
                 self._set(self._say(replace(st, running=""), "Analysis cancelled: the model has no result "
                                     "(press Analyse to run it again)"))
                 return
-            st = replace(st, analysis=res, gradient=grad, running="")
-            self._set(self._say(st, _analysis_sentence(a, res, metric), error=res.status != "optimal"))
+            text = _analysis_sentence(a, res, metric) + (f"; {st.notice}" if st.notice else "")
+            st = replace(st, analysis=res, gradient=grad, running="", notice="")
+            self._set(self._say(st, text, error=res.status != "optimal"))
 
         self._start("Analysis", work, done)
 
@@ -368,14 +409,22 @@ class MasonryPage(Page):
             before = st.analysis.value(metric) if st.analysis is not None else r.history[0]
             base = st.iterations or (before,)
             version = Version(st.assembly, st.analysis, st.gradient, st.iterations, st.weight_before_kN)
-            st = replace(st, assembly=r.assembly, prepared=None, analysis=r.analysis, gradient=r.gradient,
+            text = _reshape_sentence(label, r, iterations)
+            result = r.assembly
+            if result.generator is not None:
+                # the reshaped blocks are no longer what the parameters make: say so, drop them
+                text += (f". The reshaped blocks no longer follow the {MAKERS[result.generator.name].label} "
+                         "parameters, which were dropped (Undo brings them back)"
+                         if result.generator.name in MAKERS else "")
+                result = replace(result, generator=None)
+            st = replace(st, assembly=result, prepared=None, analysis=r.analysis, gradient=r.gradient,
                          iterations=base + tuple(r.history[1:]), undo=st.undo + (version,),
                          weight_before_kN=st.weight_before_kN if st.weight_before_kN is not None
                          else r.weight_before_kN)
-            self._set(self._say(st, _reshape_sentence(label, r, iterations)))
+            self._set(self._say(st, text))
             self.changed()
             if r.analysis is None:       # cancelled: the best model so far still needs its analysis
-                self._set(replace(self.state, prepared=prepare(r.assembly)))
+                self._set(replace(self.state, prepared=prepare(result)))
                 self._analyse()
 
         self._set(replace(s, running=label, live=(), message=f"{label}: reshaping along the gradient…",
@@ -409,6 +458,85 @@ class MasonryPage(Page):
     def _clear(self) -> None:
         self._set(self._say(replace(self.state, view=replace(self.state.view, constraints=frozenset())),
                             "Constraints cleared"))
+
+    # -- the Make panel -------------------------------------------------------------------------------
+    def make_model(self, name: str, params: dict | None = None) -> None:
+        """Make generator ``name``'s model from ``params`` and show it, analysed in the background.
+
+        Bad parameters leave the document as it was and say why. The model replaces the document
+        as one undoable step, like Open.
+        """
+        try:
+            doc = make(name, params)
+        except ValueError as exc:
+            self._set(self._say(self.state, f"Make: {exc}; the model was not changed", error=True))
+            return
+        self._set_document(doc, made=True)
+        self.changed()
+
+    def _on_make_choice(self, name) -> None:
+        if self._rendering or not name:
+            return
+        gen = self.state.assembly.generator
+        if gen is not None and gen.name == name:
+            return
+        self.make_model(name)
+
+    def _on_param(self, key, value) -> None:
+        if self._rendering:
+            return
+        gen = self.state.assembly.generator
+        name = gen.name if gen is not None else self.make_choice.value
+        if not name:
+            return
+        params = {k: w.value for k, w in self._param_widgets.items()}   # what the panel shows
+        params[key] = value
+        self.make_model(name, params)
+
+    def _param_widget(self, p):
+        style = {"description_width": "120px"}
+        lay = W.Layout(width="320px")
+        if p.kind == "choice":
+            w = W.Dropdown(options=list(p.choices), value=p.default, description=p.label, style=style, layout=lay)
+        elif p.kind == "int":
+            w = W.IntSlider(value=p.default, min=int(p.min), max=int(p.max), step=int(p.step), description=p.label,
+                            continuous_update=False, style=style, layout=lay)
+        else:
+            digits = max(0, -int(np.floor(np.log10(p.step)))) if p.step < 1 else 1
+            w = W.FloatSlider(value=p.default, min=p.min, max=p.max, step=p.step, description=p.label,
+                              continuous_update=False, readout_format=f".{digits}f", style=style, layout=lay)
+        if p.unit:
+            w.description = f"{p.label} ({p.unit})"
+        w.observe(self.guarded("Make")(lambda ch, key=p.key: self._on_param(key, ch["new"])), names="value")
+        return w
+
+    def _render_make(self, s: MasonryState) -> None:
+        """The Make panel shows the document's generator and parameters (after Undo and Open too)."""
+        gen = s.assembly.generator
+        if gen is None:
+            self.make_note.value = ("<small style='color:#667085'>Choose a model to make it from parameters; "
+                                    "it is drawn and analysed as they change.</small>"
+                                    if not self._param_widgets else
+                                    "<small style='color:#667085'>This model has no parameters: it was opened, "
+                                    "reshaped or edited. Move a slider to make a new one.</small>")
+            return
+        maker = MAKERS.get(gen.name)
+        if maker is None:
+            self.make_note.value = f"<small>Made by an unknown generator {html.escape(gen.name)!r}</small>"
+            return
+        if self._panel_for is None or self._panel_for.name != gen.name:
+            self._param_widgets = {p.key: self._param_widget(p) for p in maker.params}
+            self.make_params.children = tuple(self._param_widgets.values())
+        values = gen.as_dict()
+        self.make_choice.value = gen.name
+        for key, w in self._param_widgets.items():
+            if key in values and w.value != values[key]:
+                w.value = values[key]
+        self._panel_for = gen
+        if "pointedness" in self._param_widgets:     # only a pointed arch has a pointedness
+            self._param_widgets["pointedness"].disabled = values.get("shape") != "pointed"
+        self.make_note.value = ("<small style='color:#667085'>Parameters are saved with the model; Step or "
+                                "Optimize drops them.</small>")
 
     # -- widget edits -------------------------------------------------------------------------------
     def _on_widget(self, name, value) -> None:
@@ -528,6 +656,7 @@ class MasonryPage(Page):
             self.gamma.value = s.gamma
             self.max_iter.value = s.max_iter
             self.metric.value = s.metric
+            self._render_make(s)
         finally:
             self._rendering = False
         self.undo_button.disabled = not s.undo

@@ -340,3 +340,142 @@ def write_examples(folder="examples/assemblies"):
     for name, model, kw in EXAMPLES:
         with open(os.path.join(folder, name + ".json"), "w", encoding="utf-8") as fh:
             fh.write(compact_json(MODELS[model](**kw)))
+
+
+def pointed_arch_voussoirs(n, span_m, thickness_m, offset_fraction=0.25, depth_m=0.5, prefix="v", z0_m=0.0,
+                           x0_m=0.0):
+    """Blocks of a pointed arch of ``n`` voussoirs (``n`` even: the crown is a vertical joint).
+
+    Each half is an arc whose centre lies ``offset_fraction · span`` past the middle on the
+    other side (0 gives the semicircle, 0.5 the equilateral arch), radius ``span/2 + offset``
+    on the centre line; the half's last voussoir is cut by the vertical crown plane x = x0.
+    """
+    if n < 2 or n % 2:
+        raise ValueError(f"a pointed arch meets at a crown joint: it needs an even number of voussoirs, got {n}")
+    e = offset_fraction * span_m
+    R = span_m / 2 + e
+    ri, ro = R - thickness_m / 2, R + thickness_m / 2
+    if ri <= e:
+        raise ValueError("the pointed arch is thicker than its arcs allow (the inner arcs would not meet): "
+                         "make it thinner or less pointed")
+    half = n // 2
+    out = []
+    for side, sgn in (("L", 1), ("R", -1)):
+        c = sgn * e                     # the left half's centre is right of the middle, and vice versa
+        a_start = math.pi if sgn > 0 else 0.0
+        a_apex = math.acos(-c / R)      # where the centre line meets x = 0
+        for i in range(half):
+            a0 = a_start + (a_apex - a_start) * i / half
+            a1 = a_start + (a_apex - a_start) * (i + 1) / half
+            pts = [(c + ri * math.cos(a0), ri * math.sin(a0)), (c + ro * math.cos(a0), ro * math.sin(a0))]
+            if i == half - 1:           # the crown voussoir ends on the vertical joint x = 0
+                pts += [(0.0, math.sqrt(ro ** 2 - c ** 2)), (0.0, math.sqrt(ri ** 2 - c ** 2))]
+            else:
+                pts += [(c + ro * math.cos(a1), ro * math.sin(a1)), (c + ri * math.cos(a1), ri * math.sin(a1))]
+            k = i if sgn > 0 else n - 1 - i
+            out.append(prism(f"{prefix}{k}", [(x0_m + x, z0_m + z) for x, z in pts], 0.0, depth_m))
+    out.sort(key=lambda b: int(b.id[len(prefix):]))
+    return out
+
+
+def dome(meridians=16, rings=8, radius_m=5.0, thickness_m=0.5, friction=0.7):
+    """Hemispherical dome of ``meridians × rings`` voussoirs and a crown plug, on a ground slab.
+
+    Block (i, j) lies between azimuths 2πi/m and 2π(i+1)/m and elevations θ_j, θ_(j+1) with
+    θ_k = k · 90° / (rings + 1), inner and outer radius ``radius ∓ thickness/2`` (centre-line
+    radius ``radius_m``). Its eight corners lie on two meridian planes and two cones, so every
+    face is planar (each is an isosceles trapezoid) and neighbours share faces exactly. The
+    last 90°/(rings + 1) is one plug: the frustum between the inner and the outer ring at
+    θ_rings (its sides are the top ring's bed joints), as a crown stone.
+    """
+    if meridians < 3 or rings < 1:
+        raise ValueError("a dome needs at least 3 meridians and 1 ring")
+    if not 0 < thickness_m < radius_m:
+        raise ValueError("the dome's thickness must be positive and less than its radius")
+    ri, ro = radius_m - thickness_m / 2, radius_m + thickness_m / 2
+    blocks = [box_block("ground", (-ro - 1, -ro - 1, -0.5), (2 * ro + 2, 2 * ro + 2, 0.5), support=True)]
+
+    def pt(r, th, ph):
+        return (r * math.cos(th) * math.cos(ph), r * math.cos(th) * math.sin(ph), r * math.sin(th))
+
+    th = [k * (math.pi / 2) / (rings + 1) for k in range(rings + 1)]
+    for j in range(rings):
+        for i in range(meridians):
+            p0, p1 = 2 * math.pi * i / meridians, 2 * math.pi * (i + 1) / meridians
+            bottom = [pt(ri, th[j], p0), pt(ro, th[j], p0), pt(ro, th[j], p1), pt(ri, th[j], p1)]
+            top = [pt(ri, th[j + 1], p0), pt(ro, th[j + 1], p0), pt(ro, th[j + 1], p1), pt(ri, th[j + 1], p1)]
+            blocks.append(hexahedron(f"d{j}_{i}", bottom + top))
+    t = th[-1]
+    inner = [pt(ri, t, 2 * math.pi * i / meridians) for i in range(meridians)]
+    outer = [pt(ro, t, 2 * math.pi * i / meridians) for i in range(meridians)]
+    V = inner + outer
+    m = meridians
+    faces = [tuple(range(m - 1, -1, -1)), tuple(range(m, 2 * m))]
+    faces += [(i, (i + 1) % m, m + (i + 1) % m, m + i) for i in range(m)]
+    from .geometry import volume_centroid
+    vol, _ = volume_centroid(np.array(V, float), [np.array(f) for f in faces])
+    if vol < 0:
+        faces = [tuple(reversed(f)) for f in faces]
+    blocks.append(Block("crown", tuple(tuple(_r(c) for c in p) for p in V), tuple(faces), False))
+    return _assembly(blocks, f"dome {meridians} x {rings}", friction=friction)
+
+
+def wall_with_openings(rows=8, bricks=10, brick_m=(0.4, 0.2, 0.15), bond="running", openings=1,
+                       opening_bricks=2, opening_rows=4, friction=0.7):
+    """A brick wall on a ground slab with ``openings`` openings spread along it, each under a lintel.
+
+    ``bond`` "running" offsets every other course by half a brick (half bricks at its ends);
+    "stack" puts brick on brick. Each opening is ``opening_bricks`` bricks wide and
+    ``opening_rows`` courses high from the ground, centred in its share of the wall and
+    aligned to the half-brick grid; the course above it holds one lintel block reaching half
+    a brick past each side (a wall with an opening and no lintel is no wall).
+    """
+    L, D, H = brick_m
+    if bond not in ("running", "stack"):
+        raise ValueError(f"bond is 'running' or 'stack', got {bond!r}")
+    if rows < 1 or bricks < 1:
+        raise ValueError("a wall needs at least one course of one brick")
+    width = bricks * L
+    holes = []                  # (x0, x1) of each opening, on the half-brick grid
+    if openings and opening_bricks > 0 and opening_rows > 0:
+        if opening_rows >= rows:
+            raise ValueError(f"an opening of {opening_rows} courses leaves no course above it for the lintel "
+                             f"(the wall has {rows}): make it lower or the wall taller")
+        share = width / openings
+        for k in range(openings):
+            mid = share * (k + 0.5)
+            x0 = round((mid - opening_bricks * L / 2) / (L / 2)) * (L / 2)
+            holes.append((x0, x0 + opening_bricks * L))
+        edges = [0.0] + [x for h in holes for x in (h[0] - L / 2, h[1] + L / 2)] + [width]
+        if any(b - a < -1e-9 for a, b in zip(edges, edges[1:])):
+            raise ValueError(f"{openings} openings of {opening_bricks} bricks do not fit in a wall of {bricks} "
+                             "bricks with half a brick of wall on each side of every lintel")
+    blocks = [box_block("ground", (-1, -0.5, -0.3), (width + 2, D + 1, 0.3), support=True)]
+    for r in range(rows):
+        cuts = {0.0, width}
+        x = L / 2 if (bond == "running" and r % 2) else L
+        while x < width - 1e-9:
+            cuts.add(round(x, 9))
+            x += L
+        gaps = []               # x-ranges taken by an opening (below its top) or by its lintel
+        lintels = []
+        for x0, x1 in holes:
+            if r < opening_rows:
+                gaps.append((x0, x1))
+                cuts.update((x0, x1))
+            elif r == opening_rows:
+                a, b = max(x0 - L / 2, 0.0), min(x1 + L / 2, width)
+                lintels.append((a, b))
+                gaps.append((a, b))
+                cuts.update((a, b))
+        xs = sorted(cuts)
+        k = 0
+        for a, b in zip(xs, xs[1:]):
+            if b - a < 1e-9 or any(g0 - 1e-9 <= a and b <= g1 + 1e-9 for g0, g1 in gaps):
+                continue
+            blocks.append(box_block(f"k{r}_{k}", (a, 0, r * H), (b - a, D, H)))
+            k += 1
+        for n, (a, b) in enumerate(lintels):
+            blocks.append(box_block(f"lintel{n}", (a, 0, r * H), (b - a, D, H)))
+    return _assembly(blocks, f"wall {rows} x {bricks}" + (f", {len(holes)} opening{'s' if len(holes) != 1 else ''}" if holes else ""),
+                     friction=friction)
