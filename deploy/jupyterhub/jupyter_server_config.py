@@ -8,8 +8,8 @@ spawner's command.
 c = get_config()  # noqa: F821 (provided by Jupyter's config loader)
 
 # Less CPU per page when a class arrives at once (lib/serving.py): served kernels start without
-# the debugger, and every page's templates come from one compiled copy. `lib` is on PYTHONPATH
-# (the hub's Spawner.environment; the Dockerfile's ENV).
+# the debugger, and every page's templates come from one compiled copy. `lib` is installed in the
+# server's environment (`make hub` installs the project editable into .venv; so does the image).
 from lib.serving import share_compiled_templates  # noqa: E402
 
 c.ServerApp.kernel_spec_manager_class = "lib.serving.ServedKernelSpecManager"

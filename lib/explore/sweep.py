@@ -7,8 +7,9 @@ dask-jobqueue, dask-kubernetes or a hosted Dask). Each row of the result is the 
 arguments merged with what it returned; a task that raises keeps its row, with ``status``
 ``"failed"`` and the error in plain words, and the other rows are not lost.
 
-The function must be importable on the workers (a function of ``lib``: the workers of a remote
-cluster need the project on their path, e.g. the single-user image of ``deploy/``).
+The function must be a module-level function of ``lib``. A cluster given by its address needs only
+the environment (the packages of ``requirements.txt``), not the project: before the first task the
+sweep ships this version of ``lib`` to its scheduler and workers (:mod:`lib.explore.ship`).
 """
 from __future__ import annotations
 
@@ -90,9 +91,19 @@ def local_cluster(workers: Optional[int] = None):
                         dashboard_address=None, silence_logs=logging.ERROR)
 
 
+def _is_local(client) -> bool:
+    """True for a client of a ``LocalCluster`` of this process: its workers share our ``sys.path``."""
+    from distributed import LocalCluster
+    return isinstance(getattr(client, "cluster", None), LocalCluster)
+
+
 @contextmanager
-def connect(scheduler: Optional[str] = None, workers: Optional[int] = None, client=None):
+def connect(scheduler: Optional[str] = None, workers: Optional[int] = None, client=None,
+            ship_code: Optional[bool] = None):
     """A ``distributed.Client``: the one given, one on ``scheduler``, or on a new local cluster.
+
+    The project's code is shipped to the cluster (:func:`lib.explore.ship.ship`) unless it is a
+    ``LocalCluster`` of this process, whose workers import ``lib`` as we do.
 
     Parameters
     ----------
@@ -103,9 +114,17 @@ def connect(scheduler: Optional[str] = None, workers: Optional[int] = None, clie
         ``scheduler``: a remote cluster is sized where it runs.
     client : distributed.Client, optional
         An existing client (a notebook's): used as is and left open.
+    ship_code : bool, optional
+        Ship ``lib`` to the cluster; default: unless the cluster is a local one of this process.
     """
+    def shipped(c):
+        if ship_code or (ship_code is None and not _is_local(c)):
+            from .ship import ship
+            ship(c)
+        return c
+
     if client is not None:
-        yield client
+        yield shipped(client)
         return
     from distributed import Client
     if scheduler:
@@ -116,7 +135,7 @@ def connect(scheduler: Optional[str] = None, workers: Optional[int] = None, clie
         except OSError as e:   # includes TimeoutError: nothing answers at that address
             raise OSError(f"cannot reach a Dask scheduler at {scheduler} ({type(e).__name__})") from None
         try:
-            yield c
+            yield shipped(c)
         finally:
             c.close()
         return
@@ -136,7 +155,7 @@ def worker_count(client) -> int:
 def sweep(fn: Callable, params: Iterable[dict], *, client=None, scheduler: Optional[str] = None,
           workers: Optional[int] = None, progress: Optional[Callable[[float, str], None]] = None,
           cancel: Optional[threading.Event] = None, time_limit_s: Optional[float] = None,
-          common: Optional[dict] = None, poll_s: float = 0.2) -> SweepResult:
+          common: Optional[dict] = None, poll_s: float = 0.2, ship_code: Optional[bool] = None) -> SweepResult:
     """Run ``fn(**p)`` for every ``p`` of ``params`` on a Dask cluster.
 
     Parameters
@@ -157,6 +176,8 @@ def sweep(fn: Callable, params: Iterable[dict], *, client=None, scheduler: Optio
     common : dict, optional
         Keyword arguments given to every task and left out of the rows (e.g. a document's
         JSON text: workers of a remote cluster need no shared file system).
+    ship_code : bool, optional
+        Ship ``lib`` to the cluster first (see :func:`connect`; default: unless it is local).
 
     Returns
     -------
@@ -164,7 +185,7 @@ def sweep(fn: Callable, params: Iterable[dict], *, client=None, scheduler: Optio
         Rows in the order of ``params``; failed tasks keep their row (``status`` "failed").
     """
     params = [dict(p) for p in params]
-    with connect(scheduler, workers, client) as c:
+    with connect(scheduler, workers, client, ship_code) as c:
         return _run(c, fn, params, common, progress, cancel, time_limit_s, poll_s)
 
 
