@@ -24,7 +24,7 @@ from lib.interaction import ViewTransform
 from lib.model import Program, ProgramRoom
 from lib.model.program import ROOM_KINDS
 from lib.solvers.precast import (Layout, LayoutResult, apply_swap, apply_wall_move, find_segment, generate_layout,
-                                 layout_variations, run_pipeline)
+                                 layout_variations, recast, run_pipeline)
 from lib.solvers.precast.partition import check_program
 from lib.views import precast as V
 from lib.views.draw import draw_on_canvas, to_png, to_svg
@@ -131,6 +131,14 @@ def _percent(fraction: float) -> str:
     return f"{p:+d}%" if p else "0%"
 
 
+def _cost_words(extra: int) -> str:
+    """``2 more cut panels``, ``1 fewer cut panel``, ``no more cut panels``."""
+    if extra == 0:
+        return "no more cut panels"
+    n = abs(extra)
+    return f"{n} {'more' if extra > 0 else 'fewer'} cut panel{'s' * (n != 1)}"
+
+
 def _same_outline(a, b, tol_m: float = 1e-6) -> bool:
     return abs(a[0] - b[0]) <= tol_m and abs(a[1] - b[1]) <= tol_m
 
@@ -143,7 +151,9 @@ class PrecastState:
     layout document); ``pending`` the layout a drag or swap produced, shown while it is being
     optimized; ``view`` the view state; ``keep_outline`` whether casting may move the outer walls;
     ``variations`` the results of Variations; ``busy`` what is running; ``message`` the tab's
-    last message as ``(level, text)``.
+    last message as ``(level, text)``; ``outline_before`` is ``(shown, kept)`` after Keep the
+    outline was ticked: the result shown before ticking it and the one ticking it gave, so the
+    cut panels are compared with what was on screen and unticking brings ``shown`` back.
     """
 
     program: Program
@@ -154,6 +164,7 @@ class PrecastState:
     variations: tuple = ()
     busy: str = ""
     message: tuple = ("info", "")
+    outline_before: Optional[tuple] = None
 
     @property
     def layout(self) -> Optional[Layout]:
@@ -304,7 +315,7 @@ class PrecastPage(Page):
         notes = " ".join(doc.kind_notes()) if hasattr(doc, "kind_notes") else ""
         self._replace_document(doc, None, f"Opened {doc.name or 'the program'}; generating its layout…"
                                + (f" {notes}" if notes else ""))
-        self.generate()
+        self.generate(replacing=True)
 
     def document(self):
         return self.state.program
@@ -445,21 +456,48 @@ class PrecastPage(Page):
         return handler
 
     def _keep_outline_changed(self, value) -> None:
-        self._commit(replace(self.state, keep_outline=bool(value)), undoable=False, changed=False)
-        r = self.state.result
-        if r is None:
+        """Keep the outline: the rooms keep their arrangement (a moved wall, a swap, the room
+        placement) and only the casting runs again, with the outer walls back on the drawn
+        outline. Unticking brings back the layout shown before ticking (or, after later edits,
+        casts the arrangement shown with the outer walls free to move)."""
+        value = bool(value)
+        s = self.state
+        self._commit(replace(s, keep_outline=value), undoable=False, changed=False)
+        r = s.result
+        if r is None or s.pending is not None:
+            return   # the next run uses the setting
+        before = s.outline_before
+        if not value and before is not None and before[1] is r:
+            shown = before[0]
+            self._job += 1   # a recast still running is dropped
+            self.history = (self.history + [replace(self.state, keep_outline=True)])[-HISTORY_LENGTH:]
+            self.future = []
+            self._commit(replace(self.state, result=shown, outline_before=None, busy=""),
+                         "Keep the outline off: the layout shown before it is back "
+                         f"({shown.casting.cuts_optimized if shown.casting else '?'} cut panels)", undoable=False)
             return
         drawn = tuple(self.state.program.outline_m)
-        if value and not _same_outline(r.start.outline_m, drawn):
-            # the walls already moved off the drawn outline in an earlier casting: lay out again
-            self.status(f"Keep the outline: the layout had moved its outer walls to {r.start.outline_m[0]:.2f} × "
-                        f"{r.start.outline_m[1]:.2f} m, so it is laid out again in the drawn "
-                        f"{drawn[0]:g} × {drawn[1]:g} m")
-            self.generate()
-            return
-        layout = r.start
-        self._run(lambda **kw: run_pipeline(layout, **kw), "Cast again " + (
-            "keeping the outline" if value else "letting the outer walls move"))
+        label = "Keep the outline" if value else "Let the outer walls move"
+
+        def done(result: LayoutResult, _label: str) -> None:
+            old = replace(self.state, keep_outline=not value)   # Undo goes back to the layout and the box
+            self.history = (self.history + [old])[-HISTORY_LENGTH:]
+            self.future = []
+            c, c0 = result.casting, r.casting
+            if value:
+                words = (f"Keep the outline: the rooms keep their arrangement and the outer walls are back on the "
+                         f"drawn {drawn[0]:g} × {drawn[1]:g} m")
+                if c is not None and c0 is not None:
+                    words += (f"; {c.cuts_optimized} cut panels, {_cost_words(c.cuts_optimized - c0.cuts_optimized)} "
+                              f"than the layout shown before ({c0.cuts_optimized})")
+            else:
+                words = "The outer walls may move again to fit the panels"
+                if c is not None:
+                    words += f": {c.cuts_optimized} cut panels"
+            self._commit(replace(self.state, result=result, pending=None, busy="",
+                                 outline_before=(r, result) if value else None), words, undoable=False)
+
+        self._run(lambda **kw: recast(r, outline_m=drawn, **kw), label, on_done=done)
 
     def undo(self) -> None:
         if not self.history:
@@ -480,8 +518,8 @@ class PrecastPage(Page):
     def _restore(self, s: PrecastState, what: str) -> None:
         view = replace(self.state.view, drag=None, selected=None, storey=min(self.state.view.storey,
                                                                                s.program.storeys - 1))
-        self._commit(replace(s, view=view, busy="", pending=None if s.result is not None else s.pending,
-                             keep_outline=self.state.keep_outline), what, undoable=False)
+        self._commit(replace(s, view=view, busy="", pending=None if s.result is not None else s.pending),
+                     what, undoable=False)
 
     # ---- render: every widget from the state -------------------------------------------------------
     def render(self, state: Optional[PrecastState] = None) -> None:
@@ -593,8 +631,15 @@ class PrecastPage(Page):
             W1, H1 = r.layout.outline_m
             if _same_outline((W0, H0), (W1, H1)):
                 outline = f"outline kept at {W0:g} × {H0:g} m"
+                before = s.outline_before
+                shown = before[0].casting if before is not None and before[1] is r else None
                 cost = getattr(c, "outline_cuts", None)
-                if cost is not None:
+                if shown is not None:   # against the layout on screen before Keep the outline was ticked
+                    extra = c.cuts_optimized - shown.cuts_optimized
+                    outline += (f", which costs {_cost_words(extra)} than the layout shown before "
+                                f"({shown.cuts_optimized})" if extra > 0 else
+                                f", with {_cost_words(extra)} than the layout shown before ({shown.cuts_optimized})")
+                elif cost is not None:
                     outline += (f", which costs {cost} more cut panel{'s' * (cost != 1)} than letting the outer "
                                 "walls move" if cost > 0 else ", at no extra cut panel")
             else:
@@ -820,12 +865,20 @@ class PrecastPage(Page):
         run_job(self, work, done, label, lambda: job == self._job,
                 lambda: self._commit(replace(self.state, busy="", pending=None), undoable=False, changed=False))
 
-    def generate(self) -> None:
+    def generate(self, replacing: bool = False) -> None:
+        """Lay out the program in the background. ``replacing``: the run completes a document
+        replacement (Open, Examples, Send), whose one undo step is already taken."""
         program = self.state.program
         check_program(program)
-        self._run(lambda **kw: generate_layout(program, **kw), "Generate layout")
+        self._run(lambda **kw: generate_layout(program, **kw), "Generate layout",
+                  on_done=self._accept_replacing if replacing else None)
 
-    def _accept(self, result: LayoutResult, label: str = "Layout") -> None:
+    def _accept_replacing(self, result: LayoutResult, label: str) -> None:
+        """The layout of a document that just replaced another: part of that one undo step, so
+        one Undo brings back the document, layout and casting shown before."""
+        self._accept(result, label, undoable=False)
+
+    def _accept(self, result: LayoutResult, label: str = "Layout", undoable: bool = True) -> None:
         s = self.state
         n = V.step_count(result)
         view = replace(s.view, step=None if s.view.step is None else min(s.view.step, n))
@@ -840,7 +893,8 @@ class PrecastPage(Page):
         W1, H1 = result.layout.outline_m
         if not _same_outline((W0, H0), (W1, H1)):
             words.append(f"outer walls moved to fit the panels ({W0:g} × {H0:g} → {W1:.2f} × {H1:.2f} m)")
-        self._commit(replace(s, result=result, pending=None, busy="", view=view), ", ".join(words))
+        self._commit(replace(s, result=result, pending=None, busy="", view=view), ", ".join(words),
+                     undoable=undoable)
 
     def make_variations(self) -> None:
         program = self.state.program
@@ -883,4 +937,5 @@ class PrecastPage(Page):
         self._replace_document(layout.program, None, f"Opened the layout of {layout.program.name or 'a program'}; "
                                                      "casting it…")
         self._commit(replace(self.state, pending=layout), undoable=False, changed=False)
-        self._run(lambda **kw: run_pipeline(layout, optimize=False, **kw), "Open layout")
+        self._run(lambda **kw: run_pipeline(layout, optimize=False, **kw), "Open layout",
+                  on_done=self._accept_replacing)

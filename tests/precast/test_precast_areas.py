@@ -130,6 +130,34 @@ def test_default_casting_may_move_the_outline_as_the_paper_does(generated):
     assert all(r.casting.outline_cuts is None for r in generated.values())
 
 
+def test_recast_keeps_the_arrangement_and_only_fixes_the_outline(generated):
+    """Keep the outline on a result whose casting moved the outer walls: the same rooms touch the
+    same rooms, every room tiles the drawn outline, and casting again with the walls free gives
+    back the layout the result had (the recast changes the casting only)."""
+    from lib.solvers.precast import cast_input, recast
+    from lib.solvers.precast.layout import Grid, NO_ROOM, connection_length_m
+
+    def touching(lay):
+        return {frozenset((lay.rooms[i].name, lay.rooms[j].name)) for s in range(lay.program.storeys)
+                for (i, j), L in ((tuple(k), v) for k, v in connection_length_m(lay, s).items()) if L > 0.05}
+
+    moved = [r for r in generated.values() if r.layout.outline_m != r.layout.program.outline_m]
+    assert moved
+    for res in moved:
+        drawn = res.layout.program.outline_m
+        kept = recast(res, keep_outline=True, time_limit_s=30.0)
+        assert kept.layout.outline_m == pytest.approx(drawn, abs=1e-9)
+        assert kept.casting.keep_outline
+        assert touching(kept.layout) == touching(cast_input(res)) == touching(res.layout)
+        for s in range(res.layout.program.storeys):
+            g = Grid.of(kept.layout, s)
+            assert not g.overlap and (g.labels != NO_ROOM).all()
+        assert kept.proxy is res.proxy and kept.regeneration is res.regeneration
+        again = recast(kept, keep_outline=False, time_limit_s=30.0)
+        assert [r.parts for r in again.layout.rooms] == [r.parts for r in res.layout.rooms]
+        assert again.casting.cuts_optimized == res.casting.cuts_optimized
+
+
 def test_cli_keep_outline(run_cli, tmp_path):
     from tests.precast.conftest import PROGRAMS
     out = run_cli("layout", PROGRAMS[0], "--keep-outline")

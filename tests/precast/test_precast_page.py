@@ -324,18 +324,85 @@ def test_keep_outline_keeps_the_outer_walls_and_shows_the_cuts(page):
     assert page.result.layout.outline_m == pytest.approx((W0, H0), abs=1e-9)   # every later run too
 
 
-def test_keep_outline_after_a_drag_lays_out_again_in_the_drawn_outline(page):
-    """A drag starts from the cast layout, whose outer walls already moved; keeping the outline
-    then means the drawn one, so the program is laid out again, and the tab says so."""
+def _arrangement(layout):
+    """What a designer calls the arrangement: which rooms touch, and each room's rectangle as a
+    share of the outline (so that putting the outer walls back on the drawn outline keeps it)."""
+    from lib.solvers.precast.layout import connection_length_m
+    W, H = layout.outline_m
+    touching = {frozenset(layout.rooms[i].name for i in k) for s in range(layout.program.storeys)
+                for k, L in connection_length_m(layout, s).items() if L > 0.05}
+    shares = {r.name: (r.rect[0] / W, r.rect[1] / H, r.rect[2] / W, r.rect[3] / H) for r in layout.rooms}
+    return touching, shares
+
+
+def test_keep_outline_keeps_the_moved_wall_and_the_room_placement(page):
+    """Issue 20 #6: after a drag (whose casting moved the outer walls), ticking Keep the outline laid
+    the program out again, losing the moved wall and the room placement. Now the rooms keep their
+    arrangement, only the outline goes back to the drawn one, the cut panels are compared with the
+    layout shown before ticking, and unticking brings that layout back."""
     W0, H0 = page.program.outline_m
     lay = page.result.layout
-    w = _admissible_inner_wall(lay, 0.1)
-    page._move_segment(lay, w, 0.1)
+    w = _admissible_inner_wall(lay, 0.3)
+    gain = lay.rooms[w.left].name
+    page._move_segment(lay, w, 0.3)
     page.app.wait()
+    moved = page.result
+    assert moved.layout.outline_m != pytest.approx((W0, H0), abs=1e-6)   # this casting moved the outer walls
     page.keep_outline.value = True
     page.app.wait()
-    assert page.result.layout.outline_m == pytest.approx((W0, H0), abs=1e-9)
-    assert any("laid out again" in m for _, m in page.app.messages)
+    kept = page.result
+    assert kept is not moved and kept.layout.outline_m == pytest.approx((W0, H0), abs=1e-9)
+    touching, shares = _arrangement(moved.layout)
+    touching_kept, shares_kept = _arrangement(kept.layout)
+    assert touching_kept == touching                       # the same rooms side by side
+    for name, share in shares.items():                     # each room where it was (the casting moves ≤ 0.3 m)
+        assert shares_kept[name] == pytest.approx(share, abs=0.3 / min(W0, H0) + 0.02), name
+    assert kept.layout.room(gain).target_m2 == pytest.approx(moved.layout.room(gain).target_m2)   # the move holds
+    extra = kept.casting.cuts_optimized - moved.casting.cuts_optimized
+    text = page.info.value
+    assert f"outline kept at {W0:g} × {H0:g} m" in text
+    assert f"than the layout shown before ({moved.casting.cuts_optimized})" in text
+    if extra > 0:
+        assert f"costs {extra} more cut panel" in text
+    assert not any("laid out again" in m for _, m in page.app.messages)
+    page.keep_outline.value = False
+    page.app.wait()
+    assert page.result is moved                            # unticking brings the arrangement back
+    assert not page.keep_outline.value
+    page.undo()                                            # Undo steps back through both
+    assert page.result is kept and page.keep_outline.value
+    page.undo()
+    assert page.result is moved and not page.keep_outline.value
+
+
+def test_opening_a_program_is_one_undoable_step(page):
+    """Issue 20 #5: a program opened (Open, Examples, Send) replaced the plan, and its layout run was a
+    second step, so one Undo gave an empty layout. One Undo (or Ctrl+Z) now brings back the previous
+    program with its layout and casting; Redo the opened one."""
+    before_program, before_result = page.program, page.result
+    doc = Program.from_json((EXAMPLES_DIR / "01_apartment_14_rooms.json").read_text())
+    page.set_document(doc)
+    page.app.wait()
+    opened = page.result
+    assert page.program is doc and opened is not None and opened.layout.program == doc
+    assert not page.undo_button.disabled
+    _key(page.view, "z", ctrl=True)
+    assert page.program is before_program and page.result is before_result
+    page.redo()
+    assert page.program is doc and page.result is opened
+    page.undo_button.click()
+    assert page.program is before_program and page.result is before_result
+
+
+def test_opening_a_layout_is_one_undoable_step(page):
+    from lib.solvers.precast import generate_layout
+    before_program, before_result = page.program, page.result
+    other = generate_layout(Program.from_json((EXAMPLES_DIR / "04_office_floor.json").read_text()), time_limit_s=20)
+    page.set_document(other.layout)
+    page.app.wait()
+    assert page.result is not None and page.program == other.layout.program
+    page.undo()
+    assert page.program is before_program and page.result is before_result
 
 
 def test_graph_labels_are_whole_names(page):

@@ -16,8 +16,8 @@ exploration for precast concrete-based buildings. The Visual Computer 29 (2013) 
 doi:10.1007/s00371-013-0825-2
 """
 from .casting import CastingResult, cast_layout, segment_types
-from .explore import (LayoutResult, apply_swap, apply_wall_move, find_segment, generate_layout, layout_variations,
-                      move_wall, reconnect, run_pipeline, swap_rooms)
+from .explore import (LayoutResult, apply_swap, apply_wall_move, cast_input, find_segment, fit_outline, generate_layout,
+                      layout_variations, move_wall, reconnect, recast, run_pipeline, swap_rooms)
 from .fill import Fill, Filler, fill_layer, fill_layer_milp, fill_layers_shared_milp
 from .layout import Layout, PlacedRoom, WallSegment, layout_to_building, missing_adjacencies, wall_segments
 from .partition import initial_layout
@@ -25,7 +25,8 @@ from .proxy import ProxyResult, optimize_proxies
 from .regenerate import RegenerationResult, regenerate
 
 __all__ = ["CastingResult", "Fill", "Filler", "Layout", "LayoutResult", "PlacedRoom", "ProxyResult",
-           "RegenerationResult", "WallSegment", "apply_swap", "apply_wall_move", "cast_layout", "fill_layer",
-           "fill_layer_milp", "fill_layers_shared_milp", "find_segment", "generate_layout", "initial_layout",
-           "layout_to_building", "layout_variations", "missing_adjacencies", "move_wall", "optimize_proxies",
-           "reconnect", "regenerate", "run_pipeline", "segment_types", "swap_rooms", "wall_segments"]
+           "RegenerationResult", "WallSegment", "apply_swap", "apply_wall_move", "cast_input", "cast_layout",
+           "fill_layer", "fill_layer_milp", "fill_layers_shared_milp", "find_segment", "fit_outline",
+           "generate_layout", "initial_layout", "layout_to_building", "layout_variations", "missing_adjacencies",
+           "move_wall", "optimize_proxies", "recast", "reconnect", "regenerate", "run_pipeline", "segment_types",
+           "swap_rooms", "wall_segments"]

@@ -184,6 +184,82 @@ def run_pipeline(start: Layout, optimize: bool = True, cast: bool = True, time_l
                         time.perf_counter() - t0, status, impossible, layout.program.kind_notes())
 
 
+def cast_input(result: LayoutResult) -> Layout:
+    """The layout a result's casting started from: the regenerated layout (§5.3), or the start
+    when the run did not optimize. It holds the rooms' arrangement before §6 moved any wall."""
+    return result.regeneration.layout if result.regeneration is not None else result.start
+
+
+def fit_outline(layout: Layout, outline_m: tuple[float, float]) -> Layout:
+    """The same arrangement of rooms on another outline: every x scaled by ``W'/W``, every y by ``H'/H``.
+
+    Every room keeps its neighbours, its place and its share of each side (its rectangles are
+    the old ones stretched), so the layout still tiles the outline. This is how an arrangement
+    whose outer walls a casting moved (by at most 0.3 m a side, a few per cent) goes back onto
+    the outline as drawn.
+
+    Examples
+    --------
+    >>> from lib.model import Program, ProgramRoom
+    >>> p = Program(rooms=(ProgramRoom("a", 6.0), ProgramRoom("b", 6.0)), outline_m=(4.0, 3.0))
+    >>> lay = Layout(p, (4.2, 3.0), (PlacedRoom("a", "room", 0, ((0, 0, 2.1, 3),), 6.0),
+    ...                              PlacedRoom("b", "room", 0, ((2.1, 0, 4.2, 3),), 6.0)))
+    >>> [r.parts for r in fit_outline(lay, (4.0, 3.0)).rooms]
+    [((0.0, 0.0, 2.0, 3.0),), ((2.0, 0.0, 4.0, 3.0),)]
+    """
+    W, H = layout.outline_m
+    W1, H1 = float(outline_m[0]), float(outline_m[1])
+    if not (np.isfinite(W1) and np.isfinite(H1) and W1 > 0 and H1 > 0):
+        raise ValueError(f"expected an outline of two positive lengths in metres, got {outline_m!r}")
+    if abs(W1 - W) <= 1e-9 and abs(H1 - H) <= 1e-9:
+        return layout
+    sx, sy = W1 / W, H1 / H
+    # whole micrometres, so that rooms that shared a line still share it exactly
+    rooms = tuple(replace(r, parts=tuple((round(x0 * sx, 6), round(y0 * sy, 6), round(x1 * sx, 6), round(y1 * sy, 6))
+                                         for x0, y0, x1, y1 in r.parts)) for r in layout.rooms)
+    return replace(layout, outline_m=(W1, H1), rooms=rooms)
+
+
+def recast(result: LayoutResult, keep_outline: bool = False, outline_m: Optional[tuple[float, float]] = None,
+           time_limit_s: float = 10.0, cancel: Optional[threading.Event] = None,
+           progress: Optional[Callable[[float, str], None]] = None) -> LayoutResult:
+    """Cast a result's arrangement again (§6), keeping the outline or letting the outer walls move.
+
+    Nothing is laid out or optimized again: the rooms keep the arrangement of
+    :func:`cast_input` (a moved wall, a swap, the room placement), and only the casting runs.
+    With ``keep_outline``, the arrangement is first put back onto ``outline_m`` (the outline as
+    drawn; default the program's) by :func:`fit_outline`, and the casting keeps the outer walls
+    there. The result keeps the optimization and regeneration it came from, so casting it
+    again without ``keep_outline`` gives back the layout it had.
+
+    Parameters
+    ----------
+    result : LayoutResult
+        The layout shown.
+    keep_outline : bool
+        Keep the outer walls on ``outline_m``.
+    outline_m : (float, float), optional
+        Width and depth (m) to keep; the program's outline when None.
+    time_limit_s, cancel, progress
+        As for :func:`run_pipeline`.
+    """
+    t0 = time.perf_counter()
+    layout = cast_input(result)
+    if keep_outline:
+        layout = fit_outline(layout, tuple(outline_m or layout.program.outline_m))
+    routes = _routes(layout, missing_adjacencies(layout))
+    extra = tuple((r[k], r[k + 1]) for r in routes if len(r) > 2 for k in range(len(r) - 1))
+    casting = cast_layout(layout, keep_outline=keep_outline, time_limit_s=time_limit_s, extra_doors=extra,
+                          cancel=cancel, progress=progress)
+    final = casting.layout
+    missing = tuple(missing_adjacencies(final))
+    impossible = impossible_connections(final.program) if missing else ()
+    status = casting.status if casting.status in ("time_limit", "cancelled") else result.status
+    return replace(result, layout=final, casting=casting, missing_adjacencies=missing,
+                   routes=_routes(final, missing), impossible=impossible, status=status,
+                   seconds=time.perf_counter() - t0)
+
+
 def generate_layout(program: Program, optimize: bool = True, cast: bool = True, time_limit_s: float = 10.0,
                     cancel: Optional[threading.Event] = None,
                     progress: Optional[Callable[[float, str], None]] = None, keep_outline: bool = False) -> LayoutResult:
