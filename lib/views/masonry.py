@@ -361,3 +361,169 @@ def plot_scene(values, width_px=300, height_px=170):
     prims.append(Text((min(pts[-1][0] + 24, width_px - 22), pts[-1][1]), f"{values[-1]:.3g}", "#c0392b", 11))
     prims.append(Text((width_px / 2, height_px - 8), f"iteration (0 to {len(values) - 1})", "#667085", 10))
     return prims
+
+
+# -- what holds a block, and what holds a model back (issue 16 §3) ---------------------------------
+TENSION_SHARE = 1e-3   # a point's tension counts when above this share of the model's weight
+FRICTION_LIMIT = 0.99  # friction at or above this share of μ·compression is at its limit (slides)
+
+
+@dataclass(frozen=True)
+class JointForces:
+    """One interface of a block, as the block feels it (forces on the selected block, kN)."""
+
+    other: str                 # the block on the other side
+    normal_kN: float           # net normal force, compression positive
+    friction_kN: float         # magnitude of the summed friction
+    friction_use: float        # |summed friction| / (μ · summed compression f_n+): 1 = about to slide
+    tension_kN: float          # total tension its force points need
+    tension_points: tuple      # force points (m) that need tension
+    force_kN: tuple            # the whole force of the joint on this block
+    point: object              # centre of its normal forces (m), or None
+
+
+@dataclass(frozen=True)
+class BlockForces:
+    """Every joint of a block and how its forces balance the block's weight."""
+
+    block: str
+    weight_kN: float
+    joints: tuple              # JointForces, largest normal force first
+    cable_kN: tuple            # summed force of its cables on it (kN)
+    residual_kN: tuple         # weight + joints + cables: zero in equilibrium
+    residual_moment_kNm: tuple  # their moment about the block's centroid: zero in equilibrium
+
+
+def _point_forces(f):
+    n = np.array(f.normal)
+    u, v = (np.array(t) for t in f.tangents) if f.tangents else (np.zeros(3), np.zeros(3))
+    fn = np.array(f.normal_kN)
+    ft = np.array(f.friction_kN).reshape(-1, 2)
+    return np.array(f.points), fn[:, None] * n + ft[:, :1] * u + ft[:, 1:] * v
+
+
+def _friction_use(f, friction):
+    """The joint's friction against what its compression allows (μ Σ f_n+), as a whole.
+
+    Per point the QP's split of friction is not unique (a lightly pressed point may sit at its
+    own limit while the joint is far from sliding), so the joint is judged on its sums.
+    """
+    _, F = _point_forces(f)
+    n = np.array(f.normal)
+    tangential = F.sum(0) - (F.sum(0) @ n) * n
+    comp = float(np.sum(np.array(f.normal_kN) + np.array(f.tension_kN)))
+    return float(np.linalg.norm(tangential) / (friction * comp)) if comp > 1e-12 else 0.0
+
+
+def block_forces(analysis, block_id, friction=0.7, cable_forces=()):
+    """The joints of ``block_id`` in an analysis: what each carries and where it needs tension.
+
+    Parameters
+    ----------
+    analysis : AnalysisResult
+        An optimal analysis (forces of the equilibrium QP, Eq. 5).
+    block_id : str
+    friction : float
+        μ of the assembly (to say how near a joint is to sliding).
+    cable_forces : iterable of (point, force_kN), optional
+        Cable forces acting on this block.
+
+    Returns
+    -------
+    BlockForces
+        Forces *on* the block: an interface listed as (block, other) pushes the second block
+        along its normal, so its force on the first is the opposite.
+    """
+    k = next((i for i, b in enumerate(analysis.blocks) if b.id == block_id), None)
+    if k is None:
+        raise KeyError(f"no block {block_id!r} in the analysis")
+    blk = analysis.blocks[k]
+    c = np.array(blk.centroid)
+    weight = np.array([0.0, 0.0, -blk.weight_kN])
+    total, moment = weight.copy(), np.zeros(3)
+    tol = TENSION_SHARE * max(analysis.total_weight_kN, 1e-9)
+    joints = []
+    for f in analysis.interfaces:
+        if block_id not in f.blocks:
+            continue
+        sign = 1.0 if f.blocks[1] == block_id else -1.0
+        P, F = _point_forces(f)
+        F = sign * F
+        total += F.sum(0)
+        moment += np.cross(P - c, F).sum(0)
+        fn = np.array(f.normal_kN)
+        t = np.array(f.tension_kN)
+        friction_vec = F.sum(0) - sign * fn.sum() * np.array(f.normal)
+        joints.append(JointForces(f.blocks[0] if sign > 0 else f.blocks[1], float(fn.sum()),
+                                  float(np.linalg.norm(friction_vec)), _friction_use(f, friction),
+                                  float(t.sum()), tuple(p for p, x in zip(f.points, t) if x > tol),
+                                  tuple(map(float, F.sum(0))), f.resultant_point))
+    cab = np.zeros(3)
+    for point, force in cable_forces:
+        cab += np.array(force)
+        moment += np.cross(np.array(point) - c, np.array(force))
+    total += cab
+    joints.sort(key=lambda j: -abs(j.normal_kN))
+    return BlockForces(block_id, blk.weight_kN, tuple(joints), tuple(map(float, cab)), tuple(map(float, total)),
+                       tuple(map(float, moment)))
+
+
+@dataclass(frozen=True)
+class HoldingBack:
+    """What keeps an infeasible model from standing: the joints that need tension, worst first,
+    the blocks they join, and the joints at their friction limit."""
+
+    joints: tuple              # ((block a, block b), tension kN), largest first
+    blocks: tuple              # the free blocks of those joints, in the joints' order
+    sliding: tuple             # (block a, block b) of joints whose friction is at its limit
+
+
+def holding_back(analysis, friction=0.7, most=6):
+    """The joints and blocks that hold an analysed model back (empty when it stands).
+
+    A joint holds it back when the equilibrium QP (which pays 10⁶ for a kN of tension against 1
+    for compression, §3.3) still puts tension on it: no tension-free equilibrium was found
+    there. ``most`` bounds the list; joints with under 1 % of the largest tension are left out.
+    """
+    if analysis is None or analysis.feasible or not analysis.interfaces:
+        return HoldingBack((), (), ())
+    support = {b.id for b in analysis.blocks if b.support}
+    tol = TENSION_SHARE * max(analysis.total_weight_kN, 1e-9)
+    ranked = sorted(((f.blocks, float(sum(f.tension_kN))) for f in analysis.interfaces), key=lambda t: -t[1])
+    top = ranked[0][1] if ranked else 0.0
+    joints = tuple((b, t) for b, t in ranked if t > max(tol, 0.01 * top))[:most]
+    blocks = []
+    for (a, b), _ in joints:
+        for x in (a, b):
+            if x not in support and x not in blocks:
+                blocks.append(x)
+    sliding = []
+    for f in analysis.interfaces:
+        if f.tangents and _friction_use(f, friction) >= FRICTION_LIMIT:
+            sliding.append(f.blocks)
+    return HoldingBack(joints, tuple(blocks), tuple(sliding[:most]))
+
+
+def describe_holding_back(h: HoldingBack) -> str:
+    """One sentence naming what holds the model back ("" when nothing does)."""
+    if not h.joints:
+        return ""
+    joints = ", ".join(f"{a}–{b} ({t:.3g} kN)" for (a, b), t in h.joints)
+    text = f"Needs tension at {joints}; blocks {', '.join(h.blocks)}"
+    if h.sliding:
+        text += "; at the friction limit: " + ", ".join(f"{a}–{b}" for a, b in h.sliding)
+    return text
+
+
+def describe_block(bf: BlockForces) -> list:
+    """Lines for a selected block: each joint's normal force, friction and tension, then the balance."""
+    lines = [f"{bf.block}: weight {bf.weight_kN:.3g} kN, {len(bf.joints)} joint{'s' if len(bf.joints) != 1 else ''}"]
+    for j in bf.joints:
+        state = "compression" if j.normal_kN >= 0 else "tension"
+        tension = (f", needs {j.tension_kN:.3g} kN of tension at {len(j.tension_points)} "
+                   f"point{'s' if len(j.tension_points) != 1 else ''}" if j.tension_points else "")
+        slide = " (at its limit: slides)" if j.friction_use >= FRICTION_LIMIT else ""
+        lines.append(f"with {j.other}: normal {abs(j.normal_kN):.3g} kN {state}, friction {j.friction_kN:.3g} kN "
+                     f"= {j.friction_use:.0%} of μN{slide}{tension}")
+    lines.append(f"forces balance the weight to {np.linalg.norm(bf.residual_kN):.2g} kN")
+    return lines

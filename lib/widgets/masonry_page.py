@@ -42,7 +42,8 @@ from lib.solvers.masonry.make import MAKERS, make, still_generated
 from lib.solvers.masonry.gradient import analyze_and_gradient
 from lib.views.draw import draw_on_canvas, to_png, to_svg
 from lib.views.masonry import (CONSTRAINT_COLOURS, CONSTRAINTS, GRADIENT_COLOUR, PIXELS, Analysed, MasonryView,
-                               pick, plot_scene, plot_values, scene)
+                               block_forces, describe_block, describe_holding_back, holding_back, pick, plot_scene,
+                               plot_values, scene)
 from lib.widgets.page import Page
 
 EXAMPLES_DIR = pathlib.Path(__file__).resolve().parents[2] / "examples" / "assemblies"
@@ -767,11 +768,39 @@ def _info_html(s: MasonryState) -> str:
         running = f"<br><i>{s.running.lower()} running… iteration {len(s.live)}: y = {s.live[-1]:.4g}</i>"
     elif s.running:
         running = f"<br><i>{s.running.lower()} running…</i>"
+    held = describe_holding_back(holding_back(r, a.friction)) if r.feasibility_status == "optimal" else ""
+    held = f"<br><span class='archistat-masonry-held' style='color:#c0392b'>{html.escape(held)}</span>" if held else ""
     return (f"<div class='archistat-masonry-info'>{head}: {verdict}<br>"
             f"infeasibility {metric} = <b class='archistat-masonry-y'>{r.value(s.metric):.4g}</b><br>"
             f"max tension: {r.max_tension_kN:.3g} kN · least tension (LP): {least} kN<br>"
             f"weight now: {weight:.4g} kN{before}<br>{len(r.interfaces)} contact faces, analysed in "
-            f"{r.seconds:.2f} s{running}</div>")
+            f"{r.seconds:.2f} s{running}{held}{_selected_html(s)}</div>")
+
+
+def _selected_html(s: MasonryState) -> str:
+    """The selected block's joints: the force each carries and where it would need tension."""
+    bid, r = s.view.selection, s.analysis
+    if bid is None or r is None or r.status != "optimal":
+        return ""
+    try:
+        bf = block_forces(r, bid, s.assembly.friction)
+    except KeyError:
+        return ""
+    lines = describe_block(bf)
+    if any(bid in (c.start.block, c.end.block) for c in s.assembly.cables):
+        # the analysis reports cable forces as a whole, not per cable: what the joints leave is theirs
+        lines[-1] = f"its cables carry the rest: {float(np.linalg.norm(bf.residual_kN)):.3g} kN"
+    rows = "".join(f"<li>{html.escape(x)}</li>" for x in lines[1:])
+    return (f"<div class='archistat-masonry-joints' style='font-size:12px;margin-top:4px'>"
+            f"<b>{html.escape(lines[0])}</b><ul style='margin:2px 0 0 14px;padding:0'>{rows}</ul></div>")
+    try:
+        bf = block_forces(r, bid, s.assembly.friction)
+    except KeyError:
+        return ""
+    lines = describe_block(bf)
+    if any(bid in (c.start.block, c.end.block) for c in s.assembly.cables):
+        # the analysis reports cable forces as a whole, not per cable: what the joints leave is theirs
+        lines[-1] = f"its cables carry the rest: {float(np.linalg.norm(bf.residual_kN)):.3g} kN"
 
 
 def _legend(view: MasonryView) -> str:

@@ -322,3 +322,20 @@ def test_replacing_the_document_is_one_undoable_step(page):
     page.wait_idle()
     assert page.document() is first and page.state.analysis.infeasibility == y_first
     assert page.undo_button.disabled
+
+
+def test_selected_block_lists_its_joints_and_an_infeasible_model_names_what_holds_it_back(page):
+    """Issue 16 §3: a click on a voussoir of the thin arch lists its two joints with normal force,
+    friction and the tension the crown joint would need; the info names the joints at fault."""
+    import html
+    from lib.solvers.masonry.make import make
+    page.set_document(make("arch", {"voussoirs": 12, "thickness_ratio": 0.09}))
+    page.wait_idle()
+    info = html.unescape(page.info.value)
+    assert "Needs tension at" in info and "v5–v6" in info
+    x, y = _block_pixel(page, "v5")
+    _click(page, x, y)
+    info = html.unescape(page.info.value)
+    assert "archistat-masonry-joints" in info
+    assert "with v4: normal" in info and "with v6: normal" in info and "of tension at" in info
+    assert "balance the weight" in info

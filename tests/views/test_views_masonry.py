@@ -140,3 +140,49 @@ def test_plot_scene_labels_the_last_value():
     texts = [p.text for p in plot_scene((27.0, 7.09, 0.151)) if hasattr(p, "text")]
     assert "0.151" in texts and "27" in texts
     assert [p.text for p in plot_scene(()) if hasattr(p, "text")] == ["no result yet"]
+
+
+def test_selected_voussoir_joints_balance_its_weight_in_force_and_moment():
+    """Issue 16 §3, statics: on the 12-voussoir arch every voussoir's joint forces (normal and
+    friction, as listed for the selection) balance its weight in force and in moment, and a
+    standing arch needs no tension anywhere."""
+    import numpy as np
+    from lib.solvers.masonry import analyze
+    from lib.solvers.masonry.make import make
+    from lib.views.masonry import block_forces, describe_block, holding_back
+    a = make("arch", {"voussoirs": 12, "thickness_ratio": 0.15})
+    r = analyze(a)
+    for k in range(12):
+        bf = block_forces(r, f"v{k}", a.friction)
+        assert len(bf.joints) == 2
+        assert np.linalg.norm(bf.residual_kN) < 1e-6 * bf.weight_kN
+        assert np.linalg.norm(bf.residual_moment_kNm) < 1e-6 * bf.weight_kN * 5.0
+        assert all(j.normal_kN > 0 and not j.tension_points and j.friction_use < 1 for j in bf.joints)
+        # vertical equilibrium by hand: the z-components of the joint forces carry the weight
+        assert sum(j.force_kN[2] for j in bf.joints) == pytest.approx(bf.weight_kN, rel=1e-9)
+    # the springing: its joint with the ground takes half the arch's weight vertically
+    v0 = block_forces(r, "v0", a.friction)
+    ground = next(j for j in v0.joints if j.other == "ground")
+    assert ground.force_kN[2] == pytest.approx(6 * v0.weight_kN, rel=1e-6)
+    assert holding_back(r, a.friction).joints == ()
+    assert "balance the weight" in describe_block(v0)[-1]
+
+
+def test_thin_arch_names_the_joints_and_blocks_that_hold_it_back():
+    """At t/R = 0.09 the 12-voussoir arch cannot stand: the hinges of its collapse (crown,
+    haunches, springings) need tension; the joints are named with it, symmetric pairs alike."""
+    from lib.solvers.masonry import analyze
+    from lib.solvers.masonry.make import make
+    from lib.views.masonry import block_forces, describe_holding_back, holding_back
+    a = make("arch", {"voussoirs": 12, "thickness_ratio": 0.09})
+    r = analyze(a)
+    h = holding_back(r, a.friction)
+    names = {frozenset(j) for j, _ in h.joints}
+    assert frozenset(("v5", "v6")) in names                      # the crown joint
+    assert {frozenset(("v1", "v2")), frozenset(("v9", "v10"))} <= names   # the haunches, both sides
+    t = dict((frozenset(j), x) for j, x in h.joints)
+    assert t[frozenset(("v1", "v2"))] == pytest.approx(t[frozenset(("v9", "v10"))], rel=1e-4)
+    assert "v5–v6" in describe_holding_back(h)
+    crown = block_forces(r, "v5", a.friction)
+    j = next(j for j in crown.joints if j.other == "v6")
+    assert j.tension_kN > 0.1 and j.tension_points

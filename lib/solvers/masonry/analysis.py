@@ -28,6 +28,7 @@ class InterfaceResult:
     friction_kN: tuple       # (f_u, f_v) per point
     resultant_kN: tuple      # total force on blocks[1]
     resultant_point: tuple | None  # centre of the normal forces, m (None if they cancel)
+    tangents: tuple = ()     # (u, v): the unit directions of friction_kN's two components
 
     def to_dict(self):
         return {"blocks": list(self.blocks), "points": [list(p) for p in self.points], "normal": list(self.normal),
@@ -258,7 +259,8 @@ def summarize(assembly, sys_, x, status, t0, least=None, cancel=None, time_limit
         rp = tuple(map(float, (fn[:, None] * P).sum(0) / fn.sum())) if abs(fn.sum()) > 1e-12 * sys_.total_weight else None
         ifs.append(InterfaceResult((sys_.shapes[f.a].id, sys_.shapes[f.b].id), tuple(tuple(map(float, p)) for p in P),
                                    tuple(map(float, n)), tuple(map(float, fn)), tuple(map(float, xs[:, FN_MINUS])),
-                                   tuple((float(a), float(b)) for a, b in xs[:, FU:FV + 1]), tuple(map(float, R)), rp))
+                                   tuple((float(a), float(b)) for a, b in xs[:, FU:FV + 1]), tuple(map(float, R)), rp,
+                                   (tuple(map(float, u)), tuple(map(float, v)))))
     tmax = float(x[FN_MINUS:sys_.n_point_vars:4].max()) if sys_.n_point_vars else 0.0
     return AnalysisResult(bool(feasible), float(y), tmax, tuple(ifs), blocks, status, time.perf_counter() - t0,
                           least, tension_energy(sys_, x), sys_.total_weight, lstat)
