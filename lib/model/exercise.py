@@ -141,8 +141,9 @@ def _tool_document(tool: str):
 
     def read(value: Any, path: str):
         if isinstance(value, dict) and isinstance(value.get("type"), str) and value["type"] not in (kind, "precast-layout"):
-            raise DocumentError(f"{path}.type", f"a {tool} exercise starts from a {kind} document, "
-                                f"got a {value['type'][:40]!r} document")
+            other = value["type"][:40]
+            raise DocumentError(f"{path}.type", f"a {tool} exercise starts from a {kind} document, got "
+                                f"{'an' if other[:1] in 'aeiou' else 'a'} {other} document")
         return sub_document(cls.from_dict)(value, path)
     return read
 

@@ -72,6 +72,7 @@ def main(argv=None) -> int:
             if not d.is_dir():
                 raise ValueError(f"{args.class_dir} is not a folder")
             html_path = Path(args.output)
+            html_path.parent.mkdir(parents=True, exist_ok=True)
             csv_path = html_path.with_name("grades.csv")
             from .gallery import load_class
             entries = load_class(d)

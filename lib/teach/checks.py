@@ -208,8 +208,9 @@ def submitted_document(exercise: Exercise, submission):
             raise MismatchError(f"the project holds no {kind} for this {tool} exercise")
         submission = part
     if not isinstance(submission, cls):
+        from lib.model import document_type
         try:
-            other = _a(f"{TOOL_DOCUMENT_TYPES[tool_of(submission)]} document")
+            other = _a(f"{document_type(submission)} document")
         except ValueError:
             other = _a(type(submission).__name__)
         raise MismatchError(f"exercise {exercise.id!r} is a {tool} exercise and needs {_a(kind)} document, got {other}")

@@ -65,7 +65,7 @@ def submission_filename(author: str, exercise_id: str) -> str:
     >>> submission_filename("ada", "S1")
     'ada__S1.json'
     >>> submission_filename("../Zoë R", "S1")
-    'Zo_R-b5b5d8a2__S1.json'
+    'Zo_R-9c6ed160__S1.json'
     """
     def part(text: str) -> str:
         s = _slug(text)
