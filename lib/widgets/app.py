@@ -19,6 +19,7 @@ next message replaces its last one. The line sits right under the header, in vie
 from __future__ import annotations
 
 import base64
+import contextlib
 import html
 import importlib
 import json
@@ -32,7 +33,7 @@ from typing import Callable, Optional
 
 import ipywidgets as W
 
-from lib.model import DocumentError, Project, document_type, load_document, parse_json
+from lib.model import DocumentError, Exercise, Project, Submission, document_type, load_document, parse_json
 from lib.widgets.page import BackgroundRunner, Page, guard, plain_message, take_upload
 from lib.widgets.storage import ProjectStorage
 
@@ -218,6 +219,7 @@ class App:
         self._shown_doc: list = [None] * n               # that entry's document as opened
         self._edited: list[bool] = [False] * n           # an edit made the tab differ from it
         self.teach = None                                # the exercise panel, built on first use
+        self.replacing: set[int] = set()                 # tabs whose document is being replaced
         self._building: Optional[int] = None
         self._started = False
         self.build_seconds: dict[str, float] = {}
@@ -460,11 +462,12 @@ class App:
         i = self.index_for(kind)
         page = self.page(i)
         before = page.document()
-        page.set_document(doc)  # raises with a message and changes nothing if refused
+        with self._replacing(i):
+            page.set_document(doc)  # raises with a message and changes nothing if refused
         self._select(i)
-        self._opened(i, None)
+        note = self._opened(i, None)
         self.status(f"Opened {source or kind}" + (f" in the {page.title} tab" if len(self.tools) > 1 else "")
-                    + self.way_back(i, before), index=i)
+                    + self.way_back(i, before) + note, index=i)
         self._page_changed(i)
         return page
 
@@ -501,11 +504,13 @@ class App:
             before = page.project_parts()
             documents_before[i] = page.document()
             try:
-                page.set_project_parts(sub)
+                with self._replacing(i):
+                    page.set_project_parts(sub)
             except Exception as exc:
                 for j, old in reversed(done):
                     try:
-                        self.page(j).set_project_parts(old)
+                        with self._replacing(j):
+                            self.page(j).set_project_parts(old)
                     except Exception:
                         log.exception("putting back the %s tab failed", self.tools[j].title)
                 why = (plain_document_error(exc, None) if isinstance(exc, DocumentError) else plain_message(exc))
@@ -515,8 +520,7 @@ class App:
         titles = [self.tools[i].title for i, _ in targets]
         backs = {}
         for i, sub in targets:
-            self._opened(i, None)
-            backs[i] = self.way_back(i, documents_before[i])
+            backs[i] = self.way_back(i, documents_before[i]) + self._opened(i, None)
             self.status(f"Opened {', '.join(sorted(sub))} from {source}{backs[i]}", index=i)
             self._page_changed(i)
         active = self.active_index
@@ -541,6 +545,11 @@ class App:
         except DocumentError as exc:
             raise ValueError(f"{name} is not a document Archistat can open: {plain_document_error(exc, data)}; "
                              "nothing was changed") from None
+        if isinstance(doc, Exercise):          # a teacher's exercise file: opened as an exercise
+            self.teach_panel().open_exercise(doc, None, name)
+            return
+        if isinstance(doc, Submission):        # a student's submission: its document, in its tab
+            doc = doc.document
         try:
             self.open_document(doc, name)
         except DocumentError as exc:
@@ -571,9 +580,10 @@ class App:
         if doc is None:
             raise ValueError(f"the {page.title} tab has no new document")
         before = page.document()
-        page.set_document(doc)
-        self._opened(i, None)
-        self.status(f"New {document_type(doc)}{self.way_back(i, before)}", index=i)
+        with self._replacing(i):
+            page.set_document(doc)
+        note = self._opened(i, None)
+        self.status(f"New {document_type(doc)}{self.way_back(i, before)}{note}", index=i)
         self._page_changed(i)
 
     # ---- examples --------------------------------------------------------------------------------
@@ -594,9 +604,15 @@ class App:
         self._sync_examples(force=True)
 
     def _exercise_options(self) -> list:
-        """The menu's "Exercises" group (``lib.teach``'s shipped exercises), and its teacher's entries."""
-        teach = getattr(self, "teach", None)
-        return teach.menu_options() if teach is not None else []
+        """The menu's "Exercises" group: the shipped exercises, Make an exercise, the class gallery."""
+        if not any(t.teach for t in self.tools):
+            return []
+        from lib.widgets.exercise_panel import exercise_menu
+        try:
+            return exercise_menu()
+        except Exception:
+            log.exception("listing the exercises failed")
+            return []
 
     def _sync_examples(self, force: bool = False) -> None:
         """Show in the menu what the active tab shows (an example, an exercise, or nothing)."""
@@ -619,14 +635,43 @@ class App:
         finally:
             self._resetting = False
 
-    def _opened(self, i: int, value) -> None:
-        """Tab ``i`` now shows menu entry ``value`` (an example or exercise), or a file (None)."""
+    def _opened(self, i: int, value) -> str:
+        """Tab ``i`` now shows menu entry ``value`` (an example or exercise), or a file (None).
+
+        Returns words for the message when this ends or keeps an exercise open in the tab."""
         self._shown[i] = value
         self._edited[i] = False
         page = self._pages[i]
         self._shown_doc[i] = page.document() if (value is not None and page is not None) else None
         if i == self.active_index:
             self._sync_examples()
+        if self.teach is not None and self.teach.tab == i and (value is None or value[0] != "exercise"):
+            return self.teach.replaced(i)
+        return ""
+
+    @contextlib.contextmanager
+    def _replacing(self, i: int):
+        """While a document replaces tab ``i``'s, its change notices are no edits (an exercise
+        refuses edits of locked parts, not the opening of another document)."""
+        self.replacing.add(i)
+        try:
+            yield
+        finally:
+            self.replacing.discard(i)
+
+    def teach_panel(self):
+        """The exercise panel, built the first time an exercise or a teacher's entry is used."""
+        if self.teach is None:
+            from lib.widgets.exercise_panel import ExercisePanel
+            self.teach = ExercisePanel(self)
+        return self.teach
+
+    def show_teach(self, panel) -> None:
+        """Put the panel between the message line and the tabs (once); it floats over the tab bar."""
+        if panel.widget not in self.widget.children:
+            children = list(self.widget.children)
+            children.insert(children.index(self.tabs), panel.widget)
+            self.widget.children = tuple(children)
 
     def _track_edit(self, i: int) -> None:
         """After a change in tab ``i``: is its example still as opened (undo may bring it back)?"""
@@ -683,12 +728,13 @@ class App:
         page = self.page(i)
         before = page.document()
         try:
-            page.set_document(doc)
+            with self._replacing(i):
+                page.set_document(doc)
         except DocumentError as exc:
             raise ValueError(plain_document_error(exc, data)) from None
         self._select(i)
-        self._opened(i, (i, path))
-        self.status(f"Opened example {name}{self.way_back(i, before)}", index=i)
+        note = self._opened(i, (i, path))
+        self.status(f"Opened example {name}{self.way_back(i, before)}{note}", index=i)
         self._page_changed(i)
 
     # ---- autosave --------------------------------------------------------------------------------
@@ -699,6 +745,12 @@ class App:
     def _page_changed(self, i: int) -> None:
         if self._pages[i] is None:
             return
+        if self.teach is not None:     # refuses an edit of a locked part, or checks the edit
+            try:
+                self.teach.document_changed(i)
+            except Exception as exc:
+                log.exception("exercise check failed")
+                self.error(f"Checking the exercise failed: {plain_message(exc)}", index=i)
         self._track_edit(i)
         self._autosave(self._pages[i], edited=True)
 

@@ -394,7 +394,11 @@ class Page(BuiltOnUse):
             return False
 
     def undo(self) -> None:
-        """Go back one step (every tab overrides this; the base has nothing to undo)."""
+        """Go back one step: the page's ``editor``'s undo when it has one (a tab with its own
+        undo overrides this)."""
+        editor = getattr(self, "editor", None)
+        if editor is not None and hasattr(editor, "undo"):
+            editor.undo()
 
     # -- helpers ------------------------------------------------------------------------------
     def status(self, message: str) -> None:
