@@ -667,7 +667,9 @@ class PlanView:
     red: frozenset = frozenset()        # marked during a drag (a stair turning too wide)
     flash: frozenset = frozenset()      # just adjusted by the consistency check
     note: str = ""                      # what the consistency check changed last, in words
-    panel: str = "element"              # the side panel shown: element, rules, materials, stabilize, fe
+    panel: str = "element"              # the side panel shown: element, rules, materials, stabilize, fe, load
+    explained: Optional[str] = None     # grid id of the element whose load is explained (clicked)
+    hover_side: Optional[str] = None    # the side of ``hover`` under the pointer (a wall)
 
 
 @dataclass(frozen=True)
@@ -869,19 +871,61 @@ def fe_ratios(fe, level: int) -> dict[str, float]:
     return out
 
 
+PLAN_WALL_WORDS = "wall of the plan (bears load only under a wall beam)"
+
+
 def legend(view: PlanView, result: Optional[PlanResult] = None) -> list[tuple[str, str, str]]:
-    """(colour, shape "line" | "dot" | "box", words) of what the colouring shown means."""
+    """(colour, shape "line" | "dot" | "box", words) of what the colouring shown means; the plan's
+    own dark wall lines always have their entry (they show where no wall beam runs over them)."""
+    wall = [(WALL, "line", PLAN_WALL_WORDS)]
     if view.colour == "utilisation":
         return [(utilisation_colour(0.0), "box", "ω/Ω = 0 (load ω over capacity Ω)"),
                 (utilisation_colour(0.5), "box", "0.5"), (utilisation_colour(1.0), "box", "1"),
-                (FAIL, "box", "over 1: unstable")]
+                (FAIL, "box", "over 1: unstable")] + wall
     if view.colour == "fe":
         if result is None or result.fe is None:
-            return [("#9aa3b2", "box", "run the FE check to colour by FE load / tributary load")]
+            return [("#9aa3b2", "box", "run the FE check to colour by FE load / tributary load")] + wall
         return [(fe_colour(0.5), "box", "FE/tributary ≤ 0.5"), (fe_colour(1.0), "box", "1"),
-                (fe_colour(1.25), "box", "1.25"), (fe_colour(1.6), "box", "≥ 1.6 (FE load over §4.4's)")]
+                (fe_colour(1.25), "box", "1.25"), (fe_colour(1.6), "box", "≥ 1.6 (FE load over §4.4's)")] + wall
     return [(GRID_WALL, "line", "wall beam / wall column"), (REAL_BEAM, "line", "real beam"),
-            (REAL_COL, "dot", "real column"), (FAIL, "dot", "unstable")]
+            (REAL_COL, "dot", "real column"), (FAIL, "dot", "unstable")] + wall
+
+
+def describe_wall(building: Building, result: Optional[PlanResult], view: PlanView) -> str:
+    """The plan wall under the pointer (``view.hover`` and ``view.hover_side``) in words: where it
+    is and whether it bears load, i.e. whether wall beams of the grid shown run on it (§4.3: a
+    room side is a load-bearing wall only where the same wall stands on every level)."""
+    ident, side = view.hover, view.hover_side
+    if ident is None or side is None:
+        return ""
+    r = element_rect(building, min(view.level, len(building.levels) - 1), ident)
+    if r is None:
+        return ""
+    (ax, ay), (bx, by) = side_segment(r, side)
+    owner = "the boundary" if ident == "boundary" else f"{KIND_WORDS.get(_kind_of(building, ident), 'element')} {ident}"
+    where = (f"y = {_m(ay)} m, x {_m(ax)}–{_m(bx)} m" if ay == by else f"x = {_m(ax)} m, y {_m(ay)}–{_m(by)} m")
+    text = f"Wall: the {side} side of {owner} ({where})"
+    grid, _ = shown_grid(result, view)
+    if grid is None:
+        return text
+    on = [bm for bm in grid.beams if bm.kind == "wall" and _on_line(bm, ax, ay, bx, by)]
+    if on:
+        length = sum(bm.length_m for bm in on)
+        return (text + f": load-bearing, {len(on)} wall beam{'s' if len(on) != 1 else ''} ({_m(length)} m) on it "
+                "— hover one for its load, click it for where the load comes from")
+    if _kind_of(building, ident) == "rooms":
+        return (text + ": a partition — it does not stand on every level, so it carries no load and the grid "
+                "has no wall beam on it (§4.3)")
+    return text + ": no wall beam runs on it in this grid"
+
+
+def _on_line(bm, ax, ay, bx, by) -> bool:
+    """Whether grid beam ``bm`` lies on the segment (ax, ay)–(bx, by) (axis-aligned), overlapping it."""
+    if ay == by:
+        return (abs(bm.y0 - ay) < 1e-6 and abs(bm.y1 - ay) < 1e-6
+                and min(bm.x1, bx) - max(bm.x0, ax) > 1e-6)
+    return (abs(bm.x0 - ax) < 1e-6 and abs(bm.x1 - ax) < 1e-6
+            and min(bm.y1, by) - max(bm.y0, ay) > 1e-6)
 
 
 def _member_colour(view: PlanView, kind: str, ok: bool, load, cap, ratio, is_wall: bool) -> str:
@@ -938,6 +982,7 @@ def overlay_prims(building: Building, result: Optional[PlanResult], view: PlanVi
     for col, w, cap, ok in zip(grid.columns, a.column_load_kN, a.column_capacity_kN, a.column_feasible):
         colour = _member_colour(view, "column", ok, w, cap, ratios.get(col.id), col.is_wall)
         out.append(Circle((col.x, col.y), 4.0 if col.is_wall else 6.0, fill=colour))
+    out += explain_prims(explanation(result, view), grid, view)
     if view.target is not None:
         kind, i = view.target
         if kind == "column" and i < len(grid.columns):
@@ -1034,6 +1079,150 @@ def grid_target(result: Optional[PlanResult], view: PlanView, x_m: float, y_m: f
     return None if best is None else (best[1], best[2])
 
 
+# ---- the load of one element explained (§4.4–4.5) ---------------------------------------------------
+EXPLAIN_SLAB = "#2f7fd0"
+EXPLAIN_ABOVE = "#c026d3"
+EXPLAIN_BEAM = "#d97706"
+EXPLAIN_PATH = "#1a7f37"
+SOURCE_WORDS = {"wall_beam": "wall", "wall_column": "wall column", "real_column": "column", "wall": "walls"}
+
+
+def explanation(result: Optional[PlanResult], view: PlanView) -> Optional[dict]:
+    """:func:`lib.solvers.structural.explain.explain_grid` of the element ``view.explained`` on the
+    grids drawn (the level and stage shown), or None when nothing is explained or it is gone."""
+    if result is None or view.explained is None:
+        return None
+    source = result.optimized if result.optimized is not None else result.check
+    if source is None:
+        return None
+    from lib.solvers.structural.analysis import level_c_col
+    from lib.solvers.structural.explain import ExplainError, explain_grid
+    b = source.building
+    n = len(source.levels)
+    if view.level >= n:
+        return None
+    shown = [shown_grid(result, replace(view, level=k)) for k in range(n)]
+    if any(g is None for g, _ in shown):
+        return None
+    try:
+        exp = explain_grid([g for g, _ in shown], [a for _, a in shown], [lv.id for lv in b.levels], view.level,
+                           view.explained, b.materials, level_c_col(b, view.level))
+    except ExplainError:
+        return None
+    shown_kN = rounded_to_total([p["kN"] for p in exp["parts"]], 1, exp["load_kN"])
+    for p, text in zip(exp["parts"], shown_kN):
+        p["kN_shown"] = text
+    exp["load_shown"] = f"{round(exp['load_kN'] * 10) / 10:.1f}"       # the total the parts were fitted to
+    return exp
+
+
+def rounded_to_total(values, digits: int = 1, total: Optional[float] = None) -> list[str]:
+    """``values`` written with ``digits`` decimals so that the written numbers add up to their
+    written total (largest remainders get the last unit), as a table of parts must.
+
+    Examples
+    --------
+    >>> rounded_to_total([156.25, 312.5])      # 156.2 + 312.5 would be 468.7 beside 468.8
+    ['156.3', '312.5']
+    """
+    scale = 10 ** digits
+    total = round((sum(values) if total is None else total) * scale)
+    floors = [math.floor(v * scale + 1e-9) for v in values]
+    rest = total - sum(floors)
+    order = sorted(range(len(values)), key=lambda k: -(values[k] * scale - floors[k]))
+    for k in order[:max(rest, 0)]:
+        floors[k] += 1
+    return [f"{n / scale:.{digits}f}" for n in floors]
+
+
+def part_source(part: dict) -> str:
+    """Where a part of a load comes from: ``"slab s3"``, ``"real beam b5"``, ``"L1: wall b12"``."""
+    if part["kind"] == "slab":
+        return f"slab {part['from']}"
+    if part["kind"] == "beam":
+        return f"real beam {part['from']}"
+    level, _, ident = part["from"].partition(":")
+    what = SOURCE_WORDS.get(part.get("source_kind"), "walls")
+    return f"{level}: {what} {ident}" if ident else part["from"]
+
+
+def part_label(part: dict) -> str:
+    """A part of a load in words: ``"slab s3: 12.5 m², 312.5 kN"``, ``"from L1: wall b12, 34.2 kN"``."""
+    kN = part.get("kN_shown", f"{part['kN']:.1f}")
+    if part["kind"] == "slab":
+        return f"slab {part['from']}: {part['area_m2']:.2f} m², {kN} kN"
+    if part["kind"] == "beam":
+        return f"real beam {part['from']}: {kN} kN"
+    return f"from {part_source(part)}, {kN} kN"
+
+
+def _poly_centroid(points):
+    a = cx = cy = 0.0
+    for (x0, y0), (x1, y1) in zip(points, points[1:] + points[:1]):
+        cr = x0 * y1 - x1 * y0
+        a += cr
+        cx += (x0 + x1) * cr
+        cy += (y0 + y1) * cr
+    if abs(a) < 1e-12:
+        return (sum(p[0] for p in points) / len(points), sum(p[1] for p in points) / len(points)), 0.0
+    return (cx / (3 * a), cy / (3 * a)), abs(a) / 2
+
+
+def _geometry_prims(at, colour: str, width_px: float, dash: bool = False) -> list[Prim]:
+    if at is None:
+        return []
+    if len(at) == 2:
+        return [Circle(tuple(at), 9.0, stroke=colour, width_px=3.0)]
+    return [Poly(((at[0], at[1]), (at[2], at[3])), stroke=colour, width_px=width_px, closed=False, dash=dash,
+                 alpha=0.8)]
+
+
+def _mid(at):
+    return tuple(at) if len(at) == 2 else ((at[0] + at[2]) / 2, (at[1] + at[3]) / 2)
+
+
+def explain_prims(exp: Optional[dict], grid, view: PlanView) -> list[Prim]:
+    """The explained element on the plan: the slab areas it carries shaded with their m² and kN,
+    the members that bring it load from above (dashed, named) or through beams, its path down."""
+    if exp is None or grid is None:
+        return []
+    out: list[Prim] = []
+    labels: list[Prim] = []
+    for part in exp["parts"]:
+        if part["kind"] in ("slab", "beam"):
+            shapes = part.get("shapes") or []
+            colour = EXPLAIN_SLAB if part["kind"] == "slab" else EXPLAIN_BEAM
+            for poly in shapes:
+                out.append(Poly(tuple(poly), fill=colour, stroke=colour, width_px=1.0,
+                                alpha=0.3 if part["kind"] == "slab" else 0.18))
+            if part["kind"] == "beam":
+                out += _geometry_prims(part.get("at"), EXPLAIN_BEAM, 7.0)
+                if part.get("at"):
+                    labels.append(Text(_mid(part["at"]), part_label(part), "#8a4b00", 11))
+            elif shapes:
+                best = max((_poly_centroid(list(p)) for p in shapes), key=lambda c: c[1])
+                labels.append(Text(best[0], f"{part['area_m2']:.2f} m², {part.get('kN_shown', round(part['kN'], 1))} kN",
+                                   "#1d4f8a", 11))
+        elif part.get("at"):
+            out += _geometry_prims(part["at"], EXPLAIN_ABOVE, 7.0, dash=True)
+            labels.append(Text(_mid(part["at"]), part_label(part), "#86198f", 11))
+    here = exp["level"] + ":"
+    geometry = {c.id: (c.x, c.y) for c in grid.columns}
+    geometry.update({b.id: (b.x0, b.y0, b.x1, b.y1) for b in grid.beams})
+    below = [p for p in exp["path"] if not p.startswith(here)]
+    for ident in exp["path"]:
+        if ident.startswith(here) and ident[len(here):] in geometry:
+            own = ident[len(here):] == exp["element"]
+            out += _geometry_prims(geometry[ident[len(here):]], SELECT if own else EXPLAIN_PATH, 8.0 if own else 6.0)
+    at = geometry.get(exp["element"])
+    if at is not None:
+        nxt = next((p for p in below if p != "ground"), None)
+        words = f"↓ {nxt.split(':')[0]}, then to the ground" if nxt else "↓ the ground"
+        x, y = _mid(at)
+        labels.append(Text((x, y - 0.35), words, EXPLAIN_PATH, 11))
+    return out + labels
+
+
 def describe_target(result: PlanResult, view: PlanView) -> str:
     """Load, capacity (and FE ratio) of the grid element under the pointer, in words."""
     grid, a = shown_grid(result, view)
@@ -1048,7 +1237,8 @@ def describe_target(result: PlanResult, view: PlanView) -> str:
         text = (f"Column {col.id} ({col.kind.replace('_', ' ')}) at ({col.x:g}, {col.y:g}) m: load ω = {w:.0f} kN, "
                 f"capacity Ω = {cap:.0f} kN ({100 * w / cap if cap else 0:.0f} %)")
         if beta is not None:
-            text += f", β = {beta:.2f}"
+            text += (f"; β = {beta:.2f}: the wall spreads the beam's concentrated load below it, so it takes "
+                     f"β × its plain strength on the bearing (Ω = β·A_b·C_conc, eqs. 7–8)")
         if col.id in ratios:
             text += f"; FE load {ratios[col.id]:.2f} × tributary"
         return text + ("" if a.column_feasible[i] else " — unstable")

@@ -95,9 +95,53 @@ class History:
         self.index = 0
 
 
-def _fnum(description: str, width: str = "160px") -> W.FloatText:
-    return W.FloatText(description=description, step=0.05, continuous_update=False,
-                       layout=W.Layout(width=width), style={"description_width": "72px"})
+def number_text(value: float) -> str:
+    """A number as a field shows it: ``4.5``, ``0``, ``20000`` (no float noise, no trailing zeros)."""
+    v = float(value)
+    return f"{v:.10g}" if math.isfinite(v) else str(v)
+
+
+def parse_number(text: str, what: str = "this field", lo: Optional[float] = None,
+                 hi: Optional[float] = None) -> float:
+    """The number typed in a field (a decimal comma is read as a point), or a plain refusal."""
+    try:
+        v = float(str(text).strip().replace(",", "."))
+    except ValueError:
+        raise ValueError(f"{what} needs a number, not “{str(text).strip()}”") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{what} needs a finite number, not “{str(text).strip()}”")
+    if (lo is not None and v < lo) or (hi is not None and v > hi):
+        raise ValueError(f"{what} must be between {lo:g} and {hi:g}, not {v:g}")
+    return v
+
+
+class NumberText(W.Text):
+    """A number field that the mouse wheel never changes.
+
+    ipywidgets' FloatText and BoundedFloatText are ``<input type="number">``, which Chromium steps
+    on every wheel notch while it has the focus (a width went from 11 to 11.1 under a scroll),
+    and the widget sends the stepped value as an edit. A text input ignores the wheel; the number
+    is read when the field is committed (Enter, or leaving it) and a text that is no number, or
+    is outside ``lo``–``hi``, is refused in words (:func:`parse_number`).
+    """
+
+    def __init__(self, value: float = 0.0, lo: Optional[float] = None, hi: Optional[float] = None, **kw):
+        kw.setdefault("continuous_update", False)
+        super().__init__(value=number_text(value), **kw)
+        self._lo, self._hi = lo, hi
+
+    @property
+    def number(self) -> float:
+        what = (self.description or "this field").strip()
+        return parse_number(self.value, what, self._lo, self._hi)
+
+    @number.setter
+    def number(self, value: float) -> None:
+        self.value = number_text(value)
+
+
+def _fnum(description: str, width: str = "160px") -> NumberText:
+    return NumberText(description=description, layout=W.Layout(width=width), style={"description_width": "72px"})
 
 
 class PlanEditor(BuiltOnUse):
@@ -123,10 +167,12 @@ class PlanEditor(BuiltOnUse):
         self.report_error = report_error
         self.on_change = on_change
         self.history = History()
+        self._replaced: list = []       # (before, after) of the steps that replaced the document
         self.checks: list[tuple[str, Callable, Callable]] = []
         self.analyzer: Optional[Callable[[Building], PlanResult]] = None
         self.adjuster: Optional[Callable[[Building, PlanResult], Optional[tuple]]] = None
         self.drag_check: Optional[Callable] = None
+        self.target_panel: Optional[str] = None     # the page's panel a click on a grid element shows
         self._renderers: list[Callable[[PlanState], None]] = []
         self._gesture: Optional[dict] = None
         self._pointer_px: Optional[tuple[float, float]] = None
@@ -253,7 +299,10 @@ class PlanEditor(BuiltOnUse):
         self.set_state(replace(self.state, view=replace(self.state.view, **changes)))
 
     def say(self, text: str, level: str = "info") -> None:
-        self.set_state(replace(self.state, message=self.message(level, text)))
+        view = self.state.view
+        if level == "error":        # a refusal: the last adjustment's note is not news any more
+            view = replace(view, note="", flash=frozenset())
+        self.set_state(replace(self.state, view=view, message=self.message(level, text)))
 
     def _analyze(self, building: Building, known: Optional[PlanResult] = None) -> PlanResult:
         """The analyses of ``building``: the page's analyzer (or ``known``, already computed for
@@ -280,13 +329,20 @@ class PlanEditor(BuiltOnUse):
             found = building.find(sel)
             if found is None or found[0] != level:
                 sel = None
-        return replace(view, level=level, selected=sel, hover=None, target=None, red=frozenset())
+        # an edit builds a new grid: what was explained on the old one is gone with it
+        return replace(view, level=level, selected=sel, hover=None, hover_side=None, target=None, red=frozenset(),
+                       explained=None)
 
     def set_building(self, building: Building, label: str = "Open") -> None:
-        """Replace the document (Open, New, Examples): clears undo, fits the view; what the
-        consistency check adjusts is then one undo step that says what changed."""
+        """Replace the document (Open, New, Examples, Restore, a plan sent from another tab) as
+        one undoable step: Undo brings back the plan shown before, Redo the new one again. The
+        view is fitted to the new plan (and again when Undo or Redo crosses the replacement);
+        what the consistency check adjusts is then its own undo step that says what changed."""
         building = building.validated()
-        self.history.clear()
+        old_doc = self.state.building
+        if building != old_doc:
+            self.history.push(label, old_doc, building)
+            self._replaced = [pair for pair in self._replaced[-MAX_HISTORY:]] + [(old_doc, building)]
         self._gesture = None
         old = self.state.view      # how the user looks at plans stays; what is selected goes
         view = PlanView(tool=old.tool, colour=old.colour, show_grid=old.show_grid, panel=old.panel)
@@ -323,7 +379,9 @@ class PlanEditor(BuiltOnUse):
         try:
             new = new.validated()
         except (DocumentError, ValueError) as exc:
-            self.set_state(replace(self.state, preview=None, view=replace(self.state.view, red=frozenset()),
+            # what the consistency check changed last is not news after a refusal: it goes
+            self.set_state(replace(self.state, preview=None,
+                                   view=replace(self.state.view, red=frozenset(), flash=frozenset(), note=""),
                                    message=self.message("error", V.refusal_message(label, element_id, exc, old))))
             return False
         if new == old:
@@ -348,22 +406,34 @@ class PlanEditor(BuiltOnUse):
     def undo(self) -> None:
         if not self.history.can_undo():
             return
+        step = self.history.index - 1
         label, doc = self.history.undo()
-        self._restore(doc, f"Undid: {label}")
+        self._restore(doc, f"Undid: {label}", refit=self._is_replacement(step))
 
     def redo(self) -> None:
         if not self.history.can_redo():
             return
+        step = self.history.index
         label, doc = self.history.redo()
-        self._restore(doc, f"Redid: {label}")
+        self._restore(doc, f"Redid: {label}", refit=self._is_replacement(step))
 
-    def _restore(self, doc: Building, text: str) -> None:
+    def _is_replacement(self, step: int) -> bool:
+        """Whether history step ``step`` replaced the document (Open, New, …), by identity of its
+        documents (the history drops its oldest steps, so indices alone would drift)."""
+        if not 0 <= step < len(self.history.items):
+            return False
+        _, before, after = self.history.items[step]
+        return any(b is before and a is after for b, a in self._replaced)
+
+    def _restore(self, doc: Building, text: str, refit: bool = False) -> None:
         # undo and redo never adjust: after Undo of an adjustment the plan stays as it was
         self._gesture = None
         text += self._dropped()
         self.state = PlanState(doc, self._analyze(doc),
                                self._view_for(doc, self.state.view, flash=frozenset(), note=""),
                                None, self.message("info", text))
+        if refit:       # back to (or again to) a whole other plan: show all of it
+            self.view.fit(V.scene_bounds(doc))
         self._notify()
         self.render()
 
@@ -406,7 +476,7 @@ class PlanEditor(BuiltOnUse):
         v = s.view
         g = self._gesture or {}
         keys = {"plan": (s.shown, v.level),
-                "overlay": (s.building, s.result, v.level, v.colour, v.show_grid, v.stage, v.target),
+                "overlay": (s.building, s.result, v.level, v.colour, v.show_grid, v.stage, v.target, v.explained),
                 "interaction": (s.shown, v.level, v.selected, v.hover, v.red, v.flash, g.get("line"), g.get("rubber"))}
         stale = [name for name, key in keys.items()
                  if name not in self._drawn or not all(_same(a, b) for a, b in zip(key, self._drawn[name]))]
@@ -459,8 +529,9 @@ class PlanEditor(BuiltOnUse):
             hit = V.hit_element(s.building, v.level, x, y, self._tol(), v.tool, v.selected, "pick")
             target = V.grid_target(s.result, v, x, y, self._tol())
             ident = hit.element_id if hit else None
-            if ident != v.hover or target != v.target:
-                self.update_view(hover=ident, target=target)
+            side = hit.side if hit else None
+            if ident != v.hover or target != v.target or side != v.hover_side:
+                self.update_view(hover=ident, target=target, hover_side=side)
             return
         if kind == "down":
             self._gesture = {"x": x, "y": y}
@@ -548,7 +619,10 @@ class PlanEditor(BuiltOnUse):
         g = self.view.grid_m
         if v.tool == "select":
             hit = V.hit_element(s.building, v.level, x, y, self._tol(), v.tool, v.selected, "pick")
-            self.update_view(selected=hit.element_id if hit else None)
+            changes = {"selected": hit.element_id if hit else None, "explained": self._grid_id_at(x, y)}
+            if changes["explained"] is not None and self.target_panel is not None:
+                changes["panel"] = self.target_panel
+            self.update_view(**changes)
         elif v.tool == "column":
             new, ident = V.add_column_at(s.building, v.level, x, y, g)
             self.apply(new, f"Add column {ident}", selected=ident)
@@ -561,6 +635,17 @@ class PlanEditor(BuiltOnUse):
             self.apply(new, f"Add {v.tool} {ident}", selected=ident)
         else:
             self.say(f"Drag on the canvas to draw a {v.tool}")
+
+    def _grid_id_at(self, x: float, y: float) -> Optional[str]:
+        """The id of the grid column or beam drawn under a click (its load is then explained)."""
+        s = self.state
+        target = V.grid_target(s.result, s.view, x, y, self._tol())
+        if target is None:
+            return None
+        grid, _ = V.shown_grid(s.result, s.view)
+        kind, i = target
+        items = grid.columns if kind == "column" else grid.beams
+        return items[i].id if i < len(items) else None
 
     # ---- keys and wheel -------------------------------------------------------------------
     def cancel_gesture(self) -> bool:
@@ -634,7 +719,7 @@ class PlanEditor(BuiltOnUse):
     def set_level(self, level) -> None:
         if level is None or level == self.level_index:
             return
-        self.update_view(level=int(level), selected=None, hover=None, target=None)
+        self.update_view(level=int(level), selected=None, hover=None, target=None, explained=None)
 
     def delete_selected(self) -> None:
         ident = self.selected
@@ -661,7 +746,7 @@ class PlanEditor(BuiltOnUse):
         except Exception as exc:
             log.exception("%s failed", action)
             self._gesture = None
-            self.set_state(replace(self.state, preview=None,
+            self.set_state(replace(self.state, preview=None, view=replace(self.state.view, note="", flash=frozenset()),
                                    message=self.message("error", f"{action}: {plain_message(exc)}; "
                                                                  "the plan is as it was")))
 
@@ -688,10 +773,9 @@ class PlanEditor(BuiltOnUse):
         self.prop_direction = W.Dropdown(description="Run", options=[("north (+y)", "+y"), ("south (−y)", "-y"),
                                                                      ("east (+x)", "+x"), ("west (−x)", "-x")],
                                          layout=W.Layout(width="230px"), style={"description_width": "72px"})
-        self.prop_landing = W.BoundedFloatText(description="Landing", min=0.05, max=0.95, step=0.05,
-                                               continuous_update=False, layout=W.Layout(width="160px"),
-                                               style={"description_width": "72px"},
-                                               tooltip="Landing height as a fraction of the storey height")
+        self.prop_landing = NumberText(description="Landing", lo=0.05, hi=0.95, layout=W.Layout(width="160px"),
+                                       style={"description_width": "72px"},
+                                       tooltip="Landing height as a fraction of the storey height")
         self.prop_height = _fnum("Storey (m)")
         self.prop_height.tooltip = "Storey height (m)"
         self.prop_offset = _fnum("Offset (m)")
@@ -715,7 +799,7 @@ class PlanEditor(BuiltOnUse):
         elif ident == "boundary":
             self.prop_title.value = f"<b>Boundary</b> of level {lv.id}"
             self._set_rect_fields(lv.boundary)
-            self.prop_height.value = lv.height_m
+            self.prop_height.number = lv.height_m
             rows += [*self.prop_rows, self.prop_height]
         else:
             found = doc.find(ident)
@@ -726,7 +810,7 @@ class PlanEditor(BuiltOnUse):
                 self.prop_title.value = f"<b>{V.KIND_WORDS.get(kind, kind).capitalize()} {el.id}</b>"
                 if kind == "columns":
                     self.prop_rect[0].description, self.prop_rect[1].description = "x (m)", "y (m)"
-                    self.prop_rect[0].value, self.prop_rect[1].value = el.x, el.y
+                    self.prop_rect[0].number, self.prop_rect[1].number = el.x, el.y
                     rows += [self.prop_rows[0]]
                 elif kind == "beams":
                     self._set_rect_fields((el.x0, el.y0, el.x1, el.y1))
@@ -734,8 +818,8 @@ class PlanEditor(BuiltOnUse):
                     rows += [*self.prop_rows, self.prop_info]
                 elif kind == "openings":
                     self.prop_title.value = f"<b>{el.kind.capitalize()} {el.id}</b> on {el.host}, {el.side} side"
-                    self.prop_offset.value, self.prop_width.value = el.offset_m, el.width_m
-                    self.prop_oheight.value, self.prop_sill.value = el.height_m, el.sill_m
+                    self.prop_offset.number, self.prop_width.number = el.offset_m, el.width_m
+                    self.prop_oheight.number, self.prop_sill.number = el.height_m, el.sill_m
                     rows += [self.prop_offset, self.prop_width, self.prop_oheight, self.prop_sill]
                 else:
                     self._set_rect_fields(el.rect)
@@ -748,7 +832,7 @@ class PlanEditor(BuiltOnUse):
                         rows.insert(1, self.prop_name)
                     if kind == "stairs":
                         self.prop_direction.value = el.direction
-                        self.prop_landing.value = el.landing_ratio
+                        self.prop_landing.number = el.landing_ratio
                         rows += [self.prop_direction, self.prop_landing]
         if tuple(self.props_box.children) != tuple(rows):
             self.props_box.children = rows
@@ -757,32 +841,33 @@ class PlanEditor(BuiltOnUse):
         for wdg, name in zip(self.prop_rect, ("x0 (m)", "y0 (m)", "x1 (m)", "y1 (m)")):
             wdg.description = name
         for wdg, v in zip(self.prop_rect, r):
-            wdg.value = round(v, 4)
+            wdg.number = round(v, 4)
 
     def _apply_properties(self) -> None:
         ident = self.selected
         b = self.building
         if ident is None:
             return
-        rect = tuple(w.value for w in self.prop_rect)
+        def rect():
+            return tuple(w.number for w in self.prop_rect)
         if ident == "boundary":
-            values = {"rect": rect, "height_m": self.prop_height.value}
+            values = {"rect": rect(), "height_m": self.prop_height.number}
         else:
             found = b.find(ident)
             if found is None:
                 return
             kind = found[1]
             if kind == "columns":
-                values = {"x": self.prop_rect[0].value, "y": self.prop_rect[1].value}
+                values = {"x": self.prop_rect[0].number, "y": self.prop_rect[1].number}
             elif kind == "openings":
-                values = {"offset_m": self.prop_offset.value, "width_m": self.prop_width.value,
-                          "height_m": self.prop_oheight.value, "sill_m": self.prop_sill.value}
+                values = {"offset_m": self.prop_offset.number, "width_m": self.prop_width.number,
+                          "height_m": self.prop_oheight.number, "sill_m": self.prop_sill.number}
             else:
-                values = {"rect": rect}
+                values = {"rect": rect()}
                 if kind == "rooms":
                     values["name"] = self.prop_name.value
                 if kind == "stairs":
-                    values.update(direction=self.prop_direction.value, landing_ratio=self.prop_landing.value)
+                    values.update(direction=self.prop_direction.value, landing_ratio=self.prop_landing.number)
         new = V.edit_properties(b, self.level_index, ident, values)
         if new != b:
             self.apply(new, f"Edit {ident}", ident)

@@ -32,6 +32,7 @@ from lib.solvers.structural import check_building, optimize_building
 from lib.solvers.structural.rules import RuleParams
 from lib.views import plan as V
 from lib.views.plan import FAIL, PlanResult, PlanState, utilisation_colour  # noqa: F401  (kept for importers)
+from lib.widgets.plan_editor import NumberText
 from lib.widgets.plan_page import PlanPage
 
 STAGES = V.STAGES
@@ -45,10 +46,13 @@ MATERIAL_FIELDS = (("C_col_kN", "C_col kN", "Capacity of a real column (kN), Tab
                     "Strength under a concentrated load on a wall (kN/m²), Table 2", 1.0, 1e6),
                    ("C_ceil_kN_m2", "C_ceil kN/m²", "Load of a ceiling slab (kN/m²), Table 2", 0.1, 1000.0),
                    ("wall_thickness_m", "T_wall m", "Wall thickness (m)", 0.05, 2.0))
-PANELS = (("Element", "element"), ("Rules", "rules"), ("Materials", "materials"), ("Stabilize", "stabilize"),
-          ("FE check", "fe"))
+PANELS = (("Element", "element"), ("Load", "load"), ("Rules", "rules"), ("Materials", "materials"),
+          ("Stabilize", "stabilize"), ("FE check", "fe"))
 ABBREVIATIONS = ("RC real columns, WC wall columns, RB real beams (Table 1); ω load, Ω capacity (kN); "
-                 "β share of a wall column's load taken by the wall (§4.5)")
+                 "β how much more than its plain strength a wall takes under a concentrated load (eqs. 7–8)")
+LOAD_HINT = ("Click a column or beam of the structural grid: its load is split here into the slab areas it "
+             "carries (shaded on the plan with m² and kN), what the level above puts on it and what beams bring "
+             "it, beside its capacity and the equation that gives it, and its path to the ground.")
 
 
 def _small(text: str, colour: str = "") -> str:
@@ -93,8 +97,10 @@ class StructurePage(PlanPage):
         # the side panels: one shown at a time, chosen by buttons (the view's ``panel``); all but the
         # element's are built when first shown (or read), each drawn from the state at once
         self.panels = {"element": W.VBox([ed.props_box])}
-        self.panel_picker = W.ToggleButtons(options=PANELS, value="element", style={"button_width": "76px"},
-                                            tooltips=["The selected element's properties", "The rules the plan breaks",
+        self.panel_picker = W.ToggleButtons(options=PANELS, value="element", style={"button_width": "64px"},
+                                            tooltips=["The selected element's properties",
+                                                      "Where the clicked column's or beam's load comes from (§4.4–4.5)",
+                                                      "The rules the plan breaks",
                                                       "Material constants (Table 2)", "Stabilize and optimize (§5)",
                                                       "Finite-element check of the loads"])
         self.panel_picker.observe(lambda ch: self._widget("Show panel", lambda: ed.update_view(panel=ch["new"])),
@@ -106,6 +112,7 @@ class StructurePage(PlanPage):
         ed.side_panel.children = (head, self.panel_tabs)
         ed.side_panel.layout.width = "430px"
 
+        ed.target_panel = "load"        # a click on a column or beam explains its load there
         ed.analyzer = self._analyze
         ed.adjuster = self._adjust
         ed.set_drag_check(self._drag_check)
@@ -126,6 +133,12 @@ class StructurePage(PlanPage):
             getattr(self, f"_build_{name}")()      # each builder adds its panel to self.panels
         return self.panels[name]
 
+    def _build_load(self) -> None:
+        """Where the clicked element's load comes from (lib.solvers.structural.explain)."""
+        self.load_html = W.HTML("")
+        self.panels["load"] = W.VBox([self.load_html])
+        self._render_load(self.editor.state)
+
     def _build_rules(self) -> None:
         self.rules_list = W.Select(options=[], rows=7, layout=W.Layout(width="400px"))
         self.panels["rules"] = W.VBox([W.HTML(_small("Click a rule to select its element.")), self.rules_list])
@@ -141,16 +154,16 @@ class StructurePage(PlanPage):
                                  style={"description_width": "110px"})
         self.mat_fields = {}
         for key, label, tip, lo, hi in MATERIAL_FIELDS:
-            self.mat_fields[key] = W.BoundedFloatText(description=label, min=lo, max=hi, tooltip=tip,
-                                                      continuous_update=False, layout=W.Layout(width="260px"),
-                                                      style={"description_width": "110px"})
+            # text fields: a number input would step under the wheel (see plan_editor.NumberText)
+            self.mat_fields[key] = NumberText(description=label, lo=lo, hi=hi, tooltip=tip,
+                                              layout=W.Layout(width="260px"), style={"description_width": "110px"})
         self.per_floor = W.HTML("")
         self.panels["materials"] = W.VBox([self.preset, *self.mat_fields.values(), self.per_floor])
         self._render_materials(self.editor.state)
         self.preset.observe(lambda ch: self._widget("Choose preset", lambda: self._preset_chosen(ch["new"])),
                             names="value")
         for key, w in self.mat_fields.items():
-            w.observe(lambda ch, key=key: self._widget("Set materials", lambda: self._material_set(key, ch["new"])),
+            w.observe(lambda ch, key=key, w=w: self._widget("Set materials", lambda: self._material_set(key, w.number)),
                       names="value")
 
     def _build_stabilize(self) -> None:
@@ -159,8 +172,8 @@ class StructurePage(PlanPage):
         self.global_mode = W.Checkbox(value=False, description="All floors together", indent=False,
                                       layout=W.Layout(width="auto"),
                                       tooltip="Search the floors jointly for the fewest added elements")
-        self.time_limit = W.BoundedFloatText(value=60.0, min=1.0, max=600.0, description="Time limit (s)",
-                                             layout=W.Layout(width="190px"), style={"description_width": "90px"})
+        self.time_limit = NumberText(value=60.0, lo=1.0, hi=600.0, description="Time limit (s)",
+                                     layout=W.Layout(width="190px"), style={"description_width": "90px"})
         self.optimize_button = W.Button(description="Stabilize and optimize", button_style="primary",
                                         layout=W.Layout(width="auto"),
                                         tooltip="Add and move columns and beams until every element carries its load")
@@ -180,7 +193,8 @@ class StructurePage(PlanPage):
                                            self.stage, W.HBox([self.accept_button, self.discard_button]),
                                            self.metrics_table])
         self._render_stabilize(ed.state)
-        self.stage.observe(lambda ch: self._widget("Show stage", lambda: ed.update_view(stage=ch["new"])),
+        self.stage.observe(lambda ch: self._widget("Show stage", lambda: ed.update_view(stage=ch["new"],
+                                                                                        explained=None)),
                            names="value")
 
     def _build_fe(self) -> None:
@@ -261,9 +275,10 @@ class StructurePage(PlanPage):
         self.show_grid.value = v.show_grid
         self.legend.value = _swatches(V.legend(v, r))
         self.summary.value = self._summary_html(s)
-        text = V.describe_target(r, v) if v.target is not None else ""
+        text = V.describe_target(r, v) if v.target is not None else V.describe_wall(s.building, r, v)
         self.info.value = (_small(html.escape(text)) if text else
-                           _small("Hover a column or beam for its load ω and capacity Ω.", "#666"))
+                           _small("Hover a column, beam or wall for its load ω and capacity Ω; click one for "
+                                  "where its load comes from.", "#666"))
         # the panel picker counts the rules broken; the panel shown is built if it was not
         options = self._rule_options(r)
         picker = tuple((f"Rules ({len(options)})" if k == "rules" and options[0][1] is not None else label, k)
@@ -274,10 +289,48 @@ class StructurePage(PlanPage):
         shown = self._panel(v.panel)
         if tuple(self.panel_box.children) != (shown,):
             self.panel_box.children = (shown,)
-        for name, fn in (("rules", self._render_rules), ("materials", self._render_materials),
+        for name, fn in (("load", self._render_load), ("rules", self._render_rules),
+                         ("materials", self._render_materials),
                          ("stabilize", self._render_stabilize), ("fe", self._render_fe)):
             if name in self.panels:
                 fn(s)
+
+    def _render_load(self, s: PlanState) -> None:
+        self.load_html.value = self._load_html(V.explanation(s.result, s.view))
+
+    @staticmethod
+    def _load_html(exp) -> str:
+        """The parts of the explained element's load, adding up to it, beside its capacity and the
+        equations (§4.4–4.5), and its path to the ground."""
+        if exp is None:
+            return _small(html.escape(LOAD_HINT), "#555")
+        from lib.solvers.structural.explain import KIND_WORDS
+        e = html.escape
+        load, cap = exp["load_kN"], exp["capacity_kN"]
+        kind = KIND_WORDS[exp["kind"]]
+        verdict = ("<span style='color:#1a7f37'>stable</span>" if exp["feasible"] else
+                   f"<span style='color:{FAIL}'>unstable</span>")
+        share = f" ({100 * load / cap:.0f} %)" if cap else ""
+        cap_text = f"capacity Ω = {cap:.1f} kN{share}" if cap is not None else "no capacity of its own (Ω = 0)"
+        head = (f"<b>{e(kind.capitalize())} {e(exp['element'])}</b> on {e(exp['level'])}: load ω = "
+                f"<b class='archistat-load-kN'>{exp['load_shown']}</b> kN, {cap_text} — {verdict}")
+        rows = ""
+        for p in exp["parts"]:
+            what = {"slab": "slab area", "above": "from above", "beam": "through a beam"}[p["kind"]]
+            rows += (f"<tr><td>{e(V.part_source(p))}</td><td>{what}</td><td style='text-align:right'>{p['area_m2']:.2f}</td>"
+                     f"<td class='archistat-part-kN' style='text-align:right'>{p['kN_shown']}</td></tr>")
+        rows += (f"<tr style='border-top:1px solid #99a'><td colspan='3'><b>sum = load ω</b></td>"
+                 f"<td style='text-align:right'><b>{exp['load_shown']}</b></td></tr>")
+        table = (f"<table style='font-size:12px;line-height:1.3;width:100%'><tr><th style='text-align:left'>part"
+                 f"</th><th style='text-align:left'></th><th>m²</th><th>kN</th></tr>{rows}</table>")
+        ld, c = exp["load"], exp["capacity"]
+        eq_load = f"eq. ({ld['equation']})" if ld["equation"][0].isdigit() else ld["equation"]
+        eq_cap = f"eq. ({c['equation']})" if c["equation"][0].isdigit() else c["equation"]
+        equations = (f"<b>Load</b>, {e(eq_load)}: {e(ld['symbols'])} — {e(ld['words'])}.<br>"
+                     f"<b>Capacity</b>, {e(eq_cap)}: {e(c['symbols'])}<br>{e(c['values'])}<br>"
+                     f"<span style='color:#555'>{e(c['words'][:1].upper() + c['words'][1:])}.</span>")
+        path = " → ".join(e(p) for p in exp["path"])
+        return _small(f"{head}{table}{equations}<br><b>Path to the ground</b>: {path}")
 
     @staticmethod
     def _rule_options(r: PlanResult) -> tuple:
@@ -298,7 +351,7 @@ class StructurePage(PlanPage):
         m = s.building.materials
         self.preset.value = V.shown_preset(m) or "custom"
         for key, w in self.mat_fields.items():
-            w.value = getattr(m, key)
+            w.number = getattr(m, key)
         per = [lv.C_col_kN for lv in s.building.levels]
         self.per_floor.value = ("" if all(c is None for c in per) else
                                 _small("C_col per floor (ground first): " +
@@ -433,7 +486,7 @@ class StructurePage(PlanPage):
 
     def start_optimize(self) -> None:
         global_mode = bool(self.global_mode.value)
-        limit = float(self.time_limit.value)
+        limit = self.time_limit.number
         ref = self._reference_level(self.editor.building)
 
         def work(building, progress, cancel):
@@ -456,7 +509,8 @@ class StructurePage(PlanPage):
                  else " It leaves the plan as it is: Discard goes back to it.")
         text = (f"Stabilize and optimize ({result.mode}, stopped: {result.status}) — {state}: "
                 f"{V.count_words(added)} added, as drawn.{why}{offer}")
-        ed.set_state(replace(s, result=r, view=replace(s.view, stage="laid out", target=None, panel="stabilize"),
+        ed.set_state(replace(s, result=r, view=replace(s.view, stage="laid out", target=None, explained=None,
+                                                       panel="stabilize"),
                              message=ed.message("info" if result.feasible else "error", text)))
 
     @staticmethod
@@ -485,6 +539,7 @@ class StructurePage(PlanPage):
     def discard(self) -> None:
         ed = self.editor
         ed.set_state(replace(ed.state, result=replace(ed.state.result, optimized=None),
+                             view=replace(ed.state.view, explained=None),
                              message=ed.message("info", "Optimized structure discarded; the plan is as it was")))
 
     # ---- FE check ---------------------------------------------------------------------------

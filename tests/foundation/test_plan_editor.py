@@ -62,7 +62,7 @@ def test_draw_a_room_drag_it_resize_it_undo_redo(editor):
     drag(ed, (9.5, 7.0), (10.0, 7.0))  # move half a metre east
     moved = ed.building.find(new.id)[2].rect
     assert moved[0] - new.rect[0] == pytest.approx(0.5, abs=0.051)
-    assert ed.prop_rect[0].value == pytest.approx(moved[0])  # properties show the new numbers
+    assert ed.prop_rect[0].number == pytest.approx(moved[0])  # properties show the new numbers
 
     x1 = moved[2]
     drag(ed, (x1, 7.0), (11.8, 7.0))  # grab the east side and stretch it
@@ -87,7 +87,7 @@ def test_invalid_drag_is_refused_and_the_plan_kept(editor):
     assert not ed.history.can_undo()
     # the properties panel shows the room where it is, not where the refused drag left it
     assert ed.selected == "R3" and ed.state.preview is None
-    assert [w.value for w in ed.prop_rect] == [0.0, 5.0, 4.0, 9.0]
+    assert [w.number for w in ed.prop_rect] == [0.0, 5.0, 4.0, 9.0]
 
 
 def test_click_without_travel_only_selects(editor):
@@ -100,11 +100,11 @@ def test_click_without_travel_only_selects(editor):
 def test_property_edit_is_one_undo_step(editor):
     ed = editor
     ed.select("R3")
-    ed.prop_rect[2].value = 3.5
+    ed.prop_rect[2].number = 3.5
     assert ed.building.find("R3")[2].rect == (0.0, 5.0, 3.5, 9.0)
-    ed.prop_rect[2].value = 30.0  # outside: refused, fields restored
+    ed.prop_rect[2].number = 30.0  # outside: refused, fields restored
     assert ed.building.find("R3")[2].rect == (0.0, 5.0, 3.5, 9.0)
-    assert ed.prop_rect[2].value == 3.5
+    assert ed.prop_rect[2].number == 3.5
     ed.undo()
     assert ed.building.find("R3")[2].rect == (0.0, 5.0, 4.0, 9.0)
 
@@ -217,7 +217,7 @@ def test_app_examples_new_and_export():
     opts = [v for _, v in app.examples.options]
     one = next(v for v in opts if "01_house" in v[1])
     app.examples.value = one
-    assert len(app.editor.building.levels) == 1 and app.examples.value is None
+    assert len(app.editor.building.levels) == 1     # what the Examples menu then shows is the shell's
     app.export_button.click()
     assert "image/png;base64" in app.export_links.value and "image/svg+xml;base64" in app.export_links.value
     app.new_button.click()
@@ -253,12 +253,12 @@ def test_columns_and_beams_are_placed_moved_edited_and_deleted(editor):
     drag(ed, (3.0, 2.5), (3.0, 3.5))  # the column is on the beam: the column is grabbed first
     assert ed.building.find(col.id)[2].y == pytest.approx(3.5)
     assert ed.building.find(beam.id)[2].y0 == 2.5
-    ed.prop_rect[0].value = 4.0
+    ed.prop_rect[0].number = 4.0
     assert ed.building.find(col.id)[2].x == 4.0
     ed.delete_selected()
     assert ed.building.find(col.id) is None
     ed.select(beam.id)
-    ed.prop_rect[2].value = 6.0
+    ed.prop_rect[2].number = 6.0
     assert ed.building.find(beam.id)[2].x1 == 6.0
     saved = Building.from_json(ed.building.to_json())
     assert saved.levels[0].beams == ed.building.levels[0].beams
@@ -273,7 +273,7 @@ def test_the_properties_fields_are_built_once_on_the_first_selection(editor):
     editor.select("R1")
     assert editor.built("prop_rect")
     r1 = editor.building.find("R1")[2]
-    assert [w.value for w in editor.prop_rect] == [round(v, 4) for v in r1.rect]
+    assert [w.number for w in editor.prop_rect] == [round(v, 4) for v in r1.rect]
     assert editor.props_box.children[1] is editor.prop_name and editor.prop_name.value == r1.name
     opened = len(models)
     rows = editor.props_box.children
@@ -281,5 +281,5 @@ def test_the_properties_fields_are_built_once_on_the_first_selection(editor):
         editor.select(ident)
         editor.render()
     assert len(models) == opened and editor.props_box.children == rows
-    editor.prop_rect[2].value = r1.rect[2] - 0.5          # a lazily built field still edits the plan
+    editor.prop_rect[2].number = r1.rect[2] - 0.5          # a lazily built field still edits the plan
     assert editor.building.find("R1")[2].rect[2] == pytest.approx(r1.rect[2] - 0.5)

@@ -95,8 +95,8 @@ def test_materials_preset_and_free_values(page_b):
     app, editor, page = page_b
     page.preset.value = "A"
     assert editor.building.materials.preset == "A" and editor.building.materials.C_col_kN == 20000.0
-    assert page.mat_fields["C_col_kN"].value == 20000.0
-    page.mat_fields["C_ceil_kN_m2"].value = 12.5
+    assert page.mat_fields["C_col_kN"].number == 20000.0
+    page.mat_fields["C_ceil_kN_m2"].number = 12.5
     assert editor.building.materials.C_ceil_kN_m2 == 12.5 and editor.building.materials.preset is None
     assert page.preset.value == "custom" and page.preset.label == "Custom"
     total = sum(page.check.levels[0].analysis.slab_load_kN)
@@ -177,7 +177,7 @@ def test_switching_level_updates_the_summary(examples):
     assert "Level 0" in page.summary.value
     editor.level_picker.value = 3
     assert "Level 3" in page.summary.value
-    page.mat_fields["C_col_kN"].value = 1234.0
+    page.mat_fields["C_col_kN"].number = 1234.0
     assert all(lv.C_col_kN is None for lv in editor.building.levels)
     lv = page.check.levels[0]
     real = [k for k, c in enumerate(lv.grid.columns) if not c.is_wall]
@@ -211,14 +211,14 @@ def press(view, key, shift=False, ctrl=False, meta=False):
 
 
 def field_values(page):
-    return {k: w.value for k, w in page.mat_fields.items()}
+    return {k: w.number for k, w in page.mat_fields.items()}
 
 
 def test_materials_show_every_new_document_s_values(examples):
     """Open, Examples and Send to Structure all call set_document: the fields follow each time,
     and a field edited afterwards writes its own value with the new document's others."""
     app, editor, page = make(examples["14_building_D"])
-    assert page.preset.value == "D" and page.mat_fields["C_col_kN"].value == MATERIAL_PRESETS["D"].C_col_kN
+    assert page.preset.value == "D" and page.mat_fields["C_col_kN"].number == MATERIAL_PRESETS["D"].C_col_kN
     page.set_document(examples["11_building_A"])
     a = examples["11_building_A"].materials
     assert field_values(page) == {k: getattr(a, k) for k in page.mat_fields}
@@ -226,11 +226,11 @@ def test_materials_show_every_new_document_s_values(examples):
     page.set_document(page.new_document())
     assert field_values(page) == {k: getattr(Materials(), k) for k in page.mat_fields}
     assert page.preset.label == "Custom"                                  # never blank
-    page.mat_fields["C_wall_kN_m2"].value = 300.0
+    page.mat_fields["C_wall_kN_m2"].number = 300.0
     m = editor.building.materials
     assert m.C_wall_kN_m2 == 300.0 and m.C_col_kN == Materials().C_col_kN   # nothing stale from D
     editor.undo()
-    assert page.mat_fields["C_wall_kN_m2"].value == Materials().C_wall_kN_m2
+    assert page.mat_fields["C_wall_kN_m2"].number == Materials().C_wall_kN_m2
 
 
 def room_with_stair() -> Building:
@@ -455,16 +455,138 @@ def test_side_panels_are_built_when_first_shown_and_show_the_document(examples):
     assert set(page.panels) == {"element"}
     assert not any(page.built(a) for a in ("preset", "rules_list", "optimize_button", "fe_button"))
     page.set_document(examples["11_building_A"])
+    steps, opened = editor.history.index, editor.building      # opening is one undo step (and its adjustment)
     a = examples["11_building_A"].materials
     editor.update_view(panel="materials")
     assert page.built("preset") and page.panel_box.children == (page.panels["materials"],)
     assert field_values(page) == {k: getattr(a, k) for k in page.mat_fields}
     assert page.preset.value == (V.shown_preset(a) or "custom")
-    assert not editor.history.can_undo()                  # building the panel edited nothing
-    page.mat_fields["C_wall_kN_m2"].value = 333.0         # its fields edit the document
+    assert editor.history.index == steps and editor.building is opened     # building the panel edited nothing
+    page.mat_fields["C_wall_kN_m2"].number = 333.0         # its fields edit the document
     assert editor.building.materials.C_wall_kN_m2 == 333.0
     editor.update_view(panel="rules")
     broken = check_building(editor.building).violations
     assert len(page.rules_list.options) == max(1, len(broken))
     editor.update_view(panel="stabilize")
     assert page.accept_button.disabled and page.stage.layout.display == "none"
+
+
+# ---- why an element fails: its load explained (issue 16 §3) -----------------------------------------
+import re  # noqa: E402
+
+import ipywidgets as W  # noqa: E402
+
+WEAK = next(p for p in (EXAMPLES[0].parent).glob("15_weak_walls.json"))
+
+
+def click(view, x_m, y_m):
+    x, y = view.transform.to_screen(x_m, y_m)
+    view.simulate("mouse_down", x, y)
+    view.simulate("mouse_up", x, y)
+
+
+def test_clicking_a_red_wall_explains_its_load():
+    """The weak-walls example's ground-floor west wall (x = 0, y 0–5) carries 469 kN of 375: its
+    own slab's 6.25 m² triangle area (the 5 × 5 m room, 45° rule) and the wall above, whose own
+    6.25 m² came down to it (§4.4's ω_I): 12.5 m² × 25 kN/m² = 312.5 kN."""
+    app, editor, page = make(Building.from_json(WEAK.read_text()))
+    grid, a = page.shown_grid()
+    k = next(i for i, b in enumerate(grid.beams) if (b.x0, b.y0, b.x1, b.y1) == (0, 0, 0, 5))
+    assert not a.beam_feasible[k]
+    click(editor.view, 0.0, 2.5)
+    v = editor.state.view
+    assert v.explained == grid.beams[k].id and v.panel == "load" and page.panel_picker.value == "load"
+    text = page.load_html.value
+    parts = [float(x) for x in re.findall(r"class='archistat-part-kN'[^>]*>([-0-9.]+)<", text)]
+    shown = float(re.search(r"class='archistat-load-kN'>([-0-9.]+)<", text).group(1))
+    assert parts == [156.3, 312.5] and sum(parts) == pytest.approx(shown) == pytest.approx(468.8)
+    assert abs(shown - a.beam_load_kN[k]) <= 0.05 + 1e-9
+    assert "eq. (6)" in text and "Ω = l · T_wall · C_wall" in text and "unstable" in text
+    assert "W1: wall" in text and "Path to the ground" in text and "→ ground" in text
+    # on the plan: its slab area shaded with m² and kN, the wall above named on this level
+    prims = V.overlay_prims(editor.building, editor.state.result, editor.state.view)
+    shaded = [p for p in prims if isinstance(p, V.Poly) and p.fill == V.EXPLAIN_SLAB]
+    assert len(shaded) == 1 and {pt[0] for pt in shaded[0].points} == {0.0, 2.5}     # the triangle to x = 2.5
+    labels = [p.text for p in prims if isinstance(p, V.Text)]
+    assert "6.25 m², 156.3 kN" in labels and any(t.startswith("from W1: wall b") for t in labels)
+    assert "↓ the ground" in labels
+    # an edit builds a new grid: the explanation goes with the old one
+    editor.apply(V.set_material(editor.building, "C_wall_kN_m2", 500.0), "Set C_wall")
+    assert editor.state.view.explained is None and "Click a column or beam" in page.load_html.value
+
+
+def test_clicking_a_wall_column_explains_beta_in_words():
+    b = Building(levels=(Level("L0", 3.0, (0.0, 0.0, 8.0, 5.0), beams=(Beam("B1", 4.0, 0.0, 4.0, 5.0),)),))
+    app, editor, page = make(b)
+    click(editor.view, 4.0, 0.0)
+    exp = V.explanation(editor.state.result, editor.state.view)
+    assert exp["kind"] == "wall_column" and [p["kind"] for p in exp["parts"]] == ["beam"]
+    text = page.load_html.value
+    assert "eq. (7–8)" in text and "β = (1 + 0.3 a_l/h_c)(1.5 − 1.1 A_b/A_cf)" in text
+    assert "enhancement factor" in text
+    # the hover readout says what β is, not only its value (it read "β = 1.25" unexplained)
+    grid, _ = page.shown_grid()
+    i = next(i for i, c in enumerate(grid.columns) if (c.x, c.y) == (4.0, 0.0))
+    editor.update_view(target=("column", i))
+    assert re.search(r"β = \d\.\d\d: the wall spreads the beam&#x27;s concentrated load", page.info.value)
+    assert "β how much more than its plain strength" in __import__("lib.widgets.structural_page",
+                                                                   fromlist=["x"]).ABBREVIATIONS
+
+
+def test_dark_wall_lines_are_in_the_legend_and_a_partition_says_so_on_hover():
+    """A room side that stands on one level only is a partition: no wall beam, no load (§4.3)."""
+    b = Building(levels=(Level("L0", 3.0, (0, 0, 10, 8), rooms=(Room("R", (0, 0, 5, 8)),)),
+                         Level("L1", 3.0, (0, 0, 10, 8))))
+    app, editor, page = make(b)
+    assert V.PLAN_WALL_WORDS in page.legend.value
+    move(editor.view, *editor.view.transform.to_screen(5.0, 6.0))     # R's east side, far from any column
+    assert editor.state.view.hover == "R" and editor.state.view.hover_side == "east"
+    assert "a partition" in page.info.value and "east side of room R" in page.info.value
+    move(editor.view, *editor.view.transform.to_screen(10.0, 6.5))     # the boundary: its wall beam is drawn
+    assert editor.state.view.target is not None and "Wall beam" in page.info.value
+
+
+def test_replacing_the_document_is_one_undoable_step(examples):
+    app, editor, page = make(examples["11_building_A"])
+    drawn = editor.building.with_element(0, "rooms", Room("MINE", (1.0, 1.0, 3.0, 3.0)))
+    editor.apply(drawn, "Add room MINE")
+    mine = editor.building
+    page.set_document(examples["14_building_D"], "Opened 14_building_D.json")
+    assert len(editor.building.levels) == 4 and not editor.undo_button.disabled
+    editor.undo()
+    while editor.building.find("MINE") is None and editor.history.can_undo():
+        editor.undo()         # the consistency check's adjustment of D is its own step
+    assert editor.building == mine and "Undid: Opened 14_building_D.json" in app.last
+    assert editor.view.transform.to_screen(0, 0) is not None
+    editor.undo()             # and on, through the plan's own history
+    assert editor.building.find("MINE") is None
+    editor.redo()
+    editor.redo()
+    assert len(editor.building.levels) == 4
+
+
+def test_a_refusal_clears_the_last_adjustment_s_note():
+    b = Building(levels=(Level("L0", 3.0, (0, 0, 20, 10)),))
+    app, editor, page = make(b)
+    editor.apply(b.with_element(0, "rooms", Room("R1", (0, 0, 9.0, 5.0))), "Add room R1")
+    assert "Consistency check" in page.summary.value
+    editor.apply(editor.building.with_element(0, "rooms", Room("R2", (30.0, 0.0, 34.0, 4.0))), "Add room R2")
+    assert "R2" in app.last and editor.building.find("R2") is None           # refused
+    assert "Consistency check" not in page.summary.value and "resized" not in page.summary.value
+
+
+def test_number_fields_are_text_inputs_the_wheel_cannot_step(page_b):
+    """Chromium steps a focused <input type="number"> on the wheel (11 became 11.1); the fields
+    are text inputs, read when committed, and a text that is no number is refused in words."""
+    app, editor, page = page_b
+    editor.select("boundary")
+    page._panel("materials"), page._panel("stabilize")
+    fields = [*editor.prop_rect, editor.prop_height, editor.prop_offset, editor.prop_width, editor.prop_oheight,
+              editor.prop_sill, editor.prop_landing, *page.mat_fields.values(), page.time_limit]
+    assert all(f._view_name == "TextView" and not isinstance(f, (W.FloatText, W.BoundedFloatText)) for f in fields)
+    before = editor.building
+    editor.prop_rect[2].value = "abc"
+    assert editor.building is before and "x1 (m) needs a number, not “abc”" in app.last
+    assert editor.prop_rect[2].number == before.levels[0].boundary[2]       # the field shows the plan again
+    page.mat_fields["C_col_kN"].value = "0"
+    assert "between 1 and 1e+06" in app.last and editor.building.materials == before.materials
