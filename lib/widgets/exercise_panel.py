@@ -512,6 +512,7 @@ class ExercisePanel(BuiltOnUse):
         if doc is None:
             raise ValueError(f"the {self.app.tools[i].title} tab holds no {TOOL_KINDS[tool]} to start from yet")
         suggested = suggested_goals(tool, doc)
+        box = self.make_box          # built now, before the goals below are set
         self.make_tool, self.make_tab = tool, i
         rows = []
         self.make_goals = {}
@@ -535,7 +536,7 @@ class ExercisePanel(BuiltOnUse):
         name = getattr(doc, "name", "") or getattr(getattr(doc, "program", None), "name", "") or ""
         if not self.make_fields["title"].value:
             self.make_fields["title"].value = name
-        self.make_box.children = (
+        box.children = (
             W.HTML(f'<p class="archistat-brief">The {self.app.tools[i].title} tab\'s document as it is now is the '
                    "start. The goals are filled in from its current result: set what the student must reach, "
                    "lock what they must not change, then write the brief.</p>"),

@@ -430,3 +430,162 @@ def test_can_undo_reads_the_tabs_undo_lists():
     assert not e.can_undo()
     e.editor.history.push("Move", 1, 2)
     assert e.can_undo()
+
+
+# ---- issue 16 §2: exercises in the app --------------------------------------------------------------
+def _choose(app, needle):
+    value = next(v for label, v in app.examples.options if needle in label)
+    app.examples.value = value
+    return value
+
+
+def _with_columns(building, *xy):
+    from dataclasses import replace
+    from lib.model import Column
+    lv = building.levels[0]
+    cols = lv.columns + tuple(Column(f"t{len(lv.columns) + k}", x, y) for k, (x, y) in enumerate(xy))
+    return replace(building, levels=(replace(lv, columns=cols),) + building.levels[1:])
+
+
+def test_the_menu_lists_the_exercises_without_loading_the_checks():
+    """The Exercises group is read from the files' heads: lib.teach (and its solvers) load when
+    an exercise is opened, not with the first page."""
+    code = ("import sys; from lib.widgets.app import App; a = App(); "
+            "print(sum(l.startswith('Exercises · ') for l, _ in a.examples.options), 'lib.teach' in sys.modules)")
+    import subprocess
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    from lib.teach import shipped_exercises
+    listed, loaded = out.stdout.split()
+    assert int(listed) == len(shipped_exercises()) + 1 and loaded == "False"   # + Make an exercise
+
+
+def test_an_exercise_is_checked_after_every_edit_and_a_locked_edit_is_refused(monkeypatch):
+    from dataclasses import replace
+    from lib.teach import check, shipped
+    monkeypatch.delenv("ARCHISTAT_CLASS_DIR", raising=False)
+    app = App()
+    _choose(app, "S1 Hold up a wide slab")
+    panel = app.teach
+    ex = shipped("S1")
+    assert app.editor.building == ex.start and panel.result.criteria == check(ex, ex.start).criteria
+    assert "Opened exercise S1" in app.status_text and panel.widget in app.widget.children
+    assert 'data-name="stable"' in panel.criteria.value and "✗" in panel.criteria.value
+    # an edit: checked in the same callback
+    app.editor.apply(_with_columns(app.editor.building, (6.0, 5.0)), "Add column")
+    assert panel.result.criterion("max_added_columns").value == 1 and not panel.result.passed
+    # a locked part changed: refused, the plan as it was, said in words
+    before = app.editor.building
+    lv = before.levels[0]
+    app.editor.apply(replace(before, levels=(replace(lv, boundary=(0.0, 0.0, 20.0, 10.0)),)), "Resize the boundary")
+    assert app.editor.building == before and panel.refused == 1
+    assert app.status_text == ("⚠ The boundary is fixed in this exercise: that edit was refused and the plan "
+                               "stays as it was")
+    assert Building.from_json(app.storage.building) == before     # the copy kept is the plan kept
+    app.editor.apply(_with_columns(app.editor.building, (12.0, 5.0)), "Add column")
+    assert panel.result.passed and panel.result.score == 100 and "✗" not in panel.marks.value
+    # hints one at a time
+    panel.hint_button.click()
+    assert app.status_text.startswith("Hint 1 of 3: ") and panel.hints.value.count("<li>") == 1
+    panel.hint_button.click(), panel.hint_button.click()
+    assert panel.hints.value.count("<li>") == 3 and panel.hint_button.disabled
+
+
+def test_submit_writes_into_the_class_folder_under_the_hub(monkeypatch, tmp_path):
+    from lib.model import Submission
+    monkeypatch.setenv("ARCHISTAT_CLASS_DIR", str(tmp_path))
+    monkeypatch.setenv("JUPYTERHUB_USER", "ada")
+    app = App()
+    _choose(app, "S1 Hold up a wide slab")
+    app.editor.apply(_with_columns(app.editor.building, (6.0, 5.0), (12.0, 5.0)), "Add columns")
+    app.teach.submit_button.click()
+    sub = Submission.from_json((tmp_path / "ada__S1.json").read_text())
+    assert sub.author == "ada" and sub.result["passed"] and sub.document == app.editor.building
+    assert app.status_text.startswith("Submitted S1 as ada (score 100, every criterion met): ada__S1.json is in "
+                                      "the class folder")
+
+
+def test_submit_on_plain_voila_downloads_and_asks_for_a_name(monkeypatch):
+    from lib.model import Submission
+    monkeypatch.delenv("ARCHISTAT_CLASS_DIR", raising=False)
+    monkeypatch.delenv("JUPYTERHUB_USER", raising=False)
+    app = App()
+    sent = []
+    app.storage.send = lambda content, buffers=None: sent.append((content, buffers))
+    _choose(app, "S1 Hold up a wide slab")
+    app.teach.submit_button.click()
+    assert "write your name" in app.status_text and not sent     # refused: no author
+    app.teach.name.value = "Zoë"
+    app.teach.submit_button.click()
+    content, buffers = sent[-1]
+    assert content["type"] == "download" and content["filename"].endswith("__S1.json")
+    sub = Submission.from_json(bytes(buffers[0]))
+    assert sub.author == "Zoë" and sub.result["score"] == 50 and not sub.result["passed"]
+    assert "criteria not met" in app.status_text and "is downloading" in app.status_text
+
+
+def test_make_an_exercise_from_this_gives_an_exercise_that_checks_the_plan(monkeypatch):
+    from lib.model import Exercise
+    from lib.teach import check
+    app = App()
+    sent = []
+    app.storage.send = lambda content, buffers=None: sent.append((content, buffers))
+    _choose(app, "Make an exercise from this tab")
+    panel = app.teach
+    use, value = panel.make_goals["stable"]
+    assert use.value and value.value is True                       # pre-filled from the plan's result
+    assert panel.make_goals["max_added_columns"][1].value == sum(len(lv.columns) for lv in app.editor.building.levels)
+    panel.make_fields["id"].value = "T1"
+    panel.make_fields["brief"].value = "Keep the house standing."
+    panel.make_locks["boundary"].value = True
+    panel.make_fields["hints"].value = "Look at the stair\n\nthen the hall"
+    panel.make_button.click()
+    content, buffers = sent[-1]
+    assert content["filename"] == "T1.exercise.json"
+    ex = Exercise.from_json(bytes(buffers[0]))
+    assert ex.start == app.editor.building and ex.locked == ("boundary",) and ex.hints == ("Look at the stair", "then the hall")
+    assert check(ex, app.editor.building).passed                   # "at least as good as this": the plan passes
+    assert app.status_text.startswith("Made exercise T1")
+    # the teacher opens it with Open, as a student would
+    upload(app, "T1.exercise.json", bytes(buffers[0]))
+    assert app.teach.exercise == ex and "Opened exercise T1" in app.status_text
+
+
+def test_another_document_in_the_exercise_tab_keeps_or_ends_the_exercise():
+    from lib.teach import shipped
+    app = App()
+    _choose(app, "S1 Hold up a wide slab")
+    attempt = _with_columns(shipped("S1").start, (6.0, 5.0), (12.0, 5.0))
+    upload(app, "my_attempt.json", attempt.to_json().encode())     # a student's saved attempt
+    assert app.teach.exercise is not None and app.teach.result.passed
+    assert "exercise S1 checks it" in app.status_text
+    upload(app, "house.json", (EX / "buildings/01_house_one_storey.json").read_bytes())
+    assert app.teach.exercise is None and app.teach.widget.layout.display == "none"
+    assert "exercise S1 is closed" in app.status_text
+    assert len(app.editor.building.levels) == 1                   # opened, not refused
+
+
+def test_a_teacher_sees_the_class_and_two_submissions_side_by_side(monkeypatch, tmp_path):
+    from lib.teach import make_submission, shipped, write_submission
+    ex = shipped("S1")
+    write_submission(make_submission(ex, _with_columns(ex.start, (6.0, 5.0), (12.0, 5.0)), "ada"), tmp_path)
+    write_submission(make_submission(ex, ex.start, "bob"), tmp_path)
+    monkeypatch.setenv("ARCHISTAT_CLASS_DIR", str(tmp_path))
+    monkeypatch.setenv("JUPYTERHUB_USER", "bob")
+    monkeypatch.setenv("ARCHISTAT_TEACHERS", "teach1, teach2")
+    assert not any("Class gallery" in label for label, _ in App().examples.options)   # a student: no gallery
+    monkeypatch.setenv("JUPYTERHUB_USER", "teach2")
+    app = App()
+    _choose(app, "Class gallery")
+    panel = app.teach
+    listed = panel.gallery_list.value
+    assert listed.index("ada") < listed.index("bob")               # best first
+    assert "2 submissions" in app.status_text
+    compare = panel.gallery_compare.value
+    assert "ada" in compare and "bob" in compare and "score 100" in compare and "score 50" in compare
+    assert compare.count('class="archistat-criterion') == 2 * len(check_names(ex))
+
+
+def check_names(ex):
+    from lib.teach import check
+    return [c.name for c in check(ex, ex.start).criteria]
