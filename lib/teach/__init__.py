@@ -22,8 +22,11 @@ Checking
     (tuple of ``Criterion(name, passed, value, target, text)``: goals first, then locked parts),
     ``.failed`` (names), ``.criterion(name)``, ``.seconds``, ``.to_json()`` → ``{"exercise",
     "passed", "score", "criteria": [{"name", "passed", "value", "target", "text"}], "seconds"}``.
-    Solver results are cached per document (identity, then JSON digest): checking the same
-    document again, e.g. at every render, costs microseconds.
+    Solver results are cached per document object: checking the same document again, e.g. at
+    every render, costs microseconds.
+``remember(document, result)``
+    Hand over the solver result a tab already computed for this very document (the Structure
+    tab's ``check_building``, the Masonry tab's ``analyze``), so the check does not run it again.
 ``locked_violation(exercise, document) -> str | None``
     The sentence the canvas shows for an edit that changes a locked part, e.g. ``"The boundary
     is fixed in this exercise"``; None when every locked part is as in the start.
@@ -63,11 +66,11 @@ from .authoring import make_exercise, suggested_goals
 from .catalog import (EXERCISES_DIR, SOLUTIONS_DIR, read_exercise, reference_solution, shipped, shipped_exercises,
                       solution_path)
 from .checks import (CheckResult, Criterion, MismatchError, changed_parts, check, clear_caches, locked_violation,
-                     submitted_document)
+                     remember, submitted_document)
 from .gallery import gallery_html, grades_csv, load_class
 from .submissions import class_dir, current_user, make_submission, submission_filename, write_submission
 
 __all__ = ["CheckResult", "Criterion", "EXERCISES_DIR", "MismatchError", "SOLUTIONS_DIR", "changed_parts", "check",
            "class_dir", "clear_caches", "current_user", "gallery_html", "grades_csv", "load_class", "locked_violation",
-           "make_exercise", "make_submission", "read_exercise", "reference_solution", "shipped", "shipped_exercises", "solution_path",
+           "make_exercise", "make_submission", "read_exercise", "reference_solution", "remember", "shipped", "shipped_exercises", "solution_path",
            "submission_filename", "submitted_document", "suggested_goals", "write_submission"]

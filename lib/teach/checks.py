@@ -20,7 +20,9 @@ Every value comes from the tool's own solver, computed on the student's document
   keeps the outer walls in place when the outline is locked.
 - irregular: the walls as drawn (the document's wall components) are polygonized into regions
   and the program's connection graph matched into them, as the first round of Hua 2016's
-  Algorithm 1 does (:func:`lib.solvers.irregular.synthesize_vector` without moving a wall).
+  Algorithm 1 does (:func:`lib.solvers.irregular.synthesize_vector` before it moves a wall:
+  ``detect_regions``, graduated assignment and the exact search); of the maps found, the one
+  with the smallest worst area error is kept.
   ``max_topology_error`` counts the required connections whose rooms share less than a door
   width (eq. 1) and ``max_area_error`` is the worst room's |a(R) − A| / A. When no matching
   takes every connection, rooms go to the regions closest in area (one each) and the missing
@@ -33,7 +35,6 @@ locked part is changed.
 """
 from __future__ import annotations
 
-import hashlib
 import math
 import threading
 import time
@@ -126,16 +127,17 @@ class CheckResult:
 
 # ---- caches ----------------------------------------------------------------------------------------
 class _Cache:
-    """A small LRU of solver results keyed by a document's identity, then by its JSON's digest.
+    """A small LRU of solver results keyed by a document's identity.
 
-    Documents are immutable, so the same object always gives the same answer (the widgets ask
-    again at every render); an equal document read from a file again is found by its digest.
+    Documents are immutable, so the same object always gives the same answer: the widgets ask
+    again at every render, the gallery checks and then draws the same submission. (A digest of
+    the JSON would also find an equal document read again, but writing the JSON of a large
+    assembly costs more than it would save on the small ones.)
     """
 
     def __init__(self, size: int = 64):
         self.size = size
         self._by_id: OrderedDict = OrderedDict()
-        self._by_digest: OrderedDict = OrderedDict()
         self._lock = threading.Lock()
 
     def get(self, doc, key: str, compute: Callable[[], Any]):
@@ -145,30 +147,20 @@ class _Cache:
             if hit is not None and hit[0] is doc:
                 self._by_id.move_to_end(ident)
                 return hit[1]
-        digest = (hashlib.sha256(doc.to_json().encode()).hexdigest(), key)
-        with self._lock:
-            if digest in self._by_digest:
-                value = self._by_digest[digest]
-                self._by_digest.move_to_end(digest)
-                self._put(ident, doc, value)
-                return value
         value = compute()
-        with self._lock:
-            self._by_digest[digest] = value
-            while len(self._by_digest) > self.size:
-                self._by_digest.popitem(last=False)
-            self._put(ident, doc, value)
+        self.put(doc, key, value)
         return value
 
-    def _put(self, ident, doc, value):
-        self._by_id[ident] = (doc, value)
-        while len(self._by_id) > self.size:
-            self._by_id.popitem(last=False)
+    def put(self, doc, key: str, value) -> None:
+        with self._lock:
+            self._by_id[(id(doc), key)] = (doc, value)
+            self._by_id.move_to_end((id(doc), key))
+            while len(self._by_id) > self.size:
+                self._by_id.popitem(last=False)
 
     def clear(self):
         with self._lock:
             self._by_id.clear()
-            self._by_digest.clear()
 
 
 _results = _Cache()
@@ -177,6 +169,37 @@ _results = _Cache()
 def clear_caches() -> None:
     """Forget every cached solver result (the benchmarks measure a cold check with it)."""
     _results.clear()
+
+
+def remember(document, result) -> None:
+    """Give the check a solver result the caller already has for ``document``, so it is not computed twice.
+
+    The Structure tab runs :func:`lib.solvers.structural.check_building` after every edit and
+    the Masonry tab :func:`lib.solvers.masonry.analyze`; handing that result over makes the
+    exercise panel's update cost the comparisons only (microseconds to a few milliseconds).
+
+    Parameters
+    ----------
+    document : Building or Assembly
+        The document the result was computed for (the very object).
+    result : lib.solvers.structural.CheckResult or lib.solvers.masonry.AnalysisResult
+        Its result. For a building it must be the check of the document with the default
+        reference level (level 0) or of one whose levels share an outline.
+
+    Raises
+    ------
+    TypeError
+        A result that is not the tool's result for that kind of document.
+    """
+    from lib.solvers.masonry import AnalysisResult
+    from lib.solvers.structural import CheckResult as StructuralCheck
+    if isinstance(document, Building) and isinstance(result, StructuralCheck):
+        _results.put(document, "structure", result)
+    elif isinstance(document, Assembly) and isinstance(result, AnalysisResult):
+        _results.put(document, "masonry", result)
+    else:
+        raise TypeError(f"expected a Building with a structural CheckResult or an Assembly with an AnalysisResult, "
+                        f"got a {type(document).__name__} with a {type(result).__name__}")
 
 
 def _a(noun: str) -> str:
@@ -568,36 +591,57 @@ def _irregular_outcome(doc: IrregularDocument) -> IrregularOutcome:
     import numpy as np
     from scipy.optimize import linear_sum_assignment
 
-    from lib.solvers.irregular import detect_regions, missing_connections, synthesize_vector
+    from lib.solvers.irregular import detect_regions, match_graphs, missing_connections
+    from lib.solvers.irregular.matching import exact_monomorphism
+    from lib.solvers.irregular.raster import program_graph
+    from lib.solvers.irregular.vector import contact_matrix, match_deficit
     program = doc.program
     cs = doc.components
-    names = [r.name for r in program.rooms]
+    names, edges = program_graph(program)
     if cs is None:
         return IrregularOutcome({}, len(program.adjacency), tuple(program.adjacency), {n: 1.0 for n in names}, (),
                                 False, "the plan has no walls: draw wall components for the rooms")
-    # one round of Algorithm 1 without moving a wall: regions, matching, the rooms' polygons
-    res = synthesize_vector(program, cs, seed=0, iterations=0, max_rounds=1, time_limit_s=5.0)
-    if res.rooms:
-        polys = {r.name: r.polygon for r in res.rooms}
-        regions = tuple(res.regions)
+    # the first round of Algorithm 1 (synthesize_vector) without moving a wall and without the
+    # template fit, which only ranks maps by shape: regions, their door-wide contacts, a match
+    regions = tuple(detect_regions(cs))
+    n, m = len(names), len(regions)
+    areas_a = np.array([r.area_m2 for r in program.rooms])
+    areas_r = np.array([p.area for p in regions])
+    maps = []
+    if m >= n and m:
+        P = np.zeros((n, n))
+        for i, j in edges:
+            P[i, j] = P[j, i] = 1
+        Q = (contact_matrix(regions) >= program.door_m[0]).astype(float) if m >= 2 else np.zeros((m, m))
+        if match_deficit(P, Q) == 0:
+            aff = 0.5 * np.exp(-np.abs(np.log(areas_r[None, :] / areas_a[:, None])))   # as synthesize_vector
+            res = match_graphs(P, Q, affinity=aff, seed=0, restarts=4, time_limit_s=2.0)
+            if res.valid:
+                maps.append(tuple(res.mapping))
+            if m <= 40:   # the exact search, regions of the closest area first
+                alt, _ = exact_monomorphism(P, Q, time.perf_counter() + 0.2, order_key=aff)
+                if alt is not None:
+                    maps.append(tuple(alt))
+
+    def errors(mapping):
+        return np.abs(areas_r[list(mapping)] - areas_a) / areas_a
+
+    if maps:
+        best = min(maps, key=lambda mp: (float(errors(mp).max()), float(errors(mp).sum())))
+        polys = {names[i]: regions[best[i]] for i in range(n)}
         matched = True
     else:
-        regions = tuple(detect_regions(cs))
         polys = {}
-        if regions:
-            areas_r = np.array([p.area for p in regions])
-            areas_a = np.array([r.area_m2 for r in program.rooms])
-            cost = np.abs(np.log(areas_r[None, :] / areas_a[:, None]))
-            rows, cols = linear_sum_assignment(cost)
+        if m:   # one region each, closest in area, for the rooms that get one
+            rows, cols = linear_sum_assignment(np.abs(np.log(areas_r[None, :] / areas_a[:, None])))
             polys = {names[i]: regions[j] for i, j in zip(rows, cols)}
         matched = False
     miss = missing_connections(polys, program)
-    errors = {r.name: (abs(polys[r.name].area - r.area_m2) / r.area_m2 if r.name in polys else 1.0)
-              for r in program.rooms}
-    msg = "" if matched else (f"the walls make {len(regions)} region{'s' if len(regions) != 1 else ''} "
-                              f"for {len(names)} rooms" if len(regions) < len(names) else
-                              "no assignment of rooms to regions meets every connection")
-    return IrregularOutcome(polys, len(miss), tuple((a, b) for a, b, _ in miss), errors, regions, matched, msg)
+    errs = {r.name: (abs(polys[r.name].area - r.area_m2) / r.area_m2 if r.name in polys else 1.0)
+            for r in program.rooms}
+    msg = "" if matched else (f"the walls make {m} region{'s' if m != 1 else ''} for {n} rooms" if m < n
+                              else "no assignment of rooms to regions meets every connection")
+    return IrregularOutcome(polys, len(miss), tuple((a, b) for a, b, _ in miss), errs, regions, matched, msg)
 
 
 def _irregular_criteria(exercise: Exercise, doc: IrregularDocument) -> list[Criterion]:

@@ -108,3 +108,14 @@ def test_the_check_json_has_the_command_line_keys(s1):
     assert out["exercise"] == "S1"
     assert [c["name"] for c in out["criteria"]][:2] == ["stable", "max_added_columns"]
     assert all(set(c) == {"name", "passed", "value", "target", "text"} for c in out["criteria"])
+
+
+def test_a_result_handed_over_is_used_not_computed_again(s1):
+    from lib.solvers.structural import check_building
+    from lib.teach import remember
+    start = replace(s1.start, name="handed over")       # a new object: nothing cached for it yet
+    solved = check_building(reference_solution("S1"))
+    remember(start, solved)                              # the wrong result, on purpose: it must be the one used
+    assert check(s1, start).criterion("stable").passed
+    with pytest.raises(TypeError, match="expected a Building with a structural CheckResult"):
+        remember(start, "stable")
