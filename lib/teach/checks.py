@@ -472,7 +472,7 @@ def _structure_criteria(exercise: Exercise, doc: Building) -> list[Criterion]:
     if "max_added_columns" in goals:
         n = _added(exercise.start, doc, "columns", _col_key)
         out.append(_count_goal("max_added_columns", n, goals["max_added_columns"], "column{s} added",
-                               ": remove some, or place fewer where they carry more"))
+                               " — remove some, or place fewer where they carry more"))
     if "max_added_beams" in goals:
         n = _added(exercise.start, doc, "beams", _beam_key)
         out.append(_count_goal("max_added_beams", n, goals["max_added_beams"], "beam{s} added"))
@@ -545,7 +545,7 @@ def _precast_criteria(exercise: Exercise, doc: Layout) -> list[Criterion]:
     if "max_cut_panels" in goals:
         n = r.casting.cuts_optimized if r.casting is not None else None
         out.append(_count_goal("max_cut_panels", n, goals["max_cut_panels"], "cut panel{s}",
-                               ": walls whose lengths the panels fill exactly need none"))
+                               " — walls whose lengths the panels fill exactly need none"))
     if "max_area_error" in goals:
         errs = area_errors(cast)
         worst = max(errs, key=lambda e: abs(e.error))
