@@ -46,9 +46,18 @@ Submissions and the class
 ``submission_filename(author, exercise_id) -> str``: ``"<author>__<exercise>.json"``, made safe.
 ``write_submission(submission, directory) -> Path``.
 ``class_dir() -> Path | None`` (``ARCHISTAT_CLASS_DIR``); ``current_user() -> str | None``
-(``JUPYTERHUB_USER``).
-``gallery_html(class_dir) -> str``: one static page, per exercise every submission's drawing,
-author, criteria and score, best first, any two side by side; ``grades_csv(class_dir) -> str``
+(``JUPYTERHUB_USER``); ``teachers()`` and ``is_teacher(user=None)`` (``ARCHISTAT_TEACHERS``: user
+names separated by commas or spaces).
+``load_class(class_dir) -> ClassWork``: every submission of the folder checked again;
+``ClassWork.by_exercise() -> [(exercise id, [Entry, …] best first)]``; an ``Entry`` has
+``author``, ``exercise_id``, ``passed``, ``score``, ``result`` (check JSON), ``submission``,
+``exercise`` (None if not found), ``rechecked``, ``path``.
+``drawing_svg(exercise, document) -> str`` and ``submission_svg(submission, exercise=None) -> str``:
+the drawing the gallery shows (the tool's scene through ``lib.views.draw.to_svg``).
+``gallery_html(class_dir, *, entries=None, compare=None, script=True) -> str``: one static page,
+per exercise every submission's drawing, author, criteria and score, best first, two side by side
+(``compare={exercise id: (author, author)}``, default the two best; ``script=False`` for an
+ipywidgets HTML widget, which runs no script); ``grades_csv(class_dir, *, entries=None) -> str``
 (``author,exercise,passed,score``). Submissions are checked again against the exercise when it
 is found (the shipped ones, or exercise files in the class folder).
 
@@ -67,10 +76,11 @@ from .catalog import (EXERCISES_DIR, SOLUTIONS_DIR, read_exercise, reference_sol
                       solution_path)
 from .checks import (CheckResult, Criterion, MismatchError, changed_parts, check, clear_caches, locked_violation,
                      remember, submitted_document)
-from .gallery import gallery_html, grades_csv, load_class
-from .submissions import class_dir, current_user, make_submission, submission_filename, write_submission
+from .gallery import ClassWork, Entry, drawing_svg, gallery_html, grades_csv, load_class, submission_svg
+from .submissions import (class_dir, current_user, is_teacher, make_submission, submission_filename, teachers,
+                          write_submission)
 
-__all__ = ["CheckResult", "Criterion", "EXERCISES_DIR", "MismatchError", "SOLUTIONS_DIR", "changed_parts", "check",
+__all__ = ["CheckResult", "ClassWork", "Criterion", "Entry", "drawing_svg", "is_teacher", "submission_svg", "teachers", "EXERCISES_DIR", "MismatchError", "SOLUTIONS_DIR", "changed_parts", "check",
            "class_dir", "clear_caches", "current_user", "gallery_html", "grades_csv", "load_class", "locked_violation",
            "make_exercise", "make_submission", "read_exercise", "reference_solution", "remember", "shipped", "shipped_exercises", "solution_path",
            "submission_filename", "submitted_document", "suggested_goals", "write_submission"]

@@ -243,6 +243,19 @@ def drawing_svg(exercise: Optional[Exercise], document, width_px: int = DRAWING_
     return svg.replace("<svg ", '<svg role="img" ', 1)
 
 
+def submission_svg(submission: Submission, exercise: Optional[Exercise] = None, width_px: int = DRAWING_W_PX,
+                   height_px: int = DRAWING_H_PX) -> str:
+    """A submission's drawing as SVG (:func:`drawing_svg` of its document), its exercise looked up
+    among the shipped ones when not given."""
+    if exercise is None:
+        from .catalog import shipped
+        try:
+            exercise = shipped(submission.exercise)
+        except KeyError:
+            exercise = None
+    return drawing_svg(exercise, submission.document, width_px, height_px)
+
+
 # ---- the page -------------------------------------------------------------------------------------
 def _e(text) -> str:
     return html.escape(str(text), quote=True)

@@ -14,6 +14,7 @@ from .checks import check, submitted_document
 
 CLASS_DIR_ENV = "ARCHISTAT_CLASS_DIR"
 USER_ENV = "JUPYTERHUB_USER"
+TEACHERS_ENV = "ARCHISTAT_TEACHERS"
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
@@ -85,6 +86,17 @@ def current_user() -> Optional[str]:
     """The JupyterHub user name (``JUPYTERHUB_USER``), or None outside a hub."""
     value = os.environ.get(USER_ENV, "").strip()
     return value or None
+
+
+def teachers() -> frozenset:
+    """The class's teachers: the user names in ``ARCHISTAT_TEACHERS`` (separated by commas or spaces)."""
+    return frozenset(n for n in re.split(r"[,\s]+", os.environ.get(TEACHERS_ENV, "")) if n)
+
+
+def is_teacher(user: Optional[str] = None) -> bool:
+    """Whether ``user`` (default: :func:`current_user`) is one of the class's teachers."""
+    user = current_user() if user is None else user.strip()
+    return bool(user) and user in teachers()
 
 
 def write_submission(submission: Submission, directory) -> Path:

@@ -159,3 +159,21 @@ def test_cli_list_and_gallery(klass, tmp_path):
     assert out.is_file() and (tmp_path / "out" / "grades.csv").read_text().startswith("author,exercise,passed,score\n")
     p = run("gallery", tmp_path / "nowhere", "-o", out)
     assert p.returncode == 2 and "is not a folder" in p.stderr
+
+
+def test_teachers_come_from_the_environment(monkeypatch):
+    from lib.teach import is_teacher, teachers
+    monkeypatch.setenv("ARCHISTAT_TEACHERS", "ann, ben  cy")
+    monkeypatch.setenv("JUPYTERHUB_USER", "ben")
+    assert teachers() == {"ann", "ben", "cy"} and is_teacher() and not is_teacher("ada")
+    monkeypatch.setenv("ARCHISTAT_TEACHERS", "")
+    assert not is_teacher()
+
+
+@pytest.mark.parametrize("eid", ["S1", "M2", "P1", "I1"])
+def test_every_tool_draws_a_submission_as_svg(eid):
+    from lib.teach import submission_svg
+    s = make_submission(shipped(eid), reference_solution(eid), "ada", T0)
+    svg = submission_svg(s)
+    assert svg.startswith('<svg role="img" ') and svg.rstrip().endswith("</svg>")
+    assert svg.count("<polygon") + svg.count("<polyline") >= 4      # walls, blocks or rooms were drawn
