@@ -871,7 +871,7 @@ def fe_ratios(fe, level: int) -> dict[str, float]:
     return out
 
 
-PLAN_WALL_WORDS = "wall of the plan (bears load only under a wall beam)"
+PLAN_WALL_WORDS = "plan wall (a partition if no beam)"
 
 
 def legend(view: PlanView, result: Optional[PlanResult] = None) -> list[tuple[str, str, str]]:
@@ -1177,8 +1177,9 @@ def _geometry_prims(at, colour: str, width_px: float, dash: bool = False) -> lis
                  alpha=0.8)]
 
 
-def _mid(at):
-    return tuple(at) if len(at) == 2 else ((at[0] + at[2]) / 2, (at[1] + at[3]) / 2)
+def _mid(at, t: float = 0.5):
+    """A point ``t`` of the way along a member (a column is its own point)."""
+    return tuple(at) if len(at) == 2 else (at[0] + (at[2] - at[0]) * t, at[1] + (at[3] - at[1]) * t)
 
 
 def explain_prims(exp: Optional[dict], grid, view: PlanView) -> list[Prim]:
@@ -1205,7 +1206,9 @@ def explain_prims(exp: Optional[dict], grid, view: PlanView) -> list[Prim]:
                                    "#1d4f8a", 11))
         elif part.get("at"):
             out += _geometry_prims(part["at"], EXPLAIN_ABOVE, 7.0, dash=True)
-            labels.append(Text(_mid(part["at"]), part_label(part), "#86198f", 11))
+            # a quarter along, clear of the slab label at the middle and the path's at three quarters
+            x, y = _mid(part["at"], 0.25)
+            labels.append(Text((x, y + (0.3 if len(part["at"]) == 2 else 0.0)), part_label(part), "#86198f", 11))
     here = exp["level"] + ":"
     geometry = {c.id: (c.x, c.y) for c in grid.columns}
     geometry.update({b.id: (b.x0, b.y0, b.x1, b.y1) for b in grid.beams})
@@ -1218,8 +1221,8 @@ def explain_prims(exp: Optional[dict], grid, view: PlanView) -> list[Prim]:
     if at is not None:
         nxt = next((p for p in below if p != "ground"), None)
         words = f"↓ {nxt.split(':')[0]}, then to the ground" if nxt else "↓ the ground"
-        x, y = _mid(at)
-        labels.append(Text((x, y - 0.35), words, EXPLAIN_PATH, 11))
+        x, y = _mid(at, 0.75)
+        labels.append(Text((x, y - 0.3), words, EXPLAIN_PATH, 11))
     return out + labels
 
 
@@ -1237,8 +1240,7 @@ def describe_target(result: PlanResult, view: PlanView) -> str:
         text = (f"Column {col.id} ({col.kind.replace('_', ' ')}) at ({col.x:g}, {col.y:g}) m: load ω = {w:.0f} kN, "
                 f"capacity Ω = {cap:.0f} kN ({100 * w / cap if cap else 0:.0f} %)")
         if beta is not None:
-            text += (f"; β = {beta:.2f}: the wall spreads the beam's concentrated load below it, so it takes "
-                     f"β × its plain strength on the bearing (Ω = β·A_b·C_conc, eqs. 7–8)")
+            text += f"; β = {beta:.2f}: the wall spreads the beam's concentrated load, taking β × C_conc (eqs. 7–8)"
         if col.id in ratios:
             text += f"; FE load {ratios[col.id]:.2f} × tributary"
         return text + ("" if a.column_feasible[i] else " — unstable")

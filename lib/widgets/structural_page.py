@@ -47,7 +47,7 @@ MATERIAL_FIELDS = (("C_col_kN", "C_col kN", "Capacity of a real column (kN), Tab
                    ("C_ceil_kN_m2", "C_ceil kN/m²", "Load of a ceiling slab (kN/m²), Table 2", 0.1, 1000.0),
                    ("wall_thickness_m", "T_wall m", "Wall thickness (m)", 0.05, 2.0))
 PANELS = (("Element", "element"), ("Load", "load"), ("Rules", "rules"), ("Materials", "materials"),
-          ("Stabilize", "stabilize"), ("FE check", "fe"))
+          ("Stabilize", "stabilize"), ("FE", "fe"))
 ABBREVIATIONS = ("RC real columns, WC wall columns, RB real beams (Table 1); ω load, Ω capacity (kN); "
                  "β how much more than its plain strength a wall takes under a concentrated load (eqs. 7–8)")
 LOAD_HINT = ("Click a column or beam of the structural grid: its load is split here into the slab areas it "
@@ -97,7 +97,7 @@ class StructurePage(PlanPage):
         # the side panels: one shown at a time, chosen by buttons (the view's ``panel``); all but the
         # element's are built when first shown (or read), each drawn from the state at once
         self.panels = {"element": W.VBox([ed.props_box])}
-        self.panel_picker = W.ToggleButtons(options=PANELS, value="element", style={"button_width": "64px"},
+        self.panel_picker = W.ToggleButtons(options=PANELS, value="element", style={"button_width": "auto"},
                                             tooltips=["The selected element's properties",
                                                       "Where the clicked column's or beam's load comes from (§4.4–4.5)",
                                                       "The rules the plan breaks",
@@ -326,7 +326,12 @@ class StructurePage(PlanPage):
         ld, c = exp["load"], exp["capacity"]
         eq_load = f"eq. ({ld['equation']})" if ld["equation"][0].isdigit() else ld["equation"]
         eq_cap = f"eq. ({c['equation']})" if c["equation"][0].isdigit() else c["equation"]
-        equations = (f"<b>Load</b>, {e(eq_load)}: {e(ld['symbols'])} — {e(ld['words'])}.<br>"
+        none = ""
+        if not exp["parts"] and exp["kind"] == "wall_column":
+            none = "No real beam ends on it, so it takes no concentrated load (its walls carry their slabs).<br>"
+        elif not exp["parts"]:
+            none = "Nothing rests on it.<br>"
+        equations = (f"{none}<b>Load</b>, {e(eq_load)}: {e(ld['symbols'])}: {e(ld['words'])}.<br>"
                      f"<b>Capacity</b>, {e(eq_cap)}: {e(c['symbols'])}<br>{e(c['values'])}<br>"
                      f"<span style='color:#555'>{e(c['words'][:1].upper() + c['words'][1:])}.</span>")
         path = " → ".join(e(p) for p in exp["path"])

@@ -528,7 +528,8 @@ def test_clicking_a_wall_column_explains_beta_in_words():
     grid, _ = page.shown_grid()
     i = next(i for i, c in enumerate(grid.columns) if (c.x, c.y) == (4.0, 0.0))
     editor.update_view(target=("column", i))
-    assert re.search(r"β = \d\.\d\d: the wall spreads the beam&#x27;s concentrated load", page.info.value)
+    assert re.search(r"β = \d\.\d\d: the wall spreads the beam&#x27;s concentrated load, taking β × C_conc",
+                     page.info.value)
     assert "β how much more than its plain strength" in __import__("lib.widgets.structural_page",
                                                                    fromlist=["x"]).ABBREVIATIONS
 

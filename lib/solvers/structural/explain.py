@@ -239,15 +239,13 @@ def capacity_text(kind: str, grid: Grid, k: int, analysis: LevelAnalysis, materi
         cap = analysis.column_capacity_kN[k]
         return {"equation": "7–8", "symbols": "Ω = β · A_b · C_conc, β = (1 + 0.3 a_l/h_c)(1.5 − 1.1 A_b/A_cf), "
                                               "1 ≤ β ≤ min(1.25 + a_l/(2 h_c), 1.5)",
-                "values": (f"β = (1 + 0.3 × {t['a_l_m']:.2f}/{t['h_c_m']:.2f})(1.5 − 1.1 × {t['A_b_m2']:.4f}/"
-                           f"{t['A_cf_m2']:.4f}) = {raw:.3f}, kept within 1…{upper:.3f}: β = {beta:.3f}; "
+                "values": (f"a_l = {t['a_l_m']:.2f} m, h_c = {t['h_c_m']:.2f} m, A_b = {t['A_b_m2']:.4f} m², "
+                           f"A_cf = {t['A_cf_m2']:.4f} m²: β = {raw:.3f} → {beta:.3f} (1…{upper:.3f}); "
                            f"Ω = {beta:.3f} × {t['A_b_m2']:.4f} m² × {materials.C_concentrate_kN_m2:g} kN/m² = "
                            f"{cap:.1f} kN"),
-                "words": ("a wall column is where a beam's load enters a wall as a concentrated load: the wall "
-                          "takes it on a bearing A_b as wide as the wall is thick and spreads it at 60° down to "
-                          "mid-height (A_cf); β, the enhancement factor, says how much more than the plain "
-                          "strength C_conc the bearing takes — more far from the wall's end (a_l) and when the "
-                          "spread area is large against the bearing"),
+                "words": ("a beam's load enters the wall on a bearing A_b as wide as the wall is thick and spreads "
+                          "at 60° to mid-height (A_cf); β, the enhancement factor, is how much more than the plain "
+                          "strength C_conc the wall takes there: more far from its end (a_l)"),
                 "beta": beta, **t}
     x0, y0, x1, y1 = grid.slabs[k].rect
     return {"equation": "§4.2", "symbols": "min(side) ≤ 8 m",
@@ -264,7 +262,7 @@ LOAD_TEXT = {
                     "on it (each force shared in proportion to its distance from the beam's other end) plus the "
                     "column standing on it"),
     "wall_column": ("5", "ω = Σ ‖p(c_j) − p(f)‖ / l(b_ij) · w(f)", "the reactions of the real beams that end on "
-                    "it (each force shared in proportion to its distance from the beam's other end)"),
+                    "it"),
     "slab": ("§4.4", "ω = A · C_ceil", "its area times the ceiling load C_ceil"),
 }
 
