@@ -4,6 +4,18 @@ A photographed or scanned sketch has no colour regions for statistical region me
 wobbly strokes on off-white paper, door gaps that join every room to the next, a text label,
 paper grain. :func:`segment_sketch` reads it as a plan:
 
+0. photographs: a phone photograph is read at the colour images' working size (600 x 400
+   pixels) unless its strokes would come out thinner than 5 px there; its light is evened out
+   by background division (:func:`even_light`: each channel divided by the paper's brightness,
+   a closing wider than any stroke), and a drawing turned by 0.5° or more is straightened by
+   the dominant direction of its walls (:func:`dominant_angle_deg`, the mean of 4θ over the
+   strongest gradients: walls run two ways at right angles) on a canvas that holds the whole
+   turned image. Steps 1-4 run on the straightened image; the labels are turned back into the
+   image's own frame (nearest pixel) and the doors' ends with them, so regions, rooms and doors
+   come back in metres from the image's bottom-left pixel, y up, as for a scan. Generated
+   photographs of the shipped sketch (±5°, a shadow across the sheet, blur, JPEG 60-80, up to
+   12 MP; ``tests/irregular/test_irregular_photos.py``) give every room at IoU >= 0.98 against
+   the flat scan's result; before, the shadowed ones were not taken for drawings at all;
 1. ink: the paper's own brightness is estimated by a grey closing wider than any stroke (it
    follows uneven light), and a pixel is ink when it is darker than its paper by more than
    Otsu's threshold on that difference (at least 30 levels, above the grain); the mask's
@@ -43,6 +55,8 @@ TEXT_MAX_M = 0.8
 MIN_ROOM_M2 = 1.0
 FACING_DEG = 40.0
 DOOR_SLACK_M = 0.3
+STRAIGHTEN_MIN_DEG = 0.5
+STROKE_MIN_PX = 5.0
 
 
 @dataclass(frozen=True)
@@ -63,6 +77,60 @@ class Door:
 def grey(rgb: np.ndarray) -> np.ndarray:
     import cv2
     return cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2GRAY)
+
+
+def even_light(rgb: np.ndarray, stroke_max_px: int = 25) -> np.ndarray:
+    """The image with its paper made one even white: each channel divided by the paper's own
+    brightness there (background division), estimated by a closing wider than any stroke on
+    an image a quarter-stroke coarse, smoothed, then brought back to full size.
+
+    A photograph's shadow or light falling off across the sheet then leaves the paper near 240
+    everywhere and the strokes as dark against it as where the light was good.
+    """
+    import cv2
+    h, w = rgb.shape[:2]
+    f = max(1, int(stroke_max_px // 4))
+    small = cv2.resize(np.ascontiguousarray(rgb), (max(1, w // f), max(1, h // f)), interpolation=cv2.INTER_AREA) \
+        if f > 1 else np.ascontiguousarray(rgb)
+    r = max(2, int(math.ceil(stroke_max_px / f)))
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    bg = cv2.morphologyEx(small, cv2.MORPH_CLOSE, k, borderType=cv2.BORDER_REPLICATE)
+    bg = cv2.GaussianBlur(bg, (0, 0), r)
+    if bg.shape[:2] != (h, w):
+        bg = cv2.resize(bg, (w, h), interpolation=cv2.INTER_LINEAR)
+    out = rgb.astype(np.float32) * (240.0 / np.maximum(bg.astype(np.float32), 1.0))
+    return np.clip(out, 0, 255).astype(np.uint8)
+
+
+def dominant_angle_deg(grey_img: np.ndarray) -> float:
+    """The direction of the drawing's walls, modulo 90°, in degrees (-45, 45]: the magnitude-
+    weighted mean of four times the strongest 3 % of the image gradients' angles (walls run two
+    ways at right angles, so 4θ folds them onto one direction). The angle is as OpenCV counts
+    (``cv2.getRotationMatrix2D`` turning by it straightens the drawing).
+
+    Examples
+    --------
+    A grid of lines turned by 4° counter-clockwise reads -4° (within a tenth of a degree):
+
+    >>> import cv2, numpy as np
+    >>> img = np.full((300, 300), 240, np.uint8)
+    >>> for k in range(40, 280, 60):
+    ...     _ = cv2.line(img, (k, 20), (k, 280), 30, 4); _ = cv2.line(img, (20, k), (280, k), 30, 4)
+    >>> turned = cv2.warpAffine(img, cv2.getRotationMatrix2D((150, 150), 4.0, 1.0), (300, 300), borderValue=240)
+    >>> round(dominant_angle_deg(turned))
+    -4
+    """
+    import cv2
+    g = np.ascontiguousarray(grey_img)
+    gx = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3)
+    gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3)
+    mag = np.hypot(gx, gy)
+    sel = mag > max(1e-6, float(np.quantile(mag, 0.97)))
+    if not sel.any():
+        return 0.0
+    th = np.arctan2(gy[sel], gx[sel]).astype(np.float64)
+    wgt = mag[sel].astype(np.float64)
+    return math.degrees(math.atan2(float((wgt * np.sin(4 * th)).sum()), float((wgt * np.cos(4 * th)).sum())) / 4.0)
 
 
 def ink_mask(rgb: np.ndarray, stroke_max_px: int = 25) -> np.ndarray:
@@ -87,7 +155,9 @@ def is_line_drawing(rgb: np.ndarray) -> bool:
     if h * w > 400_000:
         step = int(math.ceil(math.sqrt(h * w / 400_000)))
         small = rgb[::step, ::step]
-    ink = ink_mask(small, stroke_max_px=max(8, min(25, min(small.shape[:2]) // 20)))
+    stroke_max = max(8, min(25, min(small.shape[:2]) // 20))
+    small = even_light(small, stroke_max)   # a shadow across a photographed sheet is not a colour
+    ink = ink_mask(small, stroke_max_px=stroke_max)
     frac = float(ink.mean())
     if not 0.002 <= frac <= 0.30:
         return False
@@ -254,8 +324,8 @@ def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float
     smooth_px : float
         Outline smoothing (Fig. 9), pixels.
     max_pixels : int, optional
-        Larger images are downscaled to this many pixels first (default 600 x 400 x 4: strokes
-        must stay a few pixels wide).
+        Larger images are downscaled to this many pixels first; by default 600 x 400, or up to
+        four times that where the strokes would come out under ``STROKE_MIN_PX`` (5 px) wide.
     text_max_m : float
         Ink blobs smaller than this on their long side are text or specks, m.
     min_room_m2 : float
@@ -282,9 +352,33 @@ def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float
         raise ValueError(f"expected a positive scale in m per pixel, got {scale_in!r}")
     if not (door > 0 and math.isfinite(door)):
         raise ValueError(f"expected a positive door width in m, got {door!r}")
-    img, scale = working_image(rgb, scale_in, max_pixels or 4 * DEFAULT_MAX_PIXELS)
+    if max_pixels is None:
+        # a phone photograph has millions of pixels the strokes do not need: read it at the
+        # colour images' working size unless its strokes would come out thinner than
+        # STROKE_MIN_PX there, then at what makes them that wide (at most 4 times the pixels)
+        img, scale = working_image(rgb, scale_in, DEFAULT_MAX_PIXELS)
+        sm = int(max(8, min(40, round(0.6 / scale))))
+        sw = stroke_width_px(ink_mask(even_light(img, sm), sm))
+        grow = (STROKE_MIN_PX / sw) ** 2 if sw < STROKE_MIN_PX else 1.0
+        max_pixels = int(min(4.0, grow) * DEFAULT_MAX_PIXELS)
+    img, scale = working_image(rgb, scale_in, max_pixels)
     h, w = img.shape[:2]
-    ink = ink_mask(img, stroke_max_px=int(max(8, min(40, round(0.6 / scale)))))
+    stroke_max = int(max(8, min(40, round(0.6 / scale))))
+    # photographs: paper evened out (a shadow across the sheet, light falling off), then the
+    # drawing turned so that its walls run along the pixel rows and columns
+    flat = even_light(img, stroke_max)
+    angle = dominant_angle_deg(grey(flat))
+    M = None
+    if abs(angle) >= STRAIGHTEN_MIN_DEG:
+        M = cv2.getRotationMatrix2D(((w - 1) / 2.0, (h - 1) / 2.0), angle, 1.0)
+        c, s_ = abs(M[0, 0]), abs(M[0, 1])
+        w2, h2 = int(math.ceil(w * c + h * s_)), int(math.ceil(h * c + w * s_))   # the whole image stays in
+        M[0, 2] += (w2 - 1) / 2.0 - (w - 1) / 2.0
+        M[1, 2] += (h2 - 1) / 2.0 - (h - 1) / 2.0
+        flat = cv2.warpAffine(flat, M, (w2, h2), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                              borderValue=(240, 240, 240))
+    hs, ws = flat.shape[:2]
+    ink = ink_mask(flat, stroke_max_px=stroke_max)
     ink = cv2.morphologyEx(ink.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
     # the paper's grain makes the strokes' edges ragged by a pixel: smooth them (σ 1.2 px, cut
     # at one half), so that the rooms' outlines follow the stroke, not the grain
@@ -298,7 +392,7 @@ def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float
     skel = _skeleton(ink)
     stroke = stroke_width_px(ink, skel)
     closed, bridges, wide = close_gaps(ink, max_gap_px=(door + DOOR_SLACK_M) / scale, stroke_px=stroke,
-                                 walk_px=int(max(6, round(0.4 / scale))))
+                                       walk_px=int(max(6, round(0.4 / scale))))
     free = (~closed).astype(np.uint8)
     n, lab = cv2.connectedComponents(free, connectivity=4)
     lab = lab.astype(np.int32) - 1  # -1 on ink
@@ -308,28 +402,19 @@ def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float
     room[border[border >= 0]] = False
     order = [int(i) for i in np.argsort(-sizes, kind="stable") if room[i]][:int(regions)]
     # rooms in raster order of their first pixel, like the colour segmentations
-    flat = lab.ravel()
-    paper = np.nonzero(flat >= 0)[0]
-    first = np.full(max(n - 1, 1), flat.size, np.int64)
-    np.minimum.at(first, flat[paper], paper)
+    flat_lab = lab.ravel()
+    paper = np.nonzero(flat_lab >= 0)[0]
+    first = np.full(max(n - 1, 1), flat_lab.size, np.int64)
+    np.minimum.at(first, flat_lab[paper], paper)
     order.sort(key=lambda i: int(first[i]))
     remap = np.full(max(n - 1, 1), WALL, np.int32)  # paper pockets too small for a room are walls
     remap[border[border >= 0]] = -1
     for new, old in enumerate(order):
         remap[old] = new
     out = np.where(lab >= 0, remap[np.maximum(lab, 0)], WALL).astype(np.int32)
-    regs = []
-    pix = img.reshape(-1, 3).astype(np.float64)
-    for i in range(len(order)):
-        mask = out == i
-        poly = mask_polygon(mask, scale, smooth_px)
-        poly = poly if poly is not None else Polygon()
-        cnt = int(mask.sum())
-        mean = tuple(float(v) for v in pix[mask.ravel()].mean(axis=0))
-        regs.append(Region(i, poly, cnt * scale * scale, cnt, mean))  # type: ignore[arg-type]
-    doors = []
+    sides_of = []
     for (r0, c0), (r1, c1), clear in bridges:
-        seg = np.zeros((h, w), np.uint8)
+        seg = np.zeros((hs, ws), np.uint8)
         cv2.line(seg, (int(round(c0)), int(round(r0))), (int(round(c1)), int(round(r1))), 1,
                  thickness=max(1, int(round(stroke))) + 4)
         near = out[(seg > 0)]
@@ -338,9 +423,28 @@ def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float
         sides = [int(v) for v in vals[np.argsort(-counts)][:2]]
         while len(sides) < 2:
             sides.append(-1)
-        a, b = sorted(sides, key=lambda v: (v < 0, v))
-        doors.append(Door(((c0 + 0.5) * scale, (h - r0 - 0.5) * scale), ((c1 + 0.5) * scale, (h - r1 - 0.5) * scale),
-                          float(clear * scale), (a, b)))
+        sides_of.append(tuple(sorted(sides, key=lambda v: (v < 0, v))))
+    if M is not None:
+        # back into the image's own frame: labels by nearest pixel, door ends by the inverse turn
+        inv = cv2.invertAffineTransform(M)
+        out = cv2.warpAffine(out.astype(np.float32), inv, (w, h), flags=cv2.INTER_NEAREST,
+                             borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0).astype(np.int32)
+
+        def unturn(r, c):
+            return (float(inv[1, 0] * c + inv[1, 1] * r + inv[1, 2]), float(inv[0, 0] * c + inv[0, 1] * r + inv[0, 2]))
+        bridges = [(unturn(*a), unturn(*b), clear) for a, b, clear in bridges]
+    regs = []
+    pix = img.reshape(-1, 3).astype(np.float64)
+    for i in range(len(order)):
+        mask = out == i
+        poly = mask_polygon(mask, scale, smooth_px)
+        poly = poly if poly is not None else Polygon()
+        cnt = int(mask.sum())
+        mean = tuple(float(v) for v in pix[mask.ravel()].mean(axis=0)) if cnt else (0.0, 0.0, 0.0)
+        regs.append(Region(i, poly, cnt * scale * scale, cnt, mean))  # type: ignore[arg-type]
+    doors = [Door(((c0 + 0.5) * scale, (h - r0 - 0.5) * scale), ((c1 + 0.5) * scale, (h - r1 - 0.5) * scale),
+                  float(clear * scale), sides)
+             for ((r0, c0), (r1, c1), clear), sides in zip(bridges, sides_of)]
     out.setflags(write=False)
     img = img.copy() if img is rgb else img
     img.setflags(write=False)
@@ -352,5 +456,8 @@ def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float
                  f"{'are' if len(wide) > 1 else 'is'} wider than a door of {door:.2f} m plus "
                  f"{DOOR_SLACK_M:.1f} m and {'were' if len(wide) > 1 else 'was'} left open, so the rooms on "
                  f"both sides are one region; draw the wall or widen the program's door",)
+    if M is not None:
+        notes += (f"the drawing was turned by {abs(angle):.1f}° and was straightened to read it; the rooms are "
+                  f"returned in the image's own frame",)
     return SegmentResult(out, tuple(regs), float(scale), "sketch", time.perf_counter() - t0, img,
                          doors=tuple(doors), notes=notes, input_scale_m_per_px=float(scale_in))

@@ -170,3 +170,70 @@ def sketch_image(seed: int = 0, scale_m_per_px: float = 0.025, door_m: float = 1
     rgb.setflags(write=False)
     walls.setflags(write=False)
     return Sketch(rgb, s, rooms, doors, stroke_px * s, walls)
+
+
+@dataclass(frozen=True)
+class Photograph:
+    """A sketch as a phone photographs it: ``jpeg`` bytes, and ``matrix`` (2 x 3), the affine map
+    from the flat scan's pixel centres (column, row) to the photograph's; ``scale_m_per_px`` is
+    the photograph's size of a pixel when the scan's is ``scan_scale_m_per_px``."""
+
+    jpeg: bytes
+    matrix: np.ndarray
+    size_px: tuple[int, int]   # width, height
+    scale_m_per_px: float
+    scan_scale_m_per_px: float
+
+    def scan_to_photo_m(self, geom, scan_height_px: int):
+        """A shapely geometry in the scan's metres (origin at its bottom-left pixel, y up) mapped
+        into the photograph's metres, the same frame as the scan's."""
+        import shapely
+        s0, s1 = self.scan_scale_m_per_px, self.scale_m_per_px
+        (a, b, c), (d, e, f) = self.matrix
+        w1, h1 = self.size_px
+
+        def move(xy):
+            u, v = xy[:, 0] / s0 - 0.5, scan_height_px - xy[:, 1] / s0 - 0.5    # pixel centre coordinates
+            u1, v1 = a * u + b * v + c, d * u + e * v + f
+            return np.stack([(u1 + 0.5) * s1, (h1 - v1 - 0.5) * s1], axis=1)
+        return shapely.transform(geom, move)
+
+
+def photograph(rgb: np.ndarray, scan_scale_m_per_px: float, angle_deg: float = 3.0, megapixels: float = 2.0,
+               shadow: float = 0.45, blur_px: float = 1.5, jpeg_quality: int = 70, noise: float = 4.0,
+               seed: int = 0) -> Photograph:
+    """A phone photograph of a flat scan: enlarged to ``megapixels``, turned by ``angle_deg``
+    (counter-clockwise as seen), a soft shadow across the sheet darkening the paper by up to
+    ``shadow`` (and light falling off towards one corner), defocus blur of ``blur_px`` (σ, in the
+    photograph's pixels), sensor noise and JPEG compression at ``jpeg_quality``.
+
+    The tests read these as a person's photographs are read and compare with the scan's result
+    mapped by :attr:`Photograph.matrix`.
+    """
+    import cv2
+    h, w = rgb.shape[:2]
+    f = math.sqrt(megapixels * 1e6 / (w * h))
+    w1, h1 = int(round(w * f)), int(round(h * f))
+    big = cv2.resize(np.ascontiguousarray(rgb), (w1, h1), interpolation=cv2.INTER_CUBIC)
+    scale_fx, scale_fy = w1 / w, h1 / h
+    S = np.array([[scale_fx, 0, 0.5 * scale_fx - 0.5], [0, scale_fy, 0.5 * scale_fy - 0.5], [0, 0, 1]])
+    R = np.vstack([cv2.getRotationMatrix2D(((w1 - 1) / 2.0, (h1 - 1) / 2.0), angle_deg, 1.0), [0, 0, 1]])
+    paper = tuple(int(v) for v in np.median(rgb.reshape(-1, 3), axis=0))
+    img = cv2.warpAffine(big, R[:2], (w1, h1), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                         borderValue=paper).astype(np.float32)
+    rng = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:h1, 0:w1].astype(np.float32)
+    # a shadow with a soft edge, across the sheet at a slant (a hand or a phone over the page)
+    t = rng.uniform(0.35, 0.65)
+    d = ((xx / w1 - t) * math.cos(0.6) + (yy / h1 - 0.5) * math.sin(0.6))
+    light = 1.0 - shadow / (1.0 + np.exp(-d / 0.03))
+    light *= 1.0 - 0.25 * np.hypot(xx / w1 - 0.1, yy / h1 - 0.1) / math.hypot(0.9, 0.9)   # light falls off
+    img *= light[:, :, None]
+    if blur_px > 0:
+        img = cv2.GaussianBlur(img, (0, 0), blur_px)
+    img += rng.normal(0.0, noise, img.shape).astype(np.float32)
+    img = np.clip(img, 0, 255).astype(np.uint8)
+    ok, data = cv2.imencode(".jpg", cv2.cvtColor(img, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, int(jpeg_quality)])
+    M = (R @ S)[:2]
+    # the scan's metres fill the photograph as they filled the scan: same width in metres
+    return Photograph(data.tobytes(), M, (w1, h1), scan_scale_m_per_px * w / w1, scan_scale_m_per_px)
