@@ -520,23 +520,53 @@ def graph_hit(program: Program, pos: dict, x: float, y: float, tolerance: float)
     return best
 
 
+LABEL_SIZE_PX = 11
+LABEL_CHAR_PX = 0.62 * LABEL_SIZE_PX   # a sans-serif letter's mean advance, with room for wide ones
+LABEL_PAD_PX = 3
+
+
+def graph_label_box(program: Program, pos: dict, name: str, scale_px_per_unit: float = 36.0):
+    """The plate behind a room's name (graph units): centred under its disc, as wide as the name."""
+    x, y = pos[name]
+    s = float(scale_px_per_unit)
+    cy = y - (node_radius_px(program, name) + 8) / s
+    half_w = (LABEL_CHAR_PX * len(name) / 2 + LABEL_PAD_PX) / s
+    half_h = (LABEL_SIZE_PX / 2 + LABEL_PAD_PX) / s
+    return (x - half_w, cy - half_h, x + half_w, cy + half_h)
+
+
 def graph_scene(program: Program, pos: dict, missing=(), pick: Optional[str] = None,
                 scale_px_per_unit: float = 36.0) -> list[Prim]:
     """Connections (red where the layout misses them) and rooms as discs sized by area,
-    each with its whole name under it (never cut)."""
+    each with its whole name under it (never cut).
+
+    Draw order, so that a name stays readable wherever the lines run: connections first,
+    each stopping at the rim of the two discs it joins; then the discs; then a white plate
+    behind every name (covering any line that passes under it); then the names.
+    """
     from lib.views.draw import Circle
     miss = set(map(frozenset, missing))
     out: list[Prim] = []
+    s = float(scale_px_per_unit)
     for a, b in program.adjacency:
         bad = frozenset((a, b)) in miss
-        out.append(segment(pos[a], pos[b], PANEL_CUT if bad else "#6b7a90", 2.5 if bad else 2, dash=bad))
+        (ax, ay), (bx, by) = pos[a], pos[b]
+        d = math.hypot(bx - ax, by - ay)
+        ra, rb = node_radius_px(program, a) / s, node_radius_px(program, b) / s
+        if d <= ra + rb:
+            continue   # the discs touch: there is no line to see between them
+        ux, uy = (bx - ax) / d, (by - ay) / d
+        out.append(segment((ax + ux * ra, ay + uy * ra), (bx - ux * rb, by - uy * rb),
+                           PANEL_CUT if bad else "#6b7a90", 2.5 if bad else 2, dash=bad))
     for r in program.rooms:
         rad = node_radius_px(program, r.name)
         out.append(Circle(pos[r.name], rad, fill=room_colour(r.kind), stroke="#333", width_px=1))
         if r.name == pick:
             out.append(Circle(pos[r.name], rad + 4, stroke=SELECTED, width_px=3))
+    for r in program.rooms:   # a plate under each name: lines pass under it, never through the letters
+        out.append(rect_poly(graph_label_box(program, pos, r.name, s), fill="#ffffff"))
     for r in program.rooms:   # the whole name under its disc (never cut, never over the edge)
         x, y = pos[r.name]
-        out.append(Text((x, y - (node_radius_px(program, r.name) + 8) / scale_px_per_unit), r.name, color="#111",
-                        size_px=11))
+        out.append(Text((x, y - (node_radius_px(program, r.name) + 8) / s), r.name, color="#111",
+                        size_px=LABEL_SIZE_PX))
     return out

@@ -225,7 +225,9 @@ class PrecastPage(Page):
             s.observe(self._on_widget(lambda v, k=k: self._edit(V.edit_settings, weights={k: v})), names="value")
         self.keep_outline.observe(self._on_widget(self._keep_outline_changed, "Keep the outline"), names="value")
 
-        self.graph = CanvasView(width_px=400, height_px=290, on_error=lambda a, e: self.error(f"{a} failed: {e}"))
+        # 350 px wide, with its zoom buttons in a column at its side: at 1280 × 800 the graph and its
+        # buttons are in view under a room table of eight rows (the buttons sat below the fold)
+        self.graph = CanvasView(width_px=350, height_px=270, on_error=lambda a, e: self.error(f"{a} failed: {e}"))
         self.graph.draw_grid = False
         self.graph.fit(V.GRAPH_BOX)
         self.graph.on_draw(self._draw_graph, layer="plan")
@@ -286,9 +288,13 @@ class PrecastPage(Page):
                       "<span style='width:102px'><b>Room</b></span><span style='width:92px'><b>Kind</b></span>"
                       "<span style='width:68px'><b>Target m²</b></span><span style='width:50px'><b>Storey</b></span>"
                       "<span><b>In plan</b></span></div>")
+        self.graph.toolbar.layout = W.Layout(flex_flow="column", align_items="stretch", margin="0 0 0 4px")
+        self.graph.toolbar.add_class("archistat-graph-toolbar")
+        self.graph_box = W.HBox([self.graph.canvas, self.graph.toolbar], layout=W.Layout(align_items="flex-start"))
         editor = W.VBox([head, self.rooms_box, self.add_room_button,
-                         W.HTML("<b>Connections</b>: click two rooms to link or unlink them; drag to arrange"),
-                         self.graph.widget, settings], layout=W.Layout(width="440px", min_width="440px"))
+                         W.HTML("<div style='font:12px sans-serif;line-height:16px'><b>Connections</b>: click two "
+                                "rooms to link or unlink them; drag to arrange</div>"),
+                         self.graph_box, settings], layout=W.Layout(width="440px", min_width="440px"))
         main = W.VBox([W.HBox([self.generate_button, self.variations_button, self.undo_button, self.send_button,
                                self.keep_outline], layout=W.Layout(align_items="center", flex_flow="row wrap")),
                        W.HBox([self.storey_buttons, self.mode, self.which_box, self.steps_box],

@@ -80,10 +80,10 @@ def test_precast_keep_outline_is_in_view_and_says_what_it_kept(app_page):
     app_page.open()
     page = app_page.page
     _tab(app_page, "Precast")
-    box = page.get_by_text("Keep the outline").bounding_box()
+    box = page.get_by_text("Keep the outline", exact=True).bounding_box()
     assert box and box["y"] + box["height"] <= 800   # in view at 1280×800 without scrolling
     assert page.locator("a[download$='_layout.json']").count() == 0   # the header saves the layout now
-    page.get_by_text("Keep the outline").click()
+    page.get_by_text("Keep the outline", exact=True).click()
     info = wait_until(lambda: re.search(r"outline kept at 10 × 7\.5 m", page.inner_text("body")), 60,
                   "the info line naming the kept outline")
     assert info

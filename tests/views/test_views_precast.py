@@ -127,7 +127,7 @@ def test_graph_scene_names_every_room_whole_and_marks_missing_links(program):
     pos = V.graph_positions(program)
     prims = V.graph_scene(program, pos, missing=[("living", "bed")], pick="bath")
     assert [t.text for t in prims if isinstance(t, Text)] == ["living", "bath", "bed"]
-    links = [p for p in prims if isinstance(p, Poly)]
+    links = [p for p in prims if isinstance(p, Poly) and not p.closed]
     assert [p.stroke == V.PANEL_CUT for p in links] == [False, True]
     assert V.graph_hit(program, pos, *pos["bath"], 0.5) == "bath"
 
@@ -136,3 +136,56 @@ def test_wall_position_text_is_plain(layout):
     seg = V.hit_wall(layout, 0, 4.0, 3.0, 0.2)
     assert V.wall_position_text(seg) == "x = 4.00 m (y 1.50–6.00 m)"
     assert "rooms[" not in V.wall_position_text(seg)
+
+
+EDGE_RGB = (0x6b, 0x7a, 0x90)   # the colour of a connection in graph_scene
+
+
+def _graph_png(program, width_px=400, height_px=290):
+    import cv2
+    import numpy as np
+    from lib.interaction import ViewTransform
+    from lib.views.draw import to_png
+    t = ViewTransform.fit(V.GRAPH_BOX, width_px, height_px)
+    pos = V.graph_positions(program)
+    prims = V.graph_scene(program, pos, scale_px_per_unit=t.scale_px_per_m)
+    img = cv2.imdecode(np.frombuffer(to_png(prims, t, width_px, height_px), np.uint8), cv2.IMREAD_COLOR)[:, :, ::-1]
+    return t, pos, prims, img
+
+
+@pytest.mark.parametrize("stem", ["01_apartment_14_rooms", "02_two_bedroom_flat", "05_three_storey_apartments"])
+def test_graph_lines_never_cross_a_room_name(stem):
+    """Issue 20 #13: the connection lines ran through the names under the discs ("hall", "kitchen").
+    Rendered, no pixel of a connection's colour lies where a name is written."""
+    import pathlib
+
+    import numpy as np
+    root = pathlib.Path(__file__).resolve().parents[2]
+    program = Program.from_json((root / "examples" / "programs" / f"{stem}.json").read_text())
+    t, pos, prims, img = _graph_png(program)
+    edge = np.all(np.abs(img.astype(int) - EDGE_RGB) <= 12, axis=2)
+    assert edge.sum() > 200                    # the lines are drawn
+    for r in program.rooms:
+        x, y = t.to_screen(pos[r.name][0], pos[r.name][1] - (V.node_radius_px(program, r.name) + 8)
+                           / t.scale_px_per_m)
+        half_w, half_h = V.LABEL_CHAR_PX * len(r.name) / 2, V.LABEL_SIZE_PX / 2
+        x0, x1 = int(max(0, x - half_w)), int(min(img.shape[1], x + half_w))
+        y0, y1 = int(max(0, y - half_h)), int(min(img.shape[0], y + half_h))
+        assert not edge[y0:y1, x0:x1].any(), f"a connection line runs through the name {r.name!r}"
+
+
+def test_graph_lines_stop_at_the_discs_and_lie_under_the_names(program):
+    pos = {"living": (2.0, 4.0), "bath": (8.0, 4.0), "bed": (5.0, 1.0)}
+    s = 36.0
+    prims = V.graph_scene(program, pos, scale_px_per_unit=s)
+    links = [p for p in prims if isinstance(p, Poly) and not p.closed]
+    (a, b), = [p.points for p in links if p.points[0][1] == pytest.approx(4.0)]
+    assert a[0] == pytest.approx(2.0 + V.node_radius_px(program, "living") / s)    # on the rim, not the centre
+    assert b[0] == pytest.approx(8.0 - V.node_radius_px(program, "bath") / s)
+    order = [type(p).__name__ + ("-plate" if isinstance(p, Poly) and p.closed else "") for p in prims]
+    last_link = max(i for i, p in enumerate(prims) if isinstance(p, Poly) and not p.closed)
+    first_plate = order.index("Poly-plate")
+    first_text = order.index("Text")
+    assert last_link < first_plate < first_text     # lines, then discs, then plates, then names
+    plates = [p for p in prims if isinstance(p, Poly) and p.closed]
+    assert len(plates) == len(program.rooms) and all(p.fill == "#ffffff" for p in plates)
