@@ -32,6 +32,12 @@ $(VENV)/.installed-project: pyproject.toml requirements.txt $(VENV)/.installed
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $@
 
+# Static files gzipped once, at install, beside themselves in .venv (lib/serving.py): the server
+# then sends the .gz to every browser without compressing anything per visit.
+$(VENV)/.precompressed: $(VENV)/.installed $(VENV)/.installed-project
+	$(PY) -m lib.serving precompress
+	touch $@
+
 # requirements-dev.txt includes deploy/requirements-hub.txt: the hub's test needs JupyterHub.
 $(VENV)/.installed-dev: requirements-dev.txt deploy/requirements-hub.txt $(VENV)/.installed
 	$(PY) -m pip install --quiet -r requirements-dev.txt
@@ -46,7 +52,7 @@ $(PROXY): deploy/jupyterhub/package.json deploy/jupyterhub/package-lock.json
 	npm ci --prefix deploy/jupyterhub --no-audit --no-fund --loglevel=error
 	touch $@
 
-install: $(VENV)/.installed $(VENV)/.installed-project
+install: $(VENV)/.installed $(VENV)/.installed-project $(VENV)/.precompressed
 install-dev: $(VENV)/.installed-dev
 install-hub: $(VENV)/.installed-hub $(PROXY)
 
@@ -58,18 +64,18 @@ browser:
 	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium; \
 	else echo "No chromium and not root: browser tests will skip (install Debian's chromium to run them)"; fi
 
-run: $(VENV)/.installed $(VENV)/.installed-project
+run: $(VENV)/.installed $(VENV)/.installed-project $(VENV)/.precompressed
 	@echo "Archistat: http://127.0.0.1:$(PORT)/ (pool of $(POOL) preheated kernels)"
 	$(VENV)/bin/voila app.ipynb --port=$(PORT) --no-browser \
 	  $(if $(filter 0,$(POOL)),--VoilaConfiguration.preheat_kernel=False,--VoilaConfiguration.default_pool_size=$(POOL))
 
 # JupyterHub on 127.0.0.1:PORT with a local spawner (HUB_AUTH=tmp, lti or dummy; see
 # deploy/jupyterhub/jupyterhub_config.py). Every user's server opens the app through Voila.
-hub: install-hub $(VENV)/.installed-project
+hub: install-hub $(VENV)/.installed-project $(VENV)/.precompressed
 	@echo "JupyterHub: http://127.0.0.1:$(PORT)/ (authentication: $(HUB_AUTH))"
 	ARCHISTAT_HUB_PORT=$(PORT) ARCHISTAT_HUB_AUTH=$(HUB_AUTH) $(VENV)/bin/jupyterhub -f deploy/jupyterhub/jupyterhub_config.py
 
-test: $(VENV)/.installed-dev $(VENV)/.installed-project $(PROXY) browser
+test: $(VENV)/.installed-dev $(VENV)/.installed-project $(VENV)/.precompressed $(PROXY) browser
 	$(PY) -m pytest
 
 bench: $(VENV)/.installed-dev $(VENV)/.installed-project browser

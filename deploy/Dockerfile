@@ -30,8 +30,10 @@ COPY requirements.txt /srv/archistat/requirements.txt
 COPY README.md /srv/archistat/README.md
 # The project installed in place (editable, as `make run` does): every process imports the same
 # `lib` from any folder (a Dask worker, the user's server, its kernels), and the pages still find
-# examples/ beside it. Its dependencies are the requirements installed above.
-RUN pip install --no-deps -e /srv/archistat
+# examples/ beside it. Its dependencies are the requirements installed above. Then the static
+# files are gzipped beside themselves (lib/serving.py: served compressed, never compressed per visit).
+RUN pip install --no-deps -e /srv/archistat \
+ && python -m lib.serving precompress
 # Voila as the server's extension, the archistat template, kernel culling.
 COPY deploy/jupyterhub/jupyter_server_config.py /etc/jupyter/jupyter_server_config.py
 

@@ -1,4 +1,4 @@
-"""How the server that hands the app to a class spends less CPU per page.
+"""How the server that hands the app to a class spends less CPU per page, and sends fewer bytes.
 
 Read by the Voila server only (``deploy/voila/voila.py`` for ``make run``, the single-user server's
 ``jupyter_server_config.py`` under JupyterHub), never by a kernel. On 2 cores a class of 20
@@ -16,9 +16,25 @@ two costs there are paid again for every page and buy nothing for the app:
   launches the ``python3`` kernel with debugpy marked missing, which ipykernel reads as "no
   debugger" (``ipykernel.debugger._is_debugpy_available``). A notebook opened in JupyterLab
   keeps the normal kernel and its debugger.
+* **Static files compressed, versioned ones cached for good.** A first visit fetched 5.46 MB of
+  JavaScript and CSS in 105 requests, none compressed; the labextensions' chunks, whose ``?v=``
+  is their content hash, were marked ``no-cache``, so every later visit asked for all of them
+  again. :func:`serve_static_compressed` makes every static file handler of the server send the
+  gzip form of a compressible file to a browser that accepts it — a ``.gz`` written beside the
+  file at install (:func:`precompress`, ``make``'s ``.precompressed`` step), else one compressed
+  on its first request and kept in a cache folder, so no file is compressed twice — and marks a
+  file requested with ``?v=`` immutable for a year. :func:`compress_dynamic_responses` turns on
+  Tornado's ``compress_response`` for the page and API replies of standalone Voila (whose
+  Tornado application is built before ``tornado_settings`` would be applied).
 """
 from __future__ import annotations
 
+import gzip
+import hashlib
+import os
+import pathlib
+import sys
+import tempfile
 import threading
 
 from jupyter_client.kernelspec import KernelSpecManager
@@ -101,3 +117,237 @@ def share_compiled_templates():
 
     te.TemplateExporter._create_environment = _create_environment
     return cache
+
+
+# ---- static files: gzip and long lifetimes -----------------------------------------------------
+
+#: Suffixes worth compressing: text formats. Fonts in woff/woff2 and images are compressed already.
+COMPRESSIBLE_SUFFIXES = (".js", ".mjs", ".css", ".json", ".svg", ".html", ".txt", ".map", ".ttf", ".eot", ".otf")
+#: Files smaller than this go as they are: the gzip header and a request's overhead eat the gain.
+MIN_COMPRESS_BYTES = 1024
+#: ``Cache-Control`` of a file requested with ``?v=`` (its content hash): a year, never revalidated.
+IMMUTABLE = "public, max-age=31536000, immutable"
+
+
+def is_compressible(path: str) -> bool:
+    """True for a text file (by suffix) large enough that gzip pays."""
+    if not path.endswith(COMPRESSIBLE_SUFFIXES):
+        return False
+    try:
+        return os.stat(path).st_size >= MIN_COMPRESS_BYTES
+    except OSError:
+        return False
+
+
+def _fresh(gz: str, source: os.stat_result) -> bool:
+    try:
+        return os.stat(gz).st_mtime_ns >= source.st_mtime_ns
+    except OSError:
+        return False
+
+
+def _write_gzip(source: str, target: str) -> int:
+    """gzip ``source`` into ``target`` (level 9, no timestamp: the same bytes every time); its size."""
+    with open(source, "rb") as fh:
+        data = gzip.compress(fh.read(), compresslevel=9, mtime=0)
+    part = f"{target}.{os.getpid()}.part"
+    with open(part, "wb") as fh:
+        fh.write(data)
+    os.replace(part, target)   # another server compressing the same file never serves half of it
+    return len(data)
+
+
+def static_cache_dir() -> pathlib.Path:
+    """Where files compressed on their first request are kept (per user, shared by servers)."""
+    return pathlib.Path(tempfile.gettempdir()) / f"archistat-static-{os.getuid()}"
+
+
+def compressed_file(path: str) -> str | None:
+    """The gzip form of ``path``, written now if it does not exist yet; None if not compressible.
+
+    A ``.gz`` beside the file (written at install by :func:`precompress`) when it is at least as
+    new as the file; else one in :func:`static_cache_dir`, named by the file's path, size and
+    modification time (a changed file gets a new one).
+    """
+    if not is_compressible(path):
+        return None
+    st = os.stat(path)
+    beside = path + ".gz"
+    if _fresh(beside, st):
+        return beside
+    key = hashlib.sha256(f"{path}|{st.st_size}|{st.st_mtime_ns}".encode()).hexdigest()[:24]
+    cache = static_cache_dir()
+    cached = cache / f"{key}.gz"
+    if not cached.exists():
+        cache.mkdir(parents=True, exist_ok=True)
+        _write_gzip(path, str(cached))
+    return str(cached)
+
+
+def _accepts_gzip(handler) -> bool:
+    # The test of Tornado's own gzip transform (which would compress the body anyway otherwise).
+    return "gzip" in handler.request.headers.get("Accept-Encoding", "")
+
+
+_static_patched = False
+
+
+def serve_static_compressed() -> None:
+    """Every Tornado static file handler of this process: gzip bodies, year-long ``?v=`` files.
+
+    Idempotent; changes only the server process that calls it (the Voila server, a hub user's
+    single-user server). Tornado's ``StaticFileHandler`` has no hook for another body, so three
+    of its methods are wrapped, for every subclass at once (Voila's template and static handlers,
+    Jupyter Server's ``FileFindHandler`` of the labextensions):
+
+    - ``validate_absolute_path``: after the usual checks on the requested file, a browser that
+      accepts gzip gets :func:`compressed_file` instead (its size, date and ETag are the
+      compressed file's, as HTTP wants for an encoded body);
+    - ``get_content_type``: the type of the requested file, not of its ``.gz``;
+    - ``should_return_304`` (the last step before the body, after every subclass's
+      ``set_headers``): ``Content-Encoding: gzip``, ``Vary: Accept-Encoding``, and for a
+      request with ``?v=`` ``Cache-Control: public, max-age=31536000, immutable`` in place of the
+      labextensions' ``no-cache``. Files without ``?v=`` keep being revalidated (304).
+    """
+    global _static_patched
+    if _static_patched:
+        return
+    from tornado.web import StaticFileHandler
+
+    validate = StaticFileHandler.validate_absolute_path
+    content_type = StaticFileHandler.get_content_type
+    return_304 = StaticFileHandler.should_return_304
+
+    def validate_absolute_path(self, root, absolute_path):
+        path = validate(self, root, absolute_path)
+        self._archistat_source = path
+        self._archistat_encoding = None
+        if path is None or self.request.method not in ("GET", "HEAD"):
+            return path
+        if not is_compressible(path):
+            return path
+        self._archistat_vary = True
+        if not _accepts_gzip(self):
+            return path
+        try:
+            encoded = compressed_file(path)
+        except OSError:             # a read-only cache folder: the file goes as it is
+            return path
+        if encoded is None:
+            return path
+        self._stat_result = os.stat(encoded)   # size and date of what is sent
+        self._archistat_encoding = "gzip"
+        return encoded
+
+    def get_content_type(self):
+        source = getattr(self, "_archistat_source", None)
+        if source is None or source == self.absolute_path:
+            return content_type(self)
+        encoded, self.absolute_path = self.absolute_path, source
+        try:
+            return content_type(self)
+        finally:
+            self.absolute_path = encoded
+
+    def should_return_304(self):
+        if getattr(self, "_archistat_vary", False):
+            self.add_header("Vary", "Accept-Encoding")
+        if getattr(self, "_archistat_encoding", None):
+            self.set_header("Content-Encoding", self._archistat_encoding)
+        if "v" in self.request.arguments:
+            self.set_header("Cache-Control", IMMUTABLE)
+        return return_304(self)
+
+    StaticFileHandler.validate_absolute_path = validate_absolute_path
+    StaticFileHandler.get_content_type = get_content_type
+    StaticFileHandler.should_return_304 = should_return_304
+    _static_patched = True
+
+
+def compress_dynamic_responses() -> None:
+    """Standalone Voila: Tornado's ``compress_response`` for the page and the API replies.
+
+    ``Voila.tornado_settings`` are applied after its ``tornado.web.Application`` is built, and
+    that is when Tornado decides on its gzip transform; so the setting goes into the settings
+    the application is built from (``Voila.init_settings``). Bodies already encoded (the static
+    files above) are left alone by the transform. Idempotent.
+    """
+    from voila.app import Voila
+
+    if getattr(Voila.init_settings, "_archistat", False):
+        return
+    init_settings = Voila.init_settings
+
+    def with_compression(self):
+        settings = init_settings(self)
+        settings["compress_response"] = True
+        return settings
+
+    with_compression._archistat = True
+    Voila.init_settings = with_compression
+
+
+def static_roots() -> list[str]:
+    """The folders this environment's Voila serves static files from (templates, labextensions)."""
+    from voila.paths import STATIC_ROOT, collect_static_paths
+    from voila.utils import get_voila_labextensions_path
+    roots = [STATIC_ROOT]
+    for template in ("lab", "archistat"):
+        roots += collect_static_paths(["voila", "nbconvert"], template)
+    roots += get_voila_labextensions_path()
+    out, seen = [], set()
+    for r in roots:
+        r = os.path.abspath(r)
+        if r not in seen and os.path.isdir(r):
+            seen.add(r)
+            out.append(r)
+    return out
+
+
+def precompress(roots=None) -> tuple[int, int, int]:
+    """Write ``<file>.gz`` beside every compressible file under ``roots`` that lacks a fresh one.
+
+    Parameters
+    ----------
+    roots : list of str, optional
+        Folders to walk (default :func:`static_roots`). A folder that cannot be written is
+        skipped (its files are compressed on first request instead).
+
+    Returns
+    -------
+    (files, bytes_in, bytes_out)
+        Files compressed now, and their sizes before and after, bytes.
+    """
+    n = size_in = size_out = 0
+    for root in (static_roots() if roots is None else roots):
+        for folder, _dirs, files in os.walk(root):
+            if not os.access(folder, os.W_OK):
+                continue
+            for name in files:
+                path = os.path.join(folder, name)
+                if not is_compressible(path) or _fresh(path + ".gz", os.stat(path)):
+                    continue
+                size_in += os.stat(path).st_size
+                size_out += _write_gzip(path, path + ".gz")
+                n += 1
+    return n, size_in, size_out
+
+
+def main(argv=None) -> int:
+    """``python -m lib.serving precompress [FOLDER ...]``: the install step of :func:`precompress`."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or args[0] != "precompress":
+        print("usage: python -m lib.serving precompress [FOLDER ...]", file=sys.stderr)
+        return 2
+    roots = args[1:] or None
+    missing = [r for r in (roots or []) if not os.path.isdir(r)]
+    if missing:
+        print(f"error: no such folder: {missing[0]}", file=sys.stderr)
+        return 2
+    n, size_in, size_out = precompress(roots)
+    print(f"precompressed {n} static files: {size_in / 1e6:.2f} MB -> {size_out / 1e6:.2f} MB")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

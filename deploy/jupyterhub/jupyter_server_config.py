@@ -10,10 +10,15 @@ c = get_config()  # noqa: F821 (provided by Jupyter's config loader)
 # Less CPU per page when a class arrives at once (lib/serving.py): served kernels start without
 # the debugger, and every page's templates come from one compiled copy. `lib` is installed in the
 # server's environment (`make hub` installs the project editable into .venv; so does the image).
-from lib.serving import share_compiled_templates  # noqa: E402
+from lib.serving import serve_static_compressed, share_compiled_templates  # noqa: E402
 
 c.ServerApp.kernel_spec_manager_class = "lib.serving.ServedKernelSpecManager"
 share_compiled_templates()
+# Fewer bytes per visit: static files gzipped (precompressed at install), files with ?v= cached
+# for a year, and the pages and API replies compressed by Tornado (read when the server's
+# application is built, which is why this setting works here and not in voila.json).
+serve_static_compressed()
+c.ServerApp.tornado_settings.update({"compress_response": True})
 
 c.ServerApp.jpserver_extensions = {"voila": True}
 c.ServerApp.terminals_enabled = False        # the app needs no shell; a student gets none
