@@ -326,11 +326,48 @@ def bench_sketches():
           [(n, f"{100 * statistics.mean(v):+.1f}%", f"{100 * max(v, key=abs):+.1f}%") for n, v in per_room.items()])
 
 
+def bench_photographs():
+    """The shipped sketch photographed (generated: turned, a shadow, blur, JPEG), from 0.2 to 12 MP:
+    time to decode and read it, time to synthesize, and the rooms against the flat scan's."""
+    from lib.solvers.irregular import decode_image
+    from lib.solvers.irregular.sketches import photograph
+    prog = Program.from_json((EX / "irregular" / "07_program_sketch.json").read_text())
+    scan = load_image(EX / "images" / "05_sketch.png")
+    flat = synthesize_raster(segment_image(scan, regions=12, program=prog), prog, seed=0).best
+    rows = []
+    for mp, angle, shadow, blur, q in ((0.21, 3.0, 0.55, 1.0, 70), (2.0, -5.0, 0.6, 2.0, 60), (6.0, 4.0, 0.5, 4.0, 80),
+                                       (12.0, -4.0, 0.5, 6.0, 60), (12.0, 5.0, 0.65, 3.0, 70)):
+        ph = photograph(scan, prog.scale_m_per_px, angle_deg=angle, megapixels=mp, shadow=shadow, blur_px=blur,
+                        jpeg_quality=q, seed=3)
+        p2 = Program.from_dict(dict(prog.to_dict(), scale_m_per_px=ph.scale_m_per_px))
+        reads = []
+        for _ in range(3):
+            t = time.perf_counter()
+            seg = segment_image(decode_image(ph.jpeg), regions=12, program=p2)
+            reads.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        res = synthesize_raster(seg, p2, seed=0)
+        t_syn = time.perf_counter() - t
+        got = {r.name: r.polygon for r in res.best.rooms}
+        ious = [ph.scan_to_photo_m(r.polygon, scan.shape[0]).intersection(got[r.name]).area
+                / ph.scan_to_photo_m(r.polygon, scan.shape[0]).union(got[r.name]).area for r in flat.rooms]
+        rows.append((f"{ph.size_px[0]}x{ph.size_px[1]}", f"{angle:+g}", f"{shadow:g}", f"{blur:g}", q,
+                     f"{len(ph.jpeg) / 1e6:.2f}", seg.method, f"{len(seg.regions)}/5", f"{len(seg.doors)}/5",
+                     res.status, res.best.topology_error, f"{min(ious):.3f}", f"{statistics.median(reads):.2f}",
+                     f"{t_syn:.2f}"))
+    table("Photographed sketch (examples/images/05_sketch.png photographed by sketches.photograph; "
+          "target: a 12 MP photo decoded and read in under 5 s; before: the shadowed photographs were "
+          "not taken for drawings, 3 of 4 test photographs lost rooms)",
+          ["photo px", "turn °", "shadow", "blur px", "JPEG q", "MB", "read as", "rooms", "doors", "status", "T",
+           "min IoU vs scan", "decode+read s", "synthesis s"], rows)
+
+
 if __name__ == "__main__":
     t0 = time.perf_counter()
     bench_upload_safety()
     bench_tiles()
     bench_sketches()
+    bench_photographs()
     bench_segmentation()
     bench_annealing()
     bench_room_sizes()
