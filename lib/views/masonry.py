@@ -149,6 +149,8 @@ class FaceTable:
         self.groups = [(np.array(ix, dtype=int), np.array(bk, dtype=int)) for ix, bk in groups.values()]
         self.support = np.array([b.support for b in assembly.blocks])
         self.ids = [b.id for b in assembly.blocks]
+        free = [np.array(b.vertices, float) for b in assembly.blocks if not b.support]
+        self.free_points = np.concatenate(free) if free else np.zeros((0, 3))
 
 
 _FACE_CACHE: dict = {}
@@ -206,6 +208,20 @@ def visible_faces(assembly, view):
         sel = np.nonzero(ok)[0][vis]
         light = np.abs(nc[vis, 1]) * 0.7 + np.maximum(nc[vis, 2], 0) * 0.3
         depth = P[ix[sel], 1].mean(axis=1)
+        # A support's face is large (the ground plate spans the model), so its centre's depth
+        # says nothing of what lies on it: the torus's far half is farther than the plate's
+        # centre and was painted under the plate (issue 20 #11). A visible plane hides only
+        # what lies behind it: with every free block in front of it (the plate's top seen from
+        # above) it is painted first, with every one behind it (seen from below) last.
+        for j, f in enumerate(sel):
+            if faces.support[bk[f]] and len(faces.free_points):
+                unit = n[f] / nn[f]
+                side = (faces.free_points - q[f].mean(axis=0)) @ unit
+                tol = 1e-6 * (1.0 + np.abs(side).max())
+                if side.min() >= -tol:
+                    depth[j] = np.inf
+                elif side.max() <= tol:
+                    depth[j] = -np.inf
         shade = base[bk[sel]] * (0.55 + 0.45 * light)[:, None]
         for j, f in enumerate(sel):
             out.append(Face(S[ix[f]], int(bk[f]), float(depth[j])))
@@ -214,7 +230,7 @@ def visible_faces(assembly, view):
     return [out[i] for i in order], [cols[i] for i in order]
 
 
-def scene(assembly, result, view):
+def scene(assembly, result, view, arrows=True):
     """Drawing primitives (in pixels) of an assembly, its result and the view state.
 
     Parameters
@@ -224,6 +240,9 @@ def scene(assembly, result, view):
         The analysis (interface forces) and gradient to overlay; None draws the blocks only,
         which is what a model whose analysis is still running shows.
     view : MasonryView
+    arrows : bool
+        False leaves out the resultant and gradient arrows but keeps the joints' colours
+        (what the tab draws while orbiting: the colours stay, the frame stays cheap).
 
     Returns
     -------
@@ -266,12 +285,12 @@ def scene(assembly, result, view):
                 prims.append(Poly(pts, fill=TENSION_COLOUR, alpha=0.35 + 0.6 * min(1.0, t / tmax)))
             else:
                 prims.append(Poly(pts, fill=COMPRESSION_COLOUR, alpha=0.45))
-        for i in (analysis.interfaces if len(analysis.interfaces) <= MAX_RESULTANTS else ()):
+        for i in (analysis.interfaces if len(analysis.interfaces) <= MAX_RESULTANTS and arrows else ()):
             if i.resultant_point is not None:
                 p0 = np.array(i.resultant_point)
                 prims.extend(_arrow(to_px, p0, p0 + np.array(i.resultant_kN) / rmax * 0.25 * radius, FORCE_COLOUR,
                                     1.5))
-    if gradient is not None and view.show_gradient and not getattr(analysis, "feasible", False):
+    if gradient is not None and arrows and view.show_gradient and not getattr(analysis, "feasible", False):
         G = [np.array(g) for g in gradient.by_block]
         gmax = max((np.abs(g).max() for g in G if g.size), default=0.0)
         if gmax > 0:

@@ -106,6 +106,8 @@ class MasonryPage(Page):
         self._press = None               # (x, y, camera) of a mouse press on the canvas
         self._dragging = False
         self._last_orbit_t = 0.0
+        self._orbit_target = None        # the camera the latest move asks for (drawn by _orbit_frame)
+        self._orbit_pending = False      # a frame is scheduled
         self._pointer = (CANVAS_W / 2, CANVAS_H / 2)
 
         self.canvas = Canvas(width=CANVAS_W, height=CANVAS_H,
@@ -352,9 +354,22 @@ class MasonryPage(Page):
         a, metric, prepared = s.assembly, s.metric, s.prepared
         self._set(replace(s, running="Analysis"))
 
+        token_holder = {}
+
+        def first(res):               # worker thread: the verdict and forces, before the gradient
+            with self._lock:
+                st = self.state
+                if token_holder.get("token") != self._token or st.assembly is not a or res.status != "optimal":
+                    return
+                self._set(replace(st, analysis=res, gradient=None,
+                                  message=_analysis_sentence(a, res, metric) + "; computing the gradient…",
+                                  message_is_error=False))
+
         def work(progress, cancel):
+            token_holder["token"] = self._token
             try:
-                return analyze_and_gradient(a, metric=metric, prepared=prepared, progress=progress, cancel=cancel)
+                return analyze_and_gradient(a, metric=metric, prepared=prepared, progress=progress, cancel=cancel,
+                                            on_result=first)
             except AssemblyError as exc:    # only a made model reaches here unchecked
                 return exc
 
@@ -575,18 +590,36 @@ class MasonryPage(Page):
         if not self._dragging and abs(x - x0) + abs(y - y0) < DRAG_PX:
             return
         self._dragging = True
-        now = time.monotonic()
-        if now - self._last_orbit_t < ORBIT_INTERVAL_S:
-            return
-        self._last_orbit_t = now
-        self._set(replace(self.state, view=replace(self.state.view, camera=cam.orbit(x - x0, y - y0))))
+        # Moves only record where the camera should be; one frame at a time is drawn by a timer
+        # thread with the latest camera. Drawing in this handler made every queued move draw a
+        # frame (0.2-0.7 s each on the 576-block torus), so the backlog ran seconds past the
+        # release (issue 20 #11: colours back 5.2 s after it).
+        with self._lock:
+            self._orbit_target = cam.orbit(x - x0, y - y0)
+            if self._orbit_pending:
+                return
+            self._orbit_pending = True
+        wait = max(0.0, ORBIT_INTERVAL_S - (time.monotonic() - self._last_orbit_t))
+        timer = threading.Timer(wait, self.guarded("Orbit")(self._orbit_frame))
+        timer.daemon = True
+        timer.start()
+
+    def _orbit_frame(self) -> None:
+        """Draw the latest orbit camera (timer thread); nothing once the button is released."""
+        with self._lock:
+            self._orbit_pending = False
+            if self._press is None or not self._dragging or self._orbit_target is None:
+                return
+            self._set(replace(self.state, view=replace(self.state.view, camera=self._orbit_target)))
+            self._last_orbit_t = time.monotonic()
 
     def _on_up(self, x, y) -> None:
         if self._press is None:
             return
         x0, y0, cam = self._press
         was_drag = self._dragging or abs(x - x0) + abs(y - y0) >= DRAG_PX
-        self._press, self._dragging = None, False
+        with self._lock:
+            self._press, self._dragging = None, False
         if was_drag:
             self._set(replace(self.state, view=replace(self.state.view, camera=cam.orbit(x - x0, y - y0))))
         else:
@@ -674,8 +707,9 @@ class MasonryPage(Page):
         self._draw("plot", self.plot, values, lambda: plot_scene(values, PLOT_W, PLOT_H))
         fast = self._dragging
         key = (id(s.assembly), id(s.analysis), id(s.gradient), s.view, fast)
+        # while orbiting the joints keep their colours; only the arrows wait for the release
         self._draw("canvas", self.canvas, key,
-                   lambda: scene(s.assembly, None if fast else Analysed(s.analysis, s.gradient), s.view))
+                   lambda: scene(s.assembly, Analysed(s.analysis, s.gradient), s.view, arrows=not fast))
 
     def _draw(self, part, canvas, key, prims_fn, force=False) -> None:
         if not force and self._drawn.get(part) == key:

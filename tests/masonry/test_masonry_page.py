@@ -339,3 +339,63 @@ def test_selected_block_lists_its_joints_and_an_infeasible_model_names_what_hold
     assert "archistat-masonry-joints" in info
     assert "with v4: normal" in info and "with v6: normal" in info and "of tension at" in info
     assert "balance the weight" in info
+
+
+def test_the_verdict_shows_before_the_gradient_is_computed(page):
+    """Issue 20 #11: the analysis as seen in the tab ends with the verdict and forces; the
+    gradient (only the arrows and Step's direction) follows in the same job."""
+    seen = []
+    original = page._set
+
+    def record(state):
+        seen.append((state.analysis is not None, state.gradient is not None, state.message))
+        original(state)
+
+    page._set = record
+    page.set_document(arch_on_columns())
+    page.wait_idle()
+    first = next(i for i, (a, _g, _m) in enumerate(seen) if a)
+    assert seen[first][1] is False and "computing the gradient" in seen[first][2]
+    assert seen[-1][0] and seen[-1][1] and page.state.gradient is not None
+    from lib.solvers.masonry.gradient import analyze_and_gradient
+    early = []
+    res, grad = analyze_and_gradient(arch_on_columns(), on_result=early.append)
+    assert early == [res] and grad is not None
+
+
+def test_orbit_keeps_the_joint_colours_and_draws_no_backlog_after_release(page):
+    """Issue 20 #11: while orbiting the torus the force colours vanished and came back 5.2 s after
+    the release, every queued move having drawn its own frame. Now moves only set the camera, a
+    timer draws the latest one with the joints' colours, and the release draws at once."""
+    import pathlib
+    import time as _t
+    from lib.views.masonry import COMPRESSION_COLOUR, TENSION_COLOUR
+    path = pathlib.Path(__file__).resolve().parents[2] / "examples" / "assemblies" / "10_half_torus_576.json"
+    page.set_document(Assembly.from_json(path.read_text()))
+    page.wait_idle()
+    frames = []
+    original = page._draw
+
+    def draw(part, canvas, key, prims_fn, force=False):
+        if part == "canvas":
+            prims = prims_fn()
+            frames.append((page._dragging, {getattr(p, "fill", None) for p in prims}))
+            return original(part, canvas, key, lambda: prims, force)
+        return original(part, canvas, key, prims_fn, force)
+
+    page._draw = draw
+    page.canvas._handle_custom_msg({"event": "mouse_down", "x": 300, "y": 200}, [])
+    t0 = _t.perf_counter()
+    for dx in range(5, 305, 5):                      # 60 moves arrive at once, as a backlog does
+        page.canvas._handle_custom_msg({"event": "mouse_move", "x": 300 + dx, "y": 200}, [])
+    handled_s = _t.perf_counter() - t0
+    _t.sleep(1.0)                                    # the timer draws the latest camera
+    page.canvas._handle_custom_msg({"event": "mouse_up", "x": 600, "y": 200}, [])
+    n_after_release = len(frames)
+    _t.sleep(0.5)
+    assert len(frames) == n_after_release            # nothing is drawn after the release's frame
+    orbit = [f for dragging, f in frames if dragging]
+    assert orbit and len(orbit) < 30                 # not one frame per queued move
+    assert all(COMPRESSION_COLOUR in f or TENSION_COLOUR in f for f in orbit)
+    assert frames[-1][0] is False and page.state.view.camera.yaw == pytest.approx(-0.6 + 3.0)
+    assert handled_s < 0.5 * 60 * 0.05               # the moves were taken without drawing each

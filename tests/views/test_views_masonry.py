@@ -1,5 +1,6 @@
 """lib/views/masonry.py: projection, culling, painter's order, picking priority, overlays, plot."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -186,3 +187,29 @@ def test_thin_arch_names_the_joints_and_blocks_that_hold_it_back():
     crown = block_forces(r, "v5", a.friction)
     j = next(j for j in crown.joints if j.other == "v6")
     assert j.tension_kN > 0.1 and j.tension_points
+
+
+def test_the_ground_plate_is_painted_before_the_blocks_that_stand_on_it():
+    """Issue 20 #11: the 576-block torus's far half is farther from the camera than the plate's
+    centre, so by centre depth the plate's top was painted over it. Seen from above, the plate's
+    top is painted first; seen from below, its bottom hides the blocks and is painted last."""
+    import pathlib
+    from lib.views.masonry import Camera, MasonryView, visible_faces
+    path = pathlib.Path(__file__).resolve().parents[2] / "examples" / "assemblies" / "10_half_torus_576.json"
+    a = Assembly.from_json(path.read_text())
+    ground = [b.id for b in a.blocks].index("ground")
+    view = MasonryView().fitted(a)
+
+    def widest_plate_face(faces):        # the top (from above) or the bottom (from below)
+        def area(f):
+            x, y = f.points[:, 0], f.points[:, 1]
+            return abs(np.dot(x, np.roll(y, 1)) - np.dot(y, np.roll(x, 1))) / 2
+        return max((i for i, f in enumerate(faces) if f.block == ground), key=lambda i: area(faces[i]))
+
+    faces, _ = visible_faces(a, view)
+    free = [i for i, f in enumerate(faces) if f.block != ground]
+    assert widest_plate_face(faces) < min(free)
+    below = replace(view, camera=Camera(view.camera.yaw, -0.4, view.camera.center))
+    faces, _ = visible_faces(a, below)
+    free = [i for i, f in enumerate(faces) if f.block != ground]
+    assert widest_plate_face(faces) > max(free)

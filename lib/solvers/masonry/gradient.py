@@ -218,12 +218,13 @@ def _kkt_update(sys_, f, nu, lb, fr, eps):
     return np.nonzero(act_lb_new)[0], np.nonzero(act_fr_new)[0]
 
 
-def structural_gradient(sys_, x, metric="torque", time_limit_s=None):
+def structural_gradient(sys_, x, metric="torque", time_limit_s=None, closed=None):
     """∇y for the geometry of ``sys_`` at the QP solution ``x`` (see module docstring).
 
+    ``closed``: :func:`closed_form`'s output for ``x`` when the caller has it already.
     Returns (y, grads, cable_grads, f) with ``grads[k]`` an (n_k, 3) array per block.
     """
-    f, nu, (T, D, At, qp) = closed_form(sys_, x)
+    f, nu, (T, D, At, qp) = closed if closed is not None else closed_form(sys_, x)
     if metric == "torque":
         y, _, _, hg = torque_metric(sys_, f)
         h = metric_force_gradient(sys_, f, hg)
@@ -431,7 +432,7 @@ def face_parameter_derivatives(assembly, grad):
 
 
 def analyze_and_gradient(assembly, *, metric="torque", time_limit_s=60.0, prepared=None, progress=None,
-                         cancel=None):
+                         cancel=None, on_result=None):
     """``(analyze(a), gradient(a))`` from one QP solve: what the Masonry tab shows.
 
     Parameters
@@ -445,7 +446,10 @@ def analyze_and_gradient(assembly, *, metric="torque", time_limit_s=60.0, prepar
         the document; detecting the interfaces again would cost 0.7 s on the 576-block torus).
     progress : callable(fraction, message), optional
     cancel : threading.Event, optional
-        Polled between the stages (contacts, QP, gradient, LP) and at every LP iteration.
+        Polled between the stages (contacts, QP, LP, gradient) and at every LP iteration.
+    on_result : callable(AnalysisResult), optional
+        Called with the analysis as soon as it is complete, before the gradient is computed
+        (the Masonry tab shows the verdict and forces then).
 
     Returns
     -------
@@ -465,13 +469,21 @@ def analyze_and_gradient(assembly, *, metric="torque", time_limit_s=60.0, prepar
             raise Cancelled
         if sol.x is None:
             return summarize(assembly, sys_, None, sol.status, t0), None
-        checkpoint(cancel, progress, 0.45, "structural gradient")
+        checkpoint(cancel, progress, 0.4, "exact forces")
         t1 = time.perf_counter()
-        y, grads, cab, f = structural_gradient(sys_, sol.x, metric)
-        tg = time.perf_counter() - t1
-        checkpoint(cancel, progress, 0.7, "least-tension LP (feasibility)")
-        result = summarize(assembly, sys_, f, sol.status, t0, cancel=cancel,
+        closed = closed_form(sys_, sol.x)
+        tc = time.perf_counter() - t1
+        checkpoint(cancel, progress, 0.55, "least-tension LP (feasibility)")
+        result = summarize(assembly, sys_, closed[0], sol.status, t0, cancel=cancel,
                            time_limit_s=max(time_limit_s - (time.perf_counter() - t0), 1.0))
+        if on_result is not None:
+            # the verdict and the forces are complete here; the gradient (a quarter of the time on
+            # the 576-block torus) only adds the arrows and Step's direction
+            on_result(result)
+        checkpoint(cancel, progress, 0.8, "structural gradient")
+        t1 = time.perf_counter()
+        y, grads, cab, f = structural_gradient(sys_, sol.x, metric, closed=closed)
+        tg = time.perf_counter() - t1 + tc
     except Cancelled:
         return cancelled_result(t0, sys_), None
     out = tuple(tuple(tuple(map(float, p)) for p in gk) for gk in grads)
