@@ -26,7 +26,8 @@ Checking
     every render, costs microseconds.
 ``remember(document, result)``
     Hand over the solver result a tab already computed for this very document (the Structure
-    tab's ``check_building``, the Masonry tab's ``analyze``), so the check does not run it again.
+    tab's ``check_building``, the Masonry tab's ``analyze``, the Irregular tab's ``RasterResult``
+    for an image without walls), so the check does not run it again.
 ``locked_violation(exercise, document) -> str | None``
     The sentence the canvas shows for an edit that changes a locked part, e.g. ``"The boundary
     is fixed in this exercise"``; None when every locked part is as in the start.

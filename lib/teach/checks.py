@@ -22,7 +22,10 @@ Every value comes from the tool's own solver, computed on the student's document
   and the program's connection graph matched into them, as the first round of Hua 2016's
   Algorithm 1 does (:func:`lib.solvers.irregular.synthesize_vector` before it moves a wall:
   ``detect_regions``, graduated assignment and the exact search); of the maps found, the one
-  with the smallest worst area error is kept.
+  with the smallest worst area error is kept. A document with an image and no walls is read by
+  the tab's raster synthesis (segmentation with the tab's defaults, Hua 2016's annealing with
+  seed 0, about 2-7 s; the tab hands over its own result with :func:`remember`): its first
+  layout's topology error (measured on the room polygons) and area errors.
   ``max_topology_error`` counts the required connections whose rooms share less than a door
   width (eq. 1) and ``max_area_error`` is the worst room's |a(R) − A| / A. When no matching
   takes every connection, rooms go to the regions closest in area (one each) and the missing
@@ -191,15 +194,19 @@ def remember(document, result) -> None:
     TypeError
         A result that is not the tool's result for that kind of document.
     """
+    from lib.solvers.irregular import RasterResult
     from lib.solvers.masonry import AnalysisResult
     from lib.solvers.structural import CheckResult as StructuralCheck
     if isinstance(document, Building) and isinstance(result, StructuralCheck):
         _results.put(document, "structure", result)
     elif isinstance(document, Assembly) and isinstance(result, AnalysisResult):
         _results.put(document, "masonry", result)
+    elif isinstance(document, IrregularDocument) and isinstance(result, RasterResult) and document.components is None:
+        _results.put(document, "irregular", _raster_outcome(document, (None, result)))
     else:
-        raise TypeError(f"expected a Building with a structural CheckResult or an Assembly with an AnalysisResult, "
-                        f"got a {type(document).__name__} with a {type(result).__name__}")
+        raise TypeError(f"expected a Building with a structural CheckResult, an Assembly with an AnalysisResult or "
+                        f"an IrregularDocument (image, no walls) with a RasterResult, got a "
+                        f"{type(document).__name__} with a {type(result).__name__}")
 
 
 def _a(noun: str) -> str:
@@ -580,6 +587,7 @@ class IrregularOutcome:
     regions: tuple
     matched: bool               # the program's graph matched into the regions (every connection met)
     message: str = ""
+    raster: Any = None          # the RasterResult read, for a document with an image and no walls
 
 
 def irregular_outcome(doc: IrregularDocument) -> IrregularOutcome:
@@ -599,8 +607,10 @@ def _irregular_outcome(doc: IrregularDocument) -> IrregularOutcome:
     cs = doc.components
     names, edges = program_graph(program)
     if cs is None:
+        if doc.image_png_base64:
+            return _raster_outcome(doc, _synthesize_raster(doc))
         return IrregularOutcome({}, len(program.adjacency), tuple(program.adjacency), {n: 1.0 for n in names}, (),
-                                False, "the plan has no walls: draw wall components for the rooms")
+                                False, "the plan has no walls and no image: draw wall components for the rooms")
     # the first round of Algorithm 1 (synthesize_vector) without moving a wall and without the
     # template fit, which only ranks maps by shape: regions, their door-wide contacts, a match
     regions = tuple(detect_regions(cs))
@@ -642,6 +652,35 @@ def _irregular_outcome(doc: IrregularDocument) -> IrregularOutcome:
     msg = "" if matched else (f"the walls make {m} region{'s' if m != 1 else ''} for {n} rooms" if m < n
                               else "no assignment of rooms to regions meets every connection")
     return IrregularOutcome(polys, len(miss), tuple((a, b) for a, b, _ in miss), errs, regions, matched, msg)
+
+
+def _synthesize_raster(doc: IrregularDocument):
+    """The Irregular tab's synthesis of an image, with its default regions and method, seed 0."""
+    from lib.solvers.irregular import decode_image, segment_image, synthesize_raster
+    from lib.views.irregular import IrregularView
+    view = IrregularView()
+    seg = segment_image(decode_image(doc.image_png()), regions=int(view.regions), program=doc.program,
+                        method=view.method)
+    return seg, synthesize_raster(seg, doc.program, seed=0, time_limit_s=20.0)
+
+
+def _raster_outcome(doc: IrregularDocument, seg_and_result) -> IrregularOutcome:
+    """The rooms of the best layout of a raster synthesis (Hua 2016 §2.2), as the tab shows first."""
+    seg, res = seg_and_result
+    program = doc.program
+    names = [r.name for r in program.rooms]
+    regions = tuple(r.polygon for r in getattr(seg, "regions", ())) if seg is not None else ()
+    best = res.layouts[0] if res.layouts else None
+    if best is None:
+        return IrregularOutcome({}, len(program.adjacency), tuple(program.adjacency), {n: 1.0 for n in names},
+                                regions, False, f"the synthesis found no layout ({res.status})", res)
+    polys = {r.name: r.polygon for r in best.rooms}
+    errs = {n: 1.0 for n in names}
+    errs.update({r.name: abs(float(r.area_error)) for r in best.rooms})
+    missing = tuple((a, b) for a, b, _ in best.missing)
+    msg = "" if best.topology_error == 0 else "the image's regions cannot take every connection"
+    return IrregularOutcome(polys, int(best.topology_error), missing, errs, regions, best.topology_error == 0, msg,
+                            res)
 
 
 def _irregular_criteria(exercise: Exercise, doc: IrregularDocument) -> list[Criterion]:

@@ -231,13 +231,24 @@ def drawing_svg(exercise: Optional[Exercise], document, width_px: int = DRAWING_
     else:
         from lib.views import irregular as I
         o = irregular_outcome(document)
-        prims = I.scene(document, None, I.IrregularView(mode="vector"), regions=o.regions)
-        for name, poly in o.polygons.items():
-            if poly is not None and not poly.is_empty:
-                p = poly.representative_point()
-                prims.append(Text((p.x, p.y), name, size_px=10))
         cs = document.components
-        box = cs.boundary_m if cs is not None else (0.0, 0.0, 10.0, 10.0)
+        if cs is None and o.raster is not None:   # an image read by the raster synthesis: its rooms
+            prims = I.scene(document, o.raster, I.IrregularView(mode="raster"))
+        else:
+            prims = I.scene(document, None, I.IrregularView(mode="vector"), regions=o.regions)
+            for name, poly in o.polygons.items():
+                if poly is not None and not poly.is_empty:
+                    p = poly.representative_point()
+                    prims.append(Text((p.x, p.y), name, size_px=10))
+        if cs is not None:
+            box = cs.boundary_m
+        else:
+            polys = [p for p in o.polygons.values() if p is not None and not p.is_empty]
+            if polys:
+                import shapely
+                box = tuple(shapely.total_bounds(polys))
+            else:
+                box = (0.0, 0.0, 10.0, 10.0)
         t = ViewTransform.fit(box, width_px, height_px, 8)
     svg = to_svg(prims, t, width_px, height_px)
     return svg.replace("<svg ", '<svg role="img" ', 1)

@@ -120,3 +120,28 @@ def test_an_exercise_made_from_a_document_starts_from_it():
     from lib.model import DocumentError
     with pytest.raises(DocumentError, match="masonry exercises have no goal 'stable'"):
         make_exercise(doc, id="T", title="", brief="", goals={"stable": True})
+
+
+def test_an_image_without_walls_is_read_by_the_raster_synthesis():
+    """The hand-drawn flat of examples/images/05_sketch.png: the tab's synthesis (seed 0) meets every
+    connection; a result handed over by the tab is used as it is."""
+    from pathlib import Path
+    from lib.teach import drawing_svg, remember
+    from lib.teach.checks import irregular_outcome
+    from lib.views.irregular import with_image
+    root = Path(__file__).resolve().parents[2]
+    from lib.model import load_document
+    program = load_document((root / "examples/irregular/07_program_sketch.json").read_bytes())
+    doc = with_image(IrregularDocument(program), "sketch.png", (root / "examples/images/05_sketch.png").read_bytes())
+    ex = make_exercise(doc, id="R1", title="", brief="", goals={"max_topology_error": 0, "max_area_error": 0.3},
+                       locked=["program"])
+    r = check(ex, doc)
+    assert r.criterion("max_topology_error").value == 0 and r.passed
+    raster = irregular_outcome(doc).raster
+    assert raster is not None and raster.layouts[0].topology_error == 0
+    worst = max(abs(rm.area_error) for rm in raster.layouts[0].rooms)
+    assert r.criterion("max_area_error").value == pytest.approx(worst, abs=1e-4)
+    again = replace(doc, image_name="again.png")           # a new document object: nothing cached
+    remember(again, raster)
+    assert check(ex, again).to_json()["criteria"] == r.to_json()["criteria"]
+    assert drawing_svg(ex, doc).count("<polygon") >= len(program.rooms)
