@@ -75,6 +75,9 @@ c.Spawner.environment = {
     "JUPYTER_PATH": str(ROOT / "share" / "jupyter"),   # the archistat Voila template
     "PYTHONPATH": str(ROOT),                           # `lib` for the kernels, wherever they run
     "OPENBLAS_NUM_THREADS": "1",
+    # exercises: Submit writes into the class folder; its teachers see the gallery (lib/widgets/exercise_panel.py)
+    "ARCHISTAT_CLASS_DIR": os.environ.get("ARCHISTAT_CLASS_DIR", str(STATE / "class")),
+    "ARCHISTAT_TEACHERS": os.environ.get("ARCHISTAT_TEACHERS", ""),
 }
 c.Spawner.start_timeout = 120
 c.Spawner.http_timeout = 60
