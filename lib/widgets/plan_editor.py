@@ -336,13 +336,11 @@ class PlanEditor(BuiltOnUse):
     def set_building(self, building: Building, label: str = "Open") -> None:
         """Replace the document (Open, New, Examples, Restore, a plan sent from another tab) as
         one undoable step: Undo brings back the plan shown before, Redo the new one again. The
-        view is fitted to the new plan (and again when Undo or Redo crosses the replacement);
-        what the consistency check adjusts is then its own undo step that says what changed."""
+        view is fitted to the new plan (and again when Undo or Redo crosses the replacement).
+        What the consistency check adjusts on opening is part of that step (the plan opened is
+        never shown unadjusted), and the message says what it changed and why."""
         building = building.validated()
         old_doc = self.state.building
-        if building != old_doc:
-            self.history.push(label, old_doc, building)
-            self._replaced = [pair for pair in self._replaced[-MAX_HISTORY:]] + [(old_doc, building)]
         self._gesture = None
         old = self.state.view      # how the user looks at plans stays; what is selected goes
         view = PlanView(tool=old.tool, colour=old.colour, show_grid=old.show_grid, panel=old.panel)
@@ -352,9 +350,12 @@ class PlanEditor(BuiltOnUse):
         if fix is not None:
             fixed, fix_label, fix_text, ids = fix[:4]
             known = fix[4] if len(fix) > 4 else None
-            self.history.push(fix_label, building, fixed)
             building, result = fixed, self._analyze(fixed, known)
             text, flash, note = f"{label}; {fix_text}", frozenset(ids), fix_text
+        if building != old_doc:
+            # one step, the adjustment included: one Undo brings back the plan shown before
+            self.history.push(label, old_doc, building)
+            self._replaced = self._replaced[-MAX_HISTORY:] + [(old_doc, building)]
         self.state = PlanState(building, result, replace(view, flash=flash, note=note), None,
                                self.message("info", text))
         self.view.fit(V.scene_bounds(building))        # redraws every layer from the new state

@@ -554,9 +554,7 @@ def test_replacing_the_document_is_one_undoable_step(examples):
     mine = editor.building
     page.set_document(examples["14_building_D"], "Opened 14_building_D.json")
     assert len(editor.building.levels) == 4 and not editor.undo_button.disabled
-    editor.undo()
-    while editor.building.find("MINE") is None and editor.history.can_undo():
-        editor.undo()         # the consistency check's adjustment of D is its own step
+    editor.undo()             # one step, whatever the consistency check adjusted on opening
     assert editor.building == mine and "Undid: Opened 14_building_D.json" in app.last
     assert editor.view.transform.to_screen(0, 0) is not None
     editor.undo()             # and on, through the plan's own history
@@ -564,6 +562,13 @@ def test_replacing_the_document_is_one_undoable_step(examples):
     editor.redo()
     editor.redo()
     assert len(editor.building.levels) == 4
+    # a document the consistency check adjusts on opening (a 9 m room cut under 8 m): still one step
+    shown = editor.building
+    odd = Building(levels=(Level("L0", 3.0, (0, 0, 20, 10), rooms=(Room("R1", (0, 0, 9.0, 5.0)),)),))
+    page.set_document(odd, "Opened odd.json")
+    assert editor.building.levels[0].rooms[0].rect == (0, 0, 7.95, 5.0) and "R1" in app.last
+    editor.undo()
+    assert editor.building is shown
 
 
 def test_a_refusal_clears_the_last_adjustment_s_note():
