@@ -177,10 +177,7 @@ def precast():
     apt = load_document((ROOT / "examples/programs/01_apartment_14_rooms.json").read_bytes())
     good = run_pipeline(generate_layout(apt, time_limit_s=10.0).layout, optimize=False, keep_outline=True)
     target = good.casting.cuts_optimized
-    bad = apply_swap(good.layout, "kitchen", "bedroom1") if any(r.name == "bedroom1" for r in apt.rooms) else None
-    if bad is None:
-        names = [r.name for r in apt.rooms]
-        bad = apply_swap(good.layout, names[1], names[4])
+    bad = apply_swap(good.layout, "dining", "hall")
     ex = make_exercise(
         bad, id="P3", title="A fourteen-room apartment that works and casts",
         brief=("Two rooms of this apartment are in each other's place: connections are missing, rooms are off "

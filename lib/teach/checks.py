@@ -608,7 +608,11 @@ def _irregular_outcome(doc: IrregularDocument) -> IrregularOutcome:
     names, edges = program_graph(program)
     if cs is None:
         if doc.image_png_base64:
-            return _raster_outcome(doc, _synthesize_raster(doc))
+            try:
+                return _raster_outcome(doc, _synthesize_raster(doc))
+            except ValueError as exc:   # an image the tab cannot read (ImageError), a graph no plan meets
+                return IrregularOutcome({}, len(program.adjacency), tuple(program.adjacency),
+                                        {n: 1.0 for n in names}, (), False, f"the image cannot be read: {exc}")
         return IrregularOutcome({}, len(program.adjacency), tuple(program.adjacency), {n: 1.0 for n in names}, (),
                                 False, "the plan has no walls and no image: draw wall components for the rooms")
     # the first round of Algorithm 1 (synthesize_vector) without moving a wall and without the

@@ -48,6 +48,7 @@ class Entry:
     exercise: Optional[Exercise]
     result: dict
     rechecked: bool
+    note: str = ""              # why it was not checked again, when the check itself failed
 
     @property
     def author(self) -> str:
@@ -143,13 +144,16 @@ def load_class(class_dir, exercises: Sequence[Exercise] = ()) -> ClassWork:
     for path, s in sorted(latest.values(), key=lambda ps: str(ps[0])):
         ex = known.get(s.exercise)
         result, again = dict(_plain(s.result)), False
+        note = ""
         if ex is not None:
             try:
                 result, again = check(ex, s).to_json(), True
             except ValueError as exc:   # another tool's document under this exercise's id
                 unread.append((path, str(exc)))
                 continue
-        entries.append(Entry(path, s, ex, result, again))
+            except Exception as exc:   # a solver's failure on one file must not take the class's page down
+                note = f"it could not be checked again ({type(exc).__name__}: {exc})"
+        entries.append(Entry(path, s, ex, result, again, note))
     return ClassWork(tuple(entries), known, tuple(unread))
 
 
@@ -304,8 +308,8 @@ def _criteria_rows(result: dict) -> str:
 
 def _card(e: Entry, rank: int, anchor: str, drawing: str, pick: bool = True) -> str:
     badge = "passed" if e.passed else "not yet"
-    note = "" if e.rechecked else ('<p class="warn">Exercise not found: the result is the one stored in the '
-                                   'file, not checked again.</p>')
+    note = "" if e.rechecked else (f'<p class="warn">The result is the one stored in the file: '
+                                   f'{_e(e.note or "the exercise was not found")}.</p>')
     ident = f' id="{anchor}"' if anchor else ""
     return (f'<article class="card {"pass" if e.passed else "fail"}"{ident} data-author="{_e(e.author)}">'
             f'<header><span class="rank">#{rank}</span> <b class="author">{_e(e.author)}</b> '
