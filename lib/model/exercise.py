@@ -188,6 +188,10 @@ class Exercise:
         object.__setattr__(self, "locked", tuple(self.locked))
         object.__setattr__(self, "hints", tuple(self.hints))
 
+    def __hash__(self) -> int:   # the goals are a read-only mapping, which has no hash of its own
+        return hash((self.id, self.tool, self.title, self.brief, self.start, tuple(sorted(self.goals.items())),
+                     self.locked, self.hints))
+
     def to_dict(self) -> dict:
         return {"schema": 1, "type": "exercise", "id": self.id, "tool": self.tool, "title": self.title,
                 "brief": self.brief, "start": self.start.to_dict(), "goals": dict(self.goals),
@@ -315,6 +319,10 @@ class Submission:
     def __post_init__(self):
         if not isinstance(self.result, MappingProxyType):
             object.__setattr__(self, "result", MappingProxyType(dict(self.result)))
+
+    def __hash__(self) -> int:   # the result is a read-only mapping of JSON data, hashed by what it says
+        return hash((self.exercise, self.author, self.document, self.submitted,
+                     dump_json(_plain(self.result))))
 
     @property
     def tool(self) -> str:

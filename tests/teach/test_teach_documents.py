@@ -84,3 +84,11 @@ def test_bad_submissions_name_the_field():
     bad["result"]["score"] = 140
     with pytest.raises(DocumentError, match="score from 0 to 100"):
         load_document(json.dumps(bad))
+
+
+def test_exercises_and_submissions_can_be_dictionary_keys():
+    import datetime
+    ex = shipped("S1")
+    assert hash(ex) == hash(load_document(ex.to_json()))
+    s = make_submission(ex, ex.start, "ada", datetime.datetime(2026, 12, 18))
+    assert {ex: 1, s: 2}[load_document(s.to_json())] == 2

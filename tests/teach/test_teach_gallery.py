@@ -177,3 +177,15 @@ def test_every_tool_draws_a_submission_as_svg(eid):
     svg = submission_svg(s)
     assert svg.startswith('<svg role="img" ') and svg.rstrip().endswith("</svg>")
     assert svg.count("<polygon") + svg.count("<polyline") >= 4      # walls, blocks or rooms were drawn
+
+
+def test_a_check_that_breaks_keeps_the_stored_result_and_says_so(tmp_path, monkeypatch):
+    import lib.teach.gallery as g
+    submit(tmp_path, "S1", reference_solution("S1"), "ada", 0)
+
+    def broken(exercise, submission):
+        raise RuntimeError("solver failed")
+    monkeypatch.setattr(g, "check", broken)
+    page = gallery_html(tmp_path)
+    assert "could not be checked again (RuntimeError: solver failed)" in page
+    assert grades_csv(tmp_path).splitlines()[1] == "ada,S1,true,100"
