@@ -6,10 +6,21 @@ student's browser does), then ``--browsers`` Chromium pages opened right after, 
 canvas is drawn; total RSS (and PSS) of the server and all its kernels at the end. Then one
 page alone on a fresh server, and the memory of that page's kernel.
 
-    .venv/bin/python benchmarks/serving.py [--pool 4] [--sizes 1 5 10 20 30] [--browsers 4]
+In the same run, Voila's own floor: the same bursts (``--bare-sizes``) against a bare notebook
+showing one ipywidgets Label, served with the same settings; absolute seconds differ between
+machines by more than the targets' margins, the ratio app / bare much less. CPU-s a page is the
+CPU of the server and all its kernels from the burst to the refilled pool, over N.
 
-Targets on 2 cores (issue 11): 20 loads all served, the slowest < 10 s; 4 browser pages opened
-right after all drawn < 10 s; one page alone drawn < 2 s; a kernel that opened one tab < 150 MB.
+And the bytes of a visit on the wire, from Chromium's own count (CDP ``encodedDataLength``):
+a first visit in a fresh browser profile, and a second one in the same profile.
+
+    .venv/bin/python benchmarks/serving.py [--pool 4] [--sizes 1 5 10 20 30] [--bare-sizes 20 30]
+                                           [--browsers 4]
+
+Targets on 2 cores (issues 11 and 19): 20 loads all served, the slowest < 10 s; 4 browser pages
+opened right after all drawn < 10 s; one page alone drawn < 2 s; a kernel that opened one tab
+< 150 MB; the slowest GET of 20 and of 30 loads within 1.1x of the bare page's; a first visit
+<= 2.0 MB on the wire, a second <= 0.5 MB.
 """
 from __future__ import annotations
 
@@ -25,15 +36,91 @@ import urllib.request
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "tests" / "browser")]
 
-from conftest import CHROMIUM_ARGS, AppPage, VoilaServer, chromium_path  # noqa: E402
+from conftest import CHROMIUM_ARGS, AppPage, VoilaServer, chromium_path, free_port, wait_for_port  # noqa: E402
 
 MB = 2 ** 20
+#: Voila's floor: a notebook that shows one ipywidgets Label, nothing else.
+BARE_CELL = "import ipywidgets as widgets\nwidgets.Label('Archistat')"
 
 
-def start(pool: int) -> VoilaServer:
+class NotebookServer(VoilaServer):
+    """``make run``'s server (its environment and config) for any notebook, the app by default."""
+
+    def __init__(self, notebook: pathlib.Path = ROOT / "app.ipynb", extra_args=()):
+        import subprocess
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}/"
+        env = dict(os.environ, JUPYTER_PATH=str(ROOT / "share" / "jupyter"), PYTHONUNBUFFERED="1",
+                   JUPYTER_CONFIG_PATH=str(ROOT / "deploy" / "voila"))
+        voila = pathlib.Path(sys.executable).with_name("voila")
+        self.log_path = ROOT / ".pytest_cache" / f"voila-bench-{self.port}.log"
+        self.log_path.parent.mkdir(exist_ok=True)
+        self.log = open(self.log_path, "w")
+        # cwd ROOT: voila.json there applies to both notebooks alike
+        self.proc = subprocess.Popen([str(voila), str(notebook), f"--port={self.port}", "--no-browser", *extra_args],
+                                     cwd=ROOT, env=env, stdout=self.log, stderr=subprocess.STDOUT)
+        wait_for_port(self.port, self.proc)
+
+
+def bare_notebook(folder: pathlib.Path) -> pathlib.Path:
+    import nbformat
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(BARE_CELL)])
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    path = folder / "bare.ipynb"
+    nbformat.write(nb, path)
+    return path
+
+
+def start(pool: int, notebook: pathlib.Path = ROOT / "app.ipynb") -> NotebookServer:
     args = ([f"--VoilaConfiguration.default_pool_size={pool}"] if pool > 0
             else ["--VoilaConfiguration.preheat_kernel=False"])
-    return VoilaServer(extra_args=args)
+    return NotebookServer(notebook, extra_args=args)
+
+
+def cpu_seconds(server) -> float:
+    """User + system CPU of the server and every kernel it has now, s."""
+    import psutil
+    total = 0.0
+    for p in processes(server):
+        try:
+            t = p.cpu_times()
+            total += t.user + t.system
+        except psutil.Error:
+            pass
+    return total
+
+
+def visit_bytes(context, url: str, timeout_s: float = 120.0) -> dict:
+    """One visit of ``url`` in ``context`` until the canvas is drawn: Chromium's own byte count.
+
+    Returns bytes on the wire (CDP ``Network.loadingFinished`` ``encodedDataLength``: headers and
+    bodies as received), requests made, requests answered by the network (not by the browser's
+    cache), responses gzip- or brotli-encoded, and the seconds until drawn.
+    """
+    page = context.new_page()
+    cdp = context.new_cdp_session(page)
+    cdp.send("Network.enable")
+    seen: dict = {}
+
+    def on_response(e):
+        r = e["response"]
+        seen.setdefault(e["requestId"], {}).update(
+            url=r["url"], status=r["status"], cached=bool(r.get("fromDiskCache") or r.get("fromPrefetchCache")),
+            encoding={k.lower(): v for k, v in r["headers"].items()}.get("content-encoding", ""))
+    cdp.on("Network.requestWillBeSent", lambda e: seen.setdefault(e["requestId"], {}))
+    cdp.on("Network.responseReceived", on_response)
+    cdp.on("Network.requestServedFromCache", lambda e: seen.setdefault(e["requestId"], {}).update(cached=True))
+    cdp.on("Network.loadingFinished", lambda e: seen.setdefault(e["requestId"], {}).update(bytes=e["encodedDataLength"]))
+    ap = AppPage(page, url)
+    t0 = time.perf_counter()
+    ap.open(timeout_s)
+    drawn = time.perf_counter() - t0
+    time.sleep(2.0)                     # late requests (fonts, lazy chunks) still count
+    page.close()
+    http = [r for r in seen.values() if str(r.get("url", "")).startswith("http")]
+    return {"bytes": sum(r.get("bytes", 0) for r in http), "requests": len(http),
+            "from_network": sum(1 for r in http if not r.get("cached")),
+            "encoded": sum(1 for r in http if r.get("encoding") in ("gzip", "br")), "drawn_s": drawn}
 
 
 def processes(server):
@@ -137,6 +224,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pool", type=int, default=int(os.environ.get("POOL", 4)))
     ap.add_argument("--sizes", type=int, nargs="+", default=[1, 5, 10, 20, 30])
+    ap.add_argument("--bare-sizes", type=int, nargs="*", default=[20, 30],
+                    help="burst sizes also run against a bare one-Label notebook (none: skip)")
     ap.add_argument("--browsers", type=int, default=4)
     args = ap.parse_args(argv)
     exe = chromium_path()
@@ -146,10 +235,25 @@ def main(argv=None) -> int:
     from playwright.sync_api import sync_playwright
     import psutil
 
+    import tempfile
     rows = []
+    bare_rows = {}
+    app_cpu = {}
     load_before = os.getloadavg()[0]
+    scratch = pathlib.Path(tempfile.mkdtemp(prefix="archistat-bench-"))
+    bare = bare_notebook(scratch)
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
+        # bytes on the wire: a first visit (fresh profile) and a second (same profile)
+        server = start(args.pool)
+        try:
+            wait_quiet(server, args.pool)
+            ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+            first = visit_bytes(ctx, server.url)
+            second = visit_bytes(ctx, server.url)
+            ctx.close()
+        finally:
+            server.stop()
         # one page alone, and its kernel's memory with only the first tab open
         server = start(args.pool)
         try:
@@ -170,7 +274,10 @@ def main(argv=None) -> int:
                 wait_quiet(server, args.pool)
                 warm = burst(server.url, 1)            # the warm-up visitor (the teacher)
                 wait_quiet(server, args.pool + 1)
+                cpu0 = cpu_seconds(server)
                 served = burst(server.url, n)
+                wait_quiet(server, args.pool + 1 + n)
+                app_cpu[n] = (cpu_seconds(server) - cpu0) / n
                 drawn, ctxs = draw(browser, server.url, args.browsers)
                 rss, pss = memory(server)
                 rows.append((n, served, drawn, rss, pss, len(server.kernel_pids())))
@@ -179,6 +286,19 @@ def main(argv=None) -> int:
             finally:
                 server.stop()
             del warm
+        # Voila's floor in the same run: the bare notebook, the same settings and bursts
+        for n in args.bare_sizes:
+            server = start(args.pool, bare)
+            try:
+                wait_quiet(server, args.pool)
+                burst(server.url, 1)
+                wait_quiet(server, args.pool + 1)
+                cpu0 = cpu_seconds(server)
+                served = burst(server.url, n)
+                wait_quiet(server, args.pool + 1 + n)
+                bare_rows[n] = (served, (cpu_seconds(server) - cpu0) / n)
+            finally:
+                server.stop()
         browser.close()
 
     cores = os.cpu_count()
@@ -198,6 +318,25 @@ def main(argv=None) -> int:
     print(f"| one page alone: open → canvas drawn | {fmt(alone)[1]} | < 2 s |")
     print(f"| a kernel with the first tab open: RSS / PSS | {k_rss:.0f} / {k_pss:.0f} MB | < 150 MB RSS |")
     print(f"| server + pool of {args.pool} + that page's kernel: RSS / PSS | {idle_rss:.0f} / {idle_pss:.0f} MB | |")
+    print(f"| first visit on the wire (Chromium, encodedDataLength) | {first['bytes'] / 1e6:.2f} MB in "
+          f"{first['requests']} requests, {first['encoded']} compressed | <= 2.0 MB |")
+    print(f"| second visit, same profile | {second['bytes'] / 1e6:.2f} MB, {second['from_network']} of "
+          f"{second['requests']} requests to the server | <= 0.5 MB |")
+    print(f"| first visit: open -> canvas drawn | {first['drawn_s']:.2f} s | |")
+    if bare_rows:
+        print("\n| simultaneous loads N | app: slowest GET | bare Label: slowest GET | app / bare "
+              "| app CPU-s a page | bare CPU-s a page | target |")
+        print("|---:|---:|---:|---:|---:|---:|---:|")
+        for n, (served_bare, cpu_bare) in bare_rows.items():
+            app_row = [r for r in rows if r[0] == n]
+            a_max = max((t for t in app_row[0][1] if t is not None), default=None) if app_row else None
+            b_ok = [t for t in served_bare if t is not None]
+            b_max = max(b_ok) if b_ok else None
+            ratio = f"{a_max / b_max:.2f}x" if a_max and b_max else "—"
+            a_txt = f"{a_max:.2f} s" if a_max else "—"
+            b_txt = f"{b_max:.2f} s ({len(b_ok)}/{n})" if b_max else "—"
+            a_cpu = f"{app_cpu[n]:.2f}" if n in app_cpu else "—"
+            print(f"| {n} | {a_txt} | {b_txt} | {ratio} | {a_cpu} | {cpu_bare:.2f} | <= 1.1x |")
     twenty = [r for r in rows if r[0] == 20]
     if twenty:
         n, served, drawn, *_ = twenty[0]
