@@ -88,31 +88,21 @@ def structure():
     save("S3_columns_only", ex, with_members(b, columns=[(13, 6), (21, 6), (13, 12), (21, 12)]))
 
 
-def restepped(assembly, step_m: float, new_step_m: float):
-    """The stack with its blocks moved (not remade): the k-th block from the bottom shifted in x so that
-    the step between blocks is ``new_step_m``; the ground stays where it is."""
-    from lib.model import Block
-    free = sorted((b for b in assembly.blocks if not b.support), key=lambda b: min(v[2] for v in b.vertices))
-    shift = {b.id: k * (new_step_m - step_m) for k, b in enumerate(free)}
-    blocks = tuple(b if b.support else Block(b.id, tuple((round(x + shift[b.id], 9), y, z) for x, y, z in b.vertices),
-                                             b.faces, b.support) for b in assembly.blocks)
-    return replace(assembly, blocks=blocks)
-
-
 def masonry():
     from lib.solvers.masonry.generators import arch_on_columns, semicircular_arch, stack
     start = stack(n=8, offset_m=0.17)
     ex = make_exercise(
         start, id="M1", title="Make the leaning stack stand",
         brief=("Eight blocks are stacked, each 17 cm further right than the one below. Their common centre of "
-               "mass ends up beyond the edge of the bottom block, so the stack topples. Move the blocks so that "
-               "it stands: keep all eight and the ground as they are. Why it matters: a pile of blocks stands "
-               "exactly when the weight above every joint passes through that joint."),
-        goals={"stands": True}, locked=["supports", "blocks"],
+               "mass ends up beyond the edge of the bottom block, so the stack topples. Make it stand with all "
+               "eight blocks: change the step in the Make panel, or let Optimize reshape the blocks. Why it "
+               "matters: a pile of blocks stands exactly when the weight above every joint passes through that "
+               "joint."),
+        goals={"stands": True}, locked=["blocks"],
         hints=["Look at the top joint first: the block above it must have its centre over the block below.",
                "The lower a joint, the more blocks it carries, and the further left their common centre must be.",
-               "A smaller, equal step of 12 cm per block is enough."])
-    save("M1_leaning_stack", ex, restepped(start, 0.17, 0.12))
+               "An equal step of 12 cm per block is enough; Optimize finds another answer by reshaping."])
+    save("M1_leaning_stack", ex, stack(n=8, offset_m=0.12))
 
     thin = semicircular_arch(12, 5.0, 0.103 * 5.0)
     ex = make_exercise(
@@ -137,8 +127,8 @@ def masonry():
                "pushes less, or both; the lightest answer balances the two."),
         goals={"stands": True, "max_weight_kN": 50.0}, locked=["supports", "blocks"],
         hints=["Wider columns resist the push; a thinner arch pushes less.",
-               "Columns of 0.7 m stand; with the arch at 0.4 m thick they weigh too much.",
-               "Try columns 0.7 m wide under an arch 0.3 m thick."])
+               "In the Make panel: columns of 0.7 m stand, but with the arch 0.4 m thick they weigh too much.",
+               "Try columns 0.7 m wide under an arch 0.3 m thick — or Optimize, with the ground fixed."])
     save("M3_arch_on_columns", ex, arch_on_columns(column_width_m=0.7, thickness_m=0.3))
 
 
