@@ -537,12 +537,16 @@ def describe_holding_back(h: HoldingBack) -> str:
 def describe_block(bf: BlockForces) -> list:
     """Lines for a selected block: each joint's normal force, friction and tension, then the balance."""
     lines = [f"{bf.block}: weight {bf.weight_kN:.3g} kN, {len(bf.joints)} joint{'s' if len(bf.joints) != 1 else ''}"]
+
+    def kN(x):      # the QP's round-off (1e-9 of the weight) reads as the zero it is
+        return f"{0.0 if abs(x) < 1e-6 * max(bf.weight_kN, 1e-12) else x:.3g}"
+
     for j in bf.joints:
         state = "compression" if j.normal_kN >= 0 else "tension"
         tension = (f", needs {j.tension_kN:.3g} kN of tension at {len(j.tension_points)} "
                    f"point{'s' if len(j.tension_points) != 1 else ''}" if j.tension_points else "")
         slide = " (at its limit: slides)" if j.friction_use >= FRICTION_LIMIT else ""
-        lines.append(f"with {j.other}: normal {abs(j.normal_kN):.3g} kN {state}, friction {j.friction_kN:.3g} kN "
+        lines.append(f"with {j.other}: normal {kN(abs(j.normal_kN))} kN {state}, friction {kN(j.friction_kN)} kN "
                      f"= {j.friction_use:.0%} of μN{slide}{tension}")
     lines.append(f"forces balance the weight to {np.linalg.norm(bf.residual_kN):.2g} kN")
     return lines

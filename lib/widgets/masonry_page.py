@@ -51,6 +51,7 @@ MODES = ("inspect",) + CONSTRAINTS
 CANVAS_W, CANVAS_H = 720, 480
 PLOT_W, PLOT_H = 300, 170
 NEW_MODEL_NAME = "new model"
+INFO_STYLE = "font-size:13px;line-height:1.35"   # the widgets' 28 px lines would push the panel past 800 px
 DRAG_PX = 4              # a press that moves less than this is a click
 ORBIT_INTERVAL_S = 1 / 20  # orbit redraws at most this often (the 576-block torus takes ~0.2 s)
 
@@ -530,10 +531,12 @@ class MasonryPage(Page):
         """The Make panel shows the document's generator and parameters (after Undo and Open too)."""
         gen = s.assembly.generator
         if gen is None:
-            self.make_note.value = ("<small style='color:#667085'>Choose a model to make it from parameters; "
+            self.make_note.value = ("<small style='color:#667085;line-height:1.3'>Choose a model to make it from "
+                                    "parameters; "
                                     "it is drawn and analysed as they change.</small>"
                                     if not self._param_widgets else
-                                    "<small style='color:#667085'>This model has no parameters: it was opened, "
+                                    "<small style='color:#667085;line-height:1.3'>This model has no parameters: it "
+                                    "was opened, "
                                     "reshaped or edited. Move a slider to make a new one.</small>")
             return
         maker = MAKERS.get(gen.name)
@@ -551,7 +554,7 @@ class MasonryPage(Page):
         self._panel_for = gen
         if "pointedness" in self._param_widgets:     # only a pointed arch has a pointedness
             self._param_widgets["pointedness"].disabled = values.get("shape") != "pointed"
-        self.make_note.value = ("<small style='color:#667085'>Parameters are saved with the model; Step or "
+        self.make_note.value = ("<small style='color:#667085;line-height:1.3'>Saved with the model; Step or "
                                 "Optimize drops them.</small>")
 
     # -- widget edits -------------------------------------------------------------------------------
@@ -695,7 +698,7 @@ class MasonryPage(Page):
             self._rendering = False
         self.undo_button.disabled = not s.undo
         colour = "#b42318" if s.message_is_error else "#1d2939"
-        self.message.value = (f"<div class='archistat-masonry-message' style='color:{colour};font-size:13px'>"
+        self.message.value = (f"<div class='archistat-masonry-message' style='color:{colour};{INFO_STYLE}'>"
                               f"{html.escape(s.message)}</div>" if s.message else "")
         self.info.value = _info_html(s)
         self.legend.value = _legend(s.view)
@@ -784,9 +787,10 @@ def _info_html(s: MasonryState) -> str:
         state = {"Analysis": "analysing…", "Step": "reshaping…", "Optimize": "reshaping…"}.get(s.running, "no result")
         if s.live:
             state += f" iteration {len(s.live)}: y = {s.live[-1]:.4g}"
-        return f"<div class='archistat-masonry-info'>{head}<br><i>{state}</i></div>"
+        return f"<div class='archistat-masonry-info' style='{INFO_STYLE}'>{head}<br><i>{state}</i></div>"
     if r.status != "optimal":
-        return f"<div class='archistat-masonry-info'>{head}<br>the equilibrium QP did not solve ({r.status})</div>"
+        return (f"<div class='archistat-masonry-info' style='{INFO_STYLE}'>{head}<br>the equilibrium QP did not "
+                f"solve ({r.status})</div>")
     if r.feasibility_status != "optimal":
         verdict = f"<span style='color:#b54708'>undecided ({html.escape(r.feasibility_status)})</span>"
     elif r.feasible:
@@ -802,35 +806,37 @@ def _info_html(s: MasonryState) -> str:
         running = f"<br><i>{s.running.lower()} running… iteration {len(s.live)}: y = {s.live[-1]:.4g}</i>"
     elif s.running:
         running = f"<br><i>{s.running.lower()} running…</i>"
-    held = describe_holding_back(holding_back(r, a.friction)) if r.feasibility_status == "optimal" else ""
+    held = describe_holding_back(holding_back(r, a.friction, most=4)) if r.feasibility_status == "optimal" else ""
     held = f"<br><span class='archistat-masonry-held' style='color:#c0392b'>{html.escape(held)}</span>" if held else ""
-    return (f"<div class='archistat-masonry-info'>{head}: {verdict}<br>"
+    # what the student asked about first (the verdict, what holds it back, the clicked block),
+    # then the numbers, so the answer stays within 800 px
+    return (f"<div class='archistat-masonry-info' style='{INFO_STYLE}'>{head}: {verdict}{held}{_selected_html(s)}"
             f"infeasibility {metric} = <b class='archistat-masonry-y'>{r.value(s.metric):.4g}</b><br>"
             f"max tension: {r.max_tension_kN:.3g} kN · least tension (LP): {least} kN<br>"
             f"weight now: {weight:.4g} kN{before}<br>{len(r.interfaces)} contact faces, analysed in "
-            f"{r.seconds:.2f} s{running}{held}{_selected_html(s)}</div>")
+            f"{r.seconds:.2f} s{running}</div>")
 
 
 def _selected_html(s: MasonryState) -> str:
     """The selected block's joints: the force each carries and where it would need tension."""
     bid, r = s.view.selection, s.analysis
     if bid is None or r is None or r.status != "optimal":
-        return ""
+        return "<br>"
     try:
         bf = block_forces(r, bid, s.assembly.friction)
     except KeyError:
-        return ""
+        return "<br>"
     lines = describe_block(bf)
     if any(bid in (c.start.block, c.end.block) for c in s.assembly.cables):
         # the analysis reports cable forces as a whole, not per cable: what the joints leave is theirs
         lines[-1] = f"its cables carry the rest: {float(np.linalg.norm(bf.residual_kN)):.3g} kN"
     rows = "".join(f"<li>{html.escape(x)}</li>" for x in lines[1:])
     return (f"<div class='archistat-masonry-joints' style='font-size:12px;margin-top:4px'>"
-            f"<b>{html.escape(lines[0])}</b><ul style='margin:2px 0 0 14px;padding:0'>{rows}</ul></div>")
+            f"<b>{html.escape(lines[0])}</b><ul style='margin:2px 0 2px 14px;padding:0'>{rows}</ul></div>")
     try:
         bf = block_forces(r, bid, s.assembly.friction)
     except KeyError:
-        return ""
+        return "<br>"
     lines = describe_block(bf)
     if any(bid in (c.start.block, c.end.block) for c in s.assembly.cables):
         # the analysis reports cable forces as a whole, not per cable: what the joints leave is theirs

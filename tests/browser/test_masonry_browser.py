@@ -67,3 +67,102 @@ def test_info_panel_and_message_follow_the_new_model(app_page):
     text = _wait_info(page, "T (Fig. 3)", timeout_s=10)
     assert "shell" not in text
     assert "weight before reshaping" not in _wait_info(page, "T (Fig. 3)", "infeasibility", timeout_s=30)
+
+
+# -- at 1280 x 800, as a student sees it --------------------------------------------------------------
+def _small_page(browser, voila):
+    ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+    page = ctx.new_page()
+    page.goto(voila.url)
+    page.wait_for_selector("canvas", timeout=60000)
+    page.locator(".lm-TabBar-tab", has_text="Masonry").click()
+    page.wait_for_selector(".archistat-masonry-info", timeout=30000)
+    return ctx, page
+
+
+def _shot(page, name):
+    """Keep a screenshot when ARCHISTAT_SHOTS names a folder (to look at what the test saw)."""
+    import os
+    folder = os.environ.get("ARCHISTAT_SHOTS")
+    if folder:
+        page.screenshot(path=os.path.join(folder, name))
+
+
+def _green_pixels(page):
+    """Pixels of the Masonry canvas tinted by the compression colour (joints drawn in green)."""
+    return page.evaluate("""() => {
+        const c = [...document.querySelectorAll('canvas')].find(c => c.width === 720 && c.height === 480
+                                                                   && c.offsetParent !== null);
+        if (!c) return -1;
+        const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+        let n = 0;
+        for (let i = 0; i < d.length; i += 4) if (d[i+1] > d[i] + 40 && d[i+1] > d[i+2] + 40) n++;
+        return n;
+    }""")
+
+
+def test_make_an_arch_thin_it_until_it_falls_read_a_joint_and_undo(browser, voila):
+    """Issue 16 §3–4 and issue 20 #5 in Chromium at 1280 × 800: the Make panel makes the arch,
+    a thinner t/R makes it fall and names the joints at fault, a click on the crown voussoir
+    lists its joints, an example replaces it and Undo brings it back."""
+    ctx, page = _small_page(browser, voila)
+    try:
+        page.locator(".widget-dropdown:has(label:text-is('Make')) select").select_option(label="arch")
+        _wait_info(page, "semicircular arch of 12 voussoirs", "stands", timeout_s=60)
+        readout = page.locator(".widget-hslider:has(label:text-is('t/R')) .widget-readout")
+        readout.click()
+        page.keyboard.press("Control+A")
+        page.keyboard.type("0.09")
+        page.keyboard.press("Enter")
+        text = _wait_info(page, "t/R = 0.09", "does not stand", "Needs tension at", timeout_s=60)
+        assert "v5–v6" in text
+        _shot(page, "masonry-make-thin-arch.png")
+        assert page.locator(".archistat-masonry-info").bounding_box()["y"] < 800
+        # a click on a voussoir lists its joints: scan down the canvas's middle until one is hit
+        b = page.locator("canvas[width='720'][height='480']").first.bounding_box()
+        listed = ""
+        for y in range(40, 400, 12):
+            page.mouse.click(b["x"] + 360, b["y"] + y)
+            time.sleep(0.25)
+            listed = _info(page)
+            if "2 joints" in listed:
+                break
+        assert "2 joints" in listed and "with v" in listed and "normal" in listed and "of μN" in listed
+        assert "balance the weight" in listed
+        _shot(page, "masonry-joints.png")
+        _example(page, "t shape")
+        _wait_info(page, "T (Fig. 3)", "infeasibility", timeout_s=60)
+        page.get_by_role("button", name="Undo", exact=True).click()
+        _wait_info(page, "t/R = 0.09", timeout_s=30)
+        message = page.locator(".archistat-masonry-message").inner_text()
+        assert "back to semicircular arch" in message
+    finally:
+        ctx.close()
+
+
+def test_orbit_keeps_the_force_colours(browser, voila):
+    """Issue 20 #11: the joints' colours stay on screen while the model is orbited."""
+    ctx, page = _small_page(browser, voila)
+    try:
+        page.locator(".widget-dropdown:has(label:text-is('Make')) select").select_option(label="arch")
+        _wait_info(page, "semicircular arch", "stands", timeout_s=60)
+        before = _green_pixels(page)
+        assert before > 200
+        canvas = page.locator("canvas[width='720'][height='480']").first
+        b = canvas.bounding_box()
+        x0, y0 = b["x"] + 360, b["y"] + 240
+        page.mouse.move(x0, y0)
+        page.mouse.down()
+        seen = []
+        for k in range(1, 16):
+            page.mouse.move(x0 + 8 * k, y0 + 2 * k)
+            time.sleep(0.08)
+        time.sleep(0.6)                          # still pressed: the orbit frame is on screen
+        seen.append(_green_pixels(page))
+        _shot(page, "masonry-orbit-held.png")
+        page.mouse.up()
+        time.sleep(0.8)
+        seen.append(_green_pixels(page))
+        assert seen[0] > 0.3 * before and seen[1] > 0.3 * before, (before, seen)
+    finally:
+        ctx.close()
