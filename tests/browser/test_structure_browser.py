@@ -148,3 +148,119 @@ def test_no_label_of_the_structure_tab_is_cut(structure):
         show_panel(page, tab)
         cut += page.evaluate(CUT_LABELS)
     assert sorted(set(cut)) == []
+
+
+# ---- issue 16 §3 and issue 20 (items 3–6, 13) in Chromium at 1280×800 ------------------------------------
+WEAK = ROOT / "examples/buildings/15_weak_walls.json"
+
+PIXEL_AT = """([x, y]) => {
+    const out = [];
+    for (const c of document.querySelectorAll('canvas')) {
+        const r = c.getBoundingClientRect();
+        if (x < r.left || x >= r.right || y < r.top || y >= r.bottom || !c.width) continue;
+        const px = Math.floor((x - r.left) * c.width / r.width), py = Math.floor((y - r.top) * c.height / r.height);
+        const d = c.getContext('2d').getImageData(px, py, 1, 1).data;
+        if (d[3] > 0) out.push([d[0], d[1], d[2]]);
+    }
+    return out;
+}"""
+
+
+def open_example(app, words: str, file_stem: str) -> None:
+    examples = app.page.locator(".widget-dropdown:has(label:text-is('Examples')) select")
+    labels = [t.replace("\xa0", " ") for t in examples.evaluate("s => [...s.options].map(o => o.text)")]
+    examples.select_option(index=next(i for i, t in enumerate(labels) if t == f"Structure: {words}"))
+    app.wait_status(file_stem)
+    time.sleep(1.0)
+
+
+def test_selecting_a_red_wall_explains_its_load_and_the_parts_add_up(structure):
+    app = structure
+    page = app.page
+    open_example(app, "weak walls", "15_weak_walls")
+    weak = Building.from_json(WEAK.read_text())
+    x, y = to_page(app, 0.0, 2.5, weak)            # the ground floor's west wall, 469 kN of 375
+    reds = page.evaluate(PIXEL_AT, [x, y])
+    assert any(r > 200 and g < 110 and b < 110 for r, g, b in reds), reds          # drawn red: unstable
+    page.mouse.click(x, y)
+    load = page.locator(".archistat-load-kN")
+    load.wait_for(timeout=10000)
+    parts = [float(t) for t in page.locator(".archistat-part-kN").all_inner_texts()]
+    shown = float(load.inner_text())
+    assert len(parts) == 2 and sum(parts) == pytest.approx(shown, abs=1e-9) and shown == pytest.approx(468.8)
+    panel = page.locator(".widget-html:has(.archistat-load-kN)").inner_text()
+    assert "eq. (6)" in panel and "unstable" in panel and "Path to the ground" in panel
+    box = page.locator(".widget-html:has(.archistat-load-kN)").bounding_box()
+    assert box["y"] + box["height"] <= 800                                        # all of it in view
+    page.screenshot(path=str(ROOT / ".pytest_cache" / "structure-load.png"))
+
+
+def test_a_door_on_an_inner_wall_is_placed(structure):
+    app = structure
+    page = app.page
+    page.get_by_role("button", name="Door", exact=True).click()
+    app.wait_status("Click a wall to add a door")
+    page.mouse.click(*to_page(app, 6.0, 2.0))       # the wall between G1 and G3, inside the boundary
+    text = app.wait_status("Add door")
+    assert "place a door" not in text and "on a wall of the boundary" not in text
+    show_panel(page, "Element")
+    assert page.get_by_text(re.compile(r"Door D\w* on G[13], (east|west) side")).count() == 1
+
+
+def test_the_wheel_over_a_focused_number_field_changes_nothing(structure):
+    app = structure
+    page = app.page
+    page.mouse.click(*to_page(app, 3.0, 2.25))      # selects G1: its fields show x 0–6 m
+    field = app.field("x1 (m)")
+    assert wait_value(field, "6") == "6"
+    field.click()
+    before = app.status()
+    for _ in range(3):
+        page.mouse.wheel(0, -100)
+        time.sleep(0.2)
+    time.sleep(0.8)
+    assert field.input_value() == "6" and app.status() == before      # no edit was made
+    page.keyboard.press("Tab")                                          # leaving the field edits nothing either
+    time.sleep(0.8)
+    assert "Edit G1" not in app.status()
+
+
+def test_an_opened_example_is_one_undo_step(structure):
+    app = structure
+    page = app.page
+    page.mouse.click(*to_page(app, 3.0, 2.25))
+    time.sleep(0.5)
+    page.keyboard.press("Delete")
+    app.wait_status("Delete G1")
+    open_example(app, "building A", "11_building_A")
+    undo = page.get_by_role("button", name="Undo", exact=True)
+    assert undo.is_enabled()
+    undo.click()
+    app.wait_status("Undid")
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and not undo.is_enabled():
+        time.sleep(0.1)
+    levels = page.locator(".widget-dropdown:has(label:text-is('Level')) select")
+    assert chosen(levels).startswith("0: L0")                          # the two-storey house is back …
+    undo.click()                                                       # … and Undo goes on into its history
+    app.wait_status("Undid: Delete G1")
+
+
+def test_the_stage_table_agrees_with_the_header(structure):
+    app = structure
+    page = app.page
+    open_example(app, "building C", "13_building_C")
+    show_panel(page, "Stabilize")
+    page.get_by_role("button", name="Stabilize and optimize").click()
+    accept = page.get_by_role("button", name="Accept", exact=True)
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline and accept.is_disabled():
+        time.sleep(0.2)
+    page.get_by_role("button", name="initial", exact=True).click()
+    time.sleep(1.0)
+    header = page.locator(".widget-html").filter(has_text=re.compile(r"^Level 0, stabilization")).first.inner_text()
+    unstable = int(re.search(r"(\d+) elements? unstable", header).group(1))
+    verdict = page.evaluate("""() => [...document.querySelectorAll('table tr')]
+        .map(tr => [...tr.querySelectorAll('td')].map(td => td.textContent.trim()))
+        .filter(cells => cells.length && cells[0] === '0').map(cells => cells[cells.length - 1])""")
+    assert verdict == [f"{unstable} unstable"]           # it said "stable" beside the red walls
