@@ -18,7 +18,7 @@ share_compiled_templates()
 # for a year, and the pages and API replies compressed by Tornado (read when the server's
 # application is built, which is why this setting works here and not in voila.json).
 serve_static_compressed()
-c.ServerApp.tornado_settings.update({"compress_response": True})
+c.ServerApp.tornado_settings = {"compress_response": True}   # a plain dict: the hub adds its own
 
 c.ServerApp.jpserver_extensions = {"voila": True}
 c.ServerApp.terminals_enabled = False        # the app needs no shell; a student gets none

@@ -24,6 +24,8 @@ INKED_JS = """() => {
 def log_in(browser, hub, name):
     ctx = browser.new_context(viewport={"width": 1280, "height": 800})
     page = ctx.new_page()
+    page.responses = []            # every response of the visit (the static files' headers)
+    page.on("response", lambda r: page.responses.append(r))
     page.goto(hub.url + "hub/login")
     page.fill("input[name=username]", name)
     page.fill("input[name=password]", hub.password)
@@ -94,6 +96,14 @@ def test_two_students_get_their_own_kernels_and_edits_stay_apart(hub_chromium, h
         wait_drawn(a, hub, "ada")
         wait_drawn(b, hub, "ben")
         a.screenshot(path=str(tmp_path / "ada.png"))
+
+        # jupyter_server_config.py: the user's server sends its JavaScript gzipped (lib/serving.py)
+        scripts = [r for r in a.responses if "/user/ada/voila/" in r.url and r.url.split("?")[0].endswith(".js")
+                   and r.status == 200]
+        assert len(scripts) > 50, [r.url for r in scripts]
+        plain = [r.url for r in scripts if r.headers.get("content-encoding") != "gzip"
+                 and int(r.headers.get("content-length", "0")) >= 1024]
+        assert not plain, plain
 
         servers = hub.user_servers()
         assert set(servers) == {"ada", "ben"}, servers
