@@ -1,5 +1,6 @@
 # Archistat: `make run` serves the app, `make test` runs every test (browser tests included),
-# `make hub` starts JupyterHub on this machine (deploy/jupyterhub).
+# `make hub` starts JupyterHub on this machine (deploy/jupyterhub), `make screenshots` writes the
+# README's pictures from the running app.
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
 PY     := $(VENV)/bin/python
@@ -16,7 +17,7 @@ export JUPYTER_CONFIG_PATH := $(CURDIR)/deploy/voila
 # Small solver matrices: OpenBLAS threads only contend with other kernels (see lib/__init__.py).
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: run test install install-dev install-hub hub browser bench clean
+.PHONY: run test install install-dev install-hub hub browser bench screenshots clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -77,6 +78,10 @@ hub: install-hub $(VENV)/.installed-project $(VENV)/.precompressed
 
 test: $(VENV)/.installed-dev $(VENV)/.installed-project $(VENV)/.precompressed $(PROXY) browser
 	$(PY) -m pytest
+
+# The README's pictures from the running app, one per tab, Chromium at 1280x800 (docs/*.png).
+screenshots: $(VENV)/.installed-dev $(VENV)/.installed-project $(VENV)/.precompressed browser
+	$(PY) scripts/screenshots.py --out docs
 
 bench: $(VENV)/.installed-dev $(VENV)/.installed-project browser
 	for b in benchmarks/*.py; do $(PY) $$b || exit 1; done
