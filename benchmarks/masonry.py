@@ -2,7 +2,8 @@
 solvers), analytic gradient against finite differences (Table 1), and the weight increase to
 feasibility of the torque metric against the tension metric (Table 3).
 
-Run from the repository root: ``python benchmarks/masonry.py``. One run; finite-difference
+Run from the repository root: ``python benchmarks/masonry.py`` (``--tab``: only the 576-block
+torus as the tab shows it, verdict, gradient and orbit frames). One run; finite-difference
 time is the paper's definition (one QP solve per gradient component, §9 Performance):
 one measured QP solve at the model's geometry times the number of components.
 """
@@ -190,8 +191,66 @@ def figure16():
         print(f"{method:8s} {r.status:9s} " + " ".join(f"{h:.3g}" for h in r.history) + f"  ({r.seconds:.2f} s)")
 
 
+def tab_torus(repeat=3):
+    """The 576-block half torus as the Masonry tab shows it (issue 20 #11): from set_document to the
+    verdict on screen and to the gradient's arrows, and what an orbit frame costs to build."""
+    import pathlib
+    import statistics
+    from lib.model import Assembly
+    from lib.views.masonry import Analysed, scene
+    from lib.widgets.masonry_page import MasonryPage
+    from lib.widgets.page import FakeApp
+    path = pathlib.Path(__file__).resolve().parents[1] / "examples" / "assemblies" / "10_half_torus_576.json"
+    a = Assembly.from_json(path.read_text())
+    print()
+    print("Masonry tab, 576-block half torus: set_document to the verdict shown and to the gradient drawn;")
+    print("wall s (CPU s of the kernel process), median of", repeat, "| README said: about 2.5 s; issue 20: 3.2-3.8 s")
+    page = MasonryPage(FakeApp())
+    page.wait_idle()
+    rows = []
+    for _ in range(repeat):
+        page.set_document(page.new_document())
+        page.wait_idle()
+        marks = {}
+        original = page._set
+
+        def record(state, marks=marks, original=original):
+            now = (time.perf_counter(), time.process_time())
+            if state.assembly is a and state.analysis is not None and "verdict" not in marks:
+                marks["verdict"] = now
+            if state.assembly is a and state.gradient is not None and "gradient" not in marks:
+                marks["gradient"] = now
+            original(state)
+
+        page._set = record
+        t0 = (time.perf_counter(), time.process_time())
+        page.set_document(a)
+        marks["shown"] = (time.perf_counter(), time.process_time())
+        page.wait_idle()
+        page._set = original
+        rows.append({k: (v[0] - t0[0], v[1] - t0[1]) for k, v in marks.items()})
+    for key, label in (("shown", "model drawn, contacts found"), ("verdict", "verdict and forces shown"),
+                       ("gradient", "gradient arrows shown")):
+        w = statistics.median(r[key][0] for r in rows)
+        c = statistics.median(r[key][1] for r in rows)
+        print(f"  {label:30s} {w:6.2f} s ({c:5.2f} CPU-s)")
+    s = page.state
+    for label, res, arrows in (("blocks only (before: colours dropped)", None, True),
+                               ("joint colours, no arrows (now)", Analysed(s.analysis, s.gradient), False),
+                               ("everything (after the release)", Analysed(s.analysis, s.gradient), True)):
+        times = []
+        for _ in range(5):
+            t = time.perf_counter()
+            prims = scene(a, res, s.view, arrows=arrows)
+            times.append(time.perf_counter() - t)
+        print(f"  orbit frame, {label:40s} {statistics.median(times) * 1000:6.0f} ms, {len(prims)} primitives")
+
+
 if __name__ == "__main__":
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (BLAS threads slow down under load)")
+    if "--tab" in sys.argv:
+        tab_torus()
+        sys.exit(0)
     app_table(before="--no-before" not in sys.argv)
     if "--app-only" in sys.argv:
         sys.exit(0)

@@ -4,7 +4,7 @@ import importlib
 
 import pytest
 
-MODULES = ["analysis", "geometry", "make", "reshape", "__init__"]
+MODULES = ["analysis", "geometry", "make", "reshape", "tilt", "__init__"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -7,6 +7,9 @@
                     [--method gradient|lbfgs] [--metric torque|tension]
     make NAME [--option value ...]      (NAME: t, arch, arch_on_columns, stack, harmonic_stack,
                                          shell, slabs, torus, barrel_vault, wall, cable_bridge)
+    tilt a.json [--azimuth DEG] [--tolerance DEG]
+                                        (the largest tilt of gravity toward the azimuth, 0 = +x,
+                                         90 = +y, at which it stands; bisection to 0.05° by default)
 
 A bad document or input exits with status 2 and one line on stderr.
 """
@@ -108,12 +111,20 @@ def main(argv=None):
             p.add_argument("--time-limit", type=float, default=60.0)
             p.add_argument("--method", choices=["gradient", "lbfgs"], default="gradient")
             p.add_argument("--metric", choices=["torque", "tension"], default="torque")
-        if verb not in ("analyze", "gradient", "optimize"):
-            _fail(f"unknown verb {verb!r}; expected analyze, gradient, optimize or make")
+        if verb == "tilt":
+            p.add_argument("--azimuth", type=float, default=0.0)
+            p.add_argument("--tolerance", type=float, default=0.05)
+        if verb not in ("analyze", "gradient", "optimize", "tilt"):
+            _fail(f"unknown verb {verb!r}; expected analyze, gradient, optimize, tilt or make")
         args = p.parse_args(rest)
         a = _load(args.path)
         if verb == "analyze":
             out = analyze(a).to_dict()
+        elif verb == "tilt":
+            from .tilt import critical_tilt
+            if not 0.001 <= args.tolerance <= 10.0:
+                _fail(f"--tolerance: expected 0.001 to 10 degrees, got {args.tolerance:g}")
+            out = critical_tilt(a, args.azimuth, args.tolerance)
         elif verb == "gradient":
             r = gradient(a, metric=args.metric)
             out = {"gradient": r.to_dict()["gradient"], "infeasibility": r.infeasibility, "seconds": r.seconds,
