@@ -77,6 +77,8 @@ CSS = """<style>
   overflow-y: auto !important; background: white; border: 1px solid #c5cbd6; border-radius: 4px;
   box-shadow: 0 4px 14px rgba(0,0,0,.16); padding: 10px 12px; box-sizing: border-box; font: 13px sans-serif}
 .archistat-teach-card .widget-html-content {white-space: normal; line-height: 18px}
+/* the card scrolls: its rows keep their height rather than shrink under one another */
+.archistat-teach-card > *, .archistat-teach-card .widget-vbox > * {flex-shrink: 0}
 .archistat-brief {font: 13px/19px sans-serif; margin: 0 0 8px 0}
 .archistat-criteria {border-collapse: collapse; width: 100%; margin: 4px 0 8px 0}
 .archistat-criteria td {padding: 2px 4px; vertical-align: top; border-top: 1px solid #e3e7ee; font: 13px/17px sans-serif}
@@ -85,6 +87,7 @@ CSS = """<style>
 .archistat-criterion .why {color: #4a5260; font-size: 12px}
 .archistat-score {font: 600 14px sans-serif; margin: 2px 0 6px 0}
 .archistat-hints li {margin-bottom: 4px}
+.archistat-teach-card.wide {width: min(760px, calc(100vw - 40px))}
 .archistat-compare {display: flex; gap: 10px}
 .archistat-compare > div {flex: 1 1 0; min-width: 0}
 .archistat-compare svg {width: 100%; height: auto; border: 1px solid #e3e7ee}
@@ -178,6 +181,14 @@ def target_text(name: str, target) -> str:
     if name.startswith("max_"):
         return "≤ " + value_text(name, target)
     return str(target)
+
+
+def against_text(c: dict) -> str:
+    """A criterion of a check's JSON as "value / target" ("as given" or "changed" for a locked part)."""
+    name, value, target = str(c.get("name")), c.get("value"), c.get("target")
+    if target == "as given":
+        return "as given" if c.get("passed") else "changed"
+    return f"{value_text(name, value)} / {target_text(name, target)}"
 
 
 def marks_html(result) -> str:
@@ -462,6 +473,7 @@ class ExercisePanel(BuiltOnUse):
             self.title.value = "Class gallery"
             self.marks.value = ""
         self.card.children = tuple(boxes)
+        (self.card.add_class if self.mode == "gallery" else self.card.remove_class)("wide")
         if not is_exercise:
             return
         self.title.value = html.escape(f"Exercise {ex.id}: {ex.title}")
@@ -591,27 +603,16 @@ class ExercisePanel(BuiltOnUse):
                                    self.gallery_compare, self.gallery_link])
 
     def submissions(self) -> list[tuple]:
-        """``(exercise id, author, result, submission, path)`` of every submission in the class folder,
-        by exercise then best first (checked again where the exercise is at hand)."""
-        from lib.model import DocumentError, Submission
-        from lib.teach import check, shipped
+        """``(exercise id, author, result, submission, path, exercise)`` of every submission in the
+        class folder, by exercise then best first, each checked again against its exercise
+        (``lib.teach.load_class``, as the gallery page does)."""
+        from lib.teach import load_class
         folder = class_folder()
         if folder is None:
             raise ValueError("this server has no class folder (ARCHISTAT_CLASS_DIR)")
-        rows = []
-        for path in sorted(folder.glob("*.json")):
-            try:
-                sub = Submission.from_json(path.read_bytes())
-            except (DocumentError, OSError, UnicodeDecodeError):
-                continue
-            result = sub.result
-            try:
-                result = check(shipped(sub.exercise), sub).to_json()
-            except Exception:      # an exercise not shipped: the result as submitted
-                pass
-            rows.append((sub.exercise, sub.author, result, sub, path))
-        rows.sort(key=lambda r: (r[0], -int(r[2].get("score", 0)), r[1]))
-        return rows
+        work = load_class(folder)
+        return [(e.exercise_id, e.author, e.result, e.submission, e.path, e.exercise)
+                for _ident, entries in work.by_exercise() for e in entries]
 
     def open_gallery(self) -> None:
         if not is_teacher():
@@ -625,7 +626,7 @@ class ExercisePanel(BuiltOnUse):
         for ident, subs in by.items():
             items = "".join(f'<tr class="archistat-gallery-row"><td>{html.escape(a)}</td>'
                             f'<td>{"✓" if res.get("passed") else "✗"}</td><td>{int(res.get("score", 0))}</td>'
-                            f'<td>{html.escape(s.submitted)}</td></tr>' for _e, a, res, s, _p in subs)
+                            f'<td>{html.escape(s.submitted)}</td></tr>' for _e, a, res, s, _p, _x in subs)
             parts.append(f"<b>Exercise {html.escape(ident)}</b> ({len(subs)} submission{'s' if len(subs) != 1 else ''})"
                          f'<table class="archistat-criteria"><tr><td><i>author</i></td><td></td><td><i>score</i></td>'
                          f"<td><i>submitted</i></td></tr>{items}</table>")
@@ -658,26 +659,23 @@ class ExercisePanel(BuiltOnUse):
             return
         cols = []
         for k in (a, b):
-            ident, author, result, sub, _path = rows[k]
+            ident, author, result, sub, _path, exercise = rows[k]
             crit = "".join(f'<tr class="archistat-criterion {"ok" if c.get("passed") else "no"}"><td class="mark">'
                            f'{"✓" if c.get("passed") else "✗"}</td><td>{html.escape(LABELS.get(c.get("name"), str(c.get("name"))))}'
-                           f'</td><td class="against">{html.escape(value_text(str(c.get("name")), c.get("value")))} / '
-                           f'{html.escape(target_text(str(c.get("name")), c.get("target")))}</td></tr>'
+                           f'</td><td class="against">{html.escape(against_text(c))}</td></tr>'
                            for c in result.get("criteria", []))
             cols.append(f'<div><b>{html.escape(author)}</b> · {html.escape(ident)} · score {int(result.get("score", 0))}'
-                        f'{submission_svg(sub)}<table class="archistat-criteria">{crit}</table></div>')
+                        f'{submission_svg(sub, exercise)}<table class="archistat-criteria">{crit}</table></div>')
         note = "" if rows[a][0] == rows[b][0] else "<p class='why'>These are submissions of two different exercises.</p>"
         self.gallery_compare.value = note + f'<div class="archistat-compare">{"".join(cols)}</div>'
 
 
-def submission_svg(sub) -> str:
-    """The submission's drawing (SVG from the one drawing backend), or "" when it cannot be drawn."""
+def submission_svg(sub, exercise=None) -> str:
+    """The submission's drawing (SVG from the one drawing backend, ``lib.teach.gallery``), or ""
+    when it cannot be drawn (the metrics beside it still say how it did)."""
     try:
-        import lib.teach.gallery as g
-        for name in ("submission_svg", "drawing_svg", "document_svg"):
-            fn = getattr(g, name, None)
-            if fn is not None:
-                return fn(sub)
+        from lib.teach.gallery import submission_svg as draw
+        return draw(sub, exercise)
     except Exception:
         log.exception("drawing a submission")
-    return ""
+        return ""

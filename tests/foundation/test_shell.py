@@ -584,6 +584,8 @@ def test_a_teacher_sees_the_class_and_two_submissions_side_by_side(monkeypatch, 
     compare = panel.gallery_compare.value
     assert "ada" in compare and "bob" in compare and "score 100" in compare and "score 50" in compare
     assert compare.count('class="archistat-criterion') == 2 * len(check_names(ex))
+    assert compare.count("<svg") == 2                              # each with its drawing
+    assert 'download="gallery.html"' in panel.gallery_link.value   # and the whole page, as the command writes it
 
 
 def check_names(ex):
