@@ -25,6 +25,7 @@ from lib.model import Program, ProgramRoom
 from lib.model.program import ROOM_KINDS
 from lib.solvers.precast import (Layout, LayoutResult, apply_swap, apply_wall_move, find_segment, generate_layout,
                                  layout_variations, recast, run_pipeline)
+from lib.solvers.precast.handover import RuleIssue, issues_summary, structure_issues
 from lib.solvers.precast.partition import check_program
 from lib.views import precast as V
 from lib.views.draw import draw_on_canvas, to_png, to_svg
@@ -607,6 +608,12 @@ class PrecastPage(Page):
         self.which_box.layout.display = "flex" if s.view.mode == "Casting" else "none"
         self.undo_button.disabled = not self.history
         self.send_button.disabled = s.result is None or s.pending is not None
+        issues = self.structure_issues(s.result) if s.result is not None and s.pending is None else ()
+        # in view next to the button, before sending: which rooms break which Structure rules
+        self.send_button.button_style = "warning" if issues else ""
+        self.send_button.tooltip = (f"Open this layout as a building in the Structure tab. It breaks {len(issues)} "
+                                    "Structure rule(s): " + "; ".join(i.message for i in issues) if issues else
+                                    "Open this layout as a building in the Structure tab")
 
     def _render_info(self, s: PrecastState) -> None:
         mode = s.view.mode
@@ -669,8 +676,14 @@ class PrecastPage(Page):
                          f"{100 * sum(abs(e.error) for e in errs) / len(errs):.0f} % on average, "
                          f"at most {100 * abs(worst.error):.0f} % ({html.escape(worst.name)})")
         notes = tuple(r.impossible) + tuple(getattr(r, "notes", ()))
+        issues = self.structure_issues(r)
+        if issues:   # said before sending: what the Structure tab's rules will find, room by room
+            handover = ("<br><b style='color:#a4161a'>Before sending to Structure</b>: "
+                        + "; ".join(html.escape(i.message) for i in issues))
+        else:
+            handover = "<br><b>Structure rules</b>: the layout passes every one (Send to Structure keeps it as it is)"
         self.info.value = ("<div style='font:12px sans-serif'>" + " · ".join(parts)
-                           + "".join(f"<br>{html.escape(t)}" for t in notes) + "</div>")
+                           + "".join(f"<br>{html.escape(t)}" for t in notes) + handover + "</div>")
 
     def _render_variations(self, s: PrecastState) -> None:
         if s.variations == self._variations_shown:
@@ -921,11 +934,31 @@ class PrecastPage(Page):
         self._commit(replace(self.state, result=res, pending=None, program=self.state.program),
                      f"Using variation {k + 1}")
 
+    def structure_issues(self, result: Optional[LayoutResult] = None) -> tuple:
+        """The Structure rules the shown layout breaks, room by room (computed once per result)."""
+        r = self.state.result if result is None else result
+        if r is None:
+            return ()
+        cached = getattr(self, "_issues", None)
+        if cached is None or cached[0] is not r:
+            try:
+                issues = structure_issues(r.building())
+            except Exception as exc:   # a layout the Building model refuses: say so, never raise here
+                log.exception("structure check of the layout failed")
+                issues = (RuleIssue("layout", "building", f"the layout is not a valid building ({exc})"),)
+            self._issues = cached = (r, issues)
+        return cached[1]
+
     def send_to_structure(self) -> None:
         if self.state.result is None or self.state.pending is not None:
             raise ValueError("generate a layout first (and wait for the optimization)")
+        issues = self.structure_issues()
         self.app.send(self.state.result.building())
-        self.status("Layout sent to the Structure tab as a building")
+        if issues:
+            self.status(f"Layout sent to the Structure tab as a building, which breaks {len(issues)} of its rules: "
+                        f"{issues_summary(issues)} (the Precast tab lists why)")
+        else:
+            self.status("Layout sent to the Structure tab as a building; it passes every Structure rule")
 
     # ---- layouts as documents ---------------------------------------------------------------------------
     def layout_json(self) -> Optional[str]:

@@ -145,13 +145,16 @@ def test_layout_to_building(generated):
     assert {r.name for r in b.levels[0].rooms} == {r.name for r in res.layout.rooms if r.storey == 0}
     # the stair rises from the ground floor; the top storey's stair room is where it arrives,
     # and the Structure rules put a void over the flight there
+    # and the void its head-room needs is in the floor above, over the stair
+    from lib.solvers.precast.layout import stair_in_room
+    from lib.solvers.structural.rules import headroom_rect
     stair_room = next(r.rect for r in res.layout.rooms if r.kind == "stair" and r.storey == 0)
-    assert [s.rect for s in b.levels[0].stairs] == [pytest.approx(stair_room)] and b.levels[1].stairs == ()
-    from lib.solvers.structural import consistency_check
-    checked = consistency_check(b).building
-    sx0, sy0, sx1, sy1 = checked.levels[0].stairs[0].rect   # the rules may lengthen a straight flight
-    assert any(v.rect[0] >= sx0 - 1e-9 and v.rect[2] <= sx1 + 1e-9 and v.rect[1] >= sy0 - 1e-9
-               and v.rect[3] <= sy1 + 1e-9 for v in checked.levels[1].voids)
+    (stair,) = b.levels[0].stairs
+    assert (stair.rect, stair.direction) == stair_in_room(stair_room) and b.levels[1].stairs == ()
+    sx0, sy0, sx1, sy1 = stair.rect
+    rx0, ry0, rx1, ry1 = stair_room
+    assert rx0 <= sx0 and ry0 <= sy0 and sx1 <= rx1 + 1e-9 and sy1 <= ry1 + 1e-9   # inside its room
+    assert [v.rect for v in b.levels[1].voids] == [pytest.approx(headroom_rect(stair, b.levels[0].height_m))]
     assert Building.from_json(b.to_json()) == b
     with_openings = res.building()
     ops = with_openings.levels[0].openings

@@ -405,6 +405,31 @@ def test_opening_a_layout_is_one_undoable_step(page):
     assert page.program is before_program and page.result is before_result
 
 
+def test_the_structure_rules_a_layout_breaks_are_said_before_sending(page):
+    """Issue 18 §5: Program 05 sent to Structure broke the room-length rule (8.7 m living room, 8.4 m
+    hall) and its 2.9 × 3.0 m stair room made the stair rules cycle, with no word here. The tab now
+    names, before sending, each room and the rule it breaks; the two-bedroom flat passes them all."""
+    import re
+
+    from lib.solvers.precast.handover import structure_issues
+    from lib.solvers.structural.rules import consistency_check
+    assert "the layout passes every one" in page.info.value and page.send_button.button_style == ""
+    assert consistency_check(page.result.building(), fix=False).violations == ()
+    page.set_document(Program.from_json((EXAMPLES_DIR / "05_three_storey_apartments.json").read_text()))
+    page.app.wait()
+    issues = structure_issues(page.result.building())
+    assert consistency_check(page.result.building(), fix=False).violations and issues
+    text = re.sub("<[^>]+>", "", page.info.value)
+    assert "Before sending to Structure" in text
+    for i in issues:
+        assert i.message in text and i.room in page.send_button.tooltip
+    assert page.send_button.button_style == "warning"
+    page.send_button.click()
+    sent = [m for _, m in page.app.messages if m.startswith("Layout sent")][-1]
+    assert f"breaks {len(issues)} of its rules" in sent
+    assert all(i.room in sent for i in issues)
+
+
 def test_graph_labels_are_whole_names(page):
     from lib.views.draw import Text
     names = {t.text for t in __import__("lib.views.precast", fromlist=["graph_scene"]).graph_scene(

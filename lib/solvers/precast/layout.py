@@ -19,12 +19,13 @@ Choices the paper leaves open:
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Iterable, Optional
 
 import numpy as np
 
-from lib.model import Building, Level, Opening, Program, Room, Stair  # noqa: F401
+from lib.model import Building, Level, Opening, Program, Room, Stair, Void  # noqa: F401
 from lib.model.layout import EPS_M, NO_ROOM, Layout, PlacedRoom, Rect, bbox, rect_area  # noqa: F401  (re-exported)
 
 
@@ -288,8 +289,9 @@ def layout_to_building(layout: Layout, storey_height_m: float = 3.0, name: str =
 
     An L-shaped room becomes one ``Room`` per rectangle (ids ``name``, ``name_2``, …, all
     with the room's name), because the Building model holds rectangles only. Stair rooms
-    also become a straight stair running along their longer side, on every storey but the top
-    one, where the flight from below arrives (the Structure rules put a void over it). ``openings`` (from a
+    also hold a straight stair running along their longer side (:func:`stair_in_room`), on
+    every storey but the top one, where the flight from below arrives, with the void its
+    head-room needs in the floor above (as the Structure rules would add it). ``openings`` (from a
     :class:`~lib.solvers.precast.casting.CastingResult`) become openings of the level: those
     on the outline are hosted by the boundary, an inner door by the side of a rectangle of
     one of its two rooms that holds the whole door.
@@ -316,6 +318,7 @@ def layout_to_building(layout: Layout, storey_height_m: float = 3.0, name: str =
         used.add(cand)
         return cand
 
+    voids_above: dict[int, list] = {}
     for s in range(layout.program.storeys):
         lid = fresh(f"L{s}")
         rooms, stairs = [], []
@@ -329,9 +332,12 @@ def layout_to_building(layout: Layout, storey_height_m: float = 3.0, name: str =
             if r.kind == "stair" and s + 1 < layout.program.storeys:
                 # the stair room of the top storey is where the flight below arrives: it is a
                 # void over that stair (the Structure rules add it), not a stair of its own
-                x0, y0, x1, y1 = r.rect
-                direction = "+y" if (y1 - y0) >= (x1 - x0) else "+x"
-                stairs.append(Stair(fresh(f"stair_{r.name}@{s}"), (x0, y0, x1, y1), direction))
+                rect, direction = stair_in_room(r.rect, storey_height_m)
+                stairs.append(Stair(fresh(f"stair_{r.name}@{s}"), rect, direction))
+                from lib.solvers.structural.rules import headroom_rect
+                need = headroom_rect(stairs[-1], storey_height_m)
+                if need[2] - need[0] > EPS_M and need[3] - need[1] > EPS_M:
+                    voids_above.setdefault(s + 1, []).append(Void(fresh(f"{stairs[-1].id}_void"), need))
         ops = []
         for op in openings:
             if op.storey != s:
@@ -348,8 +354,58 @@ def layout_to_building(layout: Layout, storey_height_m: float = 3.0, name: str =
             ops.append(Opening(fresh(f"{op.kind}_{'_'.join(op.rooms)}@{s}"), op.kind, host, side,
                                max(0.0, offset), op.width_mm / 1000.0, height, sill))
         levels.append(Level(lid, storey_height_m, (0.0, 0.0, float(W), float(H)), rooms=tuple(rooms),
-                            stairs=tuple(stairs), openings=tuple(ops)))
+                            stairs=tuple(stairs), voids=tuple(voids_above.get(s, ())), openings=tuple(ops)))
     return Building(tuple(levels), name=name or layout.program.name).validated()
+
+
+def stair_in_room(rect: Rect, storey_height_m: float = 3.0) -> tuple[Rect, str]:
+    """The straight stair a stair room holds, sized as the Structure rules want it (Steiner et al. 2016, §3.2).
+
+    The stair runs along the room's longer side from its south or west end, against its
+    west or south wall. Its width is the room's shorter side up to 1.5 m (the widest stair
+    the rules allow); a wider room keeps at least 0.85 m beside it (parallel walls 0.8 m
+    apart, plus the rules' 0.05 m snap) or the stair would be snapped onto the far wall.
+    Its run is the least the rules accept (both panels at the constant slope and a landing
+    as deep as the stair is wide, rounded up to 0.05 m), or the whole room where less than
+    0.85 m would be left. A room shorter than that run holds a stair as long as the room:
+    the rules will lengthen it (:func:`lib.solvers.precast.handover.structure_issues` says so).
+
+    Parameters
+    ----------
+    rect : (x0, y0, x1, y1)
+        The stair room (m).
+    storey_height_m : float
+        Floor to floor (m).
+
+    Returns
+    -------
+    (rect, direction)
+        The stair's rectangle (m) and its direction, ``"+y"`` or ``"+x"``.
+
+    Examples
+    --------
+    >>> stair_in_room((0.0, 0.0, 2.9, 8.0), 3.0)     # 1.5 m wide, a run of 4.8 + 1.5 m
+    ((0.0, 0.0, 1.5, 6.3), '+y')
+    >>> stair_in_room((0.0, 0.0, 2.9, 7.0), 3.0)     # 0.7 m would be left: the whole room's length
+    ((0.0, 0.0, 1.5, 7.0), '+y')
+    >>> stair_in_room((0.0, 0.0, 3.0, 1.2), 3.0)     # narrow and too short: the whole room
+    ((0.0, 0.0, 3.0, 1.2), '+x')
+    """
+    from lib.solvers.structural.rules import RuleParams
+    p = RuleParams()
+    x0, y0, x1, y1 = (float(v) for v in rect)
+    along_y = (y1 - y0) >= (x1 - x0)
+    short, length = ((x1 - x0), (y1 - y0)) if along_y else ((y1 - y0), (x1 - x0))
+    gap = p.min_distance_m + p.snap_m
+    width = short if short <= p.max_stair_width_m + 1e-9 else min(p.max_stair_width_m, short - gap)
+    if width < gap - 1e-9:          # no width both fits and keeps its distance: the whole room
+        width = short
+    need = math.ceil((storey_height_m / p.slope + width) / p.snap_m - 1e-9) * p.snap_m
+    run = need if length - need >= gap - 1e-9 else length
+    width, run = round(width, 6), round(run, 6)
+    if along_y:
+        return (x0, y0, round(x0 + width, 6), round(y0 + run, 6)), "+y"
+    return (x0, y0, round(x0 + run, 6), round(y0 + width, 6)), "+x"
 
 
 def _opening_host(op, part_ids: dict) -> Optional[tuple[str, str, float]]:
