@@ -7,6 +7,8 @@
                     [--method gradient|lbfgs] [--metric torque|tension]
     make NAME [--option value ...]      (NAME: t, arch, arch_on_columns, stack, harmonic_stack,
                                          shell, slabs, torus, barrel_vault, wall, cable_bridge)
+    from-building BUILDING.json [--level ID | --all] [--slabs THICKNESS_M]
+                                        (the plan's walls as blocks, printed as an assembly)
     tilt a.json [--azimuth DEG] [--tolerance DEG]
                                         (the largest tilt of gravity toward the azimuth, 0 = +x,
                                          90 = +y, at which it stands; bisection to 0.05° by default)
@@ -83,6 +85,35 @@ def _make(name, options):
         _fail(f"make {name}: {exc or type(exc).__name__}")
 
 
+def _from_building(rest):
+    from lib.model import Building
+    from .analysis import AssemblyError, prepare
+    from .from_building import from_building
+    p = argparse.ArgumentParser(prog="python -m lib.solvers.masonry from-building")
+    p.error = _fail
+    p.add_argument("path")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--level")
+    g.add_argument("--all", action="store_true")
+    p.add_argument("--slabs", type=float, default=None)
+    args = p.parse_args(rest)
+    try:
+        with open(args.path, encoding="utf-8") as fh:
+            text = fh.read()
+    except OSError as exc:
+        _fail(f"cannot read {args.path}: {exc.strerror}")
+    try:
+        building = Building.from_json(text)
+    except DocumentError as exc:
+        _fail(f"{args.path}: {exc}")
+    try:
+        a = from_building(building, level=args.level, all_levels=args.all, slabs_m=args.slabs)
+        prepare(a)     # blocks the tool can analyse
+        return a
+    except (ValueError, AssemblyError) as exc:
+        _fail(str(exc))
+
+
 def main(argv=None):
     from .analysis import AssemblyError, analyze
     from .gradient import gradient
@@ -97,6 +128,9 @@ def main(argv=None):
             if not rest:
                 _fail("make needs a model name")
             print(_make(rest[0], rest[1:]).to_json())
+            return 0
+        if verb == "from-building":
+            print(_from_building(rest).to_json())
             return 0
         p = argparse.ArgumentParser(prog=f"python -m lib.solvers.masonry {verb}")
         p.error = _fail  # one plain line, status 2
@@ -115,7 +149,7 @@ def main(argv=None):
             p.add_argument("--azimuth", type=float, default=0.0)
             p.add_argument("--tolerance", type=float, default=0.05)
         if verb not in ("analyze", "gradient", "optimize", "tilt"):
-            _fail(f"unknown verb {verb!r}; expected analyze, gradient, optimize, tilt or make")
+            _fail(f"unknown verb {verb!r}; expected analyze, gradient, optimize, tilt, from-building or make")
         args = p.parse_args(rest)
         a = _load(args.path)
         if verb == "analyze":
