@@ -10,8 +10,8 @@ Choices, each tested:
 - Walls along x own the corner squares: an x-wall that meets a y-wall at its end runs T/2
   past the meeting point, two x-wall pieces split at a junction meet on the other wall's
   centre line, and a y-wall piece stops T/2 short of an x-wall it meets; a free end stops at
-  the line's end. So corners are filled once and the blocks' volume is the
-  walls' centre-line length × T × height, less the openings.
+  the line's end. So every square of wall is filled once: the blocks' volume is the walls'
+  footprint (the union of the wall strips) × height, less the openings.
 - Walls are split at corners and junctions (every point where another wall meets or crosses
   the line) and around openings.
 - Around an opening: the lintel spans it and bears ``BEARING_M`` (0.2 m, or half the wall
