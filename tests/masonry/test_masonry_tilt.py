@@ -66,3 +66,12 @@ def test_command_line_prints_the_tilt_and_refuses_bad_input(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "lib.solvers.masonry", "tilt", str(path), "--tolerance", "0"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "tolerance" in bad.stderr
+
+
+def test_a_block_that_slides_just_before_it_would_topple_is_mixed():
+    """μ = 0.7 slides at 34.99°; b/h = 0.72 would topple at 35.75°, within 1°: "mixed";
+    b/h = 0.8 (38.66°) is plain sliding."""
+    near = critical_tilt(_block(0.72, 1, 1.0), 0.0)
+    assert near["critical_tilt_deg"] == pytest.approx(math.degrees(math.atan(0.7)), abs=0.3)
+    assert near["mode"] == "mixed"
+    assert critical_tilt(_block(0.8, 1, 1.0), 0.0)["mode"] == "sliding"
