@@ -43,6 +43,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 MAX_UPLOAD_BYTES = 8 * 1024 * 1024
 #: Export entries made at once as links; any other is made when its button is clicked.
 CHEAP_EXPORTS = ("PNG", "SVG", "Document (JSON)")
+#: How long a note() waits for the tab's next message of the same callback.
+NOTE_S = 0.5
 #: The Examples menu's entry for "the example shown, since edited" (choosing it changes nothing).
 EDITED = ("edited", "")
 
@@ -220,6 +222,7 @@ class App:
         self._edited: list[bool] = [False] * n           # an edit made the tab differ from it
         self.teach = None                                # the exercise panel, built on first use
         self.replacing: set[int] = set()                 # tabs whose document is being replaced
+        self._notes: dict[int, tuple[str, float]] = {}   # note() texts waiting for a tab's next message
         self._building: Optional[int] = None
         self._started = False
         self.build_seconds: dict[str, float] = {}
@@ -383,8 +386,18 @@ class App:
                     return self._building
         return self.active_index
 
+    def note(self, message: str, index: int) -> None:
+        """Say ``message`` in tab ``index`` now, and add it to the tab's next message if that comes
+        within the same callback (a page that reports after notifying the shell, as Undo does,
+        would otherwise replace it at once)."""
+        self.status(message, index=index)
+        self._notes[index] = (message, time.monotonic() + NOTE_S)
+
     def _say(self, level: str, message: str, page=None, index: Optional[int] = None) -> None:
         i = self._index(page, index)
+        pending = self._notes.pop(i, None)
+        if pending is not None and time.monotonic() < pending[1] and pending[0] != message:
+            message = f"{message}; {pending[0][:1].lower()}{pending[0][1:]}"
         self.messages[i] = (level, str(message))
         self.runners[i].messages_during_done += 1
         if i == self.active_index:

@@ -247,6 +247,7 @@ class ExercisePanel(BuiltOnUse):
         self.tab: Optional[int] = None
         self.result = None          # lib.teach.CheckResult of the tab's document
         self.previous = None        # the last document that kept every locked part
+        self.before = None          # the tab's document before the exercise opened
         self.hints_shown = 0
         self.mode = "closed"        # "exercise", "make", "gallery" or "closed"
         self.card_open = True
@@ -320,11 +321,13 @@ class ExercisePanel(BuiltOnUse):
         i = self.tab_of(exercise.tool)
         page = self.app.page(i)
         before = page.document()
+        before_doc = page.teach_document(TOOL_KINDS[exercise.tool])
         value = value or ("exercise", source or exercise.id)
         self.exercise = None            # the start is no edit to refuse
         with self.app._replacing(i):
             page.set_document(exercise.start)
         self.exercise, self.path, self.tab = exercise, value[1], i
+        self.before = before_doc
         self.hints_shown, self.mode, self.card_open = 0, "exercise", True
         self.previous = page.teach_document(TOOL_KINDS[exercise.tool])
         self.result = check(exercise, self.previous) if self.previous is not None else None
@@ -350,6 +353,15 @@ class ExercisePanel(BuiltOnUse):
         try:
             why = locked_violation(self.exercise, doc)
         except MismatchError:
+            return
+        if why and self.before is not None and doc == self.before:
+            # Undo went back past the exercise's opening, to the plan the tab had before it:
+            # that is leaving the exercise, not editing it
+            ident = self.exercise.id
+            self.close(say=False)
+            noun = getattr(page, "document_noun", None) or self.app.tools[i].noun
+            self.app.note(f"Undo brought back your {noun}, so exercise {ident} is closed (Redo goes back to its "
+                          "start; the Examples menu opens it again)", index=i)
             return
         if why and self.previous is not None:
             self._refusing = True

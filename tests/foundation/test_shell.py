@@ -591,3 +591,17 @@ def test_a_teacher_sees_the_class_and_two_submissions_side_by_side(monkeypatch, 
 def check_names(ex):
     from lib.teach import check
     return [c.name for c in check(ex, ex.start).criteria]
+
+
+def test_undo_past_the_exercise_s_opening_leaves_the_exercise():
+    """Opening an exercise says "Ctrl+Z brings back your plan"; that undo is not an edit of the
+    exercise's locked parts to refuse, it leaves the exercise."""
+    app = App()
+    house = app.editor.building
+    _choose(app, "S1 Hold up a wide slab")
+    assert app.page(0).can_undo()                 # the replaced house is an undo step
+    while app.editor.building != house and app.editor.history.can_undo():
+        app.editor.undo()
+    assert app.editor.building == house and app.teach.exercise is None
+    assert app.status_text.startswith("Undid: ")
+    assert "; undo brought back your plan, so exercise S1 is closed" in app.status_text
