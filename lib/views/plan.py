@@ -1189,6 +1189,14 @@ def explain_prims(exp: Optional[dict], grid, view: PlanView) -> list[Prim]:
         return []
     out: list[Prim] = []
     labels: list[Prim] = []
+    here = exp["level"] + ":"
+    geometry = {c.id: (c.x, c.y) for c in grid.columns}
+    geometry.update({b.id: (b.x0, b.y0, b.x1, b.y1) for b in grid.beams})
+    # the path on this level first, so that a member above it (a wall over this wall) shows on top
+    for ident in exp["path"]:
+        if ident.startswith(here) and ident[len(here):] in geometry:
+            own = ident[len(here):] == exp["element"]
+            out += _geometry_prims(geometry[ident[len(here):]], SELECT if own else EXPLAIN_PATH, 8.0 if own else 6.0)
     for part in exp["parts"]:
         if part["kind"] in ("slab", "beam"):
             shapes = part.get("shapes") or []
@@ -1205,18 +1213,11 @@ def explain_prims(exp: Optional[dict], grid, view: PlanView) -> list[Prim]:
                 labels.append(Text(best[0], f"{part['area_m2']:.2f} m², {part.get('kN_shown', round(part['kN'], 1))} kN",
                                    "#1d4f8a", 11))
         elif part.get("at"):
-            out += _geometry_prims(part["at"], EXPLAIN_ABOVE, 7.0, dash=True)
+            out += _geometry_prims(part["at"], EXPLAIN_ABOVE, 5.0, dash=True)
             # a quarter along, clear of the slab label at the middle and the path's at three quarters
             x, y = _mid(part["at"], 0.25)
             labels.append(Text((x, y + (0.3 if len(part["at"]) == 2 else 0.0)), part_label(part), "#86198f", 11))
-    here = exp["level"] + ":"
-    geometry = {c.id: (c.x, c.y) for c in grid.columns}
-    geometry.update({b.id: (b.x0, b.y0, b.x1, b.y1) for b in grid.beams})
     below = [p for p in exp["path"] if not p.startswith(here)]
-    for ident in exp["path"]:
-        if ident.startswith(here) and ident[len(here):] in geometry:
-            own = ident[len(here):] == exp["element"]
-            out += _geometry_prims(geometry[ident[len(here):]], SELECT if own else EXPLAIN_PATH, 8.0 if own else 6.0)
     at = geometry.get(exp["element"])
     if at is not None:
         nxt = next((p for p in below if p != "ground"), None)

@@ -621,8 +621,15 @@ class PlanEditor(BuiltOnUse):
         if v.tool == "select":
             hit = V.hit_element(s.building, v.level, x, y, self._tol(), v.tool, v.selected, "pick")
             changes = {"selected": hit.element_id if hit else None, "explained": self._grid_id_at(x, y)}
-            if changes["explained"] is not None and self.target_panel is not None:
-                changes["panel"] = self.target_panel
+            if changes["explained"] is not None:
+                # a click on the grid's column or beam explains it; the room or boundary whose side
+                # lies under it is not selected too (its outline would hide what is explained), but
+                # a stored column or beam, or an opening, is (it is what was aimed at)
+                found = self.building.find(hit.element_id) if hit and hit.element_id != "boundary" else None
+                if found is None or found[1] not in ("columns", "beams", "openings"):
+                    changes["selected"] = None
+                if self.target_panel is not None:
+                    changes["panel"] = self.target_panel
             self.update_view(**changes)
         elif v.tool == "column":
             new, ident = V.add_column_at(s.building, v.level, x, y, g)

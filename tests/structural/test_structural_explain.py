@@ -182,3 +182,10 @@ def test_command_line(tmp_path):
         assert len(lines) == 1 and needle in lines[0] and "Traceback" not in p.stderr
     p = run("explain", tmp_path / "missing.json", "--level", "L0", "--element", "b0")
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
+
+
+def test_docstring_examples():
+    import doctest
+    import lib.solvers.structural.explain as module
+    result = doctest.testmod(module)
+    assert result.attempted > 0 and result.failed == 0
