@@ -628,8 +628,8 @@ class PlanEditor(BuiltOnUse):
                 found = self.building.find(hit.element_id) if hit and hit.element_id != "boundary" else None
                 if found is None or found[1] not in ("columns", "beams", "openings"):
                     changes["selected"] = None
-                if self.target_panel is not None:
-                    changes["panel"] = self.target_panel
+                    if self.target_panel is not None:      # what was clicked is the load's member
+                        changes["panel"] = self.target_panel
             self.update_view(**changes)
         elif v.tool == "column":
             new, ident = V.add_column_at(s.building, v.level, x, y, g)

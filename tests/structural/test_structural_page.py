@@ -595,3 +595,17 @@ def test_number_fields_are_text_inputs_the_wheel_cannot_step(page_b):
     assert editor.prop_rect[2].number == before.levels[0].boundary[2]       # the field shows the plan again
     page.mat_fields["C_col_kN"].value = "0"
     assert "between 1 and 1e+06" in app.last and editor.building.materials == before.materials
+
+
+def test_a_window_clicked_stays_editable_and_its_lintel_is_explained(page_b):
+    """A click on an opening selects it and keeps the Element panel (its fields); the lintel under
+    it is the member explained when the Load panel is opened."""
+    app, editor, page = page_b
+    lv = editor.building.levels[0]
+    op = next(o for o in lv.openings if o.host == "boundary")
+    (ax, ay), (bx, by) = op.segment(lv.host_rect(op.host))
+    click(editor.view, (ax + bx) / 2, (ay + by) / 2)
+    v = editor.state.view
+    assert editor.selected == op.id and v.panel == "element"
+    grid, _ = page.shown_grid()
+    assert next(b for b in grid.beams if b.id == v.explained).origin == "lintel"
