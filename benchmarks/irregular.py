@@ -174,6 +174,37 @@ def bench_room_sizes():
           ["room", "desired m2", "paper m2 (Table 1)", "paper g"] + list(images), rows)
 
 
+def bench_area_errors():
+    """Issue 18 §5: mean area error of the best of four layouts on every shipped image, before the
+    trim (rooms keep whole units, as the annealing chose them) and after; target <= 15 % with T = 0."""
+    cases = [(img, prog) for img in ("01_grid", "02_blobs", "03_mondrian", "04_noise")
+             for prog in ("01_program_I", "02_program_II")] + [("05_sketch", "07_program_sketch")]
+    rows = []
+    for img_name, pf in cases:
+        prog = Program.from_json((EX / "irregular" / f"{pf}.json").read_text())
+        seg = segment_image(load_image(EX / "images" / f"{img_name}.png"),
+                            regions=int(round(2.5 * len(prog.rooms))), program=prog)
+        units = build_units(seg)
+        out = []
+        for trim in (False, None):
+            t = time.perf_counter()
+            res = synthesize_raster(seg, prog, units=units, seed=0, results=4, trim=trim)
+            out.append((res, time.perf_counter() - t))
+        (old, t_old), (new, t_new) = out
+        worst = max(new.best.rooms, key=lambda r: abs(r.area_error))
+        rows.append((img_name, pf.split("_", 1)[1], seg.method, len(seg.regions),
+                     f"{100 * old.best.mean_area_error:.1f}%", old.best.topology_error, f"{old.best.shape_cost:.2f}",
+                     f"{100 * new.best.mean_area_error:.1f}%", new.best.topology_error, f"{new.best.shape_cost:.2f}",
+                     f"{worst.name} {100 * worst.area_error:+.0f}%",
+                     sum(1 for r in new.best.rooms if r.trimmed_m2 > 0.05), f"{t_old:.1f}", f"{t_new:.1f}"))
+    table("Area error on the shipped images, best of 4 layouts (seed 0, 2.5 regions a room). Issue 18 §5: "
+          "13-25 % before (44-45 % on noise); target <= 15 % with T = 0. 'whole units': the annealing's units "
+          "as chosen (trim=False); 'trimmed': rooms over 5 % too large trimmed to their area, the annealing "
+          "told that (oversize counts 1/4)",
+          ["image", "program", "read as", "regions", "whole units err", "T", "G", "trimmed err", "T", "G",
+           "worst room", "rooms trimmed", "s whole", "s trimmed"], rows)
+
+
 def planted(n, m, seed):
     rng = np.random.default_rng(seed)
     edges = {(i, int(rng.integers(i))) for i in range(1, n)}
@@ -371,6 +402,7 @@ if __name__ == "__main__":
     bench_segmentation()
     bench_annealing()
     bench_room_sizes()
+    bench_area_errors()
     bench_matching()
     bench_vector()
     print(f"\ntotal {time.perf_counter() - t0:.0f} s")

@@ -778,7 +778,9 @@ class IrregularPage(Page):
             lay = s.raster.layouts[min(v.result, len(s.raster.layouts) - 1)]
             g_rooms, g_sum = V.shape_errors(lay)   # the caption under the result prints the same G
             rows = [(r.name, f"{r.desired_area_m2:g}", f"{r.area_m2:.1f}", f"{round(100 * r.area_error):+d} %",
-                     g, "whole region" if r.part is None else "split part") for r, g in zip(lay.rooms, g_rooms)]
+                     g, ("whole region" if r.part is None else "split part")
+                     + (f", {r.trimmed_m2:.1f} m² left unlabelled" if r.trimmed_m2 > 0.05 else ""))
+                    for r, g in zip(lay.rooms, g_rooms)]
             rows.append(("Sum", "", "", f"mean |{100 * lay.mean_area_error:.0f} %|", g_sum,
                          f"missing connections: {lay.topology_error}"))
             self.table.value = room_table(rows, ["Room", "Desired m² (Table 1)", "Actual m²", "Area error",

@@ -188,7 +188,8 @@ def test_annealing_finds_the_brute_force_optimum_on_a_tiny_case(w_area):
     seg = seg_from_labels(lab, 0.1)
     prog = program([("X", 7.5), ("Y", 4.0), ("Z", 4.0)], [["X", "Y"], ["Y", "Z"]])
     units = build_units(seg, splits_kept=0)
-    res = synthesize_raster(seg, prog, units=units, seed=0, results=1, iterations=600, w_area=w_area)
+    # the annealing's optimum of eq. 7, before any room is trimmed to its area (.trim)
+    res = synthesize_raster(seg, prog, units=units, seed=0, results=1, iterations=600, w_area=w_area, trim=False)
     g = cost_matrix(units, np.array([7.5, 4.0, 4.0])) + w_area * area_error_matrix(units, np.array([7.5, 4.0, 4.0]))
     adj = units.contact_m >= 0.9
     feasible = {t: sum(g[u, i] for i, u in enumerate(t)) for t in itertools.permutations(range(units.count), 3)
@@ -313,7 +314,7 @@ def test_rooms_take_regions_near_their_areas():
     seg = squares_row([40, 28, 20, 14])
     prog = program([("X", 8.0), ("Y", 4.0)], [["X", "Y"]])
     units = build_units(seg)
-    res = synthesize_raster(seg, prog, units=units, seed=0, results=1)
+    res = synthesize_raster(seg, prog, units=units, seed=0, results=1, trim=False)   # the units chosen
     by = {r.name: r for r in res.best.rooms}
     assert res.status == "ok"
     assert (by["X"].region, by["X"].part) == (1, None) and (by["Y"].region, by["Y"].part) == (2, None)
@@ -323,7 +324,8 @@ def test_rooms_take_regions_near_their_areas():
         assert by[name].area_m2 == pytest.approx(px_area, rel=0.025)
         assert by[name].area_error == pytest.approx((by[name].polygon.area - want) / want)
     assert res.best.mean_area_error == pytest.approx(0.5 * (abs(by["X"].area_error) + abs(by["Y"].area_error)))
-    old = synthesize_raster(seg, prog, units=units, seed=0, results=1, cost="gaussian_printed", w_area=0.0)
+    old = synthesize_raster(seg, prog, units=units, seed=0, results=1, cost="gaussian_printed", w_area=0.0,
+                            trim=False)
     assert {r.name: r.region for r in old.best.rooms}["X"] == 0
 
 
@@ -332,7 +334,7 @@ def test_split_parts_give_a_small_room_its_size():
     miss both areas by 57 % or more; the 7.84 m² square split in two gives each near its size."""
     seg = squares_row([40, 28])
     prog = program([("A", 5.0), ("B", 3.0)], [["A", "B"]])
-    res = synthesize_raster(seg, prog, seed=0, results=1)
+    res = synthesize_raster(seg, prog, seed=0, results=1, trim=False)
     by = {r.name: r for r in res.best.rooms}
     assert res.status == "ok"
     assert by["A"].region == by["B"].region == 1 and by["A"].part is not None
@@ -351,7 +353,7 @@ def test_ejection_moves_keep_layouts_consistent(grid_seg):
     adj = units.contact_m >= prog.door_m[0]
     for s in range(3):
         res = synthesize_raster(grid_seg, prog, units=units, seed=s, iterations=800, results=3, restarts=3,
-                                init="random", p_eject=0.6, quench=False)
+                                init="random", p_eject=0.6, quench=False, trim=False)
         for lay in res.layouts:
             us = [r.unit for r in lay.rooms]
             assert not any(units.conflict[a, b] for a, b in itertools.combinations(us, 2))

@@ -24,6 +24,15 @@ Choices where the paper leaves details open
   reading, 0.23 with the area term (``benchmarks/irregular.py``); what remains comes from the
   images (every cell of the grid image is 10 m², so Living's 19 m² cannot be met) and from
   hub rooms whose many connections only a large region offers.
+* Trim (:mod:`.trim`): after the annealing, a room more than 5 % larger than wished keeps the
+  part of its unit nearest its required contacts and its deepest point, of the wished area,
+  when the outlines still show every required connection; the rest is left unlabelled, as
+  the other part of a split is. So that the annealing prefers a unit that can be trimmed to
+  one that is too small, the area term of a unit over the wished area counts a quarter
+  (``trim.OVERSIZE_WEIGHT``). Sketches are not trimmed (a drawn room is the room). Mean area
+  error of the best of four layouts, programs I and II on the four colour images
+  (``benchmarks/irregular.py``): 13-25 % (44-45 % on the noise image) before, 7-15 % after,
+  topology error 0 throughout, G about the same.
 * Eq. 4 writes the cost with the "alternative denial" (NAND) of region and circle; taken
   literally NAND is everything outside their intersection, an unbounded set. The normalisation
   by |R| + |Φ| and "the difference between the desired template and the actual room" say the
@@ -198,6 +207,7 @@ class RasterRoom:
     polygon: Polygon
     shape_cost: float = 0.0
     area_error: float = 0.0
+    trimmed_m2: float = 0.0  # area of its unit given back to the unlabelled rest (:mod:`.trim`)
 
 
 @dataclass(frozen=True)
@@ -506,6 +516,21 @@ def cost_matrix(units: Units, areas_m2: np.ndarray, cost: str = "gaussian") -> n
             else:
                 out[u] = 2.0 * (a_px - m_in) / (r_px + a_px)
     return out
+
+
+def mask_shape_cost(mask: np.ndarray, area_px: float, cost: str = "gaussian") -> float:
+    """g of one pixel mask for a room of ``area_px`` pixels, as :func:`cost_matrix` computes it
+    for a unit (eq. 3's depth-weighted centre, then eq. 5, eq. 5 as printed, or eq. 4)."""
+    rows, cols = np.nonzero(mask)
+    cx, cy = _depth_center_pixels(rows, cols)
+    d2 = (cols - cx) ** 2 + (rows - cy) ** 2
+    r_px = float(len(rows))
+    if cost == "circle":
+        return float(1.0 - 2.0 * np.count_nonzero(d2 <= area_px / math.pi) / (r_px + area_px))
+    m_in = float(np.exp(d2 * (-0.5 / (area_px / (2.0 * math.pi)))).sum())
+    if cost == "gaussian":
+        return 1.0 - 2.0 * m_in / (r_px + area_px)
+    return 2.0 * (area_px - m_in) / (r_px + area_px)
 
 
 def area_error_matrix(units: Units, areas_m2: np.ndarray) -> np.ndarray:
@@ -869,7 +894,7 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
                       results: int = 4, restarts: Optional[int] = None, w_topology: float = 10.0,
                       w_geometry: float = 1.0, w_area: float = 1.0, cost: str = "gaussian", t_start: float = 10.0,
                       t_end: float = 0.3, units: Optional[Units] = None, smooth_px: float = 1.5,
-                      init: str = "auto", quench: bool = True, p_eject: float = 0.15,
+                      init: str = "auto", quench: bool = True, p_eject: float = 0.15, trim: Optional[bool] = None,
                       time_limit_s: float = 20.0, progress: Optional[Callable[[float, str], None]] = None,
                       cancel: Optional[threading.Event] = None) -> RasterResult:
     """Assign the program's rooms to regions or split parts by simulated annealing (§2.2.2).
@@ -915,6 +940,10 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         Reuse precomputed units of ``seg``.
     smooth_px : float
         Outline smoothing of the rooms (Fig. 9), pixels.
+    trim : bool, optional
+        Trim a room more than 5 % larger than wished to its area, keeping its required
+        connections (:mod:`.trim`); default: yes, except for hand-drawn sketches, whose drawn
+        rooms are the rooms.
     time_limit_s : float
         Wall-clock budget, s; the best layouts so far are returned.
     progress, cancel
@@ -978,7 +1007,15 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
                          f"others a door wide; use another image or more regions")
     areas = np.array([r.area_m2 for r in program.rooms])
     shape_cost = cost_matrix(units, areas, cost)
-    gmat = shape_cost + w_area * area_error_matrix(units, areas) if w_area else shape_cost
+    do_trim = (seg.method != "sketch") if trim is None else bool(trim)
+    area_term = area_error_matrix(units, areas)
+    if do_trim:
+        # a unit too large will be trimmed to the room's area (.trim): its size costs less than
+        # the same error under the wished area, which no trim can make up
+        from .trim import OVERSIZE_WEIGHT, TRIM_SLACK
+        a_u = units.area_px[:, None] * units.scale_m_per_px ** 2
+        area_term = np.where(a_u > areas[None, :] * (1.0 + TRIM_SLACK), OVERSIZE_WEIGHT * area_term, area_term)
+    gmat = shape_cost + w_area * area_term if w_area else shape_cost
 
     U = units.count
     adj_l = adj.tolist()
@@ -1075,6 +1112,8 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
             rooms.append(RasterRoom(names[i], int(u), int(region_l[u]), part, a_m2, float(areas[i]),
                                     float(g_l[u][i]), poly, float(shape_cost[u, i]),
                                     (a_m2 - float(areas[i])) / float(areas[i])))
+        if do_trim:
+            rooms = _trim_rooms(rooms, assign)
         contacts = connection_contacts({r.name: r.polygon for r in rooms}, program, max_gap_m=units.wall_gap_m,
                                        tol_m=2.0 * units.scale_m_per_px)
         through = ()
@@ -1084,13 +1123,43 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
             # a drawn door between two rooms is a connection a person sees, whatever the wall beside it
             contacts = tuple((a, b, max(c, door) if w > 0 else c) for (a, b, c), (_, _, w) in zip(contacts, through))
         t_poly = sum(1 for c in contacts if c[2] < door)
-        return RasterLayout(tuple(rooms), t_poly, float(sum(g_l[u][i] for i, u in enumerate(assign))),
+        return RasterLayout(tuple(rooms), t_poly, float(sum(r.cost for r in rooms)),
                             iters, seed + run, contacts, float(door), through)
+
+    def _trim_rooms(rooms: list, assign: tuple) -> list:
+        """Rooms more than TRIM_SLACK too large keep the part of their unit nearest their required
+        contacts and depth (:func:`.trim.trimmed_mask`), if the outlines still show every one."""
+        import cv2
+        from dataclasses import replace as _replace
+        from .trim import TRIM_SLACK, trimmed_mask
+        sc = units.scale_m_per_px
+        masks = [units.mask(u) for u in assign]
+        polys = [r.polygon for r in rooms]
+        gap_px = int(math.ceil(units.wall_gap_m / sc)) + 1
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * gap_px + 1, 2 * gap_px + 1))
+        for i in sorted(range(n), key=lambda i: -rooms[i].area_m2 / areas[i]):
+            if rooms[i].area_m2 <= areas[i] * (1.0 + TRIM_SLACK) or polys[i].is_empty:
+                continue
+            keep = [masks[i] & (cv2.dilate(masks[j].astype(np.uint8), kernel) > 0) for j in nbrs[i]]
+            cut = trimmed_mask(masks[i], keep, areas[i] / sc ** 2, door / sc)
+            if cut is None:
+                continue
+            poly = mask_polygon(cut, sc, smooth_px)
+            if poly is None or poly.is_empty or not all(
+                    shared_edge_m(poly, polys[j], units.wall_gap_m, 2.0 * sc) >= door for j in nbrs[i]):
+                continue
+            a_m2 = float(poly.area)
+            g = mask_shape_cost(cut, areas[i] / sc ** 2, cost)
+            term = w_area * abs(a_m2 - areas[i]) / (a_m2 + areas[i]) if w_area else 0.0
+            rooms[i] = _replace(rooms[i], polygon=poly, area_m2=a_m2, shape_cost=g, cost=g + term,
+                                area_error=(a_m2 - areas[i]) / areas[i], trimmed_m2=rooms[i].area_m2 - a_m2)
+            masks[i], polys[i] = cut, poly
+        return rooms
 
     ranked = sorted(found.items(), key=lambda kv: kv[1][0])
     # valid means valid on the returned polygons, whatever the raster contacts said
-    layouts = tuple(lay for lay in (layout(k, run, iters) for k, (_, run, iters) in ranked)
-                    if lay.topology_error == 0)[:results]
+    layouts = tuple(sorted((lay for lay in (layout(k, run, iters) for k, (_, run, iters) in ranked)
+                            if lay.topology_error == 0), key=lambda lay: lay.geometric_cost))[:results]
     if not layouts and found:
         k, (_, run, iters) = ranked[0]
         layouts = (layout(k, run, iters),)
