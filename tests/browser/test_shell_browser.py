@@ -171,8 +171,10 @@ def test_a_long_message_does_not_move_the_canvas(shell):
     text = shell.wait_status("nothing was changed")
     assert long_name in text
     status = page.locator(".archistat-status")
-    assert status.evaluate("el => el.scrollWidth > el.clientWidth + 100"), "the message fits one line: not a test"
+    # about 7 px a character at 14 px: well over the 1250 px of the line, so it needs more than one
+    assert len(text) > 300, "the message fits one line: not a test"
     assert canvas_top(shell) == top
+    assert status.evaluate("el => el.scrollWidth > el.clientWidth + 100")   # shown as one line, cut
     status.hover()
     wait_until(lambda: status.bounding_box()["height"] > 50, 5, "the long message opening while pointed at")
     assert canvas_top(shell) == top               # it opens over the page, not into it
