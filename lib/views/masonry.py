@@ -32,6 +32,7 @@ SUPPORT_COLOUR = "#8d949c"
 TENSION_COLOUR = "#285ae6"
 COMPRESSION_COLOUR = "#28aa46"
 GRADIENT_COLOUR = "#f1c40f"
+TILT_COLOUR = "#d35400"
 FORCE_COLOUR = "#111111"
 SELECTION_COLOUR = "#1f6feb"
 EDGE_COLOUR = "#3c3c3c"
@@ -91,6 +92,7 @@ class MasonryView:
     selection: str | None = None
     show_forces: bool = True
     show_gradient: bool = True
+    tilt: tuple = ()            # (azimuth_deg, tilt_deg, ids of the blocks moving first) of a tilt result
 
     def constraint_of(self, block_id):
         """The constraint set on a block, or None."""
@@ -267,10 +269,24 @@ def scene(assembly, result, view, arrows=True):
     analysis = getattr(result, "analysis", None)
     gradient = getattr(result, "gradient", None)
     screen = _screen(view.transform)
-    _, radius = model_radius(assembly)
+    centre, radius = model_radius(assembly)
 
     def to_px(points):
         return screen(view.camera.project(np.atleast_2d(points)))
+
+    if view.tilt:
+        # the tilt result: the blocks that move first outlined, gravity drawn as it leans
+        azimuth, tilt, moving = view.tilt
+        ids = set(moving)
+        for f in faces:
+            if assembly.blocks[f.block].id in ids:
+                prims.append(Poly(tuple(map(tuple, f.points.tolist())), stroke=TILT_COLOUR, width_px=2.5))
+        th, ph = math.radians(tilt), math.radians(azimuth)
+        g = np.array([math.sin(th) * math.cos(ph), math.sin(th) * math.sin(ph), -math.cos(th)])
+        top = np.array(centre) + np.array([0.0, 0.0, 1.1 * radius])
+        prims.extend(_arrow(to_px, top, top + 0.6 * radius * g, TILT_COLOUR, 3.0))
+        (tx, ty), = to_px(top).tolist()
+        prims.append(Text((tx + 8, ty - 6), f"g leans {tilt:.1f}°", TILT_COLOUR, 12))
 
     if analysis is not None and view.show_forces and analysis.interfaces:
         wt = max(analysis.total_weight_kN, 1e-12)

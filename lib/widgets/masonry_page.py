@@ -143,6 +143,9 @@ class MasonryPage(Page):
         self.max_iter = W.IntSlider(value=10, min=1, max=60, description="iterations", continuous_update=False)
         self.metric = W.Dropdown(options=[("torque (2012)", "torque"), ("tension (2009)", "tension")],
                                  value="torque", description="metric", layout=W.Layout(width="230px"))
+        self.tilt_azimuth = W.BoundedFloatText(value=0.0, min=0.0, max=360.0, step=15.0, description="tilt toward °",
+                                               tooltip="0 = +x, 90 = +y", style={"description_width": "90px"},
+                                               layout=W.Layout(width="160px"))
         for w, name in ((self.mode, "mode"), (self.show_forces, "show_forces"), (self.show_gradient, "show_gradient"),
                         (self.gamma, "gamma"), (self.max_iter, "max_iter"), (self.metric, "metric")):
             w.observe(self.guarded("Setting")(lambda ch, name=name: self._on_widget(name, ch["new"])), names="value")
@@ -150,6 +153,8 @@ class MasonryPage(Page):
         self.step_button = button("Step", "One reshaping step along the gradient", lambda: self._reshape(1, "Step"))
         self.optimize_button = button("Optimize", "Reshape until it stands (or the iteration budget ends)",
                                       lambda: self._reshape(self.state.max_iter, "Optimize"), "primary")
+        self.tilt_button = button("Tilt", "Lean gravity toward the azimuth until the model falls (tilting table)",
+                                  self.tilt)
         self.undo_button = button("Undo", "Back to the previous version (Ctrl+Z on the canvas)", self.undo)
         self.clear_button = button("Clear constraints", "Remove every constraint", self._clear)
         self.message = W.HTML(layout=W.Layout(width="320px"))
@@ -174,7 +179,7 @@ class MasonryPage(Page):
         controls = W.VBox([self.mode,
                            W.HBox([self.analyse_button, self.step_button, self.optimize_button, self.undo_button,
                                    self.clear_button, self.show_forces, self.show_gradient]),
-                           W.HBox([self.gamma, self.max_iter, self.metric])])
+                           W.HBox([self.gamma, self.max_iter, self.metric, self.tilt_azimuth, self.tilt_button])])
         toolbar = W.HBox([self.zoom_in, self.zoom_out, self.fit_button,
                           W.HTML("<small style='color:#667085'>drag: orbit · wheel: zoom · Esc: deselect · "
                                  "Delete: remove the block's constraint · Ctrl+Z: undo</small>")])
@@ -219,7 +224,7 @@ class MasonryPage(Page):
         ids = {b.id for b in doc.blocks if not b.support}
         try:
             view = replace(before.view, constraints=frozenset(c for c in before.view.constraints if c[0] in ids),
-                           selection=None).fitted(doc)
+                           selection=None, tilt=()).fitted(doc)
         except (ValueError, TypeError):
             view = before.view
         name = doc.name or "the assembly"
@@ -434,7 +439,7 @@ class MasonryPage(Page):
                          "parameters, which were dropped (Undo brings them back)"
                          if result.generator.name in MAKERS else "")
                 result = replace(result, generator=None)
-            st = replace(st, assembly=result, prepared=None, analysis=r.analysis, gradient=r.gradient,
+            st = replace(st, view=replace(st.view, tilt=()), assembly=result, prepared=None, analysis=r.analysis, gradient=r.gradient,
                          iterations=base + tuple(r.history[1:]), undo=st.undo + (version,),
                          weight_before_kN=st.weight_before_kN if st.weight_before_kN is not None
                          else r.weight_before_kN)
@@ -448,6 +453,38 @@ class MasonryPage(Page):
                           message_is_error=False))
         self._start(label, work, done)
 
+    def tilt(self) -> None:
+        """The tilting table: lean gravity toward the azimuth until the model falls (background job)."""
+        from lib.solvers.masonry.tilt import TiltCancelled, critical_tilt
+        s = self.state
+        if s.running:
+            self._set(self._say(s, f"Tilt: wait until the {s.running.lower()} ends (or it would be cancelled)"))
+            return
+        a, azimuth = s.assembly, float(self.tilt_azimuth.value)
+
+        def work(progress, cancel):
+            try:
+                return critical_tilt(a, azimuth, 0.05, cancel=cancel, progress=progress)
+            except (AssemblyError, TiltCancelled) as exc:
+                return exc
+
+        def done(out):
+            st = self.state
+            if st.assembly is not a:
+                return
+            st = replace(st, running="")
+            if isinstance(out, Exception):
+                text = "Tilt cancelled" if not str(out) else f"Tilt: {out}"
+                self._set(self._say(st, text, error=bool(str(out))))
+                return
+            self._set(self._say(replace(st, view=replace(st.view, tilt=(out["azimuth_deg"], out["critical_tilt_deg"],
+                                                                          tuple(out["blocks"])))),
+                                tilt_sentence(a, out)))
+
+        self._set(replace(s, running="Tilt", message=f"Tilt: leaning gravity toward {azimuth:g}°…",
+                          message_is_error=False))
+        self._start("Tilt", work, done)
+
     def undo(self) -> None:
         s = self.state
         if not s.undo:
@@ -457,7 +494,7 @@ class MasonryPage(Page):
         self._cancel_jobs()
         st = replace(s, assembly=v.assembly, prepared=None, analysis=v.analysis, gradient=v.gradient,
                      iterations=v.iterations, undo=s.undo[:-1], running="", live=(),
-                     weight_before_kN=v.weight_before_kN, view=replace(s.view, selection=None))
+                     weight_before_kN=v.weight_before_kN, view=replace(s.view, selection=None, tilt=()))
         text = (f"Undo: back to {v.assembly.name or 'the previous assembly'}" if v.replaced
                 else "Undo: back to the previous version")
         self._set(self._say(st, text))
@@ -748,6 +785,20 @@ def _analysis_sentence(a, r, metric):
     else:
         verdict = "stands" if r.feasible else "does not stand"
     return f"{name}: {verdict}, infeasibility y = {y:.4g} (analysed in {r.seconds:.2f} s)"
+
+
+def tilt_sentence(a, r) -> str:
+    """ "T leans 18.4° toward 0° (0.33 g) before stem topples" from a tilt result."""
+    name = a.name or "The assembly"
+    if r["mode"] == "none":
+        return f"{name} stands however far gravity leans toward {r['azimuth_deg']:g}° (up to 89°)"
+    blocks = r["blocks"]
+    many = len(blocks) != 1
+    verb = {"sliding": "slide" if many else "slides", "toppling": "topple" if many else "topples",
+            "mixed": "slide and topple" if many else "slides and topples"}[r["mode"]]
+    shown = ", ".join(blocks[:6]) + (f" and {len(blocks) - 6} more" if len(blocks) > 6 else "")
+    return (f"{name} leans {r['critical_tilt_deg']:.1f}° toward {r['azimuth_deg']:g}° "
+            f"({r['critical_acceleration_g']:.2f} g) before {shown or 'it'} {verb}")
 
 
 def _reshape_sentence(label, r, budget):

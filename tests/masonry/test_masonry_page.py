@@ -399,3 +399,25 @@ def test_orbit_keeps_the_joint_colours_and_draws_no_backlog_after_release(page):
     assert all(COMPRESSION_COLOUR in f or TENSION_COLOUR in f for f in orbit)
     assert frames[-1][0] is False and page.state.view.camera.yaw == pytest.approx(-0.6 + 3.0)
     assert handled_s < 0.5 * 60 * 0.05               # the moves were taken without drawing each
+
+
+def test_tilt_shows_the_angle_the_mode_and_the_blocks_and_draws_gravity_leaning(page):
+    """Issue 17 §2 in the tab: a 1 × 1 × 3 m block toward +y topples at atan(1/3) = 18.4°."""
+    import html
+    from lib.solvers.masonry.generators import box_block
+    from lib.views.masonry import TILT_COLOUR
+    ground = box_block("ground", (-3, -3, -1), (6, 6, 1), support=True)
+    page.set_document(Assembly((ground, box_block("pillar", (0, 0, 0), (1, 1, 3))), name="pillar"))
+    page.wait_idle()
+    page.tilt_azimuth.value = 90.0
+    page.tilt_button.click()
+    page.wait_idle()
+    text = html.unescape(page.message.value)
+    assert "pillar leans 18.4° toward 90° (0.33 g) before pillar topples" in text
+    assert page.state.view.tilt[0] == 90.0 and page.state.view.tilt[2] == ("pillar",)
+    prims = page._scene()
+    assert any(getattr(p, "stroke", None) == TILT_COLOUR for p in prims)
+    assert any(getattr(p, "text", "").startswith("g leans 18.4") for p in prims)
+    page.set_document(semicircular_arch())                # a new model drops the old tilt
+    page.wait_idle()
+    assert page.state.view.tilt == ()

@@ -93,7 +93,12 @@ def _moving_blocks(assembly, tilt_deg, azimuth_deg):
     return moving
 
 
-def critical_tilt(assembly: Assembly, azimuth_deg: float = 0.0, tolerance_deg: float = 0.05) -> dict:
+class TiltCancelled(Exception):
+    """The ``cancel`` event of :func:`critical_tilt` was set."""
+
+
+def critical_tilt(assembly: Assembly, azimuth_deg: float = 0.0, tolerance_deg: float = 0.05, cancel=None,
+                  progress=None) -> dict:
     """The largest tilt of gravity toward ``azimuth_deg`` at which the assembly stands.
 
     Returns
@@ -102,7 +107,9 @@ def critical_tilt(assembly: Assembly, azimuth_deg: float = 0.0, tolerance_deg: f
         ``critical_tilt_deg``, ``critical_acceleration_g`` (tan of it: the lateral
         acceleration, in g, that the same lean stands for), ``azimuth_deg``, ``mode``
         ("sliding", "toppling", "mixed" or "none"), ``blocks`` (ids moving first) and
-        ``seconds``. Raises :class:`AssemblyError` when the assembly does not stand upright.
+        ``seconds``. Raises :class:`AssemblyError` when the assembly does not stand upright,
+        :class:`TiltCancelled` when ``cancel`` (a ``threading.Event``, polled between the LP
+        solves) is set. ``progress(fraction, message)`` hears of every bisection step.
 
     Examples
     --------
@@ -114,22 +121,33 @@ def critical_tilt(assembly: Assembly, azimuth_deg: float = 0.0, tolerance_deg: f
     (True, 'toppling', ['b'])
     """
     t0 = time.perf_counter()
+    steps = max(1, math.ceil(math.log2(MAX_TILT_DEG / tolerance_deg))) if tolerance_deg > 0 else 1
+    done = [0]
+
+    def check(angle, friction=None):
+        if cancel is not None and cancel.is_set():
+            raise TiltCancelled
+        done[0] += 1
+        if progress is not None:
+            progress(min(done[0] / (steps + 4), 1.0), f"tilt {angle:.2f}°")
+        return stands(assembly, angle, azimuth_deg, friction)
+
     if not (math.isfinite(azimuth_deg) and math.isfinite(tolerance_deg) and tolerance_deg > 0):
         raise AssemblyError("expected a finite azimuth and a positive tolerance (degrees)")
-    if not stands(assembly, 0.0, azimuth_deg):
+    if not check(0.0):
         raise AssemblyError("the assembly does not stand upright, so it has no critical tilt")
     lo, hi = 0.0, MAX_TILT_DEG
-    if stands(assembly, hi, azimuth_deg):
+    if check(hi):
         return {"critical_tilt_deg": hi, "critical_acceleration_g": math.tan(math.radians(hi)),
                 "azimuth_deg": azimuth_deg, "mode": "none", "blocks": [], "seconds": time.perf_counter() - t0}
     while hi - lo > tolerance_deg:
         mid = 0.5 * (lo + hi)
-        if stands(assembly, mid, azimuth_deg):
+        if check(mid):
             lo = mid
         else:
             hi = mid
-    if stands(assembly, hi, azimuth_deg, friction=BIG_FRICTION):
-        mode = "sliding" if stands(assembly, min(hi + 1.0, MAX_TILT_DEG), azimuth_deg, friction=BIG_FRICTION) \
+    if check(hi, BIG_FRICTION):
+        mode = "sliding" if check(min(hi + 1.0, MAX_TILT_DEG), BIG_FRICTION) \
             else "mixed"
     else:
         mode = "toppling"
