@@ -275,6 +275,9 @@ class App:
                 self._build(i)
         self.tabs.observe(guard(self.error, "Showing the tab")(self._tab_changed), names="selected_index")
         self._refresh_examples()
+        if any(t.teach for t in self.tools):      # a hub admin's menu gains the class gallery
+            from lib.widgets.exercise_panel import ask_hub_then
+            ask_hub_then(self._refresh_examples)
         first = self.page(0).document()
         if not self.messages[0][1] and first is not None:
             self.status(f"Showing the example {getattr(first, 'name', '') or 'plan'}: edit it, open a file "

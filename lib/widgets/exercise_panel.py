@@ -14,12 +14,13 @@ Submit writes a submission document (``lib.teach.make_submission``): into the cl
 ``ARCHISTAT_CLASS_DIR`` is set (JupyterHub: one file per user and exercise, the user from
 ``JUPYTERHUB_USER``), else as a download; the message says where it went.
 
-Teachers: a user named in ``ARCHISTAT_TEACHERS`` (user names, separated by commas or spaces)
-on a server with a class folder sees "Class gallery" in the menu: every submission of the class
-by exercise, best first, and any two of one exercise side by side with their drawings and
-criteria. (JupyterHub's own admin flag is not used: ``JUPYTERHUB_ADMIN_ACCESS`` is set on every
-user's server when the hub grants admins access to servers, so it does not say who is an admin,
-and the hub API's admin field needs a token scope a user's server does not have by default.)
+Teachers: on a server with a class folder, a user named in ``ARCHISTAT_TEACHERS`` (user names,
+separated by commas or spaces) or an admin of the hub sees "Class gallery" in the menu: every
+submission of the class by exercise, best first, and any two of one exercise side by side with
+their drawings and criteria. The admin flag is the hub API's (``GET /hub/api/user`` with the
+server's own token, asked once in a thread so the first page does not wait); JupyterHub's
+``JUPYTERHUB_ADMIN_ACCESS`` is not used, since the hub sets it on every user's server when it
+lets admins reach servers, so it does not say who is an admin.
 
 Nothing here is built before it is used: the menu entries are read from the head of each
 exercise file (no ``lib.teach`` import, no solver at start), and the panel's widgets are made
@@ -134,10 +135,57 @@ def teachers() -> set[str]:
     return {n for n in re.split(r"[,\s]+", os.environ.get(TEACHERS_ENV, "")) if n}
 
 
-def is_teacher(user: Optional[str] = None) -> bool:
-    """Whether the user of this server (``JUPYTERHUB_USER``) is one of the class's teachers."""
+_HUB_ADMIN: dict[str, bool] = {}    # the hub's answer, once per server process
+
+
+def hub_admin(timeout_s: float = 3.0) -> Optional[bool]:
+    """The hub's admin flag of this server's user, or None outside a hub or when it does not answer.
+
+    ``GET $JUPYTERHUB_API_URL/user`` with the server's own token (``JUPYTERHUB_API_TOKEN``): the
+    hub gives a token's owner its name and admin flag (its "identify" scopes) whatever else the
+    token may do. Asked once per process.
+    """
+    url, token = os.environ.get("JUPYTERHUB_API_URL", ""), os.environ.get("JUPYTERHUB_API_TOKEN", "")
+    if not url or not token:
+        return None
+    if url not in _HUB_ADMIN:
+        import urllib.request
+        req = urllib.request.Request(url.rstrip("/") + "/user", headers={"Authorization": f"token {token}"})
+        try:
+            with urllib.request.urlopen(req, timeout=timeout_s) as r:
+                model = json.loads(r.read(100_000))
+        except (OSError, ValueError):
+            log.warning("the hub did not say whether this user is an admin")
+            return None
+        _HUB_ADMIN[url] = bool(isinstance(model, dict) and model.get("admin") is True)
+    return _HUB_ADMIN[url]
+
+
+def is_teacher(user: Optional[str] = None, ask_hub: bool = False) -> bool:
+    """Whether the user of this server (``JUPYTERHUB_USER``) is one of the class's teachers: named
+    in ``ARCHISTAT_TEACHERS``, or (``ask_hub``) an admin of the hub."""
     user = user if user is not None else os.environ.get("JUPYTERHUB_USER", "").strip()
-    return bool(user) and user in teachers()
+    if bool(user) and user in teachers():
+        return True
+    if ask_hub or os.environ.get("JUPYTERHUB_API_URL", "") in _HUB_ADMIN:
+        return bool(hub_admin())
+    return False
+
+
+def ask_hub_then(done) -> None:
+    """Ask the hub for the admin flag in a thread (the first page does not wait for it) and call
+    ``done()`` when it says this user is an admin and there is a class folder."""
+    if class_folder() is None or not os.environ.get("JUPYTERHUB_API_URL") or is_teacher():
+        return
+    import threading
+
+    def run():
+        try:
+            if hub_admin():
+                done()
+        except Exception:
+            log.exception("asking the hub for the admin flag")
+    threading.Thread(target=run, name="archistat-hub-admin", daemon=True).start()
 
 
 def class_folder() -> Optional[pathlib.Path]:
@@ -627,8 +675,8 @@ class ExercisePanel(BuiltOnUse):
                 for _ident, entries in work.by_exercise() for e in entries]
 
     def open_gallery(self) -> None:
-        if not is_teacher():
-            raise ValueError("the class gallery is for the class's teachers (ARCHISTAT_TEACHERS)")
+        if not is_teacher(ask_hub=True):
+            raise ValueError("the class gallery is for the class's teachers (ARCHISTAT_TEACHERS, or the hub's admins)")
         rows = self.submissions()
         self._rows = rows
         by: dict[str, list] = {}

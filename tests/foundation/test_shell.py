@@ -1,6 +1,7 @@
 """The app shell without a browser: project routing, per-tab messages, runner cancellation,
 the storage widget's messages, lazy tabs and refusals in plain words."""
 import json
+import os
 import pathlib
 import sys
 import threading
@@ -605,3 +606,51 @@ def test_undo_past_the_exercise_s_opening_leaves_the_exercise():
     assert app.editor.building == house and app.teach.exercise is None
     assert app.status_text.startswith("Undid: ")
     assert "; undo brought back your plan, so exercise S1 is closed" in app.status_text
+
+
+def _fake_hub(admin: bool):
+    """A hub API answering GET /hub/api/user for one token, as JupyterHub does for a server's token."""
+    import http.server
+
+    class Handler(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):
+            ok = self.path == "/hub/api/user" and self.headers.get("Authorization") == "token t0ken"
+            body = json.dumps({"kind": "user", "name": "prof", "admin": admin}).encode() if ok else b"{}"
+            self.send_response(200 if ok else 403)
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args):
+            pass
+
+    server = http.server.HTTPServer(("127.0.0.1", 0), Handler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    return server
+
+
+@pytest.mark.parametrize("admin", [True, False])
+def test_a_hub_admin_sees_the_class_gallery(monkeypatch, tmp_path, admin):
+    from lib.teach import make_submission, shipped, write_submission
+    ex = shipped("S1")
+    write_submission(make_submission(ex, ex.start, "bob"), tmp_path)
+    server = _fake_hub(admin)
+    try:
+        monkeypatch.setenv("JUPYTERHUB_API_URL", f"http://127.0.0.1:{server.server_port}/hub/api")
+        monkeypatch.setenv("JUPYTERHUB_API_TOKEN", "t0ken")
+        monkeypatch.setenv("JUPYTERHUB_USER", "prof")
+        monkeypatch.setenv("ARCHISTAT_CLASS_DIR", str(tmp_path))
+        monkeypatch.delenv("ARCHISTAT_TEACHERS", raising=False)
+        from lib.widgets import exercise_panel
+        app = App()
+        listed = lambda: any("Class gallery" in label for label, _ in app.examples.options)   # noqa: E731
+        asked = lambda: os.environ["JUPYTERHUB_API_URL"] in exercise_panel._HUB_ADMIN        # noqa: E731
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and not (asked() and (listed() or not admin)):
+            time.sleep(0.05)
+        time.sleep(0.1)
+        assert listed() is admin
+        if admin:
+            _choose(app, "Class gallery")
+            assert "1 submission of 1 exercise" in app.status_text
+    finally:
+        server.shutdown()
