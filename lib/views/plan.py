@@ -1087,11 +1087,27 @@ EXPLAIN_PATH = "#1a7f37"
 SOURCE_WORDS = {"wall_beam": "wall", "wall_column": "wall column", "real_column": "column", "wall": "walls"}
 
 
+_EXPLAINED: list = [None, None]      # the last (key, explanation): hover renders ask again and again
+
+
 def explanation(result: Optional[PlanResult], view: PlanView) -> Optional[dict]:
     """:func:`lib.solvers.structural.explain.explain_grid` of the element ``view.explained`` on the
-    grids drawn (the level and stage shown), or None when nothing is explained or it is gone."""
+    grids drawn (the level and stage shown), or None when nothing is explained or it is gone.
+
+    The last answer is kept (results are immutable and compared by identity), since every render
+    of the page and every redraw of the overlay asks for it."""
     if result is None or view.explained is None:
         return None
+    key = (result.check, result.optimized, view.level, view.stage, view.explained)
+    last = _EXPLAINED[0]
+    if last is not None and all(a is b if i < 2 else a == b for i, (a, b) in enumerate(zip(last, key))):
+        return _EXPLAINED[1]
+    out = _explanation(result, view)
+    _EXPLAINED[0], _EXPLAINED[1] = key, out
+    return out
+
+
+def _explanation(result: PlanResult, view: PlanView) -> Optional[dict]:
     source = result.optimized if result.optimized is not None else result.check
     if source is None:
         return None
