@@ -9,6 +9,9 @@ PORT   ?= 8866
 # first visitors of a class at once without cold starts and cost about 0.5 GB (benchmarks/serving.py);
 # a burst larger than the pool starts the rest cold. POOL=0 turns preheating off.
 POOL   ?= 4
+# FORK=1: served kernels are forked from one warm process that has imported ipykernel and the app
+# (lib/serving.py KernelFactory): about 0.3 CPU-s less per page. Off by default.
+FORK   ?= 0
 HUB_AUTH ?= tmp
 PROXY  := deploy/jupyterhub/node_modules/.bin/configurable-http-proxy
 export JUPYTER_PATH := $(CURDIR)/share/jupyter
@@ -68,7 +71,8 @@ browser:
 run: $(VENV)/.installed $(VENV)/.installed-project $(VENV)/.precompressed
 	@echo "Archistat: http://127.0.0.1:$(PORT)/ (pool of $(POOL) preheated kernels)"
 	$(VENV)/bin/voila app.ipynb --port=$(PORT) --no-browser \
-	  $(if $(filter 0,$(POOL)),--VoilaConfiguration.preheat_kernel=False,--VoilaConfiguration.default_pool_size=$(POOL))
+	  $(if $(filter 0,$(POOL)),--VoilaConfiguration.preheat_kernel=False,--VoilaConfiguration.default_pool_size=$(POOL)) \
+	  $(if $(filter 1,$(FORK)),--ServedKernelSpecManager.fork_kernels=True)
 
 # JupyterHub on 127.0.0.1:PORT with a local spawner (HUB_AUTH=tmp, lti or dummy; see
 # deploy/jupyterhub/jupyterhub_config.py). Every user's server opens the app through Voila.

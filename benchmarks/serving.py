@@ -15,7 +15,7 @@ And the bytes of a visit on the wire, from Chromium's own count (CDP ``encodedDa
 a first visit in a fresh browser profile, and a second one in the same profile.
 
     .venv/bin/python benchmarks/serving.py [--pool 4] [--sizes 1 5 10 20 30] [--bare-sizes 20 30]
-                                           [--browsers 4]
+                                           [--browsers 4] [--fork]
 
 Targets on 2 cores (issues 11 and 19): 20 loads all served, the slowest < 10 s; 4 browser pages
 opened right after all drawn < 10 s; one page alone drawn < 2 s; a kernel that opened one tab
@@ -61,6 +61,23 @@ class NotebookServer(VoilaServer):
                                      cwd=ROOT, env=env, stdout=self.log, stderr=subprocess.STDOUT)
         wait_for_port(self.port, self.proc)
 
+    def kernel_pids(self, kernel_id: str = "") -> list[int]:
+        """Kernels as the test helper finds them, and kernels forked by the factory (``--fork``):
+        those carry the factory's command line and are its children, the factory the server's."""
+        import psutil
+        out = super().kernel_pids(kernel_id)
+        try:
+            children = psutil.Process(self.proc.pid).children(recursive=True)
+        except psutil.NoSuchProcess:
+            return out
+        for c in children:
+            try:
+                if "_factory_main" in " ".join(c.cmdline()) and c.ppid() != self.proc.pid:
+                    out.append(c.pid)
+            except psutil.Error:
+                pass
+        return out
+
 
 def bare_notebook(folder: pathlib.Path) -> pathlib.Path:
     import nbformat
@@ -71,10 +88,14 @@ def bare_notebook(folder: pathlib.Path) -> pathlib.Path:
     return path
 
 
+#: Extra server arguments of this run (``--fork``: kernels forked from a warm process).
+SERVER_ARGS: list = []
+
+
 def start(pool: int, notebook: pathlib.Path = ROOT / "app.ipynb") -> NotebookServer:
     args = ([f"--VoilaConfiguration.default_pool_size={pool}"] if pool > 0
             else ["--VoilaConfiguration.preheat_kernel=False"])
-    return NotebookServer(notebook, extra_args=args)
+    return NotebookServer(notebook, extra_args=args + SERVER_ARGS)
 
 
 def cpu_seconds(server) -> float:
@@ -227,7 +248,11 @@ def main(argv=None) -> int:
     ap.add_argument("--bare-sizes", type=int, nargs="*", default=[20, 30],
                     help="burst sizes also run against a bare one-Label notebook (none: skip)")
     ap.add_argument("--browsers", type=int, default=4)
+    ap.add_argument("--fork", action="store_true",
+                    help="serve with --ServedKernelSpecManager.fork_kernels=True (lib.serving.KernelFactory)")
     args = ap.parse_args(argv)
+    if args.fork:
+        SERVER_ARGS.append("--ServedKernelSpecManager.fork_kernels=True")
     exe = chromium_path()
     if exe is None:
         print("Chromium not found: install Debian's chromium to run the serving benchmark")
@@ -302,7 +327,8 @@ def main(argv=None) -> int:
         browser.close()
 
     cores = os.cpu_count()
-    print(f"\n## Serving a class: Voila with a pool of {args.pool} preheated kernels, {cores} cores "
+    print(f"\n## Serving a class: Voila with a pool of {args.pool} preheated kernels"
+          f"{', kernels forked from a warm process' if args.fork else ''}, {cores} cores "
           f"(load average {load_before:.1f} before, {os.getloadavg()[0]:.1f} after: other work on the machine "
           f"slows every row)\n")
     print("| simultaneous loads N | served | slowest GET | browsers drawn after | slowest drawn "

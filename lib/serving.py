@@ -38,6 +38,7 @@ import tempfile
 import threading
 
 from jupyter_client.kernelspec import KernelSpecManager
+from traitlets import Bool
 
 # What ``python -m ipykernel_launcher`` does (the working folder leaves sys.path, the kernel app
 # starts), with debugpy marked missing first: importing it then raises ImportError.
@@ -57,11 +58,22 @@ def lean_argv(argv: list[str]) -> list[str]:
 
 
 class ServedKernelSpecManager(KernelSpecManager):
-    """Kernel specs as installed, with the IPython kernel started without its debugger."""
+    """Kernel specs as installed, with the IPython kernel started without its debugger.
+
+    With ``fork_kernels`` (``--ServedKernelSpecManager.fork_kernels=True``), the python3 kernel is
+    forked from a warm process that has imported ipykernel, ipywidgets and the app's modules
+    (:class:`KernelFactory`, through the ``archistat-fork`` provisioner).
+    """
+
+    fork_kernels = Bool(False, config=True,
+                        help="Fork served python3 kernels from a warm process (lib.serving.KernelFactory).")
 
     def get_kernel_spec(self, kernel_name):
         spec = super().get_kernel_spec(kernel_name)
-        spec.argv = lean_argv(spec.argv)
+        argv = lean_argv(spec.argv)
+        spec.argv = argv
+        if self.fork_kernels and argv != list(super().get_kernel_spec(kernel_name).argv):
+            spec.metadata = dict(spec.metadata or {}, kernel_provisioner={"provisioner_name": "archistat-fork"})
         return spec
 
 
@@ -351,3 +363,229 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     raise SystemExit(main())
+
+
+# ---- kernels forked from a warm process ---------------------------------------------------------
+
+#: Modules every served kernel imports before it can answer: loaded once, in the factory.
+KERNEL_IMPORTS = ("ipykernel.kernelapp", "ipykernel.ipkernel", "ipywidgets")
+#: The app's own modules (app.ipynb imports them first thing): loaded in the factory too, so a
+#: kernel forked from it only builds the App. ``ARCHISTAT_KERNEL_PRELOAD`` (comma-separated)
+#: replaces the list; empty preloads nothing beyond :data:`KERNEL_IMPORTS`.
+APP_IMPORTS = ("lib.widgets.app",)
+
+# The factory's program: what LEAN_KERNEL does before the kernel app starts, the imports, then
+# one fork per request read from the socket (JSON: argv, env, cwd), answering with the child's pid.
+FACTORY = "import sys; sys.modules['debugpy'] = None; sys.path[0] == '' and sys.path.pop(0); " \
+          "from lib.serving import _factory_main; _factory_main()"
+
+
+def _factory_main() -> None:
+    """The kernel factory's loop (runs in its own process, started by :class:`KernelFactory`)."""
+    import importlib
+    import json
+    import signal
+    import socket as socket_module
+
+    path, parent = sys.argv[1], int(sys.argv[2])
+    preload = os.environ.get("ARCHISTAT_KERNEL_PRELOAD")
+    names = list(KERNEL_IMPORTS) + ([n for n in preload.split(",") if n] if preload is not None else list(APP_IMPORTS))
+    for name in names:
+        try:
+            importlib.import_module(name)
+        except Exception as e:            # a module that cannot load is simply not preloaded
+            print(f"kernel factory: not preloading {name} ({type(e).__name__}: {e})", file=sys.stderr)
+    signal.signal(signal.SIGCHLD, signal.SIG_IGN)   # kernels are reaped by the system, not waited for
+    server = socket_module.socket(socket_module.AF_UNIX, socket_module.SOCK_STREAM)
+    server.bind(path + ".part")
+    os.replace(path + ".part", path)                # the socket appears only once it listens
+    server.listen(64)
+    server.settimeout(1.0)
+    while os.getppid() == parent:                   # the server that started us is gone: stop
+        try:
+            conn, _ = server.accept()
+        except socket_module.timeout:
+            continue
+        with conn:
+            conn.settimeout(10.0)
+            data = b""
+            while not data.endswith(b"\n"):
+                chunk = conn.recv(65536)
+                if not chunk:
+                    break
+                data += chunk
+            try:
+                request = json.loads(data)
+            except ValueError:
+                continue
+            pid = os.fork()
+            if pid == 0:                             # the kernel
+                server.close()
+                conn.close()
+                _run_forked_kernel(request)          # never returns
+            conn.sendall(json.dumps({"pid": pid}).encode() + b"\n")
+    server.close()
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+def _run_forked_kernel(request: dict) -> None:
+    import signal
+    code = 1
+    try:
+        signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # the kernel waits for its own subprocesses
+        os.setsid()                                     # its own process group, as launch_kernel gives
+        os.chdir(request["cwd"])
+        os.environ.clear()
+        os.environ.update(request["env"])
+        # ipykernel stops when its parent changes; its parent is the factory (which stops with its
+        # server). Given as an argument: the trait's default read JPY_PARENT_PID at import, in the
+        # factory, before any kernel existed.
+        parent = str(os.getppid())
+        os.environ["JPY_PARENT_PID"] = parent
+        devnull = os.open(os.devnull, os.O_RDONLY)
+        os.dup2(devnull, 0)
+        os.close(devnull)
+        argv = list(request["argv"][1:]) + [f"--IPKernelApp.parent_handle={parent}"]
+        sys.argv = [request["argv"][0], *argv]
+        from ipykernel import kernelapp
+        kernelapp.launch_new_instance(argv=argv)
+        code = 0
+    except SystemExit as e:
+        code = e.code if isinstance(e.code, int) else 0
+    except BaseException:
+        import traceback
+        traceback.print_exc()
+    finally:
+        os._exit(code)
+
+
+class ForkedKernelProcess:
+    """What jupyter_client expects of a kernel's ``Popen``, for a kernel forked by the factory.
+
+    The kernel is the factory's child, not the server's: liveness is a signal 0, and the factory
+    lets the system reap it, so a gone kernel is one whose pid no longer exists.
+    """
+
+    stdin = stdout = stderr = None
+
+    def __init__(self, pid: int):
+        self.pid = pid
+        self.returncode = None
+
+    def poll(self):
+        if self.returncode is None:
+            try:
+                os.kill(self.pid, 0)
+            except ProcessLookupError:
+                self.returncode = -9
+            except PermissionError:   # the pid was reused by another user's process: ours is gone
+                self.returncode = -9
+        return self.returncode
+
+    def wait(self, timeout=None):
+        import subprocess
+        import time
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while self.poll() is None:
+            if deadline is not None and time.monotonic() > deadline:
+                raise subprocess.TimeoutExpired(f"kernel {self.pid}", timeout)
+            time.sleep(0.05)
+        return self.returncode
+
+    def send_signal(self, signum):
+        os.kill(self.pid, signum)
+
+    def terminate(self):
+        import signal
+        self.send_signal(signal.SIGTERM)
+
+    def kill(self):
+        import signal
+        self.send_signal(signal.SIGKILL)
+
+
+class KernelFactory:
+    """One warm process per server that forks the served kernels (started on first use).
+
+    A kernel started the usual way imports ipykernel, IPython, zmq, ipywidgets and then the
+    app's modules: about 0.35 + 0.25 CPU-s per page of a class, the same modules every time. The
+    factory imports them once; each kernel is a fork of it, which shares those pages copy on
+    write and starts at once. Only the python3 kernel that :func:`lean_argv` produced is forked
+    (same interpreter, no other arguments than its connection file); anything else, and any
+    failure of the factory, starts as before.
+    """
+
+    _instance = None
+    _lock = threading.Lock()
+
+    def __init__(self):
+        import subprocess
+        folder = tempfile.mkdtemp(prefix="archistat-kernels-")
+        self.path = os.path.join(folder, "factory.sock")
+        env = dict(os.environ)
+        self.proc = subprocess.Popen([sys.executable, "-c", FACTORY, self.path, str(os.getpid())], env=env,
+                                     stdin=subprocess.DEVNULL, start_new_session=True)
+
+    @classmethod
+    def instance(cls) -> "KernelFactory":
+        with cls._lock:
+            if cls._instance is None or cls._instance.proc.poll() is not None:
+                cls._instance = cls()
+            return cls._instance
+
+    def fork(self, argv: list[str], env: dict, cwd: str, timeout_s: float = 60.0) -> int:
+        """The pid of a new kernel running ``argv`` (waits for the factory's imports the first time)."""
+        import json
+        import socket as socket_module
+        import time
+        deadline = time.monotonic() + timeout_s
+        while not os.path.exists(self.path):
+            if self.proc.poll() is not None or time.monotonic() > deadline:
+                raise OSError("the kernel factory did not start")
+            time.sleep(0.05)
+        with socket_module.socket(socket_module.AF_UNIX, socket_module.SOCK_STREAM) as s:
+            s.settimeout(timeout_s)
+            s.connect(self.path)
+            s.sendall(json.dumps({"argv": list(argv), "env": dict(env), "cwd": str(cwd)}).encode() + b"\n")
+            data = b""
+            while not data.endswith(b"\n"):
+                chunk = s.recv(4096)
+                if not chunk:
+                    raise OSError("the kernel factory closed the connection")
+                data += chunk
+        return int(json.loads(data)["pid"])
+
+
+def _forkable(cmd) -> bool:
+    return len(cmd) == 5 and cmd[0] == sys.executable and cmd[1:3] == ["-c", LEAN_KERNEL] and cmd[3] == "-f"
+
+
+try:
+    from jupyter_client.provisioning import LocalProvisioner as _LocalProvisioner
+except ImportError:                      # pragma: no cover - jupyter_client is a dependency of voila
+    _LocalProvisioner = object
+
+
+class ForkingProvisioner(_LocalProvisioner):
+    """jupyter_client's local provisioner, with served python3 kernels forked by the factory."""
+
+    async def launch_kernel(self, cmd, **kwargs):
+        if not _forkable(cmd):
+            return await super().launch_kernel(cmd, **kwargs)
+        import asyncio
+        env = kwargs.get("env") or dict(os.environ)
+        cwd = kwargs.get("cwd") or os.getcwd()
+        try:
+            pid = await asyncio.get_running_loop().run_in_executor(
+                None, lambda: KernelFactory.instance().fork(cmd, env, cwd))
+        except OSError as e:
+            self.log.warning("kernel factory unavailable (%s): starting the kernel as usual", e)
+            return await super().launch_kernel(cmd, **kwargs)
+        self.process = ForkedKernelProcess(pid)
+        self.pid = pid
+        self.pgid = pid                  # the kernel called setsid: its group is its pid
+        self.cwd = cwd
+        return self.connection_info

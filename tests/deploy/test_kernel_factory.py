@@ -1,0 +1,124 @@
+"""lib/serving.KernelFactory: served kernels forked from a warm process (``fork_kernels``).
+
+A forked kernel is a real kernel: it runs the app (four tools, no debugger), answers an
+interrupt, and is gone after a shutdown; its parent is the factory, which has the app's modules
+loaded already; kernels other than the lean python3 one start as before; and the factory and its
+kernels stop when the server that started them stops.
+"""
+import os
+import pathlib
+import subprocess
+import sys
+import textwrap
+import time
+
+import psutil
+import pytest
+from jupyter_client.manager import KernelManager
+
+from lib import serving
+from lib.serving import LEAN_KERNEL, ServedKernelSpecManager
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture
+def forked():
+    km = KernelManager(kernel_name="python3", kernel_spec_manager=ServedKernelSpecManager(fork_kernels=True))
+    km.start_kernel(cwd=str(ROOT))
+    kc = km.client()
+    kc.start_channels()
+    kc.wait_for_ready(timeout=120)
+    yield km, kc
+    kc.stop_channels()
+    if km.is_alive():
+        km.shutdown_kernel(now=True)
+
+
+def alive(pid: int) -> bool:
+    """A process that exists and is not a zombie (a container's pid 1 may not reap at once)."""
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
+def run(kc, code, timeout=120):
+    out = []
+    reply = kc.execute_interactive(code, timeout=timeout, output_hook=lambda m: out.append(m["content"].get("text", ""))
+                                   if m["msg_type"] == "stream" else None)
+    return reply["content"], "".join(out)
+
+
+def test_the_spec_names_the_fork_provisioner_only_when_asked():
+    assert "kernel_provisioner" not in (ServedKernelSpecManager().get_kernel_spec("python3").metadata or {})
+    spec = ServedKernelSpecManager(fork_kernels=True).get_kernel_spec("python3")
+    assert spec.metadata["kernel_provisioner"] == {"provisioner_name": "archistat-fork"}
+    assert spec.argv[1:3] == ["-c", LEAN_KERNEL]
+
+
+def test_a_forked_kernel_runs_the_app_without_the_debugger_and_is_the_factorys_child(forked):
+    km, kc = forked
+    assert isinstance(km.provisioner, serving.ForkingProvisioner)
+    assert isinstance(km.provisioner.process, serving.ForkedKernelProcess)
+    kernel = psutil.Process(km.provisioner.pid)
+    factory = serving.KernelFactory.instance().proc
+    assert kernel.ppid() == factory.pid
+    _, out = run(kc, "import sys\nprint('lib.widgets.app' in sys.modules)\n"
+                     "from lib.widgets.app import App\napp = App()\n"
+                     "print(len(app.tools), sys.modules.get('debugpy') is not None, os.getcwd())"
+                     .replace("import sys", "import os, sys"))
+    preloaded, answer = out.strip().split("\n")
+    assert preloaded == "True"                              # imported once, in the factory
+    assert answer == f"4 False {ROOT}"
+    pid = km.provisioner.pid
+    km.shutdown_kernel(now=False)
+    deadline = time.monotonic() + 20
+    while alive(pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not alive(pid)
+
+
+def test_a_forked_kernel_answers_an_interrupt(forked):
+    km, kc = forked
+    msg_id = kc.execute("import time\ntime.sleep(60)")
+    time.sleep(1.0)
+    t0 = time.monotonic()
+    km.interrupt_kernel()
+    reply = kc.get_shell_msg(timeout=30)
+    while reply["parent_header"].get("msg_id") != msg_id:
+        reply = kc.get_shell_msg(timeout=30)
+    assert reply["content"]["status"] == "error" and reply["content"]["ename"] == "KeyboardInterrupt"
+    assert time.monotonic() - t0 < 20
+
+
+def test_only_the_lean_python3_kernel_is_forked():
+    lean = [sys.executable, "-c", LEAN_KERNEL, "-f", "/tmp/k.json"]
+    assert serving._forkable(lean)
+    assert not serving._forkable([sys.executable, "-m", "ipykernel_launcher", "-f", "/tmp/k.json"])
+    assert not serving._forkable(["/other/python", "-c", LEAN_KERNEL, "-f", "/tmp/k.json"])
+    assert not serving._forkable(lean + ["--debug"])
+
+
+def test_the_factory_and_its_kernels_stop_with_their_server(tmp_path):
+    """A stand-in server: starts the factory, forks a kernel, prints both pids, and exits."""
+    script = tmp_path / "server.py"
+    script.write_text(textwrap.dedent(f"""
+        import sys, time
+        sys.path.insert(0, {str(ROOT)!r})
+        from jupyter_client.connect import write_connection_file
+        from lib.serving import KernelFactory, LEAN_KERNEL
+        cf, _ = write_connection_file({str(tmp_path / 'k.json')!r}, ip="127.0.0.1")
+        f = KernelFactory.instance()
+        pid = f.fork([sys.executable, "-c", LEAN_KERNEL, "-f", cf], dict(__import__("os").environ), {str(ROOT)!r})
+        time.sleep(2.0)
+        print(f.proc.pid, pid, flush=True)
+    """))
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=180,
+                         env=dict(os.environ, ARCHISTAT_KERNEL_PRELOAD=""))
+    assert out.returncode == 0, out.stderr[-2000:]
+    factory_pid, kernel_pid = map(int, out.stdout.split())
+    deadline = time.monotonic() + 20
+    while (alive(factory_pid) or alive(kernel_pid)) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not alive(factory_pid) and not alive(kernel_pid)
