@@ -14,7 +14,15 @@ kernel.
 
 Messages belong to the tab they came from and are shown only while it is active; a tab's
 next message replaces its last one. The line sits right under the header, in view at
-1280 × 800 without scrolling.
+1280 × 800 without scrolling, and has one height: a long message shows its first line and
+opens over the page while pointed at or focused, so no message moves the canvas under the
+pointer. Beside it, the browser's Restore offer (``lib.widgets.storage``) covers no control.
+
+The Examples menu shows what the active tab shows (an example, "… (edited)" once an edit makes
+it differ, or nothing for a file) and lists the exercises (``lib.widgets.exercise_panel``):
+opening one shows the exercise panel, which checks every change of that tab's document. A
+document that replaces another (Open, Examples, New, Send, Restore) says "Ctrl+Z brings back
+your plan" when the tab's Undo holds the one replaced.
 """
 from __future__ import annotations
 

@@ -1,9 +1,12 @@
 """The contract between the app shell and each tool's tab, the callback guard and the background runner.
 
 A tab is a ``Page``. The shell calls ``set_document``, ``document``, ``new_document``,
-``examples``, ``svg``, ``png``, ``project_parts``, ``set_project_parts`` and ``exports`` on it;
-the page calls ``status``, ``error``, ``changed``, ``guarded`` and ``run_in_background`` on
-itself. Messages belong to the page that sent them: the shell shows a page's message only while
+``examples``, ``svg``, ``png``, ``project_parts``, ``set_project_parts`` and ``exports`` on it,
+and for messages and exercises ``can_undo`` (may "Ctrl+Z brings back your plan" be said after
+a document replaced another), ``document_noun``, ``teach_document`` (the document an exercise
+checks) and ``refuse_edit`` (put back the document before an edit of a locked part); their
+defaults work for every tab. The page calls ``status``, ``error``, ``changed``, ``guarded`` and
+``run_in_background`` on itself. Messages belong to the page that sent them: the shell shows a page's message only while
 its tab is active, and a page's next message replaces its last one (so a success clears an old
 error).
 
