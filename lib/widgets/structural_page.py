@@ -121,6 +121,7 @@ class StructurePage(PlanPage):
 
     # ---- the side panels, built when first shown -------------------------------------------
     _BUILT_ON_USE = {
+        **dict.fromkeys(("load_html",), "_build_load"),
         **dict.fromkeys(("rules_list",), "_build_rules"),
         **dict.fromkeys(("preset", "mat_fields", "per_floor"), "_build_materials"),
         **dict.fromkeys(("global_mode", "time_limit", "optimize_button", "stage", "accept_button",

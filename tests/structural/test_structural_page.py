@@ -520,6 +520,8 @@ def test_clicking_a_wall_column_explains_beta_in_words():
     click(editor.view, 4.0, 0.0)
     exp = V.explanation(editor.state.result, editor.state.view)
     assert exp["kind"] == "wall_column" and [p["kind"] for p in exp["parts"]] == ["beam"]
+    assert editor.selected == "B1" and editor.state.view.panel == "element"     # the stored beam was aimed at
+    editor.update_view(panel="load")
     text = page.load_html.value
     assert "eq. (7–8)" in text and "β = (1 + 0.3 a_l/h_c)(1.5 − 1.1 A_b/A_cf)" in text
     assert "enhancement factor" in text
