@@ -243,3 +243,22 @@ def test_an_opening_on_the_envelope_stays_the_envelope_s_and_off_any_wall_is_ref
     assert new.find(ident)[2].host == "boundary"
     with pytest.raises(ValueError, match="place a door on a wall"):
         V.add_opening_at(b, 0, "door", 7.0, 4.0, 0.2, 0.05)              # the middle of nowhere
+
+
+def test_the_load_explained_adds_up_at_every_stage_of_a_stabilization():
+    """Every column and beam drawn, at every stage of Fig. 2, on both floors: the parts shown add
+    up to the load the analysis gives, every load from above is named, written parts add up to
+    the written load."""
+    from lib.solvers.structural import optimize_building
+    b = example("02_house_two_storey")
+    result = V.PlanResult(check=check_building(b), optimized=optimize_building(b, time_limit_s=60))
+    for stage in V.STAGES:
+        for k in range(len(b.levels)):
+            grid, a = V.shown_grid(result, V.PlanView(level=k, stage=stage))
+            for ident, load in [*((c.id, w) for c, w in zip(grid.columns, a.column_load_kN)),
+                                *((bm.id, w) for bm, w in zip(grid.beams, a.beam_load_kN))]:
+                exp = V.explanation(result, V.PlanView(level=k, stage=stage, explained=ident))
+                assert sum(p["kN"] for p in exp["parts"]) == pytest.approx(load, abs=1e-6)
+                assert not any(p["from"].endswith("(walls above)") for p in exp["parts"])
+                written = sum(round(float(p["kN_shown"]) * 10) for p in exp["parts"])
+                assert not exp["parts"] or written == round(float(exp["load_shown"]) * 10)
