@@ -92,7 +92,9 @@ class StructurePage(PlanPage):
                                names="value")
         self.legend = W.HTML("")
         self.summary = W.HTML("")
-        self.info = W.HTML("")
+        # the hover readout has a fixed height (four lines; the full text on hover), so the panels
+        # below it do not move while the pointer travels over the plan
+        self.info = W.HTML("", layout=W.Layout(height="68px", overflow="hidden"))
 
         # the side panels: one shown at a time, chosen by buttons (the view's ``panel``); all but the
         # element's are built when first shown (or read), each drawn from the state at once
@@ -277,7 +279,7 @@ class StructurePage(PlanPage):
         self.legend.value = _swatches(V.legend(v, r))
         self.summary.value = self._summary_html(s)
         text = V.describe_target(r, v) if v.target is not None else V.describe_wall(s.building, r, v)
-        self.info.value = (_small(html.escape(text)) if text else
+        self.info.value = (f"<div title='{html.escape(text, quote=True)}'>{_small(html.escape(text))}</div>" if text else
                            _small("Hover a column, beam or wall for its load ω and capacity Ω; click one for "
                                   "where its load comes from.", "#666"))
         # the panel picker counts the rules broken; the panel shown is built if it was not

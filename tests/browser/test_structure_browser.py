@@ -264,3 +264,19 @@ def test_the_stage_table_agrees_with_the_header(structure):
         .map(tr => [...tr.querySelectorAll('td')].map(td => td.textContent.trim()))
         .filter(cells => cells.length && cells[0] === '0').map(cells => cells[cells.length - 1])""")
     assert verdict == [f"{unstable} unstable"]           # it said "stable" beside the red walls
+
+
+def test_the_panels_do_not_move_while_the_pointer_reads_the_plan(structure):
+    """The hover readout (one line for an empty spot, three for a wall column's β) has a fixed
+    height: the panel buttons stay where they are under the pointer's travel."""
+    app = structure
+    page = app.page
+    open_example(app, "weak walls", "15_weak_walls")
+    weak = Building.from_json(WEAK.read_text())
+    element = page.get_by_role("button", name="Element", exact=True)
+    tops = set()
+    for x_m, y_m in ((7.0, 7.0), (5.0, 5.0), (0.0, 2.5), (2.5, 2.5), (10.0, 12.5), (7.5, 7.5)):
+        page.mouse.move(*to_page(app, x_m, y_m, weak))
+        time.sleep(0.6)
+        tops.add(round(element.bounding_box()["y"]))
+    assert len(tops) == 1, tops
