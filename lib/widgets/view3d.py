@@ -1,0 +1,351 @@
+"""A 3D view drawn by WebGL in the browser (k3d 3.2.0): the Masonry blocks or the whole building.
+
+The browser orbits (left drag), pans (right drag) and zooms (wheel) on its own: no mouse move
+reaches the kernel. The kernel sends geometry when the document changes
+(:meth:`View3D.show_assembly`, :meth:`View3D.show_building`) and per-vertex colours alone when
+only the colouring or the selection changes (:meth:`View3D.set_colours`, :meth:`View3D.select`),
+which k3d sends as the one ``colors`` array of the mesh.
+
+What k3d 3.2.0 does by default and this view turns off, in the browser, through k3d's
+``additional_js_code`` (evaluated once in the plot's own scope):
+
+- the camera is synced to the kernel every 200 ms while it moves (ten messages for a
+  two-second orbit): here it is sent once, when the button is released or 0.4 s after the last
+  wheel step, so the kernel still knows the camera (the PNG export, a restored view);
+- in ``callback`` mode (needed for click callbacks) every mouse move over the mesh sends a
+  hover message: here only clicks are sent.
+
+k3d ships its front end as an anywidget module (``anywidget`` is already the app's) that the
+browser fetches from the kernel over the widget's own comm: no lab extension to install, and
+nothing is loaded from outside the server (the browser test checks that no request leaves
+127.0.0.1).
+
+Picking: a click on the mesh reports the triangle under the pointer; the view maps it to its
+:class:`lib.views.scene3d.Part` and calls the ``on_pick`` callbacks with it (None never: a click
+on empty space reports nothing, as k3d's ray finds no object).
+"""
+from __future__ import annotations
+
+import base64
+import logging
+from typing import Callable, Optional
+
+import ipywidgets as W
+import numpy as np
+
+from lib.views import scene3d as s3
+
+log = logging.getLogger(__name__)
+
+# Evaluated by k3d once, inside its plot view (where ``view`` and ``K3DInstance`` are in scope;
+# the names are k3d 3.2.0's own, pinned in requirements.txt; the browser test fails if they move).
+_BROWSER_JS = r"""
+K3DInstance.off(K3DInstance.events.CAMERA_CHANGE, view.cameraChangeId);
+K3DInstance.off(K3DInstance.events.OBJECT_HOVERED, view.objectHoverCallback);
+(function () {
+  const el = K3DInstance.getWorld().renderer.domElement;
+  let camera = null, timer = null;
+  const send = () => {
+    if (camera === null) return;
+    const m = view.model;
+    m._k3dOwnChange = (m._k3dOwnChange || 0) + 1;
+    try { m.set('camera', camera); m.save_changes(); } finally { m._k3dOwnChange -= 1; }
+    camera = null;
+  };
+  K3DInstance.on(K3DInstance.events.CAMERA_CHANGE, (c) => { camera = c; });
+  el.addEventListener('pointerup', () => { clearTimeout(timer); timer = setTimeout(send, 50); });
+  el.addEventListener('wheel', () => { clearTimeout(timer); timer = setTimeout(send, 400); }, {passive: true});
+  el.classList.add('archistat-view3d-canvas');
+  window.__archistatView3D = (window.__archistatView3D || 0) + 1;
+})();
+"""
+
+BACKGROUND = 0xFBFCFE
+
+
+class View3D:
+    """The 3D view: one k3d plot in a box of ``width_px`` × ``height_px``.
+
+    Parameters
+    ----------
+    width_px, height_px : int
+        Size of the WebGL canvas (px). Fewer pixels draw faster: SwiftShader (software WebGL)
+        fills every one of them on the CPU.
+    antialias : int
+        k3d's multisampling (0 is off: the cheapest frame, what the ≥ 30 frames a second of the
+        576-block torus is measured with).
+
+    Attributes
+    ----------
+    widget : ipywidgets.Box
+        What a page puts in its layout.
+    plot : k3d.plot.Plot
+    mesh : s3.Mesh or None
+        The main mesh shown (blocks, or walls, columns and beams).
+    """
+
+    def __init__(self, width_px: int = 720, height_px: int = 480, antialias: int = 0):
+        import k3d   # the widget library is imported where it is used: the pure layers never need it
+
+        self._k3d = k3d
+        self.width_px, self.height_px = int(width_px), int(height_px)
+        self.plot = k3d.plot(height=self.height_px, antialias=antialias, logarithmic_depth_buffer=False,
+                             grid_visible=False, menu_visibility=False, fps_meter=False, axes_helper=0,
+                             camera_mode="orbit", mode="callback", background_color=BACKGROUND,
+                             camera_auto_fit=True, lighting=1.2, additional_js_code=_BROWSER_JS)
+        self.plot.layout = W.Layout(width=f"{self.width_px}px")
+        self.widget = W.Box([self.plot], layout=W.Layout(width=f"{self.width_px}px", height=f"{self.height_px}px",
+                                                        min_width=f"{self.width_px}px", border="1px solid #ccd",
+                                                        overflow="hidden"))
+        self.widget.add_class("archistat-view3d")
+        self.mesh: Optional[s3.Mesh] = None
+        self._mesh_obj = None
+        self._extra: dict = {}          # name -> k3d object of overlays and slabs
+        self._geometry_key = None       # what the geometry shown was made from
+        self._base_colours = None       # part colours before the selection's tint
+        self._selected: Optional[str] = None
+        self._pick_callbacks: list = []
+        self._png_waiting: list = []
+        self._subject = None
+        self.sent_geometry = 0          # how often vertices went to the browser (the tests read it)
+        self.sent_colours = 0
+        self.plot.observe(self._on_screenshot, "screenshot")
+
+    # -- what is shown --------------------------------------------------------------------------
+    def show_mesh(self, mesh: s3.Mesh, key=None) -> None:
+        """Show ``mesh`` as the main object. With the same ``key`` as the mesh shown, only the
+        colours are sent (the geometry in the browser is the same)."""
+        same = key is not None and key == self._geometry_key and self._mesh_obj is not None \
+            and self.mesh is not None and len(self.mesh.vertices) == len(mesh.vertices)
+        self.mesh = mesh
+        if same:
+            self._send_colours(mesh.colours)
+            return
+        self._geometry_key = key
+        if self._mesh_obj is None:
+            self._mesh_obj = self._k3d.mesh(mesh.vertices, mesh.indices, colors=mesh.colours, flat_shading=True,
+                                            name="model")
+            self._mesh_obj.click_callback = self._on_click
+            self.plot += self._mesh_obj
+        else:
+            with self._mesh_obj.hold_sync():
+                self._mesh_obj.vertices = mesh.vertices
+                self._mesh_obj.indices = mesh.indices
+                self._mesh_obj.colors = mesh.colours
+        self.sent_geometry += 1
+        self._base_colours = None
+
+    def show_assembly(self, assembly, colours=None, overlays: Optional[s3.Overlays] = None,
+                      selection: Optional[str] = None) -> None:
+        """The blocks of an assembly in one mesh, with its overlays.
+
+        Parameters
+        ----------
+        assembly : lib.model.Assembly
+        colours : sequence of int, optional
+            ``0xRRGGBB`` per block (default ``scene3d.block_colours``).
+        overlays : scene3d.Overlays, optional
+            Interfaces, arrows and lines (``scene3d.assembly_overlays``); None removes them.
+        selection : str, optional
+            A block id to highlight (tinted blue, as :meth:`select`).
+        """
+        cols = s3.block_colours(assembly) if colours is None else np.asarray(colours, np.uint32)
+        key = ("assembly", id(assembly))
+        if key == self._geometry_key and self.mesh is not None:
+            mesh = self.mesh.with_colours(cols)
+        else:
+            mesh = s3.assembly_mesh(assembly, cols)
+        self._subject = assembly
+        self._selected = None
+        self.show_mesh(mesh, key)
+        self._base_colours = np.array(cols, np.uint32)
+        self.set_overlays(overlays or s3.Overlays())
+        self._show_slabs(None)
+        if selection is not None:
+            self.select(selection)
+
+    def show_building(self, building, result=None, colouring: str = "kinds", stage: str = "laid out",
+                      selection: Optional[str] = None) -> None:
+        """The whole building: storeys stacked, walls with their openings, slabs, columns, beams.
+
+        Parameters
+        ----------
+        building : lib.model.Building
+        result : lib.views.plan.PlanResult, optional
+            Its structural grids and analyses (the check, or a stabilization waiting for Accept).
+        colouring : str
+            ``"kinds"``, ``"utilisation"`` or ``"fe"``, as the plan.
+        selection : str, optional
+            A document element id (a real column, a beam, a wall's host) to highlight.
+        """
+        scene = s3.building_scene(building, result, colouring, stage)
+        key = ("building", id(building), id(result), stage)
+        self._subject = building
+        self._selected = None
+        self.show_mesh(scene.solid, key)
+        self._base_colours = s3.part_colours(scene.solid)
+        self.set_overlays(s3.Overlays())
+        self._show_slabs(scene.slabs)
+        if selection is not None:
+            self.select(selection)
+
+    def _show_slabs(self, slabs: Optional[s3.Mesh]) -> None:
+        obj = self._extra.get("slabs")
+        if slabs is None or slabs.n_triangles == 0:
+            if obj is not None:
+                obj.visible = False
+            return
+        if obj is None:
+            obj = self._k3d.mesh(slabs.vertices, slabs.indices, colors=slabs.colours, opacity=0.45,
+                                 flat_shading=True, side="double", name="slabs")
+            self._extra["slabs"] = obj
+            self.plot += obj
+        else:
+            with obj.hold_sync():
+                obj.vertices, obj.indices, obj.colors, obj.visible = slabs.vertices, slabs.indices, slabs.colours, True
+
+    def set_overlays(self, overlays: s3.Overlays) -> None:
+        """Interfaces, arrows and lines over the model (those not given are hidden)."""
+        shown = set()
+        if overlays.interfaces is not None and overlays.interfaces.n_triangles:
+            m = overlays.interfaces
+            self._put("interfaces", lambda: self._k3d.mesh(m.vertices, m.indices, colors=m.colours, opacity=0.5,
+                                                           flat_shading=True, name="interfaces"),
+                      vertices=m.vertices, indices=m.indices, colors=m.colours)
+            shown.add("interfaces")
+        radius = self._radius()
+        for a in overlays.arrows:
+            n = len(a.origins)
+            cols = np.full(2 * n, a.colour, np.uint32)
+            self._put(f"arrows:{a.name}", lambda: self._k3d.vectors(a.origins, a.vectors, colors=cols,
+                                                                   head_size=1.5, line_width=0.004 * radius,
+                                                                   name=a.name),
+                      origins=a.origins, vectors=a.vectors, colors=cols)
+            shown.add(f"arrows:{a.name}")
+        for ln in overlays.lines:
+            idx = np.arange(len(ln.points), dtype=np.uint32).reshape(-1, 2)
+            self._put(f"lines:{ln.name}", lambda: self._k3d.lines(ln.points, idx, indices_type="segment",
+                                                                 color=ln.colour, shader="simple", name=ln.name),
+                      vertices=ln.points, indices=idx, color=ln.colour)
+            shown.add(f"lines:{ln.name}")
+        for name, obj in self._extra.items():
+            if name not in shown and name != "slabs" and name != "lines:selection":
+                obj.visible = False
+
+    def _put(self, name, make, **arrays) -> None:
+        obj = self._extra.get(name)
+        if obj is None:
+            obj = make()
+            self._extra[name] = obj
+            self.plot += obj
+            return
+        with obj.hold_sync():
+            for k, v in arrays.items():
+                setattr(obj, k, v)
+            obj.visible = True
+
+    def _radius(self) -> float:
+        if self.mesh is None or not len(self.mesh.vertices):
+            return 1.0
+        lo, hi = self.mesh.bounds()
+        return float(np.linalg.norm(np.subtract(hi, lo)) / 2) or 1.0
+
+    # -- colours and selection --------------------------------------------------------------------
+    def set_colours(self, part_colours) -> None:
+        """New colours, one ``0xRRGGBB`` per part (per block for an assembly), geometry unchanged:
+        only the mesh's per-vertex colour array is sent."""
+        if self.mesh is None:
+            return
+        self._base_colours = np.asarray(part_colours, np.uint32)
+        self.mesh = self.mesh.with_colours(self._tinted(self._base_colours))
+        self._send_colours(self.mesh.colours)
+
+    def _send_colours(self, colours) -> None:
+        self._mesh_obj.colors = colours
+        self.sent_colours += 1
+
+    def _tinted(self, base):
+        out = np.array(base, np.uint32)
+        if self._selected is not None and self.mesh is not None:
+            tint = s3.rgb_int(s3.SELECTION_COLOUR)
+            for k, p in enumerate(self.mesh.parts):
+                if p.id == self._selected:
+                    out[k] = s3.mix_int(int(out[k]), tint, 0.55)
+        return out
+
+    def select(self, ident: Optional[str]) -> None:
+        """Highlight the parts whose id is ``ident`` (a block, a column, a beam, a wall's host):
+        tinted toward the selection blue, with their edges drawn; None clears it."""
+        if self.mesh is None:
+            return
+        if self._base_colours is None:
+            self._base_colours = s3.part_colours(self.mesh)
+        self._selected = ident
+        self.mesh = self.mesh.with_colours(self._tinted(self._base_colours))
+        self._send_colours(self.mesh.colours)
+        pts = s3.part_edges(self.mesh, ident) if ident is not None else np.zeros((0, 3), np.float32)
+        if len(pts):
+            idx = np.arange(len(pts), dtype=np.uint32).reshape(-1, 2)
+            self._put("lines:selection", lambda: self._k3d.lines(pts, idx, indices_type="segment",
+                                                                color=s3.rgb_int(s3.SELECTION_COLOUR),
+                                                                shader="simple", name="selection"),
+                      vertices=pts, indices=idx)
+        elif "lines:selection" in self._extra:
+            self._extra["lines:selection"].visible = False
+
+    @property
+    def selected(self) -> Optional[str]:
+        return self._selected
+
+    # -- picking ------------------------------------------------------------------------------------
+    def on_pick(self, callback: Callable[[s3.Part], None]) -> None:
+        """Call ``callback(part)`` when a part is clicked in the browser."""
+        self._pick_callbacks.append(callback)
+
+    def _on_click(self, content) -> None:
+        k = content.get("face_index")
+        part = self.mesh.part_of_triangle(int(k)) if self.mesh is not None and k is not None else None
+        if part is None:
+            return
+        for cb in list(self._pick_callbacks):
+            try:
+                cb(part)
+            except Exception:       # a page's handler failing must not stop the others
+                log.exception("pick callback failed")
+
+    def pick_triangle(self, k: int) -> None:
+        """What a click on triangle ``k`` does (the browser's message, for tests without one)."""
+        self._on_click({"face_index": k})
+
+    # -- camera and PNG -----------------------------------------------------------------------------
+    @property
+    def camera(self):
+        """The browser's camera as last sent (after an orbit's release): position, target, up (m)."""
+        return list(self.plot.camera)
+
+    def reset_camera(self) -> None:
+        """Fit the camera to the model (k3d's own fit, drawn in the browser)."""
+        self.plot.camera_reset()
+
+    def request_png(self, callback: Callable[[bytes], None]) -> None:
+        """Ask the browser for a PNG of the canvas as it is drawn; ``callback(png_bytes)`` runs when
+        it arrives (the kernel cannot wait for it: the answer comes through the same loop)."""
+        self._png_waiting.append(callback)
+        self.plot.fetch_screenshot(only_canvas=True)
+
+    def _on_screenshot(self, change) -> None:
+        data = change["new"]
+        if not data:
+            return
+        png = base64.b64decode(data)
+        waiting, self._png_waiting = self._png_waiting, []
+        for cb in waiting:
+            try:
+                cb(png)
+            except Exception:
+                log.exception("PNG callback failed")
+
+    @property
+    def last_png(self) -> Optional[bytes]:
+        """The last PNG the browser sent (None before the first :meth:`request_png`)."""
+        return base64.b64decode(self.plot.screenshot) if self.plot.screenshot else None
