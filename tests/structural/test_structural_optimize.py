@@ -231,7 +231,9 @@ def test_global_mode_takes_more_columns_upstairs_for_fewer_below():
     Two open 16 x 16 m floors, C_col = 2000 kN. Floor by floor, the top floor's one centre
     column (about 64 m² × 25 kN/m² = 1600 kN) stands on the ground floor's column, which then
     has only about 400 kN left for its own slab and needs more columns beside it. Globally
-    the top floor takes lighter columns and the ground floor needs none.
+    the top floor takes lighter columns and the ground floor needs none. (Floor by floor the
+    ground floor's bay grids now also reach 3 columns in all, where its rounds took 5 beside
+    the top's one: the global answer is as good, with its columns upstairs.)
     """
     from lib.model import Materials
     b = Building(levels=tuple(Level(f"L{i}", 3.0, (0, 0, 16, 16)) for i in range(2)),
@@ -243,10 +245,11 @@ def test_global_mode_takes_more_columns_upstairs_for_fewer_below():
     assert top.added["real_columns"] == 1
     centre = next(k for k, c in enumerate(top.grid.columns) if not c.is_wall)
     assert top.analysis.column_load_kN[centre] > 1500.0       # leaves under 500 kN below
-    assert glob.totals["real_columns"] < per.totals["real_columns"]
+    assert glob.totals["real_columns"] <= per.totals["real_columns"] <= 3
     assert glob.per_floor_totals == per.totals
     ground = next(lv for lv in glob.levels if lv.index == 0)
     assert ground.added["real_columns"] == 0
+    assert next(lv for lv in glob.levels if lv.index == 1).added["real_columns"] > top.added["real_columns"]
 
 
 @pytest.mark.parametrize("name", ONE_FLOOR + ("14_building_D",))

@@ -37,6 +37,8 @@ class LevelResult:
     message: str = ""
     reasons: tuple[str, ...] = ()      # plain sentences, one per kind of infeasible element
     stopped: str = ""                  # why the stabilization of an unstable level stopped
+    # what the stabilization tried: {"rounds", "bay_grids", "max_added_columns", "chosen"}
+    tried: Optional[dict] = None
 
     @property
     def feasible(self) -> bool:
@@ -79,6 +81,8 @@ class LevelResult:
             out["status"] = self.status
             if self.message:
                 out["message"] = self.message
+        if self.tried is not None:
+            out["tried"] = dict(self.tried)
         return out
 
 

@@ -76,7 +76,7 @@ from .grid import (BEAM_REAL, BEAM_WALL, Grid, GridSpec, Net, Pin, Segment, base
 from .loads import LevelAnalysis, analyze_grid, carried_loads
 from .metrics import added_elements, added_members
 from .rules import consistency_check
-from .stabilize import describe_limits, limits, stabilize_grid
+from .stabilize import added_cost, describe_limits, limits, search_bay_grids, stabilize_grid
 
 _EPS = 1e-6
 EXPONENT = 0.9
@@ -628,12 +628,66 @@ def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = m
     initial = build_grid(spec)
     report(0.05, "stabilizing")
     stab = stabilize_grid(spec, initial, materials, C_col_kN, cancel=cancel, deadline=deadline)
-    report(0.3, "merging columns")
-    stages = [("initial", initial), ("stabilized", stab.grid)]
-    grid, analysis = stab.grid, stab.analysis
-    status, message = ("stable", "") if stab.status == "stable" else ("unstable", stab.message)
-    trail = (stab.grid,)
-    if stab.status == "stable" and merge:
+    tried = None
+    best = None
+    if stab.status == "stable":
+        report(0.3, "merging columns")
+        best = _merged(stab, spec, materials, C_col_kN, deadline, cancel, max_span_m, merge, report) + (stab,)
+    candidates = []
+    if not analyze_grid(initial, materials, C_col_kN).feasible:
+        # the rounds are greedy: before the level is called impossible, and to keep the fewest
+        # added elements, try regular bay grids as well (stabilize.search_bay_grids); once the
+        # rounds have a merged result, only grids with no more real columns than it can win
+        # (merging never adds one), so the search stops there
+        report(0.5, "trying bay grids")
+        budget = stab.max_added_columns
+        bound = budget if best is None else min(budget, added_cost(initial, best[0])[0] + 2)
+        bays = search_bay_grids(spec, initial, materials, C_col_kN, bound, keep=3,
+                                cancel=cancel, deadline=deadline)
+        candidates = list(bays.results)
+        tried = {"rounds": stab.rounds_tried, "bay_grids": bays.tried, "max_added_columns": budget}
+    report(0.7, "merging columns")
+    # fewest added elements before merging first; merging takes off at most a few real
+    # columns of a regular grid, so one with two more than the best merged one is not merged,
+    # and (merging costs seconds on a large floor) two merges of bay grids at most
+    candidates.sort(key=lambda c: added_cost(initial, c.grid))
+    for cand in candidates[:1 if best is not None else 2]:
+        if best is not None and added_cost(initial, cand.grid)[0] > added_cost(initial, best[0])[0] + 2:
+            continue
+        out = _merged(cand, spec, materials, C_col_kN, deadline, cancel, max_span_m, merge, report)
+        if best is None or added_cost(initial, out[0]) < added_cost(initial, best[0]):
+            best = out + (cand,)
+        if time.perf_counter() > deadline or (cancel is not None and cancel.is_set()):
+            break
+    if best is not None:
+        grid, analysis, stages, message, trail, chosen = best
+        status = "stable"
+        stages = [("initial", initial), ("stabilized", chosen.grid)] + stages
+        if tried is not None:
+            tried["chosen"] = chosen.origin
+    else:
+        chosen = stab
+        grid, analysis, trail = stab.grid, stab.analysis, (stab.grid,)
+        status, message = "unstable", stab.message
+        stages = [("initial", initial), ("stabilized", stab.grid)]
+        if tried is not None:
+            message = (f"no stable grid: no grid of up to {tried['max_added_columns']} added columns carries it "
+                       f"(tried {_plural(tried['bay_grids'], 'bay grid')} and {_plural(tried['rounds'], 'round')})"
+                       + stab.message[len("no stable grid"):].split(")", 1)[-1])
+    added = added_elements(initial, grid)
+    reasons = () if analysis.feasible else tuple(describe_limits(limits(grid, analysis, materials), materials,
+                                                                 C_col_kN))
+    result = LevelResult(spec.level_index, grid, analysis, tuple(stages), added, status, message, reasons,
+                         stab.stopped if status != "stable" else "", tried)
+    if want_trail:
+        return result, initial, trail
+    return result, initial
+
+
+def _merged(stab, spec, materials, C_col_kN, deadline, cancel, max_span_m, merge, report):
+    """A stable grid merged (§5) and laid out (eq. 20): (grid, analysis, stages, message, trail)."""
+    grid, analysis, stages, message, trail = stab.grid, stab.analysis, [], "", (stab.grid,)
+    if merge:
         m = merge_columns(stab.grid, spec, materials, C_col_kN, deadline, cancel, max_span_m)
         grid, analysis = m.grid, m.analysis
         trail = m.trail
@@ -645,14 +699,7 @@ def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = m
             grid, analysis, lay = layout_columns(grid, spec, materials, C_col_kN, max_span_m=max_span_m,
                                                  deadline=deadline)
         stages.append(("laid out", grid))
-    added = added_elements(initial, grid)
-    reasons = () if analysis.feasible else tuple(describe_limits(limits(grid, analysis, materials), materials,
-                                                                 C_col_kN))
-    result = LevelResult(spec.level_index, grid, analysis, tuple(stages), added, status, message, reasons,
-                         stab.stopped if stab.status != "stable" else "")
-    if want_trail:
-        return result, initial, trail
-    return result, initial
+    return grid, analysis, stages, message, trail
 
 
 @dataclass(frozen=True)
@@ -945,6 +992,98 @@ def _needs_text(b: Building, needed: dict) -> str:
     return " and ".join(parts)
 
 
+def _ladder(lo: float, hi: float) -> list[float]:
+    """Values of two significant figures above ``lo`` up to ``hi`` (both in one unit), rising.
+
+    Examples
+    --------
+    >>> _ladder(300.0, 350.0)
+    [310.0, 320.0, 330.0, 340.0, 350.0]
+    >>> _ladder(950.0, 1200.0)
+    [960.0, 970.0, 980.0, 990.0, 1000.0, 1100.0, 1200.0]
+    """
+    out = []
+    v = lo
+    while True:
+        step = 10.0 ** (math.floor(math.log10(v)) - 1) if v > 0 else 1.0
+        v = round((math.floor(v / step + 1e-9) + 1) * step, 9)
+        if v > hi * (1 + 1e-12):
+            break
+        out.append(v)
+    if not out or out[-1] < hi:
+        out.append(hi)
+    return out
+
+
+def _least_needed(b: Building, needed: dict, deadline: float, cancel, report) -> tuple[dict, dict, bool]:
+    """The least material values at which the per-floor optimization is stable, by bisection.
+
+    ``needed`` is known to work (it was checked). Each quantity in turn (C_wall, C_concentrate,
+    then C_col level by level), the others held where they are, is bisected over the values of
+    two significant figures between the plan's own value, which fails, and its checked value,
+    with the same search as the optimization itself (:func:`_per_floor`: rounds, bay grids,
+    merging). A quantity the plan needs none of is dropped. At the time limit the values found
+    so far are kept (each is checked). Returns the values, per quantity the sentence part of
+    the next value down that was seen to fail (``"C_wall 460 kN/m²"``), and whether every
+    bisection ran to its end.
+    """
+    complete = True
+    base_cache: dict = {}
+
+    def works(trial_needed) -> bool:
+        trial = with_needed_materials(b, trial_needed)
+        key = (trial.materials.C_wall_kN_m2,)
+        base = base_cache.get(key) or base_cache.setdefault(key, base_interior_walls(trial))
+        chain = _per_floor(trial, base, deadline, cancel, lambda f, m: None, 0.0)
+        return len(chain) == len(b.levels) and all(lv.feasible for lv in chain) and time.perf_counter() <= deadline
+
+    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in needed.items()}
+    below: dict = {}
+    names = [(q, None) for q in ("C_wall_kN_m2", "C_concentrate_kN_m2") if q in out]
+    names += [("C_col_kN", k) for k in sorted(out.get("C_col_kN", {}), reverse=True)]
+    for q, level in names:
+        now = level_c_col(b, level) if q == "C_col_kN" else getattr(b.materials, q)
+        hi = out[q][level] if q == "C_col_kN" else out[q]
+
+        def with_value(v):
+            trial = {k: (dict(x) if isinstance(x, dict) else x) for k, x in out.items()}
+            if q == "C_col_kN":
+                trial[q][level] = v
+            else:
+                trial[q] = v
+            return trial
+        if len(names) > 1:
+            if time.perf_counter() > deadline or (cancel is not None and cancel.is_set()):
+                complete = False
+                break
+            if works(with_value(now)):           # the others alone suffice
+                if q == "C_col_kN":
+                    del out[q][level]
+                    if not out[q]:
+                        del out[q]
+                else:
+                    del out[q]
+                continue
+        ladder = _ladder(now, hi)
+        lo_i, hi_i = -1, len(ladder) - 1          # ladder[hi_i] works; below ladder[0] is ``now``
+        while hi_i - lo_i > 1:
+            if time.perf_counter() > deadline or (cancel is not None and cancel.is_set()):
+                complete = False
+                break
+            mid = (lo_i + hi_i) // 2
+            report(0.97, f"least {_QUANTITY[q][0]} that works: trying {ladder[mid]:g}")
+            if works(with_value(ladder[mid])):
+                hi_i = mid
+            else:
+                lo_i = mid
+        out = with_value(ladder[hi_i])
+        if hi_i - lo_i == 1:
+            name, unit = _QUANTITY[q]
+            v = ladder[lo_i] if lo_i >= 0 else now
+            below[(q, level)] = f"{name} {v:g} {unit}" + (f" on level {level}" if level is not None else "")
+    return out, below, complete
+
+
 def _unchanged(b, rules, tried, mode, status, message, per_floor_totals, t0, deadline, cancel, report,
                time_limit_s) -> OptimizeResult:
     """The result when some level cannot be stabilized: the plan as it was, and why.
@@ -977,6 +1116,12 @@ def _unchanged(b, rules, tried, mode, status, message, per_floor_totals, t0, dea
             if any(it["quantity"] == "span_m" for it in more) or time.perf_counter() > deadline:
                 break
             needed = _needs(trial, more, needed)
+    below, least = {}, True
+    if checked:
+        # half of the time left at most: the answer with a checked value is already there
+        now = time.perf_counter()
+        needed, below, least = _least_needed(b, needed, min(deadline, now + 0.5 * max(deadline - now, 0.0)),
+                                             cancel, report)
     initial = analyze_building(b)
     levels = tuple(replace(lv, stages=(("initial", lv.grid),), added={"real_columns": 0, "wall_columns": 0,
                                                                       "real_beams": 0},
@@ -984,6 +1129,10 @@ def _unchanged(b, rules, tried, mode, status, message, per_floor_totals, t0, dea
     sentences = []
     for lv in failing:
         why = _WHY.get(lv.stopped, "")
+        if lv.tried:
+            why = (f"no grid of up to {lv.tried['max_added_columns']} added columns carries it (tried "
+                   f"{_plural(lv.tried['bay_grids'], 'bay grid')} and {_plural(lv.tried['rounds'], 'round')} "
+                   "of §5's stabilization)")
         sentences.append(f"On level {lv.index}, {'; '.join(lv.reasons)}" + (f", and {why}" if why else "") + ".")
     if not failing:
         sentences.append("The search ended before every level was stable.")
@@ -994,7 +1143,12 @@ def _unchanged(b, rules, tried, mode, status, message, per_floor_totals, t0, dea
     if needed:
         need = _needs_text(b, needed)
         if checked:
-            text += f" With {need}, the stabilization succeeds (checked)."
+            text += f" With {need}, the stabilization succeeds (checked"
+            if below:
+                text += "; with " + " or ".join(below.values()) + " it does not"
+            if not least:
+                text += "; the time limit ended the search for the least value, so less may do"
+            text += ")."
         else:
             text += f" It would take at least {need}" + (
                 "; the time limit did not leave time to check it." if time.perf_counter() > deadline

@@ -35,8 +35,9 @@ import numpy as np
 
 from lib.model import Materials
 
-from .grid import EAST, NORTH, SOUTH, WEST, Blockers, Grid, GridSpec, build_grid, ray
+from .grid import EAST, NORTH, SOUTH, WEST, Blockers, Grid, GridSpec, build_grid, columns_in_openings, ray
 from .loads import LevelAnalysis, LineIndex, analyze_grid, inherited_beam_loads
+from .metrics import added_elements
 
 _EPS = 1e-6
 
@@ -51,6 +52,9 @@ class StabilizeResult:
     message: str
     stopped: str = ""      # why an unstable result stopped: "no progress", "budget", "no slab", …
     # (rounds counts the rounds of the grid returned)
+    rounds_tried: int = 0  # rounds built and analysed, kept or not
+    max_added_columns: int = 0
+    origin: str = "rounds"  # "rounds" (§5's greedy rounds) or "bays n_x × n_y …" (a bay grid)
 
 
 def overload(grid: Grid, analysis: LevelAnalysis, max_span_m: float = 8.0) -> tuple[float, float]:
@@ -288,8 +292,7 @@ def stabilize_grid(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN: O
     extra = list(extra_segments)
     analysis = analyze_grid(grid, materials, C_col_kN)
     if max_added_columns is None:
-        area = sum(s.area_m2 for s in grid.slabs if not s.is_void)
-        max_added_columns = max(4, int(area / 6.0))
+        max_added_columns = default_budget(grid)
     n_real0 = sum(not c.is_wall for c in grid.columns)
     best_over = overload(grid, analysis)
     rounds = idle = 0
@@ -337,7 +340,9 @@ def stabilize_grid(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN: O
                 stopped = "no progress"
                 break
     if analysis.feasible:
-        return StabilizeResult(grid, analysis, tuple(extra), rounds, "stable", "stable")
+        return StabilizeResult(grid, analysis, tuple(extra), rounds, "stable", "stable", rounds_tried=rounds,
+                               max_added_columns=max_added_columns)
+    tried = rounds + (stopped == "budget")          # the round over the budget was built, then refused
     grid, analysis, extra, rounds = best
     extra = list(extra)
     if rounds == 0 and stopped == "budget":
@@ -352,4 +357,172 @@ def stabilize_grid(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN: O
            "time limit": "the time limit was reached", "cancelled": "cancelled"}[stopped]
     msg = (f"no stable grid ({why}); still unstable: "
            f"{', '.join(bad[:8])}{' …' if len(bad) > 8 else ''}")
-    return StabilizeResult(grid, analysis, tuple(extra), rounds, "unstable", msg, stopped)
+    return StabilizeResult(grid, analysis, tuple(extra), rounds, "unstable", msg, stopped, tried, max_added_columns)
+
+
+# ---------------------------------------------------------------------------------------
+# regular bay grids: what an engineer tries before calling a plan impossible
+# ---------------------------------------------------------------------------------------
+def default_budget(grid: Grid) -> int:
+    """Most real columns a level's stabilization may add: one per 6 m² of slab, at least 4."""
+    area = sum(s.area_m2 for s in grid.slabs if not s.is_void)
+    return max(4, int(area / 6.0))
+
+
+def added_cost(initial: Grid, grid: Grid) -> tuple[int, int, int]:
+    """(real columns, real beams, wall columns) ``grid`` adds to ``initial``: fewer is better,
+    in that order (Table 1's RC, RB, WC; the order of the global search)."""
+    a = added_elements(initial, grid)
+    return a["real_columns"], a["real_beams"], a["wall_columns"]
+
+
+def _lines_in(lo: float, hi: float, values, gap: float) -> list[float]:
+    return [v for v in values if lo + gap - _EPS <= v <= hi - gap + _EPS]
+
+
+def bay_grid_segments(spec: GridSpec, grid: Grid, nx: int, ny: int, slabs, local: bool,
+                      min_gap_m: float = 0.8) -> list:
+    """Real beams of a regular grid of ``nx`` × ``ny`` bays, with real columns where they cross.
+
+    ``local``: each slab of ``slabs`` (indices into ``grid.slabs``) is divided into ``nx`` ×
+    ``ny`` equal bays of its own; otherwise the lines divide the level's bounding box into
+    ``nx`` × ``ny`` equal bays and run through the slabs of ``slabs`` they cross. A line closer
+    than ``min_gap_m`` (the architectural distance of §3.2) to a slab's side is left out there.
+    Beams run from each crossing to the first wall, as §5's stabilization beams do; a slab
+    crossed by lines of one direction only gets beams from wall to wall and no column. A beam
+    that would end on a door or window is left out with its column.
+    """
+    return _bay_grid(spec, grid, nx, ny, slabs, local, min_gap_m, Blockers(list(spec.segments)))[0]
+
+
+def _bay_grid(spec: GridSpec, grid: Grid, nx: int, ny: int, slabs, local: bool, min_gap_m: float,
+              blockers, max_crossings: float = math.inf):
+    """(segments, number of crossings off the walls: the real columns the grid adds at least);
+    no segments when the crossings are more than ``max_crossings``."""
+    live = [grid.slabs[k] for k in slabs if not grid.slabs[k].is_void]
+    if not live:
+        return [], 0
+    bx0 = min(r[0] for r in spec.envelope_rects)
+    by0 = min(r[1] for r in spec.envelope_rects)
+    bx1 = max(r[2] for r in spec.envelope_rects)
+    by1 = max(r[3] for r in spec.envelope_rects)
+    gx = [bx0 + (bx1 - bx0) * i / nx for i in range(1, nx)]
+    gy = [by0 + (by1 - by0) * j / ny for j in range(1, ny)]
+    out = []
+    crossings = 0
+    plan = []
+    for sl in live:
+        x0, y0, x1, y1 = sl.rect
+        if local:
+            xs = [x0 + (x1 - x0) * i / nx for i in range(1, nx)] if (x1 - x0) / nx >= min_gap_m - _EPS else []
+            ys = [y0 + (y1 - y0) * j / ny for j in range(1, ny)] if (y1 - y0) / ny >= min_gap_m - _EPS else []
+        else:
+            xs, ys = _lines_in(x0, x1, gx, min_gap_m), _lines_in(y0, y1, gy, min_gap_m)
+        if xs and ys:
+            points = [((x, y), (EAST, NORTH, WEST, SOUTH)) for x in xs for y in ys]
+        else:
+            points = [((x, (y0 + y1) / 2.0), (NORTH, SOUTH)) for x in xs]
+            points += [(((x0 + x1) / 2.0, y), (EAST, WEST)) for y in ys]
+        plan.append(points)
+    if sum(len(dirs) == 4 for points in plan for _, dirs in points) > max_crossings:
+        return [], sum(len(dirs) == 4 for points in plan for _, dirs in points)
+    for points in plan:
+        for (x, y), dirs in points:
+            if any(blockers.lands_on_opening(x, y, d) is not None for d in dirs):
+                continue
+            rays = [ray(x, y, d, blockers, "stabilize") for d in dirs]
+            out.extend(r for r in rays if r is not None)
+            crossings += len(dirs) == 4
+    return out, crossings
+
+
+@dataclass(frozen=True)
+class BaySearch:
+    """Stable bay grids found (fewest added elements first) and how many grids were tried."""
+
+    results: tuple[StabilizeResult, ...]
+    tried: int
+    max_added_columns: int
+    stopped: str = "done"     # "done", "time limit", "cancelled"
+
+
+def search_bay_grids(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN: Optional[float] = None,
+                     max_added_columns: Optional[int] = None, min_bay_m: float = 1.5, keep: int = 3,
+                     cancel=None, deadline: float = math.inf, max_grids: int = 120) -> BaySearch:
+    """Regular bay grids of real columns and beams at every spacing the budget allows.
+
+    The paper's rounds (§5) put one column in the middle of every unstable slab and repeat:
+    greedy, they can run past the budget where a regular grid with fewer columns carries
+    the floor (a 7.5 × 6 m room on weak walls: four columns at thirds, where the rounds
+    stopped at seven). So, before a level is called impossible, every ``n_x`` × ``n_y`` grid
+    of bays no narrower than ``min_bay_m`` is built (:func:`bay_grid_segments`) over the whole
+    level and over the unstable slabs only, with the floor's lines and with each slab's own,
+    fewest columns first, and analysed; a grid that adds more than ``max_added_columns`` real
+    columns is not analysed (it is not counted as tried either).
+
+    Returns
+    -------
+    BaySearch
+        ``results``: up to ``keep`` stable grids, fewest added (RC, RB, WC) first, as
+        :class:`StabilizeResult` with ``origin`` naming the grid; ``tried``: grids analysed.
+    """
+    if max_added_columns is None:
+        max_added_columns = default_budget(grid)
+    analysis = analyze_grid(grid, materials, C_col_kN)
+    n_real0 = sum(not c.is_wall for c in grid.columns)
+    every = [k for k, sl in enumerate(grid.slabs) if not sl.is_void]
+    bad = unstable_slabs(grid, analysis, min_bay_m) if not analysis.feasible else []
+    bx0 = min(r[0] for r in spec.envelope_rects)
+    by0 = min(r[1] for r in spec.envelope_rects)
+    W = max(r[2] for r in spec.envelope_rects) - bx0
+    H = max(r[3] for r in spec.envelope_rects) - by0
+    sizes = [(nx, ny) for nx in range(1, max(1, int(W / min_bay_m + _EPS)) + 1)
+             for ny in range(1, max(1, int(H / min_bay_m + _EPS)) + 1) if (nx, ny) != (1, 1)]
+    sizes.sort(key=lambda n: ((n[0] - 1) * (n[1] - 1), n[0] + n[1], n))
+    scopes = [("the floor", every, False)]
+    if bad and set(bad) != set(every):
+        scopes.append(("the unstable slabs", bad, False))
+    if bad:
+        scopes.append(("each unstable slab", bad, True))
+    blockers = Blockers(list(spec.segments))
+    found: list = []
+    seen: set = set()
+    tried = 0
+    stopped = "done"
+    for nx, ny in sizes:
+        for name, slabs, local in scopes:
+            if cancel is not None and cancel.is_set():
+                stopped = "cancelled"
+                break
+            if time.perf_counter() > deadline:
+                stopped = "time limit"
+                break
+            if tried >= max_grids:
+                break
+            # every crossing off the walls is a real column: past the budget, or past the real
+            # columns of the ``keep``-th best grid found, a grid cannot be among those kept
+            bound = max_added_columns if len(found) < keep else sorted(f[0] for f in found)[keep - 1][0]
+            segs, crossings = _bay_grid(spec, grid, nx, ny, slabs, local, min(0.8, min_bay_m), blockers, bound)
+            if not segs or crossings > bound:
+                continue
+            sig = tuple(sorted({(round(g.x0, 6), round(g.y0, 6), round(g.x1, 6), round(g.y1, 6)) for g in segs}))
+            if sig in seen:
+                continue
+            seen.add(sig)
+            trial = build_grid(spec, segs)
+            if (sum(not c.is_wall for c in trial.columns) - n_real0 > max_added_columns
+                    or len(trial.diagnostics) > len(grid.diagnostics)):
+                continue
+            if columns_in_openings(trial):
+                continue
+            tried += 1
+            a = analyze_grid(trial, materials, C_col_kN)
+            if a.feasible:
+                origin = f"bays {nx} × {ny} over {name}"
+                found.append((added_cost(grid, trial), tried, StabilizeResult(
+                    trial, a, tuple(segs), 0, "stable", "stable", rounds_tried=0,
+                    max_added_columns=max_added_columns, origin=origin)))
+        if stopped != "done" or tried >= max_grids:
+            break
+    found.sort(key=lambda item: item[:2])
+    return BaySearch(tuple(r for _, _, r in found[:keep]), tried, max_added_columns, stopped)
