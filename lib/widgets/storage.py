@@ -20,7 +20,9 @@ kernel is gone): the signals of the widget manager's kernel connection (status `
 models disconnected, or no answer to a ping for 20 s. The page then lays a notice over every
 widget (they no longer work): "The app's server process stopped. Your work is kept in this
 browser: Reload to go on, or Download it", with Reload and Download (the last copy autosaved in
-localStorage). A reload offers that copy back through Restore. The kernel tells the page of
+localStorage). A reload offers that copy back through Restore. The page-wide wheel guard lives
+here too (the one piece of JavaScript every page has): the wheel over a focused number field
+scrolls instead of stepping the number. The kernel tells the page of
 Save (``saved``: the file name and the parts in it), so the shell can say what was saved.
 
 Everything from the browser is untrusted: ``on_restore`` parses the text strictly like any
@@ -165,6 +167,14 @@ export default {
       }
     });
 
+    // -- the wheel over a focused number field scrolls the page; it does not change the number
+    // (Chromium steps a focused <input type=number> on the wheel: a width went from 11 to 11.1)
+    const wheelGuard = (ev) => {
+      const t = ev.target;
+      if (t && t.tagName === "INPUT" && t.type === "number" && t === document.activeElement) t.blur();
+    };
+    document.addEventListener("wheel", wheelGuard, {capture: true, passive: true});
+
     // -- a lost kernel: say so over the whole page (its widgets no longer work), keep the last copy
     // downloadable and offer a reload, which brings the copy back through the Restore offer
     let lastPong = Date.now();
@@ -248,6 +258,7 @@ export default {
     }, 2000);
     return () => {
       clearInterval(timer); banner.remove(); overlay.remove();
+      document.removeEventListener("wheel", wheelGuard, {capture: true});
       if (kernel && kernel.statusChanged) {
         try { kernel.statusChanged.disconnect(onStatus); kernel.connectionStatusChanged.disconnect(onConnection); } catch (e) {}
       }

@@ -325,3 +325,22 @@ def test_export_gives_dxf_and_ifc_of_the_plan(shell):
     house = Building.from_json((EX / "buildings/02_house_two_storey.json").read_text())
     assert len(rooms) == sum(len(lv.rooms) for lv in house.levels)   # one closed polyline per room
     assert files["IFC"].startswith(b"ISO-10303-21;")
+
+
+def test_the_wheel_over_a_focused_number_field_does_not_change_it(shell):
+    """Issue 20 #13: the wheel over a focused number field changed a width from 11 to 11.1."""
+    shell.open()
+    page = shell.page
+    click_tab(shell, "Precast")
+    width = shell.field("Width m")
+    width.wait_for(timeout=60_000)
+    before = width.input_value()
+    width.click()
+    assert width.evaluate("el => el === document.activeElement && el.type === 'number'")
+    box = width.bounding_box()
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    for _ in range(3):
+        page.mouse.wheel(0, -100)
+        time.sleep(0.1)
+    time.sleep(0.5)
+    assert width.input_value() == before
