@@ -15,7 +15,8 @@ FORK   ?= 0
 HUB_AUTH ?= tmp
 PROXY  := deploy/jupyterhub/node_modules/.bin/configurable-http-proxy
 export JUPYTER_PATH := $(CURDIR)/share/jupyter
-# deploy/voila/voila.py: served kernels without the debugger, templates compiled once (lib/serving.py).
+# deploy/voila/voila.py: served kernels without the debugger, templates compiled once, static files
+# gzipped and ?v= files cached for a year (lib/serving.py).
 export JUPYTER_CONFIG_PATH := $(CURDIR)/deploy/voila
 # Small solver matrices: OpenBLAS threads only contend with other kernels (see lib/__init__.py).
 export OPENBLAS_NUM_THREADS ?= 1
