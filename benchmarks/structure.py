@@ -14,7 +14,13 @@ Run from the repository root: ``python benchmarks/structure.py``. Prints
    real columns added, the C_wall that would do and whether it was checked. Before, these ran
    into the 60 s limit with 182 (3 × 3) and 336–364 (4 × 4) real columns and stayed unstable.
 5. The FE check (``fe_check``, PyNite plates, 1 m mesh) on A–D beside the paper's SAP2000 runs
-   (30 s for B, 5 minutes for D, §6.2), with the largest FE / tributary ratios.
+   (30 s for B, 5 minutes for D, §6.2), with the FE / tributary ratios and the supports that
+   lifted off (walls and columns push but cannot pull).
+6. Stabilization beside hand designs (issue 18): single storeys on weak walls where a hand
+   design of a regular bay grid passes ``check`` (7.5 × 6 m at C_wall 60 and 80 kN/m², four
+   columns; 12 × 9 m at 80, six columns), a four-room 12.1 × 9.35 m plan, and the weak-walls
+   example: real columns added against the hand design, seconds, and the C_wall hint.
+   ``python benchmarks/structure.py hand`` prints this table alone.
 """
 from __future__ import annotations
 
@@ -93,6 +99,58 @@ def main() -> None:
     weak_walls()
     print()
     fe_times(buildings, results)
+    print()
+    hand_designs()
+
+
+def _storey(w, h, C_wall, columns=(), beams=(), rooms=()) -> Building:
+    return Building(levels=(Level("L0", 3.0, (0.0, 0.0, w, h), columns=tuple(columns), beams=tuple(beams),
+                                  rooms=tuple(rooms)),),
+                    materials=Materials(C_wall_kN_m2=C_wall, C_ceil_kN_m2=25.0, wall_thickness_m=0.25))
+
+
+def _hand(w, h, C_wall, xs, ys) -> Building:
+    from lib.model import Beam, Column
+    cols = [Column(f"C{i}", x, y) for i, (x, y) in enumerate((x, y) for x in xs for y in ys)]
+    beams = [Beam(f"BX{i}", x, 0.0, x, h) for i, x in enumerate(xs)] + [Beam(f"BY{i}", 0.0, y, w, y)
+                                                                        for i, y in enumerate(ys)]
+    return _storey(w, h, C_wall, cols, beams)
+
+
+def hand_designs() -> None:
+    from lib.model import Room
+    x, y = 6.05, 4.675
+    four = [Room("R1", (0, 0, x, y)), Room("R2", (x, 0, 12.1, y)), Room("R3", (0, y, x, 9.35)),
+            Room("R4", (x, y, 12.1, 9.35))]
+    weak = Building.from_json((ROOT / "examples" / "buildings" / "15_weak_walls.json").read_text())
+    cases = [("7.5x6 C_wall 60", _storey(7.5, 6, 60.0), _hand(7.5, 6, 60.0, (2.5, 5.0), (2.0, 4.0)),
+              "unstable, hint C_wall 90"),
+             ("7.5x6 C_wall 80", _storey(7.5, 6, 80.0), _hand(7.5, 6, 80.0, (2.5, 5.0), (2.0, 4.0)),
+              "unstable, hint C_wall 90"),
+             ("12x9 C_wall 80", _storey(12, 9, 80.0), _hand(12, 9, 80.0, (3.0, 6.0, 9.0), (3.0, 6.0)), "7/12/9"),
+             ("4 rooms C_wall 100", _storey(12.1, 9.35, 100.0, rooms=four), None, "unstable, hint 150"),
+             ("4 rooms C_wall 60", _storey(12.1, 9.35, 60.0, rooms=four), None, "unstable, hint 150"),
+             ("15_weak_walls", weak, None, "unstable, hint 830 (800 already works)")]
+    print("stabilization beside hand designs (one storey unless named), one run each, 120 s limit")
+    print(f"{'case':<20}{'hand RC':>8}{'hand check':>11}{'RC/WC/RB':>10}{'RC - hand':>10}{'s':>7}{'cpu s':>7}"
+          f"   {'status':<9}{'saved+check':<12}{'C_wall hint':<16}before")
+    for name, b, hand, before in cases:
+        hand_rc = "-" if hand is None else str(len(hand.levels[0].columns))
+        hand_ok = "-" if hand is None else ("passes" if check_building(hand).feasible else "FAILS")
+        t, c = time.perf_counter(), time.process_time()
+        res = optimize_building(b, time_limit_s=120)
+        sec, cpu = time.perf_counter() - t, time.process_time() - c
+        tot = res.totals
+        diff = "-" if hand is None or res.status != "stable" else f"{tot['real_columns'] - len(hand.levels[0].columns):+d}"
+        saved = "-"
+        if res.status == "stable":
+            saved = "stable" if check_building(Building.from_json(res.optimized.to_json())).feasible else "UNSTABLE"
+        hint = "-"
+        if res.needed and "C_wall_kN_m2" in res.needed:
+            hint = f"{res.needed['C_wall_kN_m2']:g}{' checked' if res.needed_checked else ''}"
+        counts = f"{tot['real_columns']}/{tot['wall_columns']}/{tot['real_beams']}"
+        print(f"{name:<20}{hand_rc:>8}{hand_ok:>11}{counts:>10}{diff:>10}{sec:>7.2f}{cpu:>7.2f}   "
+              f"{res.status:<9}{saved:<12}{hint:<16}{before}")
 
 
 def weak_walls() -> None:
@@ -122,7 +180,7 @@ def fe_times(buildings, results) -> None:
     paper = {"B": "30 s (SAP2000)", "D": "5 min (SAP2000)"}
     print("FE check (PyNite MITC4 plates + members, 1 m mesh), one run each after a warm-up")
     print(f"{'building':<11}{'levels':>5}{'s':>8}{'max |reaction - load| kN':>26}{'col ratio':>16}"
-          f"{'wall ratio':>16}   paper")
+          f"{'wall ratio':>16}{'lifted':>8}{'partly':>8}   paper")
     fe_check(buildings[0][1])                                  # imports PyNite (about 3 s once)
     rows = [(name, b) for name, b in buildings if name in "ABCD"]
     rows += [(f"{name} opt.", results[(name, "per-floor")].optimized) for name, _ in rows]
@@ -132,11 +190,17 @@ def fe_times(buildings, results) -> None:
         cols = [e.ratio for lv in r.levels for e in lv.columns if e.ratio is not None]
         walls = [e.ratio for lv in r.levels for e in lv.beams if e.ratio is not None]
         rng = (lambda v: f"{min(v):.2f}..{max(v):.2f}" if v else "-")
-        print(f"{name:<11}{len(r.levels):>5}{r.seconds:>8.2f}{err:>26.2e}{rng(cols):>16}{rng(walls):>16}   "
-              f"{paper.get(name, '-')}")
-    print("(opt.: the accepted per-floor layout, with its added columns; a negative ratio is a support the")
-    print(" continuous plate pulls on: a short span beside a long one, a wall stub at a re-entrant corner)")
+        lifted = sum(len(lv.lifted_off) for lv in r.levels)
+        partly = sum(len(lv.partly_lifted) for lv in r.levels)
+        print(f"{name:<11}{len(r.levels):>5}{r.seconds:>8.2f}{err:>26.2e}{rng(cols):>16}{rng(walls):>16}"
+              f"{lifted:>8}{partly:>8}   {paper.get(name, '-')}")
+    print("(opt.: the accepted per-floor layout, with its added columns. Supports push but cannot pull: one")
+    print(" that would pull lifts off and carries 0 (lifted: whole columns and walls; partly: walls with")
+    print(" a lifted part, mostly slab corners). Elastically, D's column c20 pulled -573 kN, C's wall b29 -254 kN)")
 
 
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:] == ["hand"]:
+        hand_designs()
+    else:
+        main()

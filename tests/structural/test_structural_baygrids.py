@@ -127,3 +127,25 @@ def test_ladder_is_two_significant_figures():
                                    74.0, 75.0, 76.0, 77.0, 78.0, 79.0, 80.0, 81.0, 82.0, 83.0, 84.0, 85.0, 86.0,
                                    87.0, 88.0, 89.0, 90.0]
     assert _ladder(990.0, 1100.0) == [1000.0, 1100.0]
+
+
+def four_rooms(C_wall) -> Building:
+    """A 12.1 × 9.35 m plan of four rooms (a new user's first plan), one storey."""
+    from lib.model import Room
+    w, h, x, y = 12.1, 9.35, 6.05, 4.675
+    rooms = (Room("R1", (0, 0, x, y)), Room("R2", (x, 0, w, y)), Room("R3", (0, y, x, h)), Room("R4", (x, y, w, h)))
+    return Building(levels=(Level("L0", 3.0, (0.0, 0.0, w, h), rooms=rooms),),
+                    materials=Materials(C_wall_kN_m2=C_wall))
+
+
+def test_four_rooms_on_weak_walls_are_stabilized_or_given_the_least_wall():
+    """At C_wall 100 kN/m² the rounds found nothing (and the hint said 150); bay grids of
+    beams carry it. At 60 the hint is the least value that works, and checked."""
+    res = optimize_building(four_rooms(100.0), time_limit_s=60)
+    assert res.status == "stable" and saved_and_checked(res.optimized).feasible
+    res = optimize_building(four_rooms(60.0), time_limit_s=120)
+    assert res.status == "unstable" and res.needed_checked
+    v = res.needed["C_wall_kN_m2"]
+    assert 60.0 < v < 100.0
+    assert optimize_building(four_rooms(v), time_limit_s=60).status == "stable"
+    assert optimize_building(four_rooms(_ladder(60.0, v)[-2]), time_limit_s=60).status == "unstable"

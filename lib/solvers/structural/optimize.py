@@ -40,13 +40,18 @@ constraints (18)–(19) are then checked with the load model on the segment from
 layout to the LP optimum; the farthest feasible point found by bisection is kept.
 
 Stable, or the plan as it was and why (beyond the paper). The per-floor chain stops at the
-first level its stabilization cannot make stable (see ``stabilize``: rounds must lower the
-overload, at most one added column per 6 m² of floor). Then nothing is added: the result
-holds the initial grids, names the elements that stay overloaded (``limits``, ``reason``) and
-what would carry them (``needed``: C_wall, C_concentrate, or C_col per level, eqs. 6–7 and
-§4.5 solved for the constant, rounded up to two figures). Those values are checked by
-optimizing again with them, raised by what a floor below then needs, a few times within the
-time limit (``needed_checked``). Hundreds of columns are never a result.
+first level that neither the rounds of the stabilization nor any regular bay grid within the
+budget (``stabilize.search_bay_grids``; at most one added column per 6 m² of floor) make
+stable. Then nothing is added: the result holds the initial grids, names the elements that
+stay overloaded (``limits``, ``reason``), says what was tried ("no grid of up to 37 added
+columns carries it (tried 75 bay grids and 2 rounds …)") and what would carry them
+(``needed``: C_wall, C_concentrate, or C_col per level). A first estimate comes from the
+loads (eqs. 6–7 and §4.5 solved for the constant, rounded up to two figures), raised by what
+a floor below then needs until the optimization with it is stable (``needed_checked``); then
+each value is bisected down over the values of two significant figures to the least one at
+which the same per-floor search is stable (:func:`_least_needed`), and the reason names the
+value below it that fails. The bisection may use half the time left; cut short, the reason
+says a lower value may do. Hundreds of columns are never a result.
 
 Global mode (beyond the paper). Per-floor optimization fixes each floor's columns before the
 floor below is seen, though a column carried down costs nothing where the floor below needs

@@ -23,6 +23,17 @@ Choices the paper leaves open:
 - When no round helps, no slab can be split, or the budget is reached, the step stops and
   the result names the elements that stay unstable (:func:`limits` says what capacity they
   would need), instead of adding columns for ever.
+- The rounds are greedy, and a greedy answer is no proof that nothing works: on a 7.5 × 6 m
+  storey whose walls bear 15 kN/m they ran past the budget of 7 columns, where a hand design
+  of four columns at thirds with beams along its lines passes the check. So before a level
+  is called impossible, :func:`search_bay_grids` tries what an engineer tries first: regular
+  grids of n_x × n_y bays (no bay under 1.5 m) of real columns where the lines cross and real
+  beams along them to the walls, over the whole floor, over its unstable slabs only, and in
+  each unstable slab on its own, fewest columns first, within the same budget; a slab that
+  lines cross in one direction only gets beams from wall to wall and no column (the loads go
+  to the wall columns at their ends, eq. 7). The optimizer (``optimize.optimize_level``)
+  merges and lays out the best of them beside the rounds' grid and keeps the one that adds
+  fewest real columns, then real beams, then wall columns.
 """
 from __future__ import annotations
 
