@@ -584,8 +584,9 @@ class App:
     def _uploaded(self, change) -> None:
         take_upload(self.upload, change, self.open_bytes)
 
-    def restore_text(self, text: str, label: str = "") -> None:
-        """The browser's copy of an earlier visit, accepted by the user: open it like a file."""
+    def restore_text(self, text: str, label: str = "", exercise: str = "") -> None:
+        """The browser's copy of an earlier visit, accepted by the user: open it like a file, and
+        the exercise that was open then over it (untrusted: read as strictly as a file)."""
         try:
             project = load_document(text)
             if not isinstance(project, Project):
@@ -596,6 +597,21 @@ class App:
             log.exception("restore failed")
             why = plain_document_error(exc, text) if isinstance(exc, DocumentError) else plain_message(exc)
             self.error(f"Restore failed: {why}; every tab keeps what it had")
+            return
+        if not exercise:
+            return
+        try:
+            ex = load_document(exercise)
+            if not isinstance(ex, Exercise):
+                raise ValueError("the browser's copy of the exercise is not an exercise")
+            i, note = self.teach_panel().resume(ex)
+            self._select(i)
+            level, said = self.messages[i]
+            self.status(f"{said}; {note}" if said else note[:1].upper() + note[1:], index=i)
+        except Exception as exc:
+            log.exception("restore failed")
+            why = plain_document_error(exc, text) if isinstance(exc, DocumentError) else plain_message(exc)
+            self.error(f"The work was restored, but not its exercise: {why}; the Examples menu opens it again")
 
     def new(self) -> None:
         i = self.active_index

@@ -380,6 +380,7 @@ class ExercisePanel(BuiltOnUse):
         self.previous = page.teach_document(TOOL_KINDS[exercise.tool])
         self.result = check(exercise, self.previous) if self.previous is not None else None
         self.app.show_teach(self)
+        self.app.storage.keep_exercise(exercise)
         self.app._select(i)
         self.app._opened(i, value)
         self.render()
@@ -388,6 +389,26 @@ class ExercisePanel(BuiltOnUse):
                         f"{failing} of {len(self.result.criteria) if self.result else 0} criteria not met yet, "
                         "each shows ✓ once it is" + self.app.way_back(i, before), index=i)
         self.app._page_changed(i)
+
+    def resume(self, exercise) -> tuple[int, str]:
+        """Open ``exercise`` again over the document its tab holds (a Restore of the work done on
+        it): checked as it is, when it keeps the locked parts. Returns its tab and words for the
+        message."""
+        from lib.teach import check, locked_violation
+        i = self.tab_of(exercise.tool)
+        page = self.app.page(i)
+        doc = page.teach_document(TOOL_KINDS[exercise.tool])
+        why = locked_violation(exercise, doc) if doc is not None else "the tab holds no document for it"
+        if why:
+            raise ValueError(f"the restored work does not keep exercise {exercise.id}'s locked parts ({why})")
+        self.exercise, self.path, self.tab, self.before = exercise, exercise.id, i, None
+        self.hints_shown, self.mode, self.card_open = 0, "exercise", True
+        self.previous = doc
+        self.result = check(exercise, doc)
+        self.app.show_teach(self)
+        self.app.storage.keep_exercise(exercise)
+        self.render()
+        return i, f"exercise {exercise.id} goes on where you left it (score {self.result.score})"
 
     def document_changed(self, i: int) -> None:
         """The tab's document changed: refuse an edit of a locked part, else check it again."""
@@ -506,6 +527,7 @@ class ExercisePanel(BuiltOnUse):
         i = self._index()
         self.exercise, self.result, self.previous, self.mode = None, None, None, "closed"
         self.tab = None
+        self.app.storage.keep_exercise(None)
         self.render()
         if say and ident:
             self.app.status(f"Closed exercise {ident}; the tab keeps what it shows", index=i)

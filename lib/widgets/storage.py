@@ -130,7 +130,7 @@ export default {
            '<button class="archistat-restore">Restore</button> <button class="archistat-discard">Discard</button>');
       banner.querySelector(".archistat-restore").onclick = () => {
         model.send({type: "restore", project: projectText(offer.parts, offer.name), saved_at: offer.saved_at,
-                    label: hhmm(offer.saved_at)});
+                    label: hhmm(offer.saved_at), exercise: offer.exercise || ""});
         localStorage.removeItem(PREVIOUS); hide();
       };
       banner.querySelector(".archistat-discard").onclick = () => {
@@ -144,7 +144,8 @@ export default {
     let last = null;
     const write = () => {
       const rec = {session, edited: model.get("edited"), saved_at: new Date().toISOString(),
-                   name: model.get("project_name"), parts: currentParts(model)};
+                   name: model.get("project_name"), parts: currentParts(model),
+                   exercise: model.get("exercise") || ""};
       last = rec;
       try {
         localStorage.setItem(KEY, JSON.stringify(rec));
@@ -294,7 +295,8 @@ class ProjectStorage(anywidget.AnyWidget):
     ----------
     on_restore : callable, optional
         ``on_restore(project_json_text, label)`` when the user accepts the offered copy; ``label``
-        is its time as the browser shows it ("14:02").
+        is its time as the browser shows it ("14:02"); ``on_restore(text, label, exercise_json)``
+        when an exercise was open then (``keep_exercise``).
     """
 
     _esm = T.Unicode(ESM).tag(sync=True)
@@ -309,6 +311,7 @@ class ProjectStorage(anywidget.AnyWidget):
     project_name = T.Unicode("").tag(sync=True)
     session = T.Unicode("").tag(sync=True)
     ping_timeout_s = T.Float(20.0).tag(sync=True)
+    exercise = T.Unicode("").tag(sync=True)   # the exercise open (its JSON), kept with the work
 
     def __init__(self, on_restore: Optional[Callable[[str], None]] = None, **kwargs):
         super().__init__(session=uuid.uuid4().hex, **kwargs)
@@ -330,6 +333,15 @@ class ProjectStorage(anywidget.AnyWidget):
             if name:
                 self.project_name = name
             self.revision += 1
+
+    def keep_exercise(self, exercise) -> None:
+        """Keep the exercise open (an ``Exercise``, or None when it closes) with the work, so a
+        Restore after a reload or a lost kernel opens it again over the restored document."""
+        text = exercise.to_json() if exercise is not None else ""
+        if text != self.exercise:
+            with self.hold_sync():
+                self.exercise = text
+                self.revision += 1
 
     def project_json(self) -> str:
         """The project as the browser will write it (the same joining of parts)."""
@@ -353,10 +365,13 @@ class ProjectStorage(anywidget.AnyWidget):
         self.events.append({k: v for k, v in content.items() if k != "project"})
         del self.events[:-50]
         if kind == "restore" and self.on_restore is not None:
-            text, label = content.get("project"), content.get("label")
+            text, label, exercise = content.get("project"), content.get("label"), content.get("exercise")
             if isinstance(text, str):
                 try:
-                    self.on_restore(text, label if isinstance(label, str) else "")
+                    if isinstance(exercise, str) and exercise:
+                        self.on_restore(text, label if isinstance(label, str) else "", exercise)
+                    else:
+                        self.on_restore(text, label if isinstance(label, str) else "")
                 except Exception:  # the restore handler reports in the page; never into the comm
                     log.exception("restore failed")
         elif kind == "storage_error":

@@ -127,3 +127,32 @@ def test_an_edit_of_a_locked_part_is_refused_in_view(student):
     saved = load_document(pathlib.Path(info.value.path()).read_bytes())
     assert isinstance(saved, Project)
     assert saved.building.levels[0].boundary == (0.0, 0.0, 18.0, 10.0)
+
+
+def test_a_reload_and_restore_bring_the_exercise_back_over_the_work(student):
+    """The browser keeps the exercise with the work: after a reload (or a lost kernel), Restore
+    opens both, and the panel checks the work as it was left."""
+    student.open()
+    page = student.page
+    choose(student, "Exercises · Structure: S1 Hold up a wide slab")
+    student.wait_status("Opened exercise S1")
+    page.get_by_role("button", name="Column", exact=True).click()
+    box, t = start_transform(student)
+    sx, sy = t.to_screen(6.0, 5.0)
+    page.mouse.click(box["x"] + sx, box["y"] + sy)
+    wait_until(lambda: "1 column added" in page.locator(".archistat-teach-card").inner_text(), 15, "the column")
+    wait_until(lambda: page.evaluate("""() => Object.entries(localStorage).some(([k, v]) => {
+        if (!k.endsWith(':project')) return false;
+        const r = JSON.parse(v);
+        return r.exercise.includes('"S1"') && JSON.parse(r.parts.building).levels[0].columns.length === 1; })"""),
+               20, "the work and its exercise in localStorage")
+    page.reload()
+    student.wait_drawn()
+    assert page.locator(".archistat-teach-card").count() == 0        # a fresh page: no exercise yet
+    banner = page.locator(".archistat-banner")
+    wait_until(lambda: "Restore the work of" in (banner.inner_text() if banner.count() else ""), 20, "the offer")
+    page.locator(".archistat-restore").click()
+    text = student.wait_status("exercise S1 goes on where you left it", 30)
+    assert "score 50" in text
+    wait_until(lambda: "1 column added" in page.locator(".archistat-teach-card").inner_text(), 15,
+               "the panel over the restored work")

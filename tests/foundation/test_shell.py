@@ -654,3 +654,27 @@ def test_a_hub_admin_sees_the_class_gallery(monkeypatch, tmp_path, admin):
             assert "1 submission of 1 exercise" in app.status_text
     finally:
         server.shutdown()
+
+
+def test_a_restore_brings_back_the_exercise_that_was_open():
+    """A student's kernel dies at night: Reload, Restore, and the exercise goes on over the work."""
+    from lib.teach import shipped
+    app = App()
+    _choose(app, "S1 Hold up a wide slab")
+    app.editor.apply(_with_columns(app.editor.building, (6.0, 5.0)), "Add column")
+    assert shipped("S1") == load_document(app.storage.exercise)      # kept with the work
+    project, exercise = app.storage.project_json(), app.storage.exercise
+    fresh = App()                                                    # the page after a reload
+    fresh.storage._message(fresh.storage, {"type": "restore", "project": project, "label": "23:40",
+                                           "exercise": exercise}, [])
+    assert fresh.teach.exercise == shipped("S1") and fresh.teach.result.criterion("max_added_columns").value == 1
+    assert fresh.status_text.endswith("; exercise S1 goes on where you left it (score 50)")
+    fresh.teach.close()
+    assert fresh.storage.exercise == ""
+    # an exercise whose locks the restored work breaks is not resumed, and the message says so
+    broken = App()
+    broken.storage._message(broken.storage, {"type": "restore", "project": Project(
+        building=Building.from_json((EX / "buildings/01_house_one_storey.json").read_text())).to_json(),
+        "label": "23:40", "exercise": exercise}, [])
+    assert len(broken.editor.building.levels) == 1 and broken.teach.exercise is None
+    assert broken.status_text.startswith("⚠ The work was restored, but not its exercise")
