@@ -102,6 +102,8 @@ CSS = """<style>
 .archistat-status.error {background: #fdecec; color: #a4161a; border-left: 4px solid #a4161a}
 .archistat-status.empty {background: transparent; box-shadow: none}
 .archistat-banner-slot {flex: 0 0 auto; display: flex; align-items: center; overflow: visible}
+/* the header is as tall as with Export's links in it, so showing them moves nothing below */
+.archistat-header {min-height: 34px}
 .archistat-link {display: inline-block; padding: 4px 12px; margin: 0 2px; border: 1px solid #c5cbd6;
   background: #f5f7fa; color: #1b1f24 !important; text-decoration: none; font: 13px sans-serif; border-radius: 2px;
   line-height: 20px; cursor: pointer}
@@ -260,6 +262,7 @@ class App:
                          self.storage, self.examples, self.export_button, self.export_links,
                          self.export_buttons],
                         layout=W.Layout(align_items="center", flex_flow="row wrap"))
+        header.add_class("archistat-header")
         message_box = W.Box([self.message_line], layout=W.Layout(flex="1 1 auto"))
         message_box.add_class("archistat-message-box")
         # where the storage widget puts its Restore offer: in the message row, beside the message,

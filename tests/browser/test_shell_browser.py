@@ -182,6 +182,10 @@ def test_a_long_message_does_not_move_the_canvas(shell):
     choose_file(shell, "house.json", (EX / "buildings/01_house_one_storey.json").read_bytes())
     shell.wait_status("Opened house.json")
     assert canvas_top(shell) == top
+    # nor do Export's links in the header (they made it 2 px taller)
+    page.get_by_role("button", name="Export").click()
+    shell.wait_status("Export ready", 30)
+    assert canvas_top(shell) == top
 
 
 def boxes_overlap(a, b) -> bool:
