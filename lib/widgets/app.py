@@ -364,6 +364,8 @@ class App:
         self._clear_export()
         self._show_message()
         self._sync_examples()
+        if self.teach is not None:
+            self.teach.render()     # its card shows over its own tab only
         try:
             self._pages[i].on_show()
         except Exception as exc:

@@ -543,7 +543,8 @@ class ExercisePanel(BuiltOnUse):
         is_exercise = self.mode == "exercise" and ex is not None
         for b in (self.hint_button, self.submit_button, self.task_button):
             b.layout.display = "" if is_exercise else "none"
-        self.card.layout.display = "" if (self.card_open or not is_exercise) else "none"
+        here = not is_exercise or self.app.active_index == self.tab    # the card only over its own tab
+        self.card.layout.display = "" if (self.card_open and here) or not is_exercise else "none"
         self.task_button.description = "Task ▴" if self.card_open else "Task ▾"
         boxes = [self.exercise_box] if is_exercise else []
         if self.mode == "make":
@@ -558,7 +559,8 @@ class ExercisePanel(BuiltOnUse):
         (self.card.add_class if self.mode == "gallery" else self.card.remove_class)("wide")
         if not is_exercise:
             return
-        self.title.value = html.escape(f"Exercise {ex.id}: {ex.title}")
+        self.title.value = html.escape(f"Exercise {ex.id}: {ex.title}" if here else
+                                       f"Exercise {ex.id} ({self.app.tools[self.tab].title} tab)")
         self.marks.value = marks_html(self.result) if self.result is not None else ""
         self.brief.value = (f'<p class="archistat-brief"><b>{html.escape(ex.title)}</b> '
                             f'({TOOL_TITLES[ex.tool]} tab). {html.escape(ex.brief)}</p>')

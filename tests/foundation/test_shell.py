@@ -678,3 +678,15 @@ def test_a_restore_brings_back_the_exercise_that_was_open():
         "label": "23:40", "exercise": exercise}, [])
     assert len(broken.editor.building.levels) == 1 and broken.teach.exercise is None
     assert broken.status_text.startswith("⚠ The work was restored, but not its exercise")
+
+
+def test_the_exercise_card_shows_over_its_own_tab_only():
+    app = App()
+    _choose(app, "S1 Hold up a wide slab")
+    panel = app.teach
+    assert panel.card.layout.display == ""
+    app.tabs.selected_index = 2
+    assert panel.card.layout.display == "none" and panel.title.value == "Exercise S1 (Structure tab)"
+    app.tabs.selected_index = 0
+    assert panel.card.layout.display == "" and panel.title.value.startswith("Exercise S1: ")
+    app.wait(60)
