@@ -156,3 +156,28 @@ def test_a_reload_and_restore_bring_the_exercise_back_over_the_work(student):
     assert "score 50" in text
     wait_until(lambda: "1 column added" in page.locator(".archistat-teach-card").inner_text(), 15,
                "the panel over the restored work")
+
+
+def test_a_teacher_makes_an_exercise_from_the_plan_and_downloads_it(student):
+    """Make an exercise from this: the plan in view is the start, the goals come pre-filled, the
+    teacher locks the boundary and writes the brief; the download is an exercise that opens."""
+    from lib.model import Exercise
+    student.open()
+    page = student.page
+    choose(student, "Exercises · Make an exercise from this tab…")
+    student.wait_status("Make an exercise from the Structure tab")
+    card = page.locator(".archistat-teach-card")
+    card.locator(".widget-text:has(label:text-is('Id')) input").fill("H1")
+    card.locator(".widget-textarea:has(label:text-is('Brief')) textarea").fill("Keep the house standing with one column less.")
+    card.locator(".widget-checkbox:has-text('Boundary as given') input").check()
+    card.locator(".widget-textarea:has(label:text-is('Brief')) textarea").press("Tab")
+    time.sleep(0.5)
+    with page.expect_download() as info:
+        page.get_by_role("button", name="Make and download").click()
+    assert info.value.suggested_filename == "H1.exercise.json"
+    ex = load_document(pathlib.Path(info.value.path()).read_bytes())
+    house = Building.from_json((ROOT / "examples/buildings/02_house_two_storey.json").read_text())
+    assert isinstance(ex, Exercise) and ex.start == house and ex.locked == ("boundary",)
+    assert ex.brief == "Keep the house standing with one column less."
+    assert ex.goals["stable"] is True and ex.goals["max_added_columns"] == sum(len(lv.columns) for lv in house.levels)
+    student.wait_status("Made exercise H1")
