@@ -89,3 +89,23 @@ def test_every_shipped_program_passes_or_is_told_room_by_room(generated):
                                     r.rect[3] >= el.rect[3] - 1e-6)
                         for lv in b.levels for el in tuple(lv.rooms) + tuple(lv.stairs) + tuple(lv.voids)}
         assert {element_room[v.element] for v in raw.violations} == {i.room for i in issues}, stem
+
+
+def test_program_05_passes_every_structure_rule(generated):
+    """Issue 18 §5's Program 05 (three storeys on 11 × 9 m): sent to Structure its 8.7 m living room,
+    8.4 m hall and 2.9 × 3.0 m stair room broke the rules. Its stair room now holds a straight stair
+    (run ≥ 4.8 m + its width) on every storey, no room is 8 m long, and the Structure check neither
+    reports nor changes anything. Of the shipped programs only the office floor (a 60 m² open office
+    and a 24 m² corridor the search leaves over 8 m) is told about room by room."""
+    from lib.solvers.structural.rules import required_run_m
+    res = generated["05_three_storey_apartments"]
+    b = res.building()
+    checked = consistency_check(b, fix=False)
+    assert checked.violations == () and checked.adjusted == ()
+    for lv in b.levels[:-1]:
+        (stair,) = lv.stairs
+        assert stair.width_m <= 1.5 + 1e-9 and stair.run_m >= required_run_m(stair, lv.height_m) - 1e-6
+    assert all(max(r.rect[2] - r.rect[0], r.rect[3] - r.rect[1]) < 8.0 for lv in b.levels for r in lv.rooms)
+    told = {stem for stem, r in generated.items() if structure_issues(r.building())}
+    assert told <= {"04_office_floor"}
+

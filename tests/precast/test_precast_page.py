@@ -407,8 +407,9 @@ def test_opening_a_layout_is_one_undoable_step(page):
 
 def test_the_structure_rules_a_layout_breaks_are_said_before_sending(page):
     """Issue 18 §5: Program 05 sent to Structure broke the room-length rule (8.7 m living room, 8.4 m
-    hall) and its 2.9 × 3.0 m stair room made the stair rules cycle, with no word here. The tab now
-    names, before sending, each room and the rule it breaks; the two-bedroom flat passes them all."""
+    hall) and its 2.9 × 3.0 m stair room made the stair rules cycle, with no word here. Its layout
+    now passes every Structure rule; the office floor, whose 60 m² open office and 24 m² corridor
+    the layout leaves over 8 m long, is told room by room before sending."""
     import re
 
     from lib.solvers.precast.handover import structure_issues
@@ -416,6 +417,14 @@ def test_the_structure_rules_a_layout_breaks_are_said_before_sending(page):
     assert "the layout passes every one" in page.info.value and page.send_button.button_style == ""
     assert consistency_check(page.result.building(), fix=False).violations == ()
     page.set_document(Program.from_json((EXAMPLES_DIR / "05_three_storey_apartments.json").read_text()))
+    page.app.wait()
+    checked = consistency_check(page.result.building(), fix=False)
+    assert checked.violations == () and checked.adjusted == ()
+    assert "the layout passes every one" in page.info.value
+    page.send_button.click()
+    assert page.app.sent[-1] == page.result.building()
+    assert "it passes every Structure rule" in [m for _, m in page.app.messages if m.startswith("Layout sent")][-1]
+    page.set_document(Program.from_json((EXAMPLES_DIR / "04_office_floor.json").read_text()))
     page.app.wait()
     issues = structure_issues(page.result.building())
     assert consistency_check(page.result.building(), fix=False).violations and issues

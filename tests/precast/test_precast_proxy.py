@@ -100,15 +100,20 @@ def test_solver_package_imports_no_widgets():
 
 
 def test_free_proxies_of_the_paper_are_put_back_by_regeneration(programs):
+    """With the paper's free proxies (no boundary rows) boundary rooms drift off the outline on some
+    example, and §5.3's regeneration puts every layout back to a tiling; the free optimum is at least
+    as low as the held one on every example (fewer constraints, same start and local solver)."""
     from lib.solvers.precast import regenerate
     from lib.solvers.precast.layout import Grid, NO_ROOM
-    lay = initial_layout(programs["01_apartment_14_rooms"])
-    free = optimize_proxies(lay, keep_boundary=False)
-    held = optimize_proxies(lay)
-    # fewer constraints: the free optimum is at least as low (same start, same local solver)
-    assert free.cost_after <= held.cost_after + 1e-6
-    W, H = lay.outline_m
-    off = [r for r, r0 in zip(free.layout.rooms, lay.rooms) if r0.rect[0] == 0 and r.rect[0] > 1e-3]
-    assert off, "some west room leaves the outline when proxies are free"
-    g = Grid.of(regenerate(lay, free.layout).layout, 0)
-    assert not g.overlap and (g.labels != NO_ROOM).all()
+    drifted = []
+    for name, program in programs.items():
+        lay = initial_layout(program)
+        free = optimize_proxies(lay, keep_boundary=False)
+        held = optimize_proxies(lay)
+        assert free.cost_after <= held.cost_after + 1e-6, name
+        drifted += [r.name for r, r0 in zip(free.layout.rooms, lay.rooms) if r0.rect[0] == 0 and r.rect[0] > 1e-3]
+        regen = regenerate(lay, free.layout).layout
+        for s in range(program.storeys):
+            g = Grid.of(regen, s)
+            assert not g.overlap and (g.labels != NO_ROOM).all(), name
+    assert drifted, "some west room leaves the outline when proxies are free"

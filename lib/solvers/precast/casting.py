@@ -48,6 +48,13 @@ Choices the paper leaves open:
   (``benchmarks/precast.py``).
 - **Never worse**: if the traverse would need more cuts than direct casting on a storey,
   that storey keeps its direct casting.
+- **Stairs stay** on a building of several storeys: the stair storey's traverse keeps the
+  stair rooms' wall lines where they are (an outer side too, where a stair room lies on
+  it). A stair room is as long as the straight stair the Structure rules want
+  (:func:`~lib.solvers.precast.layout.stair_in_room`), so a shorter one would not hold it;
+  and the rooms beside the stair on the other storeys follow those lines, so a move made
+  for the stair storey's cuts took up to 27 % off a bathroom upstairs that its traverse never
+  saw (Program 03).
 """
 from __future__ import annotations
 
@@ -592,6 +599,12 @@ def cast_layout(layout: Layout, max_shift_m: float = 0.3, keep_outline: bool = F
                                                                                   _is_stair_line(layout, s, v, "y"))}
         if keep_outline:
             pin_x[len(st.xs) - 1], pin_y[len(st.ys) - 1] = W, H
+        if prog.storeys > 1 and s == stair_storey:
+            # the stair rooms keep their size: moved, a stair room of the Structure rules' length
+            # would come out too short for its stair, and the rooms beside it on the other storeys,
+            # which follow its lines, would lose area the traverse of this storey never sees
+            pin_x.update({j: int(v) for j, v in enumerate(st.xs) if j > 0 and _is_stair_line(layout, s, v, "x")})
+            pin_y.update({j: int(v) for j, v in enumerate(st.ys) if j > 0 and _is_stair_line(layout, s, v, "y")})
         holes = _holes_before(st)
         ax = ay = None
         if area_tolerance is not None:

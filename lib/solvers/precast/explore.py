@@ -144,6 +144,35 @@ def _routes(layout: Layout, missing) -> tuple[tuple[str, ...], ...]:
     return tuple(out)
 
 
+def _route_pairs(routes) -> set:
+    return {frozenset((r[k], r[k + 1])) for r in routes if len(r) > 2 for k in range(len(r) - 1)}
+
+
+def _cast_with_routes(layout: Layout, keep_outline: bool, time_limit_s: float, cancel, progress) -> CastingResult:
+    """Cast with doors along the routes that restore lost connections (§5.1 (ii)).
+
+    The wall traverse may itself take a connection away (a shared wall moved below a door's
+    width), so the routes of the cast layout can pass rooms the routes before it did not: the
+    layout is cast again with doors on those too (at most twice more), so that every route
+    the result names has its doors.
+    """
+    t0 = time.perf_counter()
+    pairs = _route_pairs(_routes(layout, missing_adjacencies(layout)))
+    casting = None
+    for _ in range(3):
+        remaining = max(0.1, time_limit_s - (time.perf_counter() - t0))
+        casting = cast_layout(layout, keep_outline=keep_outline, time_limit_s=remaining,
+                              extra_doors=tuple(tuple(sorted(p)) for p in sorted(pairs, key=sorted)),
+                              cancel=cancel, progress=progress)
+        final = casting.layout
+        need = _route_pairs(_routes(final, missing_adjacencies(final)))
+        doors = {frozenset(op.rooms) for op in casting.openings_optimized if op.kind == "door"}
+        if need <= doors or need <= pairs or (cancel is not None and cancel.is_set()):
+            break
+        pairs |= need
+    return casting
+
+
 def run_pipeline(start: Layout, optimize: bool = True, cast: bool = True, time_limit_s: float = 10.0,
                  cancel: Optional[threading.Event] = None,
                  progress: Optional[Callable[[float, str], None]] = None, t0: Optional[float] = None,
@@ -172,11 +201,7 @@ def run_pipeline(start: Layout, optimize: bool = True, cast: bool = True, time_l
             status = regen.status
     if cast:
         remaining = max(0.1, time_limit_s - (time.perf_counter() - t0))
-        # doors along the routes that restore lost connections (§5.1 (ii))
-        routes = _routes(layout, missing_adjacencies(layout))
-        extra = tuple((r[k], r[k + 1]) for r in routes if len(r) > 2 for k in range(len(r) - 1))
-        casting = cast_layout(layout, keep_outline=keep_outline, time_limit_s=remaining, extra_doors=extra,
-                              cancel=cancel, progress=sub(0.7, 1.0))
+        casting = _cast_with_routes(layout, keep_outline, remaining, cancel, sub(0.7, 1.0))
         layout = casting.layout
     missing = tuple(missing_adjacencies(layout))
     impossible = impossible_connections(layout.program) if missing else ()
@@ -247,10 +272,7 @@ def recast(result: LayoutResult, keep_outline: bool = False, outline_m: Optional
     layout = cast_input(result)
     if keep_outline:
         layout = fit_outline(layout, tuple(outline_m or layout.program.outline_m))
-    routes = _routes(layout, missing_adjacencies(layout))
-    extra = tuple((r[k], r[k + 1]) for r in routes if len(r) > 2 for k in range(len(r) - 1))
-    casting = cast_layout(layout, keep_outline=keep_outline, time_limit_s=time_limit_s, extra_doors=extra,
-                          cancel=cancel, progress=progress)
+    casting = _cast_with_routes(layout, keep_outline, time_limit_s, cancel, progress)
     final = casting.layout
     missing = tuple(missing_adjacencies(final))
     impossible = impossible_connections(final.program) if missing else ()

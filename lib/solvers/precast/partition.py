@@ -30,6 +30,13 @@ Choices the paper leaves open:
 - **Areas that do not fit**: a storey whose rooms total more than 105 % of the outline is
   refused; smaller totals are scaled up to fill the outline (the optimization then pulls
   rooms back towards their targets).
+- **The Structure rules** (rooms under 8 m, a stair room that holds a straight stair; see
+  :mod:`~lib.solvers.precast.search`): the search also runs when the partition meets every
+  connection but has rooms that break them, and its layout is kept when it has fewer missing
+  connections or as many and fewer such rooms. Its runs go on within the budget while a room is
+  more than ``SEARCH_AREA_GOAL`` = 20 % off its area (the pieces around a stair have fixed
+  areas, and the later steps rarely mend them): on Program 05 the first layout to meet every
+  connection left a 4 m² bath at +31 % upstairs; a later run, at +16 % at most.
 - **Stair on upper storeys**: the outline minus the stair rectangle is cut into up to four
   rectangles along the stair's edges (the variant whose thinnest piece is widest), the
   storey's rooms are dealt to those pieces by area (small pieces first, each taking the
@@ -45,7 +52,8 @@ import numpy as np
 
 from lib.model import DocumentError, Program
 from .layout import Layout, PlacedRoom, Rect, missing_adjacencies, rect_area
-from .search import MAX_RATIO, MAX_RATIO_PASSAGE, Scorer, StoreyState, anneal, descend, tree_rects
+from .search import (MAX_RATIO, MAX_RATIO_PASSAGE, MAX_RATIO_STAIR, SPAN_SOFT_M, Scorer, StoreyState, anneal, descend,
+                     tree_rects)
 
 KIND_ORDER = ("living", "dining", "bedroom", "kitchen", "study", "office", "meeting", "room", "hall", "entry",
               "bath", "toilet", "laundry", "storage", "porch", "balcony", "stair")
@@ -352,13 +360,14 @@ def initial_layout(program: Program, trials: int = 24, seed: int = 0, search: bo
         ranked.append(((len(missing_adjacencies(cand)) + area_error, _skew(cand)), t, cand, states))
     ranked.sort(key=lambda item: item[:2])
     best = ranked[0][2]
-    if search and len(missing_adjacencies(best)) > 0:
+    if search and (len(missing_adjacencies(best)) > 0 or structure_flaws(best) > 0):
         # the runs start from the paper's own partition (every first sub-group west/south):
         # on the examples it anneals to full connection more often than the best-scored trial
         first = next(item for item in ranked if item[1] == 0)
         starts = [first[3]] + [item[3] for item in ranked if item[1] != 0][:SEARCH_STARTS - 1]
         found = _search(program, W, H, starts, seed, t0 + time_limit_s)
-        if len(missing_adjacencies(found)) < len(missing_adjacencies(best)):
+        if (len(missing_adjacencies(found)), structure_flaws(found)) < (len(missing_adjacencies(best)),
+                                                                        structure_flaws(best)):
             best = found
     fixed = frozenset(r.name for r in program.rooms if r.kind == "stair") if program.storeys > 1 else frozenset()
     for s in range(program.storeys):
@@ -371,6 +380,8 @@ SEARCH_RESTARTS = 24         # runs at most (each from the partition, then from 
 SEARCH_STARTS = 1            # best partitions the runs start from (more gave no gain on the examples)
 DESCENT_STEPS = 4            # improving steps of the descent after a run that left connections missing
 SEARCH_POLISH = 400          # steps a run goes on once it meets every connection
+SEARCH_AREA_GOAL = 0.2       # runs go on (within the budget) while a room is further than this off its area:
+                             # the pieces around a stair have fixed areas, and a later step rarely mends them
 
 
 def _scorer(program: Program, names, W: float, H: float) -> Scorer:
@@ -380,12 +391,22 @@ def _scorer(program: Program, names, W: float, H: float) -> Scorer:
     from .proxy import DOOR_SLACK_M, NO_ASPECT_KINDS
     names = set(names)
     kinds = {r.name: r.kind for r in program.rooms}
-    ratio = {n: MAX_RATIO if kinds[n] not in NO_ASPECT_KINDS or kinds[n] == "stair" else MAX_RATIO_PASSAGE
-             for n in names}
+    stairs = frozenset(n for n in names if kinds[n] == "stair") if program.storeys > 1 else frozenset()
+    ratio = {n: MAX_RATIO_STAIR if n in stairs else MAX_RATIO if kinds[n] not in NO_ASPECT_KINDS or kinds[n] == "stair"
+             else MAX_RATIO_PASSAGE for n in names}
     return Scorer(tuple((a, b) for a, b in program.adjacency if a in names and b in names),
                   {r.name: r.area_m2 for r in program.rooms if r.name in names},
                   frozenset(n for n in names if kinds[n] not in NO_ASPECT_KINDS),
-                  program.door_m[0] + program.wall_thickness_m - 1e-6, max(W, H) / 10.0, ratio, DOOR_SLACK_M)
+                  program.door_m[0] + program.wall_thickness_m - 1e-6, max(W, H) / 10.0, ratio, DOOR_SLACK_M,
+                  stairs, SPAN_SOFT_M)
+
+
+def structure_flaws(layout: Layout) -> int:
+    """Rooms of a layout that break the Structure tool's rules (see :meth:`Scorer.structure_flaws`)."""
+    W, H = layout.outline_m
+    rects = {r.name: r.rect for r in layout.rooms}
+    return sum(_scorer(layout.program, [r.name for r in layout.rooms if r.storey == s], W, H).structure_flaws(rects)
+               for s in range(layout.program.storeys))
 
 
 def _search(program: Program, W: float, H: float, starts: list[dict], seed: int, deadline: float) -> Layout:
@@ -436,7 +457,9 @@ def _search(program: Program, W: float, H: float, starts: list[dict], seed: int,
             rects.update(st_s.rects(areas))
         if best_total is None or tuple(total) < best_total:
             best_total, best_rects, ref_best = tuple(total), rects, st
-        if best_total[0] == 0 and best_total[1] <= floor:
+            best_flaws = sum(sc.structure_flaws(best_rects) for sc in scorers.values())
+            best_area = max(abs(rect_area(best_rects[n]) / a - 1.0) for n, a in areas.items())
+        if best_total[0] == 0 and best_total[1] <= floor and best_flaws == 0 and best_area <= SEARCH_AREA_GOAL:
             break
     rooms = tuple(PlacedRoom(r.name, r.kind, r.storey, (tuple(float(v) for v in best_rects[r.name]),), r.area_m2)
                   for r in program.rooms)

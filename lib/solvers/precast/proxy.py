@@ -58,6 +58,9 @@ Choices the paper leaves open:
   ``e`` (``e_min`` the larger of 0.9 m and the least extent) keeps rooms inside with room for
   the casting's 0.3 m moves; weighted 10 (0.3 m past a limit costs what a 10 % area error of a 10 m² room does), so it wins
   over small area and aspect errors. It is not one of the paper's λ terms and is reported as ``"span"``.
+- **Stairs that fit**: on several storeys a stair room's longer extent stays at least the run
+  of the straight stair it holds (``4.8 m + its width`` for a 3 m storey, the Structure rules'
+  two flights at 17.5/28 cm and a landing as deep as the stair is wide), where it starts so.
 - **Units**: each term is used in the paper's units (m⁴ for C_a, none for C_r, m² for C_b
   and C_c), with the paper's default λ = 1.
 """
@@ -73,6 +76,7 @@ from scipy.linalg import null_space
 from scipy.optimize import minimize
 
 from .fill import Filler, to_mm
+from .search import STAIR_RUN_M, STAIR_WIDTH_MAX_M
 from .layout import Layout, PlacedRoom, scaled_targets_m2
 
 NO_ASPECT_KINDS = ("hall", "entry", "porch", "stair")
@@ -268,6 +272,13 @@ def build_problem(layout: Layout, keep_boundary: bool = True) -> ProxyProblem:
     least = max(W, H) / 10.0
     span = (min(max(least, SPAN_MIN_M), SPAN_MAX_M), SPAN_MAX_M)
     lower = np.concatenate([np.zeros(2 * n), np.minimum(least, u), np.minimum(least, v)])
+    if prog.storeys > 1:
+        # a stair room keeps the length its straight stair needs (Structure rules, see the notes)
+        for st in stairs:
+            for i in st:
+                short, long_k = (u[i], 3 * n + i) if v[i] >= u[i] else (v[i], 2 * n + i)
+                need = STAIR_RUN_M + min(short + 0.1, STAIR_WIDTH_MAX_M) + 0.05
+                lower[long_k] = max(lower[long_k], min(need, z0[long_k]))
     upper = np.concatenate([np.full(n, W), np.full(n, H), np.full(n, W), np.full(n, H)])
     w = prog.weights
     return ProxyProblem(z0, A, area_scale, aspect, tuple(groups), wall_targets, (w.area, w.aspect, w.boundary, w.precast),

@@ -40,7 +40,16 @@ connection is bought with such a room; then missing connections come first. Two
 rectangles share exactly the overlap of their touching sides, so a tree is scored without
 building the wall grid (a test checks this against the grid).
 
-On several storeys the reference storey (the one the stair is placed on) is searched
+A layout goes on to the Structure tool, whose rules (Steiner et al. 2016, §3.2) want every
+room shorter than 8 m and a stair room long enough for its straight stair (both flights of a
+3 m storey at 17.5/28 cm, 4.8 m, plus a landing as deep as the stair is wide, at most 1.5 m,
+and ``STAIR_MARGIN_M``). The energy adds, per room, ``3·((l − 7.6)/7.6)²`` past 7.6 m (the
+proxy optimization's span limit) and ``3·((need − l)/need)²`` for a stair room short of its
+run, with its long side ``l``, and ``STRUCTURE_WEIGHT`` = 4 for each room that breaks one of
+these rules (past 7.9 m, or short of the run): under a missing connection's 10, so no
+connection is given up for them, and over the shape terms, so a layout that passes them wins.
+A stair's side ratio may reach 5 (a 9 m² stair is 1.45 × 6.25 m). On several storeys the
+reference storey (the one the stair is placed on) is searched
 first; the other storeys are searched around its stair, for both ways of cutting the
 space around the stair into pieces; if an upper storey still misses connections the
 reference storey is searched again from another seed, within the budget.
@@ -67,8 +76,16 @@ JOIN_PROBABILITY = 0.2     # share of moves that graft a room of a missing pair 
 HARD_AREA = 0.35           # a room more than 35 % off its area is not the room asked for
 HARD_THIN = 0.8            # a room thinner than 0.8 × least extent is not a usable room
 HARD_RATIO_EXCESS = 1.5    # nor one 1.5 past its largest side ratio
-MAX_RATIO = 3.0             # rooms with an aspect term, and stairs
+MAX_RATIO = 3.0             # rooms with an aspect term
 MAX_RATIO_PASSAGE = 10.0    # hall, entry, porch
+MAX_RATIO_STAIR = 5.0       # a straight stair is a strip: 1.45 × 6.25 m for 9 m² (Structure rules)
+# The Structure tool's rules (Steiner et al. 2016, §3.2), which a layout sent there must pass:
+SPAN_SOFT_M = 7.6           # rooms shorter than 8 m, with room for the casting's 0.3 m moves (as the proxy's span term)
+SPAN_HARD_M = 7.9           # a room longer than this is counted as breaking the 8 m rule
+STAIR_RUN_M = 4.8           # both flights of a 3 m storey at 17.5/28 cm; the landing adds the stair's width
+STAIR_WIDTH_MAX_M = 1.5
+STAIR_MARGIN_M = 0.1        # the proxy may widen the stair by 0.1 m (its run follows); the casting keeps stair lines
+STRUCTURE_WEIGHT = 4.0      # energy per room that breaks one of those rules (under a missing connection's 10)
 TOUCH_M = 1e-6
 
 
@@ -194,6 +211,26 @@ class Scorer:
     least_m: float
     max_ratio: dict
     slack_m: float = 0.0
+    stairs: frozenset = frozenset()     # stair rooms that must hold a straight stair (several storeys)
+    span_max_m: float = 0.0             # 0: no limit on a room's length
+
+    def stair_run_m(self, short_m: float) -> float:
+        """The long side a stair room needs for a straight stair as wide as it can be (≤ 1.5 m)."""
+        return STAIR_RUN_M + min(short_m, STAIR_WIDTH_MAX_M) + STAIR_MARGIN_M
+
+    def structure_flaws(self, rects: dict[str, Rect]) -> int:
+        """Rooms that break the Structure rules: longer than ``SPAN_HARD_M``, or a stair room too
+        short for its stair."""
+        n_bad = 0
+        for n in self.targets:
+            r = rects[n]
+            u, v = r[2] - r[0], r[3] - r[1]
+            lo, hi = (u, v) if u < v else (v, u)
+            if self.span_max_m and hi > SPAN_HARD_M:
+                n_bad += 1
+            if n in self.stairs and hi < self.stair_run_m(lo) - 1e-9:
+                n_bad += 1
+        return n_bad
 
     def missing(self, rects: dict[str, Rect]) -> int:
         need = self.need_m
@@ -228,6 +265,14 @@ class Scorer:
             if e > 0:
                 total += RATIO_WEIGHT * e * e
                 flaws += e > HARD_RATIO_EXCESS
+            if self.span_max_m and hi > self.span_max_m:
+                e = (hi - self.span_max_m) / self.span_max_m
+                total += AREA_WEIGHT * e * e + STRUCTURE_WEIGHT * (hi > SPAN_HARD_M)
+            if n in self.stairs:
+                need = self.stair_run_m(lo)
+                if hi < need:
+                    e = (need - hi) / need
+                    total += AREA_WEIGHT * e * e + STRUCTURE_WEIGHT
         return total, flaws
 
     def energy(self, rects: dict[str, Rect]) -> tuple[float, int]:
