@@ -734,3 +734,20 @@ def _beam_box(x0, y0, x1, y1, top_m):
 def building_mesh(building, result=None, colouring: str = "kinds", stage: str = "laid out") -> Mesh:
     """The opaque part of :func:`building_scene` (walls, columns, beams) as one mesh."""
     return building_scene(building, result, colouring, stage).solid
+
+
+def fit_camera(bounds, fov_deg: float = 45.0, azimuth_deg: float = -115.0, elevation_deg: float = 28.0,
+               margin: float = 1.08):
+    """A camera that shows a whole box: ``[position, target, up]`` (9 numbers, m; z up).
+
+    The camera looks at the box's centre from ``azimuth_deg`` (0 = from +x, −90 = from −y, the
+    south) and ``elevation_deg`` above the horizon, at the distance where the bounding sphere
+    fills the vertical field of view ``fov_deg`` (times ``margin``).
+    """
+    lo, hi = (np.asarray(b, float) for b in bounds)
+    c = (lo + hi) / 2
+    r = max(float(np.linalg.norm(hi - lo) / 2), 1e-3)
+    d = margin * r / np.sin(np.radians(fov_deg) / 2)
+    az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
+    eye = c + d * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    return [*map(float, eye), *map(float, c), 0.0, 0.0, 1.0]

@@ -61,6 +61,7 @@ K3DInstance.off(K3DInstance.events.OBJECT_HOVERED, view.objectHoverCallback);
 """
 
 BACKGROUND = 0xFBFCFE
+FOV_DEG = 45.0
 
 
 class View3D:
@@ -92,7 +93,8 @@ class View3D:
         self.plot = k3d.plot(height=self.height_px, antialias=antialias, logarithmic_depth_buffer=False,
                              grid_visible=False, menu_visibility=False, fps_meter=False, axes_helper=0,
                              camera_mode="orbit", mode="callback", background_color=BACKGROUND,
-                             camera_auto_fit=True, lighting=1.2, additional_js_code=_BROWSER_JS)
+                             camera_auto_fit=False, camera_fov=FOV_DEG, screenshot_scale=1.0, lighting=1.2,
+                             additional_js_code=_BROWSER_JS)
         self.plot.layout = W.Layout(width=f"{self.width_px}px")
         self.widget = W.Box([self.plot], layout=W.Layout(width=f"{self.width_px}px", height=f"{self.height_px}px",
                                                         min_width=f"{self.width_px}px", border="1px solid #ccd",
@@ -134,6 +136,10 @@ class View3D:
                 self._mesh_obj.colors = mesh.colours
         self.sent_geometry += 1
         self._base_colours = None
+        if "lines:selection" in self._extra:
+            self._extra["lines:selection"].visible = False
+        if len(mesh.vertices):
+            self.plot.camera = s3.fit_camera(mesh.bounds(), FOV_DEG)
 
     def show_assembly(self, assembly, colours=None, overlays: Optional[s3.Overlays] = None,
                       selection: Optional[str] = None) -> None:
@@ -324,8 +330,9 @@ class View3D:
         return list(self.plot.camera)
 
     def reset_camera(self) -> None:
-        """Fit the camera to the model (k3d's own fit, drawn in the browser)."""
-        self.plot.camera_reset()
+        """The camera that shows the whole model, from the south-west and above."""
+        if self.mesh is not None and len(self.mesh.vertices):
+            self.plot.camera = s3.fit_camera(self.mesh.bounds(), FOV_DEG)
 
     def request_png(self, callback: Callable[[bytes], None]) -> None:
         """Ask the browser for a PNG of the canvas as it is drawn; ``callback(png_bytes)`` runs when

@@ -1,0 +1,214 @@
+"""The WebGL 3D view (lib/widgets/view3d.py) in Chromium through Voila, at 1280 × 800.
+
+Voila serves tests/browser/data/view3d.ipynb (the view alone, with buttons that call its
+methods) on 127.0.0.1. What a user does and what the page shows: the 576-block torus drawn by
+WebGL; an orbit drag redraws it in the browser without one websocket message; a click on a block
+reaches Python and selects it; colours change without the geometry being sent again; the house
+draws; a PNG comes from the browser's canvas; no request leaves 127.0.0.1.
+"""
+from __future__ import annotations
+
+import io
+import os
+import pathlib
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from tests.browser.conftest import ROOT, free_port, wait_for_port
+
+pytestmark = pytest.mark.browser
+NOTEBOOK = "tests/browser/data/view3d.ipynb"
+SHOTS = ROOT / ".pytest_cache" / "view3d"
+
+
+class NotebookServer:
+    """Voila serving one notebook of the project, as `make run` sets it up (template, config)."""
+
+    def __init__(self, notebook: str):
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}/"
+        env = dict(os.environ, JUPYTER_PATH=str(ROOT / "share" / "jupyter"), PYTHONUNBUFFERED="1",
+                   JUPYTER_CONFIG_PATH=str(ROOT / "deploy" / "voila"))
+        voila = pathlib.Path(sys.executable).with_name("voila")
+        self.log_path = ROOT / ".pytest_cache" / f"voila-view3d-{self.port}.log"
+        self.log_path.parent.mkdir(exist_ok=True)
+        self.log = open(self.log_path, "w")
+        self.proc = subprocess.Popen([str(voila), notebook, f"--port={self.port}", "--no-browser"], cwd=ROOT, env=env,
+                                     stdout=self.log, stderr=subprocess.STDOUT)
+        wait_for_port(self.port, self.proc)
+
+    def stop(self) -> None:
+        self.proc.terminate()
+        try:
+            self.proc.wait(10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+        self.log.close()
+
+
+@pytest.fixture(scope="module")
+def view3d_server(chromium):
+    server = NotebookServer(NOTEBOOK)
+    yield server
+    server.stop()
+
+
+class ViewPage:
+    """The notebook's page with its requests and websocket frames recorded."""
+
+    def __init__(self, browser, url):
+        self.ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+        self.page = self.ctx.new_page()
+        self.requests: list[str] = []
+        self.sent: list[float] = []
+        self.received: list[tuple[float, int]] = []
+        self.page.on("request", lambda r: self.requests.append(r.url))
+
+        def on_ws(ws):
+            ws.on("framesent", lambda f: self.sent.append(time.monotonic()))
+            ws.on("framereceived", lambda f: self.received.append((time.monotonic(), len(f))))
+        self.page.on("websocket", on_ws)
+        self.page.goto(url)
+        self.page.wait_for_selector(".archistat-view3d-canvas", timeout=120000)
+        self.wait_status("torus:")
+        self.wait_drawn()
+
+    def canvas_box(self):
+        return self.page.locator(".archistat-view3d-canvas").bounding_box()
+
+    def pixels(self) -> np.ndarray:
+        from PIL import Image
+        b = self.canvas_box()
+        png = self.page.screenshot(clip={"x": b["x"], "y": b["y"], "width": b["width"], "height": b["height"]})
+        return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+
+    def inked(self) -> int:
+        """Pixels that differ from the background (0xfbfcfe) by more than a little."""
+        return int((np.abs(self.pixels() - np.array([0xfb, 0xfc, 0xfe])).sum(axis=2) > 30).sum())
+
+    def wait_drawn(self, timeout_s: float = 60.0) -> None:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if self.inked() > 5000:
+                return
+            time.sleep(0.2)
+        raise AssertionError("the WebGL canvas stayed blank")
+
+    def status(self) -> str:
+        return self.page.locator(".view3d-status").inner_text()
+
+    def wait_status(self, needle: str, timeout_s: float = 60.0) -> str:
+        deadline = time.monotonic() + timeout_s
+        text = ""
+        while time.monotonic() < deadline:
+            text = self.status()
+            if needle in text:
+                return text
+            time.sleep(0.1)
+        raise AssertionError(f"the status never said {needle!r}; it says {text!r}")
+
+    def shot(self, name: str) -> None:
+        SHOTS.mkdir(parents=True, exist_ok=True)
+        self.page.screenshot(path=str(SHOTS / f"{name}.png"))
+
+    def close(self) -> None:
+        self.ctx.close()
+
+
+@pytest.fixture
+def view_page(browser, view3d_server):
+    vp = ViewPage(browser, view3d_server.url)
+    yield vp
+    vp.close()
+
+
+def drag(page, x0, y0, seconds=2.0, step_px=4):
+    """A left-button drag that lasts ``seconds``, moving ``step_px`` a step; returns the moves made."""
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    t0, k = time.monotonic(), 0
+    while time.monotonic() - t0 < seconds:
+        k += 1
+        page.mouse.move(x0 + (k * step_px) % 240, y0 + ((k * step_px) // 240) % 60)
+        time.sleep(0.016)
+    return k
+
+
+def test_an_orbit_drag_is_drawn_in_the_browser_without_a_websocket_message(view_page):
+    vp = view_page
+    before = vp.pixels()
+    b = vp.canvas_box()
+    time.sleep(1.0)
+    n0 = len(vp.sent)
+    drag(vp.page, b["x"] + b["width"] * 0.3, b["y"] + b["height"] * 0.5, seconds=2.0)
+    during = len(vp.sent) - n0
+    vp.page.mouse.up()
+    time.sleep(1.5)
+    after_release = len(vp.sent) - n0
+    after = vp.pixels()
+    vp.shot("orbit")
+    assert during == 0, f"the page sent {during} websocket messages while orbiting"
+    # once released, the camera goes to the kernel once (and nothing else)
+    assert after_release <= 1
+    changed = int((np.abs(after - before).sum(axis=2) > 30).sum())
+    assert changed > 5000, f"only {changed} pixels changed: the orbit did not redraw the torus"
+    foreign = [u for u in vp.requests if not u.startswith(("http://127.0.0.1", "ws://127.0.0.1", "blob:", "data:"))]
+    assert foreign == []
+
+
+def test_a_click_on_a_block_reaches_python_and_selects_it(view_page):
+    vp = view_page
+    b = vp.canvas_box()
+    before = vp.pixels()
+    # the torus's front, below the centre of the view (the camera looks at it from the south-west)
+    for fx, fy in ((0.5, 0.62), (0.45, 0.6), (0.55, 0.6), (0.5, 0.55), (0.4, 0.58)):
+        vp.page.mouse.click(b["x"] + b["width"] * fx, b["y"] + b["height"] * fy)
+        try:
+            text = vp.wait_status("picked block t", timeout_s=8)
+            break
+        except AssertionError:
+            continue
+    else:
+        raise AssertionError(f"no click selected a voussoir; the status says {vp.status()!r}")
+    assert "geometry sent 1" in text                 # the selection sent colours and an outline only
+    time.sleep(1.0)
+    vp.shot("picked")
+    changed = int((np.abs(vp.pixels() - before).sum(axis=2) > 30).sum())
+    assert changed > 20, "the selected block is not highlighted"
+
+
+def test_colours_change_without_sending_the_geometry_again(view_page):
+    vp = view_page
+    before = vp.pixels()
+    k0 = len(vp.received)
+    vp.page.locator(".view3d-colour").click()
+    text = vp.wait_status("recoloured")
+    time.sleep(1.0)
+    assert "geometry sent 1" in text
+    frames = [n for _, n in vp.received[k0:]]
+    n_vertices = 4616                     # the torus's mesh: 577 blocks of 8 vertices
+    # one colour (4 bytes) a vertex arrives; the vertices alone (12 bytes each) never do
+    assert max(frames) >= 4 * n_vertices
+    assert max(frames) < 12 * n_vertices
+    changed = int((np.abs(vp.pixels() - before).sum(axis=2) > 30).sum())
+    assert changed > 5000
+    vp.shot("recoloured")
+
+
+def test_the_house_draws_and_its_png_comes_from_the_browser(view_page):
+    vp = view_page
+    before = vp.pixels()
+    vp.page.locator(".view3d-house").click()
+    vp.wait_status("house:")
+    time.sleep(1.5)
+    changed = int((np.abs(vp.pixels() - before).sum(axis=2) > 30).sum())
+    assert changed > 5000
+    vp.shot("house")
+    vp.page.locator(".view3d-png").click()
+    text = vp.wait_status("png ")
+    b = vp.canvas_box()
+    assert f"{round(b['width'])}x{round(b['height'])}" in text
