@@ -234,3 +234,15 @@ def test_the_supports_that_pulled_lift_off(examples):
     b29 = next(e for e in c.beams if e.id == "b29")
     assert b29.fe_kN == 0.0 and "b29" in c.lifted_off
     assert c.to_dict()["beams"][[e.id for e in c.beams].index("b29")]["lifted_fraction"] == 1.0
+
+
+def test_a_plate_that_only_stands_by_pulling_is_named_not_solved():
+    """A strip over 2 m with an 8 m overhang: by statics the back wall must hold it down
+    (−75 kN against 125 kN on the front wall, 50 kN of load); a wall that cannot pull lets
+    it tip, and the model says so instead of returning numbers."""
+    import numpy as np
+    slabs, walls = [(0, 0, 2, 0.5), (2, 0, 10, 0.5)], [(0, 0, 0, 0.5), (2, 0, 2, 0.5)]
+    elastic = _by_x(plate_reactions(slabs, walls, pressure_kN_m2=10.0, mesh_m=0.5, compression_only=False))
+    assert elastic[0.0] == pytest.approx(-75.0, rel=1e-6) and elastic[2.0] == pytest.approx(125.0, rel=1e-6)
+    with pytest.raises(np.linalg.LinAlgError, match="tip off its supports"):
+        plate_reactions(slabs, walls, pressure_kN_m2=10.0, mesh_m=0.5)

@@ -132,7 +132,7 @@ def test_weak_columns_name_the_column_capacity_per_level():
     many columns needs far less than the 1600 kN of one centre column), checked."""
     b = Building(levels=tuple(Level(f"E{i}", 3.0, (0.0, 0.0, 16.0, 16.0)) for i in range(2)),
                  materials=Materials(C_col_kN=100.0))
-    res = optimize_building(b, time_limit_s=120)
+    res = optimize_building(b, time_limit_s=60)
     assert_nothing_added(res, b)
     assert "C_col ≥" in res.reason and "column" in res.reason
     need = res.needed["C_col_kN"]

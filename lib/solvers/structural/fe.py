@@ -22,7 +22,9 @@ for building B, 5 minutes for D); :func:`fe_check` does the same with PyNite (Py
   node that would pull is released and the plate re-solved until none pulls and no released
   node sinks into its support (an active set on the one stiffness matrix; PyNite's own
   compression-only springs, ``def_support_spring(..., direction='+')``, give the same answer
-  and are the reference of the tests, at about ten times the time). The elements released
+  and are the reference of the tests, at 15 to 40 times the time on a strip). A plate that
+  only stands by pulling (an overhang past its last support) tips: that level's check fails
+  and says so. The elements released
   whole are listed as ``lifted_off`` (their FE load is 0), those released over part of their
   length as ``partly_lifted`` (``lifted_fraction`` says how much; slab corners rising off
   walls, as the corners of any plate on line supports do).
