@@ -162,10 +162,16 @@ def test_shipping_to_a_scheduler_in_this_process_leaves_our_modules_alone():
 
 
 def test_the_archive_holds_the_sources_and_is_the_same_for_the_same_code(tmp_path):
+    import shutil
     import zipfile
-    a = code_archive(folder=tmp_path / "a")
-    b = code_archive(folder=tmp_path / "b")
+    # a frozen copy: the shared tree may change between two reads of the live one
+    frozen = tmp_path / "copy" / "lib"
+    shutil.copytree(ROOT / "lib", frozen, ignore=shutil.ignore_patterns("__pycache__"))
+    a = code_archive(frozen, folder=tmp_path / "a")
+    b = code_archive(frozen, folder=tmp_path / "b")
     assert a.name == b.name and a.read_bytes() == b.read_bytes()
+    (frozen / "explore" / "tasks.py").write_text((frozen / "explore" / "tasks.py").read_text() + "\n# changed\n")
+    assert code_archive(frozen, folder=tmp_path / "a").name != a.name     # a changed source, a new version
     names = set(zipfile.ZipFile(a).namelist())
     assert {"lib/__init__.py", "lib/explore/sweep.py", "lib/solvers/masonry/__init__.py"} <= names
     assert not any("__pycache__" in n or n.endswith(".pyc") for n in names)
