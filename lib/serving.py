@@ -262,7 +262,9 @@ def serve_static_compressed() -> None:
             self.absolute_path = encoded
 
     def should_return_304(self):
-        if getattr(self, "_archistat_vary", False):
+        settings = self.application.settings
+        # Tornado's gzip transform (compress_response) adds the same Vary to every response itself.
+        if getattr(self, "_archistat_vary", False) and not (settings.get("compress_response") or settings.get("gzip")):
             self.add_header("Vary", "Accept-Encoding")
         if getattr(self, "_archistat_encoding", None):
             self.set_header("Content-Encoding", self._archistat_encoding)

@@ -62,7 +62,7 @@ def test_voila_js_is_sent_gzipped_and_decompresses_to_the_file(served):
     status, headers, body = get(url)
     assert status == 200
     assert headers.get("content-encoding") == "gzip"
-    assert "accept-encoding" in headers.get("vary", "").lower()
+    assert headers.get("vary", "").lower() == "accept-encoding"          # once
     assert headers["content-type"].startswith(("application/javascript", "text/javascript"))
     assert int(headers["content-length"]) == len(body) < len(on_disk) / 2.5   # JavaScript: about 3.5x
     assert gzip.decompress(body) == on_disk
