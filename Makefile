@@ -9,8 +9,9 @@ PORT   ?= 8866
 # first visitors of a class at once without cold starts and cost about 0.5 GB (benchmarks/serving.py);
 # a burst larger than the pool starts the rest cold. POOL=0 turns preheating off.
 POOL   ?= 4
-# FORK=1: served kernels are forked from one warm process that has imported ipykernel and the app
-# (lib/serving.py KernelFactory): about 0.3 CPU-s less per page. Off by default.
+# FORK=1, for a class: served kernels are forked from one warm process that has imported ipykernel
+# and the app (lib/serving.py KernelFactory): about 0.3 CPU-s less per page. Off by default: forked
+# kernels run the code as it was when the server started, not as edited since.
 FORK   ?= 0
 HUB_AUTH ?= tmp
 PROXY  := deploy/jupyterhub/node_modules/.bin/configurable-http-proxy

@@ -122,3 +122,45 @@ def test_the_factory_and_its_kernels_stop_with_their_server(tmp_path):
     while (alive(factory_pid) or alive(kernel_pid)) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert not alive(factory_pid) and not alive(kernel_pid)
+
+
+@pytest.mark.browser
+def test_the_app_served_by_forked_kernels_draws_and_a_closed_page_frees_its_kernel(playwright_session):
+    """`make run FORK=1`: Voila with a pool, its kernels forked; Chromium draws the plan, and
+    closing the page frees that kernel (Voila's shutdown beacon, voila.json's XSRF setting)."""
+    from tests.browser.conftest import AppPage, VoilaServer
+    from tests.chromium import CHROMIUM_ARGS, require_chromium
+
+    exe = require_chromium("the forked kernels' browser test")
+    server = VoilaServer(extra_args=["--ServedKernelSpecManager.fork_kernels=True",
+                                     "--VoilaConfiguration.default_pool_size=1"])
+    browser = playwright_session.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
+    try:
+        def forked_kernels():
+            out = set()
+            for c in psutil.Process(server.proc.pid).children(recursive=True):
+                try:
+                    if "_factory_main" in " ".join(c.cmdline()) and c.ppid() != server.proc.pid and alive(c.pid):
+                        out.add(c.pid)
+                except psutil.Error:
+                    pass
+            return out
+
+        deadline = time.monotonic() + 120
+        while not forked_kernels() and time.monotonic() < deadline:     # the pool's kernel
+            time.sleep(0.3)
+        pooled = forked_kernels()
+        assert pooled, "no kernel was forked for the pool"
+        ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+        page = ctx.new_page()
+        AppPage(page, server.url).open(120)
+        assert page.locator("text=Traceback").count() == 0
+        page.close(run_before_unload=True)
+        deadline = time.monotonic() + 30
+        while any(alive(k) for k in pooled) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert not any(alive(k) for k in pooled), "the closed page's kernel is still running"
+        ctx.close()
+    finally:
+        browser.close()
+        server.stop()
