@@ -82,6 +82,24 @@ def main():
               f"{free.casting.cuts_optimized:5d} {kept.casting.cuts_optimized:10d} {kept.casting.outline_cuts:5d} {moved:>24s}")
     print(f"{'goal (mean ≤ 10 %, no room over 25 %)':34s} {'':15s} {0.10:8.0%} {0.25:7.0%}")
     print()
+    print("Sent to Structure (Steiner et al. 2016, §3.2): the building a layout becomes, checked by the Structure")
+    print("tool's rules without their adjustments; longest room (rules: under 8 m) and the stair room against the")
+    print("straight stair it must hold (run ≥ 4.8 m + its width for a 3 m storey)")
+    from lib.solvers.precast.handover import structure_issues
+    from lib.solvers.structural.rules import consistency_check
+    print(f"{'example':34s} {'longest room m':>14s} {'stair room m':>13s} {'stair m':>11s} {'violations':>10s} "
+          f"{'rooms told':>24s}")
+    for name, res in results.items():
+        b = res.building()
+        longest = max(max(r.rect[2] - r.rect[0], r.rect[3] - r.rect[1]) for lv in b.levels for r in lv.rooms)
+        stair_room = next((r.rect for r in res.layout.rooms if r.kind == "stair"), None)
+        stair = next((st for lv in b.levels for st in lv.stairs), None)
+        room_txt = f"{stair_room[2] - stair_room[0]:.2f}×{stair_room[3] - stair_room[1]:.2f}" if stair_room else "-"
+        stair_txt = f"{stair.width_m:.2f}×{stair.run_m:.2f}" if stair else "-"
+        told = ", ".join(sorted({i.room for i in structure_issues(b)})) or "-"
+        print(f"{name:34s} {longest:14.2f} {room_txt:>13s} {stair_txt:>11s} "
+              f"{len(consistency_check(b, fix=False).violations):10d} {told:>24s}")
+    print()
     print("DP against the integer program (HiGHS) on every piece of the optimized casting")
     print(f"{'example':34s} {'pieces':>6s} {'DP cuts':>7s} {'MILP cuts':>9s} {'DP ms':>7s} {'MILP ms':>8s} "
           f"{'half the widest: cuts':>22s} {'panels':>13s} {'ms':>6s}")

@@ -591,7 +591,8 @@ class PrecastPage(Page):
                         names="value")
         delete.on_click(self.guarded("Remove room")(
             lambda _b, i=i: self._edit(V.remove_room, self.state.program.rooms[i].name)))
-        return W.HBox([name, kind, area, storey, plan, delete], layout=W.Layout(align_items="center"))
+        # rows keep their height (flex 0 0 auto): in the scrolled table of a long program they were squashed
+        return W.HBox([name, kind, area, storey, plan, delete], layout=W.Layout(align_items="center", flex="0 0 auto"))
 
     def _render_controls(self, s: PrecastState) -> None:
         opts = [(f"Storey {k}", k) for k in range(s.program.storeys)]

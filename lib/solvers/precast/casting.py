@@ -43,9 +43,12 @@ Choices the paper leaves open:
   least move; when no position within the move limit keeps a room inside, the least excess
   wins. 14 % is the loosest tolerance that keeps the mean error under 10 % on programs of
   mostly small rooms (three rooms of 3–4 m² beside a 21 m² one: 16 % gave 10.3 %); on the
-  five example programs it costs 35/12/37/25/67 cuts against 24/12/33/25/58 for the
-  cuts-only traverse, and no room ends more than 22 % from its scaled target
-  (``benchmarks/precast.py``).
+  five example programs it cost 35/12/37/25/67 cuts against 24/12/33/25/58 for the
+  cuts-only traverse, and no room ended more than 22 % from its scaled target. With the
+  layouts that pass the Structure rules and the stair lines kept (below) the examples take
+  27/12/62/28/83 cuts (``benchmarks/precast.py``, December 2026, a loaded machine, the
+  default 10 s budget; there the search is cut short on Program 05, whose 4 m² bath ends
+  31 % off, against 16 % when the search runs its counted steps).
 - **Never worse**: if the traverse would need more cuts than direct casting on a storey,
   that storey keeps its direct casting.
 - **Stairs stay** on a building of several storeys: the stair storey's traverse keeps the
