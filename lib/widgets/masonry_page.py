@@ -36,7 +36,7 @@ from ipycanvas import Canvas, hold_canvas
 
 from lib.model import Assembly
 from lib.solvers.masonry import AssemblyError, optimize
-from lib.solvers.masonry.analysis import prepare
+from lib.solvers.masonry.analysis import checked_shapes, prepare
 from lib.solvers.masonry.generators import t_shape
 from lib.solvers.masonry.make import MAKERS, make, still_generated
 from lib.solvers.masonry.gradient import analyze_and_gradient
@@ -109,6 +109,7 @@ class MasonryPage(Page):
         self._last_orbit_t = 0.0
         self._orbit_target = None        # the camera the latest move asks for (drawn by _orbit_frame)
         self._orbit_pending = False      # a frame is scheduled
+        self._orbit_lock = threading.Lock()
         self._pointer = (CANVAS_W / 2, CANVAS_H / 2)
 
         self.canvas = Canvas(width=CANVAS_W, height=CANVAS_H,
@@ -201,11 +202,13 @@ class MasonryPage(Page):
 
     # -- document contract ------------------------------------------------------------------------
     def set_document(self, doc) -> None:
-        """Show ``doc`` at once with no result, validate it, then analyse it in the background.
+        """Show ``doc`` at once with no result, check its blocks, then analyse it in the background.
 
-        The new model replaces the old one on screen before its contacts are detected (0.5 s
-        for the 576-block torus), so no panel shows the previous model meanwhile; a document
-        that cannot be analysed puts the previous state back and raises ``ValueError``.
+        Blocks that are not sound (a face not planar or convex, no support) raise ``ValueError``
+        and change nothing. The contacts are found by the background job (0.96 CPU-s of the
+        576-block torus), so the kernel stays free for the next click; a model whose contacts
+        say it cannot be analysed (a block touching nothing) is refused then, with the model
+        before it put back and a message naming the block.
         """
         self._set_document(doc)
 
@@ -244,23 +247,22 @@ class MasonryPage(Page):
             self._set(state)
             self._analyse()
             return
-        self._set(replace(state, message=f"Checking {name} ({counted(len(ids), 'block')})…"))
         try:
-            prepared = prepare(doc)
+            checked_shapes(doc)
         except AssemblyError as exc:
-            self._set(before)
-            if before.running == "Analysis" and before.analysis is None:
-                self._analyse()          # its own analysis may have been dropped meanwhile
             raise ValueError(str(exc)) from None
-        self._set(replace(state, prepared=prepared, message=state.message))
+        # the contacts (0.96 CPU-s of the torus's 1.2) are found by the background job, so the
+        # kernel answers the next click meanwhile (an example chosen while the torus opens)
+        self._set(state)
         self._analyse()
 
     def document(self):
         return self.state.assembly
 
     def new_document(self):
-        """A plain new model: the T of two blocks that stands, named as new (not as Fig. 3's example)."""
-        return replace(t_shape(), name=NEW_MODEL_NAME)
+        """A plain new model: the T of two blocks that stands, named as new (not as Fig. 3's example),
+        made by the Make panel's T generator so its parameters are there to change."""
+        return replace(make("t"), name=NEW_MODEL_NAME)
 
     def examples(self):
         return [(p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES_DIR.glob("*.json"))]
@@ -374,9 +376,17 @@ class MasonryPage(Page):
         def work(progress, cancel):
             token_holder["token"] = self._token
             try:
-                return analyze_and_gradient(a, metric=metric, prepared=prepared, progress=progress, cancel=cancel,
+                if prepared is None:
+                    progress(0.0, "finding the contact faces")
+                    ready = prepare(a)
+                    with self._lock:      # kept for Step/Optimize and the next Analyse
+                        if self.state.assembly is a and self.state.prepared is None:
+                            self.state = replace(self.state, prepared=ready)
+                else:
+                    ready = prepared
+                return analyze_and_gradient(a, metric=metric, prepared=ready, progress=progress, cancel=cancel,
                                             on_result=first)
-            except AssemblyError as exc:    # only a made model reaches here unchecked
+            except AssemblyError as exc:    # contacts found here say it cannot be analysed
                 return exc
 
         def done(out):
@@ -384,8 +394,7 @@ class MasonryPage(Page):
             if st.assembly is not a:
                 return
             if isinstance(out, AssemblyError):
-                self._set(self._say(replace(st, running=""), f"{a.name or 'The model'} cannot be analysed: {out} "
-                                    "(Ctrl+Z brings back the model before)", error=True))
+                self._refused(st, a, out)
                 return
             res, grad = out
             if res.status == "cancelled":
@@ -397,6 +406,24 @@ class MasonryPage(Page):
             self._set(self._say(st, text, error=res.status != "optimal"))
 
         self._start("Analysis", work, done)
+
+    def _refused(self, st, a, exc) -> None:
+        """A document whose contacts say it cannot be analysed (found in the background): the
+        model before it comes back, not as an undo step, and the message says why."""
+        v = st.undo[-1] if st.undo and st.undo[-1].replaced else None
+        if v is None:
+            self._set(self._say(replace(st, running=""), f"{a.name or 'The model'} cannot be analysed: {exc}",
+                                error=True))
+            return
+        back = replace(st, assembly=v.assembly, prepared=None, analysis=v.analysis, gradient=v.gradient,
+                       iterations=v.iterations, undo=st.undo[:-1], running="", live=(),
+                       weight_before_kN=v.weight_before_kN, view=replace(st.view, selection=None, tilt=()).fitted(
+                           v.assembly))
+        self._set(self._say(back, f"{a.name or 'The model'} was not opened: {exc}; "
+                                  f"{v.assembly.name or 'the previous model'} is back", error=True))
+        self.changed()
+        if v.analysis is None:
+            self._analyse()
 
     def _reshape(self, iterations: int, label: str) -> None:
         s = self.state
@@ -446,8 +473,7 @@ class MasonryPage(Page):
             self._set(self._say(st, text))
             self.changed()
             if r.analysis is None:       # cancelled: the best model so far still needs its analysis
-                self._set(replace(self.state, prepared=prepare(result)))
-                self._analyse()
+                self._analyse()          # (its contacts are found in the background job)
 
         self._set(replace(s, running=label, live=(), message=f"{label}: reshaping along the gradient…",
                           message_is_error=False))
@@ -500,7 +526,6 @@ class MasonryPage(Page):
         self._set(self._say(st, text))
         self.changed()
         if v.analysis is None:
-            self._set(replace(self.state, prepared=prepare(v.assembly)))
             self._analyse()
 
     def _cancel_jobs(self) -> None:
@@ -634,7 +659,7 @@ class MasonryPage(Page):
         # thread with the latest camera. Drawing in this handler made every queued move draw a
         # frame (0.2-0.7 s each on the 576-block torus), so the backlog ran seconds past the
         # release (issue 20 #11: colours back 5.2 s after it).
-        with self._lock:
+        with self._orbit_lock:       # not the page's lock: a frame being drawn holds that one
             self._orbit_target = cam.orbit(x - x0, y - y0)
             if self._orbit_pending:
                 return
@@ -647,10 +672,14 @@ class MasonryPage(Page):
     def _orbit_frame(self) -> None:
         """Draw the latest orbit camera (timer thread); nothing once the button is released."""
         with self._lock:
-            self._orbit_pending = False
-            if self._press is None or not self._dragging or self._orbit_target is None:
+            # the latest camera, read once this frame may draw: moves arriving while another frame
+            # draws only move the target (no second timer waits behind this one)
+            with self._orbit_lock:
+                self._orbit_pending = False
+                target = self._orbit_target
+            if self._press is None or not self._dragging or target is None:
                 return
-            self._set(replace(self.state, view=replace(self.state.view, camera=self._orbit_target)))
+            self._set(replace(self.state, view=replace(self.state.view, camera=target)))
             self._last_orbit_t = time.monotonic()
 
     def _on_up(self, x, y) -> None:

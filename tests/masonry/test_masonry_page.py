@@ -398,7 +398,8 @@ def test_orbit_keeps_the_joint_colours_and_draws_no_backlog_after_release(page):
     assert orbit and len(orbit) < 30                 # not one frame per queued move
     assert all(COMPRESSION_COLOUR in f or TENSION_COLOUR in f for f in orbit)
     assert frames[-1][0] is False and page.state.view.camera.yaw == pytest.approx(-0.6 + 3.0)
-    assert handled_s < 0.5 * 60 * 0.05               # the moves were taken without drawing each
+    # the moves themselves draw nothing: far fewer frames than moves, whatever the machine's speed
+    assert len(orbit) <= 2 + handled_s / 0.05
 
 
 def test_tilt_shows_the_angle_the_mode_and_the_blocks_and_draws_gravity_leaning(page):
@@ -421,3 +422,29 @@ def test_tilt_shows_the_angle_the_mode_and_the_blocks_and_draws_gravity_leaning(
     page.set_document(semicircular_arch())                # a new model drops the old tilt
     page.wait_idle()
     assert page.state.view.tilt == ()
+
+
+def test_contacts_are_found_in_the_background_and_a_loose_block_is_refused_then():
+    """The torus's contacts took the kernel 0.96 CPU-s inside set_document, so a click meanwhile
+    waited (an example chosen while the torus opened). Now set_document checks the blocks only;
+    a block that touches nothing is refused by the job, and the model before it comes back."""
+    from lib.solvers.masonry.generators import box_block
+    app = HeldApp()
+    page = MasonryPage(app)
+    app.run(0)
+    first = page.document()
+    page.set_document(semicircular_arch())
+    assert page.document().name.startswith("arch") and page.state.prepared is None   # shown, contacts pending
+    app.run(len(app.jobs) - 1)
+    assert page.state.analysis.feasible and page.state.prepared is not None
+    loose = Assembly((box_block("ground", (0, 0, -1), (4, 4, 1), support=True),
+                      box_block("float", (0, 0, 2), (1, 1, 1))), name="loose")
+    page.set_document(loose)
+    app.run(len(app.jobs) - 1)
+    assert page.document().name.startswith("arch") and page.state.analysis.feasible
+    import html
+    text = html.unescape(page.message.value)
+    assert "loose was not opened: block 'float' touches no other block" in text
+    assert "arch of 12 voussoirs is back" in text
+    page.undo()
+    assert page.document() is first                 # the refused model left no undo step

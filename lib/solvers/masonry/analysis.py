@@ -86,16 +86,32 @@ class AnalysisResult:
                 "feasibility_status": self.feasibility_status}
 
 
-def prepare(assembly: Assembly):
-    """Validated shapes and interfaces of an assembly; raises :class:`AssemblyError`."""
+def checked_shapes(assembly: Assembly):
+    """The blocks' validated shapes (planar convex faces, a support, something to analyse).
+
+    The quick part of :func:`prepare` (0.2 s of its 1.2 CPU-s on the 576-block torus): what a
+    document must pass before it is shown; the contacts follow in the background.
+    """
     if not isinstance(assembly, Assembly):
         raise AssemblyError(f"expected a lib.model.Assembly, got {type(assembly).__name__}")
     try:
         shapes = block_shapes(assembly)
-        if not any(s.support for s in shapes):
-            raise AssemblyError("the assembly has no support block (mark at least one block \"support\": true)")
-        if all(s.support for s in shapes):
-            raise AssemblyError("every block is a support: there is nothing to analyse")
+    except GeometryError as exc:
+        raise AssemblyError(str(exc)) from None
+    if not any(s.support for s in shapes):
+        raise AssemblyError("the assembly has no support block (mark at least one block \"support\": true)")
+    if all(s.support for s in shapes):
+        raise AssemblyError("every block is a support: there is nothing to analyse")
+    return shapes
+
+
+def prepare(assembly: Assembly, shapes=None):
+    """Validated shapes and interfaces of an assembly; raises :class:`AssemblyError`.
+
+    ``shapes``: :func:`checked_shapes`'s output for this assembly when the caller has it.
+    """
+    shapes = checked_shapes(assembly) if shapes is None else shapes
+    try:
         interfaces = detect_interfaces(shapes)
     except GeometryError as exc:
         raise AssemblyError(str(exc)) from None
