@@ -3,6 +3,8 @@ import time
 
 import pytest
 
+from browser_helpers import wait_until
+
 pytestmark = pytest.mark.browser
 
 
@@ -117,7 +119,10 @@ def test_make_an_arch_thin_it_until_it_falls_read_a_joint_and_undo(browser, voil
         text = _wait_info(page, "t/R = 0.09", "does not stand", "Needs tension at", timeout_s=60)
         assert "v5–v6" in text
         _shot(page, "masonry-make-thin-arch.png")
-        assert page.locator(".archistat-masonry-info").bounding_box()["y"] < 800
+        # what holds it back is in view without scrolling (the panel re-renders: read it when drawn)
+        held = wait_until(lambda: page.locator(".archistat-masonry-held").first.bounding_box(), 10,
+                          "the held-back line to be drawn")
+        assert held["y"] + held["height"] < 800
         # a click on a voussoir lists its joints: scan down the canvas's middle until one is hit
         b = page.locator("canvas[width='720'][height='480']").first.bounding_box()
         listed = ""
