@@ -667,9 +667,11 @@ class PlanView:
     red: frozenset = frozenset()        # marked during a drag (a stair turning too wide)
     flash: frozenset = frozenset()      # just adjusted by the consistency check
     note: str = ""                      # what the consistency check changed last, in words
-    panel: str = "element"              # the side panel shown: element, rules, materials, stabilize, fe, load
+    panel: str = "element"              # the side panel shown: element, rules, materials, stabilize, fe, load, masonry
     explained: Optional[str] = None     # grid id of the element whose load is explained (clicked)
     hover_side: Optional[str] = None    # the side of ``hover`` under the pointer (a wall)
+    three_d: bool = False               # the 3D view of the whole building shown in the canvas's place
+    send_choice: str = "all"            # what Send to Masonry and the tilting table take: a level id or "all"
 
 
 @dataclass(frozen=True)
@@ -680,6 +682,7 @@ class PlanResult:
     check: Any = None                   # CheckResult of lib.solvers.structural
     optimized: Any = None               # OptimizeResult, shown until Accept or Discard
     fe: Any = None                      # FECheckResult of lib.solvers.structural.fe
+    lateral: Any = None                 # LateralResult of lib.views.plan_lateral (the tilting table)
     pending: tuple[str, ...] = ()       # ids the check would adjust but that were not adjusted (after Undo)
     checks: tuple[tuple[str, Any], ...] = ()
 

@@ -343,7 +343,8 @@ class PlanEditor(BuiltOnUse):
         old_doc = self.state.building
         self._gesture = None
         old = self.state.view      # how the user looks at plans stays; what is selected goes
-        view = PlanView(tool=old.tool, colour=old.colour, show_grid=old.show_grid, panel=old.panel)
+        view = PlanView(tool=old.tool, colour=old.colour, show_grid=old.show_grid, panel=old.panel,
+                        three_d=old.three_d)
         result = self._analyze(building)
         text, flash, note = f"{label}", frozenset(), ""
         fix = self.adjuster(building, result) if self.adjuster is not None else None
@@ -366,7 +367,8 @@ class PlanEditor(BuiltOnUse):
         """Words for the results of the previous plan that an edit drops (never shown for the new one)."""
         r = self.state.result
         gone = [what for what, value in (("the stabilization waiting for Accept", r.optimized),
-                                         ("the FE check", r.fe)) if value is not None]
+                                         ("the FE check", r.fe),
+                                         ("the tilting table", getattr(r, "lateral", None))) if value is not None]
         return f"; {' and '.join(gone)} of the plan before this change {'were' if len(gone) > 1 else 'was'} " \
                "discarded" if gone else ""
 

@@ -31,7 +31,9 @@ from lib.model.building import MATERIAL_PRESETS, PRESET_LEVEL_C_COL_KN
 from lib.solvers.structural import check_building, optimize_building
 from lib.solvers.structural.rules import RuleParams
 from lib.views import plan as V
+from lib.views import plan_lateral as L
 from lib.views.plan import FAIL, PlanResult, PlanState, utilisation_colour  # noqa: F401  (kept for importers)
+from lib.widgets.page import plain_message
 from lib.widgets.plan_editor import NumberText
 from lib.widgets.plan_page import PlanPage
 
@@ -47,7 +49,7 @@ MATERIAL_FIELDS = (("C_col_kN", "C_col kN", "Capacity of a real column (kN), Tab
                    ("C_ceil_kN_m2", "C_ceil kN/m²", "Load of a ceiling slab (kN/m²), Table 2", 0.1, 1000.0),
                    ("wall_thickness_m", "T_wall m", "Wall thickness (m)", 0.05, 2.0))
 PANELS = (("Element", "element"), ("Load", "load"), ("Rules", "rules"), ("Materials", "materials"),
-          ("Stabilize", "stabilize"), ("FE", "fe"))
+          ("Stabilize", "stabilize"), ("FE", "fe"), ("Masonry", "masonry"))
 ABBREVIATIONS = ("RC real columns, WC wall columns, RB real beams (Table 1); ω load, Ω capacity (kN); "
                  "β how much more than its plain strength a wall takes under a concentrated load (eqs. 7–8)")
 LOAD_HINT = ("Click a column or beam of the structural grid: its load is split here into the slab areas it "
@@ -104,7 +106,9 @@ class StructurePage(PlanPage):
                                                       "Where the clicked column's or beam's load comes from (§4.4–4.5)",
                                                       "The rules the plan breaks",
                                                       "Material constants (Table 2)", "Stabilize and optimize (§5)",
-                                                      "Finite-element check of the loads"])
+                                                      "Finite-element check of the loads",
+                                                      "The walls as masonry blocks: send them to the Masonry tab, "
+                                                      "lean the building four ways (tilting table)"])
         self.panel_picker.observe(lambda ch: self._widget("Show panel", lambda: ed.update_view(panel=ch["new"])),
                                   names="value")
         self.panel_box = W.VBox([self.panels["element"]], layout=W.Layout(width="420px", border="1px solid #dde2ea",
@@ -129,6 +133,7 @@ class StructurePage(PlanPage):
         **dict.fromkeys(("global_mode", "time_limit", "optimize_button", "stage", "accept_button",
                          "discard_button", "metrics_table"), "_build_stabilize"),
         **dict.fromkeys(("fe_button", "fe_summary"), "_build_fe"),
+        **dict.fromkeys(("send_choice", "send_button", "tilt_button", "lateral_html"), "_build_masonry"),
     }
 
     def _panel(self, name: str):
@@ -213,6 +218,31 @@ class StructurePage(PlanPage):
                                     self.fe_button, self.fe_summary])
         self._render_fe(self.editor.state)
 
+    def _build_masonry(self) -> None:
+        """The walls as masonry blocks (issue 17): Send to Masonry and the tilting table."""
+        self.send_choice = W.Dropdown(description="Blocks of", layout=W.Layout(width="300px"),
+                                      style={"description_width": "70px"})
+        self.send_button = W.Button(description="Send to Masonry", button_style="primary",
+                                    layout=W.Layout(width="auto"),
+                                    tooltip="Make the walls blocks (piers, jambs, lintels, sills; slabs between "
+                                            "storeys) and analyse them in the Masonry tab")
+        self.send_button.on_click(lambda _b: self._guard("Send to Masonry", self.send_to_masonry))
+        self.tilt_button = W.Button(description="Lean it four ways", layout=W.Layout(width="auto"),
+                                    tooltip="Tilting table: lean gravity toward +x, +y, −x and −y until the "
+                                            "blocks slide or topple, and say which wall goes first")
+        self.tilt_button.on_click(lambda _b: self._guard("Tilting table", self.start_lateral))
+        self.lateral_html = W.HTML("")
+        self.panels["masonry"] = W.VBox([
+            W.HTML(_small("The walls as unbonded masonry blocks of the wall's thickness and the storey's height, "
+                          "on the ground (Whiting 2012's equilibrium): the Masonry tab shows them standing; the "
+                          "tilting table leans gravity until they fall, a lean of θ standing for a lateral "
+                          "acceleration of tan θ g.")),
+            self.send_choice, W.HBox([self.send_button, self.tilt_button]), self.lateral_html])
+        self._render_masonry(self.editor.state)
+        self.send_choice.observe(lambda ch: self._widget("Choose what to send",
+                                                         lambda: self.editor.update_view(send_choice=ch["new"])),
+                                 names="value")
+
     # ---- analysis after every change ------------------------------------------------------
     def _reference_level(self, building: Building) -> int:
         return min(self.editor.state.view.level, len(building.levels) - 1)
@@ -294,7 +324,8 @@ class StructurePage(PlanPage):
             self.panel_box.children = (shown,)
         for name, fn in (("load", self._render_load), ("rules", self._render_rules),
                          ("materials", self._render_materials),
-                         ("stabilize", self._render_stabilize), ("fe", self._render_fe)):
+                         ("stabilize", self._render_stabilize), ("fe", self._render_fe),
+                         ("masonry", self._render_masonry)):
             if name in self.panels:
                 fn(s)
 
@@ -376,6 +407,53 @@ class StructurePage(PlanPage):
 
     def _render_fe(self, s: PlanState) -> None:
         self.fe_summary.value = self._fe_html(s.result, s.view)
+
+    @staticmethod
+    def _send_options(b: Building) -> tuple:
+        n = len(b.levels)
+        whole = (f"Whole building ({n} storeys on {L.SLAB_M:g} m slabs)" if n > 1 else
+                 f"Whole building (on a {L.SLAB_M:g} m slab)")
+        return ((whole, L.WHOLE),) + tuple((f"{lv.id} ({'ground floor' if i == 0 else f'floor {i}'}) on the ground",
+                                            lv.id) for i, lv in enumerate(b.levels))
+
+    def _send_choice(self, s: PlanState) -> str:
+        """The view's choice, or the whole building when it names a level the plan no longer has."""
+        ids = {lv.id for lv in s.building.levels}
+        return s.view.send_choice if s.view.send_choice in ids else L.WHOLE
+
+    def _render_masonry(self, s: PlanState) -> None:
+        options = self._send_options(s.building)
+        if tuple(self.send_choice.options) != options:
+            self.send_choice.options = options
+        self.send_choice.value = self._send_choice(s)
+        self.lateral_html.value = self._lateral_html(s.result.lateral)
+
+    @staticmethod
+    def _lateral_html(lat) -> str:
+        if lat is None:
+            return _small("“Lean it four ways” finds, for the blocks chosen above, the largest lean toward each "
+                          "side at which they still stand (bisection on the equilibrium's feasibility to "
+                          "0.05°), and the wall whose blocks move first. South is the −y side, north +y, "
+                          "west −x, east +x.", "#555")
+        e = html.escape
+        rows = ""
+        for label, r, sentence in lat.leans:
+            what = sentence.split(" before ", 1)[1] if " before " in sentence else e(r["mode"])
+            rows += (f"<tr><td>{e(label)} ({e(L.COMPASS[label])})</td>"
+                     f"<td class='archistat-lean-deg' style='text-align:right'>{r['critical_tilt_deg']:.1f}°</td>"
+                     f"<td style='text-align:right'>{r['critical_acceleration_g']:.2f} g</td><td>{e(what)}</td></tr>")
+        table = (f"<table style='font-size:12px;line-height:1.3;width:100%'><tr><th style='text-align:left'>toward"
+                 f"</th><th>lean</th><th>as</th><th style='text-align:left'>before</th></tr>{rows}</table>"
+                 if rows else "")
+        head = f"<b>Tilting table</b> of {e(lat.made.sentence())}"
+        least = lat.least()
+        verdict = f"<br>It {e(least[2])}." if least is not None and least[1]["mode"] != "none" else ""
+        state = ""
+        if lat.status == "cancelled":
+            state = f"<br><span style='color:#8a5a00'>Cancelled: {len(lat.leans)} of 4 directions done.</span>"
+        elif lat.status == "failed":
+            state = f"<br><span style='color:{FAIL}'>{e(lat.message[:1].upper() + lat.message[1:])}.</span>"
+        return _small(f"{head}, {lat.seconds:.0f} s:{table}{verdict}{state}")
 
     def _summary_html(self, s: PlanState) -> str:
         r, v = s.result, s.view
@@ -549,6 +627,56 @@ class StructurePage(PlanPage):
         ed.set_state(replace(ed.state, result=replace(ed.state.result, optimized=None),
                              view=replace(ed.state.view, explained=None),
                              message=ed.message("info", "Optimized structure discarded; the plan is as it was")))
+
+    # ---- the walls as masonry (issue 17) -----------------------------------------------------
+    def send_to_masonry(self) -> None:
+        """Make the chosen blocks and open them in the Masonry tab, which analyses them; a plan the
+        conversion cannot take is refused in plain words and nothing changes."""
+        from lib.solvers.masonry.analysis import AssemblyError
+        ed = self.editor
+        choice = self._send_choice(ed.state)
+        try:
+            made = L.make_assembly(ed.building, choice)
+        except (ValueError, AssemblyError) as exc:
+            ed.say(f"Send to Masonry: these walls cannot be made into blocks ({plain_message(exc)}); the plan and "
+                   "the Masonry tab are unchanged", "error")
+            return
+        text = made.sentence()
+        note = getattr(self.app, "note", None)
+        index_for = getattr(self.app, "index_for", None)
+        try:
+            if note is not None and index_for is not None:
+                note(f"made {text}", index_for("assembly"))    # said with the Masonry tab's opening
+            self.app.send(made.assembly)
+        except ValueError as exc:
+            ed.say(f"Send to Masonry: the Masonry tab refused the blocks ({plain_message(exc)}); the plan and "
+                   "the Masonry tab are unchanged", "error")
+            return
+        ed.say(f"Sent to Masonry: {text}; the Masonry tab analyses them")
+
+    def start_lateral(self) -> None:
+        """The tilting table four ways, in the background (progress and Cancel in the header)."""
+        choice = self._send_choice(self.editor.state)
+
+        def work(building, progress, cancel):
+            return L.lateral_tilts(building, choice, 0.05, progress=progress, cancel=cancel)
+
+        self._background("Tilting table", work, self._lateral_done)
+
+    def _lateral_done(self, result) -> None:
+        ed = self.editor
+        s = ed.state
+        least = result.least()
+        if result.status == "failed":
+            level, text = "error", f"Tilting table of {result.made.what}: {result.message}"
+        elif least is None:
+            level, text = "info", f"Tilting table of {result.made.what} cancelled before the first direction ended"
+        else:
+            done = "" if result.status == "done" else f" ({len(result.leans)} of 4 directions, then cancelled)"
+            level, text = "info", (f"Tilting table of {result.made.what}{done}: it {least[2]}; every direction in "
+                                   "the Masonry panel")
+        ed.set_state(replace(s, result=replace(s.result, lateral=result), view=replace(s.view, panel="masonry"),
+                             message=ed.message(level, text)))
 
     # ---- FE check ---------------------------------------------------------------------------
     def start_fe_check(self) -> None:
