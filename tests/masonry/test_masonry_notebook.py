@@ -12,3 +12,5 @@ def test_notebook_executes():
     NotebookClient(nb, timeout=180, resources={"metadata": {"path": os.path.join(ROOT, "examples")}}).execute()
     text = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
     assert "feasible: False" in text and "unconstrained  feasible" in text
+    assert "arch t/R 0.103 stands: False" in text and "arch t/R 0.107 stands: True" in text
+    assert "18.4" in text and "toppling" in text and "Needs tension at" in text
