@@ -3,7 +3,8 @@ solvers), analytic gradient against finite differences (Table 1), and the weight
 feasibility of the torque metric against the tension metric (Table 3).
 
 Run from the repository root: ``python benchmarks/masonry.py`` (``--tab``: only the 576-block
-torus as the tab shows it, verdict, gradient and orbit frames). One run; finite-difference
+torus as the tab shows it, verdict, gradient and orbit frames; ``--buildings``: from-building for
+the example buildings and the tilting table of the two-storey house). One run; finite-difference
 time is the paper's definition (one QP solve per gradient component, §9 Performance):
 one measured QP solve at the model's geometry times the number of components.
 """
@@ -229,7 +230,7 @@ def tab_torus(repeat=3):
         page.wait_idle()
         page._set = original
         rows.append({k: (v[0] - t0[0], v[1] - t0[1]) for k, v in marks.items()})
-    for key, label in (("shown", "model drawn, contacts found"), ("verdict", "verdict and forces shown"),
+    for key, label in (("shown", "model drawn, blocks checked"), ("verdict", "verdict and forces shown"),
                        ("gradient", "gradient arrows shown")):
         w = statistics.median(r[key][0] for r in rows)
         c = statistics.median(r[key][1] for r in rows)
@@ -246,10 +247,46 @@ def tab_torus(repeat=3):
         print(f"  orbit frame, {label:40s} {statistics.median(times) * 1000:6.0f} ms, {len(prims)} primitives")
 
 
+def buildings_as_blocks():
+    """from-building for every example building (issue 17 §1) and the tilting table on the
+    two-storey house, all storeys on 0.2 m slabs, toward +x and +y (target < 10 s a direction)."""
+    import glob
+    from lib.model import Building
+    from lib.solvers.masonry import analyze
+    from lib.solvers.masonry.from_building import from_building
+    from lib.solvers.masonry.tilt import critical_tilt
+    print()
+    print("from-building: every storey of each example building on 0.2 m slabs, then its analysis")
+    print(f"{'building':26s} {'blocks':>6s} {'m3':>8s} {'make s':>7s} {'analyse s':>9s} {'stands':>6s}")
+    root = os.path.join(os.path.dirname(__file__), "..", "examples", "buildings")
+    for path in sorted(glob.glob(os.path.join(root, "*.json"))):
+        b = Building.from_json(open(path, encoding="utf-8").read())
+        t0 = time.perf_counter()
+        a = from_building(b, all_levels=True, slabs_m=0.2)
+        tm = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        r = analyze(a)
+        ta = time.perf_counter() - t0
+        vol = sum(x.volume_m3 for x in r.blocks if not x.support)
+        print(f"{os.path.basename(path)[:-5]:26s} {len(a.blocks) - 1:6d} {vol:8.2f} {tm:7.2f} {ta:9.2f} "
+              f"{'yes' if r.feasible else 'no':>6s}")
+    house = Building.from_json(open(os.path.join(root, "02_house_two_storey.json"), encoding="utf-8").read())
+    a = from_building(house, all_levels=True, slabs_m=0.2)
+    print("tilt of the two-storey house (all storeys, 0.2 m slabs), bisection to 0.05 deg | target < 10 s")
+    for az in (0.0, 90.0):
+        r = critical_tilt(a, az)
+        print(f"  toward {az:3.0f} deg: {r['critical_tilt_deg']:6.2f} deg ({r['critical_acceleration_g']:.3f} g), "
+              f"{r['mode']}, first {', '.join(r['blocks'][:4])}{' ...' if len(r['blocks']) > 4 else ''} "
+              f"in {r['seconds']:.1f} s")
+
+
 if __name__ == "__main__":
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (BLAS threads slow down under load)")
     if "--tab" in sys.argv:
         tab_torus()
+        sys.exit(0)
+    if "--buildings" in sys.argv:
+        buildings_as_blocks()
         sys.exit(0)
     app_table(before="--no-before" not in sys.argv)
     if "--app-only" in sys.argv:
