@@ -5,6 +5,7 @@
 >>> b.levels[0].boundary
 (0.0, 0.0, 10.0, 8.0)
 """
+from ._document import Document
 from ._read import MAX_DOCUMENT_BYTES, SCHEMA_VERSION, DocumentError, dump_json, parse_json
 from .assembly import Assembly, Block, Cable, CableEnd
 from .building import (MATERIAL_PRESETS, Beam, Building, Column, Level, Materials, Opening, Projection, Room, Stair, Void,
@@ -28,6 +29,8 @@ TYPE_NAMES = {Building: "building", Program: "program", Assembly: "assembly", La
 
 def document_type(doc) -> str:
     """The ``"type"`` name of a document object (``"building"``, ``"layout"``, …)."""
+    if isinstance(doc, Document):
+        return doc.type_name
     for cls, name in TYPE_NAMES.items():
         if isinstance(doc, cls):
             return name
@@ -73,7 +76,7 @@ def load_document(text):
 
 
 __all__ = ["Assembly", "Beam", "Block", "Building", "Column", "Cable", "CableEnd", "Component", "ComponentSet",
-           "DOCUMENT_TYPES", "DocumentError", "Exercise", "IrregularDocument", "Layout", "Level", "MATERIAL_PRESETS",
+           "DOCUMENT_TYPES", "Document", "DocumentError", "Exercise", "IrregularDocument", "Layout", "Level", "MATERIAL_PRESETS",
            "MAX_DOCUMENT_BYTES", "Materials", "Opening", "PART_TYPES", "PlacedRoom", "Program", "ProgramRoom",
            "Project", "Projection", "Room", "SCHEMA_VERSION", "Stair", "Submission", "Void", "Weights", "apply_preset",
            "document_type", "dump_json", "load_document", "materials_preset", "parse_json"]

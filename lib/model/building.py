@@ -28,8 +28,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Iterator, Optional
 
-from ._read import (DocumentError, Fields, dump_json, fraction_open, header, identifier,
-                    list_of, nonnegative, number, one_of, parse_json, positive, rect, string, unique_ids)
+from ._document import Document
+from ._read import (DocumentError, Fields, fraction_open, identifier, list_of, nonnegative, number, one_of, positive,
+                    rect, string, unique_ids)
 
 Rect = tuple[float, float, float, float]
 SIDES = ("south", "east", "north", "west")
@@ -345,40 +346,32 @@ def _items(f: Fields, key: str, cls):
 
 
 @dataclass(frozen=True)
-class Building:
+class Building(Document, type_name="building"):
     """A multi-storey plan; ``levels[0]`` is the ground floor."""
 
     levels: tuple[Level, ...]
     materials: Materials = field(default_factory=Materials)
     name: str = ""
 
-    # ---- JSON -------------------------------------------------------------------------
-    def to_dict(self) -> dict:
-        return {"schema": 1, "type": "building", "name": self.name, "materials": self.materials.to_dict(),
-                "levels": [lv.to_dict() for lv in self.levels]}
-
-    def to_json(self) -> str:
-        return dump_json(self.to_dict())
+    # ---- JSON (the envelope, to_json and from_json are Document's) --------------------
+    @property
+    def __data__(self) -> dict:
+        return {"name": self.name, "materials": self.materials.to_dict(), "levels": [lv.to_dict() for lv in self.levels]}
 
     @classmethod
-    def from_dict(cls, data) -> "Building":
-        f = header(data, "building")
-        out = cls(levels=f.get("levels", list_of(Level.from_dict, min_len=1)),
-                  materials=f.get("materials", Materials.from_dict, Materials()),
-                  name=f.get("name", string, ""))
-        f.done()
+    def __from_data__(cls, f: Fields) -> "Building":
+        return cls(levels=f.get("levels", list_of(Level.from_dict, min_len=1)),
+                   materials=f.get("materials", Materials.from_dict, Materials()),
+                   name=f.get("name", string, ""))
+
+    def _check(self) -> None:
         seen: dict[str, str] = {}
-        for i, lv in enumerate(out.levels):
+        for i, lv in enumerate(self.levels):
             unique_ids([(lv.id, f"levels[{i}].id")], seen)
             for kind in ELEMENT_KINDS:
                 unique_ids(((el.id, f"levels[{i}].{kind}[{j}].id") for j, el in enumerate(getattr(lv, kind))), seen)
         if "boundary" in seen:
             raise DocumentError(seen["boundary"], "the id 'boundary' is reserved for the level's boundary")
-        return out
-
-    @classmethod
-    def from_json(cls, text) -> "Building":
-        return cls.from_dict(parse_json(text))
 
     # ---- queries and edits (each edit returns a new Building) -------------------------
     def ids(self) -> set[str]:

@@ -17,8 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from ._read import (DocumentError, Fields, dump_json, header, identifier, list_of, number, one_of, parse_json,
-                    positive, rect, string, unique_ids)
+from ._document import Document
+from ._read import DocumentError, Fields, identifier, list_of, number, one_of, positive, rect, string, unique_ids
 
 KINDS = {"bar": 1, "L": 2, "T": 3, "cross": 4, "quad": 2}
 
@@ -75,32 +75,25 @@ class Component:
 
 
 @dataclass(frozen=True)
-class ComponentSet:
+class ComponentSet(Document, type_name="components"):
     """Wall components inside a rectangular outline ``boundary_m`` = (x0, y0, x1, y1), metres."""
 
     boundary_m: tuple[float, float, float, float]
     components: tuple[Component, ...]
     name: str = ""
 
-    def to_dict(self) -> dict:
-        return {"schema": 1, "type": "components", "name": self.name, "boundary_m": list(self.boundary_m),
+    @property
+    def __data__(self) -> dict:
+        return {"name": self.name, "boundary_m": list(self.boundary_m),
                 "components": [c.to_dict() for c in self.components]}
 
-    def to_json(self) -> str:
-        return dump_json(self.to_dict())
-
     @classmethod
-    def from_dict(cls, data) -> "ComponentSet":
-        f = header(data, "components")
-        out = cls(f.get("boundary_m", rect), f.get("components", list_of(Component.from_dict, max_len=200)),
-                  f.get("name", string, ""))
-        f.done()
-        unique_ids((c.id, f"components[{i}].id") for i, c in enumerate(out.components))
-        return out
+    def __from_data__(cls, f: Fields) -> "ComponentSet":
+        return cls(f.get("boundary_m", rect), f.get("components", list_of(Component.from_dict, max_len=200)),
+                   f.get("name", string, ""))
 
-    @classmethod
-    def from_json(cls, text) -> "ComponentSet":
-        return cls.from_dict(parse_json(text))
+    def _check(self) -> None:
+        unique_ids((c.id, f"components[{i}].id") for i, c in enumerate(self.components))
 
     def with_component(self, comp: Component) -> "ComponentSet":
         return replace(self, components=tuple(comp if c.id == comp.id else c for c in self.components))

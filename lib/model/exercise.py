@@ -44,8 +44,9 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Mapping
 
-from ._read import (DocumentError, Fields, boolean, dump_json, header, identifier, list_of, nonnegative,
-                    nonnegative_int, number, parse_json, positive, string)
+from ._document import Document
+from ._read import (DocumentError, Fields, boolean, dump_json, identifier, list_of, nonnegative, nonnegative_int,
+                    number, positive, string)
 from ._sub import sub_document
 from .assembly import Assembly
 from .building import Building
@@ -153,7 +154,7 @@ def _frozen_goals(goals: Mapping[str, Any]) -> Mapping[str, Any]:
 
 
 @dataclass(frozen=True)
-class Exercise:
+class Exercise(Document, type_name="exercise"):
     """A task on one tool: a start document, goals, locked parts, hints (see the module docstring).
 
     Parameters
@@ -192,29 +193,20 @@ class Exercise:
         return hash((self.id, self.tool, self.title, self.brief, self.start, tuple(sorted(self.goals.items())),
                      self.locked, self.hints))
 
-    def to_dict(self) -> dict:
-        return {"schema": 1, "type": "exercise", "id": self.id, "tool": self.tool, "title": self.title,
-                "brief": self.brief, "start": self.start.to_dict(), "goals": dict(self.goals),
-                "locked": list(self.locked), "hints": list(self.hints)}
-
-    def to_json(self) -> str:
-        return dump_json(self.to_dict())
+    @property
+    def __data__(self) -> dict:
+        return {"id": self.id, "tool": self.tool, "title": self.title, "brief": self.brief,
+                "start": self.start.to_dict(), "goals": dict(self.goals), "locked": list(self.locked),
+                "hints": list(self.hints)}
 
     @classmethod
-    def from_dict(cls, data) -> "Exercise":
-        f = header(data, "exercise")
+    def __from_data__(cls, f: Fields) -> "Exercise":
         ident = f.get("id", identifier)
-        tool = f.get("tool", _tool)
-        out = cls(id=ident, tool=tool, title=f.get("title", _text(200), ""), brief=f.get("brief", _text(), ""),
-                  start=f.get("start", _tool_document(tool)), goals=f.get("goals", _goals(tool)),
-                  locked=f.get("locked", _locked(tool), ()),
-                  hints=f.get("hints", list_of(_text(2000), max_len=MAX_HINTS), ()))
-        f.done()
-        return out
-
-    @classmethod
-    def from_json(cls, text) -> "Exercise":
-        return cls.from_dict(parse_json(text))
+        tool = f.get("tool", _tool)   # read before the start document, whose type it decides
+        return cls(id=ident, tool=tool, title=f.get("title", _text(200), ""), brief=f.get("brief", _text(), ""),
+                   start=f.get("start", _tool_document(tool)), goals=f.get("goals", _goals(tool)),
+                   locked=f.get("locked", _locked(tool), ()),
+                   hints=f.get("hints", list_of(_text(2000), max_len=MAX_HINTS), ()))
 
     def validated(self) -> "Exercise":
         """The same exercise read back from its JSON (every document check run); raises DocumentError."""
@@ -293,7 +285,7 @@ def _plain(value):
 
 
 @dataclass(frozen=True)
-class Submission:
+class Submission(Document, type_name="submission"):
     """A student's answer: their document and the check's result when they submitted it.
 
     Parameters
@@ -328,22 +320,13 @@ class Submission:
     def tool(self) -> str:
         return tool_of(self.document)
 
-    def to_dict(self) -> dict:
-        return {"schema": 1, "type": "submission", "exercise": self.exercise, "author": self.author,
-                "document": self.document.to_dict(), "result": _plain(self.result), "submitted": self.submitted}
-
-    def to_json(self) -> str:
-        return dump_json(self.to_dict())
+    @property
+    def __data__(self) -> dict:
+        return {"exercise": self.exercise, "author": self.author, "document": self.document.to_dict(),
+                "result": _plain(self.result), "submitted": self.submitted}
 
     @classmethod
-    def from_dict(cls, data) -> "Submission":
-        f = header(data, "submission")
-        out = cls(exercise=f.get("exercise", identifier), author=f.get("author", _text(200)),
-                  document=f.get("document", _any_tool_document), result=f.get("result", _result),
-                  submitted=f.get("submitted", _iso_time))
-        f.done()
-        return out
-
-    @classmethod
-    def from_json(cls, text) -> "Submission":
-        return cls.from_dict(parse_json(text))
+    def __from_data__(cls, f: Fields) -> "Submission":
+        return cls(exercise=f.get("exercise", identifier), author=f.get("author", _text(200)),
+                   document=f.get("document", _any_tool_document), result=f.get("result", _result),
+                   submitted=f.get("submitted", _iso_time))

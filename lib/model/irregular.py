@@ -17,7 +17,8 @@ import binascii
 from dataclasses import dataclass
 from typing import Optional
 
-from ._read import DocumentError, dump_json, header, parse_json, string
+from ._document import Document
+from ._read import DocumentError, Fields, string
 from ._sub import sub_document
 from .components import ComponentSet
 from .program import Program
@@ -40,7 +41,7 @@ def _png_base64(value, path: str) -> str:
 
 
 @dataclass(frozen=True)
-class IrregularDocument:
+class IrregularDocument(Document, type_name="irregular"):
     """The Irregular tab's program, wall components and image.
 
     Parameters
@@ -67,24 +68,15 @@ class IrregularDocument:
     def image_png(self) -> bytes:
         return base64.b64decode(self.image_png_base64) if self.image_png_base64 else b""
 
-    def to_dict(self) -> dict:
-        return {"schema": 1, "type": "irregular", "program": self.program.to_dict(),
+    @property
+    def __data__(self) -> dict:
+        return {"program": self.program.to_dict(),
                 "components": self.components.to_dict() if self.components is not None else None,
                 "image_name": self.image_name, "image_png_base64": self.image_png_base64}
 
-    def to_json(self) -> str:
-        return dump_json(self.to_dict())
-
     @classmethod
-    def from_dict(cls, data) -> "IrregularDocument":
-        f = header(data, "irregular")
-        out = cls(program=f.get("program", sub_document(Program.from_dict)),
-                  components=f.get("components", sub_document(ComponentSet.from_dict), None),
-                  image_name=f.get("image_name", string, ""),
-                  image_png_base64=f.get("image_png_base64", _png_base64, ""))
-        f.done()
-        return out
-
-    @classmethod
-    def from_json(cls, text) -> "IrregularDocument":
-        return cls.from_dict(parse_json(text))
+    def __from_data__(cls, f: Fields) -> "IrregularDocument":
+        return cls(program=f.get("program", sub_document(Program.from_dict)),
+                   components=f.get("components", sub_document(ComponentSet.from_dict), None),
+                   image_name=f.get("image_name", string, ""),
+                   image_png_base64=f.get("image_png_base64", _png_base64, ""))

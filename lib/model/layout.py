@@ -23,8 +23,8 @@ from typing import Iterable
 
 import numpy as np
 
-from ._read import (DocumentError, Fields, dump_json, fixed, header, list_of, number, parse_json, positive,
-                    size2, string)
+from ._document import Document
+from ._read import DocumentError, Fields, fixed, header, list_of, number, positive, size2, string
 from ._sub import sub_document
 from .program import Program
 
@@ -138,7 +138,7 @@ def _tiles(rooms: list[PlacedRoom], outline: tuple[float, float]) -> bool:
 
 
 @dataclass(frozen=True)
-class Layout:
+class Layout(Document, type_name="layout"):
     """Rooms of a program placed on the outline, storey by storey."""
 
     program: Program
@@ -167,16 +167,18 @@ class Layout:
     def name(self) -> str:
         return self.program.name
 
-    def to_dict(self) -> dict:
-        return {"schema": 1, "type": "layout", "outline_m": list(self.outline_m),
-                "rooms": [r.to_dict() for r in self.rooms], "program": self.program.to_dict()}
-
-    def to_json(self) -> str:
-        return dump_json(self.to_dict())
+    @property
+    def __data__(self) -> dict:
+        return {"outline_m": list(self.outline_m), "rooms": [r.to_dict() for r in self.rooms],
+                "program": self.program.to_dict()}
 
     @classmethod
     def from_dict(cls, data) -> "Layout":
-        """Read a layout written by :meth:`to_dict`, or a Precast result (CLI ``layout`` verb)."""
+        """Read a layout written by :meth:`to_dict`, or a Precast result (CLI ``layout`` verb).
+
+        The one document that replaces :meth:`Document.from_dict`: a Precast result has another
+        type tag (or none) and carries results beside the layout, which are skipped.
+        """
         is_result = isinstance(data, dict) and data.get("type") != "layout"
         if is_result:
             f = Fields(data, "", "a layout document (a JSON object)")
@@ -208,7 +210,3 @@ class Layout:
             if not _tiles([r for r in rooms if r.storey == s], out.outline_m):
                 raise DocumentError("rooms", f"storey {s}: rooms must tile the outline with no gap or overlap")
         return out
-
-    @classmethod
-    def from_json(cls, text) -> "Layout":
-        return cls.from_dict(parse_json(text))

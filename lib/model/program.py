@@ -10,8 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Optional
 
-from ._read import (DocumentError, Fields, dump_json, fixed, header, identifier, list_of,
-                    nonnegative_int, parse_json, positive, positive_int, size2, string, unique_ids)
+from ._document import Document
+from ._read import (DocumentError, Fields, fixed, identifier, list_of, nonnegative_int, positive, positive_int, size2,
+                    string, unique_ids)
 
 ROOM_KINDS = ("living", "dining", "kitchen", "bedroom", "study", "bath", "toilet", "laundry", "storage",
               "hall", "entry", "porch", "stair", "balcony", "office", "meeting", "room")
@@ -148,7 +149,7 @@ def _pair(value, path):
 
 
 @dataclass(frozen=True)
-class Program:
+class Program(Document, type_name="program"):
     rooms: tuple[ProgramRoom, ...]
     adjacency: tuple[tuple[str, str], ...] = ()
     outline_m: Optional[tuple[float, float]] = None
@@ -171,38 +172,36 @@ class Program:
                 return r
         raise KeyError(name)
 
-    def to_dict(self) -> dict:
-        return {"schema": 1, "type": "program", "name": self.name,
+    @property
+    def __data__(self) -> dict:
+        return {"name": self.name,
                 "outline_m": list(self.outline_m) if self.outline_m else None, "storeys": self.storeys,
                 "rooms": [r.to_dict() for r in self.rooms], "adjacency": [list(p) for p in self.adjacency],
                 "panels_m": list(self.panels_m), "wall_thickness_m": self.wall_thickness_m,
                 "door_m": list(self.door_m), "window_m": list(self.window_m),
                 "scale_m_per_px": self.scale_m_per_px, "weights": self.weights.to_dict()}
 
-    def to_json(self) -> str:
-        return dump_json(self.to_dict())
-
     @classmethod
-    def from_dict(cls, data) -> "Program":
-        f = header(data, "program")
+    def __from_data__(cls, f: Fields) -> "Program":
         d = cls.__dataclass_fields__
-        out = cls(rooms=f.get("rooms", list_of(ProgramRoom.from_dict, min_len=1)),
-                  adjacency=f.get("adjacency", list_of(_pair), ()),
-                  outline_m=f.get("outline_m", size2, None),
-                  storeys=f.get("storeys", positive_int, 1),
-                  panels_m=f.get("panels_m", list_of(positive, min_len=1), d["panels_m"].default),
-                  wall_thickness_m=f.get("wall_thickness_m", positive, d["wall_thickness_m"].default),
-                  door_m=f.get("door_m", size2, d["door_m"].default),
-                  window_m=f.get("window_m", size2, d["window_m"].default),
-                  scale_m_per_px=f.get("scale_m_per_px", positive, d["scale_m_per_px"].default),
-                  weights=f.get("weights", Weights.from_dict, Weights()),
-                  name=f.get("name", string, ""))
-        f.done()
-        unique_ids((r.name, f"rooms[{i}].name") for i, r in enumerate(out.rooms))
-        unique_ids((r.id, f"rooms[{i}].id") for i, r in enumerate(out.rooms))
-        names = {r.name for r in out.rooms}
+        return cls(rooms=f.get("rooms", list_of(ProgramRoom.from_dict, min_len=1)),
+                   adjacency=f.get("adjacency", list_of(_pair), ()),
+                   outline_m=f.get("outline_m", size2, None),
+                   storeys=f.get("storeys", positive_int, 1),
+                   panels_m=f.get("panels_m", list_of(positive, min_len=1), d["panels_m"].default),
+                   wall_thickness_m=f.get("wall_thickness_m", positive, d["wall_thickness_m"].default),
+                   door_m=f.get("door_m", size2, d["door_m"].default),
+                   window_m=f.get("window_m", size2, d["window_m"].default),
+                   scale_m_per_px=f.get("scale_m_per_px", positive, d["scale_m_per_px"].default),
+                   weights=f.get("weights", Weights.from_dict, Weights()),
+                   name=f.get("name", string, ""))
+
+    def _check(self) -> None:
+        unique_ids((r.name, f"rooms[{i}].name") for i, r in enumerate(self.rooms))
+        unique_ids((r.id, f"rooms[{i}].id") for i, r in enumerate(self.rooms))
+        names = {r.name for r in self.rooms}
         seen_pairs: dict[frozenset, int] = {}
-        for i, (a, b) in enumerate(out.adjacency):
+        for i, (a, b) in enumerate(self.adjacency):
             for j, n in enumerate((a, b)):
                 if n not in names:
                     raise DocumentError(f"adjacency[{i}][{j}]", f"no room named {n!r} in rooms")
@@ -213,12 +212,7 @@ class Program:
                 raise DocumentError(f"adjacency[{i}]", f"connection {a!r}–{b!r} is listed twice "
                                     f"(also adjacency[{seen_pairs[key]}])")
             seen_pairs[key] = i
-        for i, r in enumerate(out.rooms):
-            if r.storey >= out.storeys:
+        for i, r in enumerate(self.rooms):
+            if r.storey >= self.storeys:
                 raise DocumentError(f"rooms[{i}].storey", f"storey {r.storey} does not exist "
-                                    f"(the program has {out.storeys}; storeys count from 0)")
-        return out
-
-    @classmethod
-    def from_json(cls, text) -> "Program":
-        return cls.from_dict(parse_json(text))
+                                    f"(the program has {self.storeys}; storeys count from 0)")

@@ -14,7 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Optional
 
-from ._read import dump_json, header, parse_json, string
+from ._document import Document
+from ._read import Fields, string
 from ._sub import sub_document
 from .assembly import Assembly
 from .building import Building
@@ -28,7 +29,7 @@ PART_TYPES = {"building": Building, "program": Program, "layout": Layout, "assem
 
 
 @dataclass(frozen=True)
-class Project:
+class Project(Document, type_name="project"):
     """One document per tool; ``None`` where a tool has nothing to keep."""
 
     building: Optional[Building] = None
@@ -53,25 +54,16 @@ class Project:
         """The parts that are present, ``{key: document}``."""
         return {k: getattr(self, k) for k in PART_TYPES if getattr(self, k) is not None}
 
-    def to_dict(self) -> dict:
-        out: dict[str, Any] = {"schema": 1, "type": "project", "name": self.name}
+    @property
+    def __data__(self) -> dict:
+        out: dict[str, Any] = {"name": self.name}
         for k in PART_TYPES:
             doc = getattr(self, k)
             out[k] = doc.to_dict() if doc is not None else None
         return out
 
-    def to_json(self) -> str:
-        return dump_json(self.to_dict())
-
     @classmethod
-    def from_dict(cls, data) -> "Project":
-        f = header(data, "project")
+    def __from_data__(cls, f: Fields) -> "Project":
         parts = {k: f.get(k, sub_document(t.from_dict), None) for k, t in PART_TYPES.items()}
-        name = f.get("name", string, "")
-        f.done()
-        return cls(**parts, name=name)
-
-    @classmethod
-    def from_json(cls, text) -> "Project":
-        return cls.from_dict(parse_json(text))
+        return cls(**parts, name=f.get("name", string, ""))
 
