@@ -171,3 +171,24 @@ def test_orbit_keeps_the_force_colours(browser, voila):
         assert seen[0] > 0.3 * before and seen[1] > 0.3 * before, (before, seen)
     finally:
         ctx.close()
+
+
+def test_tilt_shows_its_angle_mode_and_blocks(browser, voila):
+    """Issue 17 §2 in Chromium at 1280 × 800: New, then Tilt toward 180°: the T's bar topples
+    where its centre passes the stem's edge (33.7°), said in view and drawn."""
+    ctx, page = _small_page(browser, voila)
+    try:
+        page.get_by_role("button", name="New", exact=True).click()
+        _wait_info(page, "new model", "stands", timeout_s=60)
+        field = page.locator(".widget-inline-hbox:has(label:text-is('tilt toward °')) input")
+        field.fill("180")
+        field.press("Enter")
+        page.get_by_role("button", name="Tilt", exact=True).click()
+        text = wait_until(lambda: (lambda m: m if "leans" in m else "")(
+            page.locator(".archistat-masonry-message").inner_text()), 60, "the tilt result")
+        assert "new model leans 33.7° toward 180° (0.67 g) before bar topples" in text
+        box = page.locator(".archistat-masonry-message").bounding_box()
+        assert box["y"] + box["height"] < 800
+        _shot(page, "masonry-tilt.png")
+    finally:
+        ctx.close()
