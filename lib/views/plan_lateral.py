@@ -9,6 +9,8 @@ own terms — a level, a wall by the side of the building it faces (south is the
 
 Choices, each tested in ``tests/structural/test_structural_lateral.py``:
 
+- The assembly is named after the building, what was sent and its counts
+  ("Two-storey house, L0 (24 blocks, 3 openings, 34.0 m³)").
 - The whole building is sent with its storeys on slabs ``SLAB_M`` thick (a storey's walls that
   stand over no wall below would otherwise rest on nothing); one level is sent as its walls on
   the ground.
@@ -92,10 +94,12 @@ def make_assembly(building: Building, choice: Optional[str] = WHOLE) -> MadeAsse
         a = from_building(building, level=choice)
         what = choice
         openings = len(next(lv for lv in building.levels if lv.id == choice).openings)
-    name = building.name or "Building"
-    a = replace(a, name=f"{name}, {what}")
     free = [b for b in a.blocks if not b.support]
-    return MadeAssembly(a, what, len(free), openings, sum(block_volume_m3(b) for b in free))
+    made = MadeAssembly(a, what, len(free), openings, sum(block_volume_m3(b) for b in free))
+    # the name says what was made, so the Masonry tab's verdict says it too ("…, L0 (38 blocks,
+    # 4 openings, 19.2 m³): stands"), not only the message shown as it opens
+    counts = made.sentence().split(": ", 1)[1]
+    return replace(made, assembly=replace(a, name=f"{building.name or 'Building'}, {what} ({counts})"))
 
 
 # ---- naming blocks by the plan's walls ---------------------------------------------------------

@@ -40,6 +40,7 @@ def test_made_blocks_count_the_walls_volume_less_the_openings():
     assert made.n_openings == 2
     assert made.n_blocks == sum(not b.support for b in made.assembly.blocks)
     assert made.sentence() == f"L0: {made.n_blocks} blocks, 2 openings, {expected:.1f} m³"
+    assert made.assembly.name == f"Box, L0 ({made.n_blocks} blocks, 2 openings, {expected:.1f} m³)"
     r = analyze(made.assembly)               # the Masonry tool's own volumes agree, and it stands
     assert sum(x.volume_m3 for x in r.blocks if not x.support) == pytest.approx(expected, abs=1e-9)
     assert r.feasible
