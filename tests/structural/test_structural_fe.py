@@ -230,6 +230,7 @@ def test_the_supports_that_pulled_lift_off(examples):
     assert c20.fe_kN == 0.0 and c20.lifted_off and c20.tributary_kN > 100.0
     assert "c20" in lv2.lifted_off and (2, "c20") in d.lifted_off
     assert {"level": 2, "id": "c20"} in d.to_dict()["lifted_off"]
+    assert '"fe_kN": -' not in json.dumps(d.to_dict())                 # no load below zero, not even -0.0
     c = fe_check(examples["13_building_C"]).level(0)
     b29 = next(e for e in c.beams if e.id == "b29")
     assert b29.fe_kN == 0.0 and "b29" in c.lifted_off

@@ -364,7 +364,7 @@ def plate_reactions(slabs, walls=(), columns=(), beams=(), pressure_kN_m2: float
             if key in supported and compression_only:
                 one_way.append(name)
     reactions, released = _solve_vertical_reactions(m, one_way)
-    out = PlateReactions({key: -float(reactions[m.nodes[names[key]].ID]) for key in supported})
+    out = PlateReactions({key: 0.0 - float(reactions[m.nodes[names[key]].ID]) for key in supported})
     out.lifted = frozenset(key for key in supported if m.nodes[names[key]].ID in released)
     return out
 
