@@ -318,7 +318,7 @@ def main() -> int:
             # alternate clicks between two rooms of the default example: each changes the selection overlay
             from lib.interaction import ViewTransform
             from lib.model import Building
-            from lib.render import scene_bounds
+            from lib.views.plan import scene_bounds
             b = Building.from_json((ROOT / "examples/buildings/02_house_two_storey.json").read_text())
             t = ViewTransform.fit(scene_bounds(b), 760, 520)
             points = [t.to_screen(3.0, 2.25), t.to_screen(8.6, 4.0)]  # rooms G1 and G3

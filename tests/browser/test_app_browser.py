@@ -10,7 +10,7 @@ import pytest
 
 from lib.interaction import ViewTransform
 from lib.model import Building, Project
-from lib.render import scene_bounds
+from lib.views.plan import scene_bounds
 from browser_helpers import real_drag
 
 pytestmark = pytest.mark.browser

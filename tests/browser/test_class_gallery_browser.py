@@ -12,7 +12,7 @@ import pytest
 
 from lib.interaction import ViewTransform
 from lib.model import Building, Submission
-from lib.render import scene_bounds
+from lib.views.plan import scene_bounds
 from tests.chromium import CHROMIUM_ARGS, require_chromium
 from tests.deploy.conftest import Hub
 

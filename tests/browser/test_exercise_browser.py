@@ -9,7 +9,7 @@ import pytest
 
 from lib.interaction import ViewTransform
 from lib.model import Building, Project, Submission, load_document
-from lib.render import scene_bounds
+from lib.views.plan import scene_bounds
 from browser_helpers import real_drag, wait_until
 
 pytestmark = pytest.mark.browser

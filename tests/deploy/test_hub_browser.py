@@ -62,7 +62,7 @@ def wait_drawn(page, hub, name, timeout_s=180):
 def room_centre(page, x_m, y_m):
     from lib.interaction import ViewTransform
     from lib.model import Building
-    from lib.render import scene_bounds
+    from lib.views.plan import scene_bounds
     b = Building.from_json(DEFAULT.read_text())
     box = page.locator("canvas").first.bounding_box()
     t = ViewTransform.fit(scene_bounds(b), box["width"], box["height"])
