@@ -316,7 +316,7 @@ def main() -> int:
             time.sleep(1.0)
             rss = [psutil.Process(pid).memory_info().rss for pid in server.kernel_pids()]
             # alternate clicks between two rooms of the default example: each changes the selection overlay
-            from lib.interaction import ViewTransform
+            from lib.views.interaction import ViewTransform
             from lib.model import Building
             from lib.views.plan import scene_bounds
             b = Building.from_json((ROOT / "examples/buildings/02_house_two_storey.json").read_text())

@@ -205,7 +205,7 @@ def drawing_svg(exercise: Optional[Exercise], document, width_px: int = DRAWING_
     with the interface forces; Precast: the first storey's rooms and walls as cast; Irregular:
     the regions the walls make, the walls and the rooms they are read as.
     """
-    from lib.interaction import ViewTransform
+    from lib.views.interaction import ViewTransform
     from lib.views.draw import Text, to_svg
     from lib.model.exercise import tool_of
     tool = tool_of(document)

@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 from typing import Iterable, Optional, Sequence, Union
 
-from lib.interaction import ViewTransform
+from lib.views.interaction import ViewTransform
 
 Point = tuple[float, float]
 

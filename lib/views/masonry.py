@@ -21,7 +21,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from lib.interaction import ViewTransform
+from lib.views.interaction import ViewTransform
 from lib.views.draw import Circle, Poly, Text, hex_rgb, segment
 
 CONSTRAINTS = ("fix", "thickness", "orientation", "volume", "rigid")

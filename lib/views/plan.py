@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any, Optional
 
-from lib.interaction import (Hit, distance_to_segment, hit_test, move_rect, point_in_rect, rect_sides,  # noqa: F401
+from lib.views.interaction import (Hit, distance_to_segment, hit_test, move_rect, point_in_rect, rect_sides,  # noqa: F401
                              resize_rect, snap)
 from lib.model import Beam, Building, Column, DocumentError, Materials, Opening, Projection, Room, Stair, Void
 from lib.model.building import MATERIAL_PRESETS, apply_preset, side_segment

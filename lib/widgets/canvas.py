@@ -29,7 +29,7 @@ from typing import Callable, Optional
 import ipywidgets as W
 from ipycanvas import MultiCanvas, hold_canvas
 
-from lib.interaction import DEFAULT_GRID_M, DragMachine, ViewTransform, snap
+from lib.views.interaction import DEFAULT_GRID_M, DragMachine, ViewTransform, snap
 
 log = logging.getLogger(__name__)
 

@@ -28,7 +28,7 @@ import ipywidgets as W
 import numpy as np
 from ipycanvas import Canvas, hold_canvas
 
-from lib.interaction import ViewTransform
+from lib.views.interaction import ViewTransform
 from lib.model import Program
 from lib.solvers.irregular import (ComponentSet, ImageError, build_units, decode_image, detect_regions, segment_image,
                                    synthesize_raster, synthesize_vector)

@@ -20,7 +20,7 @@ from typing import Callable, Optional
 
 import ipywidgets as W
 
-from lib.interaction import ViewTransform
+from lib.views.interaction import ViewTransform
 from lib.model import Program, ProgramRoom
 from lib.model.program import ROOM_KINDS
 from lib.solvers.precast import (Layout, LayoutResult, apply_swap, apply_wall_move, find_segment, generate_layout,

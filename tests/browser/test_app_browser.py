@@ -8,7 +8,7 @@ import urllib.request
 
 import pytest
 
-from lib.interaction import ViewTransform
+from lib.views.interaction import ViewTransform
 from lib.model import Building, Project
 from lib.views.plan import scene_bounds
 from browser_helpers import real_drag

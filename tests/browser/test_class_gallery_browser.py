@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from lib.interaction import ViewTransform
+from lib.views.interaction import ViewTransform
 from lib.model import Building, Submission
 from lib.views.plan import scene_bounds
 from tests.chromium import CHROMIUM_ARGS, require_chromium

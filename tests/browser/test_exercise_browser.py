@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from lib.interaction import ViewTransform
+from lib.views.interaction import ViewTransform
 from lib.model import Building, Project, Submission, load_document
 from lib.views.plan import scene_bounds
 from browser_helpers import real_drag, wait_until

@@ -53,7 +53,7 @@ def _plan_shot(app):
 
 def _to_canvas_px(col, row):
     """Image pixel → canvas pixel, as the tab fits the whole image into its 640 x 440 canvas."""
-    from lib.interaction import ViewTransform
+    from lib.views.interaction import ViewTransform
     w, h = SKETCH_SIZE_PX
     s = SKETCH_SCALE_M_PER_PX
     t = ViewTransform.fit((0.0, 0.0, w * s, h * s), 640, 440)

@@ -5,7 +5,7 @@ import time
 
 import pytest
 
-from lib.interaction import ViewTransform
+from lib.views.interaction import ViewTransform
 from lib.model import Building
 from lib.views.plan import scene_bounds
 from browser_helpers import real_drag

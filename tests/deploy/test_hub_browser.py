@@ -60,7 +60,7 @@ def wait_drawn(page, hub, name, timeout_s=180):
 
 
 def room_centre(page, x_m, y_m):
-    from lib.interaction import ViewTransform
+    from lib.views.interaction import ViewTransform
     from lib.model import Building
     from lib.views.plan import scene_bounds
     b = Building.from_json(DEFAULT.read_text())

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, strategies as st
 
 from lib.views import plan as E
-from lib.interaction import DragMachine, Hit, ViewTransform, hit_test, resize_rect, snap
+from lib.views.interaction import DragMachine, Hit, ViewTransform, hit_test, resize_rect, snap
 from lib.model import Building
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]

@@ -6,7 +6,7 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 UI = ("ipywidgets", "ipycanvas", "IPython", "traitlets")
-PURE = ["lib/model", "lib/solvers", "lib/views", "lib/exchange", "lib/explore", "lib/interaction.py"]
+PURE = ["lib/model", "lib/solvers", "lib/views", "lib/exchange", "lib/explore"]
 
 
 def pure_modules():

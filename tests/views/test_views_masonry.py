@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from lib.interaction import ViewTransform
+from lib.views.interaction import ViewTransform
 from lib.solvers.masonry.gradient import analyze_and_gradient
 from lib.solvers.masonry.generators import box_block, semicircular_arch, t_shape
 from lib.model import Assembly

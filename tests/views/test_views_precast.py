@@ -144,7 +144,7 @@ EDGE_RGB = (0x6b, 0x7a, 0x90)   # the colour of a connection in graph_scene
 def _graph_png(program, width_px=400, height_px=290):
     import cv2
     import numpy as np
-    from lib.interaction import ViewTransform
+    from lib.views.interaction import ViewTransform
     from lib.views.draw import to_png
     t = ViewTransform.fit(V.GRAPH_BOX, width_px, height_px)
     pos = V.graph_positions(program)
