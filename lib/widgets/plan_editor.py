@@ -226,10 +226,17 @@ class PlanEditor(BuiltOnUse):
         self.toolbar = W.HBox([self.tools])
         self.bar2 = W.HBox([self.level_picker, self.add_level_button, self.remove_level_button,
                             self.undo_button, self.redo_button, self.delete_button])
-        self.widget = W.VBox([self.toolbar, self.bar2, W.HBox([self.view.widget, self.side_panel])])
+        self.main_row = W.HBox([self.view.widget, self.side_panel])
+        self.widget = W.VBox([self.toolbar, self.bar2, self.main_row])
         self.state = replace(self.state, result=self._analyze(self.state.building))
         self.view.fit(V.scene_bounds(self.state.building))
         self.render()
+
+    def show_in_canvas_place(self, widget=None) -> None:
+        """Show ``widget`` where the plan's canvas is (a page's 3D view), or the canvas again (None)."""
+        main = self.view.widget if widget is None else widget
+        if self.main_row.children[0] is not main:
+            self.main_row.children = (main, self.side_panel)
 
     # ---- read-only views of the state (for pages and tests) -------------------------------
     @property

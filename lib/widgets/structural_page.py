@@ -113,7 +113,20 @@ class StructurePage(PlanPage):
                                   names="value")
         self.panel_box = W.VBox([self.panels["element"]], layout=W.Layout(width="420px", border="1px solid #dde2ea",
                                                                           padding="6px"))
-        self.panel_tabs = W.VBox([self.panel_picker, self.panel_box])
+        # seven panel buttons fit the side column's 430 px with a little less padding than ipywidgets' own
+        self.panel_picker.add_class("archistat-panel-picker")
+        picker_css = W.HTML("<style>.archistat-panel-picker .widget-toggle-button {padding: 0 6px}</style>",
+                            layout=W.Layout(display="none"))
+        self.panel_tabs = W.VBox([picker_css, self.panel_picker, self.panel_box])
+        # the 3D view of the whole building, in the canvas's place; k3d and the view are built on
+        # first use, so a first page that never shows 3D pays one toggle button for it
+        self.three_d_button = W.ToggleButton(value=False, description="3D", layout=W.Layout(width="auto"),
+                                             tooltip="The whole building in 3D (storeys stacked, openings, slabs, "
+                                                     "columns, beams) in the colouring of the plan; drag to orbit")
+        self.three_d_button.observe(lambda ch: self._widget("3D view", lambda: ed.update_view(three_d=ch["new"])),
+                                    names="value")
+        ed.bar2.children = tuple(ed.bar2.children) + (self.three_d_button,)
+        self._shown_3d = None           # what the 3D view was last given: (building, result, colour, stage)
         head = W.VBox([self.summary, W.HBox([self.colour_mode]), self.show_grid, self.legend, self.info])
         ed.side_panel.children = (head, self.panel_tabs)
         ed.side_panel.layout.width = "430px"
@@ -134,6 +147,7 @@ class StructurePage(PlanPage):
                          "discard_button", "metrics_table"), "_build_stabilize"),
         **dict.fromkeys(("fe_button", "fe_summary"), "_build_fe"),
         **dict.fromkeys(("send_choice", "send_button", "tilt_button", "lateral_html"), "_build_masonry"),
+        **dict.fromkeys(("view3d", "view3d_box"), "_build_view3d"),
     }
 
     def _panel(self, name: str):
@@ -220,7 +234,7 @@ class StructurePage(PlanPage):
 
     def _build_masonry(self) -> None:
         """The walls as masonry blocks (issue 17): Send to Masonry and the tilting table."""
-        self.send_choice = W.Dropdown(description="Blocks of", layout=W.Layout(width="300px"),
+        self.send_choice = W.Dropdown(description="Blocks of", layout=W.Layout(width="400px"),
                                       style={"description_width": "70px"})
         self.send_button = W.Button(description="Send to Masonry", button_style="primary",
                                     layout=W.Layout(width="auto"),
@@ -242,6 +256,53 @@ class StructurePage(PlanPage):
         self.send_choice.observe(lambda ch: self._widget("Choose what to send",
                                                          lambda: self.editor.update_view(send_choice=ch["new"])),
                                  names="value")
+
+    def _build_view3d(self) -> None:
+        """The WebGL view (lib.widgets.view3d, k3d), the size of the plan's canvas."""
+        from lib.widgets.view3d import View3D
+        ed = self.editor
+        self.view3d = View3D(ed.view.width_px, ed.view.height_px)
+        self.view3d.on_pick(lambda part: self._guard("Select in 3D", lambda: self._picked_3d(part)))
+        fit = W.Button(description="Fit", layout=W.Layout(width="auto"), tooltip="Show the whole building")
+        fit.on_click(lambda _b: self._guard("Fit", self.view3d.reset_camera))
+        hint = W.HTML(_small("drag: orbit · right drag: pan · wheel: zoom · click: select (in the plan too) · "
+                             "3D again: back to the plan", "#555"))
+        self.view3d_box = W.VBox([self.view3d.widget, W.HBox([fit, hint], layout=W.Layout(align_items="center"))])
+        self.view3d_box.add_class("archistat-structure-3d")
+
+    def _picked_3d(self, part) -> None:
+        """A click in the 3D view selects what it hit, as a click on the plan does: a wall its room
+        or the boundary, a column or beam of the grid has its load explained."""
+        ed = self.editor
+        level = part.level if part.level is not None else ed.level_index
+        if part.kind in ("column", "beam") and part.grid is not None:
+            found = ed.building.find(part.id)
+            ed.update_view(level=level, explained=part.id, target=None, panel=ed.target_panel or "element",
+                           selected=part.id if found is not None else None)
+        elif part.id == "boundary":
+            ed.update_view(level=level, selected="boundary", explained=None, target=None, panel="element")
+        elif ed.building.find(part.id) is not None:
+            ed.select(part.id)
+            ed.update_view(explained=None, panel="element")
+        else:
+            return
+        ed.say(f"Selected {part.kind} {part.id} on level {level} in 3D")
+
+    def _render_3d(self, s: PlanState) -> None:
+        ed, v = self.editor, s.view
+        if not v.three_d:
+            ed.show_in_canvas_place(None)
+            return
+        ed.show_in_canvas_place(self.view3d_box)
+        view = self.view3d
+        selection = v.selected if v.selected is not None else v.explained
+        key = (s.building, s.result, v.colour, v.stage)
+        shown = self._shown_3d
+        if shown is None or any(a is not b for a, b in zip(key[:2], shown[:2])) or key[2:] != shown[2:]:
+            view.show_building(s.building, s.result, v.colour, v.stage, selection=selection)
+            self._shown_3d = key
+        elif view.selected != selection:
+            view.select(selection)
 
     # ---- analysis after every change ------------------------------------------------------
     def _reference_level(self, building: Building) -> int:
@@ -306,6 +367,9 @@ class StructurePage(PlanPage):
         r, v = s.result, s.view
         self.colour_mode.value = v.colour
         self.show_grid.value = v.show_grid
+        self.three_d_button.value = v.three_d
+        if v.three_d or self.built("view3d"):
+            self._render_3d(s)
         self.legend.value = _swatches(V.legend(v, r))
         self.summary.value = self._summary_html(s)
         text = V.describe_target(r, v) if v.target is not None else V.describe_wall(s.building, r, v)
@@ -447,7 +511,7 @@ class StructurePage(PlanPage):
                  if rows else "")
         head = f"<b>Tilting table</b> of {e(lat.made.sentence())}"
         least = lat.least()
-        verdict = f"<br>It {e(least[2])}." if least is not None and least[1]["mode"] != "none" else ""
+        verdict = f"It {e(least[2])}." if least is not None and least[1]["mode"] != "none" else ""
         state = ""
         if lat.status == "cancelled":
             state = f"<br><span style='color:#8a5a00'>Cancelled: {len(lat.leans)} of 4 directions done.</span>"

@@ -144,7 +144,7 @@ def test_no_label_of_the_structure_tab_is_cut(structure):
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and page.get_by_role("button", name="Accept", exact=True).is_disabled():
         time.sleep(0.2)
-    for tab in ("Element", "Rules", "Materials", "Stabilize", "FE check"):
+    for tab in ("Element", "Rules", "Materials", "Stabilize", "FE check", "Masonry"):
         show_panel(page, tab)
         cut += page.evaluate(CUT_LABELS)
     assert sorted(set(cut)) == []
@@ -280,3 +280,60 @@ def test_the_panels_do_not_move_while_the_pointer_reads_the_plan(structure):
         time.sleep(0.6)
         tops.add(round(element.bounding_box()["y"]))
     assert len(tops) == 1, tops
+
+
+def _canvas_pixels(page, selector):
+    import io
+
+    import numpy as np
+    from PIL import Image
+    b = page.locator(selector).bounding_box()
+    png = page.screenshot(clip={"x": b["x"], "y": b["y"], "width": b["width"], "height": b["height"]})
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+
+
+def test_the_building_in_3d_draws_and_orbits_in_the_browser(structure):
+    """Issue 17 §3: the 3D toggle puts a WebGL view of the whole house in the plan's place; an orbit
+    drag redraws it in the browser; a click on it selects in the plan; 3D again brings the plan back."""
+    import numpy as np
+    app = structure
+    page = app.page
+    page.get_by_role("button", name="3D", exact=True).click()
+    canvas = ".archistat-structure-3d .archistat-view3d-canvas"
+    page.wait_for_selector(canvas, timeout=60000)
+    background = np.array([0xfb, 0xfc, 0xfe])
+
+    def inked():
+        return int((np.abs(_canvas_pixels(page, canvas) - background).sum(axis=2) > 30).sum())
+
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and inked() < 5000:
+        time.sleep(0.2)
+    assert inked() >= 5000, "the WebGL canvas stayed blank"
+    assert page.evaluate(f"""() => {{
+        const c = document.querySelector('{canvas}');
+        return !!(c.getContext('webgl2') || c.getContext('webgl'));
+    }}""")
+    box = page.locator(canvas).bounding_box()
+    assert box["y"] + box["height"] <= 800 and box["x"] + box["width"] <= 1280     # in view at 1280×800
+    page.screenshot(path=str(ROOT / ".pytest_cache" / "structure-3d-1280.png"))
+    before = _canvas_pixels(page, canvas)
+    real_drag(page, (box["x"] + box["width"] * 0.5, box["y"] + box["height"] * 0.5),
+              (box["x"] + box["width"] * 0.75, box["y"] + box["height"] * 0.45), steps=20)
+    time.sleep(0.5)
+    changed = int((np.abs(_canvas_pixels(page, canvas) - before).sum(axis=2) > 30).sum())
+    assert changed > 5000, f"only {changed} pixels changed: the orbit did not redraw the building"
+    page.screenshot(path=str(ROOT / ".pytest_cache" / "structure-3d-orbited-1280.png"))
+    # a click on the building selects in the plan (the message says what)
+    for fx, fy in ((0.5, 0.5), (0.45, 0.55), (0.55, 0.45), (0.5, 0.6), (0.4, 0.5)):
+        page.mouse.click(box["x"] + box["width"] * fx, box["y"] + box["height"] * fy)
+        try:
+            app.wait_status("in 3D", timeout_s=6)
+            break
+        except AssertionError:
+            continue
+    else:
+        raise AssertionError(f"no click on the building selected anything; the status says {app.status()!r}")
+    page.get_by_role("button", name="3D", exact=True).click()
+    page.locator(canvas).wait_for(state="hidden", timeout=10000)
+    app.wait_drawn()

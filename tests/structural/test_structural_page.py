@@ -6,6 +6,7 @@ import pytest
 from lib.model import Building, Level, Room, Stair
 from lib.widgets.page import FakeApp
 from lib.widgets.plan_editor import PlanEditor
+from lib.widgets.plan_page import DEFAULT_EXAMPLE
 from lib.widgets.structural_page import StructurePage, utilisation_colour
 
 from structural_helpers import EXAMPLES
@@ -611,3 +612,36 @@ def test_a_window_clicked_stays_editable_and_its_lintel_is_explained(page_b):
     assert editor.selected == op.id and v.panel == "element"
     grid, _ = page.shown_grid()
     assert next(b for b in grid.beams if b.id == v.explained).origin == "lintel"
+
+
+def test_the_3d_view_is_built_on_first_use_and_shares_the_selection():
+    """Issue 17 §3: the whole building in 3D in the canvas's place, coloured as the plan, its
+    geometry sent once, a click in 3D selecting in the plan and the plan's selection tinted in 3D."""
+    b = Building.from_json(DEFAULT_EXAMPLE.read_text())
+    app, editor, page = make(b)
+    assert not page.built("view3d")                # the first page carries no 3D view
+    page.three_d_button.value = True
+    assert editor.state.view.three_d and editor.main_row.children[0] is page.view3d_box
+    view = page.view3d
+    assert view.sent_geometry == 1
+    levels = {p.level for p in view.mesh.parts}
+    assert levels == set(range(len(b.levels)))     # every storey, stacked
+    page.colour_mode.value = "utilisation"         # colours only: the geometry stays in the browser
+    assert view.sent_geometry == 1 and view.sent_colours >= 1
+    m = view.mesh
+    k = next(i for i, p in enumerate(m.parts) if p.kind == "column" and p.grid is not None and p.level == 1)
+    tri = next(t for t in range(m.n_triangles) if m.part_of_triangle(t) is m.parts[k])
+    view.pick_triangle(tri)                        # a click in 3D …
+    v = editor.state.view
+    assert v.explained == m.parts[k].id and v.level == 1 and v.panel == "load"   # … explains it in the plan
+    assert view.selected == m.parts[k].id
+    assert "archistat-load-kN" in page.load_html.value
+    room = b.levels[0].rooms[0].id
+    editor.select(room)                            # a selection in the plan is tinted in 3D
+    assert view.selected == room and view.sent_geometry == 1
+    other = Building.from_json((DEFAULT_EXAMPLE.parent / "01_house_one_storey.json").read_text())
+    editor.set_building(other, "Open the one-storey house")      # the 3D view follows the document
+    assert editor.state.view.three_d and view.sent_geometry == 2
+    assert {p.level for p in view.mesh.parts} == {0}
+    page.three_d_button.value = False
+    assert editor.main_row.children[0] is editor.view.widget
