@@ -55,6 +55,33 @@ K3DInstance.off(K3DInstance.events.OBJECT_HOVERED, view.objectHoverCallback);
   K3DInstance.on(K3DInstance.events.CAMERA_CHANGE, (c) => { camera = c; });
   el.addEventListener('pointerup', () => { clearTimeout(timer); timer = setTimeout(send, 50); });
   el.addEventListener('wheel', () => { clearTimeout(timer); timer = setTimeout(send, 400); }, {passive: true});
+  // Every mesh of k3d's MeshStandardMaterial drawn with one cheap light: SwiftShader fills pixels
+  // on the CPU, and the standard material under k3d's five lights cost 34 ms a frame of the torus
+  // at 718 x 480 against 4.6 ms for a one-line shader (measured here, benchmarks/view3d.py). The
+  // shader is k3d's own up to the colour (vertex colours, opacity), then returns before the
+  // lights: the face's normal from the screen-space derivatives of its view position (flat
+  // shading), a head light and a little from the upper left, as the 2D view shades.
+  const EARLY = [
+    '#include <color_fragment>',
+    '{',
+    '  vec3 n_ = normalize(cross(dFdx(vViewPosition), dFdy(vViewPosition)));',
+    '  float l_ = 0.55 + 0.35 * abs(n_.z) + 0.15 * max(dot(n_, normalize(vec3(-0.4, 0.8, 0.45))), 0.0);',
+    '  gl_FragColor = vec4(diffuseColor.rgb * l_, diffuseColor.a);',
+    '  return;',
+    '}'].join('\n');
+  const cheap = (o) => {
+    if (!o.isMesh || !o.material || o.material.__archistat || !o.material.isMeshStandardMaterial) return;
+    const before = o.material.onBeforeCompile;
+    o.material.onBeforeCompile = function (shader, renderer) {
+      if (before) before.call(this, shader, renderer);
+      shader.fragmentShader = shader.fragmentShader.replace('#include <color_fragment>', EARLY);
+    };
+    const key = o.material.customProgramCacheKey;
+    o.material.customProgramCacheKey = function () { return (key ? key.call(this) : '') + '|archistat-flat'; };
+    o.material.__archistat = true;
+    o.material.needsUpdate = true;
+  };
+  K3DInstance.on(K3DInstance.events.BEFORE_RENDER, () => K3DInstance.getWorld().K3DObjects.traverse(cheap));
   el.classList.add('archistat-view3d-canvas');
   window.__archistatView3D = (window.__archistatView3D || 0) + 1;
 })();
