@@ -13,7 +13,14 @@ What k3d 3.2.0 does by default and this view turns off, in the browser, through 
   two-second orbit): here it is sent once, when the button is released or 0.4 s after the last
   wheel step, so the kernel still knows the camera (the PNG export, a restored view);
 - in ``callback`` mode (needed for click callbacks) every mouse move over the mesh sends a
-  hover message: here only clicks are sent.
+  hover message: here only clicks are sent;
+- meshes are drawn by three.js's standard material under five lights, which software WebGL
+  (SwiftShader, what headless Chromium and machines without a GPU have) fills at 34 ms a frame of
+  the 576-block torus: here the fragment shader stops after the vertex colour and shades the face
+  by one head light (4.6 ms; benchmarks/view3d.py);
+- overlays (interfaces, arrows, the selection's outline; objects named ``overlay:…``) are drawn
+  over the model whatever their depth, as the 2D view paints them last: an arch's joints and its
+  thrust line lie inside it.
 
 k3d ships its front end as an anywidget module (``anywidget`` is already the app's) that the
 browser fetches from the kernel over the widget's own comm: no lab extension to install, and
@@ -81,7 +88,28 @@ K3DInstance.off(K3DInstance.events.OBJECT_HOVERED, view.objectHoverCallback);
     o.material.__archistat = true;
     o.material.needsUpdate = true;
   };
-  K3DInstance.on(K3DInstance.events.BEFORE_RENDER, () => K3DInstance.getWorld().K3DObjects.traverse(cheap));
+  // Overlays (named "overlay:…": interfaces, arrows, the selection's edges) are drawn over the
+  // blocks whatever their depth, as the 2D view paints them last: the joints and the resultants
+  // of an arch lie inside it.
+  const xray = (top) => {
+    if (top.__archistatXray !== undefined) return;
+    const reg = globalThis.__k3dWidgets && globalThis.__k3dWidgets.objects;
+    const entry = reg && reg[top.K3DIdentifier];
+    const name = entry && entry.attributes && entry.attributes.name;
+    if (typeof name !== 'string') return;
+    top.__archistatXray = name.startsWith('overlay:');
+    if (!top.__archistatXray) return;
+    top.traverse((o) => {
+      o.renderOrder = 10;
+      const ms = Array.isArray(o.material) ? o.material : (o.material ? [o.material] : []);
+      ms.forEach((m) => { m.depthTest = false; m.depthWrite = false; m.needsUpdate = true; });
+    });
+  };
+  K3DInstance.on(K3DInstance.events.BEFORE_RENDER, () => {
+    const root = K3DInstance.getWorld().K3DObjects;
+    root.children.forEach(xray);
+    root.traverse(cheap);
+  });
   el.classList.add('archistat-view3d-canvas');
   window.__archistatView3D = (window.__archistatView3D || 0) + 1;
 })();
@@ -243,7 +271,7 @@ class View3D:
         if overlays.interfaces is not None and overlays.interfaces.n_triangles:
             m = overlays.interfaces
             self._put("interfaces", lambda: self._k3d.mesh(m.vertices, m.indices, colors=m.colours, opacity=0.5,
-                                                           flat_shading=True, name="interfaces"),
+                                                           flat_shading=True, name="overlay:interfaces"),
                       vertices=m.vertices, indices=m.indices, colors=m.colours)
             shown.add("interfaces")
         radius = self._radius()
@@ -251,14 +279,14 @@ class View3D:
             n = len(a.origins)
             cols = np.full(2 * n, a.colour, np.uint32)
             self._put(f"arrows:{a.name}", lambda: self._k3d.vectors(a.origins, a.vectors, colors=cols,
-                                                                   head_size=1.5, line_width=0.004 * radius,
-                                                                   name=a.name),
+                                                                   head_size=1.5, line_width=0.008 * radius,
+                                                                   name=f"overlay:{a.name}"),
                       origins=a.origins, vectors=a.vectors, colors=cols)
             shown.add(f"arrows:{a.name}")
         for ln in overlays.lines:
             idx = np.arange(len(ln.points), dtype=np.uint32).reshape(-1, 2)
             self._put(f"lines:{ln.name}", lambda: self._k3d.lines(ln.points, idx, indices_type="segment",
-                                                                 color=ln.colour, shader="simple", name=ln.name),
+                                                                 color=ln.colour, shader="simple", name=f"overlay:{ln.name}"),
                       vertices=ln.points, indices=idx, color=ln.colour)
             shown.add(f"lines:{ln.name}")
         for name, obj in self._extra.items():
@@ -321,7 +349,7 @@ class View3D:
             idx = np.arange(len(pts), dtype=np.uint32).reshape(-1, 2)
             self._put("lines:selection", lambda: self._k3d.lines(pts, idx, indices_type="segment",
                                                                 color=s3.rgb_int(s3.SELECTION_COLOUR),
-                                                                shader="simple", name="selection"),
+                                                                shader="simple", name="overlay:selection"),
                       vertices=pts, indices=idx)
         elif "lines:selection" in self._extra:
             self._extra["lines:selection"].visible = False

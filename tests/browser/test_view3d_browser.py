@@ -212,3 +212,19 @@ def test_the_house_draws_and_its_png_comes_from_the_browser(view_page):
     text = vp.wait_status("png ")
     b = vp.canvas_box()
     assert f"{round(b['width'])}x{round(b['height'])}" in text
+
+
+def test_the_arch_shows_its_joints_and_resultants_through_the_blocks(view_page):
+    """The interfaces lie inside the arch: drawn over the blocks (as the 2D view paints them last),
+    their green shows, and the black resultant arrows of the thrust line with them."""
+    vp = view_page
+    vp.page.locator(".view3d-arch").click()
+    vp.wait_status("arch: 13 interfaces, stands")
+    time.sleep(2.0)
+    px = vp.pixels()
+    # the joints' green, shaded by the light (0.55 to 1.05 of the colour) and blended at 0.5 over sand
+    greenish = (px[:, :, 1] > px[:, :, 0] + 25) & (px[:, :, 1] > px[:, :, 2] + 25)
+    assert greenish.sum() > 400, f"only {greenish.sum()} green pixels: the joints are hidden"
+    dark = (px.sum(axis=2) < 120)
+    assert dark.sum() > 50, "no resultant arrows drawn"
+    vp.shot("arch")
