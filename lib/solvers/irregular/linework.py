@@ -50,6 +50,7 @@ from typing import Optional
 import numpy as np
 
 from .images import ImageError
+from .regions import DEFAULT_MAX_PIXELS, WALL, Region, SegmentResult, mask_polygon, working_image
 
 TEXT_MAX_M = 0.8
 MIN_ROOM_M2 = 1.0
@@ -338,8 +339,6 @@ def segment_sketch(rgb: np.ndarray, program=None, scale_m_per_px: Optional[float
     """
     import cv2
     from shapely.geometry import Polygon
-
-    from .segment import DEFAULT_MAX_PIXELS, WALL, Region, SegmentResult, mask_polygon, working_image
 
     t0 = time.perf_counter()
     if not isinstance(rgb, np.ndarray) or rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
