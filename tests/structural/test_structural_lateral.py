@@ -6,6 +6,7 @@ import pathlib
 import subprocess
 import sys
 import threading
+import time
 
 import pytest
 
@@ -203,3 +204,21 @@ def test_the_tilting_table_runs_in_the_background_and_an_edit_drops_it():
     editor.apply(b.with_element(0, "rooms", Room("R", (0.0, 0.0, 4.0, 5.0))), "Add room R")
     assert editor.state.result.lateral is None
     assert "the tilting table of the plan before this change was discarded" in app.page_messages(page)[-1][1]
+
+
+def test_cancel_in_the_tab_shows_the_directions_done():
+    b = box()
+    app, editor, page = make_page(b)
+    page.panel_picker.value = "masonry"
+    runner = app.runner_for(page)
+    page.tilt_button.click()
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and "toward +y" not in runner.label.value:
+        time.sleep(0.02)
+    runner.cancel()                                # Cancel pressed during the second direction
+    app.wait(60)
+    lat = editor.state.result.lateral
+    assert lat.status == "cancelled" and [x[0] for x in lat.leans] == ["+x"]
+    assert "Cancelled: 1 of 4 directions done" in page.lateral_html.value
+    assert "Cancel was pressed" in app.page_messages(page)[-1][1] and \
+        "cancelled after 1 of 4 directions" in app.page_messages(page)[-1][1]
