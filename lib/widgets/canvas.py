@@ -63,6 +63,8 @@ def key_action(key: str, shift: bool = False, ctrl: bool = False, meta: bool = F
     if key in ARROWS:
         return "nudge"
     return None
+
+
 def undo_or_redo(page, key: str, shift: bool = False, ctrl: bool = False, meta: bool = False) -> bool:
     """Call ``page.undo()`` or ``page.redo()`` for Ctrl+Z, Ctrl+Shift+Z or Ctrl+Y; True if it was one."""
     action = key_action(key, shift, ctrl, meta)
@@ -71,6 +73,24 @@ def undo_or_redo(page, key: str, shift: bool = False, ctrl: bool = False, meta: 
     elif action == "redo":
         page.redo()
     return action in ("undo", "redo")
+
+
+def canvas_input(view: "CanvasView", on_key: Callable[[str, bool, bool, bool], bool],
+                 report: Callable[[str], None]) -> None:
+    """A page's keys on a focused canvas, per the shell's contract: ``on_key(key, shift, ctrl, meta)``
+    returns True when it handled the key; one that raises is reported by ``report(text)`` and
+    counts as handled (a key must never raise into the comm). The wheel zooms about the pointer
+    through the view itself (``CanvasView.wheel_zoom``).
+    """
+    def safe_key(key, shift=False, ctrl=False, meta=False):
+        try:
+            return bool(on_key(key, bool(shift), bool(ctrl), bool(meta)))
+        except Exception as exc:
+            log.exception("key %s failed", key)
+            report(f"{key} failed: {exc}")
+            return True
+
+    view.on_key(safe_key)
 
 
 MOVE_INTERVAL_S = 1 / 60   # drags: at most one handled move per frame

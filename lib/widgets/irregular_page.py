@@ -38,9 +38,8 @@ from lib.solvers.irregular.vector import KINDS
 from lib.views import irregular as V
 from lib.views.draw import Poly, Text, draw_on_canvas, to_png, to_svg
 from lib.views.irregular import IrregularDocument
-from lib.widgets.canvas import CanvasView, undo_or_redo
-from lib.widgets.page import Page, take_upload
-from lib.widgets.precast_page import canvas_input, make_room_for_a_newer_run, run_job
+from lib.widgets.canvas import CanvasView, canvas_input, undo_or_redo
+from lib.widgets.page import Page, make_room_for_a_newer_run, run_job, take_upload
 
 log = logging.getLogger("archistat")
 

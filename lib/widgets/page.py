@@ -257,6 +257,43 @@ class BackgroundRunner(BuiltOnUse):
                 return
 
 
+class _Failed:
+    """What a background job returns instead of raising, so the page can clear its busy state first."""
+
+    def __init__(self, exc: BaseException):
+        self.exc = exc
+
+
+def run_job(page: "Page", work, done, label: str, is_current: Callable[[], bool], clear_busy: Callable[[], None]):
+    """``page.run_in_background`` with the page's own bookkeeping: a result for a superseded request
+    is dropped; a failure clears the page's busy state, then reaches the shell's error message."""
+    def safe(progress, cancel):
+        try:
+            return work(progress, cancel)
+        except Exception as exc:   # re-raised in finish, after the page is consistent again
+            log.exception("%s failed", label)
+            return _Failed(exc)
+
+    def finish(out):
+        if not is_current():
+            return
+        if isinstance(out, _Failed):
+            clear_busy()
+            raise out.exc
+        done(out)
+    page.run_in_background(safe, finish, label)
+
+
+def make_room_for_a_newer_run(app) -> None:
+    """A newer request replaces the running one. The shell's per-page runner does that itself
+    (it counts ``superseded`` jobs); an older single runner would refuse the new job, so its
+    running job is cancelled and waited for (its result is dropped by the page's job number)."""
+    runner = getattr(app, "runner", None)
+    if runner is not None and getattr(runner, "busy", False) and not hasattr(runner, "superseded"):
+        runner.cancel()
+        runner.wait(10)
+
+
 class Page(BuiltOnUse):
     """A tab of the app. Subclasses set ``title``, ``document_types``, ``project_keys`` and ``widget``.
 

@@ -29,8 +29,8 @@ from lib.solvers.precast.handover import RuleIssue, issues_summary, structure_is
 from lib.solvers.precast.partition import check_program
 from lib.views import precast as V
 from lib.views.draw import draw_on_canvas, to_png, to_svg
-from lib.widgets.canvas import CanvasView, undo_or_redo
-from lib.widgets.page import Page
+from lib.widgets.canvas import CanvasView, canvas_input, undo_or_redo
+from lib.widgets.page import Page, make_room_for_a_newer_run, run_job
 
 log = logging.getLogger("archistat")
 
@@ -53,77 +53,6 @@ def blank_program() -> Program:
 
 def _slug(text: str, default: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "_", text or "").strip("_").lower() or default
-
-
-def canvas_input(view: CanvasView, on_key: Callable[[str, bool, bool, bool], bool],
-                 report: Callable[[str], None]) -> None:
-    """Wheel zoom about the pointer and keys on a focused canvas, per the shell's contract.
-
-    Uses ``CanvasView.on_key`` / ``on_wheel`` where the canvas base has them; otherwise the
-    top layer's ipycanvas ``on_key_down`` and ``on_mouse_wheel`` (ipycanvas 0.14.3), keeping
-    the last pointer position because the wheel event carries none.
-    """
-    def safe_key(key, shift=False, ctrl=False, meta=False):
-        try:
-            return bool(on_key(key, bool(shift), bool(ctrl), bool(meta)))
-        except Exception as exc:   # a key must never raise into the comm
-            log.exception("key %s failed", key)
-            report(f"{key} failed: {exc}")
-            return True
-
-    if hasattr(view, "on_key"):
-        view.on_key(safe_key)
-    else:
-        view.layer("interaction").on_key_down(safe_key)
-    if not hasattr(view, "on_wheel"):
-        top = view.layer("interaction")
-        last = [view.width_px / 2, view.height_px / 2]
-
-        def moved(x, y):
-            last[0], last[1] = x, y
-
-        def wheel(_dx, dy):
-            if dy:
-                view.zoom(0.85 if dy > 0 else 1 / 0.85, (last[0], last[1]))
-        top.on_mouse_move(moved)
-        top.on_mouse_wheel(wheel)
-
-
-class _Failed:
-    """What a background job returns instead of raising, so the page can clear its busy state first."""
-
-    def __init__(self, exc: BaseException):
-        self.exc = exc
-
-
-def run_job(page: Page, work, done, label: str, is_current: Callable[[], bool], clear_busy: Callable[[], None]):
-    """``page.run_in_background`` with the page's own bookkeeping: a result for a superseded request
-    is dropped; a failure clears the page's busy state, then reaches the shell's error message."""
-    def safe(progress, cancel):
-        try:
-            return work(progress, cancel)
-        except Exception as exc:   # re-raised in finish, after the page is consistent again
-            log.exception("%s failed", label)
-            return _Failed(exc)
-
-    def finish(out):
-        if not is_current():
-            return
-        if isinstance(out, _Failed):
-            clear_busy()
-            raise out.exc
-        done(out)
-    page.run_in_background(safe, finish, label)
-
-
-def make_room_for_a_newer_run(app) -> None:
-    """A newer request replaces the running one. The shell's per-page runner does that itself
-    (it counts ``superseded`` jobs); an older single runner would refuse the new job, so its
-    running job is cancelled and waited for (its result is dropped by the page's job number)."""
-    runner = getattr(app, "runner", None)
-    if runner is not None and getattr(runner, "busy", False) and not hasattr(runner, "superseded"):
-        runner.cancel()
-        runner.wait(10)
 
 
 def _percent(fraction: float) -> str:
