@@ -295,14 +295,17 @@ class StructurePage(PlanPage):
             return
         ed.show_in_canvas_place(self.view3d_box)
         view = self.view3d
-        selection = v.selected if v.selected is not None else v.explained
+        # the element selected, or the grid member whose load is explained, on the level shown
+        # (grid ids repeat from storey to storey, and the boundary is on every one)
+        ident = v.selected if v.selected is not None else v.explained
+        selection = (ident, v.level, None) if ident is not None else None
         key = (s.building, s.result, v.colour, v.stage)
         shown = self._shown_3d
         if shown is None or any(a is not b for a, b in zip(key[:2], shown[:2])) or key[2:] != shown[2:]:
-            view.show_building(s.building, s.result, v.colour, v.stage, selection=selection)
+            view.show_building(s.building, s.result, v.colour, v.stage, selection=ident, level=v.level)
             self._shown_3d = key
         elif view.selected != selection:
-            view.select(selection)
+            view.select(ident, v.level)
 
     # ---- analysis after every change ------------------------------------------------------
     def _reference_level(self, building: Building) -> int:

@@ -6,6 +6,7 @@ import pytest
 from lib.model import Building, Level, Room, Stair
 from lib.widgets.page import FakeApp
 from lib.widgets.plan_editor import PlanEditor
+from lib.views import scene3d as s3
 from lib.widgets.plan_page import DEFAULT_EXAMPLE
 from lib.widgets.structural_page import StructurePage, utilisation_colour
 
@@ -634,11 +635,12 @@ def test_the_3d_view_is_built_on_first_use_and_shares_the_selection():
     view.pick_triangle(tri)                        # a click in 3D …
     v = editor.state.view
     assert v.explained == m.parts[k].id and v.level == 1 and v.panel == "load"   # … explains it in the plan
-    assert view.selected == m.parts[k].id
+    assert view.selected == (m.parts[k].id, 1, None)            # tinted in 3D, on its storey only
+    assert len(s3.selected_parts(view.mesh, *view.selected)) == 1
     assert "archistat-load-kN" in page.load_html.value
     room = b.levels[0].rooms[0].id
     editor.select(room)                            # a selection in the plan is tinted in 3D
-    assert view.selected == room and view.sent_geometry == 1
+    assert view.selected == (room, 0, None) and view.sent_geometry == 1
     other = Building.from_json((DEFAULT_EXAMPLE.parent / "01_house_one_storey.json").read_text())
     editor.set_building(other, "Open the one-storey house")      # the 3D view follows the document
     assert editor.state.view.three_d and view.sent_geometry == 2
