@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from lib.model import Building, Level, Opening, Room
+from lib.model import Building, Level, Opening, Projection, Room
 from lib.solvers.masonry import analyze
 from lib.views import plan_lateral as L
 from lib.widgets.page import FakeApp
@@ -171,20 +171,22 @@ def test_send_to_masonry_sends_the_chosen_blocks_and_says_what_was_made():
     assert editor.building is b or editor.building == b           # nothing in the plan changed
 
 
-def test_a_plan_the_conversion_cannot_take_is_refused_in_plain_words(monkeypatch):
-    b = box()
+def test_a_plan_the_conversion_cannot_take_is_refused_in_plain_words():
+    """A projection over the boundary's corner leaves an L of slab outside it, which is not one block:
+    the whole building cannot be sent (its ground floor alone can)."""
+    b = Building(levels=(Level("L0", H, (0.0, 0.0, 10.0, 8.0), projections=(Projection("P1", (8.0, 6.0, 12.0, 10.0)),)),))
     app, editor, page = make_page(b)
+    before = editor.building
     page.panel_picker.value = "masonry"
-
-    def refuse(building, choice):
-        raise ValueError("projection 'P1' overlaps the boundary in an L: its slab is not one block")
-
-    monkeypatch.setattr(L, "make_assembly", refuse)
+    assert page.send_choice.value == "all"
     page.send_button.click()
     level, text = app.page_messages(page)[-1]
     assert level == "error" and "projection 'P1' overlaps the boundary in an L" in text
     assert "Traceback" not in text and "unchanged" in text
-    assert app.sent == [] and editor.building == b
+    assert app.sent == [] and editor.building is before
+    page.send_choice.value = "L0"
+    page.send_button.click()
+    assert len(app.sent) == 1 and app.page_messages(page)[-1][0] == "info"
 
 
 def test_the_tilting_table_runs_in_the_background_and_an_edit_drops_it():
