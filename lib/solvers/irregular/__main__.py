@@ -75,7 +75,7 @@ def _layout_json(lay) -> dict:
     return {"rooms": [{"name": r.name, "region": r.region, "part": list(r.part) if r.part else None,
                        "area_m2": _num(r.area_m2, 3), "desired_area_m2": r.desired_area_m2,
                        "area_error": _num(r.area_error), "cost": _num(r.cost), "shape_cost": _num(r.shape_cost),
-                       "polygon": _coords(r.polygon)} for r in lay.rooms],
+                       "trimmed_m2": _num(r.trimmed_m2, 3), "polygon": _coords(r.polygon)} for r in lay.rooms],
             "topology_error": lay.topology_error, "geometric_cost": _num(lay.geometric_cost),
             "shape_cost": _num(lay.shape_cost), "mean_area_error": _num(lay.mean_area_error), "seed": lay.seed,
             "contacts": [{"rooms": [a, b], "shared_m": _num(c, 3)} for a, b, c in lay.contacts],

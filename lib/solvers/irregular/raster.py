@@ -29,10 +29,14 @@ Choices where the paper leaves details open
   when the outlines still show every required connection; the rest is left unlabelled, as
   the other part of a split is. So that the annealing prefers a unit that can be trimmed to
   one that is too small, the area term of a unit over the wished area counts a quarter
-  (``trim.OVERSIZE_WEIGHT``). Sketches are not trimmed (a drawn room is the room). Mean area
-  error of the best of four layouts, programs I and II on the four colour images
-  (``benchmarks/irregular.py``): 13-25 % (44-45 % on the noise image) before, 7-15 % after,
-  topology error 0 throughout, G about the same.
+  (``trim.OVERSIZE_WEIGHT``) and one under it counts its relative shortfall (A - a) / A (the
+  error a person reads; |a - A| / (a + A) forgave a third-size room at 0.5). A room on one
+  part of a split whose other part no room holds may take the whole region, trimmed to its
+  area. The layouts are ranked by G of the rooms as returned, each paying its whole area
+  term. Sketches are not trimmed (a drawn room is the room). Mean area error of the best of
+  four layouts, programs I and II on the four colour images (``benchmarks/irregular.py``,
+  seed 0): 13-25 % (44-45 % on the noise image) before, 7-15 % after, topology error 0
+  throughout, G about the same.
 * Eq. 4 writes the cost with the "alternative denial" (NAND) of region and circle; taken
   literally NAND is everything outside their intersection, an unbounded set. The normalisation
   by |R| + |Φ| and "the difference between the desired template and the actual room" say the
@@ -123,6 +127,7 @@ from .topology import connection_contacts, shared_edge_m
 SPLIT_DIRECTIONS = 8
 SPLIT_OFFSETS = 7
 SPLITS_KEPT = 6
+TRIMMED_W_AREA = 1.5
 
 
 @dataclass(frozen=True)
@@ -192,9 +197,10 @@ class Units:
 class RasterRoom:
     """One room of a layout.
 
-    ``cost`` is the room's term of G as optimised: ``shape_cost`` (eq. 5 or eq. 4) plus
-    ``w_area`` times the area term; ``area_error`` is (a(R) - A) / A, signed (Table 1's
-    desired against actual size).
+    ``cost`` is the room's term of G: ``shape_cost`` (eq. 5 or eq. 4) plus ``w_area`` times
+    the area term |a - A| / (a + A), both of the room as returned (after a trim, of the trimmed
+    room); ``area_error`` is (a(R) - A) / A, signed (Table 1's desired against actual size);
+    ``trimmed_m2`` the area of its unit (or region) it left unlabelled (:mod:`.trim`).
     """
 
     name: str
@@ -892,7 +898,8 @@ def _initial_assignment(rng: np.random.Generator, n: int, units: Units) -> Optio
 
 def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, iterations: int = 4000,
                       results: int = 4, restarts: Optional[int] = None, w_topology: float = 10.0,
-                      w_geometry: float = 1.0, w_area: float = 1.0, cost: str = "gaussian", t_start: float = 10.0,
+                      w_geometry: float = 1.0, w_area: Optional[float] = None, cost: str = "gaussian",
+                      t_start: float = 10.0,
                       t_end: float = 0.3, units: Optional[Units] = None, smooth_px: float = 1.5,
                       init: str = "auto", quench: bool = True, p_eject: float = 0.15, trim: Optional[bool] = None,
                       time_limit_s: float = 20.0, progress: Optional[Callable[[float, str], None]] = None,
@@ -929,9 +936,10 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         then matched starts if no valid layout has been found.
     w_topology, w_geometry : float
         W_t and W_g of eq. 7.
-    w_area : float
+    w_area : float, optional
         Weight of the area term ``|a(R) - A| / (a(R) + A)`` added to each room's g (0 for the
-        paper's shape costs alone).
+        paper's shape costs alone); default 1.5 when rooms are trimmed (the term then counts a
+        shortfall as (A - a) / A, :func:`.trim.trim_area_term`), else 1.
     cost : {"gaussian", "gaussian_printed", "circle"}
         Eq. 5 read as a symmetric difference (default), eq. 5 as printed, or eq. 4.
     t_start, t_end : float
@@ -1008,13 +1016,19 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
     areas = np.array([r.area_m2 for r in program.rooms])
     shape_cost = cost_matrix(units, areas, cost)
     do_trim = (seg.method != "sketch") if trim is None else bool(trim)
-    area_term = area_error_matrix(units, areas)
+    if w_area is None:
+        # with the trim, 1.5: a too-small room is the error left (seed 0 on the shipped images:
+        # mean area errors 7-12 % against 9-15 % at 1.0); without it the paper's balance, 1.0
+        w_area = TRIMMED_W_AREA if do_trim else 1.0
+    from .trim import trim_area_term
+    area_term = area_full = area_error_matrix(units, areas)
     if do_trim:
         # a unit too large will be trimmed to the room's area (.trim): its size costs less than
         # the same error under the wished area, which no trim can make up
-        from .trim import OVERSIZE_WEIGHT, TRIM_SLACK
+        from .trim import OVERSIZE_WEIGHT, TRIM_SLACK, trim_area_term
         a_u = units.area_px[:, None] * units.scale_m_per_px ** 2
-        area_term = np.where(a_u > areas[None, :] * (1.0 + TRIM_SLACK), OVERSIZE_WEIGHT * area_term, area_term)
+        area_full = trim_area_term(a_u, areas[None, :])
+        area_term = np.where(a_u > areas[None, :] * (1.0 + TRIM_SLACK), OVERSIZE_WEIGHT * area_full, area_full)
     gmat = shape_cost + w_area * area_term if w_area else shape_cost
 
     U = units.count
@@ -1113,6 +1127,9 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
                                     float(g_l[u][i]), poly, float(shape_cost[u, i]),
                                     (a_m2 - float(areas[i])) / float(areas[i])))
         if do_trim:
+            # a room the trim leaves as it is pays its whole area error (the annealing counted a quarter)
+            from dataclasses import replace as _replace
+            rooms = [_replace(r, cost=r.shape_cost + w_area * float(area_full[r.unit, i])) for i, r in enumerate(rooms)]
             rooms = _trim_rooms(rooms, assign)
         contacts = connection_contacts({r.name: r.polygon for r in rooms}, program, max_gap_m=units.wall_gap_m,
                                        tol_m=2.0 * units.scale_m_per_px)
@@ -1131,28 +1148,71 @@ def synthesize_raster(seg: SegmentResult, program: Program, seed: int = 0, itera
         contacts and depth (:func:`.trim.trimmed_mask`), if the outlines still show every one."""
         import cv2
         from dataclasses import replace as _replace
-        from .trim import TRIM_SLACK, trimmed_mask
+        from .trim import TRIM_GROWTH, TRIM_SLACK, trim_candidates
         sc = units.scale_m_per_px
         masks = [units.mask(u) for u in assign]
         polys = [r.polygon for r in rooms]
         gap_px = int(math.ceil(units.wall_gap_m / sc)) + 1
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * gap_px + 1, 2 * gap_px + 1))
-        for i in sorted(range(n), key=lambda i: -rooms[i].area_m2 / areas[i]):
-            if rooms[i].area_m2 <= areas[i] * (1.0 + TRIM_SLACK) or polys[i].is_empty:
+        # a room too small on one part of a split whose other part no room holds may take its whole
+        # region, to be trimmed to its area below (the other part is unlabelled space of its region)
+        source_m2 = [r.area_m2 for r in rooms]
+        taken = {}
+        for i, u in enumerate(assign):
+            if split_l[u] < 0 or rooms[i].area_m2 >= areas[i] * (1.0 - TRIM_SLACK):
                 continue
-            keep = [masks[i] & (cv2.dilate(masks[j].astype(np.uint8), kernel) > 0) for j in nbrs[i]]
-            cut = trimmed_mask(masks[i], keep, areas[i] / sc ** 2, door / sc)
+            r_ = int(region_l[u])
+            if sum(1 for v in assign if region_l[v] == r_) != 1:
+                continue
+            whole_u = next(v for v in range(units.count) if region_l[v] == r_ and split_l[v] < 0)
+            wp = units.polygon(whole_u)
+            if wp.is_empty:
+                continue
+            taken[i] = (masks[i], polys[i])
+            masks[i], polys[i] = units.mask(whole_u), wp
+            source_m2[i] = float(wp.area)
+        for i in sorted(range(n), key=lambda i: -source_m2[i] / areas[i]):
+            if source_m2[i] <= areas[i] * (1.0 + TRIM_SLACK) or polys[i].is_empty:
+                if i in taken and source_m2[i] < areas[i] * (1.0 - TRIM_SLACK):
+                    masks[i], polys[i] = taken.pop(i)      # the whole region is too small as well
+                elif i in taken:                            # the whole region is about its size: take it
+                    a_m2 = float(polys[i].area)
+                    g = mask_shape_cost(masks[i], areas[i] / sc ** 2, cost)
+                    term = w_area * float(trim_area_term(a_m2, areas[i]))
+                    ok = all(shared_edge_m(polys[i], polys[j], units.wall_gap_m, 2.0 * sc) >= door for j in nbrs[i])
+                    if ok:
+                        rooms[i] = _replace(rooms[i], polygon=polys[i], area_m2=a_m2, shape_cost=g, cost=g + term,
+                                            area_error=(a_m2 - areas[i]) / areas[i], trimmed_m2=0.0)
+                    else:
+                        masks[i], polys[i] = taken.pop(i)
+                continue
+            # each contact as the room's own edge pixels next to the neighbour (a line along the wall,
+            # so that a door-wide stretch of it is a door-wide stretch of the wall)
+            rim = masks[i] & ~(cv2.erode(masks[i].astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
+            keep = [rim & (cv2.dilate(masks[j].astype(np.uint8), kernel) > 0) for j in nbrs[i]]
+            want_px, unit_px = areas[i] / sc ** 2, float(masks[i].sum())
+            cut = poly = None
+            # the wished area first; where no part of it keeps every door, a little more of the unit
+            for grow in TRIM_GROWTH:
+                if grow > 1.0 and grow * want_px >= 0.9 * unit_px:
+                    break
+                for cand in trim_candidates(masks[i], keep, grow * want_px, door / sc):
+                    p_ = mask_polygon(cand, sc, smooth_px)
+                    if p_ is not None and not p_.is_empty and all(
+                            shared_edge_m(p_, polys[j], units.wall_gap_m, 2.0 * sc) >= door for j in nbrs[i]):
+                        cut, poly = cand, p_
+                        break
+                if cut is not None:
+                    break
             if cut is None:
-                continue
-            poly = mask_polygon(cut, sc, smooth_px)
-            if poly is None or poly.is_empty or not all(
-                    shared_edge_m(poly, polys[j], units.wall_gap_m, 2.0 * sc) >= door for j in nbrs[i]):
+                if i in taken:
+                    masks[i], polys[i] = taken.pop(i)      # back to its part of the region
                 continue
             a_m2 = float(poly.area)
             g = mask_shape_cost(cut, areas[i] / sc ** 2, cost)
-            term = w_area * abs(a_m2 - areas[i]) / (a_m2 + areas[i]) if w_area else 0.0
+            term = w_area * float(trim_area_term(a_m2, areas[i]))
             rooms[i] = _replace(rooms[i], polygon=poly, area_m2=a_m2, shape_cost=g, cost=g + term,
-                                area_error=(a_m2 - areas[i]) / areas[i], trimmed_m2=rooms[i].area_m2 - a_m2)
+                                area_error=(a_m2 - areas[i]) / areas[i], trimmed_m2=source_m2[i] - a_m2)
             masks[i], polys[i] = cut, poly
         return rooms
 
