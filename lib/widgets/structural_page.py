@@ -19,8 +19,10 @@ so: a result is never shown for a plan it was not computed for.
 """
 from __future__ import annotations
 
+import base64
 import html
 import importlib
+import re
 import time
 from dataclasses import replace
 
@@ -265,10 +267,30 @@ class StructurePage(PlanPage):
         self.view3d.on_pick(lambda part: self._guard("Select in 3D", lambda: self._picked_3d(part)))
         fit = W.Button(description="Fit", layout=W.Layout(width="auto"), tooltip="Show the whole building")
         fit.on_click(lambda _b: self._guard("Fit", self.view3d.reset_camera))
-        hint = W.HTML(_small("drag: orbit · right drag: pan · wheel: zoom · click: select (in the plan too) · "
-                             "3D again: back to the plan", "#555"))
-        self.view3d_box = W.VBox([self.view3d.widget, W.HBox([fit, hint], layout=W.Layout(align_items="center"))])
+        png = W.Button(description="PNG", layout=W.Layout(width="auto"),
+                       tooltip="A picture of the 3D view as it is drawn now (the browser makes it)")
+        png.on_click(lambda _b: self._guard("PNG of the 3D view", self.request_3d_png))
+        self.png_3d_link = W.HTML("")
+        hint = W.HTML(_small("drag: orbit · right drag: pan · wheel: zoom · click: select (in the plan too)", "#555"))
+        self.view3d_box = W.VBox([self.view3d.widget, W.HBox([fit, png, self.png_3d_link, hint],
+                                                             layout=W.Layout(align_items="center"))])
         self.view3d_box.add_class("archistat-structure-3d")
+
+    def request_3d_png(self) -> None:
+        """Ask the browser for the 3D view's canvas as a PNG; a download link follows when it comes
+        (the kernel cannot wait for it inside this click: the answer arrives on the same loop)."""
+        self.png_3d_link.value = ""
+        self.view3d.request_png(lambda data: self._guard("PNG of the 3D view", lambda: self._png_3d_ready(data)))
+        self.editor.say("Asking the browser for a PNG of the 3D view…")
+
+    def _png_3d_ready(self, data: bytes) -> None:
+        if not data.startswith(b"\x89PNG\r\n\x1a\n"):
+            raise ValueError("the browser sent no PNG of the 3D view (is the view shown?)")
+        name = re.sub(r"[^A-Za-z0-9]+", "_", self.editor.building.name or "building").strip("_").lower() or "building"
+        href = "data:image/png;base64," + base64.b64encode(data).decode("ascii")
+        self.png_3d_link.value = (f"<a class='archistat-3d-png' download='{name}_3d.png' href='{href}' "
+                                  f"style='font-size:12px;margin:0 6px'>{name}_3d.png</a>")
+        self.editor.say(f"PNG of the 3D view ready ({len(data) / 1e3:.0f} kB): click {name}_3d.png to download it")
 
     def _picked_3d(self, part) -> None:
         """A click in the 3D view selects what it hit, as a click on the plan does: a wall its room

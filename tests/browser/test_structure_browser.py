@@ -334,6 +334,17 @@ def test_the_building_in_3d_draws_and_orbits_in_the_browser(structure):
             continue
     else:
         raise AssertionError(f"no click on the building selected anything; the status says {app.status()!r}")
+    # PNG: the browser sends the canvas as drawn, and a download link follows
+    page.get_by_role("button", name="PNG", exact=True).click()
+    link = page.locator("a.archistat-3d-png")
+    link.wait_for(timeout=20000)
+    import base64
+    import io
+    from PIL import Image
+    data = base64.b64decode(link.get_attribute("href").split("base64,", 1)[1])
+    picture = np.asarray(Image.open(io.BytesIO(data)).convert("RGB")).astype(int)
+    assert picture.shape[0] >= 400 and picture.shape[1] >= 600
+    assert int((np.abs(picture - background).sum(axis=2) > 30).sum()) > 5000      # the building is on it
     page.get_by_role("button", name="3D", exact=True).click()
     page.locator(canvas).wait_for(state="hidden", timeout=10000)
     app.wait_drawn()

@@ -647,3 +647,26 @@ def test_the_3d_view_is_built_on_first_use_and_shares_the_selection():
     assert {p.level for p in view.mesh.parts} == {0}
     page.three_d_button.value = False
     assert editor.main_row.children[0] is editor.view.widget
+
+
+def test_the_3d_view_gives_a_png_when_the_browser_sends_it():
+    import base64
+    from lib.views.draw import to_png
+    b = Building.from_json(DEFAULT_EXAMPLE.read_text())
+    app, editor, page = make(b)
+    page.three_d_button.value = True
+    asked = []
+    page.view3d.plot.fetch_screenshot = lambda only_canvas=False: asked.append(only_canvas)
+    page.png_3d_link.value = "old"
+    page.request_3d_png()
+    assert asked == [True] and page.png_3d_link.value == ""
+    png = to_png(*page._scene())                    # any real PNG, as the browser's canvas would send
+    page.view3d.plot.screenshot = base64.b64encode(png).decode()      # the browser's answer
+    link = page.png_3d_link.value
+    assert "download='two_storey_house_3d.png'" in link
+    assert base64.b64decode(link.split("base64,", 1)[1].split("'", 1)[0]) == png
+    assert app.page_messages(page)[-1][1].startswith("PNG of the 3D view ready")
+    page.request_3d_png()
+    page.view3d.plot.screenshot = base64.b64encode(b"not a picture").decode()
+    level, text = app.page_messages(page)[-1]
+    assert level == "error" and "sent no PNG" in text and page.png_3d_link.value == ""
