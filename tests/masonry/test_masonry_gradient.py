@@ -77,9 +77,9 @@ def test_dense_qr_and_sparse_lu_paths_agree(monkeypatch):
     G = importlib.import_module("lib.solvers.masonry.gradient")
     from lib.solvers.masonry.generators import shell
     a = shell()
-    monkeypatch.setattr(G, "DENSE_ROWS", 10_000)
+    monkeypatch.setattr("lib.solvers.masonry.active_set.DENSE_ROWS", 10_000)
     dense = G.gradient(a)
-    monkeypatch.setattr(G, "DENSE_ROWS", 0)
+    monkeypatch.setattr("lib.solvers.masonry.active_set.DENSE_ROWS", 0)
     sparse = G.gradient(a)
     assert sparse.infeasibility == pytest.approx(dense.infeasibility, rel=1e-8)
     gd = np.concatenate([np.array(b) for b in dense.by_block])

@@ -8,6 +8,7 @@ import numpy as np
 
 from lib.model import Assembly
 
+from .active_set import closed_form
 from .equilibrium import FEASIBLE_TENSION, FN_MINUS, FN_PLUS, FU, FV, assemble, least_tension, solve_analysis_qp
 from .geometry import GeometryError, block_shapes
 from .infeasibility import tension_energy, torque_metric
@@ -231,7 +232,7 @@ def analyze(assembly: Assembly, *, time_limit_s: float = 60.0, solver=None, prep
 
 
 def exact_forces(sys_, x):
-    """The exact optimum of (5) from OSQP's answer (active-set closed form, ``gradient.py``).
+    """The exact optimum of (5) from OSQP's answer (active-set closed form, ``active_set.py``).
 
     OSQP stops at a first-order tolerance; along the nearly flat compression directions
     (weight 1 against 1e6 on tension) two such answers can differ by 0.1 kN on the Fig. 9
@@ -239,7 +240,6 @@ def exact_forces(sys_, x):
     """
     if x is None:
         return None
-    from .gradient import closed_form
     try:
         f, _, _ = closed_form(sys_, x)
     except (ValueError, np.linalg.LinAlgError, RuntimeError):
