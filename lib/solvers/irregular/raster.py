@@ -35,8 +35,8 @@ Choices where the paper leaves details open
   area. The layouts are ranked by G of the rooms as returned, each paying its whole area
   term. Sketches are not trimmed (a drawn room is the room). Mean area error of the best of
   four layouts, programs I and II on the four colour images (``benchmarks/irregular.py``,
-  seed 0): 13-25 % (44-45 % on the noise image) before, 7-15 % after, topology error 0
-  throughout, G about the same.
+  seed 0): 13-25 % (44-45 % on the noise image) before, 7-12 % after, topology error 0
+  throughout, G about the same (seeds 1-3: 7-15 %, the noise image with program I at 20 %).
 * Eq. 4 writes the cost with the "alternative denial" (NAND) of region and circle; taken
   literally NAND is everything outside their intersection, an unbounded set. The normalisation
   by |R| + |Φ| and "the difference between the desired template and the actual room" say the

@@ -176,6 +176,16 @@ def trimmed_mask(mask: np.ndarray, keep: Sequence[np.ndarray], area_px: float, d
     return out
 
 
+def crack_perimeter_px(m: np.ndarray) -> int:
+    """Perimeter of a mask counted in pixel edges (eq. 2's c; scale-free in c²/a).
+
+    >>> crack_perimeter_px(np.ones((3, 4), bool))
+    14
+    """
+    p = np.pad(m, 1)
+    return int(np.count_nonzero(p[:, 1:] != p[:, :-1]) + np.count_nonzero(p[1:, :] != p[:-1, :]))
+
+
 def straight_cuts(mask: np.ndarray, keep: Sequence[np.ndarray], area_px: float, door_px: float,
                   directions: int = 8) -> list[np.ndarray]:
     """Parts of ``mask`` of ``area_px`` pixels cut off by one straight line (as the paper splits a
@@ -194,7 +204,6 @@ def straight_cuts(mask: np.ndarray, keep: Sequence[np.ndarray], area_px: float, 
     (100, True)
     """
     import cv2
-    from .raster import _crack_perimeter
     rows, cols = np.nonzero(mask)
     want = int(round(area_px))
     if want <= 0 or want >= len(rows):
@@ -219,7 +228,7 @@ def straight_cuts(mask: np.ndarray, keep: Sequence[np.ndarray], area_px: float, 
                 ok = False
                 break
         if ok:
-            found[key] = (_crack_perimeter(part) ** 2 / float(want), part)
+            found[key] = (crack_perimeter_px(part) ** 2 / float(want), part)
     return [part for _, part in sorted(found.values(), key=lambda t: t[0])]
 
 
