@@ -199,8 +199,8 @@ def bench_area_errors():
                      sum(1 for r in new.best.rooms if r.trimmed_m2 > 0.05), f"{t_old:.1f}", f"{t_new:.1f}"))
     table("Area error on the shipped images, best of 4 layouts (seed 0, 2.5 regions a room). Issue 18 §5: "
           "13-25 % before (44-45 % on noise); target <= 15 % with T = 0. 'whole units': the annealing's units "
-          "as chosen (trim=False); 'trimmed': rooms over 5 % too large trimmed to their area, the annealing "
-          "told that (oversize counts 1/4)",
+          "as chosen (trim=False, w_area 1); 'trimmed': the default, rooms over 5 % too large trimmed to their "
+          "area, the annealing told that (oversize counts 1/4, a shortfall (A - a) / A, w_area 1.5)",
           ["image", "program", "read as", "regions", "whole units err", "T", "G", "trimmed err", "T", "G",
            "worst room", "rooms trimmed", "s whole", "s trimmed"], rows)
 
