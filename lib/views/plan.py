@@ -874,6 +874,36 @@ def fe_ratios(fe, level: int) -> dict[str, float]:
     return out
 
 
+def fe_lifted(fe, level: int) -> dict[str, float]:
+    """{grid element id: share of it that lifted off} of one level of an FE check result.
+
+    Walls and columns carry compression only: the FE model releases a support that would pull
+    the slab down (``lib.solvers.structural.fe``), so an element in this mapping with share 1
+    carries nothing in the FE model, and one with a smaller share lifted off over part of its
+    length (typically a slab's corner rising). Elements that stayed in contact are absent.
+    """
+    if fe is None or not hasattr(fe, "to_dict"):
+        return {}
+    out: dict[str, float] = {}
+    for lv in fe.to_dict().get("levels", ()):
+        if lv.get("index") == level:
+            for item in (*lv.get("columns", ()), *lv.get("beams", ())):
+                share = float(item.get("lifted_fraction") or 0.0)
+                if share > 0.0:
+                    out[str(item["id"])] = share
+    return out
+
+
+def lifted_words(share: float) -> str:
+    """What the hover says of an element that lifted off in the FE model, by the share that did."""
+    if share >= 1.0 - 1e-9:
+        return "lifted off in the FE model (it would have to pull the slab down), carries 0 kN"
+    return f"lifted off over {100 * share:.0f} % of its length in the FE model (that part would have to pull)"
+
+
+#: The FE colouring of a support that lifted off whole: it carries nothing in the FE model.
+FE_LIFTED = "#c4c9d2"
+
 PLAN_WALL_WORDS = "plan wall (a partition if no beam)"
 
 
@@ -889,7 +919,8 @@ def legend(view: PlanView, result: Optional[PlanResult] = None) -> list[tuple[st
         if result is None or result.fe is None:
             return [("#9aa3b2", "box", "run the FE check to colour by FE load / tributary load")] + wall
         return [(fe_colour(0.5), "box", "FE/tributary ≤ 0.5"), (fe_colour(1.0), "box", "1"),
-                (fe_colour(1.25), "box", "1.25"), (fe_colour(1.6), "box", "≥ 1.6 (FE load over §4.4's)")] + wall
+                (fe_colour(1.25), "box", "1.25"), (fe_colour(1.6), "box", "≥ 1.6 (FE load over §4.4's)"),
+                (FE_LIFTED, "box", "lifted off: it would have to pull, carries 0 kN")] + wall
     return [(GRID_WALL, "line", "wall beam / wall column"), (REAL_BEAM, "line", "real beam"),
             (REAL_COL, "dot", "real column"), (FAIL, "dot", "unstable")] + wall
 
@@ -979,11 +1010,14 @@ def overlay_prims(building: Building, result: Optional[PlanResult], view: PlanVi
         x0, y0, x1, y1 = s.rect
         out.append(rect_poly(s.rect, fill=SLAB if ok else FAIL, alpha=0.08 if ok else 0.18))
     ratios = fe_ratios(result.fe, k) if view.colour == "fe" else {}
+    lifted = fe_lifted(result.fe, k) if view.colour == "fe" else {}
     for bm, w, cap, ok in zip(grid.beams, a.beam_load_kN, a.beam_capacity_kN, a.beam_feasible):
-        colour = _member_colour(view, "beam", ok, w, cap, ratios.get(bm.id), bm.kind == "wall")
+        colour = (FE_LIFTED if lifted.get(bm.id, 0.0) >= 1.0 - 1e-9 else
+                  _member_colour(view, "beam", ok, w, cap, ratios.get(bm.id), bm.kind == "wall"))
         out.append(segment((bm.x0, bm.y0), (bm.x1, bm.y1), colour, 4.0 if bm.kind == "wall" else 2.5))
     for col, w, cap, ok in zip(grid.columns, a.column_load_kN, a.column_capacity_kN, a.column_feasible):
-        colour = _member_colour(view, "column", ok, w, cap, ratios.get(col.id), col.is_wall)
+        colour = (FE_LIFTED if lifted.get(col.id, 0.0) >= 1.0 - 1e-9 else
+                  _member_colour(view, "column", ok, w, cap, ratios.get(col.id), col.is_wall))
         out.append(Circle((col.x, col.y), 4.0 if col.is_wall else 6.0, fill=colour))
     out += explain_prims(explanation(result, view), grid, view)
     if view.target is not None:
@@ -1253,6 +1287,7 @@ def describe_target(result: PlanResult, view: PlanView) -> str:
         return ""
     kind, i = view.target
     ratios = fe_ratios(result.fe, view.level)
+    lifted = fe_lifted(result.fe, view.level)
     if kind == "column" and i < len(grid.columns):
         col = grid.columns[i]
         w, cap = a.column_load_kN[i], a.column_capacity_kN[i]
@@ -1261,7 +1296,9 @@ def describe_target(result: PlanResult, view: PlanView) -> str:
                 f"capacity Ω = {cap:.0f} kN ({100 * w / cap if cap else 0:.0f} %)")
         if beta is not None:
             text += f"; β = {beta:.2f}: the wall spreads the beam's concentrated load, taking β × C_conc (eqs. 7–8)"
-        if col.id in ratios:
+        if col.id in lifted:
+            text += f"; {lifted_words(lifted[col.id])}"
+        elif col.id in ratios:
             text += f"; FE load {ratios[col.id]:.2f} × tributary"
         return text + ("" if a.column_feasible[i] else " — unstable")
     if kind == "beam" and i < len(grid.beams):
@@ -1271,8 +1308,12 @@ def describe_target(result: PlanResult, view: PlanView) -> str:
             body = f"carries {w:.0f} kN of slab to its columns; span {bm.length_m:.2f} m of at most 8 m"
         else:
             body = f"load ω = {w:.0f} kN, capacity Ω = {cap:.0f} kN ({100 * w / cap if cap else 0:.0f} %)"
-        if bm.id in ratios:
+        if lifted.get(bm.id, 0.0) >= 1.0 - 1e-9:
+            body += f"; {lifted_words(lifted[bm.id])}"
+        elif bm.id in ratios:
             body += f"; FE load {ratios[bm.id]:.2f} × tributary"
+            if bm.id in lifted:
+                body += f", {lifted_words(lifted[bm.id])}"
         why = ""
         if not a.beam_feasible[i] and (cap is None or w <= cap):
             # within its own capacity: unstable because a wall column at its end fails (§4.5)

@@ -604,7 +604,18 @@ class StructurePage(PlanPage):
             return _small("The FE check gave no ratios for this level.")
         worst = max(ratios, key=ratios.get)
         return _small(f"Level {v.level}: FE load / tributary load from {min(ratios.values()):.2f} to "
-                      f"{ratios[worst]:.2f} ({html.escape(worst)}); shown with “FE / tributary”.")
+                      f"{ratios[worst]:.2f} ({html.escape(worst)}); shown with “FE / tributary”."
+                      + html.escape(StructurePage._lifted_sentence(r.fe, v.level)))
+
+    @staticmethod
+    def _lifted_sentence(fe, level: int) -> str:
+        """" N supports lifted off on level k (c20, …)": walls and columns cannot pull."""
+        whole = [i for i, share in V.fe_lifted(fe, level).items() if share >= 1.0 - 1e-9]
+        if not whole:
+            return ""
+        names = ", ".join(whole[:6]) + (", …" if len(whole) > 6 else "")
+        return (f" {len(whole)} support{'s' if len(whole) > 1 else ''} lifted off on level {level} ({names}): "
+                "it would have to pull the slab down, so the FE model releases it and it carries 0 kN.")
 
     # ---- widget callbacks: edits and view changes -------------------------------------------
     def _widget(self, action: str, fn) -> None:
@@ -792,7 +803,7 @@ class StructurePage(PlanPage):
             worst = max(ratios, key=ratios.get)
             text = (f"FE check{f' ({status})' if status else ''}: on level {s.view.level} the FE load is "
                     f"{min(ratios.values()):.2f}–{ratios[worst]:.2f} × the tributary load (most on {worst}); "
-                    "columns and wall beams are coloured by that ratio")
+                    "columns and wall beams are coloured by that ratio" + self._lifted_sentence(result, s.view.level))
         else:
             text = f"FE check{f' ({status})' if status else ''}: no ratios for level {s.view.level}"
         ed.set_state(replace(s, result=r, view=replace(s.view, colour="fe"), message=ed.message("info", text)))

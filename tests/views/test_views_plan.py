@@ -262,3 +262,25 @@ def test_the_load_explained_adds_up_at_every_stage_of_a_stabilization():
                 assert not any(p["from"].endswith("(walls above)") for p in exp["parts"])
                 written = sum(round(float(p["kN_shown"]) * 10) for p in exp["parts"])
                 assert not exp["parts"] or written == round(float(exp["load_shown"]) * 10)
+
+
+def test_a_support_that_lifted_off_in_the_fe_model_is_drawn_and_said_so():
+    """Building D's column c20 on level 2 would pull −573 kN elastically; the compression-only FE
+    model releases it (it carries 0 kN), and the plan says so in the FE colouring, its legend and
+    the hover, instead of colouring it by a ratio of zero."""
+    from lib.solvers.structural.fe import fe_check
+    b = example("14_building_D")
+    check = check_building(b)
+    fe = fe_check(b)
+    result = V.PlanResult(check=check, fe=fe)
+    view = V.PlanView(colour="fe", level=2)
+    assert V.fe_lifted(fe, 2).get("c20") == 1.0
+    grid = check.levels[2].grid
+    k = [c.id for c in grid.columns].index("c20")
+    colours = _grid_colours(V.overlay_prims(b, result, view))
+    assert colours[k] == V.FE_LIFTED
+    others = [c for i, c in enumerate(colours) if grid.columns[i].id not in V.fe_lifted(fe, 2)]
+    assert others and V.FE_LIFTED not in others
+    assert any("lifted off" in words for _, _, words in V.legend(view, result))
+    hover = V.describe_target(result, replace(view, target=("column", k)))
+    assert "lifted off in the FE model" in hover and "carries 0 kN" in hover
