@@ -9,7 +9,6 @@ optimized 49 → 9, 56 → 20 and 72 → 26.
 from __future__ import annotations
 
 import os
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -25,6 +24,7 @@ from lib.model import Program  # noqa: E402
 from lib.solvers.precast import (fill_layer_milp, fill_layers_shared_milp, generate_layout,  # noqa: E402
                                  initial_layout, optimize_proxies, run_pipeline)
 from lib.solvers.precast.fill import Filler  # noqa: E402
+from lib.solvers.precast.layout import area_error_mean_and_worst  # noqa: E402
 from timing import median_time  # noqa: E402
 
 PROGRAMS = sorted((ROOT / "examples" / "programs").glob("*.json"))
@@ -72,11 +72,9 @@ def main():
     for name, p in progs.items():
         free = generate_layout(p, time_limit_s=20.0)
         kept = generate_layout(p, time_limit_s=20.0, keep_outline=True)
-        errs = free.area_errors
-        worst = max(errs, key=lambda e: abs(e.error))
+        mean, worst = area_error_mean_and_worst(free.area_errors)
         W, H = p.outline_m
         ratio = sum(r.area_m2 for r in p.rooms) / (p.storeys * W * H)
-        mean = statistics.fmean(abs(e.error) for e in errs)
         moved = f"{free.layout.outline_m[0]:g}×{free.layout.outline_m[1]:g} → {kept.layout.outline_m[0]:g}×{kept.layout.outline_m[1]:g}"
         print(f"{name:34s} {ratio:15.3f} {mean:8.1%} {abs(worst.error):7.1%} {worst.name:>16s} "
               f"{free.casting.cuts_optimized:5d} {kept.casting.cuts_optimized:10d} {kept.casting.outline_cuts:5d} {moved:>24s}")

@@ -118,6 +118,7 @@ def precast_weight(program_json: str, lam: float, weight: str = "precast", time_
     """
     from lib.model import Program
     from lib.solvers.precast.explore import generate_layout
+    from lib.solvers.precast.layout import area_error_mean_and_worst
     if weight not in ("area", "aspect", "boundary", "precast"):
         raise ValueError(f"expected a weight among area, aspect, boundary, precast; got {weight!r}")
     if not (math.isfinite(lam) and lam >= 0):
@@ -127,7 +128,7 @@ def precast_weight(program_json: str, lam: float, weight: str = "precast", time_
     res = generate_layout(prog, time_limit_s=time_limit_s)
     c = res.casting
     return {"cuts": c.cuts_optimized if c else None, "cuts_direct": c.cuts_direct if c else None,
-            "area_error": round(sum(abs(e.error) for e in res.area_errors) / max(1, len(res.area_errors)), 6),
+            "area_error": round(area_error_mean_and_worst(res.area_errors)[0], 6),
             "missing_adjacencies": len(res.missing_adjacencies), "layout_status": res.status}
 
 

@@ -540,7 +540,7 @@ def precast_casting(exercise_start: Layout, layout: Layout, keep_outline: bool):
 
 
 def _precast_criteria(exercise: Exercise, doc: Layout) -> list[Criterion]:
-    from lib.solvers.precast.layout import area_errors, missing_adjacencies
+    from lib.solvers.precast.layout import area_error_mean_and_worst, area_errors, missing_adjacencies
     goals = exercise.goals
     out = []
     try:
@@ -554,8 +554,7 @@ def _precast_criteria(exercise: Exercise, doc: Layout) -> list[Criterion]:
         out.append(_count_goal("max_cut_panels", n, goals["max_cut_panels"], "cut panel{s}",
                                " — walls whose lengths the panels fill exactly need none"))
     if "max_area_error" in goals:
-        errs = area_errors(cast)
-        worst = max(errs, key=lambda e: abs(e.error))
+        _, worst = area_error_mean_and_worst(area_errors(cast))
         target = goals["max_area_error"]
         ok = abs(worst.error) <= target + 1e-9
         text = (f"The worst room, {worst.name}, is {_pct(abs(worst.error))} off its share "

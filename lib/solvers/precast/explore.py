@@ -35,8 +35,8 @@ import numpy as np
 
 from lib.model import Program
 from .casting import CastingResult, cast_layout
-from .layout import (AreaError, Grid, Layout, PlacedRoom, WallSegment, area_errors, cells_to_rects,
-                     connection_length_m, missing_adjacencies, wall_segments)
+from .layout import (AreaError, Grid, Layout, PlacedRoom, WallSegment, area_error_mean_and_worst, area_errors,
+                     cells_to_rects, connection_length_m, missing_adjacencies, wall_segments)
 from .partition import impossible_connections, initial_layout
 from .proxy import ProxyResult, optimize_proxies
 from .regenerate import RegenerationResult, regenerate
@@ -83,6 +83,7 @@ class LayoutResult:
         """The ``layout`` verb's JSON (see the issue's contract), plus the program for re-use."""
         c = self.casting
         prog = self.layout.program
+        mean_error, worst = area_error_mean_and_worst(self.area_errors)
         return {
             "rooms": [r.to_dict() for r in self.layout.rooms],
             "walls": [w.to_dict() for w in self.walls()],
@@ -97,8 +98,8 @@ class LayoutResult:
             "keep_outline": bool(c.keep_outline) if c else False,
             "outline_cuts": c.outline_cuts if c else None,
             "areas": [e.to_dict() for e in self.area_errors],
-            "area_error_mean": round(float(np.mean([abs(e.error) for e in self.area_errors])), 4),
-            "area_error_max": round(float(np.max([abs(e.error) for e in self.area_errors])), 4),
+            "area_error_mean": round(mean_error, 4),
+            "area_error_max": round(abs(worst.error), 4),
             "notes": list(self.notes),
             "cost": {"before": self.proxy.cost_before, "after": self.proxy.cost_after} if self.proxy else None,
             "status": self.status,

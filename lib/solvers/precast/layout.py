@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterable, Optional
+from typing import Iterable, Optional, Sequence
 
 import numpy as np
 
@@ -280,6 +280,26 @@ def area_errors(layout: Layout) -> tuple[AreaError, ...]:
     scaled = scaled_targets_m2(layout)
     return tuple(AreaError(r.name, r.storey, r.area_m2, r.target_m2, float(scaled[i]))
                  for i, r in enumerate(layout.rooms))
+
+
+def area_error_mean_and_worst(errors: Sequence[AreaError]) -> tuple[float, Optional[AreaError]]:
+    """The mean of the rooms' relative area errors ``|error|`` and the room whose ``|error|`` is largest.
+
+    Where the Precast tab, its command line (``area_error_mean``, ``area_error_max``), the
+    class checks, the weight sweeps and the benchmarks take these two numbers from. Of equal
+    worst rooms the first is returned; no rooms give ``(0.0, None)``.
+
+    Examples
+    --------
+    >>> errs = (AreaError("a", 0, 11.0, 10.0, 10.0), AreaError("b", 0, 9.5, 10.0, 10.0),
+    ...         AreaError("c", 0, 8.0, 10.0, 10.0))
+    >>> mean, worst = area_error_mean_and_worst(errs)
+    >>> round(mean, 4), worst.name, round(abs(worst.error), 4)
+    (0.1167, 'c', 0.2)
+    """
+    if not errors:
+        return 0.0, None
+    return float(np.mean([abs(e.error) for e in errors])), max(errors, key=lambda e: abs(e.error))
 
 
 # ---- to the Structure tool -------------------------------------------------------------
