@@ -251,6 +251,29 @@ def block_edges(assembly, block_ids=None) -> np.ndarray:
     return np.array(pts, np.float32).reshape(-1, 3)
 
 
+def assembly_edges(assembly, lift: float = 0.004) -> np.ndarray:
+    """(2k, 3) end points of every block's edges, each pushed out from its block's centroid by
+    ``lift`` of the block's size, so that a line drawn with depth testing lies just in front of
+    the faces it borders (on them, half of it would hide in them): the joints the 2D view
+    outlines."""
+    pts = []
+    for b in assembly.blocks:
+        V = np.array(b.vertices, float)
+        c = V.mean(axis=0)
+        size = float(np.linalg.norm(V.max(0) - V.min(0))) or 1.0
+        d = V - c
+        n = np.linalg.norm(d, axis=1, keepdims=True)
+        V = V + lift * size * d / np.where(n > 0, n, 1)
+        seen = set()
+        for f in b.faces:
+            for i in range(len(f)):
+                a, e = f[i], f[(i + 1) % len(f)]
+                if (min(a, e), max(a, e)) not in seen:
+                    seen.add((min(a, e), max(a, e)))
+                    pts += [V[a], V[e]]
+    return np.array(pts, np.float32).reshape(-1, 3)
+
+
 def assembly_overlays(assembly, analysis=None, gradient=None, selection: Optional[str] = None,
                       show_forces: bool = True, show_gradient: bool = True) -> Overlays:
     """What the 2D view draws over the blocks, in 3D.
@@ -347,11 +370,24 @@ def part_colours(mesh: Mesh) -> np.ndarray:
     return out
 
 
-def part_edges(mesh: Mesh, ident: str, level: Optional[int] = None) -> np.ndarray:
-    """(2k, 3) end points of the outline of every part with id ``ident`` (on ``level`` if given):
-    the triangle edges that are not shared by two coplanar triangles of the same part, so a
-    box's outline is its 12 edges and not its faces' diagonals."""
-    want = [k for k, p in enumerate(mesh.parts) if p.id == ident and (level is None or p.level == level)]
+def selected_parts(mesh: Mesh, ident: Optional[str] = None, level: Optional[int] = None,
+                   grid: Optional[tuple] = None) -> list:
+    """Indices of the parts a selection names: by the structural grid's ``(kind, index)`` on
+    ``level`` (what the plan's ``PlanView.target`` holds), else by document id (on ``level`` if
+    given: the boundary's id is the same on every storey)."""
+    if grid is not None:
+        return [k for k, p in enumerate(mesh.parts) if p.grid == tuple(grid) and p.level == level]
+    if ident is None:
+        return []
+    return [k for k, p in enumerate(mesh.parts) if p.id == ident and (level is None or p.level == level)]
+
+
+def part_edges(mesh: Mesh, ident: Optional[str] = None, level: Optional[int] = None, grid: Optional[tuple] = None,
+               parts=None) -> np.ndarray:
+    """(2k, 3) end points of the outline of the parts :func:`selected_parts` names (or of the
+    part indices ``parts``): the triangle edges that are not shared by two coplanar triangles of
+    the same parts, so a box's outline is its 12 edges and not its faces' diagonals."""
+    want = list(parts) if parts is not None else selected_parts(mesh, ident, level, grid)
     if not want:
         return np.zeros((0, 3), np.float32)
     sel = np.isin(mesh.owner, want)

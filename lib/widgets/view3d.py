@@ -97,6 +97,7 @@ K3DInstance.off(K3DInstance.events.OBJECT_HOVERED, view.objectHoverCallback);
     const entry = reg && reg[top.K3DIdentifier];
     const name = entry && entry.attributes && entry.attributes.name;
     if (typeof name !== 'string') return;
+    top.__archistatEdges = name === 'edges';
     top.__archistatXray = name.startsWith('overlay:');
     if (!top.__archistatXray) return;
     top.traverse((o) => {
@@ -105,6 +106,14 @@ K3DInstance.off(K3DInstance.events.OBJECT_HOVERED, view.objectHoverCallback);
       ms.forEach((m) => { m.depthTest = false; m.depthWrite = false; m.needsUpdate = true; });
     });
   };
+  // The blocks' edges double a frame's cost in SwiftShader (8.6 to 17.5 ms for the torus's 6912
+  // segments): they are left out while a button is held (an orbit or a pan) and come back on
+  // release, as the 2D view leaves its arrows out while orbiting.
+  const edges = (shown) => {
+    K3DInstance.getWorld().K3DObjects.children.forEach((o) => { if (o.__archistatEdges) o.visible = shown; });
+  };
+  el.addEventListener('pointerdown', () => edges(false));
+  el.addEventListener('pointerup', () => { edges(true); K3DInstance.render(); });
   K3DInstance.on(K3DInstance.events.BEFORE_RENDER, () => {
     const root = K3DInstance.getWorld().K3DObjects;
     root.children.forEach(xray);
@@ -116,7 +125,16 @@ K3DInstance.off(K3DInstance.events.OBJECT_HOVERED, view.objectHoverCallback);
 """
 
 BACKGROUND = 0xFBFCFE
+
+
+def _same_key(a, b) -> bool:
+    """Keys of what a mesh was made from: the same kind, the same documents (by identity) and the
+    same settings."""
+    if a is None or b is None or len(a) != len(b):
+        return False
+    return all(x is y or (isinstance(x, (str, int, float, tuple)) and x == y) for x, y in zip(a, b))
 FOV_DEG = 45.0
+_NO_OVERLAYS = s3.Overlays()
 
 
 class View3D:
@@ -160,20 +178,23 @@ class View3D:
         self._extra: dict = {}          # name -> k3d object of overlays and slabs
         self._geometry_key = None       # what the geometry shown was made from
         self._base_colours = None       # part colours before the selection's tint
-        self._selected: Optional[str] = None
+        self._selected: Optional[tuple] = None
         self._pick_callbacks: list = []
         self._png_waiting: list = []
         self._subject = None
+        self._edges_of = None
+        self._overlays = None
         self.sent_geometry = 0          # how often vertices went to the browser (the tests read it)
         self.sent_colours = 0
         self.plot.observe(self._on_screenshot, "screenshot")
 
     # -- what is shown --------------------------------------------------------------------------
     def show_mesh(self, mesh: s3.Mesh, key=None) -> None:
-        """Show ``mesh`` as the main object. With the same ``key`` as the mesh shown, only the
-        colours are sent (the geometry in the browser is the same)."""
-        same = key is not None and key == self._geometry_key and self._mesh_obj is not None \
-            and self.mesh is not None and len(self.mesh.vertices) == len(mesh.vertices)
+        """Show ``mesh`` as the main object. With the same ``key`` as the mesh shown (compared
+        item by item, documents by identity: they are immutable), only the colours are sent (the
+        geometry in the browser is the same)."""
+        same = (key is not None and _same_key(key, self._geometry_key) and self._mesh_obj is not None
+                and self.mesh is not None and len(self.mesh.vertices) == len(mesh.vertices))
         self.mesh = mesh
         if same:
             self._send_colours(mesh.colours)
@@ -190,11 +211,15 @@ class View3D:
                 self._mesh_obj.indices = mesh.indices
                 self._mesh_obj.colors = mesh.colours
         self.sent_geometry += 1
-        self._base_colours = None
-        if "lines:selection" in self._extra:
-            self._extra["lines:selection"].visible = False
         if len(mesh.vertices):
             self.plot.camera = s3.fit_camera(mesh.bounds(), FOV_DEG)
+
+    def _show(self, mesh: s3.Mesh, key, base, selection) -> None:
+        """The main mesh with its part colours ``base`` and the selection's tint, sent once."""
+        self._base_colours = np.array(base, np.uint32)
+        self._selected = selection
+        self.show_mesh(mesh.with_colours(self._tinted(self._base_colours, mesh)), key)
+        self._outline()
 
     def show_assembly(self, assembly, colours=None, overlays: Optional[s3.Overlays] = None,
                       selection: Optional[str] = None) -> None:
@@ -206,27 +231,26 @@ class View3D:
         colours : sequence of int, optional
             ``0xRRGGBB`` per block (default ``scene3d.block_colours``).
         overlays : scene3d.Overlays, optional
-            Interfaces, arrows and lines (``scene3d.assembly_overlays``); None removes them.
+            Interfaces, arrows and lines (``scene3d.assembly_overlays``); None removes them. The
+            same object as last time is not sent again.
         selection : str, optional
-            A block id to highlight (tinted blue, as :meth:`select`).
+            A block id to highlight (tinted blue and outlined, as :meth:`select`).
         """
         cols = s3.block_colours(assembly) if colours is None else np.asarray(colours, np.uint32)
-        key = ("assembly", id(assembly))
-        if key == self._geometry_key and self.mesh is not None:
-            mesh = self.mesh.with_colours(cols)
+        key = ("assembly", assembly)
+        if _same_key(key, self._geometry_key) and self.mesh is not None:
+            mesh = self.mesh
         else:
             mesh = s3.assembly_mesh(assembly, cols)
         self._subject = assembly
-        self._selected = None
-        self.show_mesh(mesh, key)
-        self._base_colours = np.array(cols, np.uint32)
-        self.set_overlays(overlays or s3.Overlays())
+        self._show(mesh, key, cols, (selection, None, None) if selection is not None else None)
+        self.set_overlays(overlays or _NO_OVERLAYS)
         self._show_slabs(None)
-        if selection is not None:
-            self.select(selection)
+        self._show_edges(assembly)
 
     def show_building(self, building, result=None, colouring: str = "kinds", stage: str = "laid out",
-                      selection: Optional[str] = None) -> None:
+                      selection: Optional[str] = None, level: Optional[int] = None,
+                      target: Optional[tuple] = None) -> None:
         """The whole building: storeys stacked, walls with their openings, slabs, columns, beams.
 
         Parameters
@@ -235,20 +259,41 @@ class View3D:
         result : lib.views.plan.PlanResult, optional
             Its structural grids and analyses (the check, or a stabilization waiting for Accept).
         colouring : str
-            ``"kinds"``, ``"utilisation"`` or ``"fe"``, as the plan.
-        selection : str, optional
-            A document element id (a real column, a beam, a wall's host) to highlight.
+            ``"kinds"``, ``"utilisation"`` or ``"fe"``, as the plan. Another colouring of the
+            same building and result sends colours only.
+        selection, level, target : optional
+            What to highlight, as :meth:`select` takes it (the plan's ``selected``, ``level`` and
+            ``target``).
         """
         scene = s3.building_scene(building, result, colouring, stage)
-        key = ("building", id(building), id(result), stage)
+        key = ("building", building, result, stage)
         self._subject = building
-        self._selected = None
-        self.show_mesh(scene.solid, key)
-        self._base_colours = s3.part_colours(scene.solid)
-        self.set_overlays(s3.Overlays())
+        chosen = None if selection is None and target is None else (selection, level, target)
+        self._show(scene.solid, key, s3.part_colours(scene.solid), chosen)
+        self.set_overlays(_NO_OVERLAYS)
         self._show_slabs(scene.slabs)
-        if selection is not None:
-            self.select(selection)
+        self._show_edges(None)
+
+    def _show_edges(self, assembly) -> None:
+        """The blocks' edges as thin dark lines (sent with the geometry, once per document)."""
+        obj = self._extra.get("edges")
+        if assembly is None:
+            if obj is not None:
+                obj.visible = False
+            return
+        if obj is not None and obj.visible and self._edges_of is assembly:
+            return
+        pts = s3.assembly_edges(assembly)
+        idx = np.arange(len(pts), dtype=np.uint32).reshape(-1, 2)
+        self._edges_of = assembly
+        if obj is None:
+            obj = self._k3d.lines(pts, idx, indices_type="segment", color=s3.EDGE_RGB, shader="simple",
+                                  name="edges")
+            self._extra["edges"] = obj
+            self.plot += obj
+        else:
+            with obj.hold_sync():
+                obj.vertices, obj.indices, obj.visible = pts, idx, True
 
     def _show_slabs(self, slabs: Optional[s3.Mesh]) -> None:
         obj = self._extra.get("slabs")
@@ -266,7 +311,11 @@ class View3D:
                 obj.vertices, obj.indices, obj.colors, obj.visible = slabs.vertices, slabs.indices, slabs.colours, True
 
     def set_overlays(self, overlays: s3.Overlays) -> None:
-        """Interfaces, arrows and lines over the model (those not given are hidden)."""
+        """Interfaces, arrows and lines over the model (those not given are hidden); the same
+        object as last time sends nothing."""
+        if overlays is self._overlays:
+            return
+        self._overlays = overlays
         shown = set()
         if overlays.interfaces is not None and overlays.interfaces.n_triangles:
             m = overlays.interfaces
@@ -290,7 +339,7 @@ class View3D:
                       vertices=ln.points, indices=idx, color=ln.colour)
             shown.add(f"lines:{ln.name}")
         for name, obj in self._extra.items():
-            if name not in shown and name != "slabs" and name != "lines:selection":
+            if name not in shown and name not in ("slabs", "edges", "lines:selection"):
                 obj.visible = False
 
     def _put(self, name, make, **arrays) -> None:
@@ -325,26 +374,19 @@ class View3D:
         self._mesh_obj.colors = colours
         self.sent_colours += 1
 
-    def _tinted(self, base):
+    def _tinted(self, base, mesh=None):
+        mesh = mesh if mesh is not None else self.mesh
         out = np.array(base, np.uint32)
-        if self._selected is not None and self.mesh is not None:
+        if self._selected is not None and mesh is not None:
             tint = s3.rgb_int(s3.SELECTION_COLOUR)
-            for k, p in enumerate(self.mesh.parts):
-                if p.id == self._selected:
-                    out[k] = s3.mix_int(int(out[k]), tint, 0.55)
+            for k in s3.selected_parts(mesh, *self._selected):
+                out[k] = s3.mix_int(int(out[k]), tint, 0.55)
         return out
 
-    def select(self, ident: Optional[str]) -> None:
-        """Highlight the parts whose id is ``ident`` (a block, a column, a beam, a wall's host):
-        tinted toward the selection blue, with their edges drawn; None clears it."""
-        if self.mesh is None:
-            return
-        if self._base_colours is None:
-            self._base_colours = s3.part_colours(self.mesh)
-        self._selected = ident
-        self.mesh = self.mesh.with_colours(self._tinted(self._base_colours))
-        self._send_colours(self.mesh.colours)
-        pts = s3.part_edges(self.mesh, ident) if ident is not None else np.zeros((0, 3), np.float32)
+    def _outline(self) -> None:
+        """The selection's outline, drawn over the model (hidden when nothing is selected)."""
+        pts = s3.part_edges(self.mesh, *self._selected) if self._selected and self.mesh is not None \
+            else np.zeros((0, 3), np.float32)
         if len(pts):
             idx = np.arange(len(pts), dtype=np.uint32).reshape(-1, 2)
             self._put("lines:selection", lambda: self._k3d.lines(pts, idx, indices_type="segment",
@@ -354,8 +396,33 @@ class View3D:
         elif "lines:selection" in self._extra:
             self._extra["lines:selection"].visible = False
 
+    def select(self, ident: Optional[str] = None, level: Optional[int] = None, grid: Optional[tuple] = None) -> None:
+        """Highlight what is selected, tinted toward the selection blue with its outline drawn
+        over the model; nothing (all None) clears it. Only colours and the outline are sent.
+
+        Parameters
+        ----------
+        ident : str, optional
+            A block id, or a building element's document id (a wall's host: ``"boundary"``, a
+            projection or a room; a real column or beam of the document; a grid member's id).
+        level : int, optional
+            Only on this storey (the plan's ``PlanView.level``).
+        grid : tuple, optional
+            A member of the structural grid, ``("column" | "beam" | "slab", index)`` on ``level``
+            (the plan's ``PlanView.target``).
+        """
+        if self.mesh is None:
+            return
+        if self._base_colours is None:
+            self._base_colours = s3.part_colours(self.mesh)
+        self._selected = None if ident is None and grid is None else (ident, level, grid)
+        self.mesh = self.mesh.with_colours(self._tinted(self._base_colours))
+        self._send_colours(self.mesh.colours)
+        self._outline()
+
     @property
-    def selected(self) -> Optional[str]:
+    def selected(self) -> Optional[tuple]:
+        """``(ident, level, grid)`` of the selection shown, or None."""
         return self._selected
 
     # -- picking ------------------------------------------------------------------------------------
@@ -388,6 +455,15 @@ class View3D:
         """The camera that shows the whole model, from the south-west and above."""
         if self.mesh is not None and len(self.mesh.vertices):
             self.plot.camera = s3.fit_camera(self.mesh.bounds(), FOV_DEG)
+
+    def zoom(self, factor: float) -> None:
+        """Move the camera toward its target by ``factor`` (2: half the distance), from the camera
+        the browser last sent (a Zoom button; the wheel zooms in the browser alone)."""
+        cam = list(self.plot.camera) or (s3.fit_camera(self.mesh.bounds(), FOV_DEG) if self.mesh is not None else [])
+        if len(cam) != 9 or factor <= 0:
+            return
+        eye, target = np.array(cam[:3], float), np.array(cam[3:6], float)
+        self.plot.camera = [*map(float, target + (eye - target) / factor), *cam[3:]]
 
     def request_png(self, callback: Callable[[bytes], None]) -> None:
         """Ask the browser for a PNG of the canvas as it is drawn; ``callback(png_bytes)`` runs when

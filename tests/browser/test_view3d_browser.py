@@ -74,8 +74,11 @@ class ViewPage:
         self.page.on("websocket", on_ws)
         self.page.goto(url)
         self.page.wait_for_selector(".archistat-view3d-canvas", timeout=120000)
+        # the view's own browser code ran (it marks the canvas and counts itself)
+        self.page.wait_for_function("window.__archistatView3D >= 1", timeout=60000)
         self.wait_status("torus:")
         self.wait_drawn()
+        time.sleep(1.0)
 
     def canvas_box(self):
         return self.page.locator(".archistat-view3d-canvas").bounding_box()
@@ -158,6 +161,37 @@ def test_an_orbit_drag_is_drawn_in_the_browser_without_a_websocket_message(view_
     assert changed > 5000, f"only {changed} pixels changed: the orbit did not redraw the torus"
     foreign = [u for u in vp.requests if not u.startswith(("http://127.0.0.1", "ws://127.0.0.1", "blob:", "data:"))]
     assert foreign == []
+
+
+def test_zoom_and_pan_are_drawn_in_the_browser_too(view_page):
+    vp = view_page
+    b = vp.canvas_box()
+    x, y = b["x"] + b["width"] * 0.5, b["y"] + b["height"] * 0.5
+    before = vp.pixels()
+    vp.page.mouse.move(x, y)
+    n0 = len(vp.sent)
+    for _ in range(6):                       # wheel toward the model: zoom in
+        vp.page.mouse.wheel(0, -120)
+        time.sleep(0.05)
+    during_zoom = len(vp.sent) - n0
+    time.sleep(1.5)
+    zoomed = vp.pixels()
+    after_zoom = len(vp.sent) - n0
+    # a right-button drag pans
+    n1 = len(vp.sent)
+    vp.page.mouse.down(button="right")
+    for k in range(30):
+        vp.page.mouse.move(x + 4 * k, y + 2 * k)
+        time.sleep(0.016)
+    during_pan = len(vp.sent) - n1
+    vp.page.mouse.up(button="right")
+    time.sleep(1.5)
+    panned = vp.pixels()
+    vp.shot("zoomed-panned")
+    assert during_zoom == 0 and during_pan == 0
+    assert after_zoom <= 1                   # the camera, 0.4 s after the last wheel step
+    assert int((np.abs(zoomed - before).sum(axis=2) > 30).sum()) > 5000
+    assert int((np.abs(panned - zoomed).sum(axis=2) > 30).sum()) > 5000
 
 
 def test_a_click_on_a_block_reaches_python_and_selects_it(view_page):

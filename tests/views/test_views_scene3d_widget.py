@@ -86,7 +86,7 @@ def test_select_tints_one_block_outlines_it_and_clears():
     # a recolouring keeps the selection's tint
     v.select("a")
     v.set_colours(s3.block_colours(a, frozenset({("b", "fix")})))
-    assert v.selected == "a" and np.asarray(v._mesh_obj.colors)[owner == 1][0] != base[owner == 1][0]
+    assert v.selected == ("a", None, None) and np.asarray(v._mesh_obj.colors)[owner == 1][0] != base[owner == 1][0]
 
 
 def test_a_new_model_is_framed_by_the_camera():
@@ -124,3 +124,50 @@ def test_overlays_go_as_named_objects_and_hide_when_absent():
     assert {"model", "overlay:interfaces", "overlay:forces"} <= names
     v.show_assembly(a)                                          # no overlays now
     assert not v._extra["interfaces"].visible and not v._extra["arrows:forces"].visible
+
+
+def test_a_building_selection_is_one_storeys_element_or_one_grid_member():
+    from lib.solvers.structural import check_building
+    from lib.views.plan import PlanResult, shown_grid, PlanView
+    b = load_document((ROOT / "examples/buildings/02_house_two_storey.json").read_text())
+    result = PlanResult(check=check_building(b))
+    v = View3D()
+    v.show_building(b, result, "kinds", selection="boundary", level=1)
+    parts = v.mesh.parts
+    tinted = {k for k in range(len(parts)) if s3.part_colours(v.mesh)[k] != v._base_colours[k]}
+    assert tinted and all(parts[k].id == "boundary" and parts[k].level == 1 for k in tinted)
+    assert tinted == {k for k, p in enumerate(parts) if p.id == "boundary" and p.level == 1}
+    # a grid member, as the plan's target names it: a column of the ground floor
+    grid, _ = shown_grid(result, PlanView(level=0))
+    i = next(k for k, c in enumerate(grid.columns) if not c.is_wall) if any(not c.is_wall for c in grid.columns) else 0
+    v.select(level=0, grid=("column", i))
+    (k,) = s3.selected_parts(v.mesh, level=0, grid=("column", i))
+    assert parts[k].id == grid.columns[i].id and parts[k].kind == "column"
+    assert len(v._extra["lines:selection"].vertices) == 24            # the column's box, 12 edges
+    assert {j for j in range(len(parts)) if s3.part_colours(v.mesh)[j] != v._base_colours[j]} == {k}
+
+
+def test_a_selection_dropped_by_the_page_is_dropped_in_3d_and_the_same_overlays_are_not_resent():
+    from lib.solvers.masonry.gradient import analyze_and_gradient
+    a = _stack()
+    res, grad = analyze_and_gradient(a)
+    ov = s3.assembly_overlays(a, res, grad)
+    v = View3D()
+    v.show_assembly(a, overlays=ov, selection="b")
+    assert v._extra["lines:selection"].visible and v.selected == ("b", None, None)
+    sent = []
+    v._extra["interfaces"].observe(lambda c: sent.append(c["name"]), names=["vertices", "colors"])
+    v.show_assembly(a, overlays=ov)                       # the page's state has no selection now
+    assert not v._extra["lines:selection"].visible and v.selected is None
+    assert (np.asarray(v._mesh_obj.colors) == s3.assembly_mesh(a).colours).all()
+    assert sent == [] and v.sent_geometry == 1
+
+
+def test_zoom_moves_the_camera_toward_its_target():
+    v = View3D()
+    v.show_assembly(_stack())
+    cam = np.array(v.plot.camera)
+    v.zoom(2.0)
+    new = np.array(v.plot.camera)
+    assert new[3:] == pytest.approx(cam[3:])
+    assert np.linalg.norm(new[:3] - new[3:6]) == pytest.approx(np.linalg.norm(cam[:3] - cam[3:6]) / 2)
