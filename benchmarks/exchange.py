@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 from lib.exchange import export  # noqa: E402
 from lib.exchange.ifc import validation_errors  # noqa: E402
 from lib.model import Building, Program  # noqa: E402
-from lib.solvers.precast.explore import generate_layout  # noqa: E402
+from lib.solvers.precast.pipeline import generate_layout  # noqa: E402
 from timing import median_time  # noqa: E402
 
 

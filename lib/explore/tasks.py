@@ -117,7 +117,7 @@ def precast_weight(program_json: str, lam: float, weight: str = "precast", time_
         it: ``LayoutResult.area_errors``), ``missing_adjacencies``, ``layout_status``.
     """
     from lib.model import Program
-    from lib.solvers.precast.explore import generate_layout
+    from lib.solvers.precast.pipeline import generate_layout
     from lib.solvers.precast.layout import area_error_mean_and_worst
     if weight not in ("area", "aspect", "boundary", "precast"):
         raise ValueError(f"expected a weight among area, aspect, boundary, precast; got {weight!r}")

@@ -26,7 +26,7 @@ import numpy as np
 
 from lib.model import Program, ProgramRoom, Weights
 from lib.solvers.precast import CastingResult, Layout, LayoutResult, WallSegment, wall_segments
-from lib.solvers.precast.explore import nearest_inner_wall
+from lib.solvers.precast.pipeline import nearest_inner_wall
 from lib.views.draw import Poly, Prim, Text, rect_poly, segment
 
 MODES = ("Layout", "Casting", "3D", "Steps")

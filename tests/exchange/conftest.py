@@ -62,7 +62,7 @@ def optimized_house():
 @pytest.fixture(scope="session")
 def cast_flat():
     """The two-bedroom flat laid out and cast by the Precast pipeline (Liu et al. 2013)."""
-    from lib.solvers.precast.explore import generate_layout
+    from lib.solvers.precast.pipeline import generate_layout
     program = Program.from_json((ROOT / "examples" / "programs" / "02_two_bedroom_flat.json").read_text())
     res = generate_layout(program, time_limit_s=5.0)
     assert res.casting is not None

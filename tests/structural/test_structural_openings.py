@@ -62,7 +62,7 @@ def test_precast_layout_sent_to_structure_passes_every_rule(program):
     rules of §3.2), and the top storey's stair room is the arrival of the flight below, not a
     stair of its own. (Program 05's 8.7 m living room comes from its partition's topology,
     which the optimization does not change.)"""
-    from lib.solvers.precast.explore import generate_layout
+    from lib.solvers.precast.pipeline import generate_layout
     prog = load_document((ROOT / "examples" / "programs" / f"{program}.json").read_text())
     building = generate_layout(prog).building()
     inner = [op for lv in building.levels for op in lv.openings if op.host != "boundary"]

@@ -6,7 +6,7 @@ each edit is followed by proxy optimization (§5.2) and regeneration (§5.3), an
 are cast with precast panels with as few cut panels as possible (§6).
 
 Modules, by the paper's sections: ``partition`` (§4), ``proxy`` (§5.2), ``regenerate``
-(§5.3), ``explore`` (§5.1 and the whole pipeline), ``fill`` and ``casting`` (§6), ``layout``
+(§5.3), ``pipeline`` (§5.1 and the whole pipeline), ``fill`` and ``casting`` (§6), ``layout``
 (the layout, its walls and connections, and the export to a ``Building``).
 
 References
@@ -16,7 +16,7 @@ exploration for precast concrete-based buildings. The Visual Computer 29 (2013) 
 doi:10.1007/s00371-013-0825-2
 """
 from .casting import CastingResult, cast_layout, segment_types
-from .explore import (LayoutResult, apply_swap, apply_wall_move, cast_input, find_segment, fit_outline, generate_layout,
+from .pipeline import (LayoutResult, apply_swap, apply_wall_move, cast_input, find_segment, fit_outline, generate_layout,
                       layout_variations, move_wall, reconnect, recast, run_pipeline, swap_rooms)
 from .fill import Fill, Filler, fill_layer, fill_layer_milp, fill_layers_shared_milp
 from .layout import Layout, PlacedRoom, WallSegment, layout_to_building, missing_adjacencies, wall_segments

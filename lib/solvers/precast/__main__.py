@@ -88,7 +88,7 @@ def main(argv=None) -> int:
 
 def _run(args):
     from lib.model import Program
-    from . import explore
+    from . import pipeline
     from .fill import fill_layer
     from .layout import layout_to_building
     if args.verb == "fill":
@@ -97,15 +97,15 @@ def _run(args):
         return fill.to_dict()
     if args.verb == "layout":
         program = Program.from_json(_read(args.program))
-        return explore.generate_layout(program, optimize=not args.no_optimize, time_limit_s=args.time_limit,
-                                       keep_outline=args.keep_outline).to_dict()
+        return pipeline.generate_layout(program, optimize=not args.no_optimize, time_limit_s=args.time_limit,
+                                        keep_outline=args.keep_outline).to_dict()
     if args.verb == "move-wall":
         x, y = _numbers(args.at, "--at", 2)
-        return explore.move_wall(_layout(args.layout), args.storey, x, y, args.offset,
-                                 keep_outline=args.keep_outline).to_dict()
-    if args.verb == "swap":
-        return explore.swap_rooms(_layout(args.layout), args.room_a, args.room_b,
+        return pipeline.move_wall(_layout(args.layout), args.storey, x, y, args.offset,
                                   keep_outline=args.keep_outline).to_dict()
+    if args.verb == "swap":
+        return pipeline.swap_rooms(_layout(args.layout), args.room_a, args.room_b,
+                                   keep_outline=args.keep_outline).to_dict()
     if args.verb == "building":
         from .casting import cast_layout
         layout = _layout(args.layout)
