@@ -305,8 +305,18 @@ class Page(BuiltOnUse):
     document_types: tuple[str, ...] = ()
     project_keys: tuple[str, ...] = ()
 
-    def __init__(self, app):
+    #: Undo steps a page keeps (each a whole past state).
+    history_length = 50
+
+    def __init__(self, app, state=None):
         self.app = app
+        self.keeps_state = state is not None   # commit, undo and redo work on self.state
+        if state is not None:
+            self.state = state
+            self.history: list = []     # past states, oldest first (Undo pops the last)
+            self.future: list = []      # states undone, for Redo
+        self._render_depth = 0
+        self._job_token = 0
 
     _BUILT_ON_USE = {"widget": "_build_widget"}
 
@@ -440,35 +450,176 @@ class Page(BuiltOnUse):
         if editor is not None and hasattr(editor, "undo"):
             editor.undo()
 
-    # -- helpers ------------------------------------------------------------------------------
+    # -- the one state: commit, render, bind, undo ------------------------------------------------
+    def commit(self, edit, message: Optional[str] = None, level: str = "info", undoable: bool = True,
+               changed: bool = True, undo_to=None) -> None:
+        """The one way the page's state changes: ``edit`` is a new state, or a function of the
+        current state that returns the new one (it may raise: nothing changes then).
+
+        The old state becomes an undo step when ``undoable`` and ``is_undo_step(old, new)`` (the
+        list keeps ``history_length`` steps and a new step clears Redo); ``render(new)`` runs once;
+        ``message`` is said at ``level`` (``"info"``, ``"error"``); and the shell hears of the
+        change (autosave) when ``changed`` and ``is_document_change(old, new)``. ``undo_to`` is
+        the step Undo goes back to when it is not the state just before (a setting committed
+        first, then the result it asked for).
+        """
+        old = self.state
+        new = edit(old) if callable(edit) else edit
+        if undo_to is not None or (undoable and self.is_undo_step(old, new)):
+            self.history = (self.history + [old if undo_to is None else undo_to])[-self.history_length:]
+            self.future = []
+        if message is not None:
+            new = self.noted(new, level, message)
+        self.state = new
+        self.show(new)
+        if message:
+            (self.error if level == "error" else self.status)(message)
+        if changed and self.is_document_change(old, new):
+            self.changed()
+
+    def render(self, state) -> None:
+        """Set every widget from ``state`` (a subclass draws its tab here; the base has none)."""
+
+    def show(self, state=None) -> None:
+        """Render ``state`` (the current one by default) with the widgets' observers held off, so
+        render's assignments to bound widgets are not read back as edits. ``commit`` calls it; a
+        page calls it itself only to draw what it holds again (a widget put back after a refusal)."""
+        self._render_depth += 1
+        try:
+            self.render(self.state if state is None else state)
+        finally:
+            self._render_depth -= 1
+
+    @property
+    def rendering(self) -> bool:
+        """True while ``render`` runs: a bound widget's change then comes from the state."""
+        return self._render_depth > 0
+
+    def bind(self, widget, edit: Callable, action: str = "Edit", names: str = "value") -> None:
+        """A widget's change of ``names`` becomes ``edit(new_value)``, guarded like any callback.
+
+        Render's own assignments are ignored (no loop back), and a refused edit draws the state
+        again, so the widget shows the value the state holds and not the one refused.
+        """
+        def on_change(change):
+            if self.rendering:
+                return
+            failed = []
+            self.guard(action, on_error=lambda: failed.append(True))(edit)(change["new"])
+            if failed:
+                self.show()
+        widget.observe(on_change, names=names)
+
+    def is_undo_step(self, old, new) -> bool:
+        """Whether going from ``old`` to ``new`` is worth an Undo (a page may narrow this to its documents)."""
+        return new is not old
+
+    def is_document_change(self, old, new) -> bool:
+        """Whether the shell must autosave after ``old`` became ``new`` (default: any change)."""
+        return new is not old
+
+    def noted(self, state, level: str, message: str):
+        """``state`` with the message said about it (a page whose state keeps its message sets it here)."""
+        return state
+
+    def restored(self, past, current):
+        """The state Undo or Redo brings back: ``past``, with what the page keeps of ``current``
+        (its view, say); the default brings back ``past`` whole."""
+        return past
+
+    def undo(self) -> None:
+        """Go back one step of ``history``; a page without a base state (one whose ``editor`` keeps
+        the undo) goes back in its editor."""
+        if not getattr(self, "keeps_state", False):
+            editor = getattr(self, "editor", None)
+            if editor is not None and hasattr(editor, "undo"):
+                editor.undo()
+            return
+        if not self.history:
+            raise ValueError("nothing to undo")
+        self.drop_jobs()
+        past = self.history.pop()
+        self.future.append(self.state)
+        self.commit(self.restored(past, self.state), "Undone", undoable=False)
+
+    def redo(self) -> None:
+        """Go forward one step undone."""
+        if not self.future:
+            raise ValueError("nothing to redo")
+        self.drop_jobs()
+        nxt = self.future.pop()
+        self.history.append(self.state)
+        self.commit(self.restored(nxt, self.state), "Redone", undoable=False)
+
+    # -- jobs ---------------------------------------------------------------------------------
+    def start_job(self, work: Callable, done: Callable, label: str,
+                  on_failure: Optional[Callable[[], None]] = None) -> int:
+        """Run ``work(progress, cancel)`` on the page's ``BackgroundRunner`` and ``done(result)`` after.
+
+        Each job gets a token; a newer ``start_job``, an Undo, a Redo or ``drop_jobs()`` makes an
+        older token stale, and a stale job's result is dropped (the runner also cancels the job
+        it replaces). A failure runs ``on_failure()`` (the page clears its busy state), then
+        reaches the tab's message. Returns the job's token.
+        """
+        self._job_token += 1
+        token = self._job_token
+        run_job(self, work, done, label, lambda: token == self._job_token, on_failure or (lambda: None))
+        return token
+
+    def drop_jobs(self) -> None:
+        """Whatever still runs belongs to a state that is gone: its result will be dropped."""
+        self._job_token += 1
+
+    @property
+    def runner(self) -> "BackgroundRunner":
+        """This page's worker (progress bar, Cancel), as the shell gives it."""
+        return self.app.runner_for(self)
+
+    # -- messages and the shell ---------------------------------------------------------------
     def status(self, message: str) -> None:
         """A success or info message for this tab; it replaces the tab's previous message."""
-        _tell(self.app, "status", message, self)
+        self.app.status(message, page=self)
 
     def error(self, message: str) -> None:
         """An error for this tab, in plain words: what happened and what was kept."""
-        _tell(self.app, "error", message, self)
+        self.app.error(message, page=self)
 
     def changed(self) -> None:
         """The page's document or result changed: the shell refreshes Save and autosaves."""
         self.app.document_changed(self)
 
-    def guarded(self, action: str):
-        return guard(self.error, action)
+    def view_changed(self) -> None:
+        """The page's view settings changed (zoom, pan): the shell keeps them with the work."""
+        self.app.view_changed(self)
+
+    def view_settings(self) -> dict:
+        """What a reload shows again besides the documents (zoom, pan), as plain JSON data."""
+        return {}
+
+    def set_view_settings(self, settings: dict) -> None:
+        """Show again what ``view_settings`` gave (untrusted: it comes back from the browser)."""
+
+    def guard(self, action: str, on_error: Optional[Callable[[], None]] = None):
+        """Decorator: a callback's exception becomes ``"<action> failed: <why>"`` in this tab's
+        message, and the state stays as it was (``on_error()`` runs after the message)."""
+        if on_error is None:
+            return guard(self.error, action)
+
+        def report(text: str) -> None:
+            self.error(text)
+            on_error()
+        return guard(report, action)
+
+    #: The same decorator under the name the Structure, Masonry and Irregular pages use.
+    guarded = guard
 
     def run_in_background(self, fn: Callable, on_done: Callable, label: str) -> None:
-        """``fn(progress, cancel)`` in this page's worker; a newer request cancels a running one."""
+        """``fn(progress, cancel)`` in this page's worker; a newer request cancels a running one
+        (``start_job`` adds the page's tokens to this)."""
         try:
             self.app.run_in_background(fn, on_done, label, page=self)
-        except TypeError:  # a shell stand-in without per-page runners
+        except TypeError:   # the Masonry tests' held shells take (fn, on_done, label) only
             self.app.run_in_background(fn, on_done, label)
-
-
-def _tell(app, level: str, message: str, page: Page) -> None:
-    try:
-        getattr(app, level)(message, page=page)
-    except TypeError:  # a shell stand-in that takes the message only
-        getattr(app, level)(message)
 
 
 class FakeApp:
@@ -482,6 +633,7 @@ class FakeApp:
         self.messages: list[tuple[str, str]] = []
         self.by_page: dict[str, list[tuple[str, str]]] = {}
         self.sent: list = []
+        self.views: dict[str, dict] = {}   # each page's view settings, as the shell keeps them
         self.runners: dict[int, BackgroundRunner] = {}
         self.runner = self._runner(None)
 
@@ -506,6 +658,9 @@ class FakeApp:
 
     def document_changed(self, page) -> None:
         self._record("changed", page.title, page)
+
+    def view_changed(self, page) -> None:
+        self.views[page.title] = page.view_settings()
 
     def send(self, doc) -> None:
         self.sent.append(doc)
