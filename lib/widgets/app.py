@@ -589,9 +589,10 @@ class App:
     def _uploaded(self, change) -> None:
         take_upload(self.upload, change, self.open_bytes)
 
-    def restore_text(self, text: str, label: str = "", exercise: str = "") -> None:
-        """The browser's copy of an earlier visit, accepted by the user: open it like a file, and
-        the exercise that was open then over it (untrusted: read as strictly as a file)."""
+    def restore_text(self, text: str, label: str = "", exercise: str = "", views: str = "") -> None:
+        """The browser's copy of an earlier visit, accepted by the user: open it like a file, with
+        the tabs' views (zoom, pan) and the exercise that was open then over it (untrusted: read
+        as strictly as a file)."""
         try:
             project = load_document(text)
             if not isinstance(project, Project):
@@ -603,6 +604,7 @@ class App:
             why = plain_document_error(exc, text) if isinstance(exc, DocumentError) else plain_message(exc)
             self.error(f"Restore failed: {why}; every tab keeps what it had")
             return
+        self._restore_views(views)
         if not exercise:
             return
         try:
@@ -807,6 +809,35 @@ class App:
         except Exception as exc:
             log.exception("autosave failed")
             self.error(f"Keeping the work in this browser failed: {plain_message(exc)}; use Save", page=page)
+
+    def view_changed(self, page: Optional[Page]) -> None:
+        """A page's view settings changed (zoom, pan): kept with the work in the browser; a view
+        is no edit, so it alone makes no Restore offer."""
+        try:
+            self.storage.keep_views({p.title: v for p in self.pages if (v := p.view_settings())})
+        except Exception as exc:
+            log.exception("keeping the view failed")
+            self.error(f"Keeping the view in this browser failed: {plain_message(exc)}", page=page)
+
+    def _restore_views(self, views: str) -> None:
+        """Give each built tab its view settings from the browser's copy (a bad one is skipped)."""
+        if not views:
+            return
+        try:
+            table = json.loads(views)
+        except ValueError:
+            log.warning("the browser's views are not JSON")
+            return
+        if not isinstance(table, dict):
+            return
+        for p in self.pages:
+            settings = table.get(p.title)
+            if isinstance(settings, dict):
+                try:
+                    p.set_view_settings(settings)
+                except Exception:
+                    log.exception("restoring the view of %s failed", p.title)
+        self.view_changed(None)
 
     def project(self) -> Project:
         """Every built tab's parts as one project (what Save downloads)."""

@@ -136,6 +136,7 @@ class CanvasView:
         self._key_hooks: list[Callable[[str, bool, bool, bool], bool]] = []
         self._wheel_hooks: list[Callable[[float, float], bool]] = []
         self._actions: dict[str, Callable] = {}
+        self._on_transform: Optional[Callable[[ViewTransform], None]] = None
 
         top = self._layers["interaction"]
         top.on_mouse_down(lambda x, y: self._feed("down", x, y))
@@ -226,15 +227,27 @@ class CanvasView:
         c.stroke()
 
     # ---- view control ----------------------------------------------------------------------
+    def on_transform(self, fn: Callable[[ViewTransform], None]) -> None:
+        """Hand every zoom, pan and fit to ``fn(transform)`` instead of applying it here: a page
+        that holds the view transform in its state commits it, and its render sets ``transform``
+        and redraws (so zoom and pan are kept, undone and saved like any other setting)."""
+        self._on_transform = fn
+
+    def set_transform(self, transform: ViewTransform) -> None:
+        """A new zoom or pan: to the page that holds it (``on_transform``), else applied and drawn."""
+        if self._on_transform is not None:
+            self._on_transform(transform)
+            return
+        self.transform = transform
+        self.redraw()
+
     def fit(self, box_m) -> None:
         self.home_box = tuple(box_m)
-        self.transform = ViewTransform.fit(box_m, self.width_px, self.height_px)
-        self.redraw()
+        self.set_transform(ViewTransform.fit(box_m, self.width_px, self.height_px))
 
     def zoom(self, factor: float, about_px: Optional[tuple[float, float]] = None) -> None:
         about = about_px or (self.width_px / 2, self.height_px / 2)
-        self.transform = self.transform.zoomed(factor, about)
-        self.redraw()
+        self.set_transform(self.transform.zoomed(factor, about))
 
     def snap(self, value_m: float) -> float:
         return snap(value_m, self.grid_m)
@@ -289,8 +302,7 @@ class CanvasView:
             if "nudge" in self._actions:
                 self._actions["nudge"](sx * step, sy * step)
             else:
-                self.transform = self.transform.panned(-sx * PAN_STEP_PX, sy * PAN_STEP_PX)
-                self.redraw()
+                self.set_transform(self.transform.panned(-sx * PAN_STEP_PX, sy * PAN_STEP_PX))
             return
         if action is not None and action in self._actions:
             self._actions[action]()
@@ -358,8 +370,7 @@ class CanvasView:
                 self._pan_origin = (x_px, y_px, self.transform)
             elif g == "drag" and self._pan_origin:
                 ox, oy, t0 = self._pan_origin
-                self.transform = t0.panned(x_px - ox, y_px - oy)
-                self.redraw()
+                self.set_transform(t0.panned(x_px - ox, y_px - oy))
             elif g == "up":
                 self._pan_origin = None
 

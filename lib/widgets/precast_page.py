@@ -30,7 +30,7 @@ from lib.solvers.precast.partition import check_program
 from lib.views import precast as V
 from lib.views.draw import draw_on_canvas, to_png, to_svg
 from lib.widgets.canvas import CanvasView, canvas_input, undo_or_redo
-from lib.widgets.page import Page, make_room_for_a_newer_run, run_job
+from lib.widgets.page import Page
 
 log = logging.getLogger("archistat")
 
@@ -39,7 +39,6 @@ DEFAULT_EXAMPLE = EXAMPLES_DIR / "02_two_bedroom_flat.json"
 MODES = V.MODES
 TIME_LIMIT_S = 8.0
 FIRST_VIEW_TIME_LIMIT_S = 2.0
-HISTORY_LENGTH = 50   # undo steps kept (each holds a program, a layout and its casting)
 STATUS_WORDS = {"time_limit": "it stopped at its time limit", "cancelled": "it was cancelled",
                 "direct_kept": "the optimized casting needed more cuts, so the direct one is kept"}
 
@@ -83,7 +82,10 @@ class PrecastState:
     ``variations`` the results of Variations; ``busy`` what is running; ``message`` the tab's
     last message as ``(level, text)``; ``outline_before`` is ``(shown, kept)`` after Keep the
     outline was ticked: the result shown before ticking it and the one ticking it gave, so the
-    cut panels are compared with what was on screen and unticking brings ``shown`` back.
+    cut panels are compared with what was on screen and unticking brings ``shown`` back;
+    ``zoom`` the layout canvas's view transform as the person left it, ``((box, mode), transform)``
+    with the box (m) and mode it was set on: while the canvas shows another box or mode (a new
+    outline, the 3D view) it fits that one, as it always did.
     """
 
     program: Program
@@ -95,11 +97,24 @@ class PrecastState:
     busy: str = ""
     message: tuple = ("info", "")
     outline_before: Optional[tuple] = None
+    zoom: Optional[tuple] = None
 
     @property
     def layout(self) -> Optional[Layout]:
         """The layout on the canvas right now (the moved one while it is optimized)."""
         return V.shown_layout(self.result, self.view, self.pending)[0]
+
+    @property
+    def fitted_to(self) -> tuple:
+        """The box (m) and mode the layout canvas fits: ``zoom`` applies while they stay."""
+        return V.view_box(self.layout, self.view), self.view.mode
+
+    def transform(self, width_px: int, height_px: int) -> ViewTransform:
+        """The layout canvas's view transform: the zoom kept for what is shown, else the fit."""
+        key = self.fitted_to
+        if self.zoom is not None and self.zoom[0] == key:
+            return self.zoom[1]
+        return ViewTransform.fit(key[0], width_px, height_px)
 
 
 class PrecastPage(Page):
@@ -110,20 +125,13 @@ class PrecastPage(Page):
     project_keys = ("program", "layout")
 
     def __init__(self, app):
-        super().__init__(app)
-        self.state = PrecastState(Program.from_json(DEFAULT_EXAMPLE.read_text()))
-        self.history: list[PrecastState] = []
-        self.future: list[PrecastState] = []
-        self._job = 0
-        self._rendering = False
-        self._rows_key: tuple = ()
-        self._fit_key = None
-        self._variations_shown: tuple = ()
+        super().__init__(app, PrecastState(Program.from_json(DEFAULT_EXAMPLE.read_text())))
+        self.rendered: Optional[PrecastState] = None   # the state the widgets show (render compares)
 
         # ---- program editor -------------------------------------------------------------
         self.rooms_box = W.VBox(layout=W.Layout(max_height="260px", overflow="auto"))
         self.add_room_button = W.Button(description="Add room", layout=W.Layout(width="auto"))
-        self.add_room_button.on_click(self.guarded("Add room")(lambda _b: self._edit(V.add_room, self.state.view.storey)))
+        self.add_room_button.on_click(self.guard("Add room")(lambda _b: self._edit(V.add_room, self.state.view.storey)))
         small = {"description_width": "62px"}
         self.outline_w = W.BoundedFloatText(description="Width m", min=1, max=200, step=0.1,
                                             layout=W.Layout(width="150px"), style=small)
@@ -142,18 +150,16 @@ class PrecastPage(Page):
         self.keep_outline = W.Checkbox(value=False, description="Keep the outline",
                                        tooltip="Outer walls stay where they are drawn; their panels are cut instead",
                                        indent=False, layout=W.Layout(width="auto", margin="0 0 0 8px"))
-        self.outline_w.observe(self._on_widget(lambda v: self._edit(
-            V.edit_settings, outline_m=(v, self.state.program.outline_m[1]))), names="value")
-        self.outline_h.observe(self._on_widget(lambda v: self._edit(
-            V.edit_settings, outline_m=(self.state.program.outline_m[0], v))), names="value")
-        self.storeys.observe(self._on_widget(lambda v: self._edit(V.edit_settings, storeys=v)), names="value")
-        self.panels.observe(self._on_widget(lambda v: self._edit(V.edit_settings, panels_m=V.parse_panels(v))),
-                            names="value")
-        self.thickness.observe(self._on_widget(lambda v: self._edit(V.edit_settings, wall_thickness_m=v)),
-                               names="value")
+        self.bind(self.outline_w, lambda v: self._edit(V.edit_settings, outline_m=(v, self.state.program.outline_m[1])),
+                  "Edit program")
+        self.bind(self.outline_h, lambda v: self._edit(V.edit_settings, outline_m=(self.state.program.outline_m[0], v)),
+                  "Edit program")
+        self.bind(self.storeys, lambda v: self._edit(V.edit_settings, storeys=v), "Edit program")
+        self.bind(self.panels, lambda v: self._edit(V.edit_settings, panels_m=V.parse_panels(v)), "Edit program")
+        self.bind(self.thickness, lambda v: self._edit(V.edit_settings, wall_thickness_m=v), "Edit program")
         for k, s in self.lambdas.items():
-            s.observe(self._on_widget(lambda v, k=k: self._edit(V.edit_settings, weights={k: v})), names="value")
-        self.keep_outline.observe(self._on_widget(self._keep_outline_changed, "Keep the outline"), names="value")
+            self.bind(s, lambda v, k=k: self._edit(V.edit_settings, weights={k: v}), "Edit program")
+        self.bind(self.keep_outline, self._keep_outline_changed, "Keep the outline")
 
         # 350 px wide, with its zoom buttons in a column at its side: at 1280 × 800 the graph and its
         # buttons are in view under a room table of eight rows (the buttons sat below the fold)
@@ -161,7 +167,7 @@ class PrecastPage(Page):
         self.graph.draw_grid = False
         self.graph.fit(V.GRAPH_BOX)
         self.graph.on_draw(self._draw_graph, layer="plan")
-        self.graph.on_mouse(self.guarded("Editing the connections")(self._graph_mouse))
+        self.graph.on_mouse(self.guard("Editing the connections")(self._graph_mouse))
         canvas_input(self.graph, self._graph_key, self.error)
 
         # ---- layout view ------------------------------------------------------------------
@@ -169,32 +175,32 @@ class PrecastPage(Page):
         self.view.draw_grid = False
         self.view.on_draw(self._draw_view, layer="plan")
         self.view.on_draw(self._draw_overlay, layer="overlay")
-        self.view.on_mouse(self.guarded("Editing the layout")(self._view_mouse))
+        self.view.on_mouse(self.guard("Editing the layout")(self._view_mouse))
+        self.view.on_transform(self.guard("Zoom")(self._zoomed))
         canvas_input(self.view, self._view_key, self.error)
         self.generate_button = W.Button(description="Generate", button_style="primary", layout=W.Layout(width="auto"),
                                         tooltip="Partition, optimize, regenerate and cast the program")
-        self.generate_button.on_click(self.guarded("Generate layout")(lambda _b: self.generate()))
+        self.generate_button.on_click(self.guard("Generate layout")(lambda _b: self.generate()))
         self.variations_button = W.Button(description="Variations", tooltip="Three variations side by side (Fig. 6)",
                                           layout=W.Layout(width="auto"))
-        self.variations_button.on_click(self.guarded("Variations")(lambda _b: self.make_variations()))
+        self.variations_button.on_click(self.guard("Variations")(lambda _b: self.make_variations()))
         self.undo_button = W.Button(description="Undo", disabled=True, tooltip="Undo the last change (Ctrl+Z)",
                                     layout=W.Layout(width="auto"))
-        self.undo_button.on_click(self.guarded("Undo")(lambda _b: self.undo()))
+        self.undo_button.on_click(self.guard("Undo")(lambda _b: self.undo()))
         self.send_button = W.Button(description="Send to Structure", disabled=True, layout=W.Layout(width="auto"),
                                     tooltip="Open this layout as a building in the Structure tab")
-        self.send_button.on_click(self.guarded("Send to Structure")(lambda _b: self.send_to_structure()))
+        self.send_button.on_click(self.guard("Send to Structure")(lambda _b: self.send_to_structure()))
         self.storey_buttons = W.ToggleButtons(options=[("Storey 0", 0)], value=0, style={"button_width": "76px"})
-        self.storey_buttons.observe(self._on_widget(lambda v: self._set_view(storey=int(v), selected=None),
-                                                    "Show storey"), names="value")
+        self.bind(self.storey_buttons, lambda v: self._set_view(storey=int(v), selected=None), "Show storey")
         self.mode = W.ToggleButtons(options=MODES, value="Layout", style={"button_width": "76px"},
                                     tooltips=["Rooms and walls; drag walls, swap rooms",
                                               "Precast panels on every wall face; cut panels red (§6)",
                                               "The storey's walls and panels in an isometric view",
                                               "The stages of the regeneration (Fig. 4)"])
-        self.mode.observe(self._on_widget(lambda v: self._set_view(mode=v), "Change view"), names="value")
+        self.bind(self.mode, lambda v: self._set_view(mode=v), "Change view")
         self.step = W.IntSlider(value=0, min=0, max=0, description="Step", continuous_update=True,
                                 layout=W.Layout(width="300px"))
-        self.step.observe(self._on_widget(lambda v: self._set_view(step=int(v)), "Show step"), names="value")
+        self.bind(self.step, lambda v: self._set_view(step=int(v)), "Show step")
         self.step_label = W.HTML("")
         self.play = W.Play(value=0, min=0, max=0, interval=800, description="Watch the steps of Fig. 4",
                            layout=W.Layout(width="auto"))
@@ -202,7 +208,7 @@ class PrecastPage(Page):
         self.which = W.ToggleButtons(options=["Optimized", "Direct"], value="Optimized",
                                      style={"button_width": "80px"},
                                      tooltips=["After the wall traverse (§6 (iii))", "The walls as drawn"])
-        self.which.observe(self._on_widget(lambda v: self._set_view(casting=v), "Show casting"), names="value")
+        self.bind(self.which, lambda v: self._set_view(casting=v), "Show casting")
         self.steps_box = W.HBox([self.play, self.step, self.step_label], layout=W.Layout(display="none"))
         self.which_box = W.HBox([self.which], layout=W.Layout(display="none"))
         self.info = W.HTML("")
@@ -233,12 +239,12 @@ class PrecastPage(Page):
         self.widget = W.HBox([editor, main])
         # the default example's layout, casting and 3D are there on first view (a few tens of ms)
         try:
-            self.state = replace(self.state, result=self._solve(
+            first = replace(self.state, result=self._solve(
                 lambda **kw: generate_layout(self.state.program, time_limit_s=FIRST_VIEW_TIME_LIMIT_S, **kw)))
         except Exception as exc:
             log.exception("first layout failed")
-            self.state = replace(self.state, message=("error", f"The first layout failed: {exc}"))
-        self.render()
+            first = replace(self.state, message=("error", f"The first layout failed: {exc}"))
+        self.commit(first, undoable=False, changed=False)
 
     # ---- Page contract ------------------------------------------------------------------------
     def set_document(self, doc) -> None:
@@ -272,7 +278,7 @@ class PrecastPage(Page):
             self.open_layout(layout)
             if program is not None and program != layout.program:
                 check_program(program)
-                self._commit(replace(self.state, program=program), undoable=False)
+                self.commit(replace(self.state, program=program), undoable=False)
         elif program is not None:
             self.set_document(program)
 
@@ -339,57 +345,84 @@ class PrecastPage(Page):
     def graph_positions(self) -> dict[str, tuple[float, float]]:
         return V.graph_positions(self.state.program, self.state.view.graph_pos)
 
-    # ---- state changes --------------------------------------------------------------------------
-    def _commit(self, state: PrecastState, message: Optional[str] = None, level: str = "info",
-                undoable: bool = True, changed: bool = True) -> None:
-        """Make ``state`` current (remembering the old one for Undo), render, report."""
-        old = self.state
-        if undoable and (state.program is not old.program or state.result is not old.result
-                         or state.pending is not old.pending):
-            self.history = (self.history + [old])[-HISTORY_LENGTH:]
-            self.future = []
-        if message is not None:
-            state = replace(state, message=(level, message))
-        self.state = state
-        self.render()
-        if message:
-            (self.error if level == "error" else self.status)(message)
-        if changed and (state.program is not old.program or state.result is not old.result):
-            self.changed()
+    # ---- state changes: the base's commit, with what Precast counts as an undo step ------------
+    def is_undo_step(self, old: PrecastState, new: PrecastState) -> bool:
+        """A change of the program, the result or the moved layout (not of the view)."""
+        return new.program is not old.program or new.result is not old.result or new.pending is not old.pending
+
+    def is_document_change(self, old: PrecastState, new: PrecastState) -> bool:
+        """The program or the layout changed: the shell autosaves."""
+        return new.program is not old.program or new.result is not old.result
+
+    def noted(self, state: PrecastState, level: str, message: str) -> PrecastState:
+        return replace(state, message=(level, message))
+
+    def restored(self, past: PrecastState, current: PrecastState) -> PrecastState:
+        """Undo and Redo bring back the documents; the storey, mode and zoom stay as they are."""
+        view = replace(current.view, drag=None, selected=None, storey=min(current.view.storey,
+                                                                          past.program.storeys - 1))
+        return replace(past, view=view, zoom=current.zoom, busy="",
+                       pending=None if past.result is not None else past.pending)
 
     def _replace_document(self, program: Program, result: Optional[LayoutResult], message: str) -> None:
-        self._job += 1   # whatever still runs belongs to the old document: its result is dropped
+        self.drop_jobs()   # whatever still runs belongs to the old document: its result is dropped
         v = self.state.view
-        self._commit(PrecastState(program, result, None, V.PrecastView(mode=v.mode, casting=v.casting),
-                                  self.state.keep_outline), message)
+        self.commit(PrecastState(program, result, None, V.PrecastView(mode=v.mode, casting=v.casting),
+                                 self.state.keep_outline, zoom=self.state.zoom), message)
 
     def _edit(self, fn, *args, **kwargs) -> None:
-        """Apply a pure program edit; a refusal leaves everything as it was and says why."""
-        try:
-            program, what = fn(self.state.program, *args, **kwargs)
-        except Exception:
-            self.render()   # the widgets show the document's values again
-            raise
+        """Apply a pure program edit; a refusal leaves everything as it was and says why (a bound
+        widget then shows the document's value again)."""
+        program, what = fn(self.state.program, *args, **kwargs)
         view = self.state.view
         if view.storey >= program.storeys:
             view = replace(view, storey=program.storeys - 1, selected=None)
-        self._commit(replace(self.state, program=program, view=view),
-                     f"{what}. Press Generate for a new layout." if self.state.result is not None else what)
+        self.commit(replace(self.state, program=program, view=view),
+                    f"{what}. Press Generate for a new layout." if self.state.result is not None else what)
 
     def _set_view(self, **changes) -> None:
         view = replace(self.state.view, **changes)
         if "mode" in changes and changes["mode"] != "Layout":
             view = replace(view, selected=None, drag=None)
-        self._commit(replace(self.state, view=view), undoable=False, changed=False)
+        self.commit(replace(self.state, view=view), undoable=False, changed=False)
 
-    def _on_widget(self, fn, action: str = "Edit program"):
-        """An observer that turns a widget's new value into an edit (never while rendering)."""
-        guarded = self.guarded(action)(fn)
+    def _zoomed(self, transform: ViewTransform) -> None:
+        """A zoom, pan or fit of the layout canvas: kept in the state for what it shows (and saved
+        with the work in the browser, so a reload shows the same view)."""
+        self.commit(replace(self.state, zoom=(self.state.fitted_to, transform)), undoable=False, changed=False)
+        self.view_changed()
 
-        def handler(change):
-            if not self._rendering:
-                guarded(change["new"])
-        return handler
+    def view_settings(self) -> dict:
+        """The zoom and pan of the layout canvas, the storey and the mode, as plain JSON data."""
+        s = self.state
+        out = {"mode": s.view.mode, "storey": s.view.storey}
+        if s.zoom is not None:
+            (box, mode), t = s.zoom
+            out["zoom"] = {"box_m": list(box), "mode": mode, "scale_px_per_m": t.scale_px_per_m,
+                           "tx_px": t.tx_px, "ty_px": t.ty_px}
+        return out
+
+    def set_view_settings(self, settings: dict) -> None:
+        """Show again what ``view_settings`` gave (from the browser: untrusted, checked here)."""
+        s = self.state
+        view = s.view
+        if settings.get("mode") in MODES:
+            view = replace(view, mode=settings["mode"])
+        storey = settings.get("storey")
+        if isinstance(storey, int) and 0 <= storey < s.program.storeys:
+            view = replace(view, storey=storey)
+        zoom = s.zoom
+        z = settings.get("zoom")
+        if isinstance(z, dict):
+            try:
+                box = tuple(float(v) for v in z["box_m"])
+                t = ViewTransform(float(z["scale_px_per_m"]), float(z["tx_px"]), float(z["ty_px"]))
+                if len(box) != 4 or z["mode"] not in MODES or not t.scale_px_per_m > 0:
+                    raise ValueError("not a view")
+                zoom = ((box, z["mode"]), t)
+            except (KeyError, TypeError, ValueError):
+                log.warning("a saved view of the Precast tab was not used: %r", z)
+        self.commit(replace(s, view=view, zoom=zoom), undoable=False, changed=False)
 
     def _keep_outline_changed(self, value) -> None:
         """Keep the outline: the rooms keep their arrangement (a moved wall, a swap, the room
@@ -398,27 +431,23 @@ class PrecastPage(Page):
         casts the arrangement shown with the outer walls free to move)."""
         value = bool(value)
         s = self.state
-        self._commit(replace(s, keep_outline=value), undoable=False, changed=False)
         r = s.result
+        before = s.outline_before
+        if r is not None and s.pending is None and not value and before is not None and before[1] is r:
+            shown = before[0]
+            self.drop_jobs()   # a recast still running is dropped
+            # one undo step: back to the ticked box and its layout
+            self.commit(replace(s, keep_outline=False, result=shown, outline_before=None, busy=""),
+                        "Keep the outline off: the layout shown before it is back "
+                        f"({shown.casting.cuts_optimized if shown.casting else '?'} cut panels)")
+            return
+        self.commit(replace(s, keep_outline=value), undoable=False, changed=False)
         if r is None or s.pending is not None:
             return   # the next run uses the setting
-        before = s.outline_before
-        if not value and before is not None and before[1] is r:
-            shown = before[0]
-            self._job += 1   # a recast still running is dropped
-            self.history = (self.history + [replace(self.state, keep_outline=True)])[-HISTORY_LENGTH:]
-            self.future = []
-            self._commit(replace(self.state, result=shown, outline_before=None, busy=""),
-                         "Keep the outline off: the layout shown before it is back "
-                         f"({shown.casting.cuts_optimized if shown.casting else '?'} cut panels)", undoable=False)
-            return
         drawn = tuple(self.state.program.outline_m)
         label = "Keep the outline" if value else "Let the outer walls move"
 
         def done(result: LayoutResult, _label: str) -> None:
-            old = replace(self.state, keep_outline=not value)   # Undo goes back to the layout and the box
-            self.history = (self.history + [old])[-HISTORY_LENGTH:]
-            self.future = []
             c, c0 = result.casting, r.casting
             if value:
                 words = (f"Keep the outline: the rooms keep their arrangement and the outer walls are back on the "
@@ -430,46 +459,28 @@ class PrecastPage(Page):
                 words = "The outer walls may move again to fit the panels"
                 if c is not None:
                     words += f": {c.cuts_optimized} cut panels"
-            self._commit(replace(self.state, result=result, pending=None, busy="",
-                                 outline_before=(r, result) if value else None), words, undoable=False)
+            # Undo goes back to the layout and the box as they were before the tick
+            self.commit(replace(self.state, result=result, pending=None, busy="",
+                                outline_before=(r, result) if value else None), words,
+                        undo_to=replace(self.state, keep_outline=not value))
 
         self._run(lambda **kw: recast(r, outline_m=drawn, **kw), label, on_done=done)
 
-    def undo(self) -> None:
-        if not self.history:
-            raise ValueError("nothing to undo")
-        self._job += 1
-        prev = self.history.pop()
-        self.future.append(self.state)
-        self._restore(prev, "Undone")
-
-    def redo(self) -> None:
-        if not self.future:
-            raise ValueError("nothing to redo")
-        self._job += 1
-        nxt = self.future.pop()
-        self.history.append(self.state)
-        self._restore(nxt, "Redone")
-
-    def _restore(self, s: PrecastState, what: str) -> None:
-        view = replace(self.state.view, drag=None, selected=None, storey=min(self.state.view.storey,
-                                                                               s.program.storeys - 1))
-        self._commit(replace(s, view=view, busy="", pending=None if s.result is not None else s.pending),
-                     what, undoable=False)
-
     # ---- render: every widget from the state -------------------------------------------------------
-    def render(self, state: Optional[PrecastState] = None) -> None:
-        s = state or self.state
-        self._rendering = True
-        try:
-            self._render_program(s)
-            self._render_controls(s)
-            self._render_info(s)
+    def render(self, s: PrecastState) -> None:
+        """Every widget and both canvases from ``s``; what did not change since the state last
+        drawn (``rendered``) is not sent again (a wall drag redraws the overlay alone)."""
+        was, self.rendered = self.rendered, s
+        self._render_program(s)
+        self._render_controls(s)
+        self._render_info(s)
+        if was is None or s.variations != was.variations:
             self._render_variations(s)
-        finally:
-            self._rendering = False
-        self._render_canvas(s)
-        self.graph.redraw()
+        self._render_canvas(s, was)
+        if (was is None or s.program is not was.program or s.view.graph_pos != was.view.graph_pos
+                or s.view.graph_pick != was.view.graph_pick or s.result is not was.result
+                or s.pending is not was.pending):
+            self.graph.redraw()
 
     def _render_program(self, s: PrecastState) -> None:
         p = s.program
@@ -481,16 +492,21 @@ class PrecastPage(Page):
         for k, sl in self.lambdas.items():
             sl.value = getattr(p.weights, k)
         self.keep_outline.value = s.keep_outline
-        key = tuple((r.name, r.kind) for r in p.rooms)
-        if key != self._rows_key:
-            self.rooms_box.children = [self._room_row(i, r) for i, r in enumerate(p.rooms)]
-            self._rows_key = key
+        rows = list(self.rooms_box.children)
+        if len(rows) != len(p.rooms):   # a row per room; each row edits the room of its index
+            rows = rows[:len(p.rooms)] + [self._room_row(i) for i in range(len(rows), len(p.rooms))]
+            self.rooms_box.children = rows
         shown = s.layout
         errors = {}
         if s.result is not None and s.pending is None and shown is s.result.layout:
             errors = {e.name: e for e in getattr(s.result, "area_errors", ())}
         for row, r in zip(self.rooms_box.children, p.rooms):
-            name, kind, area, storey, plan, _delete = row.children
+            name, kind, area, storey, plan, delete = row.children
+            kinds = ROOM_KINDS if r.kind in ROOM_KINDS else (*ROOM_KINDS, r.kind)
+            if tuple(kind.options) != tuple(kinds):
+                kind.options = kinds
+            kind.value = r.kind
+            delete.tooltip = f"Remove {r.name}"
             name.value, area.value = r.name, float(r.area_m2)
             storey.max = max(p.storeys - 1, 0)
             storey.value = r.storey
@@ -507,7 +523,9 @@ class PrecastPage(Page):
             plan.value = (f"<span style='font:12px sans-serif'>{placed.area_m2:.1f} m²{off}</span>" if placed else
                           "<span style='font:12px sans-serif;color:#889'>—</span>")
 
-    def _room_row(self, i: int, r) -> W.HBox:
+    def _room_row(self, i: int) -> W.HBox:
+        """The table's row for room ``i`` (render sets its values)."""
+        r = self.state.program.rooms[i]
         name = W.Text(value=r.name, continuous_update=False, layout=W.Layout(width="98px"))
         kinds = ROOM_KINDS if r.kind in ROOM_KINDS else (*ROOM_KINDS, r.kind)
         kind = W.Dropdown(options=kinds, value=r.kind, layout=W.Layout(width="88px"))
@@ -516,9 +534,8 @@ class PrecastPage(Page):
         plan = W.HTML("", layout=W.Layout(width="84px"))
         delete = W.Button(description="✕", tooltip=f"Remove {r.name}", layout=W.Layout(width="34px", padding="0"))
         for fld, wdg in (("name", name), ("kind", kind), ("area_m2", area), ("storey", storey)):
-            wdg.observe(self._on_widget(lambda v, i=i, fld=fld: self._edit(V.edit_room, i, fld, v), "Edit room"),
-                        names="value")
-        delete.on_click(self.guarded("Remove room")(
+            self.bind(wdg, lambda v, i=i, fld=fld: self._edit(V.edit_room, i, fld, v), "Edit room")
+        delete.on_click(self.guard("Remove room")(
             lambda _b, i=i: self._edit(V.remove_room, self.state.program.rooms[i].name)))
         # rows keep their height (flex 0 0 auto): in the scrolled table of a long program they were squashed
         return W.HBox([name, kind, area, storey, plan, delete], layout=W.Layout(align_items="center", flex="0 0 auto"))
@@ -616,9 +633,6 @@ class PrecastPage(Page):
                            + "".join(f"<br>{html.escape(t)}" for t in notes) + handover + "</div>")
 
     def _render_variations(self, s: PrecastState) -> None:
-        if s.variations == self._variations_shown:
-            return
-        self._variations_shown = s.variations
         boxes = []
         for k, res in enumerate(s.variations):
             view = CanvasView(width_px=230, height_px=170)
@@ -629,21 +643,22 @@ class PrecastPage(Page):
                                                            V.room_prims(res.layout, 0, labels=False)), layer="plan")
             view.redraw()
             use = W.Button(description=f"Use variation {k + 1}", layout=W.Layout(width="auto"))
-            use.on_click(self.guarded("Use variation")(lambda _b, res=res, k=k: self._use_variation(res, k)))
+            use.on_click(self.guard("Use variation")(lambda _b, res=res, k=k: self._use_variation(res, k)))
             c = res.casting
             boxes.append(W.VBox([view.canvas, W.HTML(f"<small>{c.cuts_optimized if c else '?'} cut panels, "
                                                      f"{len(res.missing_adjacencies)} missing connections</small>"),
                                  use]))
         self.variations_box.children = boxes
 
-    def _render_canvas(self, s: PrecastState) -> None:
-        layout = s.layout
-        box = V.view_box(layout, s.view)
-        key = (box, s.view.mode)
-        if key != self._fit_key:
-            self._fit_key = key
-            self.view.home_box = box
-            self.view.transform = ViewTransform.fit(box, self.view.width_px, self.view.height_px)
+    def _render_canvas(self, s: PrecastState, was: Optional[PrecastState]) -> None:
+        self.view.home_box = s.fitted_to[0]
+        transform = s.transform(self.view.width_px, self.view.height_px)
+        if (was is not None and transform == self.view.transform and s.result is was.result
+                and s.pending is was.pending and replace(s.view, drag=None) == replace(was.view, drag=None)):
+            if s.view.drag != was.view.drag:
+                self.view.redraw("overlay")   # a wall being dragged: the plan under it stays
+            return
+        self.view.transform = transform
         self.view.redraw()
 
     def _draw_view(self, view: CanvasView) -> None:
@@ -676,8 +691,8 @@ class PrecastPage(Page):
                 self._set_view(graph_pick=hit)
                 self.status(f"{hit} picked; click another room to link or unlink it (Delete removes it)")
             else:
-                self._commit(replace(self.state, view=replace(self.state.view, graph_pick=None)),
-                             undoable=False, changed=False)
+                self.commit(replace(self.state, view=replace(self.state.view, graph_pick=None)),
+                            undoable=False, changed=False)
                 self.toggle_connection(pick, hit)
         elif kind == "drag_start":
             sx, sy = self.graph.transform.to_world(*event["start_px"])
@@ -687,8 +702,7 @@ class PrecastPage(Page):
             y = min(max(y, 0.3), 7.7)
             moved = dict(pos)
             moved[self._graph_drag] = (x, y)
-            self.state = replace(s, view=replace(s.view, graph_pos=tuple(moved.items())))
-            self.graph.redraw("plan")
+            self.commit(replace(s, view=replace(s.view, graph_pos=tuple(moved.items()))), undoable=False, changed=False)
         elif kind == "drag_end":
             self._graph_drag = None
 
@@ -732,19 +746,18 @@ class PrecastPage(Page):
             sx, sy = self.view.transform.to_world(*event["start_px"])
             h = V.hit(layout, s.view.storey, sx, sy, tol, "drag")
             if h is not None and h[0] == "wall":
-                self.state = replace(s, view=replace(s.view, drag=(h[1], 0.0), selected=None))
-                self.view.redraw("overlay")
+                self.commit(replace(s, view=replace(s.view, drag=(h[1], 0.0), selected=None)),
+                            undoable=False, changed=False)
         elif kind == "drag" and s.view.drag is not None:
             seg, _ = s.view.drag
             sx, sy = self.view.transform.to_world(*event["start_px"])
             offset = (y - sy) if seg.is_horizontal else (x - sx)
-            self.state = replace(s, view=replace(s.view, drag=(seg, round(offset / 0.05) * 0.05)))
-            self.view.redraw("overlay")
+            self.commit(replace(s, view=replace(s.view, drag=(seg, round(offset / 0.05) * 0.05))),
+                        undoable=False, changed=False)
         elif kind == "drag_end" and s.view.drag is not None:
             seg, offset = s.view.drag
-            self.state = replace(s, view=replace(s.view, drag=None))
             if abs(offset) < 0.05 - 1e-9:
-                self.view.redraw("overlay")
+                self.commit(replace(s, view=replace(s.view, drag=None)), undoable=False, changed=False)
                 return
             self._move_segment(layout, seg, offset)
         elif kind == "click":
@@ -756,22 +769,24 @@ class PrecastPage(Page):
                 self._set_view(selected=name)
                 self.status(f"{name} selected; click another room to swap them")
             else:
-                a = s.view.selected
-                self.state = replace(s, view=replace(s.view, selected=None))
-                self.swap(a, name)
+                try:
+                    self.swap(s.view.selected, name)
+                except ValueError:   # refused: said in the message, and the pick is dropped
+                    self._set_view(selected=None)
+                    raise
 
     def _move_segment(self, layout: Layout, seg, offset_m: float) -> None:
         """Move a wall at once (the canvas shows it on mouse-up), then optimize in the background."""
         try:
             moved = apply_wall_move(layout, seg, offset_m)
         except ValueError as exc:
-            self.render()
+            self.commit(replace(self.state, view=replace(self.state.view, drag=None)), undoable=False, changed=False)
             raise ValueError(f"{exc}; the wall stays at {V.wall_position_text(seg)}") from None
         program, notes = V.program_following_layout(self.state.program, moved)
         what = (f"Moved the wall at {V.wall_position_text(seg)} by {offset_m:+.2f} m"
                 + (f": {', '.join(notes)}" if notes else "") + "; optimizing…")
-        self._commit(replace(self.state, program=program, pending=moved,
-                             view=replace(self.state.view, drag=None, selected=None)), what)
+        self.commit(replace(self.state, program=program, pending=moved,
+                            view=replace(self.state.view, drag=None, selected=None)), what)
         self._run(lambda **kw: run_pipeline(moved, **kw), "Move wall")
 
     def move_wall_at(self, storey: int, x_m: float, y_m: float, offset_m: float) -> None:
@@ -783,8 +798,8 @@ class PrecastPage(Page):
     def swap(self, a: str, b: str) -> None:
         layout = self._current_layout()
         moved = apply_swap(layout, a, b)   # refuses at once, in plain words
-        self._commit(replace(self.state, pending=moved, view=replace(self.state.view, selected=None)),
-                     f"Swapped {a} and {b}; optimizing…")
+        self.commit(replace(self.state, pending=moved, view=replace(self.state.view, selected=None)),
+                    f"Swapped {a} and {b}; optimizing…")
         self._run(lambda **kw: run_pipeline(moved, **kw), f"Swap {a} and {b}")
 
     def _current_layout(self) -> Layout:
@@ -799,10 +814,7 @@ class PrecastPage(Page):
 
     def _run(self, call, label: str, on_done: Optional[Callable] = None) -> None:
         """Run ``call(time_limit_s, cancel, progress)`` in the background; a newer run replaces it."""
-        self._job += 1
-        job = self._job
-        make_room_for_a_newer_run(self.app)
-        self._commit(replace(self.state, busy=label), undoable=False, changed=False)
+        self.commit(replace(self.state, busy=label), undoable=False, changed=False)
 
         def work(progress, cancel):
             return self._solve(call, time_limit_s=TIME_LIMIT_S, cancel=cancel, progress=progress)
@@ -811,8 +823,8 @@ class PrecastPage(Page):
             (on_done or self._accept)(result, label)
 
         # a newer request, an undo or another document makes this job's result stale: dropped
-        run_job(self, work, done, label, lambda: job == self._job,
-                lambda: self._commit(replace(self.state, busy="", pending=None), undoable=False, changed=False))
+        self.start_job(work, done, label, on_failure=lambda: self.commit(replace(self.state, busy="", pending=None),
+                                                                         undoable=False, changed=False))
 
     def generate(self, replacing: bool = False) -> None:
         """Lay out the program in the background. ``replacing``: the run completes a document
@@ -842,8 +854,8 @@ class PrecastPage(Page):
         W1, H1 = result.layout.outline_m
         if not _same_outline((W0, H0), (W1, H1)):
             words.append(f"outer walls moved to fit the panels ({W0:g} × {H0:g} → {W1:.2f} × {H1:.2f} m)")
-        self._commit(replace(s, result=result, pending=None, busy="", view=view), ", ".join(words),
-                     undoable=undoable)
+        self.commit(replace(s, result=result, pending=None, busy="", view=view), ", ".join(words),
+                    undoable=undoable)
 
     def make_variations(self) -> None:
         program = self.state.program
@@ -855,14 +867,14 @@ class PrecastPage(Page):
                                      progress=progress, **kw)
 
         def done(results, label):
-            self._commit(replace(self.state, variations=tuple(results), busy=""),
-                         f"{len(results)} variations; pick one with its Use button", undoable=False, changed=False)
+            self.commit(replace(self.state, variations=tuple(results), busy=""),
+                        f"{len(results)} variations; pick one with its Use button", undoable=False, changed=False)
         self._run(call, "Variations", on_done=done)
 
     def _use_variation(self, res: LayoutResult, k: int) -> None:
-        self._job += 1
-        self._commit(replace(self.state, result=res, pending=None, program=self.state.program),
-                     f"Using variation {k + 1}")
+        self.drop_jobs()
+        self.commit(replace(self.state, result=res, pending=None, program=self.state.program),
+                    f"Using variation {k + 1}")
 
     def structure_issues(self, result: Optional[LayoutResult] = None) -> tuple:
         """The Structure rules the shown layout breaks, room by room (computed once per result)."""
@@ -905,6 +917,6 @@ class PrecastPage(Page):
         check_program(layout.program)
         self._replace_document(layout.program, None, f"Opened the layout of {layout.program.name or 'a program'}; "
                                                      "casting it…")
-        self._commit(replace(self.state, pending=layout), undoable=False, changed=False)
+        self.commit(replace(self.state, pending=layout), undoable=False, changed=False)
         self._run(lambda **kw: run_pipeline(layout, optimize=False, **kw), "Open layout",
                   on_done=self._accept_replacing)

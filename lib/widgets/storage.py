@@ -130,7 +130,7 @@ export default {
            '<button class="archistat-restore">Restore</button> <button class="archistat-discard">Discard</button>');
       banner.querySelector(".archistat-restore").onclick = () => {
         model.send({type: "restore", project: projectText(offer.parts, offer.name), saved_at: offer.saved_at,
-                    label: hhmm(offer.saved_at), exercise: offer.exercise || ""});
+                    label: hhmm(offer.saved_at), exercise: offer.exercise || "", views: offer.views || ""});
         localStorage.removeItem(PREVIOUS); hide();
       };
       banner.querySelector(".archistat-discard").onclick = () => {
@@ -145,7 +145,7 @@ export default {
     const write = () => {
       const rec = {session, edited: model.get("edited"), saved_at: new Date().toISOString(),
                    name: model.get("project_name"), parts: currentParts(model),
-                   exercise: model.get("exercise") || ""};
+                   exercise: model.get("exercise") || "", views: model.get("views") || ""};
       last = rec;
       try {
         localStorage.setItem(KEY, JSON.stringify(rec));
@@ -296,7 +296,8 @@ class ProjectStorage(anywidget.AnyWidget):
     on_restore : callable, optional
         ``on_restore(project_json_text, label)`` when the user accepts the offered copy; ``label``
         is its time as the browser shows it ("14:02"); ``on_restore(text, label, exercise_json)``
-        when an exercise was open then (``keep_exercise``).
+        when an exercise was open then (``keep_exercise``); and ``views=`` the tabs' view
+        settings kept with the work (``keep_views``), when there were any.
     """
 
     _esm = T.Unicode(ESM).tag(sync=True)
@@ -312,6 +313,7 @@ class ProjectStorage(anywidget.AnyWidget):
     session = T.Unicode("").tag(sync=True)
     ping_timeout_s = T.Float(20.0).tag(sync=True)
     exercise = T.Unicode("").tag(sync=True)   # the exercise open (its JSON), kept with the work
+    views = T.Unicode("").tag(sync=True)      # each tab's view settings (zoom, pan) as JSON, kept with it
 
     def __init__(self, on_restore: Optional[Callable[[str], None]] = None, **kwargs):
         super().__init__(session=uuid.uuid4().hex, **kwargs)
@@ -343,6 +345,15 @@ class ProjectStorage(anywidget.AnyWidget):
                 self.exercise = text
                 self.revision += 1
 
+    def keep_views(self, views: dict) -> None:
+        """Keep each tab's view settings (``{title: settings}``, plain JSON data) with the work, so a
+        Restore after a reload shows the same zoom and pan. A view is no edit: ``edited`` stays."""
+        text = json.dumps(views, sort_keys=True) if views else ""
+        if text != self.views:
+            with self.hold_sync():
+                self.views = text
+                self.revision += 1
+
     def project_json(self) -> str:
         """The project as the browser will write it (the same joining of parts)."""
         body = {"schema": 1, "type": "project", "name": self.project_name}
@@ -366,12 +377,14 @@ class ProjectStorage(anywidget.AnyWidget):
         del self.events[:-50]
         if kind == "restore" and self.on_restore is not None:
             text, label, exercise = content.get("project"), content.get("label"), content.get("exercise")
+            views = content.get("views")
             if isinstance(text, str):
                 try:
+                    extra = {"views": views} if isinstance(views, str) and views else {}
                     if isinstance(exercise, str) and exercise:
-                        self.on_restore(text, label if isinstance(label, str) else "", exercise)
+                        self.on_restore(text, label if isinstance(label, str) else "", exercise, **extra)
                     else:
-                        self.on_restore(text, label if isinstance(label, str) else "")
+                        self.on_restore(text, label if isinstance(label, str) else "", **extra)
                 except Exception:  # the restore handler reports in the page; never into the comm
                     log.exception("restore failed")
         elif kind == "storage_error":

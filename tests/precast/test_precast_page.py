@@ -518,3 +518,59 @@ def test_every_widget_follows_an_open(page, programs):
     assert [row.children[0].value for row in page.rooms_box.children] == [r.name for r in prog.rooms]
     assert [row.children[2].value for row in page.rooms_box.children] == [r.area_m2 for r in prog.rooms]
     assert [v for _, v in page.storey_buttons.options] == list(range(prog.storeys))
+
+
+# ---- the view transform is a setting in the state -----------------------------------------------
+def test_zoom_and_pan_are_held_in_the_state_and_drawn_from_it(page):
+    fitted = page.view.transform
+    renders = page.view.redraw_count
+    page.view.zoom(2.0, (380, 240))                    # the Zoom + button, the wheel and the keys come here
+    (box, mode), t = page.state.zoom
+    assert mode == "Layout" and box == page.state.fitted_to[0]
+    assert t.scale_px_per_m == pytest.approx(2 * fitted.scale_px_per_m)
+    assert page.view.transform == t and page.view.redraw_count == renders + 1   # one redraw per zoom
+    page.view.simulate("mouse_move", 100, 100)
+    page.view.pan_mode = True
+    for kind, x in (("mouse_down", 100), ("mouse_move", 160), ("mouse_up", 160)):
+        page.view.simulate(kind, x, 100)
+    page.view.pan_mode = False
+    assert page.state.zoom[1].tx_px == pytest.approx(t.tx_px + 60) and page.view.transform == page.state.zoom[1]
+    assert page.app.views["Precast"]["zoom"]["tx_px"] == pytest.approx(t.tx_px + 60)
+
+
+def test_an_edit_and_its_undo_keep_the_zoom_and_another_mode_fits_again(page):
+    page.view.zoom(1.6)
+    zoomed = page.view.transform
+    page.add_room_button.click()
+    page.undo()
+    assert page.view.transform == zoomed
+    page.mode.value = "3D"                             # another box: the view fits it, as before
+    assert page.view.transform != zoomed
+    page.mode.value = "Layout"                         # back: the zoom kept for the layout is there again
+    assert page.view.transform == zoomed
+
+
+def test_the_view_transform_is_restored_after_a_reload():
+    """What the browser keeps (the project and the tabs' views) restores the same zoom and pan
+    in a new app, as the Restore offer after a reload does."""
+    from lib.widgets.app import App
+    first = App()
+    first.tabs.selected_index = 1
+    precast = first.page(1)
+    first.wait(60)
+    precast.view.zoom(1.7, (200, 150))
+    assert first.storage.views and not first.storage.edited   # a view alone is no edit to offer back
+    precast.lambdas["area"].value = 2.0                      # an edit: the work is kept, and offered back
+    zoomed = precast.view.transform
+    precast.view.simulate("key_down", 0, 0, key="ArrowLeft", shift_key=False, ctrl_key=False, meta_key=False)
+    want = precast.view.transform
+    assert want.tx_px == pytest.approx(zoomed.tx_px + 40) and want == precast.state.zoom[1]   # pans by 40 px
+    assert first.storage.edited and first.storage.program
+    again = App()
+    again.restore_text(first.storage.project_json(), "14:02", views=first.storage.views)
+    again.wait(60)
+    restored = again.page(1)
+    assert restored.view.transform == want
+    assert restored.state.zoom == precast.state.zoom
+    assert restored.document() == precast.document()
+    first.wait(60)
