@@ -22,18 +22,14 @@ DOCUMENT_TYPES = {"building": Building, "program": Program, "assembly": Assembly
                   "precast-layout": Layout, "components": ComponentSet, "irregular": IrregularDocument,
                   "project": Project, "exercise": Exercise, "submission": Submission}
 #: The type name of each document class (as pages list them in ``document_types``).
-TYPE_NAMES = {Building: "building", Program: "program", Assembly: "assembly", Layout: "layout",
-              ComponentSet: "components", IrregularDocument: "irregular", Project: "project",
-              Exercise: "exercise", Submission: "submission"}
+TYPE_NAMES = {cls: cls.type_name for cls in (Building, Program, Assembly, Layout, ComponentSet, IrregularDocument,
+                                             Project, Exercise, Submission)}
 
 
 def document_type(doc) -> str:
     """The ``"type"`` name of a document object (``"building"``, ``"layout"``, …)."""
     if isinstance(doc, Document):
         return doc.type_name
-    for cls, name in TYPE_NAMES.items():
-        if isinstance(doc, cls):
-            return name
     raise ValueError(f"{type(doc).__name__} is not an Archistat document")
 
 

@@ -19,8 +19,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Optional
 
-from ._read import (DocumentError, Fields, boolean, dump_json, header, identifier, integer, list_of,
-                    nonnegative, number, parse_json, point3, positive, string, unique_ids)
+from ._document import Document
+from ._read import (DocumentError, Fields, boolean, identifier, integer, list_of, nonnegative, number, point3,
+                    positive, string, unique_ids)
 
 Point3 = tuple[float, float, float]
 
@@ -137,7 +138,7 @@ class Generator:
 
 
 @dataclass(frozen=True)
-class Assembly:
+class Assembly(Document, type_name="assembly"):
     blocks: tuple[Block, ...]
     cables: tuple[Cable, ...] = ()
     unit_weight_kN_m3: float = 20.0
@@ -151,36 +152,28 @@ class Assembly:
                 return b
         raise KeyError(block_id)
 
-    def to_dict(self) -> dict:
-        out = {"schema": 1, "type": "assembly", "name": self.name, "unit_weight_kN_m3": self.unit_weight_kN_m3,
-               "friction": self.friction}
+    @property
+    def __data__(self) -> dict:
+        out = {"name": self.name, "unit_weight_kN_m3": self.unit_weight_kN_m3, "friction": self.friction}
         if self.generator is not None:
             out["generator"] = self.generator.to_dict()
         out.update({"blocks": [b.to_dict() for b in self.blocks], "cables": [c.to_dict() for c in self.cables]})
         return out
 
-    def to_json(self) -> str:
-        return dump_json(self.to_dict())
-
     @classmethod
-    def from_dict(cls, data) -> "Assembly":
-        f = header(data, "assembly")
-        out = cls(blocks=f.get("blocks", list_of(Block.from_dict, min_len=1)),
-                  cables=f.get("cables", list_of(Cable.from_dict), ()),
-                  unit_weight_kN_m3=f.get("unit_weight_kN_m3", positive, 20.0),
-                  friction=f.get("friction", nonnegative, 0.7),
-                  name=f.get("name", string, ""),
-                  generator=f.get("generator", Generator.from_dict, None))
-        f.done()
-        ids = unique_ids((b.id, f"blocks[{i}].id") for i, b in enumerate(out.blocks))
-        unique_ids(((c.id, f"cables[{i}].id") for i, c in enumerate(out.cables)), dict(ids))
-        for i, c in enumerate(out.cables):
+    def __from_data__(cls, f: Fields) -> "Assembly":
+        return cls(blocks=f.get("blocks", list_of(Block.from_dict, min_len=1)),
+                   cables=f.get("cables", list_of(Cable.from_dict), ()),
+                   unit_weight_kN_m3=f.get("unit_weight_kN_m3", positive, 20.0),
+                   friction=f.get("friction", nonnegative, 0.7),
+                   name=f.get("name", string, ""),
+                   generator=f.get("generator", Generator.from_dict, None))
+
+    def _check(self) -> None:
+        ids = unique_ids((b.id, f"blocks[{i}].id") for i, b in enumerate(self.blocks))
+        unique_ids(((c.id, f"cables[{i}].id") for i, c in enumerate(self.cables)), dict(ids))
+        for i, c in enumerate(self.cables):
             for end in ("start", "end"):
                 b = getattr(c, end).block
                 if b is not None and b not in ids:
                     raise DocumentError(f"cables[{i}].{end}.block", f"no block with id {b!r}")
-        return out
-
-    @classmethod
-    def from_json(cls, text) -> "Assembly":
-        return cls.from_dict(parse_json(text))

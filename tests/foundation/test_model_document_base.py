@@ -1,9 +1,10 @@
 """Every document writes the same JSON through the one document base as it did before it.
 
 ``model_roundtrip_sha256.json`` holds, for each file in ``examples/**.json`` (and for a project
-made of one example per tool), the SHA-256 of the example as read and of ``load + to_json`` as
-the per-class ``to_json`` wrote it before the envelope moved into ``lib/model/_document.py``
-(computed with that code, commit 4a54319). The new code must write the same bytes.
+made of one example per tool, and an assembly that keeps its generator), the SHA-256 of the
+example as read and of ``load + to_json`` as the per-class ``to_json`` wrote it before the
+envelope moved into ``lib/model/_document.py`` (computed with that code, commit 4a54319). The
+new code must write the same bytes.
 
 If an example is changed on purpose, its input digest no longer matches and the test says so;
 write the digests again with the code of the day (``python tests/foundation/test_model_document_base.py``).
@@ -26,6 +27,18 @@ PROJECT_PARTS = {"building": "examples/buildings/01_house_one_storey.json",
                  "assembly": "examples/assemblies/01_t_shape.json",
                  "irregular": "examples/exercises/solutions/I2.json"}
 PROJECT_KEY = "project of " + ", ".join(PROJECT_PARTS.values())
+GENERATED = "examples/assemblies/01_t_shape.json"
+GENERATED_KEY = GENERATED + " with a generator"   # no example keeps one; its field sits mid-document
+
+
+def generated_assembly(root: pathlib.Path):
+    """The T-shape example as if a generator had made it (every kind of parameter value)."""
+    from dataclasses import replace
+    from lib.model import Assembly
+    from lib.model.assembly import Generator
+    a = Assembly.from_json((root / GENERATED).read_text(encoding="utf-8"))
+    return replace(a, generator=Generator("t", (("bar_left_m", 1.5), ("blocks", 3), ("shape", "pointed"),
+                                                ("mirrored", True))))
 
 
 def _sha(text: str) -> str:
@@ -41,6 +54,7 @@ def written(root: pathlib.Path) -> dict[str, dict[str, str]]:
         out[path.relative_to(root).as_posix()] = {"input": _sha(text), "output": _sha(load_document(text).to_json())}
     parts = {k: load_document((root / p).read_text(encoding="utf-8")) for k, p in PROJECT_PARTS.items()}
     out[PROJECT_KEY] = {"input": "", "output": _sha(Project.of(parts, name="all five").to_json())}
+    out[GENERATED_KEY] = {"input": "", "output": _sha(generated_assembly(root).to_json())}
     return out
 
 
@@ -54,6 +68,9 @@ def test_every_example_writes_the_bytes_it_wrote_before(name):
     if name == PROJECT_KEY:
         parts = {k: load_document((ROOT / p).read_text(encoding="utf-8")) for k, p in PROJECT_PARTS.items()}
         text = Project.of(parts, name="all five").to_json()
+    elif name == GENERATED_KEY:
+        text = generated_assembly(ROOT).to_json()
+        assert type(generated_assembly(ROOT)).from_json(text).to_json() == text
     else:
         source = (ROOT / name).read_text(encoding="utf-8")
         assert _sha(source) == want["input"], (f"{name} changed since its expected output was written; "
@@ -71,8 +88,6 @@ def test_every_document_class_inherits_the_one_envelope():
     """to_json / from_json are defined once (the base), not per class."""
     from lib.model import DOCUMENT_TYPES, Document
     for name, cls in DOCUMENT_TYPES.items():
-        if name == "assembly":   # adopts the base once its generator field has landed
-            continue
         assert issubclass(cls, Document), name
         assert "to_json" not in vars(cls) and "from_json" not in vars(cls), cls.__name__
         assert cls.to_json is Document.to_json
