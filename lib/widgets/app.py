@@ -279,7 +279,6 @@ class App:
         self.widget = W.VBox([header, message_row, self.tabs])
         self.widget.add_class("archistat-app")
 
-        self.editor = None
         self._build(0)
         if build_all:
             for i in range(1, n):
@@ -294,7 +293,6 @@ class App:
             self.status(f"Showing the example {getattr(first, 'name', '') or 'plan'}: edit it, open a file "
                         "or choose an example", index=0)
         self._show_message()
-        self._autosave(self.page(0), edited=False)
         self._started = True
         self.build_seconds["app"] = time.perf_counter() - t0
 
@@ -324,11 +322,10 @@ class App:
             page = self._construct(i, tool)
         finally:
             self._building = None
-        if not page.project_keys:
-            page._shell_keys = tool.keys
         self._pages[i] = page
         self.slots[i].children = (page.widget,)
         self._initial_example(i)
+        self._autosave(page, edited=False)   # Save holds every built tab's work, edited or not
         self.build_seconds[tool.title] = time.perf_counter() - t0
         if i > 0 and not self.messages[i][1]:
             doc = page.document()
@@ -338,17 +335,15 @@ class App:
         return page
 
     def _construct(self, i: int, tool: Tool) -> Page:
+        """Every tab is made the same way, ``cls(app)``: a page builds what it needs itself."""
         module = importlib.import_module(tool.module)
-        cls = getattr(module, tool.cls)
-        if tool.title in ("Structure", "Plan"):
-            from lib.widgets.plan_editor import PlanEditor
-            from lib.widgets.plan_page import DEFAULT_EXAMPLE, load_building
-            index = i
-            self.editor = PlanEditor(load_building(DEFAULT_EXAMPLE), lambda m: self.status(m, index=index),
-                                     lambda m: self.error(m, index=index),
-                                     on_change=lambda _e: self._page_changed(index))
-            return cls(self, self.editor)
-        return cls(self)
+        return getattr(module, tool.cls)(self)
+
+    @property
+    def editor(self):
+        """The plan editor of the first tab (Structure or Plan), for scripts and tests."""
+        page = self._pages[0]
+        return getattr(page, "editor", None) if page is not None else None
 
     def _tab_changed(self, change) -> None:
         i = change["new"] or 0
@@ -840,11 +835,9 @@ class App:
         self.view_changed(None)
 
     def project(self) -> Project:
-        """Every built tab's parts as one project (what Save downloads)."""
-        parts: dict = {}
-        for p in self.pages:
-            parts.update({k: v for k, v in p.project_parts().items() if k in p.keys()})
-        return Project.of(parts)
+        """What Save downloads now: the project file of the parts kept in the browser
+        (``ProjectStorage.project_json``; every built tab's parts are kept from when it is built)."""
+        return load_document(self.storage.project_json())
 
     def _storage_message(self, _widget, content, _buffers) -> None:
         if isinstance(content, dict) and content.get("type") == "saved":

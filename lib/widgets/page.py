@@ -1,17 +1,36 @@
-"""The contract between the app shell and each tool's tab, the callback guard and the background runner.
+"""The page base every tab is built on, the contract with the app shell, the guard and the jobs.
 
-A tab is a ``Page``. The shell calls ``set_document``, ``document``, ``new_document``,
-``examples``, ``svg``, ``png``, ``project_parts``, ``set_project_parts`` and ``exports`` on it,
-and for messages and exercises ``can_undo`` (may "Ctrl+Z brings back your plan" be said after
-a document replaced another), ``document_noun``, ``teach_document`` (the document an exercise
-checks) and ``refuse_edit`` (put back the document before an edit of a locked part); their
-defaults work for every tab. The page calls ``status``, ``error``, ``changed``, ``guarded`` and
-``run_in_background`` on itself. Messages belong to the page that sent them: the shell shows a page's message only while
-its tab is active, and a page's next message replaces its last one (so a success clears an old
+A tab is a ``Page`` subclass that declares its state, its edits and its render:
+
+- ``Page.__init__(app, state)`` holds one immutable ``state``; ``commit(edit)`` is the one way it
+  changes (``edit`` is a new state or a function of the old one), keeping Undo as a bounded list
+  of past states (``history``, ``future``; ``undo()``, ``redo()``), then calls ``render(state)``
+  once, says the message and tells the shell (autosave). ``is_undo_step``, ``is_document_change``,
+  ``noted`` and ``restored`` let a tab say which changes are undo steps, which are saved, where
+  its message goes and what Undo keeps of the view.
+- ``bind(widget, edit)`` turns a widget's change into an edit; render's own assignments to the
+  widget are not read back (the re-entrancy guard lives here, once), and a refused edit draws
+  the state again.
+- ``guard(action)`` is the one decorator for callbacks: an exception becomes "<action> failed:
+  <why>" in the tab's message and the state stays as it was (``guarded`` is the same decorator
+  under the name the Structure, Masonry and Irregular pages use).
+- ``start_job(work, done, label)`` runs work on the page's ``BackgroundRunner`` with a token: a
+  newer job cancels the older one, and an Undo, a Redo or ``drop_jobs()`` drops its result.
+
+The shell knows pages only through this base: ``title``, ``document_types``, ``project_keys``,
+``widget``, and ``set_document``, ``document``, ``new_document``, ``examples``, ``svg``, ``png``,
+``project_parts``, ``set_project_parts``, ``exports``, ``view_settings``, ``set_view_settings``,
+``on_show``; for messages and exercises ``can_undo`` (may "Ctrl+Z brings back your plan" be
+said after a document replaced another), ``document_noun``, ``teach_document`` (the document an
+exercise checks) and ``refuse_edit`` (put back the document before an edit of a locked part);
+their defaults work for every tab. Every tab is made as ``cls(app)``. The page calls
+``status``, ``error``, ``changed``, ``view_changed`` and ``run_in_background`` on the shell.
+Messages belong to the page that sent them: the shell shows a page's message only while its
+tab is active, and a page's next message replaces its last one (so a success clears an old
 error).
 
 Exceptions raised in widget callbacks are invisible in Voila (no page, console or server
-log shows them), so every callback goes through ``guarded``: it logs the traceback, shows
+log shows them), so every callback goes through ``guard``: it logs the traceback, shows
 what failed in the tab's message in plain words, and lets the document stay as it was.
 """
 from __future__ import annotations
@@ -285,17 +304,13 @@ def run_job(page: "Page", work, done, label: str, is_current: Callable[[], bool]
 
 
 def make_room_for_a_newer_run(app) -> None:
-    """A newer request replaces the running one. The shell's per-page runner does that itself
-    (it counts ``superseded`` jobs); an older single runner would refuse the new job, so its
-    running job is cancelled and waited for (its result is dropped by the page's job number)."""
-    runner = getattr(app, "runner", None)
-    if runner is not None and getattr(runner, "busy", False) and not hasattr(runner, "superseded"):
-        runner.cancel()
-        runner.wait(10)
+    """Nothing to do: every page's ``BackgroundRunner`` cancels a running job when a newer one
+    starts. Kept for the Irregular page, which still calls it before its runs."""
 
 
 class Page(BuiltOnUse):
-    """A tab of the app. Subclasses set ``title``, ``document_types``, ``project_keys`` and ``widget``.
+    """A tab of the app. Subclasses set ``title``, ``document_types``, ``project_keys`` and ``widget``;
+    a tab with one state passes it to ``__init__`` and implements ``render(state)``.
 
     The defaults below let a page that implements only ``set_document``/``document`` take part
     in the project file: its part is its document under the key of its type.
@@ -348,8 +363,8 @@ class Page(BuiltOnUse):
         return []
 
     def keys(self) -> tuple[str, ...]:
-        """The project keys this page owns (``project_keys``, else the shell's table)."""
-        return tuple(self.project_keys) or tuple(getattr(self, "_shell_keys", ()))
+        """The project keys this page owns: its ``project_keys`` (every tab declares them)."""
+        return tuple(self.project_keys)
 
     def project_parts(self) -> dict:
         """This page's part of the project: its document under its project key."""

@@ -41,9 +41,31 @@ import traitlets as T
 log = logging.getLogger("archistat")
 
 PART_KEYS = ("building", "program", "layout", "assembly", "irregular")
+#: The start of a project file, before its name: the envelope ``lib.model.Project`` writes.
+PROJECT_HEAD = '{"schema": 1, "type": "project", "name": '
+
+
+def project_text(parts: dict, name: str = "") -> str:
+    """The project file Save downloads, from the parts' JSON texts (a missing or empty part is
+    ``null``), joined without parsing them.
+
+    This is the one definition of the Save file: the browser's ``projectText`` (in ``ESM``, so
+    Save and the lost-kernel Download work without the kernel) is written from the same
+    ``PROJECT_HEAD`` and ``PART_KEYS`` and does the same joining, and ``App.project()`` reads
+    what it gives. ``tests/foundation/test_shell.py`` runs both on the same parts.
+
+    >>> project_text({"program": '{"a": 1}'}, "x")
+    '{"schema": 1, "type": "project", "name": "x", "building": null, "program": {"a": 1}, "layout": null, "assembly": null, "irregular": null}'
+    """
+    text = PROJECT_HEAD + json.dumps(name or "", ensure_ascii=False)   # as JSON.stringify writes it
+    for key in PART_KEYS:
+        text += f', "{key}": ' + (parts.get(key) or "null")
+    return text + "}"
+
 
 ESM = r"""
-const PARTS = ["building", "program", "layout", "assembly", "irregular"];
+const PARTS = %(parts)s;
+const HEAD = %(head)s;
 const KEY = "archistat:" + location.pathname + ":project";
 const PREVIOUS = "archistat:" + location.pathname + ":previous";
 
@@ -53,8 +75,8 @@ function readRecord(key) {
 }
 
 function projectText(parts, name) {
-  // parts are JSON texts written by the kernel: join them without parsing
-  let out = '{"schema": 1, "type": "project", "name": ' + JSON.stringify(name || "");
+  // parts are JSON texts written by the kernel: join them without parsing (as storage.project_text)
+  let out = HEAD + JSON.stringify(name || "");
   for (const k of PARTS) out += ', "' + k + '": ' + (parts[k] ? parts[k] : "null");
   return out + "}";
 }
@@ -266,7 +288,7 @@ export default {
     };
   }
 };
-"""
+""" % {"parts": json.dumps(list(PART_KEYS)), "head": json.dumps(PROJECT_HEAD)}
 
 CSS = """
 .archistat-banner {align-items: center; gap: 6px; height: 28px; box-sizing: border-box; margin-left: 8px;
@@ -355,12 +377,8 @@ class ProjectStorage(anywidget.AnyWidget):
                 self.revision += 1
 
     def project_json(self) -> str:
-        """The project as the browser will write it (the same joining of parts)."""
-        body = {"schema": 1, "type": "project", "name": self.project_name}
-        text = json.dumps(body)[:-1]
-        for key in PART_KEYS:
-            text += f', "{key}": ' + (getattr(self, key) or "null")
-        return text + "}"
+        """The project file Save downloads now (``project_text`` of the parts kept here)."""
+        return project_text({key: getattr(self, key) for key in PART_KEYS}, self.project_name)
 
     def download(self, filename: str, mime: str, data: bytes) -> None:
         """Make the browser download ``data`` (a Blob made there; nothing is written on the server)."""

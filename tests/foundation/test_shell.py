@@ -95,6 +95,43 @@ def test_save_writes_every_built_tab(app):
     assert p.program is not None and p.assembly is not None
 
 
+def test_a_tab_built_and_not_edited_is_in_the_save_file():
+    """Save downloads the parts kept in the browser: a tab only looked at is in it too (its
+    parts were kept only after an edit, so App.project() said more than Save downloaded)."""
+    a = App()
+    assert load_document(a.storage.project_json()).program is None
+    a.tabs.selected_index = 1                       # Precast, shown and not edited
+    saved = load_document(a.storage.project_json())
+    assert saved.program == a.page(1).document() and saved.layout is not None
+    assert a.project() == saved and not a.storage.edited
+    a.wait(60)
+
+
+def test_the_browsers_save_joins_the_parts_as_project_text_does(tmp_path):
+    """The Save link's projectText (JavaScript, run by Node) and storage.project_text give the same
+    bytes for the same parts, a name with quotes and accents among them."""
+    import re
+    import shutil
+    import subprocess
+    from lib.widgets.storage import ESM, PROJECT_HEAD, project_text
+    node = shutil.which("node")
+    assert node, "Node runs the browser's projectText here"
+    parts = {"building": Building.from_json((EX / "buildings/01_house_one_storey.json").read_text()).to_json(),
+             "program": Program.from_json((EX / "programs/02_two_bedroom_flat.json").read_text()).to_json(),
+             "assembly": "", "layout": "", "irregular": ""}
+    name = 'Maison "Été" 2'
+    function = re.search(r"function projectText\(parts, name\) \{.*?\n\}", ESM, re.S).group(0)
+    head = re.search(r"const PARTS = .*?;\nconst HEAD = .*?;", ESM).group(0)
+    script = tmp_path / "save.js"
+    script.write_text(head + "\n" + function + "\nconst inp = JSON.parse(require('fs').readFileSync(0, 'utf8'));"
+                      "\nprocess.stdout.write(projectText(inp.parts, inp.name));\n")
+    out = subprocess.run([node, str(script)], input=json.dumps({"parts": parts, "name": name}),
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout == project_text(parts, name)
+    assert out.stdout.startswith(PROJECT_HEAD) and load_document(out.stdout).program.to_json() == parts["program"]
+
+
 def test_a_refused_project_puts_every_tab_back(app):
     """The model reads the project, but the Masonry tab refuses an assembly with no support:
     the building and program already given to their tabs are put back."""
