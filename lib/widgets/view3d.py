@@ -168,6 +168,12 @@ class View3D:
                              camera_mode="orbit", mode="callback", background_color=BACKGROUND,
                              camera_auto_fit=False, camera_fov=FOV_DEG, screenshot_scale=1.0, lighting=1.2,
                              additional_js_code=_BROWSER_JS)
+        # k3d's front end asks for its standalone HTML exporter (844 kB over the websocket) when
+        # the plot shows; the view has no HTML-snapshot menu, so the request goes unanswered
+        # (the comm calls the plot's ``_handle_custom_msg`` by name, so the instance's own wins)
+        handler = self.plot._handle_custom_msg
+        self.plot._handle_custom_msg = lambda content, buffers: (
+            None if content.get("msg_type") == "fetch_snapshot_source" else handler(content, buffers))
         self.plot.layout = W.Layout(width=f"{self.width_px}px")
         self.widget = W.Box([self.plot], layout=W.Layout(width=f"{self.width_px}px", height=f"{self.height_px}px",
                                                         min_width=f"{self.width_px}px", border="1px solid #ccd",

@@ -171,3 +171,13 @@ def test_zoom_moves_the_camera_toward_its_target():
     new = np.array(v.plot.camera)
     assert new[3:] == pytest.approx(cam[3:])
     assert np.linalg.norm(new[:3] - new[3:6]) == pytest.approx(np.linalg.norm(cam[:3] - cam[3:6]) / 2)
+
+
+def test_the_html_exporter_is_not_sent_but_the_module_is():
+    v = View3D()
+    sent = []
+    v.plot.send = lambda content, buffers=None: sent.append((content.get("msg_type"), sum(len(b) for b in buffers or ())))
+    v.plot._handle_custom_msg({"msg_type": "fetch_snapshot_source"}, [])
+    assert sent == []                                  # 844 kB the view has no menu for
+    v.plot._handle_custom_msg({"msg_type": "fetch_widget_module"}, [])
+    assert sent and sent[0][0] == "widget_module" and sent[0][1] > 1_000_000
