@@ -403,10 +403,12 @@ class Page(BuiltOnUse):
         """Whether Undo has a step to go back to.
 
         The shell says "Ctrl+Z brings back your plan" after Open, Examples, New or Send only when
-        this is true, so the message never promises what Undo cannot do. The default reads the
-        undo lists the tabs keep (``history`` as a list or an object with ``can_undo()``, on the
+        this is true, so the message never promises what Undo cannot do. A tab on the base has
+        its ``history``; for the others the default reads the undo lists they keep (``history`` as a list or an object with ``can_undo()``, on the
         page or its ``editor``; ``state.undo``); a page with another kind overrides it.
         """
+        if getattr(self, "keeps_state", False):   # a tab on the base: its list of past states
+            return bool(self.history)
         owners = [self, getattr(self, "editor", None), getattr(self, "state", None)]
         for owner in owners:
             if owner is None:

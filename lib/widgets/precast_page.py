@@ -339,9 +339,6 @@ class PrecastPage(Page):
     def selected(self) -> Optional[str]:
         return self.state.view.selected
 
-    def _shown_layout(self):
-        return self.state.layout
-
     def graph_positions(self) -> dict[str, tuple[float, float]]:
         return V.graph_positions(self.state.program, self.state.view.graph_pos)
 
@@ -759,7 +756,7 @@ class PrecastPage(Page):
             if abs(offset) < 0.05 - 1e-9:
                 self.commit(replace(s, view=replace(s.view, drag=None)), undoable=False, changed=False)
                 return
-            self._move_segment(layout, seg, offset)
+            self.move_wall(layout, seg, offset)
         elif kind == "click":
             h = V.hit(layout, s.view.storey, x, y, tol, "pick")
             name = h[1] if h else None
@@ -775,7 +772,7 @@ class PrecastPage(Page):
                     self._set_view(selected=None)
                     raise
 
-    def _move_segment(self, layout: Layout, seg, offset_m: float) -> None:
+    def move_wall(self, layout: Layout, seg, offset_m: float) -> None:
         """Move a wall at once (the canvas shows it on mouse-up), then optimize in the background."""
         try:
             moved = apply_wall_move(layout, seg, offset_m)
@@ -793,7 +790,7 @@ class PrecastPage(Page):
         """Move the inner wall nearest (x, y) on ``storey`` by ``offset_m`` (m; + is north/east)."""
         layout = self._current_layout()
         seg = find_segment(layout, storey, x_m, y_m, tolerance_m=max(0.3, self.view.tolerance_m(8)))
-        self._move_segment(layout, seg, offset_m)
+        self.move_wall(layout, seg, offset_m)
 
     def swap(self, a: str, b: str) -> None:
         layout = self._current_layout()
@@ -820,7 +817,7 @@ class PrecastPage(Page):
             return self._solve(call, time_limit_s=TIME_LIMIT_S, cancel=cancel, progress=progress)
 
         def done(result):
-            (on_done or self._accept)(result, label)
+            (on_done or self.accept)(result, label)
 
         # a newer request, an undo or another document makes this job's result stale: dropped
         self.start_job(work, done, label, on_failure=lambda: self.commit(replace(self.state, busy="", pending=None),
@@ -837,9 +834,10 @@ class PrecastPage(Page):
     def _accept_replacing(self, result: LayoutResult, label: str) -> None:
         """The layout of a document that just replaced another: part of that one undo step, so
         one Undo brings back the document, layout and casting shown before."""
-        self._accept(result, label, undoable=False)
+        self.accept(result, label, undoable=False)
 
-    def _accept(self, result: LayoutResult, label: str = "Layout", undoable: bool = True) -> None:
+    def accept(self, result: LayoutResult, label: str = "Layout", undoable: bool = True) -> None:
+        """Show a solver's result (what the end of a run does), saying how it went."""
         s = self.state
         n = V.step_count(result)
         view = replace(s.view, step=None if s.view.step is None else min(s.view.step, n))

@@ -40,7 +40,7 @@ def app():
 # ---- lazy tabs ---------------------------------------------------------------------------------
 def test_only_the_first_tab_is_built_at_start():
     code = ("import sys; from lib.widgets.app import App; a = App(); "
-            "print(sum(p is not None for p in a._pages), "
+            "print(len(a.pages), "
             "[m for m in ('cv2', 'cvxpy', 'osqp', 'scipy.optimize', 'lib.solvers.masonry', 'lib.solvers.precast', "
             "'lib.solvers.irregular') if m in sys.modules])")
     import subprocess

@@ -130,7 +130,7 @@ def test_examples_open_and_send_to_structure(page):
         page.mode.value = mode
         if mode == "Casting":
             page.which.value = "Direct"
-            assert page._shown_layout() is page.result.regeneration.layout
+            assert page.state.layout is page.result.regeneration.layout
             assert page.svg().count('fill="#d62828"') == sum(p.is_cut for p in page.result.casting.pieces_direct
                                                              if p.storey == 1)
             page.which.value = "Optimized"
@@ -344,7 +344,7 @@ def test_keep_outline_keeps_the_moved_wall_and_the_room_placement(page):
     lay = page.result.layout
     w = _admissible_inner_wall(lay, 0.3)
     gain = lay.rooms[w.left].name
-    page._move_segment(lay, w, 0.3)
+    page.move_wall(lay, w, 0.3)
     page.app.wait()
     moved = page.result
     assert moved.layout.outline_m != pytest.approx((W0, H0), abs=1e-6)   # this casting moved the outer walls
@@ -501,7 +501,7 @@ def test_a_newer_document_drops_the_older_run(page, programs):
 
 def test_a_run_that_stopped_early_says_why(page):
     from dataclasses import replace
-    page._accept(replace(page.result, status="time_limit"), "Generate layout")
+    page.accept(replace(page.result, status="time_limit"), "Generate layout")
     said = [m for level, m in page.app.messages if level in ("info", "error")][-1]
     assert "stopped at its time limit" in said and "best layout so far" in said
     assert "stopped early" in page.info.value
