@@ -190,6 +190,7 @@ class View3D:
         self._subject = None
         self._edges_of = None
         self._overlays = None
+        self._outlined = None           # (selection, vertices) the outline was drawn for
         self.sent_geometry = 0          # how often vertices went to the browser (the tests read it)
         self.sent_colours = 0
         self.plot.observe(self._on_screenshot, "screenshot")
@@ -377,6 +378,11 @@ class View3D:
         self._send_colours(self.mesh.colours)
 
     def _send_colours(self, colours) -> None:
+        """The colours to the browser, unless it has these already (a page renders after every
+        change of its state, most of which change no colour)."""
+        current = self._mesh_obj.colors
+        if current is not None and np.array_equal(np.asarray(current), colours):
+            return
         self._mesh_obj.colors = colours
         self.sent_colours += 1
 
@@ -390,7 +396,12 @@ class View3D:
         return out
 
     def _outline(self) -> None:
-        """The selection's outline, drawn over the model (hidden when nothing is selected)."""
+        """The selection's outline, drawn over the model (hidden when nothing is selected); the
+        same selection on the same geometry sends nothing."""
+        mark = (self._selected, None if self.mesh is None else self.mesh.vertices)
+        if self._outlined is not None and mark[0] == self._outlined[0] and mark[1] is self._outlined[1]:
+            return
+        self._outlined = mark
         pts = s3.part_edges(self.mesh, *self._selected) if self._selected and self.mesh is not None \
             else np.zeros((0, 3), np.float32)
         if len(pts):

@@ -181,3 +181,17 @@ def test_the_html_exporter_is_not_sent_but_the_module_is():
     assert sent == []                                  # 844 kB the view has no menu for
     v.plot._handle_custom_msg({"msg_type": "fetch_widget_module"}, [])
     assert sent and sent[0][0] == "widget_module" and sent[0][1] > 1_000_000
+
+
+def test_showing_the_same_state_again_sends_nothing():
+    a = _stack()
+    v = View3D()
+    cons = frozenset({("a", "fix")})
+    v.show_assembly(a, s3.block_colours(a, cons), selection="b")
+    watch = Traits(v._mesh_obj)
+    outline = []
+    v._extra["lines:selection"].observe(lambda c: outline.append(c["name"]), names=["vertices", "indices", "visible"])
+    n = v.sent_colours
+    for _ in range(3):                         # a page renders after every change of its state
+        v.show_assembly(a, s3.block_colours(a, cons), selection="b")
+    assert watch.changes == [] and outline == [] and v.sent_colours == n and v.sent_geometry == 1
