@@ -216,7 +216,7 @@ def _layout_and_casting(document, casting):
 
 def _irregular_parts(document, result):
     """(rooms, components, boundary) of an irregular result or document, in metres, y to
-    the north (raster polygons are already: ``segment.pixel_to_metres`` turns image rows
+    the north (raster polygons are already: ``regions.pixel_to_metres`` turns image rows
     upward from the image's bottom edge)."""
     kind = _kind(document)
     components = boundary = None

@@ -2,7 +2,7 @@
 
 A block assembly is drawn on a 2D canvas by an orbit camera: the world is rotated by ``yaw``
 about z and ``pitch`` about x, the camera looks along +y' and the screen shows (x', z')
-through a :class:`~lib.interaction.ViewTransform` (metres to pixels, zoom and pan). Faces
+through a :class:`~lib.views.interaction.ViewTransform` (metres to pixels, zoom and pan). Faces
 turned away are culled and the others are painted far to near (painter's order), so the
 scene is a list of ``lib.views.draw`` primitives **already in pixels**, drawn by the one
 backend through :data:`PIXELS` on the canvas, to SVG and to PNG alike.

@@ -5,7 +5,7 @@ import importlib
 import pytest
 
 
-@pytest.mark.parametrize("name", ["segment", "raster", "matching", "vector", "trim", "linework", "topology"])
+@pytest.mark.parametrize("name", ["segment", "raster", "matching", "vector", "trim", "linework", "topology", "regions"])
 def test_docstring_examples(name):
     mod = importlib.import_module(f"lib.solvers.irregular.{name}")
     result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
