@@ -2,16 +2,23 @@
 
 One immutable :class:`MasonryState` (the assembly, its analysis and gradient, the plotted
 iterations, the undo versions, the view state and the tab's message) and one
-:meth:`MasonryPage.render` that sets every widget from it after every change. Drawing is
-``lib.views.masonry.scene`` through the one backend ``lib.views.draw``.
+:meth:`MasonryPage.render` that sets every widget from it after every change.
 
-Mouse, wheel and keys on the canvas (click it first so it has the keyboard):
+The blocks are drawn by WebGL in the browser (:class:`lib.widgets.view3d.View3D`, k3d): the
+browser orbits, pans and zooms by itself, so an orbit sends no message to the kernel and the
+576-block torus turns at the browser's frame rate; the kernel sends the geometry when the model
+changes, the colours when a constraint or the selection changes, and the overlays (joints in
+tension or compression, their resultants, −∇y, the tilted gravity) when the result or the
+"forces"/"gradient" boxes change (``lib.views.scene3d``). The SVG export, and the PNG export
+before the browser has sent a picture of the view, are the 2D scene of ``lib.views.masonry``
+through ``lib.views.draw``.
 
-- drag: orbit; wheel: zoom about the pointer; Zoom +/−/Fit buttons likewise;
+Mouse and keys on the view (click it first so it has the keyboard):
+
+- drag: orbit; right drag: pan; wheel: zoom (all in the browser); Zoom +/−/Fit buttons;
 - click a block: select it and, unless "Click sets" is "inspect", toggle the chosen
-  constraint on it (supports are ground and take none); a click on empty space clears the
-  selection;
-- Escape: clear the selection (and drop an orbit in progress);
+  constraint on it (supports are ground and take none);
+- Escape: clear the selection;
 - Delete or Backspace: remove the selected block's constraint (the block stays: blocks are
   not edited here, only constrained);
 - Ctrl+Z: undo the last Step/Optimize, or the last replacement of the document (Open, Examples,
@@ -41,10 +48,12 @@ from lib.solvers.masonry.generators import t_shape
 from lib.solvers.masonry.make import MAKERS, make, still_generated
 from lib.solvers.masonry.gradient import analyze_and_gradient
 from lib.views.draw import draw_on_canvas, to_png, to_svg
-from lib.views.masonry import (CONSTRAINT_COLOURS, CONSTRAINTS, GRADIENT_COLOUR, PIXELS, Analysed, MasonryView,
-                               block_forces, describe_block, describe_holding_back, holding_back, pick, plot_scene,
-                               plot_values, scene)
+from lib.views import scene3d as s3
+from lib.views.masonry import (CONSTRAINT_COLOURS, CONSTRAINTS, GRADIENT_COLOUR, PIXELS, TILT_COLOUR, Analysed,
+                               MasonryView, block_forces, describe_block, describe_holding_back, holding_back,
+                               model_radius, plot_scene, plot_values, scene)
 from lib.widgets.page import Page
+from lib.widgets.view3d import View3D
 
 EXAMPLES_DIR = pathlib.Path(__file__).resolve().parents[2] / "examples" / "assemblies"
 MODES = ("inspect",) + CONSTRAINTS
@@ -52,8 +61,6 @@ CANVAS_W, CANVAS_H = 720, 480
 PLOT_W, PLOT_H = 300, 170
 NEW_MODEL_NAME = "new model"
 INFO_STYLE = "font-size:13px;line-height:1.35"   # the widgets' 28 px lines would push the panel past 800 px
-DRAG_PX = 4              # a press that moves less than this is a click
-ORBIT_INTERVAL_S = 1 / 20  # orbit redraws at most this often (the 576-block torus takes ~0.2 s)
 
 
 @dataclass(frozen=True)
@@ -104,33 +111,28 @@ class MasonryPage(Page):
         self._token = 0                  # the current job; older jobs' results are discarded
         self._cancels: dict[int, threading.Event] = {}
         self._deferred: Optional[threading.Thread] = None
-        self._press = None               # (x, y, camera) of a mouse press on the canvas
-        self._dragging = False
-        self._last_orbit_t = 0.0
-        self._orbit_target = None        # the camera the latest move asks for (drawn by _orbit_frame)
-        self._orbit_pending = False      # a frame is scheduled
-        self._orbit_lock = threading.Lock()
-        self._pointer = (CANVAS_W / 2, CANVAS_H / 2)
+        self._overlays_key = None        # what the overlays shown were made from
+        self._overlays = None            # scene3d.Overlays shown (rebuilt when the result or a box changes)
+        self._fitted_for = None          # the state's model frame (MasonryView.camera) the 3D camera was fitted to
 
-        self.canvas = Canvas(width=CANVAS_W, height=CANVAS_H,
-                             layout=W.Layout(width=f"{CANVAS_W}px", height=f"{CANVAS_H}px",
-                                             min_width=f"{CANVAS_W}px", border="1px solid #ccd"))
-        self.canvas.on_mouse_down(self.guarded("Click")(self._on_down))
-        self.canvas.on_mouse_move(self.guarded("Orbit")(self._on_move))
-        self.canvas.on_mouse_up(self.guarded("Click")(self._on_up))
-        self.canvas.on_mouse_out(self.guarded("Orbit")(self._on_out))
-        self.canvas.on_mouse_wheel(self.guarded("Zoom")(self._on_wheel))
-        self.canvas.on_key_down(self.guarded("Key")(self._on_key))
-        self.canvas.on_client_ready(self.guarded("Drawing")(lambda: self._client_ready(self.canvas, "canvas")))
+        # the WebGL view: built with the tab, which the shell builds when it is first shown (k3d's
+        # 2.6 MB front end goes over the websocket then, not with the first page)
+        self.view3d = View3D(CANVAS_W, CANVAS_H)
+        self.view3d.widget.add_class("archistat-masonry-view3d")
+        self.view3d.on_pick(self.guarded("Click")(lambda part: self._click_block(self._index_of(part.id))))
+        self.view3d.on_key(self.guarded("Key")(self._on_key))
 
         def button(label, tip, fn, style=""):
             b = W.Button(description=label, tooltip=tip, button_style=style, layout=W.Layout(width="auto"))
             b.on_click(self.guarded(label)(lambda _b: fn()))
             return b
 
-        self.zoom_in = button("Zoom +", "Zoom in (or use the wheel over the model)", lambda: self._zoom(1.25))
-        self.zoom_out = button("Zoom −", "Zoom out", lambda: self._zoom(0.8))
-        self.fit_button = button("Fit", "Show the whole model", self._fit)
+        self.zoom_in = button("Zoom +", "Zoom in (or use the wheel over the model)", lambda: self.view3d.zoom(1.25))
+        self.zoom_out = button("Zoom −", "Zoom out", lambda: self.view3d.zoom(0.8))
+        self.fit_button = button("Fit", "Show the whole model", self.view3d.reset_camera)
+        self.png_button = button("PNG", "A picture of the 3D view as it is drawn now (the browser makes it)",
+                                 self.request_png)
+        self.png_link = W.HTML("")
         self.mode = W.ToggleButtons(options=MODES, value="inspect", description="Click sets",
                                     tooltips=["select a block and read its weight", "fix the block's vertices",
                                               "keep the block's thickness", "keep its face orientations",
@@ -156,7 +158,7 @@ class MasonryPage(Page):
                                       lambda: self._reshape(self.state.max_iter, "Optimize"), "primary")
         self.tilt_button = button("Tilt", "Lean gravity toward the azimuth until the model falls (tilting table)",
                                   self.tilt)
-        self.undo_button = button("Undo", "Back to the previous version (Ctrl+Z on the canvas)", self.undo)
+        self.undo_button = button("Undo", "Back to the previous version (Ctrl+Z on the view)", self.undo)
         self.clear_button = button("Clear constraints", "Remove every constraint", self._clear)
         self.message = W.HTML(layout=W.Layout(width="320px"))
         self.info = W.HTML(layout=W.Layout(width="320px"))
@@ -181,10 +183,11 @@ class MasonryPage(Page):
                            W.HBox([self.analyse_button, self.step_button, self.optimize_button, self.undo_button,
                                    self.clear_button, self.show_forces, self.show_gradient]),
                            W.HBox([self.gamma, self.max_iter, self.metric, self.tilt_azimuth, self.tilt_button])])
-        toolbar = W.HBox([self.zoom_in, self.zoom_out, self.fit_button,
-                          W.HTML("<small style='color:#667085'>drag: orbit · wheel: zoom · Esc: deselect · "
-                                 "Delete: remove the block's constraint · Ctrl+Z: undo</small>")])
-        self.widget = W.VBox([controls, W.HBox([W.VBox([self.canvas, toolbar]), side])])
+        toolbar = W.HBox([self.zoom_in, self.zoom_out, self.fit_button, self.png_button, self.png_link,
+                          W.HTML("<small style='color:#667085'>drag: orbit · right drag: pan · wheel: zoom · "
+                                 "Esc: deselect · Delete: remove the block's constraint · Ctrl+Z: undo</small>")],
+                         layout=W.Layout(align_items="center", width=f"{CANVAS_W}px", flex_flow="row wrap"))
+        self.widget = W.VBox([controls, W.HBox([W.VBox([self.view3d.widget, toolbar]), side])])
         self.state = MasonryState(t_shape(bar_left_m=-2.0))
         self.set_document(self.state.assembly)
 
@@ -285,7 +288,31 @@ class MasonryPage(Page):
         return to_svg(self._scene(), PIXELS, CANVAS_W, CANVAS_H)
 
     def png(self):
+        """The 3D view as the browser last drew it (after PNG), else the 2D scene of the model."""
+        shot = self.view3d.last_png
+        if shot is not None and shot.startswith(b"\x89PNG\r\n\x1a\n"):
+            return shot
         return to_png(self._scene(), PIXELS, CANVAS_W, CANVAS_H)
+
+    def request_png(self) -> None:
+        """Ask the browser for the 3D view's canvas as a PNG; a download link follows when it comes
+        (the kernel cannot wait for it inside this click: the answer arrives on the same loop)."""
+        self.png_link.value = ""
+        self.view3d.request_png(self.guarded("PNG of the 3D view")(self._png_ready))
+        self._set(self._say(self.state, "Asking the browser for a PNG of the 3D view…"))
+
+    def _png_ready(self, data: bytes) -> None:
+        if not data.startswith(b"\x89PNG\r\n\x1a\n"):
+            self._set(self._say(self.state, "The browser sent no PNG of the 3D view (is the view shown?)", error=True))
+            return
+        import base64
+        import re
+        name = re.sub(r"[^A-Za-z0-9]+", "_", self.state.assembly.name or "assembly").strip("_").lower() or "assembly"
+        href = "data:image/png;base64," + base64.b64encode(data).decode("ascii")
+        self.png_link.value = (f"<a class='archistat-masonry-png' download='{name}_3d.png' href='{href}' "
+                               f"style='font-size:12px;margin:0 6px'>{name}_3d.png</a>")
+        self._set(self._say(self.state, f"PNG of the 3D view ready ({len(data) / 1e3:.0f} kB): click "
+                                        f"{name}_3d.png to download it (Export's PNG is this picture now)"))
 
     # -- jobs ---------------------------------------------------------------------------------------
     def _start(self, label, fn, on_done) -> None:
@@ -518,9 +545,15 @@ class MasonryPage(Page):
             return
         v = s.undo[-1]
         self._cancel_jobs()
+        view = replace(s.view, selection=None, tilt=())
+        if v.replaced:                   # another model comes back: shown whole, as when it was opened
+            try:
+                view = view.fitted(v.assembly)
+            except (ValueError, TypeError):
+                pass
         st = replace(s, assembly=v.assembly, prepared=None, analysis=v.analysis, gradient=v.gradient,
                      iterations=v.iterations, undo=s.undo[:-1], running="", live=(),
-                     weight_before_kN=v.weight_before_kN, view=replace(s.view, selection=None, tilt=()))
+                     weight_before_kN=v.weight_before_kN, view=view)
         text = (f"Undo: back to {v.assembly.name or 'the previous assembly'}" if v.replaced
                 else "Undo: back to the previous version")
         self._set(self._say(st, text))
@@ -635,77 +668,14 @@ class MasonryPage(Page):
         else:
             self._set(replace(s, **{name: value}))
 
-    def _zoom(self, factor, about_px=None) -> None:
-        self._set(replace(self.state, view=self.state.view.zoomed(factor, about_px)))
-
-    def _fit(self) -> None:
-        self._set(replace(self.state, view=self.state.view.fitted(self.state.assembly)))
-
-    # -- canvas input ---------------------------------------------------------------------------------
-    def _on_down(self, x, y) -> None:
-        self._press = (x, y, self.state.view.camera)
-        self._dragging = False
-        self._pointer = (x, y)
-
-    def _on_move(self, x, y) -> None:
-        self._pointer = (x, y)
-        if self._press is None:
-            return
-        x0, y0, cam = self._press
-        if not self._dragging and abs(x - x0) + abs(y - y0) < DRAG_PX:
-            return
-        self._dragging = True
-        # Moves only record where the camera should be; one frame at a time is drawn by a timer
-        # thread with the latest camera. Drawing in this handler made every queued move draw a
-        # frame (0.2-0.7 s each on the 576-block torus), so the backlog ran seconds past the
-        # release (issue 20 #11: colours back 5.2 s after it).
-        with self._orbit_lock:       # not the page's lock: a frame being drawn holds that one
-            self._orbit_target = cam.orbit(x - x0, y - y0)
-            if self._orbit_pending:
-                return
-            self._orbit_pending = True
-        wait = max(0.0, ORBIT_INTERVAL_S - (time.monotonic() - self._last_orbit_t))
-        timer = threading.Timer(wait, self.guarded("Orbit")(self._orbit_frame))
-        timer.daemon = True
-        timer.start()
-
-    def _orbit_frame(self) -> None:
-        """Draw the latest orbit camera (timer thread); nothing once the button is released."""
-        with self._lock:
-            # the latest camera, read once this frame may draw: moves arriving while another frame
-            # draws only move the target (no second timer waits behind this one)
-            with self._orbit_lock:
-                self._orbit_pending = False
-                target = self._orbit_target
-            if self._press is None or not self._dragging or target is None:
-                return
-            self._set(replace(self.state, view=replace(self.state.view, camera=target)))
-            self._last_orbit_t = time.monotonic()
-
-    def _on_up(self, x, y) -> None:
-        if self._press is None:
-            return
-        x0, y0, cam = self._press
-        was_drag = self._dragging or abs(x - x0) + abs(y - y0) >= DRAG_PX
-        with self._lock:
-            self._press, self._dragging = None, False
-        if was_drag:
-            self._set(replace(self.state, view=replace(self.state.view, camera=cam.orbit(x - x0, y - y0))))
-        else:
-            self.click(x, y)
-
-    def _on_out(self, x, y) -> None:
-        if self._press is not None:
-            self._on_up(x, y)
-
-    def _on_wheel(self, dx, dy) -> None:
-        factor = min(max(0.9 ** (float(dy) / 100.0), 0.5), 2.0)
-        self._zoom(factor, self._pointer)
+    # -- input from the 3D view -------------------------------------------------------------------
+    def _index_of(self, block_id) -> Optional[int]:
+        """Index of the block ``block_id`` in the document, None if it has none (a stale pick)."""
+        return next((k for k, b in enumerate(self.state.assembly.blocks) if b.id == block_id), None)
 
     def _on_key(self, key, shift=False, ctrl=False, meta=False) -> bool:
         s = self.state
         if key == "Escape":
-            self._press, self._dragging = None, False
             self._set(replace(s, view=replace(s.view, selection=None)))
             return True
         if key in ("Delete", "Backspace"):
@@ -724,10 +694,9 @@ class MasonryPage(Page):
             return True
         return False
 
-    def click(self, x_px, y_px) -> None:
-        """A click on the canvas at a pixel: select the block there and apply the mode to it."""
+    def _click_block(self, k: Optional[int]) -> None:
+        """A click on block ``k`` (its index; None: nothing): select it and apply the mode to it."""
         s = self.state
-        k = pick(s.assembly, s.view, x_px, y_px)
         if k is None:
             self._set(replace(s, view=replace(s.view, selection=None)))
             return
@@ -774,11 +743,25 @@ class MasonryPage(Page):
         else:
             values = plot_values(s.iterations, s.analysis, s.metric)
         self._draw("plot", self.plot, values, lambda: plot_scene(values, PLOT_W, PLOT_H))
-        fast = self._dragging
-        key = (id(s.assembly), id(s.analysis), id(s.gradient), s.view, fast)
-        # while orbiting the joints keep their colours; only the arrows wait for the release
-        self._draw("canvas", self.canvas, key,
-                   lambda: scene(s.assembly, Analysed(s.analysis, s.gradient), s.view, arrows=not fast))
+        self._render_3d(s)
+
+    def _render_3d(self, s: MasonryState) -> None:
+        """The blocks in the WebGL view: colours (constraints) and the selection on every render,
+        which the view sends only when they changed; the overlays rebuilt only when the result,
+        the tilt or a "forces"/"gradient" box changed; the camera fitted when the model frame of
+        the state is new (a document opened, made or brought back), kept through a reshaping."""
+        key = (s.assembly, s.analysis, s.gradient, s.view.show_forces, s.view.show_gradient, s.view.tilt)
+        if self._overlays is None or any(a is not b for a, b in zip(key[:3], self._overlays_key[:3])) \
+                or key[3:] != self._overlays_key[3:]:
+            self._overlays = tilt_overlays(s.assembly, s.view.tilt, s3.assembly_overlays(
+                s.assembly, s.analysis, s.gradient, None, s.view.show_forces, s.view.show_gradient))
+            self._overlays_key = key
+        fit = self._fitted_for is not s.view.camera
+        self.view3d.show_assembly(s.assembly, s3.block_colours(s.assembly, s.view.constraints), self._overlays,
+                                  selection=s.view.selection, fit=fit)
+        if fit:
+            self.view3d.reset_camera()
+            self._fitted_for = s.view.camera
 
     def _draw(self, part, canvas, key, prims_fn, force=False) -> None:
         if not force and self._drawn.get(part) == key:
@@ -790,12 +773,47 @@ class MasonryPage(Page):
         self._drawn[part] = key
 
     def _client_ready(self, canvas, part) -> None:
-        # a browser (re)connected: the canvas is blank and ipycanvas's shared manager must
+        # a browser (re)connected: the plot's canvas is blank and ipycanvas's shared manager must
         # re-send the canvas switch (FACTS.md, Voila)
         canvas._canvas_manager._current_canvas = None
         with self._lock:
             self._drawn.pop(part, None)
             self.render()
+
+
+def tilt_overlays(assembly, tilt: tuple, overlays: s3.Overlays) -> s3.Overlays:
+    """``overlays`` with a tilt result drawn as the 2D view draws it: gravity leaning by the angle
+    toward the azimuth (an arrow above the model, 0.6 of its radius long) and the edges of the
+    blocks that move first, in the tilt's orange.
+
+    Parameters
+    ----------
+    assembly : lib.model.Assembly
+    tilt : tuple
+        ``(azimuth_deg, tilt_deg, ids of the blocks moving first)`` (``MasonryView.tilt``), or
+        ``()`` for none.
+    overlays : scene3d.Overlays
+
+    Returns
+    -------
+    scene3d.Overlays
+        ``overlays`` itself when there is no tilt.
+    """
+    if not tilt:
+        return overlays
+    azimuth_deg, tilt_deg, moving = tilt
+    centre, radius = model_radius(assembly)
+    th, ph = np.radians(tilt_deg), np.radians(azimuth_deg)
+    g = np.array([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), -np.cos(th)])
+    top = np.asarray(centre, float) + np.array([0.0, 0.0, 1.1 * radius])
+    colour = s3.rgb_int(TILT_COLOUR)
+    gravity = s3.Arrows("gravity", top[None, :].astype(np.float32), (0.6 * radius * g)[None, :].astype(np.float32),
+                        colour)
+    lines = overlays.lines
+    ids = [i for i in moving if any(b.id == i for b in assembly.blocks)]
+    if ids:
+        lines = lines + (s3.Lines("tilt", s3.block_edges(assembly, ids), colour, 2.5),)
+    return s3.Overlays(overlays.interfaces, overlays.arrows + (gravity,), lines)
 
 
 # -- text of the side panel -------------------------------------------------------------------------

@@ -119,6 +119,19 @@ K3DInstance.off(K3DInstance.events.OBJECT_HOVERED, view.objectHoverCallback);
     root.children.forEach(xray);
     root.traverse(cheap);
   });
+  // The keys a page takes from its view (Escape, Delete, Backspace, Ctrl/Cmd+Z or Y): the
+  // canvas takes the keyboard when pressed, and only these keys are sent, once per press.
+  el.tabIndex = 0;
+  el.style.outline = 'none';
+  el.addEventListener('pointerdown', () => el.focus({preventScroll: true}));
+  el.addEventListener('keydown', (e) => {
+    const k = e.key || '';
+    const undo = (e.ctrlKey || e.metaKey) && (k.toLowerCase() === 'z' || k.toLowerCase() === 'y');
+    if (!undo && !['Escape', 'Delete', 'Backspace'].includes(k)) return;
+    e.preventDefault();
+    e.stopPropagation();
+    view.model.send({msg_type: 'archistat_key', key: k, shift: e.shiftKey, ctrl: e.ctrlKey, meta: e.metaKey});
+  });
   el.classList.add('archistat-view3d-canvas');
   window.__archistatView3D = (window.__archistatView3D || 0) + 1;
 })();
@@ -193,13 +206,16 @@ class View3D:
         self._outlined = None           # (selection, vertices) the outline was drawn for
         self.sent_geometry = 0          # how often vertices went to the browser (the tests read it)
         self.sent_colours = 0
+        self._key_callbacks: list = []
+        self.plot.on_msg(self._on_msg)
         self.plot.observe(self._on_screenshot, "screenshot")
 
     # -- what is shown --------------------------------------------------------------------------
-    def show_mesh(self, mesh: s3.Mesh, key=None) -> None:
+    def show_mesh(self, mesh: s3.Mesh, key=None, fit: bool = True) -> None:
         """Show ``mesh`` as the main object. With the same ``key`` as the mesh shown (compared
         item by item, documents by identity: they are immutable), only the colours are sent (the
-        geometry in the browser is the same)."""
+        geometry in the browser is the same). New geometry is fitted in view unless ``fit`` is
+        False (the same model reshaped: the camera the user chose stays)."""
         same = (key is not None and _same_key(key, self._geometry_key) and self._mesh_obj is not None
                 and self.mesh is not None and len(self.mesh.vertices) == len(mesh.vertices))
         self.mesh = mesh
@@ -218,18 +234,18 @@ class View3D:
                 self._mesh_obj.indices = mesh.indices
                 self._mesh_obj.colors = mesh.colours
         self.sent_geometry += 1
-        if len(mesh.vertices):
+        if len(mesh.vertices) and (fit or not self.plot.camera):
             self.plot.camera = s3.fit_camera(mesh.bounds(), FOV_DEG)
 
-    def _show(self, mesh: s3.Mesh, key, base, selection) -> None:
+    def _show(self, mesh: s3.Mesh, key, base, selection, fit: bool = True) -> None:
         """The main mesh with its part colours ``base`` and the selection's tint, sent once."""
         self._base_colours = np.array(base, np.uint32)
         self._selected = selection
-        self.show_mesh(mesh.with_colours(self._tinted(self._base_colours, mesh)), key)
+        self.show_mesh(mesh.with_colours(self._tinted(self._base_colours, mesh)), key, fit)
         self._outline()
 
     def show_assembly(self, assembly, colours=None, overlays: Optional[s3.Overlays] = None,
-                      selection: Optional[str] = None) -> None:
+                      selection: Optional[str] = None, fit: bool = True) -> None:
         """The blocks of an assembly in one mesh, with its overlays.
 
         Parameters
@@ -242,6 +258,8 @@ class View3D:
             same object as last time is not sent again.
         selection : str, optional
             A block id to highlight (tinted blue and outlined, as :meth:`select`).
+        fit : bool
+            Fit a new assembly in view (default); False keeps the camera (a reshaped model).
         """
         cols = s3.block_colours(assembly) if colours is None else np.asarray(colours, np.uint32)
         key = ("assembly", assembly)
@@ -250,7 +268,7 @@ class View3D:
         else:
             mesh = s3.assembly_mesh(assembly, cols)
         self._subject = assembly
-        self._show(mesh, key, cols, (selection, None, None) if selection is not None else None)
+        self._show(mesh, key, cols, (selection, None, None) if selection is not None else None, fit)
         self.set_overlays(overlays or _NO_OVERLAYS)
         self._show_slabs(None)
         self._show_edges(assembly)
@@ -457,6 +475,30 @@ class View3D:
                 cb(part)
             except Exception:       # a page's handler failing must not stop the others
                 log.exception("pick callback failed")
+
+    def on_key(self, callback: Callable[[str, bool, bool, bool], None]) -> None:
+        """Call ``callback(key, shift, ctrl, meta)`` when a key is pressed on the canvas (it takes
+        the keyboard when clicked): Escape, Delete, Backspace and Ctrl/Cmd+Z or Y only, the keys
+        a page's selection and undo need (the others stay in the browser)."""
+        self._key_callbacks.append(callback)
+
+    def _on_msg(self, _widget, content, _buffers) -> None:
+        if not isinstance(content, dict) or content.get("msg_type") != "archistat_key":
+            return
+        key = content.get("key")
+        if not isinstance(key, str) or len(key) > 20:     # from the browser: untrusted
+            return
+        flags = [bool(content.get(k)) for k in ("shift", "ctrl", "meta")]
+        for cb in list(self._key_callbacks):
+            try:
+                cb(key, *flags)
+            except Exception:
+                log.exception("key callback failed")
+
+    def press_key(self, key: str, shift: bool = False, ctrl: bool = False, meta: bool = False) -> None:
+        """What a key pressed on the canvas does (the browser's message, for tests without one)."""
+        self.plot._handle_custom_msg({"msg_type": "archistat_key", "key": key, "shift": shift, "ctrl": ctrl,
+                                      "meta": meta}, [])
 
     def pick_triangle(self, k: int) -> None:
         """What a click on triangle ``k`` does (the browser's message, for tests without one)."""

@@ -104,9 +104,15 @@ def test_make_panel_draws_and_analyses_as_parameters_change(page):
     assert page.state.analysis.feasible and page.state.assembly.generator.name == "arch"
     slider = page._param_widgets["thickness_ratio"]
     assert slider.continuous_update is False
+    sent, mesh = page.view3d.sent_geometry, page.view3d.mesh
     slider.value = 0.103
     page.wait_idle()
     assert not page.state.analysis.feasible and "does not stand" in page.info.value
+    # the thinner arch is drawn in 3D: new geometry sent once, its volume the blocks' own
+    assert page.view3d.sent_geometry == sent + 1 and page.view3d.mesh is not mesh
+    solid = sum(b.volume_m3 for b in page.state.analysis.blocks)
+    assert page.view3d.mesh.volume_m3() == pytest.approx(solid, rel=1e-5)
+    assert page.view3d.mesh.volume_m3() < mesh.volume_m3()
     page.undo()                                  # one undoable step per change
     page.wait_idle()
     assert page._param_widgets["thickness_ratio"].value == 0.15 and page.state.analysis.feasible

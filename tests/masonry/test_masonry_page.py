@@ -1,12 +1,19 @@
-"""The Masonry tab driven headless: one state, one render, jobs that cancel, clicks, keys, wheel."""
+"""The Masonry tab driven headless: one state, one render, jobs that cancel, clicks, keys, the 3D view.
+
+A click in the browser's WebGL view reaches Python as the triangle it hit
+(``View3D.pick_triangle``), a key pressed on it as the view's key message (``View3D.press_key``):
+the tests send those, as the browser does.
+"""
+import base64
 import re
 import threading
 
+import numpy as np
 import pytest
 
 from lib.model import Assembly
 from lib.solvers.masonry.generators import arch_on_columns, half_torus, semicircular_arch, shell, t_shape
-from lib.views.masonry import pick
+from lib.views import scene3d as s3
 from lib.widgets.masonry_page import MasonryPage
 from lib.widgets.page import FakeApp
 
@@ -116,37 +123,33 @@ def test_switching_example_during_an_analysis_cancels_it_and_starts_the_new_one(
     assert len(page.state.analysis.blocks) == len(shell().blocks)
 
 
-def _block_pixel(page, block_id):
-    from lib.views.masonry import visible_faces
-    s = page.state
-    k = [b.id for b in s.assembly.blocks].index(block_id)
-    faces, _ = visible_faces(s.assembly, s.view)
-    for f in reversed(faces):
-        if f.block == k:
-            c = f.points.mean(0)
-            if pick(s.assembly, s.view, *c) == k:
-                return c
-    raise AssertionError("block not visible")
+def _triangle_of(page, block_id):
+    """A triangle of ``block_id`` in the mesh the 3D view shows (what a click on it reports)."""
+    mesh = page.view3d.mesh
+    k = next(i for i, p in enumerate(mesh.parts) if p.id == block_id)
+    return int(np.flatnonzero(mesh.owner == k)[0])
 
 
-def _click(page, x, y):
-    page.canvas._handle_custom_msg({"event": "mouse_down", "x": x, "y": y}, [])
-    page.canvas._handle_custom_msg({"event": "mouse_up", "x": x, "y": y}, [])
+def _click(page, block_id):
+    page.view3d.pick_triangle(_triangle_of(page, block_id))
 
 
 def _key(page, key, ctrl=False):
-    page.canvas._handle_custom_msg({"event": "key_down", "key": key, "shift_key": False, "ctrl_key": ctrl,
-                                    "meta_key": False}, [])
+    page.view3d.press_key(key, ctrl=ctrl)
 
 
 def test_click_on_block_sets_and_clears_a_constraint(page):
     page.set_document(arch_on_columns())
     page.wait_idle()
     page.mode.value = "fix"
-    x, y = _block_pixel(page, "v2")
-    _click(page, x, y)
+    _click(page, "v2")
     assert page.state.view.groups()["fix"] == ["v2"] and page.state.view.selection == "v2"
-    _click(page, x, y)
+    # the view shows it: the block's vertices in the fix colour, tinted toward the selection blue
+    k = [b.id for b in page.state.assembly.blocks].index("v2")
+    shown = set(page.view3d.mesh.colours[page.view3d.mesh.vertex_owner == k].tolist())
+    fixed = s3.block_colours(page.state.assembly, page.state.view.constraints)[k]
+    assert shown == {s3.mix_int(int(fixed), s3.rgb_int(s3.SELECTION_COLOUR), 0.55)}
+    _click(page, "v2")
     assert page.state.view.groups()["fix"] == []
 
 
@@ -154,8 +157,7 @@ def test_escape_clears_the_selection_and_delete_removes_the_constraint(page):
     page.set_document(arch_on_columns())
     page.wait_idle()
     page.mode.value = "thickness"
-    x, y = _block_pixel(page, "v3")
-    _click(page, x, y)
+    _click(page, "v3")
     assert page.state.view.constraint_of("v3") == "thickness"
     _key(page, "Delete")
     assert page.state.view.constraint_of("v3") is None and "removed" in page.message.value
@@ -175,23 +177,40 @@ def test_ctrl_z_undoes_a_step(page):
     assert page.state.assembly is before and page.state.analysis is not None
 
 
-def test_wheel_zooms_about_the_pointer(page):
-    # ipycanvas 0.14.3 sends the wheel's deltas as "x" and "y"; the pointer is the last move
-    t0 = page.state.view.transform
-    page.canvas._handle_custom_msg({"event": "mouse_move", "x": 100, "y": 120}, [])
-    page.canvas._handle_custom_msg({"event": "mouse_wheel", "x": 0, "y": -100}, [])
-    t1 = page.state.view.transform
-    assert t1.scale_px_per_m > t0.scale_px_per_m
-    assert t1.to_world(100, 120) == pytest.approx(t0.to_world(100, 120))
+def test_zoom_buttons_move_the_camera_and_fit_shows_the_whole_model(page):
+    # the wheel zooms in the browser alone (tests/browser/test_view3d_browser.py); the buttons
+    # move the camera the browser last sent toward its target, and Fit brings back the fitted one
+    fitted = page.view3d.camera
+    eye, target = np.array(fitted[:3]), np.array(fitted[3:6])
+    page.zoom_in.click()
+    cam = page.view3d.camera
+    assert np.linalg.norm(np.array(cam[:3]) - target) == pytest.approx(np.linalg.norm(eye - target) / 1.25)
+    assert cam[3:6] == pytest.approx(fitted[3:6])
+    page.zoom_out.click()
+    page.zoom_out.click()
+    assert np.linalg.norm(np.array(page.view3d.camera[:3]) - target) == pytest.approx(
+        np.linalg.norm(eye - target) / 1.25 / 0.8 / 0.8)
+    page.fit_button.click()
+    assert page.view3d.camera == pytest.approx(fitted)
 
 
-def test_drag_orbits_the_camera(page):
-    yaw = page.state.view.camera.yaw
-    page.canvas._handle_custom_msg({"event": "mouse_down", "x": 300, "y": 200}, [])
-    for dx in (10, 40, 80):
-        page.canvas._handle_custom_msg({"event": "mouse_move", "x": 300 + dx, "y": 200}, [])
-    page.canvas._handle_custom_msg({"event": "mouse_up", "x": 380, "y": 200}, [])
-    assert page.state.view.camera.yaw == pytest.approx(yaw + 0.8)
+def test_an_orbit_in_the_browser_is_kept_through_a_step_and_a_new_model_is_fitted(page):
+    """The browser orbits and sends its camera on release; the page's renders (a click, a Step's
+    result) keep it, and only a new document fits the camera to the model again."""
+    page.set_document(arch_on_columns())
+    page.wait_idle()
+    fitted = page.view3d.camera
+    orbited = [fitted[0] + 3.0, fitted[1] - 2.0, fitted[2] + 1.0, *fitted[3:]]
+    page.view3d.plot.camera = orbited                # what the browser sends after a drag
+    _click(page, "v3")
+    page.step_button.click()
+    page.wait_idle()
+    assert page.state.assembly is not arch_on_columns() and page.view3d.sent_geometry >= 2
+    assert page.view3d.camera == pytest.approx(orbited)
+    page.set_document(shell())
+    page.wait_idle()
+    lo, hi = page.view3d.mesh.bounds()
+    assert page.view3d.camera == pytest.approx(s3.fit_camera((lo, hi), 45.0))
 
 
 def test_optimize_makes_the_arch_stand_and_undo_goes_back(page):
@@ -212,7 +231,7 @@ def test_fixed_block_stays_put_through_step(page):
     page.wait_idle()
     page.mode.value = "fix"
     for bid in ("colL0", "colR0"):
-        page.click(*_block_pixel(page, bid))
+        _click(page, bid)
     page.step_button.click()
     page.wait_idle()
     a0 = arch_on_columns()
@@ -236,6 +255,28 @@ def test_svg_and_png_export_the_scene(page):
     svg = page.svg()
     assert svg.startswith("<svg") and svg.count("<polygon") >= 3
     assert page.png()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_png_button_asks_the_browser_and_export_then_gives_its_picture(page):
+    """PNG asks the browser for the WebGL canvas; when it comes, a download link shows and the
+    shell's Export (``png()``, which must answer at once) gives that picture instead of the 2D one."""
+    import io
+
+    from PIL import Image
+    drawn_2d = page.png()
+    asked = []
+    page.view3d.plot.fetch_screenshot = lambda only_canvas=False: asked.append(only_canvas)
+    page.png_button.click()
+    assert asked == [True] and "Asking the browser" in page.message.value and page.png_link.value == ""
+    buf = io.BytesIO()
+    Image.new("RGB", (720, 480), (200, 10, 10)).save(buf, format="PNG")
+    page.view3d.plot.screenshot = base64.b64encode(buf.getvalue()).decode()      # the browser's answer
+    assert "archistat-masonry-png" in page.png_link.value and "t_fig_3_3d.png" in page.png_link.value
+    assert "PNG of the 3D view ready" in page.message.value
+    assert page.png() == buf.getvalue() != drawn_2d
+    page.png_button.click()
+    page.view3d.plot.screenshot = base64.b64encode(b"not a picture").decode()
+    assert "sent no PNG" in page.message.value and page.state.message_is_error
 
 
 def test_canvas_redraws_when_a_browser_connects(page):
@@ -333,8 +374,7 @@ def test_selected_block_lists_its_joints_and_an_infeasible_model_names_what_hold
     page.wait_idle()
     info = html.unescape(page.info.value)
     assert "Needs tension at" in info and "v5–v6" in info
-    x, y = _block_pixel(page, "v5")
-    _click(page, x, y)
+    _click(page, "v5")
     info = html.unescape(page.info.value)
     assert "archistat-masonry-joints" in info
     assert "with v4: normal" in info and "with v6: normal" in info and "of tension at" in info
@@ -363,43 +403,32 @@ def test_the_verdict_shows_before_the_gradient_is_computed(page):
     assert early == [res] and grad is not None
 
 
-def test_orbit_keeps_the_joint_colours_and_draws_no_backlog_after_release(page):
-    """Issue 20 #11: while orbiting the torus the force colours vanished and came back 5.2 s after
-    the release, every queued move having drawn its own frame. Now moves only set the camera, a
-    timer draws the latest one with the joints' colours, and the release draws at once."""
+def test_the_torus_shows_its_joint_colours_and_a_click_sends_no_geometry_or_overlays_again(page, monkeypatch):
+    """Issue 20 #11 and issue 17 §3: the orbit is the browser's (no kernel frame, no backlog);
+    the kernel sends the torus once with its joints' colours, and a selection or a constraint
+    afterwards sends colours and an outline only: no vertices, no overlays rebuilt."""
     import pathlib
-    import time as _t
-    from lib.views.masonry import COMPRESSION_COLOUR, TENSION_COLOUR
+    from lib.widgets import masonry_page
     path = pathlib.Path(__file__).resolve().parents[2] / "examples" / "assemblies" / "10_half_torus_576.json"
     page.set_document(Assembly.from_json(path.read_text()))
-    page.wait_idle()
-    frames = []
-    original = page._draw
-
-    def draw(part, canvas, key, prims_fn, force=False):
-        if part == "canvas":
-            prims = prims_fn()
-            frames.append((page._dragging, {getattr(p, "fill", None) for p in prims}))
-            return original(part, canvas, key, lambda: prims, force)
-        return original(part, canvas, key, prims_fn, force)
-
-    page._draw = draw
-    page.canvas._handle_custom_msg({"event": "mouse_down", "x": 300, "y": 200}, [])
-    t0 = _t.perf_counter()
-    for dx in range(5, 305, 5):                      # 60 moves arrive at once, as a backlog does
-        page.canvas._handle_custom_msg({"event": "mouse_move", "x": 300 + dx, "y": 200}, [])
-    handled_s = _t.perf_counter() - t0
-    _t.sleep(1.0)                                    # the timer draws the latest camera
-    page.canvas._handle_custom_msg({"event": "mouse_up", "x": 600, "y": 200}, [])
-    n_after_release = len(frames)
-    _t.sleep(0.5)
-    assert len(frames) == n_after_release            # nothing is drawn after the release's frame
-    orbit = [f for dragging, f in frames if dragging]
-    assert orbit and len(orbit) < 30                 # not one frame per queued move
-    assert all(COMPRESSION_COLOUR in f or TENSION_COLOUR in f for f in orbit)
-    assert frames[-1][0] is False and page.state.view.camera.yaw == pytest.approx(-0.6 + 3.0)
-    # the moves themselves draw nothing: far fewer frames than moves, whatever the machine's speed
-    assert len(orbit) <= 2 + handled_s / 0.05
+    page.wait_idle(120)
+    view = page.view3d
+    assert view.mesh.n_triangles == sum(len(f) - 2 for b in page.state.assembly.blocks for f in b.faces)
+    inter = view._extra["interfaces"]
+    joints = set(np.asarray(inter.colors).tolist())
+    assert joints & {s3.rgb_int(s3.COMPRESSION_COLOUR), s3.rgb_int(s3.TENSION_COLOUR)}
+    assert len(view._overlays.interfaces.parts) == sum(len(i.points) >= 3 for i in page.state.analysis.interfaces)
+    built = []
+    real = masonry_page.s3.assembly_overlays
+    monkeypatch.setattr(masonry_page.s3, "assembly_overlays", lambda *a, **k: built.append(1) or real(*a, **k))
+    geometry, colours = view.sent_geometry, view.sent_colours
+    _click(page, "t3_4")
+    page.mode.value = "fix"
+    _click(page, "t3_5")
+    assert page.state.view.selection == "t3_5" and page.state.view.constraint_of("t3_5") == "fix"
+    assert view.sent_geometry == geometry and view.sent_colours == colours + 2 and built == []
+    page.show_forces.value = False                   # a box changes the overlays: rebuilt, joints hidden
+    assert built == [1] and not view._extra["interfaces"].visible
 
 
 def test_tilt_shows_the_angle_the_mode_and_the_blocks_and_draws_gravity_leaning(page):
@@ -419,9 +448,18 @@ def test_tilt_shows_the_angle_the_mode_and_the_blocks_and_draws_gravity_leaning(
     prims = page._scene()
     assert any(getattr(p, "stroke", None) == TILT_COLOUR for p in prims)
     assert any(getattr(p, "text", "").startswith("g leans 18.4") for p in prims)
+    # in 3D: gravity leans 18.4° from the vertical toward +y, and the pillar is outlined in orange
+    arrows = page.view3d._extra["arrows:gravity"]
+    (v,) = np.asarray(arrows.vectors, float)
+    assert arrows.visible and np.degrees(np.arctan2(np.hypot(v[0], v[1]), -v[2])) == pytest.approx(18.4, abs=0.06)
+    assert v[1] > 0 and abs(v[0]) < 1e-6 * np.linalg.norm(v)
+    assert set(np.asarray(arrows.colors).tolist()) == {s3.rgb_int(TILT_COLOUR)}
+    edges = page.view3d._extra["lines:tilt"]
+    assert edges.visible and len(edges.vertices) == 24              # the pillar's 12 edges
     page.set_document(semicircular_arch())                # a new model drops the old tilt
     page.wait_idle()
     assert page.state.view.tilt == ()
+    assert not page.view3d._extra["arrows:gravity"].visible and not page.view3d._extra["lines:tilt"].visible
 
 
 def test_contacts_are_found_in_the_background_and_a_loose_block_is_refused_then():
