@@ -255,9 +255,9 @@ class PrecastPage(Page):
             raise ValueError(f"the Precast tab opens room programs and layouts, not {type(doc).__name__} documents")
         check_program(doc)   # refuses, in plain words, before anything changes
         notes = " ".join(doc.kind_notes()) if hasattr(doc, "kind_notes") else ""
-        self._replace_document(doc, None, f"Opened {doc.name or 'the program'}; generating its layout…"
-                               + (f" {notes}" if notes else ""))
-        self.generate(replacing=True)
+        self._run(lambda **kw: generate_layout(doc, **kw), "Generate layout", on_done=self._accept_replacing,
+                  start=self._replaced(doc),
+                  message=f"Opened {doc.name or 'the program'}; generating its layout…" + (f" {notes}" if notes else ""))
 
     def document(self):
         return self.state.program
@@ -361,17 +361,20 @@ class PrecastPage(Page):
         return replace(past, view=view, zoom=current.zoom, busy="",
                        pending=None if past.result is not None else past.pending)
 
-    def _replace_document(self, program: Program, result: Optional[LayoutResult], message: str) -> None:
-        self.drop_jobs()   # whatever still runs belongs to the old document: its result is dropped
+    def _replaced(self, program: Program) -> PrecastState:
+        """The state of a new document (Open, Examples, New, Send): its view mode, casting shown,
+        Keep the outline and zoom stay; whatever still runs for the old one is dropped."""
+        self.drop_jobs()
         v = self.state.view
-        self.commit(PrecastState(program, result, None, V.PrecastView(mode=v.mode, casting=v.casting),
-                                 self.state.keep_outline, zoom=self.state.zoom), message)
+        return PrecastState(program, None, None, V.PrecastView(mode=v.mode, casting=v.casting),
+                            self.state.keep_outline, zoom=self.state.zoom)
 
-    def _edit(self, fn, *args, **kwargs) -> None:
-        """Apply a pure program edit; a refusal leaves everything as it was and says why (a bound
-        widget then shows the document's value again)."""
+    def _edit(self, fn, *args, view: Optional[V.PrecastView] = None, **kwargs) -> None:
+        """Apply a pure program edit (with ``view``, the view shown after it, in the same step); a
+        refusal leaves everything as it was and says why (a bound widget then shows the
+        document's value again)."""
         program, what = fn(self.state.program, *args, **kwargs)
-        view = self.state.view
+        view = self.state.view if view is None else view
         if view.storey >= program.storeys:
             view = replace(view, storey=program.storeys - 1, selected=None)
         self.commit(replace(self.state, program=program, view=view),
@@ -438,10 +441,10 @@ class PrecastPage(Page):
                         "Keep the outline off: the layout shown before it is back "
                         f"({shown.casting.cuts_optimized if shown.casting else '?'} cut panels)")
             return
-        self.commit(replace(s, keep_outline=value), undoable=False, changed=False)
         if r is None or s.pending is not None:
+            self.commit(replace(s, keep_outline=value), undoable=False, changed=False)
             return   # the next run uses the setting
-        drawn = tuple(self.state.program.outline_m)
+        drawn = tuple(s.program.outline_m)
         label = "Keep the outline" if value else "Let the outer walls move"
 
         def done(result: LayoutResult, _label: str) -> None:
@@ -461,7 +464,7 @@ class PrecastPage(Page):
                                 outline_before=(r, result) if value else None), words,
                         undo_to=replace(self.state, keep_outline=not value))
 
-        self._run(lambda **kw: recast(r, outline_m=drawn, **kw), label, on_done=done)
+        self._run(lambda **kw: recast(r, outline_m=drawn, **kw), label, on_done=done, start=replace(s, keep_outline=value))
 
     # ---- render: every widget from the state -------------------------------------------------------
     def render(self, s: PrecastState) -> None:
@@ -688,9 +691,11 @@ class PrecastPage(Page):
                 self._set_view(graph_pick=hit)
                 self.status(f"{hit} picked; click another room to link or unlink it (Delete removes it)")
             else:
-                self.commit(replace(self.state, view=replace(self.state.view, graph_pick=None)),
-                            undoable=False, changed=False)
-                self.toggle_connection(pick, hit)
+                try:   # one change: the link and the pick dropped
+                    self._edit(V.toggle_connection, pick, hit, view=replace(s.view, graph_pick=None))
+                except ValueError:
+                    self._set_view(graph_pick=None)
+                    raise
         elif kind == "drag_start":
             sx, sy = self.graph.transform.to_world(*event["start_px"])
             self._graph_drag = V.graph_hit(s.program, pos, sx, sy, tol)
@@ -706,8 +711,11 @@ class PrecastPage(Page):
     def _graph_key(self, key, shift, ctrl, meta) -> bool:
         pick = self.state.view.graph_pick
         if key in ("Delete", "Backspace") and pick:
-            self._set_view(graph_pick=None)
-            self._edit(V.remove_room, pick)
+            try:
+                self._edit(V.remove_room, pick, view=replace(self.state.view, graph_pick=None))
+            except ValueError:
+                self._set_view(graph_pick=None)
+                raise
             return True
         if key == "Escape":
             self._graph_drag = None
@@ -782,9 +790,9 @@ class PrecastPage(Page):
         program, notes = V.program_following_layout(self.state.program, moved)
         what = (f"Moved the wall at {V.wall_position_text(seg)} by {offset_m:+.2f} m"
                 + (f": {', '.join(notes)}" if notes else "") + "; optimizing…")
-        self.commit(replace(self.state, program=program, pending=moved,
-                            view=replace(self.state.view, drag=None, selected=None)), what)
-        self._run(lambda **kw: run_pipeline(moved, **kw), "Move wall")
+        self._run(lambda **kw: run_pipeline(moved, **kw), "Move wall", message=what,
+                  start=replace(self.state, program=program, pending=moved,
+                                view=replace(self.state.view, drag=None, selected=None)))
 
     def move_wall_at(self, storey: int, x_m: float, y_m: float, offset_m: float) -> None:
         """Move the inner wall nearest (x, y) on ``storey`` by ``offset_m`` (m; + is north/east)."""
@@ -795,9 +803,8 @@ class PrecastPage(Page):
     def swap(self, a: str, b: str) -> None:
         layout = self._current_layout()
         moved = apply_swap(layout, a, b)   # refuses at once, in plain words
-        self.commit(replace(self.state, pending=moved, view=replace(self.state.view, selected=None)),
-                    f"Swapped {a} and {b}; optimizing…")
-        self._run(lambda **kw: run_pipeline(moved, **kw), f"Swap {a} and {b}")
+        self._run(lambda **kw: run_pipeline(moved, **kw), f"Swap {a} and {b}", message=f"Swapped {a} and {b}; optimizing…",
+                  start=replace(self.state, pending=moved, view=replace(self.state.view, selected=None)))
 
     def _current_layout(self) -> Layout:
         if self.state.layout is None:
@@ -809,9 +816,16 @@ class PrecastPage(Page):
         """Run a pipeline call with the tab's ``keep_outline``."""
         return call(keep_outline=self.state.keep_outline, **kw)
 
-    def _run(self, call, label: str, on_done: Optional[Callable] = None) -> None:
-        """Run ``call(time_limit_s, cancel, progress)`` in the background; a newer run replaces it."""
-        self.commit(replace(self.state, busy=label), undoable=False, changed=False)
+    def _run(self, call, label: str, on_done: Optional[Callable] = None, start: Optional[PrecastState] = None,
+             message: Optional[str] = None) -> None:
+        """Run ``call(time_limit_s, cancel, progress)`` in the background; a newer run replaces it.
+
+        ``start`` is the change that asks for the run (a moved wall, an opened document), committed
+        with it in one step (and ``message``); without it only the busy state changes."""
+        if start is None:
+            self.commit(replace(self.state, busy=label), undoable=False, changed=False)
+        else:
+            self.commit(replace(start, busy=label), message)
 
         def work(progress, cancel):
             return self._solve(call, time_limit_s=TIME_LIMIT_S, cancel=cancel, progress=progress)
@@ -913,8 +927,6 @@ class PrecastPage(Page):
             from lib.model import parse_json
             layout = Layout.from_dict(parse_json(layout))
         check_program(layout.program)
-        self._replace_document(layout.program, None, f"Opened the layout of {layout.program.name or 'a program'}; "
-                                                     "casting it…")
-        self.commit(replace(self.state, pending=layout), undoable=False, changed=False)
         self._run(lambda **kw: run_pipeline(layout, optimize=False, **kw), "Open layout",
-                  on_done=self._accept_replacing)
+                  on_done=self._accept_replacing, start=replace(self._replaced(layout.program), pending=layout),
+                  message=f"Opened the layout of {layout.program.name or 'a program'}; casting it…")

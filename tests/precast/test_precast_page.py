@@ -90,6 +90,30 @@ def test_graph_click_toggles_a_connection(page):
     assert after ^ before == {frozenset(("bath", "kitchen"))}
 
 
+def test_each_action_is_one_change_and_one_render(page):
+    """Picking a room, linking it, a wall move and an undo are one commit each, drawn once (the link
+    was two: the pick dropped, then the edit)."""
+    renders = []
+    render = page.render
+    page.render = lambda s: (renders.append(s), render(s))
+    pos = page.graph_positions()
+    for name in ("bath", "kitchen"):
+        px, py = page.graph.transform.to_screen(*pos[name])
+        page.graph.simulate("mouse_down", px, py)
+        page.graph.simulate("mouse_up", px, py)
+    assert len(renders) == 2 and renders[-1].view.graph_pick is None
+    assert frozenset(("bath", "kitchen")) in set(map(frozenset, renders[-1].program.adjacency)) ^ set(
+        map(frozenset, renders[0].program.adjacency))
+    page.undo()
+    assert len(renders) == 3
+    lay = page.result.layout
+    w = _admissible_inner_wall(lay, 0.3)
+    page.move_wall(lay, w, 0.3)
+    assert len(renders) == 4 and renders[-1].pending is not None and renders[-1].busy == "Move wall"
+    page.app.wait()
+    assert len(renders) == 5 and renders[-1].pending is None and renders[-1].busy == ""
+
+
 def test_room_table_edits_the_program(page):
     row = page.rooms_box.children[0]
     row.children[2].value = 30.0
