@@ -783,8 +783,9 @@ class MasonryPage(Page):
 
 def tilt_overlays(assembly, tilt: tuple, overlays: s3.Overlays) -> s3.Overlays:
     """``overlays`` with a tilt result drawn as the 2D view draws it: gravity leaning by the angle
-    toward the azimuth (an arrow above the model, 0.6 of its radius long) and the edges of the
-    blocks that move first, in the tilt's orange.
+    toward the azimuth (an arrow 0.6 of the model's radius long, ending at its centre, so that
+    the camera fitted to the blocks shows it) and the edges of the blocks that move first, in the
+    tilt's orange.
 
     Parameters
     ----------
@@ -805,10 +806,10 @@ def tilt_overlays(assembly, tilt: tuple, overlays: s3.Overlays) -> s3.Overlays:
     centre, radius = model_radius(assembly)
     th, ph = np.radians(tilt_deg), np.radians(azimuth_deg)
     g = np.array([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), -np.cos(th)])
-    top = np.asarray(centre, float) + np.array([0.0, 0.0, 1.1 * radius])
+    start = np.asarray(centre, float) - 0.6 * radius * g
     colour = s3.rgb_int(TILT_COLOUR)
-    gravity = s3.Arrows("gravity", top[None, :].astype(np.float32), (0.6 * radius * g)[None, :].astype(np.float32),
-                        colour)
+    gravity = s3.Arrows("gravity", start[None, :].astype(np.float32),
+                        (0.6 * radius * g)[None, :].astype(np.float32), colour)
     lines = overlays.lines
     ids = [i for i in moving if any(b.id == i for b in assembly.blocks)]
     if ids:

@@ -369,6 +369,13 @@ class View3D:
 
     def _put(self, name, make, **arrays) -> None:
         obj = self._extra.get(name)
+        if obj is not None and any(np.shape(getattr(obj, k)) != np.shape(v) for k, v in arrays.items()
+                                   if isinstance(v, np.ndarray)):
+            # k3d's browser side applies the arrays of one update one by one and checks each
+            # against the others ("vectors and origins should have the same length"): another
+            # count of arrows, segments or triangles is a new object
+            self.plot -= obj
+            obj = None
         if obj is None:
             obj = make()
             self._extra[name] = obj

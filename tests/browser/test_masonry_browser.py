@@ -1,4 +1,5 @@
-"""The Masonry tab in Chromium through Voila: examples switched during an analysis, info and plot."""
+"""The Masonry tab in Chromium through Voila: examples switched during an analysis, info and plot, and
+the blocks drawn by WebGL (orbit without messages, a click that selects, Escape, Tilt's gravity, PNG)."""
 import time
 
 import pytest
@@ -72,14 +73,66 @@ def test_info_panel_and_message_follow_the_new_model(app_page):
 
 
 # -- at 1280 x 800, as a student sees it --------------------------------------------------------------
-def _small_page(browser, voila):
-    ctx = browser.new_context(viewport={"width": 1280, "height": 800})
-    page = ctx.new_page()
-    page.goto(voila.url)
-    page.wait_for_selector("canvas", timeout=60000)
-    page.locator(".lm-TabBar-tab", has_text="Masonry").click()
-    page.wait_for_selector(".archistat-masonry-info", timeout=30000)
-    return ctx, page
+TILT_RGB = (0xd3, 0x54, 0x00)        # lib.views.masonry.TILT_COLOUR
+VIEW = ".archistat-masonry-view3d .archistat-view3d-canvas"
+
+
+def _heartbeat(frame) -> bool:
+    """The app's connection check (lib/widgets/storage.py pings the kernel every 2 s), not input."""
+    text = frame if isinstance(frame, str) else bytes(frame).decode("utf-8", "replace")
+    return '"content":{"type":"ping"}' in text
+
+
+class Small:
+    """The app at 1280 × 800 on the Masonry tab, with the websocket frames the page sends counted
+    (besides the connection's heartbeat)."""
+
+    def __init__(self, browser, voila):
+        self.ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+        self.page = self.ctx.new_page()
+        self.sent: list[float] = []
+        self.page.on("websocket", lambda ws: ws.on(
+            "framesent", lambda f: None if _heartbeat(f) else self.sent.append(time.monotonic())))
+        self.page.goto(voila.url)
+        self.page.wait_for_selector("canvas", timeout=60000)
+        self.page.locator(".lm-TabBar-tab", has_text="Masonry").click()
+        self.page.wait_for_selector(".archistat-masonry-info", timeout=30000)
+        # the WebGL view is drawn (k3d's module comes over the websocket when the tab is built)
+        self.page.wait_for_selector(VIEW, timeout=120000)
+        wait_until(lambda: self.inked() > 3000, 60, "the blocks drawn by WebGL")
+
+    def box(self):
+        return self.page.locator(VIEW).bounding_box()
+
+    def pixels(self):
+        """The WebGL canvas as drawn on screen (RGB, int)."""
+        import io
+
+        import numpy as np
+        from PIL import Image
+        b = self.box()
+        png = self.page.screenshot(clip={"x": b["x"], "y": b["y"], "width": b["width"], "height": b["height"]})
+        return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+
+    def inked(self) -> int:
+        """Pixels that differ from the view's background (0xfbfcfe) by more than a little."""
+        import numpy as np
+        return int((np.abs(self.pixels() - np.array([0xfb, 0xfc, 0xfe])).sum(axis=2) > 30).sum())
+
+    def green(self, px=None) -> int:
+        """Pixels tinted by the joints' compression green (shaded, and blended at 0.5 over the sand)."""
+        px = self.pixels() if px is None else px
+        return int(((px[:, :, 1] > px[:, :, 0] + 25) & (px[:, :, 1] > px[:, :, 2] + 25)).sum())
+
+    def close(self):
+        self.ctx.close()
+
+
+@pytest.fixture
+def small(browser, voila):
+    s = Small(browser, voila)
+    yield s
+    s.close()
 
 
 def _shot(page, name):
@@ -90,105 +143,153 @@ def _shot(page, name):
         page.screenshot(path=os.path.join(folder, name))
 
 
-def _green_pixels(page):
-    """Pixels of the Masonry canvas tinted by the compression colour (joints drawn in green)."""
-    return page.evaluate("""() => {
-        const c = [...document.querySelectorAll('canvas')].find(c => c.width === 720 && c.height === 480
-                                                                   && c.offsetParent !== null);
-        if (!c) return -1;
-        const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-        let n = 0;
-        for (let i = 0; i < d.length; i += 4) if (d[i+1] > d[i] + 40 && d[i+1] > d[i+2] + 40) n++;
-        return n;
-    }""")
+def _changed(a, b) -> int:
+    import numpy as np
+    return int((np.abs(a - b).sum(axis=2) > 30).sum())
 
 
-def test_make_an_arch_thin_it_until_it_falls_read_a_joint_and_undo(browser, voila):
-    """Issue 16 §3–4 and issue 20 #5 in Chromium at 1280 × 800: the Make panel makes the arch,
-    a thinner t/R makes it fall and names the joints at fault, a click on the crown voussoir
-    lists its joints, an example replaces it and Undo brings it back."""
-    ctx, page = _small_page(browser, voila)
-    try:
-        page.locator(".widget-dropdown:has(label:text-is('Make')) select").select_option(label="arch")
-        _wait_info(page, "semicircular arch of 12 voussoirs", "stands", timeout_s=60)
-        readout = page.locator(".widget-hslider:has(label:text-is('t/R')) .widget-readout")
-        readout.click()
-        page.keyboard.press("Control+A")
-        page.keyboard.type("0.09")
-        page.keyboard.press("Enter")
-        text = _wait_info(page, "t/R = 0.09", "does not stand", "Needs tension at", timeout_s=60)
-        assert "v5–v6" in text
-        _shot(page, "masonry-make-thin-arch.png")
-        # what holds it back is in view without scrolling (the panel re-renders: read it when drawn)
-        held = wait_until(lambda: page.locator(".archistat-masonry-held").first.bounding_box(), 10,
-                          "the held-back line to be drawn")
-        assert held["y"] + held["height"] < 800
-        # a click on a voussoir lists its joints: scan down the canvas's middle until one is hit
-        b = page.locator("canvas[width='720'][height='480']").first.bounding_box()
-        listed = ""
-        for y in range(40, 400, 12):
-            page.mouse.click(b["x"] + 360, b["y"] + y)
-            time.sleep(0.25)
+def _make_arch(small):
+    small.page.locator(".widget-dropdown:has(label:text-is('Make')) select").select_option(label="arch")
+    _wait_info(small.page, "semicircular arch of 12 voussoirs", "stands", timeout_s=60)
+    wait_until(lambda: small.green() > 200, 20, "the arch's joints drawn in green")
+    time.sleep(0.5)
+
+
+def test_make_an_arch_thin_it_until_it_falls_read_a_joint_and_undo(small):
+    """Issue 16 §3–4, issue 20 #5 and issue 17 §3 in Chromium at 1280 × 800: the Make panel makes
+    the arch, drawn in 3D; a thinner t/R redraws it and makes it fall and names the joints at
+    fault; a click on a voussoir in the WebGL view lists its joints; an example replaces it and
+    Undo brings it back."""
+    page = small.page
+    _make_arch(small)
+    thick = small.pixels()
+    readout = page.locator(".widget-hslider:has(label:text-is('t/R')) .widget-readout")
+    readout.click()
+    page.keyboard.press("Control+A")
+    page.keyboard.type("0.09")
+    page.keyboard.press("Enter")
+    text = _wait_info(page, "t/R = 0.09", "does not stand", "Needs tension at", timeout_s=60)
+    assert "v5–v6" in text
+    # the thinner arch is drawn in 3D: its pixels changed, and its joints in tension are blue
+    thin = wait_until(lambda: (lambda px: [px] if _changed(px, thick) > 1500 else None)(small.pixels()), 20,
+                      "the thinner arch drawn")[0]
+    blue = ((thin[:, :, 2] > thin[:, :, 0] + 40) & (thin[:, :, 2] > thin[:, :, 1] + 10)).sum()
+    assert blue > 100, f"only {blue} bluish pixels: the joints in tension are not drawn"
+    _shot(page, "masonry-make-thin-arch.png")
+    # what holds it back is in view without scrolling (the panel re-renders: read it when drawn)
+    held = wait_until(lambda: page.locator(".archistat-masonry-held").first.bounding_box(), 10,
+                      "the held-back line to be drawn")
+    assert held["y"] + held["height"] < 800
+    # a click on a voussoir lists its joints: try points over the arch until one hits a voussoir
+    b = small.box()
+    listed = ""
+    for fy in (0.3, 0.35, 0.4, 0.25, 0.45, 0.5, 0.2):
+        for fx in (0.5, 0.42, 0.58, 0.35, 0.65):
+            page.mouse.click(b["x"] + b["width"] * fx, b["y"] + b["height"] * fy)
+            time.sleep(0.3)
             listed = _info(page)
             if "2 joints" in listed:
                 break
-        assert "2 joints" in listed and "with v" in listed and "normal" in listed and "of μN" in listed
-        assert "balance the weight" in listed
-        _shot(page, "masonry-joints.png")
-        _example(page, "t shape")
-        _wait_info(page, "T (Fig. 3)", "infeasibility", timeout_s=60)
-        page.get_by_role("button", name="Undo", exact=True).click()
-        _wait_info(page, "t/R = 0.09", timeout_s=30)
-        message = page.locator(".archistat-masonry-message").inner_text()
-        assert "back to semicircular arch" in message
-    finally:
-        ctx.close()
+        if "2 joints" in listed:
+            break
+    assert "2 joints" in listed and "with v" in listed and "normal" in listed and "of μN" in listed
+    assert "balance the weight" in listed
+    assert page.locator(".archistat-masonry-joints").bounding_box()["y"] < 800
+    _shot(page, "masonry-joints.png")
+    _example(page, "t shape")
+    _wait_info(page, "T (Fig. 3)", "infeasibility", timeout_s=60)
+    page.get_by_role("button", name="Undo", exact=True).click()
+    _wait_info(page, "t/R = 0.09", timeout_s=30)
+    message = page.locator(".archistat-masonry-message").inner_text()
+    assert "back to semicircular arch" in message
 
 
-def test_orbit_keeps_the_force_colours(browser, voila):
-    """Issue 20 #11: the joints' colours stay on screen while the model is orbited."""
-    ctx, page = _small_page(browser, voila)
-    try:
-        page.locator(".widget-dropdown:has(label:text-is('Make')) select").select_option(label="arch")
-        _wait_info(page, "semicircular arch", "stands", timeout_s=60)
-        before = _green_pixels(page)
-        assert before > 200
-        canvas = page.locator("canvas[width='720'][height='480']").first
-        b = canvas.bounding_box()
-        x0, y0 = b["x"] + 360, b["y"] + 240
-        page.mouse.move(x0, y0)
-        page.mouse.down()
-        seen = []
-        for k in range(1, 16):
-            page.mouse.move(x0 + 8 * k, y0 + 2 * k)
-            time.sleep(0.08)
-        time.sleep(0.6)                          # still pressed: the orbit frame is on screen
-        seen.append(_green_pixels(page))
-        _shot(page, "masonry-orbit-held.png")
-        page.mouse.up()
-        time.sleep(0.8)
-        seen.append(_green_pixels(page))
-        assert seen[0] > 0.3 * before and seen[1] > 0.3 * before, (before, seen)
-    finally:
-        ctx.close()
+def test_an_orbit_is_drawn_by_the_browser_without_a_message_and_keeps_the_force_colours(small):
+    """Issue 17 §3 and issue 20 #11: a 2-second drag turns the arch in the browser, the page
+    sends no websocket message while the button is held, and the joints stay green."""
+    page = small.page
+    _make_arch(small)
+    before = small.pixels()
+    green0 = small.green(before)
+    b = small.box()
+    x0, y0 = b["x"] + b["width"] * 0.3, b["y"] + b["height"] * 0.5
+    time.sleep(1.0)
+    n0 = len(small.sent)
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    t0, k = time.monotonic(), 0
+    while time.monotonic() - t0 < 2.0:
+        k += 1
+        page.mouse.move(x0 + (k * 4) % 240, y0 + ((k * 4) // 240) % 60)
+        time.sleep(0.016)
+    held = small.pixels()                     # still pressed: the orbit's frame is on screen
+    during = len(small.sent) - n0
+    _shot(page, "masonry-orbit-held.png")
+    page.mouse.up()
+    time.sleep(1.5)
+    after = small.pixels()
+    assert during == 0, f"the page sent {during} websocket messages while orbiting"
+    assert len(small.sent) - n0 <= 1          # the camera, once, after the release
+    assert _changed(after, before) > 3000, "the orbit did not redraw the arch"
+    assert small.green(held) > 0.3 * green0 and small.green(after) > 0.3 * green0, (green0, small.green(held))
 
 
-def test_tilt_shows_its_angle_mode_and_blocks(browser, voila):
+def test_escape_on_the_view_clears_the_selection(small):
+    """The keys came from the 2D canvas; now from the WebGL view's canvas, once it was clicked."""
+    page = small.page
+    _make_arch(small)
+    b = small.box()
+    for fy in (0.3, 0.35, 0.4, 0.25, 0.45, 0.5):
+        page.mouse.click(b["x"] + b["width"] * 0.5, b["y"] + b["height"] * fy)
+        time.sleep(0.3)
+        if "archistat-masonry-joints" in page.locator(".archistat-masonry-info").inner_html():
+            break
+    assert "joints" in _info(page)
+    page.keyboard.press("Escape")
+    wait_until(lambda: page.locator(".archistat-masonry-joints").count() == 0, 10, "the selection cleared")
+
+
+def test_tilt_shows_its_angle_mode_and_blocks(small):
     """Issue 17 §2 in Chromium at 1280 × 800: New, then Tilt toward 180°: the T's bar topples
-    where its centre passes the stem's edge (33.7°), said in view and drawn."""
-    ctx, page = _small_page(browser, voila)
-    try:
-        page.get_by_role("button", name="New", exact=True).click()
-        _wait_info(page, "new model", "stands", timeout_s=60)
-        field = page.locator(".widget-inline-hbox:has(label:text-is('tilt toward °')) input")
-        field.fill("180")
-        field.press("Enter")
-        page.get_by_role("button", name="Tilt", exact=True).click()
-        text = wait_until(lambda: (lambda m: m if "leans" in m else "")(
-            page.locator(".archistat-masonry-message").inner_text()), 60, "the tilt result")
-        assert "new model leans 33.7° toward 180° (0.67 g) before bar topples" in text
-        box = page.locator(".archistat-masonry-message").bounding_box()
-        assert box["y"] + box["height"] < 800
-        _shot(page, "masonry-tilt.png")
-    finally:
-        ctx.close()
+    where its centre passes the stem's edge (33.7°), said in view and drawn: the gravity arrow
+    and the bar's edges in orange in the 3D view."""
+    import numpy as np
+    page = small.page
+    page.get_by_role("button", name="New", exact=True).click()
+    _wait_info(page, "new model", "stands", timeout_s=60)
+    time.sleep(1.0)
+
+    def orange(px):
+        return int((np.abs(px - np.array(TILT_RGB)).sum(axis=2) < 60).sum())
+
+    assert orange(small.pixels()) < 20
+    field = page.locator(".widget-inline-hbox:has(label:text-is('tilt toward °')) input")
+    field.fill("180")
+    field.press("Enter")
+    page.get_by_role("button", name="Tilt", exact=True).click()
+    text = wait_until(lambda: (lambda m: m if "leans" in m else "")(
+        page.locator(".archistat-masonry-message").inner_text()), 60, "the tilt result")
+    assert "new model leans 33.7° toward 180° (0.67 g) before bar topples" in text
+    box = page.locator(".archistat-masonry-message").bounding_box()
+    assert box["y"] + box["height"] < 800
+    wait_until(lambda: orange(small.pixels()) > 150, 20, "the tilted gravity drawn in orange")
+    _shot(page, "masonry-tilt.png")
+
+
+def test_png_comes_from_the_webgl_view(small):
+    """PNG asks the browser for the view as drawn; a download link of that picture follows."""
+    import base64
+    import io
+
+    import numpy as np
+    from PIL import Image
+    page = small.page
+    page.get_by_role("button", name="PNG", exact=True).click()
+    link = page.locator("a.archistat-masonry-png")
+    link.wait_for(timeout=20000)
+    data = base64.b64decode(link.get_attribute("href").split(",", 1)[1])
+    img = Image.open(io.BytesIO(data))
+    b = small.box()
+    assert img.size == (round(b["width"]), round(b["height"]))
+    px = np.asarray(img.convert("RGB")).astype(int)
+    assert (np.abs(px - np.array([0xfb, 0xfc, 0xfe])).sum(axis=2) > 30).sum() > 3000     # the model, not blank

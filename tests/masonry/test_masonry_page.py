@@ -453,6 +453,8 @@ def test_tilt_shows_the_angle_the_mode_and_the_blocks_and_draws_gravity_leaning(
     (v,) = np.asarray(arrows.vectors, float)
     assert arrows.visible and np.degrees(np.arctan2(np.hypot(v[0], v[1]), -v[2])) == pytest.approx(18.4, abs=0.06)
     assert v[1] > 0 and abs(v[0]) < 1e-6 * np.linalg.norm(v)
+    # it ends at the pillar's centre, 1.5 m up: inside the view fitted to the blocks
+    assert np.asarray(arrows.origins, float)[0] + v == pytest.approx([0.5, 0.5, 1.5], abs=1e-5)
     assert set(np.asarray(arrows.colors).tolist()) == {s3.rgb_int(TILT_COLOUR)}
     edges = page.view3d._extra["lines:tilt"]
     assert edges.visible and len(edges.vertices) == 24              # the pillar's 12 edges
