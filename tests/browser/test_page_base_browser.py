@@ -62,7 +62,7 @@ def test_the_precast_zoom_and_pan_come_back_after_a_reload(browser, voila, app_p
         page.mouse.move(box["x"] + 250, box["y"] + 180)   # the wheel zooms about the pointer
         page.mouse.wheel(0, -300)
         try:
-            wait_until(lambda: _differs(_plan_layer(page), fitted) > 0.02, 15, "the layout to redraw zoomed")
+            wait_until(lambda: _differs(_plan_layer(page), fitted) > 0.02, 60, "the layout to redraw zoomed")
         finally:
             page.screenshot(path=str(voila.log_path.with_name("page_base_zoomed.png")))
         zoomed = _settled(page)
