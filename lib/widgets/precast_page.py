@@ -21,7 +21,7 @@ from typing import Callable, Optional
 import ipywidgets as W
 
 from lib.views.interaction import ViewTransform
-from lib.model import Program, ProgramRoom
+from lib.model import DocumentError, Program, ProgramRoom
 from lib.model.program import ROOM_KINDS
 from lib.solvers.precast import (Layout, LayoutResult, apply_swap, apply_wall_move, find_segment, generate_layout,
                                  layout_variations, recast, run_pipeline)
@@ -277,10 +277,26 @@ class PrecastPage(Page):
         if layout is not None:
             self.open_layout(layout)
             if program is not None and program != layout.program:
-                check_program(program)
-                self.commit(replace(self.state, program=program), undoable=False)
+                # The program as edited after its last layout is the user's work: it comes back
+                # even when it cannot be laid out yet (a room added past what the outline holds is
+                # accepted while editing), with that said, beside the last layout it had.
+                self.commit(self._noted_if_unfit(replace(self.state, program=program)), undoable=False)
         elif program is not None:
+            try:
+                check_program(program)
+            except DocumentError:
+                self.commit(self._noted_if_unfit(replace(self.state, program=program, result=None)), undoable=False)
+                return
             self.set_document(program)
+
+    def _noted_if_unfit(self, state: PrecastState) -> PrecastState:
+        """``state``, with an error saying why its program cannot be laid out yet, if it cannot."""
+        try:
+            check_program(state.program)
+        except DocumentError as exc:
+            return self.noted(state, "error", f"The program as it was edited cannot be laid out yet ({exc}): "
+                                              "remove a room, shrink one or widen the outline, then Generate")
+        return state
 
     def exports(self) -> list:
         """The panel schedule (CSV) and the plan with its panels (DXF) of the layout shown."""
@@ -868,6 +884,9 @@ class PrecastPage(Page):
             words.append(f"outer walls moved to fit the panels ({W0:g} × {H0:g} → {W1:.2f} × {H1:.2f} m)")
         self.commit(replace(s, result=result, pending=None, busy="", view=view), ", ".join(words),
                     undoable=undoable)
+        unfit = self._noted_if_unfit(self.state)
+        if unfit is not self.state:     # a restored program edited past its outline: said, not hidden
+            self.commit(unfit, undoable=False, changed=False)
 
     def make_variations(self) -> None:
         program = self.state.program

@@ -598,3 +598,30 @@ def test_the_view_transform_is_restored_after_a_reload():
     assert restored.state.zoom == precast.state.zoom
     assert restored.document() == precast.document()
     first.wait(60)
+
+
+def test_work_that_outgrew_its_outline_is_restored_not_refused(page):
+    """Add room is accepted while editing even past what the outline holds (the layout then
+    says it cannot be made); a reload's Restore must bring that program back, not refuse it:
+    the rooms need more than the 10 × 7.5 m outline holds, and the page says so."""
+    from lib.solvers.precast.partition import check_program
+    for _ in range(4):
+        page.add_room_button.click()
+    page.app.wait()
+    program = page.program
+    with pytest.raises(Exception, match="holds"):
+        check_program(program)
+    parts = page.project_parts()
+    assert parts["program"] == program
+    other_app = FakeApp()
+    other = PrecastPage(other_app)
+    other.app.wait()
+    other.set_project_parts(parts)
+    other.app.wait()
+    assert other.program == program
+    level, text = other.state.message
+    assert level == "error" and "cannot be laid out yet" in text and "holds" in text
+    alone = PrecastPage(FakeApp())
+    alone.set_project_parts({"program": program, "layout": None})
+    alone.app.wait()
+    assert alone.program == program
