@@ -3,8 +3,9 @@ solvers), analytic gradient against finite differences (Table 1), and the weight
 feasibility of the torque metric against the tension metric (Table 3).
 
 Run from the repository root: ``python benchmarks/masonry.py`` (``--tab``: only the 576-block
-torus as the tab shows it, verdict, gradient and orbit frames; ``--buildings``: from-building for
-the example buildings and the tilting table of the two-storey house). One run; finite-difference
+torus as the tab shows it, verdict, gradient, the 2D scene of the export and the orbit in
+Chromium; ``--orbit``: the orbit alone; ``--buildings``: from-building for the example buildings
+and the tilting table of the two-storey house). One run; finite-difference
 time is the paper's definition (one QP solve per gradient component, §9 Performance):
 one measured QP solve at the model's geometry times the number of components.
 """
@@ -236,15 +237,98 @@ def tab_torus(repeat=3):
         c = statistics.median(r[key][1] for r in rows)
         print(f"  {label:30s} {w:6.2f} s ({c:5.2f} CPU-s)")
     s = page.state
-    for label, res, arrows in (("blocks only (before: colours dropped)", None, True),
-                               ("joint colours, no arrows (now)", Analysed(s.analysis, s.gradient), False),
-                               ("everything (after the release)", Analysed(s.analysis, s.gradient), True)):
+    # the 2D scene was every orbit frame once (the kernel drew it); it is now what Export's SVG,
+    # and its PNG before the browser sent a picture of the 3D view, are made of
+    for label, res, arrows in (("blocks only", None, True),
+                               ("joint colours, no arrows", Analysed(s.analysis, s.gradient), False),
+                               ("everything", Analysed(s.analysis, s.gradient), True)):
         times = []
         for _ in range(5):
             t = time.perf_counter()
             prims = scene(a, res, s.view, arrows=arrows)
             times.append(time.perf_counter() - t)
-        print(f"  orbit frame, {label:40s} {statistics.median(times) * 1000:6.0f} ms, {len(prims)} primitives")
+        print(f"  2D scene (export), {label:34s} {statistics.median(times) * 1000:6.0f} ms, {len(prims)} primitives")
+    from lib.views import scene3d as s3
+    times = []
+    for _ in range(5):
+        t = time.perf_counter()
+        s3.assembly_overlays(a, s.analysis, s.gradient)
+        times.append(time.perf_counter() - t)
+    print(f"  3D overlays (once per result), joints and arrows    {statistics.median(times) * 1000:6.0f} ms")
+
+
+def tab_orbit(seconds=2.0):
+    """Issue 17 §3: the 576-block half torus orbited in the Masonry tab of the app, in headless
+    Chromium (SwiftShader WebGL) through Voila at 1280 x 800, by the approach of
+    benchmarks/view3d.py: frames drawn are Chrome's DrawFrame trace events, messages the
+    websocket frames the page sends (the app's 2-second connection ping counted apart)."""
+    import asyncio
+    import importlib.util
+    import pathlib
+    root = pathlib.Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("bench_view3d", root / "benchmarks" / "view3d.py")
+    v3 = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(v3)
+    if v3.chromium_path() is None:
+        print("\nNo Chromium: the orbit needs Debian's chromium")
+        return
+
+    def heartbeat(frame):
+        text = frame if isinstance(frame, str) else bytes(frame).decode("utf-8", "replace")
+        return '"content":{"type":"ping"}' in text
+
+    async def run():
+        from playwright.async_api import async_playwright
+        rows = []
+        async with async_playwright() as p:
+            browser = await p.chromium.launch(executable_path=v3.chromium_path(), args=v3.CHROMIUM_ARGS)
+            proc, url = v3.serve("app.ipynb")
+            try:
+                page = await browser.new_page(viewport={"width": 1280, "height": 800})
+                sent, pings = [], []
+                page.on("websocket", lambda ws: ws.on("framesent", lambda f: (pings if heartbeat(f) else sent).append(1)))
+                await page.goto(url)
+                await page.wait_for_selector("canvas", timeout=120000)
+                await page.locator(".lm-TabBar-tab", has_text="Masonry").click()
+                view = ".archistat-masonry-view3d .archistat-view3d-canvas"
+                await page.wait_for_selector(view, timeout=120000)
+                await page.locator(".widget-dropdown:has(label:text-is('Examples')) select").select_option(
+                    label="Masonry: half torus 576")
+                await page.wait_for_function("document.querySelector('.archistat-masonry-info').innerText"
+                                             ".includes('576 blocks') && document.querySelector("
+                                             "'.archistat-masonry-info').innerText.includes('contact faces')",
+                                             timeout=120000)
+                await asyncio.sleep(6.0)         # the gradient, the overlays and the edges reach the browser
+                await v3.orbit(browser, page, view, 1.0, False, [])     # warm-up: shaders compiled, not counted
+                for wait_each, label in ((False, "moves at 60 Hz"), (True, "each move awaited")):
+                    p0 = len(pings)
+                    r = await v3.orbit(browser, page, view, seconds, wait_each, sent)
+                    r["pings"] = len(pings) - p0
+                    rows.append((label, r, v3.load()))
+                # what the joints cost a frame: the same drag with "forces" unticked
+                await page.get_by_role("checkbox", name="forces", exact=True).click()
+                await asyncio.sleep(2.0)
+                p0 = len(pings)
+                r = await v3.orbit(browser, page, view, seconds, False, sent)
+                r["pings"] = len(pings) - p0
+                rows.append(("60 Hz, forces unticked", r, v3.load()))
+            finally:
+                proc.terminate()
+                proc.wait(10)
+            await browser.close()
+        return rows
+
+    rows = asyncio.run(run())
+    print(f"\nMasonry tab, orbit of the 576-block half torus in Chromium (SwiftShader WebGL), 1280 x 800, "
+          f"{seconds:g} s drags")
+    print(f"  {'drag':22s} {'frames/s':>8s} {'frames':>6s} {'moves':>6s} {'ws while dragging':>18s} "
+          f"{'ws after release':>17s} {'pings':>6s} {'Chromium CPU ms/frame':>22s}")
+    for label, r, ld in rows:
+        print(f"  {label:22s} {r['fps']:8.1f} {r['frames']:6d} {r['moves']:6d} {r['during']:18d} {r['after']:17d}"
+              f" {r['pings']:6d} {r['cpu_ms_per_frame']:22.0f}   ({ld})")
+    print("  before (the kernel drew every frame on a 2D canvas, FACTS.md): about 4 frames/s and 66 messages")
+    print("  targets (issue 17 §3): >= 30 frames/s, 0 messages while dragging; pings: the app's connection")
+    print("  check every 2 s (lib/widgets/storage.py), sent whatever the mouse does, not counted as messages")
 
 
 def buildings_as_blocks():
@@ -282,8 +366,12 @@ def buildings_as_blocks():
 
 if __name__ == "__main__":
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (BLAS threads slow down under load)")
+    if "--orbit" in sys.argv:
+        tab_orbit()
+        sys.exit(0)
     if "--tab" in sys.argv:
         tab_torus()
+        tab_orbit()
         sys.exit(0)
     if "--buildings" in sys.argv:
         buildings_as_blocks()

@@ -100,17 +100,37 @@ K3DInstance.off(K3DInstance.events.OBJECT_HOVERED, view.objectHoverCallback);
     top.__archistatEdges = name === 'edges';
     top.__archistatXray = name.startsWith('overlay:');
     if (!top.__archistatXray) return;
+    // The interfaces are drawn over the blocks but depth-tested among themselves (the depth
+    // buffer is cleared before them): where joints lie behind one another only the nearest is
+    // blended in. Blended all at once, the 576-block torus's 1152 joints cost SwiftShader 70 ms a
+    // frame against 31 without them (benchmarks/masonry.py --orbit).
+    const joints = name === 'overlay:interfaces';
+    top.__archistatJoints = joints;
     top.traverse((o) => {
-      o.renderOrder = 10;
+      o.renderOrder = joints ? 5 : 10;
       const ms = Array.isArray(o.material) ? o.material : (o.material ? [o.material] : []);
-      ms.forEach((m) => { m.depthTest = false; m.depthWrite = false; m.needsUpdate = true; });
+      ms.forEach((m) => { m.depthTest = joints; m.depthWrite = joints; m.needsUpdate = true; });
+      if (joints && o.isMesh) o.onBeforeRender = (renderer) => renderer.clearDepth();
     });
   };
   // The blocks' edges double a frame's cost in SwiftShader (8.6 to 17.5 ms for the torus's 6912
   // segments): they are left out while a button is held (an orbit or a pan) and come back on
   // release, as the 2D view leaves its arrows out while orbiting.
+  // While a button is held the joints are drawn opaque in the same colours (blending is what a
+  // translucent joint costs SwiftShader), translucent again on release; three.js reads
+  // ``transparent`` and ``opacity`` at every draw, so no shader is rebuilt.
   const edges = (shown) => {
-    K3DInstance.getWorld().K3DObjects.children.forEach((o) => { if (o.__archistatEdges) o.visible = shown; });
+    K3DInstance.getWorld().K3DObjects.children.forEach((o) => {
+      if (o.__archistatEdges) o.visible = shown;
+      if (o.__archistatJoints) o.traverse((c) => {
+        const ms = Array.isArray(c.material) ? c.material : (c.material ? [c.material] : []);
+        ms.forEach((m) => {
+          if (m.__archistatOpacity === undefined) m.__archistatOpacity = m.opacity;
+          m.transparent = shown && m.__archistatOpacity < 1;
+          m.opacity = shown ? m.__archistatOpacity : 1.0;
+        });
+      });
+    });
   };
   el.addEventListener('pointerdown', () => edges(false));
   el.addEventListener('pointerup', () => { edges(true); K3DInstance.render(); });
