@@ -30,7 +30,9 @@ def _masonry_ink(page) -> int:
             const r = c.getBoundingClientRect();
             if (r.width < 100) continue;
             let data = null;
-            try { const g = c.getContext('2d'); if (g) data = g.getImageData(0, 0, c.width, c.height).data; }
+            try { const g = c.getContext('2d'); if (g) data = g.getImageData(0, 0, c.width, c.height).data;
+                  else { const t = document.createElement('canvas'); t.width = c.width; t.height = c.height;  // WebGL (k3d keeps its buffer)
+                         const tg = t.getContext('2d'); tg.drawImage(c, 0, 0); data = tg.getImageData(0, 0, c.width, c.height).data; } }
             catch (e) { data = null; }
             if (!data) continue;
             for (let i = 0; i < data.length; i += 16)
