@@ -932,14 +932,6 @@ def _selected_html(s: MasonryState) -> str:
     rows = "".join(f"<li>{html.escape(x)}</li>" for x in lines[1:])
     return (f"<div class='archistat-masonry-joints' style='font-size:12px;margin-top:4px'>"
             f"<b>{html.escape(lines[0])}</b><ul style='margin:2px 0 2px 14px;padding:0'>{rows}</ul></div>")
-    try:
-        bf = block_forces(r, bid, s.assembly.friction)
-    except KeyError:
-        return "<br>"
-    lines = describe_block(bf)
-    if any(bid in (c.start.block, c.end.block) for c in s.assembly.cables):
-        # the analysis reports cable forces as a whole, not per cable: what the joints leave is theirs
-        lines[-1] = f"its cables carry the rest: {float(np.linalg.norm(bf.residual_kN)):.3g} kN"
 
 
 def _legend(view: MasonryView) -> str:

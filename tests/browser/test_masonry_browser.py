@@ -153,6 +153,9 @@ def _make_arch(small):
     _wait_info(small.page, "semicircular arch of 12 voussoirs", "stands", timeout_s=60)
     wait_until(lambda: small.green() > 200, 20, "the arch's joints drawn in green")
     time.sleep(0.5)
+    # the T's arrows (−∇y at its vertices) gave way to the arch's resultants: another count of
+    # arrows, which k3d's browser side refused as an update ("K3D Loader failed ...")
+    assert small.page.get_by_text("Loader Error").count() == 0
 
 
 def test_make_an_arch_thin_it_until_it_falls_read_a_joint_and_undo(small):

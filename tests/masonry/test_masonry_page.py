@@ -488,3 +488,20 @@ def test_contacts_are_found_in_the_background_and_a_loose_block_is_refused_then(
     assert "arch of 12 voussoirs is back" in text
     page.undo()
     assert page.document() is first                 # the refused model left no undo step
+
+
+def test_another_count_of_arrows_is_a_new_object_in_the_view(page):
+    """k3d's browser side applies an update's arrays one by one and refused the arch's 13
+    resultants sent as an update of the T's one ("vectors and origins should have the same
+    length", over the whole page): another count is a new object, the old one removed."""
+    view = page.view3d
+    old = view._extra["arrows:forces"]
+    assert len(old.origins) == len(page.state.analysis.interfaces) == 1
+    page.set_document(semicircular_arch())
+    page.wait_idle()
+    new = view._extra["arrows:forces"]
+    assert new is not old and len(new.origins) == len(new.vectors) == 13
+    assert old not in view.plot.objects and new in view.plot.objects
+    page.set_document(semicircular_arch())              # the same count again: updated in place
+    page.wait_idle()
+    assert view._extra["arrows:forces"] is new
