@@ -32,21 +32,26 @@ SHOTS = (("Structure", "screenshot.png"), ("Precast", "precast.png"), ("Masonry"
          ("Irregular", "irregular.png"))
 VIEWPORT = {"width": 1280, "height": 800}
 
-# Inked pixels of the most drawn canvas that is visible (hidden tabs' canvases have no box).
-INKED_JS = """() => {
-    let best = 0;
-    for (const c of document.querySelectorAll('canvas')) {
-        const r = c.getBoundingClientRect();
-        if (!r.width || !r.height || !c.width || !c.height) continue;
-        const g = c.getContext('2d');
-        if (!g) continue;
-        const d = g.getImageData(0, 0, c.width, c.height).data;
-        let n = 0;
-        for (let k = 0; k < d.length; k += 16) if (d[k+3] > 0 && (d[k] < 200 || d[k+1] < 200 || d[k+2] < 200)) n++;
-        best = Math.max(best, n);
-    }
-    return best;
-}"""
+# Boxes of the canvases on screen (a hidden tab's canvas has no box).
+CANVAS_BOXES_JS = """() => [...document.querySelectorAll('canvas')]
+    .map(c => c.getBoundingClientRect())
+    .filter(r => r.width >= 100 && r.height >= 100 && r.bottom > 0 && r.top < innerHeight)
+    .map(r => ({x: r.x, y: r.y, width: r.width, height: r.height}))"""
+
+
+def inked(page) -> int:
+    """Inked pixels of the most drawn canvas on screen, read from a screenshot of its box: a 2D
+    canvas and a WebGL one (the Masonry view, the 3D toggles) alike."""
+    import io
+
+    import numpy as np
+    from PIL import Image
+    best = 0
+    for box in page.evaluate(CANVAS_BOXES_JS):
+        px = np.asarray(Image.open(io.BytesIO(page.screenshot(clip=box))).convert("RGB"))[::2, ::2]
+        best = max(best, int((px < 200).any(axis=2).sum()))
+    return best
+
 
 
 def _free_port() -> int:
@@ -94,7 +99,7 @@ def wait_drawn(page, what: str, timeout_s: float) -> None:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         try:
-            if page.evaluate(INKED_JS) > 300:
+            if inked(page) > 300:
                 return
         except Exception:      # the page is still loading its scripts: try again
             pass

@@ -22,3 +22,28 @@ def real_drag(page, a, b, steps=12):
         page.mouse.move(a[0] + (b[0] - a[0]) * k / steps, a[1] + (b[1] - a[1]) * k / steps)
         time.sleep(0.03)
     page.mouse.up()
+
+
+# Boxes of the canvases on screen at least ``min`` px wide (a hidden tab's canvas has no box).
+_CANVAS_BOXES_JS = """(min) => [...document.querySelectorAll('canvas')]
+    .map(c => c.getBoundingClientRect())
+    .filter(r => r.width >= min && r.height >= min && r.bottom > 0 && r.top < innerHeight)
+    .map(r => ({x: r.x, y: r.y, width: r.width, height: r.height}))"""
+
+
+def canvas_ink(page, min_px: int = 100) -> int:
+    """Inked pixels of the most drawn canvas on screen, read from the screen itself.
+
+    A screenshot of each canvas's box sees a 2D canvas and a WebGL one alike (a WebGL canvas
+    has no 2D context to read, and its drawing buffer may be cleared once composited); a pixel
+    counts when a channel is below 200, on every fourth pixel."""
+    import io
+
+    import numpy as np
+    from PIL import Image
+    best = 0
+    for box in page.evaluate(_CANVAS_BOXES_JS, min_px):
+        png = page.screenshot(clip=box)
+        px = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))[::2, ::2]
+        best = max(best, int((px < 200).any(axis=2).sum()))
+    return best

@@ -11,7 +11,7 @@ import pytest
 from lib.views.interaction import ViewTransform
 from lib.model import Building, Project
 from lib.views.plan import scene_bounds
-from browser_helpers import real_drag
+from browser_helpers import canvas_ink, real_drag
 
 pytestmark = pytest.mark.browser
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -182,18 +182,7 @@ def test_every_tab_draws_its_canvas(app_page):
         deadline = time.monotonic() + 20
         inked = 0
         while time.monotonic() < deadline:
-            inked = page.evaluate("""() => {
-                let best = 0;
-                for (const c of document.querySelectorAll('canvas')) {
-                    const r = c.getBoundingClientRect();
-                    if (!r.width || !r.height || !c.width) continue;   // canvases of hidden tabs
-                    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-                    let n = 0;
-                    for (let k = 0; k < d.length; k += 16) if (d[k+3] > 0 && (d[k] < 200 || d[k+1] < 200 || d[k+2] < 200)) n++;
-                    best = Math.max(best, n);
-                }
-                return best;
-            }""")
+            inked = canvas_ink(page)
             if inked > 300:
                 break
             time.sleep(0.2)

@@ -5,7 +5,7 @@ import pytest
 
 from lib.model import Building
 from lib.views import plan_lateral as L
-from browser_helpers import wait_until
+from browser_helpers import canvas_ink, wait_until
 
 pytestmark = pytest.mark.browser
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -19,27 +19,6 @@ def small(browser, voila, app_page_class):
     app = app_page_class(page, voila.url).open()
     yield app
     ctx.close()
-
-
-def _masonry_ink(page) -> int:
-    """Inked pixels of the canvases inside the Masonry tab (2D canvas or WebGL, read as drawn)."""
-    return page.evaluate("""() => {
-        let n = 0;
-        for (const c of document.querySelectorAll('canvas')) {
-            if (!c.width || !c.height || !c.offsetParent) continue;
-            const r = c.getBoundingClientRect();
-            if (r.width < 100) continue;
-            let data = null;
-            try { const g = c.getContext('2d'); if (g) data = g.getImageData(0, 0, c.width, c.height).data;
-                  else { const t = document.createElement('canvas'); t.width = c.width; t.height = c.height;  // WebGL (k3d keeps its buffer)
-                         const tg = t.getContext('2d'); tg.drawImage(c, 0, 0); data = tg.getImageData(0, 0, c.width, c.height).data; } }
-            catch (e) { data = null; }
-            if (!data) continue;
-            for (let i = 0; i < data.length; i += 16)
-                if (data[i+3] > 0 && (data[i] < 200 || data[i+1] < 200 || data[i+2] < 200)) n++;
-        }
-        return n;
-    }""")
 
 
 def test_send_the_house_to_masonry_and_see_it_stand(small):
@@ -66,7 +45,7 @@ def test_send_the_house_to_masonry_and_see_it_stand(small):
     assert made.assembly.name in shown
     verdict = info.locator("span", has_text="stands").bounding_box()
     assert verdict["y"] + verdict["height"] <= 800               # the verdict is in view at 1280×800
-    wait_until(lambda: _masonry_ink(page) > 500, timeout_s=20, what="the blocks drawn")
+    wait_until(lambda: canvas_ink(page) > 500, timeout_s=20, what="the blocks drawn")
     page.screenshot(path=str(ROOT / ".pytest_cache" / "building-masonry-1280.png"))
     # back in Structure, the tab says what it sent, and its plan is the one it had
     page.locator(".lm-TabBar-tab", has_text="Structure").click()
