@@ -11,8 +11,9 @@ send, and how an orbit is drawn in headless Chromium (SwiftShader WebGL) through
    frames the page sends. Two drags: moves sent at 60 Hz without waiting for the browser (a
    real mouse), and moves each waiting for the browser's acknowledgement (what Playwright's
    ``mouse.move`` does, as the browser tests drag).
-3. The same drag on the Masonry tab's 2D canvas of the app (the kernel draws every frame), for
-   the before and after in one run (``--no-app`` skips it).
+3. The same drag on the Masonry tab of the app itself, which draws with this view (``--no-app``
+   skips it). Before it did, the tab's 2D canvas drawn by the kernel gave about 2-4 frames a
+   second and 66-98 websocket messages for the same drag.
 
     .venv/bin/python benchmarks/view3d.py [--no-app] [--seconds 2]
 
@@ -181,10 +182,9 @@ async def browser_part(seconds: float, app: bool) -> None:
                 await page.wait_for_function("document.querySelector('.archistat-masonry-info').innerText"
                                              ".includes('576 blocks')", timeout=60000)
                 await asyncio.sleep(8.0)       # the analysis runs in the kernel; let it finish drawing
-                canvas = "canvas[width='720'][height='480']:visible"
+                canvas = ".archistat-masonry-view3d .archistat-view3d-canvas"
                 r = await orbit(browser, page, canvas, seconds, False, sent)
-                rows.append(("2D canvas of the Masonry tab (kernel draws)", r, load()))
-                r["cpu_ms_per_frame"] = float("nan")     # the frames are drawn by the kernel, not Chromium
+                rows.append(("Masonry tab of the app (WebGL)", r, load()))
             finally:
                 proc.terminate()
                 proc.wait(10)
@@ -201,7 +201,7 @@ async def browser_part(seconds: float, app: bool) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--no-app", action="store_true", help="skip the 2D canvas of the app's Masonry tab")
+    ap.add_argument("--no-app", action="store_true", help="skip the orbit in the app's Masonry tab")
     ap.add_argument("--seconds", type=float, default=2.0)
     args = ap.parse_args()
     print(load())
