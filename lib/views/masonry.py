@@ -16,8 +16,9 @@ No widgets here: ``tests/views/test_views_masonry.py`` exercises this module dir
 """
 from __future__ import annotations
 
+import html
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -566,3 +567,355 @@ def describe_block(bf: BlockForces) -> list:
                      f"= {j.friction_use:.0%} of μN{slide}{tension}")
     lines.append(f"forces balance the weight to {np.linalg.norm(bf.residual_kN):.2g} kN")
     return lines
+
+
+# -- the tab's state and what it says (the Masonry page renders these) --------------------------------
+MODES = ("inspect",) + CONSTRAINTS
+METRICS = ("torque", "tension")
+INFO_STYLE = "font-size:13px;line-height:1.35"   # the widgets' 28 px lines would push the panel past 800 px
+
+
+@dataclass(frozen=True)
+class MasonryState:
+    """The whole truth of the Masonry tab: the document, its result, the run, the settings.
+
+    ``assembly`` is the document; ``prepared`` its contacts (``prepare(assembly)``, kept for the
+    next analysis); ``analysis`` and ``gradient`` its result (None while running, cancelled or
+    failed); ``running`` the job the tab waits for (``"Analysis"``, ``"Step"``, ``"Optimize"``,
+    ``"Tilt"`` or ``""``) and ``job`` its number (a step or result of another job is not
+    taken); ``live`` the infeasibility of the steps a running Step/Optimize accepted so far;
+    ``iterations`` the infeasibility per iteration of the reshaping so far; the settings a
+    person sets: ``view`` (constraints, selection, forces and gradient shown, the tilt drawn),
+    ``mode`` (what a click sets), ``metric``, ``gamma``, ``max_iter``, ``tilt_azimuth_deg`` and
+    ``make``, the Make panel's generator and parameters ``(name, ((key, value), ...))`` or
+    ``()``; ``message`` the tab's last message; ``notice`` said with the analysis's verdict
+    when it arrives (a dropped generator); ``png`` the picture of the 3D view the browser sent.
+    """
+
+    assembly: object
+    prepared: tuple = field(default=None, compare=False, repr=False)
+    analysis: object = None
+    gradient: object = None
+    running: str = ""
+    job: int = 0
+    live: tuple = ()
+    iterations: tuple = ()
+    weight_before_kN: float | None = None
+    view: MasonryView = MasonryView()
+    mode: str = "inspect"
+    metric: str = "torque"
+    gamma: float = 0.0
+    max_iter: int = 10
+    tilt_azimuth_deg: float = 0.0
+    make: tuple = ()
+    message: str = ""
+    message_is_error: bool = False
+    notice: str = ""
+    png: bytes = field(default=b"", compare=False, repr=False)
+
+
+def panel_of(assembly, make=()):
+    """The Make panel for ``assembly``: its generator's name and parameters, else ``make``."""
+    gen = getattr(assembly, "generator", None)
+    return (gen.name, tuple(gen.params)) if gen is not None else make
+
+
+def counted(n: int, word: str) -> str:
+    """``n`` and the noun in the number it takes.
+
+    >>> counted(1, "block"), counted(2, "block"), counted(0, "support")
+    ('1 block', '2 blocks', '0 supports')
+    """
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
+def opened(before: MasonryState, doc, note: str = "") -> MasonryState:
+    """The state of a new document ``doc`` (Open, Examples, Send, New, Make) shown at once with no
+    result: the settings of ``before`` stay, its constraints on blocks ``doc`` has too, the
+    camera is fitted to ``doc``; the message says it is being analysed (and ``note``)."""
+    ids = {b.id for b in doc.blocks if not b.support}
+    try:
+        view = replace(before.view, constraints=frozenset(c for c in before.view.constraints if c[0] in ids),
+                       selection=None, tilt=()).fitted(doc)
+    except (ValueError, TypeError):
+        view = before.view
+    message = f"Analysing {doc.name or 'the assembly'} ({counted(len(ids), 'block')})" + (f"; {note}" if note else "")
+    return MasonryState(doc, None, view=view, mode=before.mode, metric=before.metric, gamma=before.gamma,
+                        max_iter=before.max_iter, tilt_azimuth_deg=before.tilt_azimuth_deg,
+                        make=panel_of(doc, before.make), message=message + "…", notice=note, png=before.png)
+
+
+def restored(past: MasonryState, current: MasonryState) -> MasonryState:
+    """What Undo or Redo shows: the model of ``past`` with the result and plot it had, and the
+    settings of ``current`` (what a click sets, the metric, γ, the iterations, the boxes, the
+    azimuth, its constraints on blocks ``past`` has too). Its camera is ``past``'s: the same
+    frame after a Step, the other model's frame when a document came back (the 3D view fits it)."""
+    ids = {b.id for b in past.assembly.blocks if not b.support}
+    view = replace(current.view, camera=past.view.camera, transform=past.view.transform, selection=None, tilt=(),
+                   constraints=frozenset(c for c in current.view.constraints if c[0] in ids))
+    return replace(past, view=view, running="", job=0, live=(), mode=current.mode, metric=current.metric,
+                   gamma=current.gamma, max_iter=current.max_iter, tilt_azimuth_deg=current.tilt_azimuth_deg,
+                   make=panel_of(past.assembly, current.make), notice="", png=current.png,
+                   analysis=past.analysis if past.metric == current.metric else None,
+                   gradient=past.gradient if past.metric == current.metric else None,
+                   iterations=past.iterations if past.metric == current.metric else ())
+
+
+def is_another_model(past: MasonryState, current: MasonryState) -> bool:
+    """Whether going from ``current`` to ``past`` brings back another model (a document replaced),
+    not another version of the same one (a Step): its frame differs."""
+    return past.view.camera is not current.view.camera
+
+
+def clicked(state: MasonryState, k) -> tuple:
+    """A click on block ``k`` (its index; None: on nothing): ``(new state, message or None)``.
+
+    The block is selected; unless the mode is "inspect", the mode's constraint is set on it, or
+    removed when it has that one already. Supports are ground and take none.
+    """
+    if k is None:
+        return replace(state, view=replace(state.view, selection=None)), None
+    blk = state.assembly.blocks[k]
+    view = replace(state.view, selection=blk.id)
+    if state.mode == "inspect" or blk.support:
+        extra = " (support: ground, takes no constraint)" if blk.support and state.mode != "inspect" else ""
+        return replace(state, view=view), block_sentence(state, k) + extra
+    if view.constraint_of(blk.id) == state.mode:
+        return (replace(state, view=view.with_constraint(blk.id, None)),
+                f"Block {blk.id}: {state.mode} constraint removed")
+    return replace(state, view=view.with_constraint(blk.id, state.mode)), f"Block {blk.id}: {state.mode} constraint set"
+
+
+def constraint_removed(state: MasonryState) -> tuple:
+    """Delete on the view: the selected block's constraint removed, ``(new state, message)``."""
+    bid = state.view.selection
+    if bid is None:
+        return state, "Select a block first (click it), then Delete removes its constraint"
+    kind = state.view.constraint_of(bid)
+    if kind is None:
+        return state, f"Block {bid} has no constraint to remove"
+    return replace(state, view=state.view.with_constraint(bid, None)), f"Block {bid}: {kind} constraint removed"
+
+
+def settings_of(state: MasonryState) -> dict:
+    """The settings a person set, as plain JSON data (what a reload shows again besides the
+    document): what a click sets, the boxes, the metric, γ, the iterations, the azimuth, the
+    constraints and the Make panel."""
+    out = {"mode": state.mode, "show_forces": state.view.show_forces, "show_gradient": state.view.show_gradient,
+           "metric": state.metric, "gamma": state.gamma, "max_iter": state.max_iter,
+           "tilt_azimuth_deg": state.tilt_azimuth_deg,
+           "constraints": sorted([b, k] for b, k in state.view.constraints)}
+    if state.make:
+        out["make"] = {"name": state.make[0], "params": dict(state.make[1])}
+    return out
+
+
+def with_settings(state: MasonryState, settings: dict, makers: dict) -> MasonryState:
+    """``state`` with the settings of ``settings_of`` (from the browser: untrusted, so each one is
+    checked and a bad one is left as it was). ``makers`` are the generators the Make panel knows
+    (``lib.solvers.masonry.make.MAKERS``)."""
+    s, view = state, state.view
+    if settings.get("mode") in MODES:
+        s = replace(s, mode=settings["mode"])
+    if settings.get("metric") in METRICS:
+        s = replace(s, metric=settings["metric"])
+    for name in ("show_forces", "show_gradient"):
+        if isinstance(settings.get(name), bool):
+            view = replace(view, **{name: settings[name]})
+
+    def number(key, lo, hi, kind=float):
+        v = settings.get(key)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
+            return None
+        return kind(v) if kind is float or float(v) == int(v) else None
+
+    for key, lo, hi, kind in (("gamma", 0.0, 5.0, float), ("max_iter", 1, 60, int),
+                              ("tilt_azimuth_deg", 0.0, 360.0, float)):
+        v = number(key, lo, hi, kind)
+        if v is not None:
+            s = replace(s, **{key: v})
+    cons = settings.get("constraints")
+    if isinstance(cons, list):
+        ids = {b.id for b in s.assembly.blocks if not b.support}
+        kept, seen = set(), set()
+        for c in cons:
+            if (isinstance(c, list) and len(c) == 2 and c[0] in ids and c[1] in CONSTRAINTS and c[0] not in seen):
+                kept.add((c[0], c[1]))
+                seen.add(c[0])
+        view = replace(view, constraints=frozenset(kept))
+    m = settings.get("make")
+    if isinstance(m, dict) and m.get("name") in makers and isinstance(m.get("params"), dict):
+        maker = makers[m["name"]]
+        try:
+            values = tuple((p.key, p.check(m["params"].get(p.key, p.default))) for p in maker.params)
+            if set(m["params"]) <= {p.key for p in maker.params}:
+                s = replace(s, make=panel_of(s.assembly, (m["name"], values)))
+        except ValueError:
+            pass
+    return replace(s, view=view)
+
+
+def shown_values(state: MasonryState) -> tuple:
+    """The infeasibility the plot shows: while a Step/Optimize runs, the steps it accepted so far
+    after the start; else :func:`plot_values`."""
+    s = state
+    if s.live:
+        ok = s.analysis is not None and s.analysis.status == "optimal"
+        return (s.iterations or ((s.analysis.value(s.metric),) if ok else ())) + s.live
+    return plot_values(s.iterations, s.analysis, s.metric)
+
+
+def tilted_gravity(assembly, tilt: tuple):
+    """Gravity leaning by a tilt result, drawn as an arrow 0.6 of the model's radius long that ends
+    at its centre (so the camera fitted to the blocks shows it): ``(start, vector)`` in m.
+
+    ``tilt`` is ``(azimuth_deg, tilt_deg, ids moving first)`` (``MasonryView.tilt``).
+
+    >>> from lib.solvers.masonry.generators import box_block
+    >>> start, vec = tilted_gravity(type("A", (), {"blocks": (box_block("b", (0, 0, 0), (2, 2, 2)),)})(),
+    ...                             (0.0, 0.0, ()))
+    >>> [round(float(v), 6) + 0.0 for v in start + vec], round(float(vec[2]), 6)
+    ([1.0, 1.0, 1.0], -1.03923)
+    """
+    azimuth_deg, tilt_deg, _moving = tilt
+    centre, radius = model_radius(assembly)
+    th, ph = np.radians(tilt_deg), np.radians(azimuth_deg)
+    g = np.array([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), -np.cos(th)])
+    return np.asarray(centre, float) - 0.6 * radius * g, 0.6 * radius * g
+
+
+# -- what the tab says --------------------------------------------------------------------------------
+def analysis_sentence(a, r, metric) -> str:
+    """The verdict of analysis ``r`` of assembly ``a`` in one sentence."""
+    name = a.name or "the assembly"
+    if r.status != "optimal":
+        return f"{name}: the equilibrium QP did not solve ({r.status}); no forces to show"
+    y = r.value(metric)
+    if r.feasibility_status != "optimal":
+        verdict = f"feasibility undecided (the tension LP ended with {r.feasibility_status})"
+    else:
+        verdict = "stands" if r.feasible else "does not stand"
+    return f"{name}: {verdict}, infeasibility y = {y:.4g} (analysed in {r.seconds:.2f} s)"
+
+
+def tilt_sentence(a, r) -> str:
+    """ "T leans 18.4° toward 0° (0.33 g) before stem topples" from a tilt result."""
+    name = a.name or "The assembly"
+    if r["mode"] == "none":
+        return f"{name} stands however far gravity leans toward {r['azimuth_deg']:g}° (up to 89°)"
+    blocks = r["blocks"]
+    many = len(blocks) != 1
+    verb = {"sliding": "slide" if many else "slides", "toppling": "topple" if many else "topples",
+            "mixed": "slide and topple" if many else "slides and topples"}[r["mode"]]
+    shown = ", ".join(blocks[:6]) + (f" and {len(blocks) - 6} more" if len(blocks) > 6 else "")
+    return (f"{name} leans {r['critical_tilt_deg']:.1f}° toward {r['azimuth_deg']:g}° "
+            f"({r['critical_acceleration_g']:.2f} g) before {shown or 'it'} {verb}")
+
+
+def reshape_sentence(label, r, budget) -> str:
+    """How a Step or Optimize ended (``r`` its ``ReshapeResult``, ``budget`` its iterations)."""
+    text = _reshape_stop_sentence(label, r, budget)
+    # the steps' y counts the input's contacts; the model kept is judged on its own (issue 20 #9)
+    return f"{text}. Note: {r.note}" if getattr(r, "note", "") else text
+
+
+def _reshape_stop_sentence(label, r, budget):
+    if r.status == "feasible":
+        return (f"{label}: the model stands after {counted(r.iterations, 'iteration')} "
+                f"(weight {r.weight_before_kN:.4g} → {r.weight_after_kN:.4g} kN)")
+    y = f"; infeasibility {r.history[0]:.3g} → {r.history[-1]:.3g}" if len(r.history) > 1 else ""
+    if r.status in ("converged", "contacts_changed"):   # the reason gives the numbers already
+        y = ""
+    if r.status == "max_iter":
+        return f"{label}: {r.iterations} of {counted(budget, 'iteration')} done, the model does not stand yet{y}"
+    return f"{label} stopped after {r.iterations} of {counted(budget, 'iteration')}: {r.reason}{y}"
+
+
+def block_sentence(s: MasonryState, k: int) -> str:
+    """Block ``k``: its id, volume, weight and constraint."""
+    blk = s.assembly.blocks[k]
+    text = f"Block {blk.id}{' (support)' if blk.support else ''}"
+    if s.analysis is not None and s.analysis.blocks:
+        b = s.analysis.blocks[k]
+        text += f": {b.volume_m3:.3g} m³, {b.weight_kN:.3g} kN"
+    kind = s.view.constraint_of(blk.id)
+    return text + (f", {kind} constraint" if kind else "")
+
+
+def info_html(s: MasonryState) -> str:
+    """The side panel: the model, its verdict, what holds it back, the selected block, the numbers."""
+    a, r = s.assembly, s.analysis
+    name = html.escape(a.name or "assembly")
+    head = (f"<b>{name}</b>: {counted(sum(not b.support for b in a.blocks), 'block')} on "
+            f"{counted(sum(b.support for b in a.blocks), 'support')}")
+    if r is None:
+        state = {"Analysis": "analysing…", "Step": "reshaping…", "Optimize": "reshaping…"}.get(s.running, "no result")
+        if s.live:
+            state += f" iteration {len(s.live)}: y = {s.live[-1]:.4g}"
+        return f"<div class='archistat-masonry-info' style='{INFO_STYLE}'>{head}<br><i>{state}</i></div>"
+    if r.status != "optimal":
+        return (f"<div class='archistat-masonry-info' style='{INFO_STYLE}'>{head}<br>the equilibrium QP did not "
+                f"solve ({r.status})</div>")
+    if r.feasibility_status != "optimal":
+        verdict = f"<span style='color:#b54708'>undecided ({html.escape(r.feasibility_status)})</span>"
+    elif r.feasible:
+        verdict = "<span style='color:#1e8449'>stands</span>"
+    else:
+        verdict = "<span style='color:#c0392b'>does not stand</span>"
+    weight = sum(b.weight_kN for b in r.blocks if not b.support)
+    before = f"<br>weight before reshaping: {s.weight_before_kN:.4g} kN" if s.weight_before_kN is not None else ""
+    least = "—" if r.least_tension_kN is None else f"{r.least_tension_kN:.3g}"
+    metric = "y (torque, Eq. 6)" if s.metric == "torque" else "tension energy (2009)"
+    running = ""
+    if s.running and s.live:
+        running = f"<br><i>{s.running.lower()} running… iteration {len(s.live)}: y = {s.live[-1]:.4g}</i>"
+    elif s.running:
+        running = f"<br><i>{s.running.lower()} running…</i>"
+    held = describe_holding_back(holding_back(r, a.friction, most=4)) if r.feasibility_status == "optimal" else ""
+    held = f"<br><span class='archistat-masonry-held' style='color:#c0392b'>{html.escape(held)}</span>" if held else ""
+    # what the student asked about first (the verdict, what holds it back, the clicked block),
+    # then the numbers, so the answer stays within 800 px
+    return (f"<div class='archistat-masonry-info' style='{INFO_STYLE}'>{head}: {verdict}{held}{selected_html(s)}"
+            f"infeasibility {metric} = <b class='archistat-masonry-y'>{r.value(s.metric):.4g}</b><br>"
+            f"max tension: {r.max_tension_kN:.3g} kN · least tension (LP): {least} kN<br>"
+            f"weight now: {weight:.4g} kN{before}<br>{len(r.interfaces)} contact faces, analysed in "
+            f"{r.seconds:.2f} s{running}</div>")
+
+
+def selected_html(s: MasonryState) -> str:
+    """The selected block's joints: the force each carries and where it would need tension."""
+    bid, r = s.view.selection, s.analysis
+    if bid is None or r is None or r.status != "optimal":
+        return "<br>"
+    try:
+        bf = block_forces(r, bid, s.assembly.friction)
+    except KeyError:
+        return "<br>"
+    lines = describe_block(bf)
+    if any(bid in (c.start.block, c.end.block) for c in s.assembly.cables):
+        # the analysis reports cable forces as a whole, not per cable: what the joints leave is theirs
+        lines[-1] = f"its cables carry the rest: {float(np.linalg.norm(bf.residual_kN)):.3g} kN"
+    rows = "".join(f"<li>{html.escape(x)}</li>" for x in lines[1:])
+    return (f"<div class='archistat-masonry-joints' style='font-size:12px;margin-top:4px'>"
+            f"<b>{html.escape(lines[0])}</b><ul style='margin:2px 0 2px 14px;padding:0'>{rows}</ul></div>")
+
+
+def message_html(s: MasonryState) -> str:
+    """The tab's message, in red when it is an error."""
+    if not s.message:
+        return ""
+    colour = "#b42318" if s.message_is_error else "#1d2939"
+    return (f"<div class='archistat-masonry-message' style='color:{colour};{INFO_STYLE}'>"
+            f"{html.escape(s.message)}</div>")
+
+
+def legend_html(view: MasonryView) -> str:
+    """The colours of the constraints, and of the forces and gradient when they are shown."""
+    items = "".join(f"<span style='background:{c};display:inline-block;width:10px;height:10px'></span> {k} "
+                    for k, c in CONSTRAINT_COLOURS.items())
+    forces = ("<span style='color:#285ae6'>■</span> joint in tension &nbsp;"
+              "<span style='color:#28aa46'>■</span> in compression &nbsp;➜ joint resultant<br>"
+              if view.show_forces else "")
+    grad = (f"<span style='color:{GRADIENT_COLOUR}'>➜</span> how to move vertices to stand better (−∇y)"
+            if view.show_gradient else "")
+    return f"<div style='font-size:12px'>{items}<br>{forces}{grad}</div>"

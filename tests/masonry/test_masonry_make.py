@@ -102,7 +102,7 @@ def test_make_panel_draws_and_analyses_as_parameters_change(page):
     page.make_choice.value = "arch"
     page.wait_idle()
     assert page.state.analysis.feasible and page.state.assembly.generator.name == "arch"
-    slider = page._param_widgets["thickness_ratio"]
+    slider = page.param_widgets()["thickness_ratio"]
     assert slider.continuous_update is False
     sent, mesh = page.view3d.sent_geometry, page.view3d.mesh
     slider.value = 0.103
@@ -115,16 +115,16 @@ def test_make_panel_draws_and_analyses_as_parameters_change(page):
     assert page.view3d.mesh.volume_m3() < mesh.volume_m3()
     page.undo()                                  # one undoable step per change
     page.wait_idle()
-    assert page._param_widgets["thickness_ratio"].value == 0.15 and page.state.analysis.feasible
+    assert page.param_widgets()["thickness_ratio"].value == 0.15 and page.state.analysis.feasible
 
 
 def test_bad_make_keeps_the_model_and_says_why(page):
     page.make_choice.value = "arch"
     page.wait_idle()
     before = page.document()
-    page._param_widgets["shape"].value = "pointed"
+    page.param_widgets()["shape"].value = "pointed"
     page.wait_idle()
-    page._param_widgets["voussoirs"].value = 13
+    page.param_widgets()["voussoirs"].value = 13
     page.wait_idle()
     assert "even number" in page.message.value and page.state.message_is_error
     assert page.document().generator.as_dict()["voussoirs"] == 12 and page.document() is not before
@@ -134,7 +134,7 @@ def test_saved_model_reopens_as_its_parameters_and_a_hand_edit_drops_them(page):
     made = make("dome", {"meridians": 8, "rings": 3, "thickness_ratio": 0.2})
     page.set_document(Assembly.from_json(made.to_json()))
     page.wait_idle()
-    assert page.make_choice.value == "dome" and page._param_widgets["meridians"].value == 8
+    assert page.make_choice.value == "dome" and page.param_widgets()["meridians"].value == 8
     edited = json.loads(made.to_json())
     edited["blocks"][1]["vertices"][0][2] += 0.01            # one vertex moved by hand
     doc = Assembly.from_dict(edited)
@@ -159,7 +159,7 @@ class HeldApp(FakeApp):
         super().__init__()
         self.jobs = []
 
-    def run_in_background(self, fn, on_done, label):
+    def run_in_background(self, fn, on_done, label, page=None):
         self.jobs.append((fn, on_done, label))
 
 

@@ -33,7 +33,7 @@ class HeldApp(FakeApp):
         super().__init__()
         self.jobs = []
 
-    def run_in_background(self, fn, on_done, label):
+    def run_in_background(self, fn, on_done, label, page=None):
         self.jobs.append((fn, on_done, label))
 
     def run(self, k):
@@ -355,7 +355,7 @@ def test_replacing_the_document_is_one_undoable_step(page):
     assert not page.undo_button.disabled
     page.set_document(shell())
     page.wait_idle()
-    assert page._on_key("z", False, True, False) is True      # Ctrl+Z on the canvas
+    _key(page, "z", ctrl=True)                               # Ctrl+Z on the view
     page.wait_idle()
     assert page.document() is arch and page.state.analysis.feasible
     assert "back to arch of 12 voussoirs" in page.message.value
@@ -385,13 +385,13 @@ def test_the_verdict_shows_before_the_gradient_is_computed(page):
     """Issue 20 #11: the analysis as seen in the tab ends with the verdict and forces; the
     gradient (only the arrows and Step's direction) follows in the same job."""
     seen = []
-    original = page._set
+    original = page.render
 
     def record(state):
         seen.append((state.analysis is not None, state.gradient is not None, state.message))
         original(state)
 
-    page._set = record
+    page.render = record
     page.set_document(arch_on_columns())
     page.wait_idle()
     first = next(i for i, (a, _g, _m) in enumerate(seen) if a)
@@ -445,7 +445,7 @@ def test_tilt_shows_the_angle_the_mode_and_the_blocks_and_draws_gravity_leaning(
     text = html.unescape(page.message.value)
     assert "pillar leans 18.4° toward 90° (0.33 g) before pillar topples" in text
     assert page.state.view.tilt[0] == 90.0 and page.state.view.tilt[2] == ("pillar",)
-    prims = page._scene()
+    prims = page.scene()
     assert any(getattr(p, "stroke", None) == TILT_COLOUR for p in prims)
     assert any(getattr(p, "text", "").startswith("g leans 18.4") for p in prims)
     # in 3D: gravity leans 18.4° from the vertical toward +y, and the pillar is outlined in orange
