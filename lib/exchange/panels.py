@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 from lib.solvers.precast.casting import CastingResult, Piece, cast_layout
-from lib.solvers.precast.layout import Layout
+from lib.model.layout import Layout
 
 
 @dataclass(frozen=True)

@@ -460,13 +460,6 @@ class Page(BuiltOnUse):
         except Exception:
             return False
 
-    def undo(self) -> None:
-        """Go back one step: the page's ``editor``'s undo when it has one (a tab with its own
-        undo overrides this)."""
-        editor = getattr(self, "editor", None)
-        if editor is not None and hasattr(editor, "undo"):
-            editor.undo()
-
     # -- the one state: commit, render, bind, undo ------------------------------------------------
     def commit(self, edit, message: Optional[str] = None, level: str = "info", undoable: bool = True,
                changed: bool = True, undo_to=None) -> None:

@@ -26,6 +26,7 @@ from lib.model.program import ROOM_KINDS
 from lib.solvers.precast import (Layout, LayoutResult, apply_swap, apply_wall_move, find_segment, generate_layout,
                                  layout_variations, recast, run_pipeline)
 from lib.solvers.precast.handover import RuleIssue, issues_summary, structure_issues
+from lib.solvers.precast.layout import area_error_mean_and_worst
 from lib.solvers.precast.partition import check_program
 from lib.views import precast as V
 from lib.views.draw import draw_on_canvas, to_png, to_svg
@@ -632,11 +633,9 @@ class PrecastPage(Page):
             parts.append(f"layout cost (§5.2) {r.proxy.cost_before:.2f} → {r.proxy.cost_after:.2f}")
         if r.status != "ok":
             parts.append(f"<b>stopped early</b>: {STATUS_WORDS.get(r.status, r.status.replace('_', ' '))}")
-        errs = getattr(r, "area_errors", ())
-        if errs:
-            worst = max(errs, key=lambda e: abs(e.error))
-            parts.append(f"areas off their targets (scaled to the outline) by "
-                         f"{100 * sum(abs(e.error) for e in errs) / len(errs):.0f} % on average, "
+        mean, worst = area_error_mean_and_worst(getattr(r, "area_errors", ()))
+        if worst is not None:
+            parts.append(f"areas off their targets (scaled to the outline) by {100 * mean:.0f} % on average, "
                          f"at most {100 * abs(worst.error):.0f} % ({html.escape(worst.name)})")
         notes = tuple(r.impossible) + tuple(getattr(r, "notes", ()))
         issues = self.structure_issues(r)

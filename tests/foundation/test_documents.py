@@ -65,13 +65,6 @@ def test_layout_reads_the_precast_result_json():
     assert load_document(json.dumps(d)) == two_room_layout()
 
 
-def test_solver_modules_still_export_the_moved_classes():
-    from lib.solvers.irregular.vector import Component as C2, ComponentSet as CS2
-    from lib.solvers.precast.layout import Layout as L2, PlacedRoom as P2
-    from lib.model import Component
-    assert (L2, P2, C2, CS2) == (Layout, PlacedRoom, Component, ComponentSet)
-
-
 def test_components_round_trip():
     text = (EX / "irregular/03_components_bars_T_L.json").read_text()
     cs = load_document(text)

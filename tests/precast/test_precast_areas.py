@@ -43,7 +43,7 @@ def twelve_by_nine():
 
 
 def test_scaled_targets_fill_each_storey():
-    from lib.solvers.precast.layout import Layout, PlacedRoom
+    from lib.model.layout import Layout, PlacedRoom
     p = Program(rooms=(ProgramRoom("a", 30.0, "living", 0), ProgramRoom("b", 10.0, "bedroom", 0),
                        ProgramRoom("c", 20.0, "bedroom", 1), ProgramRoom("d", 20.0, "stair", 1)),
                 outline_m=(10.0, 5.0), storeys=2)
@@ -135,7 +135,8 @@ def test_recast_keeps_the_arrangement_and_only_fixes_the_outline(generated):
     same rooms, every room tiles the drawn outline, and casting again with the walls free gives
     back the layout the result had (the recast changes the casting only)."""
     from lib.solvers.precast import cast_input, recast
-    from lib.solvers.precast.layout import Grid, NO_ROOM, connection_length_m
+    from lib.solvers.precast.layout import Grid, connection_length_m
+    from lib.model.layout import NO_ROOM
 
     def touching(lay):
         return {frozenset((lay.rooms[i].name, lay.rooms[j].name)) for s in range(lay.program.storeys)

@@ -3,7 +3,8 @@ import pytest
 
 from lib.model import Program, ProgramRoom
 from lib.solvers.precast import cast_layout
-from lib.solvers.precast.layout import Grid, Layout, NO_ROOM, PlacedRoom
+from lib.solvers.precast.layout import Grid
+from lib.model.layout import Layout, NO_ROOM, PlacedRoom
 
 
 def _one_room(W, H, panels=(0.4, 0.6), kind="storage", t=0.2):

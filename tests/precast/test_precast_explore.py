@@ -4,7 +4,8 @@ import json
 import pytest
 
 from lib.solvers.precast import apply_swap, apply_wall_move, find_segment, move_wall, swap_rooms, wall_segments
-from lib.solvers.precast.layout import Grid, NO_ROOM
+from lib.solvers.precast.layout import Grid
+from lib.model.layout import NO_ROOM
 
 
 def _admissible(layout, w, d):
@@ -127,7 +128,7 @@ def test_cli_layout_contract(run_cli, tmp_path):
     path.write_text(json.dumps(out))
     swapped = run_cli("swap", path, "bedroom1", "bedroom2")
     assert {r["name"] for r in swapped["rooms"]} == {r["name"] for r in out["rooms"]}
-    from lib.solvers.precast.layout import Layout
+    from lib.model.layout import Layout
     lay = Layout.from_dict(out)
     w = next(w for w in _inner(lay) if _admissible(lay, w, 0.3))
     moved = run_cli("move-wall", path, "--storey", "0", "--at", f"{(w.x0 + w.x1) / 2},{(w.y0 + w.y1) / 2}",

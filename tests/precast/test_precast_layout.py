@@ -3,7 +3,8 @@ import pytest
 
 from lib.model import Building, DocumentError, Program, ProgramRoom
 from lib.solvers.precast import initial_layout, layout_to_building, missing_adjacencies, wall_segments
-from lib.solvers.precast.layout import Grid, Layout, NO_ROOM, PlacedRoom, cells_to_rects
+from lib.solvers.precast.layout import Grid, cells_to_rects
+from lib.model.layout import Layout, NO_ROOM, PlacedRoom
 from lib.solvers.precast.partition import _split_groups
 
 

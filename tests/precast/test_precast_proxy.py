@@ -4,7 +4,7 @@ import pytest
 
 from lib.model import Program, ProgramRoom, Weights
 from lib.solvers.precast import initial_layout, optimize_proxies
-from lib.solvers.precast.layout import Layout, PlacedRoom
+from lib.model.layout import Layout, PlacedRoom
 from lib.solvers.precast.proxy import build_problem, is_feasible
 
 
@@ -104,7 +104,8 @@ def test_free_proxies_of_the_paper_are_put_back_by_regeneration(programs):
     example, and §5.3's regeneration puts every layout back to a tiling; the free optimum is at least
     as low as the held one on every example (fewer constraints, same start and local solver)."""
     from lib.solvers.precast import regenerate
-    from lib.solvers.precast.layout import Grid, NO_ROOM
+    from lib.solvers.precast.layout import Grid
+    from lib.model.layout import NO_ROOM
     drifted = []
     for name, program in programs.items():
         lay = initial_layout(program)

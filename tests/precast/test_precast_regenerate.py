@@ -4,7 +4,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from lib.model import Program, ProgramRoom
-from lib.solvers.precast.layout import Grid, Layout, NO_ROOM, PlacedRoom
+from lib.solvers.precast.layout import Grid
+from lib.model.layout import Layout, NO_ROOM, PlacedRoom
 from lib.solvers.precast.regenerate import align_boundary, corner_count, regenerate
 
 W, H = 10.0, 8.0

@@ -4,7 +4,8 @@ import pytest
 
 from lib.model import Program, ProgramRoom
 from lib.solvers.precast import generate_layout, initial_layout, missing_adjacencies
-from lib.solvers.precast.layout import Grid, Layout, NO_ROOM, PlacedRoom
+from lib.solvers.precast.layout import Grid
+from lib.model.layout import Layout, NO_ROOM, PlacedRoom
 from lib.solvers.precast.partition import _partition_once, _scorer, impossible_connections
 from lib.solvers.precast.search import StoreyState, anneal, descend, leaves, shared_length, tree_rects
 

@@ -19,7 +19,8 @@ from .casting import CastingResult, cast_layout, segment_types
 from .pipeline import (LayoutResult, apply_swap, apply_wall_move, cast_input, find_segment, fit_outline, generate_layout,
                       layout_variations, move_wall, reconnect, recast, run_pipeline, swap_rooms)
 from .fill import Fill, Filler, fill_layer, fill_layer_milp, fill_layers_shared_milp
-from .layout import Layout, PlacedRoom, WallSegment, layout_to_building, missing_adjacencies, wall_segments
+from .layout import WallSegment, layout_to_building, missing_adjacencies, wall_segments
+from lib.model.layout import Layout, PlacedRoom
 from .partition import initial_layout
 from .proxy import ProxyResult, optimize_proxies
 from .regenerate import RegenerationResult, regenerate

@@ -44,7 +44,7 @@ def _numbers(text: str, what: str, count=None) -> list[float]:
 
 def _layout(path: str):
     from lib.model import parse_json
-    from .layout import Layout
+    from lib.model.layout import Layout
     return Layout.from_dict(parse_json(_read(path)))
 
 

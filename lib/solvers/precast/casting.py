@@ -69,7 +69,8 @@ from typing import Callable, Optional
 import numpy as np
 
 from .fill import Fill, Filler, to_mm
-from .layout import Grid, Layout, PlacedRoom, NO_ROOM, WallSegment, scaled_targets_m2, wall_edges, wall_segments
+from .layout import Grid, WallSegment, scaled_targets_m2, wall_edges, wall_segments
+from lib.model.layout import Layout, PlacedRoom, NO_ROOM
 
 SPAN_LIMITS_MM = (850, 7950)  # room extents the traverse avoids (Structure: under 8 m, walls 0.8 m apart)
 AREA_TOLERANCE = 0.14  # the traverse keeps each room within 14 % of its scaled target where it can

@@ -21,12 +21,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterable, Optional, Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 
-from lib.model import Building, Level, Opening, Program, Room, Stair, Void  # noqa: F401
-from lib.model.layout import EPS_M, NO_ROOM, Layout, PlacedRoom, Rect, bbox, rect_area  # noqa: F401  (re-exported)
+from lib.model import Building, Level, Opening, Room, Stair, Void
+from lib.model.layout import EPS_M, NO_ROOM, Layout, Rect
 
 
 # ---- the grid of room vertices (§5.3) --------------------------------------------------
@@ -257,7 +257,7 @@ def scaled_targets_m2(layout: Layout, outline_m: Optional[tuple[float, float]] =
 
     Examples
     --------
-    >>> from lib.model import Program, ProgramRoom
+    >>> from lib.model import PlacedRoom, Program, ProgramRoom
     >>> p = Program(rooms=(ProgramRoom("a", 30.0), ProgramRoom("b", 10.0)), outline_m=(10.0, 5.0))
     >>> lay = Layout(p, (10.0, 5.0), (PlacedRoom("a", "room", 0, ((0, 0, 7, 5),), 30.0),
     ...                                PlacedRoom("b", "room", 0, ((7, 0, 10, 5),), 10.0)))
@@ -318,7 +318,7 @@ def layout_to_building(layout: Layout, storey_height_m: float = 3.0, name: str =
 
     Examples
     --------
-    >>> from lib.model import Program, ProgramRoom
+    >>> from lib.model import PlacedRoom, Program, ProgramRoom
     >>> p = Program(rooms=(ProgramRoom("a", 6.0), ProgramRoom("b", 6.0)), outline_m=(4.0, 3.0))
     >>> lay = Layout(p, (4.0, 3.0), (PlacedRoom("a", "room", 0, ((0, 0, 2, 3),), 6.0),
     ...                              PlacedRoom("b", "room", 0, ((2, 0, 4, 3),), 6.0)))

@@ -51,7 +51,8 @@ from typing import Optional
 import numpy as np
 
 from lib.model import DocumentError, Program
-from .layout import Layout, PlacedRoom, Rect, missing_adjacencies, rect_area
+from .layout import missing_adjacencies
+from lib.model.layout import Layout, PlacedRoom, Rect, rect_area
 from .search import (MAX_RATIO, MAX_RATIO_PASSAGE, MAX_RATIO_STAIR, SPAN_SOFT_M, Scorer, StoreyState, anneal, descend,
                      tree_rects)
 

@@ -35,8 +35,9 @@ import numpy as np
 
 from lib.model import Program
 from .casting import CastingResult, cast_layout
-from .layout import (AreaError, Grid, Layout, PlacedRoom, WallSegment, area_error_mean_and_worst, area_errors,
-                     cells_to_rects, connection_length_m, missing_adjacencies, wall_segments)
+from .layout import (AreaError, Grid, WallSegment, area_error_mean_and_worst, area_errors, cells_to_rects,
+                     connection_length_m, missing_adjacencies, wall_segments)
+from lib.model.layout import Layout, PlacedRoom
 from .partition import impossible_connections, initial_layout
 from .proxy import ProxyResult, optimize_proxies
 from .regenerate import RegenerationResult, regenerate

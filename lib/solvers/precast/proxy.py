@@ -77,7 +77,8 @@ from scipy.optimize import minimize
 
 from .fill import Filler, to_mm
 from .search import STAIR_RUN_M, STAIR_WIDTH_MAX_M
-from .layout import Layout, PlacedRoom, scaled_targets_m2
+from .layout import scaled_targets_m2
+from lib.model.layout import Layout, PlacedRoom
 
 NO_ASPECT_KINDS = ("hall", "entry", "porch", "stair")
 # Room extents a masonry plan can take (Steiner et al. 2016, §3.2: rooms shorter than 8 m, parallel

@@ -36,7 +36,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import label as connected_components
 
-from .layout import Layout, PlacedRoom, cells_to_rects, grid_lines
+from .layout import cells_to_rects, grid_lines
+from lib.model.layout import Layout, PlacedRoom
 
 SNAP_M = 0.3
 _TOUCH = 1e-6

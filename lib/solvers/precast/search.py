@@ -62,7 +62,7 @@ import time
 from dataclasses import dataclass
 from typing import Optional, Union
 
-from .layout import Rect, rect_area
+from lib.model.layout import Rect
 
 Tree = Union[str, tuple]          # a room name, or (axis, first, second) with axis "x" or "y"
 MISSING_WEIGHT = 10.0
