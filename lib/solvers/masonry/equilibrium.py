@@ -140,7 +140,7 @@ def assemble(shapes, interfaces, cables=(), unit_weight=20.0, friction=0.7):
     # cables: f_t+ (compression, penalised) and f_t- (tension)
     index = {s.id: i for i, s in enumerate(shapes)}
     cable_cols, hung = [], set()
-    dirs, extra_w = [], np.zeros((k, 6))
+    dirs = []
     ncol = nvp
     for c in cables:
         p0, p1 = np.array(c.start.point, float), np.array(c.end.point, float)
@@ -158,13 +158,9 @@ def assemble(shapes, interfaces, cables=(), unit_weight=20.0, friction=0.7):
         H = np.concatenate([H, [W_TENSION, W_COMPRESSION]])
         lb.append(np.array([ncol, ncol + 1]))
         ncol += 2
-        for bidx, p in ((bs, p0), (be, p1)):
+        for bidx in (bs, be):
             if bidx >= 0 and free[bidx] >= 0:
                 hung.add(bidx)
-                half = 0.5 * c.weight_kN_m * L
-                fz = np.array([0.0, 0.0, -half])
-                extra_w[free[bidx], :3] += fz
-                extra_w[free[bidx], 3:] += cross(p - cents[bidx], fz)
     col_dir = np.vstack([col_dir] + [d[None] for d in dirs]) if dirs else col_dir
     torque_blocks = np.array(sorted(hung), dtype=int)
     torque_cols = ncol + 3 * np.arange(len(torque_blocks))
@@ -181,11 +177,8 @@ def assemble(shapes, interfaces, cables=(), unit_weight=20.0, friction=0.7):
     nvar = len(H)
     A_eq = _a_eq(free, cents, col_dir, ent_col, ent_block, ent_sign, ent_point, torque_blocks, torque_cols,
                  k, nvar)
-    w = np.zeros((k, 6))
     fb = free >= 0
-    w[free[fb], 2] = -unit_weight * vols[fb]
-    w += extra_w  # the load wrench: gravity at the centroid plus cable self-weight at the ends
-    w = w.reshape(-1)
+    w = _gravity_wrench(free, vols, cents, index, cables, unit_weight, DOWN)
     A_fr = _a_fr(m, friction, nvar)
     total = float(unit_weight * vols[fb].sum() + sum(c.weight_kN_m * np.linalg.norm(
         np.subtract(c.end.point, c.start.point)) for c in cables))
@@ -193,6 +186,47 @@ def assemble(shapes, interfaces, cables=(), unit_weight=20.0, friction=0.7):
                   np.array(starts), normals, uu, vv, nvp, list(cables), np.array(cable_cols, dtype=int),
                   torque_blocks, torque_cols, col_dir, ent_col, ent_block, ent_sign, ent_point, A_eq, w, A_fr, H,
                   np.concatenate(lb) if lb else np.zeros(0, int), total)
+
+
+DOWN = (0.0, 0.0, -1.0)
+
+
+def _gravity_wrench(free, vols, cents, index, cables, unit_weight, g):
+    """The load wrench ``w`` (6 per free block, ``A_eq f + w = 0``) of gravity along the unit vector ``g``.
+
+    Self-weight acts at the centroid (no torque about it); a cable's self-weight goes half to
+    the block at each end, at the end's point.
+    """
+    g = np.asarray(g, float)
+    w = np.zeros((int((free >= 0).sum()), 6))
+    fb = free >= 0
+    w[free[fb], :3] = (unit_weight * vols[fb])[:, None] * g
+    for c in cables:
+        p0, p1 = np.array(c.start.point, float), np.array(c.end.point, float)
+        half = 0.5 * c.weight_kN_m * np.linalg.norm(p1 - p0)
+        for end, p in ((c.start, p0), (c.end, p1)):
+            bidx = index[end.block] if end.block is not None else -1
+            if bidx >= 0 and free[bidx] >= 0:
+                fg = half * g
+                w[free[bidx], :3] += fg
+                w[free[bidx], 3:] += cross(p - cents[bidx], fg)
+    return w.reshape(-1)
+
+
+def gravity_load(sys_, g):
+    """``sys_.w`` for gravity along the unit vector ``g`` instead of straight down.
+
+    The same assembly under gravity turned toward the side: the contacts, ``A_eq`` and the
+    friction rows do not change, only this vector does (the tilting table, ``tilt.py``).
+    """
+    index = {s.id: i for i, s in enumerate(sys_.shapes)}
+    return _gravity_wrench(sys_.free, sys_.volumes, sys_.centroids, index, sys_.cables, sys_.unit_weight, g)
+
+
+def with_friction(sys_, friction):
+    """``sys_`` with another friction coefficient (only the friction pyramid's rows change)."""
+    from dataclasses import replace
+    return replace(sys_, friction=friction, A_fr=_a_fr(len(sys_.points), friction, sys_.n_vars))
 
 
 def _a_eq(free, cents, col_dir, ent_col, ent_block, ent_sign, ent_point, torque_blocks, torque_cols, k, nvar):

@@ -1,12 +1,21 @@
 """The tilting table: how far gravity can lean before an assembly falls (issue 17 §2).
 
-Gravity turned by an angle θ toward the azimuth φ (0 = +x, 90° = +y), that is
-``g = (sin θ cos φ, sin θ sin φ, −cos θ)``, is the same problem as the assembly turned by θ
-about the horizontal axis ``k = (−sin φ, cos φ, 0)`` under upright gravity, so the tilted
-model is analysed by the tool's own equilibrium: it stands when the least-tension LP finds
-an equilibrium without tension or sliding (:func:`equilibrium.least_tension`). The critical
-angle is found by bisection on that verdict, between an angle that stands and one that
-falls, to ``tolerance_deg``.
+Gravity turned by an angle θ toward the azimuth φ (0 = +x, 90° = +y) is
+``g = (sin θ cos φ, sin θ sin φ, −cos θ)``. The contacts, the equilibrium matrix and the
+friction pyramid do not depend on gravity, only the load vector does
+(:func:`equilibrium.gravity_load`), so the model is prepared once and every lean re-uses it
+(:class:`TiltTable`). It stands when the least-tension LP finds an equilibrium without
+tension or sliding (:func:`equilibrium.least_tension`), as the Masonry tab decides it.
+
+The critical angle comes from one linear program. Forces are homogeneous (cones), so
+dividing the equilibrium by cos θ leaves ``A_eq f + t w_h + w_down = 0`` with ``t = tan θ``
+and ``w_h`` the load of a unit lateral gravity: the largest ``t`` with a tension-free
+equilibrium is the critical lean, and the angles that stand form one interval (a
+projection of a convex set), so no angle above it stands again. The LP's answer is then
+checked by the feasibility verdict itself, ``tolerance_deg / 2`` on either side; should
+either check disagree (the LP failed or stopped short), bisection on the verdict between
+the angles checked so far finishes the job, as it did alone before (16 LPs and 16 contact
+detections for the two-storey house; ``benchmarks/masonry.py --buildings``).
 
 Choices where the issue is open, each tested:
 
@@ -18,7 +27,7 @@ Choices where the issue is open, each tested:
   at the friction limit 1° past the critical angle (as the Masonry tab names them; just past
   it the tension is within the QP's round-off), with every block that rests on them (lying
   above them along the tilted gravity).
-- The upper bracket starts at 89°: a model that stands at 89° reports 89° (practically any
+- The upper bracket is 89°: a model that stands at 89° reports 89° (practically any
   lean), mode "none".
 """
 from __future__ import annotations
@@ -28,14 +37,22 @@ import time
 from dataclasses import replace
 
 import numpy as np
+import scipy.sparse as sp
 
 from lib.model import Assembly
 
-from .analysis import AssemblyError, analyze, build, prepare
-from .equilibrium import FEASIBLE_TENSION, least_tension
+from .analysis import AssemblyError, build, exact_forces, prepare, summarize
+from .equilibrium import (_CLARABEL_STATUS, DOWN, FEASIBLE_TENSION, FN_MINUS, _scale, gravity_load, least_tension,
+                          solve_analysis_qp, with_friction)
 
 MAX_TILT_DEG = 89.0
 BIG_FRICTION = 100.0
+
+
+def gravity(tilt_deg: float, azimuth_deg: float = 0.0) -> np.ndarray:
+    """The unit vector of gravity tilted by ``tilt_deg`` from −z toward ``azimuth_deg``."""
+    t, p = math.radians(tilt_deg), math.radians(azimuth_deg)
+    return np.array([math.sin(t) * math.cos(p), math.sin(t) * math.sin(p), -math.cos(t)])
 
 
 def _rotation(theta, phi):
@@ -47,7 +64,11 @@ def _rotation(theta, phi):
 
 def tilted(assembly: Assembly, tilt_deg: float, azimuth_deg: float = 0.0) -> Assembly:
     """The assembly turned so that upright gravity acts on it as gravity tilted by ``tilt_deg``
-    toward ``azimuth_deg`` acts on the original."""
+    toward ``azimuth_deg`` acts on the original.
+
+    The same problem posed another way (the table turns, not gravity): the tests analyse it
+    as an independent check of :class:`TiltTable`.
+    """
     R = _rotation(math.radians(tilt_deg), math.radians(azimuth_deg))
 
     def turn(p):
@@ -59,42 +80,130 @@ def tilted(assembly: Assembly, tilt_deg: float, azimuth_deg: float = 0.0) -> Ass
     return replace(assembly, blocks=blocks, cables=cables, generator=None)
 
 
-def stands(assembly: Assembly, tilt_deg: float, azimuth_deg: float = 0.0, friction=None) -> bool:
-    """Whether the assembly stands under gravity tilted by ``tilt_deg`` toward ``azimuth_deg``."""
-    a = tilted(assembly, tilt_deg, azimuth_deg)
-    if friction is not None:
-        a = replace(a, friction=friction)
-    sys_ = build(a, *prepare(a))
-    least, status = least_tension(sys_)
-    if status not in ("optimal", "no_equilibrium"):
-        raise AssemblyError(f"the feasibility LP ended with {status} at a tilt of {tilt_deg:.2f}°")
-    return least is not None and least <= FEASIBLE_TENSION * sys_.total_weight
-
-
-def _moving_blocks(assembly, tilt_deg, azimuth_deg):
-    from lib.views.masonry import holding_back
-    a = tilted(assembly, tilt_deg, azimuth_deg)
-    r = analyze(a)
-    h = holding_back(r, a.friction)
-    moving = list(h.blocks)
-    support = {b.id for b in r.blocks if b.support}
-    for pair in h.sliding:
-        moving += [x for x in pair if x not in support and x not in moving]
-    z = {b.id: b.centroid[2] for b in r.blocks}     # heights in the turned model: along −g
-    grew = True
-    while grew:
-        grew = False
-        for f in r.interfaces:
-            a_id, b_id = f.blocks
-            for lower, upper in ((a_id, b_id), (b_id, a_id)):
-                if lower in moving and upper not in moving and upper not in support and z[upper] > z[lower]:
-                    moving.append(upper)
-                    grew = True
-    return moving
-
-
 class TiltCancelled(Exception):
     """The ``cancel`` event of :func:`critical_tilt` was set."""
+
+
+class TiltTable:
+    """One assembly set up once (contacts, equilibrium matrix, friction) for every lean of gravity.
+
+    Raises :class:`AssemblyError` when the assembly cannot be analysed.
+    """
+
+    def __init__(self, assembly: Assembly):
+        self.assembly = assembly
+        self.system = build(assembly, *prepare(assembly))
+        self._frictions = {assembly.friction: self.system}
+
+    def _base(self, friction=None):
+        if friction is None:
+            return self.system
+        if friction not in self._frictions:
+            self._frictions[friction] = with_friction(self.system, friction)
+        return self._frictions[friction]
+
+    def leaning(self, tilt_deg: float, azimuth_deg: float = 0.0, friction=None):
+        """The equilibrium system under gravity tilted by ``tilt_deg`` toward ``azimuth_deg``."""
+        base = self._base(friction)
+        return replace(base, w=gravity_load(base, gravity(tilt_deg, azimuth_deg)))
+
+    def stands(self, tilt_deg: float, azimuth_deg: float = 0.0, friction=None, cancel=None) -> bool:
+        """Whether a tension-free equilibrium exists under that lean (the least-tension LP)."""
+        sys_ = self.leaning(tilt_deg, azimuth_deg, friction)
+        least, status = least_tension(sys_, cancel=cancel)
+        if status == "cancelled":
+            raise TiltCancelled
+        if status not in ("optimal", "no_equilibrium"):
+            raise AssemblyError(f"the feasibility LP ended with {status} at a tilt of {tilt_deg:.2f}°")
+        return least is not None and least <= FEASIBLE_TENSION * sys_.total_weight
+
+    def steepest(self, azimuth_deg: float = 0.0, cancel=None, time_limit_s: float = 60.0):
+        """The largest lean toward ``azimuth_deg`` with a tension-free equilibrium, by one LP (degrees).
+
+        ``max t  s.t.  A_eq f + t w_h = −w_down,  friction pyramid,  f_n+ ≥ 0``, with no
+        tension, no cable compression and no virtual torque (the columns the least-tension LP
+        prices are left out), ``0 ≤ t ≤ tan 89°``. Returns None when the LP gives no answer
+        (it cannot stand upright, or Clarabel stopped): the caller then bisects.
+        """
+        import clarabel
+        sys_ = self.system
+        scale = _scale(sys_)
+        n = sys_.n_vars
+        priced = np.zeros(n, bool)
+        priced[FN_MINUS:sys_.n_point_vars:4] = True
+        priced[sys_.cable_cols] = True
+        for i in range(3):
+            priced[sys_.torque_cols + i] = True
+        keep = np.flatnonzero(~priced)
+        new_index = -np.ones(n, int)
+        new_index[keep] = np.arange(len(keep))
+        lb = new_index[sys_.lb_cols]
+        lb = lb[lb >= 0]
+        nk = len(keep) + 1                      # the kept forces, then t
+        az = math.radians(azimuth_deg)
+        w_h = gravity_load(sys_, (math.cos(az), math.sin(az), 0.0)) / scale
+        w_down = gravity_load(sys_, DOWN) / scale
+        A_eq = sp.hstack([sys_.A_eq[:, keep], sp.csc_matrix(w_h[:, None])], format="csc")
+        A_fr = sp.hstack([sys_.A_fr[:, keep], sp.csc_matrix((sys_.A_fr.shape[0], 1))], format="csc")
+        rows = np.arange(len(lb) + 2)
+        bounds = sp.csc_matrix((np.concatenate([-np.ones(len(lb)), [-1.0, 1.0]]),
+                                (rows, np.concatenate([lb, [nk - 1, nk - 1]]))), shape=(len(rows), nk))
+        A = sp.vstack([A_eq, A_fr, bounds], format="csc")
+        b = np.concatenate([-w_down, np.zeros(A_fr.shape[0] + len(lb) + 1), [math.tan(math.radians(MAX_TILT_DEG))]])
+        cones = [clarabel.ZeroConeT(A_eq.shape[0]), clarabel.NonnegativeConeT(A_fr.shape[0] + len(rows))]
+        q = np.zeros(nk)
+        q[-1] = -1.0
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.time_limit = float(max(time_limit_s, 1e-3))
+        solver = clarabel.DefaultSolver(sp.csc_matrix((nk, nk)), q, A, b, cones, settings)
+        if cancel is not None:
+            solver.set_termination_callback(lambda _info: cancel.is_set())
+        sol = solver.solve()
+        status = _CLARABEL_STATUS.get(str(sol.status), "error")
+        if status == "cancelled":
+            raise TiltCancelled
+        if status != "optimal":
+            return None
+        t = float(np.clip(sol.x[-1], 0.0, math.tan(math.radians(MAX_TILT_DEG))))
+        return math.degrees(math.atan(t))
+
+    def moving_blocks(self, tilt_deg: float, azimuth_deg: float = 0.0, cancel=None) -> list:
+        """The blocks that move first under a lean at which the assembly falls (ids; see the module's notes)."""
+        from lib.views.masonry import holding_back
+        sys_ = self.leaning(tilt_deg, azimuth_deg)
+        sol = solve_analysis_qp(sys_, cancel=cancel)
+        if sol.status == "cancelled":
+            raise TiltCancelled
+        # asked only past an angle that falls, so past the interval that stands: no tension-free
+        # equilibrium, and the least-tension LP need not be solved again to say so
+        r = summarize(self.assembly, sys_, exact_forces(sys_, sol.x), sol.status, time.perf_counter(),
+                      least=math.inf)
+        h = holding_back(r, self.assembly.friction)
+        moving = list(h.blocks)
+        support = {b.id for b in r.blocks if b.support}
+        for pair in h.sliding:
+            moving += [x for x in pair if x not in support and x not in moving]
+        g = gravity(tilt_deg, azimuth_deg)
+        z = {b.id: -float(np.dot(b.centroid, g)) for b in r.blocks}     # heights along −g
+        grew = True
+        while grew:
+            grew = False
+            for f in r.interfaces:
+                a_id, b_id = f.blocks
+                for lower, upper in ((a_id, b_id), (b_id, a_id)):
+                    if lower in moving and upper not in moving and upper not in support and z[upper] > z[lower]:
+                        moving.append(upper)
+                        grew = True
+        return moving
+
+
+def stands(assembly: Assembly, tilt_deg: float, azimuth_deg: float = 0.0, friction=None) -> bool:
+    """Whether the assembly stands under gravity tilted by ``tilt_deg`` toward ``azimuth_deg``.
+
+    For many angles of one assembly, make one :class:`TiltTable` and ask it instead.
+    """
+    return TiltTable(assembly).stands(tilt_deg, azimuth_deg, friction)
 
 
 def critical_tilt(assembly: Assembly, azimuth_deg: float = 0.0, tolerance_deg: float = 0.05, cancel=None,
@@ -109,7 +218,14 @@ def critical_tilt(assembly: Assembly, azimuth_deg: float = 0.0, tolerance_deg: f
         ("sliding", "toppling", "mixed" or "none"), ``blocks`` (ids moving first) and
         ``seconds``. Raises :class:`AssemblyError` when the assembly does not stand upright,
         :class:`TiltCancelled` when ``cancel`` (a ``threading.Event``, polled between the LP
-        solves) is set. ``progress(fraction, message)`` hears of every bisection step.
+        solves and inside them) is set. ``progress(fraction, message)`` hears of every solve.
+
+    Notes
+    -----
+    The angle is :meth:`TiltTable.steepest`'s, confirmed by the verdict at ``tolerance_deg / 2``
+    below and above it; where a check disagrees, bisection on the verdict narrows the
+    bracket the checks left to ``tolerance_deg``. The answer is the middle of the last
+    bracket, so it is within ``tolerance_deg / 2`` of the last angle that stands.
 
     Examples
     --------
@@ -121,37 +237,54 @@ def critical_tilt(assembly: Assembly, azimuth_deg: float = 0.0, tolerance_deg: f
     (True, 'toppling', ['b'])
     """
     t0 = time.perf_counter()
-    steps = max(1, math.ceil(math.log2(MAX_TILT_DEG / tolerance_deg))) if tolerance_deg > 0 else 1
+    if not (math.isfinite(azimuth_deg) and math.isfinite(tolerance_deg) and tolerance_deg > 0):
+        raise AssemblyError("expected a finite azimuth and a positive tolerance (degrees)")
+    expected = 7          # upright, the LP, two checks, two with large friction, the blocks
     done = [0]
 
-    def check(angle, friction=None):
+    def tick(message):
         if cancel is not None and cancel.is_set():
             raise TiltCancelled
         done[0] += 1
         if progress is not None:
-            progress(min(done[0] / (steps + 4), 1.0), f"tilt {angle:.2f}°")
-        return stands(assembly, angle, azimuth_deg, friction)
+            progress(min(done[0] / expected, 1.0), message)
 
-    if not (math.isfinite(azimuth_deg) and math.isfinite(tolerance_deg) and tolerance_deg > 0):
-        raise AssemblyError("expected a finite azimuth and a positive tolerance (degrees)")
+    tick("finding the contact faces")
+    table = TiltTable(assembly)
+
+    def check(angle, friction=None):
+        tick(f"tilt {angle:.2f}°")
+        return table.stands(angle, azimuth_deg, friction, cancel)
+
     if not check(0.0):
         raise AssemblyError("the assembly does not stand upright, so it has no critical tilt")
+    tick("steepest lean (one LP)")
+    estimate = table.steepest(azimuth_deg, cancel)
     lo, hi = 0.0, MAX_TILT_DEG
-    if check(hi):
+    # the LP's angle checked on either side: each check that agrees narrows the bracket to it
+    probes = [] if estimate is None else [estimate - 0.5 * tolerance_deg, estimate + 0.5 * tolerance_deg]
+    for angle in probes:
+        if lo < angle < hi:
+            if check(angle):
+                lo = angle
+            else:
+                hi = angle
+    if hi == MAX_TILT_DEG and check(hi):
         return {"critical_tilt_deg": hi, "critical_acceleration_g": math.tan(math.radians(hi)),
                 "azimuth_deg": azimuth_deg, "mode": "none", "blocks": [], "seconds": time.perf_counter() - t0}
-    while hi - lo > tolerance_deg:
+    while hi - lo > tolerance_deg * (1 + 1e-9):
+        expected += 1
         mid = 0.5 * (lo + hi)
         if check(mid):
             lo = mid
         else:
             hi = mid
     if check(hi, BIG_FRICTION):
-        mode = "sliding" if check(min(hi + 1.0, MAX_TILT_DEG), BIG_FRICTION) \
-            else "mixed"
+        mode = "sliding" if check(min(hi + 1.0, MAX_TILT_DEG), BIG_FRICTION) else "mixed"
     else:
         mode = "toppling"
-    blocks = _moving_blocks(assembly, min(hi + 1.0, MAX_TILT_DEG), azimuth_deg)   # clearly falling
+    tick("the blocks that move first")
+    blocks = table.moving_blocks(min(hi + 1.0, MAX_TILT_DEG), azimuth_deg, cancel)   # clearly falling
     angle = 0.5 * (lo + hi)
     return {"critical_tilt_deg": angle, "critical_acceleration_g": math.tan(math.radians(angle)),
             "azimuth_deg": azimuth_deg, "mode": mode, "blocks": blocks, "seconds": time.perf_counter() - t0}
