@@ -356,12 +356,38 @@ def buildings_as_blocks():
               f"{'yes' if r.feasible else 'no':>6s}")
     house = Building.from_json(open(os.path.join(root, "02_house_two_storey.json"), encoding="utf-8").read())
     a = from_building(house, all_levels=True, slabs_m=0.2)
-    print("tilt of the two-storey house (all storeys, 0.2 m slabs), bisection to 0.05 deg | target < 10 s")
+    print("tilt of the two-storey house (all storeys, 0.2 m slabs), to 0.05 deg | target < 10 s a direction")
+    print("  before: the model turned and its contacts found again at each of 13 bisection steps (angle only;")
+    print("  the tool also found the mode and the blocks: 3 more turned models); now: one LP, checked on")
+    print("  either side, the contacts found once (critical_tilt, everything it reports)")
     for az in (0.0, 90.0):
+        t0 = time.perf_counter()
+        before = tilt_before(a, az)
+        tb = time.perf_counter() - t0
         r = critical_tilt(a, az)
         print(f"  toward {az:3.0f} deg: {r['critical_tilt_deg']:6.2f} deg ({r['critical_acceleration_g']:.3f} g), "
               f"{r['mode']}, first {', '.join(r['blocks'][:4])}{' ...' if len(r['blocks']) > 4 else ''} "
-              f"in {r['seconds']:.1f} s")
+              f"in {r['seconds']:.1f} s (before: {before:6.2f} deg in {tb:.1f} s)")
+
+
+def tilt_before(assembly, azimuth_deg, tolerance_deg=0.05):
+    """The critical tilt as it was found before: bisection on the least-tension verdict of the
+    model turned by each angle (``tilt.tilted``), its contacts detected anew each time."""
+    from lib.solvers.masonry.equilibrium import FEASIBLE_TENSION, least_tension
+    from lib.solvers.masonry.tilt import MAX_TILT_DEG, tilted
+
+    def stands(angle):
+        s = build(tilted(assembly, angle, azimuth_deg))
+        least, _ = least_tension(s)
+        return least is not None and least <= FEASIBLE_TENSION * s.total_weight
+
+    lo, hi = 0.0, MAX_TILT_DEG
+    if not stands(lo) or stands(hi):
+        return lo if not stands(lo) else hi
+    while hi - lo > tolerance_deg:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stands(mid) else (lo, mid)
+    return 0.5 * (lo + hi)
 
 
 if __name__ == "__main__":

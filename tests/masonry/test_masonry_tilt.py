@@ -138,10 +138,14 @@ def test_when_the_lp_gives_no_or_a_wrong_angle_bisection_still_finds_it(monkeypa
     """The LP's angle is checked by the verdict; a failed LP (None) or one 3° off leaves a
     bracket that bisection narrows to the same answer."""
     exact = math.degrees(math.atan(1 / 3))
-    monkeypatch.setattr(TiltTable, "steepest", lambda self, azimuth_deg=0.0, cancel=None:
+    monkeypatch.setattr(TiltTable, "steepest", lambda self, azimuth_deg=0.0, friction=None, cancel=None:
                         None if wrong is None else exact + wrong)
     r = critical_tilt(_block(1, 1, 3), 0.0)
-    assert r["critical_tilt_deg"] == pytest.approx(exact, abs=0.3) and r["mode"] == "toppling"
+    assert r["critical_tilt_deg"] == pytest.approx(exact, abs=0.3)
+    if wrong is None:     # the mode from the verdict's checks with large friction
+        assert r["mode"] == "toppling"
+        assert critical_tilt(_block(2, 1, 1, friction=0.3), 0.0)["mode"] == "sliding"
+        assert critical_tilt(_block(0.72, 1, 1.0), 0.0)["mode"] == "mixed"
 
 
 def test_a_set_cancel_stops_the_tilt():

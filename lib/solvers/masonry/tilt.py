@@ -22,7 +22,8 @@ Choices where the issue is open, each tested:
 - The mode is read from the first angle that falls: if friction 100 times larger makes it
   stand there, friction was the limit ("sliding"); if not, the blocks turn about an edge
   ("toppling"). "mixed": friction was the limit, but with that large friction it topples
-  within 1° more: both mechanisms are at hand.
+  within 1° more: both mechanisms are at hand. (The steepest lean with that friction, by
+  the same LP, says both at once.)
 - The blocks that move first are those of the joints the equilibrium QP loads in tension or
   at the friction limit 1° past the critical angle (as the Masonry tab names them; just past
   it the tension is within the QP's round-off), with every block that rests on them (lying
@@ -117,8 +118,10 @@ class TiltTable:
             raise AssemblyError(f"the feasibility LP ended with {status} at a tilt of {tilt_deg:.2f}°")
         return least is not None and least <= FEASIBLE_TENSION * sys_.total_weight
 
-    def steepest(self, azimuth_deg: float = 0.0, cancel=None, time_limit_s: float = 60.0):
+    def steepest(self, azimuth_deg: float = 0.0, friction=None, cancel=None, time_limit_s: float = 60.0):
         """The largest lean toward ``azimuth_deg`` with a tension-free equilibrium, by one LP (degrees).
+
+        ``friction``: another coefficient than the assembly's.
 
         ``max t  s.t.  A_eq f + t w_h = −w_down,  friction pyramid,  f_n+ ≥ 0``, with no
         tension, no cable compression and no virtual torque (the columns the least-tension LP
@@ -126,7 +129,7 @@ class TiltTable:
         (it cannot stand upright, or Clarabel stopped): the caller then bisects.
         """
         import clarabel
-        sys_ = self.system
+        sys_ = self._base(friction)
         scale = _scale(sys_)
         n = sys_.n_vars
         priced = np.zeros(n, bool)
@@ -239,7 +242,7 @@ def critical_tilt(assembly: Assembly, azimuth_deg: float = 0.0, tolerance_deg: f
     t0 = time.perf_counter()
     if not (math.isfinite(azimuth_deg) and math.isfinite(tolerance_deg) and tolerance_deg > 0):
         raise AssemblyError("expected a finite azimuth and a positive tolerance (degrees)")
-    expected = 7          # upright, the LP, two checks, two with large friction, the blocks
+    expected = 6          # upright, the LP, two checks, the LP with large friction, the blocks
     done = [0]
 
     def tick(message):
@@ -259,7 +262,7 @@ def critical_tilt(assembly: Assembly, azimuth_deg: float = 0.0, tolerance_deg: f
     if not check(0.0):
         raise AssemblyError("the assembly does not stand upright, so it has no critical tilt")
     tick("steepest lean (one LP)")
-    estimate = table.steepest(azimuth_deg, cancel)
+    estimate = table.steepest(azimuth_deg, cancel=cancel)
     lo, hi = 0.0, MAX_TILT_DEG
     # the LP's angle checked on either side: each check that agrees narrows the bracket to it
     probes = [] if estimate is None else [estimate - 0.5 * tolerance_deg, estimate + 0.5 * tolerance_deg]
@@ -279,10 +282,15 @@ def critical_tilt(assembly: Assembly, azimuth_deg: float = 0.0, tolerance_deg: f
             lo = mid
         else:
             hi = mid
-    if check(hi, BIG_FRICTION):
-        mode = "sliding" if check(min(hi + 1.0, MAX_TILT_DEG), BIG_FRICTION) else "mixed"
+    # the mode: how far it leans with 100 times the friction (one LP; the verdict's checks at
+    # hi and hi + 1° if the LP gives no answer). Not past hi: friction was not the limit.
+    tick("steepest lean with large friction")
+    big = table.steepest(azimuth_deg, BIG_FRICTION, cancel)
+    further = min(hi + 1.0, MAX_TILT_DEG)
+    if big is None:
+        mode = ("sliding" if check(further, BIG_FRICTION) else "mixed") if check(hi, BIG_FRICTION) else "toppling"
     else:
-        mode = "toppling"
+        mode = "toppling" if big < hi else "mixed" if big < further else "sliding"
     tick("the blocks that move first")
     blocks = table.moving_blocks(min(hi + 1.0, MAX_TILT_DEG), azimuth_deg, cancel)   # clearly falling
     angle = 0.5 * (lo + hi)
