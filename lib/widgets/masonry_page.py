@@ -369,11 +369,12 @@ class MasonryPage(Page):
             n, lambda s: replace(s, running="", job=0, live=())))
         return n
 
-    def for_job(self, n: int, edit, message: Optional[str] = None, level: str = "info") -> None:
+    def for_job(self, n: int, edit) -> None:
         """Commit ``edit(state)`` if the state still waits for job ``n`` (a job's step or verdict,
-        from its thread)."""
-        self.commit(lambda s: self.noted(edit(s), level, message) if message and s.job == n else
-                    (edit(s) if s.job == n else s), undoable=False)
+        from its thread; neither changes the document); otherwise nothing changes or is drawn."""
+        with self._lock:
+            if self.state.job == n:
+                self.commit(edit(self.state), undoable=False)
 
     def analyse(self) -> None:
         """(Re)analyse the current model: forces, infeasibility, gradient, feasibility."""
