@@ -11,9 +11,10 @@ module lists the parts its load ω is made of and the equation its capacity Ω c
   part per beam) and the column standing on it on the level above (ω_I);
 - a **slab** carries its own area times C_ceil.
 
-The parts are computed the way :func:`lib.solvers.structural.loads.analyze_grid` computes the
-load, force by force, so they add up to the analysis's ``ω`` (to rounding, 1e-9 kN); the tests
-check that on every element of the example buildings.
+The parts are the forces :func:`lib.solvers.structural.loads.analyze_grid` sums, from the same
+functions (``slab_side_loads``, ``inherited_force_targets``, ``beam_reactions``,
+``wall_column_terms``), each named after its source, so they add up to the analysis's ``ω`` (to
+rounding, 1e-9 kN); the tests check that on every element of the example buildings.
 
 Choices the paper leaves open:
 
@@ -29,16 +30,15 @@ Choices the paper leaves open:
 """
 from __future__ import annotations
 
-import math
 from typing import Optional, Sequence
 
 from lib.model import Building
 
 from .grid import BEAM_REAL, BEAM_WALL, Grid
-from .loads import MAX_SPAN_M, LevelAnalysis, LineIndex, carried_loads, side_load_pieces
+from .loads import (MAX_SPAN_M, LevelAnalysis, LineIndex, beam_reactions, carried_loads, inherited_force_targets,
+                    slab_side_loads, slab_sides, wall_column_terms)
 
 _EPS = 1e-6
-_TAN30 = math.sin(math.radians(30)) / math.sin(math.radians(60))
 KIND_WORDS = {"wall_beam": "wall beam", "real_beam": "real beam", "wall_column": "wall column",
               "real_column": "real column", "slab": "slab"}
 
@@ -69,13 +69,12 @@ def load_area_polygon(l: float, a: float, s0: float, s1: float):
     return [(s0, 0.0), (s1, 0.0)] + [(s, q(s)) for s in top]
 
 
-def _side_frames(rect):
-    """The four sides of a slab: (line key, lo, hi, origin point, along unit, inward unit)."""
+def _side_frame(rect, side: int):
+    """Side ``side`` of :func:`~lib.solvers.structural.loads.slab_sides`, for drawing:
+    (origin point, unit vector along it, unit vector into the slab)."""
     x0, y0, x1, y1 = rect
-    return ((("h", y0), x0, x1, (x0, y0), (1.0, 0.0), (0.0, 1.0)),
-            (("h", y1), x0, x1, (x0, y1), (1.0, 0.0), (0.0, -1.0)),
-            (("v", x0), y0, y1, (x0, y0), (0.0, 1.0), (1.0, 0.0)),
-            (("v", x1), y0, y1, (x1, y0), (0.0, 1.0), (-1.0, 0.0)))
+    return (((x0, y0), (1.0, 0.0), (0.0, 1.0)), ((x0, y1), (1.0, 0.0), (0.0, -1.0)),
+            ((x0, y0), (0.0, 1.0), (1.0, 0.0)), ((x1, y0), (0.0, 1.0), (-1.0, 0.0)))[side]
 
 
 # ---- what the level above put on this grid ---------------------------------------------------------
@@ -117,7 +116,9 @@ def _above_column(above: Optional[Grid], x: float, y: float):
 # ---- the forces on every beam, by part --------------------------------------------------------------
 def beam_forces(grid: Grid, C_ceil_kN_m2: float, above: Optional[Grid] = None,
                 above_analysis: Optional[LevelAnalysis] = None):
-    """Every force on every beam, with where it comes from, as analyze_grid applies them.
+    """Every force on every beam, with where it comes from: the forces of
+    :func:`~lib.solvers.structural.loads.analyze_grid` (``slab_side_loads`` and
+    ``inherited_force_targets``), each named.
 
     Returns
     -------
@@ -132,84 +133,28 @@ def beam_forces(grid: Grid, C_ceil_kN_m2: float, above: Optional[Grid] = None,
     index = LineIndex(grid)
     forces = [[] for _ in grid.beams]
     shapes: dict = {}
-    for slab in grid.slabs:
-        if slab.is_void:
-            continue
+    for n, side, idx, s0, s1, pieces in slab_side_loads(grid, C_ceil_kN_m2, index):
+        slab = grid.slabs[n]
         x0, y0, x1, y1 = slab.rect
-        a = min(x1 - x0, y1 - y0)
-        for key, lo, hi, origin, along, inward in _side_frames(slab.rect):
-            l = hi - lo
-            for ba, bc, idx in index.between(key, lo, hi):
-                s0, s1 = max(ba, lo) - lo, min(bc, hi) - lo
-                for area, s in side_load_pieces(l, a, s0, s1):
-                    forces[idx].append((("slab", slab.id), area * C_ceil_kN_m2, lo + s - ba))
-                poly = [(origin[0] + along[0] * s + inward[0] * d, origin[1] + along[1] * s + inward[1] * d)
-                        for s, d in load_area_polygon(l, a, s0, s1)]
-                shapes.setdefault((idx, slab.id), []).append(tuple(poly))
+        _, lo, hi = slab_sides(slab.rect)[side]
+        origin, along, inward = _side_frame(slab.rect, side)
+        forces[idx].extend((("slab", slab.id), w, s) for w, s in pieces)
+        poly = [(origin[0] + along[0] * s + inward[0] * d, origin[1] + along[1] * s + inward[1] * d)
+                for s, d in load_area_polygon(hi - lo, min(x1 - x0, y1 - y0), s0, s1)]
+        shapes.setdefault((idx, slab.id), []).append(tuple(poly))
     names = _above_sources(grid, above, above_analysis)
-    pos = {(c.x, c.y): k for k, c in enumerate(grid.columns)}
     to_columns = []
-    for n, (x0, y0, x1, y1, w) in enumerate(grid.inherited_forces):
+    for n, idx, k, w, s in inherited_force_targets(grid, index):
         src = names[n]
         key = ("above", src[0], src[1]) if src else ("above", None, "wall")
-        if x0 == x1 and y0 == y1:
-            hits = index.covering(("h", y0), x0) + index.covering(("v", x0), y0)
-            if not hits:
-                k = pos.get((x0, y0))
-                if k is not None:
-                    to_columns.append((k, key, w))
-                continue
-            walls = [h for h in hits if grid.beams[h[2]].kind == BEAM_WALL]
-            _, _, idx = (walls or hits)[0]
-            b = grid.beams[idx]
-            forces[idx].append((key, w, abs(x0 - b.x0) + abs(y0 - b.y0)))
-            continue
-        line, lo, hi = (("h", y0), min(x0, x1), max(x0, x1)) if y0 == y1 else (("v", x0), min(y0, y1), max(y0, y1))
-        pieces = [(max(a, lo), min(c, hi), idx) for a, c, idx in index.between(line, lo, hi)]
-        covered = sum(q - p for p, q, _ in pieces)
-        if covered <= _EPS:
-            continue
-        for p, q, idx in pieces:
-            b = grid.beams[idx]
-            forces[idx].append((key, w * (q - p) / covered, (p + q) / 2.0 - (b.x0 if y0 == y1 else b.y0)))
+        if idx is None:
+            to_columns.append((k, key, w))
+        else:
+            forces[idx].append((key, w, s))
     return forces, shapes, to_columns
 
 
 # ---- capacities in words (§4.5) ---------------------------------------------------------------------
-def _wall_chains(grid: Grid):
-    chains: dict = {}
-    for b in grid.beams:
-        if b.kind != BEAM_WALL:
-            continue
-        key, a, c = (("h", b.y0), b.x0, b.x1) if b.y0 == b.y1 else (("v", b.x0), b.y0, b.y1)
-        chains.setdefault(key, []).append((a, c))
-    for key, iv in chains.items():
-        iv.sort()
-        merged = []
-        for a, c in iv:
-            if merged and a <= merged[-1][1] + _EPS:
-                merged[-1] = (merged[-1][0], max(merged[-1][1], c))
-            else:
-                merged.append((a, c))
-        chains[key] = merged
-    return chains
-
-
-def wall_column_terms(grid: Grid, k: int, T_wall_m: float) -> dict:
-    """a_l, h_c, A_b and A_cf of a wall column (eq. 8), as analyze_grid takes them."""
-    c = grid.columns[k]
-    h_c = grid.height_m / 2.0
-    spread = h_c * _TAN30
-    A_cf = sum(min(b.length_m / 2.0, spread) * T_wall_m for b in grid.beams
-               if b.kind == BEAM_WALL and k in (b.i, b.j))
-    a_l = 0.0
-    chains = _wall_chains(grid)
-    for key, p in ((("h", c.y), c.x), (("v", c.x), c.y)):
-        for a, e in chains.get(key, ()):
-            if a - _EPS <= p <= e + _EPS:
-                a_l = max(a_l, min(p - a, e - p) - T_wall_m / 2.0)
-    A_b = T_wall_m * T_wall_m
-    return {"a_l_m": max(a_l, 0.0), "h_c_m": h_c, "A_b_m2": A_b, "A_cf_m2": max(A_cf, A_b)}
 
 
 def capacity_text(kind: str, grid: Grid, k: int, analysis: LevelAnalysis, materials, C_col_kN: float) -> dict:
@@ -357,11 +302,11 @@ def explain_grid(grids: Sequence[Grid], analyses: Sequence[LevelAnalysis], level
         for n, b in enumerate(grid.beams):
             if b.kind != BEAM_REAL or i not in (b.i, b.j):
                 continue
-            l = b.length_m
-            r_j = sum(w * s for _, w, s in forces[n]) / l
-            share = r_j if b.j == i else sum(w for _, w, _ in forces[n]) - r_j
+            on_beam = sum(w for _, w, _ in forces[n])
+            r_i, r_j = beam_reactions(b.length_m, on_beam, sum(w * s for _, w, s in forces[n]))
+            share = r_j if b.j == i else r_i
             if b.i == i and b.j == i:        # not in a grid, but never counted twice
-                share = sum(w for _, w, _ in forces[n])
+                share = on_beam
             key = ("beam", b.id)
             add(key, share)
             at[key] = (b.x0, b.y0, b.x1, b.y1)
@@ -429,7 +374,7 @@ def load_path(grids: Sequence[Grid], level_ids: Sequence[str], k: int, kind: str
             el = g.slabs[n]
             out.append(f"{level_ids[lv]}:{el.id}")
             index = LineIndex(g)
-            for key, lo, hi, *_ in _side_frames(el.rect):
+            for key, lo, hi in slab_sides(el.rect):
                 for _, _, b in index.between(key, lo, hi):
                     queue.append((lv, "wall_beam" if g.beams[b].kind == BEAM_WALL else "real_beam", b))
             continue

@@ -151,22 +151,114 @@ class _LineIndex:
 LineIndex = _LineIndex        # public name for the other modules of the package
 
 
-def slab_beam_forces(grid: Grid, C_ceil_kN_m2: float, index: Optional[_LineIndex] = None):
-    """Forces of every slab on its beams: list of (beam index, position from beam start m, kN)."""
+def slab_sides(rect):
+    """The four sides of a slab ``(x0, y0, x1, y1)``: (line key, lo, hi), south, north, west, east."""
+    x0, y0, x1, y1 = rect
+    return ((("h", y0), x0, x1), (("h", y1), x0, x1), (("v", x0), y0, y1), (("v", x1), y0, y1))
+
+
+def slab_side_loads(grid: Grid, C_ceil_kN_m2: float, index: Optional[_LineIndex] = None):
+    """The load of every slab side on every beam it lies on (eq. 4, §4.4), one stretch at a time.
+
+    Yields
+    ------
+    (slab index, side index into :func:`slab_sides`, beam index, s0, s1, forces)
+        ``[s0, s1]`` is the stretch of the side (m from the side's start) over the beam, and
+        ``forces`` the ``(kN, position from the beam's start m)`` of its load-area pieces.
+    """
     index = index or _LineIndex(grid)
-    forces = []
-    for slab in grid.slabs:
+    for n, slab in enumerate(grid.slabs):
         if slab.is_void:
             continue
         x0, y0, x1, y1 = slab.rect
         a = min(x1 - x0, y1 - y0)
-        for key, lo, hi in ((("h", y0), x0, x1), (("h", y1), x0, x1), (("v", x0), y0, y1), (("v", x1), y0, y1)):
+        for side, (key, lo, hi) in enumerate(slab_sides(slab.rect)):
             l = hi - lo
             for ba, bc, idx in index.between(key, lo, hi):
                 s0, s1 = max(ba, lo) - lo, min(bc, hi) - lo
-                for area, s in side_load_pieces(l, a, s0, s1):
-                    forces.append((idx, lo + s - ba, area * C_ceil_kN_m2))
-    return forces
+                yield n, side, idx, s0, s1, [(area * C_ceil_kN_m2, lo + s - ba)
+                                             for area, s in side_load_pieces(l, a, s0, s1)]
+
+
+def slab_beam_forces(grid: Grid, C_ceil_kN_m2: float, index: Optional[_LineIndex] = None):
+    """Forces of every slab on its beams: list of (beam index, position from beam start m, kN)."""
+    return [(idx, s, w) for _, _, idx, _, _, pieces in slab_side_loads(grid, C_ceil_kN_m2, index)
+            for w, s in pieces]
+
+
+def inherited_force_targets(grid: Grid, index: Optional[_LineIndex] = None):
+    """Where every force of ``grid.inherited_forces`` (ω_I, from the level above) lands.
+
+    A wall's load is spread along the beams under it (over the stretches it covers, in
+    proportion to their lengths); a point load (a wall column above) lands on a wall beam
+    through its point (any beam when there is no wall beam), else on the column standing
+    there, else nowhere.
+
+    Yields
+    ------
+    (force index, beam index or None, column index or None, kN, position from the beam's start m)
+    """
+    index = index or _LineIndex(grid)
+    pos = None
+    for n, (x0, y0, x1, y1, w) in enumerate(grid.inherited_forces):
+        if x0 == x1 and y0 == y1:
+            hits = index.covering(("h", y0), x0) + index.covering(("v", x0), y0)
+            if not hits:
+                pos = pos if pos is not None else {(c.x, c.y): k for k, c in enumerate(grid.columns)}
+                k = pos.get((x0, y0))
+                if k is not None:
+                    yield n, None, k, w, 0.0
+                continue
+            walls = [h for h in hits if grid.beams[h[2]].kind == BEAM_WALL]
+            _, _, idx = (walls or hits)[0]
+            b = grid.beams[idx]
+            yield n, idx, None, w, abs(x0 - b.x0) + abs(y0 - b.y0)
+            continue
+        key, lo, hi = (("h", y0), min(x0, x1), max(x0, x1)) if y0 == y1 else (("v", x0), min(y0, y1), max(y0, y1))
+        parts = [(max(a, lo), min(c, hi), idx) for a, c, idx in index.between(key, lo, hi)]
+        covered = sum(q - p for p, q, _ in parts)
+        if covered <= _EPS:
+            continue
+        for p, q, idx in parts:
+            # the load over a stretch this level has no beam for (none, normally) is shared out
+            b = grid.beams[idx]
+            yield n, idx, None, w * (q - p) / covered, (p + q) / 2.0 - (b.x0 if y0 == y1 else b.y0)
+
+
+def beam_reactions(length_m: float, load_kN: float, moment_kNm: float) -> tuple[float, float]:
+    """Reactions (kN) at a simply supported real beam's start and end columns (eq. 5).
+
+    ``moment_kNm`` is Σ w·s of its forces about its start: the end column takes that over the
+    length, the start column the rest.
+
+    Examples
+    --------
+    >>> beam_reactions(4.0, 10.0, 10.0)
+    (7.5, 2.5)
+    """
+    r_j = moment_kNm / length_m
+    return load_kN - r_j, r_j
+
+
+def wall_column_terms(grid: Grid, k: int, T_wall_m: float, chains=None, wall_beams=None) -> dict:
+    """a_l, h_c, A_b and A_cf of wall column ``k`` (eq. 8), as :func:`analyze_grid` takes them.
+
+    ``chains`` (:func:`_wall_chains`) and ``wall_beams`` (the indices of the wall beams that
+    meet the column) are computed when not given.
+    """
+    c = grid.columns[k]
+    h_c = grid.height_m / 2.0
+    spread = h_c * _TAN30
+    if wall_beams is None:
+        wall_beams = [e for e, b in enumerate(grid.beams) if b.kind == BEAM_WALL and k in (b.i, b.j)]
+    A_cf = sum(min(grid.beams[e].length_m / 2.0, spread) * T_wall_m for e in wall_beams)
+    a_l = 0.0
+    for key, p in ((("h", c.y), c.x), (("v", c.x), c.y)):
+        for a, e in (chains if chains is not None else _wall_chains(grid)).get(key, ()):
+            if a - _EPS <= p <= e + _EPS:
+                a_l = max(a_l, min(p - a, e - p) - T_wall_m / 2.0)
+    A_b = T_wall_m * T_wall_m
+    return {"a_l_m": max(a_l, 0.0), "h_c_m": h_c, "A_b_m2": A_b, "A_cf_m2": max(A_cf, A_b)}
 
 
 def _wall_chains(grid: Grid):
@@ -240,44 +332,21 @@ def analyze_grid(grid: Grid, materials: Materials, C_col_kN: Optional[float] = N
     total = float(sum(slab_load))
     col_load = np.array([c.initial_load_kN for c in grid.columns], float)
     total += float(col_load.sum())
-    pos = {(c.x, c.y): k for k, c in enumerate(grid.columns)}
     for x0, y0, x1, y1, w in grid.inherited_forces:
         total += w
-        if x0 == x1 and y0 == y1:
-            hits = index.covering(("h", y0), x0) + index.covering(("v", x0), y0)
-            if not hits:
-                k = pos.get((x0, y0))
-                if k is not None:
-                    col_load[k] += w
-                continue
-            walls = [h for h in hits if grid.beams[h[2]].kind == BEAM_WALL]
-            a, c, idx = (walls or hits)[0]
-            b = grid.beams[idx]
+    for _, idx, k, w, s in inherited_force_targets(grid, index):
+        if idx is None:
+            col_load[k] += w
+        else:
             beam_w[idx] += w
-            beam_m[idx] += w * (abs(x0 - b.x0) + abs(y0 - b.y0))
-            continue
-        key, lo, hi = (("h", y0), min(x0, x1), max(x0, x1)) if y0 == y1 else (("v", x0), min(y0, y1), max(y0, y1))
-        parts = [(max(a, lo), min(c, hi), idx) for a, c, idx in index.between(key, lo, hi)]
-        covered = sum(q - p for p, q, _ in parts)
-        if covered <= _EPS:
-            continue
-        for p, q, idx in parts:
-            # the load over a stretch this level has no beam for (none, normally) is shared out
-            part = w * (q - p) / covered
-            b = grid.beams[idx]
-            beam_w[idx] += part
-            beam_m[idx] += part * ((p + q) / 2.0 - (b.x0 if y0 == y1 else b.y0))
+            beam_m[idx] += w * s
     beam_load = beam_w.copy()
     for k, b in enumerate(grid.beams):
         if b.kind == BEAM_REAL:
-            l = b.length_m
-            r_j = beam_m[k] / l
-            col_load[b.i] += beam_w[k] - r_j
+            r_i, r_j = beam_reactions(b.length_m, beam_w[k], beam_m[k])
+            col_load[b.i] += r_i
             col_load[b.j] += r_j
     # capacities
-    h_c = grid.height_m / 2.0
-    spread = h_c * _TAN30
-    A_b = T * T
     chains = _wall_chains(grid)
     wall_beams_at = [[] for _ in range(nc)]
     for k, b in enumerate(grid.beams):
@@ -290,16 +359,10 @@ def analyze_grid(grid: Grid, materials: Materials, C_col_kN: Optional[float] = N
         if not c.is_wall:
             col_cap[k] = C_col
             continue
-        A_cf = sum(min(grid.beams[e].length_m / 2.0, spread) * T for e in wall_beams_at[k])
-        a_l = 0.0
-        for key, p in ((("h", c.y), c.x), (("v", c.x), c.y)):
-            for a, e in chains.get(key, ()):
-                if a - _EPS <= p <= e + _EPS:
-                    a_l = max(a_l, min(p - a, e - p) - T / 2.0)
-        a_l = max(a_l, 0.0)
-        beta = beta_concentrated(a_l, h_c, A_b, max(A_cf, A_b))
+        t = wall_column_terms(grid, k, T, chains, wall_beams_at[k])
+        beta = beta_concentrated(t["a_l_m"], t["h_c_m"], t["A_b_m2"], t["A_cf_m2"])
         col_beta[k] = beta
-        col_cap[k] = beta * A_b * materials.C_concentrate_kN_m2
+        col_cap[k] = beta * t["A_b_m2"] * materials.C_concentrate_kN_m2
     col_ok = col_load <= col_cap * (1 + 1e-9) + 1e-9
     beam_cap: list = []
     beam_ok = np.ones(nb, bool)
@@ -328,21 +391,10 @@ def inherited_beam_loads(grid: Grid) -> np.ndarray:
     The same distribution as :func:`analyze_grid`: a wall's load spread along the beams under
     it, a wall column's point load on the (wall) beam through its point.
     """
-    index = _LineIndex(grid)
     out = np.zeros(len(grid.beams))
-    for x0, y0, x1, y1, w in grid.inherited_forces:
-        if x0 == x1 and y0 == y1:
-            hits = index.covering(("h", y0), x0) + index.covering(("v", x0), y0)
-            if not hits:
-                continue
-            walls = [h for h in hits if grid.beams[h[2]].kind == BEAM_WALL]
-            out[(walls or hits)[0][2]] += w
-            continue
-        key, lo, hi = (("h", y0), min(x0, x1), max(x0, x1)) if y0 == y1 else (("v", x0), min(y0, y1), max(y0, y1))
-        parts = [(max(a, lo), min(c, hi), idx) for a, c, idx in index.between(key, lo, hi)]
-        covered = sum(q - p for p, q, _ in parts)
-        for p, q, idx in parts if covered > _EPS else ():
-            out[idx] += w * (q - p) / covered
+    for _, idx, _, w, _ in inherited_force_targets(grid):
+        if idx is not None:
+            out[idx] += w
     return out
 
 
