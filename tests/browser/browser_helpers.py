@@ -2,12 +2,20 @@
 import time
 
 
-def wait_until(fn, timeout_s=30.0, what="the condition"):
-    """Poll ``fn`` every 0.1 s until it returns something true, and return that."""
+def wait_until(fn, timeout_s=30.0, what="the condition", loading=False):
+    """Poll ``fn`` every 0.1 s until it returns something true, and return that.
+
+    With ``loading``, an exception of ``fn`` means "not yet" (a page still navigating has no
+    document to evaluate in); otherwise it fails the wait at once."""
     deadline = time.monotonic() + timeout_s
     value = None
     while time.monotonic() < deadline:
-        value = fn()
+        try:
+            value = fn()
+        except Exception:
+            if not loading:
+                raise
+            value = None
         if value:
             return value
         time.sleep(0.1)

@@ -3,45 +3,25 @@ the class folder, and the teacher sees both in the app's class gallery with thei
 side. The hub is started as `make hub` does (tests/deploy/conftest.py's ``Hub``), with the class
 folder and the teacher's name in its environment (deploy/jupyterhub/jupyterhub_config.py passes
 both to every user's server)."""
+import functools
 import json
 import os
 import pathlib
-import time
 
 import pytest
 
 from lib.views.interaction import ViewTransform
 from lib.model import Building, Submission
 from lib.views.plan import scene_bounds
+from tests.browser import browser_helpers
 from tests.chromium import CHROMIUM_ARGS, require_chromium
 from tests.deploy.conftest import Hub
 
 pytestmark = pytest.mark.browser
+# The pages here navigate between the hub and the users' servers: an evaluation that fails mid-way means "not yet".
+wait_until = functools.partial(browser_helpers.wait_until, loading=True)
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 S1 = ROOT / "examples/exercises/S1_wide_slab.json"
-INKED_JS = """() => {
-    let n = 0;
-    for (const c of document.querySelectorAll('canvas')) {
-        if (!c.width || !c.height) continue;
-        const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-        for (let i = 0; i < d.length; i += 16) if (d[i+3] > 0 && (d[i] < 200 || d[i+1] < 200 || d[i+2] < 200)) n++;
-    }
-    return n;
-}"""
-
-
-def wait_until(fn, timeout_s, what):
-    deadline = time.monotonic() + timeout_s
-    value = None
-    while time.monotonic() < deadline:
-        try:
-            value = fn()
-        except Exception:        # the page is still loading
-            value = None
-        if value:
-            return value
-        time.sleep(0.2)
-    raise AssertionError(f"{what} did not happen within {timeout_s:.0f} s (last: {value!r})")
 
 
 @pytest.fixture(scope="module")
@@ -66,17 +46,8 @@ def class_hub(tmp_path_factory):
 
 
 def log_in_and_open(browser, hub, name):
-    ctx = browser.new_context(viewport={"width": 1280, "height": 800}, accept_downloads=True)
-    page = ctx.new_page()
-    page.goto(hub.url + "hub/login")
-    page.fill("input[name=username]", name)
-    page.fill("input[name=password]", hub.password)
-    page.click("[type=submit]")
-    app = f"{hub.url}user/{name}/voila/render/app.ipynb"
-    wait_until(lambda: f"Server {name} is ready" in hub.log_tail(10 ** 7), 180, f"{name}'s server starting")
-    if "/voila/render/app.ipynb" not in page.url:
-        page.goto(app, timeout=180_000)
-    wait_until(lambda: page.locator("canvas").count() and page.evaluate(INKED_JS) > 500, 180, f"{name}'s app drawn")
+    ctx, page = hub.log_in(browser, name, accept_downloads=True)
+    hub.open_app(page, name)
     return ctx, page
 
 

@@ -58,6 +58,34 @@ class Hub:
             time.sleep(0.3)
         raise TimeoutError(f"the hub did not start in 240 s: {self.log_tail()}")
 
+    def log_in(self, browser, name: str, **context_options):
+        """A new 1280×800 browser context logged in as ``name``: ``(context, page)``; the page
+        records every response of the visit in ``page.responses`` (the static files' headers)."""
+        ctx = browser.new_context(viewport={"width": 1280, "height": 800}, **context_options)
+        page = ctx.new_page()
+        page.responses = []
+        page.on("response", lambda r: page.responses.append(r))
+        page.goto(self.url + "hub/login")
+        page.fill("input[name=username]", name)
+        page.fill("input[name=password]", self.password)
+        page.click("[type=submit]")
+        return ctx, page
+
+    def open_app(self, page, name: str, timeout_s: float = 180) -> None:
+        """Wait until ``name``'s server is up and their app has drawn its plan in ``page``.
+
+        The hub's spawn page moves on by itself once the server is ready; Playwright does not
+        always report that navigation of a page it did not start, so once the hub says the
+        server is ready the app's URL (where the spawn page goes) is opened here."""
+        from tests.browser.browser_helpers import canvas_ink, wait_until
+        app = f"{self.url}user/{name}/voila/render/app.ipynb"
+        wait_until(lambda: f"Server {name} is ready" in self.log_tail(10 ** 7), timeout_s, f"{name}'s server starting")
+        if "/voila/render/app.ipynb" not in page.url:
+            page.goto(app, timeout=timeout_s * 1000)
+        wait_until(lambda: canvas_ink(page) > 500, timeout_s, f"{name}'s app drawn (hub log: {self.log_tail(600)})",
+                   loading=True)
+        assert page.url.startswith(app), page.url
+
     def log_tail(self, n: int = 3000) -> str:
         return self.log_path.read_text(errors="replace")[-n:]
 

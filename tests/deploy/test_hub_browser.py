@@ -10,55 +10,6 @@ import pytest
 pytestmark = pytest.mark.browser
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DEFAULT = ROOT / "examples/buildings/02_house_two_storey.json"
-INKED_JS = """() => {
-    let n = 0;
-    for (const c of document.querySelectorAll('canvas')) {
-        if (!c.width || !c.height) continue;
-        const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-        for (let i = 0; i < d.length; i += 16) if (d[i+3] > 0 && (d[i] < 200 || d[i+1] < 200 || d[i+2] < 200)) n++;
-    }
-    return n;
-}"""
-
-
-def log_in(browser, hub, name):
-    ctx = browser.new_context(viewport={"width": 1280, "height": 800})
-    page = ctx.new_page()
-    page.responses = []            # every response of the visit (the static files' headers)
-    page.on("response", lambda r: page.responses.append(r))
-    page.goto(hub.url + "hub/login")
-    page.fill("input[name=username]", name)
-    page.fill("input[name=password]", hub.password)
-    page.click("[type=submit]")
-    return ctx, page
-
-
-def wait_drawn(page, hub, name, timeout_s=180):
-    """Wait until the user's server is up and their app has drawn its canvas.
-
-    The hub's spawn page moves on by itself once the server is ready; Playwright does not always
-    report that navigation of a page it did not start, so once the hub says the server is ready
-    the test opens the app's URL (the address the spawn page goes to) itself.
-    """
-    app = f"{hub.url}user/{name}/voila/render/app.ipynb"
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline and f"Server {name} is ready" not in hub.log_tail(10**7):
-        time.sleep(0.3)
-    if "/voila/render/app.ipynb" not in page.url:
-        page.goto(app, timeout=timeout_s * 1000)
-    while time.monotonic() < deadline:
-        try:
-            if page.locator("canvas").count() and page.evaluate(INKED_JS) > 500:
-                assert page.url.startswith(app)
-                return
-        except AssertionError:
-            raise
-        except Exception:          # still loading: try again
-            pass
-        time.sleep(0.2)
-    raise AssertionError(f"{name}'s app never drew its canvas (at {page.url}); hub log: {hub.log_tail()}")
-
-
 def room_centre(page, x_m, y_m):
     from lib.views.interaction import ViewTransform
     from lib.model import Building
@@ -92,9 +43,9 @@ def test_two_students_get_their_own_kernels_and_edits_stay_apart(hub_chromium, h
     exe, args = hub_chromium
     browser = p.chromium.launch(executable_path=exe, args=args)
     try:
-        (ctx_a, a), (ctx_b, b) = log_in(browser, hub, "ada"), log_in(browser, hub, "ben")
-        wait_drawn(a, hub, "ada")
-        wait_drawn(b, hub, "ben")
+        (ctx_a, a), (ctx_b, b) = hub.log_in(browser, "ada"), hub.log_in(browser, "ben")
+        hub.open_app(a, "ada")
+        hub.open_app(b, "ben")
         a.screenshot(path=str(tmp_path / "ada.png"))
 
         # jupyter_server_config.py: the user's server sends its JavaScript gzipped (lib/serving.py)
