@@ -21,8 +21,8 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any, Optional
 
-from lib.views.interaction import (Hit, distance_to_segment, hit_test, move_rect, point_in_rect, rect_sides,  # noqa: F401
-                             resize_rect, snap)
+from lib.views.interaction import (Hit, ViewTransform, distance_to_segment, hit_test, move_rect, point_in_rect,  # noqa: F401
+                                   rect_sides, resize_rect, snap)
 from lib.model import Beam, Building, Column, DocumentError, Materials, Opening, Projection, Room, Stair, Void
 from lib.model.building import MATERIAL_PRESETS, apply_preset, side_segment
 from lib.views.draw import Circle, Point, Poly, Prim, Text, rect_poly, segment  # noqa: F401
@@ -672,31 +672,44 @@ class PlanView:
     hover_side: Optional[str] = None    # the side of ``hover`` under the pointer (a wall)
     three_d: bool = False               # the 3D view of the whole building shown in the canvas's place
     send_choice: str = "all"            # what Send to Masonry and the tilting table take: a level id or "all"
+    all_floors: bool = False            # Stabilize and optimize searches the floors jointly (§5, "global")
+    time_limit_s: float = 60.0          # how long Stabilize and optimize may run (s)
+    transform: Optional[ViewTransform] = None   # the canvas's zoom and pan; None: fitted to the plan
 
 
 @dataclass(frozen=True)
 class PlanResult:
     """The analyses of one document: the check after every edit (§3.3, §4), a stabilization
-    waiting for Accept (§5), a finite-element check, and the results of other registered checks."""
+    waiting for Accept (§5), a finite-element check and the tilting table."""
 
     check: Any = None                   # CheckResult of lib.solvers.structural
     optimized: Any = None               # OptimizeResult, shown until Accept or Discard
     fe: Any = None                      # FECheckResult of lib.solvers.structural.fe
     lateral: Any = None                 # LateralResult of lib.views.plan_lateral (the tilting table)
     pending: tuple[str, ...] = ()       # ids the check would adjust but that were not adjusted (after Undo)
-    checks: tuple[tuple[str, Any], ...] = ()
 
 
 @dataclass(frozen=True)
 class PlanState:
-    """Everything a Structure (or plan) tab shows: the document, its results, the view, the
-    document shown while a drag is held, and the tab's latest message ``(seq, level, text)``."""
+    """Everything a Structure (or plan) tab shows.
+
+    ``building`` is the document; ``result`` its analyses; ``view`` how it is shown (with the
+    settings a person chose: colouring, 3D, zoom and pan, the optimization's options);
+    ``preview`` the document shown while a drag is held; ``sketch`` what is being drawn, as
+    ``("rubber", rect_m)`` or ``("line", (a_m, b_m))``; ``message`` the tab's last message as
+    ``(level, text)``; ``label`` the words of the step that made this state (Undo says
+    "Undid: <label>"); ``opened`` counts the documents opened (Open, New, Examples, Restore), so
+    an Undo that crosses an opening fits the view to the plan it brings back.
+    """
 
     building: Building
     result: PlanResult = field(default_factory=PlanResult)
     view: PlanView = field(default_factory=PlanView)
     preview: Optional[Building] = None
-    message: tuple[int, str, str] = (0, "info", "")
+    sketch: Optional[tuple] = None
+    message: tuple[str, str] = ("info", "")
+    label: str = ""
+    opened: int = 0
 
     @property
     def shown(self) -> Building:

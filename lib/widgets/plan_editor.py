@@ -1,22 +1,25 @@
-"""The plan editor for ``Building`` documents: one immutable state, one render.
+"""The plan editor for ``Building`` documents, as a page on the page base.
 
-The editor holds one :class:`lib.views.plan.PlanState` — the document, its analyses, the view
-(level, selection, tool, colouring, stage), the document shown while a drag is held and the
-latest message — and :meth:`PlanEditor.render` sets every widget from it: the canvas layers, the
-tool buttons, the level picker, Undo/Redo/Delete and the properties panel, then the panels a
-page adds with :meth:`add_renderer`. Every change builds a new state and renders: an edit from
-the canvas, the keyboard or a field, an undo, an Open, a solver result. Fields never keep a
-value of their own: a refused edit renders the state again, which puts the document's values
-back (after a refused drag the panel shows where the element really is).
+:class:`PlanEditor` is a :class:`lib.widgets.page.Page` whose one state is a
+:class:`lib.views.plan.PlanState` — the document, its analyses, the view (level, selection,
+tool, colouring, stage, zoom and pan, the options of the tab), the document shown while a drag
+is held, what is being drawn and the latest message. :meth:`commit` is the one way it changes
+and :meth:`PlanEditor.render` sets every widget from it, once per change: the canvas layers,
+the tool buttons, the level picker, Undo/Redo/Delete and the properties panel (a subclass adds
+its panels in ``render``). Widgets reach the state only through ``bind`` (a refused edit draws
+the state again, which puts the document's values back), buttons through ``guard``.
 
-Edits are pure functions of :mod:`lib.views.plan`; the undo/redo stack holds whole documents,
-which the frozen model makes cheap. A drag shows a preview document while the button is held;
-on release the preview is validated and either committed as one command or dropped with a
-message in plain words, so an invalid drag never reaches the document.
+Edits are pure functions of :mod:`lib.views.plan`; Undo and Redo are the base's ``history``
+and ``future`` of whole states, which the frozen model makes cheap. An edit the consistency
+check adjusts is two steps (the edit, then the adjustment). A drag shows a preview document
+while the button is held; on release the preview is validated and either committed as one
+step or dropped with a message in plain words, so an invalid drag never reaches the document.
 
 Keys on the focused canvas: Delete/Backspace delete the selection, Ctrl+Z undo, Ctrl+Shift+Z
 and Ctrl+Y redo, Escape cancels the drag (a half-drawn room is dropped) or the tool, arrows
-nudge the selection by the snap step (Shift: ten steps). The wheel zooms about the pointer.
+nudge the selection by the snap step (Shift: ten steps). The wheel zooms about the pointer;
+zoom and pan are kept in the state (``view.transform``) and come back after a reload
+(``view_settings``).
 """
 from __future__ import annotations
 
@@ -24,16 +27,17 @@ import logging
 import math
 import time
 from dataclasses import replace
-from typing import Callable, Optional
+from typing import Optional
 
 import ipywidgets as W
 
 from lib.model import Building, DocumentError
 from lib.views import plan as V
 from lib.views.draw import draw_on_canvas
+from lib.views.interaction import ViewTransform
 from lib.views.plan import PlanResult, PlanState, PlanView
-from lib.widgets.canvas import CanvasView
-from lib.widgets.page import BuiltOnUse, plain_message
+from lib.widgets.canvas import CanvasView, canvas_input
+from lib.widgets.page import Page, plain_message
 
 log = logging.getLogger(__name__)
 
@@ -46,8 +50,9 @@ TOOL_TIPS = ["Select, move, resize (Esc)", "Draw the boundary", "Draw a projecti
 HINTS = {"select": "Click to select; drag an element to move it, drag a side to resize it",
          "door": "Click a wall to add a door", "window": "Click a wall to add a window",
          "column": "Click to place a real column", "beam": "Drag from one point to another to add a real beam"}
-MAX_HISTORY = 200
-WHEEL_ZOOM_PER_PX = 0.0015       # a 100 px wheel notch zooms by e^0.15 ≈ 1.16
+#: The view's fields a person sets and a reload shows again (``view_settings``), besides the zoom.
+SETTINGS = ("level", "colour", "show_grid", "three_d", "panel", "all_floors", "time_limit_s")
+TIME_LIMIT_RANGE_S = (1.0, 600.0)
 
 
 def _same(a, b) -> bool:
@@ -58,41 +63,6 @@ def _same(a, b) -> bool:
     if isinstance(a, (Building, PlanResult)) or isinstance(b, (Building, PlanResult)):
         return False
     return a == b
-
-
-class History:
-    """Undo/redo over whole documents: ``push(label, before, after)``."""
-
-    def __init__(self):
-        self.items: list[tuple[str, object, object]] = []
-        self.index = 0
-
-    def push(self, label: str, before, after) -> None:
-        del self.items[self.index:]
-        self.items.append((label, before, after))
-        if len(self.items) > MAX_HISTORY:
-            del self.items[0]
-        self.index = len(self.items)
-
-    def can_undo(self) -> bool:
-        return self.index > 0
-
-    def can_redo(self) -> bool:
-        return self.index < len(self.items)
-
-    def undo(self):
-        self.index -= 1
-        label, before, _ = self.items[self.index]
-        return label, before
-
-    def redo(self):
-        label, _, after = self.items[self.index]
-        self.index += 1
-        return label, after
-
-    def clear(self) -> None:
-        self.items.clear()
-        self.index = 0
 
 
 def number_text(value: float) -> str:
@@ -144,82 +114,66 @@ def _fnum(description: str, width: str = "160px") -> NumberText:
     return NumberText(description=description, layout=W.Layout(width=width), style={"description_width": "72px"})
 
 
-class PlanEditor(BuiltOnUse):
+class PlanEditor(Page):
     """Edit a multi-storey plan: tools, selection, drags, keys, properties, levels, undo/redo.
+
+    A subclass analyses the plan after every edit (``analyze``), says what the consistency check
+    would change (``adjust``), marks elements red during a drag (``drag_marks``), adds its own
+    widgets (``build_panels``, called before the first render) and sets them in ``render``.
 
     Parameters
     ----------
+    app : shell
+        The app shell (``lib.widgets.app.App``, or ``lib.widgets.page.FakeApp`` on its own).
     building : Building
         The document to start with.
-    report, report_error : callable
-        Where the tab's messages go (plain sentences).
-    on_change : callable, optional
-        Called with the editor after the document changed (the shell refreshes Save).
     width_px, height_px : int
         Canvas size (px).
     """
 
-    def __init__(self, building: Building, report: Callable[[str], None] = lambda m: None,
-                 report_error: Callable[[str], None] = lambda m: None,
-                 on_change: Optional[Callable[["PlanEditor"], None]] = None,
-                 width_px: int = 760, height_px: int = 520):
-        self.report = report
-        self.report_error = report_error
-        self.on_change = on_change
-        self.history = History()
-        self._replaced: list = []       # (before, after) of the steps that replaced the document
-        self.checks: list[tuple[str, Callable, Callable]] = []
-        self.analyzer: Optional[Callable[[Building], PlanResult]] = None
-        self.adjuster: Optional[Callable[[Building, PlanResult], Optional[tuple]]] = None
-        self.drag_check: Optional[Callable] = None
-        self.target_panel: Optional[str] = None     # the page's panel a click on a grid element shows
-        self._renderers: list[Callable[[PlanState], None]] = []
-        self._gesture: Optional[dict] = None
-        self._pointer_px: Optional[tuple[float, float]] = None
-        self._rendering = False
-        self._drawn: dict = {}
-        self._said = 0
-        self.last_redraw_s = 0.0
-        self.state = PlanState(building.validated())
+    title = "Plan"
+    document_types = ("building",)
+    project_keys = ("building",)
+    #: The side panel a click on a column or beam of the structural grid shows (None: none).
+    explain_panel: Optional[str] = None
 
-        self.view = CanvasView(width_px, height_px, on_error=lambda what, exc: self.report_error(
+    def __init__(self, app, building: Building, width_px: int = 760, height_px: int = 520):
+        super().__init__(app, PlanState(building.validated()))
+        self._press: Optional[dict] = None        # the mouse press a gesture started from (input, not state)
+        self._drawn: dict = {}                    # what each canvas layer was last drawn from (render compares)
+        self.last_redraw_s = 0.0
+
+        self.view = CanvasView(width_px, height_px, on_error=lambda what, exc: self.error(
             f"{what} failed: {plain_message(exc)}"))
         self.view.on_draw(self._draw_plan, "plan")
         self.view.on_draw(self._draw_overlay, "overlay")
         self.view.on_draw(self._draw_interaction, "interaction")
-        self.view.on_mouse(self._guarded_mouse)
-        if hasattr(self.view, "on_key") and hasattr(self.view, "on_wheel"):
-            self.view.on_key(self._on_key)
-            self.view.on_wheel(lambda dx, dy: False)        # the canvas zooms about the pointer
-        else:  # ipycanvas 0.14.3's own events on the top layer, same meanings
-            top = self.view.layer("interaction")
-            top.on_key_down(lambda *a: self.guard("Key", lambda: self._on_key(*a)))
-            top.on_mouse_wheel(lambda dx, dy: self.guard("Zoom", lambda: self._on_wheel(dx, dy)))
+        self.view.on_mouse(self.guard("That action", on_error=self._drop_gesture)(self._on_mouse))
+        self.view.on_transform(self.guard("Zoom")(self._zoomed))
+        canvas_input(self.view, self._on_key, self.error)
 
         self.tools = W.ToggleButtons(options=TOOLS, value="select", style={"button_width": "84px"},
                                      tooltips=TOOL_TIPS)
-        self.tools.observe(lambda ch: self._from_widget("Choose tool", lambda: self.set_tool(ch["new"])),
-                           names="value")
+        self.bind(self.tools, self.set_tool, "Choose tool")
         self.undo_button = W.Button(description="Undo", disabled=True, tooltip="Undo (Ctrl+Z)",
                                     layout=W.Layout(width="auto"))
         self.redo_button = W.Button(description="Redo", disabled=True, tooltip="Redo (Ctrl+Shift+Z or Ctrl+Y)",
                                     layout=W.Layout(width="auto"))
         self.delete_button = W.Button(description="Delete", disabled=True, tooltip="Delete the selection (Delete)",
                                       layout=W.Layout(width="auto"))
-        self.undo_button.on_click(lambda _b: self.guard("Undo", self.undo))
-        self.redo_button.on_click(lambda _b: self.guard("Redo", self.redo))
-        self.delete_button.on_click(lambda _b: self.guard("Delete", self.delete_selected))
+        self.undo_button.on_click(self.guard("Undo")(lambda _b: self.undo()))
+        self.redo_button.on_click(self.guard("Redo")(lambda _b: self.redo()))
+        self.delete_button.on_click(self.guard("Delete")(lambda _b: self.delete_selected()))
 
         self.level_picker = W.Dropdown(description="Level", layout=W.Layout(width="230px"),
                                        style={"description_width": "44px"})
-        self.level_picker.observe(lambda ch: self._from_widget("Switch level", lambda: self.set_level(ch["new"])),
-                                  names="value")
+        self.bind(self.level_picker, self.set_level, "Switch level")
         self.add_level_button = W.Button(description="Add level", layout=W.Layout(width="auto"),
                                          tooltip="Add a level above this one with the same envelope")
         self.remove_level_button = W.Button(description="Remove level", layout=W.Layout(width="auto"),
                                             tooltip="Remove the level shown")
-        self.add_level_button.on_click(lambda _b: self.guard("Add level", self.add_level))
-        self.remove_level_button.on_click(lambda _b: self.guard("Remove level", self.remove_level))
+        self.add_level_button.on_click(self.guard("Add level")(lambda _b: self.add_level()))
+        self.remove_level_button.on_click(self.guard("Remove level")(lambda _b: self.remove_level()))
 
         self._build_properties()
         self.side_panel = W.VBox([self.props_box], layout=W.Layout(width="330px", padding="0 0 0 10px"))
@@ -228,9 +182,27 @@ class PlanEditor(BuiltOnUse):
                             self.undo_button, self.redo_button, self.delete_button])
         self.main_row = W.HBox([self.view.widget, self.side_panel])
         self.widget = W.VBox([self.toolbar, self.bar2, self.main_row])
-        self.state = replace(self.state, result=self._analyze(self.state.building))
-        self.view.fit(V.scene_bounds(self.state.building))
-        self.render()
+        self.build_panels()
+        s = self.state
+        self.commit(replace(s, result=self.analyze(s.building), view=replace(s.view, transform=self.fitted(s.building))),
+                    undoable=False, changed=False)
+
+    # ---- what a subclass adds ---------------------------------------------------------------
+    def build_panels(self) -> None:
+        """Build the subclass's own widgets (called once, before the first render)."""
+
+    def analyze(self, building: Building) -> PlanResult:
+        """The analyses of ``building``, after every edit (the plain editor has none)."""
+        return PlanResult()
+
+    def adjust(self, building: Building, result: PlanResult) -> Optional[tuple]:
+        """What the consistency check changes in ``building``, as ``(new plan, undo label, words,
+        ids, its analysis or None)``, or None when it changes nothing."""
+        return None
+
+    def drag_marks(self, building: Building, element_id: str) -> set:
+        """The ids to draw red while ``element_id`` is dragged to where ``building`` has it."""
+        return set()
 
     def show_in_canvas_place(self, widget=None) -> None:
         """Show ``widget`` where the plan's canvas is (a page's 3D view), or the canvas again (None)."""
@@ -267,66 +239,88 @@ class PlanEditor(BuiltOnUse):
     def shown(self) -> Building:
         return self.state.shown
 
-    @property
-    def results(self) -> dict:
-        return dict(self.state.result.checks)
-
-    @property
-    def rendering(self) -> bool:
-        """True while render sets the widgets (their callbacks must not edit then)."""
-        return self._rendering
+    def fitted(self, building: Building) -> ViewTransform:
+        """The view transform that shows the whole of ``building`` on the canvas."""
+        return ViewTransform.fit(V.scene_bounds(building), self.view.width_px, self.view.height_px)
 
     def reanalyze(self) -> None:
-        """Run the analyses of the document again (after a page registers its analyzer)."""
-        self.set_state(replace(self.state, result=self._analyze(self.state.building)))
+        """Run the analyses of the document again (not an undo step)."""
+        self.commit(replace(self.state, result=self.analyze(self.state.building)), undoable=False, changed=False)
 
-    # ---- extension points -----------------------------------------------------------------
-    def add_check(self, name: str, run: Callable[[Building], object], draw: Callable) -> None:
-        """Register a check: ``run(building)`` after every edit, ``draw(view, result)`` on the overlay."""
-        self.checks.append((name, run, draw))
-        self.set_state(replace(self.state, result=self._analyze(self.state.building)))
+    # ---- the base's hooks: what is an undo step, what is saved, what Undo keeps ----------------
+    def is_undo_step(self, old: PlanState, new: PlanState) -> bool:
+        """A change of the document (not of the view, a result or a drag's preview)."""
+        return new.building is not old.building
 
-    def set_drag_check(self, fn: Optional[Callable[[Building, str], set]]) -> None:
-        self.drag_check = fn
+    def is_document_change(self, old: PlanState, new: PlanState) -> bool:
+        """The document changed: the shell autosaves."""
+        return new.building is not old.building
 
-    def add_renderer(self, fn: Callable[[PlanState], None]) -> None:
-        """``fn(state)`` runs at the end of every render (a page's panels)."""
-        self._renderers.append(fn)
+    def noted(self, state: PlanState, level: str, message: str) -> PlanState:
+        return replace(state, message=(level, message))
+
+    def restored(self, past: PlanState, current: PlanState) -> PlanState:
+        """Undo and Redo bring back the document (and the analyses made for it); the view stays as
+        it is (the level and selection as far as the plan has them), and an Undo or Redo across
+        an opening fits the view to the plan it brings back."""
+        view = self._view_for(past.building, current.view, flash=frozenset(), note="")
+        if past.opened != current.opened:
+            view = replace(view, transform=self.fitted(past.building))
+        return replace(past, view=view, preview=None, sketch=None)
+
+    def undo(self) -> None:
+        """Go back one step of ``history`` ("Undid: <what>"); nothing happens when there is none."""
+        if not self.history:
+            return
+        past = self.history.pop()
+        self.future.append(self.state)
+        self._step_to(past, f"Undid: {self.state.label}")
+
+    def redo(self) -> None:
+        """Go forward one step undone ("Redid: <what>")."""
+        if not self.future:
+            return
+        nxt = self.future.pop()
+        self.history.append(self.state)
+        self._step_to(nxt, f"Redid: {nxt.label}")
+
+    def _step_to(self, state: PlanState, text: str) -> None:
+        """Show ``state`` of the history, then say ``text``: the shell hears of the change first,
+        so what it notes about it (an exercise closed by the Undo) is added to ``text``."""
+        self._press = None
+        self.commit(self.noted(self.restored(state, self.state), "info", text), undoable=False)
+        self.status(text)
 
     # ---- state changes --------------------------------------------------------------------
-    def message(self, level: str, text: str) -> tuple[int, str, str]:
-        """A new message value for the state (shown once by the next render)."""
-        return (self.state.message[0] + 1, level, text)
-
-    def set_state(self, state: PlanState) -> None:
-        self.state = state
-        self.render()
+    def with_view(self, **changes) -> PlanState:
+        """The state with ``changes`` to its view."""
+        return replace(self.state, view=replace(self.state.view, **changes))
 
     def update_view(self, **changes) -> None:
-        self.set_state(replace(self.state, view=replace(self.state.view, **changes)))
+        """A change of what is shown (not an undo step); a setting a reload keeps is kept then."""
+        self.commit(self.with_view(**changes), undoable=False, changed=False)
+        if any(k in SETTINGS for k in changes):
+            self.view_changed()
 
     def say(self, text: str, level: str = "info") -> None:
-        view = self.state.view
+        """A message about the state as it is (an error clears the last adjustment's note)."""
+        state = self.state
         if level == "error":        # a refusal: the last adjustment's note is not news any more
-            view = replace(view, note="", flash=frozenset())
-        self.set_state(replace(self.state, view=view, message=self.message(level, text)))
+            state = self.with_view(note="", flash=frozenset())
+        self.commit(state, text, level, undoable=False, changed=False)
 
-    def _analyze(self, building: Building, known: Optional[PlanResult] = None) -> PlanResult:
-        """The analyses of ``building``: the page's analyzer (or ``known``, already computed for
-        it), then the registered checks."""
-        if known is not None:
-            result = known
-        else:
-            result = self.analyzer(building) if self.analyzer is not None else PlanResult()
-        checks = []
-        for name, run, _ in self.checks:
-            try:
-                checks.append((name, run(building)))
-            except Exception as exc:
-                log.exception("check %s failed", name)
-                checks.append((name, None))
-                self.report_error(f"Check '{name}' failed: {plain_message(exc)}")
-        return replace(result, checks=tuple(checks))
+    def _drop_gesture(self) -> None:
+        """After a failed gesture: no press, no preview, no sketch, nothing marked."""
+        self._press = None
+        self.view.machine.state = "idle"
+        if self.state.preview is not None or self.state.sketch is not None or self.state.view.red:
+            self.commit(replace(self.with_view(red=frozenset()), preview=None, sketch=None),
+                        undoable=False, changed=False)
+
+    def _zoomed(self, transform: ViewTransform) -> None:
+        """A zoom, pan or fit of the canvas: kept in the state (and with the work in the browser)."""
+        self.update_view(transform=transform)
+        self.view_changed()
 
     def _view_for(self, building: Building, view: PlanView, **changes) -> PlanView:
         view = replace(view, **changes)
@@ -340,6 +334,19 @@ class PlanEditor(BuiltOnUse):
         return replace(view, level=level, selected=sel, hover=None, hover_side=None, target=None, red=frozenset(),
                        explained=None)
 
+    def _analyzed(self, building: Building, label: str):
+        """``building`` analysed and, when the consistency check adjusts it, adjusted: ``(steps,
+        words, flash ids, note)`` where ``steps`` are the states' ``(building, result, label)``,
+        one, or two with the adjustment's own step last."""
+        result = self.analyze(building)
+        fix = self.adjust(building, result)
+        if fix is None:
+            return [(building, result, label)], "", frozenset(), ""
+        fixed, fix_label, fix_text, ids = fix[:4]
+        known = fix[4] if len(fix) > 4 else None
+        return ([(building, result, label), (fixed, known if known is not None else self.analyze(fixed), fix_label)],
+                fix_text, frozenset(ids), fix_text)
+
     def set_building(self, building: Building, label: str = "Open") -> None:
         """Replace the document (Open, New, Examples, Restore, a plan sent from another tab) as
         one undoable step: Undo brings back the plan shown before, Redo the new one again. The
@@ -347,147 +354,94 @@ class PlanEditor(BuiltOnUse):
         What the consistency check adjusts on opening is part of that step (the plan opened is
         never shown unadjusted), and the message says what it changed and why."""
         building = building.validated()
-        old_doc = self.state.building
-        self._gesture = None
-        old = self.state.view      # how the user looks at plans stays; what is selected goes
-        view = PlanView(tool=old.tool, colour=old.colour, show_grid=old.show_grid, panel=old.panel,
-                        three_d=old.three_d)
-        result = self._analyze(building)
-        text, flash, note = f"{label}", frozenset(), ""
-        fix = self.adjuster(building, result) if self.adjuster is not None else None
-        if fix is not None:
-            fixed, fix_label, fix_text, ids = fix[:4]
-            known = fix[4] if len(fix) > 4 else None
-            building, result = fixed, self._analyze(fixed, known)
-            text, flash, note = f"{label}; {fix_text}", frozenset(ids), fix_text
-        if building != old_doc:
-            # one step, the adjustment included: one Undo brings back the plan shown before
-            self.history.push(label, old_doc, building)
-            self._replaced = self._replaced[-MAX_HISTORY:] + [(old_doc, building)]
-        self.state = PlanState(building, result, replace(view, flash=flash, note=note), None,
-                               self.message("info", text))
-        self.view.fit(V.scene_bounds(building))        # redraws every layer from the new state
-        self._notify()
-        self.render()
+        self._press = None
+        old = self.state
+        steps, fix_text, flash, note = self._analyzed(building, label)
+        building, result, _ = steps[-1]
+        # how the user looks at plans (tool, colouring, panel, 3D, the options) stays; what is
+        # selected, the level and the zoom go with the old plan
+        view = replace(old.view, level=0, selected=None, hover=None, hover_side=None, target=None, red=frozenset(),
+                       explained=None, stage="laid out", flash=flash, note=note, transform=self.fitted(building))
+        text = f"{label}; {fix_text}" if fix_text else label
+        # one step, the adjustment included: one Undo brings back the plan shown before
+        self.commit(PlanState(building, result, view, label=label, opened=old.opened + 1), text,
+                    undoable=building != old.building)
 
-    def _dropped(self) -> str:
-        """Words for the results of the previous plan that an edit drops (never shown for the new one)."""
+    def _dropped(self, accepted: bool = False) -> str:
+        """Words for the results of the previous plan that an edit drops (never shown for the new
+        one); ``accepted``: the stabilization becomes the edit, it is not dropped."""
         r = self.state.result
-        gone = [what for what, value in (("the stabilization waiting for Accept", r.optimized),
+        gone = [what for what, value in (("the stabilization waiting for Accept", None if accepted else r.optimized),
                                          ("the FE check", r.fe),
-                                         ("the tilting table", getattr(r, "lateral", None))) if value is not None]
+                                         ("the tilting table", r.lateral)) if value is not None]
         return f"; {' and '.join(gone)} of the plan before this change {'were' if len(gone) > 1 else 'was'} " \
                "discarded" if gone else ""
 
-    def apply(self, new: Building, label: str, element_id: Optional[str] = None, **view_changes) -> bool:
-        """Validate and commit ``new`` as one undoable command; False (and a message) if refused.
+    def apply(self, new: Building, label: str, element_id: Optional[str] = None, accepted: bool = False,
+              **view_changes) -> bool:
+        """Validate and commit ``new`` as one undoable step; False (and a message) if refused.
 
         ``view_changes`` (``selected=…``, ``level=…``) apply with the edit; what the consistency
         check then adjusts is its own undo step, and the message says what it changed.
+        ``accepted``: the edit is the stabilization waiting for Accept (which is not "dropped").
         """
-        old = self.state.building
+        s = self.state
+        old = s.building
         try:
             new = new.validated()
         except (DocumentError, ValueError) as exc:
             # what the consistency check changed last is not news after a refusal: it goes
-            self.set_state(replace(self.state, preview=None,
-                                   view=replace(self.state.view, red=frozenset(), flash=frozenset(), note=""),
-                                   message=self.message("error", V.refusal_message(label, element_id, exc, old))))
+            self.commit(replace(s, preview=None, sketch=None,
+                                view=replace(s.view, red=frozenset(), flash=frozenset(), note="")),
+                        V.refusal_message(label, element_id, exc, old), "error", undoable=False, changed=False)
             return False
         if new == old:
-            self.set_state(replace(self.state, preview=None, view=replace(self.state.view, red=frozenset())))
+            self.commit(replace(s, preview=None, sketch=None, view=replace(s.view, red=frozenset())),
+                        undoable=False, changed=False)
             return False
-        self.history.push(label, old, new)
-        result = self._analyze(new)
-        text, flash, note = label + self._dropped(), frozenset(), ""
-        fix = self.adjuster(new, result) if self.adjuster is not None else None
-        if fix is not None:
-            fixed, fix_label, fix_text, ids = fix[:4]
-            known = fix[4] if len(fix) > 4 else None
-            self.history.push(fix_label, new, fixed)
-            new, result = fixed, self._analyze(fixed, known)
-            text, flash, note = f"{text}; {fix_text}", frozenset(ids), fix_text
-        view = self._view_for(new, self.state.view, flash=flash, note=note, **view_changes)
-        self.state = PlanState(new, result, view, None, self.message("info", text))
-        self._notify()
-        self.render()
+        steps, fix_text, flash, note = self._analyzed(new, label)
+        text = label + self._dropped(accepted) + (f"; {fix_text}" if fix_text else "")
+        states = [PlanState(b, r, self._view_for(b, s.view, flash=flash, note=note, **view_changes), label=lab,
+                            opened=s.opened) for b, r, lab in steps]
+        undo_to = None
+        if len(states) == 2:
+            # two undo steps: the plan as edited comes back first, then the plan before the edit
+            self.history.append(s)
+            undo_to = states[0]
+        self.commit(states[-1], text, undo_to=undo_to)
         return True
-
-    def undo(self) -> None:
-        if not self.history.can_undo():
-            return
-        step = self.history.index - 1
-        label, doc = self.history.undo()
-        self._restore(doc, f"Undid: {label}", refit=self._is_replacement(step))
-
-    def redo(self) -> None:
-        if not self.history.can_redo():
-            return
-        step = self.history.index
-        label, doc = self.history.redo()
-        self._restore(doc, f"Redid: {label}", refit=self._is_replacement(step))
-
-    def _is_replacement(self, step: int) -> bool:
-        """Whether history step ``step`` replaced the document (Open, New, …), by identity of its
-        documents (the history drops its oldest steps, so indices alone would drift)."""
-        if not 0 <= step < len(self.history.items):
-            return False
-        _, before, after = self.history.items[step]
-        return any(b is before and a is after for b, a in self._replaced)
-
-    def _restore(self, doc: Building, text: str, refit: bool = False) -> None:
-        # undo and redo never adjust: after Undo of an adjustment the plan stays as it was
-        self._gesture = None
-        text += self._dropped()
-        self.state = PlanState(doc, self._analyze(doc),
-                               self._view_for(doc, self.state.view, flash=frozenset(), note=""),
-                               None, self.message("info", text))
-        if refit:       # back to (or again to) a whole other plan: show all of it
-            self.view.fit(V.scene_bounds(doc))
-        self._notify()
-        self.render()
-
-    def _notify(self) -> None:
-        if self.on_change:
-            self.on_change(self)
 
     def flash(self, ids) -> None:
         self.update_view(flash=frozenset(ids))
 
     # ---- render: every widget from the state ----------------------------------------------
-    def render(self) -> None:
+    def render(self, s: PlanState) -> None:
+        """The canvas (only the layers whose inputs changed), the toolbars and the properties."""
         t0 = time.perf_counter()
-        s = self.state
-        self._rendering = True
-        try:
-            self._render_canvas(s)
-            self.tools.value = s.view.tool
-            opts = tuple((f"{i}: {lv.id} ({'ground floor' if i == 0 else f'floor {i}'})", i)
-                         for i, lv in enumerate(s.building.levels))
-            if tuple(self.level_picker.options) != opts:
-                self.level_picker.options = opts
-            self.level_picker.value = s.view.level
-            self.remove_level_button.disabled = len(s.building.levels) <= 1
-            self.undo_button.disabled = not self.history.can_undo()
-            self.redo_button.disabled = not self.history.can_redo()
-            self.delete_button.disabled = s.view.selected in (None, "boundary")
-            self._render_properties(s)
-            for fn in self._renderers:
-                fn(s)
-        finally:
-            self._rendering = False
-        seq, level, text = s.message
-        if seq != self._said and text:
-            self._said = seq
-            (self.report_error if level == "error" else self.report)(text)
+        self._render_canvas(s)
+        self.tools.value = s.view.tool
+        opts = tuple((f"{i}: {lv.id} ({'ground floor' if i == 0 else f'floor {i}'})", i)
+                     for i, lv in enumerate(s.building.levels))
+        if tuple(self.level_picker.options) != opts:
+            self.level_picker.options = opts
+        self.level_picker.value = s.view.level
+        self.remove_level_button.disabled = len(s.building.levels) <= 1
+        self.undo_button.disabled = not self.history
+        self.redo_button.disabled = not self.future
+        self.delete_button.disabled = s.view.selected in (None, "boundary")
+        self._render_properties(s)
         self.last_redraw_s = time.perf_counter() - t0
 
     def _render_canvas(self, s: PlanState) -> None:
         v = s.view
-        g = self._gesture or {}
-        keys = {"plan": (s.shown, v.level),
-                "overlay": (s.building, s.result, v.level, v.colour, v.show_grid, v.stage, v.target, v.explained),
-                "interaction": (s.shown, v.level, v.selected, v.hover, v.red, v.flash, g.get("line"), g.get("rubber"))}
+        transform = v.transform if v.transform is not None else self.fitted(s.building)
+        self.view.home_box = V.scene_bounds(s.building)    # what Fit and the 0 key show
+        keys = {"grid": (transform,),
+                "plan": (s.shown, v.level, transform),
+                "overlay": (s.building, s.result, v.level, v.colour, v.show_grid, v.stage, v.target, v.explained,
+                            transform),
+                "interaction": (s.shown, v.level, v.selected, v.hover, v.red, v.flash, s.sketch, transform)}
+        self.view.transform = transform
         stale = [name for name, key in keys.items()
                  if name not in self._drawn or not all(_same(a, b) for a, b in zip(key, self._drawn[name]))]
         if stale:
@@ -506,29 +460,15 @@ class PlanEditor(BuiltOnUse):
     def _draw_overlay(self, view: CanvasView) -> None:
         s = self.state
         draw_on_canvas(view.layer("overlay"), view.transform, V.overlay_prims(s.building, s.result, s.view))
-        for name, result in s.result.checks:
-            draw = next((d for n, _, d in self.checks if n == name), None)
-            if draw is not None and result is not None:
-                draw(view, result)
 
     def _draw_interaction(self, view: CanvasView) -> None:
-        g = self._gesture or {}
+        s = self.state
+        kind, shape = s.sketch if s.sketch is not None else (None, None)
         draw_on_canvas(view.layer("interaction"), view.transform,
-                       V.interaction_prims(self.state.shown, self.state.view, g.get("line"), g.get("rubber")))
+                       V.interaction_prims(s.shown, s.view, shape if kind == "line" else None,
+                                           shape if kind == "rubber" else None))
 
     # ---- mouse ----------------------------------------------------------------------------
-    def _guarded_mouse(self, kind: str, x: float, y: float, event: dict) -> None:
-        self._pointer_px = (event.get("x_px", 0.0), event.get("y_px", 0.0))
-        try:
-            self._on_mouse(kind, x, y, event)
-        except Exception as exc:
-            log.exception("mouse %s failed", kind)
-            self._gesture = None
-            self.view.machine.state = "idle"
-            self.set_state(replace(self.state, preview=None, view=replace(self.state.view, red=frozenset()),
-                                   message=self.message("error", f"That action failed: {plain_message(exc)}; "
-                                                                 "the plan is as it was")))
-
     def _tol(self, px: float = 7.0) -> float:
         return self.view.tolerance_m(px)
 
@@ -544,28 +484,28 @@ class PlanEditor(BuiltOnUse):
                 self.update_view(hover=ident, target=target, hover_side=side)
             return
         if kind == "down":
-            self._gesture = {"x": x, "y": y}
+            self._press = {"x": x, "y": y}
             if v.tool == "select":
-                self._gesture["hit"] = V.hit_element(s.building, v.level, x, y, self._tol(), v.tool, v.selected,
-                                                     "grab")
+                self._press["hit"] = V.hit_element(s.building, v.level, x, y, self._tol(), v.tool, v.selected, "grab")
             return
-        if self._gesture is None:
+        if self._press is None:
             return
         if kind == "drag":
             self._drag_to(x, y)
         elif kind == "drag_end":
             self._finish_drag(x, y)
         elif kind == "click":
-            self._gesture = None
+            self._press = None
             self._click(x, y)
         elif kind == "up":
-            self._gesture = None
+            self._press = None
 
     def _drag_to(self, x: float, y: float) -> None:
-        d = self._gesture
+        d = self._press
         s = self.state
         v = s.view
         g = self.view.grid_m
+        snap = self.view.snap
         if v.tool == "select":
             hit = d.get("hit")
             if hit is None or (hit.element_id == "boundary" and hit.side is None):
@@ -578,47 +518,46 @@ class PlanEditor(BuiltOnUse):
                     preview = V.move_element(s.building, v.level, hit.element_id, x - d["x"], y - d["y"], g)
             except (KeyError, ValueError):
                 return
-            red = frozenset(self.drag_check(preview, hit.element_id) or ()) if self.drag_check else frozenset()
-            self.set_state(replace(s, preview=preview, view=replace(v, selected=hit.element_id, red=red)))
+            red = frozenset(self.drag_marks(preview, hit.element_id) or ())
+            self.commit(replace(s, preview=preview, view=replace(v, selected=hit.element_id, red=red)),
+                        undoable=False, changed=False)
         elif v.tool == "beam":
-            snap = self.view.snap
-            d["line"] = ((snap(d["x"]), snap(d["y"])), (snap(x), snap(y)))
-            self.render()
+            line = ((snap(d["x"]), snap(d["y"])), (snap(x), snap(y)))
+            self.commit(replace(s, sketch=("line", line)), undoable=False, changed=False)
         elif v.tool in ("boundary", *V.RECT_KINDS):
-            snap = self.view.snap
-            d["rubber"] = (min(snap(d["x"]), snap(x)), min(snap(d["y"]), snap(y)),
-                           max(snap(d["x"]), snap(x)), max(snap(d["y"]), snap(y)))
-            self.render()
+            rubber = (min(snap(d["x"]), snap(x)), min(snap(d["y"]), snap(y)),
+                      max(snap(d["x"]), snap(x)), max(snap(d["y"]), snap(y)))
+            self.commit(replace(s, sketch=("rubber", rubber)), undoable=False, changed=False)
 
     def _finish_drag(self, x: float, y: float) -> None:
-        d, self._gesture = self._gesture, None
+        d, self._press = self._press, None
         s = self.state
         v = s.view
         g = self.view.grid_m
+        sketch = s.sketch
         if v.tool == "select":
             hit = d.get("hit")
             if s.preview is None or hit is None:
-                self.set_state(replace(s, preview=None, view=replace(v, red=frozenset())))
+                self.commit(replace(s, preview=None, view=replace(v, red=frozenset())), undoable=False, changed=False)
                 return
             what = "Resize" if hit.side else "Move"
             self.apply(s.preview, f"{what} {hit.element_id}", hit.element_id, selected=hit.element_id)
+            return
+        if sketch is None:
             return
         if v.tool == "beam":
             try:
                 new, ident = V.add_beam(s.building, v.level, (d["x"], d["y"]), (x, y), g)
             except ValueError as exc:
-                self.say(f"Add beam: {exc}", "error")
+                self.commit(replace(s, sketch=None), f"Add beam: {exc}", "error", undoable=False, changed=False)
                 return
             self.apply(new, f"Add beam {ident}", selected=ident)
             return
         if v.tool in ("boundary", *V.RECT_KINDS):
-            rubber = d.get("rubber")
-            if rubber is None:
-                return
             try:
-                new, ident = V.add_rect_element(s.building, v.level, v.tool, rubber)
+                new, ident = V.add_rect_element(s.building, v.level, v.tool, sketch[1])
             except ValueError as exc:
-                self.say(f"Add {v.tool}: {exc}", "error")
+                self.commit(replace(s, sketch=None), f"Add {v.tool}: {exc}", "error", undoable=False, changed=False)
                 return
             label = "Set the boundary" if v.tool == "boundary" else f"Add {v.tool} {ident}"
             self.apply(new, label, selected=ident)
@@ -637,8 +576,8 @@ class PlanEditor(BuiltOnUse):
                 found = self.building.find(hit.element_id) if hit and hit.element_id != "boundary" else None
                 if found is None or found[1] not in ("columns", "beams", "openings"):
                     changes["selected"] = None
-                    if self.target_panel is not None:      # what was clicked is the load's member
-                        changes["panel"] = self.target_panel
+                    if self.explain_panel is not None:      # what was clicked is the load's member
+                        changes["panel"] = self.explain_panel
             self.update_view(**changes)
         elif v.tool == "column":
             new, ident = V.add_column_at(s.building, v.level, x, y, g)
@@ -664,17 +603,18 @@ class PlanEditor(BuiltOnUse):
         items = grid.columns if kind == "column" else grid.beams
         return items[i].id if i < len(items) else None
 
-    # ---- keys and wheel -------------------------------------------------------------------
+    # ---- keys -------------------------------------------------------------------------------
     def cancel_gesture(self) -> bool:
         """Escape: drop the drag in progress (a half-drawn room, a move); True if there was one."""
-        if self._gesture is None and self.state.preview is None:
+        s = self.state
+        if self._press is None and s.preview is None and s.sketch is None:
             return False
-        d, self._gesture = self._gesture or {}, None
+        self._press = None
         self.view.machine.state = "idle"          # the coming mouse-up is then no gesture at all
-        what = "the move" if self.state.preview is not None else (
-            f"the {self.state.view.tool} being drawn" if d.get("rubber") or d.get("line") else "the press")
-        self.set_state(replace(self.state, preview=None, view=replace(self.state.view, red=frozenset()),
-                               message=self.message("info", f"Cancelled {what}; the plan is as it was")))
+        what = "the move" if s.preview is not None else (
+            f"the {s.view.tool} being drawn" if s.sketch is not None else "the press")
+        self.commit(replace(s, preview=None, sketch=None, view=replace(s.view, red=frozenset())),
+                    f"Cancelled {what}; the plan is as it was", undoable=False, changed=False)
         return True
 
     def _on_key(self, key: str, shift: bool = False, ctrl: bool = False, meta: bool = False) -> bool:
@@ -701,11 +641,6 @@ class PlanEditor(BuiltOnUse):
             return False
         return True
 
-    def _on_wheel(self, dx: float, dy: float) -> bool:
-        factor = math.exp(-WHEEL_ZOOM_PER_PX * max(-400.0, min(400.0, float(dy))))
-        self.view.zoom(factor, self._pointer_px)
-        return True
-
     def nudge(self, dx_m: float, dy_m: float) -> None:
         ident = self.selected
         if ident is None:
@@ -717,21 +652,21 @@ class PlanEditor(BuiltOnUse):
         self.apply(new, f"Nudge {ident}", ident)
 
     # ---- commands -------------------------------------------------------------------------
-    def select(self, ident: Optional[str]) -> None:
-        """Select an element by id (switching to its level)."""
+    def select(self, ident: Optional[str], **view_changes) -> None:
+        """Select an element by id (switching to its level), with ``view_changes`` in the same step."""
         level = self.level_index
         if ident and ident != "boundary":
             found = self.building.find(ident)
             if found is not None:
                 level = found[0]
-        self.update_view(selected=ident, level=level, target=None)
+        self.update_view(selected=ident, level=level, target=None, **view_changes)
 
     def set_tool(self, tool: str) -> None:
         if tool not in V.TOOLS:
             raise ValueError(f"no tool {tool!r}")
-        self._gesture = None
-        self.set_state(replace(self.state, preview=None, view=replace(self.state.view, tool=tool),
-                               message=self.message("info", HINTS.get(tool, f"Drag on the canvas to draw a {tool}"))))
+        self._press = None
+        self.commit(replace(self.with_view(tool=tool), preview=None, sketch=None),
+                    HINTS.get(tool, f"Drag on the canvas to draw a {tool}"), undoable=False, changed=False)
 
     def set_level(self, level) -> None:
         if level is None or level == self.level_index:
@@ -756,21 +691,52 @@ class PlanEditor(BuiltOnUse):
         self.apply(V.remove_level(self.building, self.level_index), f"Remove level {lv.id}",
                    level=max(self.level_index - 1, 0), selected=None)
 
-    def guard(self, action: str, fn) -> None:
-        """Run ``fn``; on an exception say what failed and keep the plan as it was."""
-        try:
-            fn()
-        except Exception as exc:
-            log.exception("%s failed", action)
-            self._gesture = None
-            self.set_state(replace(self.state, preview=None, view=replace(self.state.view, note="", flash=frozenset()),
-                                   message=self.message("error", f"{action}: {plain_message(exc)}; "
-                                                                 "the plan is as it was")))
+    # ---- settings a reload shows again -----------------------------------------------------------
+    def view_settings(self) -> dict:
+        """The level, colouring, grid, 3D, panel, optimization options and the canvas's zoom and
+        pan, as plain JSON data (kept with the work in the browser)."""
+        v = self.state.view
+        out = {k: getattr(v, k) for k in SETTINGS}
+        if v.transform is not None:
+            t = v.transform
+            out["zoom"] = {"scale_px_per_m": t.scale_px_per_m, "tx_px": t.tx_px, "ty_px": t.ty_px}
+        return out
 
-    def _from_widget(self, action: str, fn) -> None:
-        """A widget's callback: ignored while render sets the widget, guarded otherwise."""
-        if not self._rendering:
-            self.guard(action, fn)
+    def set_view_settings(self, settings: dict) -> None:
+        """Show again what ``view_settings`` gave (from the browser: untrusted, each value checked;
+        one that does not fit is skipped)."""
+        v = self.state.view
+        changes: dict = {}
+        level = settings.get("level")
+        if isinstance(level, int) and not isinstance(level, bool) and 0 <= level < len(self.building.levels):
+            changes["level"] = level
+        if settings.get("colour") in V.COLOURINGS:
+            changes["colour"] = settings["colour"]
+        for key in ("show_grid", "three_d", "all_floors"):
+            if isinstance(settings.get(key), bool):
+                changes[key] = settings[key]
+        if isinstance(settings.get("panel"), str) and settings["panel"] in self.panel_names():
+            changes["panel"] = settings["panel"]
+        limit = settings.get("time_limit_s")
+        lo, hi = TIME_LIMIT_RANGE_S
+        if isinstance(limit, (int, float)) and not isinstance(limit, bool) and lo <= limit <= hi:
+            changes["time_limit_s"] = float(limit)
+        z = settings.get("zoom")
+        if isinstance(z, dict):
+            try:
+                t = ViewTransform(float(z["scale_px_per_m"]), float(z["tx_px"]), float(z["ty_px"]))
+                if not (math.isfinite(t.tx_px) and math.isfinite(t.ty_px) and 0.5 <= t.scale_px_per_m <= 5000.0):
+                    raise ValueError("not a view")
+                changes["transform"] = t
+            except (KeyError, TypeError, ValueError):
+                log.warning("a saved view of the %s tab was not used: %r", self.title, z)
+        if "level" in changes and changes["level"] != v.level:
+            changes.update(selected=None, hover=None, target=None, explained=None)
+        self.commit(self.with_view(**changes), undoable=False, changed=False)
+
+    def panel_names(self) -> tuple:
+        """The side panels the view may name (a subclass with panels lists them)."""
+        return ("element",)
 
     # ---- properties panel -----------------------------------------------------------------
     def _build_properties(self) -> None:
@@ -802,7 +768,7 @@ class PlanEditor(BuiltOnUse):
         self.prop_info = W.HTML("")
         for wdg in (*self.prop_rect, self.prop_name, self.prop_direction, self.prop_landing, self.prop_height,
                     self.prop_offset, self.prop_width, self.prop_oheight, self.prop_sill):
-            wdg.observe(lambda _ch: self._from_widget("Edit property", self._apply_properties), names="value")
+            self.bind(wdg, lambda _v: self._apply_properties(), "Edit property")
 
     def _render_properties(self, s: PlanState) -> None:
         doc = s.shown

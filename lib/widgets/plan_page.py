@@ -1,9 +1,10 @@
-"""The plan editor as a page of the app (the Structure page builds on it).
+"""The Plan tab: the plan editor with the app's document contract (the Structure page builds on it).
 
-The page's one state is its editor's :class:`lib.views.plan.PlanState` (``page.state``); the
-editor's render sets every widget from it, and the page's messages go to this tab through
-``Page.status`` / ``Page.error``. Exports draw :func:`lib.views.plan.scene` of that state, so the
-PNG and SVG show what the canvas shows, in the colouring shown.
+The page is its editor (:class:`lib.widgets.plan_editor.PlanEditor`, a page on the page base):
+its one state is a :class:`lib.views.plan.PlanState`, changed by ``commit`` and drawn by
+``render``. This module adds what the shell asks of a tab: Open, New, the examples, the project
+part, the exports. Exports draw :func:`lib.views.plan.scene` of the state, so the PNG and SVG
+show what the canvas shows, in the colouring shown.
 """
 from __future__ import annotations
 
@@ -15,7 +16,6 @@ from typing import Optional
 from lib.model import Building, Level, Materials
 from lib.views import plan as V
 from lib.views.draw import to_png, to_svg
-from lib.widgets.page import Page
 from lib.widgets.plan_editor import PlanEditor
 
 EXAMPLES_DIR = pathlib.Path(__file__).resolve().parents[2] / "examples" / "buildings"
@@ -41,38 +41,37 @@ def _slug(text: str, default: str) -> str:
     return s or default
 
 
-class PlanPage(Page):
-    """Plan editor tab for ``Building`` documents."""
+class PlanPage(PlanEditor):
+    """Plan editor tab for ``Building`` documents.
+
+    Parameters
+    ----------
+    app : shell
+        The app shell.
+    building : Building, optional
+        The plan to start with (default: the two-storey house example).
+    """
 
     title = "Plan"
     document_types = ("building",)
     project_keys = ("building",)
 
-    def __init__(self, app, editor: Optional[PlanEditor] = None):
-        super().__init__(app)
-        self.editor = editor or PlanEditor(load_building(DEFAULT_EXAMPLE))
-        # the tab's messages are this page's, whoever built the editor
-        self.editor.report = self.status
-        self.editor.report_error = self.error
-        self.editor.on_change = lambda _e: self.changed()
-        self.widget = self.editor.widget
+    def __init__(self, app, building: Optional[Building] = None):
+        super().__init__(app, building if building is not None else load_building(DEFAULT_EXAMPLE))
 
-    # ---- the one state and its render -------------------------------------------------------
     @property
-    def state(self) -> V.PlanState:
-        return self.editor.state
-
-    def render(self) -> None:
-        self.editor.render()
+    def editor(self) -> "PlanPage":
+        """The plan editor of this tab, which is the page itself (``App.editor`` reads it)."""
+        return self
 
     # ---- Page contract ----------------------------------------------------------------------
     def set_document(self, doc, label: str = "") -> None:
         if not isinstance(doc, Building):
             raise ValueError(f"the {self.title} tab opens building documents, not {type(doc).__name__} documents")
-        self.editor.set_building(doc, label or f"Opened {doc.name or 'the building'}")
+        self.set_building(doc, label or f"Opened {doc.name or 'the building'}")
 
     def document(self):
-        return self.editor.building
+        return self.building
 
     def new_document(self):
         return blank_building()
@@ -81,7 +80,7 @@ class PlanPage(Page):
         return [(p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES_DIR.glob("*.json"))]
 
     def project_parts(self) -> dict:
-        return {"building": self.editor.building}
+        return {"building": self.building}
 
     def set_project_parts(self, parts: dict) -> None:
         if parts.get("building") is not None:
@@ -95,7 +94,7 @@ class PlanPage(Page):
             exchange = importlib.import_module("lib.exchange")
         except ImportError:
             return []
-        building = self.editor.building
+        building = self.building
         mime = dict(EXPORT_MIME, **getattr(exchange, "MIME", {}))
 
         def name(fmt: str) -> str:
@@ -104,16 +103,16 @@ class PlanPage(Page):
             return f"{_slug(building.name, 'building')}.{fmt}"
 
         def dxf() -> bytes:
-            return exchange.export(self.editor.building, "dxf", structure=self.editor.state.view.show_grid)
+            return exchange.export(self.building, "dxf", structure=self.state.view.show_grid)
 
         def ifc() -> bytes:
-            return exchange.export(self.editor.building, "ifc")
+            return exchange.export(self.building, "ifc")
 
         return [("DXF (CAD)", name("dxf"), mime["dxf"], dxf), ("IFC (BIM)", name("ifc"), mime["ifc"], ifc)]
 
     def _scene(self):
-        s = self.editor.state
-        v = self.editor.view
+        s = self.state
+        v = self.view
         wall_px = max(2.0, s.building.materials.wall_thickness_m * v.transform.scale_px_per_m * 0.5)
         return V.scene(s.building, s.result, s.view, wall_px), v.transform, v.width_px, v.height_px
 

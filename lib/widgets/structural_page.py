@@ -1,12 +1,16 @@
 """The Structure tab: the plan editor with the rules, the structural grid and its optimization.
 
-One state (the editor's :class:`lib.views.plan.PlanState`: the plan, its check, a stabilization
-waiting for Accept, an FE check, the view) and one render: after every change the editor's
-render sets the canvas and the properties, then :meth:`StructurePage._render` sets every panel of
-this page from the same state — summary, colouring and legend, hover info, rule list,
-materials (always the document's values; the preset shows the matching Table 2 building or
-"Custom"), the stabilization stages and their table, the FE check. Widget callbacks only turn
-their value into an edit (``lib.views.plan``) or a view change.
+A page on the page base (through :class:`lib.widgets.plan_page.PlanPage`): one state, a
+:class:`lib.views.plan.PlanState` (the plan, its check, a stabilization waiting for Accept, an FE
+check, the tilting table, the view with every option a person sets: colouring, 3D, zoom and pan,
+"All floors together", the time limit), changed by ``commit``, and one render:
+:meth:`StructurePage.render` sets the editor's canvas and properties, then every panel of this
+page from the same state — summary, colouring and legend, hover info, rule list, materials
+(always the document's values; the preset shows the matching Table 2 building or "Custom"), the
+stabilization's options, stages and table, the FE check. Widgets are bound (``bind``): their
+callbacks only turn their value into an edit (``lib.views.plan``) or a view change. Background
+runs go through ``start_job``; a run whose plan is no longer the one shown stops at its next
+check and its result is discarded, with that said.
 
 After every edit the consistency check (§3.3) runs: what it adjusts is committed as its own
 undo step, flashes, and the message says what changed and by which rule; what it cannot fix is
@@ -25,6 +29,7 @@ import importlib
 import re
 import time
 from dataclasses import replace
+from typing import Callable, Optional
 
 import ipywidgets as W
 
@@ -34,9 +39,9 @@ from lib.solvers.structural import check_building, optimize_building
 from lib.solvers.structural.rules import RuleParams
 from lib.views import plan as V
 from lib.views import plan_lateral as L
-from lib.views.plan import FAIL, PlanResult, PlanState, utilisation_colour  # noqa: F401  (kept for importers)
+from lib.views.plan import FAIL, PlanResult, PlanState
 from lib.widgets.page import plain_message
-from lib.widgets.plan_editor import NumberText
+from lib.widgets.plan_editor import TIME_LIMIT_RANGE_S, NumberText
 from lib.widgets.plan_page import PlanPage
 
 STAGES = V.STAGES
@@ -79,21 +84,22 @@ class StructurePage(PlanPage):
     """Structure tab for ``Building`` documents: the plan page with the Structure checks."""
 
     title = "Structure"
+    explain_panel = "load"          # a click on a column or beam explains its load there
 
-    def __init__(self, app, editor=None):
-        super().__init__(app, editor)
-        ed = self.editor
+    def __init__(self, app, building: Optional[Building] = None):
         self.last_check_s = 0.0
-        self._cancels: list = []
+        self._shown_3d = None           # what the 3D view was last given: (building, result, colour, stage)
+        super().__init__(app, building)
 
+    def build_panels(self) -> None:
+        """The head of the side column (summary, colouring, legend, hover readout) and the panel
+        picker; the panels themselves are built when first shown."""
         self.colour_mode = W.ToggleButtons(options=COLOURINGS, value="kinds", tooltips=COLOUR_TIPS,
                                            style={"button_width": "118px"})
-        self.colour_mode.observe(lambda ch: self._widget("Colouring", lambda: ed.update_view(colour=ch["new"])),
-                                 names="value")
+        self.bind(self.colour_mode, lambda v: self.update_view(colour=v), "Colouring")
         self.show_grid = W.Checkbox(value=True, description="Show the structural grid", indent=False,
                                     layout=W.Layout(width="auto"))
-        self.show_grid.observe(lambda ch: self._widget("Show grid", lambda: ed.update_view(show_grid=ch["new"])),
-                               names="value")
+        self.bind(self.show_grid, lambda v: self.update_view(show_grid=bool(v)), "Show grid")
         self.legend = W.HTML("")
         self.summary = W.HTML("")
         # the hover readout has a fixed height (four lines; the full text on hover), so the panels
@@ -102,7 +108,7 @@ class StructurePage(PlanPage):
 
         # the side panels: one shown at a time, chosen by buttons (the view's ``panel``); all but the
         # element's are built when first shown (or read), each drawn from the state at once
-        self.panels = {"element": W.VBox([ed.props_box])}
+        self.panels = {"element": W.VBox([self.props_box])}
         self.panel_picker = W.ToggleButtons(options=PANELS, value="element", style={"button_width": "auto"},
                                             tooltips=["The selected element's properties",
                                                       "Where the clicked column's or beam's load comes from (§4.4–4.5)",
@@ -111,8 +117,7 @@ class StructurePage(PlanPage):
                                                       "Finite-element check of the loads",
                                                       "The walls as masonry blocks: send them to the Masonry tab, "
                                                       "lean the building four ways (tilting table)"])
-        self.panel_picker.observe(lambda ch: self._widget("Show panel", lambda: ed.update_view(panel=ch["new"])),
-                                  names="value")
+        self.bind(self.panel_picker, lambda v: self.update_view(panel=v), "Show panel")
         self.panel_box = W.VBox([self.panels["element"]], layout=W.Layout(width="420px", border="1px solid #dde2ea",
                                                                           padding="6px"))
         # seven panel buttons fit the side column's 430 px with a little less padding than ipywidgets' own
@@ -125,20 +130,14 @@ class StructurePage(PlanPage):
         self.three_d_button = W.ToggleButton(value=False, description="3D", layout=W.Layout(width="auto"),
                                              tooltip="The whole building in 3D (storeys stacked, openings, slabs, "
                                                      "columns, beams) in the colouring of the plan; drag to orbit")
-        self.three_d_button.observe(lambda ch: self._widget("3D view", lambda: ed.update_view(three_d=ch["new"])),
-                                    names="value")
-        ed.bar2.children = tuple(ed.bar2.children) + (self.three_d_button,)
-        self._shown_3d = None           # what the 3D view was last given: (building, result, colour, stage)
+        self.bind(self.three_d_button, lambda v: self.update_view(three_d=bool(v)), "3D view")
+        self.bar2.children = tuple(self.bar2.children) + (self.three_d_button,)
         head = W.VBox([self.summary, W.HBox([self.colour_mode]), self.show_grid, self.legend, self.info])
-        ed.side_panel.children = (head, self.panel_tabs)
-        ed.side_panel.layout.width = "430px"
+        self.side_panel.children = (head, self.panel_tabs)
+        self.side_panel.layout.width = "430px"
 
-        ed.target_panel = "load"        # a click on a column or beam explains its load there
-        ed.analyzer = self._analyze
-        ed.adjuster = self._adjust
-        ed.set_drag_check(self._drag_check)
-        ed.add_renderer(self._render)
-        ed.reanalyze()
+    def panel_names(self) -> tuple:
+        return tuple(k for _, k in PANELS)
 
     # ---- the side panels, built when first shown -------------------------------------------
     _BUILT_ON_USE = {
@@ -161,14 +160,13 @@ class StructurePage(PlanPage):
         """Where the clicked element's load comes from (lib.solvers.structural.explain)."""
         self.load_html = W.HTML("")
         self.panels["load"] = W.VBox([self.load_html])
-        self._render_load(self.editor.state)
+        self._render_load(self.state)
 
     def _build_rules(self) -> None:
         self.rules_list = W.Select(options=[], rows=7, layout=W.Layout(width="400px"))
         self.panels["rules"] = W.VBox([W.HTML(_small("Click a rule to select its element.")), self.rules_list])
-        self._render_rules(self.editor.state)
-        self.rules_list.observe(lambda ch: self._widget("Select rule", lambda: self._rule_chosen(ch["new"])),
-                                names="value")
+        self._render_rules(self.state)
+        self.bind(self.rules_list, self._rule_chosen, "Select rule")
 
     def _build_materials(self) -> None:
         """Materials (Table 2): every field is an edit of the document, shown from it."""
@@ -183,25 +181,23 @@ class StructurePage(PlanPage):
                                               layout=W.Layout(width="260px"), style={"description_width": "110px"})
         self.per_floor = W.HTML("")
         self.panels["materials"] = W.VBox([self.preset, *self.mat_fields.values(), self.per_floor])
-        self._render_materials(self.editor.state)
-        self.preset.observe(lambda ch: self._widget("Choose preset", lambda: self._preset_chosen(ch["new"])),
-                            names="value")
+        self._render_materials(self.state)
+        self.bind(self.preset, self._preset_chosen, "Choose preset")
         for key, w in self.mat_fields.items():
-            w.observe(lambda ch, key=key, w=w: self._widget("Set materials", lambda: self._material_set(key, w.number)),
-                      names="value")
+            self.bind(w, lambda _v, key=key, w=w: self._material_set(key, w.number), "Set materials")
 
     def _build_stabilize(self) -> None:
         """Optimization (§5): stabilize, the stages of its result, Accept or Discard."""
-        ed = self.editor
         self.global_mode = W.Checkbox(value=False, description="All floors together", indent=False,
                                       layout=W.Layout(width="auto"),
                                       tooltip="Search the floors jointly for the fewest added elements")
-        self.time_limit = NumberText(value=60.0, lo=1.0, hi=600.0, description="Time limit (s)",
+        lo, hi = TIME_LIMIT_RANGE_S
+        self.time_limit = NumberText(value=60.0, lo=lo, hi=hi, description="Time limit (s)",
                                      layout=W.Layout(width="190px"), style={"description_width": "90px"})
         self.optimize_button = W.Button(description="Stabilize and optimize", button_style="primary",
                                         layout=W.Layout(width="auto"),
                                         tooltip="Add and move columns and beams until every element carries its load")
-        self.optimize_button.on_click(lambda _b: self._guard("Stabilize and optimize", self.start_optimize))
+        self.optimize_button.on_click(self.guard("Stabilize and optimize")(lambda _b: self.start_optimize()))
         self.stage = W.ToggleButtons(options=STAGES, value="laid out", style={"button_width": "84px"},
                                      tooltips=["The grid of the plan as drawn", "After stabilization (§5)",
                                                "After merging columns", "After the layout optimization"],
@@ -210,29 +206,29 @@ class StructurePage(PlanPage):
                                       layout=W.Layout(width="auto"), tooltip="Write the added columns and beams into the plan")
         self.discard_button = W.Button(description="Discard", disabled=True, layout=W.Layout(width="auto"),
                                        tooltip="Drop the result; the plan stays as it is")
-        self.accept_button.on_click(lambda _b: self._guard("Accept", self.accept))
-        self.discard_button.on_click(lambda _b: self._guard("Discard", self.discard))
+        self.accept_button.on_click(self.guard("Accept")(lambda _b: self.accept()))
+        self.discard_button.on_click(self.guard("Discard")(lambda _b: self.discard()))
         self.metrics_table = W.HTML("")
         self.panels["stabilize"] = W.VBox([W.HBox([self.global_mode, self.time_limit]), self.optimize_button,
                                            self.stage, W.HBox([self.accept_button, self.discard_button]),
                                            self.metrics_table])
-        self._render_stabilize(ed.state)
-        self.stage.observe(lambda ch: self._widget("Show stage", lambda: ed.update_view(stage=ch["new"],
-                                                                                        explained=None)),
-                           names="value")
+        self._render_stabilize(self.state)
+        self.bind(self.stage, lambda v: self.update_view(stage=v, explained=None), "Show stage")
+        self.bind(self.global_mode, lambda v: self.update_view(all_floors=bool(v)), "All floors together")
+        self.bind(self.time_limit, lambda _v: self.update_view(time_limit_s=self.time_limit.number), "Time limit")
 
     def _build_fe(self) -> None:
         """The FE check (lib.solvers.structural.fe, PyNite)."""
         self.fe_button = W.Button(description="Run the FE check", layout=W.Layout(width="auto"),
                                   tooltip="A plate-and-member model of each level (PyNite): its load on each column "
                                           "and wall beam over the tributary load")
-        self.fe_button.on_click(lambda _b: self._guard("FE check", self.start_fe_check))
+        self.fe_button.on_click(self.guard("FE check")(lambda _b: self.start_fe_check()))
         self.fe_summary = W.HTML("")
         self.panels["fe"] = W.VBox([W.HTML(_small("The tributary split of §4.4 treats each slab as simply "
                                                   "supported; a finite-element model of each level shows where "
                                                   "continuity loads a column or wall beam more.")),
                                     self.fe_button, self.fe_summary])
-        self._render_fe(self.editor.state)
+        self._render_fe(self.state)
 
     def _build_masonry(self) -> None:
         """The walls as masonry blocks (issue 17): Send to Masonry and the tilting table."""
@@ -242,11 +238,11 @@ class StructurePage(PlanPage):
                                     layout=W.Layout(width="auto"),
                                     tooltip="Make the walls blocks (piers, jambs, lintels, sills; slabs between "
                                             "storeys) and analyse them in the Masonry tab")
-        self.send_button.on_click(lambda _b: self._guard("Send to Masonry", self.send_to_masonry))
+        self.send_button.on_click(self.guard("Send to Masonry")(lambda _b: self.send_to_masonry()))
         self.tilt_button = W.Button(description="Lean it four ways", layout=W.Layout(width="auto"),
                                     tooltip="Tilting table: lean gravity toward +x, +y, −x and −y until the "
                                             "blocks slide or topple, and say which wall goes first")
-        self.tilt_button.on_click(lambda _b: self._guard("Tilting table", self.start_lateral))
+        self.tilt_button.on_click(self.guard("Tilting table")(lambda _b: self.start_lateral()))
         self.lateral_html = W.HTML("")
         self.panels["masonry"] = W.VBox([
             W.HTML(_small("The walls as unbonded masonry blocks of the wall's thickness and the storey's height, "
@@ -254,22 +250,19 @@ class StructurePage(PlanPage):
                           "tilting table leans gravity until they fall, a lean of θ standing for a lateral "
                           "acceleration of tan θ g.")),
             self.send_choice, W.HBox([self.send_button, self.tilt_button]), self.lateral_html])
-        self._render_masonry(self.editor.state)
-        self.send_choice.observe(lambda ch: self._widget("Choose what to send",
-                                                         lambda: self.editor.update_view(send_choice=ch["new"])),
-                                 names="value")
+        self._render_masonry(self.state)
+        self.bind(self.send_choice, lambda v: self.update_view(send_choice=v), "Choose what to send")
 
     def _build_view3d(self) -> None:
         """The WebGL view (lib.widgets.view3d, k3d), the size of the plan's canvas."""
         from lib.widgets.view3d import View3D
-        ed = self.editor
-        self.view3d = View3D(ed.view.width_px, ed.view.height_px)
-        self.view3d.on_pick(lambda part: self._guard("Select in 3D", lambda: self._picked_3d(part)))
+        self.view3d = View3D(self.view.width_px, self.view.height_px)
+        self.view3d.on_pick(self.guard("Select in 3D")(self._picked_3d))
         fit = W.Button(description="Fit", layout=W.Layout(width="auto"), tooltip="Show the whole building")
-        fit.on_click(lambda _b: self._guard("Fit", self.view3d.reset_camera))
+        fit.on_click(self.guard("Fit")(lambda _b: self.view3d.reset_camera()))
         png = W.Button(description="PNG", layout=W.Layout(width="auto"),
                        tooltip="A picture of the 3D view as it is drawn now (the browser makes it)")
-        png.on_click(lambda _b: self._guard("PNG of the 3D view", self.request_3d_png))
+        png.on_click(self.guard("PNG of the 3D view")(lambda _b: self.request_3d_png()))
         self.png_3d_link = W.HTML("")
         hint = W.HTML(_small("drag: orbit · right drag: pan · wheel: zoom · click: select (in the plan too)", "#555"))
         self.view3d_box = W.VBox([self.view3d.widget, W.HBox([fit, png, self.png_3d_link, hint],
@@ -280,42 +273,41 @@ class StructurePage(PlanPage):
         """Ask the browser for the 3D view's canvas as a PNG; a download link follows when it comes
         (the kernel cannot wait for it inside this click: the answer arrives on the same loop)."""
         self.png_3d_link.value = ""
-        self.view3d.request_png(lambda data: self._guard("PNG of the 3D view", lambda: self._png_3d_ready(data)))
-        self.editor.say("Asking the browser for a PNG of the 3D view…")
+        self.view3d.request_png(self.guard("PNG of the 3D view")(self._png_3d_ready))
+        self.say("Asking the browser for a PNG of the 3D view…")
 
     def _png_3d_ready(self, data: bytes) -> None:
         if not data.startswith(b"\x89PNG\r\n\x1a\n"):
             raise ValueError("the browser sent no PNG of the 3D view (is the view shown?)")
-        name = re.sub(r"[^A-Za-z0-9]+", "_", self.editor.building.name or "building").strip("_").lower() or "building"
+        name = re.sub(r"[^A-Za-z0-9]+", "_", self.building.name or "building").strip("_").lower() or "building"
         href = "data:image/png;base64," + base64.b64encode(data).decode("ascii")
         self.png_3d_link.value = (f"<a class='archistat-3d-png' download='{name}_3d.png' href='{href}' "
                                   f"style='font-size:12px;margin:0 6px'>{name}_3d.png</a>")
-        self.editor.say(f"PNG of the 3D view ready ({len(data) / 1e3:.0f} kB): click {name}_3d.png to download it")
+        self.say(f"PNG of the 3D view ready ({len(data) / 1e3:.0f} kB): click {name}_3d.png to download it")
 
     def _picked_3d(self, part) -> None:
         """A click in the 3D view selects what it hit, as a click on the plan does: a wall its room
         or the boundary, a column or beam of the grid has its load explained."""
-        ed = self.editor
-        level = part.level if part.level is not None else ed.level_index
+        level = part.level if part.level is not None else self.level_index
         if part.kind in ("column", "beam") and part.grid is not None:
-            found = ed.building.find(part.id)
-            ed.update_view(level=level, explained=part.id, target=None, panel=ed.target_panel or "element",
+            found = self.building.find(part.id)
+            changes = dict(level=level, explained=part.id, target=None, panel=self.explain_panel,
                            selected=part.id if found is not None else None)
         elif part.id == "boundary":
-            ed.update_view(level=level, selected="boundary", explained=None, target=None, panel="element")
-        elif ed.building.find(part.id) is not None:
-            ed.select(part.id)
-            ed.update_view(explained=None, panel="element")
+            changes = dict(level=level, selected="boundary", explained=None, target=None, panel="element")
+        elif (found := self.building.find(part.id)) is not None:
+            changes = dict(level=found[0], selected=part.id, explained=None, target=None, panel="element")
         else:
             return
-        ed.say(f"Selected {part.kind} {part.id} on level {level} in 3D")
+        self.commit(self.with_view(**changes), f"Selected {part.kind} {part.id} on level {level} in 3D",
+                    undoable=False, changed=False)
 
     def _render_3d(self, s: PlanState) -> None:
-        ed, v = self.editor, s.view
+        v = s.view
         if not v.three_d:
-            ed.show_in_canvas_place(None)
+            self.show_in_canvas_place(None)
             return
-        ed.show_in_canvas_place(self.view3d_box)
+        self.show_in_canvas_place(self.view3d_box)
         view = self.view3d
         # the element selected, or the grid member whose load is explained, on the level shown
         # (grid ids repeat from storey to storey, and the boundary is on every one)
@@ -331,16 +323,16 @@ class StructurePage(PlanPage):
 
     # ---- analysis after every change ------------------------------------------------------
     def _reference_level(self, building: Building) -> int:
-        return min(self.editor.state.view.level, len(building.levels) - 1)
+        return min(self.state.view.level, len(building.levels) - 1)
 
-    def _analyze(self, building: Building) -> PlanResult:
+    def analyze(self, building: Building) -> PlanResult:
         t0 = time.perf_counter()
         result = check_building(building, reference_level=self._reference_level(building))
         self.last_check_s = time.perf_counter() - t0
         pending = tuple(result.adjusted) if result.building != building else ()
         return PlanResult(check=result, pending=pending)
 
-    def _adjust(self, building: Building, result: PlanResult):
+    def adjust(self, building: Building, result: PlanResult):
         """What the consistency check changes, as (new plan, undo label, words, ids, its analysis) or None."""
         r = result.check
         if r is None or not r.adjusted or r.building == building:
@@ -353,7 +345,7 @@ class StructurePage(PlanPage):
         return (r.building, "Consistency check: adjusted " + ", ".join(ids[:6]),
                 f"consistency check (§3.3): {words or 'adjusted ' + ', '.join(ids)}", set(ids), known)
 
-    def _drag_check(self, building: Building, element_id: str) -> set:
+    def drag_marks(self, building: Building, element_id: str) -> set:
         """During a drag, a stair wider than 1.5 m turns red at once (§3.3)."""
         found = building.find(element_id)
         if found and found[1] == "stairs" and found[2].width_m > RuleParams().max_stair_width_m + 1e-9:
@@ -363,32 +355,24 @@ class StructurePage(PlanPage):
     # ---- Page contract --------------------------------------------------------------------
     @property
     def check(self):
-        return self.editor.state.result.check
+        return self.state.result.check
 
     @property
     def optimized(self):
-        return self.editor.state.result.optimized
+        return self.state.result.optimized
 
     @property
     def info_target(self):
-        return self.editor.state.view.target
+        return self.state.view.target
 
     def shown_grid(self):
         """(grid, analysis) drawn for the current level and stage."""
-        return V.shown_grid(self.editor.state.result, self.editor.state.view)
+        return V.shown_grid(self.state.result, self.state.view)
 
-    def set_document(self, doc, label: str = "") -> None:
-        if isinstance(doc, Building):
-            self._cancel_jobs()         # a running optimization or FE check is for the old plan
-        super().set_document(doc, label)
-
-    def _cancel_jobs(self) -> None:
-        for cancel in self._cancels:
-            cancel.set()
-        self._cancels = []
-
-    # ---- render: every panel from the state -----------------------------------------------
-    def _render(self, s: PlanState) -> None:
+    # ---- render: every widget from the state -----------------------------------------------
+    def render(self, s: PlanState) -> None:
+        """The editor's canvas and properties, then every panel of this page."""
+        super().render(s)
         r, v = s.result, s.view
         self.colour_mode.value = v.colour
         self.show_grid.value = v.show_grid
@@ -488,6 +472,8 @@ class StructurePage(PlanPage):
     def _render_stabilize(self, s: PlanState) -> None:
         r, v = s.result, s.view
         has = r.optimized is not None
+        self.global_mode.value = v.all_floors
+        self.time_limit.number = v.time_limit_s
         self.stage.layout.display = "flex" if has else "none"
         self.stage.value = v.stage
         self.accept_button.disabled = not has or not self._changes_plan(r.optimized, s.building)
@@ -618,72 +604,61 @@ class StructurePage(PlanPage):
                 "it would have to pull the slab down, so the FE model releases it and it carries 0 kN.")
 
     # ---- widget callbacks: edits and view changes -------------------------------------------
-    def _widget(self, action: str, fn) -> None:
-        if not self.editor.rendering:
-            self._guard(action, fn)
-
-    def _guard(self, action: str, fn) -> None:
-        self.editor.guard(action, fn)
-
     def _rule_chosen(self, ident) -> None:
-        if ident and (ident == "boundary" or self.editor.building.find(ident) is not None):
-            self.editor.select(ident)
-            self.editor.update_view(panel="element")
+        if ident and (ident == "boundary" or self.building.find(ident) is not None):
+            self.select(ident, panel="element")
 
     def _material_set(self, key: str, value) -> None:
-        b = self.editor.building
+        b = self.building
         new = V.set_material(b, key, value)
         if new is b:
             return
         label = next(lab for k, lab, *_ in MATERIAL_FIELDS if k == key)
-        self.editor.apply(new, f"Set {label.split()[0]} to {float(value):g} {' '.join(label.split()[1:])}".strip())
+        self.apply(new, f"Set {label.split()[0]} to {float(value):g} {' '.join(label.split()[1:])}".strip())
 
     def _preset_chosen(self, name) -> None:
-        b = self.editor.building
+        b = self.building
         if name == "custom":
             if b.materials.preset is not None:
-                self.editor.apply(V.set_preset(b, None), "Materials marked custom")
+                self.apply(V.set_preset(b, None), "Materials marked custom")
             return
         floors = PRESET_LEVEL_C_COL_KN.get(name, ())
         extra = f", C_col per floor {'/'.join(f'{c:g}' for c in floors)} kN" if floors else ""
-        self.editor.apply(V.set_preset(b, name), f"Materials of building {name} (Table 2){extra}")
+        self.apply(V.set_preset(b, name), f"Materials of building {name} (Table 2){extra}")
 
     # ---- stabilize and optimize (§5) --------------------------------------------------------
-    def _background(self, label: str, work, done) -> None:
-        building = self.editor.building
-        mine = []
+    def _run(self, label: str, work: Callable, done: Callable) -> None:
+        """``work(building, progress, cancel)`` for the plan shown, in the background (``start_job``:
+        progress and Cancel in the header, a newer run replaces this one). The run is for this
+        plan only: once another plan is shown (an edit, Undo, Open) its ``cancel`` reads as set,
+        so the solver stops at its next check, and its result is discarded, with that said."""
+        building = self.building
 
-        def fn(progress, cancel):
-            mine.append(cancel)
-            self._cancels.append(cancel)
-            return work(building, progress, cancel)
+        def job(progress, cancel):
+            return work(building, progress, _StopWhen(cancel, lambda: self.state.building is not building))
 
-        def on_done(result):
-            for cancel in mine:
-                if cancel in self._cancels:
-                    self._cancels.remove(cancel)
-            if self.editor.building is not building:
-                self.editor.say(f"{label}: the plan changed while it ran; its result was for the plan before and "
-                                "was discarded — run it again", "error")
+        def finished(result):
+            if self.state.building is not building:
+                self.say(f"{label}: the plan changed while it ran; its result was for the plan before and was "
+                         "discarded — run it again", "error")
                 return
             done(result)
 
-        self.run_in_background(fn, on_done, label)
+        self.start_job(job, finished, label)
 
     def start_optimize(self) -> None:
-        global_mode = bool(self.global_mode.value)
-        limit = self.time_limit.number
-        ref = self._reference_level(self.editor.building)
+        v = self.state.view
+        all_floors, limit = v.all_floors, v.time_limit_s
+        ref = self._reference_level(self.building)
 
         def work(building, progress, cancel):
-            return optimize_building(building, global_mode=global_mode, time_limit_s=limit,
+            return optimize_building(building, global_mode=all_floors, time_limit_s=limit,
                                      progress=progress, cancel=cancel, reference_level=ref)
 
-        self._background("Stabilize and optimize", work, self._optimized)
+        self._run("Stabilize and optimize", work, self._optimized)
 
     def _optimized(self, result) -> None:
-        ed = self.editor
-        s = ed.state
+        s = self.state
         r = replace(s.result, optimized=result)
         added = {k: sum(row["added"][k] for row in V.stage_rows(r, "laid out"))
                  for k in ("real_columns", "wall_columns", "real_beams")}
@@ -695,9 +670,9 @@ class StructurePage(PlanPage):
                  else " It leaves the plan as it is: Discard goes back to it.")
         text = (f"Stabilize and optimize ({result.mode}, stopped: {result.status}) — {state}: "
                 f"{V.count_words(added)} added, as drawn.{why}{offer}")
-        ed.set_state(replace(s, result=r, view=replace(s.view, stage="laid out", target=None, explained=None,
-                                                       panel="stabilize"),
-                             message=ed.message("info" if result.feasible else "error", text)))
+        self.commit(replace(s, result=r, view=replace(s.view, stage="laid out", target=None, explained=None,
+                                                      panel="stabilize")),
+                    text, "info" if result.feasible else "error", undoable=False, changed=False)
 
     @staticmethod
     def _changes_plan(result, building: Building) -> bool:
@@ -705,40 +680,38 @@ class StructurePage(PlanPage):
         return (result.optimized if result.optimized is not None else result.building) != building
 
     def accept(self) -> None:
-        ed = self.editor
-        result = ed.state.result.optimized
+        r = self.state.result
+        result = r.optimized
         if result is None:
-            ed.say("There is no stabilization to accept: run Stabilize and optimize first", "error")
+            self.say("There is no stabilization to accept: run Stabilize and optimize first", "error")
             return
-        r = ed.state.result
         added = {k: sum(row["added"][k] for row in V.stage_rows(r, "laid out"))
                  for k in ("real_columns", "wall_columns", "real_beams")}
         new = result.optimized if result.optimized is not None else result.building
-        # the result leaves the state with the edit it becomes (so the edit does not call it dropped)
-        ed.state = replace(ed.state, result=replace(r, optimized=None))
         still = "" if result.feasible else "; the plan is still unstable with them"
         label = (f"Optimized structure accepted: {V.count_words(added)} added to the plan{still} "
                  "(Undo takes them out)")
-        if not ed.apply(new, label):
-            ed.say("Optimized structure accepted: the plan already held these columns and beams")
+        # the result leaves the state with the edit it becomes (so the edit does not call it dropped)
+        if not self.apply(new, label, accepted=True):
+            self.commit(replace(self.state, result=replace(r, optimized=None)),
+                        "Optimized structure accepted: the plan already held these columns and beams",
+                        undoable=False, changed=False)
 
     def discard(self) -> None:
-        ed = self.editor
-        ed.set_state(replace(ed.state, result=replace(ed.state.result, optimized=None),
-                             view=replace(ed.state.view, explained=None),
-                             message=ed.message("info", "Optimized structure discarded; the plan is as it was")))
+        s = self.state
+        self.commit(replace(s, result=replace(s.result, optimized=None), view=replace(s.view, explained=None)),
+                    "Optimized structure discarded; the plan is as it was", undoable=False, changed=False)
 
     # ---- the walls as masonry (issue 17) -----------------------------------------------------
     def send_to_masonry(self) -> None:
         """Make the chosen blocks and open them in the Masonry tab, which analyses them; a plan the
         conversion cannot take is refused in plain words and nothing changes."""
         from lib.solvers.masonry.analysis import AssemblyError
-        ed = self.editor
-        choice = self._send_choice(ed.state)
+        choice = self._send_choice(self.state)
         try:
-            made = L.make_assembly(ed.building, choice)
+            made = L.make_assembly(self.building, choice)
         except (ValueError, AssemblyError) as exc:
-            ed.say(f"Send to Masonry: these walls cannot be made into blocks ({plain_message(exc)}); the plan and "
+            self.say(f"Send to Masonry: these walls cannot be made into blocks ({plain_message(exc)}); the plan and "
                    "the Masonry tab are unchanged", "error")
             return
         text = made.sentence()
@@ -749,23 +722,22 @@ class StructurePage(PlanPage):
                 note(f"made {text}", index_for("assembly"))    # said with the Masonry tab's opening
             self.app.send(made.assembly)
         except ValueError as exc:
-            ed.say(f"Send to Masonry: the Masonry tab refused the blocks ({plain_message(exc)}); the plan and "
+            self.say(f"Send to Masonry: the Masonry tab refused the blocks ({plain_message(exc)}); the plan and "
                    "the Masonry tab are unchanged", "error")
             return
-        ed.say(f"Sent to Masonry: {text}; the Masonry tab analyses them")
+        self.say(f"Sent to Masonry: {text}; the Masonry tab analyses them")
 
     def start_lateral(self) -> None:
         """The tilting table four ways, in the background (progress and Cancel in the header)."""
-        choice = self._send_choice(self.editor.state)
+        choice = self._send_choice(self.state)
 
         def work(building, progress, cancel):
             return L.lateral_tilts(building, choice, 0.05, progress=progress, cancel=cancel)
 
-        self._background("Tilting table", work, self._lateral_done)
+        self._run("Tilting table", work, self._lateral_done)
 
     def _lateral_done(self, result) -> None:
-        ed = self.editor
-        s = ed.state
+        s = self.state
         least = result.least()
         if result.status == "failed":
             level, text = "error", f"Tilting table of {result.made.what}: {result.message}"
@@ -775,8 +747,8 @@ class StructurePage(PlanPage):
             done = "" if result.status == "done" else f" ({len(result.leans)} of 4 directions, then cancelled)"
             level, text = "info", (f"Tilting table of {result.made.what}{done}: it {least[2]}; every direction in "
                                    "the Masonry panel")
-        ed.set_state(replace(s, result=replace(s.result, lateral=result), view=replace(s.view, panel="masonry"),
-                             message=ed.message(level, text)))
+        self.commit(replace(s, result=replace(s.result, lateral=result), view=replace(s.view, panel="masonry")),
+                    text, level, undoable=False, changed=False)
 
     # ---- FE check ---------------------------------------------------------------------------
     def start_fe_check(self) -> None:
@@ -784,18 +756,17 @@ class StructurePage(PlanPage):
             fe = importlib.import_module("lib.solvers.structural.fe")
             fe_check = fe.fe_check
         except (ImportError, AttributeError):
-            self.editor.say("The FE check is not part of this installation (lib.solvers.structural.fe is missing); "
+            self.say("The FE check is not part of this installation (lib.solvers.structural.fe is missing); "
                             "the plan and its check are unchanged", "error")
             return
 
         def work(building, progress, cancel):
             return fe_check(building, progress, cancel)
 
-        self._background("FE check", work, self._fe_done)
+        self._run("FE check", work, self._fe_done)
 
     def _fe_done(self, result) -> None:
-        ed = self.editor
-        s = ed.state
+        s = self.state
         r = replace(s.result, fe=result)
         ratios = V.fe_ratios(result, s.view.level)
         status = getattr(result, "status", "")
@@ -806,4 +777,20 @@ class StructurePage(PlanPage):
                     "columns and wall beams are coloured by that ratio" + self._lifted_sentence(result, s.view.level))
         else:
             text = f"FE check{f' ({status})' if status else ''}: no ratios for level {s.view.level}"
-        ed.set_state(replace(s, result=r, view=replace(s.view, colour="fe"), message=ed.message("info", text)))
+        self.commit(replace(s, result=r, view=replace(s.view, colour="fe")), text, undoable=False, changed=False)
+        self.view_changed()         # the colouring is a setting a reload keeps
+
+
+class _StopWhen:
+    """A job's cancel event that also reads as set once ``stop()`` is true (the solvers poll
+    ``cancel.is_set()``): a run for a plan no longer shown stops instead of running to its limit."""
+
+    def __init__(self, event, stop: Callable[[], bool]):
+        self.event = event
+        self.stop = stop
+
+    def is_set(self) -> bool:
+        return self.event.is_set() or self.stop()
+
+    def set(self) -> None:
+        self.event.set()

@@ -6,7 +6,9 @@ import time
 import pytest
 
 from lib.model import Building
+from lib.views.plan import PlanResult
 from lib.widgets.app import App
+from lib.widgets.page import FakeApp
 from lib.widgets.plan_editor import PlanEditor
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -17,12 +19,14 @@ def house() -> Building:
     return Building.from_json((ROOT / "examples/buildings/01_house_one_storey.json").read_text())
 
 
+def said(ed) -> list[str]:
+    """The editor's messages in order (not the shell's autosave notices)."""
+    return [m for level, m in ed.app.messages if level != "changed"]
+
+
 @pytest.fixture
 def editor():
-    msgs = []
-    ed = PlanEditor(house(), msgs.append, msgs.append)
-    ed.msgs = msgs
-    return ed
+    return PlanEditor(FakeApp(), house())
 
 
 def drag(ed, a_m, b_m, steps=4):
@@ -83,8 +87,8 @@ def test_invalid_drag_is_refused_and_the_plan_kept(editor):
     drag(ed, (2, 7), (2, 30))  # drag a room far outside the boundary
     assert ed.building == before
     # plain words and where the room stays, never an internal path like levels[0].rooms[2].rect
-    assert ed.msgs[-1] == "Move R3: R3 would leave the boundary; it stays at x 0–4 m, y 5–9 m"
-    assert not ed.history.can_undo()
+    assert said(ed)[-1] == "Move R3: R3 would leave the boundary; it stays at x 0–4 m, y 5–9 m"
+    assert not ed.history and ed.undo_button.disabled
     # the properties panel shows the room where it is, not where the refused drag left it
     assert ed.selected == "R3" and ed.state.preview is None
     assert [w.number for w in ed.prop_rect] == [0.0, 5.0, 4.0, 9.0]
@@ -117,22 +121,37 @@ def test_add_door_by_clicking_a_wall(editor):
     assert op.kind == "door" and op.side == "north" and op.host == "boundary"
 
 
-def test_checks_run_after_every_edit_and_draw(editor):
-    ed = editor
-    drawn = []
-    ed.add_check("count", lambda b: len(b.levels[0].rooms), lambda view, r: drawn.append(r))
-    assert drawn[-1] == 5
+class Counting(PlanEditor):
+    """An editor whose analysis counts the rooms of level 0 and marks what is dragged."""
+
+    def __init__(self, app, building):
+        self.analysed, self.marks = [], []
+        super().__init__(app, building)
+
+    def analyze(self, building):
+        self.analysed.append(building)
+        return PlanResult(pending=tuple(r.id for r in building.levels[0].rooms))
+
+    def drag_marks(self, building, ident):
+        self.marks.append(ident)
+        return {ident}
+
+
+def test_the_analysis_runs_after_every_edit_and_undo_brings_back_its_result():
+    ed = Counting(FakeApp(), house())
+    assert len(ed.state.result.pending) == 5 and ed.analysed == [ed.building]
     ed.select("R5")
     ed.delete_selected()
-    assert drawn[-1] == 4 and ed.results["count"] == 4
-    ed.undo()
-    assert drawn[-1] == 5
+    assert len(ed.state.result.pending) == 4 and len(ed.analysed) == 2
+    ed.undo()              # the state before comes back whole, its analysis with it: nothing runs again
+    assert len(ed.state.result.pending) == 5 and len(ed.analysed) == 2 and said(ed)[-1] == "Undid: Delete R5"
+    ed.redo()
+    assert len(ed.state.result.pending) == 4 and said(ed)[-1] == "Redid: Delete R5"
 
 
-def test_drag_check_marks_elements_while_dragging(editor):
-    ed = editor
-    marks = []
-    ed.set_drag_check(lambda b, ident: marks.append(ident) or {ident})
+def test_drag_marks_elements_while_dragging():
+    ed = Counting(FakeApp(), house())
+    marks = ed.marks
     t = ed.view.transform
     (ax, ay) = t.to_screen(2, 7)
     ed.view.simulate("mouse_down", ax, ay)
@@ -279,7 +298,7 @@ def test_the_properties_fields_are_built_once_on_the_first_selection(editor):
     rows = editor.props_box.children
     for ident in ("R2", "R1", "R2", "R1"):
         editor.select(ident)
-        editor.render()
+        editor.show()
     assert len(models) == opened and editor.props_box.children == rows
     editor.prop_rect[2].number = r1.rect[2] - 0.5          # a lazily built field still edits the plan
     assert editor.building.find("R1")[2].rect[2] == pytest.approx(r1.rect[2] - 0.5)

@@ -149,8 +149,8 @@ def test_cancel_keeps_the_directions_done():
 # ---- in the Structure tab -----------------------------------------------------------------------
 def make_page(building):
     app = FakeApp()
-    editor = PlanEditor(building, app.status, app.error)
-    return app, editor, StructurePage(app, editor)
+    page = StructurePage(app, building)
+    return app, page.editor, page
 
 
 def test_send_to_masonry_sends_the_chosen_blocks_and_says_what_was_made():
@@ -205,7 +205,7 @@ def test_the_tilting_table_runs_in_the_background_and_an_edit_drops_it():
     assert app.page_messages(page)[-1][1].startswith(f"Tilting table of {lat.made.what}: it {least[2]}")
     editor.apply(b.with_element(0, "rooms", Room("R", (0.0, 0.0, 4.0, 5.0))), "Add room R")
     assert editor.state.result.lateral is None
-    assert "the tilting table of the plan before this change was discarded" in app.page_messages(page)[-1][1]
+    assert app.page_messages(page)[-2:] == [("info", "Add room R; the tilting table of the plan before this change was discarded"), ("changed", "Structure")]
 
 
 def test_cancel_in_the_tab_shows_the_directions_done():

@@ -5,18 +5,24 @@ import pytest
 
 from lib.model import Building, Level, Room, Stair
 from lib.widgets.page import FakeApp
-from lib.widgets.plan_editor import PlanEditor
 from lib.views import scene3d as s3
+from lib.views.plan import utilisation_colour
 from lib.widgets.plan_page import DEFAULT_EXAMPLE
-from lib.widgets.structural_page import StructurePage, utilisation_colour
+from lib.widgets.structural_page import StructurePage
 
 from structural_helpers import EXAMPLES
 
 
 def make(building):
+    """The shell, the plan editor and the page: the Structure page is its own plan editor."""
     app = FakeApp()
-    editor = PlanEditor(building, app.status, app.error)
-    return app, editor, StructurePage(app, editor)
+    page = StructurePage(app, building)
+    return app, page.editor, page
+
+
+def said(app) -> str:
+    """The tab's last message (not the shell's autosave notice that follows an edit)."""
+    return next((m for level, m in reversed(app.messages) if level != "changed"), "")
 
 
 @pytest.fixture
@@ -128,10 +134,10 @@ def test_optimize_steps_through_the_stages_then_accept_or_discard(page_b):
     added = {k: sum(row["added"][k] for row in V.stage_rows(editor.state.result, "laid out"))
              for k in ("real_columns", "wall_columns", "real_beams")}
     page.accept_button.click()
-    assert "accepted" in app.last and page.optimized is None
+    assert "accepted" in said(app) and page.optimized is None
     # every added element is counted, the wall columns too (it said "0 real columns and 2 real beams")
-    assert f"{V.count_words(added)} added to the plan" in app.last
-    assert f"{added['wall_columns']} wall column" in app.last
+    assert f"{V.count_words(added)} added to the plan" in said(app)
+    assert f"{added['wall_columns']} wall column" in said(app)
     # the added members are in the plan, the rest of it as it was (it needed no adjustment)
     lv = editor.building.levels[0]
     assert len(lv.columns) == result.totals["real_columns"] > 0 and len(lv.beams) >= result.totals["real_beams"]
@@ -168,7 +174,7 @@ def test_accept_refuses_a_result_for_an_older_plan(page_b):
     # an edit drops the result computed for the plan before it, and says so
     editor.apply(b.with_element(0, "rooms", Room("NEW", (12.0, 2.0, 16.0, 6.0))), "Add room NEW")
     assert page.optimized is None and page.accept_button.disabled
-    assert "stabilization waiting for Accept of the plan before this change was discarded" in app.last
+    assert "stabilization waiting for Accept of the plan before this change was discarded" in said(app)
     page.accept()
     assert editor.building.find("NEW") is not None and editor.building.levels[0].columns == ()
 
@@ -247,9 +253,10 @@ def room_with_stair() -> Building:
 def test_a_room_side_next_to_a_stair_resizes_the_room():
     app, editor, page = make(room_with_stair())
     drag(editor.view, (6.0, 3.0), (6.5, 3.0))
-    assert editor.history.items[0][0] == "Resize R" and app.last.startswith("Resize R")
-    assert editor.history.items[0][2].find("R")[2].rect == (0, 0, 6.5, 7)
-    assert editor.history.items[0][2].find("S")[2].rect == (4.8, 0.0, 6.0, 7.0)
+    resized = (editor.history[1:] + [editor.state])[0]      # the first step after the plan as opened
+    assert resized.label == "Resize R" and said(app).startswith("Resize R")
+    assert resized.building.find("R")[2].rect == (0, 0, 6.5, 7)
+    assert resized.building.find("S")[2].rect == (4.8, 0.0, 6.0, 7.0)
 
 
 def test_rooms_stay_draggable_once_beams_exist():
@@ -277,7 +284,7 @@ def test_keys_on_the_canvas_delete_undo_redo_escape_nudge():
     press(view, "z", ctrl=True)
     editor.select("S")
     press(view, "ArrowLeft")
-    nudged = next(after for label, _, after in editor.history.items if label == "Nudge S")
+    nudged = next(step.building for step in editor.history[1:] + [editor.state] if step.label == "Nudge S")
     assert nudged.find("S")[2].rect == pytest.approx((4.75, 0.0, 5.95, 7.0))   # one snap step (the rules may follow)
     press(view, "Backspace")
     assert editor.building.find("S") is None
@@ -292,7 +299,7 @@ def test_keys_on_the_canvas_delete_undo_redo_escape_nudge():
         view.simulate("mouse_move", ax + (bx - ax) * k / 3, ay + (by - ay) * k / 3)
     press(view, "Escape")
     view.simulate("mouse_up", bx, by)
-    assert len(editor.building.levels[0].rooms) == n and "Cancelled the room being drawn" in app.last
+    assert len(editor.building.levels[0].rooms) == n and "Cancelled the room being drawn" in said(app)
     press(view, "Escape")                                     # a second Escape leaves the tool
     assert editor.tool == "select" and editor.tools.value == "select"
 
@@ -313,7 +320,7 @@ def test_a_drawn_stair_that_the_rules_resize_says_so_and_why():
     app, editor, page = make(b)
     editor.tools.value = "stair"
     drag(editor.view, (2.0, 1.0), (3.9, 5.4))
-    msg = app.last
+    msg = said(app)
     assert msg.startswith("Add stair S1; consistency check (§3.3): S1 resized from 1.90 × 4.40 m to 1.50 × 6.30 m")
     assert "at most 1.5 m wide" in msg and "added void S1_void" in msg
     assert "S1 resized" in page.summary.value                 # and it stays in view after the message
@@ -392,7 +399,7 @@ def test_fe_check_runs_in_the_background_and_colours_by_its_ratio(page_b, monkey
     page.editor.select("boundary")                 # a view change keeps it …
     assert editor.state.result.fe is not None
     editor.apply(editor.building.with_element(0, "rooms", Room("NEW", (12.0, 2.0, 16.0, 6.0))), "Add room NEW")
-    assert editor.state.result.fe is None and "FE check of the plan before this change was discarded" in app.last
+    assert editor.state.result.fe is None and "FE check of the plan before this change was discarded" in said(app)
 
 
 def test_fe_check_missing_says_so_plainly(page_b, monkeypatch):
@@ -400,7 +407,7 @@ def test_fe_check_missing_says_so_plainly(page_b, monkeypatch):
     monkeypatch.setitem(sys.modules, "lib.solvers.structural.fe", None)
     before = editor.building
     page.fe_button.click()
-    assert app.messages[-1][0] == "error" and "FE check is not part of this installation" in app.last
+    assert app.messages[-1][0] == "error" and "FE check is not part of this installation" in said(app)
     assert editor.building is before
 
 
@@ -421,13 +428,26 @@ def test_project_parts_and_exports(page_b, monkeypatch, examples):
     assert page.exports() == []
 
 
-def test_a_new_document_cancels_a_running_optimization_and_never_shows_its_result(page_b, examples):
+def test_a_new_document_cancels_a_running_optimization_and_never_shows_its_result(page_b, examples, monkeypatch):
+    import threading
+    import lib.widgets.structural_page as SP
     app, editor, page = page_b
+    started, stopped = threading.Event(), []
+
+    def optimize_building(building, cancel=None, **kw):      # runs until told to stop (at most 30 s)
+        started.set()
+        deadline = time.monotonic() + 30
+        while not cancel.is_set() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        stopped.append(cancel.is_set())
+        return None                    # never shown: the plan it ran for is gone
+
+    monkeypatch.setattr(SP, "optimize_building", optimize_building)
     page.optimize_button.click()
-    running = list(page._cancels) or (time.sleep(0.2) or list(page._cancels))
+    assert started.wait(10)
     page.set_document(examples["11_building_A"])
-    app.wait(120)
-    assert running and all(c.is_set() for c in running)          # the old plan's run was told to stop
+    app.wait(60)
+    assert stopped == [True]                                      # the old plan's run was told to stop
     assert page.optimized is None and editor.building.name == examples["11_building_A"].name
     assert any("was discarded" in m for _, m in app.messages[-3:])
 
@@ -456,13 +476,13 @@ def test_side_panels_are_built_when_first_shown_and_show_the_document(examples):
     assert set(page.panels) == {"element"}
     assert not any(page.built(a) for a in ("preset", "rules_list", "optimize_button", "fe_button"))
     page.set_document(examples["11_building_A"])
-    steps, opened = editor.history.index, editor.building      # opening is one undo step (and its adjustment)
+    steps, opened = len(editor.history), editor.building       # opening is one undo step (and its adjustment)
     a = examples["11_building_A"].materials
     editor.update_view(panel="materials")
     assert page.built("preset") and page.panel_box.children == (page.panels["materials"],)
     assert field_values(page) == {k: getattr(a, k) for k in page.mat_fields}
     assert page.preset.value == (V.shown_preset(a) or "custom")
-    assert editor.history.index == steps and editor.building is opened     # building the panel edited nothing
+    assert len(editor.history) == steps and editor.building is opened      # building the panel edited nothing
     page.mat_fields["C_wall_kN_m2"].number = 333.0         # its fields edit the document
     assert editor.building.materials.C_wall_kN_m2 == 333.0
     editor.update_view(panel="rules")
@@ -558,7 +578,7 @@ def test_replacing_the_document_is_one_undoable_step(examples):
     page.set_document(examples["14_building_D"], "Opened 14_building_D.json")
     assert len(editor.building.levels) == 4 and not editor.undo_button.disabled
     editor.undo()             # one step, whatever the consistency check adjusted on opening
-    assert editor.building == mine and "Undid: Opened 14_building_D.json" in app.last
+    assert editor.building == mine and "Undid: Opened 14_building_D.json" in said(app)
     assert editor.view.transform.to_screen(0, 0) is not None
     editor.undo()             # and on, through the plan's own history
     assert editor.building.find("MINE") is None
@@ -569,7 +589,7 @@ def test_replacing_the_document_is_one_undoable_step(examples):
     shown = editor.building
     odd = Building(levels=(Level("L0", 3.0, (0, 0, 20, 10), rooms=(Room("R1", (0, 0, 9.0, 5.0)),)),))
     page.set_document(odd, "Opened odd.json")
-    assert editor.building.levels[0].rooms[0].rect == (0, 0, 7.95, 5.0) and "R1" in app.last
+    assert editor.building.levels[0].rooms[0].rect == (0, 0, 7.95, 5.0) and "R1" in said(app)
     editor.undo()
     assert editor.building is shown
 
@@ -580,7 +600,7 @@ def test_a_refusal_clears_the_last_adjustment_s_note():
     editor.apply(b.with_element(0, "rooms", Room("R1", (0, 0, 9.0, 5.0))), "Add room R1")
     assert "Consistency check" in page.summary.value
     editor.apply(editor.building.with_element(0, "rooms", Room("R2", (30.0, 0.0, 34.0, 4.0))), "Add room R2")
-    assert "R2" in app.last and editor.building.find("R2") is None           # refused
+    assert "R2" in said(app) and editor.building.find("R2") is None           # refused
     assert "Consistency check" not in page.summary.value and "resized" not in page.summary.value
 
 
@@ -589,16 +609,15 @@ def test_number_fields_are_text_inputs_the_wheel_cannot_step(page_b):
     are text inputs, read when committed, and a text that is no number is refused in words."""
     app, editor, page = page_b
     editor.select("boundary")
-    page._panel("materials"), page._panel("stabilize")
     fields = [*editor.prop_rect, editor.prop_height, editor.prop_offset, editor.prop_width, editor.prop_oheight,
               editor.prop_sill, editor.prop_landing, *page.mat_fields.values(), page.time_limit]
     assert all(f._view_name == "TextView" and not isinstance(f, (W.FloatText, W.BoundedFloatText)) for f in fields)
     before = editor.building
     editor.prop_rect[2].value = "abc"
-    assert editor.building is before and "x1 (m) needs a number, not “abc”" in app.last
+    assert editor.building is before and "x1 (m) needs a number, not “abc”" in said(app)
     assert editor.prop_rect[2].number == before.levels[0].boundary[2]       # the field shows the plan again
     page.mat_fields["C_col_kN"].value = "0"
-    assert "between 1 and 1e+06" in app.last and editor.building.materials == before.materials
+    assert "between 1 and 1e+06" in said(app) and editor.building.materials == before.materials
 
 
 def test_a_window_clicked_stays_editable_and_its_lintel_is_explained(page_b):
@@ -651,7 +670,6 @@ def test_the_3d_view_is_built_on_first_use_and_shares_the_selection():
 
 def test_the_3d_view_gives_a_png_when_the_browser_sends_it():
     import base64
-    from lib.views.draw import to_png
     b = Building.from_json(DEFAULT_EXAMPLE.read_text())
     app, editor, page = make(b)
     page.three_d_button.value = True
@@ -660,7 +678,7 @@ def test_the_3d_view_gives_a_png_when_the_browser_sends_it():
     page.png_3d_link.value = "old"
     page.request_3d_png()
     assert asked == [True] and page.png_3d_link.value == ""
-    png = to_png(*page._scene())                    # any real PNG, as the browser's canvas would send
+    png = page.png()                                # any real PNG, as the browser's canvas would send
     page.view3d.plot.screenshot = base64.b64encode(png).decode()      # the browser's answer
     link = page.png_3d_link.value
     assert "download='two_storey_house_3d.png'" in link
