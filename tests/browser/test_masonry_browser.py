@@ -296,3 +296,36 @@ def test_png_comes_from_the_webgl_view(small):
     assert img.size == (round(b["width"]), round(b["height"]))
     px = np.asarray(img.convert("RGB")).astype(int)
     assert (np.abs(px - np.array([0xfb, 0xfc, 0xfe])).sum(axis=2) > 30).sum() > 3000     # the model, not blank
+
+
+def test_the_settings_come_back_after_a_reload(small, voila, app_page_class):
+    """Issue 19 in Chromium at 1280 × 800: the Make panel's arch, what a click sets, the forces
+    box and the tilt azimuth are in the tab's state and kept with the work, so a reload that
+    restores the work shows them again (the azimuth and the boxes lived in the widgets alone)."""
+    page = small.page
+    _make_arch(small)
+    page.get_by_role("button", name="volume", exact=True).click()
+    page.get_by_role("checkbox", name="forces").uncheck()
+    field = page.locator(".widget-inline-hbox:has(label:text-is('tilt toward °')) input")
+    field.fill("135")
+    field.press("Enter")
+    wait_until(lambda: not page.get_by_role("checkbox", name="forces").is_checked(), 10, "forces unticked")
+    time.sleep(1.5)                               # the browser writes its copy on the kernel's revision
+    _shot(page, "masonry-settings-before-reload.png")
+
+    page.reload()
+    app = app_page_class(page, voila.url)
+    app.wait_drawn(60)
+    page.locator(".archistat-restore").click(timeout=30000)
+    app.wait_status("kept in this browser", 60)
+    page.locator(".lm-TabBar-tab", has_text="Masonry").click()
+    _wait_info(page, "semicircular arch of 12 voussoirs", "stands", timeout_s=60)
+    make = page.locator(".widget-dropdown:has(label:text-is('Make')) select")
+    wait_until(lambda: make.evaluate("s => s.options[s.selectedIndex].text") == "arch", 20, "the Make panel's arch")
+    field = page.locator(".widget-inline-hbox:has(label:text-is('tilt toward °')) input")
+    wait_until(lambda: field.input_value() == "135", 20, "the tilt azimuth back")
+    assert not page.get_by_role("checkbox", name="forces").is_checked()
+    assert page.get_by_role("checkbox", name="gradient").is_checked()
+    volume = page.get_by_role("button", name="volume", exact=True)
+    assert "mod-active" in (volume.get_attribute("class") or "")
+    _shot(page, "masonry-settings-after-reload.png")

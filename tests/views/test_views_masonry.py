@@ -213,3 +213,73 @@ def test_the_ground_plate_is_painted_before_the_blocks_that_stand_on_it():
     faces, _ = visible_faces(a, below)
     free = [i for i, f in enumerate(faces) if f.block != ground]
     assert widest_plate_face(faces) > max(free)
+
+
+# -- the tab's state, pure (issue 19): clicks, Undo's view, the settings kept for a reload --------------
+def _state():
+    from lib.views.masonry import MasonryState
+    from lib.solvers.masonry.generators import arch_on_columns
+    a = arch_on_columns()
+    return MasonryState(a, view=MasonryView().fitted(a))
+
+
+def test_a_click_selects_and_toggles_the_modes_constraint_and_a_support_takes_none():
+    from lib.views.masonry import clicked, constraint_removed
+    s = replace(_state(), mode="fix")
+    k = [b.id for b in s.assembly.blocks].index("v2")
+    s1, text = clicked(s, k)
+    assert s1.view.selection == "v2" and s1.view.constraint_of("v2") == "fix" and text == "Block v2: fix constraint set"
+    s2, text = clicked(s1, k)
+    assert s2.view.constraint_of("v2") is None and text.endswith("fix constraint removed")
+    ground = next(i for i, b in enumerate(s.assembly.blocks) if b.support)
+    s3_, text = clicked(s, ground)
+    assert s3_.view.constraints == frozenset() and "takes no constraint" in text
+    s4, text = constraint_removed(s1)
+    assert s4.view.constraint_of("v2") is None and text == "Block v2: fix constraint removed"
+    assert constraint_removed(s4)[1] == "Block v2 has no constraint to remove"
+    assert clicked(s1, None)[0].view.selection is None
+
+
+def test_undo_brings_back_the_model_and_keeps_the_settings():
+    from lib.views.masonry import is_another_model, opened, restored
+    from lib.solvers.masonry.generators import shell
+    past = replace(_state(), running="Analysis", job=3, live=(1.0,))
+    current = replace(past, mode="volume", gamma=2.0, tilt_azimuth_deg=90.0,
+                      view=past.view.with_constraint("v2", "rigid").with_constraint("nope", "fix"))
+    back = restored(past, current)
+    assert back.assembly is past.assembly and back.running == "" and back.job == 0 and back.live == ()
+    assert (back.mode, back.gamma, back.tilt_azimuth_deg) == ("volume", 2.0, 90.0)
+    assert back.view.constraints == frozenset({("v2", "rigid")})       # a block the model has
+    assert not is_another_model(past, current)
+    other = opened(current, shell())
+    assert is_another_model(other, current) and other.view.constraints == frozenset()
+    assert other.mode == "volume" and other.analysis is None and other.message.startswith("Analysing shell")
+    # another metric since: the result of the old one is not shown for it
+    assert restored(replace(past, analysis="old"), replace(current, metric="tension")).analysis is None
+
+
+def test_the_settings_round_trip_and_untrusted_ones_are_checked():
+    from lib.solvers.masonry.make import MAKERS
+    from lib.views.masonry import settings_of, with_settings
+    s = replace(_state(), mode="thickness", metric="tension", gamma=0.5, max_iter=7, tilt_azimuth_deg=270.0,
+                make=("dome", (("meridians", 8),)))
+    s = replace(s, view=replace(s.view.with_constraint("v1", "fix"), show_gradient=False))
+    blank = _state()
+    back = with_settings(blank, settings_of(s), MAKERS)
+    assert settings_of(back)["make"]["name"] == "dome" and dict(back.make[1])["meridians"] == 8
+    assert {k: v for k, v in settings_of(back).items() if k != "make"} == \
+        {k: v for k, v in settings_of(s).items() if k != "make"}
+    for bad in ({"mode": "glue"}, {"max_iter": 0}, {"max_iter": 1.5}, {"gamma": True}, {"tilt_azimuth_deg": -1},
+                {"make": {"name": "dome", "params": {"meridians": 1000}}}, {"make": {"name": "x", "params": {}}},
+                {"show_forces": 1}, {"constraints": [["v1", "glue"]]}):
+        assert settings_of(with_settings(blank, bad, MAKERS)) == settings_of(blank), bad
+
+
+def test_tilted_gravity_leans_by_the_angle_and_ends_at_the_centre():
+    from lib.views.masonry import model_radius, tilted_gravity
+    a = Assembly((box_block("ground", (-3, -3, -1), (6, 6, 1), support=True), box_block("p", (0, 0, 0), (1, 1, 3))))
+    start, v = tilted_gravity(a, (90.0, 30.0, ("p",)))
+    centre, radius = model_radius(a)
+    assert start + v == pytest.approx(centre) and np.linalg.norm(v) == pytest.approx(0.6 * radius)
+    assert math.degrees(math.atan2(math.hypot(v[0], v[1]), -v[2])) == pytest.approx(30.0)
+    assert v[1] > 0 and abs(v[0]) < 1e-12
