@@ -18,6 +18,7 @@ import time
 import numpy as np
 import pytest
 
+from tests.browser.browser_helpers import wait_until
 from tests.browser.conftest import ROOT, free_port, wait_for_port
 
 pytestmark = pytest.mark.browser
@@ -89,30 +90,26 @@ class ViewPage:
         png = self.page.screenshot(clip={"x": b["x"], "y": b["y"], "width": b["width"], "height": b["height"]})
         return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
 
+    def changed_from(self, before: np.ndarray) -> int:
+        """Pixels of the canvas that differ from ``before`` by more than a little."""
+        return int((np.abs(self.pixels() - before).sum(axis=2) > 30).sum())
+
     def inked(self) -> int:
         """Pixels that differ from the background (0xfbfcfe) by more than a little."""
         return int((np.abs(self.pixels() - np.array([0xfb, 0xfc, 0xfe])).sum(axis=2) > 30).sum())
 
     def wait_drawn(self, timeout_s: float = 60.0) -> None:
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            if self.inked() > 5000:
-                return
-            time.sleep(0.2)
-        raise AssertionError("the WebGL canvas stayed blank")
+        wait_until(lambda: self.inked() > 5000, timeout_s, "the WebGL canvas drawn")
 
     def status(self) -> str:
         return self.page.locator(".view3d-status").inner_text()
 
     def wait_status(self, needle: str, timeout_s: float = 60.0) -> str:
-        deadline = time.monotonic() + timeout_s
-        text = ""
-        while time.monotonic() < deadline:
-            text = self.status()
-            if needle in text:
-                return text
-            time.sleep(0.1)
-        raise AssertionError(f"the status never said {needle!r}; it says {text!r}")
+        try:
+            return wait_until(lambda: (lambda text: text if needle in text else None)(self.status()), timeout_s,
+                              f"the status saying {needle!r}")
+        except AssertionError:
+            raise AssertionError(f"the status never said {needle!r}; it says {self.status()!r}") from None
 
     def shot(self, name: str) -> None:
         SHOTS.mkdir(parents=True, exist_ok=True)
@@ -209,10 +206,8 @@ def test_a_click_on_a_block_reaches_python_and_selects_it(view_page):
     else:
         raise AssertionError(f"no click selected a voussoir; the status says {vp.status()!r}")
     assert "geometry sent 1" in text                 # the selection sent colours and an outline only
-    time.sleep(1.0)
+    wait_until(lambda: vp.changed_from(before) > 20, 20, "the selected block highlighted")
     vp.shot("picked")
-    changed = int((np.abs(vp.pixels() - before).sum(axis=2) > 30).sum())
-    assert changed > 20, "the selected block is not highlighted"
 
 
 def test_colours_change_without_sending_the_geometry_again(view_page):
@@ -221,15 +216,13 @@ def test_colours_change_without_sending_the_geometry_again(view_page):
     k0 = len(vp.received)
     vp.page.locator(".view3d-colour").click()
     text = vp.wait_status("recoloured")
-    time.sleep(1.0)
     assert "geometry sent 1" in text
+    wait_until(lambda: vp.changed_from(before) > 5000, 20, "the torus redrawn in its new colours")
     frames = [n for _, n in vp.received[k0:]]
     n_vertices = 4616                     # the torus's mesh: 577 blocks of 8 vertices
     # one colour (4 bytes) a vertex arrives; the vertices alone (12 bytes each) never do
     assert max(frames) >= 4 * n_vertices
     assert max(frames) < 12 * n_vertices
-    changed = int((np.abs(vp.pixels() - before).sum(axis=2) > 30).sum())
-    assert changed > 5000
     vp.shot("recoloured")
 
 
@@ -238,9 +231,7 @@ def test_the_house_draws_and_its_png_comes_from_the_browser(view_page):
     before = vp.pixels()
     vp.page.locator(".view3d-house").click()
     vp.wait_status("house:")
-    time.sleep(1.5)
-    changed = int((np.abs(vp.pixels() - before).sum(axis=2) > 30).sum())
-    assert changed > 5000
+    wait_until(lambda: vp.changed_from(before) > 5000, 20, "the house drawn in place of the torus")
     vp.shot("house")
     vp.page.locator(".view3d-png").click()
     text = vp.wait_status("png ")
@@ -254,11 +245,12 @@ def test_the_arch_shows_its_joints_and_resultants_through_the_blocks(view_page):
     vp = view_page
     vp.page.locator(".view3d-arch").click()
     vp.wait_status("arch: 13 interfaces, stands")
-    time.sleep(2.0)
-    px = vp.pixels()
-    # the joints' green, shaded by the light (0.55 to 1.05 of the colour) and blended at 0.5 over sand
-    greenish = (px[:, :, 1] > px[:, :, 0] + 25) & (px[:, :, 1] > px[:, :, 2] + 25)
-    assert greenish.sum() > 400, f"only {greenish.sum()} green pixels: the joints are hidden"
+
+    def greenish():
+        px = vp.pixels()
+        # the joints' green, shaded by the light (0.55 to 1.05 of the colour) and blended at 0.5 over sand
+        return [px] if ((px[:, :, 1] > px[:, :, 0] + 25) & (px[:, :, 1] > px[:, :, 2] + 25)).sum() > 400 else None
+    px = wait_until(greenish, 20, "over 400 green pixels (the joints drawn over the blocks)")[0]
     dark = (px.sum(axis=2) < 120)
     assert dark.sum() > 50, "no resultant arrows drawn"
     vp.shot("arch")

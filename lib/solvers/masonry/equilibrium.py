@@ -486,6 +486,68 @@ def least_tension(sys_, time_limit_s=60.0, cancel=None):
     return least_tension_highs(sys_, time_limit_s=max(time_limit_s - (time.perf_counter() - t0), 1.0))
 
 
+def largest_lateral_load(sys_, lateral, t_max, cancel=None, time_limit_s=60.0):
+    """The largest ``t`` for which self-weight straight down plus ``t`` times it along ``lateral``
+    has an equilibrium without tension: one LP (Clarabel).
+
+    ``max t  s.t.  A_eq f + t w(lateral) = −w(down),  A_fr f <= 0,  f_n+ >= 0,  0 <= t <= t_max``,
+    over the forces the least-tension LP does not price: no f_n-, no cable compression, no
+    virtual torque (those columns are left out). Gravity tilted by θ is ``cos θ`` times down
+    plus ``tan θ`` times lateral, and the forces scale with it (the constraints are cones), so
+    ``atan(t)`` is the steepest lean that stands (``tilt.py``).
+
+    Parameters
+    ----------
+    sys_ : System
+    lateral : (3,) unit vector, horizontal
+    t_max : float
+        The cap (the LP is unbounded for a model that stands under any lean).
+
+    Returns
+    -------
+    (t or None, status)
+        status "optimal", "no_equilibrium" (it does not stand even at t = 0), "user_limit",
+        "cancelled" or "error".
+    """
+    import clarabel
+    scale = _scale(sys_)
+    n = sys_.n_vars
+    priced = np.zeros(n, bool)
+    priced[FN_MINUS:sys_.n_point_vars:4] = True
+    priced[sys_.cable_cols] = True
+    for i in range(3):
+        priced[sys_.torque_cols + i] = True
+    keep = np.flatnonzero(~priced)
+    new_index = -np.ones(n, int)
+    new_index[keep] = np.arange(len(keep))
+    lb = new_index[sys_.lb_cols]
+    lb = lb[lb >= 0]
+    nk = len(keep) + 1                      # the kept forces, then t
+    w_lateral = gravity_load(sys_, lateral) / scale
+    w_down = gravity_load(sys_, DOWN) / scale
+    A_eq = sp.hstack([sys_.A_eq[:, keep], sp.csc_matrix(w_lateral[:, None])], format="csc")
+    A_fr = sp.hstack([sys_.A_fr[:, keep], sp.csc_matrix((sys_.A_fr.shape[0], 1))], format="csc")
+    rows = np.arange(len(lb) + 2)           # -f[lb] <= 0, -t <= 0, t <= t_max
+    bounds = sp.csc_matrix((np.concatenate([-np.ones(len(lb)), [-1.0, 1.0]]),
+                            (rows, np.concatenate([lb, [nk - 1, nk - 1]]))), shape=(len(rows), nk))
+    A = sp.vstack([A_eq, A_fr, bounds], format="csc")
+    b = np.concatenate([-w_down, np.zeros(A_fr.shape[0] + len(lb) + 1), [float(t_max)]])
+    cones = [clarabel.ZeroConeT(A_eq.shape[0]), clarabel.NonnegativeConeT(A_fr.shape[0] + len(rows))]
+    q = np.zeros(nk)
+    q[-1] = -1.0
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.time_limit = float(max(time_limit_s, 1e-3))
+    solver = clarabel.DefaultSolver(sp.csc_matrix((nk, nk)), q, A, b, cones, settings)
+    if cancel is not None:
+        solver.set_termination_callback(lambda _info: cancel.is_set())
+    sol = solver.solve()
+    status = _CLARABEL_STATUS.get(str(sol.status), "error")
+    if status != "optimal":
+        return None, status
+    return float(np.clip(sol.x[-1], 0.0, t_max)), "optimal"
+
+
 def least_tension_highs(sys_, time_limit_s=60.0):
     """:func:`least_tension` by HiGHS's interior-point method (``scipy.optimize.linprog``).
 

@@ -38,13 +38,12 @@ import time
 from dataclasses import replace
 
 import numpy as np
-import scipy.sparse as sp
 
 from lib.model import Assembly
 
 from .analysis import AssemblyError, build, exact_forces, prepare, summarize
-from .equilibrium import (_CLARABEL_STATUS, DOWN, FEASIBLE_TENSION, FN_MINUS, _scale, gravity_load, least_tension,
-                          solve_analysis_qp, with_friction)
+from .equilibrium import (FEASIBLE_TENSION, gravity_load, largest_lateral_load, least_tension, solve_analysis_qp,
+                          with_friction)
 
 MAX_TILT_DEG = 89.0
 BIG_FRICTION = 100.0
@@ -123,53 +122,16 @@ class TiltTable:
 
         ``friction``: another coefficient than the assembly's.
 
-        ``max t  s.t.  A_eq f + t w_h = −w_down,  friction pyramid,  f_n+ ≥ 0``, with no
-        tension, no cable compression and no virtual torque (the columns the least-tension LP
-        prices are left out), ``0 ≤ t ≤ tan 89°``. Returns None when the LP gives no answer
-        (it cannot stand upright, or Clarabel stopped): the caller then bisects.
+        ``atan`` of :func:`equilibrium.largest_lateral_load` toward the azimuth, at most 89°.
+        Returns None when the LP gives no answer (it cannot stand upright, or Clarabel
+        stopped): the caller then bisects.
         """
-        import clarabel
-        sys_ = self._base(friction)
-        scale = _scale(sys_)
-        n = sys_.n_vars
-        priced = np.zeros(n, bool)
-        priced[FN_MINUS:sys_.n_point_vars:4] = True
-        priced[sys_.cable_cols] = True
-        for i in range(3):
-            priced[sys_.torque_cols + i] = True
-        keep = np.flatnonzero(~priced)
-        new_index = -np.ones(n, int)
-        new_index[keep] = np.arange(len(keep))
-        lb = new_index[sys_.lb_cols]
-        lb = lb[lb >= 0]
-        nk = len(keep) + 1                      # the kept forces, then t
         az = math.radians(azimuth_deg)
-        w_h = gravity_load(sys_, (math.cos(az), math.sin(az), 0.0)) / scale
-        w_down = gravity_load(sys_, DOWN) / scale
-        A_eq = sp.hstack([sys_.A_eq[:, keep], sp.csc_matrix(w_h[:, None])], format="csc")
-        A_fr = sp.hstack([sys_.A_fr[:, keep], sp.csc_matrix((sys_.A_fr.shape[0], 1))], format="csc")
-        rows = np.arange(len(lb) + 2)
-        bounds = sp.csc_matrix((np.concatenate([-np.ones(len(lb)), [-1.0, 1.0]]),
-                                (rows, np.concatenate([lb, [nk - 1, nk - 1]]))), shape=(len(rows), nk))
-        A = sp.vstack([A_eq, A_fr, bounds], format="csc")
-        b = np.concatenate([-w_down, np.zeros(A_fr.shape[0] + len(lb) + 1), [math.tan(math.radians(MAX_TILT_DEG))]])
-        cones = [clarabel.ZeroConeT(A_eq.shape[0]), clarabel.NonnegativeConeT(A_fr.shape[0] + len(rows))]
-        q = np.zeros(nk)
-        q[-1] = -1.0
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        settings.time_limit = float(max(time_limit_s, 1e-3))
-        solver = clarabel.DefaultSolver(sp.csc_matrix((nk, nk)), q, A, b, cones, settings)
-        if cancel is not None:
-            solver.set_termination_callback(lambda _info: cancel.is_set())
-        sol = solver.solve()
-        status = _CLARABEL_STATUS.get(str(sol.status), "error")
+        t, status = largest_lateral_load(self._base(friction), (math.cos(az), math.sin(az), 0.0),
+                                         math.tan(math.radians(MAX_TILT_DEG)), cancel, time_limit_s)
         if status == "cancelled":
             raise TiltCancelled
-        if status != "optimal":
-            return None
-        t = float(np.clip(sol.x[-1], 0.0, math.tan(math.radians(MAX_TILT_DEG))))
-        return math.degrees(math.atan(t))
+        return None if t is None else math.degrees(math.atan(t))
 
     def moving_blocks(self, tilt_deg: float, azimuth_deg: float = 0.0, cancel=None) -> list:
         """The blocks that move first under a lean at which the assembly falls (ids; see the module's notes)."""
