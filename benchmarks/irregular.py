@@ -15,8 +15,8 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from lib.model import Program  # noqa: E402
-from lib.solvers.irregular import (ComponentSet, build_units, load_image, match_graphs, segment_image,  # noqa: E402
+from lib.model import ComponentSet, Program  # noqa: E402
+from lib.solvers.irregular import (build_units, load_image, match_graphs, segment_image,  # noqa: E402
                                    synthesize_raster, synthesize_vector)
 from lib.solvers.irregular.synthetic import (blobs_image, framed, grid_image, mondrian_image,  # noqa: E402
                                              noise_image)

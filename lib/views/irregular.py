@@ -17,6 +17,13 @@ mode (its name and PNG bytes). Everything here is plain data in, plain data out:
   the component tool drags), the nearest one; among walls equally near, the smallest component
   (shortest total wall length). :func:`room_at` picks the smallest room or region containing
   a point.
+- **The tab's state** (:class:`IrregularState`): the document, what is derived from it (the
+  image's pixels and regions, the regions the walls enclose), the latest results, the view
+  (:class:`IrregularView`) and the canvas's zoom; the changes of state a person makes
+  (:func:`opened`, :func:`with_image_file`, :func:`resegmented`, :func:`with_components`,
+  :func:`with_settings`) and the text the tab shows about it (:func:`result_table_html`,
+  :func:`legend_html`, :func:`regions_text`). ``lib.widgets.irregular_page`` only wires them
+  to widgets.
 
 No widget imports here; ``tests/views/test_views_irregular.py`` exercises this module.
 """
@@ -24,17 +31,19 @@ from __future__ import annotations
 
 import base64
 import dataclasses
+import html
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Optional
 
+import numpy as np
 import shapely
 
-from lib.model import DocumentError, Program
-from lib.model.irregular import IrregularDocument  # noqa: F401  (the page imports it from here)
-from lib.solvers.irregular import Component, ComponentSet
-from lib.solvers.irregular.vector import KINDS
+from lib.model import Component, ComponentSet, DocumentError, IrregularDocument, Program
+from lib.model.components import KINDS
+from lib.solvers.irregular import ImageError, decode_image, detect_regions, segment_image
 from lib.views.draw import Circle, Poly, Prim, Text, segment
+from lib.views.interaction import ViewTransform
 
 FILLS = ("#f4d9a6", "#b9dcb4", "#a9c8ec", "#efb9cf", "#d9d79a", "#a8dcd6", "#e5c0a0", "#c9b8ea", "#f0a8a0",
          "#b0d0a0", "#d0b0d8", "#a0c0c0")
@@ -76,6 +85,344 @@ class IrregularView:
     measuring: bool = False
     graph_pick: Optional[str] = None
     drag_from: Optional[tuple] = field(default=None, compare=False)
+
+
+MODES = ("raster", "vector")
+#: The segmentation methods (``IrregularView.method``), as the tab's messages name them.
+METHOD_NAMES = {"srm": "statistical region merging", "graph": "graph segmentation",
+                "sketch": "reading the strokes of a hand-drawn plan as walls"}
+REGIONS_MIN, REGIONS_MAX = 3, 60
+#: Where the canvas looks before there is an image or a wall outline, m.
+DEFAULT_BOX_M = (0.0, 0.0, 12.0, 9.0)
+
+
+# ---- the tab's state ----------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class IrregularState:
+    """Everything the Irregular tab shows.
+
+    ``doc`` is the document; ``image`` the decoded RGB of ``doc``'s image; ``seg`` its regions
+    at the program's scale; ``units`` the regions' straight-line splits (built by the first
+    synthesis); ``regions`` what the components enclose; ``raster`` / ``vector`` the latest
+    results (for this document only: an edit of the document drops them); ``view`` the view
+    state; ``busy`` what runs; ``message`` the tab's last message as ``(level, text)``;
+    ``zoom`` the canvas's view transform as the person left it, ``((box_m, mode), transform)``
+    with the box and mode it was set on (while the canvas shows another box or mode it fits
+    that one); ``before_drag`` the state when the wall component being dragged was picked up
+    (None when nothing is dragged): the whole drag is one undo step back to it.
+    """
+
+    doc: IrregularDocument
+    view: IrregularView = field(default_factory=IrregularView)
+    image: Optional[np.ndarray] = field(default=None, compare=False, repr=False)
+    seg: object = field(default=None, compare=False, repr=False)
+    units: object = field(default=None, compare=False, repr=False)
+    regions: tuple = field(default=(), compare=False, repr=False)
+    raster: object = None
+    vector: object = None
+    busy: str = ""
+    message: tuple = ("info", "")
+    zoom: Optional[tuple] = None
+    before_drag: Optional["IrregularState"] = field(default=None, compare=False, repr=False)
+
+    @property
+    def result(self):
+        """The latest result of the mode shown (raster or vector), or None."""
+        return self.raster if self.view.mode == "raster" else self.vector
+
+    @property
+    def image_px(self) -> tuple[int, int]:
+        """The image's width and height in pixels, ``(0, 0)`` without one."""
+        return (int(self.image.shape[1]), int(self.image.shape[0])) if self.image is not None else (0, 0)
+
+    @property
+    def selected_component(self) -> Optional[Component]:
+        return component(self.doc.components, self.view.selected) if self.doc.components is not None else None
+
+    @property
+    def fitted_to(self) -> tuple:
+        """The box (m) and mode the canvas fits: the walls' outline in vector mode, the image
+        in raster mode; ``zoom`` applies while they stay."""
+        return view_box(self), self.view.mode
+
+    def transform(self, width_px: int, height_px: int) -> ViewTransform:
+        """The canvas's view transform: the zoom kept for what is shown, else the fit."""
+        key = self.fitted_to
+        if self.zoom is not None and self.zoom[0] == key:
+            return self.zoom[1]
+        return ViewTransform.fit(key[0], width_px, height_px)
+
+
+def view_box(state: IrregularState) -> tuple[float, float, float, float]:
+    """What the canvas fits, in metres: the walls' outline (vector), the image (raster).
+
+    >>> view_box(IrregularState(IrregularDocument(Program.from_dict({"rooms": [{"name": "A", "area_m2": 9}]}))))
+    (0.0, 0.0, 12.0, 9.0)
+    """
+    if state.view.mode == "vector" and state.doc.components is not None:
+        return tuple(float(v) for v in state.doc.components.boundary_m)
+    if state.seg is not None:
+        h, w = state.seg.labels.shape
+        return 0.0, 0.0, w * state.seg.scale_m_per_px, h * state.seg.scale_m_per_px
+    return DEFAULT_BOX_M
+
+
+def resegmented(state: IrregularState) -> IrregularState:
+    """``state`` with its image's regions found again (for its program's scale and door width,
+    and the view's region count and method); its raster result, which was for the old
+    regions, is dropped, and so is the length being measured."""
+    if state.image is None:
+        return replace(state, seg=None, units=None, raster=None)
+    seg = segment_image(state.image, regions=int(state.view.regions), program=state.doc.program,
+                        method=state.view.method)
+    return replace(state, seg=seg, units=None, raster=None, view=replace(state.view, result=0, measure=()))
+
+
+def with_image_file(state: IrregularState, data: bytes, name: str) -> IrregularState:
+    """``state`` with the image file ``data`` (PNG or JPEG) as its image, segmented.
+
+    Raises ValueError with a plain sentence for anything that is not an image it can open
+    (a decompression bomb, a truncated file, text), before decoding more than its header.
+    """
+    from lib.solvers.irregular.synthetic import png_bytes
+    try:
+        rgb = decode_image(data)   # refuses bombs, truncation and non-images before decoding
+    except ImageError as exc:
+        raise ValueError(f"{name}: {exc}; the previous image stays") from None
+    png = data if data[:8] == b"\x89PNG\r\n\x1a\n" else png_bytes(rgb)   # the document keeps a PNG
+    return resegmented(replace(state, doc=with_image(state.doc, name, png), image=rgb))
+
+
+def with_components(state: IrregularState, cs: ComponentSet) -> IrregularState:
+    """``state`` with the wall components ``cs``, the regions they enclose, and no vector result."""
+    return replace(state, doc=dataclasses.replace(state.doc, components=cs), regions=detect_regions(cs), vector=None)
+
+
+def after_document_change(old: IrregularState, new: IrregularState) -> IrregularState:
+    """``new``, a change of ``old``'s document, without what belonged to the old document: a raster
+    result stays while the program and the image's regions do, a vector result while the program
+    and the walls do, the regions' splits while the regions do; whatever ran for the old
+    document is dropped (``busy`` cleared)."""
+    if new.doc is old.doc:
+        return new
+    same_program = new.doc.program is old.doc.program
+    raster = new.raster if same_program and new.seg is old.seg else None
+    vector = new.vector if same_program and new.doc.components is old.doc.components else None
+    return replace(new, raster=raster, vector=vector, units=new.units if new.seg is old.seg else None,
+                   view=new.view if raster is not None else replace(new.view, result=0), busy="")
+
+
+def regions_for(program: Program) -> int:
+    """The region count the paper suggests for a program: 2–3 regions a room (2.5 here).
+
+    >>> regions_for(Program.from_dict({"rooms": [{"name": n, "area_m2": 9} for n in "ABCD"]}))
+    10
+    """
+    return max(REGIONS_MIN, min(REGIONS_MAX, round(2.5 * len(program.rooms))))
+
+
+def opened(state: IrregularState, doc) -> tuple[IrregularState, str]:
+    """The state after Open, Examples, Send or a project's part brought ``doc``, and what to say.
+
+    A room program replaces the program (the image and the walls stay; the region count follows
+    the program's size); a component set replaces the walls and shows them; an Irregular
+    document replaces everything. Raises ValueError for another kind of document or an image
+    it cannot open (nothing changes then).
+    """
+    s = state
+    if isinstance(doc, Program):
+        regions = regions_for(doc)
+        auto = f"; the region count is now {regions} (2.5 a room)" if regions != s.view.regions else ""
+        new = resegmented(replace(s, doc=dataclasses.replace(s.doc, program=doc), view=replace(s.view, regions=regions)))
+        return new, (f"Opened the program {doc.name or ''}: {len(doc.rooms)} rooms, {len(doc.adjacency)} "
+                     f"connections; the image and walls stay{auto}").replace("  ", " ")
+    if isinstance(doc, ComponentSet):
+        new = with_components(replace(s, view=replace(s.view, mode="vector", selected=None)), doc)
+        return new, f"Opened {len(doc.components)} wall components"
+    if isinstance(doc, IrregularDocument):
+        new = replace(s, doc=dataclasses.replace(doc, image_name="", image_png_base64=""), image=None, seg=None,
+                      units=None, regions=(), raster=None, vector=None)
+        data = image_bytes(doc)
+        if data:   # segmented for the document's own program
+            new = with_image_file(new, data, doc.image_name or "image")
+        if doc.components is not None:
+            new = with_components(new, doc.components)
+        return new, (f"Opened {doc.image_name or 'the document'}: {len(doc.program.rooms)} rooms"
+                     + (f", {len(doc.components.components)} wall components" if doc.components else ""))
+    raise ValueError(f"the Irregular tab opens room programs, wall components and irregular documents, "
+                     f"not {type(doc).__name__} documents")
+
+
+def drag_to(state: IrregularState, x_m: float, y_m: float, snap) -> IrregularState:
+    """The selected component dragged so its grip follows the pointer at (x, y) m, its position
+    rounded by ``snap(value_m)``; ``state`` itself when the rounded position does not change."""
+    v = state.view
+    c = state.selected_component
+    if c is None or v.drag_from is None:
+        return state
+    nx, ny = snap(c.x_m + x_m - v.drag_from[0]), snap(c.y_m + y_m - v.drag_from[1])
+    if (nx, ny) == (c.x_m, c.y_m):
+        return state
+    moved = with_components(state, move_component(state.doc.components, c.id, nx, ny))
+    return replace(moved, view=replace(v, drag_from=(v.drag_from[0] + nx - c.x_m, v.drag_from[1] + ny - c.y_m)))
+
+
+# ---- settings a reload brings back ------------------------------------------------------------------
+
+def settings_of(state: IrregularState) -> dict:
+    """What a reload shows again besides the document, as plain JSON data: the mode, the
+    segmentation's region count and method, and the canvas's zoom and pan."""
+    v = state.view
+    out = {"mode": v.mode, "regions": int(v.regions), "method": v.method}
+    if state.zoom is not None:
+        (box, mode), t = state.zoom
+        out["zoom"] = {"box_m": list(box), "mode": mode, "scale_px_per_m": t.scale_px_per_m,
+                       "tx_px": t.tx_px, "ty_px": t.ty_px}
+    return out
+
+
+def with_settings(state: IrregularState, settings: dict) -> IrregularState:
+    """``state`` with what :func:`settings_of` gave; the settings come back from the browser, so
+    each is checked and one that is not right is left as it was. A new region count or method
+    segments the image again."""
+    v = state.view
+    if settings.get("mode") in MODES:
+        v = replace(v, mode=settings["mode"])
+    regions = settings.get("regions")
+    if isinstance(regions, int) and not isinstance(regions, bool) and REGIONS_MIN <= regions <= REGIONS_MAX:
+        v = replace(v, regions=regions)
+    if settings.get("method") in METHOD_NAMES:
+        v = replace(v, method=settings["method"])
+    zoom = state.zoom
+    z = settings.get("zoom")
+    if isinstance(z, dict):
+        try:
+            box = tuple(float(b) for b in z["box_m"])
+            t = ViewTransform(float(z["scale_px_per_m"]), float(z["tx_px"]), float(z["ty_px"]))
+            if (len(box) != 4 or z["mode"] not in MODES or not all(map(math.isfinite, (*box, t.tx_px, t.ty_px)))
+                    or not 0 < t.scale_px_per_m < math.inf):
+                raise ValueError("not a view")
+            zoom = ((box, z["mode"]), t)
+        except (KeyError, TypeError, ValueError):
+            zoom = state.zoom
+    new = replace(state, view=replace(v, selected=None if v.mode != state.view.mode else v.selected), zoom=zoom)
+    if (v.regions, v.method) != (state.view.regions, state.view.method) and state.image is not None:
+        new = resegmented(new)
+    return new
+
+
+# ---- what the tab says ------------------------------------------------------------------------------
+
+RESULT_WORDS = {"topology_unsatisfied": "no layout met every required connection; the best attempt is shown",
+                "time_limit": "it stopped at its time limit before any layout met every connection",
+                "cancelled": "it was cancelled", "low_quality": "the rooms fit their templates less well than "
+                "the target (mean m/A below 0.85)", "no_match": "the walls enclose no arrangement with every "
+                "required connection; move or add components and try again"}
+M_OVER_A = ("m/A: the share of a room's template rectangle (its wished width × depth, Fig. 7f) that the room "
+            "covers; 1 is a perfect fit (Table 4)")
+SHAPE_G = "g: how far a room's shape is from its template (eq. 4/5, Table 3); 0 is a perfect fit"
+
+
+def regions_text(seg) -> str:
+    """"5 regions", and what segmentation chose on the way (a sketch read as walls, doors closed).
+
+    >>> from types import SimpleNamespace as S
+    >>> regions_text(S(regions=(1, 2), doors=(1,), notes=()))
+    '2 regions and 1 door'
+    """
+    n = len(seg.regions)
+    doors = len(getattr(seg, "doors", ()))
+    text = f"{n} region{'s' * (n != 1)}" + (f" and {doors} door{'s' * (doors != 1)}" if doors else "")
+    notes = " ".join(getattr(seg, "notes", ()))
+    return f"{text} ({notes.rstrip('.')})" if notes else text
+
+
+def result_message(status: str, what: str) -> tuple[str, str]:
+    """The level and sentence for a synthesis that ended with ``status``: ``what`` it made, and
+    why it stopped short when it did.
+
+    >>> result_message("time_limit", "0 layout(s) in 20.0 s")
+    ('error', '0 layout(s) in 20.0 s: it stopped at its time limit before any layout met every connection')
+    """
+    if status == "ok":
+        return "info", what
+    return "error", f"{what}: {RESULT_WORDS.get(status, status.replace('_', ' '))}"
+
+
+def room_table(rows, columns) -> str:
+    """An HTML table of ``rows`` under the headings ``columns`` (every cell escaped)."""
+    head = "".join(f"<th style='padding:2px 8px;text-align:left'>{html.escape(c)}</th>" for c in columns)
+    body = "".join("<tr>" + "".join(f"<td style='padding:1px 8px'>{html.escape(str(v))}</td>" for v in r) + "</tr>"
+                   for r in rows)
+    return f"<table style='font:12px sans-serif;border-collapse:collapse'><tr>{head}</tr>{body}</table>"
+
+
+def shown_layout(state: IrregularState):
+    """The raster layout shown (the view's result), or None."""
+    r = state.raster
+    if state.view.mode != "raster" or r is None or not r.layouts:
+        return None
+    return r.layouts[min(state.view.result, len(r.layouts) - 1)]
+
+
+def result_table_html(state: IrregularState) -> str:
+    """The table under the canvas: desired against actual areas and each room's shape error g
+    of the raster result shown (Tables 1 and 3), or the vector result's template overlap m/A
+    (Table 4); "Synthesizing…" while a run goes on, else nothing."""
+    lay = shown_layout(state)
+    if lay is not None:
+        g_rooms, g_sum = shape_errors(lay)   # the caption under the result prints the same G
+        rows = [(r.name, f"{r.desired_area_m2:g}", f"{r.area_m2:.1f}", f"{round(100 * r.area_error):+d} %",
+                 g, ("whole region" if r.part is None else "split part")
+                 + (f", {r.trimmed_m2:.1f} m² left unlabelled" if r.trimmed_m2 > 0.05 else ""))
+                for r, g in zip(lay.rooms, g_rooms)]
+        rows.append(("Sum", "", "", f"mean |{100 * lay.mean_area_error:.0f} %|", g_sum,
+                     f"missing connections: {lay.topology_error}"))
+        return (room_table(rows, ["Room", "Desired m² (Table 1)", "Actual m²", "Area error",
+                                  "Shape error g (Table 3)", "Region"])
+                + f"<div style='font:11px sans-serif;color:#556'>{html.escape(SHAPE_G)}</div>")
+    res = state.vector
+    if state.view.mode == "vector" and res is not None and res.rooms:
+        rows = [(r.name, f"{r.desired_area_m2:g}", f"{r.area_m2:.1f}", f"{r.quality:.2f}", f"{r.cost:.1f}")
+                for r in res.rooms]
+        rows.append(("Mean", "", "", f"{res.mean_quality:.2f}", f"{res.iterations} moves, {res.seconds:.1f} s"))
+        return (room_table(rows, ["Room", "Desired m²", "Actual m²", "Template overlap m/A (Table 4)",
+                                  "Cost (eq. 9) m²"])
+                + f"<div style='font:11px sans-serif;color:#556'>{html.escape(M_OVER_A)}</div>")
+    return "<i style='font:12px sans-serif'>Synthesizing…</i>" if state.busy else ""
+
+
+def thumbnail_caption(index: int, layout) -> str:
+    """The caption under a raster result's thumbnail: its shape error G and mean area error."""
+    return (f"<small>Result {index + 1}: shape error G = {shape_errors(layout)[1]} (sum of g over the rooms), "
+            f"areas off by {100 * layout.mean_area_error:.0f} % on average</small>")
+
+
+def thumbnail_scene(layout) -> list[Prim]:
+    """A raster result's rooms, filled and named, for its thumbnail."""
+    rooms = [r for r in layout.rooms if not r.polygon.is_empty]
+    prims: list[Prim] = [Poly(poly_points(r.polygon), fill=FILLS[k % len(FILLS)], stroke=WALL)
+                         for k, r in enumerate(layout.rooms) if not r.polygon.is_empty]
+    for r in rooms:
+        p = r.polygon.representative_point()
+        prims.append(Text((p.x, p.y), r.name, size_px=9))
+    return prims
+
+
+def legend_html(state: IrregularState) -> str:
+    """The line under the canvas: what is drawn and what the mouse and keys do, in this mode."""
+    v = state.view
+    if v.mode == "raster":
+        return ("<small>Dashed: the regions found in the image. "
+                + ("Doors (green leaf and arc): one for each required connection. "
+                   if state.raster and state.raster.layouts else "")
+                + ("Click the two ends of a known length. " if v.measuring else "")
+                + "Wheel: zoom · Esc: cancel · Ctrl+Z: undo</small>")
+    return ("<small>Drag a wall component to move it; click to select. Red dashes: the "
+            "rooms' template rectangles (Fig. 7f). "
+            + ("Doors (green): the required connections. " if state.vector and state.vector.rooms else "")
+            + "Wheel: zoom · Delete · Esc · Ctrl+Z</small>")
 
 
 # ---- program edits --------------------------------------------------------------------------------

@@ -1,13 +1,13 @@
 """The Irregular tab (Hua 2016): an image or wall components plus a room program → irregular plans.
 
-Wiring only. The page holds one immutable :class:`IrregularState` — the document
-(:class:`~lib.views.irregular.IrregularDocument`: program with its scale, wall components,
-image), what is derived from it (the image's regions, the regions the walls enclose), the
-latest results, and the view state (mode, region count, method, the result shown, the selected
-component, the length being measured) — and one :meth:`IrregularPage.render` that sets every
-widget from it after every change. Edits go through :mod:`lib.views.irregular`; the canvas,
-SVG and PNG draw its ``scene`` with :mod:`lib.views.draw`; all computing is in
-``lib.solvers.irregular``.
+Wiring only, on the page base (:mod:`lib.widgets.page`). The page holds one immutable
+:class:`~lib.views.irregular.IrregularState` — the document (program with its scale, wall
+components, image), what is derived from it, the latest results, the view (mode, region count,
+method, the result shown, the selected component, the length being measured) and the canvas's
+zoom — and changes it only through the base's ``commit``; :meth:`IrregularPage.render` sets
+every widget from it. The state, its changes and the text the tab shows are pure, in
+:mod:`lib.views.irregular`; the canvas, SVG and PNG draw its ``scene`` with
+:mod:`lib.views.draw`; all computing is in ``lib.solvers.irregular``.
 
 Raster mode (§2.2): upload a PNG/JPEG or pick an example, set the scale (the image's width in
 metres, or two clicks on a known length), steer the region count, Synthesize, browse several
@@ -17,46 +17,35 @@ template rectangles (Fig. 7f) and the template overlap m/A (Table 4).
 """
 from __future__ import annotations
 
-import dataclasses
 import html
 import logging
+import math
 import pathlib
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from typing import Optional
 
 import ipywidgets as W
-import numpy as np
 from ipycanvas import Canvas, hold_canvas
 
-from lib.views.interaction import ViewTransform
-from lib.model import Program
-from lib.solvers.irregular import (ComponentSet, ImageError, build_units, decode_image, detect_regions, segment_image,
-                                   synthesize_raster, synthesize_vector)
+from lib.model import ComponentSet, IrregularDocument, Program
+from lib.model.components import KINDS
+from lib.solvers.irregular import build_units, detect_regions, synthesize_raster, synthesize_vector
 from lib.solvers.irregular.raster import check_program_graph
 from lib.solvers.irregular.synthetic import png_bytes
-from lib.solvers.irregular.vector import KINDS
 from lib.views import irregular as V
-from lib.views.draw import Poly, Text, draw_on_canvas, to_png, to_svg
-from lib.views.irregular import IrregularDocument
+from lib.views.draw import draw_on_canvas, to_png, to_svg
+from lib.views.interaction import ViewTransform
+from lib.views.irregular import IrregularState
 from lib.widgets.canvas import CanvasView, canvas_input, undo_or_redo
-from lib.widgets.page import Page, make_room_for_a_newer_run, run_job, take_upload
+from lib.widgets.page import Page, take_upload
 
 log = logging.getLogger("archistat")
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples" / "irregular"
 IMAGES = ROOT / "examples" / "images"
-FILLS = V.FILLS
-HISTORY_LENGTH = 50
 UPLOAD_KEY = "upload:"
-RESULT_WORDS = {"topology_unsatisfied": "no layout met every required connection; the best attempt is shown",
-                "time_limit": "it stopped at its time limit before any layout met every connection",
-                "cancelled": "it was cancelled", "low_quality": "the rooms fit their templates less well than "
-                "the target (mean m/A below 0.85)", "no_match": "the walls enclose no arrangement with every "
-                "required connection; move or add components and try again"}
-M_OVER_A = ("m/A: the share of a room's template rectangle (its wished width × depth, Fig. 7f) that the room "
-            "covers; 1 is a perfect fit (Table 4)")
-SHAPE_G = "g: how far a room's shape is from its template (eq. 4/5, Table 3); 0 is a perfect fit"
+THUMB_W_PX, THUMB_H_PX = 210, 140
 
 
 def blank_program() -> Program:
@@ -67,29 +56,6 @@ def blank_program() -> Program:
         "adjacency": [["Hall", "Living"], ["Hall", "Bedroom"]], "scale_m_per_px": 0.06})
 
 
-nearest_component = V.hit_component   # kept for notebooks written against the older page
-
-
-METHOD_NAMES = {"srm": "statistical region merging", "graph": "graph segmentation",
-                "sketch": "reading the strokes of a hand-drawn plan as walls"}
-
-
-def _regions(seg) -> str:
-    """"5 regions", and what segmentation chose on the way (a sketch read as walls, doors closed)."""
-    n = len(seg.regions)
-    doors = len(getattr(seg, "doors", ()))
-    text = f"{n} region{'s' * (n != 1)}" + (f" and {doors} door{'s' * (doors != 1)}" if doors else "")
-    notes = " ".join(getattr(seg, "notes", ()))
-    return f"{text} ({notes.rstrip('.')})" if notes else text
-
-
-def room_table(rows, columns) -> str:
-    head = "".join(f"<th style='padding:2px 8px;text-align:left'>{html.escape(c)}</th>" for c in columns)
-    body = "".join("<tr>" + "".join(f"<td style='padding:1px 8px'>{html.escape(str(v))}</td>" for v in r) + "</tr>"
-                   for r in rows)
-    return f"<table style='font:12px sans-serif;border-collapse:collapse'><tr>{head}</tr>{body}</table>"
-
-
 def _paint(c: Canvas, t, prims, reconnected: bool = False) -> None:
     if reconnected:
         c._canvas_manager._current_canvas = None  # see lib.widgets.canvas (Voila reconnects)
@@ -98,89 +64,60 @@ def _paint(c: Canvas, t, prims, reconnected: bool = False) -> None:
         draw_on_canvas(c, t, prims)
 
 
-@dataclass(frozen=True)
-class IrregularState:
-    """Everything the Irregular tab shows.
-
-    ``doc`` is the document; ``image`` the decoded RGB of ``doc``'s image; ``seg`` its regions
-    at the program's scale; ``regions`` what the components enclose; ``raster`` / ``vector`` the
-    latest results (for this document only: any edit clears them); ``view`` the view state.
-    """
-
-    doc: IrregularDocument
-    view: V.IrregularView = field(default_factory=V.IrregularView)
-    image: Optional[np.ndarray] = field(default=None, compare=False, repr=False)
-    seg: object = field(default=None, compare=False, repr=False)
-    units: object = field(default=None, compare=False, repr=False)
-    regions: tuple = field(default=(), compare=False, repr=False)
-    raster: object = None
-    vector: object = None
-    busy: str = ""
-    message: tuple = ("info", "")
-
-    @property
-    def result(self):
-        return self.raster if self.view.mode == "raster" else self.vector
-
-
 class IrregularPage(Page):
     title = "Irregular"
     document_types = ("program", "components", "irregular")
     project_keys = ("irregular",)
 
     def __init__(self, app):
-        super().__init__(app)
         program = Program.from_json((EXAMPLES / "02_program_II.json").read_text())
         components = ComponentSet.from_json((EXAMPLES / "03_components_bars_T_L.json").read_text())
-        self.state = IrregularState(IrregularDocument(program, components), regions=detect_regions(components))
-        self.history: list[IrregularState] = []
-        self.future: list[IrregularState] = []
-        self._job = 0
-        self._rendering = False
-        self._rows_key: tuple = ()
-        self._fit_key = None
-        self._thumbs_of = None
-        self._image_of = None
+        super().__init__(app, IrregularState(IrregularDocument(program, components), regions=detect_regions(components)))
+        self.rendered: Optional[IrregularState] = None   # the state the widgets show (render compares)
 
         self.view = CanvasView(width_px=640, height_px=440, on_error=lambda what, exc: self.error(f"{what} failed: {exc}"))
         self.view.draw_grid = False
         self.view.on_draw(self._draw)
-        self.view.on_mouse(self.guarded("Editing")(self._mouse))
+        self.view.on_mouse(self.guard("Editing")(self._mouse))
+        self.view.on_transform(self.guard("Zoom")(self._zoomed))
         canvas_input(self.view, self._key, self.error)
+        # ipycanvas draws an image from an Image widget, so the state's image is sent through this
+        # hidden one (render sets it from the state; the canvas never reads it back)
         self.image_widget = W.Image(format="png", layout=W.Layout(display="none"))
 
         self.mode_buttons = W.ToggleButtons(options=[("Raster (image)", "raster"), ("Vector (walls)", "vector")],
                                             value="raster", style={"button_width": "120px"})
-        self.mode_buttons.observe(self._on_widget(self._mode_changed, "Switching mode"), names="value")
+        self.bind(self.mode_buttons, self._mode_changed, "Switching mode")
 
         # raster controls
         self.upload = W.FileUpload(accept=".png,.jpg,.jpeg", multiple=False, description="Upload image",
                                    layout=W.Layout(width="auto"))
         self.upload.add_class("archistat-upload-image")   # the shell's CSS drops the "(0)" counter
-        self.upload.observe(self.guarded("Opening the image")(self._uploaded), names="value")
+        # a file arriving, not a setting: the widget is cleared after each file (take_upload)
+        self.upload.observe(self.guard("Opening the image")(self._uploaded), names="value")
         self._example_images = [(p.stem.split("_", 1)[-1], str(p)) for p in sorted(IMAGES.glob("*.png"))]
         self.image_examples = W.Dropdown(options=[("Example image…", "")] + self._example_images, value="",
                                          layout=W.Layout(width="200px"))
-        self.image_examples.observe(self._on_widget(self._example_image, "Opening the example image"), names="value")
-        self.regions_slider = W.IntSlider(value=18, min=3, max=60, description="Regions", continuous_update=False)
-        self.regions_slider.observe(self._on_widget(lambda v: self._resegment(regions=int(v)), "Segmenting"),
-                                    names="value")
+        self.bind(self.image_examples, self._example_image, "Opening the example image")
+        self.regions_slider = W.IntSlider(value=18, min=V.REGIONS_MIN, max=V.REGIONS_MAX, description="Regions",
+                                          continuous_update=False)
+        self.bind(self.regions_slider, lambda v: self._resegment(regions=int(v)), "Segmenting")
         self.method = W.ToggleButtons(options=[("SRM", "srm"), ("Graph", "graph"), ("Sketch", "sketch")], value="srm",
                                       tooltips=["Statistical region merging (§2.2.1)", "OpenCV graph segmentation"],
                                       style={"button_width": "64px"})
-        self.method.observe(self._on_widget(lambda v: self._resegment(method=v), "Segmenting"), names="value")
+        self.bind(self.method, lambda v: self._resegment(method=v), "Segmenting")
         self.scale_width = W.BoundedFloatText(description="Image width m", min=0.0, max=100000.0, step=0.5,
                                               layout=W.Layout(width="190px"), style={"description_width": "initial"},
                                               tooltip="How wide the whole image is in reality, m")
-        self.scale_width.observe(self._on_widget(self._width_typed, "Setting the scale"), names="value")
+        self.bind(self.scale_width, self._width_typed, "Setting the scale")
         self.measure_button = W.ToggleButton(value=False, description="Measure a length",
                                              tooltip="Click the two ends of a length you know, then type it",
                                              layout=W.Layout(width="auto"))
-        self.measure_button.observe(self._on_widget(self._measure_toggled, "Measuring"), names="value")
+        self.bind(self.measure_button, self._measure_toggled, "Measuring")
         self.known_length = W.BoundedFloatText(description="its length m", min=0.0, max=100000.0, step=0.1,
                                                disabled=True, layout=W.Layout(width="170px"),
                                                style={"description_width": "initial"})
-        self.known_length.observe(self._on_widget(self._length_typed, "Setting the scale"), names="value")
+        self.bind(self.known_length, self._length_typed, "Setting the scale")
         self.scale_label = W.HTML("")
         self.raster_box = W.VBox([W.HBox([self.upload, self.image_examples, self.method, self.regions_slider],
                                          layout=W.Layout(align_items="center", flex_flow="row wrap")),
@@ -191,23 +128,23 @@ class IrregularPage(Page):
         self.palette = []
         for kind in KINDS:
             b = W.Button(description=f"+ {kind}", layout=W.Layout(width="auto"), tooltip=f"Add a {kind} wall component")
-            b.on_click(self.guarded("Adding a component")(lambda _b, k=kind: self.add_component(k)))
+            b.on_click(self.guard("Adding a component")(lambda _b, k=kind: self.add_component(k)))
             self.palette.append(b)
         self.rotate_left = W.Button(description="⟲ 15°", layout=W.Layout(width="auto"), tooltip="Rotate left")
         self.rotate_right = W.Button(description="⟳ 15°", layout=W.Layout(width="auto"), tooltip="Rotate right")
         self.delete_button = W.Button(description="Delete", layout=W.Layout(width="auto"),
                                       tooltip="Delete the selected component (Delete key)")
-        self.rotate_left.on_click(self.guarded("Rotating")(lambda _b: self.rotate_selected(15.0)))
-        self.rotate_right.on_click(self.guarded("Rotating")(lambda _b: self.rotate_selected(-15.0)))
-        self.delete_button.on_click(self.guarded("Deleting")(lambda _b: self.delete_selected()))
+        self.rotate_left.on_click(self.guard("Rotating")(lambda _b: self.rotate_selected(15.0)))
+        self.rotate_right.on_click(self.guard("Rotating")(lambda _b: self.rotate_selected(-15.0)))
+        self.delete_button.on_click(self.guard("Deleting")(lambda _b: self.delete_selected()))
         self.lengths = W.Text(description="Arms m", placeholder="e.g. 3, 2", continuous_update=False,
                               layout=W.Layout(width="200px"), style={"description_width": "55px"})
-        self.lengths.observe(self._on_widget(self._lengths_typed, "Setting the arm lengths"), names="value")
+        self.bind(self.lengths, self._lengths_typed, "Setting the arm lengths")
         self._component_examples = [(p.stem.split("_", 1)[-1].replace("_", " "), str(p))
                                     for p in sorted(EXAMPLES.glob("*components*.json"))]
         self.component_sets = W.Dropdown(options=[("Example walls…", "")] + self._component_examples,
                                          value="", layout=W.Layout(width="220px"))
-        self.component_sets.observe(self._on_widget(self._component_set, "Opening the component set"), names="value")
+        self.bind(self.component_sets, self._component_set, "Opening the component set")
         self.vector_box = W.VBox([W.HBox(self.palette + [self.component_sets]),
                                   W.HBox([self.rotate_left, self.rotate_right, self.delete_button, self.lengths])],
                                  layout=W.Layout(display="none"))
@@ -215,13 +152,13 @@ class IrregularPage(Page):
         # program editor: one row per room, edited in place
         self.rooms_box = W.VBox(layout=W.Layout(max_height="220px", overflow="auto"))
         self.add_room = W.Button(description="Add room", layout=W.Layout(width="auto"))
-        self.add_room.on_click(self.guarded("Adding a room")(lambda _b: self._edit_program(V.add_room)))
+        self.add_room.on_click(self.guard("Adding a room")(lambda _b: self._edit_program(V.add_room)))
         self.links_html = W.HTML()
         self.graph_canvas = Canvas(width=V.GRAPH_W, height=V.GRAPH_H,
                                    layout=W.Layout(width=f"{V.GRAPH_W}px", height=f"{V.GRAPH_H}px",
                                                    border="1px solid #ccd"))
-        self.graph_canvas.on_client_ready(lambda: self._draw_graph(reconnected=True))
-        self.graph_canvas.on_mouse_down(self.guarded("Connecting")(self._graph_click))
+        self.graph_canvas.on_client_ready(lambda: self._draw_graph(self.state, reconnected=True))
+        self.graph_canvas.on_mouse_down(self.guard("Connecting")(self._graph_click))
         head = W.HTML("<div style='font:12px sans-serif;display:flex'><span style='width:124px'><b>Room</b></span>"
                       "<span style='width:70px'><b>Area m²</b></span><span style='width:64px'><b>Width m</b></span>"
                       "<span><b>Depth m</b></span></div>"
@@ -234,10 +171,9 @@ class IrregularPage(Page):
 
         # synthesis and results
         self.synthesize_button = W.Button(description="Synthesize", button_style="primary")
-        self.synthesize_button.on_click(self.guarded("Synthesize")(lambda _b: self.synthesize()))
+        self.synthesize_button.on_click(self.guard("Synthesize")(lambda _b: self.synthesize()))
         self.result_buttons = W.ToggleButtons(options=[], layout=W.Layout(display="none"))
-        self.result_buttons.observe(self._on_widget(lambda v: self._set_view(result=int(v)), "Showing a result"),
-                                    names="value")
+        self.bind(self.result_buttons, lambda v: self._set_view(result=int(v)), "Showing a result")
         self.thumbs = W.HBox([], layout=W.Layout(flex_flow="row wrap", width="640px"))
         self.table = W.HTML()
         self.legend = W.HTML("")
@@ -248,48 +184,23 @@ class IrregularPage(Page):
                                              layout=W.Layout(width="650px", min_width="650px")), editor]),
                               self.image_widget])
         try:
-            self.state = self._with_image(self.state, (IMAGES / "03_mondrian.png").read_bytes(), "03_mondrian.png")
+            self.commit(V.with_image_file(self.state, (IMAGES / "03_mondrian.png").read_bytes(), "03_mondrian.png"),
+                        undoable=False, changed=False)
         except Exception as exc:
             log.exception("example image failed")
-            self.state = replace(self.state, message=("error", f"The example image could not be opened: {exc}"))
-        self.render()
+            self.commit(self.state, f"The example image could not be opened: {exc}", "error", changed=False)
 
     # ---- Page contract -------------------------------------------------------------------------
     def set_document(self, doc) -> None:
-        s = self.state
-        if isinstance(doc, Program):
-            regions = max(3, min(60, round(2.5 * len(doc.rooms))))   # the paper: 2–3 regions a room
-            auto = f"; the region count is now {regions} (2.5 a room)" if regions != s.view.regions else ""
-            self._commit(self._resegmented(replace(s, doc=replace(s.doc, program=doc),
-                                                   view=replace(s.view, regions=regions))),
-                         f"Opened the program {doc.name or ''}: {len(doc.rooms)} rooms, "
-                         f"{len(doc.adjacency)} connections; the image and walls stay{auto}".replace("  ", " "),
-                         new_doc=True)
-        elif isinstance(doc, ComponentSet):
-            self._commit(self._with_components(replace(s, view=replace(s.view, mode="vector", selected=None)),
-                                               doc), f"Opened {len(doc.components)} wall components", new_doc=True)
-        elif isinstance(doc, IrregularDocument):
-            new = replace(s, doc=replace(doc, image_name="", image_png_base64=""), image=None, seg=None)
-            data = V.image_bytes(doc)
-            if data:
-                new = self._with_image(new, data, doc.image_name or "image")
-            if doc.components is not None:
-                new = self._with_components(new, doc.components)
-            new = replace(new, doc=replace(new.doc, program=doc.program))
-            self._commit(self._resegmented(new) if new.image is not None else new,
-                         f"Opened {doc.image_name or 'the document'}: {len(doc.program.rooms)} rooms"
-                         + (f", {len(doc.components.components)} wall components" if doc.components else ""),
-                         new_doc=True)
-        else:
-            raise ValueError(f"the Irregular tab opens room programs, wall components and irregular documents, "
-                             f"not {type(doc).__name__} documents")
+        new, message = V.opened(self.state, doc)   # refuses, in plain words, before anything changes
+        self._edit(new, message)
 
     def document(self):
         return self.state.doc
 
     def new_document(self):
         cs = self.state.doc.components
-        return IrregularDocument(blank_program(), ComponentSet(cs.boundary_m if cs else (0.0, 0.0, 12.0, 9.0), ()))
+        return IrregularDocument(blank_program(), ComponentSet(cs.boundary_m if cs else V.DEFAULT_BOX_M, ()))
 
     def examples(self):
         return [(p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES.glob("*_program_*.json"))
@@ -305,8 +216,8 @@ class IrregularPage(Page):
     def exports(self) -> list:
         """The shown result's rooms (or the walls) as DXF, through ``lib.exchange``."""
         s = self.state
-        if s.view.mode == "raster" and s.raster is not None and s.raster.layouts:
-            shown = s.raster.layouts[min(s.view.result, len(s.raster.layouts) - 1)]   # the result on screen
+        if V.shown_layout(s) is not None:
+            shown = V.shown_layout(s)   # the result on screen
         elif s.view.mode == "vector" and s.vector is not None and s.vector.rooms:
             shown = s.vector
         elif s.view.mode == "vector" and s.doc.components is not None:
@@ -331,115 +242,67 @@ class IrregularPage(Page):
     def png(self) -> Optional[bytes]:
         return to_png(self.scene(), self.view.transform, self.view.width_px, self.view.height_px)
 
-    # ---- compatibility views of the state --------------------------------------------------------
-    program = property(lambda self: self.state.doc.program)
-    components = property(lambda self: self.state.doc.components)
-    seg = property(lambda self: self.state.seg)
-    units = property(lambda self: self.state.units)
-    raster_result = property(lambda self: self.state.raster)
-    vector_result = property(lambda self: self.state.vector)
-    result_index = property(lambda self: self.state.view.result)
-    regions = property(lambda self: self.state.regions)
-    mode = property(lambda self: self.state.view.mode)
-    selected = property(lambda self: self.state.view.selected)
-    image_name = property(lambda self: self.state.doc.image_name)
-    image_rgb = property(lambda self: self.state.image)
+    def view_settings(self) -> dict:
+        """The mode, the region count and method, and the canvas's zoom and pan, as plain JSON data."""
+        return V.settings_of(self.state)
 
-    def _selected_component(self):
-        return V.component(self.state.doc.components, self.state.view.selected) if self.state.doc.components else None
+    def set_view_settings(self, settings: dict) -> None:
+        """Show again what ``view_settings`` gave (from the browser: untrusted, checked in the view)."""
+        self.commit(V.with_settings(self.state, settings), undoable=False, changed=False)
 
     def graph_layout(self) -> dict:
         return V.graph_positions(self.state.doc.program)
 
-    # ---- state changes -----------------------------------------------------------------------------
-    def _commit(self, state: IrregularState, message: Optional[str] = None, level: str = "info",
-                new_doc: bool = False) -> None:
-        old = self.state
-        doc_changed = state.doc is not old.doc
-        if doc_changed:
-            self.history = (self.history + [old])[-HISTORY_LENGTH:]
-            self.future = []
-            self._job += 1   # a result still running belongs to the old document: it is dropped
-            if state.raster is old.raster and state.vector is old.vector:
-                state = replace(state, raster=None, vector=None, units=None if state.seg is not old.seg
-                                else state.units, view=replace(state.view, result=0), busy="")
-        if message is not None:
-            state = replace(state, message=(level, message))
-        self.state = state
-        self.render()
-        if message:
-            (self.error if level == "error" else self.status)(message)
-        if doc_changed or state.raster is not old.raster or state.vector is not old.vector:
-            self.changed()
+    # ---- state changes: the base's commit, with what Irregular counts as an undo step ------------
+    def is_undo_step(self, old: IrregularState, new: IrregularState) -> bool:
+        """A change of the document (not of the view, the regions found or a result)."""
+        return new.doc is not old.doc
 
-    def _on_widget(self, fn, action: str):
-        guarded = self.guarded(action)(fn)
+    def is_document_change(self, old: IrregularState, new: IrregularState) -> bool:
+        """The document or a result changed, or a drag ended (its moves are saved once, at the end)."""
+        dropped = old.before_drag is not None and new.before_drag is None and new.doc is not old.before_drag.doc
+        return new.doc is not old.doc or new.raster is not old.raster or new.vector is not old.vector or dropped
 
-        def handler(change):
-            if not self._rendering:
-                guarded(change["new"])
-        return handler
+    def noted(self, state: IrregularState, level: str, message: str) -> IrregularState:
+        return replace(state, message=(level, message))
 
-    def _set_view(self, **changes) -> None:
-        self._commit(replace(self.state, view=replace(self.state.view, **changes)))
+    def restored(self, past: IrregularState, current: IrregularState) -> IrregularState:
+        """Undo and Redo bring back the document with its view and results; the zoom stays."""
+        return replace(past, zoom=current.zoom, busy="", before_drag=None, view=replace(past.view, drag_from=None))
 
-    def _refuse(self, exc_text: str):
-        self.render()   # every widget shows the document again
-        raise ValueError(exc_text)
+    def _edit(self, new: IrregularState, message: Optional[str] = None, **commit) -> None:
+        """Commit ``new`` (a person's change). When its document changed, what belonged to the old
+        one goes: its results, and the run still going for it (``drop_jobs``); when a setting a
+        reload brings back changed (the mode, the regions), the shell keeps it with the work."""
+        before = self.view_settings()
+        if new.doc is not self.state.doc:
+            self.drop_jobs()
+            new = V.after_document_change(self.state, new)
+        self.commit(new, message, **commit)
+        if self.view_settings() != before:
+            self.view_changed()
 
-    def undo(self) -> None:
-        if not self.history:
-            raise ValueError("nothing to undo")
-        prev = self.history.pop()
-        self.future.append(self.state)
-        self._job += 1
-        self.state = replace(prev, busy="")
-        self.render()
-        self.changed()
-        self.status("Undone")
+    def _set_view(self, message: Optional[str] = None, **changes) -> None:
+        """A change of the view alone."""
+        self._edit(replace(self.state, view=replace(self.state.view, **changes)), message)
 
-    def redo(self) -> None:
-        if not self.future:
-            raise ValueError("nothing to redo")
-        nxt = self.future.pop()
-        self.history.append(self.state)
-        self._job += 1
-        self.state = replace(nxt, busy="")
-        self.render()
-        self.changed()
-        self.status("Redone")
+    def _zoomed(self, transform: ViewTransform) -> None:
+        """A zoom, pan or fit of the canvas: kept in the state for what it shows (and with the work
+        in the browser, so a reload shows the same view)."""
+        self.commit(replace(self.state, zoom=(self.state.fitted_to, transform)))
+        self.view_changed()
 
-    # ---- derived data ---------------------------------------------------------------------------------
-    def _with_image(self, s: IrregularState, data: bytes, name: str) -> IrregularState:
-        """The state with a new image, segmented; raises with a plain sentence and changes nothing."""
-        try:
-            rgb = decode_image(data)   # refuses bombs, truncation and non-images before decoding
-        except ImageError as exc:
-            raise ValueError(f"{name}: {exc}; the previous image stays") from None
-        png = data if data[:8] == b"\x89PNG\r\n\x1a\n" else png_bytes(rgb)
-        new = replace(s, doc=V.with_image(s.doc, name, png), image=rgb)
-        return self._resegmented(new)
-
-    def _resegmented(self, s: IrregularState) -> IrregularState:
-        if s.image is None:
-            return replace(s, seg=None, units=None, raster=None)
-        # the program gives the scale and the door width that closes a sketch's door gaps
-        seg = segment_image(s.image, regions=int(s.view.regions), program=s.doc.program, method=s.view.method)
-        return replace(s, seg=seg, units=None, raster=None, view=replace(s.view, result=0, measure=()))
-
-    def _with_components(self, s: IrregularState, cs: ComponentSet) -> IrregularState:
-        return replace(s, doc=replace(s.doc, components=cs), regions=detect_regions(cs), vector=None)
-
-    def _image_px(self, s: Optional[IrregularState] = None) -> tuple[int, int]:
-        s = s or self.state
-        return (int(s.image.shape[1]), int(s.image.shape[0])) if s.image is not None else (0, 0)
+    def _mode_changed(self, mode) -> None:
+        if mode not in V.MODES:
+            raise ValueError(f"expected the mode raster or vector, got {mode!r}")
+        self._set_view(mode=mode, measuring=False, measure=(), selected=None)
 
     # ---- raster input ----------------------------------------------------------------------------------
     def load_image_bytes(self, data: bytes, name: str = "image", quiet: bool = False) -> None:
-        new = self._with_image(self.state, data, name)
-        w, h = self._image_px(new)
-        self._commit(new, None if quiet else (
-            f"Opened {name}: {w} × {h} px, {_regions(new.seg)} at "
+        new = V.with_image_file(self.state, data, name)
+        w, h = new.image_px
+        self._edit(new, None if quiet else (
+            f"Opened {name}: {w} × {h} px, {V.regions_text(new.seg)} at "
             f"{V.scale_text(new.doc.program.scale_m_per_px, w, h)}. Set the image's width if that is not right."))
 
     def load_image_file(self, path, quiet: bool = False) -> None:
@@ -455,51 +318,43 @@ class IrregularPage(Page):
     def _resegment(self, **view_changes) -> None:
         s = replace(self.state, view=replace(self.state.view, **view_changes))
         if s.image is None:
-            self._commit(s)
+            self._edit(s)
             return
-        new = self._resegmented(s)
-        self._commit(replace(new, raster=None), f"{_regions(new.seg)} found "
-                     f"by {METHOD_NAMES.get(new.view.method, new.view.method)}")
+        new = V.resegmented(s)
+        self._edit(new, f"{V.regions_text(new.seg)} found by {V.METHOD_NAMES.get(new.view.method, new.view.method)}")
 
     def _set_scale(self, m_per_px: float, how: str) -> None:
         program, _ = V.set_scale(self.state.doc.program, m_per_px)
-        new = self._resegmented(replace(self.state, doc=replace(self.state.doc, program=program),
-                                        view=replace(self.state.view, measuring=False, measure=())))
-        w, h = self._image_px(new)
-        self._commit(new, f"Scale set {how}: {V.scale_text(m_per_px, w, h)}; {_regions(new.seg)}")
+        new = V.resegmented(replace(self.state, doc=replace(self.state.doc, program=program),
+                                    view=replace(self.state.view, measuring=False, measure=())))
+        w, h = new.image_px
+        self._edit(new, f"Scale set {how}: {V.scale_text(m_per_px, w, h)}; {V.regions_text(new.seg)}")
 
     def _width_typed(self, width_m) -> None:
-        w, _ = self._image_px()
         if not width_m:
-            self._refuse("expected the image's width in metres, above 0")
-        try:
-            scale = V.scale_from_width(w, float(width_m))
-        except ValueError as exc:
-            self._refuse(str(exc))
-        self._set_scale(scale, f"from the image width {float(width_m):g} m")
+            raise ValueError("expected the image's width in metres, above 0")
+        self._set_scale(V.scale_from_width(self.state.image_px[0], float(width_m)),
+                        f"from the image width {float(width_m):g} m")
 
     def _measure_toggled(self, on) -> None:
         if on and self.state.view.mode != "raster":
-            self._refuse("measure on the image, in raster mode")
-        self._commit(replace(self.state, view=replace(self.state.view, measuring=bool(on), measure=())),
-                     "Click the two ends of a length you know on the image" if on else "Measuring stopped")
+            raise ValueError("measure on the image, in raster mode")
+        self._set_view("Click the two ends of a length you know on the image" if on else "Measuring stopped",
+                       measuring=bool(on), measure=())
 
     def _length_typed(self, length_m) -> None:
         pts = self.state.view.measure
         if not length_m:
             return
         if len(pts) != 2:
-            self._refuse("click the two ends of the known length on the image first")
-        try:
-            scale = V.scale_from_length(pts[0], pts[1], self.state.doc.program.scale_m_per_px, float(length_m))
-        except ValueError as exc:
-            self._refuse(str(exc))
+            raise ValueError("click the two ends of the known length on the image first")
+        scale = V.scale_from_length(pts[0], pts[1], self.state.doc.program.scale_m_per_px, float(length_m))
         self._set_scale(scale, f"from a known length of {float(length_m):g} m")
 
     # ---- vector input ------------------------------------------------------------------------------------
     def _set_components(self, cs: ComponentSet, message: Optional[str] = None, **view) -> None:
         s = self.state
-        self._commit(self._with_components(replace(s, view=replace(s.view, **view)), cs), message)
+        self._edit(V.with_components(replace(s, view=replace(s.view, **view)), cs), message)
 
     def _component_set(self, value) -> None:
         if value:
@@ -519,13 +374,9 @@ class IrregularPage(Page):
         self._set_components(cs, f"Deleted {cid}", selected=None)
 
     def _lengths_typed(self, text) -> None:
-        if self._selected_component() is None or not str(text).strip():
+        if self.state.selected_component is None or not str(text).strip():
             return
-        try:
-            cs = V.set_lengths(self.state.doc.components, self.state.view.selected, text)
-        except ValueError as exc:
-            self._refuse(str(exc))
-        self._set_components(cs)
+        self._set_components(V.set_lengths(self.state.doc.components, self.state.view.selected, text))
 
     # ---- canvas input ---------------------------------------------------------------------------------
     def _mouse(self, kind: str, x: float, y: float, event: dict) -> None:
@@ -534,9 +385,9 @@ class IrregularPage(Page):
         if v.mode == "raster":
             if v.measuring and kind == "click":
                 pts = (v.measure + ((x, y),)) if len(v.measure) < 2 else ((x, y),)
-                self._commit(replace(s, view=replace(v, measure=pts)),
-                             "Now type the length between the two points" if len(pts) == 2
-                             else "Click the other end of the known length")
+                self.commit(replace(s, view=replace(v, measure=pts)),
+                            "Now type the length between the two points" if len(pts) == 2
+                            else "Click the other end of the known length")
             return
         cs = s.doc.components
         if cs is None:
@@ -546,73 +397,66 @@ class IrregularPage(Page):
                 x, y = self.view.transform.to_world(*event["start_px"])  # where the press was
             cid = V.hit_component(cs, x, y, self.view.tolerance_m(8))
             dragging = kind == "drag_start" and cid is not None
-            if dragging:   # the whole drag is one undo step
-                self.history = (self.history + [s])[-HISTORY_LENGTH:]
-                self.future = []
-            self.state = replace(s, view=replace(v, selected=cid, drag_from=(x, y) if dragging else None))
-            self.render()
+            self.commit(replace(s, view=replace(v, selected=cid, drag_from=(x, y) if dragging else None),
+                                before_drag=s if dragging else None))
         elif kind == "drag" and v.drag_from is not None:
-            c = self._selected_component()
-            dx, dy = x - v.drag_from[0], y - v.drag_from[1]
-            nx, ny = self.view.snap(c.x_m + dx), self.view.snap(c.y_m + dy)
-            if (nx, ny) != (c.x_m, c.y_m):
-                self._job += 1
-                moved = self._with_components(s, V.move_component(cs, c.id, nx, ny))
-                self.state = replace(moved, view=replace(v, drag_from=(v.drag_from[0] + nx - c.x_m,
-                                                                       v.drag_from[1] + ny - c.y_m)))
-                self.render()
+            moved = V.drag_to(s, x, y, self.view.snap)
+            if moved is not s:   # each move is drawn; the drag is one undo step, taken at its end
+                self._edit(moved, undoable=False, changed=False)
         elif kind == "drag_end" and v.drag_from is not None:
-            self.state = replace(s, view=replace(v, drag_from=None))
-            c = self._selected_component()
-            self.changed()
-            if c is not None:
-                self.status(f"Moved {c.id} to ({c.x_m:g}, {c.y_m:g}) m; {len(self.state.regions)} enclosed regions")
+            before = s.before_drag
+            moved = before is not None and before.doc is not s.doc
+            c = s.selected_component
+            self.commit(replace(s, view=replace(v, drag_from=None), before_drag=None),
+                        f"Moved {c.id} to ({c.x_m:g}, {c.y_m:g}) m; {len(s.regions)} enclosed regions"
+                        if c is not None and moved else None, undo_to=before if moved else None)
 
     def _key(self, key, shift, ctrl, meta) -> bool:
-        v = self.state.view
-        if key in ("Delete", "Backspace") and v.mode == "vector" and self._selected_component() is not None:
+        s = self.state
+        if key in ("Delete", "Backspace") and s.view.mode == "vector" and s.selected_component is not None:
             self.delete_selected()
             return True
         if key == "Escape":
-            self.view.machine.state = "idle"
-            self._commit(replace(self.state, view=replace(v, selected=None, measuring=False, measure=(),
-                                                          drag_from=None)), "Cancelled")
+            self.view.machine.state = "idle"   # the drag in progress ends here, the release does nothing
+            if s.before_drag is not None:      # a drag cancelled: the component goes back where it was
+                back = s.before_drag
+                self.drop_jobs()
+                self.commit(replace(back, view=replace(back.view, selected=None), zoom=s.zoom),
+                            "Drag cancelled; the component is back where it was", undoable=False)
+                return True
+            self._set_view("Cancelled", selected=None, measuring=False, measure=(), drag_from=None)
             return True
         return undo_or_redo(self, key, shift, ctrl, meta)
 
     # ---- program editor ----------------------------------------------------------------------------
     def _edit_program(self, fn, *args) -> None:
-        try:
-            program, what = fn(self.state.doc.program, *args)
-        except ValueError as exc:
-            self._refuse(str(exc))
-        self._commit(replace(self.state, doc=replace(self.state.doc, program=program),
-                             view=replace(self.state.view, graph_pick=None)),
-                     what + ("; Synthesize again" if self.state.result is not None else ""))
-
-    def _graph_click(self, x, y) -> None:
-        pos = self.graph_layout()
-        hit = V.graph_hit(pos, x, y)
-        pick = self.state.view.graph_pick
-        if hit is None or hit == pick:
-            self._set_view(graph_pick=None)
-        elif pick is None:
-            self._set_view(graph_pick=hit)
-            self.status(f"{hit} picked; click another room to link or unlink it")
-        else:
-            self._edit_program(V.toggle_connection, pick, hit)
+        program, what = fn(self.state.doc.program, *args)   # refuses in plain words: nothing changes
+        s = self.state
+        self._edit(replace(s, doc=replace(s.doc, program=program), view=replace(s.view, graph_pick=None)),
+                   what + ("; Synthesize again" if s.result is not None else ""))
 
     def toggle_connection(self, a: str, b: str) -> None:
         self._edit_program(V.toggle_connection, a, b)
 
+    def _graph_click(self, x, y) -> None:
+        hit = V.graph_hit(self.graph_layout(), x, y)
+        pick = self.state.view.graph_pick
+        if hit is None or hit == pick:
+            self._set_view(graph_pick=None)
+        elif pick is None:
+            self._set_view(f"{hit} picked; click another room to link or unlink it", graph_pick=hit)
+        else:
+            try:
+                self._edit_program(V.toggle_connection, pick, hit)
+            except ValueError:   # refused: said in the message, and the pick is dropped
+                self._set_view(graph_pick=None)
+                raise
+
     # ---- synthesis ---------------------------------------------------------------------------------
     def synthesize(self) -> None:
         s = self.state
-        check_program_graph(s.doc.program)  # a plain message before any work
         program = s.doc.program
-        self._job += 1
-        job = self._job
-        make_room_for_a_newer_run(self.app)
+        check_program_graph(program)  # a plain message before any work
         if s.view.mode == "raster":
             if s.seg is None:
                 raise ValueError("open an image first")
@@ -624,8 +468,8 @@ class IrregularPage(Page):
 
             def done(out):
                 u, res = out
-                self._accept(replace(self.state, units=u, raster=res, busy="", view=replace(self.state.view, result=0)),
-                             res.status, f"{len(res.layouts)} layout(s) in {res.seconds:.1f} s")
+                self.accept(replace(self.state, units=u, raster=res, busy="", view=replace(self.state.view, result=0)),
+                            res.status, f"{len(res.layouts)} layout(s) in {res.seconds:.1f} s")
             label = "Synthesize layouts"
         else:
             cs = s.doc.components
@@ -634,35 +478,29 @@ class IrregularPage(Page):
                 return synthesize_vector(program, cs, progress=progress, cancel=cancel, time_limit_s=10.0)
 
             def done(res):
-                self._accept(replace(self.state, vector=res, busy=""), res.status,
-                             f"{len(res.rooms)} rooms, mean m/A {res.mean_quality:.2f}, in {res.seconds:.1f} s")
+                self.accept(replace(self.state, vector=res, busy=""), res.status,
+                            f"{len(res.rooms)} rooms, mean m/A {res.mean_quality:.2f}, in {res.seconds:.1f} s")
             label = "Synthesize from walls"
-        self._commit(replace(s, busy=label))
-        run_job(self, work, done, label, lambda: job == self._job,
-                lambda: self._commit(replace(self.state, busy="")))
+        self.commit(replace(s, busy=label))
+        # a newer run, an undo or an edit of the document makes this run's result stale: dropped
+        self.start_job(work, done, label, on_failure=lambda: self.commit(replace(self.state, busy="")))
 
-    def _accept(self, state: IrregularState, status: str, what: str) -> None:
-        if status == "ok":
-            self._commit(state, what)
-        else:
-            self._commit(state, f"{what}: {RESULT_WORDS.get(status, status.replace('_', ' '))}", level="error")
-
-    def _mode_changed(self, mode) -> None:
-        self._commit(replace(self.state, view=replace(self.state.view, mode=mode, measuring=False, measure=(),
-                                                      selected=None)))
+    def accept(self, state: IrregularState, status: str, what: str) -> None:
+        """Show a synthesis's result (``state`` holds it), saying how it went and why it stopped short."""
+        level, message = V.result_message(status, what)
+        self.commit(state, message, level)
 
     # ---- render: every widget from the state ---------------------------------------------------------
-    def render(self, state: Optional[IrregularState] = None) -> None:
-        s = state or self.state
-        self._rendering = True
-        try:
-            self._render_inputs(s)
-            self._render_program(s)
-            self._render_results(s)
-        finally:
-            self._rendering = False
-        self._render_canvas(s)
-        self._draw_graph()
+    def render(self, s: IrregularState) -> None:
+        """Every widget and both canvases from ``s``; what did not change since the state last
+        drawn (``rendered``) is not sent again."""
+        was, self.rendered = self.rendered, s
+        self._render_inputs(s)
+        self._render_program(s, was)
+        self._render_results(s, was)
+        self._render_canvas(s, was)
+        if was is None or s.doc.program is not was.doc.program or s.view.graph_pick != was.view.graph_pick:
+            self._draw_graph(s)
 
     def _render_inputs(self, s: IrregularState) -> None:
         v = s.view
@@ -679,39 +517,28 @@ class IrregularPage(Page):
         self.image_examples.value = example if example is not None else (UPLOAD_KEY + name if name else "")
         self.regions_slider.value = v.regions
         self.method.value = v.method
-        w, h = self._image_px(s)
+        w, h = s.image_px
         scale = s.doc.program.scale_m_per_px
         self.scale_width.value = round(w * scale, 3) if w else 0.0
         self.scale_width.disabled = not w
         self.measure_button.value = v.measuring
         self.known_length.disabled = len(v.measure) != 2
-        self.known_length.value = round(__import__("math").dist(*v.measure), 3) if len(v.measure) == 2 else 0.0
+        self.known_length.value = round(math.dist(*v.measure), 3) if len(v.measure) == 2 else 0.0
         self.scale_label.value = (f"<span style='font:12px sans-serif;padding-left:6px'>Scale: "
                                   f"{V.scale_text(scale, w, h)}</span>")
         self.component_sets.value = ""   # a menu: what it opened is in the document now
-        c = V.component(s.doc.components, v.selected) if s.doc.components else None
+        c = s.selected_component
         self.lengths.value = ", ".join(f"{x:g}" for x in c.lengths_m) if c else ""
         for b in (self.rotate_left, self.rotate_right, self.delete_button):
             b.disabled = c is None
         self.lengths.disabled = c is None
-        if v.mode == "raster":
-            self.legend.value = ("<small>Dashed: the regions found in the image. "
-                                 + ("Doors (green leaf and arc): one for each required connection. "
-                                    if s.raster and s.raster.layouts else "")
-                                 + ("Click the two ends of a known length. " if v.measuring else "")
-                                 + "Wheel: zoom · Esc: cancel · Ctrl+Z: undo</small>")
-        else:
-            self.legend.value = ("<small>Drag a wall component to move it; click to select. Red dashes: the "
-                                 "rooms' template rectangles (Fig. 7f). "
-                                 + ("Doors (green): the required connections. " if s.vector and s.vector.rooms else "")
-                                 + "Wheel: zoom · Delete · Esc · Ctrl+Z</small>")
+        self.legend.value = V.legend_html(s)
 
-    def _render_program(self, s: IrregularState) -> None:
+    def _render_program(self, s: IrregularState, was: Optional[IrregularState]) -> None:
         p = s.doc.program
-        key = tuple(r.name for r in p.rooms)
-        if key != self._rows_key:
-            self.rooms_box.children = [self._room_row(r.name) for r in p.rooms]
-            self._rows_key = key
+        names = tuple(r.name for r in p.rooms)
+        if was is None or names != tuple(r.name for r in was.doc.program.rooms):
+            self.rooms_box.children = [self._room_row(name) for name in names]   # each row edits its room
         for row, r in zip(self.rooms_box.children, p.rooms):
             name, area, width, depth, _ = row.children
             name.value, area.value = r.name, float(r.area_m2)
@@ -727,13 +554,12 @@ class IrregularPage(Page):
                   W.Text(continuous_update=False, placeholder="none", layout=W.Layout(width="60px")),
                   W.Text(continuous_update=False, placeholder="none", layout=W.Layout(width="60px")))
         for fld, wdg in zip(("name", "area_m2", "width_m", "depth_m"), fields):
-            wdg.observe(self._on_widget(lambda v, fld=fld, name=name: self._edit_program(V.edit_room, name, fld, v),
-                                        "Editing the room"), names="value")
+            self.bind(wdg, lambda v, fld=fld: self._edit_program(V.edit_room, name, fld, v), "Editing the room")
         delete = W.Button(description="✕", tooltip=f"Remove {name}", layout=W.Layout(width="34px", padding="0"))
-        delete.on_click(self.guarded("Removing the room")(lambda _b, name=name: self._edit_program(V.remove_room, name)))
+        delete.on_click(self.guard("Removing the room")(lambda _b: self._edit_program(V.remove_room, name)))
         return W.HBox([*fields, delete])
 
-    def _render_results(self, s: IrregularState) -> None:
+    def _render_results(self, s: IrregularState, was: Optional[IrregularState]) -> None:
         v = s.view
         n = len(s.raster.layouts) if v.mode == "raster" and s.raster else 0
         opts = [(f"Result {i + 1}", i) for i in range(n)]
@@ -743,80 +569,40 @@ class IrregularPage(Page):
         if n:
             self.result_buttons.value = min(v.result, n - 1)
         self.synthesize_button.disabled = bool(s.busy)
-        self._render_thumbnails(s)
-        self._render_table(s)
+        if was is None or s.raster is not was.raster or v.mode != was.view.mode:
+            self._render_thumbnails(s)
+        self.table.value = V.result_table_html(s)
 
     def _render_thumbnails(self, s: IrregularState) -> None:
-        key = (id(s.raster), s.view.mode)
-        if key == self._thumbs_of:
-            return
-        self._thumbs_of = key
         if not (s.view.mode == "raster" and s.raster and len(s.raster.layouts) > 1 and s.seg is not None):
             self.thumbs.children = []
             return
         h, w = s.seg.labels.shape
-        box = (0, 0, w * s.seg.scale_m_per_px, h * s.seg.scale_m_per_px)
+        t = ViewTransform.fit((0, 0, w * s.seg.scale_m_per_px, h * s.seg.scale_m_per_px), THUMB_W_PX, THUMB_H_PX)
         items = []
         for i, lay in enumerate(s.raster.layouts):
-            c = Canvas(width=210, height=140, layout=W.Layout(width="210px", height="140px", border="1px solid #ccd"))
-            t = ViewTransform.fit(box, 210, 140)
-            prims = [Poly(V.poly_points(r.polygon), fill=FILLS[k % len(FILLS)], stroke="#2b2f3a")
-                     for k, r in enumerate(lay.rooms) if not r.polygon.is_empty]
-            prims += [Text((r.polygon.representative_point().x, r.polygon.representative_point().y), r.name,
-                           size_px=9) for r in lay.rooms if not r.polygon.is_empty]
+            c = Canvas(width=THUMB_W_PX, height=THUMB_H_PX,
+                       layout=W.Layout(width=f"{THUMB_W_PX}px", height=f"{THUMB_H_PX}px", border="1px solid #ccd"))
+            prims = V.thumbnail_scene(lay)
             _paint(c, t, prims)
-            c.on_client_ready(lambda c=c, t=t, prims=prims: _paint(c, t, prims, reconnected=True))
-            caption = (f"<small>Result {i + 1}: shape error G = {V.shape_errors(lay)[1]} (sum of g over the rooms), "
-                       f"areas off by {100 * lay.mean_area_error:.0f} % on average</small>")
-            items.append(W.VBox([c, W.HTML(caption)], layout=W.Layout(width="220px")))
+            c.on_client_ready(lambda c=c, prims=prims: _paint(c, t, prims, reconnected=True))
+            items.append(W.VBox([c, W.HTML(V.thumbnail_caption(i, lay))], layout=W.Layout(width="220px")))
         self.thumbs.children = items
 
-    def _render_table(self, s: IrregularState) -> None:
-        v = s.view
-        if v.mode == "raster" and s.raster and s.raster.layouts:
-            lay = s.raster.layouts[min(v.result, len(s.raster.layouts) - 1)]
-            g_rooms, g_sum = V.shape_errors(lay)   # the caption under the result prints the same G
-            rows = [(r.name, f"{r.desired_area_m2:g}", f"{r.area_m2:.1f}", f"{round(100 * r.area_error):+d} %",
-                     g, ("whole region" if r.part is None else "split part")
-                     + (f", {r.trimmed_m2:.1f} m² left unlabelled" if r.trimmed_m2 > 0.05 else ""))
-                    for r, g in zip(lay.rooms, g_rooms)]
-            rows.append(("Sum", "", "", f"mean |{100 * lay.mean_area_error:.0f} %|", g_sum,
-                         f"missing connections: {lay.topology_error}"))
-            self.table.value = room_table(rows, ["Room", "Desired m² (Table 1)", "Actual m²", "Area error",
-                                                 "Shape error g (Table 3)", "Region"]) + \
-                f"<div style='font:11px sans-serif;color:#556'>{html.escape(SHAPE_G)}</div>"
-        elif v.mode == "vector" and s.vector and s.vector.rooms:
-            res = s.vector
-            rows = [(r.name, f"{r.desired_area_m2:g}", f"{r.area_m2:.1f}", f"{r.quality:.2f}", f"{r.cost:.1f}")
-                    for r in res.rooms]
-            rows.append(("Mean", "", "", f"{res.mean_quality:.2f}", f"{res.iterations} moves, {res.seconds:.1f} s"))
-            self.table.value = room_table(rows, ["Room", "Desired m²", "Actual m²", "Template overlap m/A (Table 4)",
-                                                 "Cost (eq. 9) m²"]) + \
-                f"<div style='font:11px sans-serif;color:#556'>{html.escape(M_OVER_A)}</div>"
-        else:
-            self.table.value = ("<i style='font:12px sans-serif'>Synthesizing…</i>" if s.busy else "")
-
-    def _render_canvas(self, s: IrregularState) -> None:
-        if s.view.mode == "vector" and s.doc.components is not None:
-            box = tuple(s.doc.components.boundary_m)
-        elif s.seg is not None:
-            h, w = s.seg.labels.shape
-            box = (0.0, 0.0, w * s.seg.scale_m_per_px, h * s.seg.scale_m_per_px)
-        else:
-            box = (0.0, 0.0, 12.0, 9.0)
-        key = (s.view.mode, box)
-        if key != self._fit_key:
-            self._fit_key = key
-            self.view.home_box = box
-            self.view.transform = ViewTransform.fit(box, self.view.width_px, self.view.height_px)
-        if s.seg is not None and self._image_of is not s.seg:
-            self._image_of = s.seg
-            self.image_widget.value = png_bytes(s.seg.image)
+    def _render_canvas(self, s: IrregularState, was: Optional[IrregularState]) -> None:
+        self.view.home_box = s.fitted_to[0]
+        transform = s.transform(self.view.width_px, self.view.height_px)
+        if (was is not None and transform == self.view.transform and s.doc is was.doc and s.view == was.view
+                and s.seg is was.seg and s.raster is was.raster and s.vector is was.vector):
+            return   # nothing the canvas draws changed (a message, the busy mark, a refused field)
+        self.view.transform = transform
+        if s.seg is not None and (was is None or s.seg is not was.seg):
+            self.image_widget.value = png_bytes(s.seg.image)   # the working image the regions are of
         self.view.redraw()
 
     def _draw(self, view: CanvasView) -> None:
         s = self.state
-        if s.view.mode == "raster" and s.seg is not None and self.image_widget.value:
+        if s.view.mode == "raster" and s.seg is not None:
             h, w = s.seg.labels.shape
             sc = s.seg.scale_m_per_px
             ax, ay = view.transform.to_screen(0, h * sc)
@@ -824,7 +610,6 @@ class IrregularPage(Page):
             view.layer("grid").draw_image(self.image_widget, ax, ay, bx - ax, by - ay)
         draw_on_canvas(view.layer("plan"), view.transform, self.scene())
 
-    def _draw_graph(self, reconnected: bool = False) -> None:
-        s = self.state
+    def _draw_graph(self, s: IrregularState, reconnected: bool = False) -> None:
         _paint(self.graph_canvas, V.PixelTransform(),
-               V.graph_scene(s.doc.program, self.graph_layout(), s.view.graph_pick), reconnected)
+               V.graph_scene(s.doc.program, V.graph_positions(s.doc.program), s.view.graph_pick), reconnected)

@@ -170,7 +170,7 @@ def test_raster_rooms_keep_their_polygons_names_and_areas():
 
 
 def test_wall_components_are_drawn_as_centre_lines():
-    from lib.solvers.irregular.vector import ComponentSet
+    from lib.model import ComponentSet
     cs = ComponentSet.from_json((ROOT / "examples" / "irregular" / "03_components_bars_T_L.json").read_text())
     doc = read_dxf(export(cs, "dxf"))
     lines = [e for e in doc.modelspace() if e.dxftype() == "LINE" and e.dxf.layer == "WALLS"]
@@ -194,7 +194,8 @@ def test_vector_result_and_irregular_document():
     """A vector result draws its rooms and its wall components; an irregular document
     (program + components) draws its components and outline, or the rooms of ``result``."""
     from lib.exchange import formats_for
-    from lib.solvers.irregular.vector import ComponentSet, VectorResult, VectorRoom
+    from lib.model import ComponentSet
+    from lib.solvers.irregular.vector import VectorResult, VectorRoom
     cs = ComponentSet.from_json((ROOT / "examples" / "irregular" / "03_components_bars_T_L.json").read_text())
     x0, y0, x1, y1 = cs.boundary_m
     left, right = box(x0, y0, (x0 + x1) / 2, y1), box((x0 + x1) / 2, y0, x1, y1)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from lib.model import Program
+from lib.model import IrregularDocument, Program
 from lib.solvers.irregular import segment_image, synthesize_raster
 from lib.solvers.irregular.sketches import sketch_image
 from lib.views import irregular as V
@@ -18,7 +18,7 @@ def test_each_required_connection_is_a_door_at_the_sketched_gap(seed):
     seg = segment_image(np.array(sk.rgb), regions=12, program=prog)
     res = synthesize_raster(seg, prog, seed=0)
     assert res.status == "ok"
-    doc = V.IrregularDocument(prog, None)
+    doc = IrregularDocument(prog, None)
     marks = V.door_marks(doc, V.IrregularView(mode="raster"), res, seg)
     assert sorted(tuple(sorted((m.a, m.b))) for m in marks) == sorted(tuple(sorted(p)) for p in prog.adjacency)
     for m in marks:

@@ -7,7 +7,8 @@ import pytest
 
 from lib.model import Program
 from lib.solvers.irregular.synthetic import png_bytes
-from lib.widgets.irregular_page import EXAMPLES, IrregularPage, nearest_component
+from lib.views import irregular as V
+from lib.widgets.irregular_page import EXAMPLES, IrregularPage
 from lib.widgets.page import FakeApp
 
 NOW = datetime.datetime.now(datetime.timezone.utc)
@@ -32,7 +33,7 @@ def drag(view, a_m, b_m, steps=4):
 
 
 def test_starts_with_an_example_image_segmented(page):
-    assert page.seg is not None and len(page.seg.regions) >= 7
+    assert page.state.seg is not None and len(page.state.seg.regions) >= 7
     assert bytes(page.image_widget.value).startswith(b"\x89PNG")
 
 
@@ -40,7 +41,7 @@ def test_raster_synthesis_runs_in_the_background_and_fills_the_tables(page):
     page.mode_buttons.value = "raster"
     page.synthesize_button.click()
     page.app_.wait()
-    res = page.raster_result
+    res = page.state.raster
     assert res is not None and res.status == "ok"
     assert len(page.thumbs.children) == len(res.layouts) > 1  # several results side by side
     for r in res.best.rooms:
@@ -49,15 +50,15 @@ def test_raster_synthesis_runs_in_the_background_and_fills_the_tables(page):
         assert "-0 %" not in page.table.value                            # a rounded zero has no sign
     assert "Area error" in page.table.value
     page.result_buttons.value = 1
-    assert page.result_index == 1
+    assert page.state.view.result == 1
     assert "Sum" in page.table.value
 
 
 def test_bad_upload_keeps_the_previous_image(page):
-    before = page.seg
+    before = page.state.seg
     page.upload.value = ({"name": "evil.png", "type": "image/png", "size": 5, "content": memoryview(b"hello"),
                            "last_modified": NOW},)
-    assert page.seg is before
+    assert page.state.seg is before
     assert page.app_.messages[-1][0] == "error" and "not a PNG or JPEG" in page.app_.messages[-1][1]
     assert page.upload.value == ()
 
@@ -68,15 +69,15 @@ def test_good_upload_is_segmented(page):
     img[10:50, 46:80] = (40, 40, 200)
     page.upload.value = ({"name": "two.png", "type": "image/png", "size": 1, "content": memoryview(png_bytes(img)),
                            "last_modified": NOW},)
-    assert page.image_name == "two.png" and len(page.seg.regions) == 2
+    assert page.state.doc.image_name == "two.png" and len(page.state.seg.regions) == 2
 
 
 def test_region_slider_resegments(page):
     page.load_image_file(EXAMPLES.parent / "images" / "01_grid.png")
     page.regions_slider.value = 6
-    assert 1 <= len(page.seg.regions) <= 6
+    assert 1 <= len(page.state.seg.regions) <= 6
     page.regions_slider.value = 20
-    assert len(page.seg.regions) == 15
+    assert len(page.state.seg.regions) == 15
 
 
 def _rows(page):
@@ -92,21 +93,21 @@ def test_program_editor_adds_connects_and_refuses_duplicates(page):
     """The room rows edit the program in place; two clicks in the graph link two rooms."""
     page.set_document(Program.from_json((EXAMPLES / "02_program_II.json").read_text()))
     page.add_room.click()
-    new = page.program.rooms[-1].name
+    new = page.state.doc.program.rooms[-1].name
     _rows(page)[new][0].value = "Study"
     _rows(page)["Study"][1].value = 8.0
-    assert page.program.room("Study").area_m2 == 8.0
+    assert page.state.doc.program.room("Study").area_m2 == 8.0
     _graph_click(page, "Study")
     _graph_click(page, "Living")
-    assert ("Study", "Living") in page.program.adjacency
-    n = len(page.program.rooms)
+    assert ("Study", "Living") in page.state.doc.program.adjacency
+    n = len(page.state.doc.program.rooms)
     _rows(page)["Study"][0].value = "Living"  # already taken
-    assert len(page.program.rooms) == n and "Study" in [r.name for r in page.program.rooms]
+    assert len(page.state.doc.program.rooms) == n and "Study" in [r.name for r in page.state.doc.program.rooms]
     assert page.app_.messages[-1][0] == "error" and "already a room named" in page.app_.messages[-1][1]
     assert "Study" in _rows(page)  # the row shows the document's name again
     _rows(page)["Study"][4].click()
-    assert "Study" not in [r.name for r in page.program.rooms]
-    assert all("Study" not in p for p in page.program.adjacency)
+    assert "Study" not in [r.name for r in page.state.doc.program.rooms]
+    assert all("Study" not in p for p in page.state.doc.program.adjacency)
 
 
 def test_impossible_program_is_refused_before_synthesis(page):
@@ -120,31 +121,31 @@ def test_impossible_program_is_refused_before_synthesis(page):
 def test_vector_palette_drag_rotate_delete(page):
     page.set_document(Program.from_json((EXAMPLES / "02_program_II.json").read_text()))
     page.mode_buttons.value = "vector"
-    n_regions = len(page.regions)
+    n_regions = len(page.state.regions)
     page.palette[0].click()  # + bar, centred, horizontal
-    c = page._selected_component()
+    c = page.state.selected_component
     assert c.kind == "bar" and page.lengths.value == "4"
-    assert len(page.regions) >= n_regions
+    assert len(page.state.regions) >= n_regions
     x0, y0 = c.x_m, c.y_m
     drag(page.view, (x0 + 1.0, y0), (x0 + 1.0, y0 - 1.0))
-    moved = page._selected_component()
+    moved = page.state.selected_component
     assert moved.y_m == pytest.approx(y0 - 1.0, abs=0.06) and moved.x_m == pytest.approx(x0, abs=0.06)
     page.rotate_left.click()
-    assert page._selected_component().angle_deg == pytest.approx(15.0)
+    assert page.state.selected_component.angle_deg == pytest.approx(15.0)
     page.lengths.value = "2.5"
-    assert page._selected_component().lengths_m == (2.5,)
+    assert page.state.selected_component.lengths_m == (2.5,)
     page.lengths.value = "1, 2"
     assert page.app_.messages[-1][0] == "error" and "1 positive lengths" in page.app_.messages[-1][1]
     page.delete_button.click()
-    assert page._selected_component() is None
-    assert len(page.components.components) == 6
+    assert page.state.selected_component is None
+    assert len(page.state.doc.components.components) == 6
 
 
 def test_vector_synthesis_shows_templates_and_m_over_a(page):
     page.mode_buttons.value = "vector"
     page.synthesize_button.click()
     page.app_.wait()
-    res = page.vector_result
+    res = page.state.vector
     assert res is not None and res.rooms
     assert "m/A" in page.table.value
     svg = page.svg()
@@ -152,22 +153,22 @@ def test_vector_synthesis_shows_templates_and_m_over_a(page):
 
 
 def test_nearest_component_hit_test():
-    from lib.solvers.irregular import Component, ComponentSet
+    from lib.model import Component, ComponentSet
     cs = ComponentSet((0, 0, 10, 10), (Component("a", "bar", 5, 5, 0, (4,)), Component("b", "bar", 5, 8, 0, (4,))))
-    assert nearest_component(cs, 6.0, 5.1, 0.3) == "a"
-    assert nearest_component(cs, 6.0, 7.8, 0.3) == "b"
-    assert nearest_component(cs, 9.5, 5.0, 0.3) is None
+    assert V.hit_component(cs, 6.0, 5.1, 0.3) == "a"
+    assert V.hit_component(cs, 6.0, 7.8, 0.3) == "b"
+    assert V.hit_component(cs, 9.5, 5.0, 0.3) is None
 
 
 def test_connection_graph_is_drawn_with_one_node_per_room(page):
     page.set_document(Program.from_json((EXAMPLES / "01_program_I.json").read_text()))
     pos = page.graph_layout()
-    assert list(pos) == [r.name for r in page.program.rooms]
+    assert list(pos) == [r.name for r in page.state.doc.program.rooms]
     sent = []
     orig = page.graph_canvas._canvas_manager._send_custom
     page.graph_canvas._canvas_manager._send_custom = lambda *a, **k: sent.append(a)
     try:
-        page._draw_graph()
+        page.graph_canvas._handle_custom_msg({"event": "client_ready"}, [])   # a browser (re)connects
     finally:
         page.graph_canvas._canvas_manager._send_custom = orig
     assert sent  # one batch of draw commands went out
@@ -180,7 +181,7 @@ def test_edited_walls_are_part_of_the_saved_document(page):
     parts = page.project_parts()
     assert set(parts) == {"irregular"}
     doc = parts["irregular"]
-    assert doc.components == page.components and doc.program == page.program
+    assert doc.components == page.state.doc.components and doc.program == page.state.doc.program
     assert not hasattr(page, "save_components")
 
 
@@ -216,32 +217,32 @@ def test_image_dropdown_names_the_uploaded_image(fresh):
     fresh.image_examples.value = blobs
     assert _shown_label(fresh.image_examples) == "blobs"
     _upload(fresh, "my_sketch.png", _two_rooms_png())
-    assert fresh.image_name == "my_sketch.png"
+    assert fresh.state.doc.image_name == "my_sketch.png"
     assert _shown_label(fresh.image_examples) == "my_sketch.png"
 
 
 def test_a_broken_image_says_so_plainly_and_keeps_the_page(fresh):
-    before = (fresh.seg, fresh.image_name, fresh.image_examples.value, fresh.state.doc)
+    before = (fresh.state.seg, fresh.state.doc.image_name, fresh.image_examples.value, fresh.state.doc)
     _upload(fresh, "broken.png", b"\x89PNG\r\n\x1a\n" + b"\0" * 40)
     level, text = fresh.app_.messages[-1]
     assert level == "error" and "broken.png" in text and "previous image stays" in text
     assert "Traceback" not in text and "cv2" not in text
-    assert (fresh.seg, fresh.image_name, fresh.image_examples.value, fresh.state.doc) == before
+    assert (fresh.state.seg, fresh.state.doc.image_name, fresh.image_examples.value, fresh.state.doc) == before
 
 
 def test_scale_from_the_image_width_is_shown_and_saved_in_the_program(fresh):
-    w_px = fresh.image_rgb.shape[1]
+    w_px = fresh.state.image.shape[1]
     fresh.scale_width.value = 30.0
-    assert fresh.program.scale_m_per_px == pytest.approx(30.0 / w_px, rel=1e-12)
+    assert fresh.state.doc.program.scale_m_per_px == pytest.approx(30.0 / w_px, rel=1e-12)
     assert fresh.scale_width.value == pytest.approx(30.0, abs=1e-3)
     assert f"{30.0 / w_px:.4g} m per pixel" in fresh.scale_label.value
-    assert fresh.project_parts()["irregular"].program.scale_m_per_px == fresh.program.scale_m_per_px
-    h, w = fresh.seg.labels.shape   # the regions are in metres at the new scale
-    assert w * fresh.seg.scale_m_per_px == pytest.approx(30.0, rel=1e-9)
+    assert fresh.project_parts()["irregular"].program.scale_m_per_px == fresh.state.doc.program.scale_m_per_px
+    h, w = fresh.state.seg.labels.shape   # the regions are in metres at the new scale
+    assert w * fresh.state.seg.scale_m_per_px == pytest.approx(30.0, rel=1e-9)
 
 
 def test_scale_from_two_clicks_on_a_known_length(fresh):
-    s0 = fresh.program.scale_m_per_px
+    s0 = fresh.state.doc.program.scale_m_per_px
     fresh.measure_button.value = True
     t = fresh.view.transform
     for x_m, y_m in ((1.0, 1.0), (4.0, 5.0)):   # 5 m apart at the current scale
@@ -250,7 +251,7 @@ def test_scale_from_two_clicks_on_a_known_length(fresh):
         fresh.view.simulate("mouse_up", px, py)
     assert len(fresh.state.view.measure) == 2 and not fresh.known_length.disabled
     fresh.known_length.value = 10.0
-    assert fresh.program.scale_m_per_px == pytest.approx(2 * s0, rel=1e-3)
+    assert fresh.state.doc.program.scale_m_per_px == pytest.approx(2 * s0, rel=1e-3)
     assert fresh.state.view.measure == () and fresh.measure_button.value is False
 
 
@@ -264,11 +265,11 @@ def test_the_document_holds_program_walls_and_image_and_reopens(fresh):
     assert fresh.document_types == ("program", "components", "irregular")
     other = IrregularPage(FakeApp())
     other.set_project_parts({"irregular": doc})
-    assert other.state.doc.components == doc.components and other.program == doc.program
-    assert other.image_name == "two.png" and len(other.seg.regions) == 2
+    assert other.state.doc.components == doc.components and other.state.doc.program == doc.program
+    assert other.state.doc.image_name == "two.png" and len(other.state.seg.regions) == 2
     assert _shown_label(other.image_examples) == "two.png"
-    other.set_document(fresh.components)   # a component set alone replaces only the walls
-    assert other.components == fresh.components and other.image_name == "two.png"
+    other.set_document(fresh.state.doc.components)   # a component set alone replaces only the walls
+    assert other.state.doc.components == fresh.state.doc.components and other.state.doc.image_name == "two.png"
 
 
 def _key(view, key, ctrl=False, shift=False):
@@ -278,21 +279,21 @@ def _key(view, key, ctrl=False, shift=False):
 
 def test_delete_ctrl_z_and_escape_on_the_wall_editor(fresh):
     fresh.mode_buttons.value = "vector"
-    n = len(fresh.components.components)
-    c = fresh.components.components[0]
+    n = len(fresh.state.doc.components.components)
+    c = fresh.state.doc.components.components[0]
     (a, b), = c.segments()[:1]
     px, py = fresh.view.transform.to_screen((a[0] + b[0]) / 2, (a[1] + b[1]) / 2)
     fresh.view.simulate("mouse_down", px, py)
     fresh.view.simulate("mouse_up", px, py)
-    assert fresh.selected == c.id
+    assert fresh.state.view.selected == c.id
     _key(fresh.view, "Delete")
-    assert len(fresh.components.components) == n - 1
+    assert len(fresh.state.doc.components.components) == n - 1
     _key(fresh.view, "z", ctrl=True)
-    assert len(fresh.components.components) == n
+    assert len(fresh.state.doc.components.components) == n
     fresh.view.simulate("mouse_down", px, py)
     fresh.view.simulate("mouse_up", px, py)
     _key(fresh.view, "Escape")
-    assert fresh.selected is None and fresh.lengths.value == ""
+    assert fresh.state.view.selected is None and fresh.lengths.value == ""
 
 
 def test_wheel_zooms_about_the_pointer(fresh):
@@ -309,13 +310,13 @@ def test_a_new_document_drops_the_running_synthesis(fresh):
     fresh.synthesize_button.click()
     fresh.set_document(Program.from_json((EXAMPLES / "01_program_I.json").read_text()))
     fresh.app_.wait()
-    assert fresh.raster_result is None and fresh.table.value == ""
+    assert fresh.state.raster is None and fresh.table.value == ""
 
 
 def test_a_stopped_synthesis_says_why(fresh):
     from dataclasses import replace
     from lib.solvers.irregular import RasterResult
-    fresh._accept(replace(fresh.state, raster=RasterResult((), "time_limit", 10, 20.0, 0.5)), "time_limit",
+    fresh.accept(replace(fresh.state, raster=RasterResult((), "time_limit", 10, 20.0, 0.5)), "time_limit",
                   "0 layout(s) in 20.0 s")
     assert "time limit" in fresh.app_.messages[-2][1] or "time limit" in fresh.app_.messages[-1][1]
 
@@ -348,14 +349,14 @@ def test_a_failed_synthesis_leaves_the_page_ready_again(fresh):
 
 def test_exports_offer_the_shown_result_as_dxf(page):
     page.mode_buttons.value = "raster"
-    if page.raster_result is None:
+    if page.state.raster is None:
         page.synthesize_button.click()
         page.app_.wait()
     page.result_buttons.value = 1
     (label, filename, mime, make), = page.exports()
     assert filename.endswith(".dxf") and mime == "image/vnd.dxf"
     data = make().decode("utf-8", "replace")
-    shown = page.raster_result.layouts[1]
+    shown = page.state.raster.layouts[1]
     assert all(r.name in data for r in shown.rooms)
 
 
@@ -367,10 +368,10 @@ def test_a_hand_drawn_sketch_in_the_tab_gives_its_rooms_and_doors():
     p = IrregularPage(app)
     p.set_document(Program.from_json((EXAMPLES.parent / "irregular" / "07_program_sketch.json").read_text()))
     p.load_image_file(EXAMPLES.parent / "images" / "05_sketch.png")
-    assert len(p.seg.regions) == 5
-    assert len(p.seg.doors) >= 4
+    assert len(p.state.seg.regions) == 5
+    assert len(p.state.seg.doors) >= 4
     said = [m for level, m in app.messages if level == "info"]
     assert "5 regions and" in said[-1] and "door" in said[-1]
     p.method.value = "sketch"
     said = [m for level, m in app.messages if level == "info"]
-    assert len(p.seg.regions) == 5 and "hand-drawn plan" in said[-1]
+    assert len(p.state.seg.regions) == 5 and "hand-drawn plan" in said[-1]

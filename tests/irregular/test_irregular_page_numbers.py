@@ -5,10 +5,8 @@ import re
 
 import pytest
 
-from lib.model import Program, Project, load_document
-from lib.solvers.irregular import ComponentSet
+from lib.model import ComponentSet, Program, Project, load_document
 from lib.views import irregular as V
-from lib.views.irregular import IrregularDocument
 from lib.widgets.irregular_page import EXAMPLES, IMAGES, IrregularPage
 from lib.widgets.page import FakeApp
 
@@ -30,7 +28,7 @@ def test_the_tables_g_column_adds_up_to_the_sum_row_and_to_every_caption(page):
     """Issue 20 #7: the table's g values added up to 2.35, the caption said G = 2.45."""
     page.synthesize_button.click()
     page.app_.wait()
-    res = page.raster_result
+    res = page.state.raster
     assert res.status == "ok" and len(res.layouts) > 1
     for k, lay in enumerate(res.layouts):
         page.result_buttons.value = k
@@ -62,24 +60,24 @@ def _row(page, name):
 def test_clearing_an_optional_width_or_depth_means_not_set(page):
     """Issue 20 #13: clearing an "(optional)" width or depth silently restored the old number."""
     page.set_document(Program.from_json((EXAMPLES / "02_program_II.json").read_text()))
-    name = page.program.rooms[0].name
+    name = page.state.doc.program.rooms[0].name
     width, depth = _row(page, name)[2], _row(page, name)[3]
     width.value = "3.5"
     depth.value = "2.8"
-    assert (page.program.room(name).width_m, page.program.room(name).depth_m) == (3.5, 2.8)
+    assert (page.state.doc.program.room(name).width_m, page.state.doc.program.room(name).depth_m) == (3.5, 2.8)
     width.value = ""
-    assert page.program.room(name).width_m is None and page.program.room(name).depth_m == 2.8
+    assert page.state.doc.program.room(name).width_m is None and page.state.doc.program.room(name).depth_m == 2.8
     assert _row(page, name)[2].value == ""                      # the field stays empty
     assert ("info", f"{name}: no template width (not set)") in page.app_.messages[-2:]
     depth.value = "  "
-    assert page.program.room(name).depth_m is None and _row(page, name)[3].value == ""
+    assert page.state.doc.program.room(name).depth_m is None and _row(page, name)[3].value == ""
     # text that is no length is refused in words; the field shows the document again
     width.value = "wide"
-    assert page.program.room(name).width_m is None
+    assert page.state.doc.program.room(name).width_m is None
     assert page.app_.messages[-1][0] == "error" and "expected the template width in metres" in page.app_.messages[-1][1]
     assert _row(page, name)[2].value == ""
     width.value = "2,5"                                           # a decimal comma is a number too
-    assert page.program.room(name).width_m == 2.5 and _row(page, name)[2].value == "2.5"
+    assert page.state.doc.program.room(name).width_m == 2.5 and _row(page, name)[2].value == "2.5"
 
 
 def test_edit_room_clears_a_template_size_from_blank_text():
@@ -123,7 +121,7 @@ def test_replacing_the_document_is_one_undo_step(page, kind):
     ``set_document``, or ``set_project_parts`` for a project); Ctrl+Z brings back the one before,
     image and regions included, and Ctrl+Shift+Z the opened one again."""
     page.load_image_file(IMAGES / "01_grid.png")          # the user's own work: another image
-    page._edit_program(V.add_room)                         # and an edited program
+    page.add_room.click()                                  # and an edited program
     before = _fingerprint(page)
     doc = _opened(kind)
     if kind == "project":
@@ -139,7 +137,7 @@ def test_replacing_the_document_is_one_undo_step(page, kind):
     assert _fingerprint(page) == opened
     page.undo()
     page.undo()                                            # and on, to the edits before it
-    assert [r.name for r in page.program.rooms] == [r.name for r in IrregularPage(FakeApp()).program.rooms]
+    assert [r.name for r in page.state.doc.program.rooms] == [r.name for r in IrregularPage(FakeApp()).state.doc.program.rooms]
 
 
 def test_a_refused_document_leaves_the_undo_history_alone(page):

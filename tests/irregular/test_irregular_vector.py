@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from shapely.geometry import Polygon, box
 
-from lib.model import DocumentError, Program
-from lib.solvers.irregular import Component, ComponentSet, detect_regions, fit_template, synthesize_vector
+from lib.model import Component, ComponentSet, DocumentError, Program
+from lib.solvers.irregular import detect_regions, fit_template, synthesize_vector
 from lib.solvers.irregular.vector import contact_matrix
 
 EXAMPLES = pathlib.Path(__file__).resolve().parents[2] / "examples" / "irregular"
@@ -149,7 +149,7 @@ from hypothesis import given, settings, strategies as st  # noqa: E402
                           st.floats(0.5, 5.5), st.floats(0, 360), st.floats(0.5, 6)), min_size=0, max_size=6))
 def test_regions_tile_the_outline(specs):
     """Without the sliver filter the regions partition the outline: areas add up, no overlaps."""
-    from lib.solvers.irregular.vector import KINDS
+    from lib.model.components import KINDS
     comps = tuple(Component(f"c{i}", k, x, y, a, (L,) * KINDS[k]) for i, (k, x, y, a, L) in enumerate(specs))
     cs = ComponentSet((0, 0, 10, 6), comps)
     polys = detect_regions(cs, min_region_m2=0.0)

@@ -4,8 +4,7 @@ import math
 import pytest
 import shapely
 
-from lib.model import Program
-from lib.solvers.irregular import Component, ComponentSet
+from lib.model import Component, ComponentSet, IrregularDocument, Program
 from lib.views import irregular as V
 from lib.views.draw import Circle, Poly, Text
 
@@ -65,7 +64,7 @@ def test_room_at_picks_the_smallest_polygon():
 def test_vector_scene_draws_the_outline_regions_walls_and_selection(program, walls):
     from lib.solvers.irregular import detect_regions
     regions = detect_regions(walls)
-    doc = V.IrregularDocument(program, walls)
+    doc = IrregularDocument(program, walls)
     prims = V.scene(doc, None, V.IrregularView(mode="vector", selected="short"), regions=regions)
     outline = [p for p in prims if isinstance(p, Poly) and p.width_px == 3 and p.closed]
     assert outline[0].points == ((0.0, 0.0), (10.0, 0.0), (10.0, 8.0), (0.0, 8.0))
@@ -78,7 +77,7 @@ def test_vector_scene_draws_the_outline_regions_walls_and_selection(program, wal
 
 
 def test_raster_scene_shows_the_measured_length(program):
-    doc = V.IrregularDocument(program)
+    doc = IrregularDocument(program)
     prims = V.scene(doc, None, V.IrregularView(mode="raster", measure=((0.0, 0.0), (3.0, 4.0))))
     assert sum(isinstance(p, Circle) for p in prims) == 2
     assert [t.text for t in prims if isinstance(t, Text)] == ["5.00 m at this scale"]
@@ -135,8 +134,8 @@ def test_document_json_round_trip_with_an_image(program, walls):
     from lib.solvers.irregular.synthetic import png_bytes
     import numpy as np
     png = png_bytes(np.full((10, 12, 3), 200, np.uint8))
-    doc = V.with_image(V.IrregularDocument(program, walls), "sketch.png", png)
-    back = V.IrregularDocument.from_dict(doc.to_dict())
+    doc = V.with_image(IrregularDocument(program, walls), "sketch.png", png)
+    back = IrregularDocument.from_dict(doc.to_dict())
     assert back == doc and V.image_bytes(back) == png
     assert doc.to_dict()["type"] == "irregular"
     assert math.isclose(back.program.scale_m_per_px, 0.05)
@@ -158,7 +157,7 @@ def test_every_required_connection_gets_a_door_in_the_wall_its_rooms_share():
                               "adjacency": [["A", "B"], ["B", "C"]]})
     rooms = {"A": shapely.box(0, 0, 4, 3), "B": shapely.box(4.2, 0, 8, 3),   # a 0.2 m wall between A and B
              "C": shapely.box(8, 0, 12, 3)}
-    doc = V.IrregularDocument(prog, None)
+    doc = IrregularDocument(prog, None)
     view = V.IrregularView(mode="raster")
     marks = V.door_marks(doc, view, _layout_of(rooms))
     assert [(m.a, m.b) for m in marks] == [("A", "B"), ("B", "C")]

@@ -32,10 +32,9 @@ from .scale import scale_from_points, scale_from_width  # noqa: E402
 from .topology import connection_contacts, missing_connections, shared_edge_m  # noqa: E402
 from .raster import (RasterLayout, RasterResult, RasterRoom, Units, build_units,  # noqa: E402
                      synthesize_raster)
-from .vector import (Component, ComponentSet, VectorResult, VectorRoom, detect_regions,  # noqa: E402
-                     fit_template, synthesize_vector)
+from .vector import VectorResult, VectorRoom, detect_regions, fit_template, synthesize_vector  # noqa: E402
 
-__all__ = ["Component", "ComponentSet", "Door", "ImageError", "MAX_IMAGE_BYTES", "MAX_IMAGE_PIXELS", "MatchResult",
+__all__ = ["Door", "ImageError", "MAX_IMAGE_BYTES", "MAX_IMAGE_PIXELS", "MatchResult",
            "RasterLayout", "RasterResult", "RasterRoom", "Region", "SegmentResult", "Units", "VectorResult",
            "VectorRoom", "WALL", "build_units", "connection_contacts", "decode_image", "detect_regions",
            "fit_template", "is_line_drawing", "is_valid_mapping", "load_image", "match_graphs",

@@ -15,11 +15,10 @@ import json
 import math
 import sys
 
-from lib.model import DocumentError, Program
+from lib.model import ComponentSet, DocumentError, Program
 from lib.model._read import parse_json
 
 from . import ImageError, load_image, match_graphs, segment_image, synthesize_raster, synthesize_vector
-from .vector import ComponentSet
 
 
 class InputError(Exception):

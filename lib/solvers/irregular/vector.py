@@ -61,8 +61,7 @@ import shapely
 from shapely.geometry import LineString, MultiLineString, Polygon, box
 from shapely.ops import polylabel
 
-from lib.model import DocumentError, Program
-from lib.model.components import KINDS, Component, ComponentSet  # noqa: F401  (re-exported: the document moved)
+from lib.model import ComponentSet, DocumentError, Program
 
 from .matching import match_graphs
 
@@ -116,6 +115,7 @@ def detect_regions(cs: ComponentSet, min_region_m2: float = 1.0) -> tuple[Polygo
     --------
     A 10 x 6 m outline with one full-height bar at x = 4 m gives rooms of 24 and 36 m²:
 
+    >>> from lib.model import Component
     >>> cs = ComponentSet((0, 0, 10, 6), (Component("a", "bar", 4, 3, 90, (6,)),))
     >>> sorted(round(p.area, 6) for p in detect_regions(cs))
     [24.0, 36.0]
