@@ -5,7 +5,8 @@ A student's notebook in a temporary folder: the Masonry tab's 3D view of the 12-
 with its joints and resultants, and the Structure tab's 3D view of the two-storey house coloured
 by utilisation, each made as the tab makes it (``View3D.show_assembly``, ``View3D.show_building``).
 ``jupyter lab`` serves it on 127.0.0.1 with a token; the page runs all cells from the Run menu;
-each view's WebGL canvas is drawn, redrawn by an orbit drag, and no K3D or widget error shows.
+each view's WebGL canvas is drawn and redrawn by an orbit drag that sends the kernel nothing while
+the button is held, and no K3D or widget error shows.
 
 k3d 3.2.0 has no lab extension of its own: its plot is an anywidget whose module comes over the
 widget's comm, so in JupyterLab it needs only anywidget's and the widget manager's extensions
@@ -24,7 +25,7 @@ import sys
 import numpy as np
 import pytest
 
-from tests.browser.browser_helpers import canvas_ink, real_drag, wait_until
+from tests.browser.browser_helpers import canvas_ink, wait_until
 from tests.browser.conftest import ROOT, free_port, wait_for_port
 
 pytestmark = pytest.mark.browser
@@ -150,6 +151,8 @@ def test_the_masonry_and_structure_3d_views_draw_and_orbit_in_jupyterlab(browser
     requests: list[str] = []
     page.on("console", lambda m: console.append(f"{m.type}: {m.text}"))
     page.on("request", lambda r: requests.append(r.url))
+    sent: list[str] = []          # websocket frames the page sends (to the kernel and the server)
+    page.on("websocket", lambda ws: ws.on("framesent", lambda f: sent.append(ws.url)))
     try:
         page.goto(lab.notebook_url(NOTEBOOK))
         page.wait_for_selector(".jp-NotebookPanel .jp-Cell", timeout=120000)
@@ -161,6 +164,7 @@ def test_the_masonry_and_structure_3d_views_draw_and_orbit_in_jupyterlab(browser
         page.wait_for_function("(window.__archistatView3D || 0) >= 2", timeout=180000)
         canvases = page.locator("canvas.archistat-view3d-canvas")
         assert canvases.count() == 2
+        assert sent, "no websocket frame seen (the cells ran through one): the orbit's count would mean nothing"
         SHOTS.mkdir(parents=True, exist_ok=True)
         out = page.locator(".jp-OutputArea-output", has_text="checkout:").first.inner_text()
         assert str(ROOT) in out, f"the kernel imported another lib: {out!r}"
@@ -173,7 +177,15 @@ def test_the_masonry_and_structure_3d_views_draw_and_orbit_in_jupyterlab(browser
             page.screenshot(path=str(SHOTS / f"{name}-before.png"))
             b = canvas.bounding_box()
             x, y = b["x"] + b["width"] * 0.5, b["y"] + b["height"] * 0.5
-            real_drag(page, (x, y), (x + 160, y + 40), steps=16)
+            page.mouse.move(x, y)
+            page.mouse.down()
+            n0 = len(sent)
+            for k in range(1, 17):               # as browser_helpers.real_drag, with the button held
+                page.mouse.move(x + 10 * k, y + 2.5 * k)
+                page.wait_for_timeout(30)
+            during = len(sent) - n0
+            page.mouse.up()
+            assert during == 0, f"the page sent {during} websocket messages while orbiting the {name} view"
             after = wait_until(lambda: (lambda px: [px] if _changed(px, before) > 2000 else None)(_pixels(canvas)),
                                30, f"the {name} view redrawn by the orbit")[0]
             page.screenshot(path=str(SHOTS / f"{name}-orbited.png"))

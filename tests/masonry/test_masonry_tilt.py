@@ -154,3 +154,13 @@ def test_a_set_cancel_stops_the_tilt():
     cancel.set()
     with pytest.raises(TiltCancelled):
         critical_tilt(_block(1, 1, 3), 0.0, cancel=cancel)
+
+
+def test_progress_rises_to_one_at_the_last_step():
+    """The Tilt panel's bar: every solve is heard of, the fraction rises and is 1 only at the end."""
+    heard = []
+    critical_tilt(_block(1, 1, 3), 0.0, progress=lambda f, m: heard.append((f, m)))
+    fractions = [f for f, _ in heard]
+    assert len(heard) >= 6 and fractions == sorted(fractions)
+    assert fractions[-1] == 1.0 and max(fractions[:-1]) < 1.0
+    assert any("tilt 18." in m for _, m in heard)      # the angles checked beside the LP's 18.43°

@@ -204,7 +204,7 @@ def critical_tilt(assembly: Assembly, azimuth_deg: float = 0.0, tolerance_deg: f
     t0 = time.perf_counter()
     if not (math.isfinite(azimuth_deg) and math.isfinite(tolerance_deg) and tolerance_deg > 0):
         raise AssemblyError("expected a finite azimuth and a positive tolerance (degrees)")
-    expected = 6          # upright, the LP, two checks, the LP with large friction, the blocks
+    expected = 7          # the contacts, upright, the LP, two checks, the LP with large friction, the blocks
     done = [0]
 
     def tick(message):
