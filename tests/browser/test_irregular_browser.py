@@ -116,3 +116,75 @@ def test_clearing_an_optional_template_width_leaves_it_empty(small_page):
     time.sleep(0.5)
     assert width_field().input_value() == ""
     assert re.search(r"no template width", app.status())
+
+
+def _canvas_shot(app):
+    return _plan_shot(app)[0]
+
+
+def _differs(a, b) -> float:
+    """The fraction of pixels of two shots of the canvas that differ (by more than 16 in a channel)."""
+    return float(np.mean(np.abs(a - b).max(axis=2) > 16))
+
+
+def _settled_shot(app, timeout_s=60.0):
+    """The canvas once two shots half a second apart agree (a redraw may still be on its way)."""
+    deadline = time.monotonic() + timeout_s
+    last = None
+    while time.monotonic() < deadline:
+        now = _canvas_shot(app)
+        if last is not None and _differs(now, last) == 0 and (now < 200).any():
+            return now
+        last = now
+        time.sleep(0.5)
+    raise AssertionError("the Irregular canvas never settled")
+
+
+def _open_irregular(app):
+    app.page.get_by_role("tab", name="Irregular").click()
+    wait_until(lambda: app.page.evaluate("""() => Array.from(document.querySelectorAll('canvas')).some(c =>
+        c.offsetParent !== null && c.width == 640 && c.height == 440)"""), 60, "the Irregular canvas")
+
+
+def test_the_irregular_zoom_and_settings_come_back_after_a_reload(browser, voila, app_page_class):
+    """The image zoomed by the wheel, the region count set, then the page reloaded and its work
+    restored: the canvas shows the same view (the zoom used to live in the canvas alone, so a
+    reload fitted the image again) and the slider the same count."""
+    ctx = browser.new_context(viewport={"width": 1280, "height": 800}, accept_downloads=True)
+    try:
+        app = app_page_class(ctx.new_page(), voila.url).open()
+        page = app.page
+        _open_irregular(app)
+        width = app.field("Image width m")       # an edit, so the work is offered back after the reload
+        width.fill("30")
+        width.press("Enter")
+        app.wait_status("Scale set from the image width 30 m", 30)
+        readout = page.locator(".widget-hslider:has(label:text-is('Regions')) .widget-readout").first
+        readout.click()                         # the readout takes a typed value
+        page.keyboard.press("Control+A")
+        page.keyboard.type("12")
+        page.keyboard.press("Enter")
+        app.wait_status("found by statistical region merging", 30)
+        fitted = _settled_shot(app)
+        _, (x, y, w, h) = _plan_shot(app)
+        page.mouse.move(x + 250, y + 180)       # the wheel zooms about the pointer
+        page.mouse.wheel(0, -300)
+        wait_until(lambda: _differs(_canvas_shot(app), fitted) > 0.02, 60, "the canvas to redraw zoomed")
+        zoomed = _settled_shot(app)
+        page.screenshot(path=str(voila.log_path.with_name("irregular_zoomed.png")))
+        assert _differs(zoomed, fitted) > 0.05
+        time.sleep(1.0)                         # the browser writes its copy on the kernel's revision
+
+        page.reload()
+        app.wait_drawn(60)
+        page.locator(".archistat-restore").click(timeout=30000)
+        app.wait_status("kept in this browser", 60)
+        _open_irregular(app)
+        again = _settled_shot(app)
+        page.screenshot(path=str(voila.log_path.with_name("irregular_restored_zoom.png")))
+        assert _differs(again, zoomed) < 0.005, _differs(again, zoomed)   # the same view, drawn again
+        assert _differs(again, fitted) > 0.05
+        readout = page.locator(".widget-hslider:has(label:text-is('Regions')) .widget-readout").first
+        assert readout.inner_text().strip() == "12"
+    finally:
+        ctx.close()
