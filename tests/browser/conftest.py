@@ -45,7 +45,10 @@ def wait_for_port(port: int, proc: subprocess.Popen, timeout_s: float = 60.0) ->
 
 
 class VoilaServer:
-    def __init__(self, extra_args=()):
+    """Voila serving ``notebook`` (the app by default) as `make run` sets it up: the project's
+    template and server config, on a free 127.0.0.1 port; its log in .pytest_cache."""
+
+    def __init__(self, extra_args=(), notebook: str = "app.ipynb"):
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}/"
         env = dict(os.environ, JUPYTER_PATH=str(ROOT / "share" / "jupyter"), PYTHONUNBUFFERED="1",
@@ -54,7 +57,7 @@ class VoilaServer:
         self.log_path = ROOT / ".pytest_cache" / f"voila-{self.port}.log"
         self.log_path.parent.mkdir(exist_ok=True)
         self.log = open(self.log_path, "w")
-        self.proc = subprocess.Popen([str(voila), "app.ipynb", f"--port={self.port}", "--no-browser", *extra_args],
+        self.proc = subprocess.Popen([str(voila), notebook, f"--port={self.port}", "--no-browser", *extra_args],
                                      cwd=ROOT, env=env, stdout=self.log, stderr=subprocess.STDOUT)
         wait_for_port(self.port, self.proc)
 

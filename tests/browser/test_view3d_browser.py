@@ -9,51 +9,22 @@ draws; a PNG comes from the browser's canvas; no request leaves 127.0.0.1.
 from __future__ import annotations
 
 import io
-import os
-import pathlib
-import subprocess
-import sys
 import time
 
 import numpy as np
 import pytest
 
 from tests.browser.browser_helpers import wait_until
-from tests.browser.conftest import ROOT, free_port, wait_for_port
+from tests.browser.conftest import ROOT, VoilaServer
 
 pytestmark = pytest.mark.browser
 NOTEBOOK = "tests/browser/data/view3d.ipynb"
 SHOTS = ROOT / ".pytest_cache" / "view3d"
 
 
-class NotebookServer:
-    """Voila serving one notebook of the project, as `make run` sets it up (template, config)."""
-
-    def __init__(self, notebook: str):
-        self.port = free_port()
-        self.url = f"http://127.0.0.1:{self.port}/"
-        env = dict(os.environ, JUPYTER_PATH=str(ROOT / "share" / "jupyter"), PYTHONUNBUFFERED="1",
-                   JUPYTER_CONFIG_PATH=str(ROOT / "deploy" / "voila"))
-        voila = pathlib.Path(sys.executable).with_name("voila")
-        self.log_path = ROOT / ".pytest_cache" / f"voila-view3d-{self.port}.log"
-        self.log_path.parent.mkdir(exist_ok=True)
-        self.log = open(self.log_path, "w")
-        self.proc = subprocess.Popen([str(voila), notebook, f"--port={self.port}", "--no-browser"], cwd=ROOT, env=env,
-                                     stdout=self.log, stderr=subprocess.STDOUT)
-        wait_for_port(self.port, self.proc)
-
-    def stop(self) -> None:
-        self.proc.terminate()
-        try:
-            self.proc.wait(10)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-        self.log.close()
-
-
 @pytest.fixture(scope="module")
 def view3d_server(chromium):
-    server = NotebookServer(NOTEBOOK)
+    server = VoilaServer(notebook=NOTEBOOK)
     yield server
     server.stop()
 
