@@ -157,8 +157,12 @@ class IrregularState:
 def view_box(state: IrregularState) -> tuple[float, float, float, float]:
     """What the canvas fits, in metres: the walls' outline (vector), the image (raster).
 
-    >>> view_box(IrregularState(IrregularDocument(Program.from_dict({"rooms": [{"name": "A", "area_m2": 9}]}))))
+    >>> program = Program.from_dict({"schema": 1, "rooms": [{"name": "A", "area_m2": 9}]})
+    >>> view_box(IrregularState(IrregularDocument(program)))   # nothing to fit yet
     (0.0, 0.0, 12.0, 9.0)
+    >>> walls = IrregularDocument(program, ComponentSet((0, 0, 10, 6), ()))
+    >>> view_box(IrregularState(walls, IrregularView(mode="vector")))
+    (0.0, 0.0, 10.0, 6.0)
     """
     if state.view.mode == "vector" and state.doc.components is not None:
         return tuple(float(v) for v in state.doc.components.boundary_m)
@@ -213,10 +217,25 @@ def after_document_change(old: IrregularState, new: IrregularState) -> Irregular
                    view=new.view if raster is not None else replace(new.view, result=0), busy="")
 
 
+def blank_program() -> Program:
+    """The program New starts from: a hall with a living room and a bedroom off it."""
+    return Program.from_dict({"schema": 1, "rooms": [
+        {"name": "Hall", "kind": "hall", "area_m2": 8, "width_m": 2.0, "depth_m": 4.0},
+        {"name": "Living", "kind": "living", "area_m2": 18, "width_m": 4.0, "depth_m": 4.5},
+        {"name": "Bedroom", "kind": "bedroom", "area_m2": 10, "width_m": 3.0, "depth_m": 3.3}],
+        "adjacency": [["Hall", "Living"], ["Hall", "Bedroom"]], "scale_m_per_px": 0.06})
+
+
+def new_document(doc: IrregularDocument) -> IrregularDocument:
+    """New: the blank program and no walls, inside the outline ``doc``'s walls had (if any)."""
+    cs = doc.components
+    return IrregularDocument(blank_program(), ComponentSet(cs.boundary_m if cs is not None else DEFAULT_BOX_M, ()))
+
+
 def regions_for(program: Program) -> int:
     """The region count the paper suggests for a program: 2–3 regions a room (2.5 here).
 
-    >>> regions_for(Program.from_dict({"rooms": [{"name": n, "area_m2": 9} for n in "ABCD"]}))
+    >>> regions_for(Program.from_dict({"schema": 1, "rooms": [{"name": n, "area_m2": 9} for n in "ABCD"]}))
     10
     """
     return max(REGIONS_MIN, min(REGIONS_MAX, round(2.5 * len(program.rooms))))
@@ -364,6 +383,18 @@ def shown_layout(state: IrregularState):
     if state.view.mode != "raster" or r is None or not r.layouts:
         return None
     return r.layouts[min(state.view.result, len(r.layouts) - 1)]
+
+
+def shown_for_export(state: IrregularState):
+    """What Export writes: the raster layout shown, the vector result, or the walls (vector mode)."""
+    lay = shown_layout(state)
+    if lay is not None:
+        return lay
+    if state.view.mode == "vector":
+        if state.vector is not None and state.vector.rooms:
+            return state.vector
+        return state.doc.components
+    return None
 
 
 def result_table_html(state: IrregularState) -> str:

@@ -48,14 +48,6 @@ UPLOAD_KEY = "upload:"
 THUMB_W_PX, THUMB_H_PX = 210, 140
 
 
-def blank_program() -> Program:
-    return Program.from_dict({"schema": 1, "rooms": [
-        {"name": "Hall", "kind": "hall", "area_m2": 8, "width_m": 2.0, "depth_m": 4.0},
-        {"name": "Living", "kind": "living", "area_m2": 18, "width_m": 4.0, "depth_m": 4.5},
-        {"name": "Bedroom", "kind": "bedroom", "area_m2": 10, "width_m": 3.0, "depth_m": 3.3}],
-        "adjacency": [["Hall", "Living"], ["Hall", "Bedroom"]], "scale_m_per_px": 0.06})
-
-
 def _paint(c: Canvas, t, prims, reconnected: bool = False) -> None:
     if reconnected:
         c._canvas_manager._current_canvas = None  # see lib.widgets.canvas (Voila reconnects)
@@ -199,8 +191,7 @@ class IrregularPage(Page):
         return self.state.doc
 
     def new_document(self):
-        cs = self.state.doc.components
-        return IrregularDocument(blank_program(), ComponentSet(cs.boundary_m if cs else V.DEFAULT_BOX_M, ()))
+        return V.new_document(self.state.doc)
 
     def examples(self):
         return [(p.stem.split("_", 1)[-1].replace("_", " "), str(p)) for p in sorted(EXAMPLES.glob("*_program_*.json"))
@@ -215,19 +206,14 @@ class IrregularPage(Page):
 
     def exports(self) -> list:
         """The shown result's rooms (or the walls) as DXF, through ``lib.exchange``."""
-        s = self.state
-        if V.shown_layout(s) is not None:
-            shown = V.shown_layout(s)   # the result on screen
-        elif s.view.mode == "vector" and s.vector is not None and s.vector.rooms:
-            shown = s.vector
-        elif s.view.mode == "vector" and s.doc.components is not None:
-            shown = s.doc.components
-        else:
+        shown = V.shown_for_export(self.state)
+        if shown is None:
             return []
 
         def run() -> bytes:
             from lib.exchange import export   # lazy: the exchange writers load only on request
             return export(shown, "dxf")
+        s = self.state
         name = pathlib.Path(s.doc.image_name or s.doc.program.name or "irregular").stem or "irregular"
         return [("Rooms (DXF)" if shown is not s.doc.components else "Walls (DXF)", f"{name}.dxf", "image/vnd.dxf",
                  run)]

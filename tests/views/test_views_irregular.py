@@ -174,3 +174,48 @@ def test_every_required_connection_gets_a_door_in_the_wall_its_rooms_share():
     # a connection whose rooms do not touch gets no door (the table says it is missing)
     far = dict(rooms, C=shapely.box(9, 0, 12, 3))
     assert [(m.a, m.b) for m in V.door_marks(doc, view, _layout_of(far))] == [("A", "B")]
+
+
+def test_docstring_examples_of_the_view_module():
+    """The view module's docstring examples (the canvas's box, the region count a program
+    suggests, the messages) are exact answers."""
+    import doctest
+    result = doctest.testmod(V, optionflags=doctest.ELLIPSIS)
+    assert result.attempted >= 8 and result.failed == 0
+
+
+def test_a_document_change_drops_what_belonged_to_the_old_document(program, walls):
+    """A raster result stays while the program and the regions do, a vector result while the
+    program and the walls do; either goes with the program."""
+    import dataclasses
+    s = V.IrregularState(IrregularDocument(program, walls), seg=object(), raster="raster", vector="vector",
+                         busy="Synthesize", view=V.IrregularView(result=2))
+    moved = V.with_components(s, V.move_component(walls, "short", 6.0, 4.0))
+    after = V.after_document_change(s, dataclasses.replace(moved, vector="vector"))
+    assert (after.raster, after.vector, after.busy) == ("raster", None, "")
+    assert after.view.result == 2                       # the raster result shown stays shown
+    renamed, _ = V.edit_room(program, "Foyer", "name", "Entry")
+    after = V.after_document_change(s, dataclasses.replace(s, doc=dataclasses.replace(s.doc, program=renamed)))
+    assert (after.raster, after.vector, after.view.result) == (None, None, 0)
+    assert V.after_document_change(s, dataclasses.replace(s, busy="x")).raster == "raster"   # no document change
+
+
+def test_settings_round_trip_and_a_new_count_segments_again(program):
+    import numpy as np
+    img = np.full((60, 90, 3), 250, np.uint8)
+    img[10:50, 10:44] = (200, 40, 40)
+    img[10:50, 46:80] = (40, 40, 200)
+    s = V.resegmented(V.IrregularState(IrregularDocument(program), image=img))
+    assert len(s.seg.regions) == 2
+    from lib.views.interaction import ViewTransform
+    t = ViewTransform(55.0, 12.5, 400.0)
+    zoomed = V.with_settings(s, {"zoom": {"box_m": list(V.view_box(s)), "mode": "raster", "scale_px_per_m": 55.0,
+                                          "tx_px": 12.5, "ty_px": 400.0}})
+    assert zoomed.transform(640, 440) == t and zoomed.seg is s.seg      # a zoom alone segments nothing
+    back = V.with_settings(s, V.settings_of(zoomed))
+    assert back.transform(640, 440) == t
+    again = V.with_settings(zoomed, {"regions": 5, "method": "graph"})
+    assert again.seg is not s.seg and again.view.regions == 5 and again.seg.method == "graph"
+    assert again.transform(640, 440) == t                                # the same box: the zoom stays
+    other = V.with_settings(zoomed, {"mode": "vector"})
+    assert other.view.mode == "vector" and other.transform(640, 440) != t   # the zoom was for the image
