@@ -1,4 +1,4 @@
-"""The Masonry view, pure: camera, projection, ``scene(assembly, result, view)`` and picking.
+"""The Masonry view, pure: the tab's state, camera, projection, ``scene(assembly, result, view)``, picking.
 
 A block assembly is drawn on a 2D canvas by an orbit camera: the world is rotated by ``yaw``
 about z and ``pitch`` about x, the camera looks along +y' and the screen shows (x', z')
@@ -11,6 +11,12 @@ Picking (:func:`pick`), in this priority: the block face under the pointer that 
 to the camera (the last such face in painter's order, which is the one the user sees);
 nothing (None) when no face is under it. Supports are picked like any block (the page
 refuses to constrain them).
+
+The tab's state lives here too, beside its view: :class:`MasonryState` (document, result, the
+run it waits for, the settings a person sets), what it becomes on a click (:func:`clicked`), a
+Delete (:func:`constraint_removed`), a new document (:func:`opened`) and an Undo
+(:func:`restored`), the settings kept for a reload (:func:`settings_of`, :func:`with_settings`)
+and every sentence and panel the tab shows (:func:`info_html`, :func:`analysis_sentence`, ...).
 
 No widgets here: ``tests/views/test_views_masonry.py`` exercises this module directly.
 """

@@ -1,7 +1,6 @@
 """Models made from parameters (issue 16 §4): known answers, the document round trip, the Make panel."""
 import json
 import threading
-from dataclasses import replace
 
 import pytest
 

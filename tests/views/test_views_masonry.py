@@ -283,3 +283,11 @@ def test_tilted_gravity_leans_by_the_angle_and_ends_at_the_centre():
     assert start + v == pytest.approx(centre) and np.linalg.norm(v) == pytest.approx(0.6 * radius)
     assert math.degrees(math.atan2(math.hypot(v[0], v[1]), -v[2])) == pytest.approx(30.0)
     assert v[1] > 0 and abs(v[0]) < 1e-12
+
+
+def test_docstring_examples_of_the_view_are_exact():
+    import doctest
+
+    import lib.views.masonry as module
+    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted >= 3 and result.failed == 0
