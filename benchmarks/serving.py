@@ -4,7 +4,13 @@ For each N: a fresh server (``make run``'s settings, pool of ``--pool`` kernels,
 warm-up visitor, then N simultaneous GETs of the page (each starts or takes a kernel, as a
 student's browser does), then ``--browsers`` Chromium pages opened right after, timed until their
 canvas is drawn; total RSS (and PSS) of the server and all its kernels at the end. Then one
-page alone on a fresh server, and the memory of that page's kernel.
+page alone on a fresh server: ``--alone`` first visits (fresh browser profiles, one at a time,
+the pool refilled between), timed in the page from navigation start until the first tab is drawn
+and until its controls are usable too; and the memory of that page's kernel.
+
+Kernels are forked from a warm process that has built the app, as ``make run`` serves them
+(``--no-fork``: each kernel a new process, as ``make run FORK=0``); the bare page below is
+served the same way.
 
 In the same run, Voila's own floor: the same bursts (``--bare-sizes``) against a bare notebook
 showing one ipywidgets Label, served with the same settings; absolute seconds differ between
@@ -15,7 +21,7 @@ And the bytes of a visit on the wire, from Chromium's own count (CDP ``encodedDa
 a first visit in a fresh browser profile, and a second one in the same profile.
 
     .venv/bin/python benchmarks/serving.py [--pool 4] [--sizes 1 5 10 20 30] [--bare-sizes 20 30]
-                                           [--browsers 4] [--fork]
+                                           [--browsers 4] [--no-fork] [--alone 3]
 
 Targets on 2 cores (issues 11 and 19): 20 loads all served, the slowest < 10 s; 4 browser pages
 opened right after all drawn < 10 s; one page alone drawn < 2 s; a kernel that opened one tab
@@ -144,6 +150,51 @@ def visit_bytes(context, url: str, timeout_s: float = 120.0) -> dict:
             "encoded": sum(1 for r in http if r.get("encoding") in ("gzip", "br")), "drawn_s": drawn}
 
 
+#: Polled every animation frame from the moment the page commits: milliseconds since navigation
+#: start (``performance.now()``) when the first tab's canvas shows the plan, and when the header's
+#: controls are also shown, enabled and the message line holds the kernel's first message (the
+#: widgets have their state from the kernel, which has answered the page: a click now acts).
+FIRST_DRAW_JS = """async (timeoutMs) => {
+  const inked = () => {
+    for (const c of document.querySelectorAll('.lm-TabPanel-stackedPanel:not(.lm-mod-hidden) canvas, canvas')) {
+      if (!c.width || !c.height || !c.getContext) continue;
+      const g = c.getContext('2d'); if (!g) continue;
+      const d = g.getImageData(0, 0, c.width, c.height).data; let n = 0;
+      for (let i = 0; i < d.length; i += 16) if (d[i+3] > 0 && (d[i] < 200 || d[i+1] < 200 || d[i+2] < 200)) n++;
+      if (n > 500) return true;
+    }
+    return false;
+  };
+  const usable = () => {
+    const ok = el => el && !el.disabled && el.getBoundingClientRect().width > 0;
+    const buttons = [...document.querySelectorAll('.archistat-header button')];
+    const status = document.querySelector('.archistat-status');
+    return buttons.some(b => b.textContent.trim() === 'New' && ok(b)) && ok(document.querySelector('.archistat-header select'))
+      && status && status.textContent.trim().length > 0;
+  };
+  let drawn = null;
+  while (performance.now() < timeoutMs) {
+    try { if (drawn === null && inked()) drawn = performance.now(); } catch (e) {}
+    if (drawn !== null && usable()) return [drawn, performance.now()];
+    await new Promise(r => requestAnimationFrame(r));
+  }
+  return [drawn, null];
+}"""
+
+
+def first_draw(browser, url: str, timeout_s: float = 120.0) -> tuple:
+    """One first visit (a fresh browser profile, 1280 x 800): seconds from navigation start to the
+    first tab drawn, and to that and its controls usable (:data:`FIRST_DRAW_JS`); None: never."""
+    ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+    try:
+        page = ctx.new_page()
+        page.goto(url, wait_until="commit")
+        drawn, usable = page.evaluate(FIRST_DRAW_JS, timeout_s * 1000)
+        return (drawn / 1000 if drawn is not None else None, usable / 1000 if usable is not None else None)
+    finally:
+        ctx.close()
+
+
 def processes(server):
     import psutil
     try:
@@ -248,11 +299,14 @@ def main(argv=None) -> int:
     ap.add_argument("--bare-sizes", type=int, nargs="*", default=[20, 30],
                     help="burst sizes also run against a bare one-Label notebook (none: skip)")
     ap.add_argument("--browsers", type=int, default=4)
-    ap.add_argument("--fork", action="store_true",
-                    help="serve with --ServedKernelSpecManager.fork_kernels=True (lib.serving.KernelFactory)")
+    ap.add_argument("--fork", dest="fork", action="store_true", default=os.environ.get("FORK", "1") != "0",
+                    help="kernels forked from a warm process that has built the app (lib.serving.KernelFactory), "
+                         "as make run serves them (the default)")
+    ap.add_argument("--no-fork", dest="fork", action="store_false",
+                    help="every kernel started as a new process, as make run FORK=0")
+    ap.add_argument("--alone", type=int, default=3, help="first visits of one page alone, on a quiet server")
     args = ap.parse_args(argv)
-    if args.fork:
-        SERVER_ARGS.append("--ServedKernelSpecManager.fork_kernels=True")
+    SERVER_ARGS.append(f"--ServedKernelSpecManager.fork_kernels={args.fork}")
     exe = chromium_path()
     if exe is None:
         print("Chromium not found: install Debian's chromium to run the serving benchmark")
@@ -283,6 +337,10 @@ def main(argv=None) -> int:
         server = start(args.pool)
         try:
             wait_quiet(server, args.pool)
+            firsts = []
+            for _ in range(args.alone):           # a first visit each, the pool refilled between
+                firsts.append(first_draw(browser, server.url))
+                wait_quiet(server, args.pool + len(firsts))
             alone, ctxs = draw(browser, server.url, 1)
             time.sleep(1.0)
             kernels = server.kernel_pids()
@@ -341,6 +399,13 @@ def main(argv=None) -> int:
     print()
     print("| measure | value | target |")
     print("|---|---:|---:|")
+    def median_s(values):
+        ok = [v for v in values if v is not None]
+        return f"{statistics.median(ok):.2f} s ({len(ok)}/{len(values)})" if ok else "—"
+    print(f"| one page alone, first visit: navigation → first tab drawn (median of {args.alone}) "
+          f"| {median_s([d for d, _ in firsts])} | |")
+    print(f"| one page alone, first visit: navigation → first tab drawn and its controls usable "
+          f"| {median_s([u for _, u in firsts])} | <= 2 s |")
     print(f"| one page alone: open → canvas drawn | {fmt(alone)[1]} | < 2 s |")
     print(f"| a kernel with the first tab open: RSS / PSS | {k_rss:.0f} / {k_pss:.0f} MB | < 150 MB RSS |")
     print(f"| server + pool of {args.pool} + that page's kernel: RSS / PSS | {idle_rss:.0f} / {idle_pss:.0f} MB | |")

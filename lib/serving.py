@@ -370,11 +370,43 @@ if __name__ == "__main__":
 # ---- kernels forked from a warm process ---------------------------------------------------------
 
 #: Modules every served kernel imports before it can answer: loaded once, in the factory.
-KERNEL_IMPORTS = ("ipykernel.kernelapp", "ipykernel.ipkernel", "ipywidgets")
-#: The app's own modules (app.ipynb imports them first thing): loaded in the factory too, so a
-#: kernel forked from it only builds the App. ``ARCHISTAT_KERNEL_PRELOAD`` (comma-separated)
-#: replaces the list; empty preloads nothing beyond :data:`KERNEL_IMPORTS`.
+#: The second line: what ``IPKernelApp.initialize`` imports (its shell's debugger, history and
+#: completer, psutil for the local addresses, tornado's queues), else in every forked kernel.
+KERNEL_IMPORTS = ("ipykernel.kernelapp", "ipykernel.ipkernel", "ipywidgets",
+                  "ipykernel.debugger", "IPython.core.completerlib", "IPython.core.debugger",
+                  "IPython.extensions.storemagic", "sqlite3", "psutil", "tornado.platform.asyncio",
+                  "tornado.queues", "tornado.locks", "faulthandler", "unicodedata")
+#: The app's own modules (app.ipynb imports them first thing): loaded in the factory too.
+#: ``ARCHISTAT_KERNEL_PRELOAD`` (comma-separated) replaces the list; empty preloads nothing
+#: beyond :data:`KERNEL_IMPORTS`.
 APP_IMPORTS = ("lib.widgets.app",)
+#: With ``lib.widgets.app`` preloaded, the factory also builds the app once
+#: (``lib.widgets.app.prebuild``): a kernel forked from it finds the app built (``App.ready``)
+#: and only shows it. ``ARCHISTAT_KERNEL_PREBUILD=0`` turns this off.
+PREBUILD_ENV = "ARCHISTAT_KERNEL_PREBUILD"
+#: What the factory's modules and prebuilt app are made of: a file changed under these folders
+#: after the factory started makes :meth:`KernelFactory.instance` start a new one, so a page
+#: opened after an edit runs the edited code (the old factory lingers only for its kernels).
+WATCHED = ("lib", "examples")
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def newest_change_ns(roots=None) -> int:
+    """The latest modification time under ``roots`` (default :data:`WATCHED` in the project), ns.
+
+    About 3 ms for the project's 180 files; ``__pycache__`` folders are skipped (Python writes
+    them while it imports, which is no edit).
+    """
+    newest = 0
+    for root in (roots if roots is not None else [ROOT / w for w in WATCHED]):
+        for folder, dirs, files in os.walk(root):
+            dirs[:] = [d for d in dirs if d != "__pycache__"]
+            for name in files:
+                try:
+                    newest = max(newest, os.stat(os.path.join(folder, name)).st_mtime_ns)
+                except OSError:           # removed while we walked: the next walk sees the rest
+                    pass
+    return newest
 
 # The factory's program: what LEAN_KERNEL does before the kernel app starts, the imports, then
 # one fork per request read from the socket (JSON: argv, env, cwd), answering with the child's pid.
@@ -397,6 +429,13 @@ def _factory_main() -> None:
             importlib.import_module(name)
         except Exception as e:            # a module that cannot load is simply not preloaded
             print(f"kernel factory: not preloading {name} ({type(e).__name__}: {e})", file=sys.stderr)
+    _prebuild_app()
+    # Everything loaded so far is left out of the garbage collector's passes, here and in every
+    # fork: a kernel's first full collection would otherwise walk (and so copy, page by page)
+    # the whole inherited heap of modules and the prebuilt app.
+    import gc
+    gc.collect()
+    gc.freeze()
     signal.signal(signal.SIGCHLD, signal.SIG_IGN)   # kernels are reaped by the system, not waited for
     server = socket_module.socket(socket_module.AF_UNIX, socket_module.SOCK_STREAM)
     server.bind(path + ".part")
@@ -420,6 +459,9 @@ def _factory_main() -> None:
                 request = json.loads(data)
             except ValueError:
                 continue
+            if request.get("retire"):                # a newer factory serves from now on
+                conn.sendall(b"{}\n")
+                break
             pid = os.fork()
             if pid == 0:                             # the kernel
                 server.close()
@@ -431,6 +473,33 @@ def _factory_main() -> None:
         os.unlink(path)
     except OSError:
         pass
+    # Retired (or the server is gone): the kernels forked here stop when their parent does
+    # (ipykernel's parent poller), so wait until the last of them has ended.
+    import time
+    while os.getppid() == parent:
+        try:
+            os.waitpid(-1, os.WNOHANG)    # children are reaped by the system: this only asks
+        except ChildProcessError:
+            break
+        time.sleep(1.0)
+
+
+def _prebuild_app() -> None:
+    """Build the app in the factory, once its modules are loaded (see :data:`PREBUILD_ENV`).
+
+    The widget comm targets are registered first: ipywidgets registers them at import only
+    when an IPython shell exists, and the factory has none; the kernels forked from it then
+    answer the page's one request for every widget's state (``jupyter.widget.control``)."""
+    if os.environ.get(PREBUILD_ENV, "1") == "0" or "lib.widgets.app" not in sys.modules:
+        return
+    try:
+        import ipywidgets
+        ipywidgets.register_comm_target()
+        from lib.widgets import app
+        if not app.prebuild():
+            print("kernel factory: the app was not built ahead (each kernel builds its own)", file=sys.stderr)
+    except Exception as e:
+        print(f"kernel factory: the app was not built ahead ({type(e).__name__}: {e})", file=sys.stderr)
 
 
 def _run_forked_kernel(request: dict) -> None:
@@ -523,20 +592,48 @@ class KernelFactory:
     _instance = None
     _lock = threading.Lock()
 
-    def __init__(self):
+    def __init__(self, watched=None):
         import subprocess
+        import time
         folder = tempfile.mkdtemp(prefix="archistat-kernels-")
         self.path = os.path.join(folder, "factory.sock")
+        self.watched = watched
+        # before the process starts: a file saved while it imports counts as changed after
+        self.started_ns = time.time_ns()
         env = dict(os.environ)
         self.proc = subprocess.Popen([sys.executable, "-c", FACTORY, self.path, str(os.getpid())], env=env,
                                      stdin=subprocess.DEVNULL, start_new_session=True)
 
+    def stale(self) -> bool:
+        """A watched file (:data:`WATCHED`) changed since this factory started."""
+        return newest_change_ns(self.watched) > self.started_ns
+
     @classmethod
-    def instance(cls) -> "KernelFactory":
+    def instance(cls, watched=None) -> "KernelFactory":
+        """The server's factory; a new one if there is none, it ended, or the code it loaded
+        changed since (the old one is retired: it forks no more and ends after its kernels)."""
         with cls._lock:
-            if cls._instance is None or cls._instance.proc.poll() is not None:
-                cls._instance = cls()
+            old = cls._instance
+            if old is not None and old.proc.poll() is None and old.stale():
+                old.retire()
+                old = None
+            if old is None or old.proc.poll() is not None:
+                cls._instance = cls(watched)
             return cls._instance
+
+    def retire(self) -> None:
+        """Ask the factory to fork no more kernels; it ends once the ones it forked have ended."""
+        import json
+        import socket as socket_module
+        try:
+            with socket_module.socket(socket_module.AF_UNIX, socket_module.SOCK_STREAM) as s:
+                s.settimeout(10.0)
+                s.connect(self.path)
+                s.sendall(json.dumps({"retire": True}).encode() + b"\n")
+                s.recv(16)
+        except OSError:                  # not listening yet, or gone: stop it outright
+            if self.proc.poll() is None:
+                self.proc.terminate()
 
     def fork(self, argv: list[str], env: dict, cwd: str, timeout_s: float = 60.0) -> int:
         """The pid of a new kernel running ``argv`` (waits for the factory's imports the first time)."""

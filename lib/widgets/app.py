@@ -33,6 +33,7 @@ import importlib
 import json
 import importlib.util
 import logging
+import os
 import pathlib
 import re
 import time
@@ -213,9 +214,14 @@ class App:
     ----------
     build_all : bool
         Build every tab at once (scripts and tests); by default a tab is built when first shown.
+    defer_start : bool
+        Leave out what depends on the process that will show the app: its environment (a hub
+        user's exercise menu and class gallery) and threads (the hub's admin question). For an
+        app built before its kernel exists (:func:`prebuild`); :meth:`ready` then calls
+        :meth:`start` in the kernel.
     """
 
-    def __init__(self, build_all: bool = False):
+    def __init__(self, build_all: bool = False, defer_start: bool = False):
         t0 = time.perf_counter()
         self.tools = [t for t in TOOLS if _module_exists(t.module)]
         if not self.tools or self.tools[0].title != "Structure":
@@ -285,9 +291,8 @@ class App:
                 self._build(i)
         self.tabs.observe(guard(self.error, "Showing the tab")(self._tab_changed), names="selected_index")
         self._refresh_examples()
-        if any(t.teach for t in self.tools):      # a hub admin's menu gains the class gallery
-            from lib.widgets.exercise_panel import ask_hub_then
-            ask_hub_then(self._refresh_examples)
+        if not defer_start:
+            self.start()
         first = self.page(0).document()
         if not self.messages[0][1] and first is not None:
             self.status(f"Showing the example {getattr(first, 'name', '') or 'plan'}: edit it, open a file "
@@ -295,6 +300,33 @@ class App:
         self._show_message()
         self._started = True
         self.build_seconds["app"] = time.perf_counter() - t0
+
+    def start(self) -> None:
+        """What the app does in the process that shows it: ask the hub whether this user is an
+        admin (in a thread, so the first page does not wait), whose menu gains the class gallery."""
+        if any(t.teach for t in self.tools):
+            from lib.widgets.exercise_panel import ask_hub_then
+            ask_hub_then(self._refresh_examples)
+
+    @classmethod
+    def ready(cls) -> "App":
+        """The app for this kernel: ``app.ipynb`` calls it.
+
+        In a kernel forked from the warm process of ``lib.serving.KernelFactory`` (``make run``),
+        the app that process built before it forked (:func:`prebuild`), started here; anywhere
+        else, and for every later call, a new ``App()``. Both are the same app: the forked one
+        was built by the same code from the same files, and its widgets' comms are registered
+        with this kernel's comm manager (the page asks the kernel for every widget's state when
+        it connects, so the opening messages that were never sent are not missed).
+        """
+        global _PREBUILT
+        app, _PREBUILT = _PREBUILT, None
+        if app is None or not _in_a_forked_kernel():
+            return cls()
+        if app._menu != app._tab_options() + app._exercise_options():   # this user's exercise menu
+            app._refresh_examples()
+        app.start()
+        return app
 
     # ---- tabs ------------------------------------------------------------------------------------
     @property
@@ -636,12 +668,14 @@ class App:
         return [(f.stem.split("_", 1)[-1].replace("_", " "), str(f))
                 for f in sorted((ROOT / "examples").glob(self.tools[i].examples)) if "components" not in f.stem]
 
+    def _tab_options(self) -> list:
+        return [(f"{self.tools[i].title}: {label}", (i, path)) for i in range(len(self.tools))
+                for label, path in self._tab_examples(i)]
+
     def _refresh_examples(self) -> None:
         """The Examples menu: every tab's examples (then the exercises, once listed), showing the
         active tab's example while it is unchanged and "… (edited)" once an edit makes it differ."""
-        opts = [(f"{self.tools[i].title}: {label}", (i, path)) for i in range(len(self.tools))
-                for label, path in self._tab_examples(i)]
-        opts += self._exercise_options()
+        opts = self._tab_options() + self._exercise_options()
         self._menu = opts
         self._sync_examples(force=True)
 
@@ -923,6 +957,46 @@ class App:
     def _clear_export(self) -> None:
         self.export_links.value = ""
         self.export_buttons.children = ()
+
+
+#: The app :func:`prebuild` made in this process, and the process it was made in.
+_PREBUILT: Optional[App] = None
+_PREBUILT_PID = 0
+
+
+def prebuild() -> bool:
+    """Build the app now, before this process is a kernel, for the kernels forked from it.
+
+    ``lib.serving.KernelFactory`` calls this in its warm process once the modules are loaded:
+    every kernel forked after it finds the app built (:meth:`App.ready`), so a class's pages
+    cost no App() each (about 0.3 CPU-s a page on 2 cores). Built with ``defer_start``: nothing
+    of this process's environment or threads goes into it. Returns False, keeping nothing, if
+    building failed or started a thread (a fork copies no thread: the kernel would miss it).
+    """
+    global _PREBUILT, _PREBUILT_PID
+    import threading
+    before = set(threading.enumerate())
+    try:
+        app = App(defer_start=True)
+    except Exception:
+        log.exception("building the app before the kernels failed: each kernel builds its own")
+        return False
+    if set(threading.enumerate()) - before:
+        log.warning("building the app started a thread: each kernel builds its own")
+        return False
+    _PREBUILT, _PREBUILT_PID = app, os.getpid()
+    return True
+
+
+def _in_a_forked_kernel() -> bool:
+    """This process is a running kernel, forked from the one that prebuilt the app."""
+    if os.getpid() == _PREBUILT_PID:
+        return False
+    try:
+        from ipykernel.kernelbase import Kernel
+    except ImportError:
+        return False
+    return Kernel.initialized()
 
 
 def _exchange():

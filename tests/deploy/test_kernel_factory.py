@@ -79,6 +79,121 @@ def test_a_forked_kernel_runs_the_app_without_the_debugger_and_is_the_factorys_c
     assert not alive(pid)
 
 
+def ask_every_widget_state(kc, comm_id="control-1", timeout_s=30.0) -> dict:
+    """What the page does when it connects (ipywidgets 8's manager): open the control comm and
+    ask for every widget's state in one message; the kernel's ``update_states`` reply."""
+    kc.shell_channel.send(kc.session.msg("comm_open", {"comm_id": comm_id, "target_name": "jupyter.widget.control",
+                                                       "data": {}}, metadata={"version": "1.0.0"}))
+    kc.shell_channel.send(kc.session.msg("comm_msg", {"comm_id": comm_id, "data": {"method": "request_states"}}))
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            msg = kc.get_iopub_msg(timeout=1)
+        except Exception:     # queue.Empty: nothing yet
+            continue
+        if msg["msg_type"] == "comm_msg" and msg["content"]["data"].get("method") == "update_states":
+            return msg["content"]["data"]["states"]
+    raise AssertionError("the kernel sent no widget states")
+
+
+APP_CELL = ("from lib.widgets.app import App, _PREBUILT\nimport comm, ipywidgets, os\n"
+            "before = _PREBUILT\napp = App.ready()\n"
+            "print(app is before, app.tabs.selected_index, len(app.tools), repr(app.status_text))\n"
+            "print(app.widget.model_id in comm.get_comm_manager().comms, "
+            "len(ipywidgets.widgets.widget._instances), os.getpid())\n")
+
+
+def test_a_forked_kernel_shows_the_app_built_before_it_forked_and_the_page_gets_every_widget(forked):
+    """The factory built the app once; App.ready() in a forked kernel returns that app (not a
+    new one), its comms are this kernel's, and the page's one request for every widget's state
+    (the opening messages were never sent) returns the state of each, the app's top box included
+    with its three rows. A second App.ready() in the same kernel is a new app."""
+    km, kc = forked
+    _, out = run(kc, APP_CELL)
+    first, second = out.strip().split("\n")
+    same, tab, tools, status = first.split(" ", 3)
+    assert (same, tab, tools) == ("True", "0", "4")
+    assert status.startswith("'Showing the example ")
+    registered, widgets, pid = second.split()
+    assert registered == "True" and int(pid) == km.provisioner.pid
+    _, out = run(kc, "print(app.widget.model_id, [c.model_id for c in app.widget.children])")
+    top, children = out.strip().split(" ", 1)
+    states = ask_every_widget_state(kc)
+    assert len(states) == int(widgets)                      # every widget of the kernel, none missing
+    assert states[top]["model_name"] == "VBoxModel"
+    assert [c.replace("IPY_MODEL_", "") for c in states[top]["state"]["children"]] == eval(children)
+    _, out = run(kc, "print(App.ready() is app)")
+    assert out.strip() == "False"
+
+
+def test_two_forked_kernels_have_their_own_app(forked):
+    """An edit in one page's kernel is not in another's: each fork has its own copy of the app."""
+    km, kc = forked
+    km2 = KernelManager(kernel_name="python3", kernel_spec_manager=ServedKernelSpecManager(fork_kernels=True))
+    km2.start_kernel(cwd=str(ROOT))
+    kc2 = km2.client()
+    kc2.start_channels()
+    try:
+        kc2.wait_for_ready(timeout=120)
+        run(kc, "from lib.widgets.app import App\napp = App.ready()\napp.status('edited in the first page')")
+        _, out = run(kc2, "from lib.widgets.app import App\napp = App.ready()\nprint(app.status_text)")
+        assert out.strip().startswith("Showing the example ")
+        _, out = run(kc, "print(app.status_text)")
+        assert out.strip() == "edited in the first page"
+    finally:
+        kc2.stop_channels()
+        km2.shutdown_kernel(now=True)
+
+
+def test_app_ready_outside_a_forked_kernel_is_a_new_app():
+    """In a plain process (a script, a test, a kernel started the usual way) there is no app
+    built ahead: App.ready() builds one."""
+    from lib.widgets import app as app_module
+    assert app_module._PREBUILT is None
+    a = app_module.App.ready()
+    assert isinstance(a, app_module.App) and a.tabs.selected_index == 0 and a is not app_module.App.ready()
+
+
+def test_a_changed_file_makes_the_next_kernel_come_from_a_new_factory_and_the_old_one_waits_for_its_kernels(tmp_path):
+    """A file saved under the watched folders after the factory started: the next kernel comes
+    from a new factory, which loaded the code as it is now; the old one forks no more and ends
+    once its last kernel has ended (it is not killed under a page that is open)."""
+    watched = tmp_path / "lib"
+    watched.mkdir()
+    (watched / "mod.py").write_text("x = 1\n")
+    env = dict(os.environ, ARCHISTAT_KERNEL_PRELOAD="")     # imports only: this test is about the process
+    old_env = dict(os.environ)
+    os.environ.update(env)
+    serving.KernelFactory._instance = None
+    try:
+        first = serving.KernelFactory.instance(watched=[str(watched)])
+        assert serving.KernelFactory.instance(watched=[str(watched)]) is first   # nothing changed: the same
+        cf = str(tmp_path / "k.json")
+        from jupyter_client.connect import write_connection_file
+        write_connection_file(cf, ip="127.0.0.1")
+        kernel = first.fork([sys.executable, "-c", LEAN_KERNEL, "-f", cf], env, str(ROOT))
+        time.sleep(0.05)
+        (watched / "mod.py").write_text("x = 2\n")
+        second = serving.KernelFactory.instance(watched=[str(watched)])
+        assert second is not first and second.proc.pid != first.proc.pid
+        time.sleep(2.0)
+        assert alive(first.proc.pid) and alive(kernel)          # retired, not killed: its kernel runs
+        assert first.proc.poll() is None
+        os.kill(kernel, 15)
+        deadline = time.monotonic() + 30
+        while first.proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert first.proc.poll() is not None                     # its last kernel ended: so did it
+        assert second.proc.poll() is None
+    finally:
+        os.environ.clear()
+        os.environ.update(old_env)
+        inst = serving.KernelFactory._instance
+        serving.KernelFactory._instance = None
+        if inst is not None and inst.proc.poll() is None:
+            inst.proc.terminate()
+
+
 def test_a_forked_kernel_answers_an_interrupt(forked):
     km, kc = forked
     msg_id = kc.execute("import time\ntime.sleep(60)")
