@@ -13,7 +13,6 @@ design, and pass ``check`` again once saved as JSON and read back. On the weak-w
 the material hint is the least value on the two-figure scale that works: stable there and
 not one step below.
 """
-import re
 
 import pytest
 
@@ -24,7 +23,7 @@ from lib.solvers.structural.loads import analyze_grid
 from lib.solvers.structural.optimize import _ladder, with_needed_materials
 from lib.solvers.structural.stabilize import bay_grid_segments, search_bay_grids
 
-from structural_helpers import ROOT, rooms_building
+from structural_helpers import ROOT, assert_nothing_added, consistency_check_passes
 
 
 def storey(w, h, C_wall, columns=(), beams=()) -> Building:
@@ -90,24 +89,28 @@ def test_a_bay_grid_at_thirds_is_the_hand_design():
     assert found.tried >= 10
 
 
-def test_impossible_says_what_was_tried():
-    """3 × 3 rooms of 5 m on three storeys at C_wall 300: the walls of level 1 carry more from
-    the walls above than they bear, so nothing on level 1 helps; the answer says what was tried."""
-    b = rooms_building(C_wall_kN_m2=300.0, C_col_kN=3000.0)
-    res = optimize_building(b, time_limit_s=30)
-    assert res.status == "unstable" and res.totals == {"real_columns": 0, "wall_columns": 0, "real_beams": 0}
-    m = re.search(r"On level 1, .*no grid of up to (\d+) added columns carries it \(tried (\d+) bay grids "
-                  r"and (\d+) rounds? of §5's stabilization\)", res.reason)
-    assert m, res.reason
-    assert int(m.group(1)) == 37 and int(m.group(2)) >= 20            # 225 m² / 6 m² per column
+@pytest.fixture(scope="module")
+def weak_walls_example():
+    """examples/buildings/15_weak_walls.json and its optimization, run once for the tests that
+    read its answer."""
+    b = Building.from_json((ROOT / "examples" / "buildings" / "15_weak_walls.json").read_text())
+    return b, optimize_building(b, time_limit_s=300)
 
 
-def test_the_weak_walls_hint_is_the_least_value_that_works():
+def test_weak_walls_example_says_what_would_work(weak_walls_example):
+    """examples/buildings/15_weak_walls.json (with doors between the rooms) keeps its plan and
+    names a C_wall that was checked to work."""
+    b, res = weak_walls_example
+    assert consistency_check_passes(b)
+    assert_nothing_added(res, b)
+    assert res.needed_checked and res.needed["C_wall_kN_m2"] > b.materials.C_wall_kN_m2
+
+
+def test_the_weak_walls_hint_is_the_least_value_that_works(weak_walls_example):
     """examples/buildings/15_weak_walls.json: at 800 kN/m² the optimizer already stabilizes it,
     so the hint is below that; it is stable at the hint and not one step (two figures) below."""
-    b = Building.from_json((ROOT / "examples" / "buildings" / "15_weak_walls.json").read_text())
+    b, res = weak_walls_example
     assert optimize_building(with_needed_materials(b, {"C_wall_kN_m2": 800.0}), time_limit_s=120).status == "stable"
-    res = optimize_building(b, time_limit_s=300)
     assert res.status == "unstable" and res.needed_checked
     v = res.needed["C_wall_kN_m2"]
     assert b.materials.C_wall_kN_m2 < v <= 800.0
@@ -117,7 +120,9 @@ def test_the_weak_walls_hint_is_the_least_value_that_works():
     assert saved_and_checked(at.optimized).feasible
     lower = _ladder(b.materials.C_wall_kN_m2, v)
     step_below = lower[-2] if len(lower) > 1 else b.materials.C_wall_kN_m2
-    below = optimize_building(with_needed_materials(b, {"C_wall_kN_m2": step_below}), time_limit_s=120)
+    # whether it stands is all that is asked of the step below: no search for what would
+    below = optimize_building(with_needed_materials(b, {"C_wall_kN_m2": step_below}), time_limit_s=120,
+                              find_needed=False)
     assert below.status == "unstable"
     assert f"{step_below:g} kN/m² it does not" in res.reason
 
@@ -148,4 +153,4 @@ def test_four_rooms_on_weak_walls_are_stabilized_or_given_the_least_wall():
     v = res.needed["C_wall_kN_m2"]
     assert 60.0 < v < 100.0
     assert optimize_building(four_rooms(v), time_limit_s=60).status == "stable"
-    assert optimize_building(four_rooms(_ladder(60.0, v)[-2]), time_limit_s=60).status == "unstable"
+    assert optimize_building(four_rooms(_ladder(60.0, v)[-2]), time_limit_s=60, find_needed=False).status == "unstable"

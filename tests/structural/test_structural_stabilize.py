@@ -11,32 +11,29 @@ T_wall · C_wall = 75 kN/m at C_wall 300 kN/m²: the top floor stands, the floor
 the walls above as well (125 kN/m) and no column in its slabs takes the load of the walls
 above off it.
 """
+import re
+
 import pytest
 
 from lib.model import Building, Level, Materials
 from lib.solvers.structural import check_building, optimize_building
-from lib.solvers.structural.analysis import analyze_building
 
-from structural_helpers import one_level, rooms_building
-
-
-def assert_nothing_added(res, building):
-    assert res.status == "unstable" and not res.feasible
-    assert res.totals == {"real_columns": 0, "wall_columns": 0, "real_beams": 0}
-    assert res.optimized == res.building
-    initial = analyze_building(res.building)
-    for lv, ini in zip(res.levels, initial):
-        assert lv.added == {"real_columns": 0, "wall_columns": 0, "real_beams": 0}
-        assert [(c.x, c.y, c.kind) for c in lv.grid.columns] == [(c.x, c.y, c.kind) for c in ini.grid.columns]
-        assert lv.members["real_columns"] == sum(not c.is_wall for c in ini.grid.columns)
+from structural_helpers import assert_nothing_added, one_level, rooms_building
 
 
-def test_weak_walls_on_three_storeys_add_nothing_and_say_what_would():
+@pytest.fixture(scope="module")
+def three_storeys_on_weak_walls():
+    """The issue's case, optimized once for the tests that read its answer: 3 × 3 rooms of 5 m,
+    three storeys, C_wall 300 kN/m², C_col 3000 kN."""
+    b = rooms_building(C_wall_kN_m2=300.0, C_col_kN=3000.0)
+    return b, optimize_building(b, time_limit_s=60)
+
+
+def test_weak_walls_on_three_storeys_add_nothing_and_say_what_would(three_storeys_on_weak_walls):
     """The issue's case: 3 × 3 rooms of 5 m, three storeys, C_wall 300 kN/m², C_col 3000 kN
     (it used to run into the 60 s limit with 182 real columns, still unstable)."""
-    b = rooms_building(C_wall_kN_m2=300.0, C_col_kN=3000.0)
+    b, res = three_storeys_on_weak_walls
     assert [lv.feasible for lv in check_building(b).levels] == [False, False, True]
-    res = optimize_building(b, time_limit_s=60)
     assert_nothing_added(res, b)
     walls = [it for it in res.limits if it["element"] == "wall"]
     assert walls and {it["level"] for it in walls} == {1}
@@ -53,6 +50,17 @@ def test_weak_walls_on_three_storeys_add_nothing_and_say_what_would():
     assert again.status == "stable" and all(lv.analysis.feasible for lv in again.levels)
 
 
+def test_impossible_says_what_was_tried(three_storeys_on_weak_walls):
+    """The same plan: the walls of level 1 carry more from the walls above than they bear, so
+    nothing on level 1 helps; the answer says what was tried (bay grids as well as §5's rounds)."""
+    b, res = three_storeys_on_weak_walls
+    assert res.status == "unstable" and res.totals == {"real_columns": 0, "wall_columns": 0, "real_beams": 0}
+    m = re.search(r"On level 1, .*no grid of up to (\d+) added columns carries it \(tried (\d+) bay grids "
+                  r"and (\d+) rounds? of §5's stabilization\)", res.reason)
+    assert m, res.reason
+    assert int(m.group(1)) == 37 and int(m.group(2)) >= 20            # 225 m² / 6 m² per column
+
+
 def test_impossible_materials_add_nothing():
     """1 kN/m² walls, 1 kN columns: no column can help; the answer names the walls."""
     b = rooms_building(n=2, storeys=2, C_wall_kN_m2=1.0, C_col_kN=1.0, C_concentrate_kN_m2=1.0)
@@ -61,6 +69,19 @@ def test_impossible_materials_add_nothing():
     assert res.per_floor_totals == {"real_columns": 0, "wall_columns": 0, "real_beams": 0}
     assert "walls" in res.reason and "C_wall ≥" in res.reason
     assert res.needed["C_wall_kN_m2"] >= 2 * 31.25 / 0.25          # the top floor's walls alone
+
+
+def test_find_needed_false_answers_unstable_without_checking_what_would_work():
+    """The four-room plan on 60 kN/m² walls (79 kN/m² is the least that works): unstable, the
+    plan kept and its walls named as in the full answer; the material value is only the first
+    estimate from the walls' loads, and the reason says it was not checked."""
+    from test_structural_baygrids import four_rooms
+    b = four_rooms(60.0)
+    res = optimize_building(b, time_limit_s=60, find_needed=False)
+    assert_nothing_added(res, b)
+    assert not res.needed_checked and "even that was not checked" in res.reason and "(checked" not in res.reason
+    assert {it["element"] for it in res.limits} == {"wall"}
+    assert res.needed["C_wall_kN_m2"] > 60.0
 
 
 def test_a_stable_result_says_what_it_added():
@@ -75,7 +96,8 @@ def test_counts_reported_are_counts_of_the_members_held(examples, global_mode):
     """Per level: ``members`` counts the result's grid; ``added`` the real columns stored in
     the optimized plan on that level (what the tab draws after Accept)."""
     b = examples["14_building_D"]
-    res = optimize_building(b, global_mode=global_mode, time_limit_s=60)
+    # 120 s: the global search took over 60 s on two cores shared with a load of 20
+    res = optimize_building(b, global_mode=global_mode, time_limit_s=120)
     assert res.status == "stable"
     for lv in res.levels:
         g = lv.grid
@@ -106,23 +128,6 @@ def test_a_new_plan_names_its_unstable_slab():
                                    "slab carries (§4.2)",)
     res = optimize_building(b)
     assert res.status == "stable" and res.totals["real_columns"] == 1
-
-
-def test_weak_walls_example_says_what_would_work():
-    """examples/buildings/15_weak_walls.json (with doors between the rooms) keeps its plan and
-    names a C_wall that was checked to work."""
-    from structural_helpers import ROOT
-    b = Building.from_json((ROOT / "examples" / "buildings" / "15_weak_walls.json").read_text())
-    assert consistency_check_passes(b)
-    res = optimize_building(b, time_limit_s=60)
-    assert_nothing_added(res, b)
-    assert res.needed_checked and res.needed["C_wall_kN_m2"] > b.materials.C_wall_kN_m2
-
-
-def consistency_check_passes(b) -> bool:
-    from lib.solvers.structural import consistency_check
-    r = consistency_check(b)
-    return r.violations == () and r.adjusted == ()
 
 
 def test_weak_columns_name_the_column_capacity_per_level():

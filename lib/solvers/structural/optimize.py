@@ -603,7 +603,7 @@ def layout_columns(grid: Grid, spec: GridSpec, materials, C_col_kN=None, min_gap
 def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = math.inf, cancel=None,
                    merge: bool = True, max_span_m: float = 8.0,
                    progress: Optional[Callable[[float, str], None]] = None,
-                   want_trail: bool = False) -> tuple[LevelResult, Grid]:
+                   want_trail: bool = False, first_stable: bool = False) -> tuple[LevelResult, Grid]:
     """Initial grid → stabilized → merged → laid out (Fig. 2b–f) for one level.
 
     Parameters
@@ -623,6 +623,11 @@ def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = m
         ``progress(fraction of this level, stage name)``.
     want_trail : bool
         Also return the merge trail (the stable grids from stabilized to merged).
+    first_stable : bool
+        Whether the level can be stabilized is all that is asked: the first stable grid met
+        (the rounds', else the first bay grid) is the result, unmerged. Stable exactly when
+        the full search is (merging and laying out keep a grid stable); an unstable result
+        is the full search's.
 
     Returns
     -------
@@ -630,6 +635,7 @@ def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = m
         The result with its stages, the initial grid (and the trail).
     """
     report = progress or (lambda f, m: None)
+    merge = merge and not first_stable
     initial = build_grid(spec)
     report(0.05, "stabilizing")
     stab = stabilize_grid(spec, initial, materials, C_col_kN, cancel=cancel, deadline=deadline)
@@ -639,7 +645,7 @@ def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = m
         report(0.3, "merging columns")
         best = _merged(stab, spec, materials, C_col_kN, deadline, cancel, max_span_m, merge, report) + (stab,)
     candidates = []
-    if not analyze_grid(initial, materials, C_col_kN).feasible:
+    if not analyze_grid(initial, materials, C_col_kN).feasible and not (first_stable and best is not None):
         # the rounds are greedy: before the level is called impossible, and to keep the fewest
         # added elements, try regular bay grids as well (stabilize.search_bay_grids); once the
         # rounds have a merged result, only grids with no more real columns than it can win
@@ -648,7 +654,7 @@ def optimize_level(spec: GridSpec, materials, C_col_kN=None, deadline: float = m
         budget = stab.max_added_columns
         bound = budget if best is None else min(budget, added_cost(initial, best[0])[0] + 2)
         bays = search_bay_grids(spec, initial, materials, C_col_kN, bound, keep=3,
-                                cancel=cancel, deadline=deadline)
+                                cancel=cancel, deadline=deadline, first=first_stable)
         candidates = list(bays.results)
         tried = {"rounds": stab.rounds_tried, "bay_grids": bays.tried, "max_added_columns": budget}
     report(0.7, "merging columns")
@@ -773,13 +779,14 @@ def _cost(levels):
     return (unstable, t["real_columns"], t["real_beams"], t["wall_columns"])
 
 
-def _chain(building, base, k, above, variants, deadline, cancel, progress=None):
+def _chain(building, base, k, above, variants, deadline, cancel, progress=None, first_stable=False):
     """Results for level k given the final grid (and loads) of level k+1, one per variant."""
     spec = grid_spec(building, k, above[0] if above else None, above[1] if above else None, base)
     c_col = level_c_col(building, k)
     out = []
     for merge in variants:
-        res, _ = optimize_level(spec, building.materials, c_col, deadline, cancel, merge=merge, progress=progress)
+        res, _ = optimize_level(spec, building.materials, c_col, deadline, cancel, merge=merge, progress=progress,
+                                first_stable=first_stable)
         out.append(res)
     return out
 
@@ -817,7 +824,7 @@ def _alternatives(building, base, k, above, deadline, cancel, n_alt: int = 3):
 
 def optimize_building(building: Building, global_mode: bool = False, time_limit_s: float = 60.0,
                       progress: Optional[Callable[[float, str], None]] = None, cancel=None,
-                      beam_width: int = 6, reference_level: int = 0) -> OptimizeResult:
+                      beam_width: int = 6, reference_level: int = 0, find_needed: bool = True) -> OptimizeResult:
     """Stabilize and optimize every level, top floor first (§5).
 
     Parameters
@@ -832,6 +839,11 @@ def optimize_building(building: Building, global_mode: bool = False, time_limit_
     cancel : threading.Event, optional
     beam_width : int
         Partial solutions kept per floor in global mode.
+    find_needed : bool
+        When the plan cannot be stabilized, check the material values its limits call for and
+        search for the least that works (``needed``, ``needed_checked``). False: the result and
+        its reason name the failing elements and the first estimate only, unchecked (for a
+        caller that asks only whether the plan stands: that search is most of an unstable run).
     """
     t0 = time.perf_counter()
     if not (isinstance(time_limit_s, (int, float)) and time_limit_s > 0 and math.isfinite(time_limit_s)):
@@ -883,7 +895,7 @@ def optimize_building(building: Building, global_mode: bool = False, time_limit_
         status, msgs = "time limit", msgs + [f"time limit of {time_limit_s:g} s reached"]
     if not stable:
         out = _unchanged(b, rules, best, mode, status, "; ".join(msgs), per_floor_totals, t0, deadline, cancel,
-                         report, time_limit_s)
+                         report, time_limit_s, find_needed)
         report(1.0, "done")
         return out
     report(1.0, "done")
@@ -898,15 +910,22 @@ def _carried(res: LevelResult):
     return res.grid, carried_loads(res.grid, res.analysis)
 
 
-def _per_floor(b: Building, base, deadline, cancel, report, span: float) -> list:
-    """The paper's per-floor chain, top floor first; stops after the first unstable level."""
+def _per_floor(b: Building, base, deadline, cancel, report, span: float, stable_only: bool = False) -> list:
+    """The paper's per-floor chain, top floor first; stops after the first unstable level.
+
+    ``stable_only``: only whether every level ends stable is asked (the check of a material
+    value): the ground floor, which carries no floor, stops at its first stable grid instead
+    of merging it (``optimize_level(first_stable=True)``); the floors above are optimized in
+    full, since the loads they carry down depend on their merged grids.
+    """
     chain, above = [], None
     n = len(b.levels)
     for step, k in enumerate(reversed(range(n))):
         def level_progress(f, msg, step=step, k=k):
             report(span * (step + f), f"level {k}: {msg}")
         level_progress(0.0, "initial grid")
-        (res,) = _chain(b, base, k, above, (True,), deadline, cancel, level_progress)
+        (res,) = _chain(b, base, k, above, (True,), deadline, cancel, level_progress,
+                        first_stable=stable_only and k == 0)
         chain.append(res)
         if not res.feasible:
             break
@@ -1039,7 +1058,7 @@ def _least_needed(b: Building, needed: dict, deadline: float, cancel, report) ->
         trial = with_needed_materials(b, trial_needed)
         key = (trial.materials.C_wall_kN_m2,)
         base = base_cache.get(key) or base_cache.setdefault(key, base_interior_walls(trial))
-        chain = _per_floor(trial, base, deadline, cancel, lambda f, m: None, 0.0)
+        chain = _per_floor(trial, base, deadline, cancel, lambda f, m: None, 0.0, stable_only=True)
         return len(chain) == len(b.levels) and all(lv.feasible for lv in chain) and time.perf_counter() <= deadline
 
     out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in needed.items()}
@@ -1090,7 +1109,7 @@ def _least_needed(b: Building, needed: dict, deadline: float, cancel, report) ->
 
 
 def _unchanged(b, rules, tried, mode, status, message, per_floor_totals, t0, deadline, cancel, report,
-               time_limit_s) -> OptimizeResult:
+               time_limit_s, find_needed: bool = True) -> OptimizeResult:
     """The result when some level cannot be stabilized: the plan as it was, and why.
 
     ``tried`` holds the levels as far as the search got; the unstable ones are the grids of
@@ -1105,7 +1124,7 @@ def _unchanged(b, rules, tried, mode, status, message, per_floor_totals, t0, dea
     needed = _needs(b, items)
     spans = [it for it in items if it["quantity"] == "span_m"]
     checked = False
-    if status == "unstable" and needed and not spans:
+    if status == "unstable" and needed and not spans and find_needed:
         base_trial = None
         for attempt in range(4):
             if time.perf_counter() > deadline or (cancel is not None and cancel.is_set()):
@@ -1113,7 +1132,7 @@ def _unchanged(b, rules, tried, mode, status, message, per_floor_totals, t0, dea
             report(0.95, f"checking what would make it stable ({attempt + 1})")
             trial = with_needed_materials(b, needed)
             base_trial = base_trial or base_interior_walls(trial)
-            chain = _per_floor(trial, base_trial, deadline, cancel, lambda f, m: None, 0.0)
+            chain = _per_floor(trial, base_trial, deadline, cancel, lambda f, m: None, 0.0, stable_only=True)
             if len(chain) == len(b.levels) and all(lv.feasible for lv in chain):
                 checked = True
                 break

@@ -459,7 +459,8 @@ class BaySearch:
 
 def search_bay_grids(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN: Optional[float] = None,
                      max_added_columns: Optional[int] = None, min_bay_m: float = 1.5, keep: int = 3,
-                     cancel=None, deadline: float = math.inf, max_grids: int = 120) -> BaySearch:
+                     cancel=None, deadline: float = math.inf, max_grids: int = 120,
+                     first: bool = False) -> BaySearch:
     """Regular bay grids of real columns and beams at every spacing the budget allows.
 
     The paper's rounds (§5) put one column in the middle of every unstable slab and repeat:
@@ -476,6 +477,9 @@ def search_bay_grids(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN:
     BaySearch
         ``results``: up to ``keep`` stable grids, fewest added (RC, RB, WC) first, as
         :class:`StabilizeResult` with ``origin`` naming the grid; ``tried``: grids analysed.
+        With ``first``, the search ends at the first stable grid (whether the level can be
+        stabilized at all: the material bisection asks nothing more of its lowest level); it is
+        the one a full search meets first, since the bound is the budget until one is found.
     """
     if max_added_columns is None:
         max_added_columns = default_budget(grid)
@@ -533,7 +537,9 @@ def search_bay_grids(spec: GridSpec, grid: Grid, materials: Materials, C_col_kN:
                 found.append((added_cost(grid, trial), tried, StabilizeResult(
                     trial, a, tuple(segs), 0, "stable", "stable", rounds_tried=0,
                     max_added_columns=max_added_columns, origin=origin)))
-        if stopped != "done" or tried >= max_grids:
+                if first:
+                    break
+        if stopped != "done" or tried >= max_grids or (first and found):
             break
     found.sort(key=lambda item: item[:2])
     return BaySearch(tuple(r for _, _, r in found[:keep]), tried, max_added_columns, stopped)
