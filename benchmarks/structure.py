@@ -21,6 +21,11 @@ Run from the repository root: ``python benchmarks/structure.py``. Prints
    columns; 12 × 9 m at 80, six columns), a four-room 12.1 × 9.35 m plan, and the weak-walls
    example: real columns added against the hand design, seconds, and the C_wall hint.
    ``python benchmarks/structure.py hand`` prints this table alone.
+7. The least C_wall that works, by bisection, on the weak-walls example and the four-room plan at
+   C_wall 60: each value tried is checked with the ground floor stopped at its first stable grid
+   (now) against merged and laid out as in a full optimization (before), same run, with the
+   values found (710 and 79 kN/m²: 700 and 78 fail). ``python benchmarks/structure.py hint``
+   prints this table alone.
 """
 from __future__ import annotations
 
@@ -101,6 +106,8 @@ def main() -> None:
     fe_times(buildings, results)
     print()
     hand_designs()
+    print()
+    hint_bisection()
 
 
 def _storey(w, h, C_wall, columns=(), beams=(), rooms=()) -> Building:
@@ -153,6 +160,35 @@ def hand_designs() -> None:
               f"{res.status:<9}{saved:<12}{hint:<16}{before}")
 
 
+def hint_bisection() -> None:
+    from lib.model import Room
+    from lib.solvers.structural import optimize
+    x, y = 6.05, 4.675
+    four = [Room("R1", (0, 0, x, y)), Room("R2", (x, 0, 12.1, y)), Room("R3", (0, y, x, 9.35)),
+            Room("R4", (x, y, 12.1, 9.35))]
+    weak = Building.from_json((ROOT / "examples" / "buildings" / "15_weak_walls.json").read_text())
+    cases = [("15_weak_walls", weak), ("4 rooms C_wall 60", _storey(12.1, 9.35, 60.0, rooms=four))]
+    chain = optimize._per_floor
+
+    def merged_checks(*args, stable_only=False, **kw):       # the check as it was: every level merged
+        return chain(*args, **kw)
+    print("least C_wall that works (bisection over two-figure values), one run each, 300 s limit")
+    print(f"{'case':<20}{'checks':<26}{'s':>7}{'cpu s':>7}   {'hint':<8}{'fails below':<14}status")
+    for name, b in cases:
+        for label, fn in (("merged (before)", merged_checks), ("first stable (now)", chain)):
+            optimize._per_floor = fn
+            try:
+                t, c = time.perf_counter(), time.process_time()
+                res = optimize_building(b, time_limit_s=300)
+                sec, cpu = time.perf_counter() - t, time.process_time() - c
+            finally:
+                optimize._per_floor = chain
+            hint = f"{res.needed['C_wall_kN_m2']:g}" if res.needed and "C_wall_kN_m2" in res.needed else "-"
+            below = res.reason.split("; with C_wall ", 1)[1].split(" kN/m²")[0] if "; with C_wall " in res.reason else "-"
+            least = "" if "less may do" not in res.reason else " (time limit: less may do)"
+            print(f"{name:<20}{label:<26}{sec:>7.2f}{cpu:>7.2f}   {hint:<8}{below:<14}{res.status}{least}")
+
+
 def weak_walls() -> None:
     cases = [("3x3 weak", rooms_building(3, C_wall_kN_m2=300.0, C_col_kN=3000.0), "182 RC, 60 s, unstable"),
              ("4x4 weak", rooms_building(4, C_wall_kN_m2=300.0, C_col_kN=3000.0), "336-364 RC, 60 s, unstable"),
@@ -202,5 +238,7 @@ def fe_times(buildings, results) -> None:
 if __name__ == "__main__":
     if sys.argv[1:] == ["hand"]:
         hand_designs()
+    elif sys.argv[1:] == ["hint"]:
+        hint_bisection()
     else:
         main()
