@@ -9,10 +9,13 @@ PORT   ?= 8866
 # first visitors of a class at once without cold starts and cost about 0.5 GB (benchmarks/serving.py);
 # a burst larger than the pool starts the rest cold. POOL=0 turns preheating off.
 POOL   ?= 4
-# FORK=1, for a class: served kernels are forked from one warm process that has imported ipykernel
-# and the app (lib/serving.py KernelFactory): about 0.3 CPU-s less per page. Off by default: forked
-# kernels run the code as it was when the server started, not as edited since.
-FORK   ?= 0
+# FORK=1 (the default): served kernels are forked from one warm process that has imported ipykernel
+# and the app's modules and built the app once (lib/serving.py KernelFactory, App.ready): a page's
+# kernel only shows that app, so a class costs about what a bare one-Label notebook does
+# (benchmarks/serving.py). A forked kernel runs the code the warm process loaded: when a file
+# under lib/ or examples/ changes, the next page starts a new warm process (about 1 CPU-s, once)
+# and runs the edited code; open pages keep theirs. FORK=0 starts every kernel as a new process.
+FORK   ?= 1
 HUB_AUTH ?= tmp
 PROXY  := deploy/jupyterhub/node_modules/.bin/configurable-http-proxy
 export JUPYTER_PATH := $(CURDIR)/share/jupyter
@@ -74,7 +77,7 @@ run: $(VENV)/.installed $(VENV)/.installed-project $(VENV)/.precompressed
 	@echo "Archistat: http://127.0.0.1:$(PORT)/ (pool of $(POOL) preheated kernels)"
 	$(VENV)/bin/voila app.ipynb --port=$(PORT) --no-browser \
 	  $(if $(filter 0,$(POOL)),--VoilaConfiguration.preheat_kernel=False,--VoilaConfiguration.default_pool_size=$(POOL)) \
-	  $(if $(filter 1,$(FORK)),--ServedKernelSpecManager.fork_kernels=True)
+	  --ServedKernelSpecManager.fork_kernels=$(if $(filter 1,$(FORK)),True,False)
 
 # JupyterHub on 127.0.0.1:PORT with a local spawner (HUB_AUTH=tmp, lti or dummy; see
 # deploy/jupyterhub/jupyterhub_config.py). Every user's server opens the app through Voila.
@@ -82,8 +85,16 @@ hub: install-hub $(VENV)/.installed-project $(VENV)/.precompressed
 	@echo "JupyterHub: http://127.0.0.1:$(PORT)/ (authentication: $(HUB_AUTH))"
 	ARCHISTAT_HUB_PORT=$(PORT) ARCHISTAT_HUB_AUTH=$(HUB_AUTH) $(VENV)/bin/jupyterhub -f deploy/jupyterhub/jupyterhub_config.py
 
+# The tests that need no browser on every core, at most 4 (pytest-xdist; --dist loadscope keeps a
+# module's tests in one worker, so its module fixtures are made once), then the browser tests one at a
+# time (each starts Voila servers and Chromium). Both parts run, each with its own summary; make test
+# fails with the first failing part's status. OPENBLAS_NUM_THREADS=1 (exported above) reaches the
+# workers: they are children of pytest.
 test: $(VENV)/.installed-dev $(VENV)/.installed-project $(VENV)/.precompressed $(PROXY) browser
-	$(PY) -m pytest
+	workers=$$(nproc 2>/dev/null || echo 2); [ "$$workers" -gt 4 ] && workers=4; \
+	$(PY) -m pytest -n "$$workers" --dist loadscope -m "not browser"; fast=$$?; \
+	$(PY) -m pytest -m browser; slow=$$?; \
+	if [ "$$fast" -ne 0 ]; then exit "$$fast"; fi; exit "$$slow"
 
 # The README's pictures from the running app, one per tab, Chromium at 1280x800 (docs/*.png).
 screenshots: $(VENV)/.installed-dev $(VENV)/.installed-project $(VENV)/.precompressed browser
