@@ -37,6 +37,7 @@ import os
 import pathlib
 import re
 import time
+import uuid
 from dataclasses import dataclass
 from typing import Callable, Optional
 
@@ -323,6 +324,10 @@ class App:
         app, _PREBUILT = _PREBUILT, None
         if app is None or not _in_a_forked_kernel():
             return cls()
+        _bind_comms_to_this_kernel()
+        # what must differ between pages: the browser tells its own copy of the work from an
+        # earlier visit's by this (each fork would otherwise carry the prebuilt app's)
+        app.storage.session = uuid.uuid4().hex
         if app._menu != app._tab_options() + app._exercise_options():   # this user's exercise menu
             app._refresh_examples()
         app.start()
@@ -997,6 +1002,20 @@ def _in_a_forked_kernel() -> bool:
     except ImportError:
         return False
     return Kernel.initialized()
+
+
+def _bind_comms_to_this_kernel() -> None:
+    """Give every comm made before this process was a kernel (the prebuilt app's) this kernel.
+
+    ipykernel's comm finds its kernel on its first message, and the prebuilt app's comms sent
+    none; ipywidgets sends a widget's updates and custom messages only through a comm whose
+    kernel is set, so without this the page would get the first state and nothing after."""
+    import comm
+    from ipykernel.kernelbase import Kernel
+    kernel = Kernel.instance()
+    for c in list(comm.get_comm_manager().comms.values()):
+        if getattr(c, "kernel", kernel) is None:
+            c.kernel = kernel
 
 
 def _exchange():

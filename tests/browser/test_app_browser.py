@@ -206,3 +206,64 @@ def test_a_page_that_never_connects_has_its_kernel_culled(chromium, voila_server
         assert not server.kernel_pids(kernel_id), "an idle kernel without a page was not culled"
     finally:
         server.stop()
+
+
+@pytest.fixture(scope="module")
+def forked_voila(chromium, voila_server_class_module):
+    """`make run`'s default: kernels forked from the warm process that has built the app."""
+    server = voila_server_class_module(extra_args=["--ServedKernelSpecManager.fork_kernels=True",
+                                                   "--VoilaConfiguration.default_pool_size=2"])
+    yield server
+    server.stop()
+
+
+@pytest.fixture(scope="module")
+def voila_server_class_module():
+    from conftest import VoilaServer
+    return VoilaServer
+
+
+def test_the_app_from_forked_kernels_opens_every_tab_and_restores_after_a_reload(browser, forked_voila,
+                                                                                  app_page_class):
+    """A page whose kernel was forked with the app already built (App.ready) behaves as one that
+    built its own: drawn, every tab opens and draws, an example opened from the menu is offered
+    back after a reload and restored; and a second page, whose app is another copy of the same
+    prebuilt one (the same widget ids), is not changed by the first page's edit."""
+    from browser_helpers import wait_until
+    ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+    other_ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+    try:
+        ap = app_page_class(ctx.new_page(), forked_voila.url).open(120)
+        page = ap.page
+        assert page.locator("text=Traceback").count() == 0
+        assert ap.status().startswith("Showing the example")
+        tabs = page.locator(".lm-TabBar-tab")
+        titles = tabs.all_inner_texts()
+        assert titles[0] == "Structure" and {"Precast", "Masonry", "Irregular"} <= set(titles)
+        for i, title in enumerate(titles):
+            tabs.nth(i).click()
+            wait_until(lambda: canvas_ink(page) > 300, 60, f"the {title} tab drawn")
+            assert "could not start" not in page.inner_text("body")
+        tabs.nth(0).click()
+        other = app_page_class(other_ctx.new_page(), forked_voila.url).open(120)
+        levels = page.locator(".widget-dropdown:has(label:text-is('Level')) option")
+        page.locator(".widget-dropdown:has(label:text-is('Examples')) select").select_option(
+            label="Structure: house one storey")
+        ap.wait_status("Opened example")
+        wait_until(lambda: levels.count() == 1, 20, "the one-storey house")
+        other_levels = other.page.locator(".widget-dropdown:has(label:text-is('Level')) option")
+        assert other_levels.count() == 2 and other.status().startswith("Showing the example")
+        wait_until(lambda: page.evaluate("""() => Object.entries(localStorage).some(([k, v]) =>
+            k.endsWith(':project') && JSON.parse(v).edited)"""), 20, "the edited project in localStorage")
+        page.reload()
+        ap.wait_drawn(120)
+        banner = page.locator(".archistat-banner")
+        wait_until(lambda: "Restore the work of" in (banner.inner_text() if banner.count() else ""), 30, "the offer")
+        assert levels.count() == 2          # the new page's kernel shows the default house until Restore
+        page.locator(".archistat-restore").click()
+        wait_until(lambda: levels.count() == 1, 20, "the restored one-storey house")
+        ap.wait_status("kept in this browser")
+        page.screenshot(path=str(ROOT / ".pytest_cache" / "forked-restored.png"))
+    finally:
+        ctx.close()
+        other_ctx.close()

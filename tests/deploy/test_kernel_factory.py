@@ -122,8 +122,48 @@ def test_a_forked_kernel_shows_the_app_built_before_it_forked_and_the_page_gets_
     assert len(states) == int(widgets)                      # every widget of the kernel, none missing
     assert states[top]["model_name"] == "VBoxModel"
     assert [c.replace("IPY_MODEL_", "") for c in states[top]["state"]["children"]] == eval(children)
+    # and the kernel answers the page after that: the storage widget's ping, the message the
+    # page sends every 2 s to know its kernel is there, gets its pong
+    _, out = run(kc, "print(app.storage.model_id)")
+    kc.shell_channel.send(kc.session.msg("comm_msg", {"comm_id": out.strip(),
+                                                      "data": {"method": "custom", "content": {"type": "ping"}}}))
+    assert wait_custom(kc, out.strip()) == {"type": "pong"}
     _, out = run(kc, "print(App.ready() is app)")
     assert out.strip() == "False"
+
+
+def test_each_forked_page_is_its_own_session(forked):
+    """The browser offers back an earlier visit's work by its storage session: every page's
+    kernel has its own, though all are copies of one prebuilt app."""
+    km, kc = forked
+    km2 = KernelManager(kernel_name="python3", kernel_spec_manager=ServedKernelSpecManager(fork_kernels=True))
+    km2.start_kernel(cwd=str(ROOT))
+    kc2 = km2.client()
+    kc2.start_channels()
+    try:
+        kc2.wait_for_ready(timeout=120)
+        cell = ("from lib.widgets import app as m\nbuilt = m._PREBUILT\na = m.App.ready()\n"
+                "print(a is built, a.storage.session, built is not None and m._PREBUILT is None)")
+        one, two = run(kc, cell)[1].split(), run(kc2, cell)[1].split()
+        assert one[0] == two[0] == "True" and one[2] == two[2] == "True"
+        assert one[1] != two[1] and len(one[1]) == 32
+    finally:
+        kc2.stop_channels()
+        km2.shutdown_kernel(now=True)
+
+
+def wait_custom(kc, comm_id, timeout_s=20.0):
+    """The next custom message a widget sends the page (None if none comes)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            msg = kc.get_iopub_msg(timeout=1)
+        except Exception:     # queue.Empty: nothing yet
+            continue
+        data = msg["content"].get("data") or {}
+        if msg["msg_type"] == "comm_msg" and msg["content"].get("comm_id") == comm_id and data.get("method") == "custom":
+            return data["content"]
+    return None
 
 
 def test_two_forked_kernels_have_their_own_app(forked):
