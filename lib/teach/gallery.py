@@ -210,9 +210,9 @@ def drawing_svg(exercise: Optional[Exercise], document, width_px: int = DRAWING_
     from lib.model.exercise import tool_of
     tool = tool_of(document)
     if tool == "structure":
-        from lib.views import plan as P
+        from lib.views import plan as P, plan_scene
         view = P.PlanView(colour="utilisation")
-        prims = P.scene(document, P.PlanResult(check=structure_check(document)), view, wall_px=2.0)
+        prims = plan_scene.scene(document, P.PlanResult(check=structure_check(document)), view, wall_px=2.0)
         t = ViewTransform.fit(P.scene_bounds(document, 0, 0.5), width_px, height_px, 8)
     elif tool == "masonry":
         from lib.views import masonry as M

@@ -677,7 +677,7 @@ def building_scene(building, result=None, colouring: str = "kinds", stage: str =
         (a partition) the plan's wall colour lightened; real and wall columns and real beams
         their own colours; slabs blue, or red where infeasible.
     """
-    from lib.views import plan as pv
+    from lib.views import plan_scene as pv
 
     t = building.materials.wall_thickness_m
     bases = level_bases_m(building)

@@ -9,8 +9,9 @@ the tool buttons, the level picker, Undo/Redo/Delete and the properties panel (a
 its panels in ``render``). Widgets reach the state only through ``bind`` (a refused edit draws
 the state again, which puts the document's values back), buttons through ``guard``.
 
-Edits are pure functions of :mod:`lib.views.plan`; Undo and Redo are the base's ``history``
-and ``future`` of whole states, which the frozen model makes cheap. An edit the consistency
+Edits are pure functions of :mod:`lib.views.plan_edits`, hit tests of :mod:`lib.views.plan_hit`
+and the drawing of :mod:`lib.views.plan_scene`; Undo and Redo are the base's ``history`` and
+``future`` of whole states, which the frozen model makes cheap. An edit the consistency
 check adjusts is two steps (the edit, then the adjustment). A drag shows a preview document
 while the button is held; on release the preview is validated and either committed as one
 step or dropped with a message in plain words, so an invalid drag never reaches the document.
@@ -33,6 +34,9 @@ import ipywidgets as W
 
 from lib.model import Building, DocumentError
 from lib.views import plan as V
+from lib.views import plan_edits as E
+from lib.views import plan_hit as H
+from lib.views import plan_scene as S
 from lib.views.draw import draw_on_canvas
 from lib.views.interaction import ViewTransform
 from lib.views.plan import PlanResult, PlanState, PlanView
@@ -393,7 +397,7 @@ class PlanEditor(Page):
             # what the consistency check changed last is not news after a refusal: it goes
             self.commit(replace(s, preview=None, sketch=None,
                                 view=replace(s.view, red=frozenset(), flash=frozenset(), note="")),
-                        V.refusal_message(label, element_id, exc, old), "error", undoable=False, changed=False)
+                        E.refusal_message(label, element_id, exc, old), "error", undoable=False, changed=False)
             return False
         if new == old:
             self.commit(replace(s, preview=None, sketch=None, view=replace(s.view, red=frozenset())),
@@ -455,17 +459,17 @@ class PlanEditor(Page):
     def _draw_plan(self, view: CanvasView) -> None:
         b = self.state.shown
         wall_px = max(2.0, b.materials.wall_thickness_m * view.transform.scale_px_per_m * 0.5)
-        draw_on_canvas(view.layer("plan"), view.transform, V.plan_prims(b, self.state.view, wall_px))
+        draw_on_canvas(view.layer("plan"), view.transform, S.plan_prims(b, self.state.view, wall_px))
 
     def _draw_overlay(self, view: CanvasView) -> None:
         s = self.state
-        draw_on_canvas(view.layer("overlay"), view.transform, V.overlay_prims(s.building, s.result, s.view))
+        draw_on_canvas(view.layer("overlay"), view.transform, S.overlay_prims(s.building, s.result, s.view))
 
     def _draw_interaction(self, view: CanvasView) -> None:
         s = self.state
         kind, shape = s.sketch if s.sketch is not None else (None, None)
         draw_on_canvas(view.layer("interaction"), view.transform,
-                       V.interaction_prims(s.shown, s.view, shape if kind == "line" else None,
+                       S.interaction_prims(s.shown, s.view, shape if kind == "line" else None,
                                            shape if kind == "rubber" else None))
 
     # ---- mouse ----------------------------------------------------------------------------
@@ -476,8 +480,8 @@ class PlanEditor(Page):
         s = self.state
         v = s.view
         if kind == "hover":
-            hit = V.hit_element(s.building, v.level, x, y, self._tol(), v.tool, v.selected, "pick")
-            target = V.grid_target(s.result, v, x, y, self._tol())
+            hit = H.hit_element(s.building, v.level, x, y, self._tol(), v.tool, v.selected, "pick")
+            target = H.grid_target(s.result, v, x, y, self._tol())
             ident = hit.element_id if hit else None
             side = hit.side if hit else None
             if ident != v.hover or target != v.target or side != v.hover_side:
@@ -486,7 +490,7 @@ class PlanEditor(Page):
         if kind == "down":
             self._press = {"x": x, "y": y}
             if v.tool == "select":
-                self._press["hit"] = V.hit_element(s.building, v.level, x, y, self._tol(), v.tool, v.selected, "grab")
+                self._press["hit"] = H.hit_element(s.building, v.level, x, y, self._tol(), v.tool, v.selected, "grab")
             return
         if self._press is None:
             return
@@ -513,9 +517,9 @@ class PlanEditor(Page):
             try:
                 if hit.side is not None:
                     value = x if hit.side in ("east", "west") else y
-                    preview = V.resize_element(s.building, v.level, hit.element_id, hit.side, value, g)
+                    preview = E.resize_element(s.building, v.level, hit.element_id, hit.side, value, g)
                 else:
-                    preview = V.move_element(s.building, v.level, hit.element_id, x - d["x"], y - d["y"], g)
+                    preview = E.move_element(s.building, v.level, hit.element_id, x - d["x"], y - d["y"], g)
             except (KeyError, ValueError):
                 return
             red = frozenset(self.drag_marks(preview, hit.element_id) or ())
@@ -524,7 +528,7 @@ class PlanEditor(Page):
         elif v.tool == "beam":
             line = ((snap(d["x"]), snap(d["y"])), (snap(x), snap(y)))
             self.commit(replace(s, sketch=("line", line)), undoable=False, changed=False)
-        elif v.tool in ("boundary", *V.RECT_KINDS):
+        elif v.tool in ("boundary", *E.RECT_KINDS):
             rubber = (min(snap(d["x"]), snap(x)), min(snap(d["y"]), snap(y)),
                       max(snap(d["x"]), snap(x)), max(snap(d["y"]), snap(y)))
             self.commit(replace(s, sketch=("rubber", rubber)), undoable=False, changed=False)
@@ -547,15 +551,15 @@ class PlanEditor(Page):
             return
         if v.tool == "beam":
             try:
-                new, ident = V.add_beam(s.building, v.level, (d["x"], d["y"]), (x, y), g)
+                new, ident = E.add_beam(s.building, v.level, (d["x"], d["y"]), (x, y), g)
             except ValueError as exc:
                 self.commit(replace(s, sketch=None), f"Add beam: {exc}", "error", undoable=False, changed=False)
                 return
             self.apply(new, f"Add beam {ident}", selected=ident)
             return
-        if v.tool in ("boundary", *V.RECT_KINDS):
+        if v.tool in ("boundary", *E.RECT_KINDS):
             try:
-                new, ident = V.add_rect_element(s.building, v.level, v.tool, sketch[1])
+                new, ident = E.add_rect_element(s.building, v.level, v.tool, sketch[1])
             except ValueError as exc:
                 self.commit(replace(s, sketch=None), f"Add {v.tool}: {exc}", "error", undoable=False, changed=False)
                 return
@@ -567,7 +571,7 @@ class PlanEditor(Page):
         v = s.view
         g = self.view.grid_m
         if v.tool == "select":
-            hit = V.hit_element(s.building, v.level, x, y, self._tol(), v.tool, v.selected, "pick")
+            hit = H.hit_element(s.building, v.level, x, y, self._tol(), v.tool, v.selected, "pick")
             changes = {"selected": hit.element_id if hit else None, "explained": self._grid_id_at(x, y)}
             if changes["explained"] is not None:
                 # a click on the grid's column or beam explains it; the room or boundary whose side
@@ -580,11 +584,11 @@ class PlanEditor(Page):
                         changes["panel"] = self.explain_panel
             self.update_view(**changes)
         elif v.tool == "column":
-            new, ident = V.add_column_at(s.building, v.level, x, y, g)
+            new, ident = E.add_column_at(s.building, v.level, x, y, g)
             self.apply(new, f"Add column {ident}", selected=ident)
         elif v.tool in ("door", "window"):
             try:
-                new, ident = V.add_opening_at(s.building, v.level, v.tool, x, y, self._tol(10), g)
+                new, ident = E.add_opening_at(s.building, v.level, v.tool, x, y, self._tol(10), g)
             except ValueError as exc:
                 self.say(f"Add {v.tool}: {exc}", "error")
                 return
@@ -595,7 +599,7 @@ class PlanEditor(Page):
     def _grid_id_at(self, x: float, y: float) -> Optional[str]:
         """The id of the grid column or beam drawn under a click (its load is then explained)."""
         s = self.state
-        target = V.grid_target(s.result, s.view, x, y, self._tol())
+        target = H.grid_target(s.result, s.view, x, y, self._tol())
         if target is None:
             return None
         grid, _ = V.shown_grid(s.result, s.view)
@@ -648,7 +652,7 @@ class PlanEditor(Page):
         if ident == "boundary":
             self.say("The boundary moves side by side: drag one of its sides", "error")
             return
-        new = V.nudge_element(self.building, self.level_index, ident, dx_m, dy_m, self.view.grid_m)
+        new = E.nudge_element(self.building, self.level_index, ident, dx_m, dy_m, self.view.grid_m)
         self.apply(new, f"Nudge {ident}", ident)
 
     # ---- commands -------------------------------------------------------------------------
@@ -680,15 +684,15 @@ class PlanEditor(Page):
         if ident == "boundary":
             self.say("The boundary cannot be deleted; draw a new one with the Boundary tool", "error")
             return
-        self.apply(V.delete_element(self.building, ident), f"Delete {ident}", ident, selected=None)
+        self.apply(E.delete_element(self.building, ident), f"Delete {ident}", ident, selected=None)
 
     def add_level(self) -> None:
-        new, index = V.add_level(self.building, self.level_index)
+        new, index = E.add_level(self.building, self.level_index)
         self.apply(new, f"Add level {new.levels[index].id}", level=index, selected=None)
 
     def remove_level(self) -> None:
         lv = self.building.levels[self.level_index]
-        self.apply(V.remove_level(self.building, self.level_index), f"Remove level {lv.id}",
+        self.apply(E.remove_level(self.building, self.level_index), f"Remove level {lv.id}",
                    level=max(self.level_index - 1, 0), selected=None)
 
     # ---- settings a reload shows again -----------------------------------------------------------
@@ -851,6 +855,6 @@ class PlanEditor(Page):
                     values["name"] = self.prop_name.value
                 if kind == "stairs":
                     values.update(direction=self.prop_direction.value, landing_ratio=self.prop_landing.number)
-        new = V.edit_properties(b, self.level_index, ident, values)
+        new = E.edit_properties(b, self.level_index, ident, values)
         if new != b:
             self.apply(new, f"Edit {ident}", ident)

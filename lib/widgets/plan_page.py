@@ -3,7 +3,7 @@
 The page is its editor (:class:`lib.widgets.plan_editor.PlanEditor`, a page on the page base):
 its one state is a :class:`lib.views.plan.PlanState`, changed by ``commit`` and drawn by
 ``render``. This module adds what the shell asks of a tab: Open, New, the examples, the project
-part, the exports. Exports draw :func:`lib.views.plan.scene` of the state, so the PNG and SVG
+part, the exports. Exports draw :func:`lib.views.plan_scene.scene` of the state, so the PNG and SVG
 show what the canvas shows, in the colouring shown.
 """
 from __future__ import annotations
@@ -14,7 +14,7 @@ import re
 from typing import Optional
 
 from lib.model import Building, Level, Materials
-from lib.views import plan as V
+from lib.views import plan_scene as S
 from lib.views.draw import to_png, to_svg
 from lib.widgets.plan_editor import PlanEditor
 
@@ -114,7 +114,7 @@ class PlanPage(PlanEditor):
         s = self.state
         v = self.view
         wall_px = max(2.0, s.building.materials.wall_thickness_m * v.transform.scale_px_per_m * 0.5)
-        return V.scene(s.building, s.result, s.view, wall_px), v.transform, v.width_px, v.height_px
+        return S.scene(s.building, s.result, s.view, wall_px), v.transform, v.width_px, v.height_px
 
     def svg(self) -> str:
         return to_svg(*self._scene())

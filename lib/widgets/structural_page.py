@@ -8,7 +8,7 @@ check, the tilting table, the view with every option a person sets: colouring, 3
 page from the same state — summary, colouring and legend, hover info, rule list, materials
 (always the document's values; the preset shows the matching Table 2 building or "Custom"), the
 stabilization's options, stages and table, the FE check. Widgets are bound (``bind``): their
-callbacks only turn their value into an edit (``lib.views.plan``) or a view change. Background
+callbacks only turn their value into an edit (``lib.views.plan_edits``) or a view change. Background
 runs go through ``start_job``; a run whose plan is no longer the one shown stops at its next
 check and its result is discarded, with that said.
 
@@ -38,8 +38,11 @@ from lib.model.building import MATERIAL_PRESETS, PRESET_LEVEL_C_COL_KN
 from lib.solvers.structural import check_building, optimize_building
 from lib.solvers.structural.rules import RuleParams
 from lib.views import plan as V
+from lib.views import plan_edits as E
 from lib.views import plan_lateral as L
-from lib.views.plan import FAIL, PlanResult, PlanState
+from lib.views import plan_scene as S
+from lib.views.plan import PlanResult, PlanState
+from lib.views.plan_scene import FAIL
 from lib.widgets.page import plain_message
 from lib.widgets.plan_editor import TIME_LIMIT_RANGE_S, NumberText
 from lib.widgets.plan_page import PlanPage
@@ -338,8 +341,8 @@ class StructurePage(PlanPage):
         if r is None or not r.adjusted or r.building == building:
             return None
         ids = list(r.adjusted)
-        reasons = V.adjustment_reasons(building, self._reference_level(building))
-        words = V.describe_adjustments(building, r.building, ids, reasons)
+        reasons = E.adjustment_reasons(building, self._reference_level(building))
+        words = E.describe_adjustments(building, r.building, ids, reasons)
         # the check already built the grids of the adjusted plan: that is its analysis
         known = PlanResult(check=replace(r, adjusted=()))
         return (r.building, "Consistency check: adjusted " + ", ".join(ids[:6]),
@@ -379,9 +382,9 @@ class StructurePage(PlanPage):
         self.three_d_button.value = v.three_d
         if v.three_d or self.built("view3d"):
             self._render_3d(s)
-        self.legend.value = _swatches(V.legend(v, r))
+        self.legend.value = _swatches(S.legend(v, r))
         self.summary.value = self._summary_html(s)
-        text = V.describe_target(r, v) if v.target is not None else V.describe_wall(s.building, r, v)
+        text = S.describe_target(r, v) if v.target is not None else S.describe_wall(s.building, r, v)
         self.info.value = (f"<div title='{html.escape(text, quote=True)}'>{_small(html.escape(text))}</div>" if text else
                            _small("Hover a column, beam or wall for its load ω and capacity Ω; click one for "
                                   "where its load comes from.", "#666"))
@@ -403,7 +406,7 @@ class StructurePage(PlanPage):
                 fn(s)
 
     def _render_load(self, s: PlanState) -> None:
-        self.load_html.value = self._load_html(V.explanation(s.result, s.view))
+        self.load_html.value = self._load_html(S.explanation(s.result, s.view))
 
     @staticmethod
     def _load_html(exp) -> str:
@@ -424,7 +427,7 @@ class StructurePage(PlanPage):
         rows = ""
         for p in exp["parts"]:
             what = {"slab": "slab area", "above": "from above", "beam": "through a beam"}[p["kind"]]
-            rows += (f"<tr><td>{e(V.part_source(p))}</td><td>{what}</td><td style='text-align:right'>{p['area_m2']:.2f}</td>"
+            rows += (f"<tr><td>{e(S.part_source(p))}</td><td>{what}</td><td style='text-align:right'>{p['area_m2']:.2f}</td>"
                      f"<td class='archistat-part-kN' style='text-align:right'>{p['kN_shown']}</td></tr>")
         rows += (f"<tr style='border-top:1px solid #99a'><td colspan='3'><b>sum = load ω</b></td>"
                  f"<td style='text-align:right'><b>{exp['load_shown']}</b></td></tr>")
@@ -461,7 +464,7 @@ class StructurePage(PlanPage):
     def _render_materials(self, s: PlanState) -> None:
         """The document's values, the preset that matches them or "Custom"."""
         m = s.building.materials
-        self.preset.value = V.shown_preset(m) or "custom"
+        self.preset.value = E.shown_preset(m) or "custom"
         for key, w in self.mat_fields.items():
             w.number = getattr(m, key)
         per = [lv.C_col_kN for lv in s.building.levels]
@@ -541,13 +544,13 @@ class StructurePage(PlanPage):
         head = "stabilization to Accept or Discard" if r.optimized is not None else "the plan"
         state = ("<span style='color:#1a7f37'>stable</span>" if a.feasible else
                  f"<span style='color:{FAIL}'>{bad} element{'s' if bad != 1 else ''} unstable</span>")
-        c = V.member_counts(grid)     # the counts of the stage table (Table 1), of the grid drawn
+        c = S.member_counts(grid)     # the counts of the stage table (Table 1), of the grid drawn
         out = (f"<b>Level {lv.index}</b>, {head}: {c['real_columns']} real and {c['wall_columns']} wall columns, "
                f"{c['real_beams']} real beam{'s' if c['real_beams'] != 1 else ''}, "
                f"{n_slabs} slab{'s' if n_slabs != 1 else ''}; {state}")
         if r.optimized is None:
             out += f"; checked in {1000 * self.last_check_s:.0f} ms"
-        reasons = V.unstable_reasons(grid, a)
+        reasons = S.unstable_reasons(grid, a)
         if reasons:
             more = f" (and {bad - len(reasons)} more)" if bad > len(reasons) else ""
             out += "<br>" + html.escape("; ".join(reasons)) + more
@@ -560,7 +563,7 @@ class StructurePage(PlanPage):
 
     @staticmethod
     def _metrics_html(r: PlanResult, stage: str) -> str:
-        rows = V.stage_rows(r, stage)
+        rows = S.stage_rows(r, stage)
         tip = {"RC": "real columns", "WC": "wall columns", "RB": "real beams"}
         head = "".join(f"<th title='{tip[k]} drawn at this stage'>{k}</th>" for k in ("RC", "WC", "RB"))
         head += "".join(f"<th title='{tip[k]} added to the initial grid'>+{k}</th>" for k in ("RC", "WC", "RB"))
@@ -585,7 +588,7 @@ class StructurePage(PlanPage):
     def _fe_html(r: PlanResult, v) -> str:
         if r.fe is None:
             return ""
-        ratios = V.fe_ratios(r.fe, v.level)
+        ratios = S.fe_ratios(r.fe, v.level)
         if not ratios:
             return _small("The FE check gave no ratios for this level.")
         worst = max(ratios, key=ratios.get)
@@ -596,7 +599,7 @@ class StructurePage(PlanPage):
     @staticmethod
     def _lifted_sentence(fe, level: int) -> str:
         """" N supports lifted off on level k (c20, …)": walls and columns cannot pull."""
-        whole = [i for i, share in V.fe_lifted(fe, level).items() if share >= 1.0 - 1e-9]
+        whole = [i for i, share in S.fe_lifted(fe, level).items() if share >= 1.0 - 1e-9]
         if not whole:
             return ""
         names = ", ".join(whole[:6]) + (", …" if len(whole) > 6 else "")
@@ -610,7 +613,7 @@ class StructurePage(PlanPage):
 
     def _material_set(self, key: str, value) -> None:
         b = self.building
-        new = V.set_material(b, key, value)
+        new = E.set_material(b, key, value)
         if new is b:
             return
         label = next(lab for k, lab, *_ in MATERIAL_FIELDS if k == key)
@@ -620,11 +623,11 @@ class StructurePage(PlanPage):
         b = self.building
         if name == "custom":
             if b.materials.preset is not None:
-                self.apply(V.set_preset(b, None), "Materials marked custom")
+                self.apply(E.set_preset(b, None), "Materials marked custom")
             return
         floors = PRESET_LEVEL_C_COL_KN.get(name, ())
         extra = f", C_col per floor {'/'.join(f'{c:g}' for c in floors)} kN" if floors else ""
-        self.apply(V.set_preset(b, name), f"Materials of building {name} (Table 2){extra}")
+        self.apply(E.set_preset(b, name), f"Materials of building {name} (Table 2){extra}")
 
     # ---- stabilize and optimize (§5) --------------------------------------------------------
     def _run(self, label: str, work: Callable, done: Callable) -> None:
@@ -660,7 +663,7 @@ class StructurePage(PlanPage):
     def _optimized(self, result) -> None:
         s = self.state
         r = replace(s.result, optimized=result)
-        added = {k: sum(row["added"][k] for row in V.stage_rows(r, "laid out"))
+        added = {k: sum(row["added"][k] for row in S.stage_rows(r, "laid out"))
                  for k in ("real_columns", "wall_columns", "real_beams")}
         state = "stable" if result.feasible else "still unstable"
         # the solver's verdict: what stopped it and, when nothing could be added, which elements
@@ -669,7 +672,7 @@ class StructurePage(PlanPage):
         offer = (" Accept writes them into the plan; Discard drops them." if self._changes_plan(result, s.building)
                  else " It leaves the plan as it is: Discard goes back to it.")
         text = (f"Stabilize and optimize ({result.mode}, stopped: {result.status}) — {state}: "
-                f"{V.count_words(added)} added, as drawn.{why}{offer}")
+                f"{S.count_words(added)} added, as drawn.{why}{offer}")
         self.commit(replace(s, result=r, view=replace(s.view, stage="laid out", target=None, explained=None,
                                                       panel="stabilize")),
                     text, "info" if result.feasible else "error", undoable=False, changed=False)
@@ -685,11 +688,11 @@ class StructurePage(PlanPage):
         if result is None:
             self.say("There is no stabilization to accept: run Stabilize and optimize first", "error")
             return
-        added = {k: sum(row["added"][k] for row in V.stage_rows(r, "laid out"))
+        added = {k: sum(row["added"][k] for row in S.stage_rows(r, "laid out"))
                  for k in ("real_columns", "wall_columns", "real_beams")}
         new = result.optimized if result.optimized is not None else result.building
         still = "" if result.feasible else "; the plan is still unstable with them"
-        label = (f"Optimized structure accepted: {V.count_words(added)} added to the plan{still} "
+        label = (f"Optimized structure accepted: {S.count_words(added)} added to the plan{still} "
                  "(Undo takes them out)")
         # the result leaves the state with the edit it becomes (so the edit does not call it dropped)
         if not self.apply(new, label, accepted=True):
@@ -768,7 +771,7 @@ class StructurePage(PlanPage):
     def _fe_done(self, result) -> None:
         s = self.state
         r = replace(s.result, fe=result)
-        ratios = V.fe_ratios(result, s.view.level)
+        ratios = S.fe_ratios(result, s.view.level)
         status = getattr(result, "status", "")
         if ratios:
             worst = max(ratios, key=ratios.get)

@@ -5,7 +5,7 @@ import pathlib
 import pytest
 from hypothesis import given, strategies as st
 
-from lib.views import plan as E
+from lib.views import plan_edits as E
 from lib.views.interaction import DragMachine, Hit, ViewTransform, hit_test, resize_rect, snap
 from lib.model import Building
 

@@ -81,7 +81,7 @@ def test_precast_layout_sent_to_structure_passes_every_rule(program):
 def test_a_door_placed_on_an_inner_wall_in_the_editor_cuts_its_wall_beam():
     """The editor's Door tool on the wall x = 5 (a room side, not the envelope) puts the door
     on the room and the grid gets its lintel: what was refused before."""
-    from lib.views.plan import add_opening_at
+    from lib.views.plan_edits import add_opening_at
     b = one_level((0, 0, 10, 8), rooms=(Room("R", (0, 0, 5, 8)),))
     new, ident = add_opening_at(b, 0, "door", 5.0, 4.0, 0.2, 0.05)
     assert new.find(ident)[2].host == "R"

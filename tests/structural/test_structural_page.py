@@ -6,7 +6,7 @@ import pytest
 from lib.model import Building, Level, Room, Stair
 from lib.widgets.page import FakeApp
 from lib.views import scene3d as s3
-from lib.views.plan import utilisation_colour
+from lib.views.plan_scene import utilisation_colour
 from lib.widgets.plan_page import DEFAULT_EXAMPLE
 from lib.widgets.structural_page import StructurePage
 
@@ -131,12 +131,12 @@ def test_optimize_steps_through_the_stages_then_accept_or_discard(page_b):
     page.optimize_button.click()
     app.wait(120)
     result = page.optimized
-    added = {k: sum(row["added"][k] for row in V.stage_rows(editor.state.result, "laid out"))
+    added = {k: sum(row["added"][k] for row in S.stage_rows(editor.state.result, "laid out"))
              for k in ("real_columns", "wall_columns", "real_beams")}
     page.accept_button.click()
     assert "accepted" in said(app) and page.optimized is None
     # every added element is counted, the wall columns too (it said "0 real columns and 2 real beams")
-    assert f"{V.count_words(added)} added to the plan" in said(app)
+    assert f"{S.count_words(added)} added to the plan" in said(app)
     assert f"{added['wall_columns']} wall column" in said(app)
     # the added members are in the plan, the rest of it as it was (it needed no adjustment)
     lv = editor.building.levels[0]
@@ -198,7 +198,7 @@ import importlib.machinery
 
 from lib.model import Beam, Materials
 from lib.model.building import MATERIAL_PRESETS
-from lib.views import plan as V
+from lib.views import draw, plan_edits as E, plan_scene as S
 
 
 def drag(view, a_m, b_m, steps=4):
@@ -229,7 +229,7 @@ def test_materials_show_every_new_document_s_values(examples):
     page.set_document(examples["11_building_A"])
     a = examples["11_building_A"].materials
     assert field_values(page) == {k: getattr(a, k) for k in page.mat_fields}
-    assert page.preset.label == ("Building A (Table 2)" if V.shown_preset(a) == "A" else "Custom")
+    assert page.preset.label == ("Building A (Table 2)" if E.shown_preset(a) == "A" else "Custom")
     page.set_document(page.new_document())
     assert field_values(page) == {k: getattr(Materials(), k) for k in page.mat_fields}
     assert page.preset.label == "Custom"                                  # never blank
@@ -339,9 +339,9 @@ def test_export_draws_the_colouring_shown(page_b):
     util = page.svg()
     grid, a = page.shown_grid()
     ok = next(i for i, f in enumerate(a.column_feasible) if f)
-    colour = V.utilisation_colour(a.column_load_kN[ok] / a.column_capacity_kN[ok])
-    assert f'fill="{colour}"' in util and f'r="4" fill="{V.GRID_WALL}"' not in util
-    assert f'r="4" fill="{V.GRID_WALL}"' in kinds
+    colour = S.utilisation_colour(a.column_load_kN[ok] / a.column_capacity_kN[ok])
+    assert f'fill="{colour}"' in util and f'r="4" fill="{S.GRID_WALL}"' not in util
+    assert f'r="4" fill="{S.GRID_WALL}"' in kinds
     assert page.png() != (page.colour_mode.__setattr__("value", "kinds") or page.png())
 
 
@@ -393,9 +393,9 @@ def test_fe_check_runs_in_the_background_and_colours_by_its_ratio(page_b, monkey
     assert calls == [editor.building]
     assert page.colour_mode.value == "fe" and "FE/tributary" in page.legend.value
     assert "1.30" in " ".join(m for _, m in app.messages)
-    circles = [p for p in V.overlay_prims(editor.building, editor.state.result, editor.state.view)
-               if isinstance(p, V.Circle)]
-    assert circles and {p.fill for p in circles} == {V.fe_colour(1.3)}
+    circles = [p for p in S.overlay_prims(editor.building, editor.state.result, editor.state.view)
+               if isinstance(p, draw.Circle)]
+    assert circles and {p.fill for p in circles} == {S.fe_colour(1.3)}
     page.editor.select("boundary")                 # a view change keeps it …
     assert editor.state.result.fe is not None
     editor.apply(editor.building.with_element(0, "rooms", Room("NEW", (12.0, 2.0, 16.0, 6.0))), "Add room NEW")
@@ -481,7 +481,7 @@ def test_side_panels_are_built_when_first_shown_and_show_the_document(examples):
     editor.update_view(panel="materials")
     assert page.built("preset") and page.panel_box.children == (page.panels["materials"],)
     assert field_values(page) == {k: getattr(a, k) for k in page.mat_fields}
-    assert page.preset.value == (V.shown_preset(a) or "custom")
+    assert page.preset.value == (E.shown_preset(a) or "custom")
     assert len(editor.history) == steps and editor.building is opened      # building the panel edited nothing
     page.mat_fields["C_wall_kN_m2"].number = 333.0         # its fields edit the document
     assert editor.building.materials.C_wall_kN_m2 == 333.0
@@ -525,14 +525,14 @@ def test_clicking_a_red_wall_explains_its_load():
     assert "eq. (6)" in text and "Ω = l · T_wall · C_wall" in text and "unstable" in text
     assert "W1: wall" in text and "Path to the ground" in text and "→ ground" in text
     # on the plan: its slab area shaded with m² and kN, the wall above named on this level
-    prims = V.overlay_prims(editor.building, editor.state.result, editor.state.view)
-    shaded = [p for p in prims if isinstance(p, V.Poly) and p.fill == V.EXPLAIN_SLAB]
+    prims = S.overlay_prims(editor.building, editor.state.result, editor.state.view)
+    shaded = [p for p in prims if isinstance(p, draw.Poly) and p.fill == S.EXPLAIN_SLAB]
     assert len(shaded) == 1 and {pt[0] for pt in shaded[0].points} == {0.0, 2.5}     # the triangle to x = 2.5
-    labels = [p.text for p in prims if isinstance(p, V.Text)]
+    labels = [p.text for p in prims if isinstance(p, draw.Text)]
     assert "6.25 m², 156.3 kN" in labels and any(t.startswith("from W1: wall b") for t in labels)
     assert "↓ the ground" in labels
     # an edit builds a new grid: the explanation goes with the old one
-    editor.apply(V.set_material(editor.building, "C_wall_kN_m2", 500.0), "Set C_wall")
+    editor.apply(E.set_material(editor.building, "C_wall_kN_m2", 500.0), "Set C_wall")
     assert editor.state.view.explained is None and "Click a column or beam" in page.load_html.value
 
 
@@ -540,7 +540,7 @@ def test_clicking_a_wall_column_explains_beta_in_words():
     b = Building(levels=(Level("L0", 3.0, (0.0, 0.0, 8.0, 5.0), beams=(Beam("B1", 4.0, 0.0, 4.0, 5.0),)),))
     app, editor, page = make(b)
     click(editor.view, 4.0, 0.0)
-    exp = V.explanation(editor.state.result, editor.state.view)
+    exp = S.explanation(editor.state.result, editor.state.view)
     assert exp["kind"] == "wall_column" and [p["kind"] for p in exp["parts"]] == ["beam"]
     assert editor.selected == "B1" and editor.state.view.panel == "element"     # the stored beam was aimed at
     editor.update_view(panel="load")
@@ -562,7 +562,7 @@ def test_dark_wall_lines_are_in_the_legend_and_a_partition_says_so_on_hover():
     b = Building(levels=(Level("L0", 3.0, (0, 0, 10, 8), rooms=(Room("R", (0, 0, 5, 8)),)),
                          Level("L1", 3.0, (0, 0, 10, 8))))
     app, editor, page = make(b)
-    assert V.PLAN_WALL_WORDS in page.legend.value
+    assert S.PLAN_WALL_WORDS in page.legend.value
     move(editor.view, *editor.view.transform.to_screen(5.0, 6.0))     # R's east side, far from any column
     assert editor.state.view.hover == "R" and editor.state.view.hover_side == "east"
     assert "a partition" in page.info.value and "east side of room R" in page.info.value

@@ -12,7 +12,7 @@ from lib.model import Building, Level, Materials, Opening, Room, load_document
 from lib.solvers.masonry.generators import box_block
 from lib.solvers.masonry.gradient import analyze_and_gradient
 from lib.model import Assembly
-from lib.views import plan as pv
+from lib.views import plan, plan_scene as pv
 from lib.views import scene3d as s3
 from lib.views.masonry import (BLOCK_COLOUR, COMPRESSION_COLOUR, CONSTRAINT_COLOURS, SUPPORT_COLOUR,
                                TENSION_COLOUR)
@@ -185,7 +185,7 @@ def test_storeys_stack_at_their_heights_and_the_envelope_bounds_the_model():
     sc = s3.building_scene(b)
     assert list(sc.bases_m) == pytest.approx(np.cumsum([0] + [lv.height_m for lv in b.levels[:-1]]).tolist())
     lo, hi = sc.solid.bounds()
-    x0, y0, x1, y1 = pv.scene_bounds(b, margin_m=0.0)
+    x0, y0, x1, y1 = plan.scene_bounds(b, margin_m=0.0)
     assert lo == pytest.approx((x0 - T / 2, y0 - T / 2, 0.0), abs=1e-5)
     assert hi == pytest.approx((x1 + T / 2, y1 + T / 2, sum(lv.height_m for lv in b.levels)), abs=1e-5)
     levels = {p.level for p in sc.solid.parts}
