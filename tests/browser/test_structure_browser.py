@@ -8,7 +8,7 @@ import pytest
 from lib.views.interaction import ViewTransform
 from lib.model import Building
 from lib.views.plan import scene_bounds
-from browser_helpers import real_drag
+from browser_helpers import real_drag, wait_until
 
 pytestmark = pytest.mark.browser
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -348,3 +348,83 @@ def test_the_building_in_3d_draws_and_orbits_in_the_browser(structure):
     page.get_by_role("button", name="3D", exact=True).click()
     page.locator(canvas).wait_for(state="hidden", timeout=10000)
     app.wait_drawn()
+
+
+def _plan_layers(page):
+    """The Structure plan canvas as it is drawn (760 × 520; a PNG from the browser, which comes
+    over far faster than its pixels as a list), as BGRA pixels; None before it is there."""
+    import base64
+    import cv2
+    import numpy as np
+    urls = page.evaluate("""() => Array.from(document.querySelectorAll('canvas')).filter(c =>
+        c.width == 760 && c.height == 520 && c.offsetParent !== null).map(c => c.toDataURL('image/png'))""")
+    if not urls:
+        return None
+    layers = [cv2.imdecode(np.frombuffer(base64.b64decode(u.split(",", 1)[1]), np.uint8), cv2.IMREAD_UNCHANGED)
+              for u in urls]
+    return np.concatenate(layers, axis=0)
+
+
+def _differs(a, b) -> float:
+    import numpy as np
+    return float(np.mean(np.any(a != b, axis=2)))
+
+
+def _settled(page, timeout_s=60.0):
+    """The plan canvas once it stops changing."""
+    import numpy as np
+    deadline = time.monotonic() + timeout_s
+    last = None
+    while time.monotonic() < deadline:
+        now = _plan_layers(page)
+        if now is not None and last is not None and np.any(now[..., 3]) and _differs(now, last) == 0:
+            return now
+        last = now
+        time.sleep(0.5)
+    raise AssertionError("the Structure canvas never settled")
+
+
+def test_a_room_drawn_undone_and_redone_then_the_zoom_and_colouring_come_back_after_a_reload(
+        browser, voila, app_page_class):
+    """Draw a room, Undo, Redo, zoom with the wheel, colour by utilisation: after a reload and
+    Restore the tab shows the same view (the zoom lived in the canvas alone, so a reload fitted
+    the plan again), the same colouring and the room."""
+    ctx = browser.new_context(viewport={"width": 1280, "height": 800}, accept_downloads=True)
+    try:
+        page = ctx.new_page()
+        app = app_page_class(page, voila.url).open()
+        fitted = _settled(page)
+        page.get_by_role("button", name="Room", exact=True).click()
+        real_drag(page, to_page(app, 7.5, 1.0), to_page(app, 9.5, 3.0))
+        app.wait_status("Add room R1", 30)
+        page.get_by_role("button", name="Undo", exact=True).click()
+        app.wait_status("Undid", 30)
+        page.get_by_role("button", name="Redo", exact=True).click()
+        app.wait_status("Redid", 30)
+        page.get_by_role("button", name="Utilisation ω/Ω", exact=True).click()
+        time.sleep(0.5)
+        coloured = _settled(page)
+        page.mouse.move(*to_page(app, 2.0, 2.0))      # the wheel zooms about the pointer
+        page.mouse.wheel(0, -300)
+        wait_until(lambda: _differs(_plan_layers(page), coloured) > 0.02, 60, "the plan to redraw zoomed")
+        # a click off the plan drops the selection (and the hover): neither is a setting a reload keeps
+        page.get_by_role("button", name="Select", exact=True).click()
+        box = app.plan_canvas_box()
+        page.mouse.click(box["x"] + 5, box["y"] + 5)
+        time.sleep(1.0)
+        zoomed = _settled(page)
+        page.screenshot(path=str(voila.log_path.with_name("structure_zoomed.png")))
+        assert _differs(zoomed, fitted) > 0.05
+        time.sleep(1.0)                                # the browser writes its copy on the kernel's revision
+
+        page.reload()
+        app.wait_drawn(60)
+        page.locator(".archistat-restore").click(timeout=30000)
+        app.wait_status("kept in this browser", 60)
+        again = _settled(page)
+        page.screenshot(path=str(voila.log_path.with_name("structure_restored_zoom.png")))
+        assert _differs(again, zoomed) < 0.005, _differs(again, zoomed)     # the same view, drawn again
+        active = page.locator(".widget-toggle-button.mod-active", has_text="Utilisation")
+        assert active.count() == 1                    # the colouring came back with it
+    finally:
+        ctx.close()
