@@ -594,7 +594,8 @@ class MasonryState:
     person sets: ``view`` (constraints, selection, forces and gradient shown, the tilt drawn),
     ``mode`` (what a click sets), ``metric``, ``gamma``, ``max_iter``, ``tilt_azimuth_deg`` and
     ``make``, the Make panel's generator and parameters ``(name, ((key, value), ...))`` or
-    ``()``; ``message`` the tab's last message; ``notice`` said with the analysis's verdict
+    ``()``; ``camera3d`` the 3D view's camera as the person left it (position, target and up,
+    9 numbers in m; ``()``: fitted to the model); ``message`` the tab's last message; ``notice`` said with the analysis's verdict
     when it arrives (a dropped generator); ``png`` the picture of the 3D view the browser sent.
     """
 
@@ -614,6 +615,7 @@ class MasonryState:
     max_iter: int = 10
     tilt_azimuth_deg: float = 0.0
     make: tuple = ()
+    camera3d: tuple = ()
     message: str = ""
     message_is_error: bool = False
     notice: str = ""
@@ -655,13 +657,15 @@ def restored(past: MasonryState, current: MasonryState) -> MasonryState:
     """What Undo or Redo shows: the model of ``past`` with the result and plot it had, and the
     settings of ``current`` (what a click sets, the metric, γ, the iterations, the boxes, the
     azimuth, its constraints on blocks ``past`` has too). Its camera is ``past``'s: the same
-    frame after a Step, the other model's frame when a document came back (the 3D view fits it)."""
+    frame after a Step, the other model's frame when a document came back (the 3D view fits it),
+    and the 3D camera the person left on it."""
     ids = {b.id for b in past.assembly.blocks if not b.support}
     view = replace(current.view, camera=past.view.camera, transform=past.view.transform, selection=None, tilt=(),
                    constraints=frozenset(c for c in current.view.constraints if c[0] in ids))
     return replace(past, view=view, running="", job=0, live=(), mode=current.mode, metric=current.metric,
                    gamma=current.gamma, max_iter=current.max_iter, tilt_azimuth_deg=current.tilt_azimuth_deg,
                    make=panel_of(past.assembly, current.make), notice="", png=current.png,
+                   camera3d=past.camera3d if is_another_model(past, current) else current.camera3d,
                    analysis=past.analysis if past.metric == current.metric else None,
                    gradient=past.gradient if past.metric == current.metric else None,
                    iterations=past.iterations if past.metric == current.metric else ())
@@ -706,13 +710,15 @@ def constraint_removed(state: MasonryState) -> tuple:
 def settings_of(state: MasonryState) -> dict:
     """The settings a person set, as plain JSON data (what a reload shows again besides the
     document): what a click sets, the boxes, the metric, γ, the iterations, the azimuth, the
-    constraints and the Make panel."""
+    constraints, the Make panel and the 3D camera."""
     out = {"mode": state.mode, "show_forces": state.view.show_forces, "show_gradient": state.view.show_gradient,
            "metric": state.metric, "gamma": state.gamma, "max_iter": state.max_iter,
            "tilt_azimuth_deg": state.tilt_azimuth_deg,
            "constraints": sorted([b, k] for b, k in state.view.constraints)}
     if state.make:
         out["make"] = {"name": state.make[0], "params": dict(state.make[1])}
+    if state.camera3d:
+        out["camera"] = list(state.camera3d)
     return out
 
 
@@ -758,7 +764,26 @@ def with_settings(state: MasonryState, settings: dict, makers: dict) -> MasonryS
                 s = replace(s, make=panel_of(s.assembly, (m["name"], values)))
         except ValueError:
             pass
+    cam = camera_of(settings.get("camera"))
+    if cam:
+        s = replace(s, camera3d=cam)
     return replace(s, view=view)
+
+
+def camera_of(value) -> tuple:
+    """A 3D camera (position, target, up: 9 finite numbers, m, the eye away from the target and
+    a non-zero up) as a tuple of floats, or ``()`` for anything else.
+
+    >>> camera_of([10, -10, 8, 0, 0, 1, 0, 0, 1]), camera_of([0, 0, 0, 0, 0, 0, 0, 0, 1]), camera_of("x")
+    ((10.0, -10.0, 8.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0), (), ())
+    """
+    if not isinstance(value, (list, tuple)) or len(value) != 9 or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
+        return ()
+    cam = tuple(float(v) for v in value)
+    if np.linalg.norm(np.subtract(cam[:3], cam[3:6])) <= 0 or np.linalg.norm(cam[6:]) <= 0:
+        return ()
+    return cam
 
 
 def shown_values(state: MasonryState) -> tuple:

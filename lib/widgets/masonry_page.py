@@ -98,6 +98,9 @@ class MasonryPage(Page):
         self.view3d.widget.add_class("archistat-masonry-view3d")
         self.view3d.on_pick(self.guard("Click")(lambda part: self.click_block(part.id)))
         self.view3d.on_key(self.guard("Key")(self._on_key))
+        # the browser sends its camera once an orbit, a pan or a wheel zoom ends (and Zoom/Fit set
+        # it): kept in the state, so a reload shows the model as it was left
+        self.bind(self.view3d.plot, self.set_camera, "Camera", names="camera")
 
         def button(label, tip, fn, style=""):
             b = W.Button(description=label, tooltip=tip, button_style=style, layout=W.Layout(width="auto"))
@@ -548,6 +551,12 @@ class MasonryPage(Page):
             return True
         return False
 
+    def set_camera(self, camera) -> None:
+        """The 3D view's camera the browser sent (or Zoom and Fit set), kept in the state."""
+        cam = V.camera_of(camera)
+        if cam and cam != self.state.camera3d:
+            self.commit(replace(self.state, camera3d=cam), undoable=False)
+
     def clear_constraints(self) -> None:
         self.commit(replace(self.state, view=replace(self.state.view, constraints=frozenset())), "Constraints cleared",
                     undoable=False)
@@ -614,9 +623,11 @@ class MasonryPage(Page):
         self.tilt_azimuth.value = s.tilt_azimuth_deg
         self._render_make(s)
         self.undo_button.disabled = not self.history
-        self.message.value = V.message_html(s)
+        # the panel before the message that speaks of it: the browser applies them in order, so a
+        # message in view never stands beside the numbers of the state before it
         self.info.value = V.info_html(s)
         self.legend.value = V.legend_html(s.view)
+        self.message.value = V.message_html(s)
         if s.png is not self._png_shown:
             self._png_shown = s.png
             self.png_link.value = (
@@ -661,7 +672,8 @@ class MasonryPage(Page):
         """The blocks in the WebGL view: colours (constraints) and the selection on every render,
         which the view sends only when they changed; the overlays rebuilt only when the result,
         the tilt or a "forces"/"gradient" box changed; the camera fitted when the model frame of
-        the state is new (a document opened, made or brought back), kept through a reshaping."""
+        the state is new (a document opened, made or brought back), kept through a reshaping,
+        and the state's camera when it has one (a reload, an Undo)."""
         key = (s.assembly, s.analysis, s.gradient, s.view.show_forces, s.view.show_gradient, s.view.tilt)
         if self._overlays is None or any(a is not b for a, b in zip(key[:3], self._overlays_key[:3])) \
                 or key[3:] != self._overlays_key[3:]:
@@ -674,6 +686,8 @@ class MasonryPage(Page):
         if fit:
             self.view3d.reset_camera()
             self._fitted_for = s.view.camera
+        if s.camera3d and tuple(self.view3d.camera) != s.camera3d:   # a camera restored, or brought back
+            self.view3d.plot.camera = list(s.camera3d)
 
     def _draw(self, part, canvas, key, prims_fn) -> None:
         if self._drawn.get(part) == key:

@@ -78,9 +78,10 @@ VIEW = ".archistat-masonry-view3d .archistat-view3d-canvas"
 
 
 def _heartbeat(frame) -> bool:
-    """The app's connection check (lib/widgets/storage.py pings the kernel every 2 s), not input."""
+    """The app's connection check (lib/widgets/storage.py pings the kernel every 2 s) or the
+    browser's word that it kept the work (after the camera came, the kept view changed), not input."""
     text = frame if isinstance(frame, str) else bytes(frame).decode("utf-8", "replace")
-    return '"content":{"type":"ping"}' in text
+    return '"content":{"type":"ping"}' in text or '"content":{"type":"stored"' in text
 
 
 class Small:
@@ -298,12 +299,32 @@ def test_png_comes_from_the_webgl_view(small):
     assert (np.abs(px - np.array([0xfb, 0xfc, 0xfe])).sum(axis=2) > 30).sum() > 3000     # the model, not blank
 
 
+def _orbit(small, seconds=1.0):
+    """A left drag across the view for ``seconds``, then the camera sent on release."""
+    page = small.page
+    b = small.box()
+    x0, y0 = b["x"] + b["width"] * 0.3, b["y"] + b["height"] * 0.5
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    t0, k = time.monotonic(), 0
+    while time.monotonic() - t0 < seconds:
+        k += 1
+        page.mouse.move(x0 + (k * 4) % 240, y0 + ((k * 4) // 240) % 60)
+        time.sleep(0.016)
+    page.mouse.up()
+
+
 def test_the_settings_come_back_after_a_reload(small, voila, app_page_class):
     """Issue 19 in Chromium at 1280 × 800: the Make panel's arch, what a click sets, the forces
-    box and the tilt azimuth are in the tab's state and kept with the work, so a reload that
-    restores the work shows them again (the azimuth and the boxes lived in the widgets alone)."""
+    box, the tilt azimuth and the orbited camera are in the tab's state and kept with the work,
+    so a reload that restores the work shows them again (the azimuth, the boxes and the camera
+    lived in the widgets alone: a reload fitted the model again)."""
     page = small.page
     _make_arch(small)
+    fitted = small.pixels()
+    _orbit(small)
+    time.sleep(1.5)
+    assert _changed(small.pixels(), fitted) > 3000, "the orbit did not turn the arch"
     page.get_by_role("button", name="volume", exact=True).click()
     page.get_by_role("checkbox", name="forces").uncheck()
     field = page.locator(".widget-inline-hbox:has(label:text-is('tilt toward °')) input")
@@ -311,6 +332,7 @@ def test_the_settings_come_back_after_a_reload(small, voila, app_page_class):
     field.press("Enter")
     wait_until(lambda: not page.get_by_role("checkbox", name="forces").is_checked(), 10, "forces unticked")
     time.sleep(1.5)                               # the browser writes its copy on the kernel's revision
+    left = small.pixels()
     _shot(page, "masonry-settings-before-reload.png")
 
     page.reload()
@@ -328,4 +350,8 @@ def test_the_settings_come_back_after_a_reload(small, voila, app_page_class):
     assert page.get_by_role("checkbox", name="gradient").is_checked()
     volume = page.get_by_role("button", name="volume", exact=True)
     assert "mod-active" in (volume.get_attribute("class") or "")
+    # the arch as it was left: turned by the orbit, its joints hidden (not the fitted view)
+    again = wait_until(lambda: (lambda px: [px] if _changed(px, left) < 0.01 * px.shape[0] * px.shape[1]
+                                else None)(small.pixels()), 30, "the orbited view drawn again")[0]
+    assert _changed(again, fitted) > 3000
     _shot(page, "masonry-settings-after-reload.png")

@@ -145,6 +145,8 @@ def test_the_settings_come_back_through_view_settings(held):
     page.gamma.value = 1.5
     page.max_iter.value = 25
     page.tilt_azimuth.value = 135.0
+    orbited = [18.0, -11.0, 9.0, 0.5, 0.2, 2.5, 0.0, 0.0, 1.0]
+    page.view3d.plot.camera = orbited                # what the browser sends after an orbit
     page.optimize_button.click()                     # the model loses its parameters; the panel keeps them
     app.run(len(app.jobs) - 1)
     assert page.state.assembly.generator is None
@@ -152,6 +154,7 @@ def test_the_settings_come_back_through_view_settings(held):
     assert kept == page.view_settings()
     assert kept["tilt_azimuth_deg"] == 135.0 and kept["show_forces"] is False and kept["mode"] == "volume"
     assert kept["constraints"] == [["v4", "volume"]] and kept["gamma"] == 1.5 and kept["max_iter"] == 25
+    assert kept["camera"] == orbited and page.view3d.camera == orbited     # kept through the Optimize
     assert kept["make"] == {"name": "arch", "params": dict(make("arch", {"voussoirs": 12,
                                                                           "thickness_ratio": 0.09}).generator.params)}
     # a reload: a new page, its document restored, then its settings
@@ -160,6 +163,7 @@ def test_the_settings_come_back_through_view_settings(held):
     again.set_project_parts({"assembly": page.state.assembly})
     again.set_view_settings(kept)
     assert again.view_settings() == kept
+    assert again.view3d.camera == orbited            # the model as it was left, not fitted
     assert again.tilt_azimuth.value == 135.0 and again.show_forces.value is False and again.mode.value == "volume"
     assert again.gamma.value == 1.5 and again.max_iter.value == 25
     assert again.make_choice.value == "arch" and again.param_widgets()["voussoirs"].value == 12
@@ -197,3 +201,29 @@ def test_a_refused_widget_value_shows_the_state_again(held):
     page.param_widgets()["voussoirs"].value = 13
     assert "even number" in page.message.value and page.state.message_is_error
     assert page.param_widgets()["voussoirs"].value == 12 == page.document().generator.as_dict()["voussoirs"]
+
+
+def test_the_3d_camera_is_kept_through_a_step_and_an_undo_and_a_new_model_is_fitted(held):
+    """The camera the browser sends after an orbit is in the state: a Step keeps it, Undo of the
+    Step keeps it, another model is fitted, and Undo back to the first model shows its camera."""
+    from lib.views import scene3d as s3
+    app, page = held
+    page.set_document(arch_on_columns())
+    app.run(1)
+    fitted = page.view3d.camera
+    orbited = [fitted[0] + 3.0, fitted[1] - 2.0, fitted[2] + 1.0, *fitted[3:]]
+    page.view3d.plot.camera = orbited
+    assert list(page.state.camera3d) == orbited and app.views["Masonry"]["camera"] == orbited
+    page.step_button.click()
+    app.run(2)
+    assert page.view3d.camera == orbited
+    page.undo()
+    assert page.view3d.camera == orbited and list(page.state.camera3d) == orbited
+    page.set_document(shell())
+    lo, hi = page.view3d.mesh.bounds()
+    assert page.state.camera3d == () and page.view3d.camera == pytest.approx(s3.fit_camera((lo, hi), 45.0))
+    assert "camera" not in page.view_settings()
+    page.undo()
+    assert page.view3d.camera == orbited
+    page.set_view_settings({"camera": [0, 0, 0, 0, 0, 0, 0, 0, 1]})    # the eye on its target: not a camera
+    assert page.view3d.camera == orbited
