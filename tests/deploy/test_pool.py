@@ -19,11 +19,16 @@ def free_port():
 
 
 def kernels(proc):
+    """The server's kernels: started as processes of their own (their command line names
+    ipykernel) or forked by the kernel factory (``make run``'s default: they carry the factory's
+    command line, and their parent is the factory)."""
     out = []
     try:
         for c in psutil.Process(proc.pid).children(recursive=True):
             try:
-                if "ipykernel" in " ".join(c.cmdline()):
+                cmd = " ".join(c.cmdline())
+                forked = "_factory_main" in cmd and "_factory_main" in " ".join(psutil.Process(c.ppid()).cmdline())
+                if "ipykernel" in cmd or forked:
                     out.append(c.pid)
             except psutil.Error:
                 pass
@@ -48,6 +53,13 @@ def test_make_run_passes_pool_to_voila():
     assert "--VoilaConfiguration.default_pool_size=7" in dry("POOL=7")
     assert "--VoilaConfiguration.preheat_kernel=False" in dry("POOL=0")
     assert "--VoilaConfiguration.default_pool_size=4" in dry()      # the default for 2 cores
+
+
+def test_make_run_forks_kernels_unless_fork_0():
+    def dry(*args):
+        return subprocess.run(["make", "-n", "run", *args], cwd=ROOT, capture_output=True, text=True, timeout=30).stdout
+    assert "--ServedKernelSpecManager.fork_kernels=True" in dry()
+    assert "--ServedKernelSpecManager.fork_kernels=False" in dry("FORK=0")
 
 
 def test_pool_is_preheated_taken_and_refilled(tmp_path):
