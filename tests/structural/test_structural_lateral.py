@@ -150,7 +150,7 @@ def test_cancel_keeps_the_directions_done():
 def make_page(building):
     app = FakeApp()
     page = StructurePage(app, building)
-    return app, page.editor, page
+    return app, page, page
 
 
 def test_send_to_masonry_sends_the_chosen_blocks_and_says_what_was_made():

@@ -17,7 +17,7 @@ def make(building):
     """The shell, the plan editor and the page: the Structure page is its own plan editor."""
     app = FakeApp()
     page = StructurePage(app, building)
-    return app, page.editor, page
+    return app, page, page
 
 
 def said(app) -> str:
@@ -396,7 +396,7 @@ def test_fe_check_runs_in_the_background_and_colours_by_its_ratio(page_b, monkey
     circles = [p for p in S.overlay_prims(editor.building, editor.state.result, editor.state.view)
                if isinstance(p, draw.Circle)]
     assert circles and {p.fill for p in circles} == {S.fe_colour(1.3)}
-    page.editor.select("boundary")                 # a view change keeps it …
+    page.select("boundary")                 # a view change keeps it …
     assert editor.state.result.fe is not None
     editor.apply(editor.building.with_element(0, "rooms", Room("NEW", (12.0, 2.0, 16.0, 6.0))), "Add room NEW")
     assert editor.state.result.fe is None and "FE check of the plan before this change was discarded" in said(app)
