@@ -214,7 +214,7 @@ def tab_torus(repeat=3):
         page.set_document(page.new_document())
         page.wait_idle()
         marks = {}
-        original = page._set
+        original = page.render
 
         def record(state, marks=marks, original=original):
             now = (time.perf_counter(), time.process_time())
@@ -224,12 +224,12 @@ def tab_torus(repeat=3):
                 marks["gradient"] = now
             original(state)
 
-        page._set = record
+        page.render = record
         t0 = (time.perf_counter(), time.process_time())
         page.set_document(a)
         marks["shown"] = (time.perf_counter(), time.process_time())
         page.wait_idle()
-        page._set = original
+        page.render = original
         rows.append({k: (v[0] - t0[0], v[1] - t0[1]) for k, v in marks.items()})
     for key, label in (("shown", "model drawn, blocks checked"), ("verdict", "verdict and forces shown"),
                        ("gradient", "gradient arrows shown")):

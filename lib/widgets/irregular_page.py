@@ -258,15 +258,11 @@ class IrregularPage(Page):
 
     def _edit(self, new: IrregularState, message: Optional[str] = None, **commit) -> None:
         """Commit ``new`` (a person's change). When its document changed, what belonged to the old
-        one goes: its results, and the run still going for it (``drop_jobs``); when a setting a
-        reload brings back changed (the mode, the regions), the shell keeps it with the work."""
-        before = self.view_settings()
+        one goes: its results, and the run still going for it (``drop_jobs``)."""
         if new.doc is not self.state.doc:
             self.drop_jobs()
             new = V.after_document_change(self.state, new)
         self.commit(new, message, **commit)
-        if self.view_settings() != before:
-            self.view_changed()
 
     def _set_view(self, message: Optional[str] = None, **changes) -> None:
         """A change of the view alone."""
@@ -276,7 +272,6 @@ class IrregularPage(Page):
         """A zoom, pan or fit of the canvas: kept in the state for what it shows (and with the work
         in the browser, so a reload shows the same view)."""
         self.commit(replace(self.state, zoom=(self.state.fitted_to, transform)))
-        self.view_changed()
 
     def _mode_changed(self, mode) -> None:
         if mode not in V.MODES:

@@ -82,7 +82,6 @@ class MasonryPage(Page):
         # a Step's accepted steps): one at a time, and a job's edit applies to the state it finds
         self._lock = threading.RLock()
         self._jobs = 0                   # the last job number a state was stamped with
-        self._told = self.view_settings()   # the settings the shell last heard of
         self._unsaid_change = None       # a document change said to the shell after the commit's lock
         self._drawn = {}                 # part -> key of what it shows (render skips unchanged parts)
         self._overlays_key = None        # what the overlays shown were made from
@@ -176,8 +175,7 @@ class MasonryPage(Page):
     # -- the base's commit, with what Masonry counts as an undo step ----------------------------------
     def commit(self, edit, *args, **kwargs) -> None:
         """The base's commit, one at a time (jobs commit from their threads); the shell hears of
-        a new document after the lock (an exercise's check may undo, which may start a job) and
-        of changed settings (kept with the work for a reload)."""
+        a new document after the lock (an exercise's check may undo, which may start a job)."""
         with self._lock:
             outer = self._unsaid_change is None
             if outer:
@@ -186,12 +184,8 @@ class MasonryPage(Page):
                 super().commit(edit, *args, **kwargs)
             finally:
                 said, self._unsaid_change = self._unsaid_change, (None if outer else self._unsaid_change)
-            settings = self.view_settings()
-            settings_changed, self._told = settings != self._told, settings
         if outer and said:
             super().changed()
-        if settings_changed:
-            self.view_changed()
 
     def changed(self) -> None:
         if self._unsaid_change is not None:       # inside commit: said once it is done

@@ -5,17 +5,18 @@ A tab is a ``Page`` subclass that declares its state, its edits and its render:
 - ``Page.__init__(app, state)`` holds one immutable ``state``; ``commit(edit)`` is the one way it
   changes (``edit`` is a new state or a function of the old one), keeping Undo as a bounded list
   of past states (``history``, ``future``; ``undo()``, ``redo()``), then calls ``render(state)``
-  once, says the message and tells the shell (autosave). ``is_undo_step``, ``is_document_change``,
+  once, says the message and tells the shell (autosave, and the view settings a reload brings
+  back when ``view_settings()`` changed). ``is_undo_step``, ``is_document_change``,
   ``noted`` and ``restored`` let a tab say which changes are undo steps, which are saved, where
   its message goes and what Undo keeps of the view.
 - ``bind(widget, edit)`` turns a widget's change into an edit; render's own assignments to the
   widget are not read back (the re-entrancy guard lives here, once), and a refused edit draws
   the state again.
 - ``guard(action)`` is the one decorator for callbacks: an exception becomes "<action> failed:
-  <why>" in the tab's message and the state stays as it was (``guarded`` is the same decorator
-  under the name the Structure, Masonry and Irregular pages use).
+  <why>" in the tab's message and the state stays as it was.
 - ``start_job(work, done, label)`` runs work on the page's ``BackgroundRunner`` with a token: a
-  newer job cancels the older one, and an Undo, a Redo or ``drop_jobs()`` drops its result.
+  newer job cancels the older one, and an Undo, a Redo or ``drop_jobs()`` cancels it and drops its
+  result without a word.
 
 The shell knows pages only through this base: ``title``, ``document_types``, ``project_keys``,
 ``widget``, and ``set_document``, ``document``, ``new_document``, ``examples``, ``svg``, ``png``,
@@ -230,7 +231,7 @@ class BackgroundRunner(BuiltOnUse):
                 user_cancelled = self._user_cancelled
                 before = self.messages_during_done
                 try:
-                    on_done(result)
+                    outcome = on_done(result)
                 except Exception as exc:
                     log.exception("%s result failed", label)
                     self.report_error(f"{label} failed: {plain_message(exc)}")
@@ -238,6 +239,9 @@ class BackgroundRunner(BuiltOnUse):
                         self._idle()
                     return
                 if not current():  # on_done started a follow-up job: it reports for itself
+                    return
+                if outcome is DROPPED:
+                    self._idle()
                     return
                 said = self.messages_during_done != before
                 seconds = time.perf_counter() - t0
@@ -259,6 +263,16 @@ class BackgroundRunner(BuiltOnUse):
         thread.start()
         return thread
 
+    def drop(self) -> None:
+        """The running job belongs to a state that is gone: stop it at its next check, drop its
+        result without a word and hide the progress row."""
+        with self._lock:
+            if not self.busy:
+                return
+            self._cancel.set()
+            self._generation += 1
+            self._idle()
+
     def _idle(self) -> None:
         self.widget.layout.display = "none"
         self.cancel_button.disabled = True
@@ -274,6 +288,11 @@ class BackgroundRunner(BuiltOnUse):
             thread.join(max(0.0, deadline - time.monotonic()))
             if thread is self._thread or time.monotonic() >= deadline:
                 return
+
+
+#: What ``on_done`` returns for a result it dropped (its job was superseded): the runner then
+#: says nothing ("finished in" would speak of a result nobody sees).
+DROPPED = object()
 
 
 class _Failed:
@@ -295,17 +314,12 @@ def run_job(page: "Page", work, done, label: str, is_current: Callable[[], bool]
 
     def finish(out):
         if not is_current():
-            return
+            return DROPPED
         if isinstance(out, _Failed):
             clear_busy()
             raise out.exc
         done(out)
     page.run_in_background(safe, finish, label)
-
-
-def make_room_for_a_newer_run(app) -> None:
-    """Nothing to do: every page's ``BackgroundRunner`` cancels a running job when a newer one
-    starts. Kept for the Irregular page, which still calls it before its runs."""
 
 
 class Page(BuiltOnUse):
@@ -331,6 +345,7 @@ class Page(BuiltOnUse):
             self.history: list = []     # past states, oldest first (Undo pops the last)
             self.future: list = []      # states undone, for Redo
         self._render_depth = 0
+        self._told_views: Optional[dict] = None   # the view settings the shell last heard of
         self._job_token = 0
 
     _BUILT_ON_USE = {"widget": "_build_widget"}
@@ -400,28 +415,12 @@ class Page(BuiltOnUse):
     document_noun: Optional[str] = None
 
     def can_undo(self) -> bool:
-        """Whether Undo has a step to go back to.
+        """Whether Undo has a step to go back to (the page's ``history`` of past states).
 
         The shell says "Ctrl+Z brings back your plan" after Open, Examples, New or Send only when
-        this is true, so the message never promises what Undo cannot do. A tab on the base has
-        its ``history``; for the others the default reads the undo lists they keep (``history`` as a list or an object with ``can_undo()``, on the
-        page or its ``editor``; ``state.undo``); a page with another kind overrides it.
+        this is true, so the message never promises what Undo cannot do.
         """
-        if getattr(self, "keeps_state", False):   # a tab on the base: its list of past states
-            return bool(self.history)
-        owners = [self, getattr(self, "editor", None), getattr(self, "state", None)]
-        for owner in owners:
-            if owner is None:
-                continue
-            for name in ("history", "undo"):
-                h = getattr(owner, name, None)
-                if h is None or (owner is self and name == "undo"):   # the page's undo() method
-                    continue
-                if hasattr(h, "can_undo"):
-                    return bool(h.can_undo())
-                if isinstance(h, (list, tuple)):
-                    return len(h) > 0
-        return False
+        return bool(getattr(self, "history", None))
 
     def teach_document(self, kind: str):
         """The document of type ``kind`` (``building``, ``layout``, ``assembly``, ``irregular``) this
@@ -471,10 +470,12 @@ class Page(BuiltOnUse):
         ``message`` is said at ``level`` (``"info"``, ``"error"``); and the shell hears of the
         change (autosave) when ``changed`` and ``is_document_change(old, new)``. ``undo_to`` is
         the step Undo goes back to when it is not the state just before (a setting committed
-        first, then the result it asked for).
+        first, then the result it asked for). When ``view_settings()`` differ afterwards, the
+        shell keeps them with the work (``view_changed``), so a reload shows them again.
         """
         old = self.state
         new = edit(old) if callable(edit) else edit
+        views_before = self._told_views if self._told_views is not None else self.view_settings()
         if undo_to is not None or (undoable and self.is_undo_step(old, new)):
             self.history = (self.history + [old if undo_to is None else undo_to])[-self.history_length:]
             self.future = []
@@ -486,6 +487,9 @@ class Page(BuiltOnUse):
             (self.error if level == "error" else self.status)(message)
         if changed and self.is_document_change(old, new):
             self.changed()
+        self._told_views = self.view_settings()
+        if self._told_views != views_before:   # a setting a reload brings back: kept with the work
+            self.view_changed()
 
     def render(self, state) -> None:
         """Set every widget from ``state`` (a subclass draws its tab here; the base has none)."""
@@ -538,14 +542,8 @@ class Page(BuiltOnUse):
         return past
 
     def undo(self) -> None:
-        """Go back one step of ``history``; a page without a base state (one whose ``editor`` keeps
-        the undo) goes back in its editor."""
-        if not getattr(self, "keeps_state", False):
-            editor = getattr(self, "editor", None)
-            if editor is not None and hasattr(editor, "undo"):
-                editor.undo()
-            return
-        if not self.history:
+        """Go back one step of ``history``."""
+        if not getattr(self, "history", None):
             raise ValueError("nothing to undo")
         self.drop_jobs()
         past = self.history.pop()
@@ -577,8 +575,12 @@ class Page(BuiltOnUse):
         return token
 
     def drop_jobs(self) -> None:
-        """Whatever still runs belongs to a state that is gone: its result will be dropped."""
+        """Whatever still runs belongs to a state that is gone: it is cancelled and its result
+        dropped without a word."""
         self._job_token += 1
+        runner_for = getattr(self.app, "runner_for", None)
+        if runner_for is not None:
+            runner_for(self).drop()
 
     @property
     def runner(self) -> "BackgroundRunner":
@@ -620,16 +622,10 @@ class Page(BuiltOnUse):
             on_error()
         return guard(report, action)
 
-    #: The same decorator under the name the Structure, Masonry and Irregular pages use.
-    guarded = guard
-
     def run_in_background(self, fn: Callable, on_done: Callable, label: str) -> None:
         """``fn(progress, cancel)`` in this page's worker; a newer request cancels a running one
         (``start_job`` adds the page's tokens to this)."""
-        try:
-            self.app.run_in_background(fn, on_done, label, page=self)
-        except TypeError:   # the Masonry tests' held shells take (fn, on_done, label) only
-            self.app.run_in_background(fn, on_done, label)
+        self.app.run_in_background(fn, on_done, label, page=self)
 
 
 class FakeApp:

@@ -303,8 +303,6 @@ class PlanEditor(Page):
     def update_view(self, **changes) -> None:
         """A change of what is shown (not an undo step); a setting a reload keeps is kept then."""
         self.commit(self.with_view(**changes), undoable=False, changed=False)
-        if any(k in SETTINGS for k in changes):
-            self.view_changed()
 
     def say(self, text: str, level: str = "info") -> None:
         """A message about the state as it is (an error clears the last adjustment's note)."""
@@ -324,7 +322,6 @@ class PlanEditor(Page):
     def _zoomed(self, transform: ViewTransform) -> None:
         """A zoom, pan or fit of the canvas: kept in the state (and with the work in the browser)."""
         self.update_view(transform=transform)
-        self.view_changed()
 
     def _view_for(self, building: Building, view: PlanView, **changes) -> PlanView:
         view = replace(view, **changes)

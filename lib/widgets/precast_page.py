@@ -407,7 +407,6 @@ class PrecastPage(Page):
         """A zoom, pan or fit of the layout canvas: kept in the state for what it shows (and saved
         with the work in the browser, so a reload shows the same view)."""
         self.commit(replace(self.state, zoom=(self.state.fitted_to, transform)), undoable=False, changed=False)
-        self.view_changed()
 
     def view_settings(self) -> dict:
         """The zoom and pan of the layout canvas, the storey and the mode, as plain JSON data."""

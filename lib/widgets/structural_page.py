@@ -781,7 +781,6 @@ class StructurePage(PlanPage):
         else:
             text = f"FE check{f' ({status})' if status else ''}: no ratios for level {s.view.level}"
         self.commit(replace(s, result=r, view=replace(s.view, colour="fe")), text, undoable=False, changed=False)
-        self.view_changed()         # the colouring is a setting a reload keeps
 
 
 class _StopWhen:

@@ -111,7 +111,7 @@ def test_the_guard_turns_any_callback_exception_into_a_message(page):
     assert broken() is None
     assert page.app.messages[-1][0] == "error"
     assert page.app.messages[-1][1].startswith("Frobnicate failed: internal error (RuntimeError: boom)")
-    assert page.guarded is not None and Page.guarded is Page.guard
+    assert not hasattr(Page, "guarded")     # one name for the one guard
 
 
 def test_a_newer_job_cancels_an_older_one(page):
