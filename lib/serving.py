@@ -583,10 +583,13 @@ class KernelFactory:
 
     A kernel started the usual way imports ipykernel, IPython, zmq, ipywidgets and then the
     app's modules: about 0.35 + 0.25 CPU-s per page of a class, the same modules every time. The
-    factory imports them once; each kernel is a fork of it, which shares those pages copy on
-    write and starts at once. Only the python3 kernel that :func:`lean_argv` produced is forked
-    (same interpreter, no other arguments than its connection file); anything else, and any
-    failure of the factory, starts as before.
+    factory imports them once and builds the app once (:data:`PREBUILD_ENV`); each kernel is a
+    fork of it, which shares those pages copy on write, starts at once and shows the app built
+    already (``App.ready``): a class's page then costs what a bare one-Label notebook's does,
+    0.35–0.39 CPU-s on 2 cores (``benchmarks/serving.py``). Only the python3 kernel that
+    :func:`lean_argv` produced is forked (same interpreter, no other arguments than its
+    connection file); anything else, and any failure of the factory, starts as before. A file
+    changed under :data:`WATCHED` retires the factory, so the next page runs the edited code.
     """
 
     _instance = None
