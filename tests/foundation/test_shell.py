@@ -441,36 +441,20 @@ def test_replacing_a_document_says_how_to_bring_it_back_when_undo_can(app, monke
     app.tabs.selected_index = 0
 
 
-def test_can_undo_reads_the_tabs_undo_lists():
-    History = type("History", (), {"steps": (), "can_undo": lambda h: bool(h.steps), "push": lambda h, *step: setattr(h, "steps", h.steps + (step,))})  # an undo object of a tab off the base
-
-    class Listed(Page):
-        def __init__(self):
-            super().__init__(FakeApp())
-            self.history = []
-
-    class Stated(Page):
-        class state:
-            undo = ()
-
-    class Edited(Page):
-        class editor:
-            history = History()
-
-    p = Listed()
+def test_can_undo_reads_the_tabs_history():
+    """The shell's "Ctrl+Z brings back your plan" asks can_undo, which reads the base's list of
+    past states: empty after a tab opens, one step after an edit, empty again after its Undo."""
+    from lib.widgets.precast_page import PrecastPage
+    p = PrecastPage(FakeApp())
     assert not p.can_undo()
-    p.history.append("before")
-    assert p.can_undo()
-    assert not Stated(FakeApp()).can_undo()
-    Stated.state.undo = ("v",)
-    assert Stated(FakeApp()).can_undo()
-    e = Edited(FakeApp())
-    assert not e.can_undo()
-    e.editor.history.push("Move", 1, 2)
-    assert e.can_undo()
+    p.add_room_button.click()
+    assert p.can_undo() and len(p.history) == 1
+    p.undo()
+    assert not p.can_undo() and p.future
 
 
 # ---- issue 16 §2: exercises in the app --------------------------------------------------------------
+
 def _choose(app, needle):
     value = next(v for label, v in app.examples.options if needle in label)
     app.examples.value = value
