@@ -288,6 +288,18 @@ class PlanEditor(Page):
         self.history.append(self.state)
         self._step_to(nxt, f"Redid: {nxt.label}")
 
+    def refuse_edit(self, previous) -> None:
+        """Put back ``previous`` after an edit that must not stand (an exercise's locked part).
+
+        The base undoes the edit, which leaves it on the Redo list: Redo would offer the refused
+        edit again and say "Redid: …". What those Undos put on the Redo list goes (the edit had
+        cleared the list before it), so Redo stays as it was before the refused edit."""
+        kept = len(self.future)
+        super().refuse_edit(previous)
+        if len(self.future) > kept:
+            del self.future[kept:]
+            self.show()         # the Redo button follows the list
+
     def _step_to(self, state: PlanState, text: str) -> None:
         """Show ``state`` of the history, then say ``text``: the shell hears of the change first,
         so what it notes about it (an exercise closed by the Undo) is added to ``text``."""

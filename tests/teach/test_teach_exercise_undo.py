@@ -1,0 +1,40 @@
+"""Undo and Redo around an exercise's refused edit, in the app shell (the widgets in Python)."""
+from dataclasses import replace
+
+from lib.model import Column
+from lib.widgets.app import App
+
+
+def _choose(app, needle):
+    app.examples.value = next(v for label, v in app.examples.options if needle in label)
+
+
+def _with_column(building, x_m, y_m):
+    lv = building.levels[0]
+    cols = lv.columns + (Column(f"t{len(lv.columns)}", x_m, y_m),)
+    return replace(building, levels=(replace(lv, columns=cols),) + building.levels[1:])
+
+
+def test_a_refused_locked_edit_is_no_step_to_redo(monkeypatch):
+    """A locked edit is refused by undoing it; Redo must not then offer the refused edit back
+    (it did: Redo was enabled after the refusal and said "Redid: Resize boundary")."""
+    monkeypatch.delenv("ARCHISTAT_CLASS_DIR", raising=False)
+    app = App()
+    _choose(app, "S1 Hold up a wide slab")
+    ed, panel = app.editor, app.teach
+    ed.apply(_with_column(ed.building, 6.0, 5.0), "Add column")
+    kept = ed.building
+    assert ed.redo_button.disabled and not ed.future
+    lv = kept.levels[0]
+    ed.apply(replace(kept, levels=(replace(lv, boundary=(0.0, 0.0, 20.0, 10.0)),) + kept.levels[1:]),
+             "Resize boundary")
+    assert ed.building == kept and panel.refused == 1
+    assert "The boundary is fixed in this exercise" in app.status_text
+    assert ed.redo_button.disabled and not ed.future          # nothing refused waits to be redone
+    ed.redo()                                                  # Ctrl+Shift+Z: nothing happens
+    assert ed.building == kept and "Redid" not in app.status_text
+    # Undo still takes back the edit before the refused one, and Redo brings it again
+    ed.undo()
+    assert len(ed.building.levels[0].columns) == len(kept.levels[0].columns) - 1
+    ed.redo()
+    assert ed.building == kept
