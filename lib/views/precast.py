@@ -200,6 +200,47 @@ def edit_settings(program: Program, outline_m=None, storeys=None, panels_m=None,
     return validated(replace(program, **changes)), "Program: " + "; ".join(notes)
 
 
+def area_offsets(program: Program, layout: Layout) -> dict[str, tuple[float, float]]:
+    """Each placed room's area against the program's target now, scaled to the layout's outline.
+
+    Returns ``{name: (scaled_target_m2, relative_error)}`` for the rooms of ``program`` that the
+    layout places. The targets are the program's, not the ones the layout was made for: after a
+    room's target is edited, its "in plan" figure speaks of the new target before Generate
+    (the layout's own errors would still compare with the old one). Each storey's targets are
+    shared out over the layout's outline as :func:`lib.solvers.precast.layout.scaled_targets_m2`
+    does.
+
+    Examples
+    --------
+    >>> from lib.model import PlacedRoom
+    >>> p = Program(rooms=(ProgramRoom("a", 30.0), ProgramRoom("b", 10.0)), outline_m=(10.0, 5.0))
+    >>> lay = Layout(p, (10.0, 5.0), (PlacedRoom("a", "room", 0, ((0, 0, 7, 5),), 30.0),
+    ...                                PlacedRoom("b", "room", 0, ((7, 0, 10, 5),), 10.0)))
+    >>> {k: (round(t, 2), round(e, 3)) for k, (t, e) in area_offsets(p, lay).items()}
+    {'a': (37.5, -0.067), 'b': (12.5, 0.2)}
+    >>> p2 = edit_room(p, 0, "area_m2", 40.0)[0]
+    >>> {k: (round(t, 2), round(e, 3)) for k, (t, e) in area_offsets(p2, lay).items()}
+    {'a': (40.0, -0.125), 'b': (10.0, 0.5)}
+    """
+    W, H = layout.outline_m
+    placed = {}
+    for r in program.rooms:
+        try:
+            placed[r.name] = layout.room(r.name).area_m2
+        except KeyError:
+            continue
+    out: dict[str, tuple[float, float]] = {}
+    for storey in sorted({r.storey for r in program.rooms}):
+        rooms = [r for r in program.rooms if r.storey == storey and r.name in placed]
+        total = sum(r.area_m2 for r in program.rooms if r.storey == storey)
+        if total <= 0:
+            continue
+        for r in rooms:
+            scaled = r.area_m2 * W * H / total
+            out[r.name] = (scaled, (placed[r.name] - scaled) / scaled)
+    return out
+
+
 def program_following_layout(program: Program, layout: Layout) -> tuple[Program, list[str]]:
     """The program whose target areas are the layout's (a wall drag moves area between rooms).
 

@@ -513,9 +513,8 @@ class PrecastPage(Page):
             rows = rows[:len(p.rooms)] + [self._room_row(i) for i in range(len(rows), len(p.rooms))]
             self.rooms_box.children = rows
         shown = s.layout
-        errors = {}
-        if s.result is not None and s.pending is None and shown is s.result.layout:
-            errors = {e.name: e for e in getattr(s.result, "area_errors", ())}
+        # against the targets the table shows now (an edited target before Generate included)
+        offsets = V.area_offsets(p, shown) if shown is not None else {}
         for row, r in zip(self.rooms_box.children, p.rooms):
             name, kind, area, storey, plan, delete = row.children
             kinds = ROOM_KINDS if r.kind in ROOM_KINDS else (*ROOM_KINDS, r.kind)
@@ -532,10 +531,10 @@ class PrecastPage(Page):
                     placed = shown.room(r.name)
                 except KeyError:
                     placed = None
-            err = errors.get(r.name)
-            off = (f" <span style='color:{'#a4161a' if abs(err.error) > 0.25 else '#667'}' title='against "
-                   f"{err.scaled_target_m2:.1f} m², the target scaled to the outline'>{_percent(err.error)}</span>"
-                   if err is not None and placed is not None and abs(placed.area_m2 - err.area_m2) < 1e-6 else "")
+            scaled, err = offsets.get(r.name, (None, None))
+            off = (f" <span style='color:{'#a4161a' if abs(err) > 0.25 else '#667'}' title='against "
+                   f"{scaled:.1f} m², the target scaled to the outline'>{_percent(err)}</span>"
+                   if err is not None and placed is not None and placed.storey == r.storey else "")
             plan.value = (f"<span style='font:12px sans-serif'>{placed.area_m2:.1f} m²{off}</span>" if placed else
                           "<span style='font:12px sans-serif;color:#889'>—</span>")
 
@@ -805,7 +804,7 @@ class PrecastPage(Page):
         what = (f"Moved the wall at {V.wall_position_text(seg)} by {offset_m:+.2f} m"
                 + (f": {', '.join(notes)}" if notes else "") + "; optimizing…")
         self._run(lambda **kw: run_pipeline(moved, **kw), "Move wall", message=what,
-                  start=replace(self.state, program=program, pending=moved,
+                  keep_said=("targets " + ", ".join(notes)) if notes else "", start=replace(self.state, program=program, pending=moved,
                                 view=replace(self.state.view, drag=None, selected=None)))
 
     def move_wall_at(self, storey: int, x_m: float, y_m: float, offset_m: float) -> None:
@@ -831,15 +830,20 @@ class PrecastPage(Page):
         return call(keep_outline=self.state.keep_outline, **kw)
 
     def _run(self, call, label: str, on_done: Optional[Callable] = None, start: Optional[PrecastState] = None,
-             message: Optional[str] = None) -> None:
+             message: Optional[str] = None, keep_said: str = "") -> None:
         """Run ``call(time_limit_s, cancel, progress)`` in the background; a newer run replaces it.
 
         ``start`` is the change that asks for the run (a moved wall, an opened document), committed
-        with it in one step (and ``message``); without it only the busy state changes."""
+        with it in one step (and ``message``); its result joins that step (one Undo takes back the
+        edit and its optimization together, never to the edit half-optimized). Without it only the
+        busy state changes. ``keep_said`` is said again with the result (what the edit changed
+        besides what was asked: the targets a wall drag moved), so the last message still says it."""
         if start is None:
             self.commit(replace(self.state, busy=label), undoable=False, changed=False)
         else:
             self.commit(replace(start, busy=label), message)
+            if on_done is None:
+                on_done = lambda result, label: self.accept(result, label, undoable=False, also=keep_said)  # noqa: E731
 
         def work(progress, cancel):
             return self._solve(call, time_limit_s=TIME_LIMIT_S, cancel=cancel, progress=progress)
@@ -864,12 +868,12 @@ class PrecastPage(Page):
         one Undo brings back the document, layout and casting shown before."""
         self.accept(result, label, undoable=False)
 
-    def accept(self, result: LayoutResult, label: str = "Layout", undoable: bool = True) -> None:
-        """Show a solver's result (what the end of a run does), saying how it went."""
+    def accept(self, result: LayoutResult, label: str = "Layout", undoable: bool = True, also: str = "") -> None:
+        """Show a solver's result (what the end of a run does), saying how it went (and ``also``)."""
         s = self.state
         n = V.step_count(result)
         view = replace(s.view, step=None if s.view.step is None else min(s.view.step, n))
-        words = [f"{label}: done in {result.seconds:.1f} s"]
+        words = [f"{label}: done in {result.seconds:.1f} s"] + ([also] if also else [])
         if result.casting is not None:
             words.append(f"{result.casting.cuts_optimized} cut panels")
         if result.missing_adjacencies:

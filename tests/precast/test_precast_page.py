@@ -625,3 +625,55 @@ def test_work_that_outgrew_its_outline_is_restored_not_refused(page):
     alone.set_project_parts({"program": program, "layout": None})
     alone.app.wait()
     assert alone.program == program
+
+
+# -- walked at 1280 x 800: a wall drag, its Undo, and the room table after a target edit ---------------
+
+def _in_plan(page, name):
+    """The room table's "In plan" cell of ``name``, as text (the HTML's tags dropped)."""
+    import re
+    i = [r.name for r in page.state.program.rooms].index(name)
+    return re.sub(r"<[^>]+>", "", page.rooms_box.children[i].children[4].value)
+
+
+def test_one_undo_takes_back_a_wall_move_with_the_targets_it_moved(page):
+    """A drag is one step: Undo brought back the old layout beside the targets the drag had set
+    (living 21.11 m² beside a layout made for 23, "+2%" beside it), and a second Undo was needed."""
+    program, lay, steps = page.state.program, page.result.layout, len(page.history)
+    w = _admissible_inner_wall(lay, 0.3)
+    page.move_wall(lay, w, 0.3)
+    page.app.wait()
+    assert page.state.program != program and page.result.layout is not lay
+    assert len(page.history) == steps + 1
+    page.undo()
+    assert page.state.program == program and page.result.layout is lay
+    page.redo()
+    assert page.state.program != program and page.result.layout is not lay and page.state.pending is None
+
+
+def test_the_message_after_a_wall_move_says_which_targets_followed(page):
+    """The targets a drag changes are said in the message left in view, not only in the one the
+    optimization's result replaces a tenth of a second later."""
+    lay = page.result.layout
+    w = _admissible_inner_wall(lay, 0.3)
+    page.move_wall(lay, w, 0.3)
+    page.app.wait()
+    last = page.app.page_messages(page)
+    last = [m for lvl, m in last if lvl == "info"][-1]
+    gain = lay.rooms[w.left].name
+    assert last.startswith("Move wall: done") and f"{gain} " in last and "→" in last, last
+
+
+def test_in_plan_column_speaks_of_the_edited_target(page):
+    """Editing a target before Generate: the room's "In plan" offset is against the new target
+    (it still said the offset from the old one, "+7%" beside 30 m² for a 24 m² room)."""
+    room = page.state.program.rooms[0]
+    placed = page.result.layout.room(room.name).area_m2
+    W, H = page.result.layout.outline_m
+    page._edit(__import__("lib.views.precast", fromlist=["edit_room"]).edit_room, 0, "area_m2", room.area_m2 + 6)
+    p = page.state.program
+    total = sum(r.area_m2 for r in p.rooms if r.storey == room.storey)
+    scaled = (room.area_m2 + 6) * W * H / total
+    expected = round(100 * (placed - scaled) / scaled)
+    assert expected < 0
+    assert _in_plan(page, room.name).endswith(f"{expected:+d}%"), _in_plan(page, room.name)

@@ -189,3 +189,18 @@ def test_graph_lines_stop_at_the_discs_and_lie_under_the_names(program):
     assert last_link < first_plate < first_text     # lines, then discs, then plates, then names
     plates = [p for p in prims if isinstance(p, Poly) and p.closed]
     assert len(plates) == len(program.rooms) and all(p.fill == "#ffffff" for p in plates)
+
+
+def test_area_offsets_use_the_programs_targets_not_the_layouts():
+    """Two rooms filling 10 x 5 m: targets 30 and 10 share the 50 m² as 37.5 and 12.5; after the
+    first target becomes 40 they share it as 40 and 10, whatever the layout was made for."""
+    from lib.model import PlacedRoom, Program, ProgramRoom
+    from lib.solvers.precast import Layout
+    from lib.views.precast import area_offsets, edit_room
+    p = Program(rooms=(ProgramRoom("a", 30.0), ProgramRoom("b", 10.0)), outline_m=(10.0, 5.0))
+    lay = Layout(p, (10.0, 5.0), (PlacedRoom("a", "room", 0, ((0, 0, 7, 5),), 30.0),
+                                  PlacedRoom("b", "room", 0, ((7, 0, 10, 5),), 10.0)))
+    got = area_offsets(p, lay)
+    assert got["a"] == pytest.approx((37.5, 35 / 37.5 - 1)) and got["b"] == pytest.approx((12.5, 15 / 12.5 - 1))
+    got = area_offsets(edit_room(p, 0, "area_m2", 40.0)[0], lay)
+    assert got["a"] == pytest.approx((40.0, 35 / 40 - 1)) and got["b"] == pytest.approx((10.0, 0.5))
