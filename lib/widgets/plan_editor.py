@@ -391,12 +391,14 @@ class PlanEditor(Page):
                "discarded" if gone else ""
 
     def apply(self, new: Building, label: str, element_id: Optional[str] = None, accepted: bool = False,
-              **view_changes) -> bool:
+              hint: str = "", **view_changes) -> bool:
         """Validate and commit ``new`` as one undoable step; False (and a message) if refused.
 
         ``view_changes`` (``selected=…``, ``level=…``) apply with the edit; what the consistency
         check then adjusts is its own undo step, and the message says what it changed.
         ``accepted``: the edit is the stabilization waiting for Accept (which is not "dropped").
+        ``hint`` ends the message of the edit only: the step keeps ``label``, which Undo and Redo
+        say again ("Undid: <label>"), where advice such as "Undo takes them out" is no longer true.
         """
         s = self.state
         old = s.building
@@ -413,7 +415,7 @@ class PlanEditor(Page):
                         undoable=False, changed=False)
             return False
         steps, fix_text, flash, note = self._analyzed(new, label)
-        text = label + self._dropped(accepted) + (f"; {fix_text}" if fix_text else "")
+        text = label + self._dropped(accepted) + (f"; {fix_text}" if fix_text else "") + (f" {hint}" if hint else "")
         states = [PlanState(b, r, self._view_for(b, s.view, flash=flash, note=note, **view_changes), label=lab,
                             opened=s.opened) for b, r, lab in steps]
         undo_to = None

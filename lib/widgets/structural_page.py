@@ -692,10 +692,9 @@ class StructurePage(PlanPage):
                  for k in ("real_columns", "wall_columns", "real_beams")}
         new = result.optimized if result.optimized is not None else result.building
         still = "" if result.feasible else "; the plan is still unstable with them"
-        label = (f"Optimized structure accepted: {S.count_words(added)} added to the plan{still} "
-                 "(Undo takes them out)")
+        label = f"Optimized structure accepted: {S.count_words(added)} added to the plan{still}"
         # the result leaves the state with the edit it becomes (so the edit does not call it dropped)
-        if not self.apply(new, label, accepted=True):
+        if not self.apply(new, label, accepted=True, hint="(Undo takes them out)"):
             self.commit(replace(self.state, result=replace(r, optimized=None)),
                         "Optimized structure accepted: the plan already held these columns and beams",
                         undoable=False, changed=False)

@@ -149,8 +149,13 @@ def test_optimize_steps_through_the_stages_then_accept_or_discard(page_b):
     assert sorted((c.x, c.y) for c in grid.columns) == sorted((c.x, c.y) for c in result.levels[0].grid.columns)
     saved = Building.from_json(page.document().to_json())          # what Save writes keeps them
     assert saved.levels[0].columns == lv.columns and saved.levels[0].beams == lv.beams
+    assert said(app).endswith("(Undo takes them out)")
     editor.undo()                                                  # one undo step takes them out
     assert editor.building == before and not page.check.levels[0].feasible
+    # what Undo and Redo say is what they did, not the hint given when it was accepted
+    assert said(app).startswith("Undid: Optimized structure accepted: ") and "Undo takes" not in said(app)
+    editor.redo()
+    assert said(app).startswith("Redid: Optimized structure accepted: ") and "Undo takes" not in said(app)
 
 
 def test_utilisation_scale():
