@@ -630,8 +630,11 @@ class ExercisePanel(BuiltOnUse):
         self.make_locks = {part: W.Checkbox(value=False, description=LABELS.get(part, part), indent=False,
                                             layout=W.Layout(width="200px")) for part in LOCKS[tool]}
         name = getattr(doc, "name", "") or getattr(getattr(doc, "program", None), "name", "") or ""
-        if not self.make_fields["title"].value:
-            self.make_fields["title"].value = name
+        # the title filled in for the plan before follows the plan now; one the teacher typed stays
+        title = self.make_fields["title"]
+        if not title.value or title.value == getattr(self, "_filled_title", None):
+            title.value = name
+        self._filled_title = name
         box.children = (
             W.HTML(f'<p class="archistat-brief">The {self.app.tools[i].title} tab\'s document as it is now is the '
                    "start. The goals are filled in from its current result: set what the student must reach, "

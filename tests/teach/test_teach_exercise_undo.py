@@ -38,3 +38,25 @@ def test_a_refused_locked_edit_is_no_step_to_redo(monkeypatch):
     assert len(ed.building.levels[0].columns) == len(kept.levels[0].columns) - 1
     ed.redo()
     assert ed.building == kept
+
+
+def test_the_make_form_title_follows_the_plan_it_is_made_from(monkeypatch):
+    """The form is pre-filled from the tab's document each time it opens: the title it filled in
+    for one plan must not stay for another (it said "One-storey house" over the two-storey house),
+    while a title the teacher typed stays."""
+    monkeypatch.delenv("ARCHISTAT_CLASS_DIR", raising=False)
+    app = App()
+    _choose(app, "Structure: house one storey")
+    one = app.editor.building.name
+    _choose(app, "Make an exercise from this tab")
+    assert app.teach.make_fields["title"].value == one
+    _choose(app, "Structure: house two storey")
+    two = app.editor.building.name
+    assert two != one
+    _choose(app, "Make an exercise from this tab")
+    assert app.teach.make_fields["title"].value == two
+    assert app.teach.made_exercise().title == two and app.teach.made_exercise().start.name == two
+    app.teach.make_fields["title"].value = "Stand with weak walls"       # typed by the teacher
+    _choose(app, "Structure: house one storey")
+    _choose(app, "Make an exercise from this tab")
+    assert app.teach.make_fields["title"].value == "Stand with weak walls"
