@@ -331,10 +331,15 @@ class ExercisePanel(BuiltOnUse):
                            tooltip="Your name goes into the submission", layout=W.Layout(width="260px"),
                            style={"description_width": "44px"})
         self.exercise_box = W.VBox([self.brief, self.criteria, self.hints, self.name])
-        self.card = W.VBox([self.exercise_box])
-        self.card.add_class("archistat-teach-card")
+        self.card = self._new_card([self.exercise_box])
         self.widget = W.Box([W.HTML(CSS), self.bar, self.card])
         self.widget.add_class("archistat-teach")
+
+    @staticmethod
+    def _new_card(children) -> W.VBox:
+        card = W.VBox(list(children))
+        card.add_class("archistat-teach-card")
+        return card
 
     def _index(self) -> int:
         return self.tab if self.tab is not None else self.app.active_index
@@ -544,8 +549,6 @@ class ExercisePanel(BuiltOnUse):
         for b in (self.hint_button, self.submit_button, self.task_button):
             b.layout.display = "" if is_exercise else "none"
         here = not is_exercise or self.app.active_index == self.tab    # the card only over its own tab
-        self.card.layout.display = "" if (self.card_open and here) or not is_exercise else "none"
-        self.task_button.description = "Task ▴" if self.card_open else "Task ▾"
         boxes = [self.exercise_box] if is_exercise else []
         if self.mode == "make":
             boxes = [self.make_box]
@@ -555,7 +558,14 @@ class ExercisePanel(BuiltOnUse):
             boxes = [self.gallery_box]
             self.title.value = "Class gallery"
             self.marks.value = ""
-        self.card.children = tuple(boxes)
+        if self.card.children != tuple(boxes):
+            # another form in the card: a new box, so that it opens at its top (the browser keeps
+            # a box's scroll: the gallery opened where the form before it had been scrolled to)
+            old, self.card = self.card, self._new_card(boxes)
+            self.widget.children = tuple(self.card if w is old else w for w in self.widget.children)
+            old.close()
+        self.card.layout.display = "" if (self.card_open and here) or not is_exercise else "none"
+        self.task_button.description = "Task ▴" if self.card_open else "Task ▾"
         (self.card.add_class if self.mode == "gallery" else self.card.remove_class)("wide")
         if not is_exercise:
             return
