@@ -195,6 +195,69 @@ def first_draw(browser, url: str, timeout_s: float = 120.0) -> tuple:
         ctx.close()
 
 
+#: Every script request of the page so far: URL path with its query, start and end (ms since
+#: navigation start), and the navigation's load event end.
+RESOURCES_JS = """() => ({
+  load: performance.getEntriesByType('navigation')[0].loadEventEnd,
+  scripts: performance.getEntriesByType('resource')
+    .filter(e => e.initiatorType === 'script' || e.initiatorType === 'link')
+    .map(e => { const u = new URL(e.name); return {path: u.pathname + u.search, start: e.startTime, end: e.responseEnd,
+                                                   kind: e.initiatorType, bytes: e.encodedBodySize}; })
+})"""
+
+
+def record_first_visit(browser, url: str, timeout_s: float = 120.0) -> dict:
+    """One first visit (a fresh profile): the scripts fetched until the first tab is drawn and
+    usable, in the order the page asked for them, split at the ``load`` event (Voila's main
+    starts there): ``early`` (voila.js's own chunks) and ``late`` (the extensions' files and
+    the chunks the kernel's answers need), each a list of URL paths; and the times."""
+    ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+    try:
+        page = ctx.new_page()
+        page.goto(url, wait_until="commit")
+        drawn, usable = page.evaluate(FIRST_DRAW_JS, timeout_s * 1000)
+        seen = page.evaluate(RESOURCES_JS)
+    finally:
+        ctx.close()
+    scripts = sorted(seen["scripts"], key=lambda r: r["start"])
+    first_remote = min((r["start"] for r in scripts if "/remoteEntry." in r["path"]), default=float("inf"))
+    early, late = [], []
+    for r in scripts:
+        if "/voila/static/" in r["path"] or "/voila/labextensions/" in r["path"]:
+            (early if r["start"] < first_remote else late).append(r["path"])
+    return {"early": list(dict.fromkeys(early)), "late": list(dict.fromkeys(late)), "drawn_ms": drawn,
+            "usable_ms": usable, "load_ms": seen["load"], "scripts": scripts}
+
+
+def write_preload(browser, pool: int) -> int:
+    """``--write-preload``: record a first visit of the app without hints and write the page's
+    hints (lib.serving.PRELOAD_SNIPPET) from it. Run it again after Voila or a widget library
+    is upgraded (tests/deploy/test_serving.py fails when a hinted file is gone)."""
+    from lib.serving import PRELOAD_SNIPPET, preload_snippet
+    saved = PRELOAD_SNIPPET.read_text() if PRELOAD_SNIPPET.exists() else None
+    PRELOAD_SNIPPET.write_text("")              # recorded as the page asks for them unhinted
+    try:
+        server = start(pool)
+        try:
+            wait_quiet(server, pool)
+            seen = record_first_visit(browser, server.url)
+        finally:
+            server.stop()
+    except BaseException:
+        if saved is not None:
+            PRELOAD_SNIPPET.write_text(saved)
+        raise
+    if seen["usable_ms"] is None:
+        if saved is not None:
+            PRELOAD_SNIPPET.write_text(saved)
+        print("The first tab was never drawn: the page's hints are left as they were")
+        return 1
+    PRELOAD_SNIPPET.write_text(preload_snippet(seen["late"]))
+    print(f"{PRELOAD_SNIPPET.relative_to(ROOT)}: {len(seen['late'])} scripts hinted at the load event "
+          f"({len(seen['early'])} before it are not)")
+    return 0
+
+
 def processes(server):
     import psutil
     try:
@@ -305,6 +368,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-fork", dest="fork", action="store_false",
                     help="every kernel started as a new process, as make run FORK=0")
     ap.add_argument("--alone", type=int, default=3, help="first visits of one page alone, on a quiet server")
+    ap.add_argument("--write-preload", action="store_true",
+                    help="only record a first visit and write the page's preload hints (lib.serving.PRELOAD_SNIPPET)")
     args = ap.parse_args(argv)
     SERVER_ARGS.append(f"--ServedKernelSpecManager.fork_kernels={args.fork}")
     exe = chromium_path()
@@ -314,6 +379,13 @@ def main(argv=None) -> int:
     from playwright.sync_api import sync_playwright
     import psutil
 
+    if args.write_preload:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
+            try:
+                return write_preload(browser, args.pool)
+            finally:
+                browser.close()
     import tempfile
     rows = []
     bare_rows = {}

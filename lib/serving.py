@@ -347,6 +347,73 @@ def precompress(roots=None) -> tuple[int, int, int]:
     return n, size_in, size_out
 
 
+# ---- the first visit's scripts hinted to the browser ----------------------------------------------
+
+#: The page's preload hints (included by the archistat template's index.html.j2), written by
+#: ``benchmarks/serving.py --write-preload`` from a first visit in Chromium.
+PRELOAD_SNIPPET = (pathlib.Path(__file__).resolve().parents[1]
+                   / "share" / "jupyter" / "voila" / "templates" / "archistat" / "preload.html.j2")
+#: Page-config keys of the two folders a first visit's scripts come from, by URL prefix.
+PRELOAD_ROOTS = {"voila/static/": "fullStaticUrl", "voila/labextensions/": "fullLabextensionsUrl"}
+
+
+def preload_entry(path: str) -> tuple[str, str] | None:
+    """A script's URL path (with its query) → (page-config key of its folder, rest); None if the
+    file is neither Voila's static file nor a labextension's."""
+    path = path.lstrip("/")
+    for prefix, key in PRELOAD_ROOTS.items():
+        at = path.find(prefix)
+        if at >= 0 and path[at + len(prefix):]:
+            return key, path[at + len(prefix):]
+    return None
+
+
+def preload_snippet(late: list[str]) -> str:
+    """The Jinja snippet that hints the scripts a first visit asks for after ``load``.
+
+    Voila's page discovers its scripts one round at a time: voila.js (at the end of the page)
+    asks for its chunks; its main runs only at the window's ``load`` event and then asks for
+    each extension's ``remoteEntry``, which asks for that extension's chunks; the kernel's first
+    answer brings more chunks of voila.js, the first widget models the last ones. Between
+    rounds the browser waits on the network. A ``load`` listener, which runs before Voila's
+    (registered later, by voila.js), hints all of those at once, so they are fetched while the
+    extensions start: the last script of a first visit arrived 0.7-0.9 s earlier, the tab drawn
+    0.1-0.3 s earlier (benchmarks/serving.py, loads of 7-12 on 2 cores).
+
+    The scripts before ``load`` are not hinted: as ``<link rel="preload">`` in the head they
+    delayed the ``load`` event Voila's main waits for (by 0.4-0.6 s: the hints held back the
+    head's stylesheets and voila.js) and the tab was drawn no earlier.
+
+    Parameters
+    ----------
+    late : list of str
+        URL paths (with their ``?v=``) requested after ``load``, in the order the page asked for
+        them; paths outside Voila's static folder and the labextensions are left out.
+
+    Returns
+    -------
+    str
+        Jinja source; the URLs are built from ``page_config``, so a base URL (JupyterHub) applies.
+    """
+    import json
+    entries = [list(e) for e in map(preload_entry, late) if e]
+    roots = ", ".join(f"{k}: {{{{ page_config[{k!r}] | tojson }}}}" for k in PRELOAD_ROOTS.values())
+    return "\n".join([
+        "{#- The scripts a first visit asks for after the load event, hinted to the browser at that",
+        "    event (lib.serving.preload_snippet); written by `python benchmarks/serving.py --write-preload`",
+        "    from a first visit in Chromium. -#}",
+        "<script>",
+        "  window.addEventListener('load', () => {",
+        f"    const roots = {{{roots}}};",
+        f"    for (const [root, file] of {json.dumps(entries)}) {{",
+        "      const link = document.createElement('link');",
+        "      link.rel = 'preload'; link.as = 'script'; link.href = roots[root] + '/' + file;",
+        "      document.head.appendChild(link);",
+        "    }",
+        "  });",
+        "</script>", ""])
+
+
 def main(argv=None) -> int:
     """``python -m lib.serving precompress [FOLDER ...]``: the install step of :func:`precompress`."""
     args = list(sys.argv[1:] if argv is None else argv)

@@ -106,3 +106,25 @@ def test_voila_and_the_hub_s_server_read_the_serving_settings():
                          env=dict(os.environ, PYTHONPATH=str(ROOT)))
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["ServedKernelSpecManager", "lib.serving.ServedKernelSpecManager", "lib.serving"]
+
+
+def test_the_preload_hints_keep_the_page_s_order_and_its_base_url():
+    """preload_snippet: the late scripts of a first visit in the order the page asked for them,
+    their URLs built from the page's config (a hub user's base URL applies), nothing else."""
+    import jinja2
+    from lib.serving import preload_snippet
+    late = ["/voila/labextensions/ipycanvas/static/remoteEntry.b3a3.js",
+            "/voila/labextensions/ipycanvas/static/819.e292.js?v=e292",
+            "/api/kernels/abc?1797",                              # not a static file: left out
+            "/voila/static/4371.voila.js"]
+    page_config = {"fullStaticUrl": "/user/ann/voila/static", "fullLabextensionsUrl": "/user/ann/voila/labextensions"}
+    html = jinja2.Environment().from_string(preload_snippet(late)).render(page_config=page_config)
+    entries = json.loads(html.split("for (const [root, file] of ")[1].split(") {")[0])
+    roots = json.loads(html.split("const roots = ")[1].split(";")[0]
+                       .replace("fullStaticUrl:", '"fullStaticUrl":').replace("fullLabextensionsUrl:", '"fullLabextensionsUrl":'))
+    assert [roots[r] + "/" + f for r, f in entries] == [
+        "/user/ann/voila/labextensions/ipycanvas/static/remoteEntry.b3a3.js",
+        "/user/ann/voila/labextensions/ipycanvas/static/819.e292.js?v=e292",
+        "/user/ann/voila/static/4371.voila.js"]
+    # hinted at the load event, never in the head (head hints delayed the load Voila waits for)
+    assert "window.addEventListener('load'" in html and "<link" not in html

@@ -4,6 +4,7 @@ are to one that does not; files requested with ``?v=`` (their content hash) are 
 the others revalidated; the page itself is compressed too. The install step writes the ``.gz``
 beside each file, once."""
 import gzip
+import json
 import os
 import pathlib
 import re
@@ -132,3 +133,56 @@ def test_the_hub_users_servers_apply_the_same():
     text = (ROOT / "deploy" / "jupyterhub" / "jupyter_server_config.py").read_text()
     assert "serve_static_compressed()" in text and '"compress_response": True' in text
     assert "serve_static_compressed()" in (ROOT / "deploy" / "voila" / "voila.py").read_text()
+
+
+def hinted_scripts(page_html: str) -> list[str]:
+    """The URLs the page hints at its load event (share/jupyter/.../preload.html.j2), as served."""
+    m = re.search(r"const roots = (\{.*?\});\s*for \(const \[root, file\] of (\[.*?\])\) \{", page_html, re.S)
+    assert m, "the page hints no scripts at its load event"
+    roots = json.loads(re.sub(r"(\w+):", r'"\1":', m.group(1), count=2))
+    return [roots[r] + "/" + f for r, f in json.loads(m.group(2))]
+
+
+def test_every_hinted_script_is_served(served):
+    """The hints name files that exist: after an upgrade of Voila or a widget library, this fails
+    until `python benchmarks/serving.py --write-preload` writes them again."""
+    status, _, body = get(served.url, gzip_ok=False)
+    assert status == 200
+    hinted = hinted_scripts(body.decode())
+    assert len(hinted) >= 10 and any("remoteEntry." in h for h in hinted)
+    for url in hinted:
+        status, _, _ = get(served.url + url.lstrip("/"))
+        assert status == 200, url
+
+
+def test_a_first_visit_asks_for_no_script_after_load_that_is_not_hinted_and_fetches_each_once(served):
+    """In Chromium: every script the page asks for after its load event was hinted (fetched as the
+    event fired, not discovered one round after another), each hinted one was used by the page and
+    fetched once (the hint matched the script element), all within 0.1 s of the load event."""
+    from playwright.sync_api import sync_playwright
+    from tests.chromium import CHROMIUM_ARGS, require_chromium
+    from tests.browser.conftest import AppPage
+    exe = require_chromium("the first visit's hints test")
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
+        try:
+            ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+            page = ctx.new_page()
+            app = AppPage(page, served.url).open(timeout_s=180)
+            hinted = hinted_scripts(page.content())
+            seen = page.evaluate("""() => ({load: performance.getEntriesByType('navigation')[0].loadEventStart,
+                scripts: performance.getEntriesByType('resource').filter(e => ['script', 'link'].includes(e.initiatorType))
+                  .map(e => { const u = new URL(e.name); return [u.pathname + u.search, e.startTime]; })})""")
+            ctx.close()
+        finally:
+            browser.close()
+    paths = [p for p, _ in seen["scripts"]]
+    after_load = [p for p, start in seen["scripts"] if start >= seen["load"] and ("/voila/static/" in p or "/voila/labextensions/" in p)]
+    assert after_load, "the page asked for no script after its load event"
+    assert set(after_load) <= set(hinted), sorted(set(after_load) - set(hinted))
+    assert all(paths.count(h) == 1 for h in hinted), [h for h in hinted if paths.count(h) != 1]
+    # all in one burst as the load event fires (unhinted, the chunks of each extension waited for
+    # its remoteEntry, and voila.js's later chunks for the kernel's answer: 0.4-1 s after load)
+    late = [(round(start - seen["load"]), p) for p, start in seen["scripts"] if p in hinted and start > seen["load"] + 100]
+    assert not late, late
+    assert [r for r in app.requests if r.startswith("http") and not r.startswith(served.url)] == []
