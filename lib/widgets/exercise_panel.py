@@ -506,7 +506,8 @@ class ExercisePanel(BuiltOnUse):
         sub = make_submission(self.exercise, doc, author)
         r = sub.result
         verdict = f"score {r['score']}, " + ("every criterion met" if r["passed"] else
-                                             f"{sum(not c['passed'] for c in r['criteria'])} criteria not met")
+                                             f"{sum(not c['passed'] for c in r['criteria'])} of "
+                                             f"{len(r['criteria'])} criteria not met")
         folder = class_folder()
         if folder is not None:
             try:

@@ -60,3 +60,15 @@ def test_the_make_form_title_follows_the_plan_it_is_made_from(monkeypatch):
     _choose(app, "Structure: house one storey")
     _choose(app, "Make an exercise from this tab")
     assert app.teach.make_fields["title"].value == "Stand with weak walls"
+
+
+def test_submit_says_how_many_of_the_criteria_are_not_met(monkeypatch):
+    """"1 criteria not met" was said for one criterion of nine: the count now reads against the whole."""
+    monkeypatch.delenv("ARCHISTAT_CLASS_DIR", raising=False)
+    monkeypatch.setenv("JUPYTERHUB_USER", "ada")
+    app = App()
+    app.storage.send = lambda content, buffers=None: None
+    _choose(app, "S1 Hold up a wide slab")
+    n = len(app.teach.result.criteria)
+    app.teach.submit_button.click()
+    assert f"(score 50, 1 of {n} criteria not met)" in app.status_text
