@@ -708,7 +708,7 @@ class ExercisePanel(BuiltOnUse):
         folder = class_folder()
         if folder is None:
             raise ValueError("this server has no class folder (ARCHISTAT_CLASS_DIR)")
-        work = load_class(folder)
+        work = self._work = load_class(folder)      # the grades are read from the same check
         return [(e.exercise_id, e.author, e.result, e.submission, e.path, e.exercise)
                 for _ident, entries in work.by_exercise() for e in entries]
 
@@ -735,14 +735,22 @@ class ExercisePanel(BuiltOnUse):
         if len(options) >= 2:
             self.gallery_left.value, self.gallery_right.value = 0, 1
         self._compare()
+        from lib.widgets.app import download_link
+        links = []
         try:
             from lib.teach import gallery_html
-            page = gallery_html(class_folder()).encode()
-            from lib.widgets.app import download_link
-            self.gallery_link.value = download_link("The gallery page (HTML)", "gallery.html", "text/html", page)
+            page = gallery_html(class_folder(), entries=self._work).encode()
+            links.append(download_link("The gallery page (HTML)", "gallery.html", "text/html", page))
         except Exception:
             log.exception("gallery_html")
-            self.gallery_link.value = ""
+        try:
+            # author, exercise, passed, score: what an LMS gradebook imports
+            from lib.teach import grades_csv
+            grades = grades_csv(entries=self._work).encode()
+            links.append(download_link("The grades (CSV, for the LMS)", "grades.csv", "text/csv", grades))
+        except Exception:
+            log.exception("grades_csv")
+        self.gallery_link.value = " · ".join(links)
         self.mode, self.card_open = "gallery", True
         self.app.show_teach(self)
         self.render()

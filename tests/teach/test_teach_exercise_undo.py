@@ -72,3 +72,25 @@ def test_submit_says_how_many_of_the_criteria_are_not_met(monkeypatch):
     n = len(app.teach.result.criteria)
     app.teach.submit_button.click()
     assert f"(score 50, 1 of {n} criteria not met)" in app.status_text
+
+
+def test_the_class_gallery_offers_the_grades_as_csv(monkeypatch, tmp_path):
+    """The teacher's gallery in the app gives the grades for the LMS (it gave only the HTML page;
+    the CSV was only on the command line). The file is ``grades_csv`` of the class folder."""
+    import base64
+    import re
+    from lib.teach import grades_csv, make_submission, shipped, write_submission
+    s1 = shipped("S1")
+    write_submission(make_submission(s1, _with_column(_with_column(s1.start, 6.0, 5.0), 12.0, 5.0), "ada"), tmp_path)
+    write_submission(make_submission(s1, s1.start, "ben"), tmp_path)
+    monkeypatch.setenv("ARCHISTAT_CLASS_DIR", str(tmp_path))
+    monkeypatch.setenv("ARCHISTAT_TEACHERS", "teacher")
+    monkeypatch.setenv("JUPYTERHUB_USER", "teacher")
+    app = App()
+    _choose(app, "Class gallery")
+    links = app.teach.gallery_link.value
+    found = re.search(r'download="grades\.csv" href="data:text/csv;base64,([^"]+)"', links)
+    assert found, links
+    text = base64.b64decode(found.group(1)).decode("utf-8")
+    assert text == grades_csv(tmp_path)
+    assert text.splitlines() == ["author,exercise,passed,score", "ada,S1,true,100", "ben,S1,false,50"]
