@@ -349,11 +349,15 @@ def regions_text(seg) -> str:
     >>> from types import SimpleNamespace as S
     >>> regions_text(S(regions=(1, 2), doors=(1,), notes=()))
     '2 regions and 1 door'
+    >>> regions_text(S(regions=(), doors=(), notes=("a gap was left open", "the drawing was turned")))
+    '0 regions (a gap was left open; the drawing was turned)'
     """
     n = len(seg.regions)
     doors = len(getattr(seg, "doors", ()))
     text = f"{n} region{'s' * (n != 1)}" + (f" and {doors} door{'s' * (doors != 1)}" if doors else "")
-    notes = " ".join(getattr(seg, "notes", ()))
+    # each note is a clause of its own: joined by a space they ran on ("…widen the program's door
+    # the drawing was turned…")
+    notes = "; ".join(n.strip().rstrip(".;") for n in getattr(seg, "notes", ()) if n.strip())
     return f"{text} ({notes.rstrip('.')})" if notes else text
 
 

@@ -164,12 +164,20 @@ class IrregularPage(Page):
         # synthesis and results
         self.synthesize_button = W.Button(description="Synthesize", button_style="primary")
         self.synthesize_button.on_click(self.guard("Synthesize")(lambda _b: self.synthesize()))
+        # Undo and Redo in view (Ctrl+Z and Ctrl+Y on the canvas were keys a person had to know of)
+        self.undo_button = W.Button(description="Undo", disabled=True, tooltip="Undo the last change (Ctrl+Z)",
+                                    layout=W.Layout(width="auto"))
+        self.undo_button.on_click(self.guard("Undo")(lambda _b: self.undo()))
+        self.redo_button = W.Button(description="Redo", disabled=True, tooltip="Redo the change undone (Ctrl+Y)",
+                                    layout=W.Layout(width="auto"))
+        self.redo_button.on_click(self.guard("Redo")(lambda _b: self.redo()))
         self.result_buttons = W.ToggleButtons(options=[], layout=W.Layout(display="none"))
         self.bind(self.result_buttons, lambda v: self._set_view(result=int(v)), "Showing a result")
         self.thumbs = W.HBox([], layout=W.Layout(flex_flow="row wrap", width="640px"))
         self.table = W.HTML()
         self.legend = W.HTML("")
-        self.widget = W.VBox([W.HBox([self.mode_buttons, self.synthesize_button, self.result_buttons],
+        self.widget = W.VBox([W.HBox([self.mode_buttons, self.synthesize_button, self.undo_button, self.redo_button,
+                                             self.result_buttons],
                                      layout=W.Layout(align_items="center", flex_flow="row wrap")),
                               self.raster_box, self.vector_box,
                               W.HBox([W.VBox([self.view.widget, self.legend, self.table, self.thumbs],
@@ -486,6 +494,8 @@ class IrregularPage(Page):
     def _render_inputs(self, s: IrregularState) -> None:
         v = s.view
         self.mode_buttons.value = v.mode
+        self.undo_button.disabled = not self.history
+        self.redo_button.disabled = not self.future
         self.raster_box.layout.display = "flex" if v.mode == "raster" else "none"
         self.vector_box.layout.display = "flex" if v.mode == "vector" else "none"
         name = s.doc.image_name

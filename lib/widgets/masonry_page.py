@@ -143,6 +143,8 @@ class MasonryPage(Page):
         self.tilt_button = button("Tilt", "Lean gravity toward the azimuth until the model falls (tilting table)",
                                   self.tilt)
         self.undo_button = button("Undo", "Back to the previous version (Ctrl+Z on the view)", self.undo)
+        # Redo in view, beside Undo (Ctrl+Y alone was a key a person had to know of)
+        self.redo_button = button("Redo", "Forward to the version undone (Ctrl+Y on the view)", self.redo)
         self.clear_button = button("Clear constraints", "Remove every constraint", self.clear_constraints)
         self.message = W.HTML(layout=W.Layout(width="320px"))
         self.info = W.HTML(layout=W.Layout(width="320px"))
@@ -163,7 +165,7 @@ class MasonryPage(Page):
                        self.plot, self.legend], layout=W.Layout(width="340px"))
         controls = W.VBox([self.mode,
                            W.HBox([self.analyse_button, self.step_button, self.optimize_button, self.undo_button,
-                                   self.clear_button, self.show_forces, self.show_gradient]),
+                                   self.redo_button, self.clear_button, self.show_forces, self.show_gradient]),
                            W.HBox([self.gamma, self.max_iter, self.metric, self.tilt_azimuth, self.tilt_button])])
         toolbar = W.HBox([self.zoom_in, self.zoom_out, self.fit_button, self.png_button, self.png_link,
                           W.HTML("<small style='color:#667085'>drag: orbit · right drag: pan · wheel: zoom · "
@@ -617,6 +619,7 @@ class MasonryPage(Page):
         self.tilt_azimuth.value = s.tilt_azimuth_deg
         self._render_make(s)
         self.undo_button.disabled = not self.history
+        self.redo_button.disabled = not self.future
         # the panel before the message that speaks of it: the browser applies them in order, so a
         # message in view never stands beside the numbers of the state before it
         self.info.value = V.info_html(s)

@@ -188,6 +188,10 @@ class PrecastPage(Page):
         self.undo_button = W.Button(description="Undo", disabled=True, tooltip="Undo the last change (Ctrl+Z)",
                                     layout=W.Layout(width="auto"))
         self.undo_button.on_click(self.guard("Undo")(lambda _b: self.undo()))
+        # Redo in view, beside Undo (Ctrl+Y alone was a key a person had to know of)
+        self.redo_button = W.Button(description="Redo", disabled=True, tooltip="Redo the change undone (Ctrl+Y)",
+                                    layout=W.Layout(width="auto"))
+        self.redo_button.on_click(self.guard("Redo")(lambda _b: self.redo()))
         self.send_button = W.Button(description="Send to Structure", disabled=True, layout=W.Layout(width="auto"),
                                     tooltip="Open this layout as a building in the Structure tab")
         self.send_button.on_click(self.guard("Send to Structure")(lambda _b: self.send_to_structure()))
@@ -232,7 +236,8 @@ class PrecastPage(Page):
                          W.HTML("<div style='font:12px sans-serif;line-height:16px'><b>Connections</b>: click two "
                                 "rooms to link or unlink them; drag to arrange</div>"),
                          self.graph_box, settings], layout=W.Layout(width="440px", min_width="440px"))
-        main = W.VBox([W.HBox([self.generate_button, self.variations_button, self.undo_button, self.send_button,
+        main = W.VBox([W.HBox([self.generate_button, self.variations_button, self.undo_button, self.redo_button,
+                               self.send_button,
                                self.keep_outline], layout=W.Layout(align_items="center", flex_flow="row wrap")),
                        W.HBox([self.storey_buttons, self.mode, self.which_box, self.steps_box],
                               layout=W.Layout(flex_flow="row wrap", align_items="center")),
@@ -569,6 +574,7 @@ class PrecastPage(Page):
         self.which.value = s.view.casting
         self.which_box.layout.display = "flex" if s.view.mode == "Casting" else "none"
         self.undo_button.disabled = not self.history
+        self.redo_button.disabled = not self.future
         self.send_button.disabled = s.result is None or s.pending is not None
         issues = self.structure_issues(s.result) if s.result is not None and s.pending is None else ()
         # in view next to the button, before sending: which rooms break which Structure rules

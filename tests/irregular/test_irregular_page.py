@@ -375,3 +375,18 @@ def test_a_hand_drawn_sketch_in_the_tab_gives_its_rooms_and_doors():
     p.method.value = "sketch"
     said = [m for level, m in app.messages if level == "info"]
     assert len(p.state.seg.regions) == 5 and "hand-drawn plan" in said[-1]
+
+
+def test_undo_and_redo_are_buttons(fresh):
+    """The tab had no Undo or Redo in view (only Ctrl+Z and Ctrl+Y on the canvas): buttons now,
+    each enabled exactly while it has a step to take."""
+    from lib.views import irregular as IV
+    before = fresh.state.doc
+    assert fresh.undo_button.disabled and fresh.redo_button.disabled
+    fresh.set_document(IV.new_document(before))
+    after = fresh.state.doc
+    assert after is not before and not fresh.undo_button.disabled
+    fresh.undo_button.click()
+    assert fresh.state.doc is before and not fresh.redo_button.disabled
+    fresh.redo_button.click()
+    assert fresh.state.doc is after and fresh.redo_button.disabled

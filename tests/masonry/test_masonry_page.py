@@ -505,3 +505,18 @@ def test_another_count_of_arrows_is_a_new_object_in_the_view(page):
     page.set_document(semicircular_arch())              # the same count again: updated in place
     page.wait_idle()
     assert view._extra["arrows:forces"] is new
+
+
+def test_redo_is_a_button_beside_undo(page):
+    """Redo was Ctrl+Y on the view alone: a button now, enabled exactly while there is a step undone."""
+    first = page.state.assembly
+    page.set_document(semicircular_arch(n=12, thickness_m=0.8))
+    page.wait_idle()
+    second = page.state.assembly
+    assert page.redo_button.disabled
+    page.undo_button.click()
+    page.wait_idle()
+    assert page.state.assembly is first and not page.redo_button.disabled
+    page.redo_button.click()
+    page.wait_idle()
+    assert page.state.assembly is second and page.redo_button.disabled

@@ -677,3 +677,16 @@ def test_in_plan_column_speaks_of_the_edited_target(page):
     expected = round(100 * (placed - scaled) / scaled)
     assert expected < 0
     assert _in_plan(page, room.name).endswith(f"{expected:+d}%"), _in_plan(page, room.name)
+
+
+def test_redo_is_a_button_beside_undo(page):
+    """Redo was Ctrl+Y on the plan alone: a button now, enabled exactly while there is a step undone."""
+    lay = page.result.layout
+    page.swap("bedroom1", "bedroom2")
+    page.app.wait()
+    swapped = page.result
+    assert page.redo_button.disabled
+    page.undo_button.click()
+    assert page.result.layout is lay and not page.redo_button.disabled
+    page.redo_button.click()
+    assert page.result is swapped and page.redo_button.disabled

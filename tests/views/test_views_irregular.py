@@ -219,3 +219,17 @@ def test_settings_round_trip_and_a_new_count_segments_again(program):
     assert again.transform(640, 440) == t                                # the same box: the zoom stays
     other = V.with_settings(zoomed, {"mode": "vector"})
     assert other.view.mode == "vector" and other.transform(640, 440) != t   # the zoom was for the image
+
+
+def test_regions_text_keeps_each_note_a_clause_of_its_own():
+    """A photographed sketch gets three notes (doors left open, the drawing straightened, strokes
+    read as walls): joined by a space they ran together into one sentence without a break."""
+    from types import SimpleNamespace as S
+
+    from lib.views.irregular import regions_text
+    text = regions_text(S(regions=(), doors=(), notes=(
+        "4 gaps were left open; draw the wall or widen the program's door",
+        "the drawing was turned by 3.7° and was straightened to read it",
+        "the image looks like a hand-drawn plan.")))
+    assert text == ("0 regions (4 gaps were left open; draw the wall or widen the program's door; the drawing "
+                    "was turned by 3.7° and was straightened to read it; the image looks like a hand-drawn plan)")
