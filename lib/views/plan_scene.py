@@ -636,7 +636,37 @@ def explain_prims(exp: Optional[dict], grid, view: PlanView) -> list[Prim]:
         words = f"↓ {nxt.split(':')[0]}, then to the ground" if nxt else "↓ the ground"
         x, y = _mid(at, 0.75)
         labels.append(Text((x, y - 0.3), words, EXPLAIN_PATH, 11))
-    return out + labels
+    return out + _spread(labels, view.transform.scale_px_per_m if view.transform is not None else None)
+
+
+def _spread(labels: list, px_per_m: Optional[float]) -> list:
+    """The labels moved up or down a line where one would cover another at ``px_per_m`` (the
+    two slab areas beside a wall have their labels at the same height, a metre apart: at a class's
+    zoom they lay over one another and over the path's words). A label's box is estimated wide
+    enough for DejaVu Sans (digits 0.64 em), centred on its point as the backends draw it."""
+    if not px_per_m or px_per_m <= 0:
+        return labels
+
+    def box(t: Text, at) -> tuple:
+        w = 0.66 * t.size_px * len(t.text) / px_per_m / 2
+        h = 0.62 * t.size_px / px_per_m
+        return at[0] - w, at[1] - h, at[0] + w, at[1] + h
+
+    def clear(b, placed) -> bool:
+        return all(not (b[0] < o[2] and o[0] < b[2] and b[1] < o[3] and o[1] < b[3]) for o in placed)
+
+    placed, out = [], []
+    for t in labels:
+        step = 1.3 * t.size_px / px_per_m
+        for k in (0, -1, 1, -2, 2, -3, 3, -4, 4):
+            at = (t.at[0], t.at[1] + k * step)
+            if clear(box(t, at), placed):
+                break
+        else:
+            at = t.at           # nowhere clear within four lines: where it was
+        placed.append(box(t, at))
+        out.append(t if at == t.at else Text(at, t.text, t.color, t.size_px))
+    return out
 
 
 def describe_target(result: PlanResult, view: PlanView) -> str:
