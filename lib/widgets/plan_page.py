@@ -84,7 +84,9 @@ class PlanPage(PlanEditor):
 
     def set_project_parts(self, parts: dict) -> None:
         if parts.get("building") is not None:
-            self.set_document(parts["building"], "Restored the building")
+            # a project file opened and the work kept in the browser both come here: the words
+            # of the step (Undo says them again) fit both
+            self.set_document(parts["building"], "Opened the project's plan")
 
     def exports(self) -> list:
         """DXF (CAD) and IFC (BIM) of the plan through ``lib.exchange`` (imported lazily; none when

@@ -51,3 +51,18 @@ def test_the_labels_of_an_explained_wall_do_not_cover_one_another():
     clashes = [(a.text, b.text) for (a, ba), (b, bb) in itertools.combinations(zip(labels, boxes), 2)
                if overlaps(ba, bb)]
     assert clashes == []
+
+
+def test_undo_of_an_opened_project_says_it_was_opened_not_restored():
+    """Open of a saved project file is one undo step; Undo said "Undid: Restored the building",
+    as if the browser's copy had been restored."""
+    from lib.model import Project
+    from lib.widgets.app import App
+    app = App()
+    house = Building.from_json((ROOT / "examples/buildings/01_house_one_storey.json").read_text())
+    before = app.editor.building
+    app.open_bytes(Project(building=house).to_json().encode(), "ada.archistat.json")
+    assert app.editor.building == house
+    app.editor.undo()
+    assert app.editor.building == before
+    assert "Restored" not in app.status_text and app.status_text.startswith("Undid: Opened ")
