@@ -41,7 +41,9 @@ COMPRESSION_COLOUR = "#28aa46"
 GRADIENT_COLOUR = "#f1c40f"
 TILT_COLOUR = "#d35400"
 FORCE_COLOUR = "#111111"
-SELECTION_COLOUR = "#1f6feb"
+# magenta, apart from every colour the legend gives a meaning: the selection blue it was (#1f6feb) was the
+# tension blue's twin, so a selected block read as a joint in tension
+SELECTION_COLOUR = "#ff00ff"
 EDGE_COLOUR = "#3c3c3c"
 BACKGROUND = "#fbfcfe"
 MAX_RESULTANTS = 200

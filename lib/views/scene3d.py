@@ -195,7 +195,7 @@ def fan_triangles(faces) -> np.ndarray:
 def block_colours(assembly, constraints=frozenset(), selection: Optional[str] = None) -> np.ndarray:
     """One ``0xRRGGBB`` per block, as ``lib.views.masonry`` fills them: supports grey, blocks sand,
     a constrained block in its constraint's colour; the selected block lightened toward the
-    selection blue (its edges are drawn too, :func:`assembly_overlays`)."""
+    selection magenta (its edges are drawn too, :func:`assembly_overlays`)."""
     kinds = dict(constraints)
     out = []
     for b in assembly.blocks:
@@ -290,7 +290,7 @@ def assembly_overlays(assembly, analysis=None, gradient=None, selection: Optiona
         For a model that does not stand, −∇y at the vertices (yellow arrows, 0.15 of the radius
         for the largest; components under 5 % of the largest are left out), as in 2D.
     selection : str, optional
-        A block id: its edges in the selection blue.
+        A block id: its edges in the selection magenta.
 
     Returns
     -------

@@ -291,3 +291,17 @@ def test_docstring_examples_of_the_view_are_exact():
     import lib.views.masonry as module
     result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.attempted >= 3 and result.failed == 0
+
+
+def test_the_selection_colour_is_none_of_the_legends_colours():
+    """A selected block was tinted #1f6feb, a blue 22 apart (RGB distance) from the tension blue
+    #285ae6: a student read the selected ground as a support in tension. Every colour the legend
+    gives a meaning is far (over 120 in RGB) from the selection's."""
+    from lib.views import masonry as M
+
+    def rgb(h):
+        return np.array([int(h[i:i + 2], 16) for i in (1, 3, 5)], dtype=float)
+    meaning = {"tension": M.TENSION_COLOUR, "compression": M.COMPRESSION_COLOUR, "gradient": M.GRADIENT_COLOUR,
+               "tilt": M.TILT_COLOUR, "block": M.BLOCK_COLOUR, "support": M.SUPPORT_COLOUR, **M.CONSTRAINT_COLOURS}
+    near = {k: round(float(np.linalg.norm(rgb(c) - rgb(M.SELECTION_COLOUR)))) for k, c in meaning.items()}
+    assert min(near.values()) > 120, near
