@@ -55,3 +55,41 @@ def canvas_ink(page, min_px: int = 100) -> int:
         px = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))[::2, ::2]
         best = max(best, int((px < 200).any(axis=2).sum()))
     return best
+
+
+def canvas_layers(page, width_px: int, height_px: int):
+    """The visible canvases of ``width_px`` × ``height_px`` (one view's stacked layers), as BGRA
+    pixels one above the other; None before they are there. Each comes over as a PNG from the
+    browser, far faster than its pixels as a list (0.01 s against 30–60 s on a loaded machine)."""
+    import base64
+
+    import cv2
+    import numpy as np
+    urls = page.evaluate("""([w, h]) => Array.from(document.querySelectorAll('canvas')).filter(c =>
+        c.width == w && c.height == h && c.offsetParent !== null).map(c => c.toDataURL('image/png'))""",
+                         [width_px, height_px])
+    if not urls:
+        return None
+    return np.concatenate([cv2.imdecode(np.frombuffer(base64.b64decode(u.split(",", 1)[1]), np.uint8),
+                                        cv2.IMREAD_UNCHANGED) for u in urls], axis=0)
+
+
+def differs(a, b) -> float:
+    """The fraction of pixels that differ between two pictures of the same size."""
+    import numpy as np
+    return float(np.mean(np.any(a != b, axis=2)))
+
+
+def settled(read, what: str = "the canvas", timeout_s: float = 60.0):
+    """``read()``'s picture once two reads 0.5 s apart are the same and it has ink (a background
+    result may still be drawing): the picture to compare with."""
+    import numpy as np
+    deadline = time.monotonic() + timeout_s
+    last = None
+    while time.monotonic() < deadline:
+        now = read()
+        if now is not None and last is not None and np.any(now[..., 3]) and differs(now, last) == 0:
+            return now
+        last = now
+        time.sleep(0.5)
+    raise AssertionError(f"{what} never settled within {timeout_s:.0f} s")

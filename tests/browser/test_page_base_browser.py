@@ -3,41 +3,21 @@ Precast canvas zoomed and panned, then the page reloaded and its work restored, 
 same view (the zoom used to live in the canvas alone, so a reload fitted the layout again)."""
 import time
 
-import numpy as np
 import pytest
-from browser_helpers import wait_until
+from browser_helpers import canvas_layers, differs as _differs, settled, wait_until
 
 pytestmark = pytest.mark.browser
 VIEWPORT = {"width": 1280, "height": 800}
 
 
-def _plan_layer(page) -> np.ndarray:
-    """The Precast layout canvas's layers (760 × 480 each, stacked), as RGBA pixels."""
-    data = page.evaluate("""() => {
-        const cs = Array.from(document.querySelectorAll('canvas')).filter(c =>
-            c.width == 760 && c.height == 480 && c.offsetParent !== null);
-        if (!cs.length) return null;
-        return cs.map(c => Array.from(c.getContext('2d').getImageData(0, 0, c.width, c.height).data)).flat();
-    }""")
-    return None if data is None else np.array(data, np.uint8).reshape(-1, 760, 4)
+def _plan_layer(page):
+    """The Precast layout canvas's layers (760 × 480 each, stacked)."""
+    return canvas_layers(page, 760, 480)
 
 
-def _differs(a, b) -> float:
-    """The fraction of pixels that differ between two layers."""
-    return float(np.mean(np.any(a != b, axis=2)))
-
-
-def _settled(page, timeout_s=60.0) -> np.ndarray:
-    """The plan layer once it stops changing (the layout's casting arrives in the background)."""
-    deadline = time.monotonic() + timeout_s
-    last = None
-    while time.monotonic() < deadline:
-        now = _plan_layer(page)
-        if now is not None and last is not None and np.any(now[..., 3]) and _differs(now, last) == 0:
-            return now
-        last = now
-        time.sleep(0.5)
-    raise AssertionError("the Precast canvas never settled")
+def _settled(page):
+    """The layout canvas once it stops changing (the layout's casting arrives in the background)."""
+    return settled(lambda: _plan_layer(page), "the Precast canvas")
 
 
 def _open_precast(page):
