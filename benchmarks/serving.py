@@ -22,6 +22,10 @@ a first visit in a fresh browser profile, and a second one in the same profile.
 
     .venv/bin/python benchmarks/serving.py [--pool 4] [--sizes 1 5 10 20 30] [--bare-sizes 20 30]
                                            [--browsers 4] [--no-fork] [--alone 3]
+    .venv/bin/python benchmarks/serving.py --write-preload    # after upgrading Voila or a widget library
+
+``--write-preload`` records one first visit and writes the scripts the page asks for after its
+load event as the page's hints (lib.serving.preload_snippet), then stops.
 
 Targets on 2 cores (issues 11 and 19): 20 loads all served, the slowest < 10 s; 4 browser pages
 opened right after all drawn < 10 s; one page alone drawn < 2 s; a kernel that opened one tab

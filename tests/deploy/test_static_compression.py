@@ -155,27 +155,26 @@ def test_every_hinted_script_is_served(served):
         assert status == 200, url
 
 
-def test_a_first_visit_asks_for_no_script_after_load_that_is_not_hinted_and_fetches_each_once(served):
+@pytest.mark.browser
+def test_a_first_visit_asks_for_no_script_after_load_that_is_not_hinted_and_fetches_each_once(served, hub_chromium,
+                                                                                             playwright_session):
     """In Chromium: every script the page asks for after its load event was hinted (fetched as the
     event fired, not discovered one round after another), each hinted one was used by the page and
     fetched once (the hint matched the script element), all within 0.1 s of the load event."""
-    from playwright.sync_api import sync_playwright
-    from tests.chromium import CHROMIUM_ARGS, require_chromium
     from tests.browser.conftest import AppPage
-    exe = require_chromium("the first visit's hints test")
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
-        try:
-            ctx = browser.new_context(viewport={"width": 1280, "height": 800})
-            page = ctx.new_page()
-            app = AppPage(page, served.url).open(timeout_s=180)
-            hinted = hinted_scripts(page.content())
-            seen = page.evaluate("""() => ({load: performance.getEntriesByType('navigation')[0].loadEventStart,
-                scripts: performance.getEntriesByType('resource').filter(e => ['script', 'link'].includes(e.initiatorType))
-                  .map(e => { const u = new URL(e.name); return [u.pathname + u.search, e.startTime]; })})""")
-            ctx.close()
-        finally:
-            browser.close()
+    exe, args = hub_chromium                      # Debian's Chromium and its flags (tests/deploy/conftest.py)
+    browser = playwright_session.chromium.launch(executable_path=exe, args=args)
+    try:
+        ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+        page = ctx.new_page()
+        app = AppPage(page, served.url).open(timeout_s=180)
+        hinted = hinted_scripts(page.content())
+        seen = page.evaluate("""() => ({load: performance.getEntriesByType('navigation')[0].loadEventStart,
+            scripts: performance.getEntriesByType('resource').filter(e => ['script', 'link'].includes(e.initiatorType))
+              .map(e => { const u = new URL(e.name); return [u.pathname + u.search, e.startTime]; })})""")
+        ctx.close()
+    finally:
+        browser.close()
     paths = [p for p, _ in seen["scripts"]]
     after_load = [p for p, start in seen["scripts"] if start >= seen["load"] and ("/voila/static/" in p or "/voila/labextensions/" in p)]
     assert after_load, "the page asked for no script after its load event"
