@@ -5,7 +5,7 @@ import time
 
 import numpy as np
 import pytest
-from browser_helpers import real_drag, wait_until
+from browser_helpers import canvas_layers, real_drag, wait_until
 
 pytestmark = pytest.mark.browser
 VIEWPORT = {"width": 1280, "height": 800}
@@ -46,14 +46,15 @@ def _cut_panels(page):
 
 
 def _plan_layer(page):
-    data = page.evaluate("""() => {
+    """The layout canvas's box on the page and its pixels (RGBA; ipycanvas draws the MultiCanvas's
+    layers into its first canvas element), read as a PNG from the browser."""
+    box = page.evaluate("""() => {
         const c = Array.from(document.querySelectorAll('canvas')).filter(c =>
             c.width == 760 && c.height == 480 && c.offsetParent !== null)[0];
         const r = c.getBoundingClientRect();
-        return {x: r.x, y: r.y, w: c.width, h: c.height,
-                px: Array.from(c.getContext('2d').getImageData(0, 0, c.width, c.height).data)};
+        return {x: r.x, y: r.y, w: c.width, h: c.height};
     }""")
-    return data, np.array(data["px"], np.uint8).reshape(data["h"], data["w"], 4)
+    return box, canvas_layers(page, 760, 480)[:480, :, [2, 1, 0, 3]]
 
 
 def test_graph_and_its_zoom_buttons_are_in_view_at_1280_by_800(precast):
