@@ -626,7 +626,10 @@ class PrecastPage(Page):
             else:
                 outline = f"outer walls moved to fit the panels: outline {W1:.2f} × {H1:.2f} m (drawn {W0:g} × {H0:g} m)"
             parts.append(f"<b>Cut panels</b>: {c.cuts_direct} with the walls as drawn → <b>{c.cuts_optimized}</b> "
-                         f"after moving walls by up to {c.max_shift_m:.2f} m; {sum(c.panels)} panels, "
+                         f"after moving walls by up to {c.max_shift_m:.2f} m; "
+                         # the panel schedule's stock count: full panels and the cut ones ("107 panels"
+                         # beside a schedule of 119 counted the full ones alone)
+                         f"{sum(c.panels) + c.cuts_optimized} panels ({sum(c.panels)} full, {c.cuts_optimized} cut), "
                          f"{c.special_panels} above or below openings; {outline}")
         miss = ", ".join(f"{a}–{b}" for a, b in r.missing_adjacencies)
         parts.append(f"<b>Missing connections</b>: {html.escape(miss) if miss else 'none'}")

@@ -690,3 +690,18 @@ def test_redo_is_a_button_beside_undo(page):
     assert page.result.layout is lay and not page.redo_button.disabled
     page.redo_button.click()
     assert page.result is swapped and page.redo_button.disabled
+
+
+def test_the_panel_count_on_screen_is_the_schedules(page):
+    """The info said "107 panels" for the flat whose panel schedule (the CSV download) lists 119
+    stock panels: 107 full and 12 cut. It now gives the schedule's count and its two parts."""
+    import csv
+    import io
+    import re
+
+    schedule = [e for e in page.exports() if e[2] == "text/csv"][0][3]().decode()   # the download
+    rows = list(csv.DictReader(io.StringIO(schedule)))
+    stock = sum(int(r["count"]) for r in rows if r["record"] == "total" and r["layer"] == "stock panels")
+    cut = sum(int(r["count"]) for r in rows if r["record"] == "cuts" and r["layer"] == "cut panels")
+    text = re.sub(r"<[^>]+>", "", page.info.value)
+    assert f"{stock} panels ({stock - cut} full, {cut} cut)" in text, text
