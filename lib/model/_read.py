@@ -115,7 +115,9 @@ def parse_json(text: str | bytes, max_bytes: int = MAX_DOCUMENT_BYTES) -> Any:
     except RecursionError:
         raise DocumentError("", "JSON is nested too deeply") from None
     except json.JSONDecodeError as exc:
-        raise DocumentError("", f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
+        # json's "Unterminated string starting at" already ends in "at": say it once
+        what = exc.msg[:-3] if exc.msg.endswith(" at") else exc.msg
+        raise DocumentError("", f"not valid JSON: {what} at line {exc.lineno} column {exc.colno}") from None
     except ValueError as exc:  # e.g. an integer literal with too many digits
         raise DocumentError("", f"not valid JSON: {exc}") from None
     if _depth(data, MAX_NESTING) > MAX_NESTING:

@@ -204,7 +204,11 @@ def plain_document_error(exc: DocumentError, raw: bytes | str | None) -> str:
     try:
         data = parse_json(raw) if raw is not None else None
     except DocumentError:
-        data = None
+        # a file the reader refuses (a NaN, say) may still be JSON to Python, which names its places
+        try:
+            data = json.loads(raw)
+        except (TypeError, ValueError):
+            data = None
     return f"{describe_place(exc.path, data)}: {exc.message}"
 
 

@@ -171,6 +171,26 @@ def test_describe_place_names_items_by_id():
     assert describe_place("building.levels[0].height_m", {"building": data}) == "building, level L0, height m"
 
 
+def test_a_refused_number_is_placed_by_the_ids_of_the_file():
+    """A NaN is refused by the reader, yet the message names the level as the app shows it (by
+    its id, L0), not by its place in the list counted from one ("level 1")."""
+    from lib.model import Building, DocumentError
+    from lib.widgets.app import plain_document_error
+    raw = '{"schema": 1, "levels": [{"id": "L0", "height_m": NaN, "boundary": [0, 0, 1, 1]}]}'
+    with pytest.raises(DocumentError) as err:
+        Building.from_json(raw)
+    text = plain_document_error(err.value, raw)
+    assert text.startswith("level L0, height m: expected a finite number"), text
+
+
+def test_a_broken_json_message_reads_as_a_sentence():
+    """json's "Unterminated string starting at" is followed by the place once, not "at at line"."""
+    from lib.model import Building, DocumentError
+    with pytest.raises(DocumentError) as err:
+        Building.from_json('{"schema": 1, "name": "unfinished')
+    assert "string starting at line 1 column 23" in str(err.value) and "at at" not in str(err.value), str(err.value)
+
+
 def test_a_single_document_goes_to_the_tab_of_its_type(app):
     app.tabs.selected_index = 0
     upload(app, "arch.json", (EX / "assemblies/02_arch_12_voussoirs.json").read_bytes())
