@@ -911,7 +911,7 @@ def info_html(s: MasonryState) -> str:
     return (f"<div class='archistat-masonry-info' style='{INFO_STYLE}'>{head}: {verdict}{held}{selected_html(s)}"
             f"infeasibility {metric} = <b class='archistat-masonry-y'>{r.value(s.metric):.4g}</b><br>"
             f"max tension: {r.max_tension_kN:.3g} kN · least tension (LP): {least} kN<br>"
-            f"weight now: {weight:.4g} kN{before}<br>{len(r.interfaces)} contact faces, analysed in "
+            f"weight now: {weight:.4g} kN{before}<br>{len(r.interfaces)} contact face{'s' * (len(r.interfaces) != 1)}, analysed in "
             f"{r.seconds:.2f} s{running}</div>")
 
 

@@ -520,3 +520,13 @@ def test_redo_is_a_button_beside_undo(page):
     page.redo_button.click()
     page.wait_idle()
     assert page.state.assembly is second and page.redo_button.disabled
+
+
+def test_one_contact_face_is_said_in_the_singular(page):
+    """The T of Fig. 3 (a bar on a stem) has one contact face: the info said "1 contact faces"."""
+    page.set_document(t_shape())
+    page.wait_idle()
+    assert "1 contact face, analysed" in page.info.value, page.info.value
+    page.set_document(semicircular_arch())
+    page.wait_idle()
+    assert "13 contact faces, analysed" in page.info.value
