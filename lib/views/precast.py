@@ -28,6 +28,7 @@ from lib.model import Program, ProgramRoom, Weights
 from lib.solvers.precast import CastingResult, Layout, LayoutResult, WallSegment, wall_segments
 from lib.solvers.precast.pipeline import nearest_inner_wall
 from lib.views.draw import Poly, Prim, Text, rect_poly, segment
+from lib.views.interaction import ViewTransform
 
 MODES = ("Layout", "Casting", "3D", "Steps")
 KIND_COLOURS = {
@@ -611,3 +612,50 @@ def graph_scene(program: Program, pos: dict, missing=(), pick: Optional[str] = N
         out.append(Text((x, y - (node_radius_px(program, r.name) + 8) / s), r.name, color="#111",
                         size_px=LABEL_SIZE_PX))
     return out
+
+
+# ---- the tab's state -------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class PrecastState:
+    """Everything the Precast tab shows.
+
+    ``program`` is the document; ``result`` the latest solver result (its ``layout`` is the
+    layout document); ``pending`` the layout a drag or swap produced, shown while it is being
+    optimized; ``view`` the view state; ``keep_outline`` whether casting may move the outer walls;
+    ``variations`` the results of Variations; ``busy`` what is running; ``message`` the tab's
+    last message as ``(level, text)``; ``outline_before`` is ``(shown, kept)`` after Keep the
+    outline was ticked: the result shown before ticking it and the one ticking it gave, so the
+    cut panels are compared with what was on screen and unticking brings ``shown`` back;
+    ``zoom`` the layout canvas's view transform as the person left it, ``((box, mode), transform)``
+    with the box (m) and mode it was set on: while the canvas shows another box or mode (a new
+    outline, the 3D view) it fits that one, as it always did.
+    """
+
+    program: Program
+    result: Optional[LayoutResult] = None
+    pending: Optional[Layout] = None
+    view: PrecastView = field(default_factory=PrecastView)
+    keep_outline: bool = False
+    variations: tuple = ()
+    busy: str = ""
+    message: tuple = ("info", "")
+    outline_before: Optional[tuple] = None
+    zoom: Optional[tuple] = None
+
+    @property
+    def layout(self) -> Optional[Layout]:
+        """The layout on the canvas right now (the moved one while it is optimized)."""
+        return shown_layout(self.result, self.view, self.pending)[0]
+
+    @property
+    def fitted_to(self) -> tuple:
+        """The box (m) and mode the layout canvas fits: ``zoom`` applies while they stay."""
+        return view_box(self.layout, self.view), self.view.mode
+
+    def transform(self, width_px: int, height_px: int) -> ViewTransform:
+        """The layout canvas's view transform: the zoom kept for what is shown, else the fit."""
+        key = self.fitted_to
+        if self.zoom is not None and self.zoom[0] == key:
+            return self.zoom[1]
+        return ViewTransform.fit(key[0], width_px, height_px)

@@ -1,6 +1,6 @@
 """The Precast tab (Liu et al. 2013): room program, connection graph, layout canvas, casting, 3D, steps.
 
-Wiring only. The page holds one immutable :class:`PrecastState` — the documents (the
+Wiring only. The page holds one immutable :class:`lib.views.precast.PrecastState` — the documents (the
 ``Program`` and, through the latest result, its ``Layout``), the latest ``LayoutResult``, the
 layout moved by a drag while it is being optimized, and the view state (storey, selection,
 Layout / Casting / 3D / Steps, the wall being dragged, the graph's node positions) — and one
@@ -15,7 +15,7 @@ import html
 import logging
 import pathlib
 import re
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from typing import Callable, Optional
 
 import ipywidgets as W
@@ -29,6 +29,7 @@ from lib.solvers.precast.handover import RuleIssue, issues_summary, structure_is
 from lib.solvers.precast.layout import area_error_mean_and_worst
 from lib.solvers.precast.partition import check_program
 from lib.views import precast as V
+from lib.views.precast import PrecastState
 from lib.views.draw import draw_on_canvas, to_png, to_svg
 from lib.widgets.canvas import CanvasView, canvas_input, undo_or_redo
 from lib.widgets.page import Page
@@ -71,51 +72,6 @@ def _cost_words(extra: int) -> str:
 
 def _same_outline(a, b, tol_m: float = 1e-6) -> bool:
     return abs(a[0] - b[0]) <= tol_m and abs(a[1] - b[1]) <= tol_m
-
-
-@dataclass(frozen=True)
-class PrecastState:
-    """Everything the Precast tab shows.
-
-    ``program`` is the document; ``result`` the latest solver result (its ``layout`` is the
-    layout document); ``pending`` the layout a drag or swap produced, shown while it is being
-    optimized; ``view`` the view state; ``keep_outline`` whether casting may move the outer walls;
-    ``variations`` the results of Variations; ``busy`` what is running; ``message`` the tab's
-    last message as ``(level, text)``; ``outline_before`` is ``(shown, kept)`` after Keep the
-    outline was ticked: the result shown before ticking it and the one ticking it gave, so the
-    cut panels are compared with what was on screen and unticking brings ``shown`` back;
-    ``zoom`` the layout canvas's view transform as the person left it, ``((box, mode), transform)``
-    with the box (m) and mode it was set on: while the canvas shows another box or mode (a new
-    outline, the 3D view) it fits that one, as it always did.
-    """
-
-    program: Program
-    result: Optional[LayoutResult] = None
-    pending: Optional[Layout] = None
-    view: V.PrecastView = field(default_factory=V.PrecastView)
-    keep_outline: bool = False
-    variations: tuple = ()
-    busy: str = ""
-    message: tuple = ("info", "")
-    outline_before: Optional[tuple] = None
-    zoom: Optional[tuple] = None
-
-    @property
-    def layout(self) -> Optional[Layout]:
-        """The layout on the canvas right now (the moved one while it is optimized)."""
-        return V.shown_layout(self.result, self.view, self.pending)[0]
-
-    @property
-    def fitted_to(self) -> tuple:
-        """The box (m) and mode the layout canvas fits: ``zoom`` applies while they stay."""
-        return V.view_box(self.layout, self.view), self.view.mode
-
-    def transform(self, width_px: int, height_px: int) -> ViewTransform:
-        """The layout canvas's view transform: the zoom kept for what is shown, else the fit."""
-        key = self.fitted_to
-        if self.zoom is not None and self.zoom[0] == key:
-            return self.zoom[1]
-        return ViewTransform.fit(key[0], width_px, height_px)
 
 
 class PrecastPage(Page):
