@@ -831,18 +831,33 @@ def analysis_sentence(a, r, metric) -> str:
     return f"{name}: {verdict}, infeasibility y = {y:.4g} (analysed in {r.seconds:.2f} s)"
 
 
+def azimuth_words(azimuth_deg: float) -> str:
+    """Which way an azimuth points in the model's axes (0° = +x, 90° = +y).
+
+    >>> azimuth_words(90), azimuth_words(180), azimuth_words(45), azimuth_words(300)
+    ('+y', '−x', 'between +x and +y', 'between −y and +x')
+    """
+    a = float(azimuth_deg) % 360.0
+    axes = ("+x", "+y", "−x", "−y")
+    k, rest = divmod(a, 90.0)
+    if min(rest, 90.0 - rest) < 1e-9:
+        return axes[int(round(a / 90.0)) % 4]
+    return f"between {axes[int(k)]} and {axes[(int(k) + 1) % 4]}"
+
+
 def tilt_sentence(a, r) -> str:
-    """ "T leans 18.4° toward 0° (0.33 g) before stem topples" from a tilt result."""
+    """ "T leans 18.4° toward 0° (+x; 0.33 g) before stem topples" from a tilt result."""
     name = a.name or "The assembly"
+    toward = f"{r['azimuth_deg']:g}° ({azimuth_words(r['azimuth_deg'])}"
     if r["mode"] == "none":
-        return f"{name} stands however far gravity leans toward {r['azimuth_deg']:g}° (up to 89°)"
+        return f"{name} stands however far gravity leans toward {toward}; up to 89°)"
     blocks = r["blocks"]
     many = len(blocks) != 1
     verb = {"sliding": "slide" if many else "slides", "toppling": "topple" if many else "topples",
             "mixed": "slide and topple" if many else "slides and topples"}[r["mode"]]
     shown = ", ".join(blocks[:6]) + (f" and {len(blocks) - 6} more" if len(blocks) > 6 else "")
-    return (f"{name} leans {r['critical_tilt_deg']:.1f}° toward {r['azimuth_deg']:g}° "
-            f"({r['critical_acceleration_g']:.2f} g) before {shown or 'it'} {verb}")
+    return (f"{name} leans {r['critical_tilt_deg']:.1f}° toward {toward}; "
+            f"{r['critical_acceleration_g']:.2f} g) before {shown or 'it'} {verb}")
 
 
 def reshape_sentence(label, r, budget) -> str:

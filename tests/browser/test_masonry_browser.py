@@ -273,7 +273,7 @@ def test_tilt_shows_its_angle_mode_and_blocks(small):
     page.get_by_role("button", name="Tilt", exact=True).click()
     text = wait_until(lambda: (lambda m: m if "leans" in m else "")(
         page.locator(".archistat-masonry-message").inner_text()), 60, "the tilt result")
-    assert "new model leans 33.7° toward 180° (0.67 g) before bar topples" in text
+    assert "new model leans 33.7° toward 180° (−x; 0.67 g) before bar topples" in text
     box = page.locator(".archistat-masonry-message").bounding_box()
     assert box["y"] + box["height"] < 800
     wait_until(lambda: orange(small.pixels()) > 150, 20, "the tilted gravity drawn in orange")

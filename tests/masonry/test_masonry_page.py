@@ -443,7 +443,7 @@ def test_tilt_shows_the_angle_the_mode_and_the_blocks_and_draws_gravity_leaning(
     page.tilt_button.click()
     page.wait_idle()
     text = html.unescape(page.message.value)
-    assert "pillar leans 18.4° toward 90° (0.33 g) before pillar topples" in text
+    assert "pillar leans 18.4° toward 90° (+y; 0.33 g) before pillar topples" in text
     assert page.state.view.tilt[0] == 90.0 and page.state.view.tilt[2] == ("pillar",)
     prims = page.scene()
     assert any(getattr(p, "stroke", None) == TILT_COLOUR for p in prims)
