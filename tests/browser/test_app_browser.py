@@ -219,7 +219,7 @@ def forked_voila(chromium, voila_server_class_module):
 
 @pytest.fixture(scope="module")
 def voila_server_class_module():
-    from conftest import VoilaServer
+    from tests.browser.conftest import VoilaServer
     return VoilaServer
 
 

@@ -18,7 +18,7 @@ VIEWPORT = {"width": 1280, "height": 800}
 @pytest.fixture(scope="module")
 def teacher_server(chromium, tmp_path_factory):
     """Voila with a class folder holding one submission, the page's user a teacher."""
-    from conftest import VoilaServer
+    from tests.browser.conftest import VoilaServer
     folder = tmp_path_factory.mktemp("class")
     s1 = shipped("S1")
     for who in ("ada", "ben", "cleo", "dan"):     # a gallery longer than its card: it scrolls
