@@ -707,8 +707,10 @@ class App:
         if label is None:
             shown = None
         edited = shown is not None and self._edited[i]
+        # "(edited)" goes last: the browser's <select> sends the index chosen, so entries that
+        # moved when it came or went opened the entry next to the one a person had picked
         extra = [(f"{label} (edited)", EDITED)] if edited else []
-        options = extra + self._menu
+        options = self._menu + extra
         value = EDITED if edited else shown
         if not force and tuple(options) == tuple(self.examples.options) and self.examples.value == value:
             return

@@ -411,9 +411,13 @@ def test_the_examples_menu_shows_the_example_in_view_and_says_when_it_was_edited
     one = next(v for _, v in app.examples.options if "01_house" in v[1])
     app.examples.value = one
     assert len(app.editor.building.levels) == 1 and app.examples.value == one
+    before = app.examples.options
     b = app.editor.building
     app.editor.apply(b.without_element(b.levels[0].rooms[0].id), "Delete room")
     assert app.examples.value == EDITED and app.examples.label == "Structure: house one storey (edited)"
+    # the browser's <select> sends an index: "(edited)" coming or going must not move the other
+    # entries, or a choice made just before the menu changed opens the entry next to it
+    assert app.examples.options[:len(before)] == before
     app.examples.value = one      # the example itself can be chosen again, and opens again
     assert app.editor.building.levels[0].rooms == b.levels[0].rooms and app.examples.value == one
     upload(app, "block.json", (EX / "buildings/03_block_four_storey.json").read_bytes())
