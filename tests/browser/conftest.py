@@ -143,6 +143,15 @@ class AppPage:
             time.sleep(0.1)
         raise AssertionError("the canvas stayed blank")
 
+    def reload_and_restore(self, timeout_s: float = 60.0) -> None:
+        """Reload the page as a person does and take the work back from the Restore offer (after
+        a second, so the browser has written its copy on the kernel's last revision)."""
+        time.sleep(1.0)
+        self.page.reload()
+        self.wait_drawn(timeout_s)
+        self.page.locator(".archistat-restore").click(timeout=timeout_s * 500)
+        self.wait_status("kept in this browser", timeout_s)
+
     def status(self) -> str:
         return self.page.locator(".archistat-status").inner_text()
 

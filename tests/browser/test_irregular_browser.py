@@ -173,12 +173,8 @@ def test_the_irregular_zoom_and_settings_come_back_after_a_reload(browser, voila
         zoomed = _settled_shot(app)
         page.screenshot(path=str(voila.log_path.with_name("irregular_zoomed.png")))
         assert _differs(zoomed, fitted) > 0.05
-        time.sleep(1.0)                         # the browser writes its copy on the kernel's revision
 
-        page.reload()
-        app.wait_drawn(60)
-        page.locator(".archistat-restore").click(timeout=30000)
-        app.wait_status("kept in this browser", 60)
+        app.reload_and_restore()
         _open_irregular(app)
         again = _settled_shot(app)
         page.screenshot(path=str(voila.log_path.with_name("irregular_restored_zoom.png")))

@@ -1,8 +1,6 @@
 """Settings a page holds in its state come back after a reload, in Chromium at 1280 × 800: the
 Precast canvas zoomed and panned, then the page reloaded and its work restored, shows the
 same view (the zoom used to live in the canvas alone, so a reload fitted the layout again)."""
-import time
-
 import pytest
 from browser_helpers import canvas_layers, differs as _differs, settled, wait_until
 
@@ -47,12 +45,8 @@ def test_the_precast_zoom_and_pan_come_back_after_a_reload(browser, voila, app_p
             page.screenshot(path=str(voila.log_path.with_name("page_base_zoomed.png")))
         zoomed = _settled(page)
         assert _differs(zoomed, fitted) > 0.05
-        time.sleep(1.0)                            # the browser writes its copy on the kernel's revision
 
-        page.reload()
-        app.wait_drawn(60)
-        page.locator(".archistat-restore").click(timeout=30000)
-        app.wait_status("kept in this browser", 60)
+        app.reload_and_restore()
         _open_precast(page)
         again = _settled(page)
         page.screenshot(path=str(voila.log_path.with_name("page_base_restored_zoom.png")))

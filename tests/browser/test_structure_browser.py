@@ -415,12 +415,8 @@ def test_a_room_drawn_undone_and_redone_then_the_zoom_and_colouring_come_back_af
         zoomed = _settled(page)
         page.screenshot(path=str(voila.log_path.with_name("structure_zoomed.png")))
         assert _differs(zoomed, fitted) > 0.05
-        time.sleep(1.0)                                # the browser writes its copy on the kernel's revision
 
-        page.reload()
-        app.wait_drawn(60)
-        page.locator(".archistat-restore").click(timeout=30000)
-        app.wait_status("kept in this browser", 60)
+        app.reload_and_restore()
         again = _settled(page)
         page.screenshot(path=str(voila.log_path.with_name("structure_restored_zoom.png")))
         assert _differs(again, zoomed) < 0.005, _differs(again, zoomed)     # the same view, drawn again
