@@ -883,7 +883,7 @@ def block_sentence(s: MasonryState, k: int) -> str:
     """Block ``k``: its id, volume, weight and constraint."""
     blk = s.assembly.blocks[k]
     text = f"Block {blk.id}{' (support)' if blk.support else ''}"
-    if s.analysis is not None and s.analysis.blocks:
+    if s.analysis is not None and s.analysis.blocks and not blk.support:   # a support's weight is nobody's load
         b = s.analysis.blocks[k]
         text += f": {b.volume_m3:.3g} m³, {b.weight_kN:.3g} kN"
     kind = s.view.constraint_of(blk.id)
@@ -940,7 +940,11 @@ def selected_html(s: MasonryState) -> str:
     except KeyError:
         return "<br>"
     lines = describe_block(bf)
-    if any(bid in (c.start.block, c.end.block) for c in s.assembly.cables):
+    if any(b.id == bid and b.support for b in s.assembly.blocks):
+        # the ground: its own weight is nobody's load, and its joints need not balance it
+        lines[0] = f"{bid} (support): {len(bf.joints)} joint{'s' if len(bf.joints) != 1 else ''}"
+        lines[-1] = f"carries {-sum(j.force_kN[2] for j in bf.joints):.4g} kN of what rests on it"
+    elif any(bid in (c.start.block, c.end.block) for c in s.assembly.cables):
         # the analysis reports cable forces as a whole, not per cable: what the joints leave is theirs
         lines[-1] = f"its cables carry the rest: {float(np.linalg.norm(bf.residual_kN)):.3g} kN"
     rows = "".join(f"<li>{html.escape(x)}</li>" for x in lines[1:])

@@ -169,6 +169,26 @@ def test_selected_voussoir_joints_balance_its_weight_in_force_and_moment():
     assert "balance the weight" in describe_block(v0)[-1]
 
 
+def test_the_selected_ground_carries_the_whole_weight_and_has_none_of_its_own():
+    """A selected support listed its own weight (3.61e+03 kN for a sent building's ground) and
+    said its forces balance it: the ground is nobody's load. It now says what rests on it, which
+    on the standing 12-voussoir arch is the arch's whole weight (vertical equilibrium)."""
+    from lib.solvers.masonry import analyze
+    from lib.solvers.masonry.make import make
+    from lib.views.masonry import MasonryState, block_sentence, selected_html
+    a = make("arch", {"voussoirs": 12, "thickness_ratio": 0.15})
+    r = analyze(a)
+    k = next(i for i, b in enumerate(a.blocks) if b.support)
+    ground = a.blocks[k].id
+    weight = sum(b.weight_kN for b in r.blocks if not b.support)
+    s = MasonryState(a, analysis=r)
+    s = replace(s, view=replace(s.view, selection=ground))
+    text = selected_html(s)
+    assert f"carries {weight:.4g} kN of what rests on it" in text, text
+    assert "balance the weight" not in text and "weight" not in block_sentence(s, k)
+    assert block_sentence(s, k) == f"Block {ground} (support)"
+
+
 def test_thin_arch_names_the_joints_and_blocks_that_hold_it_back():
     """At t/R = 0.09 the 12-voussoir arch cannot stand: the hinges of its collapse (crown,
     haunches, springings) need tension; the joints are named with it, symmetric pairs alike."""
