@@ -9,6 +9,7 @@ from lib.solvers.masonry import analyze
 from lib.solvers.masonry.make import MAKERS, make, still_generated
 from lib.widgets.masonry_page import MasonryPage
 from lib.widgets.page import FakeApp
+from tests.masonry.masonry_helpers import HeldApp
 
 
 def test_generated_12_voussoir_arch_flips_between_t_over_r_0103_and_0107():
@@ -151,15 +152,6 @@ def test_optimize_drops_the_parameters_and_says_so(page):
     page.wait_idle()
     assert page.document().generator is None
     assert "no longer follow the stack parameters" in page.message.value
-
-
-class HeldApp(FakeApp):
-    def __init__(self):
-        super().__init__()
-        self.jobs = []
-
-    def run_in_background(self, fn, on_done, label, page=None):
-        self.jobs.append((fn, on_done, label))
 
 
 def test_a_newer_parameter_change_cancels_the_older_analysis():

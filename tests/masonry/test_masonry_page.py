@@ -6,7 +6,6 @@ the tests send those, as the browser does.
 """
 import base64
 import re
-import threading
 
 import numpy as np
 import pytest
@@ -16,6 +15,7 @@ from lib.solvers.masonry.generators import arch_on_columns, half_torus, semicirc
 from lib.views import scene3d as s3
 from lib.widgets.masonry_page import MasonryPage
 from lib.widgets.page import FakeApp
+from tests.masonry.masonry_helpers import HeldApp
 
 
 @pytest.fixture
@@ -24,21 +24,6 @@ def page():
     p = MasonryPage(app)
     p.wait_idle()
     return p
-
-
-class HeldApp(FakeApp):
-    """A shell whose background jobs wait until the test releases them (to look in between)."""
-
-    def __init__(self):
-        super().__init__()
-        self.jobs = []
-
-    def run_in_background(self, fn, on_done, label, page=None):
-        self.jobs.append((fn, on_done, label))
-
-    def run(self, k):
-        fn, on_done, _ = self.jobs[k]
-        on_done(fn(lambda *_a: None, threading.Event()))
 
 
 def _shown_y(page):

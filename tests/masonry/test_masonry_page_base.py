@@ -1,7 +1,6 @@
 """The Masonry tab on the page base: one render per change, Undo and Redo through the base's
 history, a newer job drops an older job's result, and the settings a person sets come back
 through ``view_settings`` (what the shell keeps for a reload)."""
-import threading
 
 import pytest
 
@@ -9,21 +8,7 @@ from lib.solvers.masonry.generators import arch_on_columns, semicircular_arch, s
 from lib.solvers.masonry.make import make
 from lib.widgets.masonry_page import MasonryPage
 from lib.widgets.page import FakeApp
-
-
-class HeldApp(FakeApp):
-    """A shell whose jobs wait until the test runs them (the shell's own signature)."""
-
-    def __init__(self):
-        super().__init__()
-        self.jobs = []
-
-    def run_in_background(self, fn, on_done, label, page=None):
-        self.jobs.append((fn, on_done, label))
-
-    def run(self, k):
-        fn, on_done, _ = self.jobs[k]
-        on_done(fn(lambda *_a: None, threading.Event()))
+from tests.masonry.masonry_helpers import HeldApp
 
 
 def _counted(page):
