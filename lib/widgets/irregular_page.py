@@ -165,12 +165,7 @@ class IrregularPage(Page):
         self.synthesize_button = W.Button(description="Synthesize", button_style="primary")
         self.synthesize_button.on_click(self.guard("Synthesize")(lambda _b: self.synthesize()))
         # Undo and Redo in view (Ctrl+Z and Ctrl+Y on the canvas were keys a person had to know of)
-        self.undo_button = W.Button(description="Undo", disabled=True, tooltip="Undo the last change (Ctrl+Z)",
-                                    layout=W.Layout(width="auto"))
-        self.undo_button.on_click(self.guard("Undo")(lambda _b: self.undo()))
-        self.redo_button = W.Button(description="Redo", disabled=True, tooltip="Redo the change undone (Ctrl+Y)",
-                                    layout=W.Layout(width="auto"))
-        self.redo_button.on_click(self.guard("Redo")(lambda _b: self.redo()))
+        self.make_undo_buttons()
         self.result_buttons = W.ToggleButtons(options=[], layout=W.Layout(display="none"))
         self.bind(self.result_buttons, lambda v: self._set_view(result=int(v)), "Showing a result")
         self.thumbs = W.HBox([], layout=W.Layout(flex_flow="row wrap", width="640px"))

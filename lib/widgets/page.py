@@ -524,6 +524,15 @@ class Page(BuiltOnUse):
                 self.show()
         widget.observe(on_change, names=names)
 
+    def make_undo_buttons(self, undo_tip: str = "Undo the last change (Ctrl+Z)",
+                          redo_tip: str = "Redo the change undone (Ctrl+Y)") -> None:
+        """``undo_button`` and ``redo_button`` in view, guarded, disabled until a step exists (a
+        tab's render sets ``disabled`` from ``history`` and ``future``)."""
+        self.undo_button = W.Button(description="Undo", disabled=True, tooltip=undo_tip, layout=W.Layout(width="auto"))
+        self.undo_button.on_click(self.guard("Undo")(lambda _b: self.undo()))
+        self.redo_button = W.Button(description="Redo", disabled=True, tooltip=redo_tip, layout=W.Layout(width="auto"))
+        self.redo_button.on_click(self.guard("Redo")(lambda _b: self.redo()))
+
     def is_undo_step(self, old, new) -> bool:
         """Whether going from ``old`` to ``new`` is worth an Undo (a page may narrow this to its documents)."""
         return new is not old

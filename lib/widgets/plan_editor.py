@@ -159,14 +159,9 @@ class PlanEditor(Page):
         self.tools = W.ToggleButtons(options=TOOLS, value="select", style={"button_width": "84px"},
                                      tooltips=TOOL_TIPS)
         self.bind(self.tools, self.set_tool, "Choose tool")
-        self.undo_button = W.Button(description="Undo", disabled=True, tooltip="Undo (Ctrl+Z)",
-                                    layout=W.Layout(width="auto"))
-        self.redo_button = W.Button(description="Redo", disabled=True, tooltip="Redo (Ctrl+Shift+Z or Ctrl+Y)",
-                                    layout=W.Layout(width="auto"))
+        self.make_undo_buttons("Undo (Ctrl+Z)", "Redo (Ctrl+Shift+Z or Ctrl+Y)")
         self.delete_button = W.Button(description="Delete", disabled=True, tooltip="Delete the selection (Delete)",
                                       layout=W.Layout(width="auto"))
-        self.undo_button.on_click(self.guard("Undo")(lambda _b: self.undo()))
-        self.redo_button.on_click(self.guard("Redo")(lambda _b: self.redo()))
         self.delete_button.on_click(self.guard("Delete")(lambda _b: self.delete_selected()))
 
         self.level_picker = W.Dropdown(description="Level", layout=W.Layout(width="230px"),

@@ -141,13 +141,8 @@ class PrecastPage(Page):
         self.variations_button = W.Button(description="Variations", tooltip="Three variations side by side (Fig. 6)",
                                           layout=W.Layout(width="auto"))
         self.variations_button.on_click(self.guard("Variations")(lambda _b: self.make_variations()))
-        self.undo_button = W.Button(description="Undo", disabled=True, tooltip="Undo the last change (Ctrl+Z)",
-                                    layout=W.Layout(width="auto"))
-        self.undo_button.on_click(self.guard("Undo")(lambda _b: self.undo()))
         # Redo in view, beside Undo (Ctrl+Y alone was a key a person had to know of)
-        self.redo_button = W.Button(description="Redo", disabled=True, tooltip="Redo the change undone (Ctrl+Y)",
-                                    layout=W.Layout(width="auto"))
-        self.redo_button.on_click(self.guard("Redo")(lambda _b: self.redo()))
+        self.make_undo_buttons()
         self.send_button = W.Button(description="Send to Structure", disabled=True, layout=W.Layout(width="auto"),
                                     tooltip="Open this layout as a building in the Structure tab")
         self.send_button.on_click(self.guard("Send to Structure")(lambda _b: self.send_to_structure()))
