@@ -22,6 +22,15 @@ def wait_until(fn, timeout_s=30.0, what="the condition", loading=False):
     raise AssertionError(f"{what} did not happen within {timeout_s:.0f} s (last: {value!r})")
 
 
+def choose(app_page, label: str) -> None:
+    """Choose an Examples entry by its text (the menu writes its spaces as no-break spaces)."""
+    select = app_page.page.locator(".widget-dropdown:has(label:text-is('Examples')) select")
+    wait_until(lambda: select.evaluate("(el, t) => [...el.options].some(o => o.textContent.replace(/\\u00a0/g, ' ') === t)",
+                                       label), 20, f"{label!r} in the menu")
+    k = select.evaluate("(el, t) => [...el.options].findIndex(o => o.textContent.replace(/\\u00a0/g, ' ') === t)", label)
+    select.select_option(index=k)
+
+
 def real_drag(page, a, b, steps=12):
     """Press at ``a``, move to ``b`` in ``steps`` real mouse moves, release (page pixels)."""
     page.mouse.move(*a)

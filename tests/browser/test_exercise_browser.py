@@ -10,7 +10,7 @@ import pytest
 from lib.views.interaction import ViewTransform
 from lib.model import Building, Project, Submission, load_document
 from lib.views.plan import scene_bounds
-from browser_helpers import real_drag, wait_until
+from browser_helpers import choose, real_drag, wait_until
 
 pytestmark = pytest.mark.browser
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -24,15 +24,6 @@ def student(browser, voila, app_page_class):
     page = ctx.new_page()
     yield app_page_class(page, voila.url)
     ctx.close()
-
-
-def choose(app_page, label: str) -> None:
-    """Choose an Examples entry by its text (the menu writes its spaces as no-break spaces)."""
-    select = app_page.page.locator(".widget-dropdown:has(label:text-is('Examples')) select")
-    wait_until(lambda: select.evaluate("(el, t) => [...el.options].some(o => o.textContent.replace(/\\u00a0/g, ' ') === t)",
-                                       label), 20, f"{label!r} in the menu")
-    k = select.evaluate("(el, t) => [...el.options].findIndex(o => o.textContent.replace(/\\u00a0/g, ' ') === t)", label)
-    select.select_option(index=k)
 
 
 def marks(app_page) -> dict:

@@ -8,7 +8,7 @@ import time
 import pytest
 
 from lib.teach import make_submission, shipped, write_submission
-from browser_helpers import wait_until
+from browser_helpers import choose, wait_until
 
 pytestmark = pytest.mark.browser
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -44,15 +44,6 @@ def teacher(browser, teacher_server, app_page_class):
     page = ctx.new_page()
     yield app_page_class(page, teacher_server.url).open()
     ctx.close()
-
-
-def choose(app_page, label: str) -> None:
-    """Choose an Examples entry by its text (the menu writes its spaces as no-break spaces)."""
-    select = app_page.page.locator(".widget-dropdown:has(label:text-is('Examples')) select")
-    wait_until(lambda: select.evaluate("(el, t) => [...el.options].some(o => o.textContent.replace(/\\u00a0/g, ' ') === t)",
-                                       label), 20, f"{label!r} in the menu")
-    k = select.evaluate("(el, t) => [...el.options].findIndex(o => o.textContent.replace(/\\u00a0/g, ' ') === t)", label)
-    select.select_option(index=k)
 
 
 def card_scroll(page) -> list:
